@@ -1,0 +1,7 @@
+"""Symbolic derivation and code generation for the attitude control of a pitch
+bias-momentum satellite (Bang & Choi, IEEE TAES 38(1), 2002).
+
+The pipeline, in the paper's order: :mod:`symbols` -> :mod:`model` ->
+:mod:`kinematics` -> :mod:`euler` -> :mod:`linearize` -> :mod:`transfer` ->
+:mod:`closed_loop` -> :mod:`codegen` -> ``generated/``.
+"""

@@ -1,0 +1,89 @@
+"""Closed loops: the PD-plus-roll law (25)-(31) and the nutation control
+network (37)-(41), at ``eta = 0`` in the paper's polynomials and for any pivot
+angle ``eta`` as the determinant of the closed-loop polynomial matrix.
+"""
+import numpy as np
+import sympy as sp
+
+from .polynomials import coefficients  # noqa: F401  (re-exported)
+from .symbols import k, kd, knut, kp, s, tau1, tau2
+
+
+def pd_law():
+    """PD compensator (27), ``G_c(s) = KP + KD s``."""
+    return kp + kd * s
+
+
+def nutation_network():
+    """Nutation control network (37): numerator and denominator of
+    ``G_nut(s) = K_nut s / ((1 + tau1 s)(1 + tau2 s))``."""
+    return knut * s, (1 + tau1 * s) * (1 + tau2 * s)
+
+
+def charpoly_pd(tp):
+    """Closed-loop characteristic polynomial (31) of the PD-plus-roll law
+    (25)-(27), ``Gamma + (KP + KD s)(Delta + k B)``; degree 6, leading
+    coefficient ``det(I)``."""
+    return sp.expand(tp.Gamma + pd_law() * (tp.Delta + k * tp.B))
+
+
+def charpoly_nutation(tp):
+    """Closed-loop characteristic polynomial (41) of the network law (38),
+    ``(Gamma + (KP + KD s) Delta)(1 + tau1 s)(1 + tau2 s) + K_nut s B``;
+    degree 8, leading coefficient ``det(I) tau1 tau2``."""
+    num, den = nutation_network()
+    return sp.expand((tp.Gamma + pd_law() * tp.Delta) * den + num * tp.B)
+
+
+def _closed_loop_det(P, g, row_num, den):
+    """``den * det(P + g row_num / den)`` by the matrix determinant lemma:
+    ``den det P + row_num adj(P) g`` (the feedback is rank one)."""
+    detP = P.det(method="berkowitz")
+    adj_g = P.adjugate(method="berkowitz") * g
+    return sp.expand(den * detP + (row_num * adj_g)[0, 0])
+
+
+def charpoly_pd_general(P, g):
+    """Characteristic polynomial of the PD-plus-roll law for any pivot angle:
+    ``det(P(s) + g (KP + KD s) [0, k, 1])``, with ``P(s) q + g h_dot = 0`` the
+    Laplace form of (8)-(10) (spec, "Pivot angle eta != 0"). Leading
+    coefficient ``det(I)``; equals (31) at ``eta = 0``."""
+    row = sp.Matrix([[0, k * pd_law(), pd_law()]])
+    return _closed_loop_det(P, g, row, 1)
+
+
+def charpoly_nutation_general(P, g):
+    """Characteristic polynomial of the network law (38) for any pivot angle:
+    ``den det(P + g [0, G_nut, KP + KD s])`` with ``den = (1 + tau1 s)(1 + tau2 s)``.
+    Leading coefficient ``det(I) tau1 tau2``; equals (41) at ``eta = 0``."""
+    num, den = nutation_network()
+    row = sp.Matrix([[0, num, pd_law() * den]])
+    return _closed_loop_det(P, g, row, den)
+
+
+def nutation_root(roots, omega_nut):
+    """The upper nutation root: the root with positive imaginary part closest
+    to ``omega_nut``."""
+    roots = np.asarray(roots, dtype=complex)
+    up = roots[roots.imag > 0]
+    return up[np.argmin(np.abs(up.imag - omega_nut))]
+
+
+def k_damping_sensitivity(charpoly, values, omega_nut):
+    """Sensitivity ``d Re(s_nut) / dk`` at ``k = 0`` of the nutation root of (31).
+
+    By implicit differentiation of ``CL(s, k) = 0``:
+    ``ds/dk = -(dCL/dk) / (dCL/ds)`` at the nutation root of ``CL(s, 0)``.
+    ``values`` maps every other symbol to a number. The sign of ``k`` that
+    damps nutation is ``-sign`` of the returned real part.
+
+    Returns ``(sensitivity, root_at_k0)``.
+    """
+    cl = sp.expand(charpoly.subs(values))
+    cl0 = cl.subs(k, 0)
+    coeffs = [complex(c) for c in sp.Poly(cl0, s).all_coeffs()]
+    root = nutation_root(np.roots(coeffs), omega_nut)
+    dk = sp.lambdify(s, sp.diff(cl, k).subs(k, 0), "numpy")
+    ds = sp.lambdify(s, sp.diff(cl0, s), "numpy")
+    sens = -complex(dk(root)) / complex(ds(root))
+    return sens, root

@@ -1,0 +1,132 @@
+"""Fill the jinja2 templates with printed functions and write the files.
+
+Templates hold layout only (loops and names); everything that prints an
+expression happens here, through :mod:`.printers`.
+"""
+from dataclasses import dataclass
+from pathlib import Path
+from typing import List, Tuple
+
+import jinja2
+import sympy as sp
+
+from . import printers
+
+TEMPLATES = Path(__file__).resolve().parents[2] / "templates"
+
+
+def environment(templates=TEMPLATES):
+    """The jinja2 environment: StrictUndefined, trim/lstrip blocks, '\\n' endings."""
+    return jinja2.Environment(
+        loader=jinja2.FileSystemLoader(str(templates)),
+        undefined=jinja2.StrictUndefined, trim_blocks=True, lstrip_blocks=True,
+        keep_trailing_newline=True, autoescape=False)
+
+
+@dataclass
+class PrintedC:
+    name: str
+    doc: str
+    params: List[str]            # C parameter declarations
+    arrays_in: List[str]         # input pointer names (NULL / finite checks)
+    array_sizes_in: List[str]
+    scalars_in: List[str]
+    outputs: List[Tuple[str, str]]   # (name, size expression)
+    unpack: List[Tuple[str, str]]    # (name, source)
+    guards: List[Tuple[str, str, str]]  # (condition, code, doc)
+    temps: List[Tuple[str, str]]
+    assigns: List[Tuple[str, str]]
+    ops: int
+    arg_docs: List[Tuple[str, str]]
+
+
+def _unpack(spec, used):
+    """Code names for input symbols, and the unpacking lines for those used."""
+    names, lines = {}, []
+    for a in spec.inputs:
+        for i, sym in enumerate(a.symbols):
+            if a.scalar:
+                names[sym] = a.name
+            else:
+                cname = a.element_names[i] if a.element_names else f"{a.name}{i}"
+                names[sym] = cname
+                if sym in used:
+                    lines.append((cname, f"{a.name}[{i}]"))
+    return names, lines
+
+
+def print_c_function(spec, block, prefix="bm_"):
+    """Print one FunctionSpec (its CSE ``block``) for the C template."""
+    used = printers.used_symbols(block, [g.condition for g in spec.guards])
+    names, unpack = _unpack(spec, used)
+    ren = printers.rename_map(names)
+    params, arrays, sizes, scalars, arg_docs = [], [], [], [], []
+    for a in spec.inputs:
+        if a.scalar:
+            params.append(f"bm_real {a.name}")
+            scalars.append(a.name)
+        else:
+            size = a.size_macro or str(a.size)
+            params.append(f"const bm_real {a.name}[{size}]")
+            arrays.append(a.name)
+            sizes.append(size)
+        arg_docs.append((a.name, a.doc))
+    outputs = []
+    for o in spec.outputs:
+        size = o.size_macro or str(o.size)
+        params.append(f"bm_real {o.name}[{size}]")
+        outputs.append((o.name, size))
+        arg_docs.append((o.name, o.doc))
+    temps = [(str(t), printers.print_c(e, ren)) for t, e in block.temps]
+    assigns, j = [], 0
+    for o in spec.outputs:
+        for i in range(o.size):
+            assigns.append((f"{o.name}[{i}]", printers.print_c(block.outputs[j], ren)))
+            j += 1
+    guards = [(printers.print_c(g.condition, ren), g.code, g.doc) for g in spec.guards]
+    return PrintedC(prefix + spec.name, spec.doc, params, arrays, sizes, scalars, outputs,
+                    unpack, guards, temps, assigns, block.op_count(), arg_docs)
+
+
+@dataclass
+class PrintedCasadi:
+    name: str
+    doc: str
+    inputs: List[Tuple[str, int]]
+    unpack: List[Tuple[str, str]]
+    temps: List[Tuple[str, str]]
+    outputs: List[Tuple[str, int, int, str]]   # (name, rows, cols, vertcat list)
+    ops: int
+
+
+def print_casadi_function(spec, block):
+    """Print one FunctionSpec (its CSE ``block``) for the CasADi template."""
+    used = printers.used_symbols(block)
+    names, unpack = {}, []
+    for a in spec.inputs:
+        for i, sym in enumerate(a.symbols):
+            if a.scalar:
+                names[sym] = a.name
+                continue
+            cname = a.element_names[i] if a.element_names else f"{a.name}{i}"
+            names[sym] = cname
+            if sym in used:
+                unpack.append((cname, f"{a.name}[{i}]"))
+    ren = printers.rename_map(names)
+    temps = [(str(t), printers.print_casadi(e, ren)) for t, e in block.temps]
+    outs, j = [], 0
+    for o in spec.outputs:
+        items = [printers.print_casadi(block.outputs[j + i], ren) for i in range(o.size)]
+        j += o.size
+        outs.append((o.name, o.shape[0], o.shape[1], ", ".join(items)))
+    inputs = [(a.name, a.size) for a in spec.inputs]
+    return PrintedCasadi(spec.name, spec.doc, inputs, unpack, temps, outs, block.op_count())
+
+
+def write(path, text):
+    """Write ``text`` to ``path`` (UTF-8, '\\n'), creating folders; returns path."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    with open(path, "w", encoding="utf-8", newline="\n") as f:
+        f.write(text)
+    return path

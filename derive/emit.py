@@ -1,0 +1,85 @@
+"""The emit stage: the derivation's functions printed to C and CasADi, and
+written to ``generated/`` through the templates (derive once, emit many)."""
+from pathlib import Path
+
+from . import functions
+from .codegen import printers, render
+from .symbols import P_NAMES, U_NAMES, X_NAMES, Z_NAMES
+
+COMMAND = "make derive"
+
+MATH = (("BM_SIN", "sin"), ("BM_COS", "cos"), ("BM_TAN", "tan"), ("BM_SQRT", "sqrt"),
+        ("BM_FABS", "fabs"), ("BM_EXP", "exp"), ("BM_LOG", "log"), ("BM_POW", "pow"),
+        ("BM_ATAN2", "atan2"))
+
+#: Error codes of the C API: (name, value, meaning).
+ERRORS = (
+    ("BM_OK", 0, "success"),
+    ("BM_ERR_NULL", -1, "a pointer argument is NULL"),
+    ("BM_ERR_NONFINITE", -2, "an input is NaN or infinite"),
+    ("BM_ERR_INERTIA", -3, "inertia not positive definite, or principal moments break "
+                           "the triangle inequality"),
+    ("BM_ERR_SINGULAR", -4, "Euler-angle kinematic singularity, |cos(phi)| < BM_COS_PHI_MIN"),
+    ("BM_ERR_OVERFLOW", -5, "a result is not finite (overflow): inputs out of range"),
+    ("BM_ERR_PARAM", -6, "an invalid controller parameter"),
+)
+
+SIZES = (("BM_NP", len(P_NAMES), "parameters p"), ("BM_NX", len(X_NAMES), "states x"),
+         ("BM_NU", len(U_NAMES), "inputs u"), ("BM_NZ", len(Z_NAMES), "linear states z"))
+
+
+def _c_view(pc):
+    """Add the layout-ready fields the C templates loop over."""
+    codes = ["BM_ERR_NULL", "BM_ERR_NONFINITE"] + sorted({g[1] for g in pc.guards}) + [
+        "BM_ERR_OVERFLOW"]
+    return dict(
+        name=pc.name, doc_lines=_wrap(pc.doc), params=pc.params, arg_docs=pc.arg_docs,
+        ops=pc.ops, outputs=pc.outputs, output_names=[o for o, _ in pc.outputs],
+        clear_params=[f"bm_real *{o}" for o, _ in pc.outputs],
+        null_check=" || ".join(f"({n} == NULL)" for n in pc.arrays_in + [o for o, _ in pc.outputs]),
+        array_checks=list(zip(pc.arrays_in, pc.array_sizes_in)),
+        scalar_check=" || ".join(f"(!isfinite({n}))" for n in pc.scalars_in),
+        unpack=pc.unpack, guards=pc.guards, temps=pc.temps, assigns=pc.assigns,
+        error_list=", ".join(codes))
+
+
+def _wrap(text, width=84):
+    words, lines, cur = text.split(), [], ""
+    for w in words:
+        if cur and len(cur) + 1 + len(w) > width:
+            lines.append(cur)
+            cur = w
+        else:
+            cur = f"{cur} {w}" if cur else w
+    return lines + [cur]
+
+
+def emit(d, out_dir, extra_c=()):
+    """Write the C library and the CasADi module for derivation ``d`` into
+    ``out_dir`` (normally ``generated/``). Returns the list of paths written
+    and the op counts ``{function: (c_ops, casadi_ops)}``."""
+    out = Path(out_dir)
+    env = render.environment()
+    specs = functions.model_functions(d)
+    common = dict(command=COMMAND, model_hash=d.model_hash())
+    blocks = [printers.cse_block(s.all_exprs()) for s in specs]
+    c_views = [_c_view(render.print_c_function(s, b)) for s, b in zip(specs, blocks)]
+    cas = [render.print_casadi_function(s, b) for s, b in zip(specs, blocks)]
+    written = []
+    header = env.get_template("c/bias_momentum.h.j2").render(
+        title="attitude model of a pitch bias-momentum satellite", functions=c_views,
+        math_float=[(m, f + "f") for m, f in MATH], math_double=list(MATH),
+        sizes=SIZES, errors=ERRORS, extra_declarations=list(extra_c),
+        constants=[("BM_COS_PHI_MIN", f"BM_R({functions.COS_PHI_MIN!r})",
+                    "smallest |cos(phi)| the Euler-angle rates accept")], **common)
+    written.append(render.write(out / "c" / "bias_momentum.h", header))
+    tpl = env.get_template("c/function.c.j2")
+    for v in c_views:
+        written.append(render.write(out / "c" / f"{v['name']}.c", tpl.render(fn=v, **common)))
+    py = env.get_template("casadi/casadi_model.py.j2").render(
+        title="CasADi functions of the pitch bias-momentum satellite model.",
+        functions=cas, p_names=repr(list(P_NAMES)), x_names=repr(list(X_NAMES)),
+        u_names=repr(list(U_NAMES)), z_names=repr(list(Z_NAMES)), **common)
+    written.append(render.write(out / "casadi_model.py", py))
+    ops = {s.name: (v["ops"], c.ops) for s, v, c in zip(specs, c_views, cas)}
+    return written, ops

@@ -1,0 +1,178 @@
+"""``generated/DERIVATION.md``: every paper equation (1)-(41) as derived, with
+whether it matches the paper's printed form (as restored in the spec), Table I
+side by side, the secular term and the sign of k."""
+import sympy as sp
+
+from . import closed_loop, kinematics, linearize, numeric, paper, transfer
+from .symbols import (Q, QD, QDD, Ix, Iy, Iz, Ixz, eta, h, hdot, k, kd, knut, kp, p1,
+                      p2, p3, p4, s, tau1, tau2, w0, theta_ref)
+
+PSI, PHI, THETA = sp.symbols("Psi Phi Theta")
+HW = sp.Symbol(r"\dot{H}_w")
+
+
+def _tex(e):
+    return sp.latex(e)
+
+
+def _status(diff, what="the printed form"):
+    diff = sp.expand(diff)
+    if diff == 0 or (hasattr(diff, "is_zero_matrix") and diff.is_zero_matrix):
+        return f"matches {what}"
+    return None
+
+
+def _eq_rows(d):
+    """(number, title, latex lines, status) for each equation group."""
+    rows = []
+    I = d.inertia
+    rows.append(("(1)", "Inertia with the yaw-pitch product of inertia",
+                 [r"I = " + _tex(I)], "definition (the model's input)"))
+    wsym = sp.symbols("omega_x omega_y omega_z", real=True)
+    rows.append(("(2)", "Angular momentum of body and pivoted wheel",
+                 [r"H = I\omega + h(\sin\eta, 0, \cos\eta)^T = " + _tex(d.momentum)],
+                 "definition"))
+    rows.append(("(3)", "Euler's equation",
+                 [r"\frac{dH}{dt} + \omega \times H = T"],
+                 "applied by SymPy: time derivative of (2) and the cross product"))
+    diff = d.residual - paper.euler_4_6()
+    st = _status(diff) or "DIFFERS: " + _tex(diff)
+    names = ("(4)", "(5)", "(6)")
+    for n, r, ax in zip(names, d.residual, ("yaw (x)", "roll (y)", "pitch (z)")):
+        rows.append((n, f"Nonlinear Euler equation, {ax}", [_tex(r) + " = 0"], st))
+    # (7)
+    lin_w = d.rates_exact.jacobian(Q + QD).subs({v: 0 for v in Q + QD}) * sp.Matrix(Q + QD) \
+        + d.rates_exact.subs({v: 0 for v in Q + QD})
+    st7 = _status(lin_w - d.rates_small, "the first-order expansion of the exact kinematics")
+    rows.append(("(7)", "Kinematics: exact, and small-angle form",
+                 [r"\omega = e_x\dot\psi + R_x(\psi)e_y\dot\phi + R_x(\psi)R_y(\phi)e_z\dot\theta"
+                  r" + C_{bo}(0,0,\omega_0)^T",
+                  r"\omega \approx " + _tex(d.rates_small)], st7 or "DIFFERS"))
+    # (8)-(10)
+    printed = paper.linear_8_10(Q, QD, QDD)
+    dlin = (d.paper_lin - printed).applyfunc(sp.expand)
+    for i, n in enumerate(("(8)", "(9)", "(10)")):
+        st = _status(dlin[i])
+        if st is None:
+            st = (f"differs from the printed form by the constant ${_tex(dlin[i])}$: the "
+                  "secular term the paper drops (see below)")
+        rows.append((n, "Linearized about the orbit frame", [_tex(d.paper_lin[i]) + " = 0"], st))
+    defs = linearize.p_definitions()
+    rows.append(("p1..p4", "Coefficients recognised in (8)-(9)",
+                 [f"{_tex(pk)} = {_tex(v)}" for pk, v in defs.items()],
+                 "each coefficient of the derived (8)-(9) checked equal to its definition"))
+    eta0 = [sp.expand(e.subs(eta, 0)) for e in d.paper_lin]
+    rows.append(("(11)-(13)", "eta = 0", [_tex(e) + " = 0" for e in eta0],
+                 "(8)-(10) at eta = 0 (eta_dot = 0 for the transfer functions)"))
+    rows.append(("(14)-(16)", "Laplace form",
+                 [_tex(d.P0) + r"\begin{pmatrix}\Psi\\\Phi\\\Theta\end{pmatrix} = "
+                  r"\begin{pmatrix}0\\0\\-\dot H_w\end{pmatrix}"], "from (11)-(13)"))
+    rows.append(("(17)-(18), (20)", "Yaw and roll in terms of pitch",
+                 [r"\Psi = \frac{A(s)}{\Delta(s)}\Theta,\quad \Phi = \frac{B(s)}{\Delta(s)}\Theta"],
+                 "Cramer's rule on (14)-(15)"))
+    Dp, Ap, Bp, Gp = paper.polynomials_19_22()
+    tp = d.tp
+    for n, name, e, ref in (("(19)", r"\Delta(s)", tp.Delta, Dp), ("(19)", "A(s)", tp.A, Ap),
+                            ("(19)", "B(s)", tp.B, Bp), ("(22)", r"\Gamma(s)", tp.Gamma, Gp)):
+        st = _status(e - ref) or "DIFFERS"
+        rows.append((n, f"${name}$", [f"{name} = " + _tex(sp.collect(e, s))], st))
+    lead = sp.Poly(d.tp_phys.Gamma, s).LC()
+    st = _status(lead - I.det(), "det(I)")
+    rows.append(("(22)", "Gamma: degree and leading coefficient",
+                 [rf"\deg\Gamma = {sp.degree(d.tp_phys.Gamma, s)},\quad "
+                  rf"\mathrm{{LC}}(\Gamma) = {_tex(sp.factor(lead))}"],
+                 "leading coefficient " + (st or "DIFFERS from det(I)")))
+    tf = transfer.transfer_functions(tp)
+    for n, var, key in (("(21)", r"\Theta", "theta"), ("(23)", r"\Psi", "psi"),
+                        ("(24)", r"\Phi", "phi")):
+        rows.append((n, "Transfer function", [rf"\frac{{{var}}}{{\dot H_w}} = " +
+                                             _tex(tf[key])], "from (16), (18), (22)"))
+    rows.append(("(25)-(27)", "PD on pitch plus weighted roll",
+                 [r"e = \theta + k\phi,\quad \dot H_w(s) = (K_P + K_D s) E(s)"], "control law"))
+    rows.append(("(28)-(30)", "Loop through pitch",
+                 [r"E = \left(1 + k\frac{B}{\Delta}\right)\Theta,\quad "
+                  r"1 + \frac{\Delta}{\Gamma}(K_P + K_D s)\left(1 + k\frac{B}{\Delta}\right) = 0"],
+                 "from (21), (20)"))
+    p31, p41 = paper.closed_loop_31_41(Dp, Bp, Gp)
+    st31 = _status(d.cl_pd - transfer.to_physical(p31)) or "DIFFERS"
+    st41 = _status(d.cl_nut - transfer.to_physical(p41)) or "DIFFERS"
+    rows.append(("(31)", "Closed loop, PD plus roll",
+                 [r"\Gamma(s) + (K_P + K_D s)(\Delta(s) + k B(s)) = 0",
+                  rf"\text{{degree {sp.degree(d.cl_pd, s)} in }} s"], st31))
+    rows.append(("(32)-(34)", "Pointing references",
+                 [r"e = \theta - \theta_{ref} + k\phi,\quad e = [\theta - k\phi_{ref}] + k\phi"],
+                 "a roll reference acts as a pitch reference scaled by k"))
+    pt = transfer.pointing_transfer_functions(d.tp_phys, kp, kd, k)
+    dc_th = sp.simplify(pt["theta"].subs(s, 0))
+    dc_ph = sp.simplify(pt["phi"].subs(s, 0))
+    rows.append(("(35)-(36)", "Pointing transfer functions",
+                 [r"\frac{\Theta}{R} = \frac{(K_P + K_D s)\Delta}{\mathrm{CL}(s)},\quad"
+                  r"\frac{\Phi}{R} = \frac{(K_P + K_D s)B}{\mathrm{CL}(s)}",
+                  rf"\frac{{\Theta}}{{R}}(0) = {_tex(dc_th)},\quad \frac{{\Phi}}{{R}}(0) = {_tex(dc_ph)}"],
+                 "DC gains computed from the derived polynomials"))
+    num, den = closed_loop.nutation_network()
+    rows.append(("(37)-(38)", "Nutation control network",
+                 [r"G_{nut}(s) = " + _tex(num / den),
+                  r"\dot H_w = (K_P + K_D s)\Theta + G_{nut}(s)\Phi"], "control law"))
+    rows.append(("(39)-(40)", "Loop through pitch",
+                 [r"1 + \frac{\Delta}{\Gamma}\left(K_P + K_D s + G_{nut}\frac{B}{\Delta}\right) = 0"],
+                 "from (21), (20)"))
+    rows.append(("(41)", "Closed loop with the network",
+                 [r"(\Gamma + (K_P + K_D s)\Delta)(1 + \tau_1 s)(1 + \tau_2 s) + K_{nut} s B = 0",
+                  rf"\text{{degree {sp.degree(d.cl_nut, s)} in }} s"], st41))
+    red31 = _status(d.cl_pd_eta.subs(eta, 0) - d.cl_pd, "(31)")
+    red41 = _status(d.cl_nut_eta.subs(eta, 0) - d.cl_nut, "(41)")
+    rows.append(("any eta", "Closed loops for any pivot angle",
+                 [r"\det\left(P_\eta(s) + g_\eta\,(K_P + K_D s)[0,\ k,\ 1]\right)",
+                  r"(1+\tau_1 s)(1+\tau_2 s)\det\left(P_\eta(s) + g_\eta\,[0,\ G_{nut},\ K_P + K_D s]\right)",
+                  r"g_\eta = " + _tex(d.g.T)],
+                 f"at eta = 0: {red31 or 'DIFFERS from (31)'}; {red41 or 'DIFFERS from (41)'}"))
+    return rows
+
+
+def _table_i(d):
+    vals = {**paper.TABLE_I_PARAMETERS, "eta": 0}
+    out = []
+    for name, e in (("Gamma", d.tp_phys.Gamma), ("Delta", d.tp_phys.Delta),
+                    ("A", d.tp_phys.A), ("B", d.tp_phys.B)):
+        rs = sorted(numeric.roots(e, vals), key=lambda z: (abs(z), z.imag))
+        out.append((name, paper.TABLE_I[name], numeric.fmt_roots_pm(rs[::-1] if False else rs)))
+    return out
+
+
+def _sign_of_k(d):
+    vals = {**paper.TABLE_I_PARAMETERS, **paper.PAPER_GAINS}
+    sub = numeric.substitution(vals)
+    om = float(sub[h] / sp.sqrt(sub[Ix] * sub[Iy]))
+    sens, root = closed_loop.k_damping_sensitivity(d.cl_pd, sub, om)
+    sign = -1 if sens.real > 0 else 1
+    at = {}
+    for kv in (1, -1):
+        rs = numeric.roots(d.cl_pd, {**vals, "k": kv})
+        at[kv] = closed_loop.nutation_root(rs, om)
+    return dict(sensitivity=sens, root=root, sign=sign, at=at, omega=om,
+                paper_sign=paper.PAPER_K_SIGN)
+
+
+def render(d, env):
+    """Render DERIVATION.md for derivation ``d`` with the jinja2 ``env``."""
+    sec = d.lin.secular
+    offset = linearize.secular_roll_offset(d.lin)
+    vals = numeric.substitution(paper.TABLE_I_PARAMETERS)
+    sk = _sign_of_k(d)
+    g = lambda v, n=6: f"{v:.{n}g}"
+    ctx = dict(
+        rows=_eq_rows(d), table=_table_i(d), model_hash=d.model_hash(),
+        secular=_tex(sec[1]), secular_offset=_tex(offset),
+        secular_value=g(float(sec[1].subs(vals))),
+        secular_offset_value=g(float(offset.subs(vals))),
+        c_vector=_tex(d.lin.c.T),
+        k_sens=f"{sk['sensitivity'].real:.4g}", k_root=numeric.fmt_complex(sk["root"], 6),
+        k_sign="positive" if sk["sign"] > 0 else "negative",
+        k_paper="negative" if sk["paper_sign"] < 0 else "positive",
+        k_agrees=sk["sign"] == sk["paper_sign"],
+        k_plus=numeric.fmt_complex(sk["at"][1], 4), k_minus=numeric.fmt_complex(sk["at"][-1], 4),
+        omega_nut=g(sk["omega"]),
+        params=", ".join(f"{n} = {v}" for n, v in paper.TABLE_I_PARAMETERS.items()),
+    )
+    return env.get_template("report/DERIVATION.md.j2").render(**ctx)

@@ -1,0 +1,64 @@
+"""Every symbol of the derivation, and the orders of the vectors p, x, u, z.
+
+Defined once here; every other stage imports from this module.
+
+Conventions (fixed, see the README):
+
+* body axes: x = yaw, y = roll, z = pitch (the paper's choice, Sec. II);
+* ``p = [Ix, Iy, Iz, Ixz, omega_0]``  -- inertia (1) and orbit rate;
+* ``x = [psi, phi, theta, wx, wy, wz, h, eta]`` -- yaw, roll, pitch [rad],
+  body rates [rad/s], wheel momentum, pivot angle [rad];
+* ``u = [h_dot, eta_dot, Tx, Ty, Tz]`` -- wheel torque, pivot rate, external torque;
+* linear state ``z = [psi, phi, theta, psi', phi', theta']``.
+"""
+import sympy as sp
+
+t = sp.Symbol("t", real=True)
+s = sp.Symbol("s")
+
+# Mass properties and orbit (p)
+Ix, Iy, Iz = sp.symbols("I_x I_y I_z", real=True)
+Ixz = sp.Symbol("I_xz", real=True)
+w0 = sp.Symbol("omega_0", real=True)
+
+# Wheel on a pivot
+h, eta = sp.symbols("h eta", real=True)
+hdot, etadot = sp.symbols("hdot etadot", real=True)
+
+# External torques
+Tx, Ty, Tz = sp.symbols("T_x T_y T_z", real=True)
+
+# Attitude angles, their rates and accelerations (plain symbols)
+psi, phi, theta = sp.symbols("psi phi theta", real=True)
+dpsi, dphi, dtheta = sp.symbols("psi_d phi_d theta_d", real=True)
+ddpsi, ddphi, ddtheta = sp.symbols("psi_dd phi_dd theta_dd", real=True)
+
+# Body angular velocity
+wx, wy, wz = sp.symbols("omega_x omega_y omega_z", real=True)
+
+# Paper's abbreviations p1..p4 (eqs. 8-10)
+p1, p2, p3, p4 = sp.symbols("p_1 p_2 p_3 p_4", real=True)
+
+# Control law gains (25)-(27), (32), (37)-(38)
+kp, kd, k = sp.symbols("K_P K_D k", real=True)
+knut, tau1, tau2 = sp.symbols("K_nut tau_1 tau_2", real=True)
+theta_ref = sp.Symbol("theta_ref", real=True)
+
+#: Parameter vector p (order fixed).
+P = (Ix, Iy, Iz, Ixz, w0)
+#: State vector x (order fixed).
+X = (psi, phi, theta, wx, wy, wz, h, eta)
+#: Input vector u (order fixed).
+U = (hdot, etadot, Tx, Ty, Tz)
+#: Generalised coordinates q and their rates, accelerations.
+Q = (psi, phi, theta)
+QD = (dpsi, dphi, dtheta)
+QDD = (ddpsi, ddphi, ddtheta)
+#: Linear state z = [q, q'] (order fixed).
+Z = Q + QD
+
+#: Names used in emitted code, in the order of P, X, U.
+P_NAMES = ("Ix", "Iy", "Iz", "Ixz", "omega_0")
+X_NAMES = ("psi", "phi", "theta", "wx", "wy", "wz", "h", "eta")
+U_NAMES = ("h_dot", "eta_dot", "Tx", "Ty", "Tz")
+Z_NAMES = ("psi", "phi", "theta", "psi_dot", "phi_dot", "theta_dot")

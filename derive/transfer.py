@@ -1,0 +1,103 @@
+"""Laplace forms (14)-(16) and the transfer-function polynomials (17)-(24),
+plus the pointing transfer functions (35)-(36).
+
+Everything here is at ``eta = 0`` with ``Tx = Ty = Tz = 0`` (the paper's
+Sec. II), written in the paper's p1..p4; :func:`to_physical` substitutes their
+definitions.
+"""
+from dataclasses import dataclass
+
+import sympy as sp
+
+from .linearize import p_definitions
+from .polynomials import coefficients
+from .symbols import Q, QD, QDD, U, eta, hdot, p1, p2, p3, p4, s, w0, Ix, Iy, Iz, Ixz
+
+
+def to_physical(expr):
+    """Substitute the definitions of p1..p4 (at ``eta = 0``) into ``expr``."""
+    defs = {k: v.subs(eta, 0) for k, v in p_definitions().items()}
+    return sp.expand(sp.sympify(expr).subs(defs))
+
+
+def polynomial_matrix(lin, eta_value=None, paper_form=True):
+    """Laplace transform of the linear equations: ``P(s) q(s) + g h_dot(s) = 0``.
+
+    With ``eta_value = 0`` and ``paper_form`` this is (14)-(16) in p1..p4:
+    rows are yaw (14), roll (15), pitch (16). ``g`` is the column of the wheel
+    torque ``h_dot`` (``dF/dh_dot``, ``(sin eta, 0, cos eta)``).
+    Returns ``(P, g)``.
+    """
+    M, D, K = lin.M, lin.D, lin.K
+    P = M * s**2 + D * s + K
+    g = lin.G[:, U.index(hdot)]
+    if eta_value is not None:
+        P = P.subs(eta, eta_value)
+        g = g.subs(eta, eta_value)
+    P = P.applyfunc(sp.expand)
+    if paper_form and eta_value == 0:
+        inv = {sp.expand(v.subs(eta, 0)): k for k, v in p_definitions().items()}
+        def name_p(e):
+            e = sp.expand(e)
+            for coeff_expr, psym in inv.items():
+                for var in (1, s):
+                    c = e.coeff(s, 1 if var == s else 0)
+                    if sp.expand(c - coeff_expr) == 0:
+                        e = sp.expand(e - c * var) + psym * var
+            return e
+        P = P.applyfunc(name_p)
+    return P, g
+
+
+@dataclass(frozen=True)
+class TransferPolynomials:
+    """Delta, A, B of (19) and Gamma of (22), in p1..p4 (``s`` the Laplace variable)."""
+    Delta: sp.Expr
+    A: sp.Expr
+    B: sp.Expr
+    Gamma: sp.Expr
+
+    def physical(self):
+        """The same four polynomials with p1..p4 substituted (eta = 0)."""
+        return TransferPolynomials(*(to_physical(e) for e in
+                                     (self.Delta, self.A, self.B, self.Gamma)))
+
+    def coefficients(self):
+        """Coefficient lists in descending powers of s, fixed lengths 5, 5, 4, 7."""
+        return [coefficients(e, n) for e, n in
+                ((self.Delta, 4), (self.A, 4), (self.B, 3), (self.Gamma, 6))]
+
+
+def transfer_polynomials(lin):
+    """Solve (14)-(15) for yaw and roll in terms of pitch, (17)-(20), by Cramer's
+    rule, then substitute into (16) for Gamma, (22).
+
+    ``Delta`` is the determinant of the yaw/roll block, ``A`` and ``B`` the
+    Cramer numerators with the pitch column moved to the right,
+    ``Psi = (A/Delta) Theta``, ``Phi = (B/Delta) Theta``, and
+    ``Gamma = Delta * (row 16 applied to (A/Delta, B/Delta, 1))``.
+    """
+    P, _ = polynomial_matrix(lin, eta_value=0)
+    blk = P[0:2, 0:2]
+    rhs = -P[0:2, 2]
+    Delta = sp.expand(blk.det())
+    A = sp.expand(sp.Matrix.hstack(rhs, blk[:, 1]).det())
+    B = sp.expand(sp.Matrix.hstack(blk[:, 0], rhs).det())
+    Gamma = sp.expand(P[2, 0] * A + P[2, 1] * B + P[2, 2] * Delta)
+    return TransferPolynomials(Delta, A, B, Gamma)
+
+
+def transfer_functions(tp):
+    """(21), (23), (24): ``Theta/Hw_dot = -Delta/Gamma``, ``Psi/Hw_dot = -A/Gamma``,
+    ``Phi/Hw_dot = -B/Gamma`` (the body receives ``-h_dot`` about pitch)."""
+    return {"theta": -tp.Delta / tp.Gamma, "psi": -tp.A / tp.Gamma,
+            "phi": -tp.B / tp.Gamma}
+
+
+def pointing_transfer_functions(tp, kp_, kd_, k_):
+    """(35), (36): response to a pitch reference ``r`` in ``e = theta + k phi - r``:
+    ``Theta/R = (KP + KD s) Delta / CL``, ``Phi/R = (KP + KD s) B / CL`` with
+    ``CL`` the left side of (31)."""
+    Gc = kp_ + kd_ * s
+    CL = tp.Gamma + Gc * (tp.Delta + k_ * tp.B)
+    return {"theta": Gc * tp.Delta / CL, "phi": Gc * tp.B / CL}
