@@ -73,7 +73,8 @@ def fmt_roots_pm(rs, digits=6, rel=1e-12):
                     (re == 0.0 and abs(rs[j].real) <= rel * mag and im != 0.0) or
                     (im == 0.0 and abs(rs[j].imag) <= rel * mag and re != 0.0)):
                 used[j] = True
-                items.append(f"±{abs(im):.{digits}g} i" if re == 0.0 else f"±{abs(re):.{digits}g}")
+                items.append(f"±{abs(im):.{digits - 1}e} i" if re == 0.0
+                             else f"±{abs(re):.{digits - 1}e}")
                 break
         else:
             items.append(fmt_complex(complex(re, im), digits, rel))

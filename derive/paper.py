@@ -14,13 +14,15 @@ TABLE_I_PARAMETERS = {"Ix": 17581, "Iy": 16533, "Iz": 3529, "Ixz": 482,
 #: The paper's PD gains (Fig. 4).
 PAPER_GAINS = {"kp": 20, "kd": 150}
 
-#: Table I as printed: (zeros, complex as (re, im)).
+#: Table I as printed: text, and the magnitudes of its nonzero entries
+#: (each printed with four significant digits).
 TABLE_I = {
-    "Gamma": "0, 0, ±2.805e-2 i, ±7.272e-5 i",
-    "Delta": "±2.785e-2 i, ±7.272e-5 i",
-    "A": "0, 0, ±1.440e-3",
-    "B": "0, ±1.027e-4 i",
+    "Gamma": ("0, 0, ±2.805e-2 i, ±7.272e-5 i", (2.805e-2, 7.272e-5)),
+    "Delta": ("±2.785e-2 i, ±7.272e-5 i", (2.785e-2, 7.272e-5)),
+    "A": ("0, 0, ±1.440e-3", (1.440e-3,)),
+    "B": ("0, ±1.027e-4 i", (1.027e-4,)),
 }
+TABLE_I_DIGITS = 4
 
 #: The paper's claim on the sign of k (Sec. III-B): "the sign of k should be negative".
 PAPER_K_SIGN = -1

@@ -11,8 +11,18 @@ PSI, PHI, THETA = sp.symbols("Psi Phi Theta")
 HW = sp.Symbol(r"\dot{H}_w")
 
 
+_DISPLAY = {}
+for _q, _qd, _qdd, _n in zip(Q, QD, QDD, (r"\psi", r"\phi", r"\theta")):
+    _DISPLAY[_qd] = sp.Symbol(rf"\dot{{{_n}}}")
+    _DISPLAY[_qdd] = sp.Symbol(rf"\ddot{{{_n}}}")
+for _n in ("x", "y", "z"):
+    _DISPLAY[sp.Symbol(f"omega_{_n}_dot", real=True)] = sp.Symbol(rf"\dot{{\omega}}_{_n}")
+
+
 def _tex(e):
-    return sp.latex(e)
+    """LaTeX with q', q'' and w' shown as dots."""
+    e = sp.sympify(e)
+    return sp.latex(e.xreplace(_DISPLAY) if hasattr(e, "xreplace") else e)
 
 
 def _status(diff, what="the printed form"):
@@ -135,9 +145,18 @@ def _table_i(d):
     out = []
     for name, e in (("Gamma", d.tp_phys.Gamma), ("Delta", d.tp_phys.Delta),
                     ("A", d.tp_phys.A), ("B", d.tp_phys.B)):
-        rs = sorted(numeric.roots(e, vals), key=lambda z: (abs(z), z.imag))
-        out.append((name, paper.TABLE_I[name], numeric.fmt_roots_pm(rs[::-1] if False else rs)))
-    return out
+        rs = numeric.roots(e, vals)
+        rs = [z for z in rs if z == 0] + sorted((z for z in rs if z != 0),
+                                                key=lambda z: (-abs(z), z.imag))
+        text, printed = paper.TABLE_I[name]
+        mags = sorted({float(f"{abs(z):.{paper.TABLE_I_DIGITS - 1}e}") for z in rs if z != 0},
+                      reverse=True)
+        verdict = ", ".join(
+            f"{v:.{paper.TABLE_I_DIGITS - 1}e} " + ("agrees" if v == pv else f"≠ paper {pv:.{paper.TABLE_I_DIGITS - 1}e}")
+            for v, pv in zip(mags, printed))
+        out.append((name, text, numeric.fmt_roots_pm(rs, digits=6), verdict))
+    disagree = [name for name, _, _, v in out if "≠" in v]
+    return out, disagree
 
 
 def _sign_of_k(d):
@@ -160,9 +179,10 @@ def render(d, env):
     offset = linearize.secular_roll_offset(d.lin)
     vals = numeric.substitution(paper.TABLE_I_PARAMETERS)
     sk = _sign_of_k(d)
+    table, disagree = _table_i(d)
     g = lambda v, n=6: f"{v:.{n}g}"
     ctx = dict(
-        rows=_eq_rows(d), table=_table_i(d), model_hash=d.model_hash(),
+        rows=_eq_rows(d), table=table, table_disagree=disagree, model_hash=d.model_hash(),
         secular=_tex(sec[1]), secular_offset=_tex(offset),
         secular_value=g(float(sec[1].subs(vals))),
         secular_offset_value=g(float(offset.subs(vals))),
@@ -173,6 +193,6 @@ def render(d, env):
         k_agrees=sk["sign"] == sk["paper_sign"],
         k_plus=numeric.fmt_complex(sk["at"][1], 4), k_minus=numeric.fmt_complex(sk["at"][-1], 4),
         omega_nut=g(sk["omega"]),
-        params=", ".join(f"{n} = {v}" for n, v in paper.TABLE_I_PARAMETERS.items()),
+        params=", ".join(f"{n} = {float(v):g}" for n, v in paper.TABLE_I_PARAMETERS.items()),
     )
     return env.get_template("report/DERIVATION.md.j2").render(**ctx)
