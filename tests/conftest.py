@@ -13,3 +13,26 @@ def derivation():
     """The symbolic derivation, run once per test session."""
     from derive import pipeline
     return pipeline.run()
+
+
+@pytest.fixture(scope="session")
+def cmodel(tmp_path_factory):
+    """The generated model C, compiled in double with the strict flags."""
+    import cbuild
+    lib = cbuild.compile_library(tmp_path_factory.mktemp("c_double"), "double")
+    return cbuild.Model(lib, "double")
+
+
+@pytest.fixture(scope="session")
+def cmodel_float(tmp_path_factory):
+    """The generated model C, compiled with -DBM_REAL_FLOAT."""
+    import cbuild
+    lib = cbuild.compile_library(tmp_path_factory.mktemp("c_float"), "float")
+    return cbuild.Model(lib, "float")
+
+
+@pytest.fixture(scope="session")
+def cm():
+    """The generated CasADi module."""
+    from generated import casadi_model
+    return casadi_model
