@@ -2,12 +2,14 @@
 #   make derive   set up .venv if needed, derive the model, write generated/
 #   make test     set up .venv if needed, run the tests
 #   make bench    benchmarks (derivation stages, generated C against CasADi's)
+#   make c-example  build examples/ against generated/c (strict flags, double and
+#                 float) and run the example flight loop
 PYTHON ?= python3
 VENV   := .venv
 PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed
 
-.PHONY: derive test bench setup clean
+.PHONY: derive test bench figures setup clean c-example
 
 setup: $(STAMP)
 
@@ -15,6 +17,7 @@ $(STAMP): pyproject.toml
 	@test -x $(PY) || $(PYTHON) -m venv $(VENV)
 	@echo "setup: installing the project and its test tools into $(VENV)"
 	@$(PY) -m pip install --quiet --disable-pip-version-check -e '.[test]'
+	@command -v cppcheck >/dev/null || (apt-get update -qq && apt-get install -y -qq cppcheck)
 	@touch $(STAMP)
 
 derive: $(STAMP)
@@ -25,6 +28,23 @@ test: $(STAMP)
 
 bench: $(STAMP)
 	@$(PY) bench/run.py
+
+figures: $(STAMP)
+	@$(PY) -m derive figures
+
+C_STRICT      := -std=c99 -Wall -Wextra -Wpedantic -Wshadow -Wconversion -Wdouble-promotion \
+                 -Wcast-qual -Werror -O2
+C_SOURCES     := $(wildcard generated/c/*.c)
+EXAMPLE_BUILD ?= build/examples
+
+c-example:
+	@mkdir -p $(EXAMPLE_BUILD)
+	@$(CC) $(C_STRICT) -Igenerated/c examples/flight_loop.c $(C_SOURCES) -lm \
+		-o $(EXAMPLE_BUILD)/flight_loop
+	@$(CC) $(C_STRICT) -DBM_REAL_FLOAT -Igenerated/c examples/flight_loop.c $(C_SOURCES) -lm \
+		-o $(EXAMPLE_BUILD)/flight_loop_float
+	@$(EXAMPLE_BUILD)/flight_loop
+	@$(EXAMPLE_BUILD)/flight_loop_float
 
 clean:
 	rm -rf $(VENV) build *.egg-info

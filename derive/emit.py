@@ -2,7 +2,7 @@
 written to ``generated/`` through the templates (derive once, emit many)."""
 from pathlib import Path
 
-from . import functions
+from . import controller, functions
 from .codegen import printers, render
 from .symbols import P_NAMES, U_NAMES, X_NAMES, Z_NAMES
 
@@ -38,8 +38,9 @@ def _c_view(pc):
         clear_params=[f"bm_real *{o}" for o, _ in pc.outputs],
         null_check=" || ".join(f"({n} == NULL)" for n in pc.arrays_in + [o for o, _ in pc.outputs]),
         array_checks=list(zip(pc.arrays_in, pc.array_sizes_in)),
-        scalar_check=" || ".join(f"(!isfinite({n}))" for n in pc.scalars_in),
+        scalars_in=pc.scalars_in,
         unpack=pc.unpack, guards=pc.guards, temps=pc.temps, assigns=pc.assigns,
+        guard_temps=pc.guard_temps, input_params=pc.input_params,
         error_list=", ".join(codes))
 
 
@@ -62,24 +63,32 @@ def emit(d, out_dir, extra_c=()):
     env = render.environment()
     specs = functions.model_functions(d)
     common = dict(command=COMMAND, model_hash=d.model_hash())
-    blocks = [printers.cse_block(s.all_exprs()) for s in specs]
+    blocks = [printers.cse_block(s.all_exprs(), [g.condition for g in s.guards]) for s in specs]
     c_views = [_c_view(render.print_c_function(s, b)) for s, b in zip(specs, blocks)]
     cas = [render.print_casadi_function(s, b) for s, b in zip(specs, blocks)]
     written = []
+    ctl = controller.render(env, common)
     header = env.get_template("c/bias_momentum.h.j2").render(
         title="attitude model of a pitch bias-momentum satellite", functions=c_views,
         math_float=[(m, f + "f") for m, f in MATH], math_double=list(MATH),
-        sizes=SIZES, errors=ERRORS, extra_declarations=list(extra_c),
+        sizes=SIZES, errors=ERRORS, extra_declarations=list(extra_c) + [ctl.header],
         constants=[("BM_COS_PHI_MIN", f"BM_R({functions.COS_PHI_MIN!r})",
                     "smallest |cos(phi)| the Euler-angle rates accept")], **common)
     written.append(render.write(out / "c" / "bias_momentum.h", header))
     tpl = env.get_template("c/function.c.j2")
     for v in c_views:
         written.append(render.write(out / "c" / f"{v['name']}.c", tpl.render(fn=v, **common)))
+    for name, text in ctl.sources:
+        written.append(render.write(out / "c" / name, text))
+    written.append(render.write(out / "c" / "README.md", env.get_template("c/README.md.j2").render(
+        functions=c_views, errors=ERRORS, ctl=ctl.view,
+        sources=sorted([f"{v['name']}.c" for v in c_views] + [n for n, _ in ctl.sources]),
+        **common)))
     py = env.get_template("casadi/casadi_model.py.j2").render(
         title="CasADi functions of the pitch bias-momentum satellite model.",
         functions=cas, p_names=repr(list(P_NAMES)), x_names=repr(list(X_NAMES)),
-        u_names=repr(list(U_NAMES)), z_names=repr(list(Z_NAMES)), **common)
+        u_names=repr(list(U_NAMES)), z_names=repr(list(Z_NAMES)),
+        extra_sections=[ctl.casadi], extra_names=list(ctl.casadi_names), **common)
     written.append(render.write(out / "casadi_model.py", py))
     ops = {s.name: (v["ops"], c.ops) for s, v, c in zip(specs, c_views, cas)}
     return written, ops

@@ -8,7 +8,7 @@ from . import kinematics, model
 from .symbols import (Tx, Ty, Tz, U, X, eta, etadot, h, hdot, t, wx, wy, wz)
 
 
-def euler_residual(w=(wx, wy, wz), wdot=None):
+def euler_residual(w=(wx, wy, wz), wdot=None, expand=True):
     """Residual of Euler's equation (3), ``dH/dt + w x H - T``, in body axes.
 
     SymPy differentiates ``H`` of (2) in time with ``w``, ``h`` and ``eta`` as
@@ -21,6 +21,9 @@ def euler_residual(w=(wx, wy, wz), wdot=None):
         Body angular velocity.
     wdot : sequence of 3 expressions, optional
         Its time derivative; default: the symbols ``wx_dot, wy_dot, wz_dot``.
+    expand : bool
+        Expand each row (the printed form of (4)-(6)); otherwise keep the
+        structure ``I w' + h_dot a + h eta_dot a' + w x H - T``.
     """
     wf = [sp.Function(f"w{i}")(t) for i in range(3)]
     hf, ef = sp.Function("h_t")(t), sp.Function("eta_t")(t)
@@ -34,17 +37,20 @@ def euler_residual(w=(wx, wy, wz), wdot=None):
     rep.update({sp.Derivative(hf, t): hdot, sp.Derivative(ef, t): etadot})
     res = res.subs(rep)
     res = res.subs({wf[0]: w[0], wf[1]: w[1], wf[2]: w[2], hf: h, ef: eta})
-    return sp.Matrix([sp.expand(r) for r in res])
+    return res.applyfunc(sp.expand) if expand else res
 
 
 def body_acceleration():
-    """Explicit ``w' = I^-1 (T - w x H - d(h_w)/dt)`` from (3), i.e. (4)-(6) solved
-    for the body angular acceleration."""
+    """Explicit ``w' = -I^-1 n`` from (3), i.e. (4)-(6) solved for the body
+    angular acceleration, with ``I = dF/dw'`` and ``n = F(w' = 0)`` (gyroscopic,
+    wheel and external torques) kept unexpanded so that code generation shares
+    ``H`` and ``n`` instead of multiplying out every product."""
     wd = sp.symbols("omega_x_dot omega_y_dot omega_z_dot", real=True)
-    res = euler_residual(wdot=wd)
-    sol = sp.linsolve(list(res), list(wd))
-    (wdot,) = sol
-    return sp.Matrix([sp.together(sp.expand(e)) for e in wdot])
+    res = euler_residual(wdot=wd, expand=False)
+    M = res.jacobian(wd)
+    n = res.subs({v: 0 for v in wd})
+    M_inv = (M.adjugate() / M.det()).applyfunc(sp.cancel)
+    return -(M_inv * n)
 
 
 def dynamics():

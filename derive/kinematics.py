@@ -60,11 +60,19 @@ def body_rate(q=Q, qd=QD):
 
 
 def euler_rates(w, q=Q):
-    """Angle rates ``q' = S(q)^-1 (w - C_bo (0, 0, omega_0))``: the inverse of
-    :func:`body_rate`, singular where ``cos(phi) = 0``."""
-    S = rate_matrix(q)
-    S_inv = sp.simplify(S.inv()).replace(sp.tan, lambda a: sp.sin(a) / sp.cos(a))
-    return S_inv * (sp.Matrix(w) - orbit_rate_in_body(q))
+    """Angle rates ``q'`` from the body rate ``w``: the inverse of :func:`body_rate`.
+
+    ``S(q) = R_x(psi) [e_x, e_y, R_y(phi) e_z]``, so ``S q' = w - C_bo (0, 0, omega_0)``
+    becomes the upper-triangular system ``[e_x, e_y, R_y(phi) e_z] q' = R_x(psi)^T
+    (w - C_bo (0, 0, omega_0))``, solved by back substitution; singular where
+    ``cos(phi) = 0``.
+    """
+    psi, phi, _ = q
+    ex, ey, ez = sp.eye(3).col(0), sp.eye(3).col(1), sp.eye(3).col(2)
+    U = sp.Matrix.hstack(ex, ey, R_y(phi) * ez)
+    assert (R_x(psi) * U - rate_matrix(q)).applyfunc(sp.simplify) == sp.zeros(3)
+    rhs = R_x(psi).T * (sp.Matrix(w) - orbit_rate_in_body(q))
+    return U.upper_triangular_solve(rhs)
 
 
 def body_rate_small_angle(q=Q, qd=QD):

@@ -36,15 +36,14 @@ def polynomial_matrix(lin, eta_value=None, paper_form=True):
         g = g.subs(eta, eta_value)
     P = P.applyfunc(sp.expand)
     if paper_form and eta_value == 0:
-        inv = {sp.expand(v.subs(eta, 0)): k for k, v in p_definitions().items()}
+        # name the paper's p1..p4 where a coefficient of s^0 or s^1 equals one
+        named = {sp.expand(v.subs(eta, 0)): k for k, v in p_definitions().items()}
+
         def name_p(e):
-            e = sp.expand(e)
-            for coeff_expr, psym in inv.items():
-                for var in (1, s):
-                    c = e.coeff(s, 1 if var == s else 0)
-                    if sp.expand(c - coeff_expr) == 0:
-                        e = sp.expand(e - c * var) + psym * var
-            return e
+            out = 0
+            for (power,), c in sp.Poly(e, s).terms():
+                out += named.get(sp.expand(c), c) * s**power
+            return out
         P = P.applyfunc(name_p)
     return P, g
 

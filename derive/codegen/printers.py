@@ -15,21 +15,29 @@ from sympy.printing.str import StrPrinter
 
 @dataclass(frozen=True)
 class Block:
-    """Straight-line code: temporaries ``(symbol, expr)`` then outputs."""
+    """Straight-line code: temporaries ``(symbol, expr)``, then the reduced
+    outputs, and the reduced conditions (guards) that share the temporaries."""
     temps: Tuple[Tuple[sp.Symbol, sp.Expr], ...]
     outputs: Tuple[sp.Expr, ...]
+    conditions: Tuple[sp.Basic, ...] = ()
 
     def op_count(self):
-        """Arithmetic operations and calls after CSE (SymPy's count_ops)."""
-        exprs = [e for _, e in self.temps] + list(self.outputs)
+        """Arithmetic operations and calls after CSE (SymPy's count_ops),
+        guards included."""
+        exprs = [e for _, e in self.temps] + list(self.outputs) + list(self.conditions)
         return int(sum(sp.count_ops(e) for e in exprs))
 
 
-def cse_block(exprs, prefix="t"):
-    """CSE over all outputs of one function at once (deterministic order)."""
+def cse_block(exprs, conditions=(), prefix="t"):
+    """CSE over all outputs and guard conditions of one function at once
+    (deterministic order), so a guard and the outputs share their
+    subexpressions (e.g. cos(phi) is computed once)."""
     exprs = [sp.sympify(e) for e in exprs]
-    temps, reduced = sp.cse(exprs, symbols=sp.numbered_symbols(prefix), order="canonical")
-    return Block(tuple(temps), tuple(reduced))
+    conds = list(conditions)
+    temps, reduced = sp.cse(exprs + conds, symbols=sp.numbered_symbols(prefix),
+                            order="canonical")
+    n = len(exprs)
+    return Block(tuple(temps), tuple(reduced[:n]), tuple(reduced[n:]))
 
 
 def _c_literal(value):
@@ -121,14 +129,30 @@ def rename_map(symbols_to_names):
     return {sym: sp.Symbol(n) for sym, n in symbols_to_names.items()}
 
 
-def used_symbols(block, guards=()):
-    """Free symbols the block (and guards) read, excluding its temporaries."""
+def used_symbols(block):
+    """Free symbols the block (outputs and conditions) reads, excluding its
+    temporaries."""
     temps = {t for t, _ in block.temps}
     out = set()
     for _, e in block.temps:
         out |= e.free_symbols
-    for e in block.outputs:
+    for e in tuple(block.outputs) + tuple(block.conditions):
         out |= sp.sympify(e).free_symbols
-    for g in guards:
-        out |= g.free_symbols
     return out - temps
+
+
+def split_temps(block):
+    """Split the temporaries into those the conditions need (in order) and
+    the rest, so guards run before any division they protect."""
+    need = set()
+    for c in block.conditions:
+        need |= c.free_symbols
+    first = []
+    for t, e in reversed(block.temps):
+        if t in need:
+            need |= e.free_symbols
+    for t, e in block.temps:
+        if t in need:
+            first.append((t, e))
+    rest = [(t, e) for t, e in block.temps if t not in need]
+    return tuple(first), tuple(rest)

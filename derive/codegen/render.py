@@ -38,6 +38,8 @@ class PrintedC:
     assigns: List[Tuple[str, str]]
     ops: int
     arg_docs: List[Tuple[str, str]]
+    guard_temps: List[Tuple[str, str]]   # temporaries the guards need, computed first
+    input_params: List[str]              # declarations of the inputs alone
 
 
 def _unpack(spec, used):
@@ -57,7 +59,7 @@ def _unpack(spec, used):
 
 def print_c_function(spec, block, prefix="bm_"):
     """Print one FunctionSpec (its CSE ``block``) for the C template."""
-    used = printers.used_symbols(block, [g.condition for g in spec.guards])
+    used = printers.used_symbols(block)
     names, unpack = _unpack(spec, used)
     ren = printers.rename_map(names)
     params, arrays, sizes, scalars, arg_docs = [], [], [], [], []
@@ -77,15 +79,20 @@ def print_c_function(spec, block, prefix="bm_"):
         params.append(f"bm_real {o.name}[{size}]")
         outputs.append((o.name, size))
         arg_docs.append((o.name, o.doc))
-    temps = [(str(t), printers.print_c(e, ren)) for t, e in block.temps]
+    first, rest = printers.split_temps(block)
+    guard_temps = [(str(t), printers.print_c(e, ren)) for t, e in first]
+    temps = [(str(t), printers.print_c(e, ren)) for t, e in rest]
+    input_params = params[:len(spec.inputs)]
     assigns, j = [], 0
     for o in spec.outputs:
         for i in range(o.size):
             assigns.append((f"{o.name}[{i}]", printers.print_c(block.outputs[j], ren)))
             j += 1
-    guards = [(printers.print_c(g.condition, ren), g.code, g.doc) for g in spec.guards]
+    guards = [(printers.print_c(c, ren), g.code, g.doc)
+              for g, c in zip(spec.guards, block.conditions)]
     return PrintedC(prefix + spec.name, spec.doc, params, arrays, sizes, scalars, outputs,
-                    unpack, guards, temps, assigns, block.op_count(), arg_docs)
+                    unpack, guards, temps, assigns, block.op_count(), arg_docs,
+                    guard_temps, input_params)
 
 
 @dataclass

@@ -1,0 +1,79 @@
+/*
+ * Interleaved timing of implementations of the same nonlinear model, all
+ * with the bm_dynamics calling convention: the generated bm_dynamics, the
+ * same emitted arithmetic without checks, CasADi's Function.generate code
+ * (raw, and behind the same checks), and hand-written C (with the checks).
+ * The order of the implementations rotates every round. Benchmark only.
+ * Prints: name median_ns_per_call.
+ */
+#define _POSIX_C_SOURCE 199309L
+#include <stdio.h>
+#include <stdlib.h>
+#include <time.h>
+#include "bias_momentum.h"
+
+typedef int (*dyn_fn)(const double p[5], const double x[8], const double u[5], double xdot[8]);
+int hand_dynamics(const double p[5], const double x[8], const double u[5], double xdot[8]);
+int kernel_dynamics(const double p[5], const double x[8], const double u[5], double xdot[8]);
+int cas_raw(const double p[5], const double x[8], const double u[5], double xdot[8]);
+int cas_checked(const double p[5], const double x[8], const double u[5], double xdot[8]);
+
+#define NS 64
+#define ROUNDS 61
+#define CALLS 20000
+#define NF 5
+
+static double now(void)
+{
+    struct timespec t;
+    clock_gettime(CLOCK_MONOTONIC, &t);
+    return (double)t.tv_sec * 1e9 + (double)t.tv_nsec;
+}
+
+static int cmp(const void *a, const void *b)
+{
+    double d = *(const double *)a - *(const double *)b;
+    return (d > 0) - (d < 0);
+}
+
+int main(void)
+{
+    static double X[NS][8], U[NS][5], out[8];
+    static double t[NF][ROUNDS];
+    const char *names[NF] = {"generated", "kernel", "casadi", "casadi_checked", "hand"};
+    dyn_fn fns[NF] = {bm_dynamics, kernel_dynamics, cas_raw, cas_checked, hand_dynamics};
+    const double p[5] = {17581.0, 16533.0, 3529.0, 482.0, 7.2722e-5};
+    double sum = 0.0;
+    int r, i, j, f;
+    unsigned int seed = 12345U;
+    for (i = 0; i < NS; ++i) {
+        for (j = 0; j < 8; ++j) {
+            seed = seed * 1103515245U + 12345U;
+            X[i][j] = ((double)(seed >> 8) / 16777216.0 - 0.5) * (j < 3 ? 1.0 : 0.1);
+        }
+        X[i][6] = 475.0;
+        for (j = 0; j < 5; ++j) {
+            seed = seed * 1103515245U + 12345U;
+            U[i][j] = ((double)(seed >> 8) / 16777216.0 - 0.5) * 0.1;
+        }
+    }
+    for (r = 0; r < ROUNDS; ++r) {
+        for (j = 0; j < NF; ++j) {
+            double t0, t1;
+            f = (j + r) % NF;
+            t0 = now();
+            for (i = 0; i < CALLS; ++i) {
+                fns[f](p, X[i % NS], U[i % NS], out);
+                sum += out[i & 7];
+            }
+            t1 = now();
+            t[f][r] = (t1 - t0) / CALLS;
+        }
+    }
+    for (f = 0; f < NF; ++f) {
+        qsort(t[f], ROUNDS, sizeof(double), cmp);
+        printf("%s %.2f\n", names[f], t[f][ROUNDS / 2]);
+    }
+    printf("checksum %.6e\n", sum);
+    return 0;
+}

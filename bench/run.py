@@ -1,0 +1,129 @@
+"""`make bench`: benchmarks (never timed unit tests).
+
+1. Wall time of each derivation stage and of the whole `make derive` job
+   (warm environment).
+2. Interleaved timing, in one process, of the generated bm_dynamics against
+   the C that CasADi's Function.generate emits for the same `dynamics`, and
+   against careful hand-written C, all compiled with the same flags.
+3. Operation counts after CSE of every emitted function.
+4. Further benchmark modules under bench/ that expose run() -> rows.
+"""
+import importlib.util
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+CFLAGS = ["-std=c99", "-O2", "-Wall", "-Wextra", "-Wpedantic", "-Wconversion",
+          "-Wdouble-promotion"]
+
+
+def bench_derivation(tmp, repeats=3):
+    from derive import build
+    runs = []
+    for _ in range(repeats):
+        _, _, ops, times = build.build(Path(tmp) / "gen", quiet=True)
+        runs.append(times)
+    stages = {k: statistics.median(r[k] for r in runs) for k in runs[0]}
+    walls = []
+    for _ in range(repeats):
+        t = time.perf_counter()
+        subprocess.run([sys.executable, "-m", "derive", "derive", "--out", str(Path(tmp) / "gen2")],
+                       check=True, capture_output=True, cwd=ROOT)
+        walls.append(time.perf_counter() - t)
+    return stages, statistics.median(walls), ops
+
+
+def render_kernel(out_path):
+    """The emitted arithmetic of bm_dynamics without its checks, printed by
+    the same code printer from the same CSE block (bench/templates/kernel.c.j2)."""
+    from derive import emit, functions, pipeline
+    from derive.codegen import printers, render
+    d = pipeline.run()
+    spec = [s for s in functions.model_functions(d) if s.name == "dynamics"][0]
+    block = printers.cse_block(spec.all_exprs(), [g.condition for g in spec.guards])
+    view = emit._c_view(render.print_c_function(spec, block))
+    env = render.environment(ROOT / "bench" / "templates")
+    render.write(out_path, env.get_template("kernel.c.j2").render(fn=view))
+
+
+def bench_c(tmp, cdir=None):
+    """Build the interleaved C benchmark; return {name: median ns per call}."""
+    import shutil
+
+    import casadi as ca
+    from generated import casadi_model as m
+    f = m.dynamics
+    g = ca.Function("cas_dynamics", f.sx_in(), f.call(f.sx_in()))
+    cwd = Path(tmp)
+    g.generate("cas_dynamics.c", {"with_header": False, "casadi_real": "double",
+                                  "casadi_int": "long long int", "with_mem": False})
+    shutil.move("cas_dynamics.c", cwd / "cas_dynamics.c")
+    render_kernel(cwd / "kernel_dynamics.c")
+    cdir = Path(cdir) if cdir else ROOT / "generated" / "c"
+    objs = []
+    for src, werror in ((cdir / "bm_dynamics.c", True), (cwd / "kernel_dynamics.c", True),
+                        (cwd / "cas_dynamics.c", False),
+                        (ROOT / "bench" / "c" / "cas_wrappers.c", True),
+                        (ROOT / "bench" / "c" / "hand_dynamics.c", True)):
+        obj = cwd / (src.stem + ".o")
+        # CasADi's own file is compiled with the same optimisation, warnings off
+        flags = CFLAGS + (["-Werror"] if werror else ["-w"])
+        subprocess.run(["gcc", *flags, f"-I{cdir}", "-c", str(src), "-o", str(obj)], check=True)
+        objs.append(str(obj))
+    exe = cwd / "bench_dynamics"
+    subprocess.run(["gcc", "-std=c99", "-O2", f"-I{cdir}",
+                    str(ROOT / "bench" / "c" / "bench_dynamics.c"), *objs, "-o", str(exe), "-lm"],
+                   check=True)
+    out = subprocess.run([str(exe)], check=True, capture_output=True, text=True).stdout
+    vals = dict(line.split() for line in out.strip().splitlines())
+    return {k: float(v) for k, v in vals.items() if k != "checksum"}
+
+
+def main():
+    import os
+    with tempfile.TemporaryDirectory() as tmp:
+        os.chdir(tmp)
+        print("== derivation (warm environment, median of 3) ==")
+        stages, wall, ops = bench_derivation(tmp)
+        for k, v in stages.items():
+            print(f"  {k:<20}{v:8.2f} s")
+        print(f"  {'sum of stages':<20}{sum(stages.values()):8.2f} s")
+        print(f"  {'make derive (wall)':<20}{wall:8.2f} s   target < 10 s")
+        print("\n== operation counts after CSE ==")
+        for name, (c_ops, _) in ops.items():
+            print(f"  {name:<24}{c_ops:6d}")
+        print("\n== dynamics, ns per call (median of 61 interleaved rounds of 20,000 calls;"
+              " -O2, same flags) ==")
+        t = bench_c(tmp)
+        rows = (("generated", "bm_dynamics (validates inputs, guards, outputs)"),
+                ("kernel", "same emitted arithmetic, no checks"),
+                ("casadi", "CasADi Function.generate (no checks)"),
+                ("casadi_checked", "CasADi's code behind bm_dynamics' checks"),
+                ("hand", "hand-written C with the same checks"))
+        for key, label in rows:
+            print(f"  {label:<50}{t[key]:8.2f}")
+        print(f"  ratio emitted/CasADi, arithmetic alone (kernel/casadi):        "
+              f"{t['kernel'] / t['casadi']:.3f}  (target <= 1.0)")
+        print(f"  ratio emitted/CasADi, same checks (generated/casadi_checked):  "
+              f"{t['generated'] / t['casadi_checked']:.3f}  (target <= 1.0)")
+        print(f"  ratio emitted/hand-written, same checks (generated/hand):      "
+              f"{t['generated'] / t['hand']:.3f}  (target <= 1.1)")
+        print(f"  ratio bm_dynamics/raw CasADi (checks CasADi does not do):      "
+              f"{t['generated'] / t['casadi']:.3f}")
+        for mod in sorted((ROOT / "bench").glob("bench_*.py")):
+            spec = importlib.util.spec_from_file_location(mod.stem, mod)
+            m = importlib.util.module_from_spec(spec)
+            spec.loader.exec_module(m)
+            if hasattr(m, "run"):
+                print(f"\n== {mod.stem} ==")
+                for name, secs, note in m.run():
+                    print(f"  {name:<36}{secs:10.4f} s   {note}")
+
+
+if __name__ == "__main__":
+    main()

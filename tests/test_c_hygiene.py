@@ -1,0 +1,170 @@
+"""Build hygiene of the whole C library in generated/c (model and controller):
+
+* both precisions compile warning-free under the strict flag set;
+* the objects reference no allocator and no stdio, only the math library,
+  and hold no writable static data (``nm``);
+* a bad-input harness runs clean under ``-fsanitize=address,undefined``;
+* cppcheck (warning, style, performance, portability) reports nothing;
+* the example flight loop builds (strict flags) and runs (``make c-example``).
+"""
+import os
+import re
+import shutil
+import subprocess
+
+import pytest
+
+import ctrl_build as cb
+
+pytestmark = pytest.mark.skipif(cb.CC is None, reason="no C compiler (gcc/cc) on PATH")
+
+# What the objects may call: the C math library (both precisions; gcc merges
+# sin and cos of one argument into sincos), the four functions gcc requires
+# even of a freestanding environment (it may turn loops into them), and the
+# stack protector of toolchains that enable it by default.
+_MATH = {"sin", "cos", "tan", "sqrt", "fabs", "exp", "log", "pow", "atan2", "sincos"}
+ALLOWED_UNDEFINED = (_MATH | {f + "f" for f in _MATH} | {"memcpy", "memmove", "memset", "memcmp"}
+                     | {"__stack_chk_fail"})
+FORBIDDEN = {"malloc", "calloc", "realloc", "free", "aligned_alloc", "alloca",
+             "printf", "fprintf", "sprintf", "snprintf", "puts", "putchar", "fputs", "fwrite",
+             "fopen", "fclose", "stdout", "stderr", "abort", "exit"}
+# nm types of writable data: initialised data, BSS, common, small data
+WRITABLE = set("dDbBCgGsS")
+
+
+@pytest.fixture(scope="module")
+def objects(tmp_path_factory):
+    """Every source compiled with the strict flags, each precision, at -O0
+    and -O2 (some warnings need the optimiser); returns {precision: [objs]}."""
+    out = tmp_path_factory.mktemp("hygiene")
+    objs = {}
+    for prec, flags in cb.PRECISIONS.items():
+        objs[prec] = []
+        for opt in ("-O0", "-O2"):
+            for src in cb.sources():
+                o = out / f"{src.stem}_{prec}{opt}.o"
+                cb.run([cb.CC, *cb.STRICT, opt, *flags, f"-I{cb.GEN_C}", "-c", src, "-o", o])
+                objs[prec].append(o)
+    return objs
+
+
+def test_library_has_the_controller():
+    names = {p.name for p in cb.sources()}
+    assert "bm_controller.c" in names and "bm_dynamics.c" in names
+    assert (cb.GEN_C / "README.md").is_file()
+
+
+@pytest.mark.parametrize("precision", list(cb.PRECISIONS))
+def test_strict_compile(objects, precision):
+    assert len(objects[precision]) == 2 * len(cb.sources())
+
+
+@pytest.mark.parametrize("precision", list(cb.PRECISIONS))
+def test_header_alone_compiles_as_c_and_cpp(tmp_path, precision):
+    src = tmp_path / "only_header.c"
+    src.write_text('#include "bias_momentum.h"\nint bm_header_only(void) { return BM_OK; }\n')
+    cb.run([cb.CC, *cb.STRICT, *cb.PRECISIONS[precision], f"-I{cb.GEN_C}", "-c", src, "-o",
+            tmp_path / "h.o"])
+    cxx = shutil.which("g++")
+    if cxx:
+        cb.run([cxx, "-x", "c++", "-std=c++11", "-Wall", "-Wextra", "-Werror",
+                *cb.PRECISIONS[precision], f"-I{cb.GEN_C}", "-c", src, "-o", tmp_path / "h2.o"])
+
+
+def _nm(obj):
+    res = cb.run(["nm", "-P", obj])
+    syms = []
+    for line in res.stdout.splitlines():
+        parts = line.split()
+        if len(parts) >= 2:
+            syms.append((parts[0], parts[1]))
+    return syms
+
+
+@pytest.mark.parametrize("precision", list(cb.PRECISIONS))
+def test_nm_no_allocator_stdio_or_writable_data(objects, precision):
+    if shutil.which("nm") is None:
+        pytest.skip("nm (binutils) not installed")
+    problems = []
+    for o in objects[precision]:
+        for name, kind in _nm(o):
+            if kind == "U":
+                if name in FORBIDDEN or name not in ALLOWED_UNDEFINED:
+                    problems.append(f"{o.name}: references {name}")
+            elif kind in WRITABLE:
+                problems.append(f"{o.name}: writable static data {name} ({kind})")
+    assert not problems, "\n".join(problems)
+
+
+@pytest.mark.parametrize("precision", list(cb.PRECISIONS))
+def test_bad_input_harness_under_sanitizers(tmp_path, precision):
+    exe = tmp_path / f"bad_input_{precision}"
+    try:
+        cb.run([cb.CC, "-std=c99", "-g", "-O1", "-Wall", "-Wextra", "-Werror",
+                "-fsanitize=address,undefined", "-fno-sanitize-recover=all",
+                "-fno-omit-frame-pointer", *cb.PRECISIONS[precision], f"-I{cb.GEN_C}",
+                cb.TESTS / "ctrl_bad_input.c", *cb.sources(), "-lm", "-o", exe])
+    except AssertionError as err:
+        if "asan" in str(err).lower() or "ubsan" in str(err).lower():
+            pytest.skip(f"sanitizer runtime not installed: {err}")
+        raise
+    env = dict(os.environ, ASAN_OPTIONS="detect_leaks=1:abort_on_error=0:exitcode=23",
+               UBSAN_OPTIONS="print_stacktrace=1:halt_on_error=1")
+    res = subprocess.run([str(exe)], capture_output=True, text=True, env=env)
+    if res.returncode != 0 and "LeakSanitizer does not work under ptrace" in res.stderr:
+        env["ASAN_OPTIONS"] = "detect_leaks=0:exitcode=23"
+        res = subprocess.run([str(exe)], capture_output=True, text=True, env=env)
+    assert res.returncode == 0, res.stdout + res.stderr
+    assert "runtime error" not in res.stderr and "ERROR: AddressSanitizer" not in res.stderr
+    assert "all checks passed" in res.stdout
+
+
+def _cppcheck():
+    exe = shutil.which("cppcheck")
+    if exe is None:
+        if os.environ.get("CI", "").lower() == "true":
+            pytest.fail("cppcheck is not installed (CI=true): `make setup` installs it")
+        pytest.skip("cppcheck not installed (the Makefile's setup installs it: make setup)")
+    return exe
+
+
+def test_cppcheck_clean():
+    """One run checks every preprocessor configuration of each file (double,
+    and float with BM_REAL_FLOAT); any finding fails."""
+    exe = _cppcheck()
+    res = subprocess.run(
+        [exe, "--enable=warning,style,performance,portability", "--std=c99", "--language=c",
+         "--error-exitcode=1", "--inline-suppr", "--suppress=missingIncludeSystem",
+         "--template=FINDING {file}:{line}: {severity}: {message} [{id}]", f"-I{cb.GEN_C}",
+         *[str(p) for p in cb.sources()]],
+        capture_output=True, text=True)
+    out = res.stdout + res.stderr
+    findings = [ln for ln in out.splitlines() if ln.startswith("FINDING")]
+    assert res.returncode == 0 and not findings, "\n".join(findings) or out
+    for src in cb.sources():
+        assert f"{src.name}: BM_REAL_FLOAT..." in out, f"float configuration of {src.name} unchecked"
+
+
+def test_readme_documents_api_errors_and_misra():
+    text = (cb.GEN_C / "README.md").read_text()
+    for code in ("BM_OK", "BM_ERR_NULL", "BM_ERR_NONFINITE", "BM_ERR_PARAM", "BM_ERR_OVERFLOW"):
+        assert f"`{code}`" in text, code
+    for fn in ("bm_ctrl_validate", "bm_ctrl_init", "bm_ctrl_reset", "bm_ctrl_step"):
+        assert fn in text, fn
+    assert "-DBM_REAL_FLOAT" in text and "MISRA C:2012" in text
+    rows = re.findall(r"^\| (Dir [\d.]+|Rule [\d., ]+) \| (advisory|required) \| .+ \| .+ \|$",
+                      text, re.M)
+    assert len(rows) >= 3, "each MISRA deviation needs its rule, category and reason"
+    assert any(r[0] == "Dir 4.9" for r in rows)
+
+
+def test_example_flight_loop(tmp_path):
+    """``make c-example``: builds examples/ with the strict flags against
+    generated/c (both precisions) and runs the paper's design."""
+    if shutil.which("make") is None:
+        pytest.skip("make not installed")
+    res = subprocess.run(["make", "-s", "-C", str(cb.ROOT), "c-example",
+                          f"EXAMPLE_BUILD={tmp_path}"], capture_output=True, text=True)
+    assert res.returncode == 0, res.stdout + res.stderr
+    assert "nutation damped" in res.stdout, res.stdout
+    assert not list((cb.ROOT / "generated" / "c").glob("*.o"))

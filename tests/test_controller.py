@@ -1,0 +1,603 @@
+"""The flight controller in C (issue 4): the PD law on pitch with weighted
+roll (25)-(27) with a pitch reference (32), plus the nutation control network
+(37)-(38), discretised by Tustin, emitted through the templates.
+
+Checked here:
+
+* the symbolic Tustin map (derive.discretize) against python-control;
+* the C step against the CasADi twin (1e-12, double; float tracks it);
+* the discrete transfer functions of the C coefficients and of the C step
+  against python-control's ``sample_system(..., 'tustin')`` of the
+  continuous law (the network also prewarped);
+* saturation with both signs, reset mid-run, bad samples, bad parameters;
+* closed loop with the nonlinear C dynamics (RK4 at a sub-step of dt): with
+  k = 0 the nutation persists (Fig. 6); with roll feedback of the damping
+  sign it decays (Fig. 7) at the rate the nutation roots of (31) predict, and
+  likewise the network with (41).
+"""
+import math
+
+import control as ct
+import numpy as np
+import pytest
+import scipy.signal
+import sympy as sp
+
+import ctrl_build as cb
+from ctrl_build import BM_ERR_NONFINITE, BM_ERR_NULL, BM_ERR_OVERFLOW, BM_ERR_PARAM, BM_OK
+
+# Paper's values (Table I, Sec. III); the test's inputs, not the code's.
+P_PAPER = [17581.0, 16533.0, 3529.0, 482.0, 7.2722e-5]
+H_PAPER = 475.0
+KP, KD = 20.0, 150.0
+DT = 0.5
+TAU_D = DT / 2  # the Tustin-filtered derivative is then a backward difference
+
+
+@pytest.fixture(scope="module")
+def libs(tmp_path_factory):
+    d = tmp_path_factory.mktemp("ctrl_lib")
+    return {p: cb.CLib(cb.build_shared(d, p), p) for p in cb.PRECISIONS}
+
+
+@pytest.fixture(scope="module")
+def lib(libs):
+    return libs["double"]
+
+
+@pytest.fixture(scope="module")
+def cm():
+    from generated import casadi_model
+    return casadi_model
+
+
+def random_params(rng, prewarp=None):
+    """A valid, varied parameter set (dict in the header's field names)."""
+    dt = float(rng.choice([0.05, 0.1, 0.25, 0.5, 1.0]))
+    tau1, tau2 = rng.uniform(0.5, 80.0, size=2)
+    w = float(rng.uniform(0.001, 0.8) / dt) if prewarp is None else prewarp
+    return dict(kp=rng.uniform(0.1, 50.0), kd=rng.uniform(1.0, 300.0),
+                k=rng.uniform(-2.0, 2.0), knut=rng.uniform(-2e4, 2e4), tau1=tau1,
+                tau2=tau2, tau_d=rng.uniform(0.0, 3.0) * dt, dt=dt,
+                hdot_max=rng.uniform(0.05, 5.0), omega_pw=w if rng.random() < 0.5 else 0.0)
+
+
+def as_vector(cm, d):
+    return [float(d[n]) for n in cm.CTRL_PARAM_NAMES]
+
+
+# ---------------------------------------------------------------------------
+# Symbolic discretisation
+# ---------------------------------------------------------------------------
+
+def _sym_tf(section, dt_val, values):
+    """python-control discrete TF from a discretize.Section at numbers."""
+    b = [float(sp.sympify(x).subs(values)) for x in section.b]
+    a = [float(sp.sympify(x).subs(values)) for x in section.a]
+    return ct.tf(b, a, dt_val)
+
+
+@pytest.mark.parametrize("prewarp", [False, True])
+def test_tustin_matches_python_control(prewarp):
+    from derive import discretize
+    s, T, w = sp.symbols("s T omega", positive=True)
+    a1, a2, b0, b1, b2 = sp.symbols("a1 a2 b0 b1 b2", real=True)
+    num, den = b2 * s**2 + b1 * s + b0, a2 * s**2 + a1 * s + 1
+    c = discretize.tustin_constant(T, w if prewarp else None)
+    sec = discretize.tustin(num, den, s, c)
+    rng = np.random.default_rng(4)
+    for _ in range(5):
+        vals = dict(zip((a1, a2, b0, b1, b2), rng.uniform(0.1, 5.0, size=5)))
+        Tv, wv = float(rng.uniform(0.05, 1.0)), float(rng.uniform(0.1, 2.0))
+        vals.update({T: Tv, w: wv})
+        cont = ct.tf([vals[b2], vals[b1], vals[b0]], [vals[a2], vals[a1], 1.0])
+        ref = ct.sample_system(cont, Tv, "tustin", prewarp_frequency=wv if prewarp else None)
+        mine = _sym_tf(sec, Tv, vals)
+        zs = np.exp(1j * np.array([0.01, 0.3, 1.0, 2.5]) * Tv)
+        np.testing.assert_allclose([mine(z) for z in zs], [ref(z) for z in zs], rtol=1e-11)
+
+
+def test_prewarped_response_exact_at_prewarp_frequency():
+    from derive import discretize
+    s, T, w, tau = sp.symbols("s T omega tau", positive=True)
+    sec = discretize.tustin(s, (1 + tau * s)**2, s, discretize.tustin_constant(T, w))
+    vals = {T: 0.5, w: 0.9, tau: 1.3}
+    z = sp.exp(sp.I * vals[w] * vals[T])
+    hd = complex(sec.transfer_function(sp.Symbol("z")).subs(vals).subs(sp.Symbol("z"), z).evalf())
+    hc = complex((s / (1 + tau * s)**2).subs(vals).subs(s, sp.I * vals[w]).evalf())
+    assert abs(hd - hc) < 1e-12 * abs(hc)
+
+
+def test_df2t_realises_the_difference_equation():
+    from derive import discretize
+    b = sp.symbols("b0:3")
+    a = (sp.Integer(1),) + sp.symbols("a1:3")
+    w = sp.symbols("w1:3")
+    x = sp.Symbol("x")
+    y, nxt = discretize.df2t(discretize.Section(tuple(b), a), x, w)
+    f = sp.lambdify((b, a[1:], w, x), (y, nxt))
+    rng = np.random.default_rng(7)
+    bv, av = rng.normal(size=3), [0.3, -0.2]
+    u = rng.normal(size=40)
+    mem, out = [0.0, 0.0], []
+    for v in u:
+        yv, mem = f(bv, av, mem, v)
+        out.append(yv)
+    np.testing.assert_allclose(out, scipy.signal.lfilter(bv, [1.0, *av], u), rtol=1e-12,
+                               atol=1e-14)
+
+
+def test_sections_are_the_papers_laws():
+    """At tau_d = 0 the PD section is (27); the network is (37) as the
+    closed-loop derivation uses it; the error is (25) with the reference (32)."""
+    from derive import closed_loop, controller
+    from derive.symbols import k, phi, theta, theta_ref
+    c_pd, g_nut = controller.continuous_law()
+    assert sp.simplify(c_pd.subs(controller.tau_d, 0) - closed_loop.pd_law()) == 0
+    num, den = closed_loop.nutation_network()
+    assert sp.simplify(g_nut - num / den) == 0
+    assert sp.expand(controller.error() - (theta - theta_ref + k * phi)) == 0
+
+
+def test_network_b1_vanishes_and_coefficients_are_factored():
+    from derive import controller
+    law = controller.discrete_law()
+    names = [n for n, _ in law.coefficients]
+    assert "nut_b1" not in names and sp.simplify(law.nut.b[1]) == 0
+    # denominators normalised: a0 = 1 for both sections
+    assert law.pd.a[0] == 1 and law.nut.a[0] == 1
+
+
+# ---------------------------------------------------------------------------
+# C against the CasADi twin
+# ---------------------------------------------------------------------------
+
+def test_header_struct_matches_the_issue(lib):
+    fixed = ["kp", "kd", "k", "knut", "tau1", "tau2", "tau_d", "dt", "hdot_max"]
+    assert lib.param_names[:len(fixed)] == fixed
+
+
+def test_casadi_twin_names(cm, lib):
+    assert list(cm.CTRL_PARAM_NAMES) == lib.param_names
+    assert len(cm.CTRL_COEF_NAMES) == lib.ncoef and len(cm.CTRL_MEM_NAMES) == lib.nmem
+
+
+def _scale(v):
+    return np.maximum(1.0, np.abs(np.asarray(v, dtype=float)))
+
+
+def test_c_coefficients_equal_casadi(lib, cm):
+    rng = np.random.default_rng(11)
+    for _ in range(40):
+        d = random_params(rng)
+        rc, st = lib.init(lib.params(**d))
+        assert rc == BM_OK, d
+        ref = np.array(cm.controller_coefficients(as_vector(cm, d))).ravel()
+        got = np.array(st.coef[:])
+        assert np.all(np.abs(got - ref) <= 1e-12 * _scale(ref)), (d, got, ref)
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_c_step_equals_casadi_over_random_sequences(lib, cm, seed):
+    rng = np.random.default_rng(100 + seed)
+    d = random_params(rng)
+    if seed == 0:
+        d.update(knut=0.0)          # network off
+    if seed == 1:
+        d.update(k=0.0)             # roll weight off
+    prm = lib.params(**d)
+    rc, st = lib.init(prm)
+    assert rc == BM_OK
+    coef = np.array(st.coef[:])
+    mem = np.zeros(lib.nmem)
+    n = 400
+    # the error scale makes a fair share of samples saturate, both signs
+    sc = 2.0 * d["hdot_max"] / max(abs(d["kp"]) + abs(d["kd"]) / d["dt"], 1e-9)
+    th = np.cumsum(rng.normal(size=n)) * sc * 0.3
+    ph = rng.normal(size=n) * sc
+    ref = np.repeat(rng.normal(size=n // 50) * sc, 50)
+    sat = 0
+    for i in range(n):
+        rc, u = lib.step(prm, st, th[i], ph[i], ref[i])
+        assert rc == BM_OK
+        u_ref, mem = cm.controller_step(coef, mem, th[i], ph[i], ref[i], d["hdot_max"])
+        u_ref, mem = float(u_ref), np.array(mem).ravel()
+        assert abs(u - u_ref) <= 1e-12 * max(1.0, abs(u_ref)), (i, u, u_ref)
+        assert np.all(np.abs(np.array(st.mem[:]) - mem) <= 1e-12 * _scale(mem)), i
+        sat += abs(u) == d["hdot_max"]
+    assert 0 < sat < n, "the sequence should exercise the limiter and the linear range"
+
+
+def test_float_build_tracks_double(libs, cm):
+    lf = libs["float"]
+    rng = np.random.default_rng(5)
+    d = dict(kp=KP, kd=KD, k=1.0, knut=1e3, tau1=36.0, tau2=30.0, tau_d=TAU_D, dt=DT,
+             hdot_max=1e3, omega_pw=0.0278)
+    prm = lf.params(**d)
+    rc, st = lf.init(prm)
+    assert rc == BM_OK
+    coef = np.array(cm.controller_coefficients(as_vector(cm, d))).ravel()
+    np.testing.assert_allclose(st.coef[:], coef, rtol=2e-6, atol=1e-7)
+    mem = np.zeros(lf.nmem)
+    th = 1e-3 * np.sin(0.0278 * DT * np.arange(600)) + 1e-4 * rng.normal(size=600)
+    ph = 3e-3 * np.cos(0.0278 * DT * np.arange(600))
+    got, want = [], []
+    for a, b in zip(th, ph):
+        rc, u = lf.step(prm, st, a, b)
+        assert rc == BM_OK
+        u_ref, mem = cm.controller_step(coef, mem, a, b, 0.0, d["hdot_max"])
+        got.append(u)
+        want.append(float(u_ref))
+    want = np.array(want)
+    assert np.max(np.abs(np.array(got) - want)) <= 1e-4 * np.max(np.abs(want))
+
+
+# ---------------------------------------------------------------------------
+# Against python-control's sampling of the continuous law
+# ---------------------------------------------------------------------------
+
+def _continuous(d):
+    s = ct.tf("s")
+    c_pd = d["kp"] + d["kd"] * s / (1 + d["tau_d"] * s)
+    g_nut = d["knut"] * s / ((1 + d["tau1"] * s) * (1 + d["tau2"] * s))
+    return c_pd, g_nut
+
+
+def _sampled(d):
+    c_pd, g_nut = _continuous(d)
+    pd = ct.sample_system(c_pd, d["dt"], "tustin")
+    w = d["omega_pw"] if d["omega_pw"] > 0 else None
+    nut = ct.sample_system(g_nut, d["dt"], "tustin", prewarp_frequency=w)
+    return pd, nut
+
+
+def _c_sections(lib, st):
+    c = dict(zip(header_coef_names(), st.coef[:]))
+    pd = ct.tf([c["pd_b0"], c["pd_b1"]], [1.0, c["pd_a1"]], True)
+    nut = ct.tf([c["nut_b0"], 0.0, c["nut_b2"]], [1.0, c["nut_a1"], c["nut_a2"]], True)
+    return c["k"], pd, nut
+
+
+def header_coef_names():
+    import re
+    m = re.search(r"bm_real coef\[BM_CTRL_NCOEF\]; /\* (.*?) \*/", cb.header_text())
+    return [n.strip() for n in m.group(1).split(",")]
+
+
+@pytest.mark.parametrize("seed", range(8))
+def test_c_transfer_functions_equal_sample_system(lib, seed):
+    rng = np.random.default_rng(300 + seed)
+    d = random_params(rng)
+    if seed % 2:
+        d["omega_pw"] = float(rng.uniform(0.01, 2.5) / d["dt"])
+    rc, st = lib.init(lib.params(**d))
+    assert rc == BM_OK
+    k, pd_c, nut_c = _c_sections(lib, st)
+    pd_ref, nut_ref = _sampled(d)
+    assert k == d["k"]
+    w = np.array([1e-3, 0.03, 0.3, 1.0, 2.0, 3.0]) / d["dt"]
+    z = np.exp(1j * w * d["dt"])
+    for mine, ref in ((pd_c, pd_ref), (nut_c, nut_ref)):
+        a = np.array([complex(mine(zz)) for zz in z])
+        b = np.array([complex(ref(zz)) for zz in z])
+        np.testing.assert_allclose(a, b, rtol=1e-9, atol=1e-12 * np.max(np.abs(b)))
+
+
+@pytest.mark.parametrize("prewarp", [False, True])
+def test_c_step_is_the_sampled_law_in_time(lib, prewarp):
+    """Drive the C step (limits out of reach) and python-control's Tustin
+    sampling of the continuous law with the same sequences."""
+    rng = np.random.default_rng(21)
+    wn = 0.0278
+    d = dict(kp=KP, kd=KD, k=-0.7, knut=3e3, tau1=1 / wn, tau2=20.0, tau_d=TAU_D, dt=DT,
+             hdot_max=1e12, omega_pw=wn if prewarp else 0.0)
+    prm = lib.params(**d)
+    rc, st = lib.init(prm)
+    assert rc == BM_OK
+    n = 500
+    th, ph, rf = rng.normal(size=(3, n)) * 1e-3
+    _, u = lib.run(prm, st, th, ph, rf)
+    pd, nut = _sampled(d)
+    e = th - rf + d["k"] * ph
+    _, y_pd = ct.forced_response(pd, U=e)
+    _, y_nut = ct.forced_response(nut, U=ph)
+    ref = y_pd + y_nut
+    assert np.max(np.abs(np.array(u) - ref)) <= 1e-10 * np.max(np.abs(ref))
+
+
+# ---------------------------------------------------------------------------
+# Limiter, reset, bad samples, bad parameters
+# ---------------------------------------------------------------------------
+
+def paper_params(**over):
+    d = dict(kp=KP, kd=KD, k=1.0, knut=0.0, tau1=0.0, tau2=0.0, tau_d=TAU_D, dt=DT,
+             hdot_max=0.5, omega_pw=0.0)
+    d.update(over)
+    return d
+
+
+def test_saturation_both_signs_and_linear_memory(lib, cm):
+    d = paper_params(knut=2e3, tau1=36.0, tau2=36.0)
+    prm = lib.params(**d)
+    rc, st = lib.init(prm)
+    coef = np.array(st.coef[:])
+    t = np.arange(400)
+    th = 0.05 * np.sin(2 * np.pi * t / 120.0)     # drives +-hdot_max in turn
+    ph = 0.01 * np.cos(2 * np.pi * t / 90.0)
+    codes, u = lib.run(prm, st, th, ph)
+    assert set(codes) == {BM_OK}
+    u = np.array(u)
+    assert np.sum(u == d["hdot_max"]) > 10 and np.sum(u == -d["hdot_max"]) > 10
+    assert np.all(np.abs(u) <= d["hdot_max"])
+    # the sections run linearly underneath: the output is the clipped linear law
+    mem, lin = np.zeros(lib.nmem), []
+    for a, b in zip(th, ph):
+        v, mem = cm.controller_step(coef, mem, a, b, 0.0, 1e300)
+        lin.append(float(v))
+    lin = np.array(lin)
+    inside = np.abs(lin) < d["hdot_max"]
+    assert inside.sum() > 20 and (~inside).sum() > 20
+    np.testing.assert_allclose(u, np.clip(lin, -d["hdot_max"], d["hdot_max"]), rtol=1e-12,
+                               atol=1e-15)
+
+
+def test_reset_mid_run(lib):
+    d = paper_params(knut=1e3, tau1=36.0, tau2=30.0)
+    prm = lib.params(**d)
+    rng = np.random.default_rng(3)
+    th, ph = rng.normal(size=(2, 200)) * 2e-3
+    rc, st = lib.init(prm)
+    coef = st.coef[:]
+    _, first = lib.run(prm, st, th[:80], ph[:80])
+    assert any(m != 0.0 for m in st.mem[:]) and st.hdot_last != 0.0
+    assert lib.lib.bm_ctrl_reset(st) == BM_OK
+    assert all(m == 0.0 for m in st.mem[:]) and st.hdot_last == 0.0
+    assert st.coef[:] == coef
+    _, after = lib.run(prm, st, th[80:], ph[80:])
+    rc, fresh = lib.init(prm)
+    _, ref = lib.run(prm, fresh, th[80:], ph[80:])
+    assert after == ref                      # bit for bit: reset == fresh init
+    assert lib.lib.bm_ctrl_reset(None) == BM_ERR_NULL
+
+
+@pytest.mark.parametrize("bad", [math.nan, math.inf, -math.inf])
+@pytest.mark.parametrize("where", [0, 1, 2])
+def test_nonfinite_measurement_holds_and_keeps_memory(lib, bad, where):
+    d = paper_params(knut=1e3, tau1=36.0, tau2=30.0, hdot_max=10.0)
+    prm = lib.params(**d)
+    rng = np.random.default_rng(9)
+    th, ph, rf = rng.normal(size=(3, 60)) * 1e-3
+    rc, st = lib.init(prm)
+    _, u1 = lib.run(prm, st, th[:30], ph[:30], rf[:30])
+    before = bytes(st)
+    args = [th[30], ph[30], rf[30]]
+    args[where] = bad
+    rc, held = lib.step(prm, st, *args)
+    assert rc == BM_ERR_NONFINITE
+    assert held == u1[-1] and math.isfinite(held)
+    assert bytes(st) == before
+    _, u2 = lib.run(prm, st, th[31:], ph[31:], rf[31:])
+    rc, ref_st = lib.init(prm)
+    _, ref = lib.run(prm, ref_st, np.r_[th[:30], th[31:]], np.r_[ph[:30], ph[31:]],
+                     np.r_[rf[:30], rf[31:]])
+    assert u1 + u2 == ref                    # as if the bad sample had not come
+    # right after init there is nothing to hold: zero
+    rc, st2 = lib.init(prm)
+    rc, held = lib.step(prm, st2, math.nan, 0.0)
+    assert rc == BM_ERR_NONFINITE and held == 0.0
+
+
+def test_overflowing_sample_holds(lib):
+    d = paper_params(hdot_max=10.0)
+    prm = lib.params(**d)
+    rc, st = lib.init(prm)
+    rc, u = lib.step(prm, st, 1e-3, 0.0)
+    before = bytes(st)
+    rc, held = lib.step(prm, st, 1e307, 1e307)
+    assert rc == BM_ERR_OVERFLOW and held == u and bytes(st) == before
+
+
+INVALID = [("dt", 0.0, BM_ERR_PARAM), ("dt", -0.5, BM_ERR_PARAM),
+           ("tau1", -1.0, BM_ERR_PARAM), ("tau2", -1e-9, BM_ERR_PARAM),
+           ("tau_d", -0.1, BM_ERR_PARAM), ("hdot_max", 0.0, BM_ERR_PARAM),
+           ("hdot_max", -1.0, BM_ERR_PARAM), ("omega_pw", -0.1, BM_ERR_PARAM),
+           ("omega_pw", 6.0 / DT, BM_ERR_PARAM)]
+
+
+@pytest.mark.parametrize("field,value,code", INVALID)
+def test_invalid_parameters(lib, field, value, code):
+    prm = lib.params(**paper_params(**{field: value}))
+    assert lib.lib.bm_ctrl_validate(prm) == code
+    st = lib.State()
+    st.hdot_last = 3.0
+    st.coef[1] = 7.0
+    assert lib.lib.bm_ctrl_init(prm, st) == code
+    assert all(v == 0.0 for v in st.coef[:] + st.mem[:]) and st.hdot_last == 0.0
+    rc, u = lib.step(prm, st, 0.01, 0.01)
+    assert rc == code and u == 0.0
+
+
+@pytest.mark.parametrize("bad", [math.nan, math.inf, -math.inf])
+def test_nonfinite_parameters(lib, bad):
+    for name in lib.param_names:
+        prm = lib.params(**paper_params(**{name: bad}))
+        assert lib.lib.bm_ctrl_validate(prm) == BM_ERR_NONFINITE, name
+        rc, _ = lib.init(prm)
+        assert rc == BM_ERR_NONFINITE, name
+
+
+def test_edge_parameters_accepted(lib):
+    # zero time constants: ideal Tustin derivative / network, all finite
+    prm = lib.params(**paper_params(knut=5.0, tau1=0.0, tau2=0.0, tau_d=0.0))
+    rc, st = lib.init(prm)
+    assert rc == BM_OK and all(math.isfinite(v) for v in st.coef[:])
+    # coefficients that overflow (dt far too small for the gains)
+    rc, st = lib.init(lib.params(**paper_params(tau_d=0.0, dt=1e-310)))
+    assert rc == BM_ERR_OVERFLOW and all(v == 0.0 for v in st.coef[:])
+
+
+def test_null_pointers(lib):
+    import ctypes
+    prm = lib.params(**paper_params())
+    rc, st = lib.init(prm)
+    rc, u = lib.step(prm, st, 0.01, 0.0)
+    assert rc == BM_OK and u != 0.0
+    assert lib.lib.bm_ctrl_validate(None) == BM_ERR_NULL
+    assert lib.lib.bm_ctrl_init(prm, None) == BM_ERR_NULL
+    out = lib.real(5.0)
+    assert lib.lib.bm_ctrl_step(None, st, 0.0, 0.0, 0.0, ctypes.byref(out)) == BM_ERR_NULL
+    assert out.value == u                  # held
+    assert lib.lib.bm_ctrl_step(prm, None, 0.0, 0.0, 0.0, ctypes.byref(out)) == BM_ERR_NULL
+    assert out.value == 0.0
+    before = bytes(st)
+    assert lib.lib.bm_ctrl_step(prm, st, 0.0, 0.0, 0.0, None) == BM_ERR_NULL
+    assert bytes(st) == before
+    # init with no parameters refuses and clears the state (a step then commands 0)
+    assert lib.lib.bm_ctrl_init(None, st) == BM_ERR_NULL
+    assert all(v == 0.0 for v in st.coef[:] + st.mem[:]) and st.hdot_last == 0.0
+
+
+def test_header_documents_conventions():
+    text = cb.header_text()
+    for phrase in ("-hdot_cmd about pitch", "zero-order hold", "last good command",
+                   "every dt seconds", "+-hdot_max", "prewarp"):
+        assert phrase in text, phrase
+
+
+# ---------------------------------------------------------------------------
+# Closed loop with the nonlinear C dynamics (Figs. 6 and 7)
+# ---------------------------------------------------------------------------
+
+T_END = 6000.0      # about 27 nutation periods
+SUBSTEPS = 5        # RK4 at dt / 5 = 0.1 s
+WX0 = 1e-4          # initial yaw body rate [rad/s] (spec: a fair start)
+
+
+@pytest.fixture(scope="module")
+def sim(tmp_path_factory):
+    d = tmp_path_factory.mktemp("ctrl_sim")
+    exe = cb.build_program(d, "ctrl_sim", cb.TESTS / "ctrl_sim.c")
+
+    def run(k=0.0, knut=0.0, tau1=0.0, tau2=0.0, omega_pw=0.0, theta0=0.0, t_end=T_END,
+            hdot_max=1e3, wx0=WX0):
+        args = [*P_PAPER, H_PAPER, KP, KD, k, knut, tau1, tau2, TAU_D, DT, hdot_max,
+                omega_pw, t_end, SUBSTEPS, wx0, theta0]
+        out = cb.run([exe, *(repr(float(a)) for a in args)]).stdout
+        return np.array(out.split(), dtype=float).reshape(-1, 6)
+    return run
+
+
+def _upper_roots(coeffs):
+    r = np.roots(np.asarray(coeffs, dtype=float).ravel())
+    return r[r.imag > 0]
+
+
+@pytest.fixture(scope="module")
+def omega_nut(cm):
+    """Open-loop nutation frequency: the largest root of Gamma (22)."""
+    gamma = np.array(cm.transfer_polynomials(P_PAPER, H_PAPER)[3]).ravel()
+    return float(max(np.roots(gamma).imag))
+
+
+def _nutation_root(coeffs, w):
+    up = _upper_roots(coeffs)
+    return up[np.argmin(np.abs(up.imag - w))]
+
+
+def root_31(cm, k, w):
+    return _nutation_root(cm.charpoly_pd(P_PAPER, H_PAPER, 0.0, KP, KD, k), w)
+
+
+def root_41(cm, knut, tau1, tau2, w):
+    return _nutation_root(cm.charpoly_nutation(P_PAPER, H_PAPER, 0.0, KP, KD, knut, tau1,
+                                               tau2), w)
+
+
+def envelope_rate(data, w, skip=2):
+    """Decay rate of the roll nutation: in each nutation period fit
+    ``phi = c0 + c1 t + A cos(w t) + B sin(w t)``, then fit the log of the
+    amplitudes ``hypot(A, B)`` against time (slope, 1/s). Also returns the
+    amplitudes."""
+    t, roll = data[:, 0], data[:, 2]
+    period = 2 * np.pi / w
+    n = int((t[-1] - t[0]) // period)
+    tc, amp = [], []
+    for i in range(skip, n):
+        m = (t >= i * period) & (t < (i + 1) * period)
+        tt = t[m]
+        c = tt.mean()
+        A = np.c_[np.ones_like(tt), tt - c, np.cos(w * tt), np.sin(w * tt)]
+        sol = np.linalg.lstsq(A, roll[m], rcond=None)[0]
+        tc.append(c)
+        amp.append(math.hypot(sol[2], sol[3]))
+    slope = np.polyfit(tc, np.log(amp), 1)[0]
+    return float(slope), np.array(amp)
+
+
+def damping_sign(f):
+    """+1 or -1: the sign of the gain whose nutation root has Re < 0 (exactly
+    one of the two must)."""
+    re = {sg: f(sg).real for sg in (1.0, -1.0)}
+    good = [sg for sg, r in re.items() if r < 0]
+    assert len(good) == 1, re
+    return good[0]
+
+
+def test_pitch_offset_is_removed_sign_convention(sim):
+    """The body receives -hdot_cmd about pitch: with kp, kd > 0 a pitch offset
+    is driven to zero (a wrong sign would drive it away)."""
+    data = sim(theta0=0.02, t_end=600.0, wx0=0.0)
+    theta = data[:, 3]
+    assert abs(theta[0] - 0.02) < 1e-12
+    assert np.max(np.abs(theta[-200:])) < 0.02 * 0.02
+
+
+def test_fig6_nutation_persists_without_roll_feedback(sim, cm, omega_nut):
+    r0 = root_31(cm, 0.0, omega_nut)
+    rate, amp = envelope_rate(sim(k=0.0), r0.imag)
+    k_damp = damping_sign(lambda sg: root_31(cm, sg, omega_nut))
+    r1 = root_31(cm, k_damp, omega_nut)
+    assert amp[-1] / amp[0] > 0.95
+    assert abs(rate) < 0.02 * abs(r1.real)
+
+
+@pytest.mark.parametrize("which", ["damping", "opposite"])
+def test_fig7_roll_feedback_decay_rate_matches_31(sim, cm, omega_nut, which):
+    """Roll weight |k| = 1 with the sign computed from (31): the damping sign
+    decays at Re of the nutation root of (31), the opposite sign grows at it;
+    within 10 % at dt = 0.5 s (tau_d = dt/2)."""
+    k_damp = damping_sign(lambda sg: root_31(cm, sg, omega_nut))
+    k = k_damp if which == "damping" else -k_damp
+    r = root_31(cm, k, omega_nut)
+    rate, amp = envelope_rate(sim(k=k), r.imag)
+    assert (rate < 0) == (which == "damping")
+    assert abs(rate - r.real) <= 0.10 * abs(r.real), (rate, r.real)
+    if which == "damping":
+        assert amp[-1] / amp[0] < 0.2
+
+
+@pytest.mark.parametrize("prewarp", [False, True])
+def test_network_decay_rate_matches_41(sim, cm, omega_nut, prewarp):
+    """Nutation network (37)-(38), k = 0, tau1 = tau2 = 1/omega_nut, K_nut of
+    the damping sign (computed from (41)), |K_nut| = 1e3: the roll envelope
+    decays at Re of the nutation root of (41), within 10 %."""
+    tau = 1.0 / omega_nut
+    sg = damping_sign(lambda s: root_41(cm, s * 1e3, tau, tau, omega_nut))
+    knut = sg * 1e3
+    r = root_41(cm, knut, tau, tau, omega_nut)
+    data = sim(knut=knut, tau1=tau, tau2=tau, omega_pw=omega_nut if prewarp else 0.0)
+    rate, amp = envelope_rate(data, r.imag)
+    assert rate < 0
+    assert abs(rate - r.real) <= 0.10 * abs(r.real), (rate, r.real)
+
+
+def test_closed_loop_with_saturation_stays_bounded(sim, cm, omega_nut):
+    """A limit the transient hits (both signs) does not upset the loop: the
+    error theta + k phi of (25) is driven to zero (pitch follows -k phi: the
+    wheel cannot point roll, which keeps its offset)."""
+    k = damping_sign(lambda sg: root_31(cm, sg, omega_nut))
+    data = sim(k=k, theta0=0.05, t_end=3000.0, hdot_max=0.2)
+    u = data[:, 4]
+    assert np.sum(u == 0.2) > 10 and np.sum(u == -0.2) > 10
+    err = data[:, 3] + k * data[:, 2]
+    assert np.max(np.abs(err[-400:])) < 5e-4
