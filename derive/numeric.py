@@ -15,7 +15,7 @@ SYMBOLS = {"Ix": Ix, "Iy": Iy, "Iz": Iz, "Ixz": Ixz, "omega_0": w0, "h": h, "eta
 def substitution(values):
     """``{symbol: exact number}`` from ``{"Ix": .., "h": .., ...}``; validates the
     inertia (ValueError naming the input) when all of Ix, Iy, Iz, Ixz are given.
-    Floats are taken as the exact decimal they print as."""
+    Floats are taken as the exact decimal they print as (``repr``)."""
     unknown = set(values) - set(SYMBOLS)
     if unknown:
         raise ValueError(f"unknown parameter(s): {', '.join(sorted(unknown))}")
@@ -23,7 +23,7 @@ def substitution(values):
     if all(n in values for n in ("Ix", "Iy", "Iz", "Ixz")):
         model.validate_parameters(values["Ix"], values["Iy"], values["Iz"], values["Ixz"],
                                   values.get("omega_0", 0.0))
-    return {SYMBOLS[n]: sp.nsimplify(v, rational=True) if isinstance(v, float) else
+    return {SYMBOLS[n]: sp.Rational(repr(float(v))) if isinstance(v, float) else
             sp.sympify(v) for n, v in values.items()}
 
 

@@ -1,0 +1,64 @@
+"""Benchmarks of the analysis tools (`make bench` picks up ``run()``).
+
+Rows (name, seconds, note): one ``analyze`` in process and as a fresh
+``python -m derive analyze --json``; a root-locus sweep of 10,000 values of k
+(CasADi ``map`` + batched companion eigenvalues, target < 1 s) and of K_nut;
+the exact Hurwitz k range; ``tune`` at its default budget.
+"""
+import statistics
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+
+def _median(fn, repeats):
+    ts = []
+    out = None
+    for _ in range(repeats):
+        t = time.perf_counter()
+        out = fn()
+        ts.append(time.perf_counter() - t)
+    return statistics.median(ts), out
+
+
+def run():
+    import numpy as np
+
+    from derive import stability
+    from derive.analysis import analyze, config, exact, locus, tune
+    from derive.symbols import k as K
+    sc = config.load()
+    rows = []
+    analyze.analyze(sc)                                   # warm imports and caches
+    t, _ = _median(lambda: analyze.analyze(sc), 5)
+    rows.append(("analyze (in process)", t, "median of 5; exact Hurwitz ranges of (31), (41)"))
+    t, _ = _median(lambda: subprocess.run([sys.executable, "-m", "derive", "analyze", "--json"],
+                                          cwd=ROOT, check=True, capture_output=True), 3)
+    rows.append(("python -m derive analyze --json", t, "median of 3, fresh interpreter"))
+    ks = np.linspace(-100.0, 100.0, 10_000)
+    locus.in_k(sc, ks[:10])
+    t, L = _median(lambda: locus.in_k(sc, ks), 5)
+    rows.append(("root locus of (31), 10,000 k", t, f"median of 5; target < 1 s; "
+                 f"{L.roots.size} roots"))
+    kn = np.linspace(0.0, 1e5, 10_000)
+    t, L = _median(lambda: locus.in_knut(sc, kn), 5)
+    rows.append(("root locus of (41), 10,000 K_nut", t, f"median of 5; {L.roots.size} roots"))
+    t, ok = _median(lambda: locus.certified_stable(L.coeffs, L.roots), 5)
+    rows.append(("certified stability, 10,000 cases", t, "error bounds on every root"))
+    cl = exact.charpoly_pd(sc.p, sc.h, sc.eta, sc.kp, sc.kd, K)
+    t, res = _median(lambda: stability.stable_gain_set(cl, K), 3)
+    rows.append(("exact k range of (31) (Hurwitz)", t,
+                 f"0 < k < {res.intervals[0][1]:.9g}"))
+    t, r = _median(lambda: tune.tune(sc), 1)
+    rows.append(("tune (budget 6000 designs x 32 corners)", t,
+                 f"worst-case damping {r.worst_case_damping_ratio:.4f}; {r.evaluations} designs"))
+    return rows
+
+
+if __name__ == "__main__":
+    for name, secs, note in run():
+        print(f"  {name:<42}{secs:10.4f} s   {note}")

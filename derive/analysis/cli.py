@@ -1,0 +1,116 @@
+"""Subcommands ``analyze``, ``tune`` and ``figures`` of ``python -m derive``.
+
+Bad user input (a config file, an option value) ends with one line
+``error: ...`` naming the bad input on stderr and exit status 2, never a
+traceback.
+"""
+import json
+import math
+import sys
+from pathlib import Path
+
+OVERRIDES = ("kp", "kd", "k", "knut", "tau1", "tau2", "h", "eta")
+
+
+def _common(p):
+    p.add_argument("--config", type=Path, default=None, metavar="FILE",
+                   help="spacecraft TOML file (default: the paper's values)")
+    for name, help_ in (("kp", "proportional gain KP (27)"), ("kd", "derivative gain KD (27)"),
+                        ("k", "roll weighting k (25)"), ("knut", "nutation network gain (37)"),
+                        ("tau1", "network time constant tau1 (s)"),
+                        ("tau2", "network time constant tau2 (s)"),
+                        ("h", "wheel momentum h"), ("eta", "pivot angle eta (rad)")):
+        p.add_argument(f"--{name}", type=float, default=None, help=help_)
+
+
+def add_subcommands(sub):
+    """Register ``analyze``, ``tune``, ``figures`` on an argparse subparsers object."""
+    a = sub.add_parser("analyze", help="poles, damping, sign of k, exact stability ranges")
+    _common(a)
+    a.add_argument("--json", action="store_true", help="print a JSON object")
+    t = sub.add_parser("tune", help="gains maximizing the worst-case damping over the box")
+    _common(t)
+    t.add_argument("--budget", type=int, default=6000,
+                   help="designs evaluated, each at all 32 corners (default 6000)")
+    t.add_argument("--seed", type=int, default=0, help="seed of the search (default 0)")
+    t.add_argument("--tune-pd", action="store_true", help="also tune KP and KD")
+    t.add_argument("--json", action="store_true", help="print a JSON object")
+    t.add_argument("--quiet", action="store_true", help="no progress lines on stderr")
+    f = sub.add_parser("figures", help="the paper's Figs. 2, 4-8 and the tuned design (PNG)")
+    f.add_argument("--config", type=Path, default=None, metavar="FILE",
+                   help="spacecraft TOML file (default: the paper's values)")
+    f.add_argument("--out", type=Path, default=None,
+                   help="output folder (default: generated/figures/)")
+    f.add_argument("--only", default=None,
+                   help="comma-separated subset of fig2,fig4,fig5,fig6,fig7,fig8,tuned")
+    f.add_argument("--quick", action="store_true",
+                   help="fewer sweep points and a small tuning budget")
+
+
+def _clean(o):
+    """JSON-safe: non-finite floats -> None, numpy scalars -> Python."""
+    if isinstance(o, dict):
+        return {str(k): _clean(v) for k, v in o.items()}
+    if isinstance(o, (list, tuple)):
+        return [_clean(v) for v in o]
+    if hasattr(o, "item") and not isinstance(o, (str, bytes)):
+        o = o.item()
+    if isinstance(o, float) and not math.isfinite(o):
+        return None
+    return o
+
+
+def _spacecraft(args):
+    from .config import load
+    sc = load(args.config)
+    kw = {n: getattr(args, n, None) for n in OVERRIDES}
+    return sc.with_overrides(**kw)
+
+
+def _analyze(args):
+    from . import analyze
+    r = analyze.analyze(_spacecraft(args))
+    if args.json:
+        print(json.dumps(_clean(r), indent=2, allow_nan=False))
+    else:
+        print(analyze.format_table(r))
+    return 0
+
+
+def _tune(args):
+    from . import tune
+    sc = _spacecraft(args)
+    r = tune.tune(sc, budget=args.budget, seed=args.seed, tune_pd=args.tune_pd,
+                  progress=None if args.quiet else sys.stderr)
+    if args.json:
+        d = r.as_dict()
+        print(json.dumps(_clean(d), indent=2, allow_nan=False))
+    else:
+        print(tune.format_result(r))
+    return 0
+
+
+def _figures(args):
+    from . import figures
+    from .config import load
+    sc = load(args.config)
+    only = None if args.only is None else [x.strip() for x in args.only.split(",") if x.strip()]
+    paths = figures.make_figures(sc, out=args.out, only=only, quick=args.quick)
+    for p in paths:
+        print(figures.display_path(p))
+    return 0
+
+
+def run(args):
+    """Run a parsed subcommand; returns the exit status."""
+    fn = {"analyze": _analyze, "tune": _tune, "figures": _figures}[args.command]
+    try:
+        return fn(args)
+    except ValueError as e:          # ConfigError is a ValueError
+        msg = " ".join(str(e).split())
+        print(f"error: {msg}", file=sys.stderr)
+        return 2
+    except BrokenPipeError:          # output piped into e.g. `head`
+        import os
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 0

@@ -1,0 +1,264 @@
+"""Spacecraft and design description: a TOML file, validated.
+
+A file states the inertia (1), the orbit rate (or the orbit), the wheel
+momentum and pivot angle, the gains of (25)-(27) and (37)-(38), the units,
+and optionally the uncertainty box for ``tune`` and the initial condition of
+the simulations. The paper's values are the built-in default
+(``derive/analysis/data/paper.toml``); ``si_example.toml`` is a second,
+SI-unit example. Layout::
+
+    name = "..."
+    units = "in-lbf-s"          # or "SI"
+    [inertia]   Ix, Iy, Iz, Ixz                 in-lbf-s^2 | kg m^2
+    [orbit]     omega_0 (rad/s) | period (s) | altitude (km, circular Earth orbit)
+    [wheel]     h (in-lbf-s | N m s), eta (rad)
+    [pd]        kp, kd, k
+    [nutation_network]  knut, tau1 (s), tau2 (s)
+    [uncertainty]   Ix, Iy, Iz, Ixz, h          relative half-widths (optional)
+    [simulation]    initial_rate = [wx, wy, wz] (rad/s), duration (s)  (optional)
+
+Every problem raises :class:`ConfigError` (a ``ValueError``) whose message
+names the file and the field: unknown key, missing value, wrong type,
+non-physical inertia (:func:`derive.model.validate_parameters`).
+"""
+import math
+import tomllib
+from dataclasses import dataclass, field, fields, replace
+from importlib import resources
+from pathlib import Path
+
+from .. import model
+
+#: Gravitational parameter of the Earth (km^3/s^2) and its equatorial radius
+#: (km), for an orbit given by its altitude.
+MU_EARTH_KM3_S2 = 398600.4418
+R_EARTH_KM = 6378.137
+
+UNITS = {
+    "in-lbf-s": {"inertia": "in-lbf-s^2", "momentum": "in-lbf-s", "torque": "in-lbf",
+                 "kp": "in-lbf/rad", "kd": "in-lbf-s/rad", "knut": "in-lbf-s/rad"},
+    "SI": {"inertia": "kg m^2", "momentum": "N m s", "torque": "N m",
+           "kp": "N m/rad", "kd": "N m s/rad", "knut": "N m s/rad"},
+}
+
+_SCHEMA = {
+    "inertia": ("Ix", "Iy", "Iz", "Ixz"),
+    "orbit": ("omega_0", "period", "altitude"),
+    "wheel": ("h", "eta"),
+    "pd": ("kp", "kd", "k"),
+    "nutation_network": ("knut", "tau1", "tau2"),
+    "uncertainty": ("Ix", "Iy", "Iz", "Ixz", "h"),
+    "simulation": ("initial_rate", "duration"),
+}
+_TOP = ("name", "units")
+_OPTIONAL_TABLES = ("uncertainty", "simulation")
+
+DEFAULT_UNCERTAINTY = {"Ix": 0.05, "Iy": 0.05, "Iz": 0.05, "Ixz": 0.20, "h": 0.10}
+DEFAULT_SIMULATION = {"initial_rate": (1.0e-4, 0.0, 0.0), "duration": 3000.0}
+
+
+class ConfigError(ValueError):
+    """A bad spacecraft description; the message names the file and field."""
+
+
+@dataclass(frozen=True)
+class Spacecraft:
+    """A validated spacecraft + design. Angles in rad, times in s, the rest
+    in the consistent ``units`` (``"in-lbf-s"`` or ``"SI"``)."""
+    name: str
+    units: str
+    Ix: float
+    Iy: float
+    Iz: float
+    Ixz: float
+    omega_0: float
+    h: float
+    eta: float
+    kp: float
+    kd: float
+    k: float
+    knut: float
+    tau1: float
+    tau2: float
+    uncertainty: dict = field(default_factory=lambda: dict(DEFAULT_UNCERTAINTY))
+    initial_rate: tuple = DEFAULT_SIMULATION["initial_rate"]
+    duration: float = DEFAULT_SIMULATION["duration"]
+    source: str = "built-in"
+
+    @property
+    def p(self):
+        """Parameter vector ``[Ix, Iy, Iz, Ixz, omega_0]``."""
+        return [self.Ix, self.Iy, self.Iz, self.Ixz, self.omega_0]
+
+    @property
+    def unit_labels(self):
+        """Labels of the units for display."""
+        return UNITS[self.units]
+
+    def values(self):
+        """``{"Ix": .., ..., "tau2": ..}`` as :func:`derive.numeric.substitution` takes."""
+        return {n: getattr(self, n) for n in ("Ix", "Iy", "Iz", "Ixz", "omega_0", "h", "eta",
+                                              "kp", "kd", "k", "knut", "tau1", "tau2")}
+
+    def gains(self):
+        """The design: ``{"kp", "kd", "k", "knut", "tau1", "tau2"}``."""
+        return {n: getattr(self, n) for n in ("kp", "kd", "k", "knut", "tau1", "tau2")}
+
+    def with_overrides(self, **kw):
+        """A validated copy with the given (non-None) fields replaced, e.g.
+        command-line ``--kp``; ValueError naming the bad option."""
+        kw = {n: v for n, v in kw.items() if v is not None}
+        names = {f.name for f in fields(self)}
+        for n in kw:
+            if n not in names:
+                raise ConfigError(f"unknown parameter {n!r}")
+        out = replace(self, **{n: _number(f"--{n}", v) if n not in ("uncertainty",) else v
+                               for n, v in kw.items()})
+        validate(out, where="command line")
+        return out
+
+
+def _number(where, v):
+    if isinstance(v, bool) or not isinstance(v, (int, float)):
+        raise ConfigError(f"{where} must be a number, got {v!r}")
+    v = float(v)
+    if not math.isfinite(v):
+        raise ConfigError(f"{where} must be finite, got {v!r}")
+    return v
+
+
+def validate(sc, where=""):
+    """Check a :class:`Spacecraft`; raise ConfigError naming the bad field."""
+    pre = f"{where}: " if where else ""
+    try:
+        model.validate_parameters(sc.Ix, sc.Iy, sc.Iz, sc.Ixz, sc.omega_0)
+    except ValueError as e:
+        raise ConfigError(f"{pre}[inertia] {e}") from None
+    checks = [("[orbit] omega_0", sc.omega_0 > 0, "must be > 0 (rad/s)"),
+              ("[wheel] h", sc.h > 0, "must be > 0 (bias momentum along +pitch)"),
+              ("[nutation_network] tau1", sc.tau1 > 0, "must be > 0 (s)"),
+              ("[nutation_network] tau2", sc.tau2 > 0, "must be > 0 (s)"),
+              ("[nutation_network] knut", sc.knut >= 0, "must be >= 0"),
+              ("[simulation] duration", sc.duration > 0, "must be > 0 (s)")]
+    for name in ("Ix", "Iy", "Iz", "Ixz", "omega_0", "h", "eta", "kp", "kd", "k", "knut",
+                 "tau1", "tau2", "duration"):
+        v = getattr(sc, name)
+        if not math.isfinite(v):
+            raise ConfigError(f"{pre}{name} must be finite, got {v!r}")
+    for label, ok, msg in checks:
+        if not ok:
+            raise ConfigError(f"{pre}{label} {msg}, got {getattr(sc, label.split()[-1])!r}")
+    for n, v in sc.uncertainty.items():
+        if not (0 <= v < 1):
+            raise ConfigError(f"{pre}[uncertainty] {n} must be a relative half-width in "
+                              f"[0, 1), got {v!r}")
+    if sc.units not in UNITS:
+        raise ConfigError(f"{pre}units must be one of {', '.join(UNITS)}, got {sc.units!r}")
+    return sc
+
+
+def _omega_from_orbit(tab, where):
+    given = [n for n in ("omega_0", "period", "altitude") if n in tab]
+    if len(given) != 1:
+        raise ConfigError(f"{where}[orbit]: give exactly one of omega_0 (rad/s), "
+                          f"period (s), altitude (km); got "
+                          f"{', '.join(given) if given else 'none'}")
+    n = given[0]
+    v = _number(f"{where}[orbit] {n}", tab[n])
+    if v <= 0:
+        raise ConfigError(f"{where}[orbit] {n} must be > 0, got {v!r}")
+    if n == "omega_0":
+        return v
+    if n == "period":
+        return 2.0 * math.pi / v
+    a = R_EARTH_KM + v
+    return math.sqrt(MU_EARTH_KM3_S2 / a**3)
+
+
+def from_dict(data, source="<dict>"):
+    """Build and validate a :class:`Spacecraft` from parsed TOML ``data``."""
+    where = f"{source}: "
+    if not isinstance(data, dict):
+        raise ConfigError(f"{where}not a TOML table")
+    for key in data:
+        if key not in _TOP and key not in _SCHEMA:
+            raise ConfigError(f"{where}unknown key {key!r}; expected {', '.join(_TOP)} and "
+                              f"tables [{'], ['.join(_SCHEMA)}]")
+    tabs = {}
+    for tname, keys in _SCHEMA.items():
+        tab = data.get(tname)
+        if tab is None:
+            if tname in _OPTIONAL_TABLES:
+                tabs[tname] = {}
+                continue
+            raise ConfigError(f"{where}missing table [{tname}] (with {', '.join(keys)})")
+        if not isinstance(tab, dict):
+            raise ConfigError(f"{where}{tname} must be a table [{tname}]")
+        for key in tab:
+            if key not in keys:
+                raise ConfigError(f"{where}unknown key {key!r} in [{tname}]; expected one of "
+                                  f"{', '.join(keys)}")
+        tabs[tname] = tab
+    vals = {}
+    for tname in ("inertia", "wheel", "pd", "nutation_network"):
+        for key in _SCHEMA[tname]:
+            if key not in tabs[tname]:
+                raise ConfigError(f"{where}missing value [{tname}] {key}")
+            vals[key] = _number(f"{where}[{tname}] {key}", tabs[tname][key])
+    vals["omega_0"] = _omega_from_orbit(tabs["orbit"], where)
+    unc = dict(DEFAULT_UNCERTAINTY)
+    for key, v in tabs["uncertainty"].items():
+        unc[key] = _number(f"{where}[uncertainty] {key}", v)
+    sim = tabs["simulation"]
+    rate = sim.get("initial_rate", DEFAULT_SIMULATION["initial_rate"])
+    if not isinstance(rate, (list, tuple)) or len(rate) != 3:
+        raise ConfigError(f"{where}[simulation] initial_rate must be a list of 3 numbers "
+                          f"(rad/s about yaw, roll, pitch), got {rate!r}")
+    rate = tuple(_number(f"{where}[simulation] initial_rate[{i}]", r) for i, r in enumerate(rate))
+    duration = _number(f"{where}[simulation] duration",
+                       sim.get("duration", DEFAULT_SIMULATION["duration"]))
+    name = data.get("name", Path(source).stem)
+    if not isinstance(name, str):
+        raise ConfigError(f"{where}name must be a string, got {name!r}")
+    units = data.get("units")
+    if units is None:
+        raise ConfigError(f"{where}missing value units (one of {', '.join(UNITS)})")
+    if units not in UNITS:
+        raise ConfigError(f"{where}units must be one of {', '.join(UNITS)}, got {units!r}")
+    sc = Spacecraft(name=name, units=units, uncertainty=unc, initial_rate=rate,
+                    duration=duration, source=source, **vals)
+    return validate(sc, where=source)
+
+
+def load(path=None):
+    """Load and validate a spacecraft file; ``None`` gives the paper's
+    built-in values. Raises :class:`ConfigError` naming the file and field."""
+    if path is None:
+        return example("paper")
+    p = Path(path)
+    try:
+        text = p.read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise ConfigError(f"{p}: no such file") from None
+    except (OSError, UnicodeDecodeError) as e:
+        raise ConfigError(f"{p}: cannot read ({e.__class__.__name__}: {e})") from None
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as e:
+        raise ConfigError(f"{p}: not valid TOML: {e}") from None
+    return from_dict(data, source=str(p))
+
+
+def example_path(name):
+    """Path-like of a bundled example (``"paper"`` or ``"si_example"``)."""
+    if name not in ("paper", "si_example"):
+        raise ConfigError(f"unknown example {name!r}; bundled: paper, si_example")
+    return resources.files("derive.analysis") / "data" / f"{name}.toml"
+
+
+def example(name="paper"):
+    """A bundled example: ``"paper"`` (the default) or ``"si_example"``."""
+    res = example_path(name)
+    data = tomllib.loads(res.read_text(encoding="utf-8"))
+    label = "built-in paper values" if name == "paper" else f"built-in {name}"
+    return from_dict(data, source=label)

@@ -1,0 +1,173 @@
+"""The generated CasADi functions, evaluated in exact rational arithmetic.
+
+Each function in :mod:`generated.casadi_model` is an SX graph, i.e. a
+straight-line program of ``+ - * sq sin cos ...`` instructions. This module
+replays those instructions over SymPy's ring ``QQ[g1, g2, ...]`` instead of
+doubles: the plant's numbers go in exactly (a float is the decimal it prints
+as, as in :func:`derive.numeric.substitution`) and chosen gains stay symbols.
+The result is the characteristic polynomial (31) or (41) with exact rational
+coefficients, polynomial in the free gains -- what the Hurwitz analysis of
+:mod:`derive.stability` needs -- in milliseconds instead of re-running the
+symbolic derivation, and it is exactly the polynomial the derivation gives
+(checked in ``tests/test_stability.py``).
+
+``sin``/``cos`` of a pivot angle are exact at ``eta = 0``; otherwise they are
+rounded to :data:`derive.stability.TRIG_DIGITS` significant digits.
+"""
+from fractions import Fraction
+
+import casadi as ca
+import sympy as sp
+
+from .. import stability
+from ..symbols import k as K, knut as KNUT, s as S
+
+def exact_number(v):
+    """Exact SymPy rational for a number: ints exact, floats as the shortest
+    decimal that rounds back to them (``7.2722e-5 -> 36361/500000000``)."""
+    if isinstance(v, Fraction):
+        return sp.Rational(v.numerator, v.denominator)
+    return stability.rational(v)
+
+
+_DUMMY = sp.Symbol("_no_free_gain")
+
+
+def evaluate(function, args, gens=()):
+    """Run the CasADi ``function`` on ``args`` in exact arithmetic.
+
+    Parameters
+    ----------
+    function : casadi.Function
+        An SX function of :mod:`generated.casadi_model`.
+    args : list
+        One entry per input: a number, a SymPy symbol from ``gens``, or a
+        sequence of those (vector inputs).
+    gens : sequence of sympy.Symbol
+        Symbols kept free; the outputs are polynomials in them.
+
+    Returns
+    -------
+    list of list of sympy.Expr
+        Each output's nonzeros (for the polynomial functions, coefficients in
+        descending powers of s).
+
+    Raises
+    ------
+    ValueError
+        For a wrong number of input values, a free symbol inside sin/cos or
+        a denominator, or an instruction without an exact meaning.
+    """
+    gens = tuple(gens)
+    R = sp.ring(list(gens) if gens else [_DUMMY], sp.QQ)[0]
+
+    def conv(v):
+        if isinstance(v, sp.Symbol):
+            if v not in gens:
+                raise ValueError(f"symbol {v} not among the free gains {gens}")
+            return R(v)
+        return R(exact_number(v))
+
+    def ground(x, what):
+        if not x.is_ground:
+            raise ValueError(f"{function.name()}: a free gain inside {what}")
+        return R.domain.to_sympy(x.LC) if x else sp.Integer(0)
+
+    def trig(fn, x):
+        val = ground(x, fn.__name__)
+        if val == 0:
+            return R(1 if fn is sp.cos else 0)
+        return R(sp.Rational(str(sp.N(fn(val), stability.TRIG_DIGITS))))
+
+    inputs = []
+    for i, a in enumerate(args):
+        vec = list(a) if isinstance(a, (list, tuple)) else [a]
+        if len(vec) != function.nnz_in(i):
+            raise ValueError(f"input {function.name_in(i)} of {function.name()} needs "
+                             f"{function.nnz_in(i)} values, got {len(vec)}")
+        inputs.append([conv(v) for v in vec])
+    w = [None] * function.sz_w()
+    outs = [[R(0)] * function.nnz_out(i) for i in range(function.n_out())]
+    for i in range(function.n_instructions()):
+        op = function.instruction_id(i)
+        o = function.instruction_output(i)
+        a = function.instruction_input(i)
+        if op == ca.OP_INPUT:
+            w[o[0]] = inputs[a[0]][a[1]]
+        elif op == ca.OP_OUTPUT:
+            outs[o[0]][o[1]] = w[a[0]]
+        elif op == ca.OP_CONST:
+            w[o[0]] = R(sp.Rational(Fraction(function.instruction_constant(i))))
+        elif op == ca.OP_ADD:
+            w[o[0]] = w[a[0]] + w[a[1]]
+        elif op == ca.OP_SUB:
+            w[o[0]] = w[a[0]] - w[a[1]]
+        elif op == ca.OP_MUL:
+            w[o[0]] = w[a[0]] * w[a[1]]
+        elif op == ca.OP_NEG:
+            w[o[0]] = -w[a[0]]
+        elif op == ca.OP_SQ:
+            w[o[0]] = w[a[0]] * w[a[0]]
+        elif op == ca.OP_TWICE:
+            w[o[0]] = w[a[0]] + w[a[0]]
+        elif op == ca.OP_ASSIGN:
+            w[o[0]] = w[a[0]]
+        elif op == ca.OP_DIV:
+            w[o[0]] = w[a[0]] * R(1 / ground(w[a[1]], "a denominator"))
+        elif op == ca.OP_INV:
+            w[o[0]] = R(1 / ground(w[a[0]], "a denominator"))
+        elif op == ca.OP_COS:
+            w[o[0]] = trig(sp.cos, w[a[0]])
+        elif op == ca.OP_SIN:
+            w[o[0]] = trig(sp.sin, w[a[0]])
+        else:
+            raise ValueError(f"{function.name()}: instruction {op} has no exact evaluation here")
+    return [[x.as_expr() for x in out] for out in outs]
+
+
+def _poly(coeffs):
+    n = len(coeffs) - 1
+    return sp.Add(*[c * S**(n - i) for i, c in enumerate(coeffs)])
+
+
+def params_vector(cfg):
+    """``p = [Ix, Iy, Iz, Ixz, omega_0]`` of a config-like object."""
+    return [cfg.Ix, cfg.Iy, cfg.Iz, cfg.Ixz, cfg.omega_0]
+
+
+def charpoly_pd(p, h, eta, kp, kd, k=K):
+    """Exact (31) (any ``eta``): SymPy polynomial in ``s`` (and ``k`` when left
+    symbolic) from ``generated.casadi_model.charpoly_pd``."""
+    from generated import casadi_model as cm
+    gens = [g for g in (kp, kd, k) if isinstance(g, sp.Symbol)]
+    (c,) = evaluate(cm.charpoly_pd, [list(p), h, eta, kp, kd, k], gens)
+    return _poly(c)
+
+
+def charpoly_nutation(p, h, eta, kp, kd, knut=KNUT, tau1=None, tau2=None):
+    """Exact (41) (any ``eta``) from ``generated.casadi_model.charpoly_nutation``."""
+    from generated import casadi_model as cm
+    gens = [g for g in (kp, kd, knut, tau1, tau2) if isinstance(g, sp.Symbol)]
+    (c,) = evaluate(cm.charpoly_nutation, [list(p), h, eta, kp, kd, knut, tau1, tau2], gens)
+    return _poly(c)
+
+
+def charpoly_combined(p, h, eta, kp, kd, k, knut, tau1, tau2):
+    """Exact characteristic polynomial of the combined law
+    ``h_dot = (KP + KD s)(theta + k phi) + G_nut(s) phi`` (25)-(27) with (37)-(38):
+
+    ``CL = CL41 + (1 + tau1 s)(1 + tau2 s) (CL31(k) - CL31(0))``
+
+    (the feedback is rank one and its row is linear in the gains, so the
+    determinant is affine in the row; see :func:`derive.closed_loop._closed_loop_det`).
+    All arguments numbers (exact rationals after conversion)."""
+    c41 = charpoly_nutation(p, h, eta, kp, kd, knut, tau1, tau2)
+    c31 = charpoly_pd(p, h, eta, kp, kd, k)
+    c310 = charpoly_pd(p, h, eta, kp, kd, 0)
+    den = (1 + exact_number(tau1) * S) * (1 + exact_number(tau2) * S)
+    return sp.expand(c41 + den * (c31 - c310))
+
+
+def coefficients(expr):
+    """Descending coefficients in s of an exact polynomial."""
+    return sp.Poly(expr, S).all_coeffs()

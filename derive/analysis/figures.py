@@ -1,0 +1,429 @@
+"""``make figures``: the paper's Figs. 2, 4-8, and the tuned design beside the paper's.
+
+Written to ``generated/figures/`` (PNG, matplotlib's Agg backend):
+
+* ``fig2_bode.png`` -- Bode magnitude of (21), (23), (24);
+* ``fig4_root_locus_k.png`` -- root locus of (31) in the roll weighting k;
+* ``fig5_root_locus_ixz.png`` -- root locus of (31) in the Ixz magnification factor;
+* ``fig6_sim_pitch_only.png`` -- nonlinear simulation, k = 0;
+* ``fig7_sim_roll_feedback.png`` -- nonlinear simulation with roll feedback
+  (k of the sign that damps nutation, computed);
+* ``fig8_root_locus_knut.png`` -- root locus of (41) in K_nut;
+* ``tuned_poles.png``, ``tuned_simulation.png`` -- the tuned design (``tune``)
+  against the configured (paper) designs.
+
+Every sweep range, marker and label is computed from the model (stability
+boundaries from :mod:`derive.stability`); long steps print progress.
+"""
+import math
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+from . import analyze as an
+from . import locus, loops, simulate, tune
+
+ROOT = Path(__file__).resolve().parents[2]
+OUT = ROOT / "generated" / "figures"
+NAMES = ("fig2", "fig4", "fig5", "fig6", "fig7", "fig8", "tuned")
+
+
+def _plt():
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    return plt
+
+
+def display_path(p):
+    """``p`` relative to the working directory when below it (no machine paths
+    in logs that end up in documents)."""
+    import os
+    p = Path(p).resolve()
+    try:
+        return p.relative_to(Path(os.getcwd()).resolve()).as_posix()
+    except ValueError:
+        return p.as_posix()
+
+
+class _Progress:
+    def __init__(self, stream):
+        self.stream = stream
+        self.t0 = time.perf_counter()
+
+    def __call__(self, msg):
+        if self.stream is not None:
+            print(f"  [{time.perf_counter() - self.t0:6.1f} s] {msg}", file=self.stream, flush=True)
+
+
+def _scatter_locus(ax, L, cmap, norm, s=2):
+    vals = np.repeat(L.values, L.roots.shape[1])
+    r = L.roots.ravel()
+    return ax.scatter(r.real, r.imag, c=vals, cmap=cmap, norm=norm, s=s, lw=0, rasterized=True)
+
+
+def _zoom(ax, center, half_w, half_h):
+    ax.set_xlim(center.real - half_w, center.real + half_w)
+    ax.set_ylim(center.imag - half_h, center.imag + half_h)
+
+
+def _label_units(sc):
+    return sc.unit_labels
+
+
+def fig2_bode(sc, res, out, prog):
+    """Bode magnitude of (21), (23), (24) (the paper's Fig. 2)."""
+    plt = _plt()
+    delta, a, b, gamma = loops.transfer(sc.p, sc.h)
+    w = np.logspace(math.log10(sc.omega_0) - 1.5, math.log10(res["nutation_frequency"]) + 1.5, 6000)
+    s = 1j * w
+    g = np.polyval(gamma, s)
+    ul = _label_units(sc)
+    fig, ax = plt.subplots(figsize=(8, 5))
+    for num, lab in ((delta, r"$\Theta/\dot H_w = -\Delta/\Gamma$ (21), pitch"),
+                     (a, r"$\Psi/\dot H_w = -A/\Gamma$ (23), yaw"),
+                     (b, r"$\Phi/\dot H_w = -B/\Gamma$ (24), roll")):
+        ax.semilogx(w, 20 * np.log10(np.abs(np.polyval(num, s) / g)), label=lab, lw=1.2)
+    for f, lab in ((sc.omega_0, f"orbit rate {sc.omega_0:.4e} rad/s"),
+                   (res["nutation_frequency"], f"nutation {res['nutation_frequency']:.5e} rad/s")):
+        ax.axvline(f, color="0.5", ls=":", lw=1)
+        ax.text(f, 0.02, " " + lab, rotation=90, transform=ax.get_xaxis_transform(),
+                fontsize=7, va="bottom", color="0.3")
+    ax.set_xlabel("frequency (rad/s)")
+    ax.set_ylabel(f"magnitude (dB re 1 rad/({ul['torque']}))")
+    ax.set_title(f"Fig. 2: transfer functions from the wheel torque, {sc.name}", fontsize=9)
+    ax.grid(True, which="both", lw=0.3)
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    path = out / "fig2_bode.png"
+    fig.savefig(path, dpi=130)
+    plt.close(fig)
+    prog(f"wrote {path.name}")
+    return path
+
+
+def fig4_root_locus_k(sc, res, out, prog, n=10000):
+    """Root locus of (31) in k (the paper's Fig. 4), 10,000 values of k."""
+    plt = _plt()
+    from matplotlib.colors import TwoSlopeNorm
+    kr = res["pd"]["k_stable_range"]
+    khi = kr[1] if kr and kr[1] is not None else 10.0
+    K = 1.25 * abs(khi)
+    ks = np.linspace(-K, K, n)
+    t = time.perf_counter()
+    L = locus.in_k(sc, ks)
+    prog(f"fig4: root locus of (31), {n} values of k in [{-K:.4g}, {K:.4g}] "
+         f"({time.perf_counter() - t:.2f} s)")
+    L0 = locus.in_k(sc, [0.0]).roots[0]
+    Lb = locus.in_k(sc, [khi]).roots[0]
+    norm = TwoSlopeNorm(vcenter=0.0, vmin=-K, vmax=K)
+    fig, axs = plt.subplots(1, 3, figsize=(14, 4.8))
+    wn = res["nutation_frequency"]
+    nut0 = L0[np.argmin(np.abs(L0 - 1j * wn))]
+    orb0 = L0[np.argmin(np.abs(L0 - 1j * sc.omega_0))]
+    for ax, title in zip(axs, ("all poles", "nutation pair", "orbit-rate pair")):
+        sc_ = _scatter_locus(ax, L, "coolwarm", norm)
+        ax.plot(L0.real, L0.imag, "kx", ms=7, label="k = 0")
+        ax.plot(Lb.real, Lb.imag, "k*", ms=8, label=f"k = {khi:.6g} (stability boundary)")
+        ax.axvline(0, color="k", lw=0.6)
+        ax.set_xlabel("real part (1/s)")
+        ax.set_ylabel("imaginary part (rad/s)")
+        ax.set_title(title, fontsize=9)
+        ax.grid(True, lw=0.3)
+    axs[0].legend(fontsize=7, loc="upper left")
+    kd_ = abs(sc.k) if sc.k else 1.0            # zoom: its own sweep over |k| <= 3 |k_design|
+    kz = np.linspace(-3 * kd_, 3 * kd_, max(n // 5, 400))
+    Lz = locus.in_k(sc, kz)
+    axs[1].cla()
+    for sel, col, lab in ((kz < 0, "C0", "k < 0"), (kz > 0, "C3", "k > 0")):
+        r = Lz.roots[sel]
+        r = r[np.abs(r - nut0) < 0.5 * wn]
+        axs[1].plot(r.real, r.imag, ".", ms=1.5, color=col, label=lab)
+    for kv in (-kd_, kd_):
+        rk = locus.in_k(sc, [kv]).roots[0]
+        z = rk[np.argmin(np.abs(rk - nut0))]
+        axs[1].plot(z.real, z.imag, "o", mfc="none", color="k", ms=6)
+        axs[1].annotate(f"k = {kv:+g}", (z.real, z.imag), textcoords="offset points",
+                        xytext=(6, 6), fontsize=7)
+    axs[1].plot(nut0.real, nut0.imag, "kx", ms=7)
+    axs[1].axvline(0, color="k", lw=0.6)
+    axs[1].legend(fontsize=7)
+    axs[1].grid(True, lw=0.3)
+    axs[1].set_xlabel("real part (1/s)")
+    axs[1].set_ylabel("imaginary part (rad/s)")
+    nd = Lz.roots[np.abs(Lz.roots - nut0) < 0.5 * wn]
+    hw = max(1.3 * np.max(np.abs(nd.real - nut0.real)), 1e-6)
+    _zoom(axs[1], nut0, hw, max(1.3 * np.max(np.abs(nd.imag - nut0.imag)), 0.25 * hw))
+    axs[1].set_title(f"nutation pair, |k| <= {3 * kd_:g}", fontsize=9)
+    ro = L.roots[np.abs(L.roots - orb0) < sc.omega_0]
+    _zoom(axs[2], orb0, 1.3 * np.max(np.abs(ro.real - orb0.real)),
+          1.3 * max(np.max(np.abs(ro.imag - orb0.imag)), 1e-12))
+    slope = (locus.in_k(sc, [1.0]).roots[0] - L0)
+    ds = slope[np.argmin(np.abs(L0 - 1j * sc.omega_0))].real
+    axs[2].set_title(f"orbit-rate pair: Re s = {ds:.3e} k 1/s", fontsize=9)
+    sign = res["pd"]["k_damping_sign"]
+    fig.subplots_adjust(top=0.85, right=0.9, wspace=0.3)
+    fig.colorbar(sc_, cax=fig.add_axes([0.92, 0.15, 0.01, 0.65]), label="roll weighting k")
+    fig.suptitle(f"Fig. 4: root locus of (31) in k (KP = {sc.kp:g}, KD = {sc.kd:g}); "
+                 f"nutation damped for k {'>' if sign > 0 else '<'} 0; asymptotically stable for "
+                 f"{kr[0]:.3g} < k < {khi:.6g}" if kr else "Fig. 4: root locus of (31) in k",
+                 fontsize=9)
+    path = out / "fig4_root_locus_k.png"
+    fig.savefig(path, dpi=130, bbox_inches="tight")
+    plt.close(fig)
+    prog(f"wrote {path.name}")
+    return path
+
+
+def _physical_eps(sc, eps):
+    from .. import model
+    ok = []
+    for e in eps:
+        try:
+            model.validate_parameters(sc.Ix, sc.Iy, sc.Iz, e * sc.Ixz, sc.omega_0)
+            ok.append(True)
+        except ValueError:
+            ok.append(False)
+    return np.array(ok)
+
+
+def fig5_root_locus_ixz(sc, res, out, prog, n=4000):
+    """Root locus of (31) in the magnification factor of Ixz (the paper's Fig. 5)."""
+    plt = _plt()
+    from matplotlib.colors import Normalize
+    k = res["pd"]["k_damping_sign"] * (abs(sc.k) if sc.k else 1.0)
+    eps = np.linspace(0.0, 10.0, n)
+    eps = eps[_physical_eps(sc, eps)]
+    t = time.perf_counter()
+    L = locus.in_ixz_factor(sc, eps, k=k)
+    prog(f"fig5: root locus of (31), {eps.size} values of Ixz/Ixz0 in [0, {eps[-1]:.3g}] "
+         f"({time.perf_counter() - t:.2f} s)")
+    L1 = locus.in_ixz_factor(sc, [1.0], k=k).roots[0]
+    norm = Normalize(vmin=0, vmax=eps[-1])
+    fig, axs = plt.subplots(1, 2, figsize=(11, 4.8))
+    wn = res["nutation_frequency"]
+    for ax, title in zip(axs, ("all poles", "nutation pair")):
+        sc_ = _scatter_locus(ax, L, "viridis", norm)
+        ax.plot(L1.real, L1.imag, "kx", ms=7, label=f"Ixz = Ixz0 = {sc.Ixz:g}")
+        ax.axvline(0, color="k", lw=0.6)
+        ax.set_xlabel("real part (1/s)")
+        ax.set_ylabel("imaginary part (rad/s)")
+        ax.set_title(title, fontsize=9)
+        ax.grid(True, lw=0.3)
+    axs[0].legend(fontsize=7)
+    rn = L.roots[(np.abs(L.roots.imag - wn) < 0.4 * wn)]
+    if rn.size:
+        axs[1].set_xlim(1.2 * min(rn.real.min(), 0), max(-0.05 * rn.real.min(), 1e-6))
+        axs[1].set_ylim(0.6 * wn, 1.4 * wn)
+    fig.colorbar(sc_, ax=axs, label=r"magnification factor $\epsilon$ (Ixz = $\epsilon$ Ixz0)",
+                 shrink=0.85)
+    fig.suptitle(f"Fig. 5: root locus of (31) in Ixz (KP = {sc.kp:g}, KD = {sc.kd:g}, k = {k:g})",
+                 fontsize=9)
+    path = out / "fig5_root_locus_ixz.png"
+    fig.savefig(path, dpi=130, bbox_inches="tight")
+    plt.close(fig)
+    prog(f"wrote {path.name}")
+    return path
+
+
+def _sim_axes(plt, title):
+    fig, axs = plt.subplots(4, 1, figsize=(8, 8.5), sharex=True)
+    for ax, lab in zip(axs, ("yaw psi (deg)", "roll phi (deg)", "pitch theta (deg)")):
+        ax.set_ylabel(lab)
+        ax.grid(True, lw=0.3)
+    axs[3].grid(True, lw=0.3)
+    axs[-1].set_xlabel("time (s)")
+    fig.suptitle(title, fontsize=9)
+    return fig, axs
+
+
+def _plot_sim(axs, S, label, sc, **kw):
+    a = np.degrees(S.angles)
+    for i in range(3):
+        axs[i].plot(S.t, a[:, i], label=label, **kw)
+    axs[3].plot(S.t, S.h_dot, label=label, **kw)
+    axs[3].set_ylabel(f"wheel torque h_dot ({sc.unit_labels['torque']})")
+
+
+def fig6_7_simulations(sc, res, out, prog):
+    """Nonlinear simulations without (Fig. 6) and with (Fig. 7) roll feedback."""
+    plt = _plt()
+    k = res["pd"]["k_damping_sign"] * (abs(sc.k) if sc.k else 1.0)
+    t = time.perf_counter()
+    S0 = simulate.simulate(sc, {"k": 0.0, "knut": 0.0})
+    S1 = simulate.simulate(sc, {"k": k, "knut": 0.0})
+    prog(f"fig6, fig7: nonlinear simulations, {sc.duration:g} s each "
+         f"({time.perf_counter() - t:.2f} s)")
+    w = sc.initial_rate
+    ic = f"initial body rate ({w[0]:g}, {w[1]:g}, {w[2]:g}) rad/s about (yaw, roll, pitch)"
+    paths = []
+    fig, axs = _sim_axes(plt, f"Fig. 6: pitch control only (k = 0), KP = {sc.kp:g}, "
+                              f"KD = {sc.kd:g}\n{ic}")
+    _plot_sim(axs, S0, "k = 0", sc, color="C0", lw=1)
+    axs[0].legend(fontsize=7)
+    p = out / "fig6_sim_pitch_only.png"
+    fig.tight_layout()
+    fig.savefig(p, dpi=130)
+    plt.close(fig)
+    paths.append(p)
+    fig, axs = _sim_axes(plt, f"Fig. 7: pitch and roll control, k = {k:g} (sign computed: damps "
+                              f"nutation), KP = {sc.kp:g}, KD = {sc.kd:g}\n{ic}")
+    _plot_sim(axs, S0, "k = 0 (Fig. 6)", sc, color="0.7", lw=0.8)
+    _plot_sim(axs, S1, f"k = {k:g}", sc, color="C3", lw=1)
+    axs[0].legend(fontsize=7)
+    p = out / "fig7_sim_roll_feedback.png"
+    fig.tight_layout()
+    fig.savefig(p, dpi=130)
+    plt.close(fig)
+    paths.append(p)
+    prog(f"wrote {paths[0].name}, {paths[1].name}")
+    return paths
+
+
+def fig8_root_locus_knut(sc, res, out, prog, n=10000):
+    """Root locus of (41) in K_nut (the paper's Fig. 8)."""
+    plt = _plt()
+    from matplotlib.colors import Normalize
+    crit = res["nutation_network"]["knut_critical"]
+    top = 1.5 * crit if crit else 10 * max(sc.knut, 1.0)
+    kn = np.linspace(0.0, top, n)
+    t = time.perf_counter()
+    L = locus.in_knut(sc, kn)
+    prog(f"fig8: root locus of (41), {n} values of K_nut in [0, {top:.4g}] "
+         f"({time.perf_counter() - t:.2f} s)")
+    L0 = locus.in_knut(sc, [0.0]).roots[0]
+    Ld = locus.in_knut(sc, [sc.knut]).roots[0]
+    norm = Normalize(vmin=0, vmax=top)
+    fig, axs = plt.subplots(1, 2, figsize=(11, 4.8))
+    wn = res["nutation_frequency"]
+    for ax, title in zip(axs, ("all poles", "nutation and pitch region")):
+        sc_ = _scatter_locus(ax, L, "viridis", norm)
+        ax.plot(L0.real, L0.imag, "kx", ms=7, label="K_nut = 0")
+        ax.plot(Ld.real, Ld.imag, "ko", mfc="none", ms=6, label=f"K_nut = {sc.knut:g} (design)")
+        if crit:
+            Lc = locus.in_knut(sc, [crit]).roots[0]
+            ax.plot(Lc.real, Lc.imag, "r*", ms=9, label=f"K_nut = {crit:.6g} (critical, exact)")
+        ax.axvline(0, color="k", lw=0.6)
+        ax.set_xlabel("real part (1/s)")
+        ax.set_ylabel("imaginary part (rad/s)")
+        ax.set_title(title, fontsize=9)
+        ax.grid(True, lw=0.3)
+    axs[0].legend(fontsize=7)
+    axs[1].set_xlim(-2.2 * wn, 0.6 * wn)
+    axs[1].set_ylim(-0.1 * wn, 3.5 * wn)
+    fig.colorbar(sc_, ax=axs, label=f"K_nut ({sc.unit_labels['knut']})", shrink=0.85)
+    fig.suptitle(f"Fig. 8: root locus of (41) in K_nut (tau1 = {sc.tau1:g} s, tau2 = "
+                 f"{sc.tau2:g} s, KP = {sc.kp:g}, KD = {sc.kd:g})", fontsize=9)
+    path = out / "fig8_root_locus_knut.png"
+    fig.savefig(path, dpi=130, bbox_inches="tight")
+    plt.close(fig)
+    prog(f"wrote {path.name}")
+    return path
+
+
+def tuned_figures(sc, out, prog, budget=6000, stream=None):
+    """Poles over the uncertainty box and a simulation: tuned vs configured designs."""
+    plt = _plt()
+    prog(f"tune: budget {budget} designs (progress below)")
+    r = tune.tune(sc, budget=budget, progress=stream)
+    prog(f"tune: worst-case damping {r.worst_case_damping_ratio:.4f} ({r.seconds:.1f} s)")
+    d = r.design
+    designs = [("tuned", [d["kp"], d["kd"], d["k"], d["knut"], d["tau1"], d["tau2"]],
+                r.worst_case_damping_ratio, "C3")]
+    for b, col in zip([b for b in r.baselines if b["stable_at_all_corners"]], ("C0", "C2", "C1")):
+        designs.append((b["name"], [b["kp"], b["kd"], b["k"], b["knut"], b["tau1"], b["tau2"]],
+                        b["worst_case_damping_ratio"], col))
+    box = tune.corners(sc)
+    fig, axs = plt.subplots(1, 2, figsize=(12, 5))
+    rmax = 0.0
+    for name, row, z, col in designs:
+        _, _, _, roots = tune.evaluate(sc, [row], box, return_roots=True)
+        R = np.concatenate(roots[0])
+        R = R[np.abs(R) >= 2 * sc.omega_0]
+        rmax = max(rmax, np.max(np.abs(R)))
+        for ax in axs:
+            ax.scatter(R.real, R.imag, s=9, color=col, alpha=0.7, lw=0,
+                       label=f"{name}: worst-case damping {z:.3f}")
+    for ax in axs:
+        for name, row, z, col in designs:
+            if z > 0:
+                th = math.acos(min(z, 1.0))
+                ax.plot([0, -rmax * math.cos(th)], [0, rmax * math.sin(th)], color=col, lw=0.6,
+                        ls="--")
+        ax.axvline(0, color="k", lw=0.6)
+        ax.set_xlabel("real part (1/s)")
+        ax.set_ylabel("imaginary part (rad/s)")
+        ax.grid(True, lw=0.3)
+    axs[0].set_title("closed-loop poles at the 32 corners (orbit-rate pair not shown)", fontsize=9)
+    handles, labels = axs[0].get_legend_handles_labels()
+    axs[1].set_xlim(-0.4 * rmax, 0.02 * rmax)
+    axs[1].set_ylim(0, 0.6 * rmax)
+    axs[1].set_title("zoom; dashed: worst-case damping ray", fontsize=9)
+    unc = ", ".join(f"{n} ±{100 * v:g}%" for n, v in r.uncertainty.items())
+    fig.suptitle(f"Tuned design (k = {d['k']:.4g}, K_nut = {d['knut']:.4g}, tau1 = "
+                 f"{d['tau1']:.4g} s, tau2 = {d['tau2']:.4g} s) vs configured designs; box {unc}",
+                 fontsize=9)
+    fig.tight_layout(rect=(0, 0.1, 1, 1))
+    fig.legend(handles, labels, loc="lower center", fontsize=7.5, ncol=1, frameon=False)
+    p1 = out / "tuned_poles.png"
+    fig.savefig(p1, dpi=130)
+    plt.close(fig)
+    prog(f"wrote {p1.name}")
+    fig, axs = _sim_axes(plt, "Nonlinear simulation: tuned design vs configured designs (nominal "
+                              "plant)")
+    for name, row, z, col in reversed(designs):
+        g = dict(zip(("kp", "kd", "k", "knut", "tau1", "tau2"), row))
+        S = simulate.simulate(sc, g)
+        _plot_sim(axs, S, name, sc, color=col, lw=1.0 if name == "tuned" else 0.8)
+    axs[0].legend(fontsize=6.5)
+    fig.tight_layout()
+    p2 = out / "tuned_simulation.png"
+    fig.savefig(p2, dpi=130)
+    plt.close(fig)
+    prog(f"wrote {p2.name}")
+    return [p1, p2]
+
+
+def make_figures(sc, out=None, only=None, quick=False, stream=sys.stderr):
+    """Write the figures; returns their paths.
+
+    Parameters
+    ----------
+    sc : Spacecraft
+    out : path, optional
+        Folder (default ``generated/figures``).
+    only : iterable of str, optional
+        Subset of ``fig2, fig4, fig5, fig6, fig7, fig8, tuned``.
+    quick : bool
+        Fewer sweep points and a small tuning budget (for tests).
+    """
+    out = Path(out or OUT)
+    out.mkdir(parents=True, exist_ok=True)
+    sel = set(only or NAMES)
+    bad = sel - set(NAMES)
+    if bad:
+        raise ValueError(f"unknown figure(s) {', '.join(sorted(bad))}; choose from "
+                         f"{', '.join(NAMES)}")
+    prog = _Progress(stream)
+    n = 1000 if quick else 10000
+    prog(f"figures for {sc.name} -> {display_path(out)}/")
+    res = an.analyze(sc)
+    prog("exact analysis (stability boundaries) done")
+    paths = []
+    if "fig2" in sel:
+        paths.append(fig2_bode(sc, res, out, prog))
+    if "fig4" in sel:
+        paths.append(fig4_root_locus_k(sc, res, out, prog, n=n))
+    if "fig5" in sel:
+        paths.append(fig5_root_locus_ixz(sc, res, out, prog, n=max(n // 2, 200)))
+    if sel & {"fig6", "fig7"}:
+        ps = fig6_7_simulations(sc, res, out, prog)
+        paths += [p for p, nm in zip(ps, ("fig6", "fig7")) if nm in sel]
+    if "fig8" in sel:
+        paths.append(fig8_root_locus_knut(sc, res, out, prog, n=n))
+    if "tuned" in sel:
+        paths += tuned_figures(sc, out, prog, budget=300 if quick else 6000, stream=stream)
+    prog(f"done: {len(paths)} figures")
+    return paths

@@ -1,0 +1,117 @@
+"""python-control objects of the derived model at numeric parameters.
+
+* :func:`plant_tf` -- (21), (23), (24): ``Theta/Hw_dot = -Delta/Gamma``,
+  ``Psi/Hw_dot = -A/Gamma``, ``Phi/Hw_dot = -B/Gamma`` (``eta = 0``), from the
+  generated ``transfer_polynomials``;
+* :func:`pointing_tf` -- (35), (36): ``Theta/R = (KP + KD s) Delta / CL``,
+  ``Phi/R = (KP + KD s) B / CL`` with ``CL`` the left side of (31);
+* :func:`plant_ss` -- the linear model (8)-(10) from ``linear_model`` (any
+  ``eta``), input ``h_dot``, outputs ``psi, phi, theta``;
+* :func:`closed_loop_ss` -- the closed loop of the combined law (25)-(27) +
+  (37)-(38) as a ``control.StateSpace`` from the pitch reference ``r``
+  (``e = theta + k phi - r``) to ``psi, phi, theta``; ``knut = 0`` gives (31)
+  (6 states), ``k = 0`` gives (41) (8 states).
+
+The derivative term acts on ``r`` too (the ideal PD of the paper); it is
+realized exactly by the state shift ``w = x + KD b r`` (``b`` is the input
+column, zero in the angle rows), so ``D = 0``. The constant secular torque of
+(9) is an offset of the equilibrium and is not part of these LTI objects.
+"""
+import numpy as np
+
+from . import loops
+
+OUTPUTS = ["psi", "phi", "theta"]
+
+
+def _control():
+    import control
+    return control
+
+
+def plant_tf(sc):
+    """``{"theta": (21), "psi": (23), "phi": (24)}`` as ``control.TransferFunction``
+    (input: wheel torque command ``h_dot``; ``eta = 0``)."""
+    ct = _control()
+    delta, a, b, gamma = loops.transfer(sc.p, sc.h)
+    return {"theta": ct.tf(-delta, gamma, name="theta_over_hdot"),
+            "psi": ct.tf(-a, gamma, name="psi_over_hdot"),
+            "phi": ct.tf(-b, gamma, name="phi_over_hdot")}
+
+
+def pointing_tf(sc, kp=None, kd=None, k=None):
+    """``{"theta": (35), "phi": (36)}`` as ``control.TransferFunction``."""
+    ct = _control()
+    kp = sc.kp if kp is None else kp
+    kd = sc.kd if kd is None else kd
+    k = sc.k if k is None else k
+    delta, _, b, _ = loops.transfer(sc.p, sc.h)
+    cl = loops.pd(sc.p, sc.h, 0.0, kp, kd, k)[0]
+    gc = np.array([kd, kp])
+    return {"theta": ct.tf(np.convolve(gc, delta), cl, name="theta_over_r"),
+            "phi": ct.tf(np.convolve(gc, b), cl, name="phi_over_r")}
+
+
+def plant_ss(sc):
+    """Linear model (8)-(10) as ``control.StateSpace``: state
+    ``z = [psi, phi, theta, psi', phi', theta']``, input ``h_dot``, outputs the angles."""
+    ct = _control()
+    A, B, _ = loops.linear_model(sc.p, sc.h, sc.eta)
+    C = np.hstack([np.eye(3), np.zeros((3, 3))])
+    return ct.ss(A, B[:, :1], C, np.zeros((3, 1)), inputs=["h_dot"], outputs=OUTPUTS,
+                 states=["psi", "phi", "theta", "psi_dot", "phi_dot", "theta_dot"])
+
+
+def closed_loop_matrices(sc, kp=None, kd=None, k=None, knut=None, tau1=None, tau2=None):
+    """``(A_cl, b_r, C, D)`` of the closed loop from the pitch reference."""
+    g = sc.gains()
+    kp, kd, k, knut, t1, t2 = (g[n] if v is None else v for n, v in
+                               (("kp", kp), ("kd", kd), ("k", k), ("knut", knut),
+                                ("tau1", tau1), ("tau2", tau2)))
+    A, B, _ = loops.linear_model(sc.p, sc.h, sc.eta)
+    b = B[:, 0]
+    Cp = np.array([0, k, 1, 0, 0, 0], float)      # theta + k phi
+    Cd = np.array([0, 0, 0, 0, k, 1], float)      # theta' + k phi'
+    if knut == 0:
+        Acl = A + np.outer(b, kp * Cp + kd * Cd)
+        bb = b
+        ny = 6
+    else:
+        Ac = np.array([[0.0, 1.0], [-1.0 / (t1 * t2), -(t1 + t2) / (t1 * t2)]])
+        Bc = np.array([0.0, 1.0 / (t1 * t2)])
+        Cn = np.array([0.0, knut])
+        Acl = np.zeros((8, 8))
+        Acl[:6, :6] = A + np.outer(b, kp * Cp + kd * Cd)
+        Acl[:6, 6:] = np.outer(b, Cn)
+        Acl[6:, :6] = np.outer(Bc, np.array([0, 1, 0, 0, 0, 0], float))
+        Acl[6:, 6:] = Ac
+        bb = np.concatenate([b, [0.0, 0.0]])
+        ny = 8
+    # u = ... - kp r - kd r'; shift w = x + kd bb r removes r'
+    br = -(Acl @ (kd * bb) + kp * bb)
+    C = np.zeros((3, ny))
+    C[:, :3] = np.eye(3)
+    D = -(C @ (kd * bb)).reshape(3, 1)             # zero: b has no angle rows
+    return Acl, br.reshape(-1, 1), C, D
+
+
+def closed_loop_ss(sc, **gains):
+    """Closed loop of the combined law as ``control.StateSpace`` (input ``r``,
+    outputs ``psi, phi, theta``); keyword gains override ``sc``'s
+    (``kp, kd, k, knut, tau1, tau2``)."""
+    ct = _control()
+    A, B, C, D = closed_loop_matrices(sc, **gains)
+    return ct.ss(A, B, C, D, inputs=["theta_ref"], outputs=OUTPUTS)
+
+
+def closed_loop_pd_ss(sc, k=None, kp=None, kd=None):
+    """(31) closed loop (no network) as ``control.StateSpace``."""
+    return closed_loop_ss(sc, k=k, kp=kp, kd=kd, knut=0.0)
+
+
+def closed_loop_nutation_ss(sc, knut=None, tau1=None, tau2=None, kp=None, kd=None):
+    """(41) closed loop (``k = 0``) as ``control.StateSpace``."""
+    knut = sc.knut if knut is None else knut
+    if knut == 0:
+        raise ValueError("knut must be non-zero for the network loop (41); use closed_loop_pd_ss")
+    return closed_loop_ss(sc, k=0.0, knut=knut, tau1=tau1, tau2=tau2, kp=kp, kd=kd)
