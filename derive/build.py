@@ -18,7 +18,12 @@ def build(out_dir=GENERATED, stream=None, quiet=False):
     stream = stream or sys.stderr
     st = pipeline.Stages(stream=stream, quiet=quiet)
     if not quiet:
-        print(f"derive: writing {out_dir}", file=stream)
+        shown = Path(out_dir).resolve()
+        try:
+            shown = shown.relative_to(Path.cwd())
+        except ValueError:
+            pass
+        print(f"derive: writing {shown}/", file=stream)
     d = pipeline.run(st)
     env = render.environment()
     with st("emit"):

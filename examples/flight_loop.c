@@ -1,7 +1,7 @@
 /*
  * flight_loop.c -- an example flight loop around the generated controller.
  *
- * The paper's design (Bang & Choi 2002, Table I and Sec. III): Ix = 17581,
+ * The paper's design (IEEE TAES 38(1), 2002, Table I and Sec. III): Ix = 17581,
  * Iy = 16533, Iz = 3529, Ixz = 482 (in-lbf-s^2), h = 475 (in-lbf-s),
  * omega_0 = 7.2722e-5 rad/s, KP = 20, KD = 150, sampled at dt = 0.5 s with a
  * derivative filter tau_d = dt/2. Two runs from the same nutating start (a
