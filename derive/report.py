@@ -169,8 +169,29 @@ def _sign_of_k(d):
     for kv in (1, -1):
         rs = numeric.roots(d.cl_pd, {**vals, "k": kv})
         at[kv] = closed_loop.nutation_root(rs, om)
+    # the same sensitivity with the opposite sign convention for the product
+    # of inertia (I13 = +Ixz, i.e. Ixz -> -Ixz in (1))
+    flipped = dict(sub)
+    flipped[Ixz] = -sub[Ixz]
+    sens_flip, _ = closed_loop.k_damping_sensitivity(d.cl_pd, flipped, om)
+    sign_flip = -1 if sens_flip.real > 0 else 1
     return dict(sensitivity=sens, root=root, sign=sign, at=at, omega=om,
-                paper_sign=paper.PAPER_K_SIGN)
+                paper_sign=paper.PAPER_K_SIGN, sign_flipped=sign_flip,
+                sensitivity_flipped=sens_flip)
+
+
+def _k_verdict(sk):
+    word = lambda v: "negative" if v < 0 else "positive"
+    text = f"The paper states that k must be {word(sk['paper_sign'])}"
+    if sk["sign"] == sk["paper_sign"]:
+        return text + ", which agrees."
+    text += "; with the equations as printed the model says otherwise.\n"
+    flip = (f"With the opposite sign convention for the product of inertia (I13 = +Ixz,\n"
+            f"the same parameters) the sensitivity is {sk['sensitivity_flipped'].real:.4g} 1/s per "
+            f"unit k,\nso k {word(sk['sign_flipped'])} would damp")
+    if sk["sign_flipped"] == sk["paper_sign"]:
+        return text + flip + ": the paper's claim matches that convention."
+    return text + flip + ": neither convention gives the paper's sign."
 
 
 def render(d, env):
@@ -182,15 +203,19 @@ def render(d, env):
     table, disagree = _table_i(d)
     g = lambda v, n=6: f"{v:.{n}g}"
     ctx = dict(
-        rows=_eq_rows(d), table=table, table_disagree=disagree, model_hash=d.model_hash(),
+        rows=_eq_rows(d), table=table, model_hash=d.model_hash(),
         secular=_tex(sec[1]), secular_offset=_tex(offset),
         secular_value=g(float(sec[1].subs(vals))),
         secular_offset_value=g(float(offset.subs(vals))),
         c_vector=_tex(d.lin.c.T),
         k_sens=f"{sk['sensitivity'].real:.4g}", k_root=numeric.fmt_complex(sk["root"], 6),
         k_sign="positive" if sk["sign"] > 0 else "negative",
-        k_paper="negative" if sk["paper_sign"] < 0 else "positive",
-        k_agrees=sk["sign"] == sk["paper_sign"],
+        k_verdict=_k_verdict(sk),
+        table_verdict=(
+            f"The paper's entries for {' and '.join(disagree)} do not follow from its own\n"
+            "equations (19), (22); the toolkit reports what the equations give. Every other\n"
+            "entry agrees at the paper's printed precision." if disagree else
+            "Every entry agrees at the paper's printed precision."),
         k_plus=numeric.fmt_complex(sk["at"][1], 4), k_minus=numeric.fmt_complex(sk["at"][-1], 4),
         omega_nut=g(sk["omega"]),
         params=", ".join(f"{n} = {float(v):g}" for n, v in paper.TABLE_I_PARAMETERS.items()),

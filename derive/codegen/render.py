@@ -102,7 +102,7 @@ class PrintedCasadi:
     inputs: List[Tuple[str, int]]
     unpack: List[Tuple[str, str]]
     temps: List[Tuple[str, str]]
-    outputs: List[Tuple[str, int, int, str]]   # (name, rows, cols, vertcat list)
+    outputs: List[Tuple[str, str]]   # (name, CasADi expression of the whole output)
     ops: int
 
 
@@ -125,7 +125,10 @@ def print_casadi_function(spec, block):
     for o in spec.outputs:
         items = [printers.print_casadi(block.outputs[j + i], ren) for i in range(o.size)]
         j += o.size
-        outs.append((o.name, o.shape[0], o.shape[1], ", ".join(items)))
+        col = f"ca.vertcat({', '.join(items)})"
+        rows, cols = o.shape
+        # row-major items: reshape column-major to (cols, rows), then transpose
+        outs.append((o.name, col if cols == 1 else f"ca.reshape({col}, {cols}, {rows}).T"))
     inputs = [(a.name, a.size) for a in spec.inputs]
     return PrintedCasadi(spec.name, spec.doc, inputs, unpack, temps, outs, block.op_count())
 
