@@ -52,7 +52,7 @@ def _write(tmp_path, text, name="sc.toml"):
     (lambda t: t.replace("Ix = 17581.0", "Ix = 1.0"), r"\[inertia\].*(triangle|positive definite)"),
     (lambda t: t.replace("Ixz = 482.0", "Ixz = 9000.0"), r"\[inertia\].*positive definite"),
     (lambda t: t.replace("h = 475.0", 'h = "475"'), r"\[wheel\] h must be a number"),
-    (lambda t: t.replace("h = 475.0", "h = -475.0"), r"\[wheel\] h must be > 0"),
+    (lambda t: t.replace("h = 475.0", "h = 0.0"), r"\[wheel\] h must be nonzero"),
     (lambda t: t.replace("omega_0 = 7.2722e-5", "omega_0 = 7.2722e-5\nperiod = 86164.0"),
      r"exactly one of omega_0"),
     (lambda t: t.replace('units = "in-lbf-s"', 'units = "furlongs"'), r"units must be one of"),
@@ -278,3 +278,13 @@ def test_figures_quick(sc, tmp_path):
         assert p.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and p.stat().st_size > 10_000
     with pytest.raises(ValueError, match="fig9"):
         figures.make_figures(sc, out=tmp_path, only=["fig9"], stream=None)
+
+
+def test_negative_h_is_a_wheel_spinning_the_other_way():
+    """h < 0 is physical: the sign of k that damps nutation flips with it."""
+    from derive.analysis import analyze, config
+    sc = config.load().with_overrides(h=-475.0, k=1.0)
+    r = analyze.analyze(sc)
+    assert r["nutation_frequency"] > 0
+    assert r["pd"]["k_damping_sign"] == -1
+    assert analyze.analyze(config.load().with_overrides(k=1.0))["pd"]["k_damping_sign"] == +1

@@ -137,7 +137,7 @@ def analyze(sc):
         "orbit_rate": omega_0,
         "nutation_frequency": float(omega_nut),
         "nutation_period": float(2 * math.pi / omega_nut),
-        "nutation_frequency_estimate": float(sc.h / math.sqrt(sc.Ix * sc.Iy)),
+        "nutation_frequency_estimate": float(abs(sc.h) / math.sqrt(sc.Ix * sc.Iy)),
         "open_loop_poles": [_pair(z) for z in ol_poles],
         "open_loop": _pole_rows(ol_poles, omega_0, omega_nut),
         "pd": {
@@ -243,7 +243,7 @@ def format_table(r):
          f"   eta {sc['eta']:g} rad", ""]
     L.append("Open loop, Gamma (22) / det P(s)")
     nut = f"  nutation frequency  {r['nutation_frequency']:.6e} rad/s   period {r['nutation_period']:.1f} s" \
-          f"   (h/sqrt(Ix Iy) = {r['nutation_frequency_estimate']:.4e})"
+          f"   (|h|/sqrt(Ix Iy) = {r['nutation_frequency_estimate']:.4e})"
     L.append(nut)
     if "paper" in r:
         L.append(f"  paper, Table I: Gamma {r['paper']['table_I_Gamma']}; "

@@ -135,7 +135,7 @@ def validate(sc, where=""):
     except ValueError as e:
         raise ConfigError(f"{pre}[inertia] {e}") from None
     checks = [("[orbit] omega_0", sc.omega_0 > 0, "must be > 0 (rad/s)"),
-              ("[wheel] h", sc.h > 0, "must be > 0 (bias momentum along +pitch)"),
+              ("[wheel] h", sc.h != 0, "must be nonzero (a bias momentum; negative: the wheel spins the other way)"),
               ("[nutation_network] tau1", sc.tau1 > 0, "must be > 0 (s)"),
               ("[nutation_network] tau2", sc.tau2 > 0, "must be > 0 (s)"),
               ("[nutation_network] knut", sc.knut >= 0, "must be >= 0"),
