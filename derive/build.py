@@ -14,6 +14,8 @@ def build(out_dir=GENERATED, stream=None, quiet=False):
 
     Prints each stage with its wall time (to ``stream``, default stderr).
     Returns ``(derivation, written_paths, op_counts, stage_times)``.
+
+    Writes everything derived from (1)-(41).
     """
     stream = stream or sys.stderr
     st = pipeline.Stages(stream=stream, quiet=quiet)

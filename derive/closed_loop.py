@@ -63,7 +63,9 @@ def charpoly_nutation_general(P, g):
 
 def nutation_root(roots, omega_nut):
     """The upper nutation root: the root with positive imaginary part closest
-    to ``omega_nut``."""
+    to ``omega_nut``.
+
+    Picks the nutation pair among the roots of (22), (31) or (41)."""
     roots = np.asarray(roots, dtype=complex)
     up = roots[roots.imag > 0]
     return up[np.argmin(np.abs(up.imag - omega_nut))]

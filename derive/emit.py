@@ -58,7 +58,9 @@ def _wrap(text, width=84):
 def emit(d, out_dir, extra_c=()):
     """Write the C library and the CasADi module for derivation ``d`` into
     ``out_dir`` (normally ``generated/``). Returns the list of paths written
-    and the op counts ``{function: (c_ops, casadi_ops)}``."""
+    and the op counts ``{function: (c_ops, casadi_ops)}``.
+
+    Emits (3)-(6), (8)-(10), (19), (22), (31), (41) and the flight law (25)-(27), (37)-(38)."""
     out = Path(out_dir)
     env = render.environment()
     specs = functions.model_functions(d)

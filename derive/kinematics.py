@@ -15,25 +15,33 @@ from .symbols import Q, QD, w0
 
 
 def R_x(a):
-    """Frame rotation by ``a`` about x."""
+    """Frame rotation by ``a`` about x.
+
+    Builds C_bo of the kinematics behind (7)."""
     c, s = sp.cos(a), sp.sin(a)
     return sp.Matrix([[1, 0, 0], [0, c, s], [0, -s, c]])
 
 
 def R_y(a):
-    """Frame rotation by ``a`` about y."""
+    """Frame rotation by ``a`` about y.
+
+    Builds C_bo of the kinematics behind (7)."""
     c, s = sp.cos(a), sp.sin(a)
     return sp.Matrix([[c, 0, -s], [0, 1, 0], [s, 0, c]])
 
 
 def R_z(a):
-    """Frame rotation by ``a`` about z."""
+    """Frame rotation by ``a`` about z.
+
+    Builds C_bo of the kinematics behind (7)."""
     c, s = sp.cos(a), sp.sin(a)
     return sp.Matrix([[c, s, 0], [-s, c, 0], [0, 0, 1]])
 
 
 def C_bo(q=Q):
-    """Direction cosine matrix orbit -> body, ``R_x(psi) R_y(phi) R_z(theta)``."""
+    """Direction cosine matrix orbit -> body, ``R_x(psi) R_y(phi) R_z(theta)``.
+
+    Exact kinematics behind (7)."""
     psi, phi, theta = q
     return R_x(psi) * R_y(phi) * R_z(theta)
 
@@ -43,6 +51,8 @@ def rate_matrix(q=Q):
 
     Its columns are ``e_x``, ``R_x(psi) e_y`` and ``R_x(psi) R_y(phi) e_z``;
     ``det S = cos(phi)``: the Euler angles are singular at ``phi = +-pi/2``.
+
+    Exact kinematics behind (7).
     """
     psi, phi, _ = q
     ex, ey, ez = sp.eye(3).col(0), sp.eye(3).col(1), sp.eye(3).col(2)
@@ -50,7 +60,9 @@ def rate_matrix(q=Q):
 
 
 def orbit_rate_in_body(q=Q):
-    """Orbit angular velocity expressed in body axes, ``C_bo (0, 0, omega_0)``."""
+    """Orbit angular velocity expressed in body axes, ``C_bo (0, 0, omega_0)``.
+
+    Its small-angle form gives the omega_0 terms of (7)."""
     return C_bo(q) * sp.Matrix([0, 0, w0])
 
 
@@ -66,6 +78,8 @@ def euler_rates(w, q=Q):
     becomes the upper-triangular system ``[e_x, e_y, R_y(phi) e_z] q' = R_x(psi)^T
     (w - C_bo (0, 0, omega_0))``, solved by back substitution; singular where
     ``cos(phi) = 0``.
+
+    Used by the nonlinear model x' = f(x, u) with (4)-(6).
     """
     psi, phi, _ = q
     ex, ey, ez = sp.eye(3).col(0), sp.eye(3).col(1), sp.eye(3).col(2)

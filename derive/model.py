@@ -20,7 +20,9 @@ def inertia_matrix():
 
 def wheel_axis(eta):
     """Unit vector of the wheel momentum in body axes, turned by the pivot
-    angle ``eta`` about the roll (y) axis: ``(sin eta, 0, cos eta)`` (Sec. II)."""
+    angle ``eta`` about the roll (y) axis: ``(sin eta, 0, cos eta)`` (Sec. II).
+
+    Enters (2) and, through h_dot and eta_dot, (4)-(6)."""
     return sp.Matrix([sp.sin(eta), 0, sp.cos(eta)])
 
 
@@ -50,7 +52,9 @@ def _finite(name, value):
 
 def check_finite(**values):
     """Return the values as floats; raise ValueError naming the first one
-    that is NaN, infinite or not a number."""
+    that is NaN, infinite or not a number.
+
+    Used before any number enters (1)-(41)."""
     return {name: _finite(name, v) for name, v in values.items()}
 
 

@@ -15,7 +15,9 @@ SYMBOLS = {"Ix": Ix, "Iy": Iy, "Iz": Iz, "Ixz": Ixz, "omega_0": w0, "h": h, "eta
 def substitution(values):
     """``{symbol: exact number}`` from ``{"Ix": .., "h": .., ...}``; validates the
     inertia (ValueError naming the input) when all of Ix, Iy, Iz, Ixz are given.
-    Floats are taken as the exact decimal they print as (``repr``)."""
+    Floats are taken as the exact decimal they print as (``repr``).
+
+    Numbers enter the symbolic (1)-(41) only here."""
     unknown = set(values) - set(SYMBOLS)
     if unknown:
         raise ValueError(f"unknown parameter(s): {', '.join(sorted(unknown))}")
@@ -30,7 +32,9 @@ def substitution(values):
 def roots(expr, values, digits=15):
     """Roots in s of the polynomial ``expr`` at ``values``, as Python complex,
     sorted by (|imag|, real). Exact zero roots (vanishing trailing
-    coefficients) are returned as exact zeros."""
+    coefficients) are returned as exact zeros.
+
+    Table I roots of (19), (22); closed-loop roots of (31), (41)."""
     e = sp.expand(sp.sympify(expr).xreplace(substitution(values)))
     poly = sp.Poly(e, s)
     if poly.free_symbols - {s}:
@@ -59,7 +63,9 @@ def fmt_complex(z, digits=6, rel=1e-12):
 
 
 def fmt_roots_pm(rs, digits=6, rel=1e-12):
-    """Roots as the paper lists them: zeros, then ``±b i`` / ``±a`` pairs."""
+    """Roots as the paper lists them: zeros, then ``±b i`` / ``±a`` pairs.
+
+    Table I format."""
     items, used = [], [False] * len(rs)
     for i, z in enumerate(rs):
         if used[i]:

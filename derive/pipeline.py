@@ -18,7 +18,9 @@ from .symbols import Q, QD
 
 @dataclass
 class Derivation:
-    """All derived expressions (SymPy), keyed by what the paper calls them."""
+    """All derived expressions (SymPy), keyed by what the paper calls them.
+
+    Fields hold (1)-(7), (8)-(10), (14)-(24), (31), (41)."""
     inertia: sp.Matrix = None
     momentum: sp.Matrix = None
     residual: sp.Matrix = None          # (4)-(6), = 0
@@ -74,7 +76,9 @@ class Stages:
 
 def run(stages=None):
     """Run the symbolic pipeline: model -> Euler -> linearization ->
-    polynomials -> closed loops. Returns a :class:`Derivation`."""
+    polynomials -> closed loops. Returns a :class:`Derivation`.
+
+    Stages follow the paper: (1)-(2), (3)-(7), (8)-(13), (14)-(24), (25)-(41)."""
     st = stages or Stages(quiet=True)
     d = Derivation()
     with st("model"):

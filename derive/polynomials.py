@@ -26,6 +26,8 @@ def coefficients(expr, degree, var=s):
 
     Raises ValueError when the degree is higher than ``degree`` or ``expr`` is
     not polynomial in ``var``.
+
+    Used for (19), (22), (31), (41) and the any-eta loops.
     """
     frozen, back = _freeze(sp.sympify(expr))
     others = sorted(frozen.free_symbols - {var}, key=sp.default_sort_key)

@@ -195,7 +195,9 @@ def _k_verdict(sk):
 
 
 def render(d, env):
-    """Render DERIVATION.md for derivation ``d`` with the jinja2 ``env``."""
+    """Render DERIVATION.md for derivation ``d`` with the jinja2 ``env``.
+
+    Covers (1)-(41) and Table I."""
     sec = d.lin.secular
     offset = linearize.secular_roll_offset(d.lin)
     vals = numeric.substitution(paper.TABLE_I_PARAMETERS)

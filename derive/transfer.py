@@ -15,7 +15,9 @@ from .symbols import Q, QD, QDD, U, eta, hdot, p1, p2, p3, p4, s, w0, Ix, Iy, Iz
 
 
 def to_physical(expr):
-    """Substitute the definitions of p1..p4 (at ``eta = 0``) into ``expr``."""
+    """Substitute the definitions of p1..p4 (at ``eta = 0``) into ``expr``.
+
+    p1..p4 are defined under (8)-(10)."""
     defs = {k: v.subs(eta, 0) for k, v in p_definitions().items()}
     return sp.expand(sp.sympify(expr).subs(defs))
 
