@@ -3,7 +3,7 @@ whether it matches the paper's printed form (as restored in the spec), Table I
 side by side, the secular term and the sign of k."""
 import sympy as sp
 
-from . import closed_loop, kinematics, linearize, numeric, paper, transfer
+from . import closed_loop, controller, kinematics, linearize, numeric, paper, transfer
 from .symbols import (Q, QD, QDD, Ix, Iy, Iz, Ixz, eta, h, hdot, k, kd, knut, kp, p1,
                       p2, p3, p4, s, tau1, tau2, w0, theta_ref)
 
@@ -194,6 +194,23 @@ def _k_verdict(sk):
     return text + flip + ": neither convention gives the paper's sign."
 
 
+def _law_rows():
+    """The sampled flight law of generated/c/bm_controller.c, (25)-(27), (32),
+    (37)-(38): the continuous law, Tustin's constants, the coefficients that
+    bm_ctrl_init computes and the step's difference equations."""
+    law = controller.discrete_law()
+    cond, pre, plain = controller.network_tustin_constant()
+    rows = [r"\dot h_{cmd} = \left(K_P + \frac{K_D s}{1 + \tau_d s}\right)"
+            r"(\theta - \theta_{ref} + k\phi) + \frac{K_{nut} s}{(1 + \tau_1 s)(1 + \tau_2 s)}\phi",
+            r"s \to c\,\frac{1 - z^{-1}}{1 + z^{-1}},\quad "
+            rf"c_{{pd}} = {_tex(plain)},\quad "
+            rf"c_{{nut}} = {_tex(pre)}\ \text{{(prewarped, when }}\omega_{{pw}} > 0\text{{) or }} {_tex(plain)}"]
+    rows += [rf"\mathtt{{{n.replace('_', chr(92) + '_')}}} = {_tex(e)}" for n, e in law.coefficients]
+    rows.append(r"\dot h_{cmd}[n] = " + _tex(law.step_output) +
+                r",\quad |\dot h_{cmd}| \le \dot h_{max}")
+    return rows
+
+
 def render(d, env):
     """Render DERIVATION.md for derivation ``d`` with the jinja2 ``env``.
 
@@ -205,7 +222,7 @@ def render(d, env):
     table, disagree = _table_i(d)
     g = lambda v, n=6: f"{v:.{n}g}"
     ctx = dict(
-        rows=_eq_rows(d), table=table, model_hash=d.model_hash(),
+        rows=_eq_rows(d), table=table, law_rows=_law_rows(), model_hash=d.model_hash(),
         secular=_tex(sec[1]), secular_offset=_tex(offset),
         secular_value=g(float(sec[1].subs(vals))),
         secular_offset_value=g(float(offset.subs(vals))),
