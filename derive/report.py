@@ -3,9 +3,8 @@ whether it matches the paper's printed form (as restored in the spec), Table I
 side by side, the secular term and the sign of k."""
 import sympy as sp
 
-from . import closed_loop, controller, kinematics, linearize, numeric, paper, transfer
-from .symbols import (Q, QD, QDD, Ix, Iy, Iz, Ixz, eta, h, hdot, k, kd, knut, kp, p1,
-                      p2, p3, p4, s, tau1, tau2, w0, theta_ref)
+from . import closed_loop, controller, linearize, numeric, paper, transfer
+from .symbols import (Q, QD, QDD, Ix, Iy, Ixz, eta, h, k, kd, kp, s)
 
 PSI, PHI, THETA = sp.symbols("Psi Phi Theta")
 HW = sp.Symbol(r"\dot{H}_w")
@@ -38,7 +37,6 @@ def _eq_rows(d):
     I = d.inertia
     rows.append(("(1)", "Inertia with the yaw-pitch product of inertia",
                  [r"I = " + _tex(I)], "definition (the model's input)"))
-    wsym = sp.symbols("omega_x omega_y omega_z", real=True)
     rows.append(("(2)", "Angular momentum of body and pivoted wheel",
                  [r"H = I\omega + h(\sin\eta, 0, \cos\eta)^T = " + _tex(d.momentum)],
                  "definition"))

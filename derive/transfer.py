@@ -11,7 +11,7 @@ import sympy as sp
 
 from .linearize import p_definitions
 from .polynomials import coefficients
-from .symbols import Q, QD, QDD, U, eta, hdot, p1, p2, p3, p4, s, w0, Ix, Iy, Iz, Ixz
+from .symbols import U, eta, hdot, s
 
 
 def to_physical(expr):

@@ -3,7 +3,7 @@ import sympy as sp
 
 import spec_forms as S
 from derive import kinematics
-from derive.symbols import Q, QD, QDD, eta, k, kd, knut, kp, p1, p2, p3, p4, s, tau1, tau2, w0, Ixz
+from derive.symbols import Q, QD, QDD, eta, k, kd, kp, p1, p2, p3, p4, s, tau1, tau2, w0, Ixz
 
 
 def zero(e):

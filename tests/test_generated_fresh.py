@@ -33,7 +33,6 @@ def test_byte_for_byte(fresh):
 
 
 def test_headers_carry_command_and_model_hash(fresh):
-    from derive import pipeline
     for f in sorted(_files(fresh)):
         text = (fresh / f).read_text()
         assert "make derive" in text[:600], f

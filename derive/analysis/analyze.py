@@ -261,8 +261,8 @@ def format_table(r):
     sr, si = pd["k_damping_sensitivity"]
     L.append(f"  sign of k that damps nutation: {sgn:+d}   (d Re s_nut / dk = {sr:.4e} 1/s at k = 0)")
     if not pd["k_damping_sign_small_k_stable"]:
-        L.append(f"    but small k of that sign is NOT asymptotically stable: another mode "
-                 f"(see the boundaries below) needs the other sign")
+        L.append("    but small k of that sign is NOT asymptotically stable: another mode "
+                 "(see the boundaries below) needs the other sign")
     if "paper" in r and r["paper"]["k_sign_stated"] != sgn:
         L.append(f"    the paper states {r['paper']['k_sign_stated']:+d}: with the equations as "
                  "printed (I13 = -Ixz, Ixz > 0) the opposite sign damps")

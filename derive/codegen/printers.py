@@ -6,7 +6,7 @@ through ``BM_SIN``-style macros, so one source compiles to double, or to float
 with ``F`` literals and ``sinf`` calls (no silent promotion to double).
 """
 from dataclasses import dataclass
-from typing import List, Tuple
+from typing import Tuple
 
 import sympy as sp
 from sympy.printing.c import C99CodePrinter

@@ -8,7 +8,6 @@ from pathlib import Path
 from typing import List, Tuple
 
 import jinja2
-import sympy as sp
 
 from . import printers
 
