@@ -40,7 +40,7 @@ def _c_view(pc):
         array_checks=list(zip(pc.arrays_in, pc.array_sizes_in)),
         scalars_in=pc.scalars_in,
         unpack=pc.unpack, guards=pc.guards, temps=pc.temps, assigns=pc.assigns,
-        guard_temps=pc.guard_temps, input_params=pc.input_params,
+        guard_temps=pc.guard_temps,
         error_list=", ".join(codes))
 
 

@@ -147,12 +147,9 @@ def split_temps(block):
     need = set()
     for c in block.conditions:
         need |= c.free_symbols
-    first = []
-    for t, e in reversed(block.temps):
+    for t, e in reversed(block.temps):     # temporaries only refer to earlier ones
         if t in need:
             need |= e.free_symbols
-    for t, e in block.temps:
-        if t in need:
-            first.append((t, e))
+    first = [(t, e) for t, e in block.temps if t in need]
     rest = [(t, e) for t, e in block.temps if t not in need]
     return tuple(first), tuple(rest)

@@ -38,7 +38,6 @@ class PrintedC:
     ops: int
     arg_docs: List[Tuple[str, str]]
     guard_temps: List[Tuple[str, str]]   # temporaries the guards need, computed first
-    input_params: List[str]              # declarations of the inputs alone
 
 
 def _unpack(spec, used):
@@ -81,7 +80,6 @@ def print_c_function(spec, block, prefix="bm_"):
     first, rest = printers.split_temps(block)
     guard_temps = [(str(t), printers.print_c(e, ren)) for t, e in first]
     temps = [(str(t), printers.print_c(e, ren)) for t, e in rest]
-    input_params = params[:len(spec.inputs)]
     assigns, j = [], 0
     for o in spec.outputs:
         for i in range(o.size):
@@ -91,7 +89,7 @@ def print_c_function(spec, block, prefix="bm_"):
               for g, c in zip(spec.guards, block.conditions)]
     return PrintedC(prefix + spec.name, spec.doc, params, arrays, sizes, scalars, outputs,
                     unpack, guards, temps, assigns, block.op_count(), arg_docs,
-                    guard_temps, input_params)
+                    guard_temps)
 
 
 @dataclass
