@@ -73,6 +73,13 @@ def _label_units(sc):
     return sc.unit_labels
 
 
+
+def _save(fig, path, **kw):
+    """Write ``fig`` as a PNG at the figures' common resolution and close it."""
+    fig.savefig(path, dpi=130, **kw)
+    _plt().close(fig)
+    return path
+
 def fig2_bode(sc, res, out, prog):
     """Bode magnitude of (21), (23), (24) (the paper's Fig. 2)."""
     plt = _plt()
@@ -98,8 +105,7 @@ def fig2_bode(sc, res, out, prog):
     ax.legend(fontsize=8)
     fig.tight_layout()
     path = out / "fig2_bode.png"
-    fig.savefig(path, dpi=130)
-    plt.close(fig)
+    _save(fig, path)
     prog(f"wrote {path.name}")
     return path
 
@@ -171,8 +177,7 @@ def fig4_root_locus_k(sc, res, out, prog, n=10000):
                  f"{kr[0]:.3g} < k < {khi:.6g}" if kr else "Fig. 4: root locus of (31) in k",
                  fontsize=9)
     path = out / "fig4_root_locus_k.png"
-    fig.savefig(path, dpi=130, bbox_inches="tight")
-    plt.close(fig)
+    _save(fig, path, bbox_inches="tight")
     prog(f"wrote {path.name}")
     return path
 
@@ -222,8 +227,7 @@ def fig5_root_locus_ixz(sc, res, out, prog, n=4000):
     fig.suptitle(f"Fig. 5: root locus of (31) in Ixz (KP = {sc.kp:g}, KD = {sc.kd:g}, k = {k:g})",
                  fontsize=9)
     path = out / "fig5_root_locus_ixz.png"
-    fig.savefig(path, dpi=130, bbox_inches="tight")
-    plt.close(fig)
+    _save(fig, path, bbox_inches="tight")
     prog(f"wrote {path.name}")
     return path
 
@@ -265,8 +269,7 @@ def fig6_7_simulations(sc, res, out, prog):
     axs[0].legend(fontsize=7)
     p = out / "fig6_sim_pitch_only.png"
     fig.tight_layout()
-    fig.savefig(p, dpi=130)
-    plt.close(fig)
+    _save(fig, p)
     paths.append(p)
     fig, axs = _sim_axes(plt, f"Fig. 7: pitch and roll control, k = {k:g} (sign computed: damps "
                               f"nutation), KP = {sc.kp:g}, KD = {sc.kd:g}\n{ic}")
@@ -275,8 +278,7 @@ def fig6_7_simulations(sc, res, out, prog):
     axs[0].legend(fontsize=7)
     p = out / "fig7_sim_roll_feedback.png"
     fig.tight_layout()
-    fig.savefig(p, dpi=130)
-    plt.close(fig)
+    _save(fig, p)
     paths.append(p)
     prog(f"wrote {paths[0].name}, {paths[1].name}")
     return paths
@@ -317,8 +319,7 @@ def fig8_root_locus_knut(sc, res, out, prog, n=10000):
     fig.suptitle(f"Fig. 8: root locus of (41) in K_nut (tau1 = {sc.tau1:g} s, tau2 = "
                  f"{sc.tau2:g} s, KP = {sc.kp:g}, KD = {sc.kd:g})", fontsize=9)
     path = out / "fig8_root_locus_knut.png"
-    fig.savefig(path, dpi=130, bbox_inches="tight")
-    plt.close(fig)
+    _save(fig, path, bbox_inches="tight")
     prog(f"wrote {path.name}")
     return path
 
@@ -368,8 +369,7 @@ def tuned_figures(sc, out, prog, budget=6000, stream=None):
     fig.tight_layout(rect=(0, 0.1, 1, 1))
     fig.legend(handles, labels, loc="lower center", fontsize=7.5, ncol=1, frameon=False)
     p1 = out / "tuned_poles.png"
-    fig.savefig(p1, dpi=130)
-    plt.close(fig)
+    _save(fig, p1)
     prog(f"wrote {p1.name}")
     fig, axs = _sim_axes(plt, "Nonlinear simulation: tuned design vs configured designs (nominal "
                               "plant)")
@@ -380,8 +380,7 @@ def tuned_figures(sc, out, prog, budget=6000, stream=None):
     axs[0].legend(fontsize=6.5)
     fig.tight_layout()
     p2 = out / "tuned_simulation.png"
-    fig.savefig(p2, dpi=130)
-    plt.close(fig)
+    _save(fig, p2)
     prog(f"wrote {p2.name}")
     return [p1, p2]
 
