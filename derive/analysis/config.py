@@ -28,6 +28,7 @@ from importlib import resources
 from pathlib import Path
 
 from .. import model
+from ..errors import ConfigError
 
 #: Gravitational parameter of the Earth (km^3/s^2) and its equatorial radius
 #: (km), for an orbit given by its altitude.
@@ -55,10 +56,6 @@ _OPTIONAL_TABLES = ("uncertainty", "simulation")
 
 DEFAULT_UNCERTAINTY = {"Ix": 0.05, "Iy": 0.05, "Iz": 0.05, "Ixz": 0.20, "h": 0.10}
 DEFAULT_SIMULATION = {"initial_rate": (1.0e-4, 0.0, 0.0), "duration": 3000.0}
-
-
-class ConfigError(ValueError):
-    """A bad spacecraft description; the message names the file and field."""
 
 
 @dataclass(frozen=True)
@@ -249,15 +246,19 @@ def load(path=None):
     return from_dict(data, source=str(p))
 
 
+#: The bundled spacecraft files (``derive/analysis/data/NAME.toml``).
+EXAMPLES = ("paper", "si_example", "leo_small")
+
+
 def example_path(name):
-    """Path-like of a bundled example (``"paper"`` or ``"si_example"``)."""
-    if name not in ("paper", "si_example"):
-        raise ConfigError(f"unknown example {name!r}; bundled: paper, si_example")
+    """Path-like of a bundled example (one of :data:`EXAMPLES`)."""
+    if name not in EXAMPLES:
+        raise ConfigError(f"unknown example {name!r}; bundled: {', '.join(EXAMPLES)}")
     return resources.files("derive.analysis") / "data" / f"{name}.toml"
 
 
 def example(name="paper"):
-    """A bundled example: ``"paper"`` (the default) or ``"si_example"``."""
+    """A bundled example (one of :data:`EXAMPLES`; ``"paper"`` by default)."""
     res = example_path(name)
     data = tomllib.loads(res.read_text(encoding="utf-8"))
     label = "built-in paper values" if name == "paper" else f"built-in {name}"
