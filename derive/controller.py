@@ -25,22 +25,19 @@ from typing import Tuple
 
 import sympy as sp
 
-from . import discretize
+from . import discretize, validity
 from .codegen import printers
 from .codegen.spec import Guard
-from .symbols import k, kd, knut, kp, phi, s, tau1, tau2, theta, theta_ref
+from .symbols import (dt, hdot_max, k, kd, knut, kp, omega_pw, phi, s, tau1, tau2, tau_d, theta,
+                      theta_ref)
 
-# Controller-only parameters (the gains of (25)-(27), (37) are in symbols.py).
-tau_d = sp.Symbol("tau_d", real=True)
-dt = sp.Symbol("dt", real=True)
-hdot_max = sp.Symbol("hdot_max", real=True)
-omega_pw = sp.Symbol("omega_pw", real=True)
 #: Tustin constant of the network section (prewarped or 2/dt), chosen at init.
 c_nut = sp.Symbol("c_nut", real=True)
 
 #: Largest ``omega_pw * dt`` accepted: 3 rad, 95 % of the Nyquist limit pi,
-#: keeps ``tan(omega_pw dt / 2)`` clear of its pole in both precisions.
-PREWARP_MAX = 3
+#: keeps ``tan(omega_pw dt / 2)`` clear of its pole in both precisions
+#: (``BM_CTRL_PREWARP_MAX`` of :mod:`derive.validity`).
+PREWARP_MAX = validity.constant("BM_CTRL_PREWARP_MAX").value
 
 #: Fields of ``bm_ctrl_params``, in order: (name, symbol, meaning, unit).
 PARAMS = (
@@ -48,9 +45,9 @@ PARAMS = (
     ("kd", kd, "PD gain on the error rate, (27)", "torque s/rad"),
     ("k", k, "roll weight in the error, eq. (25)", "-"),
     ("knut", knut, "nutation network gain, eq. (37)", "torque s/rad"),
-    ("tau1", tau1, "network time constant, (37), >= 0", "s"),
-    ("tau2", tau2, "network time constant, (37), >= 0", "s"),
-    ("tau_d", tau_d, "derivative filter time constant, >= 0", "s"),
+    ("tau1", tau1, "network time constant, (37), 0 or >= BM_TAU_MIN", "s"),
+    ("tau2", tau2, "network time constant, (37), 0 or >= BM_TAU_MIN", "s"),
+    ("tau_d", tau_d, "derivative filter time constant", "s"),
     ("dt", dt, "sample period, > 0", "s"),
     ("hdot_max", hdot_max, "wheel torque limit, > 0", "torque"),
     ("omega_pw", omega_pw, "network prewarp frequency, 0: none", "rad/s"),
@@ -165,18 +162,19 @@ def discrete_law():
 
 
 def parameter_guards():
-    """Range checks of ``bm_ctrl_validate`` (after the finiteness check)."""
-    return (
-        Guard(sp.StrictGreaterThan(dt, 0), "BM_ERR_PARAM", "sample period dt must be > 0"),
-        Guard(sp.And(sp.GreaterThan(tau1, 0), sp.GreaterThan(tau2, 0)), "BM_ERR_PARAM",
-              "network time constants tau1, tau2 must be >= 0"),
-        Guard(sp.GreaterThan(tau_d, 0), "BM_ERR_PARAM",
-              "derivative filter time constant tau_d must be >= 0"),
-        Guard(sp.StrictGreaterThan(hdot_max, 0), "BM_ERR_PARAM", "hdot_max must be > 0"),
-        Guard(sp.And(sp.GreaterThan(omega_pw, 0),
-                     sp.StrictLessThan(omega_pw * dt, PREWARP_MAX)), "BM_ERR_PARAM",
-              f"prewarp frequency omega_pw must satisfy 0 <= omega_pw dt < {PREWARP_MAX}"),
-    )
+    """Range checks of ``bm_ctrl_validate`` (after the finiteness check): the
+    ``controller`` rules of :mod:`derive.validity`, each returning
+    ``BM_ERR_PARAM``."""
+    return tuple(Guard(c, code, doc) for c, code, doc in
+                 validity.guards(PARAM_SYMBOLS, ("controller",), code="BM_ERR_PARAM"))
+
+
+def measurement_guards():
+    """Range checks of ``bm_ctrl_step``'s samples (after the finiteness
+    check): the ``measurement`` rules of :mod:`derive.validity`; a sample out
+    of range is held like a non-finite one (``BM_ERR_RANGE``)."""
+    return tuple(Guard(c, code, doc) for c, code, doc in
+                 validity.guards([m for _, m, _ in MEASUREMENTS], ("measurement",)))
 
 
 # --------------------------------------------------------------------------
@@ -208,6 +206,7 @@ def views(law=None):
     step_exprs = [law.step_output] + list(law.step_memory)
     step_block = printers.cse_block(step_exprs, prefix="t")
     guards = parameter_guards()
+    mguards = measurement_guards()
 
     used_init = printers.used_symbols(init_block) | _used([cond, pre, plain])
     used_guard = _used([g.condition for g in guards])
@@ -230,6 +229,7 @@ def views(law=None):
         finite_check=" || ".join(f"(isfinite(prm->{n}) == 0)" for n in PARAM_NAMES),
         unpack_guard=unpack_guard,
         guards=[(c(g.condition), g.code, g.doc) for g in guards],
+        measurement_guards=[(c(g.condition), g.code, g.doc) for g in mguards],
         unpack_init=unpack_init,
         select=dict(name=str(c_nut), cond=c(cond), then=c(pre), other=c(plain),
                     doc="Tustin constant of the network: prewarped at omega_pw, or 2/dt"),
@@ -246,7 +246,7 @@ def views(law=None):
         ncoef=len(csyms), nmem=len(MEM),
         coef_names=[n for n, _ in law.coefficients],
         mem_docs=[f"{n} ({doc})" for n, doc in MEM],
-        prewarp_max=PREWARP_MAX,
+        prewarp_max=f"{PREWARP_MAX:g}",
     )
     cas_view = dict(
         nparam=len(PARAMS), ncoef=len(csyms), nmem=len(MEM),

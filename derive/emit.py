@@ -2,7 +2,9 @@
 written to ``generated/`` through the templates (derive once, emit many)."""
 from pathlib import Path
 
-from . import controller, functions
+import sympy as sp
+
+from . import controller, functions, validity
 from .codegen import printers, render
 from .symbols import P_NAMES, U_NAMES, X_NAMES, Z_NAMES
 
@@ -22,6 +24,7 @@ ERRORS = (
     ("BM_ERR_SINGULAR", -4, "Euler-angle kinematic singularity, |cos(phi)| < BM_COS_PHI_MIN"),
     ("BM_ERR_OVERFLOW", -5, "a result is not finite (overflow): inputs out of range"),
     ("BM_ERR_PARAM", -6, "an invalid controller parameter"),
+    ("BM_ERR_RANGE", -7, "an input outside its documented range (the BM_*_MIN/MAX bounds)"),
 )
 
 SIZES = (("BM_NP", len(P_NAMES), "parameters p"), ("BM_NX", len(X_NAMES), "states x"),
@@ -42,6 +45,16 @@ def _c_view(pc):
         unpack=pc.unpack, guards=pc.guards, temps=pc.temps, assigns=pc.assigns,
         guard_temps=pc.guard_temps,
         error_list=", ".join(codes))
+
+
+def _constants():
+    """``(name, C value, doc)`` of the header's named bounds: the Euler-angle
+    singularity and the validity table's ranges (:mod:`derive.validity`)."""
+    out = [(functions.COS_PHI_MIN_NAME, printers.print_c(sp.Float(functions.COS_PHI_MIN), {}),
+            "smallest |cos(phi)| the Euler-angle rates accept")]
+    out += [(c.name, printers.print_c(sp.Float(c.value, 17), {}), f"{c.doc} [{c.unit}]")
+            for c in validity.CONSTANTS]
+    return out
 
 
 def _wrap(text, width=84):
@@ -74,8 +87,7 @@ def emit(d, out_dir, extra_c=()):
         title="attitude model of a pitch bias-momentum satellite", functions=c_views,
         math_float=[(m, f + "f") for m, f in MATH], math_double=list(MATH),
         sizes=SIZES, errors=ERRORS, extra_declarations=list(extra_c) + [ctl.header],
-        constants=[("BM_COS_PHI_MIN", f"BM_R({functions.COS_PHI_MIN!r})",
-                    "smallest |cos(phi)| the Euler-angle rates accept")], **common)
+        constants=_constants(), **common)
     written.append(render.write(out / "c" / "bias_momentum.h", header))
     tpl = env.get_template("c/function.c.j2")
     for v in c_views:
@@ -84,6 +96,8 @@ def emit(d, out_dir, extra_c=()):
         written.append(render.write(out / "c" / name, text))
     written.append(render.write(out / "c" / "README.md", env.get_template("c/README.md.j2").render(
         functions=c_views, errors=ERRORS, ctl=ctl.view,
+        constants=[(c.name, f"{c.value:.10g}", c.unit, c.doc) for c in validity.CONSTANTS],
+        rules=validity.table_rows(),
         sources=sorted([f"{v['name']}.c" for v in c_views] + [n for n, _ in ctl.sources]),
         **common)))
     py = env.get_template("casadi/casadi_model.py.j2").render(

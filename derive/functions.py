@@ -6,13 +6,15 @@ in :mod:`derive.codegen` sees only :class:`~derive.codegen.spec.FunctionSpec`.
 """
 import sympy as sp
 
-from . import closed_loop
+from . import closed_loop, validity
 from .codegen.spec import Arg, FunctionSpec, Guard, Out
 from .symbols import (Ix, Iy, Iz, Ixz, P, P_NAMES, U, U_NAMES, X, X_NAMES,
                       eta, h, k, kd, knut, kp, phi, tau1, tau2)
 
 #: Below this |cos(phi)| the Euler-angle rates are refused (kinematic singularity).
 COS_PHI_MIN = 1.0e-6
+#: Its name in the emitted code (``bias_momentum.h`` defines it).
+COS_PHI_MIN_NAME = "BM_COS_PHI_MIN"
 
 
 def _p_arg():
@@ -24,16 +26,16 @@ def _scalar(sym, name, doc):
     return Arg(name, (sym,), doc, scalar=True)
 
 
-def inertia_guards():
-    """The inertia (1) must be positive definite and its principal moments
-    must satisfy the triangle inequality (``Iy <= Ix + Iz`` and
-    ``(Ix - Iz)^2 + 4 Ixz^2 <= Iy^2``, the yaw-pitch block's principal
-    moments differing by no more than Iy)."""
-    pd = sp.And(sp.StrictGreaterThan(Ix, 0), sp.StrictGreaterThan(Iy, 0),
-                sp.StrictGreaterThan(Iz, 0), sp.StrictGreaterThan(Ix * Iz - Ixz**2, 0))
-    tri = sp.And(sp.LessThan(Iy, Ix + Iz), sp.LessThan((Ix - Iz)**2 + 4 * Ixz**2, Iy**2))
-    return (Guard(pd, "BM_ERR_INERTIA", "inertia not positive definite"),
-            Guard(tri, "BM_ERR_INERTIA", "principal moments break the triangle inequality"))
+def table_guards(input_symbols, scopes):
+    """The guards of a function with these inputs: the rules of
+    :mod:`derive.validity` for ``scopes`` whose inputs it has (element ranges,
+    then positive-definite inertia (1), the triangle inequality, the range of
+    the principal moments), in table order."""
+    return tuple(Guard(c, code, doc) for c, code, doc in validity.guards(input_symbols, scopes))
+
+
+def _inputs(*args):
+    return [s_ for a in args for s_ in a.symbols]
 
 
 def model_functions(d):
@@ -42,9 +44,17 @@ def model_functions(d):
     p = _p_arg()
     h_arg = _scalar(h, "h", "wheel angular momentum (sign: spin direction)")
     eta_arg = _scalar(eta, "eta", "pivot angle about roll [rad]")
-    ig = inertia_guards()
-    sing = Guard(sp.GreaterThan(sp.Abs(sp.cos(phi)), COS_PHI_MIN), "BM_ERR_SINGULAR",
+    sing = Guard(sp.GreaterThan(sp.Abs(sp.cos(phi)), sp.Symbol(COS_PHI_MIN_NAME, positive=True)),
+                 "BM_ERR_SINGULAR",
                  f"Euler-angle singularity: |cos(phi)| < BM_COS_PHI_MIN ({COS_PHI_MIN:g})")
+    x_arg = Arg("x", X, "state [psi, phi, theta, wx, wy, wz, h, eta]", size_macro="BM_NX",
+                element_names=X_NAMES)
+    u_arg = Arg("u", U, "input [h_dot, eta_dot, Tx, Ty, Tz]", size_macro="BM_NU",
+                element_names=U_NAMES)
+    kp_arg = _scalar(kp, "kp", "proportional gain KP")
+    kd_arg = _scalar(kd, "kd", "derivative gain KD")
+    wheel = ("model", "wheel")
+    gains = ("model", "wheel", "gains")
     A, B, c = d.state_space
     tpc = d.tp_phys.coefficients()
     fns = [
@@ -52,13 +62,9 @@ def model_functions(d):
             "dynamics",
             "Nonlinear model x' = f(x, u): exact Euler-angle kinematics and Euler's "
             "equation (3)-(6) for the rigid body with its pivoted wheel.",
-            (p,
-             Arg("x", X, "state [psi, phi, theta, wx, wy, wz, h, eta]", size_macro="BM_NX",
-                 element_names=X_NAMES),
-             Arg("u", U, "input [h_dot, eta_dot, Tx, Ty, Tz]", size_macro="BM_NU",
-                 element_names=U_NAMES)),
+            (p, x_arg, u_arg),
             (Out("xdot", (len(X), 1), tuple(d.dynamics), "state derivative", size_macro="BM_NX"),),
-            ig + (sing,)),
+            table_guards(_inputs(p, x_arg, u_arg), ("model", "state")) + (sing,)),
         FunctionSpec(
             "linear_model",
             "Linear model about the orbit frame, (8)-(10): z' = A z + B u + c, "
@@ -68,7 +74,7 @@ def model_functions(d):
             (Out("A", (6, 6), tuple(A), "state matrix, row-major", size_macro="BM_NZ * BM_NZ"),
              Out("B", (6, 5), tuple(B), "input matrix, row-major", size_macro="BM_NZ * BM_NU"),
              Out("c", (6, 1), tuple(c), "constant term", size_macro="BM_NZ")),
-            ig),
+            table_guards(_inputs(p, h_arg, eta_arg), wheel)),
         FunctionSpec(
             "transfer_polynomials",
             "Transfer-function polynomials at eta = 0, descending powers of s: "
@@ -77,28 +83,26 @@ def model_functions(d):
             tuple(Out(n, (len(cs), 1), tuple(cs), doc) for n, cs, doc in zip(
                 ("delta", "a", "b", "gamma"), tpc,
                 ("Delta(s), (19)", "A(s), (19)", "B(s), (19)", "Gamma(s), (22)"))),
-            ig),
+            table_guards(_inputs(p, h_arg), wheel)),
         FunctionSpec(
             "charpoly_pd",
             "Closed-loop characteristic polynomial of the PD-plus-roll law (25)-(27) "
             "for any pivot angle; equals (31) at eta = 0. Leading coefficient det(I).",
-            (p, h_arg, eta_arg, _scalar(kp, "kp", "proportional gain KP"),
-             _scalar(kd, "kd", "derivative gain KD"), _scalar(k, "k", "roll weight k, (25)")),
+            pd_args := (p, h_arg, eta_arg, kp_arg, kd_arg, _scalar(k, "k", "roll weight k, (25)")),
             (Out("coeffs", (7, 1), tuple(closed_loop.coefficients(d.cl_pd_eta, 6)),
                  "coefficients, descending powers of s"),),
-            ig),
+            table_guards(_inputs(*pd_args), gains)),
         FunctionSpec(
             "charpoly_nutation",
             "Closed-loop characteristic polynomial of the nutation control network "
             "(37)-(38) for any pivot angle; equals (41) at eta = 0. Leading "
             "coefficient det(I) tau1 tau2.",
-            (p, h_arg, eta_arg, _scalar(kp, "kp", "proportional gain KP"),
-             _scalar(kd, "kd", "derivative gain KD"),
-             _scalar(knut, "knut", "network gain K_nut, (37)"),
-             _scalar(tau1, "tau1", "network time constant tau1 [s]"),
-             _scalar(tau2, "tau2", "network time constant tau2 [s]")),
+            nut_args := (p, h_arg, eta_arg, kp_arg, kd_arg,
+                         _scalar(knut, "knut", "network gain K_nut, (37)"),
+                         _scalar(tau1, "tau1", "network time constant tau1 [s]"),
+                         _scalar(tau2, "tau2", "network time constant tau2 [s]")),
             (Out("coeffs", (9, 1), tuple(closed_loop.coefficients(d.cl_nut_eta, 8)),
                  "coefficients, descending powers of s"),),
-            ig),
+            table_guards(_inputs(*nut_args), gains)),
     ]
     return fns

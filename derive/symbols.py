@@ -44,6 +44,13 @@ kp, kd, k = sp.symbols("K_P K_D k", real=True)
 knut, tau1, tau2 = sp.symbols("K_nut tau_1 tau_2", real=True)
 theta_ref = sp.Symbol("theta_ref", real=True)
 
+# Sampled flight law (derive.controller): derivative filter, sample period,
+# wheel torque limit, network prewarp frequency
+tau_d = sp.Symbol("tau_d", real=True)
+dt = sp.Symbol("dt", real=True)
+hdot_max = sp.Symbol("hdot_max", real=True)
+omega_pw = sp.Symbol("omega_pw", real=True)
+
 #: Parameter vector p (order fixed).
 P = (Ix, Iy, Iz, Ixz, w0)
 #: State vector x (order fixed).

@@ -30,7 +30,7 @@ __all__ = ["dynamics", "linear_model", "transfer_polynomials", "charpoly_pd", "c
 def _build_dynamics():
     """Nonlinear model x' = f(x, u): exact Euler-angle kinematics and Euler's equation (3)-(6) for the rigid body with its pivoted wheel.
 
-    Operations after CSE: 86.
+    Operations after CSE: 129.
     """
     p = ca.SX.sym("p", 5)
     x = ca.SX.sym("x", 8)
@@ -42,6 +42,7 @@ def _build_dynamics():
     omega_0 = p[4]
     psi = x[0]
     phi = x[1]
+    theta = x[2]
     wx = x[3]
     wy = x[4]
     wz = x[5]
@@ -71,6 +72,7 @@ def _build_dynamics():
     t16 = h*t11
     t17 = Ix*wx - Ixz*wz + t16
     t18 = t10*(Iy*wx*wy - Tz - eta_dot*t16 + h_dot*t12 - t17*wy)
+    t19 = -Iz
     xdot_out = ca.vertcat(omega_0*t0 + t0*t7 + wx, -t2*t6 + t4*t5, t7, -Ixz*t18 - Iz*t15, -(-Ty - t14*wx + t17*wz)/Iy, -Ix*t18 - Ixz*t15, h_dot, eta_dot)
     return ca.Function(
         "dynamics",
@@ -87,7 +89,7 @@ dynamics = _build_dynamics()
 def _build_linear_model():
     """Linear model about the orbit frame, (8)-(10): z' = A z + B u + c, z = [psi, phi, theta, psi', phi', theta'], u as for dynamics; c carries the constant torques (the secular term -Ixz omega_0^2 of (9) included).
 
-    Operations after CSE: 98.
+    Operations after CSE: 119.
     """
     p = ca.SX.sym("p", 5)
     h = ca.SX.sym("h", 1)
@@ -119,6 +121,7 @@ def _build_linear_model():
     t19 = Ixz*t9
     t20 = h*t3
     t21 = Ixz*t3
+    t22 = -Iz
     A_out = ca.reshape(ca.vertcat(0, 0, 0, 1, 0, 0, 0, 0, 0, 0, 1, 0, 0, 0, 0, 0, 0, 1, omega_0*t3*(Ixz*h*t9 + Iy*Iz*omega_0 - t4 - t5 - t8), 0, 0, 0, t3*(Ixz*t11 + Iy*t10 + omega_0*t0 - 2*t4 - t5 - t8), 0, 0, t14*(-t10 + t12 - t7), 0, t13*(-Iy*omega_0 + t10 - t12 + t7), 0, t13*(2*t15 + t16), omega_0*t17, 0, 0, 0, t17, 0), 6, 6).T
     B_out = ca.reshape(ca.vertcat(0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, -t3*(Iz*t9 + t18), t20*(-Iz*t6 + t19), Iz*t3, 0, t21, 0, 0, 0, t13, 0, -t3*(Ix*t6 + t19), t20*(Ix*t9 - t18), t21, 0, Ix*t3), 5, 6).T
     c_out = ca.vertcat(0, 0, 0, 0, t14*(t15 + t16), 0)
@@ -137,7 +140,7 @@ linear_model = _build_linear_model()
 def _build_transfer_polynomials():
     """Transfer-function polynomials at eta = 0, descending powers of s: Delta, A, B of (19) and Gamma of (22).
 
-    Operations after CSE: 138.
+    Operations after CSE: 157.
     """
     p = ca.SX.sym("p", 5)
     h = ca.SX.sym("h", 1)
@@ -175,6 +178,7 @@ def _build_transfer_polynomials():
     t26 = Ix*t21
     t27 = 3*t5
     t28 = Iz*t21
+    t29 = -Iz
     delta_out = ca.vertcat(t0, 0, -Ix*t2 - Iy*t2 + t0*t7 + t1 + t2*t3 - t5*t8 - t5*t9 + t6, 0, -Ix*t15 - Iy*t15 - t10*t8 - t10*t9 + t11 + t12 + t13 + t15*t3)
     a_out = ca.vertcat(t16, 0, Ix*t18 - Iz*t18 - omega_0*t17 + t16*t7, 0, 0)
     b_out = ca.vertcat(Ix*t19 + Iz*t19 - omega_0*t16 + t17, 0, Ixz*t14*t3 - 2*t14*t16 + t17*t7, 0)
@@ -194,7 +198,7 @@ transfer_polynomials = _build_transfer_polynomials()
 def _build_charpoly_pd():
     """Closed-loop characteristic polynomial of the PD-plus-roll law (25)-(27) for any pivot angle; equals (31) at eta = 0. Leading coefficient det(I).
 
-    Operations after CSE: 428.
+    Operations after CSE: 455.
     """
     p = ca.SX.sym("p", 5)
     h = ca.SX.sym("h", 1)
@@ -309,6 +313,7 @@ def _build_charpoly_pd():
     t99 = t42*t80
     t100 = kp*t80
     t101 = t100*t52
+    t102 = -Iz
     coeffs_out = ca.vertcat(t1 - t3, t4*t6 + t9, -Ix*t19 + Ix*t32 - Iz*t19 - t0*t20 - t0*t46 + t1*t17 + t10*t6 + t11 + t12*t13 - t13*t35 + t14*t15 + t14*t41 + t16*t2 - t16*t29 - t20*t21 + t20*t39 - t22*t55 + t23*t24 + t27*t28 + t27*t50 - t3*t33 + t33*t34 + t38 - t4*t49 + t43 + t44*t45 + t46*t54 - t47*t48 - t51 - t53, -Ix*t64 + Iz*t64 + kd*t61 - t0*t66 - t10*t49 + t13*t9 + t16*t62 - t18*t25 + t24*t57 + t25*t32 + t25*t68 - t25*t70 + t28*t59 + t4*t69 - t4*t73 - t4*t74 + t42*t57 + t45*t65 - t48*t67 + t50*t59 - t52*t57 + t54*t66 - t55*t56 - t62*t72 - t63*t71 + t63*t75, -Ix*t83 - Ix*t85 + Iz*t83 - Iz*t85 - t0*t86 + t1*t76 + t10*t69 - t10*t73 - t10*t74 + t11*t13 + t12*t76 + t13*t38 + t13*t47*t92 - t13*t51 + t15*t81 + t16*t32 + t16*t79 + t17*t43 - t18*t58 + t2*t77 - t21*t86 - t22*t90 - t25*t93 + 2*t27*t88 - t29*t77 - 2*t3*t76 + t33*t53 + 3*t34*t76 - t35*t76 + t39*t86 - t4*t89 + t41*t81 - t44*t91 - t46*t94 + t58*t68 - t58*t70 - t71*t82 - t72*t79 + t75*t82 + t78 + t87, Ix*Ixz*kd*t7*t76 + Ix*Iy*kd*t5*t76 - Ix*t52*t97 + 2*Ixz*Iz*k*kp*t5*t80 + 3*Ixz*h*k*kp*t13*t31 + 2*Ixz*h*k*kp*t13*t36 + Iy*h*k*kp*t13*t5*t7 + Iz*h*kd*t31*t80 + 2*Iz*h*kd*t36*t80 + kd*t13*t30*t31*t5 + kd*t13*t30*t60 + kd*t29*t5*t76 - t10*t89 - t25*t84 - t25*t95 - t4*t99 - t47*t96 - t56*t90 - t58*t93 - t62*t96 - t65*t91 - t66*t94 - t97*t98, -Ix*t101 + Iz*t101 + kp*t75*t81 - t10*t99 - t100*t98 + t13*t78 + t13*t87 + t29*t58*t76 - t58*t84 - t58*t95 + t67*t77 - t67*t96 + t77*t79 - t79*t96)
     return ca.Function(
         "charpoly_pd",
@@ -325,7 +330,7 @@ charpoly_pd = _build_charpoly_pd()
 def _build_charpoly_nutation():
     """Closed-loop characteristic polynomial of the nutation control network (37)-(38) for any pivot angle; equals (41) at eta = 0. Leading coefficient det(I) tau1 tau2.
 
-    Operations after CSE: 920.
+    Operations after CSE: 959.
     """
     p = ca.SX.sym("p", 5)
     h = ca.SX.sym("h", 1)
@@ -613,6 +618,7 @@ def _build_charpoly_nutation():
     t270 = t269*tau1
     t271 = t170*t173
     t272 = t271*tau1
+    t273 = -Iz
     coeffs_out = ca.vertcat(t3 - t7, t14*tau2 + t19 + t2 - t6 + t8 - t9, t1 + t13*tau2 + t14 + t18 + t20 + t23*tau2 + t26 + t3*t38 + t30*tau2 + t34*tau2 + t37*tau2 - t42*tau2 - t45*tau2 - t47*tau2 - t5 - t50*tau2 - t53*tau2 + t58*tau2 - t59*t7 + t62*tau2 - t65*tau2 + t70 + t73*tau2 + t77*tau2 - t80, t102*tau2 - t105*tau2 - t108*tau2 - t111*tau2 - t114*tau2 - t118*tau2 - t121*tau2 + t124*tau2 - t126*tau2 + t129 + t13 + t17 + t19*t28 + t2*t38 + t22*tau2 + t23 + t25 + t29*tau2 + t30 + t33*tau2 + t34 + t36*tau2 + t37 + t38*t8 - t41*tau2 - t42 - t44*tau2 - t45 - t46*tau2 - t47 - t49*tau2 - t50 - t52*tau2 - t53 + t57*tau2 + t58 - t59*t6 - t59*t9 + t61*tau2 + t62 - t64*tau2 - t65 + t69 + t72*tau2 + t73 + t76*tau2 + t77 - t79 + t81 + t82 - t83 + t87 + t90*tau2 + t95*tau2 + t99*tau2, -t0*t134 + t1*t38 + t101*tau2 + t102 - t104*tau2 - t105 - t107*tau2 - t108 - t110*tau2 - t111 - t113*tau2 - t114 + t115*t131 - t117*tau2 - t118 + t12*t131 - t12*t144 - t120*tau2 - t121 + t123*tau2 + t124 - t125*tau2 - t126 + t128 - t131*t135 + t132 + t134*t140 - t134*t48 + t134*t51 + t138 - t139 + t141*t3 + t143*tau2 + t145 + t148*tau2 - t150*tau2 - t151*t7 + t153*tau2 - t155*tau2 + t158 + t161*tau2 + t165*tau2 + t168*tau2 + t169 + t172*tau2 - t175*tau2 + t177*tau2 - t179*tau2 + t18*t28 - t182*tau2 - t185*tau2 - t188*tau2 - t190*tau2 - t192*tau2 - t194*tau2 - t197*tau2 - t199*tau2 + t20*t28 + t202*tau2 - t204*tau2 + t206*tau2 + t208*tau2 + t211 + t213*tau2 + t22 + t24 + t26*t28 + t28*t70 - t28*t80 + t29 + t33 + t36 - t41 - t44 - t46 - t49 - t5*t59 - t52 + t57 + t61 - t64 + t68 + t72 + t76 - t78 + t86 + t89*tau2 + t90 + t94*tau2 + t95 + t98*tau2 + t99, t101 - t104 - t107 - t110 - t113 - t117 - t120 + t123 - t125 + t127 + t129*t28 + t141*t2 + t141*t8 + t142*tau2 + t143 + t147*tau2 + t148 - t149*tau2 - t150 - t151*t6 - t151*t9 + t152*tau2 + t153 - t154*tau2 - t155 + t157 + t160*tau2 + t161 + t164*tau2 + t165 + t167*tau2 + t168 + t17*t28 + t171*tau2 + t172 - t174*tau2 - t175 + t176*tau2 + t177 - t178*tau2 - t179 - t181*tau2 - t182 - t184*tau2 - t185 - t187*tau2 - t188 - t189*tau2 - t190 - t191*tau2 - t192 - t193*tau2 - t194 - t196*tau2 - t197 - t198*tau2 - t199 + t201*tau2 + t202 - t203*tau2 - t204 + t205*tau2 + t206 + t207*tau2 + t208 + t210 + t212*tau2 + t213 + t214 + t216*tau2 + t219*tau2 + t220 + t223*tau2 - t226*tau2 - t229*tau2 - t232*tau2 + t235*tau2 - t237*tau2 - t240*tau2 - t243*tau2 + t245*tau2 - t247*tau2 + t25*t28 + t28*t69 - t28*t79 + t28*t81 + t28*t82 - t28*t83 + t28*t87 + t85 + t89 + t94 + t98, Iz*t162*t248 + t1*t141 + t128*t28 + t132*t38 - t133*t15**3*t54 - t134*t67 + t135*t144*t28 - t136*t140*t162 - t138*t28 + t139*t59 + t142 + t145*t28 + t147 - t149 - t151*t5 + t152 - t154 + t156 + t158*t28 + t160 + t164 + t167 + t169*t28 + t171 - t174 + t176 - t178 - t181 - t184 - t187 - t189 - t191 - t193 - t195*t248 - t196 - t198 + t201 - t203 + t205 + t207 + t209 + t211*t28 + t212 + t215*tau2 + t216 + t218*tau2 + t219 + t222*tau2 + t223 - t225*tau2 - t226 - t228*tau2 - t229 - t231*tau2 - t232 + t234*tau2 + t235 - t236*tau2 - t237 - t239*tau2 + t24*t28 - t240 - t242*tau2 - t243 + t244*tau2 + t245 - t246*tau2 - t247 + t250*tau2 + t252*tau2 + t254*tau2 - t256*tau2 - t258*tau2 - t260*tau2 + t262*tau2 - t264*tau2 - t266*tau2 - t268*tau2 + t270*tau2 - t272*tau2 + t28*t68 - t28*t78 + t28*t86, t127*t28 + t157*t28 + t210*t28 + t214*t28 + t215 + t218 + t220*t28 + t222 - t225 - t228 - t231 + t234 - t236 - t239 - t242 + t244 - t246 + t249*tau2 + t250 + t251*tau2 + t252 + t253*tau2 + t254 - t255*tau2 - t256 - t257*tau2 - t258 - t259*tau2 - t260 + t261*tau2 + t262 - t263*tau2 - t264 - t265*tau2 - t266 - t267*tau2 - t268 + t269*tau2 + t270 - t271*tau2 - t272 + t28*t85, t156*t28 + t209*t28 + t249 + t251 + t253 - t255 - t257 - t259 + t261 - t263 - t265 - t267 + t269 - t271)
     return ca.Function(
         "charpoly_nutation",

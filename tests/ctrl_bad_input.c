@@ -148,9 +148,18 @@ static void model_functions(void)
         check_outputs(rc, c9, 9);
     }
 
-    /* inertia that no body has */
+    /* inertia outside the documented range, then inertia that no body has */
     memcpy(p, P0, sizeof p);
     p[0] = BM_R(-1.0);
+    rc = bm_dynamics(p, x, u, xdot);
+    CHECK(rc == BM_ERR_RANGE);
+    check_outputs(rc, xdot, BM_NX);
+    p[0] = BIG;
+    rc = bm_dynamics(p, x, u, xdot);
+    CHECK(rc == BM_ERR_RANGE);
+    check_outputs(rc, xdot, BM_NX);
+    memcpy(p, P0, sizeof p);
+    p[1] = p[0] + p[2] + BM_R(1.0);         /* Iy > Ix + Iz */
     rc = bm_dynamics(p, x, u, xdot);
     CHECK(rc == BM_ERR_INERTIA);
     check_outputs(rc, xdot, BM_NX);
@@ -173,26 +182,36 @@ static void model_functions(void)
     check_outputs(rc, xdot, BM_NX);
     x[1] = BM_R(0.0);
 
-    /* absurd sizes: an error or finite outputs, never a non-finite success */
+    /* absurd sizes: out of the documented range, rejected with zeroed outputs */
     for (i = 0; i < BM_NX; ++i) {
         bm_real keep = x[i];
-        x[i] = (i == 1) ? BM_R(0.3) : BIG;
+        x[i] = BIG;
         rc = bm_dynamics(p, x, u, xdot);
+        CHECK(rc == BM_ERR_RANGE);
         check_outputs(rc, xdot, BM_NX);
         x[i] = keep;
     }
-    u[0] = BIG;
-    rc = bm_dynamics(p, x, u, xdot);
-    check_outputs(rc, xdot, BM_NX);
+    for (i = 0; i < BM_NU; ++i) {
+        bm_real keep = u[i];
+        u[i] = BIG;
+        rc = bm_dynamics(p, x, u, xdot);
+        CHECK(rc == BM_ERR_RANGE);
+        check_outputs(rc, xdot, BM_NX);
+        u[i] = keep;
+    }
     u[0] = BM_R(0.0);
     rc = bm_linear_model(p, BIG, BM_R(0.0), A, B, c);
+    CHECK(rc == BM_ERR_RANGE);
     check_outputs(rc, A, BM_NZ * BM_NZ);
     rc = bm_transfer_polynomials(p, BIG, de, a, b, g);
+    CHECK(rc == BM_ERR_RANGE);
     check_outputs(rc, g, 7);
     rc = bm_charpoly_pd(p, BIG, BM_R(0.0), BIG, BIG, BIG, c7);
+    CHECK(rc == BM_ERR_RANGE);
     check_outputs(rc, c7, 7);
     rc = bm_charpoly_nutation(p, BIG, BM_R(1.0), BIG, BIG, BIG,
                               BIG, BIG, c9);
+    CHECK(rc == BM_ERR_RANGE);
     check_outputs(rc, c9, 9);
 }
 
@@ -261,12 +280,19 @@ static void controller(void)
     rc = bm_ctrl_step(&prm, &st, BM_R(0.1), BM_R(0.1), BM_R(0.0), &cmd);
     CHECK(rc == BM_OK && cmd == BM_R(0.0));
 
-    /* coefficients that overflow */
-    prm.tau_d = BM_R(0.0);
+    /* parameters whose coefficients would overflow are out of range */
     prm.dt = TINY_DT;
+    CHECK(bm_ctrl_init(&prm, &st) == BM_ERR_PARAM);
+    paper_params(&prm);
     prm.kd = HUGE_GAIN;
-    rc = bm_ctrl_init(&prm, &st);
-    CHECK(rc == BM_ERR_OVERFLOW);
+    CHECK(bm_ctrl_init(&prm, &st) == BM_ERR_PARAM);
+    paper_params(&prm);
+    /* a network or derivative without its time constants never settles */
+    prm.tau1 = BM_R(0.0);
+    CHECK(bm_ctrl_init(&prm, &st) == BM_ERR_PARAM);
+    paper_params(&prm);
+    prm.tau_d = BM_R(0.0);
+    CHECK(bm_ctrl_init(&prm, &st) == BM_ERR_PARAM);
     paper_params(&prm);
 
     /* bad samples: held command, untouched memory */
@@ -285,7 +311,9 @@ static void controller(void)
         rc = bm_ctrl_step(&prm, &st, BM_R(0.0), BM_R(0.0), bad[j], &cmd);
         CHECK(rc == BM_ERR_NONFINITE && cmd == held);
         rc = bm_ctrl_step(&prm, &st, BIG, -BIG, -BIG, &cmd);
-        CHECK(rc == BM_ERR_OVERFLOW && cmd == held);
+        CHECK(rc == BM_ERR_RANGE && cmd == held);
+        rc = bm_ctrl_step(&prm, &st, BM_R(0.0), BM_R(4.0), BM_R(0.0), &cmd);
+        CHECK(rc == BM_ERR_RANGE && cmd == held);
         CHECK(memcmp(&copy, &st, sizeof st) == 0);
         /* a bad hdot_max at step time */
         prm.hdot_max = bad[j];
@@ -299,9 +327,9 @@ static void controller(void)
     }
 
     /* saturation both ways, exact limits */
-    rc = bm_ctrl_step(&prm, &st, BM_R(10.0), BM_R(0.0), BM_R(0.0), &cmd);
+    rc = bm_ctrl_step(&prm, &st, BM_R(3.0), BM_R(0.0), BM_R(0.0), &cmd);
     CHECK(rc == BM_OK && cmd == prm.hdot_max);
-    rc = bm_ctrl_step(&prm, &st, BM_R(-10.0), BM_R(0.0), BM_R(0.0), &cmd);
+    rc = bm_ctrl_step(&prm, &st, BM_R(-3.0), BM_R(0.0), BM_R(0.0), &cmd);
     CHECK(rc == BM_OK && cmd == -prm.hdot_max);
 
     /* the output may alias the state's held command */

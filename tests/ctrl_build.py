@@ -23,7 +23,7 @@ PRECISIONS = {"double": [], "float": ["-DBM_REAL_FLOAT"]}
 
 # Error codes, as the issue fixes them (not read from the code under test).
 BM_OK, BM_ERR_NULL, BM_ERR_NONFINITE = 0, -1, -2
-BM_ERR_OVERFLOW, BM_ERR_PARAM = -5, -6
+BM_ERR_OVERFLOW, BM_ERR_PARAM, BM_ERR_RANGE = -5, -6, -7
 
 
 def sources():

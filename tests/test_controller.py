@@ -24,7 +24,8 @@ import scipy.signal
 import sympy as sp
 
 import ctrl_build as cb
-from ctrl_build import BM_ERR_NONFINITE, BM_ERR_NULL, BM_ERR_OVERFLOW, BM_ERR_PARAM, BM_OK
+from ctrl_build import (BM_ERR_NONFINITE, BM_ERR_NULL, BM_ERR_OVERFLOW, BM_ERR_PARAM,
+                        BM_ERR_RANGE, BM_OK)
 
 # Paper's values (Table I, Sec. III); the test's inputs, not the code's.
 P_PAPER = [17581.0, 16533.0, 3529.0, 482.0, 7.2722e-5]
@@ -290,7 +291,7 @@ def test_c_step_is_the_sampled_law_in_time(lib, prewarp):
     rng = np.random.default_rng(21)
     wn = 0.0278
     d = dict(kp=KP, kd=KD, k=-0.7, knut=3e3, tau1=1 / wn, tau2=20.0, tau_d=TAU_D, dt=DT,
-             hdot_max=1e12, omega_pw=wn if prewarp else 0.0)
+             hdot_max=1e4, omega_pw=wn if prewarp else 0.0)
     prm = lib.params(**d)
     rc, st = lib.init(prm)
     assert rc == BM_OK
@@ -387,21 +388,30 @@ def test_nonfinite_measurement_holds_and_keeps_memory(lib, bad, where):
     assert rc == BM_ERR_NONFINITE and held == 0.0
 
 
-def test_overflowing_sample_holds(lib):
-    d = paper_params(hdot_max=10.0)
+@pytest.mark.parametrize("theta,phi", [(1e307, 1e307), (1e300, 0.0), (0.0, 1e300),
+                                       (0.0, -3.2), (3.15, 0.0)])
+def test_out_of_range_sample_holds(lib, theta, phi):
+    """A finite but absurd sample (|angle| > BM_MEAS_MAX = pi) is held like a
+    NaN one: the command repeats and the filter memory is byte-identical, so
+    it cannot poison the memory (issue: phi = 1e300 did for hours)."""
+    d = paper_params(hdot_max=10.0, knut=1e3, tau1=36.0, tau2=36.0)
     prm = lib.params(**d)
     rc, st = lib.init(prm)
     rc, u = lib.step(prm, st, 1e-3, 0.0)
     before = bytes(st)
-    rc, held = lib.step(prm, st, 1e307, 1e307)
-    assert rc == BM_ERR_OVERFLOW and held == u and bytes(st) == before
+    rc, held = lib.step(prm, st, theta, phi)
+    assert rc == BM_ERR_RANGE and held == u and bytes(st) == before
 
 
 INVALID = [("dt", 0.0, BM_ERR_PARAM), ("dt", -0.5, BM_ERR_PARAM),
            ("tau1", -1.0, BM_ERR_PARAM), ("tau2", -1e-9, BM_ERR_PARAM),
            ("tau_d", -0.1, BM_ERR_PARAM), ("hdot_max", 0.0, BM_ERR_PARAM),
            ("hdot_max", -1.0, BM_ERR_PARAM), ("omega_pw", -0.1, BM_ERR_PARAM),
-           ("omega_pw", 6.0 / DT, BM_ERR_PARAM)]
+           ("omega_pw", 6.0 / DT, BM_ERR_PARAM), ("dt", 1e-5, BM_ERR_PARAM),
+           ("dt", 2e4, BM_ERR_PARAM), ("kp", 2e6, BM_ERR_PARAM), ("kd", -2e8, BM_ERR_PARAM),
+           ("k", 1e5, BM_ERR_PARAM), ("knut", 1e11, BM_ERR_PARAM),
+           ("tau1", 1e-7, BM_ERR_PARAM), ("tau2", 2e6, BM_ERR_PARAM),
+           ("tau_d", 1e-9, BM_ERR_PARAM), ("hdot_max", 2e4, BM_ERR_PARAM)]
 
 
 @pytest.mark.parametrize("field,value,code", INVALID)
@@ -426,14 +436,46 @@ def test_nonfinite_parameters(lib, bad):
         assert rc == BM_ERR_NONFINITE, name
 
 
+@pytest.mark.parametrize("over", [dict(knut=5.0, tau1=0.0, tau2=0.0),
+                                  dict(knut=5.0, tau1=36.0, tau2=0.0),
+                                  dict(knut=-5.0, tau1=0.0, tau2=36.0),
+                                  dict(kd=150.0, tau_d=0.0)])
+def test_unsettling_sections_rejected(lib, over):
+    """A network (knut != 0) with a zero time constant, or a derivative
+    (kd != 0) with tau_d = 0, has its Tustin pole at z = -1: it never settles
+    (a held roll step gives a constant or alternating command). Rejected with
+    BM_ERR_PARAM, the same rule the config applies."""
+    prm = lib.params(**paper_params(**over))
+    rc, st = lib.init(prm)
+    assert rc == BM_ERR_PARAM and all(v == 0.0 for v in st.coef[:])
+
+
+def test_unsettling_network_would_never_settle(lib):
+    """Why the rule exists: Tustin maps the network's pole at s = -1/tau to
+    z = (2 tau/dt - 1)/(2 tau/dt + 1), which tends to -1 (a mode that never
+    decays) as tau -> 0 (computed here independently of the C by
+    python-control); with time constants of a sample period the C network
+    settles (a held roll step's command decays to zero)."""
+    for tau in (1e-3, 1e-6, 1e-9):
+        g = ct.sample_system(ct.tf([5.0, 0.0], [tau, 1.0]), DT, "tustin")
+        pole = complex(np.asarray(ct.poles(g))[0])
+        a = 2 * tau / DT
+        assert abs(pole + 1.0) == pytest.approx(2 * a / (1 + a), rel=1e-6)
+    prm = lib.params(**paper_params(knut=5.0, tau1=DT, tau2=DT, k=0.0))
+    rc, st = lib.init(prm)
+    assert rc == BM_OK
+    _, u = lib.run(prm, st, np.zeros(400), np.full(400, 1e-3), np.zeros(400))
+    assert abs(u[0]) > 1e-3 and abs(u[-1]) < 1e-9 * abs(u[0])
+
+
 def test_edge_parameters_accepted(lib):
-    # zero time constants: ideal Tustin derivative / network, all finite
-    prm = lib.params(**paper_params(knut=5.0, tau1=0.0, tau2=0.0, tau_d=0.0))
+    # zero time constants where their section is off: all finite
+    prm = lib.params(**paper_params(knut=0.0, tau1=0.0, tau2=0.0, kd=0.0, tau_d=0.0))
     rc, st = lib.init(prm)
     assert rc == BM_OK and all(math.isfinite(v) for v in st.coef[:])
-    # coefficients that overflow (dt far too small for the gains)
-    rc, st = lib.init(lib.params(**paper_params(tau_d=0.0, dt=1e-310)))
-    assert rc == BM_ERR_OVERFLOW and all(v == 0.0 for v in st.coef[:])
+    # a sample period so short its coefficients would overflow: out of range
+    rc, st = lib.init(lib.params(**paper_params(dt=1e-310)))
+    assert rc == BM_ERR_PARAM and all(v == 0.0 for v in st.coef[:])
 
 
 def test_null_pointers(lib):

@@ -354,8 +354,13 @@ def test_every_error_code_is_reached(cmodel):
     # inertia: not positive definite, and triangle inequality
     rc, xd = cmodel.dynamics([1.0, 1.0, 1.0, 2.0, 1e-4], x, u)
     assert rc == E["BM_ERR_INERTIA"] and np.all(xd == 0.0)
-    rc, xd = cmodel.dynamics([-1.0, 1.0, 1.0, 0.0, 1e-4], x, u)
+    rc, xd = cmodel.dynamics([1.0, 3.0, 1.0, 0.0, 1e-4], x, u)
     assert rc == E["BM_ERR_INERTIA"]
+    # outside the documented ranges (derive/validity.py)
+    rc, xd = cmodel.dynamics([-1.0, 1.0, 1.0, 0.0, 1e-4], x, u)
+    assert rc == E["BM_ERR_RANGE"] and np.all(xd == 0.0)
+    rc, xd = cmodel.dynamics([1e154, 1e154, 1e154, 0.0, 1e-4], x, u)
+    assert rc == E["BM_ERR_RANGE"] and np.all(xd == 0.0)
     rc, A, B, c = cmodel.linear_model([1.0, 1.0, 5.0, 0.0, 1e-4], 1.0, 0.0)
     assert rc == E["BM_ERR_INERTIA"] and not A.any() and not B.any() and not c.any()
     # Euler-angle singularity
@@ -363,8 +368,10 @@ def test_every_error_code_is_reached(cmodel):
     xs[1] = math.pi / 2
     rc, xd = cmodel.dynamics(p, xs, u)
     assert rc == E["BM_ERR_SINGULAR"] and np.all(xd == 0.0)
-    # overflow: finite inputs whose result is not finite
+    # finite inputs whose result would overflow are outside the ranges now;
+    # BM_ERR_OVERFLOW stays as a defensive check (tests/test_validity.py shows
+    # it is not reached inside the ranges)
     xo = list(x)
     xo[3], xo[4], xo[5] = 1e200, 1e200, 1e200
     rc, xd = cmodel.dynamics(p, xo, u)
-    assert rc == E["BM_ERR_OVERFLOW"] and np.all(xd == 0.0)
+    assert rc == E["BM_ERR_RANGE"] and np.all(xd == 0.0)

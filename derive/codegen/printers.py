@@ -87,6 +87,9 @@ class CPrinter(C99CodePrinter):
     def _print_And(self, expr):
         return "(" + " && ".join(self._print(a) for a in expr.args) + ")"
 
+    def _print_Or(self, expr):
+        return "(" + " || ".join(self._print(a) for a in expr.args) + ")"
+
 
 class CasadiPrinter(StrPrinter):
     """Prints SymPy expressions as CasADi SX arithmetic (module alias ``ca``)."""

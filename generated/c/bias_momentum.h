@@ -62,6 +62,25 @@ typedef double bm_real;
 #define BM_NZ 6 /* linear states z */
 
 #define BM_COS_PHI_MIN BM_R(1e-06) /* smallest |cos(phi)| the Euler-angle rates accept */
+#define BM_I_MIN BM_R(0.0001) /* smallest principal moment of inertia [inertia] */
+#define BM_I_MAX BM_R(100000000.0) /* largest Ix, Iy, Iz, |Ixz| [inertia] */
+#define BM_OMEGA0_MIN BM_R(1e-07) /* smallest orbit rate (period ~2 years) [rad/s] */
+#define BM_OMEGA0_MAX BM_R(0.01) /* largest orbit rate (period ~10 min) [rad/s] */
+#define BM_H_MAX BM_R(100000.0) /* largest |h|, wheel momentum [momentum] */
+#define BM_ETA_MAX BM_R(1.0) /* largest |eta|, pivot angle [rad] */
+#define BM_ANGLE_MAX BM_R(12.566370614359172) /* largest |psi|, |phi|, |theta| of a state [rad] */
+#define BM_RATE_MAX BM_R(10.0) /* largest |wx|, |wy|, |wz|, |eta_dot| [rad/s] */
+#define BM_TORQUE_MAX BM_R(10000.0) /* largest |h_dot|, |Tx|, |Ty|, |Tz| [torque] */
+#define BM_KP_MAX BM_R(1000000.0) /* largest |KP| [torque/rad] */
+#define BM_KD_MAX BM_R(100000000.0) /* largest |KD| [torque s/rad] */
+#define BM_K_MAX BM_R(10000.0) /* largest |k|, roll weight [-] */
+#define BM_KNUT_MAX BM_R(10000000000.0) /* largest |K_nut| [torque s/rad] */
+#define BM_TAU_MIN BM_R(1e-06) /* smallest nonzero time constant [s] */
+#define BM_TAU_MAX BM_R(1000000.0) /* largest time constant [s] */
+#define BM_DT_MIN BM_R(0.0001) /* shortest sample period [s] */
+#define BM_DT_MAX BM_R(10000.0) /* longest sample period [s] */
+#define BM_CTRL_PREWARP_MAX BM_R(3.0) /* largest omega_pw dt (95 % of the Nyquist limit pi) [rad] */
+#define BM_MEAS_MAX BM_R(3.141592653589793) /* largest |theta|, |phi|, |theta_ref| measured [rad] */
 
 /* Error codes */
 #define BM_OK (0) /* success */
@@ -71,6 +90,7 @@ typedef double bm_real;
 #define BM_ERR_SINGULAR (-4) /* Euler-angle kinematic singularity, |cos(phi)| < BM_COS_PHI_MIN */
 #define BM_ERR_OVERFLOW (-5) /* a result is not finite (overflow): inputs out of range */
 #define BM_ERR_PARAM (-6) /* an invalid controller parameter */
+#define BM_ERR_RANGE (-7) /* an input outside its documented range (the BM_*_MIN/MAX bounds) */
 
 /*
  * bm_dynamics: Nonlinear model x' = f(x, u): exact Euler-angle kinematics and Euler's equation
@@ -81,8 +101,8 @@ typedef double bm_real;
  *   u: input [h_dot, eta_dot, Tx, Ty, Tz]
  *   xdot: state derivative
  *
- * Errors: BM_ERR_NULL, BM_ERR_NONFINITE, BM_ERR_INERTIA, BM_ERR_SINGULAR, BM_ERR_OVERFLOW.
- * Operations after CSE: 86.
+ * Errors: BM_ERR_NULL, BM_ERR_NONFINITE, BM_ERR_INERTIA, BM_ERR_RANGE, BM_ERR_SINGULAR, BM_ERR_OVERFLOW.
+ * Operations after CSE: 129.
  */
 int bm_dynamics(const bm_real p[BM_NP], const bm_real x[BM_NX], const bm_real u[BM_NU], bm_real xdot[BM_NX]);
 
@@ -98,8 +118,8 @@ int bm_dynamics(const bm_real p[BM_NP], const bm_real x[BM_NX], const bm_real u[
  *   B: input matrix, row-major
  *   c: constant term
  *
- * Errors: BM_ERR_NULL, BM_ERR_NONFINITE, BM_ERR_INERTIA, BM_ERR_OVERFLOW.
- * Operations after CSE: 98.
+ * Errors: BM_ERR_NULL, BM_ERR_NONFINITE, BM_ERR_INERTIA, BM_ERR_RANGE, BM_ERR_OVERFLOW.
+ * Operations after CSE: 119.
  */
 int bm_linear_model(const bm_real p[BM_NP], bm_real h, bm_real eta, bm_real A[BM_NZ * BM_NZ], bm_real B[BM_NZ * BM_NU], bm_real c[BM_NZ]);
 
@@ -114,8 +134,8 @@ int bm_linear_model(const bm_real p[BM_NP], bm_real h, bm_real eta, bm_real A[BM
  *   b: B(s), (19)
  *   gamma: Gamma(s), (22)
  *
- * Errors: BM_ERR_NULL, BM_ERR_NONFINITE, BM_ERR_INERTIA, BM_ERR_OVERFLOW.
- * Operations after CSE: 138.
+ * Errors: BM_ERR_NULL, BM_ERR_NONFINITE, BM_ERR_INERTIA, BM_ERR_RANGE, BM_ERR_OVERFLOW.
+ * Operations after CSE: 157.
  */
 int bm_transfer_polynomials(const bm_real p[BM_NP], bm_real h, bm_real delta[5], bm_real a[5], bm_real b[4], bm_real gamma[7]);
 
@@ -131,8 +151,8 @@ int bm_transfer_polynomials(const bm_real p[BM_NP], bm_real h, bm_real delta[5],
  *   k: roll weight k, (25)
  *   coeffs: coefficients, descending powers of s
  *
- * Errors: BM_ERR_NULL, BM_ERR_NONFINITE, BM_ERR_INERTIA, BM_ERR_OVERFLOW.
- * Operations after CSE: 428.
+ * Errors: BM_ERR_NULL, BM_ERR_NONFINITE, BM_ERR_INERTIA, BM_ERR_RANGE, BM_ERR_OVERFLOW.
+ * Operations after CSE: 455.
  */
 int bm_charpoly_pd(const bm_real p[BM_NP], bm_real h, bm_real eta, bm_real kp, bm_real kd, bm_real k, bm_real coeffs[7]);
 
@@ -150,8 +170,8 @@ int bm_charpoly_pd(const bm_real p[BM_NP], bm_real h, bm_real eta, bm_real kp, b
  *   tau2: network time constant tau2 [s]
  *   coeffs: coefficients, descending powers of s
  *
- * Errors: BM_ERR_NULL, BM_ERR_NONFINITE, BM_ERR_INERTIA, BM_ERR_OVERFLOW.
- * Operations after CSE: 920.
+ * Errors: BM_ERR_NULL, BM_ERR_NONFINITE, BM_ERR_INERTIA, BM_ERR_RANGE, BM_ERR_OVERFLOW.
+ * Operations after CSE: 959.
  */
 int bm_charpoly_nutation(const bm_real p[BM_NP], bm_real h, bm_real eta, bm_real kp, bm_real kd, bm_real knut, bm_real tau1, bm_real tau2, bm_real coeffs[9]);
 
@@ -182,8 +202,10 @@ int bm_charpoly_nutation(const bm_real p[BM_NP], bm_real h, bm_real eta, bm_real
  * network, when omega_pw > 0, with c = omega_pw / tan(omega_pw dt / 2)
  * (prewarped: exact gain and phase at omega_pw, e.g. the nutation frequency).
  * tau_d >= dt/2 keeps the derivative filter's pole in [0, 1) (tau_d = dt/2
- * makes the filtered derivative a backward difference); 0 <= tau_d < dt/2
+ * makes the filtered derivative a backward difference); 0 < tau_d < dt/2
  * is accepted but its pole is negative (the derivative rings at Nyquist).
+ * kd != 0 needs tau_d > 0, and knut != 0 needs tau1 > 0 and tau2 > 0: the
+ * ideal derivative has its Tustin pole at z = -1 and would never settle.
  *
  * Saturation: the sum of the two sections is clipped to +-hdot_max. The
  * sections keep their unsaturated memory (the law has no integrator, so
@@ -196,10 +218,12 @@ int bm_charpoly_nutation(const bm_real p[BM_NP], bm_real h, bm_real eta, bm_real
  * gains, time constants, dt or omega_pw needs bm_ctrl_init again.
  *
  * Errors: NULL pointers give BM_ERR_NULL; a non-finite parameter gives
- * BM_ERR_NONFINITE, one out of range BM_ERR_PARAM. A step whose measurement
- * is not finite returns BM_ERR_NONFINITE, writes the last good command
- * again (0 after init or reset), and leaves the filter memory untouched, so
- * the next good sample continues as if the bad one had not come; a step whose
+ * BM_ERR_NONFINITE, one out of range BM_ERR_PARAM (the ranges are the
+ * BM_*_MIN/MAX bounds above). A step whose measurement is not finite returns
+ * BM_ERR_NONFINITE, one whose measurement is outside +-BM_MEAS_MAX returns
+ * BM_ERR_RANGE; both write the last good command again (0 after init or
+ * reset) and leave the filter memory untouched, so the next good sample
+ * continues as if the bad one had not come; a step whose
  * result would not be finite (inputs of absurd size) returns BM_ERR_OVERFLOW
  * with the same hold. bm_ctrl_init on bad parameters returns the error and
  * clears the state to zeros (a step with it commands 0).
@@ -209,7 +233,6 @@ int bm_charpoly_nutation(const bm_real p[BM_NP], bm_real h, bm_real eta, bm_real
  */
 #define BM_CTRL_NCOEF 8 /* coefficients computed by bm_ctrl_init */
 #define BM_CTRL_NMEM 3 /* filter memory values */
-#define BM_CTRL_PREWARP_MAX BM_R(3.0) /* largest omega_pw * dt accepted [rad] */
 
 /* Controller parameters (validated by bm_ctrl_validate). */
 typedef struct {
@@ -217,9 +240,9 @@ typedef struct {
     bm_real kd;        /* PD gain on the error rate, (27)        [torque s/rad] */
     bm_real k;         /* roll weight in the error, eq. (25)     [-] */
     bm_real knut;      /* nutation network gain, eq. (37)        [torque s/rad] */
-    bm_real tau1;      /* network time constant, (37), >= 0      [s] */
-    bm_real tau2;      /* network time constant, (37), >= 0      [s] */
-    bm_real tau_d;     /* derivative filter time constant, >= 0  [s] */
+    bm_real tau1;      /* network time constant, (37), 0 or >= BM_TAU_MIN [s] */
+    bm_real tau2;      /* network time constant, (37), 0 or >= BM_TAU_MIN [s] */
+    bm_real tau_d;     /* derivative filter time constant        [s] */
     bm_real dt;        /* sample period, > 0                     [s] */
     bm_real hdot_max;  /* wheel torque limit, > 0                [torque] */
     bm_real omega_pw;  /* network prewarp frequency, 0: none     [rad/s] */
@@ -260,8 +283,8 @@ int bm_ctrl_reset(bm_ctrl_state *st);
  *   theta_ref: pitch reference, (32) [rad]
  *   hdot_cmd: wheel momentum rate command, |hdot_cmd| <= hdot_max [torque]
  *
- * Errors: BM_ERR_NULL, BM_ERR_NONFINITE, BM_ERR_PARAM, BM_ERR_OVERFLOW; on
- * error *hdot_cmd (when not NULL) is the last good command and the memory is
+ * Errors: BM_ERR_NULL, BM_ERR_NONFINITE, BM_ERR_RANGE, BM_ERR_PARAM,
+ * BM_ERR_OVERFLOW; on error *hdot_cmd (when not NULL) is the last good command and the memory is
  * unchanged.
  * Operations after CSE: 16.
  */

@@ -37,30 +37,62 @@ int bm_ctrl_validate(const bm_ctrl_params *prm)
         return BM_ERR_NONFINITE;
     }
     {
+        const bm_real kp = prm->kp;
+        const bm_real kd = prm->kd;
+        const bm_real k = prm->k;
+        const bm_real knut = prm->knut;
         const bm_real tau1 = prm->tau1;
         const bm_real tau2 = prm->tau2;
         const bm_real tau_d = prm->tau_d;
         const bm_real dt = prm->dt;
         const bm_real hdot_max = prm->hdot_max;
         const bm_real omega_pw = prm->omega_pw;
-        /* sample period dt must be > 0 */
-        if (!(dt > BM_R(0.0))) {
+        /* |kp| <= 1e6 (torque/rad) */
+        if (!(BM_FABS(kp) <= BM_KP_MAX)) {
             return BM_ERR_PARAM;
         }
-        /* network time constants tau1, tau2 must be >= 0 */
-        if (!((tau1 >= BM_R(0.0)) && (tau2 >= BM_R(0.0)))) {
+        /* |kd| <= 1e8 (torque s/rad) */
+        if (!(BM_FABS(kd) <= BM_KD_MAX)) {
             return BM_ERR_PARAM;
         }
-        /* derivative filter time constant tau_d must be >= 0 */
-        if (!(tau_d >= BM_R(0.0))) {
+        /* |k| <= 1e4 */
+        if (!(BM_FABS(k) <= BM_K_MAX)) {
             return BM_ERR_PARAM;
         }
-        /* hdot_max must be > 0 */
-        if (!(hdot_max > BM_R(0.0))) {
+        /* |knut| <= 1e10 (torque s/rad) */
+        if (!(BM_FABS(knut) <= BM_KNUT_MAX)) {
             return BM_ERR_PARAM;
         }
-        /* prewarp frequency omega_pw must satisfy 0 <= omega_pw dt < 3 */
-        if (!((omega_pw >= BM_R(0.0)) && (dt*omega_pw < BM_R(3.0)))) {
+        /* tau1 = 0 or in [1e-6, 1e6] s */
+        if (!((tau1 >= BM_R(0.0)) && (tau1 <= BM_TAU_MAX) && ((tau1 == BM_R(0.0)) || (tau1 >= BM_TAU_MIN)))) {
+            return BM_ERR_PARAM;
+        }
+        /* tau2 = 0 or in [1e-6, 1e6] s */
+        if (!((tau2 >= BM_R(0.0)) && (tau2 <= BM_TAU_MAX) && ((tau2 == BM_R(0.0)) || (tau2 >= BM_TAU_MIN)))) {
+            return BM_ERR_PARAM;
+        }
+        /* a nutation network (knut != 0) needs tau1 > 0 and tau2 > 0 (else it never settles) */
+        if (!((knut == BM_R(0.0)) || ((tau1 > BM_R(0.0)) && (tau2 > BM_R(0.0))))) {
+            return BM_ERR_PARAM;
+        }
+        /* tau_d = 0 or in [1e-6, 1e6] s */
+        if (!((tau_d >= BM_R(0.0)) && (tau_d <= BM_TAU_MAX) && ((tau_d == BM_R(0.0)) || (tau_d >= BM_TAU_MIN)))) {
+            return BM_ERR_PARAM;
+        }
+        /* a derivative term (kd != 0) needs its filter tau_d > 0 in the sampled law (else it never settles) */
+        if (!((kd == BM_R(0.0)) || (tau_d > BM_R(0.0)))) {
+            return BM_ERR_PARAM;
+        }
+        /* dt in [1e-4, 1e4] s */
+        if (!((dt >= BM_DT_MIN) && (dt <= BM_DT_MAX))) {
+            return BM_ERR_PARAM;
+        }
+        /* hdot_max in (0, 1e4] (torque units) */
+        if (!((hdot_max <= BM_TORQUE_MAX) && (hdot_max > BM_R(0.0)))) {
+            return BM_ERR_PARAM;
+        }
+        /* 0 <= omega_pw dt < 3 (prewarp below Nyquist) */
+        if (!((omega_pw >= BM_R(0.0)) && (dt*omega_pw < BM_CTRL_PREWARP_MAX))) {
             return BM_ERR_PARAM;
         }
     }
@@ -159,6 +191,18 @@ int bm_ctrl_step(const bm_ctrl_params *prm, bm_ctrl_state *st,
     }
     if ((isfinite(theta) == 0) || (isfinite(phi) == 0) || (isfinite(theta_ref) == 0)) {
         return BM_ERR_NONFINITE;
+    }
+    /* |theta| <= pi rad (measured pitch) */
+    if (!(BM_FABS(theta) <= BM_MEAS_MAX)) {
+        return BM_ERR_RANGE;
+    }
+    /* |phi| <= pi rad (measured roll) */
+    if (!(BM_FABS(phi) <= BM_MEAS_MAX)) {
+        return BM_ERR_RANGE;
+    }
+    /* |theta_ref| <= pi rad (pitch reference) */
+    if (!(BM_FABS(theta_ref) <= BM_MEAS_MAX)) {
+        return BM_ERR_RANGE;
     }
     {
         bm_real mem_next[BM_CTRL_NMEM];

@@ -1,0 +1,326 @@
+"""The validity rules: the one table of what every input of the toolkit may be.
+
+Each :class:`Rule` is a SymPy relation over the model's symbols (inertia (1),
+orbit rate, wheel momentum and pivot (2), state and input of (3)-(6), the gains
+of (25)-(27) and (37)-(38), the flight controller's sampling parameters and its
+measurements), the error code a violation returns in C, the scopes it applies
+to and a one-line description with the accepted range.
+
+Everything else is derived from this table, so the three checks cannot drift:
+
+* the C guards of every emitted function (:func:`guards`, printed by the
+  C backend; the bounds appear in C as the named constants of
+  :data:`CONSTANTS`, defined in ``bias_momentum.h``),
+* the Python checks in front of the generated CasADi functions
+  (:func:`check`, :func:`violations`),
+* the checks of the spacecraft files and command-line options
+  (:mod:`derive.analysis.config` calls :func:`check`).
+
+Rules are checked in table order; the first one broken is reported. Element
+ranges come first, so that no compound rule can overflow while being
+evaluated (``(Ix - I_MIN)(Iz - I_MIN)`` only runs on bounded ``Ix, Iz``).
+
+The ranges are the documented physical range of the toolkit (any consistent
+unit system: SI or in-lbf-s): inertia from a small CubeSat to a space station,
+any orbit from a 10-minute one to a two-year one, angles within two turns.
+Inside them no intermediate of the emitted functions overflows in double or in
+float (``tests/test_validity.py`` evaluates every function at the corners of the
+box in both precisions).
+"""
+import math
+from dataclasses import dataclass
+from typing import Tuple
+
+import sympy as sp
+
+from .errors import InputError
+from .symbols import (Ix, Iy, Iz, Ixz, w0, h, eta, hdot, etadot, Tx, Ty, Tz, psi, phi, theta,
+                      wx, wy, wz, kp, kd, k, knut, tau1, tau2, theta_ref, tau_d, dt, hdot_max,
+                      omega_pw)
+
+
+@dataclass(frozen=True)
+class Constant:
+    """A bound of the table: its C name, value, unit and meaning."""
+    name: str
+    value: float
+    unit: str
+    doc: str
+
+    @property
+    def symbol(self):
+        return sp.Symbol(self.name, positive=True)
+
+
+#: The bounds, in the order the header defines them.
+CONSTANTS = (
+    Constant("BM_I_MIN", 1.0e-4, "inertia", "smallest principal moment of inertia"),
+    Constant("BM_I_MAX", 1.0e8, "inertia", "largest Ix, Iy, Iz, |Ixz|"),
+    Constant("BM_OMEGA0_MIN", 1.0e-7, "rad/s", "smallest orbit rate (period ~2 years)"),
+    Constant("BM_OMEGA0_MAX", 1.0e-2, "rad/s", "largest orbit rate (period ~10 min)"),
+    Constant("BM_H_MAX", 1.0e5, "momentum", "largest |h|, wheel momentum"),
+    Constant("BM_ETA_MAX", 1.0, "rad", "largest |eta|, pivot angle"),
+    Constant("BM_ANGLE_MAX", 4.0 * math.pi, "rad", "largest |psi|, |phi|, |theta| of a state"),
+    Constant("BM_RATE_MAX", 10.0, "rad/s", "largest |wx|, |wy|, |wz|, |eta_dot|"),
+    Constant("BM_TORQUE_MAX", 1.0e4, "torque", "largest |h_dot|, |Tx|, |Ty|, |Tz|"),
+    Constant("BM_KP_MAX", 1.0e6, "torque/rad", "largest |KP|"),
+    Constant("BM_KD_MAX", 1.0e8, "torque s/rad", "largest |KD|"),
+    Constant("BM_K_MAX", 1.0e4, "-", "largest |k|, roll weight"),
+    Constant("BM_KNUT_MAX", 1.0e10, "torque s/rad", "largest |K_nut|"),
+    Constant("BM_TAU_MIN", 1.0e-6, "s", "smallest nonzero time constant"),
+    Constant("BM_TAU_MAX", 1.0e6, "s", "largest time constant"),
+    Constant("BM_DT_MIN", 1.0e-4, "s", "shortest sample period"),
+    Constant("BM_DT_MAX", 1.0e4, "s", "longest sample period"),
+    Constant("BM_CTRL_PREWARP_MAX", 3.0, "rad",
+             "largest omega_pw dt (95 % of the Nyquist limit pi)"),
+    Constant("BM_MEAS_MAX", math.pi, "rad", "largest |theta|, |phi|, |theta_ref| measured"),
+)
+_C = {c.name: c for c in CONSTANTS}
+
+
+def constant(name):
+    """The :class:`Constant` called ``name`` (e.g. ``"BM_I_MAX"``)."""
+    return _C[name]
+
+
+def _b(name):
+    return _C[name].symbol
+
+
+#: Scopes: ``model`` (p of the model functions), ``state`` (x, u of
+#: dynamics), ``wheel`` (h, eta as scalar inputs), ``gains`` (the gains of the
+#: characteristic polynomials), ``controller`` (bm_ctrl_params),
+#: ``measurement`` (bm_ctrl_step's samples), ``design`` (what the design tools
+#: require beyond the model: a bias momentum).
+SCOPES = ("model", "state", "wheel", "gains", "controller", "measurement", "design")
+
+
+@dataclass(frozen=True)
+class Rule:
+    """One validity rule.
+
+    Attributes
+    ----------
+    name : str
+        The inputs it constrains, as the user writes them (``"Ix"``, ``"knut, tau1"``).
+    condition : sympy.Basic
+        True when the inputs are valid (bounds as the symbols of :data:`CONSTANTS`).
+    code : str
+        The C error code returned when it is false.
+    doc : str
+        The accepted range, one line.
+    scopes : tuple of str
+        Where it applies (:data:`SCOPES`).
+    """
+    name: str
+    condition: sp.Basic
+    code: str
+    doc: str
+    scopes: Tuple[str, ...]
+
+    @property
+    def symbols(self):
+        return self.condition.free_symbols - {c.symbol for c in CONSTANTS}
+
+    def numeric(self):
+        """The condition with the bounds' values substituted."""
+        return self.condition.xreplace({c.symbol: sp.Float(c.value, 17) for c in CONSTANTS})
+
+
+def _abs_le(x, bound):
+    return sp.LessThan(sp.Abs(x), _b(bound))
+
+
+def _in(x, lo, hi):
+    return sp.And(sp.GreaterThan(x, _b(lo)), sp.LessThan(x, _b(hi)))
+
+
+def _tau_ok(t):
+    """``t = 0`` or ``BM_TAU_MIN <= t <= BM_TAU_MAX``."""
+    return sp.And(sp.GreaterThan(t, 0), sp.LessThan(t, _b("BM_TAU_MAX")),
+                  sp.Or(sp.Eq(t, 0), sp.GreaterThan(t, _b("BM_TAU_MIN"))))
+
+
+def _smallest_moment_at_least(bound):
+    """Smallest principal moment of the yaw-pitch block of (1) at least
+    ``bound``: ``I - bound E`` positive semidefinite, i.e.
+    ``(Ix - bound)(Iz - bound) >= Ixz^2`` (with ``Ix, Iz >= bound`` from their
+    own rules). The largest is then at most ``Ix + Iz <= 2 BM_I_MAX``."""
+    return sp.GreaterThan((Ix - bound) * (Iz - bound) - Ixz**2, 0)
+
+
+_I_MIN = _b("BM_I_MIN")
+
+#: The table. Order matters: element ranges before the compound rules.
+RULES = (
+    Rule("Ix", _in(Ix, "BM_I_MIN", "BM_I_MAX"), "BM_ERR_RANGE",
+         "Ix in [1e-4, 1e8] (inertia units)", ("model",)),
+    Rule("Iy", _in(Iy, "BM_I_MIN", "BM_I_MAX"), "BM_ERR_RANGE",
+         "Iy in [1e-4, 1e8] (inertia units)", ("model",)),
+    Rule("Iz", _in(Iz, "BM_I_MIN", "BM_I_MAX"), "BM_ERR_RANGE",
+         "Iz in [1e-4, 1e8] (inertia units)", ("model",)),
+    Rule("Ixz", _abs_le(Ixz, "BM_I_MAX"), "BM_ERR_RANGE",
+         "|Ixz| <= 1e8 (inertia units)", ("model",)),
+    Rule("omega_0", _in(w0, "BM_OMEGA0_MIN", "BM_OMEGA0_MAX"), "BM_ERR_RANGE",
+         "omega_0 in [1e-7, 1e-2] rad/s", ("model",)),
+    Rule("Ix, Iz, Ixz", sp.StrictGreaterThan(Ix * Iz - Ixz**2, 0), "BM_ERR_INERTIA",
+         "inertia (1) positive definite: Ix Iz - Ixz^2 > 0", ("model",)),
+    Rule("Ix, Iy, Iz, Ixz",
+         sp.And(sp.LessThan(Iy, Ix + Iz), sp.LessThan((Ix - Iz)**2 + 4 * Ixz**2, Iy**2)),
+         "BM_ERR_INERTIA",
+         "principal moments satisfy the triangle inequality (a rigid body has them)",
+         ("model",)),
+    Rule("Ix, Iz, Ixz", _smallest_moment_at_least(_I_MIN), "BM_ERR_RANGE",
+         "smallest principal moment of (1) >= 1e-4 (inertia units)", ("model",)),
+    Rule("h", _abs_le(h, "BM_H_MAX"), "BM_ERR_RANGE", "|h| <= 1e5 (momentum units)",
+         ("wheel", "state")),
+    Rule("eta", _abs_le(eta, "BM_ETA_MAX"), "BM_ERR_RANGE", "|eta| <= 1 rad",
+         ("wheel", "state")),
+    Rule("psi", _abs_le(psi, "BM_ANGLE_MAX"), "BM_ERR_RANGE", "|psi| <= 4 pi rad",
+         ("state",)),
+    Rule("phi", _abs_le(phi, "BM_ANGLE_MAX"), "BM_ERR_RANGE", "|phi| <= 4 pi rad",
+         ("state",)),
+    Rule("theta", _abs_le(theta, "BM_ANGLE_MAX"), "BM_ERR_RANGE", "|theta| <= 4 pi rad",
+         ("state",)),
+    Rule("wx", _abs_le(wx, "BM_RATE_MAX"), "BM_ERR_RANGE", "|wx| <= 10 rad/s", ("state",)),
+    Rule("wy", _abs_le(wy, "BM_RATE_MAX"), "BM_ERR_RANGE", "|wy| <= 10 rad/s", ("state",)),
+    Rule("wz", _abs_le(wz, "BM_RATE_MAX"), "BM_ERR_RANGE", "|wz| <= 10 rad/s", ("state",)),
+    Rule("h_dot", _abs_le(hdot, "BM_TORQUE_MAX"), "BM_ERR_RANGE",
+         "|h_dot| <= 1e4 (torque units)", ("state",)),
+    Rule("eta_dot", _abs_le(etadot, "BM_RATE_MAX"), "BM_ERR_RANGE", "|eta_dot| <= 10 rad/s",
+         ("state",)),
+    Rule("Tx", _abs_le(Tx, "BM_TORQUE_MAX"), "BM_ERR_RANGE", "|Tx| <= 1e4 (torque units)",
+         ("state",)),
+    Rule("Ty", _abs_le(Ty, "BM_TORQUE_MAX"), "BM_ERR_RANGE", "|Ty| <= 1e4 (torque units)",
+         ("state",)),
+    Rule("Tz", _abs_le(Tz, "BM_TORQUE_MAX"), "BM_ERR_RANGE", "|Tz| <= 1e4 (torque units)",
+         ("state",)),
+    Rule("kp", _abs_le(kp, "BM_KP_MAX"), "BM_ERR_RANGE", "|kp| <= 1e6 (torque/rad)",
+         ("gains", "controller")),
+    Rule("kd", _abs_le(kd, "BM_KD_MAX"), "BM_ERR_RANGE", "|kd| <= 1e8 (torque s/rad)",
+         ("gains", "controller")),
+    Rule("k", _abs_le(k, "BM_K_MAX"), "BM_ERR_RANGE", "|k| <= 1e4", ("gains", "controller")),
+    Rule("knut", _abs_le(knut, "BM_KNUT_MAX"), "BM_ERR_RANGE",
+         "|knut| <= 1e10 (torque s/rad)", ("gains", "controller")),
+    Rule("tau1", _tau_ok(tau1), "BM_ERR_RANGE", "tau1 = 0 or in [1e-6, 1e6] s",
+         ("gains", "controller")),
+    Rule("tau2", _tau_ok(tau2), "BM_ERR_RANGE", "tau2 = 0 or in [1e-6, 1e6] s",
+         ("gains", "controller")),
+    Rule("knut, tau1, tau2",
+         sp.Or(sp.Eq(knut, 0), sp.And(sp.StrictGreaterThan(tau1, 0),
+                                      sp.StrictGreaterThan(tau2, 0))),
+         "BM_ERR_PARAM",
+         "a nutation network (knut != 0) needs tau1 > 0 and tau2 > 0 (else it never "
+         "settles)", ("controller", "design")),
+    Rule("tau_d", _tau_ok(tau_d), "BM_ERR_PARAM", "tau_d = 0 or in [1e-6, 1e6] s",
+         ("controller",)),
+    Rule("kd, tau_d", sp.Or(sp.Eq(kd, 0), sp.StrictGreaterThan(tau_d, 0)), "BM_ERR_PARAM",
+         "a derivative term (kd != 0) needs its filter tau_d > 0 in the sampled law (else "
+         "it never settles)", ("controller",)),
+    Rule("dt", _in(dt, "BM_DT_MIN", "BM_DT_MAX"), "BM_ERR_PARAM", "dt in [1e-4, 1e4] s",
+         ("controller",)),
+    Rule("hdot_max", sp.And(sp.StrictGreaterThan(hdot_max, 0),
+                            sp.LessThan(hdot_max, _b("BM_TORQUE_MAX"))), "BM_ERR_PARAM",
+         "hdot_max in (0, 1e4] (torque units)", ("controller",)),
+    Rule("omega_pw, dt", sp.And(sp.GreaterThan(omega_pw, 0),
+                                sp.StrictLessThan(omega_pw * dt, _b("BM_CTRL_PREWARP_MAX"))),
+         "BM_ERR_PARAM", "0 <= omega_pw dt < 3 (prewarp below Nyquist)", ("controller",)),
+    Rule("theta", _abs_le(theta, "BM_MEAS_MAX"), "BM_ERR_RANGE",
+         "|theta| <= pi rad (measured pitch)", ("measurement",)),
+    Rule("phi", _abs_le(phi, "BM_MEAS_MAX"), "BM_ERR_RANGE", "|phi| <= pi rad (measured roll)",
+         ("measurement",)),
+    Rule("theta_ref", _abs_le(theta_ref, "BM_MEAS_MAX"), "BM_ERR_RANGE",
+         "|theta_ref| <= pi rad (pitch reference)", ("measurement",)),
+    Rule("h", sp.Ne(h, 0), "BM_ERR_RANGE",
+         "h != 0 (a bias momentum; negative: the wheel spins the other way)", ("design",)),
+)
+
+#: Symbol of each name a user writes (config fields, controller fields).
+SYMBOLS = {"Ix": Ix, "Iy": Iy, "Iz": Iz, "Ixz": Ixz, "omega_0": w0, "h": h, "eta": eta,
+           "psi": psi, "phi": phi, "theta": theta, "wx": wx, "wy": wy, "wz": wz,
+           "h_dot": hdot, "eta_dot": etadot, "Tx": Tx, "Ty": Ty, "Tz": Tz,
+           "kp": kp, "kd": kd, "k": k, "knut": knut, "tau1": tau1, "tau2": tau2,
+           "tau_d": tau_d, "dt": dt, "hdot_max": hdot_max, "omega_pw": omega_pw,
+           "theta_ref": theta_ref}
+_NAME = {v: n for n, v in SYMBOLS.items()}
+
+
+def rules(*scopes):
+    """The rules of the given scopes, in table order."""
+    return tuple(r for r in RULES if set(r.scopes) & set(scopes))
+
+
+_COMPILED = {}
+
+
+def _compiled(rule):
+    if rule not in _COMPILED:
+        syms = sorted(rule.symbols, key=lambda s_: s_.name)
+        _COMPILED[rule] = (syms, sp.lambdify(syms, rule.numeric(), "math"))
+    return _COMPILED[rule]
+
+
+def violations(values, scopes):
+    """The rules of ``scopes`` that ``values`` (``{name: number}``) break, in
+    table order. Rules on names absent from ``values`` are skipped; a
+    non-finite value breaks every rule it enters."""
+    out = []
+    for r in rules(*scopes):
+        syms, fn = _compiled(r)
+        names = [_NAME[s_] for s_ in syms]
+        if any(n not in values for n in names):
+            continue
+        args = [float(values[n]) for n in names]
+        if not all(math.isfinite(a) for a in args):
+            out.append(r)
+            continue
+        try:
+            ok = bool(fn(*args))
+        except (OverflowError, ValueError):
+            ok = False
+        if not ok:
+            out.append(r)
+    return out
+
+
+def _finite(name, v):
+    if isinstance(v, bool):
+        raise InputError(f"{name} must be a number, got {v!r}")
+    try:
+        f = float(v)
+    except (TypeError, ValueError):
+        raise InputError(f"{name} must be a real number, got {v!r}") from None
+    if not math.isfinite(f):
+        raise InputError(f"{name} must be finite, got {f!r}")
+    return f
+
+
+def check(values, scopes, where=""):
+    """Raise :class:`~derive.errors.InputError` for the first rule of
+    ``scopes`` that ``values`` break (the message names the inputs, their
+    values and the accepted range); return the values as floats."""
+    vals = {n: _finite(n, v) for n, v in values.items()}
+    bad = violations(vals, scopes)
+    if bad:
+        r = bad[0]
+        got = ", ".join(f"{n.strip()} = {vals[n.strip()]!r}" for n in r.name.split(",")
+                        if n.strip() in vals)
+        pre = f"{where}: " if where else ""
+        raise InputError(f"{pre}{r.name} out of range ({got}): {r.doc}")
+    return vals
+
+
+def guards(input_symbols, scopes, code=None):
+    """The rules of ``scopes`` whose symbols are all among ``input_symbols``,
+    as ``(condition, code, doc)`` for the code generator (bounds as the named
+    constants of :data:`CONSTANTS`); ``code`` replaces every rule's own code
+    (the flight controller reports every bad parameter as ``BM_ERR_PARAM``)."""
+    have = set(input_symbols)
+    return tuple((r.condition, code or r.code, r.doc) for r in rules(*scopes)
+                 if r.symbols <= have)
+
+
+def table_rows():
+    """``(inputs, accepted range, C error code, scopes)`` per rule, for the
+    documentation."""
+    return [(r.name, r.doc, r.code, ", ".join(r.scopes)) for r in RULES]
