@@ -12,10 +12,29 @@ import sys
 from pathlib import Path
 
 
+class _Parser(argparse.ArgumentParser):
+    """argparse with the toolkit's error format: one line ``error: ...``
+    naming the bad option, exit status 2 (``--help`` still prints usage)."""
+
+    def error(self, message):
+        self.exit(2, f"error: {self.prog.split()[-1]}: {message} (see --help)\n")
+
+
 def main(argv=None):
-    parser = argparse.ArgumentParser(prog="python -m derive",
-                                     description="Bias-momentum satellite toolkit")
-    sub = parser.add_subparsers(dest="command", required=True)
+    """Run ``python -m derive``; returns the exit status (130 on Ctrl-C)."""
+    try:
+        return _main(argv)
+    except KeyboardInterrupt:
+        try:
+            print("error: interrupted", file=sys.stderr)
+        except OSError:
+            pass
+        return 130
+
+
+def _main(argv):
+    parser = _Parser(prog="python -m derive", description="Bias-momentum satellite toolkit")
+    sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
     p_der = sub.add_parser("derive", help="derive the model and write generated/")
     p_der.add_argument("--out", type=Path, default=None,
                        help="output folder (default: generated/ of the repository)")
@@ -24,7 +43,16 @@ def main(argv=None):
     args = parser.parse_args(argv)
     if args.command == "derive":
         from . import build
-        build.build(args.out or build.GENERATED)
+        from .analysis.cli import fail
+        from .errors import ToolkitError
+        try:
+            out = args.out or build.GENERATED
+            check = getattr(build, "check_output_dir", None)
+            if check is not None:
+                check(out)
+            build.build(out)
+        except ToolkitError as e:
+            return fail(e)
         return 0
     if args.command in ("analyze", "tune", "figures"):
         return analysis_cli.run(args)

@@ -53,8 +53,7 @@ def model_functions(d):
                 element_names=U_NAMES)
     kp_arg = _scalar(kp, "kp", "proportional gain KP")
     kd_arg = _scalar(kd, "kd", "derivative gain KD")
-    wheel = ("model", "wheel")
-    gains = ("model", "wheel", "gains")
+    sc = validity.FUNCTION_SCOPES
     A, B, c = d.state_space
     tpc = d.tp_phys.coefficients()
     fns = [
@@ -64,7 +63,7 @@ def model_functions(d):
             "equation (3)-(6) for the rigid body with its pivoted wheel.",
             (p, x_arg, u_arg),
             (Out("xdot", (len(X), 1), tuple(d.dynamics), "state derivative", size_macro="BM_NX"),),
-            table_guards(_inputs(p, x_arg, u_arg), ("model", "state")) + (sing,)),
+            table_guards(_inputs(p, x_arg, u_arg), sc["dynamics"]) + (sing,)),
         FunctionSpec(
             "linear_model",
             "Linear model about the orbit frame, (8)-(10): z' = A z + B u + c, "
@@ -74,7 +73,7 @@ def model_functions(d):
             (Out("A", (6, 6), tuple(A), "state matrix, row-major", size_macro="BM_NZ * BM_NZ"),
              Out("B", (6, 5), tuple(B), "input matrix, row-major", size_macro="BM_NZ * BM_NU"),
              Out("c", (6, 1), tuple(c), "constant term", size_macro="BM_NZ")),
-            table_guards(_inputs(p, h_arg, eta_arg), wheel)),
+            table_guards(_inputs(p, h_arg, eta_arg), sc["linear_model"])),
         FunctionSpec(
             "transfer_polynomials",
             "Transfer-function polynomials at eta = 0, descending powers of s: "
@@ -83,7 +82,7 @@ def model_functions(d):
             tuple(Out(n, (len(cs), 1), tuple(cs), doc) for n, cs, doc in zip(
                 ("delta", "a", "b", "gamma"), tpc,
                 ("Delta(s), (19)", "A(s), (19)", "B(s), (19)", "Gamma(s), (22)"))),
-            table_guards(_inputs(p, h_arg), wheel)),
+            table_guards(_inputs(p, h_arg), sc["transfer_polynomials"])),
         FunctionSpec(
             "charpoly_pd",
             "Closed-loop characteristic polynomial of the PD-plus-roll law (25)-(27) "
@@ -91,7 +90,7 @@ def model_functions(d):
             pd_args := (p, h_arg, eta_arg, kp_arg, kd_arg, _scalar(k, "k", "roll weight k, (25)")),
             (Out("coeffs", (7, 1), tuple(closed_loop.coefficients(d.cl_pd_eta, 6)),
                  "coefficients, descending powers of s"),),
-            table_guards(_inputs(*pd_args), gains)),
+            table_guards(_inputs(*pd_args), sc["charpoly_pd"])),
         FunctionSpec(
             "charpoly_nutation",
             "Closed-loop characteristic polynomial of the nutation control network "
@@ -103,6 +102,6 @@ def model_functions(d):
                          _scalar(tau2, "tau2", "network time constant tau2 [s]")),
             (Out("coeffs", (9, 1), tuple(closed_loop.coefficients(d.cl_nut_eta, 8)),
                  "coefficients, descending powers of s"),),
-            table_guards(_inputs(*nut_args), gains)),
+            table_guards(_inputs(*nut_args), sc["charpoly_nutation"])),
     ]
     return fns

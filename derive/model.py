@@ -7,6 +7,7 @@ import math
 
 import sympy as sp
 
+from . import validity
 from .symbols import Ix, Iy, Iz, Ixz
 
 
@@ -37,25 +38,15 @@ def angular_momentum(w, h, eta):
 
 
 # --------------------------------------------------------------------------
-# Numeric validation
+# Numeric validation (the rules themselves are the table of derive.validity)
 # --------------------------------------------------------------------------
 
-def _finite(name, value):
-    try:
-        v = float(value)
-    except (TypeError, ValueError):
-        raise ValueError(f"{name} must be a real number, got {value!r}") from None
-    if not math.isfinite(v):
-        raise ValueError(f"{name} must be finite, got {v!r}")
-    return v
-
-
 def check_finite(**values):
-    """Return the values as floats; raise ValueError naming the first one
-    that is NaN, infinite or not a number.
+    """Return the values as floats; raise :class:`~derive.errors.InputError`
+    naming the first one that is NaN, infinite or not a number.
 
     Used before any number enters (1)-(41)."""
-    return {name: _finite(name, v) for name, v in values.items()}
+    return {name: validity._finite(name, v) for name, v in values.items()}
 
 
 def principal_moments(ix, iy, iz, ixz):
@@ -65,27 +56,15 @@ def principal_moments(ix, iy, iz, ixz):
     return tuple(sorted((iy, m - r, m + r)))
 
 
-def validate_parameters(ix, iy, iz, ixz, omega_0, rel_tol=1e-9):
-    """Check that ``p = [Ix, Iy, Iz, Ixz, omega_0]`` describes a rigid body.
+def validate_parameters(ix, iy, iz, ixz, omega_0):
+    """Check that ``p = [Ix, Iy, Iz, Ixz, omega_0]`` describes a rigid body in
+    the documented range: the ``model`` rules of :mod:`derive.validity` (each
+    value in its range, the inertia (1) positive definite, its principal
+    moments satisfying the triangle inequality and at least ``BM_I_MIN``), the
+    same rules the C guards apply.
 
-    Raises ValueError naming the bad input when a value is NaN/Inf, when the
-    inertia (1) is not positive definite, or when its principal moments break
-    the triangle inequality (no mass distribution has them). Returns the
-    values as floats.
+    Raises :class:`~derive.errors.InputError` (a ValueError) naming the bad
+    input and the accepted range. Returns the values as floats.
     """
-    v = check_finite(Ix=ix, Iy=iy, Iz=iz, Ixz=ixz, omega_0=omega_0)
-    ix, iy, iz, ixz = v["Ix"], v["Iy"], v["Iz"], v["Ixz"]
-    for name in ("Ix", "Iy", "Iz"):
-        if v[name] <= 0.0:
-            raise ValueError(f"inertia not positive definite: {name} = {v[name]!r} must be > 0")
-    if ix * iz - ixz * ixz <= 0.0:
-        raise ValueError(
-            f"inertia not positive definite: Ix*Iz - Ixz^2 = {ix * iz - ixz * ixz!r} "
-            f"(Ix = {ix!r}, Iz = {iz!r}, Ixz = {ixz!r})")
-    a, b, c = principal_moments(ix, iy, iz, ixz)
-    if c > (a + b) * (1.0 + rel_tol):
-        raise ValueError(
-            "inertia not physical: principal moments "
-            f"({a:.6g}, {b:.6g}, {c:.6g}) break the triangle inequality "
-            f"({c:.6g} > {a:.6g} + {b:.6g}); check Ix, Iy, Iz, Ixz")
-    return (ix, iy, iz, ixz, v["omega_0"])
+    v = validity.check(dict(Ix=ix, Iy=iy, Iz=iz, Ixz=ixz, omega_0=omega_0), ("model",))
+    return (v["Ix"], v["Iy"], v["Iz"], v["Ixz"], v["omega_0"])

@@ -5,7 +5,7 @@ import math
 
 import sympy as sp
 
-from . import model
+from . import model, validity
 from .symbols import Ix, Iy, Iz, Ixz, eta, h, k, kd, knut, kp, s, tau1, tau2, w0
 
 SYMBOLS = {"Ix": Ix, "Iy": Iy, "Iz": Iz, "Ixz": Ixz, "omega_0": w0, "h": h, "eta": eta,
@@ -13,8 +13,9 @@ SYMBOLS = {"Ix": Ix, "Iy": Iy, "Iz": Iz, "Ixz": Ixz, "omega_0": w0, "h": h, "eta
 
 
 def substitution(values):
-    """``{symbol: exact number}`` from ``{"Ix": .., "h": .., ...}``; validates the
-    inertia (ValueError naming the input) when all of Ix, Iy, Iz, Ixz are given.
+    """``{symbol: exact number}`` from ``{"Ix": .., "h": .., ...}``; checks the
+    values against the rules of :mod:`derive.validity` (InputError naming the
+    input) when all of Ix, Iy, Iz, Ixz are given.
     Floats are taken as the exact decimal they print as (``repr``).
 
     Numbers enter the symbolic (1)-(41) only here."""
@@ -23,8 +24,7 @@ def substitution(values):
         raise ValueError(f"unknown parameter(s): {', '.join(sorted(unknown))}")
     model.check_finite(**values)
     if all(n in values for n in ("Ix", "Iy", "Iz", "Ixz")):
-        model.validate_parameters(values["Ix"], values["Iy"], values["Iz"], values["Ixz"],
-                                  values.get("omega_0", 0.0))
+        validity.check(values, ("model", "wheel", "gains"))
     return {SYMBOLS[n]: sp.Rational(repr(float(v))) if isinstance(v, float) else
             sp.sympify(v) for n, v in values.items()}
 

@@ -74,6 +74,7 @@ CONSTANTS = (
     Constant("BM_CTRL_PREWARP_MAX", 3.0, "rad",
              "largest omega_pw dt (95 % of the Nyquist limit pi)"),
     Constant("BM_MEAS_MAX", math.pi, "rad", "largest |theta|, |phi|, |theta_ref| measured"),
+    Constant("BM_DURATION_MAX", 1.0e7, "s", "longest simulation of the design tools"),
 )
 _C = {c.name: c for c in CONSTANTS}
 
@@ -81,6 +82,10 @@ _C = {c.name: c for c in CONSTANTS}
 def constant(name):
     """The :class:`Constant` called ``name`` (e.g. ``"BM_I_MAX"``)."""
     return _C[name]
+
+
+#: Length of a simulation of the design tools (not an input of any emitted function).
+duration = sp.Symbol("duration", real=True)
 
 
 def _b(name):
@@ -91,8 +96,13 @@ def _b(name):
 #: dynamics), ``wheel`` (h, eta as scalar inputs), ``gains`` (the gains of the
 #: characteristic polynomials), ``controller`` (bm_ctrl_params),
 #: ``measurement`` (bm_ctrl_step's samples), ``design`` (what the design tools
-#: require beyond the model: a bias momentum).
-SCOPES = ("model", "state", "wheel", "gains", "controller", "measurement", "design")
+#: require beyond the model: a bias momentum, the network's time constants),
+#: ``simulation`` (the design tools' simulations).
+SCOPES = ("model", "state", "wheel", "gains", "controller", "measurement", "design",
+          "simulation")
+
+#: The scopes the spacecraft files and command-line options are checked against.
+DESIGN_SCOPES = ("model", "wheel", "gains", "design", "simulation")
 
 
 @dataclass(frozen=True)
@@ -233,6 +243,13 @@ RULES = (
          "|theta_ref| <= pi rad (pitch reference)", ("measurement",)),
     Rule("h", sp.Ne(h, 0), "BM_ERR_RANGE",
          "h != 0 (a bias momentum; negative: the wheel spins the other way)", ("design",)),
+    Rule("tau1", sp.StrictGreaterThan(tau1, 0), "BM_ERR_PARAM",
+         "tau1 > 0 (the design tools analyse the network (41) even at knut = 0)", ("design",)),
+    Rule("tau2", sp.StrictGreaterThan(tau2, 0), "BM_ERR_PARAM",
+         "tau2 > 0 (the design tools analyse the network (41) even at knut = 0)", ("design",)),
+    Rule("duration", sp.And(sp.StrictGreaterThan(duration, 0),
+                            sp.LessThan(duration, _b("BM_DURATION_MAX"))), "BM_ERR_PARAM",
+         "duration in (0, 1e7] s (a simulation of at most ~4 months)", ("simulation",)),
 )
 
 #: Symbol of each name a user writes (config fields, controller fields).
@@ -241,7 +258,7 @@ SYMBOLS = {"Ix": Ix, "Iy": Iy, "Iz": Iz, "Ixz": Ixz, "omega_0": w0, "h": h, "eta
            "h_dot": hdot, "eta_dot": etadot, "Tx": Tx, "Ty": Ty, "Tz": Tz,
            "kp": kp, "kd": kd, "k": k, "knut": knut, "tau1": tau1, "tau2": tau2,
            "tau_d": tau_d, "dt": dt, "hdot_max": hdot_max, "omega_pw": omega_pw,
-           "theta_ref": theta_ref}
+           "theta_ref": theta_ref, "duration": duration}
 _NAME = {v: n for n, v in SYMBOLS.items()}
 
 
@@ -295,6 +312,13 @@ def _finite(name, v):
     return f
 
 
+def message(rule, values):
+    """One line naming the inputs of ``rule``, their values and the rule."""
+    got = ", ".join(f"{n.strip()} = {float(values[n.strip()])!r}"
+                    for n in rule.name.split(",") if n.strip() in values)
+    return f"{got}: must satisfy {rule.doc}"
+
+
 def check(values, scopes, where=""):
     """Raise :class:`~derive.errors.InputError` for the first rule of
     ``scopes`` that ``values`` break (the message names the inputs, their
@@ -302,12 +326,73 @@ def check(values, scopes, where=""):
     vals = {n: _finite(n, v) for n, v in values.items()}
     bad = violations(vals, scopes)
     if bad:
-        r = bad[0]
-        got = ", ".join(f"{n.strip()} = {vals[n.strip()]!r}" for n in r.name.split(",")
-                        if n.strip() in vals)
         pre = f"{where}: " if where else ""
-        raise InputError(f"{pre}{r.name} out of range ({got}): {r.doc}")
+        raise InputError(pre + message(bad[0], vals))
     return vals
+
+
+#: The scopes of each emitted model function's inputs (C and CasADi alike).
+FUNCTION_SCOPES = {
+    "dynamics": ("model", "state"),
+    "linear_model": ("model", "wheel"),
+    "transfer_polynomials": ("model", "wheel"),
+    "charpoly_pd": ("model", "wheel", "gains"),
+    "charpoly_nutation": ("model", "wheel", "gains"),
+}
+
+
+def call_values(function, args):
+    """``{name: value}`` of a call of the generated CasADi ``function``
+    (a ``casadi.Function`` of :mod:`generated.casadi_model`) with ``args``:
+    vector inputs ``p``, ``x``, ``u`` split into their elements."""
+    from .symbols import P_NAMES, U_NAMES, X_NAMES
+    vec = {"p": P_NAMES, "x": X_NAMES, "u": U_NAMES}
+    out = {}
+    for i, a in enumerate(args):
+        name = function.name_in(i)
+        if name in vec:
+            elems = [float(v) for v in _flat(a)]
+            if len(elems) != len(vec[name]):
+                raise InputError(f"{function.name()}: {name} needs {len(vec[name])} values, "
+                                 f"got {len(elems)}")
+            out.update(zip(vec[name], elems))
+        else:
+            out[name] = a
+    return out
+
+
+def _flat(a):
+    try:
+        import numpy as np
+        return np.asarray(a, dtype=float).ravel().tolist()
+    except (TypeError, ValueError):
+        raise InputError(f"not a vector of numbers: {a!r}") from None
+
+
+def call_code(function, args):
+    """The error code the C twin of ``function`` returns for ``args``:
+    ``"BM_OK"``, ``"BM_ERR_NONFINITE"`` or the code of the first rule broken
+    (the singularity guard of ``dynamics`` is not part of the table)."""
+    vals = call_values(function, args)
+    for v in vals.values():
+        try:
+            f = float(v)
+        except (TypeError, ValueError):
+            return "BM_ERR_NONFINITE"
+        if not math.isfinite(f):
+            return "BM_ERR_NONFINITE"
+    bad = violations(vals, FUNCTION_SCOPES[function.name()])
+    return bad[0].code if bad else "BM_OK"
+
+
+def check_call(function, *args):
+    """Check a call of the generated CasADi ``function`` against the rules
+    its C twin applies (:data:`FUNCTION_SCOPES`); raise
+    :class:`~derive.errors.InputError` naming the input, else return
+    ``function(*args)``."""
+    vals = call_values(function, args)
+    check(vals, FUNCTION_SCOPES[function.name()], where=function.name())
+    return function(*args)
 
 
 def guards(input_symbols, scopes, code=None):

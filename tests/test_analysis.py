@@ -52,12 +52,16 @@ def _write(tmp_path, text, name="sc.toml"):
     (lambda t: t.replace("Ix = 17581.0", "Ix = 1.0"), r"\[inertia\].*(triangle|positive definite)"),
     (lambda t: t.replace("Ixz = 482.0", "Ixz = 9000.0"), r"\[inertia\].*positive definite"),
     (lambda t: t.replace("h = 475.0", 'h = "475"'), r"\[wheel\] h must be a number"),
-    (lambda t: t.replace("h = 475.0", "h = 0.0"), r"\[wheel\] h must be nonzero"),
+    (lambda t: t.replace("h = 475.0", "h = 0.0"), r"\[wheel\] h = 0.0: must satisfy h != 0"),
     (lambda t: t.replace("omega_0 = 7.2722e-5", "omega_0 = 7.2722e-5\nperiod = 86164.0"),
      r"exactly one of omega_0"),
     (lambda t: t.replace('units = "in-lbf-s"', 'units = "furlongs"'), r"units must be one of"),
     (lambda t: t.replace("[pd]", "[pdd]"), r"unknown key 'pdd'"),
-    (lambda t: t.replace("tau1 = 35.9712", "tau1 = 0.0"), r"tau1 must be > 0"),
+    (lambda t: t.replace("tau1 = 35.9712", "tau1 = 0.0"), r"\[nutation_network\] .*tau1 > 0"),
+    (lambda t: t.replace("tau1 = 35.9712", "tau1 = 1e300"), r"\[nutation_network\] tau1 = 1e\+300: must satisfy tau1 = 0 or in \[1e-6, 1e6\] s"),
+    (lambda t: t.replace("eta = 0.0", "eta = 100.0"), r"\[wheel\] eta = 100.0: must satisfy \|eta\| <= 1 rad"),
+    (lambda t: t.replace("omega_0 = 7.2722e-5", "omega_0 = 1e300"), r"\[orbit\] omega_0 = 1e\+300: must satisfy omega_0 in \[1e-7, 1e-2\] rad/s"),
+    (lambda t: t.replace("Ix = 17581.0", "Ix = 1e300"), r"\[inertia\] Ix = 1e\+300: must satisfy Ix in \[1e-4, 1e8\]"),
     (lambda t: t + "\nnonsense = [", r"not valid TOML"),
 ])
 def test_bad_files_name_the_field(tmp_path, edit, match):

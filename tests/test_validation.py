@@ -14,7 +14,7 @@ def test_good_parameters_pass():
 
 @pytest.mark.parametrize("field,value,word", [
     ("ix", -1.0, "Ix"), ("iy", 0.0, "Iy"), ("iz", -3.0, "Iz"),
-    ("ixz", 9000.0, "Ix*Iz - Ixz^2"),
+    ("ixz", 9000.0, "positive definite: Ix Iz - Ixz^2 > 0"),
     ("ix", math.nan, "Ix"), ("omega_0", math.inf, "omega_0"), ("ixz", "abc", "Ixz"),
 ])
 def test_bad_values_name_the_input(field, value, word):

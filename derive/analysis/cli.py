@@ -1,13 +1,15 @@
 """Subcommands ``analyze``, ``tune`` and ``figures`` of ``python -m derive``.
 
-Bad user input (a config file, an option value) ends with one line
-``error: ...`` naming the bad input on stderr and exit status 2, never a
-traceback.
+Bad user input (a config file, an option value, an output path) ends with
+one line ``error: ...`` naming the bad input on stderr and exit status 2,
+never a traceback (:func:`run`).
 """
 import json
 import math
 import sys
 from pathlib import Path
+
+from ..errors import OutputError, ToolkitError
 
 OVERRIDES = ("kp", "kd", "k", "knut", "tau1", "tau2", "h", "eta")
 
@@ -71,9 +73,9 @@ def _analyze(args):
     from . import analyze
     r = analyze.analyze(_spacecraft(args))
     if args.json:
-        print(json.dumps(_clean(r), indent=2, allow_nan=False))
+        _emit(json.dumps(_clean(r), indent=2, allow_nan=False))
     else:
-        print(analyze.format_table(r))
+        _emit(analyze.format_table(r))
     return 0
 
 
@@ -84,9 +86,9 @@ def _tune(args):
                   progress=None if args.quiet else sys.stderr)
     if args.json:
         d = r.as_dict()
-        print(json.dumps(_clean(d), indent=2, allow_nan=False))
+        _emit(json.dumps(_clean(d), indent=2, allow_nan=False))
     else:
-        print(tune.format_result(r))
+        _emit(tune.format_result(r))
     return 0
 
 
@@ -96,21 +98,46 @@ def _figures(args):
     sc = load(args.config)
     only = None if args.only is None else [x.strip() for x in args.only.split(",") if x.strip()]
     paths = figures.make_figures(sc, out=args.out, only=only, quick=args.quick)
-    for p in paths:
-        print(figures.display_path(p))
+    _emit("\n".join(figures.display_path(p) for p in paths))
     return 0
 
 
+def _emit(text):
+    """Print the command's result and flush it here, so that a full disk or a
+    closed pipe is met inside :func:`run` (not at interpreter exit)."""
+    try:
+        print(text)
+        sys.stdout.flush()
+    except BrokenPipeError:
+        raise
+    except OSError as e:
+        raise OutputError(f"cannot write the output to standard output: {e.strerror or e}") \
+            from None
+
+
 def run(args):
-    """Run a parsed subcommand; returns the exit status."""
+    """Run a parsed subcommand; returns the exit status.
+
+    The project's own errors (:class:`derive.errors.ToolkitError`: bad input,
+    an output that cannot be written, a computation that cannot be done for
+    these numbers) end in one line ``error: ...`` and status 2; anything else
+    is a bug and keeps its traceback."""
     fn = {"analyze": _analyze, "tune": _tune, "figures": _figures}[args.command]
     try:
         return fn(args)
-    except ValueError as e:          # ConfigError is a ValueError
-        msg = " ".join(str(e).split())
-        print(f"error: {msg}", file=sys.stderr)
-        return 2
+    except ToolkitError as e:
+        return fail(e)
     except BrokenPipeError:          # output piped into e.g. `head`
         import os
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
         return 0
+
+
+def fail(e):
+    """Print ``error: <message>`` as one line on stderr; return 2."""
+    msg = " ".join(str(e).split())
+    try:
+        print(f"error: {msg}", file=sys.stderr)
+    except OSError:
+        pass
+    return 2

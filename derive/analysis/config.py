@@ -19,7 +19,8 @@ SI-unit example. Layout::
 
 Every problem raises :class:`ConfigError` (a ``ValueError``) whose message
 names the file and the field: unknown key, missing value, wrong type,
-non-physical inertia (:func:`derive.model.validate_parameters`).
+a value outside the rules of :mod:`derive.validity` (non-physical inertia,
+a range, the network's time constants).
 """
 import math
 import tomllib
@@ -27,7 +28,7 @@ from dataclasses import dataclass, field, fields, replace
 from importlib import resources
 from pathlib import Path
 
-from .. import model
+from .. import validity
 from ..errors import ConfigError
 
 #: Gravitational parameter of the Earth (km^3/s^2) and its equatorial radius
@@ -124,27 +125,24 @@ def _number(where, v):
     return v
 
 
+#: The file's table of each checked field (for messages).
+_SECTION = {n: t for t, keys in _SCHEMA.items() if t != "uncertainty" for n in keys}
+
+
 def validate(sc, where=""):
-    """Check a :class:`Spacecraft`; raise ConfigError naming the bad field."""
+    """Check a :class:`Spacecraft` against the design rules of
+    :mod:`derive.validity` (the same table the C guards come from); raise
+    ConfigError naming the field, its value and the accepted range."""
     pre = f"{where}: " if where else ""
-    try:
-        model.validate_parameters(sc.Ix, sc.Iy, sc.Iz, sc.Ixz, sc.omega_0)
-    except ValueError as e:
-        raise ConfigError(f"{pre}[inertia] {e}") from None
-    checks = [("[orbit] omega_0", sc.omega_0 > 0, "must be > 0 (rad/s)"),
-              ("[wheel] h", sc.h != 0, "must be nonzero (a bias momentum; negative: the wheel spins the other way)"),
-              ("[nutation_network] tau1", sc.tau1 > 0, "must be > 0 (s)"),
-              ("[nutation_network] tau2", sc.tau2 > 0, "must be > 0 (s)"),
-              ("[nutation_network] knut", sc.knut >= 0, "must be >= 0"),
-              ("[simulation] duration", sc.duration > 0, "must be > 0 (s)")]
-    for name in ("Ix", "Iy", "Iz", "Ixz", "omega_0", "h", "eta", "kp", "kd", "k", "knut",
-                 "tau1", "tau2", "duration"):
-        v = getattr(sc, name)
+    vals = {n: getattr(sc, n) for n in ("Ix", "Iy", "Iz", "Ixz", "omega_0", "h", "eta", "kp",
+                                        "kd", "k", "knut", "tau1", "tau2", "duration")}
+    for name, v in vals.items():
         if not math.isfinite(v):
-            raise ConfigError(f"{pre}{name} must be finite, got {v!r}")
-    for label, ok, msg in checks:
-        if not ok:
-            raise ConfigError(f"{pre}{label} {msg}, got {getattr(sc, label.split()[-1])!r}")
+            raise ConfigError(f"{pre}[{_SECTION[name]}] {name} must be finite, got {v!r}")
+    bad = validity.violations(vals, validity.DESIGN_SCOPES)
+    if bad:
+        first = bad[0].name.split(",")[0].strip()
+        raise ConfigError(f"{pre}[{_SECTION[first]}] {validity.message(bad[0], vals)}")
     for n, v in sc.uncertainty.items():
         if not (0 <= v < 1):
             raise ConfigError(f"{pre}[uncertainty] {n} must be a relative half-width in "

@@ -33,6 +33,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .. import stability
+from ..errors import InputError
 from ..symbols import k as K, knut as KNUT
 from . import exact, locus, loops
 
@@ -300,7 +301,7 @@ def tune(sc, budget=6000, seed=0, tune_pd=False, progress=None):
     """
     from scipy.optimize import differential_evolution, minimize
     if budget < 20:
-        raise ValueError(f"budget must be >= 20 design evaluations, got {budget}")
+        raise InputError(f"budget must be >= 20 design evaluations, got {budget}")
     t0 = time.perf_counter()
     box = corners(sc)
     bounds = search_bounds(sc, tune_pd)
