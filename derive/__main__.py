@@ -8,6 +8,7 @@ tune      gains that maximize the worst-case damping over an uncertainty box
 figures   the paper's Figs. 2, 4-8 and the tuned design (``make figures``)
 """
 import argparse
+import re
 import sys
 from pathlib import Path
 
@@ -15,6 +16,11 @@ from pathlib import Path
 class _Parser(argparse.ArgumentParser):
     """argparse with the toolkit's error format: one line ``error: ...``
     naming the bad option, exit status 2 (``--help`` still prints usage)."""
+
+    def __init__(self, *a, **kw):
+        super().__init__(*a, **kw)
+        # a negative number in exponent form (--knut -1e4) is a value, not an option
+        self._negative_number_matcher = re.compile(r"^-(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?$")
 
     def error(self, message):
         self.exit(2, f"error: {self.prog.split()[-1]}: {message} (see --help)\n")

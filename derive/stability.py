@@ -42,6 +42,8 @@ from typing import List, Optional, Tuple
 
 import numpy as np
 import sympy as sp
+
+from .errors import NumericalError
 from sympy.polys.matrices import DomainMatrix
 
 from . import numeric
@@ -259,9 +261,14 @@ def _crossing_frequency(coeffs):
     """|Im| of the root closest to the imaginary axis of the polynomial with
     (rational) ``coeffs``; 0.0 for a real root. Double precision: the
     frequency is well conditioned even though the real part is not."""
-    cs = [float(c) for c in coeffs]
+    big = max((abs(sp.Rational(c)) for c in coeffs), default=0)
+    if big == 0:
+        return 0.0
+    cs = [float(sp.Rational(c) / big) for c in coeffs]    # scaled: no overflow to inf
     while cs and cs[-1] == 0.0:
         cs.pop()
+    while cs and cs[0] == 0.0:
+        cs.pop(0)
     if len(cs) < 2:
         return 0.0
     rs = np.roots(cs)
@@ -320,11 +327,14 @@ def stable_gain_set(charpoly, gain, s=S_SYM):
         for i in clash:
             for j in (i, i + 1):
                 (a, b), f, idx, names = cands[j]
+                if a == b:                  # an exact rational root: nothing to refine
+                    continue
                 a, b = f.refine_root(a, b, eps=(b - a) / 1024)
                 cands[j] = ((sp.Rational(a), sp.Rational(b)), f, idx, names)
         cands.sort(key=lambda c: c[0][0])
     else:
-        raise ArithmeticError("root isolation did not separate the boundaries")
+        raise NumericalError(f"the stability boundaries in {gain} could not be separated "
+                             "(root isolation did not converge)")
     boundaries = []
     for (lo, hi), f, idx, names in cands:
         kind = ("degree drop" if "a0" in names else "zero root" if "an" in names else "pair")

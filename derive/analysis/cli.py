@@ -9,7 +9,7 @@ import math
 import sys
 from pathlib import Path
 
-from ..errors import OutputError, ToolkitError
+from ..errors import InputError, OutputError, ToolkitError
 
 OVERRIDES = ("kp", "kd", "k", "knut", "tau1", "tau2", "h", "eta")
 
@@ -97,6 +97,10 @@ def _figures(args):
     from .config import load
     sc = load(args.config)
     only = None if args.only is None else [x.strip() for x in args.only.split(",") if x.strip()]
+    unknown = sorted(set(only or ()) - set(figures.NAMES))
+    if unknown:
+        raise InputError(f"--only: unknown figure(s) {', '.join(unknown)}; choose from "
+                         f"{', '.join(figures.NAMES)}")
     paths = figures.make_figures(sc, out=args.out, only=only, quick=args.quick)
     _emit("\n".join(figures.display_path(p) for p in paths))
     return 0
