@@ -2,7 +2,7 @@
 written to ``generated/`` through the templates (derive once, emit many)."""
 from pathlib import Path
 
-from . import controller, functions
+from . import controller, function_docs, functions
 from .codegen import printers, render
 from .symbols import P_NAMES, U_NAMES, X_NAMES, Z_NAMES
 
@@ -90,7 +90,8 @@ def emit(d, out_dir, extra_c=()):
         title="CasADi functions of the pitch bias-momentum satellite model.",
         functions=cas, p_names=repr(list(P_NAMES)), x_names=repr(list(X_NAMES)),
         u_names=repr(list(U_NAMES)), z_names=repr(list(Z_NAMES)),
-        extra_sections=[ctl.casadi], extra_names=list(ctl.casadi_names), **common)
+        extra_sections=[ctl.casadi], extra_names=list(ctl.casadi_names),
+        docs=function_docs.literal(specs), **common)
     written.append(render.write(out / "casadi_model.py", py))
     ops = {s.name: (v["ops"], c.ops) for s, v, c in zip(specs, c_views, cas)}
     return written, ops

@@ -16,7 +16,8 @@ COS_PHI_MIN = 1.0e-6
 
 
 def _p_arg():
-    return Arg("p", P, "parameters [Ix, Iy, Iz, Ixz, omega_0]: inertia (1) and orbit rate [rad/s]",
+    return Arg("p", P, "parameters [Ix, Iy, Iz, Ixz, omega_0]: inertia (1) of the whole spacecraft, "
+               "rotor included [torque s^2], and orbit rate [rad/s]",
                size_macro="BM_NP", element_names=P_NAMES)
 
 
@@ -40,7 +41,8 @@ def model_functions(d):
     """FunctionSpecs of the model: dynamics, linear_model, transfer_polynomials,
     charpoly_pd, charpoly_nutation (eqs. (3)-(6), (8)-(10), (19)/(22), (31), (41))."""
     p = _p_arg()
-    h_arg = _scalar(h, "h", "wheel angular momentum (sign: spin direction)")
+    h_arg = _scalar(h, "h", "wheel angular momentum, the rotor's spin momentum relative to "
+                   "the body (sign: spin direction) [torque s]")
     eta_arg = _scalar(eta, "eta", "pivot angle about roll [rad]")
     ig = inertia_guards()
     sing = Guard(sp.GreaterThan(sp.Abs(sp.cos(phi)), COS_PHI_MIN), "BM_ERR_SINGULAR",
@@ -53,21 +55,28 @@ def model_functions(d):
             "Nonlinear model x' = f(x, u): exact Euler-angle kinematics and Euler's "
             "equation (3)-(6) for the rigid body with its pivoted wheel.",
             (p,
-             Arg("x", X, "state [psi, phi, theta, wx, wy, wz, h, eta]", size_macro="BM_NX",
+             Arg("x", X, "state [psi, phi, theta, wx, wy, wz, h, eta]: attitude relative to "
+                 "the orbit frame [rad], inertial body rates [rad/s] (wz = omega_0 at rest "
+                 "in the orbit frame), wheel momentum [torque s], pivot angle [rad]", size_macro="BM_NX",
                  element_names=X_NAMES),
-             Arg("u", U, "input [h_dot, eta_dot, Tx, Ty, Tz]", size_macro="BM_NU",
+             Arg("u", U, "input [h_dot, eta_dot, Tx, Ty, Tz]: rate of the wheel momentum "
+                 "(the body receives -h_dot) [torque], pivot rate [rad/s], external "
+                 "torque [torque]", size_macro="BM_NU",
                  element_names=U_NAMES)),
-            (Out("xdot", (len(X), 1), tuple(d.dynamics), "state derivative", size_macro="BM_NX"),),
+            (Out("xdot", (len(X), 1), tuple(d.dynamics), "state derivative, x' [units of x per s]", size_macro="BM_NX"),),
             ig + (sing,)),
         FunctionSpec(
             "linear_model",
             "Linear model about the orbit frame, (8)-(10): z' = A z + B u + c, "
             "z = [psi, phi, theta, psi', phi', theta'], u as for dynamics; c carries "
-            "the constant torques (the secular term -Ixz omega_0^2 of (9) included).",
+            "the constant torques (the secular term -Ixz omega_0^2 of (9) included). "
+            "For eta != 0 the orbit frame is an equilibrium only under the constant roll "
+            "torque omega_0 (h sin(eta) - Ixz omega_0) of c; without it the spacecraft "
+            "rests at another roll angle (see generated/DERIVATION.md).",
             (p, h_arg, eta_arg),
-            (Out("A", (6, 6), tuple(A), "state matrix, row-major", size_macro="BM_NZ * BM_NZ"),
-             Out("B", (6, 5), tuple(B), "input matrix, row-major", size_macro="BM_NZ * BM_NU"),
-             Out("c", (6, 1), tuple(c), "constant term", size_macro="BM_NZ")),
+            (Out("A", (6, 6), tuple(A), "state matrix, row-major [units of z' per unit of z]", size_macro="BM_NZ * BM_NZ"),
+             Out("B", (6, 5), tuple(B), "input matrix, row-major [units of z' per unit of u]", size_macro="BM_NZ * BM_NU"),
+             Out("c", (6, 1), tuple(c), "constant term, z' at z = 0, u = 0 [units of z']", size_macro="BM_NZ")),
             ig),
         FunctionSpec(
             "transfer_polynomials",
@@ -76,29 +85,34 @@ def model_functions(d):
             (p, h_arg),
             tuple(Out(n, (len(cs), 1), tuple(cs), doc) for n, cs, doc in zip(
                 ("delta", "a", "b", "gamma"), tpc,
-                ("Delta(s), (19)", "A(s), (19)", "B(s), (19)", "Gamma(s), (22)"))),
+                ("Delta(s), (19) [coefficient of s^n: torque^2 s^n]",
+                 "A(s), (19) [coefficient of s^n: torque^2 s^n]",
+                 "B(s), (19) [coefficient of s^n: torque^2 s^n]",
+                 "Gamma(s), (22) [coefficient of s^n: torque^3 s^n]"))),
             ig),
         FunctionSpec(
             "charpoly_pd",
             "Closed-loop characteristic polynomial of the PD-plus-roll law (25)-(27) "
-            "for any pivot angle; equals (31) at eta = 0. Leading coefficient det(I).",
-            (p, h_arg, eta_arg, _scalar(kp, "kp", "proportional gain KP"),
-             _scalar(kd, "kd", "derivative gain KD"), _scalar(k, "k", "roll weight k, (25)")),
+            "for any pivot angle; equals (31) at eta = 0. Leading coefficient det(I). "
+            "For eta != 0, about the orbit frame held by the roll torque of c (linear_model).",
+            (p, h_arg, eta_arg, _scalar(kp, "kp", "proportional gain KP [torque/rad]"),
+             _scalar(kd, "kd", "derivative gain KD [torque s/rad]"), _scalar(k, "k", "roll weight k, (25) [-]")),
             (Out("coeffs", (7, 1), tuple(closed_loop.coefficients(d.cl_pd_eta, 6)),
-                 "coefficients, descending powers of s"),),
+                 "coefficients, descending powers of s [coefficient of s^n: torque^3 s^n]"),),
             ig),
         FunctionSpec(
             "charpoly_nutation",
             "Closed-loop characteristic polynomial of the nutation control network "
             "(37)-(38) for any pivot angle; equals (41) at eta = 0. Leading "
-            "coefficient det(I) tau1 tau2.",
-            (p, h_arg, eta_arg, _scalar(kp, "kp", "proportional gain KP"),
-             _scalar(kd, "kd", "derivative gain KD"),
-             _scalar(knut, "knut", "network gain K_nut, (37)"),
+            "coefficient det(I) tau1 tau2. For eta != 0, about the orbit frame held by "
+            "the roll torque of c (linear_model).",
+            (p, h_arg, eta_arg, _scalar(kp, "kp", "proportional gain KP [torque/rad]"),
+             _scalar(kd, "kd", "derivative gain KD [torque s/rad]"),
+             _scalar(knut, "knut", "network gain K_nut, (37) [torque s/rad]"),
              _scalar(tau1, "tau1", "network time constant tau1 [s]"),
              _scalar(tau2, "tau2", "network time constant tau2 [s]")),
             (Out("coeffs", (9, 1), tuple(closed_loop.coefficients(d.cl_nut_eta, 8)),
-                 "coefficients, descending powers of s"),),
+                 "coefficients, descending powers of s [coefficient of s^n: torque^3 s^n]"),),
             ig),
     ]
     return fns

@@ -62,3 +62,13 @@ P_NAMES = ("Ix", "Iy", "Iz", "Ixz", "omega_0")
 X_NAMES = ("psi", "phi", "theta", "wx", "wy", "wz", "h", "eta")
 U_NAMES = ("h_dot", "eta_dot", "Tx", "Ty", "Tz")
 Z_NAMES = ("psi", "phi", "theta", "psi_dot", "phi_dot", "theta_dot")
+
+#: Units of the elements of p, x, u, z, in the same orders. The toolkit works
+#: in any consistent units: "torque" is in-lbf or N m, so an inertia
+#: ("torque s^2") is in-lbf-s^2 or kg m^2 and a momentum ("torque s") in-lbf-s
+#: or N m s. The body rates wx, wy, wz are inertial (not relative to the orbit
+#: frame); a wheel momentum h is the rotor's spin momentum relative to the body.
+P_UNITS = ("torque s^2", "torque s^2", "torque s^2", "torque s^2", "rad/s")
+X_UNITS = ("rad", "rad", "rad", "rad/s", "rad/s", "rad/s", "torque s", "rad")
+U_UNITS = ("torque", "rad/s", "torque", "torque", "torque")
+Z_UNITS = ("rad", "rad", "rad", "rad/s", "rad/s", "rad/s")

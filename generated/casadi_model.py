@@ -15,7 +15,18 @@ the same SymPy expressions as the C in generated/c/.
 Sign: h_dot is the rate of the wheel's momentum; the body receives -h_dot about
 pitch (eq. 13). These functions do not validate their inputs: check physical
 parameters with derive.model.validate_parameters, or call the C, which does.
+
+wx, wy, wz are inertial body rates: at rest in the orbit frame wz = omega_0
+(derive.analysis.simulate.initial_state builds an initial state). I is the
+whole spacecraft's inertia, rotor included; h is the rotor's spin momentum
+relative to the body. For eta != 0 the linear models are about the orbit frame
+held there by the constant roll torque in c (see generated/DERIVATION.md).
+
+Documentation of each function (description, inputs and outputs with units):
+describe(name), the table DOCS, or help(<function>), e.g. help(controller_step).
 """
+import textwrap as _textwrap
+
 import casadi as ca
 
 MODEL_HASH = "843c5650c49ce8fc"
@@ -24,7 +35,7 @@ X_NAMES = ['psi', 'phi', 'theta', 'wx', 'wy', 'wz', 'h', 'eta']
 U_NAMES = ['h_dot', 'eta_dot', 'Tx', 'Ty', 'Tz']
 Z_NAMES = ['psi', 'phi', 'theta', 'psi_dot', 'phi_dot', 'theta_dot']
 
-__all__ = ["dynamics", "linear_model", "transfer_polynomials", "charpoly_pd", "charpoly_nutation", "controller_coefficients", "controller_step", "MODEL_HASH", "P_NAMES", "X_NAMES", "U_NAMES", "Z_NAMES"]
+__all__ = ["dynamics", "linear_model", "transfer_polynomials", "charpoly_pd", "charpoly_nutation", "controller_coefficients", "controller_step", "MODEL_HASH", "P_NAMES", "X_NAMES", "U_NAMES", "Z_NAMES", "CTRL_PARAM_NAMES", "CTRL_COEF_NAMES", "CTRL_MEM_NAMES", "DOCS", "describe"]
 
 
 def _build_dynamics():
@@ -85,7 +96,7 @@ dynamics = _build_dynamics()
 
 
 def _build_linear_model():
-    """Linear model about the orbit frame, (8)-(10): z' = A z + B u + c, z = [psi, phi, theta, psi', phi', theta'], u as for dynamics; c carries the constant torques (the secular term -Ixz omega_0^2 of (9) included).
+    """Linear model about the orbit frame, (8)-(10): z' = A z + B u + c, z = [psi, phi, theta, psi', phi', theta'], u as for dynamics; c carries the constant torques (the secular term -Ixz omega_0^2 of (9) included). For eta != 0 the orbit frame is an equilibrium only under the constant roll torque omega_0 (h sin(eta) - Ixz omega_0) of c; without it the spacecraft rests at another roll angle (see generated/DERIVATION.md).
 
     Operations after CSE: 98.
     """
@@ -192,7 +203,7 @@ transfer_polynomials = _build_transfer_polynomials()
 
 
 def _build_charpoly_pd():
-    """Closed-loop characteristic polynomial of the PD-plus-roll law (25)-(27) for any pivot angle; equals (31) at eta = 0. Leading coefficient det(I).
+    """Closed-loop characteristic polynomial of the PD-plus-roll law (25)-(27) for any pivot angle; equals (31) at eta = 0. Leading coefficient det(I). For eta != 0, about the orbit frame held by the roll torque of c (linear_model).
 
     Operations after CSE: 428.
     """
@@ -323,7 +334,7 @@ charpoly_pd = _build_charpoly_pd()
 
 
 def _build_charpoly_nutation():
-    """Closed-loop characteristic polynomial of the nutation control network (37)-(38) for any pivot angle; equals (41) at eta = 0. Leading coefficient det(I) tau1 tau2.
+    """Closed-loop characteristic polynomial of the nutation control network (37)-(38) for any pivot angle; equals (41) at eta = 0. Leading coefficient det(I) tau1 tau2. For eta != 0, about the orbit frame held by the roll torque of c (linear_model).
 
     Operations after CSE: 920.
     """
@@ -632,12 +643,8 @@ CTRL_MEM_NAMES = ['pd_w1', 'nut_w1', 'nut_w2']
 
 
 def _build_controller_coefficients():
-    """Coefficients of the discrete flight controller, what bm_ctrl_init
-    computes: PD on pitch with weighted roll (25)-(27) and derivative filter,
-    nutation network (37)-(38), Tustin (network prewarped when omega_pw > 0).
-
-    Input prm: the fields of bm_ctrl_params in order, CTRL_PARAM_NAMES.
-    Output coef: CTRL_COEF_NAMES. Parameters are not validated here.
+    """Build controller_coefficients (25)-(27), (37)-(38): see
+    DOCS["controller_coefficients"] or describe("controller_coefficients").
 
     Operations after CSE: 34.
     """
@@ -665,13 +672,8 @@ def _build_controller_coefficients():
 
 
 def _build_controller_step():
-    """One step of the discrete flight controller, what bm_ctrl_step computes
-    on a good sample: the difference equations (transposed direct form II)
-    of the two sections, their sum clipped to +-hdot_max.
-
-    Inputs: coef (CTRL_COEF_NAMES), mem (CTRL_MEM_NAMES), theta, phi,
-    theta_ref [rad], hdot_max. Outputs: hdot_cmd (the body receives -hdot_cmd
-    about pitch), mem_next.
+    """Build controller_step (25)-(27), (32), (37)-(38): see
+    DOCS["controller_step"] or describe("controller_step").
 
     Operations after CSE: 16.
     """
@@ -709,3 +711,467 @@ def _build_controller_step():
 
 controller_coefficients = _build_controller_coefficients()
 controller_step = _build_controller_step()
+
+
+#: Documentation of every function above: its description, and for each input
+#: and output its name, shape, meaning and the unit of each element ("torque"
+#: is in-lbf or N m: any consistent units). describe(name) formats it; each
+#: function's __doc__ (what help() shows) is describe(name).
+DOCS = {'dynamics': {'description': "Nonlinear model x' = f(x, u): exact Euler-angle kinematics and "
+                             "Euler's equation (3)-(6) for the rigid body with its pivoted "
+                             'wheel.',
+              'inputs': ({'name': 'p',
+                          'shape': (5, 1),
+                          'doc': 'parameters [Ix, Iy, Iz, Ixz, omega_0]: inertia (1) of the '
+                                 'whole spacecraft, rotor included [torque s^2], and orbit '
+                                 'rate [rad/s]',
+                          'elements': (('Ix', 'torque s^2'),
+                                       ('Iy', 'torque s^2'),
+                                       ('Iz', 'torque s^2'),
+                                       ('Ixz', 'torque s^2'),
+                                       ('omega_0', 'rad/s'))},
+                         {'name': 'x',
+                          'shape': (8, 1),
+                          'doc': 'state [psi, phi, theta, wx, wy, wz, h, eta]: attitude '
+                                 'relative to the orbit frame [rad], inertial body rates '
+                                 '[rad/s] (wz = omega_0 at rest in the orbit frame), wheel '
+                                 'momentum [torque s], pivot angle [rad]',
+                          'elements': (('psi', 'rad'),
+                                       ('phi', 'rad'),
+                                       ('theta', 'rad'),
+                                       ('wx', 'rad/s'),
+                                       ('wy', 'rad/s'),
+                                       ('wz', 'rad/s'),
+                                       ('h', 'torque s'),
+                                       ('eta', 'rad'))},
+                         {'name': 'u',
+                          'shape': (5, 1),
+                          'doc': 'input [h_dot, eta_dot, Tx, Ty, Tz]: rate of the wheel '
+                                 'momentum (the body receives -h_dot) [torque], pivot rate '
+                                 '[rad/s], external torque [torque]',
+                          'elements': (('h_dot', 'torque'),
+                                       ('eta_dot', 'rad/s'),
+                                       ('Tx', 'torque'),
+                                       ('Ty', 'torque'),
+                                       ('Tz', 'torque'))}),
+              'outputs': ({'name': 'xdot',
+                           'shape': (8, 1),
+                           'doc': "state derivative, x' [units of x per s]",
+                           'elements': (('psi_dot', 'rad/s'),
+                                        ('phi_dot', 'rad/s'),
+                                        ('theta_dot', 'rad/s'),
+                                        ('wx_dot', 'rad/s^2'),
+                                        ('wy_dot', 'rad/s^2'),
+                                        ('wz_dot', 'rad/s^2'),
+                                        ('h_dot', 'torque'),
+                                        ('eta_dot', 'rad/s'))},)},
+ 'linear_model': {'description': "Linear model about the orbit frame, (8)-(10): z' = A z + B u "
+                                 "+ c, z = [psi, phi, theta, psi', phi', theta'], u as for "
+                                 'dynamics; c carries the constant torques (the secular term '
+                                 '-Ixz omega_0^2 of (9) included). For eta != 0 the orbit '
+                                 'frame is an equilibrium only under the constant roll torque '
+                                 'omega_0 (h sin(eta) - Ixz omega_0) of c; without it the '
+                                 'spacecraft rests at another roll angle (see '
+                                 'generated/DERIVATION.md).',
+                  'inputs': ({'name': 'p',
+                              'shape': (5, 1),
+                              'doc': 'parameters [Ix, Iy, Iz, Ixz, omega_0]: inertia (1) of '
+                                     'the whole spacecraft, rotor included [torque s^2], and '
+                                     'orbit rate [rad/s]',
+                              'elements': (('Ix', 'torque s^2'),
+                                           ('Iy', 'torque s^2'),
+                                           ('Iz', 'torque s^2'),
+                                           ('Ixz', 'torque s^2'),
+                                           ('omega_0', 'rad/s'))},
+                             {'name': 'h',
+                              'shape': (1, 1),
+                              'doc': "wheel angular momentum, the rotor's spin momentum "
+                                     'relative to the body (sign: spin direction) [torque s]',
+                              'elements': (('h', 'torque s'),)},
+                             {'name': 'eta',
+                              'shape': (1, 1),
+                              'doc': 'pivot angle about roll [rad]',
+                              'elements': (('eta', 'rad'),)}),
+                  'outputs': ({'name': 'A',
+                               'shape': (6, 6),
+                               'doc': "state matrix, row-major [units of z' per unit of z]",
+                               'elements': (('A[0,0]', '1/s'),
+                                            ('A[0,1]', '1/s'),
+                                            ('A[0,2]', '1/s'),
+                                            ('A[0,3]', '-'),
+                                            ('A[0,4]', '-'),
+                                            ('A[0,5]', '-'),
+                                            ('A[1,0]', '1/s'),
+                                            ('A[1,1]', '1/s'),
+                                            ('A[1,2]', '1/s'),
+                                            ('A[1,3]', '-'),
+                                            ('A[1,4]', '-'),
+                                            ('A[1,5]', '-'),
+                                            ('A[2,0]', '1/s'),
+                                            ('A[2,1]', '1/s'),
+                                            ('A[2,2]', '1/s'),
+                                            ('A[2,3]', '-'),
+                                            ('A[2,4]', '-'),
+                                            ('A[2,5]', '-'),
+                                            ('A[3,0]', '1/s^2'),
+                                            ('A[3,1]', '1/s^2'),
+                                            ('A[3,2]', '1/s^2'),
+                                            ('A[3,3]', '1/s'),
+                                            ('A[3,4]', '1/s'),
+                                            ('A[3,5]', '1/s'),
+                                            ('A[4,0]', '1/s^2'),
+                                            ('A[4,1]', '1/s^2'),
+                                            ('A[4,2]', '1/s^2'),
+                                            ('A[4,3]', '1/s'),
+                                            ('A[4,4]', '1/s'),
+                                            ('A[4,5]', '1/s'),
+                                            ('A[5,0]', '1/s^2'),
+                                            ('A[5,1]', '1/s^2'),
+                                            ('A[5,2]', '1/s^2'),
+                                            ('A[5,3]', '1/s'),
+                                            ('A[5,4]', '1/s'),
+                                            ('A[5,5]', '1/s'))},
+                              {'name': 'B',
+                               'shape': (6, 5),
+                               'doc': "input matrix, row-major [units of z' per unit of u]",
+                               'elements': (('B[0,0]', 'rad/(torque s)'),
+                                            ('B[0,1]', '-'),
+                                            ('B[0,2]', 'rad/(torque s)'),
+                                            ('B[0,3]', 'rad/(torque s)'),
+                                            ('B[0,4]', 'rad/(torque s)'),
+                                            ('B[1,0]', 'rad/(torque s)'),
+                                            ('B[1,1]', '-'),
+                                            ('B[1,2]', 'rad/(torque s)'),
+                                            ('B[1,3]', 'rad/(torque s)'),
+                                            ('B[1,4]', 'rad/(torque s)'),
+                                            ('B[2,0]', 'rad/(torque s)'),
+                                            ('B[2,1]', '-'),
+                                            ('B[2,2]', 'rad/(torque s)'),
+                                            ('B[2,3]', 'rad/(torque s)'),
+                                            ('B[2,4]', 'rad/(torque s)'),
+                                            ('B[3,0]', 'rad/(torque s^2)'),
+                                            ('B[3,1]', '1/s'),
+                                            ('B[3,2]', 'rad/(torque s^2)'),
+                                            ('B[3,3]', 'rad/(torque s^2)'),
+                                            ('B[3,4]', 'rad/(torque s^2)'),
+                                            ('B[4,0]', 'rad/(torque s^2)'),
+                                            ('B[4,1]', '1/s'),
+                                            ('B[4,2]', 'rad/(torque s^2)'),
+                                            ('B[4,3]', 'rad/(torque s^2)'),
+                                            ('B[4,4]', 'rad/(torque s^2)'),
+                                            ('B[5,0]', 'rad/(torque s^2)'),
+                                            ('B[5,1]', '1/s'),
+                                            ('B[5,2]', 'rad/(torque s^2)'),
+                                            ('B[5,3]', 'rad/(torque s^2)'),
+                                            ('B[5,4]', 'rad/(torque s^2)'))},
+                              {'name': 'c',
+                               'shape': (6, 1),
+                               'doc': "constant term, z' at z = 0, u = 0 [units of z']",
+                               'elements': (('c[0]', 'rad/s'),
+                                            ('c[1]', 'rad/s'),
+                                            ('c[2]', 'rad/s'),
+                                            ('c[3]', 'rad/s^2'),
+                                            ('c[4]', 'rad/s^2'),
+                                            ('c[5]', 'rad/s^2'))})},
+ 'transfer_polynomials': {'description': 'Transfer-function polynomials at eta = 0, descending '
+                                         'powers of s: Delta, A, B of (19) and Gamma of (22).',
+                          'inputs': ({'name': 'p',
+                                      'shape': (5, 1),
+                                      'doc': 'parameters [Ix, Iy, Iz, Ixz, omega_0]: inertia '
+                                             '(1) of the whole spacecraft, rotor included '
+                                             '[torque s^2], and orbit rate [rad/s]',
+                                      'elements': (('Ix', 'torque s^2'),
+                                                   ('Iy', 'torque s^2'),
+                                                   ('Iz', 'torque s^2'),
+                                                   ('Ixz', 'torque s^2'),
+                                                   ('omega_0', 'rad/s'))},
+                                     {'name': 'h',
+                                      'shape': (1, 1),
+                                      'doc': "wheel angular momentum, the rotor's spin "
+                                             'momentum relative to the body (sign: spin '
+                                             'direction) [torque s]',
+                                      'elements': (('h', 'torque s'),)}),
+                          'outputs': ({'name': 'delta',
+                                       'shape': (5, 1),
+                                       'doc': 'Delta(s), (19) [coefficient of s^n: torque^2 '
+                                              's^n]',
+                                       'elements': (('delta[0]', 'torque^2 s^4'),
+                                                    ('delta[1]', 'torque^2 s^3'),
+                                                    ('delta[2]', 'torque^2 s^2'),
+                                                    ('delta[3]', 'torque^2 s'),
+                                                    ('delta[4]', 'torque^2'))},
+                                      {'name': 'a',
+                                       'shape': (5, 1),
+                                       'doc': 'A(s), (19) [coefficient of s^n: torque^2 s^n]',
+                                       'elements': (('a[0]', 'torque^2 s^4'),
+                                                    ('a[1]', 'torque^2 s^3'),
+                                                    ('a[2]', 'torque^2 s^2'),
+                                                    ('a[3]', 'torque^2 s'),
+                                                    ('a[4]', 'torque^2'))},
+                                      {'name': 'b',
+                                       'shape': (4, 1),
+                                       'doc': 'B(s), (19) [coefficient of s^n: torque^2 s^n]',
+                                       'elements': (('b[0]', 'torque^2 s^3'),
+                                                    ('b[1]', 'torque^2 s^2'),
+                                                    ('b[2]', 'torque^2 s'),
+                                                    ('b[3]', 'torque^2'))},
+                                      {'name': 'gamma',
+                                       'shape': (7, 1),
+                                       'doc': 'Gamma(s), (22) [coefficient of s^n: torque^3 '
+                                              's^n]',
+                                       'elements': (('gamma[0]', 'torque^3 s^6'),
+                                                    ('gamma[1]', 'torque^3 s^5'),
+                                                    ('gamma[2]', 'torque^3 s^4'),
+                                                    ('gamma[3]', 'torque^3 s^3'),
+                                                    ('gamma[4]', 'torque^3 s^2'),
+                                                    ('gamma[5]', 'torque^3 s'),
+                                                    ('gamma[6]', 'torque^3'))})},
+ 'charpoly_pd': {'description': 'Closed-loop characteristic polynomial of the PD-plus-roll law '
+                                '(25)-(27) for any pivot angle; equals (31) at eta = 0. '
+                                'Leading coefficient det(I). For eta != 0, about the orbit '
+                                'frame held by the roll torque of c (linear_model).',
+                 'inputs': ({'name': 'p',
+                             'shape': (5, 1),
+                             'doc': 'parameters [Ix, Iy, Iz, Ixz, omega_0]: inertia (1) of the '
+                                    'whole spacecraft, rotor included [torque s^2], and orbit '
+                                    'rate [rad/s]',
+                             'elements': (('Ix', 'torque s^2'),
+                                          ('Iy', 'torque s^2'),
+                                          ('Iz', 'torque s^2'),
+                                          ('Ixz', 'torque s^2'),
+                                          ('omega_0', 'rad/s'))},
+                            {'name': 'h',
+                             'shape': (1, 1),
+                             'doc': "wheel angular momentum, the rotor's spin momentum "
+                                    'relative to the body (sign: spin direction) [torque s]',
+                             'elements': (('h', 'torque s'),)},
+                            {'name': 'eta',
+                             'shape': (1, 1),
+                             'doc': 'pivot angle about roll [rad]',
+                             'elements': (('eta', 'rad'),)},
+                            {'name': 'kp',
+                             'shape': (1, 1),
+                             'doc': 'proportional gain KP [torque/rad]',
+                             'elements': (('kp', 'torque/rad'),)},
+                            {'name': 'kd',
+                             'shape': (1, 1),
+                             'doc': 'derivative gain KD [torque s/rad]',
+                             'elements': (('kd', 'torque s/rad'),)},
+                            {'name': 'k',
+                             'shape': (1, 1),
+                             'doc': 'roll weight k, (25) [-]',
+                             'elements': (('k', '-'),)}),
+                 'outputs': ({'name': 'coeffs',
+                              'shape': (7, 1),
+                              'doc': 'coefficients, descending powers of s [coefficient of '
+                                     's^n: torque^3 s^n]',
+                              'elements': (('coeffs[0]', 'torque^3 s^6'),
+                                           ('coeffs[1]', 'torque^3 s^5'),
+                                           ('coeffs[2]', 'torque^3 s^4'),
+                                           ('coeffs[3]', 'torque^3 s^3'),
+                                           ('coeffs[4]', 'torque^3 s^2'),
+                                           ('coeffs[5]', 'torque^3 s'),
+                                           ('coeffs[6]', 'torque^3'))},)},
+ 'charpoly_nutation': {'description': 'Closed-loop characteristic polynomial of the nutation '
+                                      'control network (37)-(38) for any pivot angle; equals '
+                                      '(41) at eta = 0. Leading coefficient det(I) tau1 tau2. '
+                                      'For eta != 0, about the orbit frame held by the roll '
+                                      'torque of c (linear_model).',
+                       'inputs': ({'name': 'p',
+                                   'shape': (5, 1),
+                                   'doc': 'parameters [Ix, Iy, Iz, Ixz, omega_0]: inertia (1) '
+                                          'of the whole spacecraft, rotor included [torque '
+                                          's^2], and orbit rate [rad/s]',
+                                   'elements': (('Ix', 'torque s^2'),
+                                                ('Iy', 'torque s^2'),
+                                                ('Iz', 'torque s^2'),
+                                                ('Ixz', 'torque s^2'),
+                                                ('omega_0', 'rad/s'))},
+                                  {'name': 'h',
+                                   'shape': (1, 1),
+                                   'doc': "wheel angular momentum, the rotor's spin momentum "
+                                          'relative to the body (sign: spin direction) [torque '
+                                          's]',
+                                   'elements': (('h', 'torque s'),)},
+                                  {'name': 'eta',
+                                   'shape': (1, 1),
+                                   'doc': 'pivot angle about roll [rad]',
+                                   'elements': (('eta', 'rad'),)},
+                                  {'name': 'kp',
+                                   'shape': (1, 1),
+                                   'doc': 'proportional gain KP [torque/rad]',
+                                   'elements': (('kp', 'torque/rad'),)},
+                                  {'name': 'kd',
+                                   'shape': (1, 1),
+                                   'doc': 'derivative gain KD [torque s/rad]',
+                                   'elements': (('kd', 'torque s/rad'),)},
+                                  {'name': 'knut',
+                                   'shape': (1, 1),
+                                   'doc': 'network gain K_nut, (37) [torque s/rad]',
+                                   'elements': (('knut', 'torque s/rad'),)},
+                                  {'name': 'tau1',
+                                   'shape': (1, 1),
+                                   'doc': 'network time constant tau1 [s]',
+                                   'elements': (('tau1', 's'),)},
+                                  {'name': 'tau2',
+                                   'shape': (1, 1),
+                                   'doc': 'network time constant tau2 [s]',
+                                   'elements': (('tau2', 's'),)}),
+                       'outputs': ({'name': 'coeffs',
+                                    'shape': (9, 1),
+                                    'doc': 'coefficients, descending powers of s [coefficient '
+                                           'of s^n: torque^3 s^n]',
+                                    'elements': (('coeffs[0]', 'torque^3 s^8'),
+                                                 ('coeffs[1]', 'torque^3 s^7'),
+                                                 ('coeffs[2]', 'torque^3 s^6'),
+                                                 ('coeffs[3]', 'torque^3 s^5'),
+                                                 ('coeffs[4]', 'torque^3 s^4'),
+                                                 ('coeffs[5]', 'torque^3 s^3'),
+                                                 ('coeffs[6]', 'torque^3 s^2'),
+                                                 ('coeffs[7]', 'torque^3 s'),
+                                                 ('coeffs[8]', 'torque^3'))},)},
+ 'controller_coefficients': {'description': 'Coefficients of the discrete flight controller, '
+                                            'what bm_ctrl_init computes: the PD law on pitch '
+                                            'with weighted roll (25)-(27) and a derivative '
+                                            'filter, hdot_cmd = (kp + kd s / (1 + tau_d s)) '
+                                            '(theta - theta_ref + k phi) + knut s / ((1 + tau1 '
+                                            's)(1 + tau2 s)) phi (the network (37)-(38)), each '
+                                            "section discretised by Tustin's map (the network "
+                                            'prewarped at omega_pw when omega_pw > 0). '
+                                            'Parameters are not validated here '
+                                            '(bm_ctrl_validate does).',
+                             'inputs': ({'name': 'prm',
+                                         'shape': (10, 1),
+                                         'doc': 'the fields of bm_ctrl_params in order, '
+                                                'CTRL_PARAM_NAMES: kp: PD gain on the error, '
+                                                '(27) [torque/rad]; kd: PD gain on the error '
+                                                'rate, (27) [torque s/rad]; k: roll weight in '
+                                                'the error, eq. (25) [-]; knut: nutation '
+                                                'network gain, eq. (37) [torque s/rad]; tau1: '
+                                                'network time constant, (37), >= 0 [s]; tau2: '
+                                                'network time constant, (37), >= 0 [s]; tau_d: '
+                                                'derivative filter time constant, >= 0 [s]; '
+                                                'dt: sample period, > 0 [s]; hdot_max: wheel '
+                                                'torque limit, > 0 [torque]; omega_pw: network '
+                                                'prewarp frequency, 0: none [rad/s]',
+                                         'elements': (('kp', 'torque/rad'),
+                                                      ('kd', 'torque s/rad'),
+                                                      ('k', '-'),
+                                                      ('knut', 'torque s/rad'),
+                                                      ('tau1', 's'),
+                                                      ('tau2', 's'),
+                                                      ('tau_d', 's'),
+                                                      ('dt', 's'),
+                                                      ('hdot_max', 'torque'),
+                                                      ('omega_pw', 'rad/s'))},),
+                             'outputs': ({'name': 'coef',
+                                          'shape': (8, 1),
+                                          'doc': 'coefficients, CTRL_COEF_NAMES, for '
+                                                 'controller_step [see elements]',
+                                          'elements': (('k', '-'),
+                                                       ('pd_b0', 'torque/rad'),
+                                                       ('pd_b1', 'torque/rad'),
+                                                       ('pd_a1', '-'),
+                                                       ('nut_b0', 'torque/rad'),
+                                                       ('nut_b2', 'torque/rad'),
+                                                       ('nut_a1', '-'),
+                                                       ('nut_a2', '-'))},)},
+ 'controller_step': {'description': 'One step of the discrete flight controller, what '
+                                    'bm_ctrl_step computes on a good sample: the difference '
+                                    'equations (transposed direct form II) of the two '
+                                    'sections, their sum clipped to +-hdot_max. Call it every '
+                                    'dt seconds with samples taken at that instant; hold the '
+                                    'command until the next call. hdot_cmd is the rate of the '
+                                    "wheel's momentum: the body receives -hdot_cmd about pitch "
+                                    '(13).',
+                     'inputs': ({'name': 'coef',
+                                 'shape': (8, 1),
+                                 'doc': 'coefficients, CTRL_COEF_NAMES, from '
+                                        'controller_coefficients [see elements]',
+                                 'elements': (('k', '-'),
+                                              ('pd_b0', 'torque/rad'),
+                                              ('pd_b1', 'torque/rad'),
+                                              ('pd_a1', '-'),
+                                              ('nut_b0', 'torque/rad'),
+                                              ('nut_b2', 'torque/rad'),
+                                              ('nut_a1', '-'),
+                                              ('nut_a2', '-'))},
+                                {'name': 'mem',
+                                 'shape': (3, 1),
+                                 'doc': 'filter memory, CTRL_MEM_NAMES (transposed direct form '
+                                        'II; zeros at start) [torque]',
+                                 'elements': (('pd_w1', 'torque'),
+                                              ('nut_w1', 'torque'),
+                                              ('nut_w2', 'torque'))},
+                                {'name': 'theta',
+                                 'shape': (1, 1),
+                                 'doc': 'pitch angle [rad]',
+                                 'elements': (('theta', 'rad'),)},
+                                {'name': 'phi',
+                                 'shape': (1, 1),
+                                 'doc': 'roll angle [rad]',
+                                 'elements': (('phi', 'rad'),)},
+                                {'name': 'theta_ref',
+                                 'shape': (1, 1),
+                                 'doc': 'pitch reference, (32) [rad]',
+                                 'elements': (('theta_ref', 'rad'),)},
+                                {'name': 'hdot_max',
+                                 'shape': (1, 1),
+                                 'doc': 'wheel torque limit, > 0 [torque]',
+                                 'elements': (('hdot_max', 'torque'),)}),
+                     'outputs': ({'name': 'hdot_cmd',
+                                  'shape': (1, 1),
+                                  'doc': 'wheel momentum rate command, |hdot_cmd| <= hdot_max; '
+                                         'the body receives -hdot_cmd about pitch [torque]',
+                                  'elements': (('hdot_cmd', 'torque'),)},
+                                 {'name': 'mem_next',
+                                  'shape': (3, 1),
+                                  'doc': 'filter memory for the next step, CTRL_MEM_NAMES '
+                                         '[torque]',
+                                  'elements': (('pd_w1', 'torque'),
+                                               ('nut_w1', 'torque'),
+                                               ('nut_w2', 'torque'))})}}
+
+
+def _pack(items, indent, width):
+    """Lines of comma-separated ``items``, none split, each line <= width if possible."""
+    lines, cur = [], ""
+    for item in items:
+        cand = f"{cur}, {item}" if cur else item
+        if cur and len(indent) + len(cand) > width:
+            lines.append(indent + cur + ",")
+            cur = item
+        else:
+            cur = cand
+    return lines + [indent + cur]
+
+
+def describe(name):
+    """Documentation of the CasADi function ``name`` (a key of ``DOCS``):
+    signature, description, and every input and output with its shape,
+    meaning and units. Raises KeyError for an unknown name."""
+    if name not in DOCS:
+        raise KeyError(f"no function {name!r}: one of {', '.join(DOCS)}")
+    entry = DOCS[name]
+    ins = ", ".join(io["name"] for io in entry["inputs"])
+    outs = ", ".join(io["name"] for io in entry["outputs"])
+    lines = [f"{name}({ins}) -> ({outs})", ""]
+    lines += _textwrap.wrap(entry["description"], 79) + [""]
+    for title, group in (("Inputs", entry["inputs"]), ("Outputs", entry["outputs"])):
+        lines.append(f"{title}:")
+        for io in group:
+            rows, cols = io["shape"]
+            lines += _textwrap.wrap(f"{io['name']} ({rows}x{cols}): {io['doc']}", 79,
+                                    initial_indent="  ", subsequent_indent="      ")
+            if len(io["elements"]) > 1:
+                items = [f"{n} [{u}]" for n, u in io["elements"]]
+                step = cols if cols > 1 else len(items)
+                for r in range(0, len(items), step):
+                    lines += _pack(items[r:r + step], "      ", 79)
+        lines.append("")
+    return "\n".join(lines).rstrip() + "\n"
+
+
+for _name in DOCS:
+    globals()[_name].__doc__ = describe(_name)
+del _name

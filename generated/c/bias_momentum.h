@@ -76,10 +76,10 @@ typedef double bm_real;
  * bm_dynamics: Nonlinear model x' = f(x, u): exact Euler-angle kinematics and Euler's equation
  * (3)-(6) for the rigid body with its pivoted wheel.
  *
- *   p: parameters [Ix, Iy, Iz, Ixz, omega_0]: inertia (1) and orbit rate [rad/s]
- *   x: state [psi, phi, theta, wx, wy, wz, h, eta]
- *   u: input [h_dot, eta_dot, Tx, Ty, Tz]
- *   xdot: state derivative
+ *   p: parameters [Ix, Iy, Iz, Ixz, omega_0]: inertia (1) of the whole spacecraft, rotor included [torque s^2], and orbit rate [rad/s]
+ *   x: state [psi, phi, theta, wx, wy, wz, h, eta]: attitude relative to the orbit frame [rad], inertial body rates [rad/s] (wz = omega_0 at rest in the orbit frame), wheel momentum [torque s], pivot angle [rad]
+ *   u: input [h_dot, eta_dot, Tx, Ty, Tz]: rate of the wheel momentum (the body receives -h_dot) [torque], pivot rate [rad/s], external torque [torque]
+ *   xdot: state derivative, x' [units of x per s]
  *
  * Errors: BM_ERR_NULL, BM_ERR_NONFINITE, BM_ERR_INERTIA, BM_ERR_SINGULAR, BM_ERR_OVERFLOW.
  * Operations after CSE: 86.
@@ -89,14 +89,17 @@ int bm_dynamics(const bm_real p[BM_NP], const bm_real x[BM_NX], const bm_real u[
 /*
  * bm_linear_model: Linear model about the orbit frame, (8)-(10): z' = A z + B u + c, z = [psi, phi,
  * theta, psi', phi', theta'], u as for dynamics; c carries the constant torques (the
- * secular term -Ixz omega_0^2 of (9) included).
+ * secular term -Ixz omega_0^2 of (9) included). For eta != 0 the orbit frame is an
+ * equilibrium only under the constant roll torque omega_0 (h sin(eta) - Ixz omega_0)
+ * of c; without it the spacecraft rests at another roll angle (see
+ * generated/DERIVATION.md).
  *
- *   p: parameters [Ix, Iy, Iz, Ixz, omega_0]: inertia (1) and orbit rate [rad/s]
- *   h: wheel angular momentum (sign: spin direction)
+ *   p: parameters [Ix, Iy, Iz, Ixz, omega_0]: inertia (1) of the whole spacecraft, rotor included [torque s^2], and orbit rate [rad/s]
+ *   h: wheel angular momentum, the rotor's spin momentum relative to the body (sign: spin direction) [torque s]
  *   eta: pivot angle about roll [rad]
- *   A: state matrix, row-major
- *   B: input matrix, row-major
- *   c: constant term
+ *   A: state matrix, row-major [units of z' per unit of z]
+ *   B: input matrix, row-major [units of z' per unit of u]
+ *   c: constant term, z' at z = 0, u = 0 [units of z']
  *
  * Errors: BM_ERR_NULL, BM_ERR_NONFINITE, BM_ERR_INERTIA, BM_ERR_OVERFLOW.
  * Operations after CSE: 98.
@@ -107,12 +110,12 @@ int bm_linear_model(const bm_real p[BM_NP], bm_real h, bm_real eta, bm_real A[BM
  * bm_transfer_polynomials: Transfer-function polynomials at eta = 0, descending powers of s: Delta, A, B of
  * (19) and Gamma of (22).
  *
- *   p: parameters [Ix, Iy, Iz, Ixz, omega_0]: inertia (1) and orbit rate [rad/s]
- *   h: wheel angular momentum (sign: spin direction)
- *   delta: Delta(s), (19)
- *   a: A(s), (19)
- *   b: B(s), (19)
- *   gamma: Gamma(s), (22)
+ *   p: parameters [Ix, Iy, Iz, Ixz, omega_0]: inertia (1) of the whole spacecraft, rotor included [torque s^2], and orbit rate [rad/s]
+ *   h: wheel angular momentum, the rotor's spin momentum relative to the body (sign: spin direction) [torque s]
+ *   delta: Delta(s), (19) [coefficient of s^n: torque^2 s^n]
+ *   a: A(s), (19) [coefficient of s^n: torque^2 s^n]
+ *   b: B(s), (19) [coefficient of s^n: torque^2 s^n]
+ *   gamma: Gamma(s), (22) [coefficient of s^n: torque^3 s^n]
  *
  * Errors: BM_ERR_NULL, BM_ERR_NONFINITE, BM_ERR_INERTIA, BM_ERR_OVERFLOW.
  * Operations after CSE: 138.
@@ -121,15 +124,16 @@ int bm_transfer_polynomials(const bm_real p[BM_NP], bm_real h, bm_real delta[5],
 
 /*
  * bm_charpoly_pd: Closed-loop characteristic polynomial of the PD-plus-roll law (25)-(27) for any
- * pivot angle; equals (31) at eta = 0. Leading coefficient det(I).
+ * pivot angle; equals (31) at eta = 0. Leading coefficient det(I). For eta != 0, about
+ * the orbit frame held by the roll torque of c (linear_model).
  *
- *   p: parameters [Ix, Iy, Iz, Ixz, omega_0]: inertia (1) and orbit rate [rad/s]
- *   h: wheel angular momentum (sign: spin direction)
+ *   p: parameters [Ix, Iy, Iz, Ixz, omega_0]: inertia (1) of the whole spacecraft, rotor included [torque s^2], and orbit rate [rad/s]
+ *   h: wheel angular momentum, the rotor's spin momentum relative to the body (sign: spin direction) [torque s]
  *   eta: pivot angle about roll [rad]
- *   kp: proportional gain KP
- *   kd: derivative gain KD
- *   k: roll weight k, (25)
- *   coeffs: coefficients, descending powers of s
+ *   kp: proportional gain KP [torque/rad]
+ *   kd: derivative gain KD [torque s/rad]
+ *   k: roll weight k, (25) [-]
+ *   coeffs: coefficients, descending powers of s [coefficient of s^n: torque^3 s^n]
  *
  * Errors: BM_ERR_NULL, BM_ERR_NONFINITE, BM_ERR_INERTIA, BM_ERR_OVERFLOW.
  * Operations after CSE: 428.
@@ -138,17 +142,18 @@ int bm_charpoly_pd(const bm_real p[BM_NP], bm_real h, bm_real eta, bm_real kp, b
 
 /*
  * bm_charpoly_nutation: Closed-loop characteristic polynomial of the nutation control network (37)-(38) for
- * any pivot angle; equals (41) at eta = 0. Leading coefficient det(I) tau1 tau2.
+ * any pivot angle; equals (41) at eta = 0. Leading coefficient det(I) tau1 tau2. For
+ * eta != 0, about the orbit frame held by the roll torque of c (linear_model).
  *
- *   p: parameters [Ix, Iy, Iz, Ixz, omega_0]: inertia (1) and orbit rate [rad/s]
- *   h: wheel angular momentum (sign: spin direction)
+ *   p: parameters [Ix, Iy, Iz, Ixz, omega_0]: inertia (1) of the whole spacecraft, rotor included [torque s^2], and orbit rate [rad/s]
+ *   h: wheel angular momentum, the rotor's spin momentum relative to the body (sign: spin direction) [torque s]
  *   eta: pivot angle about roll [rad]
- *   kp: proportional gain KP
- *   kd: derivative gain KD
- *   knut: network gain K_nut, (37)
+ *   kp: proportional gain KP [torque/rad]
+ *   kd: derivative gain KD [torque s/rad]
+ *   knut: network gain K_nut, (37) [torque s/rad]
  *   tau1: network time constant tau1 [s]
  *   tau2: network time constant tau2 [s]
- *   coeffs: coefficients, descending powers of s
+ *   coeffs: coefficients, descending powers of s [coefficient of s^n: torque^3 s^n]
  *
  * Errors: BM_ERR_NULL, BM_ERR_NONFINITE, BM_ERR_INERTIA, BM_ERR_OVERFLOW.
  * Operations after CSE: 920.

@@ -1,0 +1,159 @@
+"""The documentation of the generated CasADi functions, as data.
+
+``generated/casadi_model.py`` carries a ``DOCS`` table (and ``describe(name)``
+and each function's ``__doc__`` built from it) with, for every function, its
+description and every input and output: name, shape, meaning and the unit of
+each element. The text is taken from where the C header takes its comments:
+the :class:`~derive.codegen.spec.FunctionSpec` of each model function
+(:func:`derive.functions.model_functions`: (3)-(6), (8)-(10), (19), (22),
+(31), (41)) and the controller's tables (:data:`derive.controller.PARAMS`,
+``MEASUREMENTS``, ``MEM``: the law (25)-(27), (32), (37)-(38)); the element
+units of ``p, x, u`` are those of :mod:`derive.symbols`.
+"""
+import pprint
+import re
+
+from . import controller
+from .symbols import P_NAMES, P_UNITS, U_NAMES, U_UNITS, X_NAMES, X_UNITS
+
+_ELEMENT_UNITS = {"p": dict(zip(P_NAMES, P_UNITS)), "x": dict(zip(X_NAMES, X_UNITS)),
+                  "u": dict(zip(U_NAMES, U_UNITS))}
+_UNIT = re.compile(r"\[([^\[\]]+)\]\s*$")
+
+#: Descriptions of the two controller functions (the C header describes
+#: bm_ctrl_init and bm_ctrl_step, which compute the same).
+CONTROLLER_DESCRIPTIONS = {
+    "controller_coefficients": (
+        "Coefficients of the discrete flight controller, what bm_ctrl_init computes: "
+        "the PD law on pitch with weighted roll (25)-(27) and a derivative filter, "
+        "hdot_cmd = (kp + kd s / (1 + tau_d s)) (theta - theta_ref + k phi) "
+        "+ knut s / ((1 + tau1 s)(1 + tau2 s)) phi (the network (37)-(38)), each "
+        "section discretised by Tustin's map (the network prewarped at omega_pw when "
+        "omega_pw > 0). Parameters are not validated here (bm_ctrl_validate does)."),
+    "controller_step": (
+        "One step of the discrete flight controller, what bm_ctrl_step computes on a "
+        "good sample: the difference equations (transposed direct form II) of the two "
+        "sections, their sum clipped to +-hdot_max. Call it every dt seconds with "
+        "samples taken at that instant; hold the command until the next call. "
+        "hdot_cmd is the rate of the wheel's momentum: the body receives -hdot_cmd "
+        "about pitch (13)."),
+}
+
+
+def _unit_of(doc):
+    """The unit in the trailing ``[...]`` of a doc line, or ``None``."""
+    m = _UNIT.search(doc)
+    return m.group(1) if m else None
+
+
+def _entry(name, shape, doc, elements):
+    return {"name": name, "shape": tuple(shape), "doc": doc, "elements": tuple(elements)}
+
+
+_Z_DOT = ("rad/s",) * 3 + ("rad/s^2",) * 3
+_Z_UNITS = ("rad",) * 3 + ("rad/s",) * 3
+#: ``numerator / denominator`` for the units that occur in A, B and x'.
+_RATIO = {("rad/s", "rad"): "1/s", ("rad/s", "rad/s"): "-", ("rad/s^2", "rad"): "1/s^2",
+          ("rad/s^2", "rad/s"): "1/s", ("rad/s", "torque"): "rad/(torque s)",
+          ("rad/s^2", "torque"): "rad/(torque s^2)", ("rad", "s"): "rad/s",
+          ("rad/s", "s"): "rad/s^2", ("torque s", "s"): "torque"}
+_POLY = re.compile(r"coefficient of s\^n: (.+) s\^n")
+
+
+def _power(base, n):
+    return base if n == 0 else f"{base} s" if n == 1 else f"{base} s^{n}"
+
+
+def _output_elements(o, spec):
+    """(name, unit) of each element of output ``o`` (row-major)."""
+    unit = _unit_of(o.doc)
+    rows, cols = o.shape
+    if o.name == "xdot":
+        return [(n + "_dot", _RATIO[(u, "s")]) for n, u in zip(X_NAMES, X_UNITS)]
+    if o.name in ("A", "B"):
+        den = _Z_UNITS if o.name == "A" else U_UNITS
+        return [(f"{o.name}[{i},{j}]", _RATIO[(_Z_DOT[i], den[j])])
+                for i in range(rows) for j in range(cols)]
+    if o.name == "c":
+        return [(f"c[{i}]", _Z_DOT[i]) for i in range(rows)]
+    poly = _POLY.fullmatch(unit or "")
+    if poly:
+        return [(f"{o.name}[{i}]", _power(poly.group(1), rows - 1 - i)) for i in range(rows)]
+    return [(f"{o.name}[{i}]", unit) for i in range(o.size)]
+
+
+def _model_entry(spec):
+    ins = []
+    for a in spec.inputs:
+        if a.scalar:
+            elements = [(a.name, _unit_of(a.doc))]
+        else:
+            units = _ELEMENT_UNITS[a.name]
+            elements = [(n, units[n]) for n in a.element_names]
+        ins.append(_entry(a.name, (a.size, 1), a.doc, elements))
+    outs = []
+    for o in spec.outputs:
+        outs.append(_entry(o.name, o.shape, o.doc, _output_elements(o, spec)))
+    return {"description": spec.doc, "inputs": tuple(ins), "outputs": tuple(outs)}
+
+
+def _coef_unit(name):
+    """Unit of a controller coefficient: numerator coefficients map rad to
+    torque, denominator coefficients and the roll weight are pure numbers."""
+    return "torque/rad" if re.fullmatch(r"\w+_b\d+", name) else "-"
+
+
+def _controller_entries():
+    law = controller.discrete_law()
+    params = [(n, unit) for n, _, _, unit in controller.PARAMS]
+    coefs = [(n, _coef_unit(n)) for n, _ in law.coefficients]
+    mem = [(n, "torque") for n, _ in controller.MEM]
+    unit = {n: u for n, u in params}
+    coef_doc = "coefficients, CTRL_COEF_NAMES, from controller_coefficients [see elements]"
+    mem_doc = ("filter memory, CTRL_MEM_NAMES (transposed direct form II; zeros at start) "
+               "[torque]")
+    step_in = [_entry("coef", (len(coefs), 1), coef_doc, coefs),
+               _entry("mem", (len(mem), 1), mem_doc, mem)]
+    for n, _, doc in controller.MEASUREMENTS:
+        step_in.append(_entry(n, (1, 1), doc, [(n, _unit_of(doc))]))
+    hdoc = next(doc for n, _, doc, _ in controller.PARAMS if n == "hdot_max")
+    step_in.append(_entry("hdot_max", (1, 1), f"{hdoc} [{unit['hdot_max']}]",
+                          [("hdot_max", unit["hdot_max"])]))
+    prm_doc = ("the fields of bm_ctrl_params in order, CTRL_PARAM_NAMES: "
+               + "; ".join(f"{n}: {doc} [{u}]" for n, _, doc, u in controller.PARAMS))
+    return {
+        "controller_coefficients": {
+            "description": CONTROLLER_DESCRIPTIONS["controller_coefficients"],
+            "inputs": (_entry("prm", (len(params), 1), prm_doc, params),),
+            "outputs": (_entry("coef", (len(coefs), 1),
+                               "coefficients, CTRL_COEF_NAMES, for controller_step "
+                               "[see elements]", coefs),)},
+        "controller_step": {
+            "description": CONTROLLER_DESCRIPTIONS["controller_step"],
+            "inputs": tuple(step_in),
+            "outputs": (
+                _entry("hdot_cmd", (1, 1), "wheel momentum rate command, |hdot_cmd| <= "
+                       "hdot_max; the body receives -hdot_cmd about pitch [torque]",
+                       [("hdot_cmd", "torque")]),
+                _entry("mem_next", (len(mem), 1), "filter memory for the next step, "
+                       "CTRL_MEM_NAMES [torque]", mem))},
+    }
+
+
+def casadi_docs(specs):
+    """``{function name: {"description", "inputs", "outputs"}}`` for the model
+    functions ``specs`` and the two controller functions; each input and
+    output is ``{"name", "shape", "doc", "elements": ((name, unit), ...)}``."""
+    docs = {s.name: _model_entry(s) for s in specs}
+    docs.update(_controller_entries())
+    for fn, entry in docs.items():
+        for io in entry["inputs"] + entry["outputs"]:
+            missing = [n for n, u in io["elements"] if not u]
+            if missing:
+                raise AssertionError(f"{fn}: no unit for {io['name']} {missing}")
+    return docs
+
+
+def literal(specs):
+    """:func:`casadi_docs` as a Python literal for the CasADi template."""
+    return pprint.pformat(casadi_docs(specs), width=96, sort_dicts=False)
