@@ -1,9 +1,11 @@
 """``generated/DERIVATION.md``: every paper equation (1)-(41) as derived, with
 whether it matches the paper's printed form (as restored in the spec), Table I
-side by side, the secular term and the sign of k."""
+side by side, the secular term, the sign of k, and what the model is (the
+state's rates, the wheel as a gyrostat, what is neglected, the equilibrium
+for eta != 0), computed by :mod:`derive.assumptions`."""
 import sympy as sp
 
-from . import closed_loop, controller, linearize, numeric, paper, transfer
+from . import assumptions, closed_loop, controller, linearize, numeric, paper, transfer
 from .symbols import (Q, QD, QDD, Ix, Iy, Ixz, eta, h, k, kd, kp, s)
 
 PSI, PHI, THETA = sp.symbols("Psi Phi Theta")
@@ -134,7 +136,9 @@ def _eq_rows(d):
                  [r"\det\left(P_\eta(s) + g_\eta\,(K_P + K_D s)[0,\ k,\ 1]\right)",
                   r"(1+\tau_1 s)(1+\tau_2 s)\det\left(P_\eta(s) + g_\eta\,[0,\ G_{nut},\ K_P + K_D s]\right)",
                   r"g_\eta = " + _tex(d.g.T)],
-                 f"at eta = 0: {red31 or 'DIFFERS from (31)'}; {red41 or 'DIFFERS from (41)'}"))
+                 f"at eta = 0: {red31 or 'DIFFERS from (31)'}; {red41 or 'DIFFERS from (41)'}; "
+                 "for eta != 0 these are loops about the orbit frame held there by the "
+                 "constant roll torque of c (see \"eta != 0\" below)"))
     return rows
 
 
@@ -209,10 +213,67 @@ def _law_rows():
     return rows
 
 
+def _model_facts(d):
+    """Formatted facts of the section "What the model is" (see
+    :func:`derive.assumptions.facts`): the state (7), the gyrostat (2)-(6),
+    the neglected effects and the equilibrium without the torque of (9)."""
+    f = assumptions.facts(d)
+    g = lambda v, n=6: f"{v:.{n}g}"
+    psi_f, phi_f, _ = f.free_equilibrium
+    rows = [
+        ("wz_orbit", g(f.values["omega_0"]), "rad/s",
+         "wz at rest in the orbit frame (= omega_0)"),
+        ("holding_roll_torque", g(float(f.holding[1].xreplace(numeric.substitution(
+            f.values)))), "in-lbf", "roll torque that holds the orbit frame at eta = 0"),
+        ("Js", g(f.js), "in-lbf-s^2",
+         f"assumed rotor axial inertia h / Omega at {assumptions.WHEEL_SPEED_RPM} rpm"),
+        ("Jt", g(f.jt), "in-lbf-s^2",
+         f"assumed rotor transverse inertia ({assumptions.ROTOR_TRANSVERSE_RATIO} Js)"),
+        ("motor_torque_ratio", g(1 + f.gyro_ratio), "-",
+         "u_s / h_dot when only h_dot accelerates the body"),
+        ("dIx_pivot", g(f.inertia_change[0]), "in-lbf-s^2",
+         f"change of Ix at eta = {g(f.eta_example)}"),
+        ("dIz_pivot", g(f.inertia_change[1]), "in-lbf-s^2",
+         f"change of Iz at eta = {g(f.eta_example)}"),
+        ("dIxz_pivot", g(f.inertia_change[2]), "in-lbf-s^2",
+         f"change of Ixz at eta = {g(f.eta_example)}"),
+        ("dIxz_deta", g(f.inertia_change_slope), "in-lbf-s^2/rad", "d Ixz / d eta at eta = 0"),
+        ("transverse_roll_kick", g(f.transverse_roll), "-",
+         "roll-rate change per pivot-rate change, Jt / Iy"),
+        ("gg_roll_torque", g(f.gg_torque[1]), "in-lbf",
+         "gravity-gradient roll torque at zero attitude, 3 omega_0^2 Ixz"),
+        ("secular_torque", g(f.secular_torque), "in-lbf",
+         "the secular term's roll torque, Ixz omega_0^2"),
+        ("gg_over_secular", g(f.gg_torque[1] / f.secular_torque), "-", "their ratio"),
+        ("roll_eq_secular", g(f.secular_equilibrium[1]), "rad",
+         "roll equilibrium, eta = 0, no torque (nonlinear)"),
+        ("roll_eq_gravity", g(f.gg_equilibrium[1]), "rad",
+         "roll equilibrium, eta = 0, with gravity gradient (nonlinear)"),
+        ("eccentric_pitch_torque", g(f.eccentric_torque), "in-lbf",
+         f"pitch torque amplitude 2 e omega_0^2 Iz at e = {assumptions.ECCENTRICITY}"),
+        ("eccentric_libration", g(f.eccentric_libration), "rad",
+         f"libration of the local vertical, 2 e, at e = {assumptions.ECCENTRICITY}"),
+        ("eta_example", g(f.eta_example), "rad", "pivot angle of the eta != 0 example"),
+        ("roll_eq_free", g(phi_f), "rad", "roll equilibrium without the holding torque"),
+        ("yaw_eq_free", g(psi_f + 0.0), "rad", "yaw equilibrium without the holding torque"),
+        ("roll_eq_linear", g(f.linear_offset_eta), "rad",
+         "the linear model's roll offset for the same case, -c_y / p3"),
+    ]
+    v = {n: val for n, val, _, _ in rows}
+    return dict(
+        rows=rows, v=v, orbit_state=_tex(f.orbit_state.T), holding=_tex(f.holding.T),
+        gyro_expr=_tex(f.gyro_ratio_expr), wheel_speed=g(f.wheel_speed, 4),
+        rpm=assumptions.WHEEL_SPEED_RPM, gyro_percent=g(-100 * f.gyro_ratio, 3),
+        pivot_rel=g(abs(f.inertia_change[2]) / f.values["Ixz"], 3),
+        free_resid=f"{f.free_residual:.1e}",
+        holding_is_c="equals" if assumptions.holding_torque_matches_c(d) else "DIFFERS from",
+        ecc=str(assumptions.ECCENTRICITY))
+
+
 def render(d, env):
     """Render DERIVATION.md for derivation ``d`` with the jinja2 ``env``.
 
-    Covers (1)-(41) and Table I."""
+    Covers (1)-(41), Table I and what the model is (:func:`_model_facts`)."""
     sec = d.lin.secular
     offset = linearize.secular_roll_offset(d.lin)
     vals = numeric.substitution(paper.TABLE_I_PARAMETERS)
@@ -236,5 +297,6 @@ def render(d, env):
         k_plus=numeric.fmt_complex(sk["at"][1], 4), k_minus=numeric.fmt_complex(sk["at"][-1], 4),
         omega_nut=g(sk["omega"]),
         params=", ".join(f"{n} = {float(v):g}" for n, v in paper.TABLE_I_PARAMETERS.items()),
+        mf=_model_facts(d),
     )
     return env.get_template("report/DERIVATION.md.j2").render(**ctx)
