@@ -26,6 +26,7 @@ import numpy as np
 import sympy as sp
 
 from . import kinematics, model, paper
+from .errors import NumericalError
 from .numeric import substitution
 from .symbols import Q, QD, U, X, Tx, Ty, Tz, eta, etadot, h, hdot, w0
 
@@ -106,7 +107,19 @@ def rotor_inertia_change(js, jt, eta_value):
     """Change of the inertia (1) when the pivot turns the rotor by ``eta``.
 
     The rotor's tensor is ``Jt 1 + (Js - Jt) a a^T``; the model keeps it at
-    ``eta = 0``. Returns ``(dIx, dIz, dIxz)`` with ``I13 = -Ixz`` as in (1).
+    ``eta = 0``.
+
+    Parameters
+    ----------
+    js, jt : sympy.Expr or number
+        The rotor's axial and transverse inertia.
+    eta_value : sympy.Expr or number
+        Pivot angle [rad].
+
+    Returns
+    -------
+    tuple of sympy.Expr
+        ``(dIx, dIz, dIxz)``, with ``I13 = -Ixz`` as in (1).
     """
     a = model.wheel_axis(eta_value)
     J = jt * sp.eye(3) + (js - jt) * a * a.T
@@ -118,7 +131,18 @@ def rotor_inertia_change(js, jt, eta_value):
 def gravity_gradient_torque(q=Q):
     """Gravity-gradient torque ``3 omega_0^2 r x (I r)`` in body axes, with
     ``r = C_bo e_x`` the local vertical (the orbit frame's yaw axis) and ``I``
-    of (1). The model (3)-(6) leaves it out."""
+    of (1). The model (3)-(6) leaves it out.
+
+    Parameters
+    ----------
+    q : tuple of sympy.Symbol
+        Attitude ``(psi, phi, theta)`` of the kinematics behind (7).
+
+    Returns
+    -------
+    sympy.Matrix
+        ``(Tx, Ty, Tz)`` (3 x 1); ``(0, 3 omega_0^2 Ixz, 0)`` at zero attitude.
+    """
     r = kinematics.C_bo(q) * sp.Matrix([1, 0, 0])
     return 3 * w0**2 * r.cross(model.inertia_matrix() * r)
 
@@ -133,11 +157,26 @@ def equilibrium(d, values, torque=None, guess=(0.0, 0.0, 0.0), tol=1e-14, max_it
     ``w' = 0``. Gauss-Newton (minimum-norm steps: without a torque the pitch
     angle does not enter and stays at its guess) with the exact Jacobian.
 
+    Parameters
+    ----------
+    d : derive.pipeline.Derivation
+    values : dict
+        ``{"Ix", "Iy", "Iz", "Ixz", "omega_0", "h", "eta"}`` (numbers).
+    torque : sequence of sympy.Expr, optional
+        External torque ``(Tx, Ty, Tz)`` as expressions of the attitude ``Q``.
+    guess : tuple of float
+        Starting attitude [rad].
+
     Returns
     -------
     (numpy.ndarray, float)
         ``(psi, phi, theta)`` [rad] and the largest ``|x'|`` of the full
         dynamics at the solution.
+
+    Raises
+    ------
+    NumericalError
+        When Gauss-Newton does not converge.
     """
     xq = sp.Matrix([*Q, *kinematics.body_rate(Q, QD).subs({v: 0 for v in QD}), h, eta])
     uq = sp.Matrix([0, 0, *(torque if torque is not None else (0, 0, 0))])
@@ -155,7 +194,8 @@ def equilibrium(d, values, torque=None, guess=(0.0, 0.0, 0.0), tol=1e-14, max_it
         if np.max(np.abs(step)) < tol:
             break
     else:
-        raise ArithmeticError("equilibrium: Gauss-Newton did not converge")
+        raise NumericalError(
+            f"equilibrium: Gauss-Newton did not converge in {max_iter} steps from {guess}")
     return q, float(np.max(np.abs(np.array(f_all(q), float))))
 
 
@@ -188,7 +228,17 @@ class Facts:
 
 def facts(d):
     """Compute :class:`Facts` for derivation ``d`` at Table I values (the
-    paper's wheel momentum ``h``, eta = 0 unless stated)."""
+    paper's wheel momentum ``h``, eta = 0 unless stated).
+
+    Parameters
+    ----------
+    d : derive.pipeline.Derivation
+        Its dynamics (3)-(6), kinematics (7) and linear model (8)-(10).
+
+    Returns
+    -------
+    Facts
+    """
     vals = dict(paper.TABLE_I_PARAMETERS, eta=0)
     sub = substitution(vals)
     num = lambda e, extra=None: float(sp.sympify(e).xreplace({**sub, **(extra or {})}))
@@ -230,8 +280,17 @@ def facts(d):
 
 
 def holding_torque_matches_c(d):
-    """True when the holding torque equals the constant term ``c`` of the
-    linear model (8)-(10) (torque form), for any eta."""
+    """Whether the holding torque equals the constant term ``c`` of the
+    linear model (8)-(10) (torque form), for any eta.
+
+    Parameters
+    ----------
+    d : derive.pipeline.Derivation
+
+    Returns
+    -------
+    bool
+    """
     return sp.simplify(holding_torque(d) - d.lin.c) == sp.zeros(3, 1)
 
 

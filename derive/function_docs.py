@@ -141,9 +141,27 @@ def _controller_entries():
 
 
 def casadi_docs(specs):
-    """``{function name: {"description", "inputs", "outputs"}}`` for the model
-    functions ``specs`` and the two controller functions; each input and
-    output is ``{"name", "shape", "doc", "elements": ((name, unit), ...)}``."""
+    """The documentation table of the CasADi functions.
+
+    Parameters
+    ----------
+    specs : sequence of derive.codegen.spec.FunctionSpec
+        The model functions, :func:`derive.functions.model_functions`
+        ((3)-(6), (8)-(10), (19), (22), (31), (41)).
+
+    Returns
+    -------
+    dict
+        ``{function name: {"description", "inputs", "outputs"}}`` for the
+        model functions and the two controller functions ((25)-(27), (32),
+        (37)-(38)); each input and output is ``{"name", "shape", "doc",
+        "elements": ((name, unit), ...)}`` (row-major elements).
+
+    Raises
+    ------
+    AssertionError
+        When an element has no unit (a spec's doc lacks its ``[unit]``).
+    """
     docs = {s.name: _model_entry(s) for s in specs}
     docs.update(_controller_entries())
     for fn, entry in docs.items():
@@ -155,5 +173,15 @@ def casadi_docs(specs):
 
 
 def literal(specs):
-    """:func:`casadi_docs` as a Python literal for the CasADi template."""
+    """:func:`casadi_docs` as a Python literal for the CasADi template.
+
+    Parameters
+    ----------
+    specs : sequence of derive.codegen.spec.FunctionSpec
+
+    Returns
+    -------
+    str
+        Deterministic (insertion order), so generated/ stays reproducible.
+    """
     return pprint.pformat(casadi_docs(specs), width=96, sort_dicts=False)
