@@ -30,8 +30,9 @@ P = [IX, IY, IZ, IXZ, W0]
 # An independent numpy model
 # ----------------------------------------------------------------------------
 
-def inertia():
-    return np.array([[IX, 0, -IXZ], [0, IY, 0], [-IXZ, 0, IZ]])
+def inertia(p=P):
+    ix, iy, iz, ixz = p[:4]
+    return np.array([[ix, 0, -ixz], [0, iy, 0], [-ixz, 0, iz]])
 
 
 def axis(eta):
@@ -52,22 +53,23 @@ def c_bo(q):
     return rot(0, q[0]) @ rot(1, q[1]) @ rot(2, q[2])
 
 
-def steady_residual(q, eta, gravity=False):
+def steady_residual(q, eta, gravity=False, p=P, h=H):
     """Body turning with the orbit frame at attitude q: w = C_bo (0, 0, w0);
     H = I w + h a is constant in body axes, so Euler's equation (3) asks
     w x H = T (T = gravity-gradient torque or 0)."""
-    I = inertia()
-    w = c_bo(q) @ np.array([0, 0, W0])
+    I = inertia(p)
+    w0 = p[4]
+    w = c_bo(q) @ np.array([0, 0, w0])
     T = np.zeros(3)
     if gravity:
         r = c_bo(q) @ np.array([1.0, 0, 0])
-        T = 3 * W0**2 * np.cross(r, I @ r)
-    return np.cross(w, I @ w + H * axis(eta)) - T
+        T = 3 * w0**2 * np.cross(r, I @ r)
+    return np.cross(w, I @ w + h * axis(eta)) - T
 
 
-def solve_steady(eta, gravity=False):
+def solve_steady(eta, gravity=False, p=P, h=H):
     """(psi, phi) of the steady state, pitch held at 0 (scaled residual)."""
-    f = lambda v: steady_residual([v[0], v[1], 0.0], eta, gravity) / (W0 * H)
+    f = lambda v: steady_residual([v[0], v[1], 0.0], eta, gravity, p, h) / abs(p[4] * h)
     sol = least_squares(f, [0.0, -eta], xtol=1e-15, ftol=1e-15, gtol=1e-15)
     assert np.max(np.abs(sol.fun)) < 1e-12
     return sol.x
@@ -242,9 +244,29 @@ def test_free_equilibrium_at_eta_0_3(cm):
     p3 = (IZ - IX) * W0**2 + W0 * H * np.cos(eta)
     assert close(stated("roll_eq_linear"), -W0 * (H * np.sin(eta) - IXZ * W0) / p3)
     assert close(readme_number(r"rest at\s+roll (-[\d.]+) rad"), phi)
+    assert close(readme_number(r"offset would say (-[\d.]+) rad"),
+                 -W0 * (H * np.sin(eta) - IXZ * W0) / p3, 3)
     # said wherever eta-general results are shown
     assert re.search(r"about the orbit frame held\s+there by the roll torque in `c`", README)
     assert "for eta != 0 these are loops about the orbit frame held" in REPORT
+
+
+@pytest.mark.parametrize("name, eta", [("paper", 0.3), ("leo_small", -0.2),
+                                       ("si_example", 0.05)])
+def test_analyze_says_what_holds_the_orbit_frame_for_eta_nonzero(name, eta):
+    from derive.analysis import analyze, config
+    sc = config.example(name).with_overrides(eta=eta)
+    r = analyze.analyze(sc)
+    of = r["orbit_frame"]
+    assert close(of["roll_torque"], sc.omega_0 * (sc.h * np.sin(eta) - sc.Ixz * sc.omega_0), 12)
+    psi, phi = solve_steady(eta, p=sc.p, h=sc.h)
+    assert of["free_attitude"][1] == pytest.approx(phi, rel=1e-9, abs=1e-12)
+    assert of["free_attitude"][0] == pytest.approx(psi, abs=1e-12)
+    text = analyze.format_table(r)
+    assert "eta != 0: the loops above are about the orbit frame, held there" in text
+    assert f"rests at roll {phi:.6g} rad" in text
+    r0 = analyze.analyze(sc.with_overrides(eta=0.0))
+    assert "orbit_frame" not in r0 and "eta != 0" not in analyze.format_table(r0)
 
 
 # ----------------------------------------------------------------------------

@@ -17,7 +17,7 @@ import sympy as sp
 
 from .. import closed_loop, numeric, paper, stability
 from ..symbols import k as K, knut as KNUT, s as S
-from . import exact
+from . import equilibrium, exact
 
 #: Distance (relative) within which a crossing or pole is named "nutation".
 _NUT_REL = 0.25
@@ -180,6 +180,9 @@ def analyze(sc):
         out["paper"] = {"table_I_Gamma": text(paper.TABLE_I["Gamma"]),
                         "table_I_Delta": text(paper.TABLE_I["Delta"]),
                         "k_sign_stated": paper.PAPER_K_SIGN}
+    if sc.eta != 0:
+        # the eta-general loops are about the orbit frame held by the roll torque of c
+        out["orbit_frame"] = equilibrium.orbit_frame_hold(sc)
     return out
 
 
@@ -295,5 +298,12 @@ def format_table(r):
         if b["edge"]:
             L.append(f"    knut = {b['knut']:<14.9g} {b['kind']}: crossing at ±{b['crossing_frequency']:.6e} i "
                      f"({b['mode']}; {', '.join(b['conditions'])} = 0)")
+    if "orbit_frame" in r:
+        of = r["orbit_frame"]
+        rest = ("no rest attitude found" if of["free_attitude"] is None else
+                f"rests at roll {of['free_attitude'][1]:.6g} rad, yaw {of['free_attitude'][0]:.6g} rad")
+        L += ["", "eta != 0: the loops above are about the orbit frame, held there by the constant",
+              f"  roll torque {of['roll_torque']:.6g} {ul['torque']} of c in (9); without it the "
+              f"spacecraft {rest}"]
     L += ["", "Rule: " + r["stability_rule"]]
     return "\n".join(L)
