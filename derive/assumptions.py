@@ -80,7 +80,7 @@ def holding_torque(d):
 
 def _at_orbit_state(d, extra):
     xe = orbit_frame_state()
-    return d.dynamics.xreplace(dict(zip(X, xe))).xreplace(extra).applyfunc(sp.simplify)
+    return d.dynamics.xreplace(dict(zip(X, xe))).xreplace(extra).applyfunc(sp.expand)
 
 
 def gyrostat_ratio(d):
@@ -205,6 +205,7 @@ class Facts:
     numbers are floats at Table I values (in-lbf-s units)."""
     orbit_state: sp.Matrix
     holding: sp.Matrix
+    holding_is_c: bool
     js: float
     jt: float
     wheel_speed: float
@@ -264,7 +265,8 @@ def facts(d):
     # uniformly turning frame.
     ecc_torque = 2 * ECCENTRICITY * w0**2 * model.inertia_matrix()[2, 2]
     return Facts(
-        orbit_state=orbit_frame_state(), holding=hold, js=float(js), jt=float(jt),
+        orbit_state=orbit_frame_state(), holding=hold,
+        holding_is_c=sp.simplify(hold - d.lin.c) == sp.zeros(3, 1), js=float(js), jt=float(jt),
         wheel_speed=float(omega), gyro_ratio_expr=ratio,
         gyro_ratio=float(js) * num(ratio),
         inertia_change=tuple(float(v) for v in dI), inertia_change_slope=float(slope),

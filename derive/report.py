@@ -266,7 +266,7 @@ def _model_facts(d):
         rpm=assumptions.WHEEL_SPEED_RPM, gyro_percent=g(-100 * f.gyro_ratio, 3),
         pivot_rel=g(abs(f.inertia_change[2]) / f.values["Ixz"], 3),
         free_resid=f"{f.free_residual:.1e}",
-        holding_is_c="equals" if assumptions.holding_torque_matches_c(d) else "DIFFERS from",
+        holding_is_c="equals" if f.holding_is_c else "DIFFERS from",
         ecc=str(assumptions.ECCENTRICITY))
 
 
