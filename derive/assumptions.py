@@ -281,22 +281,6 @@ def facts(d):
         values={k: float(v) for k, v in vals.items()})
 
 
-def holding_torque_matches_c(d):
-    """Whether the holding torque equals the constant term ``c`` of the
-    linear model (8)-(10) (torque form), for any eta.
-
-    Parameters
-    ----------
-    d : derive.pipeline.Derivation
-
-    Returns
-    -------
-    bool
-    """
-    return sp.simplify(holding_torque(d) - d.lin.c) == sp.zeros(3, 1)
-
-
 __all__ = ["WHEEL_SPEED_RPM", "ROTOR_TRANSVERSE_RATIO", "ETA_EXAMPLE", "ECCENTRICITY",
            "orbit_frame_state", "holding_torque", "gyrostat_ratio", "rotor_inertia_change",
-           "gravity_gradient_torque", "equilibrium", "Facts", "facts",
-           "holding_torque_matches_c"]
+           "gravity_gradient_torque", "equilibrium", "Facts", "facts"]
