@@ -178,7 +178,7 @@ RULES = (
     Rule("Ix, Iy, Iz, Ixz",
          sp.And(sp.LessThan(Iy, Ix + Iz), sp.LessThan((Ix - Iz)**2 + 4 * Ixz**2, Iy**2)),
          "BM_ERR_INERTIA",
-         "principal moments satisfy the triangle inequality (a rigid body has them)",
+         "the triangle inequality of the principal moments (every rigid body does)",
          ("model",)),
     Rule("Ix, Iz, Ixz", _smallest_moment_at_least(_I_MIN), "BM_ERR_RANGE",
          "smallest principal moment of (1) >= 1e-4 (inertia units)", ("model",)),

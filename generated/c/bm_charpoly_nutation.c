@@ -98,7 +98,7 @@ int bm_charpoly_nutation(const bm_real p[BM_NP], bm_real h, bm_real eta, bm_real
             clear_outputs(coeffs);
             return BM_ERR_INERTIA;
         }
-        /* principal moments satisfy the triangle inequality (a rigid body has them) */
+        /* the triangle inequality of the principal moments (every rigid body does) */
         if (!((Iy <= Ix + Iz) && (BM_R(4.0)*t4 + ((Ix + t273)*(Ix + t273)) <= (Iy*Iy)))) {
             clear_outputs(coeffs);
             return BM_ERR_INERTIA;

@@ -90,7 +90,7 @@ int bm_charpoly_pd(const bm_real p[BM_NP], bm_real h, bm_real eta, bm_real kp, b
             clear_outputs(coeffs);
             return BM_ERR_INERTIA;
         }
-        /* principal moments satisfy the triangle inequality (a rigid body has them) */
+        /* the triangle inequality of the principal moments (every rigid body does) */
         if (!((Iy <= Ix + Iz) && (BM_R(4.0)*t2 + ((Ix + t102)*(Ix + t102)) <= (Iy*Iy)))) {
             clear_outputs(coeffs);
             return BM_ERR_INERTIA;

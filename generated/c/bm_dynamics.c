@@ -96,7 +96,7 @@ int bm_dynamics(const bm_real p[BM_NP], const bm_real x[BM_NX], const bm_real u[
             clear_outputs(xdot);
             return BM_ERR_INERTIA;
         }
-        /* principal moments satisfy the triangle inequality (a rigid body has them) */
+        /* the triangle inequality of the principal moments (every rigid body does) */
         if (!((Iy <= Ix + Iz) && (BM_R(4.0)*t8 + ((Ix + t19)*(Ix + t19)) <= (Iy*Iy)))) {
             clear_outputs(xdot);
             return BM_ERR_INERTIA;

@@ -91,7 +91,7 @@ int bm_linear_model(const bm_real p[BM_NP], bm_real h, bm_real eta, bm_real A[BM
             clear_outputs(A, B, c);
             return BM_ERR_INERTIA;
         }
-        /* principal moments satisfy the triangle inequality (a rigid body has them) */
+        /* the triangle inequality of the principal moments (every rigid body does) */
         if (!((Iy <= Ix + Iz) && (BM_R(4.0)*t1 + ((Ix + t22)*(Ix + t22)) <= (Iy*Iy)))) {
             clear_outputs(A, B, c);
             return BM_ERR_INERTIA;

@@ -92,7 +92,7 @@ int bm_transfer_polynomials(const bm_real p[BM_NP], bm_real h, bm_real delta[5],
             clear_outputs(delta, a, b, gamma);
             return BM_ERR_INERTIA;
         }
-        /* principal moments satisfy the triangle inequality (a rigid body has them) */
+        /* the triangle inequality of the principal moments (every rigid body does) */
         if (!((Iy <= Ix + Iz) && (BM_R(4.0)*t21 + ((Ix + t29)*(Ix + t29)) <= (Iy*Iy)))) {
             clear_outputs(delta, a, b, gamma);
             return BM_ERR_INERTIA;
