@@ -61,6 +61,20 @@ def charpoly_nutation_general(P, g):
     return _closed_loop_det(P, g, row, den)
 
 
+def charpoly_combined_general(P, g):
+    """Characteristic polynomial of the combined law, the one ``tune``
+    optimises and the flight code flies,
+    ``h_dot = (KP + KD s)(theta + k phi) + G_nut(s) phi`` ((25)-(27) with
+    (37)-(38)), for any pivot angle:
+    ``den det(P + g [0, k (KP + KD s) + G_nut, KP + KD s])``,
+    ``den = (1 + tau1 s)(1 + tau2 s)``. Degree 8, leading coefficient
+    ``det(I) tau1 tau2``; equals ``den`` times (31) at ``K_nut = 0`` and (41)
+    at ``k = 0`` (eta = 0)."""
+    num, den = nutation_network()
+    row = sp.Matrix([[0, k * pd_law() * den + num, pd_law() * den]])
+    return _closed_loop_det(P, g, row, den)
+
+
 def nutation_root(roots, omega_nut):
     """The upper nutation root: the root with positive imaginary part closest
     to ``omega_nut``.

@@ -41,7 +41,8 @@ def _inputs(*args):
 
 def model_functions(d):
     """FunctionSpecs of the model: dynamics, linear_model, transfer_polynomials,
-    charpoly_pd, charpoly_nutation (eqs. (3)-(6), (8)-(10), (19)/(22), (31), (41)).
+    charpoly_pd, charpoly_nutation, charpoly_combined (eqs. (3)-(6), (8)-(10),
+    (19)/(22), (31), (41), and the combined law (25)-(27) with (37)-(38)).
     Each function's guards are the rules of :mod:`derive.validity` for its
     inputs (:data:`derive.validity.FUNCTION_SCOPES`)."""
     p = _p_arg()
@@ -65,6 +66,7 @@ def model_functions(d):
                 _scalar(knut, "knut", "network gain K_nut, (37) [torque s/rad]"),
                 _scalar(tau1, "tau1", "network time constant tau1 [s]"),
                 _scalar(tau2, "tau2", "network time constant tau2 [s]"))
+    comb_args = nut_args[:5] + (pd_args[5],) + nut_args[5:]
     sc = validity.FUNCTION_SCOPES
     A, B, c = d.state_space
     tpc = d.tp_phys.coefficients()
@@ -124,5 +126,18 @@ def model_functions(d):
             (Out("coeffs", (9, 1), tuple(closed_loop.coefficients(d.cl_nut_eta, 8)),
                  "coefficients, descending powers of s [coefficient of s^n: torque^3 s^n]"),),
             table_guards(_inputs(*nut_args), sc["charpoly_nutation"])),
+        FunctionSpec(
+            "charpoly_combined",
+            "Closed-loop characteristic polynomial of the combined law h_dot = (KP + KD s)"
+            "(theta + k phi) + K_nut s phi / ((1 + tau1 s)(1 + tau2 s)), (25)-(27) with "
+            "(37)-(38), the law tune optimises and the flight controller flies, for any "
+            "pivot angle. Degree 8, leading coefficient det(I) tau1 tau2; equals "
+            "(1 + tau1 s)(1 + tau2 s) times (31) at K_nut = 0 and (41) at k = 0 "
+            "(eta = 0). For eta != 0, about the orbit frame held by the roll torque of c "
+            "(linear_model).",
+            comb_args,
+            (Out("coeffs", (9, 1), tuple(closed_loop.coefficients(d.cl_comb_eta, 8)),
+                 "coefficients, descending powers of s [coefficient of s^n: torque^3 s^n]"),),
+            table_guards(_inputs(*comb_args), sc["charpoly_combined"])),
     ]
     return fns

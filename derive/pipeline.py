@@ -39,6 +39,7 @@ class Derivation:
     cl_nut: sp.Expr = None              # (41)
     cl_pd_eta: sp.Expr = None
     cl_nut_eta: sp.Expr = None
+    cl_comb_eta: sp.Expr = None
     times: Dict[str, float] = field(default_factory=dict)
 
     def model_hash(self):
@@ -104,5 +105,6 @@ def run(stages=None):
         d.cl_nut = closed_loop.charpoly_nutation(d.tp_phys)
         d.cl_pd_eta = closed_loop.charpoly_pd_general(d.P, d.g)
         d.cl_nut_eta = closed_loop.charpoly_nutation_general(d.P, d.g)
+        d.cl_comb_eta = closed_loop.charpoly_combined_general(d.P, d.g)
     d.times = dict(st.times)
     return d

@@ -6,7 +6,7 @@ for eta != 0), computed by :mod:`derive.assumptions`."""
 import sympy as sp
 
 from . import assumptions, closed_loop, controller, linearize, numeric, paper, transfer
-from .symbols import (Q, QD, QDD, Ix, Iy, Ixz, eta, h, k, kd, kp, s)
+from .symbols import (Q, QD, QDD, Ix, Iy, Ixz, eta, h, k, kd, knut, kp, s)
 
 PSI, PHI, THETA = sp.symbols("Psi Phi Theta")
 HW = sp.Symbol(r"\dot{H}_w")
@@ -132,6 +132,10 @@ def _eq_rows(d):
                   rf"\text{{degree {sp.degree(d.cl_nut, s)} in }} s"], st41))
     red31 = _status(d.cl_pd_eta.subs(eta, 0) - d.cl_pd, "(31)")
     red41 = _status(d.cl_nut_eta.subs(eta, 0) - d.cl_nut, "(41)")
+    _, den = closed_loop.nutation_network()
+    comb31 = _status(sp.expand(d.cl_comb_eta.subs({eta: 0, knut: 0}) - den * d.cl_pd),
+                     "(1 + tau1 s)(1 + tau2 s) x (31)")
+    comb41 = _status(sp.expand(d.cl_comb_eta.subs({eta: 0, k: 0}) - d.cl_nut), "(41)")
     rows.append(("any eta", "Closed loops for any pivot angle",
                  [r"\det\left(P_\eta(s) + g_\eta\,(K_P + K_D s)[0,\ k,\ 1]\right)",
                   r"(1+\tau_1 s)(1+\tau_2 s)\det\left(P_\eta(s) + g_\eta\,[0,\ G_{nut},\ K_P + K_D s]\right)",
@@ -139,6 +143,14 @@ def _eq_rows(d):
                  f"at eta = 0: {red31 or 'DIFFERS from (31)'}; {red41 or 'DIFFERS from (41)'}; "
                  "for eta != 0 these are loops about the orbit frame held there by the "
                  "constant roll torque of c (see \"eta != 0\" below)"))
+    rows.append(("combined", "The combined law, the one tune optimises and the flight code flies",
+                 [r"\dot H_w = (K_P + K_D s)(\Theta + k\Phi) + G_{nut}(s)\Phi",
+                  r"(1+\tau_1 s)(1+\tau_2 s)\det\left(P_\eta(s) + g_\eta\,[0,\ k(K_P + K_D s) "
+                  r"+ G_{nut},\ K_P + K_D s]\right)",
+                  rf"\text{{degree {sp.degree(d.cl_comb_eta, s)} in }} s"],
+                 f"at eta = 0, K_nut = 0: {comb31 or 'DIFFERS from (1 + tau1 s)(1 + tau2 s) x (31)'}; "
+                 f"at eta = 0, k = 0: {comb41 or 'DIFFERS from (41)'}; emitted as "
+                 "charpoly_combined"))
     return rows
 
 

@@ -338,6 +338,7 @@ FUNCTION_SCOPES = {
     "transfer_polynomials": ("model", "wheel"),
     "charpoly_pd": ("model", "wheel", "gains"),
     "charpoly_nutation": ("model", "wheel", "gains"),
+    "charpoly_combined": ("model", "wheel", "gains"),
 }
 
 

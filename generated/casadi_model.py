@@ -35,7 +35,7 @@ X_NAMES = ['psi', 'phi', 'theta', 'wx', 'wy', 'wz', 'h', 'eta']
 U_NAMES = ['h_dot', 'eta_dot', 'Tx', 'Ty', 'Tz']
 Z_NAMES = ['psi', 'phi', 'theta', 'psi_dot', 'phi_dot', 'theta_dot']
 
-__all__ = ["dynamics", "linear_model", "transfer_polynomials", "charpoly_pd", "charpoly_nutation", "controller_coefficients", "controller_step", "MODEL_HASH", "P_NAMES", "X_NAMES", "U_NAMES", "Z_NAMES", "CTRL_PARAM_NAMES", "CTRL_COEF_NAMES", "CTRL_MEM_NAMES", "DOCS", "describe"]
+__all__ = ["dynamics", "linear_model", "transfer_polynomials", "charpoly_pd", "charpoly_nutation", "charpoly_combined", "controller_coefficients", "controller_step", "MODEL_HASH", "P_NAMES", "X_NAMES", "U_NAMES", "Z_NAMES", "CTRL_PARAM_NAMES", "CTRL_COEF_NAMES", "CTRL_MEM_NAMES", "DOCS", "describe"]
 
 
 def _build_dynamics():
@@ -643,6 +643,385 @@ def _build_charpoly_nutation():
 charpoly_nutation = _build_charpoly_nutation()
 
 
+def _build_charpoly_combined():
+    """Closed-loop characteristic polynomial of the combined law h_dot = (KP + KD s)(theta + k phi) + K_nut s phi / ((1 + tau1 s)(1 + tau2 s)), (25)-(27) with (37)-(38), the law tune optimises and the flight controller flies, for any pivot angle. Degree 8, leading coefficient det(I) tau1 tau2; equals (1 + tau1 s)(1 + tau2 s) times (31) at K_nut = 0 and (41) at k = 0 (eta = 0). For eta != 0, about the orbit frame held by the roll torque of c (linear_model).
+
+    Operations after CSE: 1644.
+    """
+    p = ca.SX.sym("p", 5)
+    h = ca.SX.sym("h", 1)
+    eta = ca.SX.sym("eta", 1)
+    kp = ca.SX.sym("kp", 1)
+    kd = ca.SX.sym("kd", 1)
+    k = ca.SX.sym("k", 1)
+    knut = ca.SX.sym("knut", 1)
+    tau1 = ca.SX.sym("tau1", 1)
+    tau2 = ca.SX.sym("tau2", 1)
+    Ix = p[0]
+    Iy = p[1]
+    Iz = p[2]
+    Ixz = p[3]
+    omega_0 = p[4]
+    t0 = Ix*Iz
+    t1 = Iy*t0
+    t2 = t1*tau1
+    t3 = t2*tau2
+    t4 = Ixz**2
+    t5 = Iy*t4
+    t6 = t5*tau1
+    t7 = t6*tau2
+    t8 = t1*tau2
+    t9 = t5*tau2
+    t10 = Iy*kd
+    t11 = ca.cos(eta)
+    t12 = Ix*t11
+    t13 = t10*t12
+    t14 = t13*tau1
+    t15 = ca.sin(eta)
+    t16 = Ixz*t15
+    t17 = t10*t16
+    t18 = t17*tau1
+    t19 = t18*tau2
+    t20 = t17*tau2
+    t21 = Iy*kp
+    t22 = t12*t21
+    t23 = t22*tau1
+    t24 = t16*t21
+    t25 = t24*tau1
+    t26 = t25*tau2
+    t27 = Iz**3
+    t28 = omega_0**2
+    t29 = t27*t28
+    t30 = t29*tau1
+    t31 = h*omega_0
+    t32 = Iy*t16
+    t33 = t31*t32
+    t34 = t33*tau1
+    t35 = Ix*t28
+    t36 = t35*t4
+    t37 = t36*tau1
+    t38 = 2*t28
+    t39 = t16*t31
+    t40 = 2*t39
+    t41 = Ix*t40
+    t42 = t41*tau1
+    t43 = t11*t31
+    t44 = t0*t43
+    t45 = t44*tau1
+    t46 = Iz*t40
+    t47 = t46*tau1
+    t48 = Iy*Iz
+    t49 = t43*t48
+    t50 = t49*tau1
+    t51 = k*kd
+    t52 = Ixz*t51
+    t53 = omega_0*t12
+    t54 = t52*t53
+    t55 = t54*tau1
+    t56 = kd*t11
+    t57 = Iz*k
+    t58 = t56*t57
+    t59 = Ixz*omega_0
+    t60 = t58*t59
+    t61 = t60*tau1
+    t62 = Iz**2
+    t63 = t35*t62
+    t64 = t63*tau1
+    t65 = h**2
+    t66 = t15**2
+    t67 = t65*t66
+    t68 = Ix*t67
+    t69 = t68*tau1
+    t70 = 3*t28
+    t71 = Iz*t4
+    t72 = t70*t71
+    t73 = t72*tau1
+    t74 = Iy*t62
+    t75 = t28*t74
+    t76 = t75*tau1
+    t77 = t11**2
+    t78 = t65*t77
+    t79 = Iz*t78
+    t80 = t79*tau1
+    t81 = t80*tau2
+    t82 = 3*t4
+    t83 = t43*t82
+    t84 = t83*tau1
+    t85 = 2*t11
+    t86 = t62*t85
+    t87 = t31*t86
+    t88 = t87*tau1
+    t89 = h*t77
+    t90 = t52*t89
+    t91 = t90*tau1
+    t92 = t91*tau2
+    t93 = omega_0*t51
+    t94 = t15*t62
+    t95 = t93*t94
+    t96 = t95*tau1
+    t97 = t15*t93
+    t98 = t0*t97
+    t99 = t98*tau1
+    t100 = k*t10
+    t101 = t11*t59
+    t102 = t100*t101
+    t103 = t102*tau1
+    t104 = omega_0*t15*t57
+    t105 = t10*t104
+    t106 = t105*tau1
+    t107 = h*t15
+    t108 = t107*t58
+    t109 = t108*tau1
+    t110 = t16*t65*t85
+    t111 = t110*tau1
+    t112 = t111*tau2
+    t113 = h*t66
+    t114 = t113*t52
+    t115 = t114*tau1
+    t116 = t115*tau2
+    t117 = 2*t4
+    t118 = t117*t97
+    t119 = t118*tau1
+    t120 = h*t12
+    t121 = t120*t15
+    t122 = t121*t51
+    t123 = t122*tau1
+    t124 = t24*tau2
+    t125 = t79*tau2
+    t126 = t90*tau2
+    t127 = k*kp
+    t128 = Ixz*t127
+    t129 = t128*t53
+    t130 = t129*tau1
+    t131 = kp*t11
+    t132 = t131*t57
+    t133 = t132*t59
+    t134 = t133*tau1
+    t135 = t110*tau2
+    t136 = t11**3
+    t137 = t136*t65
+    t138 = kd*t137
+    t139 = t138*tau1
+    t140 = t139*tau2
+    t141 = t114*tau2
+    t142 = kd*t16
+    t143 = t142*t35
+    t144 = t143*tau1
+    t145 = t128*t89
+    t146 = t145*tau1
+    t147 = t146*tau2
+    t148 = kd*omega_0
+    t149 = Iz*t113
+    t150 = t148*t149
+    t151 = t150*tau1
+    t152 = omega_0*t127
+    t153 = t152*t94
+    t154 = t153*tau1
+    t155 = t15*t152
+    t156 = t0*t155
+    t157 = t156*tau1
+    t158 = k*t21
+    t159 = t101*t158
+    t160 = t159*tau1
+    t161 = t104*t21
+    t162 = t161*tau1
+    t163 = t107*t132
+    t164 = t163*tau1
+    t165 = t28*t62
+    t166 = t165*t56
+    t167 = t166*tau1
+    t168 = t35*t85
+    t169 = t10*t168
+    t170 = t169*tau1
+    t171 = t0*t28
+    t172 = t171*t56
+    t173 = t172*tau1
+    t174 = Ix*t148
+    t175 = t113*t174
+    t176 = t175*tau1
+    t177 = t174*t89
+    t178 = t177*tau1
+    t179 = Iz*t28
+    t180 = t142*t179
+    t181 = t180*tau1
+    t182 = t113*t128
+    t183 = t182*tau1
+    t184 = t183*tau2
+    t185 = t117*t155
+    t186 = t185*tau1
+    t187 = Iz*t11
+    t188 = t187*t28
+    t189 = t10*t188
+    t190 = t189*tau1
+    t191 = omega_0*t89
+    t192 = t10*t191
+    t193 = t192*tau1
+    t194 = 2*Iz
+    t195 = t148*t194*t89
+    t196 = t195*tau1
+    t197 = t121*t127
+    t198 = t197*tau1
+    t199 = t39*t56
+    t200 = t199*tau1
+    t201 = t56*t67
+    t202 = t201*tau1
+    t203 = t202*tau2
+    t204 = Ixz*knut
+    t205 = omega_0*t204
+    t206 = knut*omega_0
+    t207 = t15*t206
+    t208 = knut*t15
+    t209 = h*t187
+    t210 = t208*t209
+    t211 = omega_0**4
+    t212 = t211*t27
+    t213 = t212*tau1
+    t214 = Ix*t211
+    t215 = t214*t4
+    t216 = t215*tau1
+    t217 = t214*t62
+    t218 = t217*tau1
+    t219 = 2*t211
+    t220 = 3*t211*t71
+    t221 = t220*tau1
+    t222 = t211*t74
+    t223 = t222*tau1
+    t224 = kp*t137
+    t225 = t224*tau1
+    t226 = kp*t16
+    t227 = t226*t35
+    t228 = t227*tau1
+    t229 = omega_0**3
+    t230 = h*t229
+    t231 = t230*t32
+    t232 = t231*tau1
+    t233 = kp*omega_0
+    t234 = t149*t233
+    t235 = t234*tau1
+    t236 = t131*t165
+    t237 = t236*tau1
+    t238 = t16*t230
+    t239 = 2*Ix*t238
+    t240 = t239*tau1
+    t241 = t168*t21
+    t242 = t241*tau1
+    t243 = t131*t171
+    t244 = t243*tau1
+    t245 = t11*t230
+    t246 = t0*t245
+    t247 = t246*tau1
+    t248 = Ix*t113
+    t249 = t233*t248
+    t250 = t249*tau1
+    t251 = Ix*kp
+    t252 = t191*t251
+    t253 = t252*tau1
+    t254 = t179*t226
+    t255 = t254*tau1
+    t256 = t194*t238
+    t257 = t256*tau1
+    t258 = t188*t21
+    t259 = t258*tau1
+    t260 = Iy*t229
+    t261 = t209*t260
+    t262 = t261*tau1
+    t263 = t191*t21
+    t264 = t263*tau1
+    t265 = kp*t194
+    t266 = t191*t265
+    t267 = t266*tau1
+    t268 = t131*t39
+    t269 = t268*tau1
+    t270 = t245*t82
+    t271 = t270*tau1
+    t272 = t230*t86
+    t273 = t272*tau1
+    t274 = t131*t67
+    t275 = t274*tau1
+    t276 = Ixz*t229
+    t277 = t276*t85
+    t278 = t100*t277
+    t279 = t278*tau1
+    t280 = 2*t276
+    t281 = t280*t58
+    t282 = t281*tau1
+    t283 = t35*t67
+    t284 = t283*tau1
+    t285 = t117*t229
+    t286 = t15*t285
+    t287 = t286*t51
+    t288 = t287*tau1
+    t289 = t15**3*t65
+    t290 = t289*t93
+    t291 = t290*tau1
+    t292 = t107*t11*t28
+    t293 = t100*t292
+    t294 = t293*tau1
+    t295 = k*t107*t179
+    t296 = t295*t56
+    t297 = t296*tau1
+    t298 = t78*t97
+    t299 = t298*tau1
+    t300 = t11*t214
+    t301 = t211*t62
+    t302 = t0*t211
+    t303 = t302*t56
+    t304 = t303*tau1
+    t305 = Iz*t211
+    t306 = t142*t305
+    t307 = t306*tau1
+    t308 = t187*t211
+    t309 = t10*t308
+    t310 = t309*tau1
+    t311 = kd*t229
+    t312 = t158*t277
+    t313 = t312*tau1
+    t314 = t248*t311
+    t315 = t314*tau1
+    t316 = t311*t89
+    t317 = Ix*t316
+    t318 = t317*tau1
+    t319 = t127*t286
+    t320 = t319*tau1
+    t321 = t229*t89
+    t322 = t10*t321
+    t323 = t322*tau1
+    t324 = t152*t289
+    t325 = t324*tau1
+    t326 = t238*t56
+    t327 = t326*tau1
+    t328 = t131*t295
+    t329 = t328*tau1
+    t330 = t155*t78
+    t331 = t330*tau1
+    t332 = t131*t302
+    t333 = t332*tau1
+    t334 = t226*t305
+    t335 = t334*tau1
+    t336 = t21*t308
+    t337 = t336*tau1
+    t338 = t113*t229*t251
+    t339 = t338*tau1
+    t340 = t251*t321
+    t341 = t340*tau1
+    t342 = t21*t321
+    t343 = t342*tau1
+    t344 = t131*t238
+    t345 = t344*tau1
+    t346 = -Iz
+    coeffs_out = ca.vertcat(t3 - t7, t14*tau2 + t19 + t2 - t6 + t8 - t9, t1 - t103*tau2 - t106*tau2 + t109*tau2 - t112 - t116 + t119*tau2 - t123*tau2 + t13*tau2 + t14 + t18 + t20 + t23*tau2 + t26 + t3*t38 + t30*tau2 + t34*tau2 + t37*tau2 - t42*tau2 - t45*tau2 - t47*tau2 - t5 - t50*tau2 + t55*tau2 + t61*tau2 - t64*tau2 + t69*tau2 - t7*t70 + t73*tau2 - t76*tau2 + t81 + t84*tau2 + t88*tau2 + t92 + t96*tau2 - t99*tau2, -t102*tau2 - t103 - t105*tau2 - t106 + t108*tau2 + t109 - t111 - t115 + t118*tau2 + t119 - t122*tau2 - t123 + t124 + t125 + t126 + t13 + t130*tau2 + t134*tau2 - t135 + t140 - t141 + t144*tau2 + t147 + t151*tau2 + t154*tau2 - t157*tau2 - t160*tau2 - t162*tau2 + t164*tau2 + t167*tau2 + t17 + t170*tau2 - t173*tau2 - t176*tau2 - t178*tau2 - t181*tau2 - t184 + t186*tau2 + t19*t28 - t190*tau2 - t193*tau2 + t196*tau2 - t198*tau2 + t2*t38 - t200*tau2 + t203 + t22*tau2 + t23 + t25 + t29*tau2 + t30 + t33*tau2 + t34 + t36*tau2 + t37 + t38*t8 - t41*tau2 - t42 - t44*tau2 - t45 - t46*tau2 - t47 - t49*tau2 - t50 + t54*tau2 + t55 - t6*t70 + t60*tau2 + t61 - t63*tau2 - t64 + t68*tau2 + t69 - t70*t9 + t72*tau2 + t73 - t75*tau2 - t76 + t80 + t83*tau2 + t84 + t87*tau2 + t88 + t91 + t95*tau2 + t96 - t98*tau2 - t99, -Iy*t11*t205 - t0*t207 + t1*t38 - t102 - t105 + t108 - t110 - t112*t28 - t113*t204 - t114 + t116*t70 + t117*t207 + t118 + t12*t205 - t120*t208 - t122 + t129*tau2 + t130 + t133*tau2 + t134 + t138*tau2 + t139 + t143*tau2 + t144 + t145*tau2 + t146 + t150*tau2 + t151 + t153*tau2 + t154 - t156*tau2 - t157 - t159*tau2 - t160 - t161*tau2 - t162 + t163*tau2 + t164 + t166*tau2 + t167 + t169*tau2 + t170 - t172*tau2 - t173 - t175*tau2 - t176 - t177*tau2 - t178 + t18*t28 - t180*tau2 - t181 - t182*tau2 - t183 + t185*tau2 + t186 + t187*t205 - t189*tau2 - t190 - t192*tau2 - t193 + t195*tau2 + t196 - t197*tau2 - t198 - t199*tau2 + t20*t28 - t200 + t201*tau2 + t202 + t204*t89 - t207*t48 + t207*t62 + t210 + t211*t3 + t213*tau2 + t216*tau2 - t218*tau2 - t219*t7 + t22 + t221*tau2 - t223*tau2 + t225*tau2 + t228*tau2 + t232*tau2 + t235*tau2 + t237*tau2 + t24 - t240*tau2 + t242*tau2 - t244*tau2 - t247*tau2 - t250*tau2 - t253*tau2 - t255*tau2 - t257*tau2 - t259*tau2 + t26*t28 - t262*tau2 - t264*tau2 + t267*tau2 - t269*tau2 + t271*tau2 + t273*tau2 + t275*tau2 - t279*tau2 + t28*t81 + t282*tau2 + t284*tau2 - t288*tau2 + t29 - t291*tau2 + t294*tau2 - t297*tau2 - t299*tau2 + t33 + t36 + t38*t92 - t41 - t44 - t46 - t49 - t5*t70 + t54 + t60 - t63 + t68 + t72 - t75 + t79 + t83 + t87 + t90 + t95 - t98, t10*t300*tau1*tau2 - t111*t28 + t115*t70 + t124*t28 + t125*t28 + t126*t38 + t129 + t132*t280*tau1*tau2 + t133 - t135*t28 + t138 + t140*t28 + t141*t70 + t142*t214*tau1*tau2 + t143 + t145 + t147*t38 + t149*t311*tau1*tau2 + t150 + t153 - t156 + t158*t292*tau1*tau2 - t159 - t161 + t163 + t166 + t169 + t17*t28 - t172 - t175 - t177 - t180 - t182 + t184*t70 + t185 - t189 - t192 + t194*t316*tau1*tau2 + t195 - t197 - t199 + t2*t211 + t201 + t203*t28 + t211*t8 + t212*tau2 + t213 + t215*tau2 + t216 - t217*tau2 - t218 - t219*t6 - t219*t9 + t220*tau2 + t221 - t222*tau2 - t223 + t224*tau2 + t225 + t227*tau2 + t228 + t231*tau2 + t232 + t234*tau2 + t235 + t236*tau2 + t237 - t239*tau2 - t240 + t241*tau2 + t242 - t243*tau2 - t244 - t246*tau2 - t247 - t249*tau2 + t25*t28 - t250 - t252*tau2 - t253 - t254*tau2 - t255 - t256*tau2 - t257 - t258*tau2 - t259 - t261*tau2 - t262 - t263*tau2 - t264 + t266*tau2 + t267 - t268*tau2 - t269 + t270*tau2 + t271 + t272*tau2 + t273 + t274*tau2 + t275 - t278*tau2 - t279 + t28*t80 + t281*tau2 + t282 + t283*tau2 + t284 - t287*tau2 - t288 - t290*tau2 - t291 + t293*tau2 + t294 - t296*tau2 - t297 - t298*tau2 - t299 + t301*t56*tau1*tau2 - t304*tau2 - t307*tau2 - t310*tau2 - t313*tau2 - t315*tau2 - t318*tau2 - t320*tau2 - t323*tau2 - t325*tau2 - t327*tau2 - t329*tau2 - t331*tau2 + t38*t91, Ix*Ixz*kd*t15*t211*tau1 + Ix*Ixz*kd*t15*t211*tau2 + Ix*Ixz*kp*t15*t211*tau1*tau2 + Ix*Ixz*kp*t15*t28 + Ix*Iy*Iz*t211 + Ix*Iy*kd*t11*t211*tau1 + Ix*Iy*kd*t11*t211*tau2 + Ix*Iy*kp*t11*t211*tau1*tau2 + 2*Ix*Iy*kp*t11*t28 + Ix*t211*t4 + Ix*t28*t65*t66 + Ixz*Iy*h*t15*t229 + Ixz*Iy*kp*t15*t28 + 2*Ixz*Iz*k*kd*t11*t229 + 2*Ixz*Iz*k*kp*t11*t229*tau1 + 2*Ixz*Iz*k*kp*t11*t229*tau2 + 2*Ixz*Iz*knut*t11*t229 + 3*Ixz*h*k*kd*t28*t66 + 2*Ixz*h*k*kd*t28*t77 + 3*Ixz*h*k*kp*t28*t66*tau1 + 3*Ixz*h*k*kp*t28*t66*tau2 + 2*Ixz*h*k*kp*t28*t77*tau1 + 2*Ixz*h*k*kp*t28*t77*tau2 + 3*Ixz*h*knut*t28*t66 + 2*Ixz*h*knut*t28*t77 + Iy*h*k*kd*t11*t15*t28 + Iy*h*k*kp*t11*t15*t28*tau1 + Iy*h*k*kp*t11*t15*t28*tau2 + Iy*h*knut*t11*t15*t28 + Iz*h*kd*t229*t66*tau1 + Iz*h*kd*t229*t66*tau2 + 2*Iz*h*kd*t229*t77*tau1 + 2*Iz*h*kd*t229*t77*tau2 + Iz*h*kp*omega_0*t66 + 2*Iz*h*kp*omega_0*t77 + Iz*h*kp*t229*t66*tau1*tau2 + 2*Iz*h*kp*t229*t77*tau1*tau2 + 3*Iz*t211*t4 + Iz*t28*t65*t77 + 3*h*t11*t229*t4 + 2*h*t11*t229*t62 + kd*t11*t211*t62*tau1 + kd*t11*t211*t62*tau2 + kd*t11*t28*t65*t66*tau1 + kd*t11*t28*t65*t66*tau2 + kd*t136*t28*t65*tau1 + kd*t136*t28*t65*tau2 + kp*t11*t211*t62*tau1*tau2 + kp*t11*t28*t62 + kp*t11*t28*t65*t66*tau1*tau2 + kp*t11*t65*t66 + kp*t136*t28*t65*tau1*tau2 + kp*t136*t65 - t110*t28 - t204*t260*t85 - t206*t289 - t207*t78 - t208*t285 - t210*t28 + t211*t27 - t217 - t219*t5 - t222 - t239 - t243 - t246 - t249 - t252 - t254 - t256 - t258 - t261 - t263 - t268 - t278 - t287 - t290 - t296 - t298 - t303*tau2 - t304 - t306*tau2 - t307 - t309*tau2 - t310 - t312*tau2 - t313 - t314*tau2 - t315 - t317*tau2 - t318 - t319*tau2 - t320 - t322*tau2 - t323 - t324*tau2 - t325 - t326*tau2 - t327 - t328*tau2 - t329 - t330*tau2 - t331 - t333*tau2 - t335*tau2 - t337*tau2 - t339*tau2 - t341*tau2 - t343*tau2 - t345*tau2, Ix*Ixz*kd*t15*t211 + Ix*Ixz*kp*t15*t211*tau1 + Ix*Ixz*kp*t15*t211*tau2 + Ix*Iy*kd*t11*t211 + Ix*Iy*kp*t11*t211*tau1 + Ix*Iy*kp*t11*t211*tau2 + 2*Ixz*Iz*k*kp*t11*t229 + 3*Ixz*h*k*kp*t28*t66 + 2*Ixz*h*k*kp*t28*t77 + Iy*h*k*kp*t11*t15*t28 + Iz*h*kd*t229*t66 + 2*Iz*h*kd*t229*t77 + Iz*h*kp*t229*t66*tau1 + Iz*h*kp*t229*t66*tau2 + 2*Iz*h*kp*t229*t77*tau1 + 2*Iz*h*kp*t229*t77*tau2 + kd*t11*t211*t62 + kd*t11*t28*t65*t66 + kd*t136*t28*t65 + kp*t11*t211*t62*tau1 + kp*t11*t211*t62*tau2 + kp*t11*t28*t65*t66*tau1 + kp*t11*t28*t65*t66*tau2 + kp*t136*t28*t65*tau1 + kp*t136*t28*t65*tau2 - t303 - t306 - t309 - t312 - t314 - t317 - t319 - t322 - t324 - t326 - t328 - t330 - t332*tau2 - t333 - t334*tau2 - t335 - t336*tau2 - t337 - t338*tau2 - t339 - t340*tau2 - t341 - t342*tau2 - t343 - t344*tau2 - t345, kp*t149*t229 + t131*t301 + t21*t300 + t214*t226 + t224*t28 + t265*t321 + t274*t28 - t332 - t334 - t336 - t338 - t340 - t342 - t344)
+    return ca.Function(
+        "charpoly_combined",
+        [p, h, eta, kp, kd, k, knut, tau1, tau2, ],
+        [coeffs_out, ],
+        ["p", "h", "eta", "kp", "kd", "k", "knut", "tau1", "tau2", ],
+        ["coeffs", ],
+    )
+
+
+charpoly_combined = _build_charpoly_combined()
+
+
 CTRL_PARAM_NAMES = ['kp', 'kd', 'k', 'knut', 'tau1', 'tau2', 'tau_d', 'dt', 'hdot_max', 'omega_pw']
 CTRL_COEF_NAMES = ['k', 'pd_b0', 'pd_b1', 'pd_a1', 'nut_b0', 'nut_b2', 'nut_a1', 'nut_a2']
 CTRL_MEM_NAMES = ['pd_w1', 'nut_w1', 'nut_w2']
@@ -1011,6 +1390,72 @@ DOCS = {'dynamics': {'description': "Nonlinear model x' = f(x, u): exact Euler-a
                                    'shape': (1, 1),
                                    'doc': 'derivative gain KD [torque s/rad]',
                                    'elements': (('kd', 'torque s/rad'),)},
+                                  {'name': 'knut',
+                                   'shape': (1, 1),
+                                   'doc': 'network gain K_nut, (37) [torque s/rad]',
+                                   'elements': (('knut', 'torque s/rad'),)},
+                                  {'name': 'tau1',
+                                   'shape': (1, 1),
+                                   'doc': 'network time constant tau1 [s]',
+                                   'elements': (('tau1', 's'),)},
+                                  {'name': 'tau2',
+                                   'shape': (1, 1),
+                                   'doc': 'network time constant tau2 [s]',
+                                   'elements': (('tau2', 's'),)}),
+                       'outputs': ({'name': 'coeffs',
+                                    'shape': (9, 1),
+                                    'doc': 'coefficients, descending powers of s [coefficient '
+                                           'of s^n: torque^3 s^n]',
+                                    'elements': (('coeffs[0]', 'torque^3 s^8'),
+                                                 ('coeffs[1]', 'torque^3 s^7'),
+                                                 ('coeffs[2]', 'torque^3 s^6'),
+                                                 ('coeffs[3]', 'torque^3 s^5'),
+                                                 ('coeffs[4]', 'torque^3 s^4'),
+                                                 ('coeffs[5]', 'torque^3 s^3'),
+                                                 ('coeffs[6]', 'torque^3 s^2'),
+                                                 ('coeffs[7]', 'torque^3 s'),
+                                                 ('coeffs[8]', 'torque^3'))},)},
+ 'charpoly_combined': {'description': 'Closed-loop characteristic polynomial of the combined '
+                                      'law h_dot = (KP + KD s)(theta + k phi) + K_nut s phi / '
+                                      '((1 + tau1 s)(1 + tau2 s)), (25)-(27) with (37)-(38), '
+                                      'the law tune optimises and the flight controller flies, '
+                                      'for any pivot angle. Degree 8, leading coefficient '
+                                      'det(I) tau1 tau2; equals (1 + tau1 s)(1 + tau2 s) times '
+                                      '(31) at K_nut = 0 and (41) at k = 0 (eta = 0). For eta '
+                                      '!= 0, about the orbit frame held by the roll torque of '
+                                      'c (linear_model).',
+                       'inputs': ({'name': 'p',
+                                   'shape': (5, 1),
+                                   'doc': 'parameters [Ix, Iy, Iz, Ixz, omega_0]: inertia (1) '
+                                          'of the whole spacecraft, rotor included [torque '
+                                          's^2], and orbit rate [rad/s]',
+                                   'elements': (('Ix', 'torque s^2'),
+                                                ('Iy', 'torque s^2'),
+                                                ('Iz', 'torque s^2'),
+                                                ('Ixz', 'torque s^2'),
+                                                ('omega_0', 'rad/s'))},
+                                  {'name': 'h',
+                                   'shape': (1, 1),
+                                   'doc': "wheel angular momentum, the rotor's spin momentum "
+                                          'relative to the body (sign: spin direction) [torque '
+                                          's]',
+                                   'elements': (('h', 'torque s'),)},
+                                  {'name': 'eta',
+                                   'shape': (1, 1),
+                                   'doc': 'pivot angle about roll [rad]',
+                                   'elements': (('eta', 'rad'),)},
+                                  {'name': 'kp',
+                                   'shape': (1, 1),
+                                   'doc': 'proportional gain KP [torque/rad]',
+                                   'elements': (('kp', 'torque/rad'),)},
+                                  {'name': 'kd',
+                                   'shape': (1, 1),
+                                   'doc': 'derivative gain KD [torque s/rad]',
+                                   'elements': (('kd', 'torque s/rad'),)},
+                                  {'name': 'k',
+                                   'shape': (1, 1),
+                                   'doc': 'roll weight k, (25) [-]',
+                                   'elements': (('k', '-'),)},
                                   {'name': 'knut',
                                    'shape': (1, 1),
                                    'doc': 'network gain K_nut, (37) [torque s/rad]',

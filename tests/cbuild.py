@@ -11,7 +11,7 @@ CDIR = ROOT / "generated" / "c"
 STRICT = ["-std=c99", "-Wall", "-Wextra", "-Wpedantic", "-Wconversion",
           "-Wdouble-promotion", "-Werror"]
 MODEL_SOURCES = ["bm_dynamics.c", "bm_linear_model.c", "bm_transfer_polynomials.c",
-                 "bm_charpoly_pd.c", "bm_charpoly_nutation.c"]
+                 "bm_charpoly_pd.c", "bm_charpoly_nutation.c", "bm_charpoly_combined.c"]
 
 
 def compile_library(out_dir, precision="double", sources=None, extra=(), opt="-O2"):
@@ -42,6 +42,7 @@ class Model:
             "bm_transfer_polynomials": [P, R, P, P, P, P],
             "bm_charpoly_pd": [P, R, R, R, R, R, P],
             "bm_charpoly_nutation": [P, R, R, R, R, R, R, R, P],
+            "bm_charpoly_combined": [P, R, R, R, R, R, R, R, R, P],
         }
         for name, args in sig.items():
             f = getattr(self.lib, name)
@@ -82,6 +83,13 @@ class Model:
         pa, pp = self.arr(p)
         c, cp = self.arr(None, 9)
         rc = self.lib.bm_charpoly_nutation(pp, h, eta, kp, kd, knut, tau1, tau2, cp)
+        return rc, c.astype(float)
+
+
+    def charpoly_combined(self, p, h, eta, kp, kd, k, knut, tau1, tau2):
+        pa, pp = self.arr(p)
+        c, cp = self.arr(None, 9)
+        rc = self.lib.bm_charpoly_combined(pp, h, eta, kp, kd, k, knut, tau1, tau2, cp)
         return rc, c.astype(float)
 
 

@@ -17,6 +17,8 @@ CONTRACT = {
     "transfer_polynomials": (["p", "h"], ["delta", "a", "b", "gamma"]),
     "charpoly_pd": (["p", "h", "eta", "kp", "kd", "k"], ["coeffs"]),
     "charpoly_nutation": (["p", "h", "eta", "kp", "kd", "knut", "tau1", "tau2"], ["coeffs"]),
+    "charpoly_combined": (["p", "h", "eta", "kp", "kd", "k", "knut", "tau1", "tau2"],
+                          ["coeffs"]),
 }
 SHAPES = {"xdot": (8, 1), "A": (6, 6), "B": (6, 5), "c": (6, 1), "delta": (5, 1), "a": (5, 1),
           "b": (4, 1), "gamma": (7, 1)}
@@ -54,6 +56,7 @@ def test_casadi_contract(cm, name):
 def test_casadi_sizes_of_charpolys(cm):
     assert cm.charpoly_pd.size_out(0) == (7, 1)
     assert cm.charpoly_nutation.size_out(0) == (9, 1)
+    assert cm.charpoly_combined.size_out(0) == (9, 1)
 
 
 # ---------------------------------------------------------------- C == CasADi
@@ -91,6 +94,9 @@ def test_c_equals_casadi_double(cm, cmodel, seed):
     args = (p, h, eta, g["kp"], g["kd"], 1e3, 30.0, 40.0)
     rc, c2 = cmodel.charpoly_nutation(*args)
     assert rc == 0 and _rel_close(c2, dm(cm.charpoly_nutation(*args)), 1e-12)[0]
+    args = (p, h, eta, g["kp"], g["kd"], g["k"], -2e3, 30.0, 40.0)
+    rc, c3 = cmodel.charpoly_combined(*args)
+    assert rc == 0 and _rel_close(c3, dm(cm.charpoly_combined(*args)), 1e-12)[0]
 
 
 #: Float build: relative to the largest output, the single-precision dynamics
@@ -271,6 +277,30 @@ def test_charpoly_roots_equal_closed_loop_eigenvalues(cm, seed):
     eig = np.linalg.eigvals(Acl)
     roots = np.roots(dm(cm.charpoly_nutation(p, h, eta, kp, kd, knut, t1, t2)).ravel())
     assert _match(roots, eig) < 1e-6
+    # the combined law: PD on theta + k phi, and the network on phi, at once
+    knut = -knut if seed % 2 else knut
+    Cn = np.array([[0, knut / (t1 * t2)]])
+    Acl = np.block([[A + B[:, [0]] @ K, B[:, [0]] @ Cn],
+                    [Bn @ np.array([[0, 1, 0, 0, 0, 0]]), An]])
+    eig = np.linalg.eigvals(Acl)
+    roots = np.roots(dm(cm.charpoly_combined(p, h, eta, kp, kd, k, knut, t1, t2)).ravel())
+    assert _match(roots, eig) < 1e-6
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_combined_reduces_to_31_and_41(cm, seed):
+    """At K_nut = 0 the combined polynomial is (1 + tau1 s)(1 + tau2 s) times
+    charpoly_pd; at k = 0 it is charpoly_nutation (any eta)."""
+    rng = np.random.default_rng(700 + seed)
+    sc = random_spacecraft(rng)
+    p, h, eta = pvec(sc), sc["h"], sc["eta"]
+    kp, kd, k, knut, t1, t2 = 20.0, 150.0, rng.uniform(-2, 2), rng.uniform(-1e3, 1e3), 30.0, 40.0
+    c0 = dm(cm.charpoly_combined(p, h, eta, kp, kd, k, 0.0, t1, t2)).ravel()
+    want = np.convolve([t1 * t2, t1 + t2, 1.0], dm(cm.charpoly_pd(p, h, eta, kp, kd, k)).ravel())
+    assert _rel_close(c0, want, 1e-12)[0]
+    ck = dm(cm.charpoly_combined(p, h, eta, kp, kd, 0.0, knut, t1, t2)).ravel()
+    assert _rel_close(ck, dm(cm.charpoly_nutation(p, h, eta, kp, kd, knut, t1, t2)).ravel(),
+                      1e-12)[0]
 
 
 # ---------------------------------------------------------------- Table I

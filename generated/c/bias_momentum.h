@@ -182,6 +182,30 @@ int bm_charpoly_pd(const bm_real p[BM_NP], bm_real h, bm_real eta, bm_real kp, b
 int bm_charpoly_nutation(const bm_real p[BM_NP], bm_real h, bm_real eta, bm_real kp, bm_real kd, bm_real knut, bm_real tau1, bm_real tau2, bm_real coeffs[9]);
 
 /*
+ * bm_charpoly_combined: Closed-loop characteristic polynomial of the combined law h_dot = (KP + KD s)(theta
+ * + k phi) + K_nut s phi / ((1 + tau1 s)(1 + tau2 s)), (25)-(27) with (37)-(38), the
+ * law tune optimises and the flight controller flies, for any pivot angle. Degree 8,
+ * leading coefficient det(I) tau1 tau2; equals (1 + tau1 s)(1 + tau2 s) times (31) at
+ * K_nut = 0 and (41) at k = 0 (eta = 0). For eta != 0, about the orbit frame held by
+ * the roll torque of c (linear_model).
+ *
+ *   p: parameters [Ix, Iy, Iz, Ixz, omega_0]: inertia (1) of the whole spacecraft, rotor included [torque s^2], and orbit rate [rad/s]
+ *   h: wheel angular momentum, the rotor's spin momentum relative to the body (sign: spin direction) [torque s]
+ *   eta: pivot angle about roll [rad]
+ *   kp: proportional gain KP [torque/rad]
+ *   kd: derivative gain KD [torque s/rad]
+ *   k: roll weight k, (25) [-]
+ *   knut: network gain K_nut, (37) [torque s/rad]
+ *   tau1: network time constant tau1 [s]
+ *   tau2: network time constant tau2 [s]
+ *   coeffs: coefficients, descending powers of s [coefficient of s^n: torque^3 s^n]
+ *
+ * Errors: BM_ERR_NULL, BM_ERR_NONFINITE, BM_ERR_INERTIA, BM_ERR_RANGE, BM_ERR_OVERFLOW.
+ * Operations after CSE: 1644.
+ */
+int bm_charpoly_combined(const bm_real p[BM_NP], bm_real h, bm_real eta, bm_real kp, bm_real kd, bm_real k, bm_real knut, bm_real tau1, bm_real tau2, bm_real coeffs[9]);
+
+/*
  * ---------------------------------------------------------------------------
  * Flight controller: the PD law on pitch with weighted roll (25)-(27), the
  * pitch reference (32) and the nutation control network (37)-(38), as one
