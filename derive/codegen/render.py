@@ -4,20 +4,50 @@ Templates hold layout only (loops and names); everything that prints an
 expression happens here, through :mod:`.printers`.
 """
 from dataclasses import dataclass
+from importlib import resources
 from pathlib import Path
 from typing import List, Tuple
 
 import jinja2
 
+from ..errors import OutputError
 from . import printers
 
-TEMPLATES = Path(__file__).resolve().parents[2] / "templates"
+#: The package that holds the templates: the repository's top-level
+#: ``templates/`` folder, installed as ``derive.templates`` (pyproject.toml).
+TEMPLATES = "derive.templates"
+
+
+class ResourceLoader(jinja2.BaseLoader):
+    """Templates read through :mod:`importlib.resources` from a package, so
+    that they are found the same way in an editable and in a normal install
+    (and in a zipped one)."""
+
+    def __init__(self, package):
+        self.package = package
+
+    def get_source(self, environment, template):
+        node = resources.files(self.package)
+        for part in template.split("/"):
+            node = node.joinpath(part)
+        if not node.is_file():
+            raise jinja2.TemplateNotFound(template)
+        # bytes, decoded here: no newline translation, as FileSystemLoader
+        return node.read_bytes().decode("utf-8"), str(node), lambda: True
 
 
 def environment(templates=TEMPLATES):
-    """The jinja2 environment: StrictUndefined, trim/lstrip blocks, '\\n' endings."""
+    """The jinja2 environment: StrictUndefined, trim/lstrip blocks, '\\n' endings.
+
+    ``templates`` is a package name (default: the toolkit's own templates,
+    read with :mod:`importlib.resources`) or a folder (a :class:`pathlib.Path`).
+    """
+    if isinstance(templates, str):
+        loader = ResourceLoader(templates)
+    else:
+        loader = jinja2.FileSystemLoader(str(templates))
     return jinja2.Environment(
-        loader=jinja2.FileSystemLoader(str(templates)),
+        loader=loader,
         undefined=jinja2.StrictUndefined, trim_blocks=True, lstrip_blocks=True,
         keep_trailing_newline=True, autoescape=False)
 
@@ -131,9 +161,16 @@ def print_casadi_function(spec, block):
 
 
 def write(path, text):
-    """Write ``text`` to ``path`` (UTF-8, '\\n'), creating folders; returns path."""
+    """Write ``text`` to ``path`` (UTF-8, '\\n'), creating folders; returns path.
+
+    Raises :class:`derive.errors.OutputError` naming ``path`` when it cannot
+    be written (a full disk, no permission, a file where a folder is wanted).
+    """
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    with open(path, "w", encoding="utf-8", newline="\n") as f:
-        f.write(text)
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        with open(path, "w", encoding="utf-8", newline="\n") as f:
+            f.write(text)
+    except OSError as e:
+        raise OutputError(f"cannot write {path}: {e.strerror or e}") from None
     return path
