@@ -135,7 +135,6 @@ def validate(sc, where=""):
               ("[wheel] h", sc.h != 0, "must be nonzero (a bias momentum; negative: the wheel spins the other way)"),
               ("[nutation_network] tau1", sc.tau1 > 0, "must be > 0 (s)"),
               ("[nutation_network] tau2", sc.tau2 > 0, "must be > 0 (s)"),
-              ("[nutation_network] knut", sc.knut >= 0, "must be >= 0"),
               ("[simulation] duration", sc.duration > 0, "must be > 0 (s)")]
     for name in ("Ix", "Iy", "Iz", "Ixz", "omega_0", "h", "eta", "kp", "kd", "k", "knut",
                  "tau1", "tau2", "duration"):

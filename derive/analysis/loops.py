@@ -115,3 +115,110 @@ def damping(roots):
     mag = np.abs(r)
     with np.errstate(invalid="ignore", divide="ignore"):
         return np.where(mag > 0, -r.real / np.where(mag > 0, mag, 1.0), np.nan)
+
+
+# --------------------------------------------------------------------------
+# The combined law as a linear map of the gains (fast evaluation for tune)
+# --------------------------------------------------------------------------
+
+class CombinedBasis:
+    """The characteristic polynomials of (31) and of the combined law, for a
+    fixed set of plants (e.g. the corners of an uncertainty box), as linear
+    maps of a feature vector of the gains.
+
+    The loop is rank one (a single input ``h_dot``), so its determinant is
+    affine in the feedback row ``[C_theta(s), C_phi(s)]``:
+
+    * (31): ``CL31 = G + (KP + KD s) N_theta + k (KP + KD s) N_phi``, i.e.
+      ``G + KP A_p + KD A_d + k KP B_p + k KD B_d`` with ``G = det P(s)`` and
+      ``A_p, A_d, B_p, B_d`` the gain-free pieces (``Gamma``, ``Delta``,
+      ``B`` of (19), (22) at ``eta = 0``);
+    * (41) and the combined law: ``CL = (1 + tau1 s)(1 + tau2 s) CL31(k) +
+      K_nut s N_phi`` (the left side of (41) at ``k = 0``).
+
+    The pieces are taken once from the generated CasADi functions
+    ``charpoly_pd`` and ``charpoly_nutation`` (differences of evaluations at
+    reference gains ``kp_ref, kd_ref, knut_ref``, chosen of the size of the
+    gains searched so that the differences lose no digits); after that a
+    whole population of designs at every plant is one matrix product. The
+    construction is checked against :func:`combined` and :func:`pd` at
+    reference designs (ArithmeticError when they disagree).
+
+    Parameters
+    ----------
+    p : array (C, 5)
+        Plants ``[Ix, Iy, Iz, Ixz, omega_0]``.
+    h : array (C,)
+        Wheel momentum per plant.
+    eta : float
+        Pivot angle (rad).
+    kp_ref, kd_ref, knut_ref : float
+        Non-zero reference gains (scales only: the result does not depend
+        on them beyond rounding).
+    """
+
+    def __init__(self, p, h, eta, kp_ref=1.0, kd_ref=1.0, knut_ref=1.0):
+        P = np.atleast_2d(np.asarray(p, float))
+        H = np.broadcast_to(np.asarray(h, float), (P.shape[0],))
+        for name, v in (("kp_ref", kp_ref), ("kd_ref", kd_ref), ("knut_ref", knut_ref)):
+            if not (np.isfinite(v) and v != 0):
+                raise ValueError(f"{name} must be finite and non-zero, got {v!r}")
+        self.refs = (float(kp_ref), float(kd_ref), float(knut_ref))
+        self.plants = P.shape[0]
+        G = pd(P, H, eta, 0.0, 0.0, 0.0)
+        p0 = pd(P, H, eta, kp_ref, 0.0, 0.0)
+        d0 = pd(P, H, eta, 0.0, kd_ref, 0.0)
+        pieces = [G, p0 - G, d0 - G, pd(P, H, eta, kp_ref, 0.0, 1.0) - p0,
+                  pd(P, H, eta, 0.0, kd_ref, 1.0) - d0]
+        net = (nutation(P, H, eta, 0.0, 0.0, knut_ref, 0.0, 0.0)
+               - nutation(P, H, eta, 0.0, 0.0, 0.0, 0.0, 0.0))
+        n31 = G.shape[1]                             # 7 coefficients (degree 6)
+        self.W31 = np.stack(pieces, axis=2)          # (C, 7, 5)
+        W = np.zeros((self.plants, n31 + 2, 16))     # (C, 9, 16)
+        for j, piece in enumerate(pieces):
+            for i in range(3):                       # times s^(2 - i) of the denominator
+                W[:, i:i + n31, 3 * j + i] = piece
+        W[:, :, 15] = net
+        self.W = W
+        # (features, plants x coefficients) matrices of the products below
+        self._M = {True: np.ascontiguousarray(W.transpose(2, 0, 1).reshape(16, -1)),
+                   False: np.ascontiguousarray(self.W31.transpose(2, 0, 1).reshape(5, -1))}
+        self._check(P, H, eta)
+
+    def _features31(self, D):
+        kp_r, kd_r, _ = self.refs
+        a, b, k = D[:, 0] / kp_r, D[:, 1] / kd_r, D[:, 2]
+        return np.stack([np.ones_like(a), a, b, k * a, k * b], axis=1)
+
+    def features(self, designs, network=True):
+        """Feature rows of designs ``[kp, kd, k, knut, tau1, tau2]`` (N, 6):
+        (N, 16) for the combined law, (N, 5) for (31) (``network=False``)."""
+        D = np.atleast_2d(np.asarray(designs, float))
+        f31 = self._features31(D)
+        if not network:
+            return f31
+        den = network_denominator(D[:, 4], D[:, 5])              # (N, 3)
+        F = np.empty((D.shape[0], 16))
+        F[:, :15] = (f31[:, :, None] * den[:, None, :]).reshape(D.shape[0], 15)
+        F[:, 15] = D[:, 3] / self.refs[2]
+        return F
+
+    def coefficients(self, designs, network=True):
+        """Coefficients ``(N, C, 9)`` of the combined law (``(N, C, 7)`` of
+        (31) with ``network=False``) of every design at every plant."""
+        F = self.features(designs, network)
+        m = (self.W if network else self.W31).shape[1]
+        return (F @ self._M[network]).reshape(F.shape[0], self.plants, m)
+
+    def _check(self, P, H, eta):
+        kp_r, kd_r, kn_r = self.refs
+        D = np.array([[kp_r, kd_r, 0.7, 1.3 * kn_r, 3.0, 5.0],
+                      [2.0 * kp_r, 0.5 * kd_r, -1.9, -0.6 * kn_r, 0.4, 11.0]])
+        for net in (True, False):
+            got = self.coefficients(D, net)
+            for i, d in enumerate(D):
+                ref = (combined(P, H, eta, *d) if net else pd(P, H, eta, *d[:3]))
+                scale = np.abs(ref).max(axis=1, keepdims=True)
+                if not np.all(np.abs(got[i] - ref) <= 1e-9 * scale):
+                    raise ArithmeticError("the combined law is not affine in its feedback row "
+                                          "as CombinedBasis assumes (generated functions changed?)")

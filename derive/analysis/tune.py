@@ -33,6 +33,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .. import stability
+from ..errors import InputError
 from ..symbols import k as K, knut as KNUT
 from . import exact, locus, loops
 
@@ -59,13 +60,10 @@ def corners(sc):
     return np.array(P), np.array(H), signs
 
 
-def _group_eval(P, H, eta, kp, kd, k, knut, tau1, tau2, omega_0):
-    """Rows of (design x corner): worst non-orbit damping, certified stability,
-    worst (Re + bound)/|s|."""
-    if np.all(knut == 0):
-        C = loops.pd(P, H, eta, kp, kd, k)
-    else:
-        C = loops.combined(P, H, eta, kp, kd, k, knut, tau1, tau2)
+def _root_stats(C, omega_0):
+    """Per row of coefficients ``C``: worst non-orbit damping, certified
+    stability, worst ``(Re + bound)/|s|``, the roots and the slowest non-orbit
+    decay rate."""
     R = locus.batch_roots(C)
     bound = locus.root_error_bound(C, R)
     mag = np.abs(R)
@@ -77,6 +75,16 @@ def _group_eval(P, H, eta, kp, kd, k, knut, tau1, tau2, omega_0):
     z = np.where(orbit, np.inf, z)
     decay = np.min(np.where(orbit, np.inf, -R.real), axis=1)
     return np.min(z, axis=1), ok, viol, R, decay
+
+
+def _group_eval(P, H, eta, kp, kd, k, knut, tau1, tau2, omega_0):
+    """Rows of (design x corner): worst non-orbit damping, certified stability,
+    worst (Re + bound)/|s|."""
+    if np.all(knut == 0):
+        C = loops.pd(P, H, eta, kp, kd, k)
+    else:
+        C = loops.combined(P, H, eta, kp, kd, k, knut, tau1, tau2)
+    return _root_stats(C, omega_0)
 
 
 def evaluate(sc, designs, box=None, return_roots=False, return_decay=False):
@@ -139,6 +147,10 @@ class TuneResult:
     history: list = field(default_factory=list)
     slowest_time_constant: float = None
     at_bounds: list = field(default_factory=list)
+    regions: list = field(default_factory=list)
+    best_region: str = None
+    corner_evaluations: int = None
+    bound_sources: dict = field(default_factory=dict)
 
     def as_dict(self):
         d = dict(self.design)
@@ -157,6 +169,10 @@ class TuneResult:
             "tuned_pd": self.tuned_pd,
             "slowest_time_constant": self.slowest_time_constant,
             "at_search_bounds": self.at_bounds,
+            "regions": self.regions,
+            "best_region": self.best_region,
+            "corner_evaluations": self.corner_evaluations,
+            "bound_sources": self.bound_sources,
         })
         best = max((b for b in self.baselines if b["stable_at_all_corners"]),
                    key=lambda b: b["worst_case_damping_ratio"], default=None)
@@ -210,58 +226,470 @@ def _nutation_frequency(sc):
     return float(np.max(np.abs(r.imag)))
 
 
-def search_bounds(sc, tune_pd=False):
-    """Box of the search, scaled from the spacecraft: ``k`` within 1.5 times
-    the exact stable ``k`` range of (31) at the nominal plant, ``K_nut`` from
-    1e-4 to 3 times the exact critical ``K_nut`` of (41), ``tau`` within a
-    factor 30 of ``1/omega_nut``, ``KP, KD`` within a factor 10 of the given ones."""
+def _gain_scale(sc, gain):
+    """The plant's scale of a gain: ``omega_nut / |d Re(s_nut) / dg|`` at
+    ``g = 0``, the gain at which the first-order shift of the nutation pair
+    of (31) (``g = k``) or (41) (``g = K_nut``) equals the nutation
+    frequency, i.e. where the loop stops being a small correction of the
+    nutation mode. Both loops are affine in their gain, so
+    ``dCL/dg = CL(1) - CL(0)`` and ``ds/dg = -(dCL/dg)/(dCL/ds)`` at the
+    nutation root of ``CL(0)`` (implicit differentiation). None when the gain
+    does not move the nutation pair (e.g. ``Ixz = 0``: nothing couples
+    nutation to the wheel)."""
+    om = _nutation_frequency(sc)
+    if gain == "k":
+        c0 = loops.pd(sc.p, sc.h, sc.eta, sc.kp, sc.kd, 0.0)[0]
+        c1 = loops.pd(sc.p, sc.h, sc.eta, sc.kp, sc.kd, 1.0)[0] - c0
+    else:
+        c0 = loops.nutation(sc.p, sc.h, sc.eta, sc.kp, sc.kd, 0.0, sc.tau1, sc.tau2)[0]
+        c1 = loops.nutation(sc.p, sc.h, sc.eta, sc.kp, sc.kd, 1.0, sc.tau1, sc.tau2)[0] - c0
+    r = locus.batch_roots(c0)[0]
+    s0 = r[np.argmin(np.abs(r - 1j * om))]
+    dcs = np.polyval(np.polyder(c0), s0)
+    if dcs == 0:
+        return None
+    rate = abs((-np.polyval(c1, s0) / dcs).real)
+    scale = om / rate if rate > 0 else math.inf
+    return scale if math.isfinite(scale) and scale > 0 else None
+
+
+def _gain_extent(res, sc, gain):
+    """Magnitude that sets the search range of a gain, and where it comes
+    from: the largest finite non-zero end of an exact stable interval of the
+    one-gain loop when there is one, else the plant's gain scale
+    (:func:`_gain_scale`), else the configured value (or 1)."""
+    ends = [abs(v) for iv in res.intervals for v in iv if math.isfinite(v) and v != 0]
+    if ends:
+        return max(ends), "exact stability boundary"
+    scale = _gain_scale(sc, gain)
+    if scale is not None:
+        return scale, "plant gain scale (stable range unbounded or empty)"
+    return max(abs(getattr(sc, gain)), 1.0), "configured value (gain does not move nutation)"
+
+
+#: Decades of |k| and |K_nut| searched below the top of their range.
+DECADES = 4.5
+
+
+def search_bounds(sc, tune_pd=False, detail=False):
+    """Box of the search, scaled from the spacecraft.
+
+    The magnitude of each loop gain, ``|k|`` and ``|K_nut|``, is searched on
+    a log scale over ``DECADES`` decades below a top set from the model, the
+    same for both signs (each sign is its own region, :data:`REGIONS`):
+
+    * ``k``: 1.5 times the largest finite end of the exact stable ``k`` set
+      of (31) at the nominal plant (``stability.stable_gain_set``), as
+      before; ``K_nut``: 3 times that of (41) at the configured ``tau1, tau2``
+      (the critical ``K_nut``).
+    * When that stable set has no finite non-zero end (unbounded, e.g.
+      ``0 < k < inf``, or empty), the end is replaced by the plant's gain
+      scale ``omega_nut / |d Re(s_nut)/dg|`` at ``g = 0`` (:func:`_gain_scale`):
+      the gain at which the loop's first-order effect on the nutation pair
+      equals the nutation frequency. Beyond it the roll loop dominates the
+      nutation mode; it is computed from the same loops, and for the paper's
+      spacecraft, where both are defined, it is close to the exact ends
+      (61.6 against 72.3 for ``k``, 9.3e4 against 6.5e4 for ``K_nut``). The
+      exact boundaries of the combined law were not used: they depend on
+      the very gains being searched, and are unbounded just as often.
+    * ``tau1, tau2`` within a factor 30 of ``1/omega_nut``; ``KP, KD`` (with
+      ``tune_pd``) within a factor 10 of the given (positive) values.
+
+    Returns ``{name: (lo, hi)}`` with the keys ``"k"`` (the interval of ``k``
+    covered, ``(-top, top)``), ``"log10_abs_k"``, ``"log10_knut"`` (of
+    ``|K_nut|``), ``"log10_tau1"``, ``"log10_tau2"`` (and ``"log10_kp"``,
+    ``"log10_kd"``); with ``detail`` also ``{gain: source}``, where each
+    range came from.
+    """
     res31 = stability.stable_gain_set(exact.charpoly_pd(sc.p, sc.h, sc.eta, sc.kp, sc.kd, K), K)
-    ends = [abs(v) for iv in res31.intervals for v in iv if math.isfinite(v)]
-    kmax = 1.5 * max(ends) if ends else 100.0
+    kext, ksrc = _gain_extent(res31, sc, "k")
     res41 = stability.stable_gain_set(
         exact.charpoly_nutation(sc.p, sc.h, sc.eta, sc.kp, sc.kd, KNUT, sc.tau1, sc.tau2), KNUT)
-    crit = stability.critical_from(res41)
-    kn_hi = 3.0 * crit if crit and math.isfinite(crit) else max(sc.knut, 1.0) * 100.0
+    next_, nsrc = _gain_extent(res41, sc, "knut")
+    k_hi = math.log10(1.5 * kext)
+    kn_hi = math.log10(3.0 * next_)
     tau_n = 1.0 / _nutation_frequency(sc)
-    b = {"k": (-kmax, kmax), "log10_knut": (math.log10(kn_hi) - 4.5, math.log10(kn_hi)),
+    b = {"k": (-1.5 * kext, 1.5 * kext), "log10_abs_k": (k_hi - DECADES, k_hi),
+         "log10_knut": (kn_hi - DECADES, kn_hi),
          "log10_tau1": (math.log10(tau_n / 30), math.log10(tau_n * 30)),
          "log10_tau2": (math.log10(tau_n / 30), math.log10(tau_n * 30))}
     if tune_pd:
         b["log10_kp"] = (math.log10(sc.kp) - 1, math.log10(sc.kp) + 1)
         b["log10_kd"] = (math.log10(sc.kd) - 1, math.log10(sc.kd) + 1)
-    return b
+    return (b, {"k": ksrc, "knut": nsrc}) if detail else b
 
 
-def _decode(X, sc, tune_pd):
-    """(d, S) search vectors -> (S, 6) designs."""
-    X = np.atleast_2d(X)
-    S = X.shape[1]
-    kp = 10 ** X[4] if tune_pd else np.full(S, sc.kp)
-    kd = 10 ** X[5] if tune_pd else np.full(S, sc.kd)
-    return np.stack([kp, kd, X[0], 10 ** X[1], 10 ** X[2], 10 ** X[3]], axis=1)
+# --------------------------------------------------------------------------
+# Sign regions
+# --------------------------------------------------------------------------
+
+#: Every sign region: name -> (sign of k, sign of K_nut; 0 = no network).
+REGIONS = {"k+,knut+": (1, 1), "k+,knut-": (1, -1), "k-,knut+": (-1, 1),
+           "k-,knut-": (-1, -1), "k+,knut=0": (1, 0), "k-,knut=0": (-1, 0)}
 
 
-def _encode(design, tune_pd):
-    kp, kd, k, knut, t1, t2 = design
-    x = [k, math.log10(max(knut, 1e-300)), math.log10(t1), math.log10(t2)]
-    if tune_pd:
-        x += [math.log10(kp), math.log10(kd)]
-    return np.array(x)
+@dataclass
+class Region:
+    """One sign region of the search: ``k`` of sign ``k_sign``, ``K_nut`` of
+    sign ``knut_sign`` (0: the network-free law (31)); the search runs over
+    ``names`` (log10 of magnitudes) in the unit cube mapped to ``lo, hi``."""
+    name: str
+    index: int
+    k_sign: int
+    knut_sign: int
+    names: list
+    lo: np.ndarray
+    hi: np.ndarray
 
+    @property
+    def network(self):
+        return self.knut_sign != 0
 
-def exact_check(sc, design, box=None):
-    """Exact Routh-Hurwitz test of the combined loop at every corner (the
-    polynomial evaluated exactly from the generated CasADi functions)."""
-    P, H, _ = corners(sc) if box is None else box
-    kp, kd, k, knut, t1, t2 = design
-    for p, h in zip(P, H):
-        if knut == 0:
-            cl = exact.charpoly_pd(list(p), float(h), sc.eta, kp, kd, k)
+    def decode(self, U, sc):
+        """Unit-cube rows ``(N, d)`` -> designs ``(N, 6)``."""
+        X = self.lo + np.atleast_2d(U) * (self.hi - self.lo)
+        v = dict(zip(self.names, X.T))
+        n = X.shape[0]
+        kp = 10 ** v["log10_kp"] if "log10_kp" in v else np.full(n, sc.kp)
+        kd = 10 ** v["log10_kd"] if "log10_kd" in v else np.full(n, sc.kd)
+        k = self.k_sign * 10 ** v["log10_abs_k"]
+        if self.network:
+            knut = self.knut_sign * 10 ** v["log10_knut"]
+            t1, t2 = 10 ** v["log10_tau1"], 10 ** v["log10_tau2"]
         else:
-            cl = exact.charpoly_combined(list(p), float(h), sc.eta, kp, kd, k, knut, t1, t2)
-        if not stability.is_hurwitz(exact.coefficients(cl)):
-            return False
-    return True
+            knut, t1, t2 = np.zeros(n), np.full(n, sc.tau1), np.full(n, sc.tau2)
+        return np.stack([kp, kd, k, knut, t1, t2], axis=1)
+
+    def encode(self, design):
+        """A design -> unit-cube point (clipped into the box)."""
+        kp, kd, k, knut, t1, t2 = design
+        v = {"log10_abs_k": math.log10(max(abs(k), 1e-300)),
+             "log10_knut": math.log10(max(abs(knut), 1e-300)),
+             "log10_tau1": math.log10(t1), "log10_tau2": math.log10(t2),
+             "log10_kp": math.log10(kp) if kp > 0 else -300.0,
+             "log10_kd": math.log10(kd) if kd > 0 else -300.0}
+        x = np.array([v[n] for n in self.names])
+        return np.clip((x - self.lo) / (self.hi - self.lo), 0.0, 1.0)
+
+
+def regions_of(bounds, names=None):
+    """The :class:`Region` objects of ``names`` (default: all of :data:`REGIONS`)."""
+    names = list(REGIONS) if names is None else list(names)
+    out = []
+    pd_names = [n for n in ("log10_kp", "log10_kd") if n in bounds]
+    for name in names:
+        if name not in REGIONS:
+            raise InputError(f"unknown tune region {name!r}; accepted: {', '.join(REGIONS)}")
+        ks, ns = REGIONS[name]
+        vs = (["log10_abs_k", "log10_knut", "log10_tau1", "log10_tau2"] if ns
+              else ["log10_abs_k"]) + pd_names
+        out.append(Region(name, list(REGIONS).index(name), ks, ns, vs,
+                          np.array([bounds[v][0] for v in vs]),
+                          np.array([bounds[v][1] for v in vs])))
+    if len({r.name for r in out}) != len(out):
+        raise InputError("tune regions must not repeat")
+    return out
+
+
+class _Scorer:
+    """Energies (to minimize) of designs over the box corners, fast and exact
+    in what it decides: ``-worst damping`` when every pole of every corner is
+    certified stable, else ``1 + max((Re s + bound)/|s|)``.
+
+    Coefficients come from :class:`derive.analysis.loops.CombinedBasis` (one
+    matrix product per population); roots from batched companion
+    eigenvalues with their a-posteriori error bounds (:mod:`locus`).
+    Given a target energy per design (the one it must beat), the corners
+    are evaluated in two stages: first the ``hard`` corners (those most
+    often the worst so far), then the others only for the designs that
+    still can beat their target. The energy over a subset of the corners is
+    a lower bound of the energy over all of them (a minimum over fewer
+    corners is larger, a maximum smaller), so a design rejected after the
+    first stage would have been rejected after all 32: the search takes
+    exactly the same steps as with every corner evaluated.
+    """
+
+    def __init__(self, sc, box):
+        P, H, _ = box
+        self.omega_0 = sc.omega_0
+        self.C = P.shape[0]
+        ref = lambda v: abs(v) if v != 0 and math.isfinite(v) else 1.0
+        self.basis = loops.CombinedBasis(P, H, sc.eta, ref(sc.kp), ref(sc.kd), ref(sc.knut))
+        self.designs = 0
+        self.corner_evaluations = 0
+
+    def _pairs(self, coeffs, rows, cols):
+        """Root statistics of design ``rows`` at corners ``cols`` (flat pairs)."""
+        z, ok, v, _, _ = _root_stats(coeffs[rows, cols], self.omega_0)
+        self.corner_evaluations += rows.size
+        return z, ok, v
+
+    @staticmethod
+    def _energy(z, ok, v):
+        return np.where(ok, -z, 1.0 + np.maximum(v, 0.0))
+
+    def energies(self, designs, network, order, target=None, strict=False):
+        """Energies of ``designs`` (N, 6); ``order`` (N, C) gives each
+        design's corners, hardest first. Returns ``(energy (N,), full (N,)
+        bool, worst corner (N,))``: with a ``target``, designs that cannot
+        beat it (``<=``, or ``<`` when ``strict``) keep their first-stage
+        lower bound and ``full = False``."""
+        D = np.atleast_2d(designs)
+        N = D.shape[0]
+        self.designs += N
+        coeffs = self.basis.coefficients(D, network)
+        m = self.C if target is None else min(HARD_CORNERS, self.C)
+        rows = np.repeat(np.arange(N), m)
+        z, ok, v = self._pairs(coeffs, rows, order[:, :m].ravel())
+        z, ok, v = z.reshape(N, m), ok.reshape(N, m), v.reshape(N, m)
+        energy = self._energy(z.min(axis=1), ok.all(axis=1), v.max(axis=1))
+        full = np.full(N, m == self.C)
+        if m < self.C:
+            alive = energy < target if strict else energy <= target
+            idx = np.nonzero(alive)[0]
+            if idx.size:
+                r = self.C - m
+                rows = np.repeat(idx, r)
+                z2, ok2, v2 = self._pairs(coeffs, rows, order[idx, m:].ravel())
+                z = np.concatenate([z[idx], z2.reshape(idx.size, r)], axis=1)
+                ok = np.concatenate([ok[idx], ok2.reshape(idx.size, r)], axis=1)
+                v = np.concatenate([v[idx], v2.reshape(idx.size, r)], axis=1)
+                e = self._energy(z.min(axis=1), ok.all(axis=1), v.max(axis=1))
+                energy[idx] = e
+                full[idx] = True
+                cols = np.where(ok.all(axis=1), z.argmin(axis=1), v.argmax(axis=1))
+                worst = np.full(N, -1)
+                worst[idx] = order[idx][np.arange(idx.size), cols]
+                return energy, full, worst
+            return energy, full, np.full(N, -1)
+        cols = np.where(ok.all(axis=1), z.argmin(axis=1), v.argmax(axis=1))
+        return energy, full, order[np.arange(N), cols]
+
+
+#: Corners of the first stage of :class:`_Scorer` (the hardest so far).
+HARD_CORNERS = 4
+#: Differential evolution: population per search dimension, crossover
+#: probability, range of the (per generation dithered) mutation factor.
+POPSIZE, CR, MUTATION = 10, 0.7, (0.5, 1.0)
+#: Spread of a population's energies at which its evolution stops.
+CONVERGED = 1e-10
+
+
+class _RegionSearch:
+    """State of one region's search (differential evolution, then a
+    pattern search), advanced in lockstep with the other regions."""
+
+    def __init__(self, region, sc, budget, seed, starts):
+        self.r = region
+        self.rng = np.random.default_rng([seed, region.index])
+        d = len(region.names)
+        self.npop = POPSIZE * d
+        de_budget = max(2 * self.npop, (2 * budget) // 3)
+        self.gens = max(1, de_budget // self.npop - 1)
+        self.budget = budget
+        # Latin hypercube initial population, the configured design(s) first
+        U = (self.rng.permuted(np.tile(np.arange(self.npop), (d, 1)), axis=1).T
+             + self.rng.random((self.npop, d))) / self.npop
+        for i, s in enumerate(starts[:self.npop]):
+            U[i] = region.encode(s)
+        self.U = U
+        self.E = None
+        self.gen = 0
+        self.count = 0
+        self.hits = np.zeros(0)
+        self.history = []
+        self.step = None
+
+    def order(self, n):
+        """Corner order for ``n`` designs: most often worst first."""
+        o = np.argsort(-self.hits, kind="stable")
+        return np.tile(o, (n, 1))
+
+    def note(self, worst):
+        w = worst[worst >= 0]
+        np.add.at(self.hits, w, 1)
+
+    def trials(self):
+        """One generation of best/1/bin trial vectors (SciPy's default
+        strategy, with dithering; out-of-box entries redrawn uniformly)."""
+        n, d = self.U.shape
+        F = self.rng.uniform(*MUTATION)
+        best = self.U[np.argmin(self.E)]
+        pick = np.argsort(self.rng.random((n, n)) + 2.0 * np.eye(n), axis=1)[:, :2]
+        mutant = best + F * (self.U[pick[:, 0]] - self.U[pick[:, 1]])
+        cross = self.rng.random((n, d)) < CR
+        cross[np.arange(n), self.rng.integers(0, d, n)] = True
+        T = np.where(cross, mutant, self.U)
+        bad = (T < 0) | (T > 1)
+        T[bad] = self.rng.random(np.count_nonzero(bad))
+        return T
+
+    def probes(self):
+        """Pattern search: +-step along a random orthonormal basis."""
+        d = self.U.shape[1]
+        Q, _ = np.linalg.qr(self.rng.standard_normal((d, d)))
+        T = np.concatenate([self.x + self.step * Q.T, self.x - self.step * Q.T])
+        return np.clip(T, 0.0, 1.0)
+
+
+def _evaluate_batch(scorer, sc, jobs):
+    """Evaluate ``jobs`` = [(search, unit rows, targets or None, strict)] in
+    as few batched calls as possible (one per law and stage)."""
+    out = [None] * len(jobs)
+    for network in (True, False):
+        idx = [i for i, (s, *_) in enumerate(jobs) if s.r.network == network]
+        if not idx:
+            continue
+        groups = {}
+        for i in idx:
+            s, U, target, strict = jobs[i]
+            groups.setdefault((target is None, strict), []).append(i)
+        for (untargeted, strict), ids in groups.items():
+            D = np.concatenate([jobs[i][0].r.decode(jobs[i][1], sc) for i in ids])
+            order = np.concatenate([jobs[i][0].order(len(jobs[i][1])) for i in ids])
+            target = None if untargeted else np.concatenate([jobs[i][2] for i in ids])
+            e, full, worst = scorer.energies(D, network, order, target, strict)
+            at = 0
+            for i in ids:
+                n = len(jobs[i][1])
+                jobs[i][0].count += n
+                jobs[i][0].note(worst[at:at + n])
+                out[i] = (e[at:at + n], full[at:at + n])
+                at += n
+    return out
+
+
+def _search_regions(sc, box, regs, budget, seed, starts, say, t0):
+    """Differential evolution and a pattern-search polish of every region,
+    all regions advanced together so that each generation is one batch."""
+    scorer = _Scorer(sc, box)
+    S = [_RegionSearch(r, sc, budget, seed, starts.get(r.name, [])) for r in regs]
+    for s in S:
+        s.hits = np.zeros(scorer.C)
+    for s, (e, _) in zip(S, _evaluate_batch(scorer, sc, [(s, s.U, None, False) for s in S])):
+        s.E = e
+    G = max(s.gens for s in S)
+    say(f"tune: {scorer.C} corners, {len(S)} sign regions ({', '.join(s.r.name for s in S)}); "
+        f"differential evolution up to {G} generations, then a pattern search")
+    for g in range(1, G + 1):
+        act = [s for s in S if s.gen < s.gens]
+        if not act:
+            break
+        jobs = [(s, s.trials(), s.E, False) for s in act]
+        for (s, T, _, _), (e, _) in zip(jobs, _evaluate_batch(scorer, sc, jobs)):
+            win = e <= s.E
+            s.U[win], s.E[win] = T[win], e[win]
+            s.gen += 1
+            s.history.append(float(s.E.min()))
+            if np.ptp(s.E) <= CONVERGED:      # population collapsed: go on to the polish
+                s.gens = s.gen
+        if g % 10 == 0 or g == G:
+            best = min(float(s.E.min()) for s in S)
+            say(f"  generation {g:4d}/{G}: best worst-case damping "
+                f"{-best if best <= 0 else float('nan'):.4f}  ({scorer.designs} designs, "
+                f"{scorer.corner_evaluations} corner evaluations, "
+                f"{time.perf_counter() - t0:.1f} s)")
+    for s in S:
+        i = int(np.argmin(s.E))
+        s.x, s.e, s.step = s.U[i].copy(), float(s.E[i]), 0.05
+    say(f"  pattern search polish (up to {budget} designs per region in all)")
+    while True:
+        act = [s for s in S if s.step > 1e-9 and s.count + 2 * len(s.x) <= s.budget]
+        if not act:
+            break
+        jobs = [(s, s.probes(), np.full(2 * len(s.x), s.e), True) for s in act]
+        for (s, T, _, _), (e, full) in zip(jobs, _evaluate_batch(scorer, sc, jobs)):
+            j = int(np.argmin(np.where(full, e, np.inf)))
+            if full[j] and e[j] < s.e:
+                s.x, s.e = T[j], float(e[j])
+                s.step = min(2.0 * s.step, 0.25)
+            else:
+                s.step *= 0.5
+    return S, scorer
+
+
+# --------------------------------------------------------------------------
+# Exact check
+# --------------------------------------------------------------------------
+
+class ExactCorners:
+    """The closed loops at every corner in exact rational arithmetic, with
+    the gains left symbolic: the generated CasADi functions ``charpoly_pd``
+    (free ``kp, kd, k``) and ``charpoly_nutation`` (free ``kp, kd, K_nut,
+    tau1, tau2``) replayed once per corner (:func:`derive.analysis.exact.evaluate`);
+    a design is then checked by substituting its (exact) gains and running
+    the exact Routh-Hurwitz test, in milliseconds per corner."""
+
+    def __init__(self, sc, box):
+        import sympy as sp
+        from fractions import Fraction
+        from generated import casadi_model as cm
+        P, H, _ = box
+        self.eta = sc.eta
+        g31 = sp.symbols("kp kd k")
+        g41 = sp.symbols("kp kd knut tau1 tau2")
+
+        def terms(exprs, gens):
+            out = []
+            for e in exprs:
+                t = sp.Poly(e, *gens, domain=sp.QQ).terms() if e != 0 else []
+                out.append([(m, Fraction(int(c.p), int(c.q))) for m, c in t])
+            return out
+        self.c31, self.c41 = [], []
+        for p, h in zip(P, H):
+            p, h = [float(v) for v in p], float(h)
+            (a,) = exact.evaluate(cm.charpoly_pd, [p, h, sc.eta, *g31], g31)
+            (b,) = exact.evaluate(cm.charpoly_nutation, [p, h, sc.eta, *g41], g41)
+            self.c31.append(terms(a, g31))
+            self.c41.append(terms(b, g41))
+
+    @staticmethod
+    def _at(poly, vals):
+        out = []
+        for tl in poly:
+            acc = 0
+            for m, c in tl:
+                t = c
+                for v, e in zip(vals, m):
+                    if e:
+                        t = t * v ** e
+                acc += t
+            out.append(acc)
+        return out
+
+    def hurwitz(self, design):
+        """Exact Routh-Hurwitz verdict at every corner (list of bool)."""
+        import sympy as sp
+        from fractions import Fraction
+        q = []
+        for v in design:
+            r = exact.exact_number(float(v))
+            q.append(Fraction(int(r.p), int(r.q)))
+        kp, kd, k, knut, t1, t2 = q
+        out = []
+        for c31, c41 in zip(self.c31, self.c41):
+            if knut == 0:
+                cl = self._at(c31, (kp, kd, k))
+            else:
+                cl = self._at(c41, (kp, kd, knut, t1, t2))
+                d31 = [a - b for a, b in zip(self._at(c31, (kp, kd, k)),
+                                             self._at(c31, (kp, kd, 0)))]
+                den = (t1 * t2, t1 + t2, 1)
+                for i, dv in enumerate(den):
+                    for j, x in enumerate(d31):
+                        cl[i + j] += dv * x
+            out.append(stability.is_hurwitz([sp.Rational(x.numerator, x.denominator)
+                                             for x in cl]))
+        return out
+
+
+def exact_check(sc, design, box=None, exact_corners=None):
+    """Exact Routh-Hurwitz test of the loop of ``design`` at every corner:
+    the characteristic polynomial (31) (``knut = 0``) or of the combined law
+    ``CL41 + (1 + tau1 s)(1 + tau2 s)(CL31(k) - CL31(0))`` in exact rational
+    arithmetic from the generated CasADi functions (:class:`ExactCorners`)."""
+    ec = exact_corners or ExactCorners(sc, corners(sc) if box is None else box)
+    return all(ec.hurwitz(design))
 
 
 def interior_check(sc, design, n=512, seed=1):
@@ -277,70 +705,52 @@ def interior_check(sc, design, n=512, seed=1):
     return {"samples": n, "worst_case_damping_ratio": float(z[0]), "all_stable": bool(ok[0])}
 
 
-def tune(sc, budget=6000, seed=0, tune_pd=False, progress=None):
-    """Maximize the worst-case damping ratio over the box corners.
+# --------------------------------------------------------------------------
+# Today's single-box search (kept as the reference of the benchmark)
+# --------------------------------------------------------------------------
 
-    Parameters
-    ----------
-    sc : Spacecraft
-        Nominal plant, starting design and uncertainty box.
-    budget : int
-        Designs evaluated (each at all 32 corners), split 2:1 between
-        differential evolution and the Nelder-Mead polish.
-    seed : int
-        Seed of the search (results are reproducible).
-    tune_pd : bool
-        Also tune ``KP, KD``.
-    progress : file or None
-        Stream for progress lines (``None``: silent).
+SINGLE_BOX = "k any sign, knut+ (single box)"
 
-    Returns
-    -------
-    TuneResult
-    """
+
+def _single_box_search(sc, box, bounds, budget, seed, tune_pd, start, say, t0):
+    """The search as it was before the sign regions: one box, ``k`` linear
+    in ``bounds["k"]`` (both signs), ``log10 K_nut`` (``K_nut > 0`` only),
+    SciPy's differential evolution on the CasADi-evaluated loops
+    (:func:`evaluate`), then Nelder-Mead. Returns ``(design, names, x, lo,
+    hi, evaluations)``."""
     from scipy.optimize import differential_evolution, minimize
-    if budget < 20:
-        raise ValueError(f"budget must be >= 20 design evaluations, got {budget}")
-    t0 = time.perf_counter()
-    box = corners(sc)
-    bounds = search_bounds(sc, tune_pd)
-    names = list(bounds)
+    names = ["k", "log10_knut", "log10_tau1", "log10_tau2"] + (
+        ["log10_kp", "log10_kd"] if tune_pd else [])
     lo = np.array([bounds[n][0] for n in names])
     hi = np.array([bounds[n][1] for n in names])
     d = len(names)
     count = [0]
-    history = []
+
+    def decode(X):
+        X = np.atleast_2d(X)
+        S = X.shape[1]
+        kp = 10 ** X[4] if tune_pd else np.full(S, sc.kp)
+        kd = 10 ** X[5] if tune_pd else np.full(S, sc.kd)
+        return np.stack([kp, kd, X[0], 10 ** X[1], 10 ** X[2], 10 ** X[3]], axis=1)
 
     def score(X):
-        D = _decode(X, sc, tune_pd)
+        D = decode(X)
         z, ok, v = evaluate(sc, D, box)
         count[0] += D.shape[0]
         return np.where(ok, -z, 1.0 + np.maximum(v, 0.0))
 
-    popsize = 10
-    npop = popsize * d
-    de_budget = max(npop * 2, (2 * budget) // 3)
-    maxiter = max(1, de_budget // npop - 1)      # + 1 for the initial population
-    say = (lambda msg: print(msg, file=progress, flush=True)) if progress else (lambda msg: None)
-    say(f"tune: {2 ** len(BOX)} corners, search over {', '.join(names)}; "
+    npop = POPSIZE * d
+    maxiter = max(1, max(npop * 2, (2 * budget) // 3) // npop - 1)
+    say(f"tune: {len(box[0])} corners, one box over {', '.join(names)}; "
         f"differential evolution {maxiter} generations x {npop}, then Nelder-Mead")
-    gen = [0]
-
-    def cb(intermediate_result):
-        gen[0] += 1
-        f = float(intermediate_result.fun)
-        history.append(f)
-        if gen[0] % 10 == 0 or gen[0] == maxiter:
-            best = -f if f <= 0 else float("nan")
-            say(f"  generation {gen[0]:4d}/{maxiter}: best worst-case damping "
-                f"{best:.4f}  ({count[0]} designs, {time.perf_counter() - t0:.1f} s)")
-
-    start = np.clip(_encode(_row(sc.kp, sc.kd, max(sc.k, 0.0) if sc.k else 0.0,
-                                 max(sc.knut, 1.0), sc.tau1, sc.tau2), tune_pd), lo, hi)
-    de = differential_evolution(lambda X: score(X), list(zip(lo, hi)), maxiter=maxiter,
-                                popsize=popsize, seed=seed, tol=0.0, atol=0.0, polish=False,
+    kp, kd, k, knut, t1, t2 = start
+    x0 = [k, math.log10(max(knut, 1e-300)), math.log10(t1), math.log10(t2)]
+    if tune_pd:
+        x0 += [math.log10(kp), math.log10(kd)]
+    de = differential_evolution(score, list(zip(lo, hi)), maxiter=maxiter,
+                                popsize=POPSIZE, seed=seed, tol=0.0, atol=0.0, polish=False,
                                 vectorized=True, updating="deferred", init="latinhypercube",
-                                x0=start, callback=cb)
+                                x0=np.clip(x0, lo, hi))
     x = de.x
     nm_budget = max(0, budget - count[0])
     if nm_budget > 0:
@@ -350,26 +760,148 @@ def tune(sc, budget=6000, seed=0, tune_pd=False, progress=None):
                       options={"maxfev": nm_budget, "xatol": 1e-10, "fatol": 1e-12})
         if nm.fun <= float(score(x[:, None])[0]):
             x = nm.x
-    design = _decode(x[:, None], sc, tune_pd)[0]
+    return decode(x[:, None])[0], names, x, lo, hi, count[0]
+
+
+# --------------------------------------------------------------------------
+# tune
+# --------------------------------------------------------------------------
+
+#: Smallest accepted ``budget`` (designs per region).
+MIN_BUDGET = 100
+
+
+def _check_inputs(sc, budget, seed, tune_pd):
+    if isinstance(budget, bool) or not isinstance(budget, (int, np.integer)) \
+            or budget < MIN_BUDGET:
+        raise InputError(f"--budget must be an integer >= {MIN_BUDGET} (designs evaluated per "
+                         f"sign region, each at every corner), got {budget!r}")
+    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
+        raise InputError(f"--seed must be an integer >= 0, got {seed!r}")
+    if tune_pd:
+        for name in ("kp", "kd"):
+            v = getattr(sc, name)
+            if not (math.isfinite(v) and v > 0):
+                raise InputError(f"--{name} must be > 0 with --tune-pd (the search spans "
+                                 f"log10 {name} +-1 around it), got {v!r}")
+
+
+def _region_entry(sc, name, k_sign, knut_sign, design, box, ec, names, u, evaluations):
     z, ok, _, dec = evaluate(sc, [design], box, return_decay=True)
-    at_bounds = [n for n, v, a, b in zip(names, x, lo, hi)
-                 if min(v - a, b - v) <= 1e-6 * (b - a)]
     zn, _, _ = evaluate(sc, [design], box=(np.array([sc.p]), np.array([sc.h]), None))
-    say("  exact Routh-Hurwitz check at every corner")
-    exact_ok = exact_check(sc, design, box) if ok[0] else False
-    inside = interior_check(sc, design)
+    exact_ok = all(ec.hurwitz(design)) if ok[0] else False
+    kp, kd, k, knut, t1, t2 = (float(v) for v in design)
+    return {"region": name, "k_sign": k_sign, "knut_sign": knut_sign,
+            "design": {"kp": kp, "kd": kd, "k": k, "knut": knut, "tau1": t1, "tau2": t2},
+            "worst_case_damping_ratio": float(z[0]), "nominal_damping_ratio": float(zn[0]),
+            "stable_at_all_corners": bool(ok[0]), "exact_hurwitz_all_corners": bool(exact_ok),
+            "certified": bool(ok[0] and exact_ok), "slowest_time_constant": _tc(dec[0]),
+            "evaluations": int(evaluations),
+            "at_search_bounds": [n for n, v in zip(names, u) if min(v, 1.0 - v) <= 1e-6]}
+
+
+def tune(sc, budget=6000, seed=0, tune_pd=False, progress=None, regions=None,
+         single_region=False):
+    """Maximize the worst-case damping ratio over the box corners, in every
+    sign region of ``k`` and ``K_nut``.
+
+    The sign of ``k`` and of ``K_nut`` that damps nutation flips with the
+    sign of ``Ixz`` and of ``h`` (the coupling terms ``B(s)`` of (19) and
+    ``K_nut s B(s)`` of (41)), so each sign region (:data:`REGIONS`: ``k``
+    of either sign with ``K_nut`` of either sign, and the network-free law
+    (31), ``K_nut = 0``) is searched on its own, magnitudes on a log scale
+    (:func:`search_bounds`), and the best region's design is reported. The
+    regions are searched together: one batched evaluation per generation
+    (:class:`_Scorer`).
+
+    Parameters
+    ----------
+    sc : Spacecraft
+        Nominal plant, starting design and uncertainty box.
+    budget : int
+        Designs evaluated per region (each at all 32 corners, or as many as
+        it takes to reject it), about 2/3 differential evolution and 1/3 the
+        pattern-search polish; at least :data:`MIN_BUDGET`.
+    seed : int
+        Seed of the search (>= 0; results are reproducible, and a region's
+        result does not depend on which other regions are searched).
+    tune_pd : bool
+        Also tune ``KP, KD`` (both must then be > 0).
+    progress : file or None
+        Stream for progress lines (``None``: silent).
+    regions : sequence of str or None
+        Names from :data:`REGIONS` to search (default: all).
+    single_region : bool
+        Run the search as it was before the sign regions instead: one box
+        with ``k`` of either sign (linear) and ``K_nut > 0`` (log), SciPy's
+        differential evolution on the CasADi-evaluated loops, Nelder-Mead.
+        Kept as the reference of ``make bench``.
+
+    Returns
+    -------
+    TuneResult
+        The best design (certified-stable regions first, then the largest
+        worst-case damping) and, in ``regions``, every region's best.
+
+    Raises
+    ------
+    InputError
+        For a budget below :data:`MIN_BUDGET`, a negative seed, a
+        non-positive ``kp`` or ``kd`` with ``tune_pd``, an unknown region.
+    """
+    _check_inputs(sc, budget, seed, tune_pd)
+    t0 = time.perf_counter()
+    box = corners(sc)
+    bounds, sources = search_bounds(sc, tune_pd, detail=True)
+    say = (lambda msg: print(msg, file=progress, flush=True)) if progress else (lambda msg: None)
+    ec = ExactCorners(sc, box)
+    entries = []
+    history = []
+    if single_region:
+        start = _row(sc.kp, sc.kd, max(sc.k, 0.0) if sc.k else 0.0, max(sc.knut, 1.0),
+                     sc.tau1, sc.tau2)
+        design, names, x, lo, hi, n = _single_box_search(sc, box, bounds, budget, seed,
+                                                          tune_pd, start, say, t0)
+        u = (x - lo) / (hi - lo)
+        entries.append(_region_entry(sc, SINGLE_BOX, 0, 1, design, box, ec, names, u, n))
+        evaluations, corner_evals = n, n * len(box[0])
+    else:
+        regs = regions_of(bounds, regions)
+        starts = {}
+        base = _row(sc.kp, sc.kd, sc.k, sc.knut, sc.tau1, sc.tau2)
+        for r in regs:
+            ksign = 0 if sc.k == 0 else (1 if sc.k > 0 else -1)
+            nsign = 0 if sc.knut == 0 else (1 if sc.knut > 0 else -1)
+            if ksign in (0, r.k_sign) and (nsign == r.knut_sign or not r.network):
+                starts[r.name] = [base]
+        S, scorer = _search_regions(sc, box, regs, budget, seed, starts, say, t0)
+        say("  exact Routh-Hurwitz check at every corner of each region's best")
+        for s in S:
+            design = s.r.decode(s.x[None, :], sc)[0]
+            entries.append(_region_entry(sc, s.r.name, s.r.k_sign, s.r.knut_sign, design, box,
+                                         ec, s.r.names, s.x, s.count))
+            history.append(s.history)
+        evaluations, corner_evals = scorer.designs, scorer.corner_evaluations
+    best = max(entries, key=lambda e: (e["certified"], e["stable_at_all_corners"],
+                                       e["worst_case_damping_ratio"]))
+    inside = interior_check(sc, [best["design"][n] for n in
+                                 ("kp", "kd", "k", "knut", "tau1", "tau2")])
     base = baselines(sc, box)
     secs = time.perf_counter() - t0
-    kp, kd, k, knut, t1, t2 = (float(v) for v in design)
-    say(f"tune: worst-case damping {float(z[0]):.4f} in {secs:.1f} s ({count[0]} designs)")
+    say(f"tune: worst-case damping {best['worst_case_damping_ratio']:.4f} (region "
+        f"{best['region']}) in {secs:.1f} s ({evaluations} designs)")
     return TuneResult(
-        design={"kp": kp, "kd": kd, "k": k, "knut": knut, "tau1": t1, "tau2": t2},
-        worst_case_damping_ratio=float(z[0]), nominal_damping_ratio=float(zn[0]),
-        stable_at_all_corners=bool(ok[0]), exact_hurwitz_all_corners=bool(exact_ok),
-        interior_check=inside, baselines=base, evaluations=count[0], seconds=secs,
+        design=dict(best["design"]),
+        worst_case_damping_ratio=best["worst_case_damping_ratio"],
+        nominal_damping_ratio=best["nominal_damping_ratio"],
+        stable_at_all_corners=best["stable_at_all_corners"],
+        exact_hurwitz_all_corners=best["exact_hurwitz_all_corners"],
+        interior_check=inside, baselines=base, evaluations=evaluations, seconds=secs,
         bounds={n: list(b) for n, b in bounds.items()}, tuned_pd=tune_pd,
         uncertainty={n: sc.uncertainty.get(n, 0.0) for n in BOX}, history=history,
-        slowest_time_constant=_tc(dec[0]), at_bounds=at_bounds)
+        slowest_time_constant=best["slowest_time_constant"],
+        at_bounds=best["at_search_bounds"], regions=entries, best_region=best["region"],
+        corner_evaluations=corner_evals, bound_sources=sources)
 
 
 def _fmt_tc(tc):
