@@ -144,7 +144,7 @@ class TuneResult:
     bounds: dict
     tuned_pd: bool
     uncertainty: dict
-    history: list = field(default_factory=list)
+    history: dict = field(default_factory=dict)
     slowest_time_constant: float = None
     at_bounds: list = field(default_factory=list)
     regions: list = field(default_factory=list)
@@ -630,9 +630,12 @@ class ExactCorners:
         g41 = sp.symbols("kp kd knut tau1 tau2")
 
         def terms(exprs, gens):
+            # each output is an expanded polynomial in gens with rational coefficients
             out = []
             for e in exprs:
-                t = sp.Poly(e, *gens, domain=sp.QQ).terms() if e != 0 else []
+                t = [] if e == 0 else [
+                    (tuple(int(m.as_powers_dict().get(g, 0)) for g in gens), sp.Rational(c))
+                    for m, c in sp.sympify(e).as_coefficients_dict().items()]
                 out.append([(m, Fraction(int(c.p), int(c.q))) for m, c in t])
             return out
         self.c31, self.c41 = [], []
@@ -681,6 +684,20 @@ class ExactCorners:
             out.append(stability.is_hurwitz([sp.Rational(x.numerator, x.denominator)
                                              for x in cl]))
         return out
+
+
+def _exact_check_direct(sc, design, box):
+    """The exact check as the single-box search always did it: the loop
+    polynomial rebuilt exactly for each corner (:func:`exact.charpoly_combined`)."""
+    kp, kd, k, knut, t1, t2 = design
+    for p, h in zip(*box[:2]):
+        if knut == 0:
+            cl = exact.charpoly_pd(list(p), float(h), sc.eta, kp, kd, k)
+        else:
+            cl = exact.charpoly_combined(list(p), float(h), sc.eta, kp, kd, k, knut, t1, t2)
+        if not stability.is_hurwitz(exact.coefficients(cl)):
+            return False
+    return True
 
 
 def exact_check(sc, design, box=None, exact_corners=None):
@@ -786,10 +803,10 @@ def _check_inputs(sc, budget, seed, tune_pd):
                                  f"log10 {name} +-1 around it), got {v!r}")
 
 
-def _region_entry(sc, name, k_sign, knut_sign, design, box, ec, names, u, evaluations):
+def _region_entry(sc, name, k_sign, knut_sign, design, box, check, names, u, evaluations):
     z, ok, _, dec = evaluate(sc, [design], box, return_decay=True)
     zn, _, _ = evaluate(sc, [design], box=(np.array([sc.p]), np.array([sc.h]), None))
-    exact_ok = all(ec.hurwitz(design)) if ok[0] else False
+    exact_ok = bool(check(design)) if ok[0] else False
     kp, kd, k, knut, t1, t2 = (float(v) for v in design)
     return {"region": name, "k_sign": k_sign, "knut_sign": knut_sign,
             "design": {"kp": kp, "kd": kd, "k": k, "knut": knut, "tau1": t1, "tau2": t2},
@@ -854,16 +871,16 @@ def tune(sc, budget=6000, seed=0, tune_pd=False, progress=None, regions=None,
     box = corners(sc)
     bounds, sources = search_bounds(sc, tune_pd, detail=True)
     say = (lambda msg: print(msg, file=progress, flush=True)) if progress else (lambda msg: None)
-    ec = ExactCorners(sc, box)
     entries = []
-    history = []
+    history = {}
     if single_region:
         start = _row(sc.kp, sc.kd, max(sc.k, 0.0) if sc.k else 0.0, max(sc.knut, 1.0),
                      sc.tau1, sc.tau2)
         design, names, x, lo, hi, n = _single_box_search(sc, box, bounds, budget, seed,
                                                           tune_pd, start, say, t0)
         u = (x - lo) / (hi - lo)
-        entries.append(_region_entry(sc, SINGLE_BOX, 0, 1, design, box, ec, names, u, n))
+        entries.append(_region_entry(sc, SINGLE_BOX, 0, 1, design, box,
+                                     lambda d: _exact_check_direct(sc, d, box), names, u, n))
         evaluations, corner_evals = n, n * len(box[0])
     else:
         regs = regions_of(bounds, regions)
@@ -876,11 +893,13 @@ def tune(sc, budget=6000, seed=0, tune_pd=False, progress=None, regions=None,
                 starts[r.name] = [base]
         S, scorer = _search_regions(sc, box, regs, budget, seed, starts, say, t0)
         say("  exact Routh-Hurwitz check at every corner of each region's best")
+        ec = ExactCorners(sc, box)
         for s in S:
             design = s.r.decode(s.x[None, :], sc)[0]
             entries.append(_region_entry(sc, s.r.name, s.r.k_sign, s.r.knut_sign, design, box,
-                                         ec, s.r.names, s.x, s.count))
-            history.append(s.history)
+                                         lambda d: all(ec.hurwitz(d)), s.r.names, s.x,
+                                         s.count))
+            history[s.r.name] = s.history
         evaluations, corner_evals = scorer.designs, scorer.corner_evaluations
     best = max(entries, key=lambda e: (e["certified"], e["stable_at_all_corners"],
                                        e["worst_case_damping_ratio"]))
@@ -929,7 +948,21 @@ def format_result(r):
          f"  {d['interior_check']['samples']} random interior points: worst damping "
          f"{d['interior_check']['worst_case_damping_ratio']:.4f}, all stable: "
          f"{'yes' if d['interior_check']['all_stable'] else 'NO'}",
-         f"  {d['evaluations']} designs x {d['corners']} corners in {d['seconds']:.1f} s", "",
+         f"  {d['evaluations']} designs x {d['corners']} corners in {d['seconds']:.1f} s "
+         f"({d['corner_evaluations']} corner evaluations)", "",
+         f"Sign regions (best design of each; region {d['best_region']} reported above; "
+         "certified = eigenvalues certified and exact Routh-Hurwitz at every corner):",
+         f"  {'region':<32}{'k':>11}{'knut':>12}{'tau1':>9}{'tau2':>9}{'worst-case':>12}"
+         "  certified"]
+    for e in d["regions"]:
+        g = e["design"]
+        L.append(f"  {e['region']:<32}{g['k']:>11.4g}{g['knut']:>12.4g}"
+                 + (f"{g['tau1']:>9.4g}{g['tau2']:>9.4g}" if g["knut"] else f"{'-':>9}{'-':>9}")
+                 + f"{e['worst_case_damping_ratio']:>12.4f}  "
+                 + ("yes" if e["certified"] else
+                    "NO (no design stable at every corner)" if not e["stable_at_all_corners"]
+                    else "NO (exact Routh-Hurwitz fails)"))
+    L += ["",
          "Compared with the configured (paper) designs, same box:",
          f"  {'design':<56}{'worst-case':>11}{'nominal':>10}{'slowest tc':>12}  stable"]
     for b in r.baselines:
