@@ -3,7 +3,9 @@
 Rows (name, seconds, note): one ``analyze`` in process and as a fresh
 ``python -m derive analyze --json``; a root-locus sweep of 10,000 values of k
 (CasADi ``map`` + batched companion eigenvalues, target < 1 s) and of K_nut;
-the exact Hurwitz k range; ``tune`` at its default budget.
+the exact Hurwitz k range; ``tune`` at its default budget, every sign region
+against the single-box search it replaced (same process, same run; the last
+row is their ratio, not seconds).
 """
 import statistics
 import subprocess
@@ -53,12 +55,35 @@ def run():
     t, res = _median(lambda: stability.stable_gain_set(cl, K), 3)
     rows.append(("exact k range of (31) (Hurwitz)", t,
                  f"0 < k < {res.intervals[0][1]:.9g}"))
-    t, r = _median(lambda: tune.tune(sc), 1)
-    rows.append(("tune (budget 6000 designs x 32 corners)", t,
-                 f"worst-case damping {r.worst_case_damping_ratio:.4f}; {r.evaluations} designs"))
+    rows += bench_tune(sc)
     return rows
+
+
+def bench_tune(sc, budget=6000):
+    """``tune`` at the default budget, in this process and run: the search as
+    it was before the sign regions (one box, k of either sign, K_nut > 0,
+    SciPy DE + Nelder-Mead on the CasADi-evaluated loops; ``single_region=True``),
+    one region with the new search, and every sign region (the default)."""
+    from derive.analysis import tune
+    tune.tune(sc, budget=120)                             # warm imports and caches
+    out = {}
+    for key, kw in (("single", {"single_region": True}), ("one", {"regions": ("k+,knut+",)}),
+                    ("all", {})):
+        t = time.perf_counter()
+        r = tune.tune(sc, budget=budget, **kw)
+        out[key] = (time.perf_counter() - t, r)
+    ts, rs = out["single"]
+    to, ro = out["one"]
+    ta, ra = out["all"]
+    note = lambda r: (f"worst-case damping {r.worst_case_damping_ratio:.4f} ({r.best_region}); "
+                      f"{r.evaluations} designs, {r.corner_evaluations} corner evaluations")
+    return [(f"tune, single box (before regions), {budget}", ts, note(rs)),
+            (f"tune, region k+,knut+ only, {budget}", to, note(ro)),
+            (f"tune, all {len(ra.regions)} sign regions, {budget}", ta, note(ra)),
+            ("tune, all regions / single box", ta / ts,
+             "ratio of the two times above (target <= 1)")]
 
 
 if __name__ == "__main__":
     for name, secs, note in run():
-        print(f"  {name:<42}{secs:10.4f} s   {note}")
+        print(f"  {name:<42}{secs:10.4f}{'  ' if 'ratio' in note else ' s'}   {note}")

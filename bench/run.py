@@ -122,7 +122,8 @@ def main():
             if hasattr(m, "run"):
                 print(f"\n== {mod.stem} ==")
                 for name, secs, note in m.run():
-                    print(f"  {name:<36}{secs:10.4f} s   {note}")
+                    unit = "  " if "ratio" in note else " s"
+                    print(f"  {name:<42}{secs:10.4f}{unit}   {note}")
 
 
 if __name__ == "__main__":
