@@ -75,9 +75,10 @@ def test_k_range_from_the_plant_when_unbounded(paper):
     cl = exact.charpoly_pd(si.p, si.h, si.eta, si.kp, si.kd)
     res = stability.stable_gain_set(cl, exact.K)
     assert res.intervals[-1][1] == math.inf              # the case of the issue
+    b = tune.search_bounds(si)
+    assert b["k"][1] > 0 and b["k"][0] < 0               # was (-0, 0)
     b, src = tune.search_bounds(si, detail=True)
     om, slope = _nutation_slope_fd(si)
-    assert b["k"][1] > 0 and b["k"][0] < 0
     assert b["k"][1] == pytest.approx(1.5 * om / abs(slope), rel=1e-4)
     assert b["log10_abs_k"][1] == pytest.approx(math.log10(b["k"][1]))
     assert b["log10_abs_k"][0] < b["log10_abs_k"][1]

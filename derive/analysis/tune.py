@@ -7,9 +7,11 @@ The design is the combined law (25)-(27) + (37)-(38),
 
 whose characteristic polynomial is ``CL41 + (1 + tau1 s)(1 + tau2 s)(CL31(k) - CL31(0))``
 (:func:`derive.analysis.loops.combined`), evaluated for whole populations of
-candidate designs at every corner of the uncertainty box at once with the
+candidate designs at every corner of the uncertainty box at once from the
 generated CasADi functions ``charpoly_pd`` and ``charpoly_nutation``
-(``Function.map``) -- the "import the generated CasADi functions" use case.
+(``Function.map`` in :func:`evaluate`; in the search, the gain-free pieces
+those functions give, :class:`derive.analysis.loops.CombinedBasis`) -- the
+"import the generated CasADi functions" use case.
 
 Objective: the worst, over the ``2^5 = 32`` corners of the box (Ix, Iy, Iz
 each +-5 %, Ixz +-20 %, h +-10 % by default), of the smallest damping ratio
@@ -19,11 +21,31 @@ the left half-plane at every corner beyond its a-posteriori error bound
 (:func:`derive.analysis.locus.certified_stable`). Infeasible designs are ranked
 by how far right their worst pole is, so the search is pulled back to stability.
 
-Search: differential evolution (SciPy, seeded, whole generations vectorized)
-on ``k``, ``log10 K_nut``, ``log10 tau1``, ``log10 tau2`` (and ``log10 KP``,
-``log10 KD`` with ``tune_pd``), then a bounded Nelder-Mead polish. The result
-is re-checked at every corner with the exact Routh-Hurwitz test on the
-exactly evaluated polynomial, and at random interior points of the box.
+Sign regions: the sign of ``k`` and of ``K_nut`` that damps nutation flips
+with the sign of ``Ixz`` and of ``h`` (both reach the loop through ``B(s)``
+of (19): ``k (KP + KD s) B`` in (31), ``K_nut s B`` in (41)). Each region of
+:data:`REGIONS` -- ``k > 0`` or ``k < 0`` with ``K_nut > 0``, ``K_nut < 0``
+or no network (``K_nut = 0``, the law (31)) -- is searched on its own over
+``log10 |k|``, ``log10 |K_nut|``, ``log10 tau1``, ``log10 tau2`` (and
+``log10 KP``, ``log10 KD`` with ``tune_pd``) in the box of
+:func:`search_bounds`; every region's best is reported (``regions``) and the
+best certified one is the answer.
+
+Search: differential evolution (best/1/bin, dithered, seeded per region)
+then a pattern search along random orthonormal directions, all regions
+advanced in lockstep so that each generation of every region is one batched
+evaluation: the loop polynomials of a population at all corners are one
+matrix product (:class:`derive.analysis.loops.CombinedBasis`, built from the
+generated CasADi functions), their roots batched companion eigenvalues with
+a-posteriori error bounds, and the corners are taken hardest first, the
+rest only for designs that can still beat their target (:class:`_Scorer`;
+exact: the search takes the steps it would take with every corner). Each
+region's result is re-checked at every corner with the exact Routh-Hurwitz
+test on the exactly evaluated polynomial (:class:`ExactCorners`), and the
+reported design at random interior points of the box. ``single_region=True``
+runs the single-box search this replaced (``k`` of either sign, ``K_nut >
+0``, SciPy's differential evolution and Nelder-Mead on :func:`evaluate`),
+the reference of ``make bench``.
 """
 import itertools
 import math
@@ -804,7 +826,7 @@ def _check_inputs(sc, budget, seed, tune_pd):
 
 
 def _region_entry(sc, name, k_sign, knut_sign, design, box, check, names, u, evaluations):
-    z, ok, _, dec = evaluate(sc, [design], box, return_decay=True)
+    z, ok, viol, dec = evaluate(sc, [design], box, return_decay=True)
     zn, _, _ = evaluate(sc, [design], box=(np.array([sc.p]), np.array([sc.h]), None))
     exact_ok = bool(check(design)) if ok[0] else False
     kp, kd, k, knut, t1, t2 = (float(v) for v in design)
@@ -814,7 +836,8 @@ def _region_entry(sc, name, k_sign, knut_sign, design, box, check, names, u, eva
             "stable_at_all_corners": bool(ok[0]), "exact_hurwitz_all_corners": bool(exact_ok),
             "certified": bool(ok[0] and exact_ok), "slowest_time_constant": _tc(dec[0]),
             "evaluations": int(evaluations),
-            "at_search_bounds": [n for n, v in zip(names, u) if min(v, 1.0 - v) <= 1e-6]}
+            "at_search_bounds": [n for n, v in zip(names, u) if min(v, 1.0 - v) <= 1e-6]}, \
+        float(viol[0])
 
 
 def tune(sc, budget=6000, seed=0, tune_pd=False, progress=None, regions=None,
@@ -871,16 +894,22 @@ def tune(sc, budget=6000, seed=0, tune_pd=False, progress=None, regions=None,
     box = corners(sc)
     bounds, sources = search_bounds(sc, tune_pd, detail=True)
     say = (lambda msg: print(msg, file=progress, flush=True)) if progress else (lambda msg: None)
-    entries = []
+    entries, violation = [], {}
     history = {}
+
+    def add(entry_and_violation):
+        entry, v = entry_and_violation
+        entries.append(entry)
+        violation[entry["region"]] = v
+
     if single_region:
         start = _row(sc.kp, sc.kd, max(sc.k, 0.0) if sc.k else 0.0, max(sc.knut, 1.0),
                      sc.tau1, sc.tau2)
         design, names, x, lo, hi, n = _single_box_search(sc, box, bounds, budget, seed,
                                                           tune_pd, start, say, t0)
         u = (x - lo) / (hi - lo)
-        entries.append(_region_entry(sc, SINGLE_BOX, 0, 1, design, box,
-                                     lambda d: _exact_check_direct(sc, d, box), names, u, n))
+        add(_region_entry(sc, SINGLE_BOX, 0, 1, design, box,
+                          lambda d: _exact_check_direct(sc, d, box), names, u, n))
         evaluations, corner_evals = n, n * len(box[0])
     else:
         regs = regions_of(bounds, regions)
@@ -896,13 +925,16 @@ def tune(sc, budget=6000, seed=0, tune_pd=False, progress=None, regions=None,
         ec = ExactCorners(sc, box)
         for s in S:
             design = s.r.decode(s.x[None, :], sc)[0]
-            entries.append(_region_entry(sc, s.r.name, s.r.k_sign, s.r.knut_sign, design, box,
-                                         lambda d: all(ec.hurwitz(d)), s.r.names, s.x,
-                                         s.count))
+            add(_region_entry(sc, s.r.name, s.r.k_sign, s.r.knut_sign, design, box,
+                              lambda d: all(ec.hurwitz(d)), s.r.names, s.x, s.count))
             history[s.r.name] = s.history
         evaluations, corner_evals = scorer.designs, scorer.corner_evaluations
+    # certified regions first, then by worst-case damping; with no stable
+    # region, the one whose worst pole is least far right (as the search ranks)
     best = max(entries, key=lambda e: (e["certified"], e["stable_at_all_corners"],
-                                       e["worst_case_damping_ratio"]))
+                                       e["worst_case_damping_ratio"]
+                                       if e["stable_at_all_corners"]
+                                       else -violation[e["region"]]))
     inside = interior_check(sc, [best["design"][n] for n in
                                  ("kp", "kd", "k", "knut", "tau1", "tau2")])
     base = baselines(sc, box)
