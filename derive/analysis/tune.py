@@ -317,11 +317,22 @@ def search_bounds(sc, tune_pd=False, detail=False):
     * ``tau1, tau2`` within a factor 30 of ``1/omega_nut``; ``KP, KD`` (with
       ``tune_pd``) within a factor 10 of the given (positive) values.
 
-    Returns ``{name: (lo, hi)}`` with the keys ``"k"`` (the interval of ``k``
-    covered, ``(-top, top)``), ``"log10_abs_k"``, ``"log10_knut"`` (of
-    ``|K_nut|``), ``"log10_tau1"``, ``"log10_tau2"`` (and ``"log10_kp"``,
-    ``"log10_kd"``); with ``detail`` also ``{gain: source}``, where each
-    range came from.
+    Parameters
+    ----------
+    sc : Spacecraft
+        Nominal plant and configured design.
+    tune_pd : bool
+        Add the ``KP, KD`` ranges.
+    detail : bool
+        Also return where the ``k`` and ``K_nut`` ranges came from.
+
+    Returns
+    -------
+    dict
+        ``{name: (lo, hi)}`` with the keys ``"k"`` (the interval of ``k``
+        covered, ``(-top, top)``), ``"log10_abs_k"``, ``"log10_knut"`` (of
+        ``|K_nut|``), ``"log10_tau1"``, ``"log10_tau2"`` (and ``"log10_kp"``,
+        ``"log10_kd"``); with ``detail`` a pair ``(bounds, {gain: source})``.
     """
     res31 = stability.stable_gain_set(exact.charpoly_pd(sc.p, sc.h, sc.eta, sc.kp, sc.kd, K), K)
     kext, ksrc = _gain_extent(res31, sc, "k")
@@ -723,10 +734,26 @@ def _exact_check_direct(sc, design, box):
 
 
 def exact_check(sc, design, box=None, exact_corners=None):
-    """Exact Routh-Hurwitz test of the loop of ``design`` at every corner:
-    the characteristic polynomial (31) (``knut = 0``) or of the combined law
-    ``CL41 + (1 + tau1 s)(1 + tau2 s)(CL31(k) - CL31(0))`` in exact rational
-    arithmetic from the generated CasADi functions (:class:`ExactCorners`)."""
+    """Exact Routh-Hurwitz test of the loop of ``design`` at every corner.
+
+    Parameters
+    ----------
+    sc : Spacecraft
+    design : sequence
+        ``[kp, kd, k, knut, tau1, tau2]``.
+    box : tuple or None
+        Corners as :func:`corners` returns them (default: ``corners(sc)``).
+    exact_corners : ExactCorners or None
+        The exact loops of ``box``, when already built.
+
+    Returns
+    -------
+    bool
+        True when the characteristic polynomial -- (31) for ``knut = 0``,
+        else the combined law ``CL41 + (1 + tau1 s)(1 + tau2 s)(CL31(k) -
+        CL31(0))`` of (31), (41) -- is Hurwitz at every corner, decided in
+        exact rational arithmetic (:class:`ExactCorners`).
+    """
     ec = exact_corners or ExactCorners(sc, corners(sc) if box is None else box)
     return all(ec.hurwitz(design))
 
@@ -870,7 +897,8 @@ def tune(sc, budget=6000, seed=0, tune_pd=False, progress=None, regions=None,
     progress : file or None
         Stream for progress lines (``None``: silent).
     regions : sequence of str or None
-        Names from :data:`REGIONS` to search (default: all).
+        Names from :data:`REGIONS` to search (default: all; not with
+        ``single_region``).
     single_region : bool
         Run the search as it was before the sign regions instead: one box
         with ``k`` of either sign (linear) and ``K_nut > 0`` (log), SciPy's
@@ -890,6 +918,8 @@ def tune(sc, budget=6000, seed=0, tune_pd=False, progress=None, regions=None,
         non-positive ``kp`` or ``kd`` with ``tune_pd``, an unknown region.
     """
     _check_inputs(sc, budget, seed, tune_pd)
+    if single_region and regions is not None:
+        raise InputError("tune: give either regions or single_region, not both")
     t0 = time.perf_counter()
     box = corners(sc)
     bounds, sources = search_bounds(sc, tune_pd, detail=True)
