@@ -52,11 +52,7 @@ def _main(argv):
         from .analysis.cli import fail
         from .errors import ToolkitError
         try:
-            out = args.out or build.GENERATED
-            check = getattr(build, "check_output_dir", None)
-            if check is not None:
-                check(out)
-            build.build(out)
+            build.build(args.out or build.GENERATED)    # checks the folder first
         except ToolkitError as e:
             return fail(e)
         return 0
