@@ -13,15 +13,12 @@ rational arithmetic (:mod:`derive.analysis.exact`); poles are
 """
 import math
 
+import numpy as np
 import sympy as sp
 
 from .. import closed_loop, numeric, paper, stability
 from ..symbols import k as K, knut as KNUT, s as S
-from . import exact
-
-#: Distance (relative) within which a crossing or pole is named "nutation".
-_NUT_REL = 0.25
-
+from . import exact, modes
 
 def _pair(z):
     return [float(z.real), float(z.imag)]
@@ -30,23 +27,6 @@ def _pair(z):
 def _zeta(z):
     m = abs(z)
     return None if m == 0 else float(-z.real / m) + 0.0   # + 0.0: no -0.0
-
-
-def mode_name(z, omega_0, omega_nut, other="pitch"):
-    """Label of a pole or crossing frequency: orbit-rate (``|s| < 2 omega_0``),
-    nutation (imaginary part within 25 % of the open-loop nutation frequency),
-    a real pole, or ``other``."""
-    w = abs(z) if isinstance(z, complex) else float(z)
-    if w == 0:
-        return "rigid (s = 0)"
-    if w < 2 * omega_0:
-        return "orbit-rate"
-    im = abs(z.imag) if isinstance(z, complex) else w
-    if abs(im - omega_nut) < _NUT_REL * omega_nut:
-        return "nutation"
-    if isinstance(z, complex) and z.imag == 0:
-        return "real"
-    return other
 
 
 def _finite(v):
@@ -58,14 +38,24 @@ def _interval(iv):
                                     _finite(iv[1]) if math.isfinite(iv[1]) else None]
 
 
-def _boundaries(res, gain, omega_0, omega_nut, other="pitch"):
+def _crossing_mode(sc, loop, gain, value, freq, omega_nut):
+    """Name (from the eigenvector, :mod:`modes`) of the pole that crosses the
+    imaginary axis at ``+- i freq`` when the gain ``gain`` of ``loop`` is ``value``."""
+    A = modes.state_matrix(sc, loop, **{gain: float(value)})
+    lam = np.linalg.eigvals(A)
+    z = lam[np.argmin(np.abs(lam - 1j * abs(freq)))]
+    return modes.label(sc, [z], loop, omega_nut, **{gain: float(value)})[0].name
+
+
+def _boundaries(sc, res, gain, loop, omega_nut):
     out = []
     for b in res.boundaries:
         d = {gain: b.value, "conditions": b.conditions, "kind": b.kind, "edge": b.edge}
         if b.crossing_frequency is not None:
             d["crossing_frequency"] = b.crossing_frequency
             d["mode"] = ("real root through s = 0" if b.kind == "zero root" else
-                         mode_name(b.crossing_frequency, omega_0, omega_nut, other))
+                         _crossing_mode(sc, loop, gain, b.value, b.crossing_frequency,
+                                        omega_nut))
         out.append(d)
     return out
 
@@ -75,9 +65,30 @@ def _poles(expr):
     return sorted(rs, key=lambda z: (-abs(z), z.imag))
 
 
-def _pole_rows(rs, omega_0, omega_nut):
-    return [{"pole": _pair(z), "damping_ratio": _zeta(z),
-             "mode": mode_name(z, omega_0, omega_nut)} for z in rs]
+def _pole_rows(ms):
+    return [{"pole": _pair(m.pole), "damping_ratio": _zeta(m.pole), "mode": m.name}
+            for m in ms]
+
+
+def _shares(ms):
+    return [dict(zip(("yaw_roll", "pitch", "network"), m.shares)) for m in ms]
+
+
+def _sign_reason(sc, sign, uncoupled):
+    """Why the sign of ``k`` that damps nutation is what it is (one line)."""
+    if uncoupled:
+        if sc.kp == 0 and sc.kd == 0:
+            return ("k does not act on (31): it multiplies KP + KD s = 0, so no sign of k "
+                    "damps nutation")
+        why = ("Ixz = 0 and eta = 0, so the wheel torque does not reach roll: B(s) = 0 "
+               "in (24)" if sc.Ixz == 0 and sc.eta == 0 else
+               "the roll response to the wheel torque is identically zero")
+        return (f"nothing couples nutation to the wheel ({why}); d CL/dk = 0 identically in "
+                "(31), so k moves no pole and no sign of k damps nutation")
+    if sign == 0:
+        return "d Re s_nut / dk = 0 at k = 0 (to double precision): no sign is preferred"
+    return (f"d Re s_nut / dk {'<' if sign > 0 else '>'} 0 at k = 0: small k of sign "
+            f"{sign:+d} moves the nutation pair left")
 
 
 def _is_paper_spacecraft(sc):
@@ -90,26 +101,36 @@ def analyze(sc):
     """All numbers of ``analyze`` for the :class:`~derive.analysis.config.Spacecraft`
     ``sc``, as a JSON-ready dict (poles as ``[re, im]`` pairs, rad/s)."""
     p, h, eta = sc.p, sc.h, sc.eta
-    ol = exact.charpoly_pd(p, h, eta, 0, 0, 0)
-    ol_poles = _poles(ol)
+    ol_poles = modes.open_loop_poles(sc)
     omega_0 = float(sc.omega_0)
-    omega_nut = max(abs(z.imag) for z in ol_poles)
+    omega_nut = modes.nutation_frequency(poles=ol_poles)
+    ol_modes = modes.label(sc, ol_poles, "open", omega_nut)
     # (31), k free
     cl31 = exact.charpoly_pd(p, h, eta, sc.kp, sc.kd, K)
     res31 = stability.stable_gain_set(cl31, K)
-    sens, root0 = closed_loop.k_damping_sensitivity(cl31, {}, omega_nut)
+    # Item: does k act at all? d CL/dk = (KP + KD s) (roll numerator) of (31);
+    # identically zero when nothing couples nutation to the wheel.
+    uncoupled = sp.expand(sp.diff(cl31, K)) == 0
+    # the nutation root at k = 0, named from its eigenvector
+    nut0 = modes.find(sc, _poles(cl31.subs(K, 0)), "pd", "nutation", omega_nut, k=0.0)
+    sens, root0 = closed_loop.k_damping_sensitivity(
+        cl31, {}, omega_nut if nut0 is None else abs(nut0.imag))
+    if uncoupled:
+        sens = complex(0.0)
     sign = -1 if sens.real > 0 else 1 if sens.real < 0 else 0
     nz = [abs(b.value) for b in res31.boundaries if b.value != 0]
     tiny = sp.Rational(min(nz) / 1000 if nz else 1e-6).limit_denominator(10**12)
     sign_ok = bool(sign != 0 and res31.contains(sign * tiny))
     k_val = exact.exact_number(sc.k)
     poles31 = _poles(cl31.subs(K, k_val))
+    modes31 = modes.label(sc, poles31, "pd", omega_nut)
     stable31 = res31.contains(k_val)
     # (41), knut free
     cl41 = exact.charpoly_nutation(p, h, eta, sc.kp, sc.kd, KNUT, sc.tau1, sc.tau2)
     res41 = stability.stable_gain_set(cl41, KNUT)
     kn_val = exact.exact_number(sc.knut)
     poles41 = _poles(cl41.subs(KNUT, kn_val))
+    modes41 = modes.label(sc, poles41, "nutation", omega_nut)
     stable41 = res41.contains(kn_val)
     crit = stability.critical_from(res41)
     kn_range = stability.pick_interval(res41, sc.knut)
@@ -121,8 +142,8 @@ def analyze(sc):
         return bool(sp.rem(sp.Poly(sp.expand(expr), S), orbit_factor).is_zero)
     k_range = stability.pick_interval(res31, sc.k)
 
-    def orbit(rs):
-        o = [z for z in rs if 0 < abs(z) < 2 * omega_0 and z.imag > 0]
+    def orbit(ms):
+        o = [m.pole for m in ms if m.name == "orbit-rate" and m.pole.imag > 0]
         if not o:
             return None
         z = o[0]
@@ -139,39 +160,44 @@ def analyze(sc):
         "nutation_period": float(2 * math.pi / omega_nut),
         "nutation_frequency_estimate": float(abs(sc.h) / math.sqrt(sc.Ix * sc.Iy)),
         "open_loop_poles": [_pair(z) for z in ol_poles],
-        "open_loop": _pole_rows(ol_poles, omega_0, omega_nut),
+        "open_loop": _pole_rows(ol_modes),
+        "open_loop_mode_participation": _shares(ol_modes),
         "pd": {
             "equation": "(31)",
             "kp": sc.kp, "kd": sc.kd, "k": sc.k,
             "poles": [_pair(z) for z in poles31],
             "damping_ratios": [_zeta(z) for z in poles31],
-            "modes": [mode_name(z, omega_0, omega_nut) for z in poles31],
+            "modes": [m.name for m in modes31],
+            "mode_participation": _shares(modes31),
             "stable": bool(stable31),
-            "orbit_pair": orbit(poles31),
+            "orbit_pair": orbit(modes31),
             "orbit_pair_on_axis_at_k0": on_axis(cl31.subs(K, 0)),
             "k_damping_sign": sign,
             "k_damping_sensitivity": _pair(sens),
+            "k_damping_uncoupled": bool(uncoupled),
+            "k_damping_reason": _sign_reason(sc, sign, uncoupled),
             "k_damping_sign_small_k_stable": sign_ok,
             "nutation_pole_at_k0": _pair(root0),
             "k_stable_range": _interval(k_range),
             "k_stable_range_is_open": True,
             "k_stable_intervals": [_interval(iv) for iv in res31.intervals],
-            "k_boundaries": _boundaries(res31, "k", omega_0, omega_nut),
+            "k_boundaries": _boundaries(sc, res31, "k", "pd", omega_nut),
         },
         "nutation_network": {
             "equation": "(41)",
             "knut": sc.knut, "tau1": sc.tau1, "tau2": sc.tau2, "kp": sc.kp, "kd": sc.kd,
             "poles": [_pair(z) for z in poles41],
             "damping_ratios": [_zeta(z) for z in poles41],
-            "modes": [mode_name(z, omega_0, omega_nut, "pitch/network") for z in poles41],
+            "modes": [m.name for m in modes41],
+            "mode_participation": _shares(modes41),
             "stable": bool(stable41),
-            "orbit_pair": orbit(poles41),
+            "orbit_pair": orbit(modes41),
             "orbit_pair_on_axis_at_knut0": on_axis(cl41.subs(KNUT, 0)),
             "knut_critical": _finite(crit),
             "knut_critical_unbounded": crit is not None and not math.isfinite(crit),
             "knut_stable_range": _interval(kn_range),
             "knut_stable_intervals": [_interval(iv) for iv in res41.intervals],
-            "knut_boundaries": _boundaries(res41, "knut", omega_0, omega_nut, "pitch/network"),
+            "knut_boundaries": _boundaries(sc, res41, "knut", "nutation", omega_nut),
         },
         "stability_rule": stability.RULE,
     }
@@ -259,8 +285,13 @@ def format_table(r):
         L.append(_orbit_line(pd["orbit_pair"]))
     sgn = pd["k_damping_sign"]
     sr, si = pd["k_damping_sensitivity"]
-    L.append(f"  sign of k that damps nutation: {sgn:+d}   (d Re s_nut / dk = {sr:.4e} 1/s at k = 0)")
-    if not pd["k_damping_sign_small_k_stable"]:
+    if pd["k_damping_uncoupled"]:
+        L.append("  sign of k that damps nutation: none   (d Re s_nut / dk = 0 exactly)")
+        L.append(f"    {pd['k_damping_reason']}")
+    else:
+        L.append(f"  sign of k that damps nutation: {sgn:+d}   (d Re s_nut / dk = {sr:.4e} 1/s "
+                 "at k = 0)")
+    if not pd["k_damping_uncoupled"] and not pd["k_damping_sign_small_k_stable"]:
         L.append("    but small k of that sign is NOT asymptotically stable: another mode "
                  "(see the boundaries below) needs the other sign")
     if "paper" in r and r["paper"]["k_sign_stated"] != sgn:

@@ -62,8 +62,18 @@ def plant_ss(sc):
                  states=["psi", "phi", "theta", "psi_dot", "phi_dot", "theta_dot"])
 
 
-def closed_loop_matrices(sc, kp=None, kd=None, k=None, knut=None, tau1=None, tau2=None):
-    """``(A_cl, b_r, C, D)`` of the closed loop from the pitch reference."""
+def closed_loop_matrices(sc, kp=None, kd=None, k=None, knut=None, tau1=None, tau2=None,
+                         network=None):
+    """``(A_cl, b_r, C, D)`` of the closed loop from the pitch reference.
+
+    The plant is ``linear_model`` (8)-(10) at the configured ``eta``; the law
+    is (25)-(27) plus the network (37)-(38). The state is ``z`` (6), followed
+    by the network's ``x_c1, x_c2`` when ``network`` is true; by default
+    (``network=None``) the network states are present only when
+    ``knut != 0``, so ``knut = 0`` gives the 6 states of (31). With
+    ``network=True`` and ``knut = 0`` the (uncoupled) network poles
+    ``-1/tau1, -1/tau2`` of (41) are kept.
+    """
     g = sc.gains()
     kp, kd, k, knut, t1, t2 = (g[n] if v is None else v for n, v in
                                (("kp", kp), ("kd", kd), ("k", k), ("knut", knut),
@@ -72,7 +82,11 @@ def closed_loop_matrices(sc, kp=None, kd=None, k=None, knut=None, tau1=None, tau
     b = B[:, 0]
     Cp = np.array([0, k, 1, 0, 0, 0], float)      # theta + k phi
     Cd = np.array([0, 0, 0, 0, k, 1], float)      # theta' + k phi'
-    if knut == 0:
+    if network is None:
+        network = knut != 0
+    if not network:
+        if knut != 0:
+            raise ValueError(f"knut = {knut!r} needs the network states (network=True)")
         Acl = A + np.outer(b, kp * Cp + kd * Cd)
         bb = b
         ny = 6
