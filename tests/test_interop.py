@@ -83,3 +83,18 @@ def test_closed_loop_network_tracks_pitch(sc):
     assert theta.max() > 0.9                      # pitch loop responds within ~100 s
     with pytest.raises(ValueError, match="knut"):
         interop.closed_loop_nutation_ss(sc, knut=0.0)
+
+
+# --------------------------------------------------------------------------
+# one rule for the pivot angle eta (issue 6, item 6)
+# --------------------------------------------------------------------------
+
+@pytest.mark.parametrize("fn", [lambda s: interop.plant_tf(s),
+                                lambda s: interop.pointing_tf(s, k=1.0)])
+def test_eta_zero_only_functions_refuse_eta(sc, fn):
+    """(21)-(24), (35), (36) are derived at eta = 0: given eta != 0 these
+    functions raise InputError naming eta (they used eta = 0 silently)."""
+    from derive.errors import InputError
+    with pytest.raises(InputError, match=r"eta = 0 only.*got eta = 0\.3"):
+        fn(sc.with_overrides(eta=0.3))
+

@@ -1,16 +1,24 @@
 """python-control objects of the derived model at numeric parameters.
 
 * :func:`plant_tf` -- (21), (23), (24): ``Theta/Hw_dot = -Delta/Gamma``,
-  ``Psi/Hw_dot = -A/Gamma``, ``Phi/Hw_dot = -B/Gamma`` (``eta = 0``), from the
-  generated ``transfer_polynomials``;
+  ``Psi/Hw_dot = -A/Gamma``, ``Phi/Hw_dot = -B/Gamma`` (``eta = 0`` only), from
+  the generated ``transfer_polynomials``;
 * :func:`pointing_tf` -- (35), (36): ``Theta/R = (KP + KD s) Delta / CL``,
-  ``Phi/R = (KP + KD s) B / CL`` with ``CL`` the left side of (31);
+  ``Phi/R = (KP + KD s) B / CL`` with ``CL`` the left side of (31)
+  (``eta = 0`` only);
 * :func:`plant_ss` -- the linear model (8)-(10) from ``linear_model`` (any
   ``eta``), input ``h_dot``, outputs ``psi, phi, theta``;
 * :func:`closed_loop_ss` -- the closed loop of the combined law (25)-(27) +
   (37)-(38) as a ``control.StateSpace`` from the pitch reference ``r``
   (``e = theta + k phi - r``) to ``psi, phi, theta``; ``knut = 0`` gives (31)
   (6 states), ``k = 0`` gives (41) (8 states).
+
+One rule for the pivot angle: every function uses the configured ``sc.eta``.
+The polynomials (14)-(24), (35), (36) exist at ``eta = 0`` only (the generated
+``transfer_polynomials`` has no ``eta`` input), so :func:`plant_tf` and
+:func:`pointing_tf` raise :class:`~derive.errors.InputError` for
+``eta != 0`` instead of silently using 0; the state-space functions hold for
+any ``eta``.
 
 The derivative term acts on ``r`` too (the ideal PD of the paper); it is
 realized exactly by the state shift ``w = x + KD b r`` (``b`` is the input
@@ -19,6 +27,7 @@ column, zero in the angle rows), so ``D = 0``. The constant secular torque of
 """
 import numpy as np
 
+from ..errors import InputError
 from . import loops
 
 OUTPUTS = ["psi", "phi", "theta"]
@@ -29,9 +38,26 @@ def _control():
     return control
 
 
+def _eta_zero_only(sc, what, instead):
+    """InputError for ``eta != 0`` in a function built on the ``eta = 0``
+    polynomials (14)-(24)."""
+    if sc.eta != 0:
+        raise InputError(f"{what} holds for eta = 0 only (the polynomials (14)-(24) are "
+                         f"derived at eta = 0), got eta = {sc.eta!r} rad; for any eta use "
+                         f"{instead}")
+
+
 def plant_tf(sc):
     """``{"theta": (21), "psi": (23), "phi": (24)}`` as ``control.TransferFunction``
-    (input: wheel torque command ``h_dot``; ``eta = 0``)."""
+    (input: wheel torque command ``h_dot``).
+
+    Raises
+    ------
+    InputError
+        When ``sc.eta != 0``: (21)-(24) are derived at ``eta = 0``
+        (use :func:`plant_ss`, which holds for any ``eta``).
+    """
+    _eta_zero_only(sc, "plant_tf, (21), (23), (24),", "plant_ss")
     ct = _control()
     delta, a, b, gamma = loops.transfer(sc.p, sc.h)
     return {"theta": ct.tf(-delta, gamma, name="theta_over_hdot"),
@@ -40,13 +66,22 @@ def plant_tf(sc):
 
 
 def pointing_tf(sc, kp=None, kd=None, k=None):
-    """``{"theta": (35), "phi": (36)}`` as ``control.TransferFunction``."""
+    """``{"theta": (35), "phi": (36)}`` as ``control.TransferFunction``.
+
+    Raises
+    ------
+    InputError
+        When ``sc.eta != 0``: (35), (36) are built from ``Delta`` and ``B`` of
+        (19), (24) at ``eta = 0`` (use :func:`closed_loop_pd_ss`, which holds
+        for any ``eta``).
+    """
+    _eta_zero_only(sc, "pointing_tf, (35), (36),", "closed_loop_pd_ss")
     ct = _control()
     kp = sc.kp if kp is None else kp
     kd = sc.kd if kd is None else kd
     k = sc.k if k is None else k
     delta, _, b, _ = loops.transfer(sc.p, sc.h)
-    cl = loops.pd(sc.p, sc.h, 0.0, kp, kd, k)[0]
+    cl = loops.pd(sc.p, sc.h, sc.eta, kp, kd, k)[0]
     gc = np.array([kd, kp])
     return {"theta": ct.tf(np.convolve(gc, delta), cl, name="theta_over_r"),
             "phi": ct.tf(np.convolve(gc, b), cl, name="phi_over_r")}
@@ -86,7 +121,7 @@ def closed_loop_matrices(sc, kp=None, kd=None, k=None, knut=None, tau1=None, tau
         network = knut != 0
     if not network:
         if knut != 0:
-            raise ValueError(f"knut = {knut!r} needs the network states (network=True)")
+            raise InputError(f"knut = {knut!r} needs the network states (network=True)")
         Acl = A + np.outer(b, kp * Cp + kd * Cd)
         bb = b
         ny = 6
@@ -127,5 +162,5 @@ def closed_loop_nutation_ss(sc, knut=None, tau1=None, tau2=None, kp=None, kd=Non
     """(41) closed loop (``k = 0``) as ``control.StateSpace``."""
     knut = sc.knut if knut is None else knut
     if knut == 0:
-        raise ValueError("knut must be non-zero for the network loop (41); use closed_loop_pd_ss")
+        raise InputError("knut must be non-zero for the network loop (41); use closed_loop_pd_ss")
     return closed_loop_ss(sc, k=0.0, knut=knut, tau1=tau1, tau2=tau2, kp=kp, kd=kd)
