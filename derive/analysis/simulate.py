@@ -11,8 +11,21 @@ realized as ``x_c1' = x_c2``, ``tau1 tau2 x_c2' = phi - x_c1 - (tau1 + tau2) x_c
 output ``K_nut x_c2`` (so ``x_c2 = s phi / ((1 + tau1 s)(1 + tau2 s))``).
 The closed loop is one CasADi SX expression integrated with CVODES.
 :func:`simulate_linear` runs the same law on the linear model (8)-(10)
-(``generated.casadi_model.linear_model``, secular term included).
+(``generated.casadi_model.linear_model``, secular term included). Both use the
+configured pivot angle ``sc.eta``.
+
+Inputs are checked first (:func:`check_inputs`): the duration is limited to
+:data:`MAX_NUTATION_PERIODS` periods of the open-loop nutation (the integrator
+resolves every nutation cycle; beyond that the run takes minutes to hours).
+An integration that cannot be completed -- typically a nutation so large
+that the roll angle reaches the singularity of the Euler angles (7) at
+``phi = +-90 deg`` -- raises :class:`~derive.errors.NumericalError` naming the
+initial rate and the duration, never a solver traceback. Runs longer than
+:data:`LONG_NUTATION_PERIODS` nutation periods report their progress.
 """
+import math
+import re
+import time
 from dataclasses import dataclass
 
 import casadi as ca
@@ -20,7 +33,25 @@ import numpy as np
 
 from generated import casadi_model as cm
 
+from ..errors import InputError, NumericalError
+
 _CACHE = {}
+
+#: Longest simulation accepted, in periods of the open-loop nutation.
+MAX_NUTATION_PERIODS = 100_000
+#: Simulations longer than this many nutation periods print progress lines.
+LONG_NUTATION_PERIODS = 1_000
+#: The integration is done in at most this many segments (progress, and the
+#: last good state when the solver stops).
+SEGMENTS = 10
+#: CVODES step budget per output interval: this many steps per cycle of the
+#: fastest motion (closed-loop pole or initial rate) in the interval ...
+STEPS_PER_CYCLE = 20_000
+#: ... and at least this many. A normal run needs a few hundred per cycle.
+MIN_NUM_STEPS = 2_000
+#: The simulation's domain: the roll angle within this many degrees of 0. The
+#: Euler angles (7) are singular at 90 deg; a run that gets there is stopped.
+ROLL_LIMIT_DEG = 89.0
 
 
 @dataclass
@@ -56,7 +87,13 @@ def _closed_loop():
     u = ca.vertcat(hdot, 0, 0, 0, 0)
     xdot = cm.dynamics(p, x, u)
     xcdot = ca.vertcat(xc[1], (x[1] - xc[0] - (t1 + t2) * xc[1]) / (t1 * t2))
-    f = {"x": ca.vertcat(x, xc), "p": ca.vertcat(p, g), "ode": ca.vertcat(xdot, xcdot)}
+    # Outside the domain |phi| <= ROLL_LIMIT_DEG time is slowed down (the factor is 1
+    # inside it), so a run that heads for the singularity cos(phi) = 0 of (7)
+    # stalls there cheaply instead of grinding; simulate() then reports it.
+    c_min = math.cos(math.radians(ROLL_LIMIT_DEG))
+    slow = ca.fmin(1.0, (ca.cos(x[1]) / c_min) ** 2)
+    f = {"x": ca.vertcat(x, xc), "p": ca.vertcat(p, g),
+         "ode": slow * ca.vertcat(xdot, xcdot)}
     hfun = ca.Function("hdot", [ca.vertcat(x, xc), ca.vertcat(p, g)], [hdot])
     _CACHE["f"] = (f, hfun)
     return _CACHE["f"]
@@ -74,8 +111,103 @@ def initial_state(sc, initial_rate=None, attitude=(0.0, 0.0, 0.0)):
     return np.concatenate([[psi, phi, theta], w + wo, [sc.h, sc.eta]])
 
 
+def _nutation_period(sc):
+    from . import modes
+    return 2.0 * math.pi / modes.nutation_frequency(sc)
+
+
+def check_inputs(sc, duration=None, initial_rate=None, n=2001):
+    """Check a simulation's inputs before any work; returns ``(T, w, n)``.
+
+    Parameters
+    ----------
+    sc : Spacecraft
+    duration : float, optional
+        Seconds (default ``sc.duration``): finite, ``> 0`` and at most
+        :data:`MAX_NUTATION_PERIODS` open-loop nutation periods.
+    initial_rate : 3 floats, optional
+        Rate relative to the orbit frame, rad/s (default ``sc.initial_rate``):
+        three finite numbers.
+    n : int
+        Output points, ``>= 2``.
+
+    Raises
+    ------
+    InputError
+        Naming the input and its accepted range.
+    """
+    given_T = duration is not None
+    label_T = "duration" if given_T else "[simulation] duration"
+    try:
+        T = float(sc.duration if duration is None else duration)
+    except (TypeError, ValueError):
+        raise InputError(f"{label_T} must be a number of seconds, got {duration!r}") from None
+    Tmax = MAX_NUTATION_PERIODS * _nutation_period(sc)
+    if not (math.isfinite(T) and 0 < T <= Tmax):
+        raise InputError(f"{label_T} must be in (0, {Tmax:.4g}] s (at most "
+                         f"{MAX_NUTATION_PERIODS} nutation periods of this spacecraft), "
+                         f"got {T!r}")
+    label_w = "initial_rate" if initial_rate is not None else "[simulation] initial_rate"
+    raw = sc.initial_rate if initial_rate is None else initial_rate
+    try:
+        w = np.asarray(raw, dtype=float).reshape(-1)
+    except (TypeError, ValueError):
+        w = np.array([])
+    if w.size != 3 or not np.all(np.isfinite(w)):
+        raise InputError(f"{label_w} must be 3 finite numbers (rad/s about yaw, roll, "
+                         f"pitch), got {raw!r}")
+    if isinstance(n, bool) or int(n) != n or n < 2:
+        raise InputError(f"n (output points) must be an integer >= 2, got {n!r}")
+    return T, w, int(n)
+
+
+def _step_budget(sc, g, w, dt):
+    """CVODES steps allowed per output interval ``dt`` (:data:`STEPS_PER_CYCLE`
+    per cycle of the fastest of the linearized closed loop's poles and the
+    initial rate, at least :data:`MIN_NUM_STEPS`): a run far outside that
+    regime is stopped with an error instead of grinding on for minutes."""
+    from . import interop
+    A = interop.closed_loop_matrices(sc, **g, network=True)[0]
+    fastest = max(float(np.max(np.abs(np.linalg.eigvals(A)))), float(np.linalg.norm(w)))
+    return int(min(max(MIN_NUM_STEPS, STEPS_PER_CYCLE * dt * fastest / (2 * math.pi)), 1e7))
+
+
+def _segments(n):
+    """Number of equal segments of the ``n - 1`` output intervals (<= SEGMENTS)."""
+    return max(d for d in range(1, SEGMENTS + 1) if (n - 1) % d == 0)
+
+
+def _cone_deg(sc, w):
+    """Full angle (deg) of the nutation cone an initial rate ``w`` (relative to
+    the orbit frame) starts: ``2 atan(|H_t| / |H_z|)`` with ``H = I w_body +
+    h e_z`` (inertia (1), ``I13 = -Ixz``); a rough size of the attitude motion."""
+    I = np.array([[sc.Ix, 0.0, -sc.Ixz], [0.0, sc.Iy, 0.0], [-sc.Ixz, 0.0, sc.Iz]])
+    H = I @ initial_state(sc, w)[3:6] + np.array([0.0, 0.0, sc.h])
+    return math.degrees(2.0 * math.atan2(math.hypot(H[0], H[1]), abs(H[2])))
+
+
+def _stopped(err, sc, T, w, X, tgrid, done, t_end):
+    """NumericalError for a CVODES failure ``err`` after ``done`` good output
+    points, in the segment that was to end at ``t_end``."""
+    flag = re.search(r"CV_[A-Z_]+", str(err))
+    where = f" between t = {tgrid[done - 1]:.6g} s and {t_end:.6g} s"
+    roll = float(np.degrees(np.max(np.abs(X[:done, 1])))) if done else 0.0
+    why = (f"; the roll angle had reached {roll:.1f} deg by t = {tgrid[done - 1]:.6g} s: "
+           "the Euler angles (7) are singular at 90 deg, so a nutation this large cannot be "
+           "simulated" if roll > 45.0 else "")
+    if not why:
+        why = (f"; the initial rate starts a nutation cone of about {_cone_deg(sc, w):.0f} deg "
+               "(2 atan(|H transverse| / |H pitch|)), beyond the small-angle regime")
+    work = (" (more solver steps than the motion's fastest frequency needs: far outside "
+            "the small-angle regime)" if flag and flag.group(0) == "CV_TOO_MUCH_WORK" else "")
+    return NumericalError(
+        f"simulation stopped: CVODES {flag.group(0) if flag else 'failed'}{where} of "
+        f"{T:g} s{work} (initial_rate = ({w[0]:g}, {w[1]:g}, {w[2]:g}) rad/s, duration = "
+        f"{T:g} s){why}; reduce the initial rate or the duration")
+
+
 def simulate(sc, design=None, duration=None, n=2001, initial_rate=None, theta_ref=0.0,
-             rtol=1e-10, atol=1e-13):
+             rtol=1e-10, atol=1e-13, progress=None):
     """Integrate the nonlinear closed loop.
 
     Parameters
@@ -90,27 +222,64 @@ def simulate(sc, design=None, duration=None, n=2001, initial_rate=None, theta_re
         Initial body rate relative to the orbit frame (default ``sc.initial_rate``).
     theta_ref : float
         Pitch reference (32), rad.
+    progress : callable, optional
+        Called with one line of text per segment when the run is longer than
+        :data:`LONG_NUTATION_PERIODS` nutation periods.
 
     Returns
     -------
     Simulation
+
+    Raises
+    ------
+    InputError
+        For inputs out of range (:func:`check_inputs`).
+    NumericalError
+        When the integration cannot be completed (e.g. the roll angle reaches
+        the Euler-angle singularity at 90 deg).
     """
     g = {**sc.gains(), **(design or {})}
-    T = float(sc.duration if duration is None else duration)
-    if not (T > 0):
-        raise ValueError(f"duration must be > 0 s, got {T!r}")
-    tgrid = np.linspace(0.0, T, int(n))
+    T, w, n = check_inputs(sc, duration, initial_rate, n)
+    tgrid = np.linspace(0.0, T, n)
     f, hfun = _closed_loop()
-    key = ("F", T, int(n), rtol, atol)
-    if key not in _CACHE:
-        _CACHE[key] = ca.integrator("closed_loop", "cvodes", f, 0.0, tgrid[1:],
-                                    {"abstol": atol, "reltol": rtol, "max_num_steps": 200000})
+    nseg = _segments(n)
+    m = (n - 1) // nseg                            # output intervals per segment
+    Tseg = T / nseg
+    budget = _step_budget(sc, g, w, Tseg / m)
+    key = ("F", Tseg, m, rtol, atol, budget)
+    if key not in _CACHE:                          # autonomous: one integrator per segment
+        grid = np.linspace(0.0, Tseg, m + 1)[1:]
+        _CACHE[key] = ca.integrator("closed_loop", "cvodes", f, 0.0, grid,
+                                    {"abstol": atol, "reltol": rtol,
+                                     "max_num_steps": budget,
+                                     "disable_internal_warnings": True})
     F = _CACHE[key]
-    x0 = np.concatenate([initial_state(sc, initial_rate), [0.0, 0.0]])
+    x0 = np.concatenate([initial_state(sc, w), [0.0, 0.0]])
     par = np.concatenate([sc.p, [g["kp"], g["kd"], g["k"], g["knut"], g["tau1"], g["tau2"],
                                  theta_ref]])
-    X = np.asarray(F(x0=x0, p=par)["xf"]).T
-    X = np.vstack([x0, X])
+    X = np.empty((n, x0.size))
+    X[0] = x0
+    long_run = progress is not None and T > LONG_NUTATION_PERIODS * _nutation_period(sc)
+    t0 = time.perf_counter()
+    for i in range(nseg):
+        try:
+            seg = np.asarray(F(x0=X[i * m], p=par)["xf"]).T
+        except RuntimeError as e:
+            raise _stopped(e, sc, T, w, X, tgrid, i * m + 1, tgrid[(i + 1) * m]) from None
+        X[i * m + 1:(i + 1) * m + 1] = seg
+        if long_run:
+            progress(f"simulation {100 * (i + 1) // nseg:3d} %  (t = {tgrid[(i + 1) * m]:.4g} "
+                     f"of {T:.4g} s, {time.perf_counter() - t0:.1f} s)")
+    out = np.nonzero(np.abs(X[:, 1]) > math.radians(ROLL_LIMIT_DEG))[0]
+    if out.size:
+        raise NumericalError(
+            f"simulation left its domain: the roll angle reached {ROLL_LIMIT_DEG:g} deg at "
+            f"t = {tgrid[out[0]]:.6g} s (initial_rate = ({w[0]:g}, {w[1]:g}, {w[2]:g}) rad/s, "
+            f"duration = {T:g} s); the Euler angles (7) are singular at 90 deg, so a nutation "
+            "this large cannot be simulated: reduce the initial rate")
+    if not np.all(np.isfinite(X)):
+        raise NumericalError(f"simulation produced non-finite states (initial_rate = "
+                             f"({w[0]:g}, {w[1]:g}, {w[2]:g}) rad/s, duration = {T:g} s)")
     hd = np.asarray(hfun.map(X.shape[0])(X.T, par)).ravel()
     return Simulation(t=tgrid, x=X[:, :8], xc=X[:, 8:], h_dot=hd)
 
@@ -127,10 +296,9 @@ def simulate_linear(sc, design=None, duration=None, n=2001, initial_rate=None,
     A, B, c = (np.asarray(a) for a in cm.linear_model(sc.p, sc.h, sc.eta))
     c = np.ravel(c)
     b = B[:, 0]
-    T = float(sc.duration if duration is None else duration)
-    t = np.linspace(0.0, T, int(n))
+    T, w, n = check_inputs(sc, duration, initial_rate, n)
+    t = np.linspace(0.0, T, n)
     kp, kd, k, knut, t1, t2 = (g[x] for x in ("kp", "kd", "k", "knut", "tau1", "tau2"))
-    w = np.asarray(sc.initial_rate if initial_rate is None else initial_rate, float)
 
     def rhs(_, y):
         z, xc = y[:6], y[6:]
@@ -140,4 +308,7 @@ def simulate_linear(sc, design=None, duration=None, n=2001, initial_rate=None,
 
     y0 = np.concatenate([[0, 0, 0], w, [0, 0]])
     sol = solve_ivp(rhs, (0, T), y0, t_eval=t, rtol=1e-10, atol=1e-14, method="DOP853")
+    if not sol.success:
+        raise NumericalError(f"linear simulation stopped: {sol.message} (initial_rate = "
+                             f"({w[0]:g}, {w[1]:g}, {w[2]:g}) rad/s, duration = {T:g} s)")
     return sol.t, sol.y[:6].T
