@@ -1,6 +1,10 @@
-"""``make figures``: the paper's Figs. 2, 4-8, and the tuned design beside the paper's.
+"""``python -m derive figures``: the paper's Figs. 2, 4-8, and the tuned design beside the paper's.
 
-Written to ``generated/figures/`` (PNG, matplotlib's Agg backend):
+Written to the folder ``--out`` (default ``./figures`` in the working
+directory; ``make figures`` passes ``--out generated/figures``), as PNG with
+matplotlib's Agg backend. The folder is checked before any work: an existing
+file where the folder is wanted, or a folder that cannot be written, raises
+:class:`~derive.errors.OutputError` naming the path.
 
 * ``fig2_bode.png`` -- Bode magnitude of (21), (23), (24);
 * ``fig4_root_locus_k.png`` -- root locus of (31) in the roll weighting k;
@@ -13,20 +17,27 @@ Written to ``generated/figures/`` (PNG, matplotlib's Agg backend):
   against the configured (paper) designs.
 
 Every sweep range, marker and label is computed from the model (stability
-boundaries from :mod:`derive.stability`); long steps print progress.
+boundaries from :mod:`derive.stability`), for either sign of ``Ixz`` and ``h``
+and for stable ranges without an end: :func:`k_sweep` and :func:`knut_sweep`
+compute the sweeps and their labels apart from the plotting (an unbounded
+end is labelled "unbounded"). Long steps print progress.
 """
 import math
+import os
 import sys
+import tempfile
 import time
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
+from ..errors import InputError, OutputError
 from . import analyze as an
-from . import locus, loops, simulate, tune
+from . import locus, loops, modes, simulate, tune
 
-ROOT = Path(__file__).resolve().parents[2]
-OUT = ROOT / "generated" / "figures"
+#: Default output folder, relative to the working directory.
+DEFAULT_OUT = Path("figures")
 NAMES = ("fig2", "fig4", "fig5", "fig6", "fig7", "fig8", "tuned")
 
 
@@ -75,24 +86,230 @@ def _label_units(sc):
 
 
 def _save(fig, path, **kw):
-    """Write ``fig`` as a PNG at the figures' common resolution and close it."""
-    fig.savefig(path, dpi=130, **kw)
-    _plt().close(fig)
+    """Write ``fig`` as a PNG at the figures' common resolution and close it;
+    OutputError naming the path when it cannot be written (e.g. a full disk)."""
+    try:
+        fig.savefig(path, dpi=130, **kw)
+    except OSError as e:
+        raise OutputError(f"cannot write {display_path(path)}: {e.strerror or e}") from None
+    finally:
+        _plt().close(fig)
     return path
+
+
+def prepare_out(out=None):
+    """The output folder, created if needed and checked writable, before any
+    long work. ``None`` gives :data:`DEFAULT_OUT` in the working directory.
+
+    Raises
+    ------
+    OutputError
+        Naming the path: an existing file where the folder (or one of its
+        parents) is wanted, or a folder that cannot be created or written.
+    """
+    out = Path(DEFAULT_OUT if out is None else out)
+    shown = display_path(out)
+    for q in [out, *out.parents]:
+        if q.exists() and not q.is_dir():
+            what = "the output folder" if q == out else f"a parent of the output folder {shown}"
+            raise OutputError(f"--out {shown}: {display_path(q)} is a file, not a folder "
+                              f"({what})")
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as e:
+        raise OutputError(f"--out {shown}: cannot create the folder ({e.strerror or e})") \
+            from None
+    try:
+        with tempfile.TemporaryFile(dir=out):
+            pass
+    except OSError as e:
+        raise OutputError(f"--out {shown}: the folder is not writable ({e.strerror or e})") \
+            from None
+    return out
+
+
+# --------------------------------------------------------------------------
+# Sweeps: ranges and labels, computed apart from the plotting
+# --------------------------------------------------------------------------
+
+def _fmt(v):
+    return f"{v:.6g}"
+
+
+def range_text(name, intervals):
+    """Text of a stable set: ``"0 < k < 72.2877"``, ``"k > 0 (unbounded)"``,
+    ``"every k (unbounded)"``, ``"no k"``; intervals joined by "or"."""
+    parts = []
+    for lo, hi in intervals:
+        if lo is None and hi is None:
+            parts.append(f"every {name} (unbounded)")
+        elif lo is None:
+            parts.append(f"{name} < {_fmt(hi)} (unbounded below)")
+        elif hi is None:
+            parts.append(f"{name} > {_fmt(lo)} (unbounded above)")
+        else:
+            parts.append(f"{_fmt(lo)} < {name} < {_fmt(hi)}")
+    return " or ".join(parts) if parts else f"no {name}"
+
+
+@dataclass
+class Sweep:
+    """A gain sweep of a root-locus figure and its labels.
+
+    ``lo, hi``: the swept range; ``stable``: the exact stable intervals of the
+    gain (``None`` for an unbounded end); ``boundaries``: the finite
+    stability boundaries (edges of the stable set) drawn as markers;
+    ``unbounded``: whether some stable interval has no end; ``stable_text``,
+    ``damping_text``: the labels."""
+    gain: str
+    lo: float
+    hi: float
+    stable: list
+    boundaries: list
+    unbounded: bool
+    stable_text: str
+    damping_text: str = ""
+    notes: list = field(default_factory=list)
+
+    def values(self, n):
+        """``n`` values spanning ``[lo, hi]``."""
+        return np.linspace(self.lo, self.hi, n)
+
+
+def _ends(intervals):
+    return [abs(v) for iv in intervals for v in iv if v is not None and v != 0]
+
+
+def _edges(boundaries, gain):
+    return sorted({b[gain] for b in boundaries if b["edge"]})
+
+
+def _weighted_norm(c, w):
+    """``sum |c_j| w^j`` of descending coefficients ``c``: the size of a
+    polynomial's terms at ``|s| = w``."""
+    c = np.ravel(c)
+    return float(np.sum(np.abs(c) * w ** np.arange(c.size)[::-1]))
+
+
+def equal_size_gain(sc, gain, omega_nut):
+    """The gain at which its term in the characteristic polynomial is as large
+    as the PD term at ``|s| = omega_nut``: for ``k`` in (31),
+    ``|(KP + KD s) Delta| / |(KP + KD s) B|``; for ``K_nut`` in (41), the PD
+    term over the network term per unit ``K_nut`` (any ``eta``, from the
+    generated polynomials). The model's own scale of a gain, used where the
+    stable range has no end; None when the gain's term vanishes."""
+    if gain == "k":
+        f = lambda k: loops.pd(sc.p, sc.h, sc.eta, sc.kp, sc.kd, k)[0]
+        pd_term = f(0.0) - loops.open_loop(sc.p, sc.h, sc.eta)[0]
+        gain_term = f(1.0) - f(0.0)
+    else:
+        f = lambda kp, kd, kn: loops.nutation(sc.p, sc.h, sc.eta, kp, kd, kn, sc.tau1,
+                                              sc.tau2)[0]
+        pd_term = f(sc.kp, sc.kd, 0.0) - f(0.0, 0.0, 0.0)
+        gain_term = f(sc.kp, sc.kd, 1.0) - f(sc.kp, sc.kd, 0.0)
+    den = _weighted_norm(gain_term, omega_nut)
+    return _weighted_norm(pd_term, omega_nut) / den if den > 0 else None
+
+
+def k_sweep(sc, res):
+    """The sweep of Fig. 4 (root locus of (31) in ``k``), from the exact
+    analysis ``res`` (:func:`derive.analysis.analyze.analyze`).
+
+    Always both signs, ``[-K, K]``, with ``K`` 1.25 times the largest of the
+    finite nonzero ends of the stable set and 3 times the design ``|k|``;
+    where the stable set has no end (or no finite nonzero end), also of
+    :func:`equal_size_gain` (1 when even that is absent: roll and pitch
+    errors weighted alike). An unbounded end is labelled "unbounded"."""
+    pd = res["pd"]
+    ivs = [tuple(iv) for iv in pd["k_stable_intervals"]]
+    edges = _edges(pd["k_boundaries"], "k")
+    unb = any(lo is None or hi is None for lo, hi in ivs)
+    finite = _ends(ivs) + [abs(e) for e in edges if e != 0]
+    cands = finite + [3 * abs(sc.k)]
+    if unb or not finite:
+        cands.append(equal_size_gain(sc, "k", res["nutation_frequency"]) or 0.0)
+    scale = max(cands)
+    K = 1.25 * (scale if scale > 0 else 1.0)
+    if pd.get("k_damping_uncoupled"):
+        damp = "k does not move the nutation pair (nothing couples nutation to the wheel)"
+    elif pd["k_damping_sign"] == 0:
+        damp = "no sign of k is preferred by the nutation pair"
+    else:
+        damp = f"nutation damped for k {'>' if pd['k_damping_sign'] > 0 else '<'} 0"
+    notes = [f"stable range unbounded: swept to |k| = {_fmt(K)}"] if unb else []
+    return Sweep("k", -K, K, ivs, edges, unb, range_text("k", ivs), damp, notes)
+
+
+def knut_sweep(sc, res):
+    """The sweep of Fig. 8 (root locus of (41) in ``K_nut``).
+
+    The range covers every sign of ``K_nut`` where the exact stable set lies
+    (both when it is empty), the design ``K_nut`` and every finite boundary,
+    to 1.5 times the largest of them; where the stable set has no end (or no
+    finite nonzero end), also of :func:`equal_size_gain` (10 times
+    ``max(|K_nut|, KD)`` -- the two gains share a unit -- when even that is
+    absent)."""
+    nn = res["nutation_network"]
+    ivs = [tuple(iv) for iv in nn["knut_stable_intervals"]]
+    edges = _edges(nn["knut_boundaries"], "knut")
+    unb = any(lo is None or hi is None for lo, hi in ivs)
+    finite = _ends(ivs) + [abs(e) for e in edges if e != 0]
+    cands = finite + [abs(sc.knut)]
+    if unb or not finite:
+        cands.append(equal_size_gain(sc, "knut", res["nutation_frequency"]) or 0.0)
+    top = 1.5 * max(cands)
+    if not top > 0:
+        top = 10.0 * max(abs(sc.knut), abs(sc.kd), 1.0)
+    neg = any(lo is None or lo < 0 for lo, hi in ivs) or sc.knut < 0 or not ivs
+    pos = any(hi is None or hi > 0 for lo, hi in ivs) or sc.knut > 0 or not ivs
+    notes = [f"stable range unbounded: swept to |K_nut| = {_fmt(top)}"] if unb else []
+    return Sweep("K_nut", -top if neg else 0.0, top if pos else 0.0, ivs, edges, unb,
+                 range_text("K_nut", ivs), "", notes)
+
+
+def _norm(lo, hi):
+    from matplotlib.colors import Normalize, TwoSlopeNorm
+    if lo < 0 < hi:
+        return TwoSlopeNorm(vcenter=0.0, vmin=lo, vmax=hi)
+    return Normalize(vmin=lo, vmax=hi)
+
+def bode_curves(sc, s):
+    """The curves of Fig. 2 at the points ``s``: ``([(values, label), ...], title)``.
+
+    At ``eta = 0`` the transfer functions (21), (23), (24) from the generated
+    ``transfer_polynomials``; at ``eta != 0``, where those are not defined,
+    the same responses ``C (sI - A)^-1 b`` of the linear model (8)-(10) at the
+    configured ``eta`` (never ``eta = 0`` silently)."""
+    s = np.asarray(s, complex)
+    if sc.eta == 0:
+        delta, a, b, gamma = loops.transfer(sc.p, sc.h)
+        g = np.polyval(gamma, s)
+        curves = [(np.polyval(delta, s) / g, r"$\Theta/\dot H_w = -\Delta/\Gamma$ (21), pitch"),
+                  (np.polyval(a, s) / g, r"$\Psi/\dot H_w = -A/\Gamma$ (23), yaw"),
+                  (np.polyval(b, s) / g, r"$\Phi/\dot H_w = -B/\Gamma$ (24), roll")]
+        what = "transfer functions from the wheel torque"
+    else:                  # (21)-(24) hold at eta = 0 only: the linear model (8)-(10) at eta
+        A, B, _ = loops.linear_model(sc.p, sc.h, sc.eta)
+        resp = np.linalg.solve(s[:, None, None] * np.eye(6)[None] - A[None], B[None, :, :1]
+                               * np.ones((s.size, 1, 1)))[:, :3, 0]
+        curves = [(resp[:, 2], r"$\Theta/\dot H_w$, pitch"), (resp[:, 0], r"$\Psi/\dot H_w$, yaw"),
+                  (resp[:, 1], r"$\Phi/\dot H_w$, roll")]
+        what = (f"linear model (8)-(10) at eta = {sc.eta:g} rad ((21)-(24) hold at eta = 0), "
+                "from the wheel torque")
+    return curves, what
+
 
 def fig2_bode(sc, res, out, prog):
     """Bode magnitude of (21), (23), (24) (the paper's Fig. 2)."""
     plt = _plt()
-    delta, a, b, gamma = loops.transfer(sc.p, sc.h)
     w = np.logspace(math.log10(sc.omega_0) - 1.5, math.log10(res["nutation_frequency"]) + 1.5, 6000)
     s = 1j * w
-    g = np.polyval(gamma, s)
     ul = _label_units(sc)
     fig, ax = plt.subplots(figsize=(8, 5))
-    for num, lab in ((delta, r"$\Theta/\dot H_w = -\Delta/\Gamma$ (21), pitch"),
-                     (a, r"$\Psi/\dot H_w = -A/\Gamma$ (23), yaw"),
-                     (b, r"$\Phi/\dot H_w = -B/\Gamma$ (24), roll")):
-        ax.semilogx(w, 20 * np.log10(np.abs(np.polyval(num, s) / g)), label=lab, lw=1.2)
+    curves, what = bode_curves(sc, s)
+    for val, lab in curves:
+        with np.errstate(divide="ignore"):
+            ax.semilogx(w, 20 * np.log10(np.abs(val)), label=lab, lw=1.2)
     for f, lab in ((sc.omega_0, f"orbit rate {sc.omega_0:.4e} rad/s"),
                    (res["nutation_frequency"], f"nutation {res['nutation_frequency']:.5e} rad/s")):
         ax.axvline(f, color="0.5", ls=":", lw=1)
@@ -100,7 +317,7 @@ def fig2_bode(sc, res, out, prog):
                 fontsize=7, va="bottom", color="0.3")
     ax.set_xlabel("frequency (rad/s)")
     ax.set_ylabel(f"magnitude (dB re 1 rad/({ul['torque']}))")
-    ax.set_title(f"Fig. 2: transfer functions from the wheel torque, {sc.name}", fontsize=9)
+    ax.set_title(f"Fig. 2: {what}, {sc.name}", fontsize=9)
     ax.grid(True, which="both", lw=0.3)
     ax.legend(fontsize=8)
     fig.tight_layout()
@@ -110,29 +327,43 @@ def fig2_bode(sc, res, out, prog):
     return path
 
 
+def _nutation_root(sc, roots, loop, **gains):
+    """The upper nutation pole among ``roots`` (named from its eigenvector)."""
+    z = modes.find(sc, roots, loop, "nutation", **gains)
+    if z is None:                                   # a hybrid: the yaw/roll-most pole
+        ms = [m for m in modes.label(sc, roots, loop, **gains) if m.pole.imag > 0]
+        z = max(ms, key=lambda m: m.shares[0]).pole
+    return z
+
+
+def _span(x, floor):
+    x = np.asarray(x, float)
+    return max(float(np.max(np.abs(x))) if x.size else 0.0, floor)
+
+
 def fig4_root_locus_k(sc, res, out, prog, n=10000):
-    """Root locus of (31) in k (the paper's Fig. 4), 10,000 values of k."""
+    """Root locus of (31) in k (the paper's Fig. 4), 10,000 values of k over
+    :func:`k_sweep` (both signs; stable-range ends marked; "unbounded" where
+    the stable set has no end)."""
     plt = _plt()
-    from matplotlib.colors import TwoSlopeNorm
-    kr = res["pd"]["k_stable_range"]
-    khi = kr[1] if kr and kr[1] is not None else 10.0
-    K = 1.25 * abs(khi)
-    ks = np.linspace(-K, K, n)
+    sw = k_sweep(sc, res)
+    ks = sw.values(n)
     t = time.perf_counter()
     L = locus.in_k(sc, ks)
-    prog(f"fig4: root locus of (31), {n} values of k in [{-K:.4g}, {K:.4g}] "
+    prog(f"fig4: root locus of (31), {ks.size} values of k in [{sw.lo:.4g}, {sw.hi:.4g}] "
          f"({time.perf_counter() - t:.2f} s)")
     L0 = locus.in_k(sc, [0.0]).roots[0]
-    Lb = locus.in_k(sc, [khi]).roots[0]
-    norm = TwoSlopeNorm(vcenter=0.0, vmin=-K, vmax=K)
+    norm = _norm(sw.lo, sw.hi)
     fig, axs = plt.subplots(1, 3, figsize=(14, 4.8))
     wn = res["nutation_frequency"]
-    nut0 = L0[np.argmin(np.abs(L0 - 1j * wn))]
+    nut0 = _nutation_root(sc, L0, "pd", k=0.0)
     orb0 = L0[np.argmin(np.abs(L0 - 1j * sc.omega_0))]
     for ax, title in zip(axs, ("all poles", "nutation pair", "orbit-rate pair")):
         sc_ = _scatter_locus(ax, L, "coolwarm", norm)
         ax.plot(L0.real, L0.imag, "kx", ms=7, label="k = 0")
-        ax.plot(Lb.real, Lb.imag, "k*", ms=8, label=f"k = {khi:.6g} (stability boundary)")
+        for b in (v for v in sw.boundaries if v != 0):
+            Lb = locus.in_k(sc, [b]).roots[0]
+            ax.plot(Lb.real, Lb.imag, "k*", ms=8, label=f"k = {b:.6g} (stability boundary)")
         ax.axvline(0, color="k", lw=0.6)
         ax.set_xlabel("real part (1/s)")
         ax.set_ylabel("imaginary part (rad/s)")
@@ -160,26 +391,34 @@ def fig4_root_locus_k(sc, res, out, prog, n=10000):
     axs[1].set_xlabel("real part (1/s)")
     axs[1].set_ylabel("imaginary part (rad/s)")
     nd = Lz.roots[np.abs(Lz.roots - nut0) < 0.5 * wn]
-    hw = max(1.3 * np.max(np.abs(nd.real - nut0.real)), 1e-6)
-    _zoom(axs[1], nut0, hw, max(1.3 * np.max(np.abs(nd.imag - nut0.imag)), 0.25 * hw))
+    hw = 1.3 * _span(nd.real - nut0.real, 1e-6 * wn)
+    _zoom(axs[1], nut0, hw, max(1.3 * _span(nd.imag - nut0.imag, 0.0), 0.25 * hw))
     axs[1].set_title(f"nutation pair, |k| <= {3 * kd_:g}", fontsize=9)
     ro = L.roots[np.abs(L.roots - orb0) < sc.omega_0]
-    _zoom(axs[2], orb0, 1.3 * np.max(np.abs(ro.real - orb0.real)),
-          1.3 * max(np.max(np.abs(ro.imag - orb0.imag)), 1e-12))
+    hwo = 1.3 * _span(ro.real - orb0.real, 1e-9 * sc.omega_0)
+    _zoom(axs[2], orb0, hwo, 1.3 * _span(ro.imag - orb0.imag, 1e-3 * sc.omega_0))
     slope = (locus.in_k(sc, [1.0]).roots[0] - L0)
     ds = slope[np.argmin(np.abs(L0 - 1j * sc.omega_0))].real
     axs[2].set_title(f"orbit-rate pair: Re s = {ds:.3e} k 1/s", fontsize=9)
-    sign = res["pd"]["k_damping_sign"]
     fig.subplots_adjust(top=0.85, right=0.9, wspace=0.3)
     fig.colorbar(sc_, cax=fig.add_axes([0.92, 0.15, 0.01, 0.65]), label="roll weighting k")
+    extra = f"\n{'; '.join(sw.notes)}" if sw.notes else ""
     fig.suptitle(f"Fig. 4: root locus of (31) in k (KP = {sc.kp:g}, KD = {sc.kd:g}); "
-                 f"nutation damped for k {'>' if sign > 0 else '<'} 0; asymptotically stable for "
-                 f"{kr[0]:.3g} < k < {khi:.6g}" if kr else "Fig. 4: root locus of (31) in k",
+                 f"{sw.damping_text}; asymptotically stable for {sw.stable_text}{extra}",
                  fontsize=9)
     path = out / "fig4_root_locus_k.png"
     _save(fig, path, bbox_inches="tight")
     prog(f"wrote {path.name}")
     return path
+
+
+def _damping_k(sc, res):
+    """The roll weighting of Figs. 5 and 7: ``|k|`` of the design (1 when it
+    is 0) with the computed sign that damps nutation (the design's sign, or
+    +, when no sign damps it)."""
+    mag = abs(sc.k) if sc.k else 1.0
+    sign = res["pd"]["k_damping_sign"] or (math.copysign(1.0, sc.k) if sc.k else 1.0)
+    return sign * mag
 
 
 def _physical_eps(sc, eps):
@@ -198,7 +437,7 @@ def fig5_root_locus_ixz(sc, res, out, prog, n=4000):
     """Root locus of (31) in the magnification factor of Ixz (the paper's Fig. 5)."""
     plt = _plt()
     from matplotlib.colors import Normalize
-    k = res["pd"]["k_damping_sign"] * (abs(sc.k) if sc.k else 1.0)
+    k = _damping_k(sc, res)
     eps = np.linspace(0.0, 10.0, n)
     eps = eps[_physical_eps(sc, eps)]
     t = time.perf_counter()
@@ -224,8 +463,10 @@ def fig5_root_locus_ixz(sc, res, out, prog, n=4000):
         axs[1].set_ylim(0.6 * wn, 1.4 * wn)
     fig.colorbar(sc_, ax=axs, label=r"magnification factor $\epsilon$ (Ixz = $\epsilon$ Ixz0)",
                  shrink=0.85)
-    fig.suptitle(f"Fig. 5: root locus of (31) in Ixz (KP = {sc.kp:g}, KD = {sc.kd:g}, k = {k:g})",
-                 fontsize=9)
+    note = ("; Ixz0 = 0: nothing to magnify, every factor gives the same loop" if sc.Ixz == 0
+            else "")
+    fig.suptitle(f"Fig. 5: root locus of (31) in Ixz (KP = {sc.kp:g}, KD = {sc.kd:g}, k = {k:g})"
+                 f"{note}", fontsize=9)
     path = out / "fig5_root_locus_ixz.png"
     _save(fig, path, bbox_inches="tight")
     prog(f"wrote {path.name}")
@@ -254,10 +495,10 @@ def _plot_sim(axs, S, label, sc, **kw):
 def fig6_7_simulations(sc, res, out, prog):
     """Nonlinear simulations without (Fig. 6) and with (Fig. 7) roll feedback."""
     plt = _plt()
-    k = res["pd"]["k_damping_sign"] * (abs(sc.k) if sc.k else 1.0)
+    k = _damping_k(sc, res)
     t = time.perf_counter()
-    S0 = simulate.simulate(sc, {"k": 0.0, "knut": 0.0})
-    S1 = simulate.simulate(sc, {"k": k, "knut": 0.0})
+    S0 = simulate.simulate(sc, {"k": 0.0, "knut": 0.0}, progress=prog)
+    S1 = simulate.simulate(sc, {"k": k, "knut": 0.0}, progress=prog)
     prog(f"fig6, fig7: nonlinear simulations, {sc.duration:g} s each "
          f"({time.perf_counter() - t:.2f} s)")
     w = sc.initial_rate
@@ -271,8 +512,10 @@ def fig6_7_simulations(sc, res, out, prog):
     fig.tight_layout()
     _save(fig, p)
     paths.append(p)
-    fig, axs = _sim_axes(plt, f"Fig. 7: pitch and roll control, k = {k:g} (sign computed: damps "
-                              f"nutation), KP = {sc.kp:g}, KD = {sc.kd:g}\n{ic}")
+    why = ("k moves no pole: nothing couples nutation to the wheel"
+           if res["pd"].get("k_damping_uncoupled") else "sign computed: damps nutation")
+    fig, axs = _sim_axes(plt, f"Fig. 7: pitch and roll control, k = {k:g} ({why}), "
+                              f"KP = {sc.kp:g}, KD = {sc.kd:g}\n{ic}")
     _plot_sim(axs, S0, "k = 0 (Fig. 6)", sc, color="0.7", lw=0.8)
     _plot_sim(axs, S1, f"k = {k:g}", sc, color="C3", lw=1)
     axs[0].legend(fontsize=7)
@@ -285,28 +528,28 @@ def fig6_7_simulations(sc, res, out, prog):
 
 
 def fig8_root_locus_knut(sc, res, out, prog, n=10000):
-    """Root locus of (41) in K_nut (the paper's Fig. 8)."""
+    """Root locus of (41) in K_nut (the paper's Fig. 8), over :func:`knut_sweep`
+    (the sign(s) where the stable set lies; boundaries marked)."""
     plt = _plt()
-    from matplotlib.colors import Normalize
-    crit = res["nutation_network"]["knut_critical"]
-    top = 1.5 * crit if crit else 10 * max(sc.knut, 1.0)
-    kn = np.linspace(0.0, top, n)
+    sw = knut_sweep(sc, res)
+    kn = sw.values(n)
     t = time.perf_counter()
     L = locus.in_knut(sc, kn)
-    prog(f"fig8: root locus of (41), {n} values of K_nut in [0, {top:.4g}] "
+    prog(f"fig8: root locus of (41), {n} values of K_nut in [{sw.lo:.4g}, {sw.hi:.4g}] "
          f"({time.perf_counter() - t:.2f} s)")
     L0 = locus.in_knut(sc, [0.0]).roots[0]
     Ld = locus.in_knut(sc, [sc.knut]).roots[0]
-    norm = Normalize(vmin=0, vmax=top)
+    norm = _norm(sw.lo, sw.hi)
     fig, axs = plt.subplots(1, 2, figsize=(11, 4.8))
     wn = res["nutation_frequency"]
     for ax, title in zip(axs, ("all poles", "nutation and pitch region")):
-        sc_ = _scatter_locus(ax, L, "viridis", norm)
+        sc_ = _scatter_locus(ax, L, "coolwarm" if sw.lo < 0 < sw.hi else "viridis", norm)
         ax.plot(L0.real, L0.imag, "kx", ms=7, label="K_nut = 0")
         ax.plot(Ld.real, Ld.imag, "ko", mfc="none", ms=6, label=f"K_nut = {sc.knut:g} (design)")
-        if crit:
-            Lc = locus.in_knut(sc, [crit]).roots[0]
-            ax.plot(Lc.real, Lc.imag, "r*", ms=9, label=f"K_nut = {crit:.6g} (critical, exact)")
+        for b in (v for v in sw.boundaries if v != 0):
+            Lc = locus.in_knut(sc, [b]).roots[0]
+            ax.plot(Lc.real, Lc.imag, "r*", ms=9, label=f"K_nut = {b:.6g} (stability boundary, "
+                                                        "exact)")
         ax.axvline(0, color="k", lw=0.6)
         ax.set_xlabel("real part (1/s)")
         ax.set_ylabel("imaginary part (rad/s)")
@@ -316,8 +559,10 @@ def fig8_root_locus_knut(sc, res, out, prog, n=10000):
     axs[1].set_xlim(-2.2 * wn, 0.6 * wn)
     axs[1].set_ylim(-0.1 * wn, 3.5 * wn)
     fig.colorbar(sc_, ax=axs, label=f"K_nut ({sc.unit_labels['knut']})", shrink=0.85)
+    extra = f"; {'; '.join(sw.notes)}" if sw.notes else ""
     fig.suptitle(f"Fig. 8: root locus of (41) in K_nut (tau1 = {sc.tau1:g} s, tau2 = "
-                 f"{sc.tau2:g} s, KP = {sc.kp:g}, KD = {sc.kd:g})", fontsize=9)
+                 f"{sc.tau2:g} s, KP = {sc.kp:g}, KD = {sc.kd:g})\nasymptotically stable for "
+                 f"{sw.stable_text}{extra}", fontsize=9)
     path = out / "fig8_root_locus_knut.png"
     _save(fig, path, bbox_inches="tight")
     prog(f"wrote {path.name}")
@@ -392,19 +637,32 @@ def make_figures(sc, out=None, only=None, quick=False, stream=sys.stderr):
     ----------
     sc : Spacecraft
     out : path, optional
-        Folder (default ``generated/figures``).
+        Folder (default :data:`DEFAULT_OUT`, ``figures`` in the working
+        directory; ``make figures`` passes ``generated/figures``), checked
+        by :func:`prepare_out` before any work.
     only : iterable of str, optional
         Subset of ``fig2, fig4, fig5, fig6, fig7, fig8, tuned``.
     quick : bool
         Fewer sweep points and a small tuning budget (for tests).
+
+    Raises
+    ------
+    InputError
+        For an unknown figure name.
+    OutputError
+        For an output folder that cannot be used (:func:`prepare_out`) or a
+        figure that cannot be written.
+    NumericalError
+        When a simulation cannot be completed (:func:`simulate.simulate`).
     """
-    out = Path(out or OUT)
-    out.mkdir(parents=True, exist_ok=True)
     sel = set(only or NAMES)
     bad = sel - set(NAMES)
     if bad:
-        raise ValueError(f"unknown figure(s) {', '.join(sorted(bad))}; choose from "
+        raise InputError(f"unknown figure(s) {', '.join(sorted(bad))}; choose from "
                          f"{', '.join(NAMES)}")
+    out = prepare_out(out)
+    if sel & {"fig6", "fig7", "tuned"}:    # the simulations' inputs, before any long work
+        simulate.check_inputs(sc)
     prog = _Progress(stream)
     n = 1000 if quick else 10000
     prog(f"figures for {sc.name} -> {display_path(out)}/")
