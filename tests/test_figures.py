@@ -206,9 +206,10 @@ def test_duration_out_of_range_is_an_input_error(monkeypatch, tmp_path):
 
 
 @pytest.mark.parametrize("rate, match", [
-    ((0.05, 0.0, 0.0), r"CV_TOO_MUCH_WORK.*initial_rate = \(0.05, 0, 0\).*nutation cone"),
-    ((0.03, 0.0, 0.0), r"left its domain: the roll angle reached 89 deg.*initial_rate = "
-                       r"\(0.03, 0, 0\)"),
+    ((0.05, 0.0, 0.0), r"CV_TOO_MUCH_WORK.*\[simulation\] initial_rate = \(0.05, 0, 0\)"
+                       r".*nutation cone"),
+    ((0.03, 0.0, 0.0), r"left its domain: the roll angle reached 89 deg.*\[simulation\] "
+                       r"initial_rate = \(0.03, 0, 0\)"),
 ])
 def test_large_initial_rate_is_a_numerical_error(rate, match):
     """initial_rate = [0.05, 0, 0] ended in a CVODES traceback (after 6 s);

@@ -186,9 +186,17 @@ def _cone_deg(sc, w):
     return math.degrees(2.0 * math.atan2(math.hypot(H[0], H[1]), abs(H[2])))
 
 
-def _stopped(err, sc, T, w, X, tgrid, done, t_end):
+def _inputs_text(w, T, given_w, given_T):
+    """``[simulation] initial_rate = (...) rad/s, [simulation] duration = ... s``
+    (the option names when they were given as arguments)."""
+    lw = "initial_rate" if given_w else "[simulation] initial_rate"
+    lT = "duration" if given_T else "[simulation] duration"
+    return f"{lw} = ({w[0]:g}, {w[1]:g}, {w[2]:g}) rad/s, {lT} = {T:g} s"
+
+
+def _stopped(err, sc, T, w, X, tgrid, done, t_end, inputs):
     """NumericalError for a CVODES failure ``err`` after ``done`` good output
-    points, in the segment that was to end at ``t_end``."""
+    points, in the segment that was to end at ``t_end``; ``inputs`` names them."""
     flag = re.search(r"CV_[A-Z_]+", str(err))
     where = f" between t = {tgrid[done - 1]:.6g} s and {t_end:.6g} s"
     roll = float(np.degrees(np.max(np.abs(X[:done, 1])))) if done else 0.0
@@ -198,12 +206,11 @@ def _stopped(err, sc, T, w, X, tgrid, done, t_end):
     if not why:
         why = (f"; the initial rate starts a nutation cone of about {_cone_deg(sc, w):.0f} deg "
                "(2 atan(|H transverse| / |H pitch|)), beyond the small-angle regime")
-    work = (" (more solver steps than the motion's fastest frequency needs: far outside "
-            "the small-angle regime)" if flag and flag.group(0) == "CV_TOO_MUCH_WORK" else "")
+    work = (" (too many solver steps: far outside the small-angle regime)"
+            if flag and flag.group(0) == "CV_TOO_MUCH_WORK" else "")
     return NumericalError(
         f"simulation stopped: CVODES {flag.group(0) if flag else 'failed'}{where} of "
-        f"{T:g} s{work} (initial_rate = ({w[0]:g}, {w[1]:g}, {w[2]:g}) rad/s, duration = "
-        f"{T:g} s){why}; reduce the initial rate or the duration")
+        f"{T:g} s{work} ({inputs}){why}; reduce the initial rate or the duration")
 
 
 def simulate(sc, design=None, duration=None, n=2001, initial_rate=None, theta_ref=0.0,
@@ -240,6 +247,7 @@ def simulate(sc, design=None, duration=None, n=2001, initial_rate=None, theta_re
     """
     g = {**sc.gains(), **(design or {})}
     T, w, n = check_inputs(sc, duration, initial_rate, n)
+    inputs = _inputs_text(w, T, initial_rate is not None, duration is not None)
     tgrid = np.linspace(0.0, T, n)
     f, hfun = _closed_loop()
     nseg = _segments(n)
@@ -265,7 +273,8 @@ def simulate(sc, design=None, duration=None, n=2001, initial_rate=None, theta_re
         try:
             seg = np.asarray(F(x0=X[i * m], p=par)["xf"]).T
         except RuntimeError as e:
-            raise _stopped(e, sc, T, w, X, tgrid, i * m + 1, tgrid[(i + 1) * m]) from None
+            raise _stopped(e, sc, T, w, X, tgrid, i * m + 1, tgrid[(i + 1) * m],
+                           inputs) from None
         X[i * m + 1:(i + 1) * m + 1] = seg
         if long_run:
             progress(f"simulation {100 * (i + 1) // nseg:3d} %  (t = {tgrid[(i + 1) * m]:.4g} "
@@ -274,12 +283,10 @@ def simulate(sc, design=None, duration=None, n=2001, initial_rate=None, theta_re
     if out.size:
         raise NumericalError(
             f"simulation left its domain: the roll angle reached {ROLL_LIMIT_DEG:g} deg at "
-            f"t = {tgrid[out[0]]:.6g} s (initial_rate = ({w[0]:g}, {w[1]:g}, {w[2]:g}) rad/s, "
-            f"duration = {T:g} s); the Euler angles (7) are singular at 90 deg, so a nutation "
-            "this large cannot be simulated: reduce the initial rate")
+            f"t = {tgrid[out[0]]:.6g} s ({inputs}); the Euler angles (7) are singular at 90 deg, "
+            "so a nutation this large cannot be simulated: reduce the initial rate")
     if not np.all(np.isfinite(X)):
-        raise NumericalError(f"simulation produced non-finite states (initial_rate = "
-                             f"({w[0]:g}, {w[1]:g}, {w[2]:g}) rad/s, duration = {T:g} s)")
+        raise NumericalError(f"simulation produced non-finite states ({inputs})")
     hd = np.asarray(hfun.map(X.shape[0])(X.T, par)).ravel()
     return Simulation(t=tgrid, x=X[:, :8], xc=X[:, 8:], h_dot=hd)
 
@@ -309,6 +316,6 @@ def simulate_linear(sc, design=None, duration=None, n=2001, initial_rate=None,
     y0 = np.concatenate([[0, 0, 0], w, [0, 0]])
     sol = solve_ivp(rhs, (0, T), y0, t_eval=t, rtol=1e-10, atol=1e-14, method="DOP853")
     if not sol.success:
-        raise NumericalError(f"linear simulation stopped: {sol.message} (initial_rate = "
-                             f"({w[0]:g}, {w[1]:g}, {w[2]:g}) rad/s, duration = {T:g} s)")
+        raise NumericalError(f"linear simulation stopped: {sol.message} ("
+                             f"{_inputs_text(w, T, initial_rate is not None, duration is not None)})")
     return sol.t, sol.y[:6].T
