@@ -6,6 +6,7 @@ config     spacecraft + design description (TOML), validation, bundled examples
 exact      the generated CasADi functions replayed in exact rational arithmetic
 loops      closed-loop polynomials and poles from the generated CasADi functions
 analyze    ``python -m derive analyze``: poles, damping, exact stability ranges
+modes      mode names from eigenvectors (participation factors); the nutation frequency
 locus      vectorized root loci (batched companion-matrix eigenvalues)
 tune       ``python -m derive tune``: worst-case damping over an uncertainty box
 simulate   nonlinear simulation of the closed loops (generated dynamics)

@@ -10,6 +10,12 @@ determinants of the characteristic polynomials (:mod:`derive.stability`).
 The polynomials are the generated CasADi functions replayed in exact
 rational arithmetic (:mod:`derive.analysis.exact`); poles are
 :func:`derive.numeric.roots` of those exact polynomials (deterministic).
+Every pole and every boundary crossing is named from its eigenvector
+(:mod:`derive.analysis.modes`: participation of the yaw/roll, pitch and
+network states), and the nutation root whose sensitivity gives the sign of
+``k`` is the one named "nutation" at ``k = 0``. When ``dCL/dk`` of (31)
+vanishes identically (``Ixz = 0`` at ``eta = 0``: nothing couples nutation
+to the wheel) no sign is reported, and the reason is (``k_damping_reason``).
 """
 import math
 
