@@ -8,7 +8,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from derive.analysis import analyze, config, figures, interop, modes, simulate
+from derive.analysis import analyze, config, figures, interop, loops, modes, simulate
 from derive.errors import InputError, NumericalError, OutputError
 
 PNG = b"\x89PNG\r\n\x1a\n"
@@ -73,7 +73,7 @@ def test_k_sweep_unbounded(cases):
     assert [b for b in sw.boundaries if b != 0] == []
     assert any("unbounded" in n for n in sw.notes)
     # independent: |(KP + KD s) Delta| / |(KP + KD s) B| from (19), (24), numpy only
-    delta, _, b, _ = (np.asarray(x) for x in interop.loops.transfer(sc.p, sc.h))
+    delta, _, b, _ = (np.asarray(x) for x in loops.transfer(sc.p, sc.h))
     wn = res["nutation_frequency"]
     gc = np.array([sc.kd, sc.kp])
     size = lambda c: np.sum(np.abs(c) * wn ** np.arange(c.size)[::-1])
