@@ -42,7 +42,7 @@ def add_subcommands(sub):
     f.add_argument("--config", type=Path, default=None, metavar="FILE",
                    help="spacecraft TOML file (default: the paper's values)")
     f.add_argument("--out", type=Path, default=None,
-                   help="output folder (default: generated/figures/)")
+                   help="output folder (default: ./figures in the working directory)")
     f.add_argument("--only", default=None,
                    help="comma-separated subset of fig2,fig4,fig5,fig6,fig7,fig8,tuned")
     f.add_argument("--quick", action="store_true",
