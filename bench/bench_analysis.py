@@ -30,9 +30,9 @@ def _median(fn, repeats):
 def run():
     import numpy as np
 
-    from derive import stability
+    from derive.model import stability
     from derive.analysis import analyze, config, exact, locus, tune
-    from derive.symbols import k as K
+    from derive.model.symbols import k as K
     sc = config.load()
     rows = []
     analyze.analyze(sc)                                   # warm imports and caches

@@ -23,7 +23,7 @@ CFLAGS = ["-std=c99", "-O2", "-Wall", "-Wextra", "-Wpedantic", "-Wconversion",
 
 
 def bench_derivation(tmp, repeats=3):
-    from derive import build
+    from derive.emit import build
     runs = []
     for _ in range(repeats):
         _, _, ops, times = build.build(Path(tmp) / "gen", quiet=True)
@@ -41,7 +41,8 @@ def bench_derivation(tmp, repeats=3):
 def render_kernel(out_path):
     """The emitted arithmetic of bm_dynamics without its checks, printed by
     the same code printer from the same CSE block (bench/templates/kernel.c.j2)."""
-    from derive import emit, functions, pipeline
+    from derive.emit import files as emit, functions
+    from derive.model import pipeline
     from derive.codegen import printers, render
     d = pipeline.run()
     spec = [s for s in functions.model_functions(d) if s.name == "dynamics"][0]

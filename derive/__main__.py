@@ -44,13 +44,13 @@ def _main(argv):
     p_der = sub.add_parser("derive", help="derive the model and write generated/")
     p_der.add_argument("--out", type=Path, default=None,
                        help="output folder (default: generated/ of the repository)")
-    from .analysis import cli as analysis_cli
+    from derive.analysis import cli as analysis_cli
     analysis_cli.add_subcommands(sub)
     args = parser.parse_args(argv)
     if args.command == "derive":
-        from . import build
-        from .analysis.cli import fail
-        from .errors import ToolkitError
+        from derive.emit import build
+        from derive.analysis.cli import fail
+        from derive.errors import ToolkitError
         try:
             build.build(args.out or build.GENERATED)    # checks the folder first
         except ToolkitError as e:

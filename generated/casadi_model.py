@@ -14,7 +14,7 @@ the same SymPy expressions as the C in generated/c/.
 
 Sign: h_dot is the rate of the wheel's momentum; the body receives -h_dot about
 pitch (eq. 13). These functions do not validate their inputs: check physical
-parameters with derive.model.validate_parameters, or call the C, which does.
+parameters with derive.model.rigid_body.validate_parameters, or call the C, which does.
 
 wx, wy, wz are inertial body rates: at rest in the orbit frame wz = omega_0
 (derive.analysis.simulate.initial_state builds an initial state). I is the

@@ -11,7 +11,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 @pytest.fixture(scope="session")
 def derivation():
     """The symbolic derivation, run once per test session."""
-    from derive import pipeline
+    from derive.model import pipeline
     return pipeline.run()
 
 

@@ -1,12 +1,11 @@
 """The spec's printed equations (EQUATIONS.md), typed in by hand for the tests.
 
-Independent of derive/paper.py on purpose: the tests compare the derivation
+Independent of derive/model/paper.py on purpose: the tests compare the derivation
 against this text, never against the code under test.
 """
 import sympy as sp
 
-from derive.symbols import (Ix, Iy, Iz, Ixz, Tx, Ty, Tz, eta, etadot, h, hdot, k, kd, knut,
-                            kp, s, tau1, tau2, w0, wx, wy, wz)
+from derive.model.symbols import (Ix, Iy, Iz, Ixz, Tx, Ty, Tz, eta, etadot, h, hdot, k, kd, knut, kp, s, tau1, tau2, w0, wx, wy, wz)
 
 c, sn = sp.cos(eta), sp.sin(eta)
 wxd, wyd, wzd = sp.symbols("omega_x_dot omega_y_dot omega_z_dot", real=True)

@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from derive import paper
+from derive.model import paper
 from derive.analysis import analyze, config, figures, locus, loops, simulate, tune
 
 PAPER_TOML = config.example_path("paper").read_text()
@@ -251,7 +251,7 @@ def test_simulated_nutation_decays_with_damping_sign(sc, result):
         first = np.abs(wy[S.t < 500]).max()
         last = np.abs(wy[S.t > 3500]).max()
         rate = math.log(last / first) / 3500.0
-        from derive import numeric
+        from derive.model import numeric
         from derive.analysis import exact
         rs = numeric.roots(exact.charpoly_pd(sc.p, sc.h, 0, sc.kp, sc.kd, kv), {})
         nut = min(rs, key=lambda z: abs(z - 1j * result["nutation_frequency"]))

@@ -4,7 +4,7 @@ roll (25)-(27) with a pitch reference (32), plus the nutation control network
 
 Checked here:
 
-* the symbolic Tustin map (derive.discretize) against python-control;
+* the symbolic Tustin map (derive.model.discretize) against python-control;
 * the C step against the CasADi twin (1e-12, double; float tracks it);
 * the discrete transfer functions of the C coefficients and of the C step
   against python-control's ``sample_system(..., 'tustin')`` of the
@@ -80,7 +80,7 @@ def _sym_tf(section, dt_val, values):
 
 @pytest.mark.parametrize("prewarp", [False, True])
 def test_tustin_matches_python_control(prewarp):
-    from derive import discretize
+    from derive.model import discretize
     s, T, w = sp.symbols("s T omega", positive=True)
     a1, a2, b0, b1, b2 = sp.symbols("a1 a2 b0 b1 b2", real=True)
     num, den = b2 * s**2 + b1 * s + b0, a2 * s**2 + a1 * s + 1
@@ -99,7 +99,7 @@ def test_tustin_matches_python_control(prewarp):
 
 
 def test_prewarped_response_exact_at_prewarp_frequency():
-    from derive import discretize
+    from derive.model import discretize
     s, T, w, tau = sp.symbols("s T omega tau", positive=True)
     sec = discretize.tustin(s, (1 + tau * s)**2, s, discretize.tustin_constant(T, w))
     vals = {T: 0.5, w: 0.9, tau: 1.3}
@@ -110,7 +110,7 @@ def test_prewarped_response_exact_at_prewarp_frequency():
 
 
 def test_df2t_realises_the_difference_equation():
-    from derive import discretize
+    from derive.model import discretize
     b = sp.symbols("b0:3")
     a = (sp.Integer(1),) + sp.symbols("a1:3")
     w = sp.symbols("w1:3")
@@ -131,8 +131,9 @@ def test_df2t_realises_the_difference_equation():
 def test_sections_are_the_papers_laws():
     """At tau_d = 0 the PD section is (27); the network is (37) as the
     closed-loop derivation uses it; the error is (25) with the reference (32)."""
-    from derive import closed_loop, controller
-    from derive.symbols import k, phi, theta, theta_ref
+    from derive.model import closed_loop
+    from derive.emit import controller
+    from derive.model.symbols import k, phi, theta, theta_ref
     c_pd, g_nut = controller.continuous_law()
     assert sp.simplify(c_pd.subs(controller.tau_d, 0) - closed_loop.pd_law()) == 0
     num, den = closed_loop.nutation_network()
@@ -141,7 +142,7 @@ def test_sections_are_the_papers_laws():
 
 
 def test_network_b1_vanishes_and_coefficients_are_factored():
-    from derive import controller
+    from derive.emit import controller
     law = controller.discrete_law()
     names = [n for n, _ in law.coefficients]
     assert "nut_b1" not in names and sp.simplify(law.nut.b[1]) == 0

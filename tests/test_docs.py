@@ -317,7 +317,7 @@ def test_help_shows_the_documentation(cm):
 
 
 def test_docs_come_from_the_specs_that_write_the_c_header(derivation, cm):
-    from derive import controller, functions
+    from derive.emit import controller, functions
     header = (ROOT / "generated" / "c" / "bias_momentum.h").read_text()
     flat = " ".join(header.replace("*", " ").split())
     for spec in functions.model_functions(derivation):

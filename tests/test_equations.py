@@ -2,8 +2,8 @@
 import sympy as sp
 
 import spec_forms as S
-from derive import kinematics
-from derive.symbols import Q, QD, QDD, eta, k, kd, kp, p1, p2, p3, p4, s, tau1, tau2, w0, Ixz
+from derive.model import kinematics
+from derive.model.symbols import Q, QD, QDD, eta, k, kd, kp, p1, p2, p3, p4, s, tau1, tau2, w0, Ixz
 
 
 def zero(e):
@@ -108,7 +108,7 @@ def test_eta_general_charpoly_is_the_closed_loop_determinant(derivation):
 
 
 def test_pointing_dc_gains_35_36(derivation):
-    from derive import transfer
+    from derive.model import transfer
     pt = transfer.pointing_transfer_functions(derivation.tp_phys, kp, kd, k)
     assert sp.simplify(pt["theta"].subs(s, 0)) == 1
     assert sp.simplify(pt["phi"].subs(s, 0)) == 0

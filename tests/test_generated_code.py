@@ -386,7 +386,7 @@ def test_every_error_code_is_reached(cmodel):
     assert rc == E["BM_ERR_INERTIA"] and np.all(xd == 0.0)
     rc, xd = cmodel.dynamics([1.0, 3.0, 1.0, 0.0, 1e-4], x, u)
     assert rc == E["BM_ERR_INERTIA"]
-    # outside the documented ranges (derive/validity.py)
+    # outside the documented ranges (derive/model/validity.py)
     rc, xd = cmodel.dynamics([-1.0, 1.0, 1.0, 0.0, 1e-4], x, u)
     assert rc == E["BM_ERR_RANGE"] and np.all(xd == 0.0)
     rc, xd = cmodel.dynamics([1e154, 1e154, 1e154, 0.0, 1e-4], x, u)

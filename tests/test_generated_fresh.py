@@ -3,7 +3,7 @@ from pathlib import Path
 
 import pytest
 
-from derive import build
+from derive.emit import build
 
 ROOT = Path(__file__).resolve().parents[1]
 GEN = ROOT / "generated"

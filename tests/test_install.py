@@ -44,7 +44,8 @@ from pathlib import Path
 
 import pytest
 
-from derive import build, pipeline
+from derive.emit import build
+from derive.model import pipeline
 from derive.errors import OutputError
 
 ROOT = Path(__file__).resolve().parents[1]

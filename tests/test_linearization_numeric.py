@@ -3,7 +3,7 @@ kinematics, written independently in numpy) against the symbolic (8)-(10)."""
 import numpy as np
 import pytest
 
-from derive.symbols import Ix, Iy, Iz, Ixz, eta, h, w0
+from derive.model.symbols import Ix, Iy, Iz, Ixz, eta, h, w0
 from physical import implicit_residual, random_spacecraft
 
 

@@ -1,4 +1,4 @@
-"""Exact stability boundaries (derive/stability.py) against eigenvalue bisection,
+"""Exact stability boundaries (derive/model/stability.py) against eigenvalue bisection,
 the exact replay of the generated CasADi against the symbolic derivation, and
 the orbit-rate pair at k = 0 / K_nut = 0."""
 import numpy as np
@@ -7,9 +7,9 @@ import sympy as sp
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from derive import numeric, stability
+from derive.model import numeric, stability
 from derive.analysis import exact
-from derive.symbols import k, knut, kp, s, w0
+from derive.model.symbols import k, knut, kp, s, w0
 
 P = [17581, 16533, 3529, 482, 7.2722e-5]
 H = 475
@@ -87,7 +87,7 @@ def test_exact_replay_any_eta(derivation):
 
 def test_stability_from_derivation_equals_from_replay(derivation, res31, res41):
     """The k range and critical K_nut computed on the symbolic (31), (41) of the
-    derivation (derive.pipeline) equal those from the generated functions."""
+    derivation (derive.model.pipeline) equal those from the generated functions."""
     a = stability.k_stability(derivation.cl_pd, PAPER)
     assert a.intervals == res31.intervals
     b = stability.knut_stability(derivation.cl_nut, {**PAPER, "tau1": TAU_Q, "tau2": TAU_Q})

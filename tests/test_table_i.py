@@ -5,8 +5,8 @@ import pytest
 import sympy as sp
 
 import spec_forms as S
-from derive import closed_loop, numeric
-from derive.symbols import Ix, Iy, Iz, Ixz, h, k, kd, kp, s, w0
+from derive.model import closed_loop, numeric
+from derive.model.symbols import Ix, Iy, Iz, Ixz, h, k, kd, kp, s, w0
 
 VALS = {Ix: 17581, Iy: 16533, Iz: 3529, Ixz: 482, h: 475, w0: sp.Rational(72722, 10**9)}
 

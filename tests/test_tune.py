@@ -19,7 +19,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from derive import stability
+from derive.model import stability
 from derive.analysis import config, exact, loops, tune
 from derive.errors import InputError
 

@@ -3,7 +3,7 @@ import math
 
 import pytest
 
-from derive import model, numeric
+from derive.model import rigid_body as model, numeric
 
 GOOD = dict(ix=17581.0, iy=16533.0, iz=3529.0, ixz=482.0, omega_0=7.2722e-5)
 

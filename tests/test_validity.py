@@ -10,7 +10,7 @@ import pytest
 
 import cbuild
 import ctrl_build as cb
-from derive import validity
+from derive.model import validity
 from derive.analysis import config
 from derive.errors import ConfigError, InputError
 from generated import casadi_model as cm

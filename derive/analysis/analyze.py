@@ -2,14 +2,14 @@
 
 Open-loop modes (22), the closed-loop poles and damping of (31) and (41), the
 sign of ``k`` that damps nutation (sensitivity of the nutation root at
-``k = 0``, :func:`derive.closed_loop.k_damping_sensitivity`), and the exact
+``k = 0``, :func:`derive.model.closed_loop.k_damping_sensitivity`), and the exact
 stability ranges: the ``k`` interval of (31) at the given ``KP, KD`` and the
 critical ``K_nut`` of (41) at the given ``tau1, tau2``, from the Hurwitz
-determinants of the characteristic polynomials (:mod:`derive.stability`).
+determinants of the characteristic polynomials (:mod:`derive.model.stability`).
 
 The polynomials are the generated CasADi functions replayed in exact
 rational arithmetic (:mod:`derive.analysis.exact`); poles are
-:func:`derive.numeric.roots` of those exact polynomials (deterministic).
+:func:`derive.model.numeric.roots` of those exact polynomials (deterministic).
 Every pole and every boundary crossing is named from its eigenvector
 (:mod:`derive.analysis.modes`: participation of the yaw/roll, pitch and
 network states), and the nutation root whose sensitivity gives the sign of
@@ -22,9 +22,9 @@ import math
 import numpy as np
 import sympy as sp
 
-from .. import closed_loop, numeric, paper, stability
-from ..symbols import k as K, knut as KNUT, s as S
-from . import equilibrium, exact, modes
+from derive.model import closed_loop, numeric, paper, stability
+from derive.model.symbols import k as K, knut as KNUT, s as S
+from derive.analysis import equilibrium, exact, modes
 
 def _pair(z):
     return [float(z.real), float(z.imag)]
@@ -270,7 +270,7 @@ def _range(name, iv):
 def format_table(r):
     """Readable text of an :func:`analyze` result."""
     sc, u = r["spacecraft"], r["spacecraft"]["units"]
-    from .config import UNITS
+    from derive.analysis.config import UNITS
     ul = UNITS[u]
     L = [f"{sc['name']}  ({sc['source']})",
          f"  Ix {sc['Ix']:g}  Iy {sc['Iy']:g}  Iz {sc['Iz']:g}  Ixz {sc['Ixz']:g} {ul['inertia']}"

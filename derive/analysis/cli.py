@@ -9,7 +9,7 @@ import math
 import sys
 from pathlib import Path
 
-from ..errors import InputError, OutputError, ToolkitError
+from derive.errors import InputError, OutputError, ToolkitError
 
 OVERRIDES = ("kp", "kd", "k", "knut", "tau1", "tau2", "h", "eta")
 
@@ -63,14 +63,14 @@ def _clean(o):
 
 
 def _spacecraft(args):
-    from .config import load
+    from derive.analysis.config import load
     sc = load(args.config)
     kw = {n: getattr(args, n, None) for n in OVERRIDES}
     return sc.with_overrides(**kw)
 
 
 def _analyze(args):
-    from . import analyze
+    from derive.analysis import analyze
     r = analyze.analyze(_spacecraft(args))
     if args.json:
         _emit(json.dumps(_clean(r), indent=2, allow_nan=False))
@@ -80,7 +80,7 @@ def _analyze(args):
 
 
 def _tune(args):
-    from . import tune
+    from derive.analysis import tune
     sc = _spacecraft(args)
     r = tune.tune(sc, budget=args.budget, seed=args.seed, tune_pd=args.tune_pd,
                   progress=None if args.quiet else sys.stderr)
@@ -93,8 +93,8 @@ def _tune(args):
 
 
 def _figures(args):
-    from . import figures
-    from .config import load
+    from derive.analysis import figures
+    from derive.analysis.config import load
     sc = load(args.config)
     only = None if args.only is None else [x.strip() for x in args.only.split(",") if x.strip()]
     unknown = sorted(set(only or ()) - set(figures.NAMES))

@@ -19,7 +19,7 @@ SI-unit example. Layout::
 
 Every problem raises :class:`ConfigError` (a ``ValueError``) whose message
 names the file and the field: unknown key, missing value, wrong type,
-a value outside the rules of :mod:`derive.validity` (non-physical inertia,
+a value outside the rules of :mod:`derive.model.validity` (non-physical inertia,
 a range, the network's time constants).
 """
 import math
@@ -28,8 +28,8 @@ from dataclasses import dataclass, field, fields, replace
 from importlib import resources
 from pathlib import Path
 
-from .. import validity
-from ..errors import ConfigError
+from derive.model import validity
+from derive.errors import ConfigError
 
 #: Gravitational parameter of the Earth (km^3/s^2) and its equatorial radius
 #: (km), for an orbit given by its altitude.
@@ -94,7 +94,7 @@ class Spacecraft:
         return UNITS[self.units]
 
     def values(self):
-        """``{"Ix": .., ..., "tau2": ..}`` as :func:`derive.numeric.substitution` takes."""
+        """``{"Ix": .., ..., "tau2": ..}`` as :func:`derive.model.numeric.substitution` takes."""
         return {n: getattr(self, n) for n in ("Ix", "Iy", "Iz", "Ixz", "omega_0", "h", "eta",
                                               "kp", "kd", "k", "knut", "tau1", "tau2")}
 
@@ -131,7 +131,7 @@ _SECTION = {n: t for t, keys in _SCHEMA.items() if t != "uncertainty" for n in k
 
 def validate(sc, where=""):
     """Check a :class:`Spacecraft` against the design rules of
-    :mod:`derive.validity` (the same table the C guards come from); raise
+    :mod:`derive.model.validity` (the same table the C guards come from); raise
     ConfigError naming the field, its value and the accepted range."""
     pre = f"{where}: " if where else ""
     vals = {n: getattr(sc, n) for n in ("Ix", "Iy", "Iz", "Ixz", "omega_0", "h", "eta", "kp",

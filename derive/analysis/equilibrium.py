@@ -13,7 +13,7 @@ import numpy as np
 
 from generated import casadi_model as cm
 
-from ..errors import NumericalError
+from derive.errors import NumericalError
 
 _CACHE = {}
 

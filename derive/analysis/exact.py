@@ -4,23 +4,23 @@ Each function in :mod:`generated.casadi_model` is an SX graph, i.e. a
 straight-line program of ``+ - * sq sin cos ...`` instructions. This module
 replays those instructions over SymPy's ring ``QQ[g1, g2, ...]`` instead of
 doubles: the plant's numbers go in exactly (a float is the decimal it prints
-as, as in :func:`derive.numeric.substitution`) and chosen gains stay symbols.
+as, as in :func:`derive.model.numeric.substitution`) and chosen gains stay symbols.
 The result is the characteristic polynomial (31) or (41) with exact rational
 coefficients, polynomial in the free gains -- what the Hurwitz analysis of
-:mod:`derive.stability` needs -- in milliseconds instead of re-running the
+:mod:`derive.model.stability` needs -- in milliseconds instead of re-running the
 symbolic derivation, and it is exactly the polynomial the derivation gives
 (checked in ``tests/test_stability.py``).
 
 ``sin``/``cos`` of a pivot angle are exact at ``eta = 0``; otherwise they are
-rounded to :data:`derive.stability.TRIG_DIGITS` significant digits.
+rounded to :data:`derive.model.stability.TRIG_DIGITS` significant digits.
 """
 from fractions import Fraction
 
 import casadi as ca
 import sympy as sp
 
-from .. import stability
-from ..symbols import k as K, knut as KNUT, s as S
+from derive.model import stability
+from derive.model.symbols import k as K, knut as KNUT, s as S
 
 def exact_number(v):
     """Exact SymPy rational for a number: ints exact, floats as the shortest
@@ -159,7 +159,7 @@ def charpoly_combined(p, h, eta, kp, kd, k, knut, tau1, tau2):
     ``CL = CL41 + (1 + tau1 s)(1 + tau2 s) (CL31(k) - CL31(0))``
 
     (the feedback is rank one and its row is linear in the gains, so the
-    determinant is affine in the row; see :func:`derive.closed_loop._closed_loop_det`).
+    determinant is affine in the row; see :func:`derive.model.closed_loop._closed_loop_det`).
     All arguments numbers (exact rationals after conversion)."""
     c41 = charpoly_nutation(p, h, eta, kp, kd, knut, tau1, tau2)
     c31 = charpoly_pd(p, h, eta, kp, kd, k)

@@ -17,7 +17,7 @@ file where the folder is wanted, or a folder that cannot be written, raises
   against the configured (paper) designs.
 
 Every sweep range, marker and label is computed from the model (stability
-boundaries from :mod:`derive.stability`), for either sign of ``Ixz`` and ``h``
+boundaries from :mod:`derive.model.stability`), for either sign of ``Ixz`` and ``h``
 and for stable ranges without an end: :func:`k_sweep` and :func:`knut_sweep`
 compute the sweeps and their labels apart from the plotting (an unbounded
 end is labelled "unbounded"). Long steps print progress.
@@ -32,9 +32,9 @@ from pathlib import Path
 
 import numpy as np
 
-from ..errors import InputError, OutputError
-from . import analyze as an
-from . import locus, loops, modes, simulate, tune
+from derive.errors import InputError, OutputError
+from derive.analysis import analyze as an
+from derive.analysis import locus, loops, modes, simulate, tune
 
 #: Default output folder, relative to the working directory.
 DEFAULT_OUT = Path("figures")
@@ -422,7 +422,7 @@ def _damping_k(sc, res):
 
 
 def _physical_eps(sc, eps):
-    from .. import model
+    from derive.model import rigid_body as model
     ok = []
     for e in eps:
         try:

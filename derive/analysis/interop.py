@@ -27,8 +27,8 @@ column, zero in the angle rows), so ``D = 0``. The constant secular torque of
 """
 import numpy as np
 
-from ..errors import InputError
-from . import loops
+from derive.errors import InputError
+from derive.analysis import loops
 
 OUTPUTS = ["psi", "phi", "theta"]
 

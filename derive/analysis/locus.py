@@ -16,7 +16,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from . import loops
+from derive.analysis import loops
 
 EPS = np.finfo(float).eps
 

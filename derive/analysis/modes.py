@@ -39,8 +39,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .. import numeric
-from . import exact, interop, loops
+from derive.model import numeric
+from derive.analysis import exact, interop, loops
 
 #: State groups of the loops' state vectors ``[psi, phi, theta, psi', phi',
 #: theta', x_c1, x_c2]`` (the network states only in (41)).

@@ -33,7 +33,7 @@ import numpy as np
 
 from generated import casadi_model as cm
 
-from ..errors import InputError, NumericalError
+from derive.errors import InputError, NumericalError
 
 _CACHE = {}
 
@@ -112,7 +112,7 @@ def initial_state(sc, initial_rate=None, attitude=(0.0, 0.0, 0.0)):
 
 
 def _nutation_period(sc):
-    from . import modes
+    from derive.analysis import modes
     return 2.0 * math.pi / modes.nutation_frequency(sc)
 
 
@@ -166,7 +166,7 @@ def _step_budget(sc, g, w, dt):
     per cycle of the fastest of the linearized closed loop's poles and the
     initial rate, at least :data:`MIN_NUM_STEPS`): a run far outside that
     regime is stopped with an error instead of grinding on for minutes."""
-    from . import interop
+    from derive.analysis import interop
     A = interop.closed_loop_matrices(sc, **g, network=True)[0]
     fastest = max(float(np.max(np.abs(np.linalg.eigvals(A)))), float(np.linalg.norm(w)))
     return int(min(max(MIN_NUM_STEPS, STEPS_PER_CYCLE * dt * fastest / (2 * math.pi)), 1e7))

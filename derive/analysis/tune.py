@@ -54,10 +54,10 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .. import stability
-from ..errors import InputError
-from ..symbols import k as K, knut as KNUT
-from . import exact, locus, loops
+from derive.model import stability
+from derive.errors import InputError
+from derive.model.symbols import k as K, knut as KNUT
+from derive.analysis import exact, locus, loops
 
 BOX = ("Ix", "Iy", "Iz", "Ixz", "h")
 
@@ -66,7 +66,7 @@ def corners(sc):
     """Every corner of the uncertainty box around ``sc``: ``(P (32, 5), H (32,),
     signs (32, 5))``. Raises :class:`~derive.errors.InputError` naming the
     corner when one is not a physical rigid body in the documented range."""
-    from .. import model
+    from derive.model import rigid_body as model
     signs = np.array(list(itertools.product((-1.0, 1.0), repeat=len(BOX))))
     base = {"Ix": sc.Ix, "Iy": sc.Iy, "Iz": sc.Iz, "Ixz": sc.Ixz, "h": sc.h}
     P, H = [], []
@@ -214,7 +214,7 @@ def baselines(sc, box=None):
     configured ``k``; (31) with ``k`` of the sign that damps nutation (when
     it differs); (41) with the configured network (``k = 0``)."""
     cl31 = exact.charpoly_pd(sc.p, sc.h, sc.eta, sc.kp, sc.kd, K)
-    from .. import closed_loop
+    from derive.model import closed_loop
     om = _nutation_frequency(sc)
     sens, _ = closed_loop.k_damping_sensitivity(cl31, {}, om)
     sign = -1.0 if sens.real > 0 else 1.0

@@ -10,8 +10,8 @@ from typing import List, Tuple
 
 import jinja2
 
-from ..errors import OutputError
-from . import printers
+from derive.errors import OutputError
+from derive.codegen import printers
 
 #: The package that holds the templates: the repository's top-level
 #: ``templates/`` folder, installed as ``derive.templates`` (pyproject.toml).

@@ -2,11 +2,12 @@
 whether it matches the paper's printed form (as restored in the spec), Table I
 side by side, the secular term, the sign of k, and what the model is (the
 state's rates, the wheel as a gyrostat, what is neglected, the equilibrium
-for eta != 0), computed by :mod:`derive.assumptions`."""
+for eta != 0), computed by :mod:`derive.model.assumptions`."""
 import sympy as sp
 
-from . import assumptions, closed_loop, controller, linearize, numeric, paper, transfer
-from .symbols import (Q, QD, QDD, Ix, Iy, Ixz, eta, h, k, kd, knut, kp, s)
+from derive.model import assumptions, closed_loop, linearize, numeric, paper, transfer
+from derive.emit import controller
+from derive.model.symbols import Q, QD, QDD, Ix, Iy, Ixz, eta, h, k, kd, knut, kp, s
 
 PSI, PHI, THETA = sp.symbols("Psi Phi Theta")
 HW = sp.Symbol(r"\dot{H}_w")
@@ -227,7 +228,7 @@ def _law_rows():
 
 def _model_facts(d):
     """Formatted facts of the section "What the model is" (see
-    :func:`derive.assumptions.facts`): the state (7), the gyrostat (2)-(6),
+    :func:`derive.model.assumptions.facts`): the state (7), the gyrostat (2)-(6),
     the neglected effects and the equilibrium without the torque of (9)."""
     f = assumptions.facts(d)
     g = lambda v, n=6: f"{v:.{n}g}"

@@ -44,7 +44,7 @@ kp, kd, k = sp.symbols("K_P K_D k", real=True)
 knut, tau1, tau2 = sp.symbols("K_nut tau_1 tau_2", real=True)
 theta_ref = sp.Symbol("theta_ref", real=True)
 
-# Sampled flight law (derive.controller): derivative filter, sample period,
+# Sampled flight law (derive.emit.controller): derivative filter, sample period,
 # wheel torque limit, network prewarp frequency
 tau_d = sp.Symbol("tau_d", real=True)
 dt = sp.Symbol("dt", real=True)

@@ -6,10 +6,9 @@ in :mod:`derive.codegen` sees only :class:`~derive.codegen.spec.FunctionSpec`.
 """
 import sympy as sp
 
-from . import closed_loop, validity
-from .codegen.spec import Arg, FunctionSpec, Guard, Out
-from .symbols import (Ix, Iy, Iz, Ixz, P, P_NAMES, U, U_NAMES, X, X_NAMES,
-                      eta, h, k, kd, knut, kp, phi, tau1, tau2)
+from derive.model import closed_loop, validity
+from derive.codegen.spec import Arg, FunctionSpec, Guard, Out
+from derive.model.symbols import (Ix, Iy, Iz, Ixz, P, P_NAMES, U, U_NAMES, X, X_NAMES, eta, h, k, kd, knut, kp, phi, tau1, tau2)
 
 #: Below this |cos(phi)| the Euler-angle rates are refused (kinematic singularity).
 COS_PHI_MIN = 1.0e-6
@@ -29,7 +28,7 @@ def _scalar(sym, name, doc):
 
 def table_guards(input_symbols, scopes):
     """The guards of a function with these inputs: the rules of
-    :mod:`derive.validity` for ``scopes`` whose inputs it has (element ranges,
+    :mod:`derive.model.validity` for ``scopes`` whose inputs it has (element ranges,
     then positive-definite inertia (1), the triangle inequality, the range of
     the principal moments), in table order."""
     return tuple(Guard(c, code, doc) for c, code, doc in validity.guards(input_symbols, scopes))
@@ -43,8 +42,8 @@ def model_functions(d):
     """FunctionSpecs of the model: dynamics, linear_model, transfer_polynomials,
     charpoly_pd, charpoly_nutation, charpoly_combined (eqs. (3)-(6), (8)-(10),
     (19)/(22), (31), (41), and the combined law (25)-(27) with (37)-(38)).
-    Each function's guards are the rules of :mod:`derive.validity` for its
-    inputs (:data:`derive.validity.FUNCTION_SCOPES`)."""
+    Each function's guards are the rules of :mod:`derive.model.validity` for its
+    inputs (:data:`derive.model.validity.FUNCTION_SCOPES`)."""
     p = _p_arg()
     h_arg = _scalar(h, "h", "wheel angular momentum, the rotor's spin momentum relative to "
                    "the body (sign: spin direction) [torque s]")

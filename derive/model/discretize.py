@@ -3,7 +3,7 @@ map, optionally prewarped, and the difference equation of each section.
 
 The continuous law of the flight controller combines the PD law on pitch with
 weighted roll (25)-(27), the pitch reference of (32) and the nutation control
-network (37)-(38); :mod:`derive.controller` splits it into rational sections
+network (37)-(38); :mod:`derive.emit.controller` splits it into rational sections
 in ``s`` and discretises each one here. Everything is exact SymPy: the
 coefficients come out as expressions of the law's parameters and of the
 Tustin constant ``c`` (``2 / T``, or ``omega / tan(omega T / 2)`` prewarped),

@@ -4,11 +4,12 @@ import sys
 import tempfile
 from pathlib import Path
 
-from . import emit, pipeline, report
-from .codegen import render
-from .errors import OutputError
+from derive.emit import files as emit, report
+from derive.model import pipeline
+from derive.codegen import render
+from derive.errors import OutputError
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 GENERATED = ROOT / "generated"
 
 #: The sub-folders ``build`` writes into (besides ``out_dir`` itself).

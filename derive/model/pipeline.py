@@ -12,8 +12,8 @@ from typing import Dict
 
 import sympy as sp
 
-from . import closed_loop, euler, kinematics, linearize, model, transfer
-from .symbols import Q, QD
+from derive.model import closed_loop, euler, kinematics, linearize, rigid_body as model, transfer
+from derive.model.symbols import Q, QD
 
 
 @dataclass

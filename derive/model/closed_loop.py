@@ -5,8 +5,8 @@ angle ``eta`` as the determinant of the closed-loop polynomial matrix.
 import numpy as np
 import sympy as sp
 
-from .polynomials import coefficients  # noqa: F401  (re-exported)
-from .symbols import k, kd, knut, kp, s, tau1, tau2
+from derive.model.polynomials import coefficients  # noqa: F401  (re-exported)
+from derive.model.symbols import k, kd, knut, kp, s, tau1, tau2
 
 
 def pd_law():

@@ -14,8 +14,8 @@ from dataclasses import dataclass
 
 import sympy as sp
 
-from . import euler, kinematics
-from .symbols import (Ix, Iy, Iz, Q, QD, QDD, U, eta, h, p1, p2, p3, p4, w0)
+from derive.model import euler, kinematics
+from derive.model.symbols import Ix, Iy, Iz, Q, QD, QDD, U, eta, h, p1, p2, p3, p4, w0
 
 
 def p_definitions():

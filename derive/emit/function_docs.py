@@ -5,16 +5,16 @@ and each function's ``__doc__`` built from it) with, for every function, its
 description and every input and output: name, shape, meaning and the unit of
 each element. The text is taken from where the C header takes its comments:
 the :class:`~derive.codegen.spec.FunctionSpec` of each model function
-(:func:`derive.functions.model_functions`: (3)-(6), (8)-(10), (19), (22),
-(31), (41)) and the controller's tables (:data:`derive.controller.PARAMS`,
+(:func:`derive.emit.functions.model_functions`: (3)-(6), (8)-(10), (19), (22),
+(31), (41)) and the controller's tables (:data:`derive.emit.controller.PARAMS`,
 ``MEASUREMENTS``, ``MEM``: the law (25)-(27), (32), (37)-(38)); the element
-units of ``p, x, u`` are those of :mod:`derive.symbols`.
+units of ``p, x, u`` are those of :mod:`derive.model.symbols`.
 """
 import pprint
 import re
 
-from . import controller
-from .symbols import P_NAMES, P_UNITS, U_NAMES, U_UNITS, X_NAMES, X_UNITS
+from derive.emit import controller
+from derive.model.symbols import P_NAMES, P_UNITS, U_NAMES, U_UNITS, X_NAMES, X_UNITS
 
 _ELEMENT_UNITS = {"p": dict(zip(P_NAMES, P_UNITS)), "x": dict(zip(X_NAMES, X_UNITS)),
                   "u": dict(zip(U_NAMES, U_UNITS))}
@@ -146,7 +146,7 @@ def casadi_docs(specs):
     Parameters
     ----------
     specs : sequence of derive.codegen.spec.FunctionSpec
-        The model functions, :func:`derive.functions.model_functions`
+        The model functions, :func:`derive.emit.functions.model_functions`
         ((3)-(6), (8)-(10), (19), (22), (31), (41)).
 
     Returns

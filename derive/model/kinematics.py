@@ -11,7 +11,7 @@ small-angle form (7); the exact form is the one stated in the spec.
 """
 import sympy as sp
 
-from .symbols import Q, QD, w0
+from derive.model.symbols import Q, QD, w0
 
 
 def R_x(a):

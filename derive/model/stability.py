@@ -43,11 +43,11 @@ from typing import List, Optional, Tuple
 import numpy as np
 import sympy as sp
 
-from .errors import NumericalError
+from derive.errors import NumericalError
 from sympy.polys.matrices import DomainMatrix
 
-from . import numeric
-from .symbols import k as K_SYM, knut as KNUT_SYM, s as S_SYM
+from derive.model import numeric
+from derive.model.symbols import k as K_SYM, knut as KNUT_SYM, s as S_SYM
 
 #: Significant digits of sin/cos of a non-zero pivot angle (the only rounding).
 TRIG_DIGITS = 40

@@ -5,8 +5,8 @@ import math
 
 import sympy as sp
 
-from . import model, validity
-from .symbols import Ix, Iy, Iz, Ixz, eta, h, k, kd, knut, kp, s, tau1, tau2, w0
+from derive.model import rigid_body as model, validity
+from derive.model.symbols import Ix, Iy, Iz, Ixz, eta, h, k, kd, knut, kp, s, tau1, tau2, w0
 
 SYMBOLS = {"Ix": Ix, "Iy": Iy, "Iz": Iz, "Ixz": Ixz, "omega_0": w0, "h": h, "eta": eta,
            "kp": kp, "kd": kd, "k": k, "knut": knut, "tau1": tau1, "tau2": tau2}
@@ -14,7 +14,7 @@ SYMBOLS = {"Ix": Ix, "Iy": Iy, "Iz": Iz, "Ixz": Ixz, "omega_0": w0, "h": h, "eta
 
 def substitution(values):
     """``{symbol: exact number}`` from ``{"Ix": .., "h": .., ...}``; checks the
-    values against the rules of :mod:`derive.validity` (InputError naming the
+    values against the rules of :mod:`derive.model.validity` (InputError naming the
     input) when all of Ix, Iy, Iz, Ixz are given.
     Floats are taken as the exact decimal they print as (``repr``).
 

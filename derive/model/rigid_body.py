@@ -7,8 +7,8 @@ import math
 
 import sympy as sp
 
-from . import validity
-from .symbols import Ix, Iy, Iz, Ixz
+from derive.model import validity
+from derive.model.symbols import Ix, Iy, Iz, Ixz
 
 
 def inertia_matrix():
@@ -38,7 +38,7 @@ def angular_momentum(w, h, eta):
 
 
 # --------------------------------------------------------------------------
-# Numeric validation (the rules themselves are the table of derive.validity)
+# Numeric validation (the rules themselves are the table of derive.model.validity)
 # --------------------------------------------------------------------------
 
 def check_finite(**values):
@@ -58,7 +58,7 @@ def principal_moments(ix, iy, iz, ixz):
 
 def validate_parameters(ix, iy, iz, ixz, omega_0):
     """Check that ``p = [Ix, Iy, Iz, Ixz, omega_0]`` describes a rigid body in
-    the documented range: the ``model`` rules of :mod:`derive.validity` (each
+    the documented range: the ``model`` rules of :mod:`derive.model.validity` (each
     value in its range, the inertia (1) positive definite, its principal
     moments satisfying the triangle inequality and at least ``BM_I_MIN``), the
     same rules the C guards apply.

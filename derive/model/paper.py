@@ -3,8 +3,7 @@ forms the report compares the derivation against, and Table I's figures shown
 beside the computed ones. Nothing here feeds a computation."""
 import sympy as sp
 
-from .symbols import (Ix, Iy, Iz, Ixz, Tx, Ty, Tz, eta, etadot, h, hdot, k, kd, knut, kp,
-                      p1, p2, p3, p4, s, tau1, tau2, w0, wx, wy, wz)
+from derive.model.symbols import (Ix, Iy, Iz, Ixz, Tx, Ty, Tz, eta, etadot, h, hdot, k, kd, knut, kp, p1, p2, p3, p4, s, tau1, tau2, w0, wx, wy, wz)
 
 _wxd, _wyd, _wzd = sp.symbols("omega_x_dot omega_y_dot omega_z_dot", real=True)
 

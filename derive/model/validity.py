@@ -33,10 +33,8 @@ from typing import Tuple
 
 import sympy as sp
 
-from .errors import InputError
-from .symbols import (Ix, Iy, Iz, Ixz, w0, h, eta, hdot, etadot, Tx, Ty, Tz, psi, phi, theta,
-                      wx, wy, wz, kp, kd, k, knut, tau1, tau2, theta_ref, tau_d, dt, hdot_max,
-                      omega_pw)
+from derive.errors import InputError
+from derive.model.symbols import (Ix, Iy, Iz, Ixz, w0, h, eta, hdot, etadot, Tx, Ty, Tz, psi, phi, theta, wx, wy, wz, kp, kd, k, knut, tau1, tau2, theta_ref, tau_d, dt, hdot_max, omega_pw)
 
 
 @dataclass(frozen=True)
@@ -346,7 +344,7 @@ def call_values(function, args):
     """``{name: value}`` of a call of the generated CasADi ``function``
     (a ``casadi.Function`` of :mod:`generated.casadi_model`) with ``args``:
     vector inputs ``p``, ``x``, ``u`` split into their elements."""
-    from .symbols import P_NAMES, U_NAMES, X_NAMES
+    from derive.model.symbols import P_NAMES, U_NAMES, X_NAMES
     vec = {"p": P_NAMES, "x": X_NAMES, "u": U_NAMES}
     out = {}
     for i, a in enumerate(args):

@@ -7,7 +7,7 @@ polynomials with symbolic coefficients.
 """
 import sympy as sp
 
-from .symbols import s
+from derive.model.symbols import s
 
 
 def _freeze(expr):

@@ -12,10 +12,10 @@ off and ``k = 0`` the roll weight. ``hdot_cmd`` is the rate of the wheel's
 momentum, so the body receives ``-hdot_cmd`` about pitch (13).
 
 Each of the two sections is discretised by Tustin's map
-(:func:`derive.discretize.tustin`), the network optionally prewarped at a
+(:func:`derive.model.discretize.tustin`), the network optionally prewarped at a
 frequency ``omega_pw`` (the nutation frequency, typically), and realised as a
 difference equation in transposed direct form II
-(:func:`derive.discretize.df2t`). The coefficients are expressions of the
+(:func:`derive.model.discretize.df2t`). The coefficients are expressions of the
 parameters, evaluated once by ``bm_ctrl_init``; the step reads them as
 symbols. The same SymPy expressions are printed to C and to CasADi through
 :mod:`derive.codegen.printers`; this module packages them for the templates.
@@ -25,18 +25,17 @@ from typing import Tuple
 
 import sympy as sp
 
-from . import discretize, validity
-from .codegen import printers
-from .codegen.spec import Guard
-from .symbols import (dt, hdot_max, k, kd, knut, kp, omega_pw, phi, s, tau1, tau2, tau_d, theta,
-                      theta_ref)
+from derive.model import discretize, validity
+from derive.codegen import printers
+from derive.codegen.spec import Guard
+from derive.model.symbols import (dt, hdot_max, k, kd, knut, kp, omega_pw, phi, s, tau1, tau2, tau_d, theta, theta_ref)
 
 #: Tustin constant of the network section (prewarped or 2/dt), chosen at init.
 c_nut = sp.Symbol("c_nut", real=True)
 
 #: Largest ``omega_pw * dt`` accepted: 3 rad, 95 % of the Nyquist limit pi,
 #: keeps ``tan(omega_pw dt / 2)`` clear of its pole in both precisions
-#: (``BM_CTRL_PREWARP_MAX`` of :mod:`derive.validity`).
+#: (``BM_CTRL_PREWARP_MAX`` of :mod:`derive.model.validity`).
 PREWARP_MAX = validity.constant("BM_CTRL_PREWARP_MAX").value
 
 #: Fields of ``bm_ctrl_params``, in order: (name, symbol, meaning, unit).
@@ -94,7 +93,7 @@ def continuous_law():
 def network_tustin_constant():
     """``(condition, prewarped, plain)``: the network's Tustin constant is
     ``omega_pw / tan(omega_pw dt / 2)`` when ``omega_pw > 0``, else ``2 / dt``
-    (:func:`derive.discretize.tustin_constant`)."""
+    (:func:`derive.model.discretize.tustin_constant`)."""
     return (sp.StrictGreaterThan(omega_pw, 0), discretize.tustin_constant(dt, omega_pw),
             discretize.tustin_constant(dt))
 
@@ -163,7 +162,7 @@ def discrete_law():
 
 def parameter_guards():
     """Range checks of ``bm_ctrl_validate`` (after the finiteness check): the
-    ``controller`` rules of :mod:`derive.validity`, each returning
+    ``controller`` rules of :mod:`derive.model.validity`, each returning
     ``BM_ERR_PARAM``."""
     return tuple(Guard(c, code, doc) for c, code, doc in
                  validity.guards(PARAM_SYMBOLS, ("controller",), code="BM_ERR_PARAM"))
@@ -171,7 +170,7 @@ def parameter_guards():
 
 def measurement_guards():
     """Range checks of ``bm_ctrl_step``'s samples (after the finiteness
-    check): the ``measurement`` rules of :mod:`derive.validity`; a sample out
+    check): the ``measurement`` rules of :mod:`derive.model.validity`; a sample out
     of range is held like a non-finite one (``BM_ERR_RANGE``)."""
     return tuple(Guard(c, code, doc) for c, code, doc in
                  validity.guards([m for _, m, _ in MEASUREMENTS], ("measurement",)))

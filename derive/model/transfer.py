@@ -9,9 +9,9 @@ from dataclasses import dataclass
 
 import sympy as sp
 
-from .linearize import p_definitions
-from .polynomials import coefficients
-from .symbols import U, eta, hdot, s
+from derive.model.linearize import p_definitions
+from derive.model.polynomials import coefficients
+from derive.model.symbols import U, eta, hdot, s
 
 
 def to_physical(expr):

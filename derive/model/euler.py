@@ -4,8 +4,8 @@ state-space model ``x' = f(x, u)`` used by the emitters.
 """
 import sympy as sp
 
-from . import kinematics, model
-from .symbols import (Tx, Ty, Tz, U, X, eta, etadot, h, hdot, t, wx, wy, wz)
+from derive.model import kinematics, rigid_body as model
+from derive.model.symbols import Tx, Ty, Tz, U, X, eta, etadot, h, hdot, t, wx, wy, wz
 
 
 def euler_residual(w=(wx, wy, wz), wdot=None, expand=True):
@@ -55,7 +55,7 @@ def body_acceleration():
 
 def dynamics():
     """Nonlinear state-space model ``x' = f(x, u)`` in the orders of
-    :mod:`derive.symbols` (``x = [psi, phi, theta, wx, wy, wz, h, eta]``,
+    :mod:`derive.model.symbols` (``x = [psi, phi, theta, wx, wy, wz, h, eta]``,
     ``u = [h_dot, eta_dot, Tx, Ty, Tz]``): exact kinematics (inverse of the
     rates behind (7)) and Euler's equation (4)-(6).
 

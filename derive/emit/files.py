@@ -4,9 +4,10 @@ from pathlib import Path
 
 import sympy as sp
 
-from . import controller, function_docs, functions, validity
-from .codegen import printers, render
-from .symbols import P_NAMES, U_NAMES, X_NAMES, Z_NAMES
+from derive.emit import controller, function_docs, functions
+from derive.model import validity
+from derive.codegen import printers, render
+from derive.model.symbols import P_NAMES, U_NAMES, X_NAMES, Z_NAMES
 
 COMMAND = "make derive"
 
@@ -49,7 +50,7 @@ def _c_view(pc):
 
 def _constants():
     """``(name, C value, doc)`` of the header's named bounds: the Euler-angle
-    singularity and the validity table's ranges (:mod:`derive.validity`)."""
+    singularity and the validity table's ranges (:mod:`derive.model.validity`)."""
     out = [(functions.COS_PHI_MIN_NAME, printers.print_c(sp.Float(functions.COS_PHI_MIN), {}),
             "smallest |cos(phi)| the Euler-angle rates accept")]
     out += [(c.name, printers.print_c(sp.Float(c.value, 17), {}), f"{c.doc} [{c.unit}]")

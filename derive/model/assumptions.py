@@ -25,10 +25,10 @@ from typing import Dict, Tuple
 import numpy as np
 import sympy as sp
 
-from . import kinematics, model, paper
-from .errors import NumericalError
-from .numeric import substitution
-from .symbols import Q, QD, U, X, Tx, Ty, Tz, eta, etadot, h, hdot, w0
+from derive.model import kinematics, rigid_body as model, paper
+from derive.errors import NumericalError
+from derive.model.numeric import substitution
+from derive.model.symbols import Q, QD, U, X, Tx, Ty, Tz, eta, etadot, h, hdot, w0
 
 #: Assumed wheel speed [rpm] for the rotor's axial inertia ``Js = h / Omega``:
 #: momentum wheels of the paper's size run at a few thousand rpm.
@@ -63,7 +63,7 @@ def holding_torque(d):
 
     Parameters
     ----------
-    d : derive.pipeline.Derivation
+    d : derive.model.pipeline.Derivation
 
     Returns
     -------
@@ -159,7 +159,7 @@ def equilibrium(d, values, torque=None, guess=(0.0, 0.0, 0.0), tol=1e-14, max_it
 
     Parameters
     ----------
-    d : derive.pipeline.Derivation
+    d : derive.model.pipeline.Derivation
     values : dict
         ``{"Ix", "Iy", "Iz", "Ixz", "omega_0", "h", "eta"}`` (numbers).
     torque : sequence of sympy.Expr, optional
@@ -233,7 +233,7 @@ def facts(d):
 
     Parameters
     ----------
-    d : derive.pipeline.Derivation
+    d : derive.model.pipeline.Derivation
         Its dynamics (3)-(6), kinematics (7) and linear model (8)-(10).
 
     Returns
