@@ -75,6 +75,13 @@ BAD = {
     "figures-config": (["figures", "--config", "{f}", "--only", "fig2"], "omega_0"),
     "figures-only": (["figures", "--only", "fig99", "--out", "{tmp}/figs"], "fig99"),
     "derive-out-file": (["derive", "--out", "{tmp}/afile"], "afile"),
+    "derive-out-below-file": (["derive", "--out", "{tmp}/afile/sub"], "afile"),
+    "figures-out-file": (["figures", "--out", "{tmp}/afile", "--only", "fig2"], "afile"),
+    "figures-rate-big": (["figures", "--config", "{f}", "--only", "fig6", "--out", "{tmp}/f"],
+                         "initial_rate"),
+    "tune-seed": (["tune", "--seed", "-1", "--quiet"], "seed"),
+    "tune-kp0-pd": (["tune", "--kp", "0", "--tune-pd", "--quiet"], "kp"),
+    "tune-budget-text": (["tune", "--budget", "many", "--quiet"], "--budget"),
 }
 FILE_EDITS = {
     "omega-huge": _sub("omega_0 = 7.2722e-5", "omega_0 = 1e300"),
@@ -95,6 +102,7 @@ FILE_EDITS = {
     "rate-list": _sub("initial_rate = [1.0e-4, 0.0, 0.0]", "initial_rate = [1.0, 2.0]"),
     "two-orbits": _sub("omega_0 = 7.2722e-5", "omega_0 = 7.2722e-5\nperiod = 86164.0"),
     "figures-config": _sub("omega_0 = 7.2722e-5", "omega_0 = -1.0"),
+    "figures-rate-big": _sub("initial_rate = [1.0e-4, 0.0, 0.0]", "initial_rate = [0.05, 0.0, 0.0]"),
 }
 
 

@@ -101,7 +101,7 @@ def _figures(args):
     if unknown:
         raise InputError(f"--only: unknown figure(s) {', '.join(unknown)}; choose from "
                          f"{', '.join(figures.NAMES)}")
-    paths = figures.make_figures(sc, out=args.out, only=only, quick=args.quick)
+    paths = figures.make_figures(sc, out=args.out, only=only, quick=args.quick, stream=sys.stderr)
     _emit("\n".join(figures.display_path(p) for p in paths))
     return 0
 
