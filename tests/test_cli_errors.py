@@ -123,8 +123,11 @@ def test_bad_input_ends_in_one_line(case, tmp_path, capsys):
     out = capsys.readouterr()
     lines = out.err.strip().splitlines()
     assert rc == 2, (case, out.err)
-    assert len(lines) == 1 and lines[0].startswith("error: "), (case, out.err)
-    assert word in lines[0], (case, lines[0])
+    errors = [ln for ln in lines if ln.startswith("error: ")]
+    # one error line, last; anything before it is a progress line of long work
+    assert len(errors) == 1 and lines[-1] == errors[0], (case, out.err)
+    assert all(ln.startswith("  [") for ln in lines[:-1]), (case, out.err)
+    assert word in errors[0], (case, errors[0])
     assert "Traceback" not in out.err
 
 
