@@ -121,7 +121,7 @@ def test_bad_input_ends_in_one_line(case, tmp_path, capsys):
     except SystemExit as e:          # argparse exits through SystemExit
         rc = e.code
     out = capsys.readouterr()
-    lines = out.err.strip().splitlines()
+    lines = out.err.rstrip().splitlines()
     assert rc == 2, (case, out.err)
     errors = [ln for ln in lines if ln.startswith("error: ")]
     # one error line, last; anything before it is a progress line of long work
