@@ -45,8 +45,10 @@ def render_kernel(out_path):
     from derive.model import pipeline
     from derive.codegen import printers, render
     d = pipeline.run()
+    import dataclasses
     spec = [s for s in functions.model_functions(d) if s.name == "dynamics"][0]
-    block = printers.cse_block(spec.all_exprs(), [g.condition for g in spec.guards])
+    spec = dataclasses.replace(spec, guards=())      # the arithmetic alone
+    block = printers.cse_block(spec.all_exprs(), [])
     view = emit._c_view(render.print_c_function(spec, block))
     env = render.environment(ROOT / "bench" / "templates")
     render.write(out_path, env.get_template("kernel.c.j2").render(fn=view))
