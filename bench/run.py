@@ -43,13 +43,12 @@ def render_kernel(out_path):
     the same code printer from the same CSE block (bench/templates/kernel.c.j2)."""
     from derive.emit import files as emit, functions
     from derive.model import pipeline
-    from derive.codegen import printers, render
+    from derive.codegen import c_backend, cse, render
     d = pipeline.run()
     spec = [s for s in functions.model_functions(d) if s.name == "dynamics"][0]
-    block = printers.cse_block(spec.all_exprs(), [g.condition for g in spec.guards])
-    view = emit._c_view(render.print_c_function(spec, block))
-    env = render.environment(ROOT / "bench" / "templates")
-    render.write(out_path, env.get_template("kernel.c.j2").render(fn=view))
+    view = c_backend.function_view(spec, cse.spec_block(spec), emit.C_CONFIG)
+    env = render.environment(ROOT / "bench" / "templates", render.TEMPLATES)
+    render.write(out_path, env.get_template("kernel.c.j2").render(fn=view, cfg=emit.C_CONFIG))
 
 
 def bench_c(tmp, cdir=None):

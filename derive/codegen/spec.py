@@ -1,12 +1,17 @@
 """What a generated function is: named inputs, named outputs, guards.
 
 Nothing here knows about spacecraft; the pipeline builds these from its
-expressions, and every emitter (C, CasADi) consumes the same objects.
+expressions, and every backend (C, CasADi) consumes the same objects: a
+:class:`FunctionSpec` for the model functions ((3)-(6), (8)-(10), (19), (22),
+(31), (41)), a :class:`StatefulSpec` for the flight law ((25)-(27), (32),
+(37)-(38)).
 """
 from dataclasses import dataclass, field
 from typing import Tuple
 
 import sympy as sp
+
+from derive.errors import ErrorCode
 
 
 @dataclass(frozen=True)
@@ -46,9 +51,9 @@ class Out:
 class Guard:
     """A condition the inputs must satisfy, checked before any output is
     written; when ``condition`` is false (or NaN), the function returns the
-    error ``code`` (a name the target defines)."""
+    error ``code`` (a :class:`derive.errors.ErrorCode` member)."""
     condition: sp.Basic
-    code: str
+    code: ErrorCode
     doc: str
 
 
@@ -63,3 +68,106 @@ class FunctionSpec:
 
     def all_exprs(self):
         return [e for o in self.outputs for e in o.exprs]
+
+
+#: The math functions a spec may call: (SymPy name, the C99 / CasADi name).
+#: Defined once for every backend: the C header's ``BM_SIN``-style macros
+#: (double and ``f`` float variants), the C printer and the CasADi printer
+#: (``ca.sin``) all read this table. ``Pow`` is printed as ``pow`` only for
+#: exponents the printers do not expand.
+MATH_FUNCTIONS = (("sin", "sin"), ("cos", "cos"), ("tan", "tan"), ("sqrt", "sqrt"),
+                  ("Abs", "fabs"), ("exp", "exp"), ("log", "log"), ("Pow", "pow"),
+                  ("atan2", "atan2"))
+
+
+class Clip(sp.Function):
+    """``Clip(x, lower, upper) = min(max(x, lower), upper)``: a saturation as
+    an expression (the flight law's ``|hdot_cmd| <= hdot_max``). Each backend
+    prints it in its own form (C: a clip of ``x`` in place; CasADi:
+    ``fmin(fmax(..))``); SymPy evaluates it for numbers."""
+    nargs = 3
+
+    @classmethod
+    def eval(cls, x, lower, upper):
+        if x.is_number and lower.is_number and upper.is_number:
+            return sp.Min(sp.Max(x, lower), upper)
+        return None
+
+
+@dataclass(frozen=True)
+class Field:
+    """A named scalar of a stateful function: a parameter or a measurement."""
+    name: str
+    symbol: sp.Symbol
+    doc: str
+    unit: str = ""
+
+
+@dataclass(frozen=True)
+class Select:
+    """``symbol = then if condition else otherwise``, computed before a
+    block that reads ``symbol`` (a value chosen once, at init)."""
+    symbol: sp.Symbol
+    condition: sp.Basic
+    then: sp.Expr
+    otherwise: sp.Expr
+    doc: str
+
+
+@dataclass(frozen=True)
+class StatefulSpec:
+    """A sampled function with parameters and memory: ``init`` validates
+    the parameters and computes the coefficients once, ``step`` runs one
+    sample.
+
+    Attributes
+    ----------
+    name : str
+        The name (``"ctrl"``: the C functions are ``bm_ctrl_init`` ...).
+    params : tuple of Field
+        The parameters, in storage order.
+    param_guards : tuple of Guard
+        Range checks of the parameters (after the finiteness check).
+    select : Select
+        A value of the parameters chosen before the init block.
+    coefficients : tuple of (str, sympy.Expr)
+        The init block: named coefficients of the parameters (and
+        ``select.symbol``), in storage order.
+    memory : tuple of (str, str)
+        The step's memory: (name, meaning), in storage order.
+    measurements : tuple of Field
+        The samples, in argument order.
+    measurement_guards : tuple of Guard
+        Range checks of the samples (after the finiteness check).
+    output : Field
+        The step's result (its symbol names the unsaturated value).
+    output_value : sympy.Expr
+        The unsaturated result in the coefficient symbols (named as
+        ``coefficients``), the memory symbols (named as ``memory``) and the
+        measurements.
+    memory_next : tuple of sympy.Expr
+        The next memory, same variables.
+    saturation : sympy.Expr
+        The result from ``output.symbol``, e.g. a :class:`Clip` whose limits
+        are parameters (read at every step).
+    """
+    name: str
+    params: Tuple[Field, ...]
+    param_guards: Tuple[Guard, ...]
+    select: Select
+    coefficients: Tuple[Tuple[str, sp.Expr], ...]
+    memory: Tuple[Tuple[str, str], ...]
+    measurements: Tuple[Field, ...]
+    measurement_guards: Tuple[Guard, ...]
+    output: Field
+    output_value: sp.Expr
+    memory_next: Tuple[sp.Expr, ...]
+    saturation: sp.Expr
+
+    @property
+    def coefficient_symbols(self):
+        return tuple(sp.Symbol(n, real=True) for n, _ in self.coefficients)
+
+    @property
+    def memory_symbols(self):
+        return tuple(sp.Symbol(n, real=True) for n, _ in self.memory)

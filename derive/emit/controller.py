@@ -17,8 +17,9 @@ frequency ``omega_pw`` (the nutation frequency, typically), and realised as a
 difference equation in transposed direct form II
 (:func:`derive.model.discretize.df2t`). The coefficients are expressions of the
 parameters, evaluated once by ``bm_ctrl_init``; the step reads them as
-symbols. The same SymPy expressions are printed to C and to CasADi through
-:mod:`derive.codegen.printers`; this module packages them for the templates.
+symbols. :func:`stateful_spec` packages the law as a spacecraft-free
+:class:`~derive.codegen.spec.StatefulSpec`, which the C and CasADi backends
+(:mod:`derive.codegen.c_backend`, :mod:`derive.codegen.casadi_backend`) print.
 """
 from dataclasses import dataclass
 from typing import Tuple
@@ -26,12 +27,16 @@ from typing import Tuple
 import sympy as sp
 
 from derive.model import discretize, validity
-from derive.codegen import printers
-from derive.codegen.spec import Guard
+from derive.codegen import c_backend, casadi_backend, cse
+from derive.codegen.spec import Clip, Field, Guard, Select, StatefulSpec
+from derive.errors import ErrorCode
 from derive.model.symbols import (dt, hdot_max, k, kd, knut, kp, omega_pw, phi, s, tau1, tau2, tau_d, theta, theta_ref)
 
 #: Tustin constant of the network section (prewarped or 2/dt), chosen at init.
 c_nut = sp.Symbol("c_nut", real=True)
+
+#: The step's command before the saturation.
+HDOT_LIN = sp.Symbol("hdot_lin", real=True)
 
 #: Largest ``omega_pw * dt`` accepted: 3 rad, 95 % of the Nyquist limit pi,
 #: keeps ``tan(omega_pw dt / 2)`` clear of its pole in both precisions
@@ -165,7 +170,7 @@ def parameter_guards():
     ``controller`` rules of :mod:`derive.model.validity`, each returning
     ``BM_ERR_PARAM``."""
     return tuple(Guard(c, code, doc) for c, code, doc in
-                 validity.guards(PARAM_SYMBOLS, ("controller",), code="BM_ERR_PARAM"))
+                 validity.guards(PARAM_SYMBOLS, ("controller",), code=ErrorCode.BM_ERR_PARAM))
 
 
 def measurement_guards():
@@ -176,93 +181,43 @@ def measurement_guards():
                  validity.guards([m for _, m, _ in MEASUREMENTS], ("measurement",)))
 
 
-# --------------------------------------------------------------------------
-# Printed views for the templates (all expression printing happens here,
-# through the spacecraft-free printers of derive.codegen)
-# --------------------------------------------------------------------------
-
-def _names():
-    ren = {p[1]: p[0] for p in PARAMS}
-    ren.update({sym: n for n, sym, _ in MEASUREMENTS})
-    return printers.rename_map(ren)
-
-
-def _used(exprs):
-    out = set()
-    for e in exprs:
-        out |= sp.sympify(e).free_symbols
-    return out
-
-
-def views(law=None):
-    """Everything the controller's C, header, CasADi and README templates
-    loop over, printed. Returns a dict (plain strings and lists)."""
+def stateful_spec(law=None):
+    """The flight law as a spacecraft-free
+    :class:`~derive.codegen.spec.StatefulSpec`: the parameters
+    (:data:`PARAMS`) and their guards, the Tustin constant chosen at init
+    (:func:`network_tustin_constant`), the coefficients of (25)-(27), (37)-(38)
+    (:func:`discrete_law`), the memory, the measurements and their guards,
+    the step and the saturation ``|hdot_cmd| <= hdot_max`` as a
+    :class:`~derive.codegen.spec.Clip`."""
     law = law or discrete_law()
-    ren = _names()
     cond, pre, plain = network_tustin_constant()
-    coef_exprs = [e for _, e in law.coefficients]
-    init_block = printers.cse_block(coef_exprs, prefix="t")
-    step_exprs = [law.step_output] + list(law.step_memory)
-    step_block = printers.cse_block(step_exprs, prefix="t")
-    guards = parameter_guards()
-    mguards = measurement_guards()
+    return StatefulSpec(
+        name="ctrl",
+        params=tuple(Field(n, sym, doc, unit) for n, sym, doc, unit in PARAMS),
+        param_guards=parameter_guards(),
+        select=Select(c_nut, cond, pre, plain,
+                      "Tustin constant of the network: prewarped at omega_pw, or 2/dt"),
+        coefficients=law.coefficients,
+        memory=MEM,
+        measurements=tuple(Field(n, sym, doc) for n, sym, doc in MEASUREMENTS),
+        measurement_guards=measurement_guards(),
+        output=Field("hdot_cmd", HDOT_LIN, "wheel momentum rate command", "torque"),
+        output_value=law.step_output,
+        memory_next=law.step_memory,
+        saturation=Clip(HDOT_LIN, -hdot_max, hdot_max))
 
-    used_init = printers.used_symbols(init_block) | _used([cond, pre, plain])
-    used_guard = _used([g.condition for g in guards])
-    unpack_init = [(n, f"prm->{n}") for n, sym, _, _ in PARAMS if sym in used_init]
-    unpack_guard = [(n, f"prm->{n}") for n, sym, _, _ in PARAMS if sym in used_guard]
-    csyms = law.coefficient_symbols
-    used_step = printers.used_symbols(step_block)
-    unpack_coef = [(str(c), i) for i, c in enumerate(csyms) if c in used_step]
-    unpack_mem = [(str(m), i) for i, m in enumerate(MEM_SYMBOLS) if m in used_step]
 
-    def c(e):
-        return printers.print_c(e, ren)
-
-    def py(e):
-        return printers.print_casadi(e, ren)
-
-    c_view = dict(
-        params=[(n, doc, unit) for n, _, doc, unit in PARAMS],
-        param_names=list(PARAM_NAMES),
-        finite_check=" || ".join(f"(isfinite(prm->{n}) == 0)" for n in PARAM_NAMES),
-        unpack_guard=unpack_guard,
-        guards=[(c(g.condition), g.code, g.doc) for g in guards],
-        measurement_guards=[(c(g.condition), g.code, g.doc) for g in mguards],
-        unpack_init=unpack_init,
-        select=dict(name=str(c_nut), cond=c(cond), then=c(pre), other=c(plain),
-                    doc="Tustin constant of the network: prewarped at omega_pw, or 2/dt"),
-        init_temps=[(str(t), c(e)) for t, e in init_block.temps],
-        init_assigns=[(f"coef[{i}]", c(e), name) for i, ((name, _), e) in
-                      enumerate(zip(law.coefficients, init_block.outputs))],
-        init_ops=init_block.op_count(),
-        unpack_coef=unpack_coef, unpack_mem=unpack_mem,
-        measurements=[(n, doc) for n, _, doc in MEASUREMENTS],
-        step_temps=[(str(t), c(e)) for t, e in step_block.temps],
-        step_output=c(step_block.outputs[0]),
-        step_memory=[(f"mem_next[{i}]", c(e)) for i, e in enumerate(step_block.outputs[1:])],
-        step_ops=step_block.op_count(),
-        ncoef=len(csyms), nmem=len(MEM),
-        coef_names=[n for n, _ in law.coefficients],
-        mem_docs=[f"{n} ({doc})" for n, doc in MEM],
-        prewarp_max=f"{PREWARP_MAX:g}",
-    )
-    cas_view = dict(
-        nparam=len(PARAMS), ncoef=len(csyms), nmem=len(MEM),
-        param_names=repr(list(PARAM_NAMES)), coef_names=repr([n for n, _ in law.coefficients]),
-        mem_names=repr([n for n, _ in MEM]),
-        unpack_init=[(n, i) for i, (n, sym, _, _) in enumerate(PARAMS) if sym in used_init],
-        select=dict(name=str(c_nut), cond=py(cond), then=py(pre), other=py(plain)),
-        init_temps=[(str(t), py(e)) for t, e in init_block.temps],
-        init_outputs=", ".join(py(e) for e in init_block.outputs),
-        init_ops=init_block.op_count(),
-        unpack_coef=unpack_coef, unpack_mem=unpack_mem,
-        step_temps=[(str(t), py(e)) for t, e in step_block.temps],
-        step_output=py(step_block.outputs[0]),
-        step_memory=", ".join(py(e) for e in step_block.outputs[1:]),
-        step_ops=step_block.op_count(),
-    )
-    return dict(c=c_view, casadi=cas_view)
+def views(spec=None, c_config=None, casadi_config=None):
+    """The C and CasADi views of the flight law (what the templates loop
+    over): ``{"c": c_backend.StatefulView, "casadi": casadi_backend.StatefulView}``.
+    The init block is the CSE of the coefficients, the step block that of the
+    output and the next memory."""
+    spec = spec or stateful_spec()
+    init_block = cse.cse_block([e for _, e in spec.coefficients], prefix="t")
+    step_block = cse.cse_block([spec.output_value] + list(spec.memory_next), prefix="t")
+    return dict(c=c_backend.stateful_view(spec, init_block, step_block, c_config),
+                casadi=casadi_backend.stateful_view(spec, init_block, step_block,
+                                                    casadi_config))
 
 
 @dataclass(frozen=True)
@@ -272,15 +227,21 @@ class Rendered:
     sources: Tuple[Tuple[str, str], ...]   # (file name under c/, text)
     casadi: str                  # section of casadi_model.py
     casadi_names: Tuple[str, ...]
-    view: dict                   # the printed C view (for the README)
+    view: c_backend.StatefulView   # the C view (for the README)
 
 
-def render(env, common):
+def render(env, common, c_config=None, casadi_config=None):
     """Render the controller's header block, C source and CasADi section
     with the jinja2 ``env``; ``common`` holds ``command`` and ``model_hash``."""
-    v = views()
-    header = env.get_template("c/controller.h.j2").render(ctl=v["c"], **common)
-    source = env.get_template("c/controller.c.j2").render(ctl=v["c"], **common)
-    cas = env.get_template("casadi/controller.py.j2").render(ctl=v["casadi"], **common)
+    c_config = c_config or c_backend.CConfig()
+    casadi_config = casadi_config or casadi_backend.CasadiConfig()
+    v = views(c_config=c_config, casadi_config=casadi_config)
+    c_dir, py_dir = c_config.template_dir, casadi_config.template_dir
+    header = env.get_template(f"{c_dir}/controller.h.j2").render(ctl=v["c"], cfg=c_config,
+                                                                 **common)
+    source = env.get_template(f"{c_dir}/controller.c.j2").render(ctl=v["c"], cfg=c_config,
+                                                                 **common)
+    cas = env.get_template(f"{py_dir}/controller.py.j2").render(ctl=v["casadi"],
+                                                                cfg=casadi_config, **common)
     return Rendered(header.rstrip("\n"), (("bm_controller.c", source),), cas,
                     ("controller_coefficients", "controller_step"), v["c"])

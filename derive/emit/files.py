@@ -1,72 +1,69 @@
 """The emit stage: the derivation's functions printed to C and CasADi, and
-written to ``generated/`` through the templates (derive once, emit many)."""
+written to ``generated/`` through the templates (derive once, emit many).
+
+The model functions ((3)-(6), (8)-(10), (19), (22), (31), (41)) are
+:class:`~derive.codegen.spec.FunctionSpec` objects
+(:func:`derive.emit.functions.model_functions`), the flight law ((25)-(27),
+(32), (37)-(38)) a :class:`~derive.codegen.spec.StatefulSpec`
+(:func:`derive.emit.controller.stateful_spec`); the backends
+(:mod:`derive.codegen.c_backend`, :mod:`derive.codegen.casadi_backend`) turn
+them into views, the templates into files.
+"""
 from pathlib import Path
 
 import sympy as sp
 
 from derive.emit import controller, function_docs, functions
 from derive.model import validity
-from derive.codegen import printers, render
+from derive.codegen import c_backend, casadi_backend, cse, render
 from derive.model.symbols import P_NAMES, U_NAMES, X_NAMES, Z_NAMES
 
 COMMAND = "make derive"
 
-MATH = (("BM_SIN", "sin"), ("BM_COS", "cos"), ("BM_TAN", "tan"), ("BM_SQRT", "sqrt"),
-        ("BM_FABS", "fabs"), ("BM_EXP", "exp"), ("BM_LOG", "log"), ("BM_POW", "pow"),
-        ("BM_ATAN2", "atan2"))
-
-#: Error codes of the C API: (name, value, meaning).
-ERRORS = (
-    ("BM_OK", 0, "success"),
-    ("BM_ERR_NULL", -1, "a pointer argument is NULL"),
-    ("BM_ERR_NONFINITE", -2, "an input is NaN or infinite"),
-    ("BM_ERR_INERTIA", -3, "inertia not positive definite, or principal moments break "
-                           "the triangle inequality"),
-    ("BM_ERR_SINGULAR", -4, "Euler-angle kinematic singularity, |cos(phi)| < BM_COS_PHI_MIN"),
-    ("BM_ERR_OVERFLOW", -5, "a result is not finite (overflow): inputs out of range"),
-    ("BM_ERR_PARAM", -6, "an invalid controller parameter"),
-    ("BM_ERR_RANGE", -7, "an input outside its documented range (the BM_*_MIN/MAX bounds)"),
-)
+#: The C backend's and the CasADi backend's configuration (prefix ``bm_``,
+#: ``bm_real``, the error codes of :class:`derive.errors.ErrorCode`, ...).
+C_CONFIG = c_backend.CConfig()
+CASADI_CONFIG = casadi_backend.CasadiConfig()
 
 SIZES = (("BM_NP", len(P_NAMES), "parameters p"), ("BM_NX", len(X_NAMES), "states x"),
          ("BM_NU", len(U_NAMES), "inputs u"), ("BM_NZ", len(Z_NAMES), "linear states z"))
 
 
-def _c_view(pc):
-    """Add the layout-ready fields the C templates loop over."""
-    codes = ["BM_ERR_NULL", "BM_ERR_NONFINITE"] + sorted({g[1] for g in pc.guards}) + [
-        "BM_ERR_OVERFLOW"]
-    return dict(
-        name=pc.name, doc_lines=_wrap(pc.doc), params=pc.params, arg_docs=pc.arg_docs,
-        ops=pc.ops, outputs=pc.outputs, output_names=[o for o, _ in pc.outputs],
-        clear_params=[f"bm_real *{o}" for o, _ in pc.outputs],
-        null_check=" || ".join(f"({n} == NULL)" for n in pc.arrays_in + [o for o, _ in pc.outputs]),
-        array_checks=list(zip(pc.arrays_in, pc.array_sizes_in)),
-        scalars_in=pc.scalars_in,
-        unpack=pc.unpack, guards=pc.guards, temps=pc.temps, assigns=pc.assigns,
-        guard_temps=pc.guard_temps,
-        error_list=", ".join(codes))
-
-
-def _constants():
+def _constants(config=C_CONFIG):
     """``(name, C value, doc)`` of the header's named bounds: the Euler-angle
     singularity and the validity table's ranges (:mod:`derive.model.validity`)."""
-    out = [(functions.COS_PHI_MIN_NAME, printers.print_c(sp.Float(functions.COS_PHI_MIN), {}),
+    pr = config.printer()
+    out = [(functions.COS_PHI_MIN_NAME, pr.expr(sp.Float(functions.COS_PHI_MIN)),
             "smallest |cos(phi)| the Euler-angle rates accept")]
-    out += [(c.name, printers.print_c(sp.Float(c.value, 17), {}), f"{c.doc} [{c.unit}]")
+    out += [(c.name, pr.expr(sp.Float(c.value, 17)), f"{c.doc} [{c.unit}]")
             for c in validity.CONSTANTS]
     return out
 
 
-def _wrap(text, width=84):
-    words, lines, cur = text.split(), [], ""
-    for w in words:
-        if cur and len(cur) + 1 + len(w) > width:
-            lines.append(cur)
-            cur = w
-        else:
-            cur = f"{cur} {w}" if cur else w
-    return lines + [cur]
+def _write_c(env, out, c_views, ctl, common, extra_c=(), config=C_CONFIG):
+    """The header, one source per model function, the controller's source and
+    the library's README under ``out/c``; returns the paths written."""
+    d = config.template_dir
+    header = env.get_template(f"{d}/bias_momentum.h.j2").render(
+        title="attitude model of a pitch bias-momentum satellite", functions=c_views,
+        sizes=SIZES, extra_declarations=list(extra_c) + [ctl.header],
+        constants=_constants(config), cfg=config, **common)
+    written = [render.write(out / "c" / config.header, header)]
+    tpl = env.get_template(f"{d}/function.c.j2")
+    for v in c_views:
+        written.append(render.write(out / "c" / f"{v.name}.c",
+                                    tpl.render(fn=v, cfg=config, **common)))
+    for name, text in ctl.sources:
+        written.append(render.write(out / "c" / name, text))
+    written.append(render.write(out / "c" / "README.md", env.get_template(
+        f"{d}/README.md.j2").render(
+        functions=c_views, errors=config.errors(), ctl=ctl.view, cfg=config,
+        prewarp_max=f"{controller.PREWARP_MAX:g}",
+        constants=[(c.name, f"{c.value:.10g}", c.unit, c.doc) for c in validity.CONSTANTS],
+        rules=validity.table_rows(),
+        sources=sorted([f"{v.name}.c" for v in c_views] + [n for n, _ in ctl.sources]),
+        **common)))
+    return written
 
 
 def emit(d, out_dir, extra_c=()):
@@ -79,34 +76,16 @@ def emit(d, out_dir, extra_c=()):
     env = render.environment()
     specs = functions.model_functions(d)
     common = dict(command=COMMAND, model_hash=d.model_hash())
-    blocks = [printers.cse_block(s.all_exprs(), [g.condition for g in s.guards]) for s in specs]
-    c_views = [_c_view(render.print_c_function(s, b)) for s, b in zip(specs, blocks)]
-    cas = [render.print_casadi_function(s, b) for s, b in zip(specs, blocks)]
-    written = []
-    ctl = controller.render(env, common)
-    header = env.get_template("c/bias_momentum.h.j2").render(
-        title="attitude model of a pitch bias-momentum satellite", functions=c_views,
-        math_float=[(m, f + "f") for m, f in MATH], math_double=list(MATH),
-        sizes=SIZES, errors=ERRORS, extra_declarations=list(extra_c) + [ctl.header],
-        constants=_constants(), **common)
-    written.append(render.write(out / "c" / "bias_momentum.h", header))
-    tpl = env.get_template("c/function.c.j2")
-    for v in c_views:
-        written.append(render.write(out / "c" / f"{v['name']}.c", tpl.render(fn=v, **common)))
-    for name, text in ctl.sources:
-        written.append(render.write(out / "c" / name, text))
-    written.append(render.write(out / "c" / "README.md", env.get_template("c/README.md.j2").render(
-        functions=c_views, errors=ERRORS, ctl=ctl.view,
-        constants=[(c.name, f"{c.value:.10g}", c.unit, c.doc) for c in validity.CONSTANTS],
-        rules=validity.table_rows(),
-        sources=sorted([f"{v['name']}.c" for v in c_views] + [n for n, _ in ctl.sources]),
-        **common)))
-    py = env.get_template("casadi/casadi_model.py.j2").render(
+    blocks = [cse.spec_block(s) for s in specs]
+    c_views = [c_backend.function_view(s, b, C_CONFIG) for s, b in zip(specs, blocks)]
+    cas = [casadi_backend.function_view(s, b, CASADI_CONFIG) for s, b in zip(specs, blocks)]
+    ctl = controller.render(env, common, C_CONFIG, CASADI_CONFIG)
+    written = _write_c(env, out, c_views, ctl, common, extra_c)
+    py = env.get_template(f"{CASADI_CONFIG.template_dir}/casadi_model.py.j2").render(
         title="CasADi functions of the pitch bias-momentum satellite model.",
-        functions=cas, p_names=repr(list(P_NAMES)), x_names=repr(list(X_NAMES)),
-        u_names=repr(list(U_NAMES)), z_names=repr(list(Z_NAMES)),
+        functions=cas, p_names=P_NAMES, x_names=X_NAMES, u_names=U_NAMES, z_names=Z_NAMES,
         extra_sections=[ctl.casadi], extra_names=list(ctl.casadi_names),
-        docs=function_docs.literal(specs), **common)
+        docs=function_docs.literal(specs), cfg=CASADI_CONFIG, **common)
     written.append(render.write(out / "casadi_model.py", py))
-    ops = {s.name: (v["ops"], c.ops) for s, v, c in zip(specs, c_views, cas)}
+    ops = {s.name: (v.ops, c.ops) for s, v, c in zip(specs, c_views, cas)}
     return written, ops

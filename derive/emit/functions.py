@@ -8,6 +8,7 @@ import sympy as sp
 
 from derive.model import closed_loop, validity
 from derive.codegen.spec import Arg, FunctionSpec, Guard, Out
+from derive.errors import ErrorCode
 from derive.model.symbols import (Ix, Iy, Iz, Ixz, P, P_NAMES, U, U_NAMES, X, X_NAMES, eta, h, k, kd, knut, kp, phi, tau1, tau2)
 
 #: Below this |cos(phi)| the Euler-angle rates are refused (kinematic singularity).
@@ -49,7 +50,7 @@ def model_functions(d):
                    "the body (sign: spin direction) [torque s]")
     eta_arg = _scalar(eta, "eta", "pivot angle about roll [rad]")
     sing = Guard(sp.GreaterThan(sp.Abs(sp.cos(phi)), sp.Symbol(COS_PHI_MIN_NAME, positive=True)),
-                 "BM_ERR_SINGULAR",
+                 ErrorCode.BM_ERR_SINGULAR,
                  f"Euler-angle singularity: |cos(phi)| < BM_COS_PHI_MIN ({COS_PHI_MIN:g})")
     x_arg = Arg("x", X, "state [psi, phi, theta, wx, wy, wz, h, eta]: attitude relative to "
                 "the orbit frame [rad], inertial body rates [rad/s] (wz = omega_0 at rest "

@@ -33,7 +33,7 @@ from typing import Tuple
 
 import sympy as sp
 
-from derive.errors import InputError
+from derive.errors import ErrorCode, InputError
 from derive.model.symbols import (Ix, Iy, Iz, Ixz, w0, h, eta, hdot, etadot, Tx, Ty, Tz, psi, phi, theta, wx, wy, wz, kp, kd, k, knut, tau1, tau2, theta_ref, tau_d, dt, hdot_max, omega_pw)
 
 
@@ -113,7 +113,7 @@ class Rule:
         The inputs it constrains, as the user writes them (``"Ix"``, ``"knut, tau1"``).
     condition : sympy.Basic
         True when the inputs are valid (bounds as the symbols of :data:`CONSTANTS`).
-    code : str
+    code : derive.errors.ErrorCode
         The C error code returned when it is false.
     doc : str
         The accepted range, one line.
@@ -122,7 +122,7 @@ class Rule:
     """
     name: str
     condition: sp.Basic
-    code: str
+    code: ErrorCode
     doc: str
     scopes: Tuple[str, ...]
 
@@ -161,92 +161,92 @@ _I_MIN = _b("BM_I_MIN")
 
 #: The table. Order matters: element ranges before the compound rules.
 RULES = (
-    Rule("Ix", _in(Ix, "BM_I_MIN", "BM_I_MAX"), "BM_ERR_RANGE",
+    Rule("Ix", _in(Ix, "BM_I_MIN", "BM_I_MAX"), ErrorCode.BM_ERR_RANGE,
          "Ix in [1e-4, 1e8] (inertia units)", ("model",)),
-    Rule("Iy", _in(Iy, "BM_I_MIN", "BM_I_MAX"), "BM_ERR_RANGE",
+    Rule("Iy", _in(Iy, "BM_I_MIN", "BM_I_MAX"), ErrorCode.BM_ERR_RANGE,
          "Iy in [1e-4, 1e8] (inertia units)", ("model",)),
-    Rule("Iz", _in(Iz, "BM_I_MIN", "BM_I_MAX"), "BM_ERR_RANGE",
+    Rule("Iz", _in(Iz, "BM_I_MIN", "BM_I_MAX"), ErrorCode.BM_ERR_RANGE,
          "Iz in [1e-4, 1e8] (inertia units)", ("model",)),
-    Rule("Ixz", _abs_le(Ixz, "BM_I_MAX"), "BM_ERR_RANGE",
+    Rule("Ixz", _abs_le(Ixz, "BM_I_MAX"), ErrorCode.BM_ERR_RANGE,
          "|Ixz| <= 1e8 (inertia units)", ("model",)),
-    Rule("omega_0", _in(w0, "BM_OMEGA0_MIN", "BM_OMEGA0_MAX"), "BM_ERR_RANGE",
+    Rule("omega_0", _in(w0, "BM_OMEGA0_MIN", "BM_OMEGA0_MAX"), ErrorCode.BM_ERR_RANGE,
          "omega_0 in [1e-7, 1e-2] rad/s", ("model",)),
-    Rule("Ix, Iz, Ixz", sp.StrictGreaterThan(Ix * Iz - Ixz**2, 0), "BM_ERR_INERTIA",
+    Rule("Ix, Iz, Ixz", sp.StrictGreaterThan(Ix * Iz - Ixz**2, 0), ErrorCode.BM_ERR_INERTIA,
          "inertia (1) positive definite: Ix Iz - Ixz^2 > 0", ("model",)),
     Rule("Ix, Iy, Iz, Ixz",
          sp.And(sp.LessThan(Iy, Ix + Iz), sp.LessThan((Ix - Iz)**2 + 4 * Ixz**2, Iy**2)),
-         "BM_ERR_INERTIA",
+         ErrorCode.BM_ERR_INERTIA,
          "the triangle inequality of the principal moments (every rigid body does)",
          ("model",)),
-    Rule("Ix, Iz, Ixz", _smallest_moment_at_least(_I_MIN), "BM_ERR_RANGE",
+    Rule("Ix, Iz, Ixz", _smallest_moment_at_least(_I_MIN), ErrorCode.BM_ERR_RANGE,
          "smallest principal moment of (1) >= 1e-4 (inertia units)", ("model",)),
-    Rule("h", _abs_le(h, "BM_H_MAX"), "BM_ERR_RANGE", "|h| <= 1e5 (momentum units)",
+    Rule("h", _abs_le(h, "BM_H_MAX"), ErrorCode.BM_ERR_RANGE, "|h| <= 1e5 (momentum units)",
          ("wheel", "state")),
-    Rule("eta", _abs_le(eta, "BM_ETA_MAX"), "BM_ERR_RANGE", "|eta| <= 1 rad",
+    Rule("eta", _abs_le(eta, "BM_ETA_MAX"), ErrorCode.BM_ERR_RANGE, "|eta| <= 1 rad",
          ("wheel", "state")),
-    Rule("psi", _abs_le(psi, "BM_ANGLE_MAX"), "BM_ERR_RANGE", "|psi| <= 4 pi rad",
+    Rule("psi", _abs_le(psi, "BM_ANGLE_MAX"), ErrorCode.BM_ERR_RANGE, "|psi| <= 4 pi rad",
          ("state",)),
-    Rule("phi", _abs_le(phi, "BM_ANGLE_MAX"), "BM_ERR_RANGE", "|phi| <= 4 pi rad",
+    Rule("phi", _abs_le(phi, "BM_ANGLE_MAX"), ErrorCode.BM_ERR_RANGE, "|phi| <= 4 pi rad",
          ("state",)),
-    Rule("theta", _abs_le(theta, "BM_ANGLE_MAX"), "BM_ERR_RANGE", "|theta| <= 4 pi rad",
+    Rule("theta", _abs_le(theta, "BM_ANGLE_MAX"), ErrorCode.BM_ERR_RANGE, "|theta| <= 4 pi rad",
          ("state",)),
-    Rule("wx", _abs_le(wx, "BM_RATE_MAX"), "BM_ERR_RANGE", "|wx| <= 10 rad/s", ("state",)),
-    Rule("wy", _abs_le(wy, "BM_RATE_MAX"), "BM_ERR_RANGE", "|wy| <= 10 rad/s", ("state",)),
-    Rule("wz", _abs_le(wz, "BM_RATE_MAX"), "BM_ERR_RANGE", "|wz| <= 10 rad/s", ("state",)),
-    Rule("h_dot", _abs_le(hdot, "BM_TORQUE_MAX"), "BM_ERR_RANGE",
+    Rule("wx", _abs_le(wx, "BM_RATE_MAX"), ErrorCode.BM_ERR_RANGE, "|wx| <= 10 rad/s", ("state",)),
+    Rule("wy", _abs_le(wy, "BM_RATE_MAX"), ErrorCode.BM_ERR_RANGE, "|wy| <= 10 rad/s", ("state",)),
+    Rule("wz", _abs_le(wz, "BM_RATE_MAX"), ErrorCode.BM_ERR_RANGE, "|wz| <= 10 rad/s", ("state",)),
+    Rule("h_dot", _abs_le(hdot, "BM_TORQUE_MAX"), ErrorCode.BM_ERR_RANGE,
          "|h_dot| <= 1e4 (torque units)", ("state",)),
-    Rule("eta_dot", _abs_le(etadot, "BM_RATE_MAX"), "BM_ERR_RANGE", "|eta_dot| <= 10 rad/s",
+    Rule("eta_dot", _abs_le(etadot, "BM_RATE_MAX"), ErrorCode.BM_ERR_RANGE, "|eta_dot| <= 10 rad/s",
          ("state",)),
-    Rule("Tx", _abs_le(Tx, "BM_TORQUE_MAX"), "BM_ERR_RANGE", "|Tx| <= 1e4 (torque units)",
+    Rule("Tx", _abs_le(Tx, "BM_TORQUE_MAX"), ErrorCode.BM_ERR_RANGE, "|Tx| <= 1e4 (torque units)",
          ("state",)),
-    Rule("Ty", _abs_le(Ty, "BM_TORQUE_MAX"), "BM_ERR_RANGE", "|Ty| <= 1e4 (torque units)",
+    Rule("Ty", _abs_le(Ty, "BM_TORQUE_MAX"), ErrorCode.BM_ERR_RANGE, "|Ty| <= 1e4 (torque units)",
          ("state",)),
-    Rule("Tz", _abs_le(Tz, "BM_TORQUE_MAX"), "BM_ERR_RANGE", "|Tz| <= 1e4 (torque units)",
+    Rule("Tz", _abs_le(Tz, "BM_TORQUE_MAX"), ErrorCode.BM_ERR_RANGE, "|Tz| <= 1e4 (torque units)",
          ("state",)),
-    Rule("kp", _abs_le(kp, "BM_KP_MAX"), "BM_ERR_RANGE", "|kp| <= 1e6 (torque/rad)",
+    Rule("kp", _abs_le(kp, "BM_KP_MAX"), ErrorCode.BM_ERR_RANGE, "|kp| <= 1e6 (torque/rad)",
          ("gains", "controller")),
-    Rule("kd", _abs_le(kd, "BM_KD_MAX"), "BM_ERR_RANGE", "|kd| <= 1e8 (torque s/rad)",
+    Rule("kd", _abs_le(kd, "BM_KD_MAX"), ErrorCode.BM_ERR_RANGE, "|kd| <= 1e8 (torque s/rad)",
          ("gains", "controller")),
-    Rule("k", _abs_le(k, "BM_K_MAX"), "BM_ERR_RANGE", "|k| <= 1e4", ("gains", "controller")),
-    Rule("knut", _abs_le(knut, "BM_KNUT_MAX"), "BM_ERR_RANGE",
+    Rule("k", _abs_le(k, "BM_K_MAX"), ErrorCode.BM_ERR_RANGE, "|k| <= 1e4", ("gains", "controller")),
+    Rule("knut", _abs_le(knut, "BM_KNUT_MAX"), ErrorCode.BM_ERR_RANGE,
          "|knut| <= 1e10 (torque s/rad)", ("gains", "controller")),
-    Rule("tau1", _tau_ok(tau1), "BM_ERR_RANGE", "tau1 = 0 or in [1e-6, 1e6] s",
+    Rule("tau1", _tau_ok(tau1), ErrorCode.BM_ERR_RANGE, "tau1 = 0 or in [1e-6, 1e6] s",
          ("gains", "controller")),
-    Rule("tau2", _tau_ok(tau2), "BM_ERR_RANGE", "tau2 = 0 or in [1e-6, 1e6] s",
+    Rule("tau2", _tau_ok(tau2), ErrorCode.BM_ERR_RANGE, "tau2 = 0 or in [1e-6, 1e6] s",
          ("gains", "controller")),
     Rule("knut, tau1, tau2",
          sp.Or(sp.Eq(knut, 0), sp.And(sp.StrictGreaterThan(tau1, 0),
                                       sp.StrictGreaterThan(tau2, 0))),
-         "BM_ERR_PARAM",
+         ErrorCode.BM_ERR_PARAM,
          "a nutation network (knut != 0) needs tau1 > 0 and tau2 > 0 (else it never "
          "settles)", ("controller", "design")),
-    Rule("tau_d", _tau_ok(tau_d), "BM_ERR_PARAM", "tau_d = 0 or in [1e-6, 1e6] s",
+    Rule("tau_d", _tau_ok(tau_d), ErrorCode.BM_ERR_PARAM, "tau_d = 0 or in [1e-6, 1e6] s",
          ("controller",)),
-    Rule("kd, tau_d", sp.Or(sp.Eq(kd, 0), sp.StrictGreaterThan(tau_d, 0)), "BM_ERR_PARAM",
+    Rule("kd, tau_d", sp.Or(sp.Eq(kd, 0), sp.StrictGreaterThan(tau_d, 0)), ErrorCode.BM_ERR_PARAM,
          "a derivative term (kd != 0) needs its filter tau_d > 0 in the sampled law (else "
          "it never settles)", ("controller",)),
-    Rule("dt", _in(dt, "BM_DT_MIN", "BM_DT_MAX"), "BM_ERR_PARAM", "dt in [1e-4, 1e4] s",
+    Rule("dt", _in(dt, "BM_DT_MIN", "BM_DT_MAX"), ErrorCode.BM_ERR_PARAM, "dt in [1e-4, 1e4] s",
          ("controller",)),
     Rule("hdot_max", sp.And(sp.StrictGreaterThan(hdot_max, 0),
-                            sp.LessThan(hdot_max, _b("BM_TORQUE_MAX"))), "BM_ERR_PARAM",
+                            sp.LessThan(hdot_max, _b("BM_TORQUE_MAX"))), ErrorCode.BM_ERR_PARAM,
          "hdot_max in (0, 1e4] (torque units)", ("controller",)),
     Rule("omega_pw, dt", sp.And(sp.GreaterThan(omega_pw, 0),
                                 sp.StrictLessThan(omega_pw * dt, _b("BM_CTRL_PREWARP_MAX"))),
-         "BM_ERR_PARAM", "0 <= omega_pw dt < 3 (prewarp below Nyquist)", ("controller",)),
-    Rule("theta", _abs_le(theta, "BM_MEAS_MAX"), "BM_ERR_RANGE",
+         ErrorCode.BM_ERR_PARAM, "0 <= omega_pw dt < 3 (prewarp below Nyquist)", ("controller",)),
+    Rule("theta", _abs_le(theta, "BM_MEAS_MAX"), ErrorCode.BM_ERR_RANGE,
          "|theta| <= pi rad (measured pitch)", ("measurement",)),
-    Rule("phi", _abs_le(phi, "BM_MEAS_MAX"), "BM_ERR_RANGE", "|phi| <= pi rad (measured roll)",
+    Rule("phi", _abs_le(phi, "BM_MEAS_MAX"), ErrorCode.BM_ERR_RANGE, "|phi| <= pi rad (measured roll)",
          ("measurement",)),
-    Rule("theta_ref", _abs_le(theta_ref, "BM_MEAS_MAX"), "BM_ERR_RANGE",
+    Rule("theta_ref", _abs_le(theta_ref, "BM_MEAS_MAX"), ErrorCode.BM_ERR_RANGE,
          "|theta_ref| <= pi rad (pitch reference)", ("measurement",)),
-    Rule("h", sp.Ne(h, 0), "BM_ERR_RANGE",
+    Rule("h", sp.Ne(h, 0), ErrorCode.BM_ERR_RANGE,
          "h != 0 (a bias momentum; negative: the wheel spins the other way)", ("design",)),
-    Rule("tau1", sp.StrictGreaterThan(tau1, 0), "BM_ERR_PARAM",
+    Rule("tau1", sp.StrictGreaterThan(tau1, 0), ErrorCode.BM_ERR_PARAM,
          "tau1 > 0 (the design tools analyse the network (41) even at knut = 0)", ("design",)),
-    Rule("tau2", sp.StrictGreaterThan(tau2, 0), "BM_ERR_PARAM",
+    Rule("tau2", sp.StrictGreaterThan(tau2, 0), ErrorCode.BM_ERR_PARAM,
          "tau2 > 0 (the design tools analyse the network (41) even at knut = 0)", ("design",)),
     Rule("duration", sp.And(sp.StrictGreaterThan(duration, 0),
-                            sp.LessThan(duration, _b("BM_DURATION_MAX"))), "BM_ERR_PARAM",
+                            sp.LessThan(duration, _b("BM_DURATION_MAX"))), ErrorCode.BM_ERR_PARAM,
          "duration in (0, 1e7] s (a simulation of at most ~4 months)", ("simulation",)),
 )
 
@@ -370,18 +370,19 @@ def _flat(a):
 
 def call_code(function, args):
     """The error code the C twin of ``function`` returns for ``args``:
-    ``"BM_OK"``, ``"BM_ERR_NONFINITE"`` or the code of the first rule broken
+    the name of an :class:`~derive.errors.ErrorCode` (``"BM_OK"``,
+    ``"BM_ERR_NONFINITE"``) or of the code of the first rule broken
     (the singularity guard of ``dynamics`` is not part of the table)."""
     vals = call_values(function, args)
     for v in vals.values():
         try:
             f = float(v)
         except (TypeError, ValueError):
-            return "BM_ERR_NONFINITE"
+            return ErrorCode.BM_ERR_NONFINITE.name
         if not math.isfinite(f):
-            return "BM_ERR_NONFINITE"
+            return ErrorCode.BM_ERR_NONFINITE.name
     bad = violations(vals, FUNCTION_SCOPES[function.name()])
-    return bad[0].code if bad else "BM_OK"
+    return (bad[0].code if bad else ErrorCode.BM_OK).name
 
 
 def check_call(function, *args):
@@ -397,8 +398,9 @@ def check_call(function, *args):
 def guards(input_symbols, scopes, code=None):
     """The rules of ``scopes`` whose symbols are all among ``input_symbols``,
     as ``(condition, code, doc)`` for the code generator (bounds as the named
-    constants of :data:`CONSTANTS`); ``code`` replaces every rule's own code
-    (the flight controller reports every bad parameter as ``BM_ERR_PARAM``)."""
+    constants of :data:`CONSTANTS`, codes as :class:`~derive.errors.ErrorCode`
+    members); ``code`` replaces every rule's own code (the flight controller
+    reports every bad parameter as ``ErrorCode.BM_ERR_PARAM``)."""
     have = set(input_symbols)
     return tuple((r.condition, code or r.code, r.doc) for r in rules(*scopes)
                  if r.symbols <= have)
@@ -407,4 +409,4 @@ def guards(input_symbols, scopes, code=None):
 def table_rows():
     """``(inputs, accepted range, C error code, scopes)`` per rule, for the
     documentation."""
-    return [(r.name, r.doc, r.code, ", ".join(r.scopes)) for r in RULES]
+    return [(r.name, r.doc, r.code.name, ", ".join(r.scopes)) for r in RULES]
