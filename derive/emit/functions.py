@@ -39,105 +39,146 @@ def _inputs(*args):
     return [s_ for a in args for s_ in a.symbols]
 
 
+class _Args:
+    """The inputs of the model functions, built once (names, symbols, docs)."""
+
+    def __init__(self):
+        self.p = _p_arg()
+        self.h = _scalar(h, "h", "wheel angular momentum, the rotor's spin momentum relative to "
+                         "the body (sign: spin direction) [torque s]")
+        self.eta = _scalar(eta, "eta", "pivot angle about roll [rad]")
+        self.x = Arg("x", X, "state [psi, phi, theta, wx, wy, wz, h, eta]: attitude relative to "
+                     "the orbit frame [rad], inertial body rates [rad/s] (wz = omega_0 at rest "
+                     "in the orbit frame), wheel momentum [torque s], pivot angle [rad]",
+                     size_macro="BM_NX", element_names=X_NAMES)
+        self.u = Arg("u", U, "input [h_dot, eta_dot, Tx, Ty, Tz]: rate of the wheel momentum "
+                     "(the body receives -h_dot) [torque], pivot rate [rad/s], external "
+                     "torque [torque]", size_macro="BM_NU", element_names=U_NAMES)
+        kp_arg = _scalar(kp, "kp", "proportional gain KP [torque/rad]")
+        kd_arg = _scalar(kd, "kd", "derivative gain KD [torque s/rad]")
+        k_arg = _scalar(k, "k", "roll weight k, (25) [-]")
+        network = (_scalar(knut, "knut", "network gain K_nut, (37) [torque s/rad]"),
+                   _scalar(tau1, "tau1", "network time constant tau1 [s]"),
+                   _scalar(tau2, "tau2", "network time constant tau2 [s]"))
+        base = (self.p, self.h, self.eta, kp_arg, kd_arg)
+        self.pd = base + (k_arg,)
+        self.nut = base + network
+        self.comb = base + (k_arg,) + network
+
+
+def _spec(name, doc, args, outputs, extra_guards=()):
+    """A FunctionSpec whose guards are the validity rules of ``name``'s scopes
+    (:data:`derive.model.validity.FUNCTION_SCOPES`) for its inputs."""
+    guards = table_guards(_inputs(*args), validity.FUNCTION_SCOPES[name]) + tuple(extra_guards)
+    return FunctionSpec(name, doc, tuple(args), tuple(outputs), guards)
+
+
+def _charpoly_out(expr, degree):
+    return Out("coeffs", (degree + 1, 1), tuple(closed_loop.coefficients(expr, degree)),
+               "coefficients, descending powers of s [coefficient of s^n: torque^3 s^n]")
+
+
+def singularity_guard():
+    """The Euler-angle singularity of (7): ``|cos(phi)| >= BM_COS_PHI_MIN``."""
+    return Guard(sp.GreaterThan(sp.Abs(sp.cos(phi)), sp.Symbol(COS_PHI_MIN_NAME, positive=True)),
+                 ErrorCode.BM_ERR_SINGULAR,
+                 f"Euler-angle singularity: |cos(phi)| < BM_COS_PHI_MIN ({COS_PHI_MIN:g})")
+
+
+def dynamics(d, a):
+    """``dynamics(p, x, u) -> xdot``: the nonlinear model (3)-(6), (7)."""
+    return _spec(
+        "dynamics",
+        "Nonlinear model x' = f(x, u): exact Euler-angle kinematics and Euler's "
+        "equation (3)-(6) for the rigid body with its pivoted wheel.",
+        (a.p, a.x, a.u),
+        (Out("xdot", (len(X), 1), tuple(d.dynamics),
+             "state derivative, x' [units of x per s]", size_macro="BM_NX"),),
+        (singularity_guard(),))
+
+
+def linear_model(d, a):
+    """``linear_model(p, h, eta) -> A, B, c``: the linear model (8)-(10)."""
+    A, B, c = d.state_space
+    return _spec(
+        "linear_model",
+        "Linear model about the orbit frame, (8)-(10): z' = A z + B u + c, "
+        "z = [psi, phi, theta, psi', phi', theta'], u as for dynamics; c carries "
+        "the constant torques (the secular term -Ixz omega_0^2 of (9) included). "
+        "For eta != 0 the orbit frame is an equilibrium only under the constant roll "
+        "torque omega_0 (h sin(eta) - Ixz omega_0) of c; without it the spacecraft "
+        "rests at another roll angle (see generated/DERIVATION.md).",
+        (a.p, a.h, a.eta),
+        (Out("A", (6, 6), tuple(A), "state matrix, row-major [units of z' per unit of z]",
+             size_macro="BM_NZ * BM_NZ"),
+         Out("B", (6, 5), tuple(B), "input matrix, row-major [units of z' per unit of u]",
+             size_macro="BM_NZ * BM_NU"),
+         Out("c", (6, 1), tuple(c), "constant term, z' at z = 0, u = 0 [units of z']",
+             size_macro="BM_NZ")))
+
+
+def transfer_polynomials(d, a):
+    """``transfer_polynomials(p, h) -> delta, a, b, gamma``: (19) and (22)."""
+    docs = ("Delta(s), (19) [coefficient of s^n: torque^2 s^n]",
+            "A(s), (19) [coefficient of s^n: torque^2 s^n]",
+            "B(s), (19) [coefficient of s^n: torque^2 s^n]",
+            "Gamma(s), (22) [coefficient of s^n: torque^3 s^n]")
+    return _spec(
+        "transfer_polynomials",
+        "Transfer-function polynomials at eta = 0, descending powers of s: "
+        "Delta, A, B of (19) and Gamma of (22).",
+        (a.p, a.h),
+        tuple(Out(n, (len(cs), 1), tuple(cs), doc) for n, cs, doc in zip(
+            ("delta", "a", "b", "gamma"), d.tp_phys.coefficients(), docs)))
+
+
+def charpoly_pd(d, a):
+    """``charpoly_pd(p, h, eta, kp, kd, k) -> coeffs``: (31) for any pivot angle."""
+    return _spec(
+        "charpoly_pd",
+        "Closed-loop characteristic polynomial of the PD-plus-roll law (25)-(27) "
+        "for any pivot angle; equals (31) at eta = 0. Leading coefficient det(I). "
+        "For eta != 0, about the orbit frame held by the roll torque of c (linear_model).",
+        a.pd, (_charpoly_out(d.cl_pd_eta, 6),))
+
+
+def charpoly_nutation(d, a):
+    """``charpoly_nutation(p, h, eta, kp, kd, knut, tau1, tau2) -> coeffs``: (41)
+    for any pivot angle."""
+    return _spec(
+        "charpoly_nutation",
+        "Closed-loop characteristic polynomial of the nutation control network "
+        "(37)-(38) for any pivot angle; equals (41) at eta = 0. Leading "
+        "coefficient det(I) tau1 tau2. For eta != 0, about the orbit frame held by "
+        "the roll torque of c (linear_model).",
+        a.nut, (_charpoly_out(d.cl_nut_eta, 8),))
+
+
+def charpoly_combined(d, a):
+    """``charpoly_combined(p, h, eta, kp, kd, k, knut, tau1, tau2) -> coeffs``:
+    the combined law (25)-(27) with (37)-(38)."""
+    return _spec(
+        "charpoly_combined",
+        "Closed-loop characteristic polynomial of the combined law h_dot = (KP + KD s)"
+        "(theta + k phi) + K_nut s phi / ((1 + tau1 s)(1 + tau2 s)), (25)-(27) with "
+        "(37)-(38), the law tune optimises and the flight controller flies, for any "
+        "pivot angle. Degree 8, leading coefficient det(I) tau1 tau2; equals "
+        "(1 + tau1 s)(1 + tau2 s) times (31) at K_nut = 0 and (41) at k = 0 "
+        "(eta = 0). For eta != 0, about the orbit frame held by the roll torque of c "
+        "(linear_model).",
+        a.comb, (_charpoly_out(d.cl_comb_eta, 8),))
+
+
+#: The builders of the emitted model functions, in emission order.
+BUILDERS = (dynamics, linear_model, transfer_polynomials, charpoly_pd, charpoly_nutation,
+            charpoly_combined)
+
+
 def model_functions(d):
     """FunctionSpecs of the model: dynamics, linear_model, transfer_polynomials,
     charpoly_pd, charpoly_nutation, charpoly_combined (eqs. (3)-(6), (8)-(10),
     (19)/(22), (31), (41), and the combined law (25)-(27) with (37)-(38)).
     Each function's guards are the rules of :mod:`derive.model.validity` for its
     inputs (:data:`derive.model.validity.FUNCTION_SCOPES`)."""
-    p = _p_arg()
-    h_arg = _scalar(h, "h", "wheel angular momentum, the rotor's spin momentum relative to "
-                   "the body (sign: spin direction) [torque s]")
-    eta_arg = _scalar(eta, "eta", "pivot angle about roll [rad]")
-    sing = Guard(sp.GreaterThan(sp.Abs(sp.cos(phi)), sp.Symbol(COS_PHI_MIN_NAME, positive=True)),
-                 ErrorCode.BM_ERR_SINGULAR,
-                 f"Euler-angle singularity: |cos(phi)| < BM_COS_PHI_MIN ({COS_PHI_MIN:g})")
-    x_arg = Arg("x", X, "state [psi, phi, theta, wx, wy, wz, h, eta]: attitude relative to "
-                "the orbit frame [rad], inertial body rates [rad/s] (wz = omega_0 at rest "
-                "in the orbit frame), wheel momentum [torque s], pivot angle [rad]",
-                size_macro="BM_NX", element_names=X_NAMES)
-    u_arg = Arg("u", U, "input [h_dot, eta_dot, Tx, Ty, Tz]: rate of the wheel momentum "
-                "(the body receives -h_dot) [torque], pivot rate [rad/s], external "
-                "torque [torque]", size_macro="BM_NU", element_names=U_NAMES)
-    kp_arg = _scalar(kp, "kp", "proportional gain KP [torque/rad]")
-    kd_arg = _scalar(kd, "kd", "derivative gain KD [torque s/rad]")
-    pd_args = (p, h_arg, eta_arg, kp_arg, kd_arg, _scalar(k, "k", "roll weight k, (25) [-]"))
-    nut_args = (p, h_arg, eta_arg, kp_arg, kd_arg,
-                _scalar(knut, "knut", "network gain K_nut, (37) [torque s/rad]"),
-                _scalar(tau1, "tau1", "network time constant tau1 [s]"),
-                _scalar(tau2, "tau2", "network time constant tau2 [s]"))
-    comb_args = nut_args[:5] + (pd_args[5],) + nut_args[5:]
-    sc = validity.FUNCTION_SCOPES
-    A, B, c = d.state_space
-    tpc = d.tp_phys.coefficients()
-    fns = [
-        FunctionSpec(
-            "dynamics",
-            "Nonlinear model x' = f(x, u): exact Euler-angle kinematics and Euler's "
-            "equation (3)-(6) for the rigid body with its pivoted wheel.",
-            (p, x_arg, u_arg),
-            (Out("xdot", (len(X), 1), tuple(d.dynamics),
-                 "state derivative, x' [units of x per s]", size_macro="BM_NX"),),
-            table_guards(_inputs(p, x_arg, u_arg), sc["dynamics"]) + (sing,)),
-        FunctionSpec(
-            "linear_model",
-            "Linear model about the orbit frame, (8)-(10): z' = A z + B u + c, "
-            "z = [psi, phi, theta, psi', phi', theta'], u as for dynamics; c carries "
-            "the constant torques (the secular term -Ixz omega_0^2 of (9) included). "
-            "For eta != 0 the orbit frame is an equilibrium only under the constant roll "
-            "torque omega_0 (h sin(eta) - Ixz omega_0) of c; without it the spacecraft "
-            "rests at another roll angle (see generated/DERIVATION.md).",
-            (p, h_arg, eta_arg),
-            (Out("A", (6, 6), tuple(A), "state matrix, row-major [units of z' per unit of z]",
-                 size_macro="BM_NZ * BM_NZ"),
-             Out("B", (6, 5), tuple(B), "input matrix, row-major [units of z' per unit of u]",
-                 size_macro="BM_NZ * BM_NU"),
-             Out("c", (6, 1), tuple(c), "constant term, z' at z = 0, u = 0 [units of z']",
-                 size_macro="BM_NZ")),
-            table_guards(_inputs(p, h_arg, eta_arg), sc["linear_model"])),
-        FunctionSpec(
-            "transfer_polynomials",
-            "Transfer-function polynomials at eta = 0, descending powers of s: "
-            "Delta, A, B of (19) and Gamma of (22).",
-            (p, h_arg),
-            tuple(Out(n, (len(cs), 1), tuple(cs), doc) for n, cs, doc in zip(
-                ("delta", "a", "b", "gamma"), tpc,
-                ("Delta(s), (19) [coefficient of s^n: torque^2 s^n]",
-                 "A(s), (19) [coefficient of s^n: torque^2 s^n]",
-                 "B(s), (19) [coefficient of s^n: torque^2 s^n]",
-                 "Gamma(s), (22) [coefficient of s^n: torque^3 s^n]"))),
-            table_guards(_inputs(p, h_arg), sc["transfer_polynomials"])),
-        FunctionSpec(
-            "charpoly_pd",
-            "Closed-loop characteristic polynomial of the PD-plus-roll law (25)-(27) "
-            "for any pivot angle; equals (31) at eta = 0. Leading coefficient det(I). "
-            "For eta != 0, about the orbit frame held by the roll torque of c (linear_model).",
-            pd_args,
-            (Out("coeffs", (7, 1), tuple(closed_loop.coefficients(d.cl_pd_eta, 6)),
-                 "coefficients, descending powers of s [coefficient of s^n: torque^3 s^n]"),),
-            table_guards(_inputs(*pd_args), sc["charpoly_pd"])),
-        FunctionSpec(
-            "charpoly_nutation",
-            "Closed-loop characteristic polynomial of the nutation control network "
-            "(37)-(38) for any pivot angle; equals (41) at eta = 0. Leading "
-            "coefficient det(I) tau1 tau2. For eta != 0, about the orbit frame held by "
-            "the roll torque of c (linear_model).",
-            nut_args,
-            (Out("coeffs", (9, 1), tuple(closed_loop.coefficients(d.cl_nut_eta, 8)),
-                 "coefficients, descending powers of s [coefficient of s^n: torque^3 s^n]"),),
-            table_guards(_inputs(*nut_args), sc["charpoly_nutation"])),
-        FunctionSpec(
-            "charpoly_combined",
-            "Closed-loop characteristic polynomial of the combined law h_dot = (KP + KD s)"
-            "(theta + k phi) + K_nut s phi / ((1 + tau1 s)(1 + tau2 s)), (25)-(27) with "
-            "(37)-(38), the law tune optimises and the flight controller flies, for any "
-            "pivot angle. Degree 8, leading coefficient det(I) tau1 tau2; equals "
-            "(1 + tau1 s)(1 + tau2 s) times (31) at K_nut = 0 and (41) at k = 0 "
-            "(eta = 0). For eta != 0, about the orbit frame held by the roll torque of c "
-            "(linear_model).",
-            comb_args,
-            (Out("coeffs", (9, 1), tuple(closed_loop.coefficients(d.cl_comb_eta, 8)),
-                 "coefficients, descending powers of s [coefficient of s^n: torque^3 s^n]"),),
-            table_guards(_inputs(*comb_args), sc["charpoly_combined"])),
-    ]
-    return fns
+    a = _Args()
+    return [build(d, a) for build in BUILDERS]

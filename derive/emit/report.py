@@ -3,6 +3,8 @@ whether it matches the paper's printed form (as restored in the spec), Table I
 side by side, the secular term, the sign of k, and what the model is (the
 state's rates, the wheel as a gyrostat, what is neglected, the equilibrium
 for eta != 0), computed by :mod:`derive.model.assumptions`."""
+from typing import NamedTuple
+
 import sympy as sp
 
 from derive.model import assumptions, closed_loop, linearize, numeric, paper, transfer
@@ -34,8 +36,23 @@ def _status(diff, what="the printed form"):
     return None
 
 
-def _eq_rows(d):
-    """(number, title, latex lines, status) for each equation group."""
+class EqRow(NamedTuple):
+    """One equation check of the report: the paper's number, a title, the
+    derived form as LaTeX lines, and its status against the printed form."""
+    number: str
+    title: str
+    lines: list
+    status: str
+
+
+def _printed_closed_loops():
+    """The paper's printed (31) and (41), from its printed (19), (22)."""
+    Dp, _, Bp, Gp = paper.polynomials_19_22()
+    return paper.closed_loop_31_41(Dp, Bp, Gp)
+
+
+def _rows_rigid_body(d):
+    """(1)-(7): inertia, momentum, Euler's equation, kinematics."""
     rows = []
     I = d.inertia
     rows.append(("(1)", "Inertia with the yaw-pitch product of inertia",
@@ -59,6 +76,12 @@ def _eq_rows(d):
                  [r"\omega = e_x\dot\psi + R_x(\psi)e_y\dot\phi + R_x(\psi)R_y(\phi)e_z\dot\theta"
                   r" + C_{bo}(0,0,\omega_0)^T",
                   r"\omega \approx " + _tex(d.rates_small)], st7 or "DIFFERS"))
+    return rows
+
+
+def _rows_linear(d):
+    """(8)-(13): the linearization, p1..p4, eta = 0."""
+    rows = []
     # (8)-(10)
     printed = paper.linear_8_10(Q, QD, QDD)
     dlin = (d.paper_lin - printed).applyfunc(sp.expand)
@@ -75,6 +98,13 @@ def _eq_rows(d):
     eta0 = [sp.expand(e.subs(eta, 0)) for e in d.paper_lin]
     rows.append(("(11)-(13)", "eta = 0", [_tex(e) + " = 0" for e in eta0],
                  "(8)-(10) at eta = 0 (eta_dot = 0 for the transfer functions)"))
+    return rows
+
+
+def _rows_transfer(d):
+    """(14)-(24): Laplace form, Delta, A, B, Gamma, transfer functions."""
+    rows = []
+    I = d.inertia
     rows.append(("(14)-(16)", "Laplace form",
                  [_tex(d.P0) + r"\begin{pmatrix}\Psi\\\Phi\\\Theta\end{pmatrix} = "
                   r"\begin{pmatrix}0\\0\\-\dot H_w\end{pmatrix}"], "from (11)-(13)"))
@@ -98,15 +128,20 @@ def _eq_rows(d):
                         ("(24)", r"\Phi", "phi")):
         rows.append((n, "Transfer function", [rf"\frac{{{var}}}{{\dot H_w}} = " +
                                              _tex(tf[key])], "from (16), (18), (22)"))
+    return rows
+
+
+def _rows_pd(d):
+    """(25)-(36): the PD-plus-roll law, (31), the pointing references."""
+    rows = []
     rows.append(("(25)-(27)", "PD on pitch plus weighted roll",
                  [r"e = \theta + k\phi,\quad \dot H_w(s) = (K_P + K_D s) E(s)"], "control law"))
     rows.append(("(28)-(30)", "Loop through pitch",
                  [r"E = \left(1 + k\frac{B}{\Delta}\right)\Theta,\quad "
                   r"1 + \frac{\Delta}{\Gamma}(K_P + K_D s)\left(1 + k\frac{B}{\Delta}\right) = 0"],
                  "from (21), (20)"))
-    p31, p41 = paper.closed_loop_31_41(Dp, Bp, Gp)
+    p31, _ = _printed_closed_loops()
     st31 = _status(d.cl_pd - transfer.to_physical(p31)) or "DIFFERS"
-    st41 = _status(d.cl_nut - transfer.to_physical(p41)) or "DIFFERS"
     rows.append(("(31)", "Closed loop, PD plus roll",
                  [r"\Gamma(s) + (K_P + K_D s)(\Delta(s) + k B(s)) = 0",
                   rf"\text{{degree {sp.degree(d.cl_pd, s)} in }} s"], st31))
@@ -121,6 +156,14 @@ def _eq_rows(d):
                   r"\frac{\Phi}{R} = \frac{(K_P + K_D s)B}{\mathrm{CL}(s)}",
                   rf"\frac{{\Theta}}{{R}}(0) = {_tex(dc_th)},\quad \frac{{\Phi}}{{R}}(0) = {_tex(dc_ph)}"],
                  "DC gains computed from the derived polynomials"))
+    return rows
+
+
+def _rows_network(d):
+    """(37)-(41): the nutation network and (41)."""
+    rows = []
+    _, p41 = _printed_closed_loops()
+    st41 = _status(d.cl_nut - transfer.to_physical(p41)) or "DIFFERS"
     num, den = closed_loop.nutation_network()
     rows.append(("(37)-(38)", "Nutation control network",
                  [r"G_{nut}(s) = " + _tex(num / den),
@@ -131,6 +174,12 @@ def _eq_rows(d):
     rows.append(("(41)", "Closed loop with the network",
                  [r"(\Gamma + (K_P + K_D s)\Delta)(1 + \tau_1 s)(1 + \tau_2 s) + K_{nut} s B = 0",
                   rf"\text{{degree {sp.degree(d.cl_nut, s)} in }} s"], st41))
+    return rows
+
+
+def _rows_any_eta(d):
+    """The closed loops for any pivot angle and the combined law."""
+    rows = []
     red31 = _status(d.cl_pd_eta.subs(eta, 0) - d.cl_pd, "(31)")
     red41 = _status(d.cl_nut_eta.subs(eta, 0) - d.cl_nut, "(41)")
     _, den = closed_loop.nutation_network()
@@ -153,6 +202,17 @@ def _eq_rows(d):
                  f"at eta = 0, k = 0: {comb41 or 'DIFFERS from (41)'}; emitted as "
                  "charpoly_combined"))
     return rows
+
+
+#: The equation checks of the report, in the paper's order: one function per
+#: stage, each returning its :class:`EqRow` records.
+EQUATION_GROUPS = (_rows_rigid_body, _rows_linear, _rows_transfer, _rows_pd, _rows_network,
+                   _rows_any_eta)
+
+
+def _eq_rows(d):
+    """The :class:`EqRow` of every equation group, (1)-(41) and beyond."""
+    return [EqRow(*row) for group in EQUATION_GROUPS for row in group(d)]
 
 
 def _table_i(d):
