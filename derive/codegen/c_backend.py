@@ -29,6 +29,7 @@ import sympy as sp
 from sympy.printing.c import C99CodePrinter
 
 from derive.codegen import cse
+from derive.codegen.views import Let, Load, NamedPrinting, stateful_names
 from derive.codegen.spec import MATH_FUNCTIONS, Clip
 from derive.errors import ErrorCode
 
@@ -116,7 +117,7 @@ class CConfig:
         return lines + [cur]
 
 
-class CPrinter(C99CodePrinter):
+class CPrinter(NamedPrinting, C99CodePrinter):
     """C99 printer writing through the ``BM_*`` macros of the header."""
 
     def __init__(self, config=None):
@@ -170,9 +171,6 @@ class CPrinter(C99CodePrinter):
         raise NotImplementedError("a Clip is printed as a statement (clip_view), "
                                   "not inside an expression")
 
-    def expr(self, e, names=None):
-        """Print ``e`` with its symbols renamed by ``names`` (``{symbol: Symbol}``)."""
-        return self.doprint(sp.sympify(e).xreplace(names or {}))
 
 
 def field_access(struct, name):
@@ -191,22 +189,6 @@ class Param:
     size: str
     doc: str
     const: bool = False
-
-
-@dataclass(frozen=True)
-class Let:
-    """A local constant: ``name = value``."""
-    name: str
-    value: str
-
-
-@dataclass(frozen=True)
-class Load:
-    """A local copy of an element: ``name = source[index]`` (``source`` a
-    parameter name or a field of a structure)."""
-    name: str
-    source: str
-    index: int = -1
 
 
 @dataclass(frozen=True)
@@ -264,6 +246,11 @@ def _checks(printer, guards, conditions, names):
                  for g, c in zip(guards, conditions))
 
 
+def _size(macro):
+    """A size in C: a macro, or the product of the factors of a tuple."""
+    return " * ".join(macro) if isinstance(macro, tuple) else macro
+
+
 def function_view(spec, block, config=None):
     """The view of one :class:`~derive.codegen.spec.FunctionSpec` and its
     CSE ``block`` (:func:`derive.codegen.cse.spec_block`)."""
@@ -272,7 +259,8 @@ def function_view(spec, block, config=None):
     names = cse.rename_map(cse.element_names(spec))
     inputs = tuple(Param(a.name, "" if a.scalar else (a.size_macro or str(a.size)), a.doc,
                          const=not a.scalar) for a in spec.inputs)
-    outputs = tuple(Param(o.name, o.size_macro or str(o.size), o.doc) for o in spec.outputs)
+    outputs = tuple(Param(o.name, _size(o.size_macro) or str(o.size), o.doc)
+                    for o in spec.outputs)
     first, rest = cse.split_temps(block)
     assigns, j = [], 0
     for o in spec.outputs:
@@ -358,10 +346,8 @@ def stateful_view(spec, init_block, step_block, config=None):
     blocks of its init (the coefficients) and its step (output and memory)."""
     config = config or CConfig()
     pr = config.printer()
-    names = cse.rename_map({p.symbol: p.name for p in spec.params + spec.measurements})
+    names, used_init = stateful_names(spec, init_block)
     sel = spec.select
-    used_init = cse.used_symbols(init_block) | cse.free_symbols(
-        [sel.condition, sel.then, sel.otherwise])
     used_guard = cse.free_symbols([g.condition for g in spec.param_guards])
     used_step = cse.used_symbols(step_block)
     # parameters the step reads directly (the saturation limits) are fields of prm

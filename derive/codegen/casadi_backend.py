@@ -23,6 +23,7 @@ import sympy as sp
 from sympy.printing.str import StrPrinter
 
 from derive.codegen import cse
+from derive.codegen.views import Let, Load, NamedPrinting, stateful_names
 from derive.codegen.spec import MATH_FUNCTIONS
 
 
@@ -61,7 +62,7 @@ class CasadiConfig:
         return self.stamp.format(command=command)
 
 
-class CasadiPrinter(StrPrinter):
+class CasadiPrinter(NamedPrinting, StrPrinter):
     """Prints SymPy expressions as CasADi SX arithmetic."""
 
     def __init__(self, config=None):
@@ -101,9 +102,6 @@ class CasadiPrinter(StrPrinter):
         return (f"{self.config.module}.if_else({self._print(c)}, {self._print(a)}, "
                 f"{self._print(b)})")
 
-    def expr(self, e, names=None):
-        """Print ``e`` with its symbols renamed by ``names`` (``{symbol: Symbol}``)."""
-        return self.doprint(sp.sympify(e).xreplace(names or {}))
 
 
 # --------------------------------------------------------------------------
@@ -115,21 +113,6 @@ class Input:
     """A symbolic input: its name and length."""
     name: str
     size: int
-
-
-@dataclass(frozen=True)
-class Let:
-    """``name = value`` (a printed expression)."""
-    name: str
-    value: str
-
-
-@dataclass(frozen=True)
-class Load:
-    """``name = source[index]``."""
-    name: str
-    source: str
-    index: int
 
 
 @dataclass(frozen=True)
@@ -212,11 +195,9 @@ def stateful_view(spec, init_block, step_block, config=None):
     """The view of a :class:`~derive.codegen.spec.StatefulSpec` and the CSE
     blocks of its init (the coefficients) and its step (output and memory)."""
     pr = (config or CasadiConfig()).printer()
-    names = cse.rename_map({p.symbol: p.name for p in spec.params + spec.measurements})
+    names, used_init = stateful_names(spec, init_block)
     e = lambda x: pr.expr(x, names)
     sel = spec.select
-    used_init = cse.used_symbols(init_block) | cse.free_symbols(
-        [sel.condition, sel.then, sel.otherwise])
     used_step = cse.used_symbols(step_block)
     limits = [p for p in spec.params if p.symbol in spec.saturation.free_symbols]
     return StatefulView(

@@ -7,7 +7,7 @@ expressions, and every backend (C, CasADi) consumes the same objects: a
 (37)-(38)).
 """
 from dataclasses import dataclass, field
-from typing import Tuple
+from typing import Tuple, Union
 
 import sympy as sp
 
@@ -35,12 +35,16 @@ class Arg:
 
 @dataclass(frozen=True)
 class Out:
-    """An output: a name, its shape (rows, cols), its expressions row-major."""
+    """An output: a name, its shape (rows, cols), its expressions row-major.
+
+    ``size_macro`` names its length in the target (``"BM_NX"``), or the
+    factors of it (``("BM_NZ", "BM_NU")`` for a matrix); empty: the literal
+    length."""
     name: str
     shape: Tuple[int, int]
     exprs: Tuple[sp.Expr, ...]
     doc: str
-    size_macro: str = ""
+    size_macro: Union[str, Tuple[str, ...]] = ""
 
     @property
     def size(self):

@@ -110,9 +110,9 @@ def linear_model(d, a):
         "rests at another roll angle (see generated/DERIVATION.md).",
         (a.p, a.h, a.eta),
         (Out("A", (6, 6), tuple(A), "state matrix, row-major [units of z' per unit of z]",
-             size_macro="BM_NZ * BM_NZ"),
+             size_macro=("BM_NZ", "BM_NZ")),
          Out("B", (6, 5), tuple(B), "input matrix, row-major [units of z' per unit of u]",
-             size_macro="BM_NZ * BM_NU"),
+             size_macro=("BM_NZ", "BM_NU")),
          Out("c", (6, 1), tuple(c), "constant term, z' at z = 0, u = 0 [units of z']",
              size_macro="BM_NZ")))
 
