@@ -9,6 +9,10 @@ keeps its traceback.
 
 The input errors are also ``ValueError`` so that code written against the
 earlier API (``except ValueError``) keeps working.
+
+:class:`ErrorCode` is the other side of the same idea in the emitted C: the
+codes a generated function returns, defined once (the validity table names
+its rules' codes with it, the C backend writes it into the header).
 """
 from enum import IntEnum
 

@@ -89,14 +89,13 @@ def _io(name, rows, elements):
             "elements": tuple((e, "-") for e in elements)}
 
 
-TINY_DOCS = {"tiny": {"description": "test", "inputs": (_io("v", 2, ("v0", "v1")),
-                                                        _io("a", 1, ("a",))),
+TINY_DOCS = {"tiny": {"description": " ".join(["a long description, wrapped"] * 12),
+                      "inputs": (_io("v", 2, ("v0", "v1")), _io("a", 1, ("a",))),
                       "outputs": (_io("out", 3, ("o0", "o1", "o2")),)}}
 
 
-def load_casadi():
+def load_casadi(cfg=casadi_backend.CasadiConfig()):
     spec = tiny_spec()
-    cfg = casadi_backend.CasadiConfig()
     view = casadi_backend.function_view(spec, cse.spec_block(spec), cfg)
     text = render.environment().get_template("casadi/casadi_model.py.j2").render(
         title="test", functions=[view], p_names=(), x_names=(), u_names=(), z_names=(),
@@ -104,6 +103,7 @@ def load_casadi():
         model_hash="0")
     namespace = {}
     exec(compile(text, "tiny_casadi.py", "exec"), namespace)
+    assert f"import casadi as {cfg.module}\n" in text and f"{cfg.module}.SX.sym(" in text
     return namespace["tiny"]
 
 
@@ -119,6 +119,14 @@ def test_both_backends_evaluate_the_spec(tmp_path):
         assert rc == 0
         np.testing.assert_allclose(c_out, truth(v, av), rtol=1e-13, atol=1e-15)
         np.testing.assert_allclose(cas_out, truth(v, av), rtol=1e-13, atol=1e-15)
+
+
+def test_casadi_config_names_the_module():
+    cfg = casadi_backend.CasadiConfig(module="cas", line_width=60)
+    tiny = load_casadi(cfg)
+    v, av = POINTS[1]
+    np.testing.assert_allclose(np.asarray(tiny(v, av)).ravel(), truth(v, av), rtol=1e-13)
+    assert max(len(line) for line in tiny.__doc__.splitlines()) <= 60
 
 
 def test_c_guard_returns_the_enum_code_and_zeros(tmp_path):
