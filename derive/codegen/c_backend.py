@@ -172,7 +172,6 @@ class CPrinter(NamedPrinting, C99CodePrinter):
                                   "not inside an expression")
 
 
-
 def field_access(struct, name):
     """``struct->name``: a field of a structure passed by pointer."""
     return f"{struct}->{name}"
@@ -252,8 +251,22 @@ def _size(macro):
 
 
 def function_view(spec, block, config=None):
-    """The view of one :class:`~derive.codegen.spec.FunctionSpec` and its
-    CSE ``block`` (:func:`derive.codegen.cse.spec_block`)."""
+    """The C view of one model function ((3)-(6), (8)-(10), (19), (22),
+    (31), (41)).
+
+    Parameters
+    ----------
+    spec : derive.codegen.spec.FunctionSpec
+    block : derive.codegen.cse.Block
+        Its CSE block (:func:`derive.codegen.cse.spec_block`).
+    config : CConfig, optional
+        The backend's configuration (default: the toolkit's).
+
+    Returns
+    -------
+    FunctionView
+        Names, sizes and printed expressions for the templates.
+    """
     config = config or CConfig()
     pr = config.printer()
     names = cse.rename_map(cse.element_names(spec))
@@ -342,8 +355,24 @@ def clip_view(target, clip, names, printer):
 
 
 def stateful_view(spec, init_block, step_block, config=None):
-    """The view of a :class:`~derive.codegen.spec.StatefulSpec` and the CSE
-    blocks of its init (the coefficients) and its step (output and memory)."""
+    """The C view of a stateful function (the flight law (25)-(27), (32),
+    (37)-(38)).
+
+    Parameters
+    ----------
+    spec : derive.codegen.spec.StatefulSpec
+    init_block : derive.codegen.cse.Block
+        The CSE block of its coefficients.
+    step_block : derive.codegen.cse.Block
+        The CSE block of its unsaturated output and next memory.
+    config : CConfig, optional
+        The backend's configuration (default: the toolkit's).
+
+    Returns
+    -------
+    StatefulView
+        Names, sizes and printed expressions for the templates.
+    """
     config = config or CConfig()
     pr = config.printer()
     names, used_init = stateful_names(spec, init_block)

@@ -103,7 +103,6 @@ class CasadiPrinter(NamedPrinting, StrPrinter):
                 f"{self._print(b)})")
 
 
-
 # --------------------------------------------------------------------------
 # Views
 # --------------------------------------------------------------------------
@@ -137,8 +136,22 @@ class FunctionView:
 
 
 def function_view(spec, block, config=None):
-    """The view of one :class:`~derive.codegen.spec.FunctionSpec` and its
-    CSE ``block`` (:func:`derive.codegen.cse.spec_block`)."""
+    """The CasADi view of one model function ((3)-(6), (8)-(10), (19), (22),
+    (31), (41)).
+
+    Parameters
+    ----------
+    spec : derive.codegen.spec.FunctionSpec
+    block : derive.codegen.cse.Block
+        Its CSE block (:func:`derive.codegen.cse.spec_block`).
+    config : CasadiConfig, optional
+        The backend's configuration (default: the toolkit's).
+
+    Returns
+    -------
+    FunctionView
+        Names, sizes and printed expressions for the templates.
+    """
     pr = (config or CasadiConfig()).printer()
     names = cse.rename_map(cse.element_names(spec))
     outs, j = [], 0
@@ -192,8 +205,24 @@ class StatefulView:
 
 
 def stateful_view(spec, init_block, step_block, config=None):
-    """The view of a :class:`~derive.codegen.spec.StatefulSpec` and the CSE
-    blocks of its init (the coefficients) and its step (output and memory)."""
+    """The CasADi view of a stateful function (the flight law (25)-(27), (32),
+    (37)-(38)).
+
+    Parameters
+    ----------
+    spec : derive.codegen.spec.StatefulSpec
+    init_block : derive.codegen.cse.Block
+        The CSE block of its coefficients.
+    step_block : derive.codegen.cse.Block
+        The CSE block of its unsaturated output and next memory.
+    config : CasadiConfig, optional
+        The backend's configuration (default: the toolkit's).
+
+    Returns
+    -------
+    StatefulView
+        Names, sizes and printed expressions for the templates.
+    """
     pr = (config or CasadiConfig()).printer()
     names, used_init = stateful_names(spec, init_block)
     e = lambda x: pr.expr(x, names)

@@ -9,7 +9,8 @@ import sympy as sp
 from derive.model import closed_loop, validity
 from derive.codegen.spec import Arg, FunctionSpec, Guard, Out
 from derive.errors import ErrorCode
-from derive.model.symbols import (Ix, Iy, Iz, Ixz, P, P_NAMES, U, U_NAMES, X, X_NAMES, eta, h, k, kd, knut, kp, phi, tau1, tau2)
+from derive.model.symbols import (P, P_NAMES, U, U_NAMES, X, X_NAMES, eta, h, k, kd, knut, kp,
+                                  phi, tau1, tau2)
 
 #: Below this |cos(phi)| the Euler-angle rates are refused (kinematic singularity).
 COS_PHI_MIN = 1.0e-6
