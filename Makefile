@@ -11,7 +11,7 @@ VENV   := .venv
 PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed
 
-.PHONY: derive test test-fast bench figures setup clean c-example
+.PHONY: derive test test-fast bench figures setup clean c-example docs
 
 setup: $(STAMP)
 
@@ -37,6 +37,9 @@ bench: $(STAMP)
 
 figures: $(STAMP)
 	@$(PY) -m derive figures --out generated/figures
+
+docs: $(STAMP)
+	@$(PY) docs/make_docs.py
 
 C_STRICT      := -std=c99 -Wall -Wextra -Wpedantic -Wshadow -Wconversion -Wdouble-promotion \
                  -Wcast-qual -Werror -O2

@@ -1,0 +1,170 @@
+"""`make docs`: write the transcripts in docs/ from real runs.
+
+Each document is a jinja2 template in ``docs/templates/`` holding the prose;
+its ``run("...")`` calls execute the exact command line shown, from the
+repository root and with relative paths only, and insert the real output
+(stdout and stderr in the order a terminal shows them).  ``python`` in a
+command line is the interpreter that runs this script (the project's
+``.venv`` under ``make docs``).  Numbers quoted in the prose are read from
+those runs (``run(...).json``), never typed into the templates.
+
+    python docs/make_docs.py               # write every docs/*.md
+    python docs/make_docs.py tune c        # only docs/tune.md and docs/c.md
+    python docs/make_docs.py --out DIR     # write into DIR (the freshness test)
+
+Run times vary from run to run.  The tools print them in a few recognisable
+forms (``[  12.3 s]``, ``in 12.4 s``, ``(0.17 s)``, ``, 0.7 s)``, a JSON
+``"seconds"``); :func:`normalise` replaces each by a placeholder, and
+``tests/test_docs_fresh.py`` compares regenerated and committed files after
+:func:`normalise`.  After any change to the code, ``make docs`` rewrites every
+transcript in one command.
+"""
+import argparse
+import json
+import os
+import re
+import shlex
+import subprocess
+import sys
+import time
+from concurrent.futures import ThreadPoolExecutor
+from pathlib import Path
+
+import jinja2
+
+ROOT = Path(__file__).resolve().parents[1]
+DOCS = ROOT / "docs"
+TEMPLATES = DOCS / "templates"
+
+#: The documents, in the order `make docs` lists them: name -> what it shows.
+DOCUMENTS = {
+    "analyze": "python -m derive analyze: the paper's design, --json, the SI and LEO examples",
+    "tune": "python -m derive tune: text, --json, --tune-pd",
+    "figures": "python -m derive figures: the paper's figures and the tuned design",
+    "casadi": "the generated CasADi functions: five lines, python-control",
+    "c": "the C library: a five-line main, make c-example",
+    "model": "what the model is: state, wheel, neglected effects, eta != 0",
+}
+
+#: Every form in which a run time appears in a transcript, and its placeholder.
+TIMINGS = (
+    (re.compile(r"\[\s*\d+(?:\.\d+)? s\]"), "[ <time> s]"),
+    (re.compile(r"\bin \d+(?:\.\d+)? s\b"), "in <time> s"),
+    (re.compile(r"\(\d+(?:\.\d+)? s\)"), "(<time> s)"),
+    (re.compile(r", \d+(?:\.\d+)? s\)"), ", <time> s)"),
+    (re.compile(r'"seconds": [-+0-9.eE]+'), '"seconds": <time>'),
+)
+
+HEADER = ("<!-- docs/{name}.md is written by `make docs` (docs/make_docs.py) from "
+          "docs/templates/{name}.md.j2 and real runs: do not edit it. -->\n\n")
+
+
+def normalise(text):
+    """`text` with every run time replaced by a placeholder (see TIMINGS)."""
+    for pattern, placeholder in TIMINGS:
+        text = pattern.sub(placeholder, text)
+    return text
+
+
+def _environment():
+    """The commands' environment: no make nesting (it would print the
+    working directory), unbuffered Python so stderr and stdout interleave as
+    in a terminal, a non-interactive matplotlib backend."""
+    env = {k: v for k, v in os.environ.items() if k not in ("MAKEFLAGS", "MAKELEVEL", "MFLAGS")}
+    env.update(PYTHONUNBUFFERED="1", MPLBACKEND="Agg")
+    return env
+
+
+def _machine_paths():
+    """Strings that must not appear in a transcript (this machine's folders)."""
+    found = {str(ROOT), str(Path.home()), str(Path(sys.executable).parent)}
+    return sorted(p for p in found if len(p) > 1)
+
+
+class Run:
+    """One command run from the repository root, and its output."""
+
+    def __init__(self, command, shell=False, expect=0):
+        self.command = command
+        argv = command if shell else shlex.split(command)
+        if not shell and argv[0] == "python":
+            argv[0] = sys.executable
+        proc = subprocess.run(argv, shell=shell, cwd=ROOT, env=_environment(),
+                              stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+        self.output = proc.stdout.rstrip("\n")
+        if proc.returncode != expect:
+            raise RuntimeError(f"`{command}` exited with {proc.returncode} "
+                               f"(expected {expect}):\n{self.output}")
+        for path in _machine_paths():
+            if path in self.output:
+                raise RuntimeError(f"`{command}` printed a path of this machine; "
+                                   "run it with relative paths")
+
+    @property
+    def block(self):
+        """The command line and its whole output, as a console block."""
+        shown = f"$ {self.command}\n{self.output}" if self.output else f"$ {self.command}"
+        return f"```console\n{shown}\n```"
+
+    @property
+    def json(self):
+        """The output parsed as JSON."""
+        return json.loads(self.output)
+
+    def excerpt(self, keys):
+        """A console block with only `keys` of the JSON output (dotted keys
+        reach into nested objects), in the given order."""
+        data, picked = self.json, {}
+        for key in keys:
+            src, dst = data, picked
+            *parents, leaf = key.split(".")
+            for p in parents:
+                src, dst = src[p], dst.setdefault(p, {})
+            dst[leaf] = src[leaf]
+        text = json.dumps(picked, indent=2, ensure_ascii=False)
+        return f"```console\n$ {self.command}      # excerpt\n{text}\n```"
+
+
+def include(path, language):
+    """The file at `path` (relative to the repository root) as a code block."""
+    return f"```{language}\n{(ROOT / path).read_text().rstrip()}\n```"
+
+
+def render(name):
+    """The text of docs/`name`.md, running its commands."""
+    env = jinja2.Environment(loader=jinja2.FileSystemLoader(TEMPLATES),
+                             undefined=jinja2.StrictUndefined, keep_trailing_newline=True)
+    env.globals.update(run=Run, include=include)
+    return HEADER.format(name=name) + env.get_template(f"{name}.md.j2").render()
+
+
+def write(names, out):
+    """Render `names` in parallel (each document's commands run in order) and
+    write them into `out`; return the paths written."""
+    out.mkdir(parents=True, exist_ok=True)
+    start = time.perf_counter()
+
+    def one(name):
+        text = render(name)
+        (out / f"{name}.md").write_text(text)
+        print(f"docs: [{time.perf_counter() - start:6.1f} s] wrote {name}.md", file=sys.stderr)
+        return out / f"{name}.md"
+
+    with ThreadPoolExecutor(max_workers=max(2, os.cpu_count() or 2)) as pool:
+        return list(pool.map(one, names))
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(prog="docs/make_docs.py", description=__doc__.split("\n")[0])
+    ap.add_argument("names", nargs="*", metavar="NAME",
+                    help=f"documents to write (default all: {', '.join(DOCUMENTS)})")
+    ap.add_argument("--out", type=Path, default=DOCS, help="output folder (default docs/)")
+    args = ap.parse_args(argv)
+    unknown = [n for n in args.names if n not in DOCUMENTS]
+    if unknown:
+        ap.error(f"unknown document {', '.join(unknown)}; expected some of {', '.join(DOCUMENTS)}")
+    write(args.names or list(DOCUMENTS), args.out)
+
+
+if __name__ == "__main__":
+    main()

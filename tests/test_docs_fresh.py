@@ -1,0 +1,122 @@
+"""docs/ is exactly what `make docs` writes (timings aside), and the README
+states only what the fresh transcripts and the report say.
+
+Like tests/test_generated_fresh.py for generated/: the transcripts are
+regenerated from real runs into a temporary folder and compared with the
+committed files after replacing every run time by a placeholder; a stale file
+fails with a unified diff.  The cheap documents are compared in the quick
+suite, the ones that run `analyze`, `tune`, `figures` or the C compiler are
+marked slow.
+"""
+import difflib
+import importlib.util
+import re
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+DOCS = ROOT / "docs"
+README = (ROOT / "README.md").read_text()
+
+_spec = importlib.util.spec_from_file_location("make_docs", DOCS / "make_docs.py")
+make_docs = importlib.util.module_from_spec(_spec)
+_spec.loader.exec_module(make_docs)
+
+CHEAP = ("model",)
+SLOW = tuple(n for n in make_docs.DOCUMENTS if n not in CHEAP)
+
+
+def _stale_diff(name, fresh_dir):
+    committed = (DOCS / f"{name}.md").read_text()
+    fresh = (fresh_dir / f"{name}.md").read_text()
+    a = make_docs.normalise(committed).splitlines(keepends=True)
+    b = make_docs.normalise(fresh).splitlines(keepends=True)
+    return "".join(difflib.unified_diff(a, b, f"docs/{name}.md (committed)",
+                                        f"docs/{name}.md (make docs now)"))
+
+
+def _check_fresh(name, tmp_path):
+    make_docs.write([name], tmp_path)
+    diff = _stale_diff(name, tmp_path)
+    assert not diff, f"docs/{name}.md is stale: run `make docs` and commit\n{diff}"
+
+
+@pytest.mark.parametrize("name", CHEAP)
+def test_cheap_transcripts_are_fresh(name, tmp_path):
+    _check_fresh(name, tmp_path)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", SLOW)
+def test_transcripts_are_fresh(name, tmp_path):
+    _check_fresh(name, tmp_path)
+
+
+def test_every_document_is_committed_and_every_committed_one_is_written():
+    committed = {p.stem for p in DOCS.glob("*.md")}
+    assert committed == set(make_docs.DOCUMENTS)
+    assert {p.name for p in (DOCS / "templates").glob("*.md.j2")} == \
+        {f"{n}.md.j2" for n in make_docs.DOCUMENTS}
+
+
+def test_a_changed_number_is_stale_and_a_changed_timing_is_not(tmp_path):
+    """The comparison itself: a timing may differ, a result may not."""
+    text = (DOCS / "tune.md").read_text()
+    timing = re.search(r"in (\d+\.\d) s \(", text)
+    assert timing, "tune.md shows no run time of the form 'in 12.3 s ('"
+    (tmp_path / "tune.md").write_text(text.replace(timing.group(0), "in 999.9 s (", 1))
+    assert _stale_diff("tune", tmp_path) == ""
+    result = re.search(r"worst-case damping ratio (\d\.\d+)", text)
+    assert result
+    (tmp_path / "tune.md").write_text(text.replace(result.group(0),
+                                                   "worst-case damping ratio 0.0001", 1))
+    diff = _stale_diff("tune", tmp_path)
+    assert diff.startswith("--- docs/tune.md (committed)") and "+  worst-case damping ratio 0.0001" in diff
+
+
+def test_no_machine_paths_in_docs_or_readme():
+    home = str(Path.home())
+    for path in [ROOT / "README.md", *DOCS.glob("*.md")]:
+        text = path.read_text()
+        assert str(ROOT) not in text, path.name
+        assert home == "/" or home not in text, path.name
+        assert not re.search(r"(?<![\w.])/(?:work|root|home|tmp)/", text), path.name
+
+
+# ----------------------------------------------------------------------------
+# The README
+# ----------------------------------------------------------------------------
+
+def test_readme_is_short():
+    assert len(README.splitlines()) < 200
+
+
+def test_readme_links_resolve():
+    links = re.findall(r"\]\(([^)#\s]+)(?:#[^)]*)?\)", README)
+    local = [l for l in links if not re.match(r"[a-z]+:", l)]
+    assert local, "the README links to nothing in the repository"
+    for link in local:
+        assert (ROOT / link).exists(), link
+    for name in make_docs.DOCUMENTS:
+        assert f"docs/{name}.md" in README, name
+
+
+def _findings():
+    start = README.index("## What the toolkit found")
+    end = README.index("\n## ", start + 1)
+    return README[start:end]
+
+
+def test_readme_findings_quote_computed_numbers():
+    """Every decimal number in the findings appears in a transcript of docs/
+    or in generated/DERIVATION.md, both written from the model."""
+    sources = [p.read_text() for p in DOCS.glob("*.md")]
+    sources.append((ROOT / "generated" / "DERIVATION.md").read_text())
+    tokens = set()
+    for text in sources:
+        tokens.update(re.findall(r"\d+\.\d+(?:e[-+]?\d+)?", text))
+    quoted = re.findall(r"\d+\.\d+(?:e[-+]?\d+)?", _findings())
+    assert len(quoted) >= 8
+    missing = [q for q in quoted if q not in tokens]
+    assert not missing, f"README findings quote numbers no transcript shows: {missing}"
