@@ -4,8 +4,9 @@ Truth here is independent of the code under test: an independent numpy model
 of the gyrostat (inertia (1), wheel momentum h (sin eta, 0, cos eta), the
 orbit-frame kinematics of the spec) solved with scipy, closed forms of the
 neglected effects, and the generated CasADi functions for the statements
-about them. The numbers are parsed from the committed generated/DERIVATION.md
-and README.md, so a stated number that is not the computed one fails here.
+about them. The numbers are parsed from the committed generated/DERIVATION.md,
+docs/model.md (what the model is, moved out of the README) and README.md, so a
+stated number that is not the computed one fails here.
 """
 import pydoc
 import re
@@ -20,6 +21,7 @@ from scipy.optimize import least_squares
 ROOT = Path(__file__).resolve().parents[1]
 REPORT = (ROOT / "generated" / "DERIVATION.md").read_text()
 README = (ROOT / "README.md").read_text()
+MODEL = (ROOT / "docs" / "model.md").read_text()
 
 # Table I values (the paper's spacecraft), typed from the paper.
 IX, IY, IZ, IXZ, H, W0 = 17581.0, 16533.0, 3529.0, 482.0, 475.0, 7.2722e-5
@@ -92,8 +94,8 @@ def close(stated_value, truth, digits=6):
 
 
 def readme_number(pattern):
-    m = re.search(pattern, README, re.S)
-    assert m, f"README does not state: {pattern}"
+    m = re.search(pattern, MODEL, re.S)
+    assert m, f"docs/model.md does not state: {pattern}"
     return float(m.group(1))
 
 
@@ -121,20 +123,20 @@ def test_orbit_frame_equilibrium_has_wz_omega0_and_needs_the_torque_of_c(cm, eta
     # what the documents state about it
     assert stated("wz_orbit") == pytest.approx(W0, rel=1e-12)
     assert close(stated("holding_roll_torque"), -IXZ * W0**2)
-    assert "wz = omega_0" in REPORT and "**inertial** angular velocity" in README
+    assert "wz = omega_0" in REPORT and "**inertial** angular velocity" in MODEL
     assert close(readme_number(r"at eta = 0, (-?[\d.e-]+) in-lbf: it cancels"), -IXZ * W0**2, 3)
 
 
 def _readme_snippet():
-    blocks = re.findall(r"```python\n(.*?)```", README, re.S)
+    blocks = re.findall(r"```python\n(.*?)```", MODEL, re.S)
     found = [b for b in blocks if "initial_state" in b]
-    assert found, "README has no snippet that builds an initial state"
+    assert found, "docs/model.md has no snippet that builds an initial state"
     return found[0]
 
 
 def test_readme_initial_state_snippet_runs_and_is_an_equilibrium(capsys):
     ns = {}
-    exec(compile(_readme_snippet(), "README.md", "exec"), ns)
+    exec(compile(_readme_snippet(), "docs/model.md", "exec"), ns)
     x0 = np.asarray(ns["x0"], float)
     assert np.array_equal(x0[3:6], [0.0, 0.0, W0])
     assert np.max(np.abs(np.array(ns["xdot"]).ravel())) < 1e-20
@@ -148,7 +150,7 @@ def test_initial_state_adds_the_orbit_rate_in_body_axes():
     rel = np.array([1e-3, -2e-3, 5e-4])
     x0 = simulate.initial_state(sc, initial_rate=rel, attitude=q)
     assert np.allclose(x0[3:6], rel + c_bo(q) @ [0, 0, sc.omega_0], rtol=0, atol=1e-15)
-    assert "simulate.initial_state" in README and "simulate.initial_state" in REPORT
+    assert "simulate.initial_state" in MODEL and "simulate.initial_state" in REPORT
 
 
 # ----------------------------------------------------------------------------
@@ -171,7 +173,7 @@ def test_gyrostat_motor_torque_difference(cm):
     assert np.allclose((fp - fm) / (2 * d), -np.linalg.solve(inertia(), a), rtol=1e-8)
     assert close(readme_number(r"this is `u_s = ([\d.]+) h_dot`"), ratio)
     assert close(readme_number(r"`Js = h / Omega` = ([\d.]+) in-lbf-s\^2"), js, 3)
-    assert re.search(r"I.{0,12}is the inertia of the whole\s+spacecraft, rotor included", README)
+    assert re.search(r"I.{0,12}is the inertia of the whole\s+spacecraft, rotor included", MODEL)
 
 
 # ----------------------------------------------------------------------------
@@ -247,7 +249,7 @@ def test_free_equilibrium_at_eta_0_3(cm):
     assert close(readme_number(r"offset would say (-[\d.]+) rad"),
                  -W0 * (H * np.sin(eta) - IXZ * W0) / p3, 3)
     # said wherever eta-general results are shown
-    assert re.search(r"about the orbit frame held\s+there by the roll torque in `c`", README)
+    assert re.search(r"about the orbit frame held\s+there by the roll torque in `c`", MODEL)
     assert "for eta != 0 these are loops about the orbit frame held" in REPORT
 
 

@@ -89,17 +89,27 @@ def test_no_machine_paths_in_docs_or_readme():
 # ----------------------------------------------------------------------------
 
 def test_readme_is_short():
-    assert len(README.splitlines()) < 200
+    assert len(README.splitlines()) < 225        # "well under 250"
+
+
+def _local_links(text):
+    links = re.findall(r"\]\(([^)#\s]+)(?:#[^)]*)?\)", text)
+    return [link for link in links if not re.match(r"[a-z]+:", link)]
 
 
 def test_readme_links_resolve():
-    links = re.findall(r"\]\(([^)#\s]+)(?:#[^)]*)?\)", README)
-    local = [l for l in links if not re.match(r"[a-z]+:", l)]
+    local = _local_links(README)
     assert local, "the README links to nothing in the repository"
     for link in local:
         assert (ROOT / link).exists(), link
     for name in make_docs.DOCUMENTS:
-        assert f"docs/{name}.md" in README, name
+        assert f"docs/{name}.md" in local, name
+
+
+def test_links_of_the_transcripts_resolve():
+    for path in DOCS.glob("*.md"):
+        for link in _local_links(path.read_text()):
+            assert (DOCS / link).exists(), (path.name, link)
 
 
 def _findings():

@@ -1,3 +1,4 @@
+import numpy as np
 from derive.analysis import config, simulate
 from generated import casadi_model as m
 
@@ -7,4 +8,4 @@ print(x0[3:6])                                      # [0, 0, omega_0]: inertial 
 A, B, c = m.linear_model(sc.p, sc.h, sc.eta)
 Ty = -sc.Iy * float(c[4])                            # the constant roll torque in c
 xdot = m.dynamics(sc.p, x0, [0, 0, 0, Ty, 0])       # zero to rounding: an equilibrium
-print(abs(xdot).T)
+print(np.max(np.abs(np.array(xdot))) < 1e-20)
