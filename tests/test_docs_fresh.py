@@ -36,21 +36,29 @@ def _stale_diff(name, fresh_dir):
                                         f"docs/{name}.md (make docs now)"))
 
 
-def _check_fresh(name, tmp_path):
-    make_docs.write([name], tmp_path)
-    diff = _stale_diff(name, tmp_path)
+def _assert_fresh(name, fresh_dir):
+    diff = _stale_diff(name, fresh_dir)
     assert not diff, f"docs/{name}.md is stale: run `make docs` and commit\n{diff}"
+
+
+@pytest.fixture(scope="module")
+def fresh_slow(tmp_path_factory):
+    """The expensive documents, regenerated once (in parallel, as `make docs` does)."""
+    out = tmp_path_factory.mktemp("docs")
+    make_docs.write(list(SLOW), out)
+    return out
 
 
 @pytest.mark.parametrize("name", CHEAP)
 def test_cheap_transcripts_are_fresh(name, tmp_path):
-    _check_fresh(name, tmp_path)
+    make_docs.write([name], tmp_path)
+    _assert_fresh(name, tmp_path)
 
 
 @pytest.mark.slow
 @pytest.mark.parametrize("name", SLOW)
-def test_transcripts_are_fresh(name, tmp_path):
-    _check_fresh(name, tmp_path)
+def test_transcripts_are_fresh(name, fresh_slow):
+    _assert_fresh(name, fresh_slow)
 
 
 def test_every_document_is_committed_and_every_committed_one_is_written():
