@@ -178,8 +178,11 @@ def test_locus_10000_matches_exact_range(sc, result):
 
 
 def test_combined_law_reduces(sc):
-    c41 = loops.nutation(sc.p, sc.h, 0, sc.kp, sc.kd, 1e4, 30.0, 40.0)
-    assert np.array_equal(loops.combined(sc.p, sc.h, 0, sc.kp, sc.kd, 0.0, 1e4, 30.0, 40.0), c41)
+    # loops.combined is the generated charpoly_combined: equal to (41) at k = 0
+    # to the rounding of a different evaluation order (a few ulp)
+    c41 = loops.nutation(sc.p, sc.h, 0, sc.kp, sc.kd, 1e4, 30.0, 40.0)[0]
+    cc = loops.combined(sc.p, sc.h, 0, sc.kp, sc.kd, 0.0, 1e4, 30.0, 40.0)[0]
+    assert np.allclose(cc, c41, rtol=1e-14, atol=0)
     c31 = loops.pd(sc.p, sc.h, 0, sc.kp, sc.kd, 2.0)[0]
     cc = loops.combined(sc.p, sc.h, 0, sc.kp, sc.kd, 2.0, 0.0, 30.0, 40.0)[0]
     assert np.allclose(cc, np.convolve([1200.0, 70.0, 1.0], c31), rtol=1e-12)

@@ -19,15 +19,12 @@ from fractions import Fraction
 import casadi as ca
 import sympy as sp
 
-from derive.model import stability
+from derive.model import numeric, stability
 from derive.model.symbols import k as K, knut as KNUT, s as S
 
-def exact_number(v):
-    """Exact SymPy rational for a number: ints exact, floats as the shortest
-    decimal that rounds back to them (``7.2722e-5 -> 36361/500000000``)."""
-    if isinstance(v, Fraction):
-        return sp.Rational(v.numerator, v.denominator)
-    return stability.rational(v)
+#: Exact SymPy rational of a number: the model layer's one conversion
+#: (:func:`derive.model.numeric.rational`; a float is the decimal it prints as).
+exact_number = numeric.rational
 
 
 _DUMMY = sp.Symbol("_no_free_gain")
@@ -86,6 +83,7 @@ def evaluate(function, args, gens=()):
             raise ValueError(f"input {function.name_in(i)} of {function.name()} needs "
                              f"{function.nnz_in(i)} values, got {len(vec)}")
         inputs.append([conv(v) for v in vec])
+    ops = _operators(R, ground, trig)
     w = [None] * function.sz_w()
     outs = [[R(0)] * function.nnz_out(i) for i in range(function.n_out())]
     for i in range(function.n_instructions()):
@@ -98,31 +96,31 @@ def evaluate(function, args, gens=()):
             outs[o[0]][o[1]] = w[a[0]]
         elif op == ca.OP_CONST:
             w[o[0]] = R(sp.Rational(Fraction(function.instruction_constant(i))))
-        elif op == ca.OP_ADD:
-            w[o[0]] = w[a[0]] + w[a[1]]
-        elif op == ca.OP_SUB:
-            w[o[0]] = w[a[0]] - w[a[1]]
-        elif op == ca.OP_MUL:
-            w[o[0]] = w[a[0]] * w[a[1]]
-        elif op == ca.OP_NEG:
-            w[o[0]] = -w[a[0]]
-        elif op == ca.OP_SQ:
-            w[o[0]] = w[a[0]] * w[a[0]]
-        elif op == ca.OP_TWICE:
-            w[o[0]] = w[a[0]] + w[a[0]]
-        elif op == ca.OP_ASSIGN:
-            w[o[0]] = w[a[0]]
-        elif op == ca.OP_DIV:
-            w[o[0]] = w[a[0]] * R(1 / ground(w[a[1]], "a denominator"))
-        elif op == ca.OP_INV:
-            w[o[0]] = R(1 / ground(w[a[0]], "a denominator"))
-        elif op == ca.OP_COS:
-            w[o[0]] = trig(sp.cos, w[a[0]])
-        elif op == ca.OP_SIN:
-            w[o[0]] = trig(sp.sin, w[a[0]])
+        elif op in ops:
+            w[o[0]] = ops[op](*(w[j] for j in a))
         else:
             raise ValueError(f"{function.name()}: instruction {op} has no exact evaluation here")
     return [[x.as_expr() for x in out] for out in outs]
+
+
+def _operators(R, ground, trig):
+    """The exact meaning of each CasADi arithmetic opcode over the ring ``R``:
+    ``{opcode: function of the instruction's operands}`` (``ground`` checks an
+    operand is free of the gains, ``trig`` rounds ``sin``/``cos``)."""
+    inv = lambda x: R(1 / ground(x, "a denominator"))
+    return {
+        ca.OP_ADD: lambda x, y: x + y,
+        ca.OP_SUB: lambda x, y: x - y,
+        ca.OP_MUL: lambda x, y: x * y,
+        ca.OP_NEG: lambda x: -x,
+        ca.OP_SQ: lambda x: x * x,
+        ca.OP_TWICE: lambda x: x + x,
+        ca.OP_ASSIGN: lambda x: x,
+        ca.OP_DIV: lambda x, y: x * inv(y),
+        ca.OP_INV: inv,
+        ca.OP_COS: lambda x: trig(sp.cos, x),
+        ca.OP_SIN: lambda x: trig(sp.sin, x),
+    }
 
 
 def _poly(coeffs):
@@ -154,18 +152,13 @@ def charpoly_nutation(p, h, eta, kp, kd, knut=KNUT, tau1=None, tau2=None):
 
 def charpoly_combined(p, h, eta, kp, kd, k, knut, tau1, tau2):
     """Exact characteristic polynomial of the combined law
-    ``h_dot = (KP + KD s)(theta + k phi) + G_nut(s) phi`` (25)-(27) with (37)-(38):
-
-    ``CL = CL41 + (1 + tau1 s)(1 + tau2 s) (CL31(k) - CL31(0))``
-
-    (the feedback is rank one and its row is linear in the gains, so the
-    determinant is affine in the row; see :func:`derive.model.closed_loop._closed_loop_det`).
-    All arguments numbers (exact rationals after conversion)."""
-    c41 = charpoly_nutation(p, h, eta, kp, kd, knut, tau1, tau2)
-    c31 = charpoly_pd(p, h, eta, kp, kd, k)
-    c310 = charpoly_pd(p, h, eta, kp, kd, 0)
-    den = (1 + exact_number(tau1) * S) * (1 + exact_number(tau2) * S)
-    return sp.expand(c41 + den * (c31 - c310))
+    ``h_dot = (KP + KD s)(theta + k phi) + G_nut(s) phi`` (25)-(27) with (37)-(38)
+    (any ``eta``), from ``generated.casadi_model.charpoly_combined``."""
+    from generated import casadi_model as cm
+    args = (kp, kd, k, knut, tau1, tau2)
+    gens = [g for g in args if isinstance(g, sp.Symbol)]
+    (c,) = evaluate(cm.charpoly_combined, [list(p), h, eta, *args], gens)
+    return _poly(c)
 
 
 def coefficients(expr):

@@ -28,6 +28,7 @@ column, zero in the angle rows), so ``D = 0``. The constant secular torque of
 import numpy as np
 
 from derive.errors import InputError
+from derive.model import laws
 from derive.analysis import loops
 
 OUTPUTS = ["psi", "phi", "theta"]
@@ -97,50 +98,47 @@ def plant_ss(sc):
                  states=["psi", "phi", "theta", "psi_dot", "phi_dot", "theta_dot"])
 
 
+#: Rows of the linear model's state ``z = [psi, phi, theta, psi', phi', theta']``
+#: giving the law's measured inputs ``(theta, phi)`` and their rates.
+Z_ANGLES = np.array([[0, 0, 1, 0, 0, 0], [0, 1, 0, 0, 0, 0]], float)
+Z_RATES = np.array([[0, 0, 0, 0, 0, 1], [0, 0, 0, 0, 1, 0]], float)
+
+
+def _gains(sc, **given):
+    """The six gains of :data:`derive.model.laws.GAIN_NAMES`: ``sc``'s,
+    overridden by the ``given`` ones that are not None."""
+    g = sc.gains()
+    return {n: float(g[n] if given.get(n) is None else given[n]) for n in laws.GAIN_NAMES}
+
+
 def closed_loop_matrices(sc, kp=None, kd=None, k=None, knut=None, tau1=None, tau2=None,
                          network=None):
     """``(A_cl, b_r, C, D)`` of the closed loop from the pitch reference.
 
     The plant is ``linear_model`` (8)-(10) at the configured ``eta``; the law
-    is (25)-(27) plus the network (37)-(38). The state is ``z`` (6), followed
-    by the network's ``x_c1, x_c2`` when ``network`` is true; by default
+    is the combined law (25)-(27) plus the network (37)-(38), realised once in
+    :func:`derive.model.laws.realisation` and closed by
+    :func:`derive.model.laws.close_loop`. The state is ``z`` (6), followed
+    by the network's two states when ``network`` is true; by default
     (``network=None``) the network states are present only when
     ``knut != 0``, so ``knut = 0`` gives the 6 states of (31). With
     ``network=True`` and ``knut = 0`` the (uncoupled) network poles
     ``-1/tau1, -1/tau2`` of (41) are kept.
     """
-    g = sc.gains()
-    kp, kd, k, knut, t1, t2 = (g[n] if v is None else v for n, v in
-                               (("kp", kp), ("kd", kd), ("k", k), ("knut", knut),
-                                ("tau1", tau1), ("tau2", tau2)))
-    A, B, _ = loops.linear_model(sc.p, sc.h, sc.eta)
-    b = B[:, 0]
-    Cp = np.array([0, k, 1, 0, 0, 0], float)      # theta + k phi
-    Cd = np.array([0, 0, 0, 0, k, 1], float)      # theta' + k phi'
+    g = _gains(sc, kp=kp, kd=kd, k=k, knut=knut, tau1=tau1, tau2=tau2)
     if network is None:
-        network = knut != 0
-    if not network:
-        if knut != 0:
-            raise InputError(f"knut = {knut!r} needs the network states (network=True)")
-        Acl = A + np.outer(b, kp * Cp + kd * Cd)
-        bb = b
-        ny = 6
-    else:
-        Ac = np.array([[0.0, 1.0], [-1.0 / (t1 * t2), -(t1 + t2) / (t1 * t2)]])
-        Bc = np.array([0.0, 1.0 / (t1 * t2)])
-        Cn = np.array([0.0, knut])
-        Acl = np.zeros((8, 8))
-        Acl[:6, :6] = A + np.outer(b, kp * Cp + kd * Cd)
-        Acl[:6, 6:] = np.outer(b, Cn)
-        Acl[6:, :6] = np.outer(Bc, np.array([0, 1, 0, 0, 0, 0], float))
-        Acl[6:, 6:] = Ac
-        bb = np.concatenate([b, [0.0, 0.0]])
-        ny = 8
-    # u = ... - kp r - kd r'; shift w = x + kd bb r removes r'
-    br = -(Acl @ (kd * bb) + kp * bb)
+        network = g["knut"] != 0
+    if not network and g["knut"] != 0:
+        raise InputError(f"knut = {g['knut']!r} needs the network states (network=True)")
+    real = laws.realisation("combined" if network else "pd", **g)
+    A, B, _ = loops.linear_model(sc.p, sc.h, sc.eta)
+    Acl, bref, bref_rate = laws.close_loop(A, B[:, 0], real, Z_ANGLES, Z_RATES)
+    # the reference's rate term: the shift w = x - bref_rate r removes r'
+    br = bref + Acl @ bref_rate
+    ny = Acl.shape[0]
     C = np.zeros((3, ny))
     C[:, :3] = np.eye(3)
-    D = -(C @ (kd * bb)).reshape(3, 1)             # zero: b has no angle rows
+    D = (C @ bref_rate).reshape(3, 1)              # zero: b has no angle rows
     return Acl, br.reshape(-1, 1), C, D
 
 

@@ -9,9 +9,7 @@ returns coefficients in descending powers of s, one row per case:
 * :func:`pd` -- (31), ``Gamma + (KP + KD s)(Delta + k B)`` (any ``eta``);
 * :func:`nutation` -- (41) (any ``eta``);
 * :func:`combined` -- both laws at once, ``h_dot = (KP + KD s)(theta + k phi) +
-  G_nut(s) phi``: ``CL41 + (1 + tau1 s)(1 + tau2 s)(CL31(k) - CL31(0))`` (the
-  feedback row is linear in the gains and the loop is rank one, so the
-  determinant is affine in the row).
+  G_nut(s) phi`` (the generated ``charpoly_combined``).
 
 The parameter vector ``p = [Ix, Iy, Iz, Ixz, omega_0]`` is a 5-vector or an
 ``(N, 5)`` array.
@@ -73,16 +71,9 @@ def network_denominator(tau1, tau2):
 
 def combined(p, h, eta, kp, kd, k, knut, tau1, tau2):
     """Characteristic polynomial (degree 8) of the combined law (25)-(27) +
-    (37)-(38): ``CL41 + (1 + tau1 s)(1 + tau2 s)(CL31(k) - CL31(0))``."""
-    c41 = nutation(p, h, eta, kp, kd, knut, tau1, tau2)
-    d31 = pd(p, h, eta, kp, kd, k) - pd(p, h, eta, kp, kd, 0.0)
-    den = network_denominator(tau1, tau2)
-    n = max(c41.shape[0], d31.shape[0], den.shape[0])
-    c41, d31, den = (np.broadcast_to(a, (n, a.shape[1])) for a in (c41, d31, den))
-    out = c41.copy()
-    for j in range(3):          # (N, 3) x (N, 7) row-wise convolution
-        out[:, j:j + 7] += den[:, j:j + 1] * d31
-    return out
+    (37)-(38), ``h_dot = (KP + KD s)(theta + k phi) + G_nut(s) phi``, from the
+    generated ``charpoly_combined`` (any ``eta``)."""
+    return _batch(cm.charpoly_combined, p, h, eta, kp, kd, k, knut, tau1, tau2)
 
 
 def design(p, h, eta, kp, kd, k=0.0, knut=0.0, tau1=1.0, tau2=1.0):
@@ -136,8 +127,9 @@ class CombinedBasis:
     * (41) and the combined law: ``CL = (1 + tau1 s)(1 + tau2 s) CL31(k) +
       K_nut s N_phi`` (the left side of (41) at ``k = 0``).
 
-    The pieces are taken once from the generated CasADi functions
-    ``charpoly_pd`` and ``charpoly_nutation`` (differences of evaluations at
+    The pieces are taken once from the generated CasADi function
+    ``charpoly_combined`` at ``tau1 = tau2 = 0`` (where its network
+    denominator is 1; differences of evaluations at
     reference gains ``kp_ref, kd_ref, knut_ref``, chosen of the size of the
     gains searched so that the differences lose no digits); after that a
     whole population of designs at every plant is one matrix product. The
@@ -165,13 +157,20 @@ class CombinedBasis:
                 raise ValueError(f"{name} must be finite and non-zero, got {v!r}")
         self.refs = (float(kp_ref), float(kd_ref), float(knut_ref))
         self.plants = P.shape[0]
-        G = pd(P, H, eta, 0.0, 0.0, 0.0)
-        p0 = pd(P, H, eta, kp_ref, 0.0, 0.0)
-        d0 = pd(P, H, eta, 0.0, kd_ref, 0.0)
-        pieces = [G, p0 - G, d0 - G, pd(P, H, eta, kp_ref, 0.0, 1.0) - p0,
-                  pd(P, H, eta, 0.0, kd_ref, 1.0) - d0]
-        net = (nutation(P, H, eta, 0.0, 0.0, knut_ref, 0.0, 0.0)
-               - nutation(P, H, eta, 0.0, 0.0, 0.0, 0.0, 0.0))
+        def cl(kp, kd, k, knut):
+            # the combined law at tau1 = tau2 = 0: den = 1, degree 6 in the 9 slots
+            c = combined(P, H, eta, kp, kd, k, knut, 0.0, 0.0)
+            if np.any(c[:, :2] != 0):
+                raise ArithmeticError("charpoly_combined at tau1 = tau2 = 0 is not of degree 6 "
+                                      "(generated functions changed?)")
+            return c[:, 2:]
+        G = cl(0.0, 0.0, 0.0, 0.0)
+        p0 = cl(kp_ref, 0.0, 0.0, 0.0)
+        d0 = cl(0.0, kd_ref, 0.0, 0.0)
+        pieces = [G, p0 - G, d0 - G, cl(kp_ref, 0.0, 1.0, 0.0) - p0,
+                  cl(0.0, kd_ref, 1.0, 0.0) - d0]
+        net = np.concatenate([np.zeros((self.plants, 2)), cl(0.0, 0.0, 0.0, knut_ref) - G],
+                             axis=1)
         n31 = G.shape[1]                             # 7 coefficients (degree 6)
         self.W31 = np.stack(pieces, axis=2)          # (C, 7, 5)
         W = np.zeros((self.plants, n31 + 2, 16))     # (C, 9, 16)

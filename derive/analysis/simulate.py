@@ -34,6 +34,7 @@ import numpy as np
 from generated import casadi_model as cm
 
 from derive.errors import InputError, NumericalError
+from derive.model import laws
 
 _CACHE = {}
 
@@ -70,31 +71,47 @@ class Simulation:
         return self.x[:, :3]
 
 
+def _law_size():
+    """``(states, packed length)`` of the combined law's realisation
+    (:func:`derive.model.laws.realisation`)."""
+    real = laws.realisation("combined", kp=1.0, kd=1.0, k=1.0, knut=1.0, tau1=1.0, tau2=2.0)
+    return real.states, real.pack().size
+
+
 def _closed_loop():
-    """CasADi closed-loop RHS: state [x (8), xc (2)], parameters
-    [p (5), kp, kd, k, knut, tau1, tau2, theta_ref]."""
+    """CasADi closed-loop RHS of the ideal continuous law: state
+    ``[x (8), x_c]``, parameters ``[p (5), realisation (packed), theta_ref]``.
+
+    The law is the one realisation of :mod:`derive.model.laws`
+    (``h_dot = D0 y + D1 y' + C x_c``, ``x_c' = A x_c + B y``,
+    ``y = (theta, phi, theta_ref)``), its entries parameters of the one
+    integrator; the rates ``y'`` are the exact angle rates of ``dynamics``."""
     if "f" in _CACHE:
         return _CACHE["f"]
+    nc, npk = _law_size()
     x = ca.SX.sym("x", 8)
-    xc = ca.SX.sym("xc", 2)
+    xc = ca.SX.sym("xc", nc)
     p = ca.SX.sym("p", 5)
-    g = ca.SX.sym("g", 7)
-    kp, kd, k, knut, t1, t2, ref = (g[i] for i in range(7))
+    g = ca.SX.sym("g", npk)
+    ref = ca.SX.sym("theta_ref")
+    D0, D1, Af, Bf, Cc = laws.unpack(g, nc)
+    Ac = ca.reshape(Af, nc, nc).T                 # row-major packing
+    Bc = ca.reshape(Bf, len(laws.INPUTS), nc).T
     rates = cm.dynamics(p, x, ca.DM.zeros(5))          # angle rates do not depend on u
-    e = x[2] + k * x[1] - ref
-    ed = rates[2] + k * rates[1]
-    hdot = kp * e + kd * ed + knut * xc[1]
+    y = ca.vertcat(x[2], x[1], ref)
+    yd = ca.vertcat(rates[2], rates[1], 0)
+    hdot = ca.dot(D0, y) + ca.dot(D1, yd) + ca.dot(Cc, xc)
     u = ca.vertcat(hdot, 0, 0, 0, 0)
     xdot = cm.dynamics(p, x, u)
-    xcdot = ca.vertcat(xc[1], (x[1] - xc[0] - (t1 + t2) * xc[1]) / (t1 * t2))
+    xcdot = ca.mtimes(Ac, xc) + ca.mtimes(Bc, y)
     # Outside the domain |phi| <= ROLL_LIMIT_DEG time is slowed down (the factor is 1
     # inside it), so a run that heads for the singularity cos(phi) = 0 of (7)
     # stalls there cheaply instead of grinding; simulate() then reports it.
     c_min = math.cos(math.radians(ROLL_LIMIT_DEG))
     slow = ca.fmin(1.0, (ca.cos(x[1]) / c_min) ** 2)
-    f = {"x": ca.vertcat(x, xc), "p": ca.vertcat(p, g),
+    f = {"x": ca.vertcat(x, xc), "p": ca.vertcat(p, g, ref),
          "ode": slow * ca.vertcat(xdot, xcdot)}
-    hfun = ca.Function("hdot", [ca.vertcat(x, xc), ca.vertcat(p, g)], [hdot])
+    hfun = ca.Function("hdot", [ca.vertcat(x, xc), ca.vertcat(p, g, ref)], [hdot])
     _CACHE["f"] = (f, hfun)
     return _CACHE["f"]
 
@@ -262,9 +279,9 @@ def simulate(sc, design=None, duration=None, n=2001, initial_rate=None, theta_re
                                      "max_num_steps": budget,
                                      "disable_internal_warnings": True})
     F = _CACHE[key]
-    x0 = np.concatenate([initial_state(sc, w), [0.0, 0.0]])
-    par = np.concatenate([sc.p, [g["kp"], g["kd"], g["k"], g["knut"], g["tau1"], g["tau2"],
-                                 theta_ref]])
+    real = laws.realisation("combined", **{n: g[n] for n in laws.GAIN_NAMES})
+    x0 = np.concatenate([initial_state(sc, w), np.zeros(real.states)])
+    par = np.concatenate([sc.p, real.pack(), [theta_ref]])
     X = np.empty((n, x0.size))
     X[0] = x0
     long_run = progress is not None and T > LONG_NUTATION_PERIODS * _nutation_period(sc)
@@ -299,21 +316,19 @@ def simulate_linear(sc, design=None, duration=None, n=2001, initial_rate=None,
     the initial ``z`` follows from (7) at zero attitude.
     """
     from scipy.integrate import solve_ivp
+    from derive.analysis import interop
     g = {**sc.gains(), **(design or {})}
     A, B, c = (np.asarray(a) for a in cm.linear_model(sc.p, sc.h, sc.eta))
-    c = np.ravel(c)
-    b = B[:, 0]
     T, w, n = check_inputs(sc, duration, initial_rate, n)
     t = np.linspace(0.0, T, n)
-    kp, kd, k, knut, t1, t2 = (g[x] for x in ("kp", "kd", "k", "knut", "tau1", "tau2"))
+    real = laws.realisation("combined", **{x: g[x] for x in laws.GAIN_NAMES})
+    Acl, bref, _ = laws.close_loop(A, B[:, 0], real, interop.Z_ANGLES, interop.Z_RATES)
+    off = np.concatenate([np.ravel(c), np.zeros(real.states)]) + bref * theta_ref
 
     def rhs(_, y):
-        z, xc = y[:6], y[6:]
-        u = kp * (z[2] + k * z[1] - theta_ref) + kd * (z[5] + k * z[4]) + knut * xc[1]
-        return np.concatenate([A @ z + b * u + c,
-                               [xc[1], (z[1] - xc[0] - (t1 + t2) * xc[1]) / (t1 * t2)]])
+        return Acl @ y + off
 
-    y0 = np.concatenate([[0, 0, 0], w, [0, 0]])
+    y0 = np.concatenate([[0, 0, 0], w, np.zeros(real.states)])
     sol = solve_ivp(rhs, (0, T), y0, t_eval=t, rtol=1e-10, atol=1e-14, method="DOP853")
     if not sol.success:
         raise NumericalError(f"linear simulation stopped: {sol.message} ("

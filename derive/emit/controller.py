@@ -25,7 +25,7 @@ from typing import Tuple
 
 import sympy as sp
 
-from derive.model import discretize, validity
+from derive.model import discretize, laws, validity
 from derive.codegen import printers
 from derive.codegen.spec import Guard
 from derive.model.symbols import (dt, hdot_max, k, kd, knut, kp, omega_pw, phi, s, tau1, tau2, tau_d, theta, theta_ref)
@@ -65,22 +65,24 @@ MEASUREMENTS = (("theta", theta, "pitch angle [rad]"), ("phi", phi, "roll angle 
 
 def pd_section():
     """The PD law of (27) with a first-order derivative filter, as a rational
-    section ``num / den`` in ``s``:
+    section ``num / den`` in ``s`` (:func:`derive.model.laws.pd_section`):
     ``KP + KD s / (1 + tau_d s) = ((KP tau_d + KD) s + KP) / (tau_d s + 1)``.
     Its input is the error of (25) with the reference of (32),
     ``e = theta - theta_ref + k phi``."""
-    return sp.expand((kp * tau_d + kd) * s + kp), tau_d * s + 1
+    return laws.pd_section(filtered=True)
 
 
 def network_section():
     """The nutation control network (37),
-    ``K_nut s / ((1 + tau1 s)(1 + tau2 s))``, on roll (38)."""
-    return knut * s, sp.expand((1 + tau1 * s) * (1 + tau2 * s))
+    ``K_nut s / ((1 + tau1 s)(1 + tau2 s))``, on roll (38)
+    (:func:`derive.model.laws.network_section`)."""
+    return laws.network_section()
 
 
 def error():
-    """The error of (25) with the pitch reference of (32), ``theta - theta_ref + k phi``."""
-    return theta - theta_ref + k * phi
+    """The error of (25) with the pitch reference of (32), ``theta - theta_ref + k phi``
+    (:func:`derive.model.laws.error`)."""
+    return laws.error()
 
 
 def continuous_law():

@@ -6,41 +6,45 @@ import numpy as np
 import sympy as sp
 
 from derive.model.polynomials import coefficients  # noqa: F401  (re-exported)
-from derive.model.symbols import k, kd, knut, kp, s, tau1, tau2
+from derive.model import laws
+from derive.model.symbols import k, s
 
 
 def pd_law():
-    """PD compensator (27), ``G_c(s) = KP + KD s``."""
-    return kp + kd * s
+    """PD compensator (27), ``G_c(s) = KP + KD s`` (:func:`derive.model.laws.pd_law`)."""
+    return laws.pd_law()
 
 
 def nutation_network():
     """Nutation control network (37): numerator and denominator of
-    ``G_nut(s) = K_nut s / ((1 + tau1 s)(1 + tau2 s))``."""
-    return knut * s, (1 + tau1 * s) * (1 + tau2 * s)
+    ``G_nut(s) = K_nut s / ((1 + tau1 s)(1 + tau2 s))``
+    (:func:`derive.model.laws.network_section`)."""
+    return laws.network_section()
 
 
 def charpoly_pd(tp):
     """Closed-loop characteristic polynomial (31) of the PD-plus-roll law
     (25)-(27), ``Gamma + (KP + KD s)(Delta + k B)``; degree 6, leading
-    coefficient ``det(I)``."""
-    return sp.expand(tp.Gamma + pd_law() * (tp.Delta + k * tp.B))
+    coefficient ``det(I)`` (the law ``"pd"`` of :mod:`derive.model.laws`)."""
+    return laws.charpoly_transfer(tp, "pd")
 
 
 def charpoly_nutation(tp):
     """Closed-loop characteristic polynomial (41) of the network law (38),
     ``(Gamma + (KP + KD s) Delta)(1 + tau1 s)(1 + tau2 s) + K_nut s B``;
-    degree 8, leading coefficient ``det(I) tau1 tau2``."""
-    num, den = nutation_network()
-    return sp.expand((tp.Gamma + pd_law() * tp.Delta) * den + num * tp.B)
+    degree 8, leading coefficient ``det(I) tau1 tau2`` (the law
+    ``"nutation"`` of :mod:`derive.model.laws`)."""
+    return laws.charpoly_transfer(tp, "nutation")
 
 
-def _closed_loop_det(P, g, row_num, den):
-    """``den * det(P + g row_num / den)`` by the matrix determinant lemma:
-    ``den det P + row_num adj(P) g`` (the feedback is rank one)."""
+def _closed_loop_det(P, g, name):
+    """``den * det(P + g row / den)`` for the feedback row of the law
+    ``name`` (:func:`derive.model.laws.feedback_row`), by the matrix
+    determinant lemma: ``den det P + row adj(P) g`` (the feedback is rank one)."""
+    row, den = laws.feedback_row(name)
     detP = P.det(method="berkowitz")
     adj_g = P.adjugate(method="berkowitz") * g
-    return sp.expand(den * detP + (row_num * adj_g)[0, 0])
+    return sp.expand(den * detP + (row * adj_g)[0, 0])
 
 
 def charpoly_pd_general(P, g):
@@ -48,17 +52,14 @@ def charpoly_pd_general(P, g):
     ``det(P(s) + g (KP + KD s) [0, k, 1])``, with ``P(s) q + g h_dot = 0`` the
     Laplace form of (8)-(10) (spec, "Pivot angle eta != 0"). Leading
     coefficient ``det(I)``; equals (31) at ``eta = 0``."""
-    row = sp.Matrix([[0, k * pd_law(), pd_law()]])
-    return _closed_loop_det(P, g, row, 1)
+    return _closed_loop_det(P, g, "pd")
 
 
 def charpoly_nutation_general(P, g):
     """Characteristic polynomial of the network law (38) for any pivot angle:
     ``den det(P + g [0, G_nut, KP + KD s])`` with ``den = (1 + tau1 s)(1 + tau2 s)``.
     Leading coefficient ``det(I) tau1 tau2``; equals (41) at ``eta = 0``."""
-    num, den = nutation_network()
-    row = sp.Matrix([[0, num, pd_law() * den]])
-    return _closed_loop_det(P, g, row, den)
+    return _closed_loop_det(P, g, "nutation")
 
 
 def charpoly_combined_general(P, g):
@@ -70,9 +71,7 @@ def charpoly_combined_general(P, g):
     ``den = (1 + tau1 s)(1 + tau2 s)``. Degree 8, leading coefficient
     ``det(I) tau1 tau2``; equals ``den`` times (31) at ``K_nut = 0`` and (41)
     at ``k = 0`` (eta = 0)."""
-    num, den = nutation_network()
-    row = sp.Matrix([[0, k * pd_law() * den + num, pd_law() * den]])
-    return _closed_loop_det(P, g, row, den)
+    return _closed_loop_det(P, g, "combined")
 
 
 def nutation_root(roots, omega_nut):

@@ -2,6 +2,7 @@
 deterministic roots (SymPy's arbitrary-precision ``nroots`` on the exact
 rational coefficients, so the report is the same on every machine)."""
 import math
+from fractions import Fraction
 
 import sympy as sp
 
@@ -10,6 +11,37 @@ from derive.model.symbols import Ix, Iy, Iz, Ixz, eta, h, k, kd, knut, kp, s, ta
 
 SYMBOLS = {"Ix": Ix, "Iy": Iy, "Iz": Iz, "Ixz": Ixz, "omega_0": w0, "h": h, "eta": eta,
            "kp": kp, "kd": kd, "k": k, "knut": knut, "tau1": tau1, "tau2": tau2}
+
+
+def rational(x):
+    """Exact SymPy rational of a number, the toolkit's one float-to-exact
+    conversion (the symbolic (1)-(41), the Hurwitz tests of
+    :mod:`derive.model.stability`, the exact replay of the generated functions).
+
+    SymPy rationals and ints are kept as they are, a ``Fraction`` exactly, a
+    float (or SymPy ``Float``) as the shortest decimal that rounds back to it,
+    the decimal it prints as (``7.2722e-5 -> 36361/500000000``).
+
+    Raises
+    ------
+    ValueError
+        For a bool, or a SymPy expression that is not a rational number.
+    """
+    if isinstance(x, sp.Rational):
+        return x
+    if isinstance(x, Fraction):
+        return sp.Rational(x.numerator, x.denominator)
+    if isinstance(x, sp.Float):
+        return sp.Rational(str(x))
+    if isinstance(x, sp.Basic):
+        if x.is_Rational:
+            return x
+        raise ValueError(f"not a rational number: {x}")
+    if isinstance(x, bool):
+        raise ValueError(f"not a number: {x!r}")
+    if isinstance(x, int):
+        return sp.Integer(x)
+    return sp.Rational(repr(float(x)))
 
 
 def substitution(values):
@@ -25,7 +57,7 @@ def substitution(values):
     model.check_finite(**values)
     if all(n in values for n in ("Ix", "Iy", "Iz", "Ixz")):
         validity.check(values, ("model", "wheel", "gains"))
-    return {SYMBOLS[n]: sp.Rational(repr(float(v))) if isinstance(v, float) else
+    return {SYMBOLS[n]: rational(v) if isinstance(v, float) else
             sp.sympify(v) for n, v in values.items()}
 
 

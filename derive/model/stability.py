@@ -49,6 +49,9 @@ from sympy.polys.matrices import DomainMatrix
 from derive.model import numeric
 from derive.model.symbols import k as K_SYM, knut as KNUT_SYM, s as S_SYM
 
+#: The one float-to-exact conversion (:func:`derive.model.numeric.rational`).
+rational = numeric.rational
+
 #: Significant digits of sin/cos of a non-zero pivot angle (the only rounding).
 TRIG_DIGITS = 40
 #: Width (absolute) to which boundary end points are refined before rounding.
@@ -67,24 +70,6 @@ RULE = ("asymptotically stable = every root in the open left half-plane, decided
 # --------------------------------------------------------------------------
 # Hurwitz matrix and determinants
 # --------------------------------------------------------------------------
-
-def rational(x):
-    """Exact rational of a number: SymPy rationals and ints as they are, a
-    float as the decimal it prints as (``7.2722e-5 -> 36361/500000000``)."""
-    if isinstance(x, sp.Rational):
-        return x
-    if isinstance(x, sp.Float):
-        return sp.Rational(str(x))
-    if isinstance(x, sp.Basic):
-        if x.is_Rational:
-            return x
-        raise ValueError(f"not a rational number: {x}")
-    if isinstance(x, bool):
-        raise ValueError(f"not a number: {x!r}")
-    if isinstance(x, int):
-        return sp.Integer(x)
-    return sp.Rational(repr(float(x)))
-
 
 def hurwitz_matrix(coeffs):
     """Hurwitz matrix of ``a0 s^n + a1 s^(n-1) + ... + an`` (``coeffs`` descending).

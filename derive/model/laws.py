@@ -1,0 +1,297 @@
+"""The control law, defined once: its named sections as SymPy rational
+sections in ``s``, and the one numeric state-space realisation built from them.
+
+The paper's two laws and the flight controller's combination of them:
+
+* the error of (25) with the pitch reference of (32),
+  ``e = theta - theta_ref + k phi`` (:func:`error`);
+* the PD law (27) with the derivative filter ``tau_d`` of the flight code,
+  ``C_pd(s) = KP + KD s / (1 + tau_d s)`` (:func:`pd_section`); the ideal PD
+  of the paper, ``KP + KD s``, is its ``tau_d = 0`` limit (:func:`pd_law`);
+* the nutation control network (37) on roll (38),
+  ``G_nut(s) = K_nut s / ((1 + tau1 s)(1 + tau2 s))`` (:func:`network_section`);
+* the laws built from them (:data:`LAWS`, :func:`law`): ``"pd"`` the
+  PD-plus-roll law (25)-(27) of (31); ``"nutation"`` the network law (38) of
+  (41) (``k = 0``); ``"combined"``, the one ``tune`` optimises and the flight
+  code flies, ``h_dot = C_pd(s) e + G_nut(s) phi``.
+
+Everything else takes the law from here: the closed-loop polynomials of
+:mod:`derive.model.closed_loop` (the feedback rows of the determinants), the
+Tustin sections of the flight controller (:mod:`derive.emit.controller`), and
+the state-space realisation (:func:`realisation`, :func:`close_loop`) that
+``simulate``, ``interop`` and ``modes`` use.
+"""
+from dataclasses import dataclass
+from typing import Tuple
+
+import numpy as np
+import sympy as sp
+
+from derive.model.symbols import (k, kd, knut, kp, phi, s, tau1, tau2, tau_d, theta,
+                                  theta_ref)
+
+#: The law's inputs, in the order of :class:`Law` and :class:`Realisation`.
+INPUTS = (theta, phi, theta_ref)
+#: Names of :data:`INPUTS`.
+INPUT_NAMES = ("theta", "phi", "theta_ref")
+#: The laws :func:`law` builds.
+LAWS = ("pd", "nutation", "combined")
+#: Gains of the ideal continuous laws, the arguments of :func:`realisation`.
+GAINS = (kp, kd, k, knut, tau1, tau2)
+#: Their names (the config's and the C parameters' names), in the same order.
+GAIN_NAMES = ("kp", "kd", "k", "knut", "tau1", "tau2")
+
+
+def error():
+    """The error of (25) with the pitch reference of (32),
+    ``e = theta - theta_ref + k phi``."""
+    return theta - theta_ref + k * phi
+
+
+def pd_section(filtered=True):
+    """The PD law (27) as a rational section ``(num, den)`` in ``s``.
+
+    Parameters
+    ----------
+    filtered : bool
+        With the flight code's first-order derivative filter ``tau_d``:
+        ``KP + KD s / (1 + tau_d s) = ((KP tau_d + KD) s + KP) / (tau_d s + 1)``
+        (the ideal derivative of (27) has no sampled form). ``False`` gives the
+        paper's ideal ``KP + KD s`` of (27) (``tau_d = 0``, denominator 1).
+    """
+    num, den = sp.expand((kp * tau_d + kd) * s + kp), tau_d * s + 1
+    if not filtered:
+        return num.subs(tau_d, 0), den.subs(tau_d, 0)
+    return num, den
+
+
+def pd_law():
+    """The ideal PD compensator (27), ``G_c(s) = KP + KD s``
+    (:func:`pd_section` at ``tau_d = 0``)."""
+    num, den = pd_section(filtered=False)
+    return num / den
+
+
+def network_section():
+    """The nutation control network (37) on roll (38), ``(num, den)`` of
+    ``K_nut s / ((1 + tau1 s)(1 + tau2 s))``."""
+    return knut * s, (1 + tau1 * s) * (1 + tau2 * s)
+
+
+@dataclass(frozen=True)
+class Law:
+    """A linear law ``h_dot = sum_j (num_j(s) / den(s)) y_j`` over the inputs
+    :data:`INPUTS` ``(theta, phi, theta_ref)``, with one common denominator.
+
+    Attributes
+    ----------
+    name : str
+    nums : tuple of sympy.Expr
+        Numerators in ``s``, one per input.
+    den : sympy.Expr
+        Common denominator in ``s`` (1 for the PD-plus-roll law).
+    """
+    name: str
+    nums: Tuple[sp.Expr, ...]
+    den: sp.Expr
+
+    def channel(self, name):
+        """Numerator of the input ``name`` (``"theta"``, ``"phi"``, ``"theta_ref"``)."""
+        return self.nums[INPUT_NAMES.index(name)]
+
+
+def law(name="combined", filtered=False):
+    """One of :data:`LAWS` as a :class:`Law`.
+
+    ``"pd"``: ``C_pd(s) e`` ((25)-(27), the loop of (31)); ``"nutation"``:
+    ``C_pd(s) theta + G_nut(s) phi`` ((38), ``k = 0``, the loop of (41));
+    ``"combined"``: ``C_pd(s) e + G_nut(s) phi``. ``filtered`` puts the
+    derivative filter ``tau_d`` into ``C_pd`` (:func:`pd_section`); the
+    paper's laws (and (31), (41)) are the ideal ones.
+    """
+    if name not in LAWS:
+        raise ValueError(f"law must be one of {', '.join(LAWS)}, got {name!r}")
+    e = error() if name != "nutation" else error().subs(k, 0)
+    pn, pdn = pd_section(filtered)
+    if name == "pd":
+        nn, nd = sp.Integer(0), sp.Integer(1)
+    else:
+        nn, nd = network_section()
+    den = sp.expand(pdn * nd)
+    nums = []
+    for y in INPUTS:
+        nums.append(sp.expand(sp.diff(e, y) * pn * nd + (nn * pdn if y == phi else 0)))
+    return Law(name, tuple(nums), den)
+
+
+def feedback_row(name):
+    """``(row, den)`` of the law ``name`` for the closed-loop determinant of the
+    linear model in ``q = [psi, phi, theta]``: ``h_dot = (row / den) q``
+    (the pitch reference left out)."""
+    L = law(name)
+    return sp.Matrix([[0, L.channel("phi"), L.channel("theta")]]), L.den
+
+
+def charpoly_transfer(tp, name):
+    """Characteristic polynomial of the law ``name`` closed around the
+    ``eta = 0`` transfer functions (21), (24) (``Theta / H_dot = -Delta /
+    Gamma``, ``Phi / H_dot = -B / Gamma``):
+    ``den Gamma + num_theta Delta + num_phi B``. (31) for ``"pd"``, (41) for
+    ``"nutation"``."""
+    L = law(name)
+    return sp.expand(L.den * tp.Gamma + L.channel("theta") * tp.Delta
+                     + L.channel("phi") * tp.B)
+
+
+# --------------------------------------------------------------------------
+# The one state-space realisation (numeric)
+# --------------------------------------------------------------------------
+
+@dataclass(frozen=True)
+class Realisation:
+    """``h_dot = D0 y + D1 y' + C x_c``, ``x_c' = A x_c + B y`` with
+    ``y = (theta, phi, theta_ref)`` (:data:`INPUTS`): the ideal continuous law
+    with its derivative terms kept as such (the plant's rates are states).
+
+    Attributes
+    ----------
+    D0, D1 : (3,) ndarray
+        Direct gains on the inputs and on their rates.
+    A : (n, n) ndarray
+    B : (n, 3) ndarray
+    C : (n,) ndarray
+        The law's own states (controllable canonical form of the strictly
+        proper part of each input channel, in input order; the combined law
+        has the two of the network (37)).
+    """
+    D0: np.ndarray
+    D1: np.ndarray
+    A: np.ndarray
+    B: np.ndarray
+    C: np.ndarray
+
+    def pack(self):
+        """All entries as one flat vector (see :func:`unpack`)."""
+        return np.concatenate([self.D0, self.D1, self.A.ravel(), self.B.ravel(), self.C])
+
+    @property
+    def states(self):
+        return self.A.shape[0]
+
+
+def _symbolic_realisation(name):
+    """SymPy ``(D0, D1, A, B, C)`` of the ideal law ``name``: per input, the
+    polynomial part of ``num / den`` (degree <= 1: ``D0 + D1 s``) and the
+    controllable canonical form of the remainder (input scaled by
+    ``1 / den_lead``)."""
+    L = law(name)
+    dpoly = sp.Poly(L.den, s)
+    n = dpoly.degree()
+    dc = list(reversed(dpoly.all_coeffs()))          # ascending
+    lead = dc[-1]
+    D0, D1 = [], []
+    blocks = []
+    for j, num in enumerate(L.nums):
+        q, r = sp.div(sp.Poly(num, s), dpoly)
+        qc = list(reversed(q.all_coeffs())) + [0, 0]
+        if q.degree() > 1:
+            raise ValueError(f"law {name}: input {INPUT_NAMES[j]} is not realisable "
+                             "with rates only (degree of num - den > 1)")
+        D0.append(sp.sympify(qc[0]))
+        D1.append(sp.sympify(qc[1]) if q.degree() >= 1 else sp.Integer(0))
+        if not r.is_zero:
+            rc = list(reversed(r.all_coeffs())) + [0] * n
+            blocks.append((j, [sp.sympify(c) for c in rc[:n]]))
+    m = n * len(blocks)
+    A, B, C = sp.zeros(m, m), sp.zeros(m, len(INPUTS)), sp.zeros(1, m)
+    for b, (j, rc) in enumerate(blocks):
+        o = b * n
+        for i in range(n - 1):
+            A[o + i, o + i + 1] = 1
+        for i in range(n):
+            A[o + n - 1, o + i] = -dc[i] / lead
+            C[0, o + i] = rc[i]
+        B[o + n - 1, j] = 1 / lead
+    return sp.Matrix([D0]), sp.Matrix([D1]), A, B, C
+
+
+_LAMBDIFIED = {}
+
+
+def realisation(name="combined", **gains):
+    """The numeric :class:`Realisation` of the ideal law ``name`` at the
+    gains ``kp, kd, k, knut, tau1, tau2`` (:data:`GAIN_NAMES`; absent ones
+    are 0), lambdified once from :func:`_symbolic_realisation`.
+
+    Raises
+    ------
+    ValueError
+        For an unknown gain name, or a network time constant product
+        ``tau1 tau2 = 0`` in a law with the network.
+    """
+    unknown = set(gains) - set(GAIN_NAMES)
+    if unknown:
+        raise ValueError(f"unknown gain(s): {', '.join(sorted(unknown))}")
+    if name not in _LAMBDIFIED:
+        mats = _symbolic_realisation(name)
+        _LAMBDIFIED[name] = ([M.shape for M in mats],
+                             sp.lambdify(GAINS, [list(M) for M in mats], "numpy"))
+    shapes, fn = _LAMBDIFIED[name]
+    vals = [float(gains.get(g, 0.0)) for g in GAIN_NAMES]
+    if name != "pd" and vals[4] * vals[5] == 0:
+        raise ValueError("the network (37) needs tau1 tau2 != 0 for a state-space realisation")
+    out = [np.array(v, dtype=float).reshape(sh) for v, sh in zip(fn(*vals), shapes)]
+    D0, D1, A, B, C = out
+    return Realisation(D0.ravel(), D1.ravel(), A, B, C.ravel())
+
+
+def unpack(vec, states):
+    """Inverse of :meth:`Realisation.pack` for a law with ``states`` states
+    (works on numpy arrays and on CasADi symbols alike: slicing only)."""
+    ni = len(INPUTS)
+    o = 0
+
+    def take(n):
+        nonlocal o
+        part = vec[o:o + n]
+        o += n
+        return part
+    D0, D1 = take(ni), take(ni)
+    A, B, C = take(states * states), take(states * ni), take(states)
+    return D0, D1, A, B, C
+
+
+def close_loop(A, b, real, Cy, Cyd):
+    """Closed loop of a linear plant ``z' = A z + b h_dot`` under the law
+    ``real`` (:class:`Realisation`), state ``[z, x_c]``.
+
+    Parameters
+    ----------
+    A : (nz, nz) array
+    b : (nz,) array
+        The plant's ``h_dot`` column.
+    real : Realisation
+    Cy, Cyd : (2, nz) arrays
+        Rows giving ``(theta, phi)`` and their rates ``(theta', phi')`` from ``z``
+        (the rates must not depend on ``h_dot``: angles and their rates are states).
+
+    Returns
+    -------
+    Acl : (nz + n, nz + n) ndarray
+    bref, bref_rate : (nz + n,) ndarray
+        Columns of ``theta_ref`` and of its rate ``theta_ref'``:
+        ``[z, x_c]' = Acl [z, x_c] + bref theta_ref + bref_rate theta_ref'``.
+    """
+    A = np.asarray(A, float)
+    b = np.asarray(b, float).ravel()
+    nz, n = A.shape[0], real.states
+    K = real.D0[:2] @ np.asarray(Cy, float) + real.D1[:2] @ np.asarray(Cyd, float)
+    Acl = np.zeros((nz + n, nz + n))
+    Acl[:nz, :nz] = A + np.outer(b, K)
+    Acl[:nz, nz:] = np.outer(b, real.C)
+    Acl[nz:, :nz] = real.B[:, :2] @ np.asarray(Cy, float)
+    Acl[nz:, nz:] = real.A
+    bb = np.concatenate([b, np.zeros(n)])
+    bref = real.D0[2] * bb + np.concatenate([np.zeros(nz), real.B[:, 2]])
+    bref_rate = real.D1[2] * bb
+    return Acl, bref, bref_rate
