@@ -2,7 +2,7 @@
 
 Open-loop modes (22), the closed-loop poles and damping of (31) and (41), the
 sign of ``k`` that damps nutation (sensitivity of the nutation root at
-``k = 0``, :func:`derive.model.closed_loop.k_damping_sensitivity`), and the exact
+``k = 0``, :func:`derive.model.closed_loop.damping_sign`), and the exact
 stability ranges: the ``k`` interval of (31) at the given ``KP, KD`` and the
 critical ``K_nut`` of (41) at the given ``tau1, tau2``, from the Hurwitz
 determinants of the characteristic polynomials (:mod:`derive.model.stability`).
@@ -119,11 +119,8 @@ def analyze(sc):
     uncoupled = sp.expand(sp.diff(cl31, K)) == 0
     # the nutation root at k = 0, named from its eigenvector
     nut0 = modes.find(sc, _poles(cl31.subs(K, 0)), "pd", "nutation", omega_nut, k=0.0)
-    sens, root0 = closed_loop.k_damping_sensitivity(
-        cl31, {}, omega_nut if nut0 is None else abs(nut0.imag))
-    if uncoupled:
-        sens = complex(0.0)
-    sign = -1 if sens.real > 0 else 1 if sens.real < 0 else 0
+    dsign = closed_loop.damping_sign(cl31, K, omega_nut if nut0 is None else abs(nut0.imag))
+    sens, root0, sign = dsign.sensitivity, dsign.root, dsign.sign
     nz = [abs(b.value) for b in res31.boundaries if b.value != 0]
     tiny = sp.Rational(min(nz) / 1000 if nz else 1e-6).limit_denominator(10**12)
     sign_ok = bool(sign != 0 and res31.contains(sign * tiny))

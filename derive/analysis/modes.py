@@ -39,7 +39,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from derive.model import numeric
+from derive.model import closed_loop, numeric
 from derive.analysis import exact, interop, loops
 
 #: State groups of the loops' state vectors ``[psi, phi, theta, psi', phi',
@@ -51,8 +51,9 @@ GROUP_NAMES = tuple(GROUPS)
 #: at least this fraction of its largest.
 MIXED = 0.75
 
-#: The loops that can be named: the open loop (22), (31), (41).
-LOOPS = ("open", "pd", "nutation")
+#: The loops that can be named: the open loop (22), (31), (41), and the
+#: combined law (25)-(27) with (37)-(38).
+LOOPS = ("open", "pd", "nutation", "combined")
 
 
 def participation(A):
@@ -133,20 +134,23 @@ def nutation_frequency(sc=None, poles=None):
     Give the spacecraft ``sc`` or its open-loop ``poles``."""
     if poles is None:
         poles = open_loop_poles(sc)
-    return float(max(abs(complex(z).imag) for z in poles))
+    return closed_loop.nutation_frequency(poles)
 
 
 def state_matrix(sc, loop, **gains):
     """State matrix of ``loop`` (one of :data:`LOOPS`): the plant ``A`` of
     ``linear_model`` (8)-(10) for ``"open"``; the closed loop of (31)
     (``knut = 0``) for ``"pd"``; of (41) (``k = 0``, network states always
-    included) for ``"nutation"``. ``gains`` override ``sc``'s."""
+    included) for ``"nutation"``; of the combined law (network states always
+    included) for ``"combined"``. ``gains`` override ``sc``'s."""
     if loop == "open":
         return loops.linear_model(sc.p, sc.h, sc.eta)[0]
     if loop == "pd":
         return interop.closed_loop_matrices(sc, **{**gains, "knut": 0.0})[0]
     if loop == "nutation":
         return interop.closed_loop_matrices(sc, **{**gains, "k": 0.0}, network=True)[0]
+    if loop == "combined":
+        return interop.closed_loop_matrices(sc, **gains, network=True)[0]
     raise ValueError(f"loop must be one of {', '.join(LOOPS)}, got {loop!r}")
 
 

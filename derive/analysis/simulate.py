@@ -34,7 +34,7 @@ import numpy as np
 from generated import casadi_model as cm
 
 from derive.errors import InputError, NumericalError
-from derive.model import laws
+from derive.model import laws, validity
 
 _CACHE = {}
 
@@ -50,6 +50,14 @@ SEGMENTS = 10
 STEPS_PER_CYCLE = 20_000
 #: ... and at least this many. A normal run needs a few hundred per cycle.
 MIN_NUM_STEPS = 2_000
+#: The laws :func:`simulate` flies: the paper's ideal continuous law, or the
+#: emitted sampled flight law (``controller_step``) with zero-order hold.
+LAWS = ("continuous", "sampled")
+#: Default sample period of the sampled law, as a fraction of the loop's
+#: shortest period (:func:`default_dt`).
+DT_PER_PERIOD = 1.0 / 20.0
+#: Most samples of one sampled-law simulation.
+MAX_SAMPLES = 2_000_000
 #: The simulation's domain: the roll angle within this many degrees of 0. The
 #: Euler angles (7) are singular at 90 deg; a run that gets there is stopped.
 ROLL_LIMIT_DEG = 89.0
@@ -58,12 +66,22 @@ ROLL_LIMIT_DEG = 89.0
 @dataclass
 class Simulation:
     """Time ``t`` (N,) s; state ``x`` (N, 8) in the order of
-    ``generated.casadi_model.X_NAMES``; network state ``xc`` (N, 2); wheel
-    torque command ``h_dot`` (N,)."""
+    ``generated.casadi_model.X_NAMES``; the law's state ``xc``: (N, 2) network
+    states of the continuous law, (N, 3) filter memory ``CTRL_MEM_NAMES`` of
+    the sampled one; wheel torque command ``h_dot`` (N,), held over each
+    sample of the sampled law. ``law`` is the law that flew (:data:`LAWS`),
+    ``dt`` its sample period (None for the continuous law)."""
     t: np.ndarray
     x: np.ndarray
     xc: np.ndarray
     h_dot: np.ndarray
+    law: str = "continuous"
+    dt: float = None
+
+    @property
+    def law_label(self):
+        """``"continuous law"`` or ``"sampled law, dt = 0.5 s"``: which law flew."""
+        return "continuous law" if self.dt is None else f"sampled law, dt = {self.dt:.4g} s"
 
     @property
     def angles(self):
@@ -128,9 +146,13 @@ def initial_state(sc, initial_rate=None, attitude=(0.0, 0.0, 0.0)):
     return np.concatenate([[psi, phi, theta], w + wo, [sc.h, sc.eta]])
 
 
-def _nutation_period(sc):
+def _nutation_frequency(sc):
     from derive.analysis import modes
-    return 2.0 * math.pi / modes.nutation_frequency(sc)
+    return modes.nutation_frequency(sc)
+
+
+def _nutation_period(sc):
+    return 2.0 * math.pi / _nutation_frequency(sc)
 
 
 def check_inputs(sc, duration=None, initial_rate=None, n=2001):
@@ -231,8 +253,13 @@ def _stopped(err, sc, T, w, X, tgrid, done, t_end, inputs):
 
 
 def simulate(sc, design=None, duration=None, n=2001, initial_rate=None, theta_ref=0.0,
-             rtol=1e-10, atol=1e-13, progress=None):
+             rtol=1e-10, atol=1e-13, progress=None, law="continuous", **sampling):
     """Integrate the nonlinear closed loop.
+
+    ``law="continuous"`` flies the paper's ideal law (the one realisation of
+    :mod:`derive.model.laws`); ``law="sampled"`` the emitted flight law
+    (:func:`simulate_sampled`, ``sampling`` its keywords ``dt, tau_d,
+    omega_pw, hdot_max``).
 
     Parameters
     ----------
@@ -262,6 +289,13 @@ def simulate(sc, design=None, duration=None, n=2001, initial_rate=None, theta_re
         When the integration cannot be completed (e.g. the roll angle reaches
         the Euler-angle singularity at 90 deg).
     """
+    if law not in LAWS:
+        raise InputError(f"law must be one of {', '.join(LAWS)}, got {law!r}")
+    if law == "sampled":
+        return simulate_sampled(sc, design, duration, initial_rate, theta_ref, rtol, atol,
+                                **sampling)
+    if sampling:
+        raise InputError(f"{', '.join(sorted(sampling))}: only for law='sampled'")
     g = {**sc.gains(), **(design or {})}
     T, w, n = check_inputs(sc, duration, initial_rate, n)
     inputs = _inputs_text(w, T, initial_rate is not None, duration is not None)
@@ -306,6 +340,284 @@ def simulate(sc, design=None, duration=None, n=2001, initial_rate=None, theta_re
         raise NumericalError(f"simulation produced non-finite states ({inputs})")
     hd = np.asarray(hfun.map(X.shape[0])(X.T, par)).ravel()
     return Simulation(t=tgrid, x=X[:, :8], xc=X[:, 8:], h_dot=hd)
+
+
+# --------------------------------------------------------------------------
+# The sampled law: the emitted controller_step in the loop, zero-order hold
+# --------------------------------------------------------------------------
+
+def default_dt(sc, design=None):
+    """Default sample period of the sampled law: :data:`DT_PER_PERIOD` (1/20)
+    of the shortest period of the loop, ``2 pi / max(omega_nut, |s|_max)``
+    with ``omega_nut`` the open-loop nutation frequency
+    (:func:`derive.analysis.modes.nutation_frequency`) and ``|s|_max`` the
+    largest closed-loop pole of the continuous combined law (the generated
+    ``charpoly_combined``): 1/20 of the nutation period unless a faster
+    closed-loop mode (the pitch loop's) sets it."""
+    from derive.analysis import loops, locus
+    g = {**sc.gains(), **(design or {})}
+    roots = locus.batch_roots(loops.combined(sc.p, sc.h, sc.eta,
+                                             *[g[n] for n in laws.GAIN_NAMES]))[0]
+    fastest = max(_nutation_frequency(sc), float(np.max(np.abs(roots))))
+    return DT_PER_PERIOD * 2.0 * math.pi / fastest
+
+
+def sampling_parameters(sc, design=None, dt=None, tau_d=None, omega_pw=None, hdot_max=None):
+    """The flight controller's parameters ``CTRL_PARAM_NAMES`` for a design.
+
+    Defaults: ``dt`` from :func:`default_dt`; ``tau_d = dt / 2``, the
+    derivative filter whose Tustin form is the backward difference
+    ``KD (e[n] - e[n-1]) / dt`` (its pole at ``z = 0``); ``omega_pw`` the
+    open-loop nutation frequency (the network prewarped where it acts);
+    ``hdot_max`` the largest accepted, ``BM_TORQUE_MAX`` (no saturation in a
+    small-angle run).
+
+    Raises
+    ------
+    InputError
+        For parameters the flight code rejects (the ``controller`` rules of
+        :mod:`derive.model.validity`, the same table as ``bm_ctrl_init``'s).
+    """
+    g = {**sc.gains(), **(design or {})}
+    dt = default_dt(sc, design) if dt is None else dt
+    prm = {"kp": g["kp"], "kd": g["kd"], "k": g["k"], "knut": g["knut"], "tau1": g["tau1"],
+           "tau2": g["tau2"], "dt": dt,
+           "tau_d": 0.5 * float(dt) if tau_d is None else tau_d,
+           "hdot_max": validity.constant("BM_TORQUE_MAX").value if hdot_max is None
+           else hdot_max,
+           "omega_pw": _nutation_frequency(sc) if omega_pw is None else omega_pw}
+    vals = validity.check(prm, ("controller",), where="sampled law")
+    return [vals[n] for n in cm.CTRL_PARAM_NAMES]
+
+
+def _zoh_step(dt, rtol, atol):
+    """CasADi ``(x, mem, p, coef, theta_ref, hdot_max) -> (x', mem', hdot)``:
+    one sample of the emitted ``controller_step`` on the measured ``theta,
+    phi`` (Euler angles (7) of the state), its command held over ``dt``
+    while CVODES integrates ``dynamics``."""
+    key = ("zoh", dt, rtol, atol)
+    if key in _CACHE:
+        return _CACHE[key]
+    x = ca.SX.sym("x", 8)
+    p = ca.SX.sym("p", 5)
+    u = ca.SX.sym("u")
+    ode = cm.dynamics(p, x, ca.vertcat(u, 0, 0, 0, 0))
+    plant = ca.integrator("plant_zoh", "cvodes", {"x": x, "p": ca.vertcat(p, u), "ode": ode},
+                          0.0, float(dt), {"abstol": atol, "reltol": rtol,
+                                           "disable_internal_warnings": True})
+    X = ca.MX.sym("x", 8)
+    M = ca.MX.sym("mem", len(cm.CTRL_MEM_NAMES))
+    P = ca.MX.sym("p", 5)
+    C = ca.MX.sym("coef", len(cm.CTRL_COEF_NAMES))
+    ref = ca.MX.sym("theta_ref")
+    hmax = ca.MX.sym("hdot_max")
+    hd, mem = cm.controller_step(C, M, X[2], X[1], ref, hmax)
+    xn = plant(x0=X, p=ca.vertcat(P, hd))["xf"]
+    _CACHE[key] = ca.Function("zoh_step", [X, M, P, C, ref, hmax], [xn, mem, hd])
+    return _CACHE[key]
+
+
+def simulate_sampled(sc, design=None, duration=None, initial_rate=None, theta_ref=0.0,
+                     rtol=1e-10, atol=1e-13, dt=None, tau_d=None, omega_pw=None,
+                     hdot_max=None):
+    """Fly the emitted sampled law: ``controller_coefficients`` once, then
+    ``controller_step`` (the CasADi twins of ``bm_ctrl_init`` / ``bm_ctrl_step``)
+    every ``dt`` on the measured pitch and roll, the command held (zero-order
+    hold) while the nonlinear plant ``dynamics`` (3)-(6) is integrated.
+
+    Parameters are those of :func:`simulate` and of :func:`sampling_parameters`
+    (``dt, tau_d, omega_pw, hdot_max``). The output is at the sample instants
+    ``t = 0, dt, 2 dt, ...`` up to the duration (rounded up to whole samples).
+
+    Returns
+    -------
+    Simulation
+        ``law = "sampled"``, ``xc`` the filter memory, ``h_dot`` the command
+        applied from each instant on.
+
+    Raises
+    ------
+    InputError, NumericalError
+        As :func:`simulate`; InputError for sampling parameters the flight
+        code rejects or more than :data:`MAX_SAMPLES` samples.
+    """
+    T, w, _ = check_inputs(sc, duration, initial_rate)
+    prm = sampling_parameters(sc, design, dt, tau_d, omega_pw, hdot_max)
+    dt = prm[cm.CTRL_PARAM_NAMES.index("dt")]
+    N = int(math.ceil(T / dt - 1e-9))
+    if N > MAX_SAMPLES:
+        raise InputError(f"duration / dt = {T:g} / {dt:g} s is {N} samples, more than "
+                         f"{MAX_SAMPLES}: choose a longer dt or a shorter duration")
+    coef = np.asarray(cm.controller_coefficients(prm)).ravel()
+    F = _zoh_step(dt, rtol, atol)
+    fkey = ("zoh_acc", dt, rtol, atol, N)
+    if fkey not in _CACHE:
+        _CACHE[fkey] = F.mapaccum("zoh_loop", N, 2)
+    x0 = initial_state(sc, w)
+    m0 = np.zeros(len(cm.CTRL_MEM_NAMES))
+    hmax = prm[cm.CTRL_PARAM_NAMES.index("hdot_max")]
+    inputs = _inputs_text(w, T, initial_rate is not None, duration is not None)
+    try:
+        Xs, Ms, Hs = _CACHE[fkey](x0, m0, sc.p, coef, theta_ref, hmax)
+    except RuntimeError as e:
+        raise NumericalError(f"sampled-law simulation stopped: CVODES failed ({inputs}, "
+                             f"dt = {dt:g} s): {str(e).splitlines()[-1][:120]}") from None
+    X = np.vstack([x0, np.asarray(Xs).T])
+    mem = np.vstack([m0, np.asarray(Ms).T])
+    hd = np.asarray(Hs).ravel()
+    h_last = float(F(X[-1], mem[-1], sc.p, coef, theta_ref, hmax)[2])
+    if not np.all(np.isfinite(X)) or np.any(np.abs(X[:, 1]) > math.radians(ROLL_LIMIT_DEG)):
+        raise NumericalError(f"sampled-law simulation left its domain ({inputs}, dt = {dt:g} s): "
+                             f"the roll angle reached {ROLL_LIMIT_DEG:g} deg or the state is "
+                             "not finite; reduce the initial rate or dt")
+    return Simulation(t=dt * np.arange(N + 1), x=X, xc=mem, h_dot=np.append(hd, h_last),
+                      law="sampled", dt=dt)
+
+
+# --------------------------------------------------------------------------
+# Nutation decay: fitted from a run, predicted by the continuous law
+# --------------------------------------------------------------------------
+
+#: Runs of :func:`check_sampled` last this many predicted nutation time
+#: constants ``1 / sigma`` ...
+DECAY_TIME_CONSTANTS = 4.0
+#: ... at least this many and at most that many open-loop nutation periods.
+DECAY_PERIODS = (3, 400)
+#: Envelope points below this fraction of the largest are left out of the fit
+#: (the integration's error floor).
+DECAY_FLOOR = 1e-5
+#: The first fraction of a run is left out of the fit (the faster modes die out).
+DECAY_SKIP = 0.2
+#: Agreement asked of the sampled law's fitted nutation decay rate, relative
+#: to the continuous law's prediction (issue 9: within 10 %).
+DECAY_REL_TOL = 0.10
+#: Keys of a :func:`check_sampled` result (``tune --json``'s ``sampled_law``).
+SAMPLED_CHECK_KEYS = ("law", "dt", "tau_d", "omega_pw", "rel_tol", "duration",
+                      "decay_predicted", "decay_sampled", "decay_continuous",
+                      "relative_error", "within_tolerance", "note")
+
+
+def nutation_decay(sim, omega_nut, skip=DECAY_SKIP):
+    """Fitted decay rate ``sigma`` (1/s, positive when damped) of the nutation
+    in a simulation: the transverse body rates ``wx, wy`` (the nutation
+    dominates them), less their running mean over one nutation period
+    ``2 pi / omega_nut`` (the slow orbit-rate and pitch motion), their local
+    extremes of ``|w|`` taken as the envelope, and ``log`` of the envelope fitted
+    by a straight line over the run after its first ``skip`` fraction (points
+    below :data:`DECAY_FLOOR` of the largest left out).
+
+    Returns
+    -------
+    (sigma, n_peaks) : (float, int)
+        ``sigma`` is NaN when fewer than 4 extremes are left to fit.
+    """
+    t = np.asarray(sim.t, float)
+    step = t[1] - t[0]
+    win = max(1, int(round(2 * math.pi / omega_nut / step)))
+    tt, amp = [], []
+    for col in (3, 4):
+        y = np.asarray(sim.x[:, col], float)
+        if y.size <= win:
+            continue
+        mean = np.convolve(y, np.ones(win) / win, mode="same")
+        r = (y - mean)[win:-win]
+        ts = t[win:-win]
+        a = np.abs(r)
+        i = np.nonzero((a[1:-1] >= a[:-2]) & (a[1:-1] > a[2:]))[0] + 1
+        tt.append(ts[i])
+        amp.append(a[i])
+    tt = np.concatenate(tt) if tt else np.array([])
+    amp = np.concatenate(amp) if amp else np.array([])
+    top = amp.max() if amp.size else 0.0
+    keep = (tt >= t[0] + skip * (t[-1] - t[0])) & (amp > DECAY_FLOOR * top)
+    if np.count_nonzero(keep) < 4:
+        return float("nan"), int(np.count_nonzero(keep))
+    slope = np.polyfit(tt[keep], np.log(amp[keep]), 1)[0]
+    return float(-slope), int(np.count_nonzero(keep))
+
+
+def nutation_pole(sc, design=None):
+    """The nutation pole (upper one) of the ideal continuous combined law:
+    a root of the generated ``charpoly_combined`` named ``"nutation"`` by its
+    eigenvector (:func:`derive.analysis.modes.find`); None when no mode is
+    named so."""
+    from derive.analysis import loops, locus, modes
+    g = {**sc.gains(), **(design or {})}
+    args = [g[n] for n in laws.GAIN_NAMES]
+    roots = locus.batch_roots(loops.combined(sc.p, sc.h, sc.eta, *args))[0]
+    return modes.find(sc, roots, "combined", **{n: g[n] for n in laws.GAIN_NAMES})
+
+
+def check_sampled(sc, design=None, dt=None, initial_rate=None):
+    """Fly ``design`` on the sampled law at ``dt`` and compare its fitted
+    nutation decay rate with the continuous law's prediction ``-Re`` of
+    :func:`nutation_pole`.
+
+    The run lasts :data:`DECAY_TIME_CONSTANTS` predicted time constants
+    (within :data:`DECAY_PERIODS` nutation periods); the fit is
+    :func:`nutation_decay`; the same fit on the continuous law's run is
+    reported beside it (what the fit itself gives on the ideal law).
+
+    Returns
+    -------
+    dict
+        ``law`` ("sampled"), ``dt`` (s), ``tau_d`` (s), ``omega_pw`` (rad/s),
+        ``duration`` (s), ``decay_predicted`` (1/s), ``decay_sampled`` (1/s),
+        ``decay_continuous`` (1/s, the fit on the continuous run),
+        ``relative_error`` (sampled vs predicted), ``within_tolerance``
+        (bool, :data:`DECAY_REL_TOL`) and ``note`` (why not, when not).
+    """
+    om = _nutation_frequency(sc)
+    out = dict.fromkeys(SAMPLED_CHECK_KEYS)
+    out.update(law="sampled", dt=dt, rel_tol=DECAY_REL_TOL, within_tolerance=False)
+    try:
+        prm = sampling_parameters(sc, design, dt)
+    except InputError as e:
+        return {**out, "note": f"not compared: {e}"}
+    dt = prm[cm.CTRL_PARAM_NAMES.index("dt")]
+    out.update(dt=dt, tau_d=prm[cm.CTRL_PARAM_NAMES.index("tau_d")],
+               omega_pw=prm[cm.CTRL_PARAM_NAMES.index("omega_pw")])
+    pole = nutation_pole(sc, design)
+    if pole is None or not pole.real < 0:
+        what = "no mode is named nutation" if pole is None else "the nutation is not damped"
+        return {**out, "note": f"not compared: in the continuous law {what}"}
+    sigma = -pole.real
+    period = 2 * math.pi / om
+    T = min(max(DECAY_TIME_CONSTANTS / sigma, DECAY_PERIODS[0] * period),
+            DECAY_PERIODS[1] * period)
+    w = sc.initial_rate if initial_rate is None else initial_rate
+    try:
+        S = simulate_sampled(sc, design, T, w, dt=dt)
+        C = simulate(sc, design, T, n=len(S.t), initial_rate=w)
+    except (InputError, NumericalError) as e:
+        return {**out, "duration": T, "decay_predicted": sigma, "note": f"not compared: {e}"}
+    fs, ns = nutation_decay(S, om)
+    fc, _ = nutation_decay(C, om)
+    rel = abs(fs - sigma) / sigma if math.isfinite(fs) else None
+    ok = rel is not None and rel <= DECAY_REL_TOL
+    note = ""
+    if rel is None:
+        note = f"the fit found only {ns} nutation extremes (too few to fit a decay)"
+    elif not ok:
+        note = (f"the sampled law decays {'faster' if fs > sigma else 'slower'} than the "
+                f"continuous law predicts: at omega_nut dt = {om * dt:.3g} rad the hold and "
+                f"the derivative filter (tau_d = {out['tau_d']:.3g} s) lag the loop by about "
+                f"{math.degrees(om * (dt / 2 + out['tau_d'])):.0f} deg at the nutation "
+                "frequency; a shorter dt brings them together")
+    out.update(duration=T, decay_predicted=sigma, decay_sampled=fs, decay_continuous=fc,
+               relative_error=rel, within_tolerance=bool(ok), note=note)
+    return out
+
+
+def format_sampled_check(r):
+    """One line of text for a :func:`check_sampled` result."""
+    if r.get("relative_error") is None:
+        return f"Sampled law (dt = {r['dt']}): {r['note']}"
+    return (f"Sampled law, dt = {r['dt']:.4g} s: nutation decay {r['decay_sampled']:.4g} 1/s, "
+            f"continuous prediction {r['decay_predicted']:.4g} 1/s "
+            f"({100 * r['relative_error']:.1f} % apart, "
+            f"{'within' if r['within_tolerance'] else 'NOT within'} "
+            f"{100 * r['rel_tol']:g} %)" + (f": {r['note']}" if r["note"] else ""))
 
 
 def simulate_linear(sc, design=None, duration=None, n=2001, initial_rate=None,

@@ -54,10 +54,10 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from derive.model import stability
+from derive.model import closed_loop, stability
 from derive.errors import InputError
 from derive.model.symbols import k as K, knut as KNUT
-from derive.analysis import exact, locus, loops
+from derive.analysis import exact, locus, loops, modes
 
 BOX = ("Ix", "Iy", "Iz", "Ixz", "h")
 
@@ -173,6 +173,7 @@ class TuneResult:
     best_region: str = None
     corner_evaluations: int = None
     bound_sources: dict = field(default_factory=dict)
+    sampled_law: dict = None
 
     def as_dict(self):
         d = dict(self.design)
@@ -195,6 +196,7 @@ class TuneResult:
             "best_region": self.best_region,
             "corner_evaluations": self.corner_evaluations,
             "bound_sources": self.bound_sources,
+            "sampled_law": self.sampled_law,
         })
         best = max((b for b in self.baselines if b["stable_at_all_corners"]),
                    key=lambda b: b["worst_case_damping_ratio"], default=None)
@@ -214,13 +216,10 @@ def baselines(sc, box=None):
     configured ``k``; (31) with ``k`` of the sign that damps nutation (when
     it differs); (41) with the configured network (``k = 0``)."""
     cl31 = exact.charpoly_pd(sc.p, sc.h, sc.eta, sc.kp, sc.kd, K)
-    from derive.model import closed_loop
-    om = _nutation_frequency(sc)
-    sens, _ = closed_loop.k_damping_sensitivity(cl31, {}, om)
-    sign = -1.0 if sens.real > 0 else 1.0
+    sign = closed_loop.damping_sign(cl31, K, modes.nutation_frequency(sc)).sign
     items = [(f"(31) PD + roll, k = {sc.k:g} (configured)",
               _row(sc.kp, sc.kd, sc.k, 0.0, sc.tau1, sc.tau2))]
-    if sc.k != 0 and math.copysign(1.0, sc.k) != sign:
+    if sign != 0 and sc.k != 0 and math.copysign(1.0, sc.k) != sign:
         items.append((f"(31) PD + roll, k = {sign * abs(sc.k):g} (damping sign)",
                       _row(sc.kp, sc.kd, sign * abs(sc.k), 0.0, sc.tau1, sc.tau2)))
     items.append((f"(41) network, knut = {sc.knut:g}, tau = {sc.tau1:.4g}/{sc.tau2:.4g} s, "
@@ -243,11 +242,6 @@ def _tc(decay):
     return float(1.0 / decay) if decay > 0 and math.isfinite(decay) else None
 
 
-def _nutation_frequency(sc):
-    r = locus.batch_roots(loops.open_loop(sc.p, sc.h, sc.eta))[0]
-    return float(np.max(np.abs(r.imag)))
-
-
 def _gain_scale(sc, gain):
     """The plant's scale of a gain: ``omega_nut / |d Re(s_nut) / dg|`` at
     ``g = 0``, the gain at which the first-order shift of the nutation pair
@@ -258,19 +252,16 @@ def _gain_scale(sc, gain):
     nutation root of ``CL(0)`` (implicit differentiation). None when the gain
     does not move the nutation pair (e.g. ``Ixz = 0``: nothing couples
     nutation to the wheel)."""
-    om = _nutation_frequency(sc)
+    om = modes.nutation_frequency(sc)
     if gain == "k":
-        c0 = loops.pd(sc.p, sc.h, sc.eta, sc.kp, sc.kd, 0.0)[0]
-        c1 = loops.pd(sc.p, sc.h, sc.eta, sc.kp, sc.kd, 1.0)[0] - c0
+        cl, g = exact.charpoly_pd(sc.p, sc.h, sc.eta, sc.kp, sc.kd, K), K
     else:
-        c0 = loops.nutation(sc.p, sc.h, sc.eta, sc.kp, sc.kd, 0.0, sc.tau1, sc.tau2)[0]
-        c1 = loops.nutation(sc.p, sc.h, sc.eta, sc.kp, sc.kd, 1.0, sc.tau1, sc.tau2)[0] - c0
-    r = locus.batch_roots(c0)[0]
-    s0 = r[np.argmin(np.abs(r - 1j * om))]
-    dcs = np.polyval(np.polyder(c0), s0)
-    if dcs == 0:
+        cl, g = exact.charpoly_nutation(sc.p, sc.h, sc.eta, sc.kp, sc.kd, KNUT, sc.tau1,
+                                        sc.tau2), KNUT
+    d = closed_loop.damping_sign(cl, g, om)
+    if d.uncoupled:
         return None
-    rate = abs((-np.polyval(c1, s0) / dcs).real)
+    rate = abs(d.sensitivity.real)
     scale = om / rate if rate > 0 else math.inf
     return scale if math.isfinite(scale) and scale > 0 else None
 
@@ -341,7 +332,7 @@ def search_bounds(sc, tune_pd=False, detail=False):
     next_, nsrc = _gain_extent(res41, sc, "knut")
     k_hi = math.log10(1.5 * kext)
     kn_hi = math.log10(3.0 * next_)
-    tau_n = 1.0 / _nutation_frequency(sc)
+    tau_n = 1.0 / modes.nutation_frequency(sc)
     b = {"k": (-1.5 * kext, 1.5 * kext), "log10_abs_k": (k_hi - DECADES, k_hi),
          "log10_knut": (kn_hi - DECADES, kn_hi),
          "log10_tau1": (math.log10(tau_n / 30), math.log10(tau_n * 30)),
@@ -868,7 +859,7 @@ def _region_entry(sc, name, k_sign, knut_sign, design, box, check, names, u, eva
 
 
 def tune(sc, budget=6000, seed=0, tune_pd=False, progress=None, regions=None,
-         single_region=False):
+         single_region=False, sampled_dt=None):
     """Maximize the worst-case damping ratio over the box corners, in every
     sign region of ``k`` and ``K_nut``.
 
@@ -904,6 +895,10 @@ def tune(sc, budget=6000, seed=0, tune_pd=False, progress=None, regions=None,
         with ``k`` of either sign (linear) and ``K_nut > 0`` (log), SciPy's
         differential evolution on the CasADi-evaluated loops, Nelder-Mead.
         Kept as the reference of ``make bench``.
+    sampled_dt : float, optional
+        Sample period (s) of the sampled-law re-check of the result
+        (:func:`derive.analysis.simulate.check_sampled`, reported as
+        ``sampled_law``); default :func:`derive.analysis.simulate.default_dt`.
 
     Returns
     -------
@@ -968,6 +963,9 @@ def tune(sc, budget=6000, seed=0, tune_pd=False, progress=None, regions=None,
     inside = interior_check(sc, [best["design"][n] for n in
                                  ("kp", "kd", "k", "knut", "tau1", "tau2")])
     base = baselines(sc, box)
+    say("  the design flown on the sampled flight law (nutation decay vs the continuous law)")
+    from derive.analysis import simulate
+    sampled = simulate.check_sampled(sc, dict(best["design"]), sampled_dt)
     secs = time.perf_counter() - t0
     say(f"tune: worst-case damping {best['worst_case_damping_ratio']:.4f} (region "
         f"{best['region']}) in {secs:.1f} s ({evaluations} designs)")
@@ -982,7 +980,7 @@ def tune(sc, budget=6000, seed=0, tune_pd=False, progress=None, regions=None,
         uncertainty={n: sc.uncertainty.get(n, 0.0) for n in BOX}, history=history,
         slowest_time_constant=best["slowest_time_constant"],
         at_bounds=best["at_search_bounds"], regions=entries, best_region=best["region"],
-        corner_evaluations=corner_evals, bound_sources=sources)
+        corner_evaluations=corner_evals, bound_sources=sources, sampled_law=sampled)
 
 
 def _fmt_tc(tc):
@@ -1037,4 +1035,7 @@ def format_result(r):
     if d["improvement_over_best_baseline"]:
         L.append(f"  tuned / best stable configured design ({d['best_baseline']}): "
                  f"{d['improvement_over_best_baseline']:.2f} x the worst-case damping")
+    if d.get("sampled_law"):
+        from derive.analysis import simulate
+        L += ["", simulate.format_sampled_check(d["sampled_law"])]
     return "\n".join(L)

@@ -177,9 +177,10 @@ def _table_i(d):
 def _sign_of_k(d):
     vals = {**paper.TABLE_I_PARAMETERS, **paper.PAPER_GAINS}
     sub = numeric.substitution(vals)
-    om = float(sub[h] / sp.sqrt(sub[Ix] * sub[Iy]))
-    sens, root = closed_loop.k_damping_sensitivity(d.cl_pd, sub, om)
-    sign = -1 if sens.real > 0 else 1
+    om = closed_loop.nutation_frequency(numeric.roots(d.tp_phys.Gamma, vals))
+    om_estimate = float(sub[h] / sp.sqrt(sub[Ix] * sub[Iy]))    # printed beside it
+    ds = closed_loop.damping_sign(d.cl_pd, k, om, sub)
+    sens, root, sign = ds.sensitivity, ds.root, ds.sign
     at = {}
     for kv in (1, -1):
         rs = numeric.roots(d.cl_pd, {**vals, "k": kv})
@@ -188,9 +189,9 @@ def _sign_of_k(d):
     # of inertia (I13 = +Ixz, i.e. Ixz -> -Ixz in (1))
     flipped = dict(sub)
     flipped[Ixz] = -sub[Ixz]
-    sens_flip, _ = closed_loop.k_damping_sensitivity(d.cl_pd, flipped, om)
-    sign_flip = -1 if sens_flip.real > 0 else 1
-    return dict(sensitivity=sens, root=root, sign=sign, at=at, omega=om,
+    ds_flip = closed_loop.damping_sign(d.cl_pd, k, om, flipped)
+    sens_flip, sign_flip = ds_flip.sensitivity, ds_flip.sign
+    return dict(sensitivity=sens, root=root, sign=sign, at=at, omega=om_estimate,
                 paper_sign=paper.PAPER_K_SIGN, sign_flipped=sign_flip,
                 sensitivity_flipped=sens_flip)
 

@@ -2,6 +2,8 @@
 network (37)-(41), at ``eta = 0`` in the paper's polynomials and for any pivot
 angle ``eta`` as the determinant of the closed-loop polynomial matrix.
 """
+from dataclasses import dataclass
+
 import numpy as np
 import sympy as sp
 
@@ -74,9 +76,18 @@ def charpoly_combined_general(P, g):
     return _closed_loop_det(P, g, "combined")
 
 
+def nutation_frequency(open_loop_poles):
+    """The open-loop nutation frequency (rad/s), the toolkit's one
+    definition: the largest ``|Im s|`` of the open-loop poles (the fast
+    yaw/roll pair of (22), ``~ |h| / sqrt(Ix Iy)``)."""
+    return float(max(abs(complex(z).imag) for z in open_loop_poles))
+
+
 def nutation_root(roots, omega_nut):
-    """The upper nutation root: the root with positive imaginary part closest
-    to ``omega_nut``.
+    """The upper root nearest the nutation: the root with positive imaginary
+    part closest to ``omega_nut`` (the frequency of the pole named nutation
+    by its eigenvector, :mod:`derive.analysis.modes`, where the caller has
+    it; else :func:`nutation_frequency`).
 
     Picks the nutation pair among the roots of (22), (31) or (41)."""
     roots = np.asarray(roots, dtype=complex)
@@ -84,21 +95,73 @@ def nutation_root(roots, omega_nut):
     return up[np.argmin(np.abs(up.imag - omega_nut))]
 
 
-def k_damping_sensitivity(charpoly, values, omega_nut):
-    """Sensitivity ``d Re(s_nut) / dk`` at ``k = 0`` of the nutation root of (31).
+@dataclass(frozen=True)
+class DampingSign:
+    """Which sign of a loop gain damps nutation (:func:`damping_sign`).
 
-    By implicit differentiation of ``CL(s, k) = 0``:
-    ``ds/dk = -(dCL/dk) / (dCL/ds)`` at the nutation root of ``CL(s, 0)``.
-    ``values`` maps every other symbol to a number. The sign of ``k`` that
-    damps nutation is ``-sign`` of the returned real part.
-
-    Returns ``(sensitivity, root_at_k0)``.
+    Attributes
+    ----------
+    gain : sympy.Symbol
+        ``k`` of (31) or ``K_nut`` of (41).
+    sign : int
+        ``+1`` or ``-1``: small gains of this sign move the nutation pair
+        left; ``0``: no sign does (the gain does not move it to first order).
+    sensitivity : complex
+        ``d s_nut / d gain`` at ``gain = 0`` (1/s per unit gain).
+    root : complex
+        The nutation root at ``gain = 0``.
+    uncoupled : bool
+        ``d CL / d gain = 0`` identically: nothing couples nutation to the
+        wheel through this gain (e.g. ``Ixz = 0`` at ``eta = 0``: ``B(s) = 0``).
     """
-    cl = sp.expand(charpoly.subs(values))
-    cl0 = cl.subs(k, 0)
+    gain: sp.Symbol
+    sign: int
+    sensitivity: complex
+    root: complex
+    uncoupled: bool
+
+
+def damping_sign(charpoly, gain, omega_nut, values=None):
+    """The sign of ``gain`` that damps nutation, the toolkit's one rule (used
+    by the report, ``analyze`` and ``tune``), for ``k`` in (31) and for
+    ``K_nut`` in (41).
+
+    By implicit differentiation of ``CL(s, g) = 0``:
+    ``ds/dg = -(dCL/dg) / (dCL/ds)`` at the nutation root of ``CL(s, 0)``
+    (:func:`nutation_root` nearest ``omega_nut``); the damping sign is
+    ``-sign(Re ds/dg)``, and 0 when ``Re ds/dg = 0`` or when ``dCL/dg``
+    vanishes identically (then ``uncoupled``).
+
+    Parameters
+    ----------
+    charpoly : sympy.Expr
+        Polynomial in ``s`` and ``gain``.
+    gain : sympy.Symbol
+    omega_nut : float
+        Frequency of the nutation pair at ``gain = 0`` (rad/s).
+    values : dict, optional
+        Substitution for every other symbol.
+
+    Returns
+    -------
+    DampingSign
+    """
+    cl = sp.expand(sp.sympify(charpoly).subs(values or {}))
+    cl0 = cl.subs(gain, 0)
     coeffs = [complex(c) for c in sp.Poly(cl0, s).all_coeffs()]
-    root = nutation_root(np.roots(coeffs), omega_nut)
-    dk = sp.lambdify(s, sp.diff(cl, k).subs(k, 0), "numpy")
+    root = complex(nutation_root(np.roots(coeffs), omega_nut))
+    dcl = sp.expand(sp.diff(cl, gain).subs(gain, 0))
+    if sp.expand(sp.diff(cl, gain)) == 0:
+        return DampingSign(gain, 0, 0j, root, True)
+    dg = sp.lambdify(s, dcl, "numpy")
     ds = sp.lambdify(s, sp.diff(cl0, s), "numpy")
-    sens = -complex(dk(root)) / complex(ds(root))
-    return sens, root
+    sens = -complex(dg(root)) / complex(ds(root))
+    sign = -1 if sens.real > 0 else 1 if sens.real < 0 else 0
+    return DampingSign(gain, sign, sens, root, False)
+
+
+def k_damping_sensitivity(charpoly, values, omega_nut):
+    """Sensitivity ``d Re(s_nut) / dk`` at ``k = 0`` of the nutation root of (31)
+    (:func:`damping_sign` for ``k``). Returns ``(sensitivity, root_at_k0)``."""
+    d = damping_sign(charpoly, k, omega_nut, values)
+    return d.sensitivity, d.root

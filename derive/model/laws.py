@@ -223,11 +223,14 @@ def realisation(name="combined", **gains):
     gains ``kp, kd, k, knut, tau1, tau2`` (:data:`GAIN_NAMES`; absent ones
     are 0), lambdified once from :func:`_symbolic_realisation`.
 
+    With ``K_nut = 0`` the network's output gain is zero and its states are
+    uncoupled; ``tau1 tau2 = 0`` is then realised with ``tau1 = tau2 = 1``.
+
     Raises
     ------
     ValueError
         For an unknown gain name, or a network time constant product
-        ``tau1 tau2 = 0`` in a law with the network.
+        ``tau1 tau2 = 0`` with ``K_nut != 0``.
     """
     unknown = set(gains) - set(GAIN_NAMES)
     if unknown:
@@ -239,7 +242,10 @@ def realisation(name="combined", **gains):
     shapes, fn = _LAMBDIFIED[name]
     vals = [float(gains.get(g, 0.0)) for g in GAIN_NAMES]
     if name != "pd" and vals[4] * vals[5] == 0:
-        raise ValueError("the network (37) needs tau1 tau2 != 0 for a state-space realisation")
+        if vals[3] != 0:
+            raise ValueError("the network (37) needs tau1 tau2 != 0 for a state-space "
+                             "realisation")
+        vals[4] = vals[5] = 1.0      # K_nut = 0: the network is off, its time constants moot
     out = [np.array(v, dtype=float).reshape(sh) for v, sh in zip(fn(*vals), shapes)]
     D0, D1, A, B, C = out
     return Realisation(D0.ravel(), D1.ravel(), A, B, C.ravel())
