@@ -485,6 +485,7 @@ def _sim_axes(plt, title):
 
 
 def _plot_sim(axs, S, label, sc, **kw):
+    label = f"{label} ({S.law_label})"          # which law flew (simulate.Simulation)
     a = np.degrees(S.angles)
     for i in range(3):
         axs[i].plot(S.t, a[:, i], label=label, **kw)

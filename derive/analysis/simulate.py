@@ -380,6 +380,7 @@ def sampling_parameters(sc, design=None, dt=None, tau_d=None, omega_pw=None, hdo
     """
     g = {**sc.gains(), **(design or {})}
     dt = default_dt(sc, design) if dt is None else dt
+    dt = validity.check({"dt": dt}, ("controller",), where="sampled law")["dt"]
     prm = {"kp": g["kp"], "kd": g["kd"], "k": g["k"], "knut": g["knut"], "tau1": g["tau1"],
            "tau2": g["tau2"], "dt": dt,
            "tau_d": 0.5 * float(dt) if tau_d is None else tau_d,

@@ -275,22 +275,20 @@ def _isolate(factor):
     return out
 
 
-def stable_gain_set(charpoly, gain, s=S_SYM):
-    """Exact set of values of ``gain`` for which ``charpoly`` (a SymPy
-    expression in ``s`` and ``gain`` only) is asymptotically stable.
-
-    Returns a :class:`GainStability`; see the module docstring for the rule.
-    """
-    poly = _as_poly(charpoly, gain, s)
-    n = poly.degree()
-    if n < 1:
-        raise ValueError("characteristic polynomial has degree < 1 in s")
-    coeffs = [poly.domain.to_sympy(c) for c in poly.rep.to_list()]
-    cpolys = [sp.Poly(c, gain, domain=sp.QQ) for c in coeffs]
+def _conditions(coeffs, cpolys, gain):
+    """The Routh-Hurwitz conditions of (31)/(41) with one free gain, as named
+    polynomials in ``gain``: ``a0``, ``an`` and ``H1 .. H(n-1)``; also the
+    Hurwitz determinants."""
     dets = hurwitz_determinants(coeffs, gain)
     conds = [("a0", cpolys[0]), ("an", cpolys[-1])] + [
         (f"H{i}", sp.Poly(d, gain, domain=sp.QQ)) for i, d in enumerate(dets[:-1], 1)]
-    # distinct irreducible factors of the conditions: distinct factors share no root
+    return conds, dets
+
+
+def _separated_roots(conds, gain):
+    """Real roots of the conditions' distinct irreducible factors (distinct
+    factors share no root), as ``(enclosure, factor, index, condition names)``
+    sorted by position, enclosures refined until no two overlap."""
     factors = {}
     for name, p in conds:
         if p.degree() < 1:
@@ -304,11 +302,10 @@ def stable_gain_set(charpoly, gain, s=S_SYM):
         for idx, enc in enumerate(_isolate(f)):
             cands.append((enc, f, idx, names))
     cands.sort(key=lambda c: c[0][0])
-    # enclosures of different factors must not overlap: refine until they do not
     for _ in range(200):
         clash = [i for i in range(len(cands) - 1) if not cands[i][0][1] < cands[i + 1][0][0]]
         if not clash:
-            break
+            return cands
         for i in clash:
             for j in (i, i + 1):
                 (a, b), f, idx, names = cands[j]
@@ -317,23 +314,31 @@ def stable_gain_set(charpoly, gain, s=S_SYM):
                 a, b = f.refine_root(a, b, eps=(b - a) / 1024)
                 cands[j] = ((sp.Rational(a), sp.Rational(b)), f, idx, names)
         cands.sort(key=lambda c: c[0][0])
-    else:
-        raise NumericalError(f"the stability boundaries in {gain} could not be separated "
-                             "(root isolation did not converge)")
-    boundaries = []
-    for (lo, hi), f, idx, names in cands:
-        kind = ("degree drop" if "a0" in names else "zero root" if "an" in names else "pair")
-        exact = (sp.Rational(lo) if lo == hi else
-                 (-f.TC() / f.LC() if f.degree() == 1 else sp.CRootOf(f.as_expr(), idx)))
-        boundaries.append(Boundary(value=float((lo + hi) / 2), exact=exact, enclosure=(lo, hi),
-                                   conditions=sorted(names, key=_cond_order), kind=kind))
+    raise NumericalError(f"the stability boundaries in {gain} could not be separated "
+                         "(root isolation did not converge)")
+
+
+def _boundary(enc, f, idx, names):
+    """The :class:`Boundary` of one separated root (its kind from the
+    conditions that vanish there; exact value rational, linear or CRootOf)."""
+    lo, hi = enc
+    kind = ("degree drop" if "a0" in names else "zero root" if "an" in names else "pair")
+    exact = (sp.Rational(lo) if lo == hi else
+             (-f.TC() / f.LC() if f.degree() == 1 else sp.CRootOf(f.as_expr(), idx)))
+    return Boundary(value=float((lo + hi) / 2), exact=exact, enclosure=(lo, hi),
+                    conditions=sorted(names, key=_cond_order), kind=kind)
+
+
+def _stable_spans(boundaries, at):
+    """The open intervals between consecutive boundaries on which the
+    polynomial is Hurwitz (tested exactly at one rational interior point,
+    ``at(t)`` its coefficients): ``(float intervals, exact intervals)``;
+    marks the boundaries that end a stable interval (``edge``)."""
     isol = [b.enclosure for b in boundaries]
     m = len(boundaries)
-    # open intervals between consecutive candidates, as (index of lower end, of upper end)
     spans = [(None, 0 if m else None)] + [(i, i + 1) for i in range(m - 1)] + (
         [(m - 1, None)] if m else [])
     intervals, exact = [], []
-    at = lambda t: [p.eval(t) if p.degree() > 0 else p.LC() for p in cpolys]
     for lo_i, hi_i in spans:
         if lo_i is None and hi_i is None:
             t = sp.Integer(0)
@@ -354,6 +359,31 @@ def stable_gain_set(charpoly, gain, s=S_SYM):
                 boundaries[i].edge = True
         intervals.append((lo_f, hi_f))
         exact.append((lo_e, hi_e))
+    return intervals, exact
+
+
+def stable_gain_set(charpoly, gain, s=S_SYM):
+    """Exact set of values of ``gain`` for which ``charpoly`` (a SymPy
+    expression in ``s`` and ``gain`` only; (31) in ``k``, (41) in ``K_nut``)
+    is asymptotically stable.
+
+    The boundaries are the separated real roots of the Routh-Hurwitz
+    conditions (:func:`_conditions`, :func:`_separated_roots`); each open
+    interval between them is tested exactly at one interior point
+    (:func:`_stable_spans`).
+
+    Returns a :class:`GainStability`; see the module docstring for the rule.
+    """
+    poly = _as_poly(charpoly, gain, s)
+    n = poly.degree()
+    if n < 1:
+        raise ValueError("characteristic polynomial has degree < 1 in s")
+    coeffs = [poly.domain.to_sympy(c) for c in poly.rep.to_list()]
+    cpolys = [sp.Poly(c, gain, domain=sp.QQ) for c in coeffs]
+    conds, dets = _conditions(coeffs, cpolys, gain)
+    boundaries = [_boundary(*c) for c in _separated_roots(conds, gain)]
+    at = lambda t: [p.eval(t) if p.degree() > 0 else p.LC() for p in cpolys]
+    intervals, exact = _stable_spans(boundaries, at)
     for b in boundaries:
         if b.kind == "pair":
             b.crossing_frequency = _crossing_frequency(at(sum(b.enclosure) / 2))
