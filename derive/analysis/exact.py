@@ -83,7 +83,13 @@ def evaluate(function, args, gens=()):
             raise ValueError(f"input {function.name_in(i)} of {function.name()} needs "
                              f"{function.nnz_in(i)} values, got {len(vec)}")
         inputs.append([conv(v) for v in vec])
-    ops = _operators(R, ground, trig)
+    return _replay(function, inputs, R, _operators(R, ground, trig))
+
+
+def _replay(function, inputs, R, ops):
+    """Run the instructions of ``function`` over the ring ``R`` on the
+    converted ``inputs`` (one list of ring elements per input), each
+    arithmetic opcode by its entry in ``ops`` (:func:`_operators`)."""
     w = [None] * function.sz_w()
     outs = [[R(0)] * function.nnz_out(i) for i in range(function.n_out())]
     for i in range(function.n_instructions()):

@@ -300,19 +300,8 @@ def simulate(sc, design=None, duration=None, n=2001, initial_rate=None, theta_re
     T, w, n = check_inputs(sc, duration, initial_rate, n)
     inputs = _inputs_text(w, T, initial_rate is not None, duration is not None)
     tgrid = np.linspace(0.0, T, n)
-    f, hfun = _closed_loop()
-    nseg = _segments(n)
-    m = (n - 1) // nseg                            # output intervals per segment
-    Tseg = T / nseg
-    budget = _step_budget(sc, g, w, Tseg / m)
-    key = ("F", Tseg, m, rtol, atol, budget)
-    if key not in _CACHE:                          # autonomous: one integrator per segment
-        grid = np.linspace(0.0, Tseg, m + 1)[1:]
-        _CACHE[key] = ca.integrator("closed_loop", "cvodes", f, 0.0, grid,
-                                    {"abstol": atol, "reltol": rtol,
-                                     "max_num_steps": budget,
-                                     "disable_internal_warnings": True})
-    F = _CACHE[key]
+    _, hfun = _closed_loop()
+    F, nseg, m = _segment_integrator(sc, g, w, T, n, rtol, atol)
     real = laws.realisation("combined", **{n: g[n] for n in laws.GAIN_NAMES})
     x0 = np.concatenate([initial_state(sc, w), np.zeros(real.states)])
     par = np.concatenate([sc.p, real.pack(), [theta_ref]])
@@ -330,6 +319,33 @@ def simulate(sc, design=None, duration=None, n=2001, initial_rate=None, theta_re
         if long_run:
             progress(f"simulation {100 * (i + 1) // nseg:3d} %  (t = {tgrid[(i + 1) * m]:.4g} "
                      f"of {T:.4g} s, {time.perf_counter() - t0:.1f} s)")
+    _check_domain(X, tgrid, inputs)
+    hd = np.asarray(hfun.map(X.shape[0])(X.T, par)).ravel()
+    return Simulation(t=tgrid, x=X[:, :8], xc=X[:, 8:], h_dot=hd)
+
+
+def _segment_integrator(sc, g, w, T, n, rtol, atol):
+    """``(F, segments, intervals per segment)``: the CVODES integrator of the
+    continuous closed loop over one of the equal segments of ``[0, T]``
+    (cached; the loop is autonomous), with the step budget of
+    :func:`_step_budget`."""
+    f, _ = _closed_loop()
+    nseg = _segments(n)
+    m = (n - 1) // nseg                            # output intervals per segment
+    Tseg = T / nseg
+    budget = _step_budget(sc, g, w, Tseg / m)
+    key = ("F", Tseg, m, rtol, atol, budget)
+    if key not in _CACHE:
+        grid = np.linspace(0.0, Tseg, m + 1)[1:]
+        _CACHE[key] = ca.integrator("closed_loop", "cvodes", f, 0.0, grid,
+                                    {"abstol": atol, "reltol": rtol,
+                                     "max_num_steps": budget,
+                                     "disable_internal_warnings": True})
+    return _CACHE[key], nseg, m
+
+
+def _check_domain(X, tgrid, inputs):
+    """NumericalError when the run left ``|phi| <= ROLL_LIMIT_DEG`` or is not finite."""
     out = np.nonzero(np.abs(X[:, 1]) > math.radians(ROLL_LIMIT_DEG))[0]
     if out.size:
         raise NumericalError(
@@ -338,8 +354,6 @@ def simulate(sc, design=None, duration=None, n=2001, initial_rate=None, theta_re
             "so a nutation this large cannot be simulated: reduce the initial rate")
     if not np.all(np.isfinite(X)):
         raise NumericalError(f"simulation produced non-finite states ({inputs})")
-    hd = np.asarray(hfun.map(X.shape[0])(X.T, par)).ravel()
-    return Simulation(t=tgrid, x=X[:, :8], xc=X[:, 8:], h_dot=hd)
 
 
 # --------------------------------------------------------------------------
@@ -467,11 +481,9 @@ def simulate_sampled(sc, design=None, duration=None, initial_rate=None, theta_re
     mem = np.vstack([m0, np.asarray(Ms).T])
     hd = np.asarray(Hs).ravel()
     h_last = float(F(X[-1], mem[-1], sc.p, coef, theta_ref, hmax)[2])
-    if not np.all(np.isfinite(X)) or np.any(np.abs(X[:, 1]) > math.radians(ROLL_LIMIT_DEG)):
-        raise NumericalError(f"sampled-law simulation left its domain ({inputs}, dt = {dt:g} s): "
-                             f"the roll angle reached {ROLL_LIMIT_DEG:g} deg or the state is "
-                             "not finite; reduce the initial rate or dt")
-    return Simulation(t=dt * np.arange(N + 1), x=X, xc=mem, h_dot=np.append(hd, h_last),
+    tgrid = dt * np.arange(N + 1)
+    _check_domain(X, tgrid, f"{inputs}, sampled law dt = {dt:g} s")
+    return Simulation(t=tgrid, x=X, xc=mem, h_dot=np.append(hd, h_last),
                       law="sampled", dt=dt)
 
 
