@@ -92,3 +92,16 @@ def test_tune_reports_the_sampled_recheck(paper):
     assert s["within_tolerance"] and s["relative_error"] <= 0.10
     assert "kp" in d and "regions" in d and "worst_case_damping_ratio" in d
     assert "Sampled law, dt = 0.5 s" in tune.format_result(r)
+
+
+def test_simulation_figures_say_which_law_flew(paper):
+    from derive.analysis import figures
+    plt = figures._plt()
+    for S, word in ((simulate.simulate(paper, duration=200.0, n=201), "continuous law"),
+                    (simulate.simulate(paper, duration=200.0, law="sampled", dt=2.0),
+                     "sampled law, dt = 2 s")):
+        fig, axs = figures._sim_axes(plt, "t")
+        figures._plot_sim(axs, S, "design", paper)
+        labels = [ln.get_label() for ax in axs for ln in ax.get_lines()]
+        assert labels and all(word in lab for lab in labels), labels
+        plt.close(fig)

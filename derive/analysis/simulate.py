@@ -1,17 +1,28 @@
 """Nonlinear simulation of the closed loops (Figs. 6, 7 and the tuned design).
 
 The plant is the generated ``dynamics(p, x, u)`` (exact kinematics and
-Euler's equation (3)-(6)); the controller is the paper's ideal law
+Euler's equation (3)-(6)). Two laws can fly (:data:`LAWS`):
 
-    h_dot = KP e + KD e' + G_nut(s) phi,   e = theta + k phi - theta_ref    (25)-(27), (38)
+* ``"continuous"`` -- the paper's ideal law
 
-with ``e'`` the exact rate ``theta' + k phi'`` (the angle rates are the first
-outputs of ``dynamics``, which do not depend on ``u``), and the network (37)
-realized as ``x_c1' = x_c2``, ``tau1 tau2 x_c2' = phi - x_c1 - (tau1 + tau2) x_c2``,
-output ``K_nut x_c2`` (so ``x_c2 = s phi / ((1 + tau1 s)(1 + tau2 s))``).
-The closed loop is one CasADi SX expression integrated with CVODES.
-:func:`simulate_linear` runs the same law on the linear model (8)-(10)
-(``generated.casadi_model.linear_model``, secular term included). Both use the
+      h_dot = (KP + KD s) e + G_nut(s) phi,   e = theta + k phi - theta_ref    (25)-(27), (32), (38)
+
+  in the one state-space realisation of :mod:`derive.model.laws`
+  (``h_dot = D0 y + D1 y' + C x_c``, ``x_c' = A x_c + B y``, ``y = (theta,
+  phi, theta_ref)``), the rates ``y'`` exact (the angle rates are the first
+  outputs of ``dynamics``, which do not depend on ``u``). The closed loop is
+  one CasADi SX expression integrated with CVODES.
+* ``"sampled"`` -- the flight law as emitted: ``controller_coefficients``
+  once and ``controller_step`` every ``dt`` (the CasADi twins of
+  ``bm_ctrl_init``/``bm_ctrl_step``: Tustin sections of the same law with the
+  derivative filter ``tau_d``, the network prewarped at ``omega_pw``), its
+  command held over the sample (zero-order hold) while CVODES integrates
+  ``dynamics`` (:func:`simulate_sampled`). :func:`check_sampled` compares the
+  nutation decay it gives with the continuous law's prediction (``tune``
+  reports it as ``sampled_law``).
+
+:func:`simulate_linear` runs the continuous law on the linear model (8)-(10)
+(``generated.casadi_model.linear_model``, secular term included). All use the
 configured pivot angle ``sc.eta``.
 
 Inputs are checked first (:func:`check_inputs`): the duration is limited to

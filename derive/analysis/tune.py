@@ -5,13 +5,14 @@ The design is the combined law (25)-(27) + (37)-(38),
     h_dot = (KP + KD s)(theta + k phi) + G_nut(s) phi,
     G_nut = K_nut s / ((1 + tau1 s)(1 + tau2 s)),
 
-whose characteristic polynomial is ``CL41 + (1 + tau1 s)(1 + tau2 s)(CL31(k) - CL31(0))``
+whose characteristic polynomial is the generated ``charpoly_combined``
 (:func:`derive.analysis.loops.combined`), evaluated for whole populations of
-candidate designs at every corner of the uncertainty box at once from the
-generated CasADi functions ``charpoly_pd`` and ``charpoly_nutation``
+candidate designs at every corner of the uncertainty box at once
 (``Function.map`` in :func:`evaluate`; in the search, the gain-free pieces
-those functions give, :class:`derive.analysis.loops.CombinedBasis`) -- the
-"import the generated CasADi functions" use case.
+that function gives, :class:`derive.analysis.loops.CombinedBasis`) -- the
+"import the generated CasADi functions" use case. The result is flown on the
+sampled flight law (:func:`derive.analysis.simulate.check_sampled`,
+``sampled_law``).
 
 Objective: the worst, over the ``2^5 = 32`` corners of the box (Ix, Iy, Iz
 each +-5 %, Ixz +-20 %, h +-10 % by default), of the smallest damping ratio

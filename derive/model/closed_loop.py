@@ -1,6 +1,10 @@
 """Closed loops: the PD-plus-roll law (25)-(31) and the nutation control
 network (37)-(41), at ``eta = 0`` in the paper's polynomials and for any pivot
-angle ``eta`` as the determinant of the closed-loop polynomial matrix.
+angle ``eta`` as the determinant of the closed-loop polynomial matrix. The
+laws themselves are defined once, in :mod:`derive.model.laws`; this module
+closes them around the plant. Also the one definition of the open-loop
+nutation frequency and of the sign of ``k`` / ``K_nut`` that damps nutation
+(:func:`damping_sign`).
 """
 from dataclasses import dataclass
 
