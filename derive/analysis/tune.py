@@ -640,7 +640,7 @@ def _search_regions(sc, box, regs, budget, seed, starts, say, t0):
 class ExactCorners:
     """The closed loops at every corner in exact rational arithmetic, with
     the gains left symbolic: the generated CasADi functions ``charpoly_pd``
-    (free ``kp, kd, k``) and ``charpoly_nutation`` (free ``kp, kd, K_nut,
+    (free ``kp, kd, k``) and ``charpoly_combined`` (free ``kp, kd, k, K_nut,
     tau1, tau2``) replayed once per corner (:func:`derive.analysis.exact.evaluate`);
     a design is then checked by substituting its (exact) gains and running
     the exact Routh-Hurwitz test, in milliseconds per corner."""
@@ -652,7 +652,7 @@ class ExactCorners:
         P, H, _ = box
         self.eta = sc.eta
         g31 = sp.symbols("kp kd k")
-        g41 = sp.symbols("kp kd knut tau1 tau2")
+        g41 = sp.symbols("kp kd k knut tau1 tau2")
 
         def terms(exprs, gens):
             # each output is an expanded polynomial in gens with rational coefficients
@@ -667,7 +667,7 @@ class ExactCorners:
         for p, h in zip(P, H):
             p, h = [float(v) for v in p], float(h)
             (a,) = exact.evaluate(cm.charpoly_pd, [p, h, sc.eta, *g31], g31)
-            (b,) = exact.evaluate(cm.charpoly_nutation, [p, h, sc.eta, *g41], g41)
+            (b,) = exact.evaluate(cm.charpoly_combined, [p, h, sc.eta, *g41], g41)
             self.c31.append(terms(a, g31))
             self.c41.append(terms(b, g41))
 
@@ -696,16 +696,8 @@ class ExactCorners:
         kp, kd, k, knut, t1, t2 = q
         out = []
         for c31, c41 in zip(self.c31, self.c41):
-            if knut == 0:
-                cl = self._at(c31, (kp, kd, k))
-            else:
-                cl = self._at(c41, (kp, kd, knut, t1, t2))
-                d31 = [a - b for a, b in zip(self._at(c31, (kp, kd, k)),
-                                             self._at(c31, (kp, kd, 0)))]
-                den = (t1 * t2, t1 + t2, 1)
-                for i, dv in enumerate(den):
-                    for j, x in enumerate(d31):
-                        cl[i + j] += dv * x
+            cl = (self._at(c31, (kp, kd, k)) if knut == 0 else
+                  self._at(c41, (kp, kd, k, knut, t1, t2)))
             out.append(stability.is_hurwitz([sp.Rational(x.numerator, x.denominator)
                                              for x in cl]))
         return out
@@ -742,8 +734,7 @@ def exact_check(sc, design, box=None, exact_corners=None):
     -------
     bool
         True when the characteristic polynomial -- (31) for ``knut = 0``,
-        else the combined law ``CL41 + (1 + tau1 s)(1 + tau2 s)(CL31(k) -
-        CL31(0))`` of (31), (41) -- is Hurwitz at every corner, decided in
+        else the generated ``charpoly_combined`` -- is Hurwitz at every corner, decided in
         exact rational arithmetic (:class:`ExactCorners`).
     """
     ec = exact_corners or ExactCorners(sc, corners(sc) if box is None else box)
