@@ -379,12 +379,18 @@ def default_dt(sc, design=None):
     largest closed-loop pole of the continuous combined law (the generated
     ``charpoly_combined``): 1/20 of the nutation period unless a faster
     closed-loop mode (the pitch loop's) sets it."""
+    fastest = max(_nutation_frequency(sc), _fastest(sc, design))
+    return DT_PER_PERIOD * 2.0 * math.pi / fastest
+
+
+def _fastest(sc, design=None):
+    """Largest ``|s|`` of the continuous combined law's closed-loop poles
+    (roots of the generated ``charpoly_combined``)."""
     from derive.analysis import loops, locus
     g = {**sc.gains(), **(design or {})}
     roots = locus.batch_roots(loops.combined(sc.p, sc.h, sc.eta,
                                              *[g[n] for n in laws.GAIN_NAMES]))[0]
-    fastest = max(_nutation_frequency(sc), float(np.max(np.abs(roots))))
-    return DT_PER_PERIOD * 2.0 * math.pi / fastest
+    return float(np.max(np.abs(roots)))
 
 
 def sampling_parameters(sc, design=None, dt=None, tau_d=None, omega_pw=None, hdot_max=None):
@@ -506,7 +512,7 @@ def simulate_sampled(sc, design=None, duration=None, initial_rate=None, theta_re
 #: constants ``1 / sigma`` ...
 DECAY_TIME_CONSTANTS = 4.0
 #: ... at least this many and at most that many open-loop nutation periods.
-DECAY_PERIODS = (3, 400)
+DECAY_PERIODS = (8, 400)
 #: Envelope points below this fraction of the largest are left out of the fit
 #: (the integration's error floor).
 DECAY_FLOOR = 1e-5
@@ -563,13 +569,19 @@ def nutation_decay(sim, omega_nut, skip=DECAY_SKIP):
 def nutation_pole(sc, design=None):
     """The nutation pole (upper one) of the ideal continuous combined law:
     a root of the generated ``charpoly_combined`` named ``"nutation"`` by its
-    eigenvector (:func:`derive.analysis.modes.find`); None when no mode is
+    eigenvector (:func:`derive.analysis.modes.label`), else one of a hybrid
+    such as ``"nutation/pitch"``; the highest such; None when no mode is
     named so."""
     from derive.analysis import loops, locus, modes
     g = {**sc.gains(), **(design or {})}
     args = [g[n] for n in laws.GAIN_NAMES]
     roots = locus.batch_roots(loops.combined(sc.p, sc.h, sc.eta, *args))[0]
-    return modes.find(sc, roots, "combined", **{n: g[n] for n in laws.GAIN_NAMES})
+    ms = modes.label(sc, roots, "combined", **{n: g[n] for n in laws.GAIN_NAMES})
+    for named in (lambda m: m.name == "nutation", lambda m: "nutation" in m.name.split("/")):
+        up = [m.pole for m in ms if named(m) and m.pole.imag > 0]
+        if up:
+            return max(up, key=lambda z: z.imag)
+    return None
 
 
 def check_sampled(sc, design=None, dt=None, initial_rate=None):
@@ -589,7 +601,9 @@ def check_sampled(sc, design=None, dt=None, initial_rate=None):
         ``duration`` (s), ``decay_predicted`` (1/s), ``decay_sampled`` (1/s),
         ``decay_continuous`` (1/s, the fit on the continuous run),
         ``relative_error`` (sampled vs predicted), ``within_tolerance``
-        (bool, :data:`DECAY_REL_TOL`) and ``note`` (why not, when not).
+        (bool, :data:`DECAY_REL_TOL`) and ``note`` (why not, when not: no
+        damped nutation, a fit that cannot isolate the nutation even on the
+        continuous run, or the sampled law's lag).
     """
     om = _nutation_frequency(sc)
     out = dict.fromkeys(SAMPLED_CHECK_KEYS)
@@ -622,12 +636,19 @@ def check_sampled(sc, design=None, dt=None, initial_rate=None):
     note = ""
     if rel is None:
         note = f"the fit found only {ns} nutation extremes (too few to fit a decay)"
+    elif abs(fc - sigma) > DECAY_REL_TOL * sigma:
+        note = (f"the fit cannot isolate the nutation: on the continuous law's own run it "
+                f"gives {fc:.4g} 1/s, {100 * abs(fc - sigma) / sigma:.0f} % from the "
+                f"prediction (another mode of similar frequency and decay mixes in); the "
+                f"sampled run fits {fs:.4g} 1/s, {100 * abs(fs - fc) / fc:.0f} % from the "
+                "continuous run's fit")
     elif not ok:
         note = (f"the sampled law decays {'faster' if fs > sigma else 'slower'} than the "
-                f"continuous law predicts: at omega_nut dt = {om * dt:.3g} rad the hold and "
-                f"the derivative filter (tau_d = {out['tau_d']:.3g} s) lag the loop by about "
-                f"{math.degrees(om * (dt / 2 + out['tau_d'])):.0f} deg at the nutation "
-                "frequency; a shorter dt brings them together")
+                f"continuous law predicts (the fit on the continuous run agrees with the "
+                f"prediction): the hold and the derivative filter (tau_d = {out['tau_d']:.3g} s) "
+                f"change the loop at this dt (omega dt = {om * dt:.3g} rad at the open-loop "
+                f"nutation, {_fastest(sc, design) * dt:.3g} rad at the fastest closed-loop "
+                "pole); a shorter dt brings them together")
     out.update(duration=T, decay_predicted=sigma, decay_sampled=fs, decay_continuous=fc,
                relative_error=rel, within_tolerance=bool(ok), note=note)
     return out
@@ -636,7 +657,9 @@ def check_sampled(sc, design=None, dt=None, initial_rate=None):
 def format_sampled_check(r):
     """One line of text for a :func:`check_sampled` result."""
     if r.get("relative_error") is None:
-        return f"Sampled law (dt = {r['dt']}): {r['note']}"
+        dt = r["dt"]
+        return (f"Sampled law (dt = {dt:.4g} s): {r['note']}" if isinstance(dt, float) else
+                f"Sampled law: {r['note']}")
     return (f"Sampled law, dt = {r['dt']:.4g} s: nutation decay {r['decay_sampled']:.4g} 1/s, "
             f"continuous prediction {r['decay_predicted']:.4g} 1/s "
             f"({100 * r['relative_error']:.1f} % apart, "
