@@ -265,12 +265,10 @@ def _stopped(err, sc, T, w, X, tgrid, done, t_end, inputs):
 
 def simulate(sc, design=None, duration=None, n=2001, initial_rate=None, theta_ref=0.0,
              rtol=1e-10, atol=1e-13, progress=None, law="continuous", **sampling):
-    """Integrate the nonlinear closed loop.
-
-    ``law="continuous"`` flies the paper's ideal law (the one realisation of
-    :mod:`derive.model.laws`); ``law="sampled"`` the emitted flight law
-    (:func:`simulate_sampled`, ``sampling`` its keywords ``dt, tau_d,
-    omega_pw, hdot_max``).
+    """Integrate the nonlinear closed loop: ``law="continuous"`` flies the
+    paper's ideal law (the realisation of :mod:`derive.model.laws`),
+    ``law="sampled"`` the emitted flight law (:func:`simulate_sampled`;
+    ``sampling``: its ``dt, tau_d, omega_pw, hdot_max``).
 
     Parameters
     ----------
@@ -316,23 +314,34 @@ def simulate(sc, design=None, duration=None, n=2001, initial_rate=None, theta_re
     real = laws.realisation("combined", **{n: g[n] for n in laws.GAIN_NAMES})
     x0 = np.concatenate([initial_state(sc, w), np.zeros(real.states)])
     par = np.concatenate([sc.p, real.pack(), [theta_ref]])
+    long_run = progress is not None and T > LONG_NUTATION_PERIODS * _nutation_period(sc)
+    X = _run_segments(F, x0, par, tgrid, nseg, m,
+                      progress if long_run else None,
+                      lambda e, X, done, t_end: _stopped(e, sc, T, w, X, tgrid, done, t_end,
+                                                         inputs))
+    _check_domain(X, tgrid, inputs)
+    hd = np.asarray(hfun.map(X.shape[0])(X.T, par)).ravel()
+    return Simulation(t=tgrid, x=X[:, :8], xc=X[:, 8:], h_dot=hd)
+
+
+def _run_segments(F, x0, par, tgrid, nseg, m, progress, stopped):
+    """States at ``tgrid`` from ``nseg`` calls of the segment integrator
+    ``F`` (``m`` output intervals each); ``progress`` (or None) gets a line
+    per segment; a CVODES failure raises ``stopped(err, X, done, t_end)``."""
+    n, T = len(tgrid), tgrid[-1]
     X = np.empty((n, x0.size))
     X[0] = x0
-    long_run = progress is not None and T > LONG_NUTATION_PERIODS * _nutation_period(sc)
     t0 = time.perf_counter()
     for i in range(nseg):
         try:
             seg = np.asarray(F(x0=X[i * m], p=par)["xf"]).T
         except RuntimeError as e:
-            raise _stopped(e, sc, T, w, X, tgrid, i * m + 1, tgrid[(i + 1) * m],
-                           inputs) from None
+            raise stopped(e, X, i * m + 1, tgrid[(i + 1) * m]) from None
         X[i * m + 1:(i + 1) * m + 1] = seg
-        if long_run:
+        if progress is not None:
             progress(f"simulation {100 * (i + 1) // nseg:3d} %  (t = {tgrid[(i + 1) * m]:.4g} "
                      f"of {T:.4g} s, {time.perf_counter() - t0:.1f} s)")
-    _check_domain(X, tgrid, inputs)
-    hd = np.asarray(hfun.map(X.shape[0])(X.T, par)).ravel()
-    return Simulation(t=tgrid, x=X[:, :8], xc=X[:, 8:], h_dot=hd)
+    return X
 
 
 def _segment_integrator(sc, g, w, T, n, rtol, atol):
@@ -633,8 +642,20 @@ def check_sampled(sc, design=None, dt=None, initial_rate=None):
     fc, _ = nutation_decay(C, om)
     rel = abs(fs - sigma) / sigma if math.isfinite(fs) else None
     ok = rel is not None and rel <= DECAY_REL_TOL
+    note = _sampled_note(sc, design, out, om, dt, sigma, fs, fc, ns, ok)
+    out.update(duration=T, decay_predicted=sigma, decay_sampled=fs, decay_continuous=fc,
+               relative_error=rel, within_tolerance=bool(ok), note=note)
+    return out
+
+
+def _sampled_note(sc, design, out, om, dt, sigma, fs, fc, ns, ok):
+    """Why :func:`check_sampled` did not find the decay rates within
+    :data:`DECAY_REL_TOL` ("" when it did): too few extremes, a fit that
+    misses even on the continuous run, or the sampled law itself."""
     note = ""
-    if rel is None:
+    if ok:
+        return note
+    if not math.isfinite(fs):
         note = f"the fit found only {ns} nutation extremes (too few to fit a decay)"
     elif abs(fc - sigma) > DECAY_REL_TOL * sigma:
         note = (f"the fit cannot isolate the nutation: on the continuous law's own run it "
@@ -642,16 +663,14 @@ def check_sampled(sc, design=None, dt=None, initial_rate=None):
                 f"prediction (another mode of similar frequency and decay mixes in); the "
                 f"sampled run fits {fs:.4g} 1/s, {100 * abs(fs - fc) / fc:.0f} % from the "
                 "continuous run's fit")
-    elif not ok:
+    else:
         note = (f"the sampled law decays {'faster' if fs > sigma else 'slower'} than the "
                 f"continuous law predicts (the fit on the continuous run agrees with the "
                 f"prediction): the hold and the derivative filter (tau_d = {out['tau_d']:.3g} s) "
                 f"change the loop at this dt (omega dt = {om * dt:.3g} rad at the open-loop "
                 f"nutation, {_fastest(sc, design) * dt:.3g} rad at the fastest closed-loop "
                 "pole); a shorter dt brings them together")
-    out.update(duration=T, decay_predicted=sigma, decay_sampled=fs, decay_continuous=fc,
-               relative_error=rel, within_tolerance=bool(ok), note=note)
-    return out
+    return note
 
 
 def format_sampled_check(r):
