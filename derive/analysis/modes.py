@@ -35,6 +35,7 @@ Names (:func:`name`):
   largest group shares are within a factor :data:`MIXED` (as at large roll
   weightings, where the roll feedback mixes nutation and pitch).
 """
+import functools
 from dataclasses import dataclass
 
 import numpy as np
@@ -124,8 +125,15 @@ def open_loop_poles(sc):
     """Poles of the open loop ``det P(s)`` (``Gamma`` (22) at ``eta = 0``),
     roots of the exact polynomial (:mod:`derive.analysis.exact`), sorted by
     decreasing ``|s|``."""
-    ol = exact.charpoly_pd(sc.p, sc.h, sc.eta, 0, 0, 0)
-    return sorted(numeric.roots(ol, {}), key=lambda z: (-abs(z), z.imag))
+    return list(_open_loop_poles(tuple(float(v) for v in sc.p), float(sc.h), float(sc.eta)))
+
+
+@functools.lru_cache(maxsize=64)
+def _open_loop_poles(p, h, eta):
+    """:func:`open_loop_poles` of a plant, remembered (the exact roots cost
+    tens of milliseconds and the design tools ask for them often)."""
+    ol = exact.charpoly_pd(list(p), h, eta, 0, 0, 0)
+    return tuple(sorted(numeric.roots(ol, {}), key=lambda z: (-abs(z), z.imag)))
 
 
 def nutation_frequency(sc=None, poles=None):

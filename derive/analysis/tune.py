@@ -652,7 +652,7 @@ class ExactCorners:
         P, H, _ = box
         self.eta = sc.eta
         g31 = sp.symbols("kp kd k")
-        g41 = sp.symbols("kp kd k knut tau1 tau2")
+        gcomb = sp.symbols("kp kd k knut tau1 tau2")
 
         def terms(exprs, gens):
             # each output is an expanded polynomial in gens with rational coefficients
@@ -663,13 +663,13 @@ class ExactCorners:
                     for m, c in sp.sympify(e).as_coefficients_dict().items()]
                 out.append([(m, Fraction(int(c.p), int(c.q))) for m, c in t])
             return out
-        self.c31, self.c41 = [], []
+        self.c31, self.ccomb = [], []
         for p, h in zip(P, H):
             p, h = [float(v) for v in p], float(h)
             (a,) = exact.evaluate(cm.charpoly_pd, [p, h, sc.eta, *g31], g31)
-            (b,) = exact.evaluate(cm.charpoly_combined, [p, h, sc.eta, *g41], g41)
+            (b,) = exact.evaluate(cm.charpoly_combined, [p, h, sc.eta, *gcomb], gcomb)
             self.c31.append(terms(a, g31))
-            self.c41.append(terms(b, g41))
+            self.ccomb.append(terms(b, gcomb))
 
     @staticmethod
     def _at(poly, vals):
@@ -695,9 +695,9 @@ class ExactCorners:
             q.append(Fraction(int(r.p), int(r.q)))
         kp, kd, k, knut, t1, t2 = q
         out = []
-        for c31, c41 in zip(self.c31, self.c41):
+        for c31, ccomb in zip(self.c31, self.ccomb):
             cl = (self._at(c31, (kp, kd, k)) if knut == 0 else
-                  self._at(c41, (kp, kd, k, knut, t1, t2)))
+                  self._at(ccomb, (kp, kd, k, knut, t1, t2)))
             out.append(stability.is_hurwitz([sp.Rational(x.numerator, x.denominator)
                                              for x in cl]))
         return out
