@@ -1,17 +1,28 @@
 """Nonlinear simulation of the closed loops (Figs. 6, 7 and the tuned design).
 
 The plant is the generated ``dynamics(p, x, u)`` (exact kinematics and
-Euler's equation (3)-(6)); the controller is the paper's ideal law
+Euler's equation (3)-(6)). Two laws can fly (:data:`LAWS`):
 
-    h_dot = KP e + KD e' + G_nut(s) phi,   e = theta + k phi - theta_ref    (25)-(27), (38)
+* ``"continuous"`` -- the paper's ideal law
 
-with ``e'`` the exact rate ``theta' + k phi'`` (the angle rates are the first
-outputs of ``dynamics``, which do not depend on ``u``), and the network (37)
-realized as ``x_c1' = x_c2``, ``tau1 tau2 x_c2' = phi - x_c1 - (tau1 + tau2) x_c2``,
-output ``K_nut x_c2`` (so ``x_c2 = s phi / ((1 + tau1 s)(1 + tau2 s))``).
-The closed loop is one CasADi SX expression integrated with CVODES.
-:func:`simulate_linear` runs the same law on the linear model (8)-(10)
-(``generated.casadi_model.linear_model``, secular term included). Both use the
+      h_dot = (KP + KD s) e + G_nut(s) phi,   e = theta + k phi - theta_ref    (25)-(27), (32), (38)
+
+  in the one state-space realisation of :mod:`derive.model.laws`
+  (``h_dot = D0 y + D1 y' + C x_c``, ``x_c' = A x_c + B y``, ``y = (theta,
+  phi, theta_ref)``), the rates ``y'`` exact (the angle rates are the first
+  outputs of ``dynamics``, which do not depend on ``u``). The closed loop is
+  one CasADi SX expression integrated with CVODES.
+* ``"sampled"`` -- the flight law as emitted: ``controller_coefficients``
+  once and ``controller_step`` every ``dt`` (the CasADi twins of
+  ``bm_ctrl_init``/``bm_ctrl_step``: Tustin sections of the same law with the
+  derivative filter ``tau_d``, the network prewarped at ``omega_pw``), its
+  command held over the sample (zero-order hold) while CVODES integrates
+  ``dynamics`` (:func:`simulate_sampled`). :func:`check_sampled` compares the
+  nutation decay it gives with the continuous law's prediction (``tune``
+  reports it as ``sampled_law``).
+
+:func:`simulate_linear` runs the continuous law on the linear model (8)-(10)
+(``generated.casadi_model.linear_model``, secular term included). All use the
 configured pivot angle ``sc.eta``.
 
 Inputs are checked first (:func:`check_inputs`): the duration is limited to
@@ -34,6 +45,7 @@ import numpy as np
 from generated import casadi_model as cm
 
 from derive.errors import InputError, NumericalError
+from derive.model import laws, validity
 
 _CACHE = {}
 
@@ -49,6 +61,14 @@ SEGMENTS = 10
 STEPS_PER_CYCLE = 20_000
 #: ... and at least this many. A normal run needs a few hundred per cycle.
 MIN_NUM_STEPS = 2_000
+#: The laws :func:`simulate` flies: the paper's ideal continuous law, or the
+#: emitted sampled flight law (``controller_step``) with zero-order hold.
+LAWS = ("continuous", "sampled")
+#: Default sample period of the sampled law, as a fraction of the loop's
+#: shortest period (:func:`default_dt`).
+DT_PER_PERIOD = 1.0 / 20.0
+#: Most samples of one sampled-law simulation.
+MAX_SAMPLES = 2_000_000
 #: The simulation's domain: the roll angle within this many degrees of 0. The
 #: Euler angles (7) are singular at 90 deg; a run that gets there is stopped.
 ROLL_LIMIT_DEG = 89.0
@@ -57,12 +77,22 @@ ROLL_LIMIT_DEG = 89.0
 @dataclass
 class Simulation:
     """Time ``t`` (N,) s; state ``x`` (N, 8) in the order of
-    ``generated.casadi_model.X_NAMES``; network state ``xc`` (N, 2); wheel
-    torque command ``h_dot`` (N,)."""
+    ``generated.casadi_model.X_NAMES``; the law's state ``xc``: (N, 2) network
+    states of the continuous law, (N, 3) filter memory ``CTRL_MEM_NAMES`` of
+    the sampled one; wheel torque command ``h_dot`` (N,), held over each
+    sample of the sampled law. ``law`` is the law that flew (:data:`LAWS`),
+    ``dt`` its sample period (None for the continuous law)."""
     t: np.ndarray
     x: np.ndarray
     xc: np.ndarray
     h_dot: np.ndarray
+    law: str = "continuous"
+    dt: float = None
+
+    @property
+    def law_label(self):
+        """``"continuous law"`` or ``"sampled law, dt = 0.5 s"``: which law flew."""
+        return "continuous law" if self.dt is None else f"sampled law, dt = {self.dt:.4g} s"
 
     @property
     def angles(self):
@@ -70,31 +100,47 @@ class Simulation:
         return self.x[:, :3]
 
 
+def _law_size():
+    """``(states, packed length)`` of the combined law's realisation
+    (:func:`derive.model.laws.realisation`)."""
+    real = laws.realisation("combined", kp=1.0, kd=1.0, k=1.0, knut=1.0, tau1=1.0, tau2=2.0)
+    return real.states, real.pack().size
+
+
 def _closed_loop():
-    """CasADi closed-loop RHS: state [x (8), xc (2)], parameters
-    [p (5), kp, kd, k, knut, tau1, tau2, theta_ref]."""
+    """CasADi closed-loop RHS of the ideal continuous law: state
+    ``[x (8), x_c]``, parameters ``[p (5), realisation (packed), theta_ref]``.
+
+    The law is the one realisation of :mod:`derive.model.laws`
+    (``h_dot = D0 y + D1 y' + C x_c``, ``x_c' = A x_c + B y``,
+    ``y = (theta, phi, theta_ref)``), its entries parameters of the one
+    integrator; the rates ``y'`` are the exact angle rates of ``dynamics``."""
     if "f" in _CACHE:
         return _CACHE["f"]
+    nc, npk = _law_size()
     x = ca.SX.sym("x", 8)
-    xc = ca.SX.sym("xc", 2)
+    xc = ca.SX.sym("xc", nc)
     p = ca.SX.sym("p", 5)
-    g = ca.SX.sym("g", 7)
-    kp, kd, k, knut, t1, t2, ref = (g[i] for i in range(7))
+    g = ca.SX.sym("g", npk)
+    ref = ca.SX.sym("theta_ref")
+    D0, D1, Af, Bf, Cc = laws.unpack(g, nc)
+    Ac = ca.reshape(Af, nc, nc).T                 # row-major packing
+    Bc = ca.reshape(Bf, len(laws.INPUTS), nc).T
     rates = cm.dynamics(p, x, ca.DM.zeros(5))          # angle rates do not depend on u
-    e = x[2] + k * x[1] - ref
-    ed = rates[2] + k * rates[1]
-    hdot = kp * e + kd * ed + knut * xc[1]
+    y = ca.vertcat(x[2], x[1], ref)
+    yd = ca.vertcat(rates[2], rates[1], 0)
+    hdot = ca.dot(D0, y) + ca.dot(D1, yd) + ca.dot(Cc, xc)
     u = ca.vertcat(hdot, 0, 0, 0, 0)
     xdot = cm.dynamics(p, x, u)
-    xcdot = ca.vertcat(xc[1], (x[1] - xc[0] - (t1 + t2) * xc[1]) / (t1 * t2))
+    xcdot = ca.mtimes(Ac, xc) + ca.mtimes(Bc, y)
     # Outside the domain |phi| <= ROLL_LIMIT_DEG time is slowed down (the factor is 1
     # inside it), so a run that heads for the singularity cos(phi) = 0 of (7)
     # stalls there cheaply instead of grinding; simulate() then reports it.
     c_min = math.cos(math.radians(ROLL_LIMIT_DEG))
     slow = ca.fmin(1.0, (ca.cos(x[1]) / c_min) ** 2)
-    f = {"x": ca.vertcat(x, xc), "p": ca.vertcat(p, g),
+    f = {"x": ca.vertcat(x, xc), "p": ca.vertcat(p, g, ref),
          "ode": slow * ca.vertcat(xdot, xcdot)}
-    hfun = ca.Function("hdot", [ca.vertcat(x, xc), ca.vertcat(p, g)], [hdot])
+    hfun = ca.Function("hdot", [ca.vertcat(x, xc), ca.vertcat(p, g, ref)], [hdot])
     _CACHE["f"] = (f, hfun)
     return _CACHE["f"]
 
@@ -111,9 +157,13 @@ def initial_state(sc, initial_rate=None, attitude=(0.0, 0.0, 0.0)):
     return np.concatenate([[psi, phi, theta], w + wo, [sc.h, sc.eta]])
 
 
-def _nutation_period(sc):
+def _nutation_frequency(sc):
     from derive.analysis import modes
-    return 2.0 * math.pi / modes.nutation_frequency(sc)
+    return modes.nutation_frequency(sc)
+
+
+def _nutation_period(sc):
+    return 2.0 * math.pi / _nutation_frequency(sc)
 
 
 def check_inputs(sc, duration=None, initial_rate=None, n=2001):
@@ -214,8 +264,11 @@ def _stopped(err, sc, T, w, X, tgrid, done, t_end, inputs):
 
 
 def simulate(sc, design=None, duration=None, n=2001, initial_rate=None, theta_ref=0.0,
-             rtol=1e-10, atol=1e-13, progress=None):
-    """Integrate the nonlinear closed loop.
+             rtol=1e-10, atol=1e-13, progress=None, law="continuous", **sampling):
+    """Integrate the nonlinear closed loop: ``law="continuous"`` flies the
+    paper's ideal law (the realisation of :mod:`derive.model.laws`),
+    ``law="sampled"`` the emitted flight law (:func:`simulate_sampled`;
+    ``sampling``: its ``dt, tau_d, omega_pw, hdot_max``).
 
     Parameters
     ----------
@@ -245,40 +298,74 @@ def simulate(sc, design=None, duration=None, n=2001, initial_rate=None, theta_re
         When the integration cannot be completed (e.g. the roll angle reaches
         the Euler-angle singularity at 90 deg).
     """
+    if law not in LAWS:
+        raise InputError(f"law must be one of {', '.join(LAWS)}, got {law!r}")
+    if law == "sampled":
+        return simulate_sampled(sc, design, duration, initial_rate, theta_ref, rtol, atol,
+                                **sampling)
+    if sampling:
+        raise InputError(f"{', '.join(sorted(sampling))}: only for law='sampled'")
     g = {**sc.gains(), **(design or {})}
     T, w, n = check_inputs(sc, duration, initial_rate, n)
     inputs = _inputs_text(w, T, initial_rate is not None, duration is not None)
     tgrid = np.linspace(0.0, T, n)
-    f, hfun = _closed_loop()
-    nseg = _segments(n)
-    m = (n - 1) // nseg                            # output intervals per segment
-    Tseg = T / nseg
-    budget = _step_budget(sc, g, w, Tseg / m)
-    key = ("F", Tseg, m, rtol, atol, budget)
-    if key not in _CACHE:                          # autonomous: one integrator per segment
-        grid = np.linspace(0.0, Tseg, m + 1)[1:]
-        _CACHE[key] = ca.integrator("closed_loop", "cvodes", f, 0.0, grid,
-                                    {"abstol": atol, "reltol": rtol,
-                                     "max_num_steps": budget,
-                                     "disable_internal_warnings": True})
-    F = _CACHE[key]
-    x0 = np.concatenate([initial_state(sc, w), [0.0, 0.0]])
-    par = np.concatenate([sc.p, [g["kp"], g["kd"], g["k"], g["knut"], g["tau1"], g["tau2"],
-                                 theta_ref]])
+    _, hfun = _closed_loop()
+    F, nseg, m = _segment_integrator(sc, g, w, T, n, rtol, atol)
+    real = laws.realisation("combined", **{n: g[n] for n in laws.GAIN_NAMES})
+    x0 = np.concatenate([initial_state(sc, w), np.zeros(real.states)])
+    par = np.concatenate([sc.p, real.pack(), [theta_ref]])
+    long_run = progress is not None and T > LONG_NUTATION_PERIODS * _nutation_period(sc)
+    X = _run_segments(F, x0, par, tgrid, nseg, m,
+                      progress if long_run else None,
+                      lambda e, X, done, t_end: _stopped(e, sc, T, w, X, tgrid, done, t_end,
+                                                         inputs))
+    _check_domain(X, tgrid, inputs)
+    hd = np.asarray(hfun.map(X.shape[0])(X.T, par)).ravel()
+    return Simulation(t=tgrid, x=X[:, :8], xc=X[:, 8:], h_dot=hd)
+
+
+def _run_segments(F, x0, par, tgrid, nseg, m, progress, stopped):
+    """States at ``tgrid`` from ``nseg`` calls of the segment integrator
+    ``F`` (``m`` output intervals each); ``progress`` (or None) gets a line
+    per segment; a CVODES failure raises ``stopped(err, X, done, t_end)``."""
+    n, T = len(tgrid), tgrid[-1]
     X = np.empty((n, x0.size))
     X[0] = x0
-    long_run = progress is not None and T > LONG_NUTATION_PERIODS * _nutation_period(sc)
     t0 = time.perf_counter()
     for i in range(nseg):
         try:
             seg = np.asarray(F(x0=X[i * m], p=par)["xf"]).T
         except RuntimeError as e:
-            raise _stopped(e, sc, T, w, X, tgrid, i * m + 1, tgrid[(i + 1) * m],
-                           inputs) from None
+            raise stopped(e, X, i * m + 1, tgrid[(i + 1) * m]) from None
         X[i * m + 1:(i + 1) * m + 1] = seg
-        if long_run:
+        if progress is not None:
             progress(f"simulation {100 * (i + 1) // nseg:3d} %  (t = {tgrid[(i + 1) * m]:.4g} "
                      f"of {T:.4g} s, {time.perf_counter() - t0:.1f} s)")
+    return X
+
+
+def _segment_integrator(sc, g, w, T, n, rtol, atol):
+    """``(F, segments, intervals per segment)``: the CVODES integrator of the
+    continuous closed loop over one of the equal segments of ``[0, T]``
+    (cached; the loop is autonomous), with the step budget of
+    :func:`_step_budget`."""
+    f, _ = _closed_loop()
+    nseg = _segments(n)
+    m = (n - 1) // nseg                            # output intervals per segment
+    Tseg = T / nseg
+    budget = _step_budget(sc, g, w, Tseg / m)
+    key = ("F", Tseg, m, rtol, atol, budget)
+    if key not in _CACHE:
+        grid = np.linspace(0.0, Tseg, m + 1)[1:]
+        _CACHE[key] = ca.integrator("closed_loop", "cvodes", f, 0.0, grid,
+                                    {"abstol": atol, "reltol": rtol,
+                                     "max_num_steps": budget,
+                                     "disable_internal_warnings": True})
+    return _CACHE[key], nseg, m
+
+
+def _check_domain(X, tgrid, inputs):
+    """NumericalError when the run left ``|phi| <= ROLL_LIMIT_DEG`` or is not finite."""
     out = np.nonzero(np.abs(X[:, 1]) > math.radians(ROLL_LIMIT_DEG))[0]
     if out.size:
         raise NumericalError(
@@ -287,8 +374,316 @@ def simulate(sc, design=None, duration=None, n=2001, initial_rate=None, theta_re
             "so a nutation this large cannot be simulated: reduce the initial rate")
     if not np.all(np.isfinite(X)):
         raise NumericalError(f"simulation produced non-finite states ({inputs})")
-    hd = np.asarray(hfun.map(X.shape[0])(X.T, par)).ravel()
-    return Simulation(t=tgrid, x=X[:, :8], xc=X[:, 8:], h_dot=hd)
+
+
+# --------------------------------------------------------------------------
+# The sampled law: the emitted controller_step in the loop, zero-order hold
+# --------------------------------------------------------------------------
+
+def default_dt(sc, design=None):
+    """Default sample period of the sampled law: :data:`DT_PER_PERIOD` (1/20)
+    of the shortest period of the loop, ``2 pi / max(omega_nut, |s|_max)``
+    with ``omega_nut`` the open-loop nutation frequency
+    (:func:`derive.analysis.modes.nutation_frequency`) and ``|s|_max`` the
+    largest closed-loop pole of the continuous combined law (the generated
+    ``charpoly_combined``): 1/20 of the nutation period unless a faster
+    closed-loop mode (the pitch loop's) sets it."""
+    fastest = max(_nutation_frequency(sc), _fastest(sc, design))
+    return DT_PER_PERIOD * 2.0 * math.pi / fastest
+
+
+def _fastest(sc, design=None):
+    """Largest ``|s|`` of the continuous combined law's closed-loop poles
+    (roots of the generated ``charpoly_combined``)."""
+    from derive.analysis import loops, locus
+    g = {**sc.gains(), **(design or {})}
+    roots = locus.batch_roots(loops.combined(sc.p, sc.h, sc.eta,
+                                             *[g[n] for n in laws.GAIN_NAMES]))[0]
+    return float(np.max(np.abs(roots)))
+
+
+def sampling_parameters(sc, design=None, dt=None, tau_d=None, omega_pw=None, hdot_max=None):
+    """The flight controller's parameters ``CTRL_PARAM_NAMES`` for a design.
+
+    Defaults: ``dt`` from :func:`default_dt`; ``tau_d = dt / 2``, the
+    derivative filter whose Tustin form is the backward difference
+    ``KD (e[n] - e[n-1]) / dt`` (its pole at ``z = 0``); ``omega_pw`` the
+    open-loop nutation frequency (the network prewarped where it acts);
+    ``hdot_max`` the largest accepted, ``BM_TORQUE_MAX`` (no saturation in a
+    small-angle run).
+
+    Raises
+    ------
+    InputError
+        For parameters the flight code rejects (the ``controller`` rules of
+        :mod:`derive.model.validity`, the same table as ``bm_ctrl_init``'s).
+    """
+    g = {**sc.gains(), **(design or {})}
+    dt = default_dt(sc, design) if dt is None else dt
+    dt = validity.check({"dt": dt}, ("controller",), where="sampled law")["dt"]
+    prm = {"kp": g["kp"], "kd": g["kd"], "k": g["k"], "knut": g["knut"], "tau1": g["tau1"],
+           "tau2": g["tau2"], "dt": dt,
+           "tau_d": 0.5 * float(dt) if tau_d is None else tau_d,
+           "hdot_max": validity.constant("BM_TORQUE_MAX").value if hdot_max is None
+           else hdot_max,
+           "omega_pw": _nutation_frequency(sc) if omega_pw is None else omega_pw}
+    vals = validity.check(prm, ("controller",), where="sampled law")
+    return [vals[n] for n in cm.CTRL_PARAM_NAMES]
+
+
+def _zoh_step(dt, rtol, atol):
+    """CasADi ``(x, mem, p, coef, theta_ref, hdot_max) -> (x', mem', hdot)``:
+    one sample of the emitted ``controller_step`` on the measured ``theta,
+    phi`` (Euler angles (7) of the state), its command held over ``dt``
+    while CVODES integrates ``dynamics``."""
+    key = ("zoh", dt, rtol, atol)
+    if key in _CACHE:
+        return _CACHE[key]
+    x = ca.SX.sym("x", 8)
+    p = ca.SX.sym("p", 5)
+    u = ca.SX.sym("u")
+    ode = cm.dynamics(p, x, ca.vertcat(u, 0, 0, 0, 0))
+    plant = ca.integrator("plant_zoh", "cvodes", {"x": x, "p": ca.vertcat(p, u), "ode": ode},
+                          0.0, float(dt), {"abstol": atol, "reltol": rtol,
+                                           "disable_internal_warnings": True})
+    X = ca.MX.sym("x", 8)
+    M = ca.MX.sym("mem", len(cm.CTRL_MEM_NAMES))
+    P = ca.MX.sym("p", 5)
+    C = ca.MX.sym("coef", len(cm.CTRL_COEF_NAMES))
+    ref = ca.MX.sym("theta_ref")
+    hmax = ca.MX.sym("hdot_max")
+    hd, mem = cm.controller_step(C, M, X[2], X[1], ref, hmax)
+    xn = plant(x0=X, p=ca.vertcat(P, hd))["xf"]
+    _CACHE[key] = ca.Function("zoh_step", [X, M, P, C, ref, hmax], [xn, mem, hd])
+    return _CACHE[key]
+
+
+def simulate_sampled(sc, design=None, duration=None, initial_rate=None, theta_ref=0.0,
+                     rtol=1e-10, atol=1e-13, dt=None, tau_d=None, omega_pw=None,
+                     hdot_max=None):
+    """Fly the emitted sampled law: ``controller_coefficients`` once, then
+    ``controller_step`` (the CasADi twins of ``bm_ctrl_init`` / ``bm_ctrl_step``)
+    every ``dt`` on the measured pitch and roll, the command held (zero-order
+    hold) while the nonlinear plant ``dynamics`` (3)-(6) is integrated.
+
+    Parameters are those of :func:`simulate` and of :func:`sampling_parameters`
+    (``dt, tau_d, omega_pw, hdot_max``). The output is at the sample instants
+    ``t = 0, dt, 2 dt, ...`` up to the duration (rounded up to whole samples).
+
+    Returns
+    -------
+    Simulation
+        ``law = "sampled"``, ``xc`` the filter memory, ``h_dot`` the command
+        applied from each instant on.
+
+    Raises
+    ------
+    InputError, NumericalError
+        As :func:`simulate`; InputError for sampling parameters the flight
+        code rejects or more than :data:`MAX_SAMPLES` samples.
+    """
+    T, w, _ = check_inputs(sc, duration, initial_rate)
+    prm = sampling_parameters(sc, design, dt, tau_d, omega_pw, hdot_max)
+    dt = prm[cm.CTRL_PARAM_NAMES.index("dt")]
+    N = int(math.ceil(T / dt - 1e-9))
+    if N > MAX_SAMPLES:
+        raise InputError(f"duration / dt = {T:g} / {dt:g} s is {N} samples, more than "
+                         f"{MAX_SAMPLES}: choose a longer dt or a shorter duration")
+    coef = np.asarray(cm.controller_coefficients(prm)).ravel()
+    F = _zoh_step(dt, rtol, atol)
+    fkey = ("zoh_acc", dt, rtol, atol, N)
+    if fkey not in _CACHE:
+        _CACHE[fkey] = F.mapaccum("zoh_loop", N, 2)
+    x0 = initial_state(sc, w)
+    m0 = np.zeros(len(cm.CTRL_MEM_NAMES))
+    hmax = prm[cm.CTRL_PARAM_NAMES.index("hdot_max")]
+    inputs = _inputs_text(w, T, initial_rate is not None, duration is not None)
+    try:
+        Xs, Ms, Hs = _CACHE[fkey](x0, m0, sc.p, coef, theta_ref, hmax)
+    except RuntimeError as e:
+        raise NumericalError(f"sampled-law simulation stopped: CVODES failed ({inputs}, "
+                             f"dt = {dt:g} s): {str(e).splitlines()[-1][:120]}") from None
+    X = np.vstack([x0, np.asarray(Xs).T])
+    mem = np.vstack([m0, np.asarray(Ms).T])
+    hd = np.asarray(Hs).ravel()
+    h_last = float(F(X[-1], mem[-1], sc.p, coef, theta_ref, hmax)[2])
+    tgrid = dt * np.arange(N + 1)
+    _check_domain(X, tgrid, f"{inputs}, sampled law dt = {dt:g} s")
+    return Simulation(t=tgrid, x=X, xc=mem, h_dot=np.append(hd, h_last),
+                      law="sampled", dt=dt)
+
+
+# --------------------------------------------------------------------------
+# Nutation decay: fitted from a run, predicted by the continuous law
+# --------------------------------------------------------------------------
+
+#: Runs of :func:`check_sampled` last this many predicted nutation time
+#: constants ``1 / sigma`` ...
+DECAY_TIME_CONSTANTS = 4.0
+#: ... at least this many and at most that many open-loop nutation periods.
+DECAY_PERIODS = (8, 400)
+#: Envelope points below this fraction of the largest are left out of the fit
+#: (the integration's error floor).
+DECAY_FLOOR = 1e-5
+#: The first fraction of a run is left out of the fit (the faster modes die out).
+DECAY_SKIP = 0.2
+#: Agreement asked of the sampled law's fitted nutation decay rate, relative
+#: to the continuous law's prediction (issue 9: within 10 %).
+DECAY_REL_TOL = 0.10
+#: Keys of a :func:`check_sampled` result (``tune --json``'s ``sampled_law``).
+SAMPLED_CHECK_KEYS = ("law", "dt", "tau_d", "omega_pw", "rel_tol", "duration",
+                      "decay_predicted", "decay_sampled", "decay_continuous",
+                      "relative_error", "within_tolerance", "note")
+
+
+def nutation_decay(sim, omega_nut, skip=DECAY_SKIP):
+    """Fitted decay rate ``sigma`` (1/s, positive when damped) of the nutation
+    in a simulation: the transverse body rates ``wx, wy`` (the nutation
+    dominates them), less their running mean over one nutation period
+    ``2 pi / omega_nut`` (the slow orbit-rate and pitch motion), their local
+    extremes of ``|w|`` taken as the envelope, and ``log`` of the envelope fitted
+    by a straight line over the run after its first ``skip`` fraction (points
+    below :data:`DECAY_FLOOR` of the largest left out).
+
+    Returns
+    -------
+    (sigma, n_peaks) : (float, int)
+        ``sigma`` is NaN when fewer than 4 extremes are left to fit.
+    """
+    t = np.asarray(sim.t, float)
+    step = t[1] - t[0]
+    win = max(1, int(round(2 * math.pi / omega_nut / step)))
+    tt, amp = [], []
+    for col in (3, 4):
+        y = np.asarray(sim.x[:, col], float)
+        if y.size <= win:
+            continue
+        mean = np.convolve(y, np.ones(win) / win, mode="same")
+        r = (y - mean)[win:-win]
+        ts = t[win:-win]
+        a = np.abs(r)
+        i = np.nonzero((a[1:-1] >= a[:-2]) & (a[1:-1] > a[2:]))[0] + 1
+        tt.append(ts[i])
+        amp.append(a[i])
+    tt = np.concatenate(tt) if tt else np.array([])
+    amp = np.concatenate(amp) if amp else np.array([])
+    top = amp.max() if amp.size else 0.0
+    keep = (tt >= t[0] + skip * (t[-1] - t[0])) & (amp > DECAY_FLOOR * top)
+    if np.count_nonzero(keep) < 4:
+        return float("nan"), int(np.count_nonzero(keep))
+    slope = np.polyfit(tt[keep], np.log(amp[keep]), 1)[0]
+    return float(-slope), int(np.count_nonzero(keep))
+
+
+def nutation_pole(sc, design=None):
+    """The nutation pole (upper one) of the ideal continuous combined law:
+    a root of the generated ``charpoly_combined`` named ``"nutation"`` by its
+    eigenvector (:func:`derive.analysis.modes.label`), else one of a hybrid
+    such as ``"nutation/pitch"``; the highest such; None when no mode is
+    named so."""
+    from derive.analysis import loops, locus, modes
+    g = {**sc.gains(), **(design or {})}
+    args = [g[n] for n in laws.GAIN_NAMES]
+    roots = locus.batch_roots(loops.combined(sc.p, sc.h, sc.eta, *args))[0]
+    ms = modes.label(sc, roots, "combined", **{n: g[n] for n in laws.GAIN_NAMES})
+    for named in (lambda m: m.name == "nutation", lambda m: "nutation" in m.name.split("/")):
+        up = [m.pole for m in ms if named(m) and m.pole.imag > 0]
+        if up:
+            return max(up, key=lambda z: z.imag)
+    return None
+
+
+def check_sampled(sc, design=None, dt=None, initial_rate=None):
+    """Fly ``design`` on the sampled law at ``dt`` and compare its fitted
+    nutation decay rate with the continuous law's prediction ``-Re`` of
+    :func:`nutation_pole`.
+
+    The run lasts :data:`DECAY_TIME_CONSTANTS` predicted time constants
+    (within :data:`DECAY_PERIODS` nutation periods); the fit is
+    :func:`nutation_decay`; the same fit on the continuous law's run is
+    reported beside it (what the fit itself gives on the ideal law).
+
+    Returns
+    -------
+    dict
+        ``law`` ("sampled"), ``dt`` (s), ``tau_d`` (s), ``omega_pw`` (rad/s),
+        ``duration`` (s), ``decay_predicted`` (1/s), ``decay_sampled`` (1/s),
+        ``decay_continuous`` (1/s, the fit on the continuous run),
+        ``relative_error`` (sampled vs predicted), ``within_tolerance``
+        (bool, :data:`DECAY_REL_TOL`) and ``note`` (why not, when not: no
+        damped nutation, a fit that cannot isolate the nutation even on the
+        continuous run, or the sampled law's lag).
+    """
+    om = _nutation_frequency(sc)
+    out = dict.fromkeys(SAMPLED_CHECK_KEYS)
+    out.update(law="sampled", dt=dt, rel_tol=DECAY_REL_TOL, within_tolerance=False)
+    try:
+        prm = sampling_parameters(sc, design, dt)
+    except InputError as e:
+        return {**out, "note": f"not compared: {e}"}
+    dt = prm[cm.CTRL_PARAM_NAMES.index("dt")]
+    out.update(dt=dt, tau_d=prm[cm.CTRL_PARAM_NAMES.index("tau_d")],
+               omega_pw=prm[cm.CTRL_PARAM_NAMES.index("omega_pw")])
+    pole = nutation_pole(sc, design)
+    if pole is None or not pole.real < 0:
+        what = "no mode is named nutation" if pole is None else "the nutation is not damped"
+        return {**out, "note": f"not compared: in the continuous law {what}"}
+    sigma = -pole.real
+    period = 2 * math.pi / om
+    T = min(max(DECAY_TIME_CONSTANTS / sigma, DECAY_PERIODS[0] * period),
+            DECAY_PERIODS[1] * period)
+    w = sc.initial_rate if initial_rate is None else initial_rate
+    try:
+        S = simulate_sampled(sc, design, T, w, dt=dt)
+        C = simulate(sc, design, T, n=len(S.t), initial_rate=w)
+    except (InputError, NumericalError) as e:
+        return {**out, "duration": T, "decay_predicted": sigma, "note": f"not compared: {e}"}
+    fs, ns = nutation_decay(S, om)
+    fc, _ = nutation_decay(C, om)
+    rel = abs(fs - sigma) / sigma if math.isfinite(fs) else None
+    ok = rel is not None and rel <= DECAY_REL_TOL
+    note = _sampled_note(sc, design, out, om, dt, sigma, fs, fc, ns, ok)
+    out.update(duration=T, decay_predicted=sigma, decay_sampled=fs, decay_continuous=fc,
+               relative_error=rel, within_tolerance=bool(ok), note=note)
+    return out
+
+
+def _sampled_note(sc, design, out, om, dt, sigma, fs, fc, ns, ok):
+    """Why :func:`check_sampled` did not find the decay rates within
+    :data:`DECAY_REL_TOL` ("" when it did): too few extremes, a fit that
+    misses even on the continuous run, or the sampled law itself."""
+    note = ""
+    if ok:
+        return note
+    if not math.isfinite(fs):
+        note = f"the fit found only {ns} nutation extremes (too few to fit a decay)"
+    elif abs(fc - sigma) > DECAY_REL_TOL * sigma:
+        note = (f"the fit cannot isolate the nutation: on the continuous law's own run it "
+                f"gives {fc:.4g} 1/s, {100 * abs(fc - sigma) / sigma:.0f} % from the "
+                f"prediction (another mode of similar frequency and decay mixes in); the "
+                f"sampled run fits {fs:.4g} 1/s, {100 * abs(fs - fc) / fc:.0f} % from the "
+                "continuous run's fit")
+    else:
+        note = (f"the sampled law decays {'faster' if fs > sigma else 'slower'} than the "
+                f"continuous law predicts (the fit on the continuous run agrees with the "
+                f"prediction): the hold and the derivative filter (tau_d = {out['tau_d']:.3g} s) "
+                f"change the loop at this dt (omega dt = {om * dt:.3g} rad at the open-loop "
+                f"nutation, {_fastest(sc, design) * dt:.3g} rad at the fastest closed-loop "
+                "pole); a shorter dt brings them together")
+    return note
+
+
+def format_sampled_check(r):
+    """One line of text for a :func:`check_sampled` result."""
+    if r.get("relative_error") is None:
+        dt = r["dt"]
+        return (f"Sampled law (dt = {dt:.4g} s): {r['note']}" if isinstance(dt, float) else
+                f"Sampled law: {r['note']}")
+    return (f"Sampled law, dt = {r['dt']:.4g} s: nutation decay {r['decay_sampled']:.4g} 1/s, "
+            f"continuous prediction {r['decay_predicted']:.4g} 1/s "
+            f"({100 * r['relative_error']:.1f} % apart, "
+            f"{'within' if r['within_tolerance'] else 'NOT within'} "
+            f"{100 * r['rel_tol']:g} %)" + (f": {r['note']}" if r["note"] else ""))
 
 
 def simulate_linear(sc, design=None, duration=None, n=2001, initial_rate=None,
@@ -299,21 +694,19 @@ def simulate_linear(sc, design=None, duration=None, n=2001, initial_rate=None,
     the initial ``z`` follows from (7) at zero attitude.
     """
     from scipy.integrate import solve_ivp
+    from derive.analysis import interop
     g = {**sc.gains(), **(design or {})}
     A, B, c = (np.asarray(a) for a in cm.linear_model(sc.p, sc.h, sc.eta))
-    c = np.ravel(c)
-    b = B[:, 0]
     T, w, n = check_inputs(sc, duration, initial_rate, n)
     t = np.linspace(0.0, T, n)
-    kp, kd, k, knut, t1, t2 = (g[x] for x in ("kp", "kd", "k", "knut", "tau1", "tau2"))
+    real = laws.realisation("combined", **{x: g[x] for x in laws.GAIN_NAMES})
+    Acl, bref, _ = laws.close_loop(A, B[:, 0], real, interop.Z_ANGLES, interop.Z_RATES)
+    off = np.concatenate([np.ravel(c), np.zeros(real.states)]) + bref * theta_ref
 
     def rhs(_, y):
-        z, xc = y[:6], y[6:]
-        u = kp * (z[2] + k * z[1] - theta_ref) + kd * (z[5] + k * z[4]) + knut * xc[1]
-        return np.concatenate([A @ z + b * u + c,
-                               [xc[1], (z[1] - xc[0] - (t1 + t2) * xc[1]) / (t1 * t2)]])
+        return Acl @ y + off
 
-    y0 = np.concatenate([[0, 0, 0], w, [0, 0]])
+    y0 = np.concatenate([[0, 0, 0], w, np.zeros(real.states)])
     sol = solve_ivp(rhs, (0, T), y0, t_eval=t, rtol=1e-10, atol=1e-14, method="DOP853")
     if not sol.success:
         raise NumericalError(f"linear simulation stopped: {sol.message} ("
