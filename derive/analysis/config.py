@@ -17,6 +17,11 @@ SI-unit example. Layout::
     [uncertainty]   Ix, Iy, Iz, Ixz, h          relative half-widths (optional)
     [simulation]    initial_rate = [wx, wy, wz] (rad/s), duration (s)  (optional)
 
+The result is a :class:`Spacecraft`: the typed parts of
+:mod:`derive.analysis.types` (``Plant``, ``Design``, ``Uncertainty``,
+``SimSettings``) and the file it came from, with every value of the file
+also an attribute (``sc.Ix``, ``sc.kp``).
+
 Every problem raises :class:`ConfigError` (a ``ValueError``) whose message
 names the file and the field: unknown key, missing value, wrong type,
 a value outside the rules of :mod:`derive.model.validity` (non-physical inertia,
@@ -24,12 +29,13 @@ a range, the network's time constants).
 """
 import math
 import tomllib
-from dataclasses import dataclass, field, fields, replace
+from dataclasses import dataclass, fields, replace
 from importlib import resources
 from pathlib import Path
 
 from derive.model import validity
 from derive.errors import ConfigError
+from derive.analysis import types
 
 #: Gravitational parameter of the Earth (km^3/s^2) and its equatorial radius
 #: (km), for an orbit given by its altitude.
@@ -55,38 +61,75 @@ _SCHEMA = {
 _TOP = ("name", "units")
 _OPTIONAL_TABLES = ("uncertainty", "simulation")
 
-DEFAULT_UNCERTAINTY = {"Ix": 0.05, "Iy": 0.05, "Iz": 0.05, "Ixz": 0.20, "h": 0.10}
-DEFAULT_SIMULATION = {"initial_rate": (1.0e-4, 0.0, 0.0), "duration": 3000.0}
+#: Defaults of the optional tables (:mod:`derive.analysis.types`).
+DEFAULT_UNCERTAINTY = types.DEFAULT_UNCERTAINTY
+DEFAULT_SIMULATION = types.DEFAULT_SIMULATION
+
+#: The parts of a :class:`Spacecraft` and the flat names each one holds.
+_PARTS = {"plant": (types.Plant, tuple(f.name for f in fields(types.Plant))),
+          "design": (types.Design, types.DESIGN_COLUMNS),
+          "simulation": (types.SimSettings, tuple(f.name for f in fields(types.SimSettings)))}
+#: Every flat name of a spacecraft (the fields of the file, ``sc.Ix`` ...).
+FLAT_NAMES = tuple(n for _, names in _PARTS.values() for n in names) + ("uncertainty",)
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, init=False)
 class Spacecraft:
-    """A validated spacecraft + design. Angles in rad, times in s, the rest
-    in the consistent ``units`` (``"in-lbf-s"`` or ``"SI"``)."""
-    name: str
-    units: str
-    Ix: float
-    Iy: float
-    Iz: float
-    Ixz: float
-    omega_0: float
-    h: float
-    eta: float
-    kp: float
-    kd: float
-    k: float
-    knut: float
-    tau1: float
-    tau2: float
-    uncertainty: dict = field(default_factory=lambda: dict(DEFAULT_UNCERTAINTY))
-    initial_rate: tuple = DEFAULT_SIMULATION["initial_rate"]
-    duration: float = DEFAULT_SIMULATION["duration"]
-    source: str = "built-in"
+    """A spacecraft and its design: the typed parts :class:`~types.Plant`,
+    :class:`~types.Design`, :class:`~types.Uncertainty`,
+    :class:`~types.SimSettings` and where it was read from. Angles in rad,
+    times in s, the rest in the consistent ``units`` (``"in-lbf-s"`` or
+    ``"SI"``).
+
+    Every value of the file is also an attribute (``sc.Ix``, ``sc.kp``,
+    ``sc.duration`` ...: properties of the parts), and the constructor takes
+    the parts, flat values, or both (flat values replace those of the parts
+    given), so ``dataclasses.replace(sc, Ixz=0.0)`` works. Construction does
+    not validate; :func:`load`, :func:`from_dict` and :meth:`with_overrides` do.
+    """
+    plant: types.Plant
+    design: types.Design
+    uncertainty: types.Uncertainty
+    simulation: types.SimSettings
+    source: str
+
+    def __init__(self, plant=None, design=None, uncertainty=None, simulation=None,
+                 source="built-in", **flat):
+        given = {"plant": plant, "design": design, "simulation": simulation}
+        for part, (cls, names) in _PARTS.items():
+            sub = {n: flat.pop(n) for n in names if n in flat}
+            base = given[part]
+            obj = cls(**sub) if base is None else replace(base, **sub) if sub else base
+            object.__setattr__(self, part, obj)
+        if flat:
+            raise TypeError(f"Spacecraft got unknown field(s) {', '.join(flat)}")
+        object.__setattr__(self, "uncertainty", types.Uncertainty.of(
+            {} if uncertainty is None else uncertainty))
+        object.__setattr__(self, "source", source)
+
+    # the flat names, delegated to the parts
+    name = property(lambda self: self.plant.name)
+    units = property(lambda self: self.plant.units)
+    Ix = property(lambda self: self.plant.Ix)
+    Iy = property(lambda self: self.plant.Iy)
+    Iz = property(lambda self: self.plant.Iz)
+    Ixz = property(lambda self: self.plant.Ixz)
+    omega_0 = property(lambda self: self.plant.omega_0)
+    h = property(lambda self: self.plant.h)
+    eta = property(lambda self: self.plant.eta)
+    kp = property(lambda self: self.design.kp)
+    kd = property(lambda self: self.design.kd)
+    k = property(lambda self: self.design.k)
+    knut = property(lambda self: self.design.knut)
+    tau1 = property(lambda self: self.design.tau1)
+    tau2 = property(lambda self: self.design.tau2)
+    initial_rate = property(lambda self: self.simulation.initial_rate)
+    duration = property(lambda self: self.simulation.duration)
 
     @property
     def p(self):
         """Parameter vector ``[Ix, Iy, Iz, Ixz, omega_0]``."""
-        return [self.Ix, self.Iy, self.Iz, self.Ixz, self.omega_0]
+        return self.plant.p
 
     @property
     def unit_labels(self):
@@ -95,23 +138,24 @@ class Spacecraft:
 
     def values(self):
         """``{"Ix": .., ..., "tau2": ..}`` as :func:`derive.model.numeric.substitution` takes."""
-        return {n: getattr(self, n) for n in ("Ix", "Iy", "Iz", "Ixz", "omega_0", "h", "eta",
-                                              "kp", "kd", "k", "knut", "tau1", "tau2")}
+        return {**self.plant.values(), **self.design.as_dict()}
 
     def gains(self):
         """The design: ``{"kp", "kd", "k", "knut", "tau1", "tau2"}``."""
-        return {n: getattr(self, n) for n in ("kp", "kd", "k", "knut", "tau1", "tau2")}
+        return self.design.as_dict()
 
     def with_overrides(self, **kw):
         """A validated copy with the given (non-None) fields replaced, e.g.
-        command-line ``--kp``; ValueError naming the bad option."""
+        command-line ``--kp``; ValueError naming the bad option. An
+        ``uncertainty`` mapping replaces the half-widths it names."""
         kw = {n: v for n, v in kw.items() if v is not None}
-        names = {f.name for f in fields(self)}
         for n in kw:
-            if n not in names:
+            if n not in FLAT_NAMES:
                 raise ConfigError(f"unknown parameter {n!r}")
-        out = replace(self, **{n: _number(f"--{n}", v) if n not in ("uncertainty",) else v
-                               for n, v in kw.items()})
+        unc = {**self.uncertainty, **kw.pop("uncertainty", {})}
+        out = Spacecraft(plant=self.plant, design=self.design, uncertainty=unc,
+                         simulation=self.simulation, source=self.source,
+                         **{n: _number(f"--{n}", v) for n, v in kw.items()})
         validate(out, where="command line")
         return out
 
@@ -220,8 +264,11 @@ def from_dict(data, source="<dict>"):
         raise ConfigError(f"{where}missing value units (one of {', '.join(UNITS)})")
     if units not in UNITS:
         raise ConfigError(f"{where}units must be one of {', '.join(UNITS)}, got {units!r}")
-    sc = Spacecraft(name=name, units=units, uncertainty=unc, initial_rate=rate,
-                    duration=duration, source=source, **vals)
+    sc = Spacecraft(
+        plant=types.Plant(**{n: vals[n] for n in types.PLANT_VALUES}, units=units, name=name),
+        design=types.Design(**{n: vals[n] for n in types.DESIGN_COLUMNS}),
+        uncertainty=types.Uncertainty.of(unc),
+        simulation=types.SimSettings(initial_rate=rate, duration=duration), source=source)
     return validate(sc, where=source)
 
 

@@ -1,0 +1,284 @@
+"""Typed data of the design tools: the plant, a design, the uncertainty box,
+the simulation settings, and the base of the typed results.
+
+* :class:`Plant` -- the spacecraft the loops act on: inertia (1) with
+  ``I13 = -Ixz``, orbit rate, wheel momentum ``h`` and pivot angle ``eta``
+  (2), the units, a name.
+* :class:`Design` -- the gains of the combined law (25)-(27) + (37)-(38),
+  ``h_dot = (KP + KD s)(theta + k phi) + K_nut s / ((1 + tau1 s)(1 + tau2 s)) phi``.
+  A design as an array has the column order :data:`DESIGN_COLUMNS`, defined
+  here once: :meth:`Design.to_array`, :meth:`Design.from_array` and, for
+  populations of designs (``(S, 6)`` arrays), :func:`design_rows`,
+  :func:`design_columns`, :func:`designs_of`.
+* :class:`Uncertainty` -- relative half-widths of the box ``tune`` takes
+  its worst case over (:data:`UNCERTAIN`).
+* :class:`SimSettings` -- initial rate and duration of the simulations.
+* :class:`Record` -- base of the typed, frozen results (``AnalysisResult``
+  of :mod:`derive.analysis.analyze`, ``TuneResult`` of
+  :mod:`derive.analysis.tune`): ``to_json()`` gives the JSON object of the
+  command's ``--json`` (a contract: its keys do not change), and read-only
+  ``record["key"]`` access to it for code written against the dicts these
+  records replace.
+
+Validation (the rules of :mod:`derive.model.validity`) is done where a
+spacecraft is read, in :mod:`derive.analysis.config`; these classes only
+hold values.
+"""
+from collections.abc import Mapping
+from dataclasses import dataclass, fields, replace
+
+import numpy as np
+
+from derive.errors import InputError
+
+#: Column order of a design as an array (:meth:`Design.to_array`): the gains
+#: of (27) ``KP, KD``, the roll weighting ``k`` of (25), the network (37)
+#: ``K_nut, tau1, tau2``.
+DESIGN_COLUMNS = ("kp", "kd", "k", "knut", "tau1", "tau2")
+
+#: The index of each design column.
+COLUMN = {n: i for i, n in enumerate(DESIGN_COLUMNS)}
+
+#: The plant values that carry numbers (``Plant`` also has ``name, units``).
+PLANT_VALUES = ("Ix", "Iy", "Iz", "Ixz", "omega_0", "h", "eta")
+
+#: The uncertain plant values of the box, in the order of ``tune``'s corners.
+UNCERTAIN = ("Ix", "Iy", "Iz", "Ixz", "h")
+
+#: Default relative half-widths of the box (inertia 5 %, Ixz 20 %, h 10 %).
+DEFAULT_UNCERTAINTY = {"Ix": 0.05, "Iy": 0.05, "Iz": 0.05, "Ixz": 0.20, "h": 0.10}
+
+#: Default initial body rate relative to the orbit frame (rad/s about yaw,
+#: roll, pitch) and duration (s) of the simulations.
+DEFAULT_SIMULATION = {"initial_rate": (1.0e-4, 0.0, 0.0), "duration": 3000.0}
+
+
+class _FieldMapping(Mapping):
+    """Read-only mapping over a frozen dataclass's fields (``d["kp"]``,
+    ``dict(d)``, ``**d``); equal to any mapping with the same items."""
+
+    def __getitem__(self, name):
+        if name not in self._names():
+            raise KeyError(name)
+        return getattr(self, name)
+
+    def __iter__(self):
+        return iter(self._names())
+
+    def __len__(self):
+        return len(self._names())
+
+    def __hash__(self):
+        return hash(tuple(self.items()))
+
+    @classmethod
+    def _names(cls):
+        return tuple(f.name for f in fields(cls))
+
+    def as_dict(self):
+        """The fields as a plain ``dict`` (JSON-ready)."""
+        return dict(self)
+
+
+@dataclass(frozen=True)
+class Plant:
+    """The spacecraft the loops act on.
+
+    Attributes
+    ----------
+    Ix, Iy, Iz, Ixz : float
+        Inertia (1) of the whole spacecraft, rotor included (``I13 = -Ixz``),
+        in ``units``.
+    omega_0 : float
+        Orbit rate (rad/s).
+    h : float
+        Wheel spin momentum (2), in ``units``.
+    eta : float
+        Pivot angle of the wheel (rad).
+    units : str
+        ``"in-lbf-s"`` or ``"SI"`` (:data:`derive.analysis.config.UNITS`).
+    name : str
+        For display.
+    """
+    Ix: float
+    Iy: float
+    Iz: float
+    Ixz: float
+    omega_0: float
+    h: float
+    eta: float
+    units: str = "in-lbf-s"
+    name: str = ""
+
+    @property
+    def p(self):
+        """Parameter vector ``[Ix, Iy, Iz, Ixz, omega_0]`` of the generated functions."""
+        return [self.Ix, self.Iy, self.Iz, self.Ixz, self.omega_0]
+
+    def values(self):
+        """``{"Ix": .., ..., "eta": ..}`` (:data:`PLANT_VALUES`)."""
+        return {n: getattr(self, n) for n in PLANT_VALUES}
+
+
+@dataclass(frozen=True, eq=False)
+class Design(_FieldMapping):
+    """The gains of the combined law (25)-(27) + (37)-(38).
+
+    ``K_nut = 0`` is the network-free law (31); ``k = 0`` the law (41).
+    Also a read-only mapping ``{"kp": .., ..., "tau2": ..}`` (so
+    ``simulate.simulate(sc, design)`` and ``**design`` work).
+
+    Attributes
+    ----------
+    kp, kd : float
+        ``KP`` (torque/rad), ``KD`` (torque s/rad) of (27).
+    k : float
+        Roll weighting of (25).
+    knut : float
+        Network gain ``K_nut`` of (37) (momentum/rad), either sign.
+    tau1, tau2 : float
+        Network time constants of (37) (s).
+    """
+    kp: float
+    kd: float
+    k: float
+    knut: float
+    tau1: float
+    tau2: float
+
+    def to_array(self):
+        """The design as a ``(6,)`` float array in :data:`DESIGN_COLUMNS` order."""
+        return np.array([getattr(self, n) for n in DESIGN_COLUMNS], float)
+
+    @classmethod
+    def from_array(cls, a):
+        """The design of a ``(6,)`` array in :data:`DESIGN_COLUMNS` order."""
+        v = np.asarray(a, float).reshape(-1)
+        if v.size != len(DESIGN_COLUMNS):
+            raise InputError(f"a design has {len(DESIGN_COLUMNS)} values "
+                             f"({', '.join(DESIGN_COLUMNS)}), got {v.size}")
+        return cls(*(float(x) for x in v))
+
+    @classmethod
+    def of(cls, d):
+        """A :class:`Design` from a design, a mapping with the six names, or
+        a sequence of six numbers in :data:`DESIGN_COLUMNS` order."""
+        if isinstance(d, cls):
+            return d
+        if isinstance(d, Mapping):
+            missing = [n for n in DESIGN_COLUMNS if n not in d]
+            if missing:
+                raise InputError(f"a design needs {', '.join(missing)}")
+            return cls(*(float(d[n]) for n in DESIGN_COLUMNS))
+        return cls.from_array(d)
+
+    def replace(self, **gains):
+        """A copy with the given gains replaced."""
+        return replace(self, **gains)
+
+
+def designs_of(designs):
+    """An ``(S, 6)`` array (:data:`DESIGN_COLUMNS` order) of designs given as
+    one :class:`Design`, a sequence of them (or of mappings), or an array-like
+    of ``(6,)`` or ``(S, 6)`` numbers."""
+    if isinstance(designs, Mapping):
+        return Design.of(designs).to_array()[None, :]
+    if not isinstance(designs, np.ndarray) and len(designs) and \
+            isinstance(designs[0], Mapping):
+        return np.array([Design.of(d).to_array() for d in designs]).reshape(-1, 6)
+    D = np.atleast_2d(np.asarray(designs, float))
+    if D.ndim != 2 or D.shape[1] != len(DESIGN_COLUMNS):
+        raise InputError(f"designs must be rows of {len(DESIGN_COLUMNS)} values "
+                         f"({', '.join(DESIGN_COLUMNS)}), got shape {D.shape}")
+    return D
+
+
+def design_rows(n=None, **columns):
+    """The ``(S, 6)`` array of designs whose columns are ``columns`` (every
+    name of :data:`DESIGN_COLUMNS`; scalars are broadcast to ``S`` rows,
+    ``S`` from the array columns or ``n``)."""
+    missing = [c for c in DESIGN_COLUMNS if c not in columns]
+    extra = [c for c in columns if c not in COLUMN]
+    if missing or extra:
+        raise InputError(f"design columns are {', '.join(DESIGN_COLUMNS)}; missing "
+                         f"{missing}, unknown {extra}")
+    cols = [np.asarray(columns[c], float) for c in DESIGN_COLUMNS]
+    S = max([c.size for c in cols if c.ndim] + [1 if n is None else n])
+    return np.stack([np.broadcast_to(c, (S,)) for c in cols], axis=1)
+
+
+def design_columns(D):
+    """``{name: column (S,)}`` of an ``(S, 6)`` design array."""
+    D = designs_of(D)
+    return {n: D[:, i] for i, n in enumerate(DESIGN_COLUMNS)}
+
+
+@dataclass(frozen=True, eq=False)
+class Uncertainty(_FieldMapping):
+    """Relative half-widths of the uncertainty box (each in ``[0, 1)``): the
+    corners are ``value (1 +- width)`` for every name of :data:`UNCERTAIN`.
+    Also a read-only mapping ``{"Ix": .., ..., "h": ..}``."""
+    Ix: float = DEFAULT_UNCERTAINTY["Ix"]
+    Iy: float = DEFAULT_UNCERTAINTY["Iy"]
+    Iz: float = DEFAULT_UNCERTAINTY["Iz"]
+    Ixz: float = DEFAULT_UNCERTAINTY["Ixz"]
+    h: float = DEFAULT_UNCERTAINTY["h"]
+
+    @classmethod
+    def of(cls, u):
+        """An :class:`Uncertainty` from one or from a mapping of some names
+        (the others keep their defaults)."""
+        if isinstance(u, cls):
+            return u
+        unknown = [n for n in u if n not in UNCERTAIN]
+        if unknown:
+            raise InputError(f"unknown uncertainty {unknown[0]!r}; accepted: "
+                             f"{', '.join(UNCERTAIN)}")
+        return cls(**{n: float(v) for n, v in u.items()})
+
+    def widths(self):
+        """The half-widths as a ``(5,)`` array in :data:`UNCERTAIN` order."""
+        return np.array([getattr(self, n) for n in UNCERTAIN], float)
+
+
+@dataclass(frozen=True)
+class SimSettings:
+    """Initial condition and length of the simulations.
+
+    Attributes
+    ----------
+    initial_rate : tuple of 3 float
+        Body rate relative to the orbit frame at ``t = 0`` (rad/s about yaw,
+        roll, pitch); the orbit rate is added by
+        :func:`derive.analysis.simulate.initial_state`.
+    duration : float
+        Seconds.
+    """
+    initial_rate: tuple = DEFAULT_SIMULATION["initial_rate"]
+    duration: float = DEFAULT_SIMULATION["duration"]
+
+
+class Record:
+    """Base of the typed results: ``to_json()`` (subclasses define it) and
+    read-only ``record["key"]``, ``key in record``, ``set(record)`` on that
+    JSON object, for readers of the dicts these records replace."""
+
+    def to_json(self):                                   # pragma: no cover - abstract
+        raise NotImplementedError
+
+    def __getitem__(self, key):
+        return self.to_json()[key]
+
+    def __contains__(self, key):
+        return key in self.to_json()
+
+    def __iter__(self):
+        return iter(self.to_json())
+
+    def keys(self):
+        """The keys of :meth:`to_json`."""
+        return self.to_json().keys()
+
+    def get(self, key, default=None):
+        """``to_json().get(key, default)``."""
+        return self.to_json().get(key, default)
