@@ -18,6 +18,8 @@ vanishes identically (``Ixz = 0`` at ``eta = 0``: nothing couples nutation
 to the wheel) no sign is reported, and the reason is (``k_damping_reason``).
 """
 import math
+from dataclasses import dataclass
+from typing import Optional
 
 import numpy as np
 import sympy as sp
@@ -25,6 +27,8 @@ import sympy as sp
 from derive.model import closed_loop, numeric, paper, stability
 from derive.model.symbols import k as K, knut as KNUT, s as S
 from derive.analysis import equilibrium, exact, modes
+from derive.analysis.types import Design, Plant, Record
+
 
 def _pair(z):
     return [float(z.real), float(z.imag)]
@@ -44,6 +48,258 @@ def _interval(iv):
                                     _finite(iv[1]) if math.isfinite(iv[1]) else None]
 
 
+# --------------------------------------------------------------------------
+# The result: typed, frozen records; to_json() is the JSON of analyze --json
+# --------------------------------------------------------------------------
+
+@dataclass(frozen=True)
+class OrbitPair:
+    """The upper pole of the orbit-rate pair of a closed loop."""
+    pole: complex
+
+    @property
+    def real_part(self):
+        return float(self.pole.real)
+
+    @property
+    def time_constant(self):
+        """``-1 / Re s`` (s); None on the imaginary axis; negative when it grows."""
+        return None if self.pole.real == 0 else float(-1.0 / self.pole.real)
+
+    def to_json(self):
+        return {"pole": _pair(self.pole), "real_part": self.real_part,
+                "time_constant": self.time_constant}
+
+
+@dataclass(frozen=True)
+class GainBoundary:
+    """A real root ``value`` of a stability condition of the loop in
+    ``gain`` (:class:`derive.model.stability.Boundary`), with the name of the
+    mode that crosses the imaginary axis there (from its eigenvector)."""
+    gain: str
+    value: float
+    conditions: list
+    kind: str
+    edge: bool
+    crossing_frequency: Optional[float] = None
+    mode: Optional[str] = None
+
+    def to_json(self):
+        d = {self.gain: self.value, "conditions": self.conditions, "kind": self.kind,
+             "edge": self.edge}
+        if self.crossing_frequency is not None:
+            d["crossing_frequency"] = self.crossing_frequency
+            d["mode"] = self.mode
+        return d
+
+
+@dataclass(frozen=True)
+class GainSet:
+    """The exact stable set of a loop in one gain (Hurwitz, (31) in ``k``,
+    (41) in ``K_nut``): open ``intervals`` (``+-inf`` for an unbounded end),
+    the ``range`` containing the design's value (or
+    :func:`derive.model.stability.pick_interval`'s choice; None when empty),
+    every ``boundaries`` candidate."""
+    gain: str
+    intervals: tuple
+    range: Optional[tuple]
+    boundaries: tuple
+
+    def interval_ends(self):
+        """The intervals as ``[lo, hi]`` lists, None for an unbounded end."""
+        return [_interval(iv) for iv in self.intervals]
+
+    def edges(self):
+        """Sorted finite ends of the stable set (boundaries with ``edge``)."""
+        return sorted({b.value for b in self.boundaries if b.edge})
+
+
+@dataclass(frozen=True)
+class KDamping:
+    """The sign of ``k`` that damps nutation: sensitivity ``d s_nut / dk`` of
+    the nutation root of (31) at ``k = 0``
+    (:func:`derive.model.closed_loop.k_damping_sensitivity`), its sign (0 when
+    none), whether ``k`` acts at all (``uncoupled``: ``dCL/dk = 0``
+    identically) and why, whether small ``k`` of that sign is stable."""
+    sign: int
+    sensitivity: complex
+    uncoupled: bool
+    reason: str
+    small_k_stable: bool
+    nutation_pole_at_k0: complex
+
+
+@dataclass(frozen=True, kw_only=True)
+class _Loop:
+    """A closed loop at the design: its poles named from their eigenvectors
+    (:class:`derive.analysis.modes.Mode`), exact stability, the orbit-rate
+    pair, whether ``s^2 + omega_0^2`` divides the polynomial at gain 0."""
+    modes: tuple
+    stable: bool
+    orbit_pair: Optional[OrbitPair]
+    orbit_pair_on_axis_at_gain0: bool
+    stable_set: GainSet
+
+    @property
+    def poles(self):
+        return [m.pole for m in self.modes]
+
+    def _poles_json(self):
+        return {"poles": [_pair(m.pole) for m in self.modes],
+                "damping_ratios": [_zeta(m.pole) for m in self.modes],
+                "modes": [m.name for m in self.modes],
+                "mode_participation": _shares(self.modes)}
+
+
+@dataclass(frozen=True, kw_only=True)
+class PDLoop(_Loop):
+    """The PD + roll law (25)-(27), closed loop (31), at the design's ``k``."""
+    kp: float
+    kd: float
+    k: float
+    damping: KDamping
+
+    def to_json(self):
+        g, dmp = self.stable_set, self.damping
+        return {"equation": "(31)", "kp": self.kp, "kd": self.kd, "k": self.k,
+                **self._poles_json(),
+                "stable": bool(self.stable),
+                "orbit_pair": self.orbit_pair and self.orbit_pair.to_json(),
+                "orbit_pair_on_axis_at_k0": self.orbit_pair_on_axis_at_gain0,
+                "k_damping_sign": dmp.sign,
+                "k_damping_sensitivity": _pair(dmp.sensitivity),
+                "k_damping_uncoupled": bool(dmp.uncoupled),
+                "k_damping_reason": dmp.reason,
+                "k_damping_sign_small_k_stable": dmp.small_k_stable,
+                "nutation_pole_at_k0": _pair(dmp.nutation_pole_at_k0),
+                "k_stable_range": _interval(g.range),
+                "k_stable_range_is_open": True,
+                "k_stable_intervals": g.interval_ends(),
+                "k_boundaries": [b.to_json() for b in g.boundaries]}
+
+
+@dataclass(frozen=True, kw_only=True)
+class NetworkLoop(_Loop):
+    """The nutation network (37) with the PD law, closed loop (41), at the
+    design's ``K_nut``; ``critical``: the critical ``K_nut`` (upper end of
+    the stable interval grown from 0; ``inf`` when unbounded, None when there
+    is none)."""
+    knut: float
+    tau1: float
+    tau2: float
+    kp: float
+    kd: float
+    critical: Optional[float]
+
+    @property
+    def critical_unbounded(self):
+        return self.critical is not None and not math.isfinite(self.critical)
+
+    def to_json(self):
+        g = self.stable_set
+        return {"equation": "(41)", "knut": self.knut, "tau1": self.tau1, "tau2": self.tau2,
+                "kp": self.kp, "kd": self.kd,
+                **self._poles_json(),
+                "stable": bool(self.stable),
+                "orbit_pair": self.orbit_pair and self.orbit_pair.to_json(),
+                "orbit_pair_on_axis_at_knut0": self.orbit_pair_on_axis_at_gain0,
+                "knut_critical": _finite(self.critical),
+                "knut_critical_unbounded": self.critical_unbounded,
+                "knut_stable_range": _interval(g.range),
+                "knut_stable_intervals": g.interval_ends(),
+                "knut_boundaries": [b.to_json() for b in g.boundaries]}
+
+
+@dataclass(frozen=True)
+class PaperNote:
+    """For the paper's spacecraft: its Table I nutation roots and its sign of ``k``."""
+    table_I_Gamma: str
+    table_I_Delta: str
+    k_sign_stated: int
+
+    def to_json(self):
+        return {"table_I_Gamma": self.table_I_Gamma, "table_I_Delta": self.table_I_Delta,
+                "k_sign_stated": self.k_sign_stated}
+
+
+@dataclass(frozen=True)
+class AnalysisResult(Record):
+    """What :func:`analyze` returns.
+
+    Attributes
+    ----------
+    plant : Plant
+    source : str
+        Where the spacecraft was read from.
+    design : Design
+    nutation_frequency : float
+        Of the open loop (22) (rad/s), from its poles.
+    nutation_frequency_estimate : float
+        ``|h| / sqrt(Ix Iy)``.
+    open_loop : tuple of Mode
+        Poles of ``det P(s)`` (22), named.
+    pd : PDLoop
+        (31) at the design's ``k``, its stable ``k`` set, the damping sign.
+    network : NetworkLoop
+        (41) at the design's ``K_nut``, its stable set, the critical ``K_nut``.
+    stability_rule : str
+    paper : PaperNote or None
+        For the paper's spacecraft only.
+    orbit_frame : derive.analysis.equilibrium.OrbitFrameHold or None
+        For ``eta != 0`` only: what holds the orbit frame.
+
+    ``to_json()`` is the object ``analyze --json`` prints (a contract);
+    ``result["pd"]`` reads it.
+    """
+    plant: Plant
+    source: str
+    design: Design
+    nutation_frequency: float
+    nutation_frequency_estimate: float
+    open_loop: tuple
+    pd: PDLoop
+    network: NetworkLoop
+    stability_rule: str
+    paper: Optional[PaperNote] = None
+    orbit_frame: Optional[equilibrium.OrbitFrameHold] = None
+
+    @property
+    def orbit_rate(self):
+        return float(self.plant.omega_0)
+
+    @property
+    def nutation_period(self):
+        return float(2 * math.pi / self.nutation_frequency)
+
+    def to_json(self):
+        pl = self.plant
+        out = {
+            "spacecraft": {"name": pl.name, "source": self.source, "units": pl.units,
+                           "Ix": pl.Ix, "Iy": pl.Iy, "Iz": pl.Iz, "Ixz": pl.Ixz,
+                           "omega_0": pl.omega_0, "h": pl.h, "eta": pl.eta},
+            "design": self.design.as_dict(),
+            "orbit_rate": self.orbit_rate,
+            "nutation_frequency": float(self.nutation_frequency),
+            "nutation_period": self.nutation_period,
+            "nutation_frequency_estimate": float(self.nutation_frequency_estimate),
+            "open_loop_poles": [_pair(m.pole) for m in self.open_loop],
+            "open_loop": _pole_rows(self.open_loop),
+            "open_loop_mode_participation": _shares(self.open_loop),
+            "pd": self.pd.to_json(),
+            "nutation_network": self.network.to_json(),
+            "stability_rule": self.stability_rule,
+        }
+        if self.paper is not None:
+            out["paper"] = self.paper.to_json()
+        if self.orbit_frame is not None:
+            out["orbit_frame"] = self.orbit_frame.to_json()
+        return out
+
+
+# --------------------------------------------------------------------------
+# The computation
+# --------------------------------------------------------------------------
+
 def _crossing_mode(sc, loop, gain, value, freq, omega_nut):
     """Name (from the eigenvector, :mod:`modes`) of the pole that crosses the
     imaginary axis at ``+- i freq`` when the gain ``gain`` of ``loop`` is ``value``."""
@@ -56,14 +312,19 @@ def _crossing_mode(sc, loop, gain, value, freq, omega_nut):
 def _boundaries(sc, res, gain, loop, omega_nut):
     out = []
     for b in res.boundaries:
-        d = {gain: b.value, "conditions": b.conditions, "kind": b.kind, "edge": b.edge}
+        mode = None
         if b.crossing_frequency is not None:
-            d["crossing_frequency"] = b.crossing_frequency
-            d["mode"] = ("real root through s = 0" if b.kind == "zero root" else
-                         _crossing_mode(sc, loop, gain, b.value, b.crossing_frequency,
-                                        omega_nut))
-        out.append(d)
-    return out
+            mode = ("real root through s = 0" if b.kind == "zero root" else
+                    _crossing_mode(sc, loop, gain, b.value, b.crossing_frequency, omega_nut))
+        out.append(GainBoundary(gain, b.value, b.conditions, b.kind, b.edge,
+                                b.crossing_frequency, mode))
+    return tuple(out)
+
+
+def _gain_set(sc, res, gain, loop, omega_nut, value):
+    """The :class:`GainSet` of the exact stable set ``res`` of ``loop`` in ``gain``."""
+    return GainSet(gain, tuple(res.intervals), stability.pick_interval(res, value),
+                   _boundaries(sc, res, gain, loop, omega_nut))
 
 
 def _poles(expr):
@@ -78,6 +339,17 @@ def _pole_rows(ms):
 
 def _shares(ms):
     return [dict(zip(("yaw_roll", "pitch", "network"), m.shares)) for m in ms]
+
+
+def _orbit_pair(ms):
+    o = [m.pole for m in ms if m.name == "orbit-rate" and m.pole.imag > 0]
+    return OrbitPair(o[0]) if o else None
+
+
+def _on_axis(sc, expr):
+    """Exact: does ``s^2 + omega_0^2`` divide the polynomial ``expr``?"""
+    w0 = exact.exact_number(sc.omega_0)
+    return bool(sp.rem(sp.Poly(sp.expand(expr), S), sp.Poly(S**2 + w0**2, S)).is_zero)
 
 
 def _sign_reason(sc, sign, uncoupled):
@@ -103,21 +375,13 @@ def _is_paper_spacecraft(sc):
                for n in ("Ix", "Iy", "Iz", "Ixz", "h", "omega_0")) and sc.eta == 0
 
 
-def analyze(sc):
-    """All numbers of ``analyze`` for the :class:`~derive.analysis.config.Spacecraft`
-    ``sc``, as a JSON-ready dict (poles as ``[re, im]`` pairs, rad/s)."""
-    p, h, eta = sc.p, sc.h, sc.eta
-    ol_poles = modes.open_loop_poles(sc)
-    omega_0 = float(sc.omega_0)
-    omega_nut = modes.nutation_frequency(poles=ol_poles)
-    ol_modes = modes.label(sc, ol_poles, "open", omega_nut)
-    # (31), k free
-    cl31 = exact.charpoly_pd(p, h, eta, sc.kp, sc.kd, K)
-    res31 = stability.stable_gain_set(cl31, K)
-    # Item: does k act at all? d CL/dk = (KP + KD s) (roll numerator) of (31);
-    # identically zero when nothing couples nutation to the wheel.
+def _k_damping(sc, cl31, res31, omega_nut):
+    """The :class:`KDamping` of (31) (``cl31``, ``k`` free; ``res31`` its
+    stable ``k`` set): the nutation root at ``k = 0`` is the one named
+    "nutation" from its eigenvector. When ``dCL/dk = (KP + KD s)`` (roll
+    numerator) vanishes identically, nothing couples nutation to the wheel
+    and no sign is reported."""
     uncoupled = sp.expand(sp.diff(cl31, K)) == 0
-    # the nutation root at k = 0, named from its eigenvector
     nut0 = modes.find(sc, _poles(cl31.subs(K, 0)), "pd", "nutation", omega_nut, k=0.0)
     sens, root0 = closed_loop.k_damping_sensitivity(
         cl31, {}, omega_nut if nut0 is None else abs(nut0.imag))
@@ -127,95 +391,68 @@ def analyze(sc):
     nz = [abs(b.value) for b in res31.boundaries if b.value != 0]
     tiny = sp.Rational(min(nz) / 1000 if nz else 1e-6).limit_denominator(10**12)
     sign_ok = bool(sign != 0 and res31.contains(sign * tiny))
+    return KDamping(sign, sens, bool(uncoupled), _sign_reason(sc, sign, uncoupled), sign_ok,
+                    root0)
+
+
+def pd_loop(sc, omega_nut):
+    """(31) of ``sc`` with ``k`` free: exact stable ``k`` set, the damping
+    sign of ``k``, the poles at the design's ``k`` (a :class:`PDLoop`)."""
+    cl31 = exact.charpoly_pd(sc.p, sc.h, sc.eta, sc.kp, sc.kd, K)
+    res31 = stability.stable_gain_set(cl31, K)
+    damping = _k_damping(sc, cl31, res31, omega_nut)
     k_val = exact.exact_number(sc.k)
-    poles31 = _poles(cl31.subs(K, k_val))
-    modes31 = modes.label(sc, poles31, "pd", omega_nut)
-    stable31 = res31.contains(k_val)
-    # (41), knut free
-    cl41 = exact.charpoly_nutation(p, h, eta, sc.kp, sc.kd, KNUT, sc.tau1, sc.tau2)
+    ms = tuple(modes.label(sc, _poles(cl31.subs(K, k_val)), "pd", omega_nut))
+    return PDLoop(modes=ms, stable=bool(res31.contains(k_val)), orbit_pair=_orbit_pair(ms),
+                  orbit_pair_on_axis_at_gain0=_on_axis(sc, cl31.subs(K, 0)),
+                  stable_set=_gain_set(sc, res31, "k", "pd", omega_nut, sc.k),
+                  kp=sc.kp, kd=sc.kd, k=sc.k, damping=damping)
+
+
+def network_loop(sc, omega_nut):
+    """(41) of ``sc`` with ``K_nut`` free: exact stable set, the critical
+    ``K_nut``, the poles at the design's ``K_nut`` (a :class:`NetworkLoop`)."""
+    cl41 = exact.charpoly_nutation(sc.p, sc.h, sc.eta, sc.kp, sc.kd, KNUT, sc.tau1, sc.tau2)
     res41 = stability.stable_gain_set(cl41, KNUT)
     kn_val = exact.exact_number(sc.knut)
-    poles41 = _poles(cl41.subs(KNUT, kn_val))
-    modes41 = modes.label(sc, poles41, "nutation", omega_nut)
-    stable41 = res41.contains(kn_val)
-    crit = stability.critical_from(res41)
-    kn_range = stability.pick_interval(res41, sc.knut)
-    w0 = exact.exact_number(sc.omega_0)
-    orbit_factor = sp.Poly(S**2 + w0**2, S)
+    ms = tuple(modes.label(sc, _poles(cl41.subs(KNUT, kn_val)), "nutation", omega_nut))
+    return NetworkLoop(modes=ms, stable=bool(res41.contains(kn_val)),
+                       orbit_pair=_orbit_pair(ms),
+                       orbit_pair_on_axis_at_gain0=_on_axis(sc, cl41.subs(KNUT, 0)),
+                       stable_set=_gain_set(sc, res41, "knut", "nutation", omega_nut, sc.knut),
+                       knut=sc.knut, tau1=sc.tau1, tau2=sc.tau2, kp=sc.kp, kd=sc.kd,
+                       critical=stability.critical_from(res41))
 
-    def on_axis(expr):
-        """Exact: does s^2 + omega_0^2 divide the polynomial?"""
-        return bool(sp.rem(sp.Poly(sp.expand(expr), S), orbit_factor).is_zero)
-    k_range = stability.pick_interval(res31, sc.k)
 
-    def orbit(ms):
-        o = [m.pole for m in ms if m.name == "orbit-rate" and m.pole.imag > 0]
-        if not o:
-            return None
-        z = o[0]
-        return {"pole": _pair(z), "real_part": float(z.real),
-                "time_constant": (None if z.real == 0 else float(-1.0 / z.real))}
+def _paper_note(sc):
+    if not _is_paper_spacecraft(sc):
+        return None
+    text = lambda v: v[0] if isinstance(v, tuple) else v
+    return PaperNote(text(paper.TABLE_I["Gamma"]), text(paper.TABLE_I["Delta"]),
+                     paper.PAPER_K_SIGN)
 
-    out = {
-        "spacecraft": {"name": sc.name, "source": sc.source, "units": sc.units,
-                       "Ix": sc.Ix, "Iy": sc.Iy, "Iz": sc.Iz, "Ixz": sc.Ixz,
-                       "omega_0": sc.omega_0, "h": sc.h, "eta": sc.eta},
-        "design": sc.gains(),
-        "orbit_rate": omega_0,
-        "nutation_frequency": float(omega_nut),
-        "nutation_period": float(2 * math.pi / omega_nut),
-        "nutation_frequency_estimate": float(abs(sc.h) / math.sqrt(sc.Ix * sc.Iy)),
-        "open_loop_poles": [_pair(z) for z in ol_poles],
-        "open_loop": _pole_rows(ol_modes),
-        "open_loop_mode_participation": _shares(ol_modes),
-        "pd": {
-            "equation": "(31)",
-            "kp": sc.kp, "kd": sc.kd, "k": sc.k,
-            "poles": [_pair(z) for z in poles31],
-            "damping_ratios": [_zeta(z) for z in poles31],
-            "modes": [m.name for m in modes31],
-            "mode_participation": _shares(modes31),
-            "stable": bool(stable31),
-            "orbit_pair": orbit(modes31),
-            "orbit_pair_on_axis_at_k0": on_axis(cl31.subs(K, 0)),
-            "k_damping_sign": sign,
-            "k_damping_sensitivity": _pair(sens),
-            "k_damping_uncoupled": bool(uncoupled),
-            "k_damping_reason": _sign_reason(sc, sign, uncoupled),
-            "k_damping_sign_small_k_stable": sign_ok,
-            "nutation_pole_at_k0": _pair(root0),
-            "k_stable_range": _interval(k_range),
-            "k_stable_range_is_open": True,
-            "k_stable_intervals": [_interval(iv) for iv in res31.intervals],
-            "k_boundaries": _boundaries(sc, res31, "k", "pd", omega_nut),
-        },
-        "nutation_network": {
-            "equation": "(41)",
-            "knut": sc.knut, "tau1": sc.tau1, "tau2": sc.tau2, "kp": sc.kp, "kd": sc.kd,
-            "poles": [_pair(z) for z in poles41],
-            "damping_ratios": [_zeta(z) for z in poles41],
-            "modes": [m.name for m in modes41],
-            "mode_participation": _shares(modes41),
-            "stable": bool(stable41),
-            "orbit_pair": orbit(modes41),
-            "orbit_pair_on_axis_at_knut0": on_axis(cl41.subs(KNUT, 0)),
-            "knut_critical": _finite(crit),
-            "knut_critical_unbounded": crit is not None and not math.isfinite(crit),
-            "knut_stable_range": _interval(kn_range),
-            "knut_stable_intervals": [_interval(iv) for iv in res41.intervals],
-            "knut_boundaries": _boundaries(sc, res41, "knut", "nutation", omega_nut),
-        },
-        "stability_rule": stability.RULE,
-    }
-    if _is_paper_spacecraft(sc):
-        text = lambda v: v[0] if isinstance(v, tuple) else v
-        out["paper"] = {"table_I_Gamma": text(paper.TABLE_I["Gamma"]),
-                        "table_I_Delta": text(paper.TABLE_I["Delta"]),
-                        "k_sign_stated": paper.PAPER_K_SIGN}
-    if sc.eta != 0:
+
+def analyze(sc):
+    """All numbers of ``analyze`` for the :class:`~derive.analysis.config.Spacecraft` ``sc``.
+
+    Returns
+    -------
+    AnalysisResult
+        Open loop (22), the loops (31) and (41) at the design with their
+        exact stable gain sets; ``.to_json()`` is the JSON of ``analyze
+        --json`` (poles as ``[re, im]`` pairs, rad/s).
+    """
+    ol_poles = modes.open_loop_poles(sc)
+    omega_nut = modes.nutation_frequency(poles=ol_poles)
+    return AnalysisResult(
+        plant=sc.plant, source=sc.source, design=sc.design,
+        nutation_frequency=float(omega_nut),
+        nutation_frequency_estimate=float(abs(sc.h) / math.sqrt(sc.Ix * sc.Iy)),
+        open_loop=tuple(modes.label(sc, ol_poles, "open", omega_nut)),
+        pd=pd_loop(sc, omega_nut), network=network_loop(sc, omega_nut),
+        stability_rule=stability.RULE, paper=_paper_note(sc),
         # the eta-general loops are about the orbit frame held by the roll torque of c
-        out["orbit_frame"] = equilibrium.orbit_frame_hold(sc)
-    return out
+        orbit_frame=equilibrium.orbit_frame_hold(sc) if sc.eta != 0 else None)
 
 
 # --------------------------------------------------------------------------
@@ -228,16 +465,19 @@ def _c(re, im, d=6):
     return f"{re: .{d}e} ± {abs(im):.{d}e} i"
 
 
-def _pole_table(poles, zetas, modes, indent="    "):
+def _pole_table(ms, indent="    "):
+    """Rows of the named poles ``ms`` (one row per conjugate pair)."""
     lines = [f"{indent}{'pole (1/s)':<34}{'damping':>10}   mode"]
     seen = set()
-    for (re, im), z, m in zip(poles, zetas, modes):
+    for m in ms:
+        re, im = _pair(m.pole)
         key = (re, abs(im))
         if key in seen and im != 0:
             continue
         seen.add(key)
+        z = _zeta(m.pole)
         zs = "-" if z is None else f"{z:.4g}"
-        lines.append(f"{indent}{_c(re, im):<34}{zs:>10}   {m}")
+        lines.append(f"{indent}{_c(re, im):<34}{zs:>10}   {m.name}")
     return lines
 
 
@@ -246,18 +486,18 @@ def _g(v, d=6):
 
 
 def _orbit_line(o):
-    tc = o["time_constant"]
+    tc = o.time_constant
     if tc is None:
         what = "on the imaginary axis"
     elif tc > 0:
         what = f"decay time constant {tc:.3g} s"
     else:
         what = f"GROWS, e-folding time {-tc:.3g} s"
-    return f"  orbit-rate pair real part {o['real_part']:.4e} 1/s ({what})"
+    return f"  orbit-rate pair real part {o.real_part:.4e} 1/s ({what})"
 
 
 def _range(name, iv):
-    lo, hi = iv
+    lo, hi = _interval(iv)
     if lo is None and hi is None:
         return f"every {name}"
     if lo is None:
@@ -267,80 +507,101 @@ def _range(name, iv):
     return f"{lo:.9g} < {name} < {hi:.9g}"
 
 
-def format_table(r):
-    """Readable text of an :func:`analyze` result."""
-    sc, u = r["spacecraft"], r["spacecraft"]["units"]
-    from derive.analysis.config import UNITS
-    ul = UNITS[u]
-    L = [f"{sc['name']}  ({sc['source']})",
-         f"  Ix {sc['Ix']:g}  Iy {sc['Iy']:g}  Iz {sc['Iz']:g}  Ixz {sc['Ixz']:g} {ul['inertia']}"
-         f"   omega_0 {sc['omega_0']:.6g} rad/s   h {sc['h']:g} {ul['momentum']}"
-         f"   eta {sc['eta']:g} rad", ""]
-    L.append("Open loop, Gamma (22) / det P(s)")
-    nut = f"  nutation frequency  {r['nutation_frequency']:.6e} rad/s   period {r['nutation_period']:.1f} s" \
-          f"   (|h|/sqrt(Ix Iy) = {r['nutation_frequency_estimate']:.4e})"
-    L.append(nut)
-    if "paper" in r:
-        L.append(f"  paper, Table I: Gamma {r['paper']['table_I_Gamma']}; "
-                 f"Delta {r['paper']['table_I_Delta']}")
-    L.extend(_pole_table(r["open_loop_poles"],
-                         [x["damping_ratio"] for x in r["open_loop"]],
-                         [x["mode"] for x in r["open_loop"]]))
-    pd = r["pd"]
-    L += ["", f"PD + roll (31): kp {pd['kp']:g} {ul['kp']}, kd {pd['kd']:g} {ul['kd']}, k {pd['k']:g}"]
-    L.extend(_pole_table(pd["poles"], pd["damping_ratios"], pd["modes"]))
-    L.append(f"  asymptotically stable at k = {pd['k']:g}: {'yes' if pd['stable'] else 'NO'}")
-    if pd["orbit_pair"]:
-        L.append(_orbit_line(pd["orbit_pair"]))
-    sgn = pd["k_damping_sign"]
-    sr, si = pd["k_damping_sensitivity"]
-    if pd["k_damping_uncoupled"]:
-        L.append("  sign of k that damps nutation: none   (d Re s_nut / dk = 0 exactly)")
-        L.append(f"    {pd['k_damping_reason']}")
+def _boundary_lines(name, g):
+    """The edges of the stable set ``g`` with the mode that crosses there."""
+    return [f"    {name} = {b.value:<14.9g} {b.kind}: crossing at ±{b.crossing_frequency:.6e} i "
+            f"({b.mode}; {', '.join(b.conditions)} = 0)" for b in g.boundaries if b.edge]
+
+
+def _header_lines(r, ul):
+    pl = r.plant
+    return [f"{pl.name}  ({r.source})",
+            f"  Ix {pl.Ix:g}  Iy {pl.Iy:g}  Iz {pl.Iz:g}  Ixz {pl.Ixz:g} {ul['inertia']}"
+            f"   omega_0 {pl.omega_0:.6g} rad/s   h {pl.h:g} {ul['momentum']}"
+            f"   eta {pl.eta:g} rad", ""]
+
+
+def _open_loop_lines(r):
+    L = ["Open loop, Gamma (22) / det P(s)",
+         f"  nutation frequency  {r.nutation_frequency:.6e} rad/s   period "
+         f"{r.nutation_period:.1f} s   (|h|/sqrt(Ix Iy) = {r.nutation_frequency_estimate:.4e})"]
+    if r.paper is not None:
+        L.append(f"  paper, Table I: Gamma {r.paper.table_I_Gamma}; "
+                 f"Delta {r.paper.table_I_Delta}")
+    return L + _pole_table(r.open_loop)
+
+
+def _k_sign_lines(r):
+    """The sign of ``k`` that damps nutation, and what keeps it from working."""
+    d = r.pd.damping
+    if d.uncoupled:
+        L = ["  sign of k that damps nutation: none   (d Re s_nut / dk = 0 exactly)",
+             f"    {d.reason}"]
     else:
-        L.append(f"  sign of k that damps nutation: {sgn:+d}   (d Re s_nut / dk = {sr:.4e} 1/s "
-                 "at k = 0)")
-    if not pd["k_damping_uncoupled"] and not pd["k_damping_sign_small_k_stable"]:
-        L.append("    but small k of that sign is NOT asymptotically stable: another mode "
-                 "(see the boundaries below) needs the other sign")
-    if "paper" in r and r["paper"]["k_sign_stated"] != sgn:
-        L.append(f"    the paper states {r['paper']['k_sign_stated']:+d}: with the equations as "
+        L = [f"  sign of k that damps nutation: {d.sign:+d}   (d Re s_nut / dk = "
+             f"{float(d.sensitivity.real):.4e} 1/s at k = 0)"]
+        if not d.small_k_stable:
+            L.append("    but small k of that sign is NOT asymptotically stable: another mode "
+                     "(see the boundaries below) needs the other sign")
+    if r.paper is not None and r.paper.k_sign_stated != d.sign:
+        L.append(f"    the paper states {r.paper.k_sign_stated:+d}: with the equations as "
                  "printed (I13 = -Ixz, Ixz > 0) the opposite sign damps")
-    kr = pd["k_stable_range"]
-    if kr is None:
+    return L
+
+
+def _pd_lines(r, ul):
+    pd = r.pd
+    L = ["", f"PD + roll (31): kp {pd.kp:g} {ul['kp']}, kd {pd.kd:g} {ul['kd']}, k {pd.k:g}"]
+    L += _pole_table(pd.modes)
+    L.append(f"  asymptotically stable at k = {pd.k:g}: {'yes' if pd.stable else 'NO'}")
+    if pd.orbit_pair:
+        L.append(_orbit_line(pd.orbit_pair))
+    L += _k_sign_lines(r)
+    g = pd.stable_set
+    if g.range is None:
         L.append("  no k makes (31) asymptotically stable at these kp, kd")
     else:
-        L.append(f"  k range for asymptotic stability (exact, Hurwitz): {_range('k', kr)}")
-        if len(pd["k_stable_intervals"]) > 1:
-            L.append(f"    all stable intervals: {pd['k_stable_intervals']}")
-    for b in pd["k_boundaries"]:
-        if b["edge"]:
-            L.append(f"    k = {b['k']:<14.9g} {b['kind']}: crossing at ±{b['crossing_frequency']:.6e} i "
-                     f"({b['mode']}; {', '.join(b['conditions'])} = 0)")
-    nn = r["nutation_network"]
-    L += ["", f"Nutation network (41): knut {nn['knut']:g} {ul['knut']}, tau1 {nn['tau1']:g} s, "
-              f"tau2 {nn['tau2']:g} s (kp, kd as above)"]
-    L.extend(_pole_table(nn["poles"], nn["damping_ratios"], nn["modes"]))
-    L.append(f"  asymptotically stable at knut = {nn['knut']:g}: {'yes' if nn['stable'] else 'NO'}")
-    if nn["orbit_pair"]:
-        L.append(_orbit_line(nn["orbit_pair"]))
-    if nn["knut_critical"] is None:
+        L.append(f"  k range for asymptotic stability (exact, Hurwitz): {_range('k', g.range)}")
+        if len(g.intervals) > 1:
+            L.append(f"    all stable intervals: {g.interval_ends()}")
+    return L + _boundary_lines("k", g)
+
+
+def _network_lines(r, ul):
+    nn = r.network
+    L = ["", f"Nutation network (41): knut {nn.knut:g} {ul['knut']}, tau1 {nn.tau1:g} s, "
+             f"tau2 {nn.tau2:g} s (kp, kd as above)"]
+    L += _pole_table(nn.modes)
+    L.append(f"  asymptotically stable at knut = {nn.knut:g}: {'yes' if nn.stable else 'NO'}")
+    if nn.orbit_pair:
+        L.append(_orbit_line(nn.orbit_pair))
+    crit = _finite(nn.critical)
+    if crit is None:
         L.append("  critical knut: " + ("none (stable for every knut > 0)"
-                                        if nn["knut_critical_unbounded"] else
+                                        if nn.critical_unbounded else
                                         "none (small knut > 0 is not stable)"))
     else:
-        L.append(f"  critical knut (exact, Hurwitz): {nn['knut_critical']:.9g}   "
-                 f"(stable for {_range('knut', nn['knut_stable_range'])})")
-    for b in nn["knut_boundaries"]:
-        if b["edge"]:
-            L.append(f"    knut = {b['knut']:<14.9g} {b['kind']}: crossing at ±{b['crossing_frequency']:.6e} i "
-                     f"({b['mode']}; {', '.join(b['conditions'])} = 0)")
-    if "orbit_frame" in r:
-        of = r["orbit_frame"]
-        rest = ("no rest attitude found" if of["free_attitude"] is None else
-                f"rests at roll {of['free_attitude'][1]:.6g} rad, yaw {of['free_attitude'][0]:.6g} rad")
-        L += ["", "eta != 0: the loops above are about the orbit frame, held there by the constant",
-              f"  roll torque {of['roll_torque']:.6g} {ul['torque']} of c in (9); without it the "
-              f"spacecraft {rest}"]
-    L += ["", "Rule: " + r["stability_rule"]]
+        L.append(f"  critical knut (exact, Hurwitz): {crit:.9g}   "
+                 f"(stable for {_range('knut', nn.stable_set.range)})")
+    return L + _boundary_lines("knut", nn.stable_set)
+
+
+def _orbit_frame_lines(r, ul):
+    of = r.orbit_frame
+    if of is None:
+        return []
+    fa = of.free_attitude
+    rest = ("no rest attitude found" if fa is None else
+            f"rests at roll {fa[1]:.6g} rad, yaw {fa[0]:.6g} rad")
+    return ["", "eta != 0: the loops above are about the orbit frame, held there by the constant",
+            f"  roll torque {of.roll_torque:.6g} {ul['torque']} of c in (9); without it the "
+            f"spacecraft {rest}"]
+
+
+def format_table(r):
+    """Readable text of an :class:`AnalysisResult` (:func:`analyze`)."""
+    from derive.analysis.config import UNITS
+    ul = UNITS[r.plant.units]
+    L = (_header_lines(r, ul) + _open_loop_lines(r) + _pd_lines(r, ul) + _network_lines(r, ul)
+         + _orbit_frame_lines(r, ul) + ["", "Rule: " + r.stability_rule])
     return "\n".join(L)

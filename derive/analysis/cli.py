@@ -73,7 +73,7 @@ def _analyze(args):
     from derive.analysis import analyze
     r = analyze.analyze(_spacecraft(args))
     if args.json:
-        _emit(json.dumps(_clean(r), indent=2, allow_nan=False))
+        _emit(json.dumps(_clean(r.to_json()), indent=2, allow_nan=False))
     else:
         _emit(analyze.format_table(r))
     return 0

@@ -8,6 +8,9 @@ at another attitude: :func:`orbit_frame_hold` finds it by Gauss-Newton on the
 generated ``dynamics`` (CasADi's exact Jacobian). ``generated/DERIVATION.md``
 states the Table I case (eta = 0.3: roll near -0.3 rad).
 """
+from dataclasses import dataclass
+from typing import Optional
+
 import casadi as ca
 import numpy as np
 
@@ -72,6 +75,32 @@ def free_attitude(p, h, eta, tol=1e-14, max_iter=60):
     return q, float(np.max(np.abs(xdot)))
 
 
+@dataclass(frozen=True)
+class OrbitFrameHold:
+    """What holds the orbit frame for the eta-general loops.
+
+    Attributes
+    ----------
+    roll_torque : float
+        ``omega_0 (h sin(eta) - Ixz omega_0)``, the constant roll torque of
+        ``c`` in (9) that makes the orbit frame an equilibrium.
+    free_attitude : tuple of float or None
+        ``[psi, phi, theta]`` [rad] where the spacecraft rests without it
+        (None when no rest attitude is found).
+    residual : float or None
+        The largest ``|x'|`` there.
+    """
+    roll_torque: float
+    free_attitude: Optional[tuple]
+    residual: Optional[float]
+
+    def to_json(self):
+        """``{"roll_torque", "free_attitude", "residual"}`` (``analyze --json``)."""
+        return {"roll_torque": self.roll_torque,
+                "free_attitude": None if self.free_attitude is None else list(self.free_attitude),
+                "residual": self.residual}
+
+
 def orbit_frame_hold(sc):
     """What holds the orbit frame for the eta-general results of ``sc``.
 
@@ -81,18 +110,13 @@ def orbit_frame_hold(sc):
 
     Returns
     -------
-    dict
-        ``roll_torque``: ``omega_0 (h sin(eta) - Ixz omega_0)``, the constant
-        roll torque of ``c`` in (9) that makes the orbit frame an equilibrium;
-        ``free_attitude``: ``[psi, phi, theta]`` [rad] where the spacecraft
-        rests without it; ``residual``: the largest ``|x'|`` there (both
-        ``None`` when no rest attitude is found).
+    OrbitFrameHold
     """
     try:
         q, res = free_attitude(sc.p, sc.h, sc.eta)
     except NumericalError:
         q, res = None, None
     c = np.array(cm.linear_model(sc.p, sc.h, sc.eta)[2]).ravel()
-    return {"roll_torque": float(-sc.Iy * c[4]),
-            "free_attitude": None if q is None else [float(v) + 0.0 for v in q],
-            "residual": res}
+    return OrbitFrameHold(roll_torque=float(-sc.Iy * c[4]),
+                          free_attitude=None if q is None else tuple(float(v) + 0.0 for v in q),
+                          residual=res)
