@@ -85,8 +85,7 @@ def _tune(args):
     r = tune.tune(sc, budget=args.budget, seed=args.seed, tune_pd=args.tune_pd,
                   progress=None if args.quiet else sys.stderr)
     if args.json:
-        d = r.as_dict()
-        _emit(json.dumps(_clean(d), indent=2, allow_nan=False))
+        _emit(json.dumps(_clean(r.to_json()), indent=2, allow_nan=False))
     else:
         _emit(tune.format_result(r))
     return 0

@@ -51,6 +51,7 @@ import itertools
 import math
 import time
 from dataclasses import dataclass, field
+from typing import Optional
 
 import numpy as np
 
@@ -58,8 +59,11 @@ from derive.model import stability
 from derive.errors import InputError
 from derive.model.symbols import k as K, knut as KNUT
 from derive.analysis import exact, locus, loops
+from derive.analysis.types import (DESIGN_COLUMNS, UNCERTAIN, Design, Record, design_columns,
+                                   design_rows, designs_of)
 
-BOX = ("Ix", "Iy", "Iz", "Ixz", "h")
+#: The uncertain values of the box, in the order of the corners' sign columns.
+BOX = UNCERTAIN
 
 
 def corners(sc):
@@ -112,7 +116,9 @@ def _group_eval(P, H, eta, kp, kd, k, knut, tau1, tau2, omega_0):
 def evaluate(sc, designs, box=None, return_roots=False, return_decay=False):
     """Worst-case damping of each design over the box corners.
 
-    ``designs`` is an ``(S, 6)`` array of ``[kp, kd, k, knut, tau1, tau2]``.
+    ``designs``: a :class:`~derive.analysis.types.Design`, a sequence of
+    them, or an ``(S, 6)`` array in :data:`~derive.analysis.types.DESIGN_COLUMNS`
+    order (``[kp, kd, k, knut, tau1, tau2]``).
     Returns ``(worst_zeta (S,), stable (S,), violation (S,))``, then with
     ``return_decay`` the slowest decay rate ``min(-Re s)`` over the non-orbit
     poles of every corner (S,), and with ``return_roots`` the roots
@@ -120,12 +126,12 @@ def evaluate(sc, designs, box=None, return_roots=False, return_decay=False):
     pole of every corner certified in the open left half-plane.
     """
     P, H, _ = corners(sc) if box is None else box
-    D = np.atleast_2d(np.asarray(designs, float))
+    D = designs_of(designs)
     S, C = D.shape[0], P.shape[0]
     Pr = np.tile(P, (S, 1))
     Hr = np.tile(H, S)
-    cols = [np.repeat(D[:, j], C) for j in range(6)]
-    net = cols[3] != 0
+    cols = {n: np.repeat(c, C) for n, c in design_columns(D).items()}
+    net = cols["knut"] != 0
     zeta = np.empty(S * C)
     ok = np.empty(S * C, bool)
     viol = np.empty(S * C)
@@ -134,8 +140,8 @@ def evaluate(sc, designs, box=None, return_roots=False, return_decay=False):
     for mask in (net, ~net):
         if not mask.any():
             continue
-        z, o, v, R, dc = _group_eval(Pr[mask], Hr[mask], sc.eta, *(c[mask] for c in cols),
-                                     sc.omega_0)
+        z, o, v, R, dc = _group_eval(Pr[mask], Hr[mask], sc.eta,
+                                     *(cols[n][mask] for n in DESIGN_COLUMNS), sc.omega_0)
         zeta[mask], ok[mask], viol[mask], dec[mask] = z, o, v, dc
         if return_roots:
             for i, r in zip(np.nonzero(mask)[0], R):
@@ -151,91 +157,174 @@ def evaluate(sc, designs, box=None, return_roots=False, return_decay=False):
     return out
 
 
-@dataclass
-class TuneResult:
-    """Outcome of :func:`tune` (``as_dict`` for JSON)."""
-    design: dict
+@dataclass(frozen=True)
+class Baseline(Record):
+    """A configured design scored like the tuned one (:func:`baselines`)."""
+    name: str
+    design: Design
+    worst_case_damping_ratio: float
+    stable_at_all_corners: bool
+    nominal_damping_ratio: float
+    stable_nominal: bool
+    slowest_time_constant: Optional[float]
+
+    def to_json(self):
+        return {"name": self.name, **self.design.as_dict(),
+                "worst_case_damping_ratio": self.worst_case_damping_ratio,
+                "stable_at_all_corners": self.stable_at_all_corners,
+                "nominal_damping_ratio": self.nominal_damping_ratio,
+                "stable_nominal": self.stable_nominal,
+                "slowest_time_constant": self.slowest_time_constant}
+
+
+@dataclass(frozen=True)
+class RegionResult(Record):
+    """The best design of one sign region (:data:`REGIONS`) and its checks;
+    ``violation`` (worst ``(Re s + bound)/|s|`` over the corners, not in the
+    JSON) ranks regions without a stable design."""
+    region: str
+    k_sign: int
+    knut_sign: int
+    design: Design
     worst_case_damping_ratio: float
     nominal_damping_ratio: float
     stable_at_all_corners: bool
     exact_hurwitz_all_corners: bool
-    interior_check: dict
-    baselines: list
+    slowest_time_constant: Optional[float]
+    evaluations: int
+    at_search_bounds: tuple
+    violation: float
+
+    @property
+    def certified(self):
+        """Eigenvalues certified and exact Routh-Hurwitz at every corner."""
+        return bool(self.stable_at_all_corners and self.exact_hurwitz_all_corners)
+
+    def rank(self):
+        """Certified first, then stable, then by worst-case damping (stable)
+        or by how little the worst pole is right of the axis (unstable)."""
+        return (self.certified, self.stable_at_all_corners,
+                self.worst_case_damping_ratio if self.stable_at_all_corners
+                else -self.violation)
+
+    def to_json(self):
+        return {"region": self.region, "k_sign": self.k_sign, "knut_sign": self.knut_sign,
+                "design": self.design.as_dict(),
+                "worst_case_damping_ratio": self.worst_case_damping_ratio,
+                "nominal_damping_ratio": self.nominal_damping_ratio,
+                "stable_at_all_corners": self.stable_at_all_corners,
+                "exact_hurwitz_all_corners": self.exact_hurwitz_all_corners,
+                "certified": self.certified, "slowest_time_constant": self.slowest_time_constant,
+                "evaluations": self.evaluations, "at_search_bounds": list(self.at_search_bounds)}
+
+
+@dataclass(frozen=True)
+class InteriorCheck(Record):
+    """Worst damping and stability at ``samples`` random points inside the box."""
+    samples: int
+    worst_case_damping_ratio: float
+    all_stable: bool
+
+    def to_json(self):
+        return {"samples": self.samples, "worst_case_damping_ratio": self.worst_case_damping_ratio,
+                "all_stable": self.all_stable}
+
+
+@dataclass(frozen=True)
+class TuneResult(Record):
+    """Outcome of :func:`tune`: the reported design (the best region's),
+    its checks, every region's best, the configured designs scored alike.
+    ``to_json()`` is the object ``tune --json`` prints (a contract);
+    ``history`` (per region, the best energy per generation) is not in it."""
+    design: Design
+    worst_case_damping_ratio: float
+    nominal_damping_ratio: float
+    stable_at_all_corners: bool
+    exact_hurwitz_all_corners: bool
+    interior_check: InteriorCheck
+    baselines: tuple
     evaluations: int
     seconds: float
     bounds: dict
     tuned_pd: bool
     uncertainty: dict
     history: dict = field(default_factory=dict)
-    slowest_time_constant: float = None
-    at_bounds: list = field(default_factory=list)
-    regions: list = field(default_factory=list)
-    best_region: str = None
-    corner_evaluations: int = None
+    slowest_time_constant: Optional[float] = None
+    at_bounds: tuple = ()
+    regions: tuple = ()
+    best_region: Optional[str] = None
+    corner_evaluations: Optional[int] = None
     bound_sources: dict = field(default_factory=dict)
 
-    def as_dict(self):
-        d = dict(self.design)
-        d.update({
+    @property
+    def best_baseline(self):
+        """The configured design stable at every corner with the largest
+        worst-case damping (None when there is none)."""
+        return max((b for b in self.baselines if b.stable_at_all_corners),
+                   key=lambda b: b.worst_case_damping_ratio, default=None)
+
+    @property
+    def improvement(self):
+        """Worst-case damping over that of :attr:`best_baseline` (None when
+        there is none or it does not damp)."""
+        best = self.best_baseline
+        if best is None or best.worst_case_damping_ratio <= 0:
+            return None
+        return self.worst_case_damping_ratio / best.worst_case_damping_ratio
+
+    def to_json(self):
+        best = self.best_baseline
+        return {
+            **self.design.as_dict(),
             "worst_case_damping_ratio": self.worst_case_damping_ratio,
             "nominal_damping_ratio": self.nominal_damping_ratio,
             "stable_at_all_corners": self.stable_at_all_corners,
             "exact_hurwitz_all_corners": self.exact_hurwitz_all_corners,
             "corners": 2 ** len(BOX),
-            "uncertainty": self.uncertainty,
-            "interior_check": self.interior_check,
-            "baselines": self.baselines,
+            "uncertainty": dict(self.uncertainty),
+            "interior_check": self.interior_check.to_json(),
+            "baselines": [b.to_json() for b in self.baselines],
             "evaluations": self.evaluations,
             "seconds": self.seconds,
-            "bounds": self.bounds,
+            "bounds": {n: list(b) for n, b in self.bounds.items()},
             "tuned_pd": self.tuned_pd,
             "slowest_time_constant": self.slowest_time_constant,
-            "at_search_bounds": self.at_bounds,
-            "regions": self.regions,
+            "at_search_bounds": list(self.at_bounds),
+            "regions": [e.to_json() for e in self.regions],
             "best_region": self.best_region,
             "corner_evaluations": self.corner_evaluations,
-            "bound_sources": self.bound_sources,
-        })
-        best = max((b for b in self.baselines if b["stable_at_all_corners"]),
-                   key=lambda b: b["worst_case_damping_ratio"], default=None)
-        d["best_baseline"] = None if best is None else best["name"]
-        d["improvement_over_best_baseline"] = (
-            None if best is None or best["worst_case_damping_ratio"] <= 0 else
-            self.worst_case_damping_ratio / best["worst_case_damping_ratio"])
-        return d
+            "bound_sources": dict(self.bound_sources),
+            "best_baseline": None if best is None else best.name,
+            "improvement_over_best_baseline": self.improvement,
+        }
 
-
-def _row(kp, kd, k, knut, tau1, tau2):
-    return [kp, kd, k, knut, tau1, tau2]
+    def as_dict(self):
+        """:meth:`to_json` (the name of the earlier API)."""
+        return self.to_json()
 
 
 def baselines(sc, box=None):
     """The configured designs, scored like the tuned one: (31) with the
     configured ``k``; (31) with ``k`` of the sign that damps nutation (when
-    it differs); (41) with the configured network (``k = 0``)."""
+    it differs); (41) with the configured network (``k = 0``). A list of
+    :class:`Baseline`."""
     cl31 = exact.charpoly_pd(sc.p, sc.h, sc.eta, sc.kp, sc.kd, K)
     from derive.model import closed_loop
     om = _nutation_frequency(sc)
     sens, _ = closed_loop.k_damping_sensitivity(cl31, {}, om)
     sign = -1.0 if sens.real > 0 else 1.0
-    items = [(f"(31) PD + roll, k = {sc.k:g} (configured)",
-              _row(sc.kp, sc.kd, sc.k, 0.0, sc.tau1, sc.tau2))]
+    g = sc.design
+    items = [(f"(31) PD + roll, k = {sc.k:g} (configured)", g.replace(knut=0.0))]
     if sc.k != 0 and math.copysign(1.0, sc.k) != sign:
         items.append((f"(31) PD + roll, k = {sign * abs(sc.k):g} (damping sign)",
-                      _row(sc.kp, sc.kd, sign * abs(sc.k), 0.0, sc.tau1, sc.tau2)))
+                      g.replace(k=sign * abs(sc.k), knut=0.0)))
     items.append((f"(41) network, knut = {sc.knut:g}, tau = {sc.tau1:.4g}/{sc.tau2:.4g} s, "
-                  "k = 0", _row(sc.kp, sc.kd, 0.0, sc.knut, sc.tau1, sc.tau2)))
-    D = np.array([r for _, r in items])
+                  "k = 0", g.replace(k=0.0)))
+    D = designs_of([d for _, d in items])
     zw, ok, _, dec = evaluate(sc, D, box, return_decay=True)
     zn, okn, _ = evaluate(sc, D, box=(np.array([sc.p]), np.array([sc.h]), None))
-    out = []
-    for (name, r), z, o, z0, o0, dc in zip(items, zw, ok, zn, okn, dec):
-        out.append({"name": name, "kp": r[0], "kd": r[1], "k": r[2], "knut": r[3],
-                    "tau1": r[4], "tau2": r[5], "worst_case_damping_ratio": float(z),
-                    "stable_at_all_corners": bool(o), "nominal_damping_ratio": float(z0),
-                    "stable_nominal": bool(o0),
-                    "slowest_time_constant": _tc(dc)})
-    return out
+    return [Baseline(name, d, float(z), bool(o), float(z0), bool(o0), _tc(dc))
+            for (name, d), z, o, z0, o0, dc in zip(items, zw, ok, zn, okn, dec)]
 
 
 def _tc(decay):
@@ -379,28 +468,27 @@ class Region:
         return self.knut_sign != 0
 
     def decode(self, U, sc):
-        """Unit-cube rows ``(N, d)`` -> designs ``(N, 6)``."""
+        """Unit-cube rows ``(N, d)`` -> designs ``(N, 6)`` (:data:`DESIGN_COLUMNS`)."""
         X = self.lo + np.atleast_2d(U) * (self.hi - self.lo)
         v = dict(zip(self.names, X.T))
-        n = X.shape[0]
-        kp = 10 ** v["log10_kp"] if "log10_kp" in v else np.full(n, sc.kp)
-        kd = 10 ** v["log10_kd"] if "log10_kd" in v else np.full(n, sc.kd)
-        k = self.k_sign * 10 ** v["log10_abs_k"]
+        g = {"kp": 10 ** v["log10_kp"] if "log10_kp" in v else sc.kp,
+             "kd": 10 ** v["log10_kd"] if "log10_kd" in v else sc.kd,
+             "k": self.k_sign * 10 ** v["log10_abs_k"]}
         if self.network:
-            knut = self.knut_sign * 10 ** v["log10_knut"]
-            t1, t2 = 10 ** v["log10_tau1"], 10 ** v["log10_tau2"]
+            g.update(knut=self.knut_sign * 10 ** v["log10_knut"], tau1=10 ** v["log10_tau1"],
+                     tau2=10 ** v["log10_tau2"])
         else:
-            knut, t1, t2 = np.zeros(n), np.full(n, sc.tau1), np.full(n, sc.tau2)
-        return np.stack([kp, kd, k, knut, t1, t2], axis=1)
+            g.update(knut=0.0, tau1=sc.tau1, tau2=sc.tau2)
+        return design_rows(X.shape[0], **g)
 
     def encode(self, design):
         """A design -> unit-cube point (clipped into the box)."""
-        kp, kd, k, knut, t1, t2 = design
-        v = {"log10_abs_k": math.log10(max(abs(k), 1e-300)),
-             "log10_knut": math.log10(max(abs(knut), 1e-300)),
-             "log10_tau1": math.log10(t1), "log10_tau2": math.log10(t2),
-             "log10_kp": math.log10(kp) if kp > 0 else -300.0,
-             "log10_kd": math.log10(kd) if kd > 0 else -300.0}
+        g = Design.of(design)
+        v = {"log10_abs_k": math.log10(max(abs(g.k), 1e-300)),
+             "log10_knut": math.log10(max(abs(g.knut), 1e-300)),
+             "log10_tau1": math.log10(g.tau1), "log10_tau2": math.log10(g.tau2),
+             "log10_kp": math.log10(g.kp) if g.kp > 0 else -300.0,
+             "log10_kd": math.log10(g.kd) if g.kd > 0 else -300.0}
         x = np.array([v[n] for n in self.names])
         return np.clip((x - self.lo) / (self.hi - self.lo), 0.0, 1.0)
 
@@ -698,7 +786,7 @@ class ExactCorners:
         import sympy as sp
         from fractions import Fraction
         q = []
-        for v in design:
+        for v in designs_of(design)[0]:
             r = exact.exact_number(float(v))
             q.append(Fraction(int(r.p), int(r.q)))
         kp, kd, k, knut, t1, t2 = q
@@ -759,16 +847,16 @@ def exact_check(sc, design, box=None, exact_corners=None):
 
 
 def interior_check(sc, design, n=512, seed=1):
-    """Worst damping and stability at ``n`` random points inside the box."""
+    """Worst damping and stability of ``design`` at ``n`` random points
+    inside the box (an :class:`InteriorCheck`)."""
     rng = np.random.default_rng(seed)
     u = rng.uniform(-1, 1, size=(n, len(BOX)))
-    base = np.array([sc.Ix, sc.Iy, sc.Iz, sc.Ixz, sc.h])
-    rel = np.array([sc.uncertainty.get(nm, 0.0) for nm in BOX])
-    V = base * (1 + u * rel)
+    base = np.array([getattr(sc, nm) for nm in BOX])
+    V = base * (1 + u * sc.uncertainty.widths())
     P = np.column_stack([V[:, :4], np.full(n, sc.omega_0)])
-    z, ok, _ = evaluate(sc, [design], box=(P, V[:, 4], None))
+    z, ok, _ = evaluate(sc, designs_of(design), box=(P, V[:, 4], None))
     # evaluate() reduces over the "corners" it is given: here the random points
-    return {"samples": n, "worst_case_damping_ratio": float(z[0]), "all_stable": bool(ok[0])}
+    return InteriorCheck(n, float(z[0]), bool(ok[0]))
 
 
 # --------------------------------------------------------------------------
@@ -794,10 +882,9 @@ def _single_box_search(sc, box, bounds, budget, seed, tune_pd, start, say, t0):
 
     def decode(X):
         X = np.atleast_2d(X)
-        S = X.shape[1]
-        kp = 10 ** X[4] if tune_pd else np.full(S, sc.kp)
-        kd = 10 ** X[5] if tune_pd else np.full(S, sc.kd)
-        return np.stack([kp, kd, X[0], 10 ** X[1], 10 ** X[2], 10 ** X[3]], axis=1)
+        return design_rows(X.shape[1], kp=10 ** X[4] if tune_pd else sc.kp,
+                           kd=10 ** X[5] if tune_pd else sc.kd, k=X[0], knut=10 ** X[1],
+                           tau1=10 ** X[2], tau2=10 ** X[3])
 
     def score(X):
         D = decode(X)
@@ -809,10 +896,10 @@ def _single_box_search(sc, box, bounds, budget, seed, tune_pd, start, say, t0):
     maxiter = max(1, max(npop * 2, (2 * budget) // 3) // npop - 1)
     say(f"tune: {len(box[0])} corners, one box over {', '.join(names)}; "
         f"differential evolution {maxiter} generations x {npop}, then Nelder-Mead")
-    kp, kd, k, knut, t1, t2 = start
-    x0 = [k, math.log10(max(knut, 1e-300)), math.log10(t1), math.log10(t2)]
+    x0 = [start.k, math.log10(max(start.knut, 1e-300)), math.log10(start.tau1),
+          math.log10(start.tau2)]
     if tune_pd:
-        x0 += [math.log10(kp), math.log10(kd)]
+        x0 += [math.log10(start.kp), math.log10(start.kd)]
     de = differential_evolution(score, list(zip(lo, hi)), maxiter=maxiter,
                                 popsize=POPSIZE, seed=seed, tol=0.0, atol=0.0, polish=False,
                                 vectorized=True, updating="deferred", init="latinhypercube",
@@ -837,7 +924,9 @@ def _single_box_search(sc, box, bounds, budget, seed, tune_pd, start, say, t0):
 MIN_BUDGET = 100
 
 
-def _check_inputs(sc, budget, seed, tune_pd):
+def _check_inputs(sc, budget, seed, tune_pd, regions=None, single_region=False):
+    if single_region and regions is not None:
+        raise InputError("tune: give either regions or single_region, not both")
     if isinstance(budget, bool) or not isinstance(budget, (int, np.integer)) \
             or budget < MIN_BUDGET:
         raise InputError(f"--budget must be an integer >= {MIN_BUDGET} (designs evaluated per "
@@ -853,188 +942,189 @@ def _check_inputs(sc, budget, seed, tune_pd):
 
 
 def _region_entry(sc, name, k_sign, knut_sign, design, box, check, names, u, evaluations):
+    """The :class:`RegionResult` of the row ``design`` (``(6,)``): scored at
+    the corners and at the nominal plant, exactly checked by ``check``
+    (only when the eigenvalues say stable), the search variables ``names``
+    at the unit-cube point ``u`` on the box's faces listed."""
     z, ok, viol, dec = evaluate(sc, [design], box, return_decay=True)
     zn, _, _ = evaluate(sc, [design], box=(np.array([sc.p]), np.array([sc.h]), None))
     exact_ok = bool(check(design)) if ok[0] else False
-    kp, kd, k, knut, t1, t2 = (float(v) for v in design)
-    return {"region": name, "k_sign": k_sign, "knut_sign": knut_sign,
-            "design": {"kp": kp, "kd": kd, "k": k, "knut": knut, "tau1": t1, "tau2": t2},
-            "worst_case_damping_ratio": float(z[0]), "nominal_damping_ratio": float(zn[0]),
-            "stable_at_all_corners": bool(ok[0]), "exact_hurwitz_all_corners": bool(exact_ok),
-            "certified": bool(ok[0] and exact_ok), "slowest_time_constant": _tc(dec[0]),
-            "evaluations": int(evaluations),
-            "at_search_bounds": [n for n, v in zip(names, u) if min(v, 1.0 - v) <= 1e-6]}, \
-        float(viol[0])
+    return RegionResult(
+        region=name, k_sign=k_sign, knut_sign=knut_sign, design=Design.from_array(design),
+        worst_case_damping_ratio=float(z[0]), nominal_damping_ratio=float(zn[0]),
+        stable_at_all_corners=bool(ok[0]), exact_hurwitz_all_corners=bool(exact_ok),
+        slowest_time_constant=_tc(dec[0]), evaluations=int(evaluations),
+        at_search_bounds=tuple(n for n, v in zip(names, u) if min(v, 1.0 - v) <= 1e-6),
+        violation=float(viol[0]))
+
+
+@dataclass(frozen=True)
+class _Searched:
+    """What a search returns to :func:`tune`: every region's best
+    (:class:`RegionResult`), the per-region history, the designs and corner
+    evaluations it took."""
+    entries: list
+    history: dict
+    evaluations: int
+    corner_evaluations: int
+
+
+def _search_single_box(sc, box, bounds, budget, seed, tune_pd, say, t0):
+    """The single-box search (:func:`_single_box_search`) as one region."""
+    start = sc.design.replace(k=max(sc.k, 0.0) if sc.k else 0.0, knut=max(sc.knut, 1.0))
+    design, names, x, lo, hi, n = _single_box_search(sc, box, bounds, budget, seed,
+                                                      tune_pd, start, say, t0)
+    entry = _region_entry(sc, SINGLE_BOX, 0, 1, design, box,
+                          lambda d: _exact_check_direct(sc, d, box), names,
+                          (x - lo) / (hi - lo), n)
+    return _Searched([entry], {}, n, n * len(box[0]))
+
+
+def _starts(sc, regs):
+    """The configured design as a starting point of the regions whose signs it has."""
+    ksign = 0 if sc.k == 0 else (1 if sc.k > 0 else -1)
+    nsign = 0 if sc.knut == 0 else (1 if sc.knut > 0 else -1)
+    return {r.name: [sc.design] for r in regs
+            if ksign in (0, r.k_sign) and (nsign == r.knut_sign or not r.network)}
+
+
+def _search_every_region(sc, box, bounds, budget, seed, regions, say, t0):
+    """Every sign region searched in lockstep (:func:`_search_regions`),
+    each region's best checked exactly at every corner (:class:`ExactCorners`)."""
+    regs = regions_of(bounds, regions)
+    S, scorer = _search_regions(sc, box, regs, budget, seed, _starts(sc, regs), say, t0)
+    say("  exact Routh-Hurwitz check at every corner of each region's best")
+    ec = ExactCorners(sc, box)
+    entries = [_region_entry(sc, s.r.name, s.r.k_sign, s.r.knut_sign,
+                             s.r.decode(s.x[None, :], sc)[0], box,
+                             lambda d: all(ec.hurwitz(d)), s.r.names, s.x, s.count)
+               for s in S]
+    return _Searched(entries, {s.r.name: s.history for s in S}, scorer.designs,
+                     scorer.corner_evaluations)
 
 
 def tune(sc, budget=6000, seed=0, tune_pd=False, progress=None, regions=None,
          single_region=False):
-    """Maximize the worst-case damping ratio over the box corners, in every
-    sign region of ``k`` and ``K_nut``.
-
-    The sign of ``k`` and of ``K_nut`` that damps nutation flips with the
-    sign of ``Ixz`` and of ``h`` (the coupling terms ``B(s)`` of (19) and
-    ``K_nut s B(s)`` of (41)), so each sign region (:data:`REGIONS`: ``k``
-    of either sign with ``K_nut`` of either sign, and the network-free law
-    (31), ``K_nut = 0``) is searched on its own, magnitudes on a log scale
-    (:func:`search_bounds`), and the best region's design is reported. The
-    regions are searched together: one batched evaluation per generation
-    (:class:`_Scorer`).
+    """Maximize the worst-case damping ratio over the box corners in every
+    sign region of ``k`` and ``K_nut`` (:data:`REGIONS`; the module's text
+    says why and how), magnitudes on a log scale (:func:`search_bounds`).
 
     Parameters
     ----------
     sc : Spacecraft
         Nominal plant, starting design and uncertainty box.
     budget : int
-        Designs evaluated per region (each at all 32 corners, or as many as
-        it takes to reject it), about 2/3 differential evolution and 1/3 the
-        pattern-search polish; at least :data:`MIN_BUDGET`.
+        Designs per region (each at every corner, or until rejected), 2/3
+        differential evolution, 1/3 pattern search; at least :data:`MIN_BUDGET`.
     seed : int
-        Seed of the search (>= 0; results are reproducible, and a region's
-        result does not depend on which other regions are searched).
+        >= 0; a region's result does not depend on the other regions searched.
     tune_pd : bool
         Also tune ``KP, KD`` (both must then be > 0).
     progress : file or None
         Stream for progress lines (``None``: silent).
     regions : sequence of str or None
-        Names from :data:`REGIONS` to search (default: all; not with
-        ``single_region``).
+        Names from :data:`REGIONS` (default: all; not with ``single_region``).
     single_region : bool
-        Run the search as it was before the sign regions instead: one box
-        with ``k`` of either sign (linear) and ``K_nut > 0`` (log), SciPy's
-        differential evolution on the CasADi-evaluated loops, Nelder-Mead.
-        Kept as the reference of ``make bench``.
+        The one-box search of before the sign regions (``make bench``'s reference).
 
     Returns
     -------
     TuneResult
-        The best design (certified-stable regions first, then the largest
-        worst-case damping) and, in ``regions``, every region's best.
+        The best region's design (:meth:`RegionResult.rank`) and every region's best.
 
     Raises
     ------
     InputError
-        For a budget below :data:`MIN_BUDGET`, a negative seed, a
-        non-positive ``kp`` or ``kd`` with ``tune_pd``, an unknown region.
+        A budget below :data:`MIN_BUDGET`, a negative seed, ``kp`` or ``kd``
+        not > 0 with ``tune_pd``, an unknown region.
     """
-    _check_inputs(sc, budget, seed, tune_pd)
-    if single_region and regions is not None:
-        raise InputError("tune: give either regions or single_region, not both")
+    _check_inputs(sc, budget, seed, tune_pd, regions, single_region)
     t0 = time.perf_counter()
     box = corners(sc)
     bounds, sources = search_bounds(sc, tune_pd, detail=True)
     say = (lambda msg: print(msg, file=progress, flush=True)) if progress else (lambda msg: None)
-    entries, violation = [], {}
-    history = {}
-
-    def add(entry_and_violation):
-        entry, v = entry_and_violation
-        entries.append(entry)
-        violation[entry["region"]] = v
-
-    if single_region:
-        start = _row(sc.kp, sc.kd, max(sc.k, 0.0) if sc.k else 0.0, max(sc.knut, 1.0),
-                     sc.tau1, sc.tau2)
-        design, names, x, lo, hi, n = _single_box_search(sc, box, bounds, budget, seed,
-                                                          tune_pd, start, say, t0)
-        u = (x - lo) / (hi - lo)
-        add(_region_entry(sc, SINGLE_BOX, 0, 1, design, box,
-                          lambda d: _exact_check_direct(sc, d, box), names, u, n))
-        evaluations, corner_evals = n, n * len(box[0])
-    else:
-        regs = regions_of(bounds, regions)
-        starts = {}
-        base = _row(sc.kp, sc.kd, sc.k, sc.knut, sc.tau1, sc.tau2)
-        for r in regs:
-            ksign = 0 if sc.k == 0 else (1 if sc.k > 0 else -1)
-            nsign = 0 if sc.knut == 0 else (1 if sc.knut > 0 else -1)
-            if ksign in (0, r.k_sign) and (nsign == r.knut_sign or not r.network):
-                starts[r.name] = [base]
-        S, scorer = _search_regions(sc, box, regs, budget, seed, starts, say, t0)
-        say("  exact Routh-Hurwitz check at every corner of each region's best")
-        ec = ExactCorners(sc, box)
-        for s in S:
-            design = s.r.decode(s.x[None, :], sc)[0]
-            add(_region_entry(sc, s.r.name, s.r.k_sign, s.r.knut_sign, design, box,
-                              lambda d: all(ec.hurwitz(d)), s.r.names, s.x, s.count))
-            history[s.r.name] = s.history
-        evaluations, corner_evals = scorer.designs, scorer.corner_evaluations
-    # certified regions first, then by worst-case damping; with no stable
-    # region, the one whose worst pole is least far right (as the search ranks)
-    best = max(entries, key=lambda e: (e["certified"], e["stable_at_all_corners"],
-                                       e["worst_case_damping_ratio"]
-                                       if e["stable_at_all_corners"]
-                                       else -violation[e["region"]]))
-    inside = interior_check(sc, [best["design"][n] for n in
-                                 ("kp", "kd", "k", "knut", "tau1", "tau2")])
+    found = (_search_single_box(sc, box, bounds, budget, seed, tune_pd, say, t0) if single_region
+             else _search_every_region(sc, box, bounds, budget, seed, regions, say, t0))
+    best = max(found.entries, key=RegionResult.rank)
+    inside = interior_check(sc, best.design)
     base = baselines(sc, box)
     secs = time.perf_counter() - t0
-    say(f"tune: worst-case damping {best['worst_case_damping_ratio']:.4f} (region "
-        f"{best['region']}) in {secs:.1f} s ({evaluations} designs)")
+    say(f"tune: worst-case damping {best.worst_case_damping_ratio:.4f} (region "
+        f"{best.region}) in {secs:.1f} s ({found.evaluations} designs)")
     return TuneResult(
-        design=dict(best["design"]),
-        worst_case_damping_ratio=best["worst_case_damping_ratio"],
-        nominal_damping_ratio=best["nominal_damping_ratio"],
-        stable_at_all_corners=best["stable_at_all_corners"],
-        exact_hurwitz_all_corners=best["exact_hurwitz_all_corners"],
-        interior_check=inside, baselines=base, evaluations=evaluations, seconds=secs,
-        bounds={n: list(b) for n, b in bounds.items()}, tuned_pd=tune_pd,
-        uncertainty={n: sc.uncertainty.get(n, 0.0) for n in BOX}, history=history,
-        slowest_time_constant=best["slowest_time_constant"],
-        at_bounds=best["at_search_bounds"], regions=entries, best_region=best["region"],
-        corner_evaluations=corner_evals, bound_sources=sources)
+        design=best.design, worst_case_damping_ratio=best.worst_case_damping_ratio,
+        nominal_damping_ratio=best.nominal_damping_ratio,
+        stable_at_all_corners=best.stable_at_all_corners,
+        exact_hurwitz_all_corners=best.exact_hurwitz_all_corners,
+        interior_check=inside, baselines=tuple(base), evaluations=found.evaluations,
+        seconds=secs, bounds={n: tuple(b) for n, b in bounds.items()}, tuned_pd=tune_pd,
+        uncertainty={n: sc.uncertainty.get(n, 0.0) for n in BOX}, history=found.history,
+        slowest_time_constant=best.slowest_time_constant,
+        at_bounds=best.at_search_bounds, regions=tuple(found.entries),
+        best_region=best.region, corner_evaluations=found.corner_evaluations,
+        bound_sources=sources)
 
 
 def _fmt_tc(tc):
     return "-" if tc is None else f"{tc:.4g} s"
 
 
-def format_result(r):
-    """Readable text of a :class:`TuneResult`."""
-    d = r.as_dict()
+def _summary_lines(r):
+    g, ic = r.design, r.interior_check
     unc = ", ".join(f"{n} ±{100 * v:g}%" for n, v in r.uncertainty.items())
-    L = [f"Tuned design (worst case over the {d['corners']} corners of {unc}; "
-         "orbit-rate pair excluded from the damping, required stable)",
-         f"  kp {d['kp']:.6g}  kd {d['kd']:.6g}  k {d['k']:.6g}  knut {d['knut']:.6g}  "
-         f"tau1 {d['tau1']:.6g} s  tau2 {d['tau2']:.6g} s"
-         + ("" if r.tuned_pd else "   (kp, kd as given)"),
-         f"  worst-case damping ratio {d['worst_case_damping_ratio']:.4f}   "
-         f"(nominal {d['nominal_damping_ratio']:.4f})",
-         f"  slowest time constant over the corners (orbit pair excepted) "
-         f"{_fmt_tc(d['slowest_time_constant'])}"
-         + (f"; at the search bounds: {', '.join(d['at_search_bounds'])}"
-            if d['at_search_bounds'] else ""),
-         f"  stable at every corner: {'yes' if d['stable_at_all_corners'] else 'NO'} "
-         f"(certified eigenvalues), exact Routh-Hurwitz: "
-         f"{'yes' if d['exact_hurwitz_all_corners'] else 'NO'}",
-         f"  {d['interior_check']['samples']} random interior points: worst damping "
-         f"{d['interior_check']['worst_case_damping_ratio']:.4f}, all stable: "
-         f"{'yes' if d['interior_check']['all_stable'] else 'NO'}",
-         f"  {d['evaluations']} designs x {d['corners']} corners in {d['seconds']:.1f} s "
-         f"({d['corner_evaluations']} corner evaluations)", "",
-         f"Sign regions (best design of each; region {d['best_region']} reported above; "
+    corners_ = 2 ** len(BOX)
+    return [f"Tuned design (worst case over the {corners_} corners of {unc}; "
+            "orbit-rate pair excluded from the damping, required stable)",
+            f"  kp {g.kp:.6g}  kd {g.kd:.6g}  k {g.k:.6g}  knut {g.knut:.6g}  "
+            f"tau1 {g.tau1:.6g} s  tau2 {g.tau2:.6g} s"
+            + ("" if r.tuned_pd else "   (kp, kd as given)"),
+            f"  worst-case damping ratio {r.worst_case_damping_ratio:.4f}   "
+            f"(nominal {r.nominal_damping_ratio:.4f})",
+            f"  slowest time constant over the corners (orbit pair excepted) "
+            f"{_fmt_tc(r.slowest_time_constant)}"
+            + (f"; at the search bounds: {', '.join(r.at_bounds)}" if r.at_bounds else ""),
+            f"  stable at every corner: {'yes' if r.stable_at_all_corners else 'NO'} "
+            f"(certified eigenvalues), exact Routh-Hurwitz: "
+            f"{'yes' if r.exact_hurwitz_all_corners else 'NO'}",
+            f"  {ic.samples} random interior points: worst damping "
+            f"{ic.worst_case_damping_ratio:.4f}, all stable: "
+            f"{'yes' if ic.all_stable else 'NO'}",
+            f"  {r.evaluations} designs x {corners_} corners in {r.seconds:.1f} s "
+            f"({r.corner_evaluations} corner evaluations)"]
+
+
+def _region_lines(r):
+    L = [f"Sign regions (best design of each; region {r.best_region} reported above; "
          "certified = eigenvalues certified and exact Routh-Hurwitz at every corner):",
          f"  {'region':<32}{'k':>11}{'knut':>12}{'tau1':>9}{'tau2':>9}{'worst-case':>12}"
          "  certified"]
-    for e in d["regions"]:
-        g = e["design"]
-        L.append(f"  {e['region']:<32}{g['k']:>11.4g}{g['knut']:>12.4g}"
-                 + (f"{g['tau1']:>9.4g}{g['tau2']:>9.4g}" if g["knut"] else f"{'-':>9}{'-':>9}")
-                 + f"{e['worst_case_damping_ratio']:>12.4f}  "
-                 + ("yes" if e["certified"] else
-                    "NO (no design stable at every corner)" if not e["stable_at_all_corners"]
+    for e in r.regions:
+        g = e.design
+        L.append(f"  {e.region:<32}{g.k:>11.4g}{g.knut:>12.4g}"
+                 + (f"{g.tau1:>9.4g}{g.tau2:>9.4g}" if g.knut else f"{'-':>9}{'-':>9}")
+                 + f"{e.worst_case_damping_ratio:>12.4f}  "
+                 + ("yes" if e.certified else
+                    "NO (no design stable at every corner)" if not e.stable_at_all_corners
                     else "NO (exact Routh-Hurwitz fails)"))
-    L += ["",
-         "Compared with the configured (paper) designs, same box:",
+    return L
+
+
+def _baseline_lines(r):
+    L = ["Compared with the configured (paper) designs, same box:",
          f"  {'design':<56}{'worst-case':>11}{'nominal':>10}{'slowest tc':>12}  stable"]
     for b in r.baselines:
-        L.append(f"  {b['name']:<56}{b['worst_case_damping_ratio']:>11.4f}"
-                 f"{b['nominal_damping_ratio']:>10.4f}{_fmt_tc(b['slowest_time_constant']):>12}  "
-                 f"{'yes' if b['stable_at_all_corners'] else 'NO'}")
-    L.append(f"  {'tuned':<56}{d['worst_case_damping_ratio']:>11.4f}"
-             f"{d['nominal_damping_ratio']:>10.4f}{_fmt_tc(d['slowest_time_constant']):>12}  "
-             f"{'yes' if d['stable_at_all_corners'] else 'NO'}")
-    if d["improvement_over_best_baseline"]:
-        L.append(f"  tuned / best stable configured design ({d['best_baseline']}): "
-                 f"{d['improvement_over_best_baseline']:.2f} x the worst-case damping")
-    return "\n".join(L)
+        L.append(f"  {b.name:<56}{b.worst_case_damping_ratio:>11.4f}"
+                 f"{b.nominal_damping_ratio:>10.4f}{_fmt_tc(b.slowest_time_constant):>12}  "
+                 f"{'yes' if b.stable_at_all_corners else 'NO'}")
+    L.append(f"  {'tuned':<56}{r.worst_case_damping_ratio:>11.4f}"
+             f"{r.nominal_damping_ratio:>10.4f}{_fmt_tc(r.slowest_time_constant):>12}  "
+             f"{'yes' if r.stable_at_all_corners else 'NO'}")
+    if r.improvement:
+        L.append(f"  tuned / best stable configured design ({r.best_baseline.name}): "
+                 f"{r.improvement:.2f} x the worst-case damping")
+    return L
+
+
+def format_result(r):
+    """Readable text of a :class:`TuneResult`."""
+    return "\n".join(_summary_lines(r) + [""] + _region_lines(r) + [""] + _baseline_lines(r))
