@@ -29,6 +29,7 @@ import tempfile
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Optional
 
 import numpy as np
 
@@ -180,10 +181,6 @@ def _ends(intervals):
     return [abs(v) for iv in intervals for v in iv if v is not None and v != 0]
 
 
-def _edges(boundaries, gain):
-    return sorted({b[gain] for b in boundaries if b["edge"]})
-
-
 def _weighted_norm(c, w):
     """``sum |c_j| w^j`` of descending coefficients ``c``: the size of a
     polynomial's terms at ``|s| = w``."""
@@ -213,29 +210,29 @@ def equal_size_gain(sc, gain, omega_nut):
 
 def k_sweep(sc, res):
     """The sweep of Fig. 4 (root locus of (31) in ``k``), from the exact
-    analysis ``res`` (:func:`derive.analysis.analyze.analyze`).
+    analysis ``res`` (an :class:`~derive.analysis.analyze.AnalysisResult`).
 
     Always both signs, ``[-K, K]``, with ``K`` 1.25 times the largest of the
     finite nonzero ends of the stable set and 3 times the design ``|k|``;
     where the stable set has no end (or no finite nonzero end), also of
     :func:`equal_size_gain` (1 when even that is absent: roll and pitch
     errors weighted alike). An unbounded end is labelled "unbounded"."""
-    pd = res["pd"]
-    ivs = [tuple(iv) for iv in pd["k_stable_intervals"]]
-    edges = _edges(pd["k_boundaries"], "k")
+    g, dmp = res.pd.stable_set, res.pd.damping
+    ivs = [tuple(iv) for iv in g.interval_ends()]
+    edges = g.edges()
     unb = any(lo is None or hi is None for lo, hi in ivs)
     finite = _ends(ivs) + [abs(e) for e in edges if e != 0]
     cands = finite + [3 * abs(sc.k)]
     if unb or not finite:
-        cands.append(equal_size_gain(sc, "k", res["nutation_frequency"]) or 0.0)
+        cands.append(equal_size_gain(sc, "k", res.nutation_frequency) or 0.0)
     scale = max(cands)
     K = 1.25 * (scale if scale > 0 else 1.0)
-    if pd.get("k_damping_uncoupled"):
+    if dmp.uncoupled:
         damp = "k does not move the nutation pair (nothing couples nutation to the wheel)"
-    elif pd["k_damping_sign"] == 0:
+    elif dmp.sign == 0:
         damp = "no sign of k is preferred by the nutation pair"
     else:
-        damp = f"nutation damped for k {'>' if pd['k_damping_sign'] > 0 else '<'} 0"
+        damp = f"nutation damped for k {'>' if dmp.sign > 0 else '<'} 0"
     notes = [f"stable range unbounded: swept to |k| = {_fmt(K)}"] if unb else []
     return Sweep("k", -K, K, ivs, edges, unb, range_text("k", ivs), damp, notes)
 
@@ -249,14 +246,14 @@ def knut_sweep(sc, res):
     finite nonzero end), also of :func:`equal_size_gain` (10 times
     ``max(|K_nut|, KD)`` -- the two gains share a unit -- when even that is
     absent)."""
-    nn = res["nutation_network"]
-    ivs = [tuple(iv) for iv in nn["knut_stable_intervals"]]
-    edges = _edges(nn["knut_boundaries"], "knut")
+    g = res.network.stable_set
+    ivs = [tuple(iv) for iv in g.interval_ends()]
+    edges = g.edges()
     unb = any(lo is None or hi is None for lo, hi in ivs)
     finite = _ends(ivs) + [abs(e) for e in edges if e != 0]
     cands = finite + [abs(sc.knut)]
     if unb or not finite:
-        cands.append(equal_size_gain(sc, "knut", res["nutation_frequency"]) or 0.0)
+        cands.append(equal_size_gain(sc, "knut", res.nutation_frequency) or 0.0)
     top = 1.5 * max(cands)
     if not top > 0:
         top = 10.0 * max(abs(sc.knut), abs(sc.kd), 1.0)
@@ -302,16 +299,16 @@ def bode_curves(sc, s):
 def fig2_bode(sc, res, out, prog):
     """Bode magnitude of (21), (23), (24) (the paper's Fig. 2)."""
     plt = _plt()
-    w = np.logspace(math.log10(sc.omega_0) - 1.5, math.log10(res["nutation_frequency"]) + 1.5, 6000)
-    s = 1j * w
+    wn = res.nutation_frequency
+    w = np.logspace(math.log10(sc.omega_0) - 1.5, math.log10(wn) + 1.5, 6000)
+    curves, what = bode_curves(sc, 1j * w)
     ul = _label_units(sc)
     fig, ax = plt.subplots(figsize=(8, 5))
-    curves, what = bode_curves(sc, s)
     for val, lab in curves:
         with np.errstate(divide="ignore"):
             ax.semilogx(w, 20 * np.log10(np.abs(val)), label=lab, lw=1.2)
     for f, lab in ((sc.omega_0, f"orbit rate {sc.omega_0:.4e} rad/s"),
-                   (res["nutation_frequency"], f"nutation {res['nutation_frequency']:.5e} rad/s")):
+                   (wn, f"nutation {wn:.5e} rad/s")):
         ax.axvline(f, color="0.5", ls=":", lw=1)
         ax.text(f, 0.02, " " + lab, rotation=90, transform=ax.get_xaxis_transform(),
                 fontsize=7, va="bottom", color="0.3")
@@ -341,73 +338,144 @@ def _span(x, floor):
     return max(float(np.max(np.abs(x))) if x.size else 0.0, floor)
 
 
-def fig4_root_locus_k(sc, res, out, prog, n=10000):
-    """Root locus of (31) in k (the paper's Fig. 4), 10,000 values of k over
-    :func:`k_sweep` (both signs; stable-range ends marked; "unbounded" where
-    the stable set has no end)."""
-    plt = _plt()
-    sw = k_sweep(sc, res)
-    ks = sw.values(n)
-    t = time.perf_counter()
-    L = locus.in_k(sc, ks)
-    prog(f"fig4: root locus of (31), {ks.size} values of k in [{sw.lo:.4g}, {sw.hi:.4g}] "
-         f"({time.perf_counter() - t:.2f} s)")
-    L0 = locus.in_k(sc, [0.0]).roots[0]
-    norm = _norm(sw.lo, sw.hi)
-    fig, axs = plt.subplots(1, 3, figsize=(14, 4.8))
-    wn = res["nutation_frequency"]
-    nut0 = _nutation_root(sc, L0, "pd", k=0.0)
-    orb0 = L0[np.argmin(np.abs(L0 - 1j * sc.omega_0))]
-    for ax, title in zip(axs, ("all poles", "nutation pair", "orbit-rate pair")):
-        sc_ = _scatter_locus(ax, L, "coolwarm", norm)
-        ax.plot(L0.real, L0.imag, "kx", ms=7, label="k = 0")
-        for b in (v for v in sw.boundaries if v != 0):
-            Lb = locus.in_k(sc, [b]).roots[0]
-            ax.plot(Lb.real, Lb.imag, "k*", ms=8, label=f"k = {b:.6g} (stability boundary)")
-        ax.axvline(0, color="k", lw=0.6)
-        ax.set_xlabel("real part (1/s)")
-        ax.set_ylabel("imaginary part (rad/s)")
-        ax.set_title(title, fontsize=9)
-        ax.grid(True, lw=0.3)
-    axs[0].legend(fontsize=7, loc="upper left")
-    kd_ = abs(sc.k) if sc.k else 1.0            # zoom: its own sweep over |k| <= 3 |k_design|
-    kz = np.linspace(-3 * kd_, 3 * kd_, max(n // 5, 400))
+def _locus_panel(ax, L, cmap, norm, title, marks):
+    """One root-locus panel: ``L`` coloured by its gain, ``marks`` (``[(roots,
+    fmt, plot keywords)]``) over it, the imaginary axis, labels; returns the
+    scatter (for the colour bar)."""
+    mappable = _scatter_locus(ax, L, cmap, norm)
+    for roots, fmt, kw in marks:
+        ax.plot(roots.real, roots.imag, fmt, **kw)
+    ax.axvline(0, color="k", lw=0.6)
+    ax.set_xlabel("real part (1/s)")
+    ax.set_ylabel("imaginary part (rad/s)")
+    ax.set_title(title, fontsize=9)
+    ax.grid(True, lw=0.3)
+    return mappable
+
+
+# --------------------------------------------------------------------------
+# Fig. 4: computed first (k_locus), drawn second
+# --------------------------------------------------------------------------
+
+@dataclass
+class KLocus:
+    """Everything Fig. 4 shows, computed before any drawing.
+
+    ``locus``: (31) over ``sweep``; ``at0``: the roots at ``k = 0``;
+    ``boundaries``: ``[(k, roots)]`` at the finite stability boundaries;
+    ``nut0``, ``orb0``: the nutation and orbit-rate poles at ``k = 0``;
+    ``zoom``: ``[(label, colour, roots)]`` of the nutation pair for
+    ``|k| <= 3 zoom_k`` (``zoom_k``: the design's ``|k|``, 1 when it is 0),
+    ``markers``: ``[(k, root)]`` of the nutation root at ``k = -+zoom_k``;
+    ``nut_window``, ``orbit_window``: ``(centre, half width, half height)``
+    of the two zooms; ``orbit_slope``: ``d Re s_orbit / dk``; ``seconds``:
+    the time of the sweep."""
+    sweep: Sweep
+    locus: object
+    at0: np.ndarray
+    boundaries: list
+    nut0: complex
+    orb0: complex
+    zoom_k: float
+    zoom: list
+    markers: list
+    nut_window: tuple
+    orbit_window: tuple
+    orbit_slope: float
+    seconds: float
+
+
+def _nutation_zoom(sc, nut0, wn, zoom_k, n):
+    """The nutation pair of (31) for ``|k| <= 3 zoom_k``: the pieces, the
+    design markers and the window of Fig. 4's middle panel."""
+    kz = np.linspace(-3 * zoom_k, 3 * zoom_k, max(n // 5, 400))
     Lz = locus.in_k(sc, kz)
-    axs[1].cla()
+    zoom = []
     for sel, col, lab in ((kz < 0, "C0", "k < 0"), (kz > 0, "C3", "k > 0")):
         r = Lz.roots[sel]
-        r = r[np.abs(r - nut0) < 0.5 * wn]
-        axs[1].plot(r.real, r.imag, ".", ms=1.5, color=col, label=lab)
-    for kv in (-kd_, kd_):
+        zoom.append((lab, col, r[np.abs(r - nut0) < 0.5 * wn]))
+    markers = []
+    for kv in (-zoom_k, zoom_k):
         rk = locus.in_k(sc, [kv]).roots[0]
-        z = rk[np.argmin(np.abs(rk - nut0))]
-        axs[1].plot(z.real, z.imag, "o", mfc="none", color="k", ms=6)
-        axs[1].annotate(f"k = {kv:+g}", (z.real, z.imag), textcoords="offset points",
-                        xytext=(6, 6), fontsize=7)
-    axs[1].plot(nut0.real, nut0.imag, "kx", ms=7)
-    axs[1].axvline(0, color="k", lw=0.6)
-    axs[1].legend(fontsize=7)
-    axs[1].grid(True, lw=0.3)
-    axs[1].set_xlabel("real part (1/s)")
-    axs[1].set_ylabel("imaginary part (rad/s)")
+        markers.append((kv, rk[np.argmin(np.abs(rk - nut0))]))
     nd = Lz.roots[np.abs(Lz.roots - nut0) < 0.5 * wn]
     hw = 1.3 * _span(nd.real - nut0.real, 1e-6 * wn)
-    _zoom(axs[1], nut0, hw, max(1.3 * _span(nd.imag - nut0.imag, 0.0), 0.25 * hw))
-    axs[1].set_title(f"nutation pair, |k| <= {3 * kd_:g}", fontsize=9)
+    return zoom, markers, (nut0, hw, max(1.3 * _span(nd.imag - nut0.imag, 0.0), 0.25 * hw))
+
+
+def k_locus(sc, res, n=10000):
+    """The root locus of (31) in ``k`` over :func:`k_sweep` and the zooms of
+    Fig. 4 (:class:`KLocus`), from the analysis ``res``."""
+    sw = k_sweep(sc, res)
+    t = time.perf_counter()
+    L = locus.in_k(sc, sw.values(n))
+    secs = time.perf_counter() - t
+    L0 = locus.in_k(sc, [0.0]).roots[0]
+    wn = res.nutation_frequency
+    nut0 = _nutation_root(sc, L0, "pd", k=0.0)
+    orb0 = L0[np.argmin(np.abs(L0 - 1j * sc.omega_0))]
+    zoom_k = abs(sc.k) if sc.k else 1.0
+    zoom, markers, nut_window = _nutation_zoom(sc, nut0, wn, zoom_k, n)
     ro = L.roots[np.abs(L.roots - orb0) < sc.omega_0]
-    hwo = 1.3 * _span(ro.real - orb0.real, 1e-9 * sc.omega_0)
-    _zoom(axs[2], orb0, hwo, 1.3 * _span(ro.imag - orb0.imag, 1e-3 * sc.omega_0))
-    slope = (locus.in_k(sc, [1.0]).roots[0] - L0)
-    ds = slope[np.argmin(np.abs(L0 - 1j * sc.omega_0))].real
-    axs[2].set_title(f"orbit-rate pair: Re s = {ds:.3e} k 1/s", fontsize=9)
+    orbit_window = (orb0, 1.3 * _span(ro.real - orb0.real, 1e-9 * sc.omega_0),
+                    1.3 * _span(ro.imag - orb0.imag, 1e-3 * sc.omega_0))
+    slope = locus.in_k(sc, [1.0]).roots[0] - L0
+    return KLocus(sw, L, L0, [(b, locus.in_k(sc, [b]).roots[0]) for b in sw.boundaries
+                              if b != 0],
+                  nut0, orb0, zoom_k, zoom, markers, nut_window, orbit_window,
+                  float(slope[np.argmin(np.abs(L0 - 1j * sc.omega_0))].real), secs)
+
+
+def _draw_nutation_zoom(ax, d):
+    for lab, col, r in d.zoom:
+        ax.plot(r.real, r.imag, ".", ms=1.5, color=col, label=lab)
+    for kv, z in d.markers:
+        ax.plot(z.real, z.imag, "o", mfc="none", color="k", ms=6)
+        ax.annotate(f"k = {kv:+g}", (z.real, z.imag), textcoords="offset points",
+                    xytext=(6, 6), fontsize=7)
+    ax.plot(d.nut0.real, d.nut0.imag, "kx", ms=7)
+    ax.axvline(0, color="k", lw=0.6)
+    ax.legend(fontsize=7)
+    ax.grid(True, lw=0.3)
+    ax.set_xlabel("real part (1/s)")
+    ax.set_ylabel("imaginary part (rad/s)")
+    _zoom(ax, *d.nut_window)
+    ax.set_title(f"nutation pair, |k| <= {3 * d.zoom_k:g}", fontsize=9)
+
+
+def draw_k_locus(sc, d):
+    """Fig. 4 from the computed :class:`KLocus` ``d``; returns the figure."""
+    plt = _plt()
+    sw = d.sweep
+    norm = _norm(sw.lo, sw.hi)
+    fig, axs = plt.subplots(1, 3, figsize=(14, 4.8))
+    marks = [(d.at0, "kx", {"ms": 7, "label": "k = 0"})] + [
+        (r, "k*", {"ms": 8, "label": f"k = {b:.6g} (stability boundary)"})
+        for b, r in d.boundaries]
+    for ax, title in ((axs[0], "all poles"), (axs[2], "orbit-rate pair")):
+        mappable = _locus_panel(ax, d.locus, "coolwarm", norm, title, marks)
+    axs[0].legend(fontsize=7, loc="upper left")
+    _draw_nutation_zoom(axs[1], d)
+    _zoom(axs[2], *d.orbit_window)
+    axs[2].set_title(f"orbit-rate pair: Re s = {d.orbit_slope:.3e} k 1/s", fontsize=9)
     fig.subplots_adjust(top=0.85, right=0.9, wspace=0.3)
-    fig.colorbar(sc_, cax=fig.add_axes([0.92, 0.15, 0.01, 0.65]), label="roll weighting k")
+    fig.colorbar(mappable, cax=fig.add_axes([0.92, 0.15, 0.01, 0.65]), label="roll weighting k")
     extra = f"\n{'; '.join(sw.notes)}" if sw.notes else ""
     fig.suptitle(f"Fig. 4: root locus of (31) in k (KP = {sc.kp:g}, KD = {sc.kd:g}); "
                  f"{sw.damping_text}; asymptotically stable for {sw.stable_text}{extra}",
                  fontsize=9)
+    return fig
+
+
+def fig4_root_locus_k(sc, res, out, prog, n=10000):
+    """Root locus of (31) in k (the paper's Fig. 4), 10,000 values of k over
+    :func:`k_sweep` (both signs; stable-range ends marked; "unbounded" where
+    the stable set has no end): :func:`k_locus`, then :func:`draw_k_locus`."""
+    d = k_locus(sc, res, n)
+    prog(f"fig4: root locus of (31), {d.locus.values.size} values of k in [{d.sweep.lo:.4g}, "
+         f"{d.sweep.hi:.4g}] ({d.seconds:.2f} s)")
     path = out / "fig4_root_locus_k.png"
-    _save(fig, path, bbox_inches="tight")
+    _save(draw_k_locus(sc, d), path, bbox_inches="tight")
     prog(f"wrote {path.name}")
     return path
 
@@ -417,7 +485,7 @@ def _damping_k(sc, res):
     is 0) with the computed sign that damps nutation (the design's sign, or
     +, when no sign damps it)."""
     mag = abs(sc.k) if sc.k else 1.0
-    sign = res["pd"]["k_damping_sign"] or (math.copysign(1.0, sc.k) if sc.k else 1.0)
+    sign = res.pd.damping.sign or (math.copysign(1.0, sc.k) if sc.k else 1.0)
     return sign * mag
 
 
@@ -433,45 +501,78 @@ def _physical_eps(sc, eps):
     return np.array(ok)
 
 
-def fig5_root_locus_ixz(sc, res, out, prog, n=4000):
-    """Root locus of (31) in the magnification factor of Ixz (the paper's Fig. 5)."""
-    plt = _plt()
-    from matplotlib.colors import Normalize
+# --------------------------------------------------------------------------
+# Fig. 5
+# --------------------------------------------------------------------------
+
+@dataclass
+class IxzLocus:
+    """What Fig. 5 shows: (31) at the damping ``k`` over the physical
+    magnification factors ``eps`` of Ixz (``locus``), the roots at
+    ``eps = 1`` (``at1``), the limits of the nutation zoom (None when no
+    root is near the nutation frequency) and the time of the sweep."""
+    k: float
+    eps: np.ndarray
+    locus: object
+    at1: np.ndarray
+    xlim: Optional[tuple]
+    ylim: Optional[tuple]
+    seconds: float
+
+
+def ixz_locus(sc, res, n=4000):
+    """The root locus of (31) in the Ixz magnification factor (:class:`IxzLocus`)."""
     k = _damping_k(sc, res)
     eps = np.linspace(0.0, 10.0, n)
     eps = eps[_physical_eps(sc, eps)]
     t = time.perf_counter()
     L = locus.in_ixz_factor(sc, eps, k=k)
-    prog(f"fig5: root locus of (31), {eps.size} values of Ixz/Ixz0 in [0, {eps[-1]:.3g}] "
-         f"({time.perf_counter() - t:.2f} s)")
-    L1 = locus.in_ixz_factor(sc, [1.0], k=k).roots[0]
-    norm = Normalize(vmin=0, vmax=eps[-1])
-    fig, axs = plt.subplots(1, 2, figsize=(11, 4.8))
-    wn = res["nutation_frequency"]
-    for ax, title in zip(axs, ("all poles", "nutation pair")):
-        sc_ = _scatter_locus(ax, L, "viridis", norm)
-        ax.plot(L1.real, L1.imag, "kx", ms=7, label=f"Ixz = Ixz0 = {sc.Ixz:g}")
-        ax.axvline(0, color="k", lw=0.6)
-        ax.set_xlabel("real part (1/s)")
-        ax.set_ylabel("imaginary part (rad/s)")
-        ax.set_title(title, fontsize=9)
-        ax.grid(True, lw=0.3)
-    axs[0].legend(fontsize=7)
+    secs = time.perf_counter() - t
+    wn = res.nutation_frequency
     rn = L.roots[(np.abs(L.roots.imag - wn) < 0.4 * wn)]
+    xlim = ylim = None
     if rn.size:
-        axs[1].set_xlim(1.2 * min(rn.real.min(), 0), max(-0.05 * rn.real.min(), 1e-6))
-        axs[1].set_ylim(0.6 * wn, 1.4 * wn)
-    fig.colorbar(sc_, ax=axs, label=r"magnification factor $\epsilon$ (Ixz = $\epsilon$ Ixz0)",
-                 shrink=0.85)
+        xlim = (1.2 * min(rn.real.min(), 0), max(-0.05 * rn.real.min(), 1e-6))
+        ylim = (0.6 * wn, 1.4 * wn)
+    return IxzLocus(k, eps, L, locus.in_ixz_factor(sc, [1.0], k=k).roots[0], xlim, ylim, secs)
+
+
+def draw_ixz_locus(sc, d):
+    """Fig. 5 from the computed :class:`IxzLocus` ``d``; returns the figure."""
+    plt = _plt()
+    from matplotlib.colors import Normalize
+    norm = Normalize(vmin=0, vmax=d.eps[-1])
+    fig, axs = plt.subplots(1, 2, figsize=(11, 4.8))
+    marks = [(d.at1, "kx", {"ms": 7, "label": f"Ixz = Ixz0 = {sc.Ixz:g}"})]
+    for ax, title in zip(axs, ("all poles", "nutation pair")):
+        mappable = _locus_panel(ax, d.locus, "viridis", norm, title, marks)
+    axs[0].legend(fontsize=7)
+    if d.xlim is not None:
+        axs[1].set_xlim(*d.xlim)
+        axs[1].set_ylim(*d.ylim)
+    fig.colorbar(mappable, ax=axs,
+                 label=r"magnification factor $\epsilon$ (Ixz = $\epsilon$ Ixz0)", shrink=0.85)
     note = ("; Ixz0 = 0: nothing to magnify, every factor gives the same loop" if sc.Ixz == 0
             else "")
-    fig.suptitle(f"Fig. 5: root locus of (31) in Ixz (KP = {sc.kp:g}, KD = {sc.kd:g}, k = {k:g})"
-                 f"{note}", fontsize=9)
+    fig.suptitle(f"Fig. 5: root locus of (31) in Ixz (KP = {sc.kp:g}, KD = {sc.kd:g}, "
+                 f"k = {d.k:g}){note}", fontsize=9)
+    return fig
+
+
+def fig5_root_locus_ixz(sc, res, out, prog, n=4000):
+    """Root locus of (31) in the magnification factor of Ixz (the paper's Fig. 5)."""
+    d = ixz_locus(sc, res, n)
+    prog(f"fig5: root locus of (31), {d.eps.size} values of Ixz/Ixz0 in [0, {d.eps[-1]:.3g}] "
+         f"({d.seconds:.2f} s)")
     path = out / "fig5_root_locus_ixz.png"
-    _save(fig, path, bbox_inches="tight")
+    _save(draw_ixz_locus(sc, d), path, bbox_inches="tight")
     prog(f"wrote {path.name}")
     return path
 
+
+# --------------------------------------------------------------------------
+# Figs. 6, 7: simulations
+# --------------------------------------------------------------------------
 
 def _sim_axes(plt, title):
     fig, axs = plt.subplots(4, 1, figsize=(8, 8.5), sharex=True)
@@ -492,9 +593,18 @@ def _plot_sim(axs, S, label, sc, **kw):
     axs[3].set_ylabel(f"wheel torque h_dot ({sc.unit_labels['torque']})")
 
 
+def _sim_figure(title, runs, sc, path):
+    """A simulation figure: ``runs`` = ``[(Simulation, label, plot keywords)]``."""
+    fig, axs = _sim_axes(_plt(), title)
+    for S, label, kw in runs:
+        _plot_sim(axs, S, label, sc, **kw)
+    axs[0].legend(fontsize=7)
+    fig.tight_layout()
+    return _save(fig, path)
+
+
 def fig6_7_simulations(sc, res, out, prog):
     """Nonlinear simulations without (Fig. 6) and with (Fig. 7) roll feedback."""
-    plt = _plt()
     k = _damping_k(sc, res)
     t = time.perf_counter()
     S0 = simulate.simulate(sc, {"k": 0.0, "knut": 0.0}, progress=prog)
@@ -503,129 +613,176 @@ def fig6_7_simulations(sc, res, out, prog):
          f"({time.perf_counter() - t:.2f} s)")
     w = sc.initial_rate
     ic = f"initial body rate ({w[0]:g}, {w[1]:g}, {w[2]:g}) rad/s about (yaw, roll, pitch)"
-    paths = []
-    fig, axs = _sim_axes(plt, f"Fig. 6: pitch control only (k = 0), KP = {sc.kp:g}, "
-                              f"KD = {sc.kd:g}\n{ic}")
-    _plot_sim(axs, S0, "k = 0", sc, color="C0", lw=1)
-    axs[0].legend(fontsize=7)
-    p = out / "fig6_sim_pitch_only.png"
-    fig.tight_layout()
-    _save(fig, p)
-    paths.append(p)
     why = ("k moves no pole: nothing couples nutation to the wheel"
-           if res["pd"].get("k_damping_uncoupled") else "sign computed: damps nutation")
-    fig, axs = _sim_axes(plt, f"Fig. 7: pitch and roll control, k = {k:g} ({why}), "
-                              f"KP = {sc.kp:g}, KD = {sc.kd:g}\n{ic}")
-    _plot_sim(axs, S0, "k = 0 (Fig. 6)", sc, color="0.7", lw=0.8)
-    _plot_sim(axs, S1, f"k = {k:g}", sc, color="C3", lw=1)
-    axs[0].legend(fontsize=7)
-    p = out / "fig7_sim_roll_feedback.png"
-    fig.tight_layout()
-    _save(fig, p)
-    paths.append(p)
+           if res.pd.damping.uncoupled else "sign computed: damps nutation")
+    paths = [
+        _sim_figure(f"Fig. 6: pitch control only (k = 0), KP = {sc.kp:g}, KD = {sc.kd:g}\n{ic}",
+                    [(S0, "k = 0", {"color": "C0", "lw": 1})], sc,
+                    out / "fig6_sim_pitch_only.png"),
+        _sim_figure(f"Fig. 7: pitch and roll control, k = {k:g} ({why}), KP = {sc.kp:g}, "
+                    f"KD = {sc.kd:g}\n{ic}",
+                    [(S0, "k = 0 (Fig. 6)", {"color": "0.7", "lw": 0.8}),
+                     (S1, f"k = {k:g}", {"color": "C3", "lw": 1})], sc,
+                    out / "fig7_sim_roll_feedback.png")]
     prog(f"wrote {paths[0].name}, {paths[1].name}")
     return paths
+
+
+# --------------------------------------------------------------------------
+# Fig. 8
+# --------------------------------------------------------------------------
+
+@dataclass
+class KnutLocus:
+    """What Fig. 8 shows: (41) over ``sweep`` (``locus``), the roots at
+    ``K_nut = 0`` and at the design, ``boundaries`` ``[(K_nut, roots)]`` at
+    the finite stability boundaries, the time of the sweep."""
+    sweep: Sweep
+    locus: object
+    at0: np.ndarray
+    at_design: np.ndarray
+    boundaries: list
+    seconds: float
+
+
+def knut_locus(sc, res, n=10000):
+    """The root locus of (41) in ``K_nut`` over :func:`knut_sweep` (:class:`KnutLocus`)."""
+    sw = knut_sweep(sc, res)
+    t = time.perf_counter()
+    L = locus.in_knut(sc, sw.values(n))
+    secs = time.perf_counter() - t
+    return KnutLocus(sw, L, locus.in_knut(sc, [0.0]).roots[0],
+                     locus.in_knut(sc, [sc.knut]).roots[0],
+                     [(b, locus.in_knut(sc, [b]).roots[0]) for b in sw.boundaries if b != 0],
+                     secs)
+
+
+def draw_knut_locus(sc, res, d):
+    """Fig. 8 from the computed :class:`KnutLocus` ``d``; returns the figure."""
+    plt = _plt()
+    sw = d.sweep
+    norm = _norm(sw.lo, sw.hi)
+    fig, axs = plt.subplots(1, 2, figsize=(11, 4.8))
+    wn = res.nutation_frequency
+    marks = [(d.at0, "kx", {"ms": 7, "label": "K_nut = 0"}),
+             (d.at_design, "ko", {"mfc": "none", "ms": 6,
+                                  "label": f"K_nut = {sc.knut:g} (design)"})] + [
+        (r, "r*", {"ms": 9, "label": f"K_nut = {b:.6g} (stability boundary, exact)"})
+        for b, r in d.boundaries]
+    cmap = "coolwarm" if sw.lo < 0 < sw.hi else "viridis"
+    for ax, title in zip(axs, ("all poles", "nutation and pitch region")):
+        mappable = _locus_panel(ax, d.locus, cmap, norm, title, marks)
+    axs[0].legend(fontsize=7)
+    axs[1].set_xlim(-2.2 * wn, 0.6 * wn)
+    axs[1].set_ylim(-0.1 * wn, 3.5 * wn)
+    fig.colorbar(mappable, ax=axs, label=f"K_nut ({sc.unit_labels['knut']})", shrink=0.85)
+    extra = f"; {'; '.join(sw.notes)}" if sw.notes else ""
+    fig.suptitle(f"Fig. 8: root locus of (41) in K_nut (tau1 = {sc.tau1:g} s, tau2 = "
+                 f"{sc.tau2:g} s, KP = {sc.kp:g}, KD = {sc.kd:g})\nasymptotically stable for "
+                 f"{sw.stable_text}{extra}", fontsize=9)
+    return fig
 
 
 def fig8_root_locus_knut(sc, res, out, prog, n=10000):
     """Root locus of (41) in K_nut (the paper's Fig. 8), over :func:`knut_sweep`
     (the sign(s) where the stable set lies; boundaries marked)."""
-    plt = _plt()
-    sw = knut_sweep(sc, res)
-    kn = sw.values(n)
-    t = time.perf_counter()
-    L = locus.in_knut(sc, kn)
-    prog(f"fig8: root locus of (41), {n} values of K_nut in [{sw.lo:.4g}, {sw.hi:.4g}] "
-         f"({time.perf_counter() - t:.2f} s)")
-    L0 = locus.in_knut(sc, [0.0]).roots[0]
-    Ld = locus.in_knut(sc, [sc.knut]).roots[0]
-    norm = _norm(sw.lo, sw.hi)
-    fig, axs = plt.subplots(1, 2, figsize=(11, 4.8))
-    wn = res["nutation_frequency"]
-    for ax, title in zip(axs, ("all poles", "nutation and pitch region")):
-        sc_ = _scatter_locus(ax, L, "coolwarm" if sw.lo < 0 < sw.hi else "viridis", norm)
-        ax.plot(L0.real, L0.imag, "kx", ms=7, label="K_nut = 0")
-        ax.plot(Ld.real, Ld.imag, "ko", mfc="none", ms=6, label=f"K_nut = {sc.knut:g} (design)")
-        for b in (v for v in sw.boundaries if v != 0):
-            Lc = locus.in_knut(sc, [b]).roots[0]
-            ax.plot(Lc.real, Lc.imag, "r*", ms=9, label=f"K_nut = {b:.6g} (stability boundary, "
-                                                        "exact)")
-        ax.axvline(0, color="k", lw=0.6)
-        ax.set_xlabel("real part (1/s)")
-        ax.set_ylabel("imaginary part (rad/s)")
-        ax.set_title(title, fontsize=9)
-        ax.grid(True, lw=0.3)
-    axs[0].legend(fontsize=7)
-    axs[1].set_xlim(-2.2 * wn, 0.6 * wn)
-    axs[1].set_ylim(-0.1 * wn, 3.5 * wn)
-    fig.colorbar(sc_, ax=axs, label=f"K_nut ({sc.unit_labels['knut']})", shrink=0.85)
-    extra = f"; {'; '.join(sw.notes)}" if sw.notes else ""
-    fig.suptitle(f"Fig. 8: root locus of (41) in K_nut (tau1 = {sc.tau1:g} s, tau2 = "
-                 f"{sc.tau2:g} s, KP = {sc.kp:g}, KD = {sc.kd:g})\nasymptotically stable for "
-                 f"{sw.stable_text}{extra}", fontsize=9)
+    d = knut_locus(sc, res, n)
+    prog(f"fig8: root locus of (41), {n} values of K_nut in [{d.sweep.lo:.4g}, "
+         f"{d.sweep.hi:.4g}] ({d.seconds:.2f} s)")
     path = out / "fig8_root_locus_knut.png"
-    _save(fig, path, bbox_inches="tight")
+    _save(draw_knut_locus(sc, res, d), path, bbox_inches="tight")
     prog(f"wrote {path.name}")
     return path
 
 
-def tuned_figures(sc, out, prog, budget=6000, stream=None):
-    """Poles over the uncertainty box and a simulation: tuned vs configured designs."""
-    plt = _plt()
-    prog(f"tune: budget {budget} designs (progress below)")
-    r = tune.tune(sc, budget=budget, progress=stream)
-    prog(f"tune: worst-case damping {r.worst_case_damping_ratio:.4f} ({r.seconds:.1f} s)")
-    d = r.design
-    designs = [("tuned", [d["kp"], d["kd"], d["k"], d["knut"], d["tau1"], d["tau2"]],
-                r.worst_case_damping_ratio, "C3")]
-    for b, col in zip([b for b in r.baselines if b["stable_at_all_corners"]], ("C0", "C2", "C1")):
-        designs.append((b["name"], [b["kp"], b["kd"], b["k"], b["knut"], b["tau1"], b["tau2"]],
-                        b["worst_case_damping_ratio"], col))
+# --------------------------------------------------------------------------
+# The tuned design against the configured ones
+# --------------------------------------------------------------------------
+
+@dataclass
+class TunedComparison:
+    """What the two ``tuned_*`` figures show: the tune ``result``, the
+    ``designs`` compared (``[(name, Design, worst-case damping, colour)]``:
+    the tuned one, then the configured ones stable at every corner), each
+    one's closed-loop poles at every corner (orbit-rate pair left out) and
+    the largest of their magnitudes."""
+    result: object
+    designs: list
+    poles: list
+    rmax: float
+
+
+def tuned_comparison(sc, result):
+    """The poles over the box of the tuned and the configured designs (:class:`TunedComparison`)."""
+    designs = [("tuned", result.design, result.worst_case_damping_ratio, "C3")]
+    for b, col in zip([b for b in result.baselines if b.stable_at_all_corners],
+                      ("C0", "C2", "C1")):
+        designs.append((b.name, b.design, b.worst_case_damping_ratio, col))
     box = tune.corners(sc)
-    fig, axs = plt.subplots(1, 2, figsize=(12, 5))
-    rmax = 0.0
-    for name, row, z, col in designs:
-        _, _, _, roots = tune.evaluate(sc, [row], box, return_roots=True)
+    poles, rmax = [], 0.0
+    for _, design, _, _ in designs:
+        _, _, _, roots = tune.evaluate(sc, [design], box, return_roots=True)
         R = np.concatenate(roots[0])
         R = R[np.abs(R) >= 2 * sc.omega_0]
         rmax = max(rmax, np.max(np.abs(R)))
+        poles.append(R)
+    return TunedComparison(result, designs, poles, rmax)
+
+
+def draw_tuned_poles(sc, d):
+    """The closed-loop poles at the corners, tuned vs configured; returns the figure."""
+    plt = _plt()
+    fig, axs = plt.subplots(1, 2, figsize=(12, 5))
+    for (name, _, z, col), R in zip(d.designs, d.poles):
         for ax in axs:
             ax.scatter(R.real, R.imag, s=9, color=col, alpha=0.7, lw=0,
                        label=f"{name}: worst-case damping {z:.3f}")
     for ax in axs:
-        for name, row, z, col in designs:
+        for name, _, z, col in d.designs:
             if z > 0:
                 th = math.acos(min(z, 1.0))
-                ax.plot([0, -rmax * math.cos(th)], [0, rmax * math.sin(th)], color=col, lw=0.6,
-                        ls="--")
+                ax.plot([0, -d.rmax * math.cos(th)], [0, d.rmax * math.sin(th)], color=col,
+                        lw=0.6, ls="--")
         ax.axvline(0, color="k", lw=0.6)
         ax.set_xlabel("real part (1/s)")
         ax.set_ylabel("imaginary part (rad/s)")
         ax.grid(True, lw=0.3)
     axs[0].set_title("closed-loop poles at the 32 corners (orbit-rate pair not shown)", fontsize=9)
     handles, labels = axs[0].get_legend_handles_labels()
-    axs[1].set_xlim(-0.4 * rmax, 0.02 * rmax)
-    axs[1].set_ylim(0, 0.6 * rmax)
+    axs[1].set_xlim(-0.4 * d.rmax, 0.02 * d.rmax)
+    axs[1].set_ylim(0, 0.6 * d.rmax)
     axs[1].set_title("zoom; dashed: worst-case damping ray", fontsize=9)
+    g, r = d.result.design, d.result
     unc = ", ".join(f"{n} ±{100 * v:g}%" for n, v in r.uncertainty.items())
-    fig.suptitle(f"Tuned design (k = {d['k']:.4g}, K_nut = {d['knut']:.4g}, tau1 = "
-                 f"{d['tau1']:.4g} s, tau2 = {d['tau2']:.4g} s) vs configured designs; box {unc}",
+    fig.suptitle(f"Tuned design (k = {g.k:.4g}, K_nut = {g.knut:.4g}, tau1 = "
+                 f"{g.tau1:.4g} s, tau2 = {g.tau2:.4g} s) vs configured designs; box {unc}",
                  fontsize=9)
     fig.tight_layout(rect=(0, 0.1, 1, 1))
     fig.legend(handles, labels, loc="lower center", fontsize=7.5, ncol=1, frameon=False)
-    p1 = out / "tuned_poles.png"
-    _save(fig, p1)
-    prog(f"wrote {p1.name}")
-    fig, axs = _sim_axes(plt, "Nonlinear simulation: tuned design vs configured designs (nominal "
-                              "plant)")
-    for name, row, z, col in reversed(designs):
-        g = dict(zip(("kp", "kd", "k", "knut", "tau1", "tau2"), row))
-        S = simulate.simulate(sc, g)
+    return fig
+
+
+def draw_tuned_simulation(sc, designs, sims):
+    """Nonlinear simulations ``sims`` (one per entry of ``designs``); returns the figure."""
+    fig, axs = _sim_axes(_plt(), "Nonlinear simulation: tuned design vs configured designs "
+                                 "(nominal plant)")
+    for (name, _, _, col), S in zip(reversed(designs), reversed(sims)):
         _plot_sim(axs, S, name, sc, color=col, lw=1.0 if name == "tuned" else 0.8)
     axs[0].legend(fontsize=6.5)
     fig.tight_layout()
-    p2 = out / "tuned_simulation.png"
-    _save(fig, p2)
+    return fig
+
+
+def tuned_figures(sc, out, prog, budget=6000, stream=None):
+    """Poles over the uncertainty box and a simulation: tuned vs configured designs."""
+    prog(f"tune: budget {budget} designs (progress below)")
+    r = tune.tune(sc, budget=budget, progress=stream)
+    prog(f"tune: worst-case damping {r.worst_case_damping_ratio:.4f} ({r.seconds:.1f} s)")
+    d = tuned_comparison(sc, r)
+    p1 = _save(draw_tuned_poles(sc, d), out / "tuned_poles.png")
+    prog(f"wrote {p1.name}")
+    sims = [simulate.simulate(sc, design) for _, design, _, _ in d.designs]
+    p2 = _save(draw_tuned_simulation(sc, d.designs, sims), out / "tuned_simulation.png")
     prog(f"wrote {p2.name}")
     return [p1, p2]
 
