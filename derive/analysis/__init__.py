@@ -3,6 +3,8 @@
 Modules
 -------
 config     spacecraft + design description (TOML), validation, bundled examples
+types      typed data: Plant, Design (the one design column order), Uncertainty,
+           SimSettings; Record, the base of the typed results
 exact      the generated CasADi functions replayed in exact rational arithmetic
 loops      closed-loop polynomials and poles from the generated CasADi functions
 analyze    ``python -m derive analyze``: poles, damping, exact stability ranges

@@ -211,15 +211,11 @@ class NetworkLoop(_Loop):
 
 
 @dataclass(frozen=True)
-class PaperNote:
+class PaperNote(Record):
     """For the paper's spacecraft: its Table I nutation roots and its sign of ``k``."""
     table_I_Gamma: str
     table_I_Delta: str
     k_sign_stated: int
-
-    def to_json(self):
-        return {"table_I_Gamma": self.table_I_Gamma, "table_I_Delta": self.table_I_Delta,
-                "k_sign_stated": self.k_sign_stated}
 
 
 @dataclass(frozen=True)

@@ -17,6 +17,7 @@ import numpy as np
 from generated import casadi_model as cm
 
 from derive.errors import NumericalError
+from derive.analysis.types import Record
 
 _CACHE = {}
 
@@ -76,8 +77,9 @@ def free_attitude(p, h, eta, tol=1e-14, max_iter=60):
 
 
 @dataclass(frozen=True)
-class OrbitFrameHold:
-    """What holds the orbit frame for the eta-general loops.
+class OrbitFrameHold(Record):
+    """What holds the orbit frame for the eta-general loops (``to_json()``:
+    the ``orbit_frame`` object of ``analyze --json``).
 
     Attributes
     ----------
@@ -93,12 +95,6 @@ class OrbitFrameHold:
     roll_torque: float
     free_attitude: Optional[tuple]
     residual: Optional[float]
-
-    def to_json(self):
-        """``{"roll_torque", "free_attitude", "residual"}`` (``analyze --json``)."""
-        return {"roll_torque": self.roll_torque,
-                "free_attitude": None if self.free_attitude is None else list(self.free_attitude),
-                "residual": self.residual}
 
 
 def orbit_frame_hold(sc):

@@ -98,6 +98,13 @@ def _save(fig, path, **kw):
     return path
 
 
+def _write(fig, out, name, prog, **kw):
+    """Save ``fig`` as ``out / name`` (:func:`_save`) and say so."""
+    path = _save(fig, out / name, **kw)
+    prog(f"wrote {path.name}")
+    return path
+
+
 def prepare_out(out=None):
     """The output folder, created if needed and checked writable, before any
     long work. ``None`` gives :data:`DEFAULT_OUT` in the working directory.
@@ -318,10 +325,7 @@ def fig2_bode(sc, res, out, prog):
     ax.grid(True, which="both", lw=0.3)
     ax.legend(fontsize=8)
     fig.tight_layout()
-    path = out / "fig2_bode.png"
-    _save(fig, path)
-    prog(f"wrote {path.name}")
-    return path
+    return _write(fig, out, "fig2_bode.png", prog)
 
 
 def _nutation_root(sc, roots, loop, **gains):
@@ -474,10 +478,7 @@ def fig4_root_locus_k(sc, res, out, prog, n=10000):
     d = k_locus(sc, res, n)
     prog(f"fig4: root locus of (31), {d.locus.values.size} values of k in [{d.sweep.lo:.4g}, "
          f"{d.sweep.hi:.4g}] ({d.seconds:.2f} s)")
-    path = out / "fig4_root_locus_k.png"
-    _save(draw_k_locus(sc, d), path, bbox_inches="tight")
-    prog(f"wrote {path.name}")
-    return path
+    return _write(draw_k_locus(sc, d), out, "fig4_root_locus_k.png", prog, bbox_inches="tight")
 
 
 def _damping_k(sc, res):
@@ -564,10 +565,8 @@ def fig5_root_locus_ixz(sc, res, out, prog, n=4000):
     d = ixz_locus(sc, res, n)
     prog(f"fig5: root locus of (31), {d.eps.size} values of Ixz/Ixz0 in [0, {d.eps[-1]:.3g}] "
          f"({d.seconds:.2f} s)")
-    path = out / "fig5_root_locus_ixz.png"
-    _save(draw_ixz_locus(sc, d), path, bbox_inches="tight")
-    prog(f"wrote {path.name}")
-    return path
+    return _write(draw_ixz_locus(sc, d), out, "fig5_root_locus_ixz.png", prog,
+                  bbox_inches="tight")
 
 
 # --------------------------------------------------------------------------
@@ -689,10 +688,8 @@ def fig8_root_locus_knut(sc, res, out, prog, n=10000):
     d = knut_locus(sc, res, n)
     prog(f"fig8: root locus of (41), {n} values of K_nut in [{d.sweep.lo:.4g}, "
          f"{d.sweep.hi:.4g}] ({d.seconds:.2f} s)")
-    path = out / "fig8_root_locus_knut.png"
-    _save(draw_knut_locus(sc, res, d), path, bbox_inches="tight")
-    prog(f"wrote {path.name}")
-    return path
+    return _write(draw_knut_locus(sc, res, d), out, "fig8_root_locus_knut.png", prog,
+                  bbox_inches="tight")
 
 
 # --------------------------------------------------------------------------
@@ -779,12 +776,10 @@ def tuned_figures(sc, out, prog, budget=6000, stream=None):
     r = tune.tune(sc, budget=budget, progress=stream)
     prog(f"tune: worst-case damping {r.worst_case_damping_ratio:.4f} ({r.seconds:.1f} s)")
     d = tuned_comparison(sc, r)
-    p1 = _save(draw_tuned_poles(sc, d), out / "tuned_poles.png")
-    prog(f"wrote {p1.name}")
+    p1 = _write(draw_tuned_poles(sc, d), out, "tuned_poles.png", prog)
     sims = [simulate.simulate(sc, design) for _, design, _, _ in d.designs]
-    p2 = _save(draw_tuned_simulation(sc, d.designs, sims), out / "tuned_simulation.png")
-    prog(f"wrote {p2.name}")
-    return [p1, p2]
+    return [p1, _write(draw_tuned_simulation(sc, d.designs, sims), out, "tuned_simulation.png",
+                       prog)]
 
 
 def make_figures(sc, out=None, only=None, quick=False, stream=sys.stderr):

@@ -225,10 +225,6 @@ class InteriorCheck(Record):
     worst_case_damping_ratio: float
     all_stable: bool
 
-    def to_json(self):
-        return {"samples": self.samples, "worst_case_damping_ratio": self.worst_case_damping_ratio,
-                "all_stable": self.all_stable}
-
 
 @dataclass(frozen=True)
 class TuneResult(Record):

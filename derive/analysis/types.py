@@ -258,13 +258,25 @@ class SimSettings:
     duration: float = DEFAULT_SIMULATION["duration"]
 
 
-class Record:
-    """Base of the typed results: ``to_json()`` (subclasses define it) and
-    read-only ``record["key"]``, ``key in record``, ``set(record)`` on that
-    JSON object, for readers of the dicts these records replace."""
+def _json(v):
+    """A field's JSON form: records by their ``to_json``, tuples as lists."""
+    if hasattr(v, "to_json"):
+        return v.to_json()
+    if isinstance(v, tuple):
+        return [_json(x) for x in v]
+    return v
 
-    def to_json(self):                                   # pragma: no cover - abstract
-        raise NotImplementedError
+
+class Record:
+    """Base of the typed results (frozen dataclasses): ``to_json()`` -- by
+    default every field in order, records by their own ``to_json``, tuples
+    as lists; a subclass whose JSON differs defines it -- and read-only
+    ``record["key"]``, ``key in record``, ``set(record)`` on that JSON
+    object, for readers of the dicts these records replace."""
+
+    def to_json(self):
+        """The JSON object of this record (a ``dict``)."""
+        return {f.name: _json(getattr(self, f.name)) for f in fields(self)}
 
     def __getitem__(self, key):
         return self.to_json()[key]
