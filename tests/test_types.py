@@ -183,9 +183,18 @@ def test_spacecraft_replace_and_overrides():
 # analyze: the record and the JSON it gives
 # --------------------------------------------------------------------------
 
+class _Analyses(dict):
+    """``(spacecraft, analyze result)`` per bundled example, computed when first asked for."""
+
+    def __missing__(self, name):
+        sc = config.example(name)
+        self[name] = (sc, analyze.analyze(sc))
+        return self[name]
+
+
 @pytest.fixture(scope="module")
 def analyzed():
-    return {n: (config.example(n), analyze.analyze(config.example(n))) for n in EXAMPLES}
+    return _Analyses()
 
 
 def _keys_ok(d, want):
