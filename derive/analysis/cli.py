@@ -69,26 +69,23 @@ def _spacecraft(args):
     return sc.with_overrides(**kw)
 
 
+def _result(record, as_json, text):
+    """Print a typed result: its JSON (``record.to_json()``) or ``text(record)``."""
+    _emit(json.dumps(_clean(record.to_json()), indent=2, allow_nan=False) if as_json
+          else text(record))
+    return 0
+
+
 def _analyze(args):
     from derive.analysis import analyze
-    r = analyze.analyze(_spacecraft(args))
-    if args.json:
-        _emit(json.dumps(_clean(r.to_json()), indent=2, allow_nan=False))
-    else:
-        _emit(analyze.format_table(r))
-    return 0
+    return _result(analyze.analyze(_spacecraft(args)), args.json, analyze.format_table)
 
 
 def _tune(args):
     from derive.analysis import tune
-    sc = _spacecraft(args)
-    r = tune.tune(sc, budget=args.budget, seed=args.seed, tune_pd=args.tune_pd,
+    r = tune.tune(_spacecraft(args), budget=args.budget, seed=args.seed, tune_pd=args.tune_pd,
                   progress=None if args.quiet else sys.stderr)
-    if args.json:
-        _emit(json.dumps(_clean(r.to_json()), indent=2, allow_nan=False))
-    else:
-        _emit(tune.format_result(r))
-    return 0
+    return _result(r, args.json, tune.format_result)
 
 
 def _figures(args):
