@@ -38,16 +38,19 @@ bench: $(STAMP)
 figures: $(STAMP)
 	@$(PY) -m derive figures --out generated/figures
 
-C_STRICT      := -std=c99 -Wall -Wextra -Wpedantic -Wshadow -Wconversion -Wdouble-promotion \
-                 -Wcast-qual -Werror -O2
+# The strict C flags have one home, tests/support/cflags.txt (one flag a line,
+# '#' comments), read by the tests and bench/run.py as well.
+C_FLAGS_FILE  := tests/support/cflags.txt
+C_STRICT      := $(shell sed -e '/^\#/d' $(C_FLAGS_FILE)) -O2
 C_SOURCES     := $(wildcard generated/c/*.c)
+EXAMPLE_SRC   := examples/flight_loop.c examples/spacecraft_sim.c
 EXAMPLE_BUILD ?= build/examples
 
 c-example:
 	@mkdir -p $(EXAMPLE_BUILD)
-	@$(CC) $(C_STRICT) -Igenerated/c examples/flight_loop.c $(C_SOURCES) -lm \
+	@$(CC) $(C_STRICT) -Igenerated/c $(EXAMPLE_SRC) $(C_SOURCES) -lm \
 		-o $(EXAMPLE_BUILD)/flight_loop
-	@$(CC) $(C_STRICT) -DBM_REAL_FLOAT -Igenerated/c examples/flight_loop.c $(C_SOURCES) -lm \
+	@$(CC) $(C_STRICT) -DBM_REAL_FLOAT -Igenerated/c $(EXAMPLE_SRC) $(C_SOURCES) -lm \
 		-o $(EXAMPLE_BUILD)/flight_loop_float
 	@$(EXAMPLE_BUILD)/flight_loop
 	@$(EXAMPLE_BUILD)/flight_loop_float

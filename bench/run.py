@@ -18,8 +18,12 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
-CFLAGS = ["-std=c99", "-O2", "-Wall", "-Wextra", "-Wpedantic", "-Wconversion",
-          "-Wdouble-promotion"]
+sys.path.insert(0, str(ROOT / "tests"))
+from support.cbuild import read_cflags  # noqa: E402  the one home of the strict C flags
+
+#: The project's strict flags (tests/support/cflags.txt) less -Werror, which
+#: each compile below adds (or replaces by -w for CasADi's own file).
+CFLAGS = [f for f in read_cflags() if f != "-Werror"] + ["-O2"]
 
 
 def bench_derivation(tmp, repeats=3):

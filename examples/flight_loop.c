@@ -15,7 +15,8 @@
  * computed at start-up from the closed-loop characteristic polynomials (31)
  * and (41) of the library (bm_charpoly_pd, bm_charpoly_nutation), by locating
  * the nutation root with Newton's method. The "spacecraft" is the library's
- * nonlinear model (bm_dynamics) integrated by RK4; on a real vehicle the loop
+ * nonlinear model (bm_dynamics) integrated by RK4 (spacecraft_sim.c, the
+ * simulation the closed-loop tests fly too); on a real vehicle the loop
  * body is: read theta and phi, call bm_ctrl_step, command the wheel.
  *
  * A sensor glitch (a NaN roll sample) at t = 1000 s shows the hold: the step
@@ -26,6 +27,7 @@
 #include <math.h>
 #include <stdio.h>
 #include "bias_momentum.h"
+#include "spacecraft_sim.h"
 
 #define T_END 6000.0          /* simulated time [s] */
 #define SUBSTEPS 5            /* RK4 sub-steps per sample */
@@ -116,25 +118,6 @@ static int re_nutation_net(bm_real knut, bm_real tau, double omega, double *re)
     return newton_root(c, 8, re, &im);
 }
 
-/* ---- the simulated spacecraft ------------------------------------------ */
-
-static int rk4(bm_real x[BM_NX], const bm_real u[BM_NU], bm_real h)
-{
-    bm_real k1[BM_NX], k2[BM_NX], k3[BM_NX], k4[BM_NX], xt[BM_NX];
-    int i, rc = BM_OK;
-    rc |= bm_dynamics(P_PAPER, x, u, k1);
-    for (i = 0; i < BM_NX; ++i) { xt[i] = x[i] + BM_R(0.5) * h * k1[i]; }
-    rc |= bm_dynamics(P_PAPER, xt, u, k2);
-    for (i = 0; i < BM_NX; ++i) { xt[i] = x[i] + BM_R(0.5) * h * k2[i]; }
-    rc |= bm_dynamics(P_PAPER, xt, u, k3);
-    for (i = 0; i < BM_NX; ++i) { xt[i] = x[i] + h * k3[i]; }
-    rc |= bm_dynamics(P_PAPER, xt, u, k4);
-    for (i = 0; i < BM_NX; ++i) {
-        x[i] += h / BM_R(6.0) * (k1[i] + BM_R(2.0) * k2[i] + BM_R(2.0) * k3[i] + k4[i]);
-    }
-    return rc;
-}
-
 /* Half the peak-to-peak roll over [t0, t0 + period). */
 static double roll_amplitude(const float *roll, double dt, double t0, double period)
 {
@@ -155,7 +138,7 @@ static int fly(const char *title, const bm_ctrl_params *prm, double period, floa
     bm_real x[BM_NX] = {BM_R(0.0)}, u[BM_NU] = {BM_R(0.0)};
     double a0, a1;
     long n;
-    int rc, j;
+    int rc;
 
     rc = bm_ctrl_init(prm, &st);
     if (rc != BM_OK) {
@@ -190,11 +173,9 @@ static int fly(const char *title, const bm_ctrl_params *prm, double period, floa
                    (double)x[0], (double)x[1], (double)x[2], (double)cmd);
         }
         u[0] = cmd;                 /* wheel momentum rate; the body gets -cmd */
-        for (j = 0; j < SUBSTEPS; ++j) {
-            if (rk4(x, u, prm->dt / (bm_real)SUBSTEPS) != BM_OK) {
-                printf("  bm_dynamics failed\n");
-                return 1;
-            }
+        if (sim_hold(P_PAPER, x, u, prm->dt, SUBSTEPS) != BM_OK) {
+            printf("  bm_dynamics failed\n");
+            return 1;
         }
     }
     a0 = roll_amplitude(roll_log, (double)prm->dt, 2.0 * period, period);

@@ -1,7 +1,8 @@
 /*
  * Closed-loop test harness: the generated flight controller (bm_ctrl_*) in
  * the loop with the generated nonlinear dynamics (bm_dynamics), integrated by
- * RK4 at a sub-step of the sample period, the command held between samples.
+ * RK4 at a sub-step of the sample period, the command held between samples
+ * (examples/spacecraft_sim.c, the simulation of the example flight loop).
  *
  * usage: ctrl_sim Ix Iy Iz Ixz omega_0 h  kp kd k knut tau1 tau2 tau_d dt
  *                 hdot_max omega_pw  t_end substeps wx0 theta0
@@ -13,23 +14,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include "bias_momentum.h"
-
-static int rk4(const bm_real p[BM_NP], bm_real x[BM_NX], const bm_real u[BM_NU], bm_real h)
-{
-    bm_real k1[BM_NX], k2[BM_NX], k3[BM_NX], k4[BM_NX], xt[BM_NX];
-    int i, rc = 0;
-    rc |= bm_dynamics(p, x, u, k1);
-    for (i = 0; i < BM_NX; ++i) { xt[i] = x[i] + BM_R(0.5) * h * k1[i]; }
-    rc |= bm_dynamics(p, xt, u, k2);
-    for (i = 0; i < BM_NX; ++i) { xt[i] = x[i] + BM_R(0.5) * h * k2[i]; }
-    rc |= bm_dynamics(p, xt, u, k3);
-    for (i = 0; i < BM_NX; ++i) { xt[i] = x[i] + h * k3[i]; }
-    rc |= bm_dynamics(p, xt, u, k4);
-    for (i = 0; i < BM_NX; ++i) {
-        x[i] += h / BM_R(6.0) * (k1[i] + BM_R(2.0) * k2[i] + BM_R(2.0) * k3[i] + k4[i]);
-    }
-    return rc;
-}
+#include "spacecraft_sim.h"
 
 int main(int argc, char **argv)
 {
@@ -37,7 +22,7 @@ int main(int argc, char **argv)
     bm_ctrl_params prm;
     bm_ctrl_state st;
     double a[20];
-    long n, steps, j, sub;
+    long n, steps, sub;
     int i, rc;
     if (argc != 21) {
         fprintf(stderr, "ctrl_sim: 20 arguments expected, got %d\n", argc - 1);
@@ -71,11 +56,9 @@ int main(int argc, char **argv)
         printf("%.6f %.17g %.17g %.17g %.17g %.17g\n", (double)n * a[13], (double)x[0],
                (double)x[1], (double)x[2], (double)cmd, (double)x[6]);
         u[0] = cmd;
-        for (j = 0; j < sub; ++j) {
-            if (rk4(p, x, u, prm.dt / (bm_real)sub) != BM_OK) {
-                fprintf(stderr, "ctrl_sim: bm_dynamics failed at sample %ld\n", n);
-                return 1;
-            }
+        if (sim_hold(p, x, u, prm.dt, (int)sub) != BM_OK) {
+            fprintf(stderr, "ctrl_sim: bm_dynamics failed at sample %ld\n", n);
+            return 1;
         }
     }
     return 0;

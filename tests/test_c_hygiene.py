@@ -16,7 +16,7 @@ from pathlib import Path
 
 import pytest
 
-import ctrl_build as cb
+from support import cbuild as cb
 
 pytestmark = pytest.mark.skipif(cb.CC is None, reason="no C compiler (gcc/cc) on PATH")
 
@@ -39,14 +39,15 @@ def objects(tmp_path_factory):
     """Every source compiled with the strict flags, each precision, at -O0
     and -O2 (some warnings need the optimiser); returns {precision: [objs]}."""
     out = tmp_path_factory.mktemp("hygiene")
-    objs = {}
-    for prec, flags in cb.PRECISIONS.items():
+    objs, cmds = {}, []
+    for prec in cb.PRECISIONS:
         objs[prec] = []
         for opt in ("-O0", "-O2"):
             for src in cb.sources():
                 o = out / f"{src.stem}_{prec}{opt}.o"
-                cb.run([cb.CC, *cb.STRICT, opt, *flags, f"-I{cb.GEN_C}", "-c", src, "-o", o])
+                cmds.append(cb.compile_command(o, prec, [src], opt=opt, link=False))
                 objs[prec].append(o)
+    cb.run_all(cmds)
     return objs
 
 
@@ -65,8 +66,7 @@ def test_strict_compile(objects, precision):
 def test_header_alone_compiles_as_c_and_cpp(tmp_path, precision):
     src = tmp_path / "only_header.c"
     src.write_text('#include "bias_momentum.h"\nint bm_header_only(void) { return BM_OK; }\n')
-    cb.run([cb.CC, *cb.STRICT, *cb.PRECISIONS[precision], f"-I{cb.GEN_C}", "-c", src, "-o",
-            tmp_path / "h.o"])
+    cb.run(cb.compile_command(tmp_path / "h.o", precision, [src], opt="-O0", link=False))
     cxx = shutil.which("g++")
     if cxx:
         cb.run([cxx, "-x", "c++", "-std=c++11", "-Wall", "-Wextra", "-Werror",
@@ -100,12 +100,11 @@ def test_nm_no_allocator_stdio_or_writable_data(objects, precision):
 
 @pytest.mark.parametrize("precision", list(cb.PRECISIONS))
 def test_bad_input_harness_under_sanitizers(tmp_path, precision):
-    exe = tmp_path / f"bad_input_{precision}"
     try:
-        cb.run([cb.CC, "-std=c99", "-g", "-O1", "-Wall", "-Wextra", "-Werror",
-                "-fsanitize=address,undefined", "-fno-sanitize-recover=all",
-                "-fno-omit-frame-pointer", *cb.PRECISIONS[precision], f"-I{cb.GEN_C}",
-                cb.TESTS / "ctrl_bad_input.c", *cb.sources(), "-lm", "-o", exe])
+        exe = cb.build_program(tmp_path, "bad_input", cb.TESTS / "ctrl_bad_input.c", precision,
+                               opt="-O1", extra=["-g", "-fsanitize=address,undefined",
+                                                 "-fno-sanitize-recover=all",
+                                                 "-fno-omit-frame-pointer"])
     except AssertionError as err:
         if "asan" in str(err).lower() or "ubsan" in str(err).lower():
             pytest.skip(f"sanitizer runtime not installed: {err}")
@@ -166,6 +165,18 @@ def test_readme_documents_api_errors_and_misra():
                       text, re.M)
     assert len(rows) >= 3, "each MISRA deviation needs its rule, category and reason"
     assert any(r[0] == "Dir 4.9" for r in rows)
+
+
+def test_one_simulated_spacecraft_for_the_example_and_the_tests():
+    """The RK4 closed loop is written once (examples/spacecraft_sim.c): the
+    example flight loop and the closed-loop harness include it and call
+    bm_dynamics only through it."""
+    sim = (cb.EXAMPLES / "spacecraft_sim.c").read_text()
+    assert "bm_dynamics(" in sim and "int sim_hold(" in sim
+    for user in (cb.EXAMPLES / "flight_loop.c", cb.TESTS / "ctrl_sim.c"):
+        text = user.read_text()
+        assert '#include "spacecraft_sim.h"' in text and "sim_hold(" in text, user.name
+        assert "bm_dynamics(" not in text and "rk4(" not in text, user.name
 
 
 def test_example_flight_loop(tmp_path):

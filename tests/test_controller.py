@@ -23,8 +23,8 @@ import pytest
 import scipy.signal
 import sympy as sp
 
-import ctrl_build as cb
-from ctrl_build import (BM_ERR_NONFINITE, BM_ERR_NULL, BM_ERR_OVERFLOW, BM_ERR_PARAM,
+from support import cbuild as cb
+from support.cbuild import (BM_ERR_NONFINITE, BM_ERR_NULL, BM_ERR_OVERFLOW, BM_ERR_PARAM,
                         BM_ERR_RANGE, BM_OK)
 
 # Paper's values (Table I, Sec. III); the test's inputs, not the code's.
@@ -33,23 +33,6 @@ H_PAPER = 475.0
 KP, KD = 20.0, 150.0
 DT = 0.5
 TAU_D = DT / 2  # the Tustin-filtered derivative is then a backward difference
-
-
-@pytest.fixture(scope="module")
-def libs(tmp_path_factory):
-    d = tmp_path_factory.mktemp("ctrl_lib")
-    return {p: cb.CLib(cb.build_shared(d, p), p) for p in cb.PRECISIONS}
-
-
-@pytest.fixture(scope="module")
-def lib(libs):
-    return libs["double"]
-
-
-@pytest.fixture(scope="module")
-def cm():
-    from generated import casadi_model
-    return casadi_model
 
 
 def random_params(rng, prewarp=None):
@@ -154,25 +137,25 @@ def test_network_b1_vanishes_and_coefficients_are_factored():
 # C against the CasADi twin
 # ---------------------------------------------------------------------------
 
-def test_header_struct_matches_the_issue(lib):
+def test_header_struct_matches_the_issue(clib):
     fixed = ["kp", "kd", "k", "knut", "tau1", "tau2", "tau_d", "dt", "hdot_max"]
-    assert lib.param_names[:len(fixed)] == fixed
+    assert clib.param_names[:len(fixed)] == fixed
 
 
-def test_casadi_twin_names(cm, lib):
-    assert list(cm.CTRL_PARAM_NAMES) == lib.param_names
-    assert len(cm.CTRL_COEF_NAMES) == lib.ncoef and len(cm.CTRL_MEM_NAMES) == lib.nmem
+def test_casadi_twin_names(cm, clib):
+    assert list(cm.CTRL_PARAM_NAMES) == clib.param_names
+    assert len(cm.CTRL_COEF_NAMES) == clib.ncoef and len(cm.CTRL_MEM_NAMES) == clib.nmem
 
 
 def _scale(v):
     return np.maximum(1.0, np.abs(np.asarray(v, dtype=float)))
 
 
-def test_c_coefficients_equal_casadi(lib, cm):
+def test_c_coefficients_equal_casadi(clib, cm):
     rng = np.random.default_rng(11)
     for _ in range(40):
         d = random_params(rng)
-        rc, st = lib.init(lib.params(**d))
+        rc, st = clib.init(clib.params(**d))
         assert rc == BM_OK, d
         ref = np.array(cm.controller_coefficients(as_vector(cm, d))).ravel()
         got = np.array(st.coef[:])
@@ -180,18 +163,18 @@ def test_c_coefficients_equal_casadi(lib, cm):
 
 
 @pytest.mark.parametrize("seed", range(6))
-def test_c_step_equals_casadi_over_random_sequences(lib, cm, seed):
+def test_c_step_equals_casadi_over_random_sequences(clib, cm, seed):
     rng = np.random.default_rng(100 + seed)
     d = random_params(rng)
     if seed == 0:
         d.update(knut=0.0)          # network off
     if seed == 1:
         d.update(k=0.0)             # roll weight off
-    prm = lib.params(**d)
-    rc, st = lib.init(prm)
+    prm = clib.params(**d)
+    rc, st = clib.init(prm)
     assert rc == BM_OK
     coef = np.array(st.coef[:])
-    mem = np.zeros(lib.nmem)
+    mem = np.zeros(clib.nmem)
     n = 400
     # the error scale makes a fair share of samples saturate, both signs
     sc = 2.0 * d["hdot_max"] / max(abs(d["kp"]) + abs(d["kd"]) / d["dt"], 1e-9)
@@ -200,7 +183,7 @@ def test_c_step_equals_casadi_over_random_sequences(lib, cm, seed):
     ref = np.repeat(rng.normal(size=n // 50) * sc, 50)
     sat = 0
     for i in range(n):
-        rc, u = lib.step(prm, st, th[i], ph[i], ref[i])
+        rc, u = clib.step(prm, st, th[i], ph[i], ref[i])
         assert rc == BM_OK
         u_ref, mem = cm.controller_step(coef, mem, th[i], ph[i], ref[i], d["hdot_max"])
         u_ref, mem = float(u_ref), np.array(mem).ravel()
@@ -210,8 +193,8 @@ def test_c_step_equals_casadi_over_random_sequences(lib, cm, seed):
     assert 0 < sat < n, "the sequence should exercise the limiter and the linear range"
 
 
-def test_float_build_tracks_double(libs, cm):
-    lf = libs["float"]
+def test_float_build_tracks_double(clibs, cm):
+    lf = clibs["float"]
     rng = np.random.default_rng(5)
     d = dict(kp=KP, kd=KD, k=1.0, knut=1e3, tau1=36.0, tau2=30.0, tau_d=TAU_D, dt=DT,
              hdot_max=1e3, omega_pw=0.0278)
@@ -253,7 +236,7 @@ def _sampled(d):
     return pd, nut
 
 
-def _c_sections(lib, st):
+def _c_sections(clib, st):
     c = dict(zip(header_coef_names(), st.coef[:]))
     pd = ct.tf([c["pd_b0"], c["pd_b1"]], [1.0, c["pd_a1"]], True)
     nut = ct.tf([c["nut_b0"], 0.0, c["nut_b2"]], [1.0, c["nut_a1"], c["nut_a2"]], True)
@@ -267,14 +250,14 @@ def header_coef_names():
 
 
 @pytest.mark.parametrize("seed", range(8))
-def test_c_transfer_functions_equal_sample_system(lib, seed):
+def test_c_transfer_functions_equal_sample_system(clib, seed):
     rng = np.random.default_rng(300 + seed)
     d = random_params(rng)
     if seed % 2:
         d["omega_pw"] = float(rng.uniform(0.01, 2.5) / d["dt"])
-    rc, st = lib.init(lib.params(**d))
+    rc, st = clib.init(clib.params(**d))
     assert rc == BM_OK
-    k, pd_c, nut_c = _c_sections(lib, st)
+    k, pd_c, nut_c = _c_sections(clib, st)
     pd_ref, nut_ref = _sampled(d)
     assert k == d["k"]
     w = np.array([1e-3, 0.03, 0.3, 1.0, 2.0, 3.0]) / d["dt"]
@@ -286,19 +269,19 @@ def test_c_transfer_functions_equal_sample_system(lib, seed):
 
 
 @pytest.mark.parametrize("prewarp", [False, True])
-def test_c_step_is_the_sampled_law_in_time(lib, prewarp):
+def test_c_step_is_the_sampled_law_in_time(clib, prewarp):
     """Drive the C step (limits out of reach) and python-control's Tustin
     sampling of the continuous law with the same sequences."""
     rng = np.random.default_rng(21)
     wn = 0.0278
     d = dict(kp=KP, kd=KD, k=-0.7, knut=3e3, tau1=1 / wn, tau2=20.0, tau_d=TAU_D, dt=DT,
              hdot_max=1e4, omega_pw=wn if prewarp else 0.0)
-    prm = lib.params(**d)
-    rc, st = lib.init(prm)
+    prm = clib.params(**d)
+    rc, st = clib.init(prm)
     assert rc == BM_OK
     n = 500
     th, ph, rf = rng.normal(size=(3, n)) * 1e-3
-    _, u = lib.run(prm, st, th, ph, rf)
+    _, u = clib.run(prm, st, th, ph, rf)
     pd, nut = _sampled(d)
     e = th - rf + d["k"] * ph
     _, y_pd = ct.forced_response(pd, U=e)
@@ -318,21 +301,21 @@ def paper_params(**over):
     return d
 
 
-def test_saturation_both_signs_and_linear_memory(lib, cm):
+def test_saturation_both_signs_and_linear_memory(clib, cm):
     d = paper_params(knut=2e3, tau1=36.0, tau2=36.0)
-    prm = lib.params(**d)
-    rc, st = lib.init(prm)
+    prm = clib.params(**d)
+    rc, st = clib.init(prm)
     coef = np.array(st.coef[:])
     t = np.arange(400)
     th = 0.05 * np.sin(2 * np.pi * t / 120.0)     # drives +-hdot_max in turn
     ph = 0.01 * np.cos(2 * np.pi * t / 90.0)
-    codes, u = lib.run(prm, st, th, ph)
+    codes, u = clib.run(prm, st, th, ph)
     assert set(codes) == {BM_OK}
     u = np.array(u)
     assert np.sum(u == d["hdot_max"]) > 10 and np.sum(u == -d["hdot_max"]) > 10
     assert np.all(np.abs(u) <= d["hdot_max"])
     # the sections run linearly underneath: the output is the clipped linear law
-    mem, lin = np.zeros(lib.nmem), []
+    mem, lin = np.zeros(clib.nmem), []
     for a, b in zip(th, ph):
         v, mem = cm.controller_step(coef, mem, a, b, 0.0, 1e300)
         lin.append(float(v))
@@ -343,64 +326,64 @@ def test_saturation_both_signs_and_linear_memory(lib, cm):
                                atol=1e-15)
 
 
-def test_reset_mid_run(lib):
+def test_reset_mid_run(clib):
     d = paper_params(knut=1e3, tau1=36.0, tau2=30.0)
-    prm = lib.params(**d)
+    prm = clib.params(**d)
     rng = np.random.default_rng(3)
     th, ph = rng.normal(size=(2, 200)) * 2e-3
-    rc, st = lib.init(prm)
+    rc, st = clib.init(prm)
     coef = st.coef[:]
-    _, first = lib.run(prm, st, th[:80], ph[:80])
+    _, first = clib.run(prm, st, th[:80], ph[:80])
     assert any(m != 0.0 for m in st.mem[:]) and st.hdot_last != 0.0
-    assert lib.lib.bm_ctrl_reset(st) == BM_OK
+    assert clib.lib.bm_ctrl_reset(st) == BM_OK
     assert all(m == 0.0 for m in st.mem[:]) and st.hdot_last == 0.0
     assert st.coef[:] == coef
-    _, after = lib.run(prm, st, th[80:], ph[80:])
-    rc, fresh = lib.init(prm)
-    _, ref = lib.run(prm, fresh, th[80:], ph[80:])
+    _, after = clib.run(prm, st, th[80:], ph[80:])
+    rc, fresh = clib.init(prm)
+    _, ref = clib.run(prm, fresh, th[80:], ph[80:])
     assert after == ref                      # bit for bit: reset == fresh init
-    assert lib.lib.bm_ctrl_reset(None) == BM_ERR_NULL
+    assert clib.lib.bm_ctrl_reset(None) == BM_ERR_NULL
 
 
 @pytest.mark.parametrize("bad", [math.nan, math.inf, -math.inf])
 @pytest.mark.parametrize("where", [0, 1, 2])
-def test_nonfinite_measurement_holds_and_keeps_memory(lib, bad, where):
+def test_nonfinite_measurement_holds_and_keeps_memory(clib, bad, where):
     d = paper_params(knut=1e3, tau1=36.0, tau2=30.0, hdot_max=10.0)
-    prm = lib.params(**d)
+    prm = clib.params(**d)
     rng = np.random.default_rng(9)
     th, ph, rf = rng.normal(size=(3, 60)) * 1e-3
-    rc, st = lib.init(prm)
-    _, u1 = lib.run(prm, st, th[:30], ph[:30], rf[:30])
+    rc, st = clib.init(prm)
+    _, u1 = clib.run(prm, st, th[:30], ph[:30], rf[:30])
     before = bytes(st)
     args = [th[30], ph[30], rf[30]]
     args[where] = bad
-    rc, held = lib.step(prm, st, *args)
+    rc, held = clib.step(prm, st, *args)
     assert rc == BM_ERR_NONFINITE
     assert held == u1[-1] and math.isfinite(held)
     assert bytes(st) == before
-    _, u2 = lib.run(prm, st, th[31:], ph[31:], rf[31:])
-    rc, ref_st = lib.init(prm)
-    _, ref = lib.run(prm, ref_st, np.r_[th[:30], th[31:]], np.r_[ph[:30], ph[31:]],
+    _, u2 = clib.run(prm, st, th[31:], ph[31:], rf[31:])
+    rc, ref_st = clib.init(prm)
+    _, ref = clib.run(prm, ref_st, np.r_[th[:30], th[31:]], np.r_[ph[:30], ph[31:]],
                      np.r_[rf[:30], rf[31:]])
     assert u1 + u2 == ref                    # as if the bad sample had not come
     # right after init there is nothing to hold: zero
-    rc, st2 = lib.init(prm)
-    rc, held = lib.step(prm, st2, math.nan, 0.0)
+    rc, st2 = clib.init(prm)
+    rc, held = clib.step(prm, st2, math.nan, 0.0)
     assert rc == BM_ERR_NONFINITE and held == 0.0
 
 
 @pytest.mark.parametrize("theta,phi", [(1e307, 1e307), (1e300, 0.0), (0.0, 1e300),
                                        (0.0, -3.2), (3.15, 0.0)])
-def test_out_of_range_sample_holds(lib, theta, phi):
+def test_out_of_range_sample_holds(clib, theta, phi):
     """A finite but absurd sample (|angle| > BM_MEAS_MAX = pi) is held like a
     NaN one: the command repeats and the filter memory is byte-identical, so
     it cannot poison the memory (issue: phi = 1e300 did for hours)."""
     d = paper_params(hdot_max=10.0, knut=1e3, tau1=36.0, tau2=36.0)
-    prm = lib.params(**d)
-    rc, st = lib.init(prm)
-    rc, u = lib.step(prm, st, 1e-3, 0.0)
+    prm = clib.params(**d)
+    rc, st = clib.init(prm)
+    rc, u = clib.step(prm, st, 1e-3, 0.0)
     before = bytes(st)
-    rc, held = lib.step(prm, st, theta, phi)
+    rc, held = clib.step(prm, st, theta, phi)
     assert rc == BM_ERR_RANGE and held == u and bytes(st) == before
 
 
@@ -416,24 +399,24 @@ INVALID = [("dt", 0.0, BM_ERR_PARAM), ("dt", -0.5, BM_ERR_PARAM),
 
 
 @pytest.mark.parametrize("field,value,code", INVALID)
-def test_invalid_parameters(lib, field, value, code):
-    prm = lib.params(**paper_params(**{field: value}))
-    assert lib.lib.bm_ctrl_validate(prm) == code
-    st = lib.State()
+def test_invalid_parameters(clib, field, value, code):
+    prm = clib.params(**paper_params(**{field: value}))
+    assert clib.lib.bm_ctrl_validate(prm) == code
+    st = clib.State()
     st.hdot_last = 3.0
     st.coef[1] = 7.0
-    assert lib.lib.bm_ctrl_init(prm, st) == code
+    assert clib.lib.bm_ctrl_init(prm, st) == code
     assert all(v == 0.0 for v in st.coef[:] + st.mem[:]) and st.hdot_last == 0.0
-    rc, u = lib.step(prm, st, 0.01, 0.01)
+    rc, u = clib.step(prm, st, 0.01, 0.01)
     assert rc == code and u == 0.0
 
 
 @pytest.mark.parametrize("bad", [math.nan, math.inf, -math.inf])
-def test_nonfinite_parameters(lib, bad):
-    for name in lib.param_names:
-        prm = lib.params(**paper_params(**{name: bad}))
-        assert lib.lib.bm_ctrl_validate(prm) == BM_ERR_NONFINITE, name
-        rc, _ = lib.init(prm)
+def test_nonfinite_parameters(clib, bad):
+    for name in clib.param_names:
+        prm = clib.params(**paper_params(**{name: bad}))
+        assert clib.lib.bm_ctrl_validate(prm) == BM_ERR_NONFINITE, name
+        rc, _ = clib.init(prm)
         assert rc == BM_ERR_NONFINITE, name
 
 
@@ -441,17 +424,17 @@ def test_nonfinite_parameters(lib, bad):
                                   dict(knut=5.0, tau1=36.0, tau2=0.0),
                                   dict(knut=-5.0, tau1=0.0, tau2=36.0),
                                   dict(kd=150.0, tau_d=0.0)])
-def test_unsettling_sections_rejected(lib, over):
+def test_unsettling_sections_rejected(clib, over):
     """A network (knut != 0) with a zero time constant, or a derivative
     (kd != 0) with tau_d = 0, has its Tustin pole at z = -1: it never settles
     (a held roll step gives a constant or alternating command). Rejected with
     BM_ERR_PARAM, the same rule the config applies."""
-    prm = lib.params(**paper_params(**over))
-    rc, st = lib.init(prm)
+    prm = clib.params(**paper_params(**over))
+    rc, st = clib.init(prm)
     assert rc == BM_ERR_PARAM and all(v == 0.0 for v in st.coef[:])
 
 
-def test_unsettling_network_would_never_settle(lib):
+def test_unsettling_network_would_never_settle(clib):
     """Why the rule exists: Tustin maps the network's pole at s = -1/tau to
     z = (2 tau/dt - 1)/(2 tau/dt + 1), which tends to -1 (a mode that never
     decays) as tau -> 0 (computed here independently of the C by
@@ -462,41 +445,41 @@ def test_unsettling_network_would_never_settle(lib):
         pole = complex(np.asarray(ct.poles(g))[0])
         a = 2 * tau / DT
         assert abs(pole + 1.0) == pytest.approx(2 * a / (1 + a), rel=1e-6)
-    prm = lib.params(**paper_params(knut=5.0, tau1=DT, tau2=DT, k=0.0))
-    rc, st = lib.init(prm)
+    prm = clib.params(**paper_params(knut=5.0, tau1=DT, tau2=DT, k=0.0))
+    rc, st = clib.init(prm)
     assert rc == BM_OK
-    _, u = lib.run(prm, st, np.zeros(400), np.full(400, 1e-3), np.zeros(400))
+    _, u = clib.run(prm, st, np.zeros(400), np.full(400, 1e-3), np.zeros(400))
     assert abs(u[0]) > 1e-3 and abs(u[-1]) < 1e-9 * abs(u[0])
 
 
-def test_edge_parameters_accepted(lib):
+def test_edge_parameters_accepted(clib):
     # zero time constants where their section is off: all finite
-    prm = lib.params(**paper_params(knut=0.0, tau1=0.0, tau2=0.0, kd=0.0, tau_d=0.0))
-    rc, st = lib.init(prm)
+    prm = clib.params(**paper_params(knut=0.0, tau1=0.0, tau2=0.0, kd=0.0, tau_d=0.0))
+    rc, st = clib.init(prm)
     assert rc == BM_OK and all(math.isfinite(v) for v in st.coef[:])
     # a sample period so short its coefficients would overflow: out of range
-    rc, st = lib.init(lib.params(**paper_params(dt=1e-310)))
+    rc, st = clib.init(clib.params(**paper_params(dt=1e-310)))
     assert rc == BM_ERR_PARAM and all(v == 0.0 for v in st.coef[:])
 
 
-def test_null_pointers(lib):
+def test_null_pointers(clib):
     import ctypes
-    prm = lib.params(**paper_params())
-    rc, st = lib.init(prm)
-    rc, u = lib.step(prm, st, 0.01, 0.0)
+    prm = clib.params(**paper_params())
+    rc, st = clib.init(prm)
+    rc, u = clib.step(prm, st, 0.01, 0.0)
     assert rc == BM_OK and u != 0.0
-    assert lib.lib.bm_ctrl_validate(None) == BM_ERR_NULL
-    assert lib.lib.bm_ctrl_init(prm, None) == BM_ERR_NULL
-    out = lib.real(5.0)
-    assert lib.lib.bm_ctrl_step(None, st, 0.0, 0.0, 0.0, ctypes.byref(out)) == BM_ERR_NULL
+    assert clib.lib.bm_ctrl_validate(None) == BM_ERR_NULL
+    assert clib.lib.bm_ctrl_init(prm, None) == BM_ERR_NULL
+    out = clib.real(5.0)
+    assert clib.lib.bm_ctrl_step(None, st, 0.0, 0.0, 0.0, ctypes.byref(out)) == BM_ERR_NULL
     assert out.value == u                  # held
-    assert lib.lib.bm_ctrl_step(prm, None, 0.0, 0.0, 0.0, ctypes.byref(out)) == BM_ERR_NULL
+    assert clib.lib.bm_ctrl_step(prm, None, 0.0, 0.0, 0.0, ctypes.byref(out)) == BM_ERR_NULL
     assert out.value == 0.0
     before = bytes(st)
-    assert lib.lib.bm_ctrl_step(prm, st, 0.0, 0.0, 0.0, None) == BM_ERR_NULL
+    assert clib.lib.bm_ctrl_step(prm, st, 0.0, 0.0, 0.0, None) == BM_ERR_NULL
     assert bytes(st) == before
     # init with no parameters refuses and clears the state (a step then commands 0)
-    assert lib.lib.bm_ctrl_init(None, st) == BM_ERR_NULL
+    assert clib.lib.bm_ctrl_init(None, st) == BM_ERR_NULL
     assert all(v == 0.0 for v in st.coef[:] + st.mem[:]) and st.hdot_last == 0.0
 
 
@@ -519,7 +502,8 @@ WX0 = 1e-4          # initial yaw body rate [rad/s] (spec: a fair start)
 @pytest.fixture(scope="module")
 def sim(tmp_path_factory):
     d = tmp_path_factory.mktemp("ctrl_sim")
-    exe = cb.build_program(d, "ctrl_sim", cb.TESTS / "ctrl_sim.c")
+    exe = cb.build_program(d, "ctrl_sim", [cb.TESTS / "ctrl_sim.c", cb.EXAMPLES / "spacecraft_sim.c"],
+                           extra=[f"-I{cb.EXAMPLES}"])
 
     def run(k=0.0, knut=0.0, tau1=0.0, tau2=0.0, omega_pw=0.0, theta0=0.0, t_end=T_END,
             hdot_max=1e3, wx0=WX0):

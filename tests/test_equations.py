@@ -1,7 +1,7 @@
 """The derived equations against the spec's printed forms, group by group."""
 import sympy as sp
 
-import spec_forms as S
+from support import spec_forms as S
 from derive.model import kinematics
 from derive.model.symbols import Q, QD, QDD, eta, k, kd, kp, p1, p2, p3, p4, s, tau1, tau2, w0, Ixz
 

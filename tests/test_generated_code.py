@@ -8,8 +8,8 @@ import numpy as np
 import pytest
 from hypothesis import given, settings, strategies as st
 
-import cbuild
-from physical import random_spacecraft
+from support.cbuild import ERROR_CODES, header_error_codes
+from support.physical import random_spacecraft
 
 CONTRACT = {
     "dynamics": (["p", "x", "u"], ["xdot"]),
@@ -68,34 +68,34 @@ def _rel_close(a, b, rtol):
 
 
 @pytest.mark.parametrize("seed", range(5))
-def test_c_equals_casadi_double(cm, cmodel, seed):
+def test_c_equals_casadi_double(cm, clib, seed):
     rng = np.random.default_rng(100 + seed)
     sc = random_spacecraft(rng)
     p = pvec(sc)
     for _ in range(20):
         x = random_state(rng, sc)
         u = rng.normal(0, 1, 5) * [1.0, 0.01, 0.1, 0.1, 0.1]
-        rc, xd = cmodel.dynamics(p, x, u)
+        rc, xd = clib.dynamics(p, x, u)
         assert rc == 0
         ok, err = _rel_close(xd, dm(cm.dynamics(p, x, u)), 1e-12)
         assert ok, err
     h, eta = sc["h"], sc["eta"]
-    rc, A, B, c = cmodel.linear_model(p, h, eta)
+    rc, A, B, c = clib.linear_model(p, h, eta)
     assert rc == 0
     Ac, Bc, cc = cm.linear_model(p, h, eta)
     for a, b in ((A, Ac), (B, Bc), (c, cc)):
         assert _rel_close(a, dm(b), 1e-12)[0]
-    rc, *polys = cmodel.transfer_polynomials(p, h)
+    rc, *polys = clib.transfer_polynomials(p, h)
     for a, b in zip(polys, cm.transfer_polynomials(p, h)):
         assert _rel_close(a, dm(b), 1e-12)[0]
     g = dict(kp=rng.uniform(1, 50), kd=rng.uniform(10, 300), k=rng.uniform(-2, 2))
-    rc, c1 = cmodel.charpoly_pd(p, h, eta, g["kp"], g["kd"], g["k"])
+    rc, c1 = clib.charpoly_pd(p, h, eta, g["kp"], g["kd"], g["k"])
     assert rc == 0 and _rel_close(c1, dm(cm.charpoly_pd(p, h, eta, g["kp"], g["kd"], g["k"])), 1e-12)[0]
     args = (p, h, eta, g["kp"], g["kd"], 1e3, 30.0, 40.0)
-    rc, c2 = cmodel.charpoly_nutation(*args)
+    rc, c2 = clib.charpoly_nutation(*args)
     assert rc == 0 and _rel_close(c2, dm(cm.charpoly_nutation(*args)), 1e-12)[0]
     args = (p, h, eta, g["kp"], g["kd"], g["k"], -2e3, 30.0, 40.0)
-    rc, c3 = cmodel.charpoly_combined(*args)
+    rc, c3 = clib.charpoly_combined(*args)
     assert rc == 0 and _rel_close(c3, dm(cm.charpoly_combined(*args)), 1e-12)[0]
 
 
@@ -108,7 +108,7 @@ FLOAT_BOUND = 16 * 1.1920929e-7
 
 
 @pytest.mark.parametrize("seed", range(3))
-def test_float_build_within_bound(cmodel, cmodel_float, seed):
+def test_float_build_within_bound(clib, clib_float, seed):
     rng = np.random.default_rng(200 + seed)
     sc = random_spacecraft(rng)
     p = pvec(sc)
@@ -116,11 +116,11 @@ def test_float_build_within_bound(cmodel, cmodel_float, seed):
     for _ in range(50):
         x = random_state(rng, sc)
         u = rng.normal(0, 1, 5) * [1.0, 0.01, 0.1, 0.1, 0.1]
-        rc_d, d = cmodel.dynamics(p, x, u)
-        rc_f, f = cmodel_float.dynamics(np.float32(p), np.float32(x), np.float32(u))
+        rc_d, d = clib.dynamics(p, x, u)
+        rc_f, f = clib_float.dynamics(np.float32(p), np.float32(x), np.float32(u))
         assert rc_d == rc_f == 0
         # compare against double evaluated at the float-rounded inputs
-        _, d32 = cmodel.dynamics(np.float32(p).astype(float), np.float32(x).astype(float),
+        _, d32 = clib.dynamics(np.float32(p).astype(float), np.float32(x).astype(float),
                                  np.float32(u).astype(float))
         worst = max(worst, float(np.max(np.abs(f - d32) / (np.abs(d32).max()))))
     assert worst < FLOAT_BOUND
@@ -171,7 +171,7 @@ def balancing_torque(sc):
 
 
 @pytest.mark.parametrize("seed", range(6))
-def test_ad_and_fd_linearization_match_linear_model(cm, cmodel, seed):
+def test_ad_and_fd_linearization_match_linear_model(cm, clib, seed):
     rng = np.random.default_rng(300 + seed)
     sc = random_spacecraft(rng)
     if seed == 0:
@@ -193,7 +193,7 @@ def test_ad_and_fd_linearization_match_linear_model(cm, cmodel, seed):
         def w_of(qq, qqd):
             return dm(ca.Function("w", [], [kin_casadi(p[4], ca.DM(qq), ca.DM(qqd))])()["o0"]).ravel()
         w = w_of(q, qd)
-        rc, xd = cmodel.dynamics(p, np.r_[q, w, h, eta], u)
+        rc, xd = clib.dynamics(p, np.r_[q, w, h, eta], u)
         assert rc == 0
         e = 1e-6
         dwdq = (w_of(q + e * qd, qd) - w_of(q - e * qd, qd)) / (2 * e)
@@ -306,11 +306,11 @@ def test_combined_reduces_to_31_and_41(cm, seed):
 # ---------------------------------------------------------------- Table I
 
 @pytest.mark.parametrize("which", ["casadi", "c"])
-def test_table_i_through_generated_functions(cm, cmodel, which):
+def test_table_i_through_generated_functions(cm, clib, which):
     if which == "casadi":
         delta, a, b, gamma = (dm(v).ravel() for v in cm.transfer_polynomials(PAPER_P, 475.0))
     else:
-        rc, delta, a, b, gamma = cmodel.transfer_polynomials(PAPER_P, 475.0)
+        rc, delta, a, b, gamma = clib.transfer_polynomials(PAPER_P, 475.0)
         assert rc == 0
     top = lambda c: np.sort(np.abs(np.roots(np.trim_zeros(c, "b"))))[::-1]
     assert top(gamma)[0] == pytest.approx(2.78559e-2, abs=5e-8)
@@ -343,18 +343,18 @@ def spacecraft(draw):
 @settings(max_examples=60, deadline=None)
 @given(sc=spacecraft(), ang=st.lists(st.floats(-1.2, 1.2), min_size=3, max_size=3),
        w=st.lists(st.floats(-0.1, 0.1), min_size=3, max_size=3))
-def test_property_physical_spacecraft_c_equals_casadi(cm, cmodel, sc, ang, w):
+def test_property_physical_spacecraft_c_equals_casadi(cm, clib, sc, ang, w):
     p, h, eta = sc
     x = np.r_[ang, w, h, eta]
     u = np.array([0.1, 0.01, 0.01, -0.02, 0.03])
-    rc, xd = cmodel.dynamics(p, x, u)
+    rc, xd = clib.dynamics(p, x, u)
     assert rc == 0
     assert _rel_close(xd, dm(cm.dynamics(p, x, u)), 1e-10)[0]
-    rc, A, B, c = cmodel.linear_model(p, h, eta)
+    rc, A, B, c = clib.linear_model(p, h, eta)
     assert rc == 0 and np.all(np.isfinite(A))
     # the upper half of A is [0 I]
     assert np.array_equal(A[:3], np.hstack([np.zeros((3, 3)), np.eye(3)]))
-    rc, coeffs = cmodel.charpoly_pd(p, h, eta, 10.0, 100.0, 0.5)
+    rc, coeffs = clib.charpoly_pd(p, h, eta, 10.0, 100.0, 0.5)
     # leading coefficient det(I)
     detI = p[1] * (p[0] * p[2] - p[3] ** 2)
     assert rc == 0 and coeffs[0] == pytest.approx(detI, rel=1e-9)
@@ -362,46 +362,47 @@ def test_property_physical_spacecraft_c_equals_casadi(cm, cmodel, sc, ang, w):
 
 # ---------------------------------------------------------------- error codes
 
-def test_every_error_code_is_reached(cmodel):
-    E = cbuild.error_codes()
+def test_every_error_code_is_reached(clib):
+    E = ERROR_CODES
+    assert header_error_codes() == E      # the header defines the contract's codes
     assert E["BM_OK"] == 0 and all(v < 0 for n, v in E.items() if n != "BM_OK")
     p, x, u = list(PAPER_P), [0.1, 0.2, 0.3, 1e-4, 0.0, 7e-5, 475.0, 0.0], [0.0] * 5
-    assert cmodel.dynamics(p, x, u)[0] == E["BM_OK"]
+    assert clib.dynamics(p, x, u)[0] == E["BM_OK"]
     # NULL pointer
     import ctypes
     out = (ctypes.c_double * 8)(*([1.0] * 8))
     pa = (ctypes.c_double * 5)(*p)
-    rc = cmodel.lib.bm_dynamics(pa, None, pa, out)
+    rc = clib.lib.bm_dynamics(pa, None, pa, out)
     assert rc == E["BM_ERR_NULL"] and list(out) == [0.0] * 8
     # non-finite input, in each argument
     for which in range(3):
         args = [list(p), list(x), list(u)]
         args[which][0] = math.nan
-        rc, xd = cmodel.dynamics(*args)
+        rc, xd = clib.dynamics(*args)
         assert rc == E["BM_ERR_NONFINITE"] and np.all(xd == 0.0)
-    rc, _ = cmodel.charpoly_pd(p, math.inf, 0.0, 20.0, 150.0, 1.0)
+    rc, _ = clib.charpoly_pd(p, math.inf, 0.0, 20.0, 150.0, 1.0)
     assert rc == E["BM_ERR_NONFINITE"]
     # inertia: not positive definite, and triangle inequality
-    rc, xd = cmodel.dynamics([1.0, 1.0, 1.0, 2.0, 1e-4], x, u)
+    rc, xd = clib.dynamics([1.0, 1.0, 1.0, 2.0, 1e-4], x, u)
     assert rc == E["BM_ERR_INERTIA"] and np.all(xd == 0.0)
-    rc, xd = cmodel.dynamics([1.0, 3.0, 1.0, 0.0, 1e-4], x, u)
+    rc, xd = clib.dynamics([1.0, 3.0, 1.0, 0.0, 1e-4], x, u)
     assert rc == E["BM_ERR_INERTIA"]
     # outside the documented ranges (derive/model/validity.py)
-    rc, xd = cmodel.dynamics([-1.0, 1.0, 1.0, 0.0, 1e-4], x, u)
+    rc, xd = clib.dynamics([-1.0, 1.0, 1.0, 0.0, 1e-4], x, u)
     assert rc == E["BM_ERR_RANGE"] and np.all(xd == 0.0)
-    rc, xd = cmodel.dynamics([1e154, 1e154, 1e154, 0.0, 1e-4], x, u)
+    rc, xd = clib.dynamics([1e154, 1e154, 1e154, 0.0, 1e-4], x, u)
     assert rc == E["BM_ERR_RANGE"] and np.all(xd == 0.0)
-    rc, A, B, c = cmodel.linear_model([1.0, 1.0, 5.0, 0.0, 1e-4], 1.0, 0.0)
+    rc, A, B, c = clib.linear_model([1.0, 1.0, 5.0, 0.0, 1e-4], 1.0, 0.0)
     assert rc == E["BM_ERR_INERTIA"] and not A.any() and not B.any() and not c.any()
     # Euler-angle singularity
     xs = list(x)
     xs[1] = math.pi / 2
-    rc, xd = cmodel.dynamics(p, xs, u)
+    rc, xd = clib.dynamics(p, xs, u)
     assert rc == E["BM_ERR_SINGULAR"] and np.all(xd == 0.0)
     # finite inputs whose result would overflow are outside the ranges now;
     # BM_ERR_OVERFLOW stays as a defensive check (tests/test_validity.py shows
     # it is not reached inside the ranges)
     xo = list(x)
     xo[3], xo[4], xo[5] = 1e200, 1e200, 1e200
-    rc, xd = cmodel.dynamics(p, xo, u)
+    rc, xd = clib.dynamics(p, xo, u)
     assert rc == E["BM_ERR_RANGE"] and np.all(xd == 0.0)

@@ -89,12 +89,12 @@ def test_setup_needs_no_root():
     assert re.search(r"pip install .*-e '\.\[test\]'", text)
 
 
-def _make_n(target):
+def _make_n(target, *variables):
     if shutil.which("make") is None:
         pytest.skip("make not installed")
     # -o: the set-up stamp counts as up to date, so -n shows the target's recipe only
-    res = subprocess.run(["make", "-n", "-C", str(ROOT), "-o", ".venv/.installed", target],
-                         capture_output=True, text=True)
+    res = subprocess.run(["make", "-n", "-C", str(ROOT), "-o", ".venv/.installed", target,
+                          *variables], capture_output=True, text=True)
     assert res.returncode == 0, res.stdout + res.stderr
     return res.stdout
 
@@ -108,6 +108,33 @@ def test_make_test_fast_leaves_out_slow_and_make_test_runs_all():
     fast, full = _make_n("test-fast"), _make_n("test")
     assert re.search(r"-m pytest\b.*-m ['\"]not slow['\"]", fast), fast
     assert "-m pytest" in full and "slow" not in full, full
+
+
+def test_make_reads_the_strict_c_flags_from_their_one_file(tmp_path):
+    """``make c-example`` compiles with the flags of tests/support/cflags.txt
+    (the list the tests and bench/run.py read): every flag of the file is on
+    its command lines, and a flag added to the file appears there."""
+    from support.cbuild import CFLAGS_FILE, read_cflags
+    out = _make_n("c-example")
+    cc_lines = [ln for ln in out.splitlines() if "examples/flight_loop.c" in ln]
+    assert len(cc_lines) == 2, out
+    for ln in cc_lines:
+        assert ln.split()[1:1 + len(read_cflags())] == read_cflags(), ln
+    edited = tmp_path / "cflags.txt"
+    edited.write_text(CFLAGS_FILE.read_text() + "# a comment\n-Wmarker-flag\n")
+    out = _make_n("c-example", f"C_FLAGS_FILE={edited}")
+    assert "-Wmarker-flag" in out and "a comment" not in out, out
+
+
+def test_bench_compiles_with_the_same_strict_flags():
+    """bench/run.py takes its C flags from the same file (less -Werror,
+    which it adds per source)."""
+    import importlib.util
+    from support.cbuild import read_cflags
+    spec = importlib.util.spec_from_file_location("bench_run", ROOT / "bench" / "run.py")
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    assert mod.CFLAGS == [f for f in read_cflags() if f != "-Werror"] + ["-O2"]
 
 
 def test_slow_marker_is_registered():

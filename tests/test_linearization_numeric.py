@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from derive.model.symbols import Ix, Iy, Iz, Ixz, eta, h, w0
-from physical import implicit_residual, random_spacecraft
+from support.physical import implicit_residual, random_spacecraft
 
 
 def _num(m, sc):

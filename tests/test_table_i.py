@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 import sympy as sp
 
-import spec_forms as S
+from support import spec_forms as S
 from derive.model import closed_loop, numeric
 from derive.model.symbols import Ix, Iy, Iz, Ixz, h, k, kd, kp, s, w0
 

@@ -8,8 +8,7 @@ import math
 import numpy as np
 import pytest
 
-import cbuild
-import ctrl_build as cb
+from support import cbuild as cb
 from derive.model import validity
 from derive.analysis import config
 from derive.errors import ConfigError, InputError
@@ -58,20 +57,20 @@ CASES = [
 P_KEYS = ("Ix", "Iy", "Iz", "Ixz", "omega_0")
 
 
-def _c_code(cmodel, E, v):
+def _c_code(clib, E, v):
     p = [v[n] for n in P_KEYS]
-    rc, _ = cmodel.charpoly_nutation(p, v["h"], v["eta"], v["kp"], v["kd"], v["knut"],
+    rc, _ = clib.charpoly_nutation(p, v["h"], v["eta"], v["kp"], v["kd"], v["knut"],
                                      v["tau1"], v["tau2"])
-    rc_pd, _ = cmodel.charpoly_pd(p, v["h"], v["eta"], v["kp"], v["kd"], v["k"])
+    rc_pd, _ = clib.charpoly_pd(p, v["h"], v["eta"], v["kp"], v["kd"], v["k"])
     names = {code: name for name, code in E.items()}
     return names[rc], names[rc_pd]
 
 
 @pytest.mark.parametrize("change,expected", CASES)
-def test_same_verdict_from_c_python_and_config(cmodel, change, expected):
-    E = cbuild.error_codes()
+def test_same_verdict_from_c_python_and_config(clib, change, expected):
+    E = cb.ERROR_CODES
     v = {**PAPER, **change}
-    c_nut, c_pd = _c_code(cmodel, E, v)
+    c_nut, c_pd = _c_code(clib, E, v)
     assert (c_pd if "k" in change else c_nut) == expected
     # the Python check in front of the CasADi functions
     args = ([v[n] for n in P_KEYS], v["h"], v["eta"], v["kp"], v["kd"], v["knut"], v["tau1"],
@@ -96,12 +95,6 @@ def test_same_verdict_from_c_python_and_config(cmodel, change, expected):
         assert any(n in str(e.value) for n in change)
 
 
-@pytest.fixture(scope="module")
-def ctrl_libs(tmp_path_factory):
-    d = tmp_path_factory.mktemp("validity_ctrl")
-    return {p: cb.CLib(cb.build_shared(d, p), p) for p in cb.PRECISIONS}
-
-
 CTRL = dict(kp=20.0, kd=150.0, k=1.0, knut=1e3, tau1=36.0, tau2=36.0, tau_d=0.25, dt=0.5,
             hdot_max=0.5, omega_pw=0.0278)
 CTRL_CASES = [({}, True), ({"dt": 1e-5}, False), ({"dt": 1e-4}, True), ({"dt": 2e4}, False),
@@ -112,10 +105,10 @@ CTRL_CASES = [({}, True), ({"dt": 1e-5}, False), ({"dt": 1e-4}, True), ({"dt": 2
 
 
 @pytest.mark.parametrize("change,ok", CTRL_CASES)
-def test_controller_same_verdict(ctrl_libs, change, ok):
+def test_controller_same_verdict(clibs, change, ok):
     import ctypes
     d = {**CTRL, **change}
-    lib = ctrl_libs["double"]
+    lib = clibs["double"]
     rc = lib.lib.bm_ctrl_validate(ctypes.byref(lib.params(**d)))
     assert (rc == cb.BM_OK) == ok and rc in (cb.BM_OK, cb.BM_ERR_PARAM)
     assert (not validity.violations(d, ("controller",))) == ok
@@ -146,13 +139,13 @@ def _ill_conditioned(I, precision):
 
 @pytest.mark.slow
 @pytest.mark.parametrize("precision", ["double", "float"])
-def test_no_overflow_at_the_corners_of_the_ranges(tmp_path, precision):
+def test_no_overflow_at_the_corners_of_the_ranges(clibs, precision):
     """Every model function at the corners of the documented box (extreme
     physical bodies, both orbit-rate ends, every other input at +-its bound)
     returns BM_OK with finite outputs: nothing overflows inside the ranges.
     Float rejects (BM_ERR_INERTIA) only bodies it cannot resolve."""
-    m = cbuild.Model(cbuild.compile_library(tmp_path, precision), precision)
-    E = cbuild.error_codes()
+    m = clibs[precision]
+    E = cb.ERROR_CODES
     H, K, KD, KN = C["BM_H_MAX"], C["BM_KP_MAX"], C["BM_KD_MAX"], C["BM_KNUT_MAX"]
     A, R, T = C["BM_ANGLE_MAX"], C["BM_RATE_MAX"], C["BM_TORQUE_MAX"]
     taus = (C["BM_TAU_MIN"], C["BM_TAU_MAX"])
@@ -184,11 +177,11 @@ def test_no_overflow_at_the_corners_of_the_ranges(tmp_path, precision):
 
 
 @pytest.mark.parametrize("precision", ["double", "float"])
-def test_controller_never_overflows_inside_the_ranges(ctrl_libs, precision):
+def test_controller_never_overflows_inside_the_ranges(clibs, precision):
     """Extreme legal parameters, driven by the worst legal samples (+-pi,
     alternating at Nyquist, and held): every step returns BM_OK (never
     BM_ERR_OVERFLOW) and the memory stays finite."""
-    lib = ctrl_libs[precision]
+    lib = clibs[precision]
     n = 0
     for kp, kd, knut, tau, tau_d, dt in itertools.product(
             (C["BM_KP_MAX"],), (-C["BM_KD_MAX"], C["BM_KD_MAX"]), (-C["BM_KNUT_MAX"],),
@@ -220,10 +213,10 @@ def test_every_rule_is_emitted_where_it_applies():
     """Each rule of a C scope appears as a guard of some emitted function,
     by its documentation line (the C sources are generated from the table)."""
     from pathlib import Path
-    text = "".join(p.read_text() for p in (Path(cbuild.CDIR)).glob("*.c"))
+    text = "".join(p.read_text() for p in cb.GEN_C.glob("*.c"))
     for r in validity.RULES:
         if set(r.scopes) & {"model", "state", "wheel", "gains", "controller", "measurement"}:
             assert f"/* {r.doc} */" in text, r.doc
-    header = (Path(cbuild.CDIR) / "bias_momentum.h").read_text()
+    header = (cb.GEN_C / "bias_momentum.h").read_text()
     for c in validity.CONSTANTS:
         assert f"#define {c.name} " in header

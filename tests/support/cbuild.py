@@ -1,0 +1,153 @@
+"""The one C-build helper of the tests: compile ``generated/c`` (and test
+harnesses or examples against it) with gcc into a temporary folder.
+
+The strict flags are read from ``cflags.txt`` beside this file, the same list
+the Makefile (``make c-example``) and ``bench/run.py`` read, so every build
+of the generated C -- shared libraries for ctypes, objects for the hygiene
+checks, harnesses, the example flight loop -- uses one flag set. Each build
+adds only its optimisation level and, for float, ``-DBM_REAL_FLOAT``.
+
+The error codes are the fixed contract of the C API, written here as the
+issues fix them (not read from the code under test);
+:func:`header_error_codes` parses what the header defines, for the test
+that compares the two.
+"""
+import re
+import shutil
+import subprocess
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[2]
+GEN_C = ROOT / "generated" / "c"
+TESTS = ROOT / "tests"
+EXAMPLES = ROOT / "examples"
+CFLAGS_FILE = Path(__file__).resolve().with_name("cflags.txt")
+CC = shutil.which("gcc") or shutil.which("cc")
+
+#: Preprocessor flags of each precision of the one C source.
+PRECISIONS = {"double": [], "float": ["-DBM_REAL_FLOAT"]}
+
+#: The error codes of the C API (a fixed contract).
+ERROR_CODES = {"BM_OK": 0, "BM_ERR_NULL": -1, "BM_ERR_NONFINITE": -2, "BM_ERR_INERTIA": -3,
+               "BM_ERR_SINGULAR": -4, "BM_ERR_OVERFLOW": -5, "BM_ERR_PARAM": -6,
+               "BM_ERR_RANGE": -7}
+BM_OK, BM_ERR_NULL, BM_ERR_NONFINITE = 0, -1, -2
+BM_ERR_OVERFLOW, BM_ERR_PARAM, BM_ERR_RANGE = -5, -6, -7
+
+
+def read_cflags(path=CFLAGS_FILE):
+    """The strict flags of ``cflags.txt``: one per line, ``#`` lines are comments."""
+    flags = []
+    for line in Path(path).read_text().splitlines():
+        line = line.strip()
+        if line and not line.startswith("#"):
+            flags.extend(line.split())
+    return flags
+
+
+#: The strict warning set (both precisions must pass it).
+STRICT = read_cflags()
+
+
+def sources():
+    """Every C source of the generated library."""
+    return sorted(GEN_C.glob("*.c"))
+
+
+def run(cmd, **kw):
+    """Run a command, return CompletedProcess; raise with its output on failure."""
+    res = subprocess.run([str(c) for c in cmd], capture_output=True, text=True, **kw)
+    if res.returncode != 0:
+        raise AssertionError(f"command failed ({res.returncode}): {' '.join(map(str, cmd))}\n"
+                             f"{res.stdout}\n{res.stderr}")
+    return res
+
+
+def run_all(cmds):
+    """Run independent commands at the same time (the builds of the test
+    session: the machine has more than one core); raise on the first failure."""
+    procs = [(cmd, subprocess.Popen([str(c) for c in cmd], stdout=subprocess.PIPE,
+                                    stderr=subprocess.PIPE, text=True)) for cmd in cmds]
+    failed = []
+    for cmd, p in procs:
+        out, err = p.communicate()
+        if p.returncode != 0:
+            failed.append(f"command failed ({p.returncode}): {' '.join(map(str, cmd))}\n"
+                          f"{out}\n{err}")
+    if failed:
+        raise AssertionError("\n".join(failed))
+
+
+def compile_command(out, precision="double", srcs=(), opt="-O2", extra=(), link=True):
+    """The gcc command line of one build with the strict flags: a program or
+    shared object (``link``) or objects (``-c``, one source)."""
+    mode = [] if link else ["-c"]
+    libs = ["-lm"] if link else []
+    return [CC, *STRICT, opt, *PRECISIONS[precision], *extra, f"-I{GEN_C}", *mode, *srcs,
+            *libs, "-o", out]
+
+
+def shared_command(out_dir, precision):
+    """(command, path) of ``libbm_<precision>.so`` built from every source."""
+    out = Path(out_dir) / f"libbm_{precision}.so"
+    return compile_command(out, precision, sources(), extra=("-fPIC", "-shared")), out
+
+
+def build_shared(out_dir, precision):
+    """Compile every generated source into one shared object; returns its path."""
+    cmd, out = shared_command(out_dir, precision)
+    run(cmd)
+    return out
+
+
+def build_shared_all(out_dir):
+    """Both precisions at once: ``{precision: path}``."""
+    built = {p: shared_command(out_dir, p) for p in PRECISIONS}
+    run_all([cmd for cmd, _ in built.values()])
+    return {p: out for p, (_, out) in built.items()}
+
+
+def build_program(out_dir, name, main_sources, precision="double", extra=(), opt="-O2"):
+    """Compile a harness (``main_sources``: a path or a list of paths) against
+    the generated library with the strict flags; returns the executable."""
+    if isinstance(main_sources, (str, Path)):
+        main_sources = [main_sources]
+    out = Path(out_dir) / f"{name}_{precision}"
+    run(compile_command(out, precision, [*main_sources, *sources()], opt=opt, extra=extra))
+    return out
+
+
+def header_text():
+    return (GEN_C / "bias_momentum.h").read_text()
+
+
+def header_define(name):
+    m = re.search(rf"^#define {name} (\d+)", header_text(), re.M)
+    if not m:
+        raise AssertionError(f"{name} not defined in bias_momentum.h")
+    return int(m.group(1))
+
+
+def header_error_codes():
+    """Error-code macros as the generated header defines them (name -> value)."""
+    return {m.group(1): int(m.group(2))
+            for m in re.finditer(r"#define (BM_(?:OK|ERR_\w+)) \((-?\d+)\)", header_text())}
+
+
+def header_struct_fields(struct):
+    """Field names of ``typedef struct { ... } struct;`` in the header, in order."""
+    m = re.search(r"typedef struct \{([^{}]*)\}\s*" + struct + ";", header_text())
+    if not m:
+        raise AssertionError(f"{struct} not found in bias_momentum.h")
+    body = re.sub(r"/\*.*?\*/", "", m.group(1), flags=re.S)
+    fields = []
+    for decl in body.split(";"):
+        decl = decl.strip()
+        if not decl:
+            continue
+        m2 = re.match(r"bm_real\s+(.*)$", decl)
+        if not m2:
+            raise AssertionError(f"unexpected field declaration {decl!r} in {struct}")
+        for item in m2.group(1).split(","):
+            fields.append(item.strip())
+    return fields

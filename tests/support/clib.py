@@ -1,0 +1,145 @@
+"""The one ctypes wrapper of the generated C library: the model functions of
+``bias_momentum.h`` (``bm_dynamics`` ... ``bm_charpoly_combined``) and the
+flight controller (``bm_ctrl_*``), in double or float.
+
+The controller's structures are read from the generated header, so a header
+that does not match its documentation fails the tests.
+"""
+import ctypes
+import re
+
+import numpy as np
+
+from support import cbuild
+
+
+class CLib:
+    """A shared object of :func:`support.cbuild.build_shared`, with ctypes types."""
+
+    #: Argument kinds of the model functions ("P": pointer to bm_real, "R": bm_real).
+    MODEL_SIGNATURES = {
+        "bm_dynamics": "PPPP",
+        "bm_linear_model": "PRRPPP",
+        "bm_transfer_polynomials": "PRPPPP",
+        "bm_charpoly_pd": "PRRRRRP",
+        "bm_charpoly_nutation": "PRRRRRRRP",
+        "bm_charpoly_combined": "PRRRRRRRRP",
+    }
+
+    def __init__(self, path, precision="double"):
+        self.precision = precision
+        self.real = ctypes.c_float if precision == "float" else ctypes.c_double
+        self.dtype = np.float32 if precision == "float" else np.float64
+        self.lib = ctypes.CDLL(str(path))
+        self._model_types()
+        self._controller_types()
+
+    # ------------------------------------------------------------ model
+
+    def _model_types(self):
+        kinds = {"P": ctypes.POINTER(self.real), "R": self.real}
+        for name, sig in self.MODEL_SIGNATURES.items():
+            f = getattr(self.lib, name)
+            f.argtypes = [kinds[c] for c in sig]
+            f.restype = ctypes.c_int
+
+    def arr(self, values, n=None):
+        a = np.ascontiguousarray(values if n is None else np.zeros(n), dtype=self.dtype)
+        return a, a.ctypes.data_as(ctypes.POINTER(self.real))
+
+    def dynamics(self, p, x, u):
+        (pa, pp), (xa, xp), (ua, up) = self.arr(p), self.arr(x), self.arr(u)
+        out, op = self.arr(None, 8)
+        rc = self.lib.bm_dynamics(pp, xp, up, op)
+        return rc, out.astype(float)
+
+    def linear_model(self, p, h, eta):
+        pa, pp = self.arr(p)
+        A, Ap = self.arr(None, 36)
+        B, Bp = self.arr(None, 30)
+        c, cp = self.arr(None, 6)
+        rc = self.lib.bm_linear_model(pp, h, eta, Ap, Bp, cp)
+        return rc, A.reshape(6, 6).astype(float), B.reshape(6, 5).astype(float), c.astype(float)
+
+    def transfer_polynomials(self, p, h):
+        pa, pp = self.arr(p)
+        outs = [self.arr(None, n) for n in (5, 5, 4, 7)]
+        rc = self.lib.bm_transfer_polynomials(pp, h, *[o[1] for o in outs])
+        return (rc, *[o[0].astype(float) for o in outs])
+
+    def _charpoly(self, name, n, p, *scalars):
+        pa, pp = self.arr(p)
+        c, cp = self.arr(None, n)
+        rc = getattr(self.lib, name)(pp, *scalars, cp)
+        return rc, c.astype(float)
+
+    def charpoly_pd(self, p, h, eta, kp, kd, k):
+        return self._charpoly("bm_charpoly_pd", 7, p, h, eta, kp, kd, k)
+
+    def charpoly_nutation(self, p, h, eta, kp, kd, knut, tau1, tau2):
+        return self._charpoly("bm_charpoly_nutation", 9, p, h, eta, kp, kd, knut, tau1, tau2)
+
+    def charpoly_combined(self, p, h, eta, kp, kd, k, knut, tau1, tau2):
+        return self._charpoly("bm_charpoly_combined", 9, p, h, eta, kp, kd, k, knut, tau1,
+                              tau2)
+
+    # ------------------------------------------------------------ controller
+
+    def _controller_types(self):
+        real = self.real
+        self.param_names = cbuild.header_struct_fields("bm_ctrl_params")
+        self.ncoef = cbuild.header_define("BM_CTRL_NCOEF")
+        self.nmem = cbuild.header_define("BM_CTRL_NMEM")
+
+        class Params(ctypes.Structure):
+            _fields_ = [(n, real) for n in self.param_names]
+
+        fields = []
+        for f in cbuild.header_struct_fields("bm_ctrl_state"):
+            m = re.match(r"(\w+)\[(\w+)\]$", f)
+            if m:
+                fields.append((m.group(1), real * cbuild.header_define(m.group(2))))
+            else:
+                fields.append((f, real))
+
+        class State(ctypes.Structure):
+            _fields_ = fields
+
+        self.Params, self.State = Params, State
+        P, S = ctypes.POINTER(Params), ctypes.POINTER(State)
+        L = self.lib
+        L.bm_ctrl_validate.argtypes = [P]
+        L.bm_ctrl_init.argtypes = [P, S]
+        L.bm_ctrl_reset.argtypes = [S]
+        L.bm_ctrl_step.argtypes = [P, S, real, real, real, ctypes.POINTER(real)]
+        for fn in (L.bm_ctrl_validate, L.bm_ctrl_init, L.bm_ctrl_reset, L.bm_ctrl_step):
+            fn.restype = ctypes.c_int
+
+    def params(self, **values):
+        prm = self.Params()
+        for n, v in values.items():
+            if n not in self.param_names:
+                raise KeyError(n)
+            setattr(prm, n, float(v))
+        return prm
+
+    def init(self, prm):
+        st = self.State()
+        rc = self.lib.bm_ctrl_init(ctypes.byref(prm), ctypes.byref(st))
+        return rc, st
+
+    def step(self, prm, st, theta, phi, theta_ref=0.0):
+        out = self.real(0.0)
+        rc = self.lib.bm_ctrl_step(ctypes.byref(prm), ctypes.byref(st), theta, phi,
+                                   theta_ref, ctypes.byref(out))
+        return rc, out.value
+
+    def run(self, prm, st, theta, phi, theta_ref=None):
+        """Step through sequences; returns (codes, commands) as lists."""
+        theta_ref = [0.0] * len(theta) if theta_ref is None else theta_ref
+        codes, cmds = [], []
+        for a, b, c in zip(theta, phi, theta_ref):
+            rc, u = self.step(prm, st, float(a), float(b), float(c))
+            codes.append(rc)
+            cmds.append(u)
+        return codes, cmds
