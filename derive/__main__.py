@@ -2,7 +2,8 @@
 
 Commands
 --------
-derive    run the symbolic pipeline and write ``generated/`` (``make derive``)
+derive    run the symbolic pipeline and write ``generated/`` (``make derive``);
+          ``derive --check`` writes nothing and reports stale files (exit 1)
 analyze   poles, damping, sign of k, exact stability ranges of (31), (41)
 tune      gains that maximize the worst-case damping over an uncertainty box
 figures   the paper's Figs. 2, 4-8 and the tuned design (``make figures``)
@@ -44,6 +45,9 @@ def _main(argv):
     p_der = sub.add_parser("derive", help="derive the model and write generated/")
     p_der.add_argument("--out", type=Path, default=None,
                        help="output folder (default: generated/ of the repository)")
+    p_der.add_argument("--check", action="store_true",
+                       help="write nothing: regenerate into a temporary folder and report "
+                            "the files of the output folder that are stale (exit status 1)")
     from derive.analysis import cli as analysis_cli
     analysis_cli.add_subcommands(sub)
     args = parser.parse_args(argv)
@@ -52,6 +56,8 @@ def _main(argv):
         from derive.analysis.cli import fail
         from derive.errors import ToolkitError
         try:
+            if args.check:
+                return build.check(args.out or build.GENERATED)
             build.build(args.out or build.GENERATED)    # checks the folder first
         except ToolkitError as e:
             return fail(e)

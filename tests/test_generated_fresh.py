@@ -1,12 +1,23 @@
-"""generated/ is exactly what `make derive` writes: regenerate and compare."""
-from pathlib import Path
+"""generated/ is exactly what `make derive` writes: regenerate and compare.
+
+A stale file fails with the first lines of its unified diff (computed here
+with difflib, not by the code under test). ``python -m derive derive
+--check`` reports the same without writing: exit status 1 and the stale
+files, 0 when the folder is fresh.
+"""
+import difflib
+import shutil
 
 import pytest
 
+from derive.__main__ import main
 from derive.emit import build
+from derive.model import pipeline
 
-ROOT = Path(__file__).resolve().parents[1]
+from support.cbuild import ROOT
+
 GEN = ROOT / "generated"
+DIFF_LINES = 40
 
 
 def _files(folder):
@@ -15,10 +26,29 @@ def _files(folder):
             and "__pycache__" not in p.parts}
 
 
+def _diff(old, new, name, n=DIFF_LINES):
+    """The first ``n`` lines of the unified diff from ``old`` to ``new``."""
+    a = old.read_text().splitlines(keepends=True) if old.exists() else []
+    b = new.read_text().splitlines(keepends=True) if new.exists() else []
+    lines = list(difflib.unified_diff(a, b, f"committed/{name}", f"derived/{name}"))
+    return "".join(lines[:n]) + (f"... ({len(lines) - n} more lines)\n" if len(lines) > n else "")
+
+
+def assert_fresh(committed, fresh):
+    """``committed`` holds the same files as ``fresh``, byte for byte; else
+    fail naming the stale files, with a unified diff of each."""
+    stale = [f for f in sorted(_files(fresh) | _files(committed))
+             if not (committed / f).is_file() or not (fresh / f).is_file()
+             or (committed / f).read_bytes() != (fresh / f).read_bytes()]
+    diffs = "\n".join(_diff(committed / f, fresh / f, f) for f in stale)
+    assert not stale, (f"generated/ is stale ({', '.join(stale)}): run `make derive` and "
+                       f"commit\n{diffs}")
+
+
 @pytest.fixture(scope="module")
-def fresh(tmp_path_factory):
+def fresh(tmp_path_factory, derivation):
     out = tmp_path_factory.mktemp("generated")
-    build.build(out, quiet=True)
+    build.build(out, quiet=True, derivation=derivation)
     return out
 
 
@@ -27,9 +57,7 @@ def test_same_file_list(fresh):
 
 
 def test_byte_for_byte(fresh):
-    stale = [f for f in sorted(_files(fresh))
-             if (GEN / f).read_bytes() != (fresh / f).read_bytes()]
-    assert not stale, f"generated/ is stale ({', '.join(stale)}): run `make derive` and commit"
+    assert_fresh(GEN, fresh)
 
 
 def test_headers_carry_command_and_model_hash(fresh):
@@ -37,3 +65,64 @@ def test_headers_carry_command_and_model_hash(fresh):
         text = (fresh / f).read_text()
         assert "make derive" in text[:600], f
         assert "hash" in text[:600].lower(), f
+
+
+def _stale_copy(fresh, tmp_path):
+    """A copy of a fresh generated/ with one file edited, one removed and
+    one added; returns (folder, {name: status})."""
+    copy = tmp_path / "generated"
+    shutil.copytree(fresh, copy)
+    with open(copy / "c" / "bm_dynamics.c", "a") as f:
+        f.write("/* edited by hand */\n")
+    (copy / "DERIVATION.md").unlink()
+    (copy / "c" / "notes.txt").write_text("not derived\n")
+    return copy, {"c/bm_dynamics.c": "differs", "DERIVATION.md": "missing",
+                  "c/notes.txt": "extra"}
+
+
+def _snapshot(folder):
+    return {f: (folder / f).read_bytes() for f in _files(folder)}
+
+
+def test_stale_file_fails_with_its_unified_diff(fresh, tmp_path):
+    copy, _ = _stale_copy(fresh, tmp_path)
+    with pytest.raises(AssertionError) as e:
+        assert_fresh(copy, fresh)
+    msg = str(e.value)
+    assert "c/bm_dynamics.c" in msg and "DERIVATION.md" in msg and "c/notes.txt" in msg
+    assert "--- committed/c/bm_dynamics.c" in msg and "+++ derived/c/bm_dynamics.c" in msg
+    assert "-/* edited by hand */" in msg and "@@" in msg
+    assert len(msg.splitlines()) < 4 * DIFF_LINES          # the first lines, not all
+
+
+def test_derive_check_reports_stale_files_and_writes_nothing(fresh, tmp_path, derivation):
+    import io
+    copy, want = _stale_copy(fresh, tmp_path)
+    before = _snapshot(copy)
+    out = io.StringIO()
+    assert build.check(copy, stream=out, derivation=derivation) == 1
+    text = out.getvalue()
+    assert "stale (3 files)" in text
+    for name, status in want.items():
+        assert any(ln.split()[:2] == [status, name] for ln in text.splitlines()), (name, text)
+    assert "-/* edited by hand */" in text
+    assert _snapshot(copy) == before                      # nothing written
+    # fresh: exit status 0, nothing to report but that
+    clean = tmp_path / "clean"
+    shutil.copytree(fresh, clean)
+    out = io.StringIO()
+    assert build.check(clean, stream=out, derivation=derivation) == 0
+    assert "up to date" in out.getvalue() and "stale" not in out.getvalue()
+
+
+def test_derive_check_command(fresh, tmp_path, derivation, monkeypatch, capsys):
+    """``python -m derive derive --check [--out DIR]``: exit status 1 with
+    the stale files named when stale, 0 when fresh; the folder untouched."""
+    monkeypatch.setattr(pipeline, "run", lambda *a, **k: derivation)
+    copy, want = _stale_copy(fresh, tmp_path)
+    before = _snapshot(copy)
+    assert main(["derive", "--check", "--out", str(copy)]) == 1
+    out = capsys.readouterr().out
+    assert all(name in out for name in want) and _snapshot(copy) == before
+    assert main(["derive", "--check", "--out", str(fresh)]) == 0
+    assert "up to date" in capsys.readouterr().out

@@ -1,7 +1,9 @@
 """``make derive``: run the pipeline and write everything under ``generated/``."""
+import difflib
 import os
 import sys
 import tempfile
+from dataclasses import dataclass
 from pathlib import Path
 
 from derive.emit import files as emit, report
@@ -76,13 +78,23 @@ def check_out_dir(out_dir):
     return out
 
 
-def build(out_dir=GENERATED, stream=None, quiet=False):
+def _shown(folder):
+    """``folder`` relative to the working directory where it is below it."""
+    shown = Path(folder).resolve()
+    try:
+        return shown.relative_to(Path.cwd())
+    except ValueError:
+        return shown
+
+
+def build(out_dir=GENERATED, stream=None, quiet=False, derivation=None):
     """Derive, emit C and CasADi, and write the report into ``out_dir``.
 
     Checks ``out_dir`` first (:func:`check_out_dir`, raising
-    :class:`derive.errors.OutputError`), then derives. Prints each stage
-    with its wall time (to ``stream``, default stderr).
-    Returns ``(derivation, written_paths, op_counts, stage_times)``.
+    :class:`derive.errors.OutputError`), then derives (unless ``derivation``,
+    a :func:`derive.model.pipeline.run` result, is given: then it emits
+    that). Prints each stage with its wall time (to ``stream``, default
+    stderr). Returns ``(derivation, written_paths, op_counts, stage_times)``.
 
     Writes everything derived from (1)-(41).
     """
@@ -90,13 +102,8 @@ def build(out_dir=GENERATED, stream=None, quiet=False):
     stream = stream or sys.stderr
     st = pipeline.Stages(stream=stream, quiet=quiet)
     if not quiet:
-        shown = Path(out_dir).resolve()
-        try:
-            shown = shown.relative_to(Path.cwd())
-        except ValueError:
-            pass
-        print(f"derive: writing {shown}/", file=stream)
-    d = pipeline.run(st)
+        print(f"derive: writing {_shown(out_dir)}/", file=stream)
+    d = pipeline.run(st) if derivation is None else derivation
     env = render.environment()
     try:
         with st("emit"):
@@ -117,3 +124,105 @@ def build(out_dir=GENERATED, stream=None, quiet=False):
         for name, (c_ops, _) in ops.items():
             print(f"  ops after CSE  {name:<22}{c_ops:6d}", file=stream)
     return d, written, ops, dict(st.times)
+
+
+# --------------------------------------------------------------------------
+# derive --check: is a generated/ folder what build would write?
+
+def generated_files(folder):
+    """Relative POSIX names of the files ``build`` owns below ``folder``
+    (figures, written by ``make figures``, and ``__pycache__`` left out)."""
+    folder = Path(folder)
+    if not folder.is_dir():
+        return set()
+    return {p.relative_to(folder).as_posix() for p in folder.rglob("*")
+            if p.is_file() and "figures" not in p.relative_to(folder).parts
+            and "__pycache__" not in p.parts}
+
+
+@dataclass(frozen=True)
+class StaleFile:
+    """One file where ``folder`` and a fresh build disagree: ``status`` is
+    "differs", "missing" (build writes it, the folder lacks it) or "extra"
+    (the folder has it, build does not write it); ``added``/``removed``
+    count the lines a unified diff adds to / removes from the folder's
+    copy."""
+    name: str
+    status: str
+    added: int = 0
+    removed: int = 0
+    diff: tuple = ()
+
+
+def _lines(path):
+    try:
+        return Path(path).read_text(encoding="utf-8").splitlines(keepends=True)
+    except (OSError, UnicodeDecodeError):
+        return []
+
+
+def unified_diff(old, new, name):
+    """Lines of the unified diff from the file ``old`` to ``new`` (either
+    may be absent), labelled with ``name``."""
+    return tuple(difflib.unified_diff(_lines(old), _lines(new), fromfile=f"a/{name}",
+                                      tofile=f"b/{name}"))
+
+
+def stale_files(folder, fresh):
+    """The files of ``folder`` that differ from the fresh build in
+    ``fresh``, sorted by name (:class:`StaleFile`); empty when fresh."""
+    folder, fresh = Path(folder), Path(fresh)
+    have, want = generated_files(folder), generated_files(fresh)
+    out = []
+    for name in sorted(have | want):
+        a, b = folder / name, fresh / name
+        if name not in have:
+            status = "missing"
+        elif name not in want:
+            status = "extra"
+        elif a.read_bytes() != b.read_bytes():
+            status = "differs"
+        else:
+            continue
+        diff = unified_diff(a, b, name)
+        added = sum(1 for ln in diff[2:] if ln.startswith("+"))
+        removed = sum(1 for ln in diff[2:] if ln.startswith("-"))
+        out.append(StaleFile(name, status, added, removed, diff))
+    return out
+
+
+def format_stale(stale, folder, max_diff_lines=40):
+    """The report of :func:`check`: one summary line per stale file, then
+    the first ``max_diff_lines`` lines of each file's unified diff."""
+    shown = _shown(folder)
+    if not stale:
+        return f"derive --check: {shown}/ is up to date\n"
+    lines = [f"derive --check: {shown}/ is stale ({len(stale)} file"
+             f"{'s' if len(stale) != 1 else ''}): run `make derive` and commit"]
+    for f in stale:
+        lines.append(f"  {f.status:<8} {f.name}  (+{f.added} -{f.removed} lines)")
+    for f in stale:
+        if f.diff:
+            lines.append("")
+            lines.extend(ln.rstrip("\n") for ln in f.diff[:max_diff_lines])
+            if len(f.diff) > max_diff_lines:
+                lines.append(f"... ({len(f.diff) - max_diff_lines} more diff lines)")
+    return "\n".join(lines) + "\n"
+
+
+def check(out_dir=GENERATED, stream=None, derivation=None, max_diff_lines=40):
+    """``python -m derive derive --check``: regenerate into a temporary
+    folder and compare it with ``out_dir`` byte for byte, writing nothing
+    into ``out_dir``.
+
+    Prints :func:`format_stale` to ``stream`` (default stdout). Returns the
+    exit status: 0 when ``out_dir`` is what :func:`build` writes (the
+    derivation of (1)-(41) and its emission), 1 when some file differs, is
+    missing or is extra. ``derivation`` as in :func:`build`.
+    """
+    stream = stream or sys.stdout
+    with tempfile.TemporaryDirectory(prefix="derive-check-") as tmp:
+        build(tmp, quiet=True, derivation=derivation)
+        stale = stale_files(out_dir, tmp)
+    print(format_stale(stale, out_dir, max_diff_lines), end="", file=stream)
+    return 1 if stale else 0
