@@ -107,6 +107,7 @@ def test_analyze_numbers(paper_result):
     assert 1e4 < crit < 1e5 and paper_result["nutation_network"]["stable"]
 
 
+@pytest.mark.slow
 def test_analyze_eta(paper):
     """With a pivot angle the poles of (31) are those of the linear model
     (8)-(10) closed by the same law (python-control), and k of the computed
@@ -186,6 +187,7 @@ def tuned(paper):
     return tune.tune(paper, budget=300, seed=0)
 
 
+@pytest.mark.slow
 def test_tune_result(tuned):
     d = tuned.as_dict()
     for key in ("k", "knut", "tau1", "tau2", "kp", "kd", "worst_case_damping_ratio"):
@@ -199,6 +201,7 @@ def test_tune_result(tuned):
     assert not paper_k["stable_at_all_corners"]       # k = -1 as printed: unstable
 
 
+@pytest.mark.slow
 def test_tune_worst_case_recomputed_independently(paper, tuned):
     """Worst-case damping from the closed-loop state-space eigenvalues
     (python-control interop, linear_model) at every corner."""
@@ -267,6 +270,7 @@ def test_simulated_nutation_period(paper, paper_result):
 # figures (quick mode, two of them)
 # --------------------------------------------------------------------------
 
+@pytest.mark.slow
 def test_figures_quick(paper, tmp_path):
     paths = figures.make_figures(paper, out=tmp_path, only=["fig4", "fig8"], quick=True, stream=None)
     assert [p.name for p in paths] == ["fig4_root_locus_k.png", "fig8_root_locus_knut.png"]
@@ -276,6 +280,7 @@ def test_figures_quick(paper, tmp_path):
         figures.make_figures(paper, out=tmp_path, only=["fig9"], stream=None)
 
 
+@pytest.mark.slow
 def test_negative_h_is_a_wheel_spinning_the_other_way():
     """h < 0 is physical: the sign of k that damps nutation flips with it."""
     from derive.analysis import analyze, config

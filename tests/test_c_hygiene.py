@@ -57,6 +57,7 @@ def test_library_has_the_controller():
     assert (cb.GEN_C / "README.md").is_file()
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("precision", list(cb.PRECISIONS))
 def test_strict_compile(objects, precision):
     assert len(objects[precision]) == 2 * len(cb.sources())
@@ -83,6 +84,7 @@ def _nm(obj):
     return syms
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("precision", list(cb.PRECISIONS))
 def test_nm_no_allocator_stdio_or_writable_data(objects, precision):
     if shutil.which("nm") is None:
@@ -98,6 +100,7 @@ def test_nm_no_allocator_stdio_or_writable_data(objects, precision):
     assert not problems, "\n".join(problems)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("precision", list(cb.PRECISIONS))
 def test_bad_input_harness_under_sanitizers(tmp_path, precision):
     try:
@@ -135,6 +138,7 @@ def _cppcheck():
     return exe
 
 
+@pytest.mark.slow
 def test_cppcheck_clean():
     """One run checks every preprocessor configuration of each file (double,
     and float with BM_REAL_FLOAT); any finding fails."""
@@ -179,6 +183,7 @@ def test_one_simulated_spacecraft_for_the_example_and_the_tests():
         assert "bm_dynamics(" not in text and "rk4(" not in text, user.name
 
 
+@pytest.mark.slow
 def test_example_flight_loop(tmp_path):
     """``make c-example``: builds examples/ with the strict flags against
     generated/c (both precisions) and runs the paper's design."""

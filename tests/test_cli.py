@@ -15,6 +15,7 @@ def run(*args):
                           capture_output=True, text=True, timeout=300)
 
 
+@pytest.mark.slow
 def test_analyze_json():
     r = run("analyze", "--json")
     assert r.returncode == 0, r.stderr
@@ -29,12 +30,14 @@ def test_analyze_json():
     assert all(len(p) == 2 for p in nn["poles"]) and nn["knut_critical"] > 0
 
 
+@pytest.mark.slow
 def test_analyze_options_change_the_result():
     a = json.loads(run("analyze", "--json", "--k", "1", "--kd", "200").stdout)
     assert a["pd"]["k"] == 1.0 and a["pd"]["kd"] == 200.0 and a["pd"]["stable"]
     assert a["nutation_network"]["kd"] == 200.0
 
 
+@pytest.mark.slow
 def test_analyze_table_and_si_example():
     r = run("analyze", "--config", "derive/analysis/data/si_example.toml")
     assert r.returncode == 0, r.stderr
@@ -50,6 +53,7 @@ GOOD = (ROOT / "derive/analysis/data/paper.toml").read_text()
     (GOOD.replace("Iy = 16533.0", "Iy = 50000.0"), "triangle"),
     (GOOD.replace("[wheel]", "[wheel\n"), "TOML"),
 ])
+@pytest.mark.slow
 def test_bad_config_one_line_error(tmp_path, text, needle):
     p = tmp_path / "bad.toml"
     p.write_text(text)
@@ -61,6 +65,7 @@ def test_bad_config_one_line_error(tmp_path, text, needle):
     assert r.stdout == ""
 
 
+@pytest.mark.slow
 def test_bad_option_and_missing_file(tmp_path):
     for args, needle in ((("analyze", "--tau1", "-3"), "tau1"),
                          (("analyze", "--config", str(tmp_path / "none.toml")), "no such file"),
@@ -70,6 +75,7 @@ def test_bad_option_and_missing_file(tmp_path):
         assert r.stderr.strip().startswith("error:") and needle in r.stderr
 
 
+@pytest.mark.slow
 def test_tune_json_small_budget():
     r = run("tune", "--json", "--budget", "120", "--quiet")
     assert r.returncode == 0, r.stderr

@@ -133,6 +133,7 @@ GOOD = [
 ]
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("args", GOOD, ids=[" ".join(a) for a in GOOD])
 def test_good_input_runs(args, capsys, monkeypatch):
     monkeypatch.chdir(ROOT)
@@ -150,6 +151,7 @@ def _proc(*args, **kw):
                             stderr=subprocess.PIPE, text=True, **kw)
 
 
+@pytest.mark.slow
 def test_full_disk_is_one_line():
     with open("/dev/full", "w") as full:
         p = _proc("analyze", stdout=full)
@@ -158,6 +160,7 @@ def test_full_disk_is_one_line():
     assert "standard output" in err
 
 
+@pytest.mark.slow
 def test_closed_pipe_is_quiet():
     p = _proc("analyze", stdout=subprocess.PIPE)
     p.stdout.readline()
@@ -166,6 +169,7 @@ def test_closed_pipe_is_quiet():
     assert p.returncode == 0 and "Traceback" not in err and "Exception" not in err
 
 
+@pytest.mark.slow
 def test_ctrl_c_is_one_line_exit_130():
     p = _proc("tune", "--budget", "200000", stdout=subprocess.DEVNULL)
     t0 = time.monotonic()

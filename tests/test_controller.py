@@ -570,6 +570,7 @@ def damping_sign(f):
     return good[0]
 
 
+@pytest.mark.slow
 def test_pitch_offset_is_removed_sign_convention(sim):
     """The body receives -hdot_cmd about pitch: with kp, kd > 0 a pitch offset
     is driven to zero (a wrong sign would drive it away)."""
@@ -579,6 +580,7 @@ def test_pitch_offset_is_removed_sign_convention(sim):
     assert np.max(np.abs(theta[-200:])) < 0.02 * 0.02
 
 
+@pytest.mark.slow
 def test_fig6_nutation_persists_without_roll_feedback(sim, cm, omega_nut):
     r0 = root_31(cm, 0.0, omega_nut)
     rate, amp = envelope_rate(sim(k=0.0), r0.imag)
@@ -588,6 +590,7 @@ def test_fig6_nutation_persists_without_roll_feedback(sim, cm, omega_nut):
     assert abs(rate) < 0.02 * abs(r1.real)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("which", ["damping", "opposite"])
 def test_fig7_roll_feedback_decay_rate_matches_31(sim, cm, omega_nut, which):
     """Roll weight |k| = 1 with the sign computed from (31): the damping sign
@@ -603,6 +606,7 @@ def test_fig7_roll_feedback_decay_rate_matches_31(sim, cm, omega_nut, which):
         assert amp[-1] / amp[0] < 0.2
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("prewarp", [False, True])
 def test_network_decay_rate_matches_41(sim, cm, omega_nut, prewarp):
     """Nutation network (37)-(38), k = 0, tau1 = tau2 = 1/omega_nut, K_nut of
@@ -618,6 +622,7 @@ def test_network_decay_rate_matches_41(sim, cm, omega_nut, prewarp):
     assert abs(rate - r.real) <= 0.10 * abs(r.real), (rate, r.real)
 
 
+@pytest.mark.slow
 def test_closed_loop_with_saturation_stays_bounded(sim, cm, omega_nut):
     """A limit the transient hits (both signs) does not upset the loop: the
     error theta + k phi of (25) is driven to zero (pitch follows -k phi: the

@@ -253,6 +253,7 @@ def test_free_equilibrium_at_eta_0_3(cm):
 
 @pytest.mark.parametrize("name, eta", [("paper", 0.3), ("leo_small", -0.2),
                                        ("si_example", 0.05)])
+@pytest.mark.slow
 def test_analyze_says_what_holds_the_orbit_frame_for_eta_nonzero(name, eta):
     from derive.analysis import analyze, config
     sc = config.example(name).with_overrides(eta=eta)

@@ -1,4 +1,5 @@
 """The derived equations against the spec's printed forms, group by group."""
+import pytest
 import sympy as sp
 
 from support import spec_forms as S
@@ -81,6 +82,7 @@ def test_closed_loops_31_41(derivation):
     assert zero(sp.Poly(derivation.cl_nut, s).LC() - S.DET_I * tau1 * tau2)
 
 
+@pytest.mark.slow
 def test_eta_general_charpolys_reduce_to_31_41(derivation):
     assert zero(derivation.cl_pd_eta.subs(eta, 0) - S.CL31)
     assert zero(derivation.cl_nut_eta.subs(eta, 0) - S.CL41)

@@ -37,6 +37,7 @@ def _png(p):
 # sweeps and labels (computed apart from the plotting)
 # --------------------------------------------------------------------------
 
+@pytest.mark.slow
 def test_k_sweep_paper(cases):
     sc, res = cases["paper"]
     sw = figures.k_sweep(sc, res)
@@ -47,6 +48,7 @@ def test_k_sweep_paper(cases):
     assert sw.damping_text == "nutation damped for k > 0"
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", ["ixz_neg", "h_neg"])
 def test_k_sweep_negative_damping_sign(cases, name):
     """Ixz < 0 or h < 0: the stable k range is (-72.3, 0); the sweep covers
@@ -61,6 +63,7 @@ def test_k_sweep_negative_damping_sign(cases, name):
     assert [b for b in sw.boundaries if b != 0] == [pytest.approx(lo)]
 
 
+@pytest.mark.slow
 def test_k_sweep_unbounded(cases):
     """si_example: stable for every k > 0. No boundary is invented, the label
     says "unbounded", and the sweep reaches the gain at which the roll term of
@@ -82,6 +85,7 @@ def test_k_sweep_unbounded(cases):
     assert sw.hi > 10 * abs(sc.k)
 
 
+@pytest.mark.slow
 def test_knut_sweep_covers_the_sign_of_the_stable_set(cases):
     """Fig. 8 swept only K_nut > 0; with Ixz < 0 or h < 0 the stable set is
     at negative K_nut."""
@@ -125,6 +129,7 @@ def test_bode_curves_use_the_configured_eta():
 # the figure files
 # --------------------------------------------------------------------------
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", ["ixz_neg", "h_neg", "si"])
 def test_root_locus_figures_written(cases, name, tmp_path):
     """Figs. 4 and 8 are drawn over the computed sweeps (the progress lines
@@ -175,6 +180,7 @@ def test_out_not_writable(tmp_path, monkeypatch):
         figures.prepare_out(tmp_path / "ro")
 
 
+@pytest.mark.slow
 def test_png_write_failure_is_an_output_error(tmp_path, monkeypatch):
     import matplotlib.figure
 

@@ -47,19 +47,24 @@ def assert_fresh(committed, fresh):
 
 @pytest.fixture(scope="module")
 def fresh(tmp_path_factory, derivation):
+    """A fresh emission of the session's derivation (seconds: the tests that
+    need it are slow)."""
     out = tmp_path_factory.mktemp("generated")
     build.build(out, quiet=True, derivation=derivation)
     return out
 
 
+@pytest.mark.slow
 def test_same_file_list(fresh):
     assert _files(fresh) == _files(GEN), "generated/ is stale: run `make derive` and commit"
 
 
+@pytest.mark.slow
 def test_byte_for_byte(fresh):
     assert_fresh(GEN, fresh)
 
 
+@pytest.mark.slow
 def test_headers_carry_command_and_model_hash(fresh):
     for f in sorted(_files(fresh)):
         text = (fresh / f).read_text()
@@ -67,11 +72,11 @@ def test_headers_carry_command_and_model_hash(fresh):
         assert "hash" in text[:600].lower(), f
 
 
-def _stale_copy(fresh, tmp_path):
-    """A copy of a fresh generated/ with one file edited, one removed and
+def _stale_copy(fresh, tmp_path, name="generated"):
+    """A copy of a generated/ folder with one file edited, one removed and
     one added; returns (folder, {name: status})."""
-    copy = tmp_path / "generated"
-    shutil.copytree(fresh, copy)
+    copy = tmp_path / name
+    shutil.copytree(fresh, copy, ignore=shutil.ignore_patterns("figures", "__pycache__"))
     with open(copy / "c" / "bm_dynamics.c", "a") as f:
         f.write("/* edited by hand */\n")
     (copy / "DERIVATION.md").unlink()
@@ -84,10 +89,12 @@ def _snapshot(folder):
     return {f: (folder / f).read_bytes() for f in _files(folder)}
 
 
-def test_stale_file_fails_with_its_unified_diff(fresh, tmp_path):
-    copy, _ = _stale_copy(fresh, tmp_path)
+def test_stale_file_fails_with_its_unified_diff(tmp_path):
+    """The freshness check's message: the stale files and the first lines of
+    each one's unified diff (against the committed folder as reference)."""
+    copy, _ = _stale_copy(GEN, tmp_path)
     with pytest.raises(AssertionError) as e:
-        assert_fresh(copy, fresh)
+        assert_fresh(copy, GEN)
     msg = str(e.value)
     assert "c/bm_dynamics.c" in msg and "DERIVATION.md" in msg and "c/notes.txt" in msg
     assert "--- committed/c/bm_dynamics.c" in msg and "+++ derived/c/bm_dynamics.c" in msg
@@ -95,6 +102,20 @@ def test_stale_file_fails_with_its_unified_diff(fresh, tmp_path):
     assert len(msg.splitlines()) < 4 * DIFF_LINES          # the first lines, not all
 
 
+def test_stale_files_are_summarised_with_a_diff(tmp_path):
+    """What ``derive --check`` reports, against a reference folder: each
+    stale file with its status and line counts, then its diff."""
+    copy, want = _stale_copy(GEN, tmp_path)
+    stale = build.stale_files(copy, GEN)
+    assert {f.name: f.status for f in stale} == want
+    edited = [f for f in stale if f.name == "c/bm_dynamics.c"][0]
+    assert (edited.added, edited.removed) == (0, 1)
+    text = build.format_stale(stale, copy)
+    assert "stale (3 files)" in text and "-/* edited by hand */" in text
+    assert build.stale_files(GEN, GEN) == [] and "up to date" in build.format_stale([], GEN)
+
+
+@pytest.mark.slow
 def test_derive_check_reports_stale_files_and_writes_nothing(fresh, tmp_path, derivation):
     import io
     copy, want = _stale_copy(fresh, tmp_path)
@@ -115,6 +136,7 @@ def test_derive_check_reports_stale_files_and_writes_nothing(fresh, tmp_path, de
     assert "up to date" in out.getvalue() and "stale" not in out.getvalue()
 
 
+@pytest.mark.slow
 def test_derive_check_command(fresh, tmp_path, derivation, monkeypatch, capsys):
     """``python -m derive derive --check [--out DIR]``: exit status 1 with
     the stale files named when stale, 0 when fresh; the folder untouched."""

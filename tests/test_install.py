@@ -206,6 +206,7 @@ def _repo_files(folder, pattern="*"):
                   if p.is_file() and "__pycache__" not in p.parts)
 
 
+@pytest.mark.slow
 def test_wheel_ships_templates_and_generated_code(wheel):
     """Every template of templates/ is in the wheel as derive/templates/...,
     byte for byte, and so are the generated C library, the CasADi module and
@@ -488,6 +489,7 @@ def test_out_check_accepts_new_and_existing_folders(tmp_path):
     assert list(tmp_path.iterdir()) == []           # and leaves no probe file
 
 
+@pytest.mark.slow
 @pytest.mark.skipif(not os.path.exists("/dev/full"), reason="no /dev/full")
 def test_full_disk_is_an_output_error_naming_the_file(tmp_path, monkeypatch, derivation):
     """A write that fails (here: ENOSPC, /dev/full behind the header's name)

@@ -129,6 +129,7 @@ def test_leo_small_has_exactly_one_nutation_pair(leo_result):
     assert max(z_nut) < 0.1 < min(z_pitch)
 
 
+@pytest.mark.slow
 def test_paper_labels(paper_result):
     """The paper's spacecraft: the open loop and (31) keep their labels; in
     (41) the two pairs the heuristic called "pitch/network" are told apart
@@ -174,6 +175,7 @@ def test_nutation_frequency_is_the_open_loop_yaw_roll_pair(paper_result):
 # Ixz = 0: nothing couples nutation to the wheel (item 8)
 # --------------------------------------------------------------------------
 
+@pytest.mark.slow
 def test_ixz_zero_says_nothing_couples_nutation():
     sc = dataclasses.replace(config.example("paper"), Ixz=0.0)
     r = analyze.analyze(sc)

@@ -65,6 +65,7 @@ def _nutation_slope_fd(sc, delta=1e-3):
     return om, (re_nut(delta) - re_nut(-delta)) / (2 * delta)
 
 
+@pytest.mark.slow
 def test_k_range_from_the_plant_when_unbounded(paper):
     """si_example: (31) is stable for every k > 0, and the search box was
     [0, 0] (the search held k at its bound). Now the top of |k| is 1.5 times
@@ -98,6 +99,7 @@ def test_k_range_from_the_plant_when_unbounded(paper):
 # Item 2: every sign region searched, the best reported
 # --------------------------------------------------------------------------
 
+@pytest.mark.slow
 def test_every_sign_region_reported(tuned):
     d = tuned.as_dict()
     for key in OLD_KEYS:                                  # the JSON contract
@@ -121,6 +123,7 @@ def test_every_sign_region_reported(tuned):
     assert any(not e["stable_at_all_corners"] for e in regs)
 
 
+@pytest.mark.slow
 def test_region_results_independent_of_the_others(paper, tuned):
     one = tune.tune(paper, budget=600, seed=0, regions=("k+,knut-",))
     e = [x for x in tuned.regions if x["region"] == "k+,knut-"][0]
@@ -128,6 +131,7 @@ def test_region_results_independent_of_the_others(paper, tuned):
     assert one.worst_case_damping_ratio == e["worst_case_damping_ratio"]
 
 
+@pytest.mark.slow
 def test_regions_beat_the_single_box_search(paper, tuned):
     """The one-box search (k of either sign, K_nut > 0) at the same budget,
     run here: the reported design is at least as good, and a K_nut < 0
@@ -160,6 +164,7 @@ def _closed_loop_poles(sc, p, h, design):
     return ev
 
 
+@pytest.mark.slow
 def test_negative_knut_design_checked_independently(paper, tuned):
     """The best K_nut < 0 design: closed-loop eigenvalues at every corner
     give the reported worst-case damping, and the exact Routh-Hurwitz test
@@ -179,6 +184,7 @@ def test_negative_knut_design_checked_independently(paper, tuned):
     assert worst == pytest.approx(e["worst_case_damping_ratio"], rel=1e-6)
 
 
+@pytest.mark.slow
 def test_config_accepts_negative_knut(paper):
     sc = paper.with_overrides(knut=-1e4)
     assert sc.knut == -1e4
@@ -237,6 +243,7 @@ def test_scorer_two_stages_decide_as_all_corners(paper):
     assert sc.corner_evaluations < 3 * 32 * len(D)
 
 
+@pytest.mark.slow
 def test_exact_corners_match_the_direct_exact_check(paper):
     P, H, S = tune.corners(paper)
     box = (P[::4], H[::4], S[::4])                       # 8 of the 32 corners
@@ -276,6 +283,7 @@ def _cli(*args):
                           capture_output=True, text=True, timeout=120)
 
 
+@pytest.mark.slow
 def test_cli_bad_tune_inputs_one_line():
     for args, needle in ((("--kp", "0", "--tune-pd"), "--kp"), (("--seed", "-1"), "--seed")):
         r = _cli(*args, "--quiet")
@@ -284,6 +292,7 @@ def test_cli_bad_tune_inputs_one_line():
         assert len(lines) == 1 and lines[0].startswith("error:") and needle in lines[0]
 
 
+@pytest.mark.slow
 def test_json_keeps_keys_and_lists_regions(tuned):
     """What ``tune --json`` prints: every earlier key, and ``regions``."""
     from derive.analysis import cli
