@@ -215,10 +215,24 @@ def check(out_dir=GENERATED, stream=None, derivation=None, max_diff_lines=40):
     folder and compare it with ``out_dir`` byte for byte, writing nothing
     into ``out_dir``.
 
-    Prints :func:`format_stale` to ``stream`` (default stdout). Returns the
-    exit status: 0 when ``out_dir`` is what :func:`build` writes (the
-    derivation of (1)-(41) and its emission), 1 when some file differs, is
-    missing or is extra. ``derivation`` as in :func:`build`.
+    Parameters
+    ----------
+    out_dir : path-like
+        The folder to check (default: the repository's ``generated/``).
+    stream : file-like, optional
+        Where the report (:func:`format_stale`) goes; default stdout.
+    derivation : optional
+        A :func:`derive.model.pipeline.run` result to emit instead of
+        deriving (1)-(41) again, as in :func:`build`.
+    max_diff_lines : int
+        How many lines of each stale file's unified diff are shown.
+
+    Returns
+    -------
+    int
+        The exit status: 0 when ``out_dir`` is what :func:`build` writes
+        (the derivation of (1)-(41) and its emission), 1 when some file
+        differs, is missing or is extra.
     """
     stream = stream or sys.stdout
     with tempfile.TemporaryDirectory(prefix="derive-check-") as tmp:
