@@ -1,5 +1,7 @@
 # Bias-momentum satellite toolkit.
 #   make derive   set up .venv if needed, derive the model, write generated/
+#                 (.venv/bin/python -m derive derive --check writes nothing: it
+#                 lists the stale files of generated/ and exits 1 when there are any)
 #   make test     set up .venv if needed, run every test
 #   make test-fast  the same without the tests marked slow (pytest -m "not slow")
 #   make figures  the paper's figures into generated/figures/

@@ -61,6 +61,7 @@ def _sym_tf(section, dt_val, values):
     return ct.tf(b, a, dt_val)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("prewarp", [False, True])
 def test_tustin_matches_python_control(prewarp):
     from derive.model import discretize

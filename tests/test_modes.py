@@ -114,6 +114,7 @@ def _pairs(modes_list):
     return sorted(modes_list)
 
 
+@pytest.mark.slow
 def test_leo_small_has_exactly_one_nutation_pair(leo_result):
     """leo_small's pitch loop is near the nutation frequency: the frequency
     heuristic called both pairs "nutation"; the eigenvectors tell them apart."""
@@ -151,6 +152,7 @@ def test_paper_labels(paper_result):
                                                              else 5]
 
 
+@pytest.mark.slow
 def test_boundary_modes_from_eigenvectors(paper_result):
     """At k = 72.29 the crossing pair is a hybrid (about 53 % yaw/roll, 47 %
     pitch); the frequency heuristic named it by its frequency alone."""

@@ -85,6 +85,7 @@ def test_exact_replay_any_eta(derivation):
     assert max(abs(c) for c in diff) < scale * sp.Rational(1, 10**35)
 
 
+@pytest.mark.slow
 def test_stability_from_derivation_equals_from_replay(derivation, res31, res41):
     """The k range and critical K_nut computed on the symbolic (31), (41) of the
     derivation (derive.model.pipeline) equal those from the generated functions."""
@@ -98,6 +99,7 @@ def test_stability_from_derivation_equals_from_replay(derivation, res31, res41):
 # Hurwitz machinery
 # --------------------------------------------------------------------------
 
+@pytest.mark.slow
 @settings(max_examples=60, deadline=None)
 @given(st.lists(st.integers(-9, 9), min_size=3, max_size=9))
 def test_hurwitz_determinants_are_leading_minors(c):
@@ -107,6 +109,7 @@ def test_hurwitz_determinants_are_leading_minors(c):
     assert stability.hurwitz_determinants(c) == want
 
 
+@pytest.mark.slow
 @settings(max_examples=300, deadline=None)
 @given(st.lists(st.integers(-6, 12), min_size=2, max_size=9))
 def test_is_hurwitz_matches_roots(c):

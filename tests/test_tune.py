@@ -218,6 +218,7 @@ def test_combined_basis_matches_the_generated_functions(paper):
                       <= 1e-12 * np.abs(ref31).max(axis=1, keepdims=True))
 
 
+@pytest.mark.slow
 def test_scorer_two_stages_decide_as_all_corners(paper):
     """Energies with a target: designs evaluated at every corner get the
     energy of :func:`tune.evaluate`; those stopped after the hardest corners
