@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 import sympy as sp
 
-import cbuild
+from support import cbuild
 from derive.codegen import c_backend, casadi_backend, cse, render
 from derive.codegen.spec import MATH_FUNCTIONS, Arg, Clip, FunctionSpec, Guard, Out
 from derive.errors import ErrorCode
@@ -70,8 +70,10 @@ def load_c(folder, config, precision):
     src, _ = render_c(folder, config)
     extra = [f"-I{folder}"] + ([f"-D{config.macro_prefix}REAL_FLOAT"]
                                if precision == "float" else [])
-    lib = ctypes.CDLL(str(cbuild.compile_library(Path(folder) / precision, "double",
-                                                 sources=[str(src)], extra=extra)))
+    out = Path(folder) / f"lib_{precision}.so"
+    cbuild.run(cbuild.compile_command(out, "double", [str(src)],
+                                      extra=["-fPIC", "-shared", *extra]))
+    lib = ctypes.CDLL(str(out))
     real = ctypes.c_float if precision == "float" else ctypes.c_double
     fn = getattr(lib, config.prefix + "tiny")
     fn.restype = ctypes.c_int

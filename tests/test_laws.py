@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 import sympy as sp
 
-import spec_forms as S
+from support import spec_forms as S
 from derive.model import closed_loop, laws, numeric, stability
 from derive.model.symbols import eta, k, kd, knut, kp, s, tau1, tau2, tau_d
 from derive.analysis import config, exact, interop, locus, modes, tune
