@@ -35,7 +35,7 @@ X_NAMES = ['psi', 'phi', 'theta', 'wx', 'wy', 'wz', 'h', 'eta']
 U_NAMES = ['h_dot', 'eta_dot', 'Tx', 'Ty', 'Tz']
 Z_NAMES = ['psi', 'phi', 'theta', 'psi_dot', 'phi_dot', 'theta_dot']
 
-__all__ = ["dynamics", "linear_model", "transfer_polynomials", "charpoly_pd", "charpoly_nutation", "charpoly_combined", "controller_coefficients", "controller_step", "MODEL_HASH", "P_NAMES", "X_NAMES", "U_NAMES", "Z_NAMES", "CTRL_PARAM_NAMES", "CTRL_COEF_NAMES", "CTRL_MEM_NAMES", "DOCS", "describe"]
+__all__ = ["dynamics", "linear_model", "transfer_polynomials", "charpoly_pd", "charpoly_nutation", "charpoly_combined", "dynamics_full", "linear_model_full", "charpoly_combined_full", "controller_coefficients", "controller_step", "PF_NAMES", "MODEL_HASH", "P_NAMES", "X_NAMES", "U_NAMES", "Z_NAMES", "CTRL_PARAM_NAMES", "CTRL_COEF_NAMES", "CTRL_MEM_NAMES", "DOCS", "describe"]
 
 
 def _build_dynamics():
@@ -1022,6 +1022,426 @@ def _build_charpoly_combined():
 charpoly_combined = _build_charpoly_combined()
 
 
+def _build_dynamics_full():
+    """Nonlinear model x' = f(x, u) of the general spacecraft: full inertia tensor, gravity-gradient torque of a circular orbit (exact in attitude, scaled by gg), exact Euler-angle kinematics and Euler's equation (3)-(6). Equals dynamics at Ixy = Iyz = gg = 0.
+
+    Operations after CSE: 328.
+    """
+    pf = ca.SX.sym("pf", 8)
+    x = ca.SX.sym("x", 8)
+    u = ca.SX.sym("u", 5)
+    Ix = pf[0]
+    Iy = pf[1]
+    Iz = pf[2]
+    Ixy = pf[3]
+    Ixz = pf[4]
+    Iyz = pf[5]
+    omega_0 = pf[6]
+    gg = pf[7]
+    psi = x[0]
+    phi = x[1]
+    theta = x[2]
+    wx = x[3]
+    wy = x[4]
+    wz = x[5]
+    h = x[6]
+    eta = x[7]
+    h_dot = u[0]
+    eta_dot = u[1]
+    Tx = u[2]
+    Ty = u[3]
+    Tz = u[4]
+    t0 = ca.sin(phi)
+    t1 = ca.cos(phi)
+    t2 = ca.sin(psi)
+    t3 = omega_0*t1
+    t4 = -t2*t3 + wy
+    t5 = ca.cos(psi)
+    t6 = -t3*t5 + wz
+    t7 = (t2*t4 + t5*t6)/t1
+    t8 = Ixy*Iz + Ixz*Iyz
+    t9 = Iyz**2
+    t10 = Ixy**2
+    t11 = Ixz**2
+    t12 = Ixy*Iyz
+    t13 = 2*Ixz*t12
+    t14 = -Ix*Iy*Iz + Ix*t9 + Iy*t11 + Iz*t10 + t13
+    t15 = -t14
+    t16 = t15**(-1)
+    t17 = ca.cos(eta)
+    t18 = -Ixz*wx - Iyz*wy + Iz*wz + h*t17
+    t19 = ca.sin(eta)
+    t20 = h*t19
+    t21 = Ix*wx - Ixy*wy - Ixz*wz + t20
+    t22 = ca.cos(theta)
+    t23 = t1*t22
+    t24 = ca.sin(theta)
+    t25 = t0*t22
+    t26 = t2*t25 - t24*t5
+    t27 = t2*t24 + t25*t5
+    t28 = -Ixz*t23 - Iyz*t26 + Iz*t27
+    t29 = Ix*t1*t22 - Ixy*t26 - Ixz*t27
+    t30 = 3*gg*omega_0**2
+    t31 = t16*(-Ty - t18*wx + t21*wz - t30*(-t23*t28 + t27*t29))
+    t32 = Ixz*Iy + t12
+    t33 = -Ixy*wx + Iy*wy - Iyz*wz
+    t34 = -Ixy*t23 + Iy*t26 - Iyz*t27
+    t35 = t16*(-Tz - eta_dot*t20 + h_dot*t17 - t21*wy - t30*(t1*t22*t34 - t26*t29) + t33*wx)
+    t36 = Iy*Iz
+    t37 = t36 - t9
+    t38 = t16*(-Tx + eta_dot*h*t17 + h_dot*t19 + t18*wy - t30*(t26*t28 - t27*t34) - t33*wz)
+    t39 = Ix*Iz
+    t40 = -t11 + t39
+    t41 = Ix*Iyz + Ixy*Ixz
+    t42 = Ix*Iy
+    t43 = -t10 + t42
+    t44 = Ix + Iy + Iz
+    t45 = Iz/2
+    t46 = Ix/2
+    t47 = Iy/2
+    t48 = t46 + t47
+    t49 = t45 + t46 - t47
+    t50 = -t45 + t48
+    t51 = t45 - t46 + t47
+    t52 = t10 + t11 + t9
+    t53 = Iy**2
+    t54 = Iz**2
+    t55 = Ix**2
+    t56 = -BM_I_MIN + Ix
+    t57 = -BM_I_MIN + Iy
+    t58 = -BM_I_MIN + Iz
+    t59 = BM_I_MIN**2
+    xdot_out = ca.vertcat(omega_0*t0 + t0*t7 + wx, -t2*t6 + t4*t5, t7, -t31*t8 - t32*t35 - t37*t38, -t31*t40 - t35*t41 - t38*t8, -t31*t41 - t32*t38 - t35*t43, h_dot, eta_dot)
+    return ca.Function(
+        "dynamics_full",
+        [pf, x, u, ],
+        [xdot_out, ],
+        ["pf", "x", "u", ],
+        ["xdot", ],
+    )
+
+
+dynamics_full = _build_dynamics_full()
+
+
+def _build_linear_model_full():
+    """Linear model of the general spacecraft about the orbit frame, (8)-(10) with the full inertia tensor and the gravity gradient: z' = A z + B u + c, z and u as for linear_model; A carries the gravity-gradient stiffnesses, c the constant torques at zero attitude (secular term, gravity gradient, pivot). Equals linear_model at Ixy = Iyz = gg = 0.
+
+    Operations after CSE: 687.
+    """
+    pf = ca.SX.sym("pf", 8)
+    h = ca.SX.sym("h", 1)
+    eta = ca.SX.sym("eta", 1)
+    Ix = pf[0]
+    Iy = pf[1]
+    Iz = pf[2]
+    Ixy = pf[3]
+    Ixz = pf[4]
+    Iyz = pf[5]
+    omega_0 = pf[6]
+    gg = pf[7]
+    t0 = Iyz**2
+    t1 = Ix*t0
+    t2 = Ixy**2
+    t3 = Iz*t2
+    t4 = Ixz**2
+    t5 = Iy*t4
+    t6 = Ixz*Iyz
+    t7 = Ixy*t6
+    t8 = 2*t7
+    t9 = -Ix*Iy*Iz + t1 + t3 + t5 + t8
+    t10 = -t9
+    t11 = t10**(-1)
+    t12 = Ixy*Iyz
+    t13 = ca.sin(eta)
+    t14 = h*t13
+    t15 = t12*t14
+    t16 = Ixz*Iy
+    t17 = t14*t16
+    t18 = omega_0**2
+    t19 = t18*t3
+    t20 = Iy**2
+    t21 = Iz*t18
+    t22 = ca.cos(eta)
+    t23 = h*t22
+    t24 = t0*t23
+    t25 = Iy*Iz
+    t26 = t23*t25
+    t27 = t18*t5
+    t28 = Iy*t18
+    t29 = Iz**2
+    t30 = t0*t18
+    t31 = Ixy*t30
+    t32 = Ixy*t29
+    t33 = t18*t32
+    t34 = 3*gg
+    t35 = 6*gg
+    t36 = t28*t6
+    t37 = t21*t6
+    t38 = Ix*t18
+    t39 = t38*t6
+    t40 = -3*Ix*Ixz*Iyz*gg*t18 + t36 - t39
+    t41 = Ixy*Iz
+    t42 = t23*t41
+    t43 = t23*t6
+    t44 = -Ix*Ixy*Iz*t18 - Ixy*Iy*Iz*t18 + omega_0*t42 + omega_0*t43 + t33 + t37
+    t45 = t12*t34*t38
+    t46 = Iyz*t18
+    t47 = t41*t46
+    t48 = Ixz*t30
+    t49 = 2*omega_0
+    t50 = Ixy*t49
+    t51 = t0*t50
+    t52 = Iy*omega_0
+    t53 = t52*t6
+    t54 = Ix*omega_0
+    t55 = t54*t6
+    t56 = Iz*omega_0
+    t57 = -Ixy*omega_0*t25 + omega_0*t32 - t41*t54 + t42 + t43 + t56*t6
+    t58 = omega_0*t1
+    t59 = Ix*t25
+    t60 = omega_0*t59
+    t61 = t49*t7
+    t62 = t15 + t17 + t24 - t26
+    t63 = Iyz**3
+    t64 = Ixz*t49
+    t65 = Iyz*t49
+    t66 = t14*t41
+    t67 = t14*t6
+    t68 = t18*t4
+    t69 = Ix*Iyz
+    t70 = t14*t69
+    t71 = omega_0*t70
+    t72 = Ixy*Ixz
+    t73 = t14*t72
+    t74 = omega_0*t73
+    t75 = Ix**2
+    t76 = t21*t75
+    t77 = t21*t4
+    t78 = t23*t4
+    t79 = Ix*Iz
+    t80 = t23*t79
+    t81 = t38*t4
+    t82 = t1*t18
+    t83 = t29*t38
+    t84 = -t34*t82
+    t85 = Ixy*t16
+    t86 = t18*t85
+    t87 = t34*t86
+    t88 = Ixz*t18
+    t89 = t41*t88
+    t90 = t34*t89
+    t91 = Iyz*t75
+    t92 = t18*t91
+    t93 = t28*t69
+    t94 = t46*t79
+    t95 = t38*t72
+    t96 = t34*t92 - t34*t93 - t34*t94 + t34*t95
+    t97 = t4*t50
+    t98 = Ixz**3
+    t99 = t14*t79
+    t100 = t12*t23
+    t101 = t16*t23
+    t102 = t14*t2
+    t103 = t2*t46
+    t104 = t23*t69
+    t105 = t23*t72
+    t106 = t87 - t89 - t90
+    t107 = t34*t38
+    t108 = t28*t34
+    t109 = Iyz*omega_0
+    t110 = Ixz*omega_0
+    t111 = -Ix*Iy*h*t13 + t100 + t101 + t102
+    t112 = t70 + t73
+    t113 = -t0 + t25
+    t114 = t11*(t41 + t6)
+    t115 = t11*(t12 + t16)
+    t116 = -t4 + t79
+    t117 = t11*(t69 + t72)
+    t118 = Ix*Iy
+    t119 = t118 - t2
+    t120 = t18*t98
+    t121 = Ix + Iy + Iz
+    t122 = Iz/2
+    t123 = Ix/2
+    t124 = Iy/2
+    t125 = t123 + t124
+    t126 = t122 + t123 - t124
+    t127 = -t122 + t125
+    t128 = t122 - t123 + t124
+    t129 = t0 + t2 + t4
+    t130 = -BM_I_MIN + Ix
+    t131 = -BM_I_MIN + Iy
+    t132 = -BM_I_MIN + Iz
+    t133 = BM_I_MIN**2
+    A_out = ca.reshape(ca.vertcat(0, 0, 0, 1, 0, 0, 0, 0, 0, 0, 1, 0, 0, 0, 0, 0, 0, 1, t11*(omega_0*t15 + omega_0*t17 + omega_0*t24 - omega_0*t26 + t0*t21 - t0*t28 + t19 + t20*t21 - t27 - t28*t29), t11*(3*Ix*Ixy*Iz*gg*t18 + 3*Ixy*Iy*Iz*gg*t18 - t31*t35 - 2*t31 - t33*t34 - t34*t36 - t34*t37 - t40 - t44), t11*(3*Ix*Ixz*Iy*gg*t18 + 3*Ixz*Iy*Iz*gg*t18 - Ixz*t18*t20*t34 - t12*t28*t34 - t34*t47 - t35*t48 + t45), t11*(t51 + t53 - t55 + t57), t11*(-t0*t52 + t0*t56 + t20*t56 - t29*t52 - t49*t5 - t58 + t60 - t61 + t62), t11*(-t25*t65 + t4*t65 + t41*t64 + t49*t63 - t66 - t67), t11*(-2*Ixy*t68 + t36 - t39 - t44 + t71 + t74), t11*(omega_0*t78 - omega_0*t80 + t19*t34 + t19 + t34*t76 + t34*t77 - t34*t81 - t34*t83 + t76 + t77 - t81 - t82 - t83 + t84), t11*(Iyz*t35*t68 - t87 + t90 + t96), t11*(omega_0*t5 + t29*t54 + t4*t54 - t4*t56 - t56*t75 + 2*t58 - t60 + t61 - t78 + t80), t11*(Ixz*Iy*Iyz*omega_0 - t55 - t57 + t70 + t73 - t97), t11*(2*Ix*Ixz*Iz*omega_0 + h*t13*t4 - t0*t64 - t41*t65 - t49*t98 - t99), t11*(Ix*Ixy*Iyz*t18 + Ix*Iy*h*omega_0*t13 + Ixy*Iy*Iyz*t18 + 2*Ixz*t18*t2 + Ixz*t18*t20 - omega_0*t100 - omega_0*t101 - omega_0*t102 - t16*t38 - t25*t88 - t47), t11*(-omega_0*t104 - omega_0*t105 + t103*t35 + t106 + 2*t2*t46 + t86 + t92 - t93 - t94 + t95 + t96), t11*(-t107*t2 - t107*t20 + t108*t2 + t108*t75 + t27*t34 + t84), t11*(-omega_0*t85 - omega_0*t91 + t104 + t105 + t109*t79 + t110*t41 - t2*t65 + t52*t69 - t54*t72), t11*(Ix*Ixy*Iyz*omega_0 + Ixy*Iy*Iyz*omega_0 + 2*Ixz*omega_0*t2 + Ixz*omega_0*t20 - t109*t41 - t110*t25 - t111 - t16*t54), t11*(2*Ix*Ixz*Iyz*omega_0 - t112 - t51 - 2*t53 + t97)), 6, 6).T
+    B_out = ca.reshape(ca.vertcat(0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, t11*(t0*t13 - t12*t22 - t13*t25 - t16*t22), t11*t62, t11*t113, t114, t115, t11*(-t13*t41 - t13*t6 - t22*t69 - t22*t72), t11*(t112 - t42 - t43), t114, t11*t116, t117, t11*(-t118*t22 - t12*t13 - t13*t16 + t2*t22), -t11*t111, t115, t117, t11*t119), 5, 6).T
+    c_out = ca.vertcat(0, 0, 0, t11*(3*Iyz*gg*t18*t4 + Iyz*t18*t4 - omega_0*t66 - omega_0*t67 - t103*t34 - t106 + t18*t63 - t25*t46), t11*(3*Ix*Ixz*Iz*gg*t18 + Ix*Ixz*Iz*t18 + h*omega_0*t13*t4 - omega_0*t99 - t120*t34 - t120 - t2*t34*t88 - t45 - t47 - t48), t11*(3*Ixy**3*gg*t18 + 3*Ixy*gg*t18*t4 - Ixy*t118*t18*t34 + Ixy*t18*t4 - t31 - t40 - t71 - t74))
+    return ca.Function(
+        "linear_model_full",
+        [pf, h, eta, ],
+        [A_out, B_out, c_out, ],
+        ["pf", "h", "eta", ],
+        ["A", "B", "c", ],
+    )
+
+
+linear_model_full = _build_linear_model_full()
+
+
+def _build_charpoly_combined_full():
+    """Closed-loop characteristic polynomial of the combined law h_dot = (KP + KD s)(theta + k phi) + K_nut s phi / ((1 + tau1 s)(1 + tau2 s)) on the general linear model (linear_model_full), about the orbit frame held by the torques of c: (1 + tau1 s)(1 + tau2 s) det(P(s) + g [0, k (KP + KD s) + G_nut, KP + KD s]). Degree 8, leading coefficient det(I) tau1 tau2. Equals charpoly_combined at Ixy = Iyz = gg = 0.
+
+    Operations after CSE: 651.
+    """
+    pf = ca.SX.sym("pf", 8)
+    h = ca.SX.sym("h", 1)
+    eta = ca.SX.sym("eta", 1)
+    kp = ca.SX.sym("kp", 1)
+    kd = ca.SX.sym("kd", 1)
+    k = ca.SX.sym("k", 1)
+    knut = ca.SX.sym("knut", 1)
+    tau1 = ca.SX.sym("tau1", 1)
+    tau2 = ca.SX.sym("tau2", 1)
+    Ix = pf[0]
+    Iy = pf[1]
+    Iz = pf[2]
+    Ixy = pf[3]
+    Ixz = pf[4]
+    Iyz = pf[5]
+    omega_0 = pf[6]
+    gg = pf[7]
+    t0 = Ixz*Iyz
+    t1 = Ixy*Iz + t0
+    t2 = Ixy*t1
+    t3 = Ixy*Iyz
+    t4 = Ixz*Iy + t3
+    t5 = Ixz*t4
+    t6 = Iy*Iz
+    t7 = Iyz**2
+    t8 = t6 - t7
+    t9 = Ix*t8 - t2 - t5
+    t10 = tau1*tau2
+    t11 = ca.sin(eta)
+    t12 = t11*t4
+    t13 = kd*t10
+    t14 = Ix*Iyz
+    t15 = Ixy*Ixz
+    t16 = t14 + t15
+    t17 = ca.cos(eta)
+    t18 = k*t13
+    t19 = t17*t18
+    t20 = t11*t18
+    t21 = Ix*Iy
+    t22 = Ixy**2
+    t23 = t21 - t22
+    t24 = t17*t23
+    t25 = tau1 + tau2
+    t26 = 2*omega_0
+    t27 = Iyz*t26
+    t28 = Ix*omega_0 + Iy*omega_0 - Iz*omega_0 - h*t17
+    t29 = -t28
+    t30 = Ixz*t26 - h*t11
+    t31 = -t30
+    t32 = Iyz*t31
+    t33 = Iyz*t30
+    t34 = t32 + t33
+    t35 = -Ixz*t31 - Iz*t28 + 2*omega_0*t7
+    t36 = Ixy*t30
+    t37 = Iyz*t28
+    t38 = 2*Iy*Iyz*omega_0 - t36 - t37
+    t39 = Ixz*t38
+    t40 = Ix*t34 - Ixy*t35 + t1*t29 + t27*t4 - t39
+    t41 = kd*t25 + kp*t10
+    t42 = k*t41
+    t43 = t17*t42
+    t44 = t11*t42
+    t45 = t17*(Ixy*t28 + Ixy*t29)
+    t46 = t11*t38
+    t47 = -Ix*t31 - Ixz*t28 - t26*t3
+    t48 = omega_0**2
+    t49 = 3*gg
+    t50 = t48*t49
+    t51 = Ixy*t48
+    t52 = -t49*t51 - t51
+    t53 = Iz*t48
+    t54 = h*omega_0*t17 + t53
+    t55 = -Iy*t48 + t54
+    t56 = Ixz*t48
+    t57 = -h*omega_0*t11 + t56
+    t58 = Ix*t48
+    t59 = t49*t58
+    t60 = 3*Iy*gg*t48 - t59
+    t61 = Ixy*Iz*t48 + Ixy*t60 - Iyz*t57 - t0*t50 - t26*t32
+    t62 = Iyz*t48
+    t63 = t49*t62
+    t64 = t62 + t63
+    t65 = t49*t53 + t54 - t58 - t59
+    t66 = Iy*t60 + Iyz*t64 + Iz*t65 - t30*t31 + t50*t7
+    t67 = -Ixy*t64 + Ixz*t65 - Iy*t57 + t28*t30 + t3*t48
+    t68 = Ix*t66 - Ixy*t61 - Ixz*t67 + t1*t52 + t27*t38 + t29*t35 - t5*t50 + t55*t8
+    t69 = -t31*t64 - t33*t50
+    t70 = omega_0**3
+    t71 = -6*gg*t7*t70 - t28*t60 + t31*t57
+    t72 = t27*t65 + t28*t64 - t36*t48
+    t73 = Ix*t69 - Ixy*t71 - Ixz*t72 + t27*t67 + t29*t61 + t34*t55 + t35*t52 - t39*t50
+    t74 = kd + kp*t25
+    t75 = k*t74 + knut
+    t76 = t17*t75
+    t77 = t11*t75
+    t78 = t17*(Ix*t65 + Ixy*t52 + Iy*t55 - t22*t48 - t28*t29)
+    t79 = t11*t67
+    t80 = t15*t48
+    t81 = Iyz*t55 - t14*t50 + t26*t37 + t49*t80 + t80
+    t82 = t51*t60 + t57*t63
+    t83 = -t51*t64 - t57*t65
+    t84 = t60*t65 - t63*t64
+    t85 = t49*t56
+    t86 = Ix*t84 - Ixy*t82 - Ixz*t83 + t27*t72 + t29*t71 + t52*t61 + t55*t66 - t67*t85
+    t87 = k*kp
+    t88 = t17*t87
+    t89 = t11*t87
+    t90 = t17*(-t28*t52 + t29*t51)
+    t91 = t11*t72
+    t92 = -t28*t85 - 2*t3*t70 - t31*t55
+    t93 = t27*t83 + t29*t82 + t52*t71 + t55*t69 - t72*t85
+    t94 = t17*(t51*t52 + t55*t65)
+    t95 = t11*t83
+    t96 = omega_0**4*t15*t49 - t55*t63
+    t97 = t52*t82 + t55*t84 - t83*t85
+    t98 = Ix + Iy + Iz
+    t99 = Ixz**2
+    t100 = Ix*Iz
+    t101 = 2*Ixy*t0
+    t102 = -Ix*Iy*Iz + Ix*t7 + Iy*t99 + Iz*t22 + t101
+    t103 = Iz/2
+    t104 = Ix/2
+    t105 = Iy/2
+    t106 = t104 + t105
+    t107 = t103 + t104 - t105
+    t108 = -t103 + t106
+    t109 = t103 - t104 + t105
+    t110 = t22 + t7 + t99
+    t111 = Iy**2
+    t112 = Iz**2
+    t113 = Ix**2
+    t114 = -BM_I_MIN + Ix
+    t115 = -BM_I_MIN + Iy
+    t116 = -BM_I_MIN + Iz
+    t117 = BM_I_MIN**2
+    coeffs_out = ca.vertcat(t10*t9, t1*t20 + t10*t40 + t12*t13 + t13*t24 + t16*t19 + t25*t9, Ix*t8 + t1*t44 + t10*t68 + t12*t41 + t13*t45 + t13*t46 + t16*t43 + t19*t47 - t2 + t20*t35 + t24*t41 + t25*t40 - t5, t1*t77 + t10*t73 + t12*t74 + t13*t78 + t13*t79 + t16*t76 + t19*t81 + t20*t61 + t24*t74 + t25*t68 + t35*t44 + t40 + t41*t45 + t41*t46 + t43*t47, kp*t12 + kp*t24 + t1*t89 + t10*t86 + t13*t90 + t13*t91 + t16*t88 + t19*t92 + t20*t71 + t25*t73 + t35*t77 + t41*t78 + t41*t79 + t43*t81 + t44*t61 + t45*t74 + t46*t74 + t47*t76 + t68, kp*t45 + kp*t46 + t10*t93 + t13*t94 + t13*t95 + t19*t96 + t20*t82 + t25*t86 + t35*t89 + t41*t90 + t41*t91 + t43*t92 + t44*t71 + t47*t88 + t61*t77 + t73 + t74*t78 + t74*t79 + t76*t81, kp*t78 + kp*t79 + t10*t97 + t25*t93 + t41*t94 + t41*t95 + t43*t96 + t44*t82 + t61*t89 + t71*t77 + t74*t90 + t74*t91 + t76*t92 + t81*t88 + t86, kp*t90 + kp*t91 + t25*t97 + t71*t89 + t74*t94 + t74*t95 + t76*t96 + t77*t82 + t88*t92 + t93, kp*t94 + kp*t95 + t82*t89 + t88*t96 + t97)
+    return ca.Function(
+        "charpoly_combined_full",
+        [pf, h, eta, kp, kd, k, knut, tau1, tau2, ],
+        [coeffs_out, ],
+        ["pf", "h", "eta", "kp", "kd", "k", "knut", "tau1", "tau2", ],
+        ["coeffs", ],
+    )
+
+
+charpoly_combined_full = _build_charpoly_combined_full()
+
+
 CTRL_PARAM_NAMES = ['kp', 'kd', 'k', 'knut', 'tau1', 'tau2', 'tau_d', 'dt', 'hdot_max', 'omega_pw']
 CTRL_COEF_NAMES = ['k', 'pd_b0', 'pd_b1', 'pd_a1', 'nut_b0', 'nut_b2', 'nut_a1', 'nut_a2']
 CTRL_MEM_NAMES = ['pd_w1', 'nut_w1', 'nut_w2']
@@ -1096,6 +1516,11 @@ def _build_controller_step():
 
 controller_coefficients = _build_controller_coefficients()
 controller_step = _build_controller_step()
+
+
+#: Parameter vector pf of the general model (dynamics_full, linear_model_full,
+#: charpoly_combined_full): full inertia tensor, orbit rate, gravity-gradient scale.
+PF_NAMES = ['Ix', 'Iy', 'Iz', 'Ixy', 'Ixz', 'Iyz', 'omega_0', 'gg']
 
 
 #: Documentation of every function above: its description, and for each input
@@ -1481,6 +1906,250 @@ DOCS = {'dynamics': {'description': "Nonlinear model x' = f(x, u): exact Euler-a
                                                  ('coeffs[6]', 'torque^3 s^2'),
                                                  ('coeffs[7]', 'torque^3 s'),
                                                  ('coeffs[8]', 'torque^3'))},)},
+ 'dynamics_full': {'description': "Nonlinear model x' = f(x, u) of the general spacecraft: "
+                                  'full inertia tensor, gravity-gradient torque of a circular '
+                                  'orbit (exact in attitude, scaled by gg), exact Euler-angle '
+                                  "kinematics and Euler's equation (3)-(6). Equals dynamics at "
+                                  'Ixy = Iyz = gg = 0.',
+                   'inputs': ({'name': 'pf',
+                               'shape': (8, 1),
+                               'doc': 'parameters [Ix, Iy, Iz, Ixy, Ixz, Iyz, omega_0, gg]: '
+                                      'inertia tensor [[Ix, -Ixy, -Ixz], [-Ixy, Iy, -Iyz], '
+                                      '[-Ixz, -Iyz, Iz]] of the whole spacecraft, rotor '
+                                      'included [torque s^2], orbit rate [rad/s], and the '
+                                      'scale of the gravity-gradient torque 3 omega_0^2 r x (I '
+                                      "r) (0: the paper's model, 1: physical) [-]",
+                               'elements': (('Ix', 'torque s^2'),
+                                            ('Iy', 'torque s^2'),
+                                            ('Iz', 'torque s^2'),
+                                            ('Ixy', 'torque s^2'),
+                                            ('Ixz', 'torque s^2'),
+                                            ('Iyz', 'torque s^2'),
+                                            ('omega_0', 'rad/s'),
+                                            ('gg', '-'))},
+                              {'name': 'x',
+                               'shape': (8, 1),
+                               'doc': 'state [psi, phi, theta, wx, wy, wz, h, eta], as for '
+                                      'dynamics',
+                               'elements': (('psi', 'rad'),
+                                            ('phi', 'rad'),
+                                            ('theta', 'rad'),
+                                            ('wx', 'rad/s'),
+                                            ('wy', 'rad/s'),
+                                            ('wz', 'rad/s'),
+                                            ('h', 'torque s'),
+                                            ('eta', 'rad'))},
+                              {'name': 'u',
+                               'shape': (5, 1),
+                               'doc': 'input [h_dot, eta_dot, Tx, Ty, Tz], as for dynamics '
+                                      '(Tx, Ty, Tz: external torques besides the gravity '
+                                      'gradient) [torque, rad/s]',
+                               'elements': (('h_dot', 'torque'),
+                                            ('eta_dot', 'rad/s'),
+                                            ('Tx', 'torque'),
+                                            ('Ty', 'torque'),
+                                            ('Tz', 'torque'))}),
+                   'outputs': ({'name': 'xdot',
+                                'shape': (8, 1),
+                                'doc': "state derivative, x' [units of x per s]",
+                                'elements': (('psi_dot', 'rad/s'),
+                                             ('phi_dot', 'rad/s'),
+                                             ('theta_dot', 'rad/s'),
+                                             ('wx_dot', 'rad/s^2'),
+                                             ('wy_dot', 'rad/s^2'),
+                                             ('wz_dot', 'rad/s^2'),
+                                             ('h_dot', 'torque'),
+                                             ('eta_dot', 'rad/s'))},)},
+ 'linear_model_full': {'description': 'Linear model of the general spacecraft about the orbit '
+                                      'frame, (8)-(10) with the full inertia tensor and the '
+                                      "gravity gradient: z' = A z + B u + c, z and u as for "
+                                      'linear_model; A carries the gravity-gradient '
+                                      'stiffnesses, c the constant torques at zero attitude '
+                                      '(secular term, gravity gradient, pivot). Equals '
+                                      'linear_model at Ixy = Iyz = gg = 0.',
+                       'inputs': ({'name': 'pf',
+                                   'shape': (8, 1),
+                                   'doc': 'parameters [Ix, Iy, Iz, Ixy, Ixz, Iyz, omega_0, '
+                                          'gg]: inertia tensor [[Ix, -Ixy, -Ixz], [-Ixy, Iy, '
+                                          '-Iyz], [-Ixz, -Iyz, Iz]] of the whole spacecraft, '
+                                          'rotor included [torque s^2], orbit rate [rad/s], '
+                                          'and the scale of the gravity-gradient torque 3 '
+                                          "omega_0^2 r x (I r) (0: the paper's model, 1: "
+                                          'physical) [-]',
+                                   'elements': (('Ix', 'torque s^2'),
+                                                ('Iy', 'torque s^2'),
+                                                ('Iz', 'torque s^2'),
+                                                ('Ixy', 'torque s^2'),
+                                                ('Ixz', 'torque s^2'),
+                                                ('Iyz', 'torque s^2'),
+                                                ('omega_0', 'rad/s'),
+                                                ('gg', '-'))},
+                                  {'name': 'h',
+                                   'shape': (1, 1),
+                                   'doc': "wheel angular momentum, the rotor's spin momentum "
+                                          'relative to the body (sign: spin direction) [torque '
+                                          's]',
+                                   'elements': (('h', 'torque s'),)},
+                                  {'name': 'eta',
+                                   'shape': (1, 1),
+                                   'doc': 'pivot angle about roll [rad]',
+                                   'elements': (('eta', 'rad'),)}),
+                       'outputs': ({'name': 'A',
+                                    'shape': (6, 6),
+                                    'doc': "state matrix, row-major [units of z' per unit of "
+                                           'z]',
+                                    'elements': (('A[0,0]', '1/s'),
+                                                 ('A[0,1]', '1/s'),
+                                                 ('A[0,2]', '1/s'),
+                                                 ('A[0,3]', '-'),
+                                                 ('A[0,4]', '-'),
+                                                 ('A[0,5]', '-'),
+                                                 ('A[1,0]', '1/s'),
+                                                 ('A[1,1]', '1/s'),
+                                                 ('A[1,2]', '1/s'),
+                                                 ('A[1,3]', '-'),
+                                                 ('A[1,4]', '-'),
+                                                 ('A[1,5]', '-'),
+                                                 ('A[2,0]', '1/s'),
+                                                 ('A[2,1]', '1/s'),
+                                                 ('A[2,2]', '1/s'),
+                                                 ('A[2,3]', '-'),
+                                                 ('A[2,4]', '-'),
+                                                 ('A[2,5]', '-'),
+                                                 ('A[3,0]', '1/s^2'),
+                                                 ('A[3,1]', '1/s^2'),
+                                                 ('A[3,2]', '1/s^2'),
+                                                 ('A[3,3]', '1/s'),
+                                                 ('A[3,4]', '1/s'),
+                                                 ('A[3,5]', '1/s'),
+                                                 ('A[4,0]', '1/s^2'),
+                                                 ('A[4,1]', '1/s^2'),
+                                                 ('A[4,2]', '1/s^2'),
+                                                 ('A[4,3]', '1/s'),
+                                                 ('A[4,4]', '1/s'),
+                                                 ('A[4,5]', '1/s'),
+                                                 ('A[5,0]', '1/s^2'),
+                                                 ('A[5,1]', '1/s^2'),
+                                                 ('A[5,2]', '1/s^2'),
+                                                 ('A[5,3]', '1/s'),
+                                                 ('A[5,4]', '1/s'),
+                                                 ('A[5,5]', '1/s'))},
+                                   {'name': 'B',
+                                    'shape': (6, 5),
+                                    'doc': "input matrix, row-major [units of z' per unit of "
+                                           'u]',
+                                    'elements': (('B[0,0]', 'rad/(torque s)'),
+                                                 ('B[0,1]', '-'),
+                                                 ('B[0,2]', 'rad/(torque s)'),
+                                                 ('B[0,3]', 'rad/(torque s)'),
+                                                 ('B[0,4]', 'rad/(torque s)'),
+                                                 ('B[1,0]', 'rad/(torque s)'),
+                                                 ('B[1,1]', '-'),
+                                                 ('B[1,2]', 'rad/(torque s)'),
+                                                 ('B[1,3]', 'rad/(torque s)'),
+                                                 ('B[1,4]', 'rad/(torque s)'),
+                                                 ('B[2,0]', 'rad/(torque s)'),
+                                                 ('B[2,1]', '-'),
+                                                 ('B[2,2]', 'rad/(torque s)'),
+                                                 ('B[2,3]', 'rad/(torque s)'),
+                                                 ('B[2,4]', 'rad/(torque s)'),
+                                                 ('B[3,0]', 'rad/(torque s^2)'),
+                                                 ('B[3,1]', '1/s'),
+                                                 ('B[3,2]', 'rad/(torque s^2)'),
+                                                 ('B[3,3]', 'rad/(torque s^2)'),
+                                                 ('B[3,4]', 'rad/(torque s^2)'),
+                                                 ('B[4,0]', 'rad/(torque s^2)'),
+                                                 ('B[4,1]', '1/s'),
+                                                 ('B[4,2]', 'rad/(torque s^2)'),
+                                                 ('B[4,3]', 'rad/(torque s^2)'),
+                                                 ('B[4,4]', 'rad/(torque s^2)'),
+                                                 ('B[5,0]', 'rad/(torque s^2)'),
+                                                 ('B[5,1]', '1/s'),
+                                                 ('B[5,2]', 'rad/(torque s^2)'),
+                                                 ('B[5,3]', 'rad/(torque s^2)'),
+                                                 ('B[5,4]', 'rad/(torque s^2)'))},
+                                   {'name': 'c',
+                                    'shape': (6, 1),
+                                    'doc': "constant term, z' at z = 0, u = 0 [units of z']",
+                                    'elements': (('c[0]', 'rad/s'),
+                                                 ('c[1]', 'rad/s'),
+                                                 ('c[2]', 'rad/s'),
+                                                 ('c[3]', 'rad/s^2'),
+                                                 ('c[4]', 'rad/s^2'),
+                                                 ('c[5]', 'rad/s^2'))})},
+ 'charpoly_combined_full': {'description': 'Closed-loop characteristic polynomial of the '
+                                           'combined law h_dot = (KP + KD s)(theta + k phi) + '
+                                           'K_nut s phi / ((1 + tau1 s)(1 + tau2 s)) on the '
+                                           'general linear model (linear_model_full), about '
+                                           'the orbit frame held by the torques of c: (1 + '
+                                           'tau1 s)(1 + tau2 s) det(P(s) + g [0, k (KP + KD s) '
+                                           '+ G_nut, KP + KD s]). Degree 8, leading '
+                                           'coefficient det(I) tau1 tau2. Equals '
+                                           'charpoly_combined at Ixy = Iyz = gg = 0.',
+                            'inputs': ({'name': 'pf',
+                                        'shape': (8, 1),
+                                        'doc': 'parameters [Ix, Iy, Iz, Ixy, Ixz, Iyz, '
+                                               'omega_0, gg]: inertia tensor [[Ix, -Ixy, '
+                                               '-Ixz], [-Ixy, Iy, -Iyz], [-Ixz, -Iyz, Iz]] of '
+                                               'the whole spacecraft, rotor included [torque '
+                                               's^2], orbit rate [rad/s], and the scale of the '
+                                               'gravity-gradient torque 3 omega_0^2 r x (I r) '
+                                               "(0: the paper's model, 1: physical) [-]",
+                                        'elements': (('Ix', 'torque s^2'),
+                                                     ('Iy', 'torque s^2'),
+                                                     ('Iz', 'torque s^2'),
+                                                     ('Ixy', 'torque s^2'),
+                                                     ('Ixz', 'torque s^2'),
+                                                     ('Iyz', 'torque s^2'),
+                                                     ('omega_0', 'rad/s'),
+                                                     ('gg', '-'))},
+                                       {'name': 'h',
+                                        'shape': (1, 1),
+                                        'doc': "wheel angular momentum, the rotor's spin "
+                                               'momentum relative to the body (sign: spin '
+                                               'direction) [torque s]',
+                                        'elements': (('h', 'torque s'),)},
+                                       {'name': 'eta',
+                                        'shape': (1, 1),
+                                        'doc': 'pivot angle about roll [rad]',
+                                        'elements': (('eta', 'rad'),)},
+                                       {'name': 'kp',
+                                        'shape': (1, 1),
+                                        'doc': 'proportional gain KP [torque/rad]',
+                                        'elements': (('kp', 'torque/rad'),)},
+                                       {'name': 'kd',
+                                        'shape': (1, 1),
+                                        'doc': 'derivative gain KD [torque s/rad]',
+                                        'elements': (('kd', 'torque s/rad'),)},
+                                       {'name': 'k',
+                                        'shape': (1, 1),
+                                        'doc': 'roll weight k, (25) [-]',
+                                        'elements': (('k', '-'),)},
+                                       {'name': 'knut',
+                                        'shape': (1, 1),
+                                        'doc': 'network gain K_nut, (37) [torque s/rad]',
+                                        'elements': (('knut', 'torque s/rad'),)},
+                                       {'name': 'tau1',
+                                        'shape': (1, 1),
+                                        'doc': 'network time constant tau1 [s]',
+                                        'elements': (('tau1', 's'),)},
+                                       {'name': 'tau2',
+                                        'shape': (1, 1),
+                                        'doc': 'network time constant tau2 [s]',
+                                        'elements': (('tau2', 's'),)}),
+                            'outputs': ({'name': 'coeffs',
+                                         'shape': (9, 1),
+                                         'doc': 'coefficients, descending powers of s '
+                                                '[coefficient of s^n: torque^3 s^n]',
+                                         'elements': (('coeffs[0]', 'torque^3 s^8'),
+                                                      ('coeffs[1]', 'torque^3 s^7'),
+                                                      ('coeffs[2]', 'torque^3 s^6'),
+                                                      ('coeffs[3]', 'torque^3 s^5'),
+                                                      ('coeffs[4]', 'torque^3 s^4'),
+                                                      ('coeffs[5]', 'torque^3 s^3'),
+                                                      ('coeffs[6]', 'torque^3 s^2'),
+                                                      ('coeffs[7]', 'torque^3 s'),
+                                                      ('coeffs[8]', 'torque^3'))},)},
  'controller_coefficients': {'description': 'Coefficients of the discrete flight controller, '
                                             'what bm_ctrl_init computes: the PD law on pitch '
                                             'with weighted roll (25)-(27) and a derivative '

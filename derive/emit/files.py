@@ -4,10 +4,10 @@ from pathlib import Path
 
 import sympy as sp
 
-from derive.emit import controller, function_docs, functions
+from derive.emit import controller, function_docs, functions, functions_full
 from derive.model import validity
 from derive.codegen import printers, render
-from derive.model.symbols import P_NAMES, U_NAMES, X_NAMES, Z_NAMES
+from derive.model.symbols import P_NAMES, PF_NAMES, U_NAMES, X_NAMES, Z_NAMES
 
 COMMAND = "make derive"
 
@@ -29,7 +29,8 @@ ERRORS = (
 )
 
 SIZES = (("BM_NP", len(P_NAMES), "parameters p"), ("BM_NX", len(X_NAMES), "states x"),
-         ("BM_NU", len(U_NAMES), "inputs u"), ("BM_NZ", len(Z_NAMES), "linear states z"))
+         ("BM_NU", len(U_NAMES), "inputs u"), ("BM_NZ", len(Z_NAMES), "linear states z"),
+         ("BM_NPF", len(PF_NAMES), "parameters pf of the general model"))
 
 
 def _c_view(pc):
@@ -77,7 +78,7 @@ def emit(d, out_dir, extra_c=()):
     Emits (3)-(6), (8)-(10), (19), (22), (31), (41) and the flight law (25)-(27), (37)-(38)."""
     out = Path(out_dir)
     env = render.environment()
-    specs = functions.model_functions(d)
+    specs = functions.model_functions(d) + functions_full.specs(d)
     common = dict(command=COMMAND, model_hash=d.model_hash())
     blocks = [printers.cse_block(s.all_exprs(), [g.condition for g in s.guards]) for s in specs]
     c_views = [_c_view(render.print_c_function(s, b)) for s, b in zip(specs, blocks)]
@@ -105,7 +106,8 @@ def emit(d, out_dir, extra_c=()):
         title="CasADi functions of the pitch bias-momentum satellite model.",
         functions=cas, p_names=repr(list(P_NAMES)), x_names=repr(list(X_NAMES)),
         u_names=repr(list(U_NAMES)), z_names=repr(list(Z_NAMES)),
-        extra_sections=[ctl.casadi], extra_names=list(ctl.casadi_names),
+        extra_sections=[ctl.casadi, functions_full.casadi_section(env)],
+        extra_names=list(ctl.casadi_names) + ["PF_NAMES"],
         docs=function_docs.literal(specs), **common)
     written.append(render.write(out / "casadi_model.py", py))
     ops = {s.name: (v["ops"], c.ops) for s, v, c in zip(specs, c_views, cas)}

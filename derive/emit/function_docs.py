@@ -14,10 +14,11 @@ import pprint
 import re
 
 from derive.emit import controller
-from derive.model.symbols import P_NAMES, P_UNITS, U_NAMES, U_UNITS, X_NAMES, X_UNITS
+from derive.model.symbols import (P_NAMES, P_UNITS, PF_NAMES, PF_UNITS, U_NAMES, U_UNITS, X_NAMES,
+                                  X_UNITS)
 
 _ELEMENT_UNITS = {"p": dict(zip(P_NAMES, P_UNITS)), "x": dict(zip(X_NAMES, X_UNITS)),
-                  "u": dict(zip(U_NAMES, U_UNITS))}
+                  "u": dict(zip(U_NAMES, U_UNITS)), "pf": dict(zip(PF_NAMES, PF_UNITS))}
 _UNIT = re.compile(r"\[([^\[\]]+)\]\s*$")
 
 #: Descriptions of the two controller functions (the C header describes

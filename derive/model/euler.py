@@ -5,10 +5,10 @@ state-space model ``x' = f(x, u)`` used by the emitters.
 import sympy as sp
 
 from derive.model import kinematics, rigid_body as model
-from derive.model.symbols import Tx, Ty, Tz, U, X, eta, etadot, h, hdot, t, wx, wy, wz
+from derive.model.symbols import Q, Tx, Ty, Tz, U, X, eta, etadot, h, hdot, t, wx, wy, wz
 
 
-def euler_residual(w=(wx, wy, wz), wdot=None, expand=True):
+def euler_residual(w=(wx, wy, wz), wdot=None, expand=True, general=False):
     """Residual of Euler's equation (3), ``dH/dt + w x H - T``, in body axes.
 
     SymPy differentiates ``H`` of (2) in time with ``w``, ``h`` and ``eta`` as
@@ -24,13 +24,21 @@ def euler_residual(w=(wx, wy, wz), wdot=None, expand=True):
     expand : bool
         Expand each row (the printed form of (4)-(6)); otherwise keep the
         structure ``I w' + h_dot a + h eta_dot a' + w x H - T``.
+    general : bool
+        The general model: ``H`` with the full inertia tensor
+        (:func:`~derive.model.rigid_body.inertia_full`) and the gravity-gradient
+        torque (:func:`~derive.model.rigid_body.gravity_gradient`, a function
+        of the attitude ``(psi, phi, theta)``) beside ``T``. Substituting
+        ``Ixy = Iyz = gg = 0`` gives the paper's (4)-(6) exactly.
     """
     wf = [sp.Function(f"w{i}")(t) for i in range(3)]
     hf, ef = sp.Function("h_t")(t), sp.Function("eta_t")(t)
-    H = model.angular_momentum(wf, hf, ef)
+    H = model.angular_momentum(wf, hf, ef, general=general)
     dHdt = H.diff(t)
     wv = sp.Matrix(wf)
     res = dHdt + wv.cross(H) - sp.Matrix([Tx, Ty, Tz])
+    if general:
+        res = res - model.gravity_gradient(Q)
     if wdot is None:
         wdot = sp.symbols("omega_x_dot omega_y_dot omega_z_dot", real=True)
     rep = {sp.Derivative(wf[i], t): wdot[i] for i in range(3)}
@@ -40,20 +48,23 @@ def euler_residual(w=(wx, wy, wz), wdot=None, expand=True):
     return res.applyfunc(sp.expand) if expand else res
 
 
-def body_acceleration():
+def body_acceleration(residual=None):
     """Explicit ``w' = -I^-1 n`` from (3), i.e. (4)-(6) solved for the body
     angular acceleration, with ``I = dF/dw'`` and ``n = F(w' = 0)`` (gyroscopic,
     wheel and external torques) kept unexpanded so that code generation shares
-    ``H`` and ``n`` instead of multiplying out every product."""
+    ``H`` and ``n`` instead of multiplying out every product.
+
+    ``residual``: the unexpanded residual of (3) to solve (default: the
+    paper's, :func:`euler_residual` with ``expand=False``)."""
     wd = sp.symbols("omega_x_dot omega_y_dot omega_z_dot", real=True)
-    res = euler_residual(wdot=wd, expand=False)
+    res = euler_residual(wdot=wd, expand=False) if residual is None else residual
     M = res.jacobian(wd)
     n = res.subs({v: 0 for v in wd})
     M_inv = (M.adjugate() / M.det()).applyfunc(sp.cancel)
     return -(M_inv * n)
 
 
-def dynamics():
+def dynamics(residual=None):
     """Nonlinear state-space model ``x' = f(x, u)`` in the orders of
     :mod:`derive.model.symbols` (``x = [psi, phi, theta, wx, wy, wz, h, eta]``,
     ``u = [h_dot, eta_dot, Tx, Ty, Tz]``): exact kinematics (inverse of the
@@ -61,9 +72,13 @@ def dynamics():
 
     Sign convention: ``h_dot`` is the rate of the wheel's momentum, so the
     body receives ``-h_dot`` about pitch (spec eq. (13)).
+
+    ``residual``: the unexpanded residual of (3) (default the paper's; pass
+    the general one, ``euler_residual(expand=False, general=True)``, or its
+    special case for the general model).
     """
     q = X[0:3]
     w = X[3:6]
     qd = kinematics.euler_rates(w, q)
-    wd = body_acceleration()
+    wd = body_acceleration(residual)
     return sp.Matrix(list(qd) + list(wd) + [U[0], U[1]])

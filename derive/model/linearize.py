@@ -28,13 +28,16 @@ def p_definitions():
     }
 
 
-def implicit_equations():
+def implicit_equations(general=False, expand=True):
     """``F(q, q', q'', u)``: Euler's equation (3) with the exact kinematics
     substituted, ``w = S(q) q' + C_bo(q) (0, 0, omega_0)`` and ``w'`` its total
-    time derivative. ``F = 0`` is the nonlinear model in attitude coordinates."""
+    time derivative. ``F = 0`` is the nonlinear model in attitude coordinates;
+    ``general``: the general model (full inertia tensor, gravity gradient),
+    see :func:`derive.model.euler.euler_residual`; ``expand``: expand each
+    row (otherwise keep the structure of (3))."""
     w = kinematics.body_rate(Q, QD)
     wdot = w.jacobian(Q) * sp.Matrix(QD) + w.jacobian(QD) * sp.Matrix(QDD)
-    return euler.euler_residual(w=list(w), wdot=list(wdot))
+    return euler.euler_residual(w=list(w), wdot=list(wdot), expand=expand, general=general)
 
 
 @dataclass(frozen=True)
@@ -57,6 +60,14 @@ class LinearModel:
         return (self.M * sp.Matrix(qdd) + self.D * sp.Matrix(qd) + self.K * sp.Matrix(q)
                 + self.G * sp.Matrix(u) + self.c)
 
+    def special_case(self, values):
+        """The same model with ``values`` substituted (e.g.
+        :data:`~derive.model.symbols.PAPER_CASE`: the general (8)-(10) become
+        the paper's), each coefficient expanded again."""
+        sub = lambda m: m.xreplace(values).applyfunc(sp.expand)
+        return LinearModel(*(sub(m) for m in (self.M, self.D, self.K, self.G, self.c,
+                                               self.secular)))
+
     def state_space(self):
         """``z' = A z + B u + c_z`` with ``z = [q, q']`` (q'' solved from M)."""
         Minv = self.M.inv()
@@ -69,23 +80,42 @@ class LinearModel:
         simp = lambda e: sp.factor_terms(sp.together(sp.expand(e)))
         return A.applyfunc(simp), B.applyfunc(simp), c.applyfunc(simp)
 
+    def state_space_adjugate(self):
+        """``z' = A z + B u + c_z`` as :meth:`state_space`, with
+        ``M^-1 = adj(M) / det(M)``: each entry of the lower blocks one
+        expanded polynomial over ``det(M)`` (the general model's M is the full
+        inertia tensor, whose entrywise factored inverse is slow to simplify)."""
+        adj, det = self.M.adjugate(), self.M.det()
+        low = lambda X: (-(adj * X)).applyfunc(lambda e: sp.expand(e) / det)
+        Z3, I3 = sp.zeros(3), sp.eye(3)
+        A = sp.Matrix.vstack(sp.Matrix.hstack(Z3, I3),
+                             sp.Matrix.hstack(low(self.K), low(self.D)))
+        B = sp.Matrix.vstack(sp.zeros(3, len(U)), low(self.G))
+        c = sp.Matrix.vstack(sp.zeros(3, 1), low(self.c))
+        return A, B, c
 
-def linearize(F=None):
+
+def linearize(F=None, general=False):
     """Linearize the implicit equations about ``q = q' = q'' = 0``: (8)-(10).
 
     Returns a :class:`LinearModel`. Coefficients are exact Jacobians of ``F``
     at the reference; the inputs ``u`` enter (4)-(6) linearly with
-    attitude-free coefficients, so ``G = dF/du`` there.
+    attitude-free coefficients, so ``G = dF/du`` there. ``general``: the
+    general model (``F`` of :func:`implicit_equations` with ``general``), whose
+    ``K`` carries the gravity-gradient stiffnesses and ``c`` the constant
+    gravity-gradient torque at zero attitude.
+
+    The Jacobians are taken at once as the directional derivative
+    ``d/de F(e v)`` at ``e = 0`` (``v`` all of q, q', q'', u), which is
+    ``J v``, linear in ``v``; each block is then read off that linear form.
     """
     if F is None:
-        F = implicit_equations()
-    zero = {v: 0 for v in Q + QD + QDD + U}
-    at0 = lambda m: m.subs(zero).applyfunc(sp.expand)
-    M = at0(F.jacobian(QDD))
-    D = at0(F.jacobian(QD))
-    K = at0(F.jacobian(Q))
-    G = at0(F.jacobian(U))
-    c = at0(F)
+        F = implicit_equations(general=general, expand=False)
+    V = Q + QD + QDD + U
+    e = sp.Dummy("e")
+    F1 = F.xreplace({v: e * v for v in V}).diff(e).xreplace({e: 0}).applyfunc(sp.expand)
+    M, D, K, G = (F1.jacobian(vs).applyfunc(sp.expand) for vs in (QDD, QD, Q, U))
+    c = F.subs({v: 0 for v in V}).applyfunc(sp.expand)
     secular = c.subs(eta, 0).applyfunc(sp.expand)
     return LinearModel(M, D, K, G, c, secular)
 

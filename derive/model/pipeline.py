@@ -13,7 +13,7 @@ from typing import Dict
 import sympy as sp
 
 from derive.model import closed_loop, euler, kinematics, linearize, rigid_body as model, transfer
-from derive.model.symbols import Q, QD
+from derive.model.symbols import PAPER_CASE, Q, QD
 
 
 @dataclass
@@ -40,6 +40,16 @@ class Derivation:
     cl_pd_eta: sp.Expr = None
     cl_nut_eta: sp.Expr = None
     cl_comb_eta: sp.Expr = None
+    # the general model (issue 10): full inertia tensor, gravity gradient;
+    # every field above is its special case Ixy = Iyz = gg = 0 (PAPER_CASE)
+    inertia_full: sp.Matrix = None
+    residual_full: sp.Matrix = None     # general (4)-(6), = 0
+    dynamics_full: sp.Matrix = None
+    lin_full: linearize.LinearModel = None
+    state_space_full: tuple = None
+    P_full: sp.Matrix = None
+    g_full: sp.Matrix = None
+    cl_comb_full: list = None           # coefficients, descending s, unexpanded
     times: Dict[str, float] = field(default_factory=dict)
 
     def model_hash(self):
@@ -75,29 +85,55 @@ class Stages:
         return _Stage()
 
 
+def paper_case(expr):
+    """``expr`` (an expression or matrix of the general model) at
+    ``Ixy = Iyz = gg = 0``: the paper's model."""
+    return expr.xreplace(PAPER_CASE)
+
+
+def _euler_stage(d):
+    """(3)-(6) derived once, in general; the paper's by substitution."""
+    d.residual_full = euler.euler_residual(general=True)
+    d.residual = paper_case(d.residual_full).applyfunc(sp.expand)
+    raw = euler.euler_residual(expand=False, general=True)
+    d.dynamics_full = euler.dynamics(residual=raw)
+    d.dynamics = euler.dynamics(residual=paper_case(raw))
+
+
+def _linear_stage(d):
+    """(8)-(10) linearized once, in general; the paper's by substitution."""
+    d.lin_full = linearize.linearize(general=True)
+    d.lin = d.lin_full.special_case(PAPER_CASE)
+    d.paper_lin, _ = linearize.paper_equations(d.lin)
+    d.state_space = d.lin.state_space()
+    d.state_space_full = d.lin_full.state_space_adjugate()
+
+
 def run(stages=None):
     """Run the symbolic pipeline: model -> Euler -> linearization ->
     polynomials -> closed loops. Returns a :class:`Derivation`.
 
-    Stages follow the paper: (1)-(2), (3)-(7), (8)-(13), (14)-(24), (25)-(41)."""
+    Stages follow the paper: (1)-(2), (3)-(7), (8)-(13), (14)-(24), (25)-(41).
+    Euler's equation and the linearization are derived once for the general
+    model (full inertia tensor, gravity gradient); the paper's expressions are
+    its special case ``Ixy = Iyz = gg = 0``."""
     st = stages or Stages(quiet=True)
     d = Derivation()
     with st("model"):
         d.inertia = model.inertia_matrix()
+        d.inertia_full = model.inertia_full()
         d.momentum = model.angular_momentum(sp.symbols("omega_x omega_y omega_z", real=True),
                                             sp.Symbol("h", real=True), sp.Symbol("eta", real=True))
         d.rates_exact = kinematics.body_rate(Q, QD)
         d.rates_small = kinematics.body_rate_small_angle(Q, QD)
     with st("Euler equations"):
-        d.residual = euler.euler_residual()
-        d.dynamics = euler.dynamics()
+        _euler_stage(d)
     with st("linearization"):
-        d.lin = linearize.linearize()
-        d.paper_lin, _ = linearize.paper_equations(d.lin)
-        d.state_space = d.lin.state_space()
+        _linear_stage(d)
     with st("polynomials"):
+        d.P_full, d.g_full = transfer.polynomial_matrix(d.lin_full, paper_form=False)
         d.P0, _ = transfer.polynomial_matrix(d.lin, eta_value=0)
-        d.P, d.g = transfer.polynomial_matrix(d.lin, paper_form=False)
+        d.P, d.g = paper_case(d.P_full), paper_case(d.g_full)
         d.tp = transfer.transfer_polynomials(d.lin)
         d.tp_phys = d.tp.physical()
     with st("closed loops"):
@@ -106,5 +142,6 @@ def run(stages=None):
         d.cl_pd_eta = closed_loop.charpoly_pd_general(d.P, d.g)
         d.cl_nut_eta = closed_loop.charpoly_nutation_general(d.P, d.g)
         d.cl_comb_eta = closed_loop.charpoly_combined_general(d.P, d.g)
+        d.cl_comb_full = transfer.combined_charpoly_coefficients(d.P_full, d.g_full)
     d.times = dict(st.times)
     return d

@@ -7,8 +7,8 @@ import math
 
 import sympy as sp
 
-from derive.model import validity
-from derive.model.symbols import Ix, Iy, Iz, Ixz
+from derive.model import kinematics, validity
+from derive.model.symbols import Ix, Iy, Iz, Ixy, Ixz, Iyz, Q, gg, w0
 
 
 def inertia_matrix():
@@ -17,6 +17,41 @@ def inertia_matrix():
     ``I = [[Ix, 0, -Ixz], [0, Iy, 0], [-Ixz, 0, Iz]]`` (x yaw, y roll, z pitch).
     """
     return sp.Matrix([[Ix, 0, -Ixz], [0, Iy, 0], [-Ixz, 0, Iz]])
+
+
+def inertia_full():
+    """Inertia tensor with all three products of inertia, the general form of (1).
+
+    ``I = [[Ix, -Ixy, -Ixz], [-Ixy, Iy, -Iyz], [-Ixz, -Iyz, Iz]]``: the standard
+    sign, of which the paper's I13 = -Ixz is the special case ``Ixy = Iyz = 0``.
+    """
+    return sp.Matrix([[Ix, -Ixy, -Ixz], [-Ixy, Iy, -Iyz], [-Ixz, -Iyz, Iz]])
+
+
+def local_vertical(q=Q):
+    """The local vertical in body axes, ``r = C_bo (1, 0, 0)``.
+
+    The orbit frame of (7) turns at ``+omega_0`` about its z (pitch, orbit
+    normal) axis; its x (yaw) axis is the local vertical (zenith with y along
+    the velocity, or equally nadir with y against it: (7) fixes only the
+    rotation about z). The gravity-gradient torque is even in ``r``, so its
+    sign does not enter.
+    """
+    return kinematics.C_bo(q) * sp.Matrix([1, 0, 0])
+
+
+def gravity_gradient(q=Q, inertia=None):
+    """Gravity-gradient torque of a circular orbit, exact in attitude, scaled
+    by ``gg``: ``gg 3 omega_0^2 r x (I r)`` (body axes), ``r`` the
+    :func:`local_vertical`, ``I`` the :func:`inertia_full` tensor (general (1)).
+
+    At zero attitude it is ``gg 3 omega_0^2 (0, Ixz, -Ixy)``: a constant roll
+    torque (three times the secular term of (9), same sign) and, with
+    ``Ixy``, a constant pitch torque. It enters (3) beside ``(Tx, Ty, Tz)``.
+    """
+    I = inertia_full() if inertia is None else inertia
+    r = local_vertical(q)
+    return gg * 3 * w0**2 * r.cross(I * r)
 
 
 def wheel_axis(eta):
@@ -32,9 +67,11 @@ def wheel_momentum(h, eta):
     return h * wheel_axis(eta)
 
 
-def angular_momentum(w, h, eta):
-    """Total angular momentum ``H = I w + h_w`` in body axes, eq. (2)."""
-    return inertia_matrix() * sp.Matrix(w) + wheel_momentum(h, eta)
+def angular_momentum(w, h, eta, general=False):
+    """Total angular momentum ``H = I w + h_w`` in body axes, eq. (2): with the
+    inertia (1), or with the full tensor (:func:`inertia_full`) when ``general``."""
+    I = inertia_full() if general else inertia_matrix()
+    return I * sp.Matrix(w) + wheel_momentum(h, eta)
 
 
 # --------------------------------------------------------------------------

@@ -79,3 +79,21 @@ P_UNITS = ("torque s^2", "torque s^2", "torque s^2", "torque s^2", "rad/s")
 X_UNITS = ("rad", "rad", "rad", "rad/s", "rad/s", "rad/s", "torque s", "rad")
 U_UNITS = ("torque", "rad/s", "torque", "torque", "torque")
 Z_UNITS = ("rad", "rad", "rad", "rad/s", "rad/s", "rad/s")
+
+# --------------------------------------------------------------------------
+# The general model (issue 10): all products of inertia, gravity gradient
+# --------------------------------------------------------------------------
+#: The other two products of inertia, in ``I = [[Ix, -Ixy, -Ixz], [-Ixy, Iy,
+#: -Iyz], [-Ixz, -Iyz, Iz]]`` (the sign convention of (1), I13 = -Ixz).
+Ixy, Iyz = sp.symbols("I_xy I_yz", real=True)
+#: Scale of the gravity-gradient torque: 0 gives the paper's model, 1 the physical one.
+gg = sp.Symbol("g_g", real=True)
+
+#: Parameter vector pf of the general model (order fixed).
+PF = (Ix, Iy, Iz, Ixy, Ixz, Iyz, w0, gg)
+PF_NAMES = ("Ix", "Iy", "Iz", "Ixy", "Ixz", "Iyz", "omega_0", "gg")
+PF_UNITS = ("torque s^2", "torque s^2", "torque s^2", "torque s^2", "torque s^2",
+            "torque s^2", "rad/s", "-")
+
+#: The substitution that turns the general model into the paper's, exactly.
+PAPER_CASE = {Ixy: 0, Iyz: 0, gg: 0}

@@ -102,3 +102,57 @@ def pointing_transfer_functions(tp, kp_, kd_, k_):
     Gc = kp_ + kd_ * s
     CL = tp.Gamma + Gc * (tp.Delta + k_ * tp.B)
     return {"theta": Gc * tp.Delta / CL, "phi": Gc * tp.B / CL}
+
+
+
+def _padd(*ps):
+    n = max(len(p) for p in ps)
+    return [sp.Add(*(p[i] for p in ps if i < len(p))) for i in range(n)]
+
+
+def _pmul(a, b):
+    out = [[] for _ in range(len(a) + len(b) - 1)]
+    for i, x in enumerate(a):
+        for j, y in enumerate(b):
+            if x != 0 and y != 0:
+                out[i + j].append(x * y)
+    return [sp.Add(*t) for t in out]
+
+
+def _plist(e):
+    """Ascending coefficients in s of a polynomial entry of P(s)."""
+    e = sp.expand(e)
+    return [e.coeff(s, n) for n in range(sp.degree(e, s) + 1)] if e != 0 else [sp.Integer(0)]
+
+
+def combined_charpoly_coefficients(P, g):
+    """Coefficients (descending powers of s, 9 of them) of the combined law's
+    characteristic polynomial ``den det(P) + row adj(P) g`` with ``row = [0,
+    k (KP + KD s) den + K_nut s, (KP + KD s) den]``, ``den = (1 + tau1 s)(1 +
+    tau2 s)`` ((25)-(27) with (37)-(38); the same polynomial as
+    :func:`derive.model.closed_loop.charpoly_combined_general`), computed by
+    polynomial arithmetic in s on the coefficients of the entries of ``P(s) =
+    M s^2 + D s + K`` (Laplace form of (8)-(10)) without multiplying them out:
+    for the general model (full inertia tensor, gravity gradient) the fully
+    expanded coefficients are many times larger to emit.
+    """
+    from derive.model.symbols import k, kd, knut, kp, tau1, tau2
+    L = [[_plist(P[i, j]) for j in range(3)] for i in range(3)]
+    # cofactors by their minors (rows and columns other than i, j, in order)
+    def cofactor(i, j):
+        r = [x for x in range(3) if x != i]
+        c = [x for x in range(3) if x != j]
+        m = _padd(_pmul(L[r[0]][c[0]], L[r[1]][c[1]]),
+                  [-t for t in _pmul(L[r[0]][c[1]], L[r[1]][c[0]])])
+        return [(-1) ** (i + j) * t for t in m]
+    C = [[cofactor(i, j) for j in range(3)] for i in range(3)]
+    det = _padd(*(_pmul(L[0][j], C[0][j]) for j in range(3)))
+    den = [sp.Integer(1), tau1 + tau2, tau1 * tau2]
+    gc = [kp, kd]
+    row = [[sp.Integer(0)], _padd(_pmul([k], _pmul(gc, den)), [0, knut]), _pmul(gc, den)]
+    # row adj(P) g, adj(P)[i][j] = C[j][i]
+    fb = _padd(*(_pmul(row[i], _pmul(C[j][i], [g[j]])) for i in range(3) for j in range(3)
+                 if g[j] != 0 and row[i] != [0]))
+    cl = _padd(_pmul(den, det), fb)
+    cl = cl + [sp.Integer(0)] * (9 - len(cl))
+    return cl[::-1]

@@ -34,7 +34,7 @@ from typing import Tuple
 import sympy as sp
 
 from derive.errors import InputError
-from derive.model.symbols import (Ix, Iy, Iz, Ixz, w0, h, eta, hdot, etadot, Tx, Ty, Tz, psi, phi, theta, wx, wy, wz, kp, kd, k, knut, tau1, tau2, theta_ref, tau_d, dt, hdot_max, omega_pw)
+from derive.model.symbols import (Ix, Iy, Iz, Ixy, Ixz, Iyz, gg, w0, h, eta, hdot, etadot, Tx, Ty, Tz, psi, phi, theta, wx, wy, wz, kp, kd, k, knut, tau1, tau2, theta_ref, tau_d, dt, hdot_max, omega_pw)
 
 
 @dataclass(frozen=True)
@@ -95,9 +95,10 @@ def _b(name):
 #: characteristic polynomials), ``controller`` (bm_ctrl_params),
 #: ``measurement`` (bm_ctrl_step's samples), ``design`` (what the design tools
 #: require beyond the model: a bias momentum, the network's time constants),
-#: ``simulation`` (the design tools' simulations).
+#: ``simulation`` (the design tools' simulations), ``model_full`` (pf of the
+#: general model: the full inertia tensor, the gravity-gradient scale).
 SCOPES = ("model", "state", "wheel", "gains", "controller", "measurement", "design",
-          "simulation")
+          "simulation", "model_full")
 
 #: The scopes the spacecraft files and command-line options are checked against.
 DESIGN_SCOPES = ("model", "wheel", "gains", "design", "simulation")
@@ -157,20 +158,51 @@ def _smallest_moment_at_least(bound):
     return sp.GreaterThan((Ix - bound) * (Iz - bound) - Ixz**2, 0)
 
 
+def _full_inertia():
+    return sp.Matrix([[Ix, -Ixy, -Ixz], [-Ixy, Iy, -Iyz], [-Ixz, -Iyz, Iz]])
+
+
+def _char_coefficients(M):
+    """``(e1, e2, e3)`` of a symmetric 3 x 3 ``M``: ``det(l E - M) = l^3 - e1 l^2
+    + e2 l - e3`` (trace, sum of the principal 2 x 2 minors, determinant). Its
+    roots, the eigenvalues, are real, so ``M`` is positive semidefinite exactly
+    when ``e1, e2, e3 >= 0`` (and definite when all are ``> 0``): at a negative
+    ``l`` every term of the polynomial would be ``<= 0`` and the first ``< 0``."""
+    e2 = sum(M[i, i] * M[j, j] - M[i, j] * M[j, i] for i, j in ((0, 1), (0, 2), (1, 2)))
+    return M.trace(), e2, M.det()
+
+
+def _psd(M, strict=False):
+    rel = sp.StrictGreaterThan if strict else sp.GreaterThan
+    return sp.And(*(rel(e, 0) for e in _char_coefficients(M)))
+
+
+def full_tensor_rules():
+    """The conditions on the full inertia tensor (general form of (1)),
+    without eigenvalues: positive definite; the principal moments ``l_i``
+    satisfy the triangle inequality, i.e. ``(tr I / 2) E - I`` (eigenvalues
+    ``(l_j + l_k - l_i) / 2``) is positive semidefinite; the smallest
+    principal moment at least ``BM_I_MIN``, i.e. ``I - BM_I_MIN E`` positive
+    semidefinite. Returns ``(definite, triangle, smallest)`` (SymPy relations)."""
+    I = _full_inertia()
+    E = sp.eye(3)
+    return (_psd(I, strict=True), _psd(I.trace() / 2 * E - I), _psd(I - _I_MIN * E))
+
+
 _I_MIN = _b("BM_I_MIN")
 
 #: The table. Order matters: element ranges before the compound rules.
 RULES = (
     Rule("Ix", _in(Ix, "BM_I_MIN", "BM_I_MAX"), "BM_ERR_RANGE",
-         "Ix in [1e-4, 1e8] (inertia units)", ("model",)),
+         "Ix in [1e-4, 1e8] (inertia units)", ("model", "model_full")),
     Rule("Iy", _in(Iy, "BM_I_MIN", "BM_I_MAX"), "BM_ERR_RANGE",
-         "Iy in [1e-4, 1e8] (inertia units)", ("model",)),
+         "Iy in [1e-4, 1e8] (inertia units)", ("model", "model_full")),
     Rule("Iz", _in(Iz, "BM_I_MIN", "BM_I_MAX"), "BM_ERR_RANGE",
-         "Iz in [1e-4, 1e8] (inertia units)", ("model",)),
+         "Iz in [1e-4, 1e8] (inertia units)", ("model", "model_full")),
     Rule("Ixz", _abs_le(Ixz, "BM_I_MAX"), "BM_ERR_RANGE",
-         "|Ixz| <= 1e8 (inertia units)", ("model",)),
+         "|Ixz| <= 1e8 (inertia units)", ("model", "model_full")),
     Rule("omega_0", _in(w0, "BM_OMEGA0_MIN", "BM_OMEGA0_MAX"), "BM_ERR_RANGE",
-         "omega_0 in [1e-7, 1e-2] rad/s", ("model",)),
+         "omega_0 in [1e-7, 1e-2] rad/s", ("model", "model_full")),
     Rule("Ix, Iz, Ixz", sp.StrictGreaterThan(Ix * Iz - Ixz**2, 0), "BM_ERR_INERTIA",
          "inertia (1) positive definite: Ix Iz - Ixz^2 > 0", ("model",)),
     Rule("Ix, Iy, Iz, Ixz",
@@ -180,6 +212,22 @@ RULES = (
          ("model",)),
     Rule("Ix, Iz, Ixz", _smallest_moment_at_least(_I_MIN), "BM_ERR_RANGE",
          "smallest principal moment of (1) >= 1e-4 (inertia units)", ("model",)),
+    Rule("Ixy", _abs_le(Ixy, "BM_I_MAX"), "BM_ERR_RANGE",
+         "|Ixy| <= 1e8 (inertia units)", ("model_full",)),
+    Rule("Iyz", _abs_le(Iyz, "BM_I_MAX"), "BM_ERR_RANGE",
+         "|Iyz| <= 1e8 (inertia units)", ("model_full",)),
+    Rule("gg", sp.And(sp.GreaterThan(gg, 0), sp.LessThan(gg, 1)), "BM_ERR_RANGE",
+         "gg in [0, 1] (gravity-gradient scale: 0 the paper's model, 1 physical)",
+         ("model_full",)),
+    Rule("Ix, Iy, Iz, Ixy, Ixz, Iyz", full_tensor_rules()[0], "BM_ERR_INERTIA",
+         "full inertia tensor positive definite (trace, principal 2x2 minors, "
+         "determinant > 0)", ("model_full",)),
+    Rule("Ix, Iy, Iz, Ixy, Ixz, Iyz", full_tensor_rules()[1], "BM_ERR_INERTIA",
+         "the triangle inequality of the principal moments of the full tensor: "
+         "(tr I / 2) E - I positive semidefinite", ("model_full",)),
+    Rule("Ix, Iy, Iz, Ixy, Ixz, Iyz", full_tensor_rules()[2], "BM_ERR_RANGE",
+         "smallest principal moment of the full tensor >= 1e-4 (inertia units): "
+         "I - 1e-4 E positive semidefinite", ("model_full",)),
     Rule("h", _abs_le(h, "BM_H_MAX"), "BM_ERR_RANGE", "|h| <= 1e5 (momentum units)",
          ("wheel", "state")),
     Rule("eta", _abs_le(eta, "BM_ETA_MAX"), "BM_ERR_RANGE", "|eta| <= 1 rad",
@@ -251,7 +299,7 @@ RULES = (
 )
 
 #: Symbol of each name a user writes (config fields, controller fields).
-SYMBOLS = {"Ix": Ix, "Iy": Iy, "Iz": Iz, "Ixz": Ixz, "omega_0": w0, "h": h, "eta": eta,
+SYMBOLS = {"Ix": Ix, "Iy": Iy, "Iz": Iz, "Ixz": Ixz, "Ixy": Ixy, "Iyz": Iyz, "gg": gg, "omega_0": w0, "h": h, "eta": eta,
            "psi": psi, "phi": phi, "theta": theta, "wx": wx, "wy": wy, "wz": wz,
            "h_dot": hdot, "eta_dot": etadot, "Tx": Tx, "Ty": Ty, "Tz": Tz,
            "kp": kp, "kd": kd, "k": k, "knut": knut, "tau1": tau1, "tau2": tau2,
@@ -337,6 +385,9 @@ FUNCTION_SCOPES = {
     "charpoly_pd": ("model", "wheel", "gains"),
     "charpoly_nutation": ("model", "wheel", "gains"),
     "charpoly_combined": ("model", "wheel", "gains"),
+    "dynamics_full": ("model_full", "state"),
+    "linear_model_full": ("model_full", "wheel"),
+    "charpoly_combined_full": ("model_full", "wheel", "gains"),
 }
 
 
@@ -344,8 +395,8 @@ def call_values(function, args):
     """``{name: value}`` of a call of the generated CasADi ``function``
     (a ``casadi.Function`` of :mod:`generated.casadi_model`) with ``args``:
     vector inputs ``p``, ``x``, ``u`` split into their elements."""
-    from derive.model.symbols import P_NAMES, U_NAMES, X_NAMES
-    vec = {"p": P_NAMES, "x": X_NAMES, "u": U_NAMES}
+    from derive.model.symbols import P_NAMES, PF_NAMES, U_NAMES, X_NAMES
+    vec = {"p": P_NAMES, "pf": PF_NAMES, "x": X_NAMES, "u": U_NAMES}
     out = {}
     for i, a in enumerate(args):
         name = function.name_in(i)

@@ -60,6 +60,7 @@ typedef double bm_real;
 #define BM_NX 8 /* states x */
 #define BM_NU 5 /* inputs u */
 #define BM_NZ 6 /* linear states z */
+#define BM_NPF 8 /* parameters pf of the general model */
 
 #define BM_COS_PHI_MIN BM_R(1e-06) /* smallest |cos(phi)| the Euler-angle rates accept */
 #define BM_I_MIN BM_R(0.0001) /* smallest principal moment of inertia [inertia] */
@@ -204,6 +205,64 @@ int bm_charpoly_nutation(const bm_real p[BM_NP], bm_real h, bm_real eta, bm_real
  * Operations after CSE: 1644.
  */
 int bm_charpoly_combined(const bm_real p[BM_NP], bm_real h, bm_real eta, bm_real kp, bm_real kd, bm_real k, bm_real knut, bm_real tau1, bm_real tau2, bm_real coeffs[9]);
+
+/*
+ * bm_dynamics_full: Nonlinear model x' = f(x, u) of the general spacecraft: full inertia tensor,
+ * gravity-gradient torque of a circular orbit (exact in attitude, scaled by gg), exact
+ * Euler-angle kinematics and Euler's equation (3)-(6). Equals dynamics at Ixy = Iyz =
+ * gg = 0.
+ *
+ *   pf: parameters [Ix, Iy, Iz, Ixy, Ixz, Iyz, omega_0, gg]: inertia tensor [[Ix, -Ixy, -Ixz], [-Ixy, Iy, -Iyz], [-Ixz, -Iyz, Iz]] of the whole spacecraft, rotor included [torque s^2], orbit rate [rad/s], and the scale of the gravity-gradient torque 3 omega_0^2 r x (I r) (0: the paper's model, 1: physical) [-]
+ *   x: state [psi, phi, theta, wx, wy, wz, h, eta], as for dynamics
+ *   u: input [h_dot, eta_dot, Tx, Ty, Tz], as for dynamics (Tx, Ty, Tz: external torques besides the gravity gradient) [torque, rad/s]
+ *   xdot: state derivative, x' [units of x per s]
+ *
+ * Errors: BM_ERR_NULL, BM_ERR_NONFINITE, BM_ERR_INERTIA, BM_ERR_RANGE, BM_ERR_SINGULAR, BM_ERR_OVERFLOW.
+ * Operations after CSE: 328.
+ */
+int bm_dynamics_full(const bm_real pf[BM_NPF], const bm_real x[BM_NX], const bm_real u[BM_NU], bm_real xdot[BM_NX]);
+
+/*
+ * bm_linear_model_full: Linear model of the general spacecraft about the orbit frame, (8)-(10) with the full
+ * inertia tensor and the gravity gradient: z' = A z + B u + c, z and u as for
+ * linear_model; A carries the gravity-gradient stiffnesses, c the constant torques at
+ * zero attitude (secular term, gravity gradient, pivot). Equals linear_model at Ixy =
+ * Iyz = gg = 0.
+ *
+ *   pf: parameters [Ix, Iy, Iz, Ixy, Ixz, Iyz, omega_0, gg]: inertia tensor [[Ix, -Ixy, -Ixz], [-Ixy, Iy, -Iyz], [-Ixz, -Iyz, Iz]] of the whole spacecraft, rotor included [torque s^2], orbit rate [rad/s], and the scale of the gravity-gradient torque 3 omega_0^2 r x (I r) (0: the paper's model, 1: physical) [-]
+ *   h: wheel angular momentum, the rotor's spin momentum relative to the body (sign: spin direction) [torque s]
+ *   eta: pivot angle about roll [rad]
+ *   A: state matrix, row-major [units of z' per unit of z]
+ *   B: input matrix, row-major [units of z' per unit of u]
+ *   c: constant term, z' at z = 0, u = 0 [units of z']
+ *
+ * Errors: BM_ERR_NULL, BM_ERR_NONFINITE, BM_ERR_INERTIA, BM_ERR_RANGE, BM_ERR_OVERFLOW.
+ * Operations after CSE: 687.
+ */
+int bm_linear_model_full(const bm_real pf[BM_NPF], bm_real h, bm_real eta, bm_real A[BM_NZ * BM_NZ], bm_real B[BM_NZ * BM_NU], bm_real c[BM_NZ]);
+
+/*
+ * bm_charpoly_combined_full: Closed-loop characteristic polynomial of the combined law h_dot = (KP + KD s)(theta
+ * + k phi) + K_nut s phi / ((1 + tau1 s)(1 + tau2 s)) on the general linear model
+ * (linear_model_full), about the orbit frame held by the torques of c: (1 + tau1 s)(1
+ * + tau2 s) det(P(s) + g [0, k (KP + KD s) + G_nut, KP + KD s]). Degree 8, leading
+ * coefficient det(I) tau1 tau2. Equals charpoly_combined at Ixy = Iyz = gg = 0.
+ *
+ *   pf: parameters [Ix, Iy, Iz, Ixy, Ixz, Iyz, omega_0, gg]: inertia tensor [[Ix, -Ixy, -Ixz], [-Ixy, Iy, -Iyz], [-Ixz, -Iyz, Iz]] of the whole spacecraft, rotor included [torque s^2], orbit rate [rad/s], and the scale of the gravity-gradient torque 3 omega_0^2 r x (I r) (0: the paper's model, 1: physical) [-]
+ *   h: wheel angular momentum, the rotor's spin momentum relative to the body (sign: spin direction) [torque s]
+ *   eta: pivot angle about roll [rad]
+ *   kp: proportional gain KP [torque/rad]
+ *   kd: derivative gain KD [torque s/rad]
+ *   k: roll weight k, (25) [-]
+ *   knut: network gain K_nut, (37) [torque s/rad]
+ *   tau1: network time constant tau1 [s]
+ *   tau2: network time constant tau2 [s]
+ *   coeffs: coefficients, descending powers of s [coefficient of s^n: torque^3 s^n]
+ *
+ * Errors: BM_ERR_NULL, BM_ERR_NONFINITE, BM_ERR_INERTIA, BM_ERR_RANGE, BM_ERR_OVERFLOW.
+ * Operations after CSE: 651.
+ */
+int bm_charpoly_combined_full(const bm_real pf[BM_NPF], bm_real h, bm_real eta, bm_real kp, bm_real kd, bm_real k, bm_real knut, bm_real tau1, bm_real tau2, bm_real coeffs[9]);
 
 /*
  * ---------------------------------------------------------------------------

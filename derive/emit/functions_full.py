@@ -1,0 +1,118 @@
+"""The emitted functions of the general model (issue 10): full inertia tensor
+(the general form of (1)) and the gravity-gradient torque, with
+``pf = [Ix, Iy, Iz, Ixy, Ixz, Iyz, omega_0, gg]``.
+
+``dynamics_full``, ``linear_model_full`` and ``charpoly_combined_full`` are
+the general (3)-(6), (8)-(10) and the combined law's characteristic
+polynomial ((25)-(27) with (37)-(38)); at ``Ixy = Iyz = gg = 0`` they equal
+``dynamics``, ``linear_model`` and ``charpoly_combined`` of
+:mod:`derive.emit.functions` (the report shows it symbolically, the tests
+numerically). Their guards are the ``model_full`` rules of
+:mod:`derive.model.validity`.
+"""
+import sympy as sp
+
+from derive.codegen.spec import Arg, FunctionSpec, Guard, Out
+from derive.emit.functions import COS_PHI_MIN, COS_PHI_MIN_NAME, table_guards
+from derive.model import validity
+from derive.model.symbols import (PF, PF_NAMES, U, U_NAMES, X, X_NAMES, eta, h, k, kd, knut,
+                                  kp, phi, tau1, tau2)
+
+
+def pf_arg():
+    """The parameter vector ``pf`` of the general model (``BM_NPF`` elements)."""
+    return Arg("pf", PF, "parameters [Ix, Iy, Iz, Ixy, Ixz, Iyz, omega_0, gg]: inertia "
+               "tensor [[Ix, -Ixy, -Ixz], [-Ixy, Iy, -Iyz], [-Ixz, -Iyz, Iz]] of the whole "
+               "spacecraft, rotor included [torque s^2], orbit rate [rad/s], and the scale "
+               "of the gravity-gradient torque 3 omega_0^2 r x (I r) (0: the paper's model, "
+               "1: physical) [-]", size_macro="BM_NPF", element_names=PF_NAMES)
+
+
+def _scalar(sym, name, doc):
+    return Arg(name, (sym,), doc, scalar=True)
+
+
+def _inputs(*args):
+    return [s_ for a in args for s_ in a.symbols]
+
+
+def _dynamics_full(d, pf):
+    x_arg = Arg("x", X, "state [psi, phi, theta, wx, wy, wz, h, eta], as for dynamics",
+                size_macro="BM_NX", element_names=X_NAMES)
+    u_arg = Arg("u", U, "input [h_dot, eta_dot, Tx, Ty, Tz], as for dynamics (Tx, Ty, Tz: "
+                "external torques besides the gravity gradient) [torque, rad/s]",
+                size_macro="BM_NU", element_names=U_NAMES)
+    sing = Guard(sp.GreaterThan(sp.Abs(sp.cos(phi)), sp.Symbol(COS_PHI_MIN_NAME, positive=True)),
+                 "BM_ERR_SINGULAR",
+                 f"Euler-angle singularity: |cos(phi)| < BM_COS_PHI_MIN ({COS_PHI_MIN:g})")
+    return FunctionSpec(
+        "dynamics_full",
+        "Nonlinear model x' = f(x, u) of the general spacecraft: full inertia tensor, "
+        "gravity-gradient torque of a circular orbit (exact in attitude, scaled by gg), "
+        "exact Euler-angle kinematics and Euler's equation (3)-(6). Equals dynamics at "
+        "Ixy = Iyz = gg = 0.",
+        (pf, x_arg, u_arg),
+        (Out("xdot", (len(X), 1), tuple(d.dynamics_full),
+             "state derivative, x' [units of x per s]", size_macro="BM_NX"),),
+        table_guards(_inputs(pf, x_arg, u_arg), validity.FUNCTION_SCOPES["dynamics_full"])
+        + (sing,))
+
+
+def _linear_model_full(d, pf, h_arg, eta_arg):
+    A, B, c = d.state_space_full
+    return FunctionSpec(
+        "linear_model_full",
+        "Linear model of the general spacecraft about the orbit frame, (8)-(10) with the "
+        "full inertia tensor and the gravity gradient: z' = A z + B u + c, z and u as for "
+        "linear_model; A carries the gravity-gradient stiffnesses, c the constant torques "
+        "at zero attitude (secular term, gravity gradient, pivot). Equals linear_model at "
+        "Ixy = Iyz = gg = 0.",
+        (pf, h_arg, eta_arg),
+        (Out("A", (6, 6), tuple(A), "state matrix, row-major [units of z' per unit of z]",
+             size_macro="BM_NZ * BM_NZ"),
+         Out("B", (6, 5), tuple(B), "input matrix, row-major [units of z' per unit of u]",
+             size_macro="BM_NZ * BM_NU"),
+         Out("c", (6, 1), tuple(c), "constant term, z' at z = 0, u = 0 [units of z']",
+             size_macro="BM_NZ")),
+        table_guards(_inputs(pf, h_arg, eta_arg), validity.FUNCTION_SCOPES["linear_model_full"]))
+
+
+def _charpoly_combined_full(d, pf, h_arg, eta_arg):
+    args = (pf, h_arg, eta_arg,
+            _scalar(kp, "kp", "proportional gain KP [torque/rad]"),
+            _scalar(kd, "kd", "derivative gain KD [torque s/rad]"),
+            _scalar(k, "k", "roll weight k, (25) [-]"),
+            _scalar(knut, "knut", "network gain K_nut, (37) [torque s/rad]"),
+            _scalar(tau1, "tau1", "network time constant tau1 [s]"),
+            _scalar(tau2, "tau2", "network time constant tau2 [s]"))
+    return FunctionSpec(
+        "charpoly_combined_full",
+        "Closed-loop characteristic polynomial of the combined law h_dot = (KP + KD s)"
+        "(theta + k phi) + K_nut s phi / ((1 + tau1 s)(1 + tau2 s)) on the general linear "
+        "model (linear_model_full), about the orbit frame held by the torques of c: "
+        "(1 + tau1 s)(1 + tau2 s) det(P(s) + g [0, k (KP + KD s) + G_nut, KP + KD s]). "
+        "Degree 8, leading coefficient det(I) tau1 tau2. Equals charpoly_combined at "
+        "Ixy = Iyz = gg = 0.",
+        args,
+        (Out("coeffs", (9, 1), tuple(d.cl_comb_full),
+             "coefficients, descending powers of s [coefficient of s^n: torque^3 s^n]"),),
+        table_guards(_inputs(*args), validity.FUNCTION_SCOPES["charpoly_combined_full"]))
+
+
+def specs(d):
+    """FunctionSpecs of the general model: ``dynamics_full(pf, x, u)``,
+    ``linear_model_full(pf, h, eta)``, ``charpoly_combined_full(pf, h, eta, kp,
+    kd, k, knut, tau1, tau2)`` (general (3)-(6), (8)-(10), and the combined law
+    (25)-(27) with (37)-(38))."""
+    pf = pf_arg()
+    h_arg = _scalar(h, "h", "wheel angular momentum, the rotor's spin momentum relative to "
+                   "the body (sign: spin direction) [torque s]")
+    eta_arg = _scalar(eta, "eta", "pivot angle about roll [rad]")
+    return [_dynamics_full(d, pf), _linear_model_full(d, pf, h_arg, eta_arg),
+            _charpoly_combined_full(d, pf, h_arg, eta_arg)]
+
+
+def casadi_section(env):
+    """The CasADi module's ``PF_NAMES`` (the order of ``pf``), rendered from
+    ``templates/casadi/general_names.py.j2``."""
+    return env.get_template("casadi/general_names.py.j2").render(pf_names=repr(list(PF_NAMES)))
