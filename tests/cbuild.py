@@ -11,7 +11,8 @@ CDIR = ROOT / "generated" / "c"
 STRICT = ["-std=c99", "-Wall", "-Wextra", "-Wpedantic", "-Wconversion",
           "-Wdouble-promotion", "-Werror"]
 MODEL_SOURCES = ["bm_dynamics.c", "bm_linear_model.c", "bm_transfer_polynomials.c",
-                 "bm_charpoly_pd.c", "bm_charpoly_nutation.c", "bm_charpoly_combined.c"]
+                 "bm_charpoly_pd.c", "bm_charpoly_nutation.c", "bm_charpoly_combined.c",
+                 "bm_dynamics_full.c", "bm_linear_model_full.c", "bm_charpoly_combined_full.c"]
 
 
 def compile_library(out_dir, precision="double", sources=None, extra=(), opt="-O2"):
@@ -43,6 +44,9 @@ class Model:
             "bm_charpoly_pd": [P, R, R, R, R, R, P],
             "bm_charpoly_nutation": [P, R, R, R, R, R, R, R, P],
             "bm_charpoly_combined": [P, R, R, R, R, R, R, R, R, P],
+            "bm_dynamics_full": [P, P, P, P],
+            "bm_linear_model_full": [P, R, R, P, P, P],
+            "bm_charpoly_combined_full": [P, R, R, R, R, R, R, R, R, P],
         }
         for name, args in sig.items():
             f = getattr(self.lib, name)
@@ -91,6 +95,24 @@ class Model:
         c, cp = self.arr(None, 9)
         rc = self.lib.bm_charpoly_combined(pp, h, eta, kp, kd, k, knut, tau1, tau2, cp)
         return rc, c.astype(float)
+
+    # the general model (pf of 8 elements): same outputs as dynamics,
+    # linear_model, charpoly_combined
+    def dynamics_full(self, pf, x, u):
+        (pa, pp), (xa, xp), (ua, up) = self.arr(pf), self.arr(x), self.arr(u)
+        out, op = self.arr(None, 8)
+        return self.lib.bm_dynamics_full(pp, xp, up, op), out.astype(float)
+
+    def linear_model_full(self, pf, h, eta):
+        pa, pp = self.arr(pf)
+        (A, Ap), (B, Bp), (c, cp) = (self.arr(None, n) for n in (36, 30, 6))
+        rc = self.lib.bm_linear_model_full(pp, h, eta, Ap, Bp, cp)
+        return rc, A.reshape(6, 6).astype(float), B.reshape(6, 5).astype(float), c.astype(float)
+
+    def charpoly_combined_full(self, pf, *gains):
+        pa, pp = self.arr(pf)
+        c, cp = self.arr(None, 9)
+        return self.lib.bm_charpoly_combined_full(pp, *gains, cp), c.astype(float)
 
 
 def error_codes():

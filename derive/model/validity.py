@@ -186,7 +186,14 @@ def full_tensor_rules():
     semidefinite. Returns ``(definite, triangle, smallest)`` (SymPy relations)."""
     I = _full_inertia()
     E = sp.eye(3)
-    return (_psd(I, strict=True), _psd(I.trace() / 2 * E - I), _psd(I - _I_MIN * E))
+    e1, e2, e3 = _char_coefficients(I)
+    m = _I_MIN
+    # the coefficients e2, e3 of I - m E, written through those of I (so that
+    # the bound enters each guard once and shares nothing with the outputs);
+    # its e1 = tr I - 3 m >= 0 already follows from Ix, Iy, Iz >= m
+    shifted = (e2 - m * (2 * e1 - 3 * m), e3 - m * (e2 - m * (e1 - m)))
+    smallest = sp.And(*(sp.GreaterThan(c, 0) for c in shifted))
+    return (_psd(I, strict=True), _psd(I.trace() / 2 * E - I), smallest)
 
 
 _I_MIN = _b("BM_I_MIN")
