@@ -312,4 +312,104 @@ def render(d, env):
         params=", ".join(f"{n} = {float(v):g}" for n, v in paper.TABLE_I_PARAMETERS.items()),
         mf=_model_facts(d),
     )
-    return env.get_template("report/DERIVATION.md.j2").render(**ctx)
+    return (env.get_template("report/DERIVATION.md.j2").render(**ctx)
+            + general_model_section(d, env))
+
+
+# --------------------------------------------------------------------------
+# The general model (issue 10): its reduction to the paper's, and its new terms
+# --------------------------------------------------------------------------
+
+#: Illustrative products of inertia for the sizes of the new terms: 1 % of
+#: Table I's Ixz each (Table I has none), with gravity gradient on (gg = 1).
+GENERAL_PRODUCT_FRACTION = sp.Rational(1, 100)
+
+
+def _zero_after(diff):
+    """True when every entry of ``diff`` (rational functions) is exactly 0."""
+    return all(sp.expand(sp.numer(sp.together(e))) == 0 for e in sp.Matrix(diff))
+
+
+def _reductions(d):
+    """``(what, paper's counterpart, verdict)``: each general expression at
+    ``Ixy = Iyz = gg = 0`` minus the paper's, by symbolic subtraction."""
+    from derive.model.symbols import PAPER_CASE, Q, QD, QDD
+    pc = lambda m: m.xreplace(PAPER_CASE)
+    ok = lambda z: "0: identical" if z else "DIFFERS"
+    rows = [("inertia tensor", "(1)", ok(_zero_after(pc(d.inertia_full) - d.inertia))),
+            ("Euler's equation, general (4)-(6)", "(4)-(6) as printed",
+             ok(_zero_after(pc(d.residual_full) - paper.euler_4_6()))),
+            ("dynamics_full", "dynamics", ok(_zero_after(pc(d.dynamics_full) - d.dynamics)))]
+    lin = d.lin_full.special_case(PAPER_CASE)
+    for name in ("M", "D", "K", "G", "c"):
+        rows.append((f"linearization, {name}", f"{name} of (8)-(10)",
+                     ok(_zero_after(getattr(lin, name) - getattr(d.lin, name)))))
+    printed = linearize.paper_equations(lin)[0] - paper.linear_8_10(Q, QD, QDD)
+    rows.append(("general (8)-(10)", "(8)-(10) as printed",
+                 "the secular term only: $" + _tex(printed.applyfunc(sp.expand).T) + "$"))
+    for name, a, b in zip(("A", "B", "c"), d.state_space_full, d.state_space):
+        rows.append((f"linear_model_full, {name}", f"linear_model, {name}",
+                     ok(_zero_after(pc(a) - b))))
+    comb = sum(pc(c) * s**(8 - i) for i, c in enumerate(d.cl_comb_full))
+    rows.append(("charpoly_combined_full", "charpoly_combined (and through it (31), (41))",
+                 ok(sp.expand(comb - d.cl_comb_eta) == 0)))
+    return rows
+
+
+def _term_name(block, row, col, mono):
+    from derive.model.symbols import Ixy, Iyz, gg
+    who = [n for n, v in (("Ixy", Ixy), ("Iyz", Iyz)) if mono.has(v)]
+    if block == "c":
+        return "constant gravity-gradient torque at zero attitude" if mono.has(gg) else \
+            "constant torque at zero attitude from " + ", ".join(who)
+    if mono.has(gg):
+        kind = {"K": "gravity-gradient stiffness", "D": "gravity-gradient damping",
+                "M": "gravity-gradient inertia"}[block]
+        return kind + (" through " + ", ".join(who) if who else "")
+    kind = {"K": "stiffness", "D": "gyroscopic coupling", "M": "inertial coupling"}[block]
+    return f"{kind} by {', '.join(who)}"
+
+
+def _new_terms(d):
+    """The terms of the general (8)-(10) that the paper's lack, each with its
+    name and its size at Table I values (``Ixy = Iyz`` =
+    :data:`GENERAL_PRODUCT_FRACTION` of Ixz, ``gg = 1``, eta = 0)."""
+    from derive.model.symbols import Ixy, Iyz, Q, QD, QDD, eta, gg
+    sub = numeric.substitution(paper.TABLE_I_PARAMETERS)
+    ixz = sub[Ixz]
+    vals = {**sub, Ixy: GENERAL_PRODUCT_FRACTION * ixz, Iyz: GENERAL_PRODUCT_FRACTION * ixz,
+            gg: 1, eta: 0}
+    var = {"M": [_DISPLAY[v] for v in QDD], "D": [_DISPLAY[v] for v in QD], "K": list(Q)}
+    rows = []
+    for block in ("M", "D", "K", "c"):
+        new, old = getattr(d.lin_full, block), getattr(d.lin, block)
+        for i in range(new.rows):
+            for j in range(new.cols):
+                diff = sp.expand(new[i, j] - old[i, j])
+                if diff == 0:
+                    continue
+                groups = {}
+                for mono in sp.Add.make_args(diff):
+                    key = _term_name(block, i, j, mono)
+                    groups[key] = groups.get(key, 0) + mono
+                for name, term in groups.items():
+                    size = float(term.xreplace(vals))
+                    what = "1" if block == "c" else sp.latex(var[block][j])
+                    rows.append((("(8)", "(9)", "(10)")[i], what, _tex(sp.factor(term)), name,
+                                 f"{size:.4g}"))
+    return rows
+
+
+def general_model_section(d, env):
+    """The report's section on the general model (full inertia tensor,
+    gravity gradient): the reduction to the paper's (1), (4)-(10), the
+    emitted functions and the combined law's polynomial ((25)-(27) with
+    (37)-(38)), and the new terms of (8)-(10) with their sizes."""
+    from derive.model.symbols import Ixy, Iyz
+    I = d.inertia_full
+    return env.get_template("report/general_model.md.j2").render(
+        inertia=_tex(I), gravity=r"g_g\, 3\omega_0^2\, r \times (I r),\quad r = C_{bo}(1, 0, 0)^T",
+        reductions=_reductions(d), terms=_new_terms(d),
+        product=f"{float(GENERAL_PRODUCT_FRACTION * paper.TABLE_I_PARAMETERS['Ixz']):g}",
+        percent=f"{float(100 * GENERAL_PRODUCT_FRACTION):g}",
+        params=", ".join(f"{n} = {float(v):g}" for n, v in paper.TABLE_I_PARAMETERS.items()))
