@@ -14,7 +14,7 @@ import pytest
 import sympy as sp
 
 import cbuild
-from physical import Rx, Ry, Rz, random_spacecraft
+from physical import Rx, Ry, Rz, body_rate, random_spacecraft
 from test_generated_code import _match, _rel_close, kin_casadi
 
 TABLE_I = dict(Ix=17581.0, Iy=16533.0, Iz=3529.0, Ixz=482.0, omega_0=7.2722e-5, h=475.0)
@@ -33,8 +33,6 @@ def random_full(rng, omega_range=(1e-4, 2e-3), gg=1.0):
     that satisfy the triangle inequality, turned by a random rotation."""
     sc = random_spacecraft(rng, omega_range)
     lam = np.linalg.eigvalsh(full_tensor(sc["Ix"], sc["Iy"], sc["Iz"], 0, sc["Ixz"], 0))
-    Q, _ = np.linalg.qr(rng.normal(size=(3, 3)))
-    Q = Q @ np.diag(np.where(rng.uniform(size=3) < 0.5, 1.0, 1.0))
     # a moderate turn keeps yaw, roll, pitch recognisable
     ang = rng.uniform(-0.3, 0.3, 3)
     R = Rx(ang[0]) @ Ry(ang[1]) @ Rz(ang[2])
@@ -167,18 +165,19 @@ def test_ad_and_fd_linearization_match_linear_model_full(cm, cmodel, seed):
     assert np.allclose(B_l @ u0 + c_l.ravel(), 0.0, atol=1e-15)   # c: the constant torques
     assert np.abs(c_l).max() > 0
 
+    orbit = {"omega_0": pf[6]}
+
     def g_fd(z):
+        """z' from the C bm_dynamics_full, the rates mapped by the numpy
+        kinematics of tests/physical.py: q'' = S^-1 (w' - (dw/dq) q')."""
         q, qd = z[:3], z[3:]
-        w_of = lambda qq, qqd: dm(ca.Function("w", [], [kin_casadi(
-            pf[6], ca.DM(qq), ca.DM(qqd))])()["o0"]).ravel()
-        w = w_of(q, qd)
-        rc, xd = cmodel.dynamics_full(pf, np.r_[q, w, h, eta], u0)
+        rc, xd = cmodel.dynamics_full(pf, np.r_[q, body_rate(orbit, q, qd), h, eta], u0)
         assert rc == 0
         e = 1e-6
-        dwdq = (w_of(q + e * qd, qd) - w_of(q - e * qd, qd)) / (2 * e)
-        S = np.column_stack([(w_of(q, qd + e * c) - w_of(q, qd - e * c)) / (2 * e)
-                             for c in np.eye(3)])
-        return np.r_[xd[:3], np.linalg.solve(S, xd[3:6] - dwdq)]
+        dw = lambda dq, dqd: (body_rate(orbit, q + e * dq, qd + e * dqd)
+                              - body_rate(orbit, q - e * dq, qd - e * dqd)) / (2 * e)
+        S = np.column_stack([dw(0 * c, c) for c in np.eye(3)])
+        return np.r_[xd[:3], np.linalg.solve(S, xd[3:6] - dw(qd, 0 * qd))]
     step = 1e-6
     A_fd = np.column_stack([(g_fd(step * c) - g_fd(-step * c)) / (2 * step) for c in np.eye(6)])
     assert np.allclose(A_fd, A_l, rtol=1e-5, atol=1e-7 * np.abs(A_l).max())

@@ -58,6 +58,13 @@ def _dynamics_full(d, pf):
         + (sing,))
 
 
+#: The outputs of linear_model_full: name, shape, meaning, size macro (as linear_model's).
+_STATE_SPACE_OUTPUTS = (
+    ("A", (6, 6), "state matrix, row-major [units of z' per unit of z]", "BM_NZ * BM_NZ"),
+    ("B", (6, 5), "input matrix, row-major [units of z' per unit of u]", "BM_NZ * BM_NU"),
+    ("c", (6, 1), "constant term, z' at z = 0, u = 0 [units of z']", "BM_NZ"))
+
+
 def _linear_model_full(d, pf, h_arg, eta_arg):
     A, B, c = d.state_space_full
     return FunctionSpec(
@@ -68,12 +75,8 @@ def _linear_model_full(d, pf, h_arg, eta_arg):
         "at zero attitude (secular term, gravity gradient, pivot). Equals linear_model at "
         "Ixy = Iyz = gg = 0.",
         (pf, h_arg, eta_arg),
-        (Out("A", (6, 6), tuple(A), "state matrix, row-major [units of z' per unit of z]",
-             size_macro="BM_NZ * BM_NZ"),
-         Out("B", (6, 5), tuple(B), "input matrix, row-major [units of z' per unit of u]",
-             size_macro="BM_NZ * BM_NU"),
-         Out("c", (6, 1), tuple(c), "constant term, z' at z = 0, u = 0 [units of z']",
-             size_macro="BM_NZ")),
+        tuple(Out(n, shape, tuple(m), doc, size_macro=macro)
+              for (n, shape, doc, macro), m in zip(_STATE_SPACE_OUTPUTS, (A, B, c))),
         table_guards(_inputs(pf, h_arg, eta_arg), validity.FUNCTION_SCOPES["linear_model_full"]))
 
 

@@ -356,7 +356,8 @@ def _reductions(d):
     return rows
 
 
-def _term_name(block, row, col, mono):
+def _term_name(block, mono):
+    """Name of a new term ``mono`` of block M, D, K or c of the general (8)-(10)."""
     from derive.model.symbols import Ixy, Iyz, gg
     who = [n for n, v in (("Ixy", Ixy), ("Iyz", Iyz)) if mono.has(v)]
     if block == "c":
@@ -390,7 +391,7 @@ def _new_terms(d):
                     continue
                 groups = {}
                 for mono in sp.Add.make_args(diff):
-                    key = _term_name(block, i, j, mono)
+                    key = _term_name(block, mono)
                     groups[key] = groups.get(key, 0) + mono
                 for name, term in groups.items():
                     size = float(term.xreplace(vals))
