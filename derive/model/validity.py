@@ -167,9 +167,15 @@ def _char_coefficients(M):
     + e2 l - e3`` (trace, sum of the principal 2 x 2 minors, determinant). Its
     roots, the eigenvalues, are real, so ``M`` is positive semidefinite exactly
     when ``e1, e2, e3 >= 0`` (and definite when all are ``> 0``): at a negative
-    ``l`` every term of the polynomial would be ``<= 0`` and the first ``< 0``."""
+    ``l`` every term of the polynomial would be ``<= 0`` and the first ``< 0``.
+    Written through the entries, not multiplied out: near a boundary (a flat
+    body, whose principal moments nearly satisfy ``l_3 = l_1 + l_2``) the
+    expanded polynomials lose every digit to cancellation."""
     e2 = sum(M[i, i] * M[j, j] - M[i, j] * M[j, i] for i, j in ((0, 1), (0, 2), (1, 2)))
-    return M.trace(), e2, M.det()
+    det = (M[0, 0] * (M[1, 1] * M[2, 2] - M[1, 2] * M[2, 1])
+           - M[0, 1] * (M[1, 0] * M[2, 2] - M[1, 2] * M[2, 0])
+           + M[0, 2] * (M[1, 0] * M[2, 1] - M[1, 1] * M[2, 0]))
+    return M.trace(), e2, det
 
 
 def _psd(M, strict=False):

@@ -218,7 +218,7 @@ int bm_charpoly_combined(const bm_real p[BM_NP], bm_real h, bm_real eta, bm_real
  *   xdot: state derivative, x' [units of x per s]
  *
  * Errors: BM_ERR_NULL, BM_ERR_NONFINITE, BM_ERR_INERTIA, BM_ERR_RANGE, BM_ERR_SINGULAR, BM_ERR_OVERFLOW.
- * Operations after CSE: 318.
+ * Operations after CSE: 282.
  */
 int bm_dynamics_full(const bm_real pf[BM_NPF], const bm_real x[BM_NX], const bm_real u[BM_NU], bm_real xdot[BM_NX]);
 
@@ -237,7 +237,7 @@ int bm_dynamics_full(const bm_real pf[BM_NPF], const bm_real x[BM_NX], const bm_
  *   c: constant term, z' at z = 0, u = 0 [units of z']
  *
  * Errors: BM_ERR_NULL, BM_ERR_NONFINITE, BM_ERR_INERTIA, BM_ERR_RANGE, BM_ERR_OVERFLOW.
- * Operations after CSE: 678.
+ * Operations after CSE: 646.
  */
 int bm_linear_model_full(const bm_real pf[BM_NPF], bm_real h, bm_real eta, bm_real A[BM_NZ * BM_NZ], bm_real B[BM_NZ * BM_NU], bm_real c[BM_NZ]);
 
@@ -260,7 +260,7 @@ int bm_linear_model_full(const bm_real pf[BM_NPF], bm_real h, bm_real eta, bm_re
  *   coeffs: coefficients, descending powers of s [coefficient of s^n: torque^3 s^n]
  *
  * Errors: BM_ERR_NULL, BM_ERR_NONFINITE, BM_ERR_INERTIA, BM_ERR_RANGE, BM_ERR_OVERFLOW.
- * Operations after CSE: 641.
+ * Operations after CSE: 590.
  */
 int bm_charpoly_combined_full(const bm_real pf[BM_NPF], bm_real h, bm_real eta, bm_real kp, bm_real kd, bm_real k, bm_real knut, bm_real tau1, bm_real tau2, bm_real coeffs[9]);
 
