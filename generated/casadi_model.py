@@ -35,7 +35,7 @@ X_NAMES = ['psi', 'phi', 'theta', 'wx', 'wy', 'wz', 'h', 'eta']
 U_NAMES = ['h_dot', 'eta_dot', 'Tx', 'Ty', 'Tz']
 Z_NAMES = ['psi', 'phi', 'theta', 'psi_dot', 'phi_dot', 'theta_dot']
 
-__all__ = ["dynamics", "linear_model", "transfer_polynomials", "charpoly_pd", "charpoly_nutation", "charpoly_combined", "controller_coefficients", "controller_step", "MODEL_HASH", "P_NAMES", "X_NAMES", "U_NAMES", "Z_NAMES", "CTRL_PARAM_NAMES", "CTRL_COEF_NAMES", "CTRL_MEM_NAMES", "DOCS", "describe"]
+__all__ = ["dynamics", "linear_model", "transfer_polynomials", "charpoly_pd", "charpoly_nutation", "charpoly_combined", "dynamics_full", "linear_model_full", "charpoly_combined_full", "controller_coefficients", "controller_step", "PF_NAMES", "MODEL_HASH", "P_NAMES", "X_NAMES", "U_NAMES", "Z_NAMES", "CTRL_PARAM_NAMES", "CTRL_COEF_NAMES", "CTRL_MEM_NAMES", "DOCS", "describe"]
 
 
 def _build_dynamics():
@@ -1022,6 +1022,409 @@ def _build_charpoly_combined():
 charpoly_combined = _build_charpoly_combined()
 
 
+def _build_dynamics_full():
+    """Nonlinear model x' = f(x, u) of the general spacecraft: full inertia tensor, gravity-gradient torque of a circular orbit (exact in attitude, scaled by gg), exact Euler-angle kinematics and Euler's equation (3)-(6). Equals dynamics at Ixy = Iyz = gg = 0.
+
+    Operations after CSE: 282.
+    """
+    pf = ca.SX.sym("pf", 8)
+    x = ca.SX.sym("x", 8)
+    u = ca.SX.sym("u", 5)
+    Ix = pf[0]
+    Iy = pf[1]
+    Iz = pf[2]
+    Ixy = pf[3]
+    Ixz = pf[4]
+    Iyz = pf[5]
+    omega_0 = pf[6]
+    gg = pf[7]
+    psi = x[0]
+    phi = x[1]
+    theta = x[2]
+    wx = x[3]
+    wy = x[4]
+    wz = x[5]
+    h = x[6]
+    eta = x[7]
+    h_dot = u[0]
+    eta_dot = u[1]
+    Tx = u[2]
+    Ty = u[3]
+    Tz = u[4]
+    t0 = ca.sin(phi)
+    t1 = ca.cos(phi)
+    t2 = ca.sin(psi)
+    t3 = omega_0*t1
+    t4 = -t2*t3 + wy
+    t5 = ca.cos(psi)
+    t6 = -t3*t5 + wz
+    t7 = (t2*t4 + t5*t6)/t1
+    t8 = Ixz*Iyz
+    t9 = Ixy*Iz + t8
+    t10 = Iyz**2
+    t11 = Ixy**2
+    t12 = Ixz**2
+    t13 = Ixy*Iyz
+    t14 = (Ix*Iy*Iz - Ix*t10 - 2*Ixz*t13 - Iy*t12 - Iz*t11)**(-1)
+    t15 = ca.cos(eta)
+    t16 = -Ixz*wx - Iyz*wy + Iz*wz + h*t15
+    t17 = ca.sin(eta)
+    t18 = h*t17
+    t19 = Ix*wx - Ixy*wy - Ixz*wz + t18
+    t20 = ca.cos(theta)
+    t21 = t1*t20
+    t22 = ca.sin(theta)
+    t23 = t0*t20
+    t24 = t2*t23 - t22*t5
+    t25 = t2*t22 + t23*t5
+    t26 = -Ixz*t21 - Iyz*t24 + Iz*t25
+    t27 = Ix*t1*t20 - Ixy*t24 - Ixz*t25
+    t28 = 3*gg*omega_0**2
+    t29 = t14*(-Ty - t16*wx + t19*wz - t28*(-t21*t26 + t25*t27))
+    t30 = Ixz*Iy + t13
+    t31 = -Ixy*wx + Iy*wy - Iyz*wz
+    t32 = -Ixy*t21 + Iy*t24 - Iyz*t25
+    t33 = t14*(-Tz - eta_dot*t18 + h_dot*t15 - t19*wy - t28*(t1*t20*t32 - t24*t27) + t31*wx)
+    t34 = Iy*Iz - t10
+    t35 = t14*(-Tx + eta_dot*h*t15 + h_dot*t17 + t16*wy - t28*(t24*t26 - t25*t32) - t31*wz)
+    t36 = Ix*Iz - t12
+    t37 = Ix*Iyz + Ixy*Ixz
+    t38 = Ix*Iy - t11
+    t39 = Ix + Iy + Iz
+    t40 = Ixz*t30
+    t41 = -t9
+    t42 = Iy/2
+    t43 = Ix/2
+    t44 = Iz/2
+    t45 = t43 + t44
+    t46 = -t42 + t45
+    t47 = t42 + t43 - t44
+    t48 = t42 - t43 + t44
+    t49 = t10 - t46*t47
+    t50 = t11 + t12
+    t51 = -Ix*Iy - Ix*Iz - Iy*Iz + t10 + t50
+    xdot_out = ca.vertcat(omega_0*t0 + t0*t7 + wx, -t2*t6 + t4*t5, t7, -t29*t9 - t30*t33 - t34*t35, -t29*t36 - t33*t37 - t35*t9, -t29*t37 - t30*t35 - t33*t38, h_dot, eta_dot)
+    return ca.Function(
+        "dynamics_full",
+        [pf, x, u, ],
+        [xdot_out, ],
+        ["pf", "x", "u", ],
+        ["xdot", ],
+    )
+
+
+dynamics_full = _build_dynamics_full()
+
+
+def _build_linear_model_full():
+    """Linear model of the general spacecraft about the orbit frame, (8)-(10) with the full inertia tensor and the gravity gradient: z' = A z + B u + c, z and u as for linear_model; A carries the gravity-gradient stiffnesses, c the constant torques at zero attitude (secular term, gravity gradient, pivot). Equals linear_model at Ixy = Iyz = gg = 0.
+
+    Operations after CSE: 646.
+    """
+    pf = ca.SX.sym("pf", 8)
+    h = ca.SX.sym("h", 1)
+    eta = ca.SX.sym("eta", 1)
+    Ix = pf[0]
+    Iy = pf[1]
+    Iz = pf[2]
+    Ixy = pf[3]
+    Ixz = pf[4]
+    Iyz = pf[5]
+    omega_0 = pf[6]
+    gg = pf[7]
+    t0 = Iyz**2
+    t1 = Ix*t0
+    t2 = Ixy**2
+    t3 = Iz*t2
+    t4 = Ixz**2
+    t5 = Iy*t4
+    t6 = Ixz*Iyz
+    t7 = Ixy*t6
+    t8 = (Ix*Iy*Iz - t1 - t3 - t5 - 2*t7)**(-1)
+    t9 = Ixy*Iyz
+    t10 = ca.sin(eta)
+    t11 = h*t10
+    t12 = t11*t9
+    t13 = Ixz*Iy
+    t14 = t11*t13
+    t15 = omega_0**2
+    t16 = t15*t3
+    t17 = Iy**2
+    t18 = Iz*t15
+    t19 = ca.cos(eta)
+    t20 = h*t19
+    t21 = t0*t20
+    t22 = Iy*Iz
+    t23 = t20*t22
+    t24 = t15*t5
+    t25 = Iy*t15
+    t26 = Iz**2
+    t27 = t0*t15
+    t28 = Ixy*t27
+    t29 = Ixy*t26
+    t30 = t15*t29
+    t31 = 3*gg
+    t32 = 6*gg
+    t33 = t25*t6
+    t34 = t18*t6
+    t35 = Ix*t15
+    t36 = t35*t6
+    t37 = -3*Ix*Ixz*Iyz*gg*t15 + t33 - t36
+    t38 = Ixy*Iz
+    t39 = t20*t38
+    t40 = t20*t6
+    t41 = -Ix*Ixy*Iz*t15 - Ixy*Iy*Iz*t15 + omega_0*t39 + omega_0*t40 + t30 + t34
+    t42 = t31*t35*t9
+    t43 = Iyz*t15
+    t44 = t38*t43
+    t45 = Ixz*t27
+    t46 = 2*omega_0
+    t47 = Ixy*t46
+    t48 = t0*t47
+    t49 = Iy*omega_0
+    t50 = Ix*omega_0
+    t51 = t50*t6
+    t52 = Iz*omega_0
+    t53 = -Ixy*omega_0*t22 + omega_0*t29 - t38*t50 + t39 + t40 + t52*t6
+    t54 = omega_0*t1
+    t55 = Ix*omega_0*t22
+    t56 = t46*t7
+    t57 = t12 + t14 + t21 - t23
+    t58 = Iyz**3
+    t59 = Ixz*t46
+    t60 = Iyz*t46
+    t61 = t11*t38
+    t62 = t11*t6
+    t63 = t15*t4
+    t64 = Ix*Iyz
+    t65 = t11*t64
+    t66 = omega_0*t65
+    t67 = Ixy*Ixz
+    t68 = t11*t67
+    t69 = omega_0*t68
+    t70 = Ix**2
+    t71 = t18*t70
+    t72 = t18*t4
+    t73 = t20*t4
+    t74 = Ix*Iz
+    t75 = t20*t74
+    t76 = t35*t4
+    t77 = t1*t15
+    t78 = t26*t35
+    t79 = -t31*t77
+    t80 = Ixy*t13
+    t81 = t15*t80
+    t82 = t31*t81
+    t83 = Ixz*t15
+    t84 = t38*t83
+    t85 = t31*t84
+    t86 = Iyz*t70
+    t87 = t15*t86
+    t88 = t25*t64
+    t89 = t43*t74
+    t90 = t35*t67
+    t91 = t31*t87 - t31*t88 - t31*t89 + t31*t90
+    t92 = t4*t47
+    t93 = Ixz**3
+    t94 = t11*t74
+    t95 = t20*t9
+    t96 = t13*t20
+    t97 = t11*t2
+    t98 = t2*t43
+    t99 = t20*t64
+    t100 = t20*t67
+    t101 = t82 - t84 - t85
+    t102 = t31*t35
+    t103 = t25*t31
+    t104 = Iyz*omega_0
+    t105 = Ixz*omega_0
+    t106 = -Ix*Iy*h*t10 + t95 + t96 + t97
+    t107 = 2*Iy
+    t108 = t65 + t68
+    t109 = -t0 + t22
+    t110 = t38 + t6
+    t111 = t110*t8
+    t112 = t13 + t9
+    t113 = t112*t8
+    t114 = -t4 + t74
+    t115 = t8*(t64 + t67)
+    t116 = Ix*Iy
+    t117 = t116 - t2
+    t118 = t15*t93
+    t119 = Ix + Iy + Iz
+    t120 = Ixz*t112
+    t121 = -t110
+    t122 = Iy/2
+    t123 = Ix/2
+    t124 = Iz/2
+    t125 = t123 + t124
+    t126 = -t122 + t125
+    t127 = t122 + t123 - t124
+    t128 = t122 - t123 + t124
+    t129 = t0 - t126*t127
+    t130 = t2 + t4
+    t131 = -Ix*Iy - Ix*Iz - Iy*Iz + t0 + t130
+    A_out = ca.reshape(ca.vertcat(0, 0, 0, 1, 0, 0, 0, 0, 0, 0, 1, 0, 0, 0, 0, 0, 0, 1, t8*(omega_0*t12 + omega_0*t14 + omega_0*t21 - omega_0*t23 + t0*t18 - t0*t25 + t16 + t17*t18 - t24 - t25*t26), t8*(3*Ix*Ixy*Iz*gg*t15 + 3*Ixy*Iy*Iz*gg*t15 - t28*t32 - 2*t28 - t30*t31 - t31*t33 - t31*t34 - t37 - t41), t8*(3*Ix*Ixz*Iy*gg*t15 + 3*Ixz*Iy*Iz*gg*t15 - Ixz*t15*t17*t31 - t25*t31*t9 - t31*t44 - t32*t45 + t42), t8*(t48 + t49*t6 - t51 + t53), t8*(-t0*t49 + t0*t52 + t17*t52 - t26*t49 - t46*t5 - t54 + t55 - t56 + t57), t8*(-t22*t60 + t38*t59 + t4*t60 + t46*t58 - t61 - t62), t8*(-2*Ixy*t63 + t33 - t36 - t41 + t66 + t69), t8*(omega_0*t73 - omega_0*t75 + t16*t31 + t16 + t31*t71 + t31*t72 - t31*t76 - t31*t78 + t71 + t72 - t76 - t77 - t78 + t79), t8*(Iyz*t32*t63 - t82 + t85 + t91), t8*(omega_0*t5 + t26*t50 + t4*t50 - t4*t52 - t52*t70 + 2*t54 - t55 + t56 - t73 + t75), t8*(Ixz*Iy*Iyz*omega_0 - t51 - t53 + t65 + t68 - t92), t8*(2*Ix*Ixz*Iz*omega_0 + h*t10*t4 - t0*t59 - t38*t60 - t46*t93 - t94), t8*(Ix*Ixy*Iyz*t15 + Ix*Iy*h*omega_0*t10 + Ixy*Iy*Iyz*t15 + Ixz*t15*t17 + 2*Ixz*t15*t2 - omega_0*t95 - omega_0*t96 - omega_0*t97 - t13*t35 - t22*t83 - t44), t8*(-omega_0*t100 - omega_0*t99 + t101 + 2*t2*t43 + t32*t98 + t81 + t87 - t88 - t89 + t90 + t91), t8*(-t102*t17 - t102*t2 + t103*t2 + t103*t70 + t24*t31 + t79), t8*(-omega_0*t80 - omega_0*t86 + t100 + t104*t74 + t105*t38 - t2*t60 + t49*t64 - t50*t67 + t99), t8*(Ix*Ixy*Iyz*omega_0 + Ixy*Iy*Iyz*omega_0 + Ixz*omega_0*t17 + 2*Ixz*omega_0*t2 - t104*t38 - t105*t22 - t106 - t13*t50), t8*(2*Ix*Ixz*Iyz*omega_0 - omega_0*t107*t6 - t108 - t48 + t92)), 6, 6).T
+    B_out = ca.reshape(ca.vertcat(0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, t8*(t0*t10 - t10*t22 - t13*t19 - t19*t9), t57*t8, t109*t8, t111, t113, t8*(-t10*t38 - t10*t6 - t19*t64 - t19*t67), t8*(t108 - t39 - t40), t111, t114*t8, t115, t8*(-t10*t13 - t10*t9 - t116*t19 + t19*t2), -t106*t8, t113, t115, t117*t8), 5, 6).T
+    c_out = ca.vertcat(0, 0, 0, t8*(3*Iyz*gg*t15*t4 + Iyz*t15*t4 - omega_0*t61 - omega_0*t62 - t101 + t15*t58 - t22*t43 - t31*t98), t8*(3*Ix*Ixz*Iz*gg*t15 + Ix*Ixz*Iz*t15 + h*omega_0*t10*t4 - omega_0*t94 - t118*t31 - t118 - t2*t31*t83 - t42 - t44 - t45), t8*(3*Ixy**3*gg*t15 + 3*Ixy*gg*t15*t4 - Ixy*t116*t15*t31 + Ixy*t15*t4 - t28 - t37 - t66 - t69))
+    return ca.Function(
+        "linear_model_full",
+        [pf, h, eta, ],
+        [A_out, B_out, c_out, ],
+        ["pf", "h", "eta", ],
+        ["A", "B", "c", ],
+    )
+
+
+linear_model_full = _build_linear_model_full()
+
+
+def _build_charpoly_combined_full():
+    """Closed-loop characteristic polynomial of the combined law h_dot = (KP + KD s)(theta + k phi) + K_nut s phi / ((1 + tau1 s)(1 + tau2 s)) on the general linear model (linear_model_full), about the orbit frame held by the torques of c: (1 + tau1 s)(1 + tau2 s) det(P(s) + g [0, k (KP + KD s) + G_nut, KP + KD s]). Degree 8, leading coefficient det(I) tau1 tau2. Equals charpoly_combined at Ixy = Iyz = gg = 0.
+
+    Operations after CSE: 590.
+    """
+    pf = ca.SX.sym("pf", 8)
+    h = ca.SX.sym("h", 1)
+    eta = ca.SX.sym("eta", 1)
+    kp = ca.SX.sym("kp", 1)
+    kd = ca.SX.sym("kd", 1)
+    k = ca.SX.sym("k", 1)
+    knut = ca.SX.sym("knut", 1)
+    tau1 = ca.SX.sym("tau1", 1)
+    tau2 = ca.SX.sym("tau2", 1)
+    Ix = pf[0]
+    Iy = pf[1]
+    Iz = pf[2]
+    Ixy = pf[3]
+    Ixz = pf[4]
+    Iyz = pf[5]
+    omega_0 = pf[6]
+    gg = pf[7]
+    t0 = Ixz*Iyz
+    t1 = Ixy*Iz + t0
+    t2 = Ixy*t1
+    t3 = Ixy*Iyz
+    t4 = Ixz*Iy + t3
+    t5 = Ixz*t4
+    t6 = Iyz**2
+    t7 = Iy*Iz - t6
+    t8 = -Ix*t7 + t5
+    t9 = -t2 - t8
+    t10 = tau1*tau2
+    t11 = ca.sin(eta)
+    t12 = t11*t4
+    t13 = kd*t10
+    t14 = Ix*Iyz
+    t15 = Ixy*Ixz
+    t16 = t14 + t15
+    t17 = ca.cos(eta)
+    t18 = k*t13
+    t19 = t17*t18
+    t20 = t11*t18
+    t21 = Ixy**2
+    t22 = Ix*Iy - t21
+    t23 = t17*t22
+    t24 = tau1 + tau2
+    t25 = 2*omega_0
+    t26 = Iyz*t25
+    t27 = Ix*omega_0 + Iy*omega_0 - Iz*omega_0 - h*t17
+    t28 = -t27
+    t29 = Ixz*t25 - h*t11
+    t30 = -t29
+    t31 = Iyz*t30
+    t32 = Iyz*t29
+    t33 = t31 + t32
+    t34 = -Ixz*t30 - Iz*t27 + 2*omega_0*t6
+    t35 = Ixy*t29
+    t36 = Iyz*t27
+    t37 = 2*Iy*Iyz*omega_0 - t35 - t36
+    t38 = Ixz*t37
+    t39 = Ix*t33 - Ixy*t34 + t1*t28 + t26*t4 - t38
+    t40 = omega_0**2
+    t41 = 3*gg
+    t42 = t40*t41
+    t43 = Ixy*t40
+    t44 = -t41*t43 - t43
+    t45 = Iz*t40
+    t46 = h*omega_0*t17 + t45
+    t47 = -Iy*t40 + t46
+    t48 = Ixz*t40
+    t49 = -h*omega_0*t11 + t48
+    t50 = Ix*t40
+    t51 = t41*t50
+    t52 = 3*Iy*gg*t40 - t51
+    t53 = Ixy*Iz*t40 + Ixy*t52 - Iyz*t49 - t0*t42 - t25*t31
+    t54 = Iyz*t40
+    t55 = t41*t54
+    t56 = t54 + t55
+    t57 = t41*t45 + t46 - t50 - t51
+    t58 = Iy*t52 + Iyz*t56 + Iz*t57 - t29*t30 + t42*t6
+    t59 = -Ixy*t56 + Ixz*t57 - Iy*t49 + t27*t29 + t3*t40
+    t60 = Ix*t58 - Ixy*t53 - Ixz*t59 + t1*t44 + t26*t37 + t28*t34 - t42*t5 + t47*t7
+    t61 = kd*t24 + kp*t10
+    t62 = k*t61
+    t63 = t17*t62
+    t64 = t11*t62
+    t65 = t17*(Ixy*t27 + Ixy*t28)
+    t66 = t11*t37
+    t67 = -Ix*t30 - Ixz*t27 - t25*t3
+    t68 = Ix*t7 - t5
+    t69 = -t30*t56 - t32*t42
+    t70 = omega_0**3
+    t71 = -6*gg*t6*t70 - t27*t52 + t30*t49
+    t72 = t26*t57 + t27*t56 - t35*t40
+    t73 = Ix*t69 - Ixy*t71 - Ixz*t72 + t26*t59 + t28*t53 + t33*t47 + t34*t44 - t38*t42
+    t74 = kd + kp*t24
+    t75 = k*t74 + knut
+    t76 = t17*t75
+    t77 = t11*t75
+    t78 = t17*(Ix*t57 + Ixy*t44 + Iy*t47 - t21*t40 - t27*t28)
+    t79 = t11*t59
+    t80 = t15*t40
+    t81 = Iyz*t47 - t14*t42 + t25*t36 + t41*t80 + t80
+    t82 = t43*t52 + t49*t55
+    t83 = -t43*t56 - t49*t57
+    t84 = t52*t57 - t55*t56
+    t85 = t41*t48
+    t86 = Ix*t84 - Ixy*t82 - Ixz*t83 + t26*t72 + t28*t71 + t44*t53 + t47*t58 - t59*t85
+    t87 = k*kp
+    t88 = t17*t87
+    t89 = t11*t87
+    t90 = t17*(-t27*t44 + t28*t43)
+    t91 = t11*t72
+    t92 = -t27*t85 - 2*t3*t70 - t30*t47
+    t93 = t26*t83 + t28*t82 + t44*t71 + t47*t69 - t72*t85
+    t94 = t17*(t43*t44 + t47*t57)
+    t95 = t11*t83
+    t96 = omega_0**4*t15*t41 - t47*t55
+    t97 = t44*t82 + t47*t84 - t83*t85
+    t98 = Ix + Iy + Iz
+    t99 = Ixz**2
+    t100 = -t1
+    t101 = Iy/2
+    t102 = Ix/2
+    t103 = Iz/2
+    t104 = t102 + t103
+    t105 = -t101 + t104
+    t106 = t101 + t102 - t103
+    t107 = t101 - t102 + t103
+    t108 = -t105*t106 + t6
+    t109 = t21 + t99
+    t110 = -Ix*Iy - Ix*Iz - Iy*Iz + t109 + t6
+    coeffs_out = ca.vertcat(t10*t9, t1*t20 + t10*t39 + t12*t13 + t13*t23 + t16*t19 + t24*t9, t1*t64 + t10*t60 + t12*t61 + t13*t65 + t13*t66 + t16*t63 + t19*t67 - t2 + t20*t34 + t23*t61 + t24*t39 + t68, t1*t77 + t10*t73 + t12*t74 + t13*t78 + t13*t79 + t16*t76 + t19*t81 + t20*t53 + t23*t74 + t24*t60 + t34*t64 + t39 + t61*t65 + t61*t66 + t63*t67, kp*t12 + kp*t23 + t1*t89 + t10*t86 + t13*t90 + t13*t91 + t16*t88 + t19*t92 + t20*t71 + t24*t73 + t34*t77 + t53*t64 + t60 + t61*t78 + t61*t79 + t63*t81 + t65*t74 + t66*t74 + t67*t76, kp*t65 + kp*t66 + t10*t93 + t13*t94 + t13*t95 + t19*t96 + t20*t82 + t24*t86 + t34*t89 + t53*t77 + t61*t90 + t61*t91 + t63*t92 + t64*t71 + t67*t88 + t73 + t74*t78 + t74*t79 + t76*t81, kp*t78 + kp*t79 + t10*t97 + t24*t93 + t53*t89 + t61*t94 + t61*t95 + t63*t96 + t64*t82 + t71*t77 + t74*t90 + t74*t91 + t76*t92 + t81*t88 + t86, kp*t90 + kp*t91 + t24*t97 + t71*t89 + t74*t94 + t74*t95 + t76*t96 + t77*t82 + t88*t92 + t93, kp*t94 + kp*t95 + t82*t89 + t88*t96 + t97)
+    return ca.Function(
+        "charpoly_combined_full",
+        [pf, h, eta, kp, kd, k, knut, tau1, tau2, ],
+        [coeffs_out, ],
+        ["pf", "h", "eta", "kp", "kd", "k", "knut", "tau1", "tau2", ],
+        ["coeffs", ],
+    )
+
+
+charpoly_combined_full = _build_charpoly_combined_full()
+
+
 CTRL_PARAM_NAMES = ['kp', 'kd', 'k', 'knut', 'tau1', 'tau2', 'tau_d', 'dt', 'hdot_max', 'omega_pw']
 CTRL_COEF_NAMES = ['k', 'pd_b0', 'pd_b1', 'pd_a1', 'nut_b0', 'nut_b2', 'nut_a1', 'nut_a2']
 CTRL_MEM_NAMES = ['pd_w1', 'nut_w1', 'nut_w2']
@@ -1096,6 +1499,11 @@ def _build_controller_step():
 
 controller_coefficients = _build_controller_coefficients()
 controller_step = _build_controller_step()
+
+
+#: Parameter vector pf of the general model (dynamics_full, linear_model_full,
+#: charpoly_combined_full): full inertia tensor, orbit rate, gravity-gradient scale.
+PF_NAMES = ['Ix', 'Iy', 'Iz', 'Ixy', 'Ixz', 'Iyz', 'omega_0', 'gg']
 
 
 #: Documentation of every function above: its description, and for each input
@@ -1481,6 +1889,250 @@ DOCS = {'dynamics': {'description': "Nonlinear model x' = f(x, u): exact Euler-a
                                                  ('coeffs[6]', 'torque^3 s^2'),
                                                  ('coeffs[7]', 'torque^3 s'),
                                                  ('coeffs[8]', 'torque^3'))},)},
+ 'dynamics_full': {'description': "Nonlinear model x' = f(x, u) of the general spacecraft: "
+                                  'full inertia tensor, gravity-gradient torque of a circular '
+                                  'orbit (exact in attitude, scaled by gg), exact Euler-angle '
+                                  "kinematics and Euler's equation (3)-(6). Equals dynamics at "
+                                  'Ixy = Iyz = gg = 0.',
+                   'inputs': ({'name': 'pf',
+                               'shape': (8, 1),
+                               'doc': 'parameters [Ix, Iy, Iz, Ixy, Ixz, Iyz, omega_0, gg]: '
+                                      'inertia tensor [[Ix, -Ixy, -Ixz], [-Ixy, Iy, -Iyz], '
+                                      '[-Ixz, -Iyz, Iz]] of the whole spacecraft, rotor '
+                                      'included [torque s^2], orbit rate [rad/s], and the '
+                                      'scale of the gravity-gradient torque 3 omega_0^2 r x (I '
+                                      "r) (0: the paper's model, 1: physical) [-]",
+                               'elements': (('Ix', 'torque s^2'),
+                                            ('Iy', 'torque s^2'),
+                                            ('Iz', 'torque s^2'),
+                                            ('Ixy', 'torque s^2'),
+                                            ('Ixz', 'torque s^2'),
+                                            ('Iyz', 'torque s^2'),
+                                            ('omega_0', 'rad/s'),
+                                            ('gg', '-'))},
+                              {'name': 'x',
+                               'shape': (8, 1),
+                               'doc': 'state [psi, phi, theta, wx, wy, wz, h, eta], as for '
+                                      'dynamics',
+                               'elements': (('psi', 'rad'),
+                                            ('phi', 'rad'),
+                                            ('theta', 'rad'),
+                                            ('wx', 'rad/s'),
+                                            ('wy', 'rad/s'),
+                                            ('wz', 'rad/s'),
+                                            ('h', 'torque s'),
+                                            ('eta', 'rad'))},
+                              {'name': 'u',
+                               'shape': (5, 1),
+                               'doc': 'input [h_dot, eta_dot, Tx, Ty, Tz], as for dynamics '
+                                      '(Tx, Ty, Tz: external torques besides the gravity '
+                                      'gradient) [torque, rad/s]',
+                               'elements': (('h_dot', 'torque'),
+                                            ('eta_dot', 'rad/s'),
+                                            ('Tx', 'torque'),
+                                            ('Ty', 'torque'),
+                                            ('Tz', 'torque'))}),
+                   'outputs': ({'name': 'xdot',
+                                'shape': (8, 1),
+                                'doc': "state derivative, x' [units of x per s]",
+                                'elements': (('psi_dot', 'rad/s'),
+                                             ('phi_dot', 'rad/s'),
+                                             ('theta_dot', 'rad/s'),
+                                             ('wx_dot', 'rad/s^2'),
+                                             ('wy_dot', 'rad/s^2'),
+                                             ('wz_dot', 'rad/s^2'),
+                                             ('h_dot', 'torque'),
+                                             ('eta_dot', 'rad/s'))},)},
+ 'linear_model_full': {'description': 'Linear model of the general spacecraft about the orbit '
+                                      'frame, (8)-(10) with the full inertia tensor and the '
+                                      "gravity gradient: z' = A z + B u + c, z and u as for "
+                                      'linear_model; A carries the gravity-gradient '
+                                      'stiffnesses, c the constant torques at zero attitude '
+                                      '(secular term, gravity gradient, pivot). Equals '
+                                      'linear_model at Ixy = Iyz = gg = 0.',
+                       'inputs': ({'name': 'pf',
+                                   'shape': (8, 1),
+                                   'doc': 'parameters [Ix, Iy, Iz, Ixy, Ixz, Iyz, omega_0, '
+                                          'gg]: inertia tensor [[Ix, -Ixy, -Ixz], [-Ixy, Iy, '
+                                          '-Iyz], [-Ixz, -Iyz, Iz]] of the whole spacecraft, '
+                                          'rotor included [torque s^2], orbit rate [rad/s], '
+                                          'and the scale of the gravity-gradient torque 3 '
+                                          "omega_0^2 r x (I r) (0: the paper's model, 1: "
+                                          'physical) [-]',
+                                   'elements': (('Ix', 'torque s^2'),
+                                                ('Iy', 'torque s^2'),
+                                                ('Iz', 'torque s^2'),
+                                                ('Ixy', 'torque s^2'),
+                                                ('Ixz', 'torque s^2'),
+                                                ('Iyz', 'torque s^2'),
+                                                ('omega_0', 'rad/s'),
+                                                ('gg', '-'))},
+                                  {'name': 'h',
+                                   'shape': (1, 1),
+                                   'doc': "wheel angular momentum, the rotor's spin momentum "
+                                          'relative to the body (sign: spin direction) [torque '
+                                          's]',
+                                   'elements': (('h', 'torque s'),)},
+                                  {'name': 'eta',
+                                   'shape': (1, 1),
+                                   'doc': 'pivot angle about roll [rad]',
+                                   'elements': (('eta', 'rad'),)}),
+                       'outputs': ({'name': 'A',
+                                    'shape': (6, 6),
+                                    'doc': "state matrix, row-major [units of z' per unit of "
+                                           'z]',
+                                    'elements': (('A[0,0]', '1/s'),
+                                                 ('A[0,1]', '1/s'),
+                                                 ('A[0,2]', '1/s'),
+                                                 ('A[0,3]', '-'),
+                                                 ('A[0,4]', '-'),
+                                                 ('A[0,5]', '-'),
+                                                 ('A[1,0]', '1/s'),
+                                                 ('A[1,1]', '1/s'),
+                                                 ('A[1,2]', '1/s'),
+                                                 ('A[1,3]', '-'),
+                                                 ('A[1,4]', '-'),
+                                                 ('A[1,5]', '-'),
+                                                 ('A[2,0]', '1/s'),
+                                                 ('A[2,1]', '1/s'),
+                                                 ('A[2,2]', '1/s'),
+                                                 ('A[2,3]', '-'),
+                                                 ('A[2,4]', '-'),
+                                                 ('A[2,5]', '-'),
+                                                 ('A[3,0]', '1/s^2'),
+                                                 ('A[3,1]', '1/s^2'),
+                                                 ('A[3,2]', '1/s^2'),
+                                                 ('A[3,3]', '1/s'),
+                                                 ('A[3,4]', '1/s'),
+                                                 ('A[3,5]', '1/s'),
+                                                 ('A[4,0]', '1/s^2'),
+                                                 ('A[4,1]', '1/s^2'),
+                                                 ('A[4,2]', '1/s^2'),
+                                                 ('A[4,3]', '1/s'),
+                                                 ('A[4,4]', '1/s'),
+                                                 ('A[4,5]', '1/s'),
+                                                 ('A[5,0]', '1/s^2'),
+                                                 ('A[5,1]', '1/s^2'),
+                                                 ('A[5,2]', '1/s^2'),
+                                                 ('A[5,3]', '1/s'),
+                                                 ('A[5,4]', '1/s'),
+                                                 ('A[5,5]', '1/s'))},
+                                   {'name': 'B',
+                                    'shape': (6, 5),
+                                    'doc': "input matrix, row-major [units of z' per unit of "
+                                           'u]',
+                                    'elements': (('B[0,0]', 'rad/(torque s)'),
+                                                 ('B[0,1]', '-'),
+                                                 ('B[0,2]', 'rad/(torque s)'),
+                                                 ('B[0,3]', 'rad/(torque s)'),
+                                                 ('B[0,4]', 'rad/(torque s)'),
+                                                 ('B[1,0]', 'rad/(torque s)'),
+                                                 ('B[1,1]', '-'),
+                                                 ('B[1,2]', 'rad/(torque s)'),
+                                                 ('B[1,3]', 'rad/(torque s)'),
+                                                 ('B[1,4]', 'rad/(torque s)'),
+                                                 ('B[2,0]', 'rad/(torque s)'),
+                                                 ('B[2,1]', '-'),
+                                                 ('B[2,2]', 'rad/(torque s)'),
+                                                 ('B[2,3]', 'rad/(torque s)'),
+                                                 ('B[2,4]', 'rad/(torque s)'),
+                                                 ('B[3,0]', 'rad/(torque s^2)'),
+                                                 ('B[3,1]', '1/s'),
+                                                 ('B[3,2]', 'rad/(torque s^2)'),
+                                                 ('B[3,3]', 'rad/(torque s^2)'),
+                                                 ('B[3,4]', 'rad/(torque s^2)'),
+                                                 ('B[4,0]', 'rad/(torque s^2)'),
+                                                 ('B[4,1]', '1/s'),
+                                                 ('B[4,2]', 'rad/(torque s^2)'),
+                                                 ('B[4,3]', 'rad/(torque s^2)'),
+                                                 ('B[4,4]', 'rad/(torque s^2)'),
+                                                 ('B[5,0]', 'rad/(torque s^2)'),
+                                                 ('B[5,1]', '1/s'),
+                                                 ('B[5,2]', 'rad/(torque s^2)'),
+                                                 ('B[5,3]', 'rad/(torque s^2)'),
+                                                 ('B[5,4]', 'rad/(torque s^2)'))},
+                                   {'name': 'c',
+                                    'shape': (6, 1),
+                                    'doc': "constant term, z' at z = 0, u = 0 [units of z']",
+                                    'elements': (('c[0]', 'rad/s'),
+                                                 ('c[1]', 'rad/s'),
+                                                 ('c[2]', 'rad/s'),
+                                                 ('c[3]', 'rad/s^2'),
+                                                 ('c[4]', 'rad/s^2'),
+                                                 ('c[5]', 'rad/s^2'))})},
+ 'charpoly_combined_full': {'description': 'Closed-loop characteristic polynomial of the '
+                                           'combined law h_dot = (KP + KD s)(theta + k phi) + '
+                                           'K_nut s phi / ((1 + tau1 s)(1 + tau2 s)) on the '
+                                           'general linear model (linear_model_full), about '
+                                           'the orbit frame held by the torques of c: (1 + '
+                                           'tau1 s)(1 + tau2 s) det(P(s) + g [0, k (KP + KD s) '
+                                           '+ G_nut, KP + KD s]). Degree 8, leading '
+                                           'coefficient det(I) tau1 tau2. Equals '
+                                           'charpoly_combined at Ixy = Iyz = gg = 0.',
+                            'inputs': ({'name': 'pf',
+                                        'shape': (8, 1),
+                                        'doc': 'parameters [Ix, Iy, Iz, Ixy, Ixz, Iyz, '
+                                               'omega_0, gg]: inertia tensor [[Ix, -Ixy, '
+                                               '-Ixz], [-Ixy, Iy, -Iyz], [-Ixz, -Iyz, Iz]] of '
+                                               'the whole spacecraft, rotor included [torque '
+                                               's^2], orbit rate [rad/s], and the scale of the '
+                                               'gravity-gradient torque 3 omega_0^2 r x (I r) '
+                                               "(0: the paper's model, 1: physical) [-]",
+                                        'elements': (('Ix', 'torque s^2'),
+                                                     ('Iy', 'torque s^2'),
+                                                     ('Iz', 'torque s^2'),
+                                                     ('Ixy', 'torque s^2'),
+                                                     ('Ixz', 'torque s^2'),
+                                                     ('Iyz', 'torque s^2'),
+                                                     ('omega_0', 'rad/s'),
+                                                     ('gg', '-'))},
+                                       {'name': 'h',
+                                        'shape': (1, 1),
+                                        'doc': "wheel angular momentum, the rotor's spin "
+                                               'momentum relative to the body (sign: spin '
+                                               'direction) [torque s]',
+                                        'elements': (('h', 'torque s'),)},
+                                       {'name': 'eta',
+                                        'shape': (1, 1),
+                                        'doc': 'pivot angle about roll [rad]',
+                                        'elements': (('eta', 'rad'),)},
+                                       {'name': 'kp',
+                                        'shape': (1, 1),
+                                        'doc': 'proportional gain KP [torque/rad]',
+                                        'elements': (('kp', 'torque/rad'),)},
+                                       {'name': 'kd',
+                                        'shape': (1, 1),
+                                        'doc': 'derivative gain KD [torque s/rad]',
+                                        'elements': (('kd', 'torque s/rad'),)},
+                                       {'name': 'k',
+                                        'shape': (1, 1),
+                                        'doc': 'roll weight k, (25) [-]',
+                                        'elements': (('k', '-'),)},
+                                       {'name': 'knut',
+                                        'shape': (1, 1),
+                                        'doc': 'network gain K_nut, (37) [torque s/rad]',
+                                        'elements': (('knut', 'torque s/rad'),)},
+                                       {'name': 'tau1',
+                                        'shape': (1, 1),
+                                        'doc': 'network time constant tau1 [s]',
+                                        'elements': (('tau1', 's'),)},
+                                       {'name': 'tau2',
+                                        'shape': (1, 1),
+                                        'doc': 'network time constant tau2 [s]',
+                                        'elements': (('tau2', 's'),)}),
+                            'outputs': ({'name': 'coeffs',
+                                         'shape': (9, 1),
+                                         'doc': 'coefficients, descending powers of s '
+                                                '[coefficient of s^n: torque^3 s^n]',
+                                         'elements': (('coeffs[0]', 'torque^3 s^8'),
+                                                      ('coeffs[1]', 'torque^3 s^7'),
+                                                      ('coeffs[2]', 'torque^3 s^6'),
+                                                      ('coeffs[3]', 'torque^3 s^5'),
+                                                      ('coeffs[4]', 'torque^3 s^4'),
+                                                      ('coeffs[5]', 'torque^3 s^3'),
+                                                      ('coeffs[6]', 'torque^3 s^2'),
+                                                      ('coeffs[7]', 'torque^3 s'),
+                                                      ('coeffs[8]', 'torque^3'))},)},
  'controller_coefficients': {'description': 'Coefficients of the discrete flight controller, '
                                             'what bm_ctrl_init computes: the PD law on pitch '
                                             'with weighted roll (25)-(27) and a derivative '

@@ -24,6 +24,9 @@ class CLib:
         "bm_charpoly_pd": "PRRRRRP",
         "bm_charpoly_nutation": "PRRRRRRRP",
         "bm_charpoly_combined": "PRRRRRRRRP",
+        "bm_dynamics_full": "PPPP",
+        "bm_linear_model_full": "PRRPPP",
+        "bm_charpoly_combined_full": "PRRRRRRRRP",
     }
 
     def __init__(self, path, precision="double"):
@@ -82,6 +85,22 @@ class CLib:
     def charpoly_combined(self, p, h, eta, kp, kd, k, knut, tau1, tau2):
         return self._charpoly("bm_charpoly_combined", 9, p, h, eta, kp, kd, k, knut, tau1,
                               tau2)
+
+    # the general model (pf of 8 elements): same outputs as dynamics,
+    # linear_model, charpoly_combined
+    def dynamics_full(self, pf, x, u):
+        (pa, pp), (xa, xp), (ua, up) = self.arr(pf), self.arr(x), self.arr(u)
+        out, op = self.arr(None, 8)
+        return self.lib.bm_dynamics_full(pp, xp, up, op), out.astype(float)
+
+    def linear_model_full(self, pf, h, eta):
+        pa, pp = self.arr(pf)
+        (A, Ap), (B, Bp), (c, cp) = (self.arr(None, n) for n in (36, 30, 6))
+        rc = self.lib.bm_linear_model_full(pp, h, eta, Ap, Bp, cp)
+        return rc, A.reshape(6, 6).astype(float), B.reshape(6, 5).astype(float), c.astype(float)
+
+    def charpoly_combined_full(self, pf, *gains):
+        return self._charpoly("bm_charpoly_combined_full", 9, pf, *gains)
 
     # ------------------------------------------------------------ controller
 
