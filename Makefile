@@ -6,12 +6,14 @@
 #   make bench    benchmarks (derivation stages, generated C against CasADi's)
 #   make c-example  build examples/ against generated/c (strict flags, double and
 #                 float) and run the example flight loop
+#   make validate the nonlinear model and the C controller flown beside Basilisk
+#                 (installs the [validate] extra into .venv when missing)
 PYTHON ?= python3
 VENV   := .venv
 PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed
 
-.PHONY: derive test test-fast bench figures setup clean c-example
+.PHONY: derive test test-fast bench figures setup clean c-example validate
 
 setup: $(STAMP)
 
@@ -51,6 +53,13 @@ c-example:
 		-o $(EXAMPLE_BUILD)/flight_loop_float
 	@$(EXAMPLE_BUILD)/flight_loop
 	@$(EXAMPLE_BUILD)/flight_loop_float
+
+# Basilisk (the [validate] extra, pinned) goes into .venv only when missing.
+validate: $(STAMP)
+	@$(PY) -c "import importlib.metadata as m, sys; sys.exit(m.version('bsk') != '2.12.1')" \
+		2>/dev/null || { echo "validate: installing the [validate] extra (Basilisk) into $(VENV)"; \
+		$(PY) -m pip install --quiet --disable-pip-version-check -e '.[validate]'; }
+	@$(PY) -m derive.analysis.validate
 
 clean:
 	rm -rf $(VENV) build *.egg-info
