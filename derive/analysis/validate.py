@@ -74,8 +74,9 @@ LBF_N = 4.4482216152605
 SUBSTEPS = 10
 #: Examples flown, with the controller's sample time (s): the paper's 0.5 s
 #: (as in ``examples/flight_loop.c``); the LEO example's nutation is nine
-#: times faster: sampled at 0.05 s (at 0.1 s the sampled law's nutation decays
-#: 1.8 % faster than the continuous law's, too close to :data:`DECAY_TOL`).
+#: times faster: sampled at 0.05 s (at 0.1 s the sampled law's nutation decay,
+#: :func:`sampled_nutation`, is already close to :data:`DECAY_TOL` from the
+#: continuous law's).
 EXAMPLES = {"paper": 0.5, "leo_small": 0.05}
 #: Fit window: it starts when the faster closed-loop modes (pitch, network)
 #: have decayed by this many time constants, and lasts this many time
@@ -554,50 +555,66 @@ def _basilisk():
             SimulationBaseClass, macros, simIncludeGravBody)
 
 
+def _hub(spacecraft, sc, f, state):
+    """The spacecraft hub: the whole spacecraft's inertia (1) in SI (a
+    balanced wheel adds none), its centre of mass at the body origin, the
+    initial orbit and attitude ``state = (r, v, sigma, omega)``. The mass
+    does not enter the attitude motion (point-mass gravity, the wheel at the
+    centre of mass)."""
+    hub = spacecraft.Spacecraft()
+    hub.ModelTag = "bm"
+    hub.hub.mHub = 100.0
+    hub.hub.r_BcB_B = [[0.0], [0.0], [0.0]]
+    I = np.array([[sc.Ix, 0.0, -sc.Ixz], [0.0, sc.Iy, 0.0], [-sc.Ixz, 0.0, sc.Iz]]) * f
+    hub.hub.IHubPntBc_B = I.tolist()
+    r0, v0, sigma, omega = ([[c] for c in vec] for vec in state)
+    hub.hub.r_CN_NInit, hub.hub.v_CN_NInit = r0, v0
+    hub.hub.sigma_BNInit, hub.hub.omega_BN_BInit = sigma, omega
+    return hub
+
+
+def _wheel(RWE, messaging, eta, Js, Omega):
+    """One balanced reaction wheel along ``a = (sin eta, 0, cos eta)``: spin
+    inertia ``Js`` (SI), relative speed ``Omega``; no torque or speed limit,
+    no friction."""
+    a = wheel_axis(eta)
+    rw = RWE.RWConfigPayload()
+    rw.gsHat_B = [[c] for c in a]
+    rw.w2Hat0_B = [[0.0], [1.0], [0.0]]
+    rw.w3Hat0_B = [[c] for c in np.cross(a, [0.0, 1.0, 0.0])]
+    rw.Js = Js
+    rw.Jt = rw.Jg = Js / 2.0
+    rw.Omega = Omega
+    rw.mass = 1.0
+    rw.RWModel = messaging.BalancedWheels
+    rw.u_max, rw.u_min, rw.Omega_max, rw.fCoulomb = -1.0, 0.0, -1.0, 0.0
+    return rw
+
+
 class BasiliskFlight:
-    """The case's spacecraft in Basilisk, stepped sample by sample."""
+    """The case's spacecraft in Basilisk, stepped sample by sample: RK4 at
+    ``dt / SUBSTEPS``, a circular equatorial orbit of point-mass Earth at
+    ``omega_0`` (radius ``(mu / omega_0^2)^(1/3)``), the
+    ``GravityGradientEffector`` when ``case.gg``."""
 
     def __init__(self, case, x0, Js):
         (messaging, GG, RWE, spacecraft, SBC, macros, grav) = _basilisk()
         sc, f = case.sc, si_factor(case.sc)
         self.f, self.Js, self.eta = f, Js, sc.eta
         self.sim = SBC.SimBaseClass()
-        proc = self.sim.CreateNewProcess("dyn")
         self.ns = macros.sec2nano(case.dt / SUBSTEPS)
-        proc.addTask(self.sim.CreateNewTask("task", self.ns))
-        hub = spacecraft.Spacecraft()
-        hub.ModelTag = "bm"
-        hub.hub.mHub = 100.0
-        hub.hub.r_BcB_B = [[0.0], [0.0], [0.0]]
-        I = np.array([[sc.Ix, 0.0, -sc.Ixz], [0.0, sc.Iy, 0.0], [-sc.Ixz, 0.0, sc.Iz]]) * f
-        hub.hub.IHubPntBc_B = I.tolist()
+        self.sim.CreateNewProcess("dyn").addTask(self.sim.CreateNewTask("task", self.ns))
         factory = grav.gravBodyFactory()
         earth = factory.createEarth()
         earth.isCentralBody = True
-        factory.addBodiesTo(hub)
         rad = (earth.mu / sc.omega_0 ** 2) ** (1.0 / 3.0)
         r0, v0 = np.array([rad, 0.0, 0.0]), np.array([0.0, rad * sc.omega_0, 0.0])
         sigma, omega, Omega = model_to_basilisk(x0, r0, v0, Js)
-        hub.hub.r_CN_NInit = [[c] for c in r0]
-        hub.hub.v_CN_NInit = [[c] for c in v0]
-        hub.hub.sigma_BNInit = [[c] for c in sigma]
-        hub.hub.omega_BN_BInit = [[c] for c in omega]
-        rw = RWE.RWConfigPayload()
-        rw.gsHat_B = [[c] for c in wheel_axis(sc.eta)]
-        rw.w2Hat0_B = [[0.0], [1.0], [0.0]]
-        rw.w3Hat0_B = [[c] for c in np.cross(wheel_axis(sc.eta), [0.0, 1.0, 0.0])]
-        rw.Js = Js * f
-        rw.Jt = rw.Jg = Js * f / 2.0
-        rw.Omega = Omega
-        rw.mass = 1.0
-        rw.RWModel = messaging.BalancedWheels
-        rw.u_max = -1.0
-        rw.u_min = 0.0
-        rw.Omega_max = -1.0
-        rw.fCoulomb = 0.0
+        hub = _hub(spacecraft, sc, f, (r0, v0, sigma, omega))
+        factory.addBodiesTo(hub)
         self.rwe = RWE.ReactionWheelStateEffector()
         self.rwe.ModelTag = "wheel"
-        self.rwe.addReactionWheel(rw)
+        self.rwe.addReactionWheel(_wheel(RWE, messaging, sc.eta, Js * f, Omega))
         hub.addStateEffector(self.rwe)
         self.cmd = messaging.ArrayMotorTorqueMsgPayload()
         self.cmd.motorTorque = [0.0]
@@ -611,7 +628,7 @@ class BasiliskFlight:
             self.gg.addPlanetName(earth.planetName)
             hub.addDynamicEffector(self.gg)
             self.sim.AddModelToTask("task", self.gg, 3)
-        self.hub, self.messaging, self.factory = hub, messaging, factory
+        self.hub, self.factory = hub, factory
         self.sim.InitializeSimulation()
         self.k = 0
 
@@ -783,7 +800,7 @@ def table(results):
     return "\n".join(rows)
 
 
-def document(results, wall):
+def document(results, wall, cpu):
     """``docs/validate.md``: what was flown, the criteria and the table."""
     return f"""# Cross-check against Basilisk (`make validate`)
 
@@ -807,17 +824,27 @@ at every controller sample (`derive/analysis/validate.py` says how).
 - Angles: Basilisk's MRPs mapped to the orbit-frame Euler angles
   `C_bo = R_x(psi) R_y(phi) R_z(theta)`, the orbit frame from Basilisk's
   position and velocity. "relative" is the largest angle difference over the
-  run divided by the run's peak |angle|; it must be at most {ANGLE_TOL:g}.
-- Decay rates: the real part of the nutation pole fitted (matrix pencil on
-  yaw and roll) to each closed-loop run, beside the real part of the
-  nutation root of the generated `charpoly_combined` for the design flown;
-  each must be within {DECAY_TOL:.0%} of it.
+  run divided by the run's peak |angle|; it must be at most {ANGLE_TOL:.0e}.
+- Decay rates: the real part of the nutation pole fitted to each
+  closed-loop run (one damped sinusoid plus a polynomial of degree {FIT_POLY_DEGREE} in time, common to yaw
+  and roll, by variable projection, from {FIT_SETTLE_TIME_CONSTANTS:g} time constants of the
+  faster pitch and network modes for {FIT_TIME_CONSTANTS:g} time constants of the
+  nutation), beside the real part of the nutation root of the generated
+  `charpoly_combined` for the design flown; each must be within
+  {DECAY_TOL:.0%} of it.
+  "off by" is the larger of the two fits' relative distance from the
+  prediction. "sampled loop" is the nutation pole of the loop as flown,
+  linearized (the plant under the zero-order hold and the C law read off by
+  probing): most of the distance is the sampling; the fits sit a few tenths
+  of a percent from it, about the spread of the fit when its window moves.
 - Gravity gradient on is compared only when `generated.casadi_model` has
-  `dynamics_full`; until then those cases are flown in Basilisk alone.
+  `dynamics_full`; until then those cases are flown in Basilisk alone and
+  marked "not compared" (never "pass").
 
 {table(results)}
 
-Wall time {wall:.1f} s.
+Wall time {wall:.1f} s, CPU time {cpu:.1f} s (`make validate`, Basilisk
+already installed, on a 2-core machine shared with other jobs).
 """
 
 
@@ -829,7 +856,7 @@ def main(argv=None):
     ap.add_argument("--out", default=str(ROOT / "docs" / "validate.md"),
                     help="where to write the table (markdown); '-' for none")
     args = ap.parse_args(argv)
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     try:
         _basilisk()
         results = []
@@ -837,14 +864,14 @@ def main(argv=None):
             r = run_case(c)
             results.append(r)
             print(f"validate: {c.label:<24} {r.seconds:6.1f} s", flush=True)
-        wall = time.perf_counter() - t0
+        wall, cpu = time.perf_counter() - t0, time.process_time() - c0
         print(table(results))
-        print(f"validate: wall time {wall:.1f} s")
+        print(f"validate: wall time {wall:.1f} s, CPU time {cpu:.1f} s")
         if args.out != "-":
             out = Path(args.out)
             try:
                 out.parent.mkdir(parents=True, exist_ok=True)
-                out.write_text(document(results, wall), encoding="utf-8")
+                out.write_text(document(results, wall, cpu), encoding="utf-8")
             except OSError as e:
                 raise ToolkitError(f"validate: cannot write {out}: {e.strerror}") from None
     except ToolkitError as e:
