@@ -223,3 +223,27 @@ def test_main_without_basilisk_is_one_error_line(monkeypatch, capsys, tmp_path):
     err = capsys.readouterr().err.strip().splitlines()
     assert err == ["error: validate: Basilisk is not installed"]
     assert not (tmp_path / "t.md").exists()
+
+
+def test_controller_structs_match_the_header():
+    """The ctypes structures of validate.Controller have the header's fields."""
+    from tests.ctrl_build import header_struct_fields
+    ctl = v.Controller(v.controller_params(config.example("paper"), 0.5))
+    assert [f[0] for f in type(ctl.prm)._fields_] == header_struct_fields("bm_ctrl_params")
+    state = [f.split("[")[0] for f in header_struct_fields("bm_ctrl_state")]
+    assert [f[0] for f in type(ctl.st)._fields_] == state
+
+
+def test_controller_steps_like_the_casadi_law():
+    """The C law through ctypes gives the commands of the generated
+    controller_coefficients / controller_step (CasADi) on the same samples."""
+    sc = config.example("leo_small")
+    prm = v.controller_params(sc, 0.05)
+    ctl = v.Controller(prm)
+    coef = cm.controller_coefficients([prm[n] for n in cm.CTRL_PARAM_NAMES])
+    mem = np.zeros(len(cm.CTRL_MEM_NAMES))
+    t = np.arange(40) * 0.05
+    for th, ph in zip(1e-2 * np.sin(0.3 * t), 2e-2 * np.cos(0.24 * t)):
+        out, mem = cm.controller_step(coef, mem, th, ph, 0.0, prm["hdot_max"])
+        assert ctl.step(th, ph) == pytest.approx(float(out), rel=1e-12, abs=1e-18)
+    assert abs(float(out)) > 0
