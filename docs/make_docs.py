@@ -46,6 +46,11 @@ DOCUMENTS = {
     "model": "what the model is: state, wheel, neglected effects, eta != 0",
 }
 
+#: Documents in docs/ that another command writes (not from a template here).
+WRITTEN_ELSEWHERE = {
+    "validate": "make validate (derive/analysis/validate.py): the cross-check against Basilisk",
+}
+
 #: Every form in which a run time appears in a transcript, and its placeholder.
 TIMINGS = (
     (re.compile(r"\[\s*\d+(?:\.\d+)? s\]"), "[ <time> s]"),

@@ -63,7 +63,8 @@ def test_transcripts_are_fresh(name, fresh_slow):
 
 def test_every_document_is_committed_and_every_committed_one_is_written():
     committed = {p.stem for p in DOCS.glob("*.md")}
-    assert committed == set(make_docs.DOCUMENTS)
+    assert committed == set(make_docs.DOCUMENTS) | set(make_docs.WRITTEN_ELSEWHERE)
+    assert not set(make_docs.DOCUMENTS) & set(make_docs.WRITTEN_ELSEWHERE)
     assert {p.name for p in (DOCS / "templates").glob("*.md.j2")} == \
         {f"{n}.md.j2" for n in make_docs.DOCUMENTS}
 

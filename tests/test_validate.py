@@ -13,7 +13,7 @@ import pytest
 from derive.analysis import config, validate as v
 from derive.errors import InputError
 from generated import casadi_model as cm
-from tests.physical import Rx, Ry, Rz
+from support.physical import Rx, Ry, Rz
 
 RNG = np.random.default_rng(20021)
 
@@ -227,7 +227,7 @@ def test_main_without_basilisk_is_one_error_line(monkeypatch, capsys, tmp_path):
 
 def test_controller_structs_match_the_header():
     """The ctypes structures of validate.Controller have the header's fields."""
-    from tests.ctrl_build import header_struct_fields
+    from support.cbuild import header_struct_fields
     ctl = v.Controller(v.controller_params(config.example("paper"), 0.5))
     assert [f[0] for f in type(ctl.prm)._fields_] == header_struct_fields("bm_ctrl_params")
     state = [f.split("[")[0] for f in header_struct_fields("bm_ctrl_state")]
