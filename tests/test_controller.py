@@ -1,4 +1,4 @@
-"""The flight controller in C (issue 4): the PD law on pitch with weighted
+"""The flight controller in C: the PD law on pitch with weighted
 roll (25)-(27) with a pitch reference (32), plus the nutation control network
 (37)-(38), discretised by Tustin, emitted through the templates.
 
@@ -378,7 +378,7 @@ def test_nonfinite_measurement_holds_and_keeps_memory(clib, bad, where):
 def test_out_of_range_sample_holds(clib, theta, phi):
     """A finite but absurd sample (|angle| > BM_MEAS_MAX = pi) is held like a
     NaN one: the command repeats and the filter memory is byte-identical, so
-    it cannot poison the memory (issue: phi = 1e300 did for hours)."""
+    it cannot poison the memory (phi = 1e300 used to, for hours)."""
     d = paper_params(hdot_max=10.0, knut=1e3, tau1=36.0, tau2=36.0)
     prm = clib.params(**d)
     rc, st = clib.init(prm)

@@ -1,5 +1,5 @@
 """Figures for any sign and range, the output folder, and the simulation's
-inputs and failures (issue 6, item 3 and the figures part of "no traceback")."""
+inputs and failures (the figures part of "no traceback")."""
 import dataclasses
 import math
 import tempfile

@@ -1,4 +1,4 @@
-"""The general model (issue 10): full inertia tensor, gravity gradient.
+"""The general model: full inertia tensor, gravity gradient.
 
 Truth here is independent of the code under test: a numpy model of the
 rigid body with its pivoted wheel written in this file (exact Euler-angle

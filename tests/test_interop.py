@@ -81,7 +81,7 @@ def test_closed_loop_network_tracks_pitch(paper):
 
 
 # --------------------------------------------------------------------------
-# one rule for the pivot angle eta (issue 6, item 6)
+# one rule for the pivot angle eta
 # --------------------------------------------------------------------------
 
 @pytest.mark.parametrize("fn", [lambda s: interop.plant_tf(s),

@@ -1,5 +1,5 @@
 """Mode names from eigenvectors (derive.analysis.modes) and the sign of k when
-nothing couples nutation to the wheel (issue 6, items 7 and 8)."""
+nothing couples nutation to the wheel."""
 import dataclasses
 import math
 

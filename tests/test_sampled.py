@@ -17,7 +17,7 @@ def paper():
 
 
 def test_sampled_decay_within_10_percent_of_the_continuous_prediction(paper):
-    """Issue 9: the paper's design flown on the sampled law at dt = 0.5 s."""
+    """The paper's design flown on the sampled law at dt = 0.5 s."""
     r = simulate.check_sampled(paper, dt=0.5)
     # the prediction: -Re of the nutation eigenvalue of the continuous closed loop
     g = paper.gains()

@@ -528,7 +528,7 @@ DECAY_FLOOR = 1e-5
 #: The first fraction of a run is left out of the fit (the faster modes die out).
 DECAY_SKIP = 0.2
 #: Agreement asked of the sampled law's fitted nutation decay rate, relative
-#: to the continuous law's prediction (issue 9: within 10 %).
+#: to the continuous law's prediction (within 10 %).
 DECAY_REL_TOL = 0.10
 #: Keys of a :func:`check_sampled` result (``tune --json``'s ``sampled_law``).
 SAMPLED_CHECK_KEYS = ("law", "dt", "tau_d", "omega_pw", "rel_tol", "duration",

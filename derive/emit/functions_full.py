@@ -1,4 +1,4 @@
-"""The emitted functions of the general model (issue 10): full inertia tensor
+"""The emitted functions of the general model: full inertia tensor
 (the general form of (1)) and the gravity-gradient torque, with
 ``pf = [Ix, Iy, Iz, Ixy, Ixz, Iyz, omega_0, gg]``.
 

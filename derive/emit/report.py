@@ -378,7 +378,7 @@ def render(d, env):
 
 
 # --------------------------------------------------------------------------
-# The general model (issue 10): its reduction to the paper's, and its new terms
+# The general model: its reduction to the paper's, and its new terms
 # --------------------------------------------------------------------------
 
 #: Illustrative products of inertia for the sizes of the new terms: 1 % of

@@ -40,7 +40,7 @@ class Derivation:
     cl_pd_eta: sp.Expr = None
     cl_nut_eta: sp.Expr = None
     cl_comb_eta: sp.Expr = None
-    # the general model (issue 10): full inertia tensor, gravity gradient;
+    # the general model: full inertia tensor, gravity gradient;
     # every field above is its special case Ixy = Iyz = gg = 0 (PAPER_CASE)
     inertia_full: sp.Matrix = None
     residual_full: sp.Matrix = None     # general (4)-(6), = 0

@@ -81,7 +81,7 @@ U_UNITS = ("torque", "rad/s", "torque", "torque", "torque")
 Z_UNITS = ("rad", "rad", "rad", "rad/s", "rad/s", "rad/s")
 
 # --------------------------------------------------------------------------
-# The general model (issue 10): all products of inertia, gravity gradient
+# The general model: all products of inertia, gravity gradient
 # --------------------------------------------------------------------------
 #: The other two products of inertia, in ``I = [[Ix, -Ixy, -Ixz], [-Ixy, Iy,
 #: -Iyz], [-Ixz, -Iyz, Iz]]`` (the sign convention of (1), I13 = -Ixz).
