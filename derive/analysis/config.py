@@ -9,13 +9,27 @@ SI-unit example. Layout::
 
     name = "..."
     units = "in-lbf-s"          # or "SI"
-    [inertia]   Ix, Iy, Iz, Ixz                 in-lbf-s^2 | kg m^2
+    [inertia]   Ix, Iy, Iz, Ixz, Ixy, Iyz       in-lbf-s^2 | kg m^2 (Ixy, Iyz default 0)
     [orbit]     omega_0 (rad/s) | period (s) | altitude (km, circular Earth orbit)
     [wheel]     h (in-lbf-s | N m s), eta (rad)
     [pd]        kp, kd, k
     [nutation_network]  knut, tau1 (s), tau2 (s)
     [uncertainty]   Ix, Iy, Iz, Ixz, h          relative half-widths (optional)
     [simulation]    initial_rate = [wx, wy, wz] (rad/s), duration (s)  (optional)
+    [environment]   gravity_gradient = true | false (default true: the physics),
+                    torque = [Tx, Ty, Tz]            constant body torque (default 0),
+                    inertial_torque = [Tx, Ty, Tz]   inertially fixed torque, in the
+                                                     orbit frame at t = 0 (default 0)
+                                                     (optional)
+
+The products of inertia enter the full tensor
+``[[Ix, -Ixy, -Ixz], [-Ixy, Iy, -Iyz], [-Ixz, -Iyz, Iz]]`` (the paper's
+(1) at ``Ixy = Iyz = 0``). A file without ``gravity_gradient`` gets the
+gravity gradient on; ``paper.toml`` states ``false`` (the paper's model, so
+its numbers stay reproducible). Of the inertially fixed torque only its
+constant part in the orbit frame -- the orbit-normal (pitch) component --
+enters the trim (:mod:`derive.analysis.trim`); its in-plane components turn
+once per orbit in the orbit frame and average to zero.
 
 The result is a :class:`Spacecraft`: the typed parts of
 :mod:`derive.analysis.types` (``Plant``, ``Design``, ``Uncertainty``,
@@ -50,16 +64,21 @@ UNITS = {
 }
 
 _SCHEMA = {
-    "inertia": ("Ix", "Iy", "Iz", "Ixz"),
+    "inertia": ("Ix", "Iy", "Iz", "Ixz", "Ixy", "Iyz"),
     "orbit": ("omega_0", "period", "altitude"),
     "wheel": ("h", "eta"),
     "pd": ("kp", "kd", "k"),
     "nutation_network": ("knut", "tau1", "tau2"),
     "uncertainty": ("Ix", "Iy", "Iz", "Ixz", "h"),
     "simulation": ("initial_rate", "duration"),
+    "environment": ("gravity_gradient", "torque", "inertial_torque"),
 }
 _TOP = ("name", "units")
-_OPTIONAL_TABLES = ("uncertainty", "simulation")
+_OPTIONAL_TABLES = ("uncertainty", "simulation", "environment")
+#: Optional keys of the required tables, with their defaults.
+_OPTIONAL_KEYS = {"Ixy": 0.0, "Iyz": 0.0}
+#: Gravity gradient of a file without ``[environment] gravity_gradient``: on.
+DEFAULT_GRAVITY_GRADIENT = True
 
 #: Defaults of the optional tables (:mod:`derive.analysis.types`).
 DEFAULT_UNCERTAINTY = types.DEFAULT_UNCERTAINTY
@@ -117,6 +136,11 @@ class Spacecraft:
     omega_0 = property(lambda self: self.plant.omega_0)
     h = property(lambda self: self.plant.h)
     eta = property(lambda self: self.plant.eta)
+    Ixy = property(lambda self: self.plant.Ixy)
+    Iyz = property(lambda self: self.plant.Iyz)
+    gravity_gradient = property(lambda self: self.plant.gravity_gradient)
+    torque = property(lambda self: self.plant.torque)
+    inertial_torque = property(lambda self: self.plant.inertial_torque)
     kp = property(lambda self: self.design.kp)
     kd = property(lambda self: self.design.kd)
     k = property(lambda self: self.design.k)
@@ -130,6 +154,16 @@ class Spacecraft:
     def p(self):
         """Parameter vector ``[Ix, Iy, Iz, Ixz, omega_0]``."""
         return self.plant.p
+
+    @property
+    def pf(self):
+        """Parameter vector ``[Ix, Iy, Iz, Ixy, Ixz, Iyz, omega_0, gg]`` of the general model."""
+        return self.plant.pf
+
+    @property
+    def general(self):
+        """True when gravity gradient or a product ``Ixy``, ``Iyz`` is present."""
+        return self.plant.general
 
     @property
     def unit_labels(self):
@@ -171,6 +205,28 @@ def _number(where, v):
 
 #: The file's table of each checked field (for messages).
 _SECTION = {n: t for t, keys in _SCHEMA.items() if t != "uncertainty" for n in keys}
+_SECTION["gg"] = "environment"
+
+#: The torque rules of :mod:`derive.model.validity` (``|T| <= BM_TORQUE_MAX``)
+#: by component.
+_TORQUE_NAMES = ("Tx", "Ty", "Tz")
+
+
+def _model_scopes(sc):
+    """The validity scopes of ``sc``'s plant: the paper's (1) (``model``)
+    without products ``Ixy, Iyz``; the full tensor (``model_full``) always."""
+    if sc.Ixy == 0 and sc.Iyz == 0:
+        return validity.DESIGN_SCOPES + ("model_full",)
+    return tuple(s for s in validity.DESIGN_SCOPES if s != "model") + ("model_full",)
+
+
+def _validate_torques(sc, pre):
+    for field in ("torque", "inertial_torque"):
+        for i, (n, v) in enumerate(zip(_TORQUE_NAMES, getattr(sc, field))):
+            bad = validity.violations({n: v}, ("state",))
+            if bad or not math.isfinite(v):
+                raise ConfigError(f"{pre}[environment] {field}[{i}] = {v!r}: must be finite "
+                                  f"and satisfy {bad[0].doc if bad else 'the torque range'}")
 
 
 def validate(sc, where=""):
@@ -178,15 +234,18 @@ def validate(sc, where=""):
     :mod:`derive.model.validity` (the same table the C guards come from); raise
     ConfigError naming the field, its value and the accepted range."""
     pre = f"{where}: " if where else ""
-    vals = {n: getattr(sc, n) for n in ("Ix", "Iy", "Iz", "Ixz", "omega_0", "h", "eta", "kp",
-                                        "kd", "k", "knut", "tau1", "tau2", "duration")}
+    vals = {n: getattr(sc, n) for n in ("Ix", "Iy", "Iz", "Ixz", "Ixy", "Iyz", "omega_0", "h",
+                                        "eta", "kp", "kd", "k", "knut", "tau1", "tau2",
+                                        "duration")}
     for name, v in vals.items():
         if not math.isfinite(v):
             raise ConfigError(f"{pre}[{_SECTION[name]}] {name} must be finite, got {v!r}")
-    bad = validity.violations(vals, validity.DESIGN_SCOPES)
+    vals["gg"] = sc.plant.gg
+    bad = validity.violations(vals, _model_scopes(sc))
     if bad:
         first = bad[0].name.split(",")[0].strip()
         raise ConfigError(f"{pre}[{_SECTION[first]}] {validity.message(bad[0], vals)}")
+    _validate_torques(sc, pre)
     for n, v in sc.uncertainty.items():
         if not (0 <= v < 1):
             raise ConfigError(f"{pre}[uncertainty] {n} must be a relative half-width in "
@@ -212,6 +271,29 @@ def _omega_from_orbit(tab, where):
         return 2.0 * math.pi / v
     a = R_EARTH_KM + v
     return math.sqrt(MU_EARTH_KM3_S2 / a**3)
+
+
+def _triple(where, v, what):
+    """Three finite numbers (a TOML array) as a tuple of floats."""
+    if not isinstance(v, (list, tuple)) or len(v) != 3:
+        raise ConfigError(f"{where} must be a list of 3 numbers ({what}), got {v!r}")
+    return tuple(_number(f"{where}[{i}]", r) for i, r in enumerate(v))
+
+
+def _environment(tab, where):
+    """The ``[environment]`` table as the :class:`~types.Plant` fields
+    ``gravity_gradient``, ``torque``, ``inertial_torque``."""
+    gg = tab.get("gravity_gradient", DEFAULT_GRAVITY_GRADIENT)
+    if not isinstance(gg, bool):
+        raise ConfigError(f"{where}[environment] gravity_gradient must be true or false, "
+                          f"got {gg!r}")
+    zero = (0.0, 0.0, 0.0)
+    return {"gravity_gradient": gg,
+            "torque": _triple(f"{where}[environment] torque", tab.get("torque", zero),
+                              "constant body torque Tx, Ty, Tz"),
+            "inertial_torque": _triple(f"{where}[environment] inertial_torque",
+                                       tab.get("inertial_torque", zero),
+                                       "inertially fixed torque in the orbit frame at t = 0")}
 
 
 def from_dict(data, source="<dict>"):
@@ -242,6 +324,9 @@ def from_dict(data, source="<dict>"):
     for tname in ("inertia", "wheel", "pd", "nutation_network"):
         for key in _SCHEMA[tname]:
             if key not in tabs[tname]:
+                if key in _OPTIONAL_KEYS:
+                    vals[key] = _OPTIONAL_KEYS[key]
+                    continue
                 raise ConfigError(f"{where}missing value [{tname}] {key}")
             vals[key] = _number(f"{where}[{tname}] {key}", tabs[tname][key])
     vals["omega_0"] = _omega_from_orbit(tabs["orbit"], where)
@@ -249,11 +334,10 @@ def from_dict(data, source="<dict>"):
     for key, v in tabs["uncertainty"].items():
         unc[key] = _number(f"{where}[uncertainty] {key}", v)
     sim = tabs["simulation"]
-    rate = sim.get("initial_rate", DEFAULT_SIMULATION["initial_rate"])
-    if not isinstance(rate, (list, tuple)) or len(rate) != 3:
-        raise ConfigError(f"{where}[simulation] initial_rate must be a list of 3 numbers "
-                          f"(rad/s about yaw, roll, pitch), got {rate!r}")
-    rate = tuple(_number(f"{where}[simulation] initial_rate[{i}]", r) for i, r in enumerate(rate))
+    rate = _triple(f"{where}[simulation] initial_rate",
+                   sim.get("initial_rate", DEFAULT_SIMULATION["initial_rate"]),
+                   "rad/s about yaw, roll, pitch")
+    env = _environment(tabs["environment"], where)
     duration = _number(f"{where}[simulation] duration",
                        sim.get("duration", DEFAULT_SIMULATION["duration"]))
     name = data.get("name", Path(source).stem)
@@ -265,7 +349,8 @@ def from_dict(data, source="<dict>"):
     if units not in UNITS:
         raise ConfigError(f"{where}units must be one of {', '.join(UNITS)}, got {units!r}")
     sc = Spacecraft(
-        plant=types.Plant(**{n: vals[n] for n in types.PLANT_VALUES}, units=units, name=name),
+        plant=types.Plant(**{n: vals[n] for n in types.PLANT_VALUES}, units=units, name=name,
+                          Ixy=vals["Ixy"], Iyz=vals["Iyz"], **env),
         design=types.Design(**{n: vals[n] for n in types.DESIGN_COLUMNS}),
         uncertainty=types.Uncertainty.of(unc),
         simulation=types.SimSettings(initial_rate=rate, duration=duration), source=source)

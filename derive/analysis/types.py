@@ -39,8 +39,15 @@ DESIGN_COLUMNS = ("kp", "kd", "k", "knut", "tau1", "tau2")
 #: The index of each design column.
 COLUMN = {n: i for i, n in enumerate(DESIGN_COLUMNS)}
 
-#: The plant values that carry numbers (``Plant`` also has ``name, units``).
+#: The plant values that carry numbers (``Plant`` also has ``name, units``
+#: and the general model's :data:`PLANT_GENERAL`).
 PLANT_VALUES = ("Ix", "Iy", "Iz", "Ixz", "omega_0", "h", "eta")
+
+#: The general model's plant values (default: the paper's model, no torque):
+#: the products of inertia ``Ixy, Iyz``, the gravity gradient on or off, the
+#: constant body torque ``(Tx, Ty, Tz)`` and the inertially fixed torque given
+#: in the orbit frame at ``t = 0``.
+PLANT_GENERAL = ("Ixy", "Iyz", "gravity_gradient", "torque", "inertial_torque")
 
 #: The uncertain plant values of the box, in the order of ``tune``'s corners.
 UNCERTAIN = ("Ix", "Iy", "Iz", "Ixz", "h")
@@ -99,6 +106,20 @@ class Plant:
         ``"in-lbf-s"`` or ``"SI"`` (:data:`derive.analysis.config.UNITS`).
     name : str
         For display.
+    Ixy, Iyz : float
+        The other products of inertia of the full tensor
+        ``[[Ix, -Ixy, -Ixz], [-Ixy, Iy, -Iyz], [-Ixz, -Iyz, Iz]]`` (0: the
+        paper's (1)).
+    gravity_gradient : bool
+        The gravity-gradient torque ``3 omega_0^2 r x (I r)`` of a circular
+        orbit on (``gg = 1``) or off (``gg = 0``, the paper's model).
+    torque : tuple of 3 float
+        Constant external body torque ``(Tx, Ty, Tz)`` (torque units).
+    inertial_torque : tuple of 3 float
+        An inertially fixed torque (solar pressure), its components in the
+        orbit frame at ``t = 0`` (yaw, roll, pitch = orbit normal). Its
+        in-plane part turns once per orbit in the orbit frame; its constant
+        part is the orbit-normal component (:attr:`orbit_normal_torque`).
     """
     Ix: float
     Iy: float
@@ -109,11 +130,41 @@ class Plant:
     eta: float
     units: str = "in-lbf-s"
     name: str = ""
+    Ixy: float = 0.0
+    Iyz: float = 0.0
+    gravity_gradient: bool = False
+    torque: tuple = (0.0, 0.0, 0.0)
+    inertial_torque: tuple = (0.0, 0.0, 0.0)
 
     @property
     def p(self):
         """Parameter vector ``[Ix, Iy, Iz, Ixz, omega_0]`` of the generated functions."""
         return [self.Ix, self.Iy, self.Iz, self.Ixz, self.omega_0]
+
+    @property
+    def gg(self):
+        """The gravity-gradient scale of ``pf``: 1.0 when on, 0.0 when off."""
+        return 1.0 if self.gravity_gradient else 0.0
+
+    @property
+    def pf(self):
+        """Parameter vector ``[Ix, Iy, Iz, Ixy, Ixz, Iyz, omega_0, gg]`` of the
+        general model's functions (``PF_NAMES``)."""
+        return [self.Ix, self.Iy, self.Iz, self.Ixy, self.Ixz, self.Iyz, self.omega_0,
+                self.gg]
+
+    @property
+    def general(self):
+        """True when the plant needs the general model: gravity gradient on,
+        or a product of inertia ``Ixy``, ``Iyz`` other than 0."""
+        return bool(self.gravity_gradient or self.Ixy != 0 or self.Iyz != 0)
+
+    @property
+    def orbit_normal_torque(self):
+        """The constant part, in the orbit frame, of the inertially fixed
+        torque: its orbit-normal (pitch) component; the in-plane components
+        turn at the orbit rate and average to zero over an orbit."""
+        return float(self.inertial_torque[2])
 
     def values(self):
         """``{"Ix": .., ..., "eta": ..}`` (:data:`PLANT_VALUES`)."""
