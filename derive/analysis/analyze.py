@@ -24,9 +24,10 @@ from typing import Optional
 import numpy as np
 import sympy as sp
 
+from derive.errors import NumericalError
 from derive.model import closed_loop, numeric, paper, stability
 from derive.model.symbols import k as K, knut as KNUT, s as S
-from derive.analysis import equilibrium, exact, modes
+from derive.analysis import equilibrium, exact, modes, trim as trims
 from derive.analysis.types import Design, Plant, Record
 
 
@@ -258,6 +259,7 @@ class AnalysisResult(Record):
     stability_rule: str
     paper: Optional[PaperNote] = None
     orbit_frame: Optional[equilibrium.OrbitFrameHold] = None
+    trim: Optional["TrimSection"] = None
 
     @property
     def orbit_rate(self):
@@ -289,7 +291,81 @@ class AnalysisResult(Record):
             out["paper"] = self.paper.to_json()
         if self.orbit_frame is not None:
             out["orbit_frame"] = self.orbit_frame.to_json()
+        if self.trim is not None:
+            out["trim"] = self.trim.to_json()
         return out
+
+
+def _pole_json(z, name):
+    tc = trims.time_constant(z)
+    return {"pole": _pair(z), "mode": name, "damping_ratio": _zeta(z), "time_constant": tc,
+            "time_constant_years": None if tc is None else tc / trims.YEAR_S,
+            "settles_within_horizon": trims.settles(z)}
+
+
+@dataclass(frozen=True)
+class TrimCase:
+    """The combined law's closed-loop equilibrium (:func:`derive.analysis.trim.trim`)
+    with the gravity gradient on or off and the configured torques, the loop
+    about it (:func:`~derive.analysis.trim.linear_model_trim`) and, beside it,
+    the poles about the orbit frame (roots of the exact
+    ``charpoly_combined_full``)."""
+    gravity_gradient: bool
+    configured: bool
+    loop: Optional[trims.TrimLoop]
+    orbit_frame_poles: tuple
+    error: Optional[str] = None
+
+    def to_json(self):
+        lp = self.loop
+        if lp is None:
+            return {"gravity_gradient": self.gravity_gradient, "configured": self.configured,
+                    "error": self.error,
+                    "orbit_frame_poles": [_pair(z) for z in self.orbit_frame_poles]}
+        op = lp.orbit_pair
+        slow = lp.slowest
+        return {"gravity_gradient": self.gravity_gradient, "configured": self.configured,
+                **lp.trim.to_json(),
+                "poles": [_pair(z) for z in lp.poles], "modes": list(lp.names),
+                "damping_ratios": [_zeta(z) for z in lp.poles],
+                "orbit_frame_poles": [_pair(z) for z in self.orbit_frame_poles],
+                "poles_h_held": [_pair(z) for z in lp.poles_h_held],
+                "slowest_mode": _pole_json(slow, lp.names[lp.poles.index(slow)]),
+                "orbit_pair": None if op is None else _pole_json(op, "orbit-rate")}
+
+
+@dataclass(frozen=True)
+class TrimSection(Record):
+    """The ``trim`` object of ``analyze --json``: the environment as
+    configured, the mission horizon of "settles", and a :class:`TrimCase`
+    without and with the gravity gradient."""
+    gravity_gradient: bool
+    torque: tuple
+    inertial_torque: tuple
+    orbit_normal_torque: float
+    horizon_years: float
+    settle_time_constants: float
+    cases: tuple
+
+
+def trim_section(sc):
+    """The :class:`TrimSection` of ``sc``: its trim (combined law, pitch
+    reference 0, the configured torques) with gravity gradient off and on,
+    the poles about each beside those about the orbit frame."""
+    cases = []
+    for gg in (False, True):
+        pf = sc.pf[:7] + [1.0 if gg else 0.0]
+        try:
+            loop, err = trims.linear_model_trim(pf, sc.h, sc.eta, sc.torque, sc.design,
+                                                sc.plant.orbit_normal_torque), None
+        except NumericalError as e:
+            loop, err = None, str(e)
+        cl = exact.charpoly_combined_full(pf, sc.h, sc.eta, sc.kp, sc.kd, sc.k, sc.knut,
+                                          sc.tau1, sc.tau2)
+        cases.append(TrimCase(gg, gg == sc.gravity_gradient, loop, tuple(_poles(cl)), err))
+    return TrimSection(bool(sc.gravity_gradient), tuple(sc.torque), tuple(sc.inertial_torque),
+                       sc.plant.orbit_normal_torque, trims.HORIZON_YEARS,
+                       trims.SETTLE_TIME_CONSTANTS, tuple(cases))
 
 
 # --------------------------------------------------------------------------
@@ -391,7 +467,8 @@ def _k_damping(sc, cl31, res31, omega_nut):
 def pd_loop(sc, omega_nut):
     """(31) of ``sc`` with ``k`` free: exact stable ``k`` set, the damping
     sign of ``k``, the poles at the design's ``k`` (a :class:`PDLoop`)."""
-    cl31 = exact.charpoly_pd(sc.p, sc.h, sc.eta, sc.kp, sc.kd, K)
+    cl31 = (exact.pd_full(sc.pf, sc.h, sc.eta, sc.kp, sc.kd, K, sc.tau1, sc.tau2)
+            if sc.general else exact.charpoly_pd(sc.p, sc.h, sc.eta, sc.kp, sc.kd, K))
     res31 = stability.stable_gain_set(cl31, K)
     damping = _k_damping(sc, cl31, res31, omega_nut)
     k_val = exact.exact_number(sc.k)
@@ -405,7 +482,9 @@ def pd_loop(sc, omega_nut):
 def network_loop(sc, omega_nut):
     """(41) of ``sc`` with ``K_nut`` free: exact stable set, the critical
     ``K_nut``, the poles at the design's ``K_nut`` (a :class:`NetworkLoop`)."""
-    cl41 = exact.charpoly_nutation(sc.p, sc.h, sc.eta, sc.kp, sc.kd, KNUT, sc.tau1, sc.tau2)
+    cl41 = (exact.charpoly_combined_full(sc.pf, sc.h, sc.eta, sc.kp, sc.kd, 0, KNUT, sc.tau1,
+                                         sc.tau2) if sc.general else
+            exact.charpoly_nutation(sc.p, sc.h, sc.eta, sc.kp, sc.kd, KNUT, sc.tau1, sc.tau2))
     res41 = stability.stable_gain_set(cl41, KNUT)
     kn_val = exact.exact_number(sc.knut)
     ms = tuple(modes.label(sc, _poles(cl41.subs(KNUT, kn_val)), "nutation", omega_nut))
@@ -445,7 +524,8 @@ def analyze(sc):
         pd=pd_loop(sc, omega_nut), network=network_loop(sc, omega_nut),
         stability_rule=stability.RULE, paper=_paper_note(sc),
         # the eta-general loops are about the orbit frame held by the roll torque of c
-        orbit_frame=equilibrium.orbit_frame_hold(sc) if sc.eta != 0 else None)
+        orbit_frame=equilibrium.orbit_frame_hold(sc) if sc.eta != 0 else None,
+        trim=trim_section(sc))
 
 
 # --------------------------------------------------------------------------
@@ -591,10 +671,70 @@ def _orbit_frame_lines(r, ul):
             f"spacecraft {rest}"]
 
 
+def _mode_line(label, z, name):
+    tc = trims.time_constant(z)
+    if tc is None:
+        what = "on the imaginary axis: never settles"
+    elif tc < 0:
+        what = f"GROWS, e-folding time {-tc:.3g} s ({-tc / trims.YEAR_S:.3g} years)"
+    else:
+        yes = "settles" if trims.settles(z) else "does NOT settle"
+        what = (f"time constant {tc:.3g} s = {tc / trims.YEAR_S:.3g} years: {yes} within "
+                f"{trims.HORIZON_YEARS:g} years")
+    return f"    {label} ({name}) {_c(z.real, z.imag, 4)}: {what}"
+
+
+def _trim_case_lines(c, ul):
+    tag = "with gravity gradient" if c.gravity_gradient else "without gravity gradient"
+    head = f"  {tag}{' (configured)' if c.configured else ''}:"
+    if c.loop is None:
+        return [head, f"    {c.error}"]
+    tr = c.loop.trim
+    psi, phi, th = tr.attitude
+    dg = tr.attitude_deg
+    L = [head,
+         f"    attitude  psi {psi: .6e}  phi {phi: .6e}  theta {th: .6e} rad",
+         f"              psi {dg[0]: .6e}  phi {dg[1]: .6e}  theta {dg[2]: .6e} deg",
+         f"    wheel command h_dot {tr.hdot:.4e} {ul['torque']}: " +
+         ("an equilibrium (the momentum is constant)" if tr.equilibrium else
+          "NO equilibrium at this h: the wheel momentum drifts at that rate"),
+         f"    residual {tr.residual:.2e} (scaled |x'|; accepted {tr.tolerance:.2e})",
+         f"    {'poles about the trim':<34}{'poles about the orbit frame':<34}mode"]
+    left = [zo for zo in c.orbit_frame_poles if zo.imag >= 0]
+    for z, n in zip(c.loop.poles, c.loop.names):
+        if z.imag < 0:
+            continue
+        if n == "momentum" or not left:
+            other = "-  (h held there)" if n == "momentum" else "-"
+        else:
+            zo = left.pop(int(np.argmin([abs(o - z) for o in left])))
+            other = _c(zo.real, zo.imag, 4)
+        L.append(f"    {_c(z.real, z.imag, 4):<34}{other:<34}{n}")
+    slow = c.loop.slowest
+    L.append(_mode_line("slowest mode", slow, c.loop.names[c.loop.poles.index(slow)]))
+    return L
+
+
+def _trim_lines(r, ul):
+    t = r.trim
+    if t is None:
+        return []
+    L = ["", "Trim: the closed-loop equilibrium of the combined law (pitch reference 0), "
+             "dynamics_full;",
+         "  the poles about it with the wheel momentum h a state (about the orbit frame: "
+         "h held, as in (8)-(10))",
+         f"  gravity gradient {'on' if t.gravity_gradient else 'off'} (configured); body torque "
+         f"{list(t.torque)} {ul['torque']}; inertially fixed torque {list(t.inertial_torque)} "
+         f"(constant orbit-normal part {t.orbit_normal_torque:g})"]
+    for c in t.cases:
+        L += _trim_case_lines(c, ul)
+    return L
+
+
 def format_table(r):
     """Readable text of an :class:`AnalysisResult` (:func:`analyze`)."""
     from derive.analysis.config import UNITS
     ul = UNITS[r.plant.units]
     L = (_header_lines(r, ul) + _open_loop_lines(r) + _pd_lines(r, ul) + _network_lines(r, ul)
-         + _orbit_frame_lines(r, ul) + ["", "Rule: " + r.stability_rule])
+         + _orbit_frame_lines(r, ul) + _trim_lines(r, ul) + ["", "Rule: " + r.stability_rule])
     return "\n".join(L)

@@ -167,6 +167,32 @@ def charpoly_combined(p, h, eta, kp, kd, k, knut, tau1, tau2):
     return _poly(c)
 
 
+def charpoly_combined_full(pf, h, eta, kp, kd, k, knut, tau1, tau2):
+    """Exact characteristic polynomial of the combined law (25)-(27) + (37)-(38)
+    on the general model about the orbit frame (full inertia tensor, gravity
+    gradient scaled by ``gg``; ``pf = [Ix, Iy, Iz, Ixy, Ixz, Iyz, omega_0, gg]``),
+    from ``generated.casadi_model.charpoly_combined_full``; equals
+    :func:`charpoly_combined` at ``Ixy = Iyz = gg = 0``."""
+    from generated import casadi_model as cm
+    args = (kp, kd, k, knut, tau1, tau2)
+    gens = [g for g in args if isinstance(g, sp.Symbol)]
+    (c,) = evaluate(cm.charpoly_combined_full, [list(pf), h, eta, *args], gens)
+    return _poly(c)
+
+
+def pd_full(pf, h, eta, kp, kd, k, tau1, tau2):
+    """Exact (31) of the general model: :func:`charpoly_combined_full` at
+    ``K_nut = 0`` divided exactly by the network's ``(1 + tau1 s)(1 + tau2 s)``
+    (degree 6; ``ArithmeticError`` when the division leaves a remainder)."""
+    cl = charpoly_combined_full(pf, h, eta, kp, kd, k, 0, tau1, tau2)
+    t1, t2 = exact_number(tau1), exact_number(tau2)
+    q, r = sp.div(sp.expand(cl), sp.expand((1 + t1 * S) * (1 + t2 * S)), S)
+    if sp.expand(r) != 0:
+        raise ArithmeticError("charpoly_combined_full at knut = 0 is not divisible by the "
+                              "network denominator (generated functions changed?)")
+    return sp.expand(q)
+
+
 def coefficients(expr):
     """Descending coefficients in s of an exact polynomial."""
     return sp.Poly(expr, S).all_coeffs()

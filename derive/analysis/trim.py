@@ -25,8 +25,12 @@ given ``h``).
 
 :func:`linear_model_trim` linearises ``dynamics_full`` about the trim by
 CasADi's algorithmic differentiation (``A = df/dx``, ``B = df/du``) and closes
-the loop with the law's realisation (:func:`derive.model.laws.close_loop`,
-``h`` and ``eta`` held as in the linear model (8)-(10)); its poles are the roots of
+the loop with the law's realisation (:func:`derive.model.laws.close_loop`),
+the wheel momentum a state (``h' = h_dot``: without gravity gradient and
+torques the inertial angular momentum is conserved, so the orbit-rate pair
+and the momentum mode sit exactly on the imaginary axis; holding ``h``, as
+the linear model (8)-(10) does, acts like an external torque and moves them
+off it), ``eta`` held; its poles are the roots of
 the exact characteristic polynomial of that matrix (rational arithmetic), named
 from their eigenvectors (:mod:`derive.analysis.modes`).
 
@@ -228,16 +232,16 @@ def trim(pf, h, eta, T, design, orbit_normal_torque=0.0):
     rfun, xufun = _residual()
     par = np.concatenate([pf, [h, eta], T, [Tn], K[:2]])     # K_theta, K_phi
     v0 = np.array([0.0, 0.0, 0.0, 0.0, 0.0, 1.0])
+    what = (f"pf = [{', '.join(f'{v:g}' for v in pf)}], h = {h:g}, eta = {eta:g}, "
+            f"T = [{', '.join(f'{v:g}' for v in T)}], Tn = {Tn:g}")
     try:
         v = np.array(_rootfinder(tol)(v0, par)).ravel()
-    except RuntimeError as e:
-        raise NumericalError(f"trim: Newton from the orbit frame did not converge "
-                             f"(pf = {list(pf)}, h = {h:g}, T = {list(T)}): "
-                             f"{str(e).splitlines()[-1][:120]}") from None
+    except RuntimeError:
+        raise NumericalError(f"trim: no equilibrium found: Newton from the orbit frame did not "
+                             f"converge in {MAX_ITER} iterations ({what})") from None
     res = float(np.max(np.abs(np.array(rfun(v, par)))))
     if not (res <= tol):
-        raise NumericalError(f"trim: residual {res:.3g} above the tolerance {tol:.3g} "
-                             f"(pf = {list(pf)}, h = {h:g}, T = {list(T)})")
+        raise NumericalError(f"trim: residual {res:.3g} above the tolerance {tol:.3g} ({what})")
     x, u = (np.array(a).ravel() for a in xufun(v, par))
     y = np.array([x[2], x[1], 0.0])
     xc = -np.linalg.solve(real.A, real.B @ y)
@@ -288,11 +292,18 @@ class TrimLoop:
     A, B : ndarray
         ``df/dx`` (8 x 8), ``df/du`` (8 x 5) of ``dynamics_full`` at the trim.
     Acl : ndarray
-        Closed loop over ``[psi, phi, theta, wx, wy, wz, x_c]`` (``h``,
-        ``eta`` held, as in (8)-(10)).
+        Closed loop over ``[psi, phi, theta, wx, wy, wz, h, x_c]``: the
+        wheel momentum a state (``h' = h_dot``), ``eta`` held.
     poles : list of complex
+        Its poles; with ``h`` a state one more than (8)-(10) have: the
+        momentum mode (``s = 0`` exactly without gravity gradient and
+        torques, where the inertial angular momentum is conserved).
     names : list of str
-        Each pole's mode (:func:`derive.analysis.modes.name`).
+        Each pole's mode (:func:`derive.analysis.modes.name`; ``"momentum"``
+        for the momentum mode).
+    poles_h_held : list of complex
+        The poles with ``h`` held as in the linear model (8)-(10) (the
+        loop of ``charpoly_combined_full``).
     """
     trim: Trim
     A: np.ndarray
@@ -300,6 +311,7 @@ class TrimLoop:
     Acl: np.ndarray
     poles: list
     names: list
+    poles_h_held: list
 
     @property
     def orbit_pair(self):
@@ -309,13 +321,33 @@ class TrimLoop:
 
     @property
     def slowest(self):
-        """The pole with the largest real part (the slowest mode, or a growing one)."""
+        """The pole with the largest real part (the slowest mode, or a growing one);
+        of a pair the upper one."""
         return max(self.poles, key=lambda z: (z.real, z.imag))
+
+
+#: Closed-loop state ``[q, w, h, x_c]`` reordered to ``[q, w, x_c, h]`` for
+#: the groups of :data:`derive.analysis.modes.GROUPS` (``h`` in none).
+_NAMING_ORDER = (0, 1, 2, 3, 4, 5, 7, 8, 6)
+
+
+def _names(Acl, poles, omega_0, omega_nut):
+    """Each pole's mode name from the participation in ``Acl`` (``[q, w, h, x_c]``)."""
+    order = list(_NAMING_ORDER[:Acl.shape[0]])
+    lam, P = modes.participation(Acl[np.ix_(order, order)])
+    G = modes.group_shares(P)
+    out = []
+    for z in poles:
+        j = int(np.argmin(np.abs(lam - z)))
+        momentum = P[order.index(6), j] > 0.5 and z.imag == 0
+        out.append("momentum" if momentum else modes.name(z, G[j], omega_0, omega_nut))
+    return out
 
 
 def linear_model_trim(pf, h, eta, T, design, orbit_normal_torque=0.0, at=None):
     """``A, B`` of ``dynamics_full`` about the trim (CasADi AD) and the closed
-    loop of the combined law about it.
+    loop of the combined law about it (the law's realisation closed by
+    :func:`derive.model.laws.close_loop`).
 
     Parameters
     ----------
@@ -331,19 +363,17 @@ def linear_model_trim(pf, h, eta, T, design, orbit_normal_torque=0.0, at=None):
     tr = trim(pf, h, eta, T, design, orbit_normal_torque) if at is None else at
     A, B = (np.array(M) for M in _jacobians()(np.asarray(pf, float), tr.x, tr.u))
     real, _ = dc_gains(design)
-    n = 6
-    Cy = np.eye(8)[[2, 1], :n]                 # theta, phi
-    Cyd = A[[2, 1], :n]                        # their rates (kinematics: independent of u)
-    Acl, _, _ = laws.close_loop(A[:n, :n], B[:n, 0], real, Cy, Cyd)
+
+    def closed(n):
+        Cy = np.eye(8)[[2, 1], :n]             # theta, phi
+        Cyd = A[[2, 1], :n]                    # their rates (kinematics: independent of u)
+        return laws.close_loop(A[:n, :n], B[:n, 0], real, Cy, Cyd)[0]
+    Acl = closed(7)                            # [q, w, h], then x_c
     poles = exact_poles(Acl)
-    omega_nut = closed_loop.nutation_frequency(np.linalg.eigvals(A[:n, :n]))
-    lam, P = modes.participation(Acl)
-    G = modes.group_shares(P)
-    names = []
-    for z in poles:
-        j = int(np.argmin(np.abs(lam - z)))
-        names.append(modes.name(z, G[j], float(pf[6]), omega_nut))
-    return TrimLoop(trim=tr, A=A, B=B, Acl=Acl, poles=poles, names=names)
+    omega_nut = closed_loop.nutation_frequency(np.linalg.eigvals(A[:6, :6]))
+    return TrimLoop(trim=tr, A=A, B=B, Acl=Acl, poles=poles,
+                    names=_names(Acl, poles, float(pf[6]), omega_nut),
+                    poles_h_held=exact_poles(closed(6)))
 
 
 def time_constant(z):
