@@ -55,27 +55,26 @@ def test_products_and_torques_are_read(tmp_path):
     assert sc.torque == (1e-6, 2e-6, 0.0) and sc.plant.orbit_normal_torque == 3e-6
 
 
-@pytest.mark.parametrize("edit, match", [
-    (lambda t: t.replace("gravity_gradient = false", "gravity_gradient = 1"),
+_T0 = "torque = [0.0, 0.0, 0.0]"
+_IXZ = "Ixz = 482.0"
+
+
+@pytest.mark.parametrize("old, new, match", [
+    ("gravity_gradient = false", "gravity_gradient = 1",
      r"\[environment\] gravity_gradient must be true or false"),
-    (lambda t: t.replace("torque = [0.0, 0.0, 0.0]", "torque = [0.0, 0.0]"),
-     r"\[environment\] torque must be a list of 3 numbers"),
-    (lambda t: t.replace("torque = [0.0, 0.0, 0.0]", "torque = [0.0, 2e4, 0.0]"),
-     r"\[environment\] torque\[1\] = 20000.0: .*\|Ty\| <= 1e4"),
-    (lambda t: t.replace("torque = [0.0, 0.0, 0.0]", "torque = [0.0, 0.0, 0.0]\n"
-                         "inertial_torque = [0.0, 0.0, 'x']"),
+    (_T0, "torque = [0.0, 0.0]", r"\[environment\] torque must be a list of 3 numbers"),
+    (_T0, "torque = [0.0, 2e4, 0.0]", r"\[environment\] torque\[1\] = 20000.0: .*\|Ty\| <= 1e4"),
+    (_T0, _T0 + "\ninertial_torque = [0.0, 0.0, 'x']",
      r"\[environment\] inertial_torque\[2\] must be a number"),
-    (lambda t: t.replace("torque = [0.0, 0.0, 0.0]", "wind = 1.0"),
-     r"unknown key 'wind' in \[environment\]"),
-    (lambda t: t.replace("Ixz = 482.0", "Ixz = 482.0\nIxy = 1e9"),
-     r"\[inertia\] Ixy = 1000000000.0: must satisfy \|Ixy\| <= 1e8"),
-    (lambda t: t.replace("Ixz = 482.0", "Ixz = 482.0\nIyz = 8000.0"),
+    (_T0, "wind = 1.0", r"unknown key 'wind' in \[environment\]"),
+    (_IXZ, _IXZ + "\nIxy = 1e9", r"\[inertia\] Ixy = 1000000000.0: must satisfy \|Ixy\| <= 1e8"),
+    (_IXZ, _IXZ + "\nIyz = 8000.0",
      r"\[inertia\] .*Iyz = 8000.0: must satisfy full inertia tensor positive definite"),
-    (lambda t: t.replace("Ixz = 482.0", "Ixz = 482.0\nIxy = 17000.0"),
+    (_IXZ, _IXZ + "\nIxy = 17000.0",
      r"\[inertia\] .*triangle inequality of the principal moments of the full tensor"),
 ])
-def test_bad_environment_names_the_field(tmp_path, edit, match):
-    p = _write(tmp_path, edit(PAPER_TOML))
+def test_bad_environment_names_the_field(tmp_path, old, new, match):
+    p = _write(tmp_path, PAPER_TOML.replace(old, new))
     with pytest.raises(config.ConfigError, match=match) as e:
         config.load(p)
     assert str(p) in str(e.value) and "\n" not in str(e.value)
