@@ -48,7 +48,7 @@ GOOD = (ROOT / "derive/analysis/data/paper.toml").read_text()
 
 
 @pytest.mark.parametrize("text, needle", [
-    (GOOD.replace("Ixz = 482.0", "Ixz = 482.0\nIxy = 3.0"), "Ixy"),
+    (GOOD.replace("Ixz = 482.0", "Ixz = 482.0\nIxx = 3.0"), "Ixx"),
     (GOOD.replace("kd = 150.0", ""), "kd"),
     (GOOD.replace("Iy = 16533.0", "Iy = 50000.0"), "triangle"),
     (GOOD.replace("[wheel]", "[wheel\n"), "TOML"),

@@ -35,7 +35,7 @@ def _without_environment(text):
 def test_the_examples_state_their_environment():
     pa, si, leo = (config.example(n) for n in config.EXAMPLES)
     assert not pa.gravity_gradient and not pa.general
-    assert si.gravity_gradient and leo.gravity_gradient and leo.general
+    assert not si.gravity_gradient and leo.gravity_gradient and leo.general
     assert pa.pf == [pa.Ix, pa.Iy, pa.Iz, 0.0, pa.Ixz, 0.0, pa.omega_0, 0.0]
     assert leo.pf[-1] == 1.0 and leo.torque == (0.0, 0.0, 0.0)
 

@@ -32,6 +32,8 @@ EXAMPLES = ("paper", "si_example", "leo_small")
 ANALYZE_TOP = ["spacecraft", "design", "orbit_rate", "nutation_frequency", "nutation_period",
                "nutation_frequency_estimate", "open_loop_poles", "open_loop",
                "open_loop_mode_participation", "pd", "nutation_network", "stability_rule"]
+#: The last key, added with the closed-loop equilibrium (issue 10).
+ANALYZE_LAST = ["trim"]
 ANALYZE_SPACECRAFT = ["name", "source", "units", "Ix", "Iy", "Iz", "Ixz", "omega_0", "h", "eta"]
 ANALYZE_PD = ["equation", "kp", "kd", "k", "poles", "damping_ratios", "modes",
               "mode_participation", "stable", "orbit_pair", "orbit_pair_on_axis_at_k0",
@@ -173,10 +175,10 @@ def test_spacecraft_replace_and_overrides():
     o = sc.with_overrides(kp=30, uncertainty={"Ix": 0.1})
     assert o.design == sc.design.replace(kp=30.0)
     assert dict(o.uncertainty) == {**sc.uncertainty, "Ix": 0.1}
-    with pytest.raises(ConfigError, match="unknown parameter 'Ixy'"):
-        sc.with_overrides(Ixy=1.0)
-    with pytest.raises(TypeError, match="Ixy"):
-        config.Spacecraft(**sc.__dict__, Ixy=1.0)
+    with pytest.raises(ConfigError, match="unknown parameter 'Ixx'"):
+        sc.with_overrides(Ixx=1.0)
+    with pytest.raises(TypeError, match="Ixx"):
+        config.Spacecraft(**sc.__dict__, Ixx=1.0)
 
 
 # --------------------------------------------------------------------------
@@ -202,7 +204,7 @@ def _keys_ok(d, want):
 
 
 def _analyze_keys(j, paper_case):
-    _keys_ok(j, ANALYZE_TOP + (["paper"] if paper_case else []))
+    _keys_ok(j, ANALYZE_TOP + (["paper"] if paper_case else []) + ANALYZE_LAST)
     _keys_ok(j["spacecraft"], ANALYZE_SPACECRAFT)
     _keys_ok(j["design"], list(DESIGN_COLUMNS))
     for row in j["open_loop"]:
@@ -289,7 +291,7 @@ def test_analyze_json_keys_unchanged(analyzed, name):
 def test_analyze_json_keys_with_orbit_frame():
     sc = config.example("leo_small").with_overrides(eta=-0.2)
     j = analyze.analyze(sc).to_json()
-    _keys_ok(j, ANALYZE_TOP + ["orbit_frame"])
+    _keys_ok(j, ANALYZE_TOP + ["orbit_frame"] + ANALYZE_LAST)
     _keys_ok(j["orbit_frame"], ORBIT_FRAME)
 
 

@@ -131,7 +131,7 @@ def closed_loop_matrices(sc, kp=None, kd=None, k=None, knut=None, tau1=None, tau
     if not network and g["knut"] != 0:
         raise InputError(f"knut = {g['knut']!r} needs the network states (network=True)")
     real = laws.realisation("combined" if network else "pd", **g)
-    A, B, _ = loops.linear_model(sc.p, sc.h, sc.eta)
+    A, B, _ = loops.plant_model(sc)
     Acl, bref, bref_rate = laws.close_loop(A, B[:, 0], real, Z_ANGLES, Z_RATES)
     # the reference's rate term: the shift w = x - bref_rate r removes r'
     br = bref + Acl @ bref_rate

@@ -96,6 +96,23 @@ def linear_model(p, h, eta=0.0):
     return np.asarray(A), np.asarray(B), np.asarray(c).ravel()
 
 
+def linear_model_full(pf, h, eta=0.0):
+    """``A (6x6), B (6x5), c (6)`` of the general model's linear model about
+    the orbit frame (``generated.casadi_model.linear_model_full``, ``pf = [Ix,
+    Iy, Iz, Ixy, Ixz, Iyz, omega_0, gg]``)."""
+    A, B, c = cm.linear_model_full(np.asarray(pf, dtype=float), float(h), float(eta))
+    return np.asarray(A), np.asarray(B), np.asarray(c).ravel()
+
+
+def plant_model(sc):
+    """The linear model (8)-(10) of the spacecraft ``sc`` about the orbit
+    frame: the general model's (:func:`linear_model_full`) when ``sc.general``
+    (gravity gradient, products ``Ixy``, ``Iyz``), else the paper's."""
+    if getattr(sc, "general", False):
+        return linear_model_full(sc.pf, sc.h, sc.eta)
+    return linear_model(sc.p, sc.h, sc.eta)
+
+
 # --------------------------------------------------------------------------
 # Poles
 # --------------------------------------------------------------------------

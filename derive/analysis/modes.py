@@ -125,7 +125,18 @@ def open_loop_poles(sc):
     """Poles of the open loop ``det P(s)`` (``Gamma`` (22) at ``eta = 0``),
     roots of the exact polynomial (:mod:`derive.analysis.exact`), sorted by
     decreasing ``|s|``."""
+    if getattr(sc, "general", False):
+        return list(_open_loop_poles_full(tuple(float(v) for v in sc.pf), float(sc.h),
+                                          float(sc.eta)))
     return list(_open_loop_poles(tuple(float(v) for v in sc.p), float(sc.h), float(sc.eta)))
+
+
+@functools.lru_cache(maxsize=64)
+def _open_loop_poles_full(pf, h, eta):
+    """:func:`open_loop_poles` of a general plant (``det P(s)`` of
+    ``linear_model_full``, from the exact ``charpoly_combined_full`` at zero gains)."""
+    ol = exact.pd_full(list(pf), h, eta, 0, 0, 0, 1, 1)
+    return tuple(sorted(numeric.roots(ol, {}), key=lambda z: (-abs(z), z.imag)))
 
 
 @functools.lru_cache(maxsize=64)
@@ -152,7 +163,7 @@ def state_matrix(sc, loop, **gains):
     included) for ``"nutation"``; of the combined law (network states always
     included) for ``"combined"``. ``gains`` override ``sc``'s."""
     if loop == "open":
-        return loops.linear_model(sc.p, sc.h, sc.eta)[0]
+        return loops.plant_model(sc)[0]
     if loop == "pd":
         return interop.closed_loop_matrices(sc, **{**gains, "knut": 0.0})[0]
     if loop == "nutation":
