@@ -109,6 +109,7 @@ def test_paper_output_is_todays_apart_from_the_trim_section(paper, paper_result)
         stability.stable_gain_set(cl31, K).intervals)
 
 
+@pytest.mark.slow
 def test_general_ranges_on_charpoly_combined_full():
     """With gravity gradient the k range of (31) comes from the general model:
     across each finite edge where a pair other than the orbit-rate one crosses
