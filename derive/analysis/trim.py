@@ -303,7 +303,7 @@ class TrimLoop:
         for the momentum mode).
     poles_h_held : list of complex
         The poles with ``h`` held as in the linear model (8)-(10) (the
-        loop of ``charpoly_combined_full``).
+        loop of ``charpoly_combined_full``; eigenvalues, double precision).
     """
     trim: Trim
     A: np.ndarray
@@ -373,7 +373,8 @@ def linear_model_trim(pf, h, eta, T, design, orbit_normal_torque=0.0, at=None):
     omega_nut = closed_loop.nutation_frequency(np.linalg.eigvals(A[:6, :6]))
     return TrimLoop(trim=tr, A=A, B=B, Acl=Acl, poles=poles,
                     names=_names(Acl, poles, float(pf[6]), omega_nut),
-                    poles_h_held=exact_poles(closed(6)))
+                    poles_h_held=sorted((complex(z) for z in np.linalg.eigvals(closed(6))),
+                                        key=lambda z: (-abs(z), z.imag)))
 
 
 def time_constant(z):
