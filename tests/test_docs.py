@@ -319,6 +319,7 @@ def test_help_shows_the_documentation(cm):
     assert "inertial body rates" in shown
 
 
+@pytest.mark.slow
 def test_docs_come_from_the_specs_that_write_the_c_header(derivation, cm):
     from derive.emit import controller, functions
     header = (ROOT / "generated" / "c" / "bias_momentum.h").read_text()

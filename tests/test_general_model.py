@@ -209,6 +209,7 @@ def test_charpoly_combined_full_roots_equal_closed_loop_eigenvalues(cm, clib, se
         assert _rel_close(a, dm(b), 1e-12)[0]
 
 
+@pytest.mark.slow
 def test_emitted_charpoly_is_the_closed_loop_determinant(derivation):
     """The emitted (unexpanded) coefficients of charpoly_combined_full equal
     the determinant closed_loop.charpoly_combined_general builds, in exact
@@ -228,6 +229,7 @@ def test_emitted_charpoly_is_the_closed_loop_determinant(derivation):
 
 # ---------------------------------------------------------------- symbolic reduction
 
+@pytest.mark.slow
 def test_general_derivation_reduces_exactly_to_the_paper_model(derivation):
     """Derived once in general and substituted, the residual of (3) and the
     linear model (8)-(10) equal the paper's model derived directly (the

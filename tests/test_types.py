@@ -279,6 +279,7 @@ def _nutation_slope(sc, delta=1e-4):
     return (re[0] - re[1]) / (2 * delta)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", EXAMPLES)
 def test_analyze_json_keys_unchanged(analyzed, name):
     sc, r = analyzed[name]
@@ -288,6 +289,7 @@ def test_analyze_json_keys_unchanged(analyzed, name):
     assert set(r) == set(j) and r["pd"] == j["pd"]          # the read-only dict view
 
 
+@pytest.mark.slow
 def test_analyze_json_keys_with_orbit_frame():
     sc = config.example("leo_small").with_overrides(eta=-0.2)
     j = analyze.analyze(sc).to_json()
@@ -336,6 +338,7 @@ def test_analyze_json_values(analyzed, name):
     assert crit == (stable_from_0[0][1] if stable_from_0 else None)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", EXAMPLES)
 def test_analyze_cli_prints_the_record(analyzed, name, capsys):
     """``analyze --json`` prints to_json() of the record, and the table is
@@ -360,6 +363,7 @@ def tuned():
     return sc, tune.tune(sc, budget=120, seed=0)
 
 
+@pytest.mark.slow
 def test_tune_json_keys_unchanged(tuned):
     sc, r = tuned
     assert isinstance(r, tune.TuneResult)

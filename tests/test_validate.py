@@ -171,7 +171,8 @@ def test_fit_window_starts_after_the_fast_modes():
 def test_predicted_nutation_is_the_nutation_root():
     """For the LEO example the pitch pair lies near the nutation frequency;
     the root picked is the closed loop's eigenvalue whose mode is yaw/roll."""
-    sc = config.example("leo_small")
+    import dataclasses
+    sc = dataclasses.replace(config.example("leo_small"), gravity_gradient=False)
     z, roots = v.predicted_nutation(sc)
     from derive.analysis import interop
     A = interop.closed_loop_matrices(sc, network=True)[0]

@@ -364,7 +364,9 @@ def predicted_nutation(sc, gg=False):
     (complex, ndarray)
         The nutation root (upper half-plane) and all the roots.
     """
+    import dataclasses
     from generated import casadi_model as cm
+    sc = dataclasses.replace(sc, gravity_gradient=bool(gg))   # the plant of this case
     g = sc.gains()
     args = (sc.h, sc.eta, g["kp"], g["kd"], g["k"], g["knut"], g["tau1"], g["tau2"])
     if gg and hasattr(cm, "charpoly_combined_full"):
