@@ -33,7 +33,8 @@ def add_subcommands(sub):
     t = sub.add_parser("tune", help="gains maximizing the worst-case damping over the box")
     _common(t)
     t.add_argument("--budget", type=int, default=6000,
-                   help="designs evaluated, each at all 32 corners (default 6000)")
+                   help="designs evaluated per sign region, each at every corner of the box or until "
+                        "it cannot win (default 6000, at least 100)")
     t.add_argument("--seed", type=int, default=0, help="seed of the search (default 0)")
     t.add_argument("--tune-pd", action="store_true", help="also tune KP and KD")
     t.add_argument("--json", action="store_true", help="print a JSON object")
