@@ -30,11 +30,14 @@ def _fn(f, n):
     return _MAPPED[key]
 
 
-def _batch(f, p, *args):
-    """Evaluate CasADi ``f(p, *args)`` over broadcast arguments; rows = cases."""
+def _batch(f, p, *args, width=5):
+    """Evaluate CasADi ``f(p, *args)`` over broadcast arguments; rows = cases
+    (``p`` of ``width`` 5, the paper's ``p``, or 8, the general model's ``pf``)."""
     P = np.atleast_2d(np.asarray(p, dtype=float))
-    if P.shape[-1] != 5:
-        raise ValueError(f"p must have 5 entries [Ix, Iy, Iz, Ixz, omega_0], got shape {P.shape}")
+    if P.shape[-1] != width:
+        what = ("[Ix, Iy, Iz, Ixz, omega_0]" if width == 5 else
+                "[Ix, Iy, Iz, Ixy, Ixz, Iyz, omega_0, gg]")
+        raise ValueError(f"p must have {width} entries {what}, got shape {P.shape}")
     arrs = [np.atleast_1d(np.asarray(a, dtype=float)) for a in args]
     n = max([P.shape[0]] + [a.size for a in arrs])
     for a, name in zip([P[:, 0]] + arrs, ["p"] + [f.name_in(i + 1) for i in range(len(arrs))]):
@@ -74,6 +77,40 @@ def combined(p, h, eta, kp, kd, k, knut, tau1, tau2):
     (37)-(38), ``h_dot = (KP + KD s)(theta + k phi) + G_nut(s) phi``, from the
     generated ``charpoly_combined`` (any ``eta``)."""
     return _batch(cm.charpoly_combined, p, h, eta, kp, kd, k, knut, tau1, tau2)
+
+
+def combined_full(pf, h, eta, kp, kd, k, knut, tau1, tau2):
+    """The combined law's characteristic polynomial (degree 8) on the general
+    model about the orbit frame, from the generated ``charpoly_combined_full``
+    (``pf = [Ix, Iy, Iz, Ixy, Ixz, Iyz, omega_0, gg]`` per row); equals
+    :func:`combined` at ``Ixy = Iyz = gg = 0``."""
+    return _batch(cm.charpoly_combined_full, pf, h, eta, kp, kd, k, knut, tau1, tau2, width=8)
+
+
+def pd_full(pf, h, eta, kp, kd, k):
+    """(31) (degree 6) on the general model: :func:`combined_full` at
+    ``K_nut = 0``, ``tau1 = tau2 = 0`` (network denominator 1)."""
+    c = combined_full(pf, h, eta, kp, kd, k, 0.0, 0.0, 0.0)
+    if np.any(c[:, :2] != 0):
+        raise ArithmeticError("charpoly_combined_full at tau1 = tau2 = 0 is not of degree 6 "
+                              "(generated functions changed?)")
+    return c[:, 2:]
+
+
+def is_full(p):
+    """True when the plant rows ``p`` are the general model's ``pf`` (8 columns)."""
+    return np.shape(np.atleast_2d(np.asarray(p, dtype=float)))[-1] == 8
+
+
+def combined_any(p, h, eta, kp, kd, k, knut, tau1, tau2):
+    """:func:`combined_full` for rows ``pf`` (8 columns), else :func:`combined`."""
+    f = combined_full if is_full(p) else combined
+    return f(p, h, eta, kp, kd, k, knut, tau1, tau2)
+
+
+def pd_any(p, h, eta, kp, kd, k):
+    """:func:`pd_full` for rows ``pf`` (8 columns), else :func:`pd`."""
+    return (pd_full if is_full(p) else pd)(p, h, eta, kp, kd, k)
 
 
 def design(p, h, eta, kp, kd, k=0.0, knut=0.0, tau1=1.0, tau2=1.0):
@@ -155,8 +192,10 @@ class CombinedBasis:
 
     Parameters
     ----------
-    p : array (C, 5)
-        Plants ``[Ix, Iy, Iz, Ixz, omega_0]``.
+    p : array (C, 5) or (C, 8)
+        Plants ``[Ix, Iy, Iz, Ixz, omega_0]``, or the general model's ``pf =
+        [Ix, Iy, Iz, Ixy, Ixz, Iyz, omega_0, gg]`` (then the pieces come from
+        ``charpoly_combined_full``).
     h : array (C,)
         Wheel momentum per plant.
     eta : float
@@ -176,7 +215,7 @@ class CombinedBasis:
         self.plants = P.shape[0]
         def cl(kp, kd, k, knut):
             # the combined law at tau1 = tau2 = 0: den = 1, degree 6 in the 9 slots
-            c = combined(P, H, eta, kp, kd, k, knut, 0.0, 0.0)
+            c = combined_any(P, H, eta, kp, kd, k, knut, 0.0, 0.0)
             if np.any(c[:, :2] != 0):
                 raise ArithmeticError("charpoly_combined at tau1 = tau2 = 0 is not of degree 6 "
                                       "(generated functions changed?)")
@@ -233,7 +272,7 @@ class CombinedBasis:
         for net in (True, False):
             got = self.coefficients(D, net)
             for i, d in enumerate(D):
-                ref = (combined(P, H, eta, *d) if net else pd(P, H, eta, *d[:3]))
+                ref = (combined_any(P, H, eta, *d) if net else pd_any(P, H, eta, *d[:3]))
                 scale = np.abs(ref).max(axis=1, keepdims=True)
                 if not np.all(np.abs(got[i] - ref) <= 1e-9 * scale):
                     raise ArithmeticError("the combined law is not affine in its feedback row "

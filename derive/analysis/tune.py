@@ -60,17 +60,105 @@ from derive.model import closed_loop, stability
 from derive.errors import InputError
 from derive.model.symbols import k as K, knut as KNUT
 from derive.analysis import exact, locus, loops, modes
-from derive.analysis.types import (DESIGN_COLUMNS, UNCERTAIN, Design, Record, design_columns,
+from derive.analysis.types import (DEFAULT_UNCERTAINTY, DESIGN_COLUMNS, UNCERTAIN, Design, Record, design_columns,
                                    design_rows, designs_of)
 
 #: The uncertain values of the box, in the order of the corners' sign columns.
 BOX = UNCERTAIN
 
+#: The products of inertia the box gains on the general model (``sc.general``).
+BOX_PRODUCTS = ("Ixy", "Iyz")
+
+#: Half-width of ``Ixy``, ``Iyz`` whose nominal is non-zero: relative, as ``Ixz``'s.
+PRODUCT_RELATIVE = DEFAULT_UNCERTAINTY["Ixz"]
+
+#: Half-width of ``Ixy``, ``Iyz`` whose nominal is 0: absolute, this fraction
+#: of the largest principal moment of the nominal inertia (1 %).
+PRODUCT_ABSOLUTE = 0.01
+
+_PF_INDEX = {"Ix": 0, "Iy": 1, "Iz": 2, "Ixy": 3, "Ixz": 4, "Iyz": 5}
+
+
+def box_widths(sc):
+    """The half-widths of the box around ``sc``: ``(relative, absolute)``, two
+    ``{name: half-width}`` dicts. ``relative``: the configured ``[uncertainty]``
+    of :data:`BOX` (corners ``value (1 +- w)``), and on the general model
+    (``sc.general``) ``Ixy``, ``Iyz`` of non-zero nominal at
+    :data:`PRODUCT_RELATIVE`; ``absolute`` (inertia units, corners ``value +-
+    w``): ``Ixy``, ``Iyz`` of nominal 0 at :data:`PRODUCT_ABSOLUTE` times the
+    largest principal moment (empty off the general model)."""
+    rel = {n: sc.uncertainty.get(n, 0.0) for n in BOX}
+    ab = {}
+    if getattr(sc, "general", False):
+        top = float(np.max(np.linalg.eigvalsh(_tensor(sc.pf))))
+        for n in BOX_PRODUCTS:
+            if getattr(sc, n) != 0:
+                rel[n] = PRODUCT_RELATIVE
+            else:
+                ab[n] = PRODUCT_ABSOLUTE * top
+    return rel, ab
+
+
+def _tensor(pf):
+    """The full inertia tensor (standard sign) of ``pf``."""
+    ix, iy, iz, ixy, ixz, iyz = pf[:6]
+    return np.array([[ix, -ixy, -ixz], [-ixy, iy, -iyz], [-ixz, -iyz, iz]], float)
+
+
+def box_names(sc):
+    """The names that make corners, in the order of their sign columns:
+    :data:`BOX` on the paper's model (as always); on the general model those
+    of :data:`BOX` and :data:`BOX_PRODUCTS` whose half-width is non-zero (a
+    relative half-width of a zero nominal is zero: that name makes no corners)."""
+    if not getattr(sc, "general", False):
+        return BOX
+    rel, ab = box_widths(sc)
+    return tuple(n for n in BOX + BOX_PRODUCTS
+                 if rel.get(n, 0.0) * getattr(sc, n) != 0 or ab.get(n, 0.0) != 0)
+
+
+def _box_values(sc, names, u):
+    """Rows ``{name: array}`` of the box at the points ``u`` (``(N, len(names))``
+    in ``[-1, 1]``; the corners at ``+-1``)."""
+    rel, ab = box_widths(sc)
+    out = {}
+    for j, n in enumerate(names):
+        nom = getattr(sc, n)
+        out[n] = nom + u[:, j] * ab[n] if n in ab else nom * (1.0 + u[:, j] * rel[n])
+    return out
+
+
+def _plants(sc, names, u):
+    """Plant rows and momenta at the box points ``u``: ``(P, H)`` with ``P``
+    the paper's ``p`` (5 columns) or, on the general model, ``pf`` (8)."""
+    v = _box_values(sc, names, u)
+    H = v.get("h", np.full(u.shape[0], sc.h))
+    if not getattr(sc, "general", False):
+        P = np.column_stack([v[n] for n in ("Ix", "Iy", "Iz", "Ixz")]
+                            + [np.full(u.shape[0], sc.omega_0)])
+        return P, H
+    P = np.tile(np.asarray(sc.pf, float), (u.shape[0], 1))
+    for n, i in _PF_INDEX.items():
+        if n in v:
+            P[:, i] = v[n]
+    return P, H
+
+
+def nominal_box(sc):
+    """The nominal plant as a one-row box (``p`` or, when ``sc.general``, ``pf``)."""
+    p = sc.pf if getattr(sc, "general", False) else sc.p
+    return np.array([p], float), np.array([sc.h]), None
+
 
 def corners(sc):
     """Every corner of the uncertainty box around ``sc``: ``(P (32, 5), H (32,),
-    signs (32, 5))``. Raises :class:`~derive.errors.InputError` naming the
-    corner when one is not a physical rigid body in the documented range."""
+    signs (32, 5))`` on the paper's model; on the general model (``sc.general``)
+    ``P`` holds each corner's ``pf = [Ix, Iy, Iz, Ixy, Ixz, Iyz, omega_0, gg]``
+    (8 columns) and the sign columns are :func:`box_names` (``2^n`` corners).
+    Raises :class:`~derive.errors.InputError` naming the corner when one is
+    not a physical rigid body in the documented range."""
+    if getattr(sc, "general", False):
+        return _corners_full(sc)
     from derive.model import rigid_body as model
     signs = np.array(list(itertools.product((-1.0, 1.0), repeat=len(BOX))))
     base = {"Ix": sc.Ix, "Iy": sc.Iy, "Iz": sc.Iz, "Ixz": sc.Ixz, "h": sc.h}
@@ -85,6 +173,23 @@ def corners(sc):
         P.append([v["Ix"], v["Iy"], v["Iz"], v["Ixz"], sc.omega_0])
         H.append(v["h"])
     return np.array(P), np.array(H), signs
+
+
+def _corners_full(sc):
+    """:func:`corners` on the general model, each corner checked by the
+    ``model_full`` rules (full tensor positive definite, triangle inequality)."""
+    from derive.model import validity
+    names = box_names(sc)
+    signs = np.array(list(itertools.product((-1.0, 1.0), repeat=len(names))))
+    P, H = _plants(sc, names, signs)
+    for sg, pf in zip(signs, P):
+        try:
+            validity.check(dict(zip(("Ix", "Iy", "Iz", "Ixy", "Ixz", "Iyz", "omega_0", "gg"),
+                                    map(float, pf))), ("model_full",))
+        except InputError as e:
+            raise InputError(f"[uncertainty] box corner {dict(zip(names, sg))} is not physical: "
+                             f"{e}") from None
+    return P, H, signs
 
 
 def _root_stats(C, omega_0):
@@ -108,9 +213,9 @@ def _group_eval(P, H, eta, kp, kd, k, knut, tau1, tau2, omega_0):
     """Rows of (design x corner): worst non-orbit damping, certified stability,
     worst (Re + bound)/|s|."""
     if np.all(knut == 0):
-        C = loops.pd(P, H, eta, kp, kd, k)
+        C = loops.pd_any(P, H, eta, kp, kd, k)
     else:
-        C = loops.combined(P, H, eta, kp, kd, k, knut, tau1, tau2)
+        C = loops.combined_any(P, H, eta, kp, kd, k, knut, tau1, tau2)
     return _root_stats(C, omega_0)
 
 
@@ -253,6 +358,9 @@ class TuneResult(Record):
     corner_evaluations: Optional[int] = None
     bound_sources: dict = field(default_factory=dict)
     sampled_law: dict = None
+    general: bool = False
+    uncertainty_absolute: dict = field(default_factory=dict)
+    box: tuple = BOX
 
     @property
     def best_baseline(self):
@@ -278,7 +386,7 @@ class TuneResult(Record):
             "nominal_damping_ratio": self.nominal_damping_ratio,
             "stable_at_all_corners": self.stable_at_all_corners,
             "exact_hurwitz_all_corners": self.exact_hurwitz_all_corners,
-            "corners": 2 ** len(BOX),
+            "corners": 2 ** len(self.box),
             "uncertainty": dict(self.uncertainty),
             "interior_check": self.interior_check.to_json(),
             "baselines": [b.to_json() for b in self.baselines],
@@ -295,6 +403,8 @@ class TuneResult(Record):
             "sampled_law": self.sampled_law,
             "best_baseline": None if best is None else best.name,
             "improvement_over_best_baseline": self.improvement,
+            **({"model": "general", "box": list(self.box),
+                "uncertainty_absolute": dict(self.uncertainty_absolute)} if self.general else {}),
         }
 
     def as_dict(self):
@@ -307,7 +417,7 @@ def baselines(sc, box=None):
     configured ``k``; (31) with ``k`` of the sign that damps nutation (when
     it differs); (41) with the configured network (``k = 0``). A list of
     :class:`Baseline`."""
-    cl31 = exact.charpoly_pd(sc.p, sc.h, sc.eta, sc.kp, sc.kd, K)
+    cl31 = _exact31(sc, K)
     sign = closed_loop.damping_sign(cl31, K, modes.nutation_frequency(sc)).sign
     g = sc.design
     items = [(f"(31) PD + roll, k = {sc.k:g} (configured)", g.replace(knut=0.0))]
@@ -318,9 +428,26 @@ def baselines(sc, box=None):
                   "k = 0", g.replace(k=0.0)))
     D = designs_of([d for _, d in items])
     zw, ok, _, dec = evaluate(sc, D, box, return_decay=True)
-    zn, okn, _ = evaluate(sc, D, box=(np.array([sc.p]), np.array([sc.h]), None))
+    zn, okn, _ = evaluate(sc, D, box=nominal_box(sc))
     return [Baseline(name, d, float(z), bool(o), float(z0), bool(o0), _tc(dc))
             for (name, d), z, o, z0, o0, dc in zip(items, zw, ok, zn, okn, dec)]
+
+
+def _exact31(sc, k):
+    """Exact (31) at the nominal plant with the gain ``k`` (a symbol): the
+    general model's (:func:`exact.pd_full`) when ``sc.general``."""
+    if getattr(sc, "general", False):
+        return exact.pd_full(sc.pf, sc.h, sc.eta, sc.kp, sc.kd, k, 0, 0)
+    return exact.charpoly_pd(sc.p, sc.h, sc.eta, sc.kp, sc.kd, k)
+
+
+def _exact41(sc, knut):
+    """Exact (41) (the combined law at ``k = 0``) at the nominal plant with the
+    gain ``knut`` (a symbol): the general model's when ``sc.general``."""
+    if getattr(sc, "general", False):
+        return exact.charpoly_combined_full(sc.pf, sc.h, sc.eta, sc.kp, sc.kd, 0, knut,
+                                            sc.tau1, sc.tau2)
+    return exact.charpoly_nutation(sc.p, sc.h, sc.eta, sc.kp, sc.kd, knut, sc.tau1, sc.tau2)
 
 
 def _tc(decay):
@@ -340,10 +467,9 @@ def _gain_scale(sc, gain):
     nutation to the wheel)."""
     om = modes.nutation_frequency(sc)
     if gain == "k":
-        cl, g = exact.charpoly_pd(sc.p, sc.h, sc.eta, sc.kp, sc.kd, K), K
+        cl, g = _exact31(sc, K), K
     else:
-        cl, g = exact.charpoly_nutation(sc.p, sc.h, sc.eta, sc.kp, sc.kd, KNUT, sc.tau1,
-                                        sc.tau2), KNUT
+        cl, g = _exact41(sc, KNUT), KNUT
     d = closed_loop.damping_sign(cl, g, om)
     if d.uncoupled:
         return None
@@ -356,8 +482,17 @@ def _gain_extent(res, sc, gain):
     """Magnitude that sets the search range of a gain, and where it comes
     from: the largest finite non-zero end of an exact stable interval of the
     one-gain loop when there is one, else the plant's gain scale
-    (:func:`_gain_scale`), else the configured value (or 1)."""
-    ends = [abs(v) for iv in res.intervals for v in iv if math.isfinite(v) and v != 0]
+    (:func:`_gain_scale`), else the configured value (or 1). On the general
+    model (``sc.general``) an end where the orbit-rate pair crosses the axis
+    (``|s| < 2 omega_0``) is not a scale of the gain: gravity gradient moves
+    that crossing from ``g = 0`` (where it sits on the paper's model) to a
+    tiny ``g`` of either sign, which would shrink the search to nothing."""
+    orbit = set()
+    if getattr(sc, "general", False):
+        orbit = {float(b.value) for b in res.boundaries
+                 if b.crossing_frequency is not None and b.crossing_frequency < 2 * sc.omega_0}
+    ends = [abs(v) for iv in res.intervals for v in iv
+            if math.isfinite(v) and v != 0 and float(v) not in orbit]
     if ends:
         return max(ends), "exact stability boundary"
     scale = _gain_scale(sc, gain)
@@ -411,10 +546,9 @@ def search_bounds(sc, tune_pd=False, detail=False):
         ``|K_nut|``), ``"log10_tau1"``, ``"log10_tau2"`` (and ``"log10_kp"``,
         ``"log10_kd"``); with ``detail`` a pair ``(bounds, {gain: source})``.
     """
-    res31 = stability.stable_gain_set(exact.charpoly_pd(sc.p, sc.h, sc.eta, sc.kp, sc.kd, K), K)
+    res31 = stability.stable_gain_set(_exact31(sc, K), K)
     kext, ksrc = _gain_extent(res31, sc, "k")
-    res41 = stability.stable_gain_set(
-        exact.charpoly_nutation(sc.p, sc.h, sc.eta, sc.kp, sc.kd, KNUT, sc.tau1, sc.tau2), KNUT)
+    res41 = stability.stable_gain_set(_exact41(sc, KNUT), KNUT)
     next_, nsrc = _gain_extent(res41, sc, "knut")
     k_hi = math.log10(1.5 * kext)
     kn_hi = math.log10(3.0 * next_)
@@ -748,10 +882,21 @@ class ExactCorners:
                 out.append([(m, Fraction(int(c.p), int(c.q))) for m, c in t])
             return out
         self.c31, self.ccomb = [], []
+        full = loops.is_full(P)
         for p, h in zip(P, H):
             p, h = [float(v) for v in p], float(h)
-            (a,) = exact.evaluate(cm.charpoly_pd, [p, h, sc.eta, *g31], g31)
-            (b,) = exact.evaluate(cm.charpoly_combined, [p, h, sc.eta, *gcomb], gcomb)
+            if full:
+                # (31) of the general model: its combined law at K_nut = tau1 = tau2 = 0
+                a = exact.evaluate(cm.charpoly_combined_full, [p, h, sc.eta, *g31, 0, 0, 0],
+                                   g31)[0]
+                if any(e != 0 for e in a[:2]):
+                    raise ArithmeticError("charpoly_combined_full at tau1 = tau2 = 0 is not of "
+                                          "degree 6 (generated functions changed?)")
+                a = a[2:]
+                (b,) = exact.evaluate(cm.charpoly_combined_full, [p, h, sc.eta, *gcomb], gcomb)
+            else:
+                (a,) = exact.evaluate(cm.charpoly_pd, [p, h, sc.eta, *g31], g31)
+                (b,) = exact.evaluate(cm.charpoly_combined, [p, h, sc.eta, *gcomb], gcomb)
             self.c31.append(terms(a, g31))
             self.ccomb.append(terms(b, gcomb))
 
@@ -791,8 +936,13 @@ def _exact_check_direct(sc, design, box):
     """The exact check as the single-box search always did it: the loop
     polynomial rebuilt exactly for each corner (:func:`exact.charpoly_combined`)."""
     kp, kd, k, knut, t1, t2 = design
+    full = loops.is_full(box[0])
     for p, h in zip(*box[:2]):
-        if knut == 0:
+        if full and knut == 0:
+            cl = exact.pd_full(list(p), float(h), sc.eta, kp, kd, k, 0, 0)
+        elif full:
+            cl = exact.charpoly_combined_full(list(p), float(h), sc.eta, kp, kd, k, knut, t1, t2)
+        elif knut == 0:
             cl = exact.charpoly_pd(list(p), float(h), sc.eta, kp, kd, k)
         else:
             cl = exact.charpoly_combined(list(p), float(h), sc.eta, kp, kd, k, knut, t1, t2)
@@ -829,11 +979,14 @@ def interior_check(sc, design, n=512, seed=1):
     """Worst damping and stability of ``design`` at ``n`` random points
     inside the box (an :class:`InteriorCheck`)."""
     rng = np.random.default_rng(seed)
-    u = rng.uniform(-1, 1, size=(n, len(BOX)))
-    base = np.array([getattr(sc, nm) for nm in BOX])
-    V = base * (1 + u * sc.uncertainty.widths())
-    P = np.column_stack([V[:, :4], np.full(n, sc.omega_0)])
-    z, ok, _ = evaluate(sc, designs_of(design), box=(P, V[:, 4], None))
+    if getattr(sc, "general", False):
+        P, H = _plants(sc, box_names(sc), rng.uniform(-1, 1, size=(n, len(box_names(sc)))))
+    else:
+        u = rng.uniform(-1, 1, size=(n, len(BOX)))
+        base = np.array([getattr(sc, nm) for nm in BOX])
+        V = base * (1 + u * sc.uncertainty.widths())
+        P, H = np.column_stack([V[:, :4], np.full(n, sc.omega_0)]), V[:, 4]
+    z, ok, _ = evaluate(sc, designs_of(design), box=(P, H, None))
     # evaluate() reduces over the "corners" it is given: here the random points
     return InteriorCheck(n, float(z[0]), bool(ok[0]))
 
@@ -926,7 +1079,7 @@ def _region_entry(sc, name, k_sign, knut_sign, design, box, check, names, u, eva
     (only when the eigenvalues say stable), the search variables ``names``
     at the unit-cube point ``u`` on the box's faces listed."""
     z, ok, viol, dec = evaluate(sc, [design], box, return_decay=True)
-    zn, _, _ = evaluate(sc, [design], box=(np.array([sc.p]), np.array([sc.h]), None))
+    zn, _, _ = evaluate(sc, [design], box=nominal_box(sc))
     exact_ok = bool(check(design)) if ok[0] else False
     return RegionResult(
         region=name, k_sign=k_sign, knut_sign=knut_sign, design=Design.from_array(design),
@@ -1045,11 +1198,12 @@ def tune(sc, budget=6000, seed=0, tune_pd=False, progress=None, regions=None,
         exact_hurwitz_all_corners=best.exact_hurwitz_all_corners,
         interior_check=inside, baselines=tuple(base), evaluations=found.evaluations,
         seconds=secs, bounds={n: tuple(b) for n, b in bounds.items()}, tuned_pd=tune_pd,
-        uncertainty={n: sc.uncertainty.get(n, 0.0) for n in BOX}, history=found.history,
+        uncertainty=box_widths(sc)[0], history=found.history,
         slowest_time_constant=best.slowest_time_constant,
         at_bounds=best.at_search_bounds, regions=tuple(found.entries),
         best_region=best.region, corner_evaluations=found.corner_evaluations,
-        bound_sources=sources, sampled_law=sampled)
+        bound_sources=sources, sampled_law=sampled, general=bool(getattr(sc, "general", False)),
+        uncertainty_absolute=box_widths(sc)[1], box=box_names(sc))
 
 
 def _fmt_tc(tc):
@@ -1058,8 +1212,9 @@ def _fmt_tc(tc):
 
 def _summary_lines(r):
     g, ic = r.design, r.interior_check
-    unc = ", ".join(f"{n} ±{100 * v:g}%" for n, v in r.uncertainty.items())
-    corners_ = 2 ** len(BOX)
+    unc = ", ".join([f"{n} ±{100 * v:g}%" for n, v in r.uncertainty.items()]
+                    + [f"{n} ±{v:.4g} (absolute)" for n, v in r.uncertainty_absolute.items()])
+    corners_ = 2 ** len(r.box)
     return [f"Tuned design (worst case over the {corners_} corners of {unc}; "
             "orbit-rate pair excluded from the damping, required stable)",
             f"  kp {g.kp:.6g}  kd {g.kd:.6g}  k {g.k:.6g}  knut {g.knut:.6g}  "
