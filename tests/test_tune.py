@@ -320,3 +320,126 @@ def test_all_regions_no_slower_than_the_single_box_search(paper):
     assert t_all <= t_single
     assert r.worst_case_damping_ratio > single.worst_case_damping_ratio
     assert r.exact_hurwitz_all_corners
+
+
+# --------------------------------------------------------------------------
+# Issue 10: tune on the general model (gravity gradient, Ixy, Iyz)
+# --------------------------------------------------------------------------
+
+def _closed_loop_poles_full(sc, pf, h, design):
+    """Eigenvalues of the closed loop assembled, as :func:`_closed_loop_poles`
+    does, from the general model's ``linear_model_full`` (about the orbit
+    frame; the constant torque ``c`` does not move the poles)."""
+    kp, kd, k, knut, t1, t2 = design
+    A, B, _ = loops.linear_model_full(pf, h, sc.eta)
+    M = np.zeros((8, 8))
+    M[:6, :6] = A
+    M[6, 1], M[6, 6] = 1 / t1, -1 / t1
+    M[7, 6], M[7, 7] = 1 / t2, -1 / t2
+    row = np.zeros(8)
+    row[2], row[1], row[5], row[4] = kp, kp * k, kd, kd * k
+    row[6], row[7] = knut / t2, -knut / t2
+    M[:6, :] += np.outer(B[:, 0], row)
+    return np.linalg.eigvals(M if knut else M[:6, :6])
+
+
+def _largest_principal_moment(sc):
+    """Independent: the largest root of det(I - lambda 1) of the full tensor."""
+    I = np.array([[sc.Ix, -sc.Ixy, -sc.Ixz], [-sc.Ixy, sc.Iy, -sc.Iyz],
+                  [-sc.Ixz, -sc.Iyz, sc.Iz]])
+    return max(np.roots(np.poly(I)).real)
+
+
+@pytest.fixture(scope="module")
+def leo():
+    return config.example("leo_small")
+
+
+@pytest.fixture(scope="module")
+def leo_tuned(leo):
+    return tune.tune(leo, budget=300, seed=0, regions=("k+,knut-", "k+,knut=0"))
+
+
+def test_general_box_extends_to_the_products(leo):
+    """leo_small (gravity gradient on, Ixy = Iyz = 0): the corners are pf rows
+    with gg = 1 and Ixy, Iyz at +- 1 % of the largest principal moment
+    (absolute); a non-zero Ixy gets a relative half-width instead."""
+    P, H, signs = tune.corners(leo)
+    assert P.shape == (128, 8) and signs.shape == (128, 7)
+    assert np.all(P[:, 7] == 1.0) and np.all(P[:, 6] == leo.omega_0)
+    w = 0.01 * _largest_principal_moment(leo)
+    for col in (3, 5):                                   # Ixy, Iyz
+        assert sorted(set(P[:, col])) == pytest.approx([-w, w], rel=1e-12)
+    assert sorted(set(P[:, 4])) == pytest.approx([0.05 * 0.8, 0.05 * 1.2], rel=1e-12)
+    rel, ab = tune.box_widths(leo.with_overrides(Ixy=0.03))
+    assert rel["Ixy"] == tune.PRODUCT_RELATIVE and set(ab) == {"Iyz"}
+    P2, _, _ = tune.corners(leo.with_overrides(Ixy=0.03))
+    assert sorted(set(P2[:, 3])) == pytest.approx([0.03 * 0.8, 0.03 * 1.2], rel=1e-12)
+
+
+def test_general_path_reduces_to_the_paper_path(paper):
+    """At Ixy = Iyz = gg = 0 the general path (pf rows, charpoly_combined_full)
+    scores and certifies the paper's corners exactly as the paper's path."""
+    P, H, s = tune.corners(paper)
+    Pf = np.column_stack([P[:, :3], np.zeros(len(P)), P[:, 3], np.zeros(len(P)), P[:, 4],
+                          np.zeros(len(P))])
+    D = np.array([[paper.kp, paper.kd, paper.k, 0.0, 1.0, 1.0],
+                  [paper.kp, paper.kd, 0.0, paper.knut, paper.tau1, paper.tau2]])
+    for d in D:
+        ca = loops.combined_any(P, H, paper.eta, *d)
+        cb = loops.combined_any(Pf, H, paper.eta, *d)
+        assert np.all(np.abs(ca - cb) <= 1e-12 * np.abs(ca).max(axis=1, keepdims=True))
+    (za, oka, va), (zb, okb, vb) = (tune.evaluate(paper, D, box=(P, H, s)),
+                                    tune.evaluate(paper, D, box=(Pf, H, s)))
+    assert np.allclose(za, zb, rtol=1e-9, atol=0) and np.array_equal(oka, okb)
+    # the violation (Re s + bound)/|s| is a rounding-sized number near 0 here
+    assert np.allclose(va, vb, rtol=0, atol=1e-12)
+    ea, eb = tune.ExactCorners(paper, (P[:4], H[:4], s[:4])), tune.ExactCorners(
+        paper, (Pf[:4], H[:4], s[:4]))
+    for d in D:
+        assert ea.hurwitz(d) == eb.hurwitz(d)
+
+
+@pytest.mark.slow
+def test_general_tune_certified_on_the_full_model(leo, leo_tuned):
+    """tune on leo_small runs on the general model: its certified design's
+    closed loop, built here from linear_model_full at every corner, is
+    stable with the reported worst damping (orbit-rate pair excepted); the
+    JSON says which model and box were used."""
+    r = leo_tuned
+    j = r.to_json()
+    assert j["model"] == "general" and j["corners"] == 128
+    assert j["box"] == ["Ix", "Iy", "Iz", "Ixz", "h", "Ixy", "Iyz"]
+    assert set(j["uncertainty_absolute"]) == {"Ixy", "Iyz"}
+    assert r.stable_at_all_corners and r.exact_hurwitz_all_corners
+    d = [r.design[n] for n in ("kp", "kd", "k", "knut", "tau1", "tau2")]
+    P, H, _ = tune.corners(leo)
+    worst = np.inf
+    for pf, h in zip(P, H):
+        ev = _closed_loop_poles_full(leo, pf, h, d)
+        assert ev.real.max() < 0
+        ev = ev[np.abs(ev) >= 2 * leo.omega_0]
+        worst = min(worst, (-ev.real / np.abs(ev)).min())
+    assert worst == pytest.approx(r.worst_case_damping_ratio, rel=1e-6)
+
+
+@pytest.mark.slow
+def test_general_design_stable_inside_the_extended_box(leo, leo_tuned):
+    """The certified design is stable at random interior points of the
+    extended box (Ixy, Iyz included), drawn and built here."""
+    d = [leo_tuned.design[n] for n in ("kp", "kd", "k", "knut", "tau1", "tau2")]
+    w = 0.01 * _largest_principal_moment(leo)
+    rng = np.random.default_rng(7)
+    worst = np.inf
+    for u in rng.uniform(-1, 1, size=(20, 7)):
+        pf = [leo.Ix * (1 + 0.05 * u[0]), leo.Iy * (1 + 0.05 * u[1]),
+              leo.Iz * (1 + 0.05 * u[2]), w * u[5], leo.Ixz * (1 + 0.2 * u[3]), w * u[6],
+              leo.omega_0, 1.0]
+        ev = _closed_loop_poles_full(leo, pf, leo.h * (1 + 0.1 * u[4]), d)
+        assert ev.real.max() < 0
+        ev = ev[np.abs(ev) >= 2 * leo.omega_0]
+        worst = min(worst, (-ev.real / np.abs(ev)).min())
+    # the corners of the box the design was certified on bound its interior
+    assert worst >= leo_tuned.worst_case_damping_ratio
+    assert leo_tuned.interior_check.all_stable
+    assert leo_tuned.interior_check.worst_case_damping_ratio >= leo_tuned.worst_case_damping_ratio
