@@ -144,13 +144,14 @@ def test_regions_beat_the_single_box_search(paper, tuned):
     assert tuned.design["knut"] < 0
 
 
-def _closed_loop_poles(sc, p, h, design):
+def _closed_loop_poles(sc, p, h, design, linear=loops.linear_model):
     """Eigenvalues of the closed loop assembled from the generated
-    ``linear_model``: z' = A z + B u with u = [h_dot, 0, 0, 0, 0],
+    ``linear_model`` (or ``linear``, e.g. ``linear_model_full`` with ``p`` a
+    ``pf``): z' = A z + B u with u = [h_dot, 0, 0, 0, 0],
     h_dot = (KP + KD s)(theta + k phi) + K_nut s x2, the network states
     x1 = phi/(1 + tau1 s), x2 = x1/(1 + tau2 s)."""
     kp, kd, k, knut, t1, t2 = design
-    A, B, _ = loops.linear_model(p, h, sc.eta)
+    A, B, _ = linear(p, h, sc.eta)
     # z = [psi, phi, theta, psi', phi', theta']; network states x1, x2
     M = np.zeros((8, 8))
     M[:6, :6] = A
@@ -164,6 +165,14 @@ def _closed_loop_poles(sc, p, h, design):
     return ev
 
 
+def _stable_damping(sc, ev):
+    """Assert every pole in the open left half-plane; the smallest damping
+    of the poles outside the orbit-rate pair (|s| < 2 omega_0)."""
+    assert ev.real.max() < 0
+    ev = ev[np.abs(ev) >= 2 * sc.omega_0]
+    return (-ev.real / np.abs(ev)).min()
+
+
 @pytest.mark.slow
 def test_negative_knut_design_checked_independently(paper, tuned):
     """The best K_nut < 0 design: closed-loop eigenvalues at every corner
@@ -175,10 +184,7 @@ def test_negative_knut_design_checked_independently(paper, tuned):
     P, H, _ = tune.corners(paper)
     worst = np.inf
     for p, h in zip(P, H):
-        ev = _closed_loop_poles(paper, p, h, d)
-        assert ev.real.max() < 0
-        ev = ev[np.abs(ev) >= 2 * paper.omega_0]
-        worst = min(worst, (-ev.real / np.abs(ev)).min())
+        worst = min(worst, _stable_damping(paper, _closed_loop_poles(paper, p, h, d)))
         cl = exact.charpoly_combined(list(p), float(h), paper.eta, *d)
         assert stability.is_hurwitz(exact.coefficients(cl))
     assert worst == pytest.approx(e["worst_case_damping_ratio"], rel=1e-6)
@@ -327,20 +333,9 @@ def test_all_regions_no_slower_than_the_single_box_search(paper):
 # --------------------------------------------------------------------------
 
 def _closed_loop_poles_full(sc, pf, h, design):
-    """Eigenvalues of the closed loop assembled, as :func:`_closed_loop_poles`
-    does, from the general model's ``linear_model_full`` (about the orbit
-    frame; the constant torque ``c`` does not move the poles)."""
-    kp, kd, k, knut, t1, t2 = design
-    A, B, _ = loops.linear_model_full(pf, h, sc.eta)
-    M = np.zeros((8, 8))
-    M[:6, :6] = A
-    M[6, 1], M[6, 6] = 1 / t1, -1 / t1
-    M[7, 6], M[7, 7] = 1 / t2, -1 / t2
-    row = np.zeros(8)
-    row[2], row[1], row[5], row[4] = kp, kp * k, kd, kd * k
-    row[6], row[7] = knut / t2, -knut / t2
-    M[:6, :] += np.outer(B[:, 0], row)
-    return np.linalg.eigvals(M if knut else M[:6, :6])
+    """:func:`_closed_loop_poles` on the general model's ``linear_model_full``
+    (about the orbit frame; the constant torque ``c`` does not move the poles)."""
+    return _closed_loop_poles(sc, pf, h, design, linear=loops.linear_model_full)
 
 
 def _largest_principal_moment(sc):
@@ -416,10 +411,7 @@ def test_general_tune_certified_on_the_full_model(leo, leo_tuned):
     P, H, _ = tune.corners(leo)
     worst = np.inf
     for pf, h in zip(P, H):
-        ev = _closed_loop_poles_full(leo, pf, h, d)
-        assert ev.real.max() < 0
-        ev = ev[np.abs(ev) >= 2 * leo.omega_0]
-        worst = min(worst, (-ev.real / np.abs(ev)).min())
+        worst = min(worst, _stable_damping(leo, _closed_loop_poles_full(leo, pf, h, d)))
     assert worst == pytest.approx(r.worst_case_damping_ratio, rel=1e-6)
 
 
@@ -436,9 +428,7 @@ def test_general_design_stable_inside_the_extended_box(leo, leo_tuned):
               leo.Iz * (1 + 0.05 * u[2]), w * u[5], leo.Ixz * (1 + 0.2 * u[3]), w * u[6],
               leo.omega_0, 1.0]
         ev = _closed_loop_poles_full(leo, pf, leo.h * (1 + 0.1 * u[4]), d)
-        assert ev.real.max() < 0
-        ev = ev[np.abs(ev) >= 2 * leo.omega_0]
-        worst = min(worst, (-ev.real / np.abs(ev)).min())
+        worst = min(worst, _stable_damping(leo, ev))
     # the corners of the box the design was certified on bound its interior
     assert worst >= leo_tuned.worst_case_damping_ratio
     assert leo_tuned.interior_check.all_stable
