@@ -28,7 +28,7 @@ import sympy as sp
 from derive.model import kinematics, rigid_body as model, paper
 from derive.errors import NumericalError
 from derive.model.numeric import substitution
-from derive.model.symbols import Q, QD, U, X, Tx, Ty, Tz, eta, etadot, h, hdot, w0
+from derive.model.symbols import Q, QD, U, X, Tx, Ty, Tz, eta, etadot, gg, h, hdot, w0
 
 #: Assumed wheel speed [rpm] for the rotor's axial inertia ``Js = h / Omega``:
 #: momentum wheels of the paper's size run at a few thousand rpm.
@@ -129,9 +129,9 @@ def rotor_inertia_change(js, jt, eta_value):
 
 
 def gravity_gradient_torque(q=Q):
-    """Gravity-gradient torque ``3 omega_0^2 r x (I r)`` in body axes, with
-    ``r = C_bo e_x`` the local vertical (the orbit frame's yaw axis) and ``I``
-    of (1). The model (3)-(6) leaves it out.
+    """Gravity-gradient torque ``3 omega_0^2 r x (I r)`` in body axes of the
+    paper's inertia (1) (:func:`derive.model.rigid_body.gravity_gradient` at
+    ``gg = 1``, ``Ixy = Iyz = 0``), which the model (3)-(6) leaves out.
 
     Parameters
     ----------
@@ -143,8 +143,7 @@ def gravity_gradient_torque(q=Q):
     sympy.Matrix
         ``(Tx, Ty, Tz)`` (3 x 1); ``(0, 3 omega_0^2 Ixz, 0)`` at zero attitude.
     """
-    r = kinematics.C_bo(q) * sp.Matrix([1, 0, 0])
-    return 3 * w0**2 * r.cross(model.inertia_matrix() * r)
+    return model.gravity_gradient(q, model.inertia_matrix()).subs(gg, 1)
 
 
 def equilibrium(d, values, torque=None, guess=(0.0, 0.0, 0.0), tol=1e-14, max_iter=50):
