@@ -27,8 +27,8 @@ from typing import Tuple
 import numpy as np
 import sympy as sp
 
-from derive.model.symbols import (k, kd, knut, kp, phi, s, tau1, tau2, tau_d, theta,
-                                  theta_ref)
+from derive.model.symbols import (k, kd, knut, kp, ktd, ktp, phi, s, tau1, tau2, tau_d,
+                                  theta, theta_ref)
 
 #: The law's inputs, in the order of :class:`Law` and :class:`Realisation`.
 INPUTS = (theta, phi, theta_ref)
@@ -40,6 +40,11 @@ LAWS = ("pd", "nutation", "combined")
 GAINS = (kp, kd, k, knut, tau1, tau2)
 #: Their names (the config's and the C parameters' names), in the same order.
 GAIN_NAMES = ("kp", "kd", "k", "knut", "tau1", "tau2")
+#: Gains of the wheel-tilt loop (:func:`tilt_section`), a design option
+#: beyond the paper: ``eta_dot = K_tp phi + K_td phi'``.
+TILT_GAINS = (ktp, ktd)
+#: Their names (config, C parameters), in the same order.
+TILT_GAIN_NAMES = ("ktp", "ktd")
 
 
 def error():
@@ -76,6 +81,21 @@ def network_section():
     """The nutation control network (37) on roll (38), ``(num, den)`` of
     ``K_nut s / ((1 + tau1 s)(1 + tau2 s))``."""
     return knut * s, (1 + tau1 * s) * (1 + tau2 * s)
+
+
+def tilt_section(filtered=True):
+    """The wheel-tilt law, a design option beyond the paper, as a rational
+    section ``(num, den)`` in ``s``: the pivot rate commanded from roll,
+    ``eta_dot = (K_tp + K_td s / (1 + tau_d s)) phi`` (the wheel's spin
+    momentum ``h`` tilted at ``eta_dot`` gives the yaw torque ``h eta_dot``
+    of (4)). ``filtered``: with the flight code's derivative filter
+    ``tau_d`` (the same filter as :func:`pd_section`); ``False`` gives the
+    ideal ``K_tp + K_td s``. Zero gains switch the loop off (today's law).
+    """
+    num, den = sp.expand((ktp * tau_d + ktd) * s + ktp), tau_d * s + 1
+    if not filtered:
+        return num.subs(tau_d, 0), den.subs(tau_d, 0)
+    return num, den
 
 
 @dataclass(frozen=True)

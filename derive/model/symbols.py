@@ -44,6 +44,11 @@ kp, kd, k = sp.symbols("K_P K_D k", real=True)
 knut, tau1, tau2 = sp.symbols("K_nut tau_1 tau_2", real=True)
 theta_ref = sp.Symbol("theta_ref", real=True)
 
+# The wheel-tilt loop (a design option beyond the paper): the pivot rate
+# eta_dot = K_tp phi + K_td phi' commanded from roll, and its rate limit
+ktp, ktd = sp.symbols("K_tp K_td", real=True)
+etadot_max = sp.Symbol("etadot_max", real=True)
+
 # Sampled flight law (derive.emit.controller): derivative filter, sample period,
 # wheel torque limit, network prewarp frequency
 tau_d = sp.Symbol("tau_d", real=True)
