@@ -39,6 +39,18 @@ def add_subcommands(sub):
     t.add_argument("--tune-pd", action="store_true", help="also tune KP and KD")
     t.add_argument("--json", action="store_true", help="print a JSON object")
     t.add_argument("--quiet", action="store_true", help="no progress lines on stderr")
+    t.add_argument("--objective", default="nutation", metavar="{nutation,pointing}",
+                   help="what to optimise: nutation (default) = the worst-case damping ratio, "
+                        "the orbit-rate pair excepted; pointing = beyond the paper, see "
+                        "--pointing-metric")
+    t.add_argument("--pointing-metric", default=None, metavar="{damping,error}",
+                   help="with --objective pointing: damping (default) = maximise the "
+                        "worst-case damping ratio of every pole, the orbit-rate pair included; "
+                        "error = minimise the worst-case roll/yaw error under the [environment] "
+                        "torques (|G(0) T_const| + |G(j omega_0) T_periodic| per axis)")
+    t.add_argument("--tilt", action="store_true",
+                   help="with --objective pointing: close the wheel-tilt loop eta_dot = "
+                        "ktp phi + ktd phi' and search ktp, ktd too (beyond the paper)")
     f = sub.add_parser("figures", help="the paper's Figs. 2, 4-8 and the tuned design (PNG)")
     f.add_argument("--config", type=Path, default=None, metavar="FILE",
                    help="spacecraft TOML file (default: the paper's values)")
@@ -85,7 +97,8 @@ def _analyze(args):
 def _tune(args):
     from derive.analysis import tune
     r = tune.tune(_spacecraft(args), budget=args.budget, seed=args.seed, tune_pd=args.tune_pd,
-                  progress=None if args.quiet else sys.stderr)
+                  progress=None if args.quiet else sys.stderr, objective=args.objective,
+                  pointing_metric=args.pointing_metric, tilt=args.tilt)
     return _result(r, args.json, tune.format_result)
 
 

@@ -9,7 +9,9 @@ returns coefficients in descending powers of s, one row per case:
 * :func:`pd` -- (31), ``Gamma + (KP + KD s)(Delta + k B)`` (any ``eta``);
 * :func:`nutation` -- (41) (any ``eta``);
 * :func:`combined` -- both laws at once, ``h_dot = (KP + KD s)(theta + k phi) +
-  G_nut(s) phi`` (the generated ``charpoly_combined``).
+  G_nut(s) phi`` (the generated ``charpoly_combined``);
+* :func:`tilt` -- the combined law plus the wheel-tilt loop (beyond the
+  paper; the generated ``charpoly_tilt``).
 
 The parameter vector ``p = [Ix, Iy, Iz, Ixz, omega_0]`` is a 5-vector or an
 ``(N, 5)`` array.
@@ -111,6 +113,26 @@ def combined_any(p, h, eta, kp, kd, k, knut, tau1, tau2):
 def pd_any(p, h, eta, kp, kd, k):
     """:func:`pd_full` for rows ``pf`` (8 columns), else :func:`pd`."""
     return (pd_full if is_full(p) else pd)(p, h, eta, kp, kd, k)
+
+
+def tilt(p, h, eta, kp, kd, k, knut, tau1, tau2, ktp, ktd):
+    """Characteristic polynomial (degree 9) of the combined law plus the
+    wheel-tilt loop ``eta_dot = K_tp phi + K_td phi'`` (a design option
+    beyond the paper), the tilt deviation a state, from the generated
+    ``charpoly_tilt`` (10 coefficients)."""
+    return _batch(cm.charpoly_tilt, p, h, eta, kp, kd, k, knut, tau1, tau2, ktp, ktd)
+
+
+def tilt_full(pf, h, eta, kp, kd, k, knut, tau1, tau2, ktp, ktd):
+    """:func:`tilt` on the general model (``charpoly_tilt_full``, rows ``pf``)."""
+    return _batch(cm.charpoly_tilt_full, pf, h, eta, kp, kd, k, knut, tau1, tau2, ktp, ktd,
+                  width=8)
+
+
+def tilt_any(p, h, eta, kp, kd, k, knut, tau1, tau2, ktp, ktd):
+    """:func:`tilt_full` for rows ``pf`` (8 columns), else :func:`tilt`."""
+    f = tilt_full if is_full(p) else tilt
+    return f(p, h, eta, kp, kd, k, knut, tau1, tau2, ktp, ktd)
 
 
 def design(p, h, eta, kp, kd, k=0.0, knut=0.0, tau1=1.0, tau2=1.0):

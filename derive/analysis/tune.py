@@ -78,6 +78,39 @@ PRODUCT_ABSOLUTE = 0.01
 
 _PF_INDEX = {"Ix": 0, "Iy": 1, "Iz": 2, "Ixy": 3, "Ixz": 4, "Iyz": 5}
 
+#: The objectives of :func:`tune` (``--objective``): ``"nutation"`` (the
+#: default), the worst-case damping with the orbit-rate pair excepted;
+#: ``"pointing"`` (beyond the paper), with every pole counted or the
+#: worst-case pointing error (:data:`POINTING_METRICS`).
+OBJECTIVES = ("nutation", "pointing")
+
+#: What ``--objective pointing`` optimises (``--pointing-metric``):
+#: ``"damping"``, the worst-case damping ratio of every closed-loop pole,
+#: the orbit-rate pair included; ``"error"``, the worst-case roll and yaw
+#: error under the configured disturbance
+#: (:mod:`derive.analysis.tune_pointing`).
+POINTING_METRICS = ("damping", "error")
+
+
+@dataclass(frozen=True)
+class Objective:
+    """What :func:`tune` maximises (:data:`OBJECTIVES`,
+    :data:`POINTING_METRICS`) and whether the wheel-tilt gains ``K_tp,
+    K_td`` are searched too (``tilt``, beyond the paper)."""
+    name: str = "nutation"
+    metric: str = "damping"
+    tilt: bool = False
+
+    @property
+    def with_orbit(self):
+        """Every pole counts in the damping (the orbit-rate pair included)."""
+        return self.name == "pointing"
+
+    @property
+    def error(self):
+        """The worst-case pointing error is the objective."""
+        return self.name == "pointing" and self.metric == "error"
+
 
 def box_widths(sc):
     """The half-widths of the box around ``sc``: ``(relative, absolute)``, two
@@ -192,10 +225,11 @@ def _corners_full(sc):
     return P, H, signs
 
 
-def _root_stats(C, omega_0):
-    """Per row of coefficients ``C``: worst non-orbit damping, certified
-    stability, worst ``(Re + bound)/|s|``, the roots and the slowest non-orbit
-    decay rate."""
+def _root_stats(C, omega_0, with_orbit=False):
+    """Per row of coefficients ``C``: worst damping (the orbit-rate pair,
+    ``|s| < 2 omega_0``, excepted unless ``with_orbit``: every pole counts),
+    certified stability, worst ``(Re + bound)/|s|``, the roots and the
+    slowest non-orbit decay rate."""
     R = locus.batch_roots(C)
     bound = locus.root_error_bound(C, R)
     mag = np.abs(R)
@@ -204,22 +238,27 @@ def _root_stats(C, omega_0):
         viol = np.max((R.real + bound) / np.where(mag > 0, mag, 1.0), axis=1)
     z = loops.damping(R)
     orbit = mag < 2 * omega_0
-    z = np.where(orbit, np.inf, z)
+    if not with_orbit:
+        z = np.where(orbit, np.inf, z)
     decay = np.min(np.where(orbit, np.inf, -R.real), axis=1)
     return np.min(z, axis=1), ok, viol, R, decay
 
 
-def _group_eval(P, H, eta, kp, kd, k, knut, tau1, tau2, omega_0):
-    """Rows of (design x corner): worst non-orbit damping, certified stability,
-    worst (Re + bound)/|s|."""
-    if np.all(knut == 0):
+def _group_eval(P, H, eta, kp, kd, k, knut, tau1, tau2, omega_0, with_orbit=False, tilt=None):
+    """Rows of (design x corner): worst damping (:func:`_root_stats`),
+    certified stability, worst (Re + bound)/|s|; ``tilt`` (rows ``(ktp,
+    ktd)``, or None: no tilt loop) closes the wheel-tilt loop too."""
+    if tilt is not None:
+        C = loops.tilt_any(P, H, eta, kp, kd, k, knut, tau1, tau2, tilt[:, 0], tilt[:, 1])
+    elif np.all(knut == 0):
         C = loops.pd_any(P, H, eta, kp, kd, k)
     else:
         C = loops.combined_any(P, H, eta, kp, kd, k, knut, tau1, tau2)
-    return _root_stats(C, omega_0)
+    return _root_stats(C, omega_0, with_orbit)
 
 
-def evaluate(sc, designs, box=None, return_roots=False, return_decay=False):
+def evaluate(sc, designs, box=None, return_roots=False, return_decay=False, with_orbit=False,
+             tilt=None):
     """Worst-case damping of each design over the box corners.
 
     ``designs``: a :class:`~derive.analysis.types.Design`, a sequence of
@@ -230,6 +269,11 @@ def evaluate(sc, designs, box=None, return_roots=False, return_decay=False):
     poles of every corner (S,), and with ``return_roots`` the roots
     (per design, a list of the corners' root arrays). ``stable`` means every
     pole of every corner certified in the open left half-plane.
+    ``worst_zeta`` excepts the orbit-rate pair (``|s| < 2 omega_0``) unless
+    ``with_orbit`` (every pole counts: ``tune --objective pointing``).
+    ``tilt``: ``(S, 2)`` rows ``(K_tp, K_td)`` of the wheel-tilt loop (beyond
+    the paper), closed with the design on the generated ``charpoly_tilt``
+    (``None``: no tilt loop, the loops as always).
     """
     P, H, _ = corners(sc) if box is None else box
     D = designs_of(designs)
@@ -238,6 +282,9 @@ def evaluate(sc, designs, box=None, return_roots=False, return_decay=False):
     Hr = np.tile(H, S)
     cols = {n: np.repeat(c, C) for n, c in design_columns(D).items()}
     net = cols["knut"] != 0
+    if tilt is not None:
+        tilt = np.repeat(np.atleast_2d(np.asarray(tilt, float)).reshape(S, 2), C, axis=0)
+        net = np.ones(S * C, bool)                   # one group: the tilt loop's polynomial
     zeta = np.empty(S * C)
     ok = np.empty(S * C, bool)
     viol = np.empty(S * C)
@@ -247,7 +294,8 @@ def evaluate(sc, designs, box=None, return_roots=False, return_decay=False):
         if not mask.any():
             continue
         z, o, v, R, dc = _group_eval(Pr[mask], Hr[mask], sc.eta,
-                                     *(cols[n][mask] for n in DESIGN_COLUMNS), sc.omega_0)
+                                     *(cols[n][mask] for n in DESIGN_COLUMNS), sc.omega_0,
+                                     with_orbit, None if tilt is None else tilt[mask])
         zeta[mask], ok[mask], viol[mask], dec[mask] = z, o, v, dc
         if return_roots:
             for i, r in zip(np.nonzero(mask)[0], R):
@@ -273,6 +321,7 @@ class Baseline(Record):
     nominal_damping_ratio: float
     stable_nominal: bool
     slowest_time_constant: Optional[float]
+    extra: dict = field(default_factory=dict)
 
     def to_json(self):
         return {"name": self.name, **self.design.as_dict(),
@@ -280,7 +329,7 @@ class Baseline(Record):
                 "stable_at_all_corners": self.stable_at_all_corners,
                 "nominal_damping_ratio": self.nominal_damping_ratio,
                 "stable_nominal": self.stable_nominal,
-                "slowest_time_constant": self.slowest_time_constant}
+                "slowest_time_constant": self.slowest_time_constant, **self.extra}
 
 
 @dataclass(frozen=True)
@@ -300,17 +349,27 @@ class RegionResult(Record):
     evaluations: int
     at_search_bounds: tuple
     violation: float
+    score: Optional[float] = None
+    extra: dict = field(default_factory=dict)
 
     @property
     def certified(self):
         """Eigenvalues certified and exact Routh-Hurwitz at every corner."""
         return bool(self.stable_at_all_corners and self.exact_hurwitz_all_corners)
 
+    @property
+    def objective_value(self):
+        """What the region's search maximised: ``score`` (``--objective
+        pointing``: the damping with the orbit pair, or minus the worst-case
+        pointing error), else the worst-case damping."""
+        return self.worst_case_damping_ratio if self.score is None else self.score
+
     def rank(self):
-        """Certified first, then stable, then by worst-case damping (stable)
-        or by how little the worst pole is right of the axis (unstable)."""
+        """Certified first, then stable, then by the objective (stable; the
+        worst-case damping unless ``score``) or by how little the worst pole
+        is right of the axis (unstable)."""
         return (self.certified, self.stable_at_all_corners,
-                self.worst_case_damping_ratio if self.stable_at_all_corners
+                self.objective_value if self.stable_at_all_corners
                 else -self.violation)
 
     def to_json(self):
@@ -321,7 +380,8 @@ class RegionResult(Record):
                 "stable_at_all_corners": self.stable_at_all_corners,
                 "exact_hurwitz_all_corners": self.exact_hurwitz_all_corners,
                 "certified": self.certified, "slowest_time_constant": self.slowest_time_constant,
-                "evaluations": self.evaluations, "at_search_bounds": list(self.at_search_bounds)}
+                "evaluations": self.evaluations, "at_search_bounds": list(self.at_search_bounds),
+                **self.extra}
 
 
 @dataclass(frozen=True)
@@ -361,6 +421,13 @@ class TuneResult(Record):
     general: bool = False
     uncertainty_absolute: dict = field(default_factory=dict)
     box: tuple = BOX
+    objective: Optional[Objective] = None
+    best_extra: dict = field(default_factory=dict)
+
+    @property
+    def pointing(self):
+        """True for ``--objective pointing`` (its keys are in the JSON)."""
+        return self.objective is not None and self.objective.name != "nutation"
 
     @property
     def best_baseline(self):
@@ -405,6 +472,8 @@ class TuneResult(Record):
             "improvement_over_best_baseline": self.improvement,
             **({"model": "general", "box": list(self.box),
                 "uncertainty_absolute": dict(self.uncertainty_absolute)} if self.general else {}),
+            **({"objective": self.objective.name, "pointing_metric": self.objective.metric,
+                "tilt_loop": self.objective.tilt, **self.best_extra} if self.pointing else {}),
         }
 
     def as_dict(self):
@@ -412,11 +481,13 @@ class TuneResult(Record):
         return self.to_json()
 
 
-def baselines(sc, box=None):
+def baselines(sc, box=None, objective=None):
     """The configured designs, scored like the tuned one: (31) with the
     configured ``k``; (31) with ``k`` of the sign that damps nutation (when
     it differs); (41) with the configured network (``k = 0``). A list of
-    :class:`Baseline`."""
+    :class:`Baseline`; with ``objective`` pointing each also carries the
+    pointing keys (:func:`derive.analysis.tune_pointing.entry_extras`, no
+    tilt loop: the configured designs have none)."""
     cl31 = _exact31(sc, K)
     sign = closed_loop.damping_sign(cl31, K, modes.nutation_frequency(sc)).sign
     g = sc.design
@@ -429,8 +500,14 @@ def baselines(sc, box=None):
     D = designs_of([d for _, d in items])
     zw, ok, _, dec = evaluate(sc, D, box, return_decay=True)
     zn, okn, _ = evaluate(sc, D, box=nominal_box(sc))
-    return [Baseline(name, d, float(z), bool(o), float(z0), bool(o0), _tc(dc))
-            for (name, d), z, o, z0, o0, dc in zip(items, zw, ok, zn, okn, dec)]
+    extras = [{}] * len(items)
+    if objective is not None and objective.name != "nutation":
+        from derive.analysis import tune_pointing
+        bobj = Objective(objective.name, objective.metric, False)
+        extras = [tune_pointing.entry_extras(sc, row, None, corners(sc) if box is None else box,
+                                             bobj)[1] for row in D]
+    return [Baseline(name, d, float(z), bool(o), float(z0), bool(o0), _tc(dc), ex)
+            for (name, d), z, o, z0, o0, dc, ex in zip(items, zw, ok, zn, okn, dec, extras)]
 
 
 def _exact31(sc, k):
@@ -576,7 +653,9 @@ REGIONS = {"k+,knut+": (1, 1), "k+,knut-": (1, -1), "k-,knut+": (-1, 1),
 class Region:
     """One sign region of the search: ``k`` of sign ``k_sign``, ``K_nut`` of
     sign ``knut_sign`` (0: the network-free law (31)); the search runs over
-    ``names`` (log10 of magnitudes) in the unit cube mapped to ``lo, hi``."""
+    ``names`` (log10 of magnitudes) in the unit cube mapped to ``lo, hi``.
+    ``tilt_signs``: the signs of ``K_tp, K_td`` of the wheel-tilt loop (beyond
+    the paper; empty: no tilt loop), whose designs are rows of 8."""
     name: str
     index: int
     k_sign: int
@@ -584,10 +663,15 @@ class Region:
     names: list
     lo: np.ndarray
     hi: np.ndarray
+    tilt_signs: tuple = ()
 
     @property
     def network(self):
         return self.knut_sign != 0
+
+    @property
+    def tilt(self):
+        return bool(self.tilt_signs)
 
     def decode(self, U, sc):
         """Unit-cube rows ``(N, d)`` -> designs ``(N, 6)`` (:data:`DESIGN_COLUMNS`)."""
@@ -601,22 +685,45 @@ class Region:
                      tau2=10 ** v["log10_tau2"])
         else:
             g.update(knut=0.0, tau1=sc.tau1, tau2=sc.tau2)
-        return design_rows(X.shape[0], **g)
+        D = design_rows(X.shape[0], **g)
+        if not self.tilt:
+            return D
+        ts = [sg * 10 ** v[n] for sg, n in zip(self.tilt_signs, TILT_VARIABLES)]
+        return np.column_stack([D] + ts)
 
     def encode(self, design):
-        """A design -> unit-cube point (clipped into the box)."""
-        g = Design.of(design)
+        """A design (or a row of 8 with the tilt gains) -> unit-cube point
+        (clipped into the box)."""
+        row = np.asarray(design, float).ravel() if not isinstance(design, Design) else None
+        g = Design.of(design if row is None or row.size == 6 else row[:6])
+        tl = row[6:8] if row is not None and row.size == 8 else (0.0, 0.0)
         v = {"log10_abs_k": math.log10(max(abs(g.k), 1e-300)),
              "log10_knut": math.log10(max(abs(g.knut), 1e-300)),
              "log10_tau1": math.log10(g.tau1), "log10_tau2": math.log10(g.tau2),
              "log10_kp": math.log10(g.kp) if g.kp > 0 else -300.0,
-             "log10_kd": math.log10(g.kd) if g.kd > 0 else -300.0}
+             "log10_kd": math.log10(g.kd) if g.kd > 0 else -300.0,
+             **{n: math.log10(max(abs(t), 1e-300)) for n, t in zip(TILT_VARIABLES, tl)}}
         x = np.array([v[n] for n in self.names])
         return np.clip((x - self.lo) / (self.hi - self.lo), 0.0, 1.0)
 
 
-def regions_of(bounds, names=None):
-    """The :class:`Region` objects of ``names`` (default: all of :data:`REGIONS`)."""
+#: Search variables of the wheel-tilt gains (log10 of ``|K_tp|``, ``|K_td|``).
+TILT_VARIABLES = ("log10_abs_ktp", "log10_abs_ktd")
+#: Every sign pair ``(sign K_tp, sign K_td)`` of the wheel-tilt loop.
+TILT_SIGN_PAIRS = ((1, 1), (1, -1), (-1, 1), (-1, -1))
+
+
+def _sign_text(sg):
+    return "+" if sg > 0 else "-"
+
+
+def regions_of(bounds, names=None, tilt_signs=None):
+    """The :class:`Region` objects of ``names`` (default: all of :data:`REGIONS`).
+
+    ``tilt_signs``: with the wheel-tilt loop, the sign pairs ``(sign K_tp,
+    sign K_td)`` searched (each region of ``names`` once per pair, named
+    e.g. ``"k+,knut-,ktp+,ktd-"``; ``bounds`` then holds
+    :data:`TILT_VARIABLES`); None: no tilt loop."""
     names = list(REGIONS) if names is None else list(names)
     out = []
     pd_names = [n for n in ("log10_kp", "log10_kd") if n in bounds]
@@ -626,9 +733,15 @@ def regions_of(bounds, names=None):
         ks, ns = REGIONS[name]
         vs = (["log10_abs_k", "log10_knut", "log10_tau1", "log10_tau2"] if ns
               else ["log10_abs_k"]) + pd_names
-        out.append(Region(name, list(REGIONS).index(name), ks, ns, vs,
-                          np.array([bounds[v][0] for v in vs]),
-                          np.array([bounds[v][1] for v in vs])))
+        for ts in (tilt_signs or [()]):
+            full = name + "".join(f",{g}{_sign_text(sg)}" for g, sg in zip(("ktp", "ktd"), ts))
+            v2 = vs + (list(TILT_VARIABLES) if ts else [])
+            # the seed of a region depends on its name only
+            index = list(REGIONS).index(name) + (
+                len(REGIONS) * (1 + TILT_SIGN_PAIRS.index(tuple(ts))) if ts else 0)
+            out.append(Region(full, index,
+                              ks, ns, v2, np.array([bounds[v][0] for v in v2]),
+                              np.array([bounds[v][1] for v in v2]), tuple(ts)))
     if len({r.name for r in out}) != len(out):
         raise InputError("tune regions must not repeat")
     return out
@@ -652,24 +765,51 @@ class _Scorer:
     exactly the same steps as with every corner evaluated.
     """
 
-    def __init__(self, sc, box):
+    def __init__(self, sc, box, objective=None):
         P, H, _ = box
+        self.objective = objective or Objective()
+        self.sc = sc
         self.omega_0 = sc.omega_0
         self.C = P.shape[0]
+        self.P, self.H, self.eta = P, H, sc.eta
         ref = lambda v: abs(v) if v != 0 and math.isfinite(v) else 1.0
-        self.basis = loops.CombinedBasis(P, H, sc.eta, ref(sc.kp), ref(sc.kd), ref(sc.knut))
+        # the tilt loop has two inputs (h_dot, eta_dot): its polynomial is not
+        # affine in one feedback row, so it is evaluated pair by pair instead
+        self.basis = None if self.objective.tilt else loops.CombinedBasis(
+            P, H, sc.eta, ref(sc.kp), ref(sc.kd), ref(sc.knut))
         self.designs = 0
         self.corner_evaluations = 0
 
-    def _pairs(self, coeffs, rows, cols):
-        """Root statistics of design ``rows`` at corners ``cols`` (flat pairs)."""
-        z, ok, v, _, _ = _root_stats(coeffs[rows, cols], self.omega_0)
+    def _pairs(self, coeffs, rows, cols, D=None):
+        """Root statistics of design ``rows`` at corners ``cols`` (flat pairs):
+        from the basis' ``coeffs``, or with the tilt loop from the generated
+        ``charpoly_tilt`` at the pairs of ``D`` (rows of 8: the design's 6
+        columns, then ``K_tp, K_td``)."""
+        if coeffs is None:
+            d = D[rows]
+            C = loops.tilt_any(self.P[cols], self.H[cols], self.eta, *d.T)
+        else:
+            C = coeffs[rows, cols]
+        z, ok, v, _, _ = _root_stats(C, self.omega_0, self.objective.with_orbit)
+        if self.objective.error:
+            # the worst-case pointing error, as a "damping" in (0, 1] (larger is better)
+            from derive.analysis import tune_pointing
+            z = tune_pointing.pair_scores(self, D[rows], cols)
         self.corner_evaluations += rows.size
         return z, ok, v
 
     @staticmethod
     def _energy(z, ok, v):
         return np.where(ok, -z, 1.0 + np.maximum(v, 0.0))
+
+    def describe(self, energy):
+        """The best energy as the progress lines show it."""
+        if energy > 0:
+            return f"{'worst-case damping'} nan"
+        if self.objective.error:
+            from derive.analysis import tune_pointing
+            return f"worst-case pointing error {tune_pointing.error_of(-energy, self):.4g} rad"
+        return f"worst-case damping {-energy:.4f}"
 
     def energies(self, designs, network, order, target=None, strict=False):
         """Energies of ``designs`` (N, 6); ``order`` (N, C) gives each
@@ -680,10 +820,10 @@ class _Scorer:
         D = np.atleast_2d(designs)
         N = D.shape[0]
         self.designs += N
-        coeffs = self.basis.coefficients(D, network)
+        coeffs = None if self.basis is None else self.basis.coefficients(D, network)
         m = self.C if target is None else min(HARD_CORNERS, self.C)
         rows = np.repeat(np.arange(N), m)
-        z, ok, v = self._pairs(coeffs, rows, order[:, :m].ravel())
+        z, ok, v = self._pairs(coeffs, rows, order[:, :m].ravel(), D)
         z, ok, v = z.reshape(N, m), ok.reshape(N, m), v.reshape(N, m)
         energy = self._energy(z.min(axis=1), ok.all(axis=1), v.max(axis=1))
         full = np.full(N, m == self.C)
@@ -693,7 +833,7 @@ class _Scorer:
             if idx.size:
                 r = self.C - m
                 rows = np.repeat(idx, r)
-                z2, ok2, v2 = self._pairs(coeffs, rows, order[idx, m:].ravel())
+                z2, ok2, v2 = self._pairs(coeffs, rows, order[idx, m:].ravel(), D)
                 z = np.concatenate([z[idx], z2.reshape(idx.size, r)], axis=1)
                 ok = np.concatenate([ok[idx], ok2.reshape(idx.size, r)], axis=1)
                 v = np.concatenate([v[idx], v2.reshape(idx.size, r)], axis=1)
@@ -802,10 +942,10 @@ def _evaluate_batch(scorer, sc, jobs):
     return out
 
 
-def _search_regions(sc, box, regs, budget, seed, starts, say, t0):
+def _search_regions(sc, box, regs, budget, seed, starts, say, t0, objective=None):
     """Differential evolution and a pattern-search polish of every region,
     all regions advanced together so that each generation is one batch."""
-    scorer = _Scorer(sc, box)
+    scorer = _Scorer(sc, box, objective)
     S = [_RegionSearch(r, sc, budget, seed, starts.get(r.name, [])) for r in regs]
     for s in S:
         s.hits = np.zeros(scorer.C)
@@ -828,8 +968,7 @@ def _search_regions(sc, box, regs, budget, seed, starts, say, t0):
                 s.gens = s.gen
         if g % 10 == 0 or g == G:
             best = min(float(s.E.min()) for s in S)
-            say(f"  generation {g:4d}/{G}: best worst-case damping "
-                f"{-best if best <= 0 else float('nan'):.4f}  ({scorer.designs} designs, "
+            say(f"  generation {g:4d}/{G}: best {scorer.describe(best)}  ({scorer.designs} designs, "
                 f"{scorer.corner_evaluations} corner evaluations, "
                 f"{time.perf_counter() - t0:.1f} s)")
     for s in S:
@@ -861,16 +1000,22 @@ class ExactCorners:
     (free ``kp, kd, k``) and ``charpoly_combined`` (free ``kp, kd, k, K_nut,
     tau1, tau2``) replayed once per corner (:func:`derive.analysis.exact.evaluate`);
     a design is then checked by substituting its (exact) gains and running
-    the exact Routh-Hurwitz test, in milliseconds per corner."""
+    the exact Routh-Hurwitz test, in milliseconds per corner.
 
-    def __init__(self, sc, box):
+    ``tilt=True`` (the wheel-tilt loop, beyond the paper): the one loop is the
+    generated ``charpoly_tilt`` (``charpoly_tilt_full`` on the general
+    model) with free ``kp, kd, k, K_nut, tau1, tau2, K_tp, K_td``, and a
+    design is a row of 8 (the six gains, then ``K_tp, K_td``)."""
+
+    def __init__(self, sc, box, tilt=False):
         import sympy as sp
         from fractions import Fraction
         from generated import casadi_model as cm
         P, H, _ = box
         self.eta = sc.eta
+        self.tilt = bool(tilt)
         g31 = sp.symbols("kp kd k")
-        gcomb = sp.symbols("kp kd k knut tau1 tau2")
+        gcomb = sp.symbols("kp kd k knut tau1 tau2" + (" ktp ktd" if tilt else ""))
 
         def terms(exprs, gens):
             # each output is an expanded polynomial in gens with rational coefficients
@@ -885,6 +1030,12 @@ class ExactCorners:
         full = loops.is_full(P)
         for p, h in zip(P, H):
             p, h = [float(v) for v in p], float(h)
+            if tilt:
+                fn = cm.charpoly_tilt_full if full else cm.charpoly_tilt
+                (b,) = exact.evaluate(fn, [p, h, sc.eta, *gcomb], gcomb)
+                self.c31.append(None)
+                self.ccomb.append(terms(b, gcomb))
+                continue
             if full:
                 # (31) of the general model: its combined law at K_nut = tau1 = tau2 = 0
                 a = exact.evaluate(cm.charpoly_combined_full, [p, h, sc.eta, *g31, 0, 0, 0],
@@ -919,13 +1070,18 @@ class ExactCorners:
         import sympy as sp
         from fractions import Fraction
         q = []
-        for v in designs_of(design)[0]:
+        row = (np.asarray(design, float).ravel() if self.tilt else designs_of(design)[0])
+        if row.size != (8 if self.tilt else 6):
+            raise InputError(f"a design of the {'tilt ' if self.tilt else ''}loop has "
+                             f"{8 if self.tilt else 6} gains, got {row.size}")
+        for v in row:
             r = exact.exact_number(float(v))
             q.append(Fraction(int(r.p), int(r.q)))
-        kp, kd, k, knut, t1, t2 = q
+        kp, kd, k, knut, t1, t2 = q[:6]
         out = []
         for c31, ccomb in zip(self.c31, self.ccomb):
-            cl = (self._at(c31, (kp, kd, k)) if knut == 0 else
+            cl = (self._at(ccomb, q) if self.tilt else
+                  self._at(c31, (kp, kd, k)) if knut == 0 else
                   self._at(ccomb, (kp, kd, k, knut, t1, t2)))
             out.append(stability.is_hurwitz([sp.Rational(x.numerator, x.denominator)
                                              for x in cl]))
@@ -975,9 +1131,10 @@ def exact_check(sc, design, box=None, exact_corners=None):
     return all(ec.hurwitz(design))
 
 
-def interior_check(sc, design, n=512, seed=1):
+def interior_check(sc, design, n=512, seed=1, tilt=None):
     """Worst damping and stability of ``design`` at ``n`` random points
-    inside the box (an :class:`InteriorCheck`)."""
+    inside the box (an :class:`InteriorCheck`); ``tilt``: ``(1, 2)`` gains
+    ``K_tp, K_td`` of the wheel-tilt loop closed too (None: no tilt loop)."""
     rng = np.random.default_rng(seed)
     if getattr(sc, "general", False):
         P, H = _plants(sc, box_names(sc), rng.uniform(-1, 1, size=(n, len(box_names(sc)))))
@@ -986,7 +1143,7 @@ def interior_check(sc, design, n=512, seed=1):
         base = np.array([getattr(sc, nm) for nm in BOX])
         V = base * (1 + u * sc.uncertainty.widths())
         P, H = np.column_stack([V[:, :4], np.full(n, sc.omega_0)]), V[:, 4]
-    z, ok, _ = evaluate(sc, designs_of(design), box=(P, H, None))
+    z, ok, _ = evaluate(sc, designs_of(design), box=(P, H, None), tilt=tilt)
     # evaluate() reduces over the "corners" it is given: here the random points
     return InteriorCheck(n, float(z[0]), bool(ok[0]))
 
@@ -1073,21 +1230,31 @@ def _check_inputs(sc, budget, seed, tune_pd, regions=None, single_region=False):
                                  f"log10 {name} +-1 around it), got {v!r}")
 
 
-def _region_entry(sc, name, k_sign, knut_sign, design, box, check, names, u, evaluations):
-    """The :class:`RegionResult` of the row ``design`` (``(6,)``): scored at
-    the corners and at the nominal plant, exactly checked by ``check``
-    (only when the eigenvalues say stable), the search variables ``names``
-    at the unit-cube point ``u`` on the box's faces listed."""
-    z, ok, viol, dec = evaluate(sc, [design], box, return_decay=True)
-    zn, _, _ = evaluate(sc, [design], box=nominal_box(sc))
-    exact_ok = bool(check(design)) if ok[0] else False
+def _region_entry(sc, name, k_sign, knut_sign, design, box, check, names, u, evaluations,
+                  objective=None):
+    """The :class:`RegionResult` of the row ``design`` (``(6,)``, or ``(8,)``
+    with the tilt gains): scored at the corners and at the nominal plant,
+    exactly checked by ``check`` (only when the eigenvalues say stable), the
+    search variables ``names`` at the unit-cube point ``u`` on the box's
+    faces listed; with ``objective`` pointing, its score and JSON keys
+    (:func:`derive.analysis.tune_pointing.entry_extras`)."""
+    objective = objective or Objective()
+    row = np.asarray(design, float).ravel()
+    d6, tl = row[:6], (row[None, 6:8] if objective.tilt else None)
+    z, ok, viol, dec = evaluate(sc, [d6], box, return_decay=True, tilt=tl)
+    zn, _, _ = evaluate(sc, [d6], box=nominal_box(sc), tilt=tl)
+    exact_ok = bool(check(row if objective.tilt else d6)) if ok[0] else False
+    score, extra = None, {}
+    if objective.name != "nutation":
+        from derive.analysis import tune_pointing
+        score, extra = tune_pointing.entry_extras(sc, d6, tl, box, objective)
     return RegionResult(
-        region=name, k_sign=k_sign, knut_sign=knut_sign, design=Design.from_array(design),
+        region=name, k_sign=k_sign, knut_sign=knut_sign, design=Design.from_array(d6),
         worst_case_damping_ratio=float(z[0]), nominal_damping_ratio=float(zn[0]),
         stable_at_all_corners=bool(ok[0]), exact_hurwitz_all_corners=bool(exact_ok),
         slowest_time_constant=_tc(dec[0]), evaluations=int(evaluations),
         at_search_bounds=tuple(n for n, v in zip(names, u) if min(v, 1.0 - v) <= 1e-6),
-        violation=float(viol[0]))
+        violation=float(viol[0]), score=score, extra=extra)
 
 
 @dataclass(frozen=True)
@@ -1120,27 +1287,40 @@ def _starts(sc, regs):
             if ksign in (0, r.k_sign) and (nsign == r.knut_sign or not r.network)}
 
 
-def _search_every_region(sc, box, bounds, budget, seed, regions, say, t0):
+def _search_every_region(sc, box, bounds, budget, seed, regions, say, t0, objective=None,
+                         tilt_signs=None):
     """Every sign region searched in lockstep (:func:`_search_regions`),
     each region's best checked exactly at every corner (:class:`ExactCorners`)."""
-    regs = regions_of(bounds, regions)
-    S, scorer = _search_regions(sc, box, regs, budget, seed, _starts(sc, regs), say, t0)
+    objective = objective or Objective()
+    regs = regions_of(bounds, regions, tilt_signs if objective.tilt else None)
+    S, scorer = _search_regions(sc, box, regs, budget, seed, _starts(sc, regs), say, t0,
+                                objective)
     say("  exact Routh-Hurwitz check at every corner of each region's best")
-    ec = ExactCorners(sc, box)
+    ec = ExactCorners(sc, box, tilt=objective.tilt)
     entries = [_region_entry(sc, s.r.name, s.r.k_sign, s.r.knut_sign,
                              s.r.decode(s.x[None, :], sc)[0], box,
-                             lambda d: all(ec.hurwitz(d)), s.r.names, s.x, s.count)
+                             lambda d: all(ec.hurwitz(d)), s.r.names, s.x, s.count, objective)
                for s in S]
     return _Searched(entries, {s.r.name: s.history for s in S}, scorer.designs,
                      scorer.corner_evaluations)
 
 
 def tune(sc, budget=6000, seed=0, tune_pd=False, progress=None, regions=None,
-         single_region=False, sampled_dt=None):
+         single_region=False, sampled_dt=None, objective="nutation", pointing_metric=None,
+         tilt=False):
     """Maximize the worst-case damping ratio over the box corners in every
     sign region of ``k`` and ``K_nut`` (:data:`REGIONS`; the module's text
     says why and how), magnitudes on a log scale (:func:`search_bounds`);
     then fly the best design on the sampled flight law.
+
+    ``objective="pointing"`` (beyond the paper) maximises instead the
+    worst-case damping ratio of every closed-loop pole, the orbit-rate pair
+    included (``pointing_metric="damping"``, the default), or minimises the
+    worst-case roll and yaw error under the configured ``[environment]``
+    torques (``"error"``; :mod:`derive.analysis.tune_pointing`); ``tilt``
+    adds the wheel-tilt gains ``K_tp, K_td`` to the searched variables. The
+    certificate is the same: eigenvalues certified and exact Routh-Hurwitz
+    at every corner, on the tilt loop's polynomial with ``tilt``.
 
     Parameters
     ----------
@@ -1163,6 +1343,13 @@ def tune(sc, budget=6000, seed=0, tune_pd=False, progress=None, regions=None,
         Sample period (s) of the sampled-law re-check of the result
         (:func:`derive.analysis.simulate.check_sampled`, reported as
         ``sampled_law``); default :func:`derive.analysis.simulate.default_dt`.
+    objective : str
+        One of :data:`OBJECTIVES` (default ``"nutation"``: today's objective).
+    pointing_metric : str or None
+        With ``objective="pointing"``: one of :data:`POINTING_METRICS`
+        (default ``"damping"``); not with ``"nutation"``.
+    tilt : bool
+        Search the wheel-tilt gains too (``objective="pointing"`` only).
 
     Returns
     -------
@@ -1173,21 +1360,36 @@ def tune(sc, budget=6000, seed=0, tune_pd=False, progress=None, regions=None,
     ------
     InputError
         A budget below :data:`MIN_BUDGET`, a negative seed, ``kp`` or ``kd``
-        not > 0 with ``tune_pd``, an unknown region.
+        not > 0 with ``tune_pd``, an unknown region, an unknown objective or
+        metric, a metric or ``tilt`` without ``objective="pointing"``, the
+        error metric without a configured torque, ``single_region`` with
+        ``objective="pointing"``.
     """
     _check_inputs(sc, budget, seed, tune_pd, regions, single_region)
+    obj = _objective_of(sc, objective, pointing_metric, tilt, single_region)
     t0 = time.perf_counter()
     box = corners(sc)
     bounds, sources = search_bounds(sc, tune_pd, detail=True)
     say = (lambda msg: print(msg, file=progress, flush=True)) if progress else (lambda msg: None)
+    tilt_signs = None
+    if obj.tilt:
+        from derive.analysis import tune_pointing
+        tb, tilt_signs, tsrc = tune_pointing.tilt_bounds(sc)
+        bounds.update(tb)
+        sources.update(tsrc)
     found = (_search_single_box(sc, box, bounds, budget, seed, tune_pd, say, t0) if single_region
-             else _search_every_region(sc, box, bounds, budget, seed, regions, say, t0))
+             else _search_every_region(sc, box, bounds, budget, seed, regions, say, t0, obj,
+                                       tilt_signs))
     best = max(found.entries, key=RegionResult.rank)
-    inside = interior_check(sc, best.design)
-    base = baselines(sc, box)
-    say("  the design flown on the sampled flight law (nutation decay vs the continuous law)")
-    from derive.analysis import simulate
-    sampled = simulate.check_sampled(sc, dict(best.design), sampled_dt)
+    tl = best.extra["tilt"] if obj.tilt else None
+    tl = None if tl is None else np.array([[tl["ktp"], tl["ktd"]]])
+    inside = interior_check(sc, best.design, tilt=tl)
+    base = baselines(sc, box, obj)
+    sampled = None
+    if not obj.tilt:
+        say("  the design flown on the sampled flight law (nutation decay vs the continuous law)")
+        from derive.analysis import simulate
+        sampled = simulate.check_sampled(sc, dict(best.design), sampled_dt)
     secs = time.perf_counter() - t0
     say(f"tune: worst-case damping {best.worst_case_damping_ratio:.4f} (region "
         f"{best.region}) in {secs:.1f} s ({found.evaluations} designs)")
@@ -1203,7 +1405,32 @@ def tune(sc, budget=6000, seed=0, tune_pd=False, progress=None, regions=None,
         at_bounds=best.at_search_bounds, regions=tuple(found.entries),
         best_region=best.region, corner_evaluations=found.corner_evaluations,
         bound_sources=sources, sampled_law=sampled, general=bool(getattr(sc, "general", False)),
-        uncertainty_absolute=box_widths(sc)[1], box=box_names(sc))
+        uncertainty_absolute=box_widths(sc)[1], box=box_names(sc), objective=obj,
+        best_extra=dict(best.extra))
+
+
+def _objective_of(sc, objective, metric, tilt, single_region):
+    """The :class:`Objective` of :func:`tune`'s options, checked."""
+    if objective not in OBJECTIVES:
+        raise InputError(f"--objective must be one of {', '.join(OBJECTIVES)}, got {objective!r}")
+    if objective == "nutation":
+        if metric is not None:
+            raise InputError("--pointing-metric needs --objective pointing")
+        if tilt:
+            raise InputError("--tilt needs --objective pointing (the nutation objective is "
+                             "the paper's combined law)")
+        return Objective()
+    metric = "damping" if metric is None else metric
+    if metric not in POINTING_METRICS:
+        raise InputError(f"--pointing-metric must be one of {', '.join(POINTING_METRICS)}, "
+                         f"got {metric!r}")
+    if single_region:
+        raise InputError("tune: single_region searches the nutation objective only")
+    obj = Objective("pointing", metric, bool(tilt))
+    if obj.error:
+        from derive.analysis import tune_pointing
+        tune_pointing.check_disturbance(sc)
+    return obj
 
 
 def _fmt_tc(tc):
@@ -1239,12 +1466,13 @@ def _region_lines(r):
     L = [f"Sign regions (best design of each; region {r.best_region} reported above; "
          "certified = eigenvalues certified and exact Routh-Hurwitz at every corner):",
          f"  {'region':<32}{'k':>11}{'knut':>12}{'tau1':>9}{'tau2':>9}{'worst-case':>12}"
-         "  certified"]
+         + (f"{'objective':>12}" if r.pointing else "") + "  certified"]
     for e in r.regions:
         g = e.design
         L.append(f"  {e.region:<32}{g.k:>11.4g}{g.knut:>12.4g}"
                  + (f"{g.tau1:>9.4g}{g.tau2:>9.4g}" if g.knut else f"{'-':>9}{'-':>9}")
-                 + f"{e.worst_case_damping_ratio:>12.4f}  "
+                 + f"{e.worst_case_damping_ratio:>12.4f}"
+                 + (f"{e.objective_value:>12.4g}" if r.pointing else "") + "  "
                  + ("yes" if e.certified else
                     "NO (no design stable at every corner)" if not e.stable_at_all_corners
                     else "NO (exact Routh-Hurwitz fails)"))
@@ -1272,4 +1500,8 @@ def _baseline_lines(r):
 
 def format_result(r):
     """Readable text of a :class:`TuneResult`."""
+    if r.pointing:
+        from derive.analysis import tune_pointing
+        return tune_pointing.format_result(r, _summary_lines(r), _region_lines(r),
+                                           _baseline_lines(r))
     return "\n".join(_summary_lines(r) + [""] + _region_lines(r) + [""] + _baseline_lines(r))

@@ -1,0 +1,363 @@
+"""``tune --objective pointing`` (beyond the paper): the pieces of the
+search and of its report that the nutation objective does not have.
+
+* The orbit-rate pair. The nutation objective excepts the closed-loop pair
+  near the orbit rate (``|s| < 2 omega_0``) from its damping: the paper's
+  laws (31), (41) barely move it (damping ratio about 4e-5 for the paper's
+  design), and an inertially fixed torque (solar pressure), which turns once
+  per orbit in the orbit frame, drives it at resonance. The pointing
+  objective counts every pole (:func:`derive.analysis.tune.evaluate` with
+  ``with_orbit``) and reports the orbit pair on its own (:func:`orbit_pair`).
+* The pointing error under the configured ``[environment]`` torques, per
+  axis (yaw ``psi``, roll ``phi``):
+  ``|G(0) T_c| + |G(j omega_0) V|`` with ``G(s)`` the closed loop's
+  transfer matrix from ``(Tx, Ty, Tz)`` to ``(psi, phi, theta)``, ``T_c``
+  the constant torque in the orbit frame (the body torque and the
+  orbit-normal part of the inertially fixed one) and ``V`` the phasor of the
+  inertially fixed torque's in-plane part (:func:`disturbance`). ``G`` is
+  the loop's frequency response at the two frequencies, from the emitted
+  linear model (``linear_model``, ``linear_model_full``, with the wheel-tilt
+  loop the tilt-state model ``linear_model_tilt``, ``linear_model_tilt_full``)
+  closed with the law's sections of :mod:`derive.model.laws` evaluated at
+  ``s`` (:class:`FrequencyResponse`), batched over designs and corners.
+* The wheel-tilt loop ``eta_dot = K_tp phi + K_td phi'``
+  (:func:`derive.model.laws.tilt_section`): the range and the signs of
+  its gains in the search (:func:`tilt_bounds`).
+"""
+import math
+
+import numpy as np
+import sympy as sp
+
+from derive.errors import InputError, NumericalError
+from derive.model import laws
+from derive.model.symbols import s as S_SYM
+
+#: The angles whose error the pointing objective weighs: yaw and roll (the
+#: pitch loop holds pitch against any torque; its error is reported only).
+POINTING_AXES = ("psi", "phi")
+#: Rows of the reported gains (outputs) and their columns (torque inputs).
+OUTPUTS = ("psi", "phi", "theta")
+TORQUES = ("Tx", "Ty", "Tz")
+
+#: Decades of ``|K_tp|`` and ``|K_td|`` searched below the top of their range.
+TILT_DECADES = 6.0
+#: Top of ``|K_td|`` (dimensionless, rad/s of tilt per rad/s of roll): at 1
+#: the tilt's yaw torque ``h K_td phi'`` equals the gyroscopic coupling
+#: ``h phi'`` of the wheel; 3 of it is the top of the search.
+TILT_TD_TOP = 3.0
+#: Top of ``|K_tp|`` (1/s) in units of the nutation frequency: the loop's
+#: yaw torque ``h K_tp phi`` then rivals the gyroscopic stiffness at nutation.
+TILT_TP_TOP = 3.0
+
+
+# --------------------------------------------------------------------------
+# The disturbance
+# --------------------------------------------------------------------------
+
+def disturbance(sc):
+    """The configured torques in the orbit frame as ``(T_c, V)``: ``T_c``
+    (3,) the constant part (the body torque ``[environment] torque`` plus the
+    orbit-normal component of ``inertial_torque``); ``V`` (3,) complex, the
+    phasor of the in-plane part of the inertially fixed torque
+    ``(vx, vy, vz)`` (given in the orbit frame at ``t = 0``): the orbit frame
+    turns at ``+omega_0`` about its z axis (the orbit normal), so the
+    torque's components there are ``(vx cos w t + vy sin w t, -vx sin w t +
+    vy cos w t, vz) = Re(V e^{i w t})`` with ``V = (vx - i vy) (1, i, 0)``,
+    ``w = omega_0``. Beyond the paper."""
+    t = np.asarray(sc.torque, float)
+    v = np.asarray(sc.inertial_torque, float)
+    Tc = t + np.array([0.0, 0.0, v[2]])
+    V = (v[0] - 1j * v[1]) * np.array([1.0, 1j, 0.0])
+    return Tc, V
+
+
+def check_disturbance(sc):
+    """Raise :class:`InputError` when no torque is configured (the error
+    metric has nothing to minimise)."""
+    Tc, V = disturbance(sc)
+    if not (np.any(Tc != 0) or np.any(V != 0)):
+        raise InputError("--pointing-metric error needs a disturbance: set [environment] "
+                         "torque or inertial_torque (non-zero) in the --config file")
+
+
+# --------------------------------------------------------------------------
+# Frequency responses of the closed loop, batched
+# --------------------------------------------------------------------------
+
+_LAW = []
+
+
+def _law_at():
+    """``f(kp, kd, k, knut, tau1, tau2, ktp, ktd, s) -> (C_theta, C_phi,
+    T_phi)``: the combined law's ``h_dot`` sections on ``theta`` and ``phi``
+    (:func:`derive.model.laws.law`, ideal) and the tilt law's section on
+    ``phi`` (:func:`derive.model.laws.tilt_section`, ideal), lambdified once
+    (numpy, vectorised over designs)."""
+    if not _LAW:
+        L = laws.law("combined")
+        tn, td = laws.tilt_section(filtered=False)
+        gains = laws.GAINS + laws.TILT_GAINS + (S_SYM,)
+        exprs = [L.channel("theta") / L.den, L.channel("phi") / L.den, tn / td]
+        _LAW.append(sp.lambdify(gains, [sp.together(e) for e in exprs], "numpy"))
+    return _LAW[0]
+
+
+def _plant_matrices(P, H, eta, tilt):
+    """``A (C, n, n), B (C, n, 5)`` of the emitted linear model at the plant
+    rows ``P`` (``p`` or ``pf``) and momenta ``H``: with ``tilt`` the
+    tilt-state model (``n = 7``), else (8)-(10) (``n = 6``)."""
+    from generated import casadi_model as cm
+    full = np.shape(P)[-1] == 8
+    if tilt:
+        fn = cm.linear_model_tilt_full if full else cm.linear_model_tilt
+    else:
+        fn = cm.linear_model_full if full else cm.linear_model
+    As, Bs = [], []
+    for p, h in zip(np.atleast_2d(P), np.atleast_1d(H)):
+        A, B, _ = fn(np.asarray(p, float), float(h), float(eta))
+        As.append(np.asarray(A, float))
+        Bs.append(np.asarray(B, float))
+    return np.array(As), np.array(Bs)
+
+
+class FrequencyResponse:
+    """The closed loop's transfer matrix from ``(Tx, Ty, Tz)`` to ``(psi,
+    phi, theta)`` at given frequencies, for designs at the plants of a box.
+
+    At a complex frequency ``s`` the law is the gain row ``u = K(s) z`` on
+    the angles (``h_dot = C_theta(s) theta + C_phi(s) phi``, and with the
+    tilt loop ``eta_dot = (K_tp + K_td s) phi``), so that
+    ``G(s) = E (s I - A - B K(s))^{-1} B_T`` with ``E`` picking the angles,
+    ``B_T`` the torque columns of ``B`` -- the frequency response of the
+    closed loop of :func:`derive.model.laws.close_loop` (and
+    ``close_loop_tilt``) without its network states, exactly. Beyond the paper.
+
+    Parameters
+    ----------
+    P, H : arrays
+        The box's plant rows and momenta (:func:`derive.analysis.tune.corners`).
+    eta : float
+    tilt : bool
+        The tilt-state model and the tilt loop.
+    """
+
+    def __init__(self, P, H, eta, tilt=False):
+        self.A, self.B = _plant_matrices(P, H, eta, tilt)
+        self.tilt = bool(tilt)
+        self.n = self.A.shape[1]
+
+    def at(self, designs, cols, s):
+        """``G(s)`` (N, 3, 3) of the designs (rows of 6, or of 8 with the tilt
+        gains) at the corners ``cols`` (N,), one complex ``s`` for all."""
+        D = np.atleast_2d(np.asarray(designs, float))
+        N = D.shape[0]
+        tl = D[:, 6:8] if self.tilt else np.zeros((N, 2))
+        ct, cp, tp = (np.broadcast_to(np.asarray(x, complex), (N,))
+                      for x in _law_at()(*D[:, :6].T, *tl.T, s))
+        A, B = self.A[cols].astype(complex), self.B[cols]
+        M = s * np.eye(self.n) - A
+        M[:, :, 1] -= B[:, :, 0] * cp[:, None]
+        M[:, :, 2] -= B[:, :, 0] * ct[:, None]
+        if self.tilt:
+            M[:, :, 1] -= B[:, :, 1] * tp[:, None]
+        try:
+            X = np.linalg.solve(M, B[:, :, 2:5].astype(complex))
+        except np.linalg.LinAlgError:
+            X = np.full((N, self.n, 3), np.inf + 0j)
+            for i in range(N):
+                try:
+                    X[i] = np.linalg.solve(M[i], B[i, :, 2:5])
+                except np.linalg.LinAlgError:
+                    pass                       # a closed-loop pole at s: unbounded
+        return X[:, :3, :]
+
+
+def errors(fr, designs, cols, omega_0, Tc, V):
+    """Per (design, corner) pair: the yaw and roll pointing errors
+    ``|G(0) T_c| + |G(j omega_0) V|`` (N, 2) and the gains ``|G(0)|``,
+    ``|G(j omega_0)|`` (N, 3, 3) (:func:`disturbance`)."""
+    G0 = fr.at(designs, cols, 0.0)
+    Gw = fr.at(designs, cols, 1j * omega_0)
+    e = np.abs(G0 @ Tc.astype(complex)) + np.abs(Gw @ V)
+    with np.errstate(invalid="ignore"):
+        return e[:, :2], np.abs(G0), np.abs(Gw)
+
+
+# --------------------------------------------------------------------------
+# The search's score of the error metric
+# --------------------------------------------------------------------------
+
+def error_scale(sc):
+    """The error unit of the score: the classic yaw offset of a bias-momentum
+    satellite, ``|T| / (|h| omega_0)``, with ``|T|`` the size of the
+    configured torques (constant and periodic)."""
+    Tc, V = disturbance(sc)
+    return float((np.linalg.norm(Tc) + np.linalg.norm(V)) / (abs(sc.h) * sc.omega_0))
+
+
+def pair_scores(scorer, designs, cols):
+    """The error metric as a "damping" of each (design, corner) pair, in
+    ``(0, 1]`` and larger for a smaller error: ``1 / (1 + e / e_ref)`` with
+    ``e`` the larger of the yaw and roll errors and ``e_ref``
+    :func:`error_scale` (monotone, so the worst corner is the smallest, as
+    for the damping; non-finite errors score 0)."""
+    st = getattr(scorer, "_pointing", None)
+    if st is None:
+        sc = scorer.sc
+        Tc, V = disturbance(sc)
+        st = scorer._pointing = (FrequencyResponse(scorer.P, scorer.H, scorer.eta,
+                                                   scorer.objective.tilt),
+                                 Tc, V, error_scale(sc))
+    fr, Tc, V, ref = st
+    e, _, _ = errors(fr, designs, cols, scorer.omega_0, Tc, V)
+    worst = e.max(axis=1)
+    return np.where(np.isfinite(worst), 1.0 / (1.0 + worst / ref), 0.0)
+
+
+def error_of(score, scorer):
+    """The error (rad) of a score of :func:`pair_scores`."""
+    return error_scale(scorer.sc) * (1.0 / score - 1.0) if score > 0 else math.inf
+
+
+# --------------------------------------------------------------------------
+# The reported design and the baselines
+# --------------------------------------------------------------------------
+
+def orbit_pair(sc, roots):
+    """Worst damping ratio and slowest time constant of the orbit-rate pair
+    (``|s| < 2 omega_0``) over the corners' ``roots`` (a list of arrays):
+    ``(zeta or None, tau or None)``."""
+    zs, decay = [], []
+    for r in roots:
+        r = np.asarray(r)
+        o = r[np.abs(r) < 2 * sc.omega_0]
+        if o.size:
+            zs.append(float(np.min(-o.real / np.abs(o))))
+            decay.append(float(np.min(-o.real)))
+    if not zs:
+        return None, None
+    d = min(decay)
+    return min(zs), (1.0 / d if d > 0 else None)
+
+
+def pointing_section(sc, design, tilt, box):
+    """The worst case over the corners of ``box`` of the pointing errors and
+    of the gains per unit torque of ``design`` (``(6,)``; ``tilt`` ``(1, 2)``
+    or None): the JSON object under ``pointing``."""
+    P, H, _ = box
+    fr = FrequencyResponse(P, H, sc.eta, tilt is not None)
+    C = P.shape[0]
+    row = np.asarray(design, float).ravel()
+    if tilt is not None:
+        row = np.concatenate([row, np.ravel(tilt)])
+    Tc, V = disturbance(sc)
+    e, g0, gw = errors(fr, np.tile(row, (C, 1)), np.arange(C), sc.omega_0, Tc, V)
+    for what, a in (("error", e), ("DC gain", g0), ("gain at omega_0", gw)):
+        if not np.all(np.isfinite(a)):
+            raise NumericalError(f"tune: the pointing {what} of the design {row.tolist()} is "
+                                 "not finite at a corner (a closed-loop pole at 0 or j omega_0)")
+    worst = e.max(axis=0)
+    return {"torque_constant": Tc.tolist(),
+            "torque_periodic_amplitude": float(np.linalg.norm(V) / math.sqrt(2)),
+            "worst_case_error": dict(zip(POINTING_AXES, worst.tolist())),
+            "worst_case_dc_gain": g0.max(axis=0).tolist(),
+            "worst_case_gain_at_omega_0": gw.max(axis=0).tolist(),
+            "rows": list(OUTPUTS), "columns": list(TORQUES)}
+
+
+def entry_extras(sc, design, tilt, box, objective):
+    """``(score, keys)`` of a design for ``--objective pointing``: ``score``
+    what the search maximised (the worst-case damping of every pole, or minus
+    the worst-case pointing error), ``keys`` the JSON keys it adds
+    (``worst_case_damping_ratio_with_orbit_pair``, its nominal, ``orbit_pair``,
+    ``pointing``, ``tilt``)."""
+    from derive.analysis import tune
+    z, ok, _, roots = tune.evaluate(sc, [design], box, with_orbit=True, tilt=tilt,
+                                    return_roots=True)
+    zn, _, _ = tune.evaluate(sc, [design], tune.nominal_box(sc), with_orbit=True, tilt=tilt)
+    oz, otc = orbit_pair(sc, roots[0])
+    section = pointing_section(sc, design, tilt, box) if ok[0] else None
+    keys = {"worst_case_damping_ratio_with_orbit_pair": float(z[0]),
+            "nominal_damping_ratio_with_orbit_pair": float(zn[0]),
+            "orbit_pair": {"worst_case_damping_ratio": oz, "slowest_time_constant": otc},
+            "pointing": section,
+            "tilt": None if tilt is None else dict(zip(laws.TILT_GAIN_NAMES,
+                                                       map(float, np.ravel(tilt))))}
+    if objective.error:
+        score = -max(section["worst_case_error"].values()) if section else -math.inf
+    else:
+        score = float(z[0])
+    return score, keys
+
+
+# --------------------------------------------------------------------------
+# The tilt gains in the search
+# --------------------------------------------------------------------------
+
+def tilt_bounds(sc):
+    """The search box of the tilt gains, their sign pairs and where the box
+    comes from: ``({"log10_abs_ktp": (lo, hi), "log10_abs_ktd": (lo, hi)},
+    [(sign K_tp, sign K_td), ...], {gain: source})``. The tops are plant
+    scales (:data:`TILT_TD_TOP`, :data:`TILT_TP_TOP` times the nutation
+    frequency), searched :data:`TILT_DECADES` decades down; every sign pair
+    is searched (each its own region)."""
+    from derive.analysis import modes, tune
+    om = modes.nutation_frequency(sc)
+    tp_hi = math.log10(TILT_TP_TOP * om)
+    td_hi = math.log10(TILT_TD_TOP)
+    b = {"log10_abs_ktp": (tp_hi - TILT_DECADES, tp_hi),
+         "log10_abs_ktd": (td_hi - TILT_DECADES, td_hi)}
+    src = {"ktp": "plant scale (nutation frequency)",
+           "ktd": "plant scale (gyroscopic coupling h phi')"}
+    return b, list(tune.TILT_SIGN_PAIRS), src
+
+
+# --------------------------------------------------------------------------
+# Text
+# --------------------------------------------------------------------------
+
+def _fmt(v, spec=".4g"):
+    return "-" if v is None else format(v, spec)
+
+
+def _pointing_lines(keys, units):
+    sec = keys.get("pointing")
+    L = [f"  worst-case damping ratio, every pole (orbit-rate pair included) "
+         f"{keys['worst_case_damping_ratio_with_orbit_pair']:.4g}   (nominal "
+         f"{keys['nominal_damping_ratio_with_orbit_pair']:.4g})",
+         f"  orbit-rate pair: worst-case damping ratio "
+         f"{_fmt(keys['orbit_pair']['worst_case_damping_ratio'])}, slowest time constant "
+         f"{_fmt(keys['orbit_pair']['slowest_time_constant'])} s"]
+    if keys.get("tilt"):
+        L.append(f"  wheel-tilt loop: ktp {keys['tilt']['ktp']:.6g} 1/s  ktd "
+                 f"{keys['tilt']['ktd']:.6g}")
+    if sec is None:
+        return L + ["  pointing: - (not stable at every corner)"]
+    tu = units.get("torque", "torque")
+    L.append(f"  worst-case gain per unit torque [rad/{tu}], rows psi, phi "
+             f"(columns Tx, Ty, Tz):  DC | at omega_0")
+    for i, n in enumerate(("psi", "phi")):
+        L.append(f"    {n:<4}" + "".join(f"{v:>11.4g}" for v in sec["worst_case_dc_gain"][i])
+                 + "  |" + "".join(f"{v:>11.4g}" for v in sec["worst_case_gain_at_omega_0"][i]))
+    L.append(f"  worst-case pointing error under the configured torques [rad]: "
+             f"yaw {sec['worst_case_error']['psi']:.4g}, roll {sec['worst_case_error']['phi']:.4g}")
+    return L
+
+
+def format_result(r, summary, regions, baselines):
+    """The text of a pointing :class:`~derive.analysis.tune.TuneResult`: the
+    nutation objective's blocks with the pointing figures beside them."""
+    from derive.analysis.config import UNITS
+    units = UNITS.get(getattr(r, "units", "in-lbf-s"), {})
+    head = [f"Objective: pointing ({r.objective.metric}"
+            + (", wheel-tilt loop" if r.objective.tilt else "") + "; beyond the paper)"]
+    L = head + summary + _pointing_lines(r.best_extra, units) + [""] + regions + [""]
+    L += baselines
+    L += ["", "Configured designs, every pole (orbit-rate pair included):"]
+    for b in r.baselines:
+        ex = b.extra
+        err = (ex.get("pointing") or {}).get("worst_case_error")
+        L.append(f"  {b.name:<56}{ex['worst_case_damping_ratio_with_orbit_pair']:>11.4g}"
+                 + (f"   yaw {err['psi']:.4g}, roll {err['phi']:.4g} rad" if err else ""))
+    return "\n".join(L)
