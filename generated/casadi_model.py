@@ -35,7 +35,7 @@ X_NAMES = ['psi', 'phi', 'theta', 'wx', 'wy', 'wz', 'h', 'eta']
 U_NAMES = ['h_dot', 'eta_dot', 'Tx', 'Ty', 'Tz']
 Z_NAMES = ['psi', 'phi', 'theta', 'psi_dot', 'phi_dot', 'theta_dot']
 
-__all__ = ["dynamics", "linear_model", "transfer_polynomials", "charpoly_pd", "charpoly_nutation", "charpoly_combined", "dynamics_full", "linear_model_full", "charpoly_combined_full", "controller_coefficients", "controller_step", "PF_NAMES", "MODEL_HASH", "P_NAMES", "X_NAMES", "U_NAMES", "Z_NAMES", "CTRL_PARAM_NAMES", "CTRL_COEF_NAMES", "CTRL_MEM_NAMES", "DOCS", "describe"]
+__all__ = ["dynamics", "linear_model", "transfer_polynomials", "charpoly_pd", "charpoly_nutation", "charpoly_combined", "disturbance_polynomials", "dynamics_full", "linear_model_full", "charpoly_combined_full", "disturbance_polynomials_full", "controller_coefficients", "controller_step", "PF_NAMES", "MODEL_HASH", "P_NAMES", "X_NAMES", "U_NAMES", "Z_NAMES", "CTRL_PARAM_NAMES", "CTRL_COEF_NAMES", "CTRL_MEM_NAMES", "DOCS", "describe"]
 
 
 def _build_dynamics():
@@ -1022,6 +1022,334 @@ def _build_charpoly_combined():
 charpoly_combined = _build_charpoly_combined()
 
 
+def _build_disturbance_polynomials():
+    """Closed-loop transfer functions from the external torques Tx, Ty, Tz to psi, phi, theta under the combined law h_dot = (KP + KD s)(theta + k phi) + K_nut s phi / ((1 + tau1 s)(1 + tau2 s)) ((25)-(27) with (37)-(38); (31) at K_nut = 0, (41) at k = 0), for any pivot angle, on the linear model (8)-(10): angle_i(s) / T_j(s) = num[3 i + j](s) / den(s). den equals charpoly_combined. For eta != 0, about the orbit frame held by the roll torque of c (linear_model).
+
+    Operations after CSE: 2020.
+    """
+    p = ca.SX.sym("p", 5)
+    h = ca.SX.sym("h", 1)
+    eta = ca.SX.sym("eta", 1)
+    kp = ca.SX.sym("kp", 1)
+    kd = ca.SX.sym("kd", 1)
+    k = ca.SX.sym("k", 1)
+    knut = ca.SX.sym("knut", 1)
+    tau1 = ca.SX.sym("tau1", 1)
+    tau2 = ca.SX.sym("tau2", 1)
+    Ix = p[0]
+    Iy = p[1]
+    Iz = p[2]
+    Ixz = p[3]
+    omega_0 = p[4]
+    t0 = Iy*Iz
+    t1 = Ix*t0
+    t2 = tau1*tau2
+    t3 = Ixz**2
+    t4 = Iy*t3
+    t5 = t4*tau1
+    t6 = t5*tau2
+    t7 = t1*tau1
+    t8 = t1*tau2
+    t9 = t4*tau2
+    t10 = kd*tau1
+    t11 = ca.cos(eta)
+    t12 = Ix*Iy
+    t13 = t11*t12
+    t14 = t10*t13
+    t15 = t14*tau2
+    t16 = ca.sin(eta)
+    t17 = Ixz*Iy
+    t18 = t16*t17
+    t19 = t10*t18
+    t20 = t19*tau2
+    t21 = kd*tau2
+    t22 = t18*t21
+    t23 = kp*tau1
+    t24 = t23*tau2
+    t25 = t18*t24
+    t26 = Iz**3
+    t27 = omega_0**2
+    t28 = t26*t27
+    t29 = t28*tau1
+    t30 = h*t16
+    t31 = Iy*omega_0
+    t32 = Ixz*t30*t31
+    t33 = Ix*t27
+    t34 = t3*t33
+    t35 = t0*t2
+    t36 = 2*t33
+    t37 = Ix*omega_0
+    t38 = 2*Ixz
+    t39 = t30*t38
+    t40 = t37*t39
+    t41 = h*t11
+    t42 = Iz*omega_0
+    t43 = Ix*t42
+    t44 = t41*t43
+    t45 = t39*t42
+    t46 = omega_0*t41
+    t47 = Ixz*t11
+    t48 = k*t10
+    t49 = t48*tau2
+    t50 = t47*t49
+    t51 = Iz**2
+    t52 = t33*t51
+    t53 = h**2
+    t54 = t16**2
+    t55 = t53*t54
+    t56 = Ix*t55
+    t57 = 3*t27
+    t58 = Iz*t27
+    t59 = 3*t3
+    t60 = t58*t59
+    t61 = Iy*t27
+    t62 = t51*t61
+    t63 = t11**2
+    t64 = t53*t63
+    t65 = Iz*t64
+    t66 = t46*t59
+    t67 = 2*t51
+    t68 = t46*t67
+    t69 = Ixz*h
+    t70 = t63*t69
+    t71 = t48*t70
+    t72 = t16*t51
+    t73 = omega_0*t72
+    t74 = t48*t73
+    t75 = t16*t43
+    t76 = omega_0*t16
+    t77 = t0*t76
+    t78 = Iz*t11
+    t79 = t30*t78
+    t80 = t11*t38
+    t81 = t16*t53
+    t82 = t80*t81
+    t83 = t54*t69
+    t84 = t48*t83
+    t85 = 2*t3
+    t86 = t76*t85
+    t87 = Ix*t11
+    t88 = t49*t87
+    t89 = kd*t18
+    t90 = kp*tau2
+    t91 = t18*t23
+    t92 = t18*t90
+    t93 = t0*t36
+    t94 = t0*t46
+    t95 = t37*t47
+    t96 = k*t21
+    t97 = t42*t47
+    t98 = t31*t47
+    t99 = k*t24
+    t100 = t11**3
+    t101 = t100*t53
+    t102 = t10*t101
+    t103 = t102*tau2
+    t104 = Ixz*t16
+    t105 = t10*tau2
+    t106 = t104*t105
+    t107 = t30*t87
+    t108 = t42*t54
+    t109 = h*t108
+    t110 = t27*t51
+    t111 = t10*t11
+    t112 = t110*t111
+    t113 = Iy*t11
+    t114 = t105*t113
+    t115 = t58*t87
+    t116 = h*t37
+    t117 = t105*t116
+    t118 = t0*t27
+    t119 = t111*t118
+    t120 = t31*t63
+    t121 = h*t120
+    t122 = 2*t42
+    t123 = h*t63
+    t124 = t122*t123
+    t125 = omega_0*t30
+    t126 = t125*t47
+    t127 = t111*t55
+    t128 = t127*tau2
+    t129 = kp*t13
+    t130 = knut*t47
+    t131 = knut*t69
+    t132 = knut*omega_0
+    t133 = t132*t16
+    t134 = knut*t16
+    t135 = knut*t30
+    t136 = k*kd
+    t137 = t136*t47
+    t138 = omega_0**4
+    t139 = t138*t26
+    t140 = t139*tau1
+    t141 = t136*t69
+    t142 = omega_0*t136
+    t143 = t142*t16
+    t144 = t136*t30
+    t145 = k*t23
+    t146 = k*t90
+    t147 = Ix*t138
+    t148 = t147*t3
+    t149 = t104*t33
+    t150 = h*t10
+    t151 = h*t21
+    t152 = t147*t51
+    t153 = 2*t138
+    t154 = Iz*t138*t59
+    t155 = t138*t51
+    t156 = Iy*t155
+    t157 = t11*t21
+    t158 = t113*t36
+    t159 = t150*t37
+    t160 = t151*t37
+    t161 = t104*t58
+    t162 = t122*t63
+    t163 = t17*t2
+    t164 = omega_0**3
+    t165 = t164*t30
+    t166 = t11*t24
+    t167 = t165*t38
+    t168 = Ix*t167
+    t169 = Ix*Iz
+    t170 = t164*t41
+    t171 = t169*t170
+    t172 = t116*t24
+    t173 = Iz*t167
+    t174 = t170*t59
+    t175 = t170*t67
+    t176 = 2*t11
+    t177 = t17*t176
+    t178 = t164*t177
+    t179 = Iz*t164*t80
+    t180 = t33*t55
+    t181 = t58*t64
+    t182 = t164*t85
+    t183 = t16*t182
+    t184 = t16**3*t53
+    t185 = omega_0*t184
+    t186 = t185*t48
+    t187 = t11*t30
+    t188 = t187*t61
+    t189 = Ixz*t27
+    t190 = t176*t189*t81
+    t191 = h*t54
+    t192 = 3*t189*t191
+    t193 = 2*t123
+    t194 = t189*t193
+    t195 = t187*t58
+    t196 = t64*t76
+    t197 = k*kp
+    t198 = t197*t47
+    t199 = kd*t104
+    t200 = t197*t69
+    t201 = h*kd
+    t202 = t201*t54
+    t203 = omega_0*t197
+    t204 = t16*t203
+    t205 = kp*t11
+    t206 = k*t205
+    t207 = kd*t11
+    t208 = t201*t63
+    t209 = kp*t87
+    t210 = k*t209
+    t211 = t165*t17
+    t212 = t11*t23
+    t213 = t11*t90
+    t214 = t116*t23
+    t215 = t116*t90
+    t216 = t0*t170
+    t217 = t138*t169
+    t218 = t111*t217
+    t219 = Iz*t16
+    t220 = Ixz*t138*t219
+    t221 = t0*t138
+    t222 = t111*t221
+    t223 = t105*t164
+    t224 = Ix*t223
+    t225 = Iy*t123
+    t226 = t165*t47
+    t227 = h*kp
+    t228 = t227*t54
+    t229 = t227*t63
+    t230 = kp*t104
+    t231 = t150*t164
+    t232 = Ix*t231
+    t233 = t151*t164
+    t234 = Ix*t233
+    t235 = Iy*t63
+    t236 = t164*t24
+    t237 = Ix*t236
+    t238 = t138*t207
+    t239 = t164*t208
+    t240 = t164*t23
+    t241 = Ix*t240
+    t242 = t164*t90
+    t243 = Ix*t242
+    t244 = t138*t205
+    t245 = t164*t228
+    t246 = t164*t229
+    t247 = tau1 + tau2
+    t248 = t10 + t21 + t24
+    t249 = -h*t16 + omega_0*t38
+    t250 = -t249
+    t251 = t11*t250
+    t252 = t46 + t58
+    t253 = t252 - t33
+    t254 = Iz*t253 - t249*t250
+    t255 = kd + t23 + t90
+    t256 = t11*t253
+    t257 = t48 + t96 + t99
+    t258 = knut + t136 + t145 + t146
+    t259 = -Iz*omega_0 - h*t11 + t31 + t37
+    t260 = -t259
+    t261 = Ixz*t249 + Iz*t260
+    t262 = -t261
+    t263 = t11*t260
+    t264 = t17*t247
+    t265 = Iy*t16
+    t266 = t16*t250
+    t267 = Ixz*t253
+    t268 = t250*t260 + t267
+    t269 = t16*t253
+    t270 = Ixz*t250 + Iz*t259
+    t271 = -t270
+    t272 = t11*t259
+    t273 = -t125 + t189
+    t274 = kp*t272
+    t275 = t169 - t3
+    t276 = t252 - t61
+    t277 = Ixz*t273 + Iz*t276
+    t278 = t16*t273
+    t279 = t11*t276
+    t280 = kp*t278
+    t281 = Ix*t250 + Ixz*t259
+    t282 = -t281
+    t283 = t16*t259
+    t284 = t250*t276
+    t285 = kp*t283
+    t286 = -Iy*t273 + t249*t259 + t267
+    t287 = t253*t273
+    t288 = Ix*t249 + Ixz*t260
+    t289 = -t288
+    t290 = t249*t276 - t260*t273
+    t291 = -t290
+    t292 = Ix*t253 + Iy*t276 - t259*t260
+    t293 = t253*t276
+    t294 = -Iz
+    den_out = ca.vertcat(t1*t2 - t6, t15 + t20 - t5 + t7 + t8 - t9, t1 + t13*t21 + t13*t24 + t14 + t19 + t2*t32 + t2*t34 - t2*t40 - t2*t44 - t2*t45 - t2*t52 + t2*t56 + t2*t60 - t2*t62 + t2*t65 + t2*t66 + t2*t68 - t2*t82 + t22 + t25 + t29*tau2 - t30*t88 - t31*t50 + t35*t36 - t35*t46 + t37*t50 - t4 + t42*t50 - t49*t75 - t49*t77 + t49*t79 + t49*t86 - t57*t6 + t71*tau2 + t74*tau2 - t84*tau2, kd*t13 + t103 + t105*t109 - t105*t115 - t105*t121 + t105*t124 - t105*t126 + t106*t33 - t106*t58 - t107*t48 - t107*t96 - t107*t99 + t112*tau2 + t114*t36 - t117*t54 - t117*t63 - t119*tau2 + t128 + t13*t23 + t13*t90 + t20*t27 + t28*tau2 + t29 + t32*tau1 + t32*tau2 + t34*tau1 + t34*tau2 - t40*tau1 - t40*tau2 - t44*tau1 - t44*tau2 - t45*tau1 - t45*tau2 - t48*t75 - t48*t77 + t48*t79 + t48*t86 + t48*t95 + t48*t97 - t48*t98 - t5*t57 - t52*tau1 - t52*tau2 + t56*tau1 + t56*tau2 - t57*t9 + t60*tau1 + t60*tau2 - t62*tau1 - t62*tau2 + t65*tau1 + t65*tau2 + t66*tau1 + t66*tau2 + t68*tau1 + t68*tau2 + t70*t96 + t70*t99 + t71 + t73*t96 + t73*t99 + t74 - t75*t96 - t75*t99 - t77*t96 - t77*t99 + t79*t96 + t79*t99 - t82*tau1 - t82*tau2 - t83*t96 - t83*t99 - t84 + t86*t96 + t86*t99 + t89 + t91 + t92 + t93*tau1 + t93*tau2 - t94*tau1 - t94*tau2 + t95*t96 + t95*t99 + t96*t97 - t96*t98 + t97*t99 - t98*t99, kp*t18 - t0*t133 - t0*t143 + t1*t138*t2 - t10*t115 - t10*t126 + t10*t149 + t10*t158 - t10*t161 + t101*t21 + t101*t24 + t102 - t107*t145 - t107*t146 + t108*t150 + t108*t151 + t109*t24 + t110*t157 + t110*t166 + t112 - t115*t21 - t115*t24 - t118*t157 - t118*t166 - t119 - t120*t150 - t120*t151 - t121*t24 + t124*t24 - t126*t21 - t126*t24 + t127 + t129 - t130*t31 + t130*t37 + t130*t42 - t131*t54 + t131*t63 + t133*t51 + t133*t85 - t134*t43 + t135*t78 - t135*t87 - t136*t75 - t137*t31 + t137*t37 + t137*t42 + t140*tau2 - t141*t54 + t141*t63 + t142*t72 + t143*t85 + t144*t78 - t144*t87 + t145*t70 + t145*t73 - t145*t75 - t145*t77 + t145*t79 - t145*t83 + t145*t86 + t145*t95 + t145*t97 - t145*t98 + t146*t70 + t146*t73 - t146*t75 - t146*t77 + t146*t79 - t146*t83 + t146*t86 + t146*t95 + t146*t97 - t146*t98 + t148*t2 + t149*t21 + t149*t24 + t150*t162 + t151*t162 - t152*t2 - t153*t6 + t154*t2 - t156*t2 + t157*t55 + t158*t21 + t158*t24 - t159*t54 - t159*t63 - t160*t54 - t160*t63 - t161*t21 - t161*t24 + t163*t165 + t166*t55 - t168*t2 - t170*t35 - t171*t2 - t172*t54 - t172*t63 - t173*t2 + t174*t2 + t175*t2 - t178*t49 + t179*t49 + t180*t2 + t181*t2 - t183*t49 - t186*tau2 + t188*t49 + t19*t27 - t190*t2 + t192*t49 + t194*t49 - t195*t49 - t196*t49 + t22*t27 + t25*t27 + t28 + t32 + t34 - t4*t57 - t40 - t44 - t45 - t52 + t56 + t60 - t62 + t65 + t66 + t68 - t82 + t93 - t94, Iz*t191*t223 + Iz*t193*t223 + Iz*t206*t30 + kd*t101 - kd*t115 - kd*t126 + kd*t158 - t0*t204 + t101*t23 + t101*t90 + t103*t27 - t105*t220 - t105*t226 + t106*t147 + t109*t23 + t109*t90 + t110*t207 + t110*t212 + t110*t213 + t111*t155*tau2 - t115*t23 - t115*t90 - t118*t207 - t118*t212 - t118*t213 - t121*t23 - t121*t90 + t122*t208 - t123*t224 + t124*t23 + t124*t90 - t126*t23 - t126*t90 + t128*t27 + t138*t15 + t138*t7 + t138*t8 + t139*tau2 + t140 + t148*tau1 + t148*tau2 + t149*t23 + t149*t90 - t152*tau1 - t152*tau2 - t153*t5 - t153*t9 + t154*tau1 + t154*tau2 - t156*tau1 - t156*tau2 + t158*t23 + t158*t90 - t161*t23 - t161*t90 - t168*tau1 - t168*tau2 - t171*tau1 - t171*tau2 - t173*tau1 - t173*tau2 + t174*tau1 + t174*tau2 + t175*tau1 + t175*tau2 - t178*t48 - t178*t96 - t178*t99 + t179*t48 + t179*t96 + t179*t99 + t180*tau1 + t180*tau2 + t181*tau1 + t181*tau2 - t183*t48 - t183*t96 - t183*t99 - t185*t96 - t185*t99 - t186 + t188*t48 + t188*t96 + t188*t99 - t190*tau1 - t190*tau2 - t191*t224 + t192*t48 + t192*t96 + t192*t99 + t194*t48 + t194*t96 + t194*t99 - t195*t48 - t195*t96 - t195*t99 - t196*t48 - t196*t96 - t196*t99 - t197*t75 - t198*t31 + t198*t37 + t198*t42 + t199*t33 - t199*t58 - t200*t54 + t200*t63 - t202*t37 + t202*t42 + t203*t72 + t204*t85 + t207*t55 - t208*t31 - t208*t37 - t210*t30 + t211*tau1 + t211*tau2 + t212*t55 + t213*t55 - t214*t54 - t214*t63 - t215*t54 - t215*t63 - t216*tau1 - t216*tau2 - t218*tau2 - t222*tau2 - t223*t225 + t27*t89 + t27*t91 + t27*t92, Ix*Ixz*kd*t138*t16*tau1 + Ix*Ixz*kd*t138*t16*tau2 + Ix*Ixz*kp*t138*t16*tau1*tau2 + Ix*Ixz*kp*t16*t27 + Ix*Iy*Iz*t138 + Ix*Iy*kd*t11*t138*tau1 + Ix*Iy*kd*t11*t138*tau2 + Ix*Iy*kp*t11*t138*tau1*tau2 + 2*Ix*Iy*kp*t11*t27 + Ix*t138*t3 + Ix*t27*t53*t54 + Ixz*Iy*h*t16*t164 + Ixz*Iy*kp*t16*t27 + 2*Ixz*Iz*k*kd*t11*t164 + 2*Ixz*Iz*k*kp*t11*t164*tau1 + 2*Ixz*Iz*k*kp*t11*t164*tau2 + 2*Ixz*Iz*knut*t11*t164 + 3*Ixz*h*k*kd*t27*t54 + 2*Ixz*h*k*kd*t27*t63 + 3*Ixz*h*k*kp*t27*t54*tau1 + 3*Ixz*h*k*kp*t27*t54*tau2 + 2*Ixz*h*k*kp*t27*t63*tau1 + 2*Ixz*h*k*kp*t27*t63*tau2 + 3*Ixz*h*knut*t27*t54 + 2*Ixz*h*knut*t27*t63 + Iy*h*k*kd*t11*t16*t27 + Iy*h*k*kp*t11*t16*t27*tau1 + Iy*h*k*kp*t11*t16*t27*tau2 + Iy*h*knut*t11*t16*t27 + Iz*h*kd*t164*t54*tau1 + Iz*h*kd*t164*t54*tau2 + 2*Iz*h*kd*t164*t63*tau1 + 2*Iz*h*kd*t164*t63*tau2 + Iz*h*kp*omega_0*t54 + 2*Iz*h*kp*omega_0*t63 + Iz*h*kp*t164*t54*tau1*tau2 + 2*Iz*h*kp*t164*t63*tau1*tau2 + 3*Iz*t138*t3 + Iz*t27*t53*t63 + 3*h*t11*t164*t3 + 2*h*t11*t164*t51 + kd*t100*t27*t53*tau1 + kd*t100*t27*t53*tau2 + kd*t11*t138*t51*tau1 + kd*t11*t138*t51*tau2 + kd*t11*t27*t53*t54*tau1 + kd*t11*t27*t53*t54*tau2 - knut*t164*t177 + kp*t100*t27*t53*tau1*tau2 + kp*t100*t53 + kp*t11*t138*t51*tau1*tau2 + kp*t11*t27*t51 + kp*t11*t27*t53*t54*tau1*tau2 + kp*t11*t53*t54 - kp*t126 - t10*t220 - t10*t226 - t11*t135*t58 - t11*t144*t58 - t118*t205 - t123*t237 - t132*t184 - t133*t64 - t134*t182 - t136*t164*t177 - t136*t183 + t138*t26 - t142*t184 - t143*t64 - t145*t178 - t145*t183 - t145*t185 - t145*t195 - t145*t196 - t146*t178 - t146*t183 - t146*t185 - t146*t195 - t146*t196 - t152 - t153*t4 - t156 - t157*t217 - t157*t221 - t166*t217 - t166*t221 - t168 - t171 - t173 - t190 - t191*t237 - t209*t58 - t21*t220 - t21*t226 - t216 - t218 - t220*t24 - t222 - t225*t236 - t226*t24 - t228*t37 - t229*t31 - t229*t37 - t230*t58 - t231*t235 - t232*t54 - t232*t63 - t233*t235 - t234*t54 - t234*t63, Ix*Ixz*kd*t138*t16 + Ix*Ixz*kp*t138*t16*tau1 + Ix*Ixz*kp*t138*t16*tau2 + Ix*Iy*kd*t11*t138 + Ix*Iy*kp*t11*t138*tau1 + Ix*Iy*kp*t11*t138*tau2 - Ix*t164*t202 - Ix*t239 + 2*Ixz*Iz*k*kp*t11*t164 + 3*Ixz*h*k*kp*t27*t54 + 2*Ixz*h*k*kp*t27*t63 + Iy*h*k*kp*t11*t16*t27 - Iy*t239 + Iz*h*kd*t164*t54 + 2*Iz*h*kd*t164*t63 + Iz*h*kp*t164*t54*tau1 + Iz*h*kp*t164*t54*tau2 + 2*Iz*h*kp*t164*t63*tau1 + 2*Iz*h*kp*t164*t63*tau2 + kd*t100*t27*t53 + kd*t11*t138*t51 + kd*t11*t27*t53*t54 - kd*t220 - kd*t226 + kp*t100*t27*t53*tau1 + kp*t100*t27*t53*tau2 + kp*t11*t138*t51*tau1 + kp*t11*t138*t51*tau2 + kp*t11*t27*t53*t54*tau1 + kp*t11*t27*t53*t54*tau2 - t0*t238 - t123*t241 - t123*t243 - 2*t164*t17*t206 - t169*t238 - t183*t197 - t184*t203 - t191*t241 - t191*t243 - t204*t64 - t206*t30*t58 - t212*t217 - t212*t221 - t213*t217 - t213*t221 - t220*t23 - t220*t90 - t225*t240 - t225*t242 - t226*t23 - t226*t90, -Ix*t245 - Ix*t246 - Iy*t246 + Iz*t245 + 2*Iz*t246 + kp*t101*t27 - kp*t220 - kp*t226 - t0*t244 + t129*t138 + t147*t230 + t155*t205 - t169*t244 + t205*t27*t55)
+    num_out = ca.reshape(ca.vertcat(0, 0, t35, t0*t247 + t114, t0 + t113*t248 + t2*t254 - t251*t49, t105*t256 + t113*t255 + t247*t254 - t251*t257, kp*t113 + t248*t256 - t251*t258 + t254, t11*t253*t255 - t197*t251, kp*t256, 0, 0, 0, -t219*t49 + t262*tau1*tau2 - t50, kd*t16*t249*tau1*tau2 - t105*t263 - t219*t257 + t247*t262 - t257*t47, t16*t248*t249 - t219*t258 - t248*t263 - t258*t47 - t261, t16*t249*t255 - t197*t219 - t198 - t255*t263, kp*t16*t249 - kp*t263, 0, 0, 0, t163, -t105*t265 + t264, t17 + t2*t268 - t248*t265 + t266*t49, -t105*t269 + t16*t250*t257 + t247*t268 - t255*t265, -kp*t265 - t248*t269 + t258*t266 + t268, t197*t266 - t255*t269, -kp*t269, 0, 0, 0, t2*t271, -t105*t272 + t247*t271, -t248*t272 + t250*t273*tau1*tau2 - t270, t247*t250*t273 - t255*t272, t250*t273 - t274, 0, 0, 0, t2*t275, t105*t87 + t106 + t247*t275, t104*t248 + t2*t277 + t248*t87 + t275, t104*t255 - t105*t278 + t105*t279 + t247*t277 + t255*t87, t209 + t230 - t248*t278 + t248*t279 + t277, t11*t255*t276 - t255*t278, kp*t11*t276 - t280, 0, 0, 0, t2*t282, t105*t283 + t247*t282, t16*t248*t259 - t2*t284 - t281, t16*t255*t259 - t247*t284, -t284 + t285, 0, 0, 0, t163, t264, t17 + t2*t286 + t272*t49, t247*t286 + t257*t272, -t2*t287 + t258*t272 + t286, k*t274 - t247*t287, -t287, 0, 0, 0, -t104*t49 + t289*tau1*tau2 - t88, -t104*t257 + t247*t289 - t257*t87, k*kd*t16*t273*tau1*tau2 - t104*t258 - t258*t87 - t279*t49 - t288 + t291*tau1*tau2, -k*t230 + t16*t257*t273 - t210 + t247*t291 - t257*t279, t16*t258*t273 - t258*t279 - t290, -k*kp*t279 + k*t280, 0, 0, t12*t2, t12*t247, t12 + t2*t292 - t283*t49, t247*t292 - t257*t283, t2*t293 - t258*t283 + t292, -k*t285 + t247*t253*t276, t293), 9, 9).T
+    return ca.Function(
+        "disturbance_polynomials",
+        [p, h, eta, kp, kd, k, knut, tau1, tau2, ],
+        [den_out, num_out, ],
+        ["p", "h", "eta", "kp", "kd", "k", "knut", "tau1", "tau2", ],
+        ["den", "num", ],
+    )
+
+
+disturbance_polynomials = _build_disturbance_polynomials()
+
+
 def _build_dynamics_full():
     """Nonlinear model x' = f(x, u) of the general spacecraft: full inertia tensor, gravity-gradient torque of a circular orbit (exact in attitude, scaled by gg), exact Euler-angle kinematics and Euler's equation (3)-(6). Equals dynamics at Ixy = Iyz = gg = 0.
 
@@ -1423,6 +1751,264 @@ def _build_charpoly_combined_full():
 
 
 charpoly_combined_full = _build_charpoly_combined_full()
+
+
+def _build_disturbance_polynomials_full():
+    """Closed-loop transfer functions from the external torques Tx, Ty, Tz (besides the gravity gradient) to psi, phi, theta under the combined law on the general linear model (linear_model_full), about the orbit frame held by the torques of c: angle_i(s) / T_j(s) = num[3 i + j](s) / den(s); den equals charpoly_combined_full. Equals disturbance_polynomials at Ixy = Iyz = gg = 0.
+
+    Operations after CSE: 1274.
+    """
+    pf = ca.SX.sym("pf", 8)
+    h = ca.SX.sym("h", 1)
+    eta = ca.SX.sym("eta", 1)
+    kp = ca.SX.sym("kp", 1)
+    kd = ca.SX.sym("kd", 1)
+    k = ca.SX.sym("k", 1)
+    knut = ca.SX.sym("knut", 1)
+    tau1 = ca.SX.sym("tau1", 1)
+    tau2 = ca.SX.sym("tau2", 1)
+    Ix = pf[0]
+    Iy = pf[1]
+    Iz = pf[2]
+    Ixy = pf[3]
+    Ixz = pf[4]
+    Iyz = pf[5]
+    omega_0 = pf[6]
+    gg = pf[7]
+    t0 = Ixy*Iz
+    t1 = Ixz*Iyz
+    t2 = t0 + t1
+    t3 = Ixy*t2
+    t4 = Ixy*Iyz
+    t5 = Ixz*Iy
+    t6 = t4 + t5
+    t7 = Ixz*t6
+    t8 = Iyz**2
+    t9 = Iy*Iz - t8
+    t10 = -Ix*t9 + t7
+    t11 = -t10 - t3
+    t12 = tau1*tau2
+    t13 = ca.sin(eta)
+    t14 = t13*t6
+    t15 = kd*tau1
+    t16 = t15*tau2
+    t17 = ca.cos(eta)
+    t18 = Ix*Iyz
+    t19 = Ixy*Ixz
+    t20 = t18 + t19
+    t21 = t17*t20
+    t22 = k*t15
+    t23 = t22*tau2
+    t24 = t13*t23
+    t25 = Ixy**2
+    t26 = Ix*Iy - t25
+    t27 = t17*t26
+    t28 = tau1 + tau2
+    t29 = 2*omega_0
+    t30 = Iyz*t29
+    t31 = Iy*omega_0
+    t32 = Ix*omega_0 - Iz*omega_0 - h*t17 + t31
+    t33 = -t32
+    t34 = Ixz*t29 - h*t13
+    t35 = -t34
+    t36 = Iyz*t35
+    t37 = Iyz*t34
+    t38 = t36 + t37
+    t39 = t29*t8
+    t40 = Ixz*t35
+    t41 = Iz*t32
+    t42 = t39 - t40 - t41
+    t43 = 2*Iyz*t31
+    t44 = Ixy*t34
+    t45 = Iyz*t32
+    t46 = -t43 + t44 + t45
+    t47 = -t46
+    t48 = Ixz*t47
+    t49 = Ix*t38 - Ixy*t42 + t2*t33 + t30*t6 - t48
+    t50 = omega_0**2
+    t51 = 3*gg
+    t52 = t50*t51
+    t53 = Ixy*t50
+    t54 = -t51*t53 - t53
+    t55 = Iz*t50
+    t56 = h*omega_0*t17 + t55
+    t57 = -Iy*t50 + t56
+    t58 = t1*t52
+    t59 = t29*t36
+    t60 = Ixz*t50
+    t61 = -h*omega_0*t13 + t60
+    t62 = Iyz*t61
+    t63 = Ix*t50
+    t64 = t51*t63
+    t65 = 3*Iy*gg*t50 - t64
+    t66 = Ixy*Iz*t50 + Ixy*t65 - t58 - t59 - t62
+    t67 = t50*t8
+    t68 = Iyz*t50
+    t69 = t51*t68
+    t70 = t68 + t69
+    t71 = t51*t55 + t56 - t63 - t64
+    t72 = Iy*t65 + Iyz*t70 + Iz*t71 - t34*t35 + t51*t67
+    t73 = t4*t50
+    t74 = Ixz*t71
+    t75 = -Ixy*t70 - Iy*t61 + t32*t34 + t73 + t74
+    t76 = Ix*t72 - Ixy*t66 - Ixz*t75 + t2*t54 + t30*t47 + t33*t42 - t52*t7 + t57*t9
+    t77 = kp*tau1
+    t78 = t77*tau2
+    t79 = kd*t28 + t78
+    t80 = k*t79
+    t81 = t13*t80
+    t82 = Ixy*t32 + Ixy*t33
+    t83 = t17*t82
+    t84 = t13*t47
+    t85 = t29*t4
+    t86 = Ix*t35 + Ixz*t32 + t85
+    t87 = -t86
+    t88 = t17*t23
+    t89 = Ix*t9 - t7
+    t90 = t35*t70 + t37*t52
+    t91 = -t90
+    t92 = omega_0**3
+    t93 = 6*gg*t92
+    t94 = t8*t93
+    t95 = t32*t65
+    t96 = t35*t61 - t94 - t95
+    t97 = t30*t71
+    t98 = t32*t70 - t44*t50 + t97
+    t99 = Ix*t91 - Ixy*t96 - Ixz*t98 + t30*t75 + t33*t66 + t38*t57 + t42*t54 - t48*t52
+    t100 = kd + kp*t28
+    t101 = k*t100 + knut
+    t102 = t101*t17
+    t103 = t101*t13
+    t104 = t17*t80
+    t105 = Ix*t71 + Ixy*t54 + Iy*t57 - t25*t50 - t32*t33
+    t106 = t105*t17
+    t107 = t13*t75
+    t108 = t19*t50
+    t109 = Iyz*t57 + t108*t51 + t108 - t18*t52 + t29*t45
+    t110 = t53*t65 + t61*t69
+    t111 = t53*t70 + t61*t71
+    t112 = -t111
+    t113 = -t65*t71 + t69*t70
+    t114 = -t113
+    t115 = t51*t60
+    t116 = Ix*t114 - Ixy*t110 - Ixz*t112 - t115*t75 + t30*t98 + t33*t96 + t54*t66 + t57*t72
+    t117 = k*kp
+    t118 = kp*t13
+    t119 = k*t118
+    t120 = -t32*t54 + t33*t53
+    t121 = t120*t17
+    t122 = t13*t98
+    t123 = t115*t32 + t35*t57 + 2*t4*t92
+    t124 = -t123
+    t125 = t110*t33 + t112*t30 - t115*t98 + t54*t96 + t57*t91
+    t126 = t117*t17
+    t127 = t53*t54 + t57*t71
+    t128 = t127*t17
+    t129 = t112*t13
+    t130 = omega_0**4
+    t131 = t57*t69
+    t132 = t130*t19*t51 - t131
+    t133 = t110*t54 - t112*t115 + t114*t57
+    t134 = Iy*t17
+    t135 = Iyz*t17
+    t136 = t135*t23
+    t137 = kd*tau2
+    t138 = t137 + t15 + t78
+    t139 = k*t137 + k*t78 + t22
+    t140 = t17*t35
+    t141 = kp*tau2
+    t142 = kd + t141 + t77
+    t143 = k*kd + k*t141 + k*t77 + knut
+    t144 = t135*t143
+    t145 = t17*t71
+    t146 = t17*t69
+    t147 = t12*t2
+    t148 = Ixz*t34 + Iz*t33 + t39
+    t149 = -t148
+    t150 = t13*t16
+    t151 = Ixz*t17
+    t152 = Iz*t13
+    t153 = Ixy*t17
+    t154 = t153*t16 + t2*t28
+    t155 = Ixy*t65
+    t156 = -Ixz*t70 - Iz*t54 + t155 + t29*t37 + t58
+    t157 = t13*t138
+    t158 = Iyz*t157
+    t159 = t17*t33
+    t160 = t138*t153 + t2
+    t161 = t13*t142
+    t162 = Iyz*t161
+    t163 = t138*t17
+    t164 = -2*Iyz*omega_0*t70 + t115*t34 + t33*t65
+    t165 = -t164
+    t166 = t17*t54
+    t167 = t13*t65
+    t168 = kp*t153
+    t169 = t115*t70 + t54*t65
+    t170 = -t169
+    t171 = Iyz*t118
+    t172 = t115*t17
+    t173 = t12*t6
+    t174 = Iyz*t33
+    t175 = Ixy*t35 + t174 + t43
+    t176 = -t175
+    t177 = Iyz*t54
+    t178 = -t177 + t33*t35 + t5*t52 - t51*t73 + t74
+    t179 = t13*t139
+    t180 = Iyz*t179
+    t181 = t13*t143
+    t182 = Iyz*t181
+    t183 = t33*t69 + t35*t54 - t97
+    t184 = t115*t71 + t54*t69
+    t185 = k*t171
+    t186 = t17*t32
+    t187 = t17*t53
+    t188 = kp*t186
+    t189 = Ixz**2
+    t190 = Ix*Iz - t189
+    t191 = Ix*t17
+    t192 = Ix*t65 + Ixz*t61 + Iz*t57 - t189*t52 + 4*t67
+    t193 = t17*t57
+    t194 = t1*t93 + t29*t62
+    t195 = -t194
+    t196 = kp*t191
+    t197 = Ixz*t118
+    t198 = t115*t61 + t57*t65
+    t199 = kp*t193
+    t200 = t118*t61
+    t201 = t12*t20
+    t202 = Ixy*t118
+    t203 = Ix*t34 + Ixz*t33 - t85
+    t204 = -t203
+    t205 = Ix*t70 + Ixy*t61 + Ixz*t54 - Iyz*t57 + t174*t29
+    t206 = -t205
+    t207 = t177*t29 - t33*t61 + t34*t57
+    t208 = -t207
+    t209 = t54*t61 - t57*t70
+    t210 = Ix + Iy + Iz
+    t211 = -t2
+    t212 = Iy/2
+    t213 = Ix/2
+    t214 = Iz/2
+    t215 = t213 + t214
+    t216 = -t212 + t215
+    t217 = t212 + t213 - t214
+    t218 = t212 - t213 + t214
+    t219 = -t216*t217 + t8
+    t220 = t189 + t25
+    t221 = -Ix*Iy - Ix*Iz - Iy*Iz + t220 + t8
+    den_out = ca.vertcat(t11*t12, t11*t28 + t12*t49 + t14*t16 + t16*t27 + t2*t24 + t21*t23, t12*t76 + t14*t79 + t16*t83 + t16*t84 + t2*t81 + t21*t80 + t24*t42 + t27*t79 + t28*t49 - t3 + t87*t88 + t89, t100*t14 + t100*t27 + t102*t20 + t103*t2 + t104*t87 + t106*t16 + t107*t16 + t109*t88 + t12*t99 + t24*t66 + t28*t76 + t42*t81 + t49 + t79*t83 + t79*t84, kp*t14 + kp*t27 + t100*t83 + t100*t84 + t102*t87 + t103*t42 + t104*t109 + t106*t79 + t107*t79 + t116*t12 + t117*t21 + t119*t2 + t121*t16 + t122*t16 + t124*t88 + t24*t96 + t28*t99 + t66*t81 + t76, kp*t83 + kp*t84 + t100*t106 + t100*t107 + t102*t109 + t103*t66 + t104*t124 + t110*t24 + t116*t28 + t119*t42 + t12*t125 + t121*t79 + t122*t79 + t126*t87 + t128*t16 + t129*t16 + t132*t88 + t81*t96 + t99, kp*t106 + kp*t107 + t100*t121 + t100*t122 + t102*t124 + t103*t96 + t104*t132 + t109*t126 + t110*t81 + t116 + t119*t66 + t12*t133 + t125*t28 + t128*t79 + t129*t79, kp*t121 + kp*t122 + t100*t128 + t100*t129 + t102*t132 + t103*t110 + t119*t96 + t124*t126 + t125 + t133*t28, kp*t128 + kp*t129 + t110*t119 + t126*t132 + t133)
+    num_out = ca.reshape(ca.vertcat(0, 0, t12*t9, t12*t38 + t134*t16 + t136 + t28*t9, t12*t72 + t134*t138 + t135*t139 - t140*t23 + t28*t38 + t9, t12*t91 + t134*t142 - t139*t140 + t144 + t145*t16 + t28*t72 + t38 - t69*t88, kp*t134 + t114*t12 + t117*t135 + t138*t145 - t139*t146 - t140*t143 + t28*t91 + t72, t114*t28 - t117*t140 + t142*t17*t71 - t143*t146 - t90, kp*t17*t71 - t113 - t126*t69, 0, 0, t147, -Iyz*t150 + t12*t149 - t151*t23 - t152*t23 + t154, t12*t156 + t136*t29 - t139*t151 - t139*t152 + t149*t28 + t150*t34 - t158 - t159*t16 + t160, Ixy*t142*t17 + 2*Iyz*omega_0*t139*t17 + kd*t13*t70*tau1*tau2 - t115*t88 + t13*t138*t34 - t143*t151 - t143*t152 - t148 + t156*t28 - t16*t166 - t162 - t163*t33 + t165*tau1*tau2 - t167*t23, -t117*t151 - t117*t152 + t12*t170 - t139*t167 - t139*t172 - t142*t159 + t144*t29 + t156 + t157*t70 + t161*t34 - t163*t54 + t165*t28 + t168 - t171, 2*Iyz*k*kp*omega_0*t17 + kp*t13*t34 - kp*t159 + t13*t142*t70 - t142*t166 - t143*t167 - t143*t172 - t164 + t170*t28, kp*t13*t70 - kp*t166 - t115*t126 - t119*t65 - t169, 0, 0, t173, -Iy*t150 - Iyz*t24 + t176*tau1*tau2 + t28*t6, -Iy*t157 + t12*t178 + t176*t28 - t180 + t24*t35 + t6, -Iy*t161 + 3*Iyz*gg*k*kd*t13*t50*tau1*tau2 + t13*t139*t35 - t150*t71 - t175 + t178*t28 - t182 + t183*tau1*tau2, -Iy*t118 + t12*t184 - t157*t71 + t178 + t179*t69 + t181*t35 + t183*t28 - t185, t119*t35 - t161*t71 + t181*t69 + t183 + t184*t28, -t118*t71 + t119*t69 + t184, 0, 0, t147, t12*t42 + t154, t12*t66 - t16*t186 + t160 + t28*t42, t12*t96 + t142*t153 + t16*t187 - t163*t32 + t28*t66 + t39 - t40 - t41, t0*t50 + t110*t12 - t142*t186 + t155 + t163*t53 + t168 + t28*t96 - t58 - t59 - t62, t110*t28 + t142*t187 - t188 + t35*t61 - t94 - t95, kp*t187 + t110, 0, 0, t12*t190, Ixz*t150 + t16*t191 + t190*t28, Ix*t163 + Ixz*t157 + t12*t192 + t150*t30 + t190, Ixz*t161 + t12*t195 + t142*t191 - t150*t61 + t158*t29 + t16*t193 + t192*t28, t12*t198 - t157*t61 + t162*t29 + t163*t57 + t192 + t195*t28 + t196 + t197, 2*Iyz*kp*omega_0*t13 + t142*t17*t57 - t161*t61 - t194 + t198*t28, t198 + t199 - t200, 0, 0, t201, -Ixy*t150 + t12*t87 + t20*t28, -Ixy*t157 + t109*t12 + t150*t32 + t20 + t28*t87, -Ixy*t161 + t109*t28 + t124*tau1*tau2 + t13*t138*t32 - t150*t53 - t86, t109 + t12*t132 + t124*t28 - t157*t53 + t161*t32 - t202, kp*t13*t32 - t123 + t132*t28 - t161*t53, 3*Ixy*Ixz*gg*t130 - t118*t53 - t131, 0, 0, t173, t12*t47 - t153*t23 + t28*t6, t12*t75 - t139*t153 + t186*t23 + t28*t47 + t6, t139*t17*t32 - t143*t153 - t187*t23 + t28*t75 - t46 + t98*tau1*tau2, -k*t168 + t112*t12 - t139*t187 + t143*t186 + t28*t98 + t75, k*t188 + t112*t28 - t143*t187 + t98, -t111 - t126*t53, 0, 0, t201, -Ixz*t24 - t191*t23 + t20*t28 + t204*tau1*tau2, -Ixz*t179 + t12*t206 - t139*t191 + t20 + t204*t28 - t24*t30, -Ixz*t181 + k*kd*t13*t61*tau1*tau2 - t143*t191 - t180*t29 - t193*t23 - t203 + t206*t28 + t208*tau1*tau2, -k*t196 - k*t197 + t13*t139*t61 - t139*t193 - t182*t29 - t205 + t208*t28 + t209*tau1*tau2, t13*t143*t61 - t143*t193 - t185*t29 - t207 + t209*t28, -k*t199 + k*t200 + t209, 0, 0, t12*t26, Ixy*t24 + t12*t82 + t26*t28, Ixy*t179 + t105*t12 - t24*t32 + t26 + t28*t82, Ixy*t181 + t105*t28 + t12*t120 - t179*t32 + t24*t53 + t82, k*t202 + t105 + t12*t127 + t120*t28 + t179*t53 - t181*t32, -k*t118*t32 + t120 + t127*t28 + t181*t53, t119*t53 + t127), 9, 9).T
+    return ca.Function(
+        "disturbance_polynomials_full",
+        [pf, h, eta, kp, kd, k, knut, tau1, tau2, ],
+        [den_out, num_out, ],
+        ["pf", "h", "eta", "kp", "kd", "k", "knut", "tau1", "tau2", ],
+        ["den", "num", ],
+    )
+
+
+disturbance_polynomials_full = _build_disturbance_polynomials_full()
 
 
 CTRL_PARAM_NAMES = ['kp', 'kd', 'k', 'knut', 'tau1', 'tau2', 'tau_d', 'dt', 'hdot_max', 'omega_pw']
@@ -1889,6 +2475,164 @@ DOCS = {'dynamics': {'description': "Nonlinear model x' = f(x, u): exact Euler-a
                                                  ('coeffs[6]', 'torque^3 s^2'),
                                                  ('coeffs[7]', 'torque^3 s'),
                                                  ('coeffs[8]', 'torque^3'))},)},
+ 'disturbance_polynomials': {'description': 'Closed-loop transfer functions from the external '
+                                            'torques Tx, Ty, Tz to psi, phi, theta under the '
+                                            'combined law h_dot = (KP + KD s)(theta + k phi) + '
+                                            'K_nut s phi / ((1 + tau1 s)(1 + tau2 s)) '
+                                            '((25)-(27) with (37)-(38); (31) at K_nut = 0, '
+                                            '(41) at k = 0), for any pivot angle, on the '
+                                            'linear model (8)-(10): angle_i(s) / T_j(s) = '
+                                            'num[3 i + j](s) / den(s). den equals '
+                                            'charpoly_combined. For eta != 0, about the orbit '
+                                            'frame held by the roll torque of c '
+                                            '(linear_model).',
+                             'inputs': ({'name': 'p',
+                                         'shape': (5, 1),
+                                         'doc': 'parameters [Ix, Iy, Iz, Ixz, omega_0]: '
+                                                'inertia (1) of the whole spacecraft, rotor '
+                                                'included [torque s^2], and orbit rate [rad/s]',
+                                         'elements': (('Ix', 'torque s^2'),
+                                                      ('Iy', 'torque s^2'),
+                                                      ('Iz', 'torque s^2'),
+                                                      ('Ixz', 'torque s^2'),
+                                                      ('omega_0', 'rad/s'))},
+                                        {'name': 'h',
+                                         'shape': (1, 1),
+                                         'doc': "wheel angular momentum, the rotor's spin "
+                                                'momentum relative to the body (sign: spin '
+                                                'direction) [torque s]',
+                                         'elements': (('h', 'torque s'),)},
+                                        {'name': 'eta',
+                                         'shape': (1, 1),
+                                         'doc': 'pivot angle about roll [rad]',
+                                         'elements': (('eta', 'rad'),)},
+                                        {'name': 'kp',
+                                         'shape': (1, 1),
+                                         'doc': 'proportional gain KP [torque/rad]',
+                                         'elements': (('kp', 'torque/rad'),)},
+                                        {'name': 'kd',
+                                         'shape': (1, 1),
+                                         'doc': 'derivative gain KD [torque s/rad]',
+                                         'elements': (('kd', 'torque s/rad'),)},
+                                        {'name': 'k',
+                                         'shape': (1, 1),
+                                         'doc': 'roll weight k, (25) [-]',
+                                         'elements': (('k', '-'),)},
+                                        {'name': 'knut',
+                                         'shape': (1, 1),
+                                         'doc': 'network gain K_nut, (37) [torque s/rad]',
+                                         'elements': (('knut', 'torque s/rad'),)},
+                                        {'name': 'tau1',
+                                         'shape': (1, 1),
+                                         'doc': 'network time constant tau1 [s]',
+                                         'elements': (('tau1', 's'),)},
+                                        {'name': 'tau2',
+                                         'shape': (1, 1),
+                                         'doc': 'network time constant tau2 [s]',
+                                         'elements': (('tau2', 's'),)}),
+                             'outputs': ({'name': 'den',
+                                          'shape': (9, 1),
+                                          'doc': 'closed-loop characteristic polynomial, '
+                                                 'descending powers of s, equal to '
+                                                 'charpoly_combined [coefficient of s^n: '
+                                                 'torque^3 s^n]',
+                                          'elements': (('den[0]', 'torque^3 s^8'),
+                                                       ('den[1]', 'torque^3 s^7'),
+                                                       ('den[2]', 'torque^3 s^6'),
+                                                       ('den[3]', 'torque^3 s^5'),
+                                                       ('den[4]', 'torque^3 s^4'),
+                                                       ('den[5]', 'torque^3 s^3'),
+                                                       ('den[6]', 'torque^3 s^2'),
+                                                       ('den[7]', 'torque^3 s'),
+                                                       ('den[8]', 'torque^3'))},
+                                         {'name': 'num',
+                                          'shape': (9, 9),
+                                          'doc': 'numerators, row 3 i + j from torque j (Tx, '
+                                                 'Ty, Tz) to angle i (psi, phi, theta), '
+                                                 'row-major, each 9 coefficients in descending '
+                                                 'powers of s padded with leading zeros '
+                                                 '[coefficient of s^n: rad torque^2 s^n]',
+                                          'elements': (('num[0,0]', 'rad torque^2 s^8'),
+                                                       ('num[0,1]', 'rad torque^2 s^7'),
+                                                       ('num[0,2]', 'rad torque^2 s^6'),
+                                                       ('num[0,3]', 'rad torque^2 s^5'),
+                                                       ('num[0,4]', 'rad torque^2 s^4'),
+                                                       ('num[0,5]', 'rad torque^2 s^3'),
+                                                       ('num[0,6]', 'rad torque^2 s^2'),
+                                                       ('num[0,7]', 'rad torque^2 s'),
+                                                       ('num[0,8]', 'rad torque^2'),
+                                                       ('num[1,0]', 'rad torque^2 s^8'),
+                                                       ('num[1,1]', 'rad torque^2 s^7'),
+                                                       ('num[1,2]', 'rad torque^2 s^6'),
+                                                       ('num[1,3]', 'rad torque^2 s^5'),
+                                                       ('num[1,4]', 'rad torque^2 s^4'),
+                                                       ('num[1,5]', 'rad torque^2 s^3'),
+                                                       ('num[1,6]', 'rad torque^2 s^2'),
+                                                       ('num[1,7]', 'rad torque^2 s'),
+                                                       ('num[1,8]', 'rad torque^2'),
+                                                       ('num[2,0]', 'rad torque^2 s^8'),
+                                                       ('num[2,1]', 'rad torque^2 s^7'),
+                                                       ('num[2,2]', 'rad torque^2 s^6'),
+                                                       ('num[2,3]', 'rad torque^2 s^5'),
+                                                       ('num[2,4]', 'rad torque^2 s^4'),
+                                                       ('num[2,5]', 'rad torque^2 s^3'),
+                                                       ('num[2,6]', 'rad torque^2 s^2'),
+                                                       ('num[2,7]', 'rad torque^2 s'),
+                                                       ('num[2,8]', 'rad torque^2'),
+                                                       ('num[3,0]', 'rad torque^2 s^8'),
+                                                       ('num[3,1]', 'rad torque^2 s^7'),
+                                                       ('num[3,2]', 'rad torque^2 s^6'),
+                                                       ('num[3,3]', 'rad torque^2 s^5'),
+                                                       ('num[3,4]', 'rad torque^2 s^4'),
+                                                       ('num[3,5]', 'rad torque^2 s^3'),
+                                                       ('num[3,6]', 'rad torque^2 s^2'),
+                                                       ('num[3,7]', 'rad torque^2 s'),
+                                                       ('num[3,8]', 'rad torque^2'),
+                                                       ('num[4,0]', 'rad torque^2 s^8'),
+                                                       ('num[4,1]', 'rad torque^2 s^7'),
+                                                       ('num[4,2]', 'rad torque^2 s^6'),
+                                                       ('num[4,3]', 'rad torque^2 s^5'),
+                                                       ('num[4,4]', 'rad torque^2 s^4'),
+                                                       ('num[4,5]', 'rad torque^2 s^3'),
+                                                       ('num[4,6]', 'rad torque^2 s^2'),
+                                                       ('num[4,7]', 'rad torque^2 s'),
+                                                       ('num[4,8]', 'rad torque^2'),
+                                                       ('num[5,0]', 'rad torque^2 s^8'),
+                                                       ('num[5,1]', 'rad torque^2 s^7'),
+                                                       ('num[5,2]', 'rad torque^2 s^6'),
+                                                       ('num[5,3]', 'rad torque^2 s^5'),
+                                                       ('num[5,4]', 'rad torque^2 s^4'),
+                                                       ('num[5,5]', 'rad torque^2 s^3'),
+                                                       ('num[5,6]', 'rad torque^2 s^2'),
+                                                       ('num[5,7]', 'rad torque^2 s'),
+                                                       ('num[5,8]', 'rad torque^2'),
+                                                       ('num[6,0]', 'rad torque^2 s^8'),
+                                                       ('num[6,1]', 'rad torque^2 s^7'),
+                                                       ('num[6,2]', 'rad torque^2 s^6'),
+                                                       ('num[6,3]', 'rad torque^2 s^5'),
+                                                       ('num[6,4]', 'rad torque^2 s^4'),
+                                                       ('num[6,5]', 'rad torque^2 s^3'),
+                                                       ('num[6,6]', 'rad torque^2 s^2'),
+                                                       ('num[6,7]', 'rad torque^2 s'),
+                                                       ('num[6,8]', 'rad torque^2'),
+                                                       ('num[7,0]', 'rad torque^2 s^8'),
+                                                       ('num[7,1]', 'rad torque^2 s^7'),
+                                                       ('num[7,2]', 'rad torque^2 s^6'),
+                                                       ('num[7,3]', 'rad torque^2 s^5'),
+                                                       ('num[7,4]', 'rad torque^2 s^4'),
+                                                       ('num[7,5]', 'rad torque^2 s^3'),
+                                                       ('num[7,6]', 'rad torque^2 s^2'),
+                                                       ('num[7,7]', 'rad torque^2 s'),
+                                                       ('num[7,8]', 'rad torque^2'),
+                                                       ('num[8,0]', 'rad torque^2 s^8'),
+                                                       ('num[8,1]', 'rad torque^2 s^7'),
+                                                       ('num[8,2]', 'rad torque^2 s^6'),
+                                                       ('num[8,3]', 'rad torque^2 s^5'),
+                                                       ('num[8,4]', 'rad torque^2 s^4'),
+                                                       ('num[8,5]', 'rad torque^2 s^3'),
+                                                       ('num[8,6]', 'rad torque^2 s^2'),
+                                                       ('num[8,7]', 'rad torque^2 s'),
+                                                       ('num[8,8]', 'rad torque^2'))})},
  'dynamics_full': {'description': "Nonlinear model x' = f(x, u) of the general spacecraft: "
                                   'full inertia tensor, gravity-gradient torque of a circular '
                                   'orbit (exact in attitude, scaled by gg), exact Euler-angle '
@@ -2133,6 +2877,173 @@ DOCS = {'dynamics': {'description': "Nonlinear model x' = f(x, u): exact Euler-a
                                                       ('coeffs[6]', 'torque^3 s^2'),
                                                       ('coeffs[7]', 'torque^3 s'),
                                                       ('coeffs[8]', 'torque^3'))},)},
+ 'disturbance_polynomials_full': {'description': 'Closed-loop transfer functions from the '
+                                                 'external torques Tx, Ty, Tz (besides the '
+                                                 'gravity gradient) to psi, phi, theta under '
+                                                 'the combined law on the general linear model '
+                                                 '(linear_model_full), about the orbit frame '
+                                                 'held by the torques of c: angle_i(s) / '
+                                                 'T_j(s) = num[3 i + j](s) / den(s); den '
+                                                 'equals charpoly_combined_full. Equals '
+                                                 'disturbance_polynomials at Ixy = Iyz = gg = '
+                                                 '0.',
+                                  'inputs': ({'name': 'pf',
+                                              'shape': (8, 1),
+                                              'doc': 'parameters [Ix, Iy, Iz, Ixy, Ixz, Iyz, '
+                                                     'omega_0, gg]: inertia tensor [[Ix, -Ixy, '
+                                                     '-Ixz], [-Ixy, Iy, -Iyz], [-Ixz, -Iyz, '
+                                                     'Iz]] of the whole spacecraft, rotor '
+                                                     'included [torque s^2], orbit rate '
+                                                     '[rad/s], and the scale of the '
+                                                     'gravity-gradient torque 3 omega_0^2 r x '
+                                                     "(I r) (0: the paper's model, 1: "
+                                                     'physical) [-]',
+                                              'elements': (('Ix', 'torque s^2'),
+                                                           ('Iy', 'torque s^2'),
+                                                           ('Iz', 'torque s^2'),
+                                                           ('Ixy', 'torque s^2'),
+                                                           ('Ixz', 'torque s^2'),
+                                                           ('Iyz', 'torque s^2'),
+                                                           ('omega_0', 'rad/s'),
+                                                           ('gg', '-'))},
+                                             {'name': 'h',
+                                              'shape': (1, 1),
+                                              'doc': "wheel angular momentum, the rotor's spin "
+                                                     'momentum relative to the body (sign: '
+                                                     'spin direction) [torque s]',
+                                              'elements': (('h', 'torque s'),)},
+                                             {'name': 'eta',
+                                              'shape': (1, 1),
+                                              'doc': 'pivot angle about roll [rad]',
+                                              'elements': (('eta', 'rad'),)},
+                                             {'name': 'kp',
+                                              'shape': (1, 1),
+                                              'doc': 'proportional gain KP [torque/rad]',
+                                              'elements': (('kp', 'torque/rad'),)},
+                                             {'name': 'kd',
+                                              'shape': (1, 1),
+                                              'doc': 'derivative gain KD [torque s/rad]',
+                                              'elements': (('kd', 'torque s/rad'),)},
+                                             {'name': 'k',
+                                              'shape': (1, 1),
+                                              'doc': 'roll weight k, (25) [-]',
+                                              'elements': (('k', '-'),)},
+                                             {'name': 'knut',
+                                              'shape': (1, 1),
+                                              'doc': 'network gain K_nut, (37) [torque s/rad]',
+                                              'elements': (('knut', 'torque s/rad'),)},
+                                             {'name': 'tau1',
+                                              'shape': (1, 1),
+                                              'doc': 'network time constant tau1 [s]',
+                                              'elements': (('tau1', 's'),)},
+                                             {'name': 'tau2',
+                                              'shape': (1, 1),
+                                              'doc': 'network time constant tau2 [s]',
+                                              'elements': (('tau2', 's'),)}),
+                                  'outputs': ({'name': 'den',
+                                               'shape': (9, 1),
+                                               'doc': 'closed-loop characteristic polynomial, '
+                                                      'descending powers of s, equal to '
+                                                      'charpoly_combined_full [coefficient of '
+                                                      's^n: torque^3 s^n]',
+                                               'elements': (('den[0]', 'torque^3 s^8'),
+                                                            ('den[1]', 'torque^3 s^7'),
+                                                            ('den[2]', 'torque^3 s^6'),
+                                                            ('den[3]', 'torque^3 s^5'),
+                                                            ('den[4]', 'torque^3 s^4'),
+                                                            ('den[5]', 'torque^3 s^3'),
+                                                            ('den[6]', 'torque^3 s^2'),
+                                                            ('den[7]', 'torque^3 s'),
+                                                            ('den[8]', 'torque^3'))},
+                                              {'name': 'num',
+                                               'shape': (9, 9),
+                                               'doc': 'numerators, row 3 i + j from torque j '
+                                                      '(Tx, Ty, Tz) to angle i (psi, phi, '
+                                                      'theta), row-major, each 9 coefficients '
+                                                      'in descending powers of s padded with '
+                                                      'leading zeros [coefficient of s^n: rad '
+                                                      'torque^2 s^n]',
+                                               'elements': (('num[0,0]', 'rad torque^2 s^8'),
+                                                            ('num[0,1]', 'rad torque^2 s^7'),
+                                                            ('num[0,2]', 'rad torque^2 s^6'),
+                                                            ('num[0,3]', 'rad torque^2 s^5'),
+                                                            ('num[0,4]', 'rad torque^2 s^4'),
+                                                            ('num[0,5]', 'rad torque^2 s^3'),
+                                                            ('num[0,6]', 'rad torque^2 s^2'),
+                                                            ('num[0,7]', 'rad torque^2 s'),
+                                                            ('num[0,8]', 'rad torque^2'),
+                                                            ('num[1,0]', 'rad torque^2 s^8'),
+                                                            ('num[1,1]', 'rad torque^2 s^7'),
+                                                            ('num[1,2]', 'rad torque^2 s^6'),
+                                                            ('num[1,3]', 'rad torque^2 s^5'),
+                                                            ('num[1,4]', 'rad torque^2 s^4'),
+                                                            ('num[1,5]', 'rad torque^2 s^3'),
+                                                            ('num[1,6]', 'rad torque^2 s^2'),
+                                                            ('num[1,7]', 'rad torque^2 s'),
+                                                            ('num[1,8]', 'rad torque^2'),
+                                                            ('num[2,0]', 'rad torque^2 s^8'),
+                                                            ('num[2,1]', 'rad torque^2 s^7'),
+                                                            ('num[2,2]', 'rad torque^2 s^6'),
+                                                            ('num[2,3]', 'rad torque^2 s^5'),
+                                                            ('num[2,4]', 'rad torque^2 s^4'),
+                                                            ('num[2,5]', 'rad torque^2 s^3'),
+                                                            ('num[2,6]', 'rad torque^2 s^2'),
+                                                            ('num[2,7]', 'rad torque^2 s'),
+                                                            ('num[2,8]', 'rad torque^2'),
+                                                            ('num[3,0]', 'rad torque^2 s^8'),
+                                                            ('num[3,1]', 'rad torque^2 s^7'),
+                                                            ('num[3,2]', 'rad torque^2 s^6'),
+                                                            ('num[3,3]', 'rad torque^2 s^5'),
+                                                            ('num[3,4]', 'rad torque^2 s^4'),
+                                                            ('num[3,5]', 'rad torque^2 s^3'),
+                                                            ('num[3,6]', 'rad torque^2 s^2'),
+                                                            ('num[3,7]', 'rad torque^2 s'),
+                                                            ('num[3,8]', 'rad torque^2'),
+                                                            ('num[4,0]', 'rad torque^2 s^8'),
+                                                            ('num[4,1]', 'rad torque^2 s^7'),
+                                                            ('num[4,2]', 'rad torque^2 s^6'),
+                                                            ('num[4,3]', 'rad torque^2 s^5'),
+                                                            ('num[4,4]', 'rad torque^2 s^4'),
+                                                            ('num[4,5]', 'rad torque^2 s^3'),
+                                                            ('num[4,6]', 'rad torque^2 s^2'),
+                                                            ('num[4,7]', 'rad torque^2 s'),
+                                                            ('num[4,8]', 'rad torque^2'),
+                                                            ('num[5,0]', 'rad torque^2 s^8'),
+                                                            ('num[5,1]', 'rad torque^2 s^7'),
+                                                            ('num[5,2]', 'rad torque^2 s^6'),
+                                                            ('num[5,3]', 'rad torque^2 s^5'),
+                                                            ('num[5,4]', 'rad torque^2 s^4'),
+                                                            ('num[5,5]', 'rad torque^2 s^3'),
+                                                            ('num[5,6]', 'rad torque^2 s^2'),
+                                                            ('num[5,7]', 'rad torque^2 s'),
+                                                            ('num[5,8]', 'rad torque^2'),
+                                                            ('num[6,0]', 'rad torque^2 s^8'),
+                                                            ('num[6,1]', 'rad torque^2 s^7'),
+                                                            ('num[6,2]', 'rad torque^2 s^6'),
+                                                            ('num[6,3]', 'rad torque^2 s^5'),
+                                                            ('num[6,4]', 'rad torque^2 s^4'),
+                                                            ('num[6,5]', 'rad torque^2 s^3'),
+                                                            ('num[6,6]', 'rad torque^2 s^2'),
+                                                            ('num[6,7]', 'rad torque^2 s'),
+                                                            ('num[6,8]', 'rad torque^2'),
+                                                            ('num[7,0]', 'rad torque^2 s^8'),
+                                                            ('num[7,1]', 'rad torque^2 s^7'),
+                                                            ('num[7,2]', 'rad torque^2 s^6'),
+                                                            ('num[7,3]', 'rad torque^2 s^5'),
+                                                            ('num[7,4]', 'rad torque^2 s^4'),
+                                                            ('num[7,5]', 'rad torque^2 s^3'),
+                                                            ('num[7,6]', 'rad torque^2 s^2'),
+                                                            ('num[7,7]', 'rad torque^2 s'),
+                                                            ('num[7,8]', 'rad torque^2'),
+                                                            ('num[8,0]', 'rad torque^2 s^8'),
+                                                            ('num[8,1]', 'rad torque^2 s^7'),
+                                                            ('num[8,2]', 'rad torque^2 s^6'),
+                                                            ('num[8,3]', 'rad torque^2 s^5'),
+                                                            ('num[8,4]', 'rad torque^2 s^4'),
+                                                            ('num[8,5]', 'rad torque^2 s^3'),
+                                                            ('num[8,6]', 'rad torque^2 s^2'),
+                                                            ('num[8,7]', 'rad torque^2 s'),
+                                                            ('num[8,8]', 'rad torque^2'))})},
  'controller_coefficients': {'description': 'Coefficients of the discrete flight controller, '
                                             'what bm_ctrl_init computes: the PD law on pitch '
                                             'with weighted roll (25)-(27) and a derivative '

@@ -78,6 +78,9 @@ def _output_elements(o, spec):
     if o.name == "c":
         return [(f"c[{i}]", _Z_DOT[i]) for i in range(rows)]
     poly = _POLY.fullmatch(unit or "")
+    if poly and cols > 1:       # one polynomial per row (disturbance numerators)
+        return [(f"{o.name}[{i},{j}]", _power(poly.group(1), cols - 1 - j))
+                for i in range(rows) for j in range(cols)]
     if poly:
         return [(f"{o.name}[{i}]", _power(poly.group(1), rows - 1 - i)) for i in range(rows)]
     return [(f"{o.name}[{i}]", unit) for i in range(o.size)]

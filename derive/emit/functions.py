@@ -170,15 +170,56 @@ def charpoly_combined(d, a):
         a.comb, (_charpoly_out(d.cl_comb_eta, 8),))
 
 
+#: The doc of the disturbance numerators (shared with ``disturbance_polynomials_full``).
+DISTURBANCE_NUM_DOC = ("numerators, row 3 i + j from torque j (Tx, Ty, Tz) to angle i "
+                       "(psi, phi, theta), row-major, each 9 coefficients in descending "
+                       "powers of s padded with leading zeros "
+                       "[coefficient of s^n: rad torque^2 s^n]")
+#: The doc of the disturbance denominator (``{twin}``: the charpoly it equals).
+DISTURBANCE_DEN_DOC = ("closed-loop characteristic polynomial, descending powers of s, equal "
+                       "to {twin} [coefficient of s^n: torque^3 s^n]")
+
+
+def disturbance_outputs(dp, twin, den=None):
+    """The outputs ``den`` (9) and ``num`` (9 x 9) of the disturbance
+    functions from ``dp``
+    (:class:`derive.model.disturbance.DisturbancePolynomials`); ``den``
+    (descending coefficients) replaces its denominator, e.g. by the
+    expressions ``charpoly_combined_full`` emits (the same polynomial; the
+    tests check it); ``twin`` names the characteristic polynomial function
+    that ``den`` equals."""
+    own, num = dp.descending()
+    den = own if den is None else den
+    return (Out("den", (len(den), 1), tuple(den), DISTURBANCE_DEN_DOC.format(twin=twin)),
+            Out("num", (len(num), len(den)), tuple(c for r in num for c in r),
+                DISTURBANCE_NUM_DOC))
+
+
+def disturbance_polynomials(d, a):
+    """``disturbance_polynomials(p, h, eta, kp, kd, k, knut, tau1, tau2) -> den,
+    num``: the combined law's closed-loop responses to the external torques
+    (beyond the paper; :mod:`derive.model.disturbance`)."""
+    return _spec(
+        "disturbance_polynomials",
+        "Closed-loop transfer functions from the external torques Tx, Ty, Tz to psi, phi, "
+        "theta under the combined law h_dot = (KP + KD s)(theta + k phi) + K_nut s phi / "
+        "((1 + tau1 s)(1 + tau2 s)) ((25)-(27) with (37)-(38); (31) at K_nut = 0, (41) at "
+        "k = 0), for any pivot angle, on the linear model (8)-(10): angle_i(s) / T_j(s) = "
+        "num[3 i + j](s) / den(s). den equals charpoly_combined. For eta != 0, about the "
+        "orbit frame held by the roll torque of c (linear_model).",
+        a.comb, disturbance_outputs(d.dist["combined"], "charpoly_combined"))
+
+
 #: The builders of the emitted model functions, in emission order.
 BUILDERS = (dynamics, linear_model, transfer_polynomials, charpoly_pd, charpoly_nutation,
-            charpoly_combined)
+            charpoly_combined, disturbance_polynomials)
 
 
 def model_functions(d):
     """FunctionSpecs of the model: dynamics, linear_model, transfer_polynomials,
-    charpoly_pd, charpoly_nutation, charpoly_combined (eqs. (3)-(6), (8)-(10),
-    (19)/(22), (31), (41), and the combined law (25)-(27) with (37)-(38)).
+    charpoly_pd, charpoly_nutation, charpoly_combined, disturbance_polynomials (eqs. (3)-(6), (8)-(10),
+    (19)/(22), (31), (41), and the combined law (25)-(27) with (37)-(38), its
+    characteristic polynomial and its responses to the external torques).
     Each function's guards are the rules of :mod:`derive.model.validity` for its
     inputs (:data:`derive.model.validity.FUNCTION_SCOPES`)."""
     a = _Args()

@@ -11,7 +11,7 @@ numerically). Their guards are the ``model_full`` rules of
 :mod:`derive.model.validity`.
 """
 from derive.codegen.spec import Arg, FunctionSpec, Out
-from derive.emit.functions import singularity_guard, table_guards
+from derive.emit.functions import disturbance_outputs, singularity_guard, table_guards
 from derive.model import validity
 from derive.model.symbols import (PF, PF_NAMES, U, U_NAMES, X, X_NAMES, eta, h, k, kd, knut,
                                   kp, tau1, tau2)
@@ -76,14 +76,17 @@ def _linear_model_full(d, pf, h_arg, eta_arg):
         table_guards(_inputs(pf, h_arg, eta_arg), validity.FUNCTION_SCOPES["linear_model_full"]))
 
 
-def _charpoly_combined_full(d, pf, h_arg, eta_arg):
-    args = (pf, h_arg, eta_arg,
-            _scalar(kp, "kp", "proportional gain KP [torque/rad]"),
+def _gain_args():
+    return (_scalar(kp, "kp", "proportional gain KP [torque/rad]"),
             _scalar(kd, "kd", "derivative gain KD [torque s/rad]"),
             _scalar(k, "k", "roll weight k, (25) [-]"),
             _scalar(knut, "knut", "network gain K_nut, (37) [torque s/rad]"),
             _scalar(tau1, "tau1", "network time constant tau1 [s]"),
             _scalar(tau2, "tau2", "network time constant tau2 [s]"))
+
+
+def _charpoly_combined_full(d, pf, h_arg, eta_arg):
+    args = (pf, h_arg, eta_arg) + _gain_args()
     return FunctionSpec(
         "charpoly_combined_full",
         "Closed-loop characteristic polynomial of the combined law h_dot = (KP + KD s)"
@@ -98,17 +101,33 @@ def _charpoly_combined_full(d, pf, h_arg, eta_arg):
         table_guards(_inputs(*args), validity.FUNCTION_SCOPES["charpoly_combined_full"]))
 
 
+def _disturbance_polynomials_full(d, pf, h_arg, eta_arg):
+    args = (pf, h_arg, eta_arg) + _gain_args()
+    return FunctionSpec(
+        "disturbance_polynomials_full",
+        "Closed-loop transfer functions from the external torques Tx, Ty, Tz (besides the "
+        "gravity gradient) to psi, phi, theta under the combined law on the general linear "
+        "model (linear_model_full), about the orbit frame held by the torques of c: "
+        "angle_i(s) / T_j(s) = num[3 i + j](s) / den(s); den equals charpoly_combined_full. "
+        "Equals disturbance_polynomials at Ixy = Iyz = gg = 0.",
+        args, disturbance_outputs(d.dist_full, "charpoly_combined_full", d.cl_comb_full),
+        table_guards(_inputs(*args), validity.FUNCTION_SCOPES["disturbance_polynomials_full"]))
+
+
 def specs(d):
     """FunctionSpecs of the general model: ``dynamics_full(pf, x, u)``,
     ``linear_model_full(pf, h, eta)``, ``charpoly_combined_full(pf, h, eta, kp,
+    kd, k, knut, tau1, tau2)``, ``disturbance_polynomials_full(pf, h, eta, kp,
     kd, k, knut, tau1, tau2)`` (general (3)-(6), (8)-(10), and the combined law
-    (25)-(27) with (37)-(38))."""
+    (25)-(27) with (37)-(38): its characteristic polynomial and its responses to
+    the external torques, beyond the paper)."""
     pf = pf_arg()
     h_arg = _scalar(h, "h", "wheel angular momentum, the rotor's spin momentum relative to "
                    "the body (sign: spin direction) [torque s]")
     eta_arg = _scalar(eta, "eta", "pivot angle about roll [rad]")
     return [_dynamics_full(d, pf), _linear_model_full(d, pf, h_arg, eta_arg),
-            _charpoly_combined_full(d, pf, h_arg, eta_arg)]
+            _charpoly_combined_full(d, pf, h_arg, eta_arg),
+            _disturbance_polynomials_full(d, pf, h_arg, eta_arg)]
 
 
 def casadi_section(env):

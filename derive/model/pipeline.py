@@ -12,7 +12,8 @@ from typing import Dict
 
 import sympy as sp
 
-from derive.model import closed_loop, euler, kinematics, linearize, rigid_body as model, transfer
+from derive.model import (closed_loop, disturbance, euler, kinematics, laws, linearize,
+                          rigid_body as model, transfer)
 from derive.model.symbols import PAPER_CASE, Q, QD
 
 
@@ -50,6 +51,9 @@ class Derivation:
     P_full: sp.Matrix = None
     g_full: sp.Matrix = None
     cl_comb_full: list = None           # coefficients, descending s, unexpanded
+    # closed-loop responses to the external torques (beyond the paper)
+    dist: dict = None                   # law name -> DisturbancePolynomials (paper's)
+    dist_full: disturbance.DisturbancePolynomials = None   # combined law, unexpanded
     times: Dict[str, float] = field(default_factory=dict)
 
     def model_hash(self):
@@ -109,9 +113,20 @@ def _linear_stage(d):
     d.state_space_full = d.lin_full.state_space_adjugate()
 
 
+def _disturbance_stage(d):
+    """The closed-loop torque responses (beyond the paper): the combined
+    law's in general (``P_full``, unexpanded coefficients), and the paper's
+    laws (31), (41) and the combined one on the paper's ``P, g`` (themselves
+    the general ones at ``PAPER_CASE``; cheaper than expanding the general
+    numerators at ``PAPER_CASE``), denominators expanded."""
+    d.dist_full = disturbance.disturbance_polynomials(d.P_full, d.g_full, d.lin_full.G)
+    d.dist = {name: disturbance.disturbance_polynomials(d.P, d.g, d.lin.G, name).expanded_den()
+              for name in laws.LAWS}
+
+
 def run(stages=None):
     """Run the symbolic pipeline: model -> Euler -> linearization ->
-    polynomials -> closed loops. Returns a :class:`Derivation`.
+    polynomials -> closed loops -> disturbance responses. Returns a :class:`Derivation`.
 
     Stages follow the paper: (1)-(2), (3)-(7), (8)-(13), (14)-(24), (25)-(41).
     Euler's equation and the linearization are derived once for the general
@@ -143,5 +158,7 @@ def run(stages=None):
         d.cl_nut_eta = closed_loop.charpoly_nutation_general(d.P, d.g)
         d.cl_comb_eta = closed_loop.charpoly_combined_general(d.P, d.g)
         d.cl_comb_full = transfer.combined_charpoly_coefficients(d.P_full, d.g_full)
+    with st("disturbances"):
+        _disturbance_stage(d)
     d.times = dict(st.times)
     return d

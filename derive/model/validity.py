@@ -405,6 +405,8 @@ FUNCTION_SCOPES = {
     "dynamics_full": ("model_full", "state"),
     "linear_model_full": ("model_full", "wheel"),
     "charpoly_combined_full": ("model_full", "wheel", "gains"),
+    "disturbance_polynomials": ("model", "wheel", "gains"),
+    "disturbance_polynomials_full": ("model_full", "wheel", "gains"),
 }
 
 

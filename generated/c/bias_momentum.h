@@ -207,6 +207,31 @@ int bm_charpoly_nutation(const bm_real p[BM_NP], bm_real h, bm_real eta, bm_real
 int bm_charpoly_combined(const bm_real p[BM_NP], bm_real h, bm_real eta, bm_real kp, bm_real kd, bm_real k, bm_real knut, bm_real tau1, bm_real tau2, bm_real coeffs[9]);
 
 /*
+ * bm_disturbance_polynomials: Closed-loop transfer functions from the external torques Tx, Ty, Tz to psi, phi,
+ * theta under the combined law h_dot = (KP + KD s)(theta + k phi) + K_nut s phi / ((1
+ * + tau1 s)(1 + tau2 s)) ((25)-(27) with (37)-(38); (31) at K_nut = 0, (41) at k = 0),
+ * for any pivot angle, on the linear model (8)-(10): angle_i(s) / T_j(s) = num[3 i +
+ * j](s) / den(s). den equals charpoly_combined. For eta != 0, about the orbit frame
+ * held by the roll torque of c (linear_model).
+ *
+ *   p: parameters [Ix, Iy, Iz, Ixz, omega_0]: inertia (1) of the whole spacecraft, rotor included [torque s^2], and orbit rate [rad/s]
+ *   h: wheel angular momentum, the rotor's spin momentum relative to the body (sign: spin direction) [torque s]
+ *   eta: pivot angle about roll [rad]
+ *   kp: proportional gain KP [torque/rad]
+ *   kd: derivative gain KD [torque s/rad]
+ *   k: roll weight k, (25) [-]
+ *   knut: network gain K_nut, (37) [torque s/rad]
+ *   tau1: network time constant tau1 [s]
+ *   tau2: network time constant tau2 [s]
+ *   den: closed-loop characteristic polynomial, descending powers of s, equal to charpoly_combined [coefficient of s^n: torque^3 s^n]
+ *   num: numerators, row 3 i + j from torque j (Tx, Ty, Tz) to angle i (psi, phi, theta), row-major, each 9 coefficients in descending powers of s padded with leading zeros [coefficient of s^n: rad torque^2 s^n]
+ *
+ * Errors: BM_ERR_NULL, BM_ERR_NONFINITE, BM_ERR_INERTIA, BM_ERR_RANGE, BM_ERR_OVERFLOW.
+ * Operations after CSE: 2020.
+ */
+int bm_disturbance_polynomials(const bm_real p[BM_NP], bm_real h, bm_real eta, bm_real kp, bm_real kd, bm_real k, bm_real knut, bm_real tau1, bm_real tau2, bm_real den[9], bm_real num[81]);
+
+/*
  * bm_dynamics_full: Nonlinear model x' = f(x, u) of the general spacecraft: full inertia tensor,
  * gravity-gradient torque of a circular orbit (exact in attitude, scaled by gg), exact
  * Euler-angle kinematics and Euler's equation (3)-(6). Equals dynamics at Ixy = Iyz =
@@ -263,6 +288,30 @@ int bm_linear_model_full(const bm_real pf[BM_NPF], bm_real h, bm_real eta, bm_re
  * Operations after CSE: 590.
  */
 int bm_charpoly_combined_full(const bm_real pf[BM_NPF], bm_real h, bm_real eta, bm_real kp, bm_real kd, bm_real k, bm_real knut, bm_real tau1, bm_real tau2, bm_real coeffs[9]);
+
+/*
+ * bm_disturbance_polynomials_full: Closed-loop transfer functions from the external torques Tx, Ty, Tz (besides the
+ * gravity gradient) to psi, phi, theta under the combined law on the general linear
+ * model (linear_model_full), about the orbit frame held by the torques of c:
+ * angle_i(s) / T_j(s) = num[3 i + j](s) / den(s); den equals charpoly_combined_full.
+ * Equals disturbance_polynomials at Ixy = Iyz = gg = 0.
+ *
+ *   pf: parameters [Ix, Iy, Iz, Ixy, Ixz, Iyz, omega_0, gg]: inertia tensor [[Ix, -Ixy, -Ixz], [-Ixy, Iy, -Iyz], [-Ixz, -Iyz, Iz]] of the whole spacecraft, rotor included [torque s^2], orbit rate [rad/s], and the scale of the gravity-gradient torque 3 omega_0^2 r x (I r) (0: the paper's model, 1: physical) [-]
+ *   h: wheel angular momentum, the rotor's spin momentum relative to the body (sign: spin direction) [torque s]
+ *   eta: pivot angle about roll [rad]
+ *   kp: proportional gain KP [torque/rad]
+ *   kd: derivative gain KD [torque s/rad]
+ *   k: roll weight k, (25) [-]
+ *   knut: network gain K_nut, (37) [torque s/rad]
+ *   tau1: network time constant tau1 [s]
+ *   tau2: network time constant tau2 [s]
+ *   den: closed-loop characteristic polynomial, descending powers of s, equal to charpoly_combined_full [coefficient of s^n: torque^3 s^n]
+ *   num: numerators, row 3 i + j from torque j (Tx, Ty, Tz) to angle i (psi, phi, theta), row-major, each 9 coefficients in descending powers of s padded with leading zeros [coefficient of s^n: rad torque^2 s^n]
+ *
+ * Errors: BM_ERR_NULL, BM_ERR_NONFINITE, BM_ERR_INERTIA, BM_ERR_RANGE, BM_ERR_OVERFLOW.
+ * Operations after CSE: 1274.
+ */
+int bm_disturbance_polynomials_full(const bm_real pf[BM_NPF], bm_real h, bm_real eta, bm_real kp, bm_real kd, bm_real k, bm_real knut, bm_real tau1, bm_real tau2, bm_real den[9], bm_real num[81]);
 
 /*
  * ---------------------------------------------------------------------------
