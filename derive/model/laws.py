@@ -152,6 +152,15 @@ def feedback_row(name):
     return sp.Matrix([[0, L.channel("phi"), L.channel("theta")]]), L.den
 
 
+def tilt_row():
+    """``(row, den)`` of the ideal wheel-tilt law (:func:`tilt_section` with
+    ``filtered=False``, a design option beyond the paper) for the closed-loop
+    determinant of the linear model in ``q = [psi, phi, theta]``:
+    ``eta_dot = (row / den) q = (K_tp + K_td s) phi`` (``den = 1``)."""
+    num, den = tilt_section(filtered=False)
+    return sp.Matrix([[0, num, 0]]), den
+
+
 def charpoly_transfer(tp, name):
     """Characteristic polynomial of the law ``name`` closed around the
     ``eta = 0`` transfer functions (21), (24) (``Theta / H_dot = -Delta /
@@ -321,3 +330,98 @@ def close_loop(A, b, real, Cy, Cyd):
     bref = real.D0[2] * bb + np.concatenate([np.zeros(nz), real.B[:, 2]])
     bref_rate = real.D1[2] * bb
     return Acl, bref, bref_rate
+
+
+# --------------------------------------------------------------------------
+# The wheel-tilt loop's numeric realisation (beyond the paper)
+# --------------------------------------------------------------------------
+
+@dataclass(frozen=True)
+class TiltRealisation:
+    """The ideal wheel-tilt law ``eta_dot = D0 phi + D1 phi'`` (a design
+    option beyond the paper): the coefficients of :func:`tilt_section`
+    (``filtered=False``) at given gains, i.e. ``D0 = K_tp``, ``D1 = K_td``.
+
+    Attributes
+    ----------
+    D0 : float
+        Gain on roll [rad/s per rad].
+    D1 : float
+        Gain on the roll rate [rad/s per rad/s].
+    """
+    D0: float
+    D1: float
+
+    @property
+    def active(self):
+        """False when both gains are zero (the loop is off: today's law)."""
+        return self.D0 != 0.0 or self.D1 != 0.0
+
+
+_TILT_LAMBDIFIED = []
+
+
+def tilt_realisation(ktp=0.0, ktd=0.0):
+    """The numeric :class:`TiltRealisation` of the ideal tilt law at the gains
+    ``ktp``, ``ktd`` (:data:`TILT_GAIN_NAMES`), lambdified once from the
+    coefficients of :func:`tilt_section` (``filtered=False``), so that the
+    law has one definition.
+
+    Raises
+    ------
+    ValueError
+        When the section is not ``D0 + D1 s`` (a changed law) or a gain is
+        not finite.
+    """
+    if not _TILT_LAMBDIFIED:
+        num, den = tilt_section(filtered=False)
+        if sp.expand(den) != 1 or sp.Poly(num, s).degree() > 1:
+            raise ValueError("the ideal tilt law must be D0 + D1 s on roll")
+        c = sp.Poly(num, s).all_coeffs()[::-1] + [0]
+        _TILT_LAMBDIFIED.append(sp.lambdify(TILT_GAINS, [c[0], c[1]], "math"))
+    vals = [float(ktp), float(ktd)]
+    if not all(np.isfinite(vals)):
+        raise ValueError(f"tilt gains must be finite, got ktp = {ktp!r}, ktd = {ktd!r}")
+    d0, d1 = _TILT_LAMBDIFIED[0](*vals)
+    return TiltRealisation(float(d0), float(d1))
+
+
+def close_loop_tilt(A, B, real, tilt, Cy, Cyd):
+    """Closed loop of a linear plant with the pivot rate as an input,
+    ``z' = A z + B[:, 0] h_dot + B[:, 1] eta_dot``, under the combined-type
+    law ``real`` (:class:`Realisation`, on ``h_dot``) and the wheel-tilt law
+    ``tilt`` (:class:`TiltRealisation`, ``eta_dot = D0 phi + D1 phi'``), state
+    ``[z, x_c]``. A design option beyond the paper.
+
+    The plant is normally the linear model with the tilt deviation as a
+    state, ``z = [psi, phi, theta, psi', phi', theta', delta_eta]``
+    (``linear_model_tilt``, :mod:`derive.model.tilt`), but any ``z`` whose
+    angles and rates ``Cy``, ``Cyd`` read works. The tilt law is static in
+    ``(phi, phi')``, so it is the state feedback
+    ``A + B[:, 1] (D0 Cy[1] + D1 Cyd[1])`` before :func:`close_loop` closes the
+    ``h_dot`` loop.
+
+    Parameters
+    ----------
+    A : (nz, nz) array
+    B : (nz, m) array, m >= 2
+        Input columns in the order of ``u``: ``h_dot`` first, ``eta_dot``
+        second (the others are not used).
+    real : Realisation
+    tilt : TiltRealisation
+    Cy, Cyd : (2, nz) arrays
+        Rows giving ``(theta, phi)`` and their rates ``(theta', phi')`` from ``z``.
+
+    Returns
+    -------
+    Acl : (nz + n, nz + n) ndarray
+    bref, bref_rate : (nz + n,) ndarray
+        As for :func:`close_loop` (the tilt law has no reference).
+    """
+    A = np.asarray(A, float)
+    B = np.asarray(B, float)
+    if B.ndim != 2 or B.shape[1] < 2:
+        raise ValueError("close_loop_tilt needs the h_dot and eta_dot columns of B")
+    Cy, Cyd = np.asarray(Cy, float), np.asarray(Cyd, float)
+    ktilt = tilt.D0 * Cy[1] + tilt.D1 * Cyd[1]
+    return close_loop(A + np.outer(B[:, 1], ktilt), B[:, 0], real, Cy, Cyd)

@@ -1,0 +1,194 @@
+"""The wheel-tilt loop, symbolically (a design option beyond the paper): the
+linear model with the tilt deviation as a state, and the closed-loop
+characteristic polynomial of the combined law plus the tilt loop.
+
+The tilt-state model
+--------------------
+About a pivot angle ``eta`` the wheel is tilted by a deviation ``delta_eta``
+(``eta -> eta + delta_eta``), a state with ``delta_eta' = eta_dot``. The
+first-order expansion of ``F(q, q', q'', u; eta + delta_eta) = 0`` (the
+implicit equations of :mod:`derive.model.linearize`) about ``q = q' = q'' =
+0``, ``u = 0``, ``delta_eta = 0`` is
+
+    M q'' + D q' + K q + G u + c + (dc/deta) delta_eta = 0,
+
+with ``M, D, K, G, c`` of (8)-(10) at the pivot angle ``eta``. The one new
+first-order term is ``(dc/deta) delta_eta``: the tilt changes the constant
+torque at the reference attitude (for the paper's model the roll torque
+``omega_0 h cos(eta) delta_eta``: the tilted wheel's momentum carried round
+the orbit; the eta_dot column of ``G``, ``h (cos eta, 0, -sin eta)``, was
+already there). ``M`` (the whole spacecraft's inertia, rotor included) does
+not depend on ``eta``. Dropped, as second-order products of deviations:
+``(dD/deta) q' delta_eta``, ``(dK/deta) q delta_eta`` and ``(dG/deta) u
+delta_eta`` (about ``u = 0``; a constant holding torque ``Tx, Ty, Tz`` enters
+``G`` through eta-free columns, so the reference may be held by one without
+adding a term). In state space, ``z_t = [psi, phi, theta, psi', phi',
+theta', delta_eta]``:
+
+    z_t' = [[A, dc_z/deta], [0, 0]] z_t + [[B], [e_eta_dot]] u + [c_z; 0],
+
+``A, B, c_z`` of ``linear_model`` and ``e_eta_dot`` the unit row picking
+``eta_dot`` (:func:`tilt_state_space`).
+
+The closed loop
+---------------
+With the combined law ``h_dot = (row / den) q`` (:func:`derive.model.laws.feedback_row`)
+and the tilt law ``eta_dot = t q = (K_tp + K_td s) phi``
+(:func:`derive.model.laws.tilt_row`), the Laplace form of the tilt-state
+model closes into the 4 x 4 polynomial matrix
+
+    M_t(s) = [[P(s) + g row / den, g_e s + e], [-t, s]]
+
+(``P = M s^2 + D s + K``, ``g`` and ``g_e`` the ``h_dot`` and ``eta_dot``
+columns of ``G``, ``e = dc/deta``; the last row is ``s delta_eta = eta_dot``).
+Its characteristic polynomial ``den det M_t`` has degree 9 and leading
+coefficient ``det(I) tau1 tau2``; by multilinearity in the columns (the
+``h_dot`` feedback is rank one) it is ``den det M_0 + sum_j row_j det M_0[j]``
+with ``M_0`` the matrix without the ``h_dot`` loop and ``M_0[j]`` it with
+column ``j`` replaced by ``(g, 0)`` (:func:`charpoly_tilt_coefficients`). At
+``K_tp = K_td = 0`` the last row is ``(0, 0, 0, s)`` and the polynomial is
+exactly ``s`` times that of the combined law (``charpoly_combined``): the
+uncontrolled tilt is a free integrator.
+"""
+import sympy as sp
+
+from derive.model import laws
+from derive.model.symbols import U, eta, etadot, s
+
+#: Length of the tilt-state vector ``z_t = [z, delta_eta]``.
+NZT = 7
+#: Degree of the tilt loop's characteristic polynomial (combined law: 8).
+DEGREE = 9
+
+
+def tilt_terms(lin):
+    """The columns of ``delta_eta`` and of ``eta_dot`` in the implicit linear
+    model ``M q'' + D q' + K q + G u + c + e delta_eta = 0`` (module
+    docstring): ``(e, g_e)`` with ``e = dc/deta`` (3 x 1) and ``g_e`` the
+    ``eta_dot`` column of ``G``. Beyond the paper."""
+    e = lin.c.diff(eta).applyfunc(sp.expand)
+    g_e = lin.G[:, U.index(etadot)]
+    return e, g_e
+
+
+def tilt_state_space(state_space):
+    """``A_t (7 x 7), B_t (7 x 5), c_t (7 x 1)`` of the tilt-state model
+    ``z_t' = A_t z_t + B_t u + c_t`` (module docstring) from the linear
+    model ``(A, B, c)`` of (8)-(10) (``linear_model``'s, or the general
+    model's): the column of ``delta_eta`` is ``dc/deta`` of the constant term
+    (M does not depend on eta), the row of ``delta_eta`` is ``eta_dot``.
+    Beyond the paper."""
+    A, B, c = state_space
+    n = A.rows
+    col = c.diff(eta).applyfunc(lambda x: sp.factor_terms(sp.together(x)))
+    A_t = sp.zeros(n + 1, n + 1)
+    A_t[:n, :n] = A
+    A_t[:n, n] = col
+    B_t = sp.zeros(n + 1, B.cols)
+    B_t[:n, :] = B
+    B_t[n, U.index(etadot)] = 1
+    c_t = sp.zeros(n + 1, 1)
+    c_t[:n, 0] = c
+    return A_t, B_t, c_t
+
+
+# --------------------------------------------------------------------------
+# Polynomial arithmetic on coefficient lists (ascending powers of s), kept
+# unexpanded: the general model's entries multiply out to far larger sums
+# --------------------------------------------------------------------------
+
+def _plist(e):
+    """Ascending coefficients in ``s`` of a polynomial ``e``."""
+    e = sp.expand(e)
+    if e == 0:
+        return [sp.Integer(0)]
+    return [e.coeff(s, n) for n in range(sp.degree(e, s) + 1)]
+
+
+def _is_zero(p):
+    return all(c == 0 for c in p)
+
+
+def _padd(*ps):
+    n = max(len(p) for p in ps)
+    return [sp.Add(*(p[i] for p in ps if i < len(p))) for i in range(n)]
+
+
+def _pmul(a, b):
+    out = [[] for _ in range(len(a) + len(b) - 1)]
+    for i, x in enumerate(a):
+        for j, y in enumerate(b):
+            if x != 0 and y != 0:
+                out[i + j].append(x * y)
+    return [sp.Add(*t) for t in out]
+
+
+def _pneg(p):
+    return [-c for c in p]
+
+
+def _pdet(L):
+    """Determinant of a square matrix of coefficient lists, by Laplace
+    expansion along the first row (zero entries skipped)."""
+    n = len(L)
+    if n == 1:
+        return L[0][0]
+    terms = []
+    for j in range(n):
+        if _is_zero(L[0][j]):
+            continue
+        minor = [[L[i][c] for c in range(n) if c != j] for i in range(1, n)]
+        t = _pmul(L[0][j], _pdet(minor))
+        terms.append(t if j % 2 == 0 else _pneg(t))
+    return _padd(*terms) if terms else [sp.Integer(0)]
+
+
+def charpoly_tilt_coefficients(P, g, e, g_e):
+    """Coefficients (descending powers of ``s``, :data:`DEGREE` + 1 = 10) of
+    the characteristic polynomial of the combined law plus the wheel-tilt
+    loop, ``den det M_t(s)`` (module docstring), by polynomial arithmetic on
+    the coefficients of the entries (not multiplied out). Beyond the paper.
+
+    Parameters
+    ----------
+    P : sympy.Matrix
+        ``P(s) = M s^2 + D s + K`` of (8)-(10) (3 x 3).
+    g : sympy.Matrix
+        The ``h_dot`` column of ``G``.
+    e, g_e : sympy.Matrix
+        The ``delta_eta`` and ``eta_dot`` columns (:func:`tilt_terms`).
+
+    Returns
+    -------
+    list of sympy.Expr
+    """
+    row, den = laws.feedback_row("combined")
+    trow, tden = laws.tilt_row()
+    if sp.expand(tden) != 1:
+        raise ValueError("the ideal tilt law must be polynomial in s (den = 1)")
+    v = [_padd(_plist(e[i]), [0, g_e[i]]) for i in range(3)]
+    top = [[_plist(P[i, j]) for j in range(3)] + [v[i]] for i in range(3)]
+    last = [_pneg(_plist(trow[0, j])) for j in range(3)] + [[sp.Integer(0), sp.Integer(1)]]
+    M0 = top + [last]
+    parts = [_pmul(_plist(den), _pdet(M0))]
+    for j in range(3):
+        if row[0, j] == 0:
+            continue
+        Mj = [[(_plist(g[i]) if c == j else M0[i][c]) for c in range(4)] for i in range(3)]
+        Mj.append([([sp.Integer(0)] if c == j else last[c]) for c in range(4)])
+        parts.append(_pmul(_plist(row[0, j]), _pdet(Mj)))
+    cl = _padd(*parts)
+    if len(cl) > DEGREE + 1:
+        if any(sp.expand(c) != 0 for c in cl[DEGREE + 1:]):
+            raise AssertionError("the tilt loop's characteristic polynomial exceeds degree 9")
+        cl = cl[:DEGREE + 1]
+    cl = cl + [sp.Integer(0)] * (DEGREE + 1 - len(cl))
+    return cl[::-1]
+
+
+def charpoly_tilt_expr(coeffs):
+    """The polynomial in ``s`` of descending ``coeffs`` (expanded)."""
+    n = len(coeffs) - 1
+    return sp.expand(sp.Add(*[c * s**(n - i) for i, c in enumerate(coeffs)]))
+
+
