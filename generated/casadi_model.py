@@ -35,7 +35,7 @@ X_NAMES = ['psi', 'phi', 'theta', 'wx', 'wy', 'wz', 'h', 'eta']
 U_NAMES = ['h_dot', 'eta_dot', 'Tx', 'Ty', 'Tz']
 Z_NAMES = ['psi', 'phi', 'theta', 'psi_dot', 'phi_dot', 'theta_dot']
 
-__all__ = ["dynamics", "linear_model", "transfer_polynomials", "charpoly_pd", "charpoly_nutation", "charpoly_combined", "dynamics_full", "linear_model_full", "charpoly_combined_full", "controller_coefficients", "controller_step", "PF_NAMES", "MODEL_HASH", "P_NAMES", "X_NAMES", "U_NAMES", "Z_NAMES", "CTRL_PARAM_NAMES", "CTRL_COEF_NAMES", "CTRL_MEM_NAMES", "DOCS", "describe"]
+__all__ = ["dynamics", "linear_model", "transfer_polynomials", "charpoly_pd", "charpoly_nutation", "charpoly_combined", "dynamics_full", "linear_model_full", "charpoly_combined_full", "linear_model_tilt", "charpoly_tilt", "linear_model_tilt_full", "charpoly_tilt_full", "controller_coefficients", "controller_step", "PF_NAMES", "MODEL_HASH", "P_NAMES", "X_NAMES", "U_NAMES", "Z_NAMES", "CTRL_PARAM_NAMES", "CTRL_COEF_NAMES", "CTRL_MEM_NAMES", "DOCS", "describe"]
 
 
 def _build_dynamics():
@@ -1425,6 +1425,985 @@ def _build_charpoly_combined_full():
 charpoly_combined_full = _build_charpoly_combined_full()
 
 
+def _build_linear_model_tilt():
+    """Linear model with the tilt deviation as a state (the wheel-tilt loop, beyond the paper) about the orbit frame and the pivot angle eta: z_t' = A z_t + B u + c, z_t = [psi, phi, theta, psi', phi', theta', delta_eta], u as for dynamics. The first six rows are linear_model's; the column of delta_eta is d c / d eta (the tilt changes the constant torque, e.g. the roll torque omega_0 h cos(eta) delta_eta), the row of delta_eta is delta_eta' = eta_dot. Products of delta_eta with q, q' or u are dropped (second order).
+
+    Operations after CSE: 121.
+    """
+    p = ca.SX.sym("p", 5)
+    h = ca.SX.sym("h", 1)
+    eta = ca.SX.sym("eta", 1)
+    Ix = p[0]
+    Iy = p[1]
+    Iz = p[2]
+    Ixz = p[3]
+    omega_0 = p[4]
+    t0 = Ix*Iz
+    t1 = Ixz**2
+    t2 = t0 - t1
+    t3 = t2**(-1)
+    t4 = omega_0*t1
+    t5 = Iz**2*omega_0
+    t6 = ca.cos(eta)
+    t7 = h*t6
+    t8 = Iz*t7
+    t9 = ca.sin(eta)
+    t10 = Iz*omega_0
+    t11 = h*t9
+    t12 = Ix*omega_0
+    t13 = Iy**(-1)
+    t14 = omega_0*t13
+    t15 = Ixz*omega_0
+    t16 = -t11
+    t17 = t3*(Ix*h*t9 + Ixz*Iy*omega_0 - Ixz*t10 - Ixz*t12 - Ixz*t7)
+    t18 = Ixz*t6
+    t19 = Ixz*t9
+    t20 = h*t3
+    t21 = Ixz*t3
+    t22 = -Iz
+    A_out = ca.reshape(ca.vertcat(0, 0, 0, 1, 0, 0, 0, 0, 0, 0, 0, 1, 0, 0, 0, 0, 0, 0, 0, 1, 0, omega_0*t3*(Ixz*h*t9 + Iy*Iz*omega_0 - t4 - t5 - t8), 0, 0, 0, t3*(Ixz*t11 + Iy*t10 + omega_0*t0 - 2*t4 - t5 - t8), 0, 0, 0, t14*(-t10 + t12 - t7), 0, t13*(-Iy*omega_0 + t10 - t12 + t7), 0, t13*(2*t15 + t16), -t14*t7, omega_0*t17, 0, 0, 0, t17, 0, 0, 0, 0, 0, 0, 0, 0, 0), 7, 7).T
+    B_out = ca.reshape(ca.vertcat(0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, -t3*(Iz*t9 + t18), t20*(-Iz*t6 + t19), Iz*t3, 0, t21, 0, 0, 0, t13, 0, -t3*(Ix*t6 + t19), t20*(Ix*t9 - t18), t21, 0, Ix*t3, 0, 1, 0, 0, 0), 5, 7).T
+    c_out = ca.vertcat(0, 0, 0, 0, t14*(t15 + t16), 0, 0)
+    return ca.Function(
+        "linear_model_tilt",
+        [p, h, eta, ],
+        [A_out, B_out, c_out, ],
+        ["p", "h", "eta", ],
+        ["A", "B", "c", ],
+    )
+
+
+linear_model_tilt = _build_linear_model_tilt()
+
+
+def _build_charpoly_tilt():
+    """Closed-loop characteristic polynomial of the combined law h_dot = (KP + KD s)(theta + k phi) + K_nut s phi / ((1 + tau1 s)(1 + tau2 s)) plus the wheel-tilt loop eta_dot = K_tp phi + K_td phi' (beyond the paper) on the linear model of (8)-(10) (linear_model_tilt), with the tilt deviation as a state: (1 + tau1 s)(1 + tau2 s) det of the 4 x 4 polynomial matrix of q and delta_eta. Degree 9, leading coefficient det(I) tau1 tau2; at K_tp = K_td = 0 it is s times charpoly_combined.
+
+    Operations after CSE: 2021.
+    """
+    p = ca.SX.sym("p", 5)
+    h = ca.SX.sym("h", 1)
+    eta = ca.SX.sym("eta", 1)
+    kp = ca.SX.sym("kp", 1)
+    kd = ca.SX.sym("kd", 1)
+    k = ca.SX.sym("k", 1)
+    knut = ca.SX.sym("knut", 1)
+    tau1 = ca.SX.sym("tau1", 1)
+    tau2 = ca.SX.sym("tau2", 1)
+    ktp = ca.SX.sym("ktp", 1)
+    ktd = ca.SX.sym("ktd", 1)
+    Ix = p[0]
+    Iy = p[1]
+    Iz = p[2]
+    Ixz = p[3]
+    omega_0 = p[4]
+    t0 = Ix*Iz
+    t1 = Iy*t0
+    t2 = t1*tau1
+    t3 = t2*tau2
+    t4 = Ixz**2
+    t5 = Iy*t4
+    t6 = t5*tau1
+    t7 = t6*tau2
+    t8 = t1*tau2
+    t9 = t5*tau2
+    t10 = Iy*kd
+    t11 = ca.cos(eta)
+    t12 = Ix*t11
+    t13 = t10*t12
+    t14 = t13*tau1
+    t15 = ca.sin(eta)
+    t16 = Ixz*t15
+    t17 = t10*t16
+    t18 = t17*tau1
+    t19 = t18*tau2
+    t20 = t17*tau2
+    t21 = Iy*kp
+    t22 = t12*t21
+    t23 = t22*tau1
+    t24 = t16*t21
+    t25 = t24*tau1
+    t26 = t25*tau2
+    t27 = Iz**3
+    t28 = omega_0**2
+    t29 = t27*t28
+    t30 = t29*tau1
+    t31 = h*omega_0
+    t32 = Iy*t16
+    t33 = t31*t32
+    t34 = t33*tau1
+    t35 = t34*tau2
+    t36 = Ix*t28
+    t37 = t36*t4
+    t38 = t37*tau1
+    t39 = 2*t28
+    t40 = t16*t31
+    t41 = 2*t40
+    t42 = Ix*t41
+    t43 = t42*tau1
+    t44 = t11*t31
+    t45 = t0*t44
+    t46 = t45*tau1
+    t47 = Iz*t41
+    t48 = t47*tau1
+    t49 = Iy*Iz
+    t50 = t44*t49
+    t51 = t50*tau1
+    t52 = t51*tau2
+    t53 = k*kd
+    t54 = Ixz*t53
+    t55 = omega_0*t12
+    t56 = t54*t55
+    t57 = t56*tau1
+    t58 = kd*t11
+    t59 = Iz*k
+    t60 = t58*t59
+    t61 = Ixz*omega_0
+    t62 = t60*t61
+    t63 = t62*tau1
+    t64 = Iz**2
+    t65 = t36*t64
+    t66 = t65*tau1
+    t67 = h**2
+    t68 = t15**2
+    t69 = t67*t68
+    t70 = Ix*t69
+    t71 = t70*tau1
+    t72 = t71*tau2
+    t73 = 3*t28
+    t74 = Iz*t4
+    t75 = t73*t74
+    t76 = t75*tau1
+    t77 = Iy*t64
+    t78 = t28*t77
+    t79 = t78*tau1
+    t80 = t11**2
+    t81 = t67*t80
+    t82 = Iz*t81
+    t83 = t82*tau1
+    t84 = t83*tau2
+    t85 = t4*t44
+    t86 = 3*t85
+    t87 = t86*tau1
+    t88 = 2*t11
+    t89 = t31*t64
+    t90 = t88*t89
+    t91 = t90*tau1
+    t92 = h*t80
+    t93 = t54*t92
+    t94 = t93*tau1
+    t95 = t94*tau2
+    t96 = ktd*t85
+    t97 = t96*tau1
+    t98 = omega_0*t53
+    t99 = t15*t64
+    t100 = t98*t99
+    t101 = t100*tau1
+    t102 = t11*t89
+    t103 = ktd*t102
+    t104 = t103*tau1
+    t105 = ktd*t40
+    t106 = Ix*t105
+    t107 = t106*tau1
+    t108 = t15*t98
+    t109 = t0*t108
+    t110 = t109*tau1
+    t111 = k*t10
+    t112 = t11*t61
+    t113 = t111*t112
+    t114 = t113*tau1
+    t115 = Iz*t105
+    t116 = t115*tau1
+    t117 = omega_0*t10
+    t118 = t15*t59
+    t119 = t117*t118
+    t120 = t119*tau1
+    t121 = h*t15
+    t122 = t121*t60
+    t123 = t122*tau1
+    t124 = t16*t67*t88
+    t125 = t124*tau1
+    t126 = t125*tau2
+    t127 = ktd*t84
+    t128 = h*t68
+    t129 = t128*t54
+    t130 = t129*tau1
+    t131 = t130*tau2
+    t132 = 2*t4
+    t133 = t108*t132
+    t134 = t133*tau1
+    t135 = h*t12
+    t136 = t135*t15
+    t137 = t136*t53
+    t138 = t137*tau1
+    t139 = t24*tau2
+    t140 = t33*tau2
+    t141 = t50*tau2
+    t142 = t70*tau2
+    t143 = t82*tau2
+    t144 = t93*tau2
+    t145 = k*kp
+    t146 = Ixz*t145
+    t147 = t146*t55
+    t148 = t147*tau1
+    t149 = kp*t11
+    t150 = t149*t59
+    t151 = t150*t61
+    t152 = t151*tau1
+    t153 = t124*tau2
+    t154 = ktd*t83
+    t155 = ktd*t143
+    t156 = t11**3*t67
+    t157 = kd*t156
+    t158 = t157*tau1
+    t159 = t158*tau2
+    t160 = t129*tau2
+    t161 = kd*t16
+    t162 = t161*t36
+    t163 = t162*tau1
+    t164 = t146*t92
+    t165 = t164*tau1
+    t166 = t165*tau2
+    t167 = ktp*t85
+    t168 = t167*tau1
+    t169 = kd*omega_0
+    t170 = Iz*t128
+    t171 = t169*t170
+    t172 = t171*tau1
+    t173 = t172*tau2
+    t174 = omega_0*t145
+    t175 = t174*t99
+    t176 = t175*tau1
+    t177 = ktp*t102
+    t178 = t177*tau1
+    t179 = ktp*t40
+    t180 = Ix*t179
+    t181 = t180*tau1
+    t182 = t15*t174
+    t183 = t0*t182
+    t184 = t183*tau1
+    t185 = k*t21
+    t186 = t112*t185
+    t187 = t186*tau1
+    t188 = Iz*t179
+    t189 = t188*tau1
+    t190 = omega_0*t21
+    t191 = t118*t190
+    t192 = t191*tau1
+    t193 = t121*t150
+    t194 = t193*tau1
+    t195 = ktp*t84
+    t196 = t28*t64
+    t197 = t196*t58
+    t198 = t197*tau1
+    t199 = ktd*t159
+    t200 = t36*t88
+    t201 = t10*t200
+    t202 = t201*tau1
+    t203 = t0*t28
+    t204 = t203*t58
+    t205 = t204*tau1
+    t206 = Ix*t169
+    t207 = t128*t206
+    t208 = t207*tau1
+    t209 = t208*tau2
+    t210 = t206*t92
+    t211 = t210*tau1
+    t212 = Iz*t28
+    t213 = t161*t212
+    t214 = t213*tau1
+    t215 = t128*t146
+    t216 = t215*tau1
+    t217 = t216*tau2
+    t218 = t132*t182
+    t219 = t218*tau1
+    t220 = Iz*t11
+    t221 = t220*t28
+    t222 = t10*t221
+    t223 = t222*tau1
+    t224 = omega_0*t92
+    t225 = t10*t224
+    t226 = t225*tau1
+    t227 = t226*tau2
+    t228 = 2*Iz
+    t229 = t169*t92
+    t230 = t228*t229
+    t231 = t230*tau1
+    t232 = t136*t145
+    t233 = t232*tau1
+    t234 = t40*t58
+    t235 = t234*tau1
+    t236 = Iz*t229
+    t237 = ktd*t236
+    t238 = t237*tau1
+    t239 = t105*t58
+    t240 = t239*tau1
+    t241 = t58*t69
+    t242 = t241*tau1
+    t243 = t242*tau2
+    t244 = t117*t128
+    t245 = ktd*t244
+    t246 = t245*tau1
+    t247 = ktd*t243
+    t248 = Ixz*knut
+    t249 = omega_0*t248
+    t250 = t248*t92
+    t251 = knut*omega_0
+    t252 = t15*t251
+    t253 = Iy*t11
+    t254 = knut*t15
+    t255 = h*t220
+    t256 = t254*t255
+    t257 = t128*t248
+    t258 = omega_0**4
+    t259 = t258*t27
+    t260 = t259*tau1
+    t261 = ktd*t82
+    t262 = t157*tau2
+    t263 = Ix*t258
+    t264 = t263*t4
+    t265 = t264*tau1
+    t266 = t164*tau2
+    t267 = t171*tau2
+    t268 = t263*t64
+    t269 = t268*tau1
+    t270 = 2*t258
+    t271 = 3*t258*t74
+    t272 = t271*tau1
+    t273 = t258*t77
+    t274 = t273*tau1
+    t275 = ktp*t83
+    t276 = ktp*t143
+    t277 = ktd*t158
+    t278 = ktd*t262
+    t279 = kp*t156
+    t280 = t279*tau1
+    t281 = t280*tau2
+    t282 = t207*tau2
+    t283 = t215*tau2
+    t284 = t225*tau2
+    t285 = kp*t16
+    t286 = t285*t36
+    t287 = t286*tau1
+    t288 = omega_0**3
+    t289 = h*t288
+    t290 = t289*t32
+    t291 = t290*tau1
+    t292 = t291*tau2
+    t293 = kp*omega_0
+    t294 = t170*t293
+    t295 = t294*tau1
+    t296 = t295*tau2
+    t297 = t241*tau2
+    t298 = t149*t196
+    t299 = t298*tau1
+    t300 = ktp*t159
+    t301 = ktd*t281
+    t302 = t16*t289
+    t303 = 2*Ix*t302
+    t304 = t303*tau1
+    t305 = t200*t21
+    t306 = t305*tau1
+    t307 = t149*t203
+    t308 = t307*tau1
+    t309 = t11*t289
+    t310 = t0*t309
+    t311 = t310*tau1
+    t312 = Ix*t128
+    t313 = t293*t312
+    t314 = t313*tau1
+    t315 = t314*tau2
+    t316 = Ix*kp
+    t317 = t224*t316
+    t318 = t317*tau1
+    t319 = t212*t285
+    t320 = t319*tau1
+    t321 = t228*t302
+    t322 = t321*tau1
+    t323 = t322*tau2
+    t324 = t21*t221
+    t325 = t324*tau1
+    t326 = Iy*t288
+    t327 = t255*t326
+    t328 = t327*tau1
+    t329 = t328*tau2
+    t330 = t21*t224
+    t331 = t330*tau1
+    t332 = t331*tau2
+    t333 = kp*t224
+    t334 = t228*t333
+    t335 = t334*tau1
+    t336 = t149*t40
+    t337 = t336*tau1
+    t338 = ktp*t236
+    t339 = t338*tau1
+    t340 = Iz*ktd
+    t341 = t333*t340
+    t342 = t341*tau1
+    t343 = t179*t58
+    t344 = t343*tau1
+    t345 = t105*t149
+    t346 = t345*tau1
+    t347 = t309*t4
+    t348 = 3*t347
+    t349 = t348*tau1
+    t350 = t289*t64
+    t351 = t350*t88
+    t352 = t351*tau1
+    t353 = ktd*t242
+    t354 = ktd*t297
+    t355 = t149*t69
+    t356 = t355*tau1
+    t357 = t356*tau2
+    t358 = t11*t350
+    t359 = ktd*t358
+    t360 = t359*tau1
+    t361 = Ixz*t288
+    t362 = t361*t88
+    t363 = t111*t362
+    t364 = t363*tau1
+    t365 = 2*ktd
+    t366 = 2*t361
+    t367 = t366*t60
+    t368 = t367*tau1
+    t369 = ktp*t244
+    t370 = t369*tau1
+    t371 = t128*t190
+    t372 = ktd*t371
+    t373 = t372*tau1
+    t374 = t36*t69
+    t375 = t374*tau1
+    t376 = t132*t288
+    t377 = t15*t376
+    t378 = t377*t53
+    t379 = t378*tau1
+    t380 = ktd*t347
+    t381 = t380*tau1
+    t382 = ktp*t243
+    t383 = t15**3*t67
+    t384 = t383*t98
+    t385 = t384*tau1
+    t386 = ktd*t357
+    t387 = t11*t121*t28
+    t388 = t111*t387
+    t389 = t388*tau1
+    t390 = ktd*t69
+    t391 = t212*t390
+    t392 = t391*tau1
+    t393 = k*t121*t212
+    t394 = t393*t58
+    t395 = t394*tau1
+    t396 = Iy*t28
+    t397 = t390*t396
+    t398 = t397*tau1
+    t399 = t108*t81
+    t400 = t399*tau1
+    t401 = ktp*t82
+    t402 = ktd*t157
+    t403 = t279*tau2
+    t404 = t290*tau2
+    t405 = t294*tau2
+    t406 = ktp*t158
+    t407 = ktp*t262
+    t408 = ktd*t280
+    t409 = ktd*t403
+    t410 = t313*tau2
+    t411 = t321*tau2
+    t412 = t327*tau2
+    t413 = t330*tau2
+    t414 = t161*t263
+    t415 = t414*tau1
+    t416 = t11*t263
+    t417 = t10*t416
+    t418 = t417*tau1
+    t419 = ktd*t241
+    t420 = t355*tau2
+    t421 = t258*t64
+    t422 = t421*t58
+    t423 = t422*tau1
+    t424 = ktp*t281
+    t425 = t0*t258
+    t426 = t425*t58
+    t427 = t426*tau1
+    t428 = Iz*t258
+    t429 = t161*t428
+    t430 = t429*tau1
+    t431 = t220*t258
+    t432 = t10*t431
+    t433 = t432*tau1
+    t434 = Iz*ktp
+    t435 = t333*t434
+    t436 = t435*tau1
+    t437 = t149*t179
+    t438 = t437*tau1
+    t439 = ktp*t242
+    t440 = ktp*t297
+    t441 = ktd*t356
+    t442 = ktd*t420
+    t443 = kd*t288
+    t444 = t170*t443
+    t445 = t444*tau1
+    t446 = ktp*t358
+    t447 = t446*tau1
+    t448 = t185*t362
+    t449 = t448*tau1
+    t450 = 2*ktp
+    t451 = t150*t366
+    t452 = t451*tau1
+    t453 = ktp*t371
+    t454 = t453*tau1
+    t455 = t312*t443
+    t456 = t455*tau1
+    t457 = t443*t92
+    t458 = Ix*t457
+    t459 = t458*tau1
+    t460 = t145*t377
+    t461 = t460*tau1
+    t462 = ktp*t347
+    t463 = t462*tau1
+    t464 = t288*t92
+    t465 = t10*t464
+    t466 = t465*tau1
+    t467 = t466*tau2
+    t468 = t228*t457
+    t469 = t468*tau1
+    t470 = ktp*t357
+    t471 = t174*t383
+    t472 = t471*tau1
+    t473 = t302*t58
+    t474 = t473*tau1
+    t475 = t474*tau2
+    t476 = t340*t457
+    t477 = t476*tau1
+    t478 = t185*t387
+    t479 = t478*tau1
+    t480 = ktp*t69
+    t481 = t212*t480
+    t482 = t481*tau1
+    t483 = t149*t393
+    t484 = t483*tau1
+    t485 = t396*t480
+    t486 = t485*tau1
+    t487 = t182*t81
+    t488 = t487*tau1
+    t489 = ktp*t157
+    t490 = ktd*t279
+    t491 = t248*t88
+    t492 = ktp*t280
+    t493 = ktp*t403
+    t494 = 2*t290
+    t495 = t263*t285
+    t496 = t495*tau1
+    t497 = t21*t416
+    t498 = t497*tau1
+    t499 = ktp*t241
+    t500 = ktd*t355
+    t501 = t149*t421
+    t502 = t501*tau1
+    t503 = t149*t425
+    t504 = t503*tau1
+    t505 = t285*t428
+    t506 = t505*tau1
+    t507 = t21*t431
+    t508 = t507*tau1
+    t509 = t465*tau2
+    t510 = ktp*t356
+    t511 = ktp*t420
+    t512 = t473*tau2
+    t513 = kp*t170*t288
+    t514 = t513*tau1
+    t515 = t128*t288*t316
+    t516 = t515*tau1
+    t517 = t316*t464
+    t518 = t517*tau1
+    t519 = t21*t464
+    t520 = t519*tau1
+    t521 = t520*tau2
+    t522 = kp*t464
+    t523 = t228*t522
+    t524 = t523*tau1
+    t525 = t149*t302
+    t526 = t525*tau1
+    t527 = t526*tau2
+    t528 = t434*t457
+    t529 = t528*tau1
+    t530 = t340*t522
+    t531 = t530*tau1
+    t532 = ktp*t279
+    t533 = ktp*t355
+    t534 = t519*tau2
+    t535 = t525*tau2
+    t536 = t434*t522
+    t537 = t536*tau1
+    t538 = -Iz
+    coeffs_out = ca.vertcat(t3 - t7, t14*tau2 + t19 + t2 - t6 + t8 - t9, -ktd*t126 + ktd*t35 - ktd*t52 + ktd*t72 + t1 + t101*tau2 + t104*tau2 - t107*tau2 - t110*tau2 - t114*tau2 - t116*tau2 - t120*tau2 + t123*tau2 - t126 + t127 + t13*tau2 - t131 + t134*tau2 - t138*tau2 + t14 + t18 + t20 + t23*tau2 + t26 + t3*t39 + t30*tau2 + t35 + t38*tau2 - t43*tau2 - t46*tau2 - t48*tau2 - t5 - t52 + t57*tau2 + t63*tau2 - t66*tau2 - t7*t73 + t72 + t76*tau2 - t79*tau2 + t84 + t87*tau2 + t91*tau2 + t95 + t97*tau2, -ktd*t125 + ktd*t140 - ktd*t141 + ktd*t142 - ktd*t153 + ktd*t173 - ktd*t209 - ktd*t227 + ktd*t34 - ktd*t51 + ktd*t71 - ktp*t126 + ktp*t35 - ktp*t52 + ktp*t72 + t100*tau2 + t101 + t103*tau2 + t104 - t106*tau2 - t107 - t109*tau2 - t110 - t113*tau2 - t114 - t115*tau2 - t116 - t119*tau2 - t120 + t122*tau2 + t123 - t125 + t13 - t130 + t133*tau2 + t134 - t137*tau2 - t138 + t139 + t140 - t141 + t142 + t143 + t144 + t148*tau2 + t152*tau2 - t153 + t154 + t155 + t159 - t160 + t163*tau2 + t166 + t168*tau2 + t17 + t173 + t176*tau2 + t178*tau2 - t181*tau2 - t184*tau2 - t187*tau2 - t189*tau2 + t19*t28 - t192*tau2 + t194*tau2 + t195 + t198*tau2 + t199 + t2*t39 + t202*tau2 - t205*tau2 - t209 - t211*tau2 - t214*tau2 - t217 + t219*tau2 + t22*tau2 - t223*tau2 - t227 + t23 + t231*tau2 - t233*tau2 - t235*tau2 + t238*tau2 + t240*tau2 + t243 - t246*tau2 + t247 + t25 + t29*tau2 + t30 + t34 + t37*tau2 + t38 + t39*t8 - t42*tau2 - t43 - t45*tau2 - t46 - t47*tau2 - t48 - t51 + t56*tau2 + t57 - t6*t73 + t62*tau2 + t63 - t65*tau2 - t66 + t71 - t73*t9 + t75*tau2 + t76 - t78*tau2 - t79 + t83 + t86*tau2 + t87 + t90*tau2 + t91 + t94 + t96*tau2 + t97, -ktd*t124 + ktd*t172 - ktd*t208 - ktd*t226 + ktd*t267 - ktd*t282 - ktd*t284 + ktd*t296 - ktd*t315 - ktd*t323 - ktd*t329 + ktd*t33 - ktd*t332 - ktd*t50 + ktd*t70 - ktp*t125 + ktp*t140 - ktp*t141 + ktp*t142 - ktp*t153 + ktp*t173 - ktp*t209 - ktp*t227 + ktp*t34 - ktp*t51 + ktp*t71 - t0*t252 + t1*t39 + t100 + t103 - t106 - t109 - t113 - t115 - t119 + t12*t249 + t122 - t124 - t126*t28 + t127*t28 - t129 + t131*t73 + t132*t252 + t133 - t135*t254 - t137 + t147*tau2 + t148 + t151*tau2 + t152 + t158 + t162*tau2 + t163 + t165 + t167*tau2 + t168 + t172 + t175*tau2 + t176 + t177*tau2 + t178 + t18*t28 - t180*tau2 - t181 - t183*tau2 - t184 - t186*tau2 - t187 - t188*tau2 - t189 - t191*tau2 - t192 + t193*tau2 + t194 + t197*tau2 + t198 + t20*t28 + t201*tau2 + t202 - t204*tau2 - t205 - t208 - t210*tau2 - t211 - t213*tau2 - t214 - t216 + t218*tau2 + t219 + t22 + t220*t249 - t222*tau2 - t223 - t226 + t230*tau2 + t231 - t232*tau2 - t233 - t234*tau2 - t235 + t237*tau2 + t238 + t239*tau2 + t24 + t240 + t242 - t245*tau2 - t246 - t249*t253 + t250 - t252*t49 + t252*t64 + t256 - t257 + t258*t3 + t26*t28 + t260*tau2 + t261 + t262 + t265*tau2 + t266 + t267 - t269*tau2 - t270*t7 + t272*tau2 - t274*tau2 + t275 + t276 + t277 + t278 + t28*t84 + t281 - t282 - t283 - t284 + t287*tau2 + t29 + t292*t365 + t292 + t296 + t297 + t299*tau2 + t300 + t301 - t304*tau2 + t306*tau2 - t308*tau2 - t311*tau2 - t315 - t318*tau2 - t320*tau2 - t323 - t325*tau2 - t329 + t33 - t332 + t335*tau2 - t337*tau2 + t339*tau2 + t342*tau2 + t344*tau2 + t346*tau2 + t349*tau2 + t352*tau2 + t353 + t354 + t357 + t360*tau2 - t364*tau2 + t368*tau2 + t37 - t370*tau2 - t373*tau2 + t375*tau2 - t379*tau2 - t381*tau2 + t382 - t385*tau2 + t386 + t389*tau2 + t39*t95 + t392*tau2 - t395*tau2 - t398*tau2 - t400*tau2 - t42 - t45 - t47 - t5*t73 - t50 + t56 + t62 - t65 + t70 + t75 - t78 + t82 + t86 + t90 + t93 + t96, ktd*t171 - ktd*t207 - ktd*t225 + ktd*t295 - ktd*t314 - ktd*t322 - ktd*t328 - ktd*t331 + ktd*t405 - ktd*t410 - ktd*t411 - ktd*t412 - ktd*t413 - ktd*t467 - ktd*t475 - ktp*t124 + ktp*t172 - ktp*t208 - ktp*t226 + ktp*t267 - ktp*t282 - ktp*t284 + ktp*t296 - ktp*t315 - ktp*t323 - ktp*t329 + ktp*t33 - ktp*t332 - ktp*t50 + ktp*t70 - t125*t28 + t130*t73 + t139*t28 + t143*t28 + t144*t39 + t147 + t151 - t153*t28 + t154*t28 + t155*t28 + t157 + t159*t28 + t160*t73 + t162 + t164 + t166*t39 + t167 + t17*t28 + t171 + t175 + t177 - t180 - t183 - t186 - t188 - t191 + t193 + t195*t28 + t197 + t199*t28 + t2*t258 + t201 - t204 - t207 - t210 - t213 - t215 + t217*t73 + t218 - t222 - t225 + t230 - t232 - t234 + t237 + t239 + t241 + t243*t28 - t245 + t247*t28 + t25*t28 + t258*t8 + t259*tau2 + t260 + t264*tau2 + t265 - t268*tau2 - t269 - t270*t6 - t270*t9 + t271*tau2 + t272 - t273*tau2 - t274 + t28*t83 + t280 + t286*tau2 + t287 + t291*t365 + t291 + t292*t450 + t295 + t298*tau2 + t299 - t303*tau2 - t304 + t305*tau2 + t306 - t307*tau2 - t308 - t310*tau2 - t311 - t314 - t317*tau2 - t318 - t319*tau2 - t320 - t322 - t324*tau2 - t325 - t328 - t331 + t334*tau2 + t335 - t336*tau2 - t337 + t338*tau2 + t339 + t341*tau2 + t342 + t343*tau2 + t344 + t345*tau2 + t346 + t348*tau2 + t349 + t351*tau2 + t352 + t356 + t359*tau2 + t360 - t363*tau2 - t364 + t365*t404 + t367*tau2 + t368 - t369*tau2 - t370 - t372*tau2 - t373 + t374*tau2 + t375 - t378*tau2 - t379 - t380*tau2 - t381 - t384*tau2 - t385 + t388*tau2 + t389 + t39*t94 + t391*tau2 + t392 - t394*tau2 - t395 - t397*tau2 - t398 - t399*tau2 - t400 + t401 + t402 + t403 + t404 + t405 + t406 + t407 + t408 + t409 - t410 - t411 - t412 - t413 + t415*tau2 + t418*tau2 + t419 + t420 + t423*tau2 + t424 - t427*tau2 - t430*tau2 - t433*tau2 + t436*tau2 + t438*tau2 + t439 + t440 + t441 + t442 + t445*tau2 + t447*tau2 - t449*tau2 + t452*tau2 - t454*tau2 - t456*tau2 - t459*tau2 - t461*tau2 - t463*tau2 - t467 + t469*tau2 + t470 - t472*tau2 - t475 + t477*tau2 + t479*tau2 + t482*tau2 - t484*tau2 - t486*tau2 - t488*tau2, Iz*t288*t491 + h*t253*t254*t28 + ktd*t294 - ktd*t313 - ktd*t321 - ktd*t327 - ktd*t330 - ktd*t466 - ktd*t474 + ktd*t494 - ktd*t509 - ktd*t512 - ktd*t521 - ktd*t527 + ktp*t171 - ktp*t207 - ktp*t225 + ktp*t295 - ktp*t314 - ktp*t322 - ktp*t328 - ktp*t331 + ktp*t405 - ktp*t410 - ktp*t411 - ktp*t412 - ktp*t413 - ktp*t467 - ktp*t475 + t1*t258 - t124*t28 + t129*t73 + t158*t28 + t165*t39 + t216*t73 + t24*t28 + t242*t28 + t250*t39 - t251*t383 - t252*t81 - t254*t376 - t256*t28 + t257*t73 + t259 + t261*t28 + t262*t28 + t264 + t266*t39 - t268 - t270*t5 + t271 - t273 + t275*t28 + t276*t28 + t277*t28 + t278*t28 + t279 + t28*t281 + t28*t297 + t28*t300 + t28*t301 + t28*t353 + t28*t354 + t28*t357 + t28*t382 + t28*t386 + t28*t82 + t283*t73 + t286 + t290 + t291*t450 + t294 + t298 - t303 + t305 - t307 - t310 - t313 - t317 - t319 - t321 - t324 - t326*t491 - t327 - t330 + t334 - t336 + t338 + t341 + t343 + t345 + t348 + t351 + t355 + t359 - t363 + t367 - t369 - t372 + t374 - t378 - t380 - t384 + t388 + t39*t93 + t391 - t394 - t397 - t399 + t404*t450 + t414*tau2 + t415 + t417*tau2 + t418 + t422*tau2 + t423 - t426*tau2 - t427 - t429*tau2 - t430 - t432*tau2 - t433 + t435*tau2 + t436 + t437*tau2 + t438 + t444*tau2 + t445 + t446*tau2 + t447 - t448*tau2 - t449 + t451*tau2 + t452 - t453*tau2 - t454 - t455*tau2 - t456 - t458*tau2 - t459 - t460*tau2 - t461 - t462*tau2 - t463 - t466 + t468*tau2 + t469 - t471*tau2 - t472 - t474 + t476*tau2 + t477 + t478*tau2 + t479 + t481*tau2 + t482 - t483*tau2 - t484 - t485*tau2 - t486 - t487*tau2 - t488 + t489 + t490 + t492 + t493 + t496*tau2 + t498*tau2 + t499 + t500 + t502*tau2 - t504*tau2 - t506*tau2 - t508*tau2 - t509 + t510 + t511 - t512 + t514*tau2 - t516*tau2 - t518*tau2 - t521 + t524*tau2 - t527 + t529*tau2 + t531*tau2, -ktd*t465 - ktd*t473 - ktd*t520 - ktd*t526 - ktd*t534 - ktd*t535 + ktp*t294 - ktp*t313 - ktp*t321 - ktp*t327 - ktp*t330 - ktp*t466 - ktp*t474 + ktp*t494 - ktp*t509 - ktp*t512 - ktp*t521 - ktp*t527 + t157*t28 + t164*t39 + t215*t73 + t241*t28 + t28*t280 + t28*t356 + t28*t401 + t28*t402 + t28*t403 + t28*t406 + t28*t407 + t28*t408 + t28*t409 + t28*t419 + t28*t420 + t28*t424 + t28*t439 + t28*t440 + t28*t441 + t28*t442 + t28*t470 + t414 + t417 + t422 - t426 - t429 - t432 + t435 + t437 + t444 + t446 - t448 + t451 - t453 - t455 - t458 - t460 - t462 - t465 + t468 - t471 - t473 + t476 + t478 + t481 - t483 - t485 - t487 + t495*tau2 + t496 + t497*tau2 + t498 + t501*tau2 + t502 - t503*tau2 - t504 - t505*tau2 - t506 - t507*tau2 - t508 + t513*tau2 + t514 - t515*tau2 - t516 - t517*tau2 - t518 - t520 + t523*tau2 + t524 - t526 + t528*tau2 + t529 + t530*tau2 + t531 + t532 + t533 - t534 - t535 + t537*tau2, -ktd*t519 - ktd*t525 - ktp*t465 - ktp*t473 - ktp*t520 - ktp*t526 - ktp*t534 - ktp*t535 + t279*t28 + t28*t355 + t28*t489 + t28*t490 + t28*t492 + t28*t493 + t28*t499 + t28*t500 + t28*t510 + t28*t511 + t495 + t497 + t501 - t503 - t505 - t507 + t513 - t515 - t517 - t519 + t523 - t525 + t528 + t530 + t536*tau2 + t537, -ktp*t519 - ktp*t525 + t28*t532 + t28*t533 + t536)
+    return ca.Function(
+        "charpoly_tilt",
+        [p, h, eta, kp, kd, k, knut, tau1, tau2, ktp, ktd, ],
+        [coeffs_out, ],
+        ["p", "h", "eta", "kp", "kd", "k", "knut", "tau1", "tau2", "ktp", "ktd", ],
+        ["coeffs", ],
+    )
+
+
+charpoly_tilt = _build_charpoly_tilt()
+
+
+def _build_linear_model_tilt_full():
+    """Linear model with the tilt deviation as a state (the wheel-tilt loop, beyond the paper) about the orbit frame and the pivot angle eta: z_t' = A z_t + B u + c, z_t = [psi, phi, theta, psi', phi', theta', delta_eta], u as for dynamics. The first six rows are linear_model_full's; the column of delta_eta is d c / d eta (the tilt changes the constant torque, e.g. the roll torque omega_0 h cos(eta) delta_eta), the row of delta_eta is delta_eta' = eta_dot. Products of delta_eta with q, q' or u are dropped (second order).
+
+    Operations after CSE: 652.
+    """
+    pf = ca.SX.sym("pf", 8)
+    h = ca.SX.sym("h", 1)
+    eta = ca.SX.sym("eta", 1)
+    Ix = pf[0]
+    Iy = pf[1]
+    Iz = pf[2]
+    Ixy = pf[3]
+    Ixz = pf[4]
+    Iyz = pf[5]
+    omega_0 = pf[6]
+    gg = pf[7]
+    t0 = Iyz**2
+    t1 = Ix*t0
+    t2 = Ixy**2
+    t3 = Iz*t2
+    t4 = Ixz**2
+    t5 = Iy*t4
+    t6 = Ixz*Iyz
+    t7 = Ixy*t6
+    t8 = (Ix*Iy*Iz - t1 - t3 - t5 - 2*t7)**(-1)
+    t9 = Ixy*Iyz
+    t10 = ca.sin(eta)
+    t11 = h*t10
+    t12 = t11*t9
+    t13 = Ixz*Iy
+    t14 = t11*t13
+    t15 = omega_0**2
+    t16 = t15*t3
+    t17 = Iy**2
+    t18 = Iz*t15
+    t19 = ca.cos(eta)
+    t20 = h*t19
+    t21 = t0*t20
+    t22 = Iy*Iz
+    t23 = t20*t22
+    t24 = t15*t5
+    t25 = Iy*t15
+    t26 = Iz**2
+    t27 = t0*t15
+    t28 = Ixy*t27
+    t29 = Ixy*t26
+    t30 = t15*t29
+    t31 = 3*gg
+    t32 = 6*gg
+    t33 = t25*t6
+    t34 = t18*t6
+    t35 = Ix*t15
+    t36 = t35*t6
+    t37 = -3*Ix*Ixz*Iyz*gg*t15 + t33 - t36
+    t38 = Ixy*Iz
+    t39 = t20*t38
+    t40 = t20*t6
+    t41 = -Ix*Ixy*Iz*t15 - Ixy*Iy*Iz*t15 + omega_0*t39 + omega_0*t40 + t30 + t34
+    t42 = Ix*Iyz
+    t43 = Ixy*t15*t31*t42
+    t44 = Iyz*t15
+    t45 = t38*t44
+    t46 = Ixz*t27
+    t47 = 2*omega_0
+    t48 = Ixy*t47
+    t49 = t0*t48
+    t50 = Iy*omega_0
+    t51 = Ix*omega_0
+    t52 = t51*t6
+    t53 = Iz*omega_0
+    t54 = omega_0*t29 - t38*t50 - t38*t51 + t39 + t40 + t53*t6
+    t55 = omega_0*t1
+    t56 = Ix*Iz
+    t57 = Iy*omega_0*t56
+    t58 = t47*t7
+    t59 = t12 + t14 + t21 - t23
+    t60 = Iyz**3
+    t61 = Ixz*t47
+    t62 = Iyz*t47
+    t63 = t11*t38
+    t64 = t11*t6
+    t65 = t38 + t6
+    t66 = t65*t8
+    t67 = omega_0*t20
+    t68 = t15*t4
+    t69 = t11*t42
+    t70 = omega_0*t69
+    t71 = Ixy*Ixz
+    t72 = t11*t71
+    t73 = omega_0*t72
+    t74 = Ix**2
+    t75 = t18*t74
+    t76 = t18*t4
+    t77 = t20*t4
+    t78 = t20*t56
+    t79 = t35*t4
+    t80 = t1*t15
+    t81 = t26*t35
+    t82 = -t31*t80
+    t83 = t25*t71
+    t84 = t31*t83
+    t85 = Ixz*t15
+    t86 = t38*t85
+    t87 = t31*t86
+    t88 = Iyz*t74
+    t89 = t15*t88
+    t90 = t25*t42
+    t91 = t44*t56
+    t92 = t35*t71
+    t93 = t31*t89 - t31*t90 - t31*t91 + t31*t92
+    t94 = t4*t48
+    t95 = Ixz**3
+    t96 = t11*t56
+    t97 = -t4 + t56
+    t98 = t20*t9
+    t99 = t13*t20
+    t100 = t11*t2
+    t101 = t2*t44
+    t102 = t20*t42
+    t103 = t20*t71
+    t104 = t84 - t86 - t87
+    t105 = t31*t35
+    t106 = t25*t31
+    t107 = Iyz*omega_0
+    t108 = Ixz*omega_0
+    t109 = -Ix*Iy*h*t10 + t100 + t98 + t99
+    t110 = 2*Iy
+    t111 = t69 + t72
+    t112 = t8*(t42 + t71)
+    t113 = -t0 + t22
+    t114 = t13 + t9
+    t115 = t114*t8
+    t116 = Ix*Iy
+    t117 = t116 - t2
+    t118 = t15*t95
+    t119 = Ix + Iy + Iz
+    t120 = Ixz*t114
+    t121 = -t65
+    t122 = Iy/2
+    t123 = Ix/2
+    t124 = Iz/2
+    t125 = t123 + t124
+    t126 = -t122 + t125
+    t127 = t122 + t123 - t124
+    t128 = t122 - t123 + t124
+    t129 = t0 - t126*t127
+    t130 = t2 + t4
+    t131 = -Ix*Iy - Iy*Iz + t0 + t130 - t56
+    A_out = ca.reshape(ca.vertcat(0, 0, 0, 1, 0, 0, 0, 0, 0, 0, 0, 1, 0, 0, 0, 0, 0, 0, 0, 1, 0, t8*(omega_0*t12 + omega_0*t14 + omega_0*t21 - omega_0*t23 + t0*t18 - t0*t25 + t16 + t17*t18 - t24 - t25*t26), t8*(3*Ix*Ixy*Iz*gg*t15 + 3*Ixy*Iy*Iz*gg*t15 - t28*t32 - 2*t28 - t30*t31 - t31*t33 - t31*t34 - t37 - t41), t8*(3*Ix*Ixz*Iy*gg*t15 + 3*Ixz*Iy*Iz*gg*t15 - Ixz*t15*t17*t31 - t25*t31*t9 - t31*t45 - t32*t46 + t43), t8*(t49 + t50*t6 - t52 + t54), t8*(-t0*t50 + t0*t53 + t17*t53 - t26*t50 - t47*t5 - t55 + t57 - t58 + t59), t8*(-t22*t62 + t38*t61 + t4*t62 + t47*t60 - t63 - t64), -t66*t67, t8*(-2*Ixy*t68 + t33 - t36 - t41 + t70 + t73), t8*(omega_0*t77 - omega_0*t78 + t16*t31 + t16 + t31*t75 + t31*t76 - t31*t79 - t31*t81 + t75 + t76 - t79 - t80 - t81 + t82), t8*(Iyz*t32*t68 - t84 + t87 + t93), t8*(omega_0*t5 + t26*t51 + t4*t51 - t4*t53 - t53*t74 + 2*t55 - t57 + t58 - t77 + t78), t8*(Ixz*Iy*Iyz*omega_0 - t52 - t54 + t69 + t72 - t94), t8*(2*Ix*Ixz*Iz*omega_0 + h*t10*t4 - t0*t61 - t38*t62 - t47*t95 - t96), -t67*t8*t97, t8*(Ix*Ixy*Iyz*t15 + Ix*Iy*h*omega_0*t10 + Ixy*Iy*Iyz*t15 + Ixz*t15*t17 + 2*Ixz*t15*t2 - omega_0*t100 - omega_0*t98 - omega_0*t99 - t13*t35 - t22*t85 - t45), t8*(-omega_0*t102 - omega_0*t103 + t101*t32 + t104 + 2*t2*t44 + t83 + t89 - t90 - t91 + t92 + t93), t8*(-t105*t17 - t105*t2 + t106*t2 + t106*t74 + t24*t31 + t82), t8*(-omega_0*t88 + t102 + t103 + t107*t56 + t108*t38 - t2*t62 + t42*t50 - t50*t71 - t51*t71), t8*(Ix*Ixy*Iyz*omega_0 + Ixy*Iy*Iyz*omega_0 + Ixz*omega_0*t17 + 2*Ixz*omega_0*t2 - t107*t38 - t108*t22 - t109 - t13*t51), t8*(2*Ix*Ixz*Iyz*omega_0 - omega_0*t110*t6 - t111 - t49 + t94), -t112*t67, 0, 0, 0, 0, 0, 0, 0), 7, 7).T
+    B_out = ca.reshape(ca.vertcat(0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, t8*(t0*t10 - t10*t22 - t13*t19 - t19*t9), t59*t8, t113*t8, t66, t115, t8*(-t10*t38 - t10*t6 - t19*t42 - t19*t71), t8*(t111 - t39 - t40), t66, t8*t97, t112, t8*(-t10*t13 - t10*t9 - t116*t19 + t19*t2), -t109*t8, t115, t112, t117*t8, 0, 1, 0, 0, 0), 5, 7).T
+    c_out = ca.vertcat(0, 0, 0, t8*(3*Iyz*gg*t15*t4 + Iyz*t15*t4 - omega_0*t63 - omega_0*t64 - t101*t31 - t104 + t15*t60 - t22*t44), t8*(3*Ix*Ixz*Iz*gg*t15 + Ix*Ixz*Iz*t15 + h*omega_0*t10*t4 - omega_0*t96 - t118*t31 - t118 - t2*t31*t85 - t43 - t45 - t46), t8*(3*Ixy**3*gg*t15 + 3*Ixy*gg*t15*t4 - Ixy*t116*t15*t31 + Ixy*t15*t4 - t28 - t37 - t70 - t73), 0)
+    return ca.Function(
+        "linear_model_tilt_full",
+        [pf, h, eta, ],
+        [A_out, B_out, c_out, ],
+        ["pf", "h", "eta", ],
+        ["A", "B", "c", ],
+    )
+
+
+linear_model_tilt_full = _build_linear_model_tilt_full()
+
+
+def _build_charpoly_tilt_full():
+    """Closed-loop characteristic polynomial of the combined law h_dot = (KP + KD s)(theta + k phi) + K_nut s phi / ((1 + tau1 s)(1 + tau2 s)) plus the wheel-tilt loop eta_dot = K_tp phi + K_td phi' (beyond the paper) on the general linear model (linear_model_tilt_full), with the tilt deviation as a state: (1 + tau1 s)(1 + tau2 s) det of the 4 x 4 polynomial matrix of q and delta_eta. Degree 9, leading coefficient det(I) tau1 tau2; at K_tp = K_td = 0 it is s times charpoly_combined_full.
+
+    Operations after CSE: 738.
+    """
+    pf = ca.SX.sym("pf", 8)
+    h = ca.SX.sym("h", 1)
+    eta = ca.SX.sym("eta", 1)
+    kp = ca.SX.sym("kp", 1)
+    kd = ca.SX.sym("kd", 1)
+    k = ca.SX.sym("k", 1)
+    knut = ca.SX.sym("knut", 1)
+    tau1 = ca.SX.sym("tau1", 1)
+    tau2 = ca.SX.sym("tau2", 1)
+    ktp = ca.SX.sym("ktp", 1)
+    ktd = ca.SX.sym("ktd", 1)
+    Ix = pf[0]
+    Iy = pf[1]
+    Iz = pf[2]
+    Ixy = pf[3]
+    Ixz = pf[4]
+    Iyz = pf[5]
+    omega_0 = pf[6]
+    gg = pf[7]
+    t0 = Ixy*Iyz
+    t1 = Ixz*Iy + t0
+    t2 = Ixz*t1
+    t3 = Iyz**2
+    t4 = Iy*Iz - t3
+    t5 = Ixy*Iz
+    t6 = Ixz*Iyz
+    t7 = -t5 - t6
+    t8 = Ix*t4 + Ixy*t7 - t2
+    t9 = tau1*tau2
+    t10 = ca.cos(eta)
+    t11 = Ix*Iy
+    t12 = Ixy**2
+    t13 = t10*t12
+    t14 = ca.sin(eta)
+    t15 = t1*t14 + t10*t11 - t13
+    t16 = kd*tau1
+    t17 = t16*tau2
+    t18 = Ix*t10
+    t19 = Ixy*t10
+    t20 = Ixz*t19 + Iyz*t18 - t14*t7
+    t21 = k*t16
+    t22 = t21*tau2
+    t23 = tau1 + tau2
+    t24 = 2*omega_0
+    t25 = Iyz*t24
+    t26 = ktd*t5
+    t27 = h*t10
+    t28 = Ix*omega_0
+    t29 = Iz*omega_0
+    t30 = Iy*omega_0 - t27 + t28 - t29
+    t31 = -t30
+    t32 = Ixz*t24
+    t33 = h*t14
+    t34 = -t32 + t33
+    t35 = Iyz*t34
+    t36 = -ktd*t33 + t32 - t33
+    t37 = Iyz*t36
+    t38 = t35 + t37
+    t39 = Ixz*t34 + Iz*t30 - t24*t3
+    t40 = Ixy*t36
+    t41 = Iyz*t30
+    t42 = 2*Iy*Iyz*omega_0 - t40 - t41
+    t43 = Ixz*t42
+    t44 = Ix*t38 + Ixy*t39 + t1*t25 - t27*(-ktd*t6 - t26) - t31*t7 - t43
+    t45 = kd*tau2
+    t46 = kp*tau1
+    t47 = t46*tau2
+    t48 = t16 + t45 + t47
+    t49 = k*t45 + k*t47 + t21
+    t50 = omega_0**2
+    t51 = 3*gg
+    t52 = t50*t51
+    t53 = t2*t52
+    t54 = Ixy*t50
+    t55 = -t51*t54 - t54
+    t56 = t55*t7
+    t57 = Iz*t50
+    t58 = omega_0*t27
+    t59 = t57 + t58
+    t60 = -Iy*t50 + t59
+    t61 = t31*t39
+    t62 = Ixz*ktp
+    t63 = ktd*t25 + t62
+    t64 = t27*(Ixz*ktd*t34 - Iyz*t63 + Iz*ktd*t30 - ktp*t5)
+    t65 = t5*t50
+    t66 = Ixz*t50
+    t67 = -omega_0*t33 + t66
+    t68 = Iyz*t67
+    t69 = Ix*t50
+    t70 = t51*t69
+    t71 = 3*Iy*gg*t50 - t70
+    t72 = Ixy*t71
+    t73 = t24*t35 + t52*t6 - t65 + t68 - t72
+    t74 = Iyz*t50
+    t75 = ktp*t33
+    t76 = t51*t74
+    t77 = t74 - t75 + t76
+    t78 = t51*t57 + t59 - t69 - t70
+    t79 = Iy*t71 + Iyz*t77 + Iz*t78 + ktd*t27*t29 + t3*t52 - t34*t36
+    t80 = ktd*t58
+    t81 = Ixy*t77
+    t82 = Ixz*t78 + Ixz*t80 - Iy*t67 + t0*t50 + t30*t36 - t81
+    t83 = Ixz*t82
+    t84 = Ix*t79 + Ixy*t73 + 2*Iyz*omega_0*t42 + t4*t60 - t53 - t56 - t61 - t64 - t83
+    t85 = t10**2
+    t86 = h*t85
+    t87 = ktd*t86
+    t88 = Ixy*t87 + t14*t42 + t19*t30 + t19*t31
+    t89 = t10*t24
+    t90 = t10*t30
+    t91 = -Ixz*t90 - t0*t89 - t14*t39 - t18*t34
+    t92 = kp*tau2
+    t93 = kd + t46 + t92
+    t94 = k*kd + k*t46 + k*t92 + knut
+    t95 = t39*t55
+    t96 = t43*t52
+    t97 = Iz*h*ktp*omega_0*t10 - t34*t77 - t37*t52
+    t98 = omega_0**3
+    t99 = t34*t67
+    t100 = t30*t71
+    t101 = 6*gg*t3*t98 + t100 - t99
+    t102 = t31*t73
+    t103 = ktd*t72
+    t104 = -ktd*t67 + ktp*t25
+    t105 = t27*(3*Ixz*Iyz*gg*ktd*t50 - Iyz*t104 + Iz*ktp*t30 - t103 - t26*t50 + t34*t63)
+    t106 = t25*t78 + t30*t77 - t40*t50 + t58*t63
+    t107 = Ixz*t106
+    t108 = Ix*t97 + Ixy*t101 + 2*Iyz*omega_0*t82 - t102 - t105 - t107 + t38*t60 - t95 - t96
+    t109 = t10*t60
+    t110 = omega_0*t87 + t10*t78
+    t111 = Ix*t110 + Iy*t109 - t13*t50 + t14*t82 + t19*t55 - t27*(ktd*t10*t30 - ktp*t19) - t31*t90
+    t112 = t19*t66
+    t113 = Iyz*t109 + t112*t51 + t112 - t14*t73 - t18*t76 + t41*t89
+    t114 = k*kp
+    t115 = t51*t66
+    t116 = -2*t0*t10*t98 - t101*t14 - t109*t34 - t115*t90
+    t117 = ktp*t86
+    t118 = t10*t54
+    t119 = t106*t14 + t117*t28 + t118*t31 - t27*(-ktd*t118 + ktp*t10*t30) - t55*t90
+    t120 = t67*t76
+    t121 = t50*t72
+    t122 = -t120 - t121
+    t123 = t55*t73
+    t124 = t101*t31
+    t125 = t71*t78 + t71*t80 - t76*t77
+    t126 = h*omega_0*t10*t104 - t50*t81 - t67*t78
+    t127 = Ixz*t126
+    t128 = t115*t82
+    t129 = t27*(ktd*t100 - ktp*t65 + ktp*t68 - ktp*t72 + t104*t34 + t63*t76)
+    t130 = Ix*t125 + Ixy*t122 + 2*Iyz*omega_0*t106 - t123 - t124 - t127 - t128 - t129 + t60*t79
+    t131 = 3*Ixy*Ixz*gg*omega_0**4*t10 - t109*t76 - t122*t14
+    t132 = t110*t60 + t117*t54 + t118*t55 + t126*t14
+    t133 = t62*t67
+    t134 = ktp*t71
+    t135 = -t101*t55 - t106*t115 - t122*t31 + t126*t25 + t133*t58 + t134*t27*t28 - t27*(3*Iyz*gg*t104*t50 + ktp*t30*t71 - ktp*t99 - t103*t50) + t60*t97
+    t136 = h*ktp*omega_0*t60*t85 - omega_0*t10*t67*t75
+    t137 = 2*ktp*t27*t67*t74
+    t138 = t27*(-ktp*t120 - ktp*t121)
+    t139 = t122*t55
+    t140 = t115*t126
+    t141 = t125*t60 - t137 - t138 - t139 - t140
+    t142 = t133*t27*t51*t98 + t134*t58*t60
+    t143 = Ix + Iy + Iz
+    t144 = Ixz**2
+    t145 = Iy/2
+    t146 = Ix/2
+    t147 = Iz/2
+    t148 = t146 + t147
+    t149 = -t145 + t148
+    t150 = t145 + t146 - t147
+    t151 = t145 - t146 + t147
+    t152 = -t149*t150 + t3
+    t153 = t12 + t144
+    t154 = -Ix*Iy - Ix*Iz - Iy*Iz + t153 + t3
+    coeffs_out = ca.vertcat(t8*t9, t15*t17 + t20*t22 + t23*t8 + t44*t9, t15*t48 + t17*t88 + t20*t49 + t22*t91 + t23*t44 + t8 + t84*t9, t108*t9 + t111*t17 + t113*t22 + t15*t93 + t20*t94 + t23*t84 + t44 + t48*t88 + t49*t91, Ix*t79 + Ixy*t73 + kp*t15 + t108*t23 + t111*t48 + t113*t49 + t114*t20 + t116*t22 + t119*t17 + t130*t9 + t25*t42 + t4*t60 - t53 - t56 - t61 - t64 - t83 + t88*t93 + t91*t94, Ix*t97 + Ixy*t101 + kp*t88 - t102 - t105 - t107 + t111*t93 + t113*t94 + t114*t91 + t116*t49 + t119*t48 + t130*t23 + t131*t22 + t132*t17 + t135*t9 + t25*t82 + t38*t60 - t95 - t96, Ix*t125 + Ixy*t122 + kp*t111 + t106*t25 + t113*t114 + t116*t94 + t119*t93 - t123 - t124 - t127 - t128 - t129 + t131*t49 + t132*t48 + t135*t23 + t136*t17 + t141*t9 + t60*t79, kp*t119 + t114*t116 + t131*t94 + t132*t93 + t135 + t136*t48 + t141*t23 + t142*t9, kp*t132 + t114*t131 + t125*t60 + t136*t93 - t137 - t138 - t139 - t140 + t142*t23, kp*t136 + t142)
+    return ca.Function(
+        "charpoly_tilt_full",
+        [pf, h, eta, kp, kd, k, knut, tau1, tau2, ktp, ktd, ],
+        [coeffs_out, ],
+        ["pf", "h", "eta", "kp", "kd", "k", "knut", "tau1", "tau2", "ktp", "ktd", ],
+        ["coeffs", ],
+    )
+
+
+charpoly_tilt_full = _build_charpoly_tilt_full()
+
+
 CTRL_PARAM_NAMES = ['kp', 'kd', 'k', 'knut', 'tau1', 'tau2', 'tau_d', 'dt', 'hdot_max', 'omega_pw']
 CTRL_COEF_NAMES = ['k', 'pd_b0', 'pd_b1', 'pd_a1', 'nut_b0', 'nut_b2', 'nut_a1', 'nut_a2']
 CTRL_MEM_NAMES = ['pd_w1', 'nut_w1', 'nut_w2']
@@ -2133,6 +3112,443 @@ DOCS = {'dynamics': {'description': "Nonlinear model x' = f(x, u): exact Euler-a
                                                       ('coeffs[6]', 'torque^3 s^2'),
                                                       ('coeffs[7]', 'torque^3 s'),
                                                       ('coeffs[8]', 'torque^3'))},)},
+ 'linear_model_tilt': {'description': 'Linear model with the tilt deviation as a state (the '
+                                      'wheel-tilt loop, beyond the paper) about the orbit '
+                                      "frame and the pivot angle eta: z_t' = A z_t + B u + c, "
+                                      "z_t = [psi, phi, theta, psi', phi', theta', delta_eta], "
+                                      'u as for dynamics. The first six rows are '
+                                      "linear_model's; the column of delta_eta is d c / d eta "
+                                      '(the tilt changes the constant torque, e.g. the roll '
+                                      'torque omega_0 h cos(eta) delta_eta), the row of '
+                                      "delta_eta is delta_eta' = eta_dot. Products of "
+                                      "delta_eta with q, q' or u are dropped (second order).",
+                       'inputs': ({'name': 'p',
+                                   'shape': (5, 1),
+                                   'doc': 'parameters [Ix, Iy, Iz, Ixz, omega_0]: inertia (1) '
+                                          'of the whole spacecraft, rotor included [torque '
+                                          's^2], and orbit rate [rad/s]',
+                                   'elements': (('Ix', 'torque s^2'),
+                                                ('Iy', 'torque s^2'),
+                                                ('Iz', 'torque s^2'),
+                                                ('Ixz', 'torque s^2'),
+                                                ('omega_0', 'rad/s'))},
+                                  {'name': 'h',
+                                   'shape': (1, 1),
+                                   'doc': "wheel angular momentum, the rotor's spin momentum "
+                                          'relative to the body (sign: spin direction) [torque '
+                                          's]',
+                                   'elements': (('h', 'torque s'),)},
+                                  {'name': 'eta',
+                                   'shape': (1, 1),
+                                   'doc': 'pivot angle about roll, the reference of delta_eta '
+                                          '[rad]',
+                                   'elements': (('eta', 'rad'),)}),
+                       'outputs': ({'name': 'A',
+                                    'shape': (7, 7),
+                                    'doc': "state matrix, row-major [units of z_t' per unit of "
+                                           'z_t]',
+                                    'elements': (('A[0,0]', '1/s'),
+                                                 ('A[0,1]', '1/s'),
+                                                 ('A[0,2]', '1/s'),
+                                                 ('A[0,3]', '-'),
+                                                 ('A[0,4]', '-'),
+                                                 ('A[0,5]', '-'),
+                                                 ('A[0,6]', '1/s'),
+                                                 ('A[1,0]', '1/s'),
+                                                 ('A[1,1]', '1/s'),
+                                                 ('A[1,2]', '1/s'),
+                                                 ('A[1,3]', '-'),
+                                                 ('A[1,4]', '-'),
+                                                 ('A[1,5]', '-'),
+                                                 ('A[1,6]', '1/s'),
+                                                 ('A[2,0]', '1/s'),
+                                                 ('A[2,1]', '1/s'),
+                                                 ('A[2,2]', '1/s'),
+                                                 ('A[2,3]', '-'),
+                                                 ('A[2,4]', '-'),
+                                                 ('A[2,5]', '-'),
+                                                 ('A[2,6]', '1/s'),
+                                                 ('A[3,0]', '1/s^2'),
+                                                 ('A[3,1]', '1/s^2'),
+                                                 ('A[3,2]', '1/s^2'),
+                                                 ('A[3,3]', '1/s'),
+                                                 ('A[3,4]', '1/s'),
+                                                 ('A[3,5]', '1/s'),
+                                                 ('A[3,6]', '1/s^2'),
+                                                 ('A[4,0]', '1/s^2'),
+                                                 ('A[4,1]', '1/s^2'),
+                                                 ('A[4,2]', '1/s^2'),
+                                                 ('A[4,3]', '1/s'),
+                                                 ('A[4,4]', '1/s'),
+                                                 ('A[4,5]', '1/s'),
+                                                 ('A[4,6]', '1/s^2'),
+                                                 ('A[5,0]', '1/s^2'),
+                                                 ('A[5,1]', '1/s^2'),
+                                                 ('A[5,2]', '1/s^2'),
+                                                 ('A[5,3]', '1/s'),
+                                                 ('A[5,4]', '1/s'),
+                                                 ('A[5,5]', '1/s'),
+                                                 ('A[5,6]', '1/s^2'),
+                                                 ('A[6,0]', '1/s'),
+                                                 ('A[6,1]', '1/s'),
+                                                 ('A[6,2]', '1/s'),
+                                                 ('A[6,3]', '-'),
+                                                 ('A[6,4]', '-'),
+                                                 ('A[6,5]', '-'),
+                                                 ('A[6,6]', '1/s'))},
+                                   {'name': 'B',
+                                    'shape': (7, 5),
+                                    'doc': "input matrix, row-major [units of z_t' per unit of "
+                                           'u]',
+                                    'elements': (('B[0,0]', 'rad/(torque s)'),
+                                                 ('B[0,1]', '-'),
+                                                 ('B[0,2]', 'rad/(torque s)'),
+                                                 ('B[0,3]', 'rad/(torque s)'),
+                                                 ('B[0,4]', 'rad/(torque s)'),
+                                                 ('B[1,0]', 'rad/(torque s)'),
+                                                 ('B[1,1]', '-'),
+                                                 ('B[1,2]', 'rad/(torque s)'),
+                                                 ('B[1,3]', 'rad/(torque s)'),
+                                                 ('B[1,4]', 'rad/(torque s)'),
+                                                 ('B[2,0]', 'rad/(torque s)'),
+                                                 ('B[2,1]', '-'),
+                                                 ('B[2,2]', 'rad/(torque s)'),
+                                                 ('B[2,3]', 'rad/(torque s)'),
+                                                 ('B[2,4]', 'rad/(torque s)'),
+                                                 ('B[3,0]', 'rad/(torque s^2)'),
+                                                 ('B[3,1]', '1/s'),
+                                                 ('B[3,2]', 'rad/(torque s^2)'),
+                                                 ('B[3,3]', 'rad/(torque s^2)'),
+                                                 ('B[3,4]', 'rad/(torque s^2)'),
+                                                 ('B[4,0]', 'rad/(torque s^2)'),
+                                                 ('B[4,1]', '1/s'),
+                                                 ('B[4,2]', 'rad/(torque s^2)'),
+                                                 ('B[4,3]', 'rad/(torque s^2)'),
+                                                 ('B[4,4]', 'rad/(torque s^2)'),
+                                                 ('B[5,0]', 'rad/(torque s^2)'),
+                                                 ('B[5,1]', '1/s'),
+                                                 ('B[5,2]', 'rad/(torque s^2)'),
+                                                 ('B[5,3]', 'rad/(torque s^2)'),
+                                                 ('B[5,4]', 'rad/(torque s^2)'),
+                                                 ('B[6,0]', 'rad/(torque s)'),
+                                                 ('B[6,1]', '-'),
+                                                 ('B[6,2]', 'rad/(torque s)'),
+                                                 ('B[6,3]', 'rad/(torque s)'),
+                                                 ('B[6,4]', 'rad/(torque s)'))},
+                                   {'name': 'c',
+                                    'shape': (7, 1),
+                                    'doc': "constant term, z_t' at z_t = 0, u = 0 [units of "
+                                           "z_t']",
+                                    'elements': (('c[0]', 'rad/s'),
+                                                 ('c[1]', 'rad/s'),
+                                                 ('c[2]', 'rad/s'),
+                                                 ('c[3]', 'rad/s^2'),
+                                                 ('c[4]', 'rad/s^2'),
+                                                 ('c[5]', 'rad/s^2'),
+                                                 ('c[6]', 'rad/s'))})},
+ 'charpoly_tilt': {'description': 'Closed-loop characteristic polynomial of the combined law '
+                                  'h_dot = (KP + KD s)(theta + k phi) + K_nut s phi / ((1 + '
+                                  'tau1 s)(1 + tau2 s)) plus the wheel-tilt loop eta_dot = '
+                                  "K_tp phi + K_td phi' (beyond the paper) on the linear model "
+                                  'of (8)-(10) (linear_model_tilt), with the tilt deviation as '
+                                  'a state: (1 + tau1 s)(1 + tau2 s) det of the 4 x 4 '
+                                  'polynomial matrix of q and delta_eta. Degree 9, leading '
+                                  'coefficient det(I) tau1 tau2; at K_tp = K_td = 0 it is s '
+                                  'times charpoly_combined.',
+                   'inputs': ({'name': 'p',
+                               'shape': (5, 1),
+                               'doc': 'parameters [Ix, Iy, Iz, Ixz, omega_0]: inertia (1) of '
+                                      'the whole spacecraft, rotor included [torque s^2], and '
+                                      'orbit rate [rad/s]',
+                               'elements': (('Ix', 'torque s^2'),
+                                            ('Iy', 'torque s^2'),
+                                            ('Iz', 'torque s^2'),
+                                            ('Ixz', 'torque s^2'),
+                                            ('omega_0', 'rad/s'))},
+                              {'name': 'h',
+                               'shape': (1, 1),
+                               'doc': "wheel angular momentum, the rotor's spin momentum "
+                                      'relative to the body (sign: spin direction) [torque s]',
+                               'elements': (('h', 'torque s'),)},
+                              {'name': 'eta',
+                               'shape': (1, 1),
+                               'doc': 'pivot angle about roll, the reference of delta_eta '
+                                      '[rad]',
+                               'elements': (('eta', 'rad'),)},
+                              {'name': 'kp',
+                               'shape': (1, 1),
+                               'doc': 'proportional gain KP [torque/rad]',
+                               'elements': (('kp', 'torque/rad'),)},
+                              {'name': 'kd',
+                               'shape': (1, 1),
+                               'doc': 'derivative gain KD [torque s/rad]',
+                               'elements': (('kd', 'torque s/rad'),)},
+                              {'name': 'k',
+                               'shape': (1, 1),
+                               'doc': 'roll weight k, (25) [-]',
+                               'elements': (('k', '-'),)},
+                              {'name': 'knut',
+                               'shape': (1, 1),
+                               'doc': 'network gain K_nut, (37) [torque s/rad]',
+                               'elements': (('knut', 'torque s/rad'),)},
+                              {'name': 'tau1',
+                               'shape': (1, 1),
+                               'doc': 'network time constant tau1 [s]',
+                               'elements': (('tau1', 's'),)},
+                              {'name': 'tau2',
+                               'shape': (1, 1),
+                               'doc': 'network time constant tau2 [s]',
+                               'elements': (('tau2', 's'),)},
+                              {'name': 'ktp',
+                               'shape': (1, 1),
+                               'doc': 'wheel-tilt gain K_tp on roll, eta_dot = K_tp phi + K_td '
+                                      "phi' [1/s]",
+                               'elements': (('ktp', '1/s'),)},
+                              {'name': 'ktd',
+                               'shape': (1, 1),
+                               'doc': 'wheel-tilt gain K_td on the roll rate [-]',
+                               'elements': (('ktd', '-'),)}),
+                   'outputs': ({'name': 'coeffs',
+                                'shape': (10, 1),
+                                'doc': 'coefficients, descending powers of s [coefficient of '
+                                       's^n: torque^3 s^(n-1)]',
+                                'elements': (('coeffs[0]', 'torque^3 s^8'),
+                                             ('coeffs[1]', 'torque^3 s^7'),
+                                             ('coeffs[2]', 'torque^3 s^6'),
+                                             ('coeffs[3]', 'torque^3 s^5'),
+                                             ('coeffs[4]', 'torque^3 s^4'),
+                                             ('coeffs[5]', 'torque^3 s^3'),
+                                             ('coeffs[6]', 'torque^3 s^2'),
+                                             ('coeffs[7]', 'torque^3 s'),
+                                             ('coeffs[8]', 'torque^3'),
+                                             ('coeffs[9]', 'torque^3/s'))},)},
+ 'linear_model_tilt_full': {'description': 'Linear model with the tilt deviation as a state '
+                                           '(the wheel-tilt loop, beyond the paper) about the '
+                                           "orbit frame and the pivot angle eta: z_t' = A z_t "
+                                           "+ B u + c, z_t = [psi, phi, theta, psi', phi', "
+                                           "theta', delta_eta], u as for dynamics. The first "
+                                           "six rows are linear_model_full's; the column of "
+                                           'delta_eta is d c / d eta (the tilt changes the '
+                                           'constant torque, e.g. the roll torque omega_0 h '
+                                           'cos(eta) delta_eta), the row of delta_eta is '
+                                           "delta_eta' = eta_dot. Products of delta_eta with "
+                                           "q, q' or u are dropped (second order).",
+                            'inputs': ({'name': 'pf',
+                                        'shape': (8, 1),
+                                        'doc': 'parameters [Ix, Iy, Iz, Ixy, Ixz, Iyz, '
+                                               'omega_0, gg]: inertia tensor [[Ix, -Ixy, '
+                                               '-Ixz], [-Ixy, Iy, -Iyz], [-Ixz, -Iyz, Iz]] of '
+                                               'the whole spacecraft, rotor included [torque '
+                                               's^2], orbit rate [rad/s], and the scale of the '
+                                               'gravity-gradient torque 3 omega_0^2 r x (I r) '
+                                               "(0: the paper's model, 1: physical) [-]",
+                                        'elements': (('Ix', 'torque s^2'),
+                                                     ('Iy', 'torque s^2'),
+                                                     ('Iz', 'torque s^2'),
+                                                     ('Ixy', 'torque s^2'),
+                                                     ('Ixz', 'torque s^2'),
+                                                     ('Iyz', 'torque s^2'),
+                                                     ('omega_0', 'rad/s'),
+                                                     ('gg', '-'))},
+                                       {'name': 'h',
+                                        'shape': (1, 1),
+                                        'doc': "wheel angular momentum, the rotor's spin "
+                                               'momentum relative to the body (sign: spin '
+                                               'direction) [torque s]',
+                                        'elements': (('h', 'torque s'),)},
+                                       {'name': 'eta',
+                                        'shape': (1, 1),
+                                        'doc': 'pivot angle about roll, the reference of '
+                                               'delta_eta [rad]',
+                                        'elements': (('eta', 'rad'),)}),
+                            'outputs': ({'name': 'A',
+                                         'shape': (7, 7),
+                                         'doc': "state matrix, row-major [units of z_t' per "
+                                                'unit of z_t]',
+                                         'elements': (('A[0,0]', '1/s'),
+                                                      ('A[0,1]', '1/s'),
+                                                      ('A[0,2]', '1/s'),
+                                                      ('A[0,3]', '-'),
+                                                      ('A[0,4]', '-'),
+                                                      ('A[0,5]', '-'),
+                                                      ('A[0,6]', '1/s'),
+                                                      ('A[1,0]', '1/s'),
+                                                      ('A[1,1]', '1/s'),
+                                                      ('A[1,2]', '1/s'),
+                                                      ('A[1,3]', '-'),
+                                                      ('A[1,4]', '-'),
+                                                      ('A[1,5]', '-'),
+                                                      ('A[1,6]', '1/s'),
+                                                      ('A[2,0]', '1/s'),
+                                                      ('A[2,1]', '1/s'),
+                                                      ('A[2,2]', '1/s'),
+                                                      ('A[2,3]', '-'),
+                                                      ('A[2,4]', '-'),
+                                                      ('A[2,5]', '-'),
+                                                      ('A[2,6]', '1/s'),
+                                                      ('A[3,0]', '1/s^2'),
+                                                      ('A[3,1]', '1/s^2'),
+                                                      ('A[3,2]', '1/s^2'),
+                                                      ('A[3,3]', '1/s'),
+                                                      ('A[3,4]', '1/s'),
+                                                      ('A[3,5]', '1/s'),
+                                                      ('A[3,6]', '1/s^2'),
+                                                      ('A[4,0]', '1/s^2'),
+                                                      ('A[4,1]', '1/s^2'),
+                                                      ('A[4,2]', '1/s^2'),
+                                                      ('A[4,3]', '1/s'),
+                                                      ('A[4,4]', '1/s'),
+                                                      ('A[4,5]', '1/s'),
+                                                      ('A[4,6]', '1/s^2'),
+                                                      ('A[5,0]', '1/s^2'),
+                                                      ('A[5,1]', '1/s^2'),
+                                                      ('A[5,2]', '1/s^2'),
+                                                      ('A[5,3]', '1/s'),
+                                                      ('A[5,4]', '1/s'),
+                                                      ('A[5,5]', '1/s'),
+                                                      ('A[5,6]', '1/s^2'),
+                                                      ('A[6,0]', '1/s'),
+                                                      ('A[6,1]', '1/s'),
+                                                      ('A[6,2]', '1/s'),
+                                                      ('A[6,3]', '-'),
+                                                      ('A[6,4]', '-'),
+                                                      ('A[6,5]', '-'),
+                                                      ('A[6,6]', '1/s'))},
+                                        {'name': 'B',
+                                         'shape': (7, 5),
+                                         'doc': "input matrix, row-major [units of z_t' per "
+                                                'unit of u]',
+                                         'elements': (('B[0,0]', 'rad/(torque s)'),
+                                                      ('B[0,1]', '-'),
+                                                      ('B[0,2]', 'rad/(torque s)'),
+                                                      ('B[0,3]', 'rad/(torque s)'),
+                                                      ('B[0,4]', 'rad/(torque s)'),
+                                                      ('B[1,0]', 'rad/(torque s)'),
+                                                      ('B[1,1]', '-'),
+                                                      ('B[1,2]', 'rad/(torque s)'),
+                                                      ('B[1,3]', 'rad/(torque s)'),
+                                                      ('B[1,4]', 'rad/(torque s)'),
+                                                      ('B[2,0]', 'rad/(torque s)'),
+                                                      ('B[2,1]', '-'),
+                                                      ('B[2,2]', 'rad/(torque s)'),
+                                                      ('B[2,3]', 'rad/(torque s)'),
+                                                      ('B[2,4]', 'rad/(torque s)'),
+                                                      ('B[3,0]', 'rad/(torque s^2)'),
+                                                      ('B[3,1]', '1/s'),
+                                                      ('B[3,2]', 'rad/(torque s^2)'),
+                                                      ('B[3,3]', 'rad/(torque s^2)'),
+                                                      ('B[3,4]', 'rad/(torque s^2)'),
+                                                      ('B[4,0]', 'rad/(torque s^2)'),
+                                                      ('B[4,1]', '1/s'),
+                                                      ('B[4,2]', 'rad/(torque s^2)'),
+                                                      ('B[4,3]', 'rad/(torque s^2)'),
+                                                      ('B[4,4]', 'rad/(torque s^2)'),
+                                                      ('B[5,0]', 'rad/(torque s^2)'),
+                                                      ('B[5,1]', '1/s'),
+                                                      ('B[5,2]', 'rad/(torque s^2)'),
+                                                      ('B[5,3]', 'rad/(torque s^2)'),
+                                                      ('B[5,4]', 'rad/(torque s^2)'),
+                                                      ('B[6,0]', 'rad/(torque s)'),
+                                                      ('B[6,1]', '-'),
+                                                      ('B[6,2]', 'rad/(torque s)'),
+                                                      ('B[6,3]', 'rad/(torque s)'),
+                                                      ('B[6,4]', 'rad/(torque s)'))},
+                                        {'name': 'c',
+                                         'shape': (7, 1),
+                                         'doc': "constant term, z_t' at z_t = 0, u = 0 [units "
+                                                "of z_t']",
+                                         'elements': (('c[0]', 'rad/s'),
+                                                      ('c[1]', 'rad/s'),
+                                                      ('c[2]', 'rad/s'),
+                                                      ('c[3]', 'rad/s^2'),
+                                                      ('c[4]', 'rad/s^2'),
+                                                      ('c[5]', 'rad/s^2'),
+                                                      ('c[6]', 'rad/s'))})},
+ 'charpoly_tilt_full': {'description': 'Closed-loop characteristic polynomial of the combined '
+                                       'law h_dot = (KP + KD s)(theta + k phi) + K_nut s phi / '
+                                       '((1 + tau1 s)(1 + tau2 s)) plus the wheel-tilt loop '
+                                       "eta_dot = K_tp phi + K_td phi' (beyond the paper) on "
+                                       'the general linear model (linear_model_tilt_full), '
+                                       'with the tilt deviation as a state: (1 + tau1 s)(1 + '
+                                       'tau2 s) det of the 4 x 4 polynomial matrix of q and '
+                                       'delta_eta. Degree 9, leading coefficient det(I) tau1 '
+                                       'tau2; at K_tp = K_td = 0 it is s times '
+                                       'charpoly_combined_full.',
+                        'inputs': ({'name': 'pf',
+                                    'shape': (8, 1),
+                                    'doc': 'parameters [Ix, Iy, Iz, Ixy, Ixz, Iyz, omega_0, '
+                                           'gg]: inertia tensor [[Ix, -Ixy, -Ixz], [-Ixy, Iy, '
+                                           '-Iyz], [-Ixz, -Iyz, Iz]] of the whole spacecraft, '
+                                           'rotor included [torque s^2], orbit rate [rad/s], '
+                                           'and the scale of the gravity-gradient torque 3 '
+                                           "omega_0^2 r x (I r) (0: the paper's model, 1: "
+                                           'physical) [-]',
+                                    'elements': (('Ix', 'torque s^2'),
+                                                 ('Iy', 'torque s^2'),
+                                                 ('Iz', 'torque s^2'),
+                                                 ('Ixy', 'torque s^2'),
+                                                 ('Ixz', 'torque s^2'),
+                                                 ('Iyz', 'torque s^2'),
+                                                 ('omega_0', 'rad/s'),
+                                                 ('gg', '-'))},
+                                   {'name': 'h',
+                                    'shape': (1, 1),
+                                    'doc': "wheel angular momentum, the rotor's spin momentum "
+                                           'relative to the body (sign: spin direction) '
+                                           '[torque s]',
+                                    'elements': (('h', 'torque s'),)},
+                                   {'name': 'eta',
+                                    'shape': (1, 1),
+                                    'doc': 'pivot angle about roll, the reference of delta_eta '
+                                           '[rad]',
+                                    'elements': (('eta', 'rad'),)},
+                                   {'name': 'kp',
+                                    'shape': (1, 1),
+                                    'doc': 'proportional gain KP [torque/rad]',
+                                    'elements': (('kp', 'torque/rad'),)},
+                                   {'name': 'kd',
+                                    'shape': (1, 1),
+                                    'doc': 'derivative gain KD [torque s/rad]',
+                                    'elements': (('kd', 'torque s/rad'),)},
+                                   {'name': 'k',
+                                    'shape': (1, 1),
+                                    'doc': 'roll weight k, (25) [-]',
+                                    'elements': (('k', '-'),)},
+                                   {'name': 'knut',
+                                    'shape': (1, 1),
+                                    'doc': 'network gain K_nut, (37) [torque s/rad]',
+                                    'elements': (('knut', 'torque s/rad'),)},
+                                   {'name': 'tau1',
+                                    'shape': (1, 1),
+                                    'doc': 'network time constant tau1 [s]',
+                                    'elements': (('tau1', 's'),)},
+                                   {'name': 'tau2',
+                                    'shape': (1, 1),
+                                    'doc': 'network time constant tau2 [s]',
+                                    'elements': (('tau2', 's'),)},
+                                   {'name': 'ktp',
+                                    'shape': (1, 1),
+                                    'doc': 'wheel-tilt gain K_tp on roll, eta_dot = K_tp phi + '
+                                           "K_td phi' [1/s]",
+                                    'elements': (('ktp', '1/s'),)},
+                                   {'name': 'ktd',
+                                    'shape': (1, 1),
+                                    'doc': 'wheel-tilt gain K_td on the roll rate [-]',
+                                    'elements': (('ktd', '-'),)}),
+                        'outputs': ({'name': 'coeffs',
+                                     'shape': (10, 1),
+                                     'doc': 'coefficients, descending powers of s [coefficient '
+                                            'of s^n: torque^3 s^(n-1)]',
+                                     'elements': (('coeffs[0]', 'torque^3 s^8'),
+                                                  ('coeffs[1]', 'torque^3 s^7'),
+                                                  ('coeffs[2]', 'torque^3 s^6'),
+                                                  ('coeffs[3]', 'torque^3 s^5'),
+                                                  ('coeffs[4]', 'torque^3 s^4'),
+                                                  ('coeffs[5]', 'torque^3 s^3'),
+                                                  ('coeffs[6]', 'torque^3 s^2'),
+                                                  ('coeffs[7]', 'torque^3 s'),
+                                                  ('coeffs[8]', 'torque^3'),
+                                                  ('coeffs[9]', 'torque^3/s'))},)},
  'controller_coefficients': {'description': 'Coefficients of the discrete flight controller, '
                                             'what bm_ctrl_init computes: the PD law on pitch '
                                             'with weighted roll (25)-(27) and a derivative '

@@ -13,10 +13,10 @@ from pathlib import Path
 
 import sympy as sp
 
-from derive.emit import controller, function_docs, functions, functions_full
+from derive.emit import controller, function_docs, functions, functions_full, functions_tilt
 from derive.model import validity
 from derive.codegen import c_backend, casadi_backend, cse, render
-from derive.model.symbols import P_NAMES, PF_NAMES, U_NAMES, X_NAMES, Z_NAMES
+from derive.model.symbols import P_NAMES, PF_NAMES, U_NAMES, X_NAMES, Z_NAMES, ZT_NAMES
 
 COMMAND = "make derive"
 
@@ -27,7 +27,8 @@ CASADI_CONFIG = casadi_backend.CasadiConfig()
 
 SIZES = (("BM_NP", len(P_NAMES), "parameters p"), ("BM_NX", len(X_NAMES), "states x"),
          ("BM_NU", len(U_NAMES), "inputs u"), ("BM_NZ", len(Z_NAMES), "linear states z"),
-         ("BM_NPF", len(PF_NAMES), "parameters pf of the general model"))
+         ("BM_NPF", len(PF_NAMES), "parameters pf of the general model"),
+         (functions_tilt.NZT_MACRO, len(ZT_NAMES), "linear states z_t of the wheel-tilt loop"))
 
 
 def _constants(config=C_CONFIG):
@@ -75,7 +76,7 @@ def emit(d, out_dir, extra_c=()):
     Emits (3)-(6), (8)-(10), (19), (22), (31), (41) and the flight law (25)-(27), (37)-(38)."""
     out = Path(out_dir)
     env = render.environment()
-    specs = functions.model_functions(d) + functions_full.specs(d)
+    specs = functions.model_functions(d) + functions_full.specs(d) + functions_tilt.specs(d)
     common = dict(command=COMMAND, model_hash=d.model_hash())
     blocks = [cse.spec_block(s) for s in specs]
     c_views = [c_backend.function_view(s, b, C_CONFIG) for s, b in zip(specs, blocks)]

@@ -53,16 +53,26 @@ def _entry(name, shape, doc, elements):
 
 _Z_DOT = ("rad/s",) * 3 + ("rad/s^2",) * 3
 _Z_UNITS = ("rad",) * 3 + ("rad/s",) * 3
+#: The same for the tilt-state z_t = [z, delta_eta] (7 rows: the wheel-tilt loop).
+_ZT_DOT = _Z_DOT + ("rad/s",)
+_ZT_UNITS = _Z_UNITS + ("rad",)
 #: ``numerator / denominator`` for the units that occur in A, B and x'.
 _RATIO = {("rad/s", "rad"): "1/s", ("rad/s", "rad/s"): "-", ("rad/s^2", "rad"): "1/s^2",
           ("rad/s^2", "rad/s"): "1/s", ("rad/s", "torque"): "rad/(torque s)",
           ("rad/s^2", "torque"): "rad/(torque s^2)", ("rad", "s"): "rad/s",
           ("rad/s", "s"): "rad/s^2", ("torque s", "s"): "torque"}
-_POLY = re.compile(r"coefficient of s\^n: (.+) s\^n")
+_POLY = re.compile(r"coefficient of s\^n: (.+) s\^(?:n|\(n-(\d)\))")
 
 
 def _power(base, n):
     return base if n == 0 else f"{base} s" if n == 1 else f"{base} s^{n}"
+
+
+def _power_shifted(base, n):
+    """``base s^n`` for any integer ``n`` (negative: ``base / s^-n``)."""
+    if n >= 0:
+        return _power(base, n)
+    return f"{base}/s" if n == -1 else f"{base}/s^{-n}"
 
 
 def _output_elements(o, spec):
@@ -71,15 +81,18 @@ def _output_elements(o, spec):
     rows, cols = o.shape
     if o.name == "xdot":
         return [(n + "_dot", _RATIO[(u, "s")]) for n, u in zip(X_NAMES, X_UNITS)]
+    zdot, zunits = (_ZT_DOT, _ZT_UNITS) if rows == len(_ZT_DOT) else (_Z_DOT, _Z_UNITS)
     if o.name in ("A", "B"):
-        den = _Z_UNITS if o.name == "A" else U_UNITS
-        return [(f"{o.name}[{i},{j}]", _RATIO[(_Z_DOT[i], den[j])])
+        den = zunits if o.name == "A" else U_UNITS
+        return [(f"{o.name}[{i},{j}]", _RATIO[(zdot[i], den[j])])
                 for i in range(rows) for j in range(cols)]
     if o.name == "c":
-        return [(f"c[{i}]", _Z_DOT[i]) for i in range(rows)]
+        return [(f"c[{i}]", zdot[i]) for i in range(rows)]
     poly = _POLY.fullmatch(unit or "")
     if poly:
-        return [(f"{o.name}[{i}]", _power(poly.group(1), rows - 1 - i)) for i in range(rows)]
+        shift = int(poly.group(2) or 0)
+        return [(f"{o.name}[{i}]", _power_shifted(poly.group(1), rows - 1 - i - shift))
+                for i in range(rows)]
     return [(f"{o.name}[{i}]", unit) for i in range(o.size)]
 
 

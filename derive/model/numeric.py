@@ -7,10 +7,12 @@ from fractions import Fraction
 import sympy as sp
 
 from derive.model import rigid_body as model, validity
-from derive.model.symbols import Ix, Iy, Iz, Ixz, eta, h, k, kd, knut, kp, s, tau1, tau2, w0
+from derive.model.symbols import (Ix, Iy, Iz, Ixz, eta, h, k, kd, knut, kp, ktd, ktp, s, tau1,
+                                  tau2, w0)
 
 SYMBOLS = {"Ix": Ix, "Iy": Iy, "Iz": Iz, "Ixz": Ixz, "omega_0": w0, "h": h, "eta": eta,
-           "kp": kp, "kd": kd, "k": k, "knut": knut, "tau1": tau1, "tau2": tau2}
+           "kp": kp, "kd": kd, "k": k, "knut": knut, "tau1": tau1, "tau2": tau2,
+           "ktp": ktp, "ktd": ktd}
 
 
 def rational(x):

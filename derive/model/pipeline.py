@@ -12,7 +12,8 @@ from typing import Dict
 
 import sympy as sp
 
-from derive.model import closed_loop, euler, kinematics, linearize, rigid_body as model, transfer
+from derive.model import (closed_loop, euler, kinematics, linearize, rigid_body as model, tilt,
+                          transfer)
 from derive.model.symbols import PAPER_CASE, Q, QD
 
 
@@ -50,6 +51,12 @@ class Derivation:
     P_full: sp.Matrix = None
     g_full: sp.Matrix = None
     cl_comb_full: list = None           # coefficients, descending s, unexpanded
+    # the wheel-tilt loop (beyond the paper): the tilt deviation as a state,
+    # derived in general; the paper's fields by PAPER_CASE
+    state_space_tilt_full: tuple = None  # A_t (7x7), B_t (7x5), c_t (7)
+    state_space_tilt: tuple = None
+    cl_tilt_full: list = None           # 10 coefficients, descending s, unexpanded
+    cl_tilt: list = None                # the paper's, each coefficient expanded
     times: Dict[str, float] = field(default_factory=dict)
 
     def model_hash(self):
@@ -109,6 +116,17 @@ def _linear_stage(d):
     d.state_space_full = d.lin_full.state_space_adjugate()
 
 
+def _tilt_stage(d):
+    """The wheel-tilt loop (beyond the paper): the tilt-state model and the
+    characteristic polynomial of the combined law plus the tilt loop, derived
+    once for the general model; the paper's by substitution."""
+    d.state_space_tilt_full = tilt.tilt_state_space(d.state_space_full)
+    d.state_space_tilt = tilt.tilt_state_space(d.state_space)   # of PAPER_CASE's (8)-(10)
+    e, g_e = tilt.tilt_terms(d.lin_full)
+    d.cl_tilt_full = tilt.charpoly_tilt_coefficients(d.P_full, d.g_full, e, g_e)
+    d.cl_tilt = [sp.expand(paper_case(c)) for c in d.cl_tilt_full]
+
+
 def run(stages=None):
     """Run the symbolic pipeline: model -> Euler -> linearization ->
     polynomials -> closed loops. Returns a :class:`Derivation`.
@@ -143,5 +161,6 @@ def run(stages=None):
         d.cl_nut_eta = closed_loop.charpoly_nutation_general(d.P, d.g)
         d.cl_comb_eta = closed_loop.charpoly_combined_general(d.P, d.g)
         d.cl_comb_full = transfer.combined_charpoly_coefficients(d.P_full, d.g_full)
+        _tilt_stage(d)
     d.times = dict(st.times)
     return d

@@ -75,6 +75,11 @@ X_NAMES = ("psi", "phi", "theta", "wx", "wy", "wz", "h", "eta")
 U_NAMES = ("h_dot", "eta_dot", "Tx", "Ty", "Tz")
 Z_NAMES = ("psi", "phi", "theta", "psi_dot", "phi_dot", "theta_dot")
 
+#: The linear state with the tilt deviation (the wheel-tilt loop, beyond the
+#: paper): ``z_t = [psi, phi, theta, psi', phi', theta', delta_eta]``,
+#: ``delta_eta`` the pivot angle's deviation from the reference ``eta``.
+ZT_NAMES = Z_NAMES + ("delta_eta",)
+
 #: Units of the elements of p, x, u, z, in the same orders. The toolkit works
 #: in any consistent units: "torque" is in-lbf or N m, so an inertia
 #: ("torque s^2") is in-lbf-s^2 or kg m^2 and a momentum ("torque s") in-lbf-s
@@ -84,6 +89,7 @@ P_UNITS = ("torque s^2", "torque s^2", "torque s^2", "torque s^2", "rad/s")
 X_UNITS = ("rad", "rad", "rad", "rad/s", "rad/s", "rad/s", "torque s", "rad")
 U_UNITS = ("torque", "rad/s", "torque", "torque", "torque")
 Z_UNITS = ("rad", "rad", "rad", "rad/s", "rad/s", "rad/s")
+ZT_UNITS = Z_UNITS + ("rad",)
 
 # --------------------------------------------------------------------------
 # The general model: all products of inertia, gravity gradient

@@ -34,7 +34,7 @@ from typing import Tuple
 import sympy as sp
 
 from derive.errors import ErrorCode, InputError
-from derive.model.symbols import (Ix, Iy, Iz, Ixy, Ixz, Iyz, gg, w0, h, eta, hdot, etadot, Tx, Ty, Tz, psi, phi, theta, wx, wy, wz, kp, kd, k, knut, tau1, tau2, theta_ref, tau_d, dt, hdot_max, omega_pw)
+from derive.model.symbols import (Ix, Iy, Iz, Ixy, Ixz, Iyz, gg, w0, h, eta, hdot, etadot, Tx, Ty, Tz, psi, phi, theta, wx, wy, wz, kp, kd, k, knut, tau1, tau2, theta_ref, tau_d, dt, hdot_max, omega_pw, ktp, ktd)
 
 
 @dataclass(frozen=True)
@@ -65,6 +65,10 @@ CONSTANTS = (
     Constant("BM_KD_MAX", 1.0e8, "torque s/rad", "largest |KD|"),
     Constant("BM_K_MAX", 1.0e4, "-", "largest |k|, roll weight"),
     Constant("BM_KNUT_MAX", 1.0e10, "torque s/rad", "largest |K_nut|"),
+    Constant("BM_KTP_MAX", 10.0, "1/s",
+             "largest |K_tp|, wheel-tilt gain on roll (BM_RATE_MAX at 1 rad of roll)"),
+    Constant("BM_KTD_MAX", 1.0e3, "-",
+             "largest |K_td|, wheel-tilt gain on the roll rate (BM_RATE_MAX at 0.01 rad/s)"),
     Constant("BM_TAU_MIN", 1.0e-6, "s", "smallest nonzero time constant"),
     Constant("BM_TAU_MAX", 1.0e6, "s", "largest time constant"),
     Constant("BM_DT_MIN", 1.0e-4, "s", "shortest sample period"),
@@ -279,6 +283,10 @@ RULES = (
          ("gains", "controller")),
     Rule("tau2", _tau_ok(tau2), _RANGE, "tau2 = 0 or in [1e-6, 1e6] s",
          ("gains", "controller")),
+    Rule("ktp", _abs_le(ktp, "BM_KTP_MAX"), _RANGE,
+         "|ktp| <= 10 (1/s; wheel-tilt gain on roll)", ("gains",)),
+    Rule("ktd", _abs_le(ktd, "BM_KTD_MAX"), _RANGE,
+         "|ktd| <= 1e3 (wheel-tilt gain on the roll rate)", ("gains",)),
     Rule("knut, tau1, tau2",
          sp.Or(sp.Eq(knut, 0), sp.And(sp.StrictGreaterThan(tau1, 0),
                                       sp.StrictGreaterThan(tau2, 0))),
@@ -321,7 +329,7 @@ SYMBOLS = {"Ix": Ix, "Iy": Iy, "Iz": Iz, "Ixz": Ixz, "Ixy": Ixy, "Iyz": Iyz, "gg
            "h_dot": hdot, "eta_dot": etadot, "Tx": Tx, "Ty": Ty, "Tz": Tz,
            "kp": kp, "kd": kd, "k": k, "knut": knut, "tau1": tau1, "tau2": tau2,
            "tau_d": tau_d, "dt": dt, "hdot_max": hdot_max, "omega_pw": omega_pw,
-           "theta_ref": theta_ref, "duration": duration}
+           "theta_ref": theta_ref, "duration": duration, "ktp": ktp, "ktd": ktd}
 _NAME = {v: n for n, v in SYMBOLS.items()}
 
 
@@ -405,6 +413,10 @@ FUNCTION_SCOPES = {
     "dynamics_full": ("model_full", "state"),
     "linear_model_full": ("model_full", "wheel"),
     "charpoly_combined_full": ("model_full", "wheel", "gains"),
+    "linear_model_tilt": ("model", "wheel"),
+    "linear_model_tilt_full": ("model_full", "wheel"),
+    "charpoly_tilt": ("model", "wheel", "gains"),
+    "charpoly_tilt_full": ("model_full", "wheel", "gains"),
 }
 
 

@@ -61,6 +61,7 @@ typedef double bm_real;
 #define BM_NU 5 /* inputs u */
 #define BM_NZ 6 /* linear states z */
 #define BM_NPF 8 /* parameters pf of the general model */
+#define BM_NZT 7 /* linear states z_t of the wheel-tilt loop */
 
 #define BM_COS_PHI_MIN BM_R(1e-06) /* smallest |cos(phi)| the Euler-angle rates accept */
 #define BM_I_MIN BM_R(0.0001) /* smallest principal moment of inertia [inertia] */
@@ -76,6 +77,8 @@ typedef double bm_real;
 #define BM_KD_MAX BM_R(100000000.0) /* largest |KD| [torque s/rad] */
 #define BM_K_MAX BM_R(10000.0) /* largest |k|, roll weight [-] */
 #define BM_KNUT_MAX BM_R(10000000000.0) /* largest |K_nut| [torque s/rad] */
+#define BM_KTP_MAX BM_R(10.0) /* largest |K_tp|, wheel-tilt gain on roll (BM_RATE_MAX at 1 rad of roll) [1/s] */
+#define BM_KTD_MAX BM_R(1000.0) /* largest |K_td|, wheel-tilt gain on the roll rate (BM_RATE_MAX at 0.01 rad/s) [-] */
 #define BM_TAU_MIN BM_R(1e-06) /* smallest nonzero time constant [s] */
 #define BM_TAU_MAX BM_R(1000000.0) /* largest time constant [s] */
 #define BM_DT_MIN BM_R(0.0001) /* shortest sample period [s] */
@@ -263,6 +266,101 @@ int bm_linear_model_full(const bm_real pf[BM_NPF], bm_real h, bm_real eta, bm_re
  * Operations after CSE: 590.
  */
 int bm_charpoly_combined_full(const bm_real pf[BM_NPF], bm_real h, bm_real eta, bm_real kp, bm_real kd, bm_real k, bm_real knut, bm_real tau1, bm_real tau2, bm_real coeffs[9]);
+
+/*
+ * bm_linear_model_tilt: Linear model with the tilt deviation as a state (the wheel-tilt loop, beyond the
+ * paper) about the orbit frame and the pivot angle eta: z_t' = A z_t + B u + c, z_t =
+ * [psi, phi, theta, psi', phi', theta', delta_eta], u as for dynamics. The first six
+ * rows are linear_model's; the column of delta_eta is d c / d eta (the tilt changes
+ * the constant torque, e.g. the roll torque omega_0 h cos(eta) delta_eta), the row of
+ * delta_eta is delta_eta' = eta_dot. Products of delta_eta with q, q' or u are dropped
+ * (second order).
+ *
+ *   p: parameters [Ix, Iy, Iz, Ixz, omega_0]: inertia (1) of the whole spacecraft, rotor included [torque s^2], and orbit rate [rad/s]
+ *   h: wheel angular momentum, the rotor's spin momentum relative to the body (sign: spin direction) [torque s]
+ *   eta: pivot angle about roll, the reference of delta_eta [rad]
+ *   A: state matrix, row-major [units of z_t' per unit of z_t]
+ *   B: input matrix, row-major [units of z_t' per unit of u]
+ *   c: constant term, z_t' at z_t = 0, u = 0 [units of z_t']
+ *
+ * Errors: BM_ERR_NULL, BM_ERR_NONFINITE, BM_ERR_INERTIA, BM_ERR_RANGE, BM_ERR_OVERFLOW.
+ * Operations after CSE: 121.
+ */
+int bm_linear_model_tilt(const bm_real p[BM_NP], bm_real h, bm_real eta, bm_real A[BM_NZT * BM_NZT], bm_real B[BM_NZT * BM_NU], bm_real c[BM_NZT]);
+
+/*
+ * bm_charpoly_tilt: Closed-loop characteristic polynomial of the combined law h_dot = (KP + KD s)(theta
+ * + k phi) + K_nut s phi / ((1 + tau1 s)(1 + tau2 s)) plus the wheel-tilt loop eta_dot
+ * = K_tp phi + K_td phi' (beyond the paper) on the linear model of (8)-(10)
+ * (linear_model_tilt), with the tilt deviation as a state: (1 + tau1 s)(1 + tau2 s)
+ * det of the 4 x 4 polynomial matrix of q and delta_eta. Degree 9, leading coefficient
+ * det(I) tau1 tau2; at K_tp = K_td = 0 it is s times charpoly_combined.
+ *
+ *   p: parameters [Ix, Iy, Iz, Ixz, omega_0]: inertia (1) of the whole spacecraft, rotor included [torque s^2], and orbit rate [rad/s]
+ *   h: wheel angular momentum, the rotor's spin momentum relative to the body (sign: spin direction) [torque s]
+ *   eta: pivot angle about roll, the reference of delta_eta [rad]
+ *   kp: proportional gain KP [torque/rad]
+ *   kd: derivative gain KD [torque s/rad]
+ *   k: roll weight k, (25) [-]
+ *   knut: network gain K_nut, (37) [torque s/rad]
+ *   tau1: network time constant tau1 [s]
+ *   tau2: network time constant tau2 [s]
+ *   ktp: wheel-tilt gain K_tp on roll, eta_dot = K_tp phi + K_td phi' [1/s]
+ *   ktd: wheel-tilt gain K_td on the roll rate [-]
+ *   coeffs: coefficients, descending powers of s [coefficient of s^n: torque^3 s^(n-1)]
+ *
+ * Errors: BM_ERR_NULL, BM_ERR_NONFINITE, BM_ERR_INERTIA, BM_ERR_RANGE, BM_ERR_OVERFLOW.
+ * Operations after CSE: 2021.
+ */
+int bm_charpoly_tilt(const bm_real p[BM_NP], bm_real h, bm_real eta, bm_real kp, bm_real kd, bm_real k, bm_real knut, bm_real tau1, bm_real tau2, bm_real ktp, bm_real ktd, bm_real coeffs[10]);
+
+/*
+ * bm_linear_model_tilt_full: Linear model with the tilt deviation as a state (the wheel-tilt loop, beyond the
+ * paper) about the orbit frame and the pivot angle eta: z_t' = A z_t + B u + c, z_t =
+ * [psi, phi, theta, psi', phi', theta', delta_eta], u as for dynamics. The first six
+ * rows are linear_model_full's; the column of delta_eta is d c / d eta (the tilt
+ * changes the constant torque, e.g. the roll torque omega_0 h cos(eta) delta_eta), the
+ * row of delta_eta is delta_eta' = eta_dot. Products of delta_eta with q, q' or u are
+ * dropped (second order).
+ *
+ *   pf: parameters [Ix, Iy, Iz, Ixy, Ixz, Iyz, omega_0, gg]: inertia tensor [[Ix, -Ixy, -Ixz], [-Ixy, Iy, -Iyz], [-Ixz, -Iyz, Iz]] of the whole spacecraft, rotor included [torque s^2], orbit rate [rad/s], and the scale of the gravity-gradient torque 3 omega_0^2 r x (I r) (0: the paper's model, 1: physical) [-]
+ *   h: wheel angular momentum, the rotor's spin momentum relative to the body (sign: spin direction) [torque s]
+ *   eta: pivot angle about roll, the reference of delta_eta [rad]
+ *   A: state matrix, row-major [units of z_t' per unit of z_t]
+ *   B: input matrix, row-major [units of z_t' per unit of u]
+ *   c: constant term, z_t' at z_t = 0, u = 0 [units of z_t']
+ *
+ * Errors: BM_ERR_NULL, BM_ERR_NONFINITE, BM_ERR_INERTIA, BM_ERR_RANGE, BM_ERR_OVERFLOW.
+ * Operations after CSE: 652.
+ */
+int bm_linear_model_tilt_full(const bm_real pf[BM_NPF], bm_real h, bm_real eta, bm_real A[BM_NZT * BM_NZT], bm_real B[BM_NZT * BM_NU], bm_real c[BM_NZT]);
+
+/*
+ * bm_charpoly_tilt_full: Closed-loop characteristic polynomial of the combined law h_dot = (KP + KD s)(theta
+ * + k phi) + K_nut s phi / ((1 + tau1 s)(1 + tau2 s)) plus the wheel-tilt loop eta_dot
+ * = K_tp phi + K_td phi' (beyond the paper) on the general linear model
+ * (linear_model_tilt_full), with the tilt deviation as a state: (1 + tau1 s)(1 + tau2
+ * s) det of the 4 x 4 polynomial matrix of q and delta_eta. Degree 9, leading
+ * coefficient det(I) tau1 tau2; at K_tp = K_td = 0 it is s times
+ * charpoly_combined_full.
+ *
+ *   pf: parameters [Ix, Iy, Iz, Ixy, Ixz, Iyz, omega_0, gg]: inertia tensor [[Ix, -Ixy, -Ixz], [-Ixy, Iy, -Iyz], [-Ixz, -Iyz, Iz]] of the whole spacecraft, rotor included [torque s^2], orbit rate [rad/s], and the scale of the gravity-gradient torque 3 omega_0^2 r x (I r) (0: the paper's model, 1: physical) [-]
+ *   h: wheel angular momentum, the rotor's spin momentum relative to the body (sign: spin direction) [torque s]
+ *   eta: pivot angle about roll, the reference of delta_eta [rad]
+ *   kp: proportional gain KP [torque/rad]
+ *   kd: derivative gain KD [torque s/rad]
+ *   k: roll weight k, (25) [-]
+ *   knut: network gain K_nut, (37) [torque s/rad]
+ *   tau1: network time constant tau1 [s]
+ *   tau2: network time constant tau2 [s]
+ *   ktp: wheel-tilt gain K_tp on roll, eta_dot = K_tp phi + K_td phi' [1/s]
+ *   ktd: wheel-tilt gain K_td on the roll rate [-]
+ *   coeffs: coefficients, descending powers of s [coefficient of s^n: torque^3 s^(n-1)]
+ *
+ * Errors: BM_ERR_NULL, BM_ERR_NONFINITE, BM_ERR_INERTIA, BM_ERR_RANGE, BM_ERR_OVERFLOW.
+ * Operations after CSE: 738.
+ */
+int bm_charpoly_tilt_full(const bm_real pf[BM_NPF], bm_real h, bm_real eta, bm_real kp, bm_real kd, bm_real k, bm_real knut, bm_real tau1, bm_real tau2, bm_real ktp, bm_real ktd, bm_real coeffs[10]);
 
 /*
  * ---------------------------------------------------------------------------
