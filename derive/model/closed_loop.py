@@ -128,7 +128,10 @@ class DampingSign:
 def damping_sign(charpoly, gain, omega_nut, values=None):
     """The sign of ``gain`` that damps nutation, the toolkit's one rule (used
     by the report, ``analyze`` and ``tune``), for ``k`` in (31) and for
-    ``K_nut`` in (41).
+    ``K_nut`` in (41); the same rule gives the sign of a wheel-tilt gain
+    ``K_tp``, ``K_td`` that damps the orbit-rate pair (beyond the paper): pass
+    the tilt loop's polynomial and ``omega_0`` as ``omega_nut`` (the pair is
+    picked by its frequency, :func:`nutation_root`).
 
     By implicit differentiation of ``CL(s, g) = 0``:
     ``ds/dg = -(dCL/dg) / (dCL/ds)`` at the nutation root of ``CL(s, 0)``
@@ -142,7 +145,8 @@ def damping_sign(charpoly, gain, omega_nut, values=None):
         Polynomial in ``s`` and ``gain``.
     gain : sympy.Symbol
     omega_nut : float
-        Frequency of the nutation pair at ``gain = 0`` (rad/s).
+        Frequency of the nutation pair at ``gain = 0`` (rad/s); ``omega_0``
+        for the orbit-rate pair.
     values : dict, optional
         Substitution for every other symbol.
 

@@ -47,7 +47,8 @@ from derive.errors import NumericalError
 from sympy.polys.matrices import DomainMatrix
 
 from derive.model import numeric
-from derive.model.symbols import k as K_SYM, knut as KNUT_SYM, s as S_SYM
+from derive.model.symbols import (k as K_SYM, knut as KNUT_SYM, ktd as KTD_SYM, ktp as KTP_SYM,
+                                  s as S_SYM)
 
 #: The one float-to-exact conversion (:func:`derive.model.numeric.rational`).
 rational = numeric.rational
@@ -421,6 +422,28 @@ def knut_stability(charpoly41, values):
     """Stable set in ``K_nut`` of the nutation-network loop (41) at the given
     ``tau1, tau2, kp, kd`` and plant (``values`` as for :func:`k_stability`)."""
     return stable_gain_set(_substituted(charpoly41, values, "knut"), KNUT_SYM)
+
+
+#: The wheel-tilt gains by name (:data:`derive.model.laws.TILT_GAIN_NAMES`).
+TILT_GAIN_SYMBOLS = {"ktp": KTP_SYM, "ktd": KTD_SYM}
+
+
+def tilt_gain_stability(charpoly_tilt, values, gain):
+    """Stable set in one wheel-tilt gain (``gain``: ``"ktp"`` for ``K_tp`` at
+    fixed ``K_td``, or ``"ktd"`` for ``K_td`` at fixed ``K_tp``) of the combined
+    law plus the tilt loop (a design option beyond the paper), every other
+    gain and the plant fixed (``values`` as for :func:`k_stability`, with
+    ``"k", "knut", "tau1", "tau2"`` and the other tilt gain).
+
+    ``charpoly_tilt`` is the degree-9 polynomial of :mod:`derive.model.tilt`
+    (``Derivation.cl_tilt`` as an expression, or the exact replay of the
+    emitted ``charpoly_tilt``). At ``K_tp = 0`` its constant coefficient
+    vanishes (the uncontrolled tilt is an integrator: a root at ``s = 0``),
+    so ``K_tp = 0`` is a boundary of kind ``"zero root"``.
+    """
+    if gain not in TILT_GAIN_SYMBOLS:
+        raise ValueError(f"gain must be one of {', '.join(TILT_GAIN_SYMBOLS)}, got {gain!r}")
+    return stable_gain_set(_substituted(charpoly_tilt, values, gain), TILT_GAIN_SYMBOLS[gain])
 
 
 def k_stable_range(charpoly31, values):

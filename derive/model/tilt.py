@@ -50,9 +50,13 @@ column ``j`` replaced by ``(g, 0)`` (:func:`charpoly_tilt_coefficients`). At
 exactly ``s`` times that of the combined law (``charpoly_combined``): the
 uncontrolled tilt is a free integrator.
 """
+from dataclasses import dataclass
+
+import numpy as np
 import sympy as sp
 
-from derive.model import laws
+from derive.errors import NumericalError
+from derive.model import closed_loop, laws
 from derive.model.symbols import U, eta, etadot, s
 
 #: Length of the tilt-state vector ``z_t = [z, delta_eta]``.
@@ -192,3 +196,134 @@ def charpoly_tilt_expr(coeffs):
     return sp.expand(sp.Add(*[c * s**(n - i) for i, c in enumerate(coeffs)]))
 
 
+
+
+# --------------------------------------------------------------------------
+# The orbit-rate pair and the nutation pair of the tilt loop (numeric)
+# --------------------------------------------------------------------------
+
+@dataclass(frozen=True)
+class TiltPoles:
+    """The two pairs of the closed loop that the tilt loop is about (beyond
+    the paper): the orbit-rate pair (the upper root nearest ``omega_0``) and
+    the nutation pair (:func:`derive.model.closed_loop.nutation_root`), their
+    damping ratios ``-Re s / |s|``, and whether every root is in the open
+    left half-plane (double precision; :mod:`derive.model.stability` decides
+    exactly)."""
+    orbit: complex
+    nutation: complex
+    zeta_orbit: float
+    zeta_nutation: float
+    stable: bool
+
+
+def poles(coeffs, omega_0, omega_nut):
+    """:class:`TiltPoles` of the polynomial with descending ``coeffs``;
+    ``omega_nut`` the open-loop nutation frequency
+    (:func:`derive.model.closed_loop.nutation_frequency`)."""
+    c = np.asarray(coeffs, float).ravel()
+    if not np.all(np.isfinite(c)):
+        raise NumericalError("the tilt loop's characteristic polynomial is not finite")
+    r = np.roots(c)
+    orb = complex(closed_loop.nutation_root(r, omega_0))
+    nut = complex(closed_loop.nutation_root(r, omega_nut))
+    return TiltPoles(orb, nut, -orb.real / abs(orb), -nut.real / abs(nut),
+                     bool(np.all(r.real < 0)))
+
+
+@dataclass(frozen=True)
+class TiltChoice:
+    """A tilt design of :func:`choose_gains`: the gains, the poles with them
+    and without the tilt loop (at ``K_tp = K_td = 0``; its root at ``s = 0``
+    is the free tilt), and the search's settings."""
+    ktp: float
+    ktd: float
+    with_tilt: TiltPoles
+    without: TiltPoles
+    nutation_loss: float
+    margin: float
+    evaluated: int
+
+
+def _grid(scale, lo, hi, n):
+    mags = scale * np.logspace(lo, hi, n)
+    return np.r_[-mags[::-1], 0.0, mags]
+
+
+def choose_gains(coeffs_of, omega_0, omega_nut, nutation_loss=0.01, margin=2.0, rounds=3):
+    """The tilt gains that maximise the orbit-rate pair's damping ratio with
+    every root in the open left half-plane, also with both tilt gains
+    multiplied by ``margin`` (a gain margin), and the nutation pair's damping
+    ratio at least ``(1 - nutation_loss)`` times its value without the tilt
+    loop (a design rule beyond the paper).
+
+    A grid search: ``K_tp`` over both signs, ``omega_0 10^-4 .. omega_0
+    10^2`` (the tilt rate per radian of roll, scaled by the orbit rate),
+    ``K_td`` over both signs, ``10^-3 .. 10`` (dimensionless), and 0; then
+    ``rounds - 1`` refinements on a finer grid around the best point.
+
+    Parameters
+    ----------
+    coeffs_of : callable
+        ``(ktp, ktd) -> 10 coefficients`` (descending), e.g. the emitted
+        ``charpoly_tilt`` at fixed plant and gains.
+    omega_0, omega_nut : float
+        Orbit rate; open-loop nutation frequency (rad/s).
+
+    Returns
+    -------
+    TiltChoice
+        ``ktp = ktd = 0`` when no tilt design meets the rule.
+    """
+    base = poles(coeffs_of(0.0, 0.0), omega_0, omega_nut)
+    floor = (1.0 - nutation_loss) * base.zeta_nutation
+    best, n = None, 0
+    kps, kds = _grid(omega_0, -4, 2, 25), _grid(1.0, -3, 1, 33)
+    for _ in range(rounds):
+        for a in kps:
+            for b in kds:
+                n += 1
+                pl = poles(coeffs_of(a, b), omega_0, omega_nut)
+                if pl.stable and pl.zeta_nutation >= floor and (
+                        best is None or pl.zeta_orbit > best[2].zeta_orbit) and \
+                        poles(coeffs_of(margin * a, margin * b), omega_0, omega_nut).stable:
+                    best = (a, b, pl)
+        if best is None:
+            break
+        a, b = best[0], best[1]
+        kps = a * np.linspace(0.7, 1.3, 13) if a != 0 else kps
+        kds = b * np.linspace(0.7, 1.3, 13) if b != 0 else kds
+    if best is None:
+        return TiltChoice(0.0, 0.0, base, base, nutation_loss, margin, n)
+    return TiltChoice(float(best[0]), float(best[1]), best[2], base, nutation_loss, margin, n)
+
+
+@dataclass(frozen=True)
+class TiltStability:
+    """Exact stable ranges and damping signs of the tilt gains
+    (:func:`exact_ranges`)."""
+    ktp_stability: object
+    ktd_stability: object
+    stable: bool
+    ktp_sign: closed_loop.DampingSign
+    ktd_sign: closed_loop.DampingSign
+
+
+def exact_ranges(charpoly, ktp, ktd, omega_0):
+    """The exact stable set in ``K_tp`` at ``K_td = ktd`` and in ``K_td`` at
+    ``K_tp = ktp`` (:func:`derive.model.stability.stable_gain_set`), the exact
+    verdict at ``(ktp, ktd)``, and the sign of each gain that damps the
+    orbit-rate pair (:func:`derive.model.closed_loop.damping_sign` at the pair
+    nearest ``omega_0``, the other tilt gain 0). Beyond the paper.
+
+    ``charpoly``: the tilt loop's polynomial in ``s``, ``K_tp``, ``K_td`` with
+    every other symbol given a rational value.
+    """
+    from derive.model import stability
+    from derive.model.symbols import ktd as KTD, ktp as KTP
+    both = sp.expand(charpoly)
+    st_p = stability.stable_gain_set(both.xreplace({KTD: stability.rational(ktd)}), KTP)
+    st_d = stability.stable_gain_set(both.xreplace({KTP: stability.rational(ktp)}), KTD)
+    sign_p = closed_loop.damping_sign(both, KTP, omega_0, {KTD: 0})
+    sign_d = closed_loop.damping_sign(both, KTD, omega_0, {KTP: 0})
+    return TiltStability(st_p, st_d, bool(st_p.contains(ktp)), sign_p, sign_d)
