@@ -82,6 +82,13 @@ BAD = {
     "tune-seed": (["tune", "--seed", "-1", "--quiet"], "seed"),
     "tune-kp0-pd": (["tune", "--kp", "0", "--tune-pd", "--quiet"], "kp"),
     "tune-budget-text": (["tune", "--budget", "many", "--quiet"], "--budget"),
+    "tune-objective": (["tune", "--objective", "pointng", "--quiet"], "--objective"),
+    "tune-metric-alone": (["tune", "--pointing-metric", "error", "--quiet"], "--pointing-metric"),
+    "tune-metric-bad": (["tune", "--objective", "pointing", "--pointing-metric", "speed",
+                         "--quiet"], "--pointing-metric"),
+    "tune-tilt-nutation": (["tune", "--tilt", "--quiet"], "--tilt"),
+    "tune-error-no-torque": (["tune", "--objective", "pointing", "--pointing-metric", "error",
+                              "--quiet"], "torque"),
 }
 FILE_EDITS = {
     "omega-huge": _sub("omega_0 = 7.2722e-5", "omega_0 = 1e300"),

@@ -40,15 +40,14 @@ POINTING_AXES = ("psi", "phi")
 OUTPUTS = ("psi", "phi", "theta")
 TORQUES = ("Tx", "Ty", "Tz")
 
-#: Decades of ``|K_tp|`` and ``|K_td|`` searched below the top of their range.
-TILT_DECADES = 6.0
-#: Top of ``|K_td|`` (dimensionless, rad/s of tilt per rad/s of roll): at 1
-#: the tilt's yaw torque ``h K_td phi'`` equals the gyroscopic coupling
-#: ``h phi'`` of the wheel; 3 of it is the top of the search.
-TILT_TD_TOP = 3.0
-#: Top of ``|K_tp|`` (1/s) in units of the nutation frequency: the loop's
-#: yaw torque ``h K_tp phi`` then rivals the gyroscopic stiffness at nutation.
-TILT_TP_TOP = 3.0
+#: The search box of the tilt gains, log10 of the magnitudes (both those
+#: of :func:`derive.model.tilt.choose_gains`): ``|K_tp|`` from 1e-4 to 1e2
+#: times the orbit rate (the tilt rate per radian of roll, on the scale of
+#: the pair it acts on), ``|K_td|`` (dimensionless) from 1e-3 to 10 (at 1 the
+#: tilt's yaw torque ``h K_td phi'`` equals the wheel's gyroscopic coupling
+#: ``h phi'``).
+TILT_KTP_DECADES = (-4.0, 2.0)
+TILT_KTD_LOG10 = (-3.0, 1.0)
 
 
 # --------------------------------------------------------------------------
@@ -296,20 +295,29 @@ def entry_extras(sc, design, tilt, box, objective):
 # --------------------------------------------------------------------------
 
 def tilt_bounds(sc):
-    """The search box of the tilt gains, their sign pairs and where the box
-    comes from: ``({"log10_abs_ktp": (lo, hi), "log10_abs_ktd": (lo, hi)},
-    [(sign K_tp, sign K_td), ...], {gain: source})``. The tops are plant
-    scales (:data:`TILT_TD_TOP`, :data:`TILT_TP_TOP` times the nutation
-    frequency), searched :data:`TILT_DECADES` decades down; every sign pair
-    is searched (each its own region)."""
-    from derive.analysis import modes, tune
-    om = modes.nutation_frequency(sc)
-    tp_hi = math.log10(TILT_TP_TOP * om)
-    td_hi = math.log10(TILT_TD_TOP)
-    b = {"log10_abs_ktp": (tp_hi - TILT_DECADES, tp_hi),
-         "log10_abs_ktd": (td_hi - TILT_DECADES, td_hi)}
-    src = {"ktp": "plant scale (nutation frequency)",
-           "ktd": "plant scale (gyroscopic coupling h phi')"}
+    """The search box of the tilt gains, their sign pairs and where they come
+    from: ``({"log10_abs_ktp": (lo, hi), "log10_abs_ktd": (lo, hi)},
+    [(sign K_tp, sign K_td), ...], {gain: source})``. The box:
+    :data:`TILT_KTP_DECADES`, :data:`TILT_KTD_LOG10`.
+
+    Every sign pair is searched. The toolkit's damping-sign rule
+    (:func:`derive.analysis.tilt.analyze_tilt`) gives the sign of each gain
+    that damps the orbit-rate pair to first order, but it does not decide
+    stability: the uncontrolled tilt is a free integrator (a root at
+    ``s = 0`` at zero tilt gains) that ``K_tp`` moves off the axis, to the
+    left for one sign only, and that sign depends on the design (for the
+    paper's spacecraft at ``k = +1`` the rule says ``K_tp < 0`` while the
+    stable ``K_tp`` are positive). The rule's signs at the configured design
+    are reported in ``bound_sources``."""
+    from derive.analysis import tilt
+    lo, hi = TILT_KTP_DECADES
+    w = math.log10(sc.omega_0)
+    b = {"log10_abs_ktp": (w + lo, w + hi), "log10_abs_ktd": TILT_KTD_LOG10}
+    a = tilt.analyze_tilt(sc.plant, sc.design, 0.0, 0.0)
+    src = {name: f"both signs searched (orbit-pair damping sign at the configured design: "
+                 f"{'none' if d.uncoupled or d.sign == 0 else format(d.sign, '+d')})"
+           for name, d in (("ktp", a.ktp_sign), ("ktd", a.ktd_sign))}
+    from derive.analysis import tune
     return b, list(tune.TILT_SIGN_PAIRS), src
 
 

@@ -1,0 +1,286 @@
+"""``tune --objective pointing``: today's objective unchanged, the pointing
+objective's figures against an independent closed loop, the wheel-tilt gains
+among the searched variables, bad options as one-line user errors.
+
+Truth is independent of the code under test: the closed loop is assembled
+here with numpy from the AD Jacobian of the nonlinear ``dynamics`` (CasADi's
+``jacobian`` of the emitted function, the wheel's tilt a state), the law
+written out here by hand; the box corners enumerated here; the periodic
+torque's phasor taken by a discrete Fourier transform of the torque seen in
+the turning orbit frame; the nutation objective compared with its JSON and
+text written by the code before the pointing objective existed
+(``tests/golden/``).
+"""
+import itertools
+import json
+import re
+from pathlib import Path
+
+import casadi as ca
+import numpy as np
+import pytest
+
+from derive.analysis import config, tune, tune_pointing
+from derive.analysis.pointing_tf import disturbance_response
+from derive.analysis.types import Design
+from derive.errors import InputError
+
+GOLDEN = Path(__file__).resolve().parent / "golden"
+EXAMPLES = ("paper", "si_example", "leo_small")
+
+
+def _load(name):
+    return config.load() if name == "paper" else config.example(name)
+
+
+# --------------------------------------------------------------------------
+# The nutation objective is today's, byte for byte
+# --------------------------------------------------------------------------
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", EXAMPLES)
+def test_nutation_objective_unchanged(name):
+    """JSON (run time aside) and text equal those of the code before the
+    pointing objective, budget 100, seed 4, on every bundled example; the
+    default and an explicit ``objective="nutation"`` alike."""
+    from derive.analysis.cli import _clean
+    sc = _load(name)
+    want = json.loads((GOLDEN / f"tune_nutation_{name}.json").read_text())
+    text = (GOLDEN / f"tune_nutation_{name}.txt").read_text().rstrip("\n")
+    for kw in ({}, {"objective": "nutation"}):
+        r = tune.tune(sc, budget=100, seed=4, **kw)
+        got = json.loads(json.dumps(_clean(r.to_json()), allow_nan=False))
+        got.pop("seconds")
+        assert got == want
+        assert re.sub(r"corners in [0-9.]+ s", "corners in <t> s",
+                      tune.format_result(r)) == text
+
+
+# --------------------------------------------------------------------------
+# An independent closed loop: AD of the nonlinear model, the law by hand
+# --------------------------------------------------------------------------
+
+def _jacobians(sc, p, h):
+    """``A (8x8), B (8x5)`` of ``dynamics`` (or ``dynamics_full``) by AD at
+    rest in the orbit frame (inertial wz = omega_0), x = [psi, phi, theta,
+    wx, wy, wz, h, eta]."""
+    from generated import casadi_model as cm
+    fn = cm.dynamics_full if sc.general else cm.dynamics
+    X, U = ca.SX.sym("x", 8), ca.SX.sym("u", 5)
+    f = fn(p, X, U)
+    J = ca.Function("J", [X, U], [ca.jacobian(f, X), ca.jacobian(f, U)])
+    x0 = [0.0, 0.0, 0.0, 0.0, 0.0, sc.omega_0, h, sc.eta]
+    A, B = J(x0, [0.0] * 5)
+    return np.array(A), np.array(B)
+
+
+def _closed_loop(sc, p, h, d, tilt=None):
+    """``(Acl, B_T)`` of the linearized nonlinear model under the combined
+    law ``h_dot = KP (theta + k phi) + KD (theta' + k phi') + G_nut(s) phi``
+    (network in controllable form) and, with ``tilt = (K_tp, K_td)``, the
+    tilt law ``eta_dot = K_tp phi + K_td phi'`` with the tilt a state.
+    State: angles, rates (, eta), the network's two states."""
+    A, B = _jacobians(sc, p, h)
+    keep = [0, 1, 2, 3, 4, 5] + ([7] if tilt is not None else [])
+    assert np.allclose(A[keep, 6], 0.0, atol=1e-12)   # h feeds nothing back at rest: dropped
+    A, B = A[np.ix_(keep, keep)], B[keep]
+    n = len(keep)
+    rates = A[:3]                                      # psi', phi', theta' as rows in the state
+    e = np.eye(n)
+    kp, kd, k, knut, t1, t2 = (d[c] for c in ("kp", "kd", "k", "knut", "tau1", "tau2"))
+    kh = kp * (e[2] + k * e[1]) + kd * (rates[2] + k * rates[1])
+    Acl = np.zeros((n + 2, n + 2))
+    Acl[:n, :n] = A + np.outer(B[:, 0], kh)
+    if tilt is not None:
+        Acl[:n, :n] += np.outer(B[:, 1], tilt[0] * e[1] + tilt[1] * rates[1])
+    Acl[:n, n + 1] = B[:, 0] * knut                    # G_nut = knut s / ((1+t1 s)(1+t2 s))
+    Acl[n, n + 1] = 1.0
+    Acl[n + 1, :n] = e[1] / (t1 * t2)
+    Acl[n + 1, n] = -1.0 / (t1 * t2)
+    Acl[n + 1, n + 1] = -(t1 + t2) / (t1 * t2)
+    BT = np.zeros((n + 2, 3))
+    BT[:n] = B[:, 2:5]
+    return Acl, BT
+
+
+def _corners(sc):
+    """Every corner of the paper's box (Ix, Iy, Iz, Ixz, h), enumerated here."""
+    names = ("Ix", "Iy", "Iz", "Ixz", "h")
+    for sg in itertools.product((-1.0, 1.0), repeat=5):
+        v = {n: getattr(sc, n) * (1 + s * sc.uncertainty[n]) for n, s in zip(names, sg)}
+        if sc.general:
+            p = [v["Ix"], v["Iy"], v["Iz"], sc.Ixy, v["Ixz"], sc.Iyz, sc.omega_0, sc.gg]
+        else:
+            p = [v["Ix"], v["Iy"], v["Iz"], v["Ixz"], sc.omega_0]
+        yield p, v["h"]
+
+
+def _eigs(sc, d, tilt=None):
+    return [np.linalg.eigvals(_closed_loop(sc, p, h, d, tilt)[0]) for p, h in _corners(sc)]
+
+
+def _zeta(ev):
+    return -ev.real / np.abs(ev)
+
+
+def _orbit(sc, ev):
+    return ev[np.abs(ev) < 2 * sc.omega_0]
+
+
+@pytest.fixture(scope="module")
+def paper():
+    return config.load()
+
+
+@pytest.fixture(scope="module")
+def pointed(paper):
+    return tune.tune(paper, budget=100, seed=0, objective="pointing")
+
+
+@pytest.fixture(scope="module")
+def tilted(paper):
+    return tune.tune(paper, budget=100, seed=0, objective="pointing", tilt=True)
+
+
+@pytest.mark.slow
+def test_pointing_damping_counts_every_pole(paper, pointed):
+    """The reported worst-case damping with the orbit pair is the minimum
+    over the corners of the damping of every eigenvalue of the AD closed
+    loop, and it is the orbit pair's (it is the smallest); the design is
+    stable at every corner by those eigenvalues, and certified."""
+    r = pointed.to_json()
+    assert r["objective"] == "pointing" and r["pointing_metric"] == "damping"
+    ev = _eigs(paper, r)
+    assert all(np.all(e.real < 0) for e in ev)
+    assert r["stable_at_all_corners"] and r["exact_hurwitz_all_corners"]
+    want = min(float(_zeta(e).min()) for e in ev)
+    assert r["worst_case_damping_ratio_with_orbit_pair"] == pytest.approx(want, rel=1e-6)
+    orbit = min(float(_zeta(_orbit(paper, e)).min()) for e in ev)
+    assert r["orbit_pair"]["worst_case_damping_ratio"] == pytest.approx(orbit, rel=1e-6)
+    # the nutation objective's figure keeps its meaning: the orbit pair excepted
+    rest = min(float(_zeta(e[np.abs(e) >= 2 * paper.omega_0]).min()) for e in ev)
+    assert r["worst_case_damping_ratio"] == pytest.approx(rest, rel=1e-6)
+
+
+@pytest.mark.slow
+def test_pointing_gains_against_the_ad_loop(paper, pointed):
+    """The reported worst-case gains per unit torque (DC and at omega_0) are
+    the maxima over the corners of |G(s)| of the AD closed loop, and the
+    emitted disturbance polynomials (the i12-dist API) agree at the nominal
+    plant."""
+    r = pointed.to_json()
+    g0, gw = [], []
+    for p, h in _corners(paper):
+        Acl, BT = _closed_loop(paper, p, h, r)
+        n = Acl.shape[0]
+        g0.append(np.abs(np.linalg.solve(-Acl, BT)[:3]))
+        gw.append(np.abs(np.linalg.solve(1j * paper.omega_0 * np.eye(n) - Acl, BT)[:3]))
+    for got, want in ((r["pointing"]["worst_case_dc_gain"], np.max(g0, axis=0)),
+                      (r["pointing"]["worst_case_gain_at_omega_0"], np.max(gw, axis=0))):
+        np.testing.assert_allclose(got, want, rtol=1e-6, atol=1e-9 * want.max())
+    fr = tune_pointing.FrequencyResponse(np.array([paper.p]), np.array([paper.h]), paper.eta)
+    row = Design.of(r).to_array()[None, :]
+    dr = disturbance_response(paper.plant, Design.of(r))
+    np.testing.assert_allclose(np.abs(fr.at(row, [0], 0.0)[0]), dr.dc_gain(), rtol=1e-7,
+                               atol=1e-9 * dr.dc_gain().max())
+    np.testing.assert_allclose(fr.at(row, [0], 1j * paper.omega_0)[0], dr.at(paper.omega_0),
+                               rtol=1e-7, atol=1e-9 * np.abs(dr.at(paper.omega_0)).max())
+
+
+def _solar(sc, T):
+    """``sc`` with an inertially fixed torque ``T`` (orbit frame at t = 0)."""
+    from dataclasses import replace
+    return replace(sc, plant=replace(sc.plant, inertial_torque=tuple(T)))
+
+
+@pytest.mark.slow
+def test_error_metric_against_the_ad_loop():
+    """The error metric on the GEO example under a solar torque: the reported
+    worst-case yaw and roll errors are the maxima over the corners of the
+    AD loop's steady-state constant offset plus the amplitude of its
+    orbit-periodic response, the torque's phasor taken here by a DFT of the
+    torque seen in the orbit frame (turning at +omega_0 about the normal)."""
+    base = config.example("si_example")
+    T = (1e-5, 4e-6, 2e-6)
+    sc = _solar(base, T)
+    r = tune.tune(sc, budget=100, seed=1, objective="pointing", pointing_metric="error").to_json()
+    assert r["pointing_metric"] == "error" and r["exact_hurwitz_all_corners"]
+    w = sc.omega_0
+    t = np.arange(64) * (2 * np.pi / w) / 64
+    v = np.array(T)
+    Tt = np.stack([np.cos(w * t) * v[0] + np.sin(w * t) * v[1],
+                   -np.sin(w * t) * v[0] + np.cos(w * t) * v[1], np.full_like(t, v[2])])
+    Tc = Tt.mean(axis=1)
+    V = 2 * (Tt * np.exp(-1j * w * t)).mean(axis=1)       # T(t) - Tc = Re(V e^{i w t})
+    worst = np.zeros(2)
+    for p, h in _corners(sc):
+        Acl, BT = _closed_loop(sc, p, h, r)
+        n = Acl.shape[0]
+        dc = np.linalg.solve(-Acl, BT)[:3] @ Tc
+        ph = np.linalg.solve(1j * w * np.eye(n) - Acl, BT)[:3] @ V
+        y = np.real(ph[:, None] * np.exp(1j * w * t))      # the periodic part, sampled
+        amp = np.abs(ph)
+        assert np.all(np.abs(y).max(axis=1) <= amp * (1 + 1e-12))
+        worst = np.maximum(worst, np.abs(dc[:2]) + amp[:2])
+    got = [r["pointing"]["worst_case_error"][a] for a in ("psi", "phi")]
+    np.testing.assert_allclose(got, worst, rtol=1e-6)
+    # and the search minimised it: no worse than the configured designs that are stable
+    for b in r["baselines"]:
+        if b["stable_at_all_corners"] and b["pointing"]:
+            assert max(got) <= max(b["pointing"]["worst_case_error"].values()) * (1 + 1e-9)
+
+
+@pytest.mark.slow
+def test_tilt_loop_among_the_searched_gains(paper, tilted):
+    """With the tilt loop: the reported tilt gains and damping are those of
+    the AD closed loop with the tilt a state (eigenvalues here), stable at
+    every corner and certified; the orbit pair's worst-case damping is far
+    above that of the paper's PD-plus-roll design (k = +1, ~4e-5, computed
+    here)."""
+    r = tilted.to_json()
+    tl = (r["tilt"]["ktp"], r["tilt"]["ktd"])
+    assert r["tilt_loop"] and tl[0] != 0 and tl[1] != 0
+    ev = _eigs(paper, r, tl)
+    assert all(e.size == 9 and np.all(e.real < 0) for e in ev)
+    assert r["stable_at_all_corners"] and r["exact_hurwitz_all_corners"]
+    want = min(float(_zeta(e).min()) for e in ev)
+    assert r["worst_case_damping_ratio_with_orbit_pair"] == pytest.approx(want, rel=1e-6)
+    orbit = min(float(_zeta(_orbit(paper, e)).min()) for e in ev)
+    assert r["orbit_pair"]["worst_case_damping_ratio"] == pytest.approx(orbit, rel=1e-6)
+    ref = paper.design.replace(k=1.0, knut=0.0)
+    ev0 = np.linalg.eigvals(_closed_loop(paper, paper.p, paper.h, ref)[0])
+    z0 = float(_zeta(_orbit(paper, ev0)).min())
+    assert 1e-5 < z0 < 1e-4                          # the issue's ~4e-5
+    assert orbit > 100 * z0
+    assert {e["region"].split(",", 2)[2] for e in r["regions"]} == {
+        "ktp+,ktd+", "ktp+,ktd-", "ktp-,ktd+", "ktp-,ktd-"}
+
+
+def test_tilt_exact_corners_match_eigenvalues(paper):
+    """The exact certificate of the tilt loop (charpoly_tilt in rational
+    arithmetic at every corner) agrees with the AD loop's eigenvalues on a
+    stable and an unstable tilt design."""
+    box = tune.corners(paper)
+    ec = tune.ExactCorners(paper, box, tilt=True)
+    d = paper.design.replace(k=20.0, knut=0.0)
+    for tl in ((3e-6, -0.9), (-3e-6, -0.9)):
+        row = np.concatenate([d.to_array(), tl])
+        exact = ec.hurwitz(row)
+        eig = [bool(np.all(e.real < 0)) for e in _eigs(paper, d, tl)]
+        assert exact == eig
+    assert all(ec.hurwitz(np.concatenate([d.to_array(), (3e-6, -0.9)])))
+    assert not any(ec.hurwitz(np.concatenate([d.to_array(), (-3e-6, -0.9)])))
+
+
+@pytest.mark.parametrize("kw, needle", [
+    ({"objective": "pointng"}, "--objective"),
+    ({"pointing_metric": "error"}, "--pointing-metric"),
+    ({"objective": "pointing", "pointing_metric": "speed"}, "--pointing-metric"),
+    ({"tilt": True}, "--tilt"),
+    ({"objective": "pointing", "pointing_metric": "error"}, "torque"),
+    ({"objective": "pointing", "single_region": True}, "single_region"),
+])
+def test_bad_options_are_input_errors(paper, kw, needle):
+    with pytest.raises(InputError, match=needle) as e:
+        tune.tune(paper, budget=100, **kw)
+    assert "\n" not in str(e.value)
