@@ -33,7 +33,7 @@ def _without_environment(text):
 
 
 def test_the_examples_state_their_environment():
-    pa, si, leo = (config.example(n) for n in config.EXAMPLES)
+    pa, si, leo = (config.example(n) for n in ("paper", "si_example", "leo_small"))
     assert not pa.gravity_gradient and not pa.general
     assert not si.gravity_gradient and leo.gravity_gradient and leo.general
     assert pa.pf == [pa.Ix, pa.Iy, pa.Iz, 0.0, pa.Ixz, 0.0, pa.omega_0, 0.0]

@@ -19,7 +19,12 @@ SI-unit example. Layout::
     [environment]   gravity_gradient = true | false (default true: the physics),
                     torque = [Tx, Ty, Tz]            constant body torque (default 0),
                     inertial_torque = [Tx, Ty, Tz]   inertially fixed torque, in the
-                                                     orbit frame at t = 0 (default 0)
+                                                     orbit frame at t = 0 (default 0),
+                    or solar_torque = T (>= 0) with solar_direction = [x, y, z]:
+                                                     the same as a magnitude and a
+                                                     direction (orbit frame at t = 0),
+                    pointing_duration (s)            analyze's nonlinear pointing run
+                                                     (default 10 orbits)
                                                      (optional)
 
 The products of inertia enter the full tensor
@@ -71,7 +76,8 @@ _SCHEMA = {
     "nutation_network": ("knut", "tau1", "tau2"),
     "uncertainty": ("Ix", "Iy", "Iz", "Ixz", "h"),
     "simulation": ("initial_rate", "duration"),
-    "environment": ("gravity_gradient", "torque", "inertial_torque"),
+    "environment": ("gravity_gradient", "torque", "inertial_torque", "solar_torque",
+                    "solar_direction", "pointing_duration"),
 }
 _TOP = ("name", "units")
 _OPTIONAL_TABLES = ("uncertainty", "simulation", "environment")
@@ -149,6 +155,7 @@ class Spacecraft:
     tau2 = property(lambda self: self.design.tau2)
     initial_rate = property(lambda self: self.simulation.initial_rate)
     duration = property(lambda self: self.simulation.duration)
+    pointing_duration = property(lambda self: self.simulation.pointing_duration)
 
     @property
     def p(self):
@@ -280,20 +287,54 @@ def _triple(where, v, what):
     return tuple(_number(f"{where}[{i}]", r) for i, r in enumerate(v))
 
 
+def _solar(tab, where):
+    """``solar_torque`` (magnitude, >= 0) times the unit vector of
+    ``solar_direction`` (orbit frame at t = 0): an inertially fixed torque."""
+    pre = f"{where}[environment] "
+    if "solar_torque" not in tab or "solar_direction" not in tab:
+        given = "solar_torque" if "solar_torque" in tab else "solar_direction"
+        raise ConfigError(f"{pre}{given} needs solar_torque (magnitude) and solar_direction "
+                          "([x, y, z], orbit frame at t = 0) together")
+    if "inertial_torque" in tab:
+        raise ConfigError(f"{pre}give inertial_torque or solar_torque with solar_direction, "
+                          "not both")
+    mag = _number(f"{pre}solar_torque", tab["solar_torque"])
+    if mag < 0:
+        raise ConfigError(f"{pre}solar_torque must be >= 0 (a magnitude), got {mag!r}")
+    d = _triple(f"{pre}solar_direction", tab["solar_direction"],
+                "direction x, y, z in the orbit frame at t = 0")
+    norm = math.sqrt(sum(v * v for v in d))
+    if not norm > 0:
+        raise ConfigError(f"{pre}solar_direction must not be zero, got {list(d)!r}")
+    return tuple(mag * v / norm + 0.0 for v in d)
+
+
 def _environment(tab, where):
     """The ``[environment]`` table as the :class:`~types.Plant` fields
-    ``gravity_gradient``, ``torque``, ``inertial_torque``."""
+    ``gravity_gradient``, ``torque``, ``inertial_torque`` (given as such or
+    as ``solar_torque`` with ``solar_direction``) and the
+    ``pointing_duration`` of :class:`~types.SimSettings` (None when absent)."""
     gg = tab.get("gravity_gradient", DEFAULT_GRAVITY_GRADIENT)
     if not isinstance(gg, bool):
         raise ConfigError(f"{where}[environment] gravity_gradient must be true or false, "
                           f"got {gg!r}")
     zero = (0.0, 0.0, 0.0)
+    if "solar_torque" in tab or "solar_direction" in tab:
+        inertial = _solar(tab, where)
+    else:
+        inertial = _triple(f"{where}[environment] inertial_torque",
+                           tab.get("inertial_torque", zero),
+                           "inertially fixed torque in the orbit frame at t = 0")
+    dur = tab.get("pointing_duration")
+    if dur is not None:
+        dur = _number(f"{where}[environment] pointing_duration", dur)
+        if dur <= 0:
+            raise ConfigError(f"{where}[environment] pointing_duration must be > 0 s, "
+                              f"got {dur!r}")
     return {"gravity_gradient": gg,
             "torque": _triple(f"{where}[environment] torque", tab.get("torque", zero),
                               "constant body torque Tx, Ty, Tz"),
-            "inertial_torque": _triple(f"{where}[environment] inertial_torque",
-                                       tab.get("inertial_torque", zero),
-                                       "inertially fixed torque in the orbit frame at t = 0")}
+            "inertial_torque": inertial}, dur
 
 
 def from_dict(data, source="<dict>"):
@@ -337,7 +378,7 @@ def from_dict(data, source="<dict>"):
     rate = _triple(f"{where}[simulation] initial_rate",
                    sim.get("initial_rate", DEFAULT_SIMULATION["initial_rate"]),
                    "rad/s about yaw, roll, pitch")
-    env = _environment(tabs["environment"], where)
+    env, pointing_duration = _environment(tabs["environment"], where)
     duration = _number(f"{where}[simulation] duration",
                        sim.get("duration", DEFAULT_SIMULATION["duration"]))
     name = data.get("name", Path(source).stem)
@@ -353,7 +394,8 @@ def from_dict(data, source="<dict>"):
                           Ixy=vals["Ixy"], Iyz=vals["Iyz"], **env),
         design=types.Design(**{n: vals[n] for n in types.DESIGN_COLUMNS}),
         uncertainty=types.Uncertainty.of(unc),
-        simulation=types.SimSettings(initial_rate=rate, duration=duration), source=source)
+        simulation=types.SimSettings(initial_rate=rate, duration=duration,
+                                     pointing_duration=pointing_duration), source=source)
     return validate(sc, where=source)
 
 
@@ -377,7 +419,7 @@ def load(path=None):
 
 
 #: The bundled spacecraft files (``derive/analysis/data/NAME.toml``).
-EXAMPLES = ("paper", "si_example", "leo_small")
+EXAMPLES = ("paper", "si_example", "leo_small", "geo_solar")
 
 
 def example_path(name):

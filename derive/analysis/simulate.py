@@ -1,7 +1,11 @@
 """Nonlinear simulation of the closed loops (Figs. 6, 7 and the tuned design).
 
 The plant is the generated ``dynamics(p, x, u)`` (exact kinematics and
-Euler's equation (3)-(6)). Two laws can fly (:data:`LAWS`):
+Euler's equation (3)-(6)), or ``dynamics_full(pf, x, u)`` for a general
+spacecraft (gravity gradient, products ``Ixy, Iyz``); the external torque
+``u[2:5]`` is the configured environment's ``T_body(t, q)``
+(:mod:`derive.analysis.environment`: a constant body torque and an
+inertially fixed one, beyond the paper). Two laws can fly (:data:`LAWS`):
 
 * ``"continuous"`` -- the paper's ideal law
 
@@ -46,6 +50,7 @@ from generated import casadi_model as cm
 
 from derive.errors import InputError, NumericalError
 from derive.model import laws, validity
+from derive.analysis import environment
 
 _CACHE = {}
 
@@ -107,42 +112,64 @@ def _law_size():
     return real.states, real.pack().size
 
 
-def _closed_loop():
+def _plant(general):
+    """``(dynamics function, parameter count)``: the generated ``dynamics_full``
+    (``pf``, 8 values) for a general plant (gravity gradient, products
+    ``Ixy``, ``Iyz``), else the paper's ``dynamics`` (``p``, 5 values)."""
+    return (cm.dynamics_full, 8) if general else (cm.dynamics, 5)
+
+
+def _plant_params(sc):
+    """The parameter vector of :func:`_plant` for ``sc``: ``pf`` or ``p``."""
+    return np.asarray(sc.pf if sc.general else sc.p, float)
+
+
+def _closed_loop(general=False):
     """CasADi closed-loop RHS of the ideal continuous law: state
-    ``[x (8), x_c]``, parameters ``[p (5), realisation (packed), theta_ref]``.
+    ``[x (8), x_c]``, parameters ``[p (5) or pf (8), realisation (packed),
+    theta_ref, env (7), t_0]``, time ``t`` since ``t_0``.
 
     The law is the one realisation of :mod:`derive.model.laws`
     (``h_dot = D0 y + D1 y' + C x_c``, ``x_c' = A x_c + B y``,
     ``y = (theta, phi, theta_ref)``), its entries parameters of the one
-    integrator; the rates ``y'`` are the exact angle rates of ``dynamics``."""
-    if "f" in _CACHE:
-        return _CACHE["f"]
+    integrator; the rates ``y'`` are the exact angle rates of ``dynamics``.
+    The external torque ``u[2:5]`` is the environment's
+    ``T_body(t_0 + t, q)`` (:mod:`derive.analysis.environment`; ``env`` its
+    :data:`~derive.analysis.environment.ENV_NAMES`); the plant is
+    ``dynamics_full`` when ``general`` (:func:`_plant`)."""
+    key = ("f", general)
+    if key in _CACHE:
+        return _CACHE[key]
+    dyn, n_p = _plant(general)
     nc, npk = _law_size()
     x = ca.SX.sym("x", 8)
     xc = ca.SX.sym("xc", nc)
-    p = ca.SX.sym("p", 5)
+    p = ca.SX.sym("p", n_p)
     g = ca.SX.sym("g", npk)
     ref = ca.SX.sym("theta_ref")
+    env = ca.SX.sym("env", len(environment.ENV_NAMES))
+    t0 = ca.SX.sym("t0")
+    t = ca.SX.sym("t")
     D0, D1, Af, Bf, Cc = laws.unpack(g, nc)
     Ac = ca.reshape(Af, nc, nc).T                 # row-major packing
     Bc = ca.reshape(Bf, len(laws.INPUTS), nc).T
-    rates = cm.dynamics(p, x, ca.DM.zeros(5))          # angle rates do not depend on u
+    rates = dyn(p, x, ca.DM.zeros(5))             # angle rates do not depend on u
     y = ca.vertcat(x[2], x[1], ref)
     yd = ca.vertcat(rates[2], rates[1], 0)
     hdot = ca.dot(D0, y) + ca.dot(D1, yd) + ca.dot(Cc, xc)
-    u = ca.vertcat(hdot, 0, 0, 0, 0)
-    xdot = cm.dynamics(p, x, u)
+    u = ca.vertcat(hdot, 0, environment.body_torque_expr(t0 + t, x[0:3], env))
+    xdot = dyn(p, x, u)
     xcdot = ca.mtimes(Ac, xc) + ca.mtimes(Bc, y)
     # Outside the domain |phi| <= ROLL_LIMIT_DEG time is slowed down (the factor is 1
     # inside it), so a run that heads for the singularity cos(phi) = 0 of (7)
     # stalls there cheaply instead of grinding; simulate() then reports it.
     c_min = math.cos(math.radians(ROLL_LIMIT_DEG))
     slow = ca.fmin(1.0, (ca.cos(x[1]) / c_min) ** 2)
-    f = {"x": ca.vertcat(x, xc), "p": ca.vertcat(p, g, ref),
-         "ode": slow * ca.vertcat(xdot, xcdot)}
-    hfun = ca.Function("hdot", [ca.vertcat(x, xc), ca.vertcat(p, g, ref)], [hdot])
-    _CACHE["f"] = (f, hfun)
-    return _CACHE["f"]
+    par = ca.vertcat(p, g, ref, env, t0)
+    f = {"x": ca.vertcat(x, xc), "p": par, "t": t, "ode": slow * ca.vertcat(xdot, xcdot)}
+    hfun = ca.Function("hdot", [ca.vertcat(x, xc), par], [hdot])
+    _CACHE[key] = (f, hfun)
+    return _CACHE[key]
 
 
 def initial_state(sc, initial_rate=None, attitude=(0.0, 0.0, 0.0)):
@@ -253,22 +280,32 @@ def _stopped(err, sc, T, w, X, tgrid, done, t_end, inputs):
     why = (f"; the roll angle had reached {roll:.1f} deg by t = {tgrid[done - 1]:.6g} s: "
            "the Euler angles (7) are singular at 90 deg, so a nutation this large cannot be "
            "simulated" if roll > 45.0 else "")
-    if not why:
+    forced = environment.configured(sc.plant)
+    if not why and forced:
+        why = f"; {_why(sc)}"
+    elif not why:
         why = (f"; the initial rate starts a nutation cone of about {_cone_deg(sc, w):.0f} deg "
                "(2 atan(|H transverse| / |H pitch|)), beyond the small-angle regime")
     work = (" (too many solver steps: far outside the small-angle regime)"
             if flag and flag.group(0) == "CV_TOO_MUCH_WORK" else "")
     return NumericalError(
         f"simulation stopped: CVODES {flag.group(0) if flag else 'failed'}{where} of "
-        f"{T:g} s{work} ({inputs}){why}; reduce the initial rate or the duration")
+        f"{T:g} s{work} ({inputs}){why}; reduce the "
+        f"{'torque' if forced else 'initial rate'} or the duration")
 
 
 def simulate(sc, design=None, duration=None, n=2001, initial_rate=None, theta_ref=0.0,
-             rtol=1e-10, atol=1e-13, progress=None, law="continuous", **sampling):
+             rtol=1e-10, atol=1e-13, progress=None, law="continuous", initial=None,
+             **sampling):
     """Integrate the nonlinear closed loop: ``law="continuous"`` flies the
     paper's ideal law (the realisation of :mod:`derive.model.laws`),
     ``law="sampled"`` the emitted flight law (:func:`simulate_sampled`;
     ``sampling``: its ``dt, tau_d, omega_pw, hdot_max``).
+
+    The plant is ``dynamics_full`` when ``sc`` is general (gravity gradient,
+    products ``Ixy, Iyz``), else the paper's ``dynamics``; the external
+    torque is the configured environment's ``T_body(t, q)``
+    (:func:`derive.analysis.environment.body_torque`).
 
     Parameters
     ----------
@@ -285,6 +322,10 @@ def simulate(sc, design=None, duration=None, n=2001, initial_rate=None, theta_re
     progress : callable, optional
         Called with one line of text per segment when the run is longer than
         :data:`LONG_NUTATION_PERIODS` nutation periods.
+    initial : sequence, optional
+        The whole initial state ``[x (8), x_c]`` (the law's states last),
+        e.g. a trim (:func:`derive.analysis.trim.trim`); replaces
+        ``initial_rate``'s start at the orbit frame.
 
     Returns
     -------
@@ -293,7 +334,8 @@ def simulate(sc, design=None, duration=None, n=2001, initial_rate=None, theta_re
     Raises
     ------
     InputError
-        For inputs out of range (:func:`check_inputs`).
+        For inputs out of range (:func:`check_inputs`), or an ``initial``
+        state of the wrong size or not finite.
     NumericalError
         When the integration cannot be completed (e.g. the roll angle reaches
         the Euler-angle singularity at 90 deg).
@@ -309,30 +351,56 @@ def simulate(sc, design=None, duration=None, n=2001, initial_rate=None, theta_re
     T, w, n = check_inputs(sc, duration, initial_rate, n)
     inputs = _inputs_text(w, T, initial_rate is not None, duration is not None)
     tgrid = np.linspace(0.0, T, n)
-    _, hfun = _closed_loop()
+    _, hfun = _closed_loop(sc.general)
     F, nseg, m = _segment_integrator(sc, g, w, T, n, rtol, atol)
     real = laws.realisation("combined", **{n: g[n] for n in laws.GAIN_NAMES})
-    x0 = np.concatenate([initial_state(sc, w), np.zeros(real.states)])
-    par = np.concatenate([sc.p, real.pack(), [theta_ref]])
+    x0 = _initial(sc, w, real.states, initial)
+    par = np.concatenate([_plant_params(sc), real.pack(), [theta_ref],
+                          environment.env_vector(sc.plant), [0.0]])
     long_run = progress is not None and T > LONG_NUTATION_PERIODS * _nutation_period(sc)
     X = _run_segments(F, x0, par, tgrid, nseg, m,
                       progress if long_run else None,
                       lambda e, X, done, t_end: _stopped(e, sc, T, w, X, tgrid, done, t_end,
                                                          inputs))
-    _check_domain(X, tgrid, inputs)
+    _check_domain(X, tgrid, inputs, _why(sc))
     hd = np.asarray(hfun.map(X.shape[0])(X.T, par)).ravel()
     return Simulation(t=tgrid, x=X[:, :8], xc=X[:, 8:], h_dot=hd)
 
 
+def _initial(sc, w, states, initial):
+    """The initial state ``[x (8), x_c]``: ``initial`` when given (checked),
+    else the orbit frame with relative rate ``w`` and the law at rest."""
+    if initial is None:
+        return np.concatenate([initial_state(sc, w), np.zeros(states)])
+    x0 = np.asarray(initial, float).ravel()
+    if x0.size != 8 + states or not np.all(np.isfinite(x0)):
+        raise InputError(f"initial must be {8 + states} finite numbers (x (8), then the "
+                         f"law's {states} states), got {list(x0)}")
+    return x0
+
+
+def _why(sc):
+    """What to change when a run leaves its domain: the initial rate, or the
+    environment's torque when one is configured."""
+    if environment.configured(sc.plant):
+        return ("the configured environmental torque drives the attitude there (see "
+                "analyze's pointing section)")
+    return "reduce the initial rate"
+
+
 def _run_segments(F, x0, par, tgrid, nseg, m, progress, stopped):
     """States at ``tgrid`` from ``nseg`` calls of the segment integrator
-    ``F`` (``m`` output intervals each); ``progress`` (or None) gets a line
-    per segment; a CVODES failure raises ``stopped(err, X, done, t_end)``."""
+    ``F`` (``m`` output intervals each; the last entry of ``par`` is set to
+    each segment's start time, the environment's clock); ``progress`` (or
+    None) gets a line per segment; a CVODES failure raises
+    ``stopped(err, X, done, t_end)``."""
     n, T = len(tgrid), tgrid[-1]
     X = np.empty((n, x0.size))
     X[0] = x0
+    par = np.array(par, float)
     t0 = time.perf_counter()
     for i in range(nseg):
+        par[-1] = tgrid[i * m]
         try:
             seg = np.asarray(F(x0=X[i * m], p=par)["xf"]).T
         except RuntimeError as e:
@@ -347,14 +415,14 @@ def _run_segments(F, x0, par, tgrid, nseg, m, progress, stopped):
 def _segment_integrator(sc, g, w, T, n, rtol, atol):
     """``(F, segments, intervals per segment)``: the CVODES integrator of the
     continuous closed loop over one of the equal segments of ``[0, T]``
-    (cached; the loop is autonomous), with the step budget of
+    (cached; the start time is a parameter), with the step budget of
     :func:`_step_budget`."""
-    f, _ = _closed_loop()
+    f, _ = _closed_loop(sc.general)
     nseg = _segments(n)
     m = (n - 1) // nseg                            # output intervals per segment
     Tseg = T / nseg
     budget = _step_budget(sc, g, w, Tseg / m)
-    key = ("F", Tseg, m, rtol, atol, budget)
+    key = ("F", sc.general, Tseg, m, rtol, atol, budget)
     if key not in _CACHE:
         grid = np.linspace(0.0, Tseg, m + 1)[1:]
         _CACHE[key] = ca.integrator("closed_loop", "cvodes", f, 0.0, grid,
@@ -364,14 +432,15 @@ def _segment_integrator(sc, g, w, T, n, rtol, atol):
     return _CACHE[key], nseg, m
 
 
-def _check_domain(X, tgrid, inputs):
-    """NumericalError when the run left ``|phi| <= ROLL_LIMIT_DEG`` or is not finite."""
+def _check_domain(X, tgrid, inputs, why="reduce the initial rate"):
+    """NumericalError when the run left ``|phi| <= ROLL_LIMIT_DEG`` or is not
+    finite; ``why`` says what drove it there."""
     out = np.nonzero(np.abs(X[:, 1]) > math.radians(ROLL_LIMIT_DEG))[0]
     if out.size:
         raise NumericalError(
             f"simulation left its domain: the roll angle reached {ROLL_LIMIT_DEG:g} deg at "
             f"t = {tgrid[out[0]]:.6g} s ({inputs}); the Euler angles (7) are singular at 90 deg, "
-            "so a nutation this large cannot be simulated: reduce the initial rate")
+            f"so a motion this large cannot be simulated: {why}")
     if not np.all(np.isfinite(X)):
         raise NumericalError(f"simulation produced non-finite states ({inputs})")
 
@@ -431,30 +500,40 @@ def sampling_parameters(sc, design=None, dt=None, tau_d=None, omega_pw=None, hdo
     return [vals[n] for n in cm.CTRL_PARAM_NAMES]
 
 
-def _zoh_step(dt, rtol, atol):
-    """CasADi ``(x, mem, p, coef, theta_ref, hdot_max) -> (x', mem', hdot)``:
-    one sample of the emitted ``controller_step`` on the measured ``theta,
-    phi`` (Euler angles (7) of the state), its command held over ``dt``
-    while CVODES integrates ``dynamics``."""
-    key = ("zoh", dt, rtol, atol)
+def _zoh_step(dt, rtol, atol, general=False):
+    """CasADi ``(x, mem, p, coef, theta_ref, hdot_max, env, t_0) -> (x', mem',
+    hdot)``: one sample of the emitted ``controller_step`` on the measured
+    ``theta, phi`` (Euler angles (7) of the state), its command held over
+    ``dt`` while CVODES integrates ``dynamics`` (``dynamics_full`` when
+    ``general``, ``p`` then ``pf``: :func:`_plant`) under the environment's
+    ``T_body(t_0 + t, q)``."""
+    key = ("zoh", dt, rtol, atol, general)
     if key in _CACHE:
         return _CACHE[key]
+    dyn, n_p = _plant(general)
+    n_env = len(environment.ENV_NAMES)
     x = ca.SX.sym("x", 8)
-    p = ca.SX.sym("p", 5)
+    p = ca.SX.sym("p", n_p)
     u = ca.SX.sym("u")
-    ode = cm.dynamics(p, x, ca.vertcat(u, 0, 0, 0, 0))
-    plant = ca.integrator("plant_zoh", "cvodes", {"x": x, "p": ca.vertcat(p, u), "ode": ode},
+    env = ca.SX.sym("env", n_env)
+    t0 = ca.SX.sym("t0")
+    t = ca.SX.sym("t")
+    ode = dyn(p, x, ca.vertcat(u, 0, environment.body_torque_expr(t0 + t, x[0:3], env)))
+    plant = ca.integrator("plant_zoh", "cvodes",
+                          {"x": x, "p": ca.vertcat(p, u, env, t0), "t": t, "ode": ode},
                           0.0, float(dt), {"abstol": atol, "reltol": rtol,
                                            "disable_internal_warnings": True})
     X = ca.MX.sym("x", 8)
     M = ca.MX.sym("mem", len(cm.CTRL_MEM_NAMES))
-    P = ca.MX.sym("p", 5)
+    P = ca.MX.sym("p", n_p)
     C = ca.MX.sym("coef", len(cm.CTRL_COEF_NAMES))
     ref = ca.MX.sym("theta_ref")
     hmax = ca.MX.sym("hdot_max")
+    E = ca.MX.sym("env", n_env)
+    T0 = ca.MX.sym("t0")
     hd, mem = cm.controller_step(C, M, X[2], X[1], ref, hmax)
-    xn = plant(x0=X, p=ca.vertcat(P, hd))["xf"]
-    _CACHE[key] = ca.Function("zoh_step", [X, M, P, C, ref, hmax], [xn, mem, hd])
+    xn = plant(x0=X, p=ca.vertcat(P, hd, E, T0))["xf"]
+    _CACHE[key] = ca.Function("zoh_step", [X, M, P, C, ref, hmax, E, T0], [xn, mem, hd])
     return _CACHE[key]
 
 
@@ -490,25 +569,26 @@ def simulate_sampled(sc, design=None, duration=None, initial_rate=None, theta_re
         raise InputError(f"duration / dt = {T:g} / {dt:g} s is {N} samples, more than "
                          f"{MAX_SAMPLES}: choose a longer dt or a shorter duration")
     coef = np.asarray(cm.controller_coefficients(prm)).ravel()
-    F = _zoh_step(dt, rtol, atol)
-    fkey = ("zoh_acc", dt, rtol, atol, N)
+    F = _zoh_step(dt, rtol, atol, sc.general)
+    fkey = ("zoh_acc", dt, rtol, atol, N, sc.general)
     if fkey not in _CACHE:
         _CACHE[fkey] = F.mapaccum("zoh_loop", N, 2)
     x0 = initial_state(sc, w)
+    pv, env = _plant_params(sc), environment.env_vector(sc.plant)
+    tgrid = dt * np.arange(N + 1)
     m0 = np.zeros(len(cm.CTRL_MEM_NAMES))
     hmax = prm[cm.CTRL_PARAM_NAMES.index("hdot_max")]
     inputs = _inputs_text(w, T, initial_rate is not None, duration is not None)
     try:
-        Xs, Ms, Hs = _CACHE[fkey](x0, m0, sc.p, coef, theta_ref, hmax)
+        Xs, Ms, Hs = _CACHE[fkey](x0, m0, pv, coef, theta_ref, hmax, env, tgrid[None, :-1])
     except RuntimeError as e:
         raise NumericalError(f"sampled-law simulation stopped: CVODES failed ({inputs}, "
                              f"dt = {dt:g} s): {str(e).splitlines()[-1][:120]}") from None
     X = np.vstack([x0, np.asarray(Xs).T])
     mem = np.vstack([m0, np.asarray(Ms).T])
     hd = np.asarray(Hs).ravel()
-    h_last = float(F(X[-1], mem[-1], sc.p, coef, theta_ref, hmax)[2])
-    tgrid = dt * np.arange(N + 1)
-    _check_domain(X, tgrid, f"{inputs}, sampled law dt = {dt:g} s")
+    h_last = float(F(X[-1], mem[-1], pv, coef, theta_ref, hmax, env, tgrid[-1])[2])
+    _check_domain(X, tgrid, f"{inputs}, sampled law dt = {dt:g} s", _why(sc))
     return Simulation(t=tgrid, x=X, xc=mem, h_dot=np.append(hd, h_last),
                       law="sampled", dt=dt)
 

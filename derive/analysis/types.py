@@ -59,6 +59,9 @@ DEFAULT_UNCERTAINTY = {"Ix": 0.05, "Iy": 0.05, "Iz": 0.05, "Ixz": 0.20, "h": 0.1
 #: roll, pitch) and duration (s) of the simulations.
 DEFAULT_SIMULATION = {"initial_rate": (1.0e-4, 0.0, 0.0), "duration": 3000.0}
 
+#: Default length of the pointing section's nonlinear run, in orbits.
+POINTING_ORBITS = 10
+
 
 class _FieldMapping(Mapping):
     """Read-only mapping over a frozen dataclass's fields (``d["kp"]``,
@@ -304,9 +307,14 @@ class SimSettings:
         :func:`derive.analysis.simulate.initial_state`.
     duration : float
         Seconds.
+    pointing_duration : float or None
+        Seconds of the nonlinear run of ``analyze``'s pointing section
+        (``[environment] pointing_duration``); None: :data:`POINTING_ORBITS`
+        orbits.
     """
     initial_rate: tuple = DEFAULT_SIMULATION["initial_rate"]
     duration: float = DEFAULT_SIMULATION["duration"]
+    pointing_duration: float = None
 
 
 def _json(v):
