@@ -27,6 +27,8 @@ class CLib:
         "bm_dynamics_full": "PPPP",
         "bm_linear_model_full": "PRRPPP",
         "bm_charpoly_combined_full": "PRRRRRRRRP",
+        "bm_disturbance_polynomials": "PRRRRRRRRPP",
+        "bm_disturbance_polynomials_full": "PRRRRRRRRPP",
     }
 
     def __init__(self, path, precision="double"):
@@ -101,6 +103,20 @@ class CLib:
 
     def charpoly_combined_full(self, pf, *gains):
         return self._charpoly("bm_charpoly_combined_full", 9, pf, *gains)
+
+    def _disturbance(self, name, p, *scalars):
+        pa, pp = self.arr(p)
+        (den, dp), (num, np_) = self.arr(None, 9), self.arr(None, 81)
+        rc = getattr(self.lib, name)(pp, *scalars, dp, np_)
+        return rc, den.astype(float), num.reshape(9, 9).astype(float)
+
+    def disturbance_polynomials(self, p, h, eta, kp, kd, k, knut, tau1, tau2):
+        """``(rc, den (9,), num (9, 9))``, row ``3 i + j`` from torque j to angle i."""
+        return self._disturbance("bm_disturbance_polynomials", p, h, eta, kp, kd, k, knut,
+                                 tau1, tau2)
+
+    def disturbance_polynomials_full(self, pf, *gains):
+        return self._disturbance("bm_disturbance_polynomials_full", pf, *gains)
 
     # ------------------------------------------------------------ controller
 
