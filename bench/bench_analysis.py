@@ -4,8 +4,10 @@ Rows (name, seconds, note): one ``analyze`` in process and as a fresh
 ``python -m derive analyze --json``; a root-locus sweep of 10,000 values of k
 (CasADi ``map`` + batched companion eigenvalues, target < 1 s) and of K_nut;
 the exact Hurwitz k range; ``tune`` at its default budget, every sign region
-against the single-box search it replaced (same process, same run; the last
-row is their ratio, not seconds).
+against the single-box search it replaced (same process, same run; the
+ratio rows are ratios, not seconds), and ``--objective pointing`` (with and
+without the wheel-tilt loop) as a ratio against the nutation objective of
+the same run.
 """
 import statistics
 import subprocess
@@ -68,20 +70,34 @@ def bench_tune(sc, budget=6000):
     tune.tune(sc, budget=120)                             # warm imports and caches
     out = {}
     for key, kw in (("single", {"single_region": True}), ("one", {"regions": ("k+,knut+",)}),
-                    ("all", {})):
+                    ("all", {}), ("pointing", {"objective": "pointing"}),
+                    ("tilt", {"objective": "pointing", "tilt": True})):
         t = time.perf_counter()
         r = tune.tune(sc, budget=budget, **kw)
         out[key] = (time.perf_counter() - t, r)
     ts, rs = out["single"]
     to, ro = out["one"]
     ta, ra = out["all"]
+    tp, rp = out["pointing"]
+    tt, rt = out["tilt"]
     note = lambda r: (f"worst-case damping {r.worst_case_damping_ratio:.4f} ({r.best_region}); "
                       f"{r.evaluations} designs, {r.corner_evaluations} corner evaluations")
     return [(f"tune, single box (before regions), {budget}", ts, note(rs)),
             (f"tune, region k+,knut+ only, {budget}", to, note(ro)),
             (f"tune, all {len(ra.regions)} sign regions, {budget}", ta, note(ra)),
             ("tune, all regions / single box", ta / ts,
-             "ratio of the two times above (target <= 1)")]
+             "ratio of the two times above (target <= 1)"),
+            (f"tune --objective pointing, {budget}", tp,
+             f"worst-case damping with the orbit pair "
+             f"{rp.best_extra['worst_case_damping_ratio_with_orbit_pair']:.4g} ({rp.best_region})"),
+            ("tune, pointing / nutation objective", tp / ta,
+             "ratio of the pointing and the all-regions (nutation) times above"),
+            (f"tune --objective pointing --tilt, {budget}", tt,
+             f"worst-case damping with the orbit pair "
+             f"{rt.best_extra['worst_case_damping_ratio_with_orbit_pair']:.4g} ({rt.best_region}; "
+             f"{len(rt.regions)} regions)"),
+            ("tune, pointing with tilt / nutation objective", tt / ta,
+             "ratio of the tilt-loop and the all-regions (nutation) times above")]
 
 
 if __name__ == "__main__":

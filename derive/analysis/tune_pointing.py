@@ -56,28 +56,22 @@ TILT_KTD_LOG10 = (-3.0, 1.0)
 
 def disturbance(sc):
     """The configured torques in the orbit frame as ``(T_c, V)``: ``T_c``
-    (3,) the constant part (the body torque ``[environment] torque`` plus the
-    orbit-normal component of ``inertial_torque``); ``V`` (3,) complex, the
-    phasor of the in-plane part of the inertially fixed torque
-    ``(vx, vy, vz)`` (given in the orbit frame at ``t = 0``): the orbit frame
-    turns at ``+omega_0`` about its z axis (the orbit normal), so the
-    torque's components there are ``(vx cos w t + vy sin w t, -vx sin w t +
-    vy cos w t, vz) = Re(V e^{i w t})`` with ``V = (vx - i vy) (1, i, 0)``,
-    ``w = omega_0``. Beyond the paper."""
-    t = np.asarray(sc.torque, float)
-    v = np.asarray(sc.inertial_torque, float)
-    Tc = t + np.array([0.0, 0.0, v[2]])
-    V = (v[0] - 1j * v[1]) * np.array([1.0, 1j, 0.0])
-    return Tc, V
+    (3,) the constant part (the body torque plus the orbit-normal component
+    of the inertially fixed torque), ``V`` (3,) complex the phasor of the
+    in-plane part of the inertially fixed torque, ``Re(V e^{i omega_0 t})``
+    (the one owner: :func:`derive.analysis.environment.constant_body_part`,
+    :func:`derive.analysis.environment.orbit_phasor`). Beyond the paper."""
+    from derive.analysis import environment
+    return environment.constant_body_part(sc.plant), environment.orbit_phasor(sc.plant)
 
 
 def check_disturbance(sc):
     """Raise :class:`InputError` when no torque is configured (the error
     metric has nothing to minimise)."""
-    Tc, V = disturbance(sc)
-    if not (np.any(Tc != 0) or np.any(V != 0)):
+    from derive.analysis import environment
+    if not environment.configured(sc.plant):
         raise InputError("--pointing-metric error needs a disturbance: set [environment] "
-                         "torque or inertial_torque (non-zero) in the --config file")
+                         "torque, inertial_torque or solar_torque (non-zero) in the --config file")
 
 
 # --------------------------------------------------------------------------
