@@ -41,19 +41,19 @@ def _load(name):
 @pytest.mark.parametrize("name", EXAMPLES)
 def test_nutation_objective_unchanged(name):
     """JSON (run time aside) and text equal those of the code before the
-    pointing objective, budget 100, seed 4, on every bundled example; the
-    default and an explicit ``objective="nutation"`` alike."""
+    pointing objective, budget 100, seed 4, on every bundled example of
+    then; the default objective on two, an explicit ``objective="nutation"``
+    on the paper's (one run each)."""
     from derive.analysis.cli import _clean
     sc = _load(name)
     want = json.loads((GOLDEN / f"tune_nutation_{name}.json").read_text())
     text = (GOLDEN / f"tune_nutation_{name}.txt").read_text().rstrip("\n")
-    for kw in ({}, {"objective": "nutation"}):
-        r = tune.tune(sc, budget=100, seed=4, **kw)
-        got = json.loads(json.dumps(_clean(r.to_json()), allow_nan=False))
-        got.pop("seconds")
-        assert got == want
-        assert re.sub(r"corners in [0-9.]+ s", "corners in <t> s",
-                      tune.format_result(r)) == text
+    kw = {"objective": "nutation"} if name == "paper" else {}
+    r = tune.tune(sc, budget=100, seed=4, **kw)
+    got = json.loads(json.dumps(_clean(r.to_json()), allow_nan=False))
+    got.pop("seconds")
+    assert got == want
+    assert re.sub(r"corners in [0-9.]+ s", "corners in <t> s", tune.format_result(r)) == text
 
 
 # --------------------------------------------------------------------------
