@@ -359,6 +359,7 @@ def test_at_the_corners_exactly_what_charpoly_combined_returns(clibs, precision)
 
 # ---------------------------------------------------------------- the report
 
+@pytest.mark.slow
 def test_report_has_the_disturbance_section(derivation):
     from derive.analysis import pointing_tf
     from derive.codegen import render
