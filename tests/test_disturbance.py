@@ -156,6 +156,35 @@ def test_dc_gain_is_inf_where_den_vanishes_at_zero():
     assert g[0, 0] == np.inf and np.all(g.ravel()[1:] == 0)
 
 
+def test_at_takes_arrays_and_refuses_a_pole_on_the_axis():
+    from derive.analysis import pointing_tf
+    from derive.errors import NumericalError
+    num = np.zeros((3, 3, 9))
+    num[:, :, -1] = np.arange(9.0).reshape(3, 3)
+    den = np.zeros(9)
+    den[-3:] = (1.0, 0.0, 4.0)                       # s^2 + 4: poles at +-2j
+    r = pointing_tf.DisturbanceResponse(den, num, 1.0, 3.0)
+    w = np.array([0.0, 1.0, 3.0])
+    g = r.at(w)
+    assert g.shape == (3, 3, 3) and r.at(1.0).shape == (3, 3)
+    for wk, gk in zip(w, g):
+        assert np.allclose(gk, np.arange(9.0).reshape(3, 3) / (4.0 - wk**2), rtol=1e-15)
+    assert np.allclose(r.gain_at_nutation(), np.abs(g[2]), rtol=1e-15)
+    with pytest.raises(NumericalError, match="omega = 2"):
+        r.at(2.0)
+
+
+def test_bad_plant_is_an_input_error_naming_it():
+    from derive.analysis import pointing_tf
+    from derive.errors import InputError
+    with pytest.raises(InputError, match="omega_0"):
+        pointing_tf.disturbance_response(Plant(**{**TABLE_I, "omega_0": 0.0}, eta=0.0),
+                                         PAPER_DESIGN)
+    with pytest.raises(InputError, match="Iyz"):
+        pointing_tf.disturbance_response(plant(0.0, Ixy=0.0, Iyz=1e5, gravity_gradient=True),
+                                         PAPER_DESIGN)
+
+
 def test_symbolic_dc_gains_equal_the_numeric_ones(cm, derivation):
     from derive.analysis import pointing_tf
     G = disturbance.dc_gains(derivation.dist["combined"])

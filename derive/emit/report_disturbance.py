@@ -116,9 +116,10 @@ def _case_rows(d, case, om_nut):
         rows.append([a] + [" / ".join(g(t[i][j]) for t in tables) for j in range(3)])
     root, zeta = _orbit_pair(dp, vals)
     peak = lambda t: max(t[i][j] for i in (0, 1) for j in range(3))    # roll and yaw
+    ratio = peak(tables[1]) / peak(tables[0]) if peak(tables[0]) else float("inf")
     return dict(label=case.label, rows=rows, root=numeric.fmt_complex(root, 4),
                 zeta=f"{zeta:.4g}", stable=root.real < 0, values=tables,
-                resonance=f"{peak(tables[1]) / peak(tables[0]):.4g}")
+                resonance=g(ratio))
 
 
 def section(d, env):
