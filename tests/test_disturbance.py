@@ -6,19 +6,19 @@ the linear model's steady state, exact rational arithmetic on ``P(s)``,
 ``charpoly_combined``, and the C library in double and float."""
 import itertools
 import random
-from fractions import Fraction
 
 import casadi as ca
 import numpy as np
 import pytest
 import sympy as sp
 
-from derive.analysis import modes
+from derive.analysis import modes, pointing_tf
 from derive.analysis.types import Design, Plant
+from derive.errors import InputError, NumericalError
 from derive.model import disturbance, laws, validity
 from derive.model.symbols import PAPER_CASE, PF, P, eta, h, k, kd, knut, kp, s, tau1, tau2
 from support import cbuild
-from support.physical import Rx, Ry, Rz, random_spacecraft
+from support.physical import extreme_bodies, random_spacecraft
 
 TABLE_I = dict(Ix=17581.0, Iy=16533.0, Iz=3529.0, Ixz=482.0, omega_0=7.2722e-5, h=475.0)
 #: The paper's PD-plus-roll law with the damping sign of k, and the configured
@@ -102,7 +102,6 @@ CASES = [(0.0, PAPER_DESIGN), (0.0, CONFIGURED), (0.3, PAPER_DESIGN), (-0.2, CON
 
 @pytest.mark.parametrize("eta_,design", CASES)
 def test_polynomials_equal_the_ad_closed_loop(cm, eta_, design):
-    from derive.analysis import pointing_tf
     pl = plant(eta_)
     A, B = ad_plant(cm, pl)
     r = pointing_tf.disturbance_response(pl, design)
@@ -112,7 +111,6 @@ def test_polynomials_equal_the_ad_closed_loop(cm, eta_, design):
 
 @pytest.mark.parametrize("eta_,design", CASES[:3])
 def test_full_polynomials_equal_the_ad_closed_loop_of_the_general_model(cm, eta_, design):
-    from derive.analysis import pointing_tf
     pl = plant(eta_, **GENERAL)
     assert pl.general
     A, B = ad_plant(cm, pl)
@@ -126,7 +124,6 @@ def test_full_polynomials_equal_the_ad_closed_loop_of_the_general_model(cm, eta_
 
 
 def test_dc_gain_is_the_linear_model_steady_state(cm):
-    from derive.analysis import pointing_tf
     for eta_, design in CASES:
         pl = plant(eta_)
         A, B, _ = (dm(m) for m in cm.linear_model(pl.p, pl.h, pl.eta))
@@ -140,7 +137,6 @@ def test_dc_gain_is_the_linear_model_steady_state(cm):
 def test_yaw_per_yaw_torque_is_the_classic_one_over_h_omega_0(cm):
     """At eta = 0 a constant yaw torque gives yaw ~ 1 / (h omega_0): the
     bias-momentum result, to the order (Iz - Iy) omega_0 / h (0.2 % here)."""
-    from derive.analysis import pointing_tf
     pl = plant()
     g = pointing_tf.disturbance_response(pl, PAPER_DESIGN).dc_gain()
     assert abs(g[0, 0] * pl.h * pl.omega_0 - 1) < 5e-3
@@ -148,7 +144,6 @@ def test_yaw_per_yaw_torque_is_the_classic_one_over_h_omega_0(cm):
 
 
 def test_dc_gain_is_inf_where_den_vanishes_at_zero():
-    from derive.analysis import pointing_tf
     num = np.zeros((3, 3, 9))
     num[0, 0, -1] = 2.0
     r = pointing_tf.DisturbanceResponse(np.r_[np.ones(8), 0.0], num, 1.0, 2.0)
@@ -157,8 +152,6 @@ def test_dc_gain_is_inf_where_den_vanishes_at_zero():
 
 
 def test_at_takes_arrays_and_refuses_a_pole_on_the_axis():
-    from derive.analysis import pointing_tf
-    from derive.errors import NumericalError
     num = np.zeros((3, 3, 9))
     num[:, :, -1] = np.arange(9.0).reshape(3, 3)
     den = np.zeros(9)
@@ -175,8 +168,6 @@ def test_at_takes_arrays_and_refuses_a_pole_on_the_axis():
 
 
 def test_bad_plant_is_an_input_error_naming_it():
-    from derive.analysis import pointing_tf
-    from derive.errors import InputError
     with pytest.raises(InputError, match="omega_0"):
         pointing_tf.disturbance_response(Plant(**{**TABLE_I, "omega_0": 0.0}, eta=0.0),
                                          PAPER_DESIGN)
@@ -186,7 +177,6 @@ def test_bad_plant_is_an_input_error_naming_it():
 
 
 def test_symbolic_dc_gains_equal_the_numeric_ones(cm, derivation):
-    from derive.analysis import pointing_tf
     G = disturbance.dc_gains(derivation.dist["combined"])
     for eta_, design in CASES:
         pl = plant(eta_)
@@ -319,7 +309,6 @@ GUARD_CASES = [({}, "BM_OK"), ({"Ix": -1.0}, "BM_ERR_RANGE"), ({"Iy": 40000.0}, 
 
 @pytest.mark.parametrize("change,code", GUARD_CASES)
 def test_guards_reject_what_charpoly_combined_rejects(cm, clib, change, code):
-    from derive.errors import InputError
     E = {v: n for n, v in cbuild.ERROR_CODES.items()}
     v = {**TABLE_I, "eta": 0.1, **CONFIGURED.as_dict(), **change}
     p = [v[n] for n in ("Ix", "Iy", "Iz", "Ixz", "omega_0")]
@@ -352,37 +341,31 @@ def test_at_the_corners_exactly_what_charpoly_combined_returns(clibs, precision)
     C = {c.name: c.value for c in validity.CONSTANTS}
     m = clibs[precision]
     E = cbuild.ERROR_CODES
-    lo, hi = 1.001 * C["BM_I_MIN"], 0.999 * C["BM_I_MAX"]
     H = C["BM_H_MAX"]
     big = (C["BM_KP_MAX"], C["BM_KD_MAX"], C["BM_K_MAX"], C["BM_KNUT_MAX"], C["BM_TAU_MAX"],
            C["BM_TAU_MAX"])
     small = (-C["BM_KP_MAX"], -C["BM_KD_MAX"], -C["BM_K_MAX"], -C["BM_KNUT_MAX"],
              C["BM_TAU_MIN"], C["BM_TAU_MIN"])
     n = 0
-    for lam in ((lo, lo, 1.5 * lo), (0.5 * hi, 0.5 * hi, 0.999 * hi), (lo, 0.5 * hi, 0.5 * hi)):
-        for ang in ((0.0, 0.0, 0.0), (0.3, -0.5, 0.7)):
-            Rm = Rx(ang[0]) @ Ry(ang[1]) @ Rz(ang[2])
-            I = Rm @ np.diag(lam) @ Rm.T
-            ill = min(lam) / max(lam) < 1e-5 or (ang != (0.0, 0.0, 0.0) and
-                                                  min(lam) / max(lam) < 1e-3)
-            allowed = {E["BM_OK"]} | ({E["BM_ERR_INERTIA"], E["BM_ERR_RANGE"]}
-                                      if precision == "float" and ill else set())
-            if precision == "float":
-                allowed.add(E["BM_ERR_OVERFLOW"])
-            for w0 in (C["BM_OMEGA0_MIN"], C["BM_OMEGA0_MAX"]):
-                pf = [I[0, 0], I[1, 1], I[2, 2], -I[0, 1], -I[0, 2], -I[1, 2], w0, 1.0]
-                p = [pf[0], pf[1], pf[2], 0.0, w0]
-                for (h_, e_), g in itertools.product(((-H, -1.0), (H, 1.0), (1e-9 * H, 0.0)),
-                                                     (big, small, big[:3] + small[3:])):
-                    calls = [(m.disturbance_polynomials_full, m.charpoly_combined_full, pf)]
-                    if ang == (0.0, 0.0, 0.0):
-                        calls.append((m.disturbance_polynomials, m.charpoly_combined, p))
-                    for fn, twin, par in calls:
-                        rc, den, num = fn(par, h_, e_, *g)
-                        assert rc == twin(par, h_, e_, *g)[0] and rc in allowed, (par, h_, g)
-                        assert np.all(np.isfinite(num)) and np.all(np.isfinite(den))
-                        assert rc != E["BM_OK"] or np.any(num != 0)
-                        n += 1
+    for tensor, ill, turned in extreme_bodies(C["BM_I_MIN"], C["BM_I_MAX"]):
+        allowed = {E["BM_OK"]} | ({E["BM_ERR_INERTIA"], E["BM_ERR_RANGE"]}
+                                  if precision == "float" and ill else set())
+        if precision == "float":
+            allowed.add(E["BM_ERR_OVERFLOW"])
+        for w0 in (C["BM_OMEGA0_MIN"], C["BM_OMEGA0_MAX"]):
+            pf = [*tensor, w0, 1.0]
+            p = [pf[0], pf[1], pf[2], 0.0, w0]
+            for (h_, e_), g in itertools.product(((-H, -1.0), (H, 1.0), (1e-9 * H, 0.0)),
+                                                 (big, small, big[:3] + small[3:])):
+                calls = [(m.disturbance_polynomials_full, m.charpoly_combined_full, pf)]
+                if not turned:
+                    calls.append((m.disturbance_polynomials, m.charpoly_combined, p))
+                for fn, twin, par in calls:
+                    rc, den, num = fn(par, h_, e_, *g)
+                    assert rc == twin(par, h_, e_, *g)[0] and rc in allowed, (par, h_, g)
+                    assert np.all(np.isfinite(num)) and np.all(np.isfinite(den))
+                    assert rc != E["BM_OK"] or np.any(num != 0)
+                    n += 1
     assert n == 3 * 2 * 9 * 3
 
 
@@ -390,7 +373,6 @@ def test_at_the_corners_exactly_what_charpoly_combined_returns(clibs, precision)
 
 @pytest.mark.slow
 def test_report_has_the_disturbance_section(derivation):
-    from derive.analysis import pointing_tf
     from derive.codegen import render
     from derive.emit import report
     text = report.render(derivation, render.environment())

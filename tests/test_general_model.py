@@ -14,7 +14,7 @@ import pytest
 import sympy as sp
 
 from support import cbuild
-from support.physical import Rx, Ry, Rz, body_rate, random_spacecraft
+from support.physical import Rx, Ry, Rz, body_rate, extreme_bodies, random_spacecraft
 from test_generated_code import _match, _rel_close, kin_casadi
 
 TABLE_I = dict(Ix=17581.0, Iy=16533.0, Iz=3529.0, Ixz=482.0, omega_0=7.2722e-5, h=475.0)
@@ -331,32 +331,25 @@ def test_full_functions_never_overflow_at_the_corners(clibs, precision):
     C = {c.name: c.value for c in validity.CONSTANTS}
     m = clibs[precision]
     E = cbuild.ERROR_CODES
-    lo, hi = 1.001 * C["BM_I_MIN"], 0.999 * C["BM_I_MAX"]
     H, T, R, A = C["BM_H_MAX"], C["BM_TORQUE_MAX"], C["BM_RATE_MAX"], C["BM_ANGLE_MAX"]
     n = 0
-    for lam in ((lo, lo, 1.5 * lo), (0.5 * hi, 0.5 * hi, 0.999 * hi), (lo, 0.5 * hi, 0.5 * hi),
-                (1.0, 1.0, 1.5)):
-        for ang in ((0.0, 0.0, 0.0), (0.3, -0.5, 0.7)):
-            Rm = Rx(ang[0]) @ Ry(ang[1]) @ Rz(ang[2])
-            I = Rm @ np.diag(lam) @ Rm.T
-            ill = min(lam) / max(lam) < 1e-5 or (ang != (0.0, 0.0, 0.0) and
-                                                  min(lam) / max(lam) < 1e-3)
-            allowed = {E["BM_OK"]} | ({E["BM_ERR_INERTIA"], E["BM_ERR_RANGE"]}
-                                      if precision == "float" and ill else set())
-            for w0 in (C["BM_OMEGA0_MIN"], C["BM_OMEGA0_MAX"]):
-                pf = [I[0, 0], I[1, 1], I[2, 2], -I[0, 1], -I[0, 2], -I[1, 2], w0, 1.0]
-                for h, eta in ((-H, -1.0), (H, 1.0), (1e-9 * H, 0.0)):
-                    rc, *outs = m.linear_model_full(pf, h, eta)
-                    assert rc in allowed and all(np.all(np.isfinite(o)) for o in outs), (pf, h)
-                    for g in ((1e6, 1e8, 1e4, 1e10, 1e-6, 1e6), (-1e6, -1e8, -1e4, -1e10, 1e6,
-                                                                 1e-6)):
-                        rc, c = m.charpoly_combined_full(pf, h, eta, *g)
-                        assert rc in allowed and np.all(np.isfinite(c)), (pf, h, g)
-                        n += 1
-                for sg in ((1, 1, 1, 1, 1, 1), (-1, 1, -1, 1, -1, 1), (1, -1, -1, -1, 1, 1)):
-                    x = [A * sg[0], 1.0 * sg[1], A * sg[2], R * sg[3], R * sg[4], R * sg[5],
-                         H * sg[0], sg[1]]
-                    u = [T * sg[5], R * sg[4], T * sg[3], T * sg[2], T * sg[1]]
-                    rc, xd = m.dynamics_full(pf, x, u)
-                    assert rc in allowed and np.all(np.isfinite(xd)), (pf, x, u)
+    for tensor, ill, _ in extreme_bodies(C["BM_I_MIN"], C["BM_I_MAX"], ((1.0, 1.0, 1.5),)):
+        allowed = {E["BM_OK"]} | ({E["BM_ERR_INERTIA"], E["BM_ERR_RANGE"]}
+                                  if precision == "float" and ill else set())
+        for w0 in (C["BM_OMEGA0_MIN"], C["BM_OMEGA0_MAX"]):
+            pf = [*tensor, w0, 1.0]
+            for h, eta in ((-H, -1.0), (H, 1.0), (1e-9 * H, 0.0)):
+                rc, *outs = m.linear_model_full(pf, h, eta)
+                assert rc in allowed and all(np.all(np.isfinite(o)) for o in outs), (pf, h)
+                for g in ((1e6, 1e8, 1e4, 1e10, 1e-6, 1e6), (-1e6, -1e8, -1e4, -1e10, 1e6,
+                                                             1e-6)):
+                    rc, c = m.charpoly_combined_full(pf, h, eta, *g)
+                    assert rc in allowed and np.all(np.isfinite(c)), (pf, h, g)
+                    n += 1
+            for sg in ((1, 1, 1, 1, 1, 1), (-1, 1, -1, 1, -1, 1), (1, -1, -1, -1, 1, 1)):
+                x = [A * sg[0], 1.0 * sg[1], A * sg[2], R * sg[3], R * sg[4], R * sg[5],
+                     H * sg[0], sg[1]]
+                u = [T * sg[5], R * sg[4], T * sg[3], T * sg[2], T * sg[1]]
+                rc, xd = m.dynamics_full(pf, x, u)
+                assert rc in allowed and np.all(np.isfinite(xd)), (pf, x, u)
     assert n == 4 * 2 * 2 * 3 * 2

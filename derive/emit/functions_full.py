@@ -85,9 +85,16 @@ def _gain_args():
             _scalar(tau2, "tau2", "network time constant tau2 [s]"))
 
 
-def _charpoly_combined_full(d, pf, h_arg, eta_arg):
-    args = (pf, h_arg, eta_arg) + _gain_args()
-    return FunctionSpec(
+def _gain_spec(name, doc, wheel, outputs):
+    """A FunctionSpec of ``(pf, h, eta, kp, kd, k, knut, tau1, tau2)`` (``wheel``:
+    the ``pf, h, eta`` arguments) with its scope's guards."""
+    args = tuple(wheel) + _gain_args()
+    return FunctionSpec(name, doc, args, tuple(outputs),
+                        table_guards(_inputs(*args), validity.FUNCTION_SCOPES[name]))
+
+
+def _charpoly_combined_full(d, wheel):
+    return _gain_spec(
         "charpoly_combined_full",
         "Closed-loop characteristic polynomial of the combined law h_dot = (KP + KD s)"
         "(theta + k phi) + K_nut s phi / ((1 + tau1 s)(1 + tau2 s)) on the general linear "
@@ -95,23 +102,20 @@ def _charpoly_combined_full(d, pf, h_arg, eta_arg):
         "(1 + tau1 s)(1 + tau2 s) det(P(s) + g [0, k (KP + KD s) + G_nut, KP + KD s]). "
         "Degree 8, leading coefficient det(I) tau1 tau2. Equals charpoly_combined at "
         "Ixy = Iyz = gg = 0.",
-        args,
+        wheel,
         (Out("coeffs", (9, 1), tuple(d.cl_comb_full),
-             "coefficients, descending powers of s [coefficient of s^n: torque^3 s^n]"),),
-        table_guards(_inputs(*args), validity.FUNCTION_SCOPES["charpoly_combined_full"]))
+             "coefficients, descending powers of s [coefficient of s^n: torque^3 s^n]"),))
 
 
-def _disturbance_polynomials_full(d, pf, h_arg, eta_arg):
-    args = (pf, h_arg, eta_arg) + _gain_args()
-    return FunctionSpec(
+def _disturbance_polynomials_full(d, wheel):
+    return _gain_spec(
         "disturbance_polynomials_full",
         "Closed-loop transfer functions from the external torques Tx, Ty, Tz (besides the "
         "gravity gradient) to psi, phi, theta under the combined law on the general linear "
         "model (linear_model_full), about the orbit frame held by the torques of c: "
         "angle_i(s) / T_j(s) = num[3 i + j](s) / den(s); den equals charpoly_combined_full. "
         "Equals disturbance_polynomials at Ixy = Iyz = gg = 0.",
-        args, disturbance_outputs(d.dist_full, "charpoly_combined_full", d.cl_comb_full),
-        table_guards(_inputs(*args), validity.FUNCTION_SCOPES["disturbance_polynomials_full"]))
+        wheel, disturbance_outputs(d.dist_full, "charpoly_combined_full", d.cl_comb_full))
 
 
 def specs(d):
@@ -126,8 +130,8 @@ def specs(d):
                    "the body (sign: spin direction) [torque s]")
     eta_arg = _scalar(eta, "eta", "pivot angle about roll [rad]")
     return [_dynamics_full(d, pf), _linear_model_full(d, pf, h_arg, eta_arg),
-            _charpoly_combined_full(d, pf, h_arg, eta_arg),
-            _disturbance_polynomials_full(d, pf, h_arg, eta_arg)]
+            _charpoly_combined_full(d, (pf, h_arg, eta_arg)),
+            _disturbance_polynomials_full(d, (pf, h_arg, eta_arg))]
 
 
 def casadi_section(env):

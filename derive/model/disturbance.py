@@ -31,6 +31,9 @@ import sympy as sp
 
 from derive.model import laws
 from derive.model.symbols import PAPER_CASE, U, Tx, Ty, Tz, s
+# polynomial arithmetic on ascending coefficient lists, shared with the
+# combined law's characteristic polynomial
+from derive.model.transfer import _padd, _plist, _pmul
 
 #: The disturbance inputs (the external torques of ``u``) and the outputs.
 INPUT_NAMES = ("Tx", "Ty", "Tz")
@@ -39,28 +42,6 @@ OUTPUT_NAMES = ("psi", "phi", "theta")
 TORQUE_COLUMNS = tuple(U.index(t) for t in (Tx, Ty, Tz))
 #: Coefficients of the emitted numerators and denominator (degree 8, padded).
 N_COEFFS = 9
-
-
-def _plist(e):
-    """Ascending coefficients in ``s`` of a polynomial ``e``."""
-    e = sp.expand(e)
-    if e == 0:
-        return [sp.Integer(0)]
-    return [e.coeff(s, n) for n in range(sp.degree(e, s) + 1)]
-
-
-def _padd(*ps):
-    n = max(len(p) for p in ps)
-    return [sp.Add(*(p[i] for p in ps if i < len(p))) for i in range(n)]
-
-
-def _pmul(a, b):
-    out = [[] for _ in range(len(a) + len(b) - 1)]
-    for i, x in enumerate(a):
-        for j, y in enumerate(b):
-            if x != 0 and y != 0:
-                out[i + j].append(x * y)
-    return [sp.Add(*t) for t in out]
 
 
 def _pneg(a):

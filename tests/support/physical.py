@@ -66,3 +66,22 @@ def implicit_residual(sc, q, qd, qdd, u, eps=1e-5):
     I = inertia(sc)
     H = I @ w + h * a
     return I @ wdot + hdot * a + h * etadot * da + np.cross(w, H) - T
+
+
+def extreme_bodies(i_min, i_max, extra=()):
+    """The extreme legal bodies of the corner tests: principal moments near
+    ``i_min`` and ``i_max`` (and the triples ``extra``), each as it is and
+    turned about all three axes. Yields ``(tensor, ill, turned)``:
+    ``tensor = (Ix, Iy, Iz, Ixy, Ixz, Iyz)`` of ``[[Ix, -Ixy, -Ixz], [-Ixy,
+    Iy, -Iyz], [-Ixz, -Iyz, Iz]]``; ``ill`` where float cannot resolve the
+    principal moments (ratio below 1e-5, or 1e-3 once turned)."""
+    lo, hi = 1.001 * i_min, 0.999 * i_max
+    for lam in ((lo, lo, 1.5 * lo), (0.5 * hi, 0.5 * hi, 0.999 * hi),
+                (lo, 0.5 * hi, 0.5 * hi)) + tuple(extra):
+        for ang in ((0.0, 0.0, 0.0), (0.3, -0.5, 0.7)):
+            Rm = Rx(ang[0]) @ Ry(ang[1]) @ Rz(ang[2])
+            I = Rm @ np.diag(lam) @ Rm.T
+            turned = ang != (0.0, 0.0, 0.0)
+            ratio = min(lam) / max(lam)
+            yield ((I[0, 0], I[1, 1], I[2, 2], -I[0, 1], -I[0, 2], -I[1, 2]),
+                   ratio < 1e-5 or (turned and ratio < 1e-3), turned)
