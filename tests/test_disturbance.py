@@ -207,6 +207,20 @@ def test_den_is_charpoly_combined(cm):
 
 
 @pytest.mark.slow
+def test_full_equals_the_paper_function_at_the_paper_case(cm):
+    rng = np.random.default_rng(9)
+    for _ in range(10):
+        sc = random_spacecraft(rng)
+        p = [sc[n] for n in ("Ix", "Iy", "Iz", "Ixz", "omega_0")]
+        pf = p[:3] + [0.0, p[3], 0.0, p[4], 0.0]
+        g = [rng.uniform(1, 100), rng.uniform(10, 500), rng.uniform(-2, 2),
+             rng.uniform(-1e4, 1e4), rng.uniform(1, 100), rng.uniform(1, 100)]
+        a = [dm(o) for o in cm.disturbance_polynomials(p, sc["h"], sc["eta"], *g)]
+        b = [dm(o) for o in cm.disturbance_polynomials_full(pf, sc["h"], sc["eta"], *g)]
+        for x, y in zip(a, b):
+            assert np.all(np.abs(x - y) <= 1e-12 * np.abs(y).max(axis=-1, keepdims=True))
+
+
 def test_symbolic_den_is_the_closed_loop_polynomial(derivation):
     """Each law's denominator is its characteristic polynomial of
     :mod:`derive.model.closed_loop`, exactly."""

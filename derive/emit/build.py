@@ -122,7 +122,7 @@ def build(out_dir=GENERATED, stream=None, quiet=False, derivation=None):
         print(f"  {'total':<18}{total:7.2f} s", file=stream)
         print(f"derive: {len(written)} files, model hash {d.model_hash()}", file=stream)
         for name, (c_ops, _) in ops.items():
-            print(f"  ops after CSE  {name:<22}{c_ops:6d}", file=stream)
+            print(f"  ops after CSE  {name:<28}{c_ops:6d}", file=stream)
     return d, written, ops, dict(st.times)
 
 
