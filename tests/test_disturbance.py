@@ -167,6 +167,16 @@ def test_at_takes_arrays_and_refuses_a_pole_on_the_axis():
         r.at(2.0)
 
 
+def test_a_spacecraft_gives_its_plant_and_design(paper):
+    r = pointing_tf.disturbance_response(paper)
+    ref = pointing_tf.disturbance_response(paper.plant, paper.design)
+    assert np.array_equal(r.num, ref.num) and np.array_equal(r.den, ref.den)
+    other = pointing_tf.disturbance_response(paper, PAPER_DESIGN)
+    assert not np.array_equal(other.den, r.den)
+    with pytest.raises(InputError, match="design"):
+        pointing_tf.disturbance_response(paper.plant)
+
+
 def test_bad_plant_is_an_input_error_naming_it():
     with pytest.raises(InputError, match="omega_0"):
         pointing_tf.disturbance_response(Plant(**{**TABLE_I, "omega_0": 0.0}, eta=0.0),

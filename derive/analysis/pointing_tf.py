@@ -18,7 +18,7 @@ import numpy as np
 
 from derive.analysis import modes
 from derive.analysis.types import Design
-from derive.errors import NumericalError
+from derive.errors import InputError, NumericalError
 from derive.model import validity
 from generated import casadi_model as cm
 
@@ -124,11 +124,18 @@ def polynomials(plant, design):
     return den, num
 
 
-def disturbance_response(plant, design):
+def disturbance_response(plant, design=None):
     """The closed-loop torque responses of ``plant`` (a
-    :class:`~derive.analysis.types.Plant`) under ``design`` (a
+    :class:`~derive.analysis.types.Plant`, or a
+    :class:`~derive.analysis.config.Spacecraft`, whose plant is taken, and
+    whose design when ``design`` is not given) under ``design`` (a
     :class:`~derive.analysis.types.Design` or its mapping): a
     :class:`DisturbanceResponse` (beyond the paper)."""
+    if hasattr(plant, "plant"):
+        design = plant.design if design is None else design
+        plant = plant.plant
+    if design is None:
+        raise InputError("disturbance_response: give a design for a plant")
     den, num = polynomials(plant, design)
     return DisturbanceResponse(den, num, float(plant.omega_0),
                                float(modes.nutation_frequency(plant)))
