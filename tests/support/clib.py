@@ -27,6 +27,10 @@ class CLib:
         "bm_dynamics_full": "PPPP",
         "bm_linear_model_full": "PRRPPP",
         "bm_charpoly_combined_full": "PRRRRRRRRP",
+        "bm_linear_model_tilt": "PRRPPP",
+        "bm_linear_model_tilt_full": "PRRPPP",
+        "bm_charpoly_tilt": "PRRRRRRRRRRP",
+        "bm_charpoly_tilt_full": "PRRRRRRRRRRP",
     }
 
     def __init__(self, path, precision="double"):
@@ -101,6 +105,25 @@ class CLib:
 
     def charpoly_combined_full(self, pf, *gains):
         return self._charpoly("bm_charpoly_combined_full", 9, pf, *gains)
+
+    # the wheel-tilt loop: z_t = [z, delta_eta] (7), 10 coefficients
+    def _linear_tilt(self, name, p, h, eta):
+        pa, pp = self.arr(p)
+        (A, Ap), (B, Bp), (c, cp) = (self.arr(None, n) for n in (49, 35, 7))
+        rc = getattr(self.lib, name)(pp, h, eta, Ap, Bp, cp)
+        return rc, A.reshape(7, 7).astype(float), B.reshape(7, 5).astype(float), c.astype(float)
+
+    def linear_model_tilt(self, p, h, eta):
+        return self._linear_tilt("bm_linear_model_tilt", p, h, eta)
+
+    def linear_model_tilt_full(self, pf, h, eta):
+        return self._linear_tilt("bm_linear_model_tilt_full", pf, h, eta)
+
+    def charpoly_tilt(self, p, *args):
+        return self._charpoly("bm_charpoly_tilt", 10, p, *args)
+
+    def charpoly_tilt_full(self, pf, *args):
+        return self._charpoly("bm_charpoly_tilt_full", 10, pf, *args)
 
     # ------------------------------------------------------------ controller
 
