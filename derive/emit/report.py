@@ -8,7 +8,7 @@ from typing import NamedTuple
 import sympy as sp
 
 from derive.model import assumptions, closed_loop, linearize, numeric, paper, transfer
-from derive.emit import controller
+from derive.emit import controller, report_tilt
 from derive.model.symbols import Q, QD, QDD, Ix, Iy, Ixz, eta, h, k, kd, knut, kp, s
 
 PSI, PHI, THETA = sp.symbols("Psi Phi Theta")
@@ -374,7 +374,7 @@ def render(d, env):
         mf=_model_facts(d),
     )
     return (env.get_template("report/DERIVATION.md.j2").render(**ctx)
-            + general_model_section(d, env))
+            + general_model_section(d, env) + report_tilt.section(d, env))
 
 
 # --------------------------------------------------------------------------
