@@ -57,6 +57,7 @@ import sympy as sp
 
 from derive.errors import NumericalError
 from derive.model import closed_loop, laws
+from derive.model.transfer import _padd, _plist, _pmul  # the one coefficient-list arithmetic
 from derive.model.symbols import U, eta, etadot, s
 
 #: Length of the tilt-state vector ``z_t = [z, delta_eta]``.
@@ -101,30 +102,8 @@ def tilt_state_space(state_space):
 # unexpanded: the general model's entries multiply out to far larger sums
 # --------------------------------------------------------------------------
 
-def _plist(e):
-    """Ascending coefficients in ``s`` of a polynomial ``e``."""
-    e = sp.expand(e)
-    if e == 0:
-        return [sp.Integer(0)]
-    return [e.coeff(s, n) for n in range(sp.degree(e, s) + 1)]
-
-
 def _is_zero(p):
     return all(c == 0 for c in p)
-
-
-def _padd(*ps):
-    n = max(len(p) for p in ps)
-    return [sp.Add(*(p[i] for p in ps if i < len(p))) for i in range(n)]
-
-
-def _pmul(a, b):
-    out = [[] for _ in range(len(a) + len(b) - 1)]
-    for i, x in enumerate(a):
-        for j, y in enumerate(b):
-            if x != 0 and y != 0:
-                out[i + j].append(x * y)
-    return [sp.Add(*t) for t in out]
 
 
 def _pneg(p):
