@@ -224,10 +224,16 @@ def test_error_metric_against_the_ad_loop():
         worst = np.maximum(worst, np.abs(dc[:2]) + amp[:2])
     got = [r["pointing"]["worst_case_error"][a] for a in ("psi", "phi")]
     np.testing.assert_allclose(got, worst, rtol=1e-6)
-    # and the search minimised it: no worse than the configured designs that are stable
+    # and the search minimised it: no worse than the configured designs that are stable,
+    # every pole at least as damped as the best of them (by the AD loop's eigenvalues)
+    floor = 0.0
     for b in r["baselines"]:
         if b["stable_at_all_corners"] and b["pointing"]:
             assert max(got) <= max(b["pointing"]["worst_case_error"].values()) * (1 + 1e-9)
+            zb = min(float(_zeta(e).min()) for e in _eigs(sc, b))
+            floor = max(floor, zb)
+    assert floor > 0 and r["damping_floor"] == pytest.approx(floor, rel=1e-6)
+    assert min(float(_zeta(e).min()) for e in _eigs(sc, r)) >= floor * (1 - 1e-9)
 
 
 @pytest.mark.slow
@@ -284,3 +290,24 @@ def test_bad_options_are_input_errors(paper, kw, needle):
     with pytest.raises(InputError, match=needle) as e:
         tune.tune(paper, budget=100, **kw)
     assert "\n" not in str(e.value)
+
+
+@pytest.mark.slow
+def test_error_metric_rejects_designs_below_the_damping_floor():
+    """The error metric counts a design stable at every corner but less
+    damped (every pole) than the best configured design as infeasible
+    (energy >= 1), by the AD loop's eigenvalues: here (31) with a tiny k,
+    whose orbit pair barely decays, against the configured (31) k = +1."""
+    sc = _solar(config.example("si_example"), (1e-5, 0.0, 0.0))
+    d = sc.design.replace(k=1e-3, knut=0.0)
+    ev = _eigs(sc, d)
+    assert all(np.all(e.real < 0) for e in ev)                  # stable ...
+    base = sc.design.replace(knut=0.0)
+    floor = min(float(_zeta(e).min()) for e in _eigs(sc, base))
+    assert min(float(_zeta(e).min()) for e in ev) < floor      # ... but below the floor
+    box = tune.corners(sc)
+    obj = tune.Objective("pointing", "error")
+    scorer = tune._Scorer(sc, box, obj)
+    order = np.tile(np.arange(len(box[0])), (2, 1))
+    e, full, _ = scorer.energies(np.array([d.to_array(), base.to_array()]), False, order)
+    assert e[0] >= 1.0 and e[1] < 0.0

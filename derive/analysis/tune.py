@@ -792,8 +792,12 @@ class _Scorer:
             C = coeffs[rows, cols]
         z, ok, v, _, _ = _root_stats(C, self.omega_0, self.objective.with_orbit)
         if self.objective.error:
-            # the worst-case pointing error, as a "damping" in (0, 1] (larger is better)
+            # the worst-case pointing error, as a "damping" in (0, 1] (larger is
+            # better), every pole at least as damped as the floor (else infeasible)
             from derive.analysis import tune_pointing
+            floor = tune_pointing.damping_floor(self) * (1.0 - tune_pointing.FLOOR_SLACK)
+            v = np.where(z < floor, np.maximum(v, floor - z), v)
+            ok = ok & (z >= floor)
             z = tune_pointing.pair_scores(self, D[rows], cols)
         self.corner_evaluations += rows.size
         return z, ok, v

@@ -208,6 +208,31 @@ def pair_scores(scorer, designs, cols):
     return np.where(np.isfinite(worst), 1.0 / (1.0 + worst / ref), 0.0)
 
 
+#: Relative slack of the damping floor (:func:`damping_floor`): the
+#: configured design that sets it, evaluated on another path, meets it.
+FLOOR_SLACK = 1e-6
+
+
+def damping_floor(scorer):
+    """The error metric's floor on the damping ratio of every pole: that of
+    the best configured design stable at every corner
+    (:func:`derive.analysis.tune.baselines`), 0 when none is. Without it the
+    search buys a slightly smaller error with a mode that barely decays."""
+    st = getattr(scorer, "_floor", None)
+    if st is None:
+        st = scorer._floor = configured_floor(scorer.sc, (scorer.P, scorer.H, None))
+    return st
+
+
+def configured_floor(sc, box):
+    """:func:`damping_floor` of ``sc`` over ``box``."""
+    from derive.analysis import tune
+    obj = tune.Objective("pointing", "damping", False)
+    zs = [b.extra["worst_case_damping_ratio_with_orbit_pair"]
+          for b in tune.baselines(sc, box, obj) if b.stable_at_all_corners]
+    return max([0.0] + [z for z in zs if z is not None and z > 0])
+
+
 def error_of(score, scorer):
     """The error (rad) of a score of :func:`pair_scores`."""
     return error_scale(scorer.sc) * (1.0 / score - 1.0) if score > 0 else math.inf
@@ -278,7 +303,10 @@ def entry_extras(sc, design, tilt, box, objective):
             "tilt": None if tilt is None else dict(zip(laws.TILT_GAIN_NAMES,
                                                        map(float, np.ravel(tilt))))}
     if objective.error:
-        score = -max(section["worst_case_error"].values()) if section else -math.inf
+        floor = configured_floor(sc, box)
+        keys["damping_floor"] = floor
+        score = (-max(section["worst_case_error"].values())
+                 if section and z[0] >= floor * (1.0 - FLOOR_SLACK) else -math.inf)
     else:
         score = float(z[0])
     return score, keys
