@@ -262,6 +262,7 @@ def test_tilt_loop_among_the_searched_gains(paper, tilted):
         "ktp+,ktd+", "ktp+,ktd-", "ktp-,ktd+", "ktp-,ktd-"}
 
 
+@pytest.mark.slow
 def test_tilt_exact_corners_match_eigenvalues(paper):
     """The exact certificate of the tilt loop (charpoly_tilt in rational
     arithmetic at every corner) agrees with the AD loop's eigenvalues on a
