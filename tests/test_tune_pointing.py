@@ -40,8 +40,8 @@ def _load(name):
 @pytest.mark.slow
 @pytest.mark.parametrize("name", EXAMPLES)
 def test_nutation_objective_unchanged(name):
-    """JSON (run time aside) and text equal those of the code before the
-    pointing objective, budget 100, seed 4, on every bundled example of
+    """JSON (run time aside; the simulator's sampled-law figures to 1e-9) and
+    text equal those of the code before the pointing objective, budget 100, seed 4, on every bundled example of
     then; the default objective on two, an explicit ``objective="nutation"``
     on the paper's (one run each)."""
     from derive.analysis.cli import _clean
@@ -52,7 +52,10 @@ def test_nutation_objective_unchanged(name):
     r = tune.tune(sc, budget=100, seed=4, **kw)
     got = json.loads(json.dumps(_clean(r.to_json()), allow_nan=False))
     got.pop("seconds")
+    # the sampled-law re-check is the simulator's (its integrator's rounding is its own)
+    sampled, want_sampled = got.pop("sampled_law"), want.pop("sampled_law")
     assert got == want
+    assert sampled == pytest.approx(want_sampled, rel=1e-9)
     assert re.sub(r"corners in [0-9.]+ s", "corners in <t> s", tune.format_result(r)) == text
 
 
