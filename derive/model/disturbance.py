@@ -186,7 +186,8 @@ def paper_case(dp):
 
 def dc_gains(dp):
     """The exact DC gain matrix ``num(0) / den(0)`` (3 x 3, rows
-    :data:`OUTPUT_NAMES`, columns :data:`INPUT_NAMES`), each entry factored:
-    the steady-state angle per unit constant torque (beyond the paper)."""
-    d0 = dp.den[0]
-    return sp.Matrix(3, 3, lambda i, j: sp.factor(sp.cancel(dp.num[i][j][0] / d0)))
+    :data:`OUTPUT_NAMES`, columns :data:`INPUT_NAMES`): the steady-state
+    angle per unit constant torque (beyond the paper). Numerator and
+    denominator are factored each, so their common factors cancel."""
+    d0 = sp.factor(dp.den[0])
+    return sp.Matrix(3, 3, lambda i, j: sp.factor(dp.num[i][j][0]) / d0)
