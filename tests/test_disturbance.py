@@ -216,7 +216,6 @@ def test_den_is_charpoly_combined(cm):
         assert np.max(np.abs(dm(den).ravel() - ref)) <= 1e-13 * np.abs(ref).max()
 
 
-@pytest.mark.slow
 def test_full_equals_the_paper_function_at_the_paper_case(cm):
     rng = np.random.default_rng(9)
     for _ in range(10):
@@ -231,6 +230,7 @@ def test_full_equals_the_paper_function_at_the_paper_case(cm):
             assert np.all(np.abs(x - y) <= 1e-12 * np.abs(y).max(axis=-1, keepdims=True))
 
 
+@pytest.mark.slow
 def test_symbolic_den_is_the_closed_loop_polynomial(derivation):
     """Each law's denominator is its characteristic polynomial of
     :mod:`derive.model.closed_loop`, exactly."""
