@@ -94,7 +94,7 @@ def test_linear_model_tilt_equals_ad_linearization(cm, clib, case):
         pf, h, eta = random_full(rng)
         got = [dm(v) for v in cm.linear_model_tilt_full(pf, h, eta)]
         rc, *got_c = clib.linear_model_tilt_full(pf, h, eta)
-    A_ad, B_ad, u0 = ad_model(cm, pf, h, eta)
+    A_ad, B_ad, u0 = ad_model(cm, pf, h, eta, full=not case.startswith("paper"))
     A, B, c = got
     assert rc == 0
     assert np.allclose(A, A_ad, rtol=1e-9, atol=1e-12 * np.abs(A).max())
@@ -145,7 +145,7 @@ def test_charpoly_tilt_roots_equal_ad_closed_loop_eigenvalues(cm, clib, case):
         fn, cfn, pv = cm.charpoly_tilt_full, clib.charpoly_tilt_full, pf
     gains = random_design(rng, pf[2])
     ktp, ktd = rng.uniform(-3, 3) * pf[6], rng.uniform(-0.5, 0.5)
-    A, B, _ = ad_model(cm, pf, h, eta)
+    A, B, _ = ad_model(cm, pf, h, eta, full=not case.startswith("paper"))
     Acl = closed_loop_numpy(A, B, *gains, ktp, ktd)
     coeffs = dm(fn(pv, h, eta, *gains, ktp, ktd)).ravel()
     assert coeffs.size == 10

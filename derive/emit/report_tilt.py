@@ -24,10 +24,11 @@ def _ok(zero):
 
 
 def _reductions(d):
+    """The general tilt-state model at ``Ixy = Iyz = gg = 0`` minus the
+    paper's, by symbolic subtraction."""
     ss = all((a.xreplace(PAPER_CASE) - b).applyfunc(sp.cancel).is_zero_matrix
              for a, b in zip(d.state_space_tilt_full, d.state_space_tilt))
-    zero = sp.expand(_poly(d.cl_tilt).xreplace({ktp: 0, ktd: 0}) - s * d.cl_comb_eta) == 0
-    return _ok(ss), _ok(zero)
+    return _ok(ss)
 
 
 def _fmt_set(st, digits=6):
@@ -39,7 +40,8 @@ def _design_values(d):
     """Table I, the paper's PD gains, the computed sign of k, K_nut = 0 and
     tau1 = tau2 = 1 / omega_nut (the open-loop nutation frequency)."""
     vals = {**paper.TABLE_I_PARAMETERS, **paper.PAPER_GAINS, "eta": 0}
-    om = closed_loop.nutation_frequency(numeric.roots(d.tp_phys.Gamma, vals))
+    gamma = sp.Poly(d.tp_phys.Gamma.xreplace(numeric.substitution(vals)), s).all_coeffs()
+    om = closed_loop.nutation_frequency(np.roots([float(c) for c in gamma]))
     sign = closed_loop.damping_sign(d.cl_pd, k, om, numeric.substitution(vals)).sign
     tau = sp.Rational(repr(1.0 / om))
     return {**vals, "k": sign, "knut": 0, "tau1": tau, "tau2": tau}, om
@@ -54,16 +56,16 @@ def section(d, env):
     coeffs_of = lambda a, b: np.array(fn(a, b), dtype=float)
     w0 = float(sub[sp.Symbol("omega_0", real=True)])
     choice = tilt.choose_gains(coeffs_of, w0, om)
-    edge = tilt.choose_gains(coeffs_of, w0, om, nutation_loss=1.0, margin=1.0)
+    edge = tilt.choose_gains(coeffs_of, w0, om, nutation_loss=1.0, margin=1.0, rounds=2)
     ex = tilt.exact_ranges(cl, choice.ktp, choice.ktd, w0)
     e, g_e = tilt.tilt_terms(d.lin)
     A_t = d.state_space_tilt[0]
-    red_ss, red_zero = _reductions(d)
+    red_ss = _reductions(d)
     g = lambda v, n=4: f"{v:.{n}g}"
     word = lambda sg: "positive" if sg > 0 else "negative" if sg < 0 else "neither (uncoupled)"
     ctx = dict(
         e=_tex(e.T), g_e=_tex(g_e.T), a_col=_tex(A_t[:, 6].T),
-        reduction_ss=red_ss, reduction_zero=red_zero,
+        reduction_ss=red_ss,
         degree=tilt.DEGREE,
         params=", ".join(f"{n} = {float(v):g}" for n, v in paper.TABLE_I_PARAMETERS.items()),
         kp=g(float(vals["kp"])), kd=g(float(vals["kd"])), k=f"{vals['k']:+d}",
@@ -82,6 +84,9 @@ def section(d, env):
         nut1=numeric.fmt_complex(choice.with_tilt.nutation, 4),
         zeta_nut1=g(choice.with_tilt.zeta_nutation),
         zeta_orbit_edge=g(edge.with_tilt.zeta_orbit), ktp_edge=g(edge.ktp), ktd_edge=g(edge.ktd),
+        tilt_root=g(choice.with_tilt.tilt_root),
+        ktp_lo=g(w0 * 10.0**tilt.KTP_DECADES[0]), ktp_hi=g(w0 * 10.0**tilt.KTP_DECADES[1]),
+        ktd_lo=g(10.0**tilt.KTD_DECADES[0]), ktd_hi=g(10.0**tilt.KTD_DECADES[1]),
     )
     if not ex.stable:
         raise AssertionError("the chosen tilt design is not stable in exact arithmetic")

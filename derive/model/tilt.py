@@ -188,12 +188,14 @@ class TiltPoles:
     the nutation pair (:func:`derive.model.closed_loop.nutation_root`), their
     damping ratios ``-Re s / |s|``, and whether every root is in the open
     left half-plane (double precision; :mod:`derive.model.stability` decides
-    exactly)."""
+    exactly); ``tilt_root`` is the real root of least magnitude (at zero
+    tilt gains 0, the free tilt; with the loop on, the tilt's return)."""
     orbit: complex
     nutation: complex
     zeta_orbit: float
     zeta_nutation: float
     stable: bool
+    tilt_root: float = 0.0
 
 
 def poles(coeffs, omega_0, omega_nut):
@@ -207,7 +209,13 @@ def poles(coeffs, omega_0, omega_nut):
     orb = complex(closed_loop.nutation_root(r, omega_0))
     nut = complex(closed_loop.nutation_root(r, omega_nut))
     return TiltPoles(orb, nut, -orb.real / abs(orb), -nut.real / abs(nut),
-                     bool(np.all(r.real < 0)))
+                     bool(np.all(r.real < 0)), _tilt_root(r))
+
+
+def _tilt_root(r):
+    """The real root of least magnitude (0.0 when there is none)."""
+    real = r[np.abs(r.imag) <= 1e-9 * np.abs(r).max()].real
+    return float(real[np.argmin(np.abs(real))]) if real.size else 0.0
 
 
 @dataclass(frozen=True)
@@ -222,6 +230,12 @@ class TiltChoice:
     nutation_loss: float
     margin: float
     evaluated: int
+
+
+#: The search grid of :func:`choose_gains`: decades of ``K_tp / omega_0`` and
+#: of ``K_td``, both signs and 0.
+KTP_DECADES = (-4, 2)
+KTD_DECADES = (-3, 1)
 
 
 def _grid(scale, lo, hi, n):
@@ -257,7 +271,7 @@ def choose_gains(coeffs_of, omega_0, omega_nut, nutation_loss=0.01, margin=2.0, 
     base = poles(coeffs_of(0.0, 0.0), omega_0, omega_nut)
     floor = (1.0 - nutation_loss) * base.zeta_nutation
     best, n = None, 0
-    kps, kds = _grid(omega_0, -4, 2, 25), _grid(1.0, -3, 1, 33)
+    kps, kds = _grid(omega_0, *KTP_DECADES, 25), _grid(1.0, *KTD_DECADES, 33)
     for _ in range(rounds):
         for a in kps:
             for b in kds:
