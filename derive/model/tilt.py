@@ -315,8 +315,8 @@ def exact_ranges(charpoly, ktp, ktd, omega_0):
     from derive.model import stability
     from derive.model.symbols import ktd as KTD, ktp as KTP
     both = sp.expand(charpoly)
-    st_p = stability.stable_gain_set(both.xreplace({KTD: stability.rational(ktd)}), KTP)
-    st_d = stability.stable_gain_set(both.xreplace({KTP: stability.rational(ktp)}), KTD)
+    st_p = stability.tilt_gain_stability(both, {"ktd": ktd}, "ktp")
+    st_d = stability.tilt_gain_stability(both, {"ktp": ktp}, "ktd")
     sign_p = closed_loop.damping_sign(both, KTP, omega_0, {KTD: 0})
     sign_d = closed_loop.damping_sign(both, KTD, omega_0, {KTP: 0})
     return TiltStability(st_p, st_d, bool(st_p.contains(ktp)), sign_p, sign_d)
