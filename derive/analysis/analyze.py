@@ -27,7 +27,7 @@ import sympy as sp
 from derive.errors import NumericalError
 from derive.model import closed_loop, numeric, paper, stability
 from derive.model.symbols import k as K, knut as KNUT, s as S
-from derive.analysis import equilibrium, exact, modes, trim as trims
+from derive.analysis import equilibrium, exact, modes, pointing as points, trim as trims
 from derive.analysis.types import Design, Plant, Record
 
 
@@ -260,6 +260,7 @@ class AnalysisResult(Record):
     paper: Optional[PaperNote] = None
     orbit_frame: Optional[equilibrium.OrbitFrameHold] = None
     trim: Optional["TrimSection"] = None
+    pointing: Optional[points.PointingSection] = None
 
     @property
     def orbit_rate(self):
@@ -293,6 +294,8 @@ class AnalysisResult(Record):
             out["orbit_frame"] = self.orbit_frame.to_json()
         if self.trim is not None:
             out["trim"] = self.trim.to_json()
+        if self.pointing is not None:
+            out["pointing"] = self.pointing.to_json()
         return out
 
 
@@ -504,8 +507,11 @@ def _paper_note(sc):
                      paper.PAPER_K_SIGN)
 
 
-def analyze(sc):
+def analyze(sc, progress=None):
     """All numbers of ``analyze`` for the :class:`~derive.analysis.config.Spacecraft` ``sc``.
+
+    ``progress`` (a callable taking one line of text, or None) hears from the
+    pointing section's long nonlinear run (:mod:`derive.analysis.pointing`).
 
     Returns
     -------
@@ -516,6 +522,8 @@ def analyze(sc):
     """
     ol_poles = modes.open_loop_poles(sc)
     omega_nut = modes.nutation_frequency(poles=ol_poles)
+    tr = trim_section(sc)
+    configured = next(c for c in tr.cases if c.configured)
     return AnalysisResult(
         plant=sc.plant, source=sc.source, design=sc.design,
         nutation_frequency=float(omega_nut),
@@ -525,7 +533,7 @@ def analyze(sc):
         stability_rule=stability.RULE, paper=_paper_note(sc),
         # the eta-general loops are about the orbit frame held by the roll torque of c
         orbit_frame=equilibrium.orbit_frame_hold(sc) if sc.eta != 0 else None,
-        trim=trim_section(sc))
+        trim=tr, pointing=points.pointing_section(sc, configured, progress))
 
 
 # --------------------------------------------------------------------------
@@ -736,5 +744,6 @@ def format_table(r):
     from derive.analysis.config import UNITS
     ul = UNITS[r.plant.units]
     L = (_header_lines(r, ul) + _open_loop_lines(r) + _pd_lines(r, ul) + _network_lines(r, ul)
-         + _orbit_frame_lines(r, ul) + _trim_lines(r, ul) + ["", "Rule: " + r.stability_rule])
+         + _orbit_frame_lines(r, ul) + _trim_lines(r, ul) + points.format_lines(r.pointing, ul)
+         + ["", "Rule: " + r.stability_rule])
     return "\n".join(L)

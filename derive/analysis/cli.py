@@ -79,7 +79,10 @@ def _result(record, as_json, text):
 
 def _analyze(args):
     from derive.analysis import analyze
-    return _result(analyze.analyze(_spacecraft(args)), args.json, analyze.format_table)
+    def progress(line):
+        print(line, file=sys.stderr, flush=True)
+    return _result(analyze.analyze(_spacecraft(args), progress=progress), args.json,
+                   analyze.format_table)
 
 
 def _tune(args):
