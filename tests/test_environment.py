@@ -82,7 +82,7 @@ def test_bad_environment_names_the_field(tmp_path, old, new, match):
 
 def test_analyze_json_has_trim_and_every_old_key(paper_result):
     js = paper_result.to_json()
-    assert set(js) == OLD_KEYS | {"trim"}
+    assert set(js) == OLD_KEYS | {"trim", "pointing"}
     t = js["trim"]
     assert [c["gravity_gradient"] for c in t["cases"]] == [False, True]
     assert [c["configured"] for c in t["cases"]] == [True, False]
@@ -95,14 +95,14 @@ def test_analyze_json_has_trim_and_every_old_key(paper_result):
 
 def test_paper_output_is_todays_apart_from_the_trim_section(paper, paper_result):
     """paper.toml keeps the paper's model: the loops are on (31), (41) as
-    before, and the trim section only adds."""
-    bare = dataclasses.replace(paper_result, trim=None)
+    before, and the trim and pointing sections only add."""
+    bare = dataclasses.replace(paper_result, trim=None, pointing=None)
     text, before = analyze.format_table(paper_result), analyze.format_table(bare)
     start = text.index("\nTrim: ")
     end = text.index("\nRule: ")
     assert text[:start] + text[end:] == before
     js = paper_result.to_json()
-    del js["trim"]
+    del js["trim"], js["pointing"]
     assert js == bare.to_json()
     cl31 = exact.charpoly_pd(paper.p, paper.h, paper.eta, paper.kp, paper.kd, K)
     assert paper_result.pd.stable_set.intervals == tuple(

@@ -66,13 +66,12 @@ AXES = pointing_tf.OUTPUTS
 
 
 def _pole_json(z, name, duration):
+    """``analyze``'s JSON of a pole (its damping ratio, time constant, whether
+    it settles within the mission horizon) and whether it settles within the
+    run's ``duration``."""
+    from derive.analysis.analyze import _pole_json as pole_json   # analyze imports this module
     tc = trims.time_constant(z)
-    m = abs(z)
-    return {"pole": [float(z.real), float(z.imag)], "mode": name,
-            "damping_ratio": None if m == 0 else float(-z.real / m) + 0.0,
-            "time_constant": tc,
-            "time_constant_years": None if tc is None else tc / trims.YEAR_S,
-            "settles_within_horizon": trims.settles(z),
+    return {**pole_json(z, name),
             "settles_within_duration": bool(tc is not None and tc > 0 and
                                             trims.SETTLE_TIME_CONSTANTS * tc <= duration)}
 
