@@ -210,8 +210,9 @@ def _tilt_note(sc):
     ktp, ktd = (float(getattr(sc.design, n, 0.0) or 0.0) for n in ("ktp", "ktd"))
     if ktp == 0 and ktd == 0:
         return None
-    return (f"the tilt loop is configured (ktp {ktp:g}, ktd {ktd:g}); these numbers are for "
-            "the combined law without it")
+    return (f"the tilt loop is configured (ktp {ktp:g}, ktd {ktd:g}): the nonlinear run flies "
+            "it; the gains, the orbit-rate pairs, the constant part and the amplitudes above "
+            "are of the combined law without it")
 
 
 def _initial(case):
