@@ -10,8 +10,10 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
-from derive.analysis import config, environment, simulate
+from derive.analysis import analyze, config, environment, pointing, simulate
 from derive.errors import ConfigError
+from derive.model import laws
+from generated import casadi_model as cm
 
 PAPER_TOML = config.example_path("paper").read_text()
 
@@ -144,10 +146,6 @@ def test_a_run_driven_out_of_its_domain_says_why():
 # --------------------------------------------------------------------------
 # analyze's pointing section
 # --------------------------------------------------------------------------
-
-from derive.analysis import analyze, pointing  # noqa: E402
-from generated import casadi_model as cm  # noqa: E402
-from derive.model import laws  # noqa: E402
 
 GEO_SOLAR_N_M = 1e-5            # the solar torque of geo_solar.toml, N m ...
 N_M_PER_IN_LBF = 0.112984829    # ... in in-lbf (1 in-lbf = 0.112984829 N m)
