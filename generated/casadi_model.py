@@ -35,7 +35,7 @@ X_NAMES = ['psi', 'phi', 'theta', 'wx', 'wy', 'wz', 'h', 'eta']
 U_NAMES = ['h_dot', 'eta_dot', 'Tx', 'Ty', 'Tz']
 Z_NAMES = ['psi', 'phi', 'theta', 'psi_dot', 'phi_dot', 'theta_dot']
 
-__all__ = ["dynamics", "linear_model", "transfer_polynomials", "charpoly_pd", "charpoly_nutation", "charpoly_combined", "dynamics_full", "linear_model_full", "charpoly_combined_full", "controller_coefficients", "controller_step", "PF_NAMES", "MODEL_HASH", "P_NAMES", "X_NAMES", "U_NAMES", "Z_NAMES", "CTRL_PARAM_NAMES", "CTRL_COEF_NAMES", "CTRL_MEM_NAMES", "DOCS", "describe"]
+__all__ = ["dynamics", "linear_model", "transfer_polynomials", "charpoly_pd", "charpoly_nutation", "charpoly_combined", "dynamics_full", "linear_model_full", "charpoly_combined_full", "controller_coefficients", "controller_step", "CTRL_PARAM_NAMES", "CTRL_COEF_NAMES", "CTRL_MEM_NAMES", "controller_tilt_coefficients", "controller_tilt_step", "CTRL_TILT_PARAM_NAMES", "CTRL_TILT_COEF_NAMES", "CTRL_TILT_MEM_NAMES", "PF_NAMES", "MODEL_HASH", "P_NAMES", "X_NAMES", "U_NAMES", "Z_NAMES", "DOCS", "describe"]
 
 
 def _build_dynamics():
@@ -1501,6 +1501,96 @@ controller_coefficients = _build_controller_coefficients()
 controller_step = _build_controller_step()
 
 
+CTRL_TILT_PARAM_NAMES = ['kp', 'kd', 'k', 'knut', 'tau1', 'tau2', 'tau_d', 'dt', 'hdot_max', 'omega_pw', 'ktp', 'ktd', 'etadot_max']
+CTRL_TILT_COEF_NAMES = ['k', 'pd_b0', 'pd_b1', 'pd_a1', 'nut_b0', 'nut_b2', 'nut_a1', 'nut_a2', 'tilt_b0', 'tilt_b1', 'tilt_a1']
+CTRL_TILT_MEM_NAMES = ['pd_w1', 'nut_w1', 'nut_w2', 'tilt_w1']
+
+
+def _build_controller_tilt_coefficients():
+    """Build controller_tilt_coefficients (25)-(27), (37)-(38) and the tilt section (beyond the paper): see
+    DOCS["controller_tilt_coefficients"] or describe("controller_tilt_coefficients").
+
+    Operations after CSE: 48.
+    """
+    prm = ca.SX.sym("prm", 13)
+    kp = prm[0]
+    kd = prm[1]
+    k = prm[2]
+    knut = prm[3]
+    tau1 = prm[4]
+    tau2 = prm[5]
+    tau_d = prm[6]
+    dt = prm[7]
+    omega_pw = prm[9]
+    ktp = prm[10]
+    ktd = prm[11]
+    c_nut = ca.if_else(omega_pw > 0, omega_pw/ca.tan(dt*omega_pw/2), 2/dt)
+    t0 = 2*tau_d
+    t1 = (dt + t0)**(-1)
+    t2 = dt*kp
+    t3 = 2*kd + kp*t0
+    t4 = c_nut*tau1
+    t5 = c_nut*tau2
+    t6 = 1/((t4 + 1)*(t5 + 1))
+    t7 = c_nut*knut*t6
+    u0 = 2*tau_d
+    u1 = (dt + u0)**(-1)
+    u2 = dt*ktp
+    u3 = 2*ktd + ktp*u0
+    coef_out = ca.vertcat(k, t1*(t2 + t3), -t1*(-t2 + t3), t1*(dt - t0), t7, -t7, -2*t6*(c_nut**2*tau1*tau2 - 1), t6*(t4 - 1)*(t5 - 1), u1*(u2 + u3), -u1*(-u2 + u3), u1*(dt - u0))
+    return ca.Function("controller_tilt_coefficients", [prm], [coef_out], ["prm"], ["coef"])
+
+
+def _build_controller_tilt_step():
+    """Build controller_tilt_step (25)-(27), (32), (37)-(38) and the tilt section (beyond the paper): see
+    DOCS["controller_tilt_step"] or describe("controller_tilt_step").
+
+    Operations after CSE: 21.
+    """
+    coef = ca.SX.sym("coef", 11)
+    mem = ca.SX.sym("mem", 4)
+    theta = ca.SX.sym("theta")
+    phi = ca.SX.sym("phi")
+    theta_ref = ca.SX.sym("theta_ref")
+    hdot_max = ca.SX.sym("hdot_max")
+    etadot_max = ca.SX.sym("etadot_max")
+    k = coef[0]
+    pd_b0 = coef[1]
+    pd_b1 = coef[2]
+    pd_a1 = coef[3]
+    nut_b0 = coef[4]
+    nut_b2 = coef[5]
+    nut_a1 = coef[6]
+    nut_a2 = coef[7]
+    tilt_b0 = coef[8]
+    tilt_b1 = coef[9]
+    tilt_a1 = coef[10]
+    pd_w1 = mem[0]
+    nut_w1 = mem[1]
+    nut_w2 = mem[2]
+    tilt_w1 = mem[3]
+    t0 = k*phi + theta - theta_ref
+    t1 = pd_b0*t0 + pd_w1
+    t2 = nut_b0*phi + nut_w1
+    u0 = phi*tilt_b0 + tilt_w1
+    hdot_lin = t1 + t2
+    etadot_lin = u0
+    mem_next = ca.vertcat(-pd_a1*t1 + pd_b1*t0, -nut_a1*t2 + nut_w2, -nut_a2*t2 + nut_b2*phi, phi*tilt_b1 - tilt_a1*u0)
+    hdot_cmd = ca.fmin(ca.fmax(hdot_lin, -hdot_max), hdot_max)
+    etadot_cmd = ca.fmin(ca.fmax(etadot_lin, -etadot_max), etadot_max)
+    return ca.Function(
+        "controller_tilt_step",
+        [coef, mem, theta, phi, theta_ref, hdot_max, etadot_max],
+        [hdot_cmd, etadot_cmd, mem_next],
+        ["coef", "mem", "theta", "phi", "theta_ref", "hdot_max", "etadot_max"],
+        ["hdot_cmd", "etadot_cmd", "mem_next"],
+    )
+
+
+controller_tilt_coefficients = _build_controller_tilt_coefficients()
+controller_tilt_step = _build_controller_tilt_step()
+
+
 #: Parameter vector pf of the general model (dynamics_full, linear_model_full,
 #: charpoly_combined_full): full inertia tensor, orbit rate, gravity-gradient scale.
 PF_NAMES = ['Ix', 'Iy', 'Iz', 'Ixy', 'Ixz', 'Iyz', 'omega_0', 'gg']
@@ -2234,7 +2324,135 @@ DOCS = {'dynamics': {'description': "Nonlinear model x' = f(x, u): exact Euler-a
                                          '[torque]',
                                   'elements': (('pd_w1', 'torque'),
                                                ('nut_w1', 'torque'),
-                                               ('nut_w2', 'torque'))})}}
+                                               ('nut_w2', 'torque'))})},
+ 'controller_tilt_coefficients': {'description': 'Coefficients of the discrete flight '
+                                                 'controller with the wheel-tilt section '
+                                                 '(beyond the paper), what bm_ctrl_init '
+                                                 'computes: those of controller_coefficients, '
+                                                 'then the tilt section etadot_cmd = (ktp + '
+                                                 'ktd s / (1 + tau_d s)) phi discretised by '
+                                                 "Tustin's map (2/dt, the PD section's "
+                                                 'filter). Parameters are not validated here '
+                                                 '(bm_ctrl_validate does).',
+                                  'inputs': ({'name': 'prm',
+                                              'shape': (13, 1),
+                                              'doc': 'the fields of bm_ctrl_params in order, '
+                                                     'CTRL_TILT_PARAM_NAMES: kp: PD gain on '
+                                                     'the error, (27) [torque/rad]; kd: PD '
+                                                     'gain on the error rate, (27) [torque '
+                                                     's/rad]; k: roll weight in the error, eq. '
+                                                     '(25) [-]; knut: nutation network gain, '
+                                                     'eq. (37) [torque s/rad]; tau1: network '
+                                                     'time constant, (37), 0 or >= BM_TAU_MIN '
+                                                     '[s]; tau2: network time constant, (37), '
+                                                     '0 or >= BM_TAU_MIN [s]; tau_d: '
+                                                     'derivative filter time constant [s]; dt: '
+                                                     'sample period, > 0 [s]; hdot_max: wheel '
+                                                     'torque limit, > 0 [torque]; omega_pw: '
+                                                     'network prewarp frequency, 0: none '
+                                                     '[rad/s]; ktp: tilt gain on roll (beyond '
+                                                     'the paper) [1/s]; ktd: tilt gain on roll '
+                                                     'rate [-]; etadot_max: pivot rate limit, '
+                                                     '0 only if no tilt [rad/s]',
+                                              'elements': (('kp', 'torque/rad'),
+                                                           ('kd', 'torque s/rad'),
+                                                           ('k', '-'),
+                                                           ('knut', 'torque s/rad'),
+                                                           ('tau1', 's'),
+                                                           ('tau2', 's'),
+                                                           ('tau_d', 's'),
+                                                           ('dt', 's'),
+                                                           ('hdot_max', 'torque'),
+                                                           ('omega_pw', 'rad/s'),
+                                                           ('ktp', '1/s'),
+                                                           ('ktd', '-'),
+                                                           ('etadot_max', 'rad/s'))},),
+                                  'outputs': ({'name': 'coef',
+                                               'shape': (11, 1),
+                                               'doc': 'coefficients, CTRL_TILT_COEF_NAMES, for '
+                                                      'controller_tilt_step [see elements]',
+                                               'elements': (('k', '-'),
+                                                            ('pd_b0', 'torque/rad'),
+                                                            ('pd_b1', 'torque/rad'),
+                                                            ('pd_a1', '-'),
+                                                            ('nut_b0', 'torque/rad'),
+                                                            ('nut_b2', 'torque/rad'),
+                                                            ('nut_a1', '-'),
+                                                            ('nut_a2', '-'),
+                                                            ('tilt_b0', '1/s'),
+                                                            ('tilt_b1', '1/s'),
+                                                            ('tilt_a1', '-'))},)},
+ 'controller_tilt_step': {'description': 'One step of the discrete flight controller with the '
+                                         'wheel-tilt section, what bm_ctrl_step_tilt computes '
+                                         'on a good sample: hdot_cmd as controller_step, and '
+                                         'the pivot rate command etadot_cmd of the tilt '
+                                         'section (transposed direct form II) clipped to '
+                                         "+-etadot_max. The wheel's momentum tilted at "
+                                         'etadot_cmd gives the yaw torque h etadot_cmd. Zero '
+                                         'tilt gains: etadot_cmd = 0 and hdot_cmd is '
+                                         "controller_step's.",
+                          'inputs': ({'name': 'coef',
+                                      'shape': (11, 1),
+                                      'doc': 'coefficients, CTRL_TILT_COEF_NAMES, from '
+                                             'controller_tilt_coefficients [see elements]',
+                                      'elements': (('k', '-'),
+                                                   ('pd_b0', 'torque/rad'),
+                                                   ('pd_b1', 'torque/rad'),
+                                                   ('pd_a1', '-'),
+                                                   ('nut_b0', 'torque/rad'),
+                                                   ('nut_b2', 'torque/rad'),
+                                                   ('nut_a1', '-'),
+                                                   ('nut_a2', '-'),
+                                                   ('tilt_b0', '1/s'),
+                                                   ('tilt_b1', '1/s'),
+                                                   ('tilt_a1', '-'))},
+                                     {'name': 'mem',
+                                      'shape': (4, 1),
+                                      'doc': 'filter memory, CTRL_TILT_MEM_NAMES (transposed '
+                                             'direct form II; zeros at start) [see elements]',
+                                      'elements': (('pd_w1', 'torque'),
+                                                   ('nut_w1', 'torque'),
+                                                   ('nut_w2', 'torque'),
+                                                   ('tilt_w1', 'rad/s'))},
+                                     {'name': 'theta',
+                                      'shape': (1, 1),
+                                      'doc': 'pitch angle [rad]',
+                                      'elements': (('theta', 'rad'),)},
+                                     {'name': 'phi',
+                                      'shape': (1, 1),
+                                      'doc': 'roll angle [rad]',
+                                      'elements': (('phi', 'rad'),)},
+                                     {'name': 'theta_ref',
+                                      'shape': (1, 1),
+                                      'doc': 'pitch reference, (32) [rad]',
+                                      'elements': (('theta_ref', 'rad'),)},
+                                     {'name': 'hdot_max',
+                                      'shape': (1, 1),
+                                      'doc': 'wheel torque limit, > 0 [torque]',
+                                      'elements': (('hdot_max', 'torque'),)},
+                                     {'name': 'etadot_max',
+                                      'shape': (1, 1),
+                                      'doc': 'pivot rate limit, 0 only if no tilt [rad/s]',
+                                      'elements': (('etadot_max', 'rad/s'),)}),
+                          'outputs': ({'name': 'hdot_cmd',
+                                       'shape': (1, 1),
+                                       'doc': 'wheel momentum rate command, |hdot_cmd| <= '
+                                              'hdot_max; the body receives -hdot_cmd about '
+                                              'pitch [torque]',
+                                       'elements': (('hdot_cmd', 'torque'),)},
+                                      {'name': 'etadot_cmd',
+                                       'shape': (1, 1),
+                                       'doc': 'pivot rate command, |etadot_cmd| <= etadot_max '
+                                              '[rad/s]',
+                                       'elements': (('etadot_cmd', 'rad/s'),)},
+                                      {'name': 'mem_next',
+                                       'shape': (4, 1),
+                                       'doc': 'filter memory for the next step, '
+                                              'CTRL_TILT_MEM_NAMES [see elements]',
+                                       'elements': (('pd_w1', 'torque'),
+                                                    ('nut_w1', 'torque'),
+                                                    ('nut_w2', 'torque'),
+                                                    ('tilt_w1', 'rad/s'))})}}
 
 
 def _pack(items, indent, width):

@@ -144,8 +144,15 @@ def test_header_struct_matches_the_issue(clib):
 
 
 def test_casadi_twin_names(cm, clib):
-    assert list(cm.CTRL_PARAM_NAMES) == clib.param_names
-    assert len(cm.CTRL_COEF_NAMES) == clib.ncoef and len(cm.CTRL_MEM_NAMES) == clib.nmem
+    """The C structures are those of the tilt law's CasADi twin; the zero-tilt
+    law's names are their first part (the tilt loop's fields are appended)."""
+    assert list(cm.CTRL_TILT_PARAM_NAMES) == clib.param_names
+    assert len(cm.CTRL_TILT_COEF_NAMES) == clib.ncoef
+    assert len(cm.CTRL_TILT_MEM_NAMES) == clib.nmem
+    for base, tilt in ((cm.CTRL_PARAM_NAMES, cm.CTRL_TILT_PARAM_NAMES),
+                       (cm.CTRL_COEF_NAMES, cm.CTRL_TILT_COEF_NAMES),
+                       (cm.CTRL_MEM_NAMES, cm.CTRL_TILT_MEM_NAMES)):
+        assert list(tilt[:len(base)]) == list(base)
 
 
 def _scale(v):
@@ -159,7 +166,7 @@ def test_c_coefficients_equal_casadi(clib, cm):
         rc, st = clib.init(clib.params(**d))
         assert rc == BM_OK, d
         ref = np.array(cm.controller_coefficients(as_vector(cm, d))).ravel()
-        got = np.array(st.coef[:])
+        got = np.array(st.coef[:len(cm.CTRL_COEF_NAMES)])
         assert np.all(np.abs(got - ref) <= 1e-12 * _scale(ref)), (d, got, ref)
 
 
@@ -174,8 +181,8 @@ def test_c_step_equals_casadi_over_random_sequences(clib, cm, seed):
     prm = clib.params(**d)
     rc, st = clib.init(prm)
     assert rc == BM_OK
-    coef = np.array(st.coef[:])
-    mem = np.zeros(clib.nmem)
+    coef = np.array(st.coef[:len(cm.CTRL_COEF_NAMES)])
+    mem = np.zeros(len(cm.CTRL_MEM_NAMES))
     n = 400
     # the error scale makes a fair share of samples saturate, both signs
     sc = 2.0 * d["hdot_max"] / max(abs(d["kp"]) + abs(d["kd"]) / d["dt"], 1e-9)
@@ -189,7 +196,7 @@ def test_c_step_equals_casadi_over_random_sequences(clib, cm, seed):
         u_ref, mem = cm.controller_step(coef, mem, th[i], ph[i], ref[i], d["hdot_max"])
         u_ref, mem = float(u_ref), np.array(mem).ravel()
         assert abs(u - u_ref) <= 1e-12 * max(1.0, abs(u_ref)), (i, u, u_ref)
-        assert np.all(np.abs(np.array(st.mem[:]) - mem) <= 1e-12 * _scale(mem)), i
+        assert np.all(np.abs(np.array(st.mem[:len(cm.CTRL_MEM_NAMES)]) - mem) <= 1e-12 * _scale(mem)), i
         sat += abs(u) == d["hdot_max"]
     assert 0 < sat < n, "the sequence should exercise the limiter and the linear range"
 
@@ -203,8 +210,8 @@ def test_float_build_tracks_double(clibs, cm):
     rc, st = lf.init(prm)
     assert rc == BM_OK
     coef = np.array(cm.controller_coefficients(as_vector(cm, d))).ravel()
-    np.testing.assert_allclose(st.coef[:], coef, rtol=2e-6, atol=1e-7)
-    mem = np.zeros(lf.nmem)
+    np.testing.assert_allclose(st.coef[:len(coef)], coef, rtol=2e-6, atol=1e-7)
+    mem = np.zeros(len(cm.CTRL_MEM_NAMES))
     th = 1e-3 * np.sin(0.0278 * DT * np.arange(600)) + 1e-4 * rng.normal(size=600)
     ph = 3e-3 * np.cos(0.0278 * DT * np.arange(600))
     got, want = [], []
@@ -306,7 +313,7 @@ def test_saturation_both_signs_and_linear_memory(clib, cm):
     d = paper_params(knut=2e3, tau1=36.0, tau2=36.0)
     prm = clib.params(**d)
     rc, st = clib.init(prm)
-    coef = np.array(st.coef[:])
+    coef = np.array(st.coef[:len(cm.CTRL_COEF_NAMES)])
     t = np.arange(400)
     th = 0.05 * np.sin(2 * np.pi * t / 120.0)     # drives +-hdot_max in turn
     ph = 0.01 * np.cos(2 * np.pi * t / 90.0)
@@ -316,7 +323,7 @@ def test_saturation_both_signs_and_linear_memory(clib, cm):
     assert np.sum(u == d["hdot_max"]) > 10 and np.sum(u == -d["hdot_max"]) > 10
     assert np.all(np.abs(u) <= d["hdot_max"])
     # the sections run linearly underneath: the output is the clipped linear law
-    mem, lin = np.zeros(clib.nmem), []
+    mem, lin = np.zeros(len(cm.CTRL_MEM_NAMES)), []
     for a, b in zip(th, ph):
         v, mem = cm.controller_step(coef, mem, a, b, 0.0, 1e300)
         lin.append(float(v))

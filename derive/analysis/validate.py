@@ -427,18 +427,19 @@ class Controller:
         self.lib = ctypes.CDLL(str(lib))
         real = ctypes.c_double
 
-        class Params(ctypes.Structure):
-            _fields_ = [(n, real) for n in cm.CTRL_PARAM_NAMES]
+        class Params(ctypes.Structure):       # the tilt loop's fields appended (0: off)
+            _fields_ = [(n, real) for n in cm.CTRL_TILT_PARAM_NAMES]
 
         class State(ctypes.Structure):
-            _fields_ = [("coef", real * len(cm.CTRL_COEF_NAMES)),
-                        ("mem", real * len(cm.CTRL_MEM_NAMES)), ("hdot_last", real)]
+            _fields_ = [("coef", real * len(cm.CTRL_TILT_COEF_NAMES)),
+                        ("mem", real * len(cm.CTRL_TILT_MEM_NAMES)), ("hdot_last", real),
+                        ("etadot_last", real)]
 
         P, S = ctypes.POINTER(Params), ctypes.POINTER(State)
         self.lib.bm_ctrl_init.argtypes = [P, S]
         self.lib.bm_ctrl_step.argtypes = [P, S, real, real, real, ctypes.POINTER(real)]
         self.lib.bm_ctrl_init.restype = self.lib.bm_ctrl_step.restype = ctypes.c_int
-        self.prm = Params(**{n: float(params[n]) for n in cm.CTRL_PARAM_NAMES})
+        self.prm = Params(**{n: float(params.get(n, 0.0)) for n in cm.CTRL_TILT_PARAM_NAMES})
         self.st = State()
         rc = self.lib.bm_ctrl_init(ctypes.byref(self.prm), ctypes.byref(self.st))
         if rc != 0:
@@ -458,8 +459,11 @@ class Controller:
     def linear_map(self):
         """The law's state-space form ``(A, B, C, D)`` at the samples, read off
         the C by probing (memory ``m``, measurements ``(theta, phi)``):
-        ``m+ = A m + B y``, ``h_dot = C m + D y``. The memory is cleared after."""
-        nm = len(self.st.mem)
+        ``m+ = A m + B y``, ``h_dot = C m + D y``; ``m`` the zero-tilt law's
+        memory (``CTRL_MEM_NAMES``; the tilt section's is left at 0). The
+        memory is cleared after."""
+        from generated import casadi_model as cm
+        nm = len(cm.CTRL_MEM_NAMES)
         A, B = np.zeros((nm, nm)), np.zeros((nm, 2))
         C, D = np.zeros(nm), np.zeros(2)
 

@@ -312,9 +312,53 @@ class ClipView:
 
 
 @dataclass(frozen=True)
+class ResultView:
+    """One result of a stateful step: the unsaturated local, the output
+    pointer, the printed value, the in-place clip, the state's field that
+    holds the last good result, a doc line and a unit."""
+    output: str
+    result: str
+    value: str
+    clip: ClipView
+    held: str
+    doc: str
+    unit: str
+
+
+@dataclass(frozen=True)
+class StatefulNames:
+    """The C names of a stateful function ``<prefix><name>``: its functions,
+    its types, its size macros and the static helpers."""
+    validate: str
+    init: str
+    reset: str
+    step: str
+    step_all: str           # the step returning every result ("" with one result)
+    params: str
+    state: str
+    ncoef: str
+    nmem: str
+    clear: str
+    clear_memory: str
+
+
+def stateful_names_of(spec, config):
+    """The :class:`StatefulNames` of ``spec`` under ``config``'s prefix."""
+    p = config.prefix + spec.name
+    m = p.upper()
+    return StatefulNames(validate=f"{p}_validate", init=f"{p}_init", reset=f"{p}_reset",
+                         step=f"{p}_step", step_all=f"{p}_{spec.step_all}" if spec.step_all
+                         else "", params=f"{p}_params", state=f"{p}_state",
+                         ncoef=f"{m}_NCOEF", nmem=f"{m}_NMEM", clear=f"{spec.name}_clear",
+                         clear_memory=f"{spec.name}_clear_memory")
+
+
+@dataclass(frozen=True)
 class StatefulView:
     """The flight law for ``controller.c.j2``, ``controller.h.j2`` and the
-    README: parameters, guards, init and step blocks, saturation."""
+    README: parameters, guards, init and step blocks, saturation; with
+    several results, ``results`` lists them (the first is also ``output``,
+    ``result``, ``step_output``, ``clip``)."""
     params: Tuple[Tuple[str, str, str], ...]        # (name, doc, unit)
     param_names: Tuple[str, ...]
     unpack_guard: Tuple[Load, ...]
@@ -339,6 +383,8 @@ class StatefulView:
     nmem: int
     coef_names: Tuple[str, ...]
     mem_docs: Tuple[str, ...]
+    results: Tuple[ResultView, ...] = ()
+    names: StatefulNames = None
 
 
 def _param_loads(params, used):
@@ -383,6 +429,10 @@ def stateful_view(spec, init_block, step_block, config=None):
     step_names = dict(names)
     step_names.update({p.symbol: sp.Symbol(field_access("prm", p.name)) for p in spec.params})
     e = lambda x: pr.expr(x, names)
+    nout = len(spec.outputs)
+    results = tuple(ResultView(str(f.symbol), f.name, e(step_block.outputs[i]),
+                               clip_view(f.symbol, sat, step_names, pr), held, f.doc, f.unit)
+                    for i, (f, _, sat, held) in enumerate(spec.outputs))
     return StatefulView(
         params=tuple((p.name, p.doc, p.unit) for p in spec.params),
         param_names=tuple(p.name for p in spec.params),
@@ -406,9 +456,10 @@ def stateful_view(spec, init_block, step_block, config=None):
         output=str(spec.output.symbol), result=spec.output.name,
         step_output=e(step_block.outputs[0]),
         step_memory=tuple(Assign("mem_next", i, e(x))
-                          for i, x in enumerate(step_block.outputs[1:])),
+                          for i, x in enumerate(step_block.outputs[nout:])),
         step_ops=step_block.op_count(),
         clip=clip_view(spec.output.symbol, spec.saturation, step_names, pr),
         ncoef=len(spec.coefficients), nmem=len(spec.memory),
         coef_names=tuple(n for n, _ in spec.coefficients),
-        mem_docs=tuple(f"{n} ({doc})" for n, doc in spec.memory))
+        mem_docs=tuple(f"{n} ({doc})" for n, doc in spec.memory),
+        results=results, names=stateful_names_of(spec, config))

@@ -190,6 +190,23 @@ class StatefulView:
     step_memory: Tuple[str, ...]
     saturation: str
     step_ops: int
+    function: str = "controller"     # prefix of <function>_coefficients, <function>_step
+    lists: str = "CTRL"              # prefix of the name lists <lists>_PARAM_NAMES ...
+    results: Tuple[Tuple[str, str, str, str], ...] = ()  # (unsaturated, result, value, saturation)
+    refs: Tuple[str, str] = ("", "")                  # equations cited by the two docstrings
+
+    @property
+    def result_names(self):
+        """The step's results, in output order (the memory follows them)."""
+        return [r[1] for r in self.results]
+
+    @property
+    def exported(self):
+        """The module-level names this view defines: the two functions and
+        the three name lists."""
+        return (f"{self.function}_coefficients", f"{self.function}_step",
+                f"{self.lists}_PARAM_NAMES", f"{self.lists}_COEF_NAMES",
+                f"{self.lists}_MEM_NAMES")
 
     @property
     def nparam(self):
@@ -204,7 +221,8 @@ class StatefulView:
         return len(self.mem_names)
 
 
-def stateful_view(spec, init_block, step_block, config=None):
+def stateful_view(spec, init_block, step_block, config=None, function="controller",
+                  lists="CTRL", refs=("", "")):
     """The CasADi view of a stateful function (the flight law (25)-(27), (32),
     (37)-(38)).
 
@@ -217,6 +235,12 @@ def stateful_view(spec, init_block, step_block, config=None):
         The CSE block of its unsaturated output and next memory.
     config : CasadiConfig, optional
         The backend's configuration (default: the toolkit's).
+    function, lists : str
+        Prefix of the two functions (``<function>_coefficients``,
+        ``<function>_step``) and of the three name lists
+        (``<lists>_PARAM_NAMES``, ``_COEF_NAMES``, ``_MEM_NAMES``).
+    refs : (str, str)
+        The equations the two functions' docstrings cite.
 
     Returns
     -------
@@ -225,10 +249,12 @@ def stateful_view(spec, init_block, step_block, config=None):
     """
     pr = (config or CasadiConfig()).printer()
     names, used_init = stateful_names(spec, init_block)
+    nout = len(spec.outputs)
     e = lambda x: pr.expr(x, names)
     sel = spec.select
     used_step = cse.used_symbols(step_block)
-    limits = [p for p in spec.params if p.symbol in spec.saturation.free_symbols]
+    sat_symbols = cse.free_symbols([sat for _, _, sat, _ in spec.outputs])
+    limits = [p for p in spec.params if p.symbol in sat_symbols]
     return StatefulView(
         param_names=tuple(p.name for p in spec.params),
         coef_names=tuple(n for n, _ in spec.coefficients),
@@ -249,6 +275,9 @@ def stateful_view(spec, init_block, step_block, config=None):
         step_temps=tuple(Let(str(t), e(x)) for t, x in step_block.temps),
         output=str(spec.output.symbol), result=spec.output.name,
         step_output=e(step_block.outputs[0]),
-        step_memory=tuple(e(x) for x in step_block.outputs[1:]),
+        step_memory=tuple(e(x) for x in step_block.outputs[nout:]),
         saturation=e(spec.saturation),
-        step_ops=step_block.op_count())
+        step_ops=step_block.op_count(), function=function, lists=lists,
+        results=tuple((str(f.symbol), f.name, e(step_block.outputs[i]), e(sat))
+                      for i, (f, _, sat, _) in enumerate(spec.outputs)),
+        refs=tuple(refs))

@@ -119,6 +119,28 @@ class Select:
 
 
 @dataclass(frozen=True)
+class StatefulOutput:
+    """A further result of a stateful step (beside the spec's first one).
+
+    Attributes
+    ----------
+    field : Field
+        The result's name, doc and unit; its symbol names the unsaturated value.
+    value : sympy.Expr
+        The unsaturated value, in the variables of the step.
+    saturation : Clip
+        The result from ``field.symbol`` (its limits are parameters).
+    held : str
+        The state's field holding the last good result (written again on a
+        bad sample).
+    """
+    field: Field
+    value: sp.Expr
+    saturation: sp.Expr
+    held: str
+
+
+@dataclass(frozen=True)
 class StatefulSpec:
     """A sampled function with parameters and memory: ``init`` validates
     the parameters and computes the coefficients once, ``step`` runs one
@@ -154,6 +176,15 @@ class StatefulSpec:
     saturation : sympy.Expr
         The result from ``output.symbol``, e.g. a :class:`Clip` whose limits
         are parameters (read at every step).
+    held : str
+        The state's field holding the last good first result.
+    extra_outputs : tuple of StatefulOutput
+        Further results of the step, each with its own saturation; empty
+        for a step with one result.
+    step_all : str
+        With ``extra_outputs``: the name (after the spec's prefix) of the
+        step that returns every result; the plain step returns the first
+        one and drops the others.
     """
     name: str
     params: Tuple[Field, ...]
@@ -167,6 +198,15 @@ class StatefulSpec:
     output_value: sp.Expr
     memory_next: Tuple[sp.Expr, ...]
     saturation: sp.Expr
+    held: str = ""
+    extra_outputs: Tuple[StatefulOutput, ...] = ()
+    step_all: str = ""
+
+    @property
+    def outputs(self):
+        """Every result: ``(field, value, saturation, held)``, the first one first."""
+        return ((self.output, self.output_value, self.saturation, self.held),) + tuple(
+            (o.field, o.value, o.saturation, o.held) for o in self.extra_outputs)
 
     @property
     def coefficient_symbols(self):

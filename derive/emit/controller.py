@@ -6,37 +6,49 @@ reference of (32), the nutation control network (37)-(38))::
     hdot_cmd = (KP + KD s / (1 + tau_d s)) (theta - theta_ref + k phi)
                + K_nut s / ((1 + tau1 s)(1 + tau2 s)) phi
 
-saturated to ``+-hdot_max``. ``tau_d`` filters the derivative (the ideal
+saturated to ``+-hdot_max``, and, beside it, the wheel-tilt law (beyond the
+paper; :func:`derive.model.laws.tilt_section`, the same derivative filter)::
+
+    etadot_cmd = (K_tp + K_td s / (1 + tau_d s)) phi
+
+saturated to ``+-etadot_max`` (zero tilt gains: the pivot command is 0 and
+``hdot_cmd`` is today's law exactly). ``tau_d`` filters the derivative (the ideal
 derivative of (27) has no sampled form); ``K_nut = 0`` switches the network
 off and ``k = 0`` the roll weight. ``hdot_cmd`` is the rate of the wheel's
 momentum, so the body receives ``-hdot_cmd`` about pitch (13).
 
-Each of the two sections is discretised by Tustin's map
+Each section is discretised by Tustin's map
 (:func:`derive.model.discretize.tustin`), the network optionally prewarped at a
 frequency ``omega_pw`` (the nutation frequency, typically), and realised as a
 difference equation in transposed direct form II
 (:func:`derive.model.discretize.df2t`). The coefficients are expressions of the
 parameters, evaluated once by ``bm_ctrl_init``; the step reads them as
-symbols. :func:`stateful_spec` packages the law as a spacecraft-free
-:class:`~derive.codegen.spec.StatefulSpec`, which the C and CasADi backends
-(:mod:`derive.codegen.c_backend`, :mod:`derive.codegen.casadi_backend`) print.
+symbols. :func:`stateful_spec` packages the zero-tilt law as a spacecraft-free
+:class:`~derive.codegen.spec.StatefulSpec` (the CasADi ``controller_*``
+functions) and :func:`tilt_spec` the law with the tilt section as a second
+result (the C ``bm_ctrl_*`` functions and the CasADi ``controller_tilt_*``),
+which the C and CasADi backends (:mod:`derive.codegen.c_backend`,
+:mod:`derive.codegen.casadi_backend`) print.
 """
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Tuple
 
 import sympy as sp
 
 from derive.model import discretize, laws, validity
 from derive.codegen import c_backend, casadi_backend, cse
-from derive.codegen.spec import Clip, Field, Guard, Select, StatefulSpec
+from derive.codegen.spec import Clip, Field, Guard, Select, StatefulOutput, StatefulSpec
 from derive.errors import ErrorCode
-from derive.model.symbols import (dt, hdot_max, k, kd, knut, kp, omega_pw, phi, s, tau1, tau2, tau_d, theta, theta_ref)
+from derive.model.symbols import (dt, etadot_max, hdot_max, k, kd, knut, kp, ktd, ktp, omega_pw,
+                                  phi, s, tau1, tau2, tau_d, theta, theta_ref)
 
 #: Tustin constant of the network section (prewarped or 2/dt), chosen at init.
 c_nut = sp.Symbol("c_nut", real=True)
 
 #: The step's command before the saturation.
 HDOT_LIN = sp.Symbol("hdot_lin", real=True)
+#: The step's pivot rate command before the saturation (the tilt section).
+ETADOT_LIN = sp.Symbol("etadot_lin", real=True)
 
 #: Largest ``omega_pw * dt`` accepted: 3 rad, 95 % of the Nyquist limit pi,
 #: keeps ``tan(omega_pw dt / 2)`` clear of its pole in both precisions
@@ -59,9 +71,22 @@ PARAMS = (
 PARAM_NAMES = tuple(p[0] for p in PARAMS)
 PARAM_SYMBOLS = tuple(p[1] for p in PARAMS)
 
+#: Fields of ``bm_ctrl_params`` appended for the wheel-tilt loop (beyond the
+#: paper), in order: (name, symbol, meaning, unit).
+TILT_PARAMS = (
+    ("ktp", ktp, "tilt gain on roll (beyond the paper)", "1/s"),
+    ("ktd", ktd, "tilt gain on roll rate", "-"),
+    ("etadot_max", etadot_max, "pivot rate limit, 0 only if no tilt", "rad/s"),
+)
+#: Every field of ``bm_ctrl_params``: the zero-tilt law's, then the tilt loop's.
+ALL_PARAMS = PARAMS + TILT_PARAMS
+
 #: Memory of the step (transposed direct form II, per section).
 MEM = (("pd_w1", "PD section"), ("nut_w1", "network"), ("nut_w2", "network"))
 MEM_SYMBOLS = tuple(sp.Symbol(n, real=True) for n, _ in MEM)
+#: Memory of the tilt section, after :data:`MEM`.
+TILT_MEM = (("tilt_w1", "tilt section"),)
+TILT_MEM_SYMBOLS = tuple(sp.Symbol(n, real=True) for n, _ in TILT_MEM)
 
 #: Measurements of the step, in argument order.
 MEASUREMENTS = (("theta", theta, "pitch angle [rad]"), ("phi", phi, "roll angle [rad]"),
@@ -134,6 +159,16 @@ class DiscreteLaw:
         return tuple(sp.Symbol(n, real=True) for n, _ in self.coefficients)
 
 
+def _symbolic_section(prefix, section, sym):
+    """The section with its coefficients as the symbols ``sym``
+    (``{name: Symbol}``, names ``<prefix>_b<i>``, ``<prefix>_a<i>``; absent
+    ones are identically 0): what the step reads."""
+    get = lambda n: sym.get(n, sp.Integer(0))
+    return discretize.Section(
+        tuple(get(f"{prefix}_b{i}") for i in range(section.order + 1)),
+        (sp.Integer(1),) + tuple(get(f"{prefix}_a{i}") for i in range(1, section.order + 1)))
+
+
 def discrete_law():
     """Tustin-discretise the law's two sections and build the step.
 
@@ -152,13 +187,7 @@ def discrete_law():
     named += [(f"nut_a{i}", e) for i, e in enumerate(nut.a) if i > 0]
     coeffs = tuple((n, e) for n, e in named if e != 0)
     sym = {n: sp.Symbol(n, real=True) for n, _ in coeffs}
-
-    def symbolic(prefix, section):
-        get = lambda n: sym.get(n, sp.Integer(0))
-        return discretize.Section(
-            tuple(get(f"{prefix}_b{i}") for i in range(section.order + 1)),
-            (sp.Integer(1),) + tuple(get(f"{prefix}_a{i}") for i in range(1, section.order + 1)))
-
+    symbolic = lambda prefix, section: _symbolic_section(prefix, section, sym)
     e = error().xreplace({k: sym["k"]})
     y_pd, m_pd = discretize.df2t(symbolic("pd", pd), e, MEM_SYMBOLS[:pd.order])
     y_nut, m_nut = discretize.df2t(symbolic("nut", nut), phi, MEM_SYMBOLS[pd.order:])
@@ -167,12 +196,53 @@ def discrete_law():
     return DiscreteLaw(pd, nut, coeffs, y_pd + y_nut, m_pd + m_nut)
 
 
-def parameter_guards():
+@dataclass(frozen=True)
+class TiltLaw:
+    """The discrete wheel-tilt section (beyond the paper).
+
+    Attributes
+    ----------
+    section : discretize.Section
+        Tustin map (``2 / dt``) of :func:`derive.model.laws.tilt_section`.
+    coefficients : tuple of (str, sympy.Expr)
+        ``tilt_b0, tilt_b1, tilt_a1``: what ``bm_ctrl_init`` adds.
+    step_output : sympy.Expr
+        The unsaturated pivot rate command.
+    step_memory : tuple of sympy.Expr
+        The section's next memory (:data:`TILT_MEM`).
+    """
+    section: discretize.Section
+    coefficients: Tuple[Tuple[str, sp.Expr], ...]
+    step_output: sp.Expr
+    step_memory: Tuple[sp.Expr, ...]
+
+
+def discrete_tilt_law():
+    """Tustin-discretise the tilt section ``K_tp + K_td s / (1 + tau_d s)``
+    on roll (:func:`derive.model.laws.tilt_section`, the PD section's filter
+    and Tustin constant ``2 / dt``) and build its step (transposed direct
+    form II).
+
+    Returns
+    -------
+    TiltLaw
+    """
+    num, den = laws.tilt_section(filtered=True)
+    sec = discretize.tustin(num, den, s, discretize.tustin_constant(dt))
+    named = [(f"tilt_b{i}", e) for i, e in enumerate(sec.b)]
+    named += [(f"tilt_a{i}", e) for i, e in enumerate(sec.a) if i > 0]
+    coeffs = tuple((n, e) for n, e in named if e != 0)
+    sym = {n: sp.Symbol(n, real=True) for n, _ in coeffs}
+    y, mem = discretize.df2t(_symbolic_section("tilt", sec, sym), phi, TILT_MEM_SYMBOLS)
+    return TiltLaw(sec, coeffs, y, mem)
+
+
+def parameter_guards(symbols=PARAM_SYMBOLS):
     """Range checks of ``bm_ctrl_validate`` (after the finiteness check): the
-    ``controller`` rules of :mod:`derive.model.validity`, each returning
-    ``BM_ERR_PARAM``."""
+    ``controller`` rules of :mod:`derive.model.validity` on ``symbols``, each
+    returning ``BM_ERR_PARAM``."""
     return tuple(Guard(c, code, doc) for c, code, doc in
-                 validity.guards(PARAM_SYMBOLS, ("controller",), code=ErrorCode.BM_ERR_PARAM))
+                 validity.guards(symbols, ("controller",), code=ErrorCode.BM_ERR_PARAM))
 
 
 def measurement_guards():
@@ -206,20 +276,67 @@ def stateful_spec(law=None):
         output=Field("hdot_cmd", HDOT_LIN, "wheel momentum rate command", "torque"),
         output_value=law.step_output,
         memory_next=law.step_memory,
-        saturation=Clip(HDOT_LIN, -hdot_max, hdot_max))
+        saturation=Clip(HDOT_LIN, -hdot_max, hdot_max),
+        held="hdot_last")
 
 
-def views(spec=None, c_config=None, casadi_config=None):
+def tilt_spec(law=None, tilt=None):
+    """The flight law with the wheel-tilt section (beyond the paper): the
+    :func:`stateful_spec` with the fields :data:`TILT_PARAMS` appended and
+    their guards, the tilt coefficients and memory after the others, and the
+    pivot rate command ``etadot_cmd`` as a second result with its own
+    saturation ``|etadot_cmd| <= etadot_max``; the step returning both is
+    ``step_tilt``."""
+    base = stateful_spec(law)
+    tilt = tilt or discrete_tilt_law()
+    params = tuple(Field(n, sym, doc, unit) for n, sym, doc, unit in ALL_PARAMS)
+    pivot = StatefulOutput(Field("etadot_cmd", ETADOT_LIN, "pivot rate command", "rad/s"),
+                           tilt.step_output, Clip(ETADOT_LIN, -etadot_max, etadot_max),
+                           "etadot_last")
+    return replace(base, params=params,
+                   param_guards=parameter_guards(tuple(p[1] for p in ALL_PARAMS)),
+                   coefficients=base.coefficients + tilt.coefficients,
+                   memory=MEM + TILT_MEM, memory_next=base.memory_next + tilt.step_memory,
+                   extra_outputs=(pivot,), step_all="step_tilt")
+
+
+def blocks(spec):
+    """``(init_block, step_block)`` of a spec of :func:`stateful_spec` or
+    :func:`tilt_spec`: the CSE of the coefficients, and of the results and
+    the next memory (results first). The tilt section (coefficients
+    ``tilt_*``, memory :data:`TILT_MEM`) is CSE'd apart from the rest
+    (temporaries ``u``), so the zero-tilt law's code is the same with and
+    without it."""
+    n = len(MEM)
+    base = [e for c, e in spec.coefficients if not c.startswith("tilt_")]
+    tilt = [e for c, e in spec.coefficients if c.startswith("tilt_")]
+    init = cse.cse_block(base, prefix="t")
+    step = cse.cse_block([spec.output_value] + list(spec.memory_next[:n]), prefix="t")
+    if not spec.extra_outputs:
+        return init, step
+    init_t = cse.cse_block(tilt, prefix="u")
+    k_out = len(spec.extra_outputs)
+    step_t = cse.cse_block([o.value for o in spec.extra_outputs] + list(spec.memory_next[n:]),
+                           prefix="u")
+    init_block = cse.Block(init.temps + init_t.temps, init.outputs + init_t.outputs)
+    step_block = cse.Block(step.temps + step_t.temps,
+                           (step.outputs[0],) + step_t.outputs[:k_out]
+                           + step.outputs[1:] + step_t.outputs[k_out:])
+    return init_block, step_block
+
+
+def views(spec=None, c_config=None, casadi_config=None, names=None):
     """The C and CasADi views of the flight law (what the templates loop
-    over): ``{"c": c_backend.StatefulView, "casadi": casadi_backend.StatefulView}``.
-    The init block is the CSE of the coefficients, the step block that of the
-    output and the next memory."""
+    over): ``{"c": c_backend.StatefulView, "casadi": casadi_backend.StatefulView}``
+    (:func:`blocks`); ``names``: the CasADi functions' prefix, the prefix
+    of their name lists and the equations their docstrings cite
+    (:data:`CASADI_NAMES`; default: the zero-tilt law's)."""
     spec = spec or stateful_spec()
-    init_block = cse.cse_block([e for _, e in spec.coefficients], prefix="t")
-    step_block = cse.cse_block([spec.output_value] + list(spec.memory_next), prefix="t")
+    names = names or CASADI_NAMES["base"]
+    init_block, step_block = blocks(spec)
     return dict(c=c_backend.stateful_view(spec, init_block, step_block, c_config),
                 casadi=casadi_backend.stateful_view(spec, init_block, step_block,
-                                                    casadi_config))
+                                                    casadi_config, *names))
 
 
 @dataclass(frozen=True)
@@ -232,18 +349,34 @@ class Rendered:
     view: c_backend.StatefulView   # the C view (for the README)
 
 
+#: The CasADi functions' prefix and name-list prefix of each spec:
+#: the zero-tilt law and the law with the tilt section.
+CASADI_NAMES = {
+    "base": ("controller", "CTRL", ("(25)-(27), (37)-(38)", "(25)-(27), (32), (37)-(38)")),
+    "tilt": ("controller_tilt", "CTRL_TILT",
+             ("(25)-(27), (37)-(38) and the tilt section (beyond the paper)",
+              "(25)-(27), (32), (37)-(38) and the tilt section (beyond the paper)")),
+}
+
+
 def render(env, common, c_config=None, casadi_config=None):
     """Render the controller's header block, C source and CasADi section
-    with the jinja2 ``env``; ``common`` holds ``command`` and ``model_hash``."""
+    with the jinja2 ``env``; ``common`` holds ``command`` and ``model_hash``.
+    The C is the law with the tilt section (:func:`tilt_spec`); the CasADi
+    section has the zero-tilt law (``controller_coefficients``,
+    ``controller_step``) and the tilt law (``controller_tilt_*``)."""
     c_config = c_config or c_backend.CConfig()
     casadi_config = casadi_config or casadi_backend.CasadiConfig()
-    v = views(c_config=c_config, casadi_config=casadi_config)
+    law = discrete_law()
+    base = views(stateful_spec(law), c_config, casadi_config, CASADI_NAMES["base"])
+    v = views(tilt_spec(law), c_config, casadi_config, CASADI_NAMES["tilt"])
     c_dir, py_dir = c_config.template_dir, casadi_config.template_dir
     header = env.get_template(f"{c_dir}/controller.h.j2").render(ctl=v["c"], cfg=c_config,
                                                                  **common)
     source = env.get_template(f"{c_dir}/controller.c.j2").render(ctl=v["c"], cfg=c_config,
                                                                  **common)
-    cas = env.get_template(f"{py_dir}/controller.py.j2").render(ctl=v["casadi"],
-                                                                cfg=casadi_config, **common)
-    return Rendered(header.rstrip("\n"), (("bm_controller.c", source),), cas,
-                    ("controller_coefficients", "controller_step"), v["c"])
+    tpl = env.get_template(f"{py_dir}/controller.py.j2")
+    cas = [tpl.render(ctl=x["casadi"], cfg=casadi_config, **common) for x in (base, v)]
+    names = tuple(n for x in (base, v) for n in x["casadi"].exported)
+    return Rendered(header.rstrip("\n"), (("bm_controller.c", source),),
+                    "\n\n\n".join(c.strip("\n") for c in cas) + "\n", names, v["c"])

@@ -38,6 +38,19 @@ CONTROLLER_DESCRIPTIONS = {
         "samples taken at that instant; hold the command until the next call. "
         "hdot_cmd is the rate of the wheel's momentum: the body receives -hdot_cmd "
         "about pitch (13)."),
+    "controller_tilt_coefficients": (
+        "Coefficients of the discrete flight controller with the wheel-tilt section "
+        "(beyond the paper), what bm_ctrl_init computes: those of controller_coefficients, "
+        "then the tilt section etadot_cmd = (ktp + ktd s / (1 + tau_d s)) phi discretised "
+        "by Tustin's map (2/dt, the PD section's filter). Parameters are not validated "
+        "here (bm_ctrl_validate does)."),
+    "controller_tilt_step": (
+        "One step of the discrete flight controller with the wheel-tilt section, what "
+        "bm_ctrl_step_tilt computes on a good sample: hdot_cmd as controller_step, and the "
+        "pivot rate command etadot_cmd of the tilt section (transposed direct form II) "
+        "clipped to +-etadot_max. The wheel's momentum tilted at etadot_cmd gives the yaw "
+        "torque h etadot_cmd. Zero tilt gains: etadot_cmd = 0 and hdot_cmd is "
+        "controller_step's."),
 }
 
 
@@ -104,6 +117,50 @@ def _coef_unit(name):
     return "torque/rad" if re.fullmatch(r"\w+_b\d+", name) else "-"
 
 
+def _tilt_entries():
+    """The entries of ``controller_tilt_coefficients`` and
+    ``controller_tilt_step``: the zero-tilt law's, the tilt section's
+    parameters, coefficients (numerators 1/s: rad of roll to rad/s of pivot)
+    and memory (rad/s) appended, the pivot rate command a second result."""
+    law, tilt = controller.discrete_law(), controller.discrete_tilt_law()
+    params = [(n, unit) for n, _, _, unit in controller.ALL_PARAMS]
+    unit = dict(params)
+    coefs = ([(n, _coef_unit(n)) for n, _ in law.coefficients]
+             + [(n, "1/s" if _coef_unit(n) != "-" else "-") for n, _ in tilt.coefficients])
+    mem = [(n, "torque") for n, _ in controller.MEM] + [(n, "rad/s") for n, _ in
+                                                          controller.TILT_MEM]
+    step_in = [_entry("coef", (len(coefs), 1), "coefficients, CTRL_TILT_COEF_NAMES, from "
+                      "controller_tilt_coefficients [see elements]", coefs),
+               _entry("mem", (len(mem), 1), "filter memory, CTRL_TILT_MEM_NAMES (transposed "
+                      "direct form II; zeros at start) [see elements]", mem)]
+    for n, _, doc in controller.MEASUREMENTS:
+        step_in.append(_entry(n, (1, 1), doc, [(n, _unit_of(doc))]))
+    for lim in ("hdot_max", "etadot_max"):
+        doc = next(d for n, _, d, _ in controller.ALL_PARAMS if n == lim)
+        step_in.append(_entry(lim, (1, 1), f"{doc} [{unit[lim]}]", [(lim, unit[lim])]))
+    prm_doc = ("the fields of bm_ctrl_params in order, CTRL_TILT_PARAM_NAMES: "
+               + "; ".join(f"{n}: {doc} [{u}]" for n, _, doc, u in controller.ALL_PARAMS))
+    return {
+        "controller_tilt_coefficients": {
+            "description": CONTROLLER_DESCRIPTIONS["controller_tilt_coefficients"],
+            "inputs": (_entry("prm", (len(params), 1), prm_doc, params),),
+            "outputs": (_entry("coef", (len(coefs), 1),
+                               "coefficients, CTRL_TILT_COEF_NAMES, for controller_tilt_step "
+                               "[see elements]", coefs),)},
+        "controller_tilt_step": {
+            "description": CONTROLLER_DESCRIPTIONS["controller_tilt_step"],
+            "inputs": tuple(step_in),
+            "outputs": (
+                _entry("hdot_cmd", (1, 1), "wheel momentum rate command, |hdot_cmd| <= "
+                       "hdot_max; the body receives -hdot_cmd about pitch [torque]",
+                       [("hdot_cmd", "torque")]),
+                _entry("etadot_cmd", (1, 1), "pivot rate command, |etadot_cmd| <= "
+                       "etadot_max [rad/s]", [("etadot_cmd", "rad/s")]),
+                _entry("mem_next", (len(mem), 1), "filter memory for the next step, "
+                       "CTRL_TILT_MEM_NAMES [see elements]", mem))},
+    }
+
+
 def _controller_entries():
     law = controller.discrete_law()
     params = [(n, unit) for n, _, _, unit in controller.PARAMS]
@@ -165,6 +222,7 @@ def casadi_docs(specs):
     """
     docs = {s.name: _model_entry(s) for s in specs}
     docs.update(_controller_entries())
+    docs.update(_tilt_entries())
     for fn, entry in docs.items():
         for io in entry["inputs"] + entry["outputs"]:
             missing = [n for n, u in io["elements"] if not u]

@@ -34,7 +34,7 @@ from typing import Tuple
 import sympy as sp
 
 from derive.errors import ErrorCode, InputError
-from derive.model.symbols import (Ix, Iy, Iz, Ixy, Ixz, Iyz, gg, w0, h, eta, hdot, etadot, Tx, Ty, Tz, psi, phi, theta, wx, wy, wz, kp, kd, k, knut, tau1, tau2, theta_ref, tau_d, dt, hdot_max, omega_pw)
+from derive.model.symbols import (Ix, Iy, Iz, Ixy, Ixz, Iyz, gg, w0, h, eta, hdot, etadot, Tx, Ty, Tz, psi, phi, theta, wx, wy, wz, kp, kd, k, knut, tau1, tau2, theta_ref, tau_d, dt, hdot_max, omega_pw, ktp, ktd, etadot_max)
 
 
 @dataclass(frozen=True)
@@ -71,6 +71,9 @@ CONSTANTS = (
     Constant("BM_DT_MAX", 1.0e4, "s", "longest sample period"),
     Constant("BM_CTRL_PREWARP_MAX", 3.0, "rad",
              "largest omega_pw dt (95 % of the Nyquist limit pi)"),
+    Constant("BM_KTP_MAX", 1.0e3, "1/s", "largest |K_tp|, tilt gain on roll (beyond the paper)"),
+    Constant("BM_KTD_MAX", 1.0e4, "-", "largest |K_td|, tilt gain on roll rate (beyond the paper)"),
+    Constant("BM_ETADOT_MAX_MAX", 10.0, "rad/s", "largest etadot_max, pivot rate limit"),
     Constant("BM_MEAS_MAX", math.pi, "rad", "largest |theta|, |phi|, |theta_ref| measured"),
     Constant("BM_DURATION_MAX", 1.0e7, "s", "longest simulation of the design tools"),
 )
@@ -298,6 +301,19 @@ RULES = (
     Rule("omega_pw, dt", sp.And(sp.GreaterThan(omega_pw, 0),
                                 sp.StrictLessThan(omega_pw * dt, _b("BM_CTRL_PREWARP_MAX"))),
          _PARAM, "0 <= omega_pw dt < 3 (prewarp below Nyquist)", ("controller",)),
+    Rule("ktp", _abs_le(ktp, "BM_KTP_MAX"), _PARAM,
+         "|ktp| <= 1e3 (1/s, wheel-tilt gain on roll)", ("controller",)),
+    Rule("ktd", _abs_le(ktd, "BM_KTD_MAX"), _PARAM,
+         "|ktd| <= 1e4 (wheel-tilt gain on roll rate)", ("controller",)),
+    Rule("etadot_max", sp.And(sp.GreaterThan(etadot_max, 0),
+                              sp.LessThan(etadot_max, _b("BM_ETADOT_MAX_MAX"))), _PARAM,
+         "etadot_max in [0, 10] rad/s (pivot rate limit)", ("controller",)),
+    Rule("ktp, ktd, etadot_max",
+         sp.Or(sp.And(sp.Eq(ktp, 0), sp.Eq(ktd, 0)), sp.StrictGreaterThan(etadot_max, 0)),
+         _PARAM, "a tilt loop (ktp or ktd != 0) needs etadot_max > 0", ("controller",)),
+    Rule("ktd, tau_d", sp.Or(sp.Eq(ktd, 0), sp.StrictGreaterThan(tau_d, 0)), _PARAM,
+         "a tilt rate term (ktd != 0) needs the derivative filter tau_d > 0 in the sampled "
+         "law (else it never settles)", ("controller",)),
     Rule("theta", _abs_le(theta, "BM_MEAS_MAX"), _RANGE,
          "|theta| <= pi rad (measured pitch)", ("measurement",)),
     Rule("phi", _abs_le(phi, "BM_MEAS_MAX"), _RANGE, "|phi| <= pi rad (measured roll)",
@@ -321,7 +337,8 @@ SYMBOLS = {"Ix": Ix, "Iy": Iy, "Iz": Iz, "Ixz": Ixz, "Ixy": Ixy, "Iyz": Iyz, "gg
            "h_dot": hdot, "eta_dot": etadot, "Tx": Tx, "Ty": Ty, "Tz": Tz,
            "kp": kp, "kd": kd, "k": k, "knut": knut, "tau1": tau1, "tau2": tau2,
            "tau_d": tau_d, "dt": dt, "hdot_max": hdot_max, "omega_pw": omega_pw,
-           "theta_ref": theta_ref, "duration": duration}
+           "theta_ref": theta_ref, "duration": duration, "ktp": ktp, "ktd": ktd,
+           "etadot_max": etadot_max}
 _NAME = {v: n for n, v in SYMBOLS.items()}
 
 

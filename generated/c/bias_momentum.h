@@ -81,6 +81,9 @@ typedef double bm_real;
 #define BM_DT_MIN BM_R(0.0001) /* shortest sample period [s] */
 #define BM_DT_MAX BM_R(10000.0) /* longest sample period [s] */
 #define BM_CTRL_PREWARP_MAX BM_R(3.0) /* largest omega_pw dt (95 % of the Nyquist limit pi) [rad] */
+#define BM_KTP_MAX BM_R(1000.0) /* largest |K_tp|, tilt gain on roll (beyond the paper) [1/s] */
+#define BM_KTD_MAX BM_R(10000.0) /* largest |K_td|, tilt gain on roll rate (beyond the paper) [-] */
+#define BM_ETADOT_MAX_MAX BM_R(10.0) /* largest etadot_max, pivot rate limit [rad/s] */
 #define BM_MEAS_MAX BM_R(3.141592653589793) /* largest |theta|, |phi|, |theta_ref| measured [rad] */
 #define BM_DURATION_MAX BM_R(10000000.0) /* longest simulation of the design tools [s] */
 
@@ -276,6 +279,20 @@ int bm_charpoly_combined_full(const bm_real pf[BM_NPF], bm_real h, bm_real eta, 
  * clipped to [-hdot_max, +hdot_max]. knut = 0 switches the network off,
  * k = 0 the roll weight.
  *
+ * Wheel-tilt loop (beyond the paper): beside hdot_cmd, the pivot rate
+ *
+ *   etadot_cmd = (ktp + ktd s / (1 + tau_d s)) phi,
+ *
+ * clipped to [-etadot_max, +etadot_max] (the same derivative filter tau_d
+ * and Tustin map c = 2/dt as the PD section). The wheel's momentum tilted at
+ * etadot_cmd gives the yaw torque h etadot_cmd. A tilt design (ktp or ktd
+ * != 0) must call bm_ctrl_step_tilt, which returns both commands;
+ * bm_ctrl_step is bm_ctrl_step_tilt with the pivot command dropped. With
+ * ktp = ktd = 0 the pivot command is 0 and hdot_cmd is the law above
+ * exactly (etadot_max = 0 is accepted then). The sign of ktp, ktd that damps
+ * the orbit-rate pair depends on the vehicle: compute it from the linear
+ * closed loop with the tilt state, do not guess it.
+ *
  * Sign convention: hdot_cmd is the commanded rate of the wheel's momentum
  * (u[0] = h_dot of bm_dynamics), so the body receives -hdot_cmd about pitch
  * (eq. 13); kp > 0, kd > 0 stabilise pitch. The sign of k (and of knut) that
@@ -302,7 +319,8 @@ int bm_charpoly_combined_full(const bm_real pf[BM_NPF], bm_real h, bm_real eta, 
  * limits, the output follows the linear law again at once.
  *
  * Coefficients: bm_ctrl_init computes them once from the parameters; the
- * step reads only prm->hdot_max (validated at every call) besides the state.
+ * step reads only prm->hdot_max and prm->etadot_max (validated at every call) besides
+ * the state.
  * Pass the step the parameters the state was initialised with; a change of
  * gains, time constants, dt or omega_pw needs bm_ctrl_init again.
  *
@@ -320,8 +338,8 @@ int bm_charpoly_combined_full(const bm_real pf[BM_NPF], bm_real h, bm_real eta, 
  * Reentrant: all memory is in bm_ctrl_state (one per controller instance).
  * ---------------------------------------------------------------------------
  */
-#define BM_CTRL_NCOEF 8 /* coefficients computed by bm_ctrl_init */
-#define BM_CTRL_NMEM 3 /* filter memory values */
+#define BM_CTRL_NCOEF 11 /* coefficients computed by bm_ctrl_init */
+#define BM_CTRL_NMEM 4 /* filter memory values */
 
 /* Controller parameters (validated by bm_ctrl_validate). */
 typedef struct {
@@ -335,13 +353,17 @@ typedef struct {
     bm_real dt;        /* sample period, > 0                     [s] */
     bm_real hdot_max;  /* wheel torque limit, > 0                [torque] */
     bm_real omega_pw;  /* network prewarp frequency, 0: none     [rad/s] */
+    bm_real ktp;       /* tilt gain on roll (beyond the paper)   [1/s] */
+    bm_real ktd;       /* tilt gain on roll rate                 [-] */
+    bm_real etadot_max; /* pivot rate limit, 0 only if no tilt    [rad/s] */
 } bm_ctrl_params;
 
 /* Controller state: precomputed coefficients and filter memory; fixed size. */
 typedef struct {
-    bm_real coef[BM_CTRL_NCOEF]; /* k, pd_b0, pd_b1, pd_a1, nut_b0, nut_b2, nut_a1, nut_a2 */
-    bm_real mem[BM_CTRL_NMEM]; /* transposed direct form II: pd_w1 (PD section), nut_w1 (network), nut_w2 (network) */
-    bm_real hdot_last; /* last command returned, held on a bad sample [torque] */
+    bm_real coef[BM_CTRL_NCOEF]; /* k, pd_b0, pd_b1, pd_a1, nut_b0, nut_b2, nut_a1, nut_a2, tilt_b0, tilt_b1, tilt_a1 */
+    bm_real mem[BM_CTRL_NMEM]; /* transposed direct form II: pd_w1 (PD section), nut_w1 (network), nut_w2 (network), tilt_w1 (tilt section) */
+    bm_real hdot_last; /* last wheel momentum rate command returned, held on a bad sample [torque] */
+    bm_real etadot_last; /* last pivot rate command returned, held on a bad sample [rad/s] */
 } bm_ctrl_state;
 
 /*
@@ -354,12 +376,12 @@ int bm_ctrl_validate(const bm_ctrl_params *prm);
  * bm_ctrl_init: validate, compute the coefficients, clear the memory.
  * Errors: BM_ERR_NULL, BM_ERR_NONFINITE, BM_ERR_PARAM, BM_ERR_OVERFLOW
  * (coefficients not finite); on error *st is cleared to zeros.
- * Operations after CSE: 34.
+ * Operations after CSE: 48.
  */
 int bm_ctrl_init(const bm_ctrl_params *prm, bm_ctrl_state *st);
 
 /*
- * bm_ctrl_reset: clear the memory and the held command, keep the coefficients.
+ * bm_ctrl_reset: clear the memory and the held commands, keep the coefficients.
  * Errors: BM_ERR_NULL.
  */
 int bm_ctrl_reset(bm_ctrl_state *st);
@@ -375,10 +397,28 @@ int bm_ctrl_reset(bm_ctrl_state *st);
  * Errors: BM_ERR_NULL, BM_ERR_NONFINITE, BM_ERR_RANGE, BM_ERR_PARAM,
  * BM_ERR_OVERFLOW; on error *hdot_cmd (when not NULL) is the last good command and the memory is
  * unchanged.
- * Operations after CSE: 16.
+ * A tilt design must call bm_ctrl_step_tilt instead: this is it with the
+ * pivot command dropped.
+ * Operations after CSE: 21.
  */
 int bm_ctrl_step(const bm_ctrl_params *prm, bm_ctrl_state *st,
                  bm_real theta, bm_real phi, bm_real theta_ref, bm_real *hdot_cmd);
+
+/*
+ * bm_ctrl_step_tilt: one sample of the law with the wheel-tilt section.
+ *
+ *   theta: pitch angle [rad]
+ *   phi: roll angle [rad]
+ *   theta_ref: pitch reference, (32) [rad]
+ *   hdot_cmd: wheel momentum rate command, |hdot_cmd| <= hdot_max [torque]
+ *   etadot_cmd: pivot rate command, |etadot_cmd| <= etadot_max [rad/s]
+ *
+ * Errors: those of bm_ctrl_step; on error each command given (when not NULL)
+ * is its last good value and the memory is unchanged.
+ * Operations after CSE: 21.
+ */
+int bm_ctrl_step_tilt(const bm_ctrl_params *prm, bm_ctrl_state *st,
+                 bm_real theta, bm_real phi, bm_real theta_ref, bm_real *hdot_cmd, bm_real *etadot_cmd);
 
 #ifdef __cplusplus
 }

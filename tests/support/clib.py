@@ -131,7 +131,10 @@ class CLib:
         L.bm_ctrl_init.argtypes = [P, S]
         L.bm_ctrl_reset.argtypes = [S]
         L.bm_ctrl_step.argtypes = [P, S, real, real, real, ctypes.POINTER(real)]
-        for fn in (L.bm_ctrl_validate, L.bm_ctrl_init, L.bm_ctrl_reset, L.bm_ctrl_step):
+        L.bm_ctrl_step_tilt.argtypes = [P, S, real, real, real, ctypes.POINTER(real),
+                                        ctypes.POINTER(real)]
+        for fn in (L.bm_ctrl_validate, L.bm_ctrl_init, L.bm_ctrl_reset, L.bm_ctrl_step,
+                   L.bm_ctrl_step_tilt):
             fn.restype = ctypes.c_int
 
     def params(self, **values):
@@ -152,6 +155,13 @@ class CLib:
         rc = self.lib.bm_ctrl_step(ctypes.byref(prm), ctypes.byref(st), theta, phi,
                                    theta_ref, ctypes.byref(out))
         return rc, out.value
+
+    def step_tilt(self, prm, st, theta, phi, theta_ref=0.0):
+        """``bm_ctrl_step_tilt``: ``(code, hdot_cmd, etadot_cmd)``."""
+        hd, ed = self.real(0.0), self.real(0.0)
+        rc = self.lib.bm_ctrl_step_tilt(ctypes.byref(prm), ctypes.byref(st), theta, phi,
+                                        theta_ref, ctypes.byref(hd), ctypes.byref(ed))
+        return rc, hd.value, ed.value
 
     def run(self, prm, st, theta, phi, theta_ref=None):
         """Step through sequences; returns (codes, commands) as lists."""
