@@ -21,6 +21,11 @@ SI-unit example. Layout::
                     inertial_torque = [Tx, Ty, Tz]   inertially fixed torque, in the
                                                      orbit frame at t = 0 (default 0)
                                                      (optional)
+    [tilt]          ktp (1/s), ktd (-)   wheel-tilt gains, eta_dot = ktp phi + ktd phi'
+                                         (beyond the paper; default 0: the loop off),
+                    etadot_max (rad/s)   pivot rate limit of the sampled law,
+                    eta_max (rad)        pivot travel about eta (the simulation's stop)
+                                         (optional)
 
 The products of inertia enter the full tensor
 ``[[Ix, -Ixy, -Ixz], [-Ixy, Iy, -Iyz], [-Ixz, -Iyz, Iz]]`` (the paper's
@@ -72,9 +77,10 @@ _SCHEMA = {
     "uncertainty": ("Ix", "Iy", "Iz", "Ixz", "h"),
     "simulation": ("initial_rate", "duration"),
     "environment": ("gravity_gradient", "torque", "inertial_torque"),
+    "tilt": ("ktp", "ktd", "etadot_max", "eta_max"),
 }
 _TOP = ("name", "units")
-_OPTIONAL_TABLES = ("uncertainty", "simulation", "environment")
+_OPTIONAL_TABLES = ("uncertainty", "simulation", "environment", "tilt")
 #: Optional keys of the required tables, with their defaults.
 _OPTIONAL_KEYS = {"Ixy": 0.0, "Iyz": 0.0}
 #: Gravity gradient of a file without ``[environment] gravity_gradient``: on.
@@ -86,8 +92,9 @@ DEFAULT_SIMULATION = types.DEFAULT_SIMULATION
 
 #: The parts of a :class:`Spacecraft` and the flat names each one holds.
 _PARTS = {"plant": (types.Plant, tuple(f.name for f in fields(types.Plant))),
-          "design": (types.Design, types.DESIGN_COLUMNS),
-          "simulation": (types.SimSettings, tuple(f.name for f in fields(types.SimSettings)))}
+          "design": (types.Design, types.DESIGN_COLUMNS + types.TILT_COLUMNS),
+          "simulation": (types.SimSettings, tuple(f.name for f in fields(types.SimSettings))),
+          "pivot": (types.PivotLimits, tuple(f.name for f in fields(types.PivotLimits)))}
 #: Every flat name of a spacecraft (the fields of the file, ``sc.Ix`` ...).
 FLAT_NAMES = tuple(n for _, names in _PARTS.values() for n in names) + ("uncertainty",)
 
@@ -111,10 +118,11 @@ class Spacecraft:
     uncertainty: types.Uncertainty
     simulation: types.SimSettings
     source: str
+    pivot: types.PivotLimits
 
     def __init__(self, plant=None, design=None, uncertainty=None, simulation=None,
-                 source="built-in", **flat):
-        given = {"plant": plant, "design": design, "simulation": simulation}
+                 source="built-in", pivot=None, **flat):
+        given = {"plant": plant, "design": design, "simulation": simulation, "pivot": pivot}
         for part, (cls, names) in _PARTS.items():
             sub = {n: flat.pop(n) for n in names if n in flat}
             base = given[part]
@@ -147,6 +155,10 @@ class Spacecraft:
     knut = property(lambda self: self.design.knut)
     tau1 = property(lambda self: self.design.tau1)
     tau2 = property(lambda self: self.design.tau2)
+    ktp = property(lambda self: self.design.ktp)
+    ktd = property(lambda self: self.design.ktd)
+    etadot_max = property(lambda self: self.pivot.etadot_max)
+    eta_max = property(lambda self: self.pivot.eta_max)
     initial_rate = property(lambda self: self.simulation.initial_rate)
     duration = property(lambda self: self.simulation.duration)
 
@@ -188,7 +200,7 @@ class Spacecraft:
                 raise ConfigError(f"unknown parameter {n!r}")
         unc = {**self.uncertainty, **kw.pop("uncertainty", {})}
         out = Spacecraft(plant=self.plant, design=self.design, uncertainty=unc,
-                         simulation=self.simulation, source=self.source,
+                         simulation=self.simulation, source=self.source, pivot=self.pivot,
                          **{n: _number(f"--{n}", v) for n, v in kw.items()})
         validate(out, where="command line")
         return out
@@ -229,6 +241,25 @@ def _validate_torques(sc, pre):
                                   f"and satisfy {bad[0].doc if bad else 'the torque range'}")
 
 
+def _validate_tilt(sc, pre):
+    """The ``[tilt]`` table: the ``controller`` rules of
+    :mod:`derive.model.validity` on ``ktp, ktd, etadot_max`` (those of
+    ``bm_ctrl_validate``), and the pivot's travel ``0 < eta_max`` within the
+    rule of ``eta`` (``|eta| <= 1 rad``)."""
+    vals = {n: getattr(sc, n) for n in ("ktp", "ktd", "etadot_max")}
+    for n, v in {**vals, "eta_max": sc.eta_max}.items():
+        if not math.isfinite(v):
+            raise ConfigError(f"{pre}[tilt] {n} must be finite, got {v!r}")
+    bad = validity.violations(vals, ("controller",))
+    if bad:
+        raise ConfigError(f"{pre}[tilt] {validity.message(bad[0], vals)}")
+    bad = validity.violations({"eta": sc.eta_max}, ("wheel",))
+    if not sc.eta_max > 0 or bad:
+        rule = next(r for r in validity.rules("wheel") if r.name == "eta")
+        raise ConfigError(f"{pre}[tilt] eta_max = {sc.eta_max!r}: must be > 0 and satisfy "
+                          f"{rule.doc}")
+
+
 def validate(sc, where=""):
     """Check a :class:`Spacecraft` against the design rules of
     :mod:`derive.model.validity` (the same table the C guards come from); raise
@@ -246,6 +277,7 @@ def validate(sc, where=""):
         first = bad[0].name.split(",")[0].strip()
         raise ConfigError(f"{pre}[{_SECTION[first]}] {validity.message(bad[0], vals)}")
     _validate_torques(sc, pre)
+    _validate_tilt(sc, pre)
     for n, v in sc.uncertainty.items():
         if not (0 <= v < 1):
             raise ConfigError(f"{pre}[uncertainty] {n} must be a relative half-width in "
@@ -338,6 +370,7 @@ def from_dict(data, source="<dict>"):
                    sim.get("initial_rate", DEFAULT_SIMULATION["initial_rate"]),
                    "rad/s about yaw, roll, pitch")
     env = _environment(tabs["environment"], where)
+    tilt = {n: _number(f"{where}[tilt] {n}", v) for n, v in tabs["tilt"].items()}
     duration = _number(f"{where}[simulation] duration",
                        sim.get("duration", DEFAULT_SIMULATION["duration"]))
     name = data.get("name", Path(source).stem)
@@ -351,9 +384,11 @@ def from_dict(data, source="<dict>"):
     sc = Spacecraft(
         plant=types.Plant(**{n: vals[n] for n in types.PLANT_VALUES}, units=units, name=name,
                           Ixy=vals["Ixy"], Iyz=vals["Iyz"], **env),
-        design=types.Design(**{n: vals[n] for n in types.DESIGN_COLUMNS}),
+        design=types.Design(**{n: vals[n] for n in types.DESIGN_COLUMNS},
+                            **{n: tilt[n] for n in types.TILT_COLUMNS if n in tilt}),
         uncertainty=types.Uncertainty.of(unc),
-        simulation=types.SimSettings(initial_rate=rate, duration=duration), source=source)
+        simulation=types.SimSettings(initial_rate=rate, duration=duration), source=source,
+        pivot=types.PivotLimits(**{n: tilt[n] for n in ("etadot_max", "eta_max") if n in tilt}))
     return validate(sc, where=source)
 
 

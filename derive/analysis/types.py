@@ -39,6 +39,16 @@ DESIGN_COLUMNS = ("kp", "kd", "k", "knut", "tau1", "tau2")
 #: The index of each design column.
 COLUMN = {n: i for i, n in enumerate(DESIGN_COLUMNS)}
 
+#: The wheel-tilt gains of a design (beyond the paper; 0: the loop off), kept
+#: out of :data:`DESIGN_COLUMNS`: ``eta_dot = K_tp phi + K_td phi'``
+#: (:data:`derive.model.laws.TILT_GAIN_NAMES`).
+TILT_COLUMNS = ("ktp", "ktd")
+
+#: Defaults of the pivot's limits (:class:`PivotLimits`): the sampled law's
+#: pivot rate limit (rad/s) and the pivot's travel about its nominal angle
+#: (rad) for the simulation's hard stop.
+DEFAULT_PIVOT = {"etadot_max": 1.0e-3, "eta_max": 0.1}
+
 #: The plant values that carry numbers (``Plant`` also has ``name, units``
 #: and the general model's :data:`PLANT_GENERAL`).
 PLANT_VALUES = ("Ix", "Iy", "Iz", "Ixz", "omega_0", "h", "eta")
@@ -176,8 +186,11 @@ class Design(_FieldMapping):
     """The gains of the combined law (25)-(27) + (37)-(38).
 
     ``K_nut = 0`` is the network-free law (31); ``k = 0`` the law (41).
-    Also a read-only mapping ``{"kp": .., ..., "tau2": ..}`` (so
-    ``simulate.simulate(sc, design)`` and ``**design`` work).
+    Also a read-only mapping ``{"kp": .., ..., "tau2": ..}`` of the six
+    gains :data:`DESIGN_COLUMNS` (so ``simulate.simulate(sc, design)`` and
+    ``**design`` work); the tilt gains are attributes only
+    (:meth:`tilt_gains`), with defaults 0 so every design without them is
+    today's.
 
     Attributes
     ----------
@@ -189,6 +202,10 @@ class Design(_FieldMapping):
         Network gain ``K_nut`` of (37) (momentum/rad), either sign.
     tau1, tau2 : float
         Network time constants of (37) (s).
+    ktp, ktd : float
+        Wheel-tilt gains (beyond the paper), ``eta_dot = K_tp phi + K_td phi'``
+        (:data:`TILT_COLUMNS`; ``K_tp`` in 1/s, ``K_td`` a pure number); 0:
+        the tilt loop off.
     """
     kp: float
     kd: float
@@ -196,6 +213,30 @@ class Design(_FieldMapping):
     knut: float
     tau1: float
     tau2: float
+    ktp: float = 0.0
+    ktd: float = 0.0
+
+    @classmethod
+    def _names(cls):
+        return DESIGN_COLUMNS
+
+    def __eq__(self, other):
+        same = Mapping.__eq__(self, other)
+        if same is True and isinstance(other, Design):
+            return self.tilt_gains() == other.tilt_gains()
+        return same
+
+    def __hash__(self):
+        return hash((tuple(self.items()), tuple(self.tilt_gains().items())))
+
+    def tilt_gains(self):
+        """``{"ktp": .., "ktd": ..}`` (:data:`TILT_COLUMNS`)."""
+        return {n: getattr(self, n) for n in TILT_COLUMNS}
+
+    @property
+    def tilt(self):
+        """True when the wheel-tilt loop is on (a tilt gain other than 0)."""
+        return any(getattr(self, n) != 0 for n in TILT_COLUMNS)
 
     def to_array(self):
         """The design as a ``(6,)`` float array in :data:`DESIGN_COLUMNS` order."""
@@ -220,7 +261,8 @@ class Design(_FieldMapping):
             missing = [n for n in DESIGN_COLUMNS if n not in d]
             if missing:
                 raise InputError(f"a design needs {', '.join(missing)}")
-            return cls(*(float(d[n]) for n in DESIGN_COLUMNS))
+            return cls(*(float(d[n]) for n in DESIGN_COLUMNS),
+                       **{n: float(d[n]) for n in TILT_COLUMNS if n in d})
         return cls.from_array(d)
 
     def replace(self, **gains):
@@ -290,6 +332,23 @@ class Uncertainty(_FieldMapping):
     def widths(self):
         """The half-widths as a ``(5,)`` array in :data:`UNCERTAIN` order."""
         return np.array([getattr(self, n) for n in UNCERTAIN], float)
+
+
+@dataclass(frozen=True)
+class PivotLimits:
+    """The limits of the wheel's pivot for the tilt loop (beyond the paper).
+
+    Attributes
+    ----------
+    etadot_max : float
+        Pivot rate limit of the sampled law (rad/s), ``bm_ctrl_params``'s
+        ``etadot_max``.
+    eta_max : float
+        The pivot's travel (rad): the simulation holds
+        ``|eta - eta_nominal| <= eta_max`` with a hard stop.
+    """
+    etadot_max: float = DEFAULT_PIVOT["etadot_max"]
+    eta_max: float = DEFAULT_PIVOT["eta_max"]
 
 
 @dataclass(frozen=True)
