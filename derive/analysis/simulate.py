@@ -21,6 +21,16 @@ Euler's equation (3)-(6)). Two laws can fly (:data:`LAWS`):
   nutation decay it gives with the continuous law's prediction (``tune``
   reports it as ``sampled_law``).
 
+Both fly the wheel-tilt loop too (beyond the paper) when the design has tilt
+gains (``ktp``, ``ktd`` of :class:`~derive.analysis.types.Design`): the
+continuous law commands ``eta_dot = K_tp phi + K_td phi'`` (the ideal
+:func:`derive.model.laws.tilt_section`, :func:`derive.model.laws.tilt_realisation`),
+the sampled law the emitted ``controller_tilt_step`` (pivot rate clipped to
+``etadot_max``, held over the sample). The pivot has a hard stop at
+``|eta - eta_nominal| = eta_max`` (``sc.eta_max``): a command pushing past it
+gives ``eta_dot = 0``; :class:`Simulation` reports whether and how long the
+stop was hit (:class:`PivotStop`). Zero tilt gains fly exactly today's loop.
+
 :func:`simulate_linear` runs the continuous law on the linear model (8)-(10)
 (``generated.casadi_model.linear_model``, secular term included). All use the
 configured pivot angle ``sc.eta``.
@@ -44,6 +54,7 @@ import numpy as np
 
 from generated import casadi_model as cm
 
+from derive.analysis import types
 from derive.errors import InputError, NumericalError
 from derive.model import laws, validity
 
@@ -74,20 +85,38 @@ MAX_SAMPLES = 2_000_000
 ROLL_LIMIT_DEG = 89.0
 
 
+@dataclass(frozen=True)
+class PivotStop:
+    """The pivot's hard stop in a run (the tilt loop, beyond the paper):
+    ``hit`` when ``|eta - eta_nominal|`` reached ``eta_max`` at an output
+    point, ``first`` the first such time (s, None when never), ``duration``
+    the time spent there (s, counted over the output intervals)."""
+    eta_max: float
+    hit: bool = False
+    first: float = None
+    duration: float = 0.0
+
+
 @dataclass
 class Simulation:
     """Time ``t`` (N,) s; state ``x`` (N, 8) in the order of
-    ``generated.casadi_model.X_NAMES``; the law's state ``xc``: (N, 2) network
+    ``generated.casadi_model.X_NAMES`` (the pivot angle ``eta(t)`` is
+    ``x[:, 7]``); the law's state ``xc``: (N, 2) network
     states of the continuous law, (N, 3) filter memory ``CTRL_MEM_NAMES`` of
-    the sampled one; wheel torque command ``h_dot`` (N,), held over each
-    sample of the sampled law. ``law`` is the law that flew (:data:`LAWS`),
-    ``dt`` its sample period (None for the continuous law)."""
+    the sampled one (N, 4, ``CTRL_TILT_MEM_NAMES``, with the tilt loop); wheel
+    torque command ``h_dot`` (N,), held over each sample of the sampled law;
+    the pivot rate command ``eta_dot`` (N,, zeros without the tilt loop; the
+    applied rate is 0 while it pushes against the stop) and the stop's
+    report ``pivot_stop`` (:class:`PivotStop`). ``law`` is the law that flew
+    (:data:`LAWS`), ``dt`` its sample period (None for the continuous law)."""
     t: np.ndarray
     x: np.ndarray
     xc: np.ndarray
     h_dot: np.ndarray
     law: str = "continuous"
     dt: float = None
+    eta_dot: np.ndarray = None
+    pivot_stop: PivotStop = None
 
     @property
     def law_label(self):
@@ -107,16 +136,40 @@ def _law_size():
     return real.states, real.pack().size
 
 
-def _closed_loop():
+#: Parameters the tilt loop appends to the closed loop's:
+#: ``[D0 (3), D1 (3), eta_nominal, eta_max]`` (:func:`_closed_loop`).
+TILT_PARAMETERS = 2 * len(laws.INPUTS) + 2
+
+
+def pivot_rate(cmd, eta, eta_nominal, eta_max, if_else=None):
+    """The applied pivot rate under the hard stop: ``cmd``, or 0 while
+    ``|eta - eta_nominal| >= eta_max`` and ``cmd`` pushes further out.
+    Works on CasADi symbols (``if_else=ca.if_else``) and on numbers."""
+    dev = eta - eta_nominal
+    if if_else is None:
+        return 0.0 if ((dev >= eta_max and cmd > 0) or (dev <= -eta_max and cmd < 0)) else cmd
+    blocked = ca.logic_or(ca.logic_and(dev >= eta_max, cmd > 0),
+                          ca.logic_and(dev <= -eta_max, cmd < 0))
+    return if_else(blocked, 0, cmd)
+
+
+def _closed_loop(tilt=False):
     """CasADi closed-loop RHS of the ideal continuous law: state
-    ``[x (8), x_c]``, parameters ``[p (5), realisation (packed), theta_ref]``.
+    ``[x (8), x_c]``, parameters ``[p (5), realisation (packed), theta_ref]``
+    (with ``tilt``, :data:`TILT_PARAMETERS` more: the tilt law's gains and
+    the stop).
 
     The law is the one realisation of :mod:`derive.model.laws`
     (``h_dot = D0 y + D1 y' + C x_c``, ``x_c' = A x_c + B y``,
     ``y = (theta, phi, theta_ref)``), its entries parameters of the one
-    integrator; the rates ``y'`` are the exact angle rates of ``dynamics``."""
-    if "f" in _CACHE:
-        return _CACHE["f"]
+    integrator; the rates ``y'`` are the exact angle rates of ``dynamics``.
+    The tilt loop (beyond the paper) adds ``eta_dot = D0_t y + D1_t y'``
+    (:func:`derive.model.laws.tilt_realisation`) under the stop
+    (:func:`pivot_rate`). Returns ``(ode dict, Function (state, par) ->
+    (h_dot, eta_dot command))``."""
+    key = ("f", bool(tilt))
+    if key in _CACHE:
+        return _CACHE[key]
     nc, npk = _law_size()
     x = ca.SX.sym("x", 8)
     xc = ca.SX.sym("xc", nc)
@@ -130,7 +183,14 @@ def _closed_loop():
     y = ca.vertcat(x[2], x[1], ref)
     yd = ca.vertcat(rates[2], rates[1], 0)
     hdot = ca.dot(D0, y) + ca.dot(D1, yd) + ca.dot(Cc, xc)
-    u = ca.vertcat(hdot, 0, 0, 0, 0)
+    extra, edot, applied = [], ca.SX(0), 0
+    if tilt:
+        tp = ca.SX.sym("tilt", TILT_PARAMETERS)
+        n_in = len(laws.INPUTS)
+        edot = ca.dot(tp[:n_in], y) + ca.dot(tp[n_in:2 * n_in], yd)
+        applied = pivot_rate(edot, x[7], tp[2 * n_in], tp[2 * n_in + 1], ca.if_else)
+        extra = [tp]
+    u = ca.vertcat(hdot, applied, 0, 0, 0)
     xdot = cm.dynamics(p, x, u)
     xcdot = ca.mtimes(Ac, xc) + ca.mtimes(Bc, y)
     # Outside the domain |phi| <= ROLL_LIMIT_DEG time is slowed down (the factor is 1
@@ -138,11 +198,11 @@ def _closed_loop():
     # stalls there cheaply instead of grinding; simulate() then reports it.
     c_min = math.cos(math.radians(ROLL_LIMIT_DEG))
     slow = ca.fmin(1.0, (ca.cos(x[1]) / c_min) ** 2)
-    f = {"x": ca.vertcat(x, xc), "p": ca.vertcat(p, g, ref),
-         "ode": slow * ca.vertcat(xdot, xcdot)}
-    hfun = ca.Function("hdot", [ca.vertcat(x, xc), ca.vertcat(p, g, ref)], [hdot])
-    _CACHE["f"] = (f, hfun)
-    return _CACHE["f"]
+    par = ca.vertcat(p, g, ref, *extra)
+    f = {"x": ca.vertcat(x, xc), "p": par, "ode": slow * ca.vertcat(xdot, xcdot)}
+    hfun = ca.Function("hdot", [ca.vertcat(x, xc), par], [hdot, edot])
+    _CACHE[key] = (f, hfun)
+    return _CACHE[key]
 
 
 def initial_state(sc, initial_rate=None, attitude=(0.0, 0.0, 0.0)):
@@ -274,8 +334,9 @@ def simulate(sc, design=None, duration=None, n=2001, initial_rate=None, theta_re
     ----------
     sc : Spacecraft
         Plant and default design.
-    design : dict, optional
-        Any of ``kp, kd, k, knut, tau1, tau2`` overriding ``sc``'s.
+    design : dict or Design, optional
+        Any of ``kp, kd, k, knut, tau1, tau2`` (and the tilt gains ``ktp,
+        ktd``) overriding ``sc``'s.
     duration : float, optional
         Seconds (default ``sc.duration``); ``n`` output points.
     initial_rate : 3 floats, optional
@@ -305,23 +366,56 @@ def simulate(sc, design=None, duration=None, n=2001, initial_rate=None, theta_re
                                 **sampling)
     if sampling:
         raise InputError(f"{', '.join(sorted(sampling))}: only for law='sampled'")
-    g = {**sc.gains(), **(design or {})}
+    g = {n: v for n, v in {**sc.gains(), **(design or {})}.items()
+         if n not in types.TILT_COLUMNS}
+    tilt = tilt_gains(sc, design)
     T, w, n = check_inputs(sc, duration, initial_rate, n)
     inputs = _inputs_text(w, T, initial_rate is not None, duration is not None)
     tgrid = np.linspace(0.0, T, n)
-    _, hfun = _closed_loop()
-    F, nseg, m = _segment_integrator(sc, g, w, T, n, rtol, atol)
+    _, hfun = _closed_loop(tilt is not None)
+    F, nseg, m = _segment_integrator(sc, g, w, T, n, rtol, atol, tilt is not None)
     real = laws.realisation("combined", **{n: g[n] for n in laws.GAIN_NAMES})
     x0 = np.concatenate([initial_state(sc, w), np.zeros(real.states)])
-    par = np.concatenate([sc.p, real.pack(), [theta_ref]])
+    par = np.concatenate([sc.p, real.pack(), [theta_ref]] + (
+        [] if tilt is None else [*laws.tilt_realisation(tilt["ktp"], tilt["ktd"]),
+                                 [sc.eta, sc.eta_max]]))
     long_run = progress is not None and T > LONG_NUTATION_PERIODS * _nutation_period(sc)
     X = _run_segments(F, x0, par, tgrid, nseg, m,
                       progress if long_run else None,
                       lambda e, X, done, t_end: _stopped(e, sc, T, w, X, tgrid, done, t_end,
                                                          inputs))
     _check_domain(X, tgrid, inputs)
-    hd = np.asarray(hfun.map(X.shape[0])(X.T, par)).ravel()
-    return Simulation(t=tgrid, x=X[:, :8], xc=X[:, 8:], h_dot=hd)
+    hd, ed = (np.asarray(v).ravel() for v in hfun.map(X.shape[0])(X.T, par))
+    return Simulation(t=tgrid, x=X[:, :8], xc=X[:, 8:], h_dot=hd, eta_dot=ed,
+                      pivot_stop=pivot_stop(tgrid, X[:, 7], sc.eta, sc.eta_max))
+
+
+def tilt_gains(sc, design=None):
+    """The tilt gains ``{"ktp", "ktd"}`` of ``design`` (a :class:`Design`, or
+    a mapping that may hold them) over ``sc``'s, or None when both are 0
+    (the loop off: today's loop flies)."""
+    if isinstance(design, types.Design):
+        out = design.tilt_gains()
+    else:
+        out = {n: float((design or {}).get(n, getattr(sc.design, n)))
+               for n in types.TILT_COLUMNS}
+    return out if any(v != 0 for v in out.values()) else None
+
+
+#: A pivot angle within this fraction of ``eta_max`` of the stop counts as at it.
+STOP_TOL = 1e-6
+
+
+def pivot_stop(t, eta, eta_nominal, eta_max):
+    """The :class:`PivotStop` of a run: output points with ``|eta -
+    eta_nominal| >= eta_max (1 - STOP_TOL)``; the time there is the sum of
+    the output intervals that start at such a point."""
+    at = np.abs(np.asarray(eta, float) - eta_nominal) >= eta_max * (1.0 - STOP_TOL)
+    if not np.any(at):
+        return PivotStop(eta_max=float(eta_max))
+    steps = np.diff(np.asarray(t, float))
+    return PivotStop(eta_max=float(eta_max), hit=True, first=float(t[np.argmax(at)]),
+                     duration=float(np.sum(steps[at[:-1]])))
 
 
 def _run_segments(F, x0, par, tgrid, nseg, m, progress, stopped):
@@ -344,17 +438,17 @@ def _run_segments(F, x0, par, tgrid, nseg, m, progress, stopped):
     return X
 
 
-def _segment_integrator(sc, g, w, T, n, rtol, atol):
+def _segment_integrator(sc, g, w, T, n, rtol, atol, tilt=False):
     """``(F, segments, intervals per segment)``: the CVODES integrator of the
-    continuous closed loop over one of the equal segments of ``[0, T]``
-    (cached; the loop is autonomous), with the step budget of
-    :func:`_step_budget`."""
-    f, _ = _closed_loop()
+    continuous closed loop (with ``tilt``, the tilt loop's) over one of the
+    equal segments of ``[0, T]`` (cached; the loop is autonomous), with the
+    step budget of :func:`_step_budget`."""
+    f, _ = _closed_loop(tilt)
     nseg = _segments(n)
     m = (n - 1) // nseg                            # output intervals per segment
     Tseg = T / nseg
     budget = _step_budget(sc, g, w, Tseg / m)
-    key = ("F", Tseg, m, rtol, atol, budget)
+    key = ("F", Tseg, m, rtol, atol, budget) + (("tilt",) if tilt else ())
     if key not in _CACHE:
         grid = np.linspace(0.0, Tseg, m + 1)[1:]
         _CACHE[key] = ca.integrator("closed_loop", "cvodes", f, 0.0, grid,
@@ -431,50 +525,70 @@ def sampling_parameters(sc, design=None, dt=None, tau_d=None, omega_pw=None, hdo
     return [vals[n] for n in cm.CTRL_PARAM_NAMES]
 
 
-def _zoh_step(dt, rtol, atol):
+def _zoh_step(dt, rtol, atol, tilt=False):
     """CasADi ``(x, mem, p, coef, theta_ref, hdot_max) -> (x', mem', hdot)``:
     one sample of the emitted ``controller_step`` on the measured ``theta,
     phi`` (Euler angles (7) of the state), its command held over ``dt``
-    while CVODES integrates ``dynamics``."""
-    key = ("zoh", dt, rtol, atol)
+    while CVODES integrates ``dynamics``. With ``tilt`` (beyond the paper):
+    ``controller_tilt_step``, inputs ``etadot_max, eta_nominal, eta_max``
+    appended and the pivot command an output after ``hdot``, held too and
+    applied under the stop (:func:`pivot_rate`) during the integration."""
+    key = ("zoh", dt, rtol, atol) + (("tilt",) if tilt else ())
     if key in _CACHE:
         return _CACHE[key]
     x = ca.SX.sym("x", 8)
     p = ca.SX.sym("p", 5)
     u = ca.SX.sym("u")
-    ode = cm.dynamics(p, x, ca.vertcat(u, 0, 0, 0, 0))
-    plant = ca.integrator("plant_zoh", "cvodes", {"x": x, "p": ca.vertcat(p, u), "ode": ode},
+    stop = ca.SX.sym("stop", 3 if tilt else 0)      # eta_dot command, eta_nominal, eta_max
+    e = pivot_rate(stop[0], x[7], stop[1], stop[2], ca.if_else) if tilt else 0
+    ode = cm.dynamics(p, x, ca.vertcat(u, e, 0, 0, 0))
+    plant = ca.integrator("plant_zoh", "cvodes",
+                          {"x": x, "p": ca.vertcat(p, u, stop) if tilt else ca.vertcat(p, u),
+                           "ode": ode},
                           0.0, float(dt), {"abstol": atol, "reltol": rtol,
                                            "disable_internal_warnings": True})
+    names = (cm.CTRL_TILT_COEF_NAMES, cm.CTRL_TILT_MEM_NAMES) if tilt else (
+        cm.CTRL_COEF_NAMES, cm.CTRL_MEM_NAMES)
     X = ca.MX.sym("x", 8)
-    M = ca.MX.sym("mem", len(cm.CTRL_MEM_NAMES))
+    M = ca.MX.sym("mem", len(names[1]))
     P = ca.MX.sym("p", 5)
-    C = ca.MX.sym("coef", len(cm.CTRL_COEF_NAMES))
+    C = ca.MX.sym("coef", len(names[0]))
     ref = ca.MX.sym("theta_ref")
     hmax = ca.MX.sym("hdot_max")
-    hd, mem = cm.controller_step(C, M, X[2], X[1], ref, hmax)
-    xn = plant(x0=X, p=ca.vertcat(P, hd))["xf"]
-    _CACHE[key] = ca.Function("zoh_step", [X, M, P, C, ref, hmax], [xn, mem, hd])
+    if not tilt:
+        hd, mem = cm.controller_step(C, M, X[2], X[1], ref, hmax)
+        xn = plant(x0=X, p=ca.vertcat(P, hd))["xf"]
+        _CACHE[key] = ca.Function("zoh_step", [X, M, P, C, ref, hmax], [xn, mem, hd])
+        return _CACHE[key]
+    lim = ca.MX.sym("limits", 3)                    # etadot_max, eta_nominal, eta_max
+    hd, ed, mem = cm.controller_tilt_step(C, M, X[2], X[1], ref, hmax, lim[0])
+    xn = plant(x0=X, p=ca.vertcat(P, hd, ed, lim[1], lim[2]))["xf"]
+    _CACHE[key] = ca.Function("zoh_step_tilt", [X, M, P, C, ref, hmax, lim],
+                              [xn, mem, hd, ed])
     return _CACHE[key]
 
 
 def simulate_sampled(sc, design=None, duration=None, initial_rate=None, theta_ref=0.0,
                      rtol=1e-10, atol=1e-13, dt=None, tau_d=None, omega_pw=None,
-                     hdot_max=None):
+                     hdot_max=None, etadot_max=None):
     """Fly the emitted sampled law: ``controller_coefficients`` once, then
     ``controller_step`` (the CasADi twins of ``bm_ctrl_init`` / ``bm_ctrl_step``)
     every ``dt`` on the measured pitch and roll, the command held (zero-order
-    hold) while the nonlinear plant ``dynamics`` (3)-(6) is integrated.
+    hold) while the nonlinear plant ``dynamics`` (3)-(6) is integrated. A
+    design with tilt gains flies ``controller_tilt_coefficients`` /
+    ``controller_tilt_step`` (``bm_ctrl_step_tilt``), both commands held, the
+    pivot's under its stop (beyond the paper).
 
     Parameters are those of :func:`simulate` and of :func:`sampling_parameters`
-    (``dt, tau_d, omega_pw, hdot_max``). The output is at the sample instants
+    (``dt, tau_d, omega_pw, hdot_max``; ``etadot_max`` of
+    :func:`tilt_parameters`). The output is at the sample instants
     ``t = 0, dt, 2 dt, ...`` up to the duration (rounded up to whole samples).
 
     Returns
     -------
     Simulation
-        ``law = "sampled"``, ``xc`` the filter memory, ``h_dot`` the command
-        applied from each instant on.
+        ``law = "sampled"``, ``xc`` the filter memory, ``h_dot`` (and
+        ``eta_dot``) the command applied from each instant on.
 
     Raises
     ------
@@ -483,34 +597,60 @@ def simulate_sampled(sc, design=None, duration=None, initial_rate=None, theta_re
         code rejects or more than :data:`MAX_SAMPLES` samples.
     """
     T, w, _ = check_inputs(sc, duration, initial_rate)
+    tilt = tilt_gains(sc, design)
     prm = sampling_parameters(sc, design, dt, tau_d, omega_pw, hdot_max)
+    if tilt is not None:
+        prm = tilt_parameters(sc, prm, tilt, etadot_max)
+    elif etadot_max is not None:
+        raise InputError("etadot_max: only for a design with tilt gains (ktp, ktd)")
     dt = prm[cm.CTRL_PARAM_NAMES.index("dt")]
     N = int(math.ceil(T / dt - 1e-9))
     if N > MAX_SAMPLES:
         raise InputError(f"duration / dt = {T:g} / {dt:g} s is {N} samples, more than "
                          f"{MAX_SAMPLES}: choose a longer dt or a shorter duration")
-    coef = np.asarray(cm.controller_coefficients(prm)).ravel()
-    F = _zoh_step(dt, rtol, atol)
-    fkey = ("zoh_acc", dt, rtol, atol, N)
+    coefficients = cm.controller_coefficients if tilt is None else cm.controller_tilt_coefficients
+    coef = np.asarray(coefficients(prm)).ravel()
+    F = _zoh_step(dt, rtol, atol, tilt is not None)
+    fkey = ("zoh_acc", dt, rtol, atol, N) + (() if tilt is None else ("tilt",))
     if fkey not in _CACHE:
         _CACHE[fkey] = F.mapaccum("zoh_loop", N, 2)
     x0 = initial_state(sc, w)
-    m0 = np.zeros(len(cm.CTRL_MEM_NAMES))
+    m0 = np.zeros(len(cm.CTRL_MEM_NAMES if tilt is None else cm.CTRL_TILT_MEM_NAMES))
     hmax = prm[cm.CTRL_PARAM_NAMES.index("hdot_max")]
+    extra = [] if tilt is None else [[prm[-1], sc.eta, sc.eta_max]]
     inputs = _inputs_text(w, T, initial_rate is not None, duration is not None)
     try:
-        Xs, Ms, Hs = _CACHE[fkey](x0, m0, sc.p, coef, theta_ref, hmax)
+        outs = _CACHE[fkey](x0, m0, sc.p, coef, theta_ref, hmax, *extra)
     except RuntimeError as e:
         raise NumericalError(f"sampled-law simulation stopped: CVODES failed ({inputs}, "
                              f"dt = {dt:g} s): {str(e).splitlines()[-1][:120]}") from None
-    X = np.vstack([x0, np.asarray(Xs).T])
-    mem = np.vstack([m0, np.asarray(Ms).T])
-    hd = np.asarray(Hs).ravel()
-    h_last = float(F(X[-1], mem[-1], sc.p, coef, theta_ref, hmax)[2])
+    X = np.vstack([x0, np.asarray(outs[0]).T])
+    mem = np.vstack([m0, np.asarray(outs[1]).T])
+    last = [float(v) for v in F(X[-1], mem[-1], sc.p, coef, theta_ref, hmax, *extra)[2:]]
+    hd = np.append(np.asarray(outs[2]).ravel(), last[0])
+    ed = (np.zeros(N + 1) if tilt is None
+          else np.append(np.asarray(outs[3]).ravel(), last[1]))
     tgrid = dt * np.arange(N + 1)
     _check_domain(X, tgrid, f"{inputs}, sampled law dt = {dt:g} s")
-    return Simulation(t=tgrid, x=X, xc=mem, h_dot=np.append(hd, h_last),
-                      law="sampled", dt=dt)
+    return Simulation(t=tgrid, x=X, xc=mem, h_dot=hd, law="sampled", dt=dt, eta_dot=ed,
+                      pivot_stop=pivot_stop(tgrid, X[:, 7], sc.eta, sc.eta_max))
+
+
+def tilt_parameters(sc, prm, tilt, etadot_max=None):
+    """The flight controller's parameters ``CTRL_TILT_PARAM_NAMES``: ``prm``
+    (``CTRL_PARAM_NAMES``, :func:`sampling_parameters`) with the tilt gains
+    ``tilt`` and the pivot rate limit (default ``sc.etadot_max``) appended.
+
+    Raises
+    ------
+    InputError
+        For parameters the flight code rejects (the ``controller`` rules of
+        :mod:`derive.model.validity` on the tilt loop, ``bm_ctrl_validate``'s).
+    """
+    vals = dict(zip(cm.CTRL_PARAM_NAMES, prm), **tilt,
+                etadot_max=sc.etadot_max if etadot_max is None else etadot_max)
+    vals = validity.check(vals, ("controller",), where="sampled law")
+    return [vals[n] for n in cm.CTRL_TILT_PARAM_NAMES]
 
 
 # --------------------------------------------------------------------------

@@ -98,6 +98,22 @@ def tilt_section(filtered=True):
     return num, den
 
 
+def tilt_realisation(ktp_value=0.0, ktd_value=0.0):
+    """The ideal tilt law (:func:`tilt_section` without the filter,
+    ``K_tp + K_td s``) as direct gains over :data:`INPUTS`: ``(D0, D1)``,
+    ``eta_dot = D0 y + D1 y'`` (beyond the paper; the simulation's
+    continuous law). Read off the section's polynomial coefficients."""
+    num, den = tilt_section(filtered=False)
+    if sp.Poly(den, s).degree() != 0:
+        raise AssertionError("the ideal tilt section must be a polynomial in s")
+    vals = {ktp: float(ktp_value), ktd: float(ktd_value)}
+    c = [float(sp.sympify(x).xreplace(vals)) for x in
+         reversed(sp.Poly(sp.expand(num / den), s).all_coeffs())] + [0.0, 0.0]
+    D0, D1 = np.zeros(len(INPUTS)), np.zeros(len(INPUTS))
+    D0[INPUT_NAMES.index("phi")], D1[INPUT_NAMES.index("phi")] = c[0], c[1]
+    return D0, D1
+
+
 @dataclass(frozen=True)
 class Law:
     """A linear law ``h_dot = sum_j (num_j(s) / den(s)) y_j`` over the inputs
