@@ -4,6 +4,7 @@ table of good and bad cases; inside the documented ranges nothing overflows,
 in double or in float (corners of the box)."""
 import itertools
 import math
+import tomllib
 
 import numpy as np
 import pytest
@@ -96,12 +97,23 @@ def test_same_verdict_from_c_python_and_config(clib, change, expected):
 
 
 CTRL = dict(kp=20.0, kd=150.0, k=1.0, knut=1e3, tau1=36.0, tau2=36.0, tau_d=0.25, dt=0.5,
-            hdot_max=0.5, omega_pw=0.0278)
+            hdot_max=0.5, omega_pw=0.0278, ktp=0.0, ktd=0.0, etadot_max=0.0)
 CTRL_CASES = [({}, True), ({"dt": 1e-5}, False), ({"dt": 1e-4}, True), ({"dt": 2e4}, False),
               ({"knut": 5.0, "tau1": 0.0}, False), ({"knut": 0.0, "tau1": 0.0, "tau2": 0.0}, True),
               ({"kd": 0.0, "tau_d": 0.0}, True), ({"tau_d": 0.0}, False),
               ({"tau_d": 1e-7}, False), ({"hdot_max": 1e5}, False), ({"kp": -1e7}, False),
-              ({"omega_pw": 6.1}, False), ({"omega_pw": 5.9}, True), ({"knut": -1e10}, True)]
+              ({"omega_pw": 6.1}, False), ({"omega_pw": 5.9}, True), ({"knut": -1e10}, True),
+              # the wheel-tilt loop (beyond the paper): fields appended to bm_ctrl_params
+              ({"ktp": 1e-3, "etadot_max": 1e-3}, True), ({"ktp": 1e-3}, False),
+              ({"ktd": -0.9, "etadot_max": 0.0}, False), ({"etadot_max": 0.0}, True),
+              ({"ktp": -1e3, "etadot_max": 10.0}, True), ({"ktp": 1.1e3, "etadot_max": 1.0}, False),
+              ({"ktd": 2e4, "etadot_max": 1.0}, False), ({"ktd": -1e4, "etadot_max": 1.0}, True),
+              ({"etadot_max": 11.0}, False), ({"etadot_max": -1e-3}, False),
+              ({"ktd": 0.5, "etadot_max": 1.0, "kd": 0.0, "tau_d": 0.0}, False),
+              ({"ktp": 0.5, "etadot_max": 1.0, "kd": 0.0, "tau_d": 0.0}, True)]
+
+#: The tilt fields of CTRL_CASES that a spacecraft file's [tilt] table holds.
+TILT_FILE_KEYS = ("ktp", "ktd", "etadot_max")
 
 
 @pytest.mark.parametrize("change,ok", CTRL_CASES)
@@ -112,6 +124,30 @@ def test_controller_same_verdict(clibs, change, ok):
     rc = lib.lib.bm_ctrl_validate(ctypes.byref(lib.params(**d)))
     assert (rc == cb.BM_OK) == ok and rc in (cb.BM_OK, cb.BM_ERR_PARAM)
     assert (not validity.violations(d, ("controller",))) == ok
+    # a spacecraft file's [tilt] table: the same rules (those it can see: not
+    # the sampling parameters' tau_d)
+    tilt = {n: d[n] for n in TILT_FILE_KEYS if n in d}
+    if change and not set(change) - set(TILT_FILE_KEYS):
+        data = tomllib.loads(config.example_path("paper").read_text())
+        data["tilt"] = tilt
+        if ok:
+            config.from_dict(data)
+        else:
+            with pytest.raises(ConfigError, match=r"\[tilt\]"):
+                config.from_dict(data)
+
+
+@pytest.mark.parametrize("eta_max,ok", [(0.1, True), (1.0, True), (1.5, False), (0.0, False),
+                                        (-0.1, False)])
+def test_pivot_travel_within_the_eta_rule(eta_max, ok):
+    data = tomllib.loads(config.example_path("paper").read_text())
+    data["tilt"] = {"eta_max": eta_max}
+    assert (not validity.violations({"eta": eta_max}, ("wheel",)) and eta_max > 0) == ok
+    if ok:
+        assert config.from_dict(data).eta_max == eta_max
+    else:
+        with pytest.raises(ConfigError, match=r"\[tilt\] eta_max"):
+            config.from_dict(data)
 
 
 def _body(a, b, c, ang):
@@ -196,6 +232,31 @@ def test_controller_never_overflows_inside_the_ranges(clibs, precision):
         codes, cmds = lib.run(prm, st, seq, seq, [-v for v in seq])
         assert set(codes) == {cb.BM_OK}
         assert all(math.isfinite(v) for v in list(st.mem) + cmds)
+        n += 1
+    assert n == 16
+
+
+@pytest.mark.parametrize("precision", ["double", "float"])
+def test_tilt_loop_never_overflows_inside_the_ranges(clibs, precision):
+    """The tilt section at its extreme legal gains, filter and sample period,
+    driven by the worst legal roll samples: every bm_ctrl_step_tilt returns
+    BM_OK and the memory stays finite."""
+    lib = clibs[precision]
+    n = 0
+    for ktp, ktd, tau_d, dt in itertools.product(
+            (-C["BM_KTP_MAX"], C["BM_KTP_MAX"]), (-C["BM_KTD_MAX"], C["BM_KTD_MAX"]),
+            (C["BM_TAU_MIN"], C["BM_TAU_MAX"]), (C["BM_DT_MIN"], C["BM_DT_MAX"])):
+        prm = lib.params(kp=1.0, kd=1.0, k=0.0, knut=0.0, tau1=0.0, tau2=0.0, tau_d=tau_d,
+                         dt=dt, hdot_max=1.0, omega_pw=0.0, ktp=ktp, ktd=ktd,
+                         etadot_max=C["BM_ETADOT_MAX_MAX"])
+        rc, st = lib.init(prm)
+        assert rc == cb.BM_OK
+        big = C["BM_MEAS_MAX"] * (1 - 1e-6)
+        for i in range(400):
+            ph = big * (-1) ** i if i < 200 else big
+            rc, _, e = lib.step_tilt(prm, st, 0.0, ph)
+            assert rc == cb.BM_OK and abs(e) <= C["BM_ETADOT_MAX_MAX"]
+        assert all(math.isfinite(v) for v in st.mem)
         n += 1
     assert n == 16
 

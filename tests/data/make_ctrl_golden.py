@@ -6,10 +6,11 @@ The tests compare today's ``bm_ctrl_step`` and ``bm_ctrl_step_tilt`` (tilt
 gains zero) with these commands bit for bit. The file is committed; the test
 never regenerates it. To regenerate it, from the repository root::
 
-    git show <commit before the tilt loop>:generated/c/bm_controller.c > /tmp/old/bm_controller.c
-    git show <same commit>:generated/c/bias_momentum.h > /tmp/old/bias_momentum.h
-    .venv/bin/python tests/data/make_ctrl_golden.py /tmp/old
+    git show <commit before the tilt loop>:generated/c/bm_controller.c > OLD/bm_controller.c
+    git show <same commit>:generated/c/bias_momentum.h > OLD/bias_momentum.h
+    .venv/bin/python tests/data/make_ctrl_golden.py OLD
 
+(OLD: a folder of your choice).
 (the folder holds the two files of the zero-tilt controller; its
 ``bm_ctrl_params`` has the ten fields ``PARAMS`` below).
 """
