@@ -256,3 +256,135 @@ def test_pivot_stop_holds(paper, law):
     assert np.any(a.eta_dot != 0) and a.eta_dot.shape == a.t.shape
     if law == "sampled":
         assert np.max(np.abs(a.eta_dot)) <= 0.01
+
+
+# ---------------------------------------------------------------------------
+# The acceptance test: the sampled tilt loop flown on the nonlinear model
+# ---------------------------------------------------------------------------
+
+def _pivot_at_rest(cm, sc):
+    """The pivot angle at which the paper's spacecraft rests in the orbit
+    frame (zero attitude, inertial rate omega_0 about pitch): the root of the
+    roll rate equation of the AD model, by Newton (the secular torque
+    -Ixz omega_0^2 of (9) is balanced by the wheel's tilt)."""
+    import casadi as ca
+    e = ca.SX.sym("e")
+    f = cm.dynamics(sc.p, ca.vertcat(0, 0, 0, 0, 0, sc.omega_0, sc.h, e), ca.DM.zeros(5))[4]
+    F = ca.Function("F", [e], [f, ca.jacobian(f, e)])
+    eta = 0.0
+    for _ in range(30):
+        v, d = (float(z) for z in F(eta))
+        eta -= v / d
+    x = [0, 0, 0, 0, 0, sc.omega_0, sc.h, eta]
+    assert np.max(np.abs(np.array(cm.dynamics(sc.p, x, [0.0] * 5)))) < 1e-18
+    return eta
+
+
+def _closed_loop_jacobian(cm, sc):
+    """``J(x, [kp, kd, k, ktp, ktd])``: the AD Jacobian of the nonlinear model
+    (cm.dynamics) closed by the ideal PD-plus-roll law (25)-(27) on h_dot and
+    the ideal tilt law eta_dot = ktp phi + ktd phi' on the pivot, the pivot
+    angle eta a state (built here, not by the code under test)."""
+    import casadi as ca
+    x, g = ca.SX.sym("x", 8), ca.SX.sym("g", 5)
+    rates = cm.dynamics(sc.p, x, ca.DM.zeros(5))          # angle rates: no u in them
+    hd = g[0] * (x[2] + g[2] * x[1]) + g[1] * (rates[2] + g[2] * rates[1])
+    ed = g[3] * x[1] + g[4] * rates[1]
+    f = cm.dynamics(sc.p, x, ca.vertcat(hd, ed, 0, 0, 0))
+    return ca.Function("J", [x, g], [ca.jacobian(f, x)])
+
+
+def _damped_sine_fit(t, y, sigma0, omega0):
+    """``(sigma, omega)`` of ``exp(-sigma t)(a cos + b sin)(omega t)`` plus a
+    quadratic trend (the slower modes), least squares from the guesses."""
+    from scipy.optimize import curve_fit
+
+    def model(t, s, w, a, b, c0, c1, c2):
+        return np.exp(-s * t) * (a * np.cos(w * t) + b * np.sin(w * t)) + c0 + c1 * t + c2 * t * t
+    p, _ = curve_fit(model, t, y, p0=[sigma0, omega0, np.ptp(y) / 2, 0.0, np.mean(y), 0.0, 0.0],
+                     maxfev=20000)
+    return p[0], p[1]
+
+
+def _orbit_decay(t, y, w0):
+    """Decay rate (1/s) of the motion at the orbit rate: its amplitude in
+    windows of one orbit (least squares on cos, sin at w0 and a linear trend),
+    log-linear in time."""
+    P = 2 * math.pi / w0
+    centres = np.arange(0.5 * P, t[-1] - 0.5 * P + 1.0, 0.25 * P)
+    amp = []
+    for c in centres:
+        m = np.abs(t - c) <= 0.5 * P
+        tt = t[m] - c
+        M = np.column_stack([np.cos(w0 * tt), np.sin(w0 * tt), np.ones_like(tt), tt])
+        a, b = np.linalg.lstsq(M, y[m], rcond=None)[0][:2]
+        amp.append(math.hypot(a, b))
+    return -np.polyfit(centres, np.log(amp), 1)[0]
+
+
+@pytest.mark.slow
+def test_sampled_tilt_loop_flies_as_predicted(cm, paper):
+    """The sampled tilt loop (controller_tilt_step, the CasADi twin checked
+    equal to bm_ctrl_step_tilt above) flown on the nonlinear model, against
+    the eigenvalues of the AD closed loop with the pivot as a state, at the
+    spacecraft's rest point.
+
+    * The orbit-rate pair: predicted undamped for every tilt design (no
+      external torque in the paper's model, so the angular momentum is fixed
+      in inertial space and turns once per orbit in the orbit frame: no
+      internal actuator, wheel speed or pivot, can damp it); the flight's
+      roll and yaw at omega_0 neither decay nor grow (|sigma| below 0.2 % of
+      omega_0, a tenth of the few percent a damping tilt loop would give).
+    * The nutation, which the tilt loop moves (K_td scales the roll
+      stiffness of the wheel): the design of the largest predicted nutation
+      damping (K_tp of the stable sign, K_td from a grid of |K_td| <= 0.5)
+      is flown at dt = 0.1 s; its fitted decay rate is within 10 % of the
+      continuous prediction and its frequency within 1 %. (The sampled tilt
+      loop lags the ideal one by about dt -- the backward-difference
+      derivative and the hold -- and the nutation's damping is a small
+      difference of large yaw torques h eta_dot: at dt = 1 s the fitted
+      decay is tens of percent off the continuous prediction, an error
+      first order in dt; near K_td = -1, where the pivot cancels the body's
+      roll rate, the loop is more delay-sensitive still.)"""
+    import dataclasses
+    from derive.analysis import simulate
+    sc = dataclasses.replace(paper, eta=_pivot_at_rest(cm, paper))
+    w0 = sc.omega_0
+    J = _closed_loop_jacobian(cm, sc)
+    x0 = np.array([0, 0, 0, 0, 0, w0, sc.h, sc.eta])
+    # the sign of k that damps nutation and of ktp that keeps the pivot mode stable
+    eig = lambda k, ktp, ktd: np.linalg.eigvals(np.array(J(x0, [sc.kp, sc.kd, k, ktp, ktd])))
+    stable = lambda ev: all(z.real < 1e-15 or abs(z) < 1e-12 for z in ev)
+    k = next(kk for kk in (1.0, -1.0) if stable(eig(kk, 0.0, 0.0)))
+    ktp = next(v for v in (1e-8, -1e-8) if stable(eig(k, v, 0.5)))
+    assert not stable(eig(k, -ktp, 0.5))
+    # the orbit-rate pair at rest: undamped whatever the tilt gains
+    for ktd in np.linspace(-0.99, 2.0, 13):
+        orb = [z for z in eig(k, ktp, ktd) if z.imag > 0 and 0.5 * w0 < abs(z) < 2 * w0]
+        assert len(orb) == 1 and abs(orb[0].real) <= 1e-9 * w0, (ktd, orb)
+    # the design: largest nutation damping ratio, |ktd| <= 0.5
+    best = None
+    for ktd in np.linspace(-0.5, 0.5, 21):
+        ev = eig(k, ktp, ktd)
+        nut = [z for z in ev if 3 * w0 < z.imag < 0.05]
+        if stable(ev) and len(nut) == 1:
+            z = nut[0]
+            if best is None or -z.real / abs(z) > -best[1].real / abs(best[1]):
+                best = (ktd, z)
+    ktd, pole = best
+    assert -pole.real / abs(pole) > 0.01
+    design = {**sc.gains(), "k": k, "knut": 0.0, "ktp": ktp, "ktd": ktd}
+    sigma, omega = -pole.real, pole.imag
+    T = 4.0 / sigma
+    r = simulate.simulate_sampled(sc, design, duration=T, initial_rate=(1e-6, 0, 0), dt=0.1)
+    assert np.any(r.eta_dot != 0) and not r.pivot_stop.hit
+    keep = r.t >= 0.2 * T
+    for col in (0, 1):                           # yaw, roll
+        s_fit, w_fit = _damped_sine_fit(r.t[keep] - r.t[keep][0], r.x[keep, col], sigma, omega)
+        assert abs(s_fit - sigma) <= 0.10 * sigma, (col, s_fit, sigma)
+        assert abs(w_fit - omega) <= 0.01 * omega, (col, w_fit, omega)
+    # the orbit-rate motion over four orbits
+    r = simulate.simulate_sampled(sc, design, duration=4 * 2 * math.pi / w0,
+                                  initial_rate=(1e-3 * w0, 0, 0), dt=5.0)
+    for col in (0, 1):
+        assert abs(_orbit_decay(r.t, r.x[:, col], w0)) <= 2e-3 * w0
