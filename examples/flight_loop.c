@@ -9,7 +9,15 @@
  *
  *   1. PD on pitch with weighted roll, |k| = 1 (Fig. 7);
  *   2. PD on pitch plus the nutation control network, |K_nut| = 1e3,
- *      tau1 = tau2 = 1 / omega_nut, prewarped at omega_nut.
+ *      tau1 = tau2 = 1 / omega_nut, prewarped at omega_nut;
+ *   3. run 1 plus the wheel-tilt loop (beyond the paper), K_tp = 1e-8 1/s,
+ *      K_td = -0.5: a tilt design must call bm_ctrl_step_tilt, which returns
+ *      the pivot rate command beside the wheel's (u[1] of bm_dynamics).
+ *      Its gains are not computed here: K_tp > 0 keeps the pivot's own mode
+ *      stable and K_td = -0.5 lowers the nutation frequency (about 0.0196
+ *      rad/s) at a damping ratio of about 2 % -- the eigenvalues of the
+ *      linear closed loop with the pivot as a state, for this vehicle; do
+ *      that analysis for yours.
  *
  * The signs of k and K_nut that damp nutation are not assumed: they are
  * computed at start-up from the closed-loop characteristic polynomials (31)
@@ -17,7 +25,8 @@
  * the nutation root with Newton's method. The "spacecraft" is the library's
  * nonlinear model (bm_dynamics) integrated by RK4 (spacecraft_sim.c, the
  * simulation the closed-loop tests fly too); on a real vehicle the loop
- * body is: read theta and phi, call bm_ctrl_step, command the wheel.
+ * body is: read theta and phi, call bm_ctrl_step (bm_ctrl_step_tilt with a
+ * tilt design), command the wheel (and the pivot).
  *
  * A sensor glitch (a NaN roll sample) at t = 1000 s shows the hold: the step
  * returns BM_ERR_NONFINITE and repeats the last command.
@@ -139,6 +148,7 @@ static int fly(const char *title, const bm_ctrl_params *prm, double period, floa
     double a0, a1;
     long n;
     int rc;
+    const int tilt = (prm->ktp != BM_R(0.0)) || (prm->ktd != BM_R(0.0));
 
     rc = bm_ctrl_init(prm, &st);
     if (rc != BM_OK) {
@@ -150,17 +160,25 @@ static int fly(const char *title, const bm_ctrl_params *prm, double period, floa
     x[6] = H_PAPER;
     printf("\n%s\n  k = %g, K_nut = %g, tau1 = tau2 = %g s, omega_pw = %g rad/s\n", title,
            (double)prm->k, (double)prm->knut, (double)prm->tau1, (double)prm->omega_pw);
+    if (tilt != 0) {
+        printf("  K_tp = %g 1/s, K_td = %g, etadot_max = %g rad/s\n", (double)prm->ktp,
+               (double)prm->ktd, (double)prm->etadot_max);
+    }
     printf("  %8s %12s %12s %12s %12s\n", "t [s]", "yaw [rad]", "roll [rad]", "pitch [rad]",
            "hdot_cmd");
     for (n = 0; n < N_SAMPLES; ++n) {
-        bm_real theta = x[2], phi = x[1], cmd = BM_R(0.0);
+        bm_real theta = x[2], phi = x[1], cmd = BM_R(0.0), pivot = BM_R(0.0);
         if (n == GLITCH_SAMPLE) {
             phi = (bm_real)NAN;     /* a corrupted roll sample */
         }
-        rc = bm_ctrl_step(prm, &st, theta, phi, BM_R(0.0), &cmd);
+        if (tilt != 0) {            /* a tilt design: both commands */
+            rc = bm_ctrl_step_tilt(prm, &st, theta, phi, BM_R(0.0), &cmd, &pivot);
+        } else {
+            rc = bm_ctrl_step(prm, &st, theta, phi, BM_R(0.0), &cmd);
+        }
         if (rc == BM_ERR_NONFINITE) {
-            printf("  %8.1f bad roll sample: step returned %d, held command %.6g\n",
-                   (double)n * (double)prm->dt, rc, (double)cmd);
+            printf("  %8.1f bad roll sample: step returned %d, held commands %.6g, %.6g\n",
+                   (double)n * (double)prm->dt, rc, (double)cmd, (double)pivot);
         } else if (rc != BM_OK) {
             printf("  bm_ctrl_step failed (%d)\n", rc);
             return 1;
@@ -173,6 +191,7 @@ static int fly(const char *title, const bm_ctrl_params *prm, double period, floa
                    (double)x[0], (double)x[1], (double)x[2], (double)cmd);
         }
         u[0] = cmd;                 /* wheel momentum rate; the body gets -cmd */
+        u[1] = pivot;               /* pivot rate (0 without the tilt loop) */
         if (sim_hold(P_PAPER, x, u, prm->dt, SUBSTEPS) != BM_OK) {
             printf("  bm_dynamics failed\n");
             return 1;
@@ -223,6 +242,9 @@ int main(void)
     prm.tau_d = prm.dt / BM_R(2.0);
     prm.hdot_max = BM_R(1.0);       /* an illustrative wheel torque limit [in-lbf] */
     prm.omega_pw = BM_R(0.0);
+    prm.ktp = BM_R(0.0);            /* no tilt loop in runs 1 and 2 */
+    prm.ktd = BM_R(0.0);
+    prm.etadot_max = BM_R(0.0);
     if ((re_p < 0.0) == (re_m < 0.0)) {
         printf("neither or both signs of k damp nutation: no design\n");
         return 1;
@@ -248,5 +270,18 @@ int main(void)
     prm.knut = (re_p < 0.0) ? BM_R(1e3) : BM_R(-1e3);
     fail |= fly("2. PD on pitch plus the nutation control network, (37)-(38)", &prm, period,
                 roll_log);
+
+    /* 3. run 1 with the wheel-tilt loop (beyond the paper): bm_ctrl_step_tilt */
+    prm.k = (re_nutation_pd(BM_R(1.0), omega, &re_p) == 0 && re_p < 0.0) ? BM_R(1.0)
+                                                                         : BM_R(-1.0);
+    prm.knut = BM_R(0.0);
+    prm.tau1 = BM_R(0.0);
+    prm.tau2 = BM_R(0.0);
+    prm.omega_pw = BM_R(0.0);
+    prm.ktp = BM_R(1e-8);
+    prm.ktd = BM_R(-0.5);
+    prm.etadot_max = BM_R(1e-3);    /* an illustrative pivot rate limit [rad/s] */
+    fail |= fly("3. run 1 plus the wheel-tilt loop, bm_ctrl_step_tilt", &prm,
+                2.0 * 3.14159265358979323846 / 0.0196, roll_log);
     return fail;
 }

@@ -34,6 +34,7 @@ int main(int argc, char **argv)
     prm.knut = (bm_real)a[9]; prm.tau1 = (bm_real)a[10]; prm.tau2 = (bm_real)a[11];
     prm.tau_d = (bm_real)a[12]; prm.dt = (bm_real)a[13]; prm.hdot_max = (bm_real)a[14];
     prm.omega_pw = (bm_real)a[15];
+    prm.ktp = BM_R(0.0); prm.ktd = BM_R(0.0); prm.etadot_max = BM_R(0.0); /* no tilt loop */
     sub = (long)a[17];
     steps = (long)(a[16] / a[13] + 0.5);
     /* orbit-frame rest (w = (0, 0, omega_0)) plus a yaw body rate and a pitch offset */
