@@ -117,85 +117,69 @@ def _coef_unit(name):
     return "torque/rad" if re.fullmatch(r"\w+_b\d+", name) else "-"
 
 
+def _law_entries(fn, lists, table, coefs, mem, mem_unit, limits, pivot=False):
+    """The entries of ``<fn>_coefficients`` and ``<fn>_step``: the parameters
+    ``table`` (rows of :data:`derive.emit.controller.PARAMS`), the
+    coefficients and memory ``(name, unit)``, the memory's unit in its doc,
+    the saturation limits the step takes, and (``pivot``) the pivot rate
+    command as a second result; ``lists`` prefixes the name lists."""
+    params = [(n, unit) for n, _, _, unit in table]
+    unit = dict(params)
+    step_in = [_entry("coef", (len(coefs), 1), f"coefficients, {lists}_COEF_NAMES, from "
+                      f"{fn}_coefficients [see elements]", coefs),
+               _entry("mem", (len(mem), 1), f"filter memory, {lists}_MEM_NAMES (transposed "
+                      f"direct form II; zeros at start) [{mem_unit}]", mem)]
+    for n, _, doc in controller.MEASUREMENTS:
+        step_in.append(_entry(n, (1, 1), doc, [(n, _unit_of(doc))]))
+    for lim in limits:
+        doc = next(d for n, _, d, _ in table if n == lim)
+        step_in.append(_entry(lim, (1, 1), f"{doc} [{unit[lim]}]", [(lim, unit[lim])]))
+    prm_doc = (f"the fields of bm_ctrl_params in order, {lists}_PARAM_NAMES: "
+               + "; ".join(f"{n}: {doc} [{u}]" for n, _, doc, u in table))
+    results = [_entry("hdot_cmd", (1, 1), "wheel momentum rate command, |hdot_cmd| <= "
+                      "hdot_max; the body receives -hdot_cmd about pitch [torque]",
+                      [("hdot_cmd", "torque")])]
+    if pivot:
+        results.append(_entry("etadot_cmd", (1, 1), "pivot rate command, |etadot_cmd| <= "
+                              "etadot_max [rad/s]", [("etadot_cmd", "rad/s")]))
+    results.append(_entry("mem_next", (len(mem), 1), "filter memory for the next step, "
+                          f"{lists}_MEM_NAMES [{mem_unit}]", mem))
+    return {
+        f"{fn}_coefficients": {
+            "description": CONTROLLER_DESCRIPTIONS[f"{fn}_coefficients"],
+            "inputs": (_entry("prm", (len(params), 1), prm_doc, params),),
+            "outputs": (_entry("coef", (len(coefs), 1),
+                               f"coefficients, {lists}_COEF_NAMES, for {fn}_step "
+                               "[see elements]", coefs),)},
+        f"{fn}_step": {
+            "description": CONTROLLER_DESCRIPTIONS[f"{fn}_step"],
+            "inputs": tuple(step_in),
+            "outputs": tuple(results)},
+    }
+
+
 def _tilt_entries():
     """The entries of ``controller_tilt_coefficients`` and
     ``controller_tilt_step``: the zero-tilt law's, the tilt section's
     parameters, coefficients (numerators 1/s: rad of roll to rad/s of pivot)
     and memory (rad/s) appended, the pivot rate command a second result."""
     law, tilt = controller.discrete_law(), controller.discrete_tilt_law()
-    params = [(n, unit) for n, _, _, unit in controller.ALL_PARAMS]
-    unit = dict(params)
     coefs = ([(n, _coef_unit(n)) for n, _ in law.coefficients]
              + [(n, "1/s" if _coef_unit(n) != "-" else "-") for n, _ in tilt.coefficients])
     mem = [(n, "torque") for n, _ in controller.MEM] + [(n, "rad/s") for n, _ in
                                                           controller.TILT_MEM]
-    step_in = [_entry("coef", (len(coefs), 1), "coefficients, CTRL_TILT_COEF_NAMES, from "
-                      "controller_tilt_coefficients [see elements]", coefs),
-               _entry("mem", (len(mem), 1), "filter memory, CTRL_TILT_MEM_NAMES (transposed "
-                      "direct form II; zeros at start) [see elements]", mem)]
-    for n, _, doc in controller.MEASUREMENTS:
-        step_in.append(_entry(n, (1, 1), doc, [(n, _unit_of(doc))]))
-    for lim in ("hdot_max", "etadot_max"):
-        doc = next(d for n, _, d, _ in controller.ALL_PARAMS if n == lim)
-        step_in.append(_entry(lim, (1, 1), f"{doc} [{unit[lim]}]", [(lim, unit[lim])]))
-    prm_doc = ("the fields of bm_ctrl_params in order, CTRL_TILT_PARAM_NAMES: "
-               + "; ".join(f"{n}: {doc} [{u}]" for n, _, doc, u in controller.ALL_PARAMS))
-    return {
-        "controller_tilt_coefficients": {
-            "description": CONTROLLER_DESCRIPTIONS["controller_tilt_coefficients"],
-            "inputs": (_entry("prm", (len(params), 1), prm_doc, params),),
-            "outputs": (_entry("coef", (len(coefs), 1),
-                               "coefficients, CTRL_TILT_COEF_NAMES, for controller_tilt_step "
-                               "[see elements]", coefs),)},
-        "controller_tilt_step": {
-            "description": CONTROLLER_DESCRIPTIONS["controller_tilt_step"],
-            "inputs": tuple(step_in),
-            "outputs": (
-                _entry("hdot_cmd", (1, 1), "wheel momentum rate command, |hdot_cmd| <= "
-                       "hdot_max; the body receives -hdot_cmd about pitch [torque]",
-                       [("hdot_cmd", "torque")]),
-                _entry("etadot_cmd", (1, 1), "pivot rate command, |etadot_cmd| <= "
-                       "etadot_max [rad/s]", [("etadot_cmd", "rad/s")]),
-                _entry("mem_next", (len(mem), 1), "filter memory for the next step, "
-                       "CTRL_TILT_MEM_NAMES [see elements]", mem))},
-    }
+    return _law_entries("controller_tilt", "CTRL_TILT", controller.ALL_PARAMS, coefs, mem,
+                        "see elements", ("hdot_max", "etadot_max"), pivot=True)
 
 
 def _controller_entries():
+    """The entries of ``controller_coefficients`` and ``controller_step``
+    (the zero-tilt law (25)-(27), (32), (37)-(38))."""
     law = controller.discrete_law()
-    params = [(n, unit) for n, _, _, unit in controller.PARAMS]
     coefs = [(n, _coef_unit(n)) for n, _ in law.coefficients]
     mem = [(n, "torque") for n, _ in controller.MEM]
-    unit = {n: u for n, u in params}
-    coef_doc = "coefficients, CTRL_COEF_NAMES, from controller_coefficients [see elements]"
-    mem_doc = ("filter memory, CTRL_MEM_NAMES (transposed direct form II; zeros at start) "
-               "[torque]")
-    step_in = [_entry("coef", (len(coefs), 1), coef_doc, coefs),
-               _entry("mem", (len(mem), 1), mem_doc, mem)]
-    for n, _, doc in controller.MEASUREMENTS:
-        step_in.append(_entry(n, (1, 1), doc, [(n, _unit_of(doc))]))
-    hdoc = next(doc for n, _, doc, _ in controller.PARAMS if n == "hdot_max")
-    step_in.append(_entry("hdot_max", (1, 1), f"{hdoc} [{unit['hdot_max']}]",
-                          [("hdot_max", unit["hdot_max"])]))
-    prm_doc = ("the fields of bm_ctrl_params in order, CTRL_PARAM_NAMES: "
-               + "; ".join(f"{n}: {doc} [{u}]" for n, _, doc, u in controller.PARAMS))
-    return {
-        "controller_coefficients": {
-            "description": CONTROLLER_DESCRIPTIONS["controller_coefficients"],
-            "inputs": (_entry("prm", (len(params), 1), prm_doc, params),),
-            "outputs": (_entry("coef", (len(coefs), 1),
-                               "coefficients, CTRL_COEF_NAMES, for controller_step "
-                               "[see elements]", coefs),)},
-        "controller_step": {
-            "description": CONTROLLER_DESCRIPTIONS["controller_step"],
-            "inputs": tuple(step_in),
-            "outputs": (
-                _entry("hdot_cmd", (1, 1), "wheel momentum rate command, |hdot_cmd| <= "
-                       "hdot_max; the body receives -hdot_cmd about pitch [torque]",
-                       [("hdot_cmd", "torque")]),
-                _entry("mem_next", (len(mem), 1), "filter memory for the next step, "
-                       "CTRL_MEM_NAMES [torque]", mem))},
-    }
+    return _law_entries("controller", "CTRL", controller.PARAMS, coefs, mem, "torque",
+                        ("hdot_max",))
 
 
 def casadi_docs(specs):

@@ -289,9 +289,11 @@ int bm_charpoly_combined_full(const bm_real pf[BM_NPF], bm_real h, bm_real eta, 
  * != 0) must call bm_ctrl_step_tilt, which returns both commands;
  * bm_ctrl_step is bm_ctrl_step_tilt with the pivot command dropped. With
  * ktp = ktd = 0 the pivot command is 0 and hdot_cmd is the law above
- * exactly (etadot_max = 0 is accepted then). The sign of ktp, ktd that damps
- * the orbit-rate pair depends on the vehicle: compute it from the linear
- * closed loop with the tilt state, do not guess it.
+ * exactly (etadot_max = 0 is accepted then). What ktp, ktd do to the
+ * vehicle's modes, and which signs keep it stable, depends on the vehicle:
+ * compute it from the linear closed loop with the pivot angle as a state, do
+ * not guess it. The sampled tilt section lags the ideal one by about dt (its
+ * derivative and the hold): check the design at its dt.
  *
  * Sign convention: hdot_cmd is the commanded rate of the wheel's momentum
  * (u[0] = h_dot of bm_dynamics), so the body receives -hdot_cmd about pitch
