@@ -176,9 +176,12 @@ static int fly(const char *title, const bm_ctrl_params *prm, double period, floa
         } else {
             rc = bm_ctrl_step(prm, &st, theta, phi, BM_R(0.0), &cmd);
         }
-        if (rc == BM_ERR_NONFINITE) {
+        if ((rc == BM_ERR_NONFINITE) && (tilt != 0)) {
             printf("  %8.1f bad roll sample: step returned %d, held commands %.6g, %.6g\n",
                    (double)n * (double)prm->dt, rc, (double)cmd, (double)pivot);
+        } else if (rc == BM_ERR_NONFINITE) {
+            printf("  %8.1f bad roll sample: step returned %d, held command %.6g\n",
+                   (double)n * (double)prm->dt, rc, (double)cmd);
         } else if (rc != BM_OK) {
             printf("  bm_ctrl_step failed (%d)\n", rc);
             return 1;
