@@ -281,3 +281,10 @@ def test_every_rule_is_emitted_where_it_applies():
     header = (cb.GEN_C / "bias_momentum.h").read_text()
     for c in validity.CONSTANTS:
         assert f"#define {c.name} " in header
+
+
+def test_constant_names_are_unique():
+    """Each bound of the table is defined once (a second definition of the
+    same name would print two #defines of it into the header)."""
+    names = [c.name for c in validity.CONSTANTS]
+    assert len(names) == len(set(names)), sorted(n for n in names if names.count(n) > 1)

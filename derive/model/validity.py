@@ -75,8 +75,6 @@ CONSTANTS = (
     Constant("BM_DT_MAX", 1.0e4, "s", "longest sample period"),
     Constant("BM_CTRL_PREWARP_MAX", 3.0, "rad",
              "largest omega_pw dt (95 % of the Nyquist limit pi)"),
-    Constant("BM_KTP_MAX", 1.0e3, "1/s", "largest |K_tp|, tilt gain on roll (beyond the paper)"),
-    Constant("BM_KTD_MAX", 1.0e4, "-", "largest |K_td|, tilt gain on roll rate (beyond the paper)"),
     Constant("BM_ETADOT_MAX_MAX", 10.0, "rad/s", "largest etadot_max, pivot rate limit"),
     Constant("BM_MEAS_MAX", math.pi, "rad", "largest |theta|, |phi|, |theta_ref| measured"),
     Constant("BM_DURATION_MAX", 1.0e7, "s", "longest simulation of the design tools"),
