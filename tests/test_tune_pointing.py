@@ -169,6 +169,23 @@ def test_pointing_damping_counts_every_pole(paper, pointed):
 
 
 @pytest.mark.slow
+def test_orbit_pair_at_rest_is_undamped_without_external_torque(paper, pointed, tilted):
+    """Without external torques (the paper's spacecraft: gravity gradient off,
+    no torque) the angular momentum is conserved, so about the rest point,
+    with the wheel momentum a state, the orbit-rate pair of any design is on
+    the imaginary axis: the tuned design's h-held damping (8)-(10) is not
+    physical, and the output says so beside it. Truth: the conservation of
+    angular momentum, which the code under test does not assume."""
+    r = pointed.to_json()
+    rest = r["orbit_pair_at_rest"]
+    assert r["orbit_pair"]["worst_case_damping_ratio"] > 1e-4      # the h-held figure
+    assert rest is not None and abs(rest["damping_ratio"]) < 1e-9
+    assert rest["root"][1] == pytest.approx(paper.omega_0, rel=1e-3)
+    assert "does not conserve angular momentum" in tune.format_result(pointed)
+    assert tilted.to_json()["orbit_pair_at_rest"] is None
+
+
+@pytest.mark.slow
 def test_pointing_gains_against_the_ad_loop(paper, pointed):
     """The reported worst-case gains per unit torque (DC and at omega_0) are
     the maxima over the corners of |G(s)| of the AD closed loop, and the

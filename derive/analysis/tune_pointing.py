@@ -31,6 +31,7 @@ import sympy as sp
 
 from derive.errors import InputError, NumericalError
 from derive.model import laws
+from derive.analysis.types import Design
 from derive.model.symbols import s as S_SYM
 
 #: The angles whose error the pointing objective weighs: yaw and roll (the
@@ -259,6 +260,40 @@ def orbit_pair(sc, roots):
     return min(zs), (1.0 / d if d > 0 else None)
 
 
+#: Damping ratios below this are reported as undamped (rounding of the
+#: eigenvalues of a loop whose pair is on the imaginary axis).
+UNDAMPED = 1e-9
+
+
+def orbit_pair_at_rest(sc, design, tilt):
+    """The orbit-rate pair of ``design`` (``(6,)``) at the nominal plant about
+    the trim, with the wheel momentum ``h`` a state
+    (:func:`derive.analysis.trim.linear_model_trim`): the model that conserves
+    angular momentum, unlike (8)-(10), which hold ``h`` fixed and are taken
+    about the orbit frame. Without external torques (gravity gradient off) the
+    pair is undamped there whatever the law; what damps it is the gravity
+    gradient. ``{"damping_ratio", "time_constant", "root"}``, or None for a
+    tilt design (the trim holds the pivot; the tilt's rest-point model is the
+    flight controller's test) or when the trim fails."""
+    if tilt is not None:
+        return None
+    from derive.analysis import trim as trims
+    try:
+        loop = trims.linear_model_trim(sc.pf, sc.h, sc.eta, sc.torque,
+                                       Design.from_array(np.asarray(design, float)),
+                                       sc.plant.orbit_normal_torque)
+    except NumericalError:
+        return None
+    w0 = sc.omega_0
+    pair = [complex(z) for z in loop.poles if 0.5 * w0 < abs(complex(z).imag) < 2 * w0]
+    if not pair:
+        return None
+    z = min(pair, key=lambda v: -v.real / abs(v))
+    return {"damping_ratio": float(-z.real / abs(z)),
+            "time_constant": float(-1.0 / z.real) if z.real < 0 else None,
+            "root": [z.real, abs(z.imag)]}
+
+
 def pointing_section(sc, design, tilt, box):
     """The worst case over the corners of ``box`` of the pointing errors and
     of the gains per unit torque of ``design`` (``(6,)``; ``tilt`` ``(1, 2)``
@@ -299,6 +334,7 @@ def entry_extras(sc, design, tilt, box, objective):
     keys = {"worst_case_damping_ratio_with_orbit_pair": float(z[0]),
             "nominal_damping_ratio_with_orbit_pair": float(zn[0]),
             "orbit_pair": {"worst_case_damping_ratio": oz, "slowest_time_constant": otc},
+            "orbit_pair_at_rest": orbit_pair_at_rest(sc, design, tilt),
             "pointing": section,
             "tilt": None if tilt is None else dict(zip(laws.TILT_GAIN_NAMES,
                                                        map(float, np.ravel(tilt))))}
@@ -359,6 +395,18 @@ def _pointing_lines(keys, units):
          f"  orbit-rate pair: worst-case damping ratio "
          f"{_fmt(keys['orbit_pair']['worst_case_damping_ratio'])}, slowest time constant "
          f"{_fmt(keys['orbit_pair']['slowest_time_constant'])} s"]
+    rest = keys.get("orbit_pair_at_rest")
+    L.append("  (these hold the wheel momentum fixed, as (8)-(10) do, which does not conserve "
+             "angular momentum)")
+    if rest is not None:
+        zr = rest["damping_ratio"]
+        what = (f"damping ratio {zr:.4g}, time constant {_fmt(rest['time_constant'])} s"
+                if abs(zr) > UNDAMPED else f"undamped (damping ratio {zr:.1e})")
+        L.append(f"  orbit-rate pair about the trim, wheel momentum a state (nominal plant): "
+                 + what)
+    elif keys.get("tilt"):
+        L.append("  orbit-rate pair about the rest point, pivot and wheel momentum states: "
+                 "undamped without external torques (internal actuators only)")
     if keys.get("tilt"):
         L.append(f"  wheel-tilt loop: ktp {keys['tilt']['ktp']:.6g} 1/s  ktd "
                  f"{keys['tilt']['ktd']:.6g}")
