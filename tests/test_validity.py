@@ -98,6 +98,8 @@ def test_same_verdict_from_c_python_and_config(clib, change, expected):
 
 CTRL = dict(kp=20.0, kd=150.0, k=1.0, knut=1e3, tau1=36.0, tau2=36.0, tau_d=0.25, dt=0.5,
             hdot_max=0.5, omega_pw=0.0278, ktp=0.0, ktd=0.0, etadot_max=0.0)
+_KTP_MAX = validity.constant("BM_KTP_MAX").value
+_KTD_MAX = validity.constant("BM_KTD_MAX").value
 CTRL_CASES = [({}, True), ({"dt": 1e-5}, False), ({"dt": 1e-4}, True), ({"dt": 2e4}, False),
               ({"knut": 5.0, "tau1": 0.0}, False), ({"knut": 0.0, "tau1": 0.0, "tau2": 0.0}, True),
               ({"kd": 0.0, "tau_d": 0.0}, True), ({"tau_d": 0.0}, False),
@@ -106,8 +108,10 @@ CTRL_CASES = [({}, True), ({"dt": 1e-5}, False), ({"dt": 1e-4}, True), ({"dt": 2
               # the wheel-tilt loop (beyond the paper): fields appended to bm_ctrl_params
               ({"ktp": 1e-3, "etadot_max": 1e-3}, True), ({"ktp": 1e-3}, False),
               ({"ktd": -0.9, "etadot_max": 0.0}, False), ({"etadot_max": 0.0}, True),
-              ({"ktp": -1e3, "etadot_max": 10.0}, True), ({"ktp": 1.1e3, "etadot_max": 1.0}, False),
-              ({"ktd": 2e4, "etadot_max": 1.0}, False), ({"ktd": -1e4, "etadot_max": 1.0}, True),
+              ({"ktp": -_KTP_MAX, "etadot_max": 10.0}, True),
+              ({"ktp": 1.1 * _KTP_MAX, "etadot_max": 1.0}, False),
+              ({"ktd": 2 * _KTD_MAX, "etadot_max": 1.0}, False),
+              ({"ktd": -_KTD_MAX, "etadot_max": 1.0}, True),
               ({"etadot_max": 11.0}, False), ({"etadot_max": -1e-3}, False),
               ({"ktd": 0.5, "etadot_max": 1.0, "kd": 0.0, "tau_d": 0.0}, False),
               ({"ktp": 0.5, "etadot_max": 1.0, "kd": 0.0, "tau_d": 0.0}, True)]

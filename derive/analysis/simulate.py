@@ -426,7 +426,7 @@ def simulate(sc, design=None, duration=None, n=2001, initial_rate=None, theta_re
     real = laws.realisation("combined", **{n: g[n] for n in laws.GAIN_NAMES})
     x0 = _initial(sc, w, real.states, initial)
     par = np.concatenate([_plant_params(sc), real.pack(), [theta_ref]] + (
-        [] if tilt is None else [*laws.tilt_realisation(tilt["ktp"], tilt["ktd"]),
+        [] if tilt is None else [*laws.tilt_realisation(tilt["ktp"], tilt["ktd"]).over_inputs(),
                                  [sc.eta, sc.eta_max]])
         + [environment.env_vector(sc.plant), [0.0]])
     long_run = progress is not None and T > LONG_NUTATION_PERIODS * _nutation_period(sc)

@@ -98,22 +98,6 @@ def tilt_section(filtered=True):
     return num, den
 
 
-def tilt_realisation(ktp_value=0.0, ktd_value=0.0):
-    """The ideal tilt law (:func:`tilt_section` without the filter,
-    ``K_tp + K_td s``) as direct gains over :data:`INPUTS`: ``(D0, D1)``,
-    ``eta_dot = D0 y + D1 y'`` (beyond the paper; the simulation's
-    continuous law). Read off the section's polynomial coefficients."""
-    num, den = tilt_section(filtered=False)
-    if sp.Poly(den, s).degree() != 0:
-        raise AssertionError("the ideal tilt section must be a polynomial in s")
-    vals = {ktp: float(ktp_value), ktd: float(ktd_value)}
-    c = [float(sp.sympify(x).xreplace(vals)) for x in
-         reversed(sp.Poly(sp.expand(num / den), s).all_coeffs())] + [0.0, 0.0]
-    D0, D1 = np.zeros(len(INPUTS)), np.zeros(len(INPUTS))
-    D0[INPUT_NAMES.index("phi")], D1[INPUT_NAMES.index("phi")] = c[0], c[1]
-    return D0, D1
-
-
 @dataclass(frozen=True)
 class Law:
     """A linear law ``h_dot = sum_j (num_j(s) / den(s)) y_j`` over the inputs
@@ -372,6 +356,14 @@ class TiltRealisation:
     def active(self):
         """False when both gains are zero (the loop is off: today's law)."""
         return self.D0 != 0.0 or self.D1 != 0.0
+
+    def over_inputs(self):
+        """``(D0, D1)`` as gains over :data:`INPUTS` (``(3,)`` each, nonzero
+        on ``phi`` only): ``eta_dot = D0 y + D1 y'``, the form the
+        simulation's continuous law packs beside :class:`Realisation`'s."""
+        D0, D1 = np.zeros(len(INPUTS)), np.zeros(len(INPUTS))
+        D0[INPUT_NAMES.index("phi")], D1[INPUT_NAMES.index("phi")] = self.D0, self.D1
+        return D0, D1
 
 
 _TILT_LAMBDIFIED = []
