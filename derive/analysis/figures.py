@@ -27,6 +27,7 @@ import os
 import sys
 import tempfile
 import time
+import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Optional
@@ -90,7 +91,11 @@ def _save(fig, path, **kw):
     """Write ``fig`` as a PNG at the figures' common resolution and close it;
     OutputError naming the path when it cannot be written (e.g. a full disk)."""
     try:
-        fig.savefig(path, dpi=130, **kw)
+        with warnings.catch_warnings():
+            # matplotlib's note that placing a legend at loc="best" is slow
+            # (a machine-load effect, with a source path in it): not for users
+            warnings.filterwarnings("ignore", message="Creating legend with loc")
+            fig.savefig(path, dpi=130, **kw)
     except OSError as e:
         raise OutputError(f"cannot write {display_path(path)}: {e.strerror or e}") from None
     finally:
