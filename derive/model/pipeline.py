@@ -13,7 +13,7 @@ from typing import Dict
 import sympy as sp
 
 from derive.model import (closed_loop, disturbance, euler, kinematics, laws, linearize,
-                          rigid_body as model, transfer)
+                          rigid_body as model, tilt, transfer)
 from derive.model.symbols import PAPER_CASE, Q, QD
 
 
@@ -54,6 +54,12 @@ class Derivation:
     # closed-loop responses to the external torques (beyond the paper)
     dist: dict = None                   # law name -> DisturbancePolynomials (paper's)
     dist_full: disturbance.DisturbancePolynomials = None   # combined law, unexpanded
+    # the wheel-tilt loop (beyond the paper): the tilt deviation as a state,
+    # derived in general; the paper's fields by PAPER_CASE
+    state_space_tilt_full: tuple = None  # A_t (7x7), B_t (7x5), c_t (7)
+    state_space_tilt: tuple = None
+    cl_tilt_full: list = None           # 10 coefficients, descending s, unexpanded
+    cl_tilt: list = None                # the paper's, each coefficient expanded
     times: Dict[str, float] = field(default_factory=dict)
 
     def model_hash(self):
@@ -122,6 +128,15 @@ def _disturbance_stage(d):
     d.dist_full = disturbance.disturbance_polynomials(d.P_full, d.g_full, d.lin_full.G)
     d.dist = {name: disturbance.disturbance_polynomials(d.P, d.g, d.lin.G, name).expanded_den()
               for name in laws.LAWS}
+def _tilt_stage(d):
+    """The wheel-tilt loop (beyond the paper): the tilt-state model and the
+    characteristic polynomial of the combined law plus the tilt loop, derived
+    once for the general model; the paper's by substitution."""
+    d.state_space_tilt_full = tilt.tilt_state_space(d.state_space_full)
+    d.state_space_tilt = tilt.tilt_state_space(d.state_space)   # of PAPER_CASE's (8)-(10)
+    e, g_e = tilt.tilt_terms(d.lin_full)
+    d.cl_tilt_full = tilt.charpoly_tilt_coefficients(d.P_full, d.g_full, e, g_e)
+    d.cl_tilt = [sp.expand(paper_case(c)) for c in d.cl_tilt_full]
 
 
 def run(stages=None):
@@ -158,6 +173,7 @@ def run(stages=None):
         d.cl_nut_eta = closed_loop.charpoly_nutation_general(d.P, d.g)
         d.cl_comb_eta = closed_loop.charpoly_combined_general(d.P, d.g)
         d.cl_comb_full = transfer.combined_charpoly_coefficients(d.P_full, d.g_full)
+        _tilt_stage(d)
     with st("disturbances"):
         _disturbance_stage(d)
     d.times = dict(st.times)
