@@ -127,3 +127,10 @@ def orbit_phasor(plant):
     tx, ty, _ = (float(v) for v in plant.inertial_torque)
     return np.array([tx - 1j * ty, ty + 1j * tx, 0.0], complex)
 
+
+
+def constant_body_part(plant):
+    """The constant part of the torque near the orbit frame: the body torque
+    plus the orbit-normal component of the inertially fixed torque (body
+    axes at zero attitude)."""
+    return np.asarray(plant.torque, float) + np.array([0.0, 0.0, plant.orbit_normal_torque])
