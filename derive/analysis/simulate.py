@@ -28,7 +28,7 @@ inertially fixed one, beyond the paper). Two laws can fly (:data:`LAWS`):
 Both fly the wheel-tilt loop too (beyond the paper) when the design has tilt
 gains (``ktp``, ``ktd`` of :class:`~derive.analysis.types.Design`): the
 continuous law commands ``eta_dot = K_tp phi + K_td phi'`` (the ideal
-:func:`derive.model.laws.tilt_section`, :func:`derive.model.laws.tilt_realisation`),
+:func:`derive.model.laws.tilt_section`, :func:`derive.model.laws.tilt_direct_gains`),
 the sampled law the emitted ``controller_tilt_step`` (pivot rate clipped to
 ``etadot_max``, held over the sample). The pivot has a hard stop at
 ``|eta - eta_nominal| = eta_max`` (``sc.eta_max``): a command pushing past it
@@ -188,7 +188,7 @@ def _closed_loop(tilt=False, general=False, forced=False):
     ``y = (theta, phi, theta_ref)``), its entries parameters of the one
     integrator; the rates ``y'`` are the exact angle rates of ``dynamics``.
     The tilt loop (beyond the paper) adds ``eta_dot = D0_t y + D1_t y'``
-    (:func:`derive.model.laws.tilt_realisation`) under the stop
+    (:func:`derive.model.laws.tilt_direct_gains`) under the stop
     (:func:`pivot_rate`). The external torque ``u[2:5]`` is the
     environment's ``T_body(t_0 + t, q)`` (:mod:`derive.analysis.environment`;
     ``env`` its :data:`~derive.analysis.environment.ENV_NAMES`); the plant is
@@ -426,7 +426,7 @@ def simulate(sc, design=None, duration=None, n=2001, initial_rate=None, theta_re
     real = laws.realisation("combined", **{n: g[n] for n in laws.GAIN_NAMES})
     x0 = _initial(sc, w, real.states, initial)
     par = np.concatenate([_plant_params(sc), real.pack(), [theta_ref]] + (
-        [] if tilt is None else [*laws.tilt_realisation(tilt["ktp"], tilt["ktd"]),
+        [] if tilt is None else [*laws.tilt_direct_gains(tilt["ktp"], tilt["ktd"]),
                                  [sc.eta, sc.eta_max]])
         + [environment.env_vector(sc.plant), [0.0]])
     long_run = progress is not None and T > LONG_NUTATION_PERIODS * _nutation_period(sc)

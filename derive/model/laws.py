@@ -98,7 +98,7 @@ def tilt_section(filtered=True):
     return num, den
 
 
-def tilt_realisation(ktp_value=0.0, ktd_value=0.0):
+def tilt_direct_gains(ktp_value=0.0, ktd_value=0.0):
     """The ideal tilt law (:func:`tilt_section` without the filter,
     ``K_tp + K_td s``) as direct gains over :data:`INPUTS`: ``(D0, D1)``,
     ``eta_dot = D0 y + D1 y'`` (beyond the paper; the simulation's
