@@ -14,7 +14,11 @@ file where the folder is wanted, or a folder that cannot be written, raises
   (k of the sign that damps nutation, computed);
 * ``fig8_root_locus_knut.png`` -- root locus of (41) in K_nut;
 * ``tuned_poles.png``, ``tuned_simulation.png`` -- the tuned design (``tune``)
-  against the configured (paper) designs.
+  against the configured (paper) designs;
+* ``pointing_bode.png``, ``pointing_simulation.png`` (``--only pointing``,
+  beyond the paper) -- the disturbance responses and a simulation under the
+  solar torque of the configured, the pointing-tuned and the tilt-loop
+  designs (:mod:`derive.analysis.figures_pointing`).
 
 Every sweep range, marker and label is computed from the model (stability
 boundaries from :mod:`derive.model.stability`), for either sign of ``Ixz`` and ``h``
@@ -39,7 +43,7 @@ from derive.analysis import locus, loops, modes, simulate, tune
 
 #: Default output folder, relative to the working directory.
 DEFAULT_OUT = Path("figures")
-NAMES = ("fig2", "fig4", "fig5", "fig6", "fig7", "fig8", "tuned")
+NAMES = ("fig2", "fig4", "fig5", "fig6", "fig7", "fig8", "tuned", "pointing")
 
 
 def _plt():
@@ -794,7 +798,7 @@ def make_figures(sc, out=None, only=None, quick=False, stream=sys.stderr):
         directory; ``make figures`` passes ``generated/figures``), checked
         by :func:`prepare_out` before any work.
     only : iterable of str, optional
-        Subset of ``fig2, fig4, fig5, fig6, fig7, fig8, tuned``.
+        Subset of ``fig2, fig4, fig5, fig6, fig7, fig8, tuned, pointing``.
     quick : bool
         Fewer sweep points and a small tuning budget (for tests).
 
@@ -835,5 +839,8 @@ def make_figures(sc, out=None, only=None, quick=False, stream=sys.stderr):
         paths.append(fig8_root_locus_knut(sc, res, out, prog, n=n))
     if "tuned" in sel:
         paths += tuned_figures(sc, out, prog, budget=300 if quick else 6000, stream=stream)
+    if "pointing" in sel:
+        from derive.analysis import figures_pointing
+        paths += figures_pointing.pointing_figures(sc, out, prog, quick=quick, stream=stream)
     prog(f"done: {len(paths)} figures")
     return paths

@@ -1,0 +1,263 @@
+"""The pointing figures (beyond the paper): how far the designs point off
+under the environmental torques.
+
+* ``pointing_bode.png`` -- the closed-loop disturbance Bode magnitude of yaw
+  ``psi`` and roll ``phi`` per unit torque from ``Tx``, ``Ty``, ``Tz`` for
+  three designs: the configured one, the tuned one (``tune --objective
+  pointing``, computed here) and the tilt-loop one (the configured design
+  plus the tilt gains :func:`derive.analysis.tilt.choose` finds), with the
+  orbit rate ``omega_0`` and the open-loop nutation frequency
+  (:func:`derive.analysis.modes.nutation_frequency`, the one definition)
+  marked. The first two come from the emitted ``disturbance_polynomials``
+  (:func:`derive.analysis.pointing_tf.disturbance_response`); the tilt
+  design's from the tilt-state model ``linear_model_tilt`` closed by
+  :func:`derive.model.laws.close_loop_tilt` (:func:`tilt_response`).
+* ``pointing_simulation.png`` -- the nonlinear simulation
+  (:func:`derive.analysis.simulate.simulate`, environmental torques from
+  :mod:`derive.analysis.environment`) of the three designs over several
+  orbits from rest in the orbit frame: yaw, roll and the tilt design's pivot
+  angle, with the momentum's drift ``|T| t / h`` under the in-plane part of
+  the inertially fixed torque drawn for reference (an internal torque, the
+  wheel's or the pivot's, cannot turn the total momentum).
+
+The figures need a torque: when the configured spacecraft has none (the
+paper's example keeps the environment off), they use the bundled
+``geo_solar`` example (Table I at GEO under a solar torque) and say so.
+"""
+import dataclasses
+import math
+
+import numpy as np
+
+from derive.analysis import config, environment, modes, pointing_tf, simulate, tilt, tune
+from derive.analysis.types import Design
+from derive.model import laws
+
+#: Bundled example the pointing figures fall back on when the configured
+#: spacecraft has no environmental torque.
+FALLBACK_EXAMPLE = "geo_solar"
+#: Orbits simulated (``quick``: :data:`QUICK_ORBITS`).
+ORBITS = 5
+QUICK_ORBITS = 1
+#: Colours of the three designs, in the order of :func:`pointing_designs`.
+COLOURS = ("C0", "C3", "C2")
+TORQUE_STYLES = {"Tx": "-", "Ty": ":", "Tz": "--"}
+
+
+@dataclasses.dataclass(frozen=True)
+class PointingDesign:
+    """One design of the pointing figures: ``name`` (legend), ``design``
+    (:class:`~derive.analysis.types.Design`, tilt gains included),
+    ``colour`` and ``note`` (how it was computed)."""
+    name: str
+    design: Design
+    colour: str
+    note: str
+
+
+def pointing_spacecraft(sc):
+    """``(spacecraft, note)``: ``sc`` when its environment has a torque
+    (:func:`derive.analysis.environment.configured`), else the bundled
+    :data:`FALLBACK_EXAMPLE` (``note`` says which was used)."""
+    if environment.configured(sc.plant):
+        return sc, f"{sc.name} (configured environment)"
+    ex = config.example(FALLBACK_EXAMPLE)
+    return ex, (f"{ex.name} (example {FALLBACK_EXAMPLE}: the configured spacecraft has no "
+                "environmental torque)")
+
+
+def pointing_designs(sc, budget, stream=None, prog=print):
+    """The three designs: the configured one (tilt loop off), the tuned one
+    (``tune --objective pointing`` at ``budget``) and the configured one with
+    the tilt gains of :func:`derive.analysis.tilt.choose` (computed)."""
+    base = dataclasses.replace(Design.of(sc.design), ktp=0.0, ktd=0.0)
+    prog(f"pointing: tune --objective pointing, budget {budget} (progress below)")
+    r = tune.tune(sc, budget=budget, objective="pointing", progress=stream)
+    prog(f"pointing: tuned ({r.seconds:.1f} s); choosing the tilt gains")
+    ch = tilt.choose(sc.plant, base)
+    tl = dataclasses.replace(base, ktp=ch.ktp, ktd=ch.ktd)
+    tnote = (f"K_tp = {ch.ktp:.4g} 1/s, K_td = {ch.ktd:.4g} (tilt.choose): orbit-pair "
+             f"damping {ch.with_tilt.zeta_orbit:.3g} (without {ch.without.zeta_orbit:.3g})"
+             if tl.tilt else "tilt.choose found no tilt gains meeting its rule (gains 0)")
+    return [PointingDesign("configured", base, COLOURS[0],
+                           f"k = {base.k:g}, K_nut = {base.knut:g}"),
+            PointingDesign("tuned (pointing)", r.design, COLOURS[1],
+                           f"k = {r.design.k:.4g}, K_nut = {r.design.knut:.4g}"),
+            PointingDesign("tilt loop", tl, COLOURS[2], tnote)]
+
+
+# --------------------------------------------------------------------------
+# Frequency responses
+# --------------------------------------------------------------------------
+
+def frequency_grid(omega_0, omega_nut, n=1500):
+    """Frequencies (rad/s, ascending) from ``omega_0 / 30`` to ``30
+    omega_nut``, ``omega_0`` and ``omega_nut`` themselves included and the
+    orbit-rate resonance resolved (points at ``omega_0 (1 +- 10^-8 .. 0.3)``)."""
+    w = np.logspace(math.log10(omega_0) - 1.5, math.log10(omega_nut) + 1.5, n)
+    near = omega_0 * np.geomspace(1e-8, 0.3, 120)
+    return np.unique(np.r_[w, omega_0 + near, omega_0 - near, omega_0, omega_nut])
+
+
+def tilt_response(plant, design, w):
+    """``G(j w)`` (n, 3, 3) from ``(Tx, Ty, Tz)`` to ``(psi, phi, theta)`` of
+    the combined law plus the tilt loop on the tilt-state model
+    (``linear_model_tilt``, ``_full`` for a general plant), closed by
+    :func:`derive.model.laws.close_loop_tilt`. Beyond the paper."""
+    from generated import casadi_model as cm
+    fn, p = ((cm.linear_model_tilt_full, plant.pf) if plant.general
+             else (cm.linear_model_tilt, plant.p))
+    A, B, _ = (np.asarray(v, float) for v in fn([float(v) for v in p], float(plant.h),
+                                                 float(plant.eta)))
+    d = Design.of(design)
+    real = laws.realisation("combined", **{n: d[n] for n in laws.GAIN_NAMES})
+    zn = list(cm.Z_NAMES)
+    eye = np.eye(A.shape[0])
+    Cy = eye[[zn.index("theta"), zn.index("phi")]]
+    Cyd = eye[[zn.index("theta_dot"), zn.index("phi_dot")]]
+    Acl, _, _ = laws.close_loop_tilt(A, B, real, laws.tilt_realisation(d.ktp, d.ktd), Cy, Cyd)
+    u = list(cm.U_NAMES)
+    Bd = np.zeros((Acl.shape[0], 3))
+    Bd[:A.shape[0]] = B[:, [u.index("Tx"), u.index("Ty"), u.index("Tz")]]
+    s = 1j * np.asarray(w, float)
+    M = s[:, None, None] * np.eye(Acl.shape[0])[None] - Acl[None]
+    X = np.linalg.solve(M, np.broadcast_to(Bd.astype(complex), (s.size,) + Bd.shape))
+    return X[:, [zn.index(n) for n in pointing_tf.OUTPUTS], :]
+
+
+def response(plant, design, w):
+    """``G(j w)`` (n, 3, 3) of ``design``: the tilt loop's
+    (:func:`tilt_response`) when its tilt gains are on, else
+    :func:`derive.analysis.pointing_tf.disturbance_response`'s."""
+    d = Design.of(design)
+    if d.tilt:
+        return tilt_response(plant, d, w)
+    return pointing_tf.disturbance_response(plant, d).at(np.asarray(w, float))
+
+
+@dataclasses.dataclass
+class BodeData:
+    """What ``pointing_bode.png`` shows: frequencies ``w``, ``G[name]`` (n, 3,
+    3) per design, the marked ``omega_0`` and ``omega_nut``."""
+    w: np.ndarray
+    G: dict
+    omega_0: float
+    omega_nut: float
+
+
+def bode_data(sc, designs, n=1500):
+    """The :class:`BodeData` of ``designs`` (:class:`PointingDesign`) on ``sc``'s plant."""
+    w0, wn = float(sc.omega_0), float(modes.nutation_frequency(sc.plant))
+    w = frequency_grid(w0, wn, n)
+    return BodeData(w, {d.name: response(sc.plant, d.design, w) for d in designs}, w0, wn)
+
+
+def draw_bode(sc, designs, data, where):
+    """``pointing_bode.png``'s figure: yaw and roll panels, a line per design
+    and torque (label ``"<design>: <torque>"``), the two marked frequencies."""
+    from derive.analysis.figures import _plt
+    plt = _plt()
+    ul = sc.unit_labels["torque"]
+    fig, axs = plt.subplots(2, 1, figsize=(9, 8), sharex=True)
+    for ax, (i, ang) in zip(axs, ((0, "yaw psi"), (1, "roll phi"))):
+        for d in designs:
+            for j, tq in enumerate(pointing_tf.INPUTS):
+                ax.loglog(data.w, np.abs(data.G[d.name][:, i, j]), TORQUE_STYLES[tq],
+                          color=d.colour, lw=1.0 if tq != "Ty" else 0.8,
+                          label=f"{d.name}: {tq}")
+        for f, lab in ((data.omega_0, f"orbit rate omega_0 = {data.omega_0:.4e} rad/s"),
+                       (data.omega_nut, f"nutation {data.omega_nut:.4e} rad/s")):
+            ax.axvline(f, color="0.4", ls="-.", lw=0.8, label=lab)
+        ax.set_ylabel(f"|{ang} / T| (rad per {ul})")
+        ax.grid(True, which="both", lw=0.3)
+    axs[-1].set_xlabel("frequency (rad/s)")
+    g0 = "; ".join(f"{d.name} {np.abs(data.G[d.name][data.w == data.omega_0][0, :2]).max():.3g}"
+                   for d in designs)
+    axs[0].set_title(f"largest |yaw, roll / T| at omega_0: {g0}", fontsize=8)
+    axs[0].legend(fontsize=6.5, ncol=3, loc="lower left")
+    fig.suptitle("Disturbance response (linear closed loop), solid Tx, dotted Ty, dashed Tz\n"
+                 f"{where}\n" + "\n".join(f"{d.name}: {d.note}" for d in designs), fontsize=8)
+    fig.tight_layout()
+    return fig
+
+
+# --------------------------------------------------------------------------
+# Nonlinear simulation
+# --------------------------------------------------------------------------
+
+def simulations(sc, designs, orbits, prog, n=3001):
+    """The nonlinear runs of ``designs`` over ``orbits`` orbits from rest in
+    the orbit frame, under ``sc``'s environment."""
+    T = orbits * 2 * math.pi / sc.omega_0
+    runs = []
+    for d in designs:
+        prog(f"pointing: simulating {d.name} over {orbits:g} orbits ({T:.6g} s)")
+        runs.append(simulate.simulate(sc, d.design, duration=T, n=n,
+                                      initial_rate=(0.0, 0.0, 0.0), progress=prog))
+    return runs
+
+
+def momentum_drift(sc, t):
+    """``|T_in-plane| t / |h|`` (rad): the angle the total momentum turns
+    through under the in-plane part of the inertially fixed torque (it is
+    fixed in inertial space, so nothing internal averages it out)."""
+    ti = np.asarray(sc.plant.inertial_torque, float)
+    return math.hypot(ti[0], ti[1]) * np.asarray(t, float) / abs(sc.h)
+
+
+def draw_simulation(sc, designs, runs, where):
+    """``pointing_simulation.png``'s figure: yaw, roll (deg) of every design
+    and the tilt design's pivot deviation (deg), time in orbits."""
+    from derive.analysis.figures import _plt
+    plt = _plt()
+    fig, axs = plt.subplots(3, 1, figsize=(9, 8.5), sharex=True)
+    period = 2 * math.pi / sc.omega_0
+    for d, S in zip(designs, runs):
+        a = np.degrees(S.angles)
+        orb = S.t / period
+        for i, ax in enumerate(axs[:2]):
+            ax.plot(orb, a[:, i], color=d.colour, lw=0.9,
+                    label=f"{d.name}: peak {np.abs(a[:, i]).max():.3g} deg")
+        if d.design.tilt:
+            axs[2].plot(orb, np.degrees(S.x[:, 7] - sc.eta), color=d.colour, lw=0.9,
+                        label=f"{d.name}: pivot eta - eta_0")
+            lim = np.degrees(S.pivot_stop.eta_max)
+            for v in (lim, -lim):
+                axs[2].axhline(v, color="0.4", ls="--", lw=0.8)
+            stop = (f"; at the stop from t = {S.pivot_stop.first / period:.3g} orbits"
+                    if S.pivot_stop.hit else "")
+            axs[2].set_title(f"pivot stop +-{lim:.3g} deg (dashed){stop}", fontsize=8)
+    t = runs[0].t
+    drift = np.degrees(momentum_drift(sc, t))
+    for ax, lab in zip(axs[:2], ("yaw psi (deg)", "roll phi (deg)")):
+        ax.plot(t / period, drift, "k:", lw=0.8,
+                label=f"momentum drifts: |T| t / h ({drift[-1]:.3g} deg at the end)")
+        ax.plot(t / period, -drift, "k:", lw=0.8)
+        ax.set_ylabel(lab)
+        ax.legend(fontsize=7, loc="upper left")
+        ax.grid(True, lw=0.3)
+    axs[2].set_ylabel("pivot deviation (deg)")
+    axs[2].legend(fontsize=7, loc="upper left")
+    axs[2].grid(True, lw=0.3)
+    axs[2].set_xlabel("time (orbits)")
+    ti = sc.plant.inertial_torque
+    fig.suptitle(f"Nonlinear simulation from rest in the orbit frame, inertially fixed torque "
+                 f"({ti[0]:.4g}, {ti[1]:.4g}, {ti[2]:.4g}) {sc.unit_labels['torque']}\n{where}",
+                 fontsize=8)
+    fig.tight_layout()
+    return fig
+
+
+def pointing_figures(sc, out, prog, quick=False, stream=None):
+    """Write ``pointing_bode.png`` and ``pointing_simulation.png``; returns
+    their paths (:func:`pointing_spacecraft` picks the spacecraft)."""
+    from derive.analysis.figures import _write
+    sp, where = pointing_spacecraft(sc)
+    prog(f"pointing: {where}")
+    designs = pointing_designs(sp, 300 if quick else 6000, stream, prog)
+    data = bode_data(sp, designs, 400 if quick else 1500)
+    p1 = _write(draw_bode(sp, designs, data, where), out, "pointing_bode.png", prog)
+    runs = simulations(sp, designs, QUICK_ORBITS if quick else ORBITS, prog,
+                       n=801 if quick else 3001)
+    return [p1, _write(draw_simulation(sp, designs, runs, where), out,
+                       "pointing_simulation.png", prog)]
