@@ -15,7 +15,7 @@ under the environmental torques.
 * ``pointing_simulation.png`` -- the nonlinear simulation
   (:func:`derive.analysis.simulate.simulate`, environmental torques from
   :mod:`derive.analysis.environment`) of the three designs over several
-  orbits from rest in the orbit frame: yaw, roll and the tilt design's pivot
+  orbits from rest in the orbit frame: yaw, roll, pitch and the tilt design's pivot
   angle, with the momentum's drift ``|T| t / h`` under the in-plane part of
   the inertially fixed torque drawn for reference (an internal torque, the
   wheel's or the pivot's, cannot turn the total momentum).
@@ -158,7 +158,7 @@ def draw_bode(sc, designs, data, where):
     from derive.analysis.figures import _plt
     plt = _plt()
     ul = sc.unit_labels["torque"]
-    fig, axs = plt.subplots(2, 1, figsize=(9, 8), sharex=True)
+    fig, axs = plt.subplots(2, 1, figsize=(11, 8), sharex=True)
     for ax, (i, ang) in zip(axs, ((0, "yaw psi"), (1, "roll phi"))):
         for d in designs:
             for j, tq in enumerate(pointing_tf.INPUTS):
@@ -174,10 +174,11 @@ def draw_bode(sc, designs, data, where):
     g0 = "; ".join(f"{d.name} {np.abs(data.G[d.name][data.w == data.omega_0][0, :2]).max():.3g}"
                    for d in designs)
     axs[0].set_title(f"largest |yaw, roll / T| at omega_0: {g0}", fontsize=8)
-    axs[0].legend(fontsize=6.5, ncol=3, loc="lower left")
     fig.suptitle("Disturbance response (linear closed loop), solid Tx, dotted Ty, dashed Tz\n"
                  f"{where}\n" + "\n".join(f"{d.name}: {d.note}" for d in designs), fontsize=8)
-    fig.tight_layout()
+    fig.tight_layout(rect=(0, 0, 0.76, 1))
+    fig.legend(*axs[0].get_legend_handles_labels(), loc="center right", fontsize=7,
+               frameon=False)
     return fig
 
 
@@ -206,27 +207,27 @@ def momentum_drift(sc, t):
 
 
 def draw_simulation(sc, designs, runs, where):
-    """``pointing_simulation.png``'s figure: yaw, roll (deg) of every design
-    and the tilt design's pivot deviation (deg), time in orbits."""
+    """``pointing_simulation.png``'s figure: yaw, roll, pitch (deg) of every
+    design and the tilt design's pivot deviation (deg), time in orbits."""
     from derive.analysis.figures import _plt
     plt = _plt()
-    fig, axs = plt.subplots(3, 1, figsize=(9, 8.5), sharex=True)
+    fig, axs = plt.subplots(4, 1, figsize=(9, 10), sharex=True)
     period = 2 * math.pi / sc.omega_0
     for d, S in zip(designs, runs):
         a = np.degrees(S.angles)
         orb = S.t / period
-        for i, ax in enumerate(axs[:2]):
+        for i, ax in enumerate(axs[:3]):
             ax.plot(orb, a[:, i], color=d.colour, lw=0.9,
                     label=f"{d.name}: peak {np.abs(a[:, i]).max():.3g} deg")
         if d.design.tilt:
-            axs[2].plot(orb, np.degrees(S.x[:, 7] - sc.eta), color=d.colour, lw=0.9,
+            axs[3].plot(orb, np.degrees(S.x[:, 7] - sc.eta), color=d.colour, lw=0.9,
                         label=f"{d.name}: pivot eta - eta_0")
             lim = np.degrees(S.pivot_stop.eta_max)
             for v in (lim, -lim):
-                axs[2].axhline(v, color="0.4", ls="--", lw=0.8)
+                axs[3].axhline(v, color="0.4", ls="--", lw=0.8)
             stop = (f"; at the stop from t = {S.pivot_stop.first / period:.3g} orbits"
                     if S.pivot_stop.hit else "")
-            axs[2].set_title(f"pivot stop +-{lim:.3g} deg (dashed){stop}", fontsize=8)
+            axs[3].set_title(f"pivot stop +-{lim:.3g} deg (dashed){stop}", fontsize=8)
     t = runs[0].t
     drift = np.degrees(momentum_drift(sc, t))
     for ax, lab in zip(axs[:2], ("yaw psi (deg)", "roll phi (deg)")):
@@ -236,10 +237,14 @@ def draw_simulation(sc, designs, runs, where):
         ax.set_ylabel(lab)
         ax.legend(fontsize=7, loc="upper left")
         ax.grid(True, lw=0.3)
-    axs[2].set_ylabel("pivot deviation (deg)")
-    axs[2].legend(fontsize=7, loc="upper left")
-    axs[2].grid(True, lw=0.3)
-    axs[2].set_xlabel("time (orbits)")
+    axs[2].set_ylabel("pitch theta (deg)")
+    ks = ", ".join(f"{d.name} {d.design.k:.3g}" for d in designs)
+    axs[2].set_title(f"pitch: the law (25) holds theta + k phi near 0 (k: {ks})", fontsize=8)
+    for ax in axs[2:]:
+        ax.legend(fontsize=7, loc="upper left")
+        ax.grid(True, lw=0.3)
+    axs[3].set_ylabel("pivot deviation (deg)")
+    axs[3].set_xlabel("time (orbits)")
     ti = sc.plant.inertial_torque
     fig.suptitle(f"Nonlinear simulation from rest in the orbit frame, inertially fixed torque "
                  f"({ti[0]:.4g}, {ti[1]:.4g}, {ti[2]:.4g}) {sc.unit_labels['torque']}\n{where}",
