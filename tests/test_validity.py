@@ -244,7 +244,7 @@ def test_tilt_loop_never_overflows_inside_the_ranges(clibs, precision):
     lib = clibs[precision]
     n = 0
     for ktp, ktd, tau_d, dt in itertools.product(
-            (-C["BM_KTP_MAX"], C["BM_KTP_MAX"]), (-C["BM_KTD_MAX"], C["BM_KTD_MAX"]),
+            (-C["BM_CTRL_KTP_MAX"], C["BM_CTRL_KTP_MAX"]), (-C["BM_CTRL_KTD_MAX"], C["BM_CTRL_KTD_MAX"]),
             (C["BM_TAU_MIN"], C["BM_TAU_MAX"]), (C["BM_DT_MIN"], C["BM_DT_MAX"])):
         prm = lib.params(kp=1.0, kd=1.0, k=0.0, knut=0.0, tau1=0.0, tau2=0.0, tau_d=tau_d,
                          dt=dt, hdot_max=1.0, omega_pw=0.0, ktp=ktp, ktd=ktd,

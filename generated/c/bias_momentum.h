@@ -84,8 +84,8 @@ typedef double bm_real;
 #define BM_DT_MIN BM_R(0.0001) /* shortest sample period [s] */
 #define BM_DT_MAX BM_R(10000.0) /* longest sample period [s] */
 #define BM_CTRL_PREWARP_MAX BM_R(3.0) /* largest omega_pw dt (95 % of the Nyquist limit pi) [rad] */
-#define BM_KTP_MAX BM_R(1000.0) /* largest |K_tp|, tilt gain on roll (beyond the paper) [1/s] */
-#define BM_KTD_MAX BM_R(10000.0) /* largest |K_td|, tilt gain on roll rate (beyond the paper) [-] */
+#define BM_CTRL_KTP_MAX BM_R(1000.0) /* largest |K_tp| of the flight controller, tilt gain on roll (beyond the paper) [1/s] */
+#define BM_CTRL_KTD_MAX BM_R(10000.0) /* largest |K_td| of the flight controller, tilt gain on roll rate (beyond the paper) [-] */
 #define BM_ETADOT_MAX_MAX BM_R(10.0) /* largest etadot_max, pivot rate limit [rad/s] */
 #define BM_MEAS_MAX BM_R(3.141592653589793) /* largest |theta|, |phi|, |theta_ref| measured [rad] */
 #define BM_DURATION_MAX BM_R(10000000.0) /* longest simulation of the design tools [s] */

@@ -101,11 +101,11 @@ int bm_ctrl_validate(const bm_ctrl_params *prm)
             return BM_ERR_PARAM;
         }
         /* |ktp| <= 1e3 (1/s, wheel-tilt gain on roll) */
-        if (!(BM_FABS(ktp) <= BM_KTP_MAX)) {
+        if (!(BM_FABS(ktp) <= BM_CTRL_KTP_MAX)) {
             return BM_ERR_PARAM;
         }
         /* |ktd| <= 1e4 (wheel-tilt gain on roll rate) */
-        if (!(BM_FABS(ktd) <= BM_KTD_MAX)) {
+        if (!(BM_FABS(ktd) <= BM_CTRL_KTD_MAX)) {
             return BM_ERR_PARAM;
         }
         /* etadot_max in [0, 10] rad/s (pivot rate limit) */
