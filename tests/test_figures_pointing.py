@@ -130,12 +130,22 @@ def test_a_spacecraft_without_torque_falls_back_on_the_solar_example(paper, geo)
 
 
 @pytest.mark.slow
-def test_pointing_figures_are_written_from_three_computed_designs(geo):
+def test_pointing_figures_are_written_from_three_computed_designs(geo, monkeypatch):
     """figures --only pointing (quick): both PNGs; the tuned design is
     tune --objective pointing's, the tilt design's gains tilt.choose's, and the
-    three differ."""
+    three differ. One search serves the figure and the check (cached here)."""
+    real, runs = tune.tune, {}
+
+    def once(sc, **kw):
+        key = (sc.plant, kw.get("budget"), kw.get("objective"))
+        if key not in runs:
+            runs[key] = real(sc, **kw)
+        return runs[key]
+
+    monkeypatch.setattr(tune, "tune", once)
     ds = fp.pointing_designs(geo, 300, None, lambda m: None)
-    assert ds[1].design == tune.tune(geo, budget=300, objective="pointing").design
+    assert list(runs) == [(geo.plant, 300, "pointing")]
+    assert ds[1].design == runs[geo.plant, 300, "pointing"].design
     ch = tilt.choose(geo.plant, ds[0].design)
     assert (ds[2].design.ktp, ds[2].design.ktd) == (ch.ktp, ch.ktd) and ds[2].design.tilt
     assert len({d.design for d in ds}) == 3
@@ -145,3 +155,4 @@ def test_pointing_figures_are_written_from_three_computed_designs(geo):
         assert [Path(p).name for p in paths] == ["pointing_bode.png", "pointing_simulation.png"]
         for p in paths:
             assert Path(p).read_bytes()[:8] == PNG and Path(p).stat().st_size > 10_000
+    assert len(runs) == 1
