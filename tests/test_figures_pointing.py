@@ -156,3 +156,20 @@ def test_pointing_figures_are_written_from_three_computed_designs(geo, monkeypat
         for p in paths:
             assert Path(p).read_bytes()[:8] == PNG and Path(p).stat().st_size > 10_000
     assert len(runs) == 1
+
+
+@pytest.mark.slow
+def test_a_stopped_simulation_is_said_on_the_figure(geo):
+    """A run that raised NumericalError is not drawn, and the figure says why."""
+    ds = _designs(geo)[:2]
+    (S,) = fp.simulations(geo, ds[:1], 0.05, lambda m: None, n=51)
+    fig = fp.draw_simulation(geo, ds, [S, "simulation stopped: CVODES gave up (details)"], "t")
+    try:
+        title = fig._suptitle.get_text()
+        assert "other: not drawn, simulation stopped: CVODES gave up" in title
+        assert "details" not in title
+        labels = [ln.get_label() for ln in fig.axes[0].get_lines()]
+        assert any(lb.startswith("configured: peak") for lb in labels)
+        assert not any(lb.startswith("other") for lb in labels)
+    finally:
+        figures._plt().close(fig)

@@ -31,6 +31,7 @@ import numpy as np
 
 from derive.analysis import config, environment, modes, pointing_tf, simulate, tilt, tune
 from derive.analysis.types import Design
+from derive.errors import NumericalError
 from derive.model import laws
 
 #: Bundled example the pointing figures fall back on when the configured
@@ -188,13 +189,19 @@ def draw_bode(sc, designs, data, where):
 
 def simulations(sc, designs, orbits, prog, n=3001):
     """The nonlinear runs of ``designs`` over ``orbits`` orbits from rest in
-    the orbit frame, under ``sc``'s environment."""
+    the orbit frame, under ``sc``'s environment: a Simulation each, or the
+    one-line message of the :class:`~derive.errors.NumericalError` that
+    stopped it (the figure says so)."""
     T = orbits * 2 * math.pi / sc.omega_0
     runs = []
     for d in designs:
         prog(f"pointing: simulating {d.name} over {orbits:g} orbits ({T:.6g} s)")
-        runs.append(simulate.simulate(sc, d.design, duration=T, n=n,
-                                      initial_rate=(0.0, 0.0, 0.0), progress=prog))
+        try:
+            runs.append(simulate.simulate(sc, d.design, duration=T, n=n,
+                                          initial_rate=(0.0, 0.0, 0.0), progress=prog))
+        except NumericalError as e:          # said on the figure, not hidden
+            prog(f"pointing: {d.name}: {e}")
+            runs.append(str(e))
     return runs
 
 
@@ -213,7 +220,11 @@ def draw_simulation(sc, designs, runs, where):
     plt = _plt()
     fig, axs = plt.subplots(4, 1, figsize=(9, 10), sharex=True)
     period = 2 * math.pi / sc.omega_0
+    failed = [f"{d.name}: not drawn, {S.split(' (')[0]}" for d, S in zip(designs, runs)
+              if isinstance(S, str)]
     for d, S in zip(designs, runs):
+        if isinstance(S, str):
+            continue
         a = np.degrees(S.angles)
         orb = S.t / period
         for i, ax in enumerate(axs[:3]):
@@ -228,7 +239,7 @@ def draw_simulation(sc, designs, runs, where):
             stop = (f"; at the stop from t = {S.pivot_stop.first / period:.3g} orbits"
                     if S.pivot_stop.hit else "")
             axs[3].set_title(f"pivot stop +-{lim:.3g} deg (dashed){stop}", fontsize=8)
-    t = runs[0].t
+    t = np.linspace(0.0, max(S.t[-1] for S in runs if not isinstance(S, str)), 400)
     drift = np.degrees(momentum_drift(sc, t))
     for ax, lab in zip(axs[:2], ("yaw psi (deg)", "roll phi (deg)")):
         ax.plot(t / period, drift, "k:", lw=0.8,
@@ -241,14 +252,15 @@ def draw_simulation(sc, designs, runs, where):
     ks = ", ".join(f"{d.name} {d.design.k:.3g}" for d in designs)
     axs[2].set_title(f"pitch: the law (25) holds theta + k phi near 0 (k: {ks})", fontsize=8)
     for ax in axs[2:]:
-        ax.legend(fontsize=7, loc="upper left")
+        if ax.get_legend_handles_labels()[0]:
+            ax.legend(fontsize=7, loc="upper left")
         ax.grid(True, lw=0.3)
     axs[3].set_ylabel("pivot deviation (deg)")
     axs[3].set_xlabel("time (orbits)")
     ti = sc.plant.inertial_torque
     fig.suptitle(f"Nonlinear simulation from rest in the orbit frame, inertially fixed torque "
-                 f"({ti[0]:.4g}, {ti[1]:.4g}, {ti[2]:.4g}) {sc.unit_labels['torque']}\n{where}",
-                 fontsize=8)
+                 f"({ti[0]:.4g}, {ti[1]:.4g}, {ti[2]:.4g}) {sc.unit_labels['torque']}\n{where}"
+                 + "".join(f"\n{m}" for m in failed), fontsize=8)
     fig.tight_layout()
     return fig
 
