@@ -59,7 +59,7 @@ def render_c(folder, config):
     common = dict(command="test", model_hash="0")
     header = env.get_template("c/bias_momentum.h.j2").render(
         title="test", functions=[view], sizes=[], constants=[], extra_declarations=[],
-        cfg=config, **common)
+        public_functions=[view.name], cfg=config, **common)
     render.write(Path(folder) / config.header, header)
     src = render.write(Path(folder) / f"{view.name}.c", env.get_template(
         "c/function.c.j2").render(fn=view, cfg=config, **common))
@@ -75,7 +75,7 @@ def load_c(folder, config, precision):
                                       extra=["-fPIC", "-shared", *extra]))
     lib = ctypes.CDLL(str(out))
     real = ctypes.c_float if precision == "float" else ctypes.c_double
-    fn = getattr(lib, config.prefix + "tiny")
+    fn = getattr(lib, config.link_name(config.prefix + "tiny", precision))
     fn.restype = ctypes.c_int
 
     def call(v, av):

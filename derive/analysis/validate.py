@@ -56,6 +56,7 @@ from pathlib import Path
 import numpy as np
 
 from derive.analysis import config, interop, modes
+from derive.emit.files import C_CONFIG
 from derive.errors import InputError, NumericalError, ToolkitError
 from derive.model import assumptions, validity
 
@@ -426,6 +427,9 @@ class Controller:
             raise ToolkitError(f"validate: compiling bm_controller.c failed: {res.stderr.strip()}")
         self.lib = ctypes.CDLL(str(lib))
         real = ctypes.c_double
+        # the header's link names (bm_ctrl_init -> bm_ctrl_init_d in double)
+        self._init, self._step = (getattr(self.lib, C_CONFIG.link_name(n, "double"))
+                                  for n in ("bm_ctrl_init", "bm_ctrl_step"))
 
         class Params(ctypes.Structure):
             _fields_ = [(n, real) for n in cm.CTRL_PARAM_NAMES]
@@ -435,19 +439,19 @@ class Controller:
                         ("mem", real * len(cm.CTRL_MEM_NAMES)), ("hdot_last", real)]
 
         P, S = ctypes.POINTER(Params), ctypes.POINTER(State)
-        self.lib.bm_ctrl_init.argtypes = [P, S]
-        self.lib.bm_ctrl_step.argtypes = [P, S, real, real, real, ctypes.POINTER(real)]
-        self.lib.bm_ctrl_init.restype = self.lib.bm_ctrl_step.restype = ctypes.c_int
+        self._init.argtypes = [P, S]
+        self._step.argtypes = [P, S, real, real, real, ctypes.POINTER(real)]
+        self._init.restype = self._step.restype = ctypes.c_int
         self.prm = Params(**{n: float(params[n]) for n in cm.CTRL_PARAM_NAMES})
         self.st = State()
-        rc = self.lib.bm_ctrl_init(ctypes.byref(self.prm), ctypes.byref(self.st))
+        rc = self._init(ctypes.byref(self.prm), ctypes.byref(self.st))
         if rc != 0:
             raise InputError(f"validate: bm_ctrl_init rejected the design {params} (code {rc})")
         self._out = real(0.0)
 
     def step(self, theta, phi, theta_ref=0.0):
         """One sample: ``h_dot`` command."""
-        rc = self.lib.bm_ctrl_step(ctypes.byref(self.prm), ctypes.byref(self.st),
+        rc = self._step(ctypes.byref(self.prm), ctypes.byref(self.st),
                                    float(theta), float(phi), float(theta_ref),
                                    ctypes.byref(self._out))
         if rc != 0:

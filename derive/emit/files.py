@@ -45,9 +45,11 @@ def _write_c(env, out, c_views, ctl, common, extra_c=(), config=C_CONFIG):
     """The header, one source per model function, the controller's source and
     the library's README under ``out/c``; returns the paths written."""
     d = config.template_dir
+    extra = list(extra_c) + [ctl.header]
+    public = [v.name for v in c_views] + config.public_functions("\n".join(extra))
     header = env.get_template(f"{d}/bias_momentum.h.j2").render(
         title="attitude model of a pitch bias-momentum satellite", functions=c_views,
-        sizes=SIZES, extra_declarations=list(extra_c) + [ctl.header],
+        sizes=SIZES, extra_declarations=extra, public_functions=public,
         constants=_constants(config), cfg=config, **common)
     written = [render.write(out / "c" / config.header, header)]
     tpl = env.get_template(f"{d}/function.c.j2")

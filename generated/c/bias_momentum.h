@@ -26,6 +26,12 @@
 
 #include <stddef.h>
 
+/* -ffast-math and -ffinite-math-only let the compiler assume no NaN and no
+ * infinity, which deletes the finiteness checks: refuse such a build. */
+#if defined(__FAST_MATH__) || (defined(__FINITE_MATH_ONLY__) && (__FINITE_MATH_ONLY__ != 0))
+#error "bias_momentum.h: built with -ffast-math or -ffinite-math-only, which removes the NaN and infinity checks; build without them"
+#endif
+
 #ifdef __cplusplus
 extern "C" {
 #endif
@@ -42,6 +48,20 @@ typedef float bm_real;
 #define BM_LOG logf
 #define BM_POW powf
 #define BM_ATAN2 atan2f
+/* link names: a float object never links against a double library */
+#define bm_dynamics bm_dynamics_f
+#define bm_linear_model bm_linear_model_f
+#define bm_transfer_polynomials bm_transfer_polynomials_f
+#define bm_charpoly_pd bm_charpoly_pd_f
+#define bm_charpoly_nutation bm_charpoly_nutation_f
+#define bm_charpoly_combined bm_charpoly_combined_f
+#define bm_dynamics_full bm_dynamics_full_f
+#define bm_linear_model_full bm_linear_model_full_f
+#define bm_charpoly_combined_full bm_charpoly_combined_full_f
+#define bm_ctrl_validate bm_ctrl_validate_f
+#define bm_ctrl_init bm_ctrl_init_f
+#define bm_ctrl_reset bm_ctrl_reset_f
+#define bm_ctrl_step bm_ctrl_step_f
 #else
 typedef double bm_real;
 #define BM_R(lit) (lit)
@@ -54,6 +74,20 @@ typedef double bm_real;
 #define BM_LOG log
 #define BM_POW pow
 #define BM_ATAN2 atan2
+/* link names: a double object never links against a float library */
+#define bm_dynamics bm_dynamics_d
+#define bm_linear_model bm_linear_model_d
+#define bm_transfer_polynomials bm_transfer_polynomials_d
+#define bm_charpoly_pd bm_charpoly_pd_d
+#define bm_charpoly_nutation bm_charpoly_nutation_d
+#define bm_charpoly_combined bm_charpoly_combined_d
+#define bm_dynamics_full bm_dynamics_full_d
+#define bm_linear_model_full bm_linear_model_full_d
+#define bm_charpoly_combined_full bm_charpoly_combined_full_d
+#define bm_ctrl_validate bm_ctrl_validate_d
+#define bm_ctrl_init bm_ctrl_init_d
+#define bm_ctrl_reset bm_ctrl_reset_d
+#define bm_ctrl_step bm_ctrl_step_d
 #endif
 
 #define BM_NP 5 /* parameters p */

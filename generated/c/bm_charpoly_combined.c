@@ -69,9 +69,6 @@ int bm_charpoly_combined(const bm_real p[BM_NP], bm_real h, bm_real eta, bm_real
         const bm_real Iz = p[2];
         const bm_real Ixz = p[3];
         const bm_real omega_0 = p[4];
-        const bm_real t0 = Ix*Iz;
-        const bm_real t4 = (Ixz*Ixz);
-        const bm_real t346 = -Iz;
         /* Ix in [1e-4, 1e8] (inertia units) */
         if (!((Ix >= BM_I_MIN) && (Ix <= BM_I_MAX))) {
             clear_outputs(coeffs);
@@ -97,11 +94,14 @@ int bm_charpoly_combined(const bm_real p[BM_NP], bm_real h, bm_real eta, bm_real
             clear_outputs(coeffs);
             return BM_ERR_RANGE;
         }
+        const bm_real t0 = Ix*Iz;
+        const bm_real t4 = (Ixz*Ixz);
         /* inertia (1) positive definite: Ix Iz - Ixz^2 > 0 */
         if (!(t0 - t4 > BM_R(0.0))) {
             clear_outputs(coeffs);
             return BM_ERR_INERTIA;
         }
+        const bm_real t346 = -Iz;
         /* the triangle inequality of the principal moments (every rigid body does) */
         if (!((Iy <= Ix + Iz) && (BM_R(4.0)*t4 + ((Ix + t346)*(Ix + t346)) <= (Iy*Iy)))) {
             clear_outputs(coeffs);

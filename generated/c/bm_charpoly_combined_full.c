@@ -72,30 +72,6 @@ int bm_charpoly_combined_full(const bm_real pf[BM_NPF], bm_real h, bm_real eta, 
         const bm_real Iyz = pf[5];
         const bm_real omega_0 = pf[6];
         const bm_real gg = pf[7];
-        const bm_real t0 = Ixz*Iyz;
-        const bm_real t1 = Ixy*Iz + t0;
-        const bm_real t3 = Ixy*Iyz;
-        const bm_real t4 = Ixz*Iy + t3;
-        const bm_real t5 = Ixz*t4;
-        const bm_real t6 = (Iyz*Iyz);
-        const bm_real t7 = Iy*Iz - t6;
-        const bm_real t8 = -Ix*t7 + t5;
-        const bm_real t21 = (Ixy*Ixy);
-        const bm_real t22 = Ix*Iy - t21;
-        const bm_real t68 = Ix*t7 - t5;
-        const bm_real t98 = Ix + Iy + Iz;
-        const bm_real t99 = (Ixz*Ixz);
-        const bm_real t100 = -t1;
-        const bm_real t101 = ((BM_R(1.0)/BM_R(2.0)))*Iy;
-        const bm_real t102 = ((BM_R(1.0)/BM_R(2.0)))*Ix;
-        const bm_real t103 = ((BM_R(1.0)/BM_R(2.0)))*Iz;
-        const bm_real t104 = t102 + t103;
-        const bm_real t105 = -t101 + t104;
-        const bm_real t106 = t101 + t102 - t103;
-        const bm_real t107 = t101 - t102 + t103;
-        const bm_real t108 = -t105*t106 + t6;
-        const bm_real t109 = t21 + t99;
-        const bm_real t110 = -Ix*Iy - Ix*Iz - Iy*Iz + t109 + t6;
         /* Ix in [1e-4, 1e8] (inertia units) */
         if (!((Ix >= BM_I_MIN) && (Ix <= BM_I_MAX))) {
             clear_outputs(coeffs);
@@ -136,16 +112,40 @@ int bm_charpoly_combined_full(const bm_real pf[BM_NPF], bm_real h, bm_real eta, 
             clear_outputs(coeffs);
             return BM_ERR_RANGE;
         }
+        const bm_real t0 = Ixz*Iyz;
+        const bm_real t1 = Ixy*Iz + t0;
+        const bm_real t3 = Ixy*Iyz;
+        const bm_real t4 = Ixz*Iy + t3;
+        const bm_real t5 = Ixz*t4;
+        const bm_real t6 = (Iyz*Iyz);
+        const bm_real t7 = Iy*Iz - t6;
+        const bm_real t21 = (Ixy*Ixy);
+        const bm_real t22 = Ix*Iy - t21;
+        const bm_real t68 = Ix*t7 - t5;
+        const bm_real t98 = Ix + Iy + Iz;
+        const bm_real t99 = (Ixz*Ixz);
+        const bm_real t100 = -t1;
         /* full inertia tensor positive definite (trace, principal 2x2 minors, determinant > 0) */
         if (!((t98 > BM_R(0.0)) && (Ixy*t100 + t68 > BM_R(0.0)) && (Ix*Iz + t22 + t7 - t99 > BM_R(0.0)))) {
             clear_outputs(coeffs);
             return BM_ERR_INERTIA;
         }
+        const bm_real t101 = ((BM_R(1.0)/BM_R(2.0)))*Iy;
+        const bm_real t102 = ((BM_R(1.0)/BM_R(2.0)))*Ix;
+        const bm_real t103 = ((BM_R(1.0)/BM_R(2.0)))*Iz;
+        const bm_real t104 = t102 + t103;
+        const bm_real t105 = -t101 + t104;
+        const bm_real t106 = t101 + t102 - t103;
+        const bm_real t107 = t101 - t102 + t103;
+        const bm_real t108 = -t105*t106 + t6;
+        const bm_real t109 = t21 + t99;
         /* the triangle inequality of the principal moments of the full tensor: (tr I / 2) E - I positive semidefinite */
         if (!((t101 + t104 >= BM_R(0.0)) && (t105*t107 + t106*t107 - t108 - t109 >= BM_R(0.0)) && (-Ixy*(Ixy*t106 - t0) + Ixz*(-Ixz*t105 + t3) - t107*t108 >= BM_R(0.0)))) {
             clear_outputs(coeffs);
             return BM_ERR_INERTIA;
         }
+        const bm_real t8 = -Ix*t7 + t5;
+        const bm_real t110 = -Ix*Iy - Ix*Iz - Iy*Iz + t109 + t6;
         /* smallest principal moment of the full tensor >= 1e-4 (inertia units): I - 1e-4 E positive semidefinite */
         if (!((-BM_I_MIN*(-BM_R(3.0)*BM_I_MIN + BM_R(2.0)*Ix + BM_R(2.0)*Iy + BM_R(2.0)*Iz) - t110 >= BM_R(0.0)) && (-BM_I_MIN*(-BM_I_MIN*(-BM_I_MIN + t98) - t110) + Ixy*t100 - t8 >= BM_R(0.0)))) {
             clear_outputs(coeffs);

@@ -57,9 +57,6 @@ int bm_charpoly_pd(const bm_real p[BM_NP], bm_real h, bm_real eta, bm_real kp, b
         const bm_real Iz = p[2];
         const bm_real Ixz = p[3];
         const bm_real omega_0 = p[4];
-        const bm_real t0 = Ix*Iz;
-        const bm_real t2 = (Ixz*Ixz);
-        const bm_real t102 = -Iz;
         /* Ix in [1e-4, 1e8] (inertia units) */
         if (!((Ix >= BM_I_MIN) && (Ix <= BM_I_MAX))) {
             clear_outputs(coeffs);
@@ -85,11 +82,14 @@ int bm_charpoly_pd(const bm_real p[BM_NP], bm_real h, bm_real eta, bm_real kp, b
             clear_outputs(coeffs);
             return BM_ERR_RANGE;
         }
+        const bm_real t0 = Ix*Iz;
+        const bm_real t2 = (Ixz*Ixz);
         /* inertia (1) positive definite: Ix Iz - Ixz^2 > 0 */
         if (!(t0 - t2 > BM_R(0.0))) {
             clear_outputs(coeffs);
             return BM_ERR_INERTIA;
         }
+        const bm_real t102 = -Iz;
         /* the triangle inequality of the principal moments (every rigid body does) */
         if (!((Iy <= Ix + Iz) && (BM_R(4.0)*t2 + ((Ix + t102)*(Ix + t102)) <= (Iy*Iy)))) {
             clear_outputs(coeffs);

@@ -62,10 +62,6 @@ int bm_dynamics(const bm_real p[BM_NP], const bm_real x[BM_NX], const bm_real u[
         const bm_real Tx = u[2];
         const bm_real Ty = u[3];
         const bm_real Tz = u[4];
-        const bm_real t1 = BM_COS(phi);
-        const bm_real t8 = (Ixz*Ixz);
-        const bm_real t9 = Ix*Iz - t8;
-        const bm_real t19 = -Iz;
         /* Ix in [1e-4, 1e8] (inertia units) */
         if (!((Ix >= BM_I_MIN) && (Ix <= BM_I_MAX))) {
             clear_outputs(xdot);
@@ -91,11 +87,14 @@ int bm_dynamics(const bm_real p[BM_NP], const bm_real x[BM_NX], const bm_real u[
             clear_outputs(xdot);
             return BM_ERR_RANGE;
         }
+        const bm_real t8 = (Ixz*Ixz);
+        const bm_real t9 = Ix*Iz - t8;
         /* inertia (1) positive definite: Ix Iz - Ixz^2 > 0 */
         if (!(t9 > BM_R(0.0))) {
             clear_outputs(xdot);
             return BM_ERR_INERTIA;
         }
+        const bm_real t19 = -Iz;
         /* the triangle inequality of the principal moments (every rigid body does) */
         if (!((Iy <= Ix + Iz) && (BM_R(4.0)*t8 + ((Ix + t19)*(Ix + t19)) <= (Iy*Iy)))) {
             clear_outputs(xdot);
@@ -171,6 +170,7 @@ int bm_dynamics(const bm_real p[BM_NP], const bm_real x[BM_NX], const bm_real u[
             clear_outputs(xdot);
             return BM_ERR_RANGE;
         }
+        const bm_real t1 = BM_COS(phi);
         /* Euler-angle singularity: |cos(phi)| < BM_COS_PHI_MIN (1e-06) */
         if (!(BM_FABS(t1) >= BM_COS_PHI_MIN)) {
             clear_outputs(xdot);

@@ -65,30 +65,6 @@ int bm_dynamics_full(const bm_real pf[BM_NPF], const bm_real x[BM_NX], const bm_
         const bm_real Tx = u[2];
         const bm_real Ty = u[3];
         const bm_real Tz = u[4];
-        const bm_real t1 = BM_COS(phi);
-        const bm_real t8 = Ixz*Iyz;
-        const bm_real t9 = Ixy*Iz + t8;
-        const bm_real t10 = (Iyz*Iyz);
-        const bm_real t11 = (Ixy*Ixy);
-        const bm_real t12 = (Ixz*Ixz);
-        const bm_real t13 = Ixy*Iyz;
-        const bm_real t30 = Ixz*Iy + t13;
-        const bm_real t34 = Iy*Iz - t10;
-        const bm_real t36 = Ix*Iz - t12;
-        const bm_real t38 = Ix*Iy - t11;
-        const bm_real t39 = Ix + Iy + Iz;
-        const bm_real t40 = Ixz*t30;
-        const bm_real t41 = -t9;
-        const bm_real t42 = ((BM_R(1.0)/BM_R(2.0)))*Iy;
-        const bm_real t43 = ((BM_R(1.0)/BM_R(2.0)))*Ix;
-        const bm_real t44 = ((BM_R(1.0)/BM_R(2.0)))*Iz;
-        const bm_real t45 = t43 + t44;
-        const bm_real t46 = -t42 + t45;
-        const bm_real t47 = t42 + t43 - t44;
-        const bm_real t48 = t42 - t43 + t44;
-        const bm_real t49 = t10 - t46*t47;
-        const bm_real t50 = t11 + t12;
-        const bm_real t51 = -Ix*Iy - Ix*Iz - Iy*Iz + t10 + t50;
         /* Ix in [1e-4, 1e8] (inertia units) */
         if (!((Ix >= BM_I_MIN) && (Ix <= BM_I_MAX))) {
             clear_outputs(xdot);
@@ -129,16 +105,39 @@ int bm_dynamics_full(const bm_real pf[BM_NPF], const bm_real x[BM_NX], const bm_
             clear_outputs(xdot);
             return BM_ERR_RANGE;
         }
+        const bm_real t8 = Ixz*Iyz;
+        const bm_real t9 = Ixy*Iz + t8;
+        const bm_real t10 = (Iyz*Iyz);
+        const bm_real t11 = (Ixy*Ixy);
+        const bm_real t12 = (Ixz*Ixz);
+        const bm_real t13 = Ixy*Iyz;
+        const bm_real t30 = Ixz*Iy + t13;
+        const bm_real t34 = Iy*Iz - t10;
+        const bm_real t36 = Ix*Iz - t12;
+        const bm_real t38 = Ix*Iy - t11;
+        const bm_real t39 = Ix + Iy + Iz;
+        const bm_real t40 = Ixz*t30;
+        const bm_real t41 = -t9;
         /* full inertia tensor positive definite (trace, principal 2x2 minors, determinant > 0) */
         if (!((t39 > BM_R(0.0)) && (t34 + t36 + t38 > BM_R(0.0)) && (Ix*t34 + Ixy*t41 - t40 > BM_R(0.0)))) {
             clear_outputs(xdot);
             return BM_ERR_INERTIA;
         }
+        const bm_real t42 = ((BM_R(1.0)/BM_R(2.0)))*Iy;
+        const bm_real t43 = ((BM_R(1.0)/BM_R(2.0)))*Ix;
+        const bm_real t44 = ((BM_R(1.0)/BM_R(2.0)))*Iz;
+        const bm_real t45 = t43 + t44;
+        const bm_real t46 = -t42 + t45;
+        const bm_real t47 = t42 + t43 - t44;
+        const bm_real t48 = t42 - t43 + t44;
+        const bm_real t49 = t10 - t46*t47;
+        const bm_real t50 = t11 + t12;
         /* the triangle inequality of the principal moments of the full tensor: (tr I / 2) E - I positive semidefinite */
         if (!((t42 + t45 >= BM_R(0.0)) && (t46*t48 + t47*t48 - t49 - t50 >= BM_R(0.0)) && (-Ixy*(Ixy*t47 - t8) + Ixz*(-Ixz*t46 + t13) - t48*t49 >= BM_R(0.0)))) {
             clear_outputs(xdot);
             return BM_ERR_INERTIA;
         }
+        const bm_real t51 = -Ix*Iy - Ix*Iz - Iy*Iz + t10 + t50;
         /* smallest principal moment of the full tensor >= 1e-4 (inertia units): I - 1e-4 E positive semidefinite */
         if (!((-BM_I_MIN*(-BM_R(3.0)*BM_I_MIN + BM_R(2.0)*Ix + BM_R(2.0)*Iy + BM_R(2.0)*Iz) - t51 >= BM_R(0.0)) && (-BM_I_MIN*(-BM_I_MIN*(-BM_I_MIN + t39) - t51) + Ix*t34 + Ixy*t41 - t40 >= BM_R(0.0)))) {
             clear_outputs(xdot);
@@ -209,6 +208,7 @@ int bm_dynamics_full(const bm_real pf[BM_NPF], const bm_real x[BM_NX], const bm_
             clear_outputs(xdot);
             return BM_ERR_RANGE;
         }
+        const bm_real t1 = BM_COS(phi);
         /* Euler-angle singularity: |cos(phi)| < BM_COS_PHI_MIN (1e-06) */
         if (!(BM_FABS(t1) >= BM_COS_PHI_MIN)) {
             clear_outputs(xdot);

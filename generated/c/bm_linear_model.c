@@ -57,10 +57,6 @@ int bm_linear_model(const bm_real p[BM_NP], bm_real h, bm_real eta, bm_real A[BM
         const bm_real Iz = p[2];
         const bm_real Ixz = p[3];
         const bm_real omega_0 = p[4];
-        const bm_real t0 = Ix*Iz;
-        const bm_real t1 = (Ixz*Ixz);
-        const bm_real t2 = t0 - t1;
-        const bm_real t22 = -Iz;
         /* Ix in [1e-4, 1e8] (inertia units) */
         if (!((Ix >= BM_I_MIN) && (Ix <= BM_I_MAX))) {
             clear_outputs(A, B, c);
@@ -86,11 +82,15 @@ int bm_linear_model(const bm_real p[BM_NP], bm_real h, bm_real eta, bm_real A[BM
             clear_outputs(A, B, c);
             return BM_ERR_RANGE;
         }
+        const bm_real t0 = Ix*Iz;
+        const bm_real t1 = (Ixz*Ixz);
+        const bm_real t2 = t0 - t1;
         /* inertia (1) positive definite: Ix Iz - Ixz^2 > 0 */
         if (!(t2 > BM_R(0.0))) {
             clear_outputs(A, B, c);
             return BM_ERR_INERTIA;
         }
+        const bm_real t22 = -Iz;
         /* the triangle inequality of the principal moments (every rigid body does) */
         if (!((Iy <= Ix + Iz) && (BM_R(4.0)*t1 + ((Ix + t22)*(Ix + t22)) <= (Iy*Iy)))) {
             clear_outputs(A, B, c);

@@ -60,35 +60,6 @@ int bm_linear_model_full(const bm_real pf[BM_NPF], bm_real h, bm_real eta, bm_re
         const bm_real Iyz = pf[5];
         const bm_real omega_0 = pf[6];
         const bm_real gg = pf[7];
-        const bm_real t0 = (Iyz*Iyz);
-        const bm_real t2 = (Ixy*Ixy);
-        const bm_real t4 = (Ixz*Ixz);
-        const bm_real t6 = Ixz*Iyz;
-        const bm_real t9 = Ixy*Iyz;
-        const bm_real t13 = Ixz*Iy;
-        const bm_real t22 = Iy*Iz;
-        const bm_real t38 = Ixy*Iz;
-        const bm_real t74 = Ix*Iz;
-        const bm_real t107 = BM_R(2.0)*Iy;
-        const bm_real t109 = -t0 + t22;
-        const bm_real t110 = t38 + t6;
-        const bm_real t112 = t13 + t9;
-        const bm_real t114 = -t4 + t74;
-        const bm_real t116 = Ix*Iy;
-        const bm_real t117 = t116 - t2;
-        const bm_real t119 = Ix + Iy + Iz;
-        const bm_real t120 = Ixz*t112;
-        const bm_real t121 = -t110;
-        const bm_real t122 = ((BM_R(1.0)/BM_R(2.0)))*Iy;
-        const bm_real t123 = ((BM_R(1.0)/BM_R(2.0)))*Ix;
-        const bm_real t124 = ((BM_R(1.0)/BM_R(2.0)))*Iz;
-        const bm_real t125 = t123 + t124;
-        const bm_real t126 = -t122 + t125;
-        const bm_real t127 = t122 + t123 - t124;
-        const bm_real t128 = t122 - t123 + t124;
-        const bm_real t129 = t0 - t126*t127;
-        const bm_real t130 = t2 + t4;
-        const bm_real t131 = -Ix*Iy - Ix*Iz - Iy*Iz + t0 + t130;
         /* Ix in [1e-4, 1e8] (inertia units) */
         if (!((Ix >= BM_I_MIN) && (Ix <= BM_I_MAX))) {
             clear_outputs(A, B, c);
@@ -129,16 +100,45 @@ int bm_linear_model_full(const bm_real pf[BM_NPF], bm_real h, bm_real eta, bm_re
             clear_outputs(A, B, c);
             return BM_ERR_RANGE;
         }
+        const bm_real t0 = (Iyz*Iyz);
+        const bm_real t2 = (Ixy*Ixy);
+        const bm_real t4 = (Ixz*Ixz);
+        const bm_real t6 = Ixz*Iyz;
+        const bm_real t9 = Ixy*Iyz;
+        const bm_real t13 = Ixz*Iy;
+        const bm_real t22 = Iy*Iz;
+        const bm_real t38 = Ixy*Iz;
+        const bm_real t74 = Ix*Iz;
+        const bm_real t109 = -t0 + t22;
+        const bm_real t110 = t38 + t6;
+        const bm_real t112 = t13 + t9;
+        const bm_real t114 = -t4 + t74;
+        const bm_real t116 = Ix*Iy;
+        const bm_real t117 = t116 - t2;
+        const bm_real t119 = Ix + Iy + Iz;
+        const bm_real t120 = Ixz*t112;
+        const bm_real t121 = -t110;
         /* full inertia tensor positive definite (trace, principal 2x2 minors, determinant > 0) */
         if (!((t119 > BM_R(0.0)) && (t109 + t114 + t117 > BM_R(0.0)) && (Ix*t109 + Ixy*t121 - t120 > BM_R(0.0)))) {
             clear_outputs(A, B, c);
             return BM_ERR_INERTIA;
         }
+        const bm_real t122 = ((BM_R(1.0)/BM_R(2.0)))*Iy;
+        const bm_real t123 = ((BM_R(1.0)/BM_R(2.0)))*Ix;
+        const bm_real t124 = ((BM_R(1.0)/BM_R(2.0)))*Iz;
+        const bm_real t125 = t123 + t124;
+        const bm_real t126 = -t122 + t125;
+        const bm_real t127 = t122 + t123 - t124;
+        const bm_real t128 = t122 - t123 + t124;
+        const bm_real t129 = t0 - t126*t127;
+        const bm_real t130 = t2 + t4;
         /* the triangle inequality of the principal moments of the full tensor: (tr I / 2) E - I positive semidefinite */
         if (!((t122 + t125 >= BM_R(0.0)) && (t126*t128 + t127*t128 - t129 - t130 >= BM_R(0.0)) && (-Ixy*(Ixy*t127 - t6) + Ixz*(-Ixz*t126 + t9) - t128*t129 >= BM_R(0.0)))) {
             clear_outputs(A, B, c);
             return BM_ERR_INERTIA;
         }
+        const bm_real t107 = BM_R(2.0)*Iy;
+        const bm_real t131 = -Ix*Iy - Ix*Iz - Iy*Iz + t0 + t130;
         /* smallest principal moment of the full tensor >= 1e-4 (inertia units): I - 1e-4 E positive semidefinite */
         if (!((-BM_I_MIN*(-BM_R(3.0)*BM_I_MIN + BM_R(2.0)*Ix + BM_R(2.0)*Iz + t107) - t131 >= BM_R(0.0)) && (-BM_I_MIN*(-BM_I_MIN*(-BM_I_MIN + t119) - t131) + Ix*t109 + Ixy*t121 - t120 >= BM_R(0.0)))) {
             clear_outputs(A, B, c);

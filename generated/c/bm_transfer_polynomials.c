@@ -59,9 +59,6 @@ int bm_transfer_polynomials(const bm_real p[BM_NP], bm_real h, bm_real delta[5],
         const bm_real Iz = p[2];
         const bm_real Ixz = p[3];
         const bm_real omega_0 = p[4];
-        const bm_real t8 = Ix*Iz;
-        const bm_real t21 = (Ixz*Ixz);
-        const bm_real t29 = -Iz;
         /* Ix in [1e-4, 1e8] (inertia units) */
         if (!((Ix >= BM_I_MIN) && (Ix <= BM_I_MAX))) {
             clear_outputs(delta, a, b, gamma);
@@ -87,11 +84,14 @@ int bm_transfer_polynomials(const bm_real p[BM_NP], bm_real h, bm_real delta[5],
             clear_outputs(delta, a, b, gamma);
             return BM_ERR_RANGE;
         }
+        const bm_real t8 = Ix*Iz;
+        const bm_real t21 = (Ixz*Ixz);
         /* inertia (1) positive definite: Ix Iz - Ixz^2 > 0 */
         if (!(-t21 + t8 > BM_R(0.0))) {
             clear_outputs(delta, a, b, gamma);
             return BM_ERR_INERTIA;
         }
+        const bm_real t29 = -Iz;
         /* the triangle inequality of the principal moments (every rigid body does) */
         if (!((Iy <= Ix + Iz) && (BM_R(4.0)*t21 + ((Ix + t29)*(Ix + t29)) <= (Iy*Iy)))) {
             clear_outputs(delta, a, b, gamma);

@@ -10,7 +10,23 @@ import re
 
 import numpy as np
 
+from derive.emit.files import C_CONFIG
 from support import cbuild
+
+
+class LinkNames:
+    """A ``ctypes.CDLL`` whose public functions are looked up by the names
+    users write (``lib.bm_dynamics``): the header maps each to its
+    precision's link name (``bm_dynamics_d``, ``bm_dynamics_f``), and the C
+    backend's configuration is the one place that says how."""
+
+    def __init__(self, cdll, precision, config=C_CONFIG):
+        self._cdll, self._precision, self._config = cdll, precision, config
+
+    def __getattr__(self, name):
+        if name.startswith(self._config.prefix):
+            name = self._config.link_name(name, self._precision)
+        return getattr(self._cdll, name)
 
 
 class CLib:
@@ -33,7 +49,7 @@ class CLib:
         self.precision = precision
         self.real = ctypes.c_float if precision == "float" else ctypes.c_double
         self.dtype = np.float32 if precision == "float" else np.float64
-        self.lib = ctypes.CDLL(str(path))
+        self.lib = LinkNames(ctypes.CDLL(str(path)), precision)
         self._model_types()
         self._controller_types()
 
