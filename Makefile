@@ -10,12 +10,15 @@
 #                 float) and run the example flight loop
 #   make validate the nonlinear model and the C controller flown beside Basilisk
 #                 (installs the [validate] extra into .venv when missing)
+#   make target   generated/c cross-compiled for Cortex-M4F and M7, run under
+#                 qemu-system-arm, compared with the host, measured: docs/target.md
+#                 (needs arm-none-eabi-gcc, libnewlib-arm-none-eabi, qemu-system-arm)
 PYTHON ?= python3
 VENV   := .venv
 PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed
 
-.PHONY: derive test test-fast bench figures setup clean c-example docs validate
+.PHONY: derive test test-fast bench figures setup clean c-example docs validate target
 
 setup: $(STAMP)
 
@@ -68,6 +71,11 @@ validate: $(STAMP)
 		2>/dev/null || { echo "validate: installing the [validate] extra (Basilisk) into $(VENV)"; \
 		$(PY) -m pip install --quiet --disable-pip-version-check -e '.[validate]'; }
 	@$(PY) -m derive.analysis.validate
+
+# The cross tools are not installed by make (no root): the driver names the
+# missing one in one line and exits 2.
+target: $(STAMP)
+	@$(PY) -m derive.target.run
 
 clean:
 	rm -rf $(VENV) build *.egg-info

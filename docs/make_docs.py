@@ -49,6 +49,7 @@ DOCUMENTS = {
 #: Documents in docs/ that another command writes (not from a template here).
 WRITTEN_ELSEWHERE = {
     "validate": "make validate (derive/analysis/validate.py): the cross-check against Basilisk",
+    "target": "make target (derive/target/run.py): the C on the emulated Cortex-M4F and M7",
 }
 
 #: Every form in which a run time appears in a transcript, and its placeholder.

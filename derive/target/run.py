@@ -1,0 +1,422 @@
+"""``make target``: the generated C cross-compiled for Cortex-M4F and
+Cortex-M7, run bare metal under QEMU, compared with the host, measured
+(beyond the paper).
+
+Steps (each prints one line):
+
+1. the tools: ``arm-none-eabi-gcc`` (with ``libnewlib-arm-none-eabi``) and
+   ``qemu-system-arm``; when one is missing, one line names it and the exit
+   status is 2;
+2. every source of ``generated/c`` compiled for each :data:`TARGETS` entry
+   with the strict flags of ``tests/support/cflags.txt`` (``-Werror``
+   included) and ``-fstack-usage``; the float objects must reference no
+   double-precision helper (``__aeabi_d*``, ``__aeabi_f2d``) and no double
+   libm function (the C backend's math table);
+3. the harness (``target/harness.c``, ``target/startup.c``,
+   ``target/link.ld``, and ``cases.c`` rendered from the function list by
+   ``templates/c/target_cases.c.j2``) linked with newlib and semihosting,
+   run under ``qemu-system-arm -icount shift=0``;
+4. the same harness built for the host (gcc, same flags) and run: the
+   controller's outputs must be bit-identical, the model functions' within
+   :data:`ULP_BOUND` units in the last place;
+5. the table (code size, static stack, measured peak stack, instructions,
+   typical and worst case) written to ``docs/target.md`` (``--check``
+   compares instead of writing, exit 1 when stale).
+"""
+import argparse
+import re
+import shutil
+import subprocess
+import sys
+import time
+from concurrent.futures import ThreadPoolExecutor
+from dataclasses import dataclass
+from pathlib import Path
+
+from derive.codegen import render
+from derive.emit.files import C_CONFIG
+from derive.errors import ToolkitError
+from derive.target import cases
+
+ROOT = Path(__file__).resolve().parents[2]
+GEN_C = ROOT / "generated" / "c"
+HARNESS = ROOT / "target"
+CFLAGS_FILE = ROOT / "tests" / "support" / "cflags.txt"
+DOC = ROOT / "docs" / "target.md"
+BUILD = ROOT / "build" / "target"
+CROSS = "arm-none-eabi-"
+
+#: Largest difference, in units in the last place, between an output of a
+#: model function on the target and on the host (newlib's libm against
+#: glibc's; measured by this run, see docs/target.md).
+ULP_BOUND = 4
+
+
+@dataclass(frozen=True)
+class Target:
+    """A processor, its floating-point unit, the precision and QEMU's board."""
+    name: str
+    cpu: str
+    fpu: str
+    precision: str
+    machine: str
+
+    @property
+    def arch_flags(self):
+        return [f"-mcpu={self.cpu}", "-mthumb", "-mfloat-abi=hard", f"-mfpu={self.fpu}"]
+
+
+TARGETS = (Target("M4F float", "cortex-m4", "fpv4-sp-d16", "float", "mps2-an386"),
+           Target("M7 float", "cortex-m7", "fpv5-d16", "float", "mps2-an500"),
+           Target("M7 double", "cortex-m7", "fpv5-d16", "double", "mps2-an500"))
+
+#: What each tool is, and the Debian package that has it.
+TOOLS = (("arm-none-eabi-gcc", "gcc-arm-none-eabi"), ("arm-none-eabi-nm", "binutils-arm-none-eabi"),
+         ("arm-none-eabi-size", "binutils-arm-none-eabi"), ("qemu-system-arm", "qemu-system-arm"))
+
+
+def missing_tool():
+    """The one line naming the first missing tool, or None."""
+    for tool, pkg in TOOLS:
+        if shutil.which(tool) is None:
+            return f"target: needs {tool} (Debian package {pkg}) on PATH"
+    lib = subprocess.run([CROSS + "gcc", "-print-file-name=librdimon.a"], capture_output=True,
+                         text=True).stdout.strip()
+    if not Path(lib).is_absolute():
+        return "target: needs newlib for arm-none-eabi (Debian package libnewlib-arm-none-eabi)"
+    return None
+
+
+def strict_flags():
+    return [f for line in CFLAGS_FILE.read_text().splitlines()
+            if line.strip() and not line.strip().startswith("#") for f in line.split()]
+
+
+def _run(cmd, timeout=None):
+    res = subprocess.run([str(c) for c in cmd], capture_output=True, text=True,
+                         timeout=timeout)
+    if res.returncode != 0:
+        raise ToolkitError(f"target: command failed ({res.returncode}): "
+                           f"{' '.join(map(str, cmd))}: {(res.stderr or res.stdout).strip()}")
+    return res.stdout
+
+
+def _parallel(cmds):
+    with ThreadPoolExecutor(max_workers=4) as pool:
+        return list(pool.map(_run, cmds))
+
+
+def precision_flags(precision):
+    return ["-DBM_REAL_FLOAT"] if precision == "float" else []
+
+
+def render_cases(out):
+    """Write ``cases.c`` (the harness's function table) into ``out``."""
+    from generated import casadi_model as cm
+    header = (GEN_C / C_CONFIG.header).read_text()
+    fns = cases.functions(cm.DOCS, set(C_CONFIG.public_functions(header)), C_CONFIG.prefix)
+    pr = C_CONFIG.printer()
+    lit = pr.literal
+    view = [dict(name=f.name, inputs=[dict(name=a.name, array=a.array, n=a.n,
+                                           per_case=[[lit(v) for v in vals] for vals in a.values])
+                                      for a in f.inputs],
+                 outputs=[dict(name=o.name, n=o.n) for o in f.outputs]) for f in fns]
+    loop = cases.LOOP
+    plant = [cases.typical_values()["Iz"], loop["dt"], loop["theta0"], loop["phi0"],
+             loop["a1"], loop["a2"]]
+    text = render.environment().get_template(f"{C_CONFIG.template_dir}/target_cases.c.j2").render(
+        fns=view, case_names=cases.CASES, cfg=C_CONFIG,
+        ctrl_params=[(n, lit(v)) for n, v in cases.ctrl_params(cm.CTRL_PARAM_NAMES)],
+        plant=[lit(v) for v in plant], steps=loop["steps"])
+    out.mkdir(parents=True, exist_ok=True)
+    path = out / "cases.c"
+    path.write_text(text)
+    return path, [f.name for f in fns]
+
+
+# --------------------------------------------------------------------------
+# builds
+
+def compile_library(t, out):
+    """Objects of every generated source for target ``t`` (strict flags,
+    -Werror, -fstack-usage); returns ``{source stem: object}``."""
+    out.mkdir(parents=True, exist_ok=True)
+    objs, cmds = {}, []
+    for src in sorted(GEN_C.glob("*.c")):
+        obj = out / f"{src.stem}.o"
+        objs[src.stem] = obj
+        cmds.append([CROSS + "gcc", *strict_flags(), "-O2", *t.arch_flags,
+                     *precision_flags(t.precision), "-fstack-usage", f"-I{GEN_C}", "-c", src,
+                     "-o", obj])
+    _parallel(cmds)
+    return objs
+
+
+#: Undefined symbols a float object must not reference: the AEABI double
+#: helpers and the double libm functions of the C backend's math table.
+def double_references(objs):
+    """``{object: [symbol]}`` of the double-precision references."""
+    libm = {fn for _, fn in C_CONFIG.math_macros("double")}
+    bad = {}
+    for obj in objs.values():
+        names = re.findall(r"^\s+U (\S+)$", _run([CROSS + "nm", "-u", obj]), re.M)
+        hits = [n for n in names if n.startswith("__aeabi_d") or n == "__aeabi_f2d"
+                or n in libm]
+        if hits:
+            bad[obj.name] = hits
+    return bad
+
+
+def link_image(t, objs, cases_c, out):
+    """The bare-metal image of the harness for ``t``."""
+    flags = ["-std=c99", "-O2", *t.arch_flags, *precision_flags(t.precision), f"-I{GEN_C}",
+             f"-I{HARNESS}"]
+    elf = out / "harness.elf"
+    _run([CROSS + "gcc", *flags, "--specs=rdimon.specs", "-nostartfiles", "-T",
+          HARNESS / "link.ld", HARNESS / "startup.c", HARNESS / "harness.c", cases_c,
+          *objs.values(), "-lm", "-o", elf])
+    return elf
+
+
+def run_qemu(t, elf):
+    return _run(["qemu-system-arm", "-M", t.machine, "-semihosting", "-nographic",
+                 "-icount", "shift=0", "-monitor", "none", "-serial", "none", "-kernel", elf],
+                timeout=300)
+
+
+def run_host(precision, cases_c, out):
+    """Build and run the harness with the host's gcc; returns its output."""
+    cc = shutil.which("gcc") or shutil.which("cc")
+    exe = out / f"harness_host_{precision}"
+    _run([cc, *strict_flags(), "-O2", *precision_flags(precision), f"-I{GEN_C}",
+          *sorted(GEN_C.glob("*.c")), "-Wno-error", "-w", f"-I{HARNESS}",
+          HARNESS / "harness.c", cases_c, "-lm", "-o", exe])
+    return _run([exe], timeout=120)
+
+
+# --------------------------------------------------------------------------
+# results
+
+def parse(text):
+    """``{"out": {(fn, case): (rc, bits)}, "ctrl": [line], "stack": {..},
+    "insn": {..}, "cal": float}`` of a harness run."""
+    if "END" not in text.split():
+        raise ToolkitError(f"target: the harness did not finish: {text[-300:]!r}")
+    res = {"out": {}, "ctrl": [], "stack": {}, "insn": {}, "cal": None}
+    for line in text.splitlines():
+        w = line.split()
+        if not w:
+            continue
+        if w[0] == "OUT":
+            res["out"][(w[1], w[2])] = (int(w[3]), tuple(int(b, 16) for b in w[4:]))
+        elif w[0] == "CTRL":
+            res["ctrl"].append(" ".join(w[1:]))
+        elif w[0] in ("STACK", "INSN"):
+            res[w[0].lower()][(w[1], w[2])] = int(w[3])
+        elif w[0] == "CAL":
+            res["cal"] = int(w[1]) / 1000.0
+    return res
+
+
+def ulps(a, b, bits):
+    """Distance of two reals of ``bits`` bits (their patterns) in units in the last place."""
+    sign = 1 << (bits - 1)
+    key = lambda v: -(v & (sign - 1)) if v & sign else v
+    return abs(key(a) - key(b))
+
+
+def compare(target, host, bits):
+    """``(max ulp per function, controller identical, codes equal)``."""
+    worst, codes_equal = {}, True
+    for key, (rc, vals) in target["out"].items():
+        hrc, hvals = host["out"][key]
+        codes_equal &= rc == hrc
+        d = max((ulps(a, b, bits) for a, b in zip(vals, hvals)), default=0)
+        worst[key[0]] = max(worst.get(key[0], 0), d)
+    return worst, target["ctrl"] == host["ctrl"], codes_equal
+
+
+def stack_usage(objdir):
+    """``{function: bytes}`` of the -fstack-usage files (link names)."""
+    out = {}
+    for su in objdir.glob("*.su"):
+        for line in su.read_text().splitlines():
+            parts = line.split("\t")
+            out[parts[0].split(":")[-1]] = int(parts[1])
+    return out
+
+
+def code_sizes(objs):
+    """``{function: bytes}``: the sizes of the text symbols (``nm -S``)."""
+    out = {}
+    for obj in objs.values():
+        for m in re.finditer(r"^[0-9a-f]+ ([0-9a-f]+) [Tt] (\S+)$",
+                             _run([CROSS + "nm", "-S", obj]), re.M):
+            out[m.group(2)] = int(m.group(1), 16)
+    return out
+
+
+def object_text(objs):
+    """``{link name: text bytes of the object that defines it}`` (its static
+    helpers included) from ``nm -S``."""
+    out = {}
+    for obj in objs.values():
+        syms = re.findall(r"^[0-9a-f]+ ([0-9a-f]+) ([Tt]) (\S+)$",
+                          _run([CROSS + "nm", "-S", obj]), re.M)
+        total = sum(int(s, 16) for s, _, _ in syms)
+        out.update({n: total for _, kind, n in syms if kind == "T"})
+    return out
+
+
+#: The controller's functions the harness measures (besides the model functions).
+CTRL_MEASURED = ("bm_ctrl_init", "bm_ctrl_step")
+
+
+@dataclass
+class Result:
+    """One target's measurements and comparisons."""
+    target: Target
+    rows: list
+    ulp_max: int
+    ctrl_identical: bool
+    codes_equal: bool
+    double_refs: dict
+    insn_per_tick: float
+
+
+def measure(t, objs, run, host, names):
+    bits = 32 if t.precision == "float" else 64
+    ulp, ctrl_ok, codes_ok = compare(run, host, bits)
+    su, size = stack_usage(objs["bm_dynamics"].parent), object_text(objs)
+    rows = []
+    for name in list(names) + list(CTRL_MEASURED):
+        link = C_CONFIG.link_name(name, t.precision)
+        worst = [c for c in cases.CASES if c != "typical" and (name, c) in run["insn"]]
+        peak_w = max((run["stack"].get((name, c), 0) for c in worst), default=None)
+        insn_w = max((run["insn"].get((name, c), 0) for c in worst), default=None)
+        rows.append(dict(name=name, size=size.get(link), static=su.get(link),
+                         peak=run["stack"].get((name, "typical")), peak_worst=peak_w,
+                         insn=run["insn"].get((name, "typical")), insn_worst=insn_w,
+                         ulp=ulp.get(name, 0)))
+    return Result(t, rows, max(ulp.values(), default=0), ctrl_ok, codes_ok,
+                  double_references(objs) if t.precision == "float" else {},
+                  run["cal"])
+
+
+def _cell(v):
+    return "-" if v is None else str(v)
+
+
+def table(results):
+    """The text of ``docs/target.md``."""
+    lines = ["# The flight C on its processors", "",
+             "Written by `make target` (`python -m derive.target.run`); do not edit.",
+             "`tests/test_target.py` fails when it is stale (skipped without the cross tools).",
+             "", "Every source of `generated/c` is compiled with `arm-none-eabi-gcc` at `-O2`",
+             "with the strict flags of `tests/support/cflags.txt` (`-Werror`) and",
+             "`-fstack-usage`, linked bare metal with newlib and semihosting (`target/`),",
+             "and run under `qemu-system-arm -icount shift=0`: every emitted function on",
+             "its typical inputs (Table I, the paper's design, small angles) and on its",
+             "worst cases (every angle of the validity table at its bound, + and -; the",
+             "table is the maximum of the two), then a closed loop of",
+             f"{cases.LOOP['steps']} steps of `bm_ctrl_step` on a plant recurrence.", "",
+             "Columns: code = bytes of text of the function's object (static helpers",
+             "included); static = the function's own frame (`-fstack-usage`, callees",
+             "not included); peak = measured peak stack of one call, libm included",
+             "(the stack below the caller's stack pointer painted, the high-water mark",
+             "found after the call; the harness's call wrapper included); insn = executed instructions of",
+             "one call (SysTick over QEMU's instruction-counted clock, 64 calls minus",
+             "64 calls of an empty function, calibrated on 1000 nops); ulp = largest",
+             "difference of an output from the host build (gcc, glibc) in units in the",
+             f"last place (bound {ULP_BOUND}).", ""]
+    for r in results:
+        t = r.target
+        lines += [f"## {t.name}: `-mcpu={t.cpu} -mfpu={t.fpu}`, `{t.precision}`, "
+                  f"QEMU `-M {t.machine}`", "",
+                  f"- controller closed loop bit-identical to the host: "
+                  f"{'yes' if r.ctrl_identical else 'NO'}",
+                  f"- error codes equal to the host's on every case: "
+                  f"{'yes' if r.codes_equal else 'NO'}",
+                  f"- largest output difference from the host: {r.ulp_max} ulp",
+                  f"- instructions per SysTick tick (calibration): {r.insn_per_tick:g}"]
+        if t.precision == "float":
+            refs = ", ".join(f"{k}: {v}" for k, v in sorted(r.double_refs.items())) or "none"
+            lines.append(f"- double-precision references of the float objects: {refs}")
+        lines += ["", "| function | code [B] | static [B] | peak typ. [B] | peak worst [B] "
+                  "| insn typ. | insn worst | ulp |", "| --- | ---: | ---: | ---: | ---: | ---: "
+                  "| ---: | ---: |"]
+        for row in r.rows:
+            lines.append("| `{name}` | {size} | {static} | {peak} | {peak_worst} | {insn} | "
+                         "{insn_worst} | {ulp} |".format(
+                             **{k: (v if k == "name" else _cell(v)) for k, v in row.items()}))
+        lines.append("")
+    return "\n".join(lines)
+
+
+def failures(results):
+    """One line per failed check."""
+    bad = []
+    for r in results:
+        n = r.target.name
+        if not r.ctrl_identical:
+            bad.append(f"{n}: the controller's outputs differ from the host's")
+        if not r.codes_equal:
+            bad.append(f"{n}: an error code differs from the host's")
+        if r.ulp_max > ULP_BOUND:
+            bad.append(f"{n}: an output differs from the host's by {r.ulp_max} ulp "
+                       f"(bound {ULP_BOUND})")
+        if r.double_refs:
+            bad.append(f"{n}: float objects reference double precision: {r.double_refs}")
+    return bad
+
+
+def run_all(build=BUILD, log=print):
+    """Build, run and compare on every target; returns the results."""
+    cases_c, names = render_cases(build)
+    hosts = {}
+    results = []
+    for t in TARGETS:
+        t0 = time.monotonic()
+        out = build / t.name.replace(" ", "-").lower()
+        objs = compile_library(t, out)
+        elf = link_image(t, objs, cases_c, out)
+        if t.precision not in hosts:
+            hosts[t.precision] = parse(run_host(t.precision, cases_c, build))
+        run = parse(run_qemu(t, elf))
+        results.append(measure(t, objs, run, hosts[t.precision], names))
+        log(f"target: {t.name:<10} built and run under qemu -M {t.machine} "
+            f"({time.monotonic() - t0:.1f} s)")
+    return results
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(prog="python -m derive.target.run", description=__doc__.split("\n")[0])
+    ap.add_argument("--check", action="store_true",
+                    help="compare with docs/target.md instead of writing it (exit 1 when stale)")
+    args = ap.parse_args(argv)
+    need = missing_tool()
+    if need:
+        print(need, file=sys.stderr)
+        return 2
+    t0 = time.monotonic()
+    try:
+        results = run_all()
+    except ToolkitError as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 2
+    text = table(results)
+    bad = failures(results)
+    for b in bad:
+        print(f"target: FAIL {b}", file=sys.stderr)
+    if args.check:
+        stale = not DOC.is_file() or DOC.read_text() != text
+        print(f"target: {DOC.relative_to(ROOT)} is {'stale' if stale else 'up to date'}")
+        return 1 if stale or bad else 0
+    DOC.write_text(text)
+    print(text)
+    print(f"target: wrote {DOC.relative_to(ROOT)} ({time.monotonic() - t0:.1f} s)")
+    return 1 if bad else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,208 @@
+/*
+ * The target harness's main: every emitted function on each of its input
+ * cases, then a closed loop of the flight controller on a plant recurrence;
+ * outputs are printed as the bit patterns of the reals (hex), so the host
+ * build of the same harness can be compared bit for bit.
+ *
+ * On the target (__arm__) it also measures, per call, the peak stack
+ * (the stack below the caller painted with a pattern, the high-water mark
+ * found after the call) and the executed instructions: QEMU's -icount
+ * shift=0 advances the virtual clock by 1 ns per instruction and SysTick
+ * counts that clock, so the ticks of N calls minus those of N calls of an
+ * empty function, times the instructions per tick (calibrated on a block
+ * of 1000 nops), over N, is the instruction count of one call.
+ */
+#include <stdint.h>
+#include <stdio.h>
+#include <string.h>
+#include "harness.h"
+
+#define REPEAT 64U
+
+static void print_real(bm_real v)
+{
+    unsigned char b[sizeof(bm_real)];
+    size_t i;
+    memcpy(b, &v, sizeof b);
+    putchar(' ');
+    for (i = sizeof b; i > 0U; --i) { /* little-endian on both: most significant first */
+        printf("%02x", (unsigned)b[i - 1U]);
+    }
+}
+
+#ifdef __arm__
+#define SYST_CSR (*(volatile uint32_t *)0xE000E010UL)
+#define SYST_RVR (*(volatile uint32_t *)0xE000E014UL)
+#define SYST_CVR (*(volatile uint32_t *)0xE000E018UL)
+#define PATTERN 0xA5C3E17BUL
+
+extern uint32_t __stack_limit;
+
+static uint32_t ticks(void)
+{
+    return 0xFFFFFFU - SYST_CVR; /* counts up */
+}
+
+static void timer_start(void)
+{
+    SYST_RVR = 0xFFFFFFU;
+    SYST_CVR = 0U;
+    SYST_CSR = 5U; /* processor clock, enabled, no interrupt */
+    while (SYST_CVR == 0U) {
+    }
+}
+
+static int noop(unsigned which)
+{
+    return (int)which;
+}
+
+static int nops1000(unsigned which)
+{
+    __asm volatile (".rept 1000\n\tnop\n\t.endr" ::: "memory");
+    return (int)which;
+}
+
+/* ticks of REPEAT calls (the 24-bit counter never wraps within one) */
+static uint32_t time_calls(int (*run)(unsigned), unsigned which)
+{
+    uint32_t t0, t1;
+    unsigned k;
+    t0 = ticks();
+    for (k = 0U; k < REPEAT; ++k) {
+        (void)run(which);
+    }
+    t1 = ticks();
+    return (t1 - t0) & 0xFFFFFFU;
+}
+
+static double insn_per_tick;
+
+static void calibrate(void)
+{
+    uint32_t base = time_calls(noop, 0U), nop = time_calls(nops1000, 0U);
+    insn_per_tick = 1000.0 * (double)REPEAT / (double)(nop - base);
+    printf("CAL %lu\n", (unsigned long)(insn_per_tick * 1000.0 + 0.5));
+}
+
+static unsigned long instructions(int (*run)(unsigned), unsigned which)
+{
+    uint32_t base = time_calls(noop, which), t = time_calls(run, which);
+    return (unsigned long)((double)(t - base) * insn_per_tick / (double)REPEAT + 0.5);
+}
+
+/* peak stack of one call: everything below the stack pointer painted,
+ * the call made, the lowest word changed found */
+static __attribute__((noinline)) unsigned long peak_stack(int (*run)(unsigned), unsigned which)
+{
+    uint32_t *sp;
+    uint32_t *p;
+    __asm volatile ("mov %0, sp" : "=r"(sp));
+    for (p = &__stack_limit; p < sp; ++p) {
+        *p = PATTERN;
+    }
+    (void)run(which);
+    for (p = &__stack_limit; p < sp && *p == PATTERN; ++p) {
+    }
+    return (unsigned long)((uintptr_t)sp - (uintptr_t)p);
+}
+#endif
+
+static void run_functions(void)
+{
+    unsigned f, c, o, i;
+    for (f = 0U; f < harness_nfns; ++f) {
+        const harness_fn *fn = &harness_fns[f];
+        for (c = 0U; c < fn->ncases; ++c) {
+            int rc = fn->run(c);
+            printf("OUT %s %s %d", fn->name, fn->case_names[c], rc);
+            for (o = 0U; o < fn->nouts; ++o) {
+                for (i = 0U; i < fn->outs[o].n; ++i) {
+                    print_real(fn->outs[o].data[i]);
+                }
+            }
+            putchar('\n');
+#ifdef __arm__
+            printf("STACK %s %s %lu\n", fn->name, fn->case_names[c], peak_stack(fn->run, c));
+            printf("INSN %s %s %lu\n", fn->name, fn->case_names[c], instructions(fn->run, c));
+#endif
+        }
+    }
+}
+
+static bm_ctrl_params ctrl_prm;
+static bm_ctrl_state ctrl_st;
+static bm_real ctrl_sample[3];
+static bm_real ctrl_out;
+
+static int ctrl_init_case(unsigned which)
+{
+    (void)which;
+    return bm_ctrl_init(&ctrl_prm, &ctrl_st);
+}
+
+static int ctrl_step_case(unsigned which)
+{
+    (void)which;
+    return bm_ctrl_step(&ctrl_prm, &ctrl_st, ctrl_sample[0], ctrl_sample[1], ctrl_sample[2],
+                        &ctrl_out);
+}
+
+/* pitch: theta'' = -hdot / Iz (13); roll: a lightly damped oscillator */
+static void run_loop(void)
+{
+    const bm_real iz = harness_plant[0], dt = harness_plant[1];
+    const bm_real a1 = harness_plant[4], a2 = harness_plant[5];
+    bm_real theta = harness_plant[2], rate = (bm_real)0, phi = harness_plant[3], phi_prev = phi;
+    unsigned k;
+    int rc;
+    harness_ctrl_params(&ctrl_prm);
+    rc = bm_ctrl_init(&ctrl_prm, &ctrl_st);
+    printf("CTRL init %d", rc);
+    for (k = 0U; k < (unsigned)BM_CTRL_NCOEF; ++k) {
+        print_real(ctrl_st.coef[k]);
+    }
+    putchar('\n');
+    for (k = 0U; k < harness_ctrl_steps; ++k) {
+        bm_real next;
+        rc = bm_ctrl_step(&ctrl_prm, &ctrl_st, theta, phi, (bm_real)0, &ctrl_out);
+        printf("CTRL %u %d", k, rc);
+        print_real(ctrl_out);
+        print_real(theta);
+        putchar('\n');
+        rate = rate - ctrl_out / iz * dt;
+        theta = theta + rate * dt;
+        next = a1 * phi - a2 * phi_prev;
+        phi_prev = phi;
+        phi = next;
+    }
+#ifdef __arm__
+    ctrl_sample[0] = theta;
+    ctrl_sample[1] = phi;
+    printf("STACK bm_ctrl_init typical %lu\n", peak_stack(ctrl_init_case, 0U));
+    printf("INSN bm_ctrl_init typical %lu\n", instructions(ctrl_init_case, 0U));
+    printf("STACK bm_ctrl_step typical %lu\n", peak_stack(ctrl_step_case, 0U));
+    printf("INSN bm_ctrl_step typical %lu\n", instructions(ctrl_step_case, 0U));
+    ctrl_sample[0] = BM_MEAS_MAX;
+    ctrl_sample[1] = -BM_MEAS_MAX;
+    ctrl_sample[2] = BM_MEAS_MAX;
+    printf("STACK bm_ctrl_step worst+ %lu\n", peak_stack(ctrl_step_case, 0U));
+    printf("INSN bm_ctrl_step worst+ %lu\n", instructions(ctrl_step_case, 0U));
+#else
+    (void)ctrl_init_case;
+    (void)ctrl_step_case;
+#endif
+}
+
+int main(void)
+{
+#ifdef __arm__
+    timer_start();
+    calibrate();
+#endif
+    printf("BEGIN %u\n", (unsigned)sizeof(bm_real));
+    run_functions();
+    run_loop();
+    printf("END\n");
+    return 0;
+}
