@@ -185,7 +185,9 @@ def run_qemu(t, elf):
 
 
 def run_host(precision, cases_c, out):
-    """Build and run the harness with the host's gcc; returns its output."""
+    """Build and run the harness with the host's gcc; returns its output.
+    (The library's own strict host builds are the tests'; here the harness
+    is compiled in the same command, so warnings are not errors.)"""
     cc = shutil.which("gcc") or shutil.which("cc")
     exe = out / f"harness_host_{precision}"
     _run([cc, *strict_flags(), "-O2", *precision_flags(precision), f"-I{GEN_C}",
@@ -246,16 +248,6 @@ def stack_usage(objdir):
     return out
 
 
-def code_sizes(objs):
-    """``{function: bytes}``: the sizes of the text symbols (``nm -S``)."""
-    out = {}
-    for obj in objs.values():
-        for m in re.finditer(r"^[0-9a-f]+ ([0-9a-f]+) [Tt] (\S+)$",
-                             _run([CROSS + "nm", "-S", obj]), re.M):
-            out[m.group(2)] = int(m.group(1), 16)
-    return out
-
-
 def object_text(objs):
     """``{link name: text bytes of the object that defines it}`` (its static
     helpers included) from ``nm -S``."""
@@ -278,6 +270,7 @@ class Result:
     target: Target
     rows: list
     ulp_max: int
+    rejected: tuple
     ctrl_identical: bool
     codes_equal: bool
     double_refs: dict
@@ -298,7 +291,10 @@ def measure(t, objs, run, host, names):
                          peak=run["stack"].get((name, "typical")), peak_worst=peak_w,
                          insn=run["insn"].get((name, "typical")), insn_worst=insn_w,
                          ulp=ulp.get(name, 0)))
-    return Result(t, rows, max(ulp.values(), default=0), ctrl_ok, codes_ok,
+    # every case must run the whole function: a rejected call measures nothing
+    rejected = tuple(f"{fn} {case}: code {rc}" for (fn, case), (rc, _) in run["out"].items()
+                     if rc != 0)
+    return Result(t, rows, max(ulp.values(), default=0), rejected, ctrl_ok, codes_ok,
                   double_references(objs) if t.precision == "float" else {},
                   run["cal"])
 
@@ -360,6 +356,7 @@ def failures(results):
         n = r.target.name
         if not r.ctrl_identical:
             bad.append(f"{n}: the controller's outputs differ from the host's")
+        bad.extend(f"{n}: {c} (not a measured path)" for c in r.rejected)
         if not r.codes_equal:
             bad.append(f"{n}: an error code differs from the host's")
         if r.ulp_max > ULP_BOUND:
