@@ -17,7 +17,7 @@
 #include <string.h>
 #include "harness.h"
 
-#define REPEAT 64U
+#define REPEAT 256U
 
 static void print_real(bm_real v)
 {
@@ -105,6 +105,46 @@ static __attribute__((noinline)) unsigned long peak_stack(int (*run)(unsigned), 
     for (p = &__stack_limit; p < sp && *p == PATTERN; ++p) {
     }
     return (unsigned long)((uintptr_t)sp - (uintptr_t)p);
+}
+
+/* libm over the accepted arguments: sine and cosine on [0, BM_ANGLE_MAX]
+ * (a grid, and the multiples of pi/2, where the argument reduction works
+ * hardest), tangent on [0, BM_CTRL_PREWARP_MAX / 2] (the controller's
+ * prewarp); the largest count, its argument, and the count at the bound */
+#define SWEEP 1024U
+static volatile bm_real libm_arg;
+static volatile bm_real libm_sink;
+
+static int call_sin(unsigned which) { (void)which; libm_sink = BM_SIN(libm_arg); return 0; }
+static int call_cos(unsigned which) { (void)which; libm_sink = BM_COS(libm_arg); return 0; }
+static int call_tan(unsigned which) { (void)which; libm_sink = BM_TAN(libm_arg); return 0; }
+
+static void sweep(const char *name, int (*call)(unsigned), bm_real bound, unsigned nquarter)
+{
+    unsigned long best = 0UL, n;
+    bm_real best_x = (bm_real)0, x;
+    unsigned k;
+    for (k = 0U; k <= SWEEP + nquarter; ++k) {
+        x = k <= SWEEP ? bound * (bm_real)k / (bm_real)SWEEP
+                       : bound * (bm_real)(k - SWEEP) / (bm_real)nquarter;
+        libm_arg = x;
+        n = instructions(call, 0U);
+        if (n > best) {
+            best = n;
+            best_x = x;
+        }
+    }
+    libm_arg = bound;
+    printf("LIBM %s %lu %lu", name, best, instructions(call, 0U));
+    print_real(best_x);
+    putchar('\n');
+}
+
+static void run_libm(void)
+{
+    sweep("sin", call_sin, BM_ANGLE_MAX, 8U);
+    sweep("cos", call_cos, BM_ANGLE_MAX, 8U);
+    sweep("tan", call_tan, BM_CTRL_PREWARP_MAX / (bm_real)2, 1U);
 }
 #endif
 
@@ -203,6 +243,9 @@ int main(void)
     printf("BEGIN %u\n", (unsigned)sizeof(bm_real));
     run_functions();
     run_loop();
+#ifdef __arm__
+    run_libm();
+#endif
     printf("END\n");
     return 0;
 }

@@ -26,6 +26,7 @@ Steps (each prints one line):
 import argparse
 import re
 import shutil
+import struct
 import subprocess
 import sys
 import time
@@ -204,7 +205,7 @@ def parse(text):
     "insn": {..}, "cal": float}`` of a harness run."""
     if "END" not in text.split():
         raise ToolkitError(f"target: the harness did not finish: {text[-300:]!r}")
-    res = {"out": {}, "ctrl": [], "stack": {}, "insn": {}, "cal": None}
+    res = {"out": {}, "ctrl": [], "stack": {}, "insn": {}, "cal": None, "libm": {}}
     for line in text.splitlines():
         w = line.split()
         if not w:
@@ -215,6 +216,8 @@ def parse(text):
             res["ctrl"].append(" ".join(w[1:]))
         elif w[0] in ("STACK", "INSN"):
             res[w[0].lower()][(w[1], w[2])] = int(w[3])
+        elif w[0] == "LIBM":
+            res["libm"][w[1]] = (int(w[2]), int(w[3]), int(w[4], 16))
         elif w[0] == "CAL":
             res["cal"] = int(w[1]) / 1000.0
     return res
@@ -275,6 +278,7 @@ class Result:
     codes_equal: bool
     double_refs: dict
     insn_per_tick: float
+    libm: dict
 
 
 def measure(t, objs, run, host, names):
@@ -296,7 +300,13 @@ def measure(t, objs, run, host, names):
                      if rc != 0)
     return Result(t, rows, max(ulp.values(), default=0), rejected, ctrl_ok, codes_ok,
                   double_references(objs) if t.precision == "float" else {},
-                  run["cal"])
+                  run["cal"], {n: (m, at, _real(x, bits)) for n, (m, at, x) in run["libm"].items()})
+
+
+def _real(pattern, bits):
+    """The real of a bit pattern (``bits`` 32 or 64)."""
+    fmt, size = ("<f", "<I") if bits == 32 else ("<d", "<Q")
+    return struct.unpack(fmt, struct.pack(size, pattern))[0]
 
 
 def _cell(v):
@@ -321,8 +331,10 @@ def table(results):
              "not included); peak = measured peak stack of one call, libm included",
              "(the stack below the caller's stack pointer painted, the high-water mark",
              "found after the call; the harness's call wrapper included); insn = executed instructions of",
-             "one call (SysTick over QEMU's instruction-counted clock, 64 calls minus",
-             "64 calls of an empty function, calibrated on 1000 nops); ulp = largest",
+             "one call (SysTick over QEMU's instruction-counted clock, 256 calls minus",
+             "256 calls of an empty function, calibrated on 1000 nops; the worst case",
+             "of a function may exceed its column by, per sin or cos it calls, the",
+             "libm table's maximum less its count at the bound); ulp = largest",
              "difference of an output from the host build (gcc, glibc) in units in the",
              f"last place (bound {ULP_BOUND}).", ""]
     for r in results:
@@ -345,6 +357,12 @@ def table(results):
             lines.append("| `{name}` | {size} | {static} | {peak} | {peak_worst} | {insn} | "
                          "{insn_worst} | {ulp} |".format(
                              **{k: (v if k == "name" else _cell(v)) for k, v in row.items()}))
+        lines += ["", "libm on the accepted arguments (sin, cos on [0, BM_ANGLE_MAX]: 1025 "
+                  "points and the multiples of pi/2; tan on [0, BM_CTRL_PREWARP_MAX / 2]):", "",
+                  "| call | insn max | at argument | insn at the bound |",
+                  "| --- | ---: | ---: | ---: |"]
+        for name, (most, at_bound, x) in r.libm.items():
+            lines.append(f"| `{name}` | {most} | {x:.7g} | {at_bound} |")
         lines.append("")
     return "\n".join(lines)
 
