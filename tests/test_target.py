@@ -1,8 +1,6 @@
 """``make target`` (beyond the paper): the driver's pieces without the cross
 tools, and, with them, the run on the emulated Cortex-M4F and M7 whose table
 ``docs/target.md`` must be fresh."""
-import os
-import shutil
 import subprocess
 import sys
 
@@ -13,16 +11,15 @@ from derive.target import run
 ROOT = run.ROOT
 
 
-def test_missing_tool_is_one_line(tmp_path):
+def test_missing_tool_is_one_line(tmp_path, monkeypatch, capsys):
     """Without the cross tools on PATH the driver prints one line naming the
-    tool and its Debian package, and exits 2."""
-    env = dict(os.environ, PATH=str(tmp_path))
-    res = subprocess.run([sys.executable, "-m", "derive.target.run"], cwd=ROOT, env=env,
-                         capture_output=True, text=True)
-    assert res.returncode == 2
-    lines = res.stderr.strip().splitlines()
+    tool and its Debian package, and exits 2 before building anything."""
+    monkeypatch.setenv("PATH", str(tmp_path))
+    assert run.main([]) == 2
+    out = capsys.readouterr()
+    lines = out.err.strip().splitlines()
     assert len(lines) == 1 and "arm-none-eabi-gcc" in lines[0] and "gcc-arm-none-eabi" in lines[0]
-    assert res.stdout == ""
+    assert out.out == ""
 
 
 def test_ulp_distance():
