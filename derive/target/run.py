@@ -108,7 +108,7 @@ def _parallel(cmds):
 
 
 def precision_flags(precision):
-    return ["-DBM_REAL_FLOAT"] if precision == "float" else []
+    return [f"-D{C_CONFIG.macro_prefix}REAL_FLOAT"] if precision == "float" else []
 
 
 def render_cases(out):
