@@ -80,29 +80,6 @@ int bm_charpoly_tilt_full(const bm_real pf[BM_NPF], bm_real h, bm_real eta, bm_r
         const bm_real Iyz = pf[5];
         const bm_real omega_0 = pf[6];
         const bm_real gg = pf[7];
-        const bm_real t0 = Ixy*Iyz;
-        const bm_real t1 = Ixz*Iy + t0;
-        const bm_real t2 = Ixz*t1;
-        const bm_real t3 = (Iyz*Iyz);
-        const bm_real t4 = Iy*Iz - t3;
-        const bm_real t5 = Ixy*Iz;
-        const bm_real t6 = Ixz*Iyz;
-        const bm_real t7 = -t5 - t6;
-        const bm_real t8 = Ix*t4 + Ixy*t7 - t2;
-        const bm_real t11 = Ix*Iy;
-        const bm_real t12 = (Ixy*Ixy);
-        const bm_real t143 = Ix + Iy + Iz;
-        const bm_real t144 = (Ixz*Ixz);
-        const bm_real t145 = ((BM_R(1.0)/BM_R(2.0)))*Iy;
-        const bm_real t146 = ((BM_R(1.0)/BM_R(2.0)))*Ix;
-        const bm_real t147 = ((BM_R(1.0)/BM_R(2.0)))*Iz;
-        const bm_real t148 = t146 + t147;
-        const bm_real t149 = -t145 + t148;
-        const bm_real t150 = t145 + t146 - t147;
-        const bm_real t151 = t145 - t146 + t147;
-        const bm_real t152 = -t149*t150 + t3;
-        const bm_real t153 = t12 + t144;
-        const bm_real t154 = -Ix*Iy - Ix*Iz - Iy*Iz + t153 + t3;
         /* Ix in [1e-4, 1e8] (inertia units) */
         if (!((Ix >= BM_I_MIN) && (Ix <= BM_I_MAX))) {
             clear_outputs(coeffs);
@@ -143,16 +120,39 @@ int bm_charpoly_tilt_full(const bm_real pf[BM_NPF], bm_real h, bm_real eta, bm_r
             clear_outputs(coeffs);
             return BM_ERR_RANGE;
         }
+        const bm_real t0 = Ixy*Iyz;
+        const bm_real t1 = Ixz*Iy + t0;
+        const bm_real t2 = Ixz*t1;
+        const bm_real t3 = (Iyz*Iyz);
+        const bm_real t4 = Iy*Iz - t3;
+        const bm_real t5 = Ixy*Iz;
+        const bm_real t6 = Ixz*Iyz;
+        const bm_real t7 = -t5 - t6;
+        const bm_real t8 = Ix*t4 + Ixy*t7 - t2;
+        const bm_real t11 = Ix*Iy;
+        const bm_real t12 = (Ixy*Ixy);
+        const bm_real t143 = Ix + Iy + Iz;
+        const bm_real t144 = (Ixz*Ixz);
         /* full inertia tensor positive definite (trace, principal 2x2 minors, determinant > 0) */
         if (!((t143 > BM_R(0.0)) && (t8 > BM_R(0.0)) && (Ix*Iz + t11 - t12 - t144 + t4 > BM_R(0.0)))) {
             clear_outputs(coeffs);
             return BM_ERR_INERTIA;
         }
+        const bm_real t145 = ((BM_R(1.0)/BM_R(2.0)))*Iy;
+        const bm_real t146 = ((BM_R(1.0)/BM_R(2.0)))*Ix;
+        const bm_real t147 = ((BM_R(1.0)/BM_R(2.0)))*Iz;
+        const bm_real t148 = t146 + t147;
+        const bm_real t149 = -t145 + t148;
+        const bm_real t150 = t145 + t146 - t147;
+        const bm_real t151 = t145 - t146 + t147;
+        const bm_real t152 = -t149*t150 + t3;
+        const bm_real t153 = t12 + t144;
         /* the triangle inequality of the principal moments of the full tensor: (tr I / 2) E - I positive semidefinite */
         if (!((t145 + t148 >= BM_R(0.0)) && (t149*t151 + t150*t151 - t152 - t153 >= BM_R(0.0)) && (-Ixy*(Ixy*t150 - t6) + Ixz*(-Ixz*t149 + t0) - t151*t152 >= BM_R(0.0)))) {
             clear_outputs(coeffs);
             return BM_ERR_INERTIA;
         }
+        const bm_real t154 = -Ix*Iy - Ix*Iz - Iy*Iz + t153 + t3;
         /* smallest principal moment of the full tensor >= 1e-4 (inertia units): I - 1e-4 E positive semidefinite */
         if (!((-BM_I_MIN*(-BM_R(3.0)*BM_I_MIN + BM_R(2.0)*Ix + BM_R(2.0)*Iy + BM_R(2.0)*Iz) - t154 >= BM_R(0.0)) && (-BM_I_MIN*(-BM_I_MIN*(-BM_I_MIN + t143) - t154) + Ix*t4 + Ixy*t7 - t2 >= BM_R(0.0)))) {
             clear_outputs(coeffs);

@@ -75,10 +75,6 @@ int bm_disturbance_polynomials(const bm_real p[BM_NP], bm_real h, bm_real eta, b
         const bm_real Iz = p[2];
         const bm_real Ixz = p[3];
         const bm_real omega_0 = p[4];
-        const bm_real t3 = (Ixz*Ixz);
-        const bm_real t169 = Ix*Iz;
-        const bm_real t275 = t169 - t3;
-        const bm_real t294 = -Iz;
         /* Ix in [1e-4, 1e8] (inertia units) */
         if (!((Ix >= BM_I_MIN) && (Ix <= BM_I_MAX))) {
             clear_outputs(den, num);
@@ -104,11 +100,15 @@ int bm_disturbance_polynomials(const bm_real p[BM_NP], bm_real h, bm_real eta, b
             clear_outputs(den, num);
             return BM_ERR_RANGE;
         }
+        const bm_real t3 = (Ixz*Ixz);
+        const bm_real t169 = Ix*Iz;
+        const bm_real t275 = t169 - t3;
         /* inertia (1) positive definite: Ix Iz - Ixz^2 > 0 */
         if (!(t275 > BM_R(0.0))) {
             clear_outputs(den, num);
             return BM_ERR_INERTIA;
         }
+        const bm_real t294 = -Iz;
         /* the triangle inequality of the principal moments (every rigid body does) */
         if (!((Iy <= Ix + Iz) && (BM_R(4.0)*t3 + ((Ix + t294)*(Ix + t294)) <= (Iy*Iy)))) {
             clear_outputs(den, num);

@@ -78,33 +78,6 @@ int bm_disturbance_polynomials_full(const bm_real pf[BM_NPF], bm_real h, bm_real
         const bm_real Iyz = pf[5];
         const bm_real omega_0 = pf[6];
         const bm_real gg = pf[7];
-        const bm_real t0 = Ixy*Iz;
-        const bm_real t1 = Ixz*Iyz;
-        const bm_real t2 = t0 + t1;
-        const bm_real t4 = Ixy*Iyz;
-        const bm_real t5 = Ixz*Iy;
-        const bm_real t6 = t4 + t5;
-        const bm_real t7 = Ixz*t6;
-        const bm_real t8 = (Iyz*Iyz);
-        const bm_real t9 = Iy*Iz - t8;
-        const bm_real t10 = -Ix*t9 + t7;
-        const bm_real t25 = (Ixy*Ixy);
-        const bm_real t26 = Ix*Iy - t25;
-        const bm_real t89 = Ix*t9 - t7;
-        const bm_real t189 = (Ixz*Ixz);
-        const bm_real t190 = Ix*Iz - t189;
-        const bm_real t210 = Ix + Iy + Iz;
-        const bm_real t211 = -t2;
-        const bm_real t212 = ((BM_R(1.0)/BM_R(2.0)))*Iy;
-        const bm_real t213 = ((BM_R(1.0)/BM_R(2.0)))*Ix;
-        const bm_real t214 = ((BM_R(1.0)/BM_R(2.0)))*Iz;
-        const bm_real t215 = t213 + t214;
-        const bm_real t216 = -t212 + t215;
-        const bm_real t217 = t212 + t213 - t214;
-        const bm_real t218 = t212 - t213 + t214;
-        const bm_real t219 = -t216*t217 + t8;
-        const bm_real t220 = t189 + t25;
-        const bm_real t221 = -Ix*Iy - Ix*Iz - Iy*Iz + t220 + t8;
         /* Ix in [1e-4, 1e8] (inertia units) */
         if (!((Ix >= BM_I_MIN) && (Ix <= BM_I_MAX))) {
             clear_outputs(den, num);
@@ -145,16 +118,43 @@ int bm_disturbance_polynomials_full(const bm_real pf[BM_NPF], bm_real h, bm_real
             clear_outputs(den, num);
             return BM_ERR_RANGE;
         }
+        const bm_real t0 = Ixy*Iz;
+        const bm_real t1 = Ixz*Iyz;
+        const bm_real t2 = t0 + t1;
+        const bm_real t4 = Ixy*Iyz;
+        const bm_real t5 = Ixz*Iy;
+        const bm_real t6 = t4 + t5;
+        const bm_real t7 = Ixz*t6;
+        const bm_real t8 = (Iyz*Iyz);
+        const bm_real t9 = Iy*Iz - t8;
+        const bm_real t25 = (Ixy*Ixy);
+        const bm_real t26 = Ix*Iy - t25;
+        const bm_real t89 = Ix*t9 - t7;
+        const bm_real t189 = (Ixz*Ixz);
+        const bm_real t190 = Ix*Iz - t189;
+        const bm_real t210 = Ix + Iy + Iz;
+        const bm_real t211 = -t2;
         /* full inertia tensor positive definite (trace, principal 2x2 minors, determinant > 0) */
         if (!((t210 > BM_R(0.0)) && (t190 + t26 + t9 > BM_R(0.0)) && (Ixy*t211 + t89 > BM_R(0.0)))) {
             clear_outputs(den, num);
             return BM_ERR_INERTIA;
         }
+        const bm_real t212 = ((BM_R(1.0)/BM_R(2.0)))*Iy;
+        const bm_real t213 = ((BM_R(1.0)/BM_R(2.0)))*Ix;
+        const bm_real t214 = ((BM_R(1.0)/BM_R(2.0)))*Iz;
+        const bm_real t215 = t213 + t214;
+        const bm_real t216 = -t212 + t215;
+        const bm_real t217 = t212 + t213 - t214;
+        const bm_real t218 = t212 - t213 + t214;
+        const bm_real t219 = -t216*t217 + t8;
+        const bm_real t220 = t189 + t25;
         /* the triangle inequality of the principal moments of the full tensor: (tr I / 2) E - I positive semidefinite */
         if (!((t212 + t215 >= BM_R(0.0)) && (t216*t218 + t217*t218 - t219 - t220 >= BM_R(0.0)) && (-Ixy*(Ixy*t217 - t1) + Ixz*(-Ixz*t216 + t4) - t218*t219 >= BM_R(0.0)))) {
             clear_outputs(den, num);
             return BM_ERR_INERTIA;
         }
+        const bm_real t10 = -Ix*t9 + t7;
+        const bm_real t221 = -Ix*Iy - Ix*Iz - Iy*Iz + t220 + t8;
         /* smallest principal moment of the full tensor >= 1e-4 (inertia units): I - 1e-4 E positive semidefinite */
         if (!((-BM_I_MIN*(-BM_R(3.0)*BM_I_MIN + BM_R(2.0)*Ix + BM_R(2.0)*Iy + BM_R(2.0)*Iz) - t221 >= BM_R(0.0)) && (-BM_I_MIN*(-BM_I_MIN*(-BM_I_MIN + t210) - t221) + Ixy*t211 - t10 >= BM_R(0.0)))) {
             clear_outputs(den, num);
