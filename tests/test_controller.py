@@ -634,3 +634,44 @@ def test_closed_loop_with_saturation_stays_bounded(sim, cm, omega_nut):
     assert np.sum(u == 0.2) > 10 and np.sum(u == -0.2) > 10
     err = data[:, 3] + k * data[:, 2]
     assert np.max(np.abs(err[-400:])) < 5e-4
+
+
+def _edge_parameter_sets():
+    """Parameters at the edges of the controller's rules: denormal and tiny
+    prewarp frequencies (double's and float's subnormals, the smallest
+    normals), the shortest and longest sample periods, omega_pw dt just
+    below and above the prewarp limit, the extreme gains and time constants."""
+    from derive.model.validity import constant
+    pw_max = constant("BM_CTRL_PREWARP_MAX").value
+    dts = (constant("BM_DT_MIN").value, 1e-3, DT, constant("BM_DT_MAX").value)
+    tiny = (5e-324, 1e-310, 2.2250738585072014e-308, 1e-300, 1.4e-45, 1e-40,
+            1.1754944e-38, 1e-30, 1e-20, 1e-12, 1e-9, 1e-6)
+    out = []
+    for dt in dts:
+        for w in tiny:
+            out.append(paper_params(dt=dt, tau_d=dt / 2, omega_pw=w, knut=1e3, tau1=36.0,
+                                    tau2=36.0))
+        for x in (pw_max * (1 - 1e-15), pw_max * (1 - 1e-7), pw_max * (1 - 1e-3), pw_max):
+            out.append(paper_params(dt=dt, tau_d=dt / 2, omega_pw=x / dt, knut=1e3,
+                                    tau1=36.0, tau2=36.0))
+        for tau in (1e-6, 1e6):
+            out.append(paper_params(dt=dt, tau_d=tau, omega_pw=1e-300, knut=-1e10, tau1=tau,
+                                    tau2=tau, kp=1e6, kd=1e8, k=1e4, hdot_max=1e4))
+    return out
+
+
+@pytest.mark.parametrize("precision", ["double", "float"])
+def test_validate_agrees_with_init(clibs, precision):
+    """One rule for the parameters: ``bm_ctrl_validate(p) == BM_OK`` exactly
+    when ``bm_ctrl_init(p) == BM_OK``, at every edge of the rules (a
+    denormal omega_pw used to pass validation and then make init fail with
+    BM_ERR_OVERFLOW), in both precisions."""
+    lib = clibs[precision]
+    bad = []
+    for d in _edge_parameter_sets():
+        prm = lib.params(**d)
+        v = lib.lib.bm_ctrl_validate(prm)
+        rc, _ = lib.init(prm)
+        if (v == BM_OK) != (rc == BM_OK):
+            bad.append(f"dt = {d['dt']!r}, omega_pw = {d['omega_pw']!r}: validate {v}, init {rc}")
+    assert not bad, "\n".join(bad)

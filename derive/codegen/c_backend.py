@@ -101,6 +101,13 @@ class CConfig:
         """``(name, value, meaning)`` of every error code, in Enum order."""
         return [(e.name, e.value, e.meaning) for e in self.error_codes]
 
+    def count(self, size):
+        """A C size (``BM_NZ * BM_NU``, ``7``) as a ``size_t`` loop bound:
+        each factor cast on its own, ``((size_t)BM_NZ * (size_t)BM_NU)``
+        (a cast of a composite expression would break MISRA C:2012 Rule 10.8)."""
+        factors = [f"(size_t){f.strip()}" for f in str(size).split("*")]
+        return factors[0] if len(factors) == 1 else "(" + " * ".join(factors) + ")"
+
     def stamp_line(self, command):
         return self.stamp.format(command=command)
 
@@ -158,8 +165,32 @@ class CPrinter(NamedPrinting, C99CodePrinter):
             return f"({self.literal(1)}/(" + "*".join([b] * -int(ex)) + "))"
         return f"{pw}({self._print(base)}, {self._print(ex)})"
 
+    def _operand(self, expr):
+        """``expr`` printed as an operand of a binary operator: a product, a
+        quotient, a power, a sum or a negation in parentheses, so that no
+        operator relies on C precedence (MISRA C:2012 Rule 12.1)."""
+        t = self._print(expr)
+        call = t.find("(")
+        if expr.is_Atom or (call >= 0 and t[:call].isidentifier() and _closes_at_end(t[call:])):
+            return t
+        return f"({t})"
+
+    def _print_Add(self, expr, order=None):
+        """A sum with every product, quotient and power term in parentheses
+        (``(a*b) + c``, ``(-(a*b)) - c``): the order of evaluation is SymPy's,
+        as without them (MISRA C:2012 Rule 12.1)."""
+        out = []
+        for term in self._as_ordered_terms(expr, order=order):
+            neg = term.could_extract_minus_sign() and not term.is_Add
+            body = self._operand(-term if neg else term)
+            if not out:
+                out.append(f"(-{body})" if neg else body)
+            else:
+                out.append(("- " if neg else "+ ") + body)
+        return " ".join(out)
+
     def _print_Relational(self, expr):
-        return f"({self._print(expr.lhs)} {expr.rel_op} {self._print(expr.rhs)})"
+        return f"({self._operand(expr.lhs)} {expr.rel_op} {self._operand(expr.rhs)})"
 
     def _print_And(self, expr):
         return "(" + " && ".join(self._print(a) for a in expr.args) + ")"
@@ -170,6 +201,16 @@ class CPrinter(NamedPrinting, C99CodePrinter):
     def _print_Clip(self, expr):
         raise NotImplementedError("a Clip is printed as a statement (clip_view), "
                                   "not inside an expression")
+
+
+def _closes_at_end(text):
+    """True when the parenthesis opening ``text`` closes at its last character."""
+    depth = 0
+    for i, ch in enumerate(text):
+        depth += {"(": 1, ")": -1}.get(ch, 0)
+        if depth == 0:
+            return i == len(text) - 1
+    return False
 
 
 def field_access(struct, name):
@@ -222,6 +263,7 @@ class FunctionView:
     temps: Tuple[Let, ...]
     assigns: Tuple[Assign, ...]
     errors: Tuple[str, ...]
+    clear: str = ""              # the file's static helper that zeroes the outputs
 
     @property
     def params(self):
@@ -290,7 +332,8 @@ def function_view(spec, block, config=None):
         guard_temps=tuple(Let(str(t), pr.expr(e, names)) for t, e in first),
         guards=_checks(pr, spec.guards, block.conditions, names),
         temps=tuple(Let(str(t), pr.expr(e, names)) for t, e in rest),
-        assigns=tuple(assigns), errors=tuple(c.name for c in errors))
+        assigns=tuple(assigns), errors=tuple(c.name for c in errors),
+        clear=f"clear_{spec.name}")
 
 
 @dataclass(frozen=True)

@@ -13,7 +13,7 @@ from pathlib import Path
 
 import sympy as sp
 
-from derive.emit import controller, function_docs, functions, functions_full
+from derive.emit import controller, function_docs, functions, functions_full, misra
 from derive.model import validity
 from derive.codegen import c_backend, casadi_backend, cse, render
 from derive.model.symbols import P_NAMES, PF_NAMES, U_NAMES, X_NAMES, Z_NAMES
@@ -60,6 +60,8 @@ def _write_c(env, out, c_views, ctl, common, extra_c=(), config=C_CONFIG):
         f"{d}/README.md.j2").render(
         functions=c_views, errors=config.errors(), ctl=ctl.view, cfg=config,
         prewarp_max=f"{controller.PREWARP_MAX:g}",
+        prewarp_min=f"{validity.constant('BM_CTRL_PREWARP_MIN').value:g}",
+        misra=misra.DEVIATIONS,
         constants=[(c.name, f"{c.value:.10g}", c.unit, c.doc) for c in validity.CONSTANTS],
         rules=validity.table_rows(),
         sources=sorted([f"{v.name}.c" for v in c_views] + [n for n, _ in ctl.sources]),

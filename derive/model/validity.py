@@ -71,6 +71,8 @@ CONSTANTS = (
     Constant("BM_DT_MAX", 1.0e4, "s", "longest sample period"),
     Constant("BM_CTRL_PREWARP_MAX", 3.0, "rad",
              "largest omega_pw dt (95 % of the Nyquist limit pi)"),
+    Constant("BM_CTRL_PREWARP_MIN", 1.0e-6, "rad",
+             "smallest nonzero omega_pw dt (below it prewarping changes nothing)"),
     Constant("BM_MEAS_MAX", math.pi, "rad", "largest |theta|, |phi|, |theta_ref| measured"),
     Constant("BM_DURATION_MAX", 1.0e7, "s", "longest simulation of the design tools"),
 )
@@ -296,8 +298,12 @@ RULES = (
                             sp.LessThan(hdot_max, _b("BM_TORQUE_MAX"))), _PARAM,
          "hdot_max in (0, 1e4] (torque units)", ("controller",)),
     Rule("omega_pw, dt", sp.And(sp.GreaterThan(omega_pw, 0),
-                                sp.StrictLessThan(omega_pw * dt, _b("BM_CTRL_PREWARP_MAX"))),
-         _PARAM, "0 <= omega_pw dt < 3 (prewarp below Nyquist)", ("controller",)),
+                                sp.StrictLessThan(omega_pw * dt, _b("BM_CTRL_PREWARP_MAX")),
+                                sp.Or(sp.Eq(omega_pw, 0),
+                                      sp.GreaterThan(omega_pw * dt, _b("BM_CTRL_PREWARP_MIN")))),
+         _PARAM, "omega_pw = 0 or 1e-6 <= omega_pw dt < 3 (prewarp below Nyquist; a "
+         "smaller nonzero omega_pw, a denormal one, would make tan(omega_pw dt / 2) "
+         "underflow)", ("controller",)),
     Rule("theta", _abs_le(theta, "BM_MEAS_MAX"), _RANGE,
          "|theta| <= pi rad (measured pitch)", ("measurement",)),
     Rule("phi", _abs_le(phi, "BM_MEAS_MAX"), _RANGE, "|phi| <= pi rad (measured roll)",

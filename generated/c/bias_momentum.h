@@ -81,6 +81,7 @@ typedef double bm_real;
 #define BM_DT_MIN BM_R(0.0001) /* shortest sample period [s] */
 #define BM_DT_MAX BM_R(10000.0) /* longest sample period [s] */
 #define BM_CTRL_PREWARP_MAX BM_R(3.0) /* largest omega_pw dt (95 % of the Nyquist limit pi) [rad] */
+#define BM_CTRL_PREWARP_MIN BM_R(1e-06) /* smallest nonzero omega_pw dt (below it prewarping changes nothing) [rad] */
 #define BM_MEAS_MAX BM_R(3.141592653589793) /* largest |theta|, |phi|, |theta_ref| measured [rad] */
 #define BM_DURATION_MAX BM_R(10000000.0) /* longest simulation of the design tools [s] */
 

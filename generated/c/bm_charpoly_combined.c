@@ -8,11 +8,11 @@
 #include <math.h>
 #include "bias_momentum.h"
 
-static void clear_outputs(bm_real *coeffs)
+static void clear_charpoly_combined(bm_real *coeffs)
 {
     if (coeffs != NULL) {
         size_t i;
-        for (i = 0U; i < (size_t)(9); ++i) {
+        for (i = 0U; i < (size_t)9; ++i) {
             coeffs[i] = BM_R(0.0);
         }
     }
@@ -22,45 +22,45 @@ int bm_charpoly_combined(const bm_real p[BM_NP], bm_real h, bm_real eta, bm_real
 {
     size_t i;
     if ((p == NULL) || (coeffs == NULL)) {
-        clear_outputs(coeffs);
+        clear_charpoly_combined(coeffs);
         return BM_ERR_NULL;
     }
-    for (i = 0U; i < (size_t)(BM_NP); ++i) {
+    for (i = 0U; i < (size_t)BM_NP; ++i) {
         if (isfinite(p[i]) == 0) {
-            clear_outputs(coeffs);
+            clear_charpoly_combined(coeffs);
             return BM_ERR_NONFINITE;
         }
     }
     if (isfinite(h) == 0) {
-        clear_outputs(coeffs);
+        clear_charpoly_combined(coeffs);
         return BM_ERR_NONFINITE;
     }
     if (isfinite(eta) == 0) {
-        clear_outputs(coeffs);
+        clear_charpoly_combined(coeffs);
         return BM_ERR_NONFINITE;
     }
     if (isfinite(kp) == 0) {
-        clear_outputs(coeffs);
+        clear_charpoly_combined(coeffs);
         return BM_ERR_NONFINITE;
     }
     if (isfinite(kd) == 0) {
-        clear_outputs(coeffs);
+        clear_charpoly_combined(coeffs);
         return BM_ERR_NONFINITE;
     }
     if (isfinite(k) == 0) {
-        clear_outputs(coeffs);
+        clear_charpoly_combined(coeffs);
         return BM_ERR_NONFINITE;
     }
     if (isfinite(knut) == 0) {
-        clear_outputs(coeffs);
+        clear_charpoly_combined(coeffs);
         return BM_ERR_NONFINITE;
     }
     if (isfinite(tau1) == 0) {
-        clear_outputs(coeffs);
+        clear_charpoly_combined(coeffs);
         return BM_ERR_NONFINITE;
     }
     if (isfinite(tau2) == 0) {
-        clear_outputs(coeffs);
+        clear_charpoly_combined(coeffs);
         return BM_ERR_NONFINITE;
     }
     {
@@ -74,82 +74,82 @@ int bm_charpoly_combined(const bm_real p[BM_NP], bm_real h, bm_real eta, bm_real
         const bm_real t346 = -Iz;
         /* Ix in [1e-4, 1e8] (inertia units) */
         if (!((Ix >= BM_I_MIN) && (Ix <= BM_I_MAX))) {
-            clear_outputs(coeffs);
+            clear_charpoly_combined(coeffs);
             return BM_ERR_RANGE;
         }
         /* Iy in [1e-4, 1e8] (inertia units) */
         if (!((Iy >= BM_I_MIN) && (Iy <= BM_I_MAX))) {
-            clear_outputs(coeffs);
+            clear_charpoly_combined(coeffs);
             return BM_ERR_RANGE;
         }
         /* Iz in [1e-4, 1e8] (inertia units) */
         if (!((Iz >= BM_I_MIN) && (Iz <= BM_I_MAX))) {
-            clear_outputs(coeffs);
+            clear_charpoly_combined(coeffs);
             return BM_ERR_RANGE;
         }
         /* |Ixz| <= 1e8 (inertia units) */
         if (!(BM_FABS(Ixz) <= BM_I_MAX)) {
-            clear_outputs(coeffs);
+            clear_charpoly_combined(coeffs);
             return BM_ERR_RANGE;
         }
         /* omega_0 in [1e-7, 1e-2] rad/s */
         if (!((omega_0 >= BM_OMEGA0_MIN) && (omega_0 <= BM_OMEGA0_MAX))) {
-            clear_outputs(coeffs);
+            clear_charpoly_combined(coeffs);
             return BM_ERR_RANGE;
         }
         /* inertia (1) positive definite: Ix Iz - Ixz^2 > 0 */
-        if (!(t0 - t4 > BM_R(0.0))) {
-            clear_outputs(coeffs);
+        if (!((t0 - t4) > BM_R(0.0))) {
+            clear_charpoly_combined(coeffs);
             return BM_ERR_INERTIA;
         }
         /* the triangle inequality of the principal moments (every rigid body does) */
-        if (!((Iy <= Ix + Iz) && (BM_R(4.0)*t4 + ((Ix + t346)*(Ix + t346)) <= (Iy*Iy)))) {
-            clear_outputs(coeffs);
+        if (!((Iy <= (Ix + Iz)) && (((BM_R(4.0)*t4) + (((Ix + t346)*(Ix + t346)))) <= ((Iy*Iy))))) {
+            clear_charpoly_combined(coeffs);
             return BM_ERR_INERTIA;
         }
         /* smallest principal moment of (1) >= 1e-4 (inertia units) */
-        if (!(-t4 + (-BM_I_MIN + Ix)*(-BM_I_MIN - t346) >= BM_R(0.0))) {
-            clear_outputs(coeffs);
+        if (!(((-t4) + (((-BM_I_MIN) + Ix)*((-BM_I_MIN) - t346))) >= BM_R(0.0))) {
+            clear_charpoly_combined(coeffs);
             return BM_ERR_RANGE;
         }
         /* |h| <= 1e5 (momentum units) */
         if (!(BM_FABS(h) <= BM_H_MAX)) {
-            clear_outputs(coeffs);
+            clear_charpoly_combined(coeffs);
             return BM_ERR_RANGE;
         }
         /* |eta| <= 1 rad */
         if (!(BM_FABS(eta) <= BM_ETA_MAX)) {
-            clear_outputs(coeffs);
+            clear_charpoly_combined(coeffs);
             return BM_ERR_RANGE;
         }
         /* |kp| <= 1e6 (torque/rad) */
         if (!(BM_FABS(kp) <= BM_KP_MAX)) {
-            clear_outputs(coeffs);
+            clear_charpoly_combined(coeffs);
             return BM_ERR_RANGE;
         }
         /* |kd| <= 1e8 (torque s/rad) */
         if (!(BM_FABS(kd) <= BM_KD_MAX)) {
-            clear_outputs(coeffs);
+            clear_charpoly_combined(coeffs);
             return BM_ERR_RANGE;
         }
         /* |k| <= 1e4 */
         if (!(BM_FABS(k) <= BM_K_MAX)) {
-            clear_outputs(coeffs);
+            clear_charpoly_combined(coeffs);
             return BM_ERR_RANGE;
         }
         /* |knut| <= 1e10 (torque s/rad) */
         if (!(BM_FABS(knut) <= BM_KNUT_MAX)) {
-            clear_outputs(coeffs);
+            clear_charpoly_combined(coeffs);
             return BM_ERR_RANGE;
         }
         /* tau1 = 0 or in [1e-6, 1e6] s */
         if (!((tau1 >= BM_R(0.0)) && (tau1 <= BM_TAU_MAX) && ((tau1 == BM_R(0.0)) || (tau1 >= BM_TAU_MIN)))) {
-            clear_outputs(coeffs);
+            clear_charpoly_combined(coeffs);
             return BM_ERR_RANGE;
         }
         /* tau2 = 0 or in [1e-6, 1e6] s */
         if (!((tau2 >= BM_R(0.0)) && (tau2 <= BM_TAU_MAX) && ((tau2 == BM_R(0.0)) || (tau2 >= BM_TAU_MIN)))) {
-            clear_outputs(coeffs);
+            clear_charpoly_combined(coeffs);
             return BM_ERR_RANGE;
         }
         {
@@ -498,20 +498,20 @@ int bm_charpoly_combined(const bm_real p[BM_NP], bm_real h, bm_real eta, bm_real
             const bm_real t344 = t131*t238;
             const bm_real t345 = t344*tau1;
             coeffs[0] = t3 - t7;
-            coeffs[1] = t14*tau2 + t19 + t2 - t6 + t8 - t9;
-            coeffs[2] = t1 - t103*tau2 - t106*tau2 + t109*tau2 - t112 - t116 + t119*tau2 - t123*tau2 + t13*tau2 + t14 + t18 + t20 + t23*tau2 + t26 + t3*t38 + t30*tau2 + t34*tau2 + t37*tau2 - t42*tau2 - t45*tau2 - t47*tau2 - t5 - t50*tau2 + t55*tau2 + t61*tau2 - t64*tau2 + t69*tau2 - t7*t70 + t73*tau2 - t76*tau2 + t81 + t84*tau2 + t88*tau2 + t92 + t96*tau2 - t99*tau2;
-            coeffs[3] = -t102*tau2 - t103 - t105*tau2 - t106 + t108*tau2 + t109 - t111 - t115 + t118*tau2 + t119 - t122*tau2 - t123 + t124 + t125 + t126 + t13 + t130*tau2 + t134*tau2 - t135 + t140 - t141 + t144*tau2 + t147 + t151*tau2 + t154*tau2 - t157*tau2 - t160*tau2 - t162*tau2 + t164*tau2 + t167*tau2 + t17 + t170*tau2 - t173*tau2 - t176*tau2 - t178*tau2 - t181*tau2 - t184 + t186*tau2 + t19*t28 - t190*tau2 - t193*tau2 + t196*tau2 - t198*tau2 + t2*t38 - t200*tau2 + t203 + t22*tau2 + t23 + t25 + t29*tau2 + t30 + t33*tau2 + t34 + t36*tau2 + t37 + t38*t8 - t41*tau2 - t42 - t44*tau2 - t45 - t46*tau2 - t47 - t49*tau2 - t50 + t54*tau2 + t55 - t6*t70 + t60*tau2 + t61 - t63*tau2 - t64 + t68*tau2 + t69 - t70*t9 + t72*tau2 + t73 - t75*tau2 - t76 + t80 + t83*tau2 + t84 + t87*tau2 + t88 + t91 + t95*tau2 + t96 - t98*tau2 - t99;
-            coeffs[4] = -Iy*t11*t205 - t0*t207 + t1*t38 - t102 - t105 + t108 - t110 - t112*t28 - t113*t204 - t114 + t116*t70 + t117*t207 + t118 + t12*t205 - t120*t208 - t122 + t129*tau2 + t130 + t133*tau2 + t134 + t138*tau2 + t139 + t143*tau2 + t144 + t145*tau2 + t146 + t150*tau2 + t151 + t153*tau2 + t154 - t156*tau2 - t157 - t159*tau2 - t160 - t161*tau2 - t162 + t163*tau2 + t164 + t166*tau2 + t167 + t169*tau2 + t170 - t172*tau2 - t173 - t175*tau2 - t176 - t177*tau2 - t178 + t18*t28 - t180*tau2 - t181 - t182*tau2 - t183 + t185*tau2 + t186 + t187*t205 - t189*tau2 - t190 - t192*tau2 - t193 + t195*tau2 + t196 - t197*tau2 - t198 - t199*tau2 + t20*t28 - t200 + t201*tau2 + t202 + t204*t89 - t207*t48 + t207*t62 + t210 + t211*t3 + t213*tau2 + t216*tau2 - t218*tau2 - t219*t7 + t22 + t221*tau2 - t223*tau2 + t225*tau2 + t228*tau2 + t232*tau2 + t235*tau2 + t237*tau2 + t24 - t240*tau2 + t242*tau2 - t244*tau2 - t247*tau2 - t250*tau2 - t253*tau2 - t255*tau2 - t257*tau2 - t259*tau2 + t26*t28 - t262*tau2 - t264*tau2 + t267*tau2 - t269*tau2 + t271*tau2 + t273*tau2 + t275*tau2 - t279*tau2 + t28*t81 + t282*tau2 + t284*tau2 - t288*tau2 + t29 - t291*tau2 + t294*tau2 - t297*tau2 - t299*tau2 + t33 + t36 + t38*t92 - t41 - t44 - t46 - t49 - t5*t70 + t54 + t60 - t63 + t68 + t72 - t75 + t79 + t83 + t87 + t90 + t95 - t98;
-            coeffs[5] = t10*t300*tau1*tau2 - t111*t28 + t115*t70 + t124*t28 + t125*t28 + t126*t38 + t129 + t132*t280*tau1*tau2 + t133 - t135*t28 + t138 + t140*t28 + t141*t70 + t142*t214*tau1*tau2 + t143 + t145 + t147*t38 + t149*t311*tau1*tau2 + t150 + t153 - t156 + t158*t292*tau1*tau2 - t159 - t161 + t163 + t166 + t169 + t17*t28 - t172 - t175 - t177 - t180 - t182 + t184*t70 + t185 - t189 - t192 + t194*t316*tau1*tau2 + t195 - t197 - t199 + t2*t211 + t201 + t203*t28 + t211*t8 + t212*tau2 + t213 + t215*tau2 + t216 - t217*tau2 - t218 - t219*t6 - t219*t9 + t220*tau2 + t221 - t222*tau2 - t223 + t224*tau2 + t225 + t227*tau2 + t228 + t231*tau2 + t232 + t234*tau2 + t235 + t236*tau2 + t237 - t239*tau2 - t240 + t241*tau2 + t242 - t243*tau2 - t244 - t246*tau2 - t247 - t249*tau2 + t25*t28 - t250 - t252*tau2 - t253 - t254*tau2 - t255 - t256*tau2 - t257 - t258*tau2 - t259 - t261*tau2 - t262 - t263*tau2 - t264 + t266*tau2 + t267 - t268*tau2 - t269 + t270*tau2 + t271 + t272*tau2 + t273 + t274*tau2 + t275 - t278*tau2 - t279 + t28*t80 + t281*tau2 + t282 + t283*tau2 + t284 - t287*tau2 - t288 - t290*tau2 - t291 + t293*tau2 + t294 - t296*tau2 - t297 - t298*tau2 - t299 + t301*t56*tau1*tau2 - t304*tau2 - t307*tau2 - t310*tau2 - t313*tau2 - t315*tau2 - t318*tau2 - t320*tau2 - t323*tau2 - t325*tau2 - t327*tau2 - t329*tau2 - t331*tau2 + t38*t91;
-            coeffs[6] = Ix*Ixz*kd*t15*t211*tau1 + Ix*Ixz*kd*t15*t211*tau2 + Ix*Ixz*kp*t15*t211*tau1*tau2 + Ix*Ixz*kp*t15*t28 + Ix*Iy*Iz*t211 + Ix*Iy*kd*t11*t211*tau1 + Ix*Iy*kd*t11*t211*tau2 + Ix*Iy*kp*t11*t211*tau1*tau2 + BM_R(2.0)*Ix*Iy*kp*t11*t28 + Ix*t211*t4 + Ix*t28*t65*t66 + Ixz*Iy*h*t15*t229 + Ixz*Iy*kp*t15*t28 + BM_R(2.0)*Ixz*Iz*k*kd*t11*t229 + BM_R(2.0)*Ixz*Iz*k*kp*t11*t229*tau1 + BM_R(2.0)*Ixz*Iz*k*kp*t11*t229*tau2 + BM_R(2.0)*Ixz*Iz*knut*t11*t229 + BM_R(3.0)*Ixz*h*k*kd*t28*t66 + BM_R(2.0)*Ixz*h*k*kd*t28*t77 + BM_R(3.0)*Ixz*h*k*kp*t28*t66*tau1 + BM_R(3.0)*Ixz*h*k*kp*t28*t66*tau2 + BM_R(2.0)*Ixz*h*k*kp*t28*t77*tau1 + BM_R(2.0)*Ixz*h*k*kp*t28*t77*tau2 + BM_R(3.0)*Ixz*h*knut*t28*t66 + BM_R(2.0)*Ixz*h*knut*t28*t77 + Iy*h*k*kd*t11*t15*t28 + Iy*h*k*kp*t11*t15*t28*tau1 + Iy*h*k*kp*t11*t15*t28*tau2 + Iy*h*knut*t11*t15*t28 + Iz*h*kd*t229*t66*tau1 + Iz*h*kd*t229*t66*tau2 + BM_R(2.0)*Iz*h*kd*t229*t77*tau1 + BM_R(2.0)*Iz*h*kd*t229*t77*tau2 + Iz*h*kp*omega_0*t66 + BM_R(2.0)*Iz*h*kp*omega_0*t77 + Iz*h*kp*t229*t66*tau1*tau2 + BM_R(2.0)*Iz*h*kp*t229*t77*tau1*tau2 + BM_R(3.0)*Iz*t211*t4 + Iz*t28*t65*t77 + BM_R(3.0)*h*t11*t229*t4 + BM_R(2.0)*h*t11*t229*t62 + kd*t11*t211*t62*tau1 + kd*t11*t211*t62*tau2 + kd*t11*t28*t65*t66*tau1 + kd*t11*t28*t65*t66*tau2 + kd*t136*t28*t65*tau1 + kd*t136*t28*t65*tau2 + kp*t11*t211*t62*tau1*tau2 + kp*t11*t28*t62 + kp*t11*t28*t65*t66*tau1*tau2 + kp*t11*t65*t66 + kp*t136*t28*t65*tau1*tau2 + kp*t136*t65 - t110*t28 - t204*t260*t85 - t206*t289 - t207*t78 - t208*t285 - t210*t28 + t211*t27 - t217 - t219*t5 - t222 - t239 - t243 - t246 - t249 - t252 - t254 - t256 - t258 - t261 - t263 - t268 - t278 - t287 - t290 - t296 - t298 - t303*tau2 - t304 - t306*tau2 - t307 - t309*tau2 - t310 - t312*tau2 - t313 - t314*tau2 - t315 - t317*tau2 - t318 - t319*tau2 - t320 - t322*tau2 - t323 - t324*tau2 - t325 - t326*tau2 - t327 - t328*tau2 - t329 - t330*tau2 - t331 - t333*tau2 - t335*tau2 - t337*tau2 - t339*tau2 - t341*tau2 - t343*tau2 - t345*tau2;
-            coeffs[7] = Ix*Ixz*kd*t15*t211 + Ix*Ixz*kp*t15*t211*tau1 + Ix*Ixz*kp*t15*t211*tau2 + Ix*Iy*kd*t11*t211 + Ix*Iy*kp*t11*t211*tau1 + Ix*Iy*kp*t11*t211*tau2 + BM_R(2.0)*Ixz*Iz*k*kp*t11*t229 + BM_R(3.0)*Ixz*h*k*kp*t28*t66 + BM_R(2.0)*Ixz*h*k*kp*t28*t77 + Iy*h*k*kp*t11*t15*t28 + Iz*h*kd*t229*t66 + BM_R(2.0)*Iz*h*kd*t229*t77 + Iz*h*kp*t229*t66*tau1 + Iz*h*kp*t229*t66*tau2 + BM_R(2.0)*Iz*h*kp*t229*t77*tau1 + BM_R(2.0)*Iz*h*kp*t229*t77*tau2 + kd*t11*t211*t62 + kd*t11*t28*t65*t66 + kd*t136*t28*t65 + kp*t11*t211*t62*tau1 + kp*t11*t211*t62*tau2 + kp*t11*t28*t65*t66*tau1 + kp*t11*t28*t65*t66*tau2 + kp*t136*t28*t65*tau1 + kp*t136*t28*t65*tau2 - t303 - t306 - t309 - t312 - t314 - t317 - t319 - t322 - t324 - t326 - t328 - t330 - t332*tau2 - t333 - t334*tau2 - t335 - t336*tau2 - t337 - t338*tau2 - t339 - t340*tau2 - t341 - t342*tau2 - t343 - t344*tau2 - t345;
-            coeffs[8] = kp*t149*t229 + t131*t301 + t21*t300 + t214*t226 + t224*t28 + t265*t321 + t274*t28 - t332 - t334 - t336 - t338 - t340 - t342 - t344;
+            coeffs[1] = (t14*tau2) + t19 + t2 - t6 + t8 - t9;
+            coeffs[2] = t1 - (t103*tau2) - (t106*tau2) + (t109*tau2) - t112 - t116 + (t119*tau2) - (t123*tau2) + (t13*tau2) + t14 + t18 + t20 + (t23*tau2) + t26 + (t3*t38) + (t30*tau2) + (t34*tau2) + (t37*tau2) - (t42*tau2) - (t45*tau2) - (t47*tau2) - t5 - (t50*tau2) + (t55*tau2) + (t61*tau2) - (t64*tau2) + (t69*tau2) - (t7*t70) + (t73*tau2) - (t76*tau2) + t81 + (t84*tau2) + (t88*tau2) + t92 + (t96*tau2) - (t99*tau2);
+            coeffs[3] = (-(t102*tau2)) - t103 - (t105*tau2) - t106 + (t108*tau2) + t109 - t111 - t115 + (t118*tau2) + t119 - (t122*tau2) - t123 + t124 + t125 + t126 + t13 + (t130*tau2) + (t134*tau2) - t135 + t140 - t141 + (t144*tau2) + t147 + (t151*tau2) + (t154*tau2) - (t157*tau2) - (t160*tau2) - (t162*tau2) + (t164*tau2) + (t167*tau2) + t17 + (t170*tau2) - (t173*tau2) - (t176*tau2) - (t178*tau2) - (t181*tau2) - t184 + (t186*tau2) + (t19*t28) - (t190*tau2) - (t193*tau2) + (t196*tau2) - (t198*tau2) + (t2*t38) - (t200*tau2) + t203 + (t22*tau2) + t23 + t25 + (t29*tau2) + t30 + (t33*tau2) + t34 + (t36*tau2) + t37 + (t38*t8) - (t41*tau2) - t42 - (t44*tau2) - t45 - (t46*tau2) - t47 - (t49*tau2) - t50 + (t54*tau2) + t55 - (t6*t70) + (t60*tau2) + t61 - (t63*tau2) - t64 + (t68*tau2) + t69 - (t70*t9) + (t72*tau2) + t73 - (t75*tau2) - t76 + t80 + (t83*tau2) + t84 + (t87*tau2) + t88 + t91 + (t95*tau2) + t96 - (t98*tau2) - t99;
+            coeffs[4] = (-(Iy*t11*t205)) - (t0*t207) + (t1*t38) - t102 - t105 + t108 - t110 - (t112*t28) - (t113*t204) - t114 + (t116*t70) + (t117*t207) + t118 + (t12*t205) - (t120*t208) - t122 + (t129*tau2) + t130 + (t133*tau2) + t134 + (t138*tau2) + t139 + (t143*tau2) + t144 + (t145*tau2) + t146 + (t150*tau2) + t151 + (t153*tau2) + t154 - (t156*tau2) - t157 - (t159*tau2) - t160 - (t161*tau2) - t162 + (t163*tau2) + t164 + (t166*tau2) + t167 + (t169*tau2) + t170 - (t172*tau2) - t173 - (t175*tau2) - t176 - (t177*tau2) - t178 + (t18*t28) - (t180*tau2) - t181 - (t182*tau2) - t183 + (t185*tau2) + t186 + (t187*t205) - (t189*tau2) - t190 - (t192*tau2) - t193 + (t195*tau2) + t196 - (t197*tau2) - t198 - (t199*tau2) + (t20*t28) - t200 + (t201*tau2) + t202 + (t204*t89) - (t207*t48) + (t207*t62) + t210 + (t211*t3) + (t213*tau2) + (t216*tau2) - (t218*tau2) - (t219*t7) + t22 + (t221*tau2) - (t223*tau2) + (t225*tau2) + (t228*tau2) + (t232*tau2) + (t235*tau2) + (t237*tau2) + t24 - (t240*tau2) + (t242*tau2) - (t244*tau2) - (t247*tau2) - (t250*tau2) - (t253*tau2) - (t255*tau2) - (t257*tau2) - (t259*tau2) + (t26*t28) - (t262*tau2) - (t264*tau2) + (t267*tau2) - (t269*tau2) + (t271*tau2) + (t273*tau2) + (t275*tau2) - (t279*tau2) + (t28*t81) + (t282*tau2) + (t284*tau2) - (t288*tau2) + t29 - (t291*tau2) + (t294*tau2) - (t297*tau2) - (t299*tau2) + t33 + t36 + (t38*t92) - t41 - t44 - t46 - t49 - (t5*t70) + t54 + t60 - t63 + t68 + t72 - t75 + t79 + t83 + t87 + t90 + t95 - t98;
+            coeffs[5] = (t10*t300*tau1*tau2) - (t111*t28) + (t115*t70) + (t124*t28) + (t125*t28) + (t126*t38) + t129 + (t132*t280*tau1*tau2) + t133 - (t135*t28) + t138 + (t140*t28) + (t141*t70) + (t142*t214*tau1*tau2) + t143 + t145 + (t147*t38) + (t149*t311*tau1*tau2) + t150 + t153 - t156 + (t158*t292*tau1*tau2) - t159 - t161 + t163 + t166 + t169 + (t17*t28) - t172 - t175 - t177 - t180 - t182 + (t184*t70) + t185 - t189 - t192 + (t194*t316*tau1*tau2) + t195 - t197 - t199 + (t2*t211) + t201 + (t203*t28) + (t211*t8) + (t212*tau2) + t213 + (t215*tau2) + t216 - (t217*tau2) - t218 - (t219*t6) - (t219*t9) + (t220*tau2) + t221 - (t222*tau2) - t223 + (t224*tau2) + t225 + (t227*tau2) + t228 + (t231*tau2) + t232 + (t234*tau2) + t235 + (t236*tau2) + t237 - (t239*tau2) - t240 + (t241*tau2) + t242 - (t243*tau2) - t244 - (t246*tau2) - t247 - (t249*tau2) + (t25*t28) - t250 - (t252*tau2) - t253 - (t254*tau2) - t255 - (t256*tau2) - t257 - (t258*tau2) - t259 - (t261*tau2) - t262 - (t263*tau2) - t264 + (t266*tau2) + t267 - (t268*tau2) - t269 + (t270*tau2) + t271 + (t272*tau2) + t273 + (t274*tau2) + t275 - (t278*tau2) - t279 + (t28*t80) + (t281*tau2) + t282 + (t283*tau2) + t284 - (t287*tau2) - t288 - (t290*tau2) - t291 + (t293*tau2) + t294 - (t296*tau2) - t297 - (t298*tau2) - t299 + (t301*t56*tau1*tau2) - (t304*tau2) - (t307*tau2) - (t310*tau2) - (t313*tau2) - (t315*tau2) - (t318*tau2) - (t320*tau2) - (t323*tau2) - (t325*tau2) - (t327*tau2) - (t329*tau2) - (t331*tau2) + (t38*t91);
+            coeffs[6] = (Ix*Ixz*kd*t15*t211*tau1) + (Ix*Ixz*kd*t15*t211*tau2) + (Ix*Ixz*kp*t15*t211*tau1*tau2) + (Ix*Ixz*kp*t15*t28) + (Ix*Iy*Iz*t211) + (Ix*Iy*kd*t11*t211*tau1) + (Ix*Iy*kd*t11*t211*tau2) + (Ix*Iy*kp*t11*t211*tau1*tau2) + (BM_R(2.0)*Ix*Iy*kp*t11*t28) + (Ix*t211*t4) + (Ix*t28*t65*t66) + (Ixz*Iy*h*t15*t229) + (Ixz*Iy*kp*t15*t28) + (BM_R(2.0)*Ixz*Iz*k*kd*t11*t229) + (BM_R(2.0)*Ixz*Iz*k*kp*t11*t229*tau1) + (BM_R(2.0)*Ixz*Iz*k*kp*t11*t229*tau2) + (BM_R(2.0)*Ixz*Iz*knut*t11*t229) + (BM_R(3.0)*Ixz*h*k*kd*t28*t66) + (BM_R(2.0)*Ixz*h*k*kd*t28*t77) + (BM_R(3.0)*Ixz*h*k*kp*t28*t66*tau1) + (BM_R(3.0)*Ixz*h*k*kp*t28*t66*tau2) + (BM_R(2.0)*Ixz*h*k*kp*t28*t77*tau1) + (BM_R(2.0)*Ixz*h*k*kp*t28*t77*tau2) + (BM_R(3.0)*Ixz*h*knut*t28*t66) + (BM_R(2.0)*Ixz*h*knut*t28*t77) + (Iy*h*k*kd*t11*t15*t28) + (Iy*h*k*kp*t11*t15*t28*tau1) + (Iy*h*k*kp*t11*t15*t28*tau2) + (Iy*h*knut*t11*t15*t28) + (Iz*h*kd*t229*t66*tau1) + (Iz*h*kd*t229*t66*tau2) + (BM_R(2.0)*Iz*h*kd*t229*t77*tau1) + (BM_R(2.0)*Iz*h*kd*t229*t77*tau2) + (Iz*h*kp*omega_0*t66) + (BM_R(2.0)*Iz*h*kp*omega_0*t77) + (Iz*h*kp*t229*t66*tau1*tau2) + (BM_R(2.0)*Iz*h*kp*t229*t77*tau1*tau2) + (BM_R(3.0)*Iz*t211*t4) + (Iz*t28*t65*t77) + (BM_R(3.0)*h*t11*t229*t4) + (BM_R(2.0)*h*t11*t229*t62) + (kd*t11*t211*t62*tau1) + (kd*t11*t211*t62*tau2) + (kd*t11*t28*t65*t66*tau1) + (kd*t11*t28*t65*t66*tau2) + (kd*t136*t28*t65*tau1) + (kd*t136*t28*t65*tau2) + (kp*t11*t211*t62*tau1*tau2) + (kp*t11*t28*t62) + (kp*t11*t28*t65*t66*tau1*tau2) + (kp*t11*t65*t66) + (kp*t136*t28*t65*tau1*tau2) + (kp*t136*t65) - (t110*t28) - (t204*t260*t85) - (t206*t289) - (t207*t78) - (t208*t285) - (t210*t28) + (t211*t27) - t217 - (t219*t5) - t222 - t239 - t243 - t246 - t249 - t252 - t254 - t256 - t258 - t261 - t263 - t268 - t278 - t287 - t290 - t296 - t298 - (t303*tau2) - t304 - (t306*tau2) - t307 - (t309*tau2) - t310 - (t312*tau2) - t313 - (t314*tau2) - t315 - (t317*tau2) - t318 - (t319*tau2) - t320 - (t322*tau2) - t323 - (t324*tau2) - t325 - (t326*tau2) - t327 - (t328*tau2) - t329 - (t330*tau2) - t331 - (t333*tau2) - (t335*tau2) - (t337*tau2) - (t339*tau2) - (t341*tau2) - (t343*tau2) - (t345*tau2);
+            coeffs[7] = (Ix*Ixz*kd*t15*t211) + (Ix*Ixz*kp*t15*t211*tau1) + (Ix*Ixz*kp*t15*t211*tau2) + (Ix*Iy*kd*t11*t211) + (Ix*Iy*kp*t11*t211*tau1) + (Ix*Iy*kp*t11*t211*tau2) + (BM_R(2.0)*Ixz*Iz*k*kp*t11*t229) + (BM_R(3.0)*Ixz*h*k*kp*t28*t66) + (BM_R(2.0)*Ixz*h*k*kp*t28*t77) + (Iy*h*k*kp*t11*t15*t28) + (Iz*h*kd*t229*t66) + (BM_R(2.0)*Iz*h*kd*t229*t77) + (Iz*h*kp*t229*t66*tau1) + (Iz*h*kp*t229*t66*tau2) + (BM_R(2.0)*Iz*h*kp*t229*t77*tau1) + (BM_R(2.0)*Iz*h*kp*t229*t77*tau2) + (kd*t11*t211*t62) + (kd*t11*t28*t65*t66) + (kd*t136*t28*t65) + (kp*t11*t211*t62*tau1) + (kp*t11*t211*t62*tau2) + (kp*t11*t28*t65*t66*tau1) + (kp*t11*t28*t65*t66*tau2) + (kp*t136*t28*t65*tau1) + (kp*t136*t28*t65*tau2) - t303 - t306 - t309 - t312 - t314 - t317 - t319 - t322 - t324 - t326 - t328 - t330 - (t332*tau2) - t333 - (t334*tau2) - t335 - (t336*tau2) - t337 - (t338*tau2) - t339 - (t340*tau2) - t341 - (t342*tau2) - t343 - (t344*tau2) - t345;
+            coeffs[8] = (kp*t149*t229) + (t131*t301) + (t21*t300) + (t214*t226) + (t224*t28) + (t265*t321) + (t274*t28) - t332 - t334 - t336 - t338 - t340 - t342 - t344;
         }
     }
     /* finite inputs, non-finite result: overflow */
-    for (i = 0U; i < (size_t)(9); ++i) {
+    for (i = 0U; i < (size_t)9; ++i) {
         if (isfinite(coeffs[i]) == 0) {
-            clear_outputs(coeffs);
+            clear_charpoly_combined(coeffs);
             return BM_ERR_OVERFLOW;
         }
     }

@@ -8,11 +8,11 @@
 #include <math.h>
 #include "bias_momentum.h"
 
-static void clear_outputs(bm_real *coeffs)
+static void clear_charpoly_combined_full(bm_real *coeffs)
 {
     if (coeffs != NULL) {
         size_t i;
-        for (i = 0U; i < (size_t)(9); ++i) {
+        for (i = 0U; i < (size_t)9; ++i) {
             coeffs[i] = BM_R(0.0);
         }
     }
@@ -22,45 +22,45 @@ int bm_charpoly_combined_full(const bm_real pf[BM_NPF], bm_real h, bm_real eta, 
 {
     size_t i;
     if ((pf == NULL) || (coeffs == NULL)) {
-        clear_outputs(coeffs);
+        clear_charpoly_combined_full(coeffs);
         return BM_ERR_NULL;
     }
-    for (i = 0U; i < (size_t)(BM_NPF); ++i) {
+    for (i = 0U; i < (size_t)BM_NPF; ++i) {
         if (isfinite(pf[i]) == 0) {
-            clear_outputs(coeffs);
+            clear_charpoly_combined_full(coeffs);
             return BM_ERR_NONFINITE;
         }
     }
     if (isfinite(h) == 0) {
-        clear_outputs(coeffs);
+        clear_charpoly_combined_full(coeffs);
         return BM_ERR_NONFINITE;
     }
     if (isfinite(eta) == 0) {
-        clear_outputs(coeffs);
+        clear_charpoly_combined_full(coeffs);
         return BM_ERR_NONFINITE;
     }
     if (isfinite(kp) == 0) {
-        clear_outputs(coeffs);
+        clear_charpoly_combined_full(coeffs);
         return BM_ERR_NONFINITE;
     }
     if (isfinite(kd) == 0) {
-        clear_outputs(coeffs);
+        clear_charpoly_combined_full(coeffs);
         return BM_ERR_NONFINITE;
     }
     if (isfinite(k) == 0) {
-        clear_outputs(coeffs);
+        clear_charpoly_combined_full(coeffs);
         return BM_ERR_NONFINITE;
     }
     if (isfinite(knut) == 0) {
-        clear_outputs(coeffs);
+        clear_charpoly_combined_full(coeffs);
         return BM_ERR_NONFINITE;
     }
     if (isfinite(tau1) == 0) {
-        clear_outputs(coeffs);
+        clear_charpoly_combined_full(coeffs);
         return BM_ERR_NONFINITE;
     }
     if (isfinite(tau2) == 0) {
-        clear_outputs(coeffs);
+        clear_charpoly_combined_full(coeffs);
         return BM_ERR_NONFINITE;
     }
     {
@@ -73,16 +73,16 @@ int bm_charpoly_combined_full(const bm_real pf[BM_NPF], bm_real h, bm_real eta, 
         const bm_real omega_0 = pf[6];
         const bm_real gg = pf[7];
         const bm_real t0 = Ixz*Iyz;
-        const bm_real t1 = Ixy*Iz + t0;
+        const bm_real t1 = (Ixy*Iz) + t0;
         const bm_real t3 = Ixy*Iyz;
-        const bm_real t4 = Ixz*Iy + t3;
+        const bm_real t4 = (Ixz*Iy) + t3;
         const bm_real t5 = Ixz*t4;
         const bm_real t6 = (Iyz*Iyz);
-        const bm_real t7 = Iy*Iz - t6;
-        const bm_real t8 = -Ix*t7 + t5;
+        const bm_real t7 = (Iy*Iz) - t6;
+        const bm_real t8 = (-(Ix*t7)) + t5;
         const bm_real t21 = (Ixy*Ixy);
-        const bm_real t22 = Ix*Iy - t21;
-        const bm_real t68 = Ix*t7 - t5;
+        const bm_real t22 = (Ix*Iy) - t21;
+        const bm_real t68 = (Ix*t7) - t5;
         const bm_real t98 = Ix + Iy + Iz;
         const bm_real t99 = (Ixz*Ixz);
         const bm_real t100 = -t1;
@@ -90,110 +90,110 @@ int bm_charpoly_combined_full(const bm_real pf[BM_NPF], bm_real h, bm_real eta, 
         const bm_real t102 = ((BM_R(1.0)/BM_R(2.0)))*Ix;
         const bm_real t103 = ((BM_R(1.0)/BM_R(2.0)))*Iz;
         const bm_real t104 = t102 + t103;
-        const bm_real t105 = -t101 + t104;
+        const bm_real t105 = (-t101) + t104;
         const bm_real t106 = t101 + t102 - t103;
         const bm_real t107 = t101 - t102 + t103;
-        const bm_real t108 = -t105*t106 + t6;
+        const bm_real t108 = (-(t105*t106)) + t6;
         const bm_real t109 = t21 + t99;
-        const bm_real t110 = -Ix*Iy - Ix*Iz - Iy*Iz + t109 + t6;
+        const bm_real t110 = (-(Ix*Iy)) - (Ix*Iz) - (Iy*Iz) + t109 + t6;
         /* Ix in [1e-4, 1e8] (inertia units) */
         if (!((Ix >= BM_I_MIN) && (Ix <= BM_I_MAX))) {
-            clear_outputs(coeffs);
+            clear_charpoly_combined_full(coeffs);
             return BM_ERR_RANGE;
         }
         /* Iy in [1e-4, 1e8] (inertia units) */
         if (!((Iy >= BM_I_MIN) && (Iy <= BM_I_MAX))) {
-            clear_outputs(coeffs);
+            clear_charpoly_combined_full(coeffs);
             return BM_ERR_RANGE;
         }
         /* Iz in [1e-4, 1e8] (inertia units) */
         if (!((Iz >= BM_I_MIN) && (Iz <= BM_I_MAX))) {
-            clear_outputs(coeffs);
+            clear_charpoly_combined_full(coeffs);
             return BM_ERR_RANGE;
         }
         /* |Ixz| <= 1e8 (inertia units) */
         if (!(BM_FABS(Ixz) <= BM_I_MAX)) {
-            clear_outputs(coeffs);
+            clear_charpoly_combined_full(coeffs);
             return BM_ERR_RANGE;
         }
         /* omega_0 in [1e-7, 1e-2] rad/s */
         if (!((omega_0 >= BM_OMEGA0_MIN) && (omega_0 <= BM_OMEGA0_MAX))) {
-            clear_outputs(coeffs);
+            clear_charpoly_combined_full(coeffs);
             return BM_ERR_RANGE;
         }
         /* |Ixy| <= 1e8 (inertia units) */
         if (!(BM_FABS(Ixy) <= BM_I_MAX)) {
-            clear_outputs(coeffs);
+            clear_charpoly_combined_full(coeffs);
             return BM_ERR_RANGE;
         }
         /* |Iyz| <= 1e8 (inertia units) */
         if (!(BM_FABS(Iyz) <= BM_I_MAX)) {
-            clear_outputs(coeffs);
+            clear_charpoly_combined_full(coeffs);
             return BM_ERR_RANGE;
         }
         /* gg in [0, 1] (gravity-gradient scale: 0 the paper's model, 1 physical) */
         if (!((gg >= BM_R(0.0)) && (gg <= BM_R(1.0)))) {
-            clear_outputs(coeffs);
+            clear_charpoly_combined_full(coeffs);
             return BM_ERR_RANGE;
         }
         /* full inertia tensor positive definite (trace, principal 2x2 minors, determinant > 0) */
-        if (!((t98 > BM_R(0.0)) && (Ixy*t100 + t68 > BM_R(0.0)) && (Ix*Iz + t22 + t7 - t99 > BM_R(0.0)))) {
-            clear_outputs(coeffs);
+        if (!((t98 > BM_R(0.0)) && (((Ixy*t100) + t68) > BM_R(0.0)) && (((Ix*Iz) + t22 + t7 - t99) > BM_R(0.0)))) {
+            clear_charpoly_combined_full(coeffs);
             return BM_ERR_INERTIA;
         }
         /* the triangle inequality of the principal moments of the full tensor: (tr I / 2) E - I positive semidefinite */
-        if (!((t101 + t104 >= BM_R(0.0)) && (t105*t107 + t106*t107 - t108 - t109 >= BM_R(0.0)) && (-Ixy*(Ixy*t106 - t0) + Ixz*(-Ixz*t105 + t3) - t107*t108 >= BM_R(0.0)))) {
-            clear_outputs(coeffs);
+        if (!(((t101 + t104) >= BM_R(0.0)) && (((t105*t107) + (t106*t107) - t108 - t109) >= BM_R(0.0)) && (((-(Ixy*((Ixy*t106) - t0))) + (Ixz*((-(Ixz*t105)) + t3)) - (t107*t108)) >= BM_R(0.0)))) {
+            clear_charpoly_combined_full(coeffs);
             return BM_ERR_INERTIA;
         }
         /* smallest principal moment of the full tensor >= 1e-4 (inertia units): I - 1e-4 E positive semidefinite */
-        if (!((-BM_I_MIN*(-BM_R(3.0)*BM_I_MIN + BM_R(2.0)*Ix + BM_R(2.0)*Iy + BM_R(2.0)*Iz) - t110 >= BM_R(0.0)) && (-BM_I_MIN*(-BM_I_MIN*(-BM_I_MIN + t98) - t110) + Ixy*t100 - t8 >= BM_R(0.0)))) {
-            clear_outputs(coeffs);
+        if (!((((-(BM_I_MIN*((-(BM_R(3.0)*BM_I_MIN)) + (BM_R(2.0)*Ix) + (BM_R(2.0)*Iy) + (BM_R(2.0)*Iz)))) - t110) >= BM_R(0.0)) && (((-(BM_I_MIN*((-(BM_I_MIN*((-BM_I_MIN) + t98))) - t110))) + (Ixy*t100) - t8) >= BM_R(0.0)))) {
+            clear_charpoly_combined_full(coeffs);
             return BM_ERR_RANGE;
         }
         /* |h| <= 1e5 (momentum units) */
         if (!(BM_FABS(h) <= BM_H_MAX)) {
-            clear_outputs(coeffs);
+            clear_charpoly_combined_full(coeffs);
             return BM_ERR_RANGE;
         }
         /* |eta| <= 1 rad */
         if (!(BM_FABS(eta) <= BM_ETA_MAX)) {
-            clear_outputs(coeffs);
+            clear_charpoly_combined_full(coeffs);
             return BM_ERR_RANGE;
         }
         /* |kp| <= 1e6 (torque/rad) */
         if (!(BM_FABS(kp) <= BM_KP_MAX)) {
-            clear_outputs(coeffs);
+            clear_charpoly_combined_full(coeffs);
             return BM_ERR_RANGE;
         }
         /* |kd| <= 1e8 (torque s/rad) */
         if (!(BM_FABS(kd) <= BM_KD_MAX)) {
-            clear_outputs(coeffs);
+            clear_charpoly_combined_full(coeffs);
             return BM_ERR_RANGE;
         }
         /* |k| <= 1e4 */
         if (!(BM_FABS(k) <= BM_K_MAX)) {
-            clear_outputs(coeffs);
+            clear_charpoly_combined_full(coeffs);
             return BM_ERR_RANGE;
         }
         /* |knut| <= 1e10 (torque s/rad) */
         if (!(BM_FABS(knut) <= BM_KNUT_MAX)) {
-            clear_outputs(coeffs);
+            clear_charpoly_combined_full(coeffs);
             return BM_ERR_RANGE;
         }
         /* tau1 = 0 or in [1e-6, 1e6] s */
         if (!((tau1 >= BM_R(0.0)) && (tau1 <= BM_TAU_MAX) && ((tau1 == BM_R(0.0)) || (tau1 >= BM_TAU_MIN)))) {
-            clear_outputs(coeffs);
+            clear_charpoly_combined_full(coeffs);
             return BM_ERR_RANGE;
         }
         /* tau2 = 0 or in [1e-6, 1e6] s */
         if (!((tau2 >= BM_R(0.0)) && (tau2 <= BM_TAU_MAX) && ((tau2 == BM_R(0.0)) || (tau2 >= BM_TAU_MIN)))) {
-            clear_outputs(coeffs);
+            clear_charpoly_combined_full(coeffs);
             return BM_ERR_RANGE;
         }
         {
             const bm_real t2 = Ixy*t1;
-            const bm_real t9 = -t2 - t8;
+            const bm_real t9 = (-t2) - t8;
             const bm_real t10 = tau1*tau2;
             const bm_real t11 = BM_SIN(eta);
             const bm_real t12 = t11*t4;
@@ -209,91 +209,91 @@ int bm_charpoly_combined_full(const bm_real pf[BM_NPF], bm_real h, bm_real eta, 
             const bm_real t24 = tau1 + tau2;
             const bm_real t25 = BM_R(2.0)*omega_0;
             const bm_real t26 = Iyz*t25;
-            const bm_real t27 = Ix*omega_0 + Iy*omega_0 - Iz*omega_0 - h*t17;
+            const bm_real t27 = (Ix*omega_0) + (Iy*omega_0) - (Iz*omega_0) - (h*t17);
             const bm_real t28 = -t27;
-            const bm_real t29 = Ixz*t25 - h*t11;
+            const bm_real t29 = (Ixz*t25) - (h*t11);
             const bm_real t30 = -t29;
             const bm_real t31 = Iyz*t30;
             const bm_real t32 = Iyz*t29;
             const bm_real t33 = t31 + t32;
-            const bm_real t34 = -Ixz*t30 - Iz*t27 + BM_R(2.0)*omega_0*t6;
+            const bm_real t34 = (-(Ixz*t30)) - (Iz*t27) + (BM_R(2.0)*omega_0*t6);
             const bm_real t35 = Ixy*t29;
             const bm_real t36 = Iyz*t27;
-            const bm_real t37 = BM_R(2.0)*Iy*Iyz*omega_0 - t35 - t36;
+            const bm_real t37 = (BM_R(2.0)*Iy*Iyz*omega_0) - t35 - t36;
             const bm_real t38 = Ixz*t37;
-            const bm_real t39 = Ix*t33 - Ixy*t34 + t1*t28 + t26*t4 - t38;
+            const bm_real t39 = (Ix*t33) - (Ixy*t34) + (t1*t28) + (t26*t4) - t38;
             const bm_real t40 = (omega_0*omega_0);
             const bm_real t41 = BM_R(3.0)*gg;
             const bm_real t42 = t40*t41;
             const bm_real t43 = Ixy*t40;
-            const bm_real t44 = -t41*t43 - t43;
+            const bm_real t44 = (-(t41*t43)) - t43;
             const bm_real t45 = Iz*t40;
-            const bm_real t46 = h*omega_0*t17 + t45;
-            const bm_real t47 = -Iy*t40 + t46;
+            const bm_real t46 = (h*omega_0*t17) + t45;
+            const bm_real t47 = (-(Iy*t40)) + t46;
             const bm_real t48 = Ixz*t40;
-            const bm_real t49 = -h*omega_0*t11 + t48;
+            const bm_real t49 = (-(h*omega_0*t11)) + t48;
             const bm_real t50 = Ix*t40;
             const bm_real t51 = t41*t50;
-            const bm_real t52 = BM_R(3.0)*Iy*gg*t40 - t51;
-            const bm_real t53 = Ixy*Iz*t40 + Ixy*t52 - Iyz*t49 - t0*t42 - t25*t31;
+            const bm_real t52 = (BM_R(3.0)*Iy*gg*t40) - t51;
+            const bm_real t53 = (Ixy*Iz*t40) + (Ixy*t52) - (Iyz*t49) - (t0*t42) - (t25*t31);
             const bm_real t54 = Iyz*t40;
             const bm_real t55 = t41*t54;
             const bm_real t56 = t54 + t55;
-            const bm_real t57 = t41*t45 + t46 - t50 - t51;
-            const bm_real t58 = Iy*t52 + Iyz*t56 + Iz*t57 - t29*t30 + t42*t6;
-            const bm_real t59 = -Ixy*t56 + Ixz*t57 - Iy*t49 + t27*t29 + t3*t40;
-            const bm_real t60 = Ix*t58 - Ixy*t53 - Ixz*t59 + t1*t44 + t26*t37 + t28*t34 - t42*t5 + t47*t7;
-            const bm_real t61 = kd*t24 + kp*t10;
+            const bm_real t57 = (t41*t45) + t46 - t50 - t51;
+            const bm_real t58 = (Iy*t52) + (Iyz*t56) + (Iz*t57) - (t29*t30) + (t42*t6);
+            const bm_real t59 = (-(Ixy*t56)) + (Ixz*t57) - (Iy*t49) + (t27*t29) + (t3*t40);
+            const bm_real t60 = (Ix*t58) - (Ixy*t53) - (Ixz*t59) + (t1*t44) + (t26*t37) + (t28*t34) - (t42*t5) + (t47*t7);
+            const bm_real t61 = (kd*t24) + (kp*t10);
             const bm_real t62 = k*t61;
             const bm_real t63 = t17*t62;
             const bm_real t64 = t11*t62;
-            const bm_real t65 = t17*(Ixy*t27 + Ixy*t28);
+            const bm_real t65 = t17*((Ixy*t27) + (Ixy*t28));
             const bm_real t66 = t11*t37;
-            const bm_real t67 = -Ix*t30 - Ixz*t27 - t25*t3;
-            const bm_real t69 = -t30*t56 - t32*t42;
+            const bm_real t67 = (-(Ix*t30)) - (Ixz*t27) - (t25*t3);
+            const bm_real t69 = (-(t30*t56)) - (t32*t42);
             const bm_real t70 = (omega_0*omega_0*omega_0);
-            const bm_real t71 = -BM_R(6.0)*gg*t6*t70 - t27*t52 + t30*t49;
-            const bm_real t72 = t26*t57 + t27*t56 - t35*t40;
-            const bm_real t73 = Ix*t69 - Ixy*t71 - Ixz*t72 + t26*t59 + t28*t53 + t33*t47 + t34*t44 - t38*t42;
-            const bm_real t74 = kd + kp*t24;
-            const bm_real t75 = k*t74 + knut;
+            const bm_real t71 = (-(BM_R(6.0)*gg*t6*t70)) - (t27*t52) + (t30*t49);
+            const bm_real t72 = (t26*t57) + (t27*t56) - (t35*t40);
+            const bm_real t73 = (Ix*t69) - (Ixy*t71) - (Ixz*t72) + (t26*t59) + (t28*t53) + (t33*t47) + (t34*t44) - (t38*t42);
+            const bm_real t74 = kd + (kp*t24);
+            const bm_real t75 = (k*t74) + knut;
             const bm_real t76 = t17*t75;
             const bm_real t77 = t11*t75;
-            const bm_real t78 = t17*(Ix*t57 + Ixy*t44 + Iy*t47 - t21*t40 - t27*t28);
+            const bm_real t78 = t17*((Ix*t57) + (Ixy*t44) + (Iy*t47) - (t21*t40) - (t27*t28));
             const bm_real t79 = t11*t59;
             const bm_real t80 = t15*t40;
-            const bm_real t81 = Iyz*t47 - t14*t42 + t25*t36 + t41*t80 + t80;
-            const bm_real t82 = t43*t52 + t49*t55;
-            const bm_real t83 = -t43*t56 - t49*t57;
-            const bm_real t84 = t52*t57 - t55*t56;
+            const bm_real t81 = (Iyz*t47) - (t14*t42) + (t25*t36) + (t41*t80) + t80;
+            const bm_real t82 = (t43*t52) + (t49*t55);
+            const bm_real t83 = (-(t43*t56)) - (t49*t57);
+            const bm_real t84 = (t52*t57) - (t55*t56);
             const bm_real t85 = t41*t48;
-            const bm_real t86 = Ix*t84 - Ixy*t82 - Ixz*t83 + t26*t72 + t28*t71 + t44*t53 + t47*t58 - t59*t85;
+            const bm_real t86 = (Ix*t84) - (Ixy*t82) - (Ixz*t83) + (t26*t72) + (t28*t71) + (t44*t53) + (t47*t58) - (t59*t85);
             const bm_real t87 = k*kp;
             const bm_real t88 = t17*t87;
             const bm_real t89 = t11*t87;
-            const bm_real t90 = t17*(-t27*t44 + t28*t43);
+            const bm_real t90 = t17*((-(t27*t44)) + (t28*t43));
             const bm_real t91 = t11*t72;
-            const bm_real t92 = -t27*t85 - BM_R(2.0)*t3*t70 - t30*t47;
-            const bm_real t93 = t26*t83 + t28*t82 + t44*t71 + t47*t69 - t72*t85;
-            const bm_real t94 = t17*(t43*t44 + t47*t57);
+            const bm_real t92 = (-(t27*t85)) - (BM_R(2.0)*t3*t70) - (t30*t47);
+            const bm_real t93 = (t26*t83) + (t28*t82) + (t44*t71) + (t47*t69) - (t72*t85);
+            const bm_real t94 = t17*((t43*t44) + (t47*t57));
             const bm_real t95 = t11*t83;
-            const bm_real t96 = (omega_0*omega_0*omega_0*omega_0)*t15*t41 - t47*t55;
-            const bm_real t97 = t44*t82 + t47*t84 - t83*t85;
+            const bm_real t96 = ((omega_0*omega_0*omega_0*omega_0)*t15*t41) - (t47*t55);
+            const bm_real t97 = (t44*t82) + (t47*t84) - (t83*t85);
             coeffs[0] = t10*t9;
-            coeffs[1] = t1*t20 + t10*t39 + t12*t13 + t13*t23 + t16*t19 + t24*t9;
-            coeffs[2] = t1*t64 + t10*t60 + t12*t61 + t13*t65 + t13*t66 + t16*t63 + t19*t67 - t2 + t20*t34 + t23*t61 + t24*t39 + t68;
-            coeffs[3] = t1*t77 + t10*t73 + t12*t74 + t13*t78 + t13*t79 + t16*t76 + t19*t81 + t20*t53 + t23*t74 + t24*t60 + t34*t64 + t39 + t61*t65 + t61*t66 + t63*t67;
-            coeffs[4] = kp*t12 + kp*t23 + t1*t89 + t10*t86 + t13*t90 + t13*t91 + t16*t88 + t19*t92 + t20*t71 + t24*t73 + t34*t77 + t53*t64 + t60 + t61*t78 + t61*t79 + t63*t81 + t65*t74 + t66*t74 + t67*t76;
-            coeffs[5] = kp*t65 + kp*t66 + t10*t93 + t13*t94 + t13*t95 + t19*t96 + t20*t82 + t24*t86 + t34*t89 + t53*t77 + t61*t90 + t61*t91 + t63*t92 + t64*t71 + t67*t88 + t73 + t74*t78 + t74*t79 + t76*t81;
-            coeffs[6] = kp*t78 + kp*t79 + t10*t97 + t24*t93 + t53*t89 + t61*t94 + t61*t95 + t63*t96 + t64*t82 + t71*t77 + t74*t90 + t74*t91 + t76*t92 + t81*t88 + t86;
-            coeffs[7] = kp*t90 + kp*t91 + t24*t97 + t71*t89 + t74*t94 + t74*t95 + t76*t96 + t77*t82 + t88*t92 + t93;
-            coeffs[8] = kp*t94 + kp*t95 + t82*t89 + t88*t96 + t97;
+            coeffs[1] = (t1*t20) + (t10*t39) + (t12*t13) + (t13*t23) + (t16*t19) + (t24*t9);
+            coeffs[2] = (t1*t64) + (t10*t60) + (t12*t61) + (t13*t65) + (t13*t66) + (t16*t63) + (t19*t67) - t2 + (t20*t34) + (t23*t61) + (t24*t39) + t68;
+            coeffs[3] = (t1*t77) + (t10*t73) + (t12*t74) + (t13*t78) + (t13*t79) + (t16*t76) + (t19*t81) + (t20*t53) + (t23*t74) + (t24*t60) + (t34*t64) + t39 + (t61*t65) + (t61*t66) + (t63*t67);
+            coeffs[4] = (kp*t12) + (kp*t23) + (t1*t89) + (t10*t86) + (t13*t90) + (t13*t91) + (t16*t88) + (t19*t92) + (t20*t71) + (t24*t73) + (t34*t77) + (t53*t64) + t60 + (t61*t78) + (t61*t79) + (t63*t81) + (t65*t74) + (t66*t74) + (t67*t76);
+            coeffs[5] = (kp*t65) + (kp*t66) + (t10*t93) + (t13*t94) + (t13*t95) + (t19*t96) + (t20*t82) + (t24*t86) + (t34*t89) + (t53*t77) + (t61*t90) + (t61*t91) + (t63*t92) + (t64*t71) + (t67*t88) + t73 + (t74*t78) + (t74*t79) + (t76*t81);
+            coeffs[6] = (kp*t78) + (kp*t79) + (t10*t97) + (t24*t93) + (t53*t89) + (t61*t94) + (t61*t95) + (t63*t96) + (t64*t82) + (t71*t77) + (t74*t90) + (t74*t91) + (t76*t92) + (t81*t88) + t86;
+            coeffs[7] = (kp*t90) + (kp*t91) + (t24*t97) + (t71*t89) + (t74*t94) + (t74*t95) + (t76*t96) + (t77*t82) + (t88*t92) + t93;
+            coeffs[8] = (kp*t94) + (kp*t95) + (t82*t89) + (t88*t96) + t97;
         }
     }
     /* finite inputs, non-finite result: overflow */
-    for (i = 0U; i < (size_t)(9); ++i) {
+    for (i = 0U; i < (size_t)9; ++i) {
         if (isfinite(coeffs[i]) == 0) {
-            clear_outputs(coeffs);
+            clear_charpoly_combined_full(coeffs);
             return BM_ERR_OVERFLOW;
         }
     }

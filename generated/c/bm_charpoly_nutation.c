@@ -8,11 +8,11 @@
 #include <math.h>
 #include "bias_momentum.h"
 
-static void clear_outputs(bm_real *coeffs)
+static void clear_charpoly_nutation(bm_real *coeffs)
 {
     if (coeffs != NULL) {
         size_t i;
-        for (i = 0U; i < (size_t)(9); ++i) {
+        for (i = 0U; i < (size_t)9; ++i) {
             coeffs[i] = BM_R(0.0);
         }
     }
@@ -22,41 +22,41 @@ int bm_charpoly_nutation(const bm_real p[BM_NP], bm_real h, bm_real eta, bm_real
 {
     size_t i;
     if ((p == NULL) || (coeffs == NULL)) {
-        clear_outputs(coeffs);
+        clear_charpoly_nutation(coeffs);
         return BM_ERR_NULL;
     }
-    for (i = 0U; i < (size_t)(BM_NP); ++i) {
+    for (i = 0U; i < (size_t)BM_NP; ++i) {
         if (isfinite(p[i]) == 0) {
-            clear_outputs(coeffs);
+            clear_charpoly_nutation(coeffs);
             return BM_ERR_NONFINITE;
         }
     }
     if (isfinite(h) == 0) {
-        clear_outputs(coeffs);
+        clear_charpoly_nutation(coeffs);
         return BM_ERR_NONFINITE;
     }
     if (isfinite(eta) == 0) {
-        clear_outputs(coeffs);
+        clear_charpoly_nutation(coeffs);
         return BM_ERR_NONFINITE;
     }
     if (isfinite(kp) == 0) {
-        clear_outputs(coeffs);
+        clear_charpoly_nutation(coeffs);
         return BM_ERR_NONFINITE;
     }
     if (isfinite(kd) == 0) {
-        clear_outputs(coeffs);
+        clear_charpoly_nutation(coeffs);
         return BM_ERR_NONFINITE;
     }
     if (isfinite(knut) == 0) {
-        clear_outputs(coeffs);
+        clear_charpoly_nutation(coeffs);
         return BM_ERR_NONFINITE;
     }
     if (isfinite(tau1) == 0) {
-        clear_outputs(coeffs);
+        clear_charpoly_nutation(coeffs);
         return BM_ERR_NONFINITE;
     }
     if (isfinite(tau2) == 0) {
-        clear_outputs(coeffs);
+        clear_charpoly_nutation(coeffs);
         return BM_ERR_NONFINITE;
     }
     {
@@ -70,77 +70,77 @@ int bm_charpoly_nutation(const bm_real p[BM_NP], bm_real h, bm_real eta, bm_real
         const bm_real t273 = -Iz;
         /* Ix in [1e-4, 1e8] (inertia units) */
         if (!((Ix >= BM_I_MIN) && (Ix <= BM_I_MAX))) {
-            clear_outputs(coeffs);
+            clear_charpoly_nutation(coeffs);
             return BM_ERR_RANGE;
         }
         /* Iy in [1e-4, 1e8] (inertia units) */
         if (!((Iy >= BM_I_MIN) && (Iy <= BM_I_MAX))) {
-            clear_outputs(coeffs);
+            clear_charpoly_nutation(coeffs);
             return BM_ERR_RANGE;
         }
         /* Iz in [1e-4, 1e8] (inertia units) */
         if (!((Iz >= BM_I_MIN) && (Iz <= BM_I_MAX))) {
-            clear_outputs(coeffs);
+            clear_charpoly_nutation(coeffs);
             return BM_ERR_RANGE;
         }
         /* |Ixz| <= 1e8 (inertia units) */
         if (!(BM_FABS(Ixz) <= BM_I_MAX)) {
-            clear_outputs(coeffs);
+            clear_charpoly_nutation(coeffs);
             return BM_ERR_RANGE;
         }
         /* omega_0 in [1e-7, 1e-2] rad/s */
         if (!((omega_0 >= BM_OMEGA0_MIN) && (omega_0 <= BM_OMEGA0_MAX))) {
-            clear_outputs(coeffs);
+            clear_charpoly_nutation(coeffs);
             return BM_ERR_RANGE;
         }
         /* inertia (1) positive definite: Ix Iz - Ixz^2 > 0 */
-        if (!(t0 - t4 > BM_R(0.0))) {
-            clear_outputs(coeffs);
+        if (!((t0 - t4) > BM_R(0.0))) {
+            clear_charpoly_nutation(coeffs);
             return BM_ERR_INERTIA;
         }
         /* the triangle inequality of the principal moments (every rigid body does) */
-        if (!((Iy <= Ix + Iz) && (BM_R(4.0)*t4 + ((Ix + t273)*(Ix + t273)) <= (Iy*Iy)))) {
-            clear_outputs(coeffs);
+        if (!((Iy <= (Ix + Iz)) && (((BM_R(4.0)*t4) + (((Ix + t273)*(Ix + t273)))) <= ((Iy*Iy))))) {
+            clear_charpoly_nutation(coeffs);
             return BM_ERR_INERTIA;
         }
         /* smallest principal moment of (1) >= 1e-4 (inertia units) */
-        if (!(-t4 + (-BM_I_MIN + Ix)*(-BM_I_MIN - t273) >= BM_R(0.0))) {
-            clear_outputs(coeffs);
+        if (!(((-t4) + (((-BM_I_MIN) + Ix)*((-BM_I_MIN) - t273))) >= BM_R(0.0))) {
+            clear_charpoly_nutation(coeffs);
             return BM_ERR_RANGE;
         }
         /* |h| <= 1e5 (momentum units) */
         if (!(BM_FABS(h) <= BM_H_MAX)) {
-            clear_outputs(coeffs);
+            clear_charpoly_nutation(coeffs);
             return BM_ERR_RANGE;
         }
         /* |eta| <= 1 rad */
         if (!(BM_FABS(eta) <= BM_ETA_MAX)) {
-            clear_outputs(coeffs);
+            clear_charpoly_nutation(coeffs);
             return BM_ERR_RANGE;
         }
         /* |kp| <= 1e6 (torque/rad) */
         if (!(BM_FABS(kp) <= BM_KP_MAX)) {
-            clear_outputs(coeffs);
+            clear_charpoly_nutation(coeffs);
             return BM_ERR_RANGE;
         }
         /* |kd| <= 1e8 (torque s/rad) */
         if (!(BM_FABS(kd) <= BM_KD_MAX)) {
-            clear_outputs(coeffs);
+            clear_charpoly_nutation(coeffs);
             return BM_ERR_RANGE;
         }
         /* |knut| <= 1e10 (torque s/rad) */
         if (!(BM_FABS(knut) <= BM_KNUT_MAX)) {
-            clear_outputs(coeffs);
+            clear_charpoly_nutation(coeffs);
             return BM_ERR_RANGE;
         }
         /* tau1 = 0 or in [1e-6, 1e6] s */
         if (!((tau1 >= BM_R(0.0)) && (tau1 <= BM_TAU_MAX) && ((tau1 == BM_R(0.0)) || (tau1 >= BM_TAU_MIN)))) {
-            clear_outputs(coeffs);
+            clear_charpoly_nutation(coeffs);
             return BM_ERR_RANGE;
         }
         /* tau2 = 0 or in [1e-6, 1e6] s */
         if (!((tau2 >= BM_R(0.0)) && (tau2 <= BM_TAU_MAX) && ((tau2 == BM_R(0.0)) || (tau2 >= BM_TAU_MIN)))) {
-            clear_outputs(coeffs);
+            clear_charpoly_nutation(coeffs);
             return BM_ERR_RANGE;
         }
         {
@@ -416,20 +416,20 @@ int bm_charpoly_nutation(const bm_real p[BM_NP], bm_real h, bm_real eta, bm_real
             const bm_real t271 = t170*t173;
             const bm_real t272 = t271*tau1;
             coeffs[0] = t3 - t7;
-            coeffs[1] = t14*tau2 + t19 + t2 - t6 + t8 - t9;
-            coeffs[2] = t1 + t13*tau2 + t14 + t18 + t20 + t23*tau2 + t26 + t3*t38 + t30*tau2 + t34*tau2 + t37*tau2 - t42*tau2 - t45*tau2 - t47*tau2 - t5 - t50*tau2 - t53*tau2 + t58*tau2 - t59*t7 + t62*tau2 - t65*tau2 + t70 + t73*tau2 + t77*tau2 - t80;
-            coeffs[3] = t102*tau2 - t105*tau2 - t108*tau2 - t111*tau2 - t114*tau2 - t118*tau2 - t121*tau2 + t124*tau2 - t126*tau2 + t129 + t13 + t17 + t19*t28 + t2*t38 + t22*tau2 + t23 + t25 + t29*tau2 + t30 + t33*tau2 + t34 + t36*tau2 + t37 + t38*t8 - t41*tau2 - t42 - t44*tau2 - t45 - t46*tau2 - t47 - t49*tau2 - t50 - t52*tau2 - t53 + t57*tau2 + t58 - t59*t6 - t59*t9 + t61*tau2 + t62 - t64*tau2 - t65 + t69 + t72*tau2 + t73 + t76*tau2 + t77 - t79 + t81 + t82 - t83 + t87 + t90*tau2 + t95*tau2 + t99*tau2;
-            coeffs[4] = -t0*t134 + t1*t38 + t101*tau2 + t102 - t104*tau2 - t105 - t107*tau2 - t108 - t110*tau2 - t111 - t113*tau2 - t114 + t115*t131 - t117*tau2 - t118 + t12*t131 - t12*t144 - t120*tau2 - t121 + t123*tau2 + t124 - t125*tau2 - t126 + t128 - t131*t135 + t132 + t134*t140 - t134*t48 + t134*t51 + t138 - t139 + t141*t3 + t143*tau2 + t145 + t148*tau2 - t150*tau2 - t151*t7 + t153*tau2 - t155*tau2 + t158 + t161*tau2 + t165*tau2 + t168*tau2 + t169 + t172*tau2 - t175*tau2 + t177*tau2 - t179*tau2 + t18*t28 - t182*tau2 - t185*tau2 - t188*tau2 - t190*tau2 - t192*tau2 - t194*tau2 - t197*tau2 - t199*tau2 + t20*t28 + t202*tau2 - t204*tau2 + t206*tau2 + t208*tau2 + t211 + t213*tau2 + t22 + t24 + t26*t28 + t28*t70 - t28*t80 + t29 + t33 + t36 - t41 - t44 - t46 - t49 - t5*t59 - t52 + t57 + t61 - t64 + t68 + t72 + t76 - t78 + t86 + t89*tau2 + t90 + t94*tau2 + t95 + t98*tau2 + t99;
-            coeffs[5] = t101 - t104 - t107 - t110 - t113 - t117 - t120 + t123 - t125 + t127 + t129*t28 + t141*t2 + t141*t8 + t142*tau2 + t143 + t147*tau2 + t148 - t149*tau2 - t150 - t151*t6 - t151*t9 + t152*tau2 + t153 - t154*tau2 - t155 + t157 + t160*tau2 + t161 + t164*tau2 + t165 + t167*tau2 + t168 + t17*t28 + t171*tau2 + t172 - t174*tau2 - t175 + t176*tau2 + t177 - t178*tau2 - t179 - t181*tau2 - t182 - t184*tau2 - t185 - t187*tau2 - t188 - t189*tau2 - t190 - t191*tau2 - t192 - t193*tau2 - t194 - t196*tau2 - t197 - t198*tau2 - t199 + t201*tau2 + t202 - t203*tau2 - t204 + t205*tau2 + t206 + t207*tau2 + t208 + t210 + t212*tau2 + t213 + t214 + t216*tau2 + t219*tau2 + t220 + t223*tau2 - t226*tau2 - t229*tau2 - t232*tau2 + t235*tau2 - t237*tau2 - t240*tau2 - t243*tau2 + t245*tau2 - t247*tau2 + t25*t28 + t28*t69 - t28*t79 + t28*t81 + t28*t82 - t28*t83 + t28*t87 + t85 + t89 + t94 + t98;
-            coeffs[6] = Iz*t162*t248 + t1*t141 + t128*t28 + t132*t38 - t133*(t15*t15*t15)*t54 - t134*t67 + t135*t144*t28 - t136*t140*t162 - t138*t28 + t139*t59 + t142 + t145*t28 + t147 - t149 - t151*t5 + t152 - t154 + t156 + t158*t28 + t160 + t164 + t167 + t169*t28 + t171 - t174 + t176 - t178 - t181 - t184 - t187 - t189 - t191 - t193 - t195*t248 - t196 - t198 + t201 - t203 + t205 + t207 + t209 + t211*t28 + t212 + t215*tau2 + t216 + t218*tau2 + t219 + t222*tau2 + t223 - t225*tau2 - t226 - t228*tau2 - t229 - t231*tau2 - t232 + t234*tau2 + t235 - t236*tau2 - t237 - t239*tau2 + t24*t28 - t240 - t242*tau2 - t243 + t244*tau2 + t245 - t246*tau2 - t247 + t250*tau2 + t252*tau2 + t254*tau2 - t256*tau2 - t258*tau2 - t260*tau2 + t262*tau2 - t264*tau2 - t266*tau2 - t268*tau2 + t270*tau2 - t272*tau2 + t28*t68 - t28*t78 + t28*t86;
-            coeffs[7] = t127*t28 + t157*t28 + t210*t28 + t214*t28 + t215 + t218 + t220*t28 + t222 - t225 - t228 - t231 + t234 - t236 - t239 - t242 + t244 - t246 + t249*tau2 + t250 + t251*tau2 + t252 + t253*tau2 + t254 - t255*tau2 - t256 - t257*tau2 - t258 - t259*tau2 - t260 + t261*tau2 + t262 - t263*tau2 - t264 - t265*tau2 - t266 - t267*tau2 - t268 + t269*tau2 + t270 - t271*tau2 - t272 + t28*t85;
-            coeffs[8] = t156*t28 + t209*t28 + t249 + t251 + t253 - t255 - t257 - t259 + t261 - t263 - t265 - t267 + t269 - t271;
+            coeffs[1] = (t14*tau2) + t19 + t2 - t6 + t8 - t9;
+            coeffs[2] = t1 + (t13*tau2) + t14 + t18 + t20 + (t23*tau2) + t26 + (t3*t38) + (t30*tau2) + (t34*tau2) + (t37*tau2) - (t42*tau2) - (t45*tau2) - (t47*tau2) - t5 - (t50*tau2) - (t53*tau2) + (t58*tau2) - (t59*t7) + (t62*tau2) - (t65*tau2) + t70 + (t73*tau2) + (t77*tau2) - t80;
+            coeffs[3] = (t102*tau2) - (t105*tau2) - (t108*tau2) - (t111*tau2) - (t114*tau2) - (t118*tau2) - (t121*tau2) + (t124*tau2) - (t126*tau2) + t129 + t13 + t17 + (t19*t28) + (t2*t38) + (t22*tau2) + t23 + t25 + (t29*tau2) + t30 + (t33*tau2) + t34 + (t36*tau2) + t37 + (t38*t8) - (t41*tau2) - t42 - (t44*tau2) - t45 - (t46*tau2) - t47 - (t49*tau2) - t50 - (t52*tau2) - t53 + (t57*tau2) + t58 - (t59*t6) - (t59*t9) + (t61*tau2) + t62 - (t64*tau2) - t65 + t69 + (t72*tau2) + t73 + (t76*tau2) + t77 - t79 + t81 + t82 - t83 + t87 + (t90*tau2) + (t95*tau2) + (t99*tau2);
+            coeffs[4] = (-(t0*t134)) + (t1*t38) + (t101*tau2) + t102 - (t104*tau2) - t105 - (t107*tau2) - t108 - (t110*tau2) - t111 - (t113*tau2) - t114 + (t115*t131) - (t117*tau2) - t118 + (t12*t131) - (t12*t144) - (t120*tau2) - t121 + (t123*tau2) + t124 - (t125*tau2) - t126 + t128 - (t131*t135) + t132 + (t134*t140) - (t134*t48) + (t134*t51) + t138 - t139 + (t141*t3) + (t143*tau2) + t145 + (t148*tau2) - (t150*tau2) - (t151*t7) + (t153*tau2) - (t155*tau2) + t158 + (t161*tau2) + (t165*tau2) + (t168*tau2) + t169 + (t172*tau2) - (t175*tau2) + (t177*tau2) - (t179*tau2) + (t18*t28) - (t182*tau2) - (t185*tau2) - (t188*tau2) - (t190*tau2) - (t192*tau2) - (t194*tau2) - (t197*tau2) - (t199*tau2) + (t20*t28) + (t202*tau2) - (t204*tau2) + (t206*tau2) + (t208*tau2) + t211 + (t213*tau2) + t22 + t24 + (t26*t28) + (t28*t70) - (t28*t80) + t29 + t33 + t36 - t41 - t44 - t46 - t49 - (t5*t59) - t52 + t57 + t61 - t64 + t68 + t72 + t76 - t78 + t86 + (t89*tau2) + t90 + (t94*tau2) + t95 + (t98*tau2) + t99;
+            coeffs[5] = t101 - t104 - t107 - t110 - t113 - t117 - t120 + t123 - t125 + t127 + (t129*t28) + (t141*t2) + (t141*t8) + (t142*tau2) + t143 + (t147*tau2) + t148 - (t149*tau2) - t150 - (t151*t6) - (t151*t9) + (t152*tau2) + t153 - (t154*tau2) - t155 + t157 + (t160*tau2) + t161 + (t164*tau2) + t165 + (t167*tau2) + t168 + (t17*t28) + (t171*tau2) + t172 - (t174*tau2) - t175 + (t176*tau2) + t177 - (t178*tau2) - t179 - (t181*tau2) - t182 - (t184*tau2) - t185 - (t187*tau2) - t188 - (t189*tau2) - t190 - (t191*tau2) - t192 - (t193*tau2) - t194 - (t196*tau2) - t197 - (t198*tau2) - t199 + (t201*tau2) + t202 - (t203*tau2) - t204 + (t205*tau2) + t206 + (t207*tau2) + t208 + t210 + (t212*tau2) + t213 + t214 + (t216*tau2) + (t219*tau2) + t220 + (t223*tau2) - (t226*tau2) - (t229*tau2) - (t232*tau2) + (t235*tau2) - (t237*tau2) - (t240*tau2) - (t243*tau2) + (t245*tau2) - (t247*tau2) + (t25*t28) + (t28*t69) - (t28*t79) + (t28*t81) + (t28*t82) - (t28*t83) + (t28*t87) + t85 + t89 + t94 + t98;
+            coeffs[6] = (Iz*t162*t248) + (t1*t141) + (t128*t28) + (t132*t38) - (t133*(t15*t15*t15)*t54) - (t134*t67) + (t135*t144*t28) - (t136*t140*t162) - (t138*t28) + (t139*t59) + t142 + (t145*t28) + t147 - t149 - (t151*t5) + t152 - t154 + t156 + (t158*t28) + t160 + t164 + t167 + (t169*t28) + t171 - t174 + t176 - t178 - t181 - t184 - t187 - t189 - t191 - t193 - (t195*t248) - t196 - t198 + t201 - t203 + t205 + t207 + t209 + (t211*t28) + t212 + (t215*tau2) + t216 + (t218*tau2) + t219 + (t222*tau2) + t223 - (t225*tau2) - t226 - (t228*tau2) - t229 - (t231*tau2) - t232 + (t234*tau2) + t235 - (t236*tau2) - t237 - (t239*tau2) + (t24*t28) - t240 - (t242*tau2) - t243 + (t244*tau2) + t245 - (t246*tau2) - t247 + (t250*tau2) + (t252*tau2) + (t254*tau2) - (t256*tau2) - (t258*tau2) - (t260*tau2) + (t262*tau2) - (t264*tau2) - (t266*tau2) - (t268*tau2) + (t270*tau2) - (t272*tau2) + (t28*t68) - (t28*t78) + (t28*t86);
+            coeffs[7] = (t127*t28) + (t157*t28) + (t210*t28) + (t214*t28) + t215 + t218 + (t220*t28) + t222 - t225 - t228 - t231 + t234 - t236 - t239 - t242 + t244 - t246 + (t249*tau2) + t250 + (t251*tau2) + t252 + (t253*tau2) + t254 - (t255*tau2) - t256 - (t257*tau2) - t258 - (t259*tau2) - t260 + (t261*tau2) + t262 - (t263*tau2) - t264 - (t265*tau2) - t266 - (t267*tau2) - t268 + (t269*tau2) + t270 - (t271*tau2) - t272 + (t28*t85);
+            coeffs[8] = (t156*t28) + (t209*t28) + t249 + t251 + t253 - t255 - t257 - t259 + t261 - t263 - t265 - t267 + t269 - t271;
         }
     }
     /* finite inputs, non-finite result: overflow */
-    for (i = 0U; i < (size_t)(9); ++i) {
+    for (i = 0U; i < (size_t)9; ++i) {
         if (isfinite(coeffs[i]) == 0) {
-            clear_outputs(coeffs);
+            clear_charpoly_nutation(coeffs);
             return BM_ERR_OVERFLOW;
         }
     }

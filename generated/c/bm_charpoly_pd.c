@@ -8,11 +8,11 @@
 #include <math.h>
 #include "bias_momentum.h"
 
-static void clear_outputs(bm_real *coeffs)
+static void clear_charpoly_pd(bm_real *coeffs)
 {
     if (coeffs != NULL) {
         size_t i;
-        for (i = 0U; i < (size_t)(7); ++i) {
+        for (i = 0U; i < (size_t)7; ++i) {
             coeffs[i] = BM_R(0.0);
         }
     }
@@ -22,33 +22,33 @@ int bm_charpoly_pd(const bm_real p[BM_NP], bm_real h, bm_real eta, bm_real kp, b
 {
     size_t i;
     if ((p == NULL) || (coeffs == NULL)) {
-        clear_outputs(coeffs);
+        clear_charpoly_pd(coeffs);
         return BM_ERR_NULL;
     }
-    for (i = 0U; i < (size_t)(BM_NP); ++i) {
+    for (i = 0U; i < (size_t)BM_NP; ++i) {
         if (isfinite(p[i]) == 0) {
-            clear_outputs(coeffs);
+            clear_charpoly_pd(coeffs);
             return BM_ERR_NONFINITE;
         }
     }
     if (isfinite(h) == 0) {
-        clear_outputs(coeffs);
+        clear_charpoly_pd(coeffs);
         return BM_ERR_NONFINITE;
     }
     if (isfinite(eta) == 0) {
-        clear_outputs(coeffs);
+        clear_charpoly_pd(coeffs);
         return BM_ERR_NONFINITE;
     }
     if (isfinite(kp) == 0) {
-        clear_outputs(coeffs);
+        clear_charpoly_pd(coeffs);
         return BM_ERR_NONFINITE;
     }
     if (isfinite(kd) == 0) {
-        clear_outputs(coeffs);
+        clear_charpoly_pd(coeffs);
         return BM_ERR_NONFINITE;
     }
     if (isfinite(k) == 0) {
-        clear_outputs(coeffs);
+        clear_charpoly_pd(coeffs);
         return BM_ERR_NONFINITE;
     }
     {
@@ -62,67 +62,67 @@ int bm_charpoly_pd(const bm_real p[BM_NP], bm_real h, bm_real eta, bm_real kp, b
         const bm_real t102 = -Iz;
         /* Ix in [1e-4, 1e8] (inertia units) */
         if (!((Ix >= BM_I_MIN) && (Ix <= BM_I_MAX))) {
-            clear_outputs(coeffs);
+            clear_charpoly_pd(coeffs);
             return BM_ERR_RANGE;
         }
         /* Iy in [1e-4, 1e8] (inertia units) */
         if (!((Iy >= BM_I_MIN) && (Iy <= BM_I_MAX))) {
-            clear_outputs(coeffs);
+            clear_charpoly_pd(coeffs);
             return BM_ERR_RANGE;
         }
         /* Iz in [1e-4, 1e8] (inertia units) */
         if (!((Iz >= BM_I_MIN) && (Iz <= BM_I_MAX))) {
-            clear_outputs(coeffs);
+            clear_charpoly_pd(coeffs);
             return BM_ERR_RANGE;
         }
         /* |Ixz| <= 1e8 (inertia units) */
         if (!(BM_FABS(Ixz) <= BM_I_MAX)) {
-            clear_outputs(coeffs);
+            clear_charpoly_pd(coeffs);
             return BM_ERR_RANGE;
         }
         /* omega_0 in [1e-7, 1e-2] rad/s */
         if (!((omega_0 >= BM_OMEGA0_MIN) && (omega_0 <= BM_OMEGA0_MAX))) {
-            clear_outputs(coeffs);
+            clear_charpoly_pd(coeffs);
             return BM_ERR_RANGE;
         }
         /* inertia (1) positive definite: Ix Iz - Ixz^2 > 0 */
-        if (!(t0 - t2 > BM_R(0.0))) {
-            clear_outputs(coeffs);
+        if (!((t0 - t2) > BM_R(0.0))) {
+            clear_charpoly_pd(coeffs);
             return BM_ERR_INERTIA;
         }
         /* the triangle inequality of the principal moments (every rigid body does) */
-        if (!((Iy <= Ix + Iz) && (BM_R(4.0)*t2 + ((Ix + t102)*(Ix + t102)) <= (Iy*Iy)))) {
-            clear_outputs(coeffs);
+        if (!((Iy <= (Ix + Iz)) && (((BM_R(4.0)*t2) + (((Ix + t102)*(Ix + t102)))) <= ((Iy*Iy))))) {
+            clear_charpoly_pd(coeffs);
             return BM_ERR_INERTIA;
         }
         /* smallest principal moment of (1) >= 1e-4 (inertia units) */
-        if (!(-t2 + (-BM_I_MIN + Ix)*(-BM_I_MIN - t102) >= BM_R(0.0))) {
-            clear_outputs(coeffs);
+        if (!(((-t2) + (((-BM_I_MIN) + Ix)*((-BM_I_MIN) - t102))) >= BM_R(0.0))) {
+            clear_charpoly_pd(coeffs);
             return BM_ERR_RANGE;
         }
         /* |h| <= 1e5 (momentum units) */
         if (!(BM_FABS(h) <= BM_H_MAX)) {
-            clear_outputs(coeffs);
+            clear_charpoly_pd(coeffs);
             return BM_ERR_RANGE;
         }
         /* |eta| <= 1 rad */
         if (!(BM_FABS(eta) <= BM_ETA_MAX)) {
-            clear_outputs(coeffs);
+            clear_charpoly_pd(coeffs);
             return BM_ERR_RANGE;
         }
         /* |kp| <= 1e6 (torque/rad) */
         if (!(BM_FABS(kp) <= BM_KP_MAX)) {
-            clear_outputs(coeffs);
+            clear_charpoly_pd(coeffs);
             return BM_ERR_RANGE;
         }
         /* |kd| <= 1e8 (torque s/rad) */
         if (!(BM_FABS(kd) <= BM_KD_MAX)) {
-            clear_outputs(coeffs);
+            clear_charpoly_pd(coeffs);
             return BM_ERR_RANGE;
         }
         /* |k| <= 1e4 */
         if (!(BM_FABS(k) <= BM_K_MAX)) {
-            clear_outputs(coeffs);
+            clear_charpoly_pd(coeffs);
             return BM_ERR_RANGE;
         }
         {
@@ -227,18 +227,18 @@ int bm_charpoly_pd(const bm_real p[BM_NP], bm_real h, bm_real eta, bm_real kp, b
             const bm_real t100 = kp*t80;
             const bm_real t101 = t100*t52;
             coeffs[0] = t1 - t3;
-            coeffs[1] = t4*t6 + t9;
-            coeffs[2] = -Ix*t19 + Ix*t32 - Iz*t19 - t0*t20 - t0*t46 + t1*t17 + t10*t6 + t11 + t12*t13 - t13*t35 + t14*t15 + t14*t41 + t16*t2 - t16*t29 - t20*t21 + t20*t39 - t22*t55 + t23*t24 + t27*t28 + t27*t50 - t3*t33 + t33*t34 + t38 - t4*t49 + t43 + t44*t45 + t46*t54 - t47*t48 - t51 - t53;
-            coeffs[3] = -Ix*t64 + Iz*t64 + kd*t61 - t0*t66 - t10*t49 + t13*t9 + t16*t62 - t18*t25 + t24*t57 + t25*t32 + t25*t68 - t25*t70 + t28*t59 + t4*t69 - t4*t73 - t4*t74 + t42*t57 + t45*t65 - t48*t67 + t50*t59 - t52*t57 + t54*t66 - t55*t56 - t62*t72 - t63*t71 + t63*t75;
-            coeffs[4] = -Ix*t83 - Ix*t85 + Iz*t83 - Iz*t85 - t0*t86 + t1*t76 + t10*t69 - t10*t73 - t10*t74 + t11*t13 + t12*t76 + t13*t38 + t13*t47*t92 - t13*t51 + t15*t81 + t16*t32 + t16*t79 + t17*t43 - t18*t58 + t2*t77 - t21*t86 - t22*t90 - t25*t93 + BM_R(2.0)*t27*t88 - t29*t77 - BM_R(2.0)*t3*t76 + t33*t53 + BM_R(3.0)*t34*t76 - t35*t76 + t39*t86 - t4*t89 + t41*t81 - t44*t91 - t46*t94 + t58*t68 - t58*t70 - t71*t82 - t72*t79 + t75*t82 + t78 + t87;
-            coeffs[5] = Ix*Ixz*kd*t7*t76 + Ix*Iy*kd*t5*t76 - Ix*t52*t97 + BM_R(2.0)*Ixz*Iz*k*kp*t5*t80 + BM_R(3.0)*Ixz*h*k*kp*t13*t31 + BM_R(2.0)*Ixz*h*k*kp*t13*t36 + Iy*h*k*kp*t13*t5*t7 + Iz*h*kd*t31*t80 + BM_R(2.0)*Iz*h*kd*t36*t80 + kd*t13*t30*t31*t5 + kd*t13*t30*t60 + kd*t29*t5*t76 - t10*t89 - t25*t84 - t25*t95 - t4*t99 - t47*t96 - t56*t90 - t58*t93 - t62*t96 - t65*t91 - t66*t94 - t97*t98;
-            coeffs[6] = -Ix*t101 + Iz*t101 + kp*t75*t81 - t10*t99 - t100*t98 + t13*t78 + t13*t87 + t29*t58*t76 - t58*t84 - t58*t95 + t67*t77 - t67*t96 + t77*t79 - t79*t96;
+            coeffs[1] = (t4*t6) + t9;
+            coeffs[2] = (-(Ix*t19)) + (Ix*t32) - (Iz*t19) - (t0*t20) - (t0*t46) + (t1*t17) + (t10*t6) + t11 + (t12*t13) - (t13*t35) + (t14*t15) + (t14*t41) + (t16*t2) - (t16*t29) - (t20*t21) + (t20*t39) - (t22*t55) + (t23*t24) + (t27*t28) + (t27*t50) - (t3*t33) + (t33*t34) + t38 - (t4*t49) + t43 + (t44*t45) + (t46*t54) - (t47*t48) - t51 - t53;
+            coeffs[3] = (-(Ix*t64)) + (Iz*t64) + (kd*t61) - (t0*t66) - (t10*t49) + (t13*t9) + (t16*t62) - (t18*t25) + (t24*t57) + (t25*t32) + (t25*t68) - (t25*t70) + (t28*t59) + (t4*t69) - (t4*t73) - (t4*t74) + (t42*t57) + (t45*t65) - (t48*t67) + (t50*t59) - (t52*t57) + (t54*t66) - (t55*t56) - (t62*t72) - (t63*t71) + (t63*t75);
+            coeffs[4] = (-(Ix*t83)) - (Ix*t85) + (Iz*t83) - (Iz*t85) - (t0*t86) + (t1*t76) + (t10*t69) - (t10*t73) - (t10*t74) + (t11*t13) + (t12*t76) + (t13*t38) + (t13*t47*t92) - (t13*t51) + (t15*t81) + (t16*t32) + (t16*t79) + (t17*t43) - (t18*t58) + (t2*t77) - (t21*t86) - (t22*t90) - (t25*t93) + (BM_R(2.0)*t27*t88) - (t29*t77) - (BM_R(2.0)*t3*t76) + (t33*t53) + (BM_R(3.0)*t34*t76) - (t35*t76) + (t39*t86) - (t4*t89) + (t41*t81) - (t44*t91) - (t46*t94) + (t58*t68) - (t58*t70) - (t71*t82) - (t72*t79) + (t75*t82) + t78 + t87;
+            coeffs[5] = (Ix*Ixz*kd*t7*t76) + (Ix*Iy*kd*t5*t76) - (Ix*t52*t97) + (BM_R(2.0)*Ixz*Iz*k*kp*t5*t80) + (BM_R(3.0)*Ixz*h*k*kp*t13*t31) + (BM_R(2.0)*Ixz*h*k*kp*t13*t36) + (Iy*h*k*kp*t13*t5*t7) + (Iz*h*kd*t31*t80) + (BM_R(2.0)*Iz*h*kd*t36*t80) + (kd*t13*t30*t31*t5) + (kd*t13*t30*t60) + (kd*t29*t5*t76) - (t10*t89) - (t25*t84) - (t25*t95) - (t4*t99) - (t47*t96) - (t56*t90) - (t58*t93) - (t62*t96) - (t65*t91) - (t66*t94) - (t97*t98);
+            coeffs[6] = (-(Ix*t101)) + (Iz*t101) + (kp*t75*t81) - (t10*t99) - (t100*t98) + (t13*t78) + (t13*t87) + (t29*t58*t76) - (t58*t84) - (t58*t95) + (t67*t77) - (t67*t96) + (t77*t79) - (t79*t96);
         }
     }
     /* finite inputs, non-finite result: overflow */
-    for (i = 0U; i < (size_t)(7); ++i) {
+    for (i = 0U; i < (size_t)7; ++i) {
         if (isfinite(coeffs[i]) == 0) {
-            clear_outputs(coeffs);
+            clear_charpoly_pd(coeffs);
             return BM_ERR_OVERFLOW;
         }
     }

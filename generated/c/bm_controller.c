@@ -13,7 +13,7 @@
 static void ctrl_clear_memory(bm_ctrl_state *st)
 {
     size_t i;
-    for (i = 0U; i < (size_t)(BM_CTRL_NMEM); ++i) {
+    for (i = 0U; i < (size_t)BM_CTRL_NMEM; ++i) {
         st->mem[i] = BM_R(0.0);
     }
     st->hdot_last = BM_R(0.0);
@@ -22,7 +22,7 @@ static void ctrl_clear_memory(bm_ctrl_state *st)
 static void ctrl_clear(bm_ctrl_state *st)
 {
     size_t i;
-    for (i = 0U; i < (size_t)(BM_CTRL_NCOEF); ++i) {
+    for (i = 0U; i < (size_t)BM_CTRL_NCOEF; ++i) {
         st->coef[i] = BM_R(0.0);
     }
     ctrl_clear_memory(st);
@@ -91,8 +91,8 @@ int bm_ctrl_validate(const bm_ctrl_params *prm)
         if (!((hdot_max <= BM_TORQUE_MAX) && (hdot_max > BM_R(0.0)))) {
             return BM_ERR_PARAM;
         }
-        /* 0 <= omega_pw dt < 3 (prewarp below Nyquist) */
-        if (!((omega_pw >= BM_R(0.0)) && (dt*omega_pw < BM_CTRL_PREWARP_MAX))) {
+        /* omega_pw = 0 or 1e-6 <= omega_pw dt < 3 (prewarp below Nyquist; a smaller nonzero omega_pw, a denormal one, would make tan(omega_pw dt / 2) underflow) */
+        if (!((omega_pw >= BM_R(0.0)) && ((dt*omega_pw) < BM_CTRL_PREWARP_MAX) && ((omega_pw == BM_R(0.0)) || ((dt*omega_pw) >= BM_CTRL_PREWARP_MIN)))) {
             return BM_ERR_PARAM;
         }
     }
@@ -134,27 +134,27 @@ int bm_ctrl_init(const bm_ctrl_params *prm, bm_ctrl_state *st)
                 const bm_real t0 = BM_R(2.0)*tau_d;
                 const bm_real t1 = (BM_R(1.0)/((dt + t0)));
                 const bm_real t2 = dt*kp;
-                const bm_real t3 = BM_R(2.0)*kd + kp*t0;
+                const bm_real t3 = (BM_R(2.0)*kd) + (kp*t0);
                 const bm_real t4 = c_nut*tau1;
                 const bm_real t5 = c_nut*tau2;
                 const bm_real t6 = BM_R(1.0)/((t4 + BM_R(1.0))*(t5 + BM_R(1.0)));
                 const bm_real t7 = c_nut*knut*t6;
                 coef[0] = k; /* k */
                 coef[1] = t1*(t2 + t3); /* pd_b0 */
-                coef[2] = -t1*(-t2 + t3); /* pd_b1 */
+                coef[2] = -t1*((-t2) + t3); /* pd_b1 */
                 coef[3] = t1*(dt - t0); /* pd_a1 */
                 coef[4] = t7; /* nut_b0 */
                 coef[5] = -t7; /* nut_b2 */
-                coef[6] = -BM_R(2.0)*t6*((c_nut*c_nut)*tau1*tau2 + (-BM_R(1.0))); /* nut_a1 */
-                coef[7] = t6*(t4 + (-BM_R(1.0)))*(t5 + (-BM_R(1.0))); /* nut_a2 */
+                coef[6] = -BM_R(2.0)*t6*(((c_nut*c_nut)*tau1*tau2) - BM_R(1.0)); /* nut_a1 */
+                coef[7] = t6*(t4 - BM_R(1.0))*(t5 - BM_R(1.0)); /* nut_a2 */
             }
         }
-        for (i = 0U; i < (size_t)(BM_CTRL_NCOEF); ++i) {
+        for (i = 0U; i < (size_t)BM_CTRL_NCOEF; ++i) {
             if (isfinite(coef[i]) == 0) {
                 return BM_ERR_OVERFLOW;
             }
         }
-        for (i = 0U; i < (size_t)(BM_CTRL_NCOEF); ++i) {
+        for (i = 0U; i < (size_t)BM_CTRL_NCOEF; ++i) {
             st->coef[i] = coef[i];
         }
     }
@@ -220,23 +220,23 @@ int bm_ctrl_step(const bm_ctrl_params *prm, bm_ctrl_state *st,
             const bm_real pd_w1 = st->mem[0];
             const bm_real nut_w1 = st->mem[1];
             const bm_real nut_w2 = st->mem[2];
-            const bm_real t0 = k*phi + theta - theta_ref;
-            const bm_real t1 = pd_b0*t0 + pd_w1;
-            const bm_real t2 = nut_b0*phi + nut_w1;
+            const bm_real t0 = (k*phi) + theta - theta_ref;
+            const bm_real t1 = (pd_b0*t0) + pd_w1;
+            const bm_real t2 = (nut_b0*phi) + nut_w1;
             hdot_lin = t1 + t2;
-            mem_next[0] = -pd_a1*t1 + pd_b1*t0;
-            mem_next[1] = -nut_a1*t2 + nut_w2;
-            mem_next[2] = -nut_a2*t2 + nut_b2*phi;
+            mem_next[0] = (-(pd_a1*t1)) + (pd_b1*t0);
+            mem_next[1] = (-(nut_a1*t2)) + nut_w2;
+            mem_next[2] = (-(nut_a2*t2)) + (nut_b2*phi);
         }
         if (isfinite(hdot_lin) == 0) {
             return BM_ERR_OVERFLOW;
         }
-        for (i = 0U; i < (size_t)(BM_CTRL_NMEM); ++i) {
+        for (i = 0U; i < (size_t)BM_CTRL_NMEM; ++i) {
             if (isfinite(mem_next[i]) == 0) {
                 return BM_ERR_OVERFLOW;
             }
         }
-        for (i = 0U; i < (size_t)(BM_CTRL_NMEM); ++i) {
+        for (i = 0U; i < (size_t)BM_CTRL_NMEM; ++i) {
             st->mem[i] = mem_next[i];
         }
         /* saturation: clip the command, keep the sections' linear memory */

@@ -8,11 +8,11 @@
 #include <math.h>
 #include "bias_momentum.h"
 
-static void clear_outputs(bm_real *xdot)
+static void clear_dynamics(bm_real *xdot)
 {
     if (xdot != NULL) {
         size_t i;
-        for (i = 0U; i < (size_t)(BM_NX); ++i) {
+        for (i = 0U; i < (size_t)BM_NX; ++i) {
             xdot[i] = BM_R(0.0);
         }
     }
@@ -22,24 +22,24 @@ int bm_dynamics(const bm_real p[BM_NP], const bm_real x[BM_NX], const bm_real u[
 {
     size_t i;
     if ((p == NULL) || (x == NULL) || (u == NULL) || (xdot == NULL)) {
-        clear_outputs(xdot);
+        clear_dynamics(xdot);
         return BM_ERR_NULL;
     }
-    for (i = 0U; i < (size_t)(BM_NP); ++i) {
+    for (i = 0U; i < (size_t)BM_NP; ++i) {
         if (isfinite(p[i]) == 0) {
-            clear_outputs(xdot);
+            clear_dynamics(xdot);
             return BM_ERR_NONFINITE;
         }
     }
-    for (i = 0U; i < (size_t)(BM_NX); ++i) {
+    for (i = 0U; i < (size_t)BM_NX; ++i) {
         if (isfinite(x[i]) == 0) {
-            clear_outputs(xdot);
+            clear_dynamics(xdot);
             return BM_ERR_NONFINITE;
         }
     }
-    for (i = 0U; i < (size_t)(BM_NU); ++i) {
+    for (i = 0U; i < (size_t)BM_NU; ++i) {
         if (isfinite(u[i]) == 0) {
-            clear_outputs(xdot);
+            clear_dynamics(xdot);
             return BM_ERR_NONFINITE;
         }
     }
@@ -64,149 +64,149 @@ int bm_dynamics(const bm_real p[BM_NP], const bm_real x[BM_NX], const bm_real u[
         const bm_real Tz = u[4];
         const bm_real t1 = BM_COS(phi);
         const bm_real t8 = (Ixz*Ixz);
-        const bm_real t9 = Ix*Iz - t8;
+        const bm_real t9 = (Ix*Iz) - t8;
         const bm_real t19 = -Iz;
         /* Ix in [1e-4, 1e8] (inertia units) */
         if (!((Ix >= BM_I_MIN) && (Ix <= BM_I_MAX))) {
-            clear_outputs(xdot);
+            clear_dynamics(xdot);
             return BM_ERR_RANGE;
         }
         /* Iy in [1e-4, 1e8] (inertia units) */
         if (!((Iy >= BM_I_MIN) && (Iy <= BM_I_MAX))) {
-            clear_outputs(xdot);
+            clear_dynamics(xdot);
             return BM_ERR_RANGE;
         }
         /* Iz in [1e-4, 1e8] (inertia units) */
         if (!((Iz >= BM_I_MIN) && (Iz <= BM_I_MAX))) {
-            clear_outputs(xdot);
+            clear_dynamics(xdot);
             return BM_ERR_RANGE;
         }
         /* |Ixz| <= 1e8 (inertia units) */
         if (!(BM_FABS(Ixz) <= BM_I_MAX)) {
-            clear_outputs(xdot);
+            clear_dynamics(xdot);
             return BM_ERR_RANGE;
         }
         /* omega_0 in [1e-7, 1e-2] rad/s */
         if (!((omega_0 >= BM_OMEGA0_MIN) && (omega_0 <= BM_OMEGA0_MAX))) {
-            clear_outputs(xdot);
+            clear_dynamics(xdot);
             return BM_ERR_RANGE;
         }
         /* inertia (1) positive definite: Ix Iz - Ixz^2 > 0 */
         if (!(t9 > BM_R(0.0))) {
-            clear_outputs(xdot);
+            clear_dynamics(xdot);
             return BM_ERR_INERTIA;
         }
         /* the triangle inequality of the principal moments (every rigid body does) */
-        if (!((Iy <= Ix + Iz) && (BM_R(4.0)*t8 + ((Ix + t19)*(Ix + t19)) <= (Iy*Iy)))) {
-            clear_outputs(xdot);
+        if (!((Iy <= (Ix + Iz)) && (((BM_R(4.0)*t8) + (((Ix + t19)*(Ix + t19)))) <= ((Iy*Iy))))) {
+            clear_dynamics(xdot);
             return BM_ERR_INERTIA;
         }
         /* smallest principal moment of (1) >= 1e-4 (inertia units) */
-        if (!(-t8 + (-BM_I_MIN + Ix)*(-BM_I_MIN - t19) >= BM_R(0.0))) {
-            clear_outputs(xdot);
+        if (!(((-t8) + (((-BM_I_MIN) + Ix)*((-BM_I_MIN) - t19))) >= BM_R(0.0))) {
+            clear_dynamics(xdot);
             return BM_ERR_RANGE;
         }
         /* |h| <= 1e5 (momentum units) */
         if (!(BM_FABS(h) <= BM_H_MAX)) {
-            clear_outputs(xdot);
+            clear_dynamics(xdot);
             return BM_ERR_RANGE;
         }
         /* |eta| <= 1 rad */
         if (!(BM_FABS(eta) <= BM_ETA_MAX)) {
-            clear_outputs(xdot);
+            clear_dynamics(xdot);
             return BM_ERR_RANGE;
         }
         /* |psi| <= 4 pi rad */
         if (!(BM_FABS(psi) <= BM_ANGLE_MAX)) {
-            clear_outputs(xdot);
+            clear_dynamics(xdot);
             return BM_ERR_RANGE;
         }
         /* |phi| <= 4 pi rad */
         if (!(BM_FABS(phi) <= BM_ANGLE_MAX)) {
-            clear_outputs(xdot);
+            clear_dynamics(xdot);
             return BM_ERR_RANGE;
         }
         /* |theta| <= 4 pi rad */
         if (!(BM_FABS(theta) <= BM_ANGLE_MAX)) {
-            clear_outputs(xdot);
+            clear_dynamics(xdot);
             return BM_ERR_RANGE;
         }
         /* |wx| <= 10 rad/s */
         if (!(BM_FABS(wx) <= BM_RATE_MAX)) {
-            clear_outputs(xdot);
+            clear_dynamics(xdot);
             return BM_ERR_RANGE;
         }
         /* |wy| <= 10 rad/s */
         if (!(BM_FABS(wy) <= BM_RATE_MAX)) {
-            clear_outputs(xdot);
+            clear_dynamics(xdot);
             return BM_ERR_RANGE;
         }
         /* |wz| <= 10 rad/s */
         if (!(BM_FABS(wz) <= BM_RATE_MAX)) {
-            clear_outputs(xdot);
+            clear_dynamics(xdot);
             return BM_ERR_RANGE;
         }
         /* |h_dot| <= 1e4 (torque units) */
         if (!(BM_FABS(h_dot) <= BM_TORQUE_MAX)) {
-            clear_outputs(xdot);
+            clear_dynamics(xdot);
             return BM_ERR_RANGE;
         }
         /* |eta_dot| <= 10 rad/s */
         if (!(BM_FABS(eta_dot) <= BM_RATE_MAX)) {
-            clear_outputs(xdot);
+            clear_dynamics(xdot);
             return BM_ERR_RANGE;
         }
         /* |Tx| <= 1e4 (torque units) */
         if (!(BM_FABS(Tx) <= BM_TORQUE_MAX)) {
-            clear_outputs(xdot);
+            clear_dynamics(xdot);
             return BM_ERR_RANGE;
         }
         /* |Ty| <= 1e4 (torque units) */
         if (!(BM_FABS(Ty) <= BM_TORQUE_MAX)) {
-            clear_outputs(xdot);
+            clear_dynamics(xdot);
             return BM_ERR_RANGE;
         }
         /* |Tz| <= 1e4 (torque units) */
         if (!(BM_FABS(Tz) <= BM_TORQUE_MAX)) {
-            clear_outputs(xdot);
+            clear_dynamics(xdot);
             return BM_ERR_RANGE;
         }
         /* Euler-angle singularity: |cos(phi)| < BM_COS_PHI_MIN (1e-06) */
         if (!(BM_FABS(t1) >= BM_COS_PHI_MIN)) {
-            clear_outputs(xdot);
+            clear_dynamics(xdot);
             return BM_ERR_SINGULAR;
         }
         {
             const bm_real t0 = BM_SIN(phi);
             const bm_real t2 = BM_SIN(psi);
             const bm_real t3 = omega_0*t1;
-            const bm_real t4 = -t2*t3 + wy;
+            const bm_real t4 = (-(t2*t3)) + wy;
             const bm_real t5 = BM_COS(psi);
-            const bm_real t6 = -t3*t5 + wz;
-            const bm_real t7 = (t2*t4 + t5*t6)/t1;
+            const bm_real t6 = (-(t3*t5)) + wz;
+            const bm_real t7 = ((t2*t4) + (t5*t6))/t1;
             const bm_real t10 = (BM_R(1.0)/(t9));
             const bm_real t11 = BM_SIN(eta);
             const bm_real t12 = BM_COS(eta);
             const bm_real t13 = h*t12;
-            const bm_real t14 = -Ixz*wx + Iz*wz + t13;
-            const bm_real t15 = t10*(-Iy*wy*wz - Tx + eta_dot*t13 + h_dot*t11 + t14*wy);
+            const bm_real t14 = (-(Ixz*wx)) + (Iz*wz) + t13;
+            const bm_real t15 = t10*((-(Iy*wy*wz)) - Tx + (eta_dot*t13) + (h_dot*t11) + (t14*wy));
             const bm_real t16 = h*t11;
-            const bm_real t17 = Ix*wx - Ixz*wz + t16;
-            const bm_real t18 = t10*(Iy*wx*wy - Tz - eta_dot*t16 + h_dot*t12 - t17*wy);
-            xdot[0] = omega_0*t0 + t0*t7 + wx;
-            xdot[1] = -t2*t6 + t4*t5;
+            const bm_real t17 = (Ix*wx) - (Ixz*wz) + t16;
+            const bm_real t18 = t10*((Iy*wx*wy) - Tz - (eta_dot*t16) + (h_dot*t12) - (t17*wy));
+            xdot[0] = (omega_0*t0) + (t0*t7) + wx;
+            xdot[1] = (-(t2*t6)) + (t4*t5);
             xdot[2] = t7;
-            xdot[3] = -Ixz*t18 - Iz*t15;
-            xdot[4] = -(-Ty - t14*wx + t17*wz)/Iy;
-            xdot[5] = -Ix*t18 - Ixz*t15;
+            xdot[3] = (-(Ixz*t18)) - (Iz*t15);
+            xdot[4] = -((-Ty) - (t14*wx) + (t17*wz))/Iy;
+            xdot[5] = (-(Ix*t18)) - (Ixz*t15);
             xdot[6] = h_dot;
             xdot[7] = eta_dot;
         }
     }
     /* finite inputs, non-finite result: overflow */
-    for (i = 0U; i < (size_t)(BM_NX); ++i) {
+    for (i = 0U; i < (size_t)BM_NX; ++i) {
         if (isfinite(xdot[i]) == 0) {
-            clear_outputs(xdot);
+            clear_dynamics(xdot);
             return BM_ERR_OVERFLOW;
         }
     }

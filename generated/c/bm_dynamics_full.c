@@ -8,11 +8,11 @@
 #include <math.h>
 #include "bias_momentum.h"
 
-static void clear_outputs(bm_real *xdot)
+static void clear_dynamics_full(bm_real *xdot)
 {
     if (xdot != NULL) {
         size_t i;
-        for (i = 0U; i < (size_t)(BM_NX); ++i) {
+        for (i = 0U; i < (size_t)BM_NX; ++i) {
             xdot[i] = BM_R(0.0);
         }
     }
@@ -22,24 +22,24 @@ int bm_dynamics_full(const bm_real pf[BM_NPF], const bm_real x[BM_NX], const bm_
 {
     size_t i;
     if ((pf == NULL) || (x == NULL) || (u == NULL) || (xdot == NULL)) {
-        clear_outputs(xdot);
+        clear_dynamics_full(xdot);
         return BM_ERR_NULL;
     }
-    for (i = 0U; i < (size_t)(BM_NPF); ++i) {
+    for (i = 0U; i < (size_t)BM_NPF; ++i) {
         if (isfinite(pf[i]) == 0) {
-            clear_outputs(xdot);
+            clear_dynamics_full(xdot);
             return BM_ERR_NONFINITE;
         }
     }
-    for (i = 0U; i < (size_t)(BM_NX); ++i) {
+    for (i = 0U; i < (size_t)BM_NX; ++i) {
         if (isfinite(x[i]) == 0) {
-            clear_outputs(xdot);
+            clear_dynamics_full(xdot);
             return BM_ERR_NONFINITE;
         }
     }
-    for (i = 0U; i < (size_t)(BM_NU); ++i) {
+    for (i = 0U; i < (size_t)BM_NU; ++i) {
         if (isfinite(u[i]) == 0) {
-            clear_outputs(xdot);
+            clear_dynamics_full(xdot);
             return BM_ERR_NONFINITE;
         }
     }
@@ -67,15 +67,15 @@ int bm_dynamics_full(const bm_real pf[BM_NPF], const bm_real x[BM_NX], const bm_
         const bm_real Tz = u[4];
         const bm_real t1 = BM_COS(phi);
         const bm_real t8 = Ixz*Iyz;
-        const bm_real t9 = Ixy*Iz + t8;
+        const bm_real t9 = (Ixy*Iz) + t8;
         const bm_real t10 = (Iyz*Iyz);
         const bm_real t11 = (Ixy*Ixy);
         const bm_real t12 = (Ixz*Ixz);
         const bm_real t13 = Ixy*Iyz;
-        const bm_real t30 = Ixz*Iy + t13;
-        const bm_real t34 = Iy*Iz - t10;
-        const bm_real t36 = Ix*Iz - t12;
-        const bm_real t38 = Ix*Iy - t11;
+        const bm_real t30 = (Ixz*Iy) + t13;
+        const bm_real t34 = (Iy*Iz) - t10;
+        const bm_real t36 = (Ix*Iz) - t12;
+        const bm_real t38 = (Ix*Iy) - t11;
         const bm_real t39 = Ix + Iy + Iz;
         const bm_real t40 = Ixz*t30;
         const bm_real t41 = -t9;
@@ -83,180 +83,180 @@ int bm_dynamics_full(const bm_real pf[BM_NPF], const bm_real x[BM_NX], const bm_
         const bm_real t43 = ((BM_R(1.0)/BM_R(2.0)))*Ix;
         const bm_real t44 = ((BM_R(1.0)/BM_R(2.0)))*Iz;
         const bm_real t45 = t43 + t44;
-        const bm_real t46 = -t42 + t45;
+        const bm_real t46 = (-t42) + t45;
         const bm_real t47 = t42 + t43 - t44;
         const bm_real t48 = t42 - t43 + t44;
-        const bm_real t49 = t10 - t46*t47;
+        const bm_real t49 = t10 - (t46*t47);
         const bm_real t50 = t11 + t12;
-        const bm_real t51 = -Ix*Iy - Ix*Iz - Iy*Iz + t10 + t50;
+        const bm_real t51 = (-(Ix*Iy)) - (Ix*Iz) - (Iy*Iz) + t10 + t50;
         /* Ix in [1e-4, 1e8] (inertia units) */
         if (!((Ix >= BM_I_MIN) && (Ix <= BM_I_MAX))) {
-            clear_outputs(xdot);
+            clear_dynamics_full(xdot);
             return BM_ERR_RANGE;
         }
         /* Iy in [1e-4, 1e8] (inertia units) */
         if (!((Iy >= BM_I_MIN) && (Iy <= BM_I_MAX))) {
-            clear_outputs(xdot);
+            clear_dynamics_full(xdot);
             return BM_ERR_RANGE;
         }
         /* Iz in [1e-4, 1e8] (inertia units) */
         if (!((Iz >= BM_I_MIN) && (Iz <= BM_I_MAX))) {
-            clear_outputs(xdot);
+            clear_dynamics_full(xdot);
             return BM_ERR_RANGE;
         }
         /* |Ixz| <= 1e8 (inertia units) */
         if (!(BM_FABS(Ixz) <= BM_I_MAX)) {
-            clear_outputs(xdot);
+            clear_dynamics_full(xdot);
             return BM_ERR_RANGE;
         }
         /* omega_0 in [1e-7, 1e-2] rad/s */
         if (!((omega_0 >= BM_OMEGA0_MIN) && (omega_0 <= BM_OMEGA0_MAX))) {
-            clear_outputs(xdot);
+            clear_dynamics_full(xdot);
             return BM_ERR_RANGE;
         }
         /* |Ixy| <= 1e8 (inertia units) */
         if (!(BM_FABS(Ixy) <= BM_I_MAX)) {
-            clear_outputs(xdot);
+            clear_dynamics_full(xdot);
             return BM_ERR_RANGE;
         }
         /* |Iyz| <= 1e8 (inertia units) */
         if (!(BM_FABS(Iyz) <= BM_I_MAX)) {
-            clear_outputs(xdot);
+            clear_dynamics_full(xdot);
             return BM_ERR_RANGE;
         }
         /* gg in [0, 1] (gravity-gradient scale: 0 the paper's model, 1 physical) */
         if (!((gg >= BM_R(0.0)) && (gg <= BM_R(1.0)))) {
-            clear_outputs(xdot);
+            clear_dynamics_full(xdot);
             return BM_ERR_RANGE;
         }
         /* full inertia tensor positive definite (trace, principal 2x2 minors, determinant > 0) */
-        if (!((t39 > BM_R(0.0)) && (t34 + t36 + t38 > BM_R(0.0)) && (Ix*t34 + Ixy*t41 - t40 > BM_R(0.0)))) {
-            clear_outputs(xdot);
+        if (!((t39 > BM_R(0.0)) && ((t34 + t36 + t38) > BM_R(0.0)) && (((Ix*t34) + (Ixy*t41) - t40) > BM_R(0.0)))) {
+            clear_dynamics_full(xdot);
             return BM_ERR_INERTIA;
         }
         /* the triangle inequality of the principal moments of the full tensor: (tr I / 2) E - I positive semidefinite */
-        if (!((t42 + t45 >= BM_R(0.0)) && (t46*t48 + t47*t48 - t49 - t50 >= BM_R(0.0)) && (-Ixy*(Ixy*t47 - t8) + Ixz*(-Ixz*t46 + t13) - t48*t49 >= BM_R(0.0)))) {
-            clear_outputs(xdot);
+        if (!(((t42 + t45) >= BM_R(0.0)) && (((t46*t48) + (t47*t48) - t49 - t50) >= BM_R(0.0)) && (((-(Ixy*((Ixy*t47) - t8))) + (Ixz*((-(Ixz*t46)) + t13)) - (t48*t49)) >= BM_R(0.0)))) {
+            clear_dynamics_full(xdot);
             return BM_ERR_INERTIA;
         }
         /* smallest principal moment of the full tensor >= 1e-4 (inertia units): I - 1e-4 E positive semidefinite */
-        if (!((-BM_I_MIN*(-BM_R(3.0)*BM_I_MIN + BM_R(2.0)*Ix + BM_R(2.0)*Iy + BM_R(2.0)*Iz) - t51 >= BM_R(0.0)) && (-BM_I_MIN*(-BM_I_MIN*(-BM_I_MIN + t39) - t51) + Ix*t34 + Ixy*t41 - t40 >= BM_R(0.0)))) {
-            clear_outputs(xdot);
+        if (!((((-(BM_I_MIN*((-(BM_R(3.0)*BM_I_MIN)) + (BM_R(2.0)*Ix) + (BM_R(2.0)*Iy) + (BM_R(2.0)*Iz)))) - t51) >= BM_R(0.0)) && (((-(BM_I_MIN*((-(BM_I_MIN*((-BM_I_MIN) + t39))) - t51))) + (Ix*t34) + (Ixy*t41) - t40) >= BM_R(0.0)))) {
+            clear_dynamics_full(xdot);
             return BM_ERR_RANGE;
         }
         /* |h| <= 1e5 (momentum units) */
         if (!(BM_FABS(h) <= BM_H_MAX)) {
-            clear_outputs(xdot);
+            clear_dynamics_full(xdot);
             return BM_ERR_RANGE;
         }
         /* |eta| <= 1 rad */
         if (!(BM_FABS(eta) <= BM_ETA_MAX)) {
-            clear_outputs(xdot);
+            clear_dynamics_full(xdot);
             return BM_ERR_RANGE;
         }
         /* |psi| <= 4 pi rad */
         if (!(BM_FABS(psi) <= BM_ANGLE_MAX)) {
-            clear_outputs(xdot);
+            clear_dynamics_full(xdot);
             return BM_ERR_RANGE;
         }
         /* |phi| <= 4 pi rad */
         if (!(BM_FABS(phi) <= BM_ANGLE_MAX)) {
-            clear_outputs(xdot);
+            clear_dynamics_full(xdot);
             return BM_ERR_RANGE;
         }
         /* |theta| <= 4 pi rad */
         if (!(BM_FABS(theta) <= BM_ANGLE_MAX)) {
-            clear_outputs(xdot);
+            clear_dynamics_full(xdot);
             return BM_ERR_RANGE;
         }
         /* |wx| <= 10 rad/s */
         if (!(BM_FABS(wx) <= BM_RATE_MAX)) {
-            clear_outputs(xdot);
+            clear_dynamics_full(xdot);
             return BM_ERR_RANGE;
         }
         /* |wy| <= 10 rad/s */
         if (!(BM_FABS(wy) <= BM_RATE_MAX)) {
-            clear_outputs(xdot);
+            clear_dynamics_full(xdot);
             return BM_ERR_RANGE;
         }
         /* |wz| <= 10 rad/s */
         if (!(BM_FABS(wz) <= BM_RATE_MAX)) {
-            clear_outputs(xdot);
+            clear_dynamics_full(xdot);
             return BM_ERR_RANGE;
         }
         /* |h_dot| <= 1e4 (torque units) */
         if (!(BM_FABS(h_dot) <= BM_TORQUE_MAX)) {
-            clear_outputs(xdot);
+            clear_dynamics_full(xdot);
             return BM_ERR_RANGE;
         }
         /* |eta_dot| <= 10 rad/s */
         if (!(BM_FABS(eta_dot) <= BM_RATE_MAX)) {
-            clear_outputs(xdot);
+            clear_dynamics_full(xdot);
             return BM_ERR_RANGE;
         }
         /* |Tx| <= 1e4 (torque units) */
         if (!(BM_FABS(Tx) <= BM_TORQUE_MAX)) {
-            clear_outputs(xdot);
+            clear_dynamics_full(xdot);
             return BM_ERR_RANGE;
         }
         /* |Ty| <= 1e4 (torque units) */
         if (!(BM_FABS(Ty) <= BM_TORQUE_MAX)) {
-            clear_outputs(xdot);
+            clear_dynamics_full(xdot);
             return BM_ERR_RANGE;
         }
         /* |Tz| <= 1e4 (torque units) */
         if (!(BM_FABS(Tz) <= BM_TORQUE_MAX)) {
-            clear_outputs(xdot);
+            clear_dynamics_full(xdot);
             return BM_ERR_RANGE;
         }
         /* Euler-angle singularity: |cos(phi)| < BM_COS_PHI_MIN (1e-06) */
         if (!(BM_FABS(t1) >= BM_COS_PHI_MIN)) {
-            clear_outputs(xdot);
+            clear_dynamics_full(xdot);
             return BM_ERR_SINGULAR;
         }
         {
             const bm_real t0 = BM_SIN(phi);
             const bm_real t2 = BM_SIN(psi);
             const bm_real t3 = omega_0*t1;
-            const bm_real t4 = -t2*t3 + wy;
+            const bm_real t4 = (-(t2*t3)) + wy;
             const bm_real t5 = BM_COS(psi);
-            const bm_real t6 = -t3*t5 + wz;
-            const bm_real t7 = (t2*t4 + t5*t6)/t1;
-            const bm_real t14 = (BM_R(1.0)/((Ix*Iy*Iz - Ix*t10 - BM_R(2.0)*Ixz*t13 - Iy*t12 - Iz*t11)));
+            const bm_real t6 = (-(t3*t5)) + wz;
+            const bm_real t7 = ((t2*t4) + (t5*t6))/t1;
+            const bm_real t14 = (BM_R(1.0)/(((Ix*Iy*Iz) - (Ix*t10) - (BM_R(2.0)*Ixz*t13) - (Iy*t12) - (Iz*t11))));
             const bm_real t15 = BM_COS(eta);
-            const bm_real t16 = -Ixz*wx - Iyz*wy + Iz*wz + h*t15;
+            const bm_real t16 = (-(Ixz*wx)) - (Iyz*wy) + (Iz*wz) + (h*t15);
             const bm_real t17 = BM_SIN(eta);
             const bm_real t18 = h*t17;
-            const bm_real t19 = Ix*wx - Ixy*wy - Ixz*wz + t18;
+            const bm_real t19 = (Ix*wx) - (Ixy*wy) - (Ixz*wz) + t18;
             const bm_real t20 = BM_COS(theta);
             const bm_real t21 = t1*t20;
             const bm_real t22 = BM_SIN(theta);
             const bm_real t23 = t0*t20;
-            const bm_real t24 = t2*t23 - t22*t5;
-            const bm_real t25 = t2*t22 + t23*t5;
-            const bm_real t26 = -Ixz*t21 - Iyz*t24 + Iz*t25;
-            const bm_real t27 = Ix*t1*t20 - Ixy*t24 - Ixz*t25;
+            const bm_real t24 = (t2*t23) - (t22*t5);
+            const bm_real t25 = (t2*t22) + (t23*t5);
+            const bm_real t26 = (-(Ixz*t21)) - (Iyz*t24) + (Iz*t25);
+            const bm_real t27 = (Ix*t1*t20) - (Ixy*t24) - (Ixz*t25);
             const bm_real t28 = BM_R(3.0)*gg*(omega_0*omega_0);
-            const bm_real t29 = t14*(-Ty - t16*wx + t19*wz - t28*(-t21*t26 + t25*t27));
-            const bm_real t31 = -Ixy*wx + Iy*wy - Iyz*wz;
-            const bm_real t32 = -Ixy*t21 + Iy*t24 - Iyz*t25;
-            const bm_real t33 = t14*(-Tz - eta_dot*t18 + h_dot*t15 - t19*wy - t28*(t1*t20*t32 - t24*t27) + t31*wx);
-            const bm_real t35 = t14*(-Tx + eta_dot*h*t15 + h_dot*t17 + t16*wy - t28*(t24*t26 - t25*t32) - t31*wz);
-            const bm_real t37 = Ix*Iyz + Ixy*Ixz;
-            xdot[0] = omega_0*t0 + t0*t7 + wx;
-            xdot[1] = -t2*t6 + t4*t5;
+            const bm_real t29 = t14*((-Ty) - (t16*wx) + (t19*wz) - (t28*((-(t21*t26)) + (t25*t27))));
+            const bm_real t31 = (-(Ixy*wx)) + (Iy*wy) - (Iyz*wz);
+            const bm_real t32 = (-(Ixy*t21)) + (Iy*t24) - (Iyz*t25);
+            const bm_real t33 = t14*((-Tz) - (eta_dot*t18) + (h_dot*t15) - (t19*wy) - (t28*((t1*t20*t32) - (t24*t27))) + (t31*wx));
+            const bm_real t35 = t14*((-Tx) + (eta_dot*h*t15) + (h_dot*t17) + (t16*wy) - (t28*((t24*t26) - (t25*t32))) - (t31*wz));
+            const bm_real t37 = (Ix*Iyz) + (Ixy*Ixz);
+            xdot[0] = (omega_0*t0) + (t0*t7) + wx;
+            xdot[1] = (-(t2*t6)) + (t4*t5);
             xdot[2] = t7;
-            xdot[3] = -t29*t9 - t30*t33 - t34*t35;
-            xdot[4] = -t29*t36 - t33*t37 - t35*t9;
-            xdot[5] = -t29*t37 - t30*t35 - t33*t38;
+            xdot[3] = (-(t29*t9)) - (t30*t33) - (t34*t35);
+            xdot[4] = (-(t29*t36)) - (t33*t37) - (t35*t9);
+            xdot[5] = (-(t29*t37)) - (t30*t35) - (t33*t38);
             xdot[6] = h_dot;
             xdot[7] = eta_dot;
         }
     }
     /* finite inputs, non-finite result: overflow */
-    for (i = 0U; i < (size_t)(BM_NX); ++i) {
+    for (i = 0U; i < (size_t)BM_NX; ++i) {
         if (isfinite(xdot[i]) == 0) {
-            clear_outputs(xdot);
+            clear_dynamics_full(xdot);
             return BM_ERR_OVERFLOW;
         }
     }

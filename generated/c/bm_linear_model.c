@@ -8,23 +8,23 @@
 #include <math.h>
 #include "bias_momentum.h"
 
-static void clear_outputs(bm_real *A, bm_real *B, bm_real *c)
+static void clear_linear_model(bm_real *A, bm_real *B, bm_real *c)
 {
     if (A != NULL) {
         size_t i;
-        for (i = 0U; i < (size_t)(BM_NZ * BM_NZ); ++i) {
+        for (i = 0U; i < ((size_t)BM_NZ * (size_t)BM_NZ); ++i) {
             A[i] = BM_R(0.0);
         }
     }
     if (B != NULL) {
         size_t i;
-        for (i = 0U; i < (size_t)(BM_NZ * BM_NU); ++i) {
+        for (i = 0U; i < ((size_t)BM_NZ * (size_t)BM_NU); ++i) {
             B[i] = BM_R(0.0);
         }
     }
     if (c != NULL) {
         size_t i;
-        for (i = 0U; i < (size_t)(BM_NZ); ++i) {
+        for (i = 0U; i < (size_t)BM_NZ; ++i) {
             c[i] = BM_R(0.0);
         }
     }
@@ -34,21 +34,21 @@ int bm_linear_model(const bm_real p[BM_NP], bm_real h, bm_real eta, bm_real A[BM
 {
     size_t i;
     if ((p == NULL) || (A == NULL) || (B == NULL) || (c == NULL)) {
-        clear_outputs(A, B, c);
+        clear_linear_model(A, B, c);
         return BM_ERR_NULL;
     }
-    for (i = 0U; i < (size_t)(BM_NP); ++i) {
+    for (i = 0U; i < (size_t)BM_NP; ++i) {
         if (isfinite(p[i]) == 0) {
-            clear_outputs(A, B, c);
+            clear_linear_model(A, B, c);
             return BM_ERR_NONFINITE;
         }
     }
     if (isfinite(h) == 0) {
-        clear_outputs(A, B, c);
+        clear_linear_model(A, B, c);
         return BM_ERR_NONFINITE;
     }
     if (isfinite(eta) == 0) {
-        clear_outputs(A, B, c);
+        clear_linear_model(A, B, c);
         return BM_ERR_NONFINITE;
     }
     {
@@ -63,52 +63,52 @@ int bm_linear_model(const bm_real p[BM_NP], bm_real h, bm_real eta, bm_real A[BM
         const bm_real t22 = -Iz;
         /* Ix in [1e-4, 1e8] (inertia units) */
         if (!((Ix >= BM_I_MIN) && (Ix <= BM_I_MAX))) {
-            clear_outputs(A, B, c);
+            clear_linear_model(A, B, c);
             return BM_ERR_RANGE;
         }
         /* Iy in [1e-4, 1e8] (inertia units) */
         if (!((Iy >= BM_I_MIN) && (Iy <= BM_I_MAX))) {
-            clear_outputs(A, B, c);
+            clear_linear_model(A, B, c);
             return BM_ERR_RANGE;
         }
         /* Iz in [1e-4, 1e8] (inertia units) */
         if (!((Iz >= BM_I_MIN) && (Iz <= BM_I_MAX))) {
-            clear_outputs(A, B, c);
+            clear_linear_model(A, B, c);
             return BM_ERR_RANGE;
         }
         /* |Ixz| <= 1e8 (inertia units) */
         if (!(BM_FABS(Ixz) <= BM_I_MAX)) {
-            clear_outputs(A, B, c);
+            clear_linear_model(A, B, c);
             return BM_ERR_RANGE;
         }
         /* omega_0 in [1e-7, 1e-2] rad/s */
         if (!((omega_0 >= BM_OMEGA0_MIN) && (omega_0 <= BM_OMEGA0_MAX))) {
-            clear_outputs(A, B, c);
+            clear_linear_model(A, B, c);
             return BM_ERR_RANGE;
         }
         /* inertia (1) positive definite: Ix Iz - Ixz^2 > 0 */
         if (!(t2 > BM_R(0.0))) {
-            clear_outputs(A, B, c);
+            clear_linear_model(A, B, c);
             return BM_ERR_INERTIA;
         }
         /* the triangle inequality of the principal moments (every rigid body does) */
-        if (!((Iy <= Ix + Iz) && (BM_R(4.0)*t1 + ((Ix + t22)*(Ix + t22)) <= (Iy*Iy)))) {
-            clear_outputs(A, B, c);
+        if (!((Iy <= (Ix + Iz)) && (((BM_R(4.0)*t1) + (((Ix + t22)*(Ix + t22)))) <= ((Iy*Iy))))) {
+            clear_linear_model(A, B, c);
             return BM_ERR_INERTIA;
         }
         /* smallest principal moment of (1) >= 1e-4 (inertia units) */
-        if (!(-t1 + (-BM_I_MIN + Ix)*(-BM_I_MIN - t22) >= BM_R(0.0))) {
-            clear_outputs(A, B, c);
+        if (!(((-t1) + (((-BM_I_MIN) + Ix)*((-BM_I_MIN) - t22))) >= BM_R(0.0))) {
+            clear_linear_model(A, B, c);
             return BM_ERR_RANGE;
         }
         /* |h| <= 1e5 (momentum units) */
         if (!(BM_FABS(h) <= BM_H_MAX)) {
-            clear_outputs(A, B, c);
+            clear_linear_model(A, B, c);
             return BM_ERR_RANGE;
         }
         /* |eta| <= 1 rad */
         if (!(BM_FABS(eta) <= BM_ETA_MAX)) {
-            clear_outputs(A, B, c);
+            clear_linear_model(A, B, c);
             return BM_ERR_RANGE;
         }
         {
@@ -126,7 +126,7 @@ int bm_linear_model(const bm_real p[BM_NP], bm_real h, bm_real eta, bm_real A[BM
             const bm_real t14 = omega_0*t13;
             const bm_real t15 = Ixz*omega_0;
             const bm_real t16 = -t11;
-            const bm_real t17 = t3*(Ix*h*t9 + Ixz*Iy*omega_0 - Ixz*t10 - Ixz*t12 - Ixz*t7);
+            const bm_real t17 = t3*((Ix*h*t9) + (Ixz*Iy*omega_0) - (Ixz*t10) - (Ixz*t12) - (Ixz*t7));
             const bm_real t18 = Ixz*t6;
             const bm_real t19 = Ixz*t9;
             const bm_real t20 = h*t3;
@@ -149,18 +149,18 @@ int bm_linear_model(const bm_real p[BM_NP], bm_real h, bm_real eta, bm_real A[BM
             A[15] = BM_R(0.0);
             A[16] = BM_R(0.0);
             A[17] = BM_R(1.0);
-            A[18] = omega_0*t3*(Ixz*h*t9 + Iy*Iz*omega_0 - t4 - t5 - t8);
+            A[18] = omega_0*t3*((Ixz*h*t9) + (Iy*Iz*omega_0) - t4 - t5 - t8);
             A[19] = BM_R(0.0);
             A[20] = BM_R(0.0);
             A[21] = BM_R(0.0);
-            A[22] = t3*(Ixz*t11 + Iy*t10 + omega_0*t0 - BM_R(2.0)*t4 - t5 - t8);
+            A[22] = t3*((Ixz*t11) + (Iy*t10) + (omega_0*t0) - (BM_R(2.0)*t4) - t5 - t8);
             A[23] = BM_R(0.0);
             A[24] = BM_R(0.0);
-            A[25] = t14*(-t10 + t12 - t7);
+            A[25] = t14*((-t10) + t12 - t7);
             A[26] = BM_R(0.0);
-            A[27] = t13*(-Iy*omega_0 + t10 - t12 + t7);
+            A[27] = t13*((-(Iy*omega_0)) + t10 - t12 + t7);
             A[28] = BM_R(0.0);
-            A[29] = t13*(BM_R(2.0)*t15 + t16);
+            A[29] = t13*((BM_R(2.0)*t15) + t16);
             A[30] = omega_0*t17;
             A[31] = BM_R(0.0);
             A[32] = BM_R(0.0);
@@ -182,8 +182,8 @@ int bm_linear_model(const bm_real p[BM_NP], bm_real h, bm_real eta, bm_real A[BM
             B[12] = BM_R(0.0);
             B[13] = BM_R(0.0);
             B[14] = BM_R(0.0);
-            B[15] = -t3*(Iz*t9 + t18);
-            B[16] = t20*(-Iz*t6 + t19);
+            B[15] = -t3*((Iz*t9) + t18);
+            B[16] = t20*((-(Iz*t6)) + t19);
             B[17] = Iz*t3;
             B[18] = BM_R(0.0);
             B[19] = t21;
@@ -192,8 +192,8 @@ int bm_linear_model(const bm_real p[BM_NP], bm_real h, bm_real eta, bm_real A[BM
             B[22] = BM_R(0.0);
             B[23] = t13;
             B[24] = BM_R(0.0);
-            B[25] = -t3*(Ix*t6 + t19);
-            B[26] = t20*(Ix*t9 - t18);
+            B[25] = -t3*((Ix*t6) + t19);
+            B[26] = t20*((Ix*t9) - t18);
             B[27] = t21;
             B[28] = BM_R(0.0);
             B[29] = Ix*t3;
@@ -206,21 +206,21 @@ int bm_linear_model(const bm_real p[BM_NP], bm_real h, bm_real eta, bm_real A[BM
         }
     }
     /* finite inputs, non-finite result: overflow */
-    for (i = 0U; i < (size_t)(BM_NZ * BM_NZ); ++i) {
+    for (i = 0U; i < ((size_t)BM_NZ * (size_t)BM_NZ); ++i) {
         if (isfinite(A[i]) == 0) {
-            clear_outputs(A, B, c);
+            clear_linear_model(A, B, c);
             return BM_ERR_OVERFLOW;
         }
     }
-    for (i = 0U; i < (size_t)(BM_NZ * BM_NU); ++i) {
+    for (i = 0U; i < ((size_t)BM_NZ * (size_t)BM_NU); ++i) {
         if (isfinite(B[i]) == 0) {
-            clear_outputs(A, B, c);
+            clear_linear_model(A, B, c);
             return BM_ERR_OVERFLOW;
         }
     }
-    for (i = 0U; i < (size_t)(BM_NZ); ++i) {
+    for (i = 0U; i < (size_t)BM_NZ; ++i) {
         if (isfinite(c[i]) == 0) {
-            clear_outputs(A, B, c);
+            clear_linear_model(A, B, c);
             return BM_ERR_OVERFLOW;
         }
     }

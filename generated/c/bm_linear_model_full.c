@@ -8,23 +8,23 @@
 #include <math.h>
 #include "bias_momentum.h"
 
-static void clear_outputs(bm_real *A, bm_real *B, bm_real *c)
+static void clear_linear_model_full(bm_real *A, bm_real *B, bm_real *c)
 {
     if (A != NULL) {
         size_t i;
-        for (i = 0U; i < (size_t)(BM_NZ * BM_NZ); ++i) {
+        for (i = 0U; i < ((size_t)BM_NZ * (size_t)BM_NZ); ++i) {
             A[i] = BM_R(0.0);
         }
     }
     if (B != NULL) {
         size_t i;
-        for (i = 0U; i < (size_t)(BM_NZ * BM_NU); ++i) {
+        for (i = 0U; i < ((size_t)BM_NZ * (size_t)BM_NU); ++i) {
             B[i] = BM_R(0.0);
         }
     }
     if (c != NULL) {
         size_t i;
-        for (i = 0U; i < (size_t)(BM_NZ); ++i) {
+        for (i = 0U; i < (size_t)BM_NZ; ++i) {
             c[i] = BM_R(0.0);
         }
     }
@@ -34,21 +34,21 @@ int bm_linear_model_full(const bm_real pf[BM_NPF], bm_real h, bm_real eta, bm_re
 {
     size_t i;
     if ((pf == NULL) || (A == NULL) || (B == NULL) || (c == NULL)) {
-        clear_outputs(A, B, c);
+        clear_linear_model_full(A, B, c);
         return BM_ERR_NULL;
     }
-    for (i = 0U; i < (size_t)(BM_NPF); ++i) {
+    for (i = 0U; i < (size_t)BM_NPF; ++i) {
         if (isfinite(pf[i]) == 0) {
-            clear_outputs(A, B, c);
+            clear_linear_model_full(A, B, c);
             return BM_ERR_NONFINITE;
         }
     }
     if (isfinite(h) == 0) {
-        clear_outputs(A, B, c);
+        clear_linear_model_full(A, B, c);
         return BM_ERR_NONFINITE;
     }
     if (isfinite(eta) == 0) {
-        clear_outputs(A, B, c);
+        clear_linear_model_full(A, B, c);
         return BM_ERR_NONFINITE;
     }
     {
@@ -70,10 +70,10 @@ int bm_linear_model_full(const bm_real pf[BM_NPF], bm_real h, bm_real eta, bm_re
         const bm_real t38 = Ixy*Iz;
         const bm_real t74 = Ix*Iz;
         const bm_real t107 = BM_R(2.0)*Iy;
-        const bm_real t109 = -t0 + t22;
+        const bm_real t109 = (-t0) + t22;
         const bm_real t110 = t38 + t6;
         const bm_real t112 = t13 + t9;
-        const bm_real t114 = -t4 + t74;
+        const bm_real t114 = (-t4) + t74;
         const bm_real t116 = Ix*Iy;
         const bm_real t117 = t116 - t2;
         const bm_real t119 = Ix + Iy + Iz;
@@ -83,75 +83,75 @@ int bm_linear_model_full(const bm_real pf[BM_NPF], bm_real h, bm_real eta, bm_re
         const bm_real t123 = ((BM_R(1.0)/BM_R(2.0)))*Ix;
         const bm_real t124 = ((BM_R(1.0)/BM_R(2.0)))*Iz;
         const bm_real t125 = t123 + t124;
-        const bm_real t126 = -t122 + t125;
+        const bm_real t126 = (-t122) + t125;
         const bm_real t127 = t122 + t123 - t124;
         const bm_real t128 = t122 - t123 + t124;
-        const bm_real t129 = t0 - t126*t127;
+        const bm_real t129 = t0 - (t126*t127);
         const bm_real t130 = t2 + t4;
-        const bm_real t131 = -Ix*Iy - Ix*Iz - Iy*Iz + t0 + t130;
+        const bm_real t131 = (-(Ix*Iy)) - (Ix*Iz) - (Iy*Iz) + t0 + t130;
         /* Ix in [1e-4, 1e8] (inertia units) */
         if (!((Ix >= BM_I_MIN) && (Ix <= BM_I_MAX))) {
-            clear_outputs(A, B, c);
+            clear_linear_model_full(A, B, c);
             return BM_ERR_RANGE;
         }
         /* Iy in [1e-4, 1e8] (inertia units) */
         if (!((Iy >= BM_I_MIN) && (Iy <= BM_I_MAX))) {
-            clear_outputs(A, B, c);
+            clear_linear_model_full(A, B, c);
             return BM_ERR_RANGE;
         }
         /* Iz in [1e-4, 1e8] (inertia units) */
         if (!((Iz >= BM_I_MIN) && (Iz <= BM_I_MAX))) {
-            clear_outputs(A, B, c);
+            clear_linear_model_full(A, B, c);
             return BM_ERR_RANGE;
         }
         /* |Ixz| <= 1e8 (inertia units) */
         if (!(BM_FABS(Ixz) <= BM_I_MAX)) {
-            clear_outputs(A, B, c);
+            clear_linear_model_full(A, B, c);
             return BM_ERR_RANGE;
         }
         /* omega_0 in [1e-7, 1e-2] rad/s */
         if (!((omega_0 >= BM_OMEGA0_MIN) && (omega_0 <= BM_OMEGA0_MAX))) {
-            clear_outputs(A, B, c);
+            clear_linear_model_full(A, B, c);
             return BM_ERR_RANGE;
         }
         /* |Ixy| <= 1e8 (inertia units) */
         if (!(BM_FABS(Ixy) <= BM_I_MAX)) {
-            clear_outputs(A, B, c);
+            clear_linear_model_full(A, B, c);
             return BM_ERR_RANGE;
         }
         /* |Iyz| <= 1e8 (inertia units) */
         if (!(BM_FABS(Iyz) <= BM_I_MAX)) {
-            clear_outputs(A, B, c);
+            clear_linear_model_full(A, B, c);
             return BM_ERR_RANGE;
         }
         /* gg in [0, 1] (gravity-gradient scale: 0 the paper's model, 1 physical) */
         if (!((gg >= BM_R(0.0)) && (gg <= BM_R(1.0)))) {
-            clear_outputs(A, B, c);
+            clear_linear_model_full(A, B, c);
             return BM_ERR_RANGE;
         }
         /* full inertia tensor positive definite (trace, principal 2x2 minors, determinant > 0) */
-        if (!((t119 > BM_R(0.0)) && (t109 + t114 + t117 > BM_R(0.0)) && (Ix*t109 + Ixy*t121 - t120 > BM_R(0.0)))) {
-            clear_outputs(A, B, c);
+        if (!((t119 > BM_R(0.0)) && ((t109 + t114 + t117) > BM_R(0.0)) && (((Ix*t109) + (Ixy*t121) - t120) > BM_R(0.0)))) {
+            clear_linear_model_full(A, B, c);
             return BM_ERR_INERTIA;
         }
         /* the triangle inequality of the principal moments of the full tensor: (tr I / 2) E - I positive semidefinite */
-        if (!((t122 + t125 >= BM_R(0.0)) && (t126*t128 + t127*t128 - t129 - t130 >= BM_R(0.0)) && (-Ixy*(Ixy*t127 - t6) + Ixz*(-Ixz*t126 + t9) - t128*t129 >= BM_R(0.0)))) {
-            clear_outputs(A, B, c);
+        if (!(((t122 + t125) >= BM_R(0.0)) && (((t126*t128) + (t127*t128) - t129 - t130) >= BM_R(0.0)) && (((-(Ixy*((Ixy*t127) - t6))) + (Ixz*((-(Ixz*t126)) + t9)) - (t128*t129)) >= BM_R(0.0)))) {
+            clear_linear_model_full(A, B, c);
             return BM_ERR_INERTIA;
         }
         /* smallest principal moment of the full tensor >= 1e-4 (inertia units): I - 1e-4 E positive semidefinite */
-        if (!((-BM_I_MIN*(-BM_R(3.0)*BM_I_MIN + BM_R(2.0)*Ix + BM_R(2.0)*Iz + t107) - t131 >= BM_R(0.0)) && (-BM_I_MIN*(-BM_I_MIN*(-BM_I_MIN + t119) - t131) + Ix*t109 + Ixy*t121 - t120 >= BM_R(0.0)))) {
-            clear_outputs(A, B, c);
+        if (!((((-(BM_I_MIN*((-(BM_R(3.0)*BM_I_MIN)) + (BM_R(2.0)*Ix) + (BM_R(2.0)*Iz) + t107))) - t131) >= BM_R(0.0)) && (((-(BM_I_MIN*((-(BM_I_MIN*((-BM_I_MIN) + t119))) - t131))) + (Ix*t109) + (Ixy*t121) - t120) >= BM_R(0.0)))) {
+            clear_linear_model_full(A, B, c);
             return BM_ERR_RANGE;
         }
         /* |h| <= 1e5 (momentum units) */
         if (!(BM_FABS(h) <= BM_H_MAX)) {
-            clear_outputs(A, B, c);
+            clear_linear_model_full(A, B, c);
             return BM_ERR_RANGE;
         }
         /* |eta| <= 1 rad */
         if (!(BM_FABS(eta) <= BM_ETA_MAX)) {
-            clear_outputs(A, B, c);
+            clear_linear_model_full(A, B, c);
             return BM_ERR_RANGE;
         }
         {
@@ -159,7 +159,7 @@ int bm_linear_model_full(const bm_real pf[BM_NPF], bm_real h, bm_real eta, bm_re
             const bm_real t3 = Iz*t2;
             const bm_real t5 = Iy*t4;
             const bm_real t7 = Ixy*t6;
-            const bm_real t8 = (BM_R(1.0)/((Ix*Iy*Iz - t1 - t3 - t5 - BM_R(2.0)*t7)));
+            const bm_real t8 = (BM_R(1.0)/(((Ix*Iy*Iz) - t1 - t3 - t5 - (BM_R(2.0)*t7))));
             const bm_real t10 = BM_SIN(eta);
             const bm_real t11 = h*t10;
             const bm_real t12 = t11*t9;
@@ -185,10 +185,10 @@ int bm_linear_model_full(const bm_real pf[BM_NPF], bm_real h, bm_real eta, bm_re
             const bm_real t34 = t18*t6;
             const bm_real t35 = Ix*t15;
             const bm_real t36 = t35*t6;
-            const bm_real t37 = -BM_R(3.0)*Ix*Ixz*Iyz*gg*t15 + t33 - t36;
+            const bm_real t37 = (-(BM_R(3.0)*Ix*Ixz*Iyz*gg*t15)) + t33 - t36;
             const bm_real t39 = t20*t38;
             const bm_real t40 = t20*t6;
-            const bm_real t41 = -Ix*Ixy*Iz*t15 - Ixy*Iy*Iz*t15 + omega_0*t39 + omega_0*t40 + t30 + t34;
+            const bm_real t41 = (-(Ix*Ixy*Iz*t15)) - (Ixy*Iy*Iz*t15) + (omega_0*t39) + (omega_0*t40) + t30 + t34;
             const bm_real t42 = t31*t35*t9;
             const bm_real t43 = Iyz*t15;
             const bm_real t44 = t38*t43;
@@ -200,7 +200,7 @@ int bm_linear_model_full(const bm_real pf[BM_NPF], bm_real h, bm_real eta, bm_re
             const bm_real t50 = Ix*omega_0;
             const bm_real t51 = t50*t6;
             const bm_real t52 = Iz*omega_0;
-            const bm_real t53 = -Ixy*omega_0*t22 + omega_0*t29 - t38*t50 + t39 + t40 + t52*t6;
+            const bm_real t53 = (-(Ixy*omega_0*t22)) + (omega_0*t29) - (t38*t50) + t39 + t40 + (t52*t6);
             const bm_real t54 = omega_0*t1;
             const bm_real t55 = Ix*omega_0*t22;
             const bm_real t56 = t46*t7;
@@ -237,7 +237,7 @@ int bm_linear_model_full(const bm_real pf[BM_NPF], bm_real h, bm_real eta, bm_re
             const bm_real t88 = t25*t64;
             const bm_real t89 = t43*t74;
             const bm_real t90 = t35*t67;
-            const bm_real t91 = t31*t87 - t31*t88 - t31*t89 + t31*t90;
+            const bm_real t91 = (t31*t87) - (t31*t88) - (t31*t89) + (t31*t90);
             const bm_real t92 = t4*t47;
             const bm_real t93 = (Ixz*Ixz*Ixz);
             const bm_real t94 = t11*t74;
@@ -252,7 +252,7 @@ int bm_linear_model_full(const bm_real pf[BM_NPF], bm_real h, bm_real eta, bm_re
             const bm_real t103 = t25*t31;
             const bm_real t104 = Iyz*omega_0;
             const bm_real t105 = Ixz*omega_0;
-            const bm_real t106 = -Ix*Iy*h*t10 + t95 + t96 + t97;
+            const bm_real t106 = (-(Ix*Iy*h*t10)) + t95 + t96 + t97;
             const bm_real t108 = t65 + t68;
             const bm_real t111 = t110*t8;
             const bm_real t113 = t112*t8;
@@ -276,24 +276,24 @@ int bm_linear_model_full(const bm_real pf[BM_NPF], bm_real h, bm_real eta, bm_re
             A[15] = BM_R(0.0);
             A[16] = BM_R(0.0);
             A[17] = BM_R(1.0);
-            A[18] = t8*(omega_0*t12 + omega_0*t14 + omega_0*t21 - omega_0*t23 + t0*t18 - t0*t25 + t16 + t17*t18 - t24 - t25*t26);
-            A[19] = t8*(BM_R(3.0)*Ix*Ixy*Iz*gg*t15 + BM_R(3.0)*Ixy*Iy*Iz*gg*t15 - t28*t32 - BM_R(2.0)*t28 - t30*t31 - t31*t33 - t31*t34 - t37 - t41);
-            A[20] = t8*(BM_R(3.0)*Ix*Ixz*Iy*gg*t15 + BM_R(3.0)*Ixz*Iy*Iz*gg*t15 - Ixz*t15*t17*t31 - t25*t31*t9 - t31*t44 - t32*t45 + t42);
-            A[21] = t8*(t48 + t49*t6 - t51 + t53);
-            A[22] = t8*(-t0*t49 + t0*t52 + t17*t52 - t26*t49 - t46*t5 - t54 + t55 - t56 + t57);
-            A[23] = t8*(-t22*t60 + t38*t59 + t4*t60 + t46*t58 - t61 - t62);
-            A[24] = t8*(-BM_R(2.0)*Ixy*t63 + t33 - t36 - t41 + t66 + t69);
-            A[25] = t8*(omega_0*t73 - omega_0*t75 + t16*t31 + t16 + t31*t71 + t31*t72 - t31*t76 - t31*t78 + t71 + t72 - t76 - t77 - t78 + t79);
-            A[26] = t8*(Iyz*t32*t63 - t82 + t85 + t91);
-            A[27] = t8*(omega_0*t5 + t26*t50 + t4*t50 - t4*t52 - t52*t70 + BM_R(2.0)*t54 - t55 + t56 - t73 + t75);
-            A[28] = t8*(Ixz*Iy*Iyz*omega_0 - t51 - t53 + t65 + t68 - t92);
-            A[29] = t8*(BM_R(2.0)*Ix*Ixz*Iz*omega_0 + h*t10*t4 - t0*t59 - t38*t60 - t46*t93 - t94);
-            A[30] = t8*(Ix*Ixy*Iyz*t15 + Ix*Iy*h*omega_0*t10 + Ixy*Iy*Iyz*t15 + Ixz*t15*t17 + BM_R(2.0)*Ixz*t15*t2 - omega_0*t95 - omega_0*t96 - omega_0*t97 - t13*t35 - t22*t83 - t44);
-            A[31] = t8*(-omega_0*t100 - omega_0*t99 + t101 + BM_R(2.0)*t2*t43 + t32*t98 + t81 + t87 - t88 - t89 + t90 + t91);
-            A[32] = t8*(-t102*t17 - t102*t2 + t103*t2 + t103*t70 + t24*t31 + t79);
-            A[33] = t8*(-omega_0*t80 - omega_0*t86 + t100 + t104*t74 + t105*t38 - t2*t60 + t49*t64 - t50*t67 + t99);
-            A[34] = t8*(Ix*Ixy*Iyz*omega_0 + Ixy*Iy*Iyz*omega_0 + Ixz*omega_0*t17 + BM_R(2.0)*Ixz*omega_0*t2 - t104*t38 - t105*t22 - t106 - t13*t50);
-            A[35] = t8*(BM_R(2.0)*Ix*Ixz*Iyz*omega_0 - omega_0*t107*t6 - t108 - t48 + t92);
+            A[18] = t8*((omega_0*t12) + (omega_0*t14) + (omega_0*t21) - (omega_0*t23) + (t0*t18) - (t0*t25) + t16 + (t17*t18) - t24 - (t25*t26));
+            A[19] = t8*((BM_R(3.0)*Ix*Ixy*Iz*gg*t15) + (BM_R(3.0)*Ixy*Iy*Iz*gg*t15) - (t28*t32) - (BM_R(2.0)*t28) - (t30*t31) - (t31*t33) - (t31*t34) - t37 - t41);
+            A[20] = t8*((BM_R(3.0)*Ix*Ixz*Iy*gg*t15) + (BM_R(3.0)*Ixz*Iy*Iz*gg*t15) - (Ixz*t15*t17*t31) - (t25*t31*t9) - (t31*t44) - (t32*t45) + t42);
+            A[21] = t8*(t48 + (t49*t6) - t51 + t53);
+            A[22] = t8*((-(t0*t49)) + (t0*t52) + (t17*t52) - (t26*t49) - (t46*t5) - t54 + t55 - t56 + t57);
+            A[23] = t8*((-(t22*t60)) + (t38*t59) + (t4*t60) + (t46*t58) - t61 - t62);
+            A[24] = t8*((-(BM_R(2.0)*Ixy*t63)) + t33 - t36 - t41 + t66 + t69);
+            A[25] = t8*((omega_0*t73) - (omega_0*t75) + (t16*t31) + t16 + (t31*t71) + (t31*t72) - (t31*t76) - (t31*t78) + t71 + t72 - t76 - t77 - t78 + t79);
+            A[26] = t8*((Iyz*t32*t63) - t82 + t85 + t91);
+            A[27] = t8*((omega_0*t5) + (t26*t50) + (t4*t50) - (t4*t52) - (t52*t70) + (BM_R(2.0)*t54) - t55 + t56 - t73 + t75);
+            A[28] = t8*((Ixz*Iy*Iyz*omega_0) - t51 - t53 + t65 + t68 - t92);
+            A[29] = t8*((BM_R(2.0)*Ix*Ixz*Iz*omega_0) + (h*t10*t4) - (t0*t59) - (t38*t60) - (t46*t93) - t94);
+            A[30] = t8*((Ix*Ixy*Iyz*t15) + (Ix*Iy*h*omega_0*t10) + (Ixy*Iy*Iyz*t15) + (Ixz*t15*t17) + (BM_R(2.0)*Ixz*t15*t2) - (omega_0*t95) - (omega_0*t96) - (omega_0*t97) - (t13*t35) - (t22*t83) - t44);
+            A[31] = t8*((-(omega_0*t100)) - (omega_0*t99) + t101 + (BM_R(2.0)*t2*t43) + (t32*t98) + t81 + t87 - t88 - t89 + t90 + t91);
+            A[32] = t8*((-(t102*t17)) - (t102*t2) + (t103*t2) + (t103*t70) + (t24*t31) + t79);
+            A[33] = t8*((-(omega_0*t80)) - (omega_0*t86) + t100 + (t104*t74) + (t105*t38) - (t2*t60) + (t49*t64) - (t50*t67) + t99);
+            A[34] = t8*((Ix*Ixy*Iyz*omega_0) + (Ixy*Iy*Iyz*omega_0) + (Ixz*omega_0*t17) + (BM_R(2.0)*Ixz*omega_0*t2) - (t104*t38) - (t105*t22) - t106 - (t13*t50));
+            A[35] = t8*((BM_R(2.0)*Ix*Ixz*Iyz*omega_0) - (omega_0*t107*t6) - t108 - t48 + t92);
             B[0] = BM_R(0.0);
             B[1] = BM_R(0.0);
             B[2] = BM_R(0.0);
@@ -309,17 +309,17 @@ int bm_linear_model_full(const bm_real pf[BM_NPF], bm_real h, bm_real eta, bm_re
             B[12] = BM_R(0.0);
             B[13] = BM_R(0.0);
             B[14] = BM_R(0.0);
-            B[15] = t8*(t0*t10 - t10*t22 - t13*t19 - t19*t9);
+            B[15] = t8*((t0*t10) - (t10*t22) - (t13*t19) - (t19*t9));
             B[16] = t57*t8;
             B[17] = t109*t8;
             B[18] = t111;
             B[19] = t113;
-            B[20] = t8*(-t10*t38 - t10*t6 - t19*t64 - t19*t67);
+            B[20] = t8*((-(t10*t38)) - (t10*t6) - (t19*t64) - (t19*t67));
             B[21] = t8*(t108 - t39 - t40);
             B[22] = t111;
             B[23] = t114*t8;
             B[24] = t115;
-            B[25] = t8*(-t10*t13 - t10*t9 - t116*t19 + t19*t2);
+            B[25] = t8*((-(t10*t13)) - (t10*t9) - (t116*t19) + (t19*t2));
             B[26] = -t106*t8;
             B[27] = t113;
             B[28] = t115;
@@ -327,27 +327,27 @@ int bm_linear_model_full(const bm_real pf[BM_NPF], bm_real h, bm_real eta, bm_re
             c[0] = BM_R(0.0);
             c[1] = BM_R(0.0);
             c[2] = BM_R(0.0);
-            c[3] = t8*(BM_R(3.0)*Iyz*gg*t15*t4 + Iyz*t15*t4 - omega_0*t61 - omega_0*t62 - t101 + t15*t58 - t22*t43 - t31*t98);
-            c[4] = t8*(BM_R(3.0)*Ix*Ixz*Iz*gg*t15 + Ix*Ixz*Iz*t15 + h*omega_0*t10*t4 - omega_0*t94 - t118*t31 - t118 - t2*t31*t83 - t42 - t44 - t45);
-            c[5] = t8*(BM_R(3.0)*(Ixy*Ixy*Ixy)*gg*t15 + BM_R(3.0)*Ixy*gg*t15*t4 - Ixy*t116*t15*t31 + Ixy*t15*t4 - t28 - t37 - t66 - t69);
+            c[3] = t8*((BM_R(3.0)*Iyz*gg*t15*t4) + (Iyz*t15*t4) - (omega_0*t61) - (omega_0*t62) - t101 + (t15*t58) - (t22*t43) - (t31*t98));
+            c[4] = t8*((BM_R(3.0)*Ix*Ixz*Iz*gg*t15) + (Ix*Ixz*Iz*t15) + (h*omega_0*t10*t4) - (omega_0*t94) - (t118*t31) - t118 - (t2*t31*t83) - t42 - t44 - t45);
+            c[5] = t8*((BM_R(3.0)*(Ixy*Ixy*Ixy)*gg*t15) + (BM_R(3.0)*Ixy*gg*t15*t4) - (Ixy*t116*t15*t31) + (Ixy*t15*t4) - t28 - t37 - t66 - t69);
         }
     }
     /* finite inputs, non-finite result: overflow */
-    for (i = 0U; i < (size_t)(BM_NZ * BM_NZ); ++i) {
+    for (i = 0U; i < ((size_t)BM_NZ * (size_t)BM_NZ); ++i) {
         if (isfinite(A[i]) == 0) {
-            clear_outputs(A, B, c);
+            clear_linear_model_full(A, B, c);
             return BM_ERR_OVERFLOW;
         }
     }
-    for (i = 0U; i < (size_t)(BM_NZ * BM_NU); ++i) {
+    for (i = 0U; i < ((size_t)BM_NZ * (size_t)BM_NU); ++i) {
         if (isfinite(B[i]) == 0) {
-            clear_outputs(A, B, c);
+            clear_linear_model_full(A, B, c);
             return BM_ERR_OVERFLOW;
         }
     }
-    for (i = 0U; i < (size_t)(BM_NZ); ++i) {
+    for (i = 0U; i < (size_t)BM_NZ; ++i) {
         if (isfinite(c[i]) == 0) {
-            clear_outputs(A, B, c);
+            clear_linear_model_full(A, B, c);
             return BM_ERR_OVERFLOW;
         }
     }

@@ -8,29 +8,29 @@
 #include <math.h>
 #include "bias_momentum.h"
 
-static void clear_outputs(bm_real *delta, bm_real *a, bm_real *b, bm_real *gamma)
+static void clear_transfer_polynomials(bm_real *delta, bm_real *a, bm_real *b, bm_real *gamma)
 {
     if (delta != NULL) {
         size_t i;
-        for (i = 0U; i < (size_t)(5); ++i) {
+        for (i = 0U; i < (size_t)5; ++i) {
             delta[i] = BM_R(0.0);
         }
     }
     if (a != NULL) {
         size_t i;
-        for (i = 0U; i < (size_t)(5); ++i) {
+        for (i = 0U; i < (size_t)5; ++i) {
             a[i] = BM_R(0.0);
         }
     }
     if (b != NULL) {
         size_t i;
-        for (i = 0U; i < (size_t)(4); ++i) {
+        for (i = 0U; i < (size_t)4; ++i) {
             b[i] = BM_R(0.0);
         }
     }
     if (gamma != NULL) {
         size_t i;
-        for (i = 0U; i < (size_t)(7); ++i) {
+        for (i = 0U; i < (size_t)7; ++i) {
             gamma[i] = BM_R(0.0);
         }
     }
@@ -40,17 +40,17 @@ int bm_transfer_polynomials(const bm_real p[BM_NP], bm_real h, bm_real delta[5],
 {
     size_t i;
     if ((p == NULL) || (delta == NULL) || (a == NULL) || (b == NULL) || (gamma == NULL)) {
-        clear_outputs(delta, a, b, gamma);
+        clear_transfer_polynomials(delta, a, b, gamma);
         return BM_ERR_NULL;
     }
-    for (i = 0U; i < (size_t)(BM_NP); ++i) {
+    for (i = 0U; i < (size_t)BM_NP; ++i) {
         if (isfinite(p[i]) == 0) {
-            clear_outputs(delta, a, b, gamma);
+            clear_transfer_polynomials(delta, a, b, gamma);
             return BM_ERR_NONFINITE;
         }
     }
     if (isfinite(h) == 0) {
-        clear_outputs(delta, a, b, gamma);
+        clear_transfer_polynomials(delta, a, b, gamma);
         return BM_ERR_NONFINITE;
     }
     {
@@ -64,47 +64,47 @@ int bm_transfer_polynomials(const bm_real p[BM_NP], bm_real h, bm_real delta[5],
         const bm_real t29 = -Iz;
         /* Ix in [1e-4, 1e8] (inertia units) */
         if (!((Ix >= BM_I_MIN) && (Ix <= BM_I_MAX))) {
-            clear_outputs(delta, a, b, gamma);
+            clear_transfer_polynomials(delta, a, b, gamma);
             return BM_ERR_RANGE;
         }
         /* Iy in [1e-4, 1e8] (inertia units) */
         if (!((Iy >= BM_I_MIN) && (Iy <= BM_I_MAX))) {
-            clear_outputs(delta, a, b, gamma);
+            clear_transfer_polynomials(delta, a, b, gamma);
             return BM_ERR_RANGE;
         }
         /* Iz in [1e-4, 1e8] (inertia units) */
         if (!((Iz >= BM_I_MIN) && (Iz <= BM_I_MAX))) {
-            clear_outputs(delta, a, b, gamma);
+            clear_transfer_polynomials(delta, a, b, gamma);
             return BM_ERR_RANGE;
         }
         /* |Ixz| <= 1e8 (inertia units) */
         if (!(BM_FABS(Ixz) <= BM_I_MAX)) {
-            clear_outputs(delta, a, b, gamma);
+            clear_transfer_polynomials(delta, a, b, gamma);
             return BM_ERR_RANGE;
         }
         /* omega_0 in [1e-7, 1e-2] rad/s */
         if (!((omega_0 >= BM_OMEGA0_MIN) && (omega_0 <= BM_OMEGA0_MAX))) {
-            clear_outputs(delta, a, b, gamma);
+            clear_transfer_polynomials(delta, a, b, gamma);
             return BM_ERR_RANGE;
         }
         /* inertia (1) positive definite: Ix Iz - Ixz^2 > 0 */
-        if (!(-t21 + t8 > BM_R(0.0))) {
-            clear_outputs(delta, a, b, gamma);
+        if (!(((-t21) + t8) > BM_R(0.0))) {
+            clear_transfer_polynomials(delta, a, b, gamma);
             return BM_ERR_INERTIA;
         }
         /* the triangle inequality of the principal moments (every rigid body does) */
-        if (!((Iy <= Ix + Iz) && (BM_R(4.0)*t21 + ((Ix + t29)*(Ix + t29)) <= (Iy*Iy)))) {
-            clear_outputs(delta, a, b, gamma);
+        if (!((Iy <= (Ix + Iz)) && (((BM_R(4.0)*t21) + (((Ix + t29)*(Ix + t29)))) <= ((Iy*Iy))))) {
+            clear_transfer_polynomials(delta, a, b, gamma);
             return BM_ERR_INERTIA;
         }
         /* smallest principal moment of (1) >= 1e-4 (inertia units) */
-        if (!(-t21 + (-BM_I_MIN + Ix)*(-BM_I_MIN - t29) >= BM_R(0.0))) {
-            clear_outputs(delta, a, b, gamma);
+        if (!(((-t21) + (((-BM_I_MIN) + Ix)*((-BM_I_MIN) - t29))) >= BM_R(0.0))) {
+            clear_transfer_polynomials(delta, a, b, gamma);
             return BM_ERR_RANGE;
         }
         /* |h| <= 1e5 (momentum units) */
         if (!(BM_FABS(h) <= BM_H_MAX)) {
-            clear_outputs(delta, a, b, gamma);
+            clear_transfer_polynomials(delta, a, b, gamma);
             return BM_ERR_RANGE;
         }
         {
@@ -137,49 +137,49 @@ int bm_transfer_polynomials(const bm_real p[BM_NP], bm_real h, bm_real delta[5],
             const bm_real t28 = Iz*t21;
             delta[0] = t0;
             delta[1] = BM_R(0.0);
-            delta[2] = -Ix*t2 - Iy*t2 + t0*t7 + t1 + t2*t3 - t5*t8 - t5*t9 + t6;
+            delta[2] = (-(Ix*t2)) - (Iy*t2) + (t0*t7) + t1 + (t2*t3) - (t5*t8) - (t5*t9) + t6;
             delta[3] = BM_R(0.0);
-            delta[4] = -Ix*t15 - Iy*t15 - t10*t8 - t10*t9 + t11 + t12 + t13 + t15*t3;
+            delta[4] = (-(Ix*t15)) - (Iy*t15) - (t10*t8) - (t10*t9) + t11 + t12 + t13 + (t15*t3);
             a[0] = t16;
             a[1] = BM_R(0.0);
-            a[2] = Ix*t18 - Iz*t18 - omega_0*t17 + t16*t7;
+            a[2] = (Ix*t18) - (Iz*t18) - (omega_0*t17) + (t16*t7);
             a[3] = BM_R(0.0);
             a[4] = BM_R(0.0);
-            b[0] = Ix*t19 + Iz*t19 - omega_0*t16 + t17;
+            b[0] = (Ix*t19) + (Iz*t19) - (omega_0*t16) + t17;
             b[1] = BM_R(0.0);
-            b[2] = Ixz*t14*t3 - BM_R(2.0)*t14*t16 + t17*t7;
+            b[2] = (Ixz*t14*t3) - (BM_R(2.0)*t14*t16) + (t17*t7);
             b[3] = BM_R(0.0);
             gamma[0] = t20 - t22;
             gamma[1] = BM_R(0.0);
-            gamma[2] = -Ix*t6 - Iy*t6 + Iz*t1 + t2*t24 + t2*t25 - t2*t8 - t2*t9 + t20*t7 - t22*t27 + t23*t5 + t26*t5 + t27*t28;
+            gamma[2] = (-(Ix*t6)) - (Iy*t6) + (Iz*t1) + (t2*t24) + (t2*t25) - (t2*t8) - (t2*t9) + (t20*t7) - (t22*t27) + (t23*t5) + (t26*t5) + (t27*t28);
             gamma[3] = BM_R(0.0);
-            gamma[4] = -Ix*t12 - Iy*t12 + Iz*t11 + Iz*t13 - BM_R(2.0)*t10*t22 + t10*t23 + t10*t26 + BM_R(3.0)*t10*t28 + t15*t24 + t15*t25 - t15*t8 - t15*t9;
+            gamma[4] = (-(Ix*t12)) - (Iy*t12) + (Iz*t11) + (Iz*t13) - (BM_R(2.0)*t10*t22) + (t10*t23) + (t10*t26) + (BM_R(3.0)*t10*t28) + (t15*t24) + (t15*t25) - (t15*t8) - (t15*t9);
             gamma[5] = BM_R(0.0);
             gamma[6] = BM_R(0.0);
         }
     }
     /* finite inputs, non-finite result: overflow */
-    for (i = 0U; i < (size_t)(5); ++i) {
+    for (i = 0U; i < (size_t)5; ++i) {
         if (isfinite(delta[i]) == 0) {
-            clear_outputs(delta, a, b, gamma);
+            clear_transfer_polynomials(delta, a, b, gamma);
             return BM_ERR_OVERFLOW;
         }
     }
-    for (i = 0U; i < (size_t)(5); ++i) {
+    for (i = 0U; i < (size_t)5; ++i) {
         if (isfinite(a[i]) == 0) {
-            clear_outputs(delta, a, b, gamma);
+            clear_transfer_polynomials(delta, a, b, gamma);
             return BM_ERR_OVERFLOW;
         }
     }
-    for (i = 0U; i < (size_t)(4); ++i) {
+    for (i = 0U; i < (size_t)4; ++i) {
         if (isfinite(b[i]) == 0) {
-            clear_outputs(delta, a, b, gamma);
+            clear_transfer_polynomials(delta, a, b, gamma);
             return BM_ERR_OVERFLOW;
         }
     }
-    for (i = 0U; i < (size_t)(7); ++i) {
+    for (i = 0U; i < (size_t)7; ++i) {
         if (isfinite(gamma[i]) == 0) {
-            clear_outputs(delta, a, b, gamma);
+            clear_transfer_polynomials(delta, a, b, gamma);
             return BM_ERR_OVERFLOW;
         }
     }
