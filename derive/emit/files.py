@@ -34,11 +34,8 @@ def _constants(config=C_CONFIG):
     """``(name, C value, doc)`` of the header's named bounds: the Euler-angle
     singularity and the validity table's ranges (:mod:`derive.model.validity`)."""
     pr = config.printer()
-    out = [(functions.COS_PHI_MIN_NAME, pr.expr(sp.Float(functions.COS_PHI_MIN)),
-            "smallest |cos(phi)| the Euler-angle rates accept")]
-    out += [(c.name, pr.expr(sp.Float(c.value, 17)), f"{c.doc} [{c.unit}]")
+    return [(c.name, pr.expr(sp.Float(c.value, 17)), f"{c.doc} [{c.unit}]")
             for c in validity.CONSTANTS]
-    return out
 
 
 def _write_c(env, out, c_views, ctl, common, extra_c=(), config=C_CONFIG):

@@ -12,10 +12,11 @@ from derive.errors import ErrorCode
 from derive.model.symbols import (P, P_NAMES, U, U_NAMES, X, X_NAMES, eta, h, k, kd, knut, kp,
                                   phi, tau1, tau2)
 
-#: Below this |cos(phi)| the Euler-angle rates are refused (kinematic singularity).
-COS_PHI_MIN = 1.0e-6
-#: Its name in the emitted code (``bias_momentum.h`` defines it).
+#: Below this |cos(phi)| the Euler-angle rates are refused (kinematic
+#: singularity); its name in the emitted code, defined in ``bias_momentum.h``
+#: (the bound belongs to the validity table, :mod:`derive.model.validity`).
 COS_PHI_MIN_NAME = "BM_COS_PHI_MIN"
+COS_PHI_MIN = validity.constant(COS_PHI_MIN_NAME).value
 
 
 def _p_arg():
@@ -81,7 +82,7 @@ def _charpoly_out(expr, degree):
 
 def singularity_guard():
     """The Euler-angle singularity of (7): ``|cos(phi)| >= BM_COS_PHI_MIN``."""
-    return Guard(sp.GreaterThan(sp.Abs(sp.cos(phi)), sp.Symbol(COS_PHI_MIN_NAME, positive=True)),
+    return Guard(sp.GreaterThan(sp.Abs(sp.cos(phi)), validity.constant(COS_PHI_MIN_NAME).symbol),
                  ErrorCode.BM_ERR_SINGULAR,
                  f"Euler-angle singularity: |cos(phi)| < BM_COS_PHI_MIN ({COS_PHI_MIN:g})")
 

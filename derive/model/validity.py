@@ -52,6 +52,8 @@ class Constant:
 
 #: The bounds, in the order the header defines them.
 CONSTANTS = (
+    Constant("BM_COS_PHI_MIN", 1.0e-6, "-",
+             "smallest |cos(phi)| the Euler-angle rates (7) accept"),
     Constant("BM_I_MIN", 1.0e-4, "inertia", "smallest principal moment of inertia"),
     Constant("BM_I_MAX", 1.0e8, "inertia", "largest Ix, Iy, Iz, |Ixz|"),
     Constant("BM_OMEGA0_MIN", 1.0e-7, "rad/s", "smallest orbit rate (period ~2 years)"),

@@ -62,7 +62,7 @@ typedef double bm_real;
 #define BM_NZ 6 /* linear states z */
 #define BM_NPF 8 /* parameters pf of the general model */
 
-#define BM_COS_PHI_MIN BM_R(1e-06) /* smallest |cos(phi)| the Euler-angle rates accept */
+#define BM_COS_PHI_MIN BM_R(1e-06) /* smallest |cos(phi)| the Euler-angle rates (7) accept [-] */
 #define BM_I_MIN BM_R(0.0001) /* smallest principal moment of inertia [inertia] */
 #define BM_I_MAX BM_R(100000000.0) /* largest Ix, Iy, Iz, |Ixz| [inertia] */
 #define BM_OMEGA0_MIN BM_R(1e-07) /* smallest orbit rate (period ~2 years) [rad/s] */
