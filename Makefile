@@ -10,12 +10,14 @@
 #                 float) and run the example flight loop
 #   make validate the nonlinear model and the C controller flown beside Basilisk
 #                 (installs the [validate] extra into .venv when missing)
+#   make prove    Frama-C EVA on every generated C function, both precisions
+#                 (needs frama-c: Debian's frama-c-base); table into docs/prove.md
 PYTHON ?= python3
 VENV   := .venv
 PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed
 
-.PHONY: derive test test-fast bench figures setup clean c-example docs validate
+.PHONY: derive test test-fast bench figures setup clean c-example docs validate prove
 
 setup: $(STAMP)
 
@@ -68,6 +70,12 @@ validate: $(STAMP)
 		2>/dev/null || { echo "validate: installing the [validate] extra (Basilisk) into $(VENV)"; \
 		$(PY) -m pip install --quiet --disable-pip-version-check -e '.[validate]'; }
 	@$(PY) -m derive.analysis.validate
+
+# Frama-C is a system tool: without it, one line says what to install.
+prove:
+	@command -v frama-c >/dev/null 2>&1 || { echo "prove: needs frama-c (Debian package frama-c-base: apt-get install frama-c-base, as root)"; exit 2; }
+	@$(MAKE) -s setup
+	@$(PY) prove/run.py
 
 clean:
 	rm -rf $(VENV) build *.egg-info

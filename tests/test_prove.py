@@ -1,0 +1,95 @@
+"""``make prove`` (prove/run.py): Frama-C EVA on the generated C library.
+
+* the harnesses' input ranges are the validity table's (one-input rules
+  give intervals and unions; omega_pw, bounded only through omega_pw dt,
+  its projection over dt's range), and every model function the header
+  declares gets a harness (the list is read from what is emitted);
+* without frama-c, ``make prove`` prints one line naming frama-c-base and
+  fails;
+* with frama-c, a run finds no unexplained alarm and ``docs/prove.md``
+  holds the table it writes (run times aside).
+"""
+import importlib.util
+import os
+import re
+import shutil
+import subprocess
+import sys
+
+import pytest
+
+from derive.model import validity
+from support import cbuild as cb
+
+_spec = importlib.util.spec_from_file_location("prove_run", cb.ROOT / "prove" / "run.py")
+prove = importlib.util.module_from_spec(_spec)
+_spec.loader.exec_module(prove)
+
+
+def _value(name):
+    return validity.constant(name).value
+
+
+@pytest.mark.slow
+def test_ranges_are_the_validity_tables():
+    model = prove.ranges(("model",))
+    assert model["Ix"] == [(_value("BM_I_MIN"), _value("BM_I_MAX"))]
+    assert model["Ixz"] == [(-_value("BM_I_MAX"), _value("BM_I_MAX"))]
+    state = prove.ranges(("state",))
+    assert state["phi"] == [(-_value("BM_ANGLE_MAX"), _value("BM_ANGLE_MAX"))]
+    assert prove.ranges(("measurement",))["phi"] == [(-_value("BM_MEAS_MAX"),
+                                                       _value("BM_MEAS_MAX"))]
+    ctrl = prove.ranges(("controller",))
+    assert ctrl["tau_d"] == [(0.0, 0.0), (_value("BM_TAU_MIN"), _value("BM_TAU_MAX"))]
+    lo = _value("BM_CTRL_PREWARP_MIN") / _value("BM_DT_MAX")
+    hi = _value("BM_CTRL_PREWARP_MAX") / _value("BM_DT_MIN")
+    (zero, (a, b)) = ctrl["omega_pw"]
+    assert zero == (0.0, 0.0)
+    assert a == pytest.approx(lo, rel=1e-12) and b == pytest.approx(hi, rel=1e-12)
+
+
+@pytest.mark.slow
+def test_every_declared_function_gets_a_harness(tmp_path):
+    header = (cb.GEN_C / "bias_momentum.h").read_text()
+    declared = set(re.findall(r"^int (bm_\w+)\(", header, re.M))
+    env = prove.jinja2.Environment(loader=prove.jinja2.FileSystemLoader(str(prove.HERE)),
+                                   undefined=prove.jinja2.StrictUndefined, trim_blocks=True,
+                                   lstrip_blocks=True)
+    jobs = prove.jobs(env, tmp_path)
+    analysed = {fn for fn, _, _, _ in jobs}
+    model = {f for f in declared if not f.startswith("bm_ctrl_")}
+    assert model <= analysed and any(f.startswith("bm_ctrl") for f in analysed)
+    assert {p for _, p, _, _ in jobs} == {"double", "float"}
+    text = (tmp_path / "harness_bm_dynamics_double.c").read_text()
+    assert text.count("Frama_C_double_interval(") == 18   # p (5), x (8), u (5)
+
+
+@pytest.mark.slow
+def test_make_prove_without_frama_c(tmp_path):
+    make = shutil.which("make")
+    if make is None:
+        pytest.skip("make not installed")
+    for tool in ("make", "sed", "sh"):      # a PATH with what the Makefile uses, no frama-c
+        os.symlink(shutil.which(tool), tmp_path / tool)
+    res = subprocess.run([str(tmp_path / "make"), "-s", "-C", str(cb.ROOT), "prove"],
+                         capture_output=True, text=True, env=dict(os.environ, PATH=str(tmp_path)))
+    lines = res.stdout.strip().splitlines()
+    assert res.returncode != 0 and len(lines) == 1 and "frama-c-base" in lines[0], (
+        res.stdout + res.stderr)
+
+
+def _table(text):
+    """The alarm rows of docs/prove.md without the time column."""
+    return [row.rsplit("|", 2)[0] for row in text.splitlines() if row.startswith("| `")]
+
+
+@pytest.mark.slow
+def test_prove_clean_and_doc_fresh(tmp_path):
+    if shutil.which("frama-c") is None:
+        pytest.skip("frama-c not installed (Debian's frama-c-base): make prove needs it")
+    doc = tmp_path / "prove.md"
+    res = subprocess.run([sys.executable, str(cb.ROOT / "prove" / "run.py"), "--doc", str(doc),
+                          "--build", str(tmp_path / "build")], capture_output=True, text=True)
+    assert res.returncode == 0, res.stdout + res.stderr
+    assert _table(doc.read_text()) == _table((cb.ROOT / "docs" / "prove.md").read_text()), \
+        "docs/prove.md is stale: run make prove"
