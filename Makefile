@@ -73,7 +73,7 @@ validate: $(STAMP)
 
 # Frama-C is a system tool: without it, one line says what to install.
 prove:
-	@command -v frama-c >/dev/null 2>&1 || { echo "prove: needs frama-c (Debian package frama-c-base: apt-get install frama-c-base, as root)"; exit 2; }
+	@command -v frama-c >/dev/null 2>&1 || { echo "prove: needs frama-c (the Debian package frama-c-base, installed as root)"; exit 2; }
 	@$(MAKE) -s setup
 	@$(PY) prove/run.py
 

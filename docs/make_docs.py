@@ -49,6 +49,7 @@ DOCUMENTS = {
 #: Documents in docs/ that another command writes (not from a template here).
 WRITTEN_ELSEWHERE = {
     "validate": "make validate (derive/analysis/validate.py): the cross-check against Basilisk",
+    "prove": "make prove (prove/run.py): Frama-C EVA's alarms per generated C function",
 }
 
 #: Every form in which a run time appears in a transcript, and its placeholder.

@@ -58,8 +58,7 @@ FRAMA_C = ["-eva", "-eva-precision", "0", "-eva-auto-loop-unroll", "64", "-machd
            "-warn-special-float", "non-finite", "-eva-no-show-progress"]
 #: Steps of the controller's closed run in its harness.
 CTRL_STEPS = 4
-NEED = ("prove: needs frama-c (Debian package frama-c-base: "
-        "apt-get install frama-c-base, as root)")
+NEED = "prove: needs frama-c (the Debian package frama-c-base, installed as root)"
 
 #: The vector inputs of the emitted functions and their elements.
 VECTORS = {"p": symbols.P_NAMES, "pf": symbols.PF_NAMES, "x": symbols.X_NAMES,
