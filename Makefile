@@ -13,12 +13,14 @@
 #   make target   generated/c cross-compiled for Cortex-M4F and M7, run under
 #                 qemu-system-arm, compared with the host, measured: docs/target.md
 #                 (needs arm-none-eabi-gcc, libnewlib-arm-none-eabi, qemu-system-arm)
+#   make prove    Frama-C EVA on every generated C function, both precisions
+#                 (needs frama-c: Debian's frama-c-base); table into docs/prove.md
 PYTHON ?= python3
 VENV   := .venv
 PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed
 
-.PHONY: derive test test-fast bench figures setup clean c-example docs validate target
+.PHONY: derive test test-fast bench figures setup clean c-example docs validate target prove
 
 setup: $(STAMP)
 
@@ -76,6 +78,12 @@ validate: $(STAMP)
 # missing one in one line and exits 2.
 target: $(STAMP)
 	@$(PY) -m derive.target.run
+
+# Frama-C is a system tool: without it, one line says what to install.
+prove:
+	@command -v frama-c >/dev/null 2>&1 || { echo "prove: needs frama-c (the Debian package frama-c-base, installed as root)"; exit 2; }
+	@$(MAKE) -s setup
+	@$(PY) prove/run.py
 
 clean:
 	rm -rf $(VENV) build *.egg-info

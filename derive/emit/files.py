@@ -13,7 +13,8 @@ from pathlib import Path
 
 import sympy as sp
 
-from derive.emit import controller, function_docs, functions, functions_full, functions_tilt
+from derive.emit import (controller, function_docs, functions, functions_full, functions_tilt,
+                         misra)
 from derive.model import validity
 from derive.codegen import c_backend, casadi_backend, cse, render
 from derive.model.symbols import P_NAMES, PF_NAMES, U_NAMES, X_NAMES, Z_NAMES, ZT_NAMES
@@ -35,11 +36,8 @@ def _constants(config=C_CONFIG):
     """``(name, C value, doc)`` of the header's named bounds: the Euler-angle
     singularity and the validity table's ranges (:mod:`derive.model.validity`)."""
     pr = config.printer()
-    out = [(functions.COS_PHI_MIN_NAME, pr.expr(sp.Float(functions.COS_PHI_MIN)),
-            "smallest |cos(phi)| the Euler-angle rates accept")]
-    out += [(c.name, pr.expr(sp.Float(c.value, 17)), f"{c.doc} [{c.unit}]")
+    return [(c.name, pr.expr(sp.Float(c.value, 17)), f"{c.doc} [{c.unit}]")
             for c in validity.CONSTANTS]
-    return out
 
 
 def _write_c(env, out, c_views, ctl, common, extra_c=(), config=C_CONFIG):
@@ -63,6 +61,8 @@ def _write_c(env, out, c_views, ctl, common, extra_c=(), config=C_CONFIG):
         f"{d}/README.md.j2").render(
         functions=c_views, errors=config.errors(), ctl=ctl.view, cfg=config,
         prewarp_max=f"{controller.PREWARP_MAX:g}",
+        prewarp_min=f"{validity.constant('BM_CTRL_PREWARP_MIN').value:g}",
+        misra=misra.DEVIATIONS,
         constants=[(c.name, f"{c.value:.10g}", c.unit, c.doc) for c in validity.CONSTANTS],
         rules=validity.table_rows(),
         sources=sorted([f"{v.name}.c" for v in c_views] + [n for n, _ in ctl.sources]),

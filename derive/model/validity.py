@@ -52,6 +52,8 @@ class Constant:
 
 #: The bounds, in the order the header defines them.
 CONSTANTS = (
+    Constant("BM_COS_PHI_MIN", 1.0e-6, "-",
+             "smallest |cos(phi)| the Euler-angle rates (7) accept"),
     Constant("BM_I_MIN", 1.0e-4, "inertia", "smallest principal moment of inertia"),
     Constant("BM_I_MAX", 1.0e8, "inertia", "largest Ix, Iy, Iz, |Ixz|"),
     Constant("BM_OMEGA0_MIN", 1.0e-7, "rad/s", "smallest orbit rate (period ~2 years)"),
@@ -76,6 +78,8 @@ CONSTANTS = (
     Constant("BM_CTRL_PREWARP_MAX", 3.0, "rad",
              "largest omega_pw dt (95 % of the Nyquist limit pi)"),
     Constant("BM_ETADOT_MAX_MAX", 10.0, "rad/s", "largest etadot_max, pivot rate limit"),
+    Constant("BM_CTRL_PREWARP_MIN", 1.0e-6, "rad",
+             "smallest nonzero omega_pw dt (below it prewarping changes nothing)"),
     Constant("BM_MEAS_MAX", math.pi, "rad", "largest |theta|, |phi|, |theta_ref| measured"),
     Constant("BM_DURATION_MAX", 1.0e7, "s", "longest simulation of the design tools"),
 )
@@ -305,8 +309,12 @@ RULES = (
                             sp.LessThan(hdot_max, _b("BM_TORQUE_MAX"))), _PARAM,
          "hdot_max in (0, 1e4] (torque units)", ("controller",)),
     Rule("omega_pw, dt", sp.And(sp.GreaterThan(omega_pw, 0),
-                                sp.StrictLessThan(omega_pw * dt, _b("BM_CTRL_PREWARP_MAX"))),
-         _PARAM, "0 <= omega_pw dt < 3 (prewarp below Nyquist)", ("controller",)),
+                                sp.StrictLessThan(omega_pw * dt, _b("BM_CTRL_PREWARP_MAX")),
+                                sp.Or(sp.Eq(omega_pw, 0),
+                                      sp.GreaterThan(omega_pw * dt, _b("BM_CTRL_PREWARP_MIN")))),
+         _PARAM, "omega_pw = 0 or 1e-6 <= omega_pw dt < 3 (prewarp below Nyquist; a "
+         "smaller nonzero omega_pw, a denormal one, would make tan(omega_pw dt / 2) "
+         "underflow)", ("controller",)),
     Rule("ktp", _abs_le(ktp, "BM_KTP_MAX"), _PARAM,
          "|ktp| <= 1e3 (1/s, wheel-tilt gain on roll)", ("controller",)),
     Rule("ktd", _abs_le(ktd, "BM_KTD_MAX"), _PARAM,

@@ -111,7 +111,7 @@ typedef double bm_real;
 #define BM_NPF 8 /* parameters pf of the general model */
 #define BM_NZT 7 /* linear states z_t of the wheel-tilt loop */
 
-#define BM_COS_PHI_MIN BM_R(1e-06) /* smallest |cos(phi)| the Euler-angle rates accept */
+#define BM_COS_PHI_MIN BM_R(1e-06) /* smallest |cos(phi)| the Euler-angle rates (7) accept [-] */
 #define BM_I_MIN BM_R(0.0001) /* smallest principal moment of inertia [inertia] */
 #define BM_I_MAX BM_R(100000000.0) /* largest Ix, Iy, Iz, |Ixz| [inertia] */
 #define BM_OMEGA0_MIN BM_R(1e-07) /* smallest orbit rate (period ~2 years) [rad/s] */
@@ -133,6 +133,7 @@ typedef double bm_real;
 #define BM_DT_MAX BM_R(10000.0) /* longest sample period [s] */
 #define BM_CTRL_PREWARP_MAX BM_R(3.0) /* largest omega_pw dt (95 % of the Nyquist limit pi) [rad] */
 #define BM_ETADOT_MAX_MAX BM_R(10.0) /* largest etadot_max, pivot rate limit [rad/s] */
+#define BM_CTRL_PREWARP_MIN BM_R(1e-06) /* smallest nonzero omega_pw dt (below it prewarping changes nothing) [rad] */
 #define BM_MEAS_MAX BM_R(3.141592653589793) /* largest |theta|, |phi|, |theta_ref| measured [rad] */
 #define BM_DURATION_MAX BM_R(10000000.0) /* longest simulation of the design tools [s] */
 

@@ -8,17 +8,17 @@
 #include <math.h>
 #include "bias_momentum.h"
 
-static void clear_outputs(bm_real *den, bm_real *num)
+static void clear_disturbance_polynomials(bm_real *den, bm_real *num)
 {
     if (den != NULL) {
         size_t i;
-        for (i = 0U; i < (size_t)(9); ++i) {
+        for (i = 0U; i < (size_t)9; ++i) {
             den[i] = BM_R(0.0);
         }
     }
     if (num != NULL) {
         size_t i;
-        for (i = 0U; i < (size_t)(81); ++i) {
+        for (i = 0U; i < (size_t)81; ++i) {
             num[i] = BM_R(0.0);
         }
     }
@@ -28,45 +28,45 @@ int bm_disturbance_polynomials(const bm_real p[BM_NP], bm_real h, bm_real eta, b
 {
     size_t i;
     if ((p == NULL) || (den == NULL) || (num == NULL)) {
-        clear_outputs(den, num);
+        clear_disturbance_polynomials(den, num);
         return BM_ERR_NULL;
     }
-    for (i = 0U; i < (size_t)(BM_NP); ++i) {
+    for (i = 0U; i < (size_t)BM_NP; ++i) {
         if (isfinite(p[i]) == 0) {
-            clear_outputs(den, num);
+            clear_disturbance_polynomials(den, num);
             return BM_ERR_NONFINITE;
         }
     }
     if (isfinite(h) == 0) {
-        clear_outputs(den, num);
+        clear_disturbance_polynomials(den, num);
         return BM_ERR_NONFINITE;
     }
     if (isfinite(eta) == 0) {
-        clear_outputs(den, num);
+        clear_disturbance_polynomials(den, num);
         return BM_ERR_NONFINITE;
     }
     if (isfinite(kp) == 0) {
-        clear_outputs(den, num);
+        clear_disturbance_polynomials(den, num);
         return BM_ERR_NONFINITE;
     }
     if (isfinite(kd) == 0) {
-        clear_outputs(den, num);
+        clear_disturbance_polynomials(den, num);
         return BM_ERR_NONFINITE;
     }
     if (isfinite(k) == 0) {
-        clear_outputs(den, num);
+        clear_disturbance_polynomials(den, num);
         return BM_ERR_NONFINITE;
     }
     if (isfinite(knut) == 0) {
-        clear_outputs(den, num);
+        clear_disturbance_polynomials(den, num);
         return BM_ERR_NONFINITE;
     }
     if (isfinite(tau1) == 0) {
-        clear_outputs(den, num);
+        clear_disturbance_polynomials(den, num);
         return BM_ERR_NONFINITE;
     }
     if (isfinite(tau2) == 0) {
-        clear_outputs(den, num);
+        clear_disturbance_polynomials(den, num);
         return BM_ERR_NONFINITE;
     }
     {
@@ -77,27 +77,27 @@ int bm_disturbance_polynomials(const bm_real p[BM_NP], bm_real h, bm_real eta, b
         const bm_real omega_0 = p[4];
         /* Ix in [1e-4, 1e8] (inertia units) */
         if (!((Ix >= BM_I_MIN) && (Ix <= BM_I_MAX))) {
-            clear_outputs(den, num);
+            clear_disturbance_polynomials(den, num);
             return BM_ERR_RANGE;
         }
         /* Iy in [1e-4, 1e8] (inertia units) */
         if (!((Iy >= BM_I_MIN) && (Iy <= BM_I_MAX))) {
-            clear_outputs(den, num);
+            clear_disturbance_polynomials(den, num);
             return BM_ERR_RANGE;
         }
         /* Iz in [1e-4, 1e8] (inertia units) */
         if (!((Iz >= BM_I_MIN) && (Iz <= BM_I_MAX))) {
-            clear_outputs(den, num);
+            clear_disturbance_polynomials(den, num);
             return BM_ERR_RANGE;
         }
         /* |Ixz| <= 1e8 (inertia units) */
         if (!(BM_FABS(Ixz) <= BM_I_MAX)) {
-            clear_outputs(den, num);
+            clear_disturbance_polynomials(den, num);
             return BM_ERR_RANGE;
         }
         /* omega_0 in [1e-7, 1e-2] rad/s */
         if (!((omega_0 >= BM_OMEGA0_MIN) && (omega_0 <= BM_OMEGA0_MAX))) {
-            clear_outputs(den, num);
+            clear_disturbance_polynomials(den, num);
             return BM_ERR_RANGE;
         }
         const bm_real t3 = (Ixz*Ixz);
@@ -105,58 +105,58 @@ int bm_disturbance_polynomials(const bm_real p[BM_NP], bm_real h, bm_real eta, b
         const bm_real t275 = t169 - t3;
         /* inertia (1) positive definite: Ix Iz - Ixz^2 > 0 */
         if (!(t275 > BM_R(0.0))) {
-            clear_outputs(den, num);
+            clear_disturbance_polynomials(den, num);
             return BM_ERR_INERTIA;
         }
         const bm_real t294 = -Iz;
         /* the triangle inequality of the principal moments (every rigid body does) */
-        if (!((Iy <= Ix + Iz) && (BM_R(4.0)*t3 + ((Ix + t294)*(Ix + t294)) <= (Iy*Iy)))) {
-            clear_outputs(den, num);
+        if (!((Iy <= (Ix + Iz)) && (((BM_R(4.0)*t3) + (((Ix + t294)*(Ix + t294)))) <= ((Iy*Iy))))) {
+            clear_disturbance_polynomials(den, num);
             return BM_ERR_INERTIA;
         }
         /* smallest principal moment of (1) >= 1e-4 (inertia units) */
-        if (!(-t3 + (-BM_I_MIN + Ix)*(-BM_I_MIN - t294) >= BM_R(0.0))) {
-            clear_outputs(den, num);
+        if (!(((-t3) + (((-BM_I_MIN) + Ix)*((-BM_I_MIN) - t294))) >= BM_R(0.0))) {
+            clear_disturbance_polynomials(den, num);
             return BM_ERR_RANGE;
         }
         /* |h| <= 1e5 (momentum units) */
         if (!(BM_FABS(h) <= BM_H_MAX)) {
-            clear_outputs(den, num);
+            clear_disturbance_polynomials(den, num);
             return BM_ERR_RANGE;
         }
         /* |eta| <= 1 rad */
         if (!(BM_FABS(eta) <= BM_ETA_MAX)) {
-            clear_outputs(den, num);
+            clear_disturbance_polynomials(den, num);
             return BM_ERR_RANGE;
         }
         /* |kp| <= 1e6 (torque/rad) */
         if (!(BM_FABS(kp) <= BM_KP_MAX)) {
-            clear_outputs(den, num);
+            clear_disturbance_polynomials(den, num);
             return BM_ERR_RANGE;
         }
         /* |kd| <= 1e8 (torque s/rad) */
         if (!(BM_FABS(kd) <= BM_KD_MAX)) {
-            clear_outputs(den, num);
+            clear_disturbance_polynomials(den, num);
             return BM_ERR_RANGE;
         }
         /* |k| <= 1e4 */
         if (!(BM_FABS(k) <= BM_K_MAX)) {
-            clear_outputs(den, num);
+            clear_disturbance_polynomials(den, num);
             return BM_ERR_RANGE;
         }
         /* |knut| <= 1e10 (torque s/rad) */
         if (!(BM_FABS(knut) <= BM_KNUT_MAX)) {
-            clear_outputs(den, num);
+            clear_disturbance_polynomials(den, num);
             return BM_ERR_RANGE;
         }
         /* tau1 = 0 or in [1e-6, 1e6] s */
         if (!((tau1 >= BM_R(0.0)) && (tau1 <= BM_TAU_MAX) && ((tau1 == BM_R(0.0)) || (tau1 >= BM_TAU_MIN)))) {
-            clear_outputs(den, num);
+            clear_disturbance_polynomials(den, num);
             return BM_ERR_RANGE;
         }
         /* tau2 = 0 or in [1e-6, 1e6] s */
         if (!((tau2 >= BM_R(0.0)) && (tau2 <= BM_TAU_MAX) && ((tau2 == BM_R(0.0)) || (tau2 >= BM_TAU_MIN)))) {
-            clear_outputs(den, num);
+            clear_disturbance_polynomials(den, num);
             return BM_ERR_RANGE;
         }
         {
@@ -407,152 +407,152 @@ int bm_disturbance_polynomials(const bm_real p[BM_NP], bm_real h, bm_real eta, b
             const bm_real t246 = t164*t229;
             const bm_real t247 = tau1 + tau2;
             const bm_real t248 = t10 + t21 + t24;
-            const bm_real t249 = -h*t16 + omega_0*t38;
+            const bm_real t249 = (-(h*t16)) + (omega_0*t38);
             const bm_real t250 = -t249;
             const bm_real t251 = t11*t250;
             const bm_real t252 = t46 + t58;
             const bm_real t253 = t252 - t33;
-            const bm_real t254 = Iz*t253 - t249*t250;
+            const bm_real t254 = (Iz*t253) - (t249*t250);
             const bm_real t255 = kd + t23 + t90;
             const bm_real t256 = t11*t253;
             const bm_real t257 = t48 + t96 + t99;
             const bm_real t258 = knut + t136 + t145 + t146;
-            const bm_real t259 = -Iz*omega_0 - h*t11 + t31 + t37;
+            const bm_real t259 = (-(Iz*omega_0)) - (h*t11) + t31 + t37;
             const bm_real t260 = -t259;
-            const bm_real t261 = Ixz*t249 + Iz*t260;
+            const bm_real t261 = (Ixz*t249) + (Iz*t260);
             const bm_real t262 = -t261;
             const bm_real t263 = t11*t260;
             const bm_real t264 = t17*t247;
             const bm_real t265 = Iy*t16;
             const bm_real t266 = t16*t250;
             const bm_real t267 = Ixz*t253;
-            const bm_real t268 = t250*t260 + t267;
+            const bm_real t268 = (t250*t260) + t267;
             const bm_real t269 = t16*t253;
-            const bm_real t270 = Ixz*t250 + Iz*t259;
+            const bm_real t270 = (Ixz*t250) + (Iz*t259);
             const bm_real t271 = -t270;
             const bm_real t272 = t11*t259;
-            const bm_real t273 = -t125 + t189;
+            const bm_real t273 = (-t125) + t189;
             const bm_real t274 = kp*t272;
             const bm_real t276 = t252 - t61;
-            const bm_real t277 = Ixz*t273 + Iz*t276;
+            const bm_real t277 = (Ixz*t273) + (Iz*t276);
             const bm_real t278 = t16*t273;
             const bm_real t279 = t11*t276;
             const bm_real t280 = kp*t278;
-            const bm_real t281 = Ix*t250 + Ixz*t259;
+            const bm_real t281 = (Ix*t250) + (Ixz*t259);
             const bm_real t282 = -t281;
             const bm_real t283 = t16*t259;
             const bm_real t284 = t250*t276;
             const bm_real t285 = kp*t283;
-            const bm_real t286 = -Iy*t273 + t249*t259 + t267;
+            const bm_real t286 = (-(Iy*t273)) + (t249*t259) + t267;
             const bm_real t287 = t253*t273;
-            const bm_real t288 = Ix*t249 + Ixz*t260;
+            const bm_real t288 = (Ix*t249) + (Ixz*t260);
             const bm_real t289 = -t288;
-            const bm_real t290 = t249*t276 - t260*t273;
+            const bm_real t290 = (t249*t276) - (t260*t273);
             const bm_real t291 = -t290;
-            const bm_real t292 = Ix*t253 + Iy*t276 - t259*t260;
+            const bm_real t292 = (Ix*t253) + (Iy*t276) - (t259*t260);
             const bm_real t293 = t253*t276;
-            den[0] = t1*t2 - t6;
+            den[0] = (t1*t2) - t6;
             den[1] = t15 + t20 - t5 + t7 + t8 - t9;
-            den[2] = t1 + t13*t21 + t13*t24 + t14 + t19 + t2*t32 + t2*t34 - t2*t40 - t2*t44 - t2*t45 - t2*t52 + t2*t56 + t2*t60 - t2*t62 + t2*t65 + t2*t66 + t2*t68 - t2*t82 + t22 + t25 + t29*tau2 - t30*t88 - t31*t50 + t35*t36 - t35*t46 + t37*t50 - t4 + t42*t50 - t49*t75 - t49*t77 + t49*t79 + t49*t86 - t57*t6 + t71*tau2 + t74*tau2 - t84*tau2;
-            den[3] = kd*t13 + t103 + t105*t109 - t105*t115 - t105*t121 + t105*t124 - t105*t126 + t106*t33 - t106*t58 - t107*t48 - t107*t96 - t107*t99 + t112*tau2 + t114*t36 - t117*t54 - t117*t63 - t119*tau2 + t128 + t13*t23 + t13*t90 + t20*t27 + t28*tau2 + t29 + t32*tau1 + t32*tau2 + t34*tau1 + t34*tau2 - t40*tau1 - t40*tau2 - t44*tau1 - t44*tau2 - t45*tau1 - t45*tau2 - t48*t75 - t48*t77 + t48*t79 + t48*t86 + t48*t95 + t48*t97 - t48*t98 - t5*t57 - t52*tau1 - t52*tau2 + t56*tau1 + t56*tau2 - t57*t9 + t60*tau1 + t60*tau2 - t62*tau1 - t62*tau2 + t65*tau1 + t65*tau2 + t66*tau1 + t66*tau2 + t68*tau1 + t68*tau2 + t70*t96 + t70*t99 + t71 + t73*t96 + t73*t99 + t74 - t75*t96 - t75*t99 - t77*t96 - t77*t99 + t79*t96 + t79*t99 - t82*tau1 - t82*tau2 - t83*t96 - t83*t99 - t84 + t86*t96 + t86*t99 + t89 + t91 + t92 + t93*tau1 + t93*tau2 - t94*tau1 - t94*tau2 + t95*t96 + t95*t99 + t96*t97 - t96*t98 + t97*t99 - t98*t99;
-            den[4] = kp*t18 - t0*t133 - t0*t143 + t1*t138*t2 - t10*t115 - t10*t126 + t10*t149 + t10*t158 - t10*t161 + t101*t21 + t101*t24 + t102 - t107*t145 - t107*t146 + t108*t150 + t108*t151 + t109*t24 + t110*t157 + t110*t166 + t112 - t115*t21 - t115*t24 - t118*t157 - t118*t166 - t119 - t120*t150 - t120*t151 - t121*t24 + t124*t24 - t126*t21 - t126*t24 + t127 + t129 - t130*t31 + t130*t37 + t130*t42 - t131*t54 + t131*t63 + t133*t51 + t133*t85 - t134*t43 + t135*t78 - t135*t87 - t136*t75 - t137*t31 + t137*t37 + t137*t42 + t140*tau2 - t141*t54 + t141*t63 + t142*t72 + t143*t85 + t144*t78 - t144*t87 + t145*t70 + t145*t73 - t145*t75 - t145*t77 + t145*t79 - t145*t83 + t145*t86 + t145*t95 + t145*t97 - t145*t98 + t146*t70 + t146*t73 - t146*t75 - t146*t77 + t146*t79 - t146*t83 + t146*t86 + t146*t95 + t146*t97 - t146*t98 + t148*t2 + t149*t21 + t149*t24 + t150*t162 + t151*t162 - t152*t2 - t153*t6 + t154*t2 - t156*t2 + t157*t55 + t158*t21 + t158*t24 - t159*t54 - t159*t63 - t160*t54 - t160*t63 - t161*t21 - t161*t24 + t163*t165 + t166*t55 - t168*t2 - t170*t35 - t171*t2 - t172*t54 - t172*t63 - t173*t2 + t174*t2 + t175*t2 - t178*t49 + t179*t49 + t180*t2 + t181*t2 - t183*t49 - t186*tau2 + t188*t49 + t19*t27 - t190*t2 + t192*t49 + t194*t49 - t195*t49 - t196*t49 + t22*t27 + t25*t27 + t28 + t32 + t34 - t4*t57 - t40 - t44 - t45 - t52 + t56 + t60 - t62 + t65 + t66 + t68 - t82 + t93 - t94;
-            den[5] = Iz*t191*t223 + Iz*t193*t223 + Iz*t206*t30 + kd*t101 - kd*t115 - kd*t126 + kd*t158 - t0*t204 + t101*t23 + t101*t90 + t103*t27 - t105*t220 - t105*t226 + t106*t147 + t109*t23 + t109*t90 + t110*t207 + t110*t212 + t110*t213 + t111*t155*tau2 - t115*t23 - t115*t90 - t118*t207 - t118*t212 - t118*t213 - t121*t23 - t121*t90 + t122*t208 - t123*t224 + t124*t23 + t124*t90 - t126*t23 - t126*t90 + t128*t27 + t138*t15 + t138*t7 + t138*t8 + t139*tau2 + t140 + t148*tau1 + t148*tau2 + t149*t23 + t149*t90 - t152*tau1 - t152*tau2 - t153*t5 - t153*t9 + t154*tau1 + t154*tau2 - t156*tau1 - t156*tau2 + t158*t23 + t158*t90 - t161*t23 - t161*t90 - t168*tau1 - t168*tau2 - t171*tau1 - t171*tau2 - t173*tau1 - t173*tau2 + t174*tau1 + t174*tau2 + t175*tau1 + t175*tau2 - t178*t48 - t178*t96 - t178*t99 + t179*t48 + t179*t96 + t179*t99 + t180*tau1 + t180*tau2 + t181*tau1 + t181*tau2 - t183*t48 - t183*t96 - t183*t99 - t185*t96 - t185*t99 - t186 + t188*t48 + t188*t96 + t188*t99 - t190*tau1 - t190*tau2 - t191*t224 + t192*t48 + t192*t96 + t192*t99 + t194*t48 + t194*t96 + t194*t99 - t195*t48 - t195*t96 - t195*t99 - t196*t48 - t196*t96 - t196*t99 - t197*t75 - t198*t31 + t198*t37 + t198*t42 + t199*t33 - t199*t58 - t200*t54 + t200*t63 - t202*t37 + t202*t42 + t203*t72 + t204*t85 + t207*t55 - t208*t31 - t208*t37 - t210*t30 + t211*tau1 + t211*tau2 + t212*t55 + t213*t55 - t214*t54 - t214*t63 - t215*t54 - t215*t63 - t216*tau1 - t216*tau2 - t218*tau2 - t222*tau2 - t223*t225 + t27*t89 + t27*t91 + t27*t92;
-            den[6] = Ix*Ixz*kd*t138*t16*tau1 + Ix*Ixz*kd*t138*t16*tau2 + Ix*Ixz*kp*t138*t16*tau1*tau2 + Ix*Ixz*kp*t16*t27 + Ix*Iy*Iz*t138 + Ix*Iy*kd*t11*t138*tau1 + Ix*Iy*kd*t11*t138*tau2 + Ix*Iy*kp*t11*t138*tau1*tau2 + BM_R(2.0)*Ix*Iy*kp*t11*t27 + Ix*t138*t3 + Ix*t27*t53*t54 + Ixz*Iy*h*t16*t164 + Ixz*Iy*kp*t16*t27 + BM_R(2.0)*Ixz*Iz*k*kd*t11*t164 + BM_R(2.0)*Ixz*Iz*k*kp*t11*t164*tau1 + BM_R(2.0)*Ixz*Iz*k*kp*t11*t164*tau2 + BM_R(2.0)*Ixz*Iz*knut*t11*t164 + BM_R(3.0)*Ixz*h*k*kd*t27*t54 + BM_R(2.0)*Ixz*h*k*kd*t27*t63 + BM_R(3.0)*Ixz*h*k*kp*t27*t54*tau1 + BM_R(3.0)*Ixz*h*k*kp*t27*t54*tau2 + BM_R(2.0)*Ixz*h*k*kp*t27*t63*tau1 + BM_R(2.0)*Ixz*h*k*kp*t27*t63*tau2 + BM_R(3.0)*Ixz*h*knut*t27*t54 + BM_R(2.0)*Ixz*h*knut*t27*t63 + Iy*h*k*kd*t11*t16*t27 + Iy*h*k*kp*t11*t16*t27*tau1 + Iy*h*k*kp*t11*t16*t27*tau2 + Iy*h*knut*t11*t16*t27 + Iz*h*kd*t164*t54*tau1 + Iz*h*kd*t164*t54*tau2 + BM_R(2.0)*Iz*h*kd*t164*t63*tau1 + BM_R(2.0)*Iz*h*kd*t164*t63*tau2 + Iz*h*kp*omega_0*t54 + BM_R(2.0)*Iz*h*kp*omega_0*t63 + Iz*h*kp*t164*t54*tau1*tau2 + BM_R(2.0)*Iz*h*kp*t164*t63*tau1*tau2 + BM_R(3.0)*Iz*t138*t3 + Iz*t27*t53*t63 + BM_R(3.0)*h*t11*t164*t3 + BM_R(2.0)*h*t11*t164*t51 + kd*t100*t27*t53*tau1 + kd*t100*t27*t53*tau2 + kd*t11*t138*t51*tau1 + kd*t11*t138*t51*tau2 + kd*t11*t27*t53*t54*tau1 + kd*t11*t27*t53*t54*tau2 - knut*t164*t177 + kp*t100*t27*t53*tau1*tau2 + kp*t100*t53 + kp*t11*t138*t51*tau1*tau2 + kp*t11*t27*t51 + kp*t11*t27*t53*t54*tau1*tau2 + kp*t11*t53*t54 - kp*t126 - t10*t220 - t10*t226 - t11*t135*t58 - t11*t144*t58 - t118*t205 - t123*t237 - t132*t184 - t133*t64 - t134*t182 - t136*t164*t177 - t136*t183 + t138*t26 - t142*t184 - t143*t64 - t145*t178 - t145*t183 - t145*t185 - t145*t195 - t145*t196 - t146*t178 - t146*t183 - t146*t185 - t146*t195 - t146*t196 - t152 - t153*t4 - t156 - t157*t217 - t157*t221 - t166*t217 - t166*t221 - t168 - t171 - t173 - t190 - t191*t237 - t209*t58 - t21*t220 - t21*t226 - t216 - t218 - t220*t24 - t222 - t225*t236 - t226*t24 - t228*t37 - t229*t31 - t229*t37 - t230*t58 - t231*t235 - t232*t54 - t232*t63 - t233*t235 - t234*t54 - t234*t63;
-            den[7] = Ix*Ixz*kd*t138*t16 + Ix*Ixz*kp*t138*t16*tau1 + Ix*Ixz*kp*t138*t16*tau2 + Ix*Iy*kd*t11*t138 + Ix*Iy*kp*t11*t138*tau1 + Ix*Iy*kp*t11*t138*tau2 - Ix*t164*t202 - Ix*t239 + BM_R(2.0)*Ixz*Iz*k*kp*t11*t164 + BM_R(3.0)*Ixz*h*k*kp*t27*t54 + BM_R(2.0)*Ixz*h*k*kp*t27*t63 + Iy*h*k*kp*t11*t16*t27 - Iy*t239 + Iz*h*kd*t164*t54 + BM_R(2.0)*Iz*h*kd*t164*t63 + Iz*h*kp*t164*t54*tau1 + Iz*h*kp*t164*t54*tau2 + BM_R(2.0)*Iz*h*kp*t164*t63*tau1 + BM_R(2.0)*Iz*h*kp*t164*t63*tau2 + kd*t100*t27*t53 + kd*t11*t138*t51 + kd*t11*t27*t53*t54 - kd*t220 - kd*t226 + kp*t100*t27*t53*tau1 + kp*t100*t27*t53*tau2 + kp*t11*t138*t51*tau1 + kp*t11*t138*t51*tau2 + kp*t11*t27*t53*t54*tau1 + kp*t11*t27*t53*t54*tau2 - t0*t238 - t123*t241 - t123*t243 - BM_R(2.0)*t164*t17*t206 - t169*t238 - t183*t197 - t184*t203 - t191*t241 - t191*t243 - t204*t64 - t206*t30*t58 - t212*t217 - t212*t221 - t213*t217 - t213*t221 - t220*t23 - t220*t90 - t225*t240 - t225*t242 - t226*t23 - t226*t90;
-            den[8] = -Ix*t245 - Ix*t246 - Iy*t246 + Iz*t245 + BM_R(2.0)*Iz*t246 + kp*t101*t27 - kp*t220 - kp*t226 - t0*t244 + t129*t138 + t147*t230 + t155*t205 - t169*t244 + t205*t27*t55;
+            den[2] = t1 + (t13*t21) + (t13*t24) + t14 + t19 + (t2*t32) + (t2*t34) - (t2*t40) - (t2*t44) - (t2*t45) - (t2*t52) + (t2*t56) + (t2*t60) - (t2*t62) + (t2*t65) + (t2*t66) + (t2*t68) - (t2*t82) + t22 + t25 + (t29*tau2) - (t30*t88) - (t31*t50) + (t35*t36) - (t35*t46) + (t37*t50) - t4 + (t42*t50) - (t49*t75) - (t49*t77) + (t49*t79) + (t49*t86) - (t57*t6) + (t71*tau2) + (t74*tau2) - (t84*tau2);
+            den[3] = (kd*t13) + t103 + (t105*t109) - (t105*t115) - (t105*t121) + (t105*t124) - (t105*t126) + (t106*t33) - (t106*t58) - (t107*t48) - (t107*t96) - (t107*t99) + (t112*tau2) + (t114*t36) - (t117*t54) - (t117*t63) - (t119*tau2) + t128 + (t13*t23) + (t13*t90) + (t20*t27) + (t28*tau2) + t29 + (t32*tau1) + (t32*tau2) + (t34*tau1) + (t34*tau2) - (t40*tau1) - (t40*tau2) - (t44*tau1) - (t44*tau2) - (t45*tau1) - (t45*tau2) - (t48*t75) - (t48*t77) + (t48*t79) + (t48*t86) + (t48*t95) + (t48*t97) - (t48*t98) - (t5*t57) - (t52*tau1) - (t52*tau2) + (t56*tau1) + (t56*tau2) - (t57*t9) + (t60*tau1) + (t60*tau2) - (t62*tau1) - (t62*tau2) + (t65*tau1) + (t65*tau2) + (t66*tau1) + (t66*tau2) + (t68*tau1) + (t68*tau2) + (t70*t96) + (t70*t99) + t71 + (t73*t96) + (t73*t99) + t74 - (t75*t96) - (t75*t99) - (t77*t96) - (t77*t99) + (t79*t96) + (t79*t99) - (t82*tau1) - (t82*tau2) - (t83*t96) - (t83*t99) - t84 + (t86*t96) + (t86*t99) + t89 + t91 + t92 + (t93*tau1) + (t93*tau2) - (t94*tau1) - (t94*tau2) + (t95*t96) + (t95*t99) + (t96*t97) - (t96*t98) + (t97*t99) - (t98*t99);
+            den[4] = (kp*t18) - (t0*t133) - (t0*t143) + (t1*t138*t2) - (t10*t115) - (t10*t126) + (t10*t149) + (t10*t158) - (t10*t161) + (t101*t21) + (t101*t24) + t102 - (t107*t145) - (t107*t146) + (t108*t150) + (t108*t151) + (t109*t24) + (t110*t157) + (t110*t166) + t112 - (t115*t21) - (t115*t24) - (t118*t157) - (t118*t166) - t119 - (t120*t150) - (t120*t151) - (t121*t24) + (t124*t24) - (t126*t21) - (t126*t24) + t127 + t129 - (t130*t31) + (t130*t37) + (t130*t42) - (t131*t54) + (t131*t63) + (t133*t51) + (t133*t85) - (t134*t43) + (t135*t78) - (t135*t87) - (t136*t75) - (t137*t31) + (t137*t37) + (t137*t42) + (t140*tau2) - (t141*t54) + (t141*t63) + (t142*t72) + (t143*t85) + (t144*t78) - (t144*t87) + (t145*t70) + (t145*t73) - (t145*t75) - (t145*t77) + (t145*t79) - (t145*t83) + (t145*t86) + (t145*t95) + (t145*t97) - (t145*t98) + (t146*t70) + (t146*t73) - (t146*t75) - (t146*t77) + (t146*t79) - (t146*t83) + (t146*t86) + (t146*t95) + (t146*t97) - (t146*t98) + (t148*t2) + (t149*t21) + (t149*t24) + (t150*t162) + (t151*t162) - (t152*t2) - (t153*t6) + (t154*t2) - (t156*t2) + (t157*t55) + (t158*t21) + (t158*t24) - (t159*t54) - (t159*t63) - (t160*t54) - (t160*t63) - (t161*t21) - (t161*t24) + (t163*t165) + (t166*t55) - (t168*t2) - (t170*t35) - (t171*t2) - (t172*t54) - (t172*t63) - (t173*t2) + (t174*t2) + (t175*t2) - (t178*t49) + (t179*t49) + (t180*t2) + (t181*t2) - (t183*t49) - (t186*tau2) + (t188*t49) + (t19*t27) - (t190*t2) + (t192*t49) + (t194*t49) - (t195*t49) - (t196*t49) + (t22*t27) + (t25*t27) + t28 + t32 + t34 - (t4*t57) - t40 - t44 - t45 - t52 + t56 + t60 - t62 + t65 + t66 + t68 - t82 + t93 - t94;
+            den[5] = (Iz*t191*t223) + (Iz*t193*t223) + (Iz*t206*t30) + (kd*t101) - (kd*t115) - (kd*t126) + (kd*t158) - (t0*t204) + (t101*t23) + (t101*t90) + (t103*t27) - (t105*t220) - (t105*t226) + (t106*t147) + (t109*t23) + (t109*t90) + (t110*t207) + (t110*t212) + (t110*t213) + (t111*t155*tau2) - (t115*t23) - (t115*t90) - (t118*t207) - (t118*t212) - (t118*t213) - (t121*t23) - (t121*t90) + (t122*t208) - (t123*t224) + (t124*t23) + (t124*t90) - (t126*t23) - (t126*t90) + (t128*t27) + (t138*t15) + (t138*t7) + (t138*t8) + (t139*tau2) + t140 + (t148*tau1) + (t148*tau2) + (t149*t23) + (t149*t90) - (t152*tau1) - (t152*tau2) - (t153*t5) - (t153*t9) + (t154*tau1) + (t154*tau2) - (t156*tau1) - (t156*tau2) + (t158*t23) + (t158*t90) - (t161*t23) - (t161*t90) - (t168*tau1) - (t168*tau2) - (t171*tau1) - (t171*tau2) - (t173*tau1) - (t173*tau2) + (t174*tau1) + (t174*tau2) + (t175*tau1) + (t175*tau2) - (t178*t48) - (t178*t96) - (t178*t99) + (t179*t48) + (t179*t96) + (t179*t99) + (t180*tau1) + (t180*tau2) + (t181*tau1) + (t181*tau2) - (t183*t48) - (t183*t96) - (t183*t99) - (t185*t96) - (t185*t99) - t186 + (t188*t48) + (t188*t96) + (t188*t99) - (t190*tau1) - (t190*tau2) - (t191*t224) + (t192*t48) + (t192*t96) + (t192*t99) + (t194*t48) + (t194*t96) + (t194*t99) - (t195*t48) - (t195*t96) - (t195*t99) - (t196*t48) - (t196*t96) - (t196*t99) - (t197*t75) - (t198*t31) + (t198*t37) + (t198*t42) + (t199*t33) - (t199*t58) - (t200*t54) + (t200*t63) - (t202*t37) + (t202*t42) + (t203*t72) + (t204*t85) + (t207*t55) - (t208*t31) - (t208*t37) - (t210*t30) + (t211*tau1) + (t211*tau2) + (t212*t55) + (t213*t55) - (t214*t54) - (t214*t63) - (t215*t54) - (t215*t63) - (t216*tau1) - (t216*tau2) - (t218*tau2) - (t222*tau2) - (t223*t225) + (t27*t89) + (t27*t91) + (t27*t92);
+            den[6] = (Ix*Ixz*kd*t138*t16*tau1) + (Ix*Ixz*kd*t138*t16*tau2) + (Ix*Ixz*kp*t138*t16*tau1*tau2) + (Ix*Ixz*kp*t16*t27) + (Ix*Iy*Iz*t138) + (Ix*Iy*kd*t11*t138*tau1) + (Ix*Iy*kd*t11*t138*tau2) + (Ix*Iy*kp*t11*t138*tau1*tau2) + (BM_R(2.0)*Ix*Iy*kp*t11*t27) + (Ix*t138*t3) + (Ix*t27*t53*t54) + (Ixz*Iy*h*t16*t164) + (Ixz*Iy*kp*t16*t27) + (BM_R(2.0)*Ixz*Iz*k*kd*t11*t164) + (BM_R(2.0)*Ixz*Iz*k*kp*t11*t164*tau1) + (BM_R(2.0)*Ixz*Iz*k*kp*t11*t164*tau2) + (BM_R(2.0)*Ixz*Iz*knut*t11*t164) + (BM_R(3.0)*Ixz*h*k*kd*t27*t54) + (BM_R(2.0)*Ixz*h*k*kd*t27*t63) + (BM_R(3.0)*Ixz*h*k*kp*t27*t54*tau1) + (BM_R(3.0)*Ixz*h*k*kp*t27*t54*tau2) + (BM_R(2.0)*Ixz*h*k*kp*t27*t63*tau1) + (BM_R(2.0)*Ixz*h*k*kp*t27*t63*tau2) + (BM_R(3.0)*Ixz*h*knut*t27*t54) + (BM_R(2.0)*Ixz*h*knut*t27*t63) + (Iy*h*k*kd*t11*t16*t27) + (Iy*h*k*kp*t11*t16*t27*tau1) + (Iy*h*k*kp*t11*t16*t27*tau2) + (Iy*h*knut*t11*t16*t27) + (Iz*h*kd*t164*t54*tau1) + (Iz*h*kd*t164*t54*tau2) + (BM_R(2.0)*Iz*h*kd*t164*t63*tau1) + (BM_R(2.0)*Iz*h*kd*t164*t63*tau2) + (Iz*h*kp*omega_0*t54) + (BM_R(2.0)*Iz*h*kp*omega_0*t63) + (Iz*h*kp*t164*t54*tau1*tau2) + (BM_R(2.0)*Iz*h*kp*t164*t63*tau1*tau2) + (BM_R(3.0)*Iz*t138*t3) + (Iz*t27*t53*t63) + (BM_R(3.0)*h*t11*t164*t3) + (BM_R(2.0)*h*t11*t164*t51) + (kd*t100*t27*t53*tau1) + (kd*t100*t27*t53*tau2) + (kd*t11*t138*t51*tau1) + (kd*t11*t138*t51*tau2) + (kd*t11*t27*t53*t54*tau1) + (kd*t11*t27*t53*t54*tau2) - (knut*t164*t177) + (kp*t100*t27*t53*tau1*tau2) + (kp*t100*t53) + (kp*t11*t138*t51*tau1*tau2) + (kp*t11*t27*t51) + (kp*t11*t27*t53*t54*tau1*tau2) + (kp*t11*t53*t54) - (kp*t126) - (t10*t220) - (t10*t226) - (t11*t135*t58) - (t11*t144*t58) - (t118*t205) - (t123*t237) - (t132*t184) - (t133*t64) - (t134*t182) - (t136*t164*t177) - (t136*t183) + (t138*t26) - (t142*t184) - (t143*t64) - (t145*t178) - (t145*t183) - (t145*t185) - (t145*t195) - (t145*t196) - (t146*t178) - (t146*t183) - (t146*t185) - (t146*t195) - (t146*t196) - t152 - (t153*t4) - t156 - (t157*t217) - (t157*t221) - (t166*t217) - (t166*t221) - t168 - t171 - t173 - t190 - (t191*t237) - (t209*t58) - (t21*t220) - (t21*t226) - t216 - t218 - (t220*t24) - t222 - (t225*t236) - (t226*t24) - (t228*t37) - (t229*t31) - (t229*t37) - (t230*t58) - (t231*t235) - (t232*t54) - (t232*t63) - (t233*t235) - (t234*t54) - (t234*t63);
+            den[7] = (Ix*Ixz*kd*t138*t16) + (Ix*Ixz*kp*t138*t16*tau1) + (Ix*Ixz*kp*t138*t16*tau2) + (Ix*Iy*kd*t11*t138) + (Ix*Iy*kp*t11*t138*tau1) + (Ix*Iy*kp*t11*t138*tau2) - (Ix*t164*t202) - (Ix*t239) + (BM_R(2.0)*Ixz*Iz*k*kp*t11*t164) + (BM_R(3.0)*Ixz*h*k*kp*t27*t54) + (BM_R(2.0)*Ixz*h*k*kp*t27*t63) + (Iy*h*k*kp*t11*t16*t27) - (Iy*t239) + (Iz*h*kd*t164*t54) + (BM_R(2.0)*Iz*h*kd*t164*t63) + (Iz*h*kp*t164*t54*tau1) + (Iz*h*kp*t164*t54*tau2) + (BM_R(2.0)*Iz*h*kp*t164*t63*tau1) + (BM_R(2.0)*Iz*h*kp*t164*t63*tau2) + (kd*t100*t27*t53) + (kd*t11*t138*t51) + (kd*t11*t27*t53*t54) - (kd*t220) - (kd*t226) + (kp*t100*t27*t53*tau1) + (kp*t100*t27*t53*tau2) + (kp*t11*t138*t51*tau1) + (kp*t11*t138*t51*tau2) + (kp*t11*t27*t53*t54*tau1) + (kp*t11*t27*t53*t54*tau2) - (t0*t238) - (t123*t241) - (t123*t243) - (BM_R(2.0)*t164*t17*t206) - (t169*t238) - (t183*t197) - (t184*t203) - (t191*t241) - (t191*t243) - (t204*t64) - (t206*t30*t58) - (t212*t217) - (t212*t221) - (t213*t217) - (t213*t221) - (t220*t23) - (t220*t90) - (t225*t240) - (t225*t242) - (t226*t23) - (t226*t90);
+            den[8] = (-(Ix*t245)) - (Ix*t246) - (Iy*t246) + (Iz*t245) + (BM_R(2.0)*Iz*t246) + (kp*t101*t27) - (kp*t220) - (kp*t226) - (t0*t244) + (t129*t138) + (t147*t230) + (t155*t205) - (t169*t244) + (t205*t27*t55);
             num[0] = BM_R(0.0);
             num[1] = BM_R(0.0);
             num[2] = t35;
-            num[3] = t0*t247 + t114;
-            num[4] = t0 + t113*t248 + t2*t254 - t251*t49;
-            num[5] = t105*t256 + t113*t255 + t247*t254 - t251*t257;
-            num[6] = kp*t113 + t248*t256 - t251*t258 + t254;
-            num[7] = t11*t253*t255 - t197*t251;
+            num[3] = (t0*t247) + t114;
+            num[4] = t0 + (t113*t248) + (t2*t254) - (t251*t49);
+            num[5] = (t105*t256) + (t113*t255) + (t247*t254) - (t251*t257);
+            num[6] = (kp*t113) + (t248*t256) - (t251*t258) + t254;
+            num[7] = (t11*t253*t255) - (t197*t251);
             num[8] = kp*t256;
             num[9] = BM_R(0.0);
             num[10] = BM_R(0.0);
             num[11] = BM_R(0.0);
-            num[12] = -t219*t49 + t262*tau1*tau2 - t50;
-            num[13] = kd*t16*t249*tau1*tau2 - t105*t263 - t219*t257 + t247*t262 - t257*t47;
-            num[14] = t16*t248*t249 - t219*t258 - t248*t263 - t258*t47 - t261;
-            num[15] = t16*t249*t255 - t197*t219 - t198 - t255*t263;
-            num[16] = kp*t16*t249 - kp*t263;
+            num[12] = (-(t219*t49)) + (t262*tau1*tau2) - t50;
+            num[13] = (kd*t16*t249*tau1*tau2) - (t105*t263) - (t219*t257) + (t247*t262) - (t257*t47);
+            num[14] = (t16*t248*t249) - (t219*t258) - (t248*t263) - (t258*t47) - t261;
+            num[15] = (t16*t249*t255) - (t197*t219) - t198 - (t255*t263);
+            num[16] = (kp*t16*t249) - (kp*t263);
             num[17] = BM_R(0.0);
             num[18] = BM_R(0.0);
             num[19] = BM_R(0.0);
             num[20] = t163;
-            num[21] = -t105*t265 + t264;
-            num[22] = t17 + t2*t268 - t248*t265 + t266*t49;
-            num[23] = -t105*t269 + t16*t250*t257 + t247*t268 - t255*t265;
-            num[24] = -kp*t265 - t248*t269 + t258*t266 + t268;
-            num[25] = t197*t266 - t255*t269;
+            num[21] = (-(t105*t265)) + t264;
+            num[22] = t17 + (t2*t268) - (t248*t265) + (t266*t49);
+            num[23] = (-(t105*t269)) + (t16*t250*t257) + (t247*t268) - (t255*t265);
+            num[24] = (-(kp*t265)) - (t248*t269) + (t258*t266) + t268;
+            num[25] = (t197*t266) - (t255*t269);
             num[26] = -kp*t269;
             num[27] = BM_R(0.0);
             num[28] = BM_R(0.0);
             num[29] = BM_R(0.0);
             num[30] = t2*t271;
-            num[31] = -t105*t272 + t247*t271;
-            num[32] = -t248*t272 + t250*t273*tau1*tau2 - t270;
-            num[33] = t247*t250*t273 - t255*t272;
-            num[34] = t250*t273 - t274;
+            num[31] = (-(t105*t272)) + (t247*t271);
+            num[32] = (-(t248*t272)) + (t250*t273*tau1*tau2) - t270;
+            num[33] = (t247*t250*t273) - (t255*t272);
+            num[34] = (t250*t273) - t274;
             num[35] = BM_R(0.0);
             num[36] = BM_R(0.0);
             num[37] = BM_R(0.0);
             num[38] = t2*t275;
-            num[39] = t105*t87 + t106 + t247*t275;
-            num[40] = t104*t248 + t2*t277 + t248*t87 + t275;
-            num[41] = t104*t255 - t105*t278 + t105*t279 + t247*t277 + t255*t87;
-            num[42] = t209 + t230 - t248*t278 + t248*t279 + t277;
-            num[43] = t11*t255*t276 - t255*t278;
-            num[44] = kp*t11*t276 - t280;
+            num[39] = (t105*t87) + t106 + (t247*t275);
+            num[40] = (t104*t248) + (t2*t277) + (t248*t87) + t275;
+            num[41] = (t104*t255) - (t105*t278) + (t105*t279) + (t247*t277) + (t255*t87);
+            num[42] = t209 + t230 - (t248*t278) + (t248*t279) + t277;
+            num[43] = (t11*t255*t276) - (t255*t278);
+            num[44] = (kp*t11*t276) - t280;
             num[45] = BM_R(0.0);
             num[46] = BM_R(0.0);
             num[47] = BM_R(0.0);
             num[48] = t2*t282;
-            num[49] = t105*t283 + t247*t282;
-            num[50] = t16*t248*t259 - t2*t284 - t281;
-            num[51] = t16*t255*t259 - t247*t284;
-            num[52] = -t284 + t285;
+            num[49] = (t105*t283) + (t247*t282);
+            num[50] = (t16*t248*t259) - (t2*t284) - t281;
+            num[51] = (t16*t255*t259) - (t247*t284);
+            num[52] = (-t284) + t285;
             num[53] = BM_R(0.0);
             num[54] = BM_R(0.0);
             num[55] = BM_R(0.0);
             num[56] = t163;
             num[57] = t264;
-            num[58] = t17 + t2*t286 + t272*t49;
-            num[59] = t247*t286 + t257*t272;
-            num[60] = -t2*t287 + t258*t272 + t286;
-            num[61] = k*t274 - t247*t287;
+            num[58] = t17 + (t2*t286) + (t272*t49);
+            num[59] = (t247*t286) + (t257*t272);
+            num[60] = (-(t2*t287)) + (t258*t272) + t286;
+            num[61] = (k*t274) - (t247*t287);
             num[62] = -t287;
             num[63] = BM_R(0.0);
             num[64] = BM_R(0.0);
             num[65] = BM_R(0.0);
-            num[66] = -t104*t49 + t289*tau1*tau2 - t88;
-            num[67] = -t104*t257 + t247*t289 - t257*t87;
-            num[68] = k*kd*t16*t273*tau1*tau2 - t104*t258 - t258*t87 - t279*t49 - t288 + t291*tau1*tau2;
-            num[69] = -k*t230 + t16*t257*t273 - t210 + t247*t291 - t257*t279;
-            num[70] = t16*t258*t273 - t258*t279 - t290;
-            num[71] = -k*kp*t279 + k*t280;
+            num[66] = (-(t104*t49)) + (t289*tau1*tau2) - t88;
+            num[67] = (-(t104*t257)) + (t247*t289) - (t257*t87);
+            num[68] = (k*kd*t16*t273*tau1*tau2) - (t104*t258) - (t258*t87) - (t279*t49) - t288 + (t291*tau1*tau2);
+            num[69] = (-(k*t230)) + (t16*t257*t273) - t210 + (t247*t291) - (t257*t279);
+            num[70] = (t16*t258*t273) - (t258*t279) - t290;
+            num[71] = (-(k*kp*t279)) + (k*t280);
             num[72] = BM_R(0.0);
             num[73] = BM_R(0.0);
             num[74] = t12*t2;
             num[75] = t12*t247;
-            num[76] = t12 + t2*t292 - t283*t49;
-            num[77] = t247*t292 - t257*t283;
-            num[78] = t2*t293 - t258*t283 + t292;
-            num[79] = -k*t285 + t247*t253*t276;
+            num[76] = t12 + (t2*t292) - (t283*t49);
+            num[77] = (t247*t292) - (t257*t283);
+            num[78] = (t2*t293) - (t258*t283) + t292;
+            num[79] = (-(k*t285)) + (t247*t253*t276);
             num[80] = t293;
         }
     }
     /* finite inputs, non-finite result: overflow */
-    for (i = 0U; i < (size_t)(9); ++i) {
+    for (i = 0U; i < (size_t)9; ++i) {
         if (isfinite(den[i]) == 0) {
-            clear_outputs(den, num);
+            clear_disturbance_polynomials(den, num);
             return BM_ERR_OVERFLOW;
         }
     }
-    for (i = 0U; i < (size_t)(81); ++i) {
+    for (i = 0U; i < (size_t)81; ++i) {
         if (isfinite(num[i]) == 0) {
-            clear_outputs(den, num);
+            clear_disturbance_polynomials(den, num);
             return BM_ERR_OVERFLOW;
         }
     }

@@ -8,23 +8,23 @@
 #include <math.h>
 #include "bias_momentum.h"
 
-static void clear_outputs(bm_real *A, bm_real *B, bm_real *c)
+static void clear_linear_model_tilt_full(bm_real *A, bm_real *B, bm_real *c)
 {
     if (A != NULL) {
         size_t i;
-        for (i = 0U; i < (size_t)(BM_NZT * BM_NZT); ++i) {
+        for (i = 0U; i < ((size_t)BM_NZT * (size_t)BM_NZT); ++i) {
             A[i] = BM_R(0.0);
         }
     }
     if (B != NULL) {
         size_t i;
-        for (i = 0U; i < (size_t)(BM_NZT * BM_NU); ++i) {
+        for (i = 0U; i < ((size_t)BM_NZT * (size_t)BM_NU); ++i) {
             B[i] = BM_R(0.0);
         }
     }
     if (c != NULL) {
         size_t i;
-        for (i = 0U; i < (size_t)(BM_NZT); ++i) {
+        for (i = 0U; i < (size_t)BM_NZT; ++i) {
             c[i] = BM_R(0.0);
         }
     }
@@ -34,21 +34,21 @@ int bm_linear_model_tilt_full(const bm_real pf[BM_NPF], bm_real h, bm_real eta, 
 {
     size_t i;
     if ((pf == NULL) || (A == NULL) || (B == NULL) || (c == NULL)) {
-        clear_outputs(A, B, c);
+        clear_linear_model_tilt_full(A, B, c);
         return BM_ERR_NULL;
     }
-    for (i = 0U; i < (size_t)(BM_NPF); ++i) {
+    for (i = 0U; i < (size_t)BM_NPF; ++i) {
         if (isfinite(pf[i]) == 0) {
-            clear_outputs(A, B, c);
+            clear_linear_model_tilt_full(A, B, c);
             return BM_ERR_NONFINITE;
         }
     }
     if (isfinite(h) == 0) {
-        clear_outputs(A, B, c);
+        clear_linear_model_tilt_full(A, B, c);
         return BM_ERR_NONFINITE;
     }
     if (isfinite(eta) == 0) {
-        clear_outputs(A, B, c);
+        clear_linear_model_tilt_full(A, B, c);
         return BM_ERR_NONFINITE;
     }
     {
@@ -62,42 +62,42 @@ int bm_linear_model_tilt_full(const bm_real pf[BM_NPF], bm_real h, bm_real eta, 
         const bm_real gg = pf[7];
         /* Ix in [1e-4, 1e8] (inertia units) */
         if (!((Ix >= BM_I_MIN) && (Ix <= BM_I_MAX))) {
-            clear_outputs(A, B, c);
+            clear_linear_model_tilt_full(A, B, c);
             return BM_ERR_RANGE;
         }
         /* Iy in [1e-4, 1e8] (inertia units) */
         if (!((Iy >= BM_I_MIN) && (Iy <= BM_I_MAX))) {
-            clear_outputs(A, B, c);
+            clear_linear_model_tilt_full(A, B, c);
             return BM_ERR_RANGE;
         }
         /* Iz in [1e-4, 1e8] (inertia units) */
         if (!((Iz >= BM_I_MIN) && (Iz <= BM_I_MAX))) {
-            clear_outputs(A, B, c);
+            clear_linear_model_tilt_full(A, B, c);
             return BM_ERR_RANGE;
         }
         /* |Ixz| <= 1e8 (inertia units) */
         if (!(BM_FABS(Ixz) <= BM_I_MAX)) {
-            clear_outputs(A, B, c);
+            clear_linear_model_tilt_full(A, B, c);
             return BM_ERR_RANGE;
         }
         /* omega_0 in [1e-7, 1e-2] rad/s */
         if (!((omega_0 >= BM_OMEGA0_MIN) && (omega_0 <= BM_OMEGA0_MAX))) {
-            clear_outputs(A, B, c);
+            clear_linear_model_tilt_full(A, B, c);
             return BM_ERR_RANGE;
         }
         /* |Ixy| <= 1e8 (inertia units) */
         if (!(BM_FABS(Ixy) <= BM_I_MAX)) {
-            clear_outputs(A, B, c);
+            clear_linear_model_tilt_full(A, B, c);
             return BM_ERR_RANGE;
         }
         /* |Iyz| <= 1e8 (inertia units) */
         if (!(BM_FABS(Iyz) <= BM_I_MAX)) {
-            clear_outputs(A, B, c);
+            clear_linear_model_tilt_full(A, B, c);
             return BM_ERR_RANGE;
         }
         /* gg in [0, 1] (gravity-gradient scale: 0 the paper's model, 1 physical) */
         if (!((gg >= BM_R(0.0)) && (gg <= BM_R(1.0)))) {
-            clear_outputs(A, B, c);
+            clear_linear_model_tilt_full(A, B, c);
             return BM_ERR_RANGE;
         }
         const bm_real t0 = (Iyz*Iyz);
@@ -110,8 +110,8 @@ int bm_linear_model_tilt_full(const bm_real pf[BM_NPF], bm_real h, bm_real eta, 
         const bm_real t38 = Ixy*Iz;
         const bm_real t56 = Ix*Iz;
         const bm_real t65 = t38 + t6;
-        const bm_real t97 = -t4 + t56;
-        const bm_real t113 = -t0 + t22;
+        const bm_real t97 = (-t4) + t56;
+        const bm_real t113 = (-t0) + t22;
         const bm_real t114 = t13 + t9;
         const bm_real t116 = Ix*Iy;
         const bm_real t117 = t116 - t2;
@@ -119,39 +119,39 @@ int bm_linear_model_tilt_full(const bm_real pf[BM_NPF], bm_real h, bm_real eta, 
         const bm_real t120 = Ixz*t114;
         const bm_real t121 = -t65;
         /* full inertia tensor positive definite (trace, principal 2x2 minors, determinant > 0) */
-        if (!((t119 > BM_R(0.0)) && (t113 + t117 + t97 > BM_R(0.0)) && (Ix*t113 + Ixy*t121 - t120 > BM_R(0.0)))) {
-            clear_outputs(A, B, c);
+        if (!((t119 > BM_R(0.0)) && ((t113 + t117 + t97) > BM_R(0.0)) && (((Ix*t113) + (Ixy*t121) - t120) > BM_R(0.0)))) {
+            clear_linear_model_tilt_full(A, B, c);
             return BM_ERR_INERTIA;
         }
         const bm_real t122 = ((BM_R(1.0)/BM_R(2.0)))*Iy;
         const bm_real t123 = ((BM_R(1.0)/BM_R(2.0)))*Ix;
         const bm_real t124 = ((BM_R(1.0)/BM_R(2.0)))*Iz;
         const bm_real t125 = t123 + t124;
-        const bm_real t126 = -t122 + t125;
+        const bm_real t126 = (-t122) + t125;
         const bm_real t127 = t122 + t123 - t124;
         const bm_real t128 = t122 - t123 + t124;
-        const bm_real t129 = t0 - t126*t127;
+        const bm_real t129 = t0 - (t126*t127);
         const bm_real t130 = t2 + t4;
         /* the triangle inequality of the principal moments of the full tensor: (tr I / 2) E - I positive semidefinite */
-        if (!((t122 + t125 >= BM_R(0.0)) && (t126*t128 + t127*t128 - t129 - t130 >= BM_R(0.0)) && (-Ixy*(Ixy*t127 - t6) + Ixz*(-Ixz*t126 + t9) - t128*t129 >= BM_R(0.0)))) {
-            clear_outputs(A, B, c);
+        if (!(((t122 + t125) >= BM_R(0.0)) && (((t126*t128) + (t127*t128) - t129 - t130) >= BM_R(0.0)) && (((-(Ixy*((Ixy*t127) - t6))) + (Ixz*((-(Ixz*t126)) + t9)) - (t128*t129)) >= BM_R(0.0)))) {
+            clear_linear_model_tilt_full(A, B, c);
             return BM_ERR_INERTIA;
         }
         const bm_real t110 = BM_R(2.0)*Iy;
-        const bm_real t131 = -Ix*Iy - Iy*Iz + t0 + t130 - t56;
+        const bm_real t131 = (-(Ix*Iy)) - (Iy*Iz) + t0 + t130 - t56;
         /* smallest principal moment of the full tensor >= 1e-4 (inertia units): I - 1e-4 E positive semidefinite */
-        if (!((-BM_I_MIN*(-BM_R(3.0)*BM_I_MIN + BM_R(2.0)*Ix + BM_R(2.0)*Iz + t110) - t131 >= BM_R(0.0)) && (-BM_I_MIN*(-BM_I_MIN*(-BM_I_MIN + t119) - t131) + Ix*t113 + Ixy*t121 - t120 >= BM_R(0.0)))) {
-            clear_outputs(A, B, c);
+        if (!((((-(BM_I_MIN*((-(BM_R(3.0)*BM_I_MIN)) + (BM_R(2.0)*Ix) + (BM_R(2.0)*Iz) + t110))) - t131) >= BM_R(0.0)) && (((-(BM_I_MIN*((-(BM_I_MIN*((-BM_I_MIN) + t119))) - t131))) + (Ix*t113) + (Ixy*t121) - t120) >= BM_R(0.0)))) {
+            clear_linear_model_tilt_full(A, B, c);
             return BM_ERR_RANGE;
         }
         /* |h| <= 1e5 (momentum units) */
         if (!(BM_FABS(h) <= BM_H_MAX)) {
-            clear_outputs(A, B, c);
+            clear_linear_model_tilt_full(A, B, c);
             return BM_ERR_RANGE;
         }
         /* |eta| <= 1 rad */
         if (!(BM_FABS(eta) <= BM_ETA_MAX)) {
-            clear_outputs(A, B, c);
+            clear_linear_model_tilt_full(A, B, c);
             return BM_ERR_RANGE;
         }
         {
@@ -159,7 +159,7 @@ int bm_linear_model_tilt_full(const bm_real pf[BM_NPF], bm_real h, bm_real eta, 
             const bm_real t3 = Iz*t2;
             const bm_real t5 = Iy*t4;
             const bm_real t7 = Ixy*t6;
-            const bm_real t8 = (BM_R(1.0)/((Ix*Iy*Iz - t1 - t3 - t5 - BM_R(2.0)*t7)));
+            const bm_real t8 = (BM_R(1.0)/(((Ix*Iy*Iz) - t1 - t3 - t5 - (BM_R(2.0)*t7))));
             const bm_real t10 = BM_SIN(eta);
             const bm_real t11 = h*t10;
             const bm_real t12 = t11*t9;
@@ -185,10 +185,10 @@ int bm_linear_model_tilt_full(const bm_real pf[BM_NPF], bm_real h, bm_real eta, 
             const bm_real t34 = t18*t6;
             const bm_real t35 = Ix*t15;
             const bm_real t36 = t35*t6;
-            const bm_real t37 = -BM_R(3.0)*Ix*Ixz*Iyz*gg*t15 + t33 - t36;
+            const bm_real t37 = (-(BM_R(3.0)*Ix*Ixz*Iyz*gg*t15)) + t33 - t36;
             const bm_real t39 = t20*t38;
             const bm_real t40 = t20*t6;
-            const bm_real t41 = -Ix*Ixy*Iz*t15 - Ixy*Iy*Iz*t15 + omega_0*t39 + omega_0*t40 + t30 + t34;
+            const bm_real t41 = (-(Ix*Ixy*Iz*t15)) - (Ixy*Iy*Iz*t15) + (omega_0*t39) + (omega_0*t40) + t30 + t34;
             const bm_real t42 = Ix*Iyz;
             const bm_real t43 = Ixy*t15*t31*t42;
             const bm_real t44 = Iyz*t15;
@@ -201,7 +201,7 @@ int bm_linear_model_tilt_full(const bm_real pf[BM_NPF], bm_real h, bm_real eta, 
             const bm_real t51 = Ix*omega_0;
             const bm_real t52 = t51*t6;
             const bm_real t53 = Iz*omega_0;
-            const bm_real t54 = omega_0*t29 - t38*t50 - t38*t51 + t39 + t40 + t53*t6;
+            const bm_real t54 = (omega_0*t29) - (t38*t50) - (t38*t51) + t39 + t40 + (t53*t6);
             const bm_real t55 = omega_0*t1;
             const bm_real t57 = Iy*omega_0*t56;
             const bm_real t58 = t47*t7;
@@ -238,7 +238,7 @@ int bm_linear_model_tilt_full(const bm_real pf[BM_NPF], bm_real h, bm_real eta, 
             const bm_real t90 = t25*t42;
             const bm_real t91 = t44*t56;
             const bm_real t92 = t35*t71;
-            const bm_real t93 = t31*t89 - t31*t90 - t31*t91 + t31*t92;
+            const bm_real t93 = (t31*t89) - (t31*t90) - (t31*t91) + (t31*t92);
             const bm_real t94 = t4*t48;
             const bm_real t95 = (Ixz*Ixz*Ixz);
             const bm_real t96 = t11*t56;
@@ -253,7 +253,7 @@ int bm_linear_model_tilt_full(const bm_real pf[BM_NPF], bm_real h, bm_real eta, 
             const bm_real t106 = t25*t31;
             const bm_real t107 = Iyz*omega_0;
             const bm_real t108 = Ixz*omega_0;
-            const bm_real t109 = -Ix*Iy*h*t10 + t100 + t98 + t99;
+            const bm_real t109 = (-(Ix*Iy*h*t10)) + t100 + t98 + t99;
             const bm_real t111 = t69 + t72;
             const bm_real t112 = t8*(t42 + t71);
             const bm_real t115 = t114*t8;
@@ -279,26 +279,26 @@ int bm_linear_model_tilt_full(const bm_real pf[BM_NPF], bm_real h, bm_real eta, 
             A[18] = BM_R(0.0);
             A[19] = BM_R(1.0);
             A[20] = BM_R(0.0);
-            A[21] = t8*(omega_0*t12 + omega_0*t14 + omega_0*t21 - omega_0*t23 + t0*t18 - t0*t25 + t16 + t17*t18 - t24 - t25*t26);
-            A[22] = t8*(BM_R(3.0)*Ix*Ixy*Iz*gg*t15 + BM_R(3.0)*Ixy*Iy*Iz*gg*t15 - t28*t32 - BM_R(2.0)*t28 - t30*t31 - t31*t33 - t31*t34 - t37 - t41);
-            A[23] = t8*(BM_R(3.0)*Ix*Ixz*Iy*gg*t15 + BM_R(3.0)*Ixz*Iy*Iz*gg*t15 - Ixz*t15*t17*t31 - t25*t31*t9 - t31*t45 - t32*t46 + t43);
-            A[24] = t8*(t49 + t50*t6 - t52 + t54);
-            A[25] = t8*(-t0*t50 + t0*t53 + t17*t53 - t26*t50 - t47*t5 - t55 + t57 - t58 + t59);
-            A[26] = t8*(-t22*t62 + t38*t61 + t4*t62 + t47*t60 - t63 - t64);
+            A[21] = t8*((omega_0*t12) + (omega_0*t14) + (omega_0*t21) - (omega_0*t23) + (t0*t18) - (t0*t25) + t16 + (t17*t18) - t24 - (t25*t26));
+            A[22] = t8*((BM_R(3.0)*Ix*Ixy*Iz*gg*t15) + (BM_R(3.0)*Ixy*Iy*Iz*gg*t15) - (t28*t32) - (BM_R(2.0)*t28) - (t30*t31) - (t31*t33) - (t31*t34) - t37 - t41);
+            A[23] = t8*((BM_R(3.0)*Ix*Ixz*Iy*gg*t15) + (BM_R(3.0)*Ixz*Iy*Iz*gg*t15) - (Ixz*t15*t17*t31) - (t25*t31*t9) - (t31*t45) - (t32*t46) + t43);
+            A[24] = t8*(t49 + (t50*t6) - t52 + t54);
+            A[25] = t8*((-(t0*t50)) + (t0*t53) + (t17*t53) - (t26*t50) - (t47*t5) - t55 + t57 - t58 + t59);
+            A[26] = t8*((-(t22*t62)) + (t38*t61) + (t4*t62) + (t47*t60) - t63 - t64);
             A[27] = -t66*t67;
-            A[28] = t8*(-BM_R(2.0)*Ixy*t68 + t33 - t36 - t41 + t70 + t73);
-            A[29] = t8*(omega_0*t77 - omega_0*t78 + t16*t31 + t16 + t31*t75 + t31*t76 - t31*t79 - t31*t81 + t75 + t76 - t79 - t80 - t81 + t82);
-            A[30] = t8*(Iyz*t32*t68 - t84 + t87 + t93);
-            A[31] = t8*(omega_0*t5 + t26*t51 + t4*t51 - t4*t53 - t53*t74 + BM_R(2.0)*t55 - t57 + t58 - t77 + t78);
-            A[32] = t8*(Ixz*Iy*Iyz*omega_0 - t52 - t54 + t69 + t72 - t94);
-            A[33] = t8*(BM_R(2.0)*Ix*Ixz*Iz*omega_0 + h*t10*t4 - t0*t61 - t38*t62 - t47*t95 - t96);
+            A[28] = t8*((-(BM_R(2.0)*Ixy*t68)) + t33 - t36 - t41 + t70 + t73);
+            A[29] = t8*((omega_0*t77) - (omega_0*t78) + (t16*t31) + t16 + (t31*t75) + (t31*t76) - (t31*t79) - (t31*t81) + t75 + t76 - t79 - t80 - t81 + t82);
+            A[30] = t8*((Iyz*t32*t68) - t84 + t87 + t93);
+            A[31] = t8*((omega_0*t5) + (t26*t51) + (t4*t51) - (t4*t53) - (t53*t74) + (BM_R(2.0)*t55) - t57 + t58 - t77 + t78);
+            A[32] = t8*((Ixz*Iy*Iyz*omega_0) - t52 - t54 + t69 + t72 - t94);
+            A[33] = t8*((BM_R(2.0)*Ix*Ixz*Iz*omega_0) + (h*t10*t4) - (t0*t61) - (t38*t62) - (t47*t95) - t96);
             A[34] = -t67*t8*t97;
-            A[35] = t8*(Ix*Ixy*Iyz*t15 + Ix*Iy*h*omega_0*t10 + Ixy*Iy*Iyz*t15 + Ixz*t15*t17 + BM_R(2.0)*Ixz*t15*t2 - omega_0*t100 - omega_0*t98 - omega_0*t99 - t13*t35 - t22*t85 - t45);
-            A[36] = t8*(-omega_0*t102 - omega_0*t103 + t101*t32 + t104 + BM_R(2.0)*t2*t44 + t83 + t89 - t90 - t91 + t92 + t93);
-            A[37] = t8*(-t105*t17 - t105*t2 + t106*t2 + t106*t74 + t24*t31 + t82);
-            A[38] = t8*(-omega_0*t88 + t102 + t103 + t107*t56 + t108*t38 - t2*t62 + t42*t50 - t50*t71 - t51*t71);
-            A[39] = t8*(Ix*Ixy*Iyz*omega_0 + Ixy*Iy*Iyz*omega_0 + Ixz*omega_0*t17 + BM_R(2.0)*Ixz*omega_0*t2 - t107*t38 - t108*t22 - t109 - t13*t51);
-            A[40] = t8*(BM_R(2.0)*Ix*Ixz*Iyz*omega_0 - omega_0*t110*t6 - t111 - t49 + t94);
+            A[35] = t8*((Ix*Ixy*Iyz*t15) + (Ix*Iy*h*omega_0*t10) + (Ixy*Iy*Iyz*t15) + (Ixz*t15*t17) + (BM_R(2.0)*Ixz*t15*t2) - (omega_0*t100) - (omega_0*t98) - (omega_0*t99) - (t13*t35) - (t22*t85) - t45);
+            A[36] = t8*((-(omega_0*t102)) - (omega_0*t103) + (t101*t32) + t104 + (BM_R(2.0)*t2*t44) + t83 + t89 - t90 - t91 + t92 + t93);
+            A[37] = t8*((-(t105*t17)) - (t105*t2) + (t106*t2) + (t106*t74) + (t24*t31) + t82);
+            A[38] = t8*((-(omega_0*t88)) + t102 + t103 + (t107*t56) + (t108*t38) - (t2*t62) + (t42*t50) - (t50*t71) - (t51*t71));
+            A[39] = t8*((Ix*Ixy*Iyz*omega_0) + (Ixy*Iy*Iyz*omega_0) + (Ixz*omega_0*t17) + (BM_R(2.0)*Ixz*omega_0*t2) - (t107*t38) - (t108*t22) - t109 - (t13*t51));
+            A[40] = t8*((BM_R(2.0)*Ix*Ixz*Iyz*omega_0) - (omega_0*t110*t6) - t111 - t49 + t94);
             A[41] = -t112*t67;
             A[42] = BM_R(0.0);
             A[43] = BM_R(0.0);
@@ -322,17 +322,17 @@ int bm_linear_model_tilt_full(const bm_real pf[BM_NPF], bm_real h, bm_real eta, 
             B[12] = BM_R(0.0);
             B[13] = BM_R(0.0);
             B[14] = BM_R(0.0);
-            B[15] = t8*(t0*t10 - t10*t22 - t13*t19 - t19*t9);
+            B[15] = t8*((t0*t10) - (t10*t22) - (t13*t19) - (t19*t9));
             B[16] = t59*t8;
             B[17] = t113*t8;
             B[18] = t66;
             B[19] = t115;
-            B[20] = t8*(-t10*t38 - t10*t6 - t19*t42 - t19*t71);
+            B[20] = t8*((-(t10*t38)) - (t10*t6) - (t19*t42) - (t19*t71));
             B[21] = t8*(t111 - t39 - t40);
             B[22] = t66;
             B[23] = t8*t97;
             B[24] = t112;
-            B[25] = t8*(-t10*t13 - t10*t9 - t116*t19 + t19*t2);
+            B[25] = t8*((-(t10*t13)) - (t10*t9) - (t116*t19) + (t19*t2));
             B[26] = -t109*t8;
             B[27] = t115;
             B[28] = t112;
@@ -345,28 +345,28 @@ int bm_linear_model_tilt_full(const bm_real pf[BM_NPF], bm_real h, bm_real eta, 
             c[0] = BM_R(0.0);
             c[1] = BM_R(0.0);
             c[2] = BM_R(0.0);
-            c[3] = t8*(BM_R(3.0)*Iyz*gg*t15*t4 + Iyz*t15*t4 - omega_0*t63 - omega_0*t64 - t101*t31 - t104 + t15*t60 - t22*t44);
-            c[4] = t8*(BM_R(3.0)*Ix*Ixz*Iz*gg*t15 + Ix*Ixz*Iz*t15 + h*omega_0*t10*t4 - omega_0*t96 - t118*t31 - t118 - t2*t31*t85 - t43 - t45 - t46);
-            c[5] = t8*(BM_R(3.0)*(Ixy*Ixy*Ixy)*gg*t15 + BM_R(3.0)*Ixy*gg*t15*t4 - Ixy*t116*t15*t31 + Ixy*t15*t4 - t28 - t37 - t70 - t73);
+            c[3] = t8*((BM_R(3.0)*Iyz*gg*t15*t4) + (Iyz*t15*t4) - (omega_0*t63) - (omega_0*t64) - (t101*t31) - t104 + (t15*t60) - (t22*t44));
+            c[4] = t8*((BM_R(3.0)*Ix*Ixz*Iz*gg*t15) + (Ix*Ixz*Iz*t15) + (h*omega_0*t10*t4) - (omega_0*t96) - (t118*t31) - t118 - (t2*t31*t85) - t43 - t45 - t46);
+            c[5] = t8*((BM_R(3.0)*(Ixy*Ixy*Ixy)*gg*t15) + (BM_R(3.0)*Ixy*gg*t15*t4) - (Ixy*t116*t15*t31) + (Ixy*t15*t4) - t28 - t37 - t70 - t73);
             c[6] = BM_R(0.0);
         }
     }
     /* finite inputs, non-finite result: overflow */
-    for (i = 0U; i < (size_t)(BM_NZT * BM_NZT); ++i) {
+    for (i = 0U; i < ((size_t)BM_NZT * (size_t)BM_NZT); ++i) {
         if (isfinite(A[i]) == 0) {
-            clear_outputs(A, B, c);
+            clear_linear_model_tilt_full(A, B, c);
             return BM_ERR_OVERFLOW;
         }
     }
-    for (i = 0U; i < (size_t)(BM_NZT * BM_NU); ++i) {
+    for (i = 0U; i < ((size_t)BM_NZT * (size_t)BM_NU); ++i) {
         if (isfinite(B[i]) == 0) {
-            clear_outputs(A, B, c);
+            clear_linear_model_tilt_full(A, B, c);
             return BM_ERR_OVERFLOW;
         }
     }
-    for (i = 0U; i < (size_t)(BM_NZT); ++i) {
+    for (i = 0U; i < (size_t)BM_NZT; ++i) {
         if (isfinite(c[i]) == 0) {
-            clear_outputs(A, B, c);
+            clear_linear_model_tilt_full(A, B, c);
             return BM_ERR_OVERFLOW;
         }
     }
