@@ -175,7 +175,7 @@ def model_harness(env, fn, params, precision, printer):
 
 def controller_harness(env, precision, printer, steps=CTRL_STEPS):
     rng = ranges(("controller",))
-    values = [Value(f"prm.{n}", _pieces(n, rng, printer)) for n in controller.PARAM_NAMES]
+    values = [Value(f"prm.{n}", _pieces(n, rng, printer)) for n, *_ in controller.ALL_PARAMS]
     mrng = ranges(("measurement",))
     samples = [Value(n, _pieces(n, mrng, printer)) for n, _, _ in controller.MEASUREMENTS]
     return env.get_template("controller_harness.c.j2").render(
