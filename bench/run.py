@@ -57,8 +57,15 @@ def render_kernel(out_path):
     render.write(out_path, env.get_template("kernel.c.j2").render(fn=view, cfg=emit.C_CONFIG))
 
 
-def bench_c(tmp, cdir=None):
-    """Build the interleaved C benchmark; return {name: median ns per call}."""
+#: The implementations of the C benchmark: the key it prints, its C function.
+C_IMPLEMENTATIONS = (("generated", "bm_dynamics"), ("kernel", "kernel_dynamics"),
+                     ("casadi", "cas_raw"), ("casadi_checked", "cas_checked"),
+                     ("hand", "hand_dynamics"))
+
+
+def build_c(tmp, cdir=None):
+    """Build the interleaved C benchmark (bench/c/bench_dynamics.c and the
+    implementations it calls); return the path of the executable."""
     import shutil
 
     import casadi as ca
@@ -85,9 +92,36 @@ def bench_c(tmp, cdir=None):
     subprocess.run(["gcc", "-std=c99", "-O2", f"-I{cdir}",
                     str(ROOT / "bench" / "c" / "bench_dynamics.c"), *objs, "-o", str(exe), "-lm"],
                    check=True)
-    out = subprocess.run([str(exe)], check=True, capture_output=True, text=True).stdout
+    return exe
+
+
+def bench_c(tmp, cdir=None):
+    """Build and run the interleaved C benchmark; return {name: median ns per call}."""
+    out = subprocess.run([str(build_c(tmp, cdir))], check=True, capture_output=True,
+                         text=True).stdout
     vals = dict(line.split() for line in out.strip().splitlines())
     return {k: float(v) for k, v in vals.items() if k != "checksum"}
+
+
+def count_c(tmp, cdir=None, calls=2000):
+    """Instructions per call of each implementation (callgrind, inclusive of
+    the libm calls: a noise-free second figure), or None without valgrind."""
+    import re
+    import shutil
+    if shutil.which("valgrind") is None or shutil.which("callgrind_annotate") is None:
+        return None
+    exe = build_c(tmp, cdir)
+    prof = Path(tmp) / "callgrind.out"
+    subprocess.run(["valgrind", "--tool=callgrind", f"--callgrind-out-file={prof}", str(exe),
+                    "1", str(calls)], check=True, capture_output=True)
+    text = subprocess.run(["callgrind_annotate", "--inclusive=yes", str(prof)], check=True,
+                          capture_output=True, text=True).stdout
+    counts = {}
+    for key, fn in C_IMPLEMENTATIONS:
+        m = re.search(r"^\s*([\d,]+)\s.*[:\s]" + fn + r"(?:\s|$|\[)", text, re.M)
+        if m:
+            counts[key] = int(m.group(1).replace(",", "")) / calls
+    return counts
 
 
 def main():

@@ -4,7 +4,9 @@
  * same emitted arithmetic without checks, CasADi's Function.generate code
  * (raw, and behind the same checks), and hand-written C (with the checks).
  * The order of the implementations rotates every round. Benchmark only.
- * Prints: name median_ns_per_call.
+ * Prints: name median_ns_per_call. Optional arguments: the number of rounds
+ * (at most ROUNDS) and of calls per round (a short run under callgrind
+ * counts the instructions of each implementation).
  */
 #define _POSIX_C_SOURCE 199309L
 #include <stdio.h>
@@ -36,7 +38,7 @@ static int cmp(const void *a, const void *b)
     return (d > 0) - (d < 0);
 }
 
-int main(void)
+int main(int argc, char **argv)
 {
     static double X[NS][8], U[NS][5], out[8];
     static double t[NF][ROUNDS];
@@ -46,6 +48,15 @@ int main(void)
     double sum = 0.0;
     int r, i, j, f;
     unsigned int seed = 12345U;
+    int rounds = ROUNDS, calls = CALLS;
+    if (argc > 2) {
+        rounds = atoi(argv[1]);
+        calls = atoi(argv[2]);
+        if ((rounds < 1) || (rounds > ROUNDS) || (calls < 1)) {
+            fprintf(stderr, "usage: bench_dynamics [rounds (1..%d) calls]\n", ROUNDS);
+            return 2;
+        }
+    }
     for (i = 0; i < NS; ++i) {
         for (j = 0; j < 8; ++j) {
             seed = seed * 1103515245U + 12345U;
@@ -57,22 +68,22 @@ int main(void)
             U[i][j] = ((double)(seed >> 8) / 16777216.0 - 0.5) * 0.1;
         }
     }
-    for (r = 0; r < ROUNDS; ++r) {
+    for (r = 0; r < rounds; ++r) {
         for (j = 0; j < NF; ++j) {
             double t0, t1;
             f = (j + r) % NF;
             t0 = now();
-            for (i = 0; i < CALLS; ++i) {
+            for (i = 0; i < calls; ++i) {
                 fns[f](p, X[i % NS], U[i % NS], out);
                 sum += out[i & 7];
             }
             t1 = now();
-            t[f][r] = (t1 - t0) / CALLS;
+            t[f][r] = (t1 - t0) / calls;
         }
     }
     for (f = 0; f < NF; ++f) {
-        qsort(t[f], ROUNDS, sizeof(double), cmp);
-        printf("%s %.2f\n", names[f], t[f][ROUNDS / 2]);
+        qsort(t[f], (size_t)rounds, sizeof(double), cmp);
+        printf("%s %.2f\n", names[f], t[f][rounds / 2]);
     }
     printf("checksum %.6e\n", sum);
     return 0;

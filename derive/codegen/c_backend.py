@@ -158,8 +158,24 @@ class CPrinter(NamedPrinting, C99CodePrinter):
             return f"({self.literal(1)}/(" + "*".join([b] * -int(ex)) + "))"
         return f"{pw}({self._print(base)}, {self._print(ex)})"
 
+    #: C99's quiet comparisons: false, without FE_INVALID, for a NaN operand.
+    QUIET = {"<": "isless", "<=": "islessequal", ">": "isgreater", ">=": "isgreaterequal"}
+
+    def quiet_expr(self, e, names=None):
+        """Print ``e`` with every ordering comparison quiet
+        (``islessequal(a, b)``): a test that may see NaN raises no
+        floating-point exception (``==`` and ``!=`` are quiet already)."""
+        self._quiet = True
+        try:
+            return self.expr(e, names)
+        finally:
+            self._quiet = False
+
     def _print_Relational(self, expr):
-        return f"({self._print(expr.lhs)} {expr.rel_op} {self._print(expr.rhs)})"
+        lhs, rhs = self._print(expr.lhs), self._print(expr.rhs)
+        if getattr(self, "_quiet", False) and expr.rel_op in self.QUIET:
+            return f"{self.QUIET[expr.rel_op]}({lhs}, {rhs})"
+        return f"({lhs} {expr.rel_op} {rhs})"
 
     def _print_And(self, expr):
         return "(" + " && ".join(self._print(a) for a in expr.args) + ")"
@@ -208,8 +224,33 @@ class Check:
 
 
 @dataclass(frozen=True)
+class Stage:
+    """Consecutive guards of one error code, tested as one condition after
+    the temporaries they need (``temps``), so that rejected inputs compute
+    nothing that the guards before them have not made safe."""
+    temps: Tuple[Let, ...]
+    checks: Tuple[Check, ...]
+    code: str
+
+
+@dataclass(frozen=True)
 class FunctionView:
-    """One model function for ``function.c.j2`` and the header."""
+    """One model function for ``function.c.j2`` and the header.
+
+    ``guard_temps``, ``guards``, ``temps`` and ``assigns`` are the function's
+    block in order (the arithmetic alone: ``temps`` and ``assigns``). How
+    ``function.c.j2`` checks (no slower than no checks, see
+    :func:`function_view`):
+
+    * ``fast_test``: one straight-line condition, every range guard of a single
+      input (quiet comparisons) and the finiteness of the inputs none bounds;
+      when it fails, ``first_error`` (the checks in table order: ``finite_inputs``,
+      then ``stages`` after ``slow_unpack``) decides the code;
+    * ``fast_stages``: the remaining (compound) guards, in table order, then
+      ``temps_after`` (the temporaries no compound guard needs);
+    * ``assigns`` write each output element once; then one straight-line
+      test of ``result_checks`` (the elements that are not copies of a finite
+      input), outside the block of temporaries (which keeps cppcheck fast)."""
     name: str
     doc: str
     doc_lines: Tuple[str, ...]
@@ -222,6 +263,13 @@ class FunctionView:
     temps: Tuple[Let, ...]
     assigns: Tuple[Assign, ...]
     errors: Tuple[str, ...]
+    finite_inputs: Tuple[str, ...] = ()
+    stages: Tuple[Stage, ...] = ()
+    slow_unpack: Tuple[Load, ...] = ()
+    fast_test: Tuple[str, ...] = ()
+    fast_stages: Tuple[Stage, ...] = ()
+    temps_after: Tuple[Let, ...] = ()
+    result_checks: Tuple[str, ...] = ()
 
     @property
     def params(self):
@@ -250,9 +298,104 @@ def _size(macro):
     return " * ".join(macro) if isinstance(macro, tuple) else macro
 
 
+def element_ref(array, index):
+    """``array[index]``: one element of an array argument."""
+    return f"{array}[{index}]"
+
+
+def _range_bounds(cond, inputs):
+    """The inputs a plain range guard bounds (every relation compares one
+    input, or its absolute value, with a constant), or None when the guard
+    computes something from its inputs."""
+    if isinstance(cond, (sp.And, sp.Or)):
+        parts = [_range_bounds(a, inputs) for a in cond.args]
+        return None if any(p is None for p in parts) else set().union(*parts)
+    if not isinstance(cond, sp.core.relational.Relational):
+        return None
+    sides = (cond.lhs, cond.rhs)
+    plain = [x.args[0] if isinstance(x, sp.Abs) else x for x in sides]
+    var = [x for x in plain if x in inputs]
+    const = [x for x in sides if not (x.free_symbols & inputs)]
+    return set(var) if len(var) == 1 and len(const) == 1 else None
+
+
+def stages(spec, block, printer, names, order=None):
+    """The guards ``order`` (indices, default all) of ``spec`` as
+    :class:`Stage` objects, in that order.
+
+    Consecutive guards with the same error code share one test (the first
+    guard broken still decides the code). A guard that computes from inputs
+    that a range guard of the current stage bounds starts a new stage, so
+    its products run only once those ranges hold; every guard still runs
+    before the division it protects."""
+    inputs = {s_ for a in spec.inputs for s_ in a.symbols}
+    order = tuple(range(len(spec.guards))) if order is None else tuple(order)
+    out, bounds = [], set()
+    for i, temps in zip(order, cse.guard_temps(block, order)):
+        g = spec.guards[i]
+        plain = _range_bounds(g.condition, inputs)
+        reads = g.condition.free_symbols & inputs
+        check = Check(printer.expr(block.conditions[i], names), g.code.name, g.doc)
+        lets = tuple(Let(str(t), printer.expr(e, names)) for t, e in temps)
+        if out and out[-1][2] == g.code.name and not (plain is None and reads & bounds):
+            out[-1][0].extend(lets)
+            out[-1][1].append(check)
+        else:
+            out.append((list(lets), [check], g.code.name))
+            bounds = set()
+        bounds |= plain or set()
+    return tuple(Stage(tuple(t), tuple(c), code) for t, c, code in out)
+
+
+def _fast_test(spec, printer, names):
+    """The one straight-line pre-test: every single-input range guard, with
+    quiet comparisons (a range excludes NaN and infinity, so it tests
+    finiteness too), and the finiteness of the inputs no range bounds;
+    returns (conditions, indices of the other guards)."""
+    inputs = {s_ for a in spec.inputs for s_ in a.symbols}
+    conds, rest, bounded = [], [], set()
+    for i, g in enumerate(spec.guards):
+        plain = _range_bounds(g.condition, inputs)
+        if plain is None:
+            rest.append(i)
+        else:
+            conds.append(printer.quiet_expr(g.condition, names))
+            bounded |= plain
+    for a in spec.inputs:
+        for i, sym in enumerate(a.symbols):
+            if sym not in bounded:
+                conds.append(f"isfinite({a.name if a.scalar else element_ref(a.name, i)}) != 0")
+    return tuple(conds), tuple(rest)
+
+
+def _result_checks(spec, block):
+    """The output elements to test for finiteness after they are written:
+    all but numbers, copies of an input (finite already) and repeats of a
+    value tested already."""
+    known = {s_ for a in spec.inputs for s_ in a.symbols}
+    out, j = [], 0
+    for o in spec.outputs:
+        for i in range(o.size):
+            value = block.outputs[j]
+            if not (value in known or sp.sympify(value).is_number):
+                out.append(element_ref(o.name, i))
+                known.add(value)
+            j += 1
+    return tuple(out)
+
+
 def function_view(spec, block, config=None):
     """The C view of one model function ((3)-(6), (8)-(10), (19), (22),
     (31), (41)).
+
+    The checks cost (nearly) nothing on a valid call: one straight-line
+    pre-test of every single-input range (which excludes NaN and infinity,
+    with quiet comparisons, so no input raises a floating-point exception);
+    only when it fails does ``first_error`` run the checks in table order
+    (finiteness first) to name the code exactly as the table says. The
+    compound guards follow, each after the range guards that make its
+    products safe and before the division it protects; the outputs are
+    written once and tested in one straight-line condition.
 
     Parameters
     ----------
@@ -283,6 +426,11 @@ def function_view(spec, block, config=None):
     codes = sorted({g.code for g in spec.guards}, key=lambda c: c.name)
     errors = ((config.error_codes.BM_ERR_NULL, config.error_codes.BM_ERR_NONFINITE)
               + tuple(codes) + (config.error_codes.BM_ERR_OVERFLOW,))
+    fast, compound = _fast_test(spec, pr, names)
+    fast_stages = stages(spec, block, pr, names, compound)
+    fast_names = {x.name for st in fast_stages for x in st.temps}
+    slow_used = cse.free_symbols([e for _, e in first] + list(block.conditions)) - {
+        t for t, _ in block.temps}
     return FunctionView(
         name=config.prefix + spec.name, doc=spec.doc, doc_lines=tuple(config.wrap(spec.doc)),
         ops=block.op_count(), inputs=inputs, outputs=outputs,
@@ -290,7 +438,16 @@ def function_view(spec, block, config=None):
         guard_temps=tuple(Let(str(t), pr.expr(e, names)) for t, e in first),
         guards=_checks(pr, spec.guards, block.conditions, names),
         temps=tuple(Let(str(t), pr.expr(e, names)) for t, e in rest),
-        assigns=tuple(assigns), errors=tuple(c.name for c in errors))
+        assigns=tuple(assigns), errors=tuple(c.name for c in errors),
+        finite_inputs=tuple(a.name if a.scalar else element_ref(a.name, i)
+                            for a in spec.inputs for i in range(a.size)),
+        stages=stages(spec, block, pr, names),
+        slow_unpack=tuple(Load(n, a, i) for n, a, i in cse.unpack(spec, slow_used)),
+        fast_test=fast, fast_stages=fast_stages,
+        temps_after=tuple(Let(str(t), pr.expr(e, names)) for t, e in first
+                          if str(t) not in fast_names) + tuple(
+            Let(str(t), pr.expr(e, names)) for t, e in rest),
+        result_checks=_result_checks(spec, block))
 
 
 @dataclass(frozen=True)

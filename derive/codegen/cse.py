@@ -81,6 +81,25 @@ def split_temps(block):
     return tuple(first), tuple(rest)
 
 
+def guard_temps(block, order=None):
+    """The temporaries each condition needs that no condition before it
+    needs: a tuple (one entry per condition of ``order``, default all in
+    block order) of tuples of ``(symbol, expr)`` in block order. Emitted just
+    before its condition, each is computed only after the guards before it
+    have passed (so a range guard protects the products of the guards after
+    it, not only the division they protect)."""
+    deps = {}
+    for t, e in block.temps:          # temporaries only refer to earlier ones
+        deps[t] = {t}.union(*(deps[s_] for s_ in e.free_symbols if s_ in deps))
+    done, out = set(), []
+    for i in (range(len(block.conditions)) if order is None else order):
+        c = block.conditions[i]
+        need = set().union(*(deps[s_] for s_ in c.free_symbols if s_ in deps)) - done
+        out.append(tuple((t, e) for t, e in block.temps if t in need))
+        done |= need
+    return tuple(out)
+
+
 def element_names(spec):
     """``{symbol: code name}`` of a FunctionSpec's inputs: a scalar by its
     argument's name, a vector element by its ``element_names`` entry (or

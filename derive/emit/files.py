@@ -41,13 +41,14 @@ def _constants(config=C_CONFIG):
     return out
 
 
-def _write_c(env, out, c_views, ctl, common, extra_c=(), config=C_CONFIG):
+def _write_c(env, out, c_views, ctl, common, extra_c=(), config=C_CONFIG, lengths=()):
     """The header, one source per model function, the controller's source and
-    the library's README under ``out/c``; returns the paths written."""
+    the library's README under ``out/c``; returns the paths written.
+    ``lengths``: the named output lengths (:func:`derive.emit.functions.named_lengths`)."""
     d = config.template_dir
     header = env.get_template(f"{d}/bias_momentum.h.j2").render(
         title="attitude model of a pitch bias-momentum satellite", functions=c_views,
-        sizes=SIZES, extra_declarations=list(extra_c) + [ctl.header],
+        sizes=SIZES + tuple(t for t in lengths if t[0] not in {n for n, _, _ in SIZES}), extra_declarations=list(extra_c) + [ctl.header],
         constants=_constants(config), cfg=config, **common)
     written = [render.write(out / "c" / config.header, header)]
     tpl = env.get_template(f"{d}/function.c.j2")
@@ -75,13 +76,14 @@ def emit(d, out_dir, extra_c=()):
     Emits (3)-(6), (8)-(10), (19), (22), (31), (41) and the flight law (25)-(27), (37)-(38)."""
     out = Path(out_dir)
     env = render.environment()
-    specs = functions.model_functions(d) + functions_full.specs(d)
+    specs, lengths = functions.named_lengths(functions.model_functions(d)
+                                             + functions_full.specs(d))
     common = dict(command=COMMAND, model_hash=d.model_hash())
     blocks = [cse.spec_block(s) for s in specs]
     c_views = [c_backend.function_view(s, b, C_CONFIG) for s, b in zip(specs, blocks)]
     cas = [casadi_backend.function_view(s, b, CASADI_CONFIG) for s, b in zip(specs, blocks)]
     ctl = controller.render(env, common, C_CONFIG, CASADI_CONFIG)
-    written = _write_c(env, out, c_views, ctl, common, extra_c)
+    written = _write_c(env, out, c_views, ctl, common, extra_c, lengths=lengths)
     py = env.get_template(f"{CASADI_CONFIG.template_dir}/casadi_model.py.j2").render(
         title="CasADi functions of the pitch bias-momentum satellite model.",
         functions=cas, p_names=P_NAMES, x_names=X_NAMES, u_names=U_NAMES, z_names=Z_NAMES,

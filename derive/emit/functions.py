@@ -74,9 +74,10 @@ def _spec(name, doc, args, outputs, extra_guards=()):
     return FunctionSpec(name, doc, tuple(args), tuple(outputs), guards)
 
 
-def _charpoly_out(expr, degree):
+def _charpoly_out(expr, degree, size_macro=""):
     return Out("coeffs", (degree + 1, 1), tuple(closed_loop.coefficients(expr, degree)),
-               "coefficients, descending powers of s [coefficient of s^n: torque^3 s^n]")
+               "coefficients, descending powers of s [coefficient of s^n: torque^3 s^n]",
+               size_macro=size_macro)
 
 
 def singularity_guard():
@@ -129,8 +130,9 @@ def transfer_polynomials(d, a):
         "Transfer-function polynomials at eta = 0, descending powers of s: "
         "Delta, A, B of (19) and Gamma of (22).",
         (a.p, a.h),
-        tuple(Out(n, (len(cs), 1), tuple(cs), doc) for n, cs, doc in zip(
-            ("delta", "a", "b", "gamma"), d.tp_phys.coefficients(), docs)))
+        tuple(Out(n, (len(cs), 1), tuple(cs), doc, size_macro=f"BM_NC_{n.upper()}")
+              for n, cs, doc in zip(("delta", "a", "b", "gamma"), d.tp_phys.coefficients(),
+                                    docs)))
 
 
 def charpoly_pd(d, a):
@@ -140,7 +142,7 @@ def charpoly_pd(d, a):
         "Closed-loop characteristic polynomial of the PD-plus-roll law (25)-(27) "
         "for any pivot angle; equals (31) at eta = 0. Leading coefficient det(I). "
         "For eta != 0, about the orbit frame held by the roll torque of c (linear_model).",
-        a.pd, (_charpoly_out(d.cl_pd_eta, 6),))
+        a.pd, (_charpoly_out(d.cl_pd_eta, 6, "BM_NC_PD"),))
 
 
 def charpoly_nutation(d, a):
@@ -152,7 +154,7 @@ def charpoly_nutation(d, a):
         "(37)-(38) for any pivot angle; equals (41) at eta = 0. Leading "
         "coefficient det(I) tau1 tau2. For eta != 0, about the orbit frame held by "
         "the roll torque of c (linear_model).",
-        a.nut, (_charpoly_out(d.cl_nut_eta, 8),))
+        a.nut, (_charpoly_out(d.cl_nut_eta, 8, "BM_NC_NUT"),))
 
 
 def charpoly_combined(d, a):
@@ -167,12 +169,49 @@ def charpoly_combined(d, a):
         "(1 + tau1 s)(1 + tau2 s) times (31) at K_nut = 0 and (41) at k = 0 "
         "(eta = 0). For eta != 0, about the orbit frame held by the roll torque of c "
         "(linear_model).",
-        a.comb, (_charpoly_out(d.cl_comb_eta, 8),))
+        a.comb, (_charpoly_out(d.cl_comb_eta, 8, "BM_NC_COMB"),))
 
 
 #: The builders of the emitted model functions, in emission order.
 BUILDERS = (dynamics, linear_model, transfer_polynomials, charpoly_pd, charpoly_nutation,
             charpoly_combined)
+
+
+def length_macro(spec, out):
+    """The named length of output ``out`` of ``spec``: its own ``size_macro``
+    when it has one (``BM_NC_PD``), else ``BM_N_<FUNCTION>_<OUTPUT>`` (so a new
+    function's outputs get theirs without a hand-kept list)."""
+    if out.size_macro:
+        return out.size_macro
+    return f"BM_N_{spec.name.upper()}_{out.name.upper()}"
+
+
+def _is_name(macro):
+    return isinstance(macro, str) and macro.replace("_", "").isalnum()
+
+
+def named_lengths(specs):
+    """``(specs, lengths)``: ``specs`` with every output's length named
+    (:func:`length_macro`), and ``(name, length, doc)`` of each name the
+    header must define (those that are not a product of sizes, like
+    ``BM_NZ * BM_NU``, nor one of :data:`derive.emit.files.SIZES`), in order
+    of first use. One name used for two different lengths is an error."""
+    import dataclasses
+    out_specs, lengths = [], {}
+    for spec in specs:
+        outs = []
+        for o in spec.outputs:
+            macro = length_macro(spec, o)
+            outs.append(dataclasses.replace(o, size_macro=macro))
+            if not _is_name(macro):
+                continue
+            if macro in lengths and lengths[macro][0] != o.size:
+                raise ValueError(f"{macro}: length {o.size} of {spec.name}.{o.name}, "
+                                 f"but {lengths[macro][0]} of {lengths[macro][1]}")
+            lengths.setdefault(macro, (o.size, f"{spec.name}.{o.name}"))
+        out_specs.append(dataclasses.replace(spec, outputs=tuple(outs)))
+    table = tuple((m, n, f"length of {where}") for m, (n, where) in lengths.items())
+    return out_specs, table
 
 
 def model_functions(d):

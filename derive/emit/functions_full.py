@@ -94,7 +94,8 @@ def _charpoly_combined_full(d, pf, h_arg, eta_arg):
         "Ixy = Iyz = gg = 0.",
         args,
         (Out("coeffs", (9, 1), tuple(d.cl_comb_full),
-             "coefficients, descending powers of s [coefficient of s^n: torque^3 s^n]"),),
+             "coefficients, descending powers of s [coefficient of s^n: torque^3 s^n]",
+             size_macro="BM_NC_COMB"),),
         table_guards(_inputs(*args), validity.FUNCTION_SCOPES["charpoly_combined_full"]))
 
 

@@ -61,6 +61,13 @@ typedef double bm_real;
 #define BM_NU 5 /* inputs u */
 #define BM_NZ 6 /* linear states z */
 #define BM_NPF 8 /* parameters pf of the general model */
+#define BM_NC_DELTA 5 /* length of transfer_polynomials.delta */
+#define BM_NC_A 5 /* length of transfer_polynomials.a */
+#define BM_NC_B 4 /* length of transfer_polynomials.b */
+#define BM_NC_GAMMA 7 /* length of transfer_polynomials.gamma */
+#define BM_NC_PD 7 /* length of charpoly_pd.coeffs */
+#define BM_NC_NUT 9 /* length of charpoly_nutation.coeffs */
+#define BM_NC_COMB 9 /* length of charpoly_combined.coeffs */
 
 #define BM_COS_PHI_MIN BM_R(1e-06) /* smallest |cos(phi)| the Euler-angle rates accept */
 #define BM_I_MIN BM_R(0.0001) /* smallest principal moment of inertia [inertia] */
@@ -142,7 +149,7 @@ int bm_linear_model(const bm_real p[BM_NP], bm_real h, bm_real eta, bm_real A[BM
  * Errors: BM_ERR_NULL, BM_ERR_NONFINITE, BM_ERR_INERTIA, BM_ERR_RANGE, BM_ERR_OVERFLOW.
  * Operations after CSE: 157.
  */
-int bm_transfer_polynomials(const bm_real p[BM_NP], bm_real h, bm_real delta[5], bm_real a[5], bm_real b[4], bm_real gamma[7]);
+int bm_transfer_polynomials(const bm_real p[BM_NP], bm_real h, bm_real delta[BM_NC_DELTA], bm_real a[BM_NC_A], bm_real b[BM_NC_B], bm_real gamma[BM_NC_GAMMA]);
 
 /*
  * bm_charpoly_pd: Closed-loop characteristic polynomial of the PD-plus-roll law (25)-(27) for any
@@ -160,7 +167,7 @@ int bm_transfer_polynomials(const bm_real p[BM_NP], bm_real h, bm_real delta[5],
  * Errors: BM_ERR_NULL, BM_ERR_NONFINITE, BM_ERR_INERTIA, BM_ERR_RANGE, BM_ERR_OVERFLOW.
  * Operations after CSE: 455.
  */
-int bm_charpoly_pd(const bm_real p[BM_NP], bm_real h, bm_real eta, bm_real kp, bm_real kd, bm_real k, bm_real coeffs[7]);
+int bm_charpoly_pd(const bm_real p[BM_NP], bm_real h, bm_real eta, bm_real kp, bm_real kd, bm_real k, bm_real coeffs[BM_NC_PD]);
 
 /*
  * bm_charpoly_nutation: Closed-loop characteristic polynomial of the nutation control network (37)-(38) for
@@ -180,7 +187,7 @@ int bm_charpoly_pd(const bm_real p[BM_NP], bm_real h, bm_real eta, bm_real kp, b
  * Errors: BM_ERR_NULL, BM_ERR_NONFINITE, BM_ERR_INERTIA, BM_ERR_RANGE, BM_ERR_OVERFLOW.
  * Operations after CSE: 959.
  */
-int bm_charpoly_nutation(const bm_real p[BM_NP], bm_real h, bm_real eta, bm_real kp, bm_real kd, bm_real knut, bm_real tau1, bm_real tau2, bm_real coeffs[9]);
+int bm_charpoly_nutation(const bm_real p[BM_NP], bm_real h, bm_real eta, bm_real kp, bm_real kd, bm_real knut, bm_real tau1, bm_real tau2, bm_real coeffs[BM_NC_NUT]);
 
 /*
  * bm_charpoly_combined: Closed-loop characteristic polynomial of the combined law h_dot = (KP + KD s)(theta
@@ -204,7 +211,7 @@ int bm_charpoly_nutation(const bm_real p[BM_NP], bm_real h, bm_real eta, bm_real
  * Errors: BM_ERR_NULL, BM_ERR_NONFINITE, BM_ERR_INERTIA, BM_ERR_RANGE, BM_ERR_OVERFLOW.
  * Operations after CSE: 1644.
  */
-int bm_charpoly_combined(const bm_real p[BM_NP], bm_real h, bm_real eta, bm_real kp, bm_real kd, bm_real k, bm_real knut, bm_real tau1, bm_real tau2, bm_real coeffs[9]);
+int bm_charpoly_combined(const bm_real p[BM_NP], bm_real h, bm_real eta, bm_real kp, bm_real kd, bm_real k, bm_real knut, bm_real tau1, bm_real tau2, bm_real coeffs[BM_NC_COMB]);
 
 /*
  * bm_dynamics_full: Nonlinear model x' = f(x, u) of the general spacecraft: full inertia tensor,
@@ -262,7 +269,7 @@ int bm_linear_model_full(const bm_real pf[BM_NPF], bm_real h, bm_real eta, bm_re
  * Errors: BM_ERR_NULL, BM_ERR_NONFINITE, BM_ERR_INERTIA, BM_ERR_RANGE, BM_ERR_OVERFLOW.
  * Operations after CSE: 590.
  */
-int bm_charpoly_combined_full(const bm_real pf[BM_NPF], bm_real h, bm_real eta, bm_real kp, bm_real kd, bm_real k, bm_real knut, bm_real tau1, bm_real tau2, bm_real coeffs[9]);
+int bm_charpoly_combined_full(const bm_real pf[BM_NPF], bm_real h, bm_real eta, bm_real kp, bm_real kd, bm_real k, bm_real knut, bm_real tau1, bm_real tau2, bm_real coeffs[BM_NC_COMB]);
 
 /*
  * ---------------------------------------------------------------------------

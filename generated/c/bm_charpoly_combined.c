@@ -12,55 +12,29 @@ static void clear_outputs(bm_real *coeffs)
 {
     if (coeffs != NULL) {
         size_t i;
-        for (i = 0U; i < (size_t)(9); ++i) {
+        for (i = 0U; i < (size_t)(BM_NC_COMB); ++i) {
             coeffs[i] = BM_R(0.0);
         }
     }
 }
 
-int bm_charpoly_combined(const bm_real p[BM_NP], bm_real h, bm_real eta, bm_real kp, bm_real kd, bm_real k, bm_real knut, bm_real tau1, bm_real tau2, bm_real coeffs[9])
+/* the checks in table order (finiteness first): the code of a call the pre-test refused */
+static int bm_charpoly_combined_first_error(const bm_real p[BM_NP], bm_real h, bm_real eta, bm_real kp, bm_real kd, bm_real k, bm_real knut, bm_real tau1, bm_real tau2)
 {
-    size_t i;
-    if ((p == NULL) || (coeffs == NULL)) {
-        clear_outputs(coeffs);
-        return BM_ERR_NULL;
-    }
-    for (i = 0U; i < (size_t)(BM_NP); ++i) {
-        if (isfinite(p[i]) == 0) {
-            clear_outputs(coeffs);
-            return BM_ERR_NONFINITE;
-        }
-    }
-    if (isfinite(h) == 0) {
-        clear_outputs(coeffs);
-        return BM_ERR_NONFINITE;
-    }
-    if (isfinite(eta) == 0) {
-        clear_outputs(coeffs);
-        return BM_ERR_NONFINITE;
-    }
-    if (isfinite(kp) == 0) {
-        clear_outputs(coeffs);
-        return BM_ERR_NONFINITE;
-    }
-    if (isfinite(kd) == 0) {
-        clear_outputs(coeffs);
-        return BM_ERR_NONFINITE;
-    }
-    if (isfinite(k) == 0) {
-        clear_outputs(coeffs);
-        return BM_ERR_NONFINITE;
-    }
-    if (isfinite(knut) == 0) {
-        clear_outputs(coeffs);
-        return BM_ERR_NONFINITE;
-    }
-    if (isfinite(tau1) == 0) {
-        clear_outputs(coeffs);
-        return BM_ERR_NONFINITE;
-    }
-    if (isfinite(tau2) == 0) {
-        clear_outputs(coeffs);
+    /* every input finite */
+    if (!((isfinite(p[0]) != 0)
+        && (isfinite(p[1]) != 0)
+        && (isfinite(p[2]) != 0)
+        && (isfinite(p[3]) != 0)
+        && (isfinite(p[4]) != 0)
+        && (isfinite(h) != 0)
+        && (isfinite(eta) != 0)
+        && (isfinite(kp) != 0)
+        && (isfinite(kd) != 0)
+        && (isfinite(k) != 0)
+        && (isfinite(knut) != 0)
+        && (isfinite(tau1) != 0)
+        && (isfinite(tau2) != 0))) {
         return BM_ERR_NONFINITE;
     }
     {
@@ -69,86 +43,93 @@ int bm_charpoly_combined(const bm_real p[BM_NP], bm_real h, bm_real eta, bm_real
         const bm_real Iz = p[2];
         const bm_real Ixz = p[3];
         const bm_real omega_0 = p[4];
+        /* Ix in [1e-4, 1e8] (inertia units) */
+        /* Iy in [1e-4, 1e8] (inertia units) */
+        /* Iz in [1e-4, 1e8] (inertia units) */
+        /* |Ixz| <= 1e8 (inertia units) */
+        /* omega_0 in [1e-7, 1e-2] rad/s */
+        if (!(((Ix >= BM_I_MIN) && (Ix <= BM_I_MAX))
+            && ((Iy >= BM_I_MIN) && (Iy <= BM_I_MAX))
+            && ((Iz >= BM_I_MIN) && (Iz <= BM_I_MAX))
+            && (BM_FABS(Ixz) <= BM_I_MAX)
+            && ((omega_0 >= BM_OMEGA0_MIN) && (omega_0 <= BM_OMEGA0_MAX)))) {
+            return BM_ERR_RANGE;
+        }
         const bm_real t0 = Ix*Iz;
         const bm_real t4 = (Ixz*Ixz);
         const bm_real t346 = -Iz;
-        /* Ix in [1e-4, 1e8] (inertia units) */
-        if (!((Ix >= BM_I_MIN) && (Ix <= BM_I_MAX))) {
-            clear_outputs(coeffs);
-            return BM_ERR_RANGE;
-        }
-        /* Iy in [1e-4, 1e8] (inertia units) */
-        if (!((Iy >= BM_I_MIN) && (Iy <= BM_I_MAX))) {
-            clear_outputs(coeffs);
-            return BM_ERR_RANGE;
-        }
-        /* Iz in [1e-4, 1e8] (inertia units) */
-        if (!((Iz >= BM_I_MIN) && (Iz <= BM_I_MAX))) {
-            clear_outputs(coeffs);
-            return BM_ERR_RANGE;
-        }
-        /* |Ixz| <= 1e8 (inertia units) */
-        if (!(BM_FABS(Ixz) <= BM_I_MAX)) {
-            clear_outputs(coeffs);
-            return BM_ERR_RANGE;
-        }
-        /* omega_0 in [1e-7, 1e-2] rad/s */
-        if (!((omega_0 >= BM_OMEGA0_MIN) && (omega_0 <= BM_OMEGA0_MAX))) {
-            clear_outputs(coeffs);
-            return BM_ERR_RANGE;
-        }
         /* inertia (1) positive definite: Ix Iz - Ixz^2 > 0 */
-        if (!(t0 - t4 > BM_R(0.0))) {
-            clear_outputs(coeffs);
+        /* the triangle inequality of the principal moments (every rigid body does) */
+        if (!((t0 - t4 > BM_R(0.0))
+            && ((Iy <= Ix + Iz) && (BM_R(4.0)*t4 + ((Ix + t346)*(Ix + t346)) <= (Iy*Iy))))) {
             return BM_ERR_INERTIA;
         }
+        /* smallest principal moment of (1) >= 1e-4 (inertia units) */
+        /* |h| <= 1e5 (momentum units) */
+        /* |eta| <= 1 rad */
+        /* |kp| <= 1e6 (torque/rad) */
+        /* |kd| <= 1e8 (torque s/rad) */
+        /* |k| <= 1e4 */
+        /* |knut| <= 1e10 (torque s/rad) */
+        /* tau1 = 0 or in [1e-6, 1e6] s */
+        /* tau2 = 0 or in [1e-6, 1e6] s */
+        if (!((-t4 + (-BM_I_MIN + Ix)*(-BM_I_MIN - t346) >= BM_R(0.0))
+            && (BM_FABS(h) <= BM_H_MAX)
+            && (BM_FABS(eta) <= BM_ETA_MAX)
+            && (BM_FABS(kp) <= BM_KP_MAX)
+            && (BM_FABS(kd) <= BM_KD_MAX)
+            && (BM_FABS(k) <= BM_K_MAX)
+            && (BM_FABS(knut) <= BM_KNUT_MAX)
+            && ((tau1 >= BM_R(0.0)) && (tau1 <= BM_TAU_MAX) && ((tau1 == BM_R(0.0)) || (tau1 >= BM_TAU_MIN)))
+            && ((tau2 >= BM_R(0.0)) && (tau2 <= BM_TAU_MAX) && ((tau2 == BM_R(0.0)) || (tau2 >= BM_TAU_MIN))))) {
+            return BM_ERR_RANGE;
+        }
+    }
+    return BM_OK;
+}
+
+int bm_charpoly_combined(const bm_real p[BM_NP], bm_real h, bm_real eta, bm_real kp, bm_real kd, bm_real k, bm_real knut, bm_real tau1, bm_real tau2, bm_real coeffs[BM_NC_COMB])
+{
+    if ((p == NULL) || (coeffs == NULL)) {
+        clear_outputs(coeffs);
+        return BM_ERR_NULL;
+    }
+    {
+        const bm_real Ix = p[0];
+        const bm_real Iy = p[1];
+        const bm_real Iz = p[2];
+        const bm_real Ixz = p[3];
+        const bm_real omega_0 = p[4];
+        /* every input in its range (so finite) and every other input finite:
+           one straight-line test of quiet comparisons; else the first rule broken */
+        if (!((isgreaterequal(Ix, BM_I_MIN) && islessequal(Ix, BM_I_MAX))
+            && (isgreaterequal(Iy, BM_I_MIN) && islessequal(Iy, BM_I_MAX))
+            && (isgreaterequal(Iz, BM_I_MIN) && islessequal(Iz, BM_I_MAX))
+            && islessequal(BM_FABS(Ixz), BM_I_MAX)
+            && (isgreaterequal(omega_0, BM_OMEGA0_MIN) && islessequal(omega_0, BM_OMEGA0_MAX))
+            && islessequal(BM_FABS(h), BM_H_MAX)
+            && islessequal(BM_FABS(eta), BM_ETA_MAX)
+            && islessequal(BM_FABS(kp), BM_KP_MAX)
+            && islessequal(BM_FABS(kd), BM_KD_MAX)
+            && islessequal(BM_FABS(k), BM_K_MAX)
+            && islessequal(BM_FABS(knut), BM_KNUT_MAX)
+            && (isgreaterequal(tau1, BM_R(0.0)) && islessequal(tau1, BM_TAU_MAX) && ((tau1 == BM_R(0.0)) || isgreaterequal(tau1, BM_TAU_MIN)))
+            && (isgreaterequal(tau2, BM_R(0.0)) && islessequal(tau2, BM_TAU_MAX) && ((tau2 == BM_R(0.0)) || isgreaterequal(tau2, BM_TAU_MIN))))) {
+            clear_outputs(coeffs);
+            return bm_charpoly_combined_first_error(p, h, eta, kp, kd, k, knut, tau1, tau2);
+        }
+        const bm_real t0 = Ix*Iz;
+        const bm_real t4 = (Ixz*Ixz);
+        const bm_real t346 = -Iz;
+        /* inertia (1) positive definite: Ix Iz - Ixz^2 > 0 */
         /* the triangle inequality of the principal moments (every rigid body does) */
-        if (!((Iy <= Ix + Iz) && (BM_R(4.0)*t4 + ((Ix + t346)*(Ix + t346)) <= (Iy*Iy)))) {
+        if (!((t0 - t4 > BM_R(0.0))
+            && ((Iy <= Ix + Iz) && (BM_R(4.0)*t4 + ((Ix + t346)*(Ix + t346)) <= (Iy*Iy))))) {
             clear_outputs(coeffs);
             return BM_ERR_INERTIA;
         }
         /* smallest principal moment of (1) >= 1e-4 (inertia units) */
-        if (!(-t4 + (-BM_I_MIN + Ix)*(-BM_I_MIN - t346) >= BM_R(0.0))) {
-            clear_outputs(coeffs);
-            return BM_ERR_RANGE;
-        }
-        /* |h| <= 1e5 (momentum units) */
-        if (!(BM_FABS(h) <= BM_H_MAX)) {
-            clear_outputs(coeffs);
-            return BM_ERR_RANGE;
-        }
-        /* |eta| <= 1 rad */
-        if (!(BM_FABS(eta) <= BM_ETA_MAX)) {
-            clear_outputs(coeffs);
-            return BM_ERR_RANGE;
-        }
-        /* |kp| <= 1e6 (torque/rad) */
-        if (!(BM_FABS(kp) <= BM_KP_MAX)) {
-            clear_outputs(coeffs);
-            return BM_ERR_RANGE;
-        }
-        /* |kd| <= 1e8 (torque s/rad) */
-        if (!(BM_FABS(kd) <= BM_KD_MAX)) {
-            clear_outputs(coeffs);
-            return BM_ERR_RANGE;
-        }
-        /* |k| <= 1e4 */
-        if (!(BM_FABS(k) <= BM_K_MAX)) {
-            clear_outputs(coeffs);
-            return BM_ERR_RANGE;
-        }
-        /* |knut| <= 1e10 (torque s/rad) */
-        if (!(BM_FABS(knut) <= BM_KNUT_MAX)) {
-            clear_outputs(coeffs);
-            return BM_ERR_RANGE;
-        }
-        /* tau1 = 0 or in [1e-6, 1e6] s */
-        if (!((tau1 >= BM_R(0.0)) && (tau1 <= BM_TAU_MAX) && ((tau1 == BM_R(0.0)) || (tau1 >= BM_TAU_MIN)))) {
-            clear_outputs(coeffs);
-            return BM_ERR_RANGE;
-        }
-        /* tau2 = 0 or in [1e-6, 1e6] s */
-        if (!((tau2 >= BM_R(0.0)) && (tau2 <= BM_TAU_MAX) && ((tau2 == BM_R(0.0)) || (tau2 >= BM_TAU_MIN)))) {
+        if (!((-t4 + (-BM_I_MIN + Ix)*(-BM_I_MIN - t346) >= BM_R(0.0)))) {
             clear_outputs(coeffs);
             return BM_ERR_RANGE;
         }
@@ -509,11 +490,17 @@ int bm_charpoly_combined(const bm_real p[BM_NP], bm_real h, bm_real eta, bm_real
         }
     }
     /* finite inputs, non-finite result: overflow */
-    for (i = 0U; i < (size_t)(9); ++i) {
-        if (isfinite(coeffs[i]) == 0) {
-            clear_outputs(coeffs);
-            return BM_ERR_OVERFLOW;
-        }
+    if (!((isfinite(coeffs[0]) != 0)
+        && (isfinite(coeffs[1]) != 0)
+        && (isfinite(coeffs[2]) != 0)
+        && (isfinite(coeffs[3]) != 0)
+        && (isfinite(coeffs[4]) != 0)
+        && (isfinite(coeffs[5]) != 0)
+        && (isfinite(coeffs[6]) != 0)
+        && (isfinite(coeffs[7]) != 0)
+        && (isfinite(coeffs[8]) != 0))) {
+        clear_outputs(coeffs);
+        return BM_ERR_OVERFLOW;
     }
     return BM_OK;
 }

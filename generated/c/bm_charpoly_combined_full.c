@@ -12,55 +12,32 @@ static void clear_outputs(bm_real *coeffs)
 {
     if (coeffs != NULL) {
         size_t i;
-        for (i = 0U; i < (size_t)(9); ++i) {
+        for (i = 0U; i < (size_t)(BM_NC_COMB); ++i) {
             coeffs[i] = BM_R(0.0);
         }
     }
 }
 
-int bm_charpoly_combined_full(const bm_real pf[BM_NPF], bm_real h, bm_real eta, bm_real kp, bm_real kd, bm_real k, bm_real knut, bm_real tau1, bm_real tau2, bm_real coeffs[9])
+/* the checks in table order (finiteness first): the code of a call the pre-test refused */
+static int bm_charpoly_combined_full_first_error(const bm_real pf[BM_NPF], bm_real h, bm_real eta, bm_real kp, bm_real kd, bm_real k, bm_real knut, bm_real tau1, bm_real tau2)
 {
-    size_t i;
-    if ((pf == NULL) || (coeffs == NULL)) {
-        clear_outputs(coeffs);
-        return BM_ERR_NULL;
-    }
-    for (i = 0U; i < (size_t)(BM_NPF); ++i) {
-        if (isfinite(pf[i]) == 0) {
-            clear_outputs(coeffs);
-            return BM_ERR_NONFINITE;
-        }
-    }
-    if (isfinite(h) == 0) {
-        clear_outputs(coeffs);
-        return BM_ERR_NONFINITE;
-    }
-    if (isfinite(eta) == 0) {
-        clear_outputs(coeffs);
-        return BM_ERR_NONFINITE;
-    }
-    if (isfinite(kp) == 0) {
-        clear_outputs(coeffs);
-        return BM_ERR_NONFINITE;
-    }
-    if (isfinite(kd) == 0) {
-        clear_outputs(coeffs);
-        return BM_ERR_NONFINITE;
-    }
-    if (isfinite(k) == 0) {
-        clear_outputs(coeffs);
-        return BM_ERR_NONFINITE;
-    }
-    if (isfinite(knut) == 0) {
-        clear_outputs(coeffs);
-        return BM_ERR_NONFINITE;
-    }
-    if (isfinite(tau1) == 0) {
-        clear_outputs(coeffs);
-        return BM_ERR_NONFINITE;
-    }
-    if (isfinite(tau2) == 0) {
-        clear_outputs(coeffs);
+    /* every input finite */
+    if (!((isfinite(pf[0]) != 0)
+        && (isfinite(pf[1]) != 0)
+        && (isfinite(pf[2]) != 0)
+        && (isfinite(pf[3]) != 0)
+        && (isfinite(pf[4]) != 0)
+        && (isfinite(pf[5]) != 0)
+        && (isfinite(pf[6]) != 0)
+        && (isfinite(pf[7]) != 0)
+        && (isfinite(h) != 0)
+        && (isfinite(eta) != 0)
+        && (isfinite(kp) != 0)
+        && (isfinite(kd) != 0)
+        && (isfinite(k) != 0)
+        && (isfinite(knut) != 0)
+        && (isfinite(tau1) != 0)
+        && (isfinite(tau2) != 0))) {
         return BM_ERR_NONFINITE;
     }
     {
@@ -72,6 +49,24 @@ int bm_charpoly_combined_full(const bm_real pf[BM_NPF], bm_real h, bm_real eta, 
         const bm_real Iyz = pf[5];
         const bm_real omega_0 = pf[6];
         const bm_real gg = pf[7];
+        /* Ix in [1e-4, 1e8] (inertia units) */
+        /* Iy in [1e-4, 1e8] (inertia units) */
+        /* Iz in [1e-4, 1e8] (inertia units) */
+        /* |Ixz| <= 1e8 (inertia units) */
+        /* omega_0 in [1e-7, 1e-2] rad/s */
+        /* |Ixy| <= 1e8 (inertia units) */
+        /* |Iyz| <= 1e8 (inertia units) */
+        /* gg in [0, 1] (gravity-gradient scale: 0 the paper's model, 1 physical) */
+        if (!(((Ix >= BM_I_MIN) && (Ix <= BM_I_MAX))
+            && ((Iy >= BM_I_MIN) && (Iy <= BM_I_MAX))
+            && ((Iz >= BM_I_MIN) && (Iz <= BM_I_MAX))
+            && (BM_FABS(Ixz) <= BM_I_MAX)
+            && ((omega_0 >= BM_OMEGA0_MIN) && (omega_0 <= BM_OMEGA0_MAX))
+            && (BM_FABS(Ixy) <= BM_I_MAX)
+            && (BM_FABS(Iyz) <= BM_I_MAX)
+            && ((gg >= BM_R(0.0)) && (gg <= BM_R(1.0))))) {
+            return BM_ERR_RANGE;
+        }
         const bm_real t0 = Ixz*Iyz;
         const bm_real t1 = Ixy*Iz + t0;
         const bm_real t3 = Ixy*Iyz;
@@ -79,7 +74,6 @@ int bm_charpoly_combined_full(const bm_real pf[BM_NPF], bm_real h, bm_real eta, 
         const bm_real t5 = Ixz*t4;
         const bm_real t6 = (Iyz*Iyz);
         const bm_real t7 = Iy*Iz - t6;
-        const bm_real t8 = -Ix*t7 + t5;
         const bm_real t21 = (Ixy*Ixy);
         const bm_real t22 = Ix*Iy - t21;
         const bm_real t68 = Ix*t7 - t5;
@@ -95,99 +89,107 @@ int bm_charpoly_combined_full(const bm_real pf[BM_NPF], bm_real h, bm_real eta, 
         const bm_real t107 = t101 - t102 + t103;
         const bm_real t108 = -t105*t106 + t6;
         const bm_real t109 = t21 + t99;
-        const bm_real t110 = -Ix*Iy - Ix*Iz - Iy*Iz + t109 + t6;
-        /* Ix in [1e-4, 1e8] (inertia units) */
-        if (!((Ix >= BM_I_MIN) && (Ix <= BM_I_MAX))) {
-            clear_outputs(coeffs);
-            return BM_ERR_RANGE;
-        }
-        /* Iy in [1e-4, 1e8] (inertia units) */
-        if (!((Iy >= BM_I_MIN) && (Iy <= BM_I_MAX))) {
-            clear_outputs(coeffs);
-            return BM_ERR_RANGE;
-        }
-        /* Iz in [1e-4, 1e8] (inertia units) */
-        if (!((Iz >= BM_I_MIN) && (Iz <= BM_I_MAX))) {
-            clear_outputs(coeffs);
-            return BM_ERR_RANGE;
-        }
-        /* |Ixz| <= 1e8 (inertia units) */
-        if (!(BM_FABS(Ixz) <= BM_I_MAX)) {
-            clear_outputs(coeffs);
-            return BM_ERR_RANGE;
-        }
-        /* omega_0 in [1e-7, 1e-2] rad/s */
-        if (!((omega_0 >= BM_OMEGA0_MIN) && (omega_0 <= BM_OMEGA0_MAX))) {
-            clear_outputs(coeffs);
-            return BM_ERR_RANGE;
-        }
-        /* |Ixy| <= 1e8 (inertia units) */
-        if (!(BM_FABS(Ixy) <= BM_I_MAX)) {
-            clear_outputs(coeffs);
-            return BM_ERR_RANGE;
-        }
-        /* |Iyz| <= 1e8 (inertia units) */
-        if (!(BM_FABS(Iyz) <= BM_I_MAX)) {
-            clear_outputs(coeffs);
-            return BM_ERR_RANGE;
-        }
-        /* gg in [0, 1] (gravity-gradient scale: 0 the paper's model, 1 physical) */
-        if (!((gg >= BM_R(0.0)) && (gg <= BM_R(1.0)))) {
-            clear_outputs(coeffs);
-            return BM_ERR_RANGE;
-        }
         /* full inertia tensor positive definite (trace, principal 2x2 minors, determinant > 0) */
-        if (!((t98 > BM_R(0.0)) && (Ixy*t100 + t68 > BM_R(0.0)) && (Ix*Iz + t22 + t7 - t99 > BM_R(0.0)))) {
-            clear_outputs(coeffs);
-            return BM_ERR_INERTIA;
-        }
         /* the triangle inequality of the principal moments of the full tensor: (tr I / 2) E - I positive semidefinite */
-        if (!((t101 + t104 >= BM_R(0.0)) && (t105*t107 + t106*t107 - t108 - t109 >= BM_R(0.0)) && (-Ixy*(Ixy*t106 - t0) + Ixz*(-Ixz*t105 + t3) - t107*t108 >= BM_R(0.0)))) {
+        if (!(((t98 > BM_R(0.0)) && (Ixy*t100 + t68 > BM_R(0.0)) && (Ix*Iz + t22 + t7 - t99 > BM_R(0.0)))
+            && ((t101 + t104 >= BM_R(0.0)) && (t105*t107 + t106*t107 - t108 - t109 >= BM_R(0.0)) && (-Ixy*(Ixy*t106 - t0) + Ixz*(-Ixz*t105 + t3) - t107*t108 >= BM_R(0.0))))) {
+            return BM_ERR_INERTIA;
+        }
+        const bm_real t8 = -Ix*t7 + t5;
+        const bm_real t110 = -Ix*Iy - Ix*Iz - Iy*Iz + t109 + t6;
+        /* smallest principal moment of the full tensor >= 1e-4 (inertia units): I - 1e-4 E positive semidefinite */
+        /* |h| <= 1e5 (momentum units) */
+        /* |eta| <= 1 rad */
+        /* |kp| <= 1e6 (torque/rad) */
+        /* |kd| <= 1e8 (torque s/rad) */
+        /* |k| <= 1e4 */
+        /* |knut| <= 1e10 (torque s/rad) */
+        /* tau1 = 0 or in [1e-6, 1e6] s */
+        /* tau2 = 0 or in [1e-6, 1e6] s */
+        if (!(((-BM_I_MIN*(-BM_R(3.0)*BM_I_MIN + BM_R(2.0)*Ix + BM_R(2.0)*Iy + BM_R(2.0)*Iz) - t110 >= BM_R(0.0)) && (-BM_I_MIN*(-BM_I_MIN*(-BM_I_MIN + t98) - t110) + Ixy*t100 - t8 >= BM_R(0.0)))
+            && (BM_FABS(h) <= BM_H_MAX)
+            && (BM_FABS(eta) <= BM_ETA_MAX)
+            && (BM_FABS(kp) <= BM_KP_MAX)
+            && (BM_FABS(kd) <= BM_KD_MAX)
+            && (BM_FABS(k) <= BM_K_MAX)
+            && (BM_FABS(knut) <= BM_KNUT_MAX)
+            && ((tau1 >= BM_R(0.0)) && (tau1 <= BM_TAU_MAX) && ((tau1 == BM_R(0.0)) || (tau1 >= BM_TAU_MIN)))
+            && ((tau2 >= BM_R(0.0)) && (tau2 <= BM_TAU_MAX) && ((tau2 == BM_R(0.0)) || (tau2 >= BM_TAU_MIN))))) {
+            return BM_ERR_RANGE;
+        }
+    }
+    return BM_OK;
+}
+
+int bm_charpoly_combined_full(const bm_real pf[BM_NPF], bm_real h, bm_real eta, bm_real kp, bm_real kd, bm_real k, bm_real knut, bm_real tau1, bm_real tau2, bm_real coeffs[BM_NC_COMB])
+{
+    if ((pf == NULL) || (coeffs == NULL)) {
+        clear_outputs(coeffs);
+        return BM_ERR_NULL;
+    }
+    {
+        const bm_real Ix = pf[0];
+        const bm_real Iy = pf[1];
+        const bm_real Iz = pf[2];
+        const bm_real Ixy = pf[3];
+        const bm_real Ixz = pf[4];
+        const bm_real Iyz = pf[5];
+        const bm_real omega_0 = pf[6];
+        const bm_real gg = pf[7];
+        /* every input in its range (so finite) and every other input finite:
+           one straight-line test of quiet comparisons; else the first rule broken */
+        if (!((isgreaterequal(Ix, BM_I_MIN) && islessequal(Ix, BM_I_MAX))
+            && (isgreaterequal(Iy, BM_I_MIN) && islessequal(Iy, BM_I_MAX))
+            && (isgreaterequal(Iz, BM_I_MIN) && islessequal(Iz, BM_I_MAX))
+            && islessequal(BM_FABS(Ixz), BM_I_MAX)
+            && (isgreaterequal(omega_0, BM_OMEGA0_MIN) && islessequal(omega_0, BM_OMEGA0_MAX))
+            && islessequal(BM_FABS(Ixy), BM_I_MAX)
+            && islessequal(BM_FABS(Iyz), BM_I_MAX)
+            && (isgreaterequal(gg, BM_R(0.0)) && islessequal(gg, BM_R(1.0)))
+            && islessequal(BM_FABS(h), BM_H_MAX)
+            && islessequal(BM_FABS(eta), BM_ETA_MAX)
+            && islessequal(BM_FABS(kp), BM_KP_MAX)
+            && islessequal(BM_FABS(kd), BM_KD_MAX)
+            && islessequal(BM_FABS(k), BM_K_MAX)
+            && islessequal(BM_FABS(knut), BM_KNUT_MAX)
+            && (isgreaterequal(tau1, BM_R(0.0)) && islessequal(tau1, BM_TAU_MAX) && ((tau1 == BM_R(0.0)) || isgreaterequal(tau1, BM_TAU_MIN)))
+            && (isgreaterequal(tau2, BM_R(0.0)) && islessequal(tau2, BM_TAU_MAX) && ((tau2 == BM_R(0.0)) || isgreaterequal(tau2, BM_TAU_MIN))))) {
+            clear_outputs(coeffs);
+            return bm_charpoly_combined_full_first_error(pf, h, eta, kp, kd, k, knut, tau1, tau2);
+        }
+        const bm_real t0 = Ixz*Iyz;
+        const bm_real t1 = Ixy*Iz + t0;
+        const bm_real t3 = Ixy*Iyz;
+        const bm_real t4 = Ixz*Iy + t3;
+        const bm_real t5 = Ixz*t4;
+        const bm_real t6 = (Iyz*Iyz);
+        const bm_real t7 = Iy*Iz - t6;
+        const bm_real t21 = (Ixy*Ixy);
+        const bm_real t22 = Ix*Iy - t21;
+        const bm_real t68 = Ix*t7 - t5;
+        const bm_real t98 = Ix + Iy + Iz;
+        const bm_real t99 = (Ixz*Ixz);
+        const bm_real t100 = -t1;
+        const bm_real t101 = ((BM_R(1.0)/BM_R(2.0)))*Iy;
+        const bm_real t102 = ((BM_R(1.0)/BM_R(2.0)))*Ix;
+        const bm_real t103 = ((BM_R(1.0)/BM_R(2.0)))*Iz;
+        const bm_real t104 = t102 + t103;
+        const bm_real t105 = -t101 + t104;
+        const bm_real t106 = t101 + t102 - t103;
+        const bm_real t107 = t101 - t102 + t103;
+        const bm_real t108 = -t105*t106 + t6;
+        const bm_real t109 = t21 + t99;
+        /* full inertia tensor positive definite (trace, principal 2x2 minors, determinant > 0) */
+        /* the triangle inequality of the principal moments of the full tensor: (tr I / 2) E - I positive semidefinite */
+        if (!(((t98 > BM_R(0.0)) && (Ixy*t100 + t68 > BM_R(0.0)) && (Ix*Iz + t22 + t7 - t99 > BM_R(0.0)))
+            && ((t101 + t104 >= BM_R(0.0)) && (t105*t107 + t106*t107 - t108 - t109 >= BM_R(0.0)) && (-Ixy*(Ixy*t106 - t0) + Ixz*(-Ixz*t105 + t3) - t107*t108 >= BM_R(0.0))))) {
             clear_outputs(coeffs);
             return BM_ERR_INERTIA;
         }
+        const bm_real t8 = -Ix*t7 + t5;
+        const bm_real t110 = -Ix*Iy - Ix*Iz - Iy*Iz + t109 + t6;
         /* smallest principal moment of the full tensor >= 1e-4 (inertia units): I - 1e-4 E positive semidefinite */
-        if (!((-BM_I_MIN*(-BM_R(3.0)*BM_I_MIN + BM_R(2.0)*Ix + BM_R(2.0)*Iy + BM_R(2.0)*Iz) - t110 >= BM_R(0.0)) && (-BM_I_MIN*(-BM_I_MIN*(-BM_I_MIN + t98) - t110) + Ixy*t100 - t8 >= BM_R(0.0)))) {
-            clear_outputs(coeffs);
-            return BM_ERR_RANGE;
-        }
-        /* |h| <= 1e5 (momentum units) */
-        if (!(BM_FABS(h) <= BM_H_MAX)) {
-            clear_outputs(coeffs);
-            return BM_ERR_RANGE;
-        }
-        /* |eta| <= 1 rad */
-        if (!(BM_FABS(eta) <= BM_ETA_MAX)) {
-            clear_outputs(coeffs);
-            return BM_ERR_RANGE;
-        }
-        /* |kp| <= 1e6 (torque/rad) */
-        if (!(BM_FABS(kp) <= BM_KP_MAX)) {
-            clear_outputs(coeffs);
-            return BM_ERR_RANGE;
-        }
-        /* |kd| <= 1e8 (torque s/rad) */
-        if (!(BM_FABS(kd) <= BM_KD_MAX)) {
-            clear_outputs(coeffs);
-            return BM_ERR_RANGE;
-        }
-        /* |k| <= 1e4 */
-        if (!(BM_FABS(k) <= BM_K_MAX)) {
-            clear_outputs(coeffs);
-            return BM_ERR_RANGE;
-        }
-        /* |knut| <= 1e10 (torque s/rad) */
-        if (!(BM_FABS(knut) <= BM_KNUT_MAX)) {
-            clear_outputs(coeffs);
-            return BM_ERR_RANGE;
-        }
-        /* tau1 = 0 or in [1e-6, 1e6] s */
-        if (!((tau1 >= BM_R(0.0)) && (tau1 <= BM_TAU_MAX) && ((tau1 == BM_R(0.0)) || (tau1 >= BM_TAU_MIN)))) {
-            clear_outputs(coeffs);
-            return BM_ERR_RANGE;
-        }
-        /* tau2 = 0 or in [1e-6, 1e6] s */
-        if (!((tau2 >= BM_R(0.0)) && (tau2 <= BM_TAU_MAX) && ((tau2 == BM_R(0.0)) || (tau2 >= BM_TAU_MIN)))) {
+        if (!(((-BM_I_MIN*(-BM_R(3.0)*BM_I_MIN + BM_R(2.0)*Ix + BM_R(2.0)*Iy + BM_R(2.0)*Iz) - t110 >= BM_R(0.0)) && (-BM_I_MIN*(-BM_I_MIN*(-BM_I_MIN + t98) - t110) + Ixy*t100 - t8 >= BM_R(0.0))))) {
             clear_outputs(coeffs);
             return BM_ERR_RANGE;
         }
@@ -291,11 +293,17 @@ int bm_charpoly_combined_full(const bm_real pf[BM_NPF], bm_real h, bm_real eta, 
         }
     }
     /* finite inputs, non-finite result: overflow */
-    for (i = 0U; i < (size_t)(9); ++i) {
-        if (isfinite(coeffs[i]) == 0) {
-            clear_outputs(coeffs);
-            return BM_ERR_OVERFLOW;
-        }
+    if (!((isfinite(coeffs[0]) != 0)
+        && (isfinite(coeffs[1]) != 0)
+        && (isfinite(coeffs[2]) != 0)
+        && (isfinite(coeffs[3]) != 0)
+        && (isfinite(coeffs[4]) != 0)
+        && (isfinite(coeffs[5]) != 0)
+        && (isfinite(coeffs[6]) != 0)
+        && (isfinite(coeffs[7]) != 0)
+        && (isfinite(coeffs[8]) != 0))) {
+        clear_outputs(coeffs);
+        return BM_ERR_OVERFLOW;
     }
     return BM_OK;
 }

@@ -18,30 +18,29 @@ static void clear_outputs(bm_real *xdot)
     }
 }
 
-int bm_dynamics(const bm_real p[BM_NP], const bm_real x[BM_NX], const bm_real u[BM_NU], bm_real xdot[BM_NX])
+/* the checks in table order (finiteness first): the code of a call the pre-test refused */
+static int bm_dynamics_first_error(const bm_real p[BM_NP], const bm_real x[BM_NX], const bm_real u[BM_NU])
 {
-    size_t i;
-    if ((p == NULL) || (x == NULL) || (u == NULL) || (xdot == NULL)) {
-        clear_outputs(xdot);
-        return BM_ERR_NULL;
-    }
-    for (i = 0U; i < (size_t)(BM_NP); ++i) {
-        if (isfinite(p[i]) == 0) {
-            clear_outputs(xdot);
-            return BM_ERR_NONFINITE;
-        }
-    }
-    for (i = 0U; i < (size_t)(BM_NX); ++i) {
-        if (isfinite(x[i]) == 0) {
-            clear_outputs(xdot);
-            return BM_ERR_NONFINITE;
-        }
-    }
-    for (i = 0U; i < (size_t)(BM_NU); ++i) {
-        if (isfinite(u[i]) == 0) {
-            clear_outputs(xdot);
-            return BM_ERR_NONFINITE;
-        }
+    /* every input finite */
+    if (!((isfinite(p[0]) != 0)
+        && (isfinite(p[1]) != 0)
+        && (isfinite(p[2]) != 0)
+        && (isfinite(p[3]) != 0)
+        && (isfinite(p[4]) != 0)
+        && (isfinite(x[0]) != 0)
+        && (isfinite(x[1]) != 0)
+        && (isfinite(x[2]) != 0)
+        && (isfinite(x[3]) != 0)
+        && (isfinite(x[4]) != 0)
+        && (isfinite(x[5]) != 0)
+        && (isfinite(x[6]) != 0)
+        && (isfinite(x[7]) != 0)
+        && (isfinite(u[0]) != 0)
+        && (isfinite(u[1]) != 0)
+        && (isfinite(u[2]) != 0)
+        && (isfinite(u[3]) != 0)
+        && (isfinite(u[4]) != 0))) {
+        return BM_ERR_NONFINITE;
     }
     {
         const bm_real Ix = p[0];
@@ -62,117 +61,132 @@ int bm_dynamics(const bm_real p[BM_NP], const bm_real x[BM_NX], const bm_real u[
         const bm_real Tx = u[2];
         const bm_real Ty = u[3];
         const bm_real Tz = u[4];
-        const bm_real t1 = BM_COS(phi);
+        /* Ix in [1e-4, 1e8] (inertia units) */
+        /* Iy in [1e-4, 1e8] (inertia units) */
+        /* Iz in [1e-4, 1e8] (inertia units) */
+        /* |Ixz| <= 1e8 (inertia units) */
+        /* omega_0 in [1e-7, 1e-2] rad/s */
+        if (!(((Ix >= BM_I_MIN) && (Ix <= BM_I_MAX))
+            && ((Iy >= BM_I_MIN) && (Iy <= BM_I_MAX))
+            && ((Iz >= BM_I_MIN) && (Iz <= BM_I_MAX))
+            && (BM_FABS(Ixz) <= BM_I_MAX)
+            && ((omega_0 >= BM_OMEGA0_MIN) && (omega_0 <= BM_OMEGA0_MAX)))) {
+            return BM_ERR_RANGE;
+        }
         const bm_real t8 = (Ixz*Ixz);
         const bm_real t9 = Ix*Iz - t8;
         const bm_real t19 = -Iz;
-        /* Ix in [1e-4, 1e8] (inertia units) */
-        if (!((Ix >= BM_I_MIN) && (Ix <= BM_I_MAX))) {
-            clear_outputs(xdot);
-            return BM_ERR_RANGE;
-        }
-        /* Iy in [1e-4, 1e8] (inertia units) */
-        if (!((Iy >= BM_I_MIN) && (Iy <= BM_I_MAX))) {
-            clear_outputs(xdot);
-            return BM_ERR_RANGE;
-        }
-        /* Iz in [1e-4, 1e8] (inertia units) */
-        if (!((Iz >= BM_I_MIN) && (Iz <= BM_I_MAX))) {
-            clear_outputs(xdot);
-            return BM_ERR_RANGE;
-        }
-        /* |Ixz| <= 1e8 (inertia units) */
-        if (!(BM_FABS(Ixz) <= BM_I_MAX)) {
-            clear_outputs(xdot);
-            return BM_ERR_RANGE;
-        }
-        /* omega_0 in [1e-7, 1e-2] rad/s */
-        if (!((omega_0 >= BM_OMEGA0_MIN) && (omega_0 <= BM_OMEGA0_MAX))) {
-            clear_outputs(xdot);
-            return BM_ERR_RANGE;
-        }
         /* inertia (1) positive definite: Ix Iz - Ixz^2 > 0 */
-        if (!(t9 > BM_R(0.0))) {
-            clear_outputs(xdot);
+        /* the triangle inequality of the principal moments (every rigid body does) */
+        if (!((t9 > BM_R(0.0))
+            && ((Iy <= Ix + Iz) && (BM_R(4.0)*t8 + ((Ix + t19)*(Ix + t19)) <= (Iy*Iy))))) {
             return BM_ERR_INERTIA;
         }
+        /* smallest principal moment of (1) >= 1e-4 (inertia units) */
+        /* |h| <= 1e5 (momentum units) */
+        /* |eta| <= 1 rad */
+        /* |psi| <= 4 pi rad */
+        /* |phi| <= 4 pi rad */
+        /* |theta| <= 4 pi rad */
+        /* |wx| <= 10 rad/s */
+        /* |wy| <= 10 rad/s */
+        /* |wz| <= 10 rad/s */
+        /* |h_dot| <= 1e4 (torque units) */
+        /* |eta_dot| <= 10 rad/s */
+        /* |Tx| <= 1e4 (torque units) */
+        /* |Ty| <= 1e4 (torque units) */
+        /* |Tz| <= 1e4 (torque units) */
+        if (!((-t8 + (-BM_I_MIN + Ix)*(-BM_I_MIN - t19) >= BM_R(0.0))
+            && (BM_FABS(h) <= BM_H_MAX)
+            && (BM_FABS(eta) <= BM_ETA_MAX)
+            && (BM_FABS(psi) <= BM_ANGLE_MAX)
+            && (BM_FABS(phi) <= BM_ANGLE_MAX)
+            && (BM_FABS(theta) <= BM_ANGLE_MAX)
+            && (BM_FABS(wx) <= BM_RATE_MAX)
+            && (BM_FABS(wy) <= BM_RATE_MAX)
+            && (BM_FABS(wz) <= BM_RATE_MAX)
+            && (BM_FABS(h_dot) <= BM_TORQUE_MAX)
+            && (BM_FABS(eta_dot) <= BM_RATE_MAX)
+            && (BM_FABS(Tx) <= BM_TORQUE_MAX)
+            && (BM_FABS(Ty) <= BM_TORQUE_MAX)
+            && (BM_FABS(Tz) <= BM_TORQUE_MAX))) {
+            return BM_ERR_RANGE;
+        }
+        const bm_real t1 = BM_COS(phi);
+        /* Euler-angle singularity: |cos(phi)| < BM_COS_PHI_MIN (1e-06) */
+        if (!((BM_FABS(t1) >= BM_COS_PHI_MIN))) {
+            return BM_ERR_SINGULAR;
+        }
+    }
+    return BM_OK;
+}
+
+int bm_dynamics(const bm_real p[BM_NP], const bm_real x[BM_NX], const bm_real u[BM_NU], bm_real xdot[BM_NX])
+{
+    if ((p == NULL) || (x == NULL) || (u == NULL) || (xdot == NULL)) {
+        clear_outputs(xdot);
+        return BM_ERR_NULL;
+    }
+    {
+        const bm_real Ix = p[0];
+        const bm_real Iy = p[1];
+        const bm_real Iz = p[2];
+        const bm_real Ixz = p[3];
+        const bm_real omega_0 = p[4];
+        const bm_real psi = x[0];
+        const bm_real phi = x[1];
+        const bm_real theta = x[2];
+        const bm_real wx = x[3];
+        const bm_real wy = x[4];
+        const bm_real wz = x[5];
+        const bm_real h = x[6];
+        const bm_real eta = x[7];
+        const bm_real h_dot = u[0];
+        const bm_real eta_dot = u[1];
+        const bm_real Tx = u[2];
+        const bm_real Ty = u[3];
+        const bm_real Tz = u[4];
+        /* every input in its range (so finite) and every other input finite:
+           one straight-line test of quiet comparisons; else the first rule broken */
+        if (!((isgreaterequal(Ix, BM_I_MIN) && islessequal(Ix, BM_I_MAX))
+            && (isgreaterequal(Iy, BM_I_MIN) && islessequal(Iy, BM_I_MAX))
+            && (isgreaterequal(Iz, BM_I_MIN) && islessequal(Iz, BM_I_MAX))
+            && islessequal(BM_FABS(Ixz), BM_I_MAX)
+            && (isgreaterequal(omega_0, BM_OMEGA0_MIN) && islessequal(omega_0, BM_OMEGA0_MAX))
+            && islessequal(BM_FABS(h), BM_H_MAX)
+            && islessequal(BM_FABS(eta), BM_ETA_MAX)
+            && islessequal(BM_FABS(psi), BM_ANGLE_MAX)
+            && islessequal(BM_FABS(phi), BM_ANGLE_MAX)
+            && islessequal(BM_FABS(theta), BM_ANGLE_MAX)
+            && islessequal(BM_FABS(wx), BM_RATE_MAX)
+            && islessequal(BM_FABS(wy), BM_RATE_MAX)
+            && islessequal(BM_FABS(wz), BM_RATE_MAX)
+            && islessequal(BM_FABS(h_dot), BM_TORQUE_MAX)
+            && islessequal(BM_FABS(eta_dot), BM_RATE_MAX)
+            && islessequal(BM_FABS(Tx), BM_TORQUE_MAX)
+            && islessequal(BM_FABS(Ty), BM_TORQUE_MAX)
+            && islessequal(BM_FABS(Tz), BM_TORQUE_MAX))) {
+            clear_outputs(xdot);
+            return bm_dynamics_first_error(p, x, u);
+        }
+        const bm_real t8 = (Ixz*Ixz);
+        const bm_real t9 = Ix*Iz - t8;
+        const bm_real t19 = -Iz;
+        /* inertia (1) positive definite: Ix Iz - Ixz^2 > 0 */
         /* the triangle inequality of the principal moments (every rigid body does) */
-        if (!((Iy <= Ix + Iz) && (BM_R(4.0)*t8 + ((Ix + t19)*(Ix + t19)) <= (Iy*Iy)))) {
+        if (!((t9 > BM_R(0.0))
+            && ((Iy <= Ix + Iz) && (BM_R(4.0)*t8 + ((Ix + t19)*(Ix + t19)) <= (Iy*Iy))))) {
             clear_outputs(xdot);
             return BM_ERR_INERTIA;
         }
         /* smallest principal moment of (1) >= 1e-4 (inertia units) */
-        if (!(-t8 + (-BM_I_MIN + Ix)*(-BM_I_MIN - t19) >= BM_R(0.0))) {
+        if (!((-t8 + (-BM_I_MIN + Ix)*(-BM_I_MIN - t19) >= BM_R(0.0)))) {
             clear_outputs(xdot);
             return BM_ERR_RANGE;
         }
-        /* |h| <= 1e5 (momentum units) */
-        if (!(BM_FABS(h) <= BM_H_MAX)) {
-            clear_outputs(xdot);
-            return BM_ERR_RANGE;
-        }
-        /* |eta| <= 1 rad */
-        if (!(BM_FABS(eta) <= BM_ETA_MAX)) {
-            clear_outputs(xdot);
-            return BM_ERR_RANGE;
-        }
-        /* |psi| <= 4 pi rad */
-        if (!(BM_FABS(psi) <= BM_ANGLE_MAX)) {
-            clear_outputs(xdot);
-            return BM_ERR_RANGE;
-        }
-        /* |phi| <= 4 pi rad */
-        if (!(BM_FABS(phi) <= BM_ANGLE_MAX)) {
-            clear_outputs(xdot);
-            return BM_ERR_RANGE;
-        }
-        /* |theta| <= 4 pi rad */
-        if (!(BM_FABS(theta) <= BM_ANGLE_MAX)) {
-            clear_outputs(xdot);
-            return BM_ERR_RANGE;
-        }
-        /* |wx| <= 10 rad/s */
-        if (!(BM_FABS(wx) <= BM_RATE_MAX)) {
-            clear_outputs(xdot);
-            return BM_ERR_RANGE;
-        }
-        /* |wy| <= 10 rad/s */
-        if (!(BM_FABS(wy) <= BM_RATE_MAX)) {
-            clear_outputs(xdot);
-            return BM_ERR_RANGE;
-        }
-        /* |wz| <= 10 rad/s */
-        if (!(BM_FABS(wz) <= BM_RATE_MAX)) {
-            clear_outputs(xdot);
-            return BM_ERR_RANGE;
-        }
-        /* |h_dot| <= 1e4 (torque units) */
-        if (!(BM_FABS(h_dot) <= BM_TORQUE_MAX)) {
-            clear_outputs(xdot);
-            return BM_ERR_RANGE;
-        }
-        /* |eta_dot| <= 10 rad/s */
-        if (!(BM_FABS(eta_dot) <= BM_RATE_MAX)) {
-            clear_outputs(xdot);
-            return BM_ERR_RANGE;
-        }
-        /* |Tx| <= 1e4 (torque units) */
-        if (!(BM_FABS(Tx) <= BM_TORQUE_MAX)) {
-            clear_outputs(xdot);
-            return BM_ERR_RANGE;
-        }
-        /* |Ty| <= 1e4 (torque units) */
-        if (!(BM_FABS(Ty) <= BM_TORQUE_MAX)) {
-            clear_outputs(xdot);
-            return BM_ERR_RANGE;
-        }
-        /* |Tz| <= 1e4 (torque units) */
-        if (!(BM_FABS(Tz) <= BM_TORQUE_MAX)) {
-            clear_outputs(xdot);
-            return BM_ERR_RANGE;
-        }
+        const bm_real t1 = BM_COS(phi);
         /* Euler-angle singularity: |cos(phi)| < BM_COS_PHI_MIN (1e-06) */
-        if (!(BM_FABS(t1) >= BM_COS_PHI_MIN)) {
+        if (!((BM_FABS(t1) >= BM_COS_PHI_MIN))) {
             clear_outputs(xdot);
             return BM_ERR_SINGULAR;
         }
@@ -204,11 +218,14 @@ int bm_dynamics(const bm_real p[BM_NP], const bm_real x[BM_NX], const bm_real u[
         }
     }
     /* finite inputs, non-finite result: overflow */
-    for (i = 0U; i < (size_t)(BM_NX); ++i) {
-        if (isfinite(xdot[i]) == 0) {
-            clear_outputs(xdot);
-            return BM_ERR_OVERFLOW;
-        }
+    if (!((isfinite(xdot[0]) != 0)
+        && (isfinite(xdot[1]) != 0)
+        && (isfinite(xdot[2]) != 0)
+        && (isfinite(xdot[3]) != 0)
+        && (isfinite(xdot[4]) != 0)
+        && (isfinite(xdot[5]) != 0))) {
+        clear_outputs(xdot);
+        return BM_ERR_OVERFLOW;
     }
     return BM_OK;
 }

@@ -18,30 +18,32 @@ static void clear_outputs(bm_real *xdot)
     }
 }
 
-int bm_dynamics_full(const bm_real pf[BM_NPF], const bm_real x[BM_NX], const bm_real u[BM_NU], bm_real xdot[BM_NX])
+/* the checks in table order (finiteness first): the code of a call the pre-test refused */
+static int bm_dynamics_full_first_error(const bm_real pf[BM_NPF], const bm_real x[BM_NX], const bm_real u[BM_NU])
 {
-    size_t i;
-    if ((pf == NULL) || (x == NULL) || (u == NULL) || (xdot == NULL)) {
-        clear_outputs(xdot);
-        return BM_ERR_NULL;
-    }
-    for (i = 0U; i < (size_t)(BM_NPF); ++i) {
-        if (isfinite(pf[i]) == 0) {
-            clear_outputs(xdot);
-            return BM_ERR_NONFINITE;
-        }
-    }
-    for (i = 0U; i < (size_t)(BM_NX); ++i) {
-        if (isfinite(x[i]) == 0) {
-            clear_outputs(xdot);
-            return BM_ERR_NONFINITE;
-        }
-    }
-    for (i = 0U; i < (size_t)(BM_NU); ++i) {
-        if (isfinite(u[i]) == 0) {
-            clear_outputs(xdot);
-            return BM_ERR_NONFINITE;
-        }
+    /* every input finite */
+    if (!((isfinite(pf[0]) != 0)
+        && (isfinite(pf[1]) != 0)
+        && (isfinite(pf[2]) != 0)
+        && (isfinite(pf[3]) != 0)
+        && (isfinite(pf[4]) != 0)
+        && (isfinite(pf[5]) != 0)
+        && (isfinite(pf[6]) != 0)
+        && (isfinite(pf[7]) != 0)
+        && (isfinite(x[0]) != 0)
+        && (isfinite(x[1]) != 0)
+        && (isfinite(x[2]) != 0)
+        && (isfinite(x[3]) != 0)
+        && (isfinite(x[4]) != 0)
+        && (isfinite(x[5]) != 0)
+        && (isfinite(x[6]) != 0)
+        && (isfinite(x[7]) != 0)
+        && (isfinite(u[0]) != 0)
+        && (isfinite(u[1]) != 0)
+        && (isfinite(u[2]) != 0)
+        && (isfinite(u[3]) != 0)
+        && (isfinite(u[4]) != 0))) {
+        return BM_ERR_NONFINITE;
     }
     {
         const bm_real Ix = pf[0];
@@ -65,7 +67,24 @@ int bm_dynamics_full(const bm_real pf[BM_NPF], const bm_real x[BM_NX], const bm_
         const bm_real Tx = u[2];
         const bm_real Ty = u[3];
         const bm_real Tz = u[4];
-        const bm_real t1 = BM_COS(phi);
+        /* Ix in [1e-4, 1e8] (inertia units) */
+        /* Iy in [1e-4, 1e8] (inertia units) */
+        /* Iz in [1e-4, 1e8] (inertia units) */
+        /* |Ixz| <= 1e8 (inertia units) */
+        /* omega_0 in [1e-7, 1e-2] rad/s */
+        /* |Ixy| <= 1e8 (inertia units) */
+        /* |Iyz| <= 1e8 (inertia units) */
+        /* gg in [0, 1] (gravity-gradient scale: 0 the paper's model, 1 physical) */
+        if (!(((Ix >= BM_I_MIN) && (Ix <= BM_I_MAX))
+            && ((Iy >= BM_I_MIN) && (Iy <= BM_I_MAX))
+            && ((Iz >= BM_I_MIN) && (Iz <= BM_I_MAX))
+            && (BM_FABS(Ixz) <= BM_I_MAX)
+            && ((omega_0 >= BM_OMEGA0_MIN) && (omega_0 <= BM_OMEGA0_MAX))
+            && (BM_FABS(Ixy) <= BM_I_MAX)
+            && (BM_FABS(Iyz) <= BM_I_MAX)
+            && ((gg >= BM_R(0.0)) && (gg <= BM_R(1.0))))) {
+            return BM_ERR_RANGE;
+        }
         const bm_real t8 = Ixz*Iyz;
         const bm_real t9 = Ixy*Iz + t8;
         const bm_real t10 = (Iyz*Iyz);
@@ -88,129 +107,144 @@ int bm_dynamics_full(const bm_real pf[BM_NPF], const bm_real x[BM_NX], const bm_
         const bm_real t48 = t42 - t43 + t44;
         const bm_real t49 = t10 - t46*t47;
         const bm_real t50 = t11 + t12;
-        const bm_real t51 = -Ix*Iy - Ix*Iz - Iy*Iz + t10 + t50;
-        /* Ix in [1e-4, 1e8] (inertia units) */
-        if (!((Ix >= BM_I_MIN) && (Ix <= BM_I_MAX))) {
-            clear_outputs(xdot);
-            return BM_ERR_RANGE;
-        }
-        /* Iy in [1e-4, 1e8] (inertia units) */
-        if (!((Iy >= BM_I_MIN) && (Iy <= BM_I_MAX))) {
-            clear_outputs(xdot);
-            return BM_ERR_RANGE;
-        }
-        /* Iz in [1e-4, 1e8] (inertia units) */
-        if (!((Iz >= BM_I_MIN) && (Iz <= BM_I_MAX))) {
-            clear_outputs(xdot);
-            return BM_ERR_RANGE;
-        }
-        /* |Ixz| <= 1e8 (inertia units) */
-        if (!(BM_FABS(Ixz) <= BM_I_MAX)) {
-            clear_outputs(xdot);
-            return BM_ERR_RANGE;
-        }
-        /* omega_0 in [1e-7, 1e-2] rad/s */
-        if (!((omega_0 >= BM_OMEGA0_MIN) && (omega_0 <= BM_OMEGA0_MAX))) {
-            clear_outputs(xdot);
-            return BM_ERR_RANGE;
-        }
-        /* |Ixy| <= 1e8 (inertia units) */
-        if (!(BM_FABS(Ixy) <= BM_I_MAX)) {
-            clear_outputs(xdot);
-            return BM_ERR_RANGE;
-        }
-        /* |Iyz| <= 1e8 (inertia units) */
-        if (!(BM_FABS(Iyz) <= BM_I_MAX)) {
-            clear_outputs(xdot);
-            return BM_ERR_RANGE;
-        }
-        /* gg in [0, 1] (gravity-gradient scale: 0 the paper's model, 1 physical) */
-        if (!((gg >= BM_R(0.0)) && (gg <= BM_R(1.0)))) {
-            clear_outputs(xdot);
-            return BM_ERR_RANGE;
-        }
         /* full inertia tensor positive definite (trace, principal 2x2 minors, determinant > 0) */
-        if (!((t39 > BM_R(0.0)) && (t34 + t36 + t38 > BM_R(0.0)) && (Ix*t34 + Ixy*t41 - t40 > BM_R(0.0)))) {
-            clear_outputs(xdot);
-            return BM_ERR_INERTIA;
-        }
         /* the triangle inequality of the principal moments of the full tensor: (tr I / 2) E - I positive semidefinite */
-        if (!((t42 + t45 >= BM_R(0.0)) && (t46*t48 + t47*t48 - t49 - t50 >= BM_R(0.0)) && (-Ixy*(Ixy*t47 - t8) + Ixz*(-Ixz*t46 + t13) - t48*t49 >= BM_R(0.0)))) {
+        if (!(((t39 > BM_R(0.0)) && (t34 + t36 + t38 > BM_R(0.0)) && (Ix*t34 + Ixy*t41 - t40 > BM_R(0.0)))
+            && ((t42 + t45 >= BM_R(0.0)) && (t46*t48 + t47*t48 - t49 - t50 >= BM_R(0.0)) && (-Ixy*(Ixy*t47 - t8) + Ixz*(-Ixz*t46 + t13) - t48*t49 >= BM_R(0.0))))) {
+            return BM_ERR_INERTIA;
+        }
+        const bm_real t51 = -Ix*Iy - Ix*Iz - Iy*Iz + t10 + t50;
+        /* smallest principal moment of the full tensor >= 1e-4 (inertia units): I - 1e-4 E positive semidefinite */
+        /* |h| <= 1e5 (momentum units) */
+        /* |eta| <= 1 rad */
+        /* |psi| <= 4 pi rad */
+        /* |phi| <= 4 pi rad */
+        /* |theta| <= 4 pi rad */
+        /* |wx| <= 10 rad/s */
+        /* |wy| <= 10 rad/s */
+        /* |wz| <= 10 rad/s */
+        /* |h_dot| <= 1e4 (torque units) */
+        /* |eta_dot| <= 10 rad/s */
+        /* |Tx| <= 1e4 (torque units) */
+        /* |Ty| <= 1e4 (torque units) */
+        /* |Tz| <= 1e4 (torque units) */
+        if (!(((-BM_I_MIN*(-BM_R(3.0)*BM_I_MIN + BM_R(2.0)*Ix + BM_R(2.0)*Iy + BM_R(2.0)*Iz) - t51 >= BM_R(0.0)) && (-BM_I_MIN*(-BM_I_MIN*(-BM_I_MIN + t39) - t51) + Ix*t34 + Ixy*t41 - t40 >= BM_R(0.0)))
+            && (BM_FABS(h) <= BM_H_MAX)
+            && (BM_FABS(eta) <= BM_ETA_MAX)
+            && (BM_FABS(psi) <= BM_ANGLE_MAX)
+            && (BM_FABS(phi) <= BM_ANGLE_MAX)
+            && (BM_FABS(theta) <= BM_ANGLE_MAX)
+            && (BM_FABS(wx) <= BM_RATE_MAX)
+            && (BM_FABS(wy) <= BM_RATE_MAX)
+            && (BM_FABS(wz) <= BM_RATE_MAX)
+            && (BM_FABS(h_dot) <= BM_TORQUE_MAX)
+            && (BM_FABS(eta_dot) <= BM_RATE_MAX)
+            && (BM_FABS(Tx) <= BM_TORQUE_MAX)
+            && (BM_FABS(Ty) <= BM_TORQUE_MAX)
+            && (BM_FABS(Tz) <= BM_TORQUE_MAX))) {
+            return BM_ERR_RANGE;
+        }
+        const bm_real t1 = BM_COS(phi);
+        /* Euler-angle singularity: |cos(phi)| < BM_COS_PHI_MIN (1e-06) */
+        if (!((BM_FABS(t1) >= BM_COS_PHI_MIN))) {
+            return BM_ERR_SINGULAR;
+        }
+    }
+    return BM_OK;
+}
+
+int bm_dynamics_full(const bm_real pf[BM_NPF], const bm_real x[BM_NX], const bm_real u[BM_NU], bm_real xdot[BM_NX])
+{
+    if ((pf == NULL) || (x == NULL) || (u == NULL) || (xdot == NULL)) {
+        clear_outputs(xdot);
+        return BM_ERR_NULL;
+    }
+    {
+        const bm_real Ix = pf[0];
+        const bm_real Iy = pf[1];
+        const bm_real Iz = pf[2];
+        const bm_real Ixy = pf[3];
+        const bm_real Ixz = pf[4];
+        const bm_real Iyz = pf[5];
+        const bm_real omega_0 = pf[6];
+        const bm_real gg = pf[7];
+        const bm_real psi = x[0];
+        const bm_real phi = x[1];
+        const bm_real theta = x[2];
+        const bm_real wx = x[3];
+        const bm_real wy = x[4];
+        const bm_real wz = x[5];
+        const bm_real h = x[6];
+        const bm_real eta = x[7];
+        const bm_real h_dot = u[0];
+        const bm_real eta_dot = u[1];
+        const bm_real Tx = u[2];
+        const bm_real Ty = u[3];
+        const bm_real Tz = u[4];
+        /* every input in its range (so finite) and every other input finite:
+           one straight-line test of quiet comparisons; else the first rule broken */
+        if (!((isgreaterequal(Ix, BM_I_MIN) && islessequal(Ix, BM_I_MAX))
+            && (isgreaterequal(Iy, BM_I_MIN) && islessequal(Iy, BM_I_MAX))
+            && (isgreaterequal(Iz, BM_I_MIN) && islessequal(Iz, BM_I_MAX))
+            && islessequal(BM_FABS(Ixz), BM_I_MAX)
+            && (isgreaterequal(omega_0, BM_OMEGA0_MIN) && islessequal(omega_0, BM_OMEGA0_MAX))
+            && islessequal(BM_FABS(Ixy), BM_I_MAX)
+            && islessequal(BM_FABS(Iyz), BM_I_MAX)
+            && (isgreaterequal(gg, BM_R(0.0)) && islessequal(gg, BM_R(1.0)))
+            && islessequal(BM_FABS(h), BM_H_MAX)
+            && islessequal(BM_FABS(eta), BM_ETA_MAX)
+            && islessequal(BM_FABS(psi), BM_ANGLE_MAX)
+            && islessequal(BM_FABS(phi), BM_ANGLE_MAX)
+            && islessequal(BM_FABS(theta), BM_ANGLE_MAX)
+            && islessequal(BM_FABS(wx), BM_RATE_MAX)
+            && islessequal(BM_FABS(wy), BM_RATE_MAX)
+            && islessequal(BM_FABS(wz), BM_RATE_MAX)
+            && islessequal(BM_FABS(h_dot), BM_TORQUE_MAX)
+            && islessequal(BM_FABS(eta_dot), BM_RATE_MAX)
+            && islessequal(BM_FABS(Tx), BM_TORQUE_MAX)
+            && islessequal(BM_FABS(Ty), BM_TORQUE_MAX)
+            && islessequal(BM_FABS(Tz), BM_TORQUE_MAX))) {
+            clear_outputs(xdot);
+            return bm_dynamics_full_first_error(pf, x, u);
+        }
+        const bm_real t8 = Ixz*Iyz;
+        const bm_real t9 = Ixy*Iz + t8;
+        const bm_real t10 = (Iyz*Iyz);
+        const bm_real t11 = (Ixy*Ixy);
+        const bm_real t12 = (Ixz*Ixz);
+        const bm_real t13 = Ixy*Iyz;
+        const bm_real t30 = Ixz*Iy + t13;
+        const bm_real t34 = Iy*Iz - t10;
+        const bm_real t36 = Ix*Iz - t12;
+        const bm_real t38 = Ix*Iy - t11;
+        const bm_real t39 = Ix + Iy + Iz;
+        const bm_real t40 = Ixz*t30;
+        const bm_real t41 = -t9;
+        const bm_real t42 = ((BM_R(1.0)/BM_R(2.0)))*Iy;
+        const bm_real t43 = ((BM_R(1.0)/BM_R(2.0)))*Ix;
+        const bm_real t44 = ((BM_R(1.0)/BM_R(2.0)))*Iz;
+        const bm_real t45 = t43 + t44;
+        const bm_real t46 = -t42 + t45;
+        const bm_real t47 = t42 + t43 - t44;
+        const bm_real t48 = t42 - t43 + t44;
+        const bm_real t49 = t10 - t46*t47;
+        const bm_real t50 = t11 + t12;
+        /* full inertia tensor positive definite (trace, principal 2x2 minors, determinant > 0) */
+        /* the triangle inequality of the principal moments of the full tensor: (tr I / 2) E - I positive semidefinite */
+        if (!(((t39 > BM_R(0.0)) && (t34 + t36 + t38 > BM_R(0.0)) && (Ix*t34 + Ixy*t41 - t40 > BM_R(0.0)))
+            && ((t42 + t45 >= BM_R(0.0)) && (t46*t48 + t47*t48 - t49 - t50 >= BM_R(0.0)) && (-Ixy*(Ixy*t47 - t8) + Ixz*(-Ixz*t46 + t13) - t48*t49 >= BM_R(0.0))))) {
             clear_outputs(xdot);
             return BM_ERR_INERTIA;
         }
+        const bm_real t51 = -Ix*Iy - Ix*Iz - Iy*Iz + t10 + t50;
         /* smallest principal moment of the full tensor >= 1e-4 (inertia units): I - 1e-4 E positive semidefinite */
-        if (!((-BM_I_MIN*(-BM_R(3.0)*BM_I_MIN + BM_R(2.0)*Ix + BM_R(2.0)*Iy + BM_R(2.0)*Iz) - t51 >= BM_R(0.0)) && (-BM_I_MIN*(-BM_I_MIN*(-BM_I_MIN + t39) - t51) + Ix*t34 + Ixy*t41 - t40 >= BM_R(0.0)))) {
+        if (!(((-BM_I_MIN*(-BM_R(3.0)*BM_I_MIN + BM_R(2.0)*Ix + BM_R(2.0)*Iy + BM_R(2.0)*Iz) - t51 >= BM_R(0.0)) && (-BM_I_MIN*(-BM_I_MIN*(-BM_I_MIN + t39) - t51) + Ix*t34 + Ixy*t41 - t40 >= BM_R(0.0))))) {
             clear_outputs(xdot);
             return BM_ERR_RANGE;
         }
-        /* |h| <= 1e5 (momentum units) */
-        if (!(BM_FABS(h) <= BM_H_MAX)) {
-            clear_outputs(xdot);
-            return BM_ERR_RANGE;
-        }
-        /* |eta| <= 1 rad */
-        if (!(BM_FABS(eta) <= BM_ETA_MAX)) {
-            clear_outputs(xdot);
-            return BM_ERR_RANGE;
-        }
-        /* |psi| <= 4 pi rad */
-        if (!(BM_FABS(psi) <= BM_ANGLE_MAX)) {
-            clear_outputs(xdot);
-            return BM_ERR_RANGE;
-        }
-        /* |phi| <= 4 pi rad */
-        if (!(BM_FABS(phi) <= BM_ANGLE_MAX)) {
-            clear_outputs(xdot);
-            return BM_ERR_RANGE;
-        }
-        /* |theta| <= 4 pi rad */
-        if (!(BM_FABS(theta) <= BM_ANGLE_MAX)) {
-            clear_outputs(xdot);
-            return BM_ERR_RANGE;
-        }
-        /* |wx| <= 10 rad/s */
-        if (!(BM_FABS(wx) <= BM_RATE_MAX)) {
-            clear_outputs(xdot);
-            return BM_ERR_RANGE;
-        }
-        /* |wy| <= 10 rad/s */
-        if (!(BM_FABS(wy) <= BM_RATE_MAX)) {
-            clear_outputs(xdot);
-            return BM_ERR_RANGE;
-        }
-        /* |wz| <= 10 rad/s */
-        if (!(BM_FABS(wz) <= BM_RATE_MAX)) {
-            clear_outputs(xdot);
-            return BM_ERR_RANGE;
-        }
-        /* |h_dot| <= 1e4 (torque units) */
-        if (!(BM_FABS(h_dot) <= BM_TORQUE_MAX)) {
-            clear_outputs(xdot);
-            return BM_ERR_RANGE;
-        }
-        /* |eta_dot| <= 10 rad/s */
-        if (!(BM_FABS(eta_dot) <= BM_RATE_MAX)) {
-            clear_outputs(xdot);
-            return BM_ERR_RANGE;
-        }
-        /* |Tx| <= 1e4 (torque units) */
-        if (!(BM_FABS(Tx) <= BM_TORQUE_MAX)) {
-            clear_outputs(xdot);
-            return BM_ERR_RANGE;
-        }
-        /* |Ty| <= 1e4 (torque units) */
-        if (!(BM_FABS(Ty) <= BM_TORQUE_MAX)) {
-            clear_outputs(xdot);
-            return BM_ERR_RANGE;
-        }
-        /* |Tz| <= 1e4 (torque units) */
-        if (!(BM_FABS(Tz) <= BM_TORQUE_MAX)) {
-            clear_outputs(xdot);
-            return BM_ERR_RANGE;
-        }
+        const bm_real t1 = BM_COS(phi);
         /* Euler-angle singularity: |cos(phi)| < BM_COS_PHI_MIN (1e-06) */
-        if (!(BM_FABS(t1) >= BM_COS_PHI_MIN)) {
+        if (!((BM_FABS(t1) >= BM_COS_PHI_MIN))) {
             clear_outputs(xdot);
             return BM_ERR_SINGULAR;
         }
@@ -254,11 +288,14 @@ int bm_dynamics_full(const bm_real pf[BM_NPF], const bm_real x[BM_NX], const bm_
         }
     }
     /* finite inputs, non-finite result: overflow */
-    for (i = 0U; i < (size_t)(BM_NX); ++i) {
-        if (isfinite(xdot[i]) == 0) {
-            clear_outputs(xdot);
-            return BM_ERR_OVERFLOW;
-        }
+    if (!((isfinite(xdot[0]) != 0)
+        && (isfinite(xdot[1]) != 0)
+        && (isfinite(xdot[2]) != 0)
+        && (isfinite(xdot[3]) != 0)
+        && (isfinite(xdot[4]) != 0)
+        && (isfinite(xdot[5]) != 0))) {
+        clear_outputs(xdot);
+        return BM_ERR_OVERFLOW;
     }
     return BM_OK;
 }

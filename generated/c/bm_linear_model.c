@@ -30,25 +30,17 @@ static void clear_outputs(bm_real *A, bm_real *B, bm_real *c)
     }
 }
 
-int bm_linear_model(const bm_real p[BM_NP], bm_real h, bm_real eta, bm_real A[BM_NZ * BM_NZ], bm_real B[BM_NZ * BM_NU], bm_real c[BM_NZ])
+/* the checks in table order (finiteness first): the code of a call the pre-test refused */
+static int bm_linear_model_first_error(const bm_real p[BM_NP], bm_real h, bm_real eta)
 {
-    size_t i;
-    if ((p == NULL) || (A == NULL) || (B == NULL) || (c == NULL)) {
-        clear_outputs(A, B, c);
-        return BM_ERR_NULL;
-    }
-    for (i = 0U; i < (size_t)(BM_NP); ++i) {
-        if (isfinite(p[i]) == 0) {
-            clear_outputs(A, B, c);
-            return BM_ERR_NONFINITE;
-        }
-    }
-    if (isfinite(h) == 0) {
-        clear_outputs(A, B, c);
-        return BM_ERR_NONFINITE;
-    }
-    if (isfinite(eta) == 0) {
-        clear_outputs(A, B, c);
+    /* every input finite */
+    if (!((isfinite(p[0]) != 0)
+        && (isfinite(p[1]) != 0)
+        && (isfinite(p[2]) != 0)
+        && (isfinite(p[3]) != 0)
+        && (isfinite(p[4]) != 0)
+        && (isfinite(h) != 0)
+        && (isfinite(eta) != 0))) {
         return BM_ERR_NONFINITE;
     }
     {
@@ -57,57 +49,77 @@ int bm_linear_model(const bm_real p[BM_NP], bm_real h, bm_real eta, bm_real A[BM
         const bm_real Iz = p[2];
         const bm_real Ixz = p[3];
         const bm_real omega_0 = p[4];
+        /* Ix in [1e-4, 1e8] (inertia units) */
+        /* Iy in [1e-4, 1e8] (inertia units) */
+        /* Iz in [1e-4, 1e8] (inertia units) */
+        /* |Ixz| <= 1e8 (inertia units) */
+        /* omega_0 in [1e-7, 1e-2] rad/s */
+        if (!(((Ix >= BM_I_MIN) && (Ix <= BM_I_MAX))
+            && ((Iy >= BM_I_MIN) && (Iy <= BM_I_MAX))
+            && ((Iz >= BM_I_MIN) && (Iz <= BM_I_MAX))
+            && (BM_FABS(Ixz) <= BM_I_MAX)
+            && ((omega_0 >= BM_OMEGA0_MIN) && (omega_0 <= BM_OMEGA0_MAX)))) {
+            return BM_ERR_RANGE;
+        }
         const bm_real t0 = Ix*Iz;
         const bm_real t1 = (Ixz*Ixz);
         const bm_real t2 = t0 - t1;
         const bm_real t22 = -Iz;
-        /* Ix in [1e-4, 1e8] (inertia units) */
-        if (!((Ix >= BM_I_MIN) && (Ix <= BM_I_MAX))) {
-            clear_outputs(A, B, c);
-            return BM_ERR_RANGE;
-        }
-        /* Iy in [1e-4, 1e8] (inertia units) */
-        if (!((Iy >= BM_I_MIN) && (Iy <= BM_I_MAX))) {
-            clear_outputs(A, B, c);
-            return BM_ERR_RANGE;
-        }
-        /* Iz in [1e-4, 1e8] (inertia units) */
-        if (!((Iz >= BM_I_MIN) && (Iz <= BM_I_MAX))) {
-            clear_outputs(A, B, c);
-            return BM_ERR_RANGE;
-        }
-        /* |Ixz| <= 1e8 (inertia units) */
-        if (!(BM_FABS(Ixz) <= BM_I_MAX)) {
-            clear_outputs(A, B, c);
-            return BM_ERR_RANGE;
-        }
-        /* omega_0 in [1e-7, 1e-2] rad/s */
-        if (!((omega_0 >= BM_OMEGA0_MIN) && (omega_0 <= BM_OMEGA0_MAX))) {
-            clear_outputs(A, B, c);
-            return BM_ERR_RANGE;
-        }
         /* inertia (1) positive definite: Ix Iz - Ixz^2 > 0 */
-        if (!(t2 > BM_R(0.0))) {
-            clear_outputs(A, B, c);
+        /* the triangle inequality of the principal moments (every rigid body does) */
+        if (!((t2 > BM_R(0.0))
+            && ((Iy <= Ix + Iz) && (BM_R(4.0)*t1 + ((Ix + t22)*(Ix + t22)) <= (Iy*Iy))))) {
             return BM_ERR_INERTIA;
         }
+        /* smallest principal moment of (1) >= 1e-4 (inertia units) */
+        /* |h| <= 1e5 (momentum units) */
+        /* |eta| <= 1 rad */
+        if (!((-t1 + (-BM_I_MIN + Ix)*(-BM_I_MIN - t22) >= BM_R(0.0))
+            && (BM_FABS(h) <= BM_H_MAX)
+            && (BM_FABS(eta) <= BM_ETA_MAX))) {
+            return BM_ERR_RANGE;
+        }
+    }
+    return BM_OK;
+}
+
+int bm_linear_model(const bm_real p[BM_NP], bm_real h, bm_real eta, bm_real A[BM_NZ * BM_NZ], bm_real B[BM_NZ * BM_NU], bm_real c[BM_NZ])
+{
+    if ((p == NULL) || (A == NULL) || (B == NULL) || (c == NULL)) {
+        clear_outputs(A, B, c);
+        return BM_ERR_NULL;
+    }
+    {
+        const bm_real Ix = p[0];
+        const bm_real Iy = p[1];
+        const bm_real Iz = p[2];
+        const bm_real Ixz = p[3];
+        const bm_real omega_0 = p[4];
+        /* every input in its range (so finite) and every other input finite:
+           one straight-line test of quiet comparisons; else the first rule broken */
+        if (!((isgreaterequal(Ix, BM_I_MIN) && islessequal(Ix, BM_I_MAX))
+            && (isgreaterequal(Iy, BM_I_MIN) && islessequal(Iy, BM_I_MAX))
+            && (isgreaterequal(Iz, BM_I_MIN) && islessequal(Iz, BM_I_MAX))
+            && islessequal(BM_FABS(Ixz), BM_I_MAX)
+            && (isgreaterequal(omega_0, BM_OMEGA0_MIN) && islessequal(omega_0, BM_OMEGA0_MAX))
+            && islessequal(BM_FABS(h), BM_H_MAX)
+            && islessequal(BM_FABS(eta), BM_ETA_MAX))) {
+            clear_outputs(A, B, c);
+            return bm_linear_model_first_error(p, h, eta);
+        }
+        const bm_real t0 = Ix*Iz;
+        const bm_real t1 = (Ixz*Ixz);
+        const bm_real t2 = t0 - t1;
+        const bm_real t22 = -Iz;
+        /* inertia (1) positive definite: Ix Iz - Ixz^2 > 0 */
         /* the triangle inequality of the principal moments (every rigid body does) */
-        if (!((Iy <= Ix + Iz) && (BM_R(4.0)*t1 + ((Ix + t22)*(Ix + t22)) <= (Iy*Iy)))) {
+        if (!((t2 > BM_R(0.0))
+            && ((Iy <= Ix + Iz) && (BM_R(4.0)*t1 + ((Ix + t22)*(Ix + t22)) <= (Iy*Iy))))) {
             clear_outputs(A, B, c);
             return BM_ERR_INERTIA;
         }
         /* smallest principal moment of (1) >= 1e-4 (inertia units) */
-        if (!(-t1 + (-BM_I_MIN + Ix)*(-BM_I_MIN - t22) >= BM_R(0.0))) {
-            clear_outputs(A, B, c);
-            return BM_ERR_RANGE;
-        }
-        /* |h| <= 1e5 (momentum units) */
-        if (!(BM_FABS(h) <= BM_H_MAX)) {
-            clear_outputs(A, B, c);
-            return BM_ERR_RANGE;
-        }
-        /* |eta| <= 1 rad */
-        if (!(BM_FABS(eta) <= BM_ETA_MAX)) {
+        if (!((-t1 + (-BM_I_MIN + Ix)*(-BM_I_MIN - t22) >= BM_R(0.0)))) {
             clear_outputs(A, B, c);
             return BM_ERR_RANGE;
         }
@@ -206,23 +218,24 @@ int bm_linear_model(const bm_real p[BM_NP], bm_real h, bm_real eta, bm_real A[BM
         }
     }
     /* finite inputs, non-finite result: overflow */
-    for (i = 0U; i < (size_t)(BM_NZ * BM_NZ); ++i) {
-        if (isfinite(A[i]) == 0) {
-            clear_outputs(A, B, c);
-            return BM_ERR_OVERFLOW;
-        }
-    }
-    for (i = 0U; i < (size_t)(BM_NZ * BM_NU); ++i) {
-        if (isfinite(B[i]) == 0) {
-            clear_outputs(A, B, c);
-            return BM_ERR_OVERFLOW;
-        }
-    }
-    for (i = 0U; i < (size_t)(BM_NZ); ++i) {
-        if (isfinite(c[i]) == 0) {
-            clear_outputs(A, B, c);
-            return BM_ERR_OVERFLOW;
-        }
+    if (!((isfinite(A[18]) != 0)
+        && (isfinite(A[22]) != 0)
+        && (isfinite(A[25]) != 0)
+        && (isfinite(A[27]) != 0)
+        && (isfinite(A[29]) != 0)
+        && (isfinite(A[30]) != 0)
+        && (isfinite(A[34]) != 0)
+        && (isfinite(B[15]) != 0)
+        && (isfinite(B[16]) != 0)
+        && (isfinite(B[17]) != 0)
+        && (isfinite(B[19]) != 0)
+        && (isfinite(B[23]) != 0)
+        && (isfinite(B[25]) != 0)
+        && (isfinite(B[26]) != 0)
+        && (isfinite(B[29]) != 0)
+        && (isfinite(c[4]) != 0))) {
+        clear_outputs(A, B, c);
+        return BM_ERR_OVERFLOW;
     }
     return BM_OK;
 }

@@ -30,25 +30,20 @@ static void clear_outputs(bm_real *A, bm_real *B, bm_real *c)
     }
 }
 
-int bm_linear_model_full(const bm_real pf[BM_NPF], bm_real h, bm_real eta, bm_real A[BM_NZ * BM_NZ], bm_real B[BM_NZ * BM_NU], bm_real c[BM_NZ])
+/* the checks in table order (finiteness first): the code of a call the pre-test refused */
+static int bm_linear_model_full_first_error(const bm_real pf[BM_NPF], bm_real h, bm_real eta)
 {
-    size_t i;
-    if ((pf == NULL) || (A == NULL) || (B == NULL) || (c == NULL)) {
-        clear_outputs(A, B, c);
-        return BM_ERR_NULL;
-    }
-    for (i = 0U; i < (size_t)(BM_NPF); ++i) {
-        if (isfinite(pf[i]) == 0) {
-            clear_outputs(A, B, c);
-            return BM_ERR_NONFINITE;
-        }
-    }
-    if (isfinite(h) == 0) {
-        clear_outputs(A, B, c);
-        return BM_ERR_NONFINITE;
-    }
-    if (isfinite(eta) == 0) {
-        clear_outputs(A, B, c);
+    /* every input finite */
+    if (!((isfinite(pf[0]) != 0)
+        && (isfinite(pf[1]) != 0)
+        && (isfinite(pf[2]) != 0)
+        && (isfinite(pf[3]) != 0)
+        && (isfinite(pf[4]) != 0)
+        && (isfinite(pf[5]) != 0)
+        && (isfinite(pf[6]) != 0)
+        && (isfinite(pf[7]) != 0)
+        && (isfinite(h) != 0)
+        && (isfinite(eta) != 0))) {
         return BM_ERR_NONFINITE;
     }
     {
@@ -60,6 +55,24 @@ int bm_linear_model_full(const bm_real pf[BM_NPF], bm_real h, bm_real eta, bm_re
         const bm_real Iyz = pf[5];
         const bm_real omega_0 = pf[6];
         const bm_real gg = pf[7];
+        /* Ix in [1e-4, 1e8] (inertia units) */
+        /* Iy in [1e-4, 1e8] (inertia units) */
+        /* Iz in [1e-4, 1e8] (inertia units) */
+        /* |Ixz| <= 1e8 (inertia units) */
+        /* omega_0 in [1e-7, 1e-2] rad/s */
+        /* |Ixy| <= 1e8 (inertia units) */
+        /* |Iyz| <= 1e8 (inertia units) */
+        /* gg in [0, 1] (gravity-gradient scale: 0 the paper's model, 1 physical) */
+        if (!(((Ix >= BM_I_MIN) && (Ix <= BM_I_MAX))
+            && ((Iy >= BM_I_MIN) && (Iy <= BM_I_MAX))
+            && ((Iz >= BM_I_MIN) && (Iz <= BM_I_MAX))
+            && (BM_FABS(Ixz) <= BM_I_MAX)
+            && ((omega_0 >= BM_OMEGA0_MIN) && (omega_0 <= BM_OMEGA0_MAX))
+            && (BM_FABS(Ixy) <= BM_I_MAX)
+            && (BM_FABS(Iyz) <= BM_I_MAX)
+            && ((gg >= BM_R(0.0)) && (gg <= BM_R(1.0))))) {
+            return BM_ERR_RANGE;
+        }
         const bm_real t0 = (Iyz*Iyz);
         const bm_real t2 = (Ixy*Ixy);
         const bm_real t4 = (Ixz*Ixz);
@@ -69,7 +82,6 @@ int bm_linear_model_full(const bm_real pf[BM_NPF], bm_real h, bm_real eta, bm_re
         const bm_real t22 = Iy*Iz;
         const bm_real t38 = Ixy*Iz;
         const bm_real t74 = Ix*Iz;
-        const bm_real t107 = BM_R(2.0)*Iy;
         const bm_real t109 = -t0 + t22;
         const bm_real t110 = t38 + t6;
         const bm_real t112 = t13 + t9;
@@ -88,69 +100,94 @@ int bm_linear_model_full(const bm_real pf[BM_NPF], bm_real h, bm_real eta, bm_re
         const bm_real t128 = t122 - t123 + t124;
         const bm_real t129 = t0 - t126*t127;
         const bm_real t130 = t2 + t4;
-        const bm_real t131 = -Ix*Iy - Ix*Iz - Iy*Iz + t0 + t130;
-        /* Ix in [1e-4, 1e8] (inertia units) */
-        if (!((Ix >= BM_I_MIN) && (Ix <= BM_I_MAX))) {
-            clear_outputs(A, B, c);
-            return BM_ERR_RANGE;
-        }
-        /* Iy in [1e-4, 1e8] (inertia units) */
-        if (!((Iy >= BM_I_MIN) && (Iy <= BM_I_MAX))) {
-            clear_outputs(A, B, c);
-            return BM_ERR_RANGE;
-        }
-        /* Iz in [1e-4, 1e8] (inertia units) */
-        if (!((Iz >= BM_I_MIN) && (Iz <= BM_I_MAX))) {
-            clear_outputs(A, B, c);
-            return BM_ERR_RANGE;
-        }
-        /* |Ixz| <= 1e8 (inertia units) */
-        if (!(BM_FABS(Ixz) <= BM_I_MAX)) {
-            clear_outputs(A, B, c);
-            return BM_ERR_RANGE;
-        }
-        /* omega_0 in [1e-7, 1e-2] rad/s */
-        if (!((omega_0 >= BM_OMEGA0_MIN) && (omega_0 <= BM_OMEGA0_MAX))) {
-            clear_outputs(A, B, c);
-            return BM_ERR_RANGE;
-        }
-        /* |Ixy| <= 1e8 (inertia units) */
-        if (!(BM_FABS(Ixy) <= BM_I_MAX)) {
-            clear_outputs(A, B, c);
-            return BM_ERR_RANGE;
-        }
-        /* |Iyz| <= 1e8 (inertia units) */
-        if (!(BM_FABS(Iyz) <= BM_I_MAX)) {
-            clear_outputs(A, B, c);
-            return BM_ERR_RANGE;
-        }
-        /* gg in [0, 1] (gravity-gradient scale: 0 the paper's model, 1 physical) */
-        if (!((gg >= BM_R(0.0)) && (gg <= BM_R(1.0)))) {
-            clear_outputs(A, B, c);
-            return BM_ERR_RANGE;
-        }
         /* full inertia tensor positive definite (trace, principal 2x2 minors, determinant > 0) */
-        if (!((t119 > BM_R(0.0)) && (t109 + t114 + t117 > BM_R(0.0)) && (Ix*t109 + Ixy*t121 - t120 > BM_R(0.0)))) {
-            clear_outputs(A, B, c);
-            return BM_ERR_INERTIA;
-        }
         /* the triangle inequality of the principal moments of the full tensor: (tr I / 2) E - I positive semidefinite */
-        if (!((t122 + t125 >= BM_R(0.0)) && (t126*t128 + t127*t128 - t129 - t130 >= BM_R(0.0)) && (-Ixy*(Ixy*t127 - t6) + Ixz*(-Ixz*t126 + t9) - t128*t129 >= BM_R(0.0)))) {
+        if (!(((t119 > BM_R(0.0)) && (t109 + t114 + t117 > BM_R(0.0)) && (Ix*t109 + Ixy*t121 - t120 > BM_R(0.0)))
+            && ((t122 + t125 >= BM_R(0.0)) && (t126*t128 + t127*t128 - t129 - t130 >= BM_R(0.0)) && (-Ixy*(Ixy*t127 - t6) + Ixz*(-Ixz*t126 + t9) - t128*t129 >= BM_R(0.0))))) {
+            return BM_ERR_INERTIA;
+        }
+        const bm_real t107 = BM_R(2.0)*Iy;
+        const bm_real t131 = -Ix*Iy - Ix*Iz - Iy*Iz + t0 + t130;
+        /* smallest principal moment of the full tensor >= 1e-4 (inertia units): I - 1e-4 E positive semidefinite */
+        /* |h| <= 1e5 (momentum units) */
+        /* |eta| <= 1 rad */
+        if (!(((-BM_I_MIN*(-BM_R(3.0)*BM_I_MIN + BM_R(2.0)*Ix + BM_R(2.0)*Iz + t107) - t131 >= BM_R(0.0)) && (-BM_I_MIN*(-BM_I_MIN*(-BM_I_MIN + t119) - t131) + Ix*t109 + Ixy*t121 - t120 >= BM_R(0.0)))
+            && (BM_FABS(h) <= BM_H_MAX)
+            && (BM_FABS(eta) <= BM_ETA_MAX))) {
+            return BM_ERR_RANGE;
+        }
+    }
+    return BM_OK;
+}
+
+int bm_linear_model_full(const bm_real pf[BM_NPF], bm_real h, bm_real eta, bm_real A[BM_NZ * BM_NZ], bm_real B[BM_NZ * BM_NU], bm_real c[BM_NZ])
+{
+    if ((pf == NULL) || (A == NULL) || (B == NULL) || (c == NULL)) {
+        clear_outputs(A, B, c);
+        return BM_ERR_NULL;
+    }
+    {
+        const bm_real Ix = pf[0];
+        const bm_real Iy = pf[1];
+        const bm_real Iz = pf[2];
+        const bm_real Ixy = pf[3];
+        const bm_real Ixz = pf[4];
+        const bm_real Iyz = pf[5];
+        const bm_real omega_0 = pf[6];
+        const bm_real gg = pf[7];
+        /* every input in its range (so finite) and every other input finite:
+           one straight-line test of quiet comparisons; else the first rule broken */
+        if (!((isgreaterequal(Ix, BM_I_MIN) && islessequal(Ix, BM_I_MAX))
+            && (isgreaterequal(Iy, BM_I_MIN) && islessequal(Iy, BM_I_MAX))
+            && (isgreaterequal(Iz, BM_I_MIN) && islessequal(Iz, BM_I_MAX))
+            && islessequal(BM_FABS(Ixz), BM_I_MAX)
+            && (isgreaterequal(omega_0, BM_OMEGA0_MIN) && islessequal(omega_0, BM_OMEGA0_MAX))
+            && islessequal(BM_FABS(Ixy), BM_I_MAX)
+            && islessequal(BM_FABS(Iyz), BM_I_MAX)
+            && (isgreaterequal(gg, BM_R(0.0)) && islessequal(gg, BM_R(1.0)))
+            && islessequal(BM_FABS(h), BM_H_MAX)
+            && islessequal(BM_FABS(eta), BM_ETA_MAX))) {
+            clear_outputs(A, B, c);
+            return bm_linear_model_full_first_error(pf, h, eta);
+        }
+        const bm_real t0 = (Iyz*Iyz);
+        const bm_real t2 = (Ixy*Ixy);
+        const bm_real t4 = (Ixz*Ixz);
+        const bm_real t6 = Ixz*Iyz;
+        const bm_real t9 = Ixy*Iyz;
+        const bm_real t13 = Ixz*Iy;
+        const bm_real t22 = Iy*Iz;
+        const bm_real t38 = Ixy*Iz;
+        const bm_real t74 = Ix*Iz;
+        const bm_real t109 = -t0 + t22;
+        const bm_real t110 = t38 + t6;
+        const bm_real t112 = t13 + t9;
+        const bm_real t114 = -t4 + t74;
+        const bm_real t116 = Ix*Iy;
+        const bm_real t117 = t116 - t2;
+        const bm_real t119 = Ix + Iy + Iz;
+        const bm_real t120 = Ixz*t112;
+        const bm_real t121 = -t110;
+        const bm_real t122 = ((BM_R(1.0)/BM_R(2.0)))*Iy;
+        const bm_real t123 = ((BM_R(1.0)/BM_R(2.0)))*Ix;
+        const bm_real t124 = ((BM_R(1.0)/BM_R(2.0)))*Iz;
+        const bm_real t125 = t123 + t124;
+        const bm_real t126 = -t122 + t125;
+        const bm_real t127 = t122 + t123 - t124;
+        const bm_real t128 = t122 - t123 + t124;
+        const bm_real t129 = t0 - t126*t127;
+        const bm_real t130 = t2 + t4;
+        /* full inertia tensor positive definite (trace, principal 2x2 minors, determinant > 0) */
+        /* the triangle inequality of the principal moments of the full tensor: (tr I / 2) E - I positive semidefinite */
+        if (!(((t119 > BM_R(0.0)) && (t109 + t114 + t117 > BM_R(0.0)) && (Ix*t109 + Ixy*t121 - t120 > BM_R(0.0)))
+            && ((t122 + t125 >= BM_R(0.0)) && (t126*t128 + t127*t128 - t129 - t130 >= BM_R(0.0)) && (-Ixy*(Ixy*t127 - t6) + Ixz*(-Ixz*t126 + t9) - t128*t129 >= BM_R(0.0))))) {
             clear_outputs(A, B, c);
             return BM_ERR_INERTIA;
         }
+        const bm_real t107 = BM_R(2.0)*Iy;
+        const bm_real t131 = -Ix*Iy - Ix*Iz - Iy*Iz + t0 + t130;
         /* smallest principal moment of the full tensor >= 1e-4 (inertia units): I - 1e-4 E positive semidefinite */
-        if (!((-BM_I_MIN*(-BM_R(3.0)*BM_I_MIN + BM_R(2.0)*Ix + BM_R(2.0)*Iz + t107) - t131 >= BM_R(0.0)) && (-BM_I_MIN*(-BM_I_MIN*(-BM_I_MIN + t119) - t131) + Ix*t109 + Ixy*t121 - t120 >= BM_R(0.0)))) {
-            clear_outputs(A, B, c);
-            return BM_ERR_RANGE;
-        }
-        /* |h| <= 1e5 (momentum units) */
-        if (!(BM_FABS(h) <= BM_H_MAX)) {
-            clear_outputs(A, B, c);
-            return BM_ERR_RANGE;
-        }
-        /* |eta| <= 1 rad */
-        if (!(BM_FABS(eta) <= BM_ETA_MAX)) {
+        if (!(((-BM_I_MIN*(-BM_R(3.0)*BM_I_MIN + BM_R(2.0)*Ix + BM_R(2.0)*Iz + t107) - t131 >= BM_R(0.0)) && (-BM_I_MIN*(-BM_I_MIN*(-BM_I_MIN + t119) - t131) + Ix*t109 + Ixy*t121 - t120 >= BM_R(0.0))))) {
             clear_outputs(A, B, c);
             return BM_ERR_RANGE;
         }
@@ -333,23 +370,41 @@ int bm_linear_model_full(const bm_real pf[BM_NPF], bm_real h, bm_real eta, bm_re
         }
     }
     /* finite inputs, non-finite result: overflow */
-    for (i = 0U; i < (size_t)(BM_NZ * BM_NZ); ++i) {
-        if (isfinite(A[i]) == 0) {
-            clear_outputs(A, B, c);
-            return BM_ERR_OVERFLOW;
-        }
-    }
-    for (i = 0U; i < (size_t)(BM_NZ * BM_NU); ++i) {
-        if (isfinite(B[i]) == 0) {
-            clear_outputs(A, B, c);
-            return BM_ERR_OVERFLOW;
-        }
-    }
-    for (i = 0U; i < (size_t)(BM_NZ); ++i) {
-        if (isfinite(c[i]) == 0) {
-            clear_outputs(A, B, c);
-            return BM_ERR_OVERFLOW;
-        }
+    if (!((isfinite(A[18]) != 0)
+        && (isfinite(A[19]) != 0)
+        && (isfinite(A[20]) != 0)
+        && (isfinite(A[21]) != 0)
+        && (isfinite(A[22]) != 0)
+        && (isfinite(A[23]) != 0)
+        && (isfinite(A[24]) != 0)
+        && (isfinite(A[25]) != 0)
+        && (isfinite(A[26]) != 0)
+        && (isfinite(A[27]) != 0)
+        && (isfinite(A[28]) != 0)
+        && (isfinite(A[29]) != 0)
+        && (isfinite(A[30]) != 0)
+        && (isfinite(A[31]) != 0)
+        && (isfinite(A[32]) != 0)
+        && (isfinite(A[33]) != 0)
+        && (isfinite(A[34]) != 0)
+        && (isfinite(A[35]) != 0)
+        && (isfinite(B[15]) != 0)
+        && (isfinite(B[16]) != 0)
+        && (isfinite(B[17]) != 0)
+        && (isfinite(B[18]) != 0)
+        && (isfinite(B[19]) != 0)
+        && (isfinite(B[20]) != 0)
+        && (isfinite(B[21]) != 0)
+        && (isfinite(B[23]) != 0)
+        && (isfinite(B[24]) != 0)
+        && (isfinite(B[25]) != 0)
+        && (isfinite(B[26]) != 0)
+        && (isfinite(B[29]) != 0)
+        && (isfinite(c[3]) != 0)
+        && (isfinite(c[4]) != 0)
+        && (isfinite(c[5]) != 0))) {
+        clear_outputs(A, B, c);
+        return BM_ERR_OVERFLOW;
     }
     return BM_OK;
 }

@@ -12,45 +12,40 @@ static void clear_outputs(bm_real *delta, bm_real *a, bm_real *b, bm_real *gamma
 {
     if (delta != NULL) {
         size_t i;
-        for (i = 0U; i < (size_t)(5); ++i) {
+        for (i = 0U; i < (size_t)(BM_NC_DELTA); ++i) {
             delta[i] = BM_R(0.0);
         }
     }
     if (a != NULL) {
         size_t i;
-        for (i = 0U; i < (size_t)(5); ++i) {
+        for (i = 0U; i < (size_t)(BM_NC_A); ++i) {
             a[i] = BM_R(0.0);
         }
     }
     if (b != NULL) {
         size_t i;
-        for (i = 0U; i < (size_t)(4); ++i) {
+        for (i = 0U; i < (size_t)(BM_NC_B); ++i) {
             b[i] = BM_R(0.0);
         }
     }
     if (gamma != NULL) {
         size_t i;
-        for (i = 0U; i < (size_t)(7); ++i) {
+        for (i = 0U; i < (size_t)(BM_NC_GAMMA); ++i) {
             gamma[i] = BM_R(0.0);
         }
     }
 }
 
-int bm_transfer_polynomials(const bm_real p[BM_NP], bm_real h, bm_real delta[5], bm_real a[5], bm_real b[4], bm_real gamma[7])
+/* the checks in table order (finiteness first): the code of a call the pre-test refused */
+static int bm_transfer_polynomials_first_error(const bm_real p[BM_NP], bm_real h)
 {
-    size_t i;
-    if ((p == NULL) || (delta == NULL) || (a == NULL) || (b == NULL) || (gamma == NULL)) {
-        clear_outputs(delta, a, b, gamma);
-        return BM_ERR_NULL;
-    }
-    for (i = 0U; i < (size_t)(BM_NP); ++i) {
-        if (isfinite(p[i]) == 0) {
-            clear_outputs(delta, a, b, gamma);
-            return BM_ERR_NONFINITE;
-        }
-    }
-    if (isfinite(h) == 0) {
-        clear_outputs(delta, a, b, gamma);
+    /* every input finite */
+    if (!((isfinite(p[0]) != 0)
+        && (isfinite(p[1]) != 0)
+        && (isfinite(p[2]) != 0)
+        && (isfinite(p[3]) != 0)
+        && (isfinite(p[4]) != 0)
+        && (isfinite(h) != 0))) {
         return BM_ERR_NONFINITE;
     }
     {
@@ -59,51 +54,72 @@ int bm_transfer_polynomials(const bm_real p[BM_NP], bm_real h, bm_real delta[5],
         const bm_real Iz = p[2];
         const bm_real Ixz = p[3];
         const bm_real omega_0 = p[4];
+        /* Ix in [1e-4, 1e8] (inertia units) */
+        /* Iy in [1e-4, 1e8] (inertia units) */
+        /* Iz in [1e-4, 1e8] (inertia units) */
+        /* |Ixz| <= 1e8 (inertia units) */
+        /* omega_0 in [1e-7, 1e-2] rad/s */
+        if (!(((Ix >= BM_I_MIN) && (Ix <= BM_I_MAX))
+            && ((Iy >= BM_I_MIN) && (Iy <= BM_I_MAX))
+            && ((Iz >= BM_I_MIN) && (Iz <= BM_I_MAX))
+            && (BM_FABS(Ixz) <= BM_I_MAX)
+            && ((omega_0 >= BM_OMEGA0_MIN) && (omega_0 <= BM_OMEGA0_MAX)))) {
+            return BM_ERR_RANGE;
+        }
         const bm_real t8 = Ix*Iz;
         const bm_real t21 = (Ixz*Ixz);
         const bm_real t29 = -Iz;
-        /* Ix in [1e-4, 1e8] (inertia units) */
-        if (!((Ix >= BM_I_MIN) && (Ix <= BM_I_MAX))) {
-            clear_outputs(delta, a, b, gamma);
-            return BM_ERR_RANGE;
-        }
-        /* Iy in [1e-4, 1e8] (inertia units) */
-        if (!((Iy >= BM_I_MIN) && (Iy <= BM_I_MAX))) {
-            clear_outputs(delta, a, b, gamma);
-            return BM_ERR_RANGE;
-        }
-        /* Iz in [1e-4, 1e8] (inertia units) */
-        if (!((Iz >= BM_I_MIN) && (Iz <= BM_I_MAX))) {
-            clear_outputs(delta, a, b, gamma);
-            return BM_ERR_RANGE;
-        }
-        /* |Ixz| <= 1e8 (inertia units) */
-        if (!(BM_FABS(Ixz) <= BM_I_MAX)) {
-            clear_outputs(delta, a, b, gamma);
-            return BM_ERR_RANGE;
-        }
-        /* omega_0 in [1e-7, 1e-2] rad/s */
-        if (!((omega_0 >= BM_OMEGA0_MIN) && (omega_0 <= BM_OMEGA0_MAX))) {
-            clear_outputs(delta, a, b, gamma);
-            return BM_ERR_RANGE;
-        }
         /* inertia (1) positive definite: Ix Iz - Ixz^2 > 0 */
-        if (!(-t21 + t8 > BM_R(0.0))) {
-            clear_outputs(delta, a, b, gamma);
+        /* the triangle inequality of the principal moments (every rigid body does) */
+        if (!((-t21 + t8 > BM_R(0.0))
+            && ((Iy <= Ix + Iz) && (BM_R(4.0)*t21 + ((Ix + t29)*(Ix + t29)) <= (Iy*Iy))))) {
             return BM_ERR_INERTIA;
         }
+        /* smallest principal moment of (1) >= 1e-4 (inertia units) */
+        /* |h| <= 1e5 (momentum units) */
+        if (!((-t21 + (-BM_I_MIN + Ix)*(-BM_I_MIN - t29) >= BM_R(0.0))
+            && (BM_FABS(h) <= BM_H_MAX))) {
+            return BM_ERR_RANGE;
+        }
+    }
+    return BM_OK;
+}
+
+int bm_transfer_polynomials(const bm_real p[BM_NP], bm_real h, bm_real delta[BM_NC_DELTA], bm_real a[BM_NC_A], bm_real b[BM_NC_B], bm_real gamma[BM_NC_GAMMA])
+{
+    if ((p == NULL) || (delta == NULL) || (a == NULL) || (b == NULL) || (gamma == NULL)) {
+        clear_outputs(delta, a, b, gamma);
+        return BM_ERR_NULL;
+    }
+    {
+        const bm_real Ix = p[0];
+        const bm_real Iy = p[1];
+        const bm_real Iz = p[2];
+        const bm_real Ixz = p[3];
+        const bm_real omega_0 = p[4];
+        /* every input in its range (so finite) and every other input finite:
+           one straight-line test of quiet comparisons; else the first rule broken */
+        if (!((isgreaterequal(Ix, BM_I_MIN) && islessequal(Ix, BM_I_MAX))
+            && (isgreaterequal(Iy, BM_I_MIN) && islessequal(Iy, BM_I_MAX))
+            && (isgreaterequal(Iz, BM_I_MIN) && islessequal(Iz, BM_I_MAX))
+            && islessequal(BM_FABS(Ixz), BM_I_MAX)
+            && (isgreaterequal(omega_0, BM_OMEGA0_MIN) && islessequal(omega_0, BM_OMEGA0_MAX))
+            && islessequal(BM_FABS(h), BM_H_MAX))) {
+            clear_outputs(delta, a, b, gamma);
+            return bm_transfer_polynomials_first_error(p, h);
+        }
+        const bm_real t8 = Ix*Iz;
+        const bm_real t21 = (Ixz*Ixz);
+        const bm_real t29 = -Iz;
+        /* inertia (1) positive definite: Ix Iz - Ixz^2 > 0 */
         /* the triangle inequality of the principal moments (every rigid body does) */
-        if (!((Iy <= Ix + Iz) && (BM_R(4.0)*t21 + ((Ix + t29)*(Ix + t29)) <= (Iy*Iy)))) {
+        if (!((-t21 + t8 > BM_R(0.0))
+            && ((Iy <= Ix + Iz) && (BM_R(4.0)*t21 + ((Ix + t29)*(Ix + t29)) <= (Iy*Iy))))) {
             clear_outputs(delta, a, b, gamma);
             return BM_ERR_INERTIA;
         }
         /* smallest principal moment of (1) >= 1e-4 (inertia units) */
-        if (!(-t21 + (-BM_I_MIN + Ix)*(-BM_I_MIN - t29) >= BM_R(0.0))) {
-            clear_outputs(delta, a, b, gamma);
-            return BM_ERR_RANGE;
-        }
-        /* |h| <= 1e5 (momentum units) */
-        if (!(BM_FABS(h) <= BM_H_MAX)) {
+        if (!((-t21 + (-BM_I_MIN + Ix)*(-BM_I_MIN - t29) >= BM_R(0.0)))) {
             clear_outputs(delta, a, b, gamma);
             return BM_ERR_RANGE;
         }
@@ -159,29 +175,18 @@ int bm_transfer_polynomials(const bm_real p[BM_NP], bm_real h, bm_real delta[5],
         }
     }
     /* finite inputs, non-finite result: overflow */
-    for (i = 0U; i < (size_t)(5); ++i) {
-        if (isfinite(delta[i]) == 0) {
-            clear_outputs(delta, a, b, gamma);
-            return BM_ERR_OVERFLOW;
-        }
-    }
-    for (i = 0U; i < (size_t)(5); ++i) {
-        if (isfinite(a[i]) == 0) {
-            clear_outputs(delta, a, b, gamma);
-            return BM_ERR_OVERFLOW;
-        }
-    }
-    for (i = 0U; i < (size_t)(4); ++i) {
-        if (isfinite(b[i]) == 0) {
-            clear_outputs(delta, a, b, gamma);
-            return BM_ERR_OVERFLOW;
-        }
-    }
-    for (i = 0U; i < (size_t)(7); ++i) {
-        if (isfinite(gamma[i]) == 0) {
-            clear_outputs(delta, a, b, gamma);
-            return BM_ERR_OVERFLOW;
-        }
+    if (!((isfinite(delta[0]) != 0)
+        && (isfinite(delta[2]) != 0)
+        && (isfinite(delta[4]) != 0)
+        && (isfinite(a[0]) != 0)
+        && (isfinite(a[2]) != 0)
+        && (isfinite(b[0]) != 0)
+        && (isfinite(b[2]) != 0)
+        && (isfinite(gamma[0]) != 0)
+        && (isfinite(gamma[2]) != 0)
+        && (isfinite(gamma[4]) != 0))) {
+        clear_outputs(delta, a, b, gamma);
+        return BM_ERR_OVERFLOW;
     }
     return BM_OK;
 }
