@@ -270,6 +270,7 @@ class FunctionView:
     fast_stages: Tuple[Stage, ...] = ()
     temps_after: Tuple[Let, ...] = ()
     result_checks: Tuple[str, ...] = ()
+    variant: "ArgsVariant" = None
 
     @property
     def params(self):
@@ -286,6 +287,36 @@ class FunctionView:
     @property
     def output_names(self):
         return tuple(o.name for o in self.outputs)
+
+
+@dataclass(frozen=True)
+class ArgsVariant:
+    """``<name>_s``: the function with its scalar inputs as the named fields
+    of one structure passed by pointer (a call site cannot transpose them);
+    ``call`` is the scalar function's argument list."""
+    name: str
+    struct: str
+    fields: Tuple[Param, ...]
+    params: Tuple[Param, ...]
+    call: Tuple[str, ...]
+
+
+#: A function with at least this many scalar inputs gets an :class:`ArgsVariant`.
+ARGS_VARIANT_MIN = 3
+
+
+def args_variant(name, inputs, outputs, config):
+    """The struct-argument variant of C function ``name`` (None when it has
+    fewer than :data:`ARGS_VARIANT_MIN` scalar inputs)."""
+    scalars = tuple(p for p in inputs if not p.size)
+    if len(scalars) < ARGS_VARIANT_MIN:
+        return None
+    struct, ptr = f"{name}_args", "a"
+    params = (tuple(p for p in inputs if p.size)
+              + (Param(ptr, "", f"the scalar inputs {', '.join(p.name for p in scalars)}"),)
+              + outputs)
+    call = tuple(field_access(ptr, p.name) if not p.size else p.name for p in inputs)
+    return ArgsVariant(f"{name}_s", struct, scalars, params, call + tuple(o.name for o in outputs))
 
 
 def _checks(printer, guards, conditions, names):
@@ -447,7 +478,8 @@ def function_view(spec, block, config=None):
         temps_after=tuple(Let(str(t), pr.expr(e, names)) for t, e in first
                           if str(t) not in fast_names) + tuple(
             Let(str(t), pr.expr(e, names)) for t, e in rest),
-        result_checks=_result_checks(spec, block))
+        result_checks=_result_checks(spec, block),
+        variant=args_variant(config.prefix + spec.name, inputs, outputs, config))
 
 
 @dataclass(frozen=True)

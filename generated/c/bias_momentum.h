@@ -169,6 +169,21 @@ int bm_transfer_polynomials(const bm_real p[BM_NP], bm_real h, bm_real delta[BM_
  */
 int bm_charpoly_pd(const bm_real p[BM_NP], bm_real h, bm_real eta, bm_real kp, bm_real kd, bm_real k, bm_real coeffs[BM_NC_PD]);
 
+/* bm_charpoly_pd's scalar inputs, by name */
+typedef struct {
+    bm_real h; /* wheel angular momentum, the rotor's spin momentum relative to the body (sign: spin direction) [torque s] */
+    bm_real eta; /* pivot angle about roll [rad] */
+    bm_real kp; /* proportional gain KP [torque/rad] */
+    bm_real kd; /* derivative gain KD [torque s/rad] */
+    bm_real k; /* roll weight k, (25) [-] */
+} bm_charpoly_pd_args;
+
+/*
+ * bm_charpoly_pd_s: bm_charpoly_pd with its scalar inputs as the fields of *a
+ * (a NULL a: BM_ERR_NULL); the same results and errors.
+ */
+int bm_charpoly_pd_s(const bm_real p[BM_NP], const bm_charpoly_pd_args *a, bm_real coeffs[BM_NC_PD]);
+
 /*
  * bm_charpoly_nutation: Closed-loop characteristic polynomial of the nutation control network (37)-(38) for
  * any pivot angle; equals (41) at eta = 0. Leading coefficient det(I) tau1 tau2. For
@@ -188,6 +203,23 @@ int bm_charpoly_pd(const bm_real p[BM_NP], bm_real h, bm_real eta, bm_real kp, b
  * Operations after CSE: 959.
  */
 int bm_charpoly_nutation(const bm_real p[BM_NP], bm_real h, bm_real eta, bm_real kp, bm_real kd, bm_real knut, bm_real tau1, bm_real tau2, bm_real coeffs[BM_NC_NUT]);
+
+/* bm_charpoly_nutation's scalar inputs, by name */
+typedef struct {
+    bm_real h; /* wheel angular momentum, the rotor's spin momentum relative to the body (sign: spin direction) [torque s] */
+    bm_real eta; /* pivot angle about roll [rad] */
+    bm_real kp; /* proportional gain KP [torque/rad] */
+    bm_real kd; /* derivative gain KD [torque s/rad] */
+    bm_real knut; /* network gain K_nut, (37) [torque s/rad] */
+    bm_real tau1; /* network time constant tau1 [s] */
+    bm_real tau2; /* network time constant tau2 [s] */
+} bm_charpoly_nutation_args;
+
+/*
+ * bm_charpoly_nutation_s: bm_charpoly_nutation with its scalar inputs as the fields of *a
+ * (a NULL a: BM_ERR_NULL); the same results and errors.
+ */
+int bm_charpoly_nutation_s(const bm_real p[BM_NP], const bm_charpoly_nutation_args *a, bm_real coeffs[BM_NC_NUT]);
 
 /*
  * bm_charpoly_combined: Closed-loop characteristic polynomial of the combined law h_dot = (KP + KD s)(theta
@@ -212,6 +244,24 @@ int bm_charpoly_nutation(const bm_real p[BM_NP], bm_real h, bm_real eta, bm_real
  * Operations after CSE: 1644.
  */
 int bm_charpoly_combined(const bm_real p[BM_NP], bm_real h, bm_real eta, bm_real kp, bm_real kd, bm_real k, bm_real knut, bm_real tau1, bm_real tau2, bm_real coeffs[BM_NC_COMB]);
+
+/* bm_charpoly_combined's scalar inputs, by name */
+typedef struct {
+    bm_real h; /* wheel angular momentum, the rotor's spin momentum relative to the body (sign: spin direction) [torque s] */
+    bm_real eta; /* pivot angle about roll [rad] */
+    bm_real kp; /* proportional gain KP [torque/rad] */
+    bm_real kd; /* derivative gain KD [torque s/rad] */
+    bm_real k; /* roll weight k, (25) [-] */
+    bm_real knut; /* network gain K_nut, (37) [torque s/rad] */
+    bm_real tau1; /* network time constant tau1 [s] */
+    bm_real tau2; /* network time constant tau2 [s] */
+} bm_charpoly_combined_args;
+
+/*
+ * bm_charpoly_combined_s: bm_charpoly_combined with its scalar inputs as the fields of *a
+ * (a NULL a: BM_ERR_NULL); the same results and errors.
+ */
+int bm_charpoly_combined_s(const bm_real p[BM_NP], const bm_charpoly_combined_args *a, bm_real coeffs[BM_NC_COMB]);
 
 /*
  * bm_dynamics_full: Nonlinear model x' = f(x, u) of the general spacecraft: full inertia tensor,
@@ -270,6 +320,24 @@ int bm_linear_model_full(const bm_real pf[BM_NPF], bm_real h, bm_real eta, bm_re
  * Operations after CSE: 590.
  */
 int bm_charpoly_combined_full(const bm_real pf[BM_NPF], bm_real h, bm_real eta, bm_real kp, bm_real kd, bm_real k, bm_real knut, bm_real tau1, bm_real tau2, bm_real coeffs[BM_NC_COMB]);
+
+/* bm_charpoly_combined_full's scalar inputs, by name */
+typedef struct {
+    bm_real h; /* wheel angular momentum, the rotor's spin momentum relative to the body (sign: spin direction) [torque s] */
+    bm_real eta; /* pivot angle about roll [rad] */
+    bm_real kp; /* proportional gain KP [torque/rad] */
+    bm_real kd; /* derivative gain KD [torque s/rad] */
+    bm_real k; /* roll weight k, (25) [-] */
+    bm_real knut; /* network gain K_nut, (37) [torque s/rad] */
+    bm_real tau1; /* network time constant tau1 [s] */
+    bm_real tau2; /* network time constant tau2 [s] */
+} bm_charpoly_combined_full_args;
+
+/*
+ * bm_charpoly_combined_full_s: bm_charpoly_combined_full with its scalar inputs as the fields of *a
+ * (a NULL a: BM_ERR_NULL); the same results and errors.
+ */
+int bm_charpoly_combined_full_s(const bm_real pf[BM_NPF], const bm_charpoly_combined_full_args *a, bm_real coeffs[BM_NC_COMB]);
 
 /*
  * ---------------------------------------------------------------------------

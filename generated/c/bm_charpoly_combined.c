@@ -504,3 +504,13 @@ int bm_charpoly_combined(const bm_real p[BM_NP], bm_real h, bm_real eta, bm_real
     }
     return BM_OK;
 }
+
+/* bm_charpoly_combined with its scalar inputs as the fields of *a */
+int bm_charpoly_combined_s(const bm_real p[BM_NP], const bm_charpoly_combined_args *a, bm_real coeffs[BM_NC_COMB])
+{
+    if ((a == NULL)) {
+        clear_outputs(coeffs);
+        return BM_ERR_NULL;
+    }
+    return bm_charpoly_combined(p, a->h, a->eta, a->kp, a->kd, a->k, a->knut, a->tau1, a->tau2, coeffs);
+}

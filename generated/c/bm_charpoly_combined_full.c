@@ -307,3 +307,13 @@ int bm_charpoly_combined_full(const bm_real pf[BM_NPF], bm_real h, bm_real eta, 
     }
     return BM_OK;
 }
+
+/* bm_charpoly_combined_full with its scalar inputs as the fields of *a */
+int bm_charpoly_combined_full_s(const bm_real pf[BM_NPF], const bm_charpoly_combined_full_args *a, bm_real coeffs[BM_NC_COMB])
+{
+    if ((a == NULL)) {
+        clear_outputs(coeffs);
+        return BM_ERR_NULL;
+    }
+    return bm_charpoly_combined_full(pf, a->h, a->eta, a->kp, a->kd, a->k, a->knut, a->tau1, a->tau2, coeffs);
+}

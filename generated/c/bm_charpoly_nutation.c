@@ -427,3 +427,13 @@ int bm_charpoly_nutation(const bm_real p[BM_NP], bm_real h, bm_real eta, bm_real
     }
     return BM_OK;
 }
+
+/* bm_charpoly_nutation with its scalar inputs as the fields of *a */
+int bm_charpoly_nutation_s(const bm_real p[BM_NP], const bm_charpoly_nutation_args *a, bm_real coeffs[BM_NC_NUT])
+{
+    if ((a == NULL)) {
+        clear_outputs(coeffs);
+        return BM_ERR_NULL;
+    }
+    return bm_charpoly_nutation(p, a->h, a->eta, a->kp, a->kd, a->knut, a->tau1, a->tau2, coeffs);
+}

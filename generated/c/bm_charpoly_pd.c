@@ -244,3 +244,13 @@ int bm_charpoly_pd(const bm_real p[BM_NP], bm_real h, bm_real eta, bm_real kp, b
     }
     return BM_OK;
 }
+
+/* bm_charpoly_pd with its scalar inputs as the fields of *a */
+int bm_charpoly_pd_s(const bm_real p[BM_NP], const bm_charpoly_pd_args *a, bm_real coeffs[BM_NC_PD])
+{
+    if ((a == NULL)) {
+        clear_outputs(coeffs);
+        return BM_ERR_NULL;
+    }
+    return bm_charpoly_pd(p, a->h, a->eta, a->kp, a->kd, a->k, coeffs);
+}
