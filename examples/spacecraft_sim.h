@@ -12,8 +12,8 @@
 #include "bias_momentum.h"
 
 /* Advance x by dt with the input u held, in `substeps` RK4 steps of
- * dt / substeps. Returns BM_OK, or at the first step whose bm_dynamics calls
- * failed the bitwise or of their codes (x is then not to be used). */
+ * dt / substeps. Returns BM_OK, or the code of the first bm_dynamics call
+ * that failed (x is then not to be used). */
 int sim_hold(const bm_real p[BM_NP], bm_real x[BM_NX], const bm_real u[BM_NU], bm_real dt,
              int substeps);
 
