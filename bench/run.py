@@ -120,7 +120,9 @@ def count_c(tmp, cdir=None, calls=2000):
     for key, fn in C_IMPLEMENTATIONS:
         m = re.search(r"^\s*([\d,]+)\s.*[:\s]" + fn + r"(?:\s|$|\[)", text, re.M)
         if m:
-            counts[key] = int(m.group(1).replace(",", "")) / calls
+            # cas_checked calls cas_raw too: callgrind's inclusive count sums both
+            n = 2 * calls if fn == "cas_raw" else calls
+            counts[key] = int(m.group(1).replace(",", "")) / n
     return counts
 
 
@@ -140,21 +142,25 @@ def main():
         print("\n== dynamics, ns per call (median of 61 interleaved rounds of 20,000 calls;"
               " -O2, same flags) ==")
         t = bench_c(tmp)
+        counts = count_c(tmp)
         rows = (("generated", "bm_dynamics (validates inputs, guards, outputs)"),
                 ("kernel", "same emitted arithmetic, no checks"),
                 ("casadi", "CasADi Function.generate (no checks)"),
                 ("casadi_checked", "CasADi's code behind bm_dynamics' checks"),
                 ("hand", "hand-written C with the same checks"))
+        print(f"  {'':<50}{'ns':>8}{'instr.':>9}")
         for key, label in rows:
-            print(f"  {label:<50}{t[key]:8.2f}")
-        print(f"  ratio emitted/CasADi, arithmetic alone (kernel/casadi):        "
-              f"{t['kernel'] / t['casadi']:.3f}  (target <= 1.0)")
-        print(f"  ratio emitted/CasADi, same checks (generated/casadi_checked):  "
-              f"{t['generated'] / t['casadi_checked']:.3f}  (target <= 1.0)")
-        print(f"  ratio emitted/hand-written, same checks (generated/hand):      "
-              f"{t['generated'] / t['hand']:.3f}  (target <= 1.1)")
-        print(f"  ratio bm_dynamics/raw CasADi (checks CasADi does not do):      "
-              f"{t['generated'] / t['casadi']:.3f}")
+            n = f"{counts[key]:9.0f}" if counts and key in counts else f"{'-':>9}"
+            print(f"  {label:<50}{t[key]:8.2f}{n}")
+        print("  (instructions per call: callgrind, libm included; '-' without valgrind)")
+        print(f"  ratio checked bm_dynamics / CasADi unchecked (generated/casadi):   "
+              f"{t['generated'] / t['casadi']:.3f}  (target <= 1.0)")
+        print(f"  ratio emitted/hand-written, same checks (generated/hand):         "
+              f"{t['generated'] / t['hand']:.3f}")
+        print(f"  ratio emitted/CasADi, same checks (generated/casadi_checked):     "
+              f"{t['generated'] / t['casadi_checked']:.3f}")
+        print(f"  ratio emitted/CasADi, arithmetic alone (kernel/casadi):           "
+              f"{t['kernel'] / t['casadi']:.3f}")
         for mod in sorted((ROOT / "bench").glob("bench_*.py")):
             spec = importlib.util.spec_from_file_location(mod.stem, mod)
             m = importlib.util.module_from_spec(spec)
