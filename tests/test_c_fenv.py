@@ -12,25 +12,15 @@ signalling comparison. The flags are read through the C library's own
 """
 import ctypes
 import ctypes.util
-import math
-import re
-
 import numpy as np
 import pytest
 
-from support import cbuild
+from support import cheader
 
 #: glibc's x86 and ARM values of the three flags (fenv.h).
 _FLAGS = {"x86_64": {"FE_INVALID": 0x01, "FE_DIVBYZERO": 0x04, "FE_OVERFLOW": 0x08},
           "aarch64": {"FE_INVALID": 0x01, "FE_DIVBYZERO": 0x02, "FE_OVERFLOW": 0x04}}
 
-#: Valid inputs, by parameter name (the paper's spacecraft, a small state).
-_VECTORS = {"p": [17581.0, 16533.0, 3529.0, 482.0, 7.2722e-5],
-            "pf": [17581.0, 16533.0, 3529.0, 10.0, 482.0, 5.0, 7.2722e-5, 1.0],
-            "x": [0.01, -0.02, 0.03, 1e-4, -2e-4, 7.3e-5, 475.0, 0.05],
-            "u": [0.1, 0.01, 1e-3, -1e-3, 2e-3]}
-_SCALARS = {"h": 475.0, "eta": 0.05, "kp": 30.0, "kd": 600.0, "k": 1.0, "knut": 1000.0,
-            "tau1": 10.0, "tau2": 20.0}
 #: Values every range refuses.
 _REFUSED = (1e300, -1e300, 1e30, float("nan"), float("inf"), -float("inf"))
 
@@ -46,26 +36,13 @@ def _machine():
 def _prototypes():
     """``[(name, [(param, kind, length)])]`` of the model functions whose
     parameters are all bm_real scalars or arrays (kind "in", "out", "scalar")."""
-    text = cbuild.header_text()
-    defines = {m.group(1): int(m.group(2))
-               for m in re.finditer(r"^#define (BM_N\w*) (\d+)", text, re.M)}
+    table = cheader.defines()
     out = []
-    for m in re.finditer(r"^int (bm_\w+)\(([^)]*)\);", text, re.M):
-        params, ok = [], True
-        for decl in m.group(2).split(","):
-            d = re.fullmatch(r"\s*(const )?bm_real (\w+)(?:\[([^\]]+)\])?\s*", decl)
-            if d is None:
-                ok = False
-                break
-            const, pname, size = d.groups()
-            if size is None:
-                params.append((pname, "scalar", 1))
-            else:
-                n = math.prod(defines[f.strip()] if not f.strip().isdigit() else int(f)
-                              for f in size.split("*"))
-                params.append((pname, "in" if const else "out", n))
-        if ok:
-            out.append((m.group(1), params))
+    for name, params in cheader.prototypes().items():
+        if all(typ == "bm_real" for _, typ, _, _ in params):
+            out.append((name, [(pname, "scalar" if size is None else ("in" if const else "out"),
+                                1 if size is None else cheader.length(size, table))
+                               for const, _, pname, size in params]))
     return out
 
 
@@ -93,9 +70,9 @@ def _nominal(params):
     vals = {}
     for pname, kind, n in params:
         if kind == "in":
-            vals[pname] = list(_VECTORS[pname])
+            vals[pname] = list(cheader.VALID_VECTORS[pname])
         elif kind == "scalar":
-            vals[pname] = [_SCALARS[pname]]
+            vals[pname] = [cheader.VALID_SCALARS[pname]]
     return vals
 
 

@@ -10,44 +10,13 @@
   refused inputs, and BM_ERR_NULL (outputs zeroed) for a NULL structure.
 """
 import ctypes
-import re
-
 import numpy as np
 import pytest
 
-from support import cbuild
+from support import cbuild, cheader
 
-#: Valid scalar inputs by name, and the vectors.
-_SCALARS = {"h": 475.0, "eta": 0.05, "kp": 30.0, "kd": 600.0, "k": 1.0, "knut": 1000.0,
-            "tau1": 10.0, "tau2": 20.0}
-_VECTORS = {"p": [17581.0, 16533.0, 3529.0, 482.0, 7.2722e-5],
-            "pf": [17581.0, 16533.0, 3529.0, 10.0, 482.0, 5.0, 7.2722e-5, 1.0]}
-
-
-def _defines():
-    return {m.group(1): int(m.group(2))
-            for m in re.finditer(r"^#define (BM_\w+) (\d+)", cbuild.header_text(), re.M)}
-
-
-def _prototypes():
-    """``{name: [(const, type, param, size)]}`` of every ``int bm_*(...)``."""
-    out = {}
-    for m in re.finditer(r"^int (bm_\w+)\(([^)]*)\);", cbuild.header_text(), re.M):
-        params = []
-        for decl in m.group(2).split(","):
-            d = re.fullmatch(r"\s*(const )?(\w+) (\*?)(\w+)(?:\[([^\]]+)\])?\s*", decl)
-            assert d, f"{m.group(1)}: unexpected parameter {decl!r}"
-            params.append((bool(d.group(1)), d.group(2) + d.group(3), d.group(4), d.group(5)))
-        out[m.group(1)] = params
-    return out
-
-
-def _size(expr, defines):
-    n = 1
-    for f in expr.split("*"):
-        f = f.strip()
-        n *= int(f) if f.isdigit() else defines[f]
-    return n
+_SCALARS, _VECTORS = cheader.VALID_SCALARS, cheader.VALID_VECTORS
+_defines, _prototypes, _size = cheader.defines, cheader.prototypes, cheader.length
 
 
 def test_output_lengths_are_named_constants(cm):
