@@ -141,11 +141,13 @@ def _pieces(name, rng, printer):
 
 def prototypes(header):
     """``[(function, [(is_array, name, size), ...])]`` of the model
-    functions declared in ``header`` (the controller's aside)."""
+    functions declared in ``header`` (the controller's aside, and the
+    struct-argument variants ``bm_<fn>_s``: each is a NULL test of its
+    struct and a call of ``bm_<fn>``, which is analysed here)."""
     out = []
     for m in re.finditer(r"^int (bm_\w+)\(([^)]*)\);$", header, re.M):
         name, args = m.group(1), m.group(2)
-        if name.startswith("bm_ctrl_"):
+        if name.startswith("bm_ctrl_") or re.search(r"\bconst \w+_args \*", args):
             continue
         params = []
         for a in args.split(","):

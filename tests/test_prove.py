@@ -58,7 +58,10 @@ def test_every_declared_function_gets_a_harness(tmp_path):
     jobs = prove.jobs(env, tmp_path)
     analysed = {fn for fn, _, _, _ in jobs}
     model = {f for f in declared if not f.startswith("bm_ctrl_")}
-    assert model <= analysed and any(f.startswith("bm_ctrl") for f in analysed)
+    # a struct-argument variant bm_<fn>_s is a NULL test and a call of bm_<fn>
+    variants = {f for f in model if re.search(r"^int " + f + r"\([^)]*_args \*", header, re.M)}
+    assert variants and all(f[:-len("_s")] in analysed for f in variants)
+    assert model - variants <= analysed and any(f.startswith("bm_ctrl") for f in analysed)
     assert {p for _, p, _, _ in jobs} == {"double", "float"}
     text = (tmp_path / "harness_bm_dynamics_double.c").read_text()
     assert text.count("Frama_C_double_interval(") == 18   # p (5), x (8), u (5)

@@ -212,8 +212,27 @@ class CPrinter(NamedPrinting, C99CodePrinter):
                 out.append(("- " if neg else "+ ") + body)
         return " ".join(out)
 
+    #: C99's quiet comparisons: false, without FE_INVALID, for a NaN operand.
+    QUIET = {"<": "isless", "<=": "islessequal", ">": "isgreater", ">=": "isgreaterequal"}
+
+    def quiet_expr(self, e, names=None):
+        """Print ``e`` with every ordering comparison quiet
+        (``islessequal(a, b)``): a test that may see NaN raises no
+        floating-point exception (``==`` and ``!=`` are quiet already)."""
+        self._quiet = True
+        try:
+            return self.expr(e, names)
+        finally:
+            self._quiet = False
+
     def _print_Relational(self, expr):
-        return f"({self._operand(expr.lhs)} {expr.rel_op} {self._operand(expr.rhs)})"
+        """A comparison with each operand parenthesised as :meth:`_operand`
+        prints it (MISRA C:2012 Rule 12.1); quiet (``isless(a, b)``) inside
+        :meth:`quiet_expr`."""
+        lhs, rhs = self._operand(expr.lhs), self._operand(expr.rhs)
+        if getattr(self, "_quiet", False) and expr.rel_op in self.QUIET:
+            return f"{self.QUIET[expr.rel_op]}({lhs}, {rhs})"
+        return f"({lhs} {expr.rel_op} {rhs})"
 
     def _print_And(self, expr):
         return "(" + " && ".join(self._print(a) for a in expr.args) + ")"
@@ -272,8 +291,33 @@ class Check:
 
 
 @dataclass(frozen=True)
+class Stage:
+    """Consecutive guards of one error code, tested as one condition after
+    the temporaries they need (``temps``), so that rejected inputs compute
+    nothing that the guards before them have not made safe."""
+    temps: Tuple[Let, ...]
+    checks: Tuple[Check, ...]
+    code: str
+
+
+@dataclass(frozen=True)
 class FunctionView:
-    """One model function for ``function.c.j2`` and the header."""
+    """One model function for ``function.c.j2`` and the header.
+
+    ``guard_temps``, ``guards``, ``temps`` and ``assigns`` are the function's
+    block in order (the arithmetic alone: ``temps`` and ``assigns``). How
+    ``function.c.j2`` checks (no slower than no checks, see
+    :func:`function_view`):
+
+    * ``fast_test``: one straight-line condition, every range guard of a single
+      input (quiet comparisons) and the finiteness of the inputs none bounds;
+      when it fails, ``first_error`` (the checks in table order: ``finite_inputs``,
+      then ``stages`` after ``slow_unpack``) decides the code;
+    * ``fast_stages``: the remaining (compound) guards, in table order, then
+      ``temps_after`` (the temporaries no compound guard needs);
+    * ``assigns`` write each output element once; then one straight-line
+      test of ``result_checks`` (the elements that are not copies of a finite
+      input), outside the block of temporaries (which keeps cppcheck fast)."""
     name: str
     doc: str
     doc_lines: Tuple[str, ...]
@@ -286,8 +330,15 @@ class FunctionView:
     temps: Tuple[Let, ...]
     assigns: Tuple[Assign, ...]
     errors: Tuple[str, ...]
-    guard_steps: Tuple[Tuple[Tuple[Let, ...], Check], ...] = ()
     clear: str = ""              # the file's static helper that zeroes the outputs
+    finite_inputs: Tuple[str, ...] = ()
+    stages: Tuple[Stage, ...] = ()
+    slow_unpack: Tuple[Load, ...] = ()
+    fast_test: Tuple[str, ...] = ()
+    fast_stages: Tuple[Stage, ...] = ()
+    temps_after: Tuple[Let, ...] = ()
+    result_checks: Tuple[str, ...] = ()
+    variant: "ArgsVariant" = None
 
     @property
     def params(self):
@@ -306,29 +357,39 @@ class FunctionView:
         return tuple(o.name for o in self.outputs)
 
 
+@dataclass(frozen=True)
+class ArgsVariant:
+    """``<name>_s``: the function with its scalar inputs as the named fields
+    of one structure passed by pointer (a call site cannot transpose them);
+    ``call`` is the scalar function's argument list."""
+    name: str
+    struct: str
+    fields: Tuple[Param, ...]
+    params: Tuple[Param, ...]
+    call: Tuple[str, ...]
+
+
+#: A function with at least this many scalar inputs gets an :class:`ArgsVariant`.
+ARGS_VARIANT_MIN = 3
+
+
+def args_variant(name, inputs, outputs, config):
+    """The struct-argument variant of C function ``name`` (None when it has
+    fewer than :data:`ARGS_VARIANT_MIN` scalar inputs)."""
+    scalars = tuple(p for p in inputs if not p.size)
+    if len(scalars) < ARGS_VARIANT_MIN:
+        return None
+    struct, ptr = f"{name}_args", "a"
+    params = (tuple(p for p in inputs if p.size)
+              + (Param(ptr, "", f"the scalar inputs {', '.join(p.name for p in scalars)}"),)
+              + outputs)
+    call = tuple(field_access(ptr, p.name) if not p.size else p.name for p in inputs)
+    return ArgsVariant(f"{name}_s", struct, scalars, params, call + tuple(o.name for o in outputs))
+
+
 def _checks(printer, guards, conditions, names):
     return tuple(Check(printer.expr(c, names), g.code.name, g.doc)
                  for g, c in zip(guards, conditions))
-
-
-def guard_order(first, conditions):
-    """For each condition in order, the temporaries of ``first`` it needs
-    that no earlier condition needed: a temporary is computed just before
-    the first guard that reads it, so the range guards on an angle run
-    before the ``cos`` of that angle (no libm call sees an angle outside
-    the validity table; beyond the paper)."""
-    deps = {t: e.free_symbols for t, e in first}
-    done, steps = set(), []
-    for c in conditions:
-        need, todo = set(), [s for s in c.free_symbols if s in deps]
-        while todo:
-            t = todo.pop()
-            if t not in need:
-                need.add(t)
-                todo.extend(s for s in deps[t] if s in deps)
-        steps.append(tuple(i for i, (t, _) in enumerate(first) if t in need and t not in done))
-        done |= need
-    return steps
 
 
 def _size(macro):
@@ -336,9 +397,104 @@ def _size(macro):
     return " * ".join(macro) if isinstance(macro, tuple) else macro
 
 
+def element_ref(array, index):
+    """``array[index]``: one element of an array argument."""
+    return f"{array}[{index}]"
+
+
+def _range_bounds(cond, inputs):
+    """The inputs a plain range guard bounds (every relation compares one
+    input, or its absolute value, with a constant), or None when the guard
+    computes something from its inputs."""
+    if isinstance(cond, (sp.And, sp.Or)):
+        parts = [_range_bounds(a, inputs) for a in cond.args]
+        return None if any(p is None for p in parts) else set().union(*parts)
+    if not isinstance(cond, sp.core.relational.Relational):
+        return None
+    sides = (cond.lhs, cond.rhs)
+    plain = [x.args[0] if isinstance(x, sp.Abs) else x for x in sides]
+    var = [x for x in plain if x in inputs]
+    const = [x for x in sides if not (x.free_symbols & inputs)]
+    return set(var) if len(var) == 1 and len(const) == 1 else None
+
+
+def stages(spec, block, printer, names, order=None):
+    """The guards ``order`` (indices, default all) of ``spec`` as
+    :class:`Stage` objects, in that order.
+
+    Consecutive guards with the same error code share one test (the first
+    guard broken still decides the code). A guard that computes from inputs
+    that a range guard of the current stage bounds starts a new stage, so
+    its products run only once those ranges hold; every guard still runs
+    before the division it protects."""
+    inputs = {s_ for a in spec.inputs for s_ in a.symbols}
+    order = tuple(range(len(spec.guards))) if order is None else tuple(order)
+    out, bounds = [], set()
+    for i, temps in zip(order, cse.guard_temps(block, order)):
+        g = spec.guards[i]
+        plain = _range_bounds(g.condition, inputs)
+        reads = g.condition.free_symbols & inputs
+        check = Check(printer.expr(block.conditions[i], names), g.code.name, g.doc)
+        lets = tuple(Let(str(t), printer.expr(e, names)) for t, e in temps)
+        if out and out[-1][2] == g.code.name and not (plain is None and reads & bounds):
+            out[-1][0].extend(lets)
+            out[-1][1].append(check)
+        else:
+            out.append((list(lets), [check], g.code.name))
+            bounds = set()
+        bounds |= plain or set()
+    return tuple(Stage(tuple(t), tuple(c), code) for t, c, code in out)
+
+
+def _fast_test(spec, printer, names):
+    """The one straight-line pre-test: every single-input range guard, with
+    quiet comparisons (a range excludes NaN and infinity, so it tests
+    finiteness too), and the finiteness of the inputs no range bounds;
+    returns (conditions, indices of the other guards)."""
+    inputs = {s_ for a in spec.inputs for s_ in a.symbols}
+    conds, rest, bounded = [], [], set()
+    for i, g in enumerate(spec.guards):
+        plain = _range_bounds(g.condition, inputs)
+        if plain is None:
+            rest.append(i)
+        else:
+            conds.append(printer.quiet_expr(g.condition, names))
+            bounded |= plain
+    for a in spec.inputs:
+        for i, sym in enumerate(a.symbols):
+            if sym not in bounded:
+                conds.append(f"(isfinite({a.name if a.scalar else element_ref(a.name, i)}) != 0)")
+    return tuple(conds), tuple(rest)
+
+
+def _result_checks(spec, block):
+    """The output elements to test for finiteness after they are written:
+    all but numbers, copies of an input (finite already) and repeats of a
+    value tested already."""
+    known = {s_ for a in spec.inputs for s_ in a.symbols}
+    out, j = [], 0
+    for o in spec.outputs:
+        for i in range(o.size):
+            value = block.outputs[j]
+            if not (value in known or sp.sympify(value).is_number):
+                out.append(element_ref(o.name, i))
+                known.add(value)
+            j += 1
+    return tuple(out)
+
+
 def function_view(spec, block, config=None):
     """The C view of one model function ((3)-(6), (8)-(10), (19), (22),
     (31), (41)).
+
+    The checks cost (nearly) nothing on a valid call: one straight-line
+    pre-test of every single-input range (which excludes NaN and infinity,
+    with quiet comparisons, so no input raises a floating-point exception);
+    only when it fails does ``first_error`` run the checks in table order
+    (finiteness first) to name the code exactly as the table says. The
+    compound guards follow, each after the range guards that make its
+    products safe and before the division it protects; the outputs are
+    written once and tested in one straight-line condition.
 
     Parameters
     ----------
@@ -363,8 +519,6 @@ def function_view(spec, block, config=None):
     first, rest = cse.split_temps(block)
     guard_temps = tuple(Let(str(t), pr.expr(e, names)) for t, e in first)
     guards = _checks(pr, spec.guards, block.conditions, names)
-    steps = tuple((tuple(guard_temps[i] for i in idx), g)
-                  for idx, g in zip(guard_order(first, block.conditions), guards))
     assigns, j = [], 0
     for o in spec.outputs:
         for i in range(o.size):
@@ -373,14 +527,29 @@ def function_view(spec, block, config=None):
     codes = sorted({g.code for g in spec.guards}, key=lambda c: c.name)
     errors = ((config.error_codes.BM_ERR_NULL, config.error_codes.BM_ERR_NONFINITE)
               + tuple(codes) + (config.error_codes.BM_ERR_OVERFLOW,))
+    fast, compound = _fast_test(spec, pr, names)
+    fast_stages = stages(spec, block, pr, names, compound)
+    fast_names = {x.name for st in fast_stages for x in st.temps}
+    slow_used = cse.free_symbols([e for _, e in first] + list(block.conditions)) - {
+        t for t, _ in block.temps}
     return FunctionView(
         name=config.prefix + spec.name, doc=spec.doc, doc_lines=tuple(config.wrap(spec.doc)),
         ops=block.op_count(), inputs=inputs, outputs=outputs,
         unpack=tuple(Load(n, a, i) for n, a, i in cse.unpack(spec, cse.used_symbols(block))),
-        guard_temps=guard_temps, guards=guards, guard_steps=steps,
+        guard_temps=guard_temps, guards=guards,
         temps=tuple(Let(str(t), pr.expr(e, names)) for t, e in rest),
         assigns=tuple(assigns), errors=tuple(c.name for c in errors),
-        clear=f"clear_{spec.name}")
+        clear=f"clear_{spec.name}",
+        finite_inputs=tuple(a.name if a.scalar else element_ref(a.name, i)
+                            for a in spec.inputs for i in range(a.size)),
+        stages=stages(spec, block, pr, names),
+        slow_unpack=tuple(Load(n, a, i) for n, a, i in cse.unpack(spec, slow_used)),
+        fast_test=fast, fast_stages=fast_stages,
+        temps_after=tuple(Let(str(t), pr.expr(e, names)) for t, e in first
+                          if str(t) not in fast_names) + tuple(
+            Let(str(t), pr.expr(e, names)) for t, e in rest),
+        result_checks=_result_checks(spec, block),
+        variant=args_variant(config.prefix + spec.name, inputs, outputs, config))
 
 
 @dataclass(frozen=True)

@@ -104,7 +104,8 @@ def _charpoly_combined_full(d, wheel):
         "Ixy = Iyz = gg = 0.",
         wheel,
         (Out("coeffs", (9, 1), tuple(d.cl_comb_full),
-             "coefficients, descending powers of s [coefficient of s^n: torque^3 s^n]"),))
+             "coefficients, descending powers of s [coefficient of s^n: torque^3 s^n]",
+             size_macro="BM_NC_COMB"),))
 
 
 def _disturbance_polynomials_full(d, wheel):

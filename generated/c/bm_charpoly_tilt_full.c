@@ -12,63 +12,34 @@ static void clear_charpoly_tilt_full(bm_real *coeffs)
 {
     if (coeffs != NULL) {
         size_t i;
-        for (i = 0U; i < (size_t)10; ++i) {
+        for (i = 0U; i < (size_t)BM_N_CHARPOLY_TILT_FULL_COEFFS; ++i) {
             coeffs[i] = BM_R(0.0);
         }
     }
 }
 
-int bm_charpoly_tilt_full(const bm_real pf[BM_NPF], bm_real h, bm_real eta, bm_real kp, bm_real kd, bm_real k, bm_real knut, bm_real tau1, bm_real tau2, bm_real ktp, bm_real ktd, bm_real coeffs[10])
+/* the checks in table order (finiteness first): the code of a call the pre-test refused */
+static int bm_charpoly_tilt_full_first_error(const bm_real pf[BM_NPF], bm_real h, bm_real eta, bm_real kp, bm_real kd, bm_real k, bm_real knut, bm_real tau1, bm_real tau2, bm_real ktp, bm_real ktd)
 {
-    size_t i;
-    if ((pf == NULL) || (coeffs == NULL)) {
-        clear_charpoly_tilt_full(coeffs);
-        return BM_ERR_NULL;
-    }
-    for (i = 0U; i < (size_t)BM_NPF; ++i) {
-        if (isfinite(pf[i]) == 0) {
-            clear_charpoly_tilt_full(coeffs);
-            return BM_ERR_NONFINITE;
-        }
-    }
-    if (isfinite(h) == 0) {
-        clear_charpoly_tilt_full(coeffs);
-        return BM_ERR_NONFINITE;
-    }
-    if (isfinite(eta) == 0) {
-        clear_charpoly_tilt_full(coeffs);
-        return BM_ERR_NONFINITE;
-    }
-    if (isfinite(kp) == 0) {
-        clear_charpoly_tilt_full(coeffs);
-        return BM_ERR_NONFINITE;
-    }
-    if (isfinite(kd) == 0) {
-        clear_charpoly_tilt_full(coeffs);
-        return BM_ERR_NONFINITE;
-    }
-    if (isfinite(k) == 0) {
-        clear_charpoly_tilt_full(coeffs);
-        return BM_ERR_NONFINITE;
-    }
-    if (isfinite(knut) == 0) {
-        clear_charpoly_tilt_full(coeffs);
-        return BM_ERR_NONFINITE;
-    }
-    if (isfinite(tau1) == 0) {
-        clear_charpoly_tilt_full(coeffs);
-        return BM_ERR_NONFINITE;
-    }
-    if (isfinite(tau2) == 0) {
-        clear_charpoly_tilt_full(coeffs);
-        return BM_ERR_NONFINITE;
-    }
-    if (isfinite(ktp) == 0) {
-        clear_charpoly_tilt_full(coeffs);
-        return BM_ERR_NONFINITE;
-    }
-    if (isfinite(ktd) == 0) {
-        clear_charpoly_tilt_full(coeffs);
+    /* every input finite */
+    if (!((isfinite(pf[0]) != 0)
+        && (isfinite(pf[1]) != 0)
+        && (isfinite(pf[2]) != 0)
+        && (isfinite(pf[3]) != 0)
+        && (isfinite(pf[4]) != 0)
+        && (isfinite(pf[5]) != 0)
+        && (isfinite(pf[6]) != 0)
+        && (isfinite(pf[7]) != 0)
+        && (isfinite(h) != 0)
+        && (isfinite(eta) != 0)
+        && (isfinite(kp) != 0)
+        && (isfinite(kd) != 0)
+        && (isfinite(k) != 0)
+        && (isfinite(knut) != 0)
+        && (isfinite(tau1) != 0)
+        && (isfinite(tau2) != 0)
+        && (isfinite(ktp) != 0)
+        && (isfinite(ktd) != 0))) {
         return BM_ERR_NONFINITE;
     }
     {
@@ -81,43 +52,21 @@ int bm_charpoly_tilt_full(const bm_real pf[BM_NPF], bm_real h, bm_real eta, bm_r
         const bm_real omega_0 = pf[6];
         const bm_real gg = pf[7];
         /* Ix in [1e-4, 1e8] (inertia units) */
-        if (!((Ix >= BM_I_MIN) && (Ix <= BM_I_MAX))) {
-            clear_charpoly_tilt_full(coeffs);
-            return BM_ERR_RANGE;
-        }
         /* Iy in [1e-4, 1e8] (inertia units) */
-        if (!((Iy >= BM_I_MIN) && (Iy <= BM_I_MAX))) {
-            clear_charpoly_tilt_full(coeffs);
-            return BM_ERR_RANGE;
-        }
         /* Iz in [1e-4, 1e8] (inertia units) */
-        if (!((Iz >= BM_I_MIN) && (Iz <= BM_I_MAX))) {
-            clear_charpoly_tilt_full(coeffs);
-            return BM_ERR_RANGE;
-        }
         /* |Ixz| <= 1e8 (inertia units) */
-        if (!(BM_FABS(Ixz) <= BM_I_MAX)) {
-            clear_charpoly_tilt_full(coeffs);
-            return BM_ERR_RANGE;
-        }
         /* omega_0 in [1e-7, 1e-2] rad/s */
-        if (!((omega_0 >= BM_OMEGA0_MIN) && (omega_0 <= BM_OMEGA0_MAX))) {
-            clear_charpoly_tilt_full(coeffs);
-            return BM_ERR_RANGE;
-        }
         /* |Ixy| <= 1e8 (inertia units) */
-        if (!(BM_FABS(Ixy) <= BM_I_MAX)) {
-            clear_charpoly_tilt_full(coeffs);
-            return BM_ERR_RANGE;
-        }
         /* |Iyz| <= 1e8 (inertia units) */
-        if (!(BM_FABS(Iyz) <= BM_I_MAX)) {
-            clear_charpoly_tilt_full(coeffs);
-            return BM_ERR_RANGE;
-        }
         /* gg in [0, 1] (gravity-gradient scale: 0 the paper's model, 1 physical) */
-        if (!((gg >= BM_R(0.0)) && (gg <= BM_R(1.0)))) {
-            clear_charpoly_tilt_full(coeffs);
+        if (!(((Ix >= BM_I_MIN) && (Ix <= BM_I_MAX))
+            && ((Iy >= BM_I_MIN) && (Iy <= BM_I_MAX))
+            && ((Iz >= BM_I_MIN) && (Iz <= BM_I_MAX))
+            && (BM_FABS(Ixz) <= BM_I_MAX)
+            && ((omega_0 >= BM_OMEGA0_MIN) && (omega_0 <= BM_OMEGA0_MAX))
+            && (BM_FABS(Ixy) <= BM_I_MAX)
+            && (BM_FABS(Iyz) <= BM_I_MAX)
+            && ((gg >= BM_R(0.0)) && (gg <= BM_R(1.0))))) {
             return BM_ERR_RANGE;
         }
         const bm_real t0 = Ixy*Iyz;
@@ -133,11 +82,6 @@ int bm_charpoly_tilt_full(const bm_real pf[BM_NPF], bm_real h, bm_real eta, bm_r
         const bm_real t12 = (Ixy*Ixy);
         const bm_real t143 = Ix + Iy + Iz;
         const bm_real t144 = (Ixz*Ixz);
-        /* full inertia tensor positive definite (trace, principal 2x2 minors, determinant > 0) */
-        if (!((t143 > BM_R(0.0)) && (t8 > BM_R(0.0)) && (((Ix*Iz) + t11 - t12 - t144 + t4) > BM_R(0.0)))) {
-            clear_charpoly_tilt_full(coeffs);
-            return BM_ERR_INERTIA;
-        }
         const bm_real t145 = ((BM_R(1.0)/BM_R(2.0)))*Iy;
         const bm_real t146 = ((BM_R(1.0)/BM_R(2.0)))*Ix;
         const bm_real t147 = ((BM_R(1.0)/BM_R(2.0)))*Iz;
@@ -147,64 +91,111 @@ int bm_charpoly_tilt_full(const bm_real pf[BM_NPF], bm_real h, bm_real eta, bm_r
         const bm_real t151 = t145 - t146 + t147;
         const bm_real t152 = (-(t149*t150)) + t3;
         const bm_real t153 = t12 + t144;
+        /* full inertia tensor positive definite (trace, principal 2x2 minors, determinant > 0) */
         /* the triangle inequality of the principal moments of the full tensor: (tr I / 2) E - I positive semidefinite */
-        if (!(((t145 + t148) >= BM_R(0.0)) && (((t149*t151) + (t150*t151) - t152 - t153) >= BM_R(0.0)) && (((-(Ixy*((Ixy*t150) - t6))) + (Ixz*((-(Ixz*t149)) + t0)) - (t151*t152)) >= BM_R(0.0)))) {
+        if (!(((t143 > BM_R(0.0)) && (t8 > BM_R(0.0)) && (((Ix*Iz) + t11 - t12 - t144 + t4) > BM_R(0.0)))
+            && (((t145 + t148) >= BM_R(0.0)) && (((t149*t151) + (t150*t151) - t152 - t153) >= BM_R(0.0)) && (((-(Ixy*((Ixy*t150) - t6))) + (Ixz*((-(Ixz*t149)) + t0)) - (t151*t152)) >= BM_R(0.0))))) {
+            return BM_ERR_INERTIA;
+        }
+        const bm_real t154 = (-(Ix*Iy)) - (Ix*Iz) - (Iy*Iz) + t153 + t3;
+        /* smallest principal moment of the full tensor >= 1e-4 (inertia units): I - 1e-4 E positive semidefinite */
+        /* |h| <= 1e5 (momentum units) */
+        /* |eta| <= 1 rad */
+        /* |kp| <= 1e6 (torque/rad) */
+        /* |kd| <= 1e8 (torque s/rad) */
+        /* |k| <= 1e4 */
+        /* |knut| <= 1e10 (torque s/rad) */
+        /* tau1 = 0 or in [1e-6, 1e6] s */
+        /* tau2 = 0 or in [1e-6, 1e6] s */
+        /* |ktp| <= 10 (1/s; wheel-tilt gain on roll) */
+        /* |ktd| <= 1e3 (wheel-tilt gain on the roll rate) */
+        if (!(((((-(BM_I_MIN*((-(BM_R(3.0)*BM_I_MIN)) + (BM_R(2.0)*Ix) + (BM_R(2.0)*Iy) + (BM_R(2.0)*Iz)))) - t154) >= BM_R(0.0)) && (((-(BM_I_MIN*((-(BM_I_MIN*((-BM_I_MIN) + t143))) - t154))) + (Ix*t4) + (Ixy*t7) - t2) >= BM_R(0.0)))
+            && (BM_FABS(h) <= BM_H_MAX)
+            && (BM_FABS(eta) <= BM_ETA_MAX)
+            && (BM_FABS(kp) <= BM_KP_MAX)
+            && (BM_FABS(kd) <= BM_KD_MAX)
+            && (BM_FABS(k) <= BM_K_MAX)
+            && (BM_FABS(knut) <= BM_KNUT_MAX)
+            && ((tau1 >= BM_R(0.0)) && (tau1 <= BM_TAU_MAX) && ((tau1 == BM_R(0.0)) || (tau1 >= BM_TAU_MIN)))
+            && ((tau2 >= BM_R(0.0)) && (tau2 <= BM_TAU_MAX) && ((tau2 == BM_R(0.0)) || (tau2 >= BM_TAU_MIN)))
+            && (BM_FABS(ktp) <= BM_KTP_MAX)
+            && (BM_FABS(ktd) <= BM_KTD_MAX))) {
+            return BM_ERR_RANGE;
+        }
+    }
+    return BM_OK;
+}
+
+int bm_charpoly_tilt_full(const bm_real pf[BM_NPF], bm_real h, bm_real eta, bm_real kp, bm_real kd, bm_real k, bm_real knut, bm_real tau1, bm_real tau2, bm_real ktp, bm_real ktd, bm_real coeffs[BM_N_CHARPOLY_TILT_FULL_COEFFS])
+{
+    if ((pf == NULL) || (coeffs == NULL)) {
+        clear_charpoly_tilt_full(coeffs);
+        return BM_ERR_NULL;
+    }
+    {
+        const bm_real Ix = pf[0];
+        const bm_real Iy = pf[1];
+        const bm_real Iz = pf[2];
+        const bm_real Ixy = pf[3];
+        const bm_real Ixz = pf[4];
+        const bm_real Iyz = pf[5];
+        const bm_real omega_0 = pf[6];
+        const bm_real gg = pf[7];
+        /* every input in its range (so finite) and every other input finite:
+           one straight-line test of quiet comparisons; else the first rule broken */
+        if (!((isgreaterequal(Ix, BM_I_MIN) && islessequal(Ix, BM_I_MAX))
+            && (isgreaterequal(Iy, BM_I_MIN) && islessequal(Iy, BM_I_MAX))
+            && (isgreaterequal(Iz, BM_I_MIN) && islessequal(Iz, BM_I_MAX))
+            && islessequal(BM_FABS(Ixz), BM_I_MAX)
+            && (isgreaterequal(omega_0, BM_OMEGA0_MIN) && islessequal(omega_0, BM_OMEGA0_MAX))
+            && islessequal(BM_FABS(Ixy), BM_I_MAX)
+            && islessequal(BM_FABS(Iyz), BM_I_MAX)
+            && (isgreaterequal(gg, BM_R(0.0)) && islessequal(gg, BM_R(1.0)))
+            && islessequal(BM_FABS(h), BM_H_MAX)
+            && islessequal(BM_FABS(eta), BM_ETA_MAX)
+            && islessequal(BM_FABS(kp), BM_KP_MAX)
+            && islessequal(BM_FABS(kd), BM_KD_MAX)
+            && islessequal(BM_FABS(k), BM_K_MAX)
+            && islessequal(BM_FABS(knut), BM_KNUT_MAX)
+            && (isgreaterequal(tau1, BM_R(0.0)) && islessequal(tau1, BM_TAU_MAX) && ((tau1 == BM_R(0.0)) || isgreaterequal(tau1, BM_TAU_MIN)))
+            && (isgreaterequal(tau2, BM_R(0.0)) && islessequal(tau2, BM_TAU_MAX) && ((tau2 == BM_R(0.0)) || isgreaterequal(tau2, BM_TAU_MIN)))
+            && islessequal(BM_FABS(ktp), BM_KTP_MAX)
+            && islessequal(BM_FABS(ktd), BM_KTD_MAX))) {
+            clear_charpoly_tilt_full(coeffs);
+            return bm_charpoly_tilt_full_first_error(pf, h, eta, kp, kd, k, knut, tau1, tau2, ktp, ktd);
+        }
+        const bm_real t0 = Ixy*Iyz;
+        const bm_real t1 = (Ixz*Iy) + t0;
+        const bm_real t2 = Ixz*t1;
+        const bm_real t3 = (Iyz*Iyz);
+        const bm_real t4 = (Iy*Iz) - t3;
+        const bm_real t5 = Ixy*Iz;
+        const bm_real t6 = Ixz*Iyz;
+        const bm_real t7 = (-t5) - t6;
+        const bm_real t8 = (Ix*t4) + (Ixy*t7) - t2;
+        const bm_real t11 = Ix*Iy;
+        const bm_real t12 = (Ixy*Ixy);
+        const bm_real t143 = Ix + Iy + Iz;
+        const bm_real t144 = (Ixz*Ixz);
+        const bm_real t145 = ((BM_R(1.0)/BM_R(2.0)))*Iy;
+        const bm_real t146 = ((BM_R(1.0)/BM_R(2.0)))*Ix;
+        const bm_real t147 = ((BM_R(1.0)/BM_R(2.0)))*Iz;
+        const bm_real t148 = t146 + t147;
+        const bm_real t149 = (-t145) + t148;
+        const bm_real t150 = t145 + t146 - t147;
+        const bm_real t151 = t145 - t146 + t147;
+        const bm_real t152 = (-(t149*t150)) + t3;
+        const bm_real t153 = t12 + t144;
+        /* full inertia tensor positive definite (trace, principal 2x2 minors, determinant > 0) */
+        /* the triangle inequality of the principal moments of the full tensor: (tr I / 2) E - I positive semidefinite */
+        if (!(((t143 > BM_R(0.0)) && (t8 > BM_R(0.0)) && (((Ix*Iz) + t11 - t12 - t144 + t4) > BM_R(0.0)))
+            && (((t145 + t148) >= BM_R(0.0)) && (((t149*t151) + (t150*t151) - t152 - t153) >= BM_R(0.0)) && (((-(Ixy*((Ixy*t150) - t6))) + (Ixz*((-(Ixz*t149)) + t0)) - (t151*t152)) >= BM_R(0.0))))) {
             clear_charpoly_tilt_full(coeffs);
             return BM_ERR_INERTIA;
         }
         const bm_real t154 = (-(Ix*Iy)) - (Ix*Iz) - (Iy*Iz) + t153 + t3;
         /* smallest principal moment of the full tensor >= 1e-4 (inertia units): I - 1e-4 E positive semidefinite */
-        if (!((((-(BM_I_MIN*((-(BM_R(3.0)*BM_I_MIN)) + (BM_R(2.0)*Ix) + (BM_R(2.0)*Iy) + (BM_R(2.0)*Iz)))) - t154) >= BM_R(0.0)) && (((-(BM_I_MIN*((-(BM_I_MIN*((-BM_I_MIN) + t143))) - t154))) + (Ix*t4) + (Ixy*t7) - t2) >= BM_R(0.0)))) {
-            clear_charpoly_tilt_full(coeffs);
-            return BM_ERR_RANGE;
-        }
-        /* |h| <= 1e5 (momentum units) */
-        if (!(BM_FABS(h) <= BM_H_MAX)) {
-            clear_charpoly_tilt_full(coeffs);
-            return BM_ERR_RANGE;
-        }
-        /* |eta| <= 1 rad */
-        if (!(BM_FABS(eta) <= BM_ETA_MAX)) {
-            clear_charpoly_tilt_full(coeffs);
-            return BM_ERR_RANGE;
-        }
-        /* |kp| <= 1e6 (torque/rad) */
-        if (!(BM_FABS(kp) <= BM_KP_MAX)) {
-            clear_charpoly_tilt_full(coeffs);
-            return BM_ERR_RANGE;
-        }
-        /* |kd| <= 1e8 (torque s/rad) */
-        if (!(BM_FABS(kd) <= BM_KD_MAX)) {
-            clear_charpoly_tilt_full(coeffs);
-            return BM_ERR_RANGE;
-        }
-        /* |k| <= 1e4 */
-        if (!(BM_FABS(k) <= BM_K_MAX)) {
-            clear_charpoly_tilt_full(coeffs);
-            return BM_ERR_RANGE;
-        }
-        /* |knut| <= 1e10 (torque s/rad) */
-        if (!(BM_FABS(knut) <= BM_KNUT_MAX)) {
-            clear_charpoly_tilt_full(coeffs);
-            return BM_ERR_RANGE;
-        }
-        /* tau1 = 0 or in [1e-6, 1e6] s */
-        if (!((tau1 >= BM_R(0.0)) && (tau1 <= BM_TAU_MAX) && ((tau1 == BM_R(0.0)) || (tau1 >= BM_TAU_MIN)))) {
-            clear_charpoly_tilt_full(coeffs);
-            return BM_ERR_RANGE;
-        }
-        /* tau2 = 0 or in [1e-6, 1e6] s */
-        if (!((tau2 >= BM_R(0.0)) && (tau2 <= BM_TAU_MAX) && ((tau2 == BM_R(0.0)) || (tau2 >= BM_TAU_MIN)))) {
-            clear_charpoly_tilt_full(coeffs);
-            return BM_ERR_RANGE;
-        }
-        /* |ktp| <= 10 (1/s; wheel-tilt gain on roll) */
-        if (!(BM_FABS(ktp) <= BM_KTP_MAX)) {
-            clear_charpoly_tilt_full(coeffs);
-            return BM_ERR_RANGE;
-        }
-        /* |ktd| <= 1e3 (wheel-tilt gain on the roll rate) */
-        if (!(BM_FABS(ktd) <= BM_KTD_MAX)) {
+        if (!(((((-(BM_I_MIN*((-(BM_R(3.0)*BM_I_MIN)) + (BM_R(2.0)*Ix) + (BM_R(2.0)*Iy) + (BM_R(2.0)*Iz)))) - t154) >= BM_R(0.0)) && (((-(BM_I_MIN*((-(BM_I_MIN*((-BM_I_MIN) + t143))) - t154))) + (Ix*t4) + (Ixy*t7) - t2) >= BM_R(0.0))))) {
             clear_charpoly_tilt_full(coeffs);
             return BM_ERR_RANGE;
         }
@@ -354,11 +345,28 @@ int bm_charpoly_tilt_full(const bm_real pf[BM_NPF], bm_real h, bm_real eta, bm_r
         }
     }
     /* finite inputs, non-finite result: overflow */
-    for (i = 0U; i < (size_t)10; ++i) {
-        if (isfinite(coeffs[i]) == 0) {
-            clear_charpoly_tilt_full(coeffs);
-            return BM_ERR_OVERFLOW;
-        }
+    if (!((isfinite(coeffs[0]) != 0)
+        && (isfinite(coeffs[1]) != 0)
+        && (isfinite(coeffs[2]) != 0)
+        && (isfinite(coeffs[3]) != 0)
+        && (isfinite(coeffs[4]) != 0)
+        && (isfinite(coeffs[5]) != 0)
+        && (isfinite(coeffs[6]) != 0)
+        && (isfinite(coeffs[7]) != 0)
+        && (isfinite(coeffs[8]) != 0)
+        && (isfinite(coeffs[9]) != 0))) {
+        clear_charpoly_tilt_full(coeffs);
+        return BM_ERR_OVERFLOW;
     }
     return BM_OK;
+}
+
+/* bm_charpoly_tilt_full with its scalar inputs as the fields of *a */
+int bm_charpoly_tilt_full_s(const bm_real pf[BM_NPF], const bm_charpoly_tilt_full_args *a, bm_real coeffs[BM_N_CHARPOLY_TILT_FULL_COEFFS])
+{
+    if ((a == NULL)) {
+        clear_charpoly_tilt_full(coeffs);
+        return BM_ERR_NULL;
+    }
+    return bm_charpoly_tilt_full(pf, a->h, a->eta, a->kp, a->kd, a->k, a->knut, a->tau1, a->tau2, a->ktp, a->ktd, coeffs);
 }

@@ -12,61 +12,35 @@ static void clear_disturbance_polynomials(bm_real *den, bm_real *num)
 {
     if (den != NULL) {
         size_t i;
-        for (i = 0U; i < (size_t)9; ++i) {
+        for (i = 0U; i < (size_t)BM_N_DISTURBANCE_POLYNOMIALS_DEN; ++i) {
             den[i] = BM_R(0.0);
         }
     }
     if (num != NULL) {
         size_t i;
-        for (i = 0U; i < (size_t)81; ++i) {
+        for (i = 0U; i < (size_t)BM_N_DISTURBANCE_POLYNOMIALS_NUM; ++i) {
             num[i] = BM_R(0.0);
         }
     }
 }
 
-int bm_disturbance_polynomials(const bm_real p[BM_NP], bm_real h, bm_real eta, bm_real kp, bm_real kd, bm_real k, bm_real knut, bm_real tau1, bm_real tau2, bm_real den[9], bm_real num[81])
+/* the checks in table order (finiteness first): the code of a call the pre-test refused */
+static int bm_disturbance_polynomials_first_error(const bm_real p[BM_NP], bm_real h, bm_real eta, bm_real kp, bm_real kd, bm_real k, bm_real knut, bm_real tau1, bm_real tau2)
 {
-    size_t i;
-    if ((p == NULL) || (den == NULL) || (num == NULL)) {
-        clear_disturbance_polynomials(den, num);
-        return BM_ERR_NULL;
-    }
-    for (i = 0U; i < (size_t)BM_NP; ++i) {
-        if (isfinite(p[i]) == 0) {
-            clear_disturbance_polynomials(den, num);
-            return BM_ERR_NONFINITE;
-        }
-    }
-    if (isfinite(h) == 0) {
-        clear_disturbance_polynomials(den, num);
-        return BM_ERR_NONFINITE;
-    }
-    if (isfinite(eta) == 0) {
-        clear_disturbance_polynomials(den, num);
-        return BM_ERR_NONFINITE;
-    }
-    if (isfinite(kp) == 0) {
-        clear_disturbance_polynomials(den, num);
-        return BM_ERR_NONFINITE;
-    }
-    if (isfinite(kd) == 0) {
-        clear_disturbance_polynomials(den, num);
-        return BM_ERR_NONFINITE;
-    }
-    if (isfinite(k) == 0) {
-        clear_disturbance_polynomials(den, num);
-        return BM_ERR_NONFINITE;
-    }
-    if (isfinite(knut) == 0) {
-        clear_disturbance_polynomials(den, num);
-        return BM_ERR_NONFINITE;
-    }
-    if (isfinite(tau1) == 0) {
-        clear_disturbance_polynomials(den, num);
-        return BM_ERR_NONFINITE;
-    }
-    if (isfinite(tau2) == 0) {
-        clear_disturbance_polynomials(den, num);
+    /* every input finite */
+    if (!((isfinite(p[0]) != 0)
+        && (isfinite(p[1]) != 0)
+        && (isfinite(p[2]) != 0)
+        && (isfinite(p[3]) != 0)
+        && (isfinite(p[4]) != 0)
+        && (isfinite(h) != 0)
+        && (isfinite(eta) != 0)
+        && (isfinite(kp) != 0)
+        && (isfinite(kd) != 0)
+        && (isfinite(k) != 0)
+        && (isfinite(knut) != 0)
+        && (isfinite(tau1) != 0)
+        && (isfinite(tau2) != 0))) {
         return BM_ERR_NONFINITE;
     }
     {
@@ -76,86 +50,94 @@ int bm_disturbance_polynomials(const bm_real p[BM_NP], bm_real h, bm_real eta, b
         const bm_real Ixz = p[3];
         const bm_real omega_0 = p[4];
         /* Ix in [1e-4, 1e8] (inertia units) */
-        if (!((Ix >= BM_I_MIN) && (Ix <= BM_I_MAX))) {
-            clear_disturbance_polynomials(den, num);
-            return BM_ERR_RANGE;
-        }
         /* Iy in [1e-4, 1e8] (inertia units) */
-        if (!((Iy >= BM_I_MIN) && (Iy <= BM_I_MAX))) {
-            clear_disturbance_polynomials(den, num);
-            return BM_ERR_RANGE;
-        }
         /* Iz in [1e-4, 1e8] (inertia units) */
-        if (!((Iz >= BM_I_MIN) && (Iz <= BM_I_MAX))) {
-            clear_disturbance_polynomials(den, num);
-            return BM_ERR_RANGE;
-        }
         /* |Ixz| <= 1e8 (inertia units) */
-        if (!(BM_FABS(Ixz) <= BM_I_MAX)) {
-            clear_disturbance_polynomials(den, num);
-            return BM_ERR_RANGE;
-        }
         /* omega_0 in [1e-7, 1e-2] rad/s */
-        if (!((omega_0 >= BM_OMEGA0_MIN) && (omega_0 <= BM_OMEGA0_MAX))) {
-            clear_disturbance_polynomials(den, num);
+        if (!(((Ix >= BM_I_MIN) && (Ix <= BM_I_MAX))
+            && ((Iy >= BM_I_MIN) && (Iy <= BM_I_MAX))
+            && ((Iz >= BM_I_MIN) && (Iz <= BM_I_MAX))
+            && (BM_FABS(Ixz) <= BM_I_MAX)
+            && ((omega_0 >= BM_OMEGA0_MIN) && (omega_0 <= BM_OMEGA0_MAX)))) {
             return BM_ERR_RANGE;
         }
         const bm_real t3 = (Ixz*Ixz);
         const bm_real t169 = Ix*Iz;
         const bm_real t275 = t169 - t3;
+        const bm_real t294 = -Iz;
         /* inertia (1) positive definite: Ix Iz - Ixz^2 > 0 */
-        if (!(t275 > BM_R(0.0))) {
-            clear_disturbance_polynomials(den, num);
+        /* the triangle inequality of the principal moments (every rigid body does) */
+        if (!((t275 > BM_R(0.0))
+            && ((Iy <= (Ix + Iz)) && (((BM_R(4.0)*t3) + (((Ix + t294)*(Ix + t294)))) <= ((Iy*Iy)))))) {
             return BM_ERR_INERTIA;
         }
+        /* smallest principal moment of (1) >= 1e-4 (inertia units) */
+        /* |h| <= 1e5 (momentum units) */
+        /* |eta| <= 1 rad */
+        /* |kp| <= 1e6 (torque/rad) */
+        /* |kd| <= 1e8 (torque s/rad) */
+        /* |k| <= 1e4 */
+        /* |knut| <= 1e10 (torque s/rad) */
+        /* tau1 = 0 or in [1e-6, 1e6] s */
+        /* tau2 = 0 or in [1e-6, 1e6] s */
+        if (!((((-t3) + (((-BM_I_MIN) + Ix)*((-BM_I_MIN) - t294))) >= BM_R(0.0))
+            && (BM_FABS(h) <= BM_H_MAX)
+            && (BM_FABS(eta) <= BM_ETA_MAX)
+            && (BM_FABS(kp) <= BM_KP_MAX)
+            && (BM_FABS(kd) <= BM_KD_MAX)
+            && (BM_FABS(k) <= BM_K_MAX)
+            && (BM_FABS(knut) <= BM_KNUT_MAX)
+            && ((tau1 >= BM_R(0.0)) && (tau1 <= BM_TAU_MAX) && ((tau1 == BM_R(0.0)) || (tau1 >= BM_TAU_MIN)))
+            && ((tau2 >= BM_R(0.0)) && (tau2 <= BM_TAU_MAX) && ((tau2 == BM_R(0.0)) || (tau2 >= BM_TAU_MIN))))) {
+            return BM_ERR_RANGE;
+        }
+    }
+    return BM_OK;
+}
+
+int bm_disturbance_polynomials(const bm_real p[BM_NP], bm_real h, bm_real eta, bm_real kp, bm_real kd, bm_real k, bm_real knut, bm_real tau1, bm_real tau2, bm_real den[BM_N_DISTURBANCE_POLYNOMIALS_DEN], bm_real num[BM_N_DISTURBANCE_POLYNOMIALS_NUM])
+{
+    if ((p == NULL) || (den == NULL) || (num == NULL)) {
+        clear_disturbance_polynomials(den, num);
+        return BM_ERR_NULL;
+    }
+    {
+        const bm_real Ix = p[0];
+        const bm_real Iy = p[1];
+        const bm_real Iz = p[2];
+        const bm_real Ixz = p[3];
+        const bm_real omega_0 = p[4];
+        /* every input in its range (so finite) and every other input finite:
+           one straight-line test of quiet comparisons; else the first rule broken */
+        if (!((isgreaterequal(Ix, BM_I_MIN) && islessequal(Ix, BM_I_MAX))
+            && (isgreaterequal(Iy, BM_I_MIN) && islessequal(Iy, BM_I_MAX))
+            && (isgreaterequal(Iz, BM_I_MIN) && islessequal(Iz, BM_I_MAX))
+            && islessequal(BM_FABS(Ixz), BM_I_MAX)
+            && (isgreaterequal(omega_0, BM_OMEGA0_MIN) && islessequal(omega_0, BM_OMEGA0_MAX))
+            && islessequal(BM_FABS(h), BM_H_MAX)
+            && islessequal(BM_FABS(eta), BM_ETA_MAX)
+            && islessequal(BM_FABS(kp), BM_KP_MAX)
+            && islessequal(BM_FABS(kd), BM_KD_MAX)
+            && islessequal(BM_FABS(k), BM_K_MAX)
+            && islessequal(BM_FABS(knut), BM_KNUT_MAX)
+            && (isgreaterequal(tau1, BM_R(0.0)) && islessequal(tau1, BM_TAU_MAX) && ((tau1 == BM_R(0.0)) || isgreaterequal(tau1, BM_TAU_MIN)))
+            && (isgreaterequal(tau2, BM_R(0.0)) && islessequal(tau2, BM_TAU_MAX) && ((tau2 == BM_R(0.0)) || isgreaterequal(tau2, BM_TAU_MIN))))) {
+            clear_disturbance_polynomials(den, num);
+            return bm_disturbance_polynomials_first_error(p, h, eta, kp, kd, k, knut, tau1, tau2);
+        }
+        const bm_real t3 = (Ixz*Ixz);
+        const bm_real t169 = Ix*Iz;
+        const bm_real t275 = t169 - t3;
         const bm_real t294 = -Iz;
+        /* inertia (1) positive definite: Ix Iz - Ixz^2 > 0 */
         /* the triangle inequality of the principal moments (every rigid body does) */
-        if (!((Iy <= (Ix + Iz)) && (((BM_R(4.0)*t3) + (((Ix + t294)*(Ix + t294)))) <= ((Iy*Iy))))) {
+        if (!((t275 > BM_R(0.0))
+            && ((Iy <= (Ix + Iz)) && (((BM_R(4.0)*t3) + (((Ix + t294)*(Ix + t294)))) <= ((Iy*Iy)))))) {
             clear_disturbance_polynomials(den, num);
             return BM_ERR_INERTIA;
         }
         /* smallest principal moment of (1) >= 1e-4 (inertia units) */
-        if (!(((-t3) + (((-BM_I_MIN) + Ix)*((-BM_I_MIN) - t294))) >= BM_R(0.0))) {
-            clear_disturbance_polynomials(den, num);
-            return BM_ERR_RANGE;
-        }
-        /* |h| <= 1e5 (momentum units) */
-        if (!(BM_FABS(h) <= BM_H_MAX)) {
-            clear_disturbance_polynomials(den, num);
-            return BM_ERR_RANGE;
-        }
-        /* |eta| <= 1 rad */
-        if (!(BM_FABS(eta) <= BM_ETA_MAX)) {
-            clear_disturbance_polynomials(den, num);
-            return BM_ERR_RANGE;
-        }
-        /* |kp| <= 1e6 (torque/rad) */
-        if (!(BM_FABS(kp) <= BM_KP_MAX)) {
-            clear_disturbance_polynomials(den, num);
-            return BM_ERR_RANGE;
-        }
-        /* |kd| <= 1e8 (torque s/rad) */
-        if (!(BM_FABS(kd) <= BM_KD_MAX)) {
-            clear_disturbance_polynomials(den, num);
-            return BM_ERR_RANGE;
-        }
-        /* |k| <= 1e4 */
-        if (!(BM_FABS(k) <= BM_K_MAX)) {
-            clear_disturbance_polynomials(den, num);
-            return BM_ERR_RANGE;
-        }
-        /* |knut| <= 1e10 (torque s/rad) */
-        if (!(BM_FABS(knut) <= BM_KNUT_MAX)) {
-            clear_disturbance_polynomials(den, num);
-            return BM_ERR_RANGE;
-        }
-        /* tau1 = 0 or in [1e-6, 1e6] s */
-        if (!((tau1 >= BM_R(0.0)) && (tau1 <= BM_TAU_MAX) && ((tau1 == BM_R(0.0)) || (tau1 >= BM_TAU_MIN)))) {
-            clear_disturbance_polynomials(den, num);
-            return BM_ERR_RANGE;
-        }
-        /* tau2 = 0 or in [1e-6, 1e6] s */
-        if (!((tau2 >= BM_R(0.0)) && (tau2 <= BM_TAU_MAX) && ((tau2 == BM_R(0.0)) || (tau2 >= BM_TAU_MIN)))) {
+        if (!((((-t3) + (((-BM_I_MIN) + Ix)*((-BM_I_MIN) - t294))) >= BM_R(0.0)))) {
             clear_disturbance_polynomials(den, num);
             return BM_ERR_RANGE;
         }
@@ -544,17 +526,82 @@ int bm_disturbance_polynomials(const bm_real p[BM_NP], bm_real h, bm_real eta, b
         }
     }
     /* finite inputs, non-finite result: overflow */
-    for (i = 0U; i < (size_t)9; ++i) {
-        if (isfinite(den[i]) == 0) {
-            clear_disturbance_polynomials(den, num);
-            return BM_ERR_OVERFLOW;
-        }
-    }
-    for (i = 0U; i < (size_t)81; ++i) {
-        if (isfinite(num[i]) == 0) {
-            clear_disturbance_polynomials(den, num);
-            return BM_ERR_OVERFLOW;
-        }
+    if (!((isfinite(den[0]) != 0)
+        && (isfinite(den[1]) != 0)
+        && (isfinite(den[2]) != 0)
+        && (isfinite(den[3]) != 0)
+        && (isfinite(den[4]) != 0)
+        && (isfinite(den[5]) != 0)
+        && (isfinite(den[6]) != 0)
+        && (isfinite(den[7]) != 0)
+        && (isfinite(den[8]) != 0)
+        && (isfinite(num[2]) != 0)
+        && (isfinite(num[3]) != 0)
+        && (isfinite(num[4]) != 0)
+        && (isfinite(num[5]) != 0)
+        && (isfinite(num[6]) != 0)
+        && (isfinite(num[7]) != 0)
+        && (isfinite(num[8]) != 0)
+        && (isfinite(num[12]) != 0)
+        && (isfinite(num[13]) != 0)
+        && (isfinite(num[14]) != 0)
+        && (isfinite(num[15]) != 0)
+        && (isfinite(num[16]) != 0)
+        && (isfinite(num[20]) != 0)
+        && (isfinite(num[21]) != 0)
+        && (isfinite(num[22]) != 0)
+        && (isfinite(num[23]) != 0)
+        && (isfinite(num[24]) != 0)
+        && (isfinite(num[25]) != 0)
+        && (isfinite(num[26]) != 0)
+        && (isfinite(num[30]) != 0)
+        && (isfinite(num[31]) != 0)
+        && (isfinite(num[32]) != 0)
+        && (isfinite(num[33]) != 0)
+        && (isfinite(num[34]) != 0)
+        && (isfinite(num[38]) != 0)
+        && (isfinite(num[39]) != 0)
+        && (isfinite(num[40]) != 0)
+        && (isfinite(num[41]) != 0)
+        && (isfinite(num[42]) != 0)
+        && (isfinite(num[43]) != 0)
+        && (isfinite(num[44]) != 0)
+        && (isfinite(num[48]) != 0)
+        && (isfinite(num[49]) != 0)
+        && (isfinite(num[50]) != 0)
+        && (isfinite(num[51]) != 0)
+        && (isfinite(num[52]) != 0)
+        && (isfinite(num[57]) != 0)
+        && (isfinite(num[58]) != 0)
+        && (isfinite(num[59]) != 0)
+        && (isfinite(num[60]) != 0)
+        && (isfinite(num[61]) != 0)
+        && (isfinite(num[62]) != 0)
+        && (isfinite(num[66]) != 0)
+        && (isfinite(num[67]) != 0)
+        && (isfinite(num[68]) != 0)
+        && (isfinite(num[69]) != 0)
+        && (isfinite(num[70]) != 0)
+        && (isfinite(num[71]) != 0)
+        && (isfinite(num[74]) != 0)
+        && (isfinite(num[75]) != 0)
+        && (isfinite(num[76]) != 0)
+        && (isfinite(num[77]) != 0)
+        && (isfinite(num[78]) != 0)
+        && (isfinite(num[79]) != 0)
+        && (isfinite(num[80]) != 0))) {
+        clear_disturbance_polynomials(den, num);
+        return BM_ERR_OVERFLOW;
     }
     return BM_OK;
+}
+
+/* bm_disturbance_polynomials with its scalar inputs as the fields of *a */
+int bm_disturbance_polynomials_s(const bm_real p[BM_NP], const bm_disturbance_polynomials_args *a, bm_real den[BM_N_DISTURBANCE_POLYNOMIALS_DEN], bm_real num[BM_N_DISTURBANCE_POLYNOMIALS_NUM])
+{
+    if ((a == NULL)) {
+        clear_disturbance_polynomials(den, num);
+        return BM_ERR_NULL;
+    }
+    return bm_disturbance_polynomials(p, a->h, a->eta, a->kp, a->kd, a->k, a->knut, a->tau1, a->tau2, den, num);
 }

@@ -12,61 +12,38 @@ static void clear_disturbance_polynomials_full(bm_real *den, bm_real *num)
 {
     if (den != NULL) {
         size_t i;
-        for (i = 0U; i < (size_t)9; ++i) {
+        for (i = 0U; i < (size_t)BM_N_DISTURBANCE_POLYNOMIALS_FULL_DEN; ++i) {
             den[i] = BM_R(0.0);
         }
     }
     if (num != NULL) {
         size_t i;
-        for (i = 0U; i < (size_t)81; ++i) {
+        for (i = 0U; i < (size_t)BM_N_DISTURBANCE_POLYNOMIALS_FULL_NUM; ++i) {
             num[i] = BM_R(0.0);
         }
     }
 }
 
-int bm_disturbance_polynomials_full(const bm_real pf[BM_NPF], bm_real h, bm_real eta, bm_real kp, bm_real kd, bm_real k, bm_real knut, bm_real tau1, bm_real tau2, bm_real den[9], bm_real num[81])
+/* the checks in table order (finiteness first): the code of a call the pre-test refused */
+static int bm_disturbance_polynomials_full_first_error(const bm_real pf[BM_NPF], bm_real h, bm_real eta, bm_real kp, bm_real kd, bm_real k, bm_real knut, bm_real tau1, bm_real tau2)
 {
-    size_t i;
-    if ((pf == NULL) || (den == NULL) || (num == NULL)) {
-        clear_disturbance_polynomials_full(den, num);
-        return BM_ERR_NULL;
-    }
-    for (i = 0U; i < (size_t)BM_NPF; ++i) {
-        if (isfinite(pf[i]) == 0) {
-            clear_disturbance_polynomials_full(den, num);
-            return BM_ERR_NONFINITE;
-        }
-    }
-    if (isfinite(h) == 0) {
-        clear_disturbance_polynomials_full(den, num);
-        return BM_ERR_NONFINITE;
-    }
-    if (isfinite(eta) == 0) {
-        clear_disturbance_polynomials_full(den, num);
-        return BM_ERR_NONFINITE;
-    }
-    if (isfinite(kp) == 0) {
-        clear_disturbance_polynomials_full(den, num);
-        return BM_ERR_NONFINITE;
-    }
-    if (isfinite(kd) == 0) {
-        clear_disturbance_polynomials_full(den, num);
-        return BM_ERR_NONFINITE;
-    }
-    if (isfinite(k) == 0) {
-        clear_disturbance_polynomials_full(den, num);
-        return BM_ERR_NONFINITE;
-    }
-    if (isfinite(knut) == 0) {
-        clear_disturbance_polynomials_full(den, num);
-        return BM_ERR_NONFINITE;
-    }
-    if (isfinite(tau1) == 0) {
-        clear_disturbance_polynomials_full(den, num);
-        return BM_ERR_NONFINITE;
-    }
-    if (isfinite(tau2) == 0) {
-        clear_disturbance_polynomials_full(den, num);
+    /* every input finite */
+    if (!((isfinite(pf[0]) != 0)
+        && (isfinite(pf[1]) != 0)
+        && (isfinite(pf[2]) != 0)
+        && (isfinite(pf[3]) != 0)
+        && (isfinite(pf[4]) != 0)
+        && (isfinite(pf[5]) != 0)
+        && (isfinite(pf[6]) != 0)
+        && (isfinite(pf[7]) != 0)
+        && (isfinite(h) != 0)
+        && (isfinite(eta) != 0)
+        && (isfinite(kp) != 0)
+        && (isfinite(kd) != 0)
+        && (isfinite(k) != 0)
+        && (isfinite(knut) != 0)
+        && (isfinite(tau1) != 0)
+        && (isfinite(tau2) != 0))) {
         return BM_ERR_NONFINITE;
     }
     {
@@ -79,43 +56,21 @@ int bm_disturbance_polynomials_full(const bm_real pf[BM_NPF], bm_real h, bm_real
         const bm_real omega_0 = pf[6];
         const bm_real gg = pf[7];
         /* Ix in [1e-4, 1e8] (inertia units) */
-        if (!((Ix >= BM_I_MIN) && (Ix <= BM_I_MAX))) {
-            clear_disturbance_polynomials_full(den, num);
-            return BM_ERR_RANGE;
-        }
         /* Iy in [1e-4, 1e8] (inertia units) */
-        if (!((Iy >= BM_I_MIN) && (Iy <= BM_I_MAX))) {
-            clear_disturbance_polynomials_full(den, num);
-            return BM_ERR_RANGE;
-        }
         /* Iz in [1e-4, 1e8] (inertia units) */
-        if (!((Iz >= BM_I_MIN) && (Iz <= BM_I_MAX))) {
-            clear_disturbance_polynomials_full(den, num);
-            return BM_ERR_RANGE;
-        }
         /* |Ixz| <= 1e8 (inertia units) */
-        if (!(BM_FABS(Ixz) <= BM_I_MAX)) {
-            clear_disturbance_polynomials_full(den, num);
-            return BM_ERR_RANGE;
-        }
         /* omega_0 in [1e-7, 1e-2] rad/s */
-        if (!((omega_0 >= BM_OMEGA0_MIN) && (omega_0 <= BM_OMEGA0_MAX))) {
-            clear_disturbance_polynomials_full(den, num);
-            return BM_ERR_RANGE;
-        }
         /* |Ixy| <= 1e8 (inertia units) */
-        if (!(BM_FABS(Ixy) <= BM_I_MAX)) {
-            clear_disturbance_polynomials_full(den, num);
-            return BM_ERR_RANGE;
-        }
         /* |Iyz| <= 1e8 (inertia units) */
-        if (!(BM_FABS(Iyz) <= BM_I_MAX)) {
-            clear_disturbance_polynomials_full(den, num);
-            return BM_ERR_RANGE;
-        }
         /* gg in [0, 1] (gravity-gradient scale: 0 the paper's model, 1 physical) */
-        if (!((gg >= BM_R(0.0)) && (gg <= BM_R(1.0)))) {
-            clear_disturbance_polynomials_full(den, num);
+        if (!(((Ix >= BM_I_MIN) && (Ix <= BM_I_MAX))
+            && ((Iy >= BM_I_MIN) && (Iy <= BM_I_MAX))
+            && ((Iz >= BM_I_MIN) && (Iz <= BM_I_MAX))
+            && (BM_FABS(Ixz) <= BM_I_MAX)
+            && ((omega_0 >= BM_OMEGA0_MIN) && (omega_0 <= BM_OMEGA0_MAX))
+            && (BM_FABS(Ixy) <= BM_I_MAX)
+            && (BM_FABS(Iyz) <= BM_I_MAX)
+            && ((gg >= BM_R(0.0)) && (gg <= BM_R(1.0))))) {
             return BM_ERR_RANGE;
         }
         const bm_real t0 = Ixy*Iz;
@@ -134,11 +89,6 @@ int bm_disturbance_polynomials_full(const bm_real pf[BM_NPF], bm_real h, bm_real
         const bm_real t190 = (Ix*Iz) - t189;
         const bm_real t210 = Ix + Iy + Iz;
         const bm_real t211 = -t2;
-        /* full inertia tensor positive definite (trace, principal 2x2 minors, determinant > 0) */
-        if (!((t210 > BM_R(0.0)) && ((t190 + t26 + t9) > BM_R(0.0)) && (((Ixy*t211) + t89) > BM_R(0.0)))) {
-            clear_disturbance_polynomials_full(den, num);
-            return BM_ERR_INERTIA;
-        }
         const bm_real t212 = ((BM_R(1.0)/BM_R(2.0)))*Iy;
         const bm_real t213 = ((BM_R(1.0)/BM_R(2.0)))*Ix;
         const bm_real t214 = ((BM_R(1.0)/BM_R(2.0)))*Iz;
@@ -148,55 +98,110 @@ int bm_disturbance_polynomials_full(const bm_real pf[BM_NPF], bm_real h, bm_real
         const bm_real t218 = t212 - t213 + t214;
         const bm_real t219 = (-(t216*t217)) + t8;
         const bm_real t220 = t189 + t25;
+        /* full inertia tensor positive definite (trace, principal 2x2 minors, determinant > 0) */
         /* the triangle inequality of the principal moments of the full tensor: (tr I / 2) E - I positive semidefinite */
-        if (!(((t212 + t215) >= BM_R(0.0)) && (((t216*t218) + (t217*t218) - t219 - t220) >= BM_R(0.0)) && (((-(Ixy*((Ixy*t217) - t1))) + (Ixz*((-(Ixz*t216)) + t4)) - (t218*t219)) >= BM_R(0.0)))) {
+        if (!(((t210 > BM_R(0.0)) && ((t190 + t26 + t9) > BM_R(0.0)) && (((Ixy*t211) + t89) > BM_R(0.0)))
+            && (((t212 + t215) >= BM_R(0.0)) && (((t216*t218) + (t217*t218) - t219 - t220) >= BM_R(0.0)) && (((-(Ixy*((Ixy*t217) - t1))) + (Ixz*((-(Ixz*t216)) + t4)) - (t218*t219)) >= BM_R(0.0))))) {
+            return BM_ERR_INERTIA;
+        }
+        const bm_real t10 = (-(Ix*t9)) + t7;
+        const bm_real t221 = (-(Ix*Iy)) - (Ix*Iz) - (Iy*Iz) + t220 + t8;
+        /* smallest principal moment of the full tensor >= 1e-4 (inertia units): I - 1e-4 E positive semidefinite */
+        /* |h| <= 1e5 (momentum units) */
+        /* |eta| <= 1 rad */
+        /* |kp| <= 1e6 (torque/rad) */
+        /* |kd| <= 1e8 (torque s/rad) */
+        /* |k| <= 1e4 */
+        /* |knut| <= 1e10 (torque s/rad) */
+        /* tau1 = 0 or in [1e-6, 1e6] s */
+        /* tau2 = 0 or in [1e-6, 1e6] s */
+        if (!(((((-(BM_I_MIN*((-(BM_R(3.0)*BM_I_MIN)) + (BM_R(2.0)*Ix) + (BM_R(2.0)*Iy) + (BM_R(2.0)*Iz)))) - t221) >= BM_R(0.0)) && (((-(BM_I_MIN*((-(BM_I_MIN*((-BM_I_MIN) + t210))) - t221))) + (Ixy*t211) - t10) >= BM_R(0.0)))
+            && (BM_FABS(h) <= BM_H_MAX)
+            && (BM_FABS(eta) <= BM_ETA_MAX)
+            && (BM_FABS(kp) <= BM_KP_MAX)
+            && (BM_FABS(kd) <= BM_KD_MAX)
+            && (BM_FABS(k) <= BM_K_MAX)
+            && (BM_FABS(knut) <= BM_KNUT_MAX)
+            && ((tau1 >= BM_R(0.0)) && (tau1 <= BM_TAU_MAX) && ((tau1 == BM_R(0.0)) || (tau1 >= BM_TAU_MIN)))
+            && ((tau2 >= BM_R(0.0)) && (tau2 <= BM_TAU_MAX) && ((tau2 == BM_R(0.0)) || (tau2 >= BM_TAU_MIN))))) {
+            return BM_ERR_RANGE;
+        }
+    }
+    return BM_OK;
+}
+
+int bm_disturbance_polynomials_full(const bm_real pf[BM_NPF], bm_real h, bm_real eta, bm_real kp, bm_real kd, bm_real k, bm_real knut, bm_real tau1, bm_real tau2, bm_real den[BM_N_DISTURBANCE_POLYNOMIALS_FULL_DEN], bm_real num[BM_N_DISTURBANCE_POLYNOMIALS_FULL_NUM])
+{
+    if ((pf == NULL) || (den == NULL) || (num == NULL)) {
+        clear_disturbance_polynomials_full(den, num);
+        return BM_ERR_NULL;
+    }
+    {
+        const bm_real Ix = pf[0];
+        const bm_real Iy = pf[1];
+        const bm_real Iz = pf[2];
+        const bm_real Ixy = pf[3];
+        const bm_real Ixz = pf[4];
+        const bm_real Iyz = pf[5];
+        const bm_real omega_0 = pf[6];
+        const bm_real gg = pf[7];
+        /* every input in its range (so finite) and every other input finite:
+           one straight-line test of quiet comparisons; else the first rule broken */
+        if (!((isgreaterequal(Ix, BM_I_MIN) && islessequal(Ix, BM_I_MAX))
+            && (isgreaterequal(Iy, BM_I_MIN) && islessequal(Iy, BM_I_MAX))
+            && (isgreaterequal(Iz, BM_I_MIN) && islessequal(Iz, BM_I_MAX))
+            && islessequal(BM_FABS(Ixz), BM_I_MAX)
+            && (isgreaterequal(omega_0, BM_OMEGA0_MIN) && islessequal(omega_0, BM_OMEGA0_MAX))
+            && islessequal(BM_FABS(Ixy), BM_I_MAX)
+            && islessequal(BM_FABS(Iyz), BM_I_MAX)
+            && (isgreaterequal(gg, BM_R(0.0)) && islessequal(gg, BM_R(1.0)))
+            && islessequal(BM_FABS(h), BM_H_MAX)
+            && islessequal(BM_FABS(eta), BM_ETA_MAX)
+            && islessequal(BM_FABS(kp), BM_KP_MAX)
+            && islessequal(BM_FABS(kd), BM_KD_MAX)
+            && islessequal(BM_FABS(k), BM_K_MAX)
+            && islessequal(BM_FABS(knut), BM_KNUT_MAX)
+            && (isgreaterequal(tau1, BM_R(0.0)) && islessequal(tau1, BM_TAU_MAX) && ((tau1 == BM_R(0.0)) || isgreaterequal(tau1, BM_TAU_MIN)))
+            && (isgreaterequal(tau2, BM_R(0.0)) && islessequal(tau2, BM_TAU_MAX) && ((tau2 == BM_R(0.0)) || isgreaterequal(tau2, BM_TAU_MIN))))) {
+            clear_disturbance_polynomials_full(den, num);
+            return bm_disturbance_polynomials_full_first_error(pf, h, eta, kp, kd, k, knut, tau1, tau2);
+        }
+        const bm_real t0 = Ixy*Iz;
+        const bm_real t1 = Ixz*Iyz;
+        const bm_real t2 = t0 + t1;
+        const bm_real t4 = Ixy*Iyz;
+        const bm_real t5 = Ixz*Iy;
+        const bm_real t6 = t4 + t5;
+        const bm_real t7 = Ixz*t6;
+        const bm_real t8 = (Iyz*Iyz);
+        const bm_real t9 = (Iy*Iz) - t8;
+        const bm_real t25 = (Ixy*Ixy);
+        const bm_real t26 = (Ix*Iy) - t25;
+        const bm_real t89 = (Ix*t9) - t7;
+        const bm_real t189 = (Ixz*Ixz);
+        const bm_real t190 = (Ix*Iz) - t189;
+        const bm_real t210 = Ix + Iy + Iz;
+        const bm_real t211 = -t2;
+        const bm_real t212 = ((BM_R(1.0)/BM_R(2.0)))*Iy;
+        const bm_real t213 = ((BM_R(1.0)/BM_R(2.0)))*Ix;
+        const bm_real t214 = ((BM_R(1.0)/BM_R(2.0)))*Iz;
+        const bm_real t215 = t213 + t214;
+        const bm_real t216 = (-t212) + t215;
+        const bm_real t217 = t212 + t213 - t214;
+        const bm_real t218 = t212 - t213 + t214;
+        const bm_real t219 = (-(t216*t217)) + t8;
+        const bm_real t220 = t189 + t25;
+        /* full inertia tensor positive definite (trace, principal 2x2 minors, determinant > 0) */
+        /* the triangle inequality of the principal moments of the full tensor: (tr I / 2) E - I positive semidefinite */
+        if (!(((t210 > BM_R(0.0)) && ((t190 + t26 + t9) > BM_R(0.0)) && (((Ixy*t211) + t89) > BM_R(0.0)))
+            && (((t212 + t215) >= BM_R(0.0)) && (((t216*t218) + (t217*t218) - t219 - t220) >= BM_R(0.0)) && (((-(Ixy*((Ixy*t217) - t1))) + (Ixz*((-(Ixz*t216)) + t4)) - (t218*t219)) >= BM_R(0.0))))) {
             clear_disturbance_polynomials_full(den, num);
             return BM_ERR_INERTIA;
         }
         const bm_real t10 = (-(Ix*t9)) + t7;
         const bm_real t221 = (-(Ix*Iy)) - (Ix*Iz) - (Iy*Iz) + t220 + t8;
         /* smallest principal moment of the full tensor >= 1e-4 (inertia units): I - 1e-4 E positive semidefinite */
-        if (!((((-(BM_I_MIN*((-(BM_R(3.0)*BM_I_MIN)) + (BM_R(2.0)*Ix) + (BM_R(2.0)*Iy) + (BM_R(2.0)*Iz)))) - t221) >= BM_R(0.0)) && (((-(BM_I_MIN*((-(BM_I_MIN*((-BM_I_MIN) + t210))) - t221))) + (Ixy*t211) - t10) >= BM_R(0.0)))) {
-            clear_disturbance_polynomials_full(den, num);
-            return BM_ERR_RANGE;
-        }
-        /* |h| <= 1e5 (momentum units) */
-        if (!(BM_FABS(h) <= BM_H_MAX)) {
-            clear_disturbance_polynomials_full(den, num);
-            return BM_ERR_RANGE;
-        }
-        /* |eta| <= 1 rad */
-        if (!(BM_FABS(eta) <= BM_ETA_MAX)) {
-            clear_disturbance_polynomials_full(den, num);
-            return BM_ERR_RANGE;
-        }
-        /* |kp| <= 1e6 (torque/rad) */
-        if (!(BM_FABS(kp) <= BM_KP_MAX)) {
-            clear_disturbance_polynomials_full(den, num);
-            return BM_ERR_RANGE;
-        }
-        /* |kd| <= 1e8 (torque s/rad) */
-        if (!(BM_FABS(kd) <= BM_KD_MAX)) {
-            clear_disturbance_polynomials_full(den, num);
-            return BM_ERR_RANGE;
-        }
-        /* |k| <= 1e4 */
-        if (!(BM_FABS(k) <= BM_K_MAX)) {
-            clear_disturbance_polynomials_full(den, num);
-            return BM_ERR_RANGE;
-        }
-        /* |knut| <= 1e10 (torque s/rad) */
-        if (!(BM_FABS(knut) <= BM_KNUT_MAX)) {
-            clear_disturbance_polynomials_full(den, num);
-            return BM_ERR_RANGE;
-        }
-        /* tau1 = 0 or in [1e-6, 1e6] s */
-        if (!((tau1 >= BM_R(0.0)) && (tau1 <= BM_TAU_MAX) && ((tau1 == BM_R(0.0)) || (tau1 >= BM_TAU_MIN)))) {
-            clear_disturbance_polynomials_full(den, num);
-            return BM_ERR_RANGE;
-        }
-        /* tau2 = 0 or in [1e-6, 1e6] s */
-        if (!((tau2 >= BM_R(0.0)) && (tau2 <= BM_TAU_MAX) && ((tau2 == BM_R(0.0)) || (tau2 >= BM_TAU_MIN)))) {
+        if (!(((((-(BM_I_MIN*((-(BM_R(3.0)*BM_I_MIN)) + (BM_R(2.0)*Ix) + (BM_R(2.0)*Iy) + (BM_R(2.0)*Iz)))) - t221) >= BM_R(0.0)) && (((-(BM_I_MIN*((-(BM_I_MIN*((-BM_I_MIN) + t210))) - t221))) + (Ixy*t211) - t10) >= BM_R(0.0))))) {
             clear_disturbance_polynomials_full(den, num);
             return BM_ERR_RANGE;
         }
@@ -489,17 +494,87 @@ int bm_disturbance_polynomials_full(const bm_real pf[BM_NPF], bm_real h, bm_real
         }
     }
     /* finite inputs, non-finite result: overflow */
-    for (i = 0U; i < (size_t)9; ++i) {
-        if (isfinite(den[i]) == 0) {
-            clear_disturbance_polynomials_full(den, num);
-            return BM_ERR_OVERFLOW;
-        }
-    }
-    for (i = 0U; i < (size_t)81; ++i) {
-        if (isfinite(num[i]) == 0) {
-            clear_disturbance_polynomials_full(den, num);
-            return BM_ERR_OVERFLOW;
-        }
+    if (!((isfinite(den[0]) != 0)
+        && (isfinite(den[1]) != 0)
+        && (isfinite(den[2]) != 0)
+        && (isfinite(den[3]) != 0)
+        && (isfinite(den[4]) != 0)
+        && (isfinite(den[5]) != 0)
+        && (isfinite(den[6]) != 0)
+        && (isfinite(den[7]) != 0)
+        && (isfinite(den[8]) != 0)
+        && (isfinite(num[2]) != 0)
+        && (isfinite(num[3]) != 0)
+        && (isfinite(num[4]) != 0)
+        && (isfinite(num[5]) != 0)
+        && (isfinite(num[6]) != 0)
+        && (isfinite(num[7]) != 0)
+        && (isfinite(num[8]) != 0)
+        && (isfinite(num[11]) != 0)
+        && (isfinite(num[12]) != 0)
+        && (isfinite(num[13]) != 0)
+        && (isfinite(num[14]) != 0)
+        && (isfinite(num[15]) != 0)
+        && (isfinite(num[16]) != 0)
+        && (isfinite(num[17]) != 0)
+        && (isfinite(num[20]) != 0)
+        && (isfinite(num[21]) != 0)
+        && (isfinite(num[22]) != 0)
+        && (isfinite(num[23]) != 0)
+        && (isfinite(num[24]) != 0)
+        && (isfinite(num[25]) != 0)
+        && (isfinite(num[26]) != 0)
+        && (isfinite(num[30]) != 0)
+        && (isfinite(num[31]) != 0)
+        && (isfinite(num[32]) != 0)
+        && (isfinite(num[33]) != 0)
+        && (isfinite(num[34]) != 0)
+        && (isfinite(num[35]) != 0)
+        && (isfinite(num[38]) != 0)
+        && (isfinite(num[39]) != 0)
+        && (isfinite(num[40]) != 0)
+        && (isfinite(num[41]) != 0)
+        && (isfinite(num[42]) != 0)
+        && (isfinite(num[43]) != 0)
+        && (isfinite(num[44]) != 0)
+        && (isfinite(num[47]) != 0)
+        && (isfinite(num[48]) != 0)
+        && (isfinite(num[49]) != 0)
+        && (isfinite(num[50]) != 0)
+        && (isfinite(num[51]) != 0)
+        && (isfinite(num[52]) != 0)
+        && (isfinite(num[53]) != 0)
+        && (isfinite(num[57]) != 0)
+        && (isfinite(num[58]) != 0)
+        && (isfinite(num[59]) != 0)
+        && (isfinite(num[60]) != 0)
+        && (isfinite(num[61]) != 0)
+        && (isfinite(num[62]) != 0)
+        && (isfinite(num[66]) != 0)
+        && (isfinite(num[67]) != 0)
+        && (isfinite(num[68]) != 0)
+        && (isfinite(num[69]) != 0)
+        && (isfinite(num[70]) != 0)
+        && (isfinite(num[71]) != 0)
+        && (isfinite(num[74]) != 0)
+        && (isfinite(num[75]) != 0)
+        && (isfinite(num[76]) != 0)
+        && (isfinite(num[77]) != 0)
+        && (isfinite(num[78]) != 0)
+        && (isfinite(num[79]) != 0)
+        && (isfinite(num[80]) != 0))) {
+        clear_disturbance_polynomials_full(den, num);
+        return BM_ERR_OVERFLOW;
     }
     return BM_OK;
+}
+
+/* bm_disturbance_polynomials_full with its scalar inputs as the fields of *a */
+int bm_disturbance_polynomials_full_s(const bm_real pf[BM_NPF], const bm_disturbance_polynomials_full_args *a, bm_real den[BM_N_DISTURBANCE_POLYNOMIALS_FULL_DEN], bm_real num[BM_N_DISTURBANCE_POLYNOMIALS_FULL_NUM])
+{
+    if ((a == NULL)) {
+        clear_disturbance_polynomials_full(den, num);
+        return BM_ERR_NULL;
+    }
+    return bm_disturbance_polynomials_full(pf, a->h, a->eta, a->kp, a->kd, a->k, a->knut, a->tau1, a->tau2, den, num);
 }
