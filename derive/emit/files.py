@@ -13,7 +13,8 @@ from pathlib import Path
 
 import sympy as sp
 
-from derive.emit import controller, function_docs, functions, functions_full, functions_tilt
+from derive.emit import (controller, function_docs, functions, functions_full, functions_tilt,
+                         misra)
 from derive.model import validity
 from derive.codegen import c_backend, casadi_backend, cse, render
 from derive.model.symbols import P_NAMES, PF_NAMES, U_NAMES, X_NAMES, Z_NAMES, ZT_NAMES
@@ -35,20 +36,22 @@ def _constants(config=C_CONFIG):
     """``(name, C value, doc)`` of the header's named bounds: the Euler-angle
     singularity and the validity table's ranges (:mod:`derive.model.validity`)."""
     pr = config.printer()
-    out = [(functions.COS_PHI_MIN_NAME, pr.expr(sp.Float(functions.COS_PHI_MIN)),
-            "smallest |cos(phi)| the Euler-angle rates accept")]
-    out += [(c.name, pr.expr(sp.Float(c.value, 17)), f"{c.doc} [{c.unit}]")
+    return [(c.name, pr.expr(sp.Float(c.value, 17)), f"{c.doc} [{c.unit}]")
             for c in validity.CONSTANTS]
-    return out
 
 
-def _write_c(env, out, c_views, ctl, common, extra_c=(), config=C_CONFIG):
+def _write_c(env, out, c_views, ctl, common, extra_c=(), config=C_CONFIG, lengths=()):
     """The header, one source per model function, the controller's source and
-    the library's README under ``out/c``; returns the paths written."""
+    the library's README under ``out/c``; returns the paths written.
+    ``lengths``: the named output lengths (:func:`derive.emit.functions.named_lengths`)."""
     d = config.template_dir
+    extra = list(extra_c) + [ctl.header]
+    public = ([v.name for v in c_views] + [v.variant.name for v in c_views if v.variant]
+              + config.public_functions("\n".join(extra)))
     header = env.get_template(f"{d}/bias_momentum.h.j2").render(
         title="attitude model of a pitch bias-momentum satellite", functions=c_views,
-        sizes=SIZES, extra_declarations=list(extra_c) + [ctl.header],
+        sizes=SIZES + tuple(t for t in lengths if t[0] not in {n for n, _, _ in SIZES}),
+        extra_declarations=extra, public_functions=public,
         constants=_constants(config), cfg=config, **common)
     written = [render.write(out / "c" / config.header, header)]
     tpl = env.get_template(f"{d}/function.c.j2")
@@ -61,6 +64,8 @@ def _write_c(env, out, c_views, ctl, common, extra_c=(), config=C_CONFIG):
         f"{d}/README.md.j2").render(
         functions=c_views, errors=config.errors(), ctl=ctl.view, cfg=config,
         prewarp_max=f"{controller.PREWARP_MAX:g}",
+        prewarp_min=f"{validity.constant('BM_CTRL_PREWARP_MIN').value:g}",
+        misra=misra.DEVIATIONS,
         constants=[(c.name, f"{c.value:.10g}", c.unit, c.doc) for c in validity.CONSTANTS],
         rules=validity.table_rows(),
         sources=sorted([f"{v.name}.c" for v in c_views] + [n for n, _ in ctl.sources]),
@@ -76,13 +81,15 @@ def emit(d, out_dir, extra_c=()):
     Emits (3)-(6), (8)-(10), (19), (22), (31), (41) and the flight law (25)-(27), (37)-(38)."""
     out = Path(out_dir)
     env = render.environment()
-    specs = functions.model_functions(d) + functions_full.specs(d) + functions_tilt.specs(d)
+    specs, lengths = functions.named_lengths(functions.model_functions(d)
+                                             + functions_full.specs(d)
+                                             + functions_tilt.specs(d))
     common = dict(command=COMMAND, model_hash=d.model_hash())
     blocks = [cse.spec_block(s) for s in specs]
     c_views = [c_backend.function_view(s, b, C_CONFIG) for s, b in zip(specs, blocks)]
     cas = [casadi_backend.function_view(s, b, CASADI_CONFIG) for s, b in zip(specs, blocks)]
     ctl = controller.render(env, common, C_CONFIG, CASADI_CONFIG)
-    written = _write_c(env, out, c_views, ctl, common, extra_c)
+    written = _write_c(env, out, c_views, ctl, common, extra_c, lengths=lengths)
     py = env.get_template(f"{CASADI_CONFIG.template_dir}/casadi_model.py.j2").render(
         title="CasADi functions of the pitch bias-momentum satellite model.",
         functions=cas, p_names=P_NAMES, x_names=X_NAMES, u_names=U_NAMES, z_names=Z_NAMES,

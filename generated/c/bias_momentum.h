@@ -26,6 +26,12 @@
 
 #include <stddef.h>
 
+/* -ffast-math and -ffinite-math-only let the compiler assume no NaN and no
+ * infinity, which deletes the finiteness checks: refuse such a build. */
+#if defined(__FAST_MATH__) || (defined(__FINITE_MATH_ONLY__) && (__FINITE_MATH_ONLY__ != 0))
+#error "bias_momentum.h: built with -ffast-math or -ffinite-math-only, which removes the NaN and infinity checks; build without them"
+#endif
+
 #ifdef __cplusplus
 extern "C" {
 #endif
@@ -42,6 +48,35 @@ typedef float bm_real;
 #define BM_LOG logf
 #define BM_POW powf
 #define BM_ATAN2 atan2f
+/* link names: a float object never links against a double library */
+#define bm_dynamics bm_dynamics_f
+#define bm_linear_model bm_linear_model_f
+#define bm_transfer_polynomials bm_transfer_polynomials_f
+#define bm_charpoly_pd bm_charpoly_pd_f
+#define bm_charpoly_nutation bm_charpoly_nutation_f
+#define bm_charpoly_combined bm_charpoly_combined_f
+#define bm_disturbance_polynomials bm_disturbance_polynomials_f
+#define bm_dynamics_full bm_dynamics_full_f
+#define bm_linear_model_full bm_linear_model_full_f
+#define bm_charpoly_combined_full bm_charpoly_combined_full_f
+#define bm_disturbance_polynomials_full bm_disturbance_polynomials_full_f
+#define bm_linear_model_tilt bm_linear_model_tilt_f
+#define bm_charpoly_tilt bm_charpoly_tilt_f
+#define bm_linear_model_tilt_full bm_linear_model_tilt_full_f
+#define bm_charpoly_tilt_full bm_charpoly_tilt_full_f
+#define bm_charpoly_pd_s bm_charpoly_pd_s_f
+#define bm_charpoly_nutation_s bm_charpoly_nutation_s_f
+#define bm_charpoly_combined_s bm_charpoly_combined_s_f
+#define bm_disturbance_polynomials_s bm_disturbance_polynomials_s_f
+#define bm_charpoly_combined_full_s bm_charpoly_combined_full_s_f
+#define bm_disturbance_polynomials_full_s bm_disturbance_polynomials_full_s_f
+#define bm_charpoly_tilt_s bm_charpoly_tilt_s_f
+#define bm_charpoly_tilt_full_s bm_charpoly_tilt_full_s_f
+#define bm_ctrl_validate bm_ctrl_validate_f
+#define bm_ctrl_init bm_ctrl_init_f
+#define bm_ctrl_reset bm_ctrl_reset_f
+#define bm_ctrl_step bm_ctrl_step_f
+#define bm_ctrl_step_tilt bm_ctrl_step_tilt_f
 #else
 typedef double bm_real;
 #define BM_R(lit) (lit)
@@ -54,6 +89,35 @@ typedef double bm_real;
 #define BM_LOG log
 #define BM_POW pow
 #define BM_ATAN2 atan2
+/* link names: a double object never links against a float library */
+#define bm_dynamics bm_dynamics_d
+#define bm_linear_model bm_linear_model_d
+#define bm_transfer_polynomials bm_transfer_polynomials_d
+#define bm_charpoly_pd bm_charpoly_pd_d
+#define bm_charpoly_nutation bm_charpoly_nutation_d
+#define bm_charpoly_combined bm_charpoly_combined_d
+#define bm_disturbance_polynomials bm_disturbance_polynomials_d
+#define bm_dynamics_full bm_dynamics_full_d
+#define bm_linear_model_full bm_linear_model_full_d
+#define bm_charpoly_combined_full bm_charpoly_combined_full_d
+#define bm_disturbance_polynomials_full bm_disturbance_polynomials_full_d
+#define bm_linear_model_tilt bm_linear_model_tilt_d
+#define bm_charpoly_tilt bm_charpoly_tilt_d
+#define bm_linear_model_tilt_full bm_linear_model_tilt_full_d
+#define bm_charpoly_tilt_full bm_charpoly_tilt_full_d
+#define bm_charpoly_pd_s bm_charpoly_pd_s_d
+#define bm_charpoly_nutation_s bm_charpoly_nutation_s_d
+#define bm_charpoly_combined_s bm_charpoly_combined_s_d
+#define bm_disturbance_polynomials_s bm_disturbance_polynomials_s_d
+#define bm_charpoly_combined_full_s bm_charpoly_combined_full_s_d
+#define bm_disturbance_polynomials_full_s bm_disturbance_polynomials_full_s_d
+#define bm_charpoly_tilt_s bm_charpoly_tilt_s_d
+#define bm_charpoly_tilt_full_s bm_charpoly_tilt_full_s_d
+#define bm_ctrl_validate bm_ctrl_validate_d
+#define bm_ctrl_init bm_ctrl_init_d
+#define bm_ctrl_reset bm_ctrl_reset_d
+#define bm_ctrl_step bm_ctrl_step_d
+#define bm_ctrl_step_tilt bm_ctrl_step_tilt_d
 #endif
 
 #define BM_NP 5 /* parameters p */
@@ -62,8 +126,21 @@ typedef double bm_real;
 #define BM_NZ 6 /* linear states z */
 #define BM_NPF 8 /* parameters pf of the general model */
 #define BM_NZT 7 /* linear states z_t of the wheel-tilt loop */
+#define BM_NC_DELTA 5 /* length of transfer_polynomials.delta */
+#define BM_NC_A 5 /* length of transfer_polynomials.a */
+#define BM_NC_B 4 /* length of transfer_polynomials.b */
+#define BM_NC_GAMMA 7 /* length of transfer_polynomials.gamma */
+#define BM_NC_PD 7 /* length of charpoly_pd.coeffs */
+#define BM_NC_NUT 9 /* length of charpoly_nutation.coeffs */
+#define BM_NC_COMB 9 /* length of charpoly_combined.coeffs */
+#define BM_N_DISTURBANCE_POLYNOMIALS_DEN 9 /* length of disturbance_polynomials.den */
+#define BM_N_DISTURBANCE_POLYNOMIALS_NUM 81 /* length of disturbance_polynomials.num */
+#define BM_N_DISTURBANCE_POLYNOMIALS_FULL_DEN 9 /* length of disturbance_polynomials_full.den */
+#define BM_N_DISTURBANCE_POLYNOMIALS_FULL_NUM 81 /* length of disturbance_polynomials_full.num */
+#define BM_N_CHARPOLY_TILT_COEFFS 10 /* length of charpoly_tilt.coeffs */
+#define BM_N_CHARPOLY_TILT_FULL_COEFFS 10 /* length of charpoly_tilt_full.coeffs */
 
-#define BM_COS_PHI_MIN BM_R(1e-06) /* smallest |cos(phi)| the Euler-angle rates accept */
+#define BM_COS_PHI_MIN BM_R(1e-06) /* smallest |cos(phi)| the Euler-angle rates (7) accept [-] */
 #define BM_I_MIN BM_R(0.0001) /* smallest principal moment of inertia [inertia] */
 #define BM_I_MAX BM_R(100000000.0) /* largest Ix, Iy, Iz, |Ixz| [inertia] */
 #define BM_OMEGA0_MIN BM_R(1e-07) /* smallest orbit rate (period ~2 years) [rad/s] */
@@ -85,6 +162,7 @@ typedef double bm_real;
 #define BM_DT_MAX BM_R(10000.0) /* longest sample period [s] */
 #define BM_CTRL_PREWARP_MAX BM_R(3.0) /* largest omega_pw dt (95 % of the Nyquist limit pi) [rad] */
 #define BM_ETADOT_MAX_MAX BM_R(10.0) /* largest etadot_max, pivot rate limit [rad/s] */
+#define BM_CTRL_PREWARP_MIN BM_R(1e-06) /* smallest nonzero omega_pw dt (below it prewarping changes nothing) [rad] */
 #define BM_MEAS_MAX BM_R(3.141592653589793) /* largest |theta|, |phi|, |theta_ref| measured [rad] */
 #define BM_DURATION_MAX BM_R(10000000.0) /* longest simulation of the design tools [s] */
 
@@ -146,7 +224,7 @@ int bm_linear_model(const bm_real p[BM_NP], bm_real h, bm_real eta, bm_real A[BM
  * Errors: BM_ERR_NULL, BM_ERR_NONFINITE, BM_ERR_INERTIA, BM_ERR_RANGE, BM_ERR_OVERFLOW.
  * Operations after CSE: 157.
  */
-int bm_transfer_polynomials(const bm_real p[BM_NP], bm_real h, bm_real delta[5], bm_real a[5], bm_real b[4], bm_real gamma[7]);
+int bm_transfer_polynomials(const bm_real p[BM_NP], bm_real h, bm_real delta[BM_NC_DELTA], bm_real a[BM_NC_A], bm_real b[BM_NC_B], bm_real gamma[BM_NC_GAMMA]);
 
 /*
  * bm_charpoly_pd: Closed-loop characteristic polynomial of the PD-plus-roll law (25)-(27) for any
@@ -164,7 +242,22 @@ int bm_transfer_polynomials(const bm_real p[BM_NP], bm_real h, bm_real delta[5],
  * Errors: BM_ERR_NULL, BM_ERR_NONFINITE, BM_ERR_INERTIA, BM_ERR_RANGE, BM_ERR_OVERFLOW.
  * Operations after CSE: 455.
  */
-int bm_charpoly_pd(const bm_real p[BM_NP], bm_real h, bm_real eta, bm_real kp, bm_real kd, bm_real k, bm_real coeffs[7]);
+int bm_charpoly_pd(const bm_real p[BM_NP], bm_real h, bm_real eta, bm_real kp, bm_real kd, bm_real k, bm_real coeffs[BM_NC_PD]);
+
+/* bm_charpoly_pd's scalar inputs, by name */
+typedef struct {
+    bm_real h; /* wheel angular momentum, the rotor's spin momentum relative to the body (sign: spin direction) [torque s] */
+    bm_real eta; /* pivot angle about roll [rad] */
+    bm_real kp; /* proportional gain KP [torque/rad] */
+    bm_real kd; /* derivative gain KD [torque s/rad] */
+    bm_real k; /* roll weight k, (25) [-] */
+} bm_charpoly_pd_args;
+
+/*
+ * bm_charpoly_pd_s: bm_charpoly_pd with its scalar inputs as the fields of *a
+ * (a NULL a: BM_ERR_NULL); the same results and errors.
+ */
+int bm_charpoly_pd_s(const bm_real p[BM_NP], const bm_charpoly_pd_args *a, bm_real coeffs[BM_NC_PD]);
 
 /*
  * bm_charpoly_nutation: Closed-loop characteristic polynomial of the nutation control network (37)-(38) for
@@ -184,7 +277,24 @@ int bm_charpoly_pd(const bm_real p[BM_NP], bm_real h, bm_real eta, bm_real kp, b
  * Errors: BM_ERR_NULL, BM_ERR_NONFINITE, BM_ERR_INERTIA, BM_ERR_RANGE, BM_ERR_OVERFLOW.
  * Operations after CSE: 959.
  */
-int bm_charpoly_nutation(const bm_real p[BM_NP], bm_real h, bm_real eta, bm_real kp, bm_real kd, bm_real knut, bm_real tau1, bm_real tau2, bm_real coeffs[9]);
+int bm_charpoly_nutation(const bm_real p[BM_NP], bm_real h, bm_real eta, bm_real kp, bm_real kd, bm_real knut, bm_real tau1, bm_real tau2, bm_real coeffs[BM_NC_NUT]);
+
+/* bm_charpoly_nutation's scalar inputs, by name */
+typedef struct {
+    bm_real h; /* wheel angular momentum, the rotor's spin momentum relative to the body (sign: spin direction) [torque s] */
+    bm_real eta; /* pivot angle about roll [rad] */
+    bm_real kp; /* proportional gain KP [torque/rad] */
+    bm_real kd; /* derivative gain KD [torque s/rad] */
+    bm_real knut; /* network gain K_nut, (37) [torque s/rad] */
+    bm_real tau1; /* network time constant tau1 [s] */
+    bm_real tau2; /* network time constant tau2 [s] */
+} bm_charpoly_nutation_args;
+
+/*
+ * bm_charpoly_nutation_s: bm_charpoly_nutation with its scalar inputs as the fields of *a
+ * (a NULL a: BM_ERR_NULL); the same results and errors.
+ */
+int bm_charpoly_nutation_s(const bm_real p[BM_NP], const bm_charpoly_nutation_args *a, bm_real coeffs[BM_NC_NUT]);
 
 /*
  * bm_charpoly_combined: Closed-loop characteristic polynomial of the combined law h_dot = (KP + KD s)(theta
@@ -208,7 +318,25 @@ int bm_charpoly_nutation(const bm_real p[BM_NP], bm_real h, bm_real eta, bm_real
  * Errors: BM_ERR_NULL, BM_ERR_NONFINITE, BM_ERR_INERTIA, BM_ERR_RANGE, BM_ERR_OVERFLOW.
  * Operations after CSE: 1644.
  */
-int bm_charpoly_combined(const bm_real p[BM_NP], bm_real h, bm_real eta, bm_real kp, bm_real kd, bm_real k, bm_real knut, bm_real tau1, bm_real tau2, bm_real coeffs[9]);
+int bm_charpoly_combined(const bm_real p[BM_NP], bm_real h, bm_real eta, bm_real kp, bm_real kd, bm_real k, bm_real knut, bm_real tau1, bm_real tau2, bm_real coeffs[BM_NC_COMB]);
+
+/* bm_charpoly_combined's scalar inputs, by name */
+typedef struct {
+    bm_real h; /* wheel angular momentum, the rotor's spin momentum relative to the body (sign: spin direction) [torque s] */
+    bm_real eta; /* pivot angle about roll [rad] */
+    bm_real kp; /* proportional gain KP [torque/rad] */
+    bm_real kd; /* derivative gain KD [torque s/rad] */
+    bm_real k; /* roll weight k, (25) [-] */
+    bm_real knut; /* network gain K_nut, (37) [torque s/rad] */
+    bm_real tau1; /* network time constant tau1 [s] */
+    bm_real tau2; /* network time constant tau2 [s] */
+} bm_charpoly_combined_args;
+
+/*
+ * bm_charpoly_combined_s: bm_charpoly_combined with its scalar inputs as the fields of *a
+ * (a NULL a: BM_ERR_NULL); the same results and errors.
+ */
+int bm_charpoly_combined_s(const bm_real p[BM_NP], const bm_charpoly_combined_args *a, bm_real coeffs[BM_NC_COMB]);
 
 /*
  * bm_disturbance_polynomials: Closed-loop transfer functions from the external torques Tx, Ty, Tz to psi, phi,
@@ -233,7 +361,25 @@ int bm_charpoly_combined(const bm_real p[BM_NP], bm_real h, bm_real eta, bm_real
  * Errors: BM_ERR_NULL, BM_ERR_NONFINITE, BM_ERR_INERTIA, BM_ERR_RANGE, BM_ERR_OVERFLOW.
  * Operations after CSE: 2020.
  */
-int bm_disturbance_polynomials(const bm_real p[BM_NP], bm_real h, bm_real eta, bm_real kp, bm_real kd, bm_real k, bm_real knut, bm_real tau1, bm_real tau2, bm_real den[9], bm_real num[81]);
+int bm_disturbance_polynomials(const bm_real p[BM_NP], bm_real h, bm_real eta, bm_real kp, bm_real kd, bm_real k, bm_real knut, bm_real tau1, bm_real tau2, bm_real den[BM_N_DISTURBANCE_POLYNOMIALS_DEN], bm_real num[BM_N_DISTURBANCE_POLYNOMIALS_NUM]);
+
+/* bm_disturbance_polynomials's scalar inputs, by name */
+typedef struct {
+    bm_real h; /* wheel angular momentum, the rotor's spin momentum relative to the body (sign: spin direction) [torque s] */
+    bm_real eta; /* pivot angle about roll [rad] */
+    bm_real kp; /* proportional gain KP [torque/rad] */
+    bm_real kd; /* derivative gain KD [torque s/rad] */
+    bm_real k; /* roll weight k, (25) [-] */
+    bm_real knut; /* network gain K_nut, (37) [torque s/rad] */
+    bm_real tau1; /* network time constant tau1 [s] */
+    bm_real tau2; /* network time constant tau2 [s] */
+} bm_disturbance_polynomials_args;
+
+/*
+ * bm_disturbance_polynomials_s: bm_disturbance_polynomials with its scalar inputs as the fields of *a
+ * (a NULL a: BM_ERR_NULL); the same results and errors.
+ */
+int bm_disturbance_polynomials_s(const bm_real p[BM_NP], const bm_disturbance_polynomials_args *a, bm_real den[BM_N_DISTURBANCE_POLYNOMIALS_DEN], bm_real num[BM_N_DISTURBANCE_POLYNOMIALS_NUM]);
 
 /*
  * bm_dynamics_full: Nonlinear model x' = f(x, u) of the general spacecraft: full inertia tensor,
@@ -291,7 +437,25 @@ int bm_linear_model_full(const bm_real pf[BM_NPF], bm_real h, bm_real eta, bm_re
  * Errors: BM_ERR_NULL, BM_ERR_NONFINITE, BM_ERR_INERTIA, BM_ERR_RANGE, BM_ERR_OVERFLOW.
  * Operations after CSE: 590.
  */
-int bm_charpoly_combined_full(const bm_real pf[BM_NPF], bm_real h, bm_real eta, bm_real kp, bm_real kd, bm_real k, bm_real knut, bm_real tau1, bm_real tau2, bm_real coeffs[9]);
+int bm_charpoly_combined_full(const bm_real pf[BM_NPF], bm_real h, bm_real eta, bm_real kp, bm_real kd, bm_real k, bm_real knut, bm_real tau1, bm_real tau2, bm_real coeffs[BM_NC_COMB]);
+
+/* bm_charpoly_combined_full's scalar inputs, by name */
+typedef struct {
+    bm_real h; /* wheel angular momentum, the rotor's spin momentum relative to the body (sign: spin direction) [torque s] */
+    bm_real eta; /* pivot angle about roll [rad] */
+    bm_real kp; /* proportional gain KP [torque/rad] */
+    bm_real kd; /* derivative gain KD [torque s/rad] */
+    bm_real k; /* roll weight k, (25) [-] */
+    bm_real knut; /* network gain K_nut, (37) [torque s/rad] */
+    bm_real tau1; /* network time constant tau1 [s] */
+    bm_real tau2; /* network time constant tau2 [s] */
+} bm_charpoly_combined_full_args;
+
+/*
+ * bm_charpoly_combined_full_s: bm_charpoly_combined_full with its scalar inputs as the fields of *a
+ * (a NULL a: BM_ERR_NULL); the same results and errors.
+ */
+int bm_charpoly_combined_full_s(const bm_real pf[BM_NPF], const bm_charpoly_combined_full_args *a, bm_real coeffs[BM_NC_COMB]);
 
 /*
  * bm_disturbance_polynomials_full: Closed-loop transfer functions from the external torques Tx, Ty, Tz (besides the
@@ -315,7 +479,25 @@ int bm_charpoly_combined_full(const bm_real pf[BM_NPF], bm_real h, bm_real eta, 
  * Errors: BM_ERR_NULL, BM_ERR_NONFINITE, BM_ERR_INERTIA, BM_ERR_RANGE, BM_ERR_OVERFLOW.
  * Operations after CSE: 1274.
  */
-int bm_disturbance_polynomials_full(const bm_real pf[BM_NPF], bm_real h, bm_real eta, bm_real kp, bm_real kd, bm_real k, bm_real knut, bm_real tau1, bm_real tau2, bm_real den[9], bm_real num[81]);
+int bm_disturbance_polynomials_full(const bm_real pf[BM_NPF], bm_real h, bm_real eta, bm_real kp, bm_real kd, bm_real k, bm_real knut, bm_real tau1, bm_real tau2, bm_real den[BM_N_DISTURBANCE_POLYNOMIALS_FULL_DEN], bm_real num[BM_N_DISTURBANCE_POLYNOMIALS_FULL_NUM]);
+
+/* bm_disturbance_polynomials_full's scalar inputs, by name */
+typedef struct {
+    bm_real h; /* wheel angular momentum, the rotor's spin momentum relative to the body (sign: spin direction) [torque s] */
+    bm_real eta; /* pivot angle about roll [rad] */
+    bm_real kp; /* proportional gain KP [torque/rad] */
+    bm_real kd; /* derivative gain KD [torque s/rad] */
+    bm_real k; /* roll weight k, (25) [-] */
+    bm_real knut; /* network gain K_nut, (37) [torque s/rad] */
+    bm_real tau1; /* network time constant tau1 [s] */
+    bm_real tau2; /* network time constant tau2 [s] */
+} bm_disturbance_polynomials_full_args;
+
+/*
+ * bm_disturbance_polynomials_full_s: bm_disturbance_polynomials_full with its scalar inputs as the fields of *a
+ * (a NULL a: BM_ERR_NULL); the same results and errors.
+ */
+int bm_disturbance_polynomials_full_s(const bm_real pf[BM_NPF], const bm_disturbance_polynomials_full_args *a, bm_real den[BM_N_DISTURBANCE_POLYNOMIALS_FULL_DEN], bm_real num[BM_N_DISTURBANCE_POLYNOMIALS_FULL_NUM]);
 
 /*
  * bm_linear_model_tilt: Linear model with the tilt deviation as a state (the wheel-tilt loop, beyond the
@@ -362,7 +544,27 @@ int bm_linear_model_tilt(const bm_real p[BM_NP], bm_real h, bm_real eta, bm_real
  * Errors: BM_ERR_NULL, BM_ERR_NONFINITE, BM_ERR_INERTIA, BM_ERR_RANGE, BM_ERR_OVERFLOW.
  * Operations after CSE: 2021.
  */
-int bm_charpoly_tilt(const bm_real p[BM_NP], bm_real h, bm_real eta, bm_real kp, bm_real kd, bm_real k, bm_real knut, bm_real tau1, bm_real tau2, bm_real ktp, bm_real ktd, bm_real coeffs[10]);
+int bm_charpoly_tilt(const bm_real p[BM_NP], bm_real h, bm_real eta, bm_real kp, bm_real kd, bm_real k, bm_real knut, bm_real tau1, bm_real tau2, bm_real ktp, bm_real ktd, bm_real coeffs[BM_N_CHARPOLY_TILT_COEFFS]);
+
+/* bm_charpoly_tilt's scalar inputs, by name */
+typedef struct {
+    bm_real h; /* wheel angular momentum, the rotor's spin momentum relative to the body (sign: spin direction) [torque s] */
+    bm_real eta; /* pivot angle about roll, the reference of delta_eta [rad] */
+    bm_real kp; /* proportional gain KP [torque/rad] */
+    bm_real kd; /* derivative gain KD [torque s/rad] */
+    bm_real k; /* roll weight k, (25) [-] */
+    bm_real knut; /* network gain K_nut, (37) [torque s/rad] */
+    bm_real tau1; /* network time constant tau1 [s] */
+    bm_real tau2; /* network time constant tau2 [s] */
+    bm_real ktp; /* wheel-tilt gain K_tp on roll, eta_dot = K_tp phi + K_td phi' [1/s] */
+    bm_real ktd; /* wheel-tilt gain K_td on the roll rate [-] */
+} bm_charpoly_tilt_args;
+
+/*
+ * bm_charpoly_tilt_s: bm_charpoly_tilt with its scalar inputs as the fields of *a
+ * (a NULL a: BM_ERR_NULL); the same results and errors.
+ */
+int bm_charpoly_tilt_s(const bm_real p[BM_NP], const bm_charpoly_tilt_args *a, bm_real coeffs[BM_N_CHARPOLY_TILT_COEFFS]);
 
 /*
  * bm_linear_model_tilt_full: Linear model with the tilt deviation as a state (the wheel-tilt loop, beyond the
@@ -410,7 +612,27 @@ int bm_linear_model_tilt_full(const bm_real pf[BM_NPF], bm_real h, bm_real eta, 
  * Errors: BM_ERR_NULL, BM_ERR_NONFINITE, BM_ERR_INERTIA, BM_ERR_RANGE, BM_ERR_OVERFLOW.
  * Operations after CSE: 738.
  */
-int bm_charpoly_tilt_full(const bm_real pf[BM_NPF], bm_real h, bm_real eta, bm_real kp, bm_real kd, bm_real k, bm_real knut, bm_real tau1, bm_real tau2, bm_real ktp, bm_real ktd, bm_real coeffs[10]);
+int bm_charpoly_tilt_full(const bm_real pf[BM_NPF], bm_real h, bm_real eta, bm_real kp, bm_real kd, bm_real k, bm_real knut, bm_real tau1, bm_real tau2, bm_real ktp, bm_real ktd, bm_real coeffs[BM_N_CHARPOLY_TILT_FULL_COEFFS]);
+
+/* bm_charpoly_tilt_full's scalar inputs, by name */
+typedef struct {
+    bm_real h; /* wheel angular momentum, the rotor's spin momentum relative to the body (sign: spin direction) [torque s] */
+    bm_real eta; /* pivot angle about roll, the reference of delta_eta [rad] */
+    bm_real kp; /* proportional gain KP [torque/rad] */
+    bm_real kd; /* derivative gain KD [torque s/rad] */
+    bm_real k; /* roll weight k, (25) [-] */
+    bm_real knut; /* network gain K_nut, (37) [torque s/rad] */
+    bm_real tau1; /* network time constant tau1 [s] */
+    bm_real tau2; /* network time constant tau2 [s] */
+    bm_real ktp; /* wheel-tilt gain K_tp on roll, eta_dot = K_tp phi + K_td phi' [1/s] */
+    bm_real ktd; /* wheel-tilt gain K_td on the roll rate [-] */
+} bm_charpoly_tilt_full_args;
+
+/*
+ * bm_charpoly_tilt_full_s: bm_charpoly_tilt_full with its scalar inputs as the fields of *a
+ * (a NULL a: BM_ERR_NULL); the same results and errors.
+ */
+int bm_charpoly_tilt_full_s(const bm_real pf[BM_NPF], const bm_charpoly_tilt_full_args *a, bm_real coeffs[BM_N_CHARPOLY_TILT_FULL_COEFFS]);
 
 /*
  * ---------------------------------------------------------------------------

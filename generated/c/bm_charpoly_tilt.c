@@ -8,67 +8,35 @@
 #include <math.h>
 #include "bias_momentum.h"
 
-static void clear_outputs(bm_real *coeffs)
+static void clear_charpoly_tilt(bm_real *coeffs)
 {
     if (coeffs != NULL) {
         size_t i;
-        for (i = 0U; i < (size_t)(10); ++i) {
+        for (i = 0U; i < (size_t)BM_N_CHARPOLY_TILT_COEFFS; ++i) {
             coeffs[i] = BM_R(0.0);
         }
     }
 }
 
-int bm_charpoly_tilt(const bm_real p[BM_NP], bm_real h, bm_real eta, bm_real kp, bm_real kd, bm_real k, bm_real knut, bm_real tau1, bm_real tau2, bm_real ktp, bm_real ktd, bm_real coeffs[10])
+/* the checks in table order (finiteness first): the code of a call the pre-test refused */
+static int bm_charpoly_tilt_first_error(const bm_real p[BM_NP], bm_real h, bm_real eta, bm_real kp, bm_real kd, bm_real k, bm_real knut, bm_real tau1, bm_real tau2, bm_real ktp, bm_real ktd)
 {
-    size_t i;
-    if ((p == NULL) || (coeffs == NULL)) {
-        clear_outputs(coeffs);
-        return BM_ERR_NULL;
-    }
-    for (i = 0U; i < (size_t)(BM_NP); ++i) {
-        if (isfinite(p[i]) == 0) {
-            clear_outputs(coeffs);
-            return BM_ERR_NONFINITE;
-        }
-    }
-    if (isfinite(h) == 0) {
-        clear_outputs(coeffs);
-        return BM_ERR_NONFINITE;
-    }
-    if (isfinite(eta) == 0) {
-        clear_outputs(coeffs);
-        return BM_ERR_NONFINITE;
-    }
-    if (isfinite(kp) == 0) {
-        clear_outputs(coeffs);
-        return BM_ERR_NONFINITE;
-    }
-    if (isfinite(kd) == 0) {
-        clear_outputs(coeffs);
-        return BM_ERR_NONFINITE;
-    }
-    if (isfinite(k) == 0) {
-        clear_outputs(coeffs);
-        return BM_ERR_NONFINITE;
-    }
-    if (isfinite(knut) == 0) {
-        clear_outputs(coeffs);
-        return BM_ERR_NONFINITE;
-    }
-    if (isfinite(tau1) == 0) {
-        clear_outputs(coeffs);
-        return BM_ERR_NONFINITE;
-    }
-    if (isfinite(tau2) == 0) {
-        clear_outputs(coeffs);
-        return BM_ERR_NONFINITE;
-    }
-    if (isfinite(ktp) == 0) {
-        clear_outputs(coeffs);
-        return BM_ERR_NONFINITE;
-    }
-    if (isfinite(ktd) == 0) {
-        clear_outputs(coeffs);
+    /* every input finite */
+    if (!((isfinite(p[0]) != 0)
+        && (isfinite(p[1]) != 0)
+        && (isfinite(p[2]) != 0)
+        && (isfinite(p[3]) != 0)
+        && (isfinite(p[4]) != 0)
+        && (isfinite(h) != 0)
+        && (isfinite(eta) != 0)
+        && (isfinite(kp) != 0)
+        && (isfinite(kd) != 0)
+        && (isfinite(k) != 0)
+        && (isfinite(knut) != 0)
+        && (isfinite(tau1) != 0)
+        && (isfinite(tau2) != 0)
+        && (isfinite(ktp) != 0)
+        && (isfinite(ktd) != 0))) {
         return BM_ERR_NONFINITE;
     }
     {
@@ -77,97 +45,100 @@ int bm_charpoly_tilt(const bm_real p[BM_NP], bm_real h, bm_real eta, bm_real kp,
         const bm_real Iz = p[2];
         const bm_real Ixz = p[3];
         const bm_real omega_0 = p[4];
+        /* Ix in [1e-4, 1e8] (inertia units) */
+        /* Iy in [1e-4, 1e8] (inertia units) */
+        /* Iz in [1e-4, 1e8] (inertia units) */
+        /* |Ixz| <= 1e8 (inertia units) */
+        /* omega_0 in [1e-7, 1e-2] rad/s */
+        if (!(((Ix >= BM_I_MIN) && (Ix <= BM_I_MAX))
+            && ((Iy >= BM_I_MIN) && (Iy <= BM_I_MAX))
+            && ((Iz >= BM_I_MIN) && (Iz <= BM_I_MAX))
+            && (BM_FABS(Ixz) <= BM_I_MAX)
+            && ((omega_0 >= BM_OMEGA0_MIN) && (omega_0 <= BM_OMEGA0_MAX)))) {
+            return BM_ERR_RANGE;
+        }
         const bm_real t0 = Ix*Iz;
         const bm_real t4 = (Ixz*Ixz);
         const bm_real t538 = -Iz;
-        /* Ix in [1e-4, 1e8] (inertia units) */
-        if (!((Ix >= BM_I_MIN) && (Ix <= BM_I_MAX))) {
-            clear_outputs(coeffs);
-            return BM_ERR_RANGE;
-        }
-        /* Iy in [1e-4, 1e8] (inertia units) */
-        if (!((Iy >= BM_I_MIN) && (Iy <= BM_I_MAX))) {
-            clear_outputs(coeffs);
-            return BM_ERR_RANGE;
-        }
-        /* Iz in [1e-4, 1e8] (inertia units) */
-        if (!((Iz >= BM_I_MIN) && (Iz <= BM_I_MAX))) {
-            clear_outputs(coeffs);
-            return BM_ERR_RANGE;
-        }
-        /* |Ixz| <= 1e8 (inertia units) */
-        if (!(BM_FABS(Ixz) <= BM_I_MAX)) {
-            clear_outputs(coeffs);
-            return BM_ERR_RANGE;
-        }
-        /* omega_0 in [1e-7, 1e-2] rad/s */
-        if (!((omega_0 >= BM_OMEGA0_MIN) && (omega_0 <= BM_OMEGA0_MAX))) {
-            clear_outputs(coeffs);
-            return BM_ERR_RANGE;
-        }
         /* inertia (1) positive definite: Ix Iz - Ixz^2 > 0 */
-        if (!(t0 - t4 > BM_R(0.0))) {
-            clear_outputs(coeffs);
-            return BM_ERR_INERTIA;
-        }
         /* the triangle inequality of the principal moments (every rigid body does) */
-        if (!((Iy <= Ix + Iz) && (BM_R(4.0)*t4 + ((Ix + t538)*(Ix + t538)) <= (Iy*Iy)))) {
-            clear_outputs(coeffs);
+        if (!(((t0 - t4) > BM_R(0.0))
+            && ((Iy <= (Ix + Iz)) && (((BM_R(4.0)*t4) + (((Ix + t538)*(Ix + t538)))) <= ((Iy*Iy)))))) {
             return BM_ERR_INERTIA;
         }
         /* smallest principal moment of (1) >= 1e-4 (inertia units) */
-        if (!(-t4 + (-BM_I_MIN + Ix)*(-BM_I_MIN - t538) >= BM_R(0.0))) {
-            clear_outputs(coeffs);
-            return BM_ERR_RANGE;
-        }
         /* |h| <= 1e5 (momentum units) */
-        if (!(BM_FABS(h) <= BM_H_MAX)) {
-            clear_outputs(coeffs);
-            return BM_ERR_RANGE;
-        }
         /* |eta| <= 1 rad */
-        if (!(BM_FABS(eta) <= BM_ETA_MAX)) {
-            clear_outputs(coeffs);
-            return BM_ERR_RANGE;
-        }
         /* |kp| <= 1e6 (torque/rad) */
-        if (!(BM_FABS(kp) <= BM_KP_MAX)) {
-            clear_outputs(coeffs);
-            return BM_ERR_RANGE;
-        }
         /* |kd| <= 1e8 (torque s/rad) */
-        if (!(BM_FABS(kd) <= BM_KD_MAX)) {
-            clear_outputs(coeffs);
-            return BM_ERR_RANGE;
-        }
         /* |k| <= 1e4 */
-        if (!(BM_FABS(k) <= BM_K_MAX)) {
-            clear_outputs(coeffs);
-            return BM_ERR_RANGE;
-        }
         /* |knut| <= 1e10 (torque s/rad) */
-        if (!(BM_FABS(knut) <= BM_KNUT_MAX)) {
-            clear_outputs(coeffs);
-            return BM_ERR_RANGE;
-        }
         /* tau1 = 0 or in [1e-6, 1e6] s */
-        if (!((tau1 >= BM_R(0.0)) && (tau1 <= BM_TAU_MAX) && ((tau1 == BM_R(0.0)) || (tau1 >= BM_TAU_MIN)))) {
-            clear_outputs(coeffs);
-            return BM_ERR_RANGE;
-        }
         /* tau2 = 0 or in [1e-6, 1e6] s */
-        if (!((tau2 >= BM_R(0.0)) && (tau2 <= BM_TAU_MAX) && ((tau2 == BM_R(0.0)) || (tau2 >= BM_TAU_MIN)))) {
-            clear_outputs(coeffs);
-            return BM_ERR_RANGE;
-        }
         /* |ktp| <= 10 (1/s; wheel-tilt gain on roll) */
-        if (!(BM_FABS(ktp) <= BM_KTP_MAX)) {
-            clear_outputs(coeffs);
+        /* |ktd| <= 1e3 (wheel-tilt gain on the roll rate) */
+        if (!((((-t4) + (((-BM_I_MIN) + Ix)*((-BM_I_MIN) - t538))) >= BM_R(0.0))
+            && (BM_FABS(h) <= BM_H_MAX)
+            && (BM_FABS(eta) <= BM_ETA_MAX)
+            && (BM_FABS(kp) <= BM_KP_MAX)
+            && (BM_FABS(kd) <= BM_KD_MAX)
+            && (BM_FABS(k) <= BM_K_MAX)
+            && (BM_FABS(knut) <= BM_KNUT_MAX)
+            && ((tau1 >= BM_R(0.0)) && (tau1 <= BM_TAU_MAX) && ((tau1 == BM_R(0.0)) || (tau1 >= BM_TAU_MIN)))
+            && ((tau2 >= BM_R(0.0)) && (tau2 <= BM_TAU_MAX) && ((tau2 == BM_R(0.0)) || (tau2 >= BM_TAU_MIN)))
+            && (BM_FABS(ktp) <= BM_KTP_MAX)
+            && (BM_FABS(ktd) <= BM_KTD_MAX))) {
             return BM_ERR_RANGE;
         }
-        /* |ktd| <= 1e3 (wheel-tilt gain on the roll rate) */
-        if (!(BM_FABS(ktd) <= BM_KTD_MAX)) {
-            clear_outputs(coeffs);
+    }
+    return BM_OK;
+}
+
+int bm_charpoly_tilt(const bm_real p[BM_NP], bm_real h, bm_real eta, bm_real kp, bm_real kd, bm_real k, bm_real knut, bm_real tau1, bm_real tau2, bm_real ktp, bm_real ktd, bm_real coeffs[BM_N_CHARPOLY_TILT_COEFFS])
+{
+    if ((p == NULL) || (coeffs == NULL)) {
+        clear_charpoly_tilt(coeffs);
+        return BM_ERR_NULL;
+    }
+    {
+        const bm_real Ix = p[0];
+        const bm_real Iy = p[1];
+        const bm_real Iz = p[2];
+        const bm_real Ixz = p[3];
+        const bm_real omega_0 = p[4];
+        /* every input in its range (so finite) and every other input finite:
+           one straight-line test of quiet comparisons; else the first rule broken */
+        if (!((isgreaterequal(Ix, BM_I_MIN) && islessequal(Ix, BM_I_MAX))
+            && (isgreaterequal(Iy, BM_I_MIN) && islessequal(Iy, BM_I_MAX))
+            && (isgreaterequal(Iz, BM_I_MIN) && islessequal(Iz, BM_I_MAX))
+            && islessequal(BM_FABS(Ixz), BM_I_MAX)
+            && (isgreaterequal(omega_0, BM_OMEGA0_MIN) && islessequal(omega_0, BM_OMEGA0_MAX))
+            && islessequal(BM_FABS(h), BM_H_MAX)
+            && islessequal(BM_FABS(eta), BM_ETA_MAX)
+            && islessequal(BM_FABS(kp), BM_KP_MAX)
+            && islessequal(BM_FABS(kd), BM_KD_MAX)
+            && islessequal(BM_FABS(k), BM_K_MAX)
+            && islessequal(BM_FABS(knut), BM_KNUT_MAX)
+            && (isgreaterequal(tau1, BM_R(0.0)) && islessequal(tau1, BM_TAU_MAX) && ((tau1 == BM_R(0.0)) || isgreaterequal(tau1, BM_TAU_MIN)))
+            && (isgreaterequal(tau2, BM_R(0.0)) && islessequal(tau2, BM_TAU_MAX) && ((tau2 == BM_R(0.0)) || isgreaterequal(tau2, BM_TAU_MIN)))
+            && islessequal(BM_FABS(ktp), BM_KTP_MAX)
+            && islessequal(BM_FABS(ktd), BM_KTD_MAX))) {
+            clear_charpoly_tilt(coeffs);
+            return bm_charpoly_tilt_first_error(p, h, eta, kp, kd, k, knut, tau1, tau2, ktp, ktd);
+        }
+        const bm_real t0 = Ix*Iz;
+        const bm_real t4 = (Ixz*Ixz);
+        const bm_real t538 = -Iz;
+        /* inertia (1) positive definite: Ix Iz - Ixz^2 > 0 */
+        /* the triangle inequality of the principal moments (every rigid body does) */
+        if (!(((t0 - t4) > BM_R(0.0))
+            && ((Iy <= (Ix + Iz)) && (((BM_R(4.0)*t4) + (((Ix + t538)*(Ix + t538)))) <= ((Iy*Iy)))))) {
+            clear_charpoly_tilt(coeffs);
+            return BM_ERR_INERTIA;
+        }
+        /* smallest principal moment of (1) >= 1e-4 (inertia units) */
+        if (!((((-t4) + (((-BM_I_MIN) + Ix)*((-BM_I_MIN) - t538))) >= BM_R(0.0)))) {
+            clear_charpoly_tilt(coeffs);
             return BM_ERR_RANGE;
         }
         {
@@ -708,23 +679,40 @@ int bm_charpoly_tilt(const bm_real p[BM_NP], bm_real h, bm_real eta, bm_real kp,
             const bm_real t536 = t434*t522;
             const bm_real t537 = t536*tau1;
             coeffs[0] = t3 - t7;
-            coeffs[1] = t14*tau2 + t19 + t2 - t6 + t8 - t9;
-            coeffs[2] = -ktd*t126 + ktd*t35 - ktd*t52 + ktd*t72 + t1 + t101*tau2 + t104*tau2 - t107*tau2 - t110*tau2 - t114*tau2 - t116*tau2 - t120*tau2 + t123*tau2 - t126 + t127 + t13*tau2 - t131 + t134*tau2 - t138*tau2 + t14 + t18 + t20 + t23*tau2 + t26 + t3*t39 + t30*tau2 + t35 + t38*tau2 - t43*tau2 - t46*tau2 - t48*tau2 - t5 - t52 + t57*tau2 + t63*tau2 - t66*tau2 - t7*t73 + t72 + t76*tau2 - t79*tau2 + t84 + t87*tau2 + t91*tau2 + t95 + t97*tau2;
-            coeffs[3] = -ktd*t125 + ktd*t140 - ktd*t141 + ktd*t142 - ktd*t153 + ktd*t173 - ktd*t209 - ktd*t227 + ktd*t34 - ktd*t51 + ktd*t71 - ktp*t126 + ktp*t35 - ktp*t52 + ktp*t72 + t100*tau2 + t101 + t103*tau2 + t104 - t106*tau2 - t107 - t109*tau2 - t110 - t113*tau2 - t114 - t115*tau2 - t116 - t119*tau2 - t120 + t122*tau2 + t123 - t125 + t13 - t130 + t133*tau2 + t134 - t137*tau2 - t138 + t139 + t140 - t141 + t142 + t143 + t144 + t148*tau2 + t152*tau2 - t153 + t154 + t155 + t159 - t160 + t163*tau2 + t166 + t168*tau2 + t17 + t173 + t176*tau2 + t178*tau2 - t181*tau2 - t184*tau2 - t187*tau2 - t189*tau2 + t19*t28 - t192*tau2 + t194*tau2 + t195 + t198*tau2 + t199 + t2*t39 + t202*tau2 - t205*tau2 - t209 - t211*tau2 - t214*tau2 - t217 + t219*tau2 + t22*tau2 - t223*tau2 - t227 + t23 + t231*tau2 - t233*tau2 - t235*tau2 + t238*tau2 + t240*tau2 + t243 - t246*tau2 + t247 + t25 + t29*tau2 + t30 + t34 + t37*tau2 + t38 + t39*t8 - t42*tau2 - t43 - t45*tau2 - t46 - t47*tau2 - t48 - t51 + t56*tau2 + t57 - t6*t73 + t62*tau2 + t63 - t65*tau2 - t66 + t71 - t73*t9 + t75*tau2 + t76 - t78*tau2 - t79 + t83 + t86*tau2 + t87 + t90*tau2 + t91 + t94 + t96*tau2 + t97;
-            coeffs[4] = -ktd*t124 + ktd*t172 - ktd*t208 - ktd*t226 + ktd*t267 - ktd*t282 - ktd*t284 + ktd*t296 - ktd*t315 - ktd*t323 - ktd*t329 + ktd*t33 - ktd*t332 - ktd*t50 + ktd*t70 - ktp*t125 + ktp*t140 - ktp*t141 + ktp*t142 - ktp*t153 + ktp*t173 - ktp*t209 - ktp*t227 + ktp*t34 - ktp*t51 + ktp*t71 - t0*t252 + t1*t39 + t100 + t103 - t106 - t109 - t113 - t115 - t119 + t12*t249 + t122 - t124 - t126*t28 + t127*t28 - t129 + t131*t73 + t132*t252 + t133 - t135*t254 - t137 + t147*tau2 + t148 + t151*tau2 + t152 + t158 + t162*tau2 + t163 + t165 + t167*tau2 + t168 + t172 + t175*tau2 + t176 + t177*tau2 + t178 + t18*t28 - t180*tau2 - t181 - t183*tau2 - t184 - t186*tau2 - t187 - t188*tau2 - t189 - t191*tau2 - t192 + t193*tau2 + t194 + t197*tau2 + t198 + t20*t28 + t201*tau2 + t202 - t204*tau2 - t205 - t208 - t210*tau2 - t211 - t213*tau2 - t214 - t216 + t218*tau2 + t219 + t22 + t220*t249 - t222*tau2 - t223 - t226 + t230*tau2 + t231 - t232*tau2 - t233 - t234*tau2 - t235 + t237*tau2 + t238 + t239*tau2 + t24 + t240 + t242 - t245*tau2 - t246 - t249*t253 + t250 - t252*t49 + t252*t64 + t256 - t257 + t258*t3 + t26*t28 + t260*tau2 + t261 + t262 + t265*tau2 + t266 + t267 - t269*tau2 - t270*t7 + t272*tau2 - t274*tau2 + t275 + t276 + t277 + t278 + t28*t84 + t281 - t282 - t283 - t284 + t287*tau2 + t29 + t292*t365 + t292 + t296 + t297 + t299*tau2 + t300 + t301 - t304*tau2 + t306*tau2 - t308*tau2 - t311*tau2 - t315 - t318*tau2 - t320*tau2 - t323 - t325*tau2 - t329 + t33 - t332 + t335*tau2 - t337*tau2 + t339*tau2 + t342*tau2 + t344*tau2 + t346*tau2 + t349*tau2 + t352*tau2 + t353 + t354 + t357 + t360*tau2 - t364*tau2 + t368*tau2 + t37 - t370*tau2 - t373*tau2 + t375*tau2 - t379*tau2 - t381*tau2 + t382 - t385*tau2 + t386 + t389*tau2 + t39*t95 + t392*tau2 - t395*tau2 - t398*tau2 - t400*tau2 - t42 - t45 - t47 - t5*t73 - t50 + t56 + t62 - t65 + t70 + t75 - t78 + t82 + t86 + t90 + t93 + t96;
-            coeffs[5] = ktd*t171 - ktd*t207 - ktd*t225 + ktd*t295 - ktd*t314 - ktd*t322 - ktd*t328 - ktd*t331 + ktd*t405 - ktd*t410 - ktd*t411 - ktd*t412 - ktd*t413 - ktd*t467 - ktd*t475 - ktp*t124 + ktp*t172 - ktp*t208 - ktp*t226 + ktp*t267 - ktp*t282 - ktp*t284 + ktp*t296 - ktp*t315 - ktp*t323 - ktp*t329 + ktp*t33 - ktp*t332 - ktp*t50 + ktp*t70 - t125*t28 + t130*t73 + t139*t28 + t143*t28 + t144*t39 + t147 + t151 - t153*t28 + t154*t28 + t155*t28 + t157 + t159*t28 + t160*t73 + t162 + t164 + t166*t39 + t167 + t17*t28 + t171 + t175 + t177 - t180 - t183 - t186 - t188 - t191 + t193 + t195*t28 + t197 + t199*t28 + t2*t258 + t201 - t204 - t207 - t210 - t213 - t215 + t217*t73 + t218 - t222 - t225 + t230 - t232 - t234 + t237 + t239 + t241 + t243*t28 - t245 + t247*t28 + t25*t28 + t258*t8 + t259*tau2 + t260 + t264*tau2 + t265 - t268*tau2 - t269 - t270*t6 - t270*t9 + t271*tau2 + t272 - t273*tau2 - t274 + t28*t83 + t280 + t286*tau2 + t287 + t291*t365 + t291 + t292*t450 + t295 + t298*tau2 + t299 - t303*tau2 - t304 + t305*tau2 + t306 - t307*tau2 - t308 - t310*tau2 - t311 - t314 - t317*tau2 - t318 - t319*tau2 - t320 - t322 - t324*tau2 - t325 - t328 - t331 + t334*tau2 + t335 - t336*tau2 - t337 + t338*tau2 + t339 + t341*tau2 + t342 + t343*tau2 + t344 + t345*tau2 + t346 + t348*tau2 + t349 + t351*tau2 + t352 + t356 + t359*tau2 + t360 - t363*tau2 - t364 + t365*t404 + t367*tau2 + t368 - t369*tau2 - t370 - t372*tau2 - t373 + t374*tau2 + t375 - t378*tau2 - t379 - t380*tau2 - t381 - t384*tau2 - t385 + t388*tau2 + t389 + t39*t94 + t391*tau2 + t392 - t394*tau2 - t395 - t397*tau2 - t398 - t399*tau2 - t400 + t401 + t402 + t403 + t404 + t405 + t406 + t407 + t408 + t409 - t410 - t411 - t412 - t413 + t415*tau2 + t418*tau2 + t419 + t420 + t423*tau2 + t424 - t427*tau2 - t430*tau2 - t433*tau2 + t436*tau2 + t438*tau2 + t439 + t440 + t441 + t442 + t445*tau2 + t447*tau2 - t449*tau2 + t452*tau2 - t454*tau2 - t456*tau2 - t459*tau2 - t461*tau2 - t463*tau2 - t467 + t469*tau2 + t470 - t472*tau2 - t475 + t477*tau2 + t479*tau2 + t482*tau2 - t484*tau2 - t486*tau2 - t488*tau2;
-            coeffs[6] = Iz*t288*t491 + h*t253*t254*t28 + ktd*t294 - ktd*t313 - ktd*t321 - ktd*t327 - ktd*t330 - ktd*t466 - ktd*t474 + ktd*t494 - ktd*t509 - ktd*t512 - ktd*t521 - ktd*t527 + ktp*t171 - ktp*t207 - ktp*t225 + ktp*t295 - ktp*t314 - ktp*t322 - ktp*t328 - ktp*t331 + ktp*t405 - ktp*t410 - ktp*t411 - ktp*t412 - ktp*t413 - ktp*t467 - ktp*t475 + t1*t258 - t124*t28 + t129*t73 + t158*t28 + t165*t39 + t216*t73 + t24*t28 + t242*t28 + t250*t39 - t251*t383 - t252*t81 - t254*t376 - t256*t28 + t257*t73 + t259 + t261*t28 + t262*t28 + t264 + t266*t39 - t268 - t270*t5 + t271 - t273 + t275*t28 + t276*t28 + t277*t28 + t278*t28 + t279 + t28*t281 + t28*t297 + t28*t300 + t28*t301 + t28*t353 + t28*t354 + t28*t357 + t28*t382 + t28*t386 + t28*t82 + t283*t73 + t286 + t290 + t291*t450 + t294 + t298 - t303 + t305 - t307 - t310 - t313 - t317 - t319 - t321 - t324 - t326*t491 - t327 - t330 + t334 - t336 + t338 + t341 + t343 + t345 + t348 + t351 + t355 + t359 - t363 + t367 - t369 - t372 + t374 - t378 - t380 - t384 + t388 + t39*t93 + t391 - t394 - t397 - t399 + t404*t450 + t414*tau2 + t415 + t417*tau2 + t418 + t422*tau2 + t423 - t426*tau2 - t427 - t429*tau2 - t430 - t432*tau2 - t433 + t435*tau2 + t436 + t437*tau2 + t438 + t444*tau2 + t445 + t446*tau2 + t447 - t448*tau2 - t449 + t451*tau2 + t452 - t453*tau2 - t454 - t455*tau2 - t456 - t458*tau2 - t459 - t460*tau2 - t461 - t462*tau2 - t463 - t466 + t468*tau2 + t469 - t471*tau2 - t472 - t474 + t476*tau2 + t477 + t478*tau2 + t479 + t481*tau2 + t482 - t483*tau2 - t484 - t485*tau2 - t486 - t487*tau2 - t488 + t489 + t490 + t492 + t493 + t496*tau2 + t498*tau2 + t499 + t500 + t502*tau2 - t504*tau2 - t506*tau2 - t508*tau2 - t509 + t510 + t511 - t512 + t514*tau2 - t516*tau2 - t518*tau2 - t521 + t524*tau2 - t527 + t529*tau2 + t531*tau2;
-            coeffs[7] = -ktd*t465 - ktd*t473 - ktd*t520 - ktd*t526 - ktd*t534 - ktd*t535 + ktp*t294 - ktp*t313 - ktp*t321 - ktp*t327 - ktp*t330 - ktp*t466 - ktp*t474 + ktp*t494 - ktp*t509 - ktp*t512 - ktp*t521 - ktp*t527 + t157*t28 + t164*t39 + t215*t73 + t241*t28 + t28*t280 + t28*t356 + t28*t401 + t28*t402 + t28*t403 + t28*t406 + t28*t407 + t28*t408 + t28*t409 + t28*t419 + t28*t420 + t28*t424 + t28*t439 + t28*t440 + t28*t441 + t28*t442 + t28*t470 + t414 + t417 + t422 - t426 - t429 - t432 + t435 + t437 + t444 + t446 - t448 + t451 - t453 - t455 - t458 - t460 - t462 - t465 + t468 - t471 - t473 + t476 + t478 + t481 - t483 - t485 - t487 + t495*tau2 + t496 + t497*tau2 + t498 + t501*tau2 + t502 - t503*tau2 - t504 - t505*tau2 - t506 - t507*tau2 - t508 + t513*tau2 + t514 - t515*tau2 - t516 - t517*tau2 - t518 - t520 + t523*tau2 + t524 - t526 + t528*tau2 + t529 + t530*tau2 + t531 + t532 + t533 - t534 - t535 + t537*tau2;
-            coeffs[8] = -ktd*t519 - ktd*t525 - ktp*t465 - ktp*t473 - ktp*t520 - ktp*t526 - ktp*t534 - ktp*t535 + t279*t28 + t28*t355 + t28*t489 + t28*t490 + t28*t492 + t28*t493 + t28*t499 + t28*t500 + t28*t510 + t28*t511 + t495 + t497 + t501 - t503 - t505 - t507 + t513 - t515 - t517 - t519 + t523 - t525 + t528 + t530 + t536*tau2 + t537;
-            coeffs[9] = -ktp*t519 - ktp*t525 + t28*t532 + t28*t533 + t536;
+            coeffs[1] = (t14*tau2) + t19 + t2 - t6 + t8 - t9;
+            coeffs[2] = (-(ktd*t126)) + (ktd*t35) - (ktd*t52) + (ktd*t72) + t1 + (t101*tau2) + (t104*tau2) - (t107*tau2) - (t110*tau2) - (t114*tau2) - (t116*tau2) - (t120*tau2) + (t123*tau2) - t126 + t127 + (t13*tau2) - t131 + (t134*tau2) - (t138*tau2) + t14 + t18 + t20 + (t23*tau2) + t26 + (t3*t39) + (t30*tau2) + t35 + (t38*tau2) - (t43*tau2) - (t46*tau2) - (t48*tau2) - t5 - t52 + (t57*tau2) + (t63*tau2) - (t66*tau2) - (t7*t73) + t72 + (t76*tau2) - (t79*tau2) + t84 + (t87*tau2) + (t91*tau2) + t95 + (t97*tau2);
+            coeffs[3] = (-(ktd*t125)) + (ktd*t140) - (ktd*t141) + (ktd*t142) - (ktd*t153) + (ktd*t173) - (ktd*t209) - (ktd*t227) + (ktd*t34) - (ktd*t51) + (ktd*t71) - (ktp*t126) + (ktp*t35) - (ktp*t52) + (ktp*t72) + (t100*tau2) + t101 + (t103*tau2) + t104 - (t106*tau2) - t107 - (t109*tau2) - t110 - (t113*tau2) - t114 - (t115*tau2) - t116 - (t119*tau2) - t120 + (t122*tau2) + t123 - t125 + t13 - t130 + (t133*tau2) + t134 - (t137*tau2) - t138 + t139 + t140 - t141 + t142 + t143 + t144 + (t148*tau2) + (t152*tau2) - t153 + t154 + t155 + t159 - t160 + (t163*tau2) + t166 + (t168*tau2) + t17 + t173 + (t176*tau2) + (t178*tau2) - (t181*tau2) - (t184*tau2) - (t187*tau2) - (t189*tau2) + (t19*t28) - (t192*tau2) + (t194*tau2) + t195 + (t198*tau2) + t199 + (t2*t39) + (t202*tau2) - (t205*tau2) - t209 - (t211*tau2) - (t214*tau2) - t217 + (t219*tau2) + (t22*tau2) - (t223*tau2) - t227 + t23 + (t231*tau2) - (t233*tau2) - (t235*tau2) + (t238*tau2) + (t240*tau2) + t243 - (t246*tau2) + t247 + t25 + (t29*tau2) + t30 + t34 + (t37*tau2) + t38 + (t39*t8) - (t42*tau2) - t43 - (t45*tau2) - t46 - (t47*tau2) - t48 - t51 + (t56*tau2) + t57 - (t6*t73) + (t62*tau2) + t63 - (t65*tau2) - t66 + t71 - (t73*t9) + (t75*tau2) + t76 - (t78*tau2) - t79 + t83 + (t86*tau2) + t87 + (t90*tau2) + t91 + t94 + (t96*tau2) + t97;
+            coeffs[4] = (-(ktd*t124)) + (ktd*t172) - (ktd*t208) - (ktd*t226) + (ktd*t267) - (ktd*t282) - (ktd*t284) + (ktd*t296) - (ktd*t315) - (ktd*t323) - (ktd*t329) + (ktd*t33) - (ktd*t332) - (ktd*t50) + (ktd*t70) - (ktp*t125) + (ktp*t140) - (ktp*t141) + (ktp*t142) - (ktp*t153) + (ktp*t173) - (ktp*t209) - (ktp*t227) + (ktp*t34) - (ktp*t51) + (ktp*t71) - (t0*t252) + (t1*t39) + t100 + t103 - t106 - t109 - t113 - t115 - t119 + (t12*t249) + t122 - t124 - (t126*t28) + (t127*t28) - t129 + (t131*t73) + (t132*t252) + t133 - (t135*t254) - t137 + (t147*tau2) + t148 + (t151*tau2) + t152 + t158 + (t162*tau2) + t163 + t165 + (t167*tau2) + t168 + t172 + (t175*tau2) + t176 + (t177*tau2) + t178 + (t18*t28) - (t180*tau2) - t181 - (t183*tau2) - t184 - (t186*tau2) - t187 - (t188*tau2) - t189 - (t191*tau2) - t192 + (t193*tau2) + t194 + (t197*tau2) + t198 + (t20*t28) + (t201*tau2) + t202 - (t204*tau2) - t205 - t208 - (t210*tau2) - t211 - (t213*tau2) - t214 - t216 + (t218*tau2) + t219 + t22 + (t220*t249) - (t222*tau2) - t223 - t226 + (t230*tau2) + t231 - (t232*tau2) - t233 - (t234*tau2) - t235 + (t237*tau2) + t238 + (t239*tau2) + t24 + t240 + t242 - (t245*tau2) - t246 - (t249*t253) + t250 - (t252*t49) + (t252*t64) + t256 - t257 + (t258*t3) + (t26*t28) + (t260*tau2) + t261 + t262 + (t265*tau2) + t266 + t267 - (t269*tau2) - (t270*t7) + (t272*tau2) - (t274*tau2) + t275 + t276 + t277 + t278 + (t28*t84) + t281 - t282 - t283 - t284 + (t287*tau2) + t29 + (t292*t365) + t292 + t296 + t297 + (t299*tau2) + t300 + t301 - (t304*tau2) + (t306*tau2) - (t308*tau2) - (t311*tau2) - t315 - (t318*tau2) - (t320*tau2) - t323 - (t325*tau2) - t329 + t33 - t332 + (t335*tau2) - (t337*tau2) + (t339*tau2) + (t342*tau2) + (t344*tau2) + (t346*tau2) + (t349*tau2) + (t352*tau2) + t353 + t354 + t357 + (t360*tau2) - (t364*tau2) + (t368*tau2) + t37 - (t370*tau2) - (t373*tau2) + (t375*tau2) - (t379*tau2) - (t381*tau2) + t382 - (t385*tau2) + t386 + (t389*tau2) + (t39*t95) + (t392*tau2) - (t395*tau2) - (t398*tau2) - (t400*tau2) - t42 - t45 - t47 - (t5*t73) - t50 + t56 + t62 - t65 + t70 + t75 - t78 + t82 + t86 + t90 + t93 + t96;
+            coeffs[5] = (ktd*t171) - (ktd*t207) - (ktd*t225) + (ktd*t295) - (ktd*t314) - (ktd*t322) - (ktd*t328) - (ktd*t331) + (ktd*t405) - (ktd*t410) - (ktd*t411) - (ktd*t412) - (ktd*t413) - (ktd*t467) - (ktd*t475) - (ktp*t124) + (ktp*t172) - (ktp*t208) - (ktp*t226) + (ktp*t267) - (ktp*t282) - (ktp*t284) + (ktp*t296) - (ktp*t315) - (ktp*t323) - (ktp*t329) + (ktp*t33) - (ktp*t332) - (ktp*t50) + (ktp*t70) - (t125*t28) + (t130*t73) + (t139*t28) + (t143*t28) + (t144*t39) + t147 + t151 - (t153*t28) + (t154*t28) + (t155*t28) + t157 + (t159*t28) + (t160*t73) + t162 + t164 + (t166*t39) + t167 + (t17*t28) + t171 + t175 + t177 - t180 - t183 - t186 - t188 - t191 + t193 + (t195*t28) + t197 + (t199*t28) + (t2*t258) + t201 - t204 - t207 - t210 - t213 - t215 + (t217*t73) + t218 - t222 - t225 + t230 - t232 - t234 + t237 + t239 + t241 + (t243*t28) - t245 + (t247*t28) + (t25*t28) + (t258*t8) + (t259*tau2) + t260 + (t264*tau2) + t265 - (t268*tau2) - t269 - (t270*t6) - (t270*t9) + (t271*tau2) + t272 - (t273*tau2) - t274 + (t28*t83) + t280 + (t286*tau2) + t287 + (t291*t365) + t291 + (t292*t450) + t295 + (t298*tau2) + t299 - (t303*tau2) - t304 + (t305*tau2) + t306 - (t307*tau2) - t308 - (t310*tau2) - t311 - t314 - (t317*tau2) - t318 - (t319*tau2) - t320 - t322 - (t324*tau2) - t325 - t328 - t331 + (t334*tau2) + t335 - (t336*tau2) - t337 + (t338*tau2) + t339 + (t341*tau2) + t342 + (t343*tau2) + t344 + (t345*tau2) + t346 + (t348*tau2) + t349 + (t351*tau2) + t352 + t356 + (t359*tau2) + t360 - (t363*tau2) - t364 + (t365*t404) + (t367*tau2) + t368 - (t369*tau2) - t370 - (t372*tau2) - t373 + (t374*tau2) + t375 - (t378*tau2) - t379 - (t380*tau2) - t381 - (t384*tau2) - t385 + (t388*tau2) + t389 + (t39*t94) + (t391*tau2) + t392 - (t394*tau2) - t395 - (t397*tau2) - t398 - (t399*tau2) - t400 + t401 + t402 + t403 + t404 + t405 + t406 + t407 + t408 + t409 - t410 - t411 - t412 - t413 + (t415*tau2) + (t418*tau2) + t419 + t420 + (t423*tau2) + t424 - (t427*tau2) - (t430*tau2) - (t433*tau2) + (t436*tau2) + (t438*tau2) + t439 + t440 + t441 + t442 + (t445*tau2) + (t447*tau2) - (t449*tau2) + (t452*tau2) - (t454*tau2) - (t456*tau2) - (t459*tau2) - (t461*tau2) - (t463*tau2) - t467 + (t469*tau2) + t470 - (t472*tau2) - t475 + (t477*tau2) + (t479*tau2) + (t482*tau2) - (t484*tau2) - (t486*tau2) - (t488*tau2);
+            coeffs[6] = (Iz*t288*t491) + (h*t253*t254*t28) + (ktd*t294) - (ktd*t313) - (ktd*t321) - (ktd*t327) - (ktd*t330) - (ktd*t466) - (ktd*t474) + (ktd*t494) - (ktd*t509) - (ktd*t512) - (ktd*t521) - (ktd*t527) + (ktp*t171) - (ktp*t207) - (ktp*t225) + (ktp*t295) - (ktp*t314) - (ktp*t322) - (ktp*t328) - (ktp*t331) + (ktp*t405) - (ktp*t410) - (ktp*t411) - (ktp*t412) - (ktp*t413) - (ktp*t467) - (ktp*t475) + (t1*t258) - (t124*t28) + (t129*t73) + (t158*t28) + (t165*t39) + (t216*t73) + (t24*t28) + (t242*t28) + (t250*t39) - (t251*t383) - (t252*t81) - (t254*t376) - (t256*t28) + (t257*t73) + t259 + (t261*t28) + (t262*t28) + t264 + (t266*t39) - t268 - (t270*t5) + t271 - t273 + (t275*t28) + (t276*t28) + (t277*t28) + (t278*t28) + t279 + (t28*t281) + (t28*t297) + (t28*t300) + (t28*t301) + (t28*t353) + (t28*t354) + (t28*t357) + (t28*t382) + (t28*t386) + (t28*t82) + (t283*t73) + t286 + t290 + (t291*t450) + t294 + t298 - t303 + t305 - t307 - t310 - t313 - t317 - t319 - t321 - t324 - (t326*t491) - t327 - t330 + t334 - t336 + t338 + t341 + t343 + t345 + t348 + t351 + t355 + t359 - t363 + t367 - t369 - t372 + t374 - t378 - t380 - t384 + t388 + (t39*t93) + t391 - t394 - t397 - t399 + (t404*t450) + (t414*tau2) + t415 + (t417*tau2) + t418 + (t422*tau2) + t423 - (t426*tau2) - t427 - (t429*tau2) - t430 - (t432*tau2) - t433 + (t435*tau2) + t436 + (t437*tau2) + t438 + (t444*tau2) + t445 + (t446*tau2) + t447 - (t448*tau2) - t449 + (t451*tau2) + t452 - (t453*tau2) - t454 - (t455*tau2) - t456 - (t458*tau2) - t459 - (t460*tau2) - t461 - (t462*tau2) - t463 - t466 + (t468*tau2) + t469 - (t471*tau2) - t472 - t474 + (t476*tau2) + t477 + (t478*tau2) + t479 + (t481*tau2) + t482 - (t483*tau2) - t484 - (t485*tau2) - t486 - (t487*tau2) - t488 + t489 + t490 + t492 + t493 + (t496*tau2) + (t498*tau2) + t499 + t500 + (t502*tau2) - (t504*tau2) - (t506*tau2) - (t508*tau2) - t509 + t510 + t511 - t512 + (t514*tau2) - (t516*tau2) - (t518*tau2) - t521 + (t524*tau2) - t527 + (t529*tau2) + (t531*tau2);
+            coeffs[7] = (-(ktd*t465)) - (ktd*t473) - (ktd*t520) - (ktd*t526) - (ktd*t534) - (ktd*t535) + (ktp*t294) - (ktp*t313) - (ktp*t321) - (ktp*t327) - (ktp*t330) - (ktp*t466) - (ktp*t474) + (ktp*t494) - (ktp*t509) - (ktp*t512) - (ktp*t521) - (ktp*t527) + (t157*t28) + (t164*t39) + (t215*t73) + (t241*t28) + (t28*t280) + (t28*t356) + (t28*t401) + (t28*t402) + (t28*t403) + (t28*t406) + (t28*t407) + (t28*t408) + (t28*t409) + (t28*t419) + (t28*t420) + (t28*t424) + (t28*t439) + (t28*t440) + (t28*t441) + (t28*t442) + (t28*t470) + t414 + t417 + t422 - t426 - t429 - t432 + t435 + t437 + t444 + t446 - t448 + t451 - t453 - t455 - t458 - t460 - t462 - t465 + t468 - t471 - t473 + t476 + t478 + t481 - t483 - t485 - t487 + (t495*tau2) + t496 + (t497*tau2) + t498 + (t501*tau2) + t502 - (t503*tau2) - t504 - (t505*tau2) - t506 - (t507*tau2) - t508 + (t513*tau2) + t514 - (t515*tau2) - t516 - (t517*tau2) - t518 - t520 + (t523*tau2) + t524 - t526 + (t528*tau2) + t529 + (t530*tau2) + t531 + t532 + t533 - t534 - t535 + (t537*tau2);
+            coeffs[8] = (-(ktd*t519)) - (ktd*t525) - (ktp*t465) - (ktp*t473) - (ktp*t520) - (ktp*t526) - (ktp*t534) - (ktp*t535) + (t279*t28) + (t28*t355) + (t28*t489) + (t28*t490) + (t28*t492) + (t28*t493) + (t28*t499) + (t28*t500) + (t28*t510) + (t28*t511) + t495 + t497 + t501 - t503 - t505 - t507 + t513 - t515 - t517 - t519 + t523 - t525 + t528 + t530 + (t536*tau2) + t537;
+            coeffs[9] = (-(ktp*t519)) - (ktp*t525) + (t28*t532) + (t28*t533) + t536;
         }
     }
     /* finite inputs, non-finite result: overflow */
-    for (i = 0U; i < (size_t)(10); ++i) {
-        if (isfinite(coeffs[i]) == 0) {
-            clear_outputs(coeffs);
-            return BM_ERR_OVERFLOW;
-        }
+    if (!((isfinite(coeffs[0]) != 0)
+        && (isfinite(coeffs[1]) != 0)
+        && (isfinite(coeffs[2]) != 0)
+        && (isfinite(coeffs[3]) != 0)
+        && (isfinite(coeffs[4]) != 0)
+        && (isfinite(coeffs[5]) != 0)
+        && (isfinite(coeffs[6]) != 0)
+        && (isfinite(coeffs[7]) != 0)
+        && (isfinite(coeffs[8]) != 0)
+        && (isfinite(coeffs[9]) != 0))) {
+        clear_charpoly_tilt(coeffs);
+        return BM_ERR_OVERFLOW;
     }
     return BM_OK;
+}
+
+/* bm_charpoly_tilt with its scalar inputs as the fields of *a */
+int bm_charpoly_tilt_s(const bm_real p[BM_NP], const bm_charpoly_tilt_args *a, bm_real coeffs[BM_N_CHARPOLY_TILT_COEFFS])
+{
+    if ((a == NULL)) {
+        clear_charpoly_tilt(coeffs);
+        return BM_ERR_NULL;
+    }
+    return bm_charpoly_tilt(p, a->h, a->eta, a->kp, a->kd, a->k, a->knut, a->tau1, a->tau2, a->ktp, a->ktd, coeffs);
 }

@@ -8,67 +8,38 @@
 #include <math.h>
 #include "bias_momentum.h"
 
-static void clear_outputs(bm_real *coeffs)
+static void clear_charpoly_tilt_full(bm_real *coeffs)
 {
     if (coeffs != NULL) {
         size_t i;
-        for (i = 0U; i < (size_t)(10); ++i) {
+        for (i = 0U; i < (size_t)BM_N_CHARPOLY_TILT_FULL_COEFFS; ++i) {
             coeffs[i] = BM_R(0.0);
         }
     }
 }
 
-int bm_charpoly_tilt_full(const bm_real pf[BM_NPF], bm_real h, bm_real eta, bm_real kp, bm_real kd, bm_real k, bm_real knut, bm_real tau1, bm_real tau2, bm_real ktp, bm_real ktd, bm_real coeffs[10])
+/* the checks in table order (finiteness first): the code of a call the pre-test refused */
+static int bm_charpoly_tilt_full_first_error(const bm_real pf[BM_NPF], bm_real h, bm_real eta, bm_real kp, bm_real kd, bm_real k, bm_real knut, bm_real tau1, bm_real tau2, bm_real ktp, bm_real ktd)
 {
-    size_t i;
-    if ((pf == NULL) || (coeffs == NULL)) {
-        clear_outputs(coeffs);
-        return BM_ERR_NULL;
-    }
-    for (i = 0U; i < (size_t)(BM_NPF); ++i) {
-        if (isfinite(pf[i]) == 0) {
-            clear_outputs(coeffs);
-            return BM_ERR_NONFINITE;
-        }
-    }
-    if (isfinite(h) == 0) {
-        clear_outputs(coeffs);
-        return BM_ERR_NONFINITE;
-    }
-    if (isfinite(eta) == 0) {
-        clear_outputs(coeffs);
-        return BM_ERR_NONFINITE;
-    }
-    if (isfinite(kp) == 0) {
-        clear_outputs(coeffs);
-        return BM_ERR_NONFINITE;
-    }
-    if (isfinite(kd) == 0) {
-        clear_outputs(coeffs);
-        return BM_ERR_NONFINITE;
-    }
-    if (isfinite(k) == 0) {
-        clear_outputs(coeffs);
-        return BM_ERR_NONFINITE;
-    }
-    if (isfinite(knut) == 0) {
-        clear_outputs(coeffs);
-        return BM_ERR_NONFINITE;
-    }
-    if (isfinite(tau1) == 0) {
-        clear_outputs(coeffs);
-        return BM_ERR_NONFINITE;
-    }
-    if (isfinite(tau2) == 0) {
-        clear_outputs(coeffs);
-        return BM_ERR_NONFINITE;
-    }
-    if (isfinite(ktp) == 0) {
-        clear_outputs(coeffs);
-        return BM_ERR_NONFINITE;
-    }
-    if (isfinite(ktd) == 0) {
-        clear_outputs(coeffs);
+    /* every input finite */
+    if (!((isfinite(pf[0]) != 0)
+        && (isfinite(pf[1]) != 0)
+        && (isfinite(pf[2]) != 0)
+        && (isfinite(pf[3]) != 0)
+        && (isfinite(pf[4]) != 0)
+        && (isfinite(pf[5]) != 0)
+        && (isfinite(pf[6]) != 0)
+        && (isfinite(pf[7]) != 0)
+        && (isfinite(h) != 0)
+        && (isfinite(eta) != 0)
+        && (isfinite(kp) != 0)
+        && (isfinite(kd) != 0)
+        && (isfinite(k) != 0)
+        && (isfinite(knut) != 0)
+        && (isfinite(tau1) != 0)
+        && (isfinite(tau2) != 0)
+        && (isfinite(ktp) != 0)
+        && (isfinite(ktd) != 0))) {
         return BM_ERR_NONFINITE;
     }
     {
@@ -80,15 +51,33 @@ int bm_charpoly_tilt_full(const bm_real pf[BM_NPF], bm_real h, bm_real eta, bm_r
         const bm_real Iyz = pf[5];
         const bm_real omega_0 = pf[6];
         const bm_real gg = pf[7];
+        /* Ix in [1e-4, 1e8] (inertia units) */
+        /* Iy in [1e-4, 1e8] (inertia units) */
+        /* Iz in [1e-4, 1e8] (inertia units) */
+        /* |Ixz| <= 1e8 (inertia units) */
+        /* omega_0 in [1e-7, 1e-2] rad/s */
+        /* |Ixy| <= 1e8 (inertia units) */
+        /* |Iyz| <= 1e8 (inertia units) */
+        /* gg in [0, 1] (gravity-gradient scale: 0 the paper's model, 1 physical) */
+        if (!(((Ix >= BM_I_MIN) && (Ix <= BM_I_MAX))
+            && ((Iy >= BM_I_MIN) && (Iy <= BM_I_MAX))
+            && ((Iz >= BM_I_MIN) && (Iz <= BM_I_MAX))
+            && (BM_FABS(Ixz) <= BM_I_MAX)
+            && ((omega_0 >= BM_OMEGA0_MIN) && (omega_0 <= BM_OMEGA0_MAX))
+            && (BM_FABS(Ixy) <= BM_I_MAX)
+            && (BM_FABS(Iyz) <= BM_I_MAX)
+            && ((gg >= BM_R(0.0)) && (gg <= BM_R(1.0))))) {
+            return BM_ERR_RANGE;
+        }
         const bm_real t0 = Ixy*Iyz;
-        const bm_real t1 = Ixz*Iy + t0;
+        const bm_real t1 = (Ixz*Iy) + t0;
         const bm_real t2 = Ixz*t1;
         const bm_real t3 = (Iyz*Iyz);
-        const bm_real t4 = Iy*Iz - t3;
+        const bm_real t4 = (Iy*Iz) - t3;
         const bm_real t5 = Ixy*Iz;
         const bm_real t6 = Ixz*Iyz;
-        const bm_real t7 = -t5 - t6;
-        const bm_real t8 = Ix*t4 + Ixy*t7 - t2;
+        const bm_real t7 = (-t5) - t6;
+        const bm_real t8 = (Ix*t4) + (Ixy*t7) - t2;
         const bm_real t11 = Ix*Iy;
         const bm_real t12 = (Ixy*Ixy);
         const bm_real t143 = Ix + Iy + Iz;
@@ -97,115 +86,117 @@ int bm_charpoly_tilt_full(const bm_real pf[BM_NPF], bm_real h, bm_real eta, bm_r
         const bm_real t146 = ((BM_R(1.0)/BM_R(2.0)))*Ix;
         const bm_real t147 = ((BM_R(1.0)/BM_R(2.0)))*Iz;
         const bm_real t148 = t146 + t147;
-        const bm_real t149 = -t145 + t148;
+        const bm_real t149 = (-t145) + t148;
         const bm_real t150 = t145 + t146 - t147;
         const bm_real t151 = t145 - t146 + t147;
-        const bm_real t152 = -t149*t150 + t3;
+        const bm_real t152 = (-(t149*t150)) + t3;
         const bm_real t153 = t12 + t144;
-        const bm_real t154 = -Ix*Iy - Ix*Iz - Iy*Iz + t153 + t3;
-        /* Ix in [1e-4, 1e8] (inertia units) */
-        if (!((Ix >= BM_I_MIN) && (Ix <= BM_I_MAX))) {
-            clear_outputs(coeffs);
-            return BM_ERR_RANGE;
-        }
-        /* Iy in [1e-4, 1e8] (inertia units) */
-        if (!((Iy >= BM_I_MIN) && (Iy <= BM_I_MAX))) {
-            clear_outputs(coeffs);
-            return BM_ERR_RANGE;
-        }
-        /* Iz in [1e-4, 1e8] (inertia units) */
-        if (!((Iz >= BM_I_MIN) && (Iz <= BM_I_MAX))) {
-            clear_outputs(coeffs);
-            return BM_ERR_RANGE;
-        }
-        /* |Ixz| <= 1e8 (inertia units) */
-        if (!(BM_FABS(Ixz) <= BM_I_MAX)) {
-            clear_outputs(coeffs);
-            return BM_ERR_RANGE;
-        }
-        /* omega_0 in [1e-7, 1e-2] rad/s */
-        if (!((omega_0 >= BM_OMEGA0_MIN) && (omega_0 <= BM_OMEGA0_MAX))) {
-            clear_outputs(coeffs);
-            return BM_ERR_RANGE;
-        }
-        /* |Ixy| <= 1e8 (inertia units) */
-        if (!(BM_FABS(Ixy) <= BM_I_MAX)) {
-            clear_outputs(coeffs);
-            return BM_ERR_RANGE;
-        }
-        /* |Iyz| <= 1e8 (inertia units) */
-        if (!(BM_FABS(Iyz) <= BM_I_MAX)) {
-            clear_outputs(coeffs);
-            return BM_ERR_RANGE;
-        }
-        /* gg in [0, 1] (gravity-gradient scale: 0 the paper's model, 1 physical) */
-        if (!((gg >= BM_R(0.0)) && (gg <= BM_R(1.0)))) {
-            clear_outputs(coeffs);
-            return BM_ERR_RANGE;
-        }
         /* full inertia tensor positive definite (trace, principal 2x2 minors, determinant > 0) */
-        if (!((t143 > BM_R(0.0)) && (t8 > BM_R(0.0)) && (Ix*Iz + t11 - t12 - t144 + t4 > BM_R(0.0)))) {
-            clear_outputs(coeffs);
-            return BM_ERR_INERTIA;
-        }
         /* the triangle inequality of the principal moments of the full tensor: (tr I / 2) E - I positive semidefinite */
-        if (!((t145 + t148 >= BM_R(0.0)) && (t149*t151 + t150*t151 - t152 - t153 >= BM_R(0.0)) && (-Ixy*(Ixy*t150 - t6) + Ixz*(-Ixz*t149 + t0) - t151*t152 >= BM_R(0.0)))) {
-            clear_outputs(coeffs);
+        if (!(((t143 > BM_R(0.0)) && (t8 > BM_R(0.0)) && (((Ix*Iz) + t11 - t12 - t144 + t4) > BM_R(0.0)))
+            && (((t145 + t148) >= BM_R(0.0)) && (((t149*t151) + (t150*t151) - t152 - t153) >= BM_R(0.0)) && (((-(Ixy*((Ixy*t150) - t6))) + (Ixz*((-(Ixz*t149)) + t0)) - (t151*t152)) >= BM_R(0.0))))) {
             return BM_ERR_INERTIA;
         }
+        const bm_real t154 = (-(Ix*Iy)) - (Ix*Iz) - (Iy*Iz) + t153 + t3;
         /* smallest principal moment of the full tensor >= 1e-4 (inertia units): I - 1e-4 E positive semidefinite */
-        if (!((-BM_I_MIN*(-BM_R(3.0)*BM_I_MIN + BM_R(2.0)*Ix + BM_R(2.0)*Iy + BM_R(2.0)*Iz) - t154 >= BM_R(0.0)) && (-BM_I_MIN*(-BM_I_MIN*(-BM_I_MIN + t143) - t154) + Ix*t4 + Ixy*t7 - t2 >= BM_R(0.0)))) {
-            clear_outputs(coeffs);
-            return BM_ERR_RANGE;
-        }
         /* |h| <= 1e5 (momentum units) */
-        if (!(BM_FABS(h) <= BM_H_MAX)) {
-            clear_outputs(coeffs);
-            return BM_ERR_RANGE;
-        }
         /* |eta| <= 1 rad */
-        if (!(BM_FABS(eta) <= BM_ETA_MAX)) {
-            clear_outputs(coeffs);
-            return BM_ERR_RANGE;
-        }
         /* |kp| <= 1e6 (torque/rad) */
-        if (!(BM_FABS(kp) <= BM_KP_MAX)) {
-            clear_outputs(coeffs);
-            return BM_ERR_RANGE;
-        }
         /* |kd| <= 1e8 (torque s/rad) */
-        if (!(BM_FABS(kd) <= BM_KD_MAX)) {
-            clear_outputs(coeffs);
-            return BM_ERR_RANGE;
-        }
         /* |k| <= 1e4 */
-        if (!(BM_FABS(k) <= BM_K_MAX)) {
-            clear_outputs(coeffs);
-            return BM_ERR_RANGE;
-        }
         /* |knut| <= 1e10 (torque s/rad) */
-        if (!(BM_FABS(knut) <= BM_KNUT_MAX)) {
-            clear_outputs(coeffs);
-            return BM_ERR_RANGE;
-        }
         /* tau1 = 0 or in [1e-6, 1e6] s */
-        if (!((tau1 >= BM_R(0.0)) && (tau1 <= BM_TAU_MAX) && ((tau1 == BM_R(0.0)) || (tau1 >= BM_TAU_MIN)))) {
-            clear_outputs(coeffs);
-            return BM_ERR_RANGE;
-        }
         /* tau2 = 0 or in [1e-6, 1e6] s */
-        if (!((tau2 >= BM_R(0.0)) && (tau2 <= BM_TAU_MAX) && ((tau2 == BM_R(0.0)) || (tau2 >= BM_TAU_MIN)))) {
-            clear_outputs(coeffs);
-            return BM_ERR_RANGE;
-        }
         /* |ktp| <= 10 (1/s; wheel-tilt gain on roll) */
-        if (!(BM_FABS(ktp) <= BM_KTP_MAX)) {
-            clear_outputs(coeffs);
+        /* |ktd| <= 1e3 (wheel-tilt gain on the roll rate) */
+        if (!(((((-(BM_I_MIN*((-(BM_R(3.0)*BM_I_MIN)) + (BM_R(2.0)*Ix) + (BM_R(2.0)*Iy) + (BM_R(2.0)*Iz)))) - t154) >= BM_R(0.0)) && (((-(BM_I_MIN*((-(BM_I_MIN*((-BM_I_MIN) + t143))) - t154))) + (Ix*t4) + (Ixy*t7) - t2) >= BM_R(0.0)))
+            && (BM_FABS(h) <= BM_H_MAX)
+            && (BM_FABS(eta) <= BM_ETA_MAX)
+            && (BM_FABS(kp) <= BM_KP_MAX)
+            && (BM_FABS(kd) <= BM_KD_MAX)
+            && (BM_FABS(k) <= BM_K_MAX)
+            && (BM_FABS(knut) <= BM_KNUT_MAX)
+            && ((tau1 >= BM_R(0.0)) && (tau1 <= BM_TAU_MAX) && ((tau1 == BM_R(0.0)) || (tau1 >= BM_TAU_MIN)))
+            && ((tau2 >= BM_R(0.0)) && (tau2 <= BM_TAU_MAX) && ((tau2 == BM_R(0.0)) || (tau2 >= BM_TAU_MIN)))
+            && (BM_FABS(ktp) <= BM_KTP_MAX)
+            && (BM_FABS(ktd) <= BM_KTD_MAX))) {
             return BM_ERR_RANGE;
         }
-        /* |ktd| <= 1e3 (wheel-tilt gain on the roll rate) */
-        if (!(BM_FABS(ktd) <= BM_KTD_MAX)) {
-            clear_outputs(coeffs);
+    }
+    return BM_OK;
+}
+
+int bm_charpoly_tilt_full(const bm_real pf[BM_NPF], bm_real h, bm_real eta, bm_real kp, bm_real kd, bm_real k, bm_real knut, bm_real tau1, bm_real tau2, bm_real ktp, bm_real ktd, bm_real coeffs[BM_N_CHARPOLY_TILT_FULL_COEFFS])
+{
+    if ((pf == NULL) || (coeffs == NULL)) {
+        clear_charpoly_tilt_full(coeffs);
+        return BM_ERR_NULL;
+    }
+    {
+        const bm_real Ix = pf[0];
+        const bm_real Iy = pf[1];
+        const bm_real Iz = pf[2];
+        const bm_real Ixy = pf[3];
+        const bm_real Ixz = pf[4];
+        const bm_real Iyz = pf[5];
+        const bm_real omega_0 = pf[6];
+        const bm_real gg = pf[7];
+        /* every input in its range (so finite) and every other input finite:
+           one straight-line test of quiet comparisons; else the first rule broken */
+        if (!((isgreaterequal(Ix, BM_I_MIN) && islessequal(Ix, BM_I_MAX))
+            && (isgreaterequal(Iy, BM_I_MIN) && islessequal(Iy, BM_I_MAX))
+            && (isgreaterequal(Iz, BM_I_MIN) && islessequal(Iz, BM_I_MAX))
+            && islessequal(BM_FABS(Ixz), BM_I_MAX)
+            && (isgreaterequal(omega_0, BM_OMEGA0_MIN) && islessequal(omega_0, BM_OMEGA0_MAX))
+            && islessequal(BM_FABS(Ixy), BM_I_MAX)
+            && islessequal(BM_FABS(Iyz), BM_I_MAX)
+            && (isgreaterequal(gg, BM_R(0.0)) && islessequal(gg, BM_R(1.0)))
+            && islessequal(BM_FABS(h), BM_H_MAX)
+            && islessequal(BM_FABS(eta), BM_ETA_MAX)
+            && islessequal(BM_FABS(kp), BM_KP_MAX)
+            && islessequal(BM_FABS(kd), BM_KD_MAX)
+            && islessequal(BM_FABS(k), BM_K_MAX)
+            && islessequal(BM_FABS(knut), BM_KNUT_MAX)
+            && (isgreaterequal(tau1, BM_R(0.0)) && islessequal(tau1, BM_TAU_MAX) && ((tau1 == BM_R(0.0)) || isgreaterequal(tau1, BM_TAU_MIN)))
+            && (isgreaterequal(tau2, BM_R(0.0)) && islessequal(tau2, BM_TAU_MAX) && ((tau2 == BM_R(0.0)) || isgreaterequal(tau2, BM_TAU_MIN)))
+            && islessequal(BM_FABS(ktp), BM_KTP_MAX)
+            && islessequal(BM_FABS(ktd), BM_KTD_MAX))) {
+            clear_charpoly_tilt_full(coeffs);
+            return bm_charpoly_tilt_full_first_error(pf, h, eta, kp, kd, k, knut, tau1, tau2, ktp, ktd);
+        }
+        const bm_real t0 = Ixy*Iyz;
+        const bm_real t1 = (Ixz*Iy) + t0;
+        const bm_real t2 = Ixz*t1;
+        const bm_real t3 = (Iyz*Iyz);
+        const bm_real t4 = (Iy*Iz) - t3;
+        const bm_real t5 = Ixy*Iz;
+        const bm_real t6 = Ixz*Iyz;
+        const bm_real t7 = (-t5) - t6;
+        const bm_real t8 = (Ix*t4) + (Ixy*t7) - t2;
+        const bm_real t11 = Ix*Iy;
+        const bm_real t12 = (Ixy*Ixy);
+        const bm_real t143 = Ix + Iy + Iz;
+        const bm_real t144 = (Ixz*Ixz);
+        const bm_real t145 = ((BM_R(1.0)/BM_R(2.0)))*Iy;
+        const bm_real t146 = ((BM_R(1.0)/BM_R(2.0)))*Ix;
+        const bm_real t147 = ((BM_R(1.0)/BM_R(2.0)))*Iz;
+        const bm_real t148 = t146 + t147;
+        const bm_real t149 = (-t145) + t148;
+        const bm_real t150 = t145 + t146 - t147;
+        const bm_real t151 = t145 - t146 + t147;
+        const bm_real t152 = (-(t149*t150)) + t3;
+        const bm_real t153 = t12 + t144;
+        /* full inertia tensor positive definite (trace, principal 2x2 minors, determinant > 0) */
+        /* the triangle inequality of the principal moments of the full tensor: (tr I / 2) E - I positive semidefinite */
+        if (!(((t143 > BM_R(0.0)) && (t8 > BM_R(0.0)) && (((Ix*Iz) + t11 - t12 - t144 + t4) > BM_R(0.0)))
+            && (((t145 + t148) >= BM_R(0.0)) && (((t149*t151) + (t150*t151) - t152 - t153) >= BM_R(0.0)) && (((-(Ixy*((Ixy*t150) - t6))) + (Ixz*((-(Ixz*t149)) + t0)) - (t151*t152)) >= BM_R(0.0))))) {
+            clear_charpoly_tilt_full(coeffs);
+            return BM_ERR_INERTIA;
+        }
+        const bm_real t154 = (-(Ix*Iy)) - (Ix*Iz) - (Iy*Iz) + t153 + t3;
+        /* smallest principal moment of the full tensor >= 1e-4 (inertia units): I - 1e-4 E positive semidefinite */
+        if (!(((((-(BM_I_MIN*((-(BM_R(3.0)*BM_I_MIN)) + (BM_R(2.0)*Ix) + (BM_R(2.0)*Iy) + (BM_R(2.0)*Iz)))) - t154) >= BM_R(0.0)) && (((-(BM_I_MIN*((-(BM_I_MIN*((-BM_I_MIN) + t143))) - t154))) + (Ix*t4) + (Ixy*t7) - t2) >= BM_R(0.0))))) {
+            clear_charpoly_tilt_full(coeffs);
             return BM_ERR_RANGE;
         }
         {
@@ -213,12 +204,12 @@ int bm_charpoly_tilt_full(const bm_real pf[BM_NPF], bm_real h, bm_real eta, bm_r
             const bm_real t10 = BM_COS(eta);
             const bm_real t13 = t10*t12;
             const bm_real t14 = BM_SIN(eta);
-            const bm_real t15 = t1*t14 + t10*t11 - t13;
+            const bm_real t15 = (t1*t14) + (t10*t11) - t13;
             const bm_real t16 = kd*tau1;
             const bm_real t17 = t16*tau2;
             const bm_real t18 = Ix*t10;
             const bm_real t19 = Ixy*t10;
-            const bm_real t20 = Ixz*t19 + Iyz*t18 - t14*t7;
+            const bm_real t20 = (Ixz*t19) + (Iyz*t18) - (t14*t7);
             const bm_real t21 = k*t16;
             const bm_real t22 = t21*tau2;
             const bm_real t23 = tau1 + tau2;
@@ -228,137 +219,154 @@ int bm_charpoly_tilt_full(const bm_real pf[BM_NPF], bm_real h, bm_real eta, bm_r
             const bm_real t27 = h*t10;
             const bm_real t28 = Ix*omega_0;
             const bm_real t29 = Iz*omega_0;
-            const bm_real t30 = Iy*omega_0 - t27 + t28 - t29;
+            const bm_real t30 = (Iy*omega_0) - t27 + t28 - t29;
             const bm_real t31 = -t30;
             const bm_real t32 = Ixz*t24;
             const bm_real t33 = h*t14;
-            const bm_real t34 = -t32 + t33;
+            const bm_real t34 = (-t32) + t33;
             const bm_real t35 = Iyz*t34;
-            const bm_real t36 = -ktd*t33 + t32 - t33;
+            const bm_real t36 = (-(ktd*t33)) + t32 - t33;
             const bm_real t37 = Iyz*t36;
             const bm_real t38 = t35 + t37;
-            const bm_real t39 = Ixz*t34 + Iz*t30 - t24*t3;
+            const bm_real t39 = (Ixz*t34) + (Iz*t30) - (t24*t3);
             const bm_real t40 = Ixy*t36;
             const bm_real t41 = Iyz*t30;
-            const bm_real t42 = BM_R(2.0)*Iy*Iyz*omega_0 - t40 - t41;
+            const bm_real t42 = (BM_R(2.0)*Iy*Iyz*omega_0) - t40 - t41;
             const bm_real t43 = Ixz*t42;
-            const bm_real t44 = Ix*t38 + Ixy*t39 + t1*t25 - t27*(-ktd*t6 - t26) - t31*t7 - t43;
+            const bm_real t44 = (Ix*t38) + (Ixy*t39) + (t1*t25) - (t27*((-(ktd*t6)) - t26)) - (t31*t7) - t43;
             const bm_real t45 = kd*tau2;
             const bm_real t46 = kp*tau1;
             const bm_real t47 = t46*tau2;
             const bm_real t48 = t16 + t45 + t47;
-            const bm_real t49 = k*t45 + k*t47 + t21;
+            const bm_real t49 = (k*t45) + (k*t47) + t21;
             const bm_real t50 = (omega_0*omega_0);
             const bm_real t51 = BM_R(3.0)*gg;
             const bm_real t52 = t50*t51;
             const bm_real t53 = t2*t52;
             const bm_real t54 = Ixy*t50;
-            const bm_real t55 = -t51*t54 - t54;
+            const bm_real t55 = (-(t51*t54)) - t54;
             const bm_real t56 = t55*t7;
             const bm_real t57 = Iz*t50;
             const bm_real t58 = omega_0*t27;
             const bm_real t59 = t57 + t58;
-            const bm_real t60 = -Iy*t50 + t59;
+            const bm_real t60 = (-(Iy*t50)) + t59;
             const bm_real t61 = t31*t39;
             const bm_real t62 = Ixz*ktp;
-            const bm_real t63 = ktd*t25 + t62;
-            const bm_real t64 = t27*(Ixz*ktd*t34 - Iyz*t63 + Iz*ktd*t30 - ktp*t5);
+            const bm_real t63 = (ktd*t25) + t62;
+            const bm_real t64 = t27*((Ixz*ktd*t34) - (Iyz*t63) + (Iz*ktd*t30) - (ktp*t5));
             const bm_real t65 = t5*t50;
             const bm_real t66 = Ixz*t50;
-            const bm_real t67 = -omega_0*t33 + t66;
+            const bm_real t67 = (-(omega_0*t33)) + t66;
             const bm_real t68 = Iyz*t67;
             const bm_real t69 = Ix*t50;
             const bm_real t70 = t51*t69;
-            const bm_real t71 = BM_R(3.0)*Iy*gg*t50 - t70;
+            const bm_real t71 = (BM_R(3.0)*Iy*gg*t50) - t70;
             const bm_real t72 = Ixy*t71;
-            const bm_real t73 = t24*t35 + t52*t6 - t65 + t68 - t72;
+            const bm_real t73 = (t24*t35) + (t52*t6) - t65 + t68 - t72;
             const bm_real t74 = Iyz*t50;
             const bm_real t75 = ktp*t33;
             const bm_real t76 = t51*t74;
             const bm_real t77 = t74 - t75 + t76;
-            const bm_real t78 = t51*t57 + t59 - t69 - t70;
-            const bm_real t79 = Iy*t71 + Iyz*t77 + Iz*t78 + ktd*t27*t29 + t3*t52 - t34*t36;
+            const bm_real t78 = (t51*t57) + t59 - t69 - t70;
+            const bm_real t79 = (Iy*t71) + (Iyz*t77) + (Iz*t78) + (ktd*t27*t29) + (t3*t52) - (t34*t36);
             const bm_real t80 = ktd*t58;
             const bm_real t81 = Ixy*t77;
-            const bm_real t82 = Ixz*t78 + Ixz*t80 - Iy*t67 + t0*t50 + t30*t36 - t81;
+            const bm_real t82 = (Ixz*t78) + (Ixz*t80) - (Iy*t67) + (t0*t50) + (t30*t36) - t81;
             const bm_real t83 = Ixz*t82;
-            const bm_real t84 = Ix*t79 + Ixy*t73 + BM_R(2.0)*Iyz*omega_0*t42 + t4*t60 - t53 - t56 - t61 - t64 - t83;
+            const bm_real t84 = (Ix*t79) + (Ixy*t73) + (BM_R(2.0)*Iyz*omega_0*t42) + (t4*t60) - t53 - t56 - t61 - t64 - t83;
             const bm_real t85 = (t10*t10);
             const bm_real t86 = h*t85;
             const bm_real t87 = ktd*t86;
-            const bm_real t88 = Ixy*t87 + t14*t42 + t19*t30 + t19*t31;
+            const bm_real t88 = (Ixy*t87) + (t14*t42) + (t19*t30) + (t19*t31);
             const bm_real t89 = t10*t24;
             const bm_real t90 = t10*t30;
-            const bm_real t91 = -Ixz*t90 - t0*t89 - t14*t39 - t18*t34;
+            const bm_real t91 = (-(Ixz*t90)) - (t0*t89) - (t14*t39) - (t18*t34);
             const bm_real t92 = kp*tau2;
             const bm_real t93 = kd + t46 + t92;
-            const bm_real t94 = k*kd + k*t46 + k*t92 + knut;
+            const bm_real t94 = (k*kd) + (k*t46) + (k*t92) + knut;
             const bm_real t95 = t39*t55;
             const bm_real t96 = t43*t52;
-            const bm_real t97 = Iz*h*ktp*omega_0*t10 - t34*t77 - t37*t52;
+            const bm_real t97 = (Iz*h*ktp*omega_0*t10) - (t34*t77) - (t37*t52);
             const bm_real t98 = (omega_0*omega_0*omega_0);
             const bm_real t99 = t34*t67;
             const bm_real t100 = t30*t71;
-            const bm_real t101 = BM_R(6.0)*gg*t3*t98 + t100 - t99;
+            const bm_real t101 = (BM_R(6.0)*gg*t3*t98) + t100 - t99;
             const bm_real t102 = t31*t73;
             const bm_real t103 = ktd*t72;
-            const bm_real t104 = -ktd*t67 + ktp*t25;
-            const bm_real t105 = t27*(BM_R(3.0)*Ixz*Iyz*gg*ktd*t50 - Iyz*t104 + Iz*ktp*t30 - t103 - t26*t50 + t34*t63);
-            const bm_real t106 = t25*t78 + t30*t77 - t40*t50 + t58*t63;
+            const bm_real t104 = (-(ktd*t67)) + (ktp*t25);
+            const bm_real t105 = t27*((BM_R(3.0)*Ixz*Iyz*gg*ktd*t50) - (Iyz*t104) + (Iz*ktp*t30) - t103 - (t26*t50) + (t34*t63));
+            const bm_real t106 = (t25*t78) + (t30*t77) - (t40*t50) + (t58*t63);
             const bm_real t107 = Ixz*t106;
-            const bm_real t108 = Ix*t97 + Ixy*t101 + BM_R(2.0)*Iyz*omega_0*t82 - t102 - t105 - t107 + t38*t60 - t95 - t96;
+            const bm_real t108 = (Ix*t97) + (Ixy*t101) + (BM_R(2.0)*Iyz*omega_0*t82) - t102 - t105 - t107 + (t38*t60) - t95 - t96;
             const bm_real t109 = t10*t60;
-            const bm_real t110 = omega_0*t87 + t10*t78;
-            const bm_real t111 = Ix*t110 + Iy*t109 - t13*t50 + t14*t82 + t19*t55 - t27*(ktd*t10*t30 - ktp*t19) - t31*t90;
+            const bm_real t110 = (omega_0*t87) + (t10*t78);
+            const bm_real t111 = (Ix*t110) + (Iy*t109) - (t13*t50) + (t14*t82) + (t19*t55) - (t27*((ktd*t10*t30) - (ktp*t19))) - (t31*t90);
             const bm_real t112 = t19*t66;
-            const bm_real t113 = Iyz*t109 + t112*t51 + t112 - t14*t73 - t18*t76 + t41*t89;
+            const bm_real t113 = (Iyz*t109) + (t112*t51) + t112 - (t14*t73) - (t18*t76) + (t41*t89);
             const bm_real t114 = k*kp;
             const bm_real t115 = t51*t66;
-            const bm_real t116 = -BM_R(2.0)*t0*t10*t98 - t101*t14 - t109*t34 - t115*t90;
+            const bm_real t116 = (-(BM_R(2.0)*t0*t10*t98)) - (t101*t14) - (t109*t34) - (t115*t90);
             const bm_real t117 = ktp*t86;
             const bm_real t118 = t10*t54;
-            const bm_real t119 = t106*t14 + t117*t28 + t118*t31 - t27*(-ktd*t118 + ktp*t10*t30) - t55*t90;
+            const bm_real t119 = (t106*t14) + (t117*t28) + (t118*t31) - (t27*((-(ktd*t118)) + (ktp*t10*t30))) - (t55*t90);
             const bm_real t120 = t67*t76;
             const bm_real t121 = t50*t72;
-            const bm_real t122 = -t120 - t121;
+            const bm_real t122 = (-t120) - t121;
             const bm_real t123 = t55*t73;
             const bm_real t124 = t101*t31;
-            const bm_real t125 = t71*t78 + t71*t80 - t76*t77;
-            const bm_real t126 = h*omega_0*t10*t104 - t50*t81 - t67*t78;
+            const bm_real t125 = (t71*t78) + (t71*t80) - (t76*t77);
+            const bm_real t126 = (h*omega_0*t10*t104) - (t50*t81) - (t67*t78);
             const bm_real t127 = Ixz*t126;
             const bm_real t128 = t115*t82;
-            const bm_real t129 = t27*(ktd*t100 - ktp*t65 + ktp*t68 - ktp*t72 + t104*t34 + t63*t76);
-            const bm_real t130 = Ix*t125 + Ixy*t122 + BM_R(2.0)*Iyz*omega_0*t106 - t123 - t124 - t127 - t128 - t129 + t60*t79;
-            const bm_real t131 = BM_R(3.0)*Ixy*Ixz*gg*(omega_0*omega_0*omega_0*omega_0)*t10 - t109*t76 - t122*t14;
-            const bm_real t132 = t110*t60 + t117*t54 + t118*t55 + t126*t14;
+            const bm_real t129 = t27*((ktd*t100) - (ktp*t65) + (ktp*t68) - (ktp*t72) + (t104*t34) + (t63*t76));
+            const bm_real t130 = (Ix*t125) + (Ixy*t122) + (BM_R(2.0)*Iyz*omega_0*t106) - t123 - t124 - t127 - t128 - t129 + (t60*t79);
+            const bm_real t131 = (BM_R(3.0)*Ixy*Ixz*gg*(omega_0*omega_0*omega_0*omega_0)*t10) - (t109*t76) - (t122*t14);
+            const bm_real t132 = (t110*t60) + (t117*t54) + (t118*t55) + (t126*t14);
             const bm_real t133 = t62*t67;
             const bm_real t134 = ktp*t71;
-            const bm_real t135 = -t101*t55 - t106*t115 - t122*t31 + t126*t25 + t133*t58 + t134*t27*t28 - t27*(BM_R(3.0)*Iyz*gg*t104*t50 + ktp*t30*t71 - ktp*t99 - t103*t50) + t60*t97;
-            const bm_real t136 = h*ktp*omega_0*t60*t85 - omega_0*t10*t67*t75;
+            const bm_real t135 = (-(t101*t55)) - (t106*t115) - (t122*t31) + (t126*t25) + (t133*t58) + (t134*t27*t28) - (t27*((BM_R(3.0)*Iyz*gg*t104*t50) + (ktp*t30*t71) - (ktp*t99) - (t103*t50))) + (t60*t97);
+            const bm_real t136 = (h*ktp*omega_0*t60*t85) - (omega_0*t10*t67*t75);
             const bm_real t137 = BM_R(2.0)*ktp*t27*t67*t74;
-            const bm_real t138 = t27*(-ktp*t120 - ktp*t121);
+            const bm_real t138 = t27*((-(ktp*t120)) - (ktp*t121));
             const bm_real t139 = t122*t55;
             const bm_real t140 = t115*t126;
-            const bm_real t141 = t125*t60 - t137 - t138 - t139 - t140;
-            const bm_real t142 = t133*t27*t51*t98 + t134*t58*t60;
+            const bm_real t141 = (t125*t60) - t137 - t138 - t139 - t140;
+            const bm_real t142 = (t133*t27*t51*t98) + (t134*t58*t60);
             coeffs[0] = t8*t9;
-            coeffs[1] = t15*t17 + t20*t22 + t23*t8 + t44*t9;
-            coeffs[2] = t15*t48 + t17*t88 + t20*t49 + t22*t91 + t23*t44 + t8 + t84*t9;
-            coeffs[3] = t108*t9 + t111*t17 + t113*t22 + t15*t93 + t20*t94 + t23*t84 + t44 + t48*t88 + t49*t91;
-            coeffs[4] = Ix*t79 + Ixy*t73 + kp*t15 + t108*t23 + t111*t48 + t113*t49 + t114*t20 + t116*t22 + t119*t17 + t130*t9 + t25*t42 + t4*t60 - t53 - t56 - t61 - t64 - t83 + t88*t93 + t91*t94;
-            coeffs[5] = Ix*t97 + Ixy*t101 + kp*t88 - t102 - t105 - t107 + t111*t93 + t113*t94 + t114*t91 + t116*t49 + t119*t48 + t130*t23 + t131*t22 + t132*t17 + t135*t9 + t25*t82 + t38*t60 - t95 - t96;
-            coeffs[6] = Ix*t125 + Ixy*t122 + kp*t111 + t106*t25 + t113*t114 + t116*t94 + t119*t93 - t123 - t124 - t127 - t128 - t129 + t131*t49 + t132*t48 + t135*t23 + t136*t17 + t141*t9 + t60*t79;
-            coeffs[7] = kp*t119 + t114*t116 + t131*t94 + t132*t93 + t135 + t136*t48 + t141*t23 + t142*t9;
-            coeffs[8] = kp*t132 + t114*t131 + t125*t60 + t136*t93 - t137 - t138 - t139 - t140 + t142*t23;
-            coeffs[9] = kp*t136 + t142;
+            coeffs[1] = (t15*t17) + (t20*t22) + (t23*t8) + (t44*t9);
+            coeffs[2] = (t15*t48) + (t17*t88) + (t20*t49) + (t22*t91) + (t23*t44) + t8 + (t84*t9);
+            coeffs[3] = (t108*t9) + (t111*t17) + (t113*t22) + (t15*t93) + (t20*t94) + (t23*t84) + t44 + (t48*t88) + (t49*t91);
+            coeffs[4] = (Ix*t79) + (Ixy*t73) + (kp*t15) + (t108*t23) + (t111*t48) + (t113*t49) + (t114*t20) + (t116*t22) + (t119*t17) + (t130*t9) + (t25*t42) + (t4*t60) - t53 - t56 - t61 - t64 - t83 + (t88*t93) + (t91*t94);
+            coeffs[5] = (Ix*t97) + (Ixy*t101) + (kp*t88) - t102 - t105 - t107 + (t111*t93) + (t113*t94) + (t114*t91) + (t116*t49) + (t119*t48) + (t130*t23) + (t131*t22) + (t132*t17) + (t135*t9) + (t25*t82) + (t38*t60) - t95 - t96;
+            coeffs[6] = (Ix*t125) + (Ixy*t122) + (kp*t111) + (t106*t25) + (t113*t114) + (t116*t94) + (t119*t93) - t123 - t124 - t127 - t128 - t129 + (t131*t49) + (t132*t48) + (t135*t23) + (t136*t17) + (t141*t9) + (t60*t79);
+            coeffs[7] = (kp*t119) + (t114*t116) + (t131*t94) + (t132*t93) + t135 + (t136*t48) + (t141*t23) + (t142*t9);
+            coeffs[8] = (kp*t132) + (t114*t131) + (t125*t60) + (t136*t93) - t137 - t138 - t139 - t140 + (t142*t23);
+            coeffs[9] = (kp*t136) + t142;
         }
     }
     /* finite inputs, non-finite result: overflow */
-    for (i = 0U; i < (size_t)(10); ++i) {
-        if (isfinite(coeffs[i]) == 0) {
-            clear_outputs(coeffs);
-            return BM_ERR_OVERFLOW;
-        }
+    if (!((isfinite(coeffs[0]) != 0)
+        && (isfinite(coeffs[1]) != 0)
+        && (isfinite(coeffs[2]) != 0)
+        && (isfinite(coeffs[3]) != 0)
+        && (isfinite(coeffs[4]) != 0)
+        && (isfinite(coeffs[5]) != 0)
+        && (isfinite(coeffs[6]) != 0)
+        && (isfinite(coeffs[7]) != 0)
+        && (isfinite(coeffs[8]) != 0)
+        && (isfinite(coeffs[9]) != 0))) {
+        clear_charpoly_tilt_full(coeffs);
+        return BM_ERR_OVERFLOW;
     }
     return BM_OK;
+}
+
+/* bm_charpoly_tilt_full with its scalar inputs as the fields of *a */
+int bm_charpoly_tilt_full_s(const bm_real pf[BM_NPF], const bm_charpoly_tilt_full_args *a, bm_real coeffs[BM_N_CHARPOLY_TILT_FULL_COEFFS])
+{
+    if ((a == NULL)) {
+        clear_charpoly_tilt_full(coeffs);
+        return BM_ERR_NULL;
+    }
+    return bm_charpoly_tilt_full(pf, a->h, a->eta, a->kp, a->kd, a->k, a->knut, a->tau1, a->tau2, a->ktp, a->ktd, coeffs);
 }

@@ -8,65 +8,42 @@
 #include <math.h>
 #include "bias_momentum.h"
 
-static void clear_outputs(bm_real *den, bm_real *num)
+static void clear_disturbance_polynomials_full(bm_real *den, bm_real *num)
 {
     if (den != NULL) {
         size_t i;
-        for (i = 0U; i < (size_t)(9); ++i) {
+        for (i = 0U; i < (size_t)BM_N_DISTURBANCE_POLYNOMIALS_FULL_DEN; ++i) {
             den[i] = BM_R(0.0);
         }
     }
     if (num != NULL) {
         size_t i;
-        for (i = 0U; i < (size_t)(81); ++i) {
+        for (i = 0U; i < (size_t)BM_N_DISTURBANCE_POLYNOMIALS_FULL_NUM; ++i) {
             num[i] = BM_R(0.0);
         }
     }
 }
 
-int bm_disturbance_polynomials_full(const bm_real pf[BM_NPF], bm_real h, bm_real eta, bm_real kp, bm_real kd, bm_real k, bm_real knut, bm_real tau1, bm_real tau2, bm_real den[9], bm_real num[81])
+/* the checks in table order (finiteness first): the code of a call the pre-test refused */
+static int bm_disturbance_polynomials_full_first_error(const bm_real pf[BM_NPF], bm_real h, bm_real eta, bm_real kp, bm_real kd, bm_real k, bm_real knut, bm_real tau1, bm_real tau2)
 {
-    size_t i;
-    if ((pf == NULL) || (den == NULL) || (num == NULL)) {
-        clear_outputs(den, num);
-        return BM_ERR_NULL;
-    }
-    for (i = 0U; i < (size_t)(BM_NPF); ++i) {
-        if (isfinite(pf[i]) == 0) {
-            clear_outputs(den, num);
-            return BM_ERR_NONFINITE;
-        }
-    }
-    if (isfinite(h) == 0) {
-        clear_outputs(den, num);
-        return BM_ERR_NONFINITE;
-    }
-    if (isfinite(eta) == 0) {
-        clear_outputs(den, num);
-        return BM_ERR_NONFINITE;
-    }
-    if (isfinite(kp) == 0) {
-        clear_outputs(den, num);
-        return BM_ERR_NONFINITE;
-    }
-    if (isfinite(kd) == 0) {
-        clear_outputs(den, num);
-        return BM_ERR_NONFINITE;
-    }
-    if (isfinite(k) == 0) {
-        clear_outputs(den, num);
-        return BM_ERR_NONFINITE;
-    }
-    if (isfinite(knut) == 0) {
-        clear_outputs(den, num);
-        return BM_ERR_NONFINITE;
-    }
-    if (isfinite(tau1) == 0) {
-        clear_outputs(den, num);
-        return BM_ERR_NONFINITE;
-    }
-    if (isfinite(tau2) == 0) {
-        clear_outputs(den, num);
+    /* every input finite */
+    if (!((isfinite(pf[0]) != 0)
+        && (isfinite(pf[1]) != 0)
+        && (isfinite(pf[2]) != 0)
+        && (isfinite(pf[3]) != 0)
+        && (isfinite(pf[4]) != 0)
+        && (isfinite(pf[5]) != 0)
+        && (isfinite(pf[6]) != 0)
+        && (isfinite(pf[7]) != 0)
+        && (isfinite(h) != 0)
+        && (isfinite(eta) != 0)
+        && (isfinite(kp) != 0)
+        && (isfinite(kd) != 0)
+        && (isfinite(k) != 0)
+        && (isfinite(knut) != 0)
+        && (isfinite(tau1) != 0)
+        && (isfinite(tau2) != 0))) {
         return BM_ERR_NONFINITE;
     }
     {
@@ -78,6 +55,24 @@ int bm_disturbance_polynomials_full(const bm_real pf[BM_NPF], bm_real h, bm_real
         const bm_real Iyz = pf[5];
         const bm_real omega_0 = pf[6];
         const bm_real gg = pf[7];
+        /* Ix in [1e-4, 1e8] (inertia units) */
+        /* Iy in [1e-4, 1e8] (inertia units) */
+        /* Iz in [1e-4, 1e8] (inertia units) */
+        /* |Ixz| <= 1e8 (inertia units) */
+        /* omega_0 in [1e-7, 1e-2] rad/s */
+        /* |Ixy| <= 1e8 (inertia units) */
+        /* |Iyz| <= 1e8 (inertia units) */
+        /* gg in [0, 1] (gravity-gradient scale: 0 the paper's model, 1 physical) */
+        if (!(((Ix >= BM_I_MIN) && (Ix <= BM_I_MAX))
+            && ((Iy >= BM_I_MIN) && (Iy <= BM_I_MAX))
+            && ((Iz >= BM_I_MIN) && (Iz <= BM_I_MAX))
+            && (BM_FABS(Ixz) <= BM_I_MAX)
+            && ((omega_0 >= BM_OMEGA0_MIN) && (omega_0 <= BM_OMEGA0_MAX))
+            && (BM_FABS(Ixy) <= BM_I_MAX)
+            && (BM_FABS(Iyz) <= BM_I_MAX)
+            && ((gg >= BM_R(0.0)) && (gg <= BM_R(1.0))))) {
+            return BM_ERR_RANGE;
+        }
         const bm_real t0 = Ixy*Iz;
         const bm_real t1 = Ixz*Iyz;
         const bm_real t2 = t0 + t1;
@@ -86,123 +81,133 @@ int bm_disturbance_polynomials_full(const bm_real pf[BM_NPF], bm_real h, bm_real
         const bm_real t6 = t4 + t5;
         const bm_real t7 = Ixz*t6;
         const bm_real t8 = (Iyz*Iyz);
-        const bm_real t9 = Iy*Iz - t8;
-        const bm_real t10 = -Ix*t9 + t7;
+        const bm_real t9 = (Iy*Iz) - t8;
         const bm_real t25 = (Ixy*Ixy);
-        const bm_real t26 = Ix*Iy - t25;
-        const bm_real t89 = Ix*t9 - t7;
+        const bm_real t26 = (Ix*Iy) - t25;
+        const bm_real t89 = (Ix*t9) - t7;
         const bm_real t189 = (Ixz*Ixz);
-        const bm_real t190 = Ix*Iz - t189;
+        const bm_real t190 = (Ix*Iz) - t189;
         const bm_real t210 = Ix + Iy + Iz;
         const bm_real t211 = -t2;
         const bm_real t212 = ((BM_R(1.0)/BM_R(2.0)))*Iy;
         const bm_real t213 = ((BM_R(1.0)/BM_R(2.0)))*Ix;
         const bm_real t214 = ((BM_R(1.0)/BM_R(2.0)))*Iz;
         const bm_real t215 = t213 + t214;
-        const bm_real t216 = -t212 + t215;
+        const bm_real t216 = (-t212) + t215;
         const bm_real t217 = t212 + t213 - t214;
         const bm_real t218 = t212 - t213 + t214;
-        const bm_real t219 = -t216*t217 + t8;
+        const bm_real t219 = (-(t216*t217)) + t8;
         const bm_real t220 = t189 + t25;
-        const bm_real t221 = -Ix*Iy - Ix*Iz - Iy*Iz + t220 + t8;
-        /* Ix in [1e-4, 1e8] (inertia units) */
-        if (!((Ix >= BM_I_MIN) && (Ix <= BM_I_MAX))) {
-            clear_outputs(den, num);
-            return BM_ERR_RANGE;
-        }
-        /* Iy in [1e-4, 1e8] (inertia units) */
-        if (!((Iy >= BM_I_MIN) && (Iy <= BM_I_MAX))) {
-            clear_outputs(den, num);
-            return BM_ERR_RANGE;
-        }
-        /* Iz in [1e-4, 1e8] (inertia units) */
-        if (!((Iz >= BM_I_MIN) && (Iz <= BM_I_MAX))) {
-            clear_outputs(den, num);
-            return BM_ERR_RANGE;
-        }
-        /* |Ixz| <= 1e8 (inertia units) */
-        if (!(BM_FABS(Ixz) <= BM_I_MAX)) {
-            clear_outputs(den, num);
-            return BM_ERR_RANGE;
-        }
-        /* omega_0 in [1e-7, 1e-2] rad/s */
-        if (!((omega_0 >= BM_OMEGA0_MIN) && (omega_0 <= BM_OMEGA0_MAX))) {
-            clear_outputs(den, num);
-            return BM_ERR_RANGE;
-        }
-        /* |Ixy| <= 1e8 (inertia units) */
-        if (!(BM_FABS(Ixy) <= BM_I_MAX)) {
-            clear_outputs(den, num);
-            return BM_ERR_RANGE;
-        }
-        /* |Iyz| <= 1e8 (inertia units) */
-        if (!(BM_FABS(Iyz) <= BM_I_MAX)) {
-            clear_outputs(den, num);
-            return BM_ERR_RANGE;
-        }
-        /* gg in [0, 1] (gravity-gradient scale: 0 the paper's model, 1 physical) */
-        if (!((gg >= BM_R(0.0)) && (gg <= BM_R(1.0)))) {
-            clear_outputs(den, num);
-            return BM_ERR_RANGE;
-        }
         /* full inertia tensor positive definite (trace, principal 2x2 minors, determinant > 0) */
-        if (!((t210 > BM_R(0.0)) && (t190 + t26 + t9 > BM_R(0.0)) && (Ixy*t211 + t89 > BM_R(0.0)))) {
-            clear_outputs(den, num);
-            return BM_ERR_INERTIA;
-        }
         /* the triangle inequality of the principal moments of the full tensor: (tr I / 2) E - I positive semidefinite */
-        if (!((t212 + t215 >= BM_R(0.0)) && (t216*t218 + t217*t218 - t219 - t220 >= BM_R(0.0)) && (-Ixy*(Ixy*t217 - t1) + Ixz*(-Ixz*t216 + t4) - t218*t219 >= BM_R(0.0)))) {
-            clear_outputs(den, num);
+        if (!(((t210 > BM_R(0.0)) && ((t190 + t26 + t9) > BM_R(0.0)) && (((Ixy*t211) + t89) > BM_R(0.0)))
+            && (((t212 + t215) >= BM_R(0.0)) && (((t216*t218) + (t217*t218) - t219 - t220) >= BM_R(0.0)) && (((-(Ixy*((Ixy*t217) - t1))) + (Ixz*((-(Ixz*t216)) + t4)) - (t218*t219)) >= BM_R(0.0))))) {
             return BM_ERR_INERTIA;
         }
+        const bm_real t10 = (-(Ix*t9)) + t7;
+        const bm_real t221 = (-(Ix*Iy)) - (Ix*Iz) - (Iy*Iz) + t220 + t8;
         /* smallest principal moment of the full tensor >= 1e-4 (inertia units): I - 1e-4 E positive semidefinite */
-        if (!((-BM_I_MIN*(-BM_R(3.0)*BM_I_MIN + BM_R(2.0)*Ix + BM_R(2.0)*Iy + BM_R(2.0)*Iz) - t221 >= BM_R(0.0)) && (-BM_I_MIN*(-BM_I_MIN*(-BM_I_MIN + t210) - t221) + Ixy*t211 - t10 >= BM_R(0.0)))) {
-            clear_outputs(den, num);
-            return BM_ERR_RANGE;
-        }
         /* |h| <= 1e5 (momentum units) */
-        if (!(BM_FABS(h) <= BM_H_MAX)) {
-            clear_outputs(den, num);
-            return BM_ERR_RANGE;
-        }
         /* |eta| <= 1 rad */
-        if (!(BM_FABS(eta) <= BM_ETA_MAX)) {
-            clear_outputs(den, num);
-            return BM_ERR_RANGE;
-        }
         /* |kp| <= 1e6 (torque/rad) */
-        if (!(BM_FABS(kp) <= BM_KP_MAX)) {
-            clear_outputs(den, num);
-            return BM_ERR_RANGE;
-        }
         /* |kd| <= 1e8 (torque s/rad) */
-        if (!(BM_FABS(kd) <= BM_KD_MAX)) {
-            clear_outputs(den, num);
-            return BM_ERR_RANGE;
-        }
         /* |k| <= 1e4 */
-        if (!(BM_FABS(k) <= BM_K_MAX)) {
-            clear_outputs(den, num);
-            return BM_ERR_RANGE;
-        }
         /* |knut| <= 1e10 (torque s/rad) */
-        if (!(BM_FABS(knut) <= BM_KNUT_MAX)) {
-            clear_outputs(den, num);
-            return BM_ERR_RANGE;
-        }
         /* tau1 = 0 or in [1e-6, 1e6] s */
-        if (!((tau1 >= BM_R(0.0)) && (tau1 <= BM_TAU_MAX) && ((tau1 == BM_R(0.0)) || (tau1 >= BM_TAU_MIN)))) {
-            clear_outputs(den, num);
+        /* tau2 = 0 or in [1e-6, 1e6] s */
+        if (!(((((-(BM_I_MIN*((-(BM_R(3.0)*BM_I_MIN)) + (BM_R(2.0)*Ix) + (BM_R(2.0)*Iy) + (BM_R(2.0)*Iz)))) - t221) >= BM_R(0.0)) && (((-(BM_I_MIN*((-(BM_I_MIN*((-BM_I_MIN) + t210))) - t221))) + (Ixy*t211) - t10) >= BM_R(0.0)))
+            && (BM_FABS(h) <= BM_H_MAX)
+            && (BM_FABS(eta) <= BM_ETA_MAX)
+            && (BM_FABS(kp) <= BM_KP_MAX)
+            && (BM_FABS(kd) <= BM_KD_MAX)
+            && (BM_FABS(k) <= BM_K_MAX)
+            && (BM_FABS(knut) <= BM_KNUT_MAX)
+            && ((tau1 >= BM_R(0.0)) && (tau1 <= BM_TAU_MAX) && ((tau1 == BM_R(0.0)) || (tau1 >= BM_TAU_MIN)))
+            && ((tau2 >= BM_R(0.0)) && (tau2 <= BM_TAU_MAX) && ((tau2 == BM_R(0.0)) || (tau2 >= BM_TAU_MIN))))) {
             return BM_ERR_RANGE;
         }
-        /* tau2 = 0 or in [1e-6, 1e6] s */
-        if (!((tau2 >= BM_R(0.0)) && (tau2 <= BM_TAU_MAX) && ((tau2 == BM_R(0.0)) || (tau2 >= BM_TAU_MIN)))) {
-            clear_outputs(den, num);
+    }
+    return BM_OK;
+}
+
+int bm_disturbance_polynomials_full(const bm_real pf[BM_NPF], bm_real h, bm_real eta, bm_real kp, bm_real kd, bm_real k, bm_real knut, bm_real tau1, bm_real tau2, bm_real den[BM_N_DISTURBANCE_POLYNOMIALS_FULL_DEN], bm_real num[BM_N_DISTURBANCE_POLYNOMIALS_FULL_NUM])
+{
+    if ((pf == NULL) || (den == NULL) || (num == NULL)) {
+        clear_disturbance_polynomials_full(den, num);
+        return BM_ERR_NULL;
+    }
+    {
+        const bm_real Ix = pf[0];
+        const bm_real Iy = pf[1];
+        const bm_real Iz = pf[2];
+        const bm_real Ixy = pf[3];
+        const bm_real Ixz = pf[4];
+        const bm_real Iyz = pf[5];
+        const bm_real omega_0 = pf[6];
+        const bm_real gg = pf[7];
+        /* every input in its range (so finite) and every other input finite:
+           one straight-line test of quiet comparisons; else the first rule broken */
+        if (!((isgreaterequal(Ix, BM_I_MIN) && islessequal(Ix, BM_I_MAX))
+            && (isgreaterequal(Iy, BM_I_MIN) && islessequal(Iy, BM_I_MAX))
+            && (isgreaterequal(Iz, BM_I_MIN) && islessequal(Iz, BM_I_MAX))
+            && islessequal(BM_FABS(Ixz), BM_I_MAX)
+            && (isgreaterequal(omega_0, BM_OMEGA0_MIN) && islessequal(omega_0, BM_OMEGA0_MAX))
+            && islessequal(BM_FABS(Ixy), BM_I_MAX)
+            && islessequal(BM_FABS(Iyz), BM_I_MAX)
+            && (isgreaterequal(gg, BM_R(0.0)) && islessequal(gg, BM_R(1.0)))
+            && islessequal(BM_FABS(h), BM_H_MAX)
+            && islessequal(BM_FABS(eta), BM_ETA_MAX)
+            && islessequal(BM_FABS(kp), BM_KP_MAX)
+            && islessequal(BM_FABS(kd), BM_KD_MAX)
+            && islessequal(BM_FABS(k), BM_K_MAX)
+            && islessequal(BM_FABS(knut), BM_KNUT_MAX)
+            && (isgreaterequal(tau1, BM_R(0.0)) && islessequal(tau1, BM_TAU_MAX) && ((tau1 == BM_R(0.0)) || isgreaterequal(tau1, BM_TAU_MIN)))
+            && (isgreaterequal(tau2, BM_R(0.0)) && islessequal(tau2, BM_TAU_MAX) && ((tau2 == BM_R(0.0)) || isgreaterequal(tau2, BM_TAU_MIN))))) {
+            clear_disturbance_polynomials_full(den, num);
+            return bm_disturbance_polynomials_full_first_error(pf, h, eta, kp, kd, k, knut, tau1, tau2);
+        }
+        const bm_real t0 = Ixy*Iz;
+        const bm_real t1 = Ixz*Iyz;
+        const bm_real t2 = t0 + t1;
+        const bm_real t4 = Ixy*Iyz;
+        const bm_real t5 = Ixz*Iy;
+        const bm_real t6 = t4 + t5;
+        const bm_real t7 = Ixz*t6;
+        const bm_real t8 = (Iyz*Iyz);
+        const bm_real t9 = (Iy*Iz) - t8;
+        const bm_real t25 = (Ixy*Ixy);
+        const bm_real t26 = (Ix*Iy) - t25;
+        const bm_real t89 = (Ix*t9) - t7;
+        const bm_real t189 = (Ixz*Ixz);
+        const bm_real t190 = (Ix*Iz) - t189;
+        const bm_real t210 = Ix + Iy + Iz;
+        const bm_real t211 = -t2;
+        const bm_real t212 = ((BM_R(1.0)/BM_R(2.0)))*Iy;
+        const bm_real t213 = ((BM_R(1.0)/BM_R(2.0)))*Ix;
+        const bm_real t214 = ((BM_R(1.0)/BM_R(2.0)))*Iz;
+        const bm_real t215 = t213 + t214;
+        const bm_real t216 = (-t212) + t215;
+        const bm_real t217 = t212 + t213 - t214;
+        const bm_real t218 = t212 - t213 + t214;
+        const bm_real t219 = (-(t216*t217)) + t8;
+        const bm_real t220 = t189 + t25;
+        /* full inertia tensor positive definite (trace, principal 2x2 minors, determinant > 0) */
+        /* the triangle inequality of the principal moments of the full tensor: (tr I / 2) E - I positive semidefinite */
+        if (!(((t210 > BM_R(0.0)) && ((t190 + t26 + t9) > BM_R(0.0)) && (((Ixy*t211) + t89) > BM_R(0.0)))
+            && (((t212 + t215) >= BM_R(0.0)) && (((t216*t218) + (t217*t218) - t219 - t220) >= BM_R(0.0)) && (((-(Ixy*((Ixy*t217) - t1))) + (Ixz*((-(Ixz*t216)) + t4)) - (t218*t219)) >= BM_R(0.0))))) {
+            clear_disturbance_polynomials_full(den, num);
+            return BM_ERR_INERTIA;
+        }
+        const bm_real t10 = (-(Ix*t9)) + t7;
+        const bm_real t221 = (-(Ix*Iy)) - (Ix*Iz) - (Iy*Iz) + t220 + t8;
+        /* smallest principal moment of the full tensor >= 1e-4 (inertia units): I - 1e-4 E positive semidefinite */
+        if (!(((((-(BM_I_MIN*((-(BM_R(3.0)*BM_I_MIN)) + (BM_R(2.0)*Ix) + (BM_R(2.0)*Iy) + (BM_R(2.0)*Iz)))) - t221) >= BM_R(0.0)) && (((-(BM_I_MIN*((-(BM_I_MIN*((-BM_I_MIN) + t210))) - t221))) + (Ixy*t211) - t10) >= BM_R(0.0))))) {
+            clear_disturbance_polynomials_full(den, num);
             return BM_ERR_RANGE;
         }
         {
             const bm_real t3 = Ixy*t2;
-            const bm_real t11 = -t10 - t3;
+            const bm_real t11 = (-t10) - t3;
             const bm_real t12 = tau1*tau2;
             const bm_real t13 = BM_SIN(eta);
             const bm_real t14 = t13*t6;
@@ -221,9 +226,9 @@ int bm_disturbance_polynomials_full(const bm_real pf[BM_NPF], bm_real h, bm_real
             const bm_real t29 = BM_R(2.0)*omega_0;
             const bm_real t30 = Iyz*t29;
             const bm_real t31 = Iy*omega_0;
-            const bm_real t32 = Ix*omega_0 - Iz*omega_0 - h*t17 + t31;
+            const bm_real t32 = (Ix*omega_0) - (Iz*omega_0) - (h*t17) + t31;
             const bm_real t33 = -t32;
-            const bm_real t34 = Ixz*t29 - h*t13;
+            const bm_real t34 = (Ixz*t29) - (h*t13);
             const bm_real t35 = -t34;
             const bm_real t36 = Iyz*t35;
             const bm_real t37 = Iyz*t34;
@@ -235,271 +240,341 @@ int bm_disturbance_polynomials_full(const bm_real pf[BM_NPF], bm_real h, bm_real
             const bm_real t43 = BM_R(2.0)*Iyz*t31;
             const bm_real t44 = Ixy*t34;
             const bm_real t45 = Iyz*t32;
-            const bm_real t46 = -t43 + t44 + t45;
+            const bm_real t46 = (-t43) + t44 + t45;
             const bm_real t47 = -t46;
             const bm_real t48 = Ixz*t47;
-            const bm_real t49 = Ix*t38 - Ixy*t42 + t2*t33 + t30*t6 - t48;
+            const bm_real t49 = (Ix*t38) - (Ixy*t42) + (t2*t33) + (t30*t6) - t48;
             const bm_real t50 = (omega_0*omega_0);
             const bm_real t51 = BM_R(3.0)*gg;
             const bm_real t52 = t50*t51;
             const bm_real t53 = Ixy*t50;
-            const bm_real t54 = -t51*t53 - t53;
+            const bm_real t54 = (-(t51*t53)) - t53;
             const bm_real t55 = Iz*t50;
-            const bm_real t56 = h*omega_0*t17 + t55;
-            const bm_real t57 = -Iy*t50 + t56;
+            const bm_real t56 = (h*omega_0*t17) + t55;
+            const bm_real t57 = (-(Iy*t50)) + t56;
             const bm_real t58 = t1*t52;
             const bm_real t59 = t29*t36;
             const bm_real t60 = Ixz*t50;
-            const bm_real t61 = -h*omega_0*t13 + t60;
+            const bm_real t61 = (-(h*omega_0*t13)) + t60;
             const bm_real t62 = Iyz*t61;
             const bm_real t63 = Ix*t50;
             const bm_real t64 = t51*t63;
-            const bm_real t65 = BM_R(3.0)*Iy*gg*t50 - t64;
-            const bm_real t66 = Ixy*Iz*t50 + Ixy*t65 - t58 - t59 - t62;
+            const bm_real t65 = (BM_R(3.0)*Iy*gg*t50) - t64;
+            const bm_real t66 = (Ixy*Iz*t50) + (Ixy*t65) - t58 - t59 - t62;
             const bm_real t67 = t50*t8;
             const bm_real t68 = Iyz*t50;
             const bm_real t69 = t51*t68;
             const bm_real t70 = t68 + t69;
-            const bm_real t71 = t51*t55 + t56 - t63 - t64;
-            const bm_real t72 = Iy*t65 + Iyz*t70 + Iz*t71 - t34*t35 + t51*t67;
+            const bm_real t71 = (t51*t55) + t56 - t63 - t64;
+            const bm_real t72 = (Iy*t65) + (Iyz*t70) + (Iz*t71) - (t34*t35) + (t51*t67);
             const bm_real t73 = t4*t50;
             const bm_real t74 = Ixz*t71;
-            const bm_real t75 = -Ixy*t70 - Iy*t61 + t32*t34 + t73 + t74;
-            const bm_real t76 = Ix*t72 - Ixy*t66 - Ixz*t75 + t2*t54 + t30*t47 + t33*t42 - t52*t7 + t57*t9;
+            const bm_real t75 = (-(Ixy*t70)) - (Iy*t61) + (t32*t34) + t73 + t74;
+            const bm_real t76 = (Ix*t72) - (Ixy*t66) - (Ixz*t75) + (t2*t54) + (t30*t47) + (t33*t42) - (t52*t7) + (t57*t9);
             const bm_real t77 = kp*tau1;
             const bm_real t78 = t77*tau2;
-            const bm_real t79 = kd*t28 + t78;
+            const bm_real t79 = (kd*t28) + t78;
             const bm_real t80 = k*t79;
             const bm_real t81 = t13*t80;
-            const bm_real t82 = Ixy*t32 + Ixy*t33;
+            const bm_real t82 = (Ixy*t32) + (Ixy*t33);
             const bm_real t83 = t17*t82;
             const bm_real t84 = t13*t47;
             const bm_real t85 = t29*t4;
-            const bm_real t86 = Ix*t35 + Ixz*t32 + t85;
+            const bm_real t86 = (Ix*t35) + (Ixz*t32) + t85;
             const bm_real t87 = -t86;
             const bm_real t88 = t17*t23;
-            const bm_real t90 = t35*t70 + t37*t52;
+            const bm_real t90 = (t35*t70) + (t37*t52);
             const bm_real t91 = -t90;
             const bm_real t92 = (omega_0*omega_0*omega_0);
             const bm_real t93 = BM_R(6.0)*gg*t92;
             const bm_real t94 = t8*t93;
             const bm_real t95 = t32*t65;
-            const bm_real t96 = t35*t61 - t94 - t95;
+            const bm_real t96 = (t35*t61) - t94 - t95;
             const bm_real t97 = t30*t71;
-            const bm_real t98 = t32*t70 - t44*t50 + t97;
-            const bm_real t99 = Ix*t91 - Ixy*t96 - Ixz*t98 + t30*t75 + t33*t66 + t38*t57 + t42*t54 - t48*t52;
-            const bm_real t100 = kd + kp*t28;
-            const bm_real t101 = k*t100 + knut;
+            const bm_real t98 = (t32*t70) - (t44*t50) + t97;
+            const bm_real t99 = (Ix*t91) - (Ixy*t96) - (Ixz*t98) + (t30*t75) + (t33*t66) + (t38*t57) + (t42*t54) - (t48*t52);
+            const bm_real t100 = kd + (kp*t28);
+            const bm_real t101 = (k*t100) + knut;
             const bm_real t102 = t101*t17;
             const bm_real t103 = t101*t13;
             const bm_real t104 = t17*t80;
-            const bm_real t105 = Ix*t71 + Ixy*t54 + Iy*t57 - t25*t50 - t32*t33;
+            const bm_real t105 = (Ix*t71) + (Ixy*t54) + (Iy*t57) - (t25*t50) - (t32*t33);
             const bm_real t106 = t105*t17;
             const bm_real t107 = t13*t75;
             const bm_real t108 = t19*t50;
-            const bm_real t109 = Iyz*t57 + t108*t51 + t108 - t18*t52 + t29*t45;
-            const bm_real t110 = t53*t65 + t61*t69;
-            const bm_real t111 = t53*t70 + t61*t71;
+            const bm_real t109 = (Iyz*t57) + (t108*t51) + t108 - (t18*t52) + (t29*t45);
+            const bm_real t110 = (t53*t65) + (t61*t69);
+            const bm_real t111 = (t53*t70) + (t61*t71);
             const bm_real t112 = -t111;
-            const bm_real t113 = -t65*t71 + t69*t70;
+            const bm_real t113 = (-(t65*t71)) + (t69*t70);
             const bm_real t114 = -t113;
             const bm_real t115 = t51*t60;
-            const bm_real t116 = Ix*t114 - Ixy*t110 - Ixz*t112 - t115*t75 + t30*t98 + t33*t96 + t54*t66 + t57*t72;
+            const bm_real t116 = (Ix*t114) - (Ixy*t110) - (Ixz*t112) - (t115*t75) + (t30*t98) + (t33*t96) + (t54*t66) + (t57*t72);
             const bm_real t117 = k*kp;
             const bm_real t118 = kp*t13;
             const bm_real t119 = k*t118;
-            const bm_real t120 = -t32*t54 + t33*t53;
+            const bm_real t120 = (-(t32*t54)) + (t33*t53);
             const bm_real t121 = t120*t17;
             const bm_real t122 = t13*t98;
-            const bm_real t123 = t115*t32 + t35*t57 + BM_R(2.0)*t4*t92;
+            const bm_real t123 = (t115*t32) + (t35*t57) + (BM_R(2.0)*t4*t92);
             const bm_real t124 = -t123;
-            const bm_real t125 = t110*t33 + t112*t30 - t115*t98 + t54*t96 + t57*t91;
+            const bm_real t125 = (t110*t33) + (t112*t30) - (t115*t98) + (t54*t96) + (t57*t91);
             const bm_real t126 = t117*t17;
-            const bm_real t127 = t53*t54 + t57*t71;
+            const bm_real t127 = (t53*t54) + (t57*t71);
             const bm_real t128 = t127*t17;
             const bm_real t129 = t112*t13;
             const bm_real t130 = (omega_0*omega_0*omega_0*omega_0);
             const bm_real t131 = t57*t69;
-            const bm_real t132 = t130*t19*t51 - t131;
-            const bm_real t133 = t110*t54 - t112*t115 + t114*t57;
+            const bm_real t132 = (t130*t19*t51) - t131;
+            const bm_real t133 = (t110*t54) - (t112*t115) + (t114*t57);
             const bm_real t134 = Iy*t17;
             const bm_real t135 = Iyz*t17;
             const bm_real t136 = t135*t23;
             const bm_real t137 = kd*tau2;
             const bm_real t138 = t137 + t15 + t78;
-            const bm_real t139 = k*t137 + k*t78 + t22;
+            const bm_real t139 = (k*t137) + (k*t78) + t22;
             const bm_real t140 = t17*t35;
             const bm_real t141 = kp*tau2;
             const bm_real t142 = kd + t141 + t77;
-            const bm_real t143 = k*kd + k*t141 + k*t77 + knut;
+            const bm_real t143 = (k*kd) + (k*t141) + (k*t77) + knut;
             const bm_real t144 = t135*t143;
             const bm_real t145 = t17*t71;
             const bm_real t146 = t17*t69;
             const bm_real t147 = t12*t2;
-            const bm_real t148 = Ixz*t34 + Iz*t33 + t39;
+            const bm_real t148 = (Ixz*t34) + (Iz*t33) + t39;
             const bm_real t149 = -t148;
             const bm_real t150 = t13*t16;
             const bm_real t151 = Ixz*t17;
             const bm_real t152 = Iz*t13;
             const bm_real t153 = Ixy*t17;
-            const bm_real t154 = t153*t16 + t2*t28;
+            const bm_real t154 = (t153*t16) + (t2*t28);
             const bm_real t155 = Ixy*t65;
-            const bm_real t156 = -Ixz*t70 - Iz*t54 + t155 + t29*t37 + t58;
+            const bm_real t156 = (-(Ixz*t70)) - (Iz*t54) + t155 + (t29*t37) + t58;
             const bm_real t157 = t13*t138;
             const bm_real t158 = Iyz*t157;
             const bm_real t159 = t17*t33;
-            const bm_real t160 = t138*t153 + t2;
+            const bm_real t160 = (t138*t153) + t2;
             const bm_real t161 = t13*t142;
             const bm_real t162 = Iyz*t161;
             const bm_real t163 = t138*t17;
-            const bm_real t164 = -BM_R(2.0)*Iyz*omega_0*t70 + t115*t34 + t33*t65;
+            const bm_real t164 = (-(BM_R(2.0)*Iyz*omega_0*t70)) + (t115*t34) + (t33*t65);
             const bm_real t165 = -t164;
             const bm_real t166 = t17*t54;
             const bm_real t167 = t13*t65;
             const bm_real t168 = kp*t153;
-            const bm_real t169 = t115*t70 + t54*t65;
+            const bm_real t169 = (t115*t70) + (t54*t65);
             const bm_real t170 = -t169;
             const bm_real t171 = Iyz*t118;
             const bm_real t172 = t115*t17;
             const bm_real t173 = t12*t6;
             const bm_real t174 = Iyz*t33;
-            const bm_real t175 = Ixy*t35 + t174 + t43;
+            const bm_real t175 = (Ixy*t35) + t174 + t43;
             const bm_real t176 = -t175;
             const bm_real t177 = Iyz*t54;
-            const bm_real t178 = -t177 + t33*t35 + t5*t52 - t51*t73 + t74;
+            const bm_real t178 = (-t177) + (t33*t35) + (t5*t52) - (t51*t73) + t74;
             const bm_real t179 = t13*t139;
             const bm_real t180 = Iyz*t179;
             const bm_real t181 = t13*t143;
             const bm_real t182 = Iyz*t181;
-            const bm_real t183 = t33*t69 + t35*t54 - t97;
-            const bm_real t184 = t115*t71 + t54*t69;
+            const bm_real t183 = (t33*t69) + (t35*t54) - t97;
+            const bm_real t184 = (t115*t71) + (t54*t69);
             const bm_real t185 = k*t171;
             const bm_real t186 = t17*t32;
             const bm_real t187 = t17*t53;
             const bm_real t188 = kp*t186;
             const bm_real t191 = Ix*t17;
-            const bm_real t192 = Ix*t65 + Ixz*t61 + Iz*t57 - t189*t52 + BM_R(4.0)*t67;
+            const bm_real t192 = (Ix*t65) + (Ixz*t61) + (Iz*t57) - (t189*t52) + (BM_R(4.0)*t67);
             const bm_real t193 = t17*t57;
-            const bm_real t194 = t1*t93 + t29*t62;
+            const bm_real t194 = (t1*t93) + (t29*t62);
             const bm_real t195 = -t194;
             const bm_real t196 = kp*t191;
             const bm_real t197 = Ixz*t118;
-            const bm_real t198 = t115*t61 + t57*t65;
+            const bm_real t198 = (t115*t61) + (t57*t65);
             const bm_real t199 = kp*t193;
             const bm_real t200 = t118*t61;
             const bm_real t201 = t12*t20;
             const bm_real t202 = Ixy*t118;
-            const bm_real t203 = Ix*t34 + Ixz*t33 - t85;
+            const bm_real t203 = (Ix*t34) + (Ixz*t33) - t85;
             const bm_real t204 = -t203;
-            const bm_real t205 = Ix*t70 + Ixy*t61 + Ixz*t54 - Iyz*t57 + t174*t29;
+            const bm_real t205 = (Ix*t70) + (Ixy*t61) + (Ixz*t54) - (Iyz*t57) + (t174*t29);
             const bm_real t206 = -t205;
-            const bm_real t207 = t177*t29 - t33*t61 + t34*t57;
+            const bm_real t207 = (t177*t29) - (t33*t61) + (t34*t57);
             const bm_real t208 = -t207;
-            const bm_real t209 = t54*t61 - t57*t70;
+            const bm_real t209 = (t54*t61) - (t57*t70);
             den[0] = t11*t12;
-            den[1] = t11*t28 + t12*t49 + t14*t16 + t16*t27 + t2*t24 + t21*t23;
-            den[2] = t12*t76 + t14*t79 + t16*t83 + t16*t84 + t2*t81 + t21*t80 + t24*t42 + t27*t79 + t28*t49 - t3 + t87*t88 + t89;
-            den[3] = t100*t14 + t100*t27 + t102*t20 + t103*t2 + t104*t87 + t106*t16 + t107*t16 + t109*t88 + t12*t99 + t24*t66 + t28*t76 + t42*t81 + t49 + t79*t83 + t79*t84;
-            den[4] = kp*t14 + kp*t27 + t100*t83 + t100*t84 + t102*t87 + t103*t42 + t104*t109 + t106*t79 + t107*t79 + t116*t12 + t117*t21 + t119*t2 + t121*t16 + t122*t16 + t124*t88 + t24*t96 + t28*t99 + t66*t81 + t76;
-            den[5] = kp*t83 + kp*t84 + t100*t106 + t100*t107 + t102*t109 + t103*t66 + t104*t124 + t110*t24 + t116*t28 + t119*t42 + t12*t125 + t121*t79 + t122*t79 + t126*t87 + t128*t16 + t129*t16 + t132*t88 + t81*t96 + t99;
-            den[6] = kp*t106 + kp*t107 + t100*t121 + t100*t122 + t102*t124 + t103*t96 + t104*t132 + t109*t126 + t110*t81 + t116 + t119*t66 + t12*t133 + t125*t28 + t128*t79 + t129*t79;
-            den[7] = kp*t121 + kp*t122 + t100*t128 + t100*t129 + t102*t132 + t103*t110 + t119*t96 + t124*t126 + t125 + t133*t28;
-            den[8] = kp*t128 + kp*t129 + t110*t119 + t126*t132 + t133;
+            den[1] = (t11*t28) + (t12*t49) + (t14*t16) + (t16*t27) + (t2*t24) + (t21*t23);
+            den[2] = (t12*t76) + (t14*t79) + (t16*t83) + (t16*t84) + (t2*t81) + (t21*t80) + (t24*t42) + (t27*t79) + (t28*t49) - t3 + (t87*t88) + t89;
+            den[3] = (t100*t14) + (t100*t27) + (t102*t20) + (t103*t2) + (t104*t87) + (t106*t16) + (t107*t16) + (t109*t88) + (t12*t99) + (t24*t66) + (t28*t76) + (t42*t81) + t49 + (t79*t83) + (t79*t84);
+            den[4] = (kp*t14) + (kp*t27) + (t100*t83) + (t100*t84) + (t102*t87) + (t103*t42) + (t104*t109) + (t106*t79) + (t107*t79) + (t116*t12) + (t117*t21) + (t119*t2) + (t121*t16) + (t122*t16) + (t124*t88) + (t24*t96) + (t28*t99) + (t66*t81) + t76;
+            den[5] = (kp*t83) + (kp*t84) + (t100*t106) + (t100*t107) + (t102*t109) + (t103*t66) + (t104*t124) + (t110*t24) + (t116*t28) + (t119*t42) + (t12*t125) + (t121*t79) + (t122*t79) + (t126*t87) + (t128*t16) + (t129*t16) + (t132*t88) + (t81*t96) + t99;
+            den[6] = (kp*t106) + (kp*t107) + (t100*t121) + (t100*t122) + (t102*t124) + (t103*t96) + (t104*t132) + (t109*t126) + (t110*t81) + t116 + (t119*t66) + (t12*t133) + (t125*t28) + (t128*t79) + (t129*t79);
+            den[7] = (kp*t121) + (kp*t122) + (t100*t128) + (t100*t129) + (t102*t132) + (t103*t110) + (t119*t96) + (t124*t126) + t125 + (t133*t28);
+            den[8] = (kp*t128) + (kp*t129) + (t110*t119) + (t126*t132) + t133;
             num[0] = BM_R(0.0);
             num[1] = BM_R(0.0);
             num[2] = t12*t9;
-            num[3] = t12*t38 + t134*t16 + t136 + t28*t9;
-            num[4] = t12*t72 + t134*t138 + t135*t139 - t140*t23 + t28*t38 + t9;
-            num[5] = t12*t91 + t134*t142 - t139*t140 + t144 + t145*t16 + t28*t72 + t38 - t69*t88;
-            num[6] = kp*t134 + t114*t12 + t117*t135 + t138*t145 - t139*t146 - t140*t143 + t28*t91 + t72;
-            num[7] = t114*t28 - t117*t140 + t142*t17*t71 - t143*t146 - t90;
-            num[8] = kp*t17*t71 - t113 - t126*t69;
+            num[3] = (t12*t38) + (t134*t16) + t136 + (t28*t9);
+            num[4] = (t12*t72) + (t134*t138) + (t135*t139) - (t140*t23) + (t28*t38) + t9;
+            num[5] = (t12*t91) + (t134*t142) - (t139*t140) + t144 + (t145*t16) + (t28*t72) + t38 - (t69*t88);
+            num[6] = (kp*t134) + (t114*t12) + (t117*t135) + (t138*t145) - (t139*t146) - (t140*t143) + (t28*t91) + t72;
+            num[7] = (t114*t28) - (t117*t140) + (t142*t17*t71) - (t143*t146) - t90;
+            num[8] = (kp*t17*t71) - t113 - (t126*t69);
             num[9] = BM_R(0.0);
             num[10] = BM_R(0.0);
             num[11] = t147;
-            num[12] = -Iyz*t150 + t12*t149 - t151*t23 - t152*t23 + t154;
-            num[13] = t12*t156 + t136*t29 - t139*t151 - t139*t152 + t149*t28 + t150*t34 - t158 - t159*t16 + t160;
-            num[14] = Ixy*t142*t17 + BM_R(2.0)*Iyz*omega_0*t139*t17 + kd*t13*t70*tau1*tau2 - t115*t88 + t13*t138*t34 - t143*t151 - t143*t152 - t148 + t156*t28 - t16*t166 - t162 - t163*t33 + t165*tau1*tau2 - t167*t23;
-            num[15] = -t117*t151 - t117*t152 + t12*t170 - t139*t167 - t139*t172 - t142*t159 + t144*t29 + t156 + t157*t70 + t161*t34 - t163*t54 + t165*t28 + t168 - t171;
-            num[16] = BM_R(2.0)*Iyz*k*kp*omega_0*t17 + kp*t13*t34 - kp*t159 + t13*t142*t70 - t142*t166 - t143*t167 - t143*t172 - t164 + t170*t28;
-            num[17] = kp*t13*t70 - kp*t166 - t115*t126 - t119*t65 - t169;
+            num[12] = (-(Iyz*t150)) + (t12*t149) - (t151*t23) - (t152*t23) + t154;
+            num[13] = (t12*t156) + (t136*t29) - (t139*t151) - (t139*t152) + (t149*t28) + (t150*t34) - t158 - (t159*t16) + t160;
+            num[14] = (Ixy*t142*t17) + (BM_R(2.0)*Iyz*omega_0*t139*t17) + (kd*t13*t70*tau1*tau2) - (t115*t88) + (t13*t138*t34) - (t143*t151) - (t143*t152) - t148 + (t156*t28) - (t16*t166) - t162 - (t163*t33) + (t165*tau1*tau2) - (t167*t23);
+            num[15] = (-(t117*t151)) - (t117*t152) + (t12*t170) - (t139*t167) - (t139*t172) - (t142*t159) + (t144*t29) + t156 + (t157*t70) + (t161*t34) - (t163*t54) + (t165*t28) + t168 - t171;
+            num[16] = (BM_R(2.0)*Iyz*k*kp*omega_0*t17) + (kp*t13*t34) - (kp*t159) + (t13*t142*t70) - (t142*t166) - (t143*t167) - (t143*t172) - t164 + (t170*t28);
+            num[17] = (kp*t13*t70) - (kp*t166) - (t115*t126) - (t119*t65) - t169;
             num[18] = BM_R(0.0);
             num[19] = BM_R(0.0);
             num[20] = t173;
-            num[21] = -Iy*t150 - Iyz*t24 + t176*tau1*tau2 + t28*t6;
-            num[22] = -Iy*t157 + t12*t178 + t176*t28 - t180 + t24*t35 + t6;
-            num[23] = -Iy*t161 + BM_R(3.0)*Iyz*gg*k*kd*t13*t50*tau1*tau2 + t13*t139*t35 - t150*t71 - t175 + t178*t28 - t182 + t183*tau1*tau2;
-            num[24] = -Iy*t118 + t12*t184 - t157*t71 + t178 + t179*t69 + t181*t35 + t183*t28 - t185;
-            num[25] = t119*t35 - t161*t71 + t181*t69 + t183 + t184*t28;
-            num[26] = -t118*t71 + t119*t69 + t184;
+            num[21] = (-(Iy*t150)) - (Iyz*t24) + (t176*tau1*tau2) + (t28*t6);
+            num[22] = (-(Iy*t157)) + (t12*t178) + (t176*t28) - t180 + (t24*t35) + t6;
+            num[23] = (-(Iy*t161)) + (BM_R(3.0)*Iyz*gg*k*kd*t13*t50*tau1*tau2) + (t13*t139*t35) - (t150*t71) - t175 + (t178*t28) - t182 + (t183*tau1*tau2);
+            num[24] = (-(Iy*t118)) + (t12*t184) - (t157*t71) + t178 + (t179*t69) + (t181*t35) + (t183*t28) - t185;
+            num[25] = (t119*t35) - (t161*t71) + (t181*t69) + t183 + (t184*t28);
+            num[26] = (-(t118*t71)) + (t119*t69) + t184;
             num[27] = BM_R(0.0);
             num[28] = BM_R(0.0);
             num[29] = t147;
-            num[30] = t12*t42 + t154;
-            num[31] = t12*t66 - t16*t186 + t160 + t28*t42;
-            num[32] = t12*t96 + t142*t153 + t16*t187 - t163*t32 + t28*t66 + t39 - t40 - t41;
-            num[33] = t0*t50 + t110*t12 - t142*t186 + t155 + t163*t53 + t168 + t28*t96 - t58 - t59 - t62;
-            num[34] = t110*t28 + t142*t187 - t188 + t35*t61 - t94 - t95;
-            num[35] = kp*t187 + t110;
+            num[30] = (t12*t42) + t154;
+            num[31] = (t12*t66) - (t16*t186) + t160 + (t28*t42);
+            num[32] = (t12*t96) + (t142*t153) + (t16*t187) - (t163*t32) + (t28*t66) + t39 - t40 - t41;
+            num[33] = (t0*t50) + (t110*t12) - (t142*t186) + t155 + (t163*t53) + t168 + (t28*t96) - t58 - t59 - t62;
+            num[34] = (t110*t28) + (t142*t187) - t188 + (t35*t61) - t94 - t95;
+            num[35] = (kp*t187) + t110;
             num[36] = BM_R(0.0);
             num[37] = BM_R(0.0);
             num[38] = t12*t190;
-            num[39] = Ixz*t150 + t16*t191 + t190*t28;
-            num[40] = Ix*t163 + Ixz*t157 + t12*t192 + t150*t30 + t190;
-            num[41] = Ixz*t161 + t12*t195 + t142*t191 - t150*t61 + t158*t29 + t16*t193 + t192*t28;
-            num[42] = t12*t198 - t157*t61 + t162*t29 + t163*t57 + t192 + t195*t28 + t196 + t197;
-            num[43] = BM_R(2.0)*Iyz*kp*omega_0*t13 + t142*t17*t57 - t161*t61 - t194 + t198*t28;
+            num[39] = (Ixz*t150) + (t16*t191) + (t190*t28);
+            num[40] = (Ix*t163) + (Ixz*t157) + (t12*t192) + (t150*t30) + t190;
+            num[41] = (Ixz*t161) + (t12*t195) + (t142*t191) - (t150*t61) + (t158*t29) + (t16*t193) + (t192*t28);
+            num[42] = (t12*t198) - (t157*t61) + (t162*t29) + (t163*t57) + t192 + (t195*t28) + t196 + t197;
+            num[43] = (BM_R(2.0)*Iyz*kp*omega_0*t13) + (t142*t17*t57) - (t161*t61) - t194 + (t198*t28);
             num[44] = t198 + t199 - t200;
             num[45] = BM_R(0.0);
             num[46] = BM_R(0.0);
             num[47] = t201;
-            num[48] = -Ixy*t150 + t12*t87 + t20*t28;
-            num[49] = -Ixy*t157 + t109*t12 + t150*t32 + t20 + t28*t87;
-            num[50] = -Ixy*t161 + t109*t28 + t124*tau1*tau2 + t13*t138*t32 - t150*t53 - t86;
-            num[51] = t109 + t12*t132 + t124*t28 - t157*t53 + t161*t32 - t202;
-            num[52] = kp*t13*t32 - t123 + t132*t28 - t161*t53;
-            num[53] = BM_R(3.0)*Ixy*Ixz*gg*t130 - t118*t53 - t131;
+            num[48] = (-(Ixy*t150)) + (t12*t87) + (t20*t28);
+            num[49] = (-(Ixy*t157)) + (t109*t12) + (t150*t32) + t20 + (t28*t87);
+            num[50] = (-(Ixy*t161)) + (t109*t28) + (t124*tau1*tau2) + (t13*t138*t32) - (t150*t53) - t86;
+            num[51] = t109 + (t12*t132) + (t124*t28) - (t157*t53) + (t161*t32) - t202;
+            num[52] = (kp*t13*t32) - t123 + (t132*t28) - (t161*t53);
+            num[53] = (BM_R(3.0)*Ixy*Ixz*gg*t130) - (t118*t53) - t131;
             num[54] = BM_R(0.0);
             num[55] = BM_R(0.0);
             num[56] = t173;
-            num[57] = t12*t47 - t153*t23 + t28*t6;
-            num[58] = t12*t75 - t139*t153 + t186*t23 + t28*t47 + t6;
-            num[59] = t139*t17*t32 - t143*t153 - t187*t23 + t28*t75 - t46 + t98*tau1*tau2;
-            num[60] = -k*t168 + t112*t12 - t139*t187 + t143*t186 + t28*t98 + t75;
-            num[61] = k*t188 + t112*t28 - t143*t187 + t98;
-            num[62] = -t111 - t126*t53;
+            num[57] = (t12*t47) - (t153*t23) + (t28*t6);
+            num[58] = (t12*t75) - (t139*t153) + (t186*t23) + (t28*t47) + t6;
+            num[59] = (t139*t17*t32) - (t143*t153) - (t187*t23) + (t28*t75) - t46 + (t98*tau1*tau2);
+            num[60] = (-(k*t168)) + (t112*t12) - (t139*t187) + (t143*t186) + (t28*t98) + t75;
+            num[61] = (k*t188) + (t112*t28) - (t143*t187) + t98;
+            num[62] = (-t111) - (t126*t53);
             num[63] = BM_R(0.0);
             num[64] = BM_R(0.0);
             num[65] = t201;
-            num[66] = -Ixz*t24 - t191*t23 + t20*t28 + t204*tau1*tau2;
-            num[67] = -Ixz*t179 + t12*t206 - t139*t191 + t20 + t204*t28 - t24*t30;
-            num[68] = -Ixz*t181 + k*kd*t13*t61*tau1*tau2 - t143*t191 - t180*t29 - t193*t23 - t203 + t206*t28 + t208*tau1*tau2;
-            num[69] = -k*t196 - k*t197 + t13*t139*t61 - t139*t193 - t182*t29 - t205 + t208*t28 + t209*tau1*tau2;
-            num[70] = t13*t143*t61 - t143*t193 - t185*t29 - t207 + t209*t28;
-            num[71] = -k*t199 + k*t200 + t209;
+            num[66] = (-(Ixz*t24)) - (t191*t23) + (t20*t28) + (t204*tau1*tau2);
+            num[67] = (-(Ixz*t179)) + (t12*t206) - (t139*t191) + t20 + (t204*t28) - (t24*t30);
+            num[68] = (-(Ixz*t181)) + (k*kd*t13*t61*tau1*tau2) - (t143*t191) - (t180*t29) - (t193*t23) - t203 + (t206*t28) + (t208*tau1*tau2);
+            num[69] = (-(k*t196)) - (k*t197) + (t13*t139*t61) - (t139*t193) - (t182*t29) - t205 + (t208*t28) + (t209*tau1*tau2);
+            num[70] = (t13*t143*t61) - (t143*t193) - (t185*t29) - t207 + (t209*t28);
+            num[71] = (-(k*t199)) + (k*t200) + t209;
             num[72] = BM_R(0.0);
             num[73] = BM_R(0.0);
             num[74] = t12*t26;
-            num[75] = Ixy*t24 + t12*t82 + t26*t28;
-            num[76] = Ixy*t179 + t105*t12 - t24*t32 + t26 + t28*t82;
-            num[77] = Ixy*t181 + t105*t28 + t12*t120 - t179*t32 + t24*t53 + t82;
-            num[78] = k*t202 + t105 + t12*t127 + t120*t28 + t179*t53 - t181*t32;
-            num[79] = -k*t118*t32 + t120 + t127*t28 + t181*t53;
-            num[80] = t119*t53 + t127;
+            num[75] = (Ixy*t24) + (t12*t82) + (t26*t28);
+            num[76] = (Ixy*t179) + (t105*t12) - (t24*t32) + t26 + (t28*t82);
+            num[77] = (Ixy*t181) + (t105*t28) + (t12*t120) - (t179*t32) + (t24*t53) + t82;
+            num[78] = (k*t202) + t105 + (t12*t127) + (t120*t28) + (t179*t53) - (t181*t32);
+            num[79] = (-(k*t118*t32)) + t120 + (t127*t28) + (t181*t53);
+            num[80] = (t119*t53) + t127;
         }
     }
     /* finite inputs, non-finite result: overflow */
-    for (i = 0U; i < (size_t)(9); ++i) {
-        if (isfinite(den[i]) == 0) {
-            clear_outputs(den, num);
-            return BM_ERR_OVERFLOW;
-        }
-    }
-    for (i = 0U; i < (size_t)(81); ++i) {
-        if (isfinite(num[i]) == 0) {
-            clear_outputs(den, num);
-            return BM_ERR_OVERFLOW;
-        }
+    if (!((isfinite(den[0]) != 0)
+        && (isfinite(den[1]) != 0)
+        && (isfinite(den[2]) != 0)
+        && (isfinite(den[3]) != 0)
+        && (isfinite(den[4]) != 0)
+        && (isfinite(den[5]) != 0)
+        && (isfinite(den[6]) != 0)
+        && (isfinite(den[7]) != 0)
+        && (isfinite(den[8]) != 0)
+        && (isfinite(num[2]) != 0)
+        && (isfinite(num[3]) != 0)
+        && (isfinite(num[4]) != 0)
+        && (isfinite(num[5]) != 0)
+        && (isfinite(num[6]) != 0)
+        && (isfinite(num[7]) != 0)
+        && (isfinite(num[8]) != 0)
+        && (isfinite(num[11]) != 0)
+        && (isfinite(num[12]) != 0)
+        && (isfinite(num[13]) != 0)
+        && (isfinite(num[14]) != 0)
+        && (isfinite(num[15]) != 0)
+        && (isfinite(num[16]) != 0)
+        && (isfinite(num[17]) != 0)
+        && (isfinite(num[20]) != 0)
+        && (isfinite(num[21]) != 0)
+        && (isfinite(num[22]) != 0)
+        && (isfinite(num[23]) != 0)
+        && (isfinite(num[24]) != 0)
+        && (isfinite(num[25]) != 0)
+        && (isfinite(num[26]) != 0)
+        && (isfinite(num[30]) != 0)
+        && (isfinite(num[31]) != 0)
+        && (isfinite(num[32]) != 0)
+        && (isfinite(num[33]) != 0)
+        && (isfinite(num[34]) != 0)
+        && (isfinite(num[35]) != 0)
+        && (isfinite(num[38]) != 0)
+        && (isfinite(num[39]) != 0)
+        && (isfinite(num[40]) != 0)
+        && (isfinite(num[41]) != 0)
+        && (isfinite(num[42]) != 0)
+        && (isfinite(num[43]) != 0)
+        && (isfinite(num[44]) != 0)
+        && (isfinite(num[47]) != 0)
+        && (isfinite(num[48]) != 0)
+        && (isfinite(num[49]) != 0)
+        && (isfinite(num[50]) != 0)
+        && (isfinite(num[51]) != 0)
+        && (isfinite(num[52]) != 0)
+        && (isfinite(num[53]) != 0)
+        && (isfinite(num[57]) != 0)
+        && (isfinite(num[58]) != 0)
+        && (isfinite(num[59]) != 0)
+        && (isfinite(num[60]) != 0)
+        && (isfinite(num[61]) != 0)
+        && (isfinite(num[62]) != 0)
+        && (isfinite(num[66]) != 0)
+        && (isfinite(num[67]) != 0)
+        && (isfinite(num[68]) != 0)
+        && (isfinite(num[69]) != 0)
+        && (isfinite(num[70]) != 0)
+        && (isfinite(num[71]) != 0)
+        && (isfinite(num[74]) != 0)
+        && (isfinite(num[75]) != 0)
+        && (isfinite(num[76]) != 0)
+        && (isfinite(num[77]) != 0)
+        && (isfinite(num[78]) != 0)
+        && (isfinite(num[79]) != 0)
+        && (isfinite(num[80]) != 0))) {
+        clear_disturbance_polynomials_full(den, num);
+        return BM_ERR_OVERFLOW;
     }
     return BM_OK;
+}
+
+/* bm_disturbance_polynomials_full with its scalar inputs as the fields of *a */
+int bm_disturbance_polynomials_full_s(const bm_real pf[BM_NPF], const bm_disturbance_polynomials_full_args *a, bm_real den[BM_N_DISTURBANCE_POLYNOMIALS_FULL_DEN], bm_real num[BM_N_DISTURBANCE_POLYNOMIALS_FULL_NUM])
+{
+    if ((a == NULL)) {
+        clear_disturbance_polynomials_full(den, num);
+        return BM_ERR_NULL;
+    }
+    return bm_disturbance_polynomials_full(pf, a->h, a->eta, a->kp, a->kd, a->k, a->knut, a->tau1, a->tau2, den, num);
 }

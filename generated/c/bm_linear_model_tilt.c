@@ -8,47 +8,39 @@
 #include <math.h>
 #include "bias_momentum.h"
 
-static void clear_outputs(bm_real *A, bm_real *B, bm_real *c)
+static void clear_linear_model_tilt(bm_real *A, bm_real *B, bm_real *c)
 {
     if (A != NULL) {
         size_t i;
-        for (i = 0U; i < (size_t)(BM_NZT * BM_NZT); ++i) {
+        for (i = 0U; i < ((size_t)BM_NZT * (size_t)BM_NZT); ++i) {
             A[i] = BM_R(0.0);
         }
     }
     if (B != NULL) {
         size_t i;
-        for (i = 0U; i < (size_t)(BM_NZT * BM_NU); ++i) {
+        for (i = 0U; i < ((size_t)BM_NZT * (size_t)BM_NU); ++i) {
             B[i] = BM_R(0.0);
         }
     }
     if (c != NULL) {
         size_t i;
-        for (i = 0U; i < (size_t)(BM_NZT); ++i) {
+        for (i = 0U; i < (size_t)BM_NZT; ++i) {
             c[i] = BM_R(0.0);
         }
     }
 }
 
-int bm_linear_model_tilt(const bm_real p[BM_NP], bm_real h, bm_real eta, bm_real A[BM_NZT * BM_NZT], bm_real B[BM_NZT * BM_NU], bm_real c[BM_NZT])
+/* the checks in table order (finiteness first): the code of a call the pre-test refused */
+static int bm_linear_model_tilt_first_error(const bm_real p[BM_NP], bm_real h, bm_real eta)
 {
-    size_t i;
-    if ((p == NULL) || (A == NULL) || (B == NULL) || (c == NULL)) {
-        clear_outputs(A, B, c);
-        return BM_ERR_NULL;
-    }
-    for (i = 0U; i < (size_t)(BM_NP); ++i) {
-        if (isfinite(p[i]) == 0) {
-            clear_outputs(A, B, c);
-            return BM_ERR_NONFINITE;
-        }
-    }
-    if (isfinite(h) == 0) {
-        clear_outputs(A, B, c);
-        return BM_ERR_NONFINITE;
-    }
-    if (isfinite(eta) == 0) {
-        clear_outputs(A, B, c);
+    /* every input finite */
+    if (!((isfinite(p[0]) != 0)
+        && (isfinite(p[1]) != 0)
+        && (isfinite(p[2]) != 0)
+        && (isfinite(p[3]) != 0)
+        && (isfinite(p[4]) != 0)
+        && (isfinite(h) != 0)
+        && (isfinite(eta) != 0))) {
         return BM_ERR_NONFINITE;
     }
     {
@@ -57,58 +49,78 @@ int bm_linear_model_tilt(const bm_real p[BM_NP], bm_real h, bm_real eta, bm_real
         const bm_real Iz = p[2];
         const bm_real Ixz = p[3];
         const bm_real omega_0 = p[4];
+        /* Ix in [1e-4, 1e8] (inertia units) */
+        /* Iy in [1e-4, 1e8] (inertia units) */
+        /* Iz in [1e-4, 1e8] (inertia units) */
+        /* |Ixz| <= 1e8 (inertia units) */
+        /* omega_0 in [1e-7, 1e-2] rad/s */
+        if (!(((Ix >= BM_I_MIN) && (Ix <= BM_I_MAX))
+            && ((Iy >= BM_I_MIN) && (Iy <= BM_I_MAX))
+            && ((Iz >= BM_I_MIN) && (Iz <= BM_I_MAX))
+            && (BM_FABS(Ixz) <= BM_I_MAX)
+            && ((omega_0 >= BM_OMEGA0_MIN) && (omega_0 <= BM_OMEGA0_MAX)))) {
+            return BM_ERR_RANGE;
+        }
         const bm_real t0 = Ix*Iz;
         const bm_real t1 = (Ixz*Ixz);
         const bm_real t2 = t0 - t1;
         const bm_real t22 = -Iz;
-        /* Ix in [1e-4, 1e8] (inertia units) */
-        if (!((Ix >= BM_I_MIN) && (Ix <= BM_I_MAX))) {
-            clear_outputs(A, B, c);
-            return BM_ERR_RANGE;
-        }
-        /* Iy in [1e-4, 1e8] (inertia units) */
-        if (!((Iy >= BM_I_MIN) && (Iy <= BM_I_MAX))) {
-            clear_outputs(A, B, c);
-            return BM_ERR_RANGE;
-        }
-        /* Iz in [1e-4, 1e8] (inertia units) */
-        if (!((Iz >= BM_I_MIN) && (Iz <= BM_I_MAX))) {
-            clear_outputs(A, B, c);
-            return BM_ERR_RANGE;
-        }
-        /* |Ixz| <= 1e8 (inertia units) */
-        if (!(BM_FABS(Ixz) <= BM_I_MAX)) {
-            clear_outputs(A, B, c);
-            return BM_ERR_RANGE;
-        }
-        /* omega_0 in [1e-7, 1e-2] rad/s */
-        if (!((omega_0 >= BM_OMEGA0_MIN) && (omega_0 <= BM_OMEGA0_MAX))) {
-            clear_outputs(A, B, c);
-            return BM_ERR_RANGE;
-        }
         /* inertia (1) positive definite: Ix Iz - Ixz^2 > 0 */
-        if (!(t2 > BM_R(0.0))) {
-            clear_outputs(A, B, c);
-            return BM_ERR_INERTIA;
-        }
         /* the triangle inequality of the principal moments (every rigid body does) */
-        if (!((Iy <= Ix + Iz) && (BM_R(4.0)*t1 + ((Ix + t22)*(Ix + t22)) <= (Iy*Iy)))) {
-            clear_outputs(A, B, c);
+        if (!((t2 > BM_R(0.0))
+            && ((Iy <= (Ix + Iz)) && (((BM_R(4.0)*t1) + (((Ix + t22)*(Ix + t22)))) <= ((Iy*Iy)))))) {
             return BM_ERR_INERTIA;
         }
         /* smallest principal moment of (1) >= 1e-4 (inertia units) */
-        if (!(-t1 + (-BM_I_MIN + Ix)*(-BM_I_MIN - t22) >= BM_R(0.0))) {
-            clear_outputs(A, B, c);
-            return BM_ERR_RANGE;
-        }
         /* |h| <= 1e5 (momentum units) */
-        if (!(BM_FABS(h) <= BM_H_MAX)) {
-            clear_outputs(A, B, c);
+        /* |eta| <= 1 rad */
+        if (!((((-t1) + (((-BM_I_MIN) + Ix)*((-BM_I_MIN) - t22))) >= BM_R(0.0))
+            && (BM_FABS(h) <= BM_H_MAX)
+            && (BM_FABS(eta) <= BM_ETA_MAX))) {
             return BM_ERR_RANGE;
         }
-        /* |eta| <= 1 rad */
-        if (!(BM_FABS(eta) <= BM_ETA_MAX)) {
-            clear_outputs(A, B, c);
+    }
+    return BM_OK;
+}
+
+int bm_linear_model_tilt(const bm_real p[BM_NP], bm_real h, bm_real eta, bm_real A[BM_NZT * BM_NZT], bm_real B[BM_NZT * BM_NU], bm_real c[BM_NZT])
+{
+    if ((p == NULL) || (A == NULL) || (B == NULL) || (c == NULL)) {
+        clear_linear_model_tilt(A, B, c);
+        return BM_ERR_NULL;
+    }
+    {
+        const bm_real Ix = p[0];
+        const bm_real Iy = p[1];
+        const bm_real Iz = p[2];
+        const bm_real Ixz = p[3];
+        const bm_real omega_0 = p[4];
+        /* every input in its range (so finite) and every other input finite:
+           one straight-line test of quiet comparisons; else the first rule broken */
+        if (!((isgreaterequal(Ix, BM_I_MIN) && islessequal(Ix, BM_I_MAX))
+            && (isgreaterequal(Iy, BM_I_MIN) && islessequal(Iy, BM_I_MAX))
+            && (isgreaterequal(Iz, BM_I_MIN) && islessequal(Iz, BM_I_MAX))
+            && islessequal(BM_FABS(Ixz), BM_I_MAX)
+            && (isgreaterequal(omega_0, BM_OMEGA0_MIN) && islessequal(omega_0, BM_OMEGA0_MAX))
+            && islessequal(BM_FABS(h), BM_H_MAX)
+            && islessequal(BM_FABS(eta), BM_ETA_MAX))) {
+            clear_linear_model_tilt(A, B, c);
+            return bm_linear_model_tilt_first_error(p, h, eta);
+        }
+        const bm_real t0 = Ix*Iz;
+        const bm_real t1 = (Ixz*Ixz);
+        const bm_real t2 = t0 - t1;
+        const bm_real t22 = -Iz;
+        /* inertia (1) positive definite: Ix Iz - Ixz^2 > 0 */
+        /* the triangle inequality of the principal moments (every rigid body does) */
+        if (!((t2 > BM_R(0.0))
+            && ((Iy <= (Ix + Iz)) && (((BM_R(4.0)*t1) + (((Ix + t22)*(Ix + t22)))) <= ((Iy*Iy)))))) {
+            clear_linear_model_tilt(A, B, c);
+            return BM_ERR_INERTIA;
+        }
+        /* smallest principal moment of (1) >= 1e-4 (inertia units) */
+        if (!((((-t1) + (((-BM_I_MIN) + Ix)*((-BM_I_MIN) - t22))) >= BM_R(0.0)))) {
+            clear_linear_model_tilt(A, B, c);
             return BM_ERR_RANGE;
         }
         {
@@ -126,7 +138,7 @@ int bm_linear_model_tilt(const bm_real p[BM_NP], bm_real h, bm_real eta, bm_real
             const bm_real t14 = omega_0*t13;
             const bm_real t15 = Ixz*omega_0;
             const bm_real t16 = -t11;
-            const bm_real t17 = t3*(Ix*h*t9 + Ixz*Iy*omega_0 - Ixz*t10 - Ixz*t12 - Ixz*t7);
+            const bm_real t17 = t3*((Ix*h*t9) + (Ixz*Iy*omega_0) - (Ixz*t10) - (Ixz*t12) - (Ixz*t7));
             const bm_real t18 = Ixz*t6;
             const bm_real t19 = Ixz*t9;
             const bm_real t20 = h*t3;
@@ -152,19 +164,19 @@ int bm_linear_model_tilt(const bm_real p[BM_NP], bm_real h, bm_real eta, bm_real
             A[18] = BM_R(0.0);
             A[19] = BM_R(1.0);
             A[20] = BM_R(0.0);
-            A[21] = omega_0*t3*(Ixz*h*t9 + Iy*Iz*omega_0 - t4 - t5 - t8);
+            A[21] = omega_0*t3*((Ixz*h*t9) + (Iy*Iz*omega_0) - t4 - t5 - t8);
             A[22] = BM_R(0.0);
             A[23] = BM_R(0.0);
             A[24] = BM_R(0.0);
-            A[25] = t3*(Ixz*t11 + Iy*t10 + omega_0*t0 - BM_R(2.0)*t4 - t5 - t8);
+            A[25] = t3*((Ixz*t11) + (Iy*t10) + (omega_0*t0) - (BM_R(2.0)*t4) - t5 - t8);
             A[26] = BM_R(0.0);
             A[27] = BM_R(0.0);
             A[28] = BM_R(0.0);
-            A[29] = t14*(-t10 + t12 - t7);
+            A[29] = t14*((-t10) + t12 - t7);
             A[30] = BM_R(0.0);
-            A[31] = t13*(-Iy*omega_0 + t10 - t12 + t7);
+            A[31] = t13*((-(Iy*omega_0)) + t10 - t12 + t7);
             A[32] = BM_R(0.0);
-            A[33] = t13*(BM_R(2.0)*t15 + t16);
+            A[33] = t13*((BM_R(2.0)*t15) + t16);
             A[34] = -t14*t7;
             A[35] = omega_0*t17;
             A[36] = BM_R(0.0);
@@ -195,8 +207,8 @@ int bm_linear_model_tilt(const bm_real p[BM_NP], bm_real h, bm_real eta, bm_real
             B[12] = BM_R(0.0);
             B[13] = BM_R(0.0);
             B[14] = BM_R(0.0);
-            B[15] = -t3*(Iz*t9 + t18);
-            B[16] = t20*(-Iz*t6 + t19);
+            B[15] = -t3*((Iz*t9) + t18);
+            B[16] = t20*((-(Iz*t6)) + t19);
             B[17] = Iz*t3;
             B[18] = BM_R(0.0);
             B[19] = t21;
@@ -205,8 +217,8 @@ int bm_linear_model_tilt(const bm_real p[BM_NP], bm_real h, bm_real eta, bm_real
             B[22] = BM_R(0.0);
             B[23] = t13;
             B[24] = BM_R(0.0);
-            B[25] = -t3*(Ix*t6 + t19);
-            B[26] = t20*(Ix*t9 - t18);
+            B[25] = -t3*((Ix*t6) + t19);
+            B[26] = t20*((Ix*t9) - t18);
             B[27] = t21;
             B[28] = BM_R(0.0);
             B[29] = Ix*t3;
@@ -225,23 +237,25 @@ int bm_linear_model_tilt(const bm_real p[BM_NP], bm_real h, bm_real eta, bm_real
         }
     }
     /* finite inputs, non-finite result: overflow */
-    for (i = 0U; i < (size_t)(BM_NZT * BM_NZT); ++i) {
-        if (isfinite(A[i]) == 0) {
-            clear_outputs(A, B, c);
-            return BM_ERR_OVERFLOW;
-        }
-    }
-    for (i = 0U; i < (size_t)(BM_NZT * BM_NU); ++i) {
-        if (isfinite(B[i]) == 0) {
-            clear_outputs(A, B, c);
-            return BM_ERR_OVERFLOW;
-        }
-    }
-    for (i = 0U; i < (size_t)(BM_NZT); ++i) {
-        if (isfinite(c[i]) == 0) {
-            clear_outputs(A, B, c);
-            return BM_ERR_OVERFLOW;
-        }
+    if (!((isfinite(A[21]) != 0)
+        && (isfinite(A[25]) != 0)
+        && (isfinite(A[29]) != 0)
+        && (isfinite(A[31]) != 0)
+        && (isfinite(A[33]) != 0)
+        && (isfinite(A[34]) != 0)
+        && (isfinite(A[35]) != 0)
+        && (isfinite(A[39]) != 0)
+        && (isfinite(B[15]) != 0)
+        && (isfinite(B[16]) != 0)
+        && (isfinite(B[17]) != 0)
+        && (isfinite(B[19]) != 0)
+        && (isfinite(B[23]) != 0)
+        && (isfinite(B[25]) != 0)
+        && (isfinite(B[26]) != 0)
+        && (isfinite(B[29]) != 0)
+        && (isfinite(c[4]) != 0))) {
+        clear_linear_model_tilt(A, B, c);
+        return BM_ERR_OVERFLOW;
     }
     return BM_OK;
 }
