@@ -316,9 +316,9 @@ RULES = (
          "smaller nonzero omega_pw, a denormal one, would make tan(omega_pw dt / 2) "
          "underflow)", ("controller",)),
     Rule("ktp", _abs_le(ktp, "BM_KTP_MAX"), _PARAM,
-         "|ktp| <= 1e3 (1/s, wheel-tilt gain on roll)", ("controller",)),
+         "|ktp| <= 10 (1/s, wheel-tilt gain on roll)", ("controller",)),
     Rule("ktd", _abs_le(ktd, "BM_KTD_MAX"), _PARAM,
-         "|ktd| <= 1e4 (wheel-tilt gain on roll rate)", ("controller",)),
+         "|ktd| <= 1e3 (wheel-tilt gain on roll rate)", ("controller",)),
     Rule("etadot_max", sp.And(sp.GreaterThan(etadot_max, 0),
                               sp.LessThan(etadot_max, _b("BM_ETADOT_MAX_MAX"))), _PARAM,
          "etadot_max in [0, 10] rad/s (pivot rate limit)", ("controller",)),

@@ -100,11 +100,11 @@ int bm_ctrl_validate(const bm_ctrl_params *prm)
         if (!((omega_pw >= BM_R(0.0)) && ((dt*omega_pw) < BM_CTRL_PREWARP_MAX) && ((omega_pw == BM_R(0.0)) || ((dt*omega_pw) >= BM_CTRL_PREWARP_MIN)))) {
             return BM_ERR_PARAM;
         }
-        /* |ktp| <= 1e3 (1/s, wheel-tilt gain on roll) */
+        /* |ktp| <= 10 (1/s, wheel-tilt gain on roll) */
         if (!(BM_FABS(ktp) <= BM_KTP_MAX)) {
             return BM_ERR_PARAM;
         }
-        /* |ktd| <= 1e4 (wheel-tilt gain on roll rate) */
+        /* |ktd| <= 1e3 (wheel-tilt gain on roll rate) */
         if (!(BM_FABS(ktd) <= BM_KTD_MAX)) {
             return BM_ERR_PARAM;
         }
