@@ -27,3 +27,14 @@ def test_examples_never_or_error_codes():
             if _OR_OF_CODES.search(line):
                 found.append(f"{src.name}:{n}: {line.strip()}")
     assert not found, "error codes combined with |:\n" + "\n".join(found)
+
+
+def test_documented_snippets_keep_the_step_code():
+    """The C library's README shows the controller step with its return code
+    checked, not discarded with a ``(void)`` cast."""
+    from pathlib import Path
+    text = (Path(__file__).resolve().parents[1] / "generated" / "c" / "README.md").read_text()
+    snippets = "\n".join(re.findall(r"```c\n(.*?)```", text, re.S))
+    assert "bm_ctrl_step(" in snippets
+    assert not re.search(r"\(void\)\s*bm_\w+\s*\(", snippets), "a library call's code discarded"
+    assert re.search(r"\brc\s*=\s*bm_ctrl_step\(", snippets) and "rc != BM_OK" in snippets
