@@ -61,6 +61,7 @@ def test_every_function_with_many_scalars_has_a_struct_variant():
     assert fields == ["h", "eta", "kp", "kd", "knut", "tau1", "tau2"]
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("change", [{}, {"kp": 1e300}, {"eta": float("nan")}, {"tau1": -1.0}])
 def test_struct_variant_equals_the_scalar_function(clib, change):
     protos = _prototypes()

@@ -192,6 +192,7 @@ def test_zero_tilt_gains_give_s_times_charpoly_combined(cm, clib, eta):
     assert rc == rc2 == 0 and t[-1] == 0.0 and _rel_close(t[:-1], c, 1e-12)[0]
 
 
+@pytest.mark.slow
 def test_zero_tilt_gains_relation_is_exact(derivation):
     """Symbolically: the paper's and the general polynomial at K_tp = K_td = 0
     are s times the combined law's, and the general model at Ixy = Iyz = gg = 0
