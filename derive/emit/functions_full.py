@@ -11,7 +11,8 @@ numerically). Their guards are the ``model_full`` rules of
 :mod:`derive.model.validity`.
 """
 from derive.codegen.spec import Arg, FunctionSpec, Out
-from derive.emit.functions import disturbance_outputs, singularity_guard, table_guards
+from derive.emit.functions import (_inputs, _scalar, disturbance_outputs, singularity_guard,
+                                   table_guards)
 from derive.model import validity
 from derive.model.symbols import (PF, PF_NAMES, U, U_NAMES, X, X_NAMES, eta, h, k, kd, knut,
                                   kp, tau1, tau2)
@@ -24,14 +25,6 @@ def pf_arg():
                "spacecraft, rotor included [torque s^2], orbit rate [rad/s], and the scale "
                "of the gravity-gradient torque 3 omega_0^2 r x (I r) (0: the paper's model, "
                "1: physical) [-]", size_macro="BM_NPF", element_names=PF_NAMES)
-
-
-def _scalar(sym, name, doc):
-    return Arg(name, (sym,), doc, scalar=True)
-
-
-def _inputs(*args):
-    return [s_ for a in args for s_ in a.symbols]
 
 
 def _dynamics_full(d, pf):

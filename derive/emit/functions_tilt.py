@@ -11,22 +11,15 @@ knut, tau1, tau2, ktp, ktd) -> coeffs (10)``, ``charpoly_tilt_full(pf, ...)``
 :mod:`derive.model.validity` for their scopes, as for ``linear_model`` and
 ``charpoly_combined``.
 """
-from derive.codegen.spec import Arg, FunctionSpec, Out
-from derive.emit.functions import _p_arg, table_guards
+from derive.codegen.spec import FunctionSpec, Out
+from derive.emit import functions_full
+from derive.emit.functions import _inputs, _p_arg, _scalar, table_guards
 from derive.emit.functions_full import pf_arg
 from derive.model import tilt, validity
-from derive.model.symbols import eta, h, k, kd, knut, kp, ktd, ktp, tau1, tau2
+from derive.model.symbols import eta, h, ktd, ktp
 
 #: Its size macro in the emitted code (``bias_momentum.h`` defines it).
 NZT_MACRO = "BM_NZT"
-
-
-def _scalar(sym, name, doc):
-    return Arg(name, (sym,), doc, scalar=True)
-
-
-def _inputs(*args):
-    return [s_ for a in args for s_ in a.symbols]
 
 
 def _wheel_args():
@@ -36,12 +29,8 @@ def _wheel_args():
 
 
 def _gain_args():
-    return (_scalar(kp, "kp", "proportional gain KP [torque/rad]"),
-            _scalar(kd, "kd", "derivative gain KD [torque s/rad]"),
-            _scalar(k, "k", "roll weight k, (25) [-]"),
-            _scalar(knut, "knut", "network gain K_nut, (37) [torque s/rad]"),
-            _scalar(tau1, "tau1", "network time constant tau1 [s]"),
-            _scalar(tau2, "tau2", "network time constant tau2 [s]"),
+    """The combined law's gains (as for ``charpoly_combined``), then the tilt gains."""
+    return functions_full._gain_args() + (
             _scalar(ktp, "ktp", "wheel-tilt gain K_tp on roll, eta_dot = K_tp phi + K_td "
                     "phi' [1/s]"),
             _scalar(ktd, "ktd", "wheel-tilt gain K_td on the roll rate [-]"))
