@@ -284,8 +284,8 @@ def orbit_pair_at_rest(sc, design, tilt):
                                        sc.plant.orbit_normal_torque)
     except NumericalError:
         return None
-    w0 = sc.omega_0
-    pair = [complex(z) for z in loop.poles if 0.5 * w0 < abs(complex(z).imag) < 2 * w0]
+    # the pair as derive.analysis.modes names it (one definition of the modes)
+    pair = [complex(z) for z, n in zip(loop.poles, loop.names) if n == "orbit-rate"]
     if not pair:
         return None
     z = min(pair, key=lambda v: -v.real / abs(v))
