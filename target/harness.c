@@ -1,6 +1,7 @@
 /*
  * The target harness's main: every emitted function on each of its input
- * cases, then a closed loop of the flight controller on a plant recurrence;
+ * cases, then two closed loops of the flight controller on a plant recurrence
+ * (bm_ctrl_step, and bm_ctrl_step_tilt with nonzero wheel-tilt gains);
  * outputs are printed as the bit patterns of the reals (hex), so the host
  * build of the same harness can be compared bit for bit.
  *
@@ -174,6 +175,7 @@ static bm_ctrl_params ctrl_prm;
 static bm_ctrl_state ctrl_st;
 static bm_real ctrl_sample[3];
 static bm_real ctrl_out;
+static bm_real ctrl_eta_out;
 
 static int ctrl_init_case(unsigned which)
 {
@@ -188,27 +190,64 @@ static int ctrl_step_case(unsigned which)
                         &ctrl_out);
 }
 
-/* pitch: theta'' = -hdot / Iz (13); roll: a lightly damped oscillator */
-static void run_loop(void)
+static int ctrl_step_tilt_case(unsigned which)
+{
+    (void)which;
+    return bm_ctrl_step_tilt(&ctrl_prm, &ctrl_st, ctrl_sample[0], ctrl_sample[1],
+                             ctrl_sample[2], &ctrl_out, &ctrl_eta_out);
+}
+
+#ifdef __arm__
+/* stack and instructions of one call on a typical sample (the loop's last
+ * state) and on the largest accepted measurements */
+static void measure_step(const char *name, int (*step)(unsigned), bm_real theta, bm_real phi)
+{
+    ctrl_sample[0] = theta;
+    ctrl_sample[1] = phi;
+    ctrl_sample[2] = (bm_real)0;
+    printf("STACK %s typical %lu\n", name, peak_stack(step, 0U));
+    printf("INSN %s typical %lu\n", name, instructions(step, 0U));
+    ctrl_sample[0] = BM_MEAS_MAX;
+    ctrl_sample[1] = -BM_MEAS_MAX;
+    ctrl_sample[2] = BM_MEAS_MAX;
+    printf("STACK %s worst+ %lu\n", name, peak_stack(step, 0U));
+    printf("INSN %s worst+ %lu\n", name, instructions(step, 0U));
+}
+#endif
+
+/* One closed loop, its lines tagged `tag` (CTRL: bm_ctrl_step; TILT:
+ * bm_ctrl_step_tilt, which also prints the pivot rate command and the
+ * pivot's deviation, its integral).
+ * pitch: theta'' = -hdot / Iz (13); roll: a lightly damped oscillator */
+static void run_loop(const char *tag, void (*params)(bm_ctrl_params *), int tilt)
 {
     const bm_real iz = harness_plant[0], dt = harness_plant[1];
     const bm_real a1 = harness_plant[4], a2 = harness_plant[5];
     bm_real theta = harness_plant[2], rate = (bm_real)0, phi = harness_plant[3], phi_prev = phi;
+    bm_real eta = (bm_real)0;
     unsigned k;
     int rc;
-    harness_ctrl_params(&ctrl_prm);
+    params(&ctrl_prm);
     rc = bm_ctrl_init(&ctrl_prm, &ctrl_st);
-    printf("CTRL init %d", rc);
+    printf("%s init %d", tag, rc);
     for (k = 0U; k < (unsigned)BM_CTRL_NCOEF; ++k) {
         print_real(ctrl_st.coef[k]);
     }
     putchar('\n');
     for (k = 0U; k < harness_ctrl_steps; ++k) {
         bm_real next;
-        rc = bm_ctrl_step(&ctrl_prm, &ctrl_st, theta, phi, (bm_real)0, &ctrl_out);
-        printf("CTRL %u %d", k, rc);
+        ctrl_sample[0] = theta;
+        ctrl_sample[1] = phi;
+        ctrl_sample[2] = (bm_real)0;
+        rc = tilt ? ctrl_step_tilt_case(0U) : ctrl_step_case(0U);
+        printf("%s %u %d", tag, k, rc);
         print_real(ctrl_out);
         print_real(theta);
+        if (tilt) {
+            eta = eta + ctrl_eta_out * dt;
+            print_real(ctrl_eta_out);
+            print_real(eta);
+        }
         putchar('\n');
         rate = rate - ctrl_out / iz * dt;
         theta = theta + rate * dt;
@@ -217,20 +256,15 @@ static void run_loop(void)
         phi = next;
     }
 #ifdef __arm__
-    ctrl_sample[0] = theta;
-    ctrl_sample[1] = phi;
-    printf("STACK bm_ctrl_init typical %lu\n", peak_stack(ctrl_init_case, 0U));
-    printf("INSN bm_ctrl_init typical %lu\n", instructions(ctrl_init_case, 0U));
-    printf("STACK bm_ctrl_step typical %lu\n", peak_stack(ctrl_step_case, 0U));
-    printf("INSN bm_ctrl_step typical %lu\n", instructions(ctrl_step_case, 0U));
-    ctrl_sample[0] = BM_MEAS_MAX;
-    ctrl_sample[1] = -BM_MEAS_MAX;
-    ctrl_sample[2] = BM_MEAS_MAX;
-    printf("STACK bm_ctrl_step worst+ %lu\n", peak_stack(ctrl_step_case, 0U));
-    printf("INSN bm_ctrl_step worst+ %lu\n", instructions(ctrl_step_case, 0U));
+    if (tilt) {
+        measure_step("bm_ctrl_step_tilt", ctrl_step_tilt_case, theta, phi);
+    } else {
+        printf("STACK bm_ctrl_init typical %lu\n", peak_stack(ctrl_init_case, 0U));
+        printf("INSN bm_ctrl_init typical %lu\n", instructions(ctrl_init_case, 0U));
+        measure_step("bm_ctrl_step", ctrl_step_case, theta, phi);
+    }
 #else
     (void)ctrl_init_case;
-    (void)ctrl_step_case;
 #endif
 }
 
@@ -242,7 +276,8 @@ int main(void)
 #endif
     printf("BEGIN %u\n", (unsigned)sizeof(bm_real));
     run_functions();
-    run_loop();
+    run_loop("CTRL", harness_ctrl_params, 0);
+    run_loop("TILT", harness_ctrl_params_tilt, 1);
 #ifdef __arm__
     run_libm();
 #endif

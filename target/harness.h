@@ -25,8 +25,10 @@ typedef struct {
 extern const harness_fn harness_fns[];
 extern const unsigned harness_nfns;
 
-/* the closed loop: controller parameters and the plant's constants */
+/* the closed loops: controller parameters (without and with the wheel-tilt
+ * section) and the plant's constants */
 void harness_ctrl_params(bm_ctrl_params *prm);
+void harness_ctrl_params_tilt(bm_ctrl_params *prm);
 extern const bm_real harness_plant[];
 extern const unsigned harness_ctrl_steps;
 

@@ -145,11 +145,37 @@ LOOP = {"dt": 0.5, "steps": 300, "theta0": 0.02, "phi0": 0.01, "a1": 1.98, "a2":
 CTRL_EXTRA = {"tau_d": 1.0, "hdot_max": 0.5, "omega_pw": 0.0}
 
 
-def ctrl_params(names, typical=None):
+def ctrl_params(names, typical=None, tilt=None):
     """``(field, value)`` of ``bm_ctrl_params`` for the closed loop: the
     paper's gains with the roll weight's sign that damps nutation for
     Table I (positive, as ``analyze`` computes), no prewarping (so the
-    controller needs no libm call and must agree bit for bit)."""
+    controller needs no libm call and must agree bit for bit). ``tilt``
+    (``{"ktp", "ktd", "etadot_max"}``, e.g. :func:`tilt_gains`) adds the
+    wheel-tilt section (beyond the paper); its fields are 0 without it."""
     typical = typical or typical_values()
-    vals = dict(typical, k=abs(typical["k"]), dt=LOOP["dt"], **CTRL_EXTRA)
+    vals = dict(typical, k=abs(typical["k"]), dt=LOOP["dt"], **CTRL_EXTRA, **(tilt or {}))
     return [(n, vals[n] if n in vals else fallback_value(n, "bm_ctrl_params")) for n in names]
+
+
+def loop_design(sc=None):
+    """The closed loop's combined law as a :class:`~derive.analysis.types.Design`
+    (the paper's gains, the roll weight's damping sign; tilt gains 0)."""
+    import dataclasses
+    sc = sc or config.load(config.example_path("paper"))
+    return dataclasses.replace(sc.design, k=abs(sc.design.k), ktp=0.0, ktd=0.0)
+
+
+def tilt_gains(sc=None):
+    """The tilt loop's gains of the target's second closed loop (beyond the
+    paper): ``{"ktp", "ktd", "etadot_max"}``, the gains
+    :func:`derive.analysis.tilt.choose` computes for Table I and
+    :func:`loop_design` (the largest orbit-pair damping with every root in
+    the left half-plane, also at twice the gains) and the project's default
+    pivot rate limit. An error when the search finds no stable design."""
+    from derive.analysis import tilt
+    from derive.analysis.types import PivotLimits
+    sc = sc or config.load(config.example_path("paper"))
+    ch = tilt.choose(sc.plant, loop_design(sc))
+    if not ch.with_tilt.stable or (ch.ktp == 0.0 and ch.ktd == 0.0):
+        raise ToolkitError("target: tilt.choose found no stable tilt design for the closed loop")
+    return {"ktp": float(ch.ktp), "ktd": float(ch.ktd), "etadot_max": PivotLimits().etadot_max}

@@ -114,8 +114,9 @@ def precision_flags(precision):
     return [f"-D{C_CONFIG.macro_prefix}REAL_FLOAT"] if precision == "float" else []
 
 
-def render_cases(out):
-    """Write ``cases.c`` (the harness's function table) into ``out``."""
+def render_cases(out, tilt):
+    """Write ``cases.c`` (the harness's function table and the closed
+    loops' parameters, ``tilt`` the tilt loop's gains) into ``out``."""
     from generated import casadi_model as cm
     header = (GEN_C / C_CONFIG.header).read_text()
     fns = cases.functions(cm.DOCS, set(C_CONFIG.public_functions(header)), C_CONFIG.prefix)
@@ -131,6 +132,8 @@ def render_cases(out):
     text = render.environment().get_template(f"{C_CONFIG.template_dir}/target_cases.c.j2").render(
         fns=view, case_names=cases.CASES, cfg=C_CONFIG,
         ctrl_params=[(n, lit(v)) for n, v in cases.ctrl_params(cm.CTRL_PARAM_NAMES)],
+        ctrl_params_tilt=[(n, lit(v)) for n, v in
+                          cases.ctrl_params(cm.CTRL_TILT_PARAM_NAMES, tilt=tilt)],
         plant=[lit(v) for v in plant], steps=loop["steps"])
     out.mkdir(parents=True, exist_ok=True)
     path = out / "cases.c"
@@ -204,19 +207,19 @@ def run_host(precision, cases_c, out):
 # results
 
 def parse(text):
-    """``{"out": {(fn, case): (rc, bits)}, "ctrl": [line], "stack": {..},
+    """``{"out": {(fn, case): (rc, bits)}, "ctrl": [line], "tilt": [line], "stack": {..},
     "insn": {..}, "cal": float}`` of a harness run."""
     if "END" not in text.split():
         raise ToolkitError(f"target: the harness did not finish: {text[-300:]!r}")
-    res = {"out": {}, "ctrl": [], "stack": {}, "insn": {}, "cal": None, "libm": {}}
+    res = {"out": {}, "ctrl": [], "tilt": [], "stack": {}, "insn": {}, "cal": None, "libm": {}}
     for line in text.splitlines():
         w = line.split()
         if not w:
             continue
         if w[0] == "OUT":
             res["out"][(w[1], w[2])] = (int(w[3]), tuple(int(b, 16) for b in w[4:]))
-        elif w[0] == "CTRL":
-            res["ctrl"].append(" ".join(w[1:]))
+        elif w[0] in ("CTRL", "TILT"):
+            res[w[0].lower()].append(" ".join(w[1:]))
         elif w[0] in ("STACK", "INSN"):
             res[w[0].lower()][(w[1], w[2])] = int(w[3])
         elif w[0] == "LIBM":
@@ -234,14 +237,15 @@ def ulps(a, b, bits):
 
 
 def compare(target, host, bits):
-    """``(max ulp per function, controller identical, codes equal)``."""
+    """``(max ulp per function, both controller loops identical, codes equal)``."""
     worst, codes_equal = {}, True
     for key, (rc, vals) in target["out"].items():
         hrc, hvals = host["out"][key]
         codes_equal &= rc == hrc
         d = max((ulps(a, b, bits) for a, b in zip(vals, hvals)), default=0)
         worst[key[0]] = max(worst.get(key[0], 0), d)
-    return worst, target["ctrl"] == host["ctrl"], codes_equal
+    loops_equal = target["ctrl"] == host["ctrl"] and target["tilt"] == host["tilt"]
+    return worst, loops_equal, codes_equal
 
 
 def stack_usage(objdir):
@@ -267,7 +271,7 @@ def object_text(objs):
 
 
 #: The controller's functions the harness measures (besides the model functions).
-CTRL_MEASURED = ("bm_ctrl_init", "bm_ctrl_step")
+CTRL_MEASURED = ("bm_ctrl_init", "bm_ctrl_step", "bm_ctrl_step_tilt")
 
 
 @dataclass
@@ -282,9 +286,11 @@ class Result:
     double_refs: dict
     insn_per_tick: float
     libm: dict
+    tilt: dict
+    tilt_active: bool
 
 
-def measure(t, objs, run, host, names):
+def measure(t, objs, run, host, names, tilt):
     bits = 32 if t.precision == "float" else 64
     ulp, ctrl_ok, codes_ok = compare(run, host, bits)
     su, size = stack_usage(objs["bm_dynamics"].parent), object_text(objs)
@@ -303,7 +309,17 @@ def measure(t, objs, run, host, names):
                      if rc != 0)
     return Result(t, rows, max(ulp.values(), default=0), rejected, ctrl_ok, codes_ok,
                   double_references(objs) if t.precision == "float" else {},
-                  run["cal"], {n: (m, at, _real(x, bits)) for n, (m, at, x) in run["libm"].items()})
+                  run["cal"], {n: (m, at, _real(x, bits)) for n, (m, at, x) in run["libm"].items()},
+                  tilt, tilt_active(run["tilt"]))
+
+
+def tilt_active(lines):
+    """Whether the tilt loop's lines (``k rc hdot theta etadot eta``) show
+    an accepted init and steps and a pivot command that is not always 0."""
+    rows = [ln.split() for ln in lines]
+    steps = [r for r in rows if r[0] != "init"]
+    return bool(steps) and all(r[1] == "0" for r in rows) and \
+        any(_real(int(r[4], 16), 4 * len(r[4])) != 0.0 for r in steps)
 
 
 def _real(pattern, bits):
@@ -318,6 +334,7 @@ def _cell(v):
 
 def table(results):
     """The text of ``docs/target.md``."""
+    tilt = results[0].tilt
     lines = ["# The flight C on its processors", "",
              "Written by `make target` (`python -m derive.target.run`); do not edit.",
              "`tests/test_target.py` fails when it is stale (skipped without the cross tools).",
@@ -328,7 +345,11 @@ def table(results):
              "its typical inputs (Table I, the paper's design, small angles) and on its",
              "worst cases (every angle of the validity table at its bound, + and -; the",
              "table is the maximum of the two), then a closed loop of",
-             f"{cases.LOOP['steps']} steps of `bm_ctrl_step` on a plant recurrence.", "",
+             f"{cases.LOOP['steps']} steps of `bm_ctrl_step` on a plant recurrence, and the",
+             "same loop with `bm_ctrl_step_tilt` and the wheel-tilt gains that",
+             "`derive.analysis.tilt.choose` computes for Table I and the loop's law",
+             f"(K_tp = {tilt['ktp']:.7g} 1/s, K_td = {tilt['ktd']:.7g}, etadot_max =",
+             f"{tilt['etadot_max']:g} rad/s; stable, also at twice the gains).", "",
              "Columns: code = bytes of text of the function's object (static helpers",
              "included); static = the function's own frame (`-fstack-usage`, callees",
              "not included); peak = measured peak stack of one call, libm included",
@@ -344,7 +365,8 @@ def table(results):
         t = r.target
         lines += [f"## {t.name}: `-mcpu={t.cpu} -mfpu={t.fpu}`, `{t.precision}`, "
                   f"QEMU `-M {t.machine}`", "",
-                  f"- controller closed loop bit-identical to the host: "
+                  f"- controller closed loops (without and with the tilt loop) bit-identical "
+                  "to the host: "
                   f"{'yes' if r.ctrl_identical else 'NO'}",
                   f"- error codes equal to the host's on every case: "
                   f"{'yes' if r.codes_equal else 'NO'}",
@@ -377,6 +399,8 @@ def failures(results):
         n = r.target.name
         if not r.ctrl_identical:
             bad.append(f"{n}: the controller's outputs differ from the host's")
+        if not r.tilt_active:
+            bad.append(f"{n}: the tilt loop was rejected or never commanded the pivot")
         bad.extend(f"{n}: {c} (not a measured path)" for c in r.rejected)
         if not r.codes_equal:
             bad.append(f"{n}: an error code differs from the host's")
@@ -390,7 +414,8 @@ def failures(results):
 
 def run_all(build=BUILD, log=print):
     """Build, run and compare on every target; returns the results."""
-    cases_c, names = render_cases(build)
+    tilt = cases.tilt_gains()
+    cases_c, names = render_cases(build, tilt)
     hosts = {}
     results = []
     for t in TARGETS:
@@ -401,7 +426,7 @@ def run_all(build=BUILD, log=print):
         if t.precision not in hosts:
             hosts[t.precision] = parse(run_host(t.precision, cases_c, build))
         run = parse(run_qemu(t, elf))
-        results.append(measure(t, objs, run, hosts[t.precision], names))
+        results.append(measure(t, objs, run, hosts[t.precision], names, tilt))
         log(f"target: {t.name:<10} built and run under qemu -M {t.machine} "
             f"({time.monotonic() - t0:.1f} s)")
     return results
