@@ -20,7 +20,7 @@
 
 #define REPEAT 256U
 
-static void print_real(bm_real v)
+void harness_print_real(bm_real v)
 {
     unsigned char b[sizeof(bm_real)];
     size_t i;
@@ -137,7 +137,7 @@ static void sweep(const char *name, int (*call)(unsigned), bm_real bound, unsign
     }
     libm_arg = bound;
     printf("LIBM %s %lu %lu", name, best, instructions(call, 0U));
-    print_real(best_x);
+    harness_print_real(best_x);
     putchar('\n');
 }
 
@@ -159,7 +159,7 @@ static void run_functions(void)
             printf("OUT %s %s %d", fn->name, fn->case_names[c], rc);
             for (o = 0U; o < fn->nouts; ++o) {
                 for (i = 0U; i < fn->outs[o].n; ++i) {
-                    print_real(fn->outs[o].data[i]);
+                    harness_print_real(fn->outs[o].data[i]);
                 }
             }
             putchar('\n');
@@ -231,7 +231,7 @@ static void run_loop(const char *tag, void (*params)(bm_ctrl_params *), int tilt
     rc = bm_ctrl_init(&ctrl_prm, &ctrl_st);
     printf("%s init %d", tag, rc);
     for (k = 0U; k < (unsigned)BM_CTRL_NCOEF; ++k) {
-        print_real(ctrl_st.coef[k]);
+        harness_print_real(ctrl_st.coef[k]);
     }
     putchar('\n');
     for (k = 0U; k < harness_ctrl_steps; ++k) {
@@ -241,12 +241,12 @@ static void run_loop(const char *tag, void (*params)(bm_ctrl_params *), int tilt
         ctrl_sample[2] = (bm_real)0;
         rc = tilt ? ctrl_step_tilt_case(0U) : ctrl_step_case(0U);
         printf("%s %u %d", tag, k, rc);
-        print_real(ctrl_out);
-        print_real(theta);
+        harness_print_real(ctrl_out);
+        harness_print_real(theta);
         if (tilt) {
             eta = eta + ctrl_eta_out * dt;
-            print_real(ctrl_eta_out);
-            print_real(eta);
+            harness_print_real(ctrl_eta_out);
+            harness_print_real(eta);
         }
         putchar('\n');
         rate = rate - ctrl_out / iz * dt;
@@ -280,6 +280,8 @@ int main(void)
     run_loop("TILT", harness_ctrl_params_tilt, 1);
 #ifdef __arm__
     run_libm();
+#else
+    harness_libm_bound();
 #endif
     printf("END\n");
     return 0;

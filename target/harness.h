@@ -32,4 +32,11 @@ void harness_ctrl_params_tilt(bm_ctrl_params *prm);
 extern const bm_real harness_plant[];
 extern const unsigned harness_ctrl_steps;
 
+/* a real's bit pattern (hex, most significant first) after a space */
+void harness_print_real(bm_real v);
+
+/* the host build only (target/libm_bound.c): each output's range when
+ * every libm result of the call moves by up to one ulp */
+void harness_libm_bound(void);
+
 #endif

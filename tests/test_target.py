@@ -35,9 +35,47 @@ def test_ulp_distance():
                     reason=f"cross tools missing: {run.missing_tool()}")
 def test_target_run_is_fresh_and_passes():
     """make target's checks on every target (controller bit-identical to the
-    host, error codes equal, outputs within the stated ulp bound, no double
+    host, error codes equal, every output within its libm bound, no double
     reference in the float objects) and docs/target.md equal to its output."""
     res = subprocess.run([sys.executable, "-m", "derive.target.run", "--check"], cwd=ROOT,
                          capture_output=True, text=True, timeout=600)
     assert "FAIL" not in res.stderr, res.stderr
     assert res.returncode == 0, res.stdout + res.stderr
+
+
+def _one_output(y, h, lo, hi, ncall=2, bad=0):
+    """A target and a host run of one function, one case, one float output."""
+    target = {"out": {("bm_f", "typical"): (0, (y,))}}
+    host = {"out": {("bm_f", "typical"): (0, (h,))},
+            "bound": {("bm_f", "typical"): (ncall, bad, ((lo, hi),))}}
+    return target, host
+
+
+def test_libm_bound_is_checked_per_output():
+    """An output inside the range the host gives with each libm result moved
+    by one ulp passes, whatever its distance in ulps; one ulp past either
+    end fails, and so does a range whose moved calls were rejected."""
+    one = 0x3F800000
+    lo, hi = one - 3, one + 5
+    for y in (lo, one, hi):
+        (diff, bound, fails), = run.within_libm_bound(*_one_output(y, one, lo, hi), 32).values()
+        assert fails == [] and bound == 5 and diff == run.ulps(y, one, 32)
+    for y in (lo - 1, hi + 1):
+        (_, _, fails), = run.within_libm_bound(*_one_output(y, one, lo, hi), 32).values()
+        assert len(fails) == 1 and "outside its libm bound" in fails[0]
+    (_, _, fails), = run.within_libm_bound(*_one_output(one, one, lo, hi, bad=1), 32).values()
+    assert len(fails) == 1 and "incomplete" in fails[0]
+
+
+def test_libm_bound_covers_every_libm_call():
+    """A function that calls a libm function the bound does not move, or
+    whose calls the host did not count, is a failure; sqrt (correctly
+    rounded) and counted sines are not."""
+    host = {"bound": {("bm_f", c): (0, 0, ()) for c in run.cases.CASES}}
+    host["bound"][("bm_g", "typical")] = (2, 0, ())
+    for c in run.cases.CASES[1:]:
+        host["bound"][("bm_g", c)] = (2, 0, ())
+    names = {"bm_f", "bm_g"}
+    assert run.unbounded_libm({"bm_g": ["sinf", "sqrtf", "memcpy"]}, host, "float", names) == []
+    assert len(run.unbounded_libm({"bm_f": ["sinf"]}, host, "float", names)) == 1
+    assert "expf" in run.unbounded_libm({"bm_g": ["expf"]}, host, "float", names)[0]

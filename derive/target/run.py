@@ -17,8 +17,10 @@ Steps (each prints one line):
    ``templates/c/target_cases.c.j2``) linked with newlib and semihosting,
    run under ``qemu-system-arm -icount shift=0``;
 4. the same harness built for the host (gcc, same flags) and run: the
-   controller's outputs must be bit-identical, the model functions' within
-   :data:`ULP_BOUND` units in the last place;
+   controller's outputs must be bit-identical, each output of a model
+   function within its libm bound: the range of the host's output when
+   every libm result of the call moves by up to one ulp
+   (``target/libm_bound.c``, :func:`within_libm_bound`);
 5. the table (code size, static stack, measured peak stack, instructions,
    typical and worst case) written to ``docs/target.md`` (``--check``
    compares instead of writing, exit 1 when stale).
@@ -46,15 +48,6 @@ CFLAGS_FILE = ROOT / "tests" / "support" / "cflags.txt"
 DOC = ROOT / "docs" / "target.md"
 BUILD = ROOT / "build" / "target"
 CROSS = "arm-none-eabi-"
-
-#: Largest difference, in units in the last place, between an output of a
-#: model function on the target and on the host (newlib's libm against
-#: glibc's; measured by this run, see docs/target.md). The float
-#: disturbance polynomials reach 8: their coefficients are sums of terms
-#: of opposite sign, so a one-ulp difference of ``sinf``/``cosf`` grows
-#: by the cancellation (the double builds agree to 0 ulp).
-ULP_BOUND = 8
-
 
 @dataclass(frozen=True)
 class Target:
@@ -161,17 +154,47 @@ def compile_library(t, out):
 
 #: Undefined symbols a float object must not reference: the AEABI double
 #: helpers and the double libm functions of the C backend's math table.
-def double_references(objs):
+def undefined_symbols(objs):
+    """``{source stem: [undefined symbol]}`` of the objects (``nm -u``)."""
+    return {stem: re.findall(r"^\s+U (\S+)$", _run([CROSS + "nm", "-u", obj]), re.M)
+            for stem, obj in objs.items()}
+
+
+def double_references(objs, undefined=None):
     """``{object: [symbol]}`` of the double-precision references."""
     libm = {fn for _, fn in C_CONFIG.math_macros("double")}
     bad = {}
-    for obj in objs.values():
-        names = re.findall(r"^\s+U (\S+)$", _run([CROSS + "nm", "-u", obj]), re.M)
+    for stem, names in (undefined or undefined_symbols(objs)).items():
         hits = [n for n in names if n.startswith("__aeabi_d") or n == "__aeabi_f2d"
                 or n in libm]
         if hits:
-            bad[obj.name] = hits
+            bad[objs[stem].name] = hits
     return bad
+
+
+def libm_calls(undefined, precision):
+    """``{source stem: {libm function}}`` of the objects that call a
+    function of the C backend's math table."""
+    libm = {fn for _, fn in C_CONFIG.math_macros(precision)}
+    return {stem: libm & set(names) for stem, names in undefined.items() if libm & set(names)}
+
+
+def unbounded_libm(undefined, host, precision, names):
+    """One line per model function whose libm differences the libm bound
+    does not cover: it calls a function neither wrapped nor exact, or it
+    calls libm and the host counted no call in any case."""
+    wrapped = set(libm_names(precision))
+    exact = set(libm_names(precision, LIBM_EXACT))
+    out = []
+    for fn, calls in sorted(libm_calls(undefined, precision).items()):
+        if fn not in names:
+            continue
+        if calls - wrapped - exact:
+            out.append(f"{fn}: calls {sorted(calls - wrapped - exact)}, which the libm bound "
+                       "does not move")
+        elif calls & wrapped and all(host["bound"][(fn, c)][0] == 0 for c in cases.CASES):
+            out.append(f"{fn}: calls libm, but the host's libm bound counted no call")
+    return out
 
 
 def link_image(t, objs, cases_c, out):
@@ -191,15 +214,31 @@ def run_qemu(t, elf):
                 timeout=300)
 
 
+#: The libm functions ``target/libm_bound.c`` wraps (``sincos``: the call
+#: GCC makes of a sine and a cosine of one argument where the C library has
+#: it, glibc), and those IEEE 754 defines exactly (``sqrt`` correctly
+#: rounded, ``fabs`` exact), which need no bound.
+LIBM_WRAPPED = ("sin", "cos", "tan", "sincos")
+LIBM_EXACT = ("sqrt", "fabs")
+
+
+def libm_names(precision, names=LIBM_WRAPPED):
+    """The link names of ``names`` in ``precision`` (``sinf`` for float)."""
+    suffix = "f" if precision == "float" else ""
+    return [n + suffix for n in names]
+
+
 def run_host(precision, cases_c, out):
     """Build and run the harness with the host's gcc; returns its output.
     (The library's own strict host builds are the tests'; here the harness
     is compiled in the same command, so warnings are not errors.)"""
     cc = shutil.which("gcc") or shutil.which("cc")
     exe = out / f"harness_host_{precision}"
+    wrap = ",".join(f"--wrap={fn}" for fn in libm_names(precision))
     _run([cc, *strict_flags(), "-O2", *precision_flags(precision), f"-I{GEN_C}",
           *sorted(GEN_C.glob("*.c")), "-Wno-error", "-w", f"-I{HARNESS}",
-          HARNESS / "harness.c", cases_c, "-lm", "-o", exe])
+          HARNESS / "harness.c", HARNESS / "libm_bound.c", cases_c, f"-Wl,{wrap}", "-lm",
+          "-o", exe])
     return _run([exe], timeout=120)
 
 
@@ -211,7 +250,8 @@ def parse(text):
     "insn": {..}, "cal": float}`` of a harness run."""
     if "END" not in text.split():
         raise ToolkitError(f"target: the harness did not finish: {text[-300:]!r}")
-    res = {"out": {}, "ctrl": [], "tilt": [], "stack": {}, "insn": {}, "cal": None, "libm": {}}
+    res = {"out": {}, "ctrl": [], "tilt": [], "stack": {}, "insn": {}, "cal": None, "libm": {},
+           "bound": {}}
     for line in text.splitlines():
         w = line.split()
         if not w:
@@ -224,6 +264,10 @@ def parse(text):
             res[w[0].lower()][(w[1], w[2])] = int(w[3])
         elif w[0] == "LIBM":
             res["libm"][w[1]] = (int(w[2]), int(w[3]), int(w[4], 16))
+        elif w[0] == "BOUND":
+            ends = [int(b, 16) for b in w[5:]]
+            res["bound"][(w[1], w[2])] = (int(w[3]), int(w[4]),
+                                          tuple(zip(ends[0::2], ends[1::2])))
         elif w[0] == "CAL":
             res["cal"] = int(w[1]) / 1000.0
     return res
@@ -231,21 +275,50 @@ def parse(text):
 
 def ulps(a, b, bits):
     """Distance of two reals of ``bits`` bits (their patterns) in units in the last place."""
+    return abs(_order(a, bits) - _order(b, bits))
+
+
+def _order(v, bits):
+    """An integer that orders reals of ``bits`` bits as their values (-0 = +0)."""
     sign = 1 << (bits - 1)
-    key = lambda v: -(v & (sign - 1)) if v & sign else v
-    return abs(key(a) - key(b))
+    return -(v & (sign - 1)) if v & sign else v
+
+
+def within_libm_bound(target, host, bits):
+    """The comparison of each model function's outputs with the host's, by
+    the libm bound of ``target/libm_bound.c``: ``{function: (largest
+    difference [ulp], largest distance of a range end from the host's
+    output [ulp], [failure])}``. A failure is an output of the target
+    outside the range the host's arithmetic gives with every libm result
+    moved by up to one ulp, or a range that could not be computed (too
+    many libm calls, or a moved call rejected)."""
+    out = {}
+    for key, (_, vals) in target["out"].items():
+        fn, case = key
+        hvals = host["out"][key][1]
+        ncall, bad, ends = host["bound"][key]
+        fails = [f"{fn} {case}: the libm bound is incomplete ({ncall} calls, {bad} rejected)"] \
+            if bad or len(ends) != len(vals) else []
+        diff = bound = 0
+        for i, (y, h) in enumerate(zip(vals, hvals)):
+            lo, hi = ends[i] if i < len(ends) else (h, h)
+            diff = max(diff, ulps(y, h, bits))
+            bound = max(bound, ulps(lo, h, bits), ulps(hi, h, bits))
+            if not _order(lo, bits) <= _order(y, bits) <= _order(hi, bits):
+                fails.append(f"{fn} {case}: output {i} is {ulps(y, h, bits)} ulp from the "
+                             f"host's, outside its libm bound ({ulps(lo, h, bits)} below, "
+                             f"{ulps(hi, h, bits)} above)")
+        d0, b0, f0 = out.get(fn, (0, 0, []))
+        out[fn] = (max(d0, diff), max(b0, bound), f0 + fails)
+    return out
 
 
 def compare(target, host, bits):
-    """``(max ulp per function, both controller loops identical, codes equal)``."""
-    worst, codes_equal = {}, True
-    for key, (rc, vals) in target["out"].items():
-        hrc, hvals = host["out"][key]
-        codes_equal &= rc == hrc
-        d = max((ulps(a, b, bits) for a, b in zip(vals, hvals)), default=0)
-        worst[key[0]] = max(worst.get(key[0], 0), d)
+    """``(per function (ulp, bound ulp, failures) of :func:`within_libm_bound`,
+    both controller loops identical, codes equal)``."""
+    codes_equal = all(rc == host["out"][key][0] for key, (rc, _) in target["out"].items())
     loops_equal = target["ctrl"] == host["ctrl"] and target["tilt"] == host["tilt"]
-    return worst, loops_equal, codes_equal
+    return within_libm_bound(target, host, bits), loops_equal, codes_equal
 
 
 def stack_usage(objdir):
@@ -280,6 +353,7 @@ class Result:
     target: Target
     rows: list
     ulp_max: int
+    bound_fails: tuple
     rejected: tuple
     ctrl_identical: bool
     codes_equal: bool
@@ -303,12 +377,17 @@ def measure(t, objs, run, host, names, tilt):
         rows.append(dict(name=name, size=size.get(link), static=su.get(link),
                          peak=run["stack"].get((name, "typical")), peak_worst=peak_w,
                          insn=run["insn"].get((name, "typical")), insn_worst=insn_w,
-                         ulp=ulp.get(name, 0)))
+                         ulp=ulp.get(name, (0,))[0],
+                         bound=ulp[name][1] if name in ulp else None))
     # every case must run the whole function: a rejected call measures nothing
     rejected = tuple(f"{fn} {case}: code {rc}" for (fn, case), (rc, _) in run["out"].items()
                      if rc != 0)
-    return Result(t, rows, max(ulp.values(), default=0), rejected, ctrl_ok, codes_ok,
-                  double_references(objs) if t.precision == "float" else {},
+    undefined = undefined_symbols(objs)
+    uncounted = unbounded_libm(undefined, host, t.precision, set(names))
+    return Result(t, rows, max((u[0] for u in ulp.values()), default=0),
+                  tuple(f for u in ulp.values() for f in u[2]) + tuple(uncounted), rejected,
+                  ctrl_ok, codes_ok,
+                  double_references(objs, undefined) if t.precision == "float" else {},
                   run["cal"], {n: (m, at, _real(x, bits)) for n, (m, at, x) in run["libm"].items()},
                   tilt, tilt_active(run["tilt"]))
 
@@ -360,7 +439,23 @@ def table(results):
              "of a function may exceed its column by, per sin or cos it calls, the",
              "libm table's maximum less its count at the bound); ulp = largest",
              "difference of an output from the host build (gcc, glibc) in units in the",
-             f"last place (bound {ULP_BOUND}).", ""]
+             "last place; bound = the libm bound of that function, below, in ulp.", "",
+             "The libm bound (beyond the paper): the generated C is ISO C99 (no",
+             "contraction of `a * b + c`) and IEEE on both processors, so the target",
+             "and the host execute the same roundings and differ only in the results",
+             "of libm (newlib against glibc). Two libms that are each within one ulp",
+             "of the true sine or cosine give results at most one ulp apart, so the",
+             "host build (`target/libm_bound.c`, linked with `-Wl,--wrap` on the libm",
+             "calls) runs every case again with each libm result of the call moved",
+             "by -1, 0 or +1 ulp, in all 3^K combinations of its K calls, and keeps",
+             "each output's smallest and largest value: every output of the target",
+             "must lie in that range (a check per output, a failure of `make target`",
+             "otherwise). The bound column is the farthest end of those ranges from",
+             "the host's output over a function's outputs and cases: it is the",
+             "function's own condition (a coefficient that is a difference of large",
+             "terms moves by many ulps when one sine moves by one), not a tolerance.",
+             "The controller loops call no libm (no prewarping) and must be",
+             "bit-identical.", ""]
     for r in results:
         t = r.target
         lines += [f"## {t.name}: `-mcpu={t.cpu} -mfpu={t.fpu}`, `{t.precision}`, "
@@ -370,17 +465,18 @@ def table(results):
                   f"{'yes' if r.ctrl_identical else 'NO'}",
                   f"- error codes equal to the host's on every case: "
                   f"{'yes' if r.codes_equal else 'NO'}",
-                  f"- largest output difference from the host: {r.ulp_max} ulp",
+                  f"- largest output difference from the host: {r.ulp_max} ulp; outputs "
+                  f"outside the libm bound: {len(r.bound_fails)}",
                   f"- instructions per SysTick tick (calibration): {r.insn_per_tick:g}"]
         if t.precision == "float":
             refs = ", ".join(f"{k}: {v}" for k, v in sorted(r.double_refs.items())) or "none"
             lines.append(f"- double-precision references of the float objects: {refs}")
         lines += ["", "| function | code [B] | static [B] | peak typ. [B] | peak worst [B] "
-                  "| insn typ. | insn worst | ulp |", "| --- | ---: | ---: | ---: | ---: | ---: "
-                  "| ---: | ---: |"]
+                  "| insn typ. | insn worst | ulp | bound [ulp] |",
+                  "| --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: |"]
         for row in r.rows:
             lines.append("| `{name}` | {size} | {static} | {peak} | {peak_worst} | {insn} | "
-                         "{insn_worst} | {ulp} |".format(
+                         "{insn_worst} | {ulp} | {bound} |".format(
                              **{k: (v if k == "name" else _cell(v)) for k, v in row.items()}))
         lines += ["", "libm on the accepted arguments (sin, cos on [0, BM_ANGLE_MAX]: 1025 "
                   "points and the multiples of pi/2; tan on [0, BM_CTRL_PREWARP_MAX / 2]):", "",
@@ -404,9 +500,7 @@ def failures(results):
         bad.extend(f"{n}: {c} (not a measured path)" for c in r.rejected)
         if not r.codes_equal:
             bad.append(f"{n}: an error code differs from the host's")
-        if r.ulp_max > ULP_BOUND:
-            bad.append(f"{n}: an output differs from the host's by {r.ulp_max} ulp "
-                       f"(bound {ULP_BOUND})")
+        bad.extend(f"{n}: {f}" for f in r.bound_fails)
         if r.double_refs:
             bad.append(f"{n}: float objects reference double precision: {r.double_refs}")
     return bad
