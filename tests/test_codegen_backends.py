@@ -254,6 +254,7 @@ def scan(root):
     return bad
 
 
+@pytest.mark.slow
 def test_no_c_or_casadi_syntax_outside_the_backends():
     bad = scan(ROOT)
     assert not bad, "C or CasADi syntax outside derive/codegen/:\n" + "\n".join(bad)

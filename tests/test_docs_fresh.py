@@ -49,6 +49,7 @@ def fresh_slow(tmp_path_factory):
     return out
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", CHEAP)
 def test_cheap_transcripts_are_fresh(name, tmp_path):
     make_docs.write([name], tmp_path)

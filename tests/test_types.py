@@ -297,7 +297,8 @@ def test_analyze_json_keys_with_orbit_frame():
     _keys_ok(j["orbit_frame"], ORBIT_FRAME)
 
 
-@pytest.mark.parametrize("name", EXAMPLES)
+@pytest.mark.parametrize("name", [n if n == "paper" else pytest.param(n, marks=pytest.mark.slow)
+                                  for n in EXAMPLES])
 def test_analyze_json_values(analyzed, name):
     """The values of the JSON against independent computations: the file,
     eigenvalues of the closed-loop matrices, finite differences."""
@@ -382,6 +383,7 @@ def test_tune_json_keys_unchanged(tuned):
     json.dumps(cli._clean(j), allow_nan=False)
 
 
+@pytest.mark.slow
 def test_tune_json_values(tuned):
     """The JSON values against the record's fields and computations made
     here: the best baseline and the improvement, the corner count, the

@@ -12,6 +12,7 @@ issues fix them (not read from the code under test);
 :func:`header_error_codes` parses what the header defines, for the test
 that compares the two.
 """
+import hashlib
 import os
 import re
 import shutil
@@ -119,11 +120,36 @@ def build_shared(out_dir, precision):
     return out
 
 
-def build_shared_all(out_dir):
-    """Both precisions at once: ``{precision: path}``."""
+#: Where :func:`build_shared_all` keeps the shared objects it built, by the
+#: hash of what they are built from (``build/`` is not committed).
+SHARED_CACHE = ROOT / "build" / "test-clib"
+
+
+def build_key(cmd, out):
+    """The hash of a build: the compiler's version, the command (its output
+    path left out) and every file of ``generated/c``, names and bytes."""
+    h = hashlib.sha256(run([CC, "--version"]).stdout.encode())
+    h.update("\0".join(str(c) for c in cmd if c != out).encode())
+    for f in sorted(GEN_C.iterdir()):
+        h.update(f.name.encode() + b"\0" + f.read_bytes() + b"\0")
+    return h.hexdigest()[:24]
+
+
+def build_shared_all(out_dir, cache=SHARED_CACHE):
+    """Both precisions at once: ``{precision: path}``. A build whose
+    :func:`build_key` is in ``cache`` is not repeated (the same compiler,
+    flags and sources give the same object); a new one is built in
+    ``out_dir`` and then stored there."""
     built = {p: shared_command(out_dir, p) for p in PRECISIONS}
-    run_all([cmd for cmd, _ in built.values()])
-    return {p: out for p, (_, out) in built.items()}
+    cached = {p: Path(cache) / build_key(cmd, out) / out.name for p, (cmd, out) in built.items()}
+    todo = [p for p in PRECISIONS if not cached[p].is_file()]
+    run_all([built[p][0] for p in todo])
+    for p in todo:
+        cached[p].parent.mkdir(parents=True, exist_ok=True)
+        tmp = cached[p].with_suffix(f".tmp{os.getpid()}")
+        shutil.copyfile(built[p][1], tmp)
+        os.replace(tmp, cached[p])
+    return cached
 
 
 def build_program(out_dir, name, main_sources, precision="double", extra=(), opt="-O2"):
