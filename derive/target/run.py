@@ -411,10 +411,10 @@ def _cell(v):
     return "-" if v is None else str(v)
 
 
-def table(results):
-    """The text of ``docs/target.md``."""
-    tilt = results[0].tilt
-    lines = ["# The flight C on its processors", "",
+def _preamble(tilt):
+    """The lines of ``docs/target.md`` before the targets' sections: what
+    runs, the columns, the libm bound (``tilt``: the tilt loop's gains)."""
+    return ["# The flight C on its processors", "",
              "Written by `make target` (`python -m derive.target.run`); do not edit.",
              "`tests/test_target.py` fails when it is stale (skipped without the cross tools).",
              "", "Every source of `generated/c` is compiled with `arm-none-eabi-gcc` at `-O2`",
@@ -456,6 +456,11 @@ def table(results):
              "terms moves by many ulps when one sine moves by one), not a tolerance.",
              "The controller loops call no libm (no prewarping) and must be",
              "bit-identical.", ""]
+
+
+def table(results):
+    """The text of ``docs/target.md``."""
+    lines = _preamble(results[0].tilt)
     for r in results:
         t = r.target
         lines += [f"## {t.name}: `-mcpu={t.cpu} -mfpu={t.fpu}`, `{t.precision}`, "
