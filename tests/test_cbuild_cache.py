@@ -1,6 +1,7 @@
 """The tests' shared C builds (``tests/support/cbuild.py``): a build kept
 between sessions is reused only for the same compiler, command and
 ``generated/c`` bytes."""
+import os
 import shutil
 from pathlib import Path
 
@@ -42,3 +43,16 @@ def test_cached_build_is_reused_and_new_one_stored(tmp_path, monkeypatch):
     second = cbuild.build_shared_all(out2, cache=tmp_path / "cache")
     assert first == second and all(p.read_bytes() == b"so" for p in first.values())
     assert calls == [2, 0]
+
+
+def test_cache_keeps_the_current_and_a_few_recent_builds(tmp_path):
+    """Old builds are removed beyond the few most recent; the current ones stay."""
+    dirs = []
+    for i in range(cbuild.CACHE_KEEP + 3):
+        d = tmp_path / f"key{i}"
+        d.mkdir()
+        os.utime(d, (1000 + i, 1000 + i))
+        dirs.append(d)
+    cbuild._prune(tmp_path, keep={dirs[0]})
+    left = sorted(d.name for d in tmp_path.iterdir())
+    assert left == sorted([dirs[0].name] + [d.name for d in dirs[-cbuild.CACHE_KEEP:]])

@@ -149,7 +149,22 @@ def build_shared_all(out_dir, cache=SHARED_CACHE):
         tmp = cached[p].with_suffix(f".tmp{os.getpid()}")
         shutil.copyfile(built[p][1], tmp)
         os.replace(tmp, cached[p])
+    if todo:
+        _prune(Path(cache), keep={c.parent for c in cached.values()})
     return cached
+
+
+#: How many builds :data:`SHARED_CACHE` keeps besides the current ones.
+CACHE_KEEP = 4
+
+
+def _prune(cache, keep):
+    """Remove the builds of ``cache`` beyond the :data:`CACHE_KEEP` most
+    recent, never those in ``keep``."""
+    old = sorted((d for d in cache.iterdir() if d.is_dir() and d not in keep),
+                 key=lambda d: d.stat().st_mtime, reverse=True)
+    for d in old[CACHE_KEEP:]:
+        shutil.rmtree(d, ignore_errors=True)
 
 
 def build_program(out_dir, name, main_sources, precision="double", extra=(), opt="-O2"):
