@@ -79,3 +79,35 @@ def test_libm_bound_covers_every_libm_call():
     assert run.unbounded_libm({"bm_g": ["sinf", "sqrtf", "memcpy"]}, host, "float", names) == []
     assert len(run.unbounded_libm({"bm_f": ["sinf"]}, host, "float", names)) == 1
     assert "expf" in run.unbounded_libm({"bm_g": ["expf"]}, host, "float", names)[0]
+
+
+def test_tilt_loop_must_command_the_pivot():
+    """The tilt loop's lines (``k rc hdot theta etadot eta``) pass only with
+    an accepted init and steps and a pivot command that is not always 0."""
+    init = "init 0 3f800000"
+    zero, some = "00000000", "3a83126f"
+    step = lambda k, rc, e: f"{k} {rc} 3f000000 3ca3d70a {e} 00000000"
+    assert run.tilt_active([init, step(0, 0, zero), step(1, 0, some)])
+    assert not run.tilt_active([init, step(0, 0, zero), step(1, 0, "80000000")])
+    assert not run.tilt_active([init, step(0, -6, some)])
+    assert not run.tilt_active(["init -6 00000000", step(0, 0, some)])
+    assert not run.tilt_active([init])
+
+
+@pytest.mark.slow
+def test_tilt_loop_gains_are_computed_stable_and_in_the_params():
+    """The target's tilt loop flies nonzero gains that the exact analysis
+    calls stable for Table I and the loop's law, also at the search's
+    margin, and bm_ctrl_params of that loop carries them."""
+    from derive.analysis import config, tilt
+    from generated import casadi_model as cm
+    g = run.cases.tilt_gains()
+    assert g["ktp"] != 0.0 or g["ktd"] != 0.0
+    sc = config.example("paper")
+    design = run.cases.loop_design(sc)
+    for f in (1.0, g["margin"]):
+        assert tilt.analyze_tilt(sc.plant, design, f * g["ktp"], f * g["ktd"]).stable
+    prm = dict(run.cases.ctrl_params(cm.CTRL_TILT_PARAM_NAMES, tilt=g))
+    assert {n: prm[n] for n in ("ktp", "ktd", "etadot_max")} == \
+        {n: g[n] for n in ("ktp", "ktd", "etadot_max")}
+    assert prm["etadot_max"] > 0.0 and prm["k"] == design.k

@@ -18,6 +18,7 @@ An element without a typical value gets the first of ``0.01, 0.5, 1`` times
 a bound of its own rules that satisfies them (an error names it when none
 does).
 """
+import dataclasses
 from dataclasses import dataclass
 from typing import Tuple
 
@@ -160,22 +161,23 @@ def ctrl_params(names, typical=None, tilt=None):
 def loop_design(sc=None):
     """The closed loop's combined law as a :class:`~derive.analysis.types.Design`
     (the paper's gains, the roll weight's damping sign; tilt gains 0)."""
-    import dataclasses
     sc = sc or config.load(config.example_path("paper"))
     return dataclasses.replace(sc.design, k=abs(sc.design.k), ktp=0.0, ktd=0.0)
 
 
 def tilt_gains(sc=None):
     """The tilt loop's gains of the target's second closed loop (beyond the
-    paper): ``{"ktp", "ktd", "etadot_max"}``, the gains
+    paper): ``{"ktp", "ktd", "etadot_max", "margin"}``, the gains
     :func:`derive.analysis.tilt.choose` computes for Table I and
     :func:`loop_design` (the largest orbit-pair damping with every root in
-    the left half-plane, also at twice the gains) and the project's default
-    pivot rate limit. An error when the search finds no stable design."""
+    the left half-plane, also at ``margin`` times the gains) and the
+    project's default pivot rate limit. An error when the search finds no
+    stable design."""
     from derive.analysis import tilt
     from derive.analysis.types import PivotLimits
     sc = sc or config.load(config.example_path("paper"))
     ch = tilt.choose(sc.plant, loop_design(sc))
     if not ch.with_tilt.stable or (ch.ktp == 0.0 and ch.ktd == 0.0):
         raise ToolkitError("target: tilt.choose found no stable tilt design for the closed loop")
-    return {"ktp": float(ch.ktp), "ktd": float(ch.ktd), "etadot_max": PivotLimits().etadot_max}
+    return {"ktp": float(ch.ktp), "ktd": float(ch.ktd), "etadot_max": PivotLimits().etadot_max,
+            "margin": float(ch.margin)}

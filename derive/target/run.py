@@ -428,7 +428,8 @@ def _preamble(tilt):
              "same loop with `bm_ctrl_step_tilt` and the wheel-tilt gains that",
              "`derive.analysis.tilt.choose` computes for Table I and the loop's law",
              f"(K_tp = {tilt['ktp']:.7g} 1/s, K_td = {tilt['ktd']:.7g}, etadot_max =",
-             f"{tilt['etadot_max']:g} rad/s; stable, also at twice the gains).", "",
+             f"{tilt['etadot_max']:g} rad/s; stable, also at {tilt['margin']:g} times the "
+             "gains).", "",
              "Columns: code = bytes of text of the function's object (static helpers",
              "included); static = the function's own frame (`-fstack-usage`, callees",
              "not included); peak = measured peak stack of one call, libm included",
