@@ -57,8 +57,16 @@ def render_kernel(out_path):
     render.write(out_path, env.get_template("kernel.c.j2").render(fn=view, cfg=emit.C_CONFIG))
 
 
-#: The implementations of the C benchmark: the key it prints, its C function.
-C_IMPLEMENTATIONS = (("generated", "bm_dynamics"), ("kernel", "kernel_dynamics"),
+def _generated_symbol():
+    """The symbol of the generated bm_dynamics that the linker (and so
+    callgrind) sees: the header maps it to its double-precision link name."""
+    from derive.emit import files as emit
+    return emit.C_CONFIG.link_name("bm_dynamics", "double")
+
+
+#: The implementations of the C benchmark: the key it prints, its C function
+#: (the symbol callgrind reports).
+C_IMPLEMENTATIONS = (("generated", _generated_symbol()), ("kernel", "kernel_dynamics"),
                      ("casadi", "cas_raw"), ("casadi_checked", "cas_checked"),
                      ("hand", "hand_dynamics"))
 
@@ -95,18 +103,59 @@ def build_c(tmp, cdir=None):
     return exe
 
 
+#: Rounds the C benchmark runs before the counted ones (bench/c/bench_dynamics.c).
+WARMUP_ROUNDS = 1
+
+
+def pinned(cmd):
+    """``cmd`` pinned to one CPU with ``taskset`` when it is available (the
+    last CPU this process may use), else ``cmd`` as it is: a benchmark that
+    migrates between cores mid-round times the migration too."""
+    import os
+    import shutil
+    if shutil.which("taskset") is None or not hasattr(os, "sched_getaffinity"):
+        return list(cmd)
+    return ["taskset", "-c", str(max(os.sched_getaffinity(0))), *cmd]
+
+
 def bench_c(tmp, cdir=None):
-    """Build and run the interleaved C benchmark; return {name: median ns per call}."""
-    out = subprocess.run([str(build_c(tmp, cdir))], check=True, capture_output=True,
+    """Build and run the interleaved C benchmark (pinned to one CPU when
+    ``taskset`` is available).
+
+    Returns
+    -------
+    times : dict
+        ``{name: median ns per call}`` over the rounds.
+    ratios : dict
+        ``{name: median over the rounds of its time / CasADi's unchecked
+        time in the same round}``.
+    """
+    out = subprocess.run(pinned([str(build_c(tmp, cdir))]), check=True, capture_output=True,
                          text=True).stdout
     vals = dict(line.split() for line in out.strip().splitlines())
-    return {k: float(v) for k, v in vals.items() if k != "checksum"}
+    times = {k: float(v) for k, v in vals.items() if k != "checksum" and not k.startswith("ratio_")}
+    ratios = {k[len("ratio_"):]: float(v) for k, v in vals.items() if k.startswith("ratio_")}
+    return times, ratios
+
+
+def callgrind_counts(text, calls):
+    """Instructions per call of each of :data:`C_IMPLEMENTATIONS` in the
+    output ``text`` of ``callgrind_annotate --inclusive=yes`` for a run of
+    ``calls`` calls of each (the ones it does not name are left out)."""
+    import re
+    counts = {}
+    for key, fn in C_IMPLEMENTATIONS:
+        m = re.search(r"^\s*([\d,]+)\s.*[:\s]" + re.escape(fn) + r"(?:\s|$|\[)", text, re.M)
+        if m:
+            # cas_checked calls cas_raw too: callgrind's inclusive count sums both
+            n = 2 * calls if fn == "cas_raw" else calls
+            counts[key] = int(m.group(1).replace(",", "")) / n
+    return counts
 
 
 def count_c(tmp, cdir=None, calls=2000):
     """Instructions per call of each implementation (callgrind, inclusive of
     the libm calls: a noise-free second figure), or None without valgrind."""
-    import re
     import shutil
     if shutil.which("valgrind") is None or shutil.which("callgrind_annotate") is None:
         return None
@@ -116,20 +165,62 @@ def count_c(tmp, cdir=None, calls=2000):
                     "1", str(calls)], check=True, capture_output=True)
     text = subprocess.run(["callgrind_annotate", "--inclusive=yes", str(prof)], check=True,
                           capture_output=True, text=True).stdout
-    counts = {}
-    for key, fn in C_IMPLEMENTATIONS:
-        m = re.search(r"^\s*([\d,]+)\s.*[:\s]" + fn + r"(?:\s|$|\[)", text, re.M)
-        if m:
-            # cas_checked calls cas_raw too: callgrind's inclusive count sums both
-            n = 2 * calls if fn == "cas_raw" else calls
-            counts[key] = int(m.group(1).replace(",", "")) / n
-    return counts
+    # one counted round of ``calls`` calls, after the warm-up rounds
+    return callgrind_counts(text, (1 + WARMUP_ROUNDS) * calls)
 
 
-def main():
+#: The rows of the C table: the benchmark's key, what it is.
+C_ROWS = (("generated", "bm_dynamics (validates inputs, guards, outputs)"),
+          ("kernel", "same emitted arithmetic, no checks"),
+          ("casadi", "CasADi Function.generate (no checks)"),
+          ("casadi_checked", "CasADi's code behind bm_dynamics' checks"),
+          ("hand", "hand-written C with the same checks"))
+
+
+def print_c_table(t, ratio, counts):
+    """Print the C benchmark: ns per call, the median per-round time ratio
+    to CasADi's unchecked C, instructions per call and their ratio."""
+    print(f"  {'':<50}{'ns':>8}{'t/cas':>8}{'instr.':>9}{'i/cas':>8}")
+    for key, label in C_ROWS:
+        if counts and key in counts and "casadi" in counts:
+            n = f"{counts[key]:9.0f}{counts[key] / counts['casadi']:8.3f}"
+        else:
+            n = f"{'-':>9}{'-':>8}"
+        print(f"  {label:<50}{t[key]:8.2f}{ratio[key]:8.3f}{n}")
+    print("  (t/cas: median over the rounds of the time / CasADi's in the same round;"
+          " instructions per call: callgrind, libm included; '-' without valgrind)")
+    ic = f"{counts['generated'] / counts['casadi']:.3f}" if counts else "-"
+    print(f"  checked bm_dynamics / CasADi unchecked:  time {ratio['generated']:.3f},"
+          f" instructions {ic}  (target <= 1.0)")
+    ih = f"{counts['generated'] / counts['hand']:.3f}" if counts else "-"
+    print(f"  emitted / hand-written, same checks:     time "
+          f"{ratio['generated'] / ratio['hand']:.3f}, instructions {ih}")
+    print(f"  emitted / CasADi, same checks:           time "
+          f"{ratio['generated'] / ratio['casadi_checked']:.3f}")
+    print(f"  emitted / CasADi, arithmetic alone:      time {ratio['kernel']:.3f}")
+
+
+def c_benchmark(tmp):
+    """Run and print the interleaved C benchmark and its callgrind counts."""
+    print("\n== dynamics, ns per call (median of 301 interleaved rounds of 4,000 calls"
+          " after a warm-up round; -O2, same flags) ==")
+    t, ratio = bench_c(tmp)
+    print_c_table(t, ratio, count_c(tmp))
+
+
+def main(argv=None):
+    """``make bench``; ``--c-only`` runs the C benchmark alone."""
+    import argparse
     import os
+    ap = argparse.ArgumentParser(description="benchmarks (never timed unit tests)")
+    ap.add_argument("--c-only", action="store_true",
+                    help="only the interleaved C benchmark of dynamics and its callgrind counts")
+    args = ap.parse_args(argv)
     with tempfile.TemporaryDirectory() as tmp:
         os.chdir(tmp)
+        if args.c_only:
+            c_benchmark(tmp)
+            return
         print("== derivation (warm environment, median of 3) ==")
         stages, wall, ops = bench_derivation(tmp)
         for k, v in stages.items():
@@ -139,28 +230,7 @@ def main():
         print("\n== operation counts after CSE ==")
         for name, (c_ops, _) in ops.items():
             print(f"  {name:<24}{c_ops:6d}")
-        print("\n== dynamics, ns per call (median of 61 interleaved rounds of 20,000 calls;"
-              " -O2, same flags) ==")
-        t = bench_c(tmp)
-        counts = count_c(tmp)
-        rows = (("generated", "bm_dynamics (validates inputs, guards, outputs)"),
-                ("kernel", "same emitted arithmetic, no checks"),
-                ("casadi", "CasADi Function.generate (no checks)"),
-                ("casadi_checked", "CasADi's code behind bm_dynamics' checks"),
-                ("hand", "hand-written C with the same checks"))
-        print(f"  {'':<50}{'ns':>8}{'instr.':>9}")
-        for key, label in rows:
-            n = f"{counts[key]:9.0f}" if counts and key in counts else f"{'-':>9}"
-            print(f"  {label:<50}{t[key]:8.2f}{n}")
-        print("  (instructions per call: callgrind, libm included; '-' without valgrind)")
-        print(f"  ratio checked bm_dynamics / CasADi unchecked (generated/casadi):   "
-              f"{t['generated'] / t['casadi']:.3f}  (target <= 1.0)")
-        print(f"  ratio emitted/hand-written, same checks (generated/hand):         "
-              f"{t['generated'] / t['hand']:.3f}")
-        print(f"  ratio emitted/CasADi, same checks (generated/casadi_checked):     "
-              f"{t['generated'] / t['casadi_checked']:.3f}")
-        print(f"  ratio emitted/CasADi, arithmetic alone (kernel/casadi):           "
-              f"{t['kernel'] / t['casadi']:.3f}")
+        c_benchmark(tmp)
         for mod in sorted((ROOT / "bench").glob("bench_*.py")):
             spec = importlib.util.spec_from_file_location(mod.stem, mod)
             m = importlib.util.module_from_spec(spec)

@@ -3,10 +3,15 @@
  * with the bm_dynamics calling convention: the generated bm_dynamics, the
  * same emitted arithmetic without checks, CasADi's Function.generate code
  * (raw, and behind the same checks), and hand-written C (with the checks).
- * The order of the implementations rotates every round. Benchmark only.
- * Prints: name median_ns_per_call. Optional arguments: the number of rounds
- * (at most ROUNDS) and of calls per round (a short run under callgrind
- * counts the instructions of each implementation).
+ * The order of the implementations rotates every round, after one warm-up
+ * round that is not counted. Benchmark only.
+ * Prints, for each implementation: name median_ns_per_call, then
+ * ratio_<name> median over the rounds of (its time / CasADi's unchecked time
+ * in the same round): on a shared, noisy machine a slow spell hits both
+ * members of a round alike, so the per-round ratio is steadier than a ratio
+ * of medians. Optional arguments: the number of rounds (at most ROUNDS) and
+ * of calls per round (a short run under callgrind counts the instructions of
+ * each implementation).
  */
 #define _POSIX_C_SOURCE 199309L
 #include <stdio.h>
@@ -21,9 +26,10 @@ int cas_raw(const double p[5], const double x[8], const double u[5], double xdot
 int cas_checked(const double p[5], const double x[8], const double u[5], double xdot[8]);
 
 #define NS 64
-#define ROUNDS 61
-#define CALLS 20000
+#define ROUNDS 301
+#define CALLS 4000
 #define NF 5
+#define REF 2 /* the reference of the ratios: CasADi, unchecked */
 
 static double now(void)
 {
@@ -38,10 +44,16 @@ static int cmp(const void *a, const void *b)
     return (d > 0) - (d < 0);
 }
 
+static double median(double *v, int n)
+{
+    qsort(v, (size_t)n, sizeof(double), cmp);
+    return (n % 2 != 0) ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
+}
+
 int main(int argc, char **argv)
 {
     static double X[NS][8], U[NS][5], out[8];
-    static double t[NF][ROUNDS];
+    static double t[NF][ROUNDS], ratio[ROUNDS];
     const char *names[NF] = {"generated", "kernel", "casadi", "casadi_checked", "hand"};
     dyn_fn fns[NF] = {bm_dynamics, kernel_dynamics, cas_raw, cas_checked, hand_dynamics};
     const double p[5] = {17581.0, 16533.0, 3529.0, 482.0, 7.2722e-5};
@@ -68,22 +80,30 @@ int main(int argc, char **argv)
             U[i][j] = ((double)(seed >> 8) / 16777216.0 - 0.5) * 0.1;
         }
     }
-    for (r = 0; r < rounds; ++r) {
+    /* round -1 warms caches, branch predictors and the clock; not counted */
+    for (r = -1; r < rounds; ++r) {
         for (j = 0; j < NF; ++j) {
             double t0, t1;
-            f = (j + r) % NF;
+            f = (j + r + NF) % NF;
             t0 = now();
             for (i = 0; i < calls; ++i) {
                 fns[f](p, X[i % NS], U[i % NS], out);
                 sum += out[i & 7];
             }
             t1 = now();
-            t[f][r] = (t1 - t0) / calls;
+            if (r >= 0) {
+                t[f][r] = (t1 - t0) / calls;
+            }
         }
     }
     for (f = 0; f < NF; ++f) {
-        qsort(t[f], (size_t)rounds, sizeof(double), cmp);
-        printf("%s %.2f\n", names[f], t[f][rounds / 2]);
+        for (r = 0; r < rounds; ++r) {
+            ratio[r] = t[f][r] / t[REF][r];
+        }
+        printf("ratio_%s %.4f\n", names[f], median(ratio, rounds));
+    }
+    for (f = 0; f < NF; ++f) {
+        printf("%s %.2f\n", names[f], median(t[f], rounds));
     }
     printf("checksum %.6e\n", sum);
     return 0;
