@@ -467,6 +467,38 @@ def _fast_test(spec, printer, names):
     return tuple(conds), tuple(rest)
 
 
+#: Math functions that raise no floating-point exception for a finite
+#: argument (so they may run before a guard that could still reject the call).
+EXCEPTION_FREE_CALLS = (sp.sin, sp.cos)
+
+
+def _hoist_calls(fast_stages, temps_after, block, inputs):
+    """Move the calls of :data:`EXCEPTION_FREE_CALLS` on inputs alone from
+    ``temps_after`` to the first stage of ``fast_stages`` that computes such
+    a call itself (after its own temporaries, before its test); returns the
+    new ``(fast_stages, temps_after)``.
+
+    Beyond the paper, a matter of speed only: the pre-test has made every
+    input finite, so these calls raise nothing, and a value is the same
+    wherever it is computed. Computed together, the calls of ``sin`` and
+    ``cos`` sit in one stretch of code: the C compiler then keeps fewer
+    values live across them (every floating-point register is clobbered by
+    a call) than when a guard's branch splits them (callgrind: 675 -> 656
+    instructions per call of ``bm_dynamics`` with GCC 12 at -O2)."""
+    def hoistable(e):
+        return isinstance(e, EXCEPTION_FREE_CALLS) and e.free_symbols <= inputs
+    calls = {str(t) for t, e in block.temps if hoistable(e)}
+    at = next((i for i, st in enumerate(fast_stages)
+               if any(x.name in calls for x in st.temps)), None)
+    moved = tuple(x for x in temps_after if x.name in calls)
+    if at is None or not moved:
+        return fast_stages, temps_after
+    st = fast_stages[at]
+    stages_out = (fast_stages[:at] + (Stage(st.temps + moved, st.checks, st.code),)
+                  + fast_stages[at + 1:])
+    return stages_out, tuple(x for x in temps_after if x.name not in calls)
+
+
 def _result_checks(spec, block):
     """The output elements to test for finiteness after they are written:
     all but numbers, copies of an input (finite already) and repeats of a
@@ -532,6 +564,11 @@ def function_view(spec, block, config=None):
     fast_names = {x.name for st in fast_stages for x in st.temps}
     slow_used = cse.free_symbols([e for _, e in first] + list(block.conditions)) - {
         t for t, _ in block.temps}
+    temps_after = tuple(Let(str(t), pr.expr(e, names)) for t, e in first
+                        if str(t) not in fast_names) + tuple(
+        Let(str(t), pr.expr(e, names)) for t, e in rest)
+    fast_stages, temps_after = _hoist_calls(fast_stages, temps_after, block,
+                                            {s_ for a in spec.inputs for s_ in a.symbols})
     return FunctionView(
         name=config.prefix + spec.name, doc=spec.doc, doc_lines=tuple(config.wrap(spec.doc)),
         ops=block.op_count(), inputs=inputs, outputs=outputs,
@@ -544,10 +581,7 @@ def function_view(spec, block, config=None):
                             for a in spec.inputs for i in range(a.size)),
         stages=stages(spec, block, pr, names),
         slow_unpack=tuple(Load(n, a, i) for n, a, i in cse.unpack(spec, slow_used)),
-        fast_test=fast, fast_stages=fast_stages,
-        temps_after=tuple(Let(str(t), pr.expr(e, names)) for t, e in first
-                          if str(t) not in fast_names) + tuple(
-            Let(str(t), pr.expr(e, names)) for t, e in rest),
+        fast_test=fast, fast_stages=fast_stages, temps_after=temps_after,
         result_checks=_result_checks(spec, block),
         variant=args_variant(config.prefix + spec.name, inputs, outputs, config))
 

@@ -185,22 +185,22 @@ int bm_dynamics(const bm_real p[BM_NP], const bm_real x[BM_NX], const bm_real u[
             return BM_ERR_RANGE;
         }
         const bm_real t1 = BM_COS(phi);
+        const bm_real t0 = BM_SIN(phi);
+        const bm_real t2 = BM_SIN(psi);
+        const bm_real t5 = BM_COS(psi);
+        const bm_real t11 = BM_SIN(eta);
+        const bm_real t12 = BM_COS(eta);
         /* Euler-angle singularity: |cos(phi)| < BM_COS_PHI_MIN (1e-06) */
         if (!((BM_FABS(t1) >= BM_COS_PHI_MIN))) {
             clear_dynamics(xdot);
             return BM_ERR_SINGULAR;
         }
         {
-            const bm_real t0 = BM_SIN(phi);
-            const bm_real t2 = BM_SIN(psi);
             const bm_real t3 = omega_0*t1;
             const bm_real t4 = (-(t2*t3)) + wy;
-            const bm_real t5 = BM_COS(psi);
             const bm_real t6 = (-(t3*t5)) + wz;
             const bm_real t7 = ((t2*t4) + (t5*t6))/t1;
             const bm_real t10 = (BM_R(1.0)/(t9));
-            const bm_real t11 = BM_SIN(eta);
-            const bm_real t12 = BM_COS(eta);
             const bm_real t13 = h*t12;
             const bm_real t14 = (-(Ixz*wx)) + (Iz*wz) + t13;
             const bm_real t15 = t10*((-(Iy*wy*wz)) - Tx + (eta_dot*t13) + (h_dot*t11) + (t14*wy));

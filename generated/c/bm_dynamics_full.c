@@ -243,28 +243,28 @@ int bm_dynamics_full(const bm_real pf[BM_NPF], const bm_real x[BM_NX], const bm_
             return BM_ERR_RANGE;
         }
         const bm_real t1 = BM_COS(phi);
+        const bm_real t0 = BM_SIN(phi);
+        const bm_real t2 = BM_SIN(psi);
+        const bm_real t5 = BM_COS(psi);
+        const bm_real t15 = BM_COS(eta);
+        const bm_real t17 = BM_SIN(eta);
+        const bm_real t20 = BM_COS(theta);
+        const bm_real t22 = BM_SIN(theta);
         /* Euler-angle singularity: |cos(phi)| < BM_COS_PHI_MIN (1e-06) */
         if (!((BM_FABS(t1) >= BM_COS_PHI_MIN))) {
             clear_dynamics_full(xdot);
             return BM_ERR_SINGULAR;
         }
         {
-            const bm_real t0 = BM_SIN(phi);
-            const bm_real t2 = BM_SIN(psi);
             const bm_real t3 = omega_0*t1;
             const bm_real t4 = (-(t2*t3)) + wy;
-            const bm_real t5 = BM_COS(psi);
             const bm_real t6 = (-(t3*t5)) + wz;
             const bm_real t7 = ((t2*t4) + (t5*t6))/t1;
             const bm_real t14 = (BM_R(1.0)/(((Ix*Iy*Iz) - (Ix*t10) - (BM_R(2.0)*Ixz*t13) - (Iy*t12) - (Iz*t11))));
-            const bm_real t15 = BM_COS(eta);
             const bm_real t16 = (-(Ixz*wx)) - (Iyz*wy) + (Iz*wz) + (h*t15);
-            const bm_real t17 = BM_SIN(eta);
             const bm_real t18 = h*t17;
             const bm_real t19 = (Ix*wx) - (Ixy*wy) - (Ixz*wz) + t18;
-            const bm_real t20 = BM_COS(theta);
             const bm_real t21 = t1*t20;
-            const bm_real t22 = BM_SIN(theta);
             const bm_real t23 = t0*t20;
             const bm_real t24 = (t2*t23) - (t22*t5);
             const bm_real t25 = (t2*t22) + (t23*t5);
