@@ -41,6 +41,9 @@ import sympy as sp
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
+sys.path.insert(0, str(ROOT / "prove"))
+
+import run  # noqa: E402  (the harnesses' ranges and the header's prototypes)
 from derive.emit.files import C_CONFIG  # noqa: E402
 from derive.model import symbols, validity  # noqa: E402
 
@@ -189,23 +192,17 @@ def evaluate(stmts, inputs, dtype=np.float64):
 # ---------------------------------------------------------------- the box
 
 def _ranges(fn):
-    sys.path.insert(0, str(ROOT / "prove"))
-    import run  # the harness's ranges
+    """The harness's ranges of ``fn``'s inputs (:func:`run.ranges`)."""
     return run.ranges(validity.FUNCTION_SCOPES[fn[len("bm_"):]])
 
 
 def arguments(fn):
-    """``[(C argument, element names or None)]`` of ``fn``'s inputs."""
+    """``[(C argument, element names or None)]`` of ``fn``'s inputs (the
+    header's prototype, read as ``make prove`` reads it)."""
     header = (GEN_C / "bias_momentum.h").read_text()
-    m = re.search(rf"^int {fn}\(([^)]*)\);$", header, re.M)
-    out = []
-    for a in m.group(1).split(","):
-        am = re.fullmatch(r"\s*(?:const )?bm_real (\w+)(\[[^\]]+\])?\s*", a)
-        if am.group(2) is None:
-            out.append((am.group(1), None))
-        elif am.group(1) in VECTORS:
-            out.append((am.group(1), VECTORS[am.group(1)]))
-    return out
+    (params,) = [ps for f, ps in run.prototypes(header) if f == fn]
+    return [(name, VECTORS[name] if is_array else None) for is_array, name, _ in params
+            if not is_array or name in VECTORS]
 
 
 def _inside(x, lo, hi):
@@ -396,6 +393,8 @@ def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("functions", nargs="*", default=list(FUNCTIONS))
     ap.add_argument("--json", default="", help="write the records here")
+    ap.add_argument("--all", action="store_true",
+                    help="print every output (default: those within REFINE_WITHIN of FLT_MAX)")
     args = ap.parse_args(argv)
     rows = []
     for fn in args.functions:
@@ -403,6 +402,8 @@ def main(argv=None):
             rows.append(r)
             if args.json:
                 Path(args.json).write_text(json.dumps(rows, indent=1))
+            if not args.all and r["peak"] * REFINE_WITHIN <= FLT_MAX:
+                continue
             print(f"{r['function']:32s} {r['target']:10s} peak {r['peak']:.3e} "
                   f"value {r['value']:.3e} FLT_MAX/peak {r['margin']:.3g} "
                   f"{'TRUE OVERFLOW' if r['true_overflow'] else 'artefact':13s} "

@@ -3,10 +3,12 @@
 
 * the module reads the emitted C statements and evaluates them as the C
   library does: its double evaluation equals the double library's output;
-* a true overflow: float ``bm_charpoly_combined_full`` returns
-  ``BM_ERR_OVERFLOW`` (outputs cleared) at a corner of the documented box the
-  validity table accepts, where the double library returns a coefficient
-  beyond FLT_MAX (so no float result exists);
+* a true overflow: the float general-model polynomials
+  (``bm_charpoly_combined_full``, ``bm_charpoly_tilt_full``,
+  ``bm_disturbance_polynomials_full``) return ``BM_ERR_OVERFLOW`` (outputs
+  cleared) at a legal corner of the documented box where the double library
+  returns a coefficient beyond FLT_MAX (so no float result exists), and
+  ``BM_OK`` with finite outputs just inside it;
 * the artefacts: on every legal corner of the box the module's grid holds,
   float ``bm_charpoly_combined`` and ``bm_disturbance_polynomials`` return
   ``BM_OK`` with finite outputs (the EVA alarms there are interval bounds).
@@ -38,12 +40,12 @@ def _gains_at_max():
             _v("BM_K_MAX"), _v("BM_KNUT_MAX"), _v("BM_TAU_MAX"), _v("BM_TAU_MAX"))
 
 
-def _witness_full():
-    """The general body of the overflow: every moment at its range's upper
-    end, one product of inertia at half of it (legal: the triangle
-    inequality holds), the fastest orbit, gravity gradient on."""
+def _general_body(product):
+    """A general body: every moment at its range's upper end, the product of
+    inertia Ixy at ``product`` times it (legal: the triangle inequality
+    holds), the fastest orbit, gravity gradient on."""
     i = _v("BM_I_MAX")
-    return [i, i, i, 0.5 * i, 0.0, 0.0, _v("BM_OMEGA0_MAX"), 1.0]
+    return [i, i, i, product * i, 0.0, 0.0, _v("BM_OMEGA0_MAX"), 1.0]
 
 
 @pytest.mark.parametrize("fn", ["bm_charpoly_combined", "bm_disturbance_polynomials_full"])
@@ -81,27 +83,32 @@ def test_statements_evaluate_as_the_double_library(fn, clib):
             assert abs(v[j] - ref) <= 1e-9 * scale, (target, v[j], ref)
 
 
-def test_float_overflow_of_the_general_charpoly_is_true(clib, clib_float):
-    pf, gains = _witness_full(), _gains_at_max()
-    names = list(overflow.VECTORS["pf"]) + ["h", "eta", "kp", "kd", "k", "knut", "tau1", "tau2"]
-    x = np.array([pf + list(gains)])
-    assert overflow.legal("bm_charpoly_combined_full", names, list(x.T)).all()
-    rc, coeffs = clib.charpoly_combined_full(pf, *gains)
-    assert rc == CODES["BM_OK"] and np.isfinite(coeffs).all()
-    assert abs(coeffs[1]) > FLT_MAX        # the true result is not representable in float
-    rc_f, coeffs_f = clib_float.charpoly_combined_full(pf, *gains)
-    assert rc_f == CODES["BM_ERR_OVERFLOW"] and not coeffs_f.any()
-
-
-def _corners(fn):
-    names, pts = overflow.grid(fn)
-    return names, pts
+@pytest.mark.parametrize("fn", ["charpoly_combined_full", "charpoly_tilt_full",
+                                "disturbance_polynomials_full"])
+@pytest.mark.parametrize("product", [0.03, 0.5])
+def test_general_float_overflow_is_true(fn, product, clib, clib_float):
+    """The float library returns BM_ERR_OVERFLOW (outputs cleared) exactly
+    where the double result passes FLT_MAX: at Ixy = I/2 (a coefficient of
+    about 4e39), not at 0.03 I (about 2.5e38)."""
+    pf = _general_body(product)
+    args = _gains_at_max() + ((_v("BM_KTP_MAX"), _v("BM_KTD_MAX")) if "tilt" in fn else ())
+    names = list(overflow.VECTORS["pf"]) + [n for n, _ in overflow.arguments("bm_" + fn)[1:]]
+    assert overflow.legal("bm_" + fn, names, [np.array([v]) for v in pf + list(args)]).all()
+    rc, *outs = getattr(clib, fn)(pf, *args)
+    assert rc == CODES["BM_OK"] and all(np.isfinite(o).all() for o in outs)
+    beyond = max(float(np.abs(o).max()) for o in outs) > FLT_MAX
+    assert beyond == (product == 0.5)
+    rc_f, *outs_f = getattr(clib_float, fn)(pf, *args)
+    if beyond:
+        assert rc_f == CODES["BM_ERR_OVERFLOW"] and not any(o.any() for o in outs_f)
+    else:
+        assert rc_f == CODES["BM_OK"] and all(np.isfinite(o).all() for o in outs_f)
 
 
 @pytest.mark.slow
 @pytest.mark.parametrize("fn", ["bm_charpoly_combined", "bm_disturbance_polynomials"])
 def test_float_finite_on_every_legal_corner(fn, clib_float):
-    names, pts = _corners(fn)
+    names, pts = overflow.grid(fn)
     assert len(pts) > 1000
     call = {"bm_charpoly_combined": clib_float.charpoly_combined,
             "bm_disturbance_polynomials": clib_float.disturbance_polynomials}[fn]
