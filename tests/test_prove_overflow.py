@@ -10,7 +10,8 @@
   returns a coefficient beyond FLT_MAX (so no float result exists), and
   ``BM_OK`` with finite outputs just inside it;
 * the artefacts: on every legal corner of the box the module's grid holds,
-  float ``bm_charpoly_combined`` and ``bm_disturbance_polynomials`` return
+  float ``bm_charpoly_combined``, ``bm_charpoly_tilt`` and
+  ``bm_disturbance_polynomials`` return
   ``BM_OK`` with finite outputs (the EVA alarms there are interval bounds).
 """
 import importlib.util
@@ -106,12 +107,12 @@ def test_general_float_overflow_is_true(fn, product, clib, clib_float):
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("fn", ["bm_charpoly_combined", "bm_disturbance_polynomials"])
+@pytest.mark.parametrize("fn", ["bm_charpoly_combined", "bm_charpoly_tilt",
+                                "bm_disturbance_polynomials"])
 def test_float_finite_on_every_legal_corner(fn, clib_float):
     names, pts = overflow.grid(fn)
     assert len(pts) > 1000
-    call = {"bm_charpoly_combined": clib_float.charpoly_combined,
-            "bm_disturbance_polynomials": clib_float.disturbance_polynomials}[fn]
+    call = getattr(clib_float, fn[len("bm_"):])
     bad = []
     for x in pts:
         rc, *outs = call(x[:5], *x[5:])
