@@ -175,12 +175,14 @@ def evaluate(stmts, inputs, dtype=np.float64):
         else:
             env[name] = Tracked(np.asarray(v, dtype), rec)
     values = {}
+    first = next(iter(inputs.values()))
+    shape = np.shape(first[0] if isinstance(first, list) else first)
     with np.errstate(all="ignore"):
         for s in stmts:
             rec.label = s.target
             val = eval(s.expr, env)  # the emitted C statement, read as Python
             if not isinstance(val, Tracked):
-                val = Tracked(np.full_like(next(iter(values.values())), val), rec)
+                val = Tracked(np.full(shape, val, dtype), rec)  # a constant statement
             rec.see(val.v)
             if s.output:
                 values[s.target] = val.v
@@ -375,8 +377,8 @@ def examine(fn, build=None):
         if peak * REFINE_WITHIN > FLT_MAX:
             x, peak = refine(fn, stmts, names, x, s.target)
         xv = x[None, :]
-        p64, v64 = evaluate(stmts, _inputs(fn, names, xv))
-        p32, v32 = evaluate(stmts, _inputs(fn, names, xv.astype(np.float32)), np.float32)
+        _, v64 = evaluate(stmts, _inputs(fn, names, xv))
+        _, v32 = evaluate(stmts, _inputs(fn, names, xv.astype(np.float32)), np.float32)
         rc, _ = call_float(cfn, fn, names, x, stmts)
         out.append(dict(
             function=fn, target=s.target, grid_points=len(pts),
