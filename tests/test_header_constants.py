@@ -4,8 +4,6 @@ edited behaves by the edited value (the emitted guards name the constants;
 they do not repeat their literals).
 """
 import math
-import re
-import shutil
 
 import pytest
 
@@ -20,19 +18,9 @@ P_PAPER = [17581.0, 16533.0, 3529.0, 482.0, 7.2722e-5]
 
 
 def _library(tmp_path, edits):
-    """The whole library built from a copy of generated/c whose header has
-    ``edits`` (``{constant name: new C value}``) applied."""
-    src = tmp_path / "c"
-    shutil.copytree(cb.GEN_C, src)
-    header = src / "bias_momentum.h"
-    text = header.read_text()
-    for name, value in edits.items():
-        text, n = re.subn(rf"^#define {name} \S+", f"#define {name} {value}", text, flags=re.M)
-        assert n == 1, name
-    header.write_text(text)
-    out = tmp_path / "libbm.so"
-    cb.run(cb.compile_command(out, "double", sorted(src.glob("*.c")), extra=("-fPIC", "-shared")))
-    return CLib(out, "double")
+    """The whole library (double) built from a copy of generated/c whose
+    header has ``edits`` (``{constant name: new C value}``) applied."""
+    return CLib(cb.build_shared_edited(tmp_path, edits, ("double",))["double"], "double")
 
 
 def _roll_state(phi):

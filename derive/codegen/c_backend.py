@@ -298,6 +298,11 @@ class Stage:
     temps: Tuple[Let, ...]
     checks: Tuple[Check, ...]
     code: str
+    #: The first alternative of each disjunctive guard (printed): the template
+    #: asks an analyser (Frama-C's ``split`` annotation, a comment to a
+    #: compiler) to follow each side apart, so that an interval analysis keeps
+    #: the bound of each alternative, e.g. a divisor on either side of zero.
+    splits: Tuple[str, ...] = ()
 
 
 @dataclass(frozen=True)
@@ -434,16 +439,19 @@ def stages(spec, block, printer, names, order=None):
         g = spec.guards[i]
         plain = _range_bounds(g.condition, inputs)
         reads = g.condition.free_symbols & inputs
-        check = Check(printer.expr(block.conditions[i], names), g.code.name, g.doc)
+        cond = block.conditions[i]
+        check = Check(printer.expr(cond, names), g.code.name, g.doc)
         lets = tuple(Let(str(t), printer.expr(e, names)) for t, e in temps)
+        split = [printer.expr(cond.args[0], names)] if isinstance(cond, sp.Or) else []
         if out and out[-1][2] == g.code.name and not (plain is None and reads & bounds):
             out[-1][0].extend(lets)
             out[-1][1].append(check)
+            out[-1][3].extend(split)
         else:
-            out.append((list(lets), [check], g.code.name))
+            out.append((list(lets), [check], g.code.name, split))
             bounds = set()
         bounds |= plain or set()
-    return tuple(Stage(tuple(t), tuple(c), code) for t, c, code in out)
+    return tuple(Stage(tuple(t), tuple(c), code, tuple(sp_)) for t, c, code, sp_ in out)
 
 
 def _fast_test(spec, printer, names):

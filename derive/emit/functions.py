@@ -37,6 +37,34 @@ def table_guards(input_symbols, scopes):
     return tuple(Guard(c, code, doc) for c, code, doc in validity.guards(input_symbols, scopes))
 
 
+def determinant_guards(outputs, function):
+    """Guards on the inertia determinant of model function ``function``
+    (its scopes, :data:`derive.model.validity.FUNCTION_SCOPES`, name the
+    model: the paper's or the full tensor) where ``outputs``
+    divide by it (beyond the paper): each divisor that expands to the
+    determinant of :func:`derive.model.validity.implied_determinant` must be
+    at least the bound its smallest-moment rule implies, tested on the
+    divisor as it is written, so that the code divides by the very value
+    tested (a bound an interval analyser reads). Implied by the table's
+    rules, so they reject nothing new and return the implying rule's code;
+    the tuple is empty when nothing divides by the determinant."""
+    scopes = validity.FUNCTION_SCOPES[function]
+    det, bound, rule = validity.implied_determinant(
+        "model_full" if "model_full" in scopes else "model")
+    bases = []
+    for o in outputs:
+        for e in o.exprs:
+            for pw in sp.sympify(e).atoms(sp.Pow):
+                if (pw.exp.is_negative and pw.base not in bases
+                        and sp.expand(pw.base - det) == 0):
+                    bases.append(pw.base)
+    name = bound.name
+    return tuple(Guard(sp.GreaterThan(b, bound), rule.code,
+                       f"implied by the smallest principal moment: determinant >= {name} "
+                       f"({validity.constant(name).value:g})")
+                 for b in sorted(bases, key=sp.default_sort_key))
+
+
 def _inputs(*args):
     return [s_ for a in args for s_ in a.symbols]
 
@@ -71,7 +99,8 @@ class _Args:
 def _spec(name, doc, args, outputs, extra_guards=()):
     """A FunctionSpec whose guards are the validity rules of ``name``'s scopes
     (:data:`derive.model.validity.FUNCTION_SCOPES`) for its inputs."""
-    guards = table_guards(_inputs(*args), validity.FUNCTION_SCOPES[name]) + tuple(extra_guards)
+    guards = (table_guards(_inputs(*args), validity.FUNCTION_SCOPES[name])
+              + determinant_guards(outputs, name) + tuple(extra_guards))
     return FunctionSpec(name, doc, tuple(args), tuple(outputs), guards)
 
 
@@ -82,8 +111,12 @@ def _charpoly_out(expr, degree, size_macro=""):
 
 
 def singularity_guard():
-    """The Euler-angle singularity of (7): ``|cos(phi)| >= BM_COS_PHI_MIN``."""
-    return Guard(sp.GreaterThan(sp.Abs(sp.cos(phi)), validity.constant(COS_PHI_MIN_NAME).symbol),
+    """The Euler-angle singularity of (7): ``|cos(phi)| >= BM_COS_PHI_MIN``,
+    written as ``cos(phi) >= BM_COS_PHI_MIN or cos(phi) <= -BM_COS_PHI_MIN``
+    (the same set): each alternative bounds the divisor ``cos(phi)`` itself,
+    on one side of zero, which an interval analyser reads (beyond the paper)."""
+    bound = validity.constant(COS_PHI_MIN_NAME).symbol
+    return Guard(sp.Or(sp.GreaterThan(sp.cos(phi), bound), sp.LessThan(sp.cos(phi), -bound)),
                  ErrorCode.BM_ERR_SINGULAR,
                  f"Euler-angle singularity: |cos(phi)| < BM_COS_PHI_MIN ({COS_PHI_MIN:g})")
 

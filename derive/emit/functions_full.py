@@ -11,8 +11,8 @@ numerically). Their guards are the ``model_full`` rules of
 :mod:`derive.model.validity`.
 """
 from derive.codegen.spec import Arg, FunctionSpec, Out
-from derive.emit.functions import (_inputs, _scalar, disturbance_outputs, singularity_guard,
-                                   table_guards)
+from derive.emit.functions import (_inputs, _scalar, determinant_guards, disturbance_outputs,
+                                   singularity_guard, table_guards)
 from derive.model import validity
 from derive.model.symbols import (PF, PF_NAMES, U, U_NAMES, X, X_NAMES, eta, h, k, kd, knut,
                                   kp, tau1, tau2)
@@ -34,17 +34,17 @@ def _dynamics_full(d, pf):
                 "external torques besides the gravity gradient) [torque, rad/s]",
                 size_macro="BM_NU", element_names=U_NAMES)
     sing = singularity_guard()
+    outputs = (Out("xdot", (len(X), 1), tuple(d.dynamics_full),
+                   "state derivative, x' [units of x per s]", size_macro="BM_NX"),)
     return FunctionSpec(
         "dynamics_full",
         "Nonlinear model x' = f(x, u) of the general spacecraft: full inertia tensor, "
         "gravity-gradient torque of a circular orbit (exact in attitude, scaled by gg), "
         "exact Euler-angle kinematics and Euler's equation (3)-(6). Equals dynamics at "
         "Ixy = Iyz = gg = 0.",
-        (pf, x_arg, u_arg),
-        (Out("xdot", (len(X), 1), tuple(d.dynamics_full),
-             "state derivative, x' [units of x per s]", size_macro="BM_NX"),),
+        (pf, x_arg, u_arg), outputs,
         table_guards(_inputs(pf, x_arg, u_arg), validity.FUNCTION_SCOPES["dynamics_full"])
-        + (sing,))
+        + determinant_guards(outputs, "dynamics_full") + (sing,))
 
 
 #: The outputs of linear_model_full: name, shape, meaning, size macro (as linear_model's).
@@ -56,6 +56,8 @@ _STATE_SPACE_OUTPUTS = (
 
 def _linear_model_full(d, pf, h_arg, eta_arg):
     A, B, c = d.state_space_full
+    outputs = tuple(Out(n, shape, tuple(m), doc, size_macro=macro)
+                    for (n, shape, doc, macro), m in zip(_STATE_SPACE_OUTPUTS, (A, B, c)))
     return FunctionSpec(
         "linear_model_full",
         "Linear model of the general spacecraft about the orbit frame, (8)-(10) with the "
@@ -63,10 +65,9 @@ def _linear_model_full(d, pf, h_arg, eta_arg):
         "linear_model; A carries the gravity-gradient stiffnesses, c the constant torques "
         "at zero attitude (secular term, gravity gradient, pivot). Equals linear_model at "
         "Ixy = Iyz = gg = 0.",
-        (pf, h_arg, eta_arg),
-        tuple(Out(n, shape, tuple(m), doc, size_macro=macro)
-              for (n, shape, doc, macro), m in zip(_STATE_SPACE_OUTPUTS, (A, B, c))),
-        table_guards(_inputs(pf, h_arg, eta_arg), validity.FUNCTION_SCOPES["linear_model_full"]))
+        (pf, h_arg, eta_arg), outputs,
+        table_guards(_inputs(pf, h_arg, eta_arg), validity.FUNCTION_SCOPES["linear_model_full"])
+        + determinant_guards(outputs, "linear_model_full"))
 
 
 def _gain_args():

@@ -13,7 +13,7 @@ knut, tau1, tau2, ktp, ktd) -> coeffs (10)``, ``charpoly_tilt_full(pf, ...)``
 """
 from derive.codegen.spec import FunctionSpec, Out
 from derive.emit import functions_full
-from derive.emit.functions import _inputs, _p_arg, _scalar, table_guards
+from derive.emit.functions import _inputs, _p_arg, _scalar, determinant_guards, table_guards
 from derive.emit.functions_full import pf_arg
 from derive.model import tilt, validity
 from derive.model.symbols import eta, h, ktd, ktp
@@ -58,9 +58,10 @@ def _linear_outputs(state_space):
 
 def _linear(name, base, p_arg, state_space):
     args = (p_arg,) + _wheel_args()
-    return FunctionSpec(name, _LINEAR_DOC.format(base=base), args,
-                        _linear_outputs(state_space),
-                        table_guards(_inputs(*args), validity.FUNCTION_SCOPES[name]))
+    outputs = _linear_outputs(state_space)
+    return FunctionSpec(name, _LINEAR_DOC.format(base=base), args, outputs,
+                        table_guards(_inputs(*args), validity.FUNCTION_SCOPES[name])
+                        + determinant_guards(outputs, name))
 
 
 _CHARPOLY_DOC = (

@@ -50,12 +50,33 @@ class Constant:
         return sp.Symbol(self.name, positive=True)
 
 
+#: The smallest principal moment of inertia (the value of ``BM_I_MIN``).
+_I_MIN_VALUE = 1.0e-4
+
+
+def _implied_det_min(n):
+    """Half of ``BM_I_MIN^n``, the lower bound of the determinant of an
+    ``n x n`` inertia (principal 2 x 2 block of (1), or the full tensor)
+    whose principal moments are all at least ``BM_I_MIN`` (the determinant
+    is their product); halved so that the determinant as computed in float
+    or double still clears it (see :func:`implied_determinant`). Computed in
+    decimal, so that the header prints a round literal."""
+    from decimal import Decimal
+    return float(Decimal(repr(_I_MIN_VALUE)) ** n / 2)
+
+
 #: The bounds, in the order the header defines them.
 CONSTANTS = (
     Constant("BM_COS_PHI_MIN", 1.0e-6, "-",
              "smallest |cos(phi)| the Euler-angle rates (7) accept"),
-    Constant("BM_I_MIN", 1.0e-4, "inertia", "smallest principal moment of inertia"),
+    Constant("BM_I_MIN", _I_MIN_VALUE, "inertia", "smallest principal moment of inertia"),
     Constant("BM_I_MAX", 1.0e8, "inertia", "largest Ix, Iy, Iz, |Ixz|"),
+    Constant("BM_DET_MIN", _implied_det_min(2), "inertia^2",
+             "smallest Ix Iz - Ixz^2 (BM_I_MIN^2, which the smallest-moment rule implies, "
+             "halved for rounding)"),
+    Constant("BM_DET_FULL_MIN", _implied_det_min(3), "inertia^3",
+             "smallest determinant of the full inertia tensor (BM_I_MIN^3, which its "
+             "smallest-moment rule implies, halved for rounding)"),
     Constant("BM_OMEGA0_MIN", 1.0e-7, "rad/s", "smallest orbit rate (period ~2 years)"),
     Constant("BM_OMEGA0_MAX", 1.0e-2, "rad/s", "largest orbit rate (period ~10 min)"),
     Constant("BM_H_MAX", 1.0e5, "momentum", "largest |h|, wheel momentum"),
@@ -163,7 +184,12 @@ def _smallest_moment_at_least(bound):
     """Smallest principal moment of the yaw-pitch block of (1) at least
     ``bound``: ``I - bound E`` positive semidefinite, i.e.
     ``(Ix - bound)(Iz - bound) >= Ixz^2`` (with ``Ix, Iz >= bound`` from their
-    own rules). The largest is then at most ``Ix + Iz <= 2 BM_I_MAX``."""
+    own rules). The largest is then at most ``Ix + Iz <= 2 BM_I_MAX``.
+
+    It implies ``Ix Iz - Ixz^2 >= bound (Ix + Iz - bound) >= bound^2``, the
+    determinant being the product of the two moments (beyond the paper: the
+    bound ``BM_DET_MIN``, half of it, is what the emitted functions test on
+    the determinant they divide by, :func:`implied_determinant`)."""
     return sp.GreaterThan((Ix - bound) * (Iz - bound) - Ixz**2, 0)
 
 
@@ -198,7 +224,12 @@ def full_tensor_rules():
     satisfy the triangle inequality, i.e. ``(tr I / 2) E - I`` (eigenvalues
     ``(l_j + l_k - l_i) / 2``) is positive semidefinite; the smallest
     principal moment at least ``BM_I_MIN``, i.e. ``I - BM_I_MIN E`` positive
-    semidefinite. Returns ``(definite, triangle, smallest)`` (SymPy relations)."""
+    semidefinite. Returns ``(definite, triangle, smallest)`` (SymPy relations).
+
+    The smallest-moment rule implies that the determinant, the product of
+    the three moments, is at least ``BM_I_MIN^3`` (beyond the paper: the
+    bound ``BM_DET_FULL_MIN``, half of it, is what the emitted functions
+    test on the determinant they divide by, :func:`implied_determinant`)."""
     I = _full_inertia()
     E = sp.eye(3)
     e1, e2, e3 = _char_coefficients(I)
@@ -344,6 +375,45 @@ RULES = (
                             sp.LessThan(duration, _b("BM_DURATION_MAX"))), _PARAM,
          "duration in (0, 1e7] s (a simulation of at most ~4 months)", ("simulation",)),
 )
+
+def implied_determinant(scope):
+    """The determinant of the inertia of ``scope`` and the lower bound its
+    smallest-principal-moment rule implies (beyond the paper).
+
+    ``"model"``: ``Ix Iz - Ixz^2`` of (1), at least ``BM_I_MIN^2``;
+    ``"model_full"``: the full tensor's determinant, at least ``BM_I_MIN^3``
+    (the docstrings of :func:`_smallest_moment_at_least` and
+    :func:`full_tensor_rules`). The named bound is half of that, so that
+    the determinant as the C code computes it clears it whenever the rules
+    as the C code computes them hold: at ``Ix = Iz = BM_I_MIN`` the rounded
+    product may fall an ulp short of ``BM_I_MIN^2``; further in, the rule's
+    own margin ``BM_I_MIN (Ix + Iz - 2 BM_I_MIN)`` exceeds the rounding
+    errors, and where the products are so large that it does not, their
+    difference is a multiple of an ulp far above the bound unless it is 0,
+    which the positive-definite rule rejects. A guard with this bound thus
+    rejects nothing the table accepts (``tests/test_determinant_guard.py``
+    checks it at the corners and on random draws, in float and double);
+    its code is the implying rule's.
+
+    Returns
+    -------
+    determinant : sympy.Expr
+        Expanded polynomial in the inertia symbols.
+    bound : sympy.Symbol
+        The named constant (``BM_DET_MIN`` or ``BM_DET_FULL_MIN``).
+    rule : Rule
+        The smallest-principal-moment rule of ``scope`` that implies it.
+    """
+    if scope == "model":
+        det, name = Ix * Iz - Ixz**2, "BM_DET_MIN"
+    elif scope == "model_full":
+        det, name = _full_inertia().det(), "BM_DET_FULL_MIN"
+    else:
+        raise ValueError(f"no inertia determinant in scope {scope!r}")
+    rule = next(r for r in RULES
+                if scope in r.scopes and r.doc.startswith("smallest principal moment"))
+    return sp.expand(det), _b(name), rule
+
 
 #: Symbol of each name a user writes (config fields, controller fields).
 SYMBOLS = {"Ix": Ix, "Iy": Iy, "Iz": Iz, "Ixz": Ixz, "Ixy": Ixy, "Iyz": Iyz, "gg": gg, "omega_0": w0, "h": h, "eta": eta,

@@ -143,6 +143,8 @@ typedef double bm_real;
 #define BM_COS_PHI_MIN BM_R(1e-06) /* smallest |cos(phi)| the Euler-angle rates (7) accept [-] */
 #define BM_I_MIN BM_R(0.0001) /* smallest principal moment of inertia [inertia] */
 #define BM_I_MAX BM_R(100000000.0) /* largest Ix, Iy, Iz, |Ixz| [inertia] */
+#define BM_DET_MIN BM_R(5e-09) /* smallest Ix Iz - Ixz^2 (BM_I_MIN^2, which the smallest-moment rule implies, halved for rounding) [inertia^2] */
+#define BM_DET_FULL_MIN BM_R(5e-13) /* smallest determinant of the full inertia tensor (BM_I_MIN^3, which its smallest-moment rule implies, halved for rounding) [inertia^3] */
 #define BM_OMEGA0_MIN BM_R(1e-07) /* smallest orbit rate (period ~2 years) [rad/s] */
 #define BM_OMEGA0_MAX BM_R(0.01) /* largest orbit rate (period ~10 min) [rad/s] */
 #define BM_H_MAX BM_R(100000.0) /* largest |h|, wheel momentum [momentum] */
@@ -186,7 +188,7 @@ typedef double bm_real;
  *   xdot: state derivative, x' [units of x per s]
  *
  * Errors: BM_ERR_NULL, BM_ERR_NONFINITE, BM_ERR_INERTIA, BM_ERR_RANGE, BM_ERR_SINGULAR, BM_ERR_OVERFLOW.
- * Operations after CSE: 129.
+ * Operations after CSE: 132.
  */
 int bm_dynamics(const bm_real p[BM_NP], const bm_real x[BM_NX], const bm_real u[BM_NU], bm_real xdot[BM_NX]);
 
@@ -206,7 +208,7 @@ int bm_dynamics(const bm_real p[BM_NP], const bm_real x[BM_NX], const bm_real u[
  *   c: constant term, z' at z = 0, u = 0 [units of z']
  *
  * Errors: BM_ERR_NULL, BM_ERR_NONFINITE, BM_ERR_INERTIA, BM_ERR_RANGE, BM_ERR_OVERFLOW.
- * Operations after CSE: 119.
+ * Operations after CSE: 120.
  */
 int bm_linear_model(const bm_real p[BM_NP], bm_real h, bm_real eta, bm_real A[BM_NZ * BM_NZ], bm_real B[BM_NZ * BM_NU], bm_real c[BM_NZ]);
 
@@ -393,7 +395,7 @@ int bm_disturbance_polynomials_s(const bm_real p[BM_NP], const bm_disturbance_po
  *   xdot: state derivative, x' [units of x per s]
  *
  * Errors: BM_ERR_NULL, BM_ERR_NONFINITE, BM_ERR_INERTIA, BM_ERR_RANGE, BM_ERR_SINGULAR, BM_ERR_OVERFLOW.
- * Operations after CSE: 282.
+ * Operations after CSE: 285.
  */
 int bm_dynamics_full(const bm_real pf[BM_NPF], const bm_real x[BM_NX], const bm_real u[BM_NU], bm_real xdot[BM_NX]);
 
@@ -412,7 +414,7 @@ int bm_dynamics_full(const bm_real pf[BM_NPF], const bm_real x[BM_NX], const bm_
  *   c: constant term, z' at z = 0, u = 0 [units of z']
  *
  * Errors: BM_ERR_NULL, BM_ERR_NONFINITE, BM_ERR_INERTIA, BM_ERR_RANGE, BM_ERR_OVERFLOW.
- * Operations after CSE: 646.
+ * Operations after CSE: 647.
  */
 int bm_linear_model_full(const bm_real pf[BM_NPF], bm_real h, bm_real eta, bm_real A[BM_NZ * BM_NZ], bm_real B[BM_NZ * BM_NU], bm_real c[BM_NZ]);
 
@@ -516,7 +518,7 @@ int bm_disturbance_polynomials_full_s(const bm_real pf[BM_NPF], const bm_disturb
  *   c: constant term, z_t' at z_t = 0, u = 0 [units of z_t']
  *
  * Errors: BM_ERR_NULL, BM_ERR_NONFINITE, BM_ERR_INERTIA, BM_ERR_RANGE, BM_ERR_OVERFLOW.
- * Operations after CSE: 121.
+ * Operations after CSE: 122.
  */
 int bm_linear_model_tilt(const bm_real p[BM_NP], bm_real h, bm_real eta, bm_real A[BM_NZT * BM_NZT], bm_real B[BM_NZT * BM_NU], bm_real c[BM_NZT]);
 
@@ -583,7 +585,7 @@ int bm_charpoly_tilt_s(const bm_real p[BM_NP], const bm_charpoly_tilt_args *a, b
  *   c: constant term, z_t' at z_t = 0, u = 0 [units of z_t']
  *
  * Errors: BM_ERR_NULL, BM_ERR_NONFINITE, BM_ERR_INERTIA, BM_ERR_RANGE, BM_ERR_OVERFLOW.
- * Operations after CSE: 652.
+ * Operations after CSE: 653.
  */
 int bm_linear_model_tilt_full(const bm_real pf[BM_NPF], bm_real h, bm_real eta, bm_real A[BM_NZT * BM_NZT], bm_real B[BM_NZT * BM_NU], bm_real c[BM_NZT]);
 

@@ -126,6 +126,27 @@ def build_shared_all(out_dir):
     return {p: out for p, (_, out) in built.items()}
 
 
+def build_shared_edited(out_dir, edits, precisions=tuple(PRECISIONS)):
+    """The whole library built from a copy of ``generated/c`` whose header
+    has ``edits`` (``{constant name: new C value}``) applied to its
+    ``#define`` lines (each must occur once): ``{precision: path}``."""
+    src = Path(out_dir) / "c"
+    shutil.copytree(GEN_C, src)
+    header = src / "bias_momentum.h"
+    text = header.read_text()
+    for name, value in edits.items():
+        text, n = re.subn(rf"^#define {name} \S+", f"#define {name} {value}", text, flags=re.M)
+        assert n == 1, name
+    header.write_text(text)
+    built = {}
+    for p in precisions:
+        out = Path(out_dir) / f"libbm_edited_{p}.so"
+        built[p] = (compile_command(out, p, sorted(src.glob("*.c")),
+                                    extra=("-fPIC", "-shared")), out)
+    run_all([cmd for cmd, _ in built.values()])
+    return {p: out for p, (_, out) in built.items()}
+
+
 def build_program(out_dir, name, main_sources, precision="double", extra=(), opt="-O2"):
     """Compile a harness (``main_sources``: a path or a list of paths) against
     the generated library with the strict flags; returns the executable."""
