@@ -391,9 +391,14 @@ def implied_determinant(scope):
     errors, and where the products are so large that it does not, their
     difference is a multiple of an ulp far above the bound unless it is 0,
     which the positive-definite rule rejects. A guard with this bound thus
-    rejects nothing the table accepts (``tests/test_determinant_guard.py``
-    checks it at the corners and on random draws, in float and double);
-    its code is the implying rule's.
+    rejects nothing the table accepts; its code is the implying rule's.
+    ``tests/test_determinant_guard.py`` checks it at the corners, on the
+    rule's boundary and on random draws, in float and double, with one
+    exception in float: a full tensor float cannot resolve (smallest over
+    largest moment below about 1e-5), whose expanded determinant float
+    computes as at most 0 or far below the bound. The unguarded code then
+    divided by zero (``BM_ERR_OVERFLOW``) or returned outputs of a
+    determinant off by orders of magnitude; the guard refuses it.
 
     Returns
     -------
