@@ -46,8 +46,10 @@ def determinant_guards(outputs, function):
     at least the bound its smallest-moment rule implies, tested on the
     divisor as it is written, so that the code divides by the very value
     tested (a bound an interval analyser reads). Implied by the table's
-    rules, so they reject nothing new and return the implying rule's code;
-    the tuple is empty when nothing divides by the determinant."""
+    rules, so they reject nothing new (float's one exception: a full tensor
+    it cannot resolve, :func:`derive.model.validity.implied_determinant`)
+    and return the implying rule's code; the tuple is empty when nothing
+    divides by the determinant."""
     scopes = validity.FUNCTION_SCOPES[function]
     det, bound, rule = validity.implied_determinant(
         "model_full" if "model_full" in scopes else "model")
