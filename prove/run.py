@@ -56,8 +56,11 @@ DOC = ROOT / "docs" / "prove.md"
 PRECISIONS = {"double": [], "float": ["-DBM_REAL_FLOAT"]}
 FRAMA_C = ["-eva", "-eva-precision", "0", "-eva-auto-loop-unroll", "64", "-machdep", "x86_32",
            "-warn-special-float", "non-finite", "-eva-no-show-progress"]
-#: Steps of the controller's closed run in its harness.
+#: Rounds of steps of the controller from init's state in its harness (then
+#: one from any memory the step's bound admits).
 CTRL_STEPS = 4
+#: The controller's row of the table.
+CTRL_JOB = "bm_ctrl (validate, init, step_tilt, step, reset)"
 NEED = "prove: needs frama-c (the Debian package frama-c-base, installed as root)"
 
 #: The vector inputs of the emitted functions and their elements.
@@ -159,7 +162,39 @@ def prototypes(header):
     return out
 
 
-def model_harness(env, fn, params, precision, printer):
+def variants(header):
+    """``[(variant, function, struct type, [(is_array, name, size), ...])]``
+    of the struct-argument variants ``bm_<fn>_s`` declared in ``header``:
+    the parameters are the variant's, the struct's fields (``a->x``) given
+    as scalars ``a.x`` in the order of its typedef."""
+    out = []
+    for m in re.finditer(r"^int (bm_\w+)_s\(([^)]*)\);$", header, re.M):
+        base, args = m.group(1), m.group(2)
+        sm = re.search(r"\bconst (\w+_args) \*(\w+)", args)
+        if sm is None:
+            continue
+        typ, arg = sm.group(1), sm.group(2)
+        body = re.search(r"typedef struct \{\n([^{}]*)\n\} " + typ + ";", header)
+        if body is None:
+            raise SystemExit(f"prove: no typedef of {typ} in the header")
+        fields = re.findall(r"^\s*bm_real (\w+);", body.group(1), re.M)
+        params = []
+        for a in args.split(","):
+            if typ in a:
+                params += [(False, f"{arg}.{f}", None) for f in fields]
+                continue
+            am = re.fullmatch(r"\s*(?:const )?bm_real (\w+)(?:\[([^\]]+)\])?\s*", a)
+            if am is None:
+                raise SystemExit(f"prove: cannot read parameter {a!r} of {base}_s")
+            params.append((am.group(2) is not None, am.group(1), am.group(2)))
+        out.append((f"{base}_s", base, (typ, arg), params))
+    return out
+
+
+def model_harness(env, fn, params, precision, printer, struct=None):
+    """The harness of the model function ``fn`` (or, with ``struct`` =
+    ``(type, name)``, of its struct-argument variant: the struct's fields
+    ``name.x`` are inputs, passed as ``&name``)."""
     short = fn[len("bm_"):]
     rng = ranges(validity.FUNCTION_SCOPES[short])
     inputs = [p for p in params if not p[0] or p[1] in VECTORS]
@@ -169,10 +204,19 @@ def model_harness(env, fn, params, precision, printer):
             values += [Value(f"{name}[{i}]", _pieces(e, rng, printer))
                        for i, e in enumerate(VECTORS[name])]
         else:
-            values.append(Value(name, _pieces(name, rng, printer), scalar=True))
+            field = name.rpartition(".")[2]
+            values.append(Value(name, _pieces(field, rng, printer), scalar=field == name))
+    args = [n for _, n, _ in params]
+    call = fn
+    if struct is not None:
+        typ, arg = struct
+        call = fn + "_s"
+        args = [a for a in args if not a.startswith(arg + ".")]
+        first = next(i for i, (_, n, _) in enumerate(params) if n.startswith(arg + "."))
+        args.insert(first, "&" + arg)
     return env.get_template("model_harness.c.j2").render(
-        fn=fn, precision=precision, header="bias_momentum.h", arrays=arrays, values=values,
-        args=[n for _, n, _ in params])
+        fn=call, precision=precision, header="bias_momentum.h", arrays=arrays, values=values,
+        args=args, struct=struct)
 
 
 def controller_harness(env, precision, printer, steps=CTRL_STEPS):
@@ -180,9 +224,13 @@ def controller_harness(env, precision, printer, steps=CTRL_STEPS):
     values = [Value(f"prm.{n}", _pieces(n, rng, printer)) for n, *_ in controller.ALL_PARAMS]
     mrng = ranges(("measurement",))
     samples = [Value(n, _pieces(n, mrng, printer)) for n, _, _ in controller.MEASUREMENTS]
+    view = controller.views(controller.tilt_spec(), names=controller.CASADI_NAMES["tilt"])["c"]
     return env.get_template("controller_harness.c.j2").render(
         precision=precision, header="bias_momentum.h", values=values, samples=samples,
-        steps=steps)
+        steps=steps, step=view.names.step, step_all=view.names.step_all,
+        results=[r.result for r in view.results], pointers=["&" + r.result for r in view.results],
+        nmem=view.names.nmem,
+        mem_max=str(controller.MEMORY_BOUND))
 
 
 @dataclass(frozen=True)
@@ -228,6 +276,28 @@ def analyse(harness, sources, precision):
     return out, (int(cov.group(1)), int(cov.group(2))) if cov else (0, 0), dt
 
 
+def function_lines(source, fn):
+    """The line numbers (1-based) of the definition of ``fn`` in ``source``
+    (a C file's text: from ``int fn(`` to the first ``}`` in column 0)."""
+    lines = source.splitlines()
+    start = next(i for i, t in enumerate(lines) if t.startswith(f"int {fn}("))
+    end = next(i for i in range(start, len(lines)) if lines[i].startswith("}"))
+    return range(start + 1, end + 2)
+
+
+def split_variant(alarms, variant, source):
+    """``(own, callee)``: the alarms of a struct-argument variant's run in
+    its own lines (the NULL test and the fields it reads) and in the
+    function it calls (analysed under that function's name: a run of the
+    variant must find the callee's alarms as the direct run does)."""
+    own = function_lines(source, variant)
+    return ([a for a in alarms if a.line in own], [a for a in alarms if a.line not in own])
+
+
+def _alarm_set(alarms):
+    return sorted((a.target, a.kind, a.line) for a in alarms)
+
+
 def load_allowed(path=ALLOWED):
     """The allow-list: ``{(function, precision, target, kind): (count, reason)}``."""
     if not path.is_file():
@@ -252,9 +322,13 @@ def jobs(env, build):
             h = build / f"harness_{fn}_{precision}.c"
             h.write_text(model_harness(env, fn, params, precision, pr))
             out.append((fn, precision, h, [GEN_C / f"{fn}.c"]))
+        for variant, fn, struct, params in variants(header):
+            h = build / f"harness_{variant}_{precision}.c"
+            h.write_text(model_harness(env, fn, params, precision, pr, struct))
+            out.append((variant, precision, h, [GEN_C / f"{fn}.c"]))
         h = build / f"harness_bm_ctrl_{precision}.c"
         h.write_text(controller_harness(env, precision, pr))
-        out.append(("bm_ctrl (validate, init, step)", precision, h, [GEN_C / "bm_controller.c"]))
+        out.append((CTRL_JOB, precision, h, [GEN_C / "bm_controller.c"]))
     return out
 
 
@@ -296,9 +370,16 @@ def main(argv=None):
     rows, found, t_all = [], {}, time.monotonic()
     print(f"{'function':34s} {'precision':9s} {'alarms':>6s} {'explained':>9s} "
           f"{'reached':>9s} {'time':>6s}")
+    direct, bad = {}, []
     for fn, precision, harness, sources in jobs(env, build):
         out, (reached, total), dt = analyse(harness, sources, precision)
         alarms = parse_alarms(out, fn, precision)
+        base = fn[:-len("_s")]
+        if (base, precision) in direct:
+            alarms, callee = split_variant(alarms, fn, sources[0].read_text())
+            if _alarm_set(callee) != direct[(base, precision)]:
+                bad.append(f"{fn} ({precision}): the alarms in {base} differ from its own run")
+        direct[(fn, precision)] = _alarm_set(alarms)
         keys = {}
         for a in alarms:
             k = (a.function, a.precision, a.target, a.kind)
@@ -309,8 +390,8 @@ def main(argv=None):
                          reached=reached, total=total, time=dt))
         print(f"{fn:34s} {precision:9s} {len(alarms):6d} {ok:9d} {reached:4d}/{total:<4d} "
               f"{dt:6.1f}", flush=True)
-    bad = [f"unexplained: {k[0]} ({k[1]}) {k[2]}: {k[3]} x{n}" for k, n in sorted(found.items())
-           if k not in allowed or allowed[k][0] != n]
+    bad += [f"unexplained: {k[0]} ({k[1]}) {k[2]}: {k[3]} x{n}" for k, n in sorted(found.items())
+            if k not in allowed or allowed[k][0] != n]
     bad += [f"allowed but not found: {k[0]} ({k[1]}) {k[2]}: {k[3]} x{allowed[k][0]}"
             for k in sorted(allowed) if k not in found]
     explained = {k: v for k, v in allowed.items() if found.get(k) == v[0]}

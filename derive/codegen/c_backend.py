@@ -554,12 +554,15 @@ def function_view(spec, block, config=None):
 
 @dataclass(frozen=True)
 class SelectView:
-    """``name = then`` when ``condition``, else ``otherwise`` (printed)."""
+    """``name = then`` when ``condition``, else ``otherwise`` (printed);
+    ``checks``: the named, guarded parts of ``then`` before it,
+    ``(Let, Check)`` in order (``then`` printed in their names)."""
     name: str
     condition: str
     then: str
     otherwise: str
     doc: str
+    checks: Tuple[Tuple[Let, Check], ...] = ()
 
 
 @dataclass(frozen=True)
@@ -644,6 +647,8 @@ class StatefulView:
     mem_docs: Tuple[str, ...]
     results: Tuple[ResultView, ...] = ()
     names: StatefulNames = None
+    coef_checks: Tuple[Check, ...] = ()      # the bounds of coef[i], after their finiteness
+    mem_check: str = ""                      # bound of mem_next[i] ("": finiteness only)
 
 
 def _param_loads(params, used):
@@ -657,6 +662,43 @@ def clip_view(target, clip, names, printer):
         raise ValueError(f"saturation must be a Clip of {target}, got {clip}")
     return ClipView(str(target), printer.expr(clip.args[1], names),
                     printer.expr(clip.args[2], names))
+
+
+def select_view(sel, printer, names):
+    """The printed :class:`~derive.codegen.spec.Select` ``sel``: its checked
+    parts (``sel.checks``) as locals with their guards, and ``then`` in
+    their names."""
+    e = lambda x: printer.expr(x, names)
+    then, checks = sel.then, []
+    for sym, value, guard in sel.checks:
+        then = then.subs(value, sym)
+        checks.append((Let(str(sym), e(value)),
+                       Check(e(guard.condition), guard.code.name, guard.doc)))
+    if any(then.has(v) for _, v, _ in sel.checks):
+        raise ValueError(f"the checked parts of {sel.symbol} are not all in its value")
+    return SelectView(str(sel.symbol), e(sel.condition), e(then), e(sel.otherwise), sel.doc,
+                      tuple(checks))
+
+
+def _bound_checks(spec, printer, names, code):
+    """``(coefficient checks, memory condition)``: one check of
+    ``|coef[i]| <= bound`` for every coefficient of
+    ``spec.coefficient_bounds`` (none without bounds), and
+    ``|mem_next[i]| <= spec.memory_bound`` (``""`` without one), printed
+    as two comparisons of the element itself (which an analyser such as
+    Frama-C's EVA reads as a bound on it; through ``fabs`` it does not)."""
+    def bounded(target, bound):
+        x = sp.Symbol(target, real=True)
+        return printer.expr(sp.And(sp.LessThan(x, bound), sp.GreaterThan(x, -bound)), names)
+    bounds = list(zip(spec.coefficients, spec.coefficient_bounds))
+    coef = tuple(Check("(" + " && ".join(bounded(element_ref("coef", i), b)
+                                         for i, (_, b) in enumerate(bounds)) + ")", code,
+                       "every coefficient within its bound (" + ", ".join(
+                           dict.fromkeys(str(b) for _, b in bounds)) + ")")
+                 for _ in bounds[:1])
+    mem = "" if spec.memory_bound is None else bounded(element_ref("mem_next", "i"),
+                                                       spec.memory_bound)
+    return coef, mem
 
 
 def stateful_view(spec, init_block, step_block, config=None):
@@ -689,6 +731,8 @@ def stateful_view(spec, init_block, step_block, config=None):
     step_names.update({p.symbol: sp.Symbol(field_access("prm", p.name)) for p in spec.params})
     e = lambda x: pr.expr(x, names)
     nout = len(spec.outputs)
+    coef_checks, mem_check = _bound_checks(spec, pr, names,
+                                           config.error_codes.BM_ERR_OVERFLOW.name)
     results = tuple(ResultView(str(f.symbol), f.name, e(step_block.outputs[i]),
                                clip_view(f.symbol, sat, step_names, pr), held, f.doc, f.unit)
                     for i, (f, _, sat, held) in enumerate(spec.outputs))
@@ -698,8 +742,7 @@ def stateful_view(spec, init_block, step_block, config=None):
         unpack_guard=_param_loads(spec.params, used_guard),
         guards=_checks(pr, spec.param_guards, [g.condition for g in spec.param_guards], names),
         unpack_init=_param_loads(spec.params, used_init),
-        select=SelectView(str(sel.symbol), e(sel.condition), e(sel.then), e(sel.otherwise),
-                          sel.doc),
+        select=select_view(sel, pr, names),
         init_temps=tuple(Let(str(t), e(x)) for t, x in init_block.temps),
         init_assigns=tuple(Assign("coef", i, e(x), n) for i, ((n, _), x) in
                            enumerate(zip(spec.coefficients, init_block.outputs))),
@@ -721,4 +764,5 @@ def stateful_view(spec, init_block, step_block, config=None):
         ncoef=len(spec.coefficients), nmem=len(spec.memory),
         coef_names=tuple(n for n, _ in spec.coefficients),
         mem_docs=tuple(f"{n} ({doc})" for n, doc in spec.memory),
-        results=results, names=stateful_names_of(spec, config))
+        results=results, names=stateful_names_of(spec, config),
+        coef_checks=coef_checks, mem_check=mem_check)

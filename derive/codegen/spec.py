@@ -110,12 +110,20 @@ class Field:
 @dataclass(frozen=True)
 class Select:
     """``symbol = then if condition else otherwise``, computed before a
-    block that reads ``symbol`` (a value chosen once, at init)."""
+    block that reads ``symbol`` (a value chosen once, at init).
+
+    ``checks``: when ``condition`` holds, named parts of ``then`` computed
+    and guarded before it, in order: ``(symbol, value, guard)``, ``value``
+    in the parameters and the earlier symbols, ``guard`` a
+    :class:`Guard` on ``symbol`` (a bound an analyser can read on the very
+    value ``then`` uses); ``then`` itself stays in the parameters.
+    """
     symbol: sp.Symbol
     condition: sp.Basic
     then: sp.Expr
     otherwise: sp.Expr
     doc: str
+    checks: Tuple[Tuple[sp.Symbol, sp.Expr, Guard], ...] = ()
 
 
 @dataclass(frozen=True)
@@ -185,6 +193,12 @@ class StatefulSpec:
         With ``extra_outputs``: the name (after the spec's prefix) of the
         step that returns every result; the plain step returns the first
         one and drops the others.
+    coefficient_bounds : tuple of sympy.Expr
+        Empty, or one bound per coefficient: ``init`` fails unless
+        ``|coefficient| <=`` its bound.
+    memory_bound : sympy.Expr or None
+        The step fails (keeping the memory) unless every next memory
+        element is at most this in magnitude.
     """
     name: str
     params: Tuple[Field, ...]
@@ -201,6 +215,8 @@ class StatefulSpec:
     held: str = ""
     extra_outputs: Tuple[StatefulOutput, ...] = ()
     step_all: str = ""
+    coefficient_bounds: Tuple[sp.Expr, ...] = ()
+    memory_bound: sp.Expr = None
 
     @property
     def outputs(self):

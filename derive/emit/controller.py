@@ -30,6 +30,7 @@ result (the C ``bm_ctrl_*`` functions and the CasADi ``controller_tilt_*``),
 which the C and CasADi backends (:mod:`derive.codegen.c_backend`,
 :mod:`derive.codegen.casadi_backend`) print.
 """
+import re
 from dataclasses import dataclass, replace
 from typing import Tuple
 
@@ -253,6 +254,49 @@ def measurement_guards():
                  validity.guards([m for _, m, _ in MEASUREMENTS], ("measurement",)))
 
 
+#: ``omega_pw dt``, tan's argument doubled, and ``tan(omega_pw dt / 2)``: the
+#: prewarped Tustin constant's parts that init computes and checks.
+PREWARP_ARG = sp.Symbol("pw_arg", positive=True)
+PREWARP_TAN = sp.Symbol("pw_tan", positive=True)
+
+
+def prewarp_checks():
+    """The checked parts of the prewarped Tustin constant
+    ``omega_pw / tan(omega_pw dt / 2)`` (a
+    :attr:`~derive.codegen.spec.Select.checks`, beyond the paper): the
+    product ``omega_pw dt`` computed once and bounded to
+    ``[BM_CTRL_PREWARP_MIN, BM_CTRL_PREWARP_MAX)`` (what validate accepts
+    for ``omega_pw > 0``, the same product), then ``tan`` of its half,
+    at least half its argument (``tan y >= y`` on ``[0, pi/2)``, whatever
+    the libm's last bits), so that ``c_nut <= 4 / dt`` on a path an
+    analyser can follow."""
+    lo = validity.constant("BM_CTRL_PREWARP_MIN").symbol
+    hi = validity.constant("BM_CTRL_PREWARP_MAX").symbol
+    half = PREWARP_ARG / 2
+    return ((PREWARP_ARG, dt * omega_pw,
+             Guard(sp.And(sp.GreaterThan(PREWARP_ARG, lo), sp.StrictLessThan(PREWARP_ARG, hi)),
+                   ErrorCode.BM_ERR_PARAM,
+                   "omega_pw dt in [BM_CTRL_PREWARP_MIN, BM_CTRL_PREWARP_MAX), as validated: "
+                   "tan's argument, bounded where it is used")),
+            (PREWARP_TAN, sp.tan(half),
+             Guard(sp.GreaterThan(PREWARP_TAN, half / 2), ErrorCode.BM_ERR_OVERFLOW,
+                   "tan(y) >= y on [0, pi/2); half of it bounds c_nut by 4/dt")))
+
+
+def coefficient_bounds(names):
+    """The bound of each coefficient called ``names`` (beyond the paper):
+    ``BM_CTRL_COEF_A_MAX`` for a section's denominator (``<section>_a<i>``:
+    every section is stable, ``|a_i| <= 2``), ``BM_CTRL_COEF_B_MAX`` for
+    the others (numerators and the roll weight ``k``)."""
+    a = validity.constant("BM_CTRL_COEF_A_MAX").symbol
+    b = validity.constant("BM_CTRL_COEF_B_MAX").symbol
+    return tuple(a if re.search(r"_a\d+$", n) else b for n in names)
+
+
+#: The bound of the step's memory (``BM_CTRL_MEM_MAX``, beyond the paper).
+MEMORY_BOUND = validity.constant("BM_CTRL_MEM_MAX").symbol
+
+
 def stateful_spec(law=None):
     """The flight law as a spacecraft-free
     :class:`~derive.codegen.spec.StatefulSpec`: the parameters
@@ -268,8 +312,11 @@ def stateful_spec(law=None):
         params=tuple(Field(n, sym, doc, unit) for n, sym, doc, unit in PARAMS),
         param_guards=parameter_guards(),
         select=Select(c_nut, cond, pre, plain,
-                      "Tustin constant of the network: prewarped at omega_pw, or 2/dt"),
+                      "Tustin constant of the network: prewarped at omega_pw, or 2/dt",
+                      prewarp_checks()),
         coefficients=law.coefficients,
+        coefficient_bounds=coefficient_bounds([n for n, _ in law.coefficients]),
+        memory_bound=MEMORY_BOUND,
         memory=MEM,
         measurements=tuple(Field(n, sym, doc) for n, sym, doc in MEASUREMENTS),
         measurement_guards=measurement_guards(),
@@ -296,6 +343,8 @@ def tilt_spec(law=None, tilt=None):
     return replace(base, params=params,
                    param_guards=parameter_guards(tuple(p[1] for p in ALL_PARAMS)),
                    coefficients=base.coefficients + tilt.coefficients,
+                   coefficient_bounds=coefficient_bounds(
+                       [n for n, _ in base.coefficients + tilt.coefficients]),
                    memory=MEM + TILT_MEM, memory_next=base.memory_next + tilt.step_memory,
                    extra_outputs=(pivot,), step_all="step_tilt")
 

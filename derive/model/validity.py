@@ -82,6 +82,13 @@ CONSTANTS = (
              "smallest nonzero omega_pw dt (below it prewarping changes nothing)"),
     Constant("BM_MEAS_MAX", math.pi, "rad", "largest |theta|, |phi|, |theta_ref| measured"),
     Constant("BM_DURATION_MAX", 1.0e7, "s", "longest simulation of the design tools"),
+    Constant("BM_CTRL_COEF_A_MAX", 4.0, "-",
+             "largest |a_i| of the controller's sections (stable: 2 at most, beyond the paper)"),
+    Constant("BM_CTRL_COEF_B_MAX", 1.0e15, "-",
+             "largest |b_i| and |k| of the controller's sections (2e14 at most, beyond the "
+             "paper)"),
+    Constant("BM_CTRL_MEM_MAX", 1.0e37, "torque, rad/s",
+             "largest |memory| of the controller's step (the filter memory, beyond the paper)"),
 )
 _C = {c.name: c for c in CONSTANTS}
 

@@ -165,6 +165,9 @@ typedef double bm_real;
 #define BM_CTRL_PREWARP_MIN BM_R(1e-06) /* smallest nonzero omega_pw dt (below it prewarping changes nothing) [rad] */
 #define BM_MEAS_MAX BM_R(3.141592653589793) /* largest |theta|, |phi|, |theta_ref| measured [rad] */
 #define BM_DURATION_MAX BM_R(10000000.0) /* longest simulation of the design tools [s] */
+#define BM_CTRL_COEF_A_MAX BM_R(4.0) /* largest |a_i| of the controller's sections (stable: 2 at most, beyond the paper) [-] */
+#define BM_CTRL_COEF_B_MAX BM_R(1000000000000000.0) /* largest |b_i| and |k| of the controller's sections (2e14 at most, beyond the paper) [-] */
+#define BM_CTRL_MEM_MAX BM_R(1e+37) /* largest |memory| of the controller's step (the filter memory, beyond the paper) [torque, rad/s] */
 
 /* Error codes */
 #define BM_OK (0) /* success */

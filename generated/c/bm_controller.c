@@ -153,7 +153,17 @@ int bm_ctrl_init(const bm_ctrl_params *prm, bm_ctrl_state *st)
             bm_real c_nut;
             /* Tustin constant of the network: prewarped at omega_pw, or 2/dt */
             if ((omega_pw > BM_R(0.0))) {
-                c_nut = omega_pw/BM_TAN(((BM_R(1.0)/BM_R(2.0)))*dt*omega_pw);
+                const bm_real pw_arg = dt*omega_pw;
+                /* omega_pw dt in [BM_CTRL_PREWARP_MIN, BM_CTRL_PREWARP_MAX), as validated: tan's argument, bounded where it is used */
+                if (!((pw_arg >= BM_CTRL_PREWARP_MIN) && (pw_arg < BM_CTRL_PREWARP_MAX))) {
+                    return BM_ERR_PARAM;
+                }
+                const bm_real pw_tan = BM_TAN(((BM_R(1.0)/BM_R(2.0)))*pw_arg);
+                /* tan(y) >= y on [0, pi/2); half of it bounds c_nut by 4/dt */
+                if (!(pw_tan >= (((BM_R(1.0)/BM_R(4.0)))*pw_arg))) {
+                    return BM_ERR_OVERFLOW;
+                }
+                c_nut = omega_pw/pw_tan;
             } else {
                 c_nut = BM_R(2.0)/dt;
             }
@@ -187,6 +197,10 @@ int bm_ctrl_init(const bm_ctrl_params *prm, bm_ctrl_state *st)
             if (isfinite(coef[i]) == 0) {
                 return BM_ERR_OVERFLOW;
             }
+        }
+        /* every coefficient within its bound (BM_CTRL_COEF_B_MAX, BM_CTRL_COEF_A_MAX) */
+        if (!(((coef[0] <= BM_CTRL_COEF_B_MAX) && (coef[0] >= (-BM_CTRL_COEF_B_MAX))) && ((coef[1] <= BM_CTRL_COEF_B_MAX) && (coef[1] >= (-BM_CTRL_COEF_B_MAX))) && ((coef[2] <= BM_CTRL_COEF_B_MAX) && (coef[2] >= (-BM_CTRL_COEF_B_MAX))) && ((coef[3] <= BM_CTRL_COEF_A_MAX) && (coef[3] >= (-BM_CTRL_COEF_A_MAX))) && ((coef[4] <= BM_CTRL_COEF_B_MAX) && (coef[4] >= (-BM_CTRL_COEF_B_MAX))) && ((coef[5] <= BM_CTRL_COEF_B_MAX) && (coef[5] >= (-BM_CTRL_COEF_B_MAX))) && ((coef[6] <= BM_CTRL_COEF_A_MAX) && (coef[6] >= (-BM_CTRL_COEF_A_MAX))) && ((coef[7] <= BM_CTRL_COEF_A_MAX) && (coef[7] >= (-BM_CTRL_COEF_A_MAX))) && ((coef[8] <= BM_CTRL_COEF_B_MAX) && (coef[8] >= (-BM_CTRL_COEF_B_MAX))) && ((coef[9] <= BM_CTRL_COEF_B_MAX) && (coef[9] >= (-BM_CTRL_COEF_B_MAX))) && ((coef[10] <= BM_CTRL_COEF_A_MAX) && (coef[10] >= (-BM_CTRL_COEF_A_MAX))))) {
+            return BM_ERR_OVERFLOW;
         }
         for (i = 0U; i < (size_t)BM_CTRL_NCOEF; ++i) {
             st->coef[i] = coef[i];
@@ -287,7 +301,7 @@ int bm_ctrl_step_tilt(const bm_ctrl_params *prm, bm_ctrl_state *st,
             return BM_ERR_OVERFLOW;
         }
         for (i = 0U; i < (size_t)BM_CTRL_NMEM; ++i) {
-            if (isfinite(mem_next[i]) == 0) {
+            if ((isfinite(mem_next[i]) == 0) || (!((mem_next[i] <= BM_CTRL_MEM_MAX) && (mem_next[i] >= (-BM_CTRL_MEM_MAX))))) {
                 return BM_ERR_OVERFLOW;
             }
         }
