@@ -682,3 +682,84 @@ def test_validate_agrees_with_init(clibs, precision):
         if (v == BM_OK) != (rc == BM_OK):
             bad.append(f"dt = {d['dt']!r}, omega_pw = {d['omega_pw']!r}: validate {v}, init {rc}")
     assert not bad, "\n".join(bad)
+
+
+def _corner_parameter_sets():
+    """Every corner of the controller's ranges (the validity table's
+    constants): each gain at its negative and positive limit, each time
+    constant at its smallest and largest nonzero value, dt at both ends,
+    omega_pw 0, at the smallest and just below the largest omega_pw dt."""
+    import itertools
+    from derive.model.validity import constant
+    c = lambda n: constant(n).value
+    taus = (c("BM_TAU_MIN"), c("BM_TAU_MAX"))
+    for kp, kd, kn, tau1, tau2, tau_d, dt, x, ktd in itertools.product(
+            (-c("BM_KP_MAX"), c("BM_KP_MAX")), (-c("BM_KD_MAX"), c("BM_KD_MAX")),
+            (-c("BM_KNUT_MAX"), c("BM_KNUT_MAX")), taus, taus, taus,
+            (c("BM_DT_MIN"), c("BM_DT_MAX")),
+            (0.0, c("BM_CTRL_PREWARP_MIN"), c("BM_CTRL_PREWARP_MAX") * (1 - 1e-7)),
+            (-c("BM_KTD_MAX"), c("BM_KTD_MAX"))):
+        yield dict(kp=kp, kd=kd, k=c("BM_K_MAX"), knut=kn, tau1=tau1, tau2=tau2, tau_d=tau_d,
+                   dt=dt, hdot_max=c("BM_TORQUE_MAX"), omega_pw=x / dt, ktp=c("BM_KTP_MAX"),
+                   ktd=ktd, etadot_max=c("BM_ETADOT_MAX_MAX"))
+
+
+@pytest.mark.parametrize("precision", ["double", "float"])
+def test_coefficient_and_memory_bounds_reject_nothing_valid(clibs, precision):
+    """The bounds init and the step check (beyond the paper) reject no valid
+    parameter set: at every corner of the ranges init succeeds, its
+    coefficients stay within BM_CTRL_COEF_A_MAX (denominators) and
+    BM_CTRL_COEF_B_MAX (the rest), and steps driven by the largest samples
+    (constant, then alternating at the Nyquist rate) all succeed."""
+    from derive.emit import controller
+    from derive.model.validity import constant
+    lib = clibs[precision]
+    bounds = [constant(str(b)).value for b in
+              controller.coefficient_bounds(lib_coef_names(lib))]
+    meas = constant("BM_MEAS_MAX").value * (1 - 1e-6)
+    bad, worst = [], 0.0
+    for d in _corner_parameter_sets():
+        prm = lib.params(**d)
+        assert lib.lib.bm_ctrl_validate(prm) == BM_OK, d
+        rc, st = lib.init(prm)
+        coef = list(st.coef)
+        if rc != BM_OK or any(abs(a) > b for a, b in zip(coef, bounds)):
+            bad.append(f"{d}: init {rc}")
+            continue
+        worst = max([worst] + [abs(a) / b for a, b in zip(coef, bounds)])
+        for n in range(40):
+            s = meas if n < 20 else meas * (-1) ** n
+            rc, _, _ = lib.step_tilt(prm, st, s, s, -s)
+            if rc != BM_OK:
+                bad.append(f"{d}: step {n}: {rc}")
+                break
+    assert not bad, "\n".join(bad[:5])
+    assert 0.0 < worst <= 1.0
+
+
+def lib_coef_names(lib):
+    """The coefficient names in storage order (the emitted law's)."""
+    from derive.emit import controller
+    spec = controller.tilt_spec()
+    names = [n for n, _ in spec.coefficients]
+    assert len(names) == len(lib.State().coef)
+    return names
+
+
+def test_init_bounds_tans_argument_where_it_uses_it():
+    """Init computes omega_pw dt once, bounds that very value to
+    [BM_CTRL_PREWARP_MIN, BM_CTRL_PREWARP_MAX) and bounds tan of its half
+    from below before dividing by it (bounds a static analyser reads; the
+    product validate checks is not related to a recomputed one)."""
+    import re
+    src = (cb.GEN_C / "bm_controller.c").read_text()
+    init = src[src.index("int bm_ctrl_init("):src.index("int bm_ctrl_reset(")]
+    m = re.search(r"BM_TAN\(\(\(BM_R\(1\.0\)/BM_R\(2\.0\)\)\)\*(\w+)\)", init)
+    assert m, "tan's argument is not a named local"
+    arg = m.group(1)
+    guard = re.search(r"if \(!\(\(" + arg + r" >= BM_CTRL_PREWARP_MIN\) && \(" + arg
+                      + r" < BM_CTRL_PREWARP_MAX\)\)\)", init)
+    assert guard and guard.start() < m.start()
+    tm = re.search(r"const bm_real (\w+) = BM_TAN\(", init)
+    div = re.search(r"c_nut = omega_pw/" + tm.group(1) + ";", init)
+    assert div and re.search(r"if \(!\(" + tm.group(1) + r" >= ", init[tm.end():div.start()])

@@ -3,7 +3,9 @@
 * the harnesses' input ranges are the validity table's (one-input rules
   give intervals and unions; omega_pw, bounded only through omega_pw dt,
   its projection over dt's range), and every model function the header
-  declares gets a harness (the list is read from what is emitted);
+  declares gets a harness (the list is read from what is emitted), its
+  struct-argument variant too, and the controller's harness drives init,
+  both steps (also from any memory within the step's bound) and reset;
 * without frama-c, ``make prove`` prints one line naming frama-c-base and
   fails;
 * with frama-c, a run finds no unexplained alarm and ``docs/prove.md``
@@ -60,8 +62,15 @@ def test_every_declared_function_gets_a_harness(tmp_path):
     model = {f for f in declared if not f.startswith("bm_ctrl_")}
     # a struct-argument variant bm_<fn>_s is a NULL test and a call of bm_<fn>
     variants = {f for f in model if re.search(r"^int " + f + r"\([^)]*_args \*", header, re.M)}
-    assert variants and all(f[:-len("_s")] in analysed for f in variants)
-    assert model - variants <= analysed and any(f.startswith("bm_ctrl") for f in analysed)
+    assert variants and variants <= analysed
+    assert all(f[:-len("_s")] in analysed for f in variants)
+    assert model <= analysed and any(f.startswith("bm_ctrl") for f in analysed)
+    s_text = (tmp_path / "harness_bm_charpoly_nutation_s_float.c").read_text()
+    assert "bm_charpoly_nutation_s(p, &a, coeffs)" in s_text and "a.knut = " in s_text
+    ctrl = (tmp_path / "harness_bm_ctrl_double.c").read_text()
+    for call in ("bm_ctrl_init(", "bm_ctrl_step_tilt(", "bm_ctrl_step(", "bm_ctrl_reset("):
+        assert call in ctrl
+    assert "Frama_C_double_interval(-BM_CTRL_MEM_MAX, BM_CTRL_MEM_MAX)" in ctrl
     assert {p for _, p, _, _ in jobs} == {"double", "float"}
     text = (tmp_path / "harness_bm_dynamics_double.c").read_text()
     assert text.count("Frama_C_double_interval(") == 18   # p (5), x (8), u (5)
