@@ -8,9 +8,14 @@ documented physical ranges from the validity table
 (:mod:`derive.model.validity`: the rules of the function's scopes,
 :data:`~derive.model.validity.FUNCTION_SCOPES`; a rule on one input gives its
 interval or union of intervals, a rule on several the projection of the rule
-onto the input over the corners of the others' ranges). The flight
-controller is analysed through validate, init and a run of steps with its
-parameters and samples likewise. Each harness is written from a template
+onto the input over the corners of the others' ranges); the
+struct-argument variants ``bm_<fn>_s`` likewise, the scalars as the fields
+of their struct (their own alarms counted; those in the function they call
+must be the function's own run's). The flight controller is analysed
+through validate, init, rounds of ``bm_ctrl_step_tilt`` and ``bm_ctrl_step``
+from init's state, one more round from any memory within the step's bound
+``BM_CTRL_MEM_MAX`` (which every step keeps, so that the analysis covers
+any number of steps) and reset, its parameters and samples likewise. Each harness is written from a template
 (``prove/*.c.j2``) into ``build/prove/`` and analysed in both precisions::
 
     frama-c -eva -eva-precision 3 -machdep x86_32 -warn-special-float non-finite
@@ -22,7 +27,7 @@ takes over 100 s for ``bm_charpoly_pd`` on the 2-core machine, 0 about 2 s. Ever
 ``prove/allowed.toml`` with its reason; an alarm not listed, or a listed one
 that no longer occurs, fails the run (exit 1). The table (function,
 precision, alarms, explained, statements reached, time) is printed and
-written to ``docs/prove.md``.
+written to ``docs/prove.md``. ``--jobs`` analyses run at once (2).
 
 Frama-C has no ARM machine description; ``x86_32`` stands in (IEEE binary32
 and binary64, 32-bit ``int`` and pointers, as on the Cortex-M).
@@ -36,6 +41,7 @@ import subprocess
 import sys
 import time
 import tomllib
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -353,10 +359,25 @@ def render_doc(rows, explained):
     return "\n".join(lines) + "\n"
 
 
+def _job_alarms(out, fn, precision, sources, direct, bad):
+    """The alarms of one run that count for ``fn``: a struct-argument
+    variant's own (:func:`split_variant`; a difference in the callee's
+    from its direct run, ``direct``, is appended to ``bad``)."""
+    alarms = parse_alarms(out, fn, precision)
+    base = fn[:-len("_s")]
+    if (base, precision) in direct:
+        alarms, callee = split_variant(alarms, fn, sources[0].read_text())
+        if _alarm_set(callee) != direct[(base, precision)]:
+            bad.append(f"{fn} ({precision}): the alarms in {base} differ from its own run")
+    direct[(fn, precision)] = _alarm_set(alarms)
+    return alarms
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--build", default=str(ROOT / "build" / "prove"))
     ap.add_argument("--doc", default=str(DOC), help="where the table goes ('' for nowhere)")
+    ap.add_argument("--jobs", type=int, default=2, help="analyses run at once (default 2)")
     args = ap.parse_args(argv)
     if shutil.which("frama-c") is None:
         print(NEED)
@@ -370,26 +391,22 @@ def main(argv=None):
     rows, found, t_all = [], {}, time.monotonic()
     print(f"{'function':34s} {'precision':9s} {'alarms':>6s} {'explained':>9s} "
           f"{'reached':>9s} {'time':>6s}")
-    direct, bad = {}, []
-    for fn, precision, harness, sources in jobs(env, build):
-        out, (reached, total), dt = analyse(harness, sources, precision)
-        alarms = parse_alarms(out, fn, precision)
-        base = fn[:-len("_s")]
-        if (base, precision) in direct:
-            alarms, callee = split_variant(alarms, fn, sources[0].read_text())
-            if _alarm_set(callee) != direct[(base, precision)]:
-                bad.append(f"{fn} ({precision}): the alarms in {base} differ from its own run")
-        direct[(fn, precision)] = _alarm_set(alarms)
-        keys = {}
-        for a in alarms:
-            k = (a.function, a.precision, a.target, a.kind)
-            keys[k] = keys.get(k, 0) + 1
-        found.update(keys)
-        ok = sum(n for k, n in keys.items() if k in allowed and allowed[k][0] == n)
-        rows.append(dict(function=fn, precision=precision, alarms=len(alarms), explained=ok,
-                         reached=reached, total=total, time=dt))
-        print(f"{fn:34s} {precision:9s} {len(alarms):6d} {ok:9d} {reached:4d}/{total:<4d} "
-              f"{dt:6.1f}", flush=True)
+    todo = jobs(env, build)
+    with ThreadPoolExecutor(max_workers=max(1, args.jobs)) as pool:
+        runs = pool.map(lambda j: analyse(j[2], j[3], j[1]), todo)
+        direct, bad = {}, []
+        for (fn, precision, _, sources), (out, (reached, total), dt) in zip(todo, runs):
+            alarms = _job_alarms(out, fn, precision, sources, direct, bad)
+            keys = {}
+            for a in alarms:
+                k = (a.function, a.precision, a.target, a.kind)
+                keys[k] = keys.get(k, 0) + 1
+            found.update(keys)
+            ok = sum(n for k, n in keys.items() if k in allowed and allowed[k][0] == n)
+            rows.append(dict(function=fn, precision=precision, alarms=len(alarms), explained=ok,
+                             reached=reached, total=total, time=dt))
+            print(f"{fn:34s} {precision:9s} {len(alarms):6d} {ok:9d} {reached:4d}/{total:<4d} "
+                  f"{dt:6.1f}", flush=True)
     bad += [f"unexplained: {k[0]} ({k[1]}) {k[2]}: {k[3]} x{n}" for k, n in sorted(found.items())
             if k not in allowed or allowed[k][0] != n]
     bad += [f"allowed but not found: {k[0]} ({k[1]}) {k[2]}: {k[3]} x{allowed[k][0]}"
