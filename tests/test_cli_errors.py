@@ -189,7 +189,10 @@ def test_closed_pipe_is_quiet():
 
 @pytest.mark.slow
 def test_ctrl_c_is_one_line_exit_130():
-    p = _proc("tune", "--budget", "200000", stdout=subprocess.DEVNULL)
+    # Ctrl-C as at a terminal: a job started in the background of a
+    # non-interactive shell inherits SIGINT ignored, and so would the tool
+    p = _proc("tune", "--budget", "200000", stdout=subprocess.DEVNULL,
+              preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     t0 = time.monotonic()
     while time.monotonic() - t0 < 60:          # wait for the search to start
         line = p.stderr.readline()
