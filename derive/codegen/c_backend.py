@@ -724,7 +724,7 @@ def select_view(sel, printer, names):
 
 def _bound_checks(spec, printer, names, code):
     """``(coefficient checks, memory condition)``: one check of
-    ``|coef[i]| <= bound`` for every coefficient of
+    ``|coef[i]| <= bound`` for each coefficient of
     ``spec.coefficient_bounds`` (none without bounds), and
     ``|mem_next[i]| <= spec.memory_bound`` (``""`` without one), printed
     as two comparisons of the element itself (which an analyser such as
@@ -733,11 +733,10 @@ def _bound_checks(spec, printer, names, code):
         x = sp.Symbol(target, real=True)
         return printer.expr(sp.And(sp.LessThan(x, bound), sp.GreaterThan(x, -bound)), names)
     bounds = list(zip(spec.coefficients, spec.coefficient_bounds))
-    coef = tuple(Check("(" + " && ".join(bounded(element_ref("coef", i), b)
-                                         for i, (_, b) in enumerate(bounds)) + ")", code,
-                       "every coefficient within its bound (" + ", ".join(
-                           dict.fromkeys(str(b) for _, b in bounds)) + ")")
-                 for _ in bounds[:1])
+    doc = ("every coefficient within its bound ("
+           + ", ".join(dict.fromkeys(str(b) for _, b in bounds)) + ")")
+    coef = tuple(Check(bounded(element_ref("coef", i), b), code, doc)
+                 for i, (_, b) in enumerate(bounds))
     mem = "" if spec.memory_bound is None else bounded(element_ref("mem_next", "i"),
                                                        spec.memory_bound)
     return coef, mem

@@ -199,7 +199,17 @@ int bm_ctrl_init(const bm_ctrl_params *prm, bm_ctrl_state *st)
             }
         }
         /* every coefficient within its bound (BM_CTRL_COEF_B_MAX, BM_CTRL_COEF_A_MAX) */
-        if (!(((coef[0] <= BM_CTRL_COEF_B_MAX) && (coef[0] >= (-BM_CTRL_COEF_B_MAX))) && ((coef[1] <= BM_CTRL_COEF_B_MAX) && (coef[1] >= (-BM_CTRL_COEF_B_MAX))) && ((coef[2] <= BM_CTRL_COEF_B_MAX) && (coef[2] >= (-BM_CTRL_COEF_B_MAX))) && ((coef[3] <= BM_CTRL_COEF_A_MAX) && (coef[3] >= (-BM_CTRL_COEF_A_MAX))) && ((coef[4] <= BM_CTRL_COEF_B_MAX) && (coef[4] >= (-BM_CTRL_COEF_B_MAX))) && ((coef[5] <= BM_CTRL_COEF_B_MAX) && (coef[5] >= (-BM_CTRL_COEF_B_MAX))) && ((coef[6] <= BM_CTRL_COEF_A_MAX) && (coef[6] >= (-BM_CTRL_COEF_A_MAX))) && ((coef[7] <= BM_CTRL_COEF_A_MAX) && (coef[7] >= (-BM_CTRL_COEF_A_MAX))) && ((coef[8] <= BM_CTRL_COEF_B_MAX) && (coef[8] >= (-BM_CTRL_COEF_B_MAX))) && ((coef[9] <= BM_CTRL_COEF_B_MAX) && (coef[9] >= (-BM_CTRL_COEF_B_MAX))) && ((coef[10] <= BM_CTRL_COEF_A_MAX) && (coef[10] >= (-BM_CTRL_COEF_A_MAX))))) {
+        if (!(((coef[0] <= BM_CTRL_COEF_B_MAX) && (coef[0] >= (-BM_CTRL_COEF_B_MAX)))
+            && ((coef[1] <= BM_CTRL_COEF_B_MAX) && (coef[1] >= (-BM_CTRL_COEF_B_MAX)))
+            && ((coef[2] <= BM_CTRL_COEF_B_MAX) && (coef[2] >= (-BM_CTRL_COEF_B_MAX)))
+            && ((coef[3] <= BM_CTRL_COEF_A_MAX) && (coef[3] >= (-BM_CTRL_COEF_A_MAX)))
+            && ((coef[4] <= BM_CTRL_COEF_B_MAX) && (coef[4] >= (-BM_CTRL_COEF_B_MAX)))
+            && ((coef[5] <= BM_CTRL_COEF_B_MAX) && (coef[5] >= (-BM_CTRL_COEF_B_MAX)))
+            && ((coef[6] <= BM_CTRL_COEF_A_MAX) && (coef[6] >= (-BM_CTRL_COEF_A_MAX)))
+            && ((coef[7] <= BM_CTRL_COEF_A_MAX) && (coef[7] >= (-BM_CTRL_COEF_A_MAX)))
+            && ((coef[8] <= BM_CTRL_COEF_B_MAX) && (coef[8] >= (-BM_CTRL_COEF_B_MAX)))
+            && ((coef[9] <= BM_CTRL_COEF_B_MAX) && (coef[9] >= (-BM_CTRL_COEF_B_MAX)))
+            && ((coef[10] <= BM_CTRL_COEF_A_MAX) && (coef[10] >= (-BM_CTRL_COEF_A_MAX))))) {
             return BM_ERR_OVERFLOW;
         }
         for (i = 0U; i < (size_t)BM_CTRL_NCOEF; ++i) {
