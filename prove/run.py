@@ -364,8 +364,8 @@ def _job_alarms(out, fn, precision, sources, direct, bad):
     variant's own (:func:`split_variant`; a difference in the callee's
     from its direct run, ``direct``, is appended to ``bad``)."""
     alarms = parse_alarms(out, fn, precision)
-    base = fn[:-len("_s")]
-    if (base, precision) in direct:
+    base = fn.removesuffix("_s")
+    if base != fn and (base, precision) in direct:
         alarms, callee = split_variant(alarms, fn, sources[0].read_text())
         if _alarm_set(callee) != direct[(base, precision)]:
             bad.append(f"{fn} ({precision}): the alarms in {base} differ from its own run")

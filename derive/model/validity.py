@@ -417,13 +417,12 @@ def implied_determinant(scope):
         The smallest-principal-moment rule of ``scope`` that implies it.
     """
     if scope == "model":
-        det, name = Ix * Iz - Ixz**2, "BM_DET_MIN"
+        det, name, smallest = Ix * Iz - Ixz**2, "BM_DET_MIN", _smallest_moment_at_least(_I_MIN)
     elif scope == "model_full":
-        det, name = _full_inertia().det(), "BM_DET_FULL_MIN"
+        det, name, smallest = _full_inertia().det(), "BM_DET_FULL_MIN", full_tensor_rules()[2]
     else:
         raise ValueError(f"no inertia determinant in scope {scope!r}")
-    rule = next(r for r in RULES
-                if scope in r.scopes and r.doc.startswith("smallest principal moment"))
+    rule = next(r for r in RULES if scope in r.scopes and r.condition == smallest)
     return sp.expand(det), _b(name), rule
 
 

@@ -152,8 +152,6 @@ def compile_library(t, out):
     return objs
 
 
-#: Undefined symbols a float object must not reference: the AEABI double
-#: helpers and the double libm functions of the C backend's math table.
 def undefined_symbols(objs):
     """``{source stem: [undefined symbol]}`` of the objects (``nm -u``)."""
     return {stem: re.findall(r"^\s+U (\S+)$", _run([CROSS + "nm", "-u", obj]), re.M)
@@ -161,7 +159,9 @@ def undefined_symbols(objs):
 
 
 def double_references(objs, undefined=None):
-    """``{object: [symbol]}`` of the double-precision references."""
+    """``{object: [symbol]}`` of the double-precision references: the
+    undefined symbols a float object must not have, the AEABI double
+    helpers and the double libm functions of the C backend's math table."""
     libm = {fn for _, fn in C_CONFIG.math_macros("double")}
     bad = {}
     for stem, names in (undefined or undefined_symbols(objs)).items():
