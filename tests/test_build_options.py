@@ -54,13 +54,15 @@ def test_mixed_precision_does_not_link(tmp_path):
 
 @pytest.fixture(scope="module")
 def recorded(tmp_path_factory):
-    """The double library with sin, cos and tan wrapped by a recorder of the
-    largest |argument| (-O0, no builtins: every call goes to libm)."""
+    """The double library built with libm's sine and cosine
+    (``-DBM_TRIG_LIBM``; the default build calls none, tests/test_trig.py),
+    sin, cos and tan wrapped by a recorder of the largest |argument| (-O0,
+    no builtins: every call goes to libm)."""
     out = tmp_path_factory.mktemp("libm_order") / "librec.so"
     wrap = "-Wl,--wrap=sin,--wrap=cos,--wrap=tan"
     cbuild.run(cbuild.compile_command(
         out, "double", [*cbuild.sources(), cbuild.TESTS / "libm_recorder.c"], opt="-O0",
-        extra=["-fPIC", "-shared", "-fno-builtin", wrap]))
+        extra=["-fPIC", "-shared", "-fno-builtin", "-DBM_TRIG_LIBM", wrap]))
     lib = CLib(out, "double")
     lib.lib._cdll.recorder_max_arg.restype = ctypes.c_double
     return lib

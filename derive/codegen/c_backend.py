@@ -64,6 +64,11 @@ class CConfig:
         function's link name: the header maps ``bm_dynamics`` to
         ``bm_dynamics_d`` or ``bm_dynamics_f``, so objects of the two
         precisions fail to link together (beyond the paper).
+    bounded : tuple of str
+        The math functions the header defines itself, for the bounded
+        arguments the validity table lets through (:mod:`derive.codegen.trig`):
+        their macros (``BM_SIN``) are the header's own polynomials, not
+        libm's ``sin``, unless the user builds with ``-DBM_TRIG_LIBM``.
     """
     prefix: str = "bm_"
     real: str = "bm_real"
@@ -74,6 +79,7 @@ class CConfig:
     header: str = "bias_momentum.h"
     template_dir: str = "c"
     link_suffixes: Tuple[Tuple[str, str], ...] = (("double", "_d"), ("float", "_f"))
+    bounded: Tuple[str, ...] = ("sin", "cos")
 
     @property
     def macro_prefix(self):
@@ -100,9 +106,22 @@ class CConfig:
 
     def math_macros(self, precision):
         """``(macro, C function)`` of every math function for ``"double"``
-        or ``"float"`` (the ``f`` variants), in table order."""
+        or ``"float"`` (the ``f`` variants), in table order: libm's names
+        (the :attr:`bounded` ones are libm's only in a ``-DBM_TRIG_LIBM``
+        build; otherwise the header defines their macros itself)."""
         suffix = "f" if precision == "float" else ""
         return [(self.macro_prefix + fn.upper(), fn + suffix) for _, fn in self.math]
+
+    def bounded_macros(self, precision):
+        """``(macro, libm function)`` of the :attr:`bounded` math functions
+        (the header's ``-DBM_TRIG_LIBM`` switch)."""
+        names = {self.macro(n) for n in self.bounded}
+        return [(m, f) for m, f in self.math_macros(precision) if m in names]
+
+    def trig(self, precision):
+        """The printed constants of the header's bounded sine and cosine
+        (:func:`trig_view`)."""
+        return trig_view(self, precision)
 
     def link_name(self, name, precision):
         """The symbol the linker sees for the public function ``name`` in
@@ -243,6 +262,77 @@ class CPrinter(NamedPrinting, C99CodePrinter):
     def _print_Clip(self, expr):
         raise NotImplementedError("a Clip is printed as a statement (clip_view), "
                                   "not inside an expression")
+
+
+@dataclass(frozen=True)
+class TrigView:
+    """The printed constants of the header's bounded sine and cosine in one
+    precision (:mod:`derive.codegen.trig`; laid out by the header template)."""
+    precision: str
+    fast: str
+    two_over_pi: str
+    offset_plus_half: str
+    offset: str
+    offset_int: int
+    pio2: Tuple[str, str, str]
+    sin_poly: str
+    cos_poly: str
+    domain: str
+    sin_terms: int
+    cos_terms: int
+    powers: Tuple[Tuple[str, str], ...]
+    sin_expr: str
+    cos_expr: str
+    r_max: str
+    error_ulp: str
+    fast_error_ulp: str
+    fast_value: str
+
+
+def trig_view(config, precision):
+    """:class:`TrigView` of ``precision``: each polynomial of
+    :func:`derive.codegen.trig.numbers` printed in Estrin's scheme in ``z``,
+    ``z2`` and its powers (``z4``), every operand parenthesised (Rule 12.1)."""
+    from derive.codegen import trig
+    pr = config.printer()
+    n = trig.numbers(precision)
+
+    def lit(v):
+        return pr.literal(v)
+
+    def poly(coeffs, sep=""):
+        parts = []
+        for i, (a, b) in enumerate(trig.estrin(coeffs)):
+            term = lit(a) if b is None else f"({lit(a)} + (z*{lit(b)}))"
+            power = {0: None, 1: "z2"}.get(i, f"z{2 * i}")
+            parts.append(term if power is None else f"({power}*{term})")
+        out = parts[0]
+        for p in parts[1:]:
+            out = f"({out}{sep} + {p})"
+        return out
+
+    pairs = max(len(trig.estrin(n.sin_coeffs)), len(trig.estrin(n.cos_coeffs)))
+    powers = tuple((f"z{2 * i}", f"z{2 * i - 2}*z2") for i in range(2, pairs))
+    sin_p, cos_p = poly(n.sin_coeffs), poly(n.cos_coeffs)
+    # the same polynomials as expressions of the macro argument (x)
+    z = "((x)*(x))"
+    sub = {"z": z, "z2": f"({z}*{z})"}
+    for name, _ in powers:
+        sub[name] = "(" + "*".join([sub["z2"]] * (int(name[1:]) // 2)) + ")"
+
+    def of_x(text):
+        return re.sub(r"\bz\d*\b", lambda m: sub[m.group(0)], text)
+    one, half = lit(1.0), lit(0.5)
+    # one Estrin group a line of the macro (backslash-newline continued)
+    cont = " \\\n       "
+    sin_x = f"((x) + (((x)*{z})*{of_x(poly(n.sin_coeffs, cont))}))"
+    cos_x = f"({one} - (({half}*{z}) - ({sub['z2']}*{of_x(poly(n.cos_coeffs, cont))})))"
+    return TrigView(precision, lit(trig.FAST), lit(n.two_over_pi), lit(trig.OFFSET + 0.5),
+                    lit(float(trig.OFFSET)), trig.OFFSET, tuple(lit(p) for p in n.pio2),
+                    sin_p, cos_p, f"{trig.DOMAIN:g}",
+                    len(n.sin_coeffs), len(n.cos_coeffs), powers, sin_x, cos_x,
+                    lit(trig.R_MAX), f"{trig.ERROR_BOUND_ULP:g}", f"{trig.FAST_ERROR_BOUND_ULP:g}",
+                    f"{trig.FAST:g}")
 
 
 def _closes_at_end(text):

@@ -25,6 +25,7 @@
 #define BIAS_MOMENTUM_H
 
 #include <stddef.h>
+#include <math.h>
 
 /* -ffast-math and -ffinite-math-only let the compiler assume no NaN and no
  * infinity, which deletes the finiteness checks: refuse such a build. */
@@ -39,8 +40,6 @@ extern "C" {
 #ifdef BM_REAL_FLOAT
 typedef float bm_real;
 #define BM_R(lit) (lit##F)
-#define BM_SIN sinf
-#define BM_COS cosf
 #define BM_TAN tanf
 #define BM_SQRT sqrtf
 #define BM_FABS fabsf
@@ -48,6 +47,59 @@ typedef float bm_real;
 #define BM_LOG logf
 #define BM_POW powf
 #define BM_ATAN2 atan2f
+#ifdef BM_TRIG_LIBM
+#define BM_SIN sinf
+#define BM_COS cosf
+#else
+/* sin(x) and cos(x) for |x| <= 64 rad, without libm. Below BM_R(0.785) the
+ * polynomial of r = x; else the nearest k of x 2/pi, r = x - k pi/2 with pi/2 in
+ * three pieces (k times the first two exact), and the quadrant k mod 4 picks
+ * the polynomial and the sign. Polynomials in z = r^2 on |r| <= pi/4 (4 and
+ * 4 terms, Estrin's scheme; cos r as 1 - (z/2 - z^2 P)). Bounded
+ * time, the same bits on every IEEE-754 target. Every caller passes an angle
+ * the validity table bounds by 4 pi. */
+static inline bm_real bm_sin_poly(bm_real r)
+{
+    const bm_real z = r*r;
+    const bm_real z2 = z*z;
+    return r + ((r*z)*(((-BM_R(0.1666666716337204)) + (z*BM_R(0.008333331905305386))) + (z2*((-BM_R(0.00019840085587929934)) + (z*BM_R(2.724981641222257e-06))))));
+}
+
+static inline bm_real bm_cos_poly(bm_real r)
+{
+    const bm_real z = r*r;
+    const bm_real z2 = z*z;
+    return BM_R(1.0) - ((BM_R(0.5)*z) - (z2*((BM_R(0.0416666679084301) + (z*(-BM_R(0.00138888880610466)))) + (z2*(BM_R(2.480059993104078e-05) + (z*(-BM_R(2.730086805513565e-07))))))));
+}
+
+/* quadrant 0U: sin(x), 1U: cos(x), through the reduction */
+static inline bm_real bm_trig_reduced(bm_real x, unsigned int quadrant)
+{
+    const bm_real shifted = (x*BM_R(0.6366197466850281)) + BM_R(64.5);
+    const int k_plus = (int)shifted;
+    const bm_real k = (bm_real)k_plus - BM_R(64.0);
+    const bm_real r_k = ((x - (k*BM_R(1.5707931518554688))) - (k*BM_R(3.1749368645250797e-06))) - (k*BM_R(2.5633440682570896e-12));
+    /* |r_k| <= pi/4 + 4e-6 by the choice of k: the clamp changes no
+     * value and tells an interval analyser the bound it cannot derive */
+    const bm_real r = (r_k > BM_R(0.7855)) ? BM_R(0.7855) : ((r_k < (-BM_R(0.7855))) ? (-BM_R(0.7855)) : r_k);
+    const unsigned int q = (unsigned int)k_plus + quadrant;
+    const bm_real v = ((q & 1U) == 0U) ? bm_sin_poly(r) : bm_cos_poly(r);
+    return ((q & 2U) == 0U) ? v : (-v);
+}
+
+/* BM_SIN(x), BM_COS(x): the polynomial of the fast path as an
+ * expression in place (x a named value; the compiler computes each repeated
+ * (x)*(x) once), the reduction a call */
+#define BM_SIN(x) ((((x) <= BM_R(0.785)) && ((x) >= (-BM_R(0.785)))) \
+    ? ((x) + (((x)*((x)*(x)))*(((-BM_R(0.1666666716337204)) + (((x)*(x))*BM_R(0.008333331905305386))) \
+        + ((((x)*(x))*((x)*(x)))*((-BM_R(0.00019840085587929934)) + (((x)*(x))*BM_R(2.724981641222257e-06))))))) \
+    : bm_trig_reduced((x), 0U))
+#define BM_COS(x) ((((x) <= BM_R(0.785)) && ((x) >= (-BM_R(0.785)))) \
+    ? (BM_R(1.0) - ((BM_R(0.5)*((x)*(x))) - ((((x)*(x))*((x)*(x)))*((BM_R(0.0416666679084301) + (((x)*(x))*(-BM_R(0.00138888880610466)))) \
+        + ((((x)*(x))*((x)*(x)))*(BM_R(2.480059993104078e-05) + (((x)*(x))*(-BM_R(2.730086805513565e-07))))))))) \
+    : bm_trig_reduced((x), 1U))
+
+#endif
 /* link names: a float object never links against a double library */
 #define bm_dynamics bm_dynamics_f
 #define bm_linear_model bm_linear_model_f
@@ -80,8 +132,6 @@ typedef float bm_real;
 #else
 typedef double bm_real;
 #define BM_R(lit) (lit)
-#define BM_SIN sin
-#define BM_COS cos
 #define BM_TAN tan
 #define BM_SQRT sqrt
 #define BM_FABS fabs
@@ -89,6 +139,63 @@ typedef double bm_real;
 #define BM_LOG log
 #define BM_POW pow
 #define BM_ATAN2 atan2
+#ifdef BM_TRIG_LIBM
+#define BM_SIN sin
+#define BM_COS cos
+#else
+/* sin(x) and cos(x) for |x| <= 64 rad, without libm. Below BM_R(0.785) the
+ * polynomial of r = x; else the nearest k of x 2/pi, r = x - k pi/2 with pi/2 in
+ * three pieces (k times the first two exact), and the quadrant k mod 4 picks
+ * the polynomial and the sign. Polynomials in z = r^2 on |r| <= pi/4 (6 and
+ * 6 terms, Estrin's scheme; cos r as 1 - (z/2 - z^2 P)). Bounded
+ * time, the same bits on every IEEE-754 target. Every caller passes an angle
+ * the validity table bounds by 4 pi. */
+static inline bm_real bm_sin_poly(bm_real r)
+{
+    const bm_real z = r*r;
+    const bm_real z2 = z*z;
+    const bm_real z4 = z2*z2;
+    return r + ((r*z)*((((-BM_R(0.16666666666666666)) + (z*BM_R(0.008333333333330945))) + (z2*((-BM_R(0.00019841269836752095)) + (z*BM_R(2.7557316099193047e-06))))) + (z4*((-BM_R(2.505113114497909e-08)) + (z*BM_R(1.5918078869906264e-10))))));
+}
+
+static inline bm_real bm_cos_poly(bm_real r)
+{
+    const bm_real z = r*r;
+    const bm_real z2 = z*z;
+    const bm_real z4 = z2*z2;
+    return BM_R(1.0) - ((BM_R(0.5)*z) - (z2*(((BM_R(0.041666666666666664) + (z*(-BM_R(0.0013888888888887395)))) + (z2*(BM_R(2.4801587298761637e-05) + (z*(-BM_R(2.755731726962822e-07)))))) + (z4*(BM_R(2.0876145830476966e-09) + (z*(-BM_R(1.1382600880101956e-11))))))));
+}
+
+/* quadrant 0U: sin(x), 1U: cos(x), through the reduction */
+static inline bm_real bm_trig_reduced(bm_real x, unsigned int quadrant)
+{
+    const bm_real shifted = (x*BM_R(0.6366197723675814)) + BM_R(64.5);
+    const int k_plus = (int)shifted;
+    const bm_real k = (bm_real)k_plus - BM_R(64.0);
+    const bm_real r_k = ((x - (k*BM_R(1.5707963267948912))) - (k*BM_R(5.3903028581581316e-15))) - (k*(-BM_R(1.2536990206932499e-29)));
+    /* |r_k| <= pi/4 + 4e-6 by the choice of k: the clamp changes no
+     * value and tells an interval analyser the bound it cannot derive */
+    const bm_real r = (r_k > BM_R(0.7855)) ? BM_R(0.7855) : ((r_k < (-BM_R(0.7855))) ? (-BM_R(0.7855)) : r_k);
+    const unsigned int q = (unsigned int)k_plus + quadrant;
+    const bm_real v = ((q & 1U) == 0U) ? bm_sin_poly(r) : bm_cos_poly(r);
+    return ((q & 2U) == 0U) ? v : (-v);
+}
+
+/* BM_SIN(x), BM_COS(x): the polynomial of the fast path as an
+ * expression in place (x a named value; the compiler computes each repeated
+ * (x)*(x) once), the reduction a call */
+#define BM_SIN(x) ((((x) <= BM_R(0.785)) && ((x) >= (-BM_R(0.785)))) \
+    ? ((x) + (((x)*((x)*(x)))*((((-BM_R(0.16666666666666666)) + (((x)*(x))*BM_R(0.008333333333330945))) \
+        + ((((x)*(x))*((x)*(x)))*((-BM_R(0.00019841269836752095)) + (((x)*(x))*BM_R(2.7557316099193047e-06))))) \
+        + (((((x)*(x))*((x)*(x)))*(((x)*(x))*((x)*(x))))*((-BM_R(2.505113114497909e-08)) + (((x)*(x))*BM_R(1.5918078869906264e-10))))))) \
+    : bm_trig_reduced((x), 0U))
+#define BM_COS(x) ((((x) <= BM_R(0.785)) && ((x) >= (-BM_R(0.785)))) \
+    ? (BM_R(1.0) - ((BM_R(0.5)*((x)*(x))) - ((((x)*(x))*((x)*(x)))*(((BM_R(0.041666666666666664) + (((x)*(x))*(-BM_R(0.0013888888888887395)))) \
+        + ((((x)*(x))*((x)*(x)))*(BM_R(2.4801587298761637e-05) + (((x)*(x))*(-BM_R(2.755731726962822e-07)))))) \
+        + (((((x)*(x))*((x)*(x)))*(((x)*(x))*((x)*(x))))*(BM_R(2.0876145830476966e-09) + (((x)*(x))*(-BM_R(1.1382600880101956e-11))))))))) \
+    : bm_trig_reduced((x), 1U))
+
+#endif
 /* link names: a double object never links against a float library */
 #define bm_dynamics bm_dynamics_d
 #define bm_linear_model bm_linear_model_d
