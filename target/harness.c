@@ -108,7 +108,8 @@ static __attribute__((noinline)) unsigned long peak_stack(int (*run)(unsigned), 
     return (unsigned long)((uintptr_t)sp - (uintptr_t)p);
 }
 
-/* libm over the accepted arguments: sine and cosine on [0, BM_ANGLE_MAX]
+/* BM_SIN, BM_COS (the header's own) and libm's tan over the accepted
+ * arguments: sine and cosine on [0, BM_ANGLE_MAX]
  * (a grid, and the multiples of pi/2, where the argument reduction works
  * hardest), tangent on [0, BM_CTRL_PREWARP_MAX / 2] (the controller's
  * prewarp); the largest count, its argument, and the count at the bound */

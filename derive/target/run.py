@@ -438,10 +438,15 @@ def _preamble(tilt):
              "one call (SysTick over QEMU's instruction-counted clock, 256 calls minus",
              "256 calls of an empty function, calibrated on 1000 nops; the worst case",
              "of a function may exceed its column by, per sin or cos it calls, the",
-             "libm table's maximum less its count at the bound); ulp = largest",
+             "second table's maximum less its count at the bound); ulp = largest",
              "difference of an output from the host build (gcc, glibc) in units in the",
              "last place; bound = the libm bound of that function, below, in ulp.", "",
-             "The libm bound (beyond the paper): the generated C is ISO C99 (no",
+             "The sine and cosine of every model function are the header's own",
+             "(`bm_sin_bounded`, `bm_cos_bounded`: a reduction and polynomials, no",
+             "libm; `derive/codegen/trig.py`), so libm is no longer a difference for",
+             "them: the bound column is 0 and their outputs must be bit-identical.",
+             "The libm bound (beyond the paper) stays for any libm call a function",
+             "makes (a `-DBM_TRIG_LIBM` build): the generated C is ISO C99 (no",
              "contraction of `a * b + c`) and IEEE on both processors, so the target",
              "and the host execute the same roundings and differ only in the results",
              "of libm (newlib against glibc). Two libms that are each within one ulp",
@@ -484,8 +489,9 @@ def table(results):
             lines.append("| `{name}` | {size} | {static} | {peak} | {peak_worst} | {insn} | "
                          "{insn_worst} | {ulp} | {bound} |".format(
                              **{k: (v if k == "name" else _cell(v)) for k, v in row.items()}))
-        lines += ["", "libm on the accepted arguments (sin, cos on [0, BM_ANGLE_MAX]: 1025 "
-                  "points and the multiples of pi/2; tan on [0, BM_CTRL_PREWARP_MAX / 2]):", "",
+        lines += ["", "BM_SIN, BM_COS (the header's own) and libm's tan on the accepted "
+                  "arguments (sin, cos on [0, BM_ANGLE_MAX]: 1025 points and the multiples "
+                  "of pi/2; tan on [0, BM_CTRL_PREWARP_MAX / 2]):", "",
                   "| call | insn max | at argument | insn at the bound |",
                   "| --- | ---: | ---: | ---: |"]
         for name, (most, at_bound, x) in r.libm.items():
