@@ -68,7 +68,12 @@ def _generated_symbol():
 #: (the symbol callgrind reports).
 C_IMPLEMENTATIONS = (("generated", _generated_symbol()), ("kernel", "kernel_dynamics"),
                      ("casadi", "cas_raw"), ("casadi_checked", "cas_checked"),
-                     ("hand", "hand_dynamics"))
+                     ("hand", "hand_dynamics"), ("generated_libm", "bm_dynamics_libm"))
+
+#: The generated bm_dynamics built a second time with libm's sine and cosine
+#: (``-DBM_TRIG_LIBM``), under its own link name: the cost of the header's
+#: own bounded sine and cosine against libm's, in the same run.
+LIBM_BUILD = ("-DBM_TRIG_LIBM", f"-D{_generated_symbol()}=bm_dynamics_libm")
 
 
 def build_c(tmp, cdir=None):
@@ -96,6 +101,10 @@ def build_c(tmp, cdir=None):
         flags = CFLAGS + (["-Werror"] if werror else ["-w"])
         subprocess.run(["gcc", *flags, f"-I{cdir}", "-c", str(src), "-o", str(obj)], check=True)
         objs.append(str(obj))
+    obj = cwd / "bm_dynamics_libm.o"
+    subprocess.run(["gcc", *CFLAGS, "-Werror", *LIBM_BUILD, f"-I{cdir}", "-c",
+                    str(cdir / "bm_dynamics.c"), "-o", str(obj)], check=True)
+    objs.append(str(obj))
     exe = cwd / "bench_dynamics"
     subprocess.run(["gcc", "-std=c99", "-O2", f"-I{cdir}",
                     str(ROOT / "bench" / "c" / "bench_dynamics.c"), *objs, "-o", str(exe), "-lm"],
@@ -174,7 +183,8 @@ C_ROWS = (("generated", "bm_dynamics (validates inputs, guards, outputs)"),
           ("kernel", "same emitted arithmetic, no checks"),
           ("casadi", "CasADi Function.generate (no checks)"),
           ("casadi_checked", "CasADi's code behind bm_dynamics' checks"),
-          ("hand", "hand-written C with the same checks"))
+          ("hand", "hand-written C with the same checks"),
+          ("generated_libm", "bm_dynamics with libm's sin, cos (-DBM_TRIG_LIBM)"))
 
 
 def print_c_table(t, ratio, counts):
@@ -198,6 +208,9 @@ def print_c_table(t, ratio, counts):
     print(f"  emitted / CasADi, same checks:           time "
           f"{ratio['generated'] / ratio['casadi_checked']:.3f}")
     print(f"  emitted / CasADi, arithmetic alone:      time {ratio['kernel']:.3f}")
+    il = f"{counts['generated_libm'] / counts['casadi']:.3f}" if counts else "-"
+    print(f"  checked, libm's sin and cos / CasADi:    time {ratio['generated_libm']:.3f},"
+          f" instructions {il}")
 
 
 def c_benchmark(tmp):

@@ -2,7 +2,9 @@
  * Interleaved timing of implementations of the same nonlinear model, all
  * with the bm_dynamics calling convention: the generated bm_dynamics, the
  * same emitted arithmetic without checks, CasADi's Function.generate code
- * (raw, and behind the same checks), and hand-written C (with the checks).
+ * (raw, and behind the same checks), hand-written C (with the checks), and
+ * the generated bm_dynamics built with libm's sine and cosine (-DBM_TRIG_LIBM,
+ * linked as bm_dynamics_libm).
  * The order of the implementations rotates every round, after one warm-up
  * round that is not counted. Benchmark only.
  * Prints, for each implementation: name median_ns_per_call, then
@@ -24,11 +26,12 @@ int hand_dynamics(const double p[5], const double x[8], const double u[5], doubl
 int kernel_dynamics(const double p[5], const double x[8], const double u[5], double xdot[8]);
 int cas_raw(const double p[5], const double x[8], const double u[5], double xdot[8]);
 int cas_checked(const double p[5], const double x[8], const double u[5], double xdot[8]);
+int bm_dynamics_libm(const double p[5], const double x[8], const double u[5], double xdot[8]);
 
 #define NS 64
 #define ROUNDS 301
 #define CALLS 4000
-#define NF 5
+#define NF 6
 #define REF 2 /* the reference of the ratios: CasADi, unchecked */
 
 static double now(void)
@@ -54,8 +57,10 @@ int main(int argc, char **argv)
 {
     static double X[NS][8], U[NS][5], out[8];
     static double t[NF][ROUNDS], ratio[ROUNDS];
-    const char *names[NF] = {"generated", "kernel", "casadi", "casadi_checked", "hand"};
-    dyn_fn fns[NF] = {bm_dynamics, kernel_dynamics, cas_raw, cas_checked, hand_dynamics};
+    const char *names[NF] = {"generated", "kernel", "casadi", "casadi_checked", "hand",
+                             "generated_libm"};
+    dyn_fn fns[NF] = {bm_dynamics, kernel_dynamics, cas_raw, cas_checked, hand_dynamics,
+                      bm_dynamics_libm};
     const double p[5] = {17581.0, 16533.0, 3529.0, 482.0, 7.2722e-5};
     double sum = 0.0;
     int r, i, j, f;
