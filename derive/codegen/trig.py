@@ -21,7 +21,8 @@ Cortex-M give the same bits, and no libm is linked for sine and cosine. The
 error is measured, not assumed (``tests/test_trig.py``).
 
 This module holds numbers only; :func:`derive.codegen.c_backend.trig_view`
-prints them and ``templates/c/bias_momentum.h.j2`` lays the functions out.
+prints them and the ``bounded_trig`` macro of ``templates/c/macros.j2`` lays
+the functions out in the header.
 """
 from dataclasses import dataclass
 from functools import lru_cache
