@@ -140,18 +140,20 @@ def test_every_argument_is_range_checked_inside_the_domain():
     assert seen == set(bounds)
 
 
-@pytest.mark.parametrize("precision", ["double", "float"])
-def test_objects_call_no_libm_sine_or_cosine(tmp_path, precision):
-    """``nm -u`` of every object: no sin, cos or sincos (either precision's
-    names); the BM_TRIG_LIBM build does call them (the check can fail)."""
+def test_objects_call_no_libm_sine_or_cosine(tmp_path):
+    """The whole library in both precisions (the tests' shared objects)
+    imports no sin, cos or sincos of either precision; ``bm_dynamics.c``
+    built with -DBM_TRIG_LIBM does import them (the check can fail)."""
     names = {"sin", "cos", "sincos", "sinf", "cosf", "sincosf"}
-    for extra, want in (((), False), (("-DBM_TRIG_LIBM",), True)):
-        calls = set()
-        for src in cbuild.sources():
-            obj = tmp_path / f"{src.stem}_{precision}_{len(extra)}.o"
-            cbuild.run(cbuild.compile_command(obj, precision, [str(src)], extra=extra,
-                                              link=False))
-            out = subprocess.run(["nm", "-u", str(obj)], check=True, capture_output=True,
-                                 text=True).stdout
-            calls |= names & set(out.split())
-        assert bool(calls) == want, (extra, sorted(calls))
+
+    def imported(path, dynamic):
+        out = subprocess.run(["nm", "-u", *(["-D"] if dynamic else []), str(path)],
+                             check=True, capture_output=True, text=True).stdout
+        return names & {w.split("@")[0] for w in out.split()}
+
+    for precision, so in cbuild.build_shared_all(tmp_path).items():
+        assert imported(so, True) == set(), precision
+        obj = tmp_path / f"libm_{precision}.o"
+        cbuild.run(cbuild.compile_command(obj, precision, [str(cbuild.GEN_C / "bm_dynamics.c")],
+                                          extra=("-DBM_TRIG_LIBM",), link=False))
+        assert imported(obj, False), precision
