@@ -315,7 +315,9 @@ def trig_view(config, precision):
     powers = tuple((f"z{2 * i}", f"z{2 * i - 2}*z2") for i in range(2, pairs))
     sin_p, cos_p = poly(n.sin_coeffs), poly(n.cos_coeffs)
     # the same polynomials as expressions of the macro argument (x)
-    z = "((x)*(x))"
+    # z = |x| |x|: the same bits as x x, and an interval analyser reads z >= 0
+    fabs = config.macro("Abs")
+    z = f"({fabs}(x)*{fabs}(x))"
     sub = {"z": z, "z2": f"({z}*{z})"}
     for name, _ in powers:
         sub[name] = "(" + "*".join([sub["z2"]] * (int(name[1:]) // 2)) + ")"

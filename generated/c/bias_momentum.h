@@ -60,14 +60,14 @@ typedef float bm_real;
  * the validity table bounds by 4 pi. */
 static inline bm_real bm_sin_poly(bm_real r)
 {
-    const bm_real z = r*r;
+    const bm_real z = BM_FABS(r)*BM_FABS(r); /* r r, read as >= 0 by an analyser */
     const bm_real z2 = z*z;
     return r + ((r*z)*(((-BM_R(0.1666666716337204)) + (z*BM_R(0.008333331905305386))) + (z2*((-BM_R(0.00019840085587929934)) + (z*BM_R(2.724981641222257e-06))))));
 }
 
 static inline bm_real bm_cos_poly(bm_real r)
 {
-    const bm_real z = r*r;
+    const bm_real z = BM_FABS(r)*BM_FABS(r); /* r r, read as >= 0 by an analyser */
     const bm_real z2 = z*z;
     return BM_R(1.0) - ((BM_R(0.5)*z) - (z2*((BM_R(0.0416666679084301) + (z*(-BM_R(0.00138888880610466)))) + (z2*(BM_R(2.480059993104078e-05) + (z*(-BM_R(2.730086805513565e-07))))))));
 }
@@ -91,12 +91,12 @@ static inline bm_real bm_trig_reduced(bm_real x, unsigned int quadrant)
  * expression in place (x a named value; the compiler computes each repeated
  * (x)*(x) once), the reduction a call */
 #define BM_SIN(x) ((((x) <= BM_R(0.785)) && ((x) >= (-BM_R(0.785)))) \
-    ? ((x) + (((x)*((x)*(x)))*(((-BM_R(0.1666666716337204)) + (((x)*(x))*BM_R(0.008333331905305386))) \
-        + ((((x)*(x))*((x)*(x)))*((-BM_R(0.00019840085587929934)) + (((x)*(x))*BM_R(2.724981641222257e-06))))))) \
+    ? ((x) + (((x)*(BM_FABS(x)*BM_FABS(x)))*(((-BM_R(0.1666666716337204)) + ((BM_FABS(x)*BM_FABS(x))*BM_R(0.008333331905305386))) \
+        + (((BM_FABS(x)*BM_FABS(x))*(BM_FABS(x)*BM_FABS(x)))*((-BM_R(0.00019840085587929934)) + ((BM_FABS(x)*BM_FABS(x))*BM_R(2.724981641222257e-06))))))) \
     : bm_trig_reduced((x), 0U))
 #define BM_COS(x) ((((x) <= BM_R(0.785)) && ((x) >= (-BM_R(0.785)))) \
-    ? (BM_R(1.0) - ((BM_R(0.5)*((x)*(x))) - ((((x)*(x))*((x)*(x)))*((BM_R(0.0416666679084301) + (((x)*(x))*(-BM_R(0.00138888880610466)))) \
-        + ((((x)*(x))*((x)*(x)))*(BM_R(2.480059993104078e-05) + (((x)*(x))*(-BM_R(2.730086805513565e-07))))))))) \
+    ? (BM_R(1.0) - ((BM_R(0.5)*(BM_FABS(x)*BM_FABS(x))) - (((BM_FABS(x)*BM_FABS(x))*(BM_FABS(x)*BM_FABS(x)))*((BM_R(0.0416666679084301) + ((BM_FABS(x)*BM_FABS(x))*(-BM_R(0.00138888880610466)))) \
+        + (((BM_FABS(x)*BM_FABS(x))*(BM_FABS(x)*BM_FABS(x)))*(BM_R(2.480059993104078e-05) + ((BM_FABS(x)*BM_FABS(x))*(-BM_R(2.730086805513565e-07))))))))) \
     : bm_trig_reduced((x), 1U))
 
 #endif
@@ -152,7 +152,7 @@ typedef double bm_real;
  * the validity table bounds by 4 pi. */
 static inline bm_real bm_sin_poly(bm_real r)
 {
-    const bm_real z = r*r;
+    const bm_real z = BM_FABS(r)*BM_FABS(r); /* r r, read as >= 0 by an analyser */
     const bm_real z2 = z*z;
     const bm_real z4 = z2*z2;
     return r + ((r*z)*((((-BM_R(0.16666666666666666)) + (z*BM_R(0.008333333333330945))) + (z2*((-BM_R(0.00019841269836752095)) + (z*BM_R(2.7557316099193047e-06))))) + (z4*((-BM_R(2.505113114497909e-08)) + (z*BM_R(1.5918078869906264e-10))))));
@@ -160,7 +160,7 @@ static inline bm_real bm_sin_poly(bm_real r)
 
 static inline bm_real bm_cos_poly(bm_real r)
 {
-    const bm_real z = r*r;
+    const bm_real z = BM_FABS(r)*BM_FABS(r); /* r r, read as >= 0 by an analyser */
     const bm_real z2 = z*z;
     const bm_real z4 = z2*z2;
     return BM_R(1.0) - ((BM_R(0.5)*z) - (z2*(((BM_R(0.041666666666666664) + (z*(-BM_R(0.0013888888888887395)))) + (z2*(BM_R(2.4801587298761637e-05) + (z*(-BM_R(2.755731726962822e-07)))))) + (z4*(BM_R(2.0876145830476966e-09) + (z*(-BM_R(1.1382600880101956e-11))))))));
@@ -185,14 +185,14 @@ static inline bm_real bm_trig_reduced(bm_real x, unsigned int quadrant)
  * expression in place (x a named value; the compiler computes each repeated
  * (x)*(x) once), the reduction a call */
 #define BM_SIN(x) ((((x) <= BM_R(0.785)) && ((x) >= (-BM_R(0.785)))) \
-    ? ((x) + (((x)*((x)*(x)))*((((-BM_R(0.16666666666666666)) + (((x)*(x))*BM_R(0.008333333333330945))) \
-        + ((((x)*(x))*((x)*(x)))*((-BM_R(0.00019841269836752095)) + (((x)*(x))*BM_R(2.7557316099193047e-06))))) \
-        + (((((x)*(x))*((x)*(x)))*(((x)*(x))*((x)*(x))))*((-BM_R(2.505113114497909e-08)) + (((x)*(x))*BM_R(1.5918078869906264e-10))))))) \
+    ? ((x) + (((x)*(BM_FABS(x)*BM_FABS(x)))*((((-BM_R(0.16666666666666666)) + ((BM_FABS(x)*BM_FABS(x))*BM_R(0.008333333333330945))) \
+        + (((BM_FABS(x)*BM_FABS(x))*(BM_FABS(x)*BM_FABS(x)))*((-BM_R(0.00019841269836752095)) + ((BM_FABS(x)*BM_FABS(x))*BM_R(2.7557316099193047e-06))))) \
+        + ((((BM_FABS(x)*BM_FABS(x))*(BM_FABS(x)*BM_FABS(x)))*((BM_FABS(x)*BM_FABS(x))*(BM_FABS(x)*BM_FABS(x))))*((-BM_R(2.505113114497909e-08)) + ((BM_FABS(x)*BM_FABS(x))*BM_R(1.5918078869906264e-10))))))) \
     : bm_trig_reduced((x), 0U))
 #define BM_COS(x) ((((x) <= BM_R(0.785)) && ((x) >= (-BM_R(0.785)))) \
-    ? (BM_R(1.0) - ((BM_R(0.5)*((x)*(x))) - ((((x)*(x))*((x)*(x)))*(((BM_R(0.041666666666666664) + (((x)*(x))*(-BM_R(0.0013888888888887395)))) \
-        + ((((x)*(x))*((x)*(x)))*(BM_R(2.4801587298761637e-05) + (((x)*(x))*(-BM_R(2.755731726962822e-07)))))) \
-        + (((((x)*(x))*((x)*(x)))*(((x)*(x))*((x)*(x))))*(BM_R(2.0876145830476966e-09) + (((x)*(x))*(-BM_R(1.1382600880101956e-11))))))))) \
+    ? (BM_R(1.0) - ((BM_R(0.5)*(BM_FABS(x)*BM_FABS(x))) - (((BM_FABS(x)*BM_FABS(x))*(BM_FABS(x)*BM_FABS(x)))*(((BM_R(0.041666666666666664) + ((BM_FABS(x)*BM_FABS(x))*(-BM_R(0.0013888888888887395)))) \
+        + (((BM_FABS(x)*BM_FABS(x))*(BM_FABS(x)*BM_FABS(x)))*(BM_R(2.4801587298761637e-05) + ((BM_FABS(x)*BM_FABS(x))*(-BM_R(2.755731726962822e-07)))))) \
+        + ((((BM_FABS(x)*BM_FABS(x))*(BM_FABS(x)*BM_FABS(x)))*((BM_FABS(x)*BM_FABS(x))*(BM_FABS(x)*BM_FABS(x))))*(BM_R(2.0876145830476966e-09) + ((BM_FABS(x)*BM_FABS(x))*(-BM_R(1.1382600880101956e-11))))))))) \
     : bm_trig_reduced((x), 1U))
 
 #endif
