@@ -88,8 +88,9 @@ static inline bm_real bm_trig_reduced(bm_real x, unsigned int quadrant)
 }
 
 /* BM_SIN(x), BM_COS(x): the polynomial of the fast path as an
- * expression in place (x a named value; the compiler computes each repeated
- * (x)*(x) once), the reduction a call */
+ * expression in place (x a named value, read more than once; the compiler
+ * computes each repeated |x| |x| once), its range as two comparisons an
+ * interval analyser reads; the reduction a call */
 #define BM_SIN(x) ((((x) <= BM_R(0.785)) && ((x) >= (-BM_R(0.785)))) \
     ? ((x) + (((x)*(BM_FABS(x)*BM_FABS(x)))*(((-BM_R(0.1666666716337204)) + ((BM_FABS(x)*BM_FABS(x))*BM_R(0.008333331905305386))) \
         + (((BM_FABS(x)*BM_FABS(x))*(BM_FABS(x)*BM_FABS(x)))*((-BM_R(0.00019840085587929934)) + ((BM_FABS(x)*BM_FABS(x))*BM_R(2.724981641222257e-06))))))) \
@@ -182,8 +183,9 @@ static inline bm_real bm_trig_reduced(bm_real x, unsigned int quadrant)
 }
 
 /* BM_SIN(x), BM_COS(x): the polynomial of the fast path as an
- * expression in place (x a named value; the compiler computes each repeated
- * (x)*(x) once), the reduction a call */
+ * expression in place (x a named value, read more than once; the compiler
+ * computes each repeated |x| |x| once), its range as two comparisons an
+ * interval analyser reads; the reduction a call */
 #define BM_SIN(x) ((((x) <= BM_R(0.785)) && ((x) >= (-BM_R(0.785)))) \
     ? ((x) + (((x)*(BM_FABS(x)*BM_FABS(x)))*((((-BM_R(0.16666666666666666)) + ((BM_FABS(x)*BM_FABS(x))*BM_R(0.008333333333330945))) \
         + (((BM_FABS(x)*BM_FABS(x))*(BM_FABS(x)*BM_FABS(x)))*((-BM_R(0.00019841269836752095)) + ((BM_FABS(x)*BM_FABS(x))*BM_R(2.7557316099193047e-06))))) \
