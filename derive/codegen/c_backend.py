@@ -10,8 +10,9 @@ printer, templates with shared macros):
   the header stamp;
 * :class:`CPrinter` -- SymPy to C99 through the header's macros: every literal
   through ``BM_R(..)``, every math call through ``BM_SIN``-style macros, so
-  one source compiles to double, or to float with ``F`` literals and ``sinf``
-  calls (no silent promotion to double);
+  one source compiles to double, or to float with ``F`` literals and ``tanf``
+  calls (no silent promotion to double; sine and cosine are the header's own,
+  :mod:`derive.codegen.trig`);
 * :func:`function_view`, :func:`stateful_view` -- a
   :class:`~derive.codegen.spec.FunctionSpec` (the model, (3)-(6), (8)-(10),
   (19), (22), (31), (41)) or a :class:`~derive.codegen.spec.StatefulSpec`
@@ -267,13 +268,13 @@ class CPrinter(NamedPrinting, C99CodePrinter):
 @dataclass(frozen=True)
 class TrigView:
     """The printed constants of the header's bounded sine and cosine in one
-    precision (:mod:`derive.codegen.trig`; laid out by the header template)."""
+    precision (:mod:`derive.codegen.trig`; laid out by the ``bounded_trig``
+    macro of ``templates/c/macros.j2``)."""
     precision: str
     fast: str
     two_over_pi: str
     offset_plus_half: str
     offset: str
-    offset_int: int
     pio2: Tuple[str, str, str]
     sin_poly: str
     cos_poly: str
@@ -330,7 +331,7 @@ def trig_view(config, precision):
     sin_x = f"((x) + (((x)*{z})*{of_x(poly(n.sin_coeffs, cont))}))"
     cos_x = f"({one} - (({half}*{z}) - ({sub['z2']}*{of_x(poly(n.cos_coeffs, cont))})))"
     return TrigView(precision, lit(trig.FAST), lit(n.two_over_pi), lit(trig.OFFSET + 0.5),
-                    lit(float(trig.OFFSET)), trig.OFFSET, tuple(lit(p) for p in n.pio2),
+                    lit(float(trig.OFFSET)), tuple(lit(p) for p in n.pio2),
                     sin_p, cos_p, f"{trig.DOMAIN:g}",
                     len(n.sin_coeffs), len(n.cos_coeffs), powers, sin_x, cos_x,
                     lit(trig.R_MAX), f"{trig.ERROR_BOUND_ULP:g}", f"{trig.FAST_ERROR_BOUND_ULP:g}",

@@ -53,8 +53,10 @@ R_MAX = 0.7855
 #: The error the tests hold the functions to, in units in the last place of
 #: the result. Below FAST, r = x exactly: the final sum rounds once (0.5 ulp),
 #: the polynomial's term adds less than 0.3 ulp (|z P| < 0.1 with rounded
-#: coefficients) and, for the cosine, the rounding of z = r^2 passes a quarter
-#: of an ulp through z/2 (the rounding of 1 - z/2 itself is added back): 1 ulp.
+#: coefficients); the cosine is evaluated as 1 - (z/2 - z^2 P), where the
+#: roundings of z = r^2 and of the difference pass a quarter of an ulp each:
+#: 1 ulp (a first form, (1 - z/2) + z^2 P, rounds twice at full weight and
+#: measured 1.19 ulp).
 #: Above FAST the reduced r carries two more roundings (the second and third
 #: pieces, 0.5 ulp of r each), which sine and cosine pass on with a factor at
 #: most 1: 2 ulp.
