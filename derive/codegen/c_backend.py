@@ -113,11 +113,12 @@ class CConfig:
         suffix = "f" if precision == "float" else ""
         return [(self.macro_prefix + fn.upper(), fn + suffix) for _, fn in self.math]
 
-    def bounded_macros(self, precision):
+    def bounded_macros(self, precision, bounded=True):
         """``(macro, libm function)`` of the :attr:`bounded` math functions
-        (the header's ``-DBM_TRIG_LIBM`` switch)."""
+        (the header's ``-DBM_TRIG_LIBM`` switch), or with ``bounded=False``
+        of all the others (always libm's)."""
         names = {self.macro(n) for n in self.bounded}
-        return [(m, f) for m, f in self.math_macros(precision) if m in names]
+        return [(m, f) for m, f in self.math_macros(precision) if (m in names) == bounded]
 
     def trig(self, precision):
         """The printed constants of the header's bounded sine and cosine
