@@ -33,6 +33,7 @@ Frama-C has no ARM machine description; ``x86_32`` stands in (IEEE binary32
 and binary64, 32-bit ``int`` and pointers, as on the Cortex-M).
 """
 import argparse
+import functools
 import itertools
 import json
 import re
@@ -115,17 +116,29 @@ def _hull(s):
     return sp.Union(*out)
 
 
+@functools.lru_cache(maxsize=None)
+def _as_set(condition):
+    """``condition.as_set()``: SymPy's set solver takes seconds on the
+    rules; every scope shares them, and both precisions share every scope."""
+    return condition.as_set()
+
+
 def ranges(scopes):
     """``{symbol name: [(lo, hi), ...]}`` of every input the rules of
     ``scopes`` constrain: a one-input rule gives its set; an input no such rule
     bounds gets the projection of the rules naming it over the corners of the
     other inputs' ranges."""
+    return {name: list(pieces) for name, pieces in _ranges(tuple(scopes)).items()}
+
+
+@functools.lru_cache(maxsize=None)
+def _ranges(scopes):
     rules = validity.rules(*scopes)
     sets = {}
     for r in rules:
         if len(r.symbols) == 1:
             (sym,) = r.symbols
-            s = r.numeric().as_set()
+            s = _as_set(r.numeric())
             sets[sym] = sets[sym].intersect(s) if sym in sets else s
     for r in rules:
         for sym in sorted(r.symbols - set(sets), key=lambda x: x.name):
@@ -137,7 +150,7 @@ def ranges(scopes):
             proj = sp.EmptySet
             for c in corners:
                 cond = r.numeric().xreplace(dict(zip(others, map(sp.Float, c))))
-                proj = proj.union(cond.as_set())
+                proj = proj.union(_as_set(cond))
             sets[sym] = _hull(proj)
     return {validity._NAME[s]: _hull_pieces(v) for s, v in sets.items()}
 

@@ -15,6 +15,8 @@ from pathlib import Path
 
 import pytest
 
+from support import approx
+
 ROOT = Path(__file__).resolve().parents[1]
 DOCS = ROOT / "docs"
 README = (ROOT / "README.md").read_text()
@@ -28,11 +30,17 @@ SLOW = tuple(n for n in make_docs.DOCUMENTS if n not in CHEAP)
 
 
 def _stale_diff(name, fresh_dir):
-    committed = (DOCS / f"{name}.md").read_text()
-    fresh = (fresh_dir / f"{name}.md").read_text()
-    a = make_docs.normalise(committed).splitlines(keepends=True)
-    b = make_docs.normalise(fresh).splitlines(keepends=True)
-    return "".join(difflib.unified_diff(a, b, f"docs/{name}.md (committed)",
+    """The unified diff of the committed and the fresh transcript, empty when
+    they agree but for run times, the search's work counters and numbers
+    within :data:`support.approx.RTOL` (or one unit of the last printed
+    place): digits a BLAS kernel or a processor decides are not compared."""
+    committed = make_docs.normalise((DOCS / f"{name}.md").read_text())
+    fresh = make_docs.normalise((fresh_dir / f"{name}.md").read_text())
+    if not approx.text_differences(fresh, committed):
+        return ""
+    return "".join(difflib.unified_diff(committed.splitlines(keepends=True),
+                                        fresh.splitlines(keepends=True),
+                                        f"docs/{name}.md (committed)",
                                         f"docs/{name}.md (make docs now)"))
 
 

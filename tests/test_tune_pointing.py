@@ -24,8 +24,13 @@ from derive.analysis import config, tune, tune_pointing
 from derive.analysis.pointing_tf import disturbance_response
 from derive.analysis.types import Design
 from derive.errors import InputError
+from support import approx
 
 GOLDEN = Path(__file__).resolve().parent / "golden"
+#: How many designs and corner evaluations a search made: its pruning compares
+#: a design's bound with the best so far, a comparison the last bits decide.
+WORK_COUNTERS = ("evaluations", "corner_evaluations")
+WORK_RTOL = 0.05
 EXAMPLES = ("paper", "si_example", "leo_small")
 
 
@@ -55,11 +60,15 @@ def test_nutation_objective_unchanged(name):
     # the sampled-law re-check's figures are the simulator's, whose model of a general
     # plant has changed since: its keys are compared, not its numbers
     sampled, want_sampled = got.pop("sampled_law"), want.pop("sampled_law")
-    assert got == want
+    # floats within approx.RTOL (the search's last digits follow the BLAS kernel);
+    # the pruned search's work counters within WORK_RTOL
+    diff = approx.json_differences(got, want, rtol_of={k: WORK_RTOL for k in WORK_COUNTERS})
+    assert not diff, diff[:10]
     assert sampled.keys() == want_sampled.keys()
     drop = lambda t: "\n".join(ln for ln in t.splitlines() if not ln.startswith("Sampled law"))
-    assert drop(re.sub(r"corners in [0-9.]+ s", "corners in <t> s",
-                       tune.format_result(r))) == drop(text)
+    lines = approx.text_differences(drop(re.sub(r"corners in [0-9.]+ s", "corners in <t> s",
+                                                tune.format_result(r))), drop(text))
+    assert not lines, lines
 
 
 # --------------------------------------------------------------------------
