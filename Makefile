@@ -35,11 +35,15 @@ $(STAMP): pyproject.toml
 derive: $(STAMP)
 	@$(PY) -m derive derive
 
+# On every core (pytest-xdist; tests/conftest.py groups the tests so that each
+# expensive fixture is built once); PYTEST_ARGS=-n0 runs the same suite serially.
+PYTEST_ARGS ?= -n auto --dist loadgroup
+
 test: $(STAMP)
-	@$(PY) -m pytest -q
+	@$(PY) -m pytest -q $(PYTEST_ARGS)
 
 test-fast: $(STAMP)
-	@$(PY) -m pytest -q -m "not slow"
+	@$(PY) -m pytest -q $(PYTEST_ARGS) -m "not slow"
 
 bench: $(STAMP)
 	@$(PY) bench/run.py

@@ -3,7 +3,15 @@
 Session-scoped: the symbolic derivation, the generated CasADi module, the
 generated C library compiled once per precision (model functions and
 controller in one shared object, the strict flags of
-``tests/support/cflags.txt``), the paper's spacecraft and its analysis.
+``tests/support/cflags.txt``), a fresh emission of ``generated/``, one
+cppcheck run (its MISRA addon included) over the library, the paper's
+spacecraft and its analysis.
+
+``make test`` runs the suite on every core (pytest-xdist, ``--dist
+loadgroup``). Each test module is one group, so a module's fixtures are
+built once, on one worker; the tests that share an expensive session
+fixture across modules (:data:`SHARED_GROUPS`) form one group, so that
+fixture too is built once. ``-n 0`` runs the same suite serially.
 """
 import sys
 from pathlib import Path
@@ -13,6 +21,24 @@ import pytest
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+#: Session fixtures worth building once for the whole run, not once per
+#: worker: the tests that use one run on the same worker.
+SHARED_GROUPS = {"fresh_generated": "fresh_generated", "cppcheck_findings": "cppcheck"}
+
+
+def pytest_collection_modifyitems(config, items):
+    """Give every test its xdist group: a module any of whose tests uses a
+    shared fixture (:data:`SHARED_GROUPS`) joins that fixture's group,
+    every other module is a group of its own."""
+    group = {}
+    for item in items:
+        name = item.module.__name__
+        shared = [g for f, g in SHARED_GROUPS.items() if f in item.fixturenames]
+        if shared or name not in group:
+            group[name] = shared[0] if shared else group.get(name, name)
+    for item in items:
+        item.add_marker(pytest.mark.xdist_group(group[item.module.__name__]))
 
 
 @pytest.fixture(scope="session")
@@ -67,3 +93,39 @@ def paper_result(paper):
     """``analyze`` of the paper's spacecraft, computed once."""
     from derive.analysis import analyze
     return analyze.analyze(paper)
+
+
+@pytest.fixture(scope="session")
+def fresh_generated(tmp_path_factory, derivation):
+    """``generated/`` as the session's derivation emits it now, into a
+    temporary folder, once per run: what the freshness tests compare with
+    the committed folder."""
+    from derive.emit import build
+    out = tmp_path_factory.mktemp("generated")
+    build.build(out, quiet=True, derivation=derivation)
+    return out
+
+
+@pytest.fixture(scope="session")
+def cppcheck_findings():
+    """One cppcheck run over every source of ``generated/c``: the checks
+    warning, style, performance and portability and the MISRA C:2012 addon
+    in one pass (the addon reads the same analysis; its rules 2.5 and 8.7
+    need every file in one run). Every preprocessor configuration of each
+    file is checked (double, float with BM_REAL_FLOAT). Returns ``(exit
+    status, output)``: the status is 0 when cppcheck ran to its end
+    (findings do not change it); each finding is a line ``FINDING
+    file:line: severity: message [id]``."""
+    import os
+    import subprocess
+    from support import cbuild as cb
+    if cb.CC is None:
+        pytest.skip("no C compiler (gcc/cc) on PATH")
+    res = subprocess.run(
+        [cb.cppcheck(), f"-j{os.cpu_count() or 1}", "--addon=misra",
+         "--enable=warning,style,performance,portability", "--std=c99", "--language=c",
+         "--inline-suppr", "--suppress=missingIncludeSystem",
+         "--template=FINDING {file}:{line}: {severity}: {message} [{id}]", f"-I{cb.GEN_C}",
+         *[str(p) for p in cb.sources()]],
+        capture_output=True, text=True)
+    return res.returncode, res.stdout + res.stderr

@@ -5,7 +5,8 @@
   and hold no writable static data (``nm``);
 * a bad-input harness runs clean under ``-fsanitize=address,undefined``;
 * cppcheck (warning, style, performance, portability) reports nothing;
-* the example flight loop builds (strict flags) and runs (``make c-example``).
+* the example flight loop builds (strict flags) and runs (``make c-example``):
+  tests/test_docs_fresh.py, from the run that writes docs/c.md.
 """
 import os
 import re
@@ -123,19 +124,14 @@ def test_bad_input_harness_under_sanitizers(tmp_path, precision):
 
 
 @pytest.mark.slow
-def test_cppcheck_clean():
+def test_cppcheck_clean(cppcheck_findings):
     """One run checks every preprocessor configuration of each file (double,
-    and float with BM_REAL_FLOAT); any finding fails."""
-    exe = cb.cppcheck()
-    res = subprocess.run(
-        [exe, "--enable=warning,style,performance,portability", "--std=c99", "--language=c",
-         "--error-exitcode=1", "--inline-suppr", "--suppress=missingIncludeSystem",
-         "--template=FINDING {file}:{line}: {severity}: {message} [{id}]", f"-I{cb.GEN_C}",
-         *[str(p) for p in cb.sources()]],
-        capture_output=True, text=True)
-    out = res.stdout + res.stderr
-    findings = [ln for ln in out.splitlines() if ln.startswith("FINDING")]
-    assert res.returncode == 0 and not findings, "\n".join(findings) or out
+    and float with BM_REAL_FLOAT); any finding but the MISRA addon's (whose
+    count the record states: tests/test_misra.py) fails."""
+    status, out = cppcheck_findings
+    findings = [ln for ln in out.splitlines()
+                if ln.startswith("FINDING") and not re.search(r"\[misra-[\w.-]+\]$", ln)]
+    assert status == 0 and not findings, "\n".join(findings) or out
     for src in cb.sources():
         # "x.c: BM_REAL_FLOAT..." (cppcheck 2.10) or "x.c: BM_REAL_FLOAT=BM_REAL_FLOAT..." (2.22)
         assert re.search(rf"{re.escape(src.name)}: BM_REAL_FLOAT(=\S*)?\.\.\.", out), \
@@ -165,16 +161,3 @@ def test_one_simulated_spacecraft_for_the_example_and_the_tests():
         text = user.read_text()
         assert '#include "spacecraft_sim.h"' in text and "sim_hold(" in text, user.name
         assert "bm_dynamics(" not in text and "rk4(" not in text, user.name
-
-
-@pytest.mark.slow
-def test_example_flight_loop(tmp_path):
-    """``make c-example``: builds examples/ with the strict flags against
-    generated/c (both precisions) and runs the paper's design."""
-    if shutil.which("make") is None:
-        pytest.skip("make not installed")
-    res = subprocess.run(["make", "-s", "-C", str(cb.ROOT), "c-example",
-                          f"EXAMPLE_BUILD={tmp_path}"], capture_output=True, text=True)
-    assert res.returncode == 0, res.stdout + res.stderr
-    assert "nutation damped" in res.stdout, res.stdout
-    assert not list((cb.ROOT / "generated" / "c").glob("*.o"))

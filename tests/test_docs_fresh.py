@@ -70,6 +70,21 @@ def test_transcripts_are_fresh(name, fresh_slow):
     _assert_fresh(name, fresh_slow)
 
 
+@pytest.mark.slow
+def test_make_c_example_builds_and_flies(fresh_slow):
+    """``make c-example`` (run by docs/c.md): builds examples/ with the
+    strict flags against generated/c in both precisions (a failed build or
+    run fails the transcript) and flies the paper's designs, the nutation
+    damped in each; no object file is left in generated/c."""
+    text = (fresh_slow / "c.md").read_text()
+    run = text[text.index("$ make c-example"):]
+    run = run[:run.index("```")]
+    double, single = run.split("example (single precision)")
+    assert "example (double precision)" in double, run
+    assert "nutation damped" in double and "nutation damped" in single, run
+    assert not list((ROOT / "generated" / "c").glob("*.o"))
+
+
 def test_every_document_is_committed_and_every_committed_one_is_written():
     committed = {p.stem for p in DOCS.glob("*.md")}
     assert committed == set(make_docs.DOCUMENTS) | set(make_docs.WRITTEN_ELSEWHERE)

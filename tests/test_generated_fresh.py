@@ -12,7 +12,6 @@ import pytest
 
 from derive.__main__ import main
 from derive.emit import build
-from derive.model import pipeline
 
 from support.cbuild import ROOT
 
@@ -46,12 +45,21 @@ def assert_fresh(committed, fresh):
 
 
 @pytest.fixture(scope="module")
-def fresh(tmp_path_factory, derivation):
-    """A fresh emission of the session's derivation (seconds: the tests that
-    need it are slow)."""
-    out = tmp_path_factory.mktemp("generated")
-    build.build(out, quiet=True, derivation=derivation)
-    return out
+def fresh(fresh_generated):
+    """The session's fresh emission of ``generated/`` (conftest)."""
+    return fresh_generated
+
+
+@pytest.fixture
+def emits_committed(monkeypatch):
+    """``build.build`` as ``derive --check`` calls it, writing a copy of the
+    committed ``generated/`` instead of emitting: what ``check`` does with
+    an emission is under test here; that the emission is the committed
+    folder, byte for byte, is :func:`test_byte_for_byte`."""
+    def build_copy(out_dir, **_):
+        shutil.copytree(GEN, out_dir, dirs_exist_ok=True,
+                        ignore=shutil.ignore_patterns("figures", "__pycache__"))
+    monkeypatch.setattr(build, "build", build_copy)
 
 
 @pytest.mark.slow
@@ -115,13 +123,12 @@ def test_stale_files_are_summarised_with_a_diff(tmp_path):
     assert build.stale_files(GEN, GEN) == [] and "up to date" in build.format_stale([], GEN)
 
 
-@pytest.mark.slow
-def test_derive_check_reports_stale_files_and_writes_nothing(fresh, tmp_path, derivation):
+def test_derive_check_reports_stale_files_and_writes_nothing(tmp_path, emits_committed):
     import io
-    copy, want = _stale_copy(fresh, tmp_path)
+    copy, want = _stale_copy(GEN, tmp_path)
     before = _snapshot(copy)
     out = io.StringIO()
-    assert build.check(copy, stream=out, derivation=derivation) == 1
+    assert build.check(copy, stream=out) == 1
     text = out.getvalue()
     assert "stale (3 files)" in text
     for name, status in want.items():
@@ -130,21 +137,19 @@ def test_derive_check_reports_stale_files_and_writes_nothing(fresh, tmp_path, de
     assert _snapshot(copy) == before                      # nothing written
     # fresh: exit status 0, nothing to report but that
     clean = tmp_path / "clean"
-    shutil.copytree(fresh, clean)
+    shutil.copytree(GEN, clean, ignore=shutil.ignore_patterns("figures", "__pycache__"))
     out = io.StringIO()
-    assert build.check(clean, stream=out, derivation=derivation) == 0
+    assert build.check(clean, stream=out) == 0
     assert "up to date" in out.getvalue() and "stale" not in out.getvalue()
 
 
-@pytest.mark.slow
-def test_derive_check_command(fresh, tmp_path, derivation, monkeypatch, capsys):
+def test_derive_check_command(tmp_path, emits_committed, capsys):
     """``python -m derive derive --check [--out DIR]``: exit status 1 with
     the stale files named when stale, 0 when fresh; the folder untouched."""
-    monkeypatch.setattr(pipeline, "run", lambda *a, **k: derivation)
-    copy, want = _stale_copy(fresh, tmp_path)
+    copy, want = _stale_copy(GEN, tmp_path)
     before = _snapshot(copy)
     assert main(["derive", "--check", "--out", str(copy)]) == 1
     out = capsys.readouterr().out
     assert all(name in out for name in want) and _snapshot(copy) == before
-    assert main(["derive", "--check", "--out", str(fresh)]) == 0
+    assert main(["derive", "--check", "--out", str(GEN)]) == 0
     assert "up to date" in capsys.readouterr().out

@@ -12,7 +12,6 @@
 """
 import collections
 import re
-import subprocess
 
 import pytest
 
@@ -22,23 +21,17 @@ from support import cbuild as cb
 pytestmark = pytest.mark.skipif(cb.CC is None, reason="no C compiler (gcc/cc) on PATH")
 
 
-def _addon_counts():
-    """``{rule id: findings}`` of cppcheck's MISRA addon on the library."""
-    res = subprocess.run(
-        [cb.cppcheck(), "--addon=misra", "--enable=style", "--std=c99", "--language=c", "-q",
-         "--suppress=missingIncludeSystem", "--template=FINDING {file}:{line}: [{id}]",
-         f"-I{cb.GEN_C}", *[str(p) for p in cb.sources()]],
-        capture_output=True, text=True)
-    out = res.stdout + res.stderr
-    assert res.returncode == 0, out
-    ids = re.findall(r"^FINDING \S+ \[(\S+)\]$", out, re.M)
-    assert not [i for i in ids if not i.startswith("misra-")], out
+def _addon_counts(status, out):
+    """``{rule id: findings}`` of cppcheck's MISRA addon on the library (the
+    session's one cppcheck run, ``cppcheck_findings``)."""
+    assert status == 0, out
+    ids = re.findall(r"^FINDING .*\[(misra-[\w.-]+)\]$", out, re.M)
     return collections.Counter(ids)
 
 
 @pytest.mark.slow
-def test_addon_findings_equal_the_record():
-    found = _addon_counts()
+def test_addon_findings_equal_the_record(cppcheck_findings):
+    found = _addon_counts(*cppcheck_findings)
     recorded = misra.addon_counts()
     diff = {rule: (found.get(rule, 0), recorded.get(rule, 0))
             for rule in set(found) | set(recorded) if found.get(rule, 0) != recorded.get(rule, 0)}
@@ -66,7 +59,11 @@ def test_readme_shows_the_record():
 @pytest.mark.slow
 @pytest.mark.parametrize("precision", sorted(cb.PRECISIONS))
 def test_unity_build(tmp_path, precision):
-    """Every source #included into one file compiles with the strict flags."""
+    """Every source #included into one file passes the compiler's checks
+    with the strict flags: no name is defined twice. Syntax and semantics
+    only (``-fsyntax-only``): the warnings that need the optimiser are the
+    per-file builds' (tests/test_c_hygiene.py)."""
     unity = tmp_path / "unity.c"
     unity.write_text("".join(f'#include "{p.name}"\n' for p in cb.sources()))
-    cb.run(cb.compile_command(tmp_path / "unity.o", precision, [unity], link=False))
+    cb.run(cb.compile_command(tmp_path / "unity.o", precision, [unity], link=False,
+                              extra=("-fsyntax-only",)))
