@@ -111,18 +111,20 @@ def cppcheck_findings():
     """One cppcheck run over every source of ``generated/c``: the checks
     warning, style, performance and portability and the MISRA C:2012 addon
     in one pass (the addon reads the same analysis; its rules 2.5 and 8.7
-    need every file in one run). Every preprocessor configuration of each
-    file is checked (double, float with BM_REAL_FLOAT). Returns ``(exit
+    need every file in one run). The two precisions of each file are
+    checked, double and float (BM_REAL_FLOAT): ``--max-configs=2`` leaves
+    out the configurations with BM_TRIG_LIBM, which only map BM_SIN and
+    BM_COS to libm (gcc -Werror builds that variant: test_build_options)
+    and which would double the addon's time. Returns ``(exit
     status, output)``: the status is 0 when cppcheck ran to its end
     (findings do not change it); each finding is a line ``FINDING
     file:line: severity: message [id]``."""
-    import os
     import subprocess
     from support import cbuild as cb
     if cb.CC is None:
         pytest.skip("no C compiler (gcc/cc) on PATH")
     res = subprocess.run(
-        [cb.cppcheck(), f"-j{os.cpu_count() or 1}", "--addon=misra",
+        [cb.cppcheck(), f"-j{cb.parallel_jobs()}", "--max-configs=2", "--addon=misra",
          "--enable=warning,style,performance,portability", "--std=c99", "--language=c",
          "--inline-suppr", "--suppress=missingIncludeSystem",
          "--template=FINDING {file}:{line}: {severity}: {message} [{id}]", f"-I{cb.GEN_C}",

@@ -133,8 +133,10 @@ def test_cppcheck_clean(cppcheck_findings):
                 if ln.startswith("FINDING") and not re.search(r"\[misra-[\w.-]+\]$", ln)]
     assert status == 0 and not findings, "\n".join(findings) or out
     for src in cb.sources():
+        assert re.search(rf"^Checking \S*{re.escape(src.name)} \.\.\.$", out, re.M), \
+            f"double configuration of {src.name} unchecked"
         # "x.c: BM_REAL_FLOAT..." (cppcheck 2.10) or "x.c: BM_REAL_FLOAT=BM_REAL_FLOAT..." (2.22)
-        assert re.search(rf"{re.escape(src.name)}: BM_REAL_FLOAT(=\S*)?\.\.\.", out), \
+        assert re.search(rf"{re.escape(src.name)}: BM_REAL_FLOAT(=BM_REAL_FLOAT)?\.\.\.", out), \
             f"float configuration of {src.name} unchecked"
 
 

@@ -66,17 +66,24 @@ def run(cmd, **kw):
     return res
 
 
+def parallel_jobs():
+    """How many compiles one test process runs at a time: the cores, shared
+    between the workers of a parallel test run (``PYTEST_XDIST_WORKER_COUNT``)."""
+    workers = int(os.environ.get("PYTEST_XDIST_WORKER_COUNT", "1") or 1)
+    return max(1, (os.cpu_count() or 1) // max(1, workers))
+
+
 def run_all(cmds):
-    """Run independent commands at the same time (the builds of the test
-    session: the machine has more than one core); raise on the first failure."""
-    procs = [(cmd, subprocess.Popen([str(c) for c in cmd], stdout=subprocess.PIPE,
-                                    stderr=subprocess.PIPE, text=True)) for cmd in cmds]
-    failed = []
-    for cmd, p in procs:
-        out, err = p.communicate()
-        if p.returncode != 0:
-            failed.append(f"command failed ({p.returncode}): {' '.join(map(str, cmd))}\n"
-                          f"{out}\n{err}")
+    """Run independent commands, :func:`parallel_jobs` at a time; raise
+    naming every failed one."""
+    from concurrent.futures import ThreadPoolExecutor
+
+    def one(cmd):
+        return cmd, subprocess.run([str(c) for c in cmd], capture_output=True, text=True)
+    with ThreadPoolExecutor(max_workers=parallel_jobs()) as pool:
+        results = list(pool.map(one, cmds))
+    failed = [f"command failed ({r.returncode}): {' '.join(map(str, cmd))}\n"
+              f"{r.stdout}\n{r.stderr}" for cmd, r in results if r.returncode != 0]
     if failed:
         raise AssertionError("\n".join(failed))
 
@@ -139,7 +146,17 @@ def build_shared_all(out_dir, cache=SHARED_CACHE):
     """Both precisions at once: ``{precision: path}``. A build whose
     :func:`build_key` is in ``cache`` is not repeated (the same compiler,
     flags and sources give the same object); a new one is built in
-    ``out_dir`` and then stored there."""
+    ``out_dir`` and then stored there. One process builds at a time (a
+    lock file in ``cache``): the workers of a parallel test run wait for
+    the first one's build instead of repeating it."""
+    import fcntl
+    Path(cache).mkdir(parents=True, exist_ok=True)
+    with open(Path(cache) / ".lock", "w") as lock:
+        fcntl.flock(lock, fcntl.LOCK_EX)
+        return _build_shared_all(out_dir, cache)
+
+
+def _build_shared_all(out_dir, cache):
     built = {p: shared_command(out_dir, p) for p in PRECISIONS}
     cached = {p: Path(cache) / build_key(cmd, out) / out.name for p, (cmd, out) in built.items()}
     todo = [p for p in PRECISIONS if not cached[p].is_file()]
