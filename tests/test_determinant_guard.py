@@ -35,6 +35,10 @@ C = {n: constant(n).value for n in ("BM_I_MIN", "BM_I_MAX", "BM_H_MAX", "BM_ETA_
                                     "BM_OMEGA0_MIN", "BM_OMEGA0_MAX")}
 M, HI = C["BM_I_MIN"], C["BM_I_MAX"]
 DET_BOUNDS = ("BM_DET_MIN", "BM_DET_FULL_MIN")
+#: The functions that divide by an inertia determinant (what the edited
+#: libraries below are built of).
+GUARDED = ("bm_dynamics", "bm_dynamics_full", "bm_linear_model", "bm_linear_model_full",
+           "bm_linear_model_tilt", "bm_linear_model_tilt_full")
 
 
 # ------------------------------------------------------------ structure
@@ -116,8 +120,7 @@ def test_every_division_is_by_a_value_guarded_before_it():
             assert _guarded_before(body, pos, d), f"{fn}: no guard on {d} before its division"
             seen.add((fn, d))
     fns = {f for f, _ in seen}
-    for fn in ("bm_dynamics", "bm_dynamics_full", "bm_linear_model", "bm_linear_model_full",
-               "bm_linear_model_tilt", "bm_linear_model_tilt_full"):
+    for fn in GUARDED:
         assert fn in fns
     text = {p.stem: _body(p.read_text(), p.stem) for p in _model_sources()}
     for fn, bound in (("bm_dynamics", "BM_DET_MIN"), ("bm_dynamics_full", "BM_DET_FULL_MIN"),
@@ -224,7 +227,7 @@ def unguarded(tmp_path_factory):
     if cb.CC is None:
         pytest.skip("no C compiler (gcc/cc) on PATH")
     paths = cb.build_shared_edited(tmp_path_factory.mktemp("unguarded"),
-                                   {n: "BM_R(-1.0e30)" for n in DET_BOUNDS})
+                                   {n: "BM_R(-1.0e30)" for n in DET_BOUNDS}, functions=GUARDED)
     return {p: CLib(path, p) for p, path in paths.items()}
 
 
@@ -276,7 +279,7 @@ def test_a_determinant_below_the_bound_is_rejected(clib, tmp_path):
     determinant, that body returns BM_ERR_RANGE (the smallest-moment
     rule's code) where the library as generated accepts it."""
     raised = CLib(cb.build_shared_edited(tmp_path, {"BM_DET_MIN": "BM_R(1.0e30)"},
-                                         ("double",))["double"], "double")
+                                         ("double",), functions=GUARDED)["double"], "double")
     p = [17581.0, 16533.0, 3529.0, 482.0, 7.2722e-5]
     x = [0.0, 0.1, 0.0, 0.0, 0.0, p[4], 475.0, 0.0]
     for lib, code in ((clib, cb.BM_OK), (raised, cb.BM_ERR_RANGE)):

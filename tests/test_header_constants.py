@@ -18,9 +18,12 @@ P_PAPER = [17581.0, 16533.0, 3529.0, 482.0, 7.2722e-5]
 
 
 def _library(tmp_path, edits):
-    """The whole library (double) built from a copy of generated/c whose
-    header has ``edits`` (``{constant name: new C value}``) applied."""
-    return CLib(cb.build_shared_edited(tmp_path, edits, ("double",))["double"], "double")
+    """The model's dynamics and the controller (double) built from a copy of
+    generated/c whose header has ``edits`` (``{constant name: new C value}``)
+    applied."""
+    return CLib(cb.build_shared_edited(tmp_path, edits, ("double",),
+                                       functions=("bm_dynamics", "bm_controller"))["double"],
+                "double")
 
 
 def _roll_state(phi):

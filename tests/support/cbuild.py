@@ -184,10 +184,12 @@ def _prune(cache, keep):
         shutil.rmtree(d, ignore_errors=True)
 
 
-def build_shared_edited(out_dir, edits, precisions=tuple(PRECISIONS)):
-    """The whole library built from a copy of ``generated/c`` whose header
-    has ``edits`` (``{constant name: new C value}``) applied to its
-    ``#define`` lines (each must occur once): ``{precision: path}``."""
+def build_shared_edited(out_dir, edits, precisions=tuple(PRECISIONS), functions=None):
+    """The library built from a copy of ``generated/c`` whose header has
+    ``edits`` (``{constant name: new C value}``) applied to its ``#define``
+    lines (each must occur once): ``{precision: path}``. ``functions``
+    (names such as ``"bm_dynamics"``) builds only their sources, so that a
+    test pays for the functions it calls (default: every source)."""
     src = Path(out_dir) / "c"
     shutil.copytree(GEN_C, src)
     header = src / "bias_momentum.h"
@@ -199,8 +201,9 @@ def build_shared_edited(out_dir, edits, precisions=tuple(PRECISIONS)):
     built = {}
     for p in precisions:
         out = Path(out_dir) / f"libbm_edited_{p}.so"
-        built[p] = (compile_command(out, p, sorted(src.glob("*.c")),
-                                    extra=("-fPIC", "-shared")), out)
+        srcs = (sorted(src.glob("*.c")) if functions is None
+                else [src / f"{f}.c" for f in functions])
+        built[p] = (compile_command(out, p, srcs, extra=("-fPIC", "-shared")), out)
     run_all([cmd for cmd, _ in built.values()])
     return {p: out for p, (_, out) in built.items()}
 

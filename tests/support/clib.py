@@ -64,7 +64,10 @@ class CLib:
     def _model_types(self):
         kinds = {"P": ctypes.POINTER(self.real), "R": self.real}
         for name, sig in self.MODEL_SIGNATURES.items():
-            f = getattr(self.lib, name)
+            try:
+                f = getattr(self.lib, name)
+            except AttributeError:      # a library of some sources (build_shared_edited)
+                continue
             f.argtypes = [kinds[c] for c in sig]
             f.restype = ctypes.c_int
 
@@ -182,6 +185,8 @@ class CLib:
         self.Params, self.State = Params, State
         P, S = ctypes.POINTER(Params), ctypes.POINTER(State)
         L = self.lib
+        if not hasattr(L, "bm_ctrl_init"):
+            return                      # a library without the controller's source
         L.bm_ctrl_validate.argtypes = [P]
         L.bm_ctrl_init.argtypes = [P, S]
         L.bm_ctrl_reset.argtypes = [S]
