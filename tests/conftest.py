@@ -41,11 +41,35 @@ def pytest_collection_modifyitems(config, items):
         item.add_marker(pytest.mark.xdist_group(group[item.module.__name__]))
 
 
+def once_per_run(tmp_path_factory, name, make):
+    """``make()``, computed once for the whole test run: serially, here; on
+    the workers of a parallel run (pytest-xdist), by the first worker that
+    asks, the others loading its pickle from the run's shared temporary
+    folder (a lock file orders them)."""
+    import fcntl
+    import os
+    import pickle
+    if not os.environ.get("PYTEST_XDIST_WORKER"):
+        return make()
+    root = tmp_path_factory.getbasetemp().parent
+    path = root / f"{name}.pickle"
+    with open(root / f"{name}.lock", "w") as lock:
+        fcntl.flock(lock, fcntl.LOCK_EX)
+        if path.is_file():
+            return pickle.loads(path.read_bytes())
+        value = make()
+        tmp = path.with_suffix(f".tmp{os.getpid()}")
+        tmp.write_bytes(pickle.dumps(value))
+        os.replace(tmp, path)
+        return value
+
+
 @pytest.fixture(scope="session")
-def derivation():
-    """The symbolic derivation, run once per test session."""
+def derivation(tmp_path_factory):
+    """The symbolic derivation, run once per test run (:func:`once_per_run`:
+    the workers of a parallel run share it)."""
     from derive.model import pipeline
-    return pipeline.run()
+    return once_per_run(tmp_path_factory, "derivation", pipeline.run)
 
 
 @pytest.fixture(scope="session")
