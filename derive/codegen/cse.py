@@ -23,9 +23,11 @@ class Block:
 
     def op_count(self):
         """Arithmetic operations and calls after CSE (SymPy's count_ops),
-        guards included."""
-        exprs = [e for _, e in self.temps] + list(self.outputs) + list(self.conditions)
-        return int(sum(sp.count_ops(e) for e in exprs))
+        guards included; counted once per block (both backends report it)."""
+        if "_ops" not in self.__dict__:
+            exprs = [e for _, e in self.temps] + list(self.outputs) + list(self.conditions)
+            object.__setattr__(self, "_ops", int(sum(sp.count_ops(e) for e in exprs)))
+        return self.__dict__["_ops"]
 
 
 def cse_block(exprs, conditions=(), prefix="t"):

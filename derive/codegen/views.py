@@ -7,6 +7,7 @@ flight law ((25)-(27), (32), (37)-(38)) share these records and the printing
 helper.
 """
 from dataclasses import dataclass
+from functools import lru_cache
 
 import sympy as sp
 
@@ -29,12 +30,33 @@ class Load:
     index: int = -1
 
 
+@lru_cache(maxsize=4096)
+def ordered_terms(expr):
+    """``expr.as_ordered_terms()``, once per sum: the C and the CasADi
+    printers print the same CSE block, so they order the same sums."""
+    return tuple(expr.as_ordered_terms())
+
+
 class NamedPrinting:
-    """Mixin of the backends' printers: print with symbols renamed."""
+    """Mixin of the backends' printers: print with symbols renamed, each
+    ``(expression, names)`` once per printer (a view prints some
+    temporaries in more than one place)."""
 
     def expr(self, e, names=None):
         """Print ``e`` with its symbols renamed by ``names`` (``{symbol: Symbol}``)."""
-        return self.doprint(sp.sympify(e).xreplace(names or {}))
+        e = sp.sympify(e)
+        key = (e, tuple(names.items()) if names else (), getattr(self, "_quiet", False))
+        memo = self.__dict__.setdefault("_printed", {})
+        if key not in memo:
+            memo[key] = self.doprint(e.xreplace(names or {}))
+        return memo[key]
+
+    def _as_ordered_terms(self, expr, order=None):
+        """The terms of a sum in the printer's order (:func:`ordered_terms`
+        for SymPy's default order)."""
+        if (order or self.order) is None:
+            return list(ordered_terms(expr))
+        return super()._as_ordered_terms(expr, order=order)
 
 
 def stateful_names(spec, init_block):
