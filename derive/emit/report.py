@@ -7,7 +7,8 @@ from typing import NamedTuple
 
 import sympy as sp
 
-from derive.model import assumptions, closed_loop, linearize, numeric, paper, transfer
+from derive.model import (assumptions, closed_loop, linearize, numeric, paper, polynomials,
+                          transfer)
 from derive.emit import controller, report_disturbance, report_tilt
 from derive.model.symbols import Q, QD, QDD, Ix, Iy, Ixz, eta, h, k, kd, knut, kp, s
 
@@ -29,11 +30,32 @@ def _tex(e):
     return sp.latex(e.xreplace(_DISPLAY) if hasattr(e, "xreplace") else e)
 
 
+def _is_zero(diff):
+    """``expand(diff) == 0`` (each entry of a matrix): decided in a sparse
+    polynomial ring where ``diff`` is a polynomial, by ``expand`` otherwise."""
+    if isinstance(diff, sp.MatrixBase):
+        return all(_is_zero(e) for e in diff)
+    same = polynomials.is_identity(diff, 0)
+    return sp.expand(diff) == 0 if same is None else same
+
+
 def _status(diff, what="the printed form"):
-    diff = sp.expand(diff)
-    if diff == 0 or (hasattr(diff, "is_zero_matrix") and diff.is_zero_matrix):
-        return f"matches {what}"
-    return None
+    """``matches {what}`` when ``diff`` expands to 0, else None."""
+    return f"matches {what}" if _is_zero(diff) else None
+
+
+def _status_same(a, b, what, at=None, b_at=None):
+    """:func:`_status` of ``a.subs(at) - b.subs(b_at)``, by substitution in
+    the sparse ring (``a``, ``b``: the derived and the printed polynomials)."""
+    same = polynomials.is_identity(a, b, at, b_at)
+    if same is None:
+        same = sp.expand(sp.sympify(a).subs(at or {}) - sp.sympify(b).subs(b_at or {})) == 0
+    return f"matches {what}" if same else None
+
+
+def _physical():
+    """The definitions of p1..p4 at ``eta = 0`` (:func:`derive.model.transfer.to_physical`)."""
+    return {p_: v.subs(eta, 0) for p_, v in linearize.p_definitions().items()}
 
 
 class EqRow(NamedTuple):
@@ -141,10 +163,10 @@ def _rows_pd(d):
                   r"1 + \frac{\Delta}{\Gamma}(K_P + K_D s)\left(1 + k\frac{B}{\Delta}\right) = 0"],
                  "from (21), (20)"))
     p31, _ = _printed_closed_loops()
-    st31 = _status(d.cl_pd - transfer.to_physical(p31)) or "DIFFERS"
+    st31 = _status_same(d.cl_pd, p31, "the printed form", b_at=_physical()) or "DIFFERS"
     rows.append(("(31)", "Closed loop, PD plus roll",
                  [r"\Gamma(s) + (K_P + K_D s)(\Delta(s) + k B(s)) = 0",
-                  rf"\text{{degree {sp.degree(d.cl_pd, s)} in }} s"], st31))
+                  rf"\text{{degree {polynomials.degree(d.cl_pd)} in }} s"], st31))
     rows.append(("(32)-(34)", "Pointing references",
                  [r"e = \theta - \theta_{ref} + k\phi,\quad e = [\theta - k\phi_{ref}] + k\phi"],
                  "a roll reference acts as a pitch reference scaled by k"))
@@ -163,7 +185,7 @@ def _rows_network(d):
     """(37)-(41): the nutation network and (41)."""
     rows = []
     _, p41 = _printed_closed_loops()
-    st41 = _status(d.cl_nut - transfer.to_physical(p41)) or "DIFFERS"
+    st41 = _status_same(d.cl_nut, p41, "the printed form", b_at=_physical()) or "DIFFERS"
     num, den = closed_loop.nutation_network()
     rows.append(("(37)-(38)", "Nutation control network",
                  [r"G_{nut}(s) = " + _tex(num / den),
@@ -173,19 +195,19 @@ def _rows_network(d):
                  "from (21), (20)"))
     rows.append(("(41)", "Closed loop with the network",
                  [r"(\Gamma + (K_P + K_D s)\Delta)(1 + \tau_1 s)(1 + \tau_2 s) + K_{nut} s B = 0",
-                  rf"\text{{degree {sp.degree(d.cl_nut, s)} in }} s"], st41))
+                  rf"\text{{degree {polynomials.degree(d.cl_nut)} in }} s"], st41))
     return rows
 
 
 def _rows_any_eta(d):
     """The closed loops for any pivot angle and the combined law."""
     rows = []
-    red31 = _status(d.cl_pd_eta.subs(eta, 0) - d.cl_pd, "(31)")
-    red41 = _status(d.cl_nut_eta.subs(eta, 0) - d.cl_nut, "(41)")
+    red31 = _status_same(d.cl_pd_eta, d.cl_pd, "(31)", {eta: 0})
+    red41 = _status_same(d.cl_nut_eta, d.cl_nut, "(41)", {eta: 0})
     _, den = closed_loop.nutation_network()
-    comb31 = _status(sp.expand(d.cl_comb_eta.subs({eta: 0, knut: 0}) - den * d.cl_pd),
-                     "(1 + tau1 s)(1 + tau2 s) x (31)")
-    comb41 = _status(sp.expand(d.cl_comb_eta.subs({eta: 0, k: 0}) - d.cl_nut), "(41)")
+    comb31 = _status_same(d.cl_comb_eta, den * d.cl_pd, "(1 + tau1 s)(1 + tau2 s) x (31)",
+                          {eta: 0, knut: 0})
+    comb41 = _status_same(d.cl_comb_eta, d.cl_nut, "(41)", {eta: 0, k: 0})
     rows.append(("any eta", "Closed loops for any pivot angle",
                  [r"\det\left(P_\eta(s) + g_\eta\,(K_P + K_D s)[0,\ k,\ 1]\right)",
                   r"(1+\tau_1 s)(1+\tau_2 s)\det\left(P_\eta(s) + g_\eta\,[0,\ G_{nut},\ K_P + K_D s]\right)",
@@ -197,7 +219,7 @@ def _rows_any_eta(d):
                  [r"\dot H_w = (K_P + K_D s)(\Theta + k\Phi) + G_{nut}(s)\Phi",
                   r"(1+\tau_1 s)(1+\tau_2 s)\det\left(P_\eta(s) + g_\eta\,[0,\ k(K_P + K_D s) "
                   r"+ G_{nut},\ K_P + K_D s]\right)",
-                  rf"\text{{degree {sp.degree(d.cl_comb_eta, s)} in }} s"],
+                  rf"\text{{degree {polynomials.degree(d.cl_comb_eta)} in }} s"],
                  f"at eta = 0, K_nut = 0: {comb31 or 'DIFFERS from (1 + tau1 s)(1 + tau2 s) x (31)'}; "
                  f"at eta = 0, k = 0: {comb41 or 'DIFFERS from (41)'}; emitted as "
                  "charpoly_combined"))
@@ -388,8 +410,10 @@ GENERAL_PRODUCT_FRACTION = sp.Rational(1, 100)
 
 
 def _zero_after(diff):
-    """True when every entry of ``diff`` (rational functions) is exactly 0."""
-    return all(sp.expand(sp.numer(sp.together(e))) == 0 for e in sp.Matrix(diff))
+    """True when every entry of ``diff`` (rational functions) is exactly 0:
+    in the sparse ring for a polynomial entry, else by its numerator."""
+    return all(polynomials.is_identity(e, 0) or (
+        sp.expand(sp.numer(sp.together(e))) == 0) for e in sp.Matrix(diff))
 
 
 def _reductions(d):
@@ -412,9 +436,9 @@ def _reductions(d):
     for name, a, b in zip(("A", "B", "c"), d.state_space_full, d.state_space):
         rows.append((f"linear_model_full, {name}", f"linear_model, {name}",
                      ok(_zero_after(pc(a) - b))))
-    comb = sum(pc(c) * s**(8 - i) for i, c in enumerate(d.cl_comb_full))
+    comb = sum(c * s**(8 - i) for i, c in enumerate(d.cl_comb_full))
     rows.append(("charpoly_combined_full", "charpoly_combined (and through it (31), (41))",
-                 ok(sp.expand(comb - d.cl_comb_eta) == 0)))
+                 ok(polynomials.is_identity(comb, d.cl_comb_eta, PAPER_CASE))))
     return rows
 
 

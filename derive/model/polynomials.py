@@ -89,3 +89,102 @@ def coefficients(expr, degree, var=s):
     if len(c) > degree + 1:
         raise ValueError(f"polynomial has degree {len(c) - 1} > {degree}")
     return [sp.Integer(0)] * (degree + 1 - len(c)) + c
+
+
+# --------------------------------------------------------------------------
+# Exact identities in a sparse polynomial ring (sin/cos of an argument as
+# generators): the report's checks of (4)-(41) without expanding Expr trees
+# --------------------------------------------------------------------------
+
+class NotPolynomial(ValueError):
+    """An expression is not a polynomial in its symbols and sin/cos atoms."""
+
+
+def _ring_atoms(exprs):
+    out = set()
+    for e in exprs:
+        out |= sp.sympify(e).atoms(sp.Symbol, sp.sin, sp.cos)
+    return out
+
+
+def _to_ring(expr, env, ring):
+    """``expr`` as an element of ``ring``, each atom mapped by ``env``
+    (``{atom: element}``); the terms of a sum are accumulated in place."""
+    got = env.get(expr)
+    if got is not None:
+        return got
+    if expr.is_Add:
+        acc = {}
+        for t in expr.args:
+            for m, c in _to_ring(t, env, ring).items():
+                acc[m] = acc.get(m, 0) + c
+        return ring.from_dict({m: c for m, c in acc.items() if c})
+    if expr.is_Mul:
+        out = ring.one
+        for f in expr.args:
+            out = out * _to_ring(f, env, ring)
+        return out
+    if expr.is_Pow and expr.exp.is_Integer and expr.exp >= 0:
+        return _to_ring(expr.base, env, ring) ** int(expr.exp)
+    if expr.is_Rational:
+        return ring.ground_new(ring.domain.convert(expr))
+    raise NotPolynomial(f"not a polynomial: {expr}")
+
+
+def _images(exprs, values):
+    """``{atom: its value}`` of the symbols and sin/cos atoms of ``exprs``
+    under the substitution ``values``."""
+    out = {}
+    for a in _ring_atoms(exprs):
+        if a.is_Symbol:
+            out[a] = values.get(a, a)
+        else:
+            out[a] = a.xreplace(values) if a.free_symbols & values.keys() else a
+    return out
+
+
+def ring_elements(pairs):
+    """Each ``(expr, values)`` of ``pairs`` as an element of one sparse
+    polynomial ring over QQ, ``values`` (``{symbol: expr}``, or None)
+    substituted (sin/cos evaluated at the substituted argument): the
+    polynomial ``expand(expr.subs(values))`` is. Raises
+    :class:`NotPolynomial` for an expression that is not a polynomial in its
+    symbols and sin/cos atoms (a division, a root)."""
+    from sympy.polys.rings import PolyRing
+    prepared = []
+    for expr, values in pairs:
+        values = {sp.sympify(k): sp.sympify(v) for k, v in (values or {}).items()}
+        expr = sp.sympify(expr)
+        prepared.append((expr, _images([expr], values)))
+    gens = sorted(set().union(*(_ring_atoms(im.values()) for _, im in prepared))
+                  | {sp.Dummy("one")}, key=sp.default_sort_key)
+    ring = PolyRing(gens, sp.QQ)
+    base = dict(zip(gens, ring.gens))
+    out = []
+    for expr, images in prepared:
+        env = {a: _to_ring(img, base, ring) for a, img in images.items()}
+        out.append(_to_ring(expr, env, ring))
+    return out
+
+
+def is_identity(a, b, values_a=None, values_b=None):
+    """True when ``a`` with ``values_a`` substituted equals ``b`` with
+    ``values_b`` substituted as polynomials (``expand(a.subs(values_a) -
+    b.subs(values_b)) == 0``), False when not; None when either is not a
+    polynomial (the caller decides by ``expand``)."""
+    try:
+        ra, rb = ring_elements([(a, values_a), (b, values_b)])
+    except NotPolynomial:
+        return None
+    return ra == rb
+
+
+def degree(expr, var=s):
+    """Degree of the polynomial ``expr`` in ``var``, ``sp.degree``'s: read
+    off the terms of an expanded ``expr`` (:func:`_split_term`), else by ``Poly``."""
+    expr = sp.sympify(expr)
+    if expr != 0:
+        splits = [_split_term(t, var) for t in sp.Add.make_args(expr)]
+        if all(x is not None for x in splits):
+            return max(n for n, _ in splits)
+    return sp.degree(expr, var)
