@@ -12,7 +12,7 @@ import numpy as np
 import sympy as sp
 
 from derive.model.polynomials import coefficients  # noqa: F401  (re-exported)
-from derive.model import laws
+from derive.model import laws, polynomials
 from derive.model.symbols import k, s
 
 
@@ -50,7 +50,7 @@ def _closed_loop_det(P, g, name):
     row, den = laws.feedback_row(name)
     detP = P.det(method="berkowitz")
     adj_g = P.adjugate(method="berkowitz") * g
-    return sp.expand(den * detP + (row * adj_g)[0, 0])
+    return polynomials.expand(den * detP + (row * adj_g)[0, 0])
 
 
 def charpoly_pd_general(P, g):

@@ -29,7 +29,7 @@ from typing import Tuple
 
 import sympy as sp
 
-from derive.model import laws
+from derive.model import laws, polynomials
 from derive.model.symbols import PAPER_CASE, U, Tx, Ty, Tz, s
 # polynomial arithmetic on ascending coefficient lists, shared with the
 # combined law's characteristic polynomial
@@ -101,7 +101,7 @@ class DisturbancePolynomials:
     def special_case(self, values):
         """The same with ``values`` substituted and every coefficient
         expanded (:data:`~derive.model.symbols.PAPER_CASE`: the paper's model)."""
-        sub = lambda c: sp.expand(c.xreplace(values))
+        sub = lambda c: polynomials.expand(c, values)
         return DisturbancePolynomials(
             self.law, tuple(sub(c) for c in self.den),
             tuple(tuple(tuple(sub(c) for c in e) for e in row) for row in self.num))
@@ -113,7 +113,7 @@ class DisturbancePolynomials:
     def expanded_den(self):
         """The same with the denominator's coefficients expanded (the
         numerators as they are: unexpanded, they are cheaper to emit)."""
-        return DisturbancePolynomials(self.law, tuple(sp.expand(c) for c in self.den),
+        return DisturbancePolynomials(self.law, tuple(polynomials.expand(c) for c in self.den),
                                       self.num)
 
     def descending(self, n=N_COEFFS):

@@ -13,7 +13,7 @@ from typing import Dict
 import sympy as sp
 
 from derive.model import (closed_loop, disturbance, euler, kinematics, laws, linearize,
-                          rigid_body as model, tilt, transfer)
+                          polynomials, rigid_body as model, tilt, transfer)
 from derive.model.symbols import PAPER_CASE, Q, QD
 
 
@@ -136,7 +136,7 @@ def _tilt_stage(d):
     d.state_space_tilt = tilt.tilt_state_space(d.state_space)   # of PAPER_CASE's (8)-(10)
     e, g_e = tilt.tilt_terms(d.lin_full)
     d.cl_tilt_full = tilt.charpoly_tilt_coefficients(d.P_full, d.g_full, e, g_e)
-    d.cl_tilt = [sp.expand(paper_case(c)) for c in d.cl_tilt_full]
+    d.cl_tilt = [polynomials.expand(c, PAPER_CASE) for c in d.cl_tilt_full]
 
 
 def run(stages=None):

@@ -188,3 +188,17 @@ def degree(expr, var=s):
         if all(x is not None for x in splits):
             return max(n for n, _ in splits)
     return sp.degree(expr, var)
+
+
+def expand(expr, values=None):
+    """``sp.expand(expr.xreplace(values))`` (the same expression) computed
+    in a sparse polynomial ring (:func:`ring_elements`) when ``expr`` is a
+    polynomial in its symbols and sin/cos atoms, by ``sp.expand`` otherwise."""
+    values = values or {}
+    if all(isinstance(k, sp.Symbol) for k in values):
+        try:
+            r, = ring_elements([(expr, values)])
+            return r.as_expr()
+        except NotPolynomial:
+            pass
+    return sp.expand(sp.sympify(expr).xreplace(values))
