@@ -37,6 +37,29 @@ def ordered_terms(expr):
     return tuple(expr.as_ordered_terms())
 
 
+#: Each renaming (``{symbol: Symbol}`` as a tuple of pairs) by a small number.
+_NAMINGS = {}
+
+
+@lru_cache(maxsize=8192)
+def _renamed(e, naming):
+    """``e`` with its symbols renamed by the renaming numbered ``naming``:
+    the C and the CasADi views rename the same expressions the same way."""
+    return e.xreplace(dict(_RENAMINGS[naming]))
+
+
+_RENAMINGS = []
+
+
+def _naming(names):
+    """The number of the renaming ``names`` (:data:`_NAMINGS`)."""
+    key = tuple(names.items())
+    if key not in _NAMINGS:
+        _NAMINGS[key] = len(_RENAMINGS)
+        _RENAMINGS.append(key)
+    return _NAMINGS[key]
+
+
 class NamedPrinting:
     """Mixin of the backends' printers: print with symbols renamed, each
     ``(expression, names)`` once per printer (a view prints some
@@ -45,10 +68,14 @@ class NamedPrinting:
     def expr(self, e, names=None):
         """Print ``e`` with its symbols renamed by ``names`` (``{symbol: Symbol}``)."""
         e = sp.sympify(e)
-        key = (e, tuple(names.items()) if names else (), getattr(self, "_quiet", False))
+        seen = self.__dict__.setdefault("_namings", {})
+        got = seen.get(id(names))
+        if got is None or got[0] is not names:
+            got = seen[id(names)] = (names, _naming(names or {}))
+        key = (e, got[1], getattr(self, "_quiet", False))
         memo = self.__dict__.setdefault("_printed", {})
         if key not in memo:
-            memo[key] = self.doprint(e.xreplace(names or {}))
+            memo[key] = self.doprint(_renamed(e, got[1]))
         return memo[key]
 
     def _as_ordered_terms(self, expr, order=None):
