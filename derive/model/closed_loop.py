@@ -154,7 +154,9 @@ def damping_sign(charpoly, gain, omega_nut, values=None):
     -------
     DampingSign
     """
-    cl = sp.expand(sp.sympify(charpoly).subs(values or {}))
+    cl = polynomials.ring_expand(charpoly, values)
+    if cl is None:
+        cl = sp.expand(sp.sympify(charpoly).subs(values or {}))
     cl0 = cl.subs(gain, 0)
     coeffs = [complex(c) for c in sp.Poly(cl0, s).all_coeffs()]
     root = complex(nutation_root(np.roots(coeffs), omega_nut))

@@ -190,15 +190,23 @@ def degree(expr, var=s):
     return sp.degree(expr, var)
 
 
-def expand(expr, values=None):
+def ring_expand(expr, values=None):
     """``sp.expand(expr.xreplace(values))`` (the same expression) computed
-    in a sparse polynomial ring (:func:`ring_elements`) when ``expr`` is a
-    polynomial in its symbols and sin/cos atoms, by ``sp.expand`` otherwise."""
+    in a sparse polynomial ring (:func:`ring_elements`), ``values`` keyed by
+    symbols; None when ``expr`` or a value is not a polynomial in its
+    symbols and sin/cos atoms (a division, a float)."""
     values = values or {}
-    if all(isinstance(k, sp.Symbol) for k in values):
-        try:
-            r, = ring_elements([(expr, values)])
-            return r.as_expr()
-        except NotPolynomial:
-            pass
-    return sp.expand(sp.sympify(expr).xreplace(values))
+    if not all(isinstance(k, sp.Symbol) for k in values):
+        return None
+    try:
+        r, = ring_elements([(expr, values)])
+    except NotPolynomial:
+        return None
+    return r.as_expr()
+
+
+def expand(expr, values=None):
+    """``sp.expand(expr.xreplace(values))``: by :func:`ring_expand` where it
+    applies, by ``sp.expand`` otherwise."""
+    out = ring_expand(expr, values)
+    return sp.expand(sp.sympify(expr).xreplace(values or {})) if out is None else out
