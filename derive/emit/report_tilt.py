@@ -6,7 +6,7 @@ the damping of a computed tilt design (:mod:`derive.model.tilt`)."""
 import numpy as np
 import sympy as sp
 
-from derive.model import closed_loop, numeric, paper, tilt
+from derive.model import closed_loop, numeric, paper, polynomials, tilt
 from derive.model.symbols import PAPER_CASE, k, ktd, ktp, s
 
 
@@ -51,7 +51,7 @@ def section(d, env):
     """The rendered section (markdown) for derivation ``d``."""
     vals, om = _design_values(d)
     sub = numeric.substitution(vals)
-    cl = sp.expand(_poly(d.cl_tilt).xreplace(sub))
+    cl = polynomials.expand(_poly(d.cl_tilt), sub)
     fn = sp.lambdify((ktp, ktd), sp.Poly(cl, s).all_coeffs(), "numpy")
     coeffs_of = lambda a, b: np.array(fn(a, b), dtype=float)
     w0 = float(sub[sp.Symbol("omega_0", real=True)])

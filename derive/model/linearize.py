@@ -14,7 +14,7 @@ from dataclasses import dataclass
 
 import sympy as sp
 
-from derive.model import euler, kinematics
+from derive.model import euler, kinematics, polynomials
 from derive.model.symbols import Ix, Iy, Iz, Q, QD, QDD, U, eta, h, p1, p2, p3, p4, w0
 
 
@@ -115,8 +115,8 @@ def linearize(F=None, general=False):
     e = sp.Dummy("e")
     F1 = F.xreplace({v: e * v for v in V}).diff(e).xreplace({e: 0}).applyfunc(sp.expand)
     M, D, K, G = (F1.jacobian(vs).applyfunc(sp.expand) for vs in (QDD, QD, Q, U))
-    c = F.subs({v: 0 for v in V}).applyfunc(sp.expand)
-    secular = c.subs(eta, 0).applyfunc(sp.expand)
+    c = F.xreplace({v: 0 for v in V}).applyfunc(polynomials.expand)
+    secular = c.applyfunc(lambda x: polynomials.expand(x, {eta: 0}))
     return LinearModel(M, D, K, G, c, secular)
 
 

@@ -46,7 +46,7 @@ import sympy as sp
 from derive.errors import NumericalError
 from sympy.polys.matrices import DomainMatrix
 
-from derive.model import numeric
+from derive.model import numeric, polynomials
 from derive.model.symbols import (k as K_SYM, knut as KNUT_SYM, ktd as KTD_SYM, ktp as KTP_SYM,
                                   s as S_SYM)
 
@@ -405,7 +405,7 @@ def _cond_order(name):
 def _substituted(charpoly, values, gain_name):
     """``charpoly`` with every value but the swept gain substituted exactly."""
     vals = {n: rational(v) for n, v in values.items() if n != gain_name}
-    return sp.expand(sp.sympify(charpoly).xreplace(numeric.substitution(vals)))
+    return polynomials.expand(charpoly, numeric.substitution(vals))
 
 
 def k_stability(charpoly31, values):
