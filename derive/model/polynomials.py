@@ -107,28 +107,56 @@ def _ring_atoms(exprs):
     return out
 
 
-def _to_ring(expr, env, ring):
-    """``expr`` as an element of ``ring``, each atom mapped by ``env``
-    (``{atom: element}``); the terms of a sum are accumulated in place."""
-    got = env.get(expr)
-    if got is not None:
-        return got
-    if expr.is_Add:
-        acc = {}
-        for t in expr.args:
-            for m, c in _to_ring(t, env, ring).items():
-                acc[m] = acc.get(m, 0) + c
-        return ring.from_dict({m: c for m, c in acc.items() if c})
-    if expr.is_Mul:
-        out = ring.one
-        for f in expr.args:
-            out = out * _to_ring(f, env, ring)
-        return out
-    if expr.is_Pow and expr.exp.is_Integer and expr.exp >= 0:
-        return _to_ring(expr.base, env, ring) ** int(expr.exp)
-    if expr.is_Rational:
-        return ring.ground_new(ring.domain.convert(expr))
-    raise NotPolynomial(f"not a polynomial: {expr}")
+class _Converter:
+    """Expressions to elements of ``ring``, each atom mapped by ``env``
+    (``{atom: element}``): a monomial over atoms that are generators goes
+    straight to its exponent vector, the terms of a sum are accumulated in
+    one dictionary."""
+
+    def __init__(self, env, ring):
+        self.env, self.ring, self.dom = env, ring, ring.domain
+        gens = {g: i for i, g in enumerate(ring.gens)}
+        self.index = {a: gens[el] for a, el in env.items() if el in gens}
+
+    def monomial(self, expr):
+        """``(exponents, coefficient)`` of a product of generators and a
+        rational, or None."""
+        exps = [0] * self.ring.ngens
+        c = self.dom.one
+        for f in (expr.args if expr.is_Mul else (expr,)):
+            if f.is_Rational:
+                c = c * self.dom.convert(f)
+                continue
+            base, k = (f.base, f.exp) if f.is_Pow else (f, 1)
+            i = self.index.get(base)
+            if i is None or not (k == 1 or (k.is_Integer and k > 0)):
+                return None
+            exps[i] += int(k)
+        return tuple(exps), c
+
+    def __call__(self, expr):
+        got = self.env.get(expr)
+        if got is not None:
+            return got
+        if expr.is_Add:
+            acc = {}
+            for t in expr.args:
+                mono = self.monomial(t)
+                items = (mono,) if mono is not None else self(t).items()
+                for m, c in items:
+                    acc[m] = acc.get(m, self.dom.zero) + c
+            return self.ring.from_dict({m: c for m, c in acc.items() if c})
+        mono = self.monomial(expr)
+        if mono is not None:
+            return self.ring.from_dict({mono[0]: mono[1]} if mono[1] else {})
+        if expr.is_Mul:
+            out = self.ring.one
+            for f in expr.args:
+                out = out * self(f)
+            return out
+        if expr.is_Pow and expr.exp.is_Integer and expr.exp >= 0:
+            return self(expr.base) ** int(expr.exp)
+        raise NotPolynomial(f"not a polynomial: {expr}")
 
 
 def _images(exprs, values):
@@ -159,11 +187,10 @@ def ring_elements(pairs):
     gens = sorted(set().union(*(_ring_atoms(im.values()) for _, im in prepared))
                   | {sp.Dummy("one")}, key=sp.default_sort_key)
     ring = PolyRing(gens, sp.QQ)
-    base = dict(zip(gens, ring.gens))
+    base = _Converter(dict(zip(gens, ring.gens)), ring)
     out = []
     for expr, images in prepared:
-        env = {a: _to_ring(img, base, ring) for a, img in images.items()}
-        out.append(_to_ring(expr, env, ring))
+        out.append(_Converter({a: base(img) for a, img in images.items()}, ring)(expr))
     return out
 
 
