@@ -48,9 +48,33 @@ def _closed_loop_det(P, g, name):
     ``name`` (:func:`derive.model.laws.feedback_row`), by the matrix
     determinant lemma: ``den det P + row adj(P) g`` (the feedback is rank one)."""
     row, den = laws.feedback_row(name)
+    try:
+        return _ring_closed_loop_det(P, g, row, den)
+    except polynomials.NotPolynomial:
+        pass
     detP = P.det(method="berkowitz")
     adj_g = P.adjugate(method="berkowitz") * g
     return polynomials.expand(den * detP + (row * adj_g)[0, 0])
+
+
+def _ring_closed_loop_det(P, g, row, den):
+    """``den det P + row adj(P) g`` (3 x 3 ``P``) by cofactors in one sparse
+    polynomial ring (:func:`derive.model.polynomials.ring_elements`): the
+    expanded polynomial, without the unexpanded determinant in between."""
+    exprs = list(P) + list(g) + list(row) + [den]
+    el = polynomials.ring_elements([(e, None) for e in exprs])
+    p = [el[3 * i:3 * i + 3] for i in range(3)]
+    gv, rv, dv = el[9:12], el[12:15], el[15]
+
+    def cof(i, j):
+        r = [x for x in range(3) if x != i]
+        c = [x for x in range(3) if x != j]
+        m = p[r[0]][c[0]] * p[r[1]][c[1]] - p[r[0]][c[1]] * p[r[1]][c[0]]
+        return m if (i + j) % 2 == 0 else -m
+    C = [[cof(i, j) for j in range(3)] for i in range(3)]
+    det = sum((p[0][j] * C[0][j] for j in range(3)), dv.ring.zero)
+    fb = sum((rv[i] * C[j][i] * gv[j] for i in range(3) for j in range(3)), dv.ring.zero)
+    return (dv * det + fb).as_expr()
 
 
 def charpoly_pd_general(P, g):
