@@ -32,6 +32,7 @@ which the C and CasADi backends (:mod:`derive.codegen.c_backend`,
 """
 import re
 from dataclasses import dataclass, replace
+from functools import lru_cache
 from typing import Tuple
 
 import sympy as sp
@@ -170,8 +171,10 @@ def _symbolic_section(prefix, section, sym):
         (sp.Integer(1),) + tuple(get(f"{prefix}_a{i}") for i in range(1, section.order + 1)))
 
 
+@lru_cache(maxsize=None)
 def discrete_law():
-    """Tustin-discretise the law's two sections and build the step.
+    """Tustin-discretise the law's two sections and build the step (once:
+    the emitted code, the report and the function docs read the same law).
 
     Returns
     -------
@@ -218,11 +221,12 @@ class TiltLaw:
     step_memory: Tuple[sp.Expr, ...]
 
 
+@lru_cache(maxsize=None)
 def discrete_tilt_law():
     """Tustin-discretise the tilt section ``K_tp + K_td s / (1 + tau_d s)``
     on roll (:func:`derive.model.laws.tilt_section`, the PD section's filter
     and Tustin constant ``2 / dt``) and build its step (transposed direct
-    form II).
+    form II). Computed once, as :func:`discrete_law`.
 
     Returns
     -------
