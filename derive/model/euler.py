@@ -8,6 +8,11 @@ from derive.model import kinematics, rigid_body as model
 from derive.model.symbols import Q, Tx, Ty, Tz, U, X, eta, etadot, h, hdot, t, wx, wy, wz
 
 
+#: The body rates and their derivatives of :func:`euler_residual` by default.
+W = (wx, wy, wz)
+WDOT = sp.symbols("omega_x_dot omega_y_dot omega_z_dot", real=True)
+
+
 def euler_residual(w=(wx, wy, wz), wdot=None, expand=True, general=False):
     """Residual of Euler's equation (3), ``dH/dt + w x H - T``, in body axes.
 
@@ -40,7 +45,7 @@ def euler_residual(w=(wx, wy, wz), wdot=None, expand=True, general=False):
     if general:
         res = res - model.gravity_gradient(Q)
     if wdot is None:
-        wdot = sp.symbols("omega_x_dot omega_y_dot omega_z_dot", real=True)
+        wdot = WDOT
     rep = {sp.Derivative(wf[i], t): wdot[i] for i in range(3)}
     rep.update({sp.Derivative(hf, t): hdot, sp.Derivative(ef, t): etadot})
     res = res.subs(rep)

@@ -28,16 +28,22 @@ def p_definitions():
     }
 
 
-def implicit_equations(general=False, expand=True):
+def implicit_equations(general=False, expand=True, residual=None):
     """``F(q, q', q'', u)``: Euler's equation (3) with the exact kinematics
     substituted, ``w = S(q) q' + C_bo(q) (0, 0, omega_0)`` and ``w'`` its total
     time derivative. ``F = 0`` is the nonlinear model in attitude coordinates;
     ``general``: the general model (full inertia tensor, gravity gradient),
     see :func:`derive.model.euler.euler_residual`; ``expand``: expand each
-    row (otherwise keep the structure of (3))."""
+    row (otherwise keep the structure of (3)). ``residual``: the unexpanded
+    residual of (3) in ``w``, ``w'`` already derived (``general``'s), into
+    which the kinematics are substituted instead of deriving (3) again."""
     w = kinematics.body_rate(Q, QD)
     wdot = w.jacobian(Q) * sp.Matrix(QD) + w.jacobian(QD) * sp.Matrix(QDD)
-    return euler.euler_residual(w=list(w), wdot=list(wdot), expand=expand, general=general)
+    if residual is None:
+        return euler.euler_residual(w=list(w), wdot=list(wdot), expand=expand, general=general)
+    rep = dict(zip(euler.W + euler.WDOT, list(w) + list(wdot)))
+    F = residual.xreplace(rep)
+    return F.applyfunc(sp.expand) if expand else F
 
 
 @dataclass(frozen=True)

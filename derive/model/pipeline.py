@@ -45,6 +45,7 @@ class Derivation:
     # every field above is its special case Ixy = Iyz = gg = 0 (PAPER_CASE)
     inertia_full: sp.Matrix = None
     residual_full: sp.Matrix = None     # general (4)-(6), = 0
+    residual_full_raw: sp.Matrix = None  # the same, unexpanded: (3) in w, w'
     dynamics_full: sp.Matrix = None
     lin_full: linearize.LinearModel = None
     state_space_full: tuple = None
@@ -103,16 +104,19 @@ def paper_case(expr):
 
 def _euler_stage(d):
     """(3)-(6) derived once, in general; the paper's by substitution."""
-    d.residual_full = euler.euler_residual(general=True)
-    d.residual = paper_case(d.residual_full).applyfunc(sp.expand)
     raw = euler.euler_residual(expand=False, general=True)
+    d.residual_full_raw = raw
+    d.residual_full = raw.applyfunc(polynomials.expand)
+    d.residual = paper_case(d.residual_full).applyfunc(sp.expand)
     d.dynamics_full = euler.dynamics(residual=raw)
     d.dynamics = euler.dynamics(residual=paper_case(raw))
 
 
 def _linear_stage(d):
     """(8)-(10) linearized once, in general; the paper's by substitution."""
-    d.lin_full = linearize.linearize(general=True)
+    d.lin_full = linearize.linearize(
+        linearize.implicit_equations(general=True, expand=False, residual=d.residual_full_raw),
+        general=True)
     d.lin = d.lin_full.special_case(PAPER_CASE)
     d.paper_lin, _ = linearize.paper_equations(d.lin)
     d.state_space = d.lin.state_space()
