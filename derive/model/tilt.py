@@ -205,11 +205,51 @@ def poles(coeffs, omega_0, omega_nut):
     c = np.asarray(coeffs, float).ravel()
     if not np.all(np.isfinite(c)):
         raise NumericalError("the tilt loop's characteristic polynomial is not finite")
-    r = np.roots(c)
+    return _poles_of(np.roots(c), omega_0, omega_nut)
+
+
+def _poles_of(r, omega_0, omega_nut):
+    """:class:`TiltPoles` of the roots ``r`` (:func:`poles`)."""
     orb = complex(closed_loop.nutation_root(r, omega_0))
     nut = complex(closed_loop.nutation_root(r, omega_nut))
     return TiltPoles(orb, nut, -orb.real / abs(orb), -nut.real / abs(nut),
                      bool(np.all(r.real < 0)), _tilt_root(r))
+
+
+def _roots_many(rows):
+    """``np.roots`` of each coefficient row (finite floats), the companion
+    matrices of one size solved in one stacked ``eigvals`` call (the same
+    LAPACK call per matrix, so the same roots; a search evaluates thousands)."""
+    out, groups = [None] * len(rows), {}
+    for i, c in enumerate(rows):
+        nz = np.nonzero(c)[0]
+        if len(nz) == 0:
+            out[i] = np.array([])
+            continue
+        p = c[int(nz[0]):int(nz[-1]) + 1]
+        groups.setdefault(len(p), []).append((i, p, len(c) - nz[-1] - 1))
+    for n, members in groups.items():
+        if n == 1:
+            for i, _, trailing in members:
+                out[i] = np.zeros(trailing)
+            continue
+        A = np.zeros((len(members), n - 1, n - 1))
+        A[:, np.arange(1, n - 1), np.arange(n - 2)] = 1.0
+        for k, (_, p, _) in enumerate(members):
+            A[k, 0, :] = -p[1:] / p[0]
+        w = np.linalg.eigvals(A)
+        for k, (i, _, trailing) in enumerate(members):
+            out[i] = np.hstack((w[k], np.zeros(trailing, w.dtype)))
+    return out
+
+
+def poles_many(coeff_rows, omega_0, omega_nut):
+    """:func:`poles` of each row of coefficients (the same values), the
+    roots computed together (:func:`_roots_many`)."""
+    rows = [np.asarray(c, float).ravel() for c in coeff_rows]
+    if not all(np.all(np.isfinite(c)) for c in rows):
+        raise NumericalError("the tilt loop's characteristic polynomial is not finite")
+    return [_poles_of(r, omega_0, omega_nut) for r in _roots_many(rows)]
 
 
 def _tilt_root(r):
@@ -273,14 +313,14 @@ def choose_gains(coeffs_of, omega_0, omega_nut, nutation_loss=0.01, margin=2.0, 
     best, n = None, 0
     kps, kds = _grid(omega_0, *KTP_DECADES, 25), _grid(1.0, *KTD_DECADES, 33)
     for _ in range(rounds):
-        for a in kps:
-            for b in kds:
-                n += 1
-                pl = poles(coeffs_of(a, b), omega_0, omega_nut)
-                if pl.stable and pl.zeta_nutation >= floor and (
-                        best is None or pl.zeta_orbit > best[2].zeta_orbit) and \
-                        poles(coeffs_of(margin * a, margin * b), omega_0, omega_nut).stable:
-                    best = (a, b, pl)
+        grid = [(a, b) for a in kps for b in kds]
+        for (a, b), pl in zip(grid, poles_many([coeffs_of(a, b) for a, b in grid],
+                                               omega_0, omega_nut)):
+            n += 1
+            if pl.stable and pl.zeta_nutation >= floor and (
+                    best is None or pl.zeta_orbit > best[2].zeta_orbit) and \
+                    poles(coeffs_of(margin * a, margin * b), omega_0, omega_nut).stable:
+                best = (a, b, pl)
         if best is None:
             break
         a, b = best[0], best[1]
