@@ -10,6 +10,7 @@ from dataclasses import dataclass
 from functools import lru_cache
 
 import sympy as sp
+from sympy.core.basic import _args_sortkey
 
 from derive.codegen import cse
 
@@ -41,11 +42,47 @@ def ordered_terms(expr):
 _NAMINGS = {}
 
 
+class _Collision(Exception):
+    """A renamed symbol meets a symbol of that name already in the expression."""
+
+
+def _rename_tree(e, mapping, targets):
+    """``e.xreplace(mapping)`` for a one-to-one renaming of symbols whose new
+    symbols (``targets``) are not in ``e``: a sum or product keeps its terms,
+    so it is rebuilt by sorting its renamed terms into SymPy's canonical
+    order (the coefficient first, as ``flatten`` leaves it) instead of
+    flattening them again; anything else by its constructor. Raises
+    :class:`_Collision` when a target is in ``e``."""
+    got = mapping.get(e)
+    if got is not None:
+        return got
+    if not e.args:
+        if e in targets:
+            raise _Collision()
+        return e
+    args = [_rename_tree(a, mapping, targets) for a in e.args]
+    if all(a is b for a, b in zip(args, e.args)):
+        return e
+    if (e.is_Add or e.is_Mul) and e.is_commutative:
+        lead = [args.pop(0)] if args[0].is_Number else []
+        args.sort(key=_args_sortkey)
+        return e.func._from_args(lead + args, True)
+    return e.func(*args)
+
+
 @lru_cache(maxsize=8192)
 def _renamed(e, naming):
     """``e`` with its symbols renamed by the renaming numbered ``naming``:
-    the C and the CasADi views rename the same expressions the same way."""
-    return e.xreplace(dict(_RENAMINGS[naming]))
+    the C and the CasADi views rename the same expressions the same way
+    (:func:`_rename_tree`; ``xreplace`` for a renaming that is not one to one)."""
+    mapping = dict(_RENAMINGS[naming])
+    targets = set(mapping.values())
+    if len(targets) == len(mapping):
+        try:
+            return _rename_tree(e, mapping, targets)
+        except _Collision:
+            pass
+    return e.xreplace(mapping)
 
 
 _RENAMINGS = []
