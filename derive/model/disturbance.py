@@ -101,10 +101,11 @@ class DisturbancePolynomials:
     def special_case(self, values):
         """The same with ``values`` substituted and every coefficient
         expanded (:data:`~derive.model.symbols.PAPER_CASE`: the paper's model)."""
-        sub = lambda c: polynomials.expand(c, values)
-        return DisturbancePolynomials(
-            self.law, tuple(sub(c) for c in self.den),
-            tuple(tuple(tuple(sub(c) for c in e) for e in row) for row in self.num))
+        flat = list(self.den) + [c for row in self.num for e in row for c in e]
+        out = iter(polynomials.expand_all(flat, values))
+        den = tuple(next(out) for _ in self.den)
+        num = tuple(tuple(tuple(next(out) for _ in e) for e in row) for row in self.num)
+        return DisturbancePolynomials(self.law, den, num)
 
     def expanded(self):
         """Every coefficient expanded (:meth:`special_case` with no substitution)."""

@@ -125,7 +125,7 @@ class _Converter:
         c = self.dom.one
         for f in (expr.args if expr.is_Mul else (expr,)):
             if f.is_Rational:
-                c = c * self.dom.convert(f)
+                c = c * self.dom.from_sympy(f)
                 continue
             base, k = (f.base, f.exp) if f.is_Pow else (f, 1)
             i = self.index.get(base)
@@ -179,19 +179,20 @@ def ring_elements(pairs):
     :class:`NotPolynomial` for an expression that is not a polynomial in its
     symbols and sin/cos atoms (a division, a root)."""
     from sympy.polys.rings import PolyRing
-    prepared = []
+    groups = {}         # one substitution, one map of atoms (pairs may share one)
     for expr, values in pairs:
-        values = {sp.sympify(k): sp.sympify(v) for k, v in (values or {}).items()}
-        expr = sp.sympify(expr)
-        prepared.append((expr, _images([expr], values)))
-    gens = sorted(set().union(*(_ring_atoms(im.values()) for _, im in prepared))
+        key = id(values)
+        if key not in groups:
+            groups[key] = ({sp.sympify(k): sp.sympify(v) for k, v in (values or {}).items()}, [])
+        groups[key][1].append(sp.sympify(expr))
+    images = {key: _images(exprs, vals) for key, (vals, exprs) in groups.items()}
+    gens = sorted(set().union(*(_ring_atoms(im.values()) for im in images.values()))
                   | {sp.Dummy("one")}, key=sp.default_sort_key)
     ring = PolyRing(gens, sp.QQ)
     base = _Converter(dict(zip(gens, ring.gens)), ring)
-    out = []
-    for expr, images in prepared:
-        out.append(_Converter({a: base(img) for a, img in images.items()}, ring)(expr))
-    return out
+    convert = {key: _Converter({a: base(img) for a, img in im.items()}, ring)
+               for key, im in images.items()}
+    return [convert[id(values)](sp.sympify(expr)) for expr, values in pairs]
 
 
 def is_identity(a, b, values_a=None, values_b=None):
@@ -230,6 +231,18 @@ def ring_expand(expr, values=None):
     except NotPolynomial:
         return None
     return r.as_expr()
+
+
+def expand_all(exprs, values=None):
+    """``[expand(e, values) for e in exprs]`` in one sparse ring (one
+    substitution of ``values`` for all)."""
+    values = values or {}
+    if all(isinstance(k, sp.Symbol) for k in values):
+        try:
+            return [r.as_expr() for r in ring_elements([(e, values) for e in exprs])]
+        except NotPolynomial:
+            pass
+    return [expand(e, values) for e in exprs]
 
 
 def expand(expr, values=None):
