@@ -70,7 +70,7 @@ class LinearModel:
         """The same model with ``values`` substituted (e.g.
         :data:`~derive.model.symbols.PAPER_CASE`: the general (8)-(10) become
         the paper's), each coefficient expanded again."""
-        sub = lambda m: m.xreplace(values).applyfunc(sp.expand)
+        sub = lambda m: m.applyfunc(lambda x: polynomials.expand(x, values))
         return LinearModel(*(sub(m) for m in (self.M, self.D, self.K, self.G, self.c,
                                                self.secular)))
 
