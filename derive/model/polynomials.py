@@ -1,9 +1,13 @@
 """Fast polynomial bookkeeping in the Laplace variable s.
 
-Coefficients of big symbolic polynomials are extracted in a sparse polynomial
-ring (trigonometric factors of eta frozen as symbols), not by ``simplify``:
-SymPy's general simplification is far too slow on sixth- and eighth-order
-polynomials with symbolic coefficients.
+Coefficients of big symbolic polynomials are read off their expanded terms,
+or extracted in a sparse polynomial ring (trigonometric factors of eta
+frozen as symbols), not by ``simplify``: SymPy's general simplification is
+far too slow on sixth- and eighth-order polynomials with symbolic
+coefficients. The same rings (symbols and sin/cos atoms as generators)
+expand products and substitutions, giving the expressions ``sp.expand``
+gives (:func:`expand`), and decide the identities the report checks for
+(4)-(41) (:func:`is_identity`).
 """
 import sympy as sp
 
@@ -101,6 +105,7 @@ class NotPolynomial(ValueError):
 
 
 def _ring_atoms(exprs):
+    """The symbols and sin/cos atoms of ``exprs``: the ring's generators."""
     out = set()
     for e in exprs:
         out |= sp.sympify(e).atoms(sp.Symbol, sp.sin, sp.cos)
