@@ -14,7 +14,7 @@ from dataclasses import dataclass
 
 import sympy as sp
 
-from derive.model import euler, kinematics
+from derive.model import euler, kinematics, polynomials
 from derive.model.symbols import Ix, Iy, Iz, Q, QD, QDD, U, eta, h, p1, p2, p3, p4, w0
 
 
@@ -28,16 +28,22 @@ def p_definitions():
     }
 
 
-def implicit_equations(general=False, expand=True):
+def implicit_equations(general=False, expand=True, residual=None):
     """``F(q, q', q'', u)``: Euler's equation (3) with the exact kinematics
     substituted, ``w = S(q) q' + C_bo(q) (0, 0, omega_0)`` and ``w'`` its total
     time derivative. ``F = 0`` is the nonlinear model in attitude coordinates;
     ``general``: the general model (full inertia tensor, gravity gradient),
     see :func:`derive.model.euler.euler_residual`; ``expand``: expand each
-    row (otherwise keep the structure of (3))."""
+    row (otherwise keep the structure of (3)). ``residual``: the unexpanded
+    residual of (3) in ``w``, ``w'`` already derived (``general``'s), into
+    which the kinematics are substituted instead of deriving (3) again."""
     w = kinematics.body_rate(Q, QD)
     wdot = w.jacobian(Q) * sp.Matrix(QD) + w.jacobian(QD) * sp.Matrix(QDD)
-    return euler.euler_residual(w=list(w), wdot=list(wdot), expand=expand, general=general)
+    if residual is None:
+        return euler.euler_residual(w=list(w), wdot=list(wdot), expand=expand, general=general)
+    rep = dict(zip(euler.W + euler.WDOT, list(w) + list(wdot)))
+    F = residual.xreplace(rep)
+    return F.applyfunc(sp.expand) if expand else F
 
 
 @dataclass(frozen=True)
@@ -64,7 +70,7 @@ class LinearModel:
         """The same model with ``values`` substituted (e.g.
         :data:`~derive.model.symbols.PAPER_CASE`: the general (8)-(10) become
         the paper's), each coefficient expanded again."""
-        sub = lambda m: m.xreplace(values).applyfunc(sp.expand)
+        sub = lambda m: m.applyfunc(lambda x: polynomials.expand(x, values))
         return LinearModel(*(sub(m) for m in (self.M, self.D, self.K, self.G, self.c,
                                                self.secular)))
 
@@ -115,8 +121,8 @@ def linearize(F=None, general=False):
     e = sp.Dummy("e")
     F1 = F.xreplace({v: e * v for v in V}).diff(e).xreplace({e: 0}).applyfunc(sp.expand)
     M, D, K, G = (F1.jacobian(vs).applyfunc(sp.expand) for vs in (QDD, QD, Q, U))
-    c = F.subs({v: 0 for v in V}).applyfunc(sp.expand)
-    secular = c.subs(eta, 0).applyfunc(sp.expand)
+    c = F.xreplace({v: 0 for v in V}).applyfunc(polynomials.expand)
+    secular = c.applyfunc(lambda x: polynomials.expand(x, {eta: 0}))
     return LinearModel(M, D, K, G, c, secular)
 
 

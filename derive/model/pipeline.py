@@ -13,7 +13,7 @@ from typing import Dict
 import sympy as sp
 
 from derive.model import (closed_loop, disturbance, euler, kinematics, laws, linearize,
-                          rigid_body as model, tilt, transfer)
+                          polynomials, rigid_body as model, tilt, transfer)
 from derive.model.symbols import PAPER_CASE, Q, QD
 
 
@@ -45,6 +45,7 @@ class Derivation:
     # every field above is its special case Ixy = Iyz = gg = 0 (PAPER_CASE)
     inertia_full: sp.Matrix = None
     residual_full: sp.Matrix = None     # general (4)-(6), = 0
+    residual_full_raw: sp.Matrix = None  # the same, unexpanded: (3) in w, w'
     dynamics_full: sp.Matrix = None
     lin_full: linearize.LinearModel = None
     state_space_full: tuple = None
@@ -103,16 +104,19 @@ def paper_case(expr):
 
 def _euler_stage(d):
     """(3)-(6) derived once, in general; the paper's by substitution."""
-    d.residual_full = euler.euler_residual(general=True)
-    d.residual = paper_case(d.residual_full).applyfunc(sp.expand)
     raw = euler.euler_residual(expand=False, general=True)
+    d.residual_full_raw = raw
+    d.residual_full = raw.applyfunc(polynomials.expand)
+    d.residual = paper_case(d.residual_full).applyfunc(sp.expand)
     d.dynamics_full = euler.dynamics(residual=raw)
     d.dynamics = euler.dynamics(residual=paper_case(raw))
 
 
 def _linear_stage(d):
     """(8)-(10) linearized once, in general; the paper's by substitution."""
-    d.lin_full = linearize.linearize(general=True)
+    d.lin_full = linearize.linearize(
+        linearize.implicit_equations(general=True, expand=False, residual=d.residual_full_raw),
+        general=True)
     d.lin = d.lin_full.special_case(PAPER_CASE)
     d.paper_lin, _ = linearize.paper_equations(d.lin)
     d.state_space = d.lin.state_space()
@@ -136,7 +140,7 @@ def _tilt_stage(d):
     d.state_space_tilt = tilt.tilt_state_space(d.state_space)   # of PAPER_CASE's (8)-(10)
     e, g_e = tilt.tilt_terms(d.lin_full)
     d.cl_tilt_full = tilt.charpoly_tilt_coefficients(d.P_full, d.g_full, e, g_e)
-    d.cl_tilt = [sp.expand(paper_case(c)) for c in d.cl_tilt_full]
+    d.cl_tilt = [polynomials.expand(c, PAPER_CASE) for c in d.cl_tilt_full]
 
 
 def run(stages=None):
