@@ -132,26 +132,28 @@ def fresh_generated(tmp_path_factory, derivation):
 
 @pytest.fixture(scope="session")
 def cppcheck_findings():
-    """One cppcheck run over every source of ``generated/c``: the checks
-    warning, style, performance and portability and the MISRA C:2012 addon
-    in one pass (the addon reads the same analysis; its rules 2.5 and 8.7
-    need every file in one run). The two precisions of each file are
-    checked, double and float (BM_REAL_FLOAT): ``--max-configs=2`` leaves
-    out the configurations with BM_TRIG_LIBM, which only map BM_SIN and
-    BM_COS to libm (gcc -Werror builds that variant: test_build_options)
-    and which would double the addon's time. Returns ``(exit
-    status, output)``: the status is 0 when cppcheck ran to its end
+    """cppcheck over every source of ``generated/c``, its checks warning,
+    style, performance and portability, per precision: ``{"double": (exit
+    status, output), "float": (...)}``. The double run carries the MISRA
+    C:2012 addon in the same pass (it reads that analysis; its rules 2.5
+    and 8.7 need every file in one run): its record is of the double
+    configuration, whose code differs from float's only by ``bm_real`` and
+    the literals' suffix (the addon on both found the same findings and
+    took twice the time). The BM_TRIG_LIBM variants, which only map BM_SIN
+    and BM_COS to libm, are left out (gcc -Werror builds them:
+    test_build_options). The status is 0 when cppcheck ran to its end
     (findings do not change it); each finding is a line ``FINDING
     file:line: severity: message [id]``."""
     import subprocess
     from support import cbuild as cb
     if cb.CC is None:
         pytest.skip("no C compiler (gcc/cc) on PATH")
-    res = subprocess.run(
-        [cb.cppcheck(), f"-j{cb.parallel_jobs()}", "--max-configs=2", "--addon=misra",
-         "--enable=warning,style,performance,portability", "--std=c99", "--language=c",
-         "--inline-suppr", "--suppress=missingIncludeSystem",
-         "--template=FINDING {file}:{line}: {severity}: {message} [{id}]", f"-I{cb.GEN_C}",
-         *[str(p) for p in cb.sources()]],
-        capture_output=True, text=True)
-    return res.returncode, res.stdout + res.stderr
+    common = [cb.cppcheck(), "--enable=warning,style,performance,portability", "--std=c99",
+              "--language=c", "--inline-suppr", "--suppress=missingIncludeSystem",
+              "--template=FINDING {file}:{line}: {severity}: {message} [{id}]", f"-I{cb.GEN_C}"]
+    runs = {"double": common + ["--max-configs=1", "--addon=misra"],
+            "float": common + ["-DBM_REAL_FLOAT"]}
+    procs = {p: subprocess.Popen(cmd + [str(s) for s in cb.sources()], stdout=subprocess.PIPE,
+                                 stderr=subprocess.STDOUT, text=True)
+             for p, cmd in runs.items()}
+    return {p: (proc.wait(), proc.stdout.read()) for p, proc in procs.items()}

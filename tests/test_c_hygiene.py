@@ -125,18 +125,21 @@ def test_bad_input_harness_under_sanitizers(tmp_path, precision):
 
 @pytest.mark.slow
 def test_cppcheck_clean(cppcheck_findings):
-    """One run checks every preprocessor configuration of each file (double,
-    and float with BM_REAL_FLOAT); any finding but the MISRA addon's (whose
-    count the record states: tests/test_misra.py) fails."""
-    status, out = cppcheck_findings
-    findings = [ln for ln in out.splitlines()
-                if ln.startswith("FINDING") and not re.search(r"\[misra-[\w.-]+\]$", ln)]
-    assert status == 0 and not findings, "\n".join(findings) or out
+    """cppcheck checks each file in double and in float (BM_REAL_FLOAT); any
+    finding but the MISRA addon's (whose count the record states:
+    tests/test_misra.py) fails."""
+    for precision, (status, out) in cppcheck_findings.items():
+        findings = [ln for ln in out.splitlines()
+                    if ln.startswith("FINDING") and not re.search(r"\[misra-[\w.-]+\]$", ln)]
+        assert status == 0 and not findings, (precision, "\n".join(findings) or out)
+    double, single = cppcheck_findings["double"][1], cppcheck_findings["float"][1]
     for src in cb.sources():
-        assert re.search(rf"^Checking \S*{re.escape(src.name)} \.\.\.$", out, re.M), \
+        name = re.escape(src.name)
+        assert re.search(rf"^Checking \S*{name} \.\.\.$", double, re.M), \
             f"double configuration of {src.name} unchecked"
-        # "x.c: BM_REAL_FLOAT..." (cppcheck 2.10) or "x.c: BM_REAL_FLOAT=BM_REAL_FLOAT..." (2.22)
-        assert re.search(rf"{re.escape(src.name)}: BM_REAL_FLOAT(=BM_REAL_FLOAT)?\.\.\.", out), \
+        assert not re.search(rf"{name}: BM_REAL_FLOAT", double), src.name
+        # "x.c: BM_REAL_FLOAT..." (cppcheck 2.10) or "x.c: BM_REAL_FLOAT=1..." (2.22)
+        assert re.search(rf"{name}: BM_REAL_FLOAT(=\S*)?\.\.\.", single), \
             f"float configuration of {src.name} unchecked"
 
 

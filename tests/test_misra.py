@@ -1,7 +1,7 @@
 """The MISRA C:2012 record of the generated C library is complete.
 
-* cppcheck's MISRA addon, run on every source of ``generated/c`` (both
-  precisions: cppcheck checks each preprocessor configuration), reports per
+* cppcheck's MISRA addon, run on every source of ``generated/c`` (the
+  double configuration: conftest's ``cppcheck_findings``), reports per
   rule exactly the number of findings the deviation record
   (:data:`derive.emit.misra.DEVIATIONS`) states: a rule it finds that the
   record lacks (the required Rule 10.8 and 5.9, the advisory 12.1 that the
@@ -31,7 +31,7 @@ def _addon_counts(status, out):
 
 @pytest.mark.slow
 def test_addon_findings_equal_the_record(cppcheck_findings):
-    found = _addon_counts(*cppcheck_findings)
+    found = _addon_counts(*cppcheck_findings["double"])
     recorded = misra.addon_counts()
     diff = {rule: (found.get(rule, 0), recorded.get(rule, 0))
             for rule in set(found) | set(recorded) if found.get(rule, 0) != recorded.get(rule, 0)}
