@@ -58,15 +58,18 @@ docs: $(STAMP)
 # '#' comments), read by the tests and bench/run.py as well.
 C_FLAGS_FILE  := tests/support/cflags.txt
 C_STRICT      := $(shell sed -e '/^\#/d' $(C_FLAGS_FILE)) -O2
-C_SOURCES     := $(wildcard generated/c/*.c)
+# The library's sources the example calls (each function is a source of its own;
+# the tests compile every source with the same flags).
+EXAMPLE_LIB   := $(addprefix generated/c/,bm_dynamics.c bm_controller.c \
+                 bm_transfer_polynomials.c bm_charpoly_pd.c bm_charpoly_nutation.c)
 EXAMPLE_SRC   := examples/flight_loop.c examples/spacecraft_sim.c
 EXAMPLE_BUILD ?= build/examples
 
 c-example:
 	@mkdir -p $(EXAMPLE_BUILD)
-	@$(CC) $(C_STRICT) -Igenerated/c $(EXAMPLE_SRC) $(C_SOURCES) -lm \
+	@$(CC) $(C_STRICT) -Igenerated/c $(EXAMPLE_SRC) $(EXAMPLE_LIB) -lm \
 		-o $(EXAMPLE_BUILD)/flight_loop
-	@$(CC) $(C_STRICT) -DBM_REAL_FLOAT -Igenerated/c $(EXAMPLE_SRC) $(C_SOURCES) -lm \
+	@$(CC) $(C_STRICT) -DBM_REAL_FLOAT -Igenerated/c $(EXAMPLE_SRC) $(EXAMPLE_LIB) -lm \
 		-o $(EXAMPLE_BUILD)/flight_loop_float
 	@$(EXAMPLE_BUILD)/flight_loop
 	@$(EXAMPLE_BUILD)/flight_loop_float
