@@ -1,23 +1,48 @@
-"""`python -m derive analyze | tune` in a subprocess: JSON output, and bad
-input ending in one `error:` line naming it, exit status 2, no traceback."""
+"""`python -m derive analyze | tune`: JSON output, and bad input ending in
+one `error:` line naming it, exit status 2, no traceback.
+
+Two cases run in a subprocess, the interpreter's own exit status and
+streams (a success with JSON on stdout, a bad option); the others call the
+same entry point in this process (``run`` below: the exit status, stdout
+and stderr of ``python -m derive``'s ``main``), which costs no interpreter
+start.
+"""
+import contextlib
+import io
 import json
 import subprocess
 import sys
 from pathlib import Path
+from types import SimpleNamespace
 
 import pytest
+
+from derive.__main__ import main
 
 ROOT = Path(__file__).resolve().parents[1]
 
 
-def run(*args):
+def subprocess_run(*args):
     return subprocess.run([sys.executable, "-m", "derive", *args], cwd=ROOT,
                           capture_output=True, text=True, timeout=300)
 
 
+def run(*args):
+    """``python -m derive ARGS`` in this process: ``.returncode``,
+    ``.stdout``, ``.stderr`` as :func:`subprocess.run` gives them."""
+    out, err = io.StringIO(), io.StringIO()
+    with contextlib.chdir(ROOT), contextlib.redirect_stdout(out), \
+            contextlib.redirect_stderr(err):
+        try:
+            rc = main(list(args))
+        except SystemExit as e:          # argparse exits through SystemExit
+            rc = e.code
+    return SimpleNamespace(returncode=rc, stdout=out.getvalue(), stderr=err.getvalue())
+
+
 @pytest.mark.slow
 def test_analyze_json():
-    r = run("analyze", "--json")
+    r = subprocess_run("analyze", "--json")
     assert r.returncode == 0, r.stderr
     d = json.loads(r.stdout)
     assert isinstance(d["nutation_frequency"], float)
@@ -70,7 +95,7 @@ def test_bad_option_and_missing_file(tmp_path):
     for args, needle in ((("analyze", "--tau1", "-3"), "tau1"),
                          (("analyze", "--config", str(tmp_path / "none.toml")), "no such file"),
                          (("tune", "--budget", "2", "--quiet"), "budget")):
-        r = run(*args)
+        r = (subprocess_run if args[1] == "--tau1" else run)(*args)
         assert r.returncode == 2 and "Traceback" not in r.stderr
         assert r.stderr.strip().startswith("error:") and needle in r.stderr
 
