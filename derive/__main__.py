@@ -9,9 +9,16 @@ tune      gains that maximize the worst-case damping over an uncertainty box
 figures   the paper's Figs. 2, 4-8 and the tuned design (``make figures``)
 """
 import argparse
+import os
 import re
 import sys
 from pathlib import Path
+
+# The tools' matrices are small (companion matrices of degree 6-10, batched):
+# BLAS threads only contend for them (tune takes 1.7 times the processor time
+# and 1.3 times the wall time with them on 2 cores). Set before NumPy loads;
+# a value the user set is kept.
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
 
 class _Parser(argparse.ArgumentParser):

@@ -20,6 +20,8 @@ forms (``[  12.3 s]``, ``in 12.4 s``, ``(0.17 s)``, ``, 0.7 s)``, a JSON
 transcript in one command.
 """
 import argparse
+import contextlib
+import io
 import json
 import os
 import re
@@ -88,19 +90,44 @@ def _machine_paths():
     return sorted(p for p in found if len(p) > 1)
 
 
+#: Run ``python -m derive ...`` lines through the toolkit's entry point in
+#: this process (:func:`_in_process`), not in a new interpreter: what the
+#: freshness test does (``write(..., in_process=True)``) to spare an
+#: interpreter start per command; ``make docs`` starts one per command.
+IN_PROCESS = False
+
+
+def _in_process(argv):
+    """``(exit status, stdout and stderr in the order written)`` of ``python
+    -m derive ARGV`` run by its ``main`` here, from the repository root."""
+    from derive.__main__ import main
+    out = io.StringIO()
+    with contextlib.chdir(ROOT), contextlib.redirect_stdout(out), \
+            contextlib.redirect_stderr(out):
+        try:
+            rc = main(argv)
+        except SystemExit as e:
+            rc = e.code
+    return rc, out.getvalue()
+
+
 class Run:
     """One command run from the repository root, and its output."""
 
     def __init__(self, command, shell=False, expect=0):
         self.command = command
         argv = command if shell else shlex.split(command)
-        if not shell and argv[0] == "python":
-            argv[0] = sys.executable
-        proc = subprocess.run(argv, shell=shell, cwd=ROOT, env=_environment(),
-                              stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
-        self.output = proc.stdout.rstrip("\n")
-        if proc.returncode != expect:
-            raise RuntimeError(f"`{command}` exited with {proc.returncode} "
+        if IN_PROCESS and not shell and argv[:3] == ["python", "-m", "derive"]:
+            rc, output = _in_process(argv[3:])
+        else:
+            if not shell and argv[0] == "python":
+                argv[0] = sys.executable
+            proc = subprocess.run(argv, shell=shell, cwd=ROOT, env=_environment(),
+                                  stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+            rc, output = proc.returncode, proc.stdout
+        self.output = output.rstrip("\n")
+        if rc != expect:
+            raise RuntimeError(f"`{command}` exited with {rc} "
                                f"(expected {expect}):\n{self.output}")
         for path in _machine_paths():
             if path in self.output:
@@ -145,9 +172,13 @@ def render(name):
     return HEADER.format(name=name) + env.get_template(f"{name}.md.j2").render()
 
 
-def write(names, out):
+def write(names, out, in_process=False):
     """Render `names` in parallel (each document's commands run in order) and
-    write them into `out`; return the paths written."""
+    write them into `out`; return the paths written. With `in_process`, the
+    toolkit's commands run in this process (:data:`IN_PROCESS`), the
+    documents one after the other (a run owns this process's stdout and
+    stderr)."""
+    global IN_PROCESS
     out.mkdir(parents=True, exist_ok=True)
     start = time.perf_counter()
 
@@ -157,6 +188,12 @@ def write(names, out):
         print(f"docs: [{time.perf_counter() - start:6.1f} s] wrote {name}.md", file=sys.stderr)
         return out / f"{name}.md"
 
+    if in_process:
+        IN_PROCESS = True
+        try:
+            return [one(name) for name in names]
+        finally:
+            IN_PROCESS = False
     with ThreadPoolExecutor(max_workers=max(2, os.cpu_count() or 2)) as pool:
         return list(pool.map(one, names))
 

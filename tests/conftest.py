@@ -13,10 +13,16 @@ built once, on one worker; the tests that share an expensive session
 fixture across modules (:data:`SHARED_GROUPS`) form one group, so that
 fixture too is built once. ``-n 0`` runs the same suite serially.
 """
+import os
 import sys
 from pathlib import Path
 
 import pytest
+
+# One BLAS thread per test process, as the command line sets it
+# (derive/__main__.py): the workers of a parallel run each have a core, and
+# the matrices are small. Set before NumPy loads; subprocesses inherit it.
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))

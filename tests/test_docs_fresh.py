@@ -51,9 +51,11 @@ def _assert_fresh(name, fresh_dir):
 
 @pytest.fixture(scope="module")
 def fresh_slow(tmp_path_factory):
-    """The expensive documents, regenerated once (in parallel, as `make docs` does)."""
+    """The expensive documents, regenerated once; the toolkit's commands run
+    through its entry point in this process (``make docs`` starts an
+    interpreter for each: the same output, the freshness test shows it)."""
     out = tmp_path_factory.mktemp("docs")
-    make_docs.write(list(SLOW), out)
+    make_docs.write(list(SLOW), out, in_process=True)
     return out
 
 
