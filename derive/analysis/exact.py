@@ -30,7 +30,7 @@ exact_number = numeric.rational
 _DUMMY = sp.Symbol("_no_free_gain")
 
 
-def evaluate(function, args, gens=()):
+def evaluate(function, args, gens=(), ring=False):
     """Run the CasADi ``function`` on ``args`` in exact arithmetic.
 
     Parameters
@@ -42,10 +42,15 @@ def evaluate(function, args, gens=()):
         sequence of those (vector inputs).
     gens : sequence of sympy.Symbol
         Symbols kept free; the outputs are polynomials in them.
+    ring : bool
+        Return the polynomials as elements of SymPy's sparse ring over QQ in
+        ``gens`` (``.terms()``: exponent tuples in the order of ``gens`` and
+        rational coefficients), not as expressions: what a caller that reads
+        the terms needs, without building an expression per coefficient.
 
     Returns
     -------
-    list of list of sympy.Expr
+    list of list of sympy.Expr (or ring elements)
         Each output's nonzeros (for the polynomial functions, coefficients in
         descending powers of s).
 
@@ -83,7 +88,8 @@ def evaluate(function, args, gens=()):
             raise ValueError(f"input {function.name_in(i)} of {function.name()} needs "
                              f"{function.nnz_in(i)} values, got {len(vec)}")
         inputs.append([conv(v) for v in vec])
-    return _replay(function, inputs, R, _operators(R, ground, trig))
+    outs = _replay(function, inputs, R, _operators(R, ground, trig))
+    return outs if ring else [[x.as_expr() for x in out] for out in outs]
 
 
 def _replay(function, inputs, R, ops):
@@ -106,7 +112,7 @@ def _replay(function, inputs, R, ops):
             w[o[0]] = ops[op](*(w[j] for j in a))
         else:
             raise ValueError(f"{function.name()}: instruction {op} has no exact evaluation here")
-    return [[x.as_expr() for x in out] for out in outs]
+    return outs
 
 
 def _operators(R, ground, trig):

@@ -1021,37 +1021,35 @@ class ExactCorners:
         g31 = sp.symbols("kp kd k")
         gcomb = sp.symbols("kp kd k knut tau1 tau2" + (" ktp ktd" if tilt else ""))
 
-        def terms(exprs, gens):
-            # each output is an expanded polynomial in gens with rational coefficients
-            out = []
-            for e in exprs:
-                t = [] if e == 0 else [
-                    (tuple(int(m.as_powers_dict().get(g, 0)) for g in gens), sp.Rational(c))
-                    for m, c in sp.sympify(e).as_coefficients_dict().items()]
-                out.append([(m, Fraction(int(c.p), int(c.q))) for m, c in t])
-            return out
+        def terms(polys, gens):
+            # each output, a ring element in gens over QQ: (exponents, Fraction) pairs
+            QQ = sp.QQ
+            return [[(tuple(int(e) for e in m), Fraction(int(QQ.numer(c)), int(QQ.denom(c))))
+                     for m, c in poly.terms()] for poly in polys]
         self.c31, self.ccomb = [], []
         full = loops.is_full(P)
         for p, h in zip(P, H):
             p, h = [float(v) for v in p], float(h)
             if tilt:
                 fn = cm.charpoly_tilt_full if full else cm.charpoly_tilt
-                (b,) = exact.evaluate(fn, [p, h, sc.eta, *gcomb], gcomb)
+                (b,) = exact.evaluate(fn, [p, h, sc.eta, *gcomb], gcomb, ring=True)
                 self.c31.append(None)
                 self.ccomb.append(terms(b, gcomb))
                 continue
             if full:
                 # (31) of the general model: its combined law at K_nut = tau1 = tau2 = 0
                 a = exact.evaluate(cm.charpoly_combined_full, [p, h, sc.eta, *g31, 0, 0, 0],
-                                   g31)[0]
+                                   g31, ring=True)[0]
                 if any(e != 0 for e in a[:2]):
                     raise ArithmeticError("charpoly_combined_full at tau1 = tau2 = 0 is not of "
                                           "degree 6 (generated functions changed?)")
                 a = a[2:]
-                (b,) = exact.evaluate(cm.charpoly_combined_full, [p, h, sc.eta, *gcomb], gcomb)
+                (b,) = exact.evaluate(cm.charpoly_combined_full, [p, h, sc.eta, *gcomb], gcomb,
+                                      ring=True)
             else:
-                (a,) = exact.evaluate(cm.charpoly_pd, [p, h, sc.eta, *g31], g31)
-                (b,) = exact.evaluate(cm.charpoly_combined, [p, h, sc.eta, *gcomb], gcomb)
+                (a,) = exact.evaluate(cm.charpoly_pd, [p, h, sc.eta, *g31], g31, ring=True)
+                (b,) = exact.evaluate(cm.charpoly_combined, [p, h, sc.eta, *gcomb], gcomb,
+                                      ring=True)
             self.c31.append(terms(a, g31))
             self.ccomb.append(terms(b, gcomb))
 
