@@ -119,6 +119,7 @@ def _leo_with(Ti, T=(0.0, 0.0, 0.0)):
                                initial_rate=(0.0, 0.0, 0.0))
 
 
+@pytest.mark.slow
 def test_both_laws_fly_under_the_environment():
     """An inertially fixed torque on leo_small: the continuous and the sampled
     law (dt small against every mode) end at the same attitude, and that

@@ -74,6 +74,7 @@ def _ulp_errors(x, y, f, t):
     return out
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("precision", ["double", "float"])
 def test_error_within_the_stated_bound(tmp_path, precision):
     t = TYPES[precision]
