@@ -238,7 +238,7 @@ def main(argv=None):
         stages, wall, ops = bench_derivation(tmp)
         for k, v in stages.items():
             print(f"  {k:<20}{v:8.2f} s")
-        print(f"  {'sum of stages':<20}{sum(stages.values()):8.2f} s")
+        print(f"  {'sum of stages':<20}{sum(stages.values()):8.2f} s   target <= 5 s")
         print(f"  {'make derive (wall)':<20}{wall:8.2f} s   target < 10 s")
         print("\n== operation counts after CSE ==")
         for name, (c_ops, _) in ops.items():

@@ -3,6 +3,7 @@ import difflib
 import os
 import sys
 import tempfile
+import time
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -87,6 +88,66 @@ def _shown(folder):
         return shown
 
 
+class _Beside:
+    """``make()`` computed in a second process, forked now, while this one goes
+    on (on a machine with more than one core and ``fork``; else computed
+    here, at once). :meth:`result` gives ``(value, seconds)``, raising what
+    ``make`` raised. The report reads the finished derivation and writes
+    nothing, so it runs beside the emitters: the same text either way."""
+
+    def __init__(self, make):
+        import multiprocessing as mp
+        self.forked = ((os.cpu_count() or 1) > 1
+                       and "fork" in mp.get_all_start_methods())
+        if not self.forked:
+            t0 = time.perf_counter()
+            try:
+                self._value = (True, make())
+            except Exception as e:          # raised by result(), as the forked path does
+                self._value = (False, e)
+            self._seconds = time.perf_counter() - t0
+            return
+        ctx = mp.get_context("fork")
+        self._recv, send = ctx.Pipe(duplex=False)
+
+        def child():
+            import signal
+            signal.signal(signal.SIGINT, signal.SIG_IGN)   # Ctrl-C is the parent's to report
+            t0 = time.perf_counter()
+            try:
+                out = (True, make())
+            except Exception as e:
+                out = (False, e)
+            try:
+                send.send((out, time.perf_counter() - t0))
+            except Exception as e:          # an exception that does not pickle
+                send.send(((False, RuntimeError(f"{type(e).__name__}: {e}")), 0.0))
+            send.close()
+
+        self._proc = ctx.Process(target=child, daemon=True)
+        self._proc.start()
+        send.close()
+
+    def result(self):
+        if self.forked:
+            try:
+                self._value, self._seconds = self._recv.recv()
+            except EOFError:
+                self._proc.join()
+                raise RuntimeError("derive: the report process ended with status "
+                                   f"{self._proc.exitcode} before it sent the report") from None
+            self._proc.join()
+        ok, value = self._value
+        if not ok:
+            raise value
+        return value, self._seconds
+
+    def close(self):
+        if self.forked and self._proc.is_alive():
+            self._proc.terminate()
+            self._proc.join()
+
+
 def build(out_dir=GENERATED, stream=None, quiet=False, derivation=None):
     """Derive, emit C and CasADi, and write the report into ``out_dir``.
 
@@ -106,18 +167,26 @@ def build(out_dir=GENERATED, stream=None, quiet=False, derivation=None):
     d = pipeline.run(st) if derivation is None else derivation
     env = render.environment()
     try:
-        with st("emit"):
+        with st("emit, report"):
+            beside = _Beside(lambda: report.render(d, render.environment()))
+            t0 = time.perf_counter()
             written, ops = emit.emit(d, out_dir)
             written.append(render.write(Path(out_dir) / "__init__.py",
                                         env.get_template("casadi/__init__.py.j2").render(
                                             command=emit.COMMAND, model_hash=d.model_hash())))
-        with st("report"):
-            written.append(render.write(Path(out_dir) / "DERIVATION.md", report.render(d, env)))
+            t_emit = time.perf_counter() - t0
+            text, t_report = beside.result()
+            written.append(render.write(Path(out_dir) / "DERIVATION.md", text))
     except OutputError:         # a full disk, a folder made read-only meanwhile
         if not quiet:
             print(file=stream)  # end the stage's line before the error is shown
         raise
+    finally:
+        if "beside" in locals():
+            beside.close()
     if not quiet:
+        how = "beside each other" if beside.forked else "one after the other"
+        print(f"    (emit {t_emit:.2f} s, report {t_report:.2f} s, {how})", file=stream)
         total = sum(st.times.values())
         print(f"  {'total':<18}{total:7.2f} s", file=stream)
         print(f"derive: {len(written)} files, model hash {d.model_hash()}", file=stream)
