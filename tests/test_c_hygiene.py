@@ -34,19 +34,28 @@ FORBIDDEN = {"malloc", "calloc", "realloc", "free", "aligned_alloc", "alloca",
 WRITABLE = set("dDbBCgGsS")
 
 
+#: The library sources the bad-input harness calls into (and so links): the
+#: code the sanitizers watch is the code the harness runs.
+BAD_INPUT_LINKS = ("bm_controller", "bm_dynamics", "bm_linear_model", "bm_transfer_polynomials",
+                   "bm_charpoly_pd", "bm_charpoly_nutation")
+
+
 @pytest.fixture(scope="module")
 def objects(tmp_path_factory):
     """Every source compiled with the strict flags, each precision, at -O0
-    and -O2 (some warnings need the optimiser); returns {precision: [objs]}."""
+    and -O2 (some warnings need the optimiser); returns {precision: [objs]}.
+    The -O2 objects are the library's (:func:`support.cbuild.library_objects`,
+    position-independent: the shared objects are linked from them)."""
     out = tmp_path_factory.mktemp("hygiene")
     objs, cmds = {}, []
+    lib = cb.library_objects(out)
     for prec in cb.PRECISIONS:
         objs[prec] = []
-        for opt in ("-O0", "-O2"):
-            for src in cb.sources():
-                o = out / f"{src.stem}_{prec}{opt}.o"
-                cmds.append(cb.compile_command(o, prec, [src], opt=opt, link=False))
-                objs[prec].append(o)
+        for src in cb.sources():
+            o = out / f"{src.stem}_{prec}-O0.o"
+            cmds.append(cb.compile_command(o, prec, [src], opt="-O0", link=False))
+            objs[prec].append(o)
+        objs[prec] += lib[prec]
     cb.run_all(cmds)
     return objs
 
@@ -105,7 +114,7 @@ def test_nm_no_allocator_stdio_or_writable_data(objects, precision):
 def test_bad_input_harness_under_sanitizers(tmp_path, precision):
     try:
         exe = cb.build_program(tmp_path, "bad_input", cb.TESTS / "ctrl_bad_input.c", precision,
-                               opt="-O1", extra=["-g", "-fsanitize=address,undefined",
+                               opt="-O1", functions=BAD_INPUT_LINKS, extra=["-g", "-fsanitize=address,undefined",
                                                  "-fno-sanitize-recover=all",
                                                  "-fno-omit-frame-pointer"])
     except AssertionError as err:

@@ -26,8 +26,9 @@ def test_build_key_follows_every_generated_byte_and_the_command(tmp_path, monkey
 
 
 def test_cached_build_is_reused_and_new_one_stored(tmp_path, monkeypatch):
-    """The first session builds both precisions and stores them; the second
-    builds nothing and gets the stored objects."""
+    """The first session compiles every source in both precisions, links
+    both shared objects and stores them; the second builds nothing and gets
+    the stored ones."""
     calls = []
 
     def fake_build(cmds):
@@ -42,7 +43,7 @@ def test_cached_build_is_reused_and_new_one_stored(tmp_path, monkeypatch):
     first = cbuild.build_shared_all(out1, cache=tmp_path / "cache")
     second = cbuild.build_shared_all(out2, cache=tmp_path / "cache")
     assert first == second and all(p.read_bytes() == b"so" for p in first.values())
-    assert calls == [2, 0]
+    assert calls == [2 * len(cbuild.sources()), 2]   # objects, then links; then nothing
 
 
 def test_cache_keeps_the_current_and_a_few_recent_builds(tmp_path):

@@ -511,7 +511,7 @@ WX0 = 1e-4          # initial yaw body rate [rad/s] (spec: a fair start)
 def sim(tmp_path_factory):
     d = tmp_path_factory.mktemp("ctrl_sim")
     exe = cb.build_program(d, "ctrl_sim", [cb.TESTS / "ctrl_sim.c", cb.EXAMPLES / "spacecraft_sim.c"],
-                           extra=[f"-I{cb.EXAMPLES}"])
+                           extra=[f"-I{cb.EXAMPLES}"], functions="objects")
 
     def run(k=0.0, knut=0.0, tau1=0.0, tau2=0.0, omega_pw=0.0, theta0=0.0, t_end=T_END,
             hdot_max=1e3, wx0=WX0):

@@ -115,9 +115,18 @@ def compile_command(out, precision="double", srcs=(), opt="-O2", extra=(), link=
 
 
 def shared_command(out_dir, precision):
-    """(command, path) of ``libbm_<precision>.so`` built from every source."""
+    """(command, path) of ``libbm_<precision>.so`` built from every source
+    in one compile (the key of :func:`build_shared_all`'s build)."""
     out = Path(out_dir) / f"libbm_{precision}.so"
     return compile_command(out, precision, sources(), extra=("-fPIC", "-shared")), out
+
+
+def object_command(out_dir, precision, src):
+    """(command, path) of one source's position-independent object at -O2
+    with the strict flags: what the shared objects, the hygiene checks and
+    the harnesses that link the library are made of."""
+    out = Path(out_dir) / f"{Path(src).stem}.o"
+    return compile_command(out, precision, [src], extra=("-fPIC",), link=False), out
 
 
 def build_shared(out_dir, precision):
@@ -127,8 +136,8 @@ def build_shared(out_dir, precision):
     return out
 
 
-#: Where :func:`build_shared_all` keeps the shared objects it built, by the
-#: hash of what they are built from (``build/`` is not committed).
+#: Where :func:`build_shared_all` keeps the objects and shared objects it
+#: built, by the hash of what they are built from (``build/`` is not committed).
 SHARED_CACHE = ROOT / "build" / "test-clib"
 
 
@@ -142,32 +151,73 @@ def build_key(cmd, out):
     return h.hexdigest()[:24]
 
 
-def build_shared_all(out_dir, cache=SHARED_CACHE):
-    """Both precisions at once: ``{precision: path}``. A build whose
-    :func:`build_key` is in ``cache`` is not repeated (the same compiler,
-    flags and sources give the same object); a new one is built in
-    ``out_dir`` and then stored there. One process builds at a time (a
-    lock file in ``cache``): the workers of a parallel test run wait for
-    the first one's build instead of repeating it."""
+def _locked(cache, make):
+    """``make()`` with ``cache``'s lock held: one process builds at a time,
+    the workers of a parallel test run wait for the first one's build
+    instead of repeating it."""
     import fcntl
     Path(cache).mkdir(parents=True, exist_ok=True)
     with open(Path(cache) / ".lock", "w") as lock:
         fcntl.flock(lock, fcntl.LOCK_EX)
-        return _build_shared_all(out_dir, cache)
+        return make()
+
+
+def build_shared_all(out_dir, cache=SHARED_CACHE):
+    """Both precisions at once: ``{precision: path}``, each linked from
+    :func:`library_objects`. A build whose :func:`build_key` is in ``cache``
+    is not repeated (the same compiler, flags and sources give the same
+    object); a new one is built in ``out_dir`` and then stored there."""
+    return _locked(cache, lambda: _build_shared_all(out_dir, cache))
+
+
+def library_objects(out_dir, cache=SHARED_CACHE):
+    """``{precision: [object per source]}`` (:func:`object_command`), built
+    once per ``generated/c`` and compiler (kept in ``cache`` like
+    :func:`build_shared_all`'s), the compiles :func:`parallel_jobs` at a time."""
+    return _locked(cache, lambda: _library_objects(out_dir, cache))
+
+
+def _store(built, cached):
+    """Copy each built file to its place in the cache (atomically)."""
+    for src, dst in zip(built, cached):
+        dst.parent.mkdir(parents=True, exist_ok=True)
+        tmp = dst.with_suffix(f".tmp{os.getpid()}")
+        shutil.copyfile(src, tmp)
+        os.replace(tmp, dst)
+
+
+def _library_objects(out_dir, cache):
+    objs, todo = {}, []
+    for p in PRECISIONS:
+        key_cmd, key_out = object_command(out_dir, p, "<source>")
+        folder = Path(cache) / build_key(key_cmd, key_out)
+        objs[p] = [folder / f"{src.stem}.o" for src in sources()]
+        work = Path(out_dir) / f"obj_{p}"
+        work.mkdir(parents=True, exist_ok=True)
+        todo += [(object_command(work, p, src), obj) for src, obj in zip(sources(), objs[p])
+                 if not obj.is_file()]
+    run_all([cmd for (cmd, _), _ in todo])
+    _store([out for (_, out), _ in todo], [obj for _, obj in todo])
+    if todo:
+        _prune(Path(cache), keep={o[0].parent for o in objs.values()} | _current_shared(cache))
+    return objs
+
+
+def _current_shared(cache):
+    return {Path(cache) / build_key(cmd, out) for cmd, out in
+            (shared_command(cache, p) for p in PRECISIONS)}
 
 
 def _build_shared_all(out_dir, cache):
     built = {p: shared_command(out_dir, p) for p in PRECISIONS}
     cached = {p: Path(cache) / build_key(cmd, out) / out.name for p, (cmd, out) in built.items()}
     todo = [p for p in PRECISIONS if not cached[p].is_file()]
-    run_all([built[p][0] for p in todo])
-    for p in todo:
-        cached[p].parent.mkdir(parents=True, exist_ok=True)
-        tmp = cached[p].with_suffix(f".tmp{os.getpid()}")
-        shutil.copyfile(built[p][1], tmp)
-        os.replace(tmp, cached[p])
     if todo:
-        _prune(Path(cache), keep={c.parent for c in cached.values()})
+        objs = _library_objects(out_dir, cache)
+        run_all([[CC, "-shared", *objs[p], "-lm", "-o", built[p][1]] for p in todo])
+        _store([built[p][1] for p in todo], [cached[p] for p in todo])
+        _prune(Path(cache), keep={c.parent for c in cached.values()}
+               | {o[0].parent for o in objs.values()})
     return cached
 
 
@@ -208,13 +258,25 @@ def build_shared_edited(out_dir, edits, precisions=tuple(PRECISIONS), functions=
     return {p: out for p, (_, out) in built.items()}
 
 
-def build_program(out_dir, name, main_sources, precision="double", extra=(), opt="-O2"):
+def build_program(out_dir, name, main_sources, precision="double", extra=(), opt="-O2",
+                  functions=None):
     """Compile a harness (``main_sources``: a path or a list of paths) against
-    the generated library with the strict flags; returns the executable."""
+    the generated library with the strict flags; returns the executable.
+
+    ``functions`` (source names such as ``"bm_controller"``) compiles only
+    those library sources with the harness's flags (what the harness
+    links); ``functions="objects"`` links the cached -O2 objects of
+    :func:`library_objects` instead of compiling the library again."""
     if isinstance(main_sources, (str, Path)):
         main_sources = [main_sources]
     out = Path(out_dir) / f"{name}_{precision}"
-    run(compile_command(out, precision, [*main_sources, *sources()], opt=opt, extra=extra))
+    if functions == "objects":
+        lib = library_objects(out_dir)[precision]
+    elif functions is None:
+        lib = sources()
+    else:
+        lib = [GEN_C / f"{f}.c" for f in functions]
+    run(compile_command(out, precision, [*main_sources, *lib], opt=opt, extra=extra))
     return out
 
 
