@@ -22,6 +22,12 @@ STAMP  := $(VENV)/.installed
 
 .PHONY: derive test test-fast bench figures setup clean c-example docs validate target prove
 
+# Python keeps the bytecode of the project's modules and the tests' rewritten
+# asserts in __pycache__/ (git-ignored), even where the environment says not
+# to write it: without it every test process compiles the toolkit and the
+# suite again (make test-fast 6-7 s of its 20).
+unexport PYTHONDONTWRITEBYTECODE
+
 setup: $(STAMP)
 
 # Everything goes into .venv, as the user who runs make: no root, no system
