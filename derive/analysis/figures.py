@@ -107,11 +107,54 @@ def _save(fig, path, **kw):
     return path
 
 
-def _write(fig, out, name, prog, **kw):
-    """Save ``fig`` as ``out / name`` (:func:`_save`) and say so."""
+def save_csv(path, columns):
+    """Write the numbers a figure draws as CSV at ``path``: ``columns`` is
+    ``[(name, values)]``, one column per drawn series under a header line
+    of the names; a shorter column ends in empty cells. OutputError naming
+    the path when it cannot be written."""
+    cols = [(n, np.ravel(np.asarray(v, float))) for n, v in columns]
+    rows = max((v.size for _, v in cols), default=0)
+    lines = [",".join(n for n, _ in cols)]
+    for i in range(rows):
+        lines.append(",".join(f"{v[i]:.10g}" if i < v.size else "" for _, v in cols))
+    try:
+        Path(path).write_text("\n".join(lines) + "\n")
+    except OSError as e:
+        raise OutputError(f"cannot write {display_path(path)}: {e.strerror or e}") from None
+    return Path(path)
+
+
+def root_columns(gain, values, roots):
+    """CSV columns of a root locus: the gain, then the real and imaginary
+    part of each root (``root1_re, root1_im, ...``) at every gain value."""
+    roots = np.atleast_2d(roots)
+    cols = [(gain, values)]
+    for j in range(roots.shape[1]):
+        cols += [(f"root{j + 1}_re", roots[:, j].real), (f"root{j + 1}_im", roots[:, j].imag)]
+    return cols
+
+
+def _write(fig, out, name, prog, data=None, **kw):
+    """Save ``fig`` as ``out / name`` (:func:`_save`), and the numbers it
+    draws (``data``, see :func:`save_csv`) beside it as ``.csv``; say so."""
     path = _save(fig, out / name, **kw)
-    prog(f"wrote {path.name}")
+    shown = [path.name]
+    if data is not None:
+        shown.append(save_csv(path.with_suffix(".csv"), data).name)
+    prog(f"wrote {', '.join(shown)}")
     return path
+
+
+def _sim_columns(runs):
+    """CSV columns of simulation figures: per run (``[(label, Simulation)]``)
+    its time, the three angles (deg) and the wheel torque."""
+    cols = []
+    for label, S in runs:
+        a = np.degrees(S.angles)
+        cols += [(f"{label}: t_s", S.t), (f"{label}: psi_deg", a[:, 0]),
+                 (f"{label}: phi_deg", a[:, 1]), (f"{label}: theta_deg", a[:, 2]),
+                 (f"{label}: h_dot", S.h_dot)]
+    return cols
 
 
 def prepare_out(out=None):
@@ -212,12 +255,12 @@ def equal_size_gain(sc, gain, omega_nut):
     generated polynomials). The model's own scale of a gain, used where the
     stable range has no end; None when the gain's term vanishes."""
     if gain == "k":
-        f = lambda k: loops.pd(sc.p, sc.h, sc.eta, sc.kp, sc.kd, k)[0]
-        pd_term = f(0.0) - loops.open_loop(sc.p, sc.h, sc.eta)[0]
+        f = lambda k: loops.pd_full(sc.pf, sc.h, sc.eta, sc.kp, sc.kd, k)[0]
+        pd_term = f(0.0) - loops.open_loop_full(sc.pf, sc.h, sc.eta)[0]
         gain_term = f(1.0) - f(0.0)
     else:
-        f = lambda kp, kd, kn: loops.nutation(sc.p, sc.h, sc.eta, kp, kd, kn, sc.tau1,
-                                              sc.tau2)[0]
+        f = lambda kp, kd, kn: loops.nutation_full(sc.pf, sc.h, sc.eta, kp, kd, kn, sc.tau1,
+                                                   sc.tau2)[0]
         pd_term = f(sc.kp, sc.kd, 0.0) - f(0.0, 0.0, 0.0)
         gain_term = f(sc.kp, sc.kd, 1.0) - f(sc.kp, sc.kd, 0.0)
     den = _weighted_norm(gain_term, omega_nut)
@@ -289,26 +332,26 @@ def _norm(lo, hi):
 def bode_curves(sc, s):
     """The curves of Fig. 2 at the points ``s``: ``([(values, label), ...], title)``.
 
-    At ``eta = 0`` the transfer functions (21), (23), (24) from the generated
-    ``transfer_polynomials``; at ``eta != 0``, where those are not defined,
-    the same responses ``C (sI - A)^-1 b`` of the linear model (8)-(10) at the
-    configured ``eta`` (never ``eta = 0`` silently)."""
+    The responses ``C (sI - A)^-1 b`` from the wheel torque of the general
+    model's linear model (8)-(10) about the orbit frame, at the configured
+    ``eta`` (gravity gradient and products of inertia as configured: the
+    plant ``analyze`` sees). For the paper's model at ``eta = 0`` these are
+    the transfer functions (21), (23), (24) (``-Delta/Gamma``, ...)."""
     s = np.asarray(s, complex)
-    if sc.eta == 0:
-        delta, a, b, gamma = loops.transfer(sc.p, sc.h)
-        g = np.polyval(gamma, s)
-        curves = [(np.polyval(delta, s) / g, r"$\Theta/\dot H_w = -\Delta/\Gamma$ (21), pitch"),
-                  (np.polyval(a, s) / g, r"$\Psi/\dot H_w = -A/\Gamma$ (23), yaw"),
-                  (np.polyval(b, s) / g, r"$\Phi/\dot H_w = -B/\Gamma$ (24), roll")]
+    A, B, _ = loops.linear_model_full(sc.pf, sc.h, sc.eta)
+    resp = np.linalg.solve(s[:, None, None] * np.eye(6)[None] - A[None], B[None, :, :1]
+                           * np.ones((s.size, 1, 1)))[:, :3, 0]
+    if not sc.general and sc.eta == 0:
+        labels = (r"$\Theta/\dot H_w = -\Delta/\Gamma$ (21), pitch",
+                  r"$\Psi/\dot H_w = -A/\Gamma$ (23), yaw",
+                  r"$\Phi/\dot H_w = -B/\Gamma$ (24), roll")
         what = "transfer functions from the wheel torque"
-    else:                  # (21)-(24) hold at eta = 0 only: the linear model (8)-(10) at eta
-        A, B, _ = loops.linear_model(sc.p, sc.h, sc.eta)
-        resp = np.linalg.solve(s[:, None, None] * np.eye(6)[None] - A[None], B[None, :, :1]
-                               * np.ones((s.size, 1, 1)))[:, :3, 0]
-        curves = [(resp[:, 2], r"$\Theta/\dot H_w$, pitch"), (resp[:, 0], r"$\Psi/\dot H_w$, yaw"),
-                  (resp[:, 1], r"$\Phi/\dot H_w$, roll")]
-        what = (f"linear model (8)-(10) at eta = {sc.eta:g} rad ((21)-(24) hold at eta = 0), "
-                "from the wheel torque")
+    else:
+        labels = (r"$\Theta/\dot H_w$, pitch", r"$\Psi/\dot H_w$, yaw",
+                  r"$\Phi/\dot H_w$, roll")
+        what = (f"linear model (8)-(10) at eta = {sc.eta:g} rad"
+                + (", general model" if sc.general else "") + ", from the wheel torque")
+    curves = [(resp[:, 2], labels[0]), (resp[:, 0], labels[1]), (resp[:, 1], labels[2])]
     return curves, what
 
 
@@ -334,7 +377,10 @@ def fig2_bode(sc, res, out, prog):
     ax.grid(True, which="both", lw=0.3)
     ax.legend(fontsize=8)
     fig.tight_layout()
-    return _write(fig, out, "fig2_bode.png", prog)
+    with np.errstate(divide="ignore"):
+        data = [("omega_rad_s", w)] + [(f"{n}_db", 20 * np.log10(np.abs(val)))
+                                       for n, (val, _) in zip(("pitch", "yaw", "roll"), curves)]
+    return _write(fig, out, "fig2_bode.png", prog, data=data)
 
 
 def _nutation_root(sc, roots, loop, **gains):
@@ -487,7 +533,8 @@ def fig4_root_locus_k(sc, res, out, prog, n=10000):
     d = k_locus(sc, res, n)
     prog(f"fig4: root locus of (31), {d.locus.values.size} values of k in [{d.sweep.lo:.4g}, "
          f"{d.sweep.hi:.4g}] ({d.seconds:.2f} s)")
-    return _write(draw_k_locus(sc, d), out, "fig4_root_locus_k.png", prog, bbox_inches="tight")
+    return _write(draw_k_locus(sc, d), out, "fig4_root_locus_k.png", prog, bbox_inches="tight",
+                  data=root_columns("k", d.locus.values, d.locus.roots))
 
 
 def _damping_k(sc, res):
@@ -575,7 +622,7 @@ def fig5_root_locus_ixz(sc, res, out, prog, n=4000):
     prog(f"fig5: root locus of (31), {d.eps.size} values of Ixz/Ixz0 in [0, {d.eps[-1]:.3g}] "
          f"({d.seconds:.2f} s)")
     return _write(draw_ixz_locus(sc, d), out, "fig5_root_locus_ixz.png", prog,
-                  bbox_inches="tight")
+                  bbox_inches="tight", data=root_columns("epsilon", d.eps, d.locus.roots))
 
 
 # --------------------------------------------------------------------------
@@ -603,12 +650,14 @@ def _plot_sim(axs, S, label, sc, **kw):
 
 
 def _sim_figure(title, runs, sc, path):
-    """A simulation figure: ``runs`` = ``[(Simulation, label, plot keywords)]``."""
+    """A simulation figure: ``runs`` = ``[(Simulation, label, plot keywords)]``,
+    its numbers beside it (:func:`_sim_columns`)."""
     fig, axs = _sim_axes(_plt(), title)
     for S, label, kw in runs:
         _plot_sim(axs, S, label, sc, **kw)
     axs[0].legend(fontsize=7)
     fig.tight_layout()
+    save_csv(Path(path).with_suffix(".csv"), _sim_columns([(lab, S) for S, lab, _ in runs]))
     return _save(fig, path)
 
 
@@ -633,7 +682,7 @@ def fig6_7_simulations(sc, res, out, prog):
                     [(S0, "k = 0 (Fig. 6)", {"color": "0.7", "lw": 0.8}),
                      (S1, f"k = {k:g}", {"color": "C3", "lw": 1})], sc,
                     out / "fig7_sim_roll_feedback.png")]
-    prog(f"wrote {paths[0].name}, {paths[1].name}")
+    prog(f"wrote {paths[0].name}, {paths[1].name} (and their .csv)")
     return paths
 
 
@@ -699,7 +748,7 @@ def fig8_root_locus_knut(sc, res, out, prog, n=10000):
     prog(f"fig8: root locus of (41), {n} values of K_nut in [{d.sweep.lo:.4g}, "
          f"{d.sweep.hi:.4g}] ({d.seconds:.2f} s)")
     return _write(draw_knut_locus(sc, res, d), out, "fig8_root_locus_knut.png", prog,
-                  bbox_inches="tight")
+                  bbox_inches="tight", data=root_columns("knut", d.locus.values, d.locus.roots))
 
 
 # --------------------------------------------------------------------------
@@ -786,10 +835,13 @@ def tuned_figures(sc, out, prog, budget=6000, stream=None):
     r = tune.tune(sc, budget=budget, progress=stream)
     prog(f"tune: worst-case damping {r.worst_case_damping_ratio:.4f} ({r.seconds:.1f} s)")
     d = tuned_comparison(sc, r)
-    p1 = _write(draw_tuned_poles(sc, d), out, "tuned_poles.png", prog)
+    poles = []
+    for (name, _, _, _), R in zip(d.designs, d.poles):
+        poles += [(f"{name}_re", R.real), (f"{name}_im", R.imag)]
+    p1 = _write(draw_tuned_poles(sc, d), out, "tuned_poles.png", prog, data=poles)
     sims = [simulate.simulate(sc, design) for _, design, _, _ in d.designs]
     return [p1, _write(draw_tuned_simulation(sc, d.designs, sims), out, "tuned_simulation.png",
-                       prog)]
+                       prog, data=_sim_columns([(n, S) for (n, *_), S in zip(d.designs, sims)]))]
 
 
 def make_figures(sc, out=None, only=None, quick=False, stream=sys.stderr):

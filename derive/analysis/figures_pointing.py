@@ -268,13 +268,26 @@ def draw_simulation(sc, designs, runs, where):
 def pointing_figures(sc, out, prog, quick=False, stream=None):
     """Write ``pointing_bode.png`` and ``pointing_simulation.png``; returns
     their paths (:func:`pointing_spacecraft` picks the spacecraft)."""
-    from derive.analysis.figures import _write
+    from derive.analysis.figures import _write, _sim_columns
     sp, where = pointing_spacecraft(sc)
     prog(f"pointing: {where}")
     designs = pointing_designs(sp, 300 if quick else 6000, stream, prog)
     data = bode_data(sp, designs, 400 if quick else 1500)
-    p1 = _write(draw_bode(sp, designs, data, where), out, "pointing_bode.png", prog)
+    p1 = _write(draw_bode(sp, designs, data, where), out, "pointing_bode.png", prog,
+                data=bode_columns(designs, data))
     runs = simulations(sp, designs, QUICK_ORBITS if quick else ORBITS, prog,
                        n=801 if quick else 3001)
+    flown = [(d.name, S) for d, S in zip(designs, runs) if not isinstance(S, str)]
     return [p1, _write(draw_simulation(sp, designs, runs, where), out,
-                       "pointing_simulation.png", prog)]
+                       "pointing_simulation.png", prog, data=_sim_columns(flown))]
+
+
+def bode_columns(designs, data):
+    """CSV columns of ``pointing_bode.png``: the frequency, then ``|angle / T|``
+    of each design, yaw and roll, torque ``Tx, Ty, Tz`` (the drawn lines)."""
+    cols = [("omega_rad_s", data.w)]
+    for d in designs:
+        for i, ang in ((0, "psi"), (1, "phi")):
+            for j, tq in enumerate(pointing_tf.INPUTS):
+                cols.append((f"{d.name}: |{ang}/{tq}|", np.abs(data.G[d.name][:, i, j])))
+    return cols

@@ -120,25 +120,31 @@ def _locus(name, values, coeffs):
 
 
 def in_k(sc, ks, kp=None, kd=None):
-    """Root locus of (31) in the roll weighting ``k`` (Fig. 4)."""
+    """Root locus of (31) in the roll weighting ``k`` (Fig. 4), on the
+    spacecraft's general model (``pf``: its products of inertia and gravity
+    gradient; the paper's at ``Ixy = Iyz = gg = 0``), as ``analyze`` sees it."""
     kp = sc.kp if kp is None else kp
     kd = sc.kd if kd is None else kd
-    return _locus("k", ks, loops.pd(sc.p, sc.h, sc.eta, kp, kd, ks))
+    return _locus("k", ks, loops.pd_full(sc.pf, sc.h, sc.eta, kp, kd, ks))
 
 
 def in_knut(sc, knuts, tau1=None, tau2=None):
-    """Root locus of (41) in ``K_nut`` (Fig. 8)."""
+    """Root locus of (41) in ``K_nut`` (Fig. 8), on the general model."""
     tau1 = sc.tau1 if tau1 is None else tau1
     tau2 = sc.tau2 if tau2 is None else tau2
-    return _locus("knut", knuts, loops.nutation(sc.p, sc.h, sc.eta, sc.kp, sc.kd, knuts,
-                                                tau1, tau2))
+    return _locus("knut", knuts, loops.nutation_full(sc.pf, sc.h, sc.eta, sc.kp, sc.kd, knuts,
+                                                     tau1, tau2))
+
+
+#: The column of ``Ixz`` in ``pf = [Ix, Iy, Iz, Ixy, Ixz, Iyz, omega_0, gg]``.
+PF_IXZ = 4
 
 
 def in_ixz_factor(sc, eps, k=None):
     """Root locus of (31) in the magnification factor ``epsilon`` of
-    ``Ixz = epsilon Ixz0`` (Fig. 5), at roll weighting ``k``."""
+    ``Ixz = epsilon Ixz0`` (Fig. 5), at roll weighting ``k``, on the general model."""
     k = sc.k if k is None else k
     e = np.asarray(eps, float)
-    P = np.tile(np.asarray(sc.p, float), (e.size, 1))
-    P[:, 3] = e * sc.Ixz
-    return _locus("epsilon", e, loops.pd(P, sc.h, sc.eta, sc.kp, sc.kd, k))
+    P = np.tile(np.asarray(sc.pf, float), (e.size, 1))
+    P[:, PF_IXZ] = e * sc.Ixz
+    return _locus("epsilon", e, loops.pd_full(P, sc.h, sc.eta, sc.kp, sc.kd, k))

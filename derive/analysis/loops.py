@@ -99,6 +99,18 @@ def pd_full(pf, h, eta, kp, kd, k):
     return c[:, 2:]
 
 
+def nutation_full(pf, h, eta, kp, kd, knut, tau1, tau2):
+    """(41) (degree 8) on the general model: :func:`combined_full` at
+    ``k = 0`` (the network alone on the roll error)."""
+    return combined_full(pf, h, eta, kp, kd, 0.0, knut, tau1, tau2)
+
+
+def open_loop_full(pf, h, eta=0.0):
+    """The general model's ``det P(s)`` (degree 6): its open-loop poles about
+    the orbit frame, :func:`pd_full` at zero gains."""
+    return pd_full(pf, h, eta, 0.0, 0.0, 0.0)
+
+
 def is_full(p):
     """True when the plant rows ``p`` are the general model's ``pf`` (8 columns)."""
     return np.shape(np.atleast_2d(np.asarray(p, dtype=float)))[-1] == 8
