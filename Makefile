@@ -60,9 +60,9 @@ figures: $(STAMP)
 docs: $(STAMP)
 	@$(PY) docs/make_docs.py
 
-# The strict C flags have one home, tests/support/cflags.txt (one flag a line,
+# The strict C flags have one home, derive/codegen/cflags.txt (one flag a line,
 # '#' comments), read by the tests and bench/run.py as well.
-C_FLAGS_FILE  := tests/support/cflags.txt
+C_FLAGS_FILE  := derive/codegen/cflags.txt
 C_STRICT      := $(shell sed -e '/^\#/d' $(C_FLAGS_FILE)) -O2
 # The library's sources the example calls (each function is a source of its own;
 # the tests compile every source with the same flags).

@@ -18,10 +18,9 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
-sys.path.insert(0, str(ROOT / "tests"))
-from support.cbuild import read_cflags  # noqa: E402  the one home of the strict C flags
+from derive.codegen.cflags import read as read_cflags  # noqa: E402  the strict C flags
 
-#: The project's strict flags (tests/support/cflags.txt) less -Werror, which
+#: The project's strict flags (derive/codegen/cflags.txt) less -Werror, which
 #: each compile below adds (or replaces by -w for CasADi's own file).
 CFLAGS = [f for f in read_cflags() if f != "-Werror"] + ["-O2"]
 

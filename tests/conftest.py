@@ -3,7 +3,7 @@
 Session-scoped: the symbolic derivation, the generated CasADi module, the
 generated C library compiled once per precision (model functions and
 controller in one shared object, the strict flags of
-``tests/support/cflags.txt``), a fresh emission of ``generated/``, one
+``derive/codegen/cflags.txt``), a fresh emission of ``generated/``, one
 cppcheck run (its MISRA addon included) over the library, the paper's
 spacecraft and its analysis.
 

@@ -111,7 +111,7 @@ def test_make_test_fast_leaves_out_slow_and_make_test_runs_all():
 
 
 def test_make_reads_the_strict_c_flags_from_their_one_file(tmp_path):
-    """``make c-example`` compiles with the flags of tests/support/cflags.txt
+    """``make c-example`` compiles with the flags of derive/codegen/cflags.txt
     (the list the tests and bench/run.py read): every flag of the file is on
     its command lines, and a flag added to the file appears there."""
     from support.cbuild import CFLAGS_FILE, read_cflags
@@ -210,7 +210,7 @@ def _repo_files(folder, pattern="*"):
 def test_wheel_ships_templates_and_generated_code(wheel):
     """Every template of templates/ is in the wheel as derive/templates/...,
     byte for byte, and so are the generated C library, the CasADi module and
-    the report."""
+    the report, and the strict C flags the library is built with."""
     import zipfile
     with zipfile.ZipFile(wheel) as z:
         names = set(z.namelist())
@@ -222,7 +222,8 @@ def test_wheel_ships_templates_and_generated_code(wheel):
             assert z.read(inside) == (ROOT / t).read_bytes(), t
         shipped = _repo_files("generated/c") + ["generated/casadi_model.py",
                                                  "generated/__init__.py",
-                                                 "generated/DERIVATION.md"]
+                                                 "generated/DERIVATION.md",
+                                                 "derive/codegen/cflags.txt"]
         for g in shipped:
             assert g in names, f"{g} is not in the wheel"
             assert z.read(g) == (ROOT / g).read_bytes(), g

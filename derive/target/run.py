@@ -8,7 +8,7 @@ Steps (each prints one line):
    ``qemu-system-arm``; when one is missing, one line names it and the exit
    status is 2;
 2. every source of ``generated/c`` compiled for each :data:`TARGETS` entry
-   with the strict flags of ``tests/support/cflags.txt`` (``-Werror``
+   with the strict flags of ``derive/codegen/cflags.txt`` (``-Werror``
    included) and ``-fstack-usage``; the float objects must reference no
    double-precision helper (``__aeabi_d*``, ``__aeabi_f2d``) and no double
    libm function (the C backend's math table);
@@ -36,7 +36,7 @@ from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
 
-from derive.codegen import render
+from derive.codegen import cflags, render
 from derive.emit.files import C_CONFIG
 from derive.errors import ToolkitError
 from derive.target import cases
@@ -44,7 +44,7 @@ from derive.target import cases
 ROOT = Path(__file__).resolve().parents[2]
 GEN_C = ROOT / "generated" / "c"
 HARNESS = ROOT / "target"
-CFLAGS_FILE = ROOT / "tests" / "support" / "cflags.txt"
+CFLAGS_FILE = cflags.FILE
 DOC = ROOT / "docs" / "target.md"
 BUILD = ROOT / "build" / "target"
 CROSS = "arm-none-eabi-"
@@ -85,8 +85,8 @@ def missing_tool():
 
 
 def strict_flags():
-    return [f for line in CFLAGS_FILE.read_text().splitlines()
-            if line.strip() and not line.strip().startswith("#") for f in line.split()]
+    """The strict flags (:func:`derive.codegen.cflags.read`)."""
+    return cflags.read(CFLAGS_FILE)
 
 
 def _run(cmd, timeout=None):
@@ -418,7 +418,7 @@ def _preamble(tilt):
              "Written by `make target` (`python -m derive.target.run`); do not edit.",
              "`tests/test_target.py` fails when it is stale (skipped without the cross tools).",
              "", "Every source of `generated/c` is compiled with `arm-none-eabi-gcc` at `-O2`",
-             "with the strict flags of `tests/support/cflags.txt` (`-Werror`) and",
+             "with the strict flags of `derive/codegen/cflags.txt` (`-Werror`) and",
              "`-fstack-usage`, linked bare metal with newlib and semihosting (`target/`),",
              "and run under `qemu-system-arm -icount shift=0`: every emitted function on",
              "its typical inputs (Table I, the paper's design, small angles) and on its",

@@ -1,7 +1,7 @@
 """The one C-build helper of the tests: compile ``generated/c`` (and test
 harnesses or examples against it) with gcc into a temporary folder.
 
-The strict flags are read from ``cflags.txt`` beside this file, the same list
+The strict flags are read from ``derive/codegen/cflags.txt``, the same list
 the Makefile (``make c-example``) and ``bench/run.py`` read, so every build
 of the generated C -- shared libraries for ctypes, objects for the hygiene
 checks, harnesses, the example flight loop -- uses one flag set. Each build
@@ -20,11 +20,13 @@ import subprocess
 import sysconfig
 from pathlib import Path
 
+from derive.codegen import cflags
+
 ROOT = Path(__file__).resolve().parents[2]
 GEN_C = ROOT / "generated" / "c"
 TESTS = ROOT / "tests"
 EXAMPLES = ROOT / "examples"
-CFLAGS_FILE = Path(__file__).resolve().with_name("cflags.txt")
+CFLAGS_FILE = cflags.FILE
 CC = shutil.which("gcc") or shutil.which("cc")
 
 #: Preprocessor flags of each precision of the one C source.
@@ -39,13 +41,8 @@ BM_ERR_OVERFLOW, BM_ERR_PARAM, BM_ERR_RANGE = -5, -6, -7
 
 
 def read_cflags(path=CFLAGS_FILE):
-    """The strict flags of ``cflags.txt``: one per line, ``#`` lines are comments."""
-    flags = []
-    for line in Path(path).read_text().splitlines():
-        line = line.strip()
-        if line and not line.startswith("#"):
-            flags.extend(line.split())
-    return flags
+    """The strict flags of ``cflags.txt`` (:func:`derive.codegen.cflags.read`)."""
+    return cflags.read(path)
 
 
 #: The strict warning set (both precisions must pass it).
