@@ -3,7 +3,7 @@ legend at loc="best" is slow (a machine-load effect that names a source file)
 is not shown to users, and it would make the docs transcripts flaky."""
 import warnings
 
-from derive.analysis import figures
+from derive.analysis import figure_files
 
 
 class _Fig:
@@ -14,9 +14,9 @@ class _Fig:
 
 
 def test_slow_legend_note_is_not_shown(tmp_path, monkeypatch):
-    monkeypatch.setattr(figures, "_plt", lambda: type("P", (), {"close": staticmethod(lambda f: None)}))
+    monkeypatch.setattr(figure_files, "plt", lambda: type("P", (), {"close": staticmethod(lambda f: None)}))
     with warnings.catch_warnings(record=True) as seen:
         warnings.simplefilter("always")
-        figures._save(_Fig(), tmp_path / "x.png")
+        figure_files.save(_Fig(), tmp_path / "x.png")
     assert (tmp_path / "x.png").exists()
     assert not [w for w in seen if "Creating legend" in str(w.message)]

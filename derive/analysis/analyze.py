@@ -299,13 +299,6 @@ class AnalysisResult(Record):
         return out
 
 
-def _pole_json(z, name):
-    tc = trims.time_constant(z)
-    return {"pole": _pair(z), "mode": name, "damping_ratio": _zeta(z), "time_constant": tc,
-            "time_constant_years": None if tc is None else tc / trims.YEAR_S,
-            "settles_within_horizon": trims.settles(z)}
-
-
 @dataclass(frozen=True)
 class TrimCase:
     """The combined law's closed-loop equilibrium (:func:`derive.analysis.trim.trim`)
@@ -333,8 +326,8 @@ class TrimCase:
                 "damping_ratios": [_zeta(z) for z in lp.poles],
                 "orbit_frame_poles": [_pair(z) for z in self.orbit_frame_poles],
                 "poles_h_held": [_pair(z) for z in lp.poles_h_held],
-                "slowest_mode": _pole_json(slow, lp.names[lp.poles.index(slow)]),
-                "orbit_pair": None if op is None else _pole_json(op, "orbit-rate")}
+                "slowest_mode": trims.pole_json(slow, lp.names[lp.poles.index(slow)]),
+                "orbit_pair": None if op is None else trims.pole_json(op, "orbit-rate")}
 
 
 @dataclass(frozen=True)

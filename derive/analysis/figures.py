@@ -27,11 +27,9 @@ compute the sweeps and their labels apart from the plotting (an unbounded
 end is labelled "unbounded"). Long steps print progress.
 """
 import math
-import os
 import sys
 import tempfile
 import time
-import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Optional
@@ -40,39 +38,15 @@ import numpy as np
 
 from derive.errors import InputError, OutputError
 from derive.analysis import analyze as an
+from derive.analysis import figures_pointing
+from derive.analysis.figure_files import (Progress as _Progress, display_path, plt as _plt,
+                                          root_columns, save as _save, save_csv,
+                                          sim_columns as _sim_columns, write as _write)
 from derive.analysis import locus, loops, modes, simulate, tune
 
 #: Default output folder, relative to the working directory.
 DEFAULT_OUT = Path("figures")
 NAMES = ("fig2", "fig4", "fig5", "fig6", "fig7", "fig8", "tuned", "pointing")
-
-
-def _plt():
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-    return plt
-
-
-def display_path(p):
-    """``p`` relative to the working directory when below it (no machine paths
-    in logs that end up in documents)."""
-    import os
-    p = Path(p).resolve()
-    try:
-        return p.relative_to(Path(os.getcwd()).resolve()).as_posix()
-    except ValueError:
-        return p.as_posix()
-
-
-class _Progress:
-    def __init__(self, stream):
-        self.stream = stream
-        self.t0 = time.perf_counter()
-
-    def __call__(self, msg):
-        if self.stream is not None:
-            print(f"  [{time.perf_counter() - self.t0:6.1f} s] {msg}", file=self.stream, flush=True)
 
 
 def _scatter_locus(ax, L, cmap, norm, s=2):
@@ -89,72 +63,6 @@ def _zoom(ax, center, half_w, half_h):
 def _label_units(sc):
     return sc.unit_labels
 
-
-
-def _save(fig, path, **kw):
-    """Write ``fig`` as a PNG at the figures' common resolution and close it;
-    OutputError naming the path when it cannot be written (e.g. a full disk)."""
-    try:
-        with warnings.catch_warnings():
-            # matplotlib's note that placing a legend at loc="best" is slow
-            # (a machine-load effect, with a source path in it): not for users
-            warnings.filterwarnings("ignore", message="Creating legend with loc")
-            fig.savefig(path, dpi=130, **kw)
-    except OSError as e:
-        raise OutputError(f"cannot write {display_path(path)}: {e.strerror or e}") from None
-    finally:
-        _plt().close(fig)
-    return path
-
-
-def save_csv(path, columns):
-    """Write the numbers a figure draws as CSV at ``path``: ``columns`` is
-    ``[(name, values)]``, one column per drawn series under a header line
-    of the names; a shorter column ends in empty cells. OutputError naming
-    the path when it cannot be written."""
-    cols = [(n, np.ravel(np.asarray(v, float))) for n, v in columns]
-    rows = max((v.size for _, v in cols), default=0)
-    lines = [",".join(n for n, _ in cols)]
-    for i in range(rows):
-        lines.append(",".join(f"{v[i]:.10g}" if i < v.size else "" for _, v in cols))
-    try:
-        Path(path).write_text("\n".join(lines) + "\n")
-    except OSError as e:
-        raise OutputError(f"cannot write {display_path(path)}: {e.strerror or e}") from None
-    return Path(path)
-
-
-def root_columns(gain, values, roots):
-    """CSV columns of a root locus: the gain, then the real and imaginary
-    part of each root (``root1_re, root1_im, ...``) at every gain value."""
-    roots = np.atleast_2d(roots)
-    cols = [(gain, values)]
-    for j in range(roots.shape[1]):
-        cols += [(f"root{j + 1}_re", roots[:, j].real), (f"root{j + 1}_im", roots[:, j].imag)]
-    return cols
-
-
-def _write(fig, out, name, prog, data=None, **kw):
-    """Save ``fig`` as ``out / name`` (:func:`_save`), and the numbers it
-    draws (``data``, see :func:`save_csv`) beside it as ``.csv``; say so."""
-    path = _save(fig, out / name, **kw)
-    shown = [path.name]
-    if data is not None:
-        shown.append(save_csv(path.with_suffix(".csv"), data).name)
-    prog(f"wrote {', '.join(shown)}")
-    return path
-
-
-def _sim_columns(runs):
-    """CSV columns of simulation figures: per run (``[(label, Simulation)]``)
-    its time, the three angles (deg) and the wheel torque."""
-    cols = []
-    for label, S in runs:
-        a = np.degrees(S.angles)
-        cols += [(f"{label}: t_s", S.t), (f"{label}: psi_deg", a[:, 0]),
-                 (f"{label}: phi_deg", a[:, 1]), (f"{label}: theta_deg", a[:, 2]),
-                 (f"{label}: h_dot", S.h_dot)]
-    return cols
 
 
 def prepare_out(out=None):
@@ -897,7 +805,6 @@ def make_figures(sc, out=None, only=None, quick=False, stream=sys.stderr):
     if "tuned" in sel:
         paths += tuned_figures(sc, out, prog, budget=300 if quick else 6000, stream=stream)
     if "pointing" in sel:
-        from derive.analysis import figures_pointing
         paths += figures_pointing.pointing_figures(sc, out, prog, quick=quick, stream=stream)
     prog(f"done: {len(paths)} figures")
     return paths

@@ -156,7 +156,7 @@ def bode_data(sc, designs, n=1500):
 def draw_bode(sc, designs, data, where):
     """``pointing_bode.png``'s figure: yaw and roll panels, a line per design
     and torque (label ``"<design>: <torque>"``), the two marked frequencies."""
-    from derive.analysis.figures import _plt
+    from derive.analysis.figure_files import plt as _plt
     plt = _plt()
     ul = sc.unit_labels["torque"]
     fig, axs = plt.subplots(2, 1, figsize=(11, 8), sharex=True)
@@ -216,7 +216,7 @@ def momentum_drift(sc, t):
 def draw_simulation(sc, designs, runs, where):
     """``pointing_simulation.png``'s figure: yaw, roll, pitch (deg) of every
     design and the tilt design's pivot deviation (deg), time in orbits."""
-    from derive.analysis.figures import _plt
+    from derive.analysis.figure_files import plt as _plt
     plt = _plt()
     fig, axs = plt.subplots(4, 1, figsize=(9, 10), sharex=True)
     period = 2 * math.pi / sc.omega_0
@@ -268,7 +268,7 @@ def draw_simulation(sc, designs, runs, where):
 def pointing_figures(sc, out, prog, quick=False, stream=None):
     """Write ``pointing_bode.png`` and ``pointing_simulation.png``; returns
     their paths (:func:`pointing_spacecraft` picks the spacecraft)."""
-    from derive.analysis.figures import _write, _sim_columns
+    from derive.analysis.figure_files import sim_columns as _sim_columns, write as _write
     sp, where = pointing_spacecraft(sc)
     prog(f"pointing: {where}")
     designs = pointing_designs(sp, 300 if quick else 6000, stream, prog)

@@ -69,9 +69,8 @@ def _pole_json(z, name, duration):
     """``analyze``'s JSON of a pole (its damping ratio, time constant, whether
     it settles within the mission horizon) and whether it settles within the
     run's ``duration``."""
-    from derive.analysis.analyze import _pole_json as pole_json   # analyze imports this module
     tc = trims.time_constant(z)
-    return {**pole_json(z, name),
+    return {**trims.pole_json(z, name),
             "settles_within_duration": bool(tc is not None and tc > 0 and
                                             trims.SETTLE_TIME_CONSTANTS * tc <= duration)}
 

@@ -387,3 +387,14 @@ def settles(z, horizon_years=HORIZON_YEARS):
     ``e^-4``, :data:`SETTLE_TIME_CONSTANTS` time constants)?"""
     tc = time_constant(z)
     return tc is not None and 0 < tc and SETTLE_TIME_CONSTANTS * tc <= horizon_years * YEAR_S
+
+
+def pole_json(z, name):
+    """The JSON of a slow pole in ``analyze``'s trim and pointing sections:
+    the pole ``[re, im]``, its mode name, damping ratio, time constant (s and
+    years) and whether it settles within the mission horizon."""
+    m, tc = abs(z), time_constant(z)
+    return {"pole": [float(z.real), float(z.imag)], "mode": name,
+            "damping_ratio": None if m == 0 else float(-z.real / m) + 0.0,   # + 0.0: no -0.0
+            "time_constant": tc, "time_constant_years": None if tc is None else tc / YEAR_S,
+            "settles_within_horizon": settles(z)}
