@@ -31,7 +31,8 @@ import sympy as sp
 
 from derive.errors import InputError, NumericalError
 from derive.model import laws
-from derive.analysis.types import Design
+from derive.analysis import tune_box
+from derive.analysis.types import Design, designs_of
 from derive.model.symbols import s as S_SYM
 
 #: The angles whose error the pointing objective weighs: yaw and roll (the
@@ -227,11 +228,9 @@ def damping_floor(scorer):
 
 def configured_floor(sc, box):
     """:func:`damping_floor` of ``sc`` over ``box``."""
-    from derive.analysis import tune
-    obj = tune.Objective("pointing", "damping", False)
-    zs = [b.extra["worst_case_damping_ratio_with_orbit_pair"]
-          for b in tune.baselines(sc, box, obj) if b.stable_at_all_corners]
-    return max([0.0] + [z for z in zs if z is not None and z > 0])
+    D = designs_of([d for _, d in tune_box.configured_designs(sc)])
+    z, ok, _ = tune_box.evaluate(sc, D, box, with_orbit=True)
+    return max([0.0] + [float(v) for v, o in zip(z, ok) if o and v > 0])
 
 
 def error_of(score, scorer):
@@ -325,10 +324,9 @@ def entry_extras(sc, design, tilt, box, objective):
     the worst-case pointing error), ``keys`` the JSON keys it adds
     (``worst_case_damping_ratio_with_orbit_pair``, its nominal, ``orbit_pair``,
     ``pointing``, ``tilt``)."""
-    from derive.analysis import tune
-    z, ok, _, roots = tune.evaluate(sc, [design], box, with_orbit=True, tilt=tilt,
+    z, ok, _, roots = tune_box.evaluate(sc, [design], box, with_orbit=True, tilt=tilt,
                                     return_roots=True)
-    zn, _, _ = tune.evaluate(sc, [design], tune.nominal_box(sc), with_orbit=True, tilt=tilt)
+    zn, _, _ = tune_box.evaluate(sc, [design], tune_box.nominal_box(sc), with_orbit=True, tilt=tilt)
     oz, otc = orbit_pair(sc, roots[0])
     section = pointing_section(sc, design, tilt, box) if ok[0] else None
     keys = {"worst_case_damping_ratio_with_orbit_pair": float(z[0]),
@@ -375,8 +373,7 @@ def tilt_bounds(sc):
     src = {name: f"both signs searched (orbit-pair damping sign at the configured design: "
                  f"{'none' if d.uncoupled or d.sign == 0 else format(d.sign, '+d')})"
            for name, d in (("ktp", a.ktp_sign), ("ktd", a.ktd_sign))}
-    from derive.analysis import tune
-    return b, list(tune.TILT_SIGN_PAIRS), src
+    return b, list(tune_box.TILT_SIGN_PAIRS), src
 
 
 # --------------------------------------------------------------------------
