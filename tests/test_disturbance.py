@@ -29,6 +29,18 @@ CONFIGURED = Design(20.0, 150.0, -1.0, 1.0e4, 35.9712, 35.9712)
 GENERAL = dict(Ixy=120.0, Iyz=-80.0, gravity_gradient=True)
 
 
+def test_the_reports_paper_design_is_paper_toml():
+    """The report's design cases (derive.model.paper, the emit layer reads no
+    spacecraft file) are the bundled paper.toml's design."""
+    from derive.analysis import config
+    from derive.model import paper
+    dz = config.example("paper").design
+    assert (dz.kp, dz.kd) == (paper.PAPER_GAINS["kp"], paper.PAPER_GAINS["kd"])
+    assert dz.k == paper.PAPER_K == CONFIGURED.k
+    assert (dz.knut, dz.tau1, dz.tau2) == tuple(float(paper.PAPER_NETWORK[n])
+                                                for n in ("knut", "tau1", "tau2"))
+
+
 def plant(eta_=0.0, **extra):
     return Plant(**TABLE_I, eta=eta_, **extra)
 

@@ -56,7 +56,7 @@ from pathlib import Path
 import numpy as np
 
 from derive.analysis import config, interop, modes
-from derive.emit.files import C_CONFIG
+from derive.codegen.c_backend import C_CONFIG
 from derive.errors import InputError, NumericalError, ToolkitError
 from derive.model import assumptions, validity
 

@@ -901,3 +901,9 @@ def stateful_view(spec, init_block, step_block, config=None):
         mem_docs=tuple(f"{n} ({doc})" for n, doc in spec.memory),
         results=results, names=stateful_names_of(spec, config),
         coef_checks=coef_checks, mem_check=mem_check)
+
+
+#: The configuration the toolkit emits ``generated/c`` with (prefix ``bm_``,
+#: ``bm_real``, the error codes of :class:`derive.errors.ErrorCode`, ...): the
+#: names that the tools calling the library (ctypes, the target runs) read.
+C_CONFIG = CConfig()

@@ -281,3 +281,7 @@ def stateful_view(spec, init_block, step_block, config=None, function="controlle
         results=tuple((str(f.symbol), f.name, e(step_block.outputs[i]), e(sat))
                       for i, (f, _, sat, _) in enumerate(spec.outputs)),
         refs=tuple(refs))
+
+
+#: The configuration the toolkit emits ``generated/casadi_model.py`` with.
+CASADI_CONFIG = CasadiConfig()

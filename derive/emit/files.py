@@ -22,9 +22,10 @@ from derive.model.symbols import P_NAMES, PF_NAMES, U_NAMES, X_NAMES, Z_NAMES, Z
 COMMAND = "make derive"
 
 #: The C backend's and the CasADi backend's configuration (prefix ``bm_``,
-#: ``bm_real``, the error codes of :class:`derive.errors.ErrorCode`, ...).
-C_CONFIG = c_backend.CConfig()
-CASADI_CONFIG = casadi_backend.CasadiConfig()
+#: ``bm_real``, the error codes of :class:`derive.errors.ErrorCode`, ...),
+#: owned by the backends.
+C_CONFIG = c_backend.C_CONFIG
+CASADI_CONFIG = casadi_backend.CASADI_CONFIG
 
 SIZES = (("BM_NP", len(P_NAMES), "parameters p"), ("BM_NX", len(X_NAMES), "states x"),
          ("BM_NU", len(U_NAMES), "inputs u"), ("BM_NZ", len(Z_NAMES), "linear states z"),

@@ -24,17 +24,16 @@ class DesignCase(NamedTuple):
 
 def _cases():
     """The designs: the paper's PD gains with the roll weight k = +1 and
-    k = -1 ((31)), the configured network alone ((41), k = 0) and the
-    configured combined design (``paper.toml``)."""
-    from derive.analysis import config
-    dz = config.example("paper").design
-    net = {"knut": dz.knut, "tau1": dz.tau1, "tau2": dz.tau2}
+    k = -1 ((31)), the paper's network alone ((41), k = 0) and the paper's
+    combined design (its k, as ``paper.toml`` configures it)."""
+    net = dict(paper.PAPER_NETWORK)
     pd = dict(paper.PAPER_GAINS)
+    kn = float(net["knut"])
     return [DesignCase("(31), k = +1", "pd", {**pd, "k": 1}),
             DesignCase("(31), k = -1", "pd", {**pd, "k": -1}),
-            DesignCase(f"(41), K_nut = {dz.knut:g}", "nutation", {**pd, **net}),
-            DesignCase(f"combined, k = {dz.k:g}, K_nut = {dz.knut:g} (paper.toml)",
-                       "combined", {"kp": dz.kp, "kd": dz.kd, "k": dz.k, **net})]
+            DesignCase(f"(41), K_nut = {kn:g}", "nutation", {**pd, **net}),
+            DesignCase(f"combined, k = {float(paper.PAPER_K):g}, K_nut = {kn:g} (paper.toml)",
+                       "combined", {**pd, "k": paper.PAPER_K, **net})]
 
 
 def _degree(coeffs):

@@ -12,6 +12,10 @@ TABLE_I_PARAMETERS = {"Ix": 17581, "Iy": 16533, "Iz": 3529, "Ixz": 482,
                       "h": 475, "omega_0": sp.Rational(72722, 10**9)}
 #: The paper's PD gains (Fig. 4).
 PAPER_GAINS = {"kp": 20, "kd": 150}
+#: The paper's nutation network (37)-(41): ``tau1 = tau2`` near 1 / (nutation
+#: frequency), 1 / 2.78e-2 s to six digits, and a ``K_nut`` at which the loop
+#: is stable (1e4; unstable at 1e5). ``paper.toml`` configures the same.
+PAPER_NETWORK = {"knut": 10000, "tau1": sp.Rational("35.9712"), "tau2": sp.Rational("35.9712")}
 
 #: Table I as printed: text, and the magnitudes of its nonzero entries
 #: (each printed with four significant digits).
@@ -25,6 +29,8 @@ TABLE_I_DIGITS = 4
 
 #: The paper's claim on the sign of k (Sec. III-B): "the sign of k should be negative".
 PAPER_K_SIGN = -1
+#: The roll weighting the paper runs (Sec. III-B), ``paper.toml``'s ``k``.
+PAPER_K = -1
 
 
 def euler_4_6():

@@ -37,7 +37,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from derive.codegen import cflags, render
-from derive.emit.files import C_CONFIG
+from derive.codegen.c_backend import C_CONFIG
 from derive.errors import ToolkitError
 from derive.target import cases
 

@@ -1,0 +1,118 @@
+"""The toolkit's imports go one way (read from the source, nothing run).
+
+* No cycle among the modules of ``derive/`` (imports at the top of a module
+  and inside functions alike).
+* The layers: ``derive.model`` (the symbolic model) imports no other layer
+  of the toolkit; ``derive.codegen`` (printers, templates, the backends'
+  configurations) only the model; ``derive.emit`` (what is emitted) no
+  ``analysis`` or ``target``; ``derive.analysis`` (the design tools, which
+  call ``generated/``) no ``emit`` or ``target`` (the backends' names of the
+  emitted functions it may read); ``derive.target`` (``make target``) sits
+  on top.
+* No production code (``derive/``, ``bench/``, ``prove/``, ``docs/``)
+  imports or reads the tests (``tests/``).
+"""
+import ast
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+DERIVE = ROOT / "derive"
+
+#: What each layer may import of the toolkit (besides itself, derive.errors
+#: and the generated package).
+ALLOWED = {"model": set(), "codegen": {"model"}, "emit": {"model", "codegen"},
+           "analysis": {"model", "codegen"}, "target": {"model", "codegen", "emit", "analysis"}}
+
+
+def _module(path):
+    rel = path.relative_to(ROOT).with_suffix("")
+    parts = rel.parts[:-1] if rel.name == "__init__" else rel.parts
+    return ".".join(parts)
+
+
+def _imports(path):
+    """Every module ``path`` imports (absolute names; relative ones resolved)."""
+    mod = _module(path)
+    package = mod if path.name == "__init__.py" else mod.rpartition(".")[0]
+    out = set()
+    for node in ast.walk(ast.parse(path.read_text())):
+        if isinstance(node, ast.Import):
+            out |= {a.name for a in node.names}
+        elif isinstance(node, ast.ImportFrom):
+            base = node.module or ""
+            if node.level:
+                up = package.split(".")[:len(package.split(".")) - node.level + 1]
+                base = ".".join(up + ([base] if base else []))
+            out.add(base)
+            out |= {f"{base}.{a.name}" for a in node.names}
+    return out
+
+
+def _graph():
+    mods = {_module(p): p for p in DERIVE.rglob("*.py")}
+    graph = {}
+    for name, path in mods.items():
+        graph[name] = {m for m in _imports(path) if m in mods and m != name}
+    return graph
+
+
+def _layer(mod):
+    parts = mod.split(".")
+    return parts[1] if len(parts) > 2 or (len(parts) == 2 and parts[1] in ALLOWED) else None
+
+
+def test_no_import_cycle_in_derive():
+    graph = _graph()
+    # a package's __init__ imported by its own modules is not a cycle of theirs
+    graph = {m: {t for t in ts if not m.startswith(t + ".")} for m, ts in graph.items()}
+    state, stack, cycles = {}, [], []
+
+    def visit(m):
+        state[m] = "open"
+        stack.append(m)
+        for t in sorted(graph[m]):
+            if state.get(t) == "open":
+                cycles.append(stack[stack.index(t):] + [t])
+            elif t not in state:
+                visit(t)
+        stack.pop()
+        state[m] = "done"
+
+    for m in sorted(graph):
+        if m not in state:
+            visit(m)
+    assert not cycles, "import cycles:\n" + "\n".join(" -> ".join(c) for c in cycles)
+
+
+def test_layers_import_downwards_only():
+    wrong = []
+    for mod, targets in _graph().items():
+        layer = _layer(mod)
+        if layer is None:
+            continue
+        for t in targets:
+            other = _layer(t)
+            if other is not None and other != layer and other not in ALLOWED[layer]:
+                wrong.append(f"{mod} imports {t}")
+    assert not wrong, "\n".join(sorted(wrong))
+
+
+def test_production_code_does_not_read_the_tests():
+    found = []
+    for folder in ("derive", "bench", "prove", "docs"):
+        for path in (ROOT / folder).rglob("*.py"):
+            text = path.read_text()
+            mods = _imports(path)
+            if any(m == "support" or m.startswith(("support.", "tests")) for m in mods) \
+                    or '"tests"' in text or "'tests'" in text or '"tests/' in text:
+                found.append(str(path.relative_to(ROOT)))
+    assert not found, found
+
+
+def test_the_graph_sees_the_imports():
+    """The checks above read real edges: tune imports tune_box, figures
+    imports figure_files, and a relative import is resolved."""
+    graph = _graph()
+    assert "derive.analysis.tune_box" in graph["derive.analysis.tune"]
+    assert "derive.analysis.figure_files" in graph["derive.analysis.figures"]
+    assert "derive.model" in {t.rpartition(".")[0] for t in graph["derive.emit.report"]}
