@@ -1,4 +1,5 @@
-"""The toolkit's imports go one way (read from the source, nothing run).
+"""The toolkit's structure, read from the source (nothing run): imports go one
+way, and no function is long.
 
 * No cycle among the modules of ``derive/`` (imports at the top of a module
   and inside functions alike).
@@ -116,3 +117,31 @@ def test_the_graph_sees_the_imports():
     assert "derive.analysis.tune_box" in graph["derive.analysis.tune"]
     assert "derive.analysis.figure_files" in graph["derive.analysis.figures"]
     assert "derive.model" in {t.rpartition(".")[0] for t in graph["derive.emit.report"]}
+
+
+#: The longest a function of derive/ may be, in lines of code (its
+#: docstring aside: a long numpy-style docstring is documentation, not logic).
+MAX_FUNCTION_LINES = 60
+
+
+def _code_lines(node):
+    n = node.end_lineno - node.lineno + 1
+    body = node.body
+    if body and isinstance(body[0], ast.Expr) and isinstance(body[0].value, ast.Constant) \
+            and isinstance(body[0].value.value, str):
+        n -= body[0].end_lineno - body[0].lineno + 1
+    return n
+
+
+def test_no_function_over_60_lines_of_code():
+    long = []
+    for path in sorted(DERIVE.rglob("*.py")):
+        for node in ast.walk(ast.parse(path.read_text())):
+            if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef)):
+                n = _code_lines(node)
+                if n > MAX_FUNCTION_LINES:
+                    long.append(f"{path.relative_to(ROOT)}:{node.lineno} {node.name}: {n} lines")
+    assert not long, "\n".join(long)
+    # the count is of code: a function of 3 lines under a 40-line docstring is 3 lines
+    tree = ast.parse('def f():\n    """' + "doc\n" * 40 + '"""\n    a = 1\n    return a\n')
+    assert _code_lines(tree.body[0]) == 3

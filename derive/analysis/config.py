@@ -369,9 +369,9 @@ def _environment(tab, where):
             "inertial_torque": inertial}, dur
 
 
-def from_dict(data, source="<dict>"):
-    """Build and validate a :class:`Spacecraft` from parsed TOML ``data``."""
-    where = f"{source}: "
+def _tables(data, where):
+    """The tables of ``data``, each checked for unknown keys (an absent
+    optional table is empty)."""
     if not isinstance(data, dict):
         raise ConfigError(f"{where}not a TOML table")
     for key in data:
@@ -393,6 +393,11 @@ def from_dict(data, source="<dict>"):
                 raise ConfigError(f"{where}unknown key {key!r} in [{tname}]; expected one of "
                                   f"{', '.join(keys)}")
         tabs[tname] = tab
+    return tabs
+
+
+def _values(tabs, where):
+    """The numbers of the inertia, wheel and gain tables, and ``omega_0``."""
     vals = {}
     for tname in ("inertia", "wheel", "pd", "nutation_network"):
         for key in _SCHEMA[tname]:
@@ -403,6 +408,26 @@ def from_dict(data, source="<dict>"):
                 raise ConfigError(f"{where}missing value [{tname}] {key}")
             vals[key] = _number(f"{where}[{tname}] {key}", tabs[tname][key])
     vals["omega_0"] = _omega_from_orbit(tabs["orbit"], where)
+    return vals
+
+
+def _name_units(data, source, where):
+    name = data.get("name", Path(source).stem)
+    if not isinstance(name, str):
+        raise ConfigError(f"{where}name must be a string, got {name!r}")
+    units = data.get("units")
+    if units is None:
+        raise ConfigError(f"{where}missing value units (one of {', '.join(UNITS)})")
+    if units not in UNITS:
+        raise ConfigError(f"{where}units must be one of {', '.join(UNITS)}, got {units!r}")
+    return name, units
+
+
+def from_dict(data, source="<dict>"):
+    """Build and validate a :class:`Spacecraft` from parsed TOML ``data``."""
+    where = f"{source}: "
+    tabs = _tables(data, where)
+    vals = _values(tabs, where)
     unc = dict(DEFAULT_UNCERTAINTY)
     for key, v in tabs["uncertainty"].items():
         unc[key] = _number(f"{where}[uncertainty] {key}", v)
@@ -414,14 +439,7 @@ def from_dict(data, source="<dict>"):
     tilt = {n: _number(f"{where}[tilt] {n}", v) for n, v in tabs["tilt"].items()}
     duration = _number(f"{where}[simulation] duration",
                        sim.get("duration", DEFAULT_SIMULATION["duration"]))
-    name = data.get("name", Path(source).stem)
-    if not isinstance(name, str):
-        raise ConfigError(f"{where}name must be a string, got {name!r}")
-    units = data.get("units")
-    if units is None:
-        raise ConfigError(f"{where}missing value units (one of {', '.join(UNITS)})")
-    if units not in UNITS:
-        raise ConfigError(f"{where}units must be one of {', '.join(UNITS)}, got {units!r}")
+    name, units = _name_units(data, source, where)
     sc = Spacecraft(
         plant=types.Plant(**{n: vals[n] for n in types.PLANT_VALUES}, units=units, name=name,
                           Ixy=vals["Ixy"], Iyz=vals["Iyz"], **env),

@@ -617,6 +617,33 @@ def _result_checks(spec, block):
     return tuple(out)
 
 
+def _signature(spec):
+    """The C parameters of ``spec``: ``(inputs, outputs)`` (array inputs const)."""
+    inputs = tuple(Param(a.name, "" if a.scalar else (a.size_macro or str(a.size)), a.doc,
+                         const=not a.scalar) for a in spec.inputs)
+    outputs = tuple(Param(o.name, _size(o.size_macro) or str(o.size), o.doc)
+                    for o in spec.outputs)
+    return inputs, outputs
+
+
+def _assignments(spec, block, pr, names):
+    """One assignment per output element, in the outputs' order."""
+    assigns, j = [], 0
+    for o in spec.outputs:
+        for i in range(o.size):
+            assigns.append(Assign(o.name, i, pr.expr(block.outputs[j], names)))
+            j += 1
+    return assigns
+
+
+def _error_list(spec, config):
+    """The codes a function can return: null and non-finite input, its
+    guards' codes (by name), overflow of an output."""
+    codes = sorted({g.code for g in spec.guards}, key=lambda c: c.name)
+    return ((config.error_codes.BM_ERR_NULL, config.error_codes.BM_ERR_NONFINITE)
+            + tuple(codes) + (config.error_codes.BM_ERR_OVERFLOW,))
+
+
 def function_view(spec, block, config=None):
     """The C view of one model function ((3)-(6), (8)-(10), (19), (22),
     (31), (41)).
@@ -646,21 +673,12 @@ def function_view(spec, block, config=None):
     config = config or CConfig()
     pr = config.printer()
     names = cse.rename_map(cse.element_names(spec))
-    inputs = tuple(Param(a.name, "" if a.scalar else (a.size_macro or str(a.size)), a.doc,
-                         const=not a.scalar) for a in spec.inputs)
-    outputs = tuple(Param(o.name, _size(o.size_macro) or str(o.size), o.doc)
-                    for o in spec.outputs)
+    inputs, outputs = _signature(spec)
     first, rest = cse.split_temps(block)
     guard_temps = tuple(Let(str(t), pr.expr(e, names)) for t, e in first)
     guards = _checks(pr, spec.guards, block.conditions, names)
-    assigns, j = [], 0
-    for o in spec.outputs:
-        for i in range(o.size):
-            assigns.append(Assign(o.name, i, pr.expr(block.outputs[j], names)))
-            j += 1
-    codes = sorted({g.code for g in spec.guards}, key=lambda c: c.name)
-    errors = ((config.error_codes.BM_ERR_NULL, config.error_codes.BM_ERR_NONFINITE)
-              + tuple(codes) + (config.error_codes.BM_ERR_OVERFLOW,))
+    assigns = _assignments(spec, block, pr, names)
+    errors = _error_list(spec, config)
     fast, compound = _fast_test(spec, pr, names)
     fast_stages = stages(spec, block, pr, names, compound)
     fast_names = {x.name for st in fast_stages for x in st.temps}
@@ -836,6 +854,27 @@ def _bound_checks(spec, printer, names, code):
     return coef, mem
 
 
+def _step_results(spec, step_block, pr, names):
+    """``(step_names, results)``: the step's names (the parameters it reads
+    directly, the saturation limits, as fields of ``prm``) and the view of
+    each output (its expression, clip and hold)."""
+    step_names = dict(names)
+    step_names.update({p.symbol: sp.Symbol(field_access("prm", p.name)) for p in spec.params})
+    results = tuple(ResultView(str(f.symbol), f.name, pr.expr(step_block.outputs[i], names),
+                               clip_view(f.symbol, sat, step_names, pr), held, f.doc, f.unit)
+                    for i, (f, _, sat, held) in enumerate(spec.outputs))
+    return step_names, results
+
+
+def _step_loads(spec, used_step):
+    """The coefficient and memory loads of the step (those it reads)."""
+    coef = tuple(Load(str(c), field_access("st", "coef"), i)
+                 for i, c in enumerate(spec.coefficient_symbols) if c in used_step)
+    mem = tuple(Load(str(m), field_access("st", "mem"), i)
+                for i, m in enumerate(spec.memory_symbols) if m in used_step)
+    return coef, mem
+
+
 def stateful_view(spec, init_block, step_block, config=None):
     """The C view of a stateful function (the flight law (25)-(27), (32),
     (37)-(38)).
@@ -861,16 +900,12 @@ def stateful_view(spec, init_block, step_block, config=None):
     sel = spec.select
     used_guard = cse.free_symbols([g.condition for g in spec.param_guards])
     used_step = cse.used_symbols(step_block)
-    # parameters the step reads directly (the saturation limits) are fields of prm
-    step_names = dict(names)
-    step_names.update({p.symbol: sp.Symbol(field_access("prm", p.name)) for p in spec.params})
+    step_names, results = _step_results(spec, step_block, pr, names)
     e = lambda x: pr.expr(x, names)
     nout = len(spec.outputs)
     coef_checks, mem_check = _bound_checks(spec, pr, names,
                                            config.error_codes.BM_ERR_OVERFLOW.name)
-    results = tuple(ResultView(str(f.symbol), f.name, e(step_block.outputs[i]),
-                               clip_view(f.symbol, sat, step_names, pr), held, f.doc, f.unit)
-                    for i, (f, _, sat, held) in enumerate(spec.outputs))
+    unpack_coef, unpack_mem = _step_loads(spec, used_step)
     return StatefulView(
         params=tuple((p.name, p.doc, p.unit) for p in spec.params),
         param_names=tuple(p.name for p in spec.params),
@@ -885,10 +920,7 @@ def stateful_view(spec, init_block, step_block, config=None):
         measurements=tuple((m.name, m.doc) for m in spec.measurements),
         measurement_guards=_checks(pr, spec.measurement_guards,
                                    [g.condition for g in spec.measurement_guards], names),
-        unpack_coef=tuple(Load(str(c), field_access("st", "coef"), i)
-                          for i, c in enumerate(spec.coefficient_symbols) if c in used_step),
-        unpack_mem=tuple(Load(str(m), field_access("st", "mem"), i)
-                         for i, m in enumerate(spec.memory_symbols) if m in used_step),
+        unpack_coef=unpack_coef, unpack_mem=unpack_mem,
         step_temps=tuple(Let(str(t), e(x)) for t, x in step_block.temps),
         output=str(spec.output.symbol), result=spec.output.name,
         step_output=e(step_block.outputs[0]),
