@@ -309,6 +309,11 @@ def _law_rows():
     return rows
 
 
+#: Below this, the largest |x'| at a computed equilibrium is shown as a bound
+#: (rad/s^2: rounding, whose digits the processor decides).
+RESIDUAL_SHOWN = 1e-18
+
+
 def _model_facts(d):
     """Formatted facts of the section "What the model is" (see
     :func:`derive.model.assumptions.facts`): the state (7), the gyrostat (2)-(6),
@@ -361,7 +366,9 @@ def _model_facts(d):
         gyro_expr=_tex(f.gyro_ratio_expr), wheel_speed=g(f.wheel_speed, 4),
         rpm=assumptions.WHEEL_SPEED_RPM, gyro_percent=g(-100 * f.gyro_ratio, 3),
         pivot_rel=g(abs(f.inertia_change[2]) / f.values["Ixz"], 3),
-        free_resid=f"{f.free_residual:.1e}",
+        # the residual at the solution is rounding: a bound, not its last digits
+        free_resid=(f"below {RESIDUAL_SHOWN:.0e}" if f.free_residual < RESIDUAL_SHOWN
+                    else f"{f.free_residual:.1e}"),
         holding_is_c="equals" if f.holding_is_c else "DIFFERS from",
         ecc=str(assumptions.ECCENTRICITY))
 
