@@ -137,7 +137,7 @@ def fresh_generated(tmp_path_factory, derivation):
 
 
 @pytest.fixture(scope="session")
-def cppcheck_findings():
+def cppcheck_findings(tmp_path_factory):
     """cppcheck over every source of ``generated/c``, its checks warning,
     style, performance and portability, per precision: ``{"double": (exit
     status, output), "float": (...)}``. The double run carries the MISRA
@@ -150,16 +150,22 @@ def cppcheck_findings():
     test_build_options). The status is 0 when cppcheck ran to its end
     (findings do not change it); each finding is a line ``FINDING
     file:line: severity: message [id]``."""
+    import shutil
     import subprocess
     from support import cbuild as cb
     if cb.CC is None:
         pytest.skip("no C compiler (gcc/cc) on PATH")
+    # on a copy: the addon writes its .dump files beside the sources, which
+    # the freshness tests, running meanwhile, would see in generated/c
+    src = tmp_path_factory.mktemp("cppcheck") / "c"
+    shutil.copytree(cb.GEN_C, src)
     common = [cb.cppcheck(), "--enable=warning,style,performance,portability", "--std=c99",
               "--language=c", "--inline-suppr", "--suppress=missingIncludeSystem",
-              "--template=FINDING {file}:{line}: {severity}: {message} [{id}]", f"-I{cb.GEN_C}"]
+              "--template=FINDING {file}:{line}: {severity}: {message} [{id}]", f"-I{src}"]
     runs = {"double": common + ["--max-configs=1", "--addon=misra"],
             "float": common + ["-DBM_REAL_FLOAT"]}
-    procs = {p: subprocess.Popen(cmd + [str(s) for s in cb.sources()], stdout=subprocess.PIPE,
+    procs = {p: subprocess.Popen(cmd + [str(src / s.name) for s in cb.sources()],
+                                 stdout=subprocess.PIPE,
                                  stderr=subprocess.STDOUT, text=True)
              for p, cmd in runs.items()}
     return {p: (proc.wait(), proc.stdout.read()) for p, proc in procs.items()}

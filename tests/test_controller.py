@@ -415,8 +415,10 @@ def test_invalid_parameters(clib, field, value, code):
     st.coef[1] = 7.0
     assert clib.lib.bm_ctrl_init(prm, st) == code
     assert all(v == 0.0 for v in st.coef[:] + st.mem[:]) and st.hdot_last == 0.0
+    # the step checks the limit it reads (hdot_max); the other parameters are
+    # init's to validate, and after a refused init the step commands 0
     rc, u = clib.step(prm, st, 0.01, 0.01)
-    assert rc == code and u == 0.0
+    assert rc == (code if field == "hdot_max" else BM_OK) and u == 0.0
 
 
 @pytest.mark.parametrize("bad", [math.nan, math.inf, -math.inf])

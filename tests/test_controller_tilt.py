@@ -115,8 +115,10 @@ def test_float_tilt_step_tracks_double(clibs, cm):
         assert np.max(np.abs(got[:, j] - want[:, j])) <= 1e-4 * np.max(np.abs(want[:, j]))
 
 
-def test_step_is_step_tilt_without_the_pivot_command(clib):
-    """With the tilt loop on, bm_ctrl_step gives bm_ctrl_step_tilt's hdot_cmd."""
+def test_step_is_step_tilt_without_the_tilt_section(clib):
+    """With the tilt loop on, bm_ctrl_step gives bm_ctrl_step_tilt's hdot_cmd
+    and memory of the PD and network sections, and leaves the tilt section's
+    memory and the held pivot command as they are."""
     rng = np.random.default_rng(17)
     d = tilt_params(rng)
     prm = clib.params(**d)
@@ -126,8 +128,9 @@ def test_step_is_step_tilt_without_the_pivot_command(clib):
         rc1, u1 = clib.step(prm, s1, a, b, c)
         rc2, u2, e2 = clib.step_tilt(prm, s2, a, b, c)
         assert rc1 == rc2 == BM_OK and u1 == u2
-        assert list(s1.mem) == list(s2.mem)
-    assert s2.etadot_last != 0.0
+        assert list(s1.mem)[:3] == list(s2.mem)[:3]
+    assert s2.etadot_last != 0.0 and s2.mem[3] != 0.0
+    assert s1.etadot_last == 0.0 and s1.mem[3] == 0.0
 
 
 #: The golden runs' tolerance, relative to each signal's largest value.

@@ -111,3 +111,29 @@ def test_tilt_loop_gains_are_computed_stable_and_in_the_params():
     assert {n: prm[n] for n in ("ktp", "ktd", "etadot_max")} == \
         {n: g[n] for n in ("ktp", "ktd", "etadot_max")}
     assert prm["etadot_max"] > 0.0 and prm["k"] == design.k
+
+
+def _target_row(section, function):
+    """The cells of ``function``'s row in the ``section`` table of docs/target.md."""
+    text = (ROOT / "docs" / "target.md").read_text()
+    body = text[text.index(section):]
+    body = body[:body.find("\n## ", 1)] if "\n## " in body[1:] else body
+    for line in body.splitlines():
+        cells = [c.strip() for c in line.strip("|").split("|")]
+        if cells and cells[0] == f"`{function}`":
+            return cells
+    raise AssertionError(f"{function} not in {section} of docs/target.md")
+
+
+def test_flight_step_costs_what_the_law_needs():
+    """On the Cortex-M4F in float (make target's table, kept fresh by the
+    test above where the cross tools are): bm_ctrl_step at most 180
+    instructions and 16 B of stack in the typical case, its parameters
+    validated by bm_ctrl_init, not at every sample; the tilt step costs its
+    own section more, not a second validation."""
+    m4 = "## M4F float"
+    step, tilt = _target_row(m4, "bm_ctrl_step"), _target_row(m4, "bm_ctrl_step_tilt")
+    init = _target_row(m4, "bm_ctrl_init")
+    # columns: code, static, peak typ., peak worst, insn typ., insn worst
+    assert int(step[5]) <= 180 and int(step[3]) <= 16, step
+    assert int(step[5]) < int(tilt[5]) < int(step[5]) + int(init[5]) // 4, (step, tilt)

@@ -803,6 +803,11 @@ class StatefulView:
     names: StatefulNames = None
     coef_checks: Tuple[Check, ...] = ()      # the bounds of coef[i], after their finiteness
     mem_check: str = ""                      # bound of mem_next[i] ("": finiteness only)
+    # the parameters the step reads (its saturation limits), checked at every
+    # call: the others are validated where they are set (init)
+    step_param_names: Tuple[str, ...] = ()
+    unpack_step: Tuple[Load, ...] = ()
+    step_guards: Tuple[Check, ...] = ()
 
 
 def _param_loads(params, used):
@@ -866,6 +871,17 @@ def _step_results(spec, step_block, pr, names):
     return step_names, results
 
 
+def _step_params(spec, pr, names):
+    """``(names, loads, checks)`` of the parameters the step reads (the
+    limits of its saturations) and of the parameter guards on them alone."""
+    read = cse.free_symbols([a for _, _, sat, _ in spec.outputs for a in sat.args[1:]])
+    params = tuple(p for p in spec.params if p.symbol in read)
+    syms, every = {p.symbol for p in params}, {p.symbol for p in spec.params}
+    guards = [g for g in spec.param_guards if g.condition.free_symbols & every <= syms]
+    return (tuple(p.name for p in params), _param_loads(params, syms),
+            _checks(pr, guards, [g.condition for g in guards], names))
+
+
 def _step_loads(spec, used_step):
     """The coefficient and memory loads of the step (those it reads)."""
     coef = tuple(Load(str(c), field_access("st", "coef"), i)
@@ -906,6 +922,7 @@ def stateful_view(spec, init_block, step_block, config=None):
     coef_checks, mem_check = _bound_checks(spec, pr, names,
                                            config.error_codes.BM_ERR_OVERFLOW.name)
     unpack_coef, unpack_mem = _step_loads(spec, used_step)
+    step_params, unpack_step, step_guards = _step_params(spec, pr, names)
     return StatefulView(
         params=tuple((p.name, p.doc, p.unit) for p in spec.params),
         param_names=tuple(p.name for p in spec.params),
@@ -932,7 +949,8 @@ def stateful_view(spec, init_block, step_block, config=None):
         coef_names=tuple(n for n, _ in spec.coefficients),
         mem_docs=tuple(f"{n} ({doc})" for n, doc in spec.memory),
         results=results, names=stateful_names_of(spec, config),
-        coef_checks=coef_checks, mem_check=mem_check)
+        coef_checks=coef_checks, mem_check=mem_check, step_param_names=step_params,
+        unpack_step=unpack_step, step_guards=step_guards)
 
 
 #: The configuration the toolkit emits ``generated/c`` with (prefix ``bm_``,

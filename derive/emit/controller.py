@@ -426,8 +426,8 @@ def render(env, common, c_config=None, casadi_config=None):
     c_dir, py_dir = c_config.template_dir, casadi_config.template_dir
     header = env.get_template(f"{c_dir}/controller.h.j2").render(ctl=v["c"], cfg=c_config,
                                                                  **common)
-    source = env.get_template(f"{c_dir}/controller.c.j2").render(ctl=v["c"], cfg=c_config,
-                                                                 **common)
+    source = env.get_template(f"{c_dir}/controller.c.j2").render(ctl=v["c"], base=base["c"],
+                                                                 cfg=c_config, **common)
     tpl = env.get_template(f"{py_dir}/controller.py.j2")
     cas = [tpl.render(ctl=x["casadi"], cfg=casadi_config, **common) for x in (base, v)]
     names = tuple(n for x in (base, v) for n in x["casadi"].exported)

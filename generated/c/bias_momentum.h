@@ -768,7 +768,8 @@ int bm_charpoly_tilt_full_s(const bm_real pf[BM_NPF], const bm_charpoly_tilt_ful
  * and Tustin map c = 2/dt as the PD section). The wheel's momentum tilted at
  * etadot_cmd gives the yaw torque h etadot_cmd. A tilt design (ktp or ktd
  * != 0) must call bm_ctrl_step_tilt, which returns both commands;
- * bm_ctrl_step is bm_ctrl_step_tilt with the pivot command dropped. With
+ * bm_ctrl_step computes the law without the tilt section (it leaves that
+ * section's memory and the held pivot command as they are). With
  * ktp = ktd = 0 the pivot command is 0 and hdot_cmd is the law above
  * exactly (etadot_max = 0 is accepted then). What ktp, ktd do to the
  * vehicle's modes, and which signs keep it stable, depends on the vehicle:
@@ -802,8 +803,9 @@ int bm_charpoly_tilt_full_s(const bm_real pf[BM_NPF], const bm_charpoly_tilt_ful
  * limits, the output follows the linear law again at once.
  *
  * Coefficients: bm_ctrl_init computes them once from the parameters; the
- * step reads only prm->hdot_max and prm->etadot_max (validated at every call) besides
- * the state.
+ * step reads only prm->hdot_max (and bm_ctrl_step_tilt prm->etadot_max)
+ * besides the state: those limits are checked at every call, the other
+ * parameters once, by bm_ctrl_init (a step does not re-validate them).
  * Pass the step the parameters the state was initialised with; a change of
  * gains, time constants, dt or omega_pw needs bm_ctrl_init again.
  *
@@ -880,8 +882,8 @@ int bm_ctrl_reset(bm_ctrl_state *st);
  * Errors: BM_ERR_NULL, BM_ERR_NONFINITE, BM_ERR_RANGE, BM_ERR_PARAM,
  * BM_ERR_OVERFLOW; on error *hdot_cmd (when not NULL) is the last good command and the memory is
  * unchanged.
- * A tilt design must call bm_ctrl_step_tilt instead: this is it with the
- * pivot command dropped.
+ * A tilt design must call bm_ctrl_step_tilt instead: this is the law
+ * without the tilt section.
  * Operations after CSE: 21.
  */
 int bm_ctrl_step(const bm_ctrl_params *prm, bm_ctrl_state *st,

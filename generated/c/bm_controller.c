@@ -231,7 +231,6 @@ int bm_ctrl_reset(bm_ctrl_state *st)
 int bm_ctrl_step_tilt(const bm_ctrl_params *prm, bm_ctrl_state *st,
                  bm_real theta, bm_real phi, bm_real theta_ref, bm_real *hdot_cmd, bm_real *etadot_cmd)
 {
-    int rc;
     bm_real hdot_last = BM_R(0.0);
     bm_real etadot_last = BM_R(0.0);
     /* the last good commands, written to every result given, before any check */
@@ -253,9 +252,21 @@ int bm_ctrl_step_tilt(const bm_ctrl_params *prm, bm_ctrl_state *st,
     if ((prm == NULL) || (st == NULL)) {
         return BM_ERR_NULL;
     }
-    rc = bm_ctrl_validate(prm);
-    if (rc != BM_OK) {
-        return rc;
+    /* the limits the step reads; bm_ctrl_init validated the other parameters */
+    if ((isfinite(prm->hdot_max) == 0) || (isfinite(prm->etadot_max) == 0)) {
+        return BM_ERR_NONFINITE;
+    }
+    {
+        const bm_real hdot_max = prm->hdot_max;
+        const bm_real etadot_max = prm->etadot_max;
+        /* hdot_max in (0, 1e4] (torque units) */
+        if (!((hdot_max <= BM_TORQUE_MAX) && (hdot_max > BM_R(0.0)))) {
+            return BM_ERR_PARAM;
+        }
+        /* etadot_max in [0, 10] rad/s (pivot rate limit) */
+        if (!((etadot_max >= BM_R(0.0)) && (etadot_max <= BM_ETADOT_MAX_MAX))) {
+            return BM_ERR_PARAM;
+        }
     }
     if ((isfinite(theta) == 0) || (isfinite(phi) == 0) || (isfinite(theta_ref) == 0)) {
         return BM_ERR_NONFINITE;
@@ -344,9 +355,88 @@ int bm_ctrl_step_tilt(const bm_ctrl_params *prm, bm_ctrl_state *st,
 int bm_ctrl_step(const bm_ctrl_params *prm, bm_ctrl_state *st,
                  bm_real theta, bm_real phi, bm_real theta_ref, bm_real *hdot_cmd)
 {
-    bm_real etadot_cmd = BM_R(0.0);
+    bm_real hdot_last = BM_R(0.0);
     if (hdot_cmd == NULL) {
         return BM_ERR_NULL;
     }
-    return bm_ctrl_step_tilt(prm, st, theta, phi, theta_ref, hdot_cmd, &etadot_cmd);
+    if ((st != NULL) && (isfinite(st->hdot_last) != 0)) {
+        hdot_last = st->hdot_last;
+    }
+    *hdot_cmd = hdot_last;
+    if ((prm == NULL) || (st == NULL)) {
+        return BM_ERR_NULL;
+    }
+    /* the limits the step reads; bm_ctrl_init validated the other parameters */
+    if ((isfinite(prm->hdot_max) == 0)) {
+        return BM_ERR_NONFINITE;
+    }
+    {
+        const bm_real hdot_max = prm->hdot_max;
+        /* hdot_max in (0, 1e4] (torque units) */
+        if (!((hdot_max <= BM_TORQUE_MAX) && (hdot_max > BM_R(0.0)))) {
+            return BM_ERR_PARAM;
+        }
+    }
+    if ((isfinite(theta) == 0) || (isfinite(phi) == 0) || (isfinite(theta_ref) == 0)) {
+        return BM_ERR_NONFINITE;
+    }
+    /* |theta| <= pi rad (measured pitch) */
+    if (!(BM_FABS(theta) <= BM_MEAS_MAX)) {
+        return BM_ERR_RANGE;
+    }
+    /* |phi| <= pi rad (measured roll) */
+    if (!(BM_FABS(phi) <= BM_MEAS_MAX)) {
+        return BM_ERR_RANGE;
+    }
+    /* |theta_ref| <= pi rad (pitch reference) */
+    if (!(BM_FABS(theta_ref) <= BM_MEAS_MAX)) {
+        return BM_ERR_RANGE;
+    }
+    {
+        bm_real mem_next[3];
+        bm_real hdot_lin;
+        size_t i;
+        {
+            const bm_real k = st->coef[0];
+            const bm_real pd_b0 = st->coef[1];
+            const bm_real pd_b1 = st->coef[2];
+            const bm_real pd_a1 = st->coef[3];
+            const bm_real nut_b0 = st->coef[4];
+            const bm_real nut_b2 = st->coef[5];
+            const bm_real nut_a1 = st->coef[6];
+            const bm_real nut_a2 = st->coef[7];
+            const bm_real pd_w1 = st->mem[0];
+            const bm_real nut_w1 = st->mem[1];
+            const bm_real nut_w2 = st->mem[2];
+            const bm_real t0 = (k*phi) + theta - theta_ref;
+            const bm_real t1 = (pd_b0*t0) + pd_w1;
+            const bm_real t2 = (nut_b0*phi) + nut_w1;
+            hdot_lin = t1 + t2;
+            mem_next[0] = (-(pd_a1*t1)) + (pd_b1*t0);
+            mem_next[1] = (-(nut_a1*t2)) + nut_w2;
+            mem_next[2] = (-(nut_a2*t2)) + (nut_b2*phi);
+        }
+        if (isfinite(hdot_lin) == 0) {
+            return BM_ERR_OVERFLOW;
+        }
+        for (i = 0U; i < (size_t)3; ++i) {
+            if ((isfinite(mem_next[i]) == 0) || (!((mem_next[i] <= BM_CTRL_MEM_MAX) && (mem_next[i] >= (-BM_CTRL_MEM_MAX))))) {
+                return BM_ERR_OVERFLOW;
+            }
+        }
+        for (i = 0U; i < (size_t)3; ++i) {
+            st->mem[i] = mem_next[i];
+        }
+        /* saturation: clip the command, keep the sections' linear memory */
+        if (hdot_lin > prm->hdot_max) {
+            hdot_lin = prm->hdot_max;
+        } else if (hdot_lin < -prm->hdot_max) {
+            hdot_lin = -prm->hdot_max;
+        } else {
+            /* inside the limits: the linear command */
+        }
+        st->hdot_last = hdot_lin;
+        *hdot_cmd = hdot_lin;
+    }
+    return BM_OK;
 }
