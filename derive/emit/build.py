@@ -10,7 +10,7 @@ from pathlib import Path
 from derive.emit import files as emit, report
 from derive.model import pipeline
 from derive.codegen import render
-from derive.errors import OutputError
+from derive.errors import OutputError, ToolkitError
 
 ROOT = Path(__file__).resolve().parents[2]
 GENERATED = ROOT / "generated"
@@ -121,7 +121,7 @@ class _Beside:
             try:
                 send.send((out, time.perf_counter() - t0))
             except Exception as e:          # an exception that does not pickle
-                send.send(((False, RuntimeError(f"{type(e).__name__}: {e}")), 0.0))
+                send.send(((False, ToolkitError(f"derive: report: {type(e).__name__}: {e}")), 0.0))
             send.close()
 
         self._proc = ctx.Process(target=child, daemon=True)
@@ -134,7 +134,7 @@ class _Beside:
                 self._value, self._seconds = self._recv.recv()
             except EOFError:
                 self._proc.join()
-                raise RuntimeError("derive: the report process ended with status "
+                raise ToolkitError("derive: the report process ended with status "
                                    f"{self._proc.exitcode} before it sent the report") from None
             self._proc.join()
         ok, value = self._value
