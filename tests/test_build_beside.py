@@ -1,6 +1,7 @@
 """derive's second process (derive.emit.build._Beside, the report rendered
 beside the emitters): its value, its errors, and its death, each as the
 caller would see them without it."""
+import multiprocessing as mp
 import os
 
 import pytest
@@ -25,7 +26,8 @@ def test_error_is_raised_as_raised():
     b.close()
 
 
-@pytest.mark.skipif(not build._Beside(lambda: None).forked, reason="no second process here")
+@pytest.mark.skipif((os.cpu_count() or 1) < 2 or "fork" not in mp.get_all_start_methods(),
+                    reason="no second process here: the report is rendered in this one")
 def test_a_process_that_dies_is_one_toolkit_error():
     b = build._Beside(lambda: os._exit(3))
     with pytest.raises(ToolkitError, match="status 3"):
