@@ -45,6 +45,16 @@ def pytest_collection_modifyitems(config, items):
             group[name] = shared[0] if shared else group.get(name, name)
     for item in items:
         item.add_marker(pytest.mark.xdist_group(group[item.module.__name__]))
+    # the longest groups first, so that the workers end together (the
+    # scheduler hands groups out in this order as workers come free)
+    rank = {g: i for i, g in enumerate(LONG_GROUPS)}
+    items.sort(key=lambda it: rank.get(group[it.module.__name__], len(LONG_GROUPS)))
+
+
+#: The groups that take longest (``--durations``), longest first.
+LONG_GROUPS = ("test_docs_fresh", "cppcheck", "test_target", "test_install", "test_prove",
+               "test_controller_tilt", "test_tune_pointing", "test_tune", "fresh_generated",
+               "test_cli_errors", "test_figures_pointing", "test_controller")
 
 
 def once_per_run(tmp_path_factory, name, make):
