@@ -424,8 +424,8 @@ def render(env, common, c_config=None, casadi_config=None):
     base = views(stateful_spec(law), c_config, casadi_config, CASADI_NAMES["base"])
     v = views(tilt_spec(law), c_config, casadi_config, CASADI_NAMES["tilt"])
     c_dir, py_dir = c_config.template_dir, casadi_config.template_dir
-    header = env.get_template(f"{c_dir}/controller.h.j2").render(ctl=v["c"], cfg=c_config,
-                                                                 **common)
+    header = env.get_template(f"{c_dir}/controller.h.j2").render(ctl=v["c"], base=base["c"],
+                                                                 cfg=c_config, **common)
     source = env.get_template(f"{c_dir}/controller.c.j2").render(ctl=v["c"], base=base["c"],
                                                                  cfg=c_config, **common)
     tpl = env.get_template(f"{py_dir}/controller.py.j2")

@@ -884,7 +884,7 @@ int bm_ctrl_reset(bm_ctrl_state *st);
  * unchanged.
  * A tilt design must call bm_ctrl_step_tilt instead: this is the law
  * without the tilt section.
- * Operations after CSE: 21.
+ * Operations after CSE: 16.
  */
 int bm_ctrl_step(const bm_ctrl_params *prm, bm_ctrl_state *st,
                  bm_real theta, bm_real phi, bm_real theta_ref, bm_real *hdot_cmd);
