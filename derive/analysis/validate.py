@@ -56,6 +56,7 @@ from pathlib import Path
 import numpy as np
 
 from derive.analysis import config, interop, modes
+from derive.codegen import cflags
 from derive.codegen.c_backend import C_CONFIG
 from derive.errors import InputError, NumericalError, ToolkitError
 from derive.model import assumptions, validity
@@ -420,7 +421,8 @@ class Controller:
             raise ToolkitError("validate: no C compiler (cc or gcc) on PATH")
         self._dir = tempfile.TemporaryDirectory(prefix="bm_validate_")
         lib = Path(self._dir.name) / "libbm_ctrl.so"
-        res = subprocess.run([cc, "-std=c99", "-O2", "-fPIC", "-shared", f"-I{GEN_C}",
+        # the library's strict flags (derive/codegen/cflags.txt), as every other build
+        res = subprocess.run([cc, *cflags.read(), "-O2", "-fPIC", "-shared", f"-I{GEN_C}",
                               str(GEN_C / "bm_controller.c"), "-lm", "-o", str(lib)],
                              capture_output=True, text=True)
         if res.returncode != 0:
