@@ -33,7 +33,7 @@ the sampled law the emitted ``controller_tilt_step`` (pivot rate clipped to
 ``etadot_max``, held over the sample). The pivot has a hard stop at
 ``|eta - eta_nominal| = eta_max`` (``sc.eta_max``): a command pushing past it
 gives ``eta_dot = 0``; :class:`Simulation` reports whether and how long the
-stop was hit (:class:`PivotStop`). Zero tilt gains fly exactly today's loop.
+stop was hit (:class:`PivotStop`). Zero tilt gains fly exactly the loop without it.
 
 :func:`simulate_linear` runs the continuous law on the linear model (8)-(10)
 (``generated.casadi_model.linear_model``, secular term included). All use the
@@ -443,7 +443,7 @@ def simulate(sc, design=None, duration=None, n=2001, initial_rate=None, theta_re
 def tilt_gains(sc, design=None):
     """The tilt gains ``{"ktp", "ktd"}`` of ``design`` (a :class:`Design`, or
     a mapping that may hold them) over ``sc``'s, or None when both are 0
-    (the loop off: today's loop flies)."""
+    (the loop off: the combined law alone flies)."""
     if isinstance(design, types.Design):
         out = design.tilt_gains()
     else:

@@ -44,9 +44,9 @@ exact: the search takes the steps it would take with every corner). Each
 region's result is re-checked at every corner with the exact Routh-Hurwitz
 test on the exactly evaluated polynomial (:class:`ExactCorners`), and the
 reported design at random interior points of the box. ``single_region=True``
-runs the single-box search this replaced (``k`` of either sign, ``K_nut >
-0``, SciPy's differential evolution and Nelder-Mead on :func:`evaluate`),
-the reference of ``make bench``.
+runs a single-box search (``k`` of either sign, ``K_nut > 0``, SciPy's
+differential evolution and Nelder-Mead on :func:`evaluate`), the reference
+``make bench`` times the sign regions against.
 """
 import math
 import time
@@ -880,7 +880,7 @@ SINGLE_BOX = "k any sign, knut+ (single box)"
 
 
 def _single_box_search(sc, box, bounds, budget, seed, tune_pd, start, say, t0):
-    """The search as it was before the sign regions: one box, ``k`` linear
+    """The single-box search (``make bench``'s reference): one box, ``k`` linear
     in ``bounds["k"]`` (both signs), ``log10 K_nut`` (``K_nut > 0`` only),
     SciPy's differential evolution on the CasADi-evaluated loops
     (:func:`evaluate`), then Nelder-Mead. Returns ``(design, names, x, lo,
@@ -1061,13 +1061,13 @@ def tune(sc, budget=6000, seed=0, tune_pd=False, progress=None, regions=None,
     regions : sequence of str or None
         Names from :data:`REGIONS` (default: all; not with ``single_region``).
     single_region : bool
-        The one-box search of before the sign regions (``make bench``'s reference).
+        The single-box search instead (``make bench``'s reference).
     sampled_dt : float, optional
         Sample period (s) of the sampled-law re-check of the result
         (:func:`derive.analysis.simulate.check_sampled`, reported as
         ``sampled_law``); default :func:`derive.analysis.simulate.default_dt`.
     objective : str
-        One of :data:`OBJECTIVES` (default ``"nutation"``: today's objective).
+        One of :data:`OBJECTIVES` (default ``"nutation"``: the nutation damping, the orbit-rate pair excepted).
     pointing_metric : str or None
         With ``objective="pointing"``: one of :data:`POINTING_METRICS`
         (default ``"damping"``); not with ``"nutation"``.

@@ -192,8 +192,8 @@ class Design(_FieldMapping):
     Also a read-only mapping ``{"kp": .., ..., "tau2": ..}`` of the six
     gains :data:`DESIGN_COLUMNS` (so ``simulate.simulate(sc, design)`` and
     ``**design`` work); the tilt gains are attributes only
-    (:meth:`tilt_gains`), with defaults 0 so every design without them is
-    today's.
+    (:meth:`tilt_gains`), with defaults 0 so every design without them has
+    the tilt loop off.
 
     Attributes
     ----------
@@ -390,7 +390,7 @@ class Record:
     default every field in order, records by their own ``to_json``, tuples
     as lists; a subclass whose JSON differs defines it -- and read-only
     ``record["key"]``, ``key in record``, ``set(record)`` on that JSON
-    object, for readers of the dicts these records replace."""
+    object, for readers that index a record like a dict."""
 
     def to_json(self):
         """The JSON object of this record (a ``dict``)."""

@@ -12,7 +12,7 @@ paper; :func:`derive.model.laws.tilt_section`, the same derivative filter)::
     etadot_cmd = (K_tp + K_td s / (1 + tau_d s)) phi
 
 saturated to ``+-etadot_max`` (zero tilt gains: the pivot command is 0 and
-``hdot_cmd`` is today's law exactly). ``tau_d`` filters the derivative (the ideal
+``hdot_cmd`` is the combined law exactly). ``tau_d`` filters the derivative (the ideal
 derivative of (27) has no sampled form); ``K_nut = 0`` switches the network
 off and ``k = 0`` the roll weight. ``hdot_cmd`` is the rate of the wheel's
 momentum, so the body receives ``-hdot_cmd`` about pitch (13).

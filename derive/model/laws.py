@@ -90,7 +90,7 @@ def tilt_section(filtered=True):
     momentum ``h`` tilted at ``eta_dot`` gives the yaw torque ``h eta_dot``
     of (4)). ``filtered``: with the flight code's derivative filter
     ``tau_d`` (the same filter as :func:`pd_section`); ``False`` gives the
-    ideal ``K_tp + K_td s``. Zero gains switch the loop off (today's law).
+    ideal ``K_tp + K_td s``. Zero gains switch the loop off (the combined law alone).
     """
     num, den = sp.expand((ktp * tau_d + ktd) * s + ktp), tau_d * s + 1
     if not filtered:
@@ -354,7 +354,7 @@ class TiltRealisation:
 
     @property
     def active(self):
-        """False when both gains are zero (the loop is off: today's law)."""
+        """False when both gains are zero (the loop is off: the combined law alone)."""
         return self.D0 != 0.0 or self.D1 != 0.0
 
     def over_inputs(self):
