@@ -1067,7 +1067,8 @@ def tune(sc, budget=6000, seed=0, tune_pd=False, progress=None, regions=None,
         (:func:`derive.analysis.simulate.check_sampled`, reported as
         ``sampled_law``); default :func:`derive.analysis.simulate.default_dt`.
     objective : str
-        One of :data:`OBJECTIVES` (default ``"nutation"``: the nutation damping, the orbit-rate pair excepted).
+        One of :data:`OBJECTIVES` (default ``"nutation"``: the worst-case
+        damping, the orbit-rate pair excepted).
     pointing_metric : str or None
         With ``objective="pointing"``: one of :data:`POINTING_METRICS`
         (default ``"damping"``); not with ``"nutation"``.
