@@ -9,12 +9,12 @@ the orbit frame by complex-step and central differences) and against
 The case of the issue: for this spacecraft k < 0 damps nutation; the
 paper-form model (no Ixy, Iyz, gravity gradient) says the opposite."""
 import csv
-from pathlib import Path
 
 import numpy as np
 import pytest
 
 from derive.analysis import analyze, config, figures
+from support import physical
 
 LEO = """
 name = "LEO microsatellite, 550 km, products of inertia, gravity gradient"
@@ -53,15 +53,6 @@ ROOT_TOL = 1e-7
 # The independent model
 # --------------------------------------------------------------------------
 
-def _rot(axis, a):
-    c, s = np.cos(a), np.sin(a)
-    i, j = [(1, 2), (2, 0), (0, 1)][axis]
-    R = np.eye(3, dtype=complex)
-    R[i, i] = R[j, j] = c
-    R[i, j], R[j, i] = s, -s
-    return R
-
-
 def _inertia(sc):
     return np.array([[sc.Ix, -sc.Ixy, -sc.Ixz], [-sc.Ixy, sc.Iy, -sc.Iyz],
                      [-sc.Ixz, -sc.Iyz, sc.Iz]])
@@ -70,8 +61,8 @@ def _inertia(sc):
 def _rate(sc, q, qd):
     """Inertial body rate: e_x psi' + Rx e_y phi' + Rx Ry e_z theta' + C_bo (0, 0, omega_0)."""
     e = np.eye(3)
-    Rx, Ry = _rot(0, q[0]), _rot(1, q[1])
-    C = Rx @ Ry @ _rot(2, q[2])
+    Rx, Ry = physical.Rx(q[0]), physical.Ry(q[1])
+    C = Rx @ Ry @ physical.Rz(q[2])
     return e[0] * qd[0] + Rx @ e[1] * qd[1] + Rx @ Ry @ e[2] * qd[2] + C @ [0, 0, sc.omega_0]
 
 
@@ -86,30 +77,29 @@ def _residual(sc, q, qd, qdd, hdot, Ixz=None):
     hstep = 1e-30                         # complex step: the derivative along (q', q'')
     wdot = np.imag(_rate(sc, q + 1j * hstep * qd, qd + 1j * hstep * qdd)) / hstep
     a = np.array([0.0, 0.0, 1.0])
-    r = (_rot(0, q[0]) @ _rot(1, q[1]) @ _rot(2, q[2]))[:, 0].real
+    r = (physical.Rx(q[0]) @ physical.Ry(q[1]) @ physical.Rz(q[2]))[:, 0].real
     T = 3 * sc.omega_0**2 * np.cross(r, I @ r)
     return (I @ wdot + hdot * a + np.cross(w.real, I @ w.real + sc.h * a) - T).real
 
 
-def _jac(f, n, step=1e-6):
-    cols = []
-    for i in range(n):
-        d = np.zeros(n)
-        d[i] = step
-        cols.append((f(d) - f(-d)) / (2 * step))
-    return np.array(cols).T
+def _second_order(sc, Ixz=None):
+    """``(M, D, K, b)`` of the residual linearised about the orbit frame:
+    ``M q'' + D q' + K q + b h_dot = 0`` (central differences)."""
+    z3 = np.zeros(3)
+    F = lambda q, qd, qdd, u: _residual(sc, q, qd, qdd, u, Ixz)
+    jac = lambda f: physical.central_jacobian(f, 3, 1e-6)
+    M = jac(lambda d: F(z3, z3, d, 0.0))
+    K = jac(lambda d: F(d, z3, z3, 0.0))
+    D = jac(lambda d: F(z3, d, z3, 0.0))
+    b = (F(z3, z3, z3, 1e-6) - F(z3, z3, z3, -1e-6)) / 2e-6
+    return M, D, K, b
 
 
 def closed_loop(sc, kp, kd, k, knut=0.0, Ixz=None):
     """Eigenvalues of (31) (``knut = 0``) or of (41) / the combined law:
     ``h_dot = (kp + kd s)(theta + k phi) + knut s / ((1 + tau1 s)(1 + tau2 s)) phi``
     (the body receives -h_dot about pitch), about the orbit frame."""
-    z3 = np.zeros(3)
-    F = lambda q, qd, qdd, u: _residual(sc, q, qd, qdd, u, Ixz)
-    M = _jac(lambda d: F(z3, z3, d, 0.0), 3)
-    Kq = _jac(lambda d: F(d, z3, z3, 0.0), 3)
-    Cq = _jac(lambda d: F(z3, d, z3, 0.0), 3)
-    b = (F(z3, z3, z3, 1e-6) - F(z3, z3, z3, -1e-6)) / 2e-6
+    M, Cq, Kq, b = _second_order(sc, Ixz)
     Mi = np.linalg.inv(M)
     lq = np.array([0.0, kp * k, kp])            # h_dot from (psi, phi, theta)
     ld = np.array([0.0, kd * k, kd])            # and from their rates
@@ -129,12 +119,7 @@ def closed_loop(sc, kp, kd, k, knut=0.0, Ixz=None):
 
 def bode(sc, w):
     """Pitch, yaw, roll responses to the wheel torque h_dot at ``j w``."""
-    z3 = np.zeros(3)
-    F = lambda q, qd, qdd, u: _residual(sc, q, qd, qdd, u)
-    M = _jac(lambda d: F(z3, z3, d, 0.0), 3)
-    Kq = _jac(lambda d: F(d, z3, z3, 0.0), 3)
-    Cq = _jac(lambda d: F(z3, d, z3, 0.0), 3)
-    b = (F(z3, z3, z3, 1e-6) - F(z3, z3, z3, -1e-6)) / 2e-6
+    M, Cq, Kq, b = _second_order(sc)
     G = np.array([np.linalg.solve(-(x**2) * M + 1j * x * Cq + Kq, -b) for x in w])
     return G[:, 2], G[:, 0], G[:, 1]
 

@@ -4,22 +4,13 @@ import numpy as np
 import pytest
 
 from derive.model.symbols import Ix, Iy, Iz, Ixz, eta, h, w0
-from support.physical import implicit_residual, random_spacecraft
+from support.physical import central_jacobian as _fd, implicit_residual, random_spacecraft
 
 
 def _num(m, sc):
     sub = {Ix: sc["Ix"], Iy: sc["Iy"], Iz: sc["Iz"], Ixz: sc["Ixz"], w0: sc["omega_0"],
            h: sc["h"], eta: sc["eta"]}
     return np.array(m.subs(sub).evalf(), dtype=float)
-
-
-def _fd(f, n, step):
-    cols = []
-    for i in range(n):
-        e = np.zeros(n)
-        e[i] = step
-        cols.append((f(e) - f(-e)) / (2 * step))
-    return np.array(cols).T
 
 
 @pytest.mark.parametrize("seed", range(6))

@@ -85,3 +85,14 @@ def extreme_bodies(i_min, i_max, extra=()):
             ratio = min(lam) / max(lam)
             yield ((I[0, 0], I[1, 1], I[2, 2], -I[0, 1], -I[0, 2], -I[1, 2]),
                    ratio < 1e-5 or (turned and ratio < 1e-3), turned)
+
+
+def central_jacobian(f, n, step):
+    """``df/dx`` at 0 by central differences: column ``i`` is
+    ``(f(step e_i) - f(-step e_i)) / (2 step)``."""
+    cols = []
+    for i in range(n):
+        e = np.zeros(n)
+        e[i] = step
+        cols.append((f(e) - f(-e)) / (2 * step))
+    return np.array(cols).T
