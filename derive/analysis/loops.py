@@ -4,17 +4,17 @@ in double precision and batched (``Function.map``).
 Every function takes scalars or equal-length 1-D arrays (broadcast) and
 returns coefficients in descending powers of s, one row per case:
 
-* :func:`open_loop` -- ``det P(s)`` of (8)-(10) at any pivot angle; ``Gamma`` (22)
-  at ``eta = 0`` (``charpoly_pd`` with ``KP = KD = 0``);
 * :func:`pd` -- (31), ``Gamma + (KP + KD s)(Delta + k B)`` (any ``eta``);
 * :func:`nutation` -- (41) (any ``eta``);
 * :func:`combined` -- both laws at once, ``h_dot = (KP + KD s)(theta + k phi) +
   G_nut(s) phi`` (the generated ``charpoly_combined``);
 * :func:`tilt` -- the combined law plus the wheel-tilt loop (beyond the
-  paper; the generated ``charpoly_tilt``).
+  paper; the generated ``charpoly_tilt``);
+* the ``_full`` forms (:func:`pd_full`, :func:`nutation_full`,
+  :func:`open_loop_full`, ...) on the general model, what the figures draw.
 
 The parameter vector ``p = [Ix, Iy, Iz, Ixz, omega_0]`` is a 5-vector or an
-``(N, 5)`` array.
+``(N, 5)`` array; the general model's ``pf`` has 8 columns.
 """
 import numpy as np
 
@@ -48,12 +48,6 @@ def _batch(f, p, *args, width=5):
     F = _fn(f, n)
     out = F(P.T, *[a.reshape(1, -1) for a in arrs])
     return np.asarray(out, dtype=float).T.reshape(n, -1)
-
-
-def open_loop(p, h, eta=0.0):
-    """``det P(s)`` (degree 6, leading ``det I``): the open-loop poles; equals
-    ``Gamma`` (22) at ``eta = 0``."""
-    return _batch(cm.charpoly_pd, p, h, eta, 0.0, 0.0, 0.0)
 
 
 def pd(p, h, eta, kp, kd, k):
@@ -145,14 +139,6 @@ def tilt_any(p, h, eta, kp, kd, k, knut, tau1, tau2, ktp, ktd):
     """:func:`tilt_full` for rows ``pf`` (8 columns), else :func:`tilt`."""
     f = tilt_full if is_full(p) else tilt
     return f(p, h, eta, kp, kd, k, knut, tau1, tau2, ktp, ktd)
-
-
-def design(p, h, eta, kp, kd, k=0.0, knut=0.0, tau1=1.0, tau2=1.0):
-    """The loop of a design: (31) when ``knut == 0`` (no network), else the
-    combined law (degree 8). Scalars only."""
-    if knut == 0.0:
-        return pd(p, h, eta, kp, kd, k)[0]
-    return combined(p, h, eta, kp, kd, k, knut, tau1, tau2)[0]
 
 
 def transfer(p, h):
