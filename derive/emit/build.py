@@ -166,9 +166,9 @@ def build(out_dir=GENERATED, stream=None, quiet=False, derivation=None):
         print(f"derive: writing {_shown(out_dir)}/", file=stream)
     d = pipeline.run(st) if derivation is None else derivation
     env = render.environment()
+    beside = _Beside(lambda: report.render(d, render.environment()))
     try:
         with st("emit, report"):
-            beside = _Beside(lambda: report.render(d, render.environment()))
             t0 = time.perf_counter()
             written, ops = emit.emit(d, out_dir)
             written.append(render.write(Path(out_dir) / "__init__.py",
@@ -182,8 +182,7 @@ def build(out_dir=GENERATED, stream=None, quiet=False, derivation=None):
             print(file=stream)  # end the stage's line before the error is shown
         raise
     finally:
-        if "beside" in locals():
-            beside.close()
+        beside.close()
     if not quiet:
         how = "beside each other" if beside.forked else "one after the other"
         print(f"    (emit {t_emit:.2f} s, report {t_report:.2f} s, {how})", file=stream)
