@@ -89,14 +89,15 @@ validate: $(STAMP)
 
 # The cross tools are not installed by make (no root): the driver names the
 # missing one in one line and exits 2.
+# TARGET_ARGS=--check / PROVE_ARGS=--check: compare with docs/ instead of writing (CI).
 target: $(STAMP)
-	@$(PY) -m derive.target.run
+	@$(PY) -m derive.target.run $(TARGET_ARGS)
 
 # Frama-C is a system tool: without it, one line says what to install.
 prove:
 	@command -v frama-c >/dev/null 2>&1 || { echo "prove: needs frama-c (the Debian package frama-c-base, installed as root)"; exit 2; }
 	@$(MAKE) -s setup
-	@$(PY) prove/run.py
+	@$(PY) prove/run.py $(PROVE_ARGS)
 
 clean:
 	rm -rf $(VENV) build *.egg-info

@@ -351,6 +351,14 @@ def jobs(env, build):
     return out
 
 
+def alarm_table(text):
+    """The lines of a ``docs/prove.md`` text that a run decides: all of them,
+    the run-time column of the first table aside (run times vary)."""
+    head, _, rest = text.partition("\n## ")
+    return ([row.rsplit("|", 2)[0] if row.startswith("| `") else row
+             for row in head.splitlines()] + rest.splitlines())
+
+
 def render_doc(rows, explained):
     lines = ["# make prove: Frama-C EVA on the generated C library", "",
              "Written by `make prove` (`prove/run.py`); do not edit. Each function with",
@@ -391,6 +399,9 @@ def main(argv=None):
     ap.add_argument("--build", default=str(ROOT / "build" / "prove"))
     ap.add_argument("--doc", default=str(DOC), help="where the table goes ('' for nowhere)")
     ap.add_argument("--jobs", type=int, default=2, help="analyses run at once (default 2)")
+    ap.add_argument("--check", action="store_true",
+                    help="compare the table with docs/prove.md (run times aside) instead of "
+                         "writing it (exit 1 when stale)")
     args = ap.parse_args(argv)
     if shutil.which("frama-c") is None:
         print(NEED)
@@ -428,8 +439,13 @@ def main(argv=None):
     (build / "alarms.json").write_text(json.dumps(
         [dict(function=k[0], precision=k[1], target=k[2], kind=k[3], count=n)
          for k, n in sorted(found.items())], indent=1))
-    if args.doc:
-        Path(args.doc).write_text(render_doc(rows, explained))
+    text = render_doc(rows, explained)
+    if args.check:
+        stale = not DOC.is_file() or alarm_table(DOC.read_text()) != alarm_table(text)
+        print(f"prove: docs/prove.md is {'stale: run make prove' if stale else 'up to date'}")
+        bad += ["docs/prove.md is stale"] if stale else []
+    elif args.doc:
+        Path(args.doc).write_text(text)
     print(f"prove: {sum(r['alarms'] for r in rows)} alarms, "
           f"{sum(r['explained'] for r in rows)} explained, {len(bad)} problems, "
           f"{time.monotonic() - t_all:.1f} s")

@@ -52,8 +52,7 @@ def pytest_collection_modifyitems(config, items):
 
 
 #: The groups that take longest (``--durations``), longest first.
-LONG_GROUPS = ("test_docs_fresh", "cppcheck", "test_target", "test_install", "test_prove",
-               "test_controller_tilt", "test_tune_pointing", "test_tune", "fresh_generated",
+LONG_GROUPS = ("test_docs_fresh", "cppcheck", "test_install", "test_controller_tilt", "test_tune_pointing", "test_tune", "fresh_generated",
                "test_cli_errors", "test_figures_pointing", "test_controller")
 
 

@@ -9,14 +9,15 @@
 * without frama-c, ``make prove`` prints one line naming frama-c-base and
   fails;
 * with frama-c, a run finds no unexplained alarm and ``docs/prove.md``
-  holds the table it writes (run times aside).
+  holds the table it writes (run times aside): ``make prove
+  PROVE_ARGS=--check``, CI's step (``.ci/run``); here, that the check
+  compares the right lines.
 """
 import importlib.util
 import os
 import re
 import shutil
 import subprocess
-import sys
 
 import pytest
 
@@ -90,18 +91,14 @@ def test_make_prove_without_frama_c(tmp_path):
         res.stdout + res.stderr)
 
 
-def _table(text):
-    """The alarm rows of docs/prove.md without the time column."""
-    return [row.rsplit("|", 2)[0] for row in text.splitlines() if row.startswith("| `")]
-
-
-@pytest.mark.slow
-def test_prove_clean_and_doc_fresh(tmp_path):
-    if shutil.which("frama-c") is None:
-        pytest.skip("frama-c not installed (Debian's frama-c-base): make prove needs it")
-    doc = tmp_path / "prove.md"
-    res = subprocess.run([sys.executable, str(cb.ROOT / "prove" / "run.py"), "--doc", str(doc),
-                          "--build", str(tmp_path / "build")], capture_output=True, text=True)
-    assert res.returncode == 0, res.stdout + res.stderr
-    assert _table(doc.read_text()) == _table((cb.ROOT / "docs" / "prove.md").read_text()), \
-        "docs/prove.md is stale: run make prove"
+def test_check_compares_the_table_without_run_times():
+    """``make prove`` in CI runs ``--check`` (the whole analysis, CI's own
+    step): the table is stale when any alarm count changes, not when the run
+    times do."""
+    doc = (cb.ROOT / "docs" / "prove.md").read_text()
+    retimed = re.sub(r"\| \d+\.\d \|$", "| 99.9 |", doc, flags=re.M)
+    assert retimed != doc and prove.alarm_table(retimed) == prove.alarm_table(doc)
+    recounted = doc.replace("| 0 | 0 |", "| 1 | 0 |", 1)
+    assert recounted != doc and prove.alarm_table(recounted) != prove.alarm_table(doc)
+    reasoned = doc.replace("interval artefact", "artefact", 1)
+    assert reasoned != doc and prove.alarm_table(reasoned) != prove.alarm_table(doc)

@@ -1,8 +1,7 @@
 """``make target`` (beyond the paper): the driver's pieces without the cross
-tools, and, with them, the run on the emulated Cortex-M4F and M7 whose table
-``docs/target.md`` must be fresh."""
-import subprocess
-import sys
+tools, and what ``docs/target.md`` records. The run itself on the emulated
+Cortex-M4F and M7, its checks and the freshness of ``docs/target.md``, is
+``make target TARGET_ARGS=--check``, CI's own step (``.ci/run``)."""
 
 import pytest
 
@@ -28,19 +27,6 @@ def test_ulp_distance():
     assert run.ulps(one, one + 3, 32) == 3
     assert run.ulps(0x00000001, 0x80000001, 32) == 2      # +min subnormal to -min subnormal
     assert run.ulps(0x80000000, 0x00000000, 32) == 0      # -0 and +0
-
-
-@pytest.mark.slow
-@pytest.mark.skipif(run.missing_tool() is not None,
-                    reason=f"cross tools missing: {run.missing_tool()}")
-def test_target_run_is_fresh_and_passes():
-    """make target's checks on every target (controller bit-identical to the
-    host, error codes equal, every output within its libm bound, no double
-    reference in the float objects) and docs/target.md equal to its output."""
-    res = subprocess.run([sys.executable, "-m", "derive.target.run", "--check"], cwd=ROOT,
-                         capture_output=True, text=True, timeout=600)
-    assert "FAIL" not in res.stderr, res.stderr
-    assert res.returncode == 0, res.stdout + res.stderr
 
 
 def _one_output(y, h, lo, hi, ncall=2, bad=0):
