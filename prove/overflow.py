@@ -29,7 +29,6 @@ import itertools
 import json
 import math
 import re
-import subprocess
 import sys
 import tempfile
 from dataclasses import dataclass
@@ -44,7 +43,8 @@ sys.path.insert(0, str(ROOT))
 sys.path.insert(0, str(ROOT / "prove"))
 
 import run  # noqa: E402  (the harnesses' ranges and the header's prototypes)
-from derive.emit.files import C_CONFIG  # noqa: E402
+from derive.codegen.c_backend import C_CONFIG  # noqa: E402
+from derive.flight import build as cbuild  # noqa: E402
 from derive.model import symbols, validity  # noqa: E402
 
 GEN_C = ROOT / "generated" / "c"
@@ -336,9 +336,7 @@ def refine(fn, stmts, names, x0, target, rounds=4, steps=41):
 def float_library(fn, out_dir):
     """Build ``fn``'s generated C as a float shared object; returns a ctypes
     function taking the arguments in order and the output arrays."""
-    so = Path(out_dir) / f"{fn}_f.so"
-    subprocess.run(["cc", "-std=c99", "-O2", "-fPIC", "-shared", "-DBM_REAL_FLOAT",
-                    f"-I{GEN_C}", str(GEN_C / f"{fn}.c"), "-lm", "-o", str(so)], check=True)
+    so = cbuild.shared_library(out_dir, "float", functions=(fn,))
     return getattr(ctypes.CDLL(str(so)), C_CONFIG.link_name(fn, "float"))
 
 

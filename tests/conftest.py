@@ -100,7 +100,7 @@ def clibs(tmp_path_factory):
     object per precision, built once with the strict flags: ``{precision:
     CLib}``."""
     from support import cbuild
-    from support.clib import CLib
+    from derive.flight.clib import CLib
     if cbuild.CC is None:
         pytest.skip("no C compiler (gcc/cc) on PATH")
     paths = cbuild.build_shared_all(tmp_path_factory.mktemp("clib"))

@@ -10,7 +10,7 @@ from derive.emit.files import C_CONFIG
 from derive.model import validity
 from derive.target import cases
 from support import cbuild
-from support.clib import CLib
+from derive.flight.clib import CLib
 
 EXAMPLES = [cbuild.EXAMPLES / "flight_loop.c", cbuild.EXAMPLES / "spacecraft_sim.c"]
 

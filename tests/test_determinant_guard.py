@@ -28,7 +28,7 @@ import pytest
 
 from derive.model.validity import constant
 from support import cbuild as cb
-from support.clib import CLib
+from derive.flight.clib import CLib
 
 C = {n: constant(n).value for n in ("BM_I_MIN", "BM_I_MAX", "BM_H_MAX", "BM_ETA_MAX",
                                     "BM_ANGLE_MAX", "BM_RATE_MAX", "BM_TORQUE_MAX",

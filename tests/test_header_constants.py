@@ -9,7 +9,7 @@ import pytest
 
 from derive.model.validity import constant
 from support import cbuild as cb
-from support.clib import CLib
+from derive.flight.clib import CLib
 
 pytestmark = pytest.mark.skipif(cb.CC is None, reason="no C compiler (gcc/cc) on PATH")
 

@@ -8,8 +8,10 @@ way, and no function is long.
   configurations) only the model; ``derive.emit`` (what is emitted) no
   ``analysis`` or ``target``; ``derive.analysis`` (the design tools, which
   call ``generated/``) no ``emit`` or ``target`` (the backends' names of the
-  emitted functions it may read); ``derive.target`` (``make target``) sits
-  on top.
+  emitted functions it may read); ``derive.flight`` (the generated C built
+  and called from Python) only the backends' configuration and flags, and
+  the design tools call the C through it; ``derive.target`` (``make
+  target``) sits on top.
 * No production code (``derive/``, ``bench/``, ``prove/``, ``docs/``)
   imports or reads the tests (``tests/``).
 """
@@ -22,7 +24,8 @@ DERIVE = ROOT / "derive"
 #: What each layer may import of the toolkit (besides itself, derive.errors
 #: and the generated package).
 ALLOWED = {"model": set(), "codegen": {"model"}, "emit": {"model", "codegen"},
-           "analysis": {"model", "codegen"}, "target": {"model", "codegen", "emit", "analysis"}}
+           "flight": {"codegen"}, "analysis": {"model", "codegen", "flight"},
+           "target": {"model", "codegen", "emit", "flight", "analysis"}}
 
 
 def _module(path):

@@ -43,10 +43,7 @@ the table, writes it to ``docs/validate.md`` (``--out``) and exits 1 when a
 compared case fails.
 """
 import argparse
-import ctypes
 import math
-import shutil
-import subprocess
 import sys
 import tempfile
 import time
@@ -56,8 +53,8 @@ from pathlib import Path
 import numpy as np
 
 from derive.analysis import config, interop, modes
-from derive.codegen import cflags
-from derive.codegen.c_backend import C_CONFIG
+from derive.flight import build
+from derive.flight.clib import CLib
 from derive.errors import InputError, NumericalError, ToolkitError
 from derive.model import assumptions, validity
 
@@ -415,52 +412,27 @@ class Controller:
     compiled into a temporary shared library."""
 
     def __init__(self, params):
-        from generated import casadi_model as cm
-        cc = shutil.which("cc") or shutil.which("gcc")
-        if cc is None:
-            raise ToolkitError("validate: no C compiler (cc or gcc) on PATH")
         self._dir = tempfile.TemporaryDirectory(prefix="bm_validate_")
-        lib = Path(self._dir.name) / "libbm_ctrl.so"
-        # the library's strict flags (derive/codegen/cflags.txt), as every other build
-        res = subprocess.run([cc, *cflags.read(), "-O2", "-fPIC", "-shared", f"-I{GEN_C}",
-                              str(GEN_C / "bm_controller.c"), "-lm", "-o", str(lib)],
-                             capture_output=True, text=True)
-        if res.returncode != 0:
-            raise ToolkitError(f"validate: compiling bm_controller.c failed: {res.stderr.strip()}")
-        self.lib = ctypes.CDLL(str(lib))
-        real = ctypes.c_double
-        # the header's link names (bm_ctrl_init -> bm_ctrl_init_d in double)
-        self._init, self._step = (getattr(self.lib, C_CONFIG.link_name(n, "double"))
-                                  for n in ("bm_ctrl_init", "bm_ctrl_step"))
-
-        class Params(ctypes.Structure):       # the tilt loop's fields appended (0: off)
-            _fields_ = [(n, real) for n in cm.CTRL_TILT_PARAM_NAMES]
-
-        class State(ctypes.Structure):
-            _fields_ = [("coef", real * len(cm.CTRL_TILT_COEF_NAMES)),
-                        ("mem", real * len(cm.CTRL_TILT_MEM_NAMES)), ("hdot_last", real),
-                        ("etadot_last", real)]
-
-        P, S = ctypes.POINTER(Params), ctypes.POINTER(State)
-        self._init.argtypes = [P, S]
-        self._step.argtypes = [P, S, real, real, real, ctypes.POINTER(real)]
-        self._init.restype = self._step.restype = ctypes.c_int
-        self.prm = Params(**{n: float(params.get(n, 0.0)) for n in cm.CTRL_TILT_PARAM_NAMES})
-        self.st = State()
-        rc = self._init(ctypes.byref(self.prm), ctypes.byref(self.st))
+        try:            # the library's strict flags, as every other build
+            so = build.shared_library(self._dir.name, "double", functions=("bm_controller",))
+        except ToolkitError as e:
+            raise ToolkitError(f"validate: {e}") from None
+        self.clib = CLib(so, "double")
+        self.lib = self.clib.lib
+        # the tilt loop's fields (0: off) default to 0
+        self.prm = self.clib.params(**{n: float(params.get(n, 0.0))
+                                       for n in self.clib.param_names})
+        rc, self.st = self.clib.init(self.prm)
         if rc != 0:
             raise InputError(f"validate: bm_ctrl_init rejected the design {params} (code {rc})")
-        self._out = real(0.0)
 
     def step(self, theta, phi, theta_ref=0.0):
         """One sample: ``h_dot`` command."""
-        rc = self._step(ctypes.byref(self.prm), ctypes.byref(self.st),
-                                   float(theta), float(phi), float(theta_ref),
-                                   ctypes.byref(self._out))
+        rc, out = self.clib.step(self.prm, self.st, float(theta), float(phi), float(theta_ref))
         if rc != 0:
             raise NumericalError(f"validate: bm_ctrl_step returned {rc} at theta = {theta!r}, "
                                  f"phi = {phi!r}")
-        return self._out.value
+        return out
 
     def linear_map(self):
         """The law's state-space form ``(A, B, C, D)`` at the samples, read off

@@ -1,17 +1,20 @@
 """The one ctypes wrapper of the generated C library: the model functions of
-``bias_momentum.h`` (``bm_dynamics`` ... ``bm_charpoly_combined``) and the
-flight controller (``bm_ctrl_*``), in double or float.
+``bias_momentum.h`` (``bm_dynamics`` ... ``bm_charpoly_tilt_full``) and the
+flight controller (``bm_ctrl_*``), in double or float, of a shared object
+that :func:`derive.flight.build.shared_library` built.
 
-The controller's structures are read from the generated header, so a header
-that does not match its documentation fails the tests.
+The controller's structures are read from the generated header
+(:mod:`derive.codegen.c_header`), so a header that does not match its
+documentation fails its callers.
 """
 import ctypes
 import re
 
 import numpy as np
 
-from derive.emit.files import C_CONFIG
-from support import cbuild
+from derive.codegen.c_backend import C_CONFIG
+from derive.codegen import c_header as header
+from derive.codegen.c_header import GEN_C
 
 
 class LinkNames:
@@ -30,7 +33,8 @@ class LinkNames:
 
 
 class CLib:
-    """A shared object of :func:`support.cbuild.build_shared`, with ctypes types."""
+    """A shared object of the generated library, with ctypes types (``gen_c``:
+    the folder whose header it was built from)."""
 
     #: Argument kinds of the model functions ("P": pointer to bm_real, "R": bm_real).
     MODEL_SIGNATURES = {
@@ -51,8 +55,8 @@ class CLib:
         "bm_charpoly_tilt_full": "PRRRRRRRRRRP",
     }
 
-    def __init__(self, path, precision="double"):
-        self.precision = precision
+    def __init__(self, path, precision="double", gen_c=GEN_C):
+        self.precision, self.gen_c = precision, gen_c
         self.real = ctypes.c_float if precision == "float" else ctypes.c_double
         self.dtype = np.float32 if precision == "float" else np.float64
         self.lib = LinkNames(ctypes.CDLL(str(path)), precision)
@@ -164,18 +168,18 @@ class CLib:
 
     def _controller_types(self):
         real = self.real
-        self.param_names = cbuild.header_struct_fields("bm_ctrl_params")
-        self.ncoef = cbuild.header_define("BM_CTRL_NCOEF")
-        self.nmem = cbuild.header_define("BM_CTRL_NMEM")
+        self.param_names = header.struct_fields("bm_ctrl_params", self.gen_c)
+        self.ncoef = header.define("BM_CTRL_NCOEF", self.gen_c)
+        self.nmem = header.define("BM_CTRL_NMEM", self.gen_c)
 
         class Params(ctypes.Structure):
             _fields_ = [(n, real) for n in self.param_names]
 
         fields = []
-        for f in cbuild.header_struct_fields("bm_ctrl_state"):
+        for f in header.struct_fields("bm_ctrl_state", self.gen_c):
             m = re.match(r"(\w+)\[(\w+)\]$", f)
             if m:
-                fields.append((m.group(1), real * cbuild.header_define(m.group(2))))
+                fields.append((m.group(1), real * header.define(m.group(2), self.gen_c)))
             else:
                 fields.append((f, real))
 
