@@ -13,6 +13,7 @@ from pathlib import Path
 
 import sympy as sp
 
+from derive.emit import laws as law_functions
 from derive.emit import (controller, function_docs, functions, functions_full, functions_tilt,
                          misra)
 from derive.model import validity
@@ -74,17 +75,21 @@ def _write_c(env, out, c_views, ctl, common, extra_c=(), config=C_CONFIG, length
     return written
 
 
-def emit(d, out_dir, extra_c=()):
+def emit(d, out_dir, extra_c=(), laws=()):
     """Write the C library and the CasADi module for derivation ``d`` into
     ``out_dir`` (normally ``generated/``). Returns the list of paths written
-    and the op counts ``{function: (c_ops, casadi_ops)}``.
+    and the op counts ``{function: (c_ops, casadi_ops)}``. ``laws``
+    (:class:`derive.laws.Law` descriptors) adds each law's functions
+    (:mod:`derive.emit.laws`).
 
     Emits (3)-(6), (8)-(10), (19), (22), (31), (41) and the flight law (25)-(27), (37)-(38)."""
     out = Path(out_dir)
     env = render.environment()
     specs, lengths = functions.named_lengths(functions.model_functions(d)
                                              + functions_full.specs(d)
-                                             + functions_tilt.specs(d))
+                                             + functions_tilt.specs(d)
+                                             + [f for law in laws
+                                                for f in law_functions.specs(law, d.lin_full)])
     common = dict(command=COMMAND, model_hash=d.model_hash())
     blocks = [cse.spec_block(s) for s in specs]
     c_views = [c_backend.function_view(s, b, C_CONFIG) for s, b in zip(specs, blocks)]

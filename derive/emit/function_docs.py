@@ -118,8 +118,8 @@ def _model_entry(spec):
         if a.scalar:
             elements = [(a.name, _unit_of(a.doc))]
         else:
-            units = _ELEMENT_UNITS[a.name]
-            elements = [(n, units[n]) for n in a.element_names]
+            units = _ELEMENT_UNITS.get(a.name)      # a law's vectors: the doc's unit
+            elements = [(n, units[n] if units else _unit_of(a.doc)) for n in a.element_names]
         ins.append(_entry(a.name, (a.size, 1), a.doc, elements))
     outs = []
     for o in spec.outputs:
