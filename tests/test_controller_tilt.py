@@ -238,9 +238,12 @@ def test_zero_tilt_simulation_is_the_one_before_the_tilt_loop(paper, name):
     r = simulate.simulate(paper, {**paper.gains(), **g["design"], "ktp": 0.0, "ktd": 0.0},
                           duration=g["duration"], law=name, **kw)
     unhex = lambda xs: np.array([float.fromhex(v) for v in xs])
-    assert np.array_equal(r.t, unhex(g["t"]))               # the output grid
+    # the output grid (from the nutation period: its last digit is the roots')
+    np.testing.assert_allclose(r.t, unhex(g["t"]), rtol=1e-12, atol=0)
     x, h_dot = np.array([unhex(row) for row in g["x"]]), unhex(g["h_dot"])
-    scale = np.maximum(np.abs(x).max(axis=0), 1e-300)
+    # each signal to GOLDEN_RTOL of its largest value, and at least 1e-9 (rad,
+    # rad/s, torque s): the unused pivot angle is rounding noise, ~1e-27 rad
+    scale = np.maximum(np.abs(x).max(axis=0), 1e-9)
     np.testing.assert_allclose(r.x / scale, x / scale, rtol=0, atol=GOLDEN_RTOL)
     np.testing.assert_allclose(r.h_dot, h_dot, rtol=0, atol=GOLDEN_RTOL * np.abs(h_dot).max())
     assert not np.any(r.eta_dot) and not r.pivot_stop.hit

@@ -212,17 +212,17 @@ def test_charpoly_combined_full_roots_equal_closed_loop_eigenvalues(cm, clib, se
 @pytest.mark.slow
 def test_emitted_charpoly_is_the_closed_loop_determinant(derivation):
     """The emitted (unexpanded) coefficients of charpoly_combined_full equal
-    the determinant closed_loop.charpoly_combined_general builds, in exact
-    arithmetic at a rational point."""
-    from derive.model import closed_loop
+    ``den det(P + g row / den)`` of the law's feedback row, SymPy's own
+    determinant, in exact arithmetic at a rational point."""
+    from derive.model import laws
+    from derive.model.symbols import s
     d = derivation
     rng = np.random.default_rng(7)
     syms = sorted(set().union(*(c.free_symbols for c in d.cl_comb_full)), key=str)
     vals = {v: sp.Rational(int(rng.integers(1, 400)), int(rng.integers(1, 9))) for v in syms}
-    P = d.P_full.xreplace(vals)
-    g = d.g_full.xreplace(vals)
-    want = [c.xreplace(vals) for c in closed_loop.coefficients(
-        closed_loop.charpoly_combined_general(P, g), 8)]
+    row, den = (x.xreplace(vals) for x in laws.feedback_row("combined"))
+    closed = d.P_full.xreplace(vals) * den + d.g_full.xreplace(vals) * row
+    want = sp.Poly(sp.cancel(closed.det(method="berkowitz") / den**2), s).all_coeffs()
     got = [sp.expand(c.xreplace(vals)) for c in d.cl_comb_full]
     assert [sp.simplify(a - b) for a, b in zip(got, want)] == [0] * 9
 

@@ -6,7 +6,7 @@ in :mod:`derive.codegen` sees only :class:`~derive.codegen.spec.FunctionSpec`.
 """
 import sympy as sp
 
-from derive.model import closed_loop, validity
+from derive.model import validity
 from derive.codegen.spec import Arg, FunctionSpec, Guard, Out
 from derive.errors import ErrorCode
 from derive.model.symbols import (P, P_NAMES, U, U_NAMES, X, X_NAMES, eta, h, k, kd, knut, kp,
@@ -106,8 +106,13 @@ def _spec(name, doc, args, outputs, extra_guards=()):
     return FunctionSpec(name, doc, tuple(args), tuple(outputs), guards)
 
 
-def _charpoly_out(expr, degree, size_macro=""):
-    return Out("coeffs", (degree + 1, 1), tuple(closed_loop.coefficients(expr, degree)),
+def _charpoly_out(coeffs, degree, size_macro=""):
+    """The output of a characteristic polynomial: its ``degree + 1``
+    coefficients (descending powers of s, as
+    :func:`derive.model.closed_loop.charpoly_coefficients` gives them)."""
+    if len(coeffs) != degree + 1:
+        raise ValueError(f"expected degree {degree}, got {len(coeffs) - 1}")
+    return Out("coeffs", (degree + 1, 1), tuple(coeffs),
                "coefficients, descending powers of s [coefficient of s^n: torque^3 s^n]",
                size_macro=size_macro)
 
@@ -178,7 +183,7 @@ def charpoly_pd(d, a):
         "Closed-loop characteristic polynomial of the PD-plus-roll law (25)-(27) "
         "for any pivot angle; equals (31) at eta = 0. Leading coefficient det(I). "
         "For eta != 0, about the orbit frame held by the roll torque of c (linear_model).",
-        a.pd, (_charpoly_out(d.cl_pd_eta, 6, "BM_NC_PD"),))
+        a.pd, (_charpoly_out(d.cl_coeffs["pd"], 6, "BM_NC_PD"),))
 
 
 def charpoly_nutation(d, a):
@@ -190,7 +195,7 @@ def charpoly_nutation(d, a):
         "(37)-(38) for any pivot angle; equals (41) at eta = 0. Leading "
         "coefficient det(I) tau1 tau2. For eta != 0, about the orbit frame held by "
         "the roll torque of c (linear_model).",
-        a.nut, (_charpoly_out(d.cl_nut_eta, 8, "BM_NC_NUT"),))
+        a.nut, (_charpoly_out(d.cl_coeffs["nutation"], 8, "BM_NC_NUT"),))
 
 
 def charpoly_combined(d, a):
@@ -205,7 +210,7 @@ def charpoly_combined(d, a):
         "(1 + tau1 s)(1 + tau2 s) times (31) at K_nut = 0 and (41) at k = 0 "
         "(eta = 0). For eta != 0, about the orbit frame held by the roll torque of c "
         "(linear_model).",
-        a.comb, (_charpoly_out(d.cl_comb_eta, 8, "BM_NC_COMB"),))
+        a.comb, (_charpoly_out(d.cl_coeffs["combined"], 8, "BM_NC_COMB"),))
 
 
 #: The doc of the disturbance numerators (shared with ``disturbance_polynomials_full``).

@@ -28,8 +28,6 @@ from derive.model.symbols import U_NAMES, phi, psi, s, tau_d, theta, theta_ref
 #: The signals a law may measure: the attitude angles (yaw, roll, pitch) and
 #: the pitch reference (32), by name.
 SIGNALS = {"psi": psi, "phi": phi, "theta": theta, "theta_ref": theta_ref}
-#: The angles of the feedback, in the order of ``q``.
-ANGLES = ("psi", "phi", "theta")
 #: The inputs of ``u`` a law may drive (the model's order).
 DRIVES = U_NAMES
 

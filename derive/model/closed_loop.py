@@ -13,7 +13,8 @@ import sympy as sp
 
 from derive.model.polynomials import coefficients  # noqa: F401  (re-exported)
 from derive.model import laws, polynomials
-from derive.model.symbols import k, s
+from derive.model.symbols import U_NAMES, eta, k, s
+from derive.model.transfer import _padd, _pdet, _plist, _pmul
 
 
 def pd_law():
@@ -43,65 +44,100 @@ def charpoly_nutation(tp):
     return laws.charpoly_transfer(tp, "nutation")
 
 
-def _closed_loop_det(P, g, name):
-    """``den * det(P + g row / den)`` for the feedback row of the law
-    ``name`` (:func:`derive.model.laws.feedback_row`), by the matrix
-    determinant lemma: ``den det P + row adj(P) g`` (the feedback is rank one)."""
-    row, den = laws.feedback_row(name)
-    try:
-        return _ring_closed_loop_det(P, g, row, den)
-    except polynomials.NotPolynomial:
-        pass
-    detP = P.det(method="berkowitz")
-    adj_g = P.adjugate(method="berkowitz") * g
-    return polynomials.expand(den * detP + (row * adj_g)[0, 0])
+# --------------------------------------------------------------------------
+# Any law closed around the linear model (8)-(10), for any pivot angle
+# --------------------------------------------------------------------------
+
+#: The angles a feedback row reads, in the order of ``q``.
+ANGLES = ("psi", "phi", "theta")
 
 
-def _ring_closed_loop_det(P, g, row, den):
-    """``den det P + row adj(P) g`` (3 x 3 ``P``) by cofactors in one sparse
-    polynomial ring (:func:`derive.model.polynomials.ring_elements`): the
-    expanded polynomial, without the unexpanded determinant in between."""
-    exprs = list(P) + list(g) + list(row) + [den]
-    el = polynomials.ring_elements([(e, None) for e in exprs])
-    p = [el[3 * i:3 * i + 3] for i in range(3)]
-    gv, rv, dv = el[9:12], el[12:15], el[15]
-
-    def cof(i, j):
-        r = [x for x in range(3) if x != i]
-        c = [x for x in range(3) if x != j]
-        m = p[r[0]][c[0]] * p[r[1]][c[1]] - p[r[0]][c[1]] * p[r[1]][c[0]]
-        return m if (i + j) % 2 == 0 else -m
-    C = [[cof(i, j) for j in range(3)] for i in range(3)]
-    det = sum((p[0][j] * C[0][j] for j in range(3)), dv.ring.zero)
-    fb = sum((rv[i] * C[j][i] * gv[j] for i in range(3) for j in range(3)), dv.ring.zero)
-    return (dv * det + fb).as_expr()
+def pivot_columns(lin):
+    """The columns of the tilt deviation ``delta_eta`` and of the pivot rate
+    ``eta_dot`` in the implicit linear model ``M q'' + D q' + K q + G u + c +
+    e delta_eta = 0``: ``(e, g_e)`` with ``e = dc/deta`` (3 x 1; the tilt
+    changes the constant torque) and ``g_e`` the ``eta_dot`` column of ``G``.
+    Beyond the paper."""
+    e = lin.c.diff(eta).applyfunc(sp.expand)
+    return e, lin.G[:, U_NAMES.index("eta_dot")]
 
 
-def charpoly_pd_general(P, g):
-    """Characteristic polynomial of the PD-plus-roll law for any pivot angle:
-    ``det(P(s) + g (KP + KD s) [0, k, 1])``, with ``P(s) q + g h_dot = 0`` the
-    Laplace form of (8)-(10) (spec, "Pivot angle eta != 0"). Leading
-    coefficient ``det(I)``; equals (31) at ``eta = 0``."""
-    return _closed_loop_det(P, g, "pd")
+def bordered_matrix(rows, lin):
+    """The bordered polynomial matrix of a law closed around ``lin``
+    (:class:`derive.model.linearize.LinearModel`), each entry a list of
+    coefficients in ``s`` (ascending).
+
+    With ``P(s) q + G u = 0`` the Laplace form of (8)-(10) (``P = M s^2 + D
+    s + K``) and the law ``u_i = (r_i(s) . q) / den_i(s)`` on the inputs it
+    drives (``rows``: ``{input name: ({angle name: r_i entry}, den_i)}``, the
+    inputs in the order of ``u``), the matrix is
+    ``[[P, g_1 ... g_m], [-r_1 ... -r_m ; diag(c_i)]]``, ``c_i = den_i``. The
+    pivot rate is the input with a state of its own: ``eta_dot`` integrates
+    to the tilt deviation ``delta_eta``, which enters as ``e delta_eta``,
+    ``e = dc/deta``, so its column is ``g_eta s + e`` and ``c = s den``."""
+    P = lin.M * s**2 + lin.D * s + lin.K
+    e, g_e = pivot_columns(lin)
+    drives = [d for d in U_NAMES if d in rows]
+    cols, diag = [], []
+    for d in drives:
+        den = rows[d][1]
+        if d == "eta_dot":
+            cols.append([sp.expand(g_e[j] * s + e[j]) for j in range(3)])
+            diag.append(sp.expand(s * den))
+        else:
+            cols.append([lin.G[j, U_NAMES.index(d)] for j in range(3)])
+            diag.append(sp.expand(den))
+    top = [[_plist(P[i, j]) for j in range(3)] + [_plist(c[i]) for c in cols]
+           for i in range(3)]
+    zero = [sp.Integer(0)]
+    bottom = [[[-c for c in _plist(rows[d][0].get(name, 0))] for name in ANGLES]
+              + [_plist(diag[b]) if b == a else zero for b in range(len(drives))]
+              for a, d in enumerate(drives)]
+    return top + bottom
 
 
-def charpoly_nutation_general(P, g):
-    """Characteristic polynomial of the network law (38) for any pivot angle:
-    ``den det(P + g [0, G_nut, KP + KD s])`` with ``den = (1 + tau1 s)(1 + tau2 s)``.
-    Leading coefficient ``det(I) tau1 tau2``; equals (41) at ``eta = 0``."""
-    return _closed_loop_det(P, g, "nutation")
+def _det_by_last_row(L):
+    """Determinant of a square matrix of coefficient lists, expanded along
+    its last row while it is larger than 3 x 3 (the law's rows: sparse, so
+    that one drive gives the determinant lemma ``den det P + r adj(P) g``
+    of (31), (41)), then along the first row."""
+    n = len(L)
+    if n <= 3:
+        return _pdet(L)
+    terms = []
+    for j, entry in enumerate(L[-1]):
+        if all(c == 0 for c in entry):
+            continue
+        minor = [[L[r][c] for c in range(n) if c != j] for r in range(n - 1)]
+        t = _pmul(entry, _det_by_last_row(minor))
+        terms.append(t if (n - 1 + j) % 2 == 0 else [-c for c in t])
+    return _padd(*terms) if terms else [sp.Integer(0)]
 
 
-def charpoly_combined_general(P, g):
-    """Characteristic polynomial of the combined law, the one ``tune``
-    optimises and the flight code flies,
-    ``h_dot = (KP + KD s)(theta + k phi) + G_nut(s) phi`` ((25)-(27) with
-    (37)-(38)), for any pivot angle:
-    ``den det(P + g [0, k (KP + KD s) + G_nut, KP + KD s])``,
-    ``den = (1 + tau1 s)(1 + tau2 s)``. Degree 8, leading coefficient
-    ``det(I) tau1 tau2``; equals ``den`` times (31) at ``K_nut = 0`` and (41)
-    at ``k = 0`` (eta = 0)."""
-    return _closed_loop_det(P, g, "combined")
+def charpoly_coefficients(rows, lin):
+    """Coefficients (descending powers of ``s``) of the characteristic
+    polynomial of the law ``rows`` (:func:`bordered_matrix`) closed around
+    ``lin``: the bordered determinant, ``prod_i c_i det(P + sum_i g_i r_i /
+    c_i)``, by polynomial arithmetic on the coefficient lists of the entries
+    (exact, not multiplied out). Zero leading terms are dropped.
+
+    Raises
+    ------
+    ValueError
+        When the polynomial is identically zero.
+    """
+    cl = _det_by_last_row(bordered_matrix(rows, lin))
+    while len(cl) > 1 and polynomials.is_identity(cl[-1], sp.Integer(0)):
+        cl = cl[:-1]
+    if len(cl) == 1 and polynomials.is_identity(cl[0], sp.Integer(0)):
+        raise ValueError("the closed-loop polynomial is identically zero")
+    return cl[::-1]
+
+
+def as_polynomial(coeffs):
+    """The expanded polynomial in ``s`` of descending ``coeffs``."""
+    n = len(coeffs) - 1
+    return polynomials.expand(sp.Add(*[c * s**(n - i) for i, c in enumerate(coeffs)]))
 
 
 def nutation_frequency(open_loop_poles):

@@ -20,7 +20,7 @@ with no division left to check: the numerators are polynomials by
 construction. The coefficients are computed by polynomial arithmetic on the
 coefficient lists of the entries of ``P = M s^2 + D s + K`` without
 multiplying them out (as
-:func:`derive.model.transfer.combined_charpoly_coefficients`), which keeps
+:func:`derive.model.closed_loop.charpoly_coefficients`), which keeps
 the general model (full inertia tensor, gravity gradient) cheap; the paper's
 model is its special case ``Ixy = Iyz = gg = 0``.
 """

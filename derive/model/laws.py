@@ -152,13 +152,25 @@ def feedback_row(name):
     return sp.Matrix([[0, L.channel("phi"), L.channel("theta")]]), L.den
 
 
-def tilt_row():
-    """``(row, den)`` of the ideal wheel-tilt law (:func:`tilt_section` with
-    ``filtered=False``, a design option beyond the paper) for the closed-loop
-    determinant of the linear model in ``q = [psi, phi, theta]``:
-    ``eta_dot = (row / den) q = (K_tp + K_td s) phi`` (``den = 1``)."""
-    num, den = tilt_section(filtered=False)
-    return sp.Matrix([[0, num, 0]]), den
+#: The laws :func:`rows` gives: those of :data:`LAWS` and the combined law
+#: with the wheel-tilt loop (``"tilt"``).
+ROWS = LAWS + ("tilt",)
+
+
+def rows(name):
+    """The ideal law ``name`` (:data:`ROWS`) as the feedback of the closed
+    loop (:func:`derive.model.closed_loop.charpoly_coefficients`):
+    ``{input: ({angle: numerator}, den)}``, ``h_dot`` from (theta, phi) for
+    every law and, for ``"tilt"``, ``eta_dot = (K_tp + K_td s) phi`` too
+    (the pitch reference is not feedback)."""
+    if name not in ROWS:
+        raise ValueError(f"law must be one of {', '.join(ROWS)}, got {name!r}")
+    L = law("combined" if name == "tilt" else name)
+    out = {"h_dot": ({"phi": L.channel("phi"), "theta": L.channel("theta")}, L.den)}
+    if name == "tilt":
+        num, den = tilt_section(filtered=False)
+        out["eta_dot"] = ({"phi": num}, den)
+    return out
 
 
 def charpoly_transfer(tp, name):

@@ -41,6 +41,7 @@ class Derivation:
     cl_pd_eta: sp.Expr = None
     cl_nut_eta: sp.Expr = None
     cl_comb_eta: sp.Expr = None
+    cl_coeffs: dict = None              # law name -> coefficients (descending s) on lin
     # the general model: full inertia tensor, gravity gradient;
     # every field above is its special case Ixy = Iyz = gg = 0 (PAPER_CASE)
     inertia_full: sp.Matrix = None
@@ -60,7 +61,7 @@ class Derivation:
     state_space_tilt_full: tuple = None  # A_t (7x7), B_t (7x5), c_t (7)
     state_space_tilt: tuple = None
     cl_tilt_full: list = None           # 10 coefficients, descending s, unexpanded
-    cl_tilt: list = None                # the paper's, each coefficient expanded
+    cl_tilt: list = None                # the paper's (on lin), unexpanded
     times: Dict[str, float] = field(default_factory=dict)
 
     def model_hash(self):
@@ -138,9 +139,8 @@ def _tilt_stage(d):
     once for the general model; the paper's by substitution."""
     d.state_space_tilt_full = tilt.tilt_state_space(d.state_space_full)
     d.state_space_tilt = tilt.tilt_state_space(d.state_space)   # of PAPER_CASE's (8)-(10)
-    e, g_e = tilt.tilt_terms(d.lin_full)
-    d.cl_tilt_full = tilt.charpoly_tilt_coefficients(d.P_full, d.g_full, e, g_e)
-    d.cl_tilt = [polynomials.expand(c, PAPER_CASE) for c in d.cl_tilt_full]
+    d.cl_tilt_full = closed_loop.charpoly_coefficients(laws.rows("tilt"), d.lin_full)
+    d.cl_tilt = d.cl_coeffs["tilt"]
 
 
 def run(stages=None):
@@ -173,10 +173,13 @@ def run(stages=None):
     with st("closed loops"):
         d.cl_pd = closed_loop.charpoly_pd(d.tp_phys)
         d.cl_nut = closed_loop.charpoly_nutation(d.tp_phys)
-        d.cl_pd_eta = closed_loop.charpoly_pd_general(d.P, d.g)
-        d.cl_nut_eta = closed_loop.charpoly_nutation_general(d.P, d.g)
-        d.cl_comb_eta = closed_loop.charpoly_combined_general(d.P, d.g)
-        d.cl_comb_full = transfer.combined_charpoly_coefficients(d.P_full, d.g_full)
+        # every law closed around the linear model by one bordered determinant
+        # (its coefficients unexpanded), the paper's model and the general one
+        d.cl_coeffs = {n: closed_loop.charpoly_coefficients(laws.rows(n), d.lin)
+                       for n in laws.ROWS}
+        d.cl_pd_eta, d.cl_nut_eta, d.cl_comb_eta = (
+            closed_loop.as_polynomial(d.cl_coeffs[n]) for n in laws.LAWS)
+        d.cl_comb_full = closed_loop.charpoly_coefficients(laws.rows("combined"), d.lin_full)
         _tilt_stage(d)
     with st("disturbances"):
         _disturbance_stage(d)

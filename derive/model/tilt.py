@@ -34,7 +34,7 @@ The closed loop
 ---------------
 With the combined law ``h_dot = (row / den) q`` (:func:`derive.model.laws.feedback_row`)
 and the tilt law ``eta_dot = t q = (K_tp + K_td s) phi``
-(:func:`derive.model.laws.tilt_row`), the Laplace form of the tilt-state
+(:func:`derive.model.laws.rows`), the Laplace form of the tilt-state
 model closes into the 4 x 4 polynomial matrix
 
     M_t(s) = [[P(s) + g row / den, g_e s + e], [-t, s]]
@@ -45,7 +45,9 @@ Its characteristic polynomial ``den det M_t`` has degree 9 and leading
 coefficient ``det(I) tau1 tau2``; by multilinearity in the columns (the
 ``h_dot`` feedback is rank one) it is ``den det M_0 + sum_j row_j det M_0[j]``
 with ``M_0`` the matrix without the ``h_dot`` loop and ``M_0[j]`` it with
-column ``j`` replaced by ``(g, 0)`` (:func:`charpoly_tilt_coefficients`). At
+column ``j`` replaced by ``(g, 0)`` (the bordered determinant of
+:func:`derive.model.closed_loop.charpoly_coefficients`, expanded along the
+law's rows). At
 ``K_tp = K_td = 0`` the last row is ``(0, 0, 0, s)`` and the polynomial is
 exactly ``s`` times that of the combined law (``charpoly_combined``): the
 uncontrolled tilt is a free integrator.
@@ -56,9 +58,8 @@ import numpy as np
 import sympy as sp
 
 from derive.errors import NumericalError
-from derive.model import closed_loop, laws
-from derive.model.transfer import _padd, _plist, _pmul  # the one coefficient-list arithmetic
-from derive.model.symbols import U, eta, etadot, s
+from derive.model import closed_loop
+from derive.model.symbols import U, eta, etadot
 
 #: Length of the tilt-state vector ``z_t = [z, delta_eta]``.
 NZT = 7
@@ -69,11 +70,8 @@ DEGREE = 9
 def tilt_terms(lin):
     """The columns of ``delta_eta`` and of ``eta_dot`` in the implicit linear
     model ``M q'' + D q' + K q + G u + c + e delta_eta = 0`` (module
-    docstring): ``(e, g_e)`` with ``e = dc/deta`` (3 x 1) and ``g_e`` the
-    ``eta_dot`` column of ``G``. Beyond the paper."""
-    e = lin.c.diff(eta).applyfunc(sp.expand)
-    g_e = lin.G[:, U.index(etadot)]
-    return e, g_e
+    docstring): :func:`derive.model.closed_loop.pivot_columns`."""
+    return closed_loop.pivot_columns(lin)
 
 
 def tilt_state_space(state_space):
@@ -95,86 +93,6 @@ def tilt_state_space(state_space):
     c_t = sp.zeros(n + 1, 1)
     c_t[:n, 0] = c
     return A_t, B_t, c_t
-
-
-# --------------------------------------------------------------------------
-# Polynomial arithmetic on coefficient lists (ascending powers of s), kept
-# unexpanded: the general model's entries multiply out to far larger sums
-# --------------------------------------------------------------------------
-
-def _is_zero(p):
-    return all(c == 0 for c in p)
-
-
-def _pneg(p):
-    return [-c for c in p]
-
-
-def _pdet(L):
-    """Determinant of a square matrix of coefficient lists, by Laplace
-    expansion along the first row (zero entries skipped)."""
-    n = len(L)
-    if n == 1:
-        return L[0][0]
-    terms = []
-    for j in range(n):
-        if _is_zero(L[0][j]):
-            continue
-        minor = [[L[i][c] for c in range(n) if c != j] for i in range(1, n)]
-        t = _pmul(L[0][j], _pdet(minor))
-        terms.append(t if j % 2 == 0 else _pneg(t))
-    return _padd(*terms) if terms else [sp.Integer(0)]
-
-
-def charpoly_tilt_coefficients(P, g, e, g_e):
-    """Coefficients (descending powers of ``s``, :data:`DEGREE` + 1 = 10) of
-    the characteristic polynomial of the combined law plus the wheel-tilt
-    loop, ``den det M_t(s)`` (module docstring), by polynomial arithmetic on
-    the coefficients of the entries (not multiplied out). Beyond the paper.
-
-    Parameters
-    ----------
-    P : sympy.Matrix
-        ``P(s) = M s^2 + D s + K`` of (8)-(10) (3 x 3).
-    g : sympy.Matrix
-        The ``h_dot`` column of ``G``.
-    e, g_e : sympy.Matrix
-        The ``delta_eta`` and ``eta_dot`` columns (:func:`tilt_terms`).
-
-    Returns
-    -------
-    list of sympy.Expr
-    """
-    row, den = laws.feedback_row("combined")
-    trow, tden = laws.tilt_row()
-    if sp.expand(tden) != 1:
-        raise ValueError("the ideal tilt law must be polynomial in s (den = 1)")
-    v = [_padd(_plist(e[i]), [0, g_e[i]]) for i in range(3)]
-    top = [[_plist(P[i, j]) for j in range(3)] + [v[i]] for i in range(3)]
-    last = [_pneg(_plist(trow[0, j])) for j in range(3)] + [[sp.Integer(0), sp.Integer(1)]]
-    M0 = top + [last]
-    parts = [_pmul(_plist(den), _pdet(M0))]
-    for j in range(3):
-        if row[0, j] == 0:
-            continue
-        Mj = [[(_plist(g[i]) if c == j else M0[i][c]) for c in range(4)] for i in range(3)]
-        Mj.append([([sp.Integer(0)] if c == j else last[c]) for c in range(4)])
-        parts.append(_pmul(_plist(row[0, j]), _pdet(Mj)))
-    cl = _padd(*parts)
-    if len(cl) > DEGREE + 1:
-        if any(sp.expand(c) != 0 for c in cl[DEGREE + 1:]):
-            raise AssertionError("the tilt loop's characteristic polynomial exceeds degree 9")
-        cl = cl[:DEGREE + 1]
-    cl = cl + [sp.Integer(0)] * (DEGREE + 1 - len(cl))
-    return cl[::-1]
-
-
-def charpoly_tilt_expr(coeffs):
-    """The polynomial in ``s`` of descending ``coeffs`` (expanded)."""
-    n = len(coeffs) - 1
-    return sp.expand(sp.Add(*[c * s**(n - i) for i, c in enumerate(coeffs)]))
-
-
 
 
 # --------------------------------------------------------------------------

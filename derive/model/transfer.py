@@ -125,34 +125,30 @@ def _plist(e):
     return [e.coeff(s, n) for n in range(sp.degree(e, s) + 1)] if e != 0 else [sp.Integer(0)]
 
 
-def combined_charpoly_coefficients(P, g):
-    """Coefficients (descending powers of s, 9 of them) of the combined law's
-    characteristic polynomial ``den det(P) + row adj(P) g`` with ``row = [0,
-    k (KP + KD s) den + K_nut s, (KP + KD s) den]``, ``den = (1 + tau1 s)(1 +
-    tau2 s)`` ((25)-(27) with (37)-(38); the same polynomial as
-    :func:`derive.model.closed_loop.charpoly_combined_general`), computed by
-    polynomial arithmetic in s on the coefficients of the entries of ``P(s) =
-    M s^2 + D s + K`` (Laplace form of (8)-(10)) without multiplying them out:
-    for the general model (full inertia tensor, gravity gradient) the fully
-    expanded coefficients are many times larger to emit.
-    """
-    from derive.model.symbols import k, kd, knut, kp, tau1, tau2
-    L = [[_plist(P[i, j]) for j in range(3)] for i in range(3)]
-    # cofactors by their minors (rows and columns other than i, j, in order)
-    def cofactor(i, j):
-        r = [x for x in range(3) if x != i]
-        c = [x for x in range(3) if x != j]
-        m = _padd(_pmul(L[r[0]][c[0]], L[r[1]][c[1]]),
-                  [-t for t in _pmul(L[r[0]][c[1]], L[r[1]][c[0]])])
-        return [(-1) ** (i + j) * t for t in m]
-    C = [[cofactor(i, j) for j in range(3)] for i in range(3)]
-    det = _padd(*(_pmul(L[0][j], C[0][j]) for j in range(3)))
-    den = [sp.Integer(1), tau1 + tau2, tau1 * tau2]
-    gc = [kp, kd]
-    row = [[sp.Integer(0)], _padd(_pmul([k], _pmul(gc, den)), [0, knut]), _pmul(gc, den)]
-    # row adj(P) g, adj(P)[i][j] = C[j][i]
-    fb = _padd(*(_pmul(row[i], _pmul(C[j][i], [g[j]])) for i in range(3) for j in range(3)
-                 if g[j] != 0 and row[i] != [0]))
-    cl = _padd(_pmul(den, det), fb)
-    cl = cl + [sp.Integer(0)] * (9 - len(cl))
-    return cl[::-1]
+# --------------------------------------------------------------------------
+# Determinants of matrices of coefficient lists (ascending powers of s),
+# kept unexpanded: the general model's entries multiply out to far larger sums
+# --------------------------------------------------------------------------
+
+def _is_zero(p):
+    return all(c == 0 for c in p)
+
+
+def _pneg(p):
+    return [-c for c in p]
+
+
+def _pdet(L):
+    """Determinant of a square matrix of coefficient lists, by Laplace
+    expansion along the first row (zero entries skipped)."""
+    n = len(L)
+    if n == 1:
+        return L[0][0]
+    terms = []
+    for j in range(n):
+        if _is_zero(L[0][j]):
+            continue
+        minor = [[L[i][c] for c in range(n) if c != j] for i in range(1, n)]
+        t = _pmul(L[0][j], _pdet(minor))
+        terms.append(t if j % 2 == 0 else _pneg(t))
+    return _padd(*terms) if terms else [sp.Integer(0)]

@@ -354,7 +354,7 @@ int bm_transfer_polynomials(const bm_real p[BM_NP], bm_real h, bm_real delta[BM_
  *   coeffs: coefficients, descending powers of s [coefficient of s^n: torque^3 s^n]
  *
  * Errors: BM_ERR_NULL, BM_ERR_NONFINITE, BM_ERR_INERTIA, BM_ERR_RANGE, BM_ERR_OVERFLOW.
- * Operations after CSE: 455.
+ * Operations after CSE: 144.
  */
 int bm_charpoly_pd(const bm_real p[BM_NP], bm_real h, bm_real eta, bm_real kp, bm_real kd, bm_real k, bm_real coeffs[BM_NC_PD]);
 
@@ -389,7 +389,7 @@ int bm_charpoly_pd_s(const bm_real p[BM_NP], const bm_charpoly_pd_args *a, bm_re
  *   coeffs: coefficients, descending powers of s [coefficient of s^n: torque^3 s^n]
  *
  * Errors: BM_ERR_NULL, BM_ERR_NONFINITE, BM_ERR_INERTIA, BM_ERR_RANGE, BM_ERR_OVERFLOW.
- * Operations after CSE: 959.
+ * Operations after CSE: 187.
  */
 int bm_charpoly_nutation(const bm_real p[BM_NP], bm_real h, bm_real eta, bm_real kp, bm_real kd, bm_real knut, bm_real tau1, bm_real tau2, bm_real coeffs[BM_NC_NUT]);
 
@@ -430,7 +430,7 @@ int bm_charpoly_nutation_s(const bm_real p[BM_NP], const bm_charpoly_nutation_ar
  *   coeffs: coefficients, descending powers of s [coefficient of s^n: torque^3 s^n]
  *
  * Errors: BM_ERR_NULL, BM_ERR_NONFINITE, BM_ERR_INERTIA, BM_ERR_RANGE, BM_ERR_OVERFLOW.
- * Operations after CSE: 1644.
+ * Operations after CSE: 220.
  */
 int bm_charpoly_combined(const bm_real p[BM_NP], bm_real h, bm_real eta, bm_real kp, bm_real kd, bm_real k, bm_real knut, bm_real tau1, bm_real tau2, bm_real coeffs[BM_NC_COMB]);
 
@@ -549,7 +549,7 @@ int bm_linear_model_full(const bm_real pf[BM_NPF], bm_real h, bm_real eta, bm_re
  *   coeffs: coefficients, descending powers of s [coefficient of s^n: torque^3 s^n]
  *
  * Errors: BM_ERR_NULL, BM_ERR_NONFINITE, BM_ERR_INERTIA, BM_ERR_RANGE, BM_ERR_OVERFLOW.
- * Operations after CSE: 590.
+ * Operations after CSE: 538.
  */
 int bm_charpoly_combined_full(const bm_real pf[BM_NPF], bm_real h, bm_real eta, bm_real kp, bm_real kd, bm_real k, bm_real knut, bm_real tau1, bm_real tau2, bm_real coeffs[BM_NC_COMB]);
 
@@ -591,7 +591,7 @@ int bm_charpoly_combined_full_s(const bm_real pf[BM_NPF], const bm_charpoly_comb
  *   num: numerators, row 3 i + j from torque j (Tx, Ty, Tz) to angle i (psi, phi, theta), row-major, each 9 coefficients in descending powers of s padded with leading zeros [coefficient of s^n: rad torque^2 s^n]
  *
  * Errors: BM_ERR_NULL, BM_ERR_NONFINITE, BM_ERR_INERTIA, BM_ERR_RANGE, BM_ERR_OVERFLOW.
- * Operations after CSE: 1274.
+ * Operations after CSE: 1242.
  */
 int bm_disturbance_polynomials_full(const bm_real pf[BM_NPF], bm_real h, bm_real eta, bm_real kp, bm_real kd, bm_real k, bm_real knut, bm_real tau1, bm_real tau2, bm_real den[BM_N_DISTURBANCE_POLYNOMIALS_FULL_DEN], bm_real num[BM_N_DISTURBANCE_POLYNOMIALS_FULL_NUM]);
 
@@ -656,7 +656,7 @@ int bm_linear_model_tilt(const bm_real p[BM_NP], bm_real h, bm_real eta, bm_real
  *   coeffs: coefficients, descending powers of s [coefficient of s^n: torque^3 s^(n-1)]
  *
  * Errors: BM_ERR_NULL, BM_ERR_NONFINITE, BM_ERR_INERTIA, BM_ERR_RANGE, BM_ERR_OVERFLOW.
- * Operations after CSE: 2021.
+ * Operations after CSE: 303.
  */
 int bm_charpoly_tilt(const bm_real p[BM_NP], bm_real h, bm_real eta, bm_real kp, bm_real kd, bm_real k, bm_real knut, bm_real tau1, bm_real tau2, bm_real ktp, bm_real ktd, bm_real coeffs[BM_N_CHARPOLY_TILT_COEFFS]);
 
@@ -724,7 +724,7 @@ int bm_linear_model_tilt_full(const bm_real pf[BM_NPF], bm_real h, bm_real eta, 
  *   coeffs: coefficients, descending powers of s [coefficient of s^n: torque^3 s^(n-1)]
  *
  * Errors: BM_ERR_NULL, BM_ERR_NONFINITE, BM_ERR_INERTIA, BM_ERR_RANGE, BM_ERR_OVERFLOW.
- * Operations after CSE: 738.
+ * Operations after CSE: 728.
  */
 int bm_charpoly_tilt_full(const bm_real pf[BM_NPF], bm_real h, bm_real eta, bm_real kp, bm_real kd, bm_real k, bm_real knut, bm_real tau1, bm_real tau2, bm_real ktp, bm_real ktd, bm_real coeffs[BM_N_CHARPOLY_TILT_FULL_COEFFS]);
 
