@@ -148,6 +148,11 @@ class _Beside:
             self._proc.join()
 
 
+#: The report's parts rendered in the second process (:class:`_Beside`),
+#: the others after the emitters: the two processes take about as long.
+BESIDE_PARTS = ("main", "tilt")
+
+
 def build(out_dir=GENERATED, stream=None, quiet=False, derivation=None):
     """Derive, emit C and CasADi, and write the report into ``out_dir``.
 
@@ -166,7 +171,8 @@ def build(out_dir=GENERATED, stream=None, quiet=False, derivation=None):
         print(f"derive: writing {_shown(out_dir)}/", file=stream)
     d = pipeline.run(st) if derivation is None else derivation
     env = render.environment()
-    beside = _Beside(lambda: report.render(d, render.environment()))
+    # the report's longest parts beside the emitters, the rest here after them
+    beside = _Beside(lambda: report.render_parts(d, render.environment(), BESIDE_PARTS))
     try:
         with st("emit, report"):
             t0 = time.perf_counter()
@@ -175,7 +181,11 @@ def build(out_dir=GENERATED, stream=None, quiet=False, derivation=None):
                                         env.get_template("casadi/__init__.py.j2").render(
                                             command=emit.COMMAND, model_hash=d.model_hash())))
             t_emit = time.perf_counter() - t0
-            text, t_report = beside.result()
+            here = report.render_parts(d, env, [p for p in report.PARTS
+                                                if p not in BESIDE_PARTS])
+            t_here = time.perf_counter() - t0 - t_emit
+            parts, t_report = beside.result()
+            text = "".join({**parts, **here}[p] for p in report.PARTS)
             written.append(render.write(Path(out_dir) / "DERIVATION.md", text))
     except OutputError:         # a full disk, a folder made read-only meanwhile
         if not quiet:
@@ -185,7 +195,8 @@ def build(out_dir=GENERATED, stream=None, quiet=False, derivation=None):
         beside.close()
     if not quiet:
         how = "beside each other" if beside.forked else "one after the other"
-        print(f"    (emit {t_emit:.2f} s, report {t_report:.2f} s, {how})", file=stream)
+        print(f"    (emit {t_emit:.2f} s, then report {t_here:.2f} s; the rest of the report "
+              f"{t_report:.2f} s, {how})", file=stream)
         total = sum(st.times.values())
         print(f"  {'total':<18}{total:7.2f} s", file=stream)
         print(f"derive: {len(written)} files, model hash {d.model_hash()}", file=stream)

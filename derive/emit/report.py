@@ -373,10 +373,9 @@ def _model_facts(d):
         ecc=str(assumptions.ECCENTRICITY))
 
 
-def render(d, env):
-    """Render DERIVATION.md for derivation ``d`` with the jinja2 ``env``.
-
-    Covers (1)-(41), Table I and what the model is (:func:`_model_facts`)."""
+def _main_section(d, env):
+    """The report's first part: (1)-(41), Table I and what the model is
+    (:func:`_model_facts`)."""
     sec = d.lin.secular
     offset = linearize.secular_roll_offset(d.lin)
     vals = numeric.substitution(paper.TABLE_I_PARAMETERS)
@@ -402,9 +401,27 @@ def render(d, env):
         params=", ".join(f"{n} = {float(v):g}" for n, v in paper.TABLE_I_PARAMETERS.items()),
         mf=_model_facts(d),
     )
-    return (env.get_template("report/DERIVATION.md.j2").render(**ctx)
-            + general_model_section(d, env) + report_disturbance.section(d, env)
-            + report_tilt.section(d, env))
+    return env.get_template("report/DERIVATION.md.j2").render(**ctx)
+
+
+#: The parts of DERIVATION.md, in order (each computed on its own, so that
+#: the build can render some beside the emitters and the rest after them).
+PARTS = ("main", "general", "disturbance", "tilt")
+
+
+def render_parts(d, env, parts=PARTS):
+    """``{part: text}`` of the named :data:`PARTS` of the report."""
+    make = {"main": _main_section, "general": general_model_section,
+            "disturbance": report_disturbance.section, "tilt": report_tilt.section}
+    return {name: make[name](d, env) for name in parts}
+
+
+def render(d, env):
+    """Render DERIVATION.md for derivation ``d`` with the jinja2 ``env``:
+    every part of :data:`PARTS` in order ((1)-(41), Table I, what the model
+    is; the general model; the torque responses; the wheel-tilt loop)."""
+    text = render_parts(d, env)
+    return "".join(text[name] for name in PARTS)
 
 
 # --------------------------------------------------------------------------
