@@ -4,8 +4,8 @@ way, and no function is long.
 * No cycle among the modules of ``derive/`` (imports at the top of a module
   and inside functions alike).
 * The layers: ``derive.model`` (the symbolic model) imports no other layer
-  of the toolkit; ``derive.laws`` (the registry of control laws) only the
-  model; ``derive.codegen`` (printers, templates, the backends'
+  of the toolkit (its registry of control laws, ``derive.model.registry``,
+  included); ``derive.codegen`` (printers, templates, the backends'
   configurations) only the model; ``derive.emit`` (what is emitted) no
   ``analysis`` or ``target``; ``derive.analysis`` (the design tools, which
   call ``generated/``) no ``emit`` or ``target`` (the backends' names of the
@@ -24,10 +24,9 @@ DERIVE = ROOT / "derive"
 
 #: What each layer may import of the toolkit (besides itself, derive.errors
 #: and the generated package).
-ALLOWED = {"model": set(), "laws": {"model"}, "codegen": {"model"},
-           "emit": {"model", "laws", "codegen"}, "flight": {"codegen"},
-           "analysis": {"model", "laws", "codegen", "flight"},
-           "target": {"model", "laws", "codegen", "emit", "flight", "analysis"}}
+ALLOWED = {"model": set(), "codegen": {"model"}, "emit": {"model", "codegen"},
+           "flight": {"codegen"}, "analysis": {"model", "codegen", "flight"},
+           "target": {"model", "codegen", "emit", "flight", "analysis"}}
 
 
 def _module(path):

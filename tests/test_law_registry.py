@@ -1,4 +1,4 @@
-"""The registry of control laws (:mod:`derive.laws`).
+"""The registry of control laws (:mod:`derive.model.registry`).
 
 * The bundled laws, as descriptors, give the closed-loop polynomials the
   derivation builds by hand: (31), (41) and the combined law at any pivot
@@ -22,11 +22,11 @@ import pytest
 import scipy.linalg
 import sympy as sp
 
-from derive import laws
+from derive.model import registry as laws
 from derive.analysis import config, law_sim, law_tune
 from derive.emit import files
 from derive.flight import build
-from derive.laws import Gain, Law, Section, closed_loop
+from derive.model.registry import Gain, Law, Section, closed_loop
 from derive.model import polynomials
 from derive.model.symbols import s, tau_d
 from test_general_model import holding_torque, z_dynamics_full
@@ -73,7 +73,7 @@ def test_bad_descriptors_are_refused_by_name():
     with pytest.raises(KeyError, match="unknown law 'nope': one of pd"):
         laws.get("nope")
     ideal = Law("ideal", "", "", ROLL_PD.gains, (Section("Ty", "phi", -(a + b * s)),))
-    from derive.laws import sampled
+    from derive.model.registry import sampled
     with pytest.raises(ValueError, match="not proper .* filter it with tau_d"):
         sampled.tustin(ideal)
 

@@ -46,7 +46,7 @@ def test_law_sections():
 
 
 #: The law's expressions, as they would be written: a reviewer grepping for
-#: the PD or the network must find one definition (derive/model/laws.py).
+#: the PD or the network must find one definition (derive/model/registry/sections.py).
 LAW_PATTERNS = [r"kp \+ kd \* s", r"kd \* s \+ kp", r"kp \* tau_d \+ kd", r"knut \* s\b",
                 r"\(1 \+ tau1 \* s\)", r"- xc\[0\] - \(t1 \+ t2\)", r"kp \* Cp \+ kd \* Cd"]
 
@@ -61,7 +61,7 @@ def test_the_law_is_written_once():
                 hits.setdefault(pat, set()).add(path.relative_to(ROOT).as_posix())
     # paper.py holds the paper's printed (31), (41), the forms the report
     # checks the derivation against (it feeds no computation)
-    allowed = {"derive/model/laws.py", "derive/model/paper.py"}
+    allowed = {"derive/model/registry/sections.py", "derive/model/paper.py"}
     others = {p: f for p, f in hits.items() if f - allowed}
     assert not others, others
 

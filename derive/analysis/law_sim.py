@@ -1,6 +1,6 @@
-"""Any law of the registry (:mod:`derive.laws`) flown on the nonlinear
+"""Any law of the registry (:mod:`derive.model.registry`) flown on the nonlinear
 general model: the emitted ``dynamics_full`` integrated by RK4 at a fixed
-internal step, the law's sampled form (:func:`derive.laws.sampled.tustin`)
+internal step, the law's sampled form (:func:`derive.model.registry.sampled.tustin`)
 run every ``dt`` on the measured angles and its commands held over the
 sample (zero-order hold).
 
@@ -14,7 +14,7 @@ import numpy as np
 import sympy as sp
 
 from derive.errors import InputError, NumericalError
-from derive.laws import sampled
+from derive.model.registry import sampled
 from derive.model.symbols import U_NAMES, dt as dt_sym, tau_d as tau_d_sym
 
 #: Which element of the state ``x = [psi, phi, theta, wx, wy, wz, h, eta]``
@@ -32,7 +32,7 @@ class SampledLaw:
 
     def step(self, mem, y):
         """``(u, mem_next)`` (arrays) from the memory and the measurements
-        (:attr:`derive.laws.sampled.Sampled.measures` order)."""
+        (:attr:`derive.model.registry.sampled.Sampled.measures` order)."""
         u, m = self._step(self.coef, mem, y)
         return np.atleast_1d(np.asarray(u, float)), np.atleast_1d(np.asarray(m, float))
 

@@ -1,4 +1,4 @@
-"""A search over the gains of any law of the registry (:mod:`derive.laws`):
+"""A search over the gains of any law of the registry (:mod:`derive.model.registry`):
 the worst damping ratio, over the corners of an uncertainty box on ``pf``,
 of the closed-loop roots the law moves, maximised by Nelder-Mead in the
 logarithms of the gains' magnitudes (each keeps the sign of its start).
@@ -7,7 +7,7 @@ A root slower than the orbit rate counts with its damping ratio scaled by
 a damped mode.
 
 The roots come from the law's characteristic polynomial on the general
-model (:func:`derive.laws.closed_loop.charpoly_coefficients`); a root that
+model (:func:`derive.model.registry.closed_loop.charpoly_coefficients`); a root that
 the law does not move (one of the polynomial's roots with every gain at 0,
 e.g. an undamped pitch libration a roll law cannot reach) is not the law's
 to damp and is left out.
@@ -21,7 +21,7 @@ import sympy as sp
 from scipy.optimize import minimize
 
 from derive.errors import InputError
-from derive.laws import closed_loop
+from derive.model.registry import closed_loop
 from derive.model.symbols import PF, PF_NAMES, eta, h
 
 

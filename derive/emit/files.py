@@ -79,7 +79,7 @@ def emit(d, out_dir, extra_c=(), laws=()):
     """Write the C library and the CasADi module for derivation ``d`` into
     ``out_dir`` (normally ``generated/``). Returns the list of paths written
     and the op counts ``{function: (c_ops, casadi_ops)}``. ``laws``
-    (:class:`derive.laws.Law` descriptors) adds each law's functions
+    (:class:`derive.model.registry.Law` descriptors) adds each law's functions
     (:mod:`derive.emit.laws`).
 
     Emits (3)-(6), (8)-(10), (19), (22), (31), (41) and the flight law (25)-(27), (37)-(38)."""

@@ -1,11 +1,11 @@
-"""The emitted functions of any law of the registry (:mod:`derive.laws`),
+"""The emitted functions of any law of the registry (:mod:`derive.model.registry`),
 built from its descriptor alone:
 
 * ``charpoly_<law>_full(pf, h, eta, <gains>) -> coeffs``: the closed-loop
   characteristic polynomial on the general linear model
-  (:func:`derive.laws.closed_loop.charpoly_coefficients`, the ideal law);
+  (:func:`derive.model.registry.closed_loop.charpoly_coefficients`, the ideal law);
 * ``law_<law>_coefficients(<gains>, tau_d, dt) -> coef``: the Tustin
-  coefficients of its sampled form (:func:`derive.laws.sampled.tustin`),
+  coefficients of its sampled form (:func:`derive.model.registry.sampled.tustin`),
   computed once where the gains are set;
 * ``law_<law>_step(coef, mem, y) -> u, mem_next``: one sample, straight-line code.
 
@@ -18,7 +18,7 @@ from derive.codegen.spec import Arg, FunctionSpec, Guard, Out
 from derive.emit.functions import _inputs, _scalar, table_guards
 from derive.emit.functions_full import pf_arg
 from derive.errors import ErrorCode
-from derive.laws import closed_loop, sampled
+from derive.model.registry import closed_loop, sampled
 from derive.model.symbols import dt, eta, h, tau_d
 
 #: The unit of each input a law may drive.
@@ -59,7 +59,7 @@ def charpoly_spec(law, lin):
         f"charpoly_{law.name}_full",
         f"Closed-loop characteristic polynomial of the law {law.name} ({law.title}) on the "
         f"general linear model (linear_model_full): the bordered determinant of "
-        f"derive.laws.closed_loop. Degree {len(coeffs) - 1}.",
+        f"derive.model.registry.closed_loop. Degree {len(coeffs) - 1}.",
         args, (Out("coeffs", (len(coeffs), 1), tuple(coeffs),
                    f"coefficients, descending powers of s [{_charpoly_unit(law)}]"),),
         table_guards(_inputs(*args), CHARPOLY_SCOPES) + _gain_guards(law))
@@ -67,7 +67,7 @@ def charpoly_spec(law, lin):
 
 def coefficients_spec(law, form):
     """``law_<law>_coefficients``: the Tustin coefficients of ``form``
-    (:class:`derive.laws.sampled.Sampled`) at the gains, ``tau_d`` and ``dt``."""
+    (:class:`derive.model.registry.sampled.Sampled`) at the gains, ``tau_d`` and ``dt``."""
     args = _gain_args(law) + (
         _scalar(tau_d, "tau_d", "derivative filter time constant (0: none) [s]"),
         _scalar(dt, "dt", "sample period [s]"))

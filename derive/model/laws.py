@@ -1,5 +1,7 @@
-"""The control law, defined once: its named sections as SymPy rational
-sections in ``s``, and the one numeric state-space realisation built from them.
+"""The control law's rows and realisations: the paper's laws as SymPy
+rational sections in ``s`` (composed once, by the registry
+:mod:`derive.model.registry` from :mod:`derive.model.registry.sections`),
+and the one numeric state-space realisation built from them.
 
 The paper's two laws and the flight controller's combination of them:
 
@@ -27,8 +29,10 @@ from typing import Tuple
 import numpy as np
 import sympy as sp
 
-from derive.model.symbols import (k, kd, knut, kp, ktd, ktp, phi, s, tau1, tau2, tau_d,
-                                  theta, theta_ref)
+from derive.model.registry.sections import (error, network_section, pd_law,  # noqa: F401
+                                            pd_section, tilt_section)
+from derive.model.symbols import (k, kd, knut, kp, ktd, ktp, phi, s, tau1, tau2, theta,
+                                  theta_ref)
 
 #: The law's inputs, in the order of :class:`Law` and :class:`Realisation`.
 INPUTS = (theta, phi, theta_ref)
@@ -45,57 +49,6 @@ GAIN_NAMES = ("kp", "kd", "k", "knut", "tau1", "tau2")
 TILT_GAINS = (ktp, ktd)
 #: Their names (config, C parameters), in the same order.
 TILT_GAIN_NAMES = ("ktp", "ktd")
-
-
-def error():
-    """The error of (25) with the pitch reference of (32),
-    ``e = theta - theta_ref + k phi``."""
-    return theta - theta_ref + k * phi
-
-
-def pd_section(filtered=True):
-    """The PD law (27) as a rational section ``(num, den)`` in ``s``.
-
-    Parameters
-    ----------
-    filtered : bool
-        With the flight code's first-order derivative filter ``tau_d``:
-        ``KP + KD s / (1 + tau_d s) = ((KP tau_d + KD) s + KP) / (tau_d s + 1)``
-        (the ideal derivative of (27) has no sampled form). ``False`` gives the
-        paper's ideal ``KP + KD s`` of (27) (``tau_d = 0``, denominator 1).
-    """
-    num, den = sp.expand((kp * tau_d + kd) * s + kp), tau_d * s + 1
-    if not filtered:
-        return num.subs(tau_d, 0), den.subs(tau_d, 0)
-    return num, den
-
-
-def pd_law():
-    """The ideal PD compensator (27), ``G_c(s) = KP + KD s``
-    (:func:`pd_section` at ``tau_d = 0``)."""
-    num, den = pd_section(filtered=False)
-    return num / den
-
-
-def network_section():
-    """The nutation control network (37) on roll (38), ``(num, den)`` of
-    ``K_nut s / ((1 + tau1 s)(1 + tau2 s))``."""
-    return knut * s, (1 + tau1 * s) * (1 + tau2 * s)
-
-
-def tilt_section(filtered=True):
-    """The wheel-tilt law, a design option beyond the paper, as a rational
-    section ``(num, den)`` in ``s``: the pivot rate commanded from roll,
-    ``eta_dot = (K_tp + K_td s / (1 + tau_d s)) phi`` (the wheel's spin
-    momentum ``h`` tilted at ``eta_dot`` gives the yaw torque ``h eta_dot``
-    of (4)). ``filtered``: with the flight code's derivative filter
-    ``tau_d`` (the same filter as :func:`pd_section`); ``False`` gives the
-    ideal ``K_tp + K_td s``. Zero gains switch the loop off (the combined law alone).
-    """
-    num, den = sp.expand((ktp * tau_d + ktd) * s + ktp), tau_d * s + 1
-    if not filtered:
-        return num.subs(tau_d, 0), den.subs(tau_d, 0)
-    return num, den
 
 
 @dataclass(frozen=True)
@@ -121,7 +74,9 @@ class Law:
 
 
 def law(name="combined", filtered=False):
-    """One of :data:`LAWS` as a :class:`Law`.
+    """One of :data:`LAWS` as a :class:`Law`: the ``h_dot`` rows of the
+    registered law ``name`` (:mod:`derive.model.registry`, the one
+    composition of the sections).
 
     ``"pd"``: ``C_pd(s) e`` ((25)-(27), the loop of (31)); ``"nutation"``:
     ``C_pd(s) theta + G_nut(s) phi`` ((38), ``k = 0``, the loop of (41));
@@ -129,19 +84,11 @@ def law(name="combined", filtered=False):
     derivative filter ``tau_d`` into ``C_pd`` (:func:`pd_section`); the
     paper's laws (and (31), (41)) are the ideal ones.
     """
+    from derive.model import registry
     if name not in LAWS:
         raise ValueError(f"law must be one of {', '.join(LAWS)}, got {name!r}")
-    e = error() if name != "nutation" else error().subs(k, 0)
-    pn, pdn = pd_section(filtered)
-    if name == "pd":
-        nn, nd = sp.Integer(0), sp.Integer(1)
-    else:
-        nn, nd = network_section()
-    den = sp.expand(pdn * nd)
-    nums = []
-    for y in INPUTS:
-        nums.append(sp.expand(sp.diff(e, y) * pn * nd + (nn * pdn if y == phi else 0)))
-    return Law(name, tuple(nums), den)
+    row, den = registry.get(name).rows(ideal=not filtered)["h_dot"]
+    return Law(name, tuple(sp.expand(row.get(n, 0)) for n in INPUT_NAMES), sp.expand(den))
 
 
 def feedback_row(name):
@@ -150,27 +97,6 @@ def feedback_row(name):
     (the pitch reference left out)."""
     L = law(name)
     return sp.Matrix([[0, L.channel("phi"), L.channel("theta")]]), L.den
-
-
-#: The laws :func:`rows` gives: those of :data:`LAWS` and the combined law
-#: with the wheel-tilt loop (``"tilt"``).
-ROWS = LAWS + ("tilt",)
-
-
-def rows(name):
-    """The ideal law ``name`` (:data:`ROWS`) as the feedback of the closed
-    loop (:func:`derive.model.closed_loop.charpoly_coefficients`):
-    ``{input: ({angle: numerator}, den)}``, ``h_dot`` from (theta, phi) for
-    every law and, for ``"tilt"``, ``eta_dot = (K_tp + K_td s) phi`` too
-    (the pitch reference is not feedback)."""
-    if name not in ROWS:
-        raise ValueError(f"law must be one of {', '.join(ROWS)}, got {name!r}")
-    L = law("combined" if name == "tilt" else name)
-    out = {"h_dot": ({"phi": L.channel("phi"), "theta": L.channel("theta")}, L.den)}
-    if name == "tilt":
-        num, den = tilt_section(filtered=False)
-        out["eta_dot"] = ({"phi": num}, den)
-    return out
 
 
 def charpoly_transfer(tp, name):

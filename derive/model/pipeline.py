@@ -14,6 +14,8 @@ import sympy as sp
 
 from derive.model import (closed_loop, disturbance, euler, kinematics, laws, linearize,
                           polynomials, rigid_body as model, tilt, transfer)
+from derive.model import registry
+from derive.model.registry import closed_loop as law_loops
 from derive.model.symbols import PAPER_CASE, Q, QD
 
 
@@ -41,7 +43,7 @@ class Derivation:
     cl_pd_eta: sp.Expr = None
     cl_nut_eta: sp.Expr = None
     cl_comb_eta: sp.Expr = None
-    cl_coeffs: dict = None              # law name -> coefficients (descending s) on lin
+    cl_coeffs: dict = None              # registered law -> coefficients (descending s) on lin
     # the general model: full inertia tensor, gravity gradient;
     # every field above is its special case Ixy = Iyz = gg = 0 (PAPER_CASE)
     inertia_full: sp.Matrix = None
@@ -139,7 +141,7 @@ def _tilt_stage(d):
     once for the general model; the paper's by substitution."""
     d.state_space_tilt_full = tilt.tilt_state_space(d.state_space_full)
     d.state_space_tilt = tilt.tilt_state_space(d.state_space)   # of PAPER_CASE's (8)-(10)
-    d.cl_tilt_full = closed_loop.charpoly_coefficients(laws.rows("tilt"), d.lin_full)
+    d.cl_tilt_full = law_loops.charpoly_coefficients(registry.get("tilt"), d.lin_full)
     d.cl_tilt = d.cl_coeffs["tilt"]
 
 
@@ -175,11 +177,11 @@ def run(stages=None):
         d.cl_nut = closed_loop.charpoly_nutation(d.tp_phys)
         # every law closed around the linear model by one bordered determinant
         # (its coefficients unexpanded), the paper's model and the general one
-        d.cl_coeffs = {n: closed_loop.charpoly_coefficients(laws.rows(n), d.lin)
-                       for n in laws.ROWS}
+        d.cl_coeffs = {n: law_loops.charpoly_coefficients(registry.get(n), d.lin)
+                       for n in registry.names()}
         d.cl_pd_eta, d.cl_nut_eta, d.cl_comb_eta = (
             closed_loop.as_polynomial(d.cl_coeffs[n]) for n in laws.LAWS)
-        d.cl_comb_full = closed_loop.charpoly_coefficients(laws.rows("combined"), d.lin_full)
+        d.cl_comb_full = law_loops.charpoly_coefficients(registry.get("combined"), d.lin_full)
         _tilt_stage(d)
     with st("disturbances"):
         _disturbance_stage(d)

@@ -34,7 +34,7 @@ The closed loop
 ---------------
 With the combined law ``h_dot = (row / den) q`` (:func:`derive.model.laws.feedback_row`)
 and the tilt law ``eta_dot = t q = (K_tp + K_td s) phi``
-(:func:`derive.model.laws.rows`), the Laplace form of the tilt-state
+(the registry's ``tilt`` law, :mod:`derive.model.registry.tilt`), the Laplace form of the tilt-state
 model closes into the 4 x 4 polynomial matrix
 
     M_t(s) = [[P(s) + g row / den, g_e s + e], [-t, s]]

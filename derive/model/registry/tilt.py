@@ -2,9 +2,9 @@
 rate commanded from roll, ``eta_dot = (K_tp + K_td s / (1 + tau_d s)) phi``
 (the spin momentum tilted at ``eta_dot`` gives the yaw torque ``h eta_dot``
 of (4))."""
-from derive.laws import Law, Section, combined, register
-from derive.laws.gains import KTD, KTP
-from derive.model import laws
+from derive.model.registry import Law, Section, combined, register
+from derive.model.registry.gains import KTD, KTP
+from derive.model.registry import sections as laws
 
 _tnum, _tden = laws.tilt_section(filtered=True)
 

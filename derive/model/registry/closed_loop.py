@@ -10,11 +10,11 @@ from derive.model import closed_loop
 
 def charpoly_coefficients(law, lin, ideal=True):
     """Coefficients (descending powers of ``s``) of the characteristic
-    polynomial of ``law`` (a :class:`derive.laws.Law`) closed around the
+    polynomial of ``law`` (a :class:`derive.model.registry.Law`) closed around the
     linear model ``lin`` (:class:`derive.model.linearize.LinearModel`, the
     general one or any special case): the model's one bordered determinant
     (:func:`derive.model.closed_loop.charpoly_coefficients`) of the law's
-    rows (:meth:`derive.laws.Law.rows`, ``ideal``: at ``tau_d = 0``).
+    rows (:meth:`derive.model.registry.Law.rows`, ``ideal``: at ``tau_d = 0``).
 
     Raises
     ------

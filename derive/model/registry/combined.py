@@ -1,9 +1,9 @@
 """The combined law, the one ``tune`` optimises and the flight code flies:
 ``h_dot = C_pd(s) (theta - theta_ref + k phi) + G_nut(s) phi`` ((25)-(27)
 with (37)-(38))."""
-from derive.laws import Law, Section, register
-from derive.laws.gains import K, KD, KNUT, KP, TAU1, TAU2
-from derive.model import laws
+from derive.model.registry import Law, Section, register
+from derive.model.registry.gains import K, KD, KNUT, KP, TAU1, TAU2
+from derive.model.registry import sections as laws
 from derive.model.symbols import k
 
 _num, _den = laws.pd_section(filtered=True)

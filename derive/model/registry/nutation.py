@@ -1,9 +1,9 @@
 """The nutation control network on roll (37)-(38): ``h_dot = C_pd(s)
 (theta - theta_ref) + G_nut(s) phi``, ``G_nut = K_nut s / ((1 + tau1 s)(1 +
 tau2 s))``; its closed loop is (41)."""
-from derive.laws import Law, Section, register
-from derive.laws.gains import KD, KNUT, KP, TAU1, TAU2
-from derive.model import laws
+from derive.model.registry import Law, Section, register
+from derive.model.registry.gains import KD, KNUT, KP, TAU1, TAU2
+from derive.model.registry import sections as laws
 
 _num, _den = laws.pd_section(filtered=True)
 _nnum, _nden = laws.network_section()

@@ -88,7 +88,7 @@ def _tustin_poly(p, n):
 
 
 def tustin(law):
-    """The :class:`Sampled` form of ``law`` (a :class:`derive.laws.Law`),
+    """The :class:`Sampled` form of ``law`` (a :class:`derive.model.registry.Law`),
     its realised sections (``tau_d`` kept).
 
     Raises

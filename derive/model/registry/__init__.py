@@ -2,10 +2,10 @@
 file of this package (:mod:`.pd` (31), :mod:`.nutation` (41),
 :mod:`.combined`, :mod:`.tilt`), and the generic stages take any descriptor:
 
-* :mod:`derive.laws.closed_loop`: its closed-loop characteristic polynomial
+* :mod:`derive.model.registry.closed_loop`: its closed-loop characteristic polynomial
   on the general linear model (8)-(10) (``pf``, gravity gradient, any pivot
   angle), symbolic;
-* :mod:`derive.laws.sampled`: its Tustin sections (the sampled law, the
+* :mod:`derive.model.registry.sampled`: its Tustin sections (the sampled law, the
   derivative filter ``tau_d`` kept), the coefficients as expressions of the
   gains and ``dt``, and the step as straight-line code;
 * :mod:`derive.emit.laws`: both as emitted C and CasADi functions.
@@ -175,7 +175,7 @@ def names():
 
 def _load():
     """Register the bundled laws (one module each)."""
-    from derive.laws import pd  # noqa: F401  (registration order: (31), (41), ...)
-    from derive.laws import nutation  # noqa: F401
-    from derive.laws import combined  # noqa: F401
-    from derive.laws import tilt  # noqa: F401
+    from derive.model.registry import pd  # noqa: F401  (registration order: (31), (41), ...)
+    from derive.model.registry import nutation  # noqa: F401
+    from derive.model.registry import combined  # noqa: F401
+    from derive.model.registry import tilt  # noqa: F401

@@ -2,7 +2,7 @@
 roll weight of (25), the nutation network (37), the wheel-tilt loop. Their
 ranges are the validity table's (:mod:`derive.model.validity`), their
 defaults the paper's design (Sec. IV, :mod:`derive.model.paper`)."""
-from derive.laws import Gain
+from derive.model.registry import Gain
 from derive.model import paper, validity
 from derive.model.symbols import k, kd, knut, kp, ktd, ktp, tau1, tau2
 

@@ -1,9 +1,9 @@
 """The PD-plus-roll law (25)-(27): ``h_dot = C_pd(s) (theta - theta_ref + k
 phi)``, ``C_pd = KP + KD s / (1 + tau_d s)`` (the ideal ``KP + KD s`` of (27)
 at ``tau_d = 0``); its closed loop is (31)."""
-from derive.laws import Law, Section, register
-from derive.laws.gains import K, KD, KP
-from derive.model import laws
+from derive.model.registry import Law, Section, register
+from derive.model.registry.gains import K, KD, KP
+from derive.model.registry import sections as laws
 from derive.model.symbols import k
 
 _num, _den = laws.pd_section(filtered=True)
