@@ -85,7 +85,7 @@ validate: $(STAMP)
 	@$(PY) -c "import importlib.metadata as m, sys; sys.exit(m.version('bsk') != '2.12.1')" \
 		2>/dev/null || { echo "validate: installing the [validate] extra (Basilisk) into $(VENV)"; \
 		$(PY) -m pip install --quiet --disable-pip-version-check -e '.[validate]'; }
-	@$(PY) -m derive.analysis.validate
+	@$(PY) -m derive.analysis.sim.validate
 
 # The cross tools are not installed by make (no root): the driver names the
 # missing one in one line and exits 2.

@@ -33,7 +33,11 @@ def run():
     import numpy as np
 
     from derive.model import stability
-    from derive.analysis import analyze, config, exact, locus, tune
+    from derive.analysis.report import analyze
+    from derive.analysis.plant import config
+    from derive.analysis.loops import exact
+    from derive.analysis.loops import locus
+    from derive.analysis.design import tune
     from derive.model.symbols import k as K
     sc = config.load()
     rows = []
@@ -66,7 +70,7 @@ def bench_tune(sc, budget=6000):
     it was before the sign regions (one box, k of either sign, K_nut > 0,
     SciPy DE + Nelder-Mead on the CasADi-evaluated loops; ``single_region=True``),
     one region with the new search, and every sign region (the default)."""
-    from derive.analysis import tune
+    from derive.analysis.design import tune
     tune.tune(sc, budget=120)                             # warm imports and caches
     out = {}
     for key, kw in (("single", {"single_region": True}), ("one", {"regions": ("k+,knut+",)}),

@@ -50,7 +50,7 @@ DOCUMENTS = {
 
 #: Documents in docs/ that another command writes (not from a template here).
 WRITTEN_ELSEWHERE = {
-    "validate": "make validate (derive/analysis/validate.py): the cross-check against Basilisk",
+    "validate": "make validate (derive/analysis/sim/validate.py): the cross-check against Basilisk",
     "target": "make target (derive/target/run.py): the C on the emulated Cortex-M4F and M7",
     "prove": "make prove (prove/run.py): Frama-C EVA's alarms per generated C function",
 }

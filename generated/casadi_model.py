@@ -17,7 +17,7 @@ pitch (eq. 13). These functions do not validate their inputs: check physical
 parameters with derive.model.rigid_body.validate_parameters, or call the C, which does.
 
 wx, wy, wz are inertial body rates: at rest in the orbit frame wz = omega_0
-(derive.analysis.simulate.initial_state builds an initial state). I is the
+(derive.analysis.sim.simulate.initial_state builds an initial state). I is the
 whole spacecraft's inertia, rotor included; h is the rotor's spin momentum
 relative to the body. For eta != 0 the linear models are about the orbit frame
 held there by the constant roll torque in c (see generated/DERIVATION.md).

@@ -123,14 +123,14 @@ def clib_float(clibs):
 def paper():
     """The paper's spacecraft (the bundled ``paper.toml``, the default of
     ``config.load()``)."""
-    from derive.analysis import config
+    from derive.analysis.plant import config
     return config.example("paper")
 
 
 @pytest.fixture(scope="session")
 def paper_result(paper):
     """``analyze`` of the paper's spacecraft, computed once."""
-    from derive.analysis import analyze
+    from derive.analysis.report import analyze
     return analyze.analyze(paper)
 
 

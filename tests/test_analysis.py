@@ -6,7 +6,13 @@ import numpy as np
 import pytest
 
 from derive.model import paper as paper_model
-from derive.analysis import analyze, config, figures, locus, loops, simulate, tune
+from derive.analysis.report import analyze
+from derive.analysis.plant import config
+from derive.analysis.report import figures
+from derive.analysis.loops import locus
+from derive.analysis.loops import loops
+from derive.analysis.sim import simulate
+from derive.analysis.design import tune
 
 PAPER_TOML = config.example_path("paper").read_text()
 
@@ -113,7 +119,7 @@ def test_analyze_eta(paper):
     (8)-(10) closed by the same law (python-control), and k of the computed
     damping sign is stable (at eta = 0.2 rad the sign flips: the wheel torque
     then also acts on yaw through sin eta)."""
-    from derive.analysis import interop
+    from derive.analysis.loops import interop
     e = 0.2
     r = analyze.analyze(paper.with_overrides(eta=e))
     sign = r["pd"]["k_damping_sign"]
@@ -208,7 +214,7 @@ def test_tune_result(tuned):
 def test_tune_worst_case_recomputed_independently(paper, tuned):
     """Worst-case damping from the closed-loop state-space eigenvalues
     (python-control interop, linear_model) at every corner."""
-    from derive.analysis import interop
+    from derive.analysis.loops import interop
     d = tuned.design
     P, H, _ = tune.corners(paper)
     worst = np.inf
@@ -250,7 +256,7 @@ def test_simulated_nutation_decays_with_damping_sign(paper, paper_result):
         last = np.abs(wy[S.t > 3500]).max()
         rate = math.log(last / first) / 3500.0
         from derive.model import numeric
-        from derive.analysis import exact
+        from derive.analysis.loops import exact
         rs = numeric.roots(exact.charpoly_pd(paper.p, paper.h, 0, paper.kp, paper.kd, kv), {})
         nut = min(rs, key=lambda z: abs(z - 1j * paper_result["nutation_frequency"]))
         assert rate == pytest.approx(nut.real, rel=0.15)
@@ -286,7 +292,8 @@ def test_figures_quick(paper, tmp_path):
 @pytest.mark.slow
 def test_negative_h_is_a_wheel_spinning_the_other_way():
     """h < 0 is physical: the sign of k that damps nutation flips with it."""
-    from derive.analysis import analyze, config
+    from derive.analysis.report import analyze
+    from derive.analysis.plant import config
     sc = config.load().with_overrides(h=-475.0, k=1.0)
     r = analyze.analyze(sc)
     assert r["nutation_frequency"] > 0

@@ -232,7 +232,7 @@ def test_zero_tilt_simulation_is_the_one_before_the_tilt_loop(paper, name):
     within GOLDEN_RTOL of each signal's largest value (the integrator's
     tolerance is 1e-10; its step sizes follow the last digits of the
     arithmetic); the pivot command is 0 and the stop never hit."""
-    from derive.analysis import simulate
+    from derive.analysis.sim import simulate
     g = json.loads((DATA / "sim_golden.json").read_text())[name]
     kw = {"n": g["n"]} if g["n"] else {}
     r = simulate.simulate(paper, {**paper.gains(), **g["design"], "ktp": 0.0, "ktd": 0.0},
@@ -255,7 +255,7 @@ def test_pivot_stop_holds(paper, law):
     stop: |eta - eta_nominal| stays at most eta_max, the run reports the hit
     and its length; with a wide stop the same run goes past the narrow one."""
     import dataclasses
-    from derive.analysis import simulate
+    from derive.analysis.sim import simulate
     design = {**paper.gains(), "k": 1.0, "knut": 0.0, "ktp": 1e-8, "ktd": -0.997}
     narrow = dataclasses.replace(paper, pivot=dataclasses.replace(paper.pivot, eta_max=0.02,
                                                                   etadot_max=0.01))
@@ -361,7 +361,7 @@ def test_sampled_tilt_loop_flies_as_predicted(cm, paper):
       first order in dt; near K_td = -1, where the pivot cancels the body's
       roll rate, the loop is more delay-sensitive still.)"""
     import dataclasses
-    from derive.analysis import simulate
+    from derive.analysis.sim import simulate
     sc = dataclasses.replace(paper, eta=_pivot_at_rest(cm, paper))
     w0 = sc.omega_0
     J = _closed_loop_jacobian(cm, sc)

@@ -1,6 +1,6 @@
 """The closed-loop responses to the external torques: ``disturbance_polynomials``
 (and ``_full``), :mod:`derive.model.disturbance` and
-:mod:`derive.analysis.pointing_tf`, against closed loops built here from the
+:mod:`derive.analysis.loops.pointing_tf`, against closed loops built here from the
 AD linearization of the generated nonlinear ``dynamics`` (``dynamics_full``),
 the linear model's steady state, exact rational arithmetic on ``P(s)``,
 ``charpoly_combined``, and the C library in double and float."""
@@ -12,8 +12,9 @@ import numpy as np
 import pytest
 import sympy as sp
 
-from derive.analysis import modes, pointing_tf
-from derive.analysis.types import Design, Plant
+from derive.analysis.loops import modes
+from derive.analysis.loops import pointing_tf
+from derive.analysis.plant.types import Design, Plant
 from derive.errors import InputError, NumericalError
 from derive.model import disturbance, laws, validity
 from derive.model.symbols import PAPER_CASE, PF, P, eta, h, k, kd, knut, kp, s, tau1, tau2
@@ -32,7 +33,7 @@ GENERAL = dict(Ixy=120.0, Iyz=-80.0, gravity_gradient=True)
 def test_the_reports_paper_design_is_paper_toml():
     """The report's design cases (derive.model.paper, the emit layer reads no
     spacecraft file) are the bundled paper.toml's design."""
-    from derive.analysis import config
+    from derive.analysis.plant import config
     from derive.model import paper
     dz = config.example("paper").design
     assert (dz.kp, dz.kd) == (paper.PAPER_GAINS["kp"], paper.PAPER_GAINS["kd"])

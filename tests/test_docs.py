@@ -144,7 +144,8 @@ def test_readme_initial_state_snippet_runs_and_is_an_equilibrium(capsys):
 
 
 def test_initial_state_adds_the_orbit_rate_in_body_axes():
-    from derive.analysis import config, simulate
+    from derive.analysis.plant import config
+    from derive.analysis.sim import simulate
     sc = config.example("paper")
     q = (0.1, -0.2, 0.3)
     rel = np.array([1e-3, -2e-3, 5e-4])
@@ -257,7 +258,8 @@ def test_free_equilibrium_at_eta_0_3(cm):
                                        ("si_example", 0.05)])
 @pytest.mark.slow
 def test_analyze_says_what_holds_the_orbit_frame_for_eta_nonzero(name, eta):
-    from derive.analysis import analyze, config
+    from derive.analysis.report import analyze
+    from derive.analysis.plant import config
     sc = config.example(name).with_overrides(eta=eta)
     r = analyze.analyze(sc)
     of = r["orbit_frame"]

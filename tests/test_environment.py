@@ -7,7 +7,11 @@ import numpy as np
 import pytest
 import sympy as sp
 
-from derive.analysis import analyze, config, exact, interop, loops
+from derive.analysis.report import analyze
+from derive.analysis.plant import config
+from derive.analysis.loops import exact
+from derive.analysis.loops import interop
+from derive.analysis.loops import loops
 from derive.model import laws, stability
 from derive.model.symbols import k as K
 

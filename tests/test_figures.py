@@ -8,7 +8,13 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from derive.analysis import analyze, config, figures, interop, loops, modes, simulate
+from derive.analysis.report import analyze
+from derive.analysis.plant import config
+from derive.analysis.report import figures
+from derive.analysis.loops import interop
+from derive.analysis.loops import loops
+from derive.analysis.loops import modes
+from derive.analysis.sim import simulate
 from derive.errors import InputError, NumericalError, OutputError
 
 PNG = b"\x89PNG\r\n\x1a\n"

@@ -13,7 +13,9 @@ import csv
 import numpy as np
 import pytest
 
-from derive.analysis import analyze, config, figures
+from derive.analysis.report import analyze
+from derive.analysis.plant import config
+from derive.analysis.report import figures
 from support import physical
 
 LEO = """
@@ -184,7 +186,7 @@ def test_fig4_csv_is_the_general_models_locus(leo, drawn):
     numpy model's closed-loop eigenvalues at the same k; at k = +1 the
     locus, analyze and the numpy model have the same nutation root, with a
     positive real part."""
-    from derive.analysis import locus
+    from derive.analysis.loops import locus
     head, body = _csv(drawn / "fig4_root_locus_k.csv")
     assert head[0] == "k" and len(head) == 1 + 2 * 6
     ks = body[:, 0]

@@ -9,8 +9,13 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from derive.analysis import config, figures, figures_pointing as fp, pointing_tf, tilt, tune
-from derive.analysis.types import Design
+from derive.analysis.plant import config
+from derive.analysis.report import figures
+from derive.analysis.report import figures_pointing as fp
+from derive.analysis.loops import pointing_tf
+from derive.analysis.loops import tilt
+from derive.analysis.design import tune
+from derive.analysis.plant.types import Design
 from derive.model import closed_loop
 
 PNG = b"\x89PNG\r\n\x1a\n"

@@ -3,7 +3,7 @@ legend at loc="best" is slow (a machine-load effect that names a source file)
 is not shown to users, and it would make the docs transcripts flaky."""
 import warnings
 
-from derive.analysis import figure_files
+from derive.analysis.report import figure_files
 
 
 class _Fig:

@@ -102,6 +102,28 @@ def test_layers_import_downwards_only():
     assert not wrong, "\n".join(sorted(wrong))
 
 
+#: The sub-packages of derive.analysis, in import order: each imports only
+#: those before it (and itself); ``derive.analysis.cli`` sits on top.
+ANALYSIS_ORDER = ("plant", "loops", "sim", "design", "report")
+
+
+def test_analysis_sub_packages_import_downwards():
+    wrong = []
+    rank = {p: i for i, p in enumerate(ANALYSIS_ORDER)}
+    for mod, targets in _graph().items():
+        parts = mod.split(".")
+        if parts[:2] != ["derive", "analysis"] or len(parts) < 3:
+            continue
+        mine = rank.get(parts[2], len(ANALYSIS_ORDER))      # cli and the package: on top
+        for t in targets:
+            tp = t.split(".")
+            if tp[:2] == ["derive", "analysis"] and len(tp) > 2 and tp[2] in rank \
+                    and rank[tp[2]] > mine:
+                wrong.append(f"{mod} imports {t}")
+    assert not wrong, "\n".join(sorted(wrong))
+    assert set(ANALYSIS_ORDER) <= {p.name for p in (DERIVE / "analysis").iterdir() if p.is_dir()}
+
+
 def test_production_code_does_not_read_the_tests():
     found = []
     for folder in ("derive", "bench", "prove", "docs"):
@@ -118,8 +140,8 @@ def test_the_graph_sees_the_imports():
     """The checks above read real edges: tune imports tune_box, figures
     imports figure_files, and a relative import is resolved."""
     graph = _graph()
-    assert "derive.analysis.tune_box" in graph["derive.analysis.tune"]
-    assert "derive.analysis.figure_files" in graph["derive.analysis.figures"]
+    assert "derive.analysis.design.tune_box" in graph["derive.analysis.design.tune"]
+    assert "derive.analysis.report.figure_files" in graph["derive.analysis.report.figures"]
     assert "derive.model" in {t.rpartition(".")[0] for t in graph["derive.emit.report"]}
 
 

@@ -393,7 +393,9 @@ def test_installed_figures(installed):
 _FEATURES = r'''
 import json, sys
 import numpy as np
-from derive.analysis import config, interop, figures
+from derive.analysis.plant import config
+from derive.analysis.loops import interop
+from derive.analysis.report import figures
 from generated import casadi_model as m
 
 sc = config.load()

@@ -5,7 +5,9 @@ import control as ct
 import numpy as np
 import pytest
 
-from derive.analysis import interop, locus, loops
+from derive.analysis.loops import interop
+from derive.analysis.loops import locus
+from derive.analysis.loops import loops
 
 W = np.logspace(-5.5, -0.5, 23)
 

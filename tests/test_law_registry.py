@@ -23,7 +23,9 @@ import scipy.linalg
 import sympy as sp
 
 from derive.model import registry as laws
-from derive.analysis import config, law_sim, law_tune
+from derive.analysis.plant import config
+from derive.analysis.sim import law_sim
+from derive.analysis.design import law_tune
 from derive.emit import files
 from derive.flight import build
 from derive.model.registry import Gain, Law, Section, closed_loop

@@ -13,7 +13,12 @@ import sympy as sp
 from support import spec_forms as S
 from derive.model import closed_loop, laws, numeric, stability
 from derive.model.symbols import eta, k, kd, knut, kp, s, tau1, tau2, tau_d
-from derive.analysis import config, exact, interop, locus, modes, tune
+from derive.analysis.plant import config
+from derive.analysis.loops import exact
+from derive.analysis.loops import interop
+from derive.analysis.loops import locus
+from derive.analysis.loops import modes
+from derive.analysis.design import tune
 
 ROOT = Path(__file__).resolve().parents[1]
 

@@ -1,4 +1,4 @@
-"""Mode names from eigenvectors (derive.analysis.modes) and the sign of k when
+"""Mode names from eigenvectors (derive.analysis.loops.modes) and the sign of k when
 nothing couples nutation to the wheel."""
 import dataclasses
 import math
@@ -6,7 +6,9 @@ import math
 import numpy as np
 import pytest
 
-from derive.analysis import analyze, config, modes
+from derive.analysis.report import analyze
+from derive.analysis.plant import config
+from derive.analysis.loops import modes
 
 
 @pytest.fixture(scope="module")

@@ -1,4 +1,4 @@
-"""The environmental torques (derive.analysis.environment), their part in the
+"""The environmental torques (derive.analysis.plant.environment), their part in the
 nonlinear simulations, the [environment] keys of the spacecraft files, and
 analyze's pointing section, against independent truths: scipy's rotations,
 the kinematics of an inertially fixed vector, the linear model's steady state
@@ -10,7 +10,11 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
-from derive.analysis import analyze, config, environment, pointing, simulate
+from derive.analysis.report import analyze
+from derive.analysis.plant import config
+from derive.analysis.plant import environment
+from derive.analysis.report import pointing
+from derive.analysis.sim import simulate
 from derive.errors import ConfigError
 from derive.model import laws
 from generated import casadi_model as cm

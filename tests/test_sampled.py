@@ -8,7 +8,10 @@ import pytest
 import scipy.signal as sig
 
 from derive.errors import InputError
-from derive.analysis import config, modes, simulate, tune
+from derive.analysis.plant import config
+from derive.analysis.loops import modes
+from derive.analysis.sim import simulate
+from derive.analysis.design import tune
 
 
 @pytest.fixture(scope="module")
@@ -95,7 +98,7 @@ def test_tune_reports_the_sampled_recheck(paper):
 
 
 def test_simulation_figures_say_which_law_flew(paper):
-    from derive.analysis import figures
+    from derive.analysis.report import figures
     plt = figures._plt()
     for S, word in ((simulate.simulate(paper, duration=200.0, n=201), "continuous law"),
                     (simulate.simulate(paper, duration=200.0, law="sampled", dt=2.0),

@@ -10,7 +10,7 @@ from importlib import resources
 import jsonschema
 import pytest
 
-from derive.analysis import config
+from derive.analysis.plant import config
 from test_cli import run
 
 

@@ -8,7 +8,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from derive.model import numeric, stability
-from derive.analysis import exact
+from derive.analysis.loops import exact
 from derive.model.symbols import k, knut, kp, s, w0
 
 P = [17581, 16533, 3529, 482, 7.2722e-5]

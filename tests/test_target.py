@@ -85,7 +85,8 @@ def test_tilt_loop_gains_are_computed_stable_and_in_the_params():
     """The target's tilt loop flies nonzero gains that the exact analysis
     calls stable for Table I and the loop's law, also at the search's
     margin, and bm_ctrl_params of that loop carries them."""
-    from derive.analysis import config, tilt
+    from derive.analysis.plant import config
+    from derive.analysis.loops import tilt
     from generated import casadi_model as cm
     g = run.cases.tilt_gains()
     assert g["ktp"] != 0.0 or g["ktd"] != 0.0

@@ -264,7 +264,7 @@ def test_guards_reject_bad_tilt_gains_in_c_and_python(cm, clib):
 def paper_tilt(paper):
     """The exact analysis of the paper's spacecraft, its design with the
     computed sign k = +1, at a tilt design inside the stable set."""
-    from derive.analysis import tilt
+    from derive.analysis.loops import tilt
     design = paper.design.replace(k=1.0)
     return paper.plant, design, tilt.analyze_tilt(paper.plant, design, 1e-4, -0.3)
 

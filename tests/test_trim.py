@@ -1,4 +1,4 @@
-"""The closed-loop equilibrium (derive.analysis.trim) against independent truths:
+"""The closed-loop equilibrium (derive.analysis.loops.trim) against independent truths:
 the generated dynamics_full evaluated at the trim, the report's roll offset
 of the secular term, the constant torques c of linear_model_full, central
 finite differences, the physics of a pitch torque, a long nonlinear
@@ -9,7 +9,8 @@ import casadi as ca
 import numpy as np
 import pytest
 
-from derive.analysis import config, trim
+from derive.analysis.plant import config
+from derive.analysis.loops import trim
 from derive.errors import NumericalError
 
 CASES = [("paper", 0.0, (0.0, 0.0, 0.0)), ("paper", 1.0, (0.0, 0.0, 0.0)),

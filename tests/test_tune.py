@@ -1,4 +1,4 @@
-"""derive.analysis.tune: every sign region of k and K_nut searched, a
+"""derive.analysis.design.tune: every sign region of k and K_nut searched, a
 meaningful range when the stable k range is unbounded, the fast evaluation
 exact in what it decides, bad inputs as one-line user errors.
 
@@ -19,7 +19,10 @@ import numpy as np
 import pytest
 
 from derive.model import stability
-from derive.analysis import config, exact, loops, tune
+from derive.analysis.plant import config
+from derive.analysis.loops import exact
+from derive.analysis.loops import loops
+from derive.analysis.design import tune
 from derive.errors import InputError
 
 ROOT = Path(__file__).resolve().parents[1]

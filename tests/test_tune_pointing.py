@@ -20,9 +20,11 @@ import casadi as ca
 import numpy as np
 import pytest
 
-from derive.analysis import config, tune, tune_pointing
-from derive.analysis.pointing_tf import disturbance_response
-from derive.analysis.types import Design
+from derive.analysis.plant import config
+from derive.analysis.design import tune
+from derive.analysis.design import tune_pointing
+from derive.analysis.loops.pointing_tf import disturbance_response
+from derive.analysis.plant.types import Design
 from derive.errors import InputError
 from support import approx
 

@@ -1,4 +1,4 @@
-"""derive.analysis.types and the typed results: one column order for a
+"""derive.analysis.plant.types and the typed results: one column order for a
 design, the spacecraft as typed parts, and the JSON of ``analyze --json``
 and ``tune --json`` unchanged (a contract) when it comes from the records.
 
@@ -18,8 +18,15 @@ import tomllib
 import numpy as np
 import pytest
 
-from derive.analysis import analyze, cli, config, figures, loops, modes, tune, types
-from derive.analysis.types import DESIGN_COLUMNS, Design
+from derive.analysis import cli
+from derive.analysis.report import analyze
+from derive.analysis.plant import config
+from derive.analysis.report import figures
+from derive.analysis.loops import loops
+from derive.analysis.loops import modes
+from derive.analysis.design import tune
+from derive.analysis.plant import types
+from derive.analysis.plant.types import DESIGN_COLUMNS, Design
 from derive.errors import ConfigError, InputError
 
 EXAMPLES = ("paper", "si_example", "leo_small")

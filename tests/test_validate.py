@@ -1,4 +1,4 @@
-"""The pieces of the Basilisk cross-check (derive/analysis/validate.py) that
+"""The pieces of the Basilisk cross-check (derive/analysis/sim/validate.py) that
 need no Basilisk: the state mapping, the motor-torque mapping, the decay-rate
 fit, the verdicts of the table. The comparison itself runs in make validate.
 
@@ -10,7 +10,8 @@ import math
 import numpy as np
 import pytest
 
-from derive.analysis import config, validate as v
+from derive.analysis.plant import config
+from derive.analysis.sim import validate as v
 from derive.errors import InputError
 from generated import casadi_model as cm
 from support.physical import Rx, Ry, Rz
@@ -174,7 +175,7 @@ def test_predicted_nutation_is_the_nutation_root():
     import dataclasses
     sc = dataclasses.replace(config.example("leo_small"), gravity_gradient=False)
     z, roots = v.predicted_nutation(sc)
-    from derive.analysis import interop
+    from derive.analysis.loops import interop
     A = interop.closed_loop_matrices(sc, network=True)[0]
     lam, vec = np.linalg.eig(A)
     j = int(np.argmin(np.abs(lam - z)))

@@ -11,7 +11,7 @@ import pytest
 
 from support import cbuild as cb
 from derive.model import validity
-from derive.analysis import config
+from derive.analysis.plant import config
 from derive.errors import ConfigError, InputError
 from generated import casadi_model as cm
 

@@ -1,21 +1,15 @@
-"""Design analysis on the derived model: the tool the paper's figures come from.
+"""Design analysis on the derived model: the tools the paper's figures come from.
 
-Modules
--------
-config     spacecraft + design description (TOML), validation, bundled examples
-types      typed data: Plant, Design (the one design column order), Uncertainty,
-           SimSettings; Record, the base of the typed results
-exact      the generated CasADi functions replayed in exact rational arithmetic
-loops      closed-loop polynomials and poles from the generated CasADi functions
-analyze    ``python -m derive analyze``: poles, damping, exact stability ranges
-modes      mode names from eigenvectors (participation factors); the nutation frequency
-locus      vectorized root loci (batched companion-matrix eigenvalues)
-tune       ``python -m derive tune``: worst-case damping over an uncertainty box
-simulate   nonlinear simulation of the closed loops (generated dynamics)
-interop    python-control TransferFunction / StateSpace objects
-figures    ``python -m derive figures``: the paper's Figs. 2, 4-8 and the tuned design
-cli        the subcommands ``analyze``, ``tune``, ``figures``
+Sub-packages, each importing only those before it (``tests/test_import_layers.py``):
 
-Data flows one way: this package reads :mod:`derive` and :mod:`generated`;
-nothing there imports it.
+plant      the spacecraft and its environment: types (Plant, Design, Uncertainty, Record),
+           config (the spacecraft files, bundled examples in ``data/``), environment, equilibrium
+loops      closed loops from the generated functions: loops, locus, exact, interop, modes,
+           pointing_tf, tilt, trim
+sim        simulate (the ideal or the sampled law), law_sim (any registered law), validate
+design     tune_box (the uncertainty box), tune_pointing, tune, law_tune
+report     analyze, pointing, figures, figures_pointing, figure_files (PNG and CSV)
+
+``cli`` (``python -m derive``) sits on top. Data flows one way: this package reads
+:mod:`derive` and :mod:`generated`; nothing there imports it.
 """

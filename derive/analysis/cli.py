@@ -76,7 +76,7 @@ def _clean(o):
 
 
 def _spacecraft(args):
-    from derive.analysis.config import load
+    from derive.analysis.plant.config import load
     sc = load(args.config)
     kw = {n: getattr(args, n, None) for n in OVERRIDES}
     return sc.with_overrides(**kw)
@@ -90,7 +90,7 @@ def _result(record, as_json, text):
 
 
 def _analyze(args):
-    from derive.analysis import analyze
+    from derive.analysis.report import analyze
     def progress(line):
         print(line, file=sys.stderr, flush=True)
     return _result(analyze.analyze(_spacecraft(args), progress=progress), args.json,
@@ -98,7 +98,7 @@ def _analyze(args):
 
 
 def _tune(args):
-    from derive.analysis import tune
+    from derive.analysis.design import tune
     r = tune.tune(_spacecraft(args), budget=args.budget, seed=args.seed, tune_pd=args.tune_pd,
                   progress=None if args.quiet else sys.stderr, objective=args.objective,
                   pointing_metric=args.pointing_metric, tilt=args.tilt)
@@ -106,8 +106,8 @@ def _tune(args):
 
 
 def _figures(args):
-    from derive.analysis import figures
-    from derive.analysis.config import load
+    from derive.analysis.report import figures
+    from derive.analysis.plant.config import load
     sc = load(args.config)
     only = None if args.only is None else [x.strip() for x in args.only.split(",") if x.strip()]
     unknown = sorted(set(only or ()) - set(figures.NAMES))

@@ -150,7 +150,7 @@ def nutation_frequency(open_loop_poles):
 def nutation_root(roots, omega_nut):
     """The upper root nearest the nutation: the root with positive imaginary
     part closest to ``omega_nut`` (the frequency of the pole named nutation
-    by its eigenvector, :mod:`derive.analysis.modes`, where the caller has
+    by its eigenvector, :mod:`derive.analysis.loops.modes`, where the caller has
     it; else :func:`nutation_frequency`).
 
     Picks the nutation pair among the roots of (22), (31) or (41)."""

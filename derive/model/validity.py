@@ -14,7 +14,7 @@ Everything else is derived from this table, so the three checks cannot drift:
 * the Python checks in front of the generated CasADi functions
   (:func:`check`, :func:`violations`),
 * the checks of the spacecraft files and command-line options
-  (:mod:`derive.analysis.config` calls :func:`check`).
+  (:mod:`derive.analysis.plant.config` calls :func:`check`).
 
 Rules are checked in table order; the first one broken is reported. Element
 ranges come first, so that no compound rule can overflow while being

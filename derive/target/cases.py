@@ -24,7 +24,7 @@ from typing import Tuple
 
 import sympy as sp
 
-from derive.analysis import config
+from derive.analysis.plant import config
 from derive.errors import ToolkitError
 from derive.model import validity
 
@@ -159,7 +159,7 @@ def ctrl_params(names, typical=None, tilt=None):
 
 
 def loop_design(sc=None):
-    """The closed loop's combined law as a :class:`~derive.analysis.types.Design`
+    """The closed loop's combined law as a :class:`~derive.analysis.plant.types.Design`
     (the paper's gains, the roll weight's damping sign; tilt gains 0)."""
     sc = sc or config.load(config.example_path("paper"))
     return dataclasses.replace(sc.design, k=abs(sc.design.k), ktp=0.0, ktd=0.0)
@@ -168,13 +168,13 @@ def loop_design(sc=None):
 def tilt_gains(sc=None):
     """The tilt loop's gains of the target's second closed loop (beyond the
     paper): ``{"ktp", "ktd", "etadot_max", "margin"}``, the gains
-    :func:`derive.analysis.tilt.choose` computes for Table I and
+    :func:`derive.analysis.loops.tilt.choose` computes for Table I and
     :func:`loop_design` (the largest orbit-pair damping with every root in
     the left half-plane, also at ``margin`` times the gains) and the
     project's default pivot rate limit. An error when the search finds no
     stable design."""
-    from derive.analysis import tilt
-    from derive.analysis.types import PivotLimits
+    from derive.analysis.loops import tilt
+    from derive.analysis.plant.types import PivotLimits
     sc = sc or config.load(config.example_path("paper"))
     ch = tilt.choose(sc.plant, loop_design(sc))
     if not ch.with_tilt.stable or (ch.ktp == 0.0 and ch.ktd == 0.0):

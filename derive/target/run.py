@@ -426,7 +426,7 @@ def _preamble(tilt):
              "table is the maximum of the two), then a closed loop of",
              f"{cases.LOOP['steps']} steps of `bm_ctrl_step` on a plant recurrence, and the",
              "same loop with `bm_ctrl_step_tilt` and the wheel-tilt gains that",
-             "`derive.analysis.tilt.choose` computes for Table I and the loop's law",
+             "`derive.analysis.loops.tilt.choose` computes for Table I and the loop's law",
              f"(K_tp = {tilt['ktp']:.7g} 1/s, K_td = {tilt['ktd']:.7g}, etadot_max =",
              f"{tilt['etadot_max']:g} rad/s; stable, also at {tilt['margin']:g} times the "
              "gains).", "",

@@ -1,5 +1,6 @@
 import numpy as np
-from derive.analysis import config, simulate
+from derive.analysis.plant import config
+from derive.analysis.sim import simulate
 from generated import casadi_model as m
 
 sc = config.example("paper")                        # Table I, eta = 0

@@ -1,4 +1,5 @@
-from derive.analysis import config, interop
+from derive.analysis.plant import config
+from derive.analysis.loops import interop
 sc = config.load()                       # or config.load("my_spacecraft.toml")
 tf = interop.plant_tf(sc)                # (21), (23), (24): control.TransferFunction
 pt = interop.pointing_tf(sc, k=1.0)      # (35), (36)

@@ -19,7 +19,8 @@ from pathlib import Path
 
 import numpy as np
 
-from derive.analysis import config, simulate
+from derive.analysis.plant import config
+from derive.analysis.sim import simulate
 
 #: The runs: (name, law, design overrides, duration s, output points).
 RUNS = (("continuous", "continuous", {"k": 1.0}, 400.0, 81),

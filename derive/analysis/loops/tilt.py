@@ -2,15 +2,15 @@
 exact stable ranges of the tilt gains, the sign of each that damps the
 orbit-rate pair, and the two pairs' damping, from the emitted
 ``charpoly_tilt`` (``charpoly_tilt_full`` for a plant that needs the general
-model), replayed in exact arithmetic (:mod:`derive.analysis.exact`).
+model), replayed in exact arithmetic (:mod:`derive.analysis.loops.exact`).
 """
 from dataclasses import dataclass
 
 import numpy as np
 import sympy as sp
 
-from derive.analysis import exact
-from derive.analysis.types import Design, Plant
+from derive.analysis.loops import exact
+from derive.analysis.plant.types import Design, Plant
 from derive.model import closed_loop, stability, tilt
 from derive.model.symbols import ktd as KTD, ktp as KTP, s as S
 

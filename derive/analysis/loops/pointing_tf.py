@@ -9,15 +9,15 @@ phi, theta`` of the combined law (25)-(27) + (37)-(38) on the linear model
 (the steady-state angle per unit constant torque), the complex frequency
 response, and the gains at the orbit rate ``omega_0`` (where a torque fixed
 in inertial space acts: it turns once per orbit in the orbit frame) and at
-the open-loop nutation frequency (:func:`derive.analysis.modes.nutation_frequency`,
+the open-loop nutation frequency (:func:`derive.analysis.loops.modes.nutation_frequency`,
 the one definition of :func:`derive.model.closed_loop.nutation_frequency`).
 """
 from dataclasses import dataclass
 
 import numpy as np
 
-from derive.analysis import modes
-from derive.analysis.types import Design
+from derive.analysis.loops import modes
+from derive.analysis.plant.types import Design
 from derive.errors import InputError, NumericalError
 from derive.model import validity
 from generated import casadi_model as cm
@@ -99,7 +99,7 @@ class DisturbanceResponse:
 def polynomials(plant, design):
     """``(den (9,), num (3, 3, 9))`` of ``plant`` under ``design``, from the
     generated ``disturbance_polynomials_full`` when the plant is general
-    (:attr:`derive.analysis.types.Plant.general`), else
+    (:attr:`derive.analysis.plant.types.Plant.general`), else
     ``disturbance_polynomials``; inputs checked by the C's rules
     (:func:`derive.model.validity.check_call`, raising
     :class:`~derive.errors.InputError`).
@@ -126,10 +126,10 @@ def polynomials(plant, design):
 
 def disturbance_response(plant, design=None):
     """The closed-loop torque responses of ``plant`` (a
-    :class:`~derive.analysis.types.Plant`, or a
-    :class:`~derive.analysis.config.Spacecraft`, whose plant is taken, and
+    :class:`~derive.analysis.plant.types.Plant`, or a
+    :class:`~derive.analysis.plant.config.Spacecraft`, whose plant is taken, and
     whose design when ``design`` is not given) under ``design`` (a
-    :class:`~derive.analysis.types.Design` or its mapping): a
+    :class:`~derive.analysis.plant.types.Design` or its mapping): a
     :class:`DisturbanceResponse` (beyond the paper)."""
     if hasattr(plant, "plant"):
         design = plant.design if design is None else design

@@ -18,7 +18,7 @@ weigh alike. The states fall into three groups:
 The state matrices are built by the code that already realises each law
 (no law is written again here): the plant ``A`` of the generated
 ``linear_model`` (8)-(10) for the open loop (22), and
-:func:`derive.analysis.interop.closed_loop_matrices` for the PD-plus-roll
+:func:`derive.analysis.loops.interop.closed_loop_matrices` for the PD-plus-roll
 law (25)-(27), i.e. (31), and for the network law (37)-(38), i.e. (41).
 
 Names (:func:`name`):
@@ -41,7 +41,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from derive.model import closed_loop, numeric
-from derive.analysis import exact, interop, loops
+from derive.analysis.loops import exact
+from derive.analysis.loops import interop
+from derive.analysis.loops import loops
 
 #: State groups of the loops' state vectors ``[psi, phi, theta, psi', phi',
 #: theta', x_c1, x_c2]`` (the network states only in (41)).
@@ -123,7 +125,7 @@ def name(z, shares, omega_0, omega_nut):
 
 def open_loop_poles(sc):
     """Poles of the open loop ``det P(s)`` (``Gamma`` (22) at ``eta = 0``),
-    roots of the exact polynomial (:mod:`derive.analysis.exact`), sorted by
+    roots of the exact polynomial (:mod:`derive.analysis.loops.exact`), sorted by
     decreasing ``|s|``."""
     if getattr(sc, "general", False):
         return list(_open_loop_poles_full(tuple(float(v) for v in sc.pf), float(sc.h),

@@ -38,7 +38,7 @@ the generated ``charpoly_combined`` (41)/(31) for the design flown. Cases
 with gravity gradient on are compared only when ``dynamics_full`` exists;
 until then they are flown in Basilisk alone and printed as not compared.
 
-Run ``python -m derive.analysis.validate`` (``make validate``); it prints
+Run ``python -m derive.analysis.sim.validate`` (``make validate``); it prints
 the table, writes it to ``docs/validate.md`` (``--out``) and exits 1 when a
 compared case fails.
 """
@@ -52,13 +52,15 @@ from pathlib import Path
 
 import numpy as np
 
-from derive.analysis import config, interop, modes
+from derive.analysis.plant import config
+from derive.analysis.loops import interop
+from derive.analysis.loops import modes
 from derive.flight import build
 from derive.flight.clib import CLib
 from derive.errors import InputError, NumericalError, ToolkitError
 from derive.model import assumptions, validity
 
-ROOT = Path(__file__).resolve().parents[2]
+ROOT = Path(__file__).resolve().parents[3]
 GEN_C = ROOT / "generated" / "c"
 
 #: Largest angle difference accepted, relative to the run's peak angle.
@@ -356,7 +358,7 @@ def predicted_nutation(sc, gg=False):
     network (37)-(38); (31) and (41) are its special cases) of the design,
     or ``charpoly_combined_full`` with ``gg = 1`` when gravity gradient is on
     and the general model exists. The root is named by its eigenvector
-    (:mod:`derive.analysis.modes`), not by its frequency alone.
+    (:mod:`derive.analysis.loops.modes`), not by its frequency alone.
 
     Returns
     -------
@@ -706,7 +708,7 @@ def decay_rate(t, X, roots, nutation):
 def run_case(case, steps=None):
     """Fly one case in both simulators (Basilisk alone when the model of a
     gravity-gradient case is missing) and compare."""
-    from derive.analysis import simulate
+    from derive.analysis.sim import simulate
     t0 = time.perf_counter()
     sc = case.sc
     steps = int(round(sc.duration / case.dt)) if steps is None else steps
@@ -792,7 +794,7 @@ def document(results, wall, cpu):
 closed loop, gravity gradient off and on, in Basilisk 2.12.1 and in the
 project's nonlinear model, from the configured initial rate (relative to the
 orbit frame, zero attitude) for the configured duration, and compares them
-at every controller sample (`derive/analysis/validate.py` says how).
+at every controller sample (`derive/analysis/sim/validate.py` says how).
 
 - Basilisk: hub inertia = the whole spacecraft's inertia (1) (in-lbf-s
   values converted to SI), one balanced reaction wheel along the wheel axis,
@@ -833,9 +835,9 @@ already installed, on a 2-core machine shared with other jobs).
 
 
 def main(argv=None):
-    """Entry point of ``python -m derive.analysis.validate``; returns the exit
+    """Entry point of ``python -m derive.analysis.sim.validate``; returns the exit
     status (0 pass, 1 a compared case failed, 2 an error)."""
-    ap = argparse.ArgumentParser(prog="python -m derive.analysis.validate",
+    ap = argparse.ArgumentParser(prog="python -m derive.analysis.sim.validate",
                                  description="Cross-check the nonlinear model against Basilisk.")
     ap.add_argument("--out", default=str(ROOT / "docs" / "validate.md"),
                     help="where to write the table (markdown); '-' for none")

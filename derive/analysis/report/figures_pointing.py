@@ -5,16 +5,16 @@ under the environmental torques.
   ``psi`` and roll ``phi`` per unit torque from ``Tx``, ``Ty``, ``Tz`` for
   three designs: the configured one, the tuned one (``tune --objective
   pointing``, computed here) and the tilt-loop one (the configured design
-  plus the tilt gains :func:`derive.analysis.tilt.choose` finds), with the
+  plus the tilt gains :func:`derive.analysis.loops.tilt.choose` finds), with the
   orbit rate ``omega_0`` and the open-loop nutation frequency
-  (:func:`derive.analysis.modes.nutation_frequency`, the one definition)
+  (:func:`derive.analysis.loops.modes.nutation_frequency`, the one definition)
   marked. The first two come from the emitted ``disturbance_polynomials``
-  (:func:`derive.analysis.pointing_tf.disturbance_response`); the tilt
+  (:func:`derive.analysis.loops.pointing_tf.disturbance_response`); the tilt
   design's from the tilt-state model ``linear_model_tilt`` closed by
   :func:`derive.model.laws.close_loop_tilt` (:func:`tilt_response`).
 * ``pointing_simulation.png`` -- the nonlinear simulation
-  (:func:`derive.analysis.simulate.simulate`, environmental torques from
-  :mod:`derive.analysis.environment`) of the three designs over several
+  (:func:`derive.analysis.sim.simulate.simulate`, environmental torques from
+  :mod:`derive.analysis.plant.environment`) of the three designs over several
   orbits from rest in the orbit frame: yaw, roll, pitch and the tilt design's pivot
   angle, with the momentum's drift ``|T| t / h`` under the in-plane part of
   the inertially fixed torque drawn for reference (an internal torque, the
@@ -29,8 +29,14 @@ import math
 
 import numpy as np
 
-from derive.analysis import config, environment, modes, pointing_tf, simulate, tilt, tune
-from derive.analysis.types import Design
+from derive.analysis.plant import config
+from derive.analysis.plant import environment
+from derive.analysis.loops import modes
+from derive.analysis.loops import pointing_tf
+from derive.analysis.sim import simulate
+from derive.analysis.loops import tilt
+from derive.analysis.design import tune
+from derive.analysis.plant.types import Design
 from derive.errors import NumericalError
 from derive.model import laws
 
@@ -48,7 +54,7 @@ TORQUE_STYLES = {"Tx": "-", "Ty": ":", "Tz": "--"}
 @dataclasses.dataclass(frozen=True)
 class PointingDesign:
     """One design of the pointing figures: ``name`` (legend), ``design``
-    (:class:`~derive.analysis.types.Design`, tilt gains included),
+    (:class:`~derive.analysis.plant.types.Design`, tilt gains included),
     ``colour`` and ``note`` (how it was computed)."""
     name: str
     design: Design
@@ -58,7 +64,7 @@ class PointingDesign:
 
 def pointing_spacecraft(sc):
     """``(spacecraft, note)``: ``sc`` when its environment has a torque
-    (:func:`derive.analysis.environment.configured`), else the bundled
+    (:func:`derive.analysis.plant.environment.configured`), else the bundled
     :data:`FALLBACK_EXAMPLE` (``note`` says which was used)."""
     if environment.configured(sc.plant):
         return sc, f"{sc.name} (configured environment)"
@@ -70,7 +76,7 @@ def pointing_spacecraft(sc):
 def pointing_designs(sc, budget, stream=None, prog=print):
     """The three designs: the configured one (tilt loop off), the tuned one
     (``tune --objective pointing`` at ``budget``) and the configured one with
-    the tilt gains of :func:`derive.analysis.tilt.choose` (computed)."""
+    the tilt gains of :func:`derive.analysis.loops.tilt.choose` (computed)."""
     base = dataclasses.replace(Design.of(sc.design), ktp=0.0, ktd=0.0)
     prog(f"pointing: tune --objective pointing, budget {budget} (progress below)")
     r = tune.tune(sc, budget=budget, objective="pointing", progress=stream)
@@ -129,7 +135,7 @@ def tilt_response(plant, design, w):
 def response(plant, design, w):
     """``G(j w)`` (n, 3, 3) of ``design``: the tilt loop's
     (:func:`tilt_response`) when its tilt gains are on, else
-    :func:`derive.analysis.pointing_tf.disturbance_response`'s."""
+    :func:`derive.analysis.loops.pointing_tf.disturbance_response`'s."""
     d = Design.of(design)
     if d.tilt:
         return tilt_response(plant, d, w)
@@ -156,7 +162,7 @@ def bode_data(sc, designs, n=1500):
 def draw_bode(sc, designs, data, where):
     """``pointing_bode.png``'s figure: yaw and roll panels, a line per design
     and torque (label ``"<design>: <torque>"``), the two marked frequencies."""
-    from derive.analysis.figure_files import plt as _plt
+    from derive.analysis.report.figure_files import plt as _plt
     plt = _plt()
     ul = sc.unit_labels["torque"]
     fig, axs = plt.subplots(2, 1, figsize=(11, 8), sharex=True)
@@ -216,7 +222,7 @@ def momentum_drift(sc, t):
 def draw_simulation(sc, designs, runs, where):
     """``pointing_simulation.png``'s figure: yaw, roll, pitch (deg) of every
     design and the tilt design's pivot deviation (deg), time in orbits."""
-    from derive.analysis.figure_files import plt as _plt
+    from derive.analysis.report.figure_files import plt as _plt
     plt = _plt()
     fig, axs = plt.subplots(4, 1, figsize=(9, 10), sharex=True)
     period = 2 * math.pi / sc.omega_0
@@ -268,7 +274,7 @@ def draw_simulation(sc, designs, runs, where):
 def pointing_figures(sc, out, prog, quick=False, stream=None):
     """Write ``pointing_bode.png`` and ``pointing_simulation.png``; returns
     their paths (:func:`pointing_spacecraft` picks the spacecraft)."""
-    from derive.analysis.figure_files import sim_columns as _sim_columns, write as _write
+    from derive.analysis.report.figure_files import sim_columns as _sim_columns, write as _write
     sp, where = pointing_spacecraft(sc)
     prog(f"pointing: {where}")
     designs = pointing_designs(sp, 300 if quick else 6000, stream, prog)

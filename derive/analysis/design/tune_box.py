@@ -1,5 +1,5 @@
 """The uncertainty box and the scoring of designs over it, below
-:mod:`derive.analysis.tune` and :mod:`derive.analysis.tune_pointing` (both
+:mod:`derive.analysis.design.tune` and :mod:`derive.analysis.design.tune_pointing` (both
 read it; neither is read here).
 
 The box: the corners of the configured ``[uncertainty]`` around the
@@ -8,7 +8,7 @@ spacecraft (:func:`corners`), on the paper's model ``p`` or the general
 the generated characteristic polynomials (31), (41), the combined and the
 tilt law, their roots with a-posteriori error bounds); the configured
 designs a tuned one is compared with (:func:`configured_designs`); what
-:func:`~derive.analysis.tune.tune` maximises (:class:`Objective`).
+:func:`~derive.analysis.design.tune.tune` maximises (:class:`Objective`).
 """
 import itertools
 import math
@@ -19,8 +19,11 @@ import numpy as np
 from derive.errors import InputError
 from derive.model import closed_loop
 from derive.model.symbols import k as K
-from derive.analysis import exact, locus, loops, modes
-from derive.analysis.types import DEFAULT_UNCERTAINTY, DESIGN_COLUMNS, UNCERTAIN, design_columns, designs_of
+from derive.analysis.loops import exact
+from derive.analysis.loops import locus
+from derive.analysis.loops import loops
+from derive.analysis.loops import modes
+from derive.analysis.plant.types import DEFAULT_UNCERTAINTY, DESIGN_COLUMNS, UNCERTAIN, design_columns, designs_of
 
 #: The uncertain values of the box, in the order of the corners' sign columns.
 BOX = UNCERTAIN
@@ -47,7 +50,7 @@ OBJECTIVES = ("nutation", "pointing")
 #: ``"damping"``, the worst-case damping ratio of every closed-loop pole,
 #: the orbit-rate pair included; ``"error"``, the worst-case roll and yaw
 #: error under the configured disturbance
-#: (:mod:`derive.analysis.tune_pointing`).
+#: (:mod:`derive.analysis.design.tune_pointing`).
 POINTING_METRICS = ("damping", "error")
 
 
@@ -220,8 +223,8 @@ def evaluate(sc, designs, box=None, return_roots=False, return_decay=False, with
              tilt=None):
     """Worst-case damping of each design over the box corners.
 
-    ``designs``: a :class:`~derive.analysis.types.Design`, a sequence of
-    them, or an ``(S, 6)`` array in :data:`~derive.analysis.types.DESIGN_COLUMNS`
+    ``designs``: a :class:`~derive.analysis.plant.types.Design`, a sequence of
+    them, or an ``(S, 6)`` array in :data:`~derive.analysis.plant.types.DESIGN_COLUMNS`
     order (``[kp, kd, k, knut, tau1, tau2]``).
     Returns ``(worst_zeta (S,), stable (S,), violation (S,))``, then with
     ``return_decay`` the slowest decay rate ``min(-Re s)`` over the non-orbit

@@ -1,7 +1,7 @@
 """Vectorized root loci.
 
 The characteristic polynomials of a whole sweep are evaluated at once by the
-generated CasADi functions (``Function.map``, :mod:`derive.analysis.loops`),
+generated CasADi functions (``Function.map``, :mod:`derive.analysis.loops.loops`),
 and their roots are the eigenvalues of a stack of companion matrices
 (``numpy.linalg.eigvals`` on an ``(N, n, n)`` array), after scaling ``s`` by
 ``(|an/a0|)^(1/n)`` so the companion matrices are well balanced.
@@ -16,7 +16,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from derive.analysis import loops
+from derive.analysis.loops import loops
 
 EPS = np.finfo(float).eps
 

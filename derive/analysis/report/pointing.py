@@ -2,32 +2,32 @@
 points under the configured environment (beyond the paper).
 
 The paper's loops (31), (41) are analysed without external torque. Here the
-torques of the ``[environment]`` table (:mod:`derive.analysis.environment`)
+torques of the ``[environment]`` table (:mod:`derive.analysis.plant.environment`)
 act on the combined law (25)-(27) + (37)-(38):
 
 * the **gains**: the closed-loop responses from ``Tx, Ty, Tz`` to ``psi,
   phi, theta`` of the linear model (8)-(10) (``linear_model_full`` for a
   general plant), from the emitted ``disturbance_polynomials``
-  (:func:`derive.analysis.pointing_tf.disturbance_response`): ``dc_gain``
+  (:func:`derive.analysis.loops.pointing_tf.disturbance_response`): ``dc_gain``
   ``|G(0)|`` and ``gain_at_omega_0`` ``|G(i omega_0)|`` (rad per torque
   unit), and the gain at the open-loop nutation frequency;
 * the **constant part** of the torques (the body torque, the orbit-normal
   part of the inertially fixed torque, the gravity gradient when on, the
   secular term of (9)): its steady state is the closed-loop equilibrium of
-  the nonlinear model, the trim (:mod:`derive.analysis.trim`, the configured
+  the nonlinear model, the trim (:mod:`derive.analysis.loops.trim`, the configured
   case of ``analyze``'s trim section);
 * the **orbit-periodic part**: the in-plane inertially fixed torque is the
   orbit-frame phasor ``P`` at ``omega_0``
-  (:func:`derive.analysis.environment.orbit_phasor`); its steady-state
+  (:func:`derive.analysis.plant.environment.orbit_phasor`); its steady-state
   amplitude on each axis is ``|G(i omega_0) P|``;
 * the **peak** over the configured duration (``[environment]
-  pointing_duration``, default :data:`~derive.analysis.types.POINTING_ORBITS`
-  orbits) from the nonlinear simulation (:func:`derive.analysis.simulate.simulate`,
+  pointing_duration``, default :data:`~derive.analysis.plant.types.POINTING_ORBITS`
+  orbits) from the nonlinear simulation (:func:`derive.analysis.sim.simulate.simulate`,
   continuous law, started at the trim), only when a torque is configured;
 * the **verdict**: a closed loop that is not asymptotically stable has no
-  steady state; an orbit-rate pair (named by :mod:`derive.analysis.modes`)
+  steady state; an orbit-rate pair (named by :mod:`derive.analysis.loops.modes`)
   whose time constant ``-1/Re s`` is so long that it does not settle within
-  the mission horizon (:func:`derive.analysis.trim.settles`) leaves the
+  the mission horizon (:func:`derive.analysis.loops.trim.settles`) leaves the
   orbit-periodic steady state unreached: from rest the response to a torque
   at ``omega_0`` builds up at about ``|P G(i omega_0)| |s_o - i omega_0|`` per
   second (``s_o`` the pair's pole); a steady state beyond
@@ -43,8 +43,13 @@ from typing import Optional
 import numpy as np
 
 from derive.errors import InputError, NumericalError
-from derive.analysis import environment, exact, modes, pointing_tf, simulate, trim as trims
-from derive.analysis.types import POINTING_ORBITS, Record
+from derive.analysis.plant import environment
+from derive.analysis.loops import exact
+from derive.analysis.loops import modes
+from derive.analysis.loops import pointing_tf
+from derive.analysis.sim import simulate
+from derive.analysis.loops import trim as trims
+from derive.analysis.plant.types import POINTING_ORBITS, Record
 from derive.model import numeric
 
 #: The small-angle linear model (8)-(10) is taken to hold while
@@ -173,7 +178,7 @@ def _matrix(G):
 
 def duration_of(sc):
     """The pointing run's length (s): ``[environment] pointing_duration``, or
-    :data:`~derive.analysis.types.POINTING_ORBITS` orbits."""
+    :data:`~derive.analysis.plant.types.POINTING_ORBITS` orbits."""
     d = getattr(sc, "pointing_duration", None)
     return float(POINTING_ORBITS * 2.0 * math.pi / sc.omega_0 if d is None else d)
 
@@ -181,7 +186,7 @@ def duration_of(sc):
 def _closed_loop_modes(sc):
     """The combined law's closed-loop poles (``h`` held: the loop of the
     gains), roots of the exact ``charpoly_combined(_full)``, named
-    (:func:`derive.analysis.modes.label`)."""
+    (:func:`derive.analysis.loops.modes.label`)."""
     args = (sc.h, sc.eta, sc.kp, sc.kd, sc.k, sc.knut, sc.tau1, sc.tau2)
     cl = (exact.charpoly_combined_full(sc.pf, *args) if sc.general
           else exact.charpoly_combined(sc.p, *args))
@@ -287,7 +292,7 @@ def pointing_section(sc, trim_case=None, progress=None):
     Parameters
     ----------
     sc : Spacecraft
-    trim_case : derive.analysis.analyze.TrimCase, optional
+    trim_case : derive.analysis.report.analyze.TrimCase, optional
         The configured case of ``analyze``'s trim section (the constant
         part's steady state); None: no trim (the constant part unknown).
     progress : callable, optional

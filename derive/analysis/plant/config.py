@@ -38,11 +38,11 @@ The products of inertia enter the full tensor
 gravity gradient on; ``paper.toml`` states ``false`` (the paper's model, so
 its numbers stay reproducible). Of the inertially fixed torque only its
 constant part in the orbit frame -- the orbit-normal (pitch) component --
-enters the trim (:mod:`derive.analysis.trim`); its in-plane components turn
+enters the trim (:mod:`derive.analysis.loops.trim`); its in-plane components turn
 once per orbit in the orbit frame and average to zero.
 
 The result is a :class:`Spacecraft`: the typed parts of
-:mod:`derive.analysis.types` (``Plant``, ``Design``, ``Uncertainty``,
+:mod:`derive.analysis.plant.types` (``Plant``, ``Design``, ``Uncertainty``,
 ``SimSettings``) and the file it came from, with every value of the file
 also an attribute (``sc.Ix``, ``sc.kp``).
 
@@ -59,7 +59,7 @@ from pathlib import Path
 
 from derive.model import validity
 from derive.errors import ConfigError
-from derive.analysis import types
+from derive.analysis.plant import types
 
 #: Gravitational parameter of the Earth (km^3/s^2) and its equatorial radius
 #: (km), for an orbit given by its altitude.
@@ -92,7 +92,7 @@ _OPTIONAL_KEYS = {"Ixy": 0.0, "Iyz": 0.0}
 #: Gravity gradient of a file without ``[environment] gravity_gradient``: on.
 DEFAULT_GRAVITY_GRADIENT = True
 
-#: Defaults of the optional tables (:mod:`derive.analysis.types`).
+#: Defaults of the optional tables (:mod:`derive.analysis.plant.types`).
 DEFAULT_UNCERTAINTY = types.DEFAULT_UNCERTAINTY
 DEFAULT_SIMULATION = types.DEFAULT_SIMULATION
 

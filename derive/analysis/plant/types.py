@@ -14,14 +14,14 @@ the simulation settings, and the base of the typed results.
   its worst case over (:data:`UNCERTAIN`).
 * :class:`SimSettings` -- initial rate and duration of the simulations.
 * :class:`Record` -- base of the typed, frozen results (``AnalysisResult``
-  of :mod:`derive.analysis.analyze`, ``TuneResult`` of
-  :mod:`derive.analysis.tune`): ``to_json()`` gives the JSON object of the
+  of :mod:`derive.analysis.report.analyze`, ``TuneResult`` of
+  :mod:`derive.analysis.design.tune`): ``to_json()`` gives the JSON object of the
   command's ``--json`` (a contract: its keys do not change), and read-only
   ``record["key"]`` access to it for code written against the dicts these
   records replace.
 
 Validation (the rules of :mod:`derive.model.validity`) is done where a
-spacecraft is read, in :mod:`derive.analysis.config`; these classes only
+spacecraft is read, in :mod:`derive.analysis.plant.config`; these classes only
 hold values.
 """
 from collections.abc import Mapping
@@ -116,7 +116,7 @@ class Plant:
     eta : float
         Pivot angle of the wheel (rad).
     units : str
-        ``"in-lbf-s"`` or ``"SI"`` (:data:`derive.analysis.config.UNITS`).
+        ``"in-lbf-s"`` or ``"SI"`` (:data:`derive.analysis.plant.config.UNITS`).
     name : str
         For display.
     Ixy, Iyz : float
@@ -363,7 +363,7 @@ class SimSettings:
     initial_rate : tuple of 3 float
         Body rate relative to the orbit frame at ``t = 0`` (rad/s about yaw,
         roll, pitch); the orbit rate is added by
-        :func:`derive.analysis.simulate.initial_state`.
+        :func:`derive.analysis.sim.simulate.initial_state`.
     duration : float
         Seconds.
     pointing_duration : float or None

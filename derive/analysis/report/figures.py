@@ -18,7 +18,7 @@ file where the folder is wanted, or a folder that cannot be written, raises
 * ``pointing_bode.png``, ``pointing_simulation.png`` (``--only pointing``,
   beyond the paper) -- the disturbance responses and a simulation under the
   solar torque of the configured, the pointing-tuned and the tilt-loop
-  designs (:mod:`derive.analysis.figures_pointing`).
+  designs (:mod:`derive.analysis.report.figures_pointing`).
 
 Every sweep range, marker and label is computed from the model (stability
 boundaries from :mod:`derive.model.stability`), for either sign of ``Ixz`` and ``h``
@@ -37,12 +37,16 @@ from typing import Optional
 import numpy as np
 
 from derive.errors import InputError, OutputError
-from derive.analysis import analyze as an
-from derive.analysis import figures_pointing
-from derive.analysis.figure_files import (Progress as _Progress, display_path, plt as _plt,
+from derive.analysis.report import analyze as an
+from derive.analysis.report import figures_pointing
+from derive.analysis.report.figure_files import (Progress as _Progress, display_path, plt as _plt,
                                           root_columns, save as _save, save_csv,
                                           sim_columns as _sim_columns, write as _write)
-from derive.analysis import locus, loops, modes, simulate, tune
+from derive.analysis.loops import locus
+from derive.analysis.loops import loops
+from derive.analysis.loops import modes
+from derive.analysis.sim import simulate
+from derive.analysis.design import tune
 
 #: Default output folder, relative to the working directory.
 DEFAULT_OUT = Path("figures")
@@ -177,7 +181,7 @@ def equal_size_gain(sc, gain, omega_nut):
 
 def k_sweep(sc, res):
     """The sweep of Fig. 4 (root locus of (31) in ``k``), from the exact
-    analysis ``res`` (an :class:`~derive.analysis.analyze.AnalysisResult`).
+    analysis ``res`` (an :class:`~derive.analysis.report.analyze.AnalysisResult`).
 
     Always both signs, ``[-K, K]``, with ``K`` 1.25 times the largest of the
     finite nonzero ends of the stable set and 3 times the design ``|k|``;

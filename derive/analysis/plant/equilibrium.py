@@ -17,7 +17,7 @@ import numpy as np
 from generated import casadi_model as cm
 
 from derive.errors import NumericalError
-from derive.analysis.types import Record
+from derive.analysis.plant.types import Record
 
 _CACHE = {}
 
@@ -102,7 +102,7 @@ def orbit_frame_hold(sc):
 
     Parameters
     ----------
-    sc : derive.analysis.config.Spacecraft
+    sc : derive.analysis.plant.config.Spacecraft
 
     Returns
     -------

@@ -8,10 +8,10 @@ critical ``K_nut`` of (41) at the given ``tau1, tau2``, from the Hurwitz
 determinants of the characteristic polynomials (:mod:`derive.model.stability`).
 
 The polynomials are the generated CasADi functions replayed in exact
-rational arithmetic (:mod:`derive.analysis.exact`); poles are
+rational arithmetic (:mod:`derive.analysis.loops.exact`); poles are
 :func:`derive.model.numeric.roots` of those exact polynomials (deterministic).
 Every pole and every boundary crossing is named from its eigenvector
-(:mod:`derive.analysis.modes`: participation of the yaw/roll, pitch and
+(:mod:`derive.analysis.loops.modes`: participation of the yaw/roll, pitch and
 network states), and the nutation root whose sensitivity gives the sign of
 ``k`` is the one named "nutation" at ``k = 0``. When ``dCL/dk`` of (31)
 vanishes identically (``Ixz = 0`` at ``eta = 0``: nothing couples nutation
@@ -27,8 +27,12 @@ import sympy as sp
 from derive.errors import NumericalError
 from derive.model import closed_loop, numeric, paper, stability
 from derive.model.symbols import k as K, knut as KNUT, s as S
-from derive.analysis import equilibrium, exact, modes, pointing as points, trim as trims
-from derive.analysis.types import Design, Plant, Record
+from derive.analysis.plant import equilibrium
+from derive.analysis.loops import exact
+from derive.analysis.loops import modes
+from derive.analysis.report import pointing as points
+from derive.analysis.loops import trim as trims
+from derive.analysis.plant.types import Design, Plant, Record
 
 
 def _pair(z):
@@ -133,7 +137,7 @@ class KDamping:
 @dataclass(frozen=True, kw_only=True)
 class _Loop:
     """A closed loop at the design: its poles named from their eigenvectors
-    (:class:`derive.analysis.modes.Mode`), exact stability, the orbit-rate
+    (:class:`derive.analysis.loops.modes.Mode`), exact stability, the orbit-rate
     pair, whether ``s^2 + omega_0^2`` divides the polynomial at gain 0."""
     modes: tuple
     stable: bool
@@ -242,7 +246,7 @@ class AnalysisResult(Record):
     stability_rule : str
     paper : PaperNote or None
         For the paper's spacecraft only.
-    orbit_frame : derive.analysis.equilibrium.OrbitFrameHold or None
+    orbit_frame : derive.analysis.plant.equilibrium.OrbitFrameHold or None
         For ``eta != 0`` only: what holds the orbit frame.
 
     ``to_json()`` is the object ``analyze --json`` prints (a contract);
@@ -301,9 +305,9 @@ class AnalysisResult(Record):
 
 @dataclass(frozen=True)
 class TrimCase:
-    """The combined law's closed-loop equilibrium (:func:`derive.analysis.trim.trim`)
+    """The combined law's closed-loop equilibrium (:func:`derive.analysis.loops.trim.trim`)
     with the gravity gradient on or off and the configured torques, the loop
-    about it (:func:`~derive.analysis.trim.linear_model_trim`) and, beside it,
+    about it (:func:`~derive.analysis.loops.trim.linear_model_trim`) and, beside it,
     the poles about the orbit frame (roots of the exact
     ``charpoly_combined_full``)."""
     gravity_gradient: bool
@@ -501,10 +505,10 @@ def _paper_note(sc):
 
 
 def analyze(sc, progress=None):
-    """All numbers of ``analyze`` for the :class:`~derive.analysis.config.Spacecraft` ``sc``.
+    """All numbers of ``analyze`` for the :class:`~derive.analysis.plant.config.Spacecraft` ``sc``.
 
     ``progress`` (a callable taking one line of text, or None) hears from the
-    pointing section's long nonlinear run (:mod:`derive.analysis.pointing`).
+    pointing section's long nonlinear run (:mod:`derive.analysis.report.pointing`).
 
     Returns
     -------
@@ -734,7 +738,7 @@ def _trim_lines(r, ul):
 
 def format_table(r):
     """Readable text of an :class:`AnalysisResult` (:func:`analyze`)."""
-    from derive.analysis.config import UNITS
+    from derive.analysis.plant.config import UNITS
     ul = UNITS[r.plant.units]
     L = (_header_lines(r, ul) + _open_loop_lines(r) + _pd_lines(r, ul) + _network_lines(r, ul)
          + _orbit_frame_lines(r, ul) + _trim_lines(r, ul) + points.format_lines(r.pointing, ul)

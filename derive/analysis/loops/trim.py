@@ -32,7 +32,7 @@ and the momentum mode sit exactly on the imaginary axis; holding ``h``, as
 the linear model (8)-(10) does, acts like an external torque and moves them
 off it), ``eta`` held; its poles are the roots of
 the exact characteristic polynomial of that matrix (rational arithmetic), named
-from their eigenvectors (:mod:`derive.analysis.modes`).
+from their eigenvectors (:mod:`derive.analysis.loops.modes`).
 
 Torques. ``T`` is a constant body torque. An inertially fixed torque (solar
 pressure, the sun fixed over an orbit) turns once per orbit in the orbit
@@ -55,8 +55,8 @@ from generated import casadi_model as cm
 from derive.errors import InputError, NumericalError
 from derive.model import closed_loop, laws, numeric
 from derive.model.symbols import s as S
-from derive.analysis import modes
-from derive.analysis.types import Design, Record
+from derive.analysis.loops import modes
+from derive.analysis.plant.types import Design, Record
 
 #: Newton iterations of the trim before it is declared failed.
 MAX_ITER = 60
@@ -299,7 +299,7 @@ class TrimLoop:
         momentum mode (``s = 0`` exactly without gravity gradient and
         torques, where the inertial angular momentum is conserved).
     names : list of str
-        Each pole's mode (:func:`derive.analysis.modes.name`; ``"momentum"``
+        Each pole's mode (:func:`derive.analysis.loops.modes.name`; ``"momentum"``
         for the momentum mode).
     poles_h_held : list of complex
         The poles with ``h`` held as in the linear model (8)-(10) (the
@@ -327,7 +327,7 @@ class TrimLoop:
 
 
 #: Closed-loop state ``[q, w, h, x_c]`` reordered to ``[q, w, x_c, h]`` for
-#: the groups of :data:`derive.analysis.modes.GROUPS` (``h`` in none).
+#: the groups of :data:`derive.analysis.loops.modes.GROUPS` (``h`` in none).
 _NAMING_ORDER = (0, 1, 2, 3, 4, 5, 7, 8, 6)
 
 

@@ -4,7 +4,7 @@ owner of the body-frame torque ``T_body(t, attitude)``.
 The paper's model (3)-(6) takes the external torque ``(Tx, Ty, Tz)`` as the
 inputs ``u[2:5]`` of ``dynamics`` (``dynamics_full``); its linear model
 (8)-(10) and closed loops (31), (41) assume it zero. The ``[environment]``
-table of a spacecraft file (:mod:`derive.analysis.config`) gives two kinds:
+table of a spacecraft file (:mod:`derive.analysis.plant.config`) gives two kinds:
 
 * ``torque`` -- a constant body torque ``T`` (body axes x = yaw, y = roll,
   z = pitch);
@@ -26,7 +26,7 @@ table of a spacecraft file (:mod:`derive.analysis.config`) gives two kinds:
 The gravity-gradient torque is not here: it is part of ``dynamics_full``
 (its scale ``gg`` of ``pf``). The torque is one CasADi expression
 (:func:`torque_function`), embedded in the simulations' integrators
-(:mod:`derive.analysis.simulate`) and evaluated numerically by
+(:mod:`derive.analysis.sim.simulate`) and evaluated numerically by
 :func:`body_torque`.
 """
 import functools
@@ -86,7 +86,7 @@ def torque_function():
 
 
 def env_vector(plant):
-    """The :data:`ENV_NAMES` vector of a plant (:class:`~derive.analysis.types.Plant`
+    """The :data:`ENV_NAMES` vector of a plant (:class:`~derive.analysis.plant.types.Plant`
     or anything with ``torque``, ``inertial_torque``, ``omega_0``)."""
     v = np.array([*plant.torque, *plant.inertial_torque, plant.omega_0], float)
     if v.size != len(ENV_NAMES) or not np.all(np.isfinite(v)):

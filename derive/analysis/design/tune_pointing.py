@@ -6,7 +6,7 @@ search and of its report that the nutation objective does not have.
   laws (31), (41) barely move it (damping ratio about 4e-5 for the paper's
   design), and an inertially fixed torque (solar pressure), which turns once
   per orbit in the orbit frame, drives it at resonance. The pointing
-  objective counts every pole (:func:`derive.analysis.tune.evaluate` with
+  objective counts every pole (:func:`derive.analysis.design.tune.evaluate` with
   ``with_orbit``) and reports the orbit pair on its own (:func:`orbit_pair`).
 * The pointing error under the configured ``[environment]`` torques, per
   axis (yaw ``psi``, roll ``phi``):
@@ -31,8 +31,8 @@ import sympy as sp
 
 from derive.errors import InputError, NumericalError
 from derive.model import laws
-from derive.analysis import tune_box
-from derive.analysis.types import Design, designs_of
+from derive.analysis.design import tune_box
+from derive.analysis.plant.types import Design, designs_of
 from derive.model.symbols import s as S_SYM
 
 #: The angles whose error the pointing objective weighs: yaw and roll (the
@@ -61,16 +61,16 @@ def disturbance(sc):
     (3,) the constant part (the body torque plus the orbit-normal component
     of the inertially fixed torque), ``V`` (3,) complex the phasor of the
     in-plane part of the inertially fixed torque, ``Re(V e^{i omega_0 t})``
-    (the one owner: :func:`derive.analysis.environment.constant_body_part`,
-    :func:`derive.analysis.environment.orbit_phasor`). Beyond the paper."""
-    from derive.analysis import environment
+    (the one owner: :func:`derive.analysis.plant.environment.constant_body_part`,
+    :func:`derive.analysis.plant.environment.orbit_phasor`). Beyond the paper."""
+    from derive.analysis.plant import environment
     return environment.constant_body_part(sc.plant), environment.orbit_phasor(sc.plant)
 
 
 def check_disturbance(sc):
     """Raise :class:`InputError` when no torque is configured (the error
     metric has nothing to minimise)."""
-    from derive.analysis import environment
+    from derive.analysis.plant import environment
     if not environment.configured(sc.plant):
         raise InputError("--pointing-metric error needs a disturbance: set [environment] "
                          "torque, inertial_torque or solar_torque (non-zero) in the --config file")
@@ -131,7 +131,7 @@ class FrequencyResponse:
     Parameters
     ----------
     P, H : arrays
-        The box's plant rows and momenta (:func:`derive.analysis.tune.corners`).
+        The box's plant rows and momenta (:func:`derive.analysis.design.tune.corners`).
     eta : float
     tilt : bool
         The tilt-state model and the tilt loop.
@@ -218,7 +218,7 @@ FLOOR_SLACK = 1e-6
 def damping_floor(scorer):
     """The error metric's floor on the damping ratio of every pole: that of
     the best configured design stable at every corner
-    (:func:`derive.analysis.tune.baselines`), 0 when none is. Without it the
+    (:func:`derive.analysis.design.tune.baselines`), 0 when none is. Without it the
     search buys a slightly smaller error with a mode that barely decays."""
     st = getattr(scorer, "_floor", None)
     if st is None:
@@ -267,7 +267,7 @@ UNDAMPED = 1e-9
 def orbit_pair_at_rest(sc, design, tilt):
     """The orbit-rate pair of ``design`` (``(6,)``) at the nominal plant about
     the trim, with the wheel momentum ``h`` a state
-    (:func:`derive.analysis.trim.linear_model_trim`): the model that conserves
+    (:func:`derive.analysis.loops.trim.linear_model_trim`): the model that conserves
     angular momentum, unlike (8)-(10), which hold ``h`` fixed and are taken
     about the orbit frame. Without external torques (gravity gradient off) the
     pair is undamped there whatever the law; what damps it is the gravity
@@ -276,14 +276,14 @@ def orbit_pair_at_rest(sc, design, tilt):
     flight controller's test) or when the trim fails."""
     if tilt is not None:
         return None
-    from derive.analysis import trim as trims
+    from derive.analysis.loops import trim as trims
     try:
         loop = trims.linear_model_trim(sc.pf, sc.h, sc.eta, sc.torque,
                                        Design.from_array(np.asarray(design, float)),
                                        sc.plant.orbit_normal_torque)
     except NumericalError:
         return None
-    # the pair as derive.analysis.modes names it (one definition of the modes)
+    # the pair as derive.analysis.loops.modes names it (one definition of the modes)
     pair = [complex(z) for z, n in zip(loop.poles, loop.names) if n == "orbit-rate"]
     if not pair:
         return None
@@ -357,7 +357,7 @@ def tilt_bounds(sc):
     :data:`TILT_KTP_DECADES`, :data:`TILT_KTD_LOG10`.
 
     Every sign pair is searched. The toolkit's damping-sign rule
-    (:func:`derive.analysis.tilt.analyze_tilt`) gives the sign of each gain
+    (:func:`derive.analysis.loops.tilt.analyze_tilt`) gives the sign of each gain
     that damps the orbit-rate pair to first order, but it does not decide
     stability: the uncontrolled tilt is a free integrator (a root at
     ``s = 0`` at zero tilt gains) that ``K_tp`` moves off the axis, to the
@@ -365,7 +365,7 @@ def tilt_bounds(sc):
     paper's spacecraft at ``k = +1`` the rule says ``K_tp < 0`` while the
     stable ``K_tp`` are positive). The rule's signs at the configured design
     are reported in ``bound_sources``."""
-    from derive.analysis import tilt
+    from derive.analysis.loops import tilt
     lo, hi = TILT_KTP_DECADES
     w = math.log10(sc.omega_0)
     b = {"log10_abs_ktp": (w + lo, w + hi), "log10_abs_ktd": TILT_KTD_LOG10}
@@ -421,9 +421,9 @@ def _pointing_lines(keys, units):
 
 
 def format_result(r, summary, regions, baselines):
-    """The text of a pointing :class:`~derive.analysis.tune.TuneResult`: the
+    """The text of a pointing :class:`~derive.analysis.design.tune.TuneResult`: the
     nutation objective's blocks with the pointing figures beside them."""
-    from derive.analysis.config import UNITS
+    from derive.analysis.plant.config import UNITS
     units = UNITS.get(getattr(r, "units", "in-lbf-s"), {})
     head = [f"Objective: pointing ({r.objective.metric}"
             + (", wheel-tilt loop" if r.objective.tilt else "") + "; beyond the paper)"]

@@ -4,7 +4,7 @@ The plant is the generated ``dynamics(p, x, u)`` (exact kinematics and
 Euler's equation (3)-(6)), or ``dynamics_full(pf, x, u)`` for a general
 spacecraft (gravity gradient, products ``Ixy, Iyz``); the external torque
 ``u[2:5]`` is the configured environment's ``T_body(t, q)``
-(:mod:`derive.analysis.environment`: a constant body torque and an
+(:mod:`derive.analysis.plant.environment`: a constant body torque and an
 inertially fixed one, beyond the paper). Two laws can fly (:data:`LAWS`):
 
 * ``"continuous"`` -- the paper's ideal law
@@ -26,7 +26,7 @@ inertially fixed one, beyond the paper). Two laws can fly (:data:`LAWS`):
   reports it as ``sampled_law``).
 
 Both fly the wheel-tilt loop too (beyond the paper) when the design has tilt
-gains (``ktp``, ``ktd`` of :class:`~derive.analysis.types.Design`): the
+gains (``ktp``, ``ktd`` of :class:`~derive.analysis.plant.types.Design`): the
 continuous law commands ``eta_dot = K_tp phi + K_td phi'`` (the ideal
 :func:`derive.model.laws.tilt_section`, :func:`derive.model.laws.tilt_realisation`),
 the sampled law the emitted ``controller_tilt_step`` (pivot rate clipped to
@@ -58,7 +58,8 @@ import numpy as np
 
 from generated import casadi_model as cm
 
-from derive.analysis import environment, types
+from derive.analysis.plant import environment
+from derive.analysis.plant import types
 from derive.errors import InputError, NumericalError
 from derive.model import laws, validity
 
@@ -190,8 +191,8 @@ def _closed_loop(tilt=False, general=False, forced=False):
     The tilt loop (beyond the paper) adds ``eta_dot = D0_t y + D1_t y'``
     (:func:`derive.model.laws.tilt_realisation`) under the stop
     (:func:`pivot_rate`). The external torque ``u[2:5]`` is the
-    environment's ``T_body(t_0 + t, q)`` (:mod:`derive.analysis.environment`;
-    ``env`` its :data:`~derive.analysis.environment.ENV_NAMES`); the plant is
+    environment's ``T_body(t_0 + t, q)`` (:mod:`derive.analysis.plant.environment`;
+    ``env`` its :data:`~derive.analysis.plant.environment.ENV_NAMES`); the plant is
     ``dynamics_full`` when ``general`` (:func:`_plant`); without ``forced``
     the torque is zero (:func:`_torque`). Returns ``(ode dict, Function
     (state, par) -> (h_dot, eta_dot command))``."""
@@ -252,7 +253,7 @@ def initial_state(sc, initial_rate=None, attitude=(0.0, 0.0, 0.0)):
 
 
 def _nutation_frequency(sc):
-    from derive.analysis import modes
+    from derive.analysis.loops import modes
     return modes.nutation_frequency(sc)
 
 
@@ -310,7 +311,7 @@ def _step_budget(sc, g, w, dt):
     per cycle of the fastest of the linearized closed loop's poles and the
     initial rate, at least :data:`MIN_NUM_STEPS`): a run far outside that
     regime is stopped with an error instead of grinding on for minutes."""
-    from derive.analysis import interop
+    from derive.analysis.loops import interop
     A = interop.closed_loop_matrices(sc, **g, network=True)[0]
     fastest = max(float(np.max(np.abs(np.linalg.eigvals(A)))), float(np.linalg.norm(w)))
     return int(min(max(MIN_NUM_STEPS, STEPS_PER_CYCLE * dt * fastest / (2 * math.pi)), 1e7))
@@ -372,7 +373,7 @@ def simulate(sc, design=None, duration=None, n=2001, initial_rate=None, theta_re
     The plant is ``dynamics_full`` when ``sc`` is general (gravity gradient,
     products ``Ixy, Iyz``), else the paper's ``dynamics``; the external
     torque is the configured environment's ``T_body(t, q)``
-    (:func:`derive.analysis.environment.body_torque`).
+    (:func:`derive.analysis.plant.environment.body_torque`).
 
     Parameters
     ----------
@@ -392,7 +393,7 @@ def simulate(sc, design=None, duration=None, n=2001, initial_rate=None, theta_re
         :data:`LONG_NUTATION_PERIODS` nutation periods.
     initial : sequence, optional
         The whole initial state ``[x (8), x_c]`` (the law's states last),
-        e.g. a trim (:func:`derive.analysis.trim.trim`); replaces
+        e.g. a trim (:func:`derive.analysis.loops.trim.trim`); replaces
         ``initial_rate``'s start at the orbit frame.
 
     Returns
@@ -555,7 +556,7 @@ def default_dt(sc, design=None):
     """Default sample period of the sampled law: :data:`DT_PER_PERIOD` (1/20)
     of the shortest period of the loop, ``2 pi / max(omega_nut, |s|_max)``
     with ``omega_nut`` the open-loop nutation frequency
-    (:func:`derive.analysis.modes.nutation_frequency`) and ``|s|_max`` the
+    (:func:`derive.analysis.loops.modes.nutation_frequency`) and ``|s|_max`` the
     largest closed-loop pole of the continuous combined law (the generated
     ``charpoly_combined``): 1/20 of the nutation period unless a faster
     closed-loop mode (the pitch loop's) sets it."""
@@ -566,7 +567,8 @@ def default_dt(sc, design=None):
 def _fastest(sc, design=None):
     """Largest ``|s|`` of the continuous combined law's closed-loop poles
     (roots of the generated ``charpoly_combined``)."""
-    from derive.analysis import loops, locus
+    from derive.analysis.loops import loops
+    from derive.analysis.loops import locus
     g = {**sc.gains(), **(design or {})}
     roots = locus.batch_roots(loops.combined(sc.p, sc.h, sc.eta,
                                              *[g[n] for n in laws.GAIN_NAMES]))[0]
@@ -810,10 +812,12 @@ def nutation_decay(sim, omega_nut, skip=DECAY_SKIP):
 def nutation_pole(sc, design=None):
     """The nutation pole (upper one) of the ideal continuous combined law:
     a root of the generated ``charpoly_combined`` named ``"nutation"`` by its
-    eigenvector (:func:`derive.analysis.modes.label`), else one of a hybrid
+    eigenvector (:func:`derive.analysis.loops.modes.label`), else one of a hybrid
     such as ``"nutation/pitch"``; the highest such; None when no mode is
     named so."""
-    from derive.analysis import loops, locus, modes
+    from derive.analysis.loops import loops
+    from derive.analysis.loops import locus
+    from derive.analysis.loops import modes
     g = {**sc.gains(), **(design or {})}
     args = [g[n] for n in laws.GAIN_NAMES]
     roots = locus.batch_roots(loops.combined(sc.p, sc.h, sc.eta, *args))[0]
@@ -926,7 +930,7 @@ def simulate_linear(sc, design=None, duration=None, n=2001, initial_rate=None,
     the initial ``z`` follows from (7) at zero attitude.
     """
     from scipy.integrate import solve_ivp
-    from derive.analysis import interop
+    from derive.analysis.loops import interop
     g = {**sc.gains(), **(design or {})}
     A, B, c = (np.asarray(a) for a in cm.linear_model(sc.p, sc.h, sc.eta))
     T, w, n = check_inputs(sc, duration, initial_rate, n)

@@ -1,8 +1,8 @@
 """What every figure file needs: matplotlib without a screen, the PNG and
 the CSV beside it (the numbers the figure draws, a column per series),
 paths shown relative to the working directory, and the timed progress
-lines. Used by :mod:`derive.analysis.figures` and
-:mod:`derive.analysis.figures_pointing`; knows no spacecraft."""
+lines. Used by :mod:`derive.analysis.report.figures` and
+:mod:`derive.analysis.report.figures_pointing`; knows no spacecraft."""
 import time
 import warnings
 from pathlib import Path

@@ -29,7 +29,7 @@ import numpy as np
 
 from derive.errors import InputError
 from derive.model import laws
-from derive.analysis import loops
+from derive.analysis.loops import loops
 
 OUTPUTS = ["psi", "phi", "theta"]
 

@@ -6,12 +6,12 @@ The design is the combined law (25)-(27) + (37)-(38),
     G_nut = K_nut s / ((1 + tau1 s)(1 + tau2 s)),
 
 whose characteristic polynomial is the generated ``charpoly_combined``
-(:func:`derive.analysis.loops.combined`), evaluated for whole populations of
+(:func:`derive.analysis.loops.loops.combined`), evaluated for whole populations of
 candidate designs at every corner of the uncertainty box at once
 (``Function.map`` in :func:`evaluate`; in the search, the gain-free pieces
-that function gives, :class:`derive.analysis.loops.CombinedBasis`) -- the
+that function gives, :class:`derive.analysis.loops.loops.CombinedBasis`) -- the
 "import the generated CasADi functions" use case. The result is flown on the
-sampled flight law (:func:`derive.analysis.simulate.check_sampled`,
+sampled flight law (:func:`derive.analysis.sim.simulate.check_sampled`,
 ``sampled_law``).
 
 Objective: the worst, over the ``2^5 = 32`` corners of the box (Ix, Iy, Iz
@@ -19,7 +19,7 @@ each +-5 %, Ixz +-20 %, h +-10 % by default), of the smallest damping ratio
 ``-Re(s)/|s|`` of the closed-loop poles, the orbit-rate pair (``|s| < 2 omega_0``)
 excepted; constraint: every pole, the orbit-rate pair included, strictly in
 the left half-plane at every corner beyond its a-posteriori error bound
-(:func:`derive.analysis.locus.certified_stable`). Infeasible designs are ranked
+(:func:`derive.analysis.loops.locus.certified_stable`). Infeasible designs are ranked
 by how far right their worst pole is, so the search is pulled back to stability.
 
 Sign regions: the sign of ``k`` and of ``K_nut`` that damps nutation flips
@@ -36,7 +36,7 @@ Search: differential evolution (best/1/bin, dithered, seeded per region)
 then a pattern search along random orthonormal directions, all regions
 advanced in lockstep so that each generation of every region is one batched
 evaluation: the loop polynomials of a population at all corners are one
-matrix product (:class:`derive.analysis.loops.CombinedBasis`, built from the
+matrix product (:class:`derive.analysis.loops.loops.CombinedBasis`, built from the
 generated CasADi functions), their roots batched companion eigenvalues with
 a-posteriori error bounds, and the corners are taken hardest first, the
 rest only for designs that can still beat their target (:class:`_Scorer`;
@@ -58,14 +58,17 @@ import numpy as np
 from derive.model import closed_loop, stability
 from derive.errors import InputError
 from derive.model.symbols import k as K, knut as KNUT
-from derive.analysis import exact, loops, modes, tune_pointing
+from derive.analysis.loops import exact
+from derive.analysis.loops import loops
+from derive.analysis.loops import modes
+from derive.analysis.design import tune_pointing
 # the box and the scoring live below this module and tune_pointing; tune's API keeps them
-from derive.analysis.tune_box import (BOX, OBJECTIVES, POINTING_METRICS,  # noqa: F401
+from derive.analysis.design.tune_box import (BOX, OBJECTIVES, POINTING_METRICS,  # noqa: F401
                                       PRODUCT_RELATIVE, TILT_SIGN_PAIRS, TILT_VARIABLES,
                                       Objective, _plants, _root_stats, box_names, box_widths,
                                       configured_designs, corners, evaluate, exact31, exact41,
                                       nominal_box)
-from derive.analysis.types import Design, Record, design_rows, designs_of
+from derive.analysis.plant.types import Design, Record, design_rows, designs_of
 
 @dataclass(frozen=True)
 class Baseline(Record):
@@ -242,7 +245,7 @@ def baselines(sc, box=None, objective=None):
     configured ``k``; (31) with ``k`` of the sign that damps nutation (when
     it differs); (41) with the configured network (``k = 0``). A list of
     :class:`Baseline`; with ``objective`` pointing each also carries the
-    pointing keys (:func:`derive.analysis.tune_pointing.entry_extras`, no
+    pointing keys (:func:`derive.analysis.design.tune_pointing.entry_extras`, no
     tilt loop: the configured designs have none)."""
     items = configured_designs(sc)
     D = designs_of([d for _, d in items])
@@ -476,7 +479,7 @@ class _Scorer:
     in what it decides: ``-worst damping`` when every pole of every corner is
     certified stable, else ``1 + max((Re s + bound)/|s|)``.
 
-    Coefficients come from :class:`derive.analysis.loops.CombinedBasis` (one
+    Coefficients come from :class:`derive.analysis.loops.loops.CombinedBasis` (one
     matrix product per population); roots from batched companion
     eigenvalues with their a-posteriori error bounds (:mod:`locus`).
     Given a target energy per design (the one it must beat), the corners
@@ -724,7 +727,7 @@ class ExactCorners:
     """The closed loops at every corner in exact rational arithmetic, with
     the gains left symbolic: the generated CasADi functions ``charpoly_pd``
     (free ``kp, kd, k``) and ``charpoly_combined`` (free ``kp, kd, k, K_nut,
-    tau1, tau2``) replayed once per corner (:func:`derive.analysis.exact.evaluate`);
+    tau1, tau2``) replayed once per corner (:func:`derive.analysis.loops.exact.evaluate`);
     a design is then checked by substituting its (exact) gains and running
     the exact Routh-Hurwitz test, in milliseconds per corner.
 
@@ -961,7 +964,7 @@ def _region_entry(sc, name, k_sign, knut_sign, design, box, check, names, u, eva
     exactly checked by ``check`` (only when the eigenvalues say stable), the
     search variables ``names`` at the unit-cube point ``u`` on the box's
     faces listed; with ``objective`` pointing, its score and JSON keys
-    (:func:`derive.analysis.tune_pointing.entry_extras`)."""
+    (:func:`derive.analysis.design.tune_pointing.entry_extras`)."""
     objective = objective or Objective()
     row = np.asarray(design, float).ravel()
     d6, tl = row[:6], (row[None, 6:8] if objective.tilt else None)
@@ -1040,7 +1043,7 @@ def tune(sc, budget=6000, seed=0, tune_pd=False, progress=None, regions=None,
     worst-case damping ratio of every closed-loop pole, the orbit-rate pair
     included (``pointing_metric="damping"``, the default), or minimises the
     worst-case roll and yaw error under the configured ``[environment]``
-    torques (``"error"``; :mod:`derive.analysis.tune_pointing`); ``tilt``
+    torques (``"error"``; :mod:`derive.analysis.design.tune_pointing`); ``tilt``
     adds the wheel-tilt gains ``K_tp, K_td`` to the searched variables. The
     certificate is the same: eigenvalues certified and exact Routh-Hurwitz
     at every corner, on the tilt loop's polynomial with ``tilt``.
@@ -1064,8 +1067,8 @@ def tune(sc, budget=6000, seed=0, tune_pd=False, progress=None, regions=None,
         The single-box search instead (``make bench``'s reference).
     sampled_dt : float, optional
         Sample period (s) of the sampled-law re-check of the result
-        (:func:`derive.analysis.simulate.check_sampled`, reported as
-        ``sampled_law``); default :func:`derive.analysis.simulate.default_dt`.
+        (:func:`derive.analysis.sim.simulate.check_sampled`, reported as
+        ``sampled_law``); default :func:`derive.analysis.sim.simulate.default_dt`.
     objective : str
         One of :data:`OBJECTIVES` (default ``"nutation"``: the worst-case
         damping, the orbit-rate pair excepted).
@@ -1111,7 +1114,7 @@ def tune(sc, budget=6000, seed=0, tune_pd=False, progress=None, regions=None,
     sampled = None
     if not obj.tilt:
         say("  the design flown on the sampled flight law (nutation decay vs the continuous law)")
-        from derive.analysis import simulate
+        from derive.analysis.sim import simulate
         sampled = simulate.check_sampled(sc, dict(best.design), sampled_dt)
     secs = time.perf_counter() - t0
     say(f"tune: worst-case damping {best.worst_case_damping_ratio:.4f} (region "
@@ -1215,7 +1218,7 @@ def _baseline_lines(r):
         L.append(f"  tuned / best stable configured design ({r.best_baseline.name}): "
                  f"{r.improvement:.2f} x the worst-case damping")
     if r.sampled_law:
-        from derive.analysis import simulate
+        from derive.analysis.sim import simulate
         L += ["", simulate.format_sampled_check(r.sampled_law)]
     return L
 

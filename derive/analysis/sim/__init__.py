@@ -1,0 +1,2 @@
+"""Simulation: the nonlinear closed loops (simulate), any registered law flown (law_sim),
+the cross-check against Basilisk (validate)."""
