@@ -17,6 +17,7 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
+sys.path.insert(0, str(Path(__file__).resolve().parent))      # bench/single_box.py
 
 
 def _median(fn, repeats):
@@ -37,7 +38,6 @@ def run():
     from derive.analysis.plant import config
     from derive.analysis.loops import exact
     from derive.analysis.loops import locus
-    from derive.analysis.design import tune
     from derive.model.symbols import k as K
     sc = config.load()
     rows = []
@@ -66,14 +66,16 @@ def run():
 
 
 def bench_tune(sc, budget=6000):
-    """``tune`` at the default budget, in this process and run: the search as
-    it was before the sign regions (one box, k of either sign, K_nut > 0,
-    SciPy DE + Nelder-Mead on the CasADi-evaluated loops; ``single_region=True``),
-    one region with the new search, and every sign region (the default)."""
+    """``tune`` at the default budget, in this process and run: the single-box
+    search it replaced (``bench/single_box.py``: one box, k of either sign,
+    K_nut > 0, SciPy DE + Nelder-Mead on the CasADi-evaluated loops), one
+    region, and every sign region (the default)."""
     from derive.analysis.design import tune
+    import single_box
     tune.tune(sc, budget=120)                             # warm imports and caches
-    out = {}
-    for key, kw in (("single", {"single_region": True}), ("one", {"regions": ("k+,knut+",)}),
+    out = {"single": (None, single_box.run(sc, budget))}
+    out["single"] = (out["single"][1].seconds, out["single"][1])
+    for key, kw in (("one", {"regions": ("k+,knut+",)}),
                     ("all", {}), ("pointing", {"objective": "pointing"}),
                     ("tilt", {"objective": "pointing", "tilt": True})):
         t = time.perf_counter()

@@ -319,7 +319,6 @@ def test_tilt_exact_corners_match_eigenvalues(paper):
     ({"objective": "pointing", "pointing_metric": "speed"}, "--pointing-metric"),
     ({"tilt": True}, "--tilt"),
     ({"objective": "pointing", "pointing_metric": "error"}, "torque"),
-    ({"objective": "pointing", "single_region": True}, "single_region"),
 ])
 def test_bad_options_are_input_errors(paper, kw, needle):
     with pytest.raises(InputError, match=needle) as e:
