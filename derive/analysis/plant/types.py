@@ -390,25 +390,33 @@ class Record:
     default every field in order, records by their own ``to_json``, tuples
     as lists; a subclass whose JSON differs defines it -- and read-only
     ``record["key"]``, ``key in record``, ``set(record)`` on that JSON
-    object, for readers that index a record like a dict."""
+    object (serialised once per record), for readers that index a record
+    like a dict."""
 
     def to_json(self):
         """The JSON object of this record (a ``dict``)."""
         return {f.name: _json(getattr(self, f.name)) for f in fields(self)}
 
+    def _view(self):
+        """:meth:`to_json`, computed once per record (records are frozen), for
+        the mapping access below."""
+        if "_json_view" not in self.__dict__:
+            object.__setattr__(self, "_json_view", self.to_json())
+        return self.__dict__["_json_view"]
+
     def __getitem__(self, key):
-        return self.to_json()[key]
+        return self._view()[key]
 
     def __contains__(self, key):
-        return key in self.to_json()
+        return key in self._view()
 
     def __iter__(self):
-        return iter(self.to_json())
+        return iter(self._view())
 
     def keys(self):
         """The keys of :meth:`to_json`."""
-        return self.to_json().keys()
+        return self._view().keys()
 
     def get(self, key, default=None):
         """``to_json().get(key, default)``."""
-        return self.to_json().get(key, default)
+        return self._view().get(key, default)
