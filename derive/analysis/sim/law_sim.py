@@ -1,8 +1,9 @@
 """Any law of the registry (:mod:`derive.model.registry`) flown on the nonlinear
 general model: the emitted ``dynamics_full`` integrated by RK4 at a fixed
-internal step, the law's sampled form (:func:`derive.model.registry.sampled.tustin`)
-run every ``dt`` on the measured angles and its commands held over the
-sample (zero-order hold).
+internal step (:func:`derive.analysis.sim.rk4.rk4`, as ``make validate``'s),
+the law's sampled form (:func:`derive.model.registry.sampled.tustin`) run
+every ``dt`` on the measured angles and its commands held over the sample
+(zero-order hold).
 
 The sampled law is evaluated from its descriptor (the same expressions
 the emitted ``law_<name>_coefficients`` and ``law_<name>_step`` print).
@@ -13,6 +14,7 @@ import casadi as ca
 import numpy as np
 import sympy as sp
 
+from derive.analysis.sim.rk4 import rk4
 from derive.errors import InputError, NumericalError
 from derive.model.registry import sampled
 from derive.model.symbols import U_NAMES, dt as dt_sym, tau_d as tau_d_sym
@@ -71,13 +73,7 @@ def _rk4(substeps):
     """``x+ = F(pf, x, u, dt)``: ``substeps`` RK4 steps of ``dynamics_full``."""
     from generated import casadi_model as cm
     pf, x, u, T = ca.SX.sym("pf", 8), ca.SX.sym("x", 8), ca.SX.sym("u", 5), ca.SX.sym("T")
-    hstep, xi = T / substeps, x
-    for _ in range(substeps):
-        k1 = cm.dynamics_full(pf, xi, u)
-        k2 = cm.dynamics_full(pf, xi + hstep / 2 * k1, u)
-        k3 = cm.dynamics_full(pf, xi + hstep / 2 * k2, u)
-        k4 = cm.dynamics_full(pf, xi + hstep * k3, u)
-        xi = xi + hstep / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+    xi = rk4(lambda y: cm.dynamics_full(pf, y, u), x, T / substeps, substeps)
     return ca.Function("rk4", [pf, x, u, T], [xi])
 
 

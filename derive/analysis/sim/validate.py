@@ -55,6 +55,7 @@ import numpy as np
 from derive.analysis.plant import config
 from derive.analysis.loops import interop
 from derive.analysis.loops import modes
+from derive.analysis.sim.rk4 import rk4
 from derive.flight import build
 from derive.flight.clib import CLib
 from derive.errors import InputError, NumericalError, ToolkitError
@@ -497,14 +498,7 @@ def _rk4_step(dyn, npar, h, n):
     def f(y):
         hd = wheel_rate(dyn, par, y, us, Js, zero)
         return dyn(par, y, _u(hd, zero))
-    y = x
-    for _ in range(n):
-        k1 = f(y)
-        k2 = f(y + h / 2 * k1)
-        k3 = f(y + h / 2 * k2)
-        k4 = f(y + h * k3)
-        y = y + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
-    return ca.Function("rk4", [x, par, us, Js], [y])
+    return ca.Function("rk4", [x, par, us, Js], [rk4(f, x, h, n)])
 
 
 def fly_model(case, dyn, par, x0, Js, steps):
