@@ -99,8 +99,7 @@ def _orbit_pair(dp, vals):
     """The closed-loop root nearest ``j omega_0`` and its damping ratio."""
     cl = sum(c * s**n for n, c in enumerate(dp.den))
     roots = numeric.roots(cl.xreplace(vals), {})
-    om = float(vals[w0])
-    r = min(roots, key=lambda z: abs(z - 1j * om))
+    r = complex(closed_loop.orbit_root(roots, float(vals[w0])))
     return r, -r.real / abs(r)
 
 

@@ -147,6 +147,26 @@ def nutation_frequency(open_loop_poles):
     return float(max(abs(complex(z).imag) for z in open_loop_poles))
 
 
+#: The orbit-rate band, the toolkit's one rule: a closed-loop root with
+#: ``|s| < ORBIT_BAND omega_0`` belongs to the orbit-rate pair (the modes at
+#: the orbit rate that the wheel alone cannot damp; the nutation is at
+#: ``|h| / sqrt(Ix Iy)``, far above).
+ORBIT_BAND = 2.0
+
+
+def in_orbit_band(roots, omega_0):
+    """``|s| < ORBIT_BAND omega_0`` for each of ``roots`` (an array of bools
+    of their shape): which roots are of the orbit-rate pair."""
+    return np.abs(np.asarray(roots)) < ORBIT_BAND * omega_0
+
+
+def orbit_root(roots, omega_0):
+    """The orbit-rate root: the root with ``Im s >= 0`` nearest ``j omega_0``."""
+    roots = np.asarray(roots, dtype=complex)
+    up = roots[roots.imag >= 0]
+    return up[np.argmin(np.abs(up - 1j * omega_0))]
+
+
 def nutation_root(roots, omega_nut):
     """The upper root nearest the nutation: the root with positive imaginary
     part closest to ``omega_nut`` (the frequency of the pole named nutation

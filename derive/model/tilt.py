@@ -102,7 +102,7 @@ def tilt_state_space(state_space):
 @dataclass(frozen=True)
 class TiltPoles:
     """The two pairs of the closed loop that the tilt loop is about (beyond
-    the paper): the orbit-rate pair (the upper root nearest ``omega_0``) and
+    the paper): the orbit-rate pair (:func:`derive.model.closed_loop.orbit_root`) and
     the nutation pair (:func:`derive.model.closed_loop.nutation_root`), their
     damping ratios ``-Re s / |s|``, and whether every root is in the open
     left half-plane (double precision; :mod:`derive.model.stability` decides
@@ -128,7 +128,7 @@ def poles(coeffs, omega_0, omega_nut):
 
 def _poles_of(r, omega_0, omega_nut):
     """:class:`TiltPoles` of the roots ``r`` (:func:`poles`)."""
-    orb = complex(closed_loop.nutation_root(r, omega_0))
+    orb = complex(closed_loop.orbit_root(r, omega_0))
     nut = complex(closed_loop.nutation_root(r, omega_nut))
     return TiltPoles(orb, nut, -orb.real / abs(orb), -nut.real / abs(nut),
                      bool(np.all(r.real < 0)), _tilt_root(r))

@@ -74,7 +74,8 @@ def _gain_extent(res, sc, gain):
     orbit = set()
     if getattr(sc, "general", False):
         orbit = {float(b.value) for b in res.boundaries
-                 if b.crossing_frequency is not None and b.crossing_frequency < 2 * sc.omega_0}
+                 if b.crossing_frequency is not None
+                 and closed_loop.in_orbit_band(b.crossing_frequency, sc.omega_0)}
     ends = [abs(v) for iv in res.intervals for v in iv
             if math.isfinite(v) and v != 0 and float(v) not in orbit]
     if ends:

@@ -199,7 +199,7 @@ def _root_stats(C, omega_0, with_orbit=False):
     with np.errstate(divide="ignore", invalid="ignore"):
         viol = np.max((R.real + bound) / np.where(mag > 0, mag, 1.0), axis=1)
     z = loops.damping(R)
-    orbit = mag < 2 * omega_0
+    orbit = closed_loop.in_orbit_band(R, omega_0)
     if not with_orbit:
         z = np.where(orbit, np.inf, z)
     decay = np.min(np.where(orbit, np.inf, -R.real), axis=1)

@@ -30,7 +30,7 @@ import numpy as np
 import sympy as sp
 
 from derive.errors import InputError, NumericalError
-from derive.model import laws
+from derive.model import closed_loop, laws
 from derive.analysis.design import tune_box
 from derive.analysis.plant.types import Design, designs_of
 from derive.model.symbols import s as S_SYM
@@ -249,7 +249,7 @@ def orbit_pair(sc, roots):
     zs, decay = [], []
     for r in roots:
         r = np.asarray(r)
-        o = r[np.abs(r) < 2 * sc.omega_0]
+        o = r[closed_loop.in_orbit_band(r, sc.omega_0)]
         if o.size:
             zs.append(float(np.min(-o.real / np.abs(o))))
             decay.append(float(np.min(-o.real)))
