@@ -17,6 +17,7 @@ way, and no function is long.
   imports or reads the tests (``tests/``).
 """
 import ast
+import functools
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -53,6 +54,7 @@ def _imports(path):
     return out
 
 
+@functools.lru_cache(maxsize=1)
 def _graph():
     mods = {_module(p): p for p in DERIVE.rglob("*.py")}
     graph = {}

@@ -54,6 +54,7 @@ def _same_polynomial(got, want):
                                          for x, y in zip(got, want))
 
 
+@pytest.mark.slow
 def test_bundled_laws_are_the_hand_derived_polynomials(derivation):
     d = derivation
     assert laws.names()[:4] == ("pd", "nutation", "combined", "tilt")
@@ -124,6 +125,7 @@ def _match(got, want, rel):
     return np.max(np.abs(np.array(got) - np.array(want))) <= rel * scale
 
 
+@pytest.mark.slow
 def test_new_law_charpoly_is_the_ad_closed_loop(cm, emitted):
     lib, mod = emitted
     _, _, Acl = _ad_closed_loop(cm)
@@ -139,6 +141,7 @@ def test_new_law_charpoly_is_the_ad_closed_loop(cm, emitted):
     assert rc == -6
 
 
+@pytest.mark.slow
 def test_new_law_sampled_step_is_the_tustin_map(emitted):
     lib, mod = emitted
     rc, (coef,) = _c_call(lib, "bm_law_roll_pd_ty_coefficients",
@@ -162,6 +165,7 @@ def test_new_law_sampled_step_is_the_tustin_map(emitted):
     assert np.allclose(out_cas, out_c, rtol=1e-14, atol=0)
 
 
+@pytest.mark.slow
 def test_new_law_flies_as_its_sampled_linear_loop(cm):
     """At 1e-4 rad the nonlinear run and the linear sampled loop (the AD
     plant discretised with a zero-order hold, the Tustin law) agree."""
@@ -185,6 +189,7 @@ def test_new_law_flies_as_its_sampled_linear_loop(cm):
     assert np.max(wobble[-50:]) < 0.1 * np.max(wobble[:50])
 
 
+@pytest.mark.slow
 def test_new_law_tune_raises_its_worst_damping(derivation):
     res = law_tune.tune(ROLL_PD, derivation.lin_full, PF, H, ETA, start=GAINS,
                         box={"Ix": 0.05, "Iz": 0.05}, max_evaluations=120)

@@ -1,8 +1,9 @@
 """The JSON contracts: ``derive/schemas/analyze.schema.json`` and
 ``tune.schema.json`` (shipped in the package) validate the outputs of
 ``analyze --json`` on every bundled example and of ``tune --json`` (the
-damping and the pointing objectives); a required key removed or a type
-changed fails the validation."""
+damping and the pointing objectives, at a small budget: the keys do not
+depend on it); a required key removed or a type changed fails the
+validation."""
 import copy
 import json
 from importlib import resources
@@ -33,6 +34,7 @@ def test_schemas_are_valid_draft_2020_12():
         jsonschema.Draft202012Validator.check_schema(_schema(name))
 
 
+@pytest.mark.slow
 def test_analyze_outputs_follow_the_schema(analyze_outputs):
     v = jsonschema.Draft202012Validator(_schema("analyze.schema.json"))
     for ex, d in analyze_outputs.items():
@@ -40,6 +42,7 @@ def test_analyze_outputs_follow_the_schema(analyze_outputs):
         assert not errors, (ex, errors[:5])
 
 
+@pytest.mark.slow
 def test_the_schema_rejects_a_missing_key_or_a_changed_type(analyze_outputs):
     v = jsonschema.Draft202012Validator(_schema("analyze.schema.json"))
     d = copy.deepcopy(analyze_outputs["paper"])
@@ -50,11 +53,12 @@ def test_the_schema_rejects_a_missing_key_or_a_changed_type(analyze_outputs):
     assert not v.is_valid(d)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("args", [("--config", "paper"),
                                   ("--config", "geo_solar", "--objective", "pointing")])
 def test_tune_outputs_follow_the_schema(args):
     args = [str(config.example_path(a)) if a in config.EXAMPLES else a for a in args]
-    r = run("tune", *args, "--json")
+    r = run("tune", *args, "--budget", "120", "--json")     # the keys of any budget
     assert r.returncode == 0, r.stderr
     v = jsonschema.Draft202012Validator(_schema("tune.schema.json"))
     errors = [f"{'/'.join(map(str, e.path))}: {e.message}" for e in v.iter_errors(json.loads(r.stdout))]
