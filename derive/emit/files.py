@@ -16,7 +16,7 @@ import sympy as sp
 from derive.emit import laws as law_functions
 from derive.emit import (controller, function_docs, functions, functions_full, functions_tilt,
                          misra)
-from derive.model import validity
+from derive.model import registry, validity
 from derive.codegen import c_backend, casadi_backend, cse, render
 from derive.model.symbols import P_NAMES, PF_NAMES, U_NAMES, X_NAMES, Z_NAMES, ZT_NAMES
 
@@ -75,16 +75,18 @@ def _write_c(env, out, c_views, ctl, common, extra_c=(), config=C_CONFIG, length
     return written
 
 
-def emit(d, out_dir, extra_c=(), laws=()):
+def emit(d, out_dir, extra_c=(), laws=None):
     """Write the C library and the CasADi module for derivation ``d`` into
     ``out_dir`` (normally ``generated/``). Returns the list of paths written
     and the op counts ``{function: (c_ops, casadi_ops)}``. ``laws``
-    (:class:`derive.model.registry.Law` descriptors) adds each law's functions
-    (:mod:`derive.emit.laws`).
+    (:class:`derive.model.registry.Law` descriptors; default: the registered
+    laws that are :attr:`~derive.model.registry.Law.generic`) adds each law's
+    functions (:mod:`derive.emit.laws`).
 
     Emits (3)-(6), (8)-(10), (19), (22), (31), (41) and the flight law (25)-(27), (37)-(38)."""
     out = Path(out_dir)
     env = render.environment()
+    laws = registry.generic() if laws is None else tuple(laws)
     specs, lengths = functions.named_lengths(functions.model_functions(d)
                                              + functions_full.specs(d)
                                              + functions_tilt.specs(d)

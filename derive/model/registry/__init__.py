@@ -74,6 +74,11 @@ class Law:
     equation: str
     gains: Tuple[Gain, ...]
     sections: Tuple[Section, ...]
+    #: Emitted by the registry's generic functions (``charpoly_<law>_full``,
+    #: ``law_<law>_coefficients``, ``law_<law>_step``) into ``generated/``;
+    #: False for the bundled laws, whose emitted functions are the C API's
+    #: named ones (``charpoly_pd`` ... ``bm_ctrl_step_tilt``).
+    generic: bool = True
 
     def __post_init__(self):
         known = {g.symbol for g in self.gains} | {s, tau_d}
@@ -173,9 +178,27 @@ def names():
     return tuple(_REGISTRY)
 
 
+#: The modules of this package that are not laws.
+_NOT_LAWS = {"closed_loop", "gains", "sampled", "sections"}
+
+
 def _load():
-    """Register the bundled laws (one module each)."""
-    from derive.model.registry import pd  # noqa: F401  (registration order: (31), (41), ...)
-    from derive.model.registry import nutation  # noqa: F401
-    from derive.model.registry import combined  # noqa: F401
-    from derive.model.registry import tilt  # noqa: F401
+    """Register the laws of this package: every module with a ``LAW`` (one
+    file per law), in the order of its ``ORDER`` (the bundled: (31), (41),
+    the combined law, the tilt loop), then by name. Adding a law is adding
+    its file."""
+    import importlib
+    import pkgutil
+    found = []
+    for m in pkgutil.iter_modules(__path__):
+        if m.name not in _NOT_LAWS and not m.name.startswith("_"):
+            mod = importlib.import_module(f"{__name__}.{m.name}")
+            if hasattr(mod, "LAW"):
+                found.append((getattr(mod, "ORDER", 100), m.name, mod.LAW))
+    for _, _, law in sorted(found, key=lambda f: f[:2]):
+        register(law)
+
+
+def generic():
+    """The registered laws the registry's generic functions emit (:attr:`Law.generic`)."""
+    return tuple(law for law in (get(n) for n in names()) if law.generic)
