@@ -416,7 +416,7 @@ def _preamble(tilt):
     runs, the columns, the libm bound (``tilt``: the tilt loop's gains)."""
     return ["# The flight C on its processors", "",
              "Written by `make target` (`python -m derive.target.run`); do not edit.",
-             "`tests/test_target.py` fails when it is stale (skipped without the cross tools).",
+             "`make target TARGET_ARGS=--check` (CI) fails when it is stale.",
              "", "Every source of `generated/c` is compiled with `arm-none-eabi-gcc` at `-O2`",
              "with the strict flags of `derive/codegen/cflags.txt` (`-Werror`) and",
              "`-fstack-usage`, linked bare metal with newlib and semihosting (`target/`),",
