@@ -1,6 +1,8 @@
 """The registry of control laws: a law is one :class:`Law` descriptor in one
 file of this package (:mod:`.pd` (31), :mod:`.nutation` (41),
-:mod:`.combined`, :mod:`.tilt`), and the generic stages take any descriptor:
+:mod:`.combined`, :mod:`.tilt`; every module with a ``LAW`` is registered
+when the registry is first read, the paper's sections they share are
+:mod:`.sections`), and the generic stages take any descriptor:
 
 * :mod:`derive.model.registry.closed_loop`: its closed-loop characteristic polynomial
   on the general linear model (8)-(10) (``pf``, gravity gradient, any pivot
@@ -8,7 +10,8 @@ file of this package (:mod:`.pd` (31), :mod:`.nutation` (41),
 * :mod:`derive.model.registry.sampled`: its Tustin sections (the sampled law, the
   derivative filter ``tau_d`` kept), the coefficients as expressions of the
   gains and ``dt``, and the step as straight-line code;
-* :mod:`derive.emit.laws`: both as emitted C and CasADi functions.
+* :mod:`derive.emit.laws`: both as emitted C and CasADi functions (``make
+  derive`` writes them for every registered law that is :attr:`Law.generic`).
 
 A descriptor defined anywhere (a test, a user's script) is a law as good
 as a registered one: :func:`register` only makes it known by name.
@@ -178,6 +181,8 @@ def names():
     return tuple(_REGISTRY)
 
 
+_LOADED = []
+
 #: The modules of this package that are not laws.
 _NOT_LAWS = {"closed_loop", "gains", "sampled", "sections"}
 
@@ -187,6 +192,9 @@ def _load():
     file per law), in the order of its ``ORDER`` (the bundled: (31), (41),
     the combined law, the tilt loop), then by name. Adding a law is adding
     its file."""
+    if _LOADED:
+        return
+    _LOADED.append(True)
     import importlib
     import pkgutil
     found = []
