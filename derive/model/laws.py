@@ -29,10 +29,10 @@ from typing import Tuple
 import numpy as np
 import sympy as sp
 
+from derive.model import registry
 from derive.model.registry.sections import (error, network_section, pd_law,  # noqa: F401
                                             pd_section, tilt_section)
-from derive.model.symbols import (k, kd, knut, kp, ktd, ktp, phi, s, tau1, tau2, theta,
-                                  theta_ref)
+from derive.model.symbols import phi, s, theta, theta_ref
 
 #: The law's inputs, in the order of :class:`Law` and :class:`Realisation`.
 INPUTS = (theta, phi, theta_ref)
@@ -40,15 +40,17 @@ INPUTS = (theta, phi, theta_ref)
 INPUT_NAMES = ("theta", "phi", "theta_ref")
 #: The laws :func:`law` builds.
 LAWS = ("pd", "nutation", "combined")
-#: Gains of the ideal continuous laws, the arguments of :func:`realisation`.
-GAINS = (kp, kd, k, knut, tau1, tau2)
+#: Gains of the ideal continuous laws, the arguments of :func:`realisation`:
+#: the registered combined law's (:mod:`derive.model.registry.combined`).
+GAINS = registry.get("combined").gain_symbols
 #: Their names (the config's and the C parameters' names), in the same order.
-GAIN_NAMES = ("kp", "kd", "k", "knut", "tau1", "tau2")
+GAIN_NAMES = registry.get("combined").gain_names
 #: Gains of the wheel-tilt loop (:func:`tilt_section`), a design option
-#: beyond the paper: ``eta_dot = K_tp phi + K_td phi'``.
-TILT_GAINS = (ktp, ktd)
+#: beyond the paper, ``eta_dot = K_tp phi + K_td phi'``: those the registered
+#: tilt law adds to the combined law's.
+TILT_GAINS = registry.get("tilt").gain_symbols[len(GAINS):]
 #: Their names (config, C parameters), in the same order.
-TILT_GAIN_NAMES = ("ktp", "ktd")
+TILT_GAIN_NAMES = registry.get("tilt").gain_names[len(GAINS):]
 
 
 @dataclass(frozen=True)
@@ -84,7 +86,6 @@ def law(name="combined", filtered=False):
     derivative filter ``tau_d`` into ``C_pd`` (:func:`pd_section`); the
     paper's laws (and (31), (41)) are the ideal ones.
     """
-    from derive.model import registry
     if name not in LAWS:
         raise ValueError(f"law must be one of {', '.join(LAWS)}, got {name!r}")
     row, den = registry.get(name).rows(ideal=not filtered)["h_dot"]
