@@ -12,6 +12,11 @@ those runs (``run(...).json``), never typed into the templates.
     python docs/make_docs.py tune c        # only docs/tune.md and docs/c.md
     python docs/make_docs.py --out DIR     # write into DIR (the freshness test)
 
+The README's findings (between :data:`README_MARKS`) are the document
+``README``: ``docs/templates/README_findings.md.j2`` rendered from runs like
+the others and written into ``README.md`` (into ``DIR/README.md`` with
+``--out``), so that every number the README states is computed.
+
 Run times vary from run to run.  The tools print them in a few recognisable
 forms (``[  12.3 s]``, ``in 12.4 s``, ``(0.17 s)``, ``, 0.7 s)``, a JSON
 ``"seconds"``); :func:`normalise` replaces each by a placeholder, and
@@ -23,11 +28,13 @@ import argparse
 import contextlib
 import io
 import json
+import math
 import os
 import re
 import shlex
 import subprocess
 import sys
+import threading
 import time
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
@@ -47,6 +54,14 @@ DOCUMENTS = {
     "c": "the C library: a five-line main, make c-example",
     "model": "what the model is: state, wheel, neglected effects, eta != 0",
 }
+
+#: The README's findings (see the module text), written after the documents.
+README = "README"
+
+#: The README's findings: written between these two lines of README.md.
+README_MARKS = ("<!-- The findings below are written by `make docs` from "
+                "docs/templates/README_findings.md.j2 and real runs: do not edit them. -->",
+                "<!-- End of what `make docs` writes. -->")
 
 #: Documents in docs/ that another command writes (not from a template here).
 WRITTEN_ELSEWHERE = {
@@ -142,8 +157,11 @@ class Run:
 
     @property
     def json(self):
-        """The output parsed as JSON."""
-        return json.loads(self.output)
+        """The output parsed as JSON (from its first line that opens an
+        object: progress lines on stderr may come before it)."""
+        text = self.output
+        start = 0 if text.startswith("{") else text.index("\n{") + 1
+        return json.loads(text[start:])
 
     def excerpt(self, keys):
         """A console block with only `keys` of the JSON output (dotted keys
@@ -159,6 +177,27 @@ class Run:
         return f"```console\n$ {self.command}      # excerpt\n{text}\n```"
 
 
+_RUNS = {}
+_RUNS_LOCK = threading.Lock()
+
+
+def run(command, shell=False, expect=0):
+    """The :class:`Run` of ``command``, run once per process: documents that
+    quote the same command share its run (the first asks, the others wait)."""
+    key = (command, shell, expect)
+    with _RUNS_LOCK:
+        slot = _RUNS.setdefault(key, [threading.Lock(), None])
+    with slot[0]:
+        if slot[1] is None:
+            slot[1] = Run(command, shell, expect)
+    return slot[1]
+
+
+def nutation_real(loop):
+    """Real part of the nutation pole of an ``analyze --json`` loop object."""
+    return loop["poles"][loop["modes"].index("nutation")][0]
+
+
 def include(path, language):
     """The file at `path` (relative to the repository root) as a code block."""
     return f"```{language}\n{(ROOT / path).read_text().rstrip()}\n```"
@@ -168,8 +207,24 @@ def render(name):
     """The text of docs/`name`.md, running its commands."""
     env = jinja2.Environment(loader=jinja2.FileSystemLoader(TEMPLATES),
                              undefined=jinja2.StrictUndefined, keep_trailing_newline=True)
-    env.globals.update(run=Run, include=include)
+    env.globals.update(run=run, include=include, nutation_real=nutation_real, pi=math.pi)
+    if name == "README":
+        return env.get_template("README_findings.md.j2").render()
     return HEADER.format(name=name) + env.get_template(f"{name}.md.j2").render()
+
+
+def splice_readme(findings, readme):
+    """``readme`` with the text between :data:`README_MARKS` replaced by ``findings``."""
+    start, end = (readme.index(m) for m in README_MARKS)
+    head = readme[:start + len(README_MARKS[0])]
+    return f"{head}\n{findings.strip()}\n{readme[end:]}"
+
+
+def _target(name, out):
+    """Where document ``name`` goes in folder ``out``."""
+    if name == "README":
+        return (ROOT if out == DOCS else out) / "README.md"
+    return out / f"{name}.md"
 
 
 def write(names, out, in_process=False):
@@ -184,9 +239,12 @@ def write(names, out, in_process=False):
 
     def one(name):
         text = render(name)
-        (out / f"{name}.md").write_text(text)
-        print(f"docs: [{time.perf_counter() - start:6.1f} s] wrote {name}.md", file=sys.stderr)
-        return out / f"{name}.md"
+        path = _target(name, out)
+        if name == "README":
+            text = splice_readme(text, (ROOT / "README.md").read_text())
+        path.write_text(text)
+        print(f"docs: [{time.perf_counter() - start:6.1f} s] wrote {path.name}", file=sys.stderr)
+        return path
 
     if in_process:
         IN_PROCESS = True
@@ -200,14 +258,15 @@ def write(names, out, in_process=False):
 
 def main(argv=None):
     ap = argparse.ArgumentParser(prog="docs/make_docs.py", description=__doc__.split("\n")[0])
+    every = [*DOCUMENTS, README]
     ap.add_argument("names", nargs="*", metavar="NAME",
-                    help=f"documents to write (default all: {', '.join(DOCUMENTS)})")
+                    help=f"documents to write (default all: {', '.join(every)})")
     ap.add_argument("--out", type=Path, default=DOCS, help="output folder (default docs/)")
     args = ap.parse_args(argv)
-    unknown = [n for n in args.names if n not in DOCUMENTS]
+    unknown = [n for n in args.names if n not in every]
     if unknown:
-        ap.error(f"unknown document {', '.join(unknown)}; expected some of {', '.join(DOCUMENTS)}")
-    write(args.names or list(DOCUMENTS), args.out)
+        ap.error(f"unknown document {', '.join(unknown)}; expected some of {', '.join(every)}")
+    write(args.names or every, args.out)
 
 
 if __name__ == "__main__":

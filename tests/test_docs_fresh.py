@@ -34,19 +34,19 @@ def _stale_diff(name, fresh_dir):
     they agree but for run times, the search's work counters and numbers
     within :data:`support.approx.RTOL` (or one unit of the last printed
     place): digits a BLAS kernel or a processor decides are not compared."""
-    committed = make_docs.normalise((DOCS / f"{name}.md").read_text())
-    fresh = make_docs.normalise((fresh_dir / f"{name}.md").read_text())
+    rel = "README.md" if name == make_docs.README else f"docs/{name}.md"
+    committed = make_docs.normalise((ROOT / rel).read_text())
+    fresh = make_docs.normalise((fresh_dir / Path(rel).name).read_text())
     if not approx.text_differences(fresh, committed):
         return ""
     return "".join(difflib.unified_diff(committed.splitlines(keepends=True),
                                         fresh.splitlines(keepends=True),
-                                        f"docs/{name}.md (committed)",
-                                        f"docs/{name}.md (make docs now)"))
+                                        f"{rel} (committed)", f"{rel} (make docs now)"))
 
 
 def _assert_fresh(name, fresh_dir):
     diff = _stale_diff(name, fresh_dir)
-    assert not diff, f"docs/{name}.md is stale: run `make docs` and commit\n{diff}"
+    assert not diff, f"{name} is stale: run `make docs` and commit\n{diff}"
 
 
 @pytest.fixture(scope="module")
@@ -55,7 +55,7 @@ def fresh_slow(tmp_path_factory):
     through its entry point in this process (``make docs`` starts an
     interpreter for each: the same output, the freshness test shows it)."""
     out = tmp_path_factory.mktemp("docs")
-    make_docs.write(list(SLOW), out, in_process=True)
+    make_docs.write([*SLOW, make_docs.README], out, in_process=True)
     return out
 
 
@@ -92,7 +92,7 @@ def test_every_document_is_committed_and_every_committed_one_is_written():
     assert committed == set(make_docs.DOCUMENTS) | set(make_docs.WRITTEN_ELSEWHERE)
     assert not set(make_docs.DOCUMENTS) & set(make_docs.WRITTEN_ELSEWHERE)
     assert {p.name for p in (DOCS / "templates").glob("*.md.j2")} == \
-        {f"{n}.md.j2" for n in make_docs.DOCUMENTS}
+        {f"{n}.md.j2" for n in make_docs.DOCUMENTS} | {"README_findings.md.j2"}
 
 
 def test_a_changed_number_is_stale_and_a_changed_timing_is_not(tmp_path):
@@ -153,15 +153,17 @@ def _findings():
     return README[start:end]
 
 
-def test_readme_findings_quote_computed_numbers():
-    """Every decimal number in the findings appears in a transcript of docs/
-    or in generated/DERIVATION.md, both written from the model."""
-    sources = [p.read_text() for p in DOCS.glob("*.md")]
-    sources.append((ROOT / "generated" / "DERIVATION.md").read_text())
-    tokens = set()
-    for text in sources:
-        tokens.update(re.findall(r"\d+\.\d+(?:e[-+]?\d+)?", text))
-    quoted = re.findall(r"\d+\.\d+(?:e[-+]?\d+)?", _findings())
-    assert len(quoted) >= 8
-    missing = [q for q in quoted if q not in tokens]
-    assert not missing, f"README findings quote numbers no transcript shows: {missing}"
+@pytest.mark.slow
+def test_readme_findings_are_written_by_make_docs(fresh_slow):
+    """The findings are what ``make docs`` writes from real runs (every
+    number in them computed), between the README's two marks."""
+    start, end = (README.index(m) for m in make_docs.README_MARKS)
+    assert start < README.index("## What the toolkit found") < end
+    assert len(re.findall(r"\d+\.\d+(?:e[-+]?\d+)?", _findings())) >= 8
+    _assert_fresh(make_docs.README, fresh_slow)
+
+
+def test_readme_splice_replaces_only_the_findings():
+    a, b = make_docs.README_MARKS
+    text = f"head\n{a}\nold\n{b}\ntail\n"
+    assert make_docs.splice_readme("new\n", text) == f"head\n{a}\nnew\n{b}\ntail\n"

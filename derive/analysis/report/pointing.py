@@ -124,6 +124,8 @@ class Peak(Record):
         Seconds.
     left_linear_domain_at : float or None
         First time an angle exceeded :data:`LINEAR_DOMAIN_RAD` (None: never).
+    left_linear_domain_axis : str or None
+        The angle (psi, phi or theta) that exceeded it first.
     growth_per_orbit : list of float or None
         Per axis, the largest ``|angle|`` in the last orbit of the run minus
         that in the first, over the orbits between them (rad per orbit; None
@@ -134,6 +136,7 @@ class Peak(Record):
     duration: float
     left_linear_domain_at: Optional[float] = None
     growth_per_orbit: Optional[tuple] = None
+    left_linear_domain_axis: Optional[str] = None
 
 
 @dataclass(frozen=True)
@@ -255,8 +258,9 @@ def _peak(sc, case, duration, fastest, progress):
                        / (S.t[-1] / orbit - 1.0))
     note = (f"continuous law on {'dynamics_full' if sc.general else 'dynamics'}, from "
             f"{start}, {n} points")
-    return (Peak(True, note, duration, None if not out.size else float(S.t[out[0]]), growth),
-            a.max(axis=0))
+    first_out = (None, None) if not out.size else (
+        float(S.t[out[0]]), AXES[int(np.argmax(a[out[0]]))])
+    return (Peak(True, note, duration, first_out[0], growth, first_out[1]), a.max(axis=0))
 
 
 def _constant(case):
@@ -385,7 +389,8 @@ def verdict_lines(sc, found, sec, pairs, bound):
                      "these linear numbers do not hold")
         elif code == "run_left_domain":
             t = sec["peak"].left_linear_domain_at
-            L.append(f"the nonlinear run leaves the linear model's domain at t = {t:.6g} s "
+            L.append(f"the nonlinear run leaves the linear model's domain in "
+                     f"{sec['peak'].left_linear_domain_axis} at t = {t:.6g} s "
                      f"({t / orbit:.3g} orbits): its peak is not what the linear numbers predict")
         elif code == "not_settled":
             if pair is None:
@@ -455,8 +460,8 @@ def format_lines(sec, ul):
     pk = sec.peak
     L.append(f"  nonlinear run ({sec.duration:.6g} s): {pk.note}")
     if pk.left_linear_domain_at is not None:
-        L.append(f"    it left the linear model's domain ({LINEAR_DOMAIN_RAD:.3g} rad) at "
-                 f"t = {pk.left_linear_domain_at:.6g} s")
+        L.append(f"    it left the linear model's domain ({LINEAR_DOMAIN_RAD:.3g} rad) in "
+                 f"{pk.left_linear_domain_axis} at t = {pk.left_linear_domain_at:.6g} s")
     if pk.growth_per_orbit is not None and sec.peak.computed:
         gr = pk.growth_per_orbit
         L.append(f"    growth of the largest |angle| from its first orbit to its last: "
