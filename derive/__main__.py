@@ -7,6 +7,7 @@ derive    run the symbolic pipeline and write ``generated/`` (``make derive``);
 analyze   poles, damping, sign of k, exact stability ranges of (31), (41)
 tune      gains that maximize the worst-case damping over an uncertainty box
 figures   the paper's Figs. 2, 4-8 and the tuned design (``make figures``)
+simulate  fly the design and write its time history (CSV or MATLAB .mat)
 """
 import argparse
 import os
@@ -69,7 +70,7 @@ def _main(argv):
         except ToolkitError as e:
             return fail(e)
         return 0
-    if args.command in ("analyze", "tune", "figures"):
+    if args.command in ("analyze", "tune", "figures", "simulate"):
         return analysis_cli.run(args)
     return 2
 

@@ -1,4 +1,4 @@
-"""Subcommands ``analyze``, ``tune`` and ``figures`` of ``python -m derive``.
+"""Subcommands ``analyze``, ``tune``, ``figures`` and ``simulate`` of ``python -m derive``.
 
 Bad user input (a config file, an option value, an output path) ends with
 one line ``error: ...`` naming the bad input on stderr and exit status 2,
@@ -26,10 +26,12 @@ def _common(p):
 
 
 def add_subcommands(sub):
-    """Register ``analyze``, ``tune``, ``figures`` on an argparse subparsers object."""
+    """Register ``analyze``, ``tune``, ``figures``, ``simulate`` on an argparse subparsers object."""
     a = sub.add_parser("analyze", help="poles, damping, sign of k, exact stability ranges")
     _common(a)
     a.add_argument("--json", action="store_true", help="print a JSON object")
+    a.add_argument("--history", type=Path, default=None, metavar="FILE",
+                   help="write the pointing section's nonlinear run to FILE (.csv or .mat)")
     t = sub.add_parser("tune", help="gains maximizing the worst-case damping over the box")
     _common(t)
     t.add_argument("--budget", type=int, default=6000,
@@ -60,6 +62,24 @@ def add_subcommands(sub):
                    help="comma-separated subset of fig2,fig4,fig5,fig6,fig7,fig8,tuned")
     f.add_argument("--quick", action="store_true",
                    help="fewer sweep points and a small tuning budget")
+    f.add_argument("--history", choices=("csv", "mat"), default=None,
+                   help="also write each simulation figure's runs as "
+                        "<figure>_history_<run>.csv or .mat")
+    _simulate_parser(sub)
+
+
+def _simulate_parser(sub):
+    s = sub.add_parser("simulate", help="fly the design and write its time history "
+                                        "(CSV or MATLAB .mat)")
+    _common(s)
+    s.add_argument("--duration", type=float, default=None, metavar="S",
+                   help="seconds (default: the file's [simulation] duration)")
+    s.add_argument("--out", type=Path, required=True, metavar="FILE",
+                   help="output file: .csv or .mat (by its suffix)")
+    s.add_argument("--law", choices=("continuous", "sampled"), default="continuous",
+                   help="the paper's ideal law (default) or the emitted sampled flight law")
+    s.add_argument("--points", type=int, default=None, metavar="N",
+                   help="output points of the continuous law (default 2001)")
 
 
 def _clean(o):
@@ -93,8 +113,8 @@ def _analyze(args):
     from derive.analysis.report import analyze
     def progress(line):
         print(line, file=sys.stderr, flush=True)
-    return _result(analyze.analyze(_spacecraft(args), progress=progress), args.json,
-                   analyze.format_table)
+    return _result(analyze.analyze(_spacecraft(args), progress=progress, history=args.history),
+                   args.json, analyze.format_table)
 
 
 def _tune(args):
@@ -114,8 +134,18 @@ def _figures(args):
     if unknown:
         raise InputError(f"--only: unknown figure(s) {', '.join(unknown)}; choose from "
                          f"{', '.join(figures.NAMES)}")
-    paths = figures.make_figures(sc, out=args.out, only=only, quick=args.quick, stream=sys.stderr)
+    paths = figures.make_figures(sc, out=args.out, only=only, quick=args.quick, stream=sys.stderr,
+                                 history=args.history)
     _emit("\n".join(figures.display_path(p) for p in paths))
+    return 0
+
+
+def _simulate(args):
+    from derive.analysis.sim import history
+    sc = _spacecraft(args)
+    path, S = history.simulate_to(sc, args.out, args.duration, args.law, args.points,
+                                  lambda ln: print(ln, file=sys.stderr, flush=True))
+    _emit(f"wrote {path}: {history.info(S, sc.units)}")
     return 0
 
 
@@ -139,7 +169,8 @@ def run(args):
     an output that cannot be written, a computation that cannot be done for
     these numbers) end in one line ``error: ...`` and status 2; anything else
     is a bug and keeps its traceback."""
-    fn = {"analyze": _analyze, "tune": _tune, "figures": _figures}[args.command]
+    fn = {"analyze": _analyze, "tune": _tune, "figures": _figures,
+          "simulate": _simulate}[args.command]
     try:
         return fn(args)
     except ToolkitError as e:

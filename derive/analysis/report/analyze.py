@@ -24,7 +24,7 @@ from typing import Optional
 import numpy as np
 import sympy as sp
 
-from derive.errors import NumericalError
+from derive.errors import InputError, NumericalError
 from derive.model import closed_loop, numeric, paper, stability
 from derive.model.symbols import k as K, knut as KNUT, s as S
 from derive.analysis.plant import equilibrium
@@ -32,6 +32,7 @@ from derive.analysis.loops import exact
 from derive.analysis.loops import modes
 from derive.analysis.report import pointing as points
 from derive.analysis.loops import trim as trims
+from derive.analysis.sim import history as hist
 from derive.analysis.plant.types import Design, Plant, Record
 
 
@@ -504,11 +505,35 @@ def _paper_note(sc):
                      paper.PAPER_K_SIGN)
 
 
-def analyze(sc, progress=None):
+def _history(sc, path, progress):
+    """``analyze --history``: ``(on_run, written)`` -- the pointing run's
+    writer (:mod:`derive.analysis.sim.history`) and the list of the paths it
+    wrote; ``(None, [])`` without ``path``. The path is checked, and that
+    there is a run to write (a configured torque), before any work."""
+    if path is None:
+        return None, []
+    path, _ = hist.check_path(path, "--history")
+    if not points.runs_simulation(sc):
+        raise InputError(f"--history {path}: analyze flies no simulation for this spacecraft "
+                         "(no [environment] torque configured); `python -m derive simulate` "
+                         "writes the history of a run")
+    written = []
+
+    def on_run(run):
+        written.append(hist.write(path, run, sc.units, title=f"{sc.name}, analyze pointing run"))
+        if progress is not None:
+            progress(f"history: wrote {path} ({hist.info(run, sc.units)})")
+    return on_run, written
+
+
+def analyze(sc, progress=None, history=None):
     """All numbers of ``analyze`` for the :class:`~derive.analysis.plant.config.Spacecraft` ``sc``.
 
     ``progress`` (a callable taking one line of text, or None) hears from the
     pointing section's long nonlinear run (:mod:`derive.analysis.report.pointing`).
+    ``history`` (a ``.csv`` or ``.mat`` path, or None) receives that run's
+    time history (:func:`derive.analysis.sim.history.write`); InputError up
+    front when no run is flown (no torque), NumericalError when it stopped.
 
     Returns
     -------
@@ -517,10 +542,14 @@ def analyze(sc, progress=None):
         exact stable gain sets; ``.to_json()`` is the JSON of ``analyze
         --json`` (poles as ``[re, im]`` pairs, rad/s).
     """
+    on_run, written = _history(sc, history, progress)
     ol_poles = modes.open_loop_poles(sc)
     omega_nut = modes.nutation_frequency(poles=ol_poles)
     tr = trim_section(sc)
     configured = next(c for c in tr.cases if c.configured)
+    pointing = points.pointing_section(sc, configured, progress, on_run)
+    if history is not None and not written:
+        raise NumericalError(f"--history {history}: not written: {pointing.peak.note}")
     return AnalysisResult(
         plant=sc.plant, source=sc.source, design=sc.design,
         nutation_frequency=float(omega_nut),
@@ -530,7 +559,7 @@ def analyze(sc, progress=None):
         stability_rule=stability.RULE, paper=_paper_note(sc),
         # the eta-general loops are about the orbit frame held by the roll torque of c
         orbit_frame=equilibrium.orbit_frame_hold(sc) if sc.eta != 0 else None,
-        trim=tr, pointing=points.pointing_section(sc, configured, progress))
+        trim=tr, pointing=pointing)
 
 
 # --------------------------------------------------------------------------

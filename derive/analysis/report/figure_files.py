@@ -94,6 +94,28 @@ def write(fig, out, name, prog, data=None, **kw):
     return path
 
 
+def run_slug(name):
+    """A run's name as a file-name part: ``"k = -0.5"`` -> ``"k_-0.5"``."""
+    import re
+    return re.sub(r"[^a-z0-9.+-]+", "_", str(name).lower()).strip("_") or "run"
+
+
+def write_histories(figure, runs, units, fmt, prog):
+    """Beside the simulation figure ``figure`` (its path), each run's time
+    history (``runs`` = ``[(name, Simulation)]``) as
+    ``<figure>_history_<run>.<fmt>`` (:func:`derive.analysis.sim.history.write`,
+    ``fmt`` ``"csv"`` or ``"mat"``; nothing when ``fmt`` is None), in the
+    units ``units``; returns the paths."""
+    from derive.analysis.sim import history
+    if fmt is None:
+        return []
+    figure = Path(figure)
+    paths = [history.write(figure.with_name(f"{figure.stem}_history_{run_slug(n)}.{fmt}"), S,
+                           units, title=f"{figure.name}, {n}") for n, S in runs]
+    prog(f"wrote {', '.join(p.name for p in paths)}")
+    return paths
+
+
 def sim_columns(runs):
     """CSV columns of simulation figures: per run (``[(label, Simulation)]``)
     its time, the three angles (deg) and the wheel torque."""

@@ -20,6 +20,11 @@ file where the folder is wanted, or a folder that cannot be written, raises
   solar torque of the configured, the pointing-tuned and the tilt-loop
   designs (:mod:`derive.analysis.report.figures_pointing`).
 
+With ``--history csv`` (or ``mat``) every run of the simulation figures
+(fig6, fig7, tuned, pointing) is also written beside its figure as
+``<figure>_history_<run>.csv`` (``.mat``): the time history of
+:mod:`derive.analysis.sim.history`, quaternion and units included.
+
 Every sweep range, marker and label is computed from the model (stability
 boundaries from :mod:`derive.model.stability`), for either sign of ``Ixz`` and ``h``
 and for stable ranges without an end: :func:`k_sweep` and :func:`knut_sweep`
@@ -41,7 +46,8 @@ from derive.analysis.report import analyze as an
 from derive.analysis.report import figures_pointing
 from derive.analysis.report.figure_files import (Progress as _Progress, display_path, plt as _plt,
                                           root_columns, save as _save, save_csv,
-                                          sim_columns as _sim_columns, write as _write)
+                                          sim_columns as _sim_columns, write as _write,
+                                          write_histories)
 from derive.analysis.loops import locus
 from derive.analysis.loops import loops
 from derive.analysis.loops import modes
@@ -51,6 +57,21 @@ from derive.analysis.design import tune
 #: Default output folder, relative to the working directory.
 DEFAULT_OUT = Path("figures")
 NAMES = ("fig2", "fig4", "fig5", "fig6", "fig7", "fig8", "tuned", "pointing")
+#: The figures that draw nonlinear simulations (``--history`` writes their runs).
+SIMULATION_FIGURES = ("fig6", "fig7", "tuned", "pointing")
+
+
+def _check_history(history, sel):
+    """InputError for a ``history`` format other than csv, mat (or None), or
+    one asked of a selection without a simulation figure."""
+    from derive.analysis.sim import history as hist
+    if history is None:
+        return
+    if history not in hist.FORMATS:
+        raise InputError(f"--history must be one of {', '.join(hist.FORMATS)}, got {history!r}")
+    if not sel & set(SIMULATION_FIGURES):
+        raise InputError(f"--history: none of the selected figures draws a simulation "
+                         f"({', '.join(SIMULATION_FIGURES)})")
 
 
 def _scatter_locus(ax, L, cmap, norm, s=2):
@@ -573,8 +594,10 @@ def _sim_figure(title, runs, sc, path):
     return _save(fig, path)
 
 
-def fig6_7_simulations(sc, res, out, prog):
-    """Nonlinear simulations without (Fig. 6) and with (Fig. 7) roll feedback."""
+def fig6_7_simulations(sc, res, out, prog, history=None):
+    """Nonlinear simulations without (Fig. 6) and with (Fig. 7) roll feedback;
+    with ``history`` (``"csv"`` or ``"mat"``) their runs' histories beside
+    (:func:`write_histories`)."""
     k = _damping_k(sc, res)
     t = time.perf_counter()
     S0 = simulate.simulate(sc, {"k": 0.0, "knut": 0.0}, progress=prog)
@@ -595,6 +618,8 @@ def fig6_7_simulations(sc, res, out, prog):
                      (S1, f"k = {k:g}", {"color": "C3", "lw": 1})], sc,
                     out / "fig7_sim_roll_feedback.png")]
     prog(f"wrote {paths[0].name}, {paths[1].name} (and their .csv)")
+    write_histories(paths[0], [("k = 0", S0)], sc.units, history, prog)
+    write_histories(paths[1], [("k = 0", S0), (f"k = {k:g}", S1)], sc.units, history, prog)
     return paths
 
 
@@ -741,8 +766,9 @@ def draw_tuned_simulation(sc, designs, sims):
     return fig
 
 
-def tuned_figures(sc, out, prog, budget=6000, stream=None):
-    """Poles over the uncertainty box and a simulation: tuned vs configured designs."""
+def tuned_figures(sc, out, prog, budget=6000, stream=None, history=None):
+    """Poles over the uncertainty box and a simulation: tuned vs configured
+    designs (with ``history``, the runs' histories beside: :func:`write_histories`)."""
     prog(f"tune: budget {budget} designs (progress below)")
     r = tune.tune(sc, budget=budget, progress=stream)
     prog(f"tune: worst-case damping {r.worst_case_damping_ratio:.4f} ({r.seconds:.1f} s)")
@@ -752,11 +778,14 @@ def tuned_figures(sc, out, prog, budget=6000, stream=None):
         poles += [(f"{name}_re", R.real), (f"{name}_im", R.imag)]
     p1 = _write(draw_tuned_poles(sc, d), out, "tuned_poles.png", prog, data=poles)
     sims = [simulate.simulate(sc, design) for _, design, _, _ in d.designs]
-    return [p1, _write(draw_tuned_simulation(sc, d.designs, sims), out, "tuned_simulation.png",
-                       prog, data=_sim_columns([(n, S) for (n, *_), S in zip(d.designs, sims)]))]
+    runs = [(n, S) for (n, *_), S in zip(d.designs, sims)]
+    p2 = _write(draw_tuned_simulation(sc, d.designs, sims), out, "tuned_simulation.png", prog,
+                data=_sim_columns(runs))
+    write_histories(p2, runs, sc.units, history, prog)
+    return [p1, p2]
 
 
-def make_figures(sc, out=None, only=None, quick=False, stream=sys.stderr):
+def make_figures(sc, out=None, only=None, quick=False, stream=sys.stderr, history=None):
     """Write the figures; returns their paths.
 
     Parameters
@@ -770,6 +799,10 @@ def make_figures(sc, out=None, only=None, quick=False, stream=sys.stderr):
         Subset of ``fig2, fig4, fig5, fig6, fig7, fig8, tuned, pointing``.
     quick : bool
         Fewer sweep points and a small tuning budget (for tests).
+    history : {None, "csv", "mat"}
+        Also write the time history of every run of the simulation figures
+        (:data:`SIMULATION_FIGURES`) beside them, ``<figure>_history_<run>.csv``
+        or ``.mat`` (:mod:`derive.analysis.sim.history`).
 
     Raises
     ------
@@ -786,6 +819,7 @@ def make_figures(sc, out=None, only=None, quick=False, stream=sys.stderr):
     if bad:
         raise InputError(f"unknown figure(s) {', '.join(sorted(bad))}; choose from "
                          f"{', '.join(NAMES)}")
+    _check_history(history, sel)
     out = prepare_out(out)
     if sel & {"fig6", "fig7", "tuned"}:    # the simulations' inputs, before any long work
         simulate.check_inputs(sc)
@@ -802,13 +836,15 @@ def make_figures(sc, out=None, only=None, quick=False, stream=sys.stderr):
     if "fig5" in sel:
         paths.append(fig5_root_locus_ixz(sc, res, out, prog, n=max(n // 2, 200)))
     if sel & {"fig6", "fig7"}:
-        ps = fig6_7_simulations(sc, res, out, prog)
+        ps = fig6_7_simulations(sc, res, out, prog, history)
         paths += [p for p, nm in zip(ps, ("fig6", "fig7")) if nm in sel]
     if "fig8" in sel:
         paths.append(fig8_root_locus_knut(sc, res, out, prog, n=n))
     if "tuned" in sel:
-        paths += tuned_figures(sc, out, prog, budget=300 if quick else 6000, stream=stream)
+        paths += tuned_figures(sc, out, prog, budget=300 if quick else 6000, stream=stream,
+                               history=history)
     if "pointing" in sel:
-        paths += figures_pointing.pointing_figures(sc, out, prog, quick=quick, stream=stream)
+        paths += figures_pointing.pointing_figures(sc, out, prog, quick=quick, stream=stream,
+                                                   history=history)
     prog(f"done: {len(paths)} figures")
     return paths

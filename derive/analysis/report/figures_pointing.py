@@ -271,10 +271,13 @@ def draw_simulation(sc, designs, runs, where):
     return fig
 
 
-def pointing_figures(sc, out, prog, quick=False, stream=None):
+def pointing_figures(sc, out, prog, quick=False, stream=None, history=None):
     """Write ``pointing_bode.png`` and ``pointing_simulation.png``; returns
-    their paths (:func:`pointing_spacecraft` picks the spacecraft)."""
-    from derive.analysis.report.figure_files import sim_columns as _sim_columns, write as _write
+    their paths (:func:`pointing_spacecraft` picks the spacecraft); with
+    ``history`` (``"csv"``, ``"mat"``) the runs' histories beside
+    (:func:`~derive.analysis.report.figure_files.write_histories`)."""
+    from derive.analysis.report.figure_files import (sim_columns as _sim_columns,
+                                                     write as _write, write_histories)
     sp, where = pointing_spacecraft(sc)
     prog(f"pointing: {where}")
     designs = pointing_designs(sp, 300 if quick else 6000, stream, prog)
@@ -284,8 +287,10 @@ def pointing_figures(sc, out, prog, quick=False, stream=None):
     runs = simulations(sp, designs, QUICK_ORBITS if quick else ORBITS, prog,
                        n=801 if quick else 3001)
     flown = [(d.name, S) for d, S in zip(designs, runs) if not isinstance(S, str)]
-    return [p1, _write(draw_simulation(sp, designs, runs, where), out,
-                       "pointing_simulation.png", prog, data=_sim_columns(flown))]
+    p2 = _write(draw_simulation(sp, designs, runs, where), out, "pointing_simulation.png", prog,
+                data=_sim_columns(flown))
+    write_histories(p2, flown, sp.units, history, prog)
+    return [p1, p2]
 
 
 def bode_columns(designs, data):

@@ -229,10 +229,17 @@ def _initial(case):
     return np.concatenate([tr.x, tr.xc])
 
 
-def _peak(sc, case, duration, fastest, progress):
+def runs_simulation(sc):
+    """Whether :func:`pointing_section` flies a nonlinear run: a torque is
+    configured (``[environment]``)."""
+    return environment.configured(sc.plant)
+
+
+def _peak(sc, case, duration, fastest, progress, on_run=None):
     """``(Peak, per-axis peak or None)``: the nonlinear run (continuous law)
-    under the configured torques, from the trim."""
-    if not environment.configured(sc.plant):
+    under the configured torques, from the trim; ``on_run`` (or None) is
+    called with its Simulation."""
+    if not runs_simulation(sc):
         return Peak(False, "not run: no torque configured", duration), None
     spacing = 2.0 * math.pi / fastest / POINTS_PER_PERIOD
     n = int(min(MAX_POINTS, max(2001, math.ceil(duration / spacing) + 1)))
@@ -245,6 +252,8 @@ def _peak(sc, case, duration, fastest, progress):
                               progress=progress)
     except (InputError, NumericalError) as e:
         return Peak(False, f"the nonlinear run stopped: {e}", duration), None
+    if on_run is not None:
+        on_run(S)
     a = np.abs(S.angles)
     out = np.nonzero(np.max(a, axis=1) > LINEAR_DOMAIN_RAD)[0]
     orbit = 2.0 * math.pi / sc.omega_0
@@ -286,7 +295,7 @@ def _findings(sc, stable, pairs, case, bound, periodic, peak):
     return sorted(f, key=VERDICTS.index)
 
 
-def pointing_section(sc, trim_case=None, progress=None):
+def pointing_section(sc, trim_case=None, progress=None, on_run=None):
     """The :class:`PointingSection` of the spacecraft ``sc``.
 
     Parameters
@@ -297,6 +306,9 @@ def pointing_section(sc, trim_case=None, progress=None):
         part's steady state); None: no trim (the constant part unknown).
     progress : callable, optional
         One line of text per segment of a long nonlinear run.
+    on_run : callable, optional
+        Called with the nonlinear run's Simulation (when one is flown:
+        :func:`runs_simulation`).
     """
     resp = pointing_tf.disturbance_response(sc.plant, sc.design)
     Gw = resp.at(sc.omega_0)
@@ -311,7 +323,7 @@ def pointing_section(sc, trim_case=None, progress=None):
     constant = _constant(trim_case)
     bound = None if constant is None or not stable else np.abs(constant) + periodic
     fastest = max(abs(m.pole) for m in ms)
-    peak, peaks = _peak(sc, trim_case, duration, fastest, progress)
+    peak, peaks = _peak(sc, trim_case, duration, fastest, progress, on_run)
     axes = {a: PointingAxis(None if constant is None else float(constant[i]),
                             float(periodic[i]),
                             None if bound is None else float(bound[i]),
