@@ -130,6 +130,7 @@ BAD = [
     (["simulate", "--duration", "soon", "--out", "{tmp}/run.csv"], "--duration"),
     (["simulate", "--duration", "10", "--out", "{tmp}/no/such/run.csv"], "no/such"),
     (["simulate", "--law", "sampled", "--points", "9", "--out", "{tmp}/r.csv"], "--points"),
+    (["simulate", "--points", "1", "--out", "{tmp}/r.csv"], "--points"),
     (["analyze", "--history", "{tmp}/run.xls"], ".xls"),
     (["analyze", "--history", "{tmp}/run.csv"], "torque"),             # paper: no run
     (["figures", "--only", "fig2", "--history", "csv", "--out", "{tmp}/f"], "--history"),

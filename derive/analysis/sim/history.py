@@ -50,8 +50,8 @@ COLUMNS = (
     ("wz", "rad/s", "body rate relative to inertial space, body z (pitch axis)"),
     ("h", "momentum", "wheel momentum"),
     ("eta", "rad", "pivot (wheel tilt) angle"),
-    ("h_dot", "torque", "wheel torque command"),
-    ("eta_dot", "rad/s", "pivot rate command"),
+    ("h_dot", "torque", "wheel torque command (held over each sample of the sampled law)"),
+    ("eta_dot", "rad/s", "pivot rate command (0 without the tilt loop)"),
 )
 NAMES = tuple(c[0] for c in COLUMNS)
 
@@ -184,7 +184,9 @@ def simulate_to(sc, out, duration=None, law="continuous", points=None, progress=
     if law == "sampled" and points is not None:
         raise InputError("--points: only for --law continuous (the sampled law's history "
                          "is at its samples)")
-    simulate.check_inputs(sc, duration, n=2 if points is None else points)
+    if points is not None and not 2 <= points <= simulate.MAX_SAMPLES:
+        raise InputError(f"--points must be in [2, {simulate.MAX_SAMPLES}], got {points}")
+    simulate.check_inputs(sc, duration)
     kw = {} if points is None else {"n": points}
     S = simulate.simulate(sc, duration=duration, law=law, progress=progress, **kw)
     return write(path, S, sc.units, title=sc.name), S
