@@ -5,7 +5,7 @@ from dataclasses import dataclass, field
 from typing import Optional
 
 
-from derive.analysis.design.tune_box import BOX, Objective
+from derive.analysis.design.tune_box import BOX, Objective, corner_count
 from derive.analysis.plant.types import Design, Record
 
 
@@ -119,6 +119,7 @@ class TuneResult(Record):
     general: bool = False
     uncertainty_absolute: dict = field(default_factory=dict)
     box: tuple = BOX
+    box_defaults: tuple = ()
     objective: Optional[Objective] = None
     best_extra: dict = field(default_factory=dict)
 
@@ -126,6 +127,12 @@ class TuneResult(Record):
     def pointing(self):
         """True for ``--objective pointing`` (its keys are in the JSON)."""
         return self.objective is not None and self.objective.name != "nutation"
+
+    @property
+    def corners(self):
+        """How many corners the box has: ``2^len(box)`` (``box``: the names
+        that make corners; ``box_defaults``: those at their default width)."""
+        return corner_count(self.box)
 
     @property
     def best_baseline(self):
@@ -151,7 +158,7 @@ class TuneResult(Record):
             "nominal_damping_ratio": self.nominal_damping_ratio,
             "stable_at_all_corners": self.stable_at_all_corners,
             "exact_hurwitz_all_corners": self.exact_hurwitz_all_corners,
-            "corners": 2 ** len(self.box),
+            "corners": self.corners,
             "uncertainty": dict(self.uncertainty),
             "interior_check": self.interior_check.to_json(),
             "baselines": [b.to_json() for b in self.baselines],

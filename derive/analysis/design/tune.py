@@ -14,8 +14,10 @@ that function gives, :class:`derive.analysis.loops.loops.CombinedBasis`) -- the
 sampled flight law (:func:`derive.analysis.sim.simulate.check_sampled`,
 ``sampled_law``).
 
-Objective: the worst, over the ``2^5 = 32`` corners of the box (Ix, Iy, Iz
-each +-5 %, Ixz +-20 %, h +-10 % by default), of the smallest damping ratio
+Objective: the worst, over the ``2^n`` corners of the box
+(:mod:`.tune_box`: Ix, Iy, Iz each +-5 %, Ixz +-20 %, h +-10 % by default,
+``2^5 = 32`` corners; on the general model Ixy and Iyz too, ``2^7 = 128``;
+each width set by ``[uncertainty]``), of the smallest damping ratio
 ``-Re(s)/|s|`` of the closed-loop poles, the orbit-rate pair (``|s| < 2 omega_0``)
 excepted; constraint: every pole, the orbit-rate pair included, strictly in
 the left half-plane at every corner beyond its a-posteriori error bound
@@ -61,8 +63,9 @@ from derive.analysis.design import tune_pointing
 # the box and the scoring live below this module and tune_pointing; tune's API keeps them
 from derive.analysis.design.tune_box import (BOX, OBJECTIVES, POINTING_METRICS,  # noqa: F401
                                       PRODUCT_RELATIVE, TILT_SIGN_PAIRS, TILT_VARIABLES,
-                                      Objective, _plants, _root_stats, box_names, box_widths,
-                                      configured_designs, corners, evaluate, exact31, exact41,
+                                      Objective, _plants, _root_stats, box_defaults,
+                                      box_names, box_text, box_widths, configured_designs,
+                                      corner_count, corners, evaluate, exact31, exact41,
                                       nominal_box)
 from derive.analysis.plant.types import Design
 from derive.analysis.design.records import (Baseline, InteriorCheck,  # noqa: F401
@@ -254,6 +257,7 @@ def tune(sc, budget=6000, seed=0, tune_pd=False, progress=None, regions=None,
         best_region=best.region, corner_evaluations=found.corner_evaluations,
         bound_sources=sources, sampled_law=sampled, general=bool(getattr(sc, "general", False)),
         uncertainty_absolute=box_widths(sc)[1], box=box_names(sc), objective=obj,
+        box_defaults=box_defaults(sc),
         best_extra=dict(best.extra))
 
 
@@ -284,9 +288,8 @@ def _fmt_tc(tc):
 
 def _summary_lines(r):
     g, ic = r.design, r.interior_check
-    unc = ", ".join([f"{n} ±{100 * v:g}%" for n, v in r.uncertainty.items()]
-                    + [f"{n} ±{v:.4g} (absolute)" for n, v in r.uncertainty_absolute.items()])
-    corners_ = 2 ** len(r.box)
+    unc = box_text(r.uncertainty, r.uncertainty_absolute, r.box_defaults)
+    corners_ = corner_count(r.box)
     return [f"Tuned design (worst case over the {corners_} corners of {unc}; "
             "orbit-rate pair excluded from the damping, required stable)",
             f"  kp {g.kp:.6g}  kd {g.kd:.6g}  k {g.k:.6g}  knut {g.knut:.6g}  "

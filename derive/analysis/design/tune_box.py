@@ -23,19 +23,23 @@ from derive.analysis.loops import exact
 from derive.analysis.loops import locus
 from derive.analysis.loops import loops
 from derive.analysis.loops import modes
-from derive.analysis.plant.types import DEFAULT_UNCERTAINTY, DESIGN_COLUMNS, UNCERTAIN, design_columns, designs_of
+from derive.analysis.plant.types import (DEFAULT_UNCERTAINTY, DESIGN_COLUMNS, UNCERTAIN,
+                                         UNCERTAIN_PRODUCTS, design_columns, designs_of)
 
 #: The uncertain values of the box, in the order of the corners' sign columns.
 BOX = UNCERTAIN
 
 #: The products of inertia the box gains on the general model (``sc.general``).
-BOX_PRODUCTS = ("Ixy", "Iyz")
+BOX_PRODUCTS = UNCERTAIN_PRODUCTS
 
-#: Half-width of ``Ixy``, ``Iyz`` whose nominal is non-zero: relative, as ``Ixz``'s.
+#: Default half-width of ``Ixy``, ``Iyz`` whose nominal is non-zero (when
+#: ``[uncertainty]`` sets neither ``Ixy`` nor ``Ixy_absolute``): relative, as
+#: ``Ixz``'s.
 PRODUCT_RELATIVE = DEFAULT_UNCERTAINTY["Ixz"]
 
-#: Half-width of ``Ixy``, ``Iyz`` whose nominal is 0: absolute, this fraction
-#: of the largest principal moment of the nominal inertia (1 %).
+#: Default half-width of ``Ixy``, ``Iyz`` whose nominal is 0: absolute (a
+#: relative width of 0 is 0), this fraction of the largest principal moment
+#: of the nominal inertia (1 %).
 PRODUCT_ABSOLUTE = 0.01
 
 _PF_INDEX = {"Ix": 0, "Iy": 1, "Iz": 2, "Ixy": 3, "Ixz": 4, "Iyz": 5}
@@ -76,22 +80,59 @@ class Objective:
 
 def box_widths(sc):
     """The half-widths of the box around ``sc``: ``(relative, absolute)``, two
-    ``{name: half-width}`` dicts. ``relative``: the configured ``[uncertainty]``
-    of :data:`BOX` (corners ``value (1 +- w)``), and on the general model
-    (``sc.general``) ``Ixy``, ``Iyz`` of non-zero nominal at
-    :data:`PRODUCT_RELATIVE`; ``absolute`` (inertia units, corners ``value +-
-    w``): ``Ixy``, ``Iyz`` of nominal 0 at :data:`PRODUCT_ABSOLUTE` times the
-    largest principal moment (empty off the general model)."""
+    ``{name: half-width}`` dicts. ``relative`` (corners ``value (1 +- w)``):
+    the configured ``[uncertainty]`` of :data:`BOX`; ``absolute`` (inertia
+    units, corners ``value +- w``). On the general model (``sc.general``)
+    ``Ixy``, ``Iyz`` too: as ``[uncertainty]`` sets them (``Ixy`` relative,
+    ``Ixy_absolute`` absolute), else by default (:func:`box_defaults`) those
+    of non-zero nominal at :data:`PRODUCT_RELATIVE`, those of nominal 0 at
+    :data:`PRODUCT_ABSOLUTE` times the largest principal moment."""
     rel = {n: sc.uncertainty.get(n, 0.0) for n in BOX}
     ab = {}
     if getattr(sc, "general", False):
         top = float(np.max(np.linalg.eigvalsh(_tensor(sc.pf))))
         for n in BOX_PRODUCTS:
-            if getattr(sc, n) != 0:
-                rel[n] = PRODUCT_RELATIVE
-            else:
-                ab[n] = PRODUCT_ABSOLUTE * top
+            kind, w = _configured(sc, n) or (
+                ("relative", PRODUCT_RELATIVE) if getattr(sc, n) != 0
+                else ("absolute", PRODUCT_ABSOLUTE * top))
+            (rel if kind == "relative" else ab)[n] = w
     return rel, ab
+
+
+def _configured(sc, name):
+    """``[uncertainty]``'s half-width of the product ``name``: ``("relative" |
+    "absolute", w)``, or None when it sets neither ``name`` nor ``name_absolute``."""
+    u = sc.uncertainty
+    if u.get(name) is not None:
+        return "relative", u[name]
+    if u.get(f"{name}_absolute") is not None:
+        return "absolute", u[f"{name}_absolute"]
+    return None
+
+
+def box_defaults(sc):
+    """The names of the box whose half-width ``[uncertainty]`` does not set:
+    on the general model the products ``Ixy``, ``Iyz`` left unset there
+    (:func:`box_widths` gives their defaults); none on the paper's model."""
+    if not getattr(sc, "general", False):
+        return ()
+    return tuple(n for n in BOX_PRODUCTS if _configured(sc, n) is None)
+
+
+def corner_count(names):
+    """The number of corners of a box over ``names``: ``2^len(names)``."""
+    return 2 ** len(names)
+
+
+def box_text(rel, ab, defaults=()):
+    """The box as text: ``"Ix ±5%, ..., Ixy ±0.02 (absolute, default)"``
+    (absolute half-widths in inertia units); ``defaults``: the names at
+    their default half-width (:func:`box_defaults`)."""
+    def tag(n, kind):
+        words = [w for w in (kind, "default" if n in defaults else "") if w]
+        return f" ({', '.join(words)})" if words else ""
+    return ", ".join([f"{n} ±{100 * v:g}%" + tag(n, "") for n, v in rel.items()]
+                     + [f"{n} ±{v:.4g}" + tag(n, "absolute") for n, v in ab.items()])
 
 
 def _tensor(pf):

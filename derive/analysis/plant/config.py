@@ -14,7 +14,11 @@ SI-unit example. Layout::
     [wheel]     h (in-lbf-s | N m s), eta (rad)
     [pd]        kp, kd, k
     [nutation_network]  knut, tau1 (s), tau2 (s)
-    [uncertainty]   Ix, Iy, Iz, Ixz, h          relative half-widths (optional)
+    [uncertainty]   Ix, Iy, Iz, Ixz, h          relative half-widths (optional),
+                    Ixy, Iyz                    relative half-widths of the products,
+                    Ixy_absolute, Iyz_absolute  or absolute ones (inertia units); the
+                                                box holds them on the general model
+                                                only (gravity gradient or a product)
     [simulation]    initial_rate = [wx, wy, wz] (rad/s), duration (s)  (optional)
     [environment]   gravity_gradient = true | false (default true: the physics),
                     torque = [Tx, Ty, Tz]            constant body torque (default 0),
@@ -79,7 +83,7 @@ _SCHEMA = {
     "wheel": ("h", "eta"),
     "pd": ("kp", "kd", "k"),
     "nutation_network": ("knut", "tau1", "tau2"),
-    "uncertainty": ("Ix", "Iy", "Iz", "Ixz", "h"),
+    "uncertainty": types.UNCERTAINTY_KEYS,
     "simulation": ("initial_rate", "duration"),
     "environment": ("gravity_gradient", "torque", "inertial_torque", "solar_torque",
                     "solar_direction", "pointing_duration"),
@@ -267,6 +271,38 @@ def _validate_tilt(sc, pre):
                           f"{rule.doc}")
 
 
+def _validate_uncertainty(sc, pre):
+    """The ``[uncertainty]`` table: relative half-widths in ``[0, 1)``, the
+    absolute ones of the products finite and ``>= 0``; a product at most one
+    of the two, a relative one only of a non-zero nominal (``0 (1 +- w)`` is
+    0 whatever ``w``), and a non-zero one only on the general model (the
+    paper's model, without gravity gradient and at ``Ixy = Iyz = 0``, has no
+    products in its box)."""
+    unc = sc.uncertainty
+    for n, v in unc.items():
+        if n in types.UNCERTAIN_ABSOLUTE:
+            if not (math.isfinite(v) and v >= 0):
+                raise ConfigError(f"{pre}[uncertainty] {n} must be an absolute half-width "
+                                  f">= 0 ({UNITS[sc.units]['inertia']}), got {v!r}")
+        elif not (0 <= v < 1):
+            raise ConfigError(f"{pre}[uncertainty] {n} must be a relative half-width in "
+                              f"[0, 1), got {v!r}")
+    for n in types.UNCERTAIN_PRODUCTS:
+        ab = f"{n}_absolute"
+        if unc.get(n) is not None and unc.get(ab) is not None:
+            raise ConfigError(f"{pre}[uncertainty] give {n} (relative) or {ab} (absolute), "
+                              "not both")
+        if (unc.get(n) or unc.get(ab)) and not sc.general:
+            raise ConfigError(f"{pre}[uncertainty] {n if unc.get(n) else ab}: the box holds "
+                              f"{n} on the general model only (gravity gradient on or a "
+                              "product of inertia other than 0); this file is the paper's "
+                              "model")
+        if unc.get(n) and getattr(sc, n) == 0:
+            raise ConfigError(f"{pre}[uncertainty] {n} = {unc[n]!r} is a relative half-width "
+                              f"but the nominal {n} is 0, so it would make no corners: give "
+                              f"the absolute half-width {ab} ({UNITS[sc.units]['inertia']})")
+
+
 def validate(sc, where=""):
     """Check a :class:`Spacecraft` against the design rules of
     :mod:`derive.model.validity` (the same table the C guards come from); raise
@@ -285,12 +321,9 @@ def validate(sc, where=""):
         raise ConfigError(f"{pre}[{_SECTION[first]}] {validity.message(bad[0], vals)}")
     _validate_torques(sc, pre)
     _validate_tilt(sc, pre)
-    for n, v in sc.uncertainty.items():
-        if not (0 <= v < 1):
-            raise ConfigError(f"{pre}[uncertainty] {n} must be a relative half-width in "
-                              f"[0, 1), got {v!r}")
     if sc.units not in UNITS:
         raise ConfigError(f"{pre}units must be one of {', '.join(UNITS)}, got {sc.units!r}")
+    _validate_uncertainty(sc, pre)
     return sc
 
 

@@ -10,8 +10,8 @@ the simulation settings, and the base of the typed results.
   here once: :meth:`Design.to_array`, :meth:`Design.from_array` and, for
   populations of designs (``(S, 6)`` arrays), :func:`design_rows`,
   :func:`design_columns`, :func:`designs_of`.
-* :class:`Uncertainty` -- relative half-widths of the box ``tune`` takes
-  its worst case over (:data:`UNCERTAIN`).
+* :class:`Uncertainty` -- the half-widths of the box ``tune`` takes its
+  worst case over (:data:`UNCERTAINTY_KEYS`).
 * :class:`SimSettings` -- initial rate and duration of the simulations.
 * :class:`Record` -- base of the typed, frozen results (``AnalysisResult``
   of :mod:`derive.analysis.report.analyze`, ``TuneResult`` of
@@ -64,6 +64,15 @@ UNCERTAIN = ("Ix", "Iy", "Iz", "Ixz", "h")
 
 #: Default relative half-widths of the box (inertia 5 %, Ixz 20 %, h 10 %).
 DEFAULT_UNCERTAINTY = {"Ix": 0.05, "Iy": 0.05, "Iz": 0.05, "Ixz": 0.20, "h": 0.10}
+
+#: The products of inertia the box holds on the general model, with a
+#: relative half-width (``Ixy``, ``Iyz``: corners ``value (1 +- w)``) or an
+#: absolute one (``Ixy_absolute``, ``Iyz_absolute``: corners ``value +- w``,
+#: inertia units); unset, :mod:`derive.analysis.design.tune_box` gives the default.
+UNCERTAIN_PRODUCTS = ("Ixy", "Iyz")
+UNCERTAIN_ABSOLUTE = tuple(f"{n}_absolute" for n in UNCERTAIN_PRODUCTS)
+#: Every key of ``[uncertainty]``.
+UNCERTAINTY_KEYS = UNCERTAIN + UNCERTAIN_PRODUCTS + UNCERTAIN_ABSOLUTE
 
 #: Default initial body rate relative to the orbit frame (rad/s about yaw,
 #: roll, pitch) and duration (s) of the simulations.
@@ -311,14 +320,26 @@ def design_columns(D):
 
 @dataclass(frozen=True, eq=False)
 class Uncertainty(_FieldMapping):
-    """Relative half-widths of the uncertainty box (each in ``[0, 1)``): the
-    corners are ``value (1 +- width)`` for every name of :data:`UNCERTAIN`.
-    Also a read-only mapping ``{"Ix": .., ..., "h": ..}``."""
+    """Half-widths of the uncertainty box: relative (each in ``[0, 1)``,
+    corners ``value (1 +- width)``) for every name of :data:`UNCERTAIN`, and
+    for the products of :data:`UNCERTAIN_PRODUCTS` when set, or absolute
+    (``Ixy_absolute``, ``Iyz_absolute``, inertia units, corners ``value +-
+    width``); a product left unset (None) gets the default of
+    :func:`derive.analysis.design.tune_box.box_widths`. Also a read-only
+    mapping ``{"Ix": .., ..., "h": ..}`` of the five and of the products set."""
     Ix: float = DEFAULT_UNCERTAINTY["Ix"]
     Iy: float = DEFAULT_UNCERTAINTY["Iy"]
     Iz: float = DEFAULT_UNCERTAINTY["Iz"]
     Ixz: float = DEFAULT_UNCERTAINTY["Ixz"]
     h: float = DEFAULT_UNCERTAINTY["h"]
+    Ixy: float = None
+    Iyz: float = None
+    Ixy_absolute: float = None
+    Iyz_absolute: float = None
+
+    def _names(self):
+        return UNCERTAIN + tuple(n for n in UNCERTAIN_PRODUCTS + UNCERTAIN_ABSOLUTE
+                                 if getattr(self, n) is not None)
 
     @classmethod
     def of(cls, u):
@@ -326,11 +347,11 @@ class Uncertainty(_FieldMapping):
         (the others keep their defaults)."""
         if isinstance(u, cls):
             return u
-        unknown = [n for n in u if n not in UNCERTAIN]
+        unknown = [n for n in u if n not in UNCERTAINTY_KEYS]
         if unknown:
             raise InputError(f"unknown uncertainty {unknown[0]!r}; accepted: "
-                             f"{', '.join(UNCERTAIN)}")
-        return cls(**{n: float(v) for n, v in u.items()})
+                             f"{', '.join(UNCERTAINTY_KEYS)}")
+        return cls(**{n: None if v is None else float(v) for n, v in u.items()})
 
     def widths(self):
         """The half-widths as a ``(5,)`` array in :data:`UNCERTAIN` order."""

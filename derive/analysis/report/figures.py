@@ -697,6 +697,16 @@ def tuned_comparison(sc, result):
     return TunedComparison(result, designs, poles, rmax)
 
 
+def tuned_poles_titles(r):
+    """The titles of ``tuned_poles.png`` for a tune result ``r``: ``(axes,
+    figure)``, the corners counted and the box listed as ``tune`` used them."""
+    g = r.design
+    unc = tune.box_text(r.uncertainty, r.uncertainty_absolute, r.box_defaults)
+    return (f"closed-loop poles at the {r.corners} corners (orbit-rate pair not shown)",
+            f"Tuned design (k = {g.k:.4g}, K_nut = {g.knut:.4g}, tau1 = {g.tau1:.4g} s, "
+            f"tau2 = {g.tau2:.4g} s) vs configured designs; box {unc}")
+
+
 def draw_tuned_poles(sc, d):
     """The closed-loop poles at the corners, tuned vs configured; returns the figure."""
     plt = _plt()
@@ -715,16 +725,13 @@ def draw_tuned_poles(sc, d):
         ax.set_xlabel("real part (1/s)")
         ax.set_ylabel("imaginary part (rad/s)")
         ax.grid(True, lw=0.3)
-    axs[0].set_title("closed-loop poles at the 32 corners (orbit-rate pair not shown)", fontsize=9)
+    top, sup = tuned_poles_titles(d.result)
+    axs[0].set_title(top, fontsize=9)
     handles, labels = axs[0].get_legend_handles_labels()
     axs[1].set_xlim(-0.4 * d.rmax, 0.02 * d.rmax)
     axs[1].set_ylim(0, 0.6 * d.rmax)
     axs[1].set_title("zoom; dashed: worst-case damping ray", fontsize=9)
-    g, r = d.result.design, d.result
-    unc = ", ".join(f"{n} ±{100 * v:g}%" for n, v in r.uncertainty.items())
-    fig.suptitle(f"Tuned design (k = {g.k:.4g}, K_nut = {g.knut:.4g}, tau1 = "
-                 f"{g.tau1:.4g} s, tau2 = {g.tau2:.4g} s) vs configured designs; box {unc}",
-                 fontsize=9)
+    fig.suptitle(sup, fontsize=9)
     fig.tight_layout(rect=(0, 0.1, 1, 1))
     fig.legend(handles, labels, loc="lower center", fontsize=7.5, ncol=1, frameon=False)
     return fig
