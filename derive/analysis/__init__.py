@@ -6,7 +6,8 @@ plant      the spacecraft and its environment: types (Plant, Design, Uncertainty
            config (the spacecraft files, bundled examples in ``data/``), environment, equilibrium
 loops      closed loops from the generated functions: loops, locus, exact, interop, modes,
            pointing_tf, tilt, trim
-sim        simulate (the ideal or the sampled law), law_sim (any registered law), validate
+sim        simulate (the ideal or the sampled law), law_sim (any registered law), validate,
+           plausibility (the warnings: an implausible orbit, sample time, wheel command)
 design     tune_box (the uncertainty box), tune_pointing, tune, law_tune
 report     analyze, pointing, figures, figures_pointing, figure_files (PNG and CSV)
 

@@ -2,7 +2,10 @@
 
 Bad user input (a config file, an option value, an output path) ends with
 one line ``error: ...`` naming the bad input on stderr and exit status 2,
-never a traceback (:func:`run`).
+never a traceback (:func:`run`). An input the rules accept but that is most
+likely a slip (:mod:`derive.analysis.sim.plausibility`) gives one line
+``warning: FILE: ...`` each on stderr, once per run (:func:`warn`);
+``--strict`` makes them an error.
 """
 import json
 import math
@@ -25,13 +28,43 @@ def _common(p):
         p.add_argument(f"--{name}", type=float, default=None, help=help_)
 
 
+def add_strict(p):
+    """The option ``--strict`` of a subcommand that reads a spacecraft."""
+    p.add_argument("--strict", action="store_true",
+                   help="make every warning (an implausible orbit, a frequency above a fifth "
+                        "of the sample time's Nyquist frequency, a saturated wheel command) "
+                        "an error: one line, exit status 2")
+
+
+def warn(args, lines):
+    """Print each warning of ``lines`` once per run on stderr as ``warning:
+    LINE``; with ``--strict`` raise them instead as one
+    :class:`~derive.errors.InputError` (one line, exit status 2)."""
+    done = vars(args).setdefault("_warned", set())
+    lines = [ln for ln in lines if ln not in done]
+    if lines and getattr(args, "strict", False):
+        raise InputError(f"{'; '.join(lines)} (--strict: a warning is an error)")
+    for ln in lines:
+        done.add(ln)
+        print(f"warning: {ln}", file=sys.stderr, flush=True)
+
+
+def _checked(args, sc):
+    """``sc``, its warnings (:func:`derive.analysis.sim.plausibility.check`) given."""
+    from derive.analysis.sim import plausibility
+    warn(args, plausibility.check(sc))
+    return sc
+
+
 def add_subcommands(sub):
     """Register ``analyze``, ``tune``, ``figures`` on an argparse subparsers object."""
     a = sub.add_parser("analyze", help="poles, damping, sign of k, exact stability ranges")
     _common(a)
+    add_strict(a)
     a.add_argument("--json", action="store_true", help="print a JSON object")
     t = sub.add_parser("tune", help="gains maximizing the worst-case damping over the box")
     _common(t)
+    add_strict(t)
     t.add_argument("--budget", type=int, default=6000,
                    help="designs evaluated per sign region, each at every corner of the box or until "
                         "it cannot win (default 6000, at least 100)")
@@ -60,6 +93,7 @@ def add_subcommands(sub):
                    help="comma-separated subset of fig2,fig4,fig5,fig6,fig7,fig8,tuned")
     f.add_argument("--quick", action="store_true",
                    help="fewer sweep points and a small tuning budget")
+    add_strict(f)
 
 
 def _clean(o):
@@ -93,22 +127,25 @@ def _analyze(args):
     from derive.analysis.report import analyze
     def progress(line):
         print(line, file=sys.stderr, flush=True)
-    return _result(analyze.analyze(_spacecraft(args), progress=progress), args.json,
-                   analyze.format_table)
+    sc = _checked(args, _spacecraft(args))
+    return _result(analyze.analyze(sc, progress=progress), args.json, analyze.format_table)
 
 
 def _tune(args):
     from derive.analysis.design import tune
-    r = tune.tune(_spacecraft(args), budget=args.budget, seed=args.seed, tune_pd=args.tune_pd,
+    from derive.analysis.sim import plausibility
+    sc = _checked(args, _spacecraft(args))
+    r = tune.tune(sc, budget=args.budget, seed=args.seed, tune_pd=args.tune_pd,
                   progress=None if args.quiet else sys.stderr, objective=args.objective,
                   pointing_metric=args.pointing_metric, tilt=args.tilt)
+    warn(args, plausibility.saturation_warnings(sc, r.sampled_law, "the tuned design"))
     return _result(r, args.json, tune.format_result)
 
 
 def _figures(args):
     from derive.analysis.report import figures
     from derive.analysis.plant.config import load
-    sc = load(args.config)
+    sc = _checked(args, load(args.config))
     only = None if args.only is None else [x.strip() for x in args.only.split(",") if x.strip()]
     unknown = sorted(set(only or ()) - set(figures.NAMES))
     if unknown:

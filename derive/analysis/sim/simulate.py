@@ -113,7 +113,8 @@ class Simulation:
     the pivot rate command ``eta_dot`` (N,, zeros without the tilt loop; the
     applied rate is 0 while it pushes against the stop) and the stop's
     report ``pivot_stop`` (:class:`PivotStop`). ``law`` is the law that flew
-    (:data:`LAWS`), ``dt`` its sample period (None for the continuous law)."""
+    (:data:`LAWS`), ``dt`` its sample period and ``hdot_max`` the limit its
+    command was clipped to (None for the continuous law)."""
     t: np.ndarray
     x: np.ndarray
     xc: np.ndarray
@@ -122,11 +123,26 @@ class Simulation:
     dt: float = None
     eta_dot: np.ndarray = None
     pivot_stop: PivotStop = None
+    hdot_max: float = None
 
     @property
     def law_label(self):
         """``"continuous law"`` or ``"sampled law, dt = 0.5 s"``: which law flew."""
         return "continuous law" if self.dt is None else f"sampled law, dt = {self.dt:.4g} s"
+
+    @property
+    def hdot_peak(self):
+        """The largest ``|h_dot|`` commanded over the run."""
+        return float(np.max(np.abs(self.h_dot)))
+
+    @property
+    def saturated(self):
+        """True when the sampled law's command reached its limit ``hdot_max``
+        (the step clips to it, so a saturated sample is at the limit exactly);
+        None for the continuous law, which has no limit."""
+        if self.hdot_max is None:
+            return None
+        return bool(self.hdot_peak >= self.hdot_max)
 
     @property
     def angles(self):
@@ -727,7 +743,8 @@ def simulate_sampled(sc, design=None, duration=None, initial_rate=None, theta_re
           else np.append(np.asarray(outs[3]).ravel(), last[1]))
     _check_domain(X, tgrid, f"{inputs}, sampled law dt = {dt:g} s", _why(sc))
     return Simulation(t=tgrid, x=X, xc=mem, h_dot=hd, law="sampled", dt=dt, eta_dot=ed,
-                      pivot_stop=pivot_stop(tgrid, X[:, 7], sc.eta, sc.eta_max))
+                      pivot_stop=pivot_stop(tgrid, X[:, 7], sc.eta, sc.eta_max),
+                      hdot_max=float(hmax))
 
 
 def tilt_parameters(sc, prm, tilt, etadot_max=None):
@@ -767,7 +784,8 @@ DECAY_REL_TOL = 0.10
 #: Keys of a :func:`check_sampled` result (``tune --json``'s ``sampled_law``).
 SAMPLED_CHECK_KEYS = ("law", "dt", "tau_d", "omega_pw", "rel_tol", "duration",
                       "decay_predicted", "decay_sampled", "decay_continuous",
-                      "relative_error", "within_tolerance", "note")
+                      "relative_error", "within_tolerance", "note", "hdot_max", "hdot_peak",
+                      "saturated")
 
 
 def nutation_decay(sim, omega_nut, skip=DECAY_SKIP):
@@ -829,7 +847,7 @@ def nutation_pole(sc, design=None):
     return None
 
 
-def check_sampled(sc, design=None, dt=None, initial_rate=None):
+def check_sampled(sc, design=None, dt=None, initial_rate=None, hdot_max=None):
     """Fly ``design`` on the sampled law at ``dt`` and compare its fitted
     nutation decay rate with the continuous law's prediction ``-Re`` of
     :func:`nutation_pole`.
@@ -848,18 +866,22 @@ def check_sampled(sc, design=None, dt=None, initial_rate=None):
         ``relative_error`` (sampled vs predicted), ``within_tolerance``
         (bool, :data:`DECAY_REL_TOL`) and ``note`` (why not, when not: no
         damped nutation, a fit that cannot isolate the nutation even on the
-        continuous run, or the sampled law's lag).
+        continuous run, or the sampled law's lag); ``hdot_max`` (the command's
+        limit, ``hdot_max`` of :func:`sampling_parameters`), ``hdot_peak``
+        (the largest ``|h_dot|`` of the sampled run) and ``saturated`` (it
+        reached the limit), None when not flown.
     """
     om = _nutation_frequency(sc)
     out = dict.fromkeys(SAMPLED_CHECK_KEYS)
     out.update(law="sampled", dt=dt, rel_tol=DECAY_REL_TOL, within_tolerance=False)
     try:
-        prm = sampling_parameters(sc, design, dt)
+        prm = sampling_parameters(sc, design, dt, hdot_max=hdot_max)
     except InputError as e:
         return {**out, "note": f"not compared: {e}"}
     dt = prm[cm.CTRL_PARAM_NAMES.index("dt")]
+    hdot_max = prm[cm.CTRL_PARAM_NAMES.index("hdot_max")]
     out.update(dt=dt, tau_d=prm[cm.CTRL_PARAM_NAMES.index("tau_d")],
-               omega_pw=prm[cm.CTRL_PARAM_NAMES.index("omega_pw")])
+               omega_pw=prm[cm.CTRL_PARAM_NAMES.index("omega_pw")], hdot_max=hdot_max)
     pole = nutation_pole(sc, design)
     if pole is None or not pole.real < 0:
         what = "no mode is named nutation" if pole is None else "the nutation is not damped"
@@ -870,7 +892,7 @@ def check_sampled(sc, design=None, dt=None, initial_rate=None):
             DECAY_PERIODS[1] * period)
     w = sc.initial_rate if initial_rate is None else initial_rate
     try:
-        S = simulate_sampled(sc, design, T, w, dt=dt)
+        S = simulate_sampled(sc, design, T, w, dt=dt, hdot_max=hdot_max)
         C = simulate(sc, design, T, n=len(S.t), initial_rate=w)
     except (InputError, NumericalError) as e:
         return {**out, "duration": T, "decay_predicted": sigma, "note": f"not compared: {e}"}
@@ -880,7 +902,8 @@ def check_sampled(sc, design=None, dt=None, initial_rate=None):
     ok = rel is not None and rel <= DECAY_REL_TOL
     note = _sampled_note(sc, design, out, om, dt, sigma, fs, fc, ns, ok)
     out.update(duration=T, decay_predicted=sigma, decay_sampled=fs, decay_continuous=fc,
-               relative_error=rel, within_tolerance=bool(ok), note=note)
+               relative_error=rel, within_tolerance=bool(ok), note=note,
+               hdot_peak=S.hdot_peak, saturated=S.saturated)
     return out
 
 
@@ -919,7 +942,9 @@ def format_sampled_check(r):
             f"continuous prediction {r['decay_predicted']:.4g} 1/s "
             f"({100 * r['relative_error']:.1f} % apart, "
             f"{'within' if r['within_tolerance'] else 'NOT within'} "
-            f"{100 * r['rel_tol']:g} %)" + (f": {r['note']}" if r["note"] else ""))
+            f"{100 * r['rel_tol']:g} %)" + (f": {r['note']}" if r["note"] else "")
+            + (f"; the command saturates at hdot_max = {r['hdot_max']:.4g}"
+               if r.get("saturated") else ""))
 
 
 def simulate_linear(sc, design=None, duration=None, n=2001, initial_rate=None,
