@@ -47,7 +47,7 @@ def test_altitude_in_metres_warns_once(far, monkeypatch):
     """analyze warns once and goes on (the analysis itself, not this test's,
     stubbed out)."""
     from derive.analysis.report import analyze
-    monkeypatch.setattr(analyze, "analyze", lambda sc, progress=None: sc)
+    monkeypatch.setattr(analyze, "analyze", lambda sc, progress=None, **kw: sc)
     monkeypatch.setattr(analyze, "format_table", lambda sc: f"analysed {sc.source}")
     r = run("analyze", "--config", str(far))
     assert r.returncode == 0 and r.stdout == f"analysed {far}\n", r.stderr
