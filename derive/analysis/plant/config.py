@@ -11,7 +11,10 @@ SI-unit example. Layout::
     units = "in-lbf-s"          # or "SI"
     [inertia]   Ix, Iy, Iz, Ixz, Ixy, Iyz       in-lbf-s^2 | kg m^2 (Ixy, Iyz default 0)
     [orbit]     omega_0 (rad/s) | period (s) | altitude (km, circular Earth orbit)
-    [wheel]     h (in-lbf-s | N m s), eta (rad)
+    [wheel]     h (in-lbf-s | N m s), eta (rad),
+                h_min, h_max   momentum limits of the wheel (optional; default none):
+                               a simulation holds h_min <= h <= h_max (the wheel
+                               rate is 0 while a command pushes past a limit)
     [pd]        kp, kd, k
     [nutation_network]  knut, tau1 (s), tau2 (s)
     [uncertainty]   Ix, Iy, Iz, Ixz, h          relative half-widths (optional)
@@ -31,6 +34,18 @@ SI-unit example. Layout::
                     etadot_max (rad/s)   pivot rate limit of the sampled law,
                     eta_max (rad)        pivot travel about eta (the simulation's stop)
                                          (optional)
+    [controller]    the sampled flight law, the fields of bm_ctrl_params beside the gains
+                    (optional; each absent key its computed default):
+                    dt (s)               sample period (default 1/20 of the loop's
+                                         shortest period),
+                    tau_d (s)            derivative filter (default dt / 2),
+                    hdot_max (torque)    wheel torque limit (default BM_TORQUE_MAX = 1e4:
+                                         none; given, the continuous law clips too),
+                    omega_pw (rad/s)     network prewarp (default the open-loop nutation
+                                         frequency; 0: none),
+                    etadot_max (rad/s)   pivot rate limit: this table owns it; the same
+                                         key of [tilt] is accepted as the same value (a
+                                         file giving both with different values is an error)
 
 The products of inertia enter the full tensor
 ``[[Ix, -Ixy, -Ixz], [-Ixy, Iy, -Iyz], [-Ixz, -Iyz, Iz]]`` (the paper's
@@ -76,7 +91,7 @@ UNITS = {
 _SCHEMA = {
     "inertia": ("Ix", "Iy", "Iz", "Ixz", "Ixy", "Iyz"),
     "orbit": ("omega_0", "period", "altitude"),
-    "wheel": ("h", "eta"),
+    "wheel": ("h", "eta", "h_min", "h_max"),
     "pd": ("kp", "kd", "k"),
     "nutation_network": ("knut", "tau1", "tau2"),
     "uncertainty": ("Ix", "Iy", "Iz", "Ixz", "h"),
@@ -84,9 +99,12 @@ _SCHEMA = {
     "environment": ("gravity_gradient", "torque", "inertial_torque", "solar_torque",
                     "solar_direction", "pointing_duration"),
     "tilt": ("ktp", "ktd", "etadot_max", "eta_max"),
+    "controller": ("dt", "tau_d", "hdot_max", "omega_pw", "etadot_max"),
 }
 _TOP = ("name", "units")
-_OPTIONAL_TABLES = ("uncertainty", "simulation", "environment", "tilt")
+_OPTIONAL_TABLES = ("uncertainty", "simulation", "environment", "tilt", "controller")
+#: The optional wheel limits of the ``[wheel]`` table (:func:`_flight`).
+_LIMIT_KEYS = ("h_min", "h_max")
 #: Optional keys of the required tables, with their defaults.
 _OPTIONAL_KEYS = {"Ixy": 0.0, "Iyz": 0.0}
 #: Gravity gradient of a file without ``[environment] gravity_gradient``: on.
@@ -100,7 +118,10 @@ DEFAULT_SIMULATION = types.DEFAULT_SIMULATION
 _PARTS = {"plant": (types.Plant, tuple(f.name for f in fields(types.Plant))),
           "design": (types.Design, types.DESIGN_COLUMNS + types.TILT_COLUMNS),
           "simulation": (types.SimSettings, tuple(f.name for f in fields(types.SimSettings))),
-          "pivot": (types.PivotLimits, tuple(f.name for f in fields(types.PivotLimits)))}
+          "pivot": (types.PivotLimits, tuple(f.name for f in fields(types.PivotLimits))),
+          "controller": (types.ControllerSettings,
+                         tuple(f.name for f in fields(types.ControllerSettings))),
+          "wheel_limits": (types.WheelLimits, _LIMIT_KEYS)}
 #: Every flat name of a spacecraft (the fields of the file, ``sc.Ix`` ...).
 FLAT_NAMES = tuple(n for _, names in _PARTS.values() for n in names) + ("uncertainty",)
 
@@ -125,10 +146,13 @@ class Spacecraft:
     simulation: types.SimSettings
     source: str
     pivot: types.PivotLimits
+    controller: types.ControllerSettings
+    wheel_limits: types.WheelLimits
 
     def __init__(self, plant=None, design=None, uncertainty=None, simulation=None,
-                 source="built-in", pivot=None, **flat):
-        given = {"plant": plant, "design": design, "simulation": simulation, "pivot": pivot}
+                 source="built-in", pivot=None, controller=None, wheel_limits=None, **flat):
+        given = {"plant": plant, "design": design, "simulation": simulation, "pivot": pivot,
+                 "controller": controller, "wheel_limits": wheel_limits}
         for part, (cls, names) in _PARTS.items():
             sub = {n: flat.pop(n) for n in names if n in flat}
             base = given[part]
@@ -168,6 +192,12 @@ class Spacecraft:
     initial_rate = property(lambda self: self.simulation.initial_rate)
     duration = property(lambda self: self.simulation.duration)
     pointing_duration = property(lambda self: self.simulation.pointing_duration)
+    dt = property(lambda self: self.controller.dt)
+    tau_d = property(lambda self: self.controller.tau_d)
+    hdot_max = property(lambda self: self.controller.hdot_max)
+    omega_pw = property(lambda self: self.controller.omega_pw)
+    h_min = property(lambda self: self.wheel_limits.h_min)
+    h_max = property(lambda self: self.wheel_limits.h_max)
 
     @property
     def p(self):
@@ -208,6 +238,7 @@ class Spacecraft:
         unc = {**self.uncertainty, **kw.pop("uncertainty", {})}
         out = Spacecraft(plant=self.plant, design=self.design, uncertainty=unc,
                          simulation=self.simulation, source=self.source, pivot=self.pivot,
+                         controller=self.controller, wheel_limits=self.wheel_limits,
                          **{n: _number(f"--{n}", v) for n, v in kw.items()})
         validate(out, where="command line")
         return out
@@ -267,6 +298,30 @@ def _validate_tilt(sc, pre):
                           f"{rule.doc}")
 
 
+def _validate_flight(sc, pre):
+    """The ``[controller]`` values given, with the design's gains, against
+    the ``controller`` rules of :mod:`derive.model.validity` (those of
+    ``bm_ctrl_validate``; a given ``dt`` without ``tau_d`` with its default
+    ``dt / 2``), and the wheel limits: ``h_min < h < h_max``, each within
+    the rule of ``h``."""
+    given = sc.controller.configured()
+    if given:
+        vals = {**sc.gains(), **sc.design.tilt_gains(), "etadot_max": sc.etadot_max, **given}
+        derived = {"tau_d": 0.5 * given["dt"]} if "dt" in given else {}
+        for v in (vals, {**derived, **vals}):       # the given values first
+            bad = validity.violations(v, ("controller",))
+            if bad:
+                raise ConfigError(f"{pre}[controller] {validity.message(bad[0], v)}")
+    for n, side in (("h_min", -1.0), ("h_max", 1.0)):
+        v = getattr(sc, n)
+        if v is None:
+            continue
+        rule = next(r for r in validity.rules("wheel") if r.name == "h")
+        if not (side * (v - sc.h) > 0) or validity.violations({"h": v}, ("wheel",)):
+            raise ConfigError(f"{pre}[wheel] {n} = {v!r}: must be {'<' if side < 0 else '>'} "
+                              f"h = {sc.h!r} and satisfy {rule.doc}")
+
+
 def validate(sc, where=""):
     """Check a :class:`Spacecraft` against the design rules of
     :mod:`derive.model.validity` (the same table the C guards come from); raise
@@ -285,6 +340,7 @@ def validate(sc, where=""):
         raise ConfigError(f"{pre}[{_SECTION[first]}] {validity.message(bad[0], vals)}")
     _validate_torques(sc, pre)
     _validate_tilt(sc, pre)
+    _validate_flight(sc, pre)
     for n, v in sc.uncertainty.items():
         if not (0 <= v < 1):
             raise ConfigError(f"{pre}[uncertainty] {n} must be a relative half-width in "
@@ -401,6 +457,8 @@ def _values(tabs, where):
     vals = {}
     for tname in ("inertia", "wheel", "pd", "nutation_network"):
         for key in _SCHEMA[tname]:
+            if key in _LIMIT_KEYS:
+                continue
             if key not in tabs[tname]:
                 if key in _OPTIONAL_KEYS:
                     vals[key] = _OPTIONAL_KEYS[key]
@@ -423,6 +481,24 @@ def _name_units(data, source, where):
     return name, units
 
 
+def _flight(tabs, where):
+    """The flight controller's ``[controller]`` table and the wheel limits
+    of ``[wheel]``: ``(ControllerSettings, WheelLimits, etadot_max or
+    None)``; ``etadot_max`` from ``[controller]`` (its owner) or ``[tilt]``,
+    a ConfigError when both give it with different values."""
+    ctl = {n: _number(f"{where}[controller] {n}", v) for n, v in tabs["controller"].items()}
+    lim = {n: _number(f"{where}[wheel] {n}", tabs["wheel"][n])
+           for n in _LIMIT_KEYS if n in tabs["wheel"]}
+    etadot = ctl.pop("etadot_max", None)
+    if "etadot_max" in tabs["tilt"]:
+        old = _number(f"{where}[tilt] etadot_max", tabs["tilt"]["etadot_max"])
+        if etadot is not None and etadot != old:
+            raise ConfigError(f"{where}[controller] etadot_max = {etadot!r} and [tilt] "
+                              f"etadot_max = {old!r} differ: give it once, in [controller]")
+        etadot = old
+    return types.ControllerSettings(**ctl), types.WheelLimits(**lim), etadot
+
+
 def from_dict(data, source="<dict>"):
     """Build and validate a :class:`Spacecraft` from parsed TOML ``data``."""
     where = f"{source}: "
@@ -437,6 +513,10 @@ def from_dict(data, source="<dict>"):
                    "rad/s about yaw, roll, pitch")
     env, pointing_duration = _environment(tabs["environment"], where)
     tilt = {n: _number(f"{where}[tilt] {n}", v) for n, v in tabs["tilt"].items()}
+    ctl, limits, etadot = _flight(tabs, where)
+    tilt.pop("etadot_max", None)
+    if etadot is not None:
+        tilt["etadot_max"] = etadot
     duration = _number(f"{where}[simulation] duration",
                        sim.get("duration", DEFAULT_SIMULATION["duration"]))
     name, units = _name_units(data, source, where)
@@ -448,7 +528,8 @@ def from_dict(data, source="<dict>"):
         uncertainty=types.Uncertainty.of(unc),
         simulation=types.SimSettings(initial_rate=rate, duration=duration,
                                      pointing_duration=pointing_duration), source=source,
-        pivot=types.PivotLimits(**{n: tilt[n] for n in ("etadot_max", "eta_max") if n in tilt}))
+        pivot=types.PivotLimits(**{n: tilt[n] for n in ("etadot_max", "eta_max") if n in tilt}),
+        controller=ctl, wheel_limits=limits)
     return validate(sc, where=source)
 
 

@@ -355,6 +355,50 @@ class PivotLimits:
 
 
 @dataclass(frozen=True)
+class ControllerSettings:
+    """The sampled flight law's configuration (``[controller]``, the fields
+    of ``bm_ctrl_params`` beside the gains); None: the computed default of
+    :func:`derive.analysis.sim.simulate.sampling_parameters`.
+
+    Attributes
+    ----------
+    dt : float or None
+        Sample period (s).
+    tau_d : float or None
+        Derivative filter time constant (s).
+    hdot_max : float or None
+        Wheel torque limit (torque units): the sampled law clips its command
+        at it; the continuous law too when it is given.
+    omega_pw : float or None
+        Prewarp frequency of the network (rad/s, 0: none).
+    """
+    dt: float = None
+    tau_d: float = None
+    hdot_max: float = None
+    omega_pw: float = None
+
+    def configured(self):
+        """``{name: value}`` of the fields the file gave."""
+        return {f.name: getattr(self, f.name) for f in fields(self)
+                if getattr(self, f.name) is not None}
+
+
+@dataclass(frozen=True)
+class WheelLimits:
+    """The wheel's momentum limits (``[wheel] h_min, h_max``, momentum
+    units); None: no limit. A simulation holds ``h_min <= h <= h_max``: a
+    command pushing past a limit gives a wheel rate 0 there
+    (:func:`derive.analysis.sim.simulate.wheel_rate`)."""
+    h_min: float = None
+    h_max: float = None
+
+    @property
+    def limited(self):
+        """True when a limit is given."""
+        return self.h_min is not None or self.h_max is not None
+
+
+@dataclass(frozen=True)
 class SimSettings:
     """Initial condition and length of the simulations.
 

@@ -35,6 +35,18 @@ the sampled law the emitted ``controller_tilt_step`` (pivot rate clipped to
 gives ``eta_dot = 0``; :class:`Simulation` reports whether and how long the
 stop was hit (:class:`PivotStop`). Zero tilt gains fly exactly the loop without it.
 
+The actuator limits of the file (:class:`~derive.analysis.plant.types.ControllerSettings`,
+:class:`~derive.analysis.plant.types.WheelLimits`): the sampled law clips its
+command at ``hdot_max`` (``[controller] hdot_max``, default ``BM_TORQUE_MAX``)
+as ``bm_ctrl_step`` does; the continuous law clips its command at
+``hdot_max`` only when the file gives it. The wheel momentum ``h = x[6]`` is
+held in ``[h_min, h_max]`` (``[wheel] h_min, h_max``, default none): a command
+pushing past a limit gives a wheel rate 0 there (:func:`wheel_rate`; the body
+then receives no pitch torque from the wheel). :class:`Simulation` reports
+both: ``saturation`` (:class:`Saturation`, the command at ``+-hdot_max``)
+and ``wheel_stop`` (:class:`WheelStop`, the momentum at a limit). Without
+these settings the closed loops are the expressions without the limits.
+
 :func:`simulate_linear` runs the continuous law on the linear model (8)-(10)
 (``generated.casadi_model.linear_model``, secular term included). All use the
 configured pivot angle ``sc.eta``.
@@ -102,6 +114,28 @@ class PivotStop:
     duration: float = 0.0
 
 
+@dataclass(frozen=True)
+class WheelStop:
+    """The wheel's momentum limits in a run: ``hit`` when ``h`` reached
+    ``h_min`` or ``h_max`` (None: no limit) at an output point, ``first``
+    the first such time (s), ``duration`` the time spent there (s)."""
+    h_min: float = None
+    h_max: float = None
+    hit: bool = False
+    first: float = None
+    duration: float = 0.0
+
+
+@dataclass(frozen=True)
+class Saturation:
+    """The wheel torque command at its limit ``+-hdot_max`` in a run (None:
+    no limit): ``hit``, the ``first`` time (s) and the ``duration`` (s)."""
+    hdot_max: float = None
+    hit: bool = False
+    first: float = None
+    duration: float = 0.0
+
+
 @dataclass
 class Simulation:
     """Time ``t`` (N,) s; state ``x`` (N, 8) in the order of
@@ -113,7 +147,9 @@ class Simulation:
     the pivot rate command ``eta_dot`` (N,, zeros without the tilt loop; the
     applied rate is 0 while it pushes against the stop) and the stop's
     report ``pivot_stop`` (:class:`PivotStop`). ``law`` is the law that flew
-    (:data:`LAWS`), ``dt`` its sample period (None for the continuous law)."""
+    (:data:`LAWS`), ``dt`` its sample period (None for the continuous law);
+    ``saturation`` (:class:`Saturation`) and ``wheel_stop``
+    (:class:`WheelStop`) report the wheel's limits."""
     t: np.ndarray
     x: np.ndarray
     xc: np.ndarray
@@ -122,6 +158,8 @@ class Simulation:
     dt: float = None
     eta_dot: np.ndarray = None
     pivot_stop: PivotStop = None
+    saturation: Saturation = None
+    wheel_stop: WheelStop = None
 
     @property
     def law_label(self):
@@ -158,6 +196,53 @@ def pivot_rate(cmd, eta, eta_nominal, eta_max, if_else=None):
     return if_else(blocked, 0, cmd)
 
 
+def wheel_rate(cmd, h, h_min, h_max, if_else=None):
+    """The applied wheel rate under the momentum limits: ``cmd``, or 0 while
+    ``h >= h_max`` and ``cmd > 0`` or ``h <= h_min`` and ``cmd < 0``. Works on
+    CasADi symbols (``if_else=ca.if_else``) and on numbers."""
+    if if_else is None:
+        return 0.0 if ((h >= h_max and cmd > 0) or (h <= h_min and cmd < 0)) else cmd
+    blocked = ca.logic_or(ca.logic_and(h >= h_max, cmd > 0), ca.logic_and(h <= h_min, cmd < 0))
+    return if_else(blocked, 0, cmd)
+
+
+def actuator_limits(sc):
+    """``[hdot_max, h_min, h_max]`` of the continuous law (``+-inf`` for a
+    limit not given), or None when the file gives none of them (the loop
+    without limits)."""
+    hmax, lo, hi = (getattr(sc, n, None) for n in ("hdot_max", "h_min", "h_max"))
+    if hmax is None and lo is None and hi is None:
+        return None
+    inf = math.inf
+    return [inf if hmax is None else hmax, -inf if lo is None else lo, inf if hi is None else hi]
+
+
+def _time_at(t, at):
+    """``(hit, first, duration)`` of the output points flagged ``at``: the
+    first such time and the sum of the output intervals starting at one."""
+    if not np.any(at):
+        return False, None, 0.0
+    steps = np.diff(np.asarray(t, float))
+    return True, float(t[np.argmax(at)]), float(np.sum(steps[at[:-1]]))
+
+
+def limit_reports(sc, t, h, hdot, hdot_max):
+    """``(Saturation, WheelStop)`` of a run: the command ``hdot`` at
+    ``+-hdot_max`` (within :data:`STOP_TOL`; None: no limit) and the momentum
+    ``h`` within :data:`STOP_TOL` of its span to ``h_min`` or ``h_max``."""
+    hdot = np.asarray(hdot, float)
+    sat = (Saturation() if hdot_max is None else
+           Saturation(hdot_max, *_time_at(t, np.abs(hdot) >= hdot_max * (1.0 - STOP_TOL))))
+    lo, hi = getattr(sc, "h_min", None), getattr(sc, "h_max", None)
+    h = np.asarray(h, float)
+    at = np.zeros(h.shape, bool)
+    if lo is not None:
+        at |= h <= lo + STOP_TOL * (sc.h - lo)
+    if hi is not None:
+        at |= h >= hi - STOP_TOL * (hi - sc.h)
+    return sat, WheelStop(lo, hi, *_time_at(t, at))
+
+
 def _plant(general):
     """``(dynamics function, parameter count)``: the generated ``dynamics_full``
     (``pf``, 8 values) for a general plant (gravity gradient, products
@@ -178,7 +263,7 @@ def _torque(forced, t, q, env):
     return environment.body_torque_expr(t, q, env) if forced else ca.DM.zeros(3)
 
 
-def _closed_loop(tilt=False, general=False, forced=False):
+def _closed_loop(tilt=False, general=False, forced=False, limits=False):
     """CasADi closed-loop RHS of the ideal continuous law: state
     ``[x (8), x_c]``, parameters ``[p (5) or pf (8), realisation (packed),
     theta_ref]`` (with ``tilt``, :data:`TILT_PARAMETERS` more: the tilt law's
@@ -190,13 +275,16 @@ def _closed_loop(tilt=False, general=False, forced=False):
     integrator; the rates ``y'`` are the exact angle rates of ``dynamics``.
     The tilt loop (beyond the paper) adds ``eta_dot = D0_t y + D1_t y'``
     (:func:`derive.model.laws.tilt_realisation`) under the stop
-    (:func:`pivot_rate`). The external torque ``u[2:5]`` is the
+    (:func:`pivot_rate`). With ``limits``, three parameters more after
+    those, ``hdot_max, h_min, h_max`` (:func:`actuator_limits`): the command
+    clipped at ``+-hdot_max``, the wheel rate under :func:`wheel_rate`.
+    The external torque ``u[2:5]`` is the
     environment's ``T_body(t_0 + t, q)`` (:mod:`derive.analysis.plant.environment`;
     ``env`` its :data:`~derive.analysis.plant.environment.ENV_NAMES`); the plant is
     ``dynamics_full`` when ``general`` (:func:`_plant`); without ``forced``
     the torque is zero (:func:`_torque`). Returns ``(ode dict, Function
     (state, par) -> (h_dot, eta_dot command))``."""
-    key = ("f", bool(tilt), bool(general), bool(forced))
+    key = ("f", bool(tilt), bool(general), bool(forced), bool(limits))
     if key in _CACHE:
         return _CACHE[key]
     dyn, n_p = _plant(general)
@@ -223,7 +311,13 @@ def _closed_loop(tilt=False, general=False, forced=False):
         edot = ca.dot(tp[:n_in], y) + ca.dot(tp[n_in:2 * n_in], yd)
         applied = pivot_rate(edot, x[7], tp[2 * n_in], tp[2 * n_in + 1], ca.if_else)
         extra = [tp]
-    u = ca.vertcat(hdot, applied, _torque(forced, t0 + t, x[0:3], env))
+    wheel = hdot
+    if limits:
+        lim = ca.SX.sym("limits", 3)                # hdot_max, h_min, h_max
+        hdot = ca.fmin(ca.fmax(hdot, -lim[0]), lim[0])
+        wheel = wheel_rate(hdot, x[6], lim[1], lim[2], ca.if_else)
+        extra.append(lim)
+    u = ca.vertcat(wheel, applied, _torque(forced, t0 + t, x[0:3], env))
     xdot = dyn(p, x, u)
     xcdot = ca.mtimes(Ac, xc) + ca.mtimes(Bc, y)
     # Outside the domain |phi| <= ROLL_LIMIT_DEG time is slowed down (the factor is 1
@@ -422,14 +516,17 @@ def simulate(sc, design=None, duration=None, n=2001, initial_rate=None, theta_re
     T, w, n = check_inputs(sc, duration, initial_rate, n)
     inputs = _inputs_text(w, T, initial_rate is not None, duration is not None)
     tgrid = np.linspace(0.0, T, n)
-    _, hfun = _closed_loop(tilt is not None, sc.general, environment.configured(sc.plant))
-    F, nseg, m = _segment_integrator(sc, g, w, T, n, rtol, atol, tilt is not None)
+    lim = actuator_limits(sc)
+    _, hfun = _closed_loop(tilt is not None, sc.general, environment.configured(sc.plant),
+                           lim is not None)
+    F, nseg, m = _segment_integrator(sc, g, w, T, n, rtol, atol, tilt is not None,
+                                     lim is not None)
     real = laws.realisation("combined", **{n: g[n] for n in laws.GAIN_NAMES})
     x0 = _initial(sc, w, real.states, initial)
     par = np.concatenate([_plant_params(sc), real.pack(), [theta_ref]] + (
         [] if tilt is None else [*laws.tilt_realisation(tilt["ktp"], tilt["ktd"]).over_inputs(),
                                  [sc.eta, sc.eta_max]])
-        + [environment.env_vector(sc.plant), [0.0]])
+        + ([] if lim is None else [lim]) + [environment.env_vector(sc.plant), [0.0]])
     long_run = progress is not None and T > LONG_NUTATION_PERIODS * _nutation_period(sc)
     X = _run_segments(F, x0, par, tgrid, nseg, m,
                       progress if long_run else None,
@@ -437,8 +534,11 @@ def simulate(sc, design=None, duration=None, n=2001, initial_rate=None, theta_re
                                                          inputs))
     _check_domain(X, tgrid, inputs, _why(sc))
     hd, ed = (np.asarray(v).ravel() for v in hfun.map(X.shape[0])(X.T, par))
+    sat, stop = limit_reports(sc, tgrid, X[:, 6], hd, None if lim is None else
+                              (None if math.isinf(lim[0]) else lim[0]))
     return Simulation(t=tgrid, x=X[:, :8], xc=X[:, 8:], h_dot=hd, eta_dot=ed,
-                      pivot_stop=pivot_stop(tgrid, X[:, 7], sc.eta, sc.eta_max))
+                      pivot_stop=pivot_stop(tgrid, X[:, 7], sc.eta, sc.eta_max),
+                      saturation=sat, wheel_stop=stop)
 
 
 def tilt_gains(sc, design=None):
@@ -462,11 +562,7 @@ def pivot_stop(t, eta, eta_nominal, eta_max):
     eta_nominal| >= eta_max (1 - STOP_TOL)``; the time there is the sum of
     the output intervals that start at such a point."""
     at = np.abs(np.asarray(eta, float) - eta_nominal) >= eta_max * (1.0 - STOP_TOL)
-    if not np.any(at):
-        return PivotStop(eta_max=float(eta_max))
-    steps = np.diff(np.asarray(t, float))
-    return PivotStop(eta_max=float(eta_max), hit=True, first=float(t[np.argmax(at)]),
-                     duration=float(np.sum(steps[at[:-1]])))
+    return PivotStop(float(eta_max), *_time_at(t, at))
 
 
 def _initial(sc, w, states, initial):
@@ -514,18 +610,19 @@ def _run_segments(F, x0, par, tgrid, nseg, m, progress, stopped):
     return X
 
 
-def _segment_integrator(sc, g, w, T, n, rtol, atol, tilt=False):
+def _segment_integrator(sc, g, w, T, n, rtol, atol, tilt=False, limits=False):
     """``(F, segments, intervals per segment)``: the CVODES integrator of the
     continuous closed loop (with ``tilt``, the tilt loop's) over one of the
     equal segments of ``[0, T]`` (cached; the start time is a parameter), with
     the step budget of :func:`_step_budget`."""
     forced = environment.configured(sc.plant)
-    f, _ = _closed_loop(tilt, sc.general, forced)
+    f, _ = _closed_loop(tilt, sc.general, forced, limits)
     nseg = _segments(n)
     m = (n - 1) // nseg                            # output intervals per segment
     Tseg = T / nseg
     budget = _step_budget(sc, g, w, Tseg / m)
-    key = ("F", sc.general, forced, Tseg, m, rtol, atol, budget) + (("tilt",) if tilt else ())
+    key = ("F", sc.general, forced, Tseg, m, rtol, atol, budget) + (("tilt",) if tilt else ()) \
+        + (("limits",) if limits else ())
     if key not in _CACHE:
         grid = np.linspace(0.0, Tseg, m + 1)[1:]
         _CACHE[key] = ca.integrator("closed_loop", "cvodes", f, 0.0, grid,
@@ -578,7 +675,9 @@ def _fastest(sc, design=None):
 def sampling_parameters(sc, design=None, dt=None, tau_d=None, omega_pw=None, hdot_max=None):
     """The flight controller's parameters ``CTRL_PARAM_NAMES`` for a design.
 
-    Defaults: ``dt`` from :func:`default_dt`; ``tau_d = dt / 2``, the
+    An argument given replaces the file's ``[controller]`` value
+    (:class:`~derive.analysis.plant.types.ControllerSettings`), which
+    replaces the default. Defaults: ``dt`` from :func:`default_dt`; ``tau_d = dt / 2``, the
     derivative filter whose Tustin form is the backward difference
     ``KD (e[n] - e[n-1]) / dt`` (its pole at ``z = 0``); ``omega_pw`` the
     open-loop nutation frequency (the network prewarped where it acts);
@@ -592,6 +691,8 @@ def sampling_parameters(sc, design=None, dt=None, tau_d=None, omega_pw=None, hdo
         :mod:`derive.model.validity`, the same table as ``bm_ctrl_init``'s).
     """
     g = {**sc.gains(), **(design or {})}
+    dt, tau_d, omega_pw, hdot_max = (getattr(sc, n, None) if v is None else v for n, v in (
+        ("dt", dt), ("tau_d", tau_d), ("omega_pw", omega_pw), ("hdot_max", hdot_max)))
     dt = default_dt(sc, design) if dt is None else dt
     dt = validity.check({"dt": dt}, ("controller",), where="sampled law")["dt"]
     prm = {"kp": g["kp"], "kd": g["kd"], "k": g["k"], "knut": g["knut"], "tau1": g["tau1"],
@@ -604,7 +705,7 @@ def sampling_parameters(sc, design=None, dt=None, tau_d=None, omega_pw=None, hdo
     return [vals[n] for n in cm.CTRL_PARAM_NAMES]
 
 
-def _zoh_step(dt, rtol, atol, tilt=False, general=False, forced=False):
+def _zoh_step(dt, rtol, atol, tilt=False, general=False, forced=False, wheel=False):
     """CasADi ``(x, mem, p, coef, theta_ref, hdot_max, env, t_0) -> (x', mem',
     hdot)``: one sample of the emitted ``controller_step`` on the measured
     ``theta, phi`` (Euler angles (7) of the state), its command held over
@@ -614,8 +715,10 @@ def _zoh_step(dt, rtol, atol, tilt=False, general=False, forced=False):
     ``tilt`` (beyond the paper):
     ``controller_tilt_step``, inputs ``etadot_max, eta_nominal, eta_max``
     before ``env`` and the pivot command an output after ``hdot``, held too
-    and applied under the stop (:func:`pivot_rate`) during the integration."""
-    key = ("zoh", dt, rtol, atol, general, forced) + (("tilt",) if tilt else ())
+    and applied under the stop (:func:`pivot_rate`) during the integration.
+    With ``wheel``, an input ``[h_min, h_max]`` before ``env``: the held
+    command applied under the momentum limits (:func:`wheel_rate`)."""
+    key = ("zoh", dt, rtol, atol, general, forced, wheel) + (("tilt",) if tilt else ())
     if key in _CACHE:
         return _CACHE[key]
     dyn, n_p = _plant(general)
@@ -628,8 +731,10 @@ def _zoh_step(dt, rtol, atol, tilt=False, general=False, forced=False):
     t0 = ca.SX.sym("t0")
     t = ca.SX.sym("t")
     e = pivot_rate(stop[0], x[7], stop[1], stop[2], ca.if_else) if tilt else 0
-    ode = dyn(p, x, ca.vertcat(u, e, _torque(forced, t0 + t, x[0:3], env)))
-    dae = {"x": x, "p": ca.vertcat(p, u, stop, env, t0), "ode": ode}
+    hl = ca.SX.sym("h_limits", 2 if wheel else 0)
+    uw = wheel_rate(u, x[6], hl[0], hl[1], ca.if_else) if wheel else u
+    ode = dyn(p, x, ca.vertcat(uw, e, _torque(forced, t0 + t, x[0:3], env)))
+    dae = {"x": x, "p": ca.vertcat(p, u, stop, hl, env, t0), "ode": ode}
     if forced:
         dae["t"] = t
     plant = ca.integrator("plant_zoh", "cvodes", dae,
@@ -645,15 +750,18 @@ def _zoh_step(dt, rtol, atol, tilt=False, general=False, forced=False):
     hmax = ca.MX.sym("hdot_max")
     E = ca.MX.sym("env", n_env)
     T0 = ca.MX.sym("t0")
+    HL = ca.MX.sym("h_limits", 2 if wheel else 0)
+    wl = [HL] if wheel else []
     if not tilt:
         hd, mem = cm.controller_step(C, M, X[2], X[1], ref, hmax)
-        xn = plant(x0=X, p=ca.vertcat(P, hd, E, T0))["xf"]
-        _CACHE[key] = ca.Function("zoh_step", [X, M, P, C, ref, hmax, E, T0], [xn, mem, hd])
+        xn = plant(x0=X, p=ca.vertcat(P, hd, HL, E, T0))["xf"]
+        _CACHE[key] = ca.Function("zoh_step", [X, M, P, C, ref, hmax, *wl, E, T0],
+                                  [xn, mem, hd])
         return _CACHE[key]
     lim = ca.MX.sym("limits", 3)                    # etadot_max, eta_nominal, eta_max
     hd, ed, mem = cm.controller_tilt_step(C, M, X[2], X[1], ref, hmax, lim[0])
-    xn = plant(x0=X, p=ca.vertcat(P, hd, ed, lim[1], lim[2], E, T0))["xf"]
-    _CACHE[key] = ca.Function("zoh_step_tilt", [X, M, P, C, ref, hmax, lim, E, T0],
+    xn = plant(x0=X, p=ca.vertcat(P, hd, ed, lim[1], lim[2], HL, E, T0))["xf"]
+    _CACHE[key] = ca.Function("zoh_step_tilt", [X, M, P, C, ref, hmax, lim, *wl, E, T0],
                               [xn, mem, hd, ed])
     return _CACHE[key]
 
@@ -701,8 +809,10 @@ def simulate_sampled(sc, design=None, duration=None, initial_rate=None, theta_re
     coefficients = cm.controller_coefficients if tilt is None else cm.controller_tilt_coefficients
     coef = np.asarray(coefficients(prm)).ravel()
     forced = environment.configured(sc.plant)
-    F = _zoh_step(dt, rtol, atol, tilt is not None, sc.general, forced)
-    fkey = ("zoh_acc", dt, rtol, atol, N, sc.general, forced) + (
+    lim = actuator_limits(sc)
+    wl = [] if lim is None or not getattr(sc.wheel_limits, "limited", False) else [lim[1:]]
+    F = _zoh_step(dt, rtol, atol, tilt is not None, sc.general, forced, bool(wl))
+    fkey = ("zoh_acc", dt, rtol, atol, N, sc.general, forced, bool(wl)) + (
         () if tilt is None else ("tilt",))
     if fkey not in _CACHE:
         _CACHE[fkey] = F.mapaccum("zoh_loop", N, 2)
@@ -714,20 +824,23 @@ def simulate_sampled(sc, design=None, duration=None, initial_rate=None, theta_re
     extra = [] if tilt is None else [[prm[-1], sc.eta, sc.eta_max]]
     inputs = _inputs_text(w, T, initial_rate is not None, duration is not None)
     try:
-        outs = _CACHE[fkey](x0, m0, pv, coef, theta_ref, hmax, *extra, env, tgrid[None, :-1])
+        outs = _CACHE[fkey](x0, m0, pv, coef, theta_ref, hmax, *extra, *wl, env,
+                            tgrid[None, :-1])
     except RuntimeError as e:
         raise NumericalError(f"sampled-law simulation stopped: CVODES failed ({inputs}, "
                              f"dt = {dt:g} s): {str(e).splitlines()[-1][:120]}") from None
     X = np.vstack([x0, np.asarray(outs[0]).T])
     mem = np.vstack([m0, np.asarray(outs[1]).T])
-    last = [float(v) for v in F(X[-1], mem[-1], pv, coef, theta_ref, hmax, *extra, env,
+    last = [float(v) for v in F(X[-1], mem[-1], pv, coef, theta_ref, hmax, *extra, *wl, env,
                                 tgrid[-1])[2:]]
     hd = np.append(np.asarray(outs[2]).ravel(), last[0])
     ed = (np.zeros(N + 1) if tilt is None
           else np.append(np.asarray(outs[3]).ravel(), last[1]))
     _check_domain(X, tgrid, f"{inputs}, sampled law dt = {dt:g} s", _why(sc))
+    sat, stop = limit_reports(sc, tgrid, X[:, 6], hd, hmax)
     return Simulation(t=tgrid, x=X, xc=mem, h_dot=hd, law="sampled", dt=dt, eta_dot=ed,
-                      pivot_stop=pivot_stop(tgrid, X[:, 7], sc.eta, sc.eta_max))
+                      pivot_stop=pivot_stop(tgrid, X[:, 7], sc.eta, sc.eta_max),
+                      saturation=sat, wheel_stop=stop)
 
 
 def tilt_parameters(sc, prm, tilt, etadot_max=None):
@@ -767,7 +880,7 @@ DECAY_REL_TOL = 0.10
 #: Keys of a :func:`check_sampled` result (``tune --json``'s ``sampled_law``).
 SAMPLED_CHECK_KEYS = ("law", "dt", "tau_d", "omega_pw", "rel_tol", "duration",
                       "decay_predicted", "decay_sampled", "decay_continuous",
-                      "relative_error", "within_tolerance", "note")
+                      "relative_error", "within_tolerance", "note", "hdot_max", "saturated")
 
 
 def nutation_decay(sim, omega_nut, skip=DECAY_SKIP):
@@ -846,9 +959,15 @@ def check_sampled(sc, design=None, dt=None, initial_rate=None):
         ``duration`` (s), ``decay_predicted`` (1/s), ``decay_sampled`` (1/s),
         ``decay_continuous`` (1/s, the fit on the continuous run),
         ``relative_error`` (sampled vs predicted), ``within_tolerance``
-        (bool, :data:`DECAY_REL_TOL`) and ``note`` (why not, when not: no
+        (bool, :data:`DECAY_REL_TOL`), ``note`` (why not, when not: no
         damped nutation, a fit that cannot isolate the nutation even on the
-        continuous run, or the sampled law's lag).
+        continuous run, or the sampled law's lag), ``hdot_max`` (the law's
+        torque limit, ``[controller] hdot_max`` or its default) and
+        ``saturated`` (the sampled run's command reached it).
+
+    ``dt`` (default the file's ``[controller] dt``, else
+    :func:`default_dt`), ``tau_d``, ``omega_pw``, ``hdot_max`` and the wheel
+    limits are those of the file (:func:`sampling_parameters`).
     """
     om = _nutation_frequency(sc)
     out = dict.fromkeys(SAMPLED_CHECK_KEYS)
@@ -859,7 +978,8 @@ def check_sampled(sc, design=None, dt=None, initial_rate=None):
         return {**out, "note": f"not compared: {e}"}
     dt = prm[cm.CTRL_PARAM_NAMES.index("dt")]
     out.update(dt=dt, tau_d=prm[cm.CTRL_PARAM_NAMES.index("tau_d")],
-               omega_pw=prm[cm.CTRL_PARAM_NAMES.index("omega_pw")])
+               omega_pw=prm[cm.CTRL_PARAM_NAMES.index("omega_pw")],
+               hdot_max=prm[cm.CTRL_PARAM_NAMES.index("hdot_max")])
     pole = nutation_pole(sc, design)
     if pole is None or not pole.real < 0:
         what = "no mode is named nutation" if pole is None else "the nutation is not damped"
@@ -880,7 +1000,8 @@ def check_sampled(sc, design=None, dt=None, initial_rate=None):
     ok = rel is not None and rel <= DECAY_REL_TOL
     note = _sampled_note(sc, design, out, om, dt, sigma, fs, fc, ns, ok)
     out.update(duration=T, decay_predicted=sigma, decay_sampled=fs, decay_continuous=fc,
-               relative_error=rel, within_tolerance=bool(ok), note=note)
+               relative_error=rel, within_tolerance=bool(ok), note=note,
+               saturated=bool(S.saturation.hit))
     return out
 
 
