@@ -30,6 +30,9 @@ def add_subcommands(sub):
     a = sub.add_parser("analyze", help="poles, damping, sign of k, exact stability ranges")
     _common(a)
     a.add_argument("--json", action="store_true", help="print a JSON object")
+    a.add_argument("--emit-params", type=Path, default=None, metavar="FILE.h",
+                   help="also write the bm_ctrl_params initialiser of this design (C99, "
+                        "the values of [controller] or their defaults) to FILE.h")
     t = sub.add_parser("tune", help="gains maximizing the worst-case damping over the box")
     _common(t)
     t.add_argument("--budget", type=int, default=6000,
@@ -93,8 +96,20 @@ def _analyze(args):
     from derive.analysis.report import analyze
     def progress(line):
         print(line, file=sys.stderr, flush=True)
-    return _result(analyze.analyze(_spacecraft(args), progress=progress), args.json,
-                   analyze.format_table)
+    sc = _spacecraft(args)
+    if args.emit_params is not None:
+        _emit_params(sc, args.emit_params)
+    return _result(analyze.analyze(sc, progress=progress), args.json, analyze.format_table)
+
+
+def _emit_params(sc, path):
+    """Write the parameters header of ``sc``'s design to ``path`` (before
+    the analysis: a parameter the flight code rejects stops the command)."""
+    from derive.codegen import render
+    from derive.analysis.report import flight_params
+    render.write(path, flight_params.params_header(sc, path))
+    print(f"analyze: wrote {path} (bm_ctrl_params of this design)", file=sys.stderr,
+          flush=True)
 
 
 def _tune(args):

@@ -53,3 +53,30 @@ def struct_fields(struct, gen_c=GEN_C):
             raise LookupError(f"unexpected field declaration {decl!r} in {struct}")
         fields += [item.strip() for item in m2.group(1).split(",")]
     return fields
+
+
+def model_hash(gen_c=GEN_C):
+    """The model hash the header states (``Model hash: ...``).
+
+    Raises
+    ------
+    LookupError
+        When the header states none.
+    """
+    m = re.search(r"Model hash: (\w+)", text(gen_c))
+    if not m:
+        raise LookupError("no model hash in bias_momentum.h")
+    return m.group(1)
+
+
+def field_comments(struct, gen_c=GEN_C):
+    """``{field: (meaning, unit)}`` of ``struct`` from the comment of each
+    ``bm_real name; /* meaning [unit] */`` line (unit ``""`` when none)."""
+    m = re.search(r"typedef struct \{([^{}]*)\}\s*" + struct + ";", text(gen_c))
+    if not m:
+        raise LookupError(f"{struct} not found in bias_momentum.h")
+    out = {}
+    for f in re.finditer(r"bm_real\s+(\w+);\s*/\*\s*(.*?)\s*\*/", m.group(1)):
+        doc = re.match(r"(.*?)\s*(?:\[([^\]]*)\])?$", f.group(2))
+        out[f.group(1)] = (doc.group(1), doc.group(2) or "")
+    return out

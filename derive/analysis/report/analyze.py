@@ -30,6 +30,7 @@ from derive.model.symbols import k as K, knut as KNUT, s as S
 from derive.analysis.plant import equilibrium
 from derive.analysis.loops import exact
 from derive.analysis.loops import modes
+from derive.analysis.report import flight_params
 from derive.analysis.report import pointing as points
 from derive.analysis.loops import trim as trims
 from derive.analysis.plant.types import Design, Plant, Record
@@ -248,6 +249,9 @@ class AnalysisResult(Record):
         For the paper's spacecraft only.
     orbit_frame : derive.analysis.plant.equilibrium.OrbitFrameHold or None
         For ``eta != 0`` only: what holds the orbit frame.
+    controller : derive.analysis.report.flight_params.FlightController or None
+        The ``bm_ctrl_params`` the flight code flies for this design, and
+        the wheel's momentum limits.
 
     ``to_json()`` is the object ``analyze --json`` prints (a contract);
     ``result["pd"]`` reads it.
@@ -265,6 +269,7 @@ class AnalysisResult(Record):
     orbit_frame: Optional[equilibrium.OrbitFrameHold] = None
     trim: Optional["TrimSection"] = None
     pointing: Optional[points.PointingSection] = None
+    controller: Optional[flight_params.FlightController] = None
 
     @property
     def orbit_rate(self):
@@ -300,6 +305,9 @@ class AnalysisResult(Record):
             out["trim"] = self.trim.to_json()
         if self.pointing is not None:
             out["pointing"] = self.pointing.to_json()
+        if self.controller is not None:
+            out["spacecraft"].update(h_min=self.controller.h_min, h_max=self.controller.h_max)
+            out["controller"] = self.controller.to_json()
         return out
 
 
@@ -530,7 +538,8 @@ def analyze(sc, progress=None):
         stability_rule=stability.RULE, paper=_paper_note(sc),
         # the eta-general loops are about the orbit frame held by the roll torque of c
         orbit_frame=equilibrium.orbit_frame_hold(sc) if sc.eta != 0 else None,
-        trim=tr, pointing=points.pointing_section(sc, configured, progress))
+        trim=tr, pointing=points.pointing_section(sc, configured, progress),
+        controller=flight_params.flight_controller(sc))
 
 
 # --------------------------------------------------------------------------
@@ -742,5 +751,6 @@ def format_table(r):
     ul = UNITS[r.plant.units]
     L = (_header_lines(r, ul) + _open_loop_lines(r) + _pd_lines(r, ul) + _network_lines(r, ul)
          + _orbit_frame_lines(r, ul) + _trim_lines(r, ul) + points.format_lines(r.pointing, ul)
+         + (flight_params.format_lines(r.controller, ul) if r.controller else [])
          + ["", "Rule: " + r.stability_rule])
     return "\n".join(L)
