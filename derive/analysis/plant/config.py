@@ -58,7 +58,8 @@ once per orbit in the orbit frame and average to zero.
 
 The result is a :class:`Spacecraft`: the typed parts of
 :mod:`derive.analysis.plant.types` (``Plant``, ``Design``, ``Uncertainty``,
-``SimSettings``) and the file it came from, with every value of the file
+``SimSettings``, ``PivotLimits``, ``ControllerSettings``, ``WheelLimits``)
+and the file it came from, with every value of the file
 also an attribute (``sc.Ix``, ``sc.kp``).
 
 Every problem raises :class:`ConfigError` (a ``ValueError``) whose message
@@ -130,7 +131,9 @@ FLAT_NAMES = tuple(n for _, names in _PARTS.values() for n in names) + ("uncerta
 class Spacecraft:
     """A spacecraft and its design: the typed parts :class:`~types.Plant`,
     :class:`~types.Design`, :class:`~types.Uncertainty`,
-    :class:`~types.SimSettings` and where it was read from. Angles in rad,
+    :class:`~types.SimSettings`, :class:`~types.PivotLimits`, the flight
+    law's :class:`~types.ControllerSettings` and the wheel's
+    :class:`~types.WheelLimits`, and where it was read from. Angles in rad,
     times in s, the rest in the consistent ``units`` (``"in-lbf-s"`` or
     ``"SI"``).
 

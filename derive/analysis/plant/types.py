@@ -13,6 +13,9 @@ the simulation settings, and the base of the typed results.
 * :class:`Uncertainty` -- relative half-widths of the box ``tune`` takes
   its worst case over (:data:`UNCERTAIN`).
 * :class:`SimSettings` -- initial rate and duration of the simulations.
+* :class:`PivotLimits`, :class:`ControllerSettings`, :class:`WheelLimits` --
+  the pivot's limits, the sampled flight law's ``dt, tau_d, hdot_max,
+  omega_pw`` (``[controller]``) and the wheel's momentum limits.
 * :class:`Record` -- base of the typed, frozen results (``AnalysisResult``
   of :mod:`derive.analysis.report.analyze`, ``TuneResult`` of
   :mod:`derive.analysis.design.tune`): ``to_json()`` gives the JSON object of the

@@ -54,7 +54,8 @@ class FlightController:
 
 def flight_controller(sc, design=None):
     """The :class:`FlightController` of ``design`` (default ``sc``'s) on
-    ``sc``; a parameter the flight code rejects gives ``error``."""
+    ``sc``; a parameter the flight code rejects, or a default that cannot
+    be computed for these numbers, gives ``error``."""
     tilt = simulate.tilt_gains(sc, design)
     step = "bm_ctrl_step" if tilt is None else "bm_ctrl_step_tilt"
     configured = tuple(sc.controller.configured()) + (
@@ -65,6 +66,9 @@ def flight_controller(sc, design=None):
         params, err = dict(zip(cm.CTRL_TILT_PARAM_NAMES, vals)), None
     except InputError as e:
         params, err = None, f"{sc.source}: [controller] {e}"
+    except ValueError as e:             # a default of these numbers cannot be computed
+        params, err = None, (f"{sc.source}: the default dt cannot be computed for this design "
+                             f"({e}): give [controller] dt")
     return FlightController(params, configured, step, sc.h_min, sc.h_max, err)
 
 

@@ -462,7 +462,10 @@ def simulate(sc, design=None, duration=None, n=2001, initial_rate=None, theta_re
     """Integrate the nonlinear closed loop: ``law="continuous"`` flies the
     paper's ideal law (the realisation of :mod:`derive.model.laws`),
     ``law="sampled"`` the emitted flight law (:func:`simulate_sampled`;
-    ``sampling``: its ``dt, tau_d, omega_pw, hdot_max``).
+    ``sampling``: its ``dt, tau_d, omega_pw, hdot_max``). The continuous
+    law's command is clipped at ``+-hdot_max`` when the file gives
+    ``[controller] hdot_max``, and the wheel momentum held in ``[wheel]
+    h_min, h_max`` (:func:`actuator_limits`, :func:`wheel_rate`).
 
     The plant is ``dynamics_full`` when ``sc`` is general (gravity gradient,
     products ``Ixy, Iyz``), else the paper's ``dynamics``; the external
@@ -778,8 +781,11 @@ def simulate_sampled(sc, design=None, duration=None, initial_rate=None, theta_re
     pivot's under its stop (beyond the paper).
 
     Parameters are those of :func:`simulate` and of :func:`sampling_parameters`
-    (``dt, tau_d, omega_pw, hdot_max``; ``etadot_max`` of
-    :func:`tilt_parameters`). The output is at the sample instants
+    (``dt, tau_d, omega_pw, hdot_max``, each by default the file's
+    ``[controller]`` value, else computed; ``etadot_max`` of
+    :func:`tilt_parameters`). The command is clipped at ``+-hdot_max`` by
+    ``controller_step`` itself; with ``[wheel] h_min, h_max`` the held
+    command is applied under :func:`wheel_rate` during the integration. The output is at the sample instants
     ``t = 0, dt, 2 dt, ...`` up to the duration (rounded up to whole samples).
 
     Returns
