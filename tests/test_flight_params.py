@@ -147,14 +147,22 @@ def _fly(exe, sc):
     return params, np.array([ln.split() for ln in out[1:] if ln], float)
 
 
-def test_emitted_params_compiled_and_flown(tmp_path):
+#: The designs flown: the paper's network, and the wheel-tilt loop of the
+#: example flight loop (``bm_ctrl_step_tilt``, beyond the paper).
+DESIGNS = {"network": "", "tilt": "[tilt]\nktp = 1e-8\nktd = -0.5\n"}
+
+
+@pytest.mark.parametrize("design", DESIGNS)
+def test_emitted_params_compiled_and_flown(tmp_path, design):
     """``analyze --emit-params`` on a file with [controller]; the header
     compiled with generated/c into tests/params_flight.c in both precisions:
     the values C reads are the analysis's exactly (float: each rounded to
     float), and the double build's run matches the Python sampled
     simulation of the same design (states within FLY_RTOL, commands within
     CMD_RTOL, the saturation at hdot_max included)."""
-    path = _paper(tmp_path, _table("controller", CONTROLLER))
+    path = _paper(tmp_path, _table("controller", CONTROLLER) + DESIGNS[design])
+    if design == "tilt":
+        path.write_text(path.read_text().replace("knut = 1.0e4", "knut = 0.0"))
     header = tmp_path / "inc" / "flight_params.h"
     assert main(["analyze", "--config", str(path), "--emit-params", str(header)]) == 0
     text = header.read_text()
@@ -162,8 +170,9 @@ def test_emitted_params_compiled_and_flown(tmp_path):
     sc = config.load(path)
     want = flight_params.flight_controller(sc).params
     assert list(want) == cb.header_struct_fields("bm_ctrl_params")
+    assert f"#define BM_CTRL_PARAMS_TILT {int(design == 'tilt')}" in text
     runs = {}
-    for precision in ("double", "float"):
+    for precision in ("double", "float") if design == "network" else ("double",):
         exe = cb.build_program(tmp_path, "params_flight", [cb.TESTS / "params_flight.c",
                                                            cb.EXAMPLES / "spacecraft_sim.c"],
                                precision, extra=[f"-I{header.parent}", f"-I{cb.EXAMPLES}"],
@@ -174,10 +183,14 @@ def test_emitted_params_compiled_and_flown(tmp_path):
     C = runs["double"]
     S = simulate.simulate_sampled(sc, duration=SAMPLES * sc.dt)
     assert np.array_equal(C[:, 0], S.t)
-    assert np.any(np.abs(C[:, 9]) == CONTROLLER["hdot_max"])        # the limit is reached
-    for got, ref, tol in ((C[:, 1:9], S.x, FLY_RTOL), (C[:, 9], S.h_dot, CMD_RTOL)):
+    assert np.any(np.abs(C[:, 9]) == CONTROLLER["hdot_max"]) or design == "tilt"  # reached
+    assert (np.ptp(S.x[:, 7]) > 1e-3) == (design == "tilt")         # the pivot moves
+    for got, ref, tol in ((C[:, 1:9], S.x, FLY_RTOL), (C[:, 9], S.h_dot, CMD_RTOL),
+                          (C[:, 10], S.eta_dot, CMD_RTOL)):
         scale = np.max(np.abs(ref - ref[0]), axis=0)
         assert np.all(np.abs(got - ref) <= tol * scale + 1e-15), \
             np.max(np.abs(got - ref) / np.where(scale > 0, scale, 1.0))
+    if design == "tilt":
+        return
     F = runs["float"]                                   # float: the same flight, coarsely
     assert np.max(np.abs(F[:, 2] - C[:, 2])) <= 1e-3 * np.max(np.abs(C[:, 2]))

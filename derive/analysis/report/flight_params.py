@@ -23,7 +23,8 @@ DEFAULTS = {"dt": "default: 1/20 of the loop's shortest period",
             "tau_d": "default: dt / 2",
             "hdot_max": "default: BM_TORQUE_MAX, no saturation",
             "omega_pw": "default: the open-loop nutation frequency",
-            "etadot_max": "default pivot rate limit"}
+            "etadot_max": "[controller] etadot_max (or [tilt] etadot_max), default "
+                          f"{DEFAULT_PIVOT['etadot_max']!r} rad/s"}
 #: The table of the file that holds each gain.
 GAIN_TABLES = {"kp": "pd", "kd": "pd", "k": "pd", "knut": "nutation_network",
                "tau1": "nutation_network", "tau2": "nutation_network", "ktp": "tilt",
@@ -34,8 +35,8 @@ GAIN_TABLES = {"kp": "pd", "kd": "pd", "k": "pd", "knut": "nutation_network",
 class FlightController:
     """The flight controller of a design: ``params`` (``{field: value}`` in
     the order of ``bm_ctrl_params``, ``CTRL_TILT_PARAM_NAMES``), the names
-    the file's ``[controller]`` gave (``configured``; the others are
-    defaults), the step to call (``bm_ctrl_step`` or ``bm_ctrl_step_tilt``),
+    the file's ``[controller]`` gave (``configured``, with ``etadot_max``
+    when it is not the default; the others are defaults), the step to call (``bm_ctrl_step`` or ``bm_ctrl_step_tilt``),
     the wheel's momentum limits (None: none) and ``error`` (why the design
     cannot be flown as configured, else None)."""
     params: Optional[dict]
@@ -98,6 +99,8 @@ def params_header(sc, path, design=None):
     for n in fc.params:
         origin = (f"[controller] {n}" if n in fc.configured else
                   f"[{GAIN_TABLES[n]}] {n}" if n in GAIN_TABLES else DEFAULTS[n])
+        if GAIN_TABLES.get(n) == "tilt" and fc.params[n] == 0:
+            origin += " (0: no tilt loop)"
         sources[n] = f"{docs[n][0]}; {origin}"
     lim = ", ".join(f"{n} {getattr(sc, n)!r} {ul['momentum']}" for n in ("h_min", "h_max")
                     if getattr(sc, n) is not None) or "none"
