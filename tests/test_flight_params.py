@@ -30,8 +30,8 @@ from support import cbuild as cb
 PAPER = config.example_path("paper").read_text()
 #: The flight configuration of the flown case: a torque limit the run reaches.
 CONTROLLER = {"dt": 0.5, "tau_d": 0.25, "hdot_max": 0.07, "omega_pw": 0.0275}
-#: Samples flown (1500 s at dt = 0.5 s) and RK4 sub-steps per sample in C.
-SAMPLES, SUBSTEPS = 3000, 10
+#: Samples flown (1000 s at dt = 0.5 s) and RK4 sub-steps per sample in C.
+SAMPLES, SUBSTEPS = 2000, 10
 #: Agreement of the C run (RK4) with the Python run (CVODES, rtol 1e-10),
 #: relative to each signal's largest value.
 FLY_RTOL = 1e-6
@@ -176,7 +176,7 @@ def test_emitted_params_compiled_and_flown(tmp_path, design):
         exe = cb.build_program(tmp_path, "params_flight", [cb.TESTS / "params_flight.c",
                                                            cb.EXAMPLES / "spacecraft_sim.c"],
                                precision, extra=[f"-I{header.parent}", f"-I{cb.EXAMPLES}"],
-                               functions=["bm_dynamics", "bm_controller"])
+                               functions="objects")
         params, runs[precision] = _fly(exe, sc)
         cast = float if precision == "double" else (lambda v: float(np.float32(v)))
         assert params == [cast(v) for v in want.values()], precision

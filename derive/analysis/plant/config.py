@@ -31,7 +31,8 @@ SI-unit example. Layout::
                                                      (optional)
     [tilt]          ktp (1/s), ktd (-)   wheel-tilt gains, eta_dot = ktp phi + ktd phi'
                                          (beyond the paper; default 0: the loop off),
-                    etadot_max (rad/s)   pivot rate limit of the sampled law,
+                    etadot_max (rad/s)   pivot rate limit of the sampled law (the key
+                                         of [controller], read here too),
                     eta_max (rad)        pivot travel about eta (the simulation's stop)
                                          (optional)
     [controller]    the sampled flight law, the fields of bm_ctrl_params beside the gains

@@ -1046,7 +1046,9 @@ def format_sampled_check(r):
             f"continuous prediction {r['decay_predicted']:.4g} 1/s "
             f"({100 * r['relative_error']:.1f} % apart, "
             f"{'within' if r['within_tolerance'] else 'NOT within'} "
-            f"{100 * r['rel_tol']:g} %)" + (f": {r['note']}" if r["note"] else ""))
+            f"{100 * r['rel_tol']:g} %)" + (f": {r['note']}" if r["note"] else "")
+            + (f"; the command reached its limit hdot_max = {r['hdot_max']:.4g}"
+               if r.get("saturated") else ""))
 
 
 def simulate_linear(sc, design=None, duration=None, n=2001, initial_rate=None,
