@@ -41,7 +41,8 @@ CMD_RTOL = 1e-4
 
 
 def _paper(tmp_path, extra="", k=1.0, name="flight.toml"):
-    """The paper's file with the damping sign of k and ``extra`` TOML appended."""
+    """The paper's file with the sign of k that damps nutation (+1, which
+    analyze computes) and ``extra`` TOML appended."""
     text = re.sub(r"^k = -1\.0", f"k = {k!r}", PAPER, flags=re.M) + "\n" + extra
     path = tmp_path / name
     path.write_text(text)
@@ -122,7 +123,9 @@ def test_etadot_max_has_one_owner(tmp_path):
 def test_limits_are_flown_and_reported(tmp_path, law):
     """Both laws: the command never exceeds hdot_max and the momentum never
     leaves [h_min, h_max] (to the integrator's tolerance); while it sits at
-    h_max the wheel holds it; the run reports both."""
+    h_max the wheel holds it; the run reports both. The stop is internal: the
+    magnitude of the total angular momentum ``I w + h e_z`` (inertia (1),
+    inertial rates, no external torque in the paper's model) stays constant."""
     hmax = 475.0 + 0.2
     path = _paper(tmp_path, _table("controller", {"hdot_max": 0.03, "dt": 0.5}))
     text = path.read_text().replace("eta = 0.0 ", f"h_max = {hmax!r}\nh_min = 474.0\neta = 0.0 ")
@@ -138,6 +141,10 @@ def test_limits_are_flown_and_reported(tmp_path, law):
     i = int(np.argmax(at))
     j = i + int(np.argmin(at[i:]))                  # the first stay at the limit
     assert j - i >= 3 and np.ptp(h[i:j]) < 1e-6
+    inertia = np.array([[sc.Ix, 0.0, -sc.Ixz], [0.0, sc.Iy, 0.0], [-sc.Ixz, 0.0, sc.Iz]])
+    H = S.x[:, 3:6] @ inertia.T + np.outer(h, [0.0, 0.0, 1.0])
+    norm = np.linalg.norm(H, axis=1)
+    assert np.ptp(norm) <= 1e-9 * norm[0]
 
 
 def _fly(exe, sc):
