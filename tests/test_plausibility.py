@@ -134,7 +134,7 @@ def test_a_saturated_wheel_command_warns():
     r = simulate.check_sampled(sc, dt=2.0, hdot_max=peak / 2)
     assert r["saturated"] and r["hdot_max"] == peak / 2 and r["hdot_peak"] == peak / 2
     assert len(pl.saturation_warnings(sc, r)) == 1
-    assert "saturates at hdot_max" in simulate.format_sampled_check(r)
+    assert "the command reached its limit hdot_max" in simulate.format_sampled_check(r)
 
 
 def test_each_warning_is_printed_once_and_strict_raises(capsys):
