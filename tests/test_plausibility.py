@@ -96,6 +96,21 @@ def test_a_huge_wheel_momentum_warns_of_the_nutation(tmp_path):
     assert f"dt = {dt:.4g} s" in w[0]
 
 
+def test_a_configured_sample_time_warns_from_the_command_line(tmp_path):
+    """The same slip with the flight code's ``[controller] dt`` in the file:
+    ``analyze`` warns of the nutation once, and ``--strict`` stops it."""
+    path = _microsat_toml(tmp_path, "h = 0.8 ", "h = 800.0 ")
+    path.write_text(path.read_text() + "\n[controller]\ndt = 0.5\n")
+    sc = config.load(path)
+    assert sc.dt == 0.5
+    r = run("analyze", "--config", str(path))
+    warned = _lines(r.stderr, "warning")
+    assert len(warned) == 1 and "nutation frequency" in warned[0], r.stderr
+    assert f"{math.pi / 0.5 / 5:.4g} rad/s" in warned[0]
+    strict = run("analyze", "--config", str(path), "--strict")
+    assert strict.returncode == 2 and len(_lines(strict.stderr, "error")) == 1
+
+
 def test_a_fast_closed_loop_pole_warns():
     """The paper's design at a sample time between the two bounds: its
     fastest closed-loop pole (eigenvalues of the combined law's state
