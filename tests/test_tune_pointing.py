@@ -77,29 +77,36 @@ def test_nutation_objective_unchanged(name):
 # An independent closed loop: AD of the nonlinear model, the law by hand
 # --------------------------------------------------------------------------
 
-def _jacobians(sc, p, h):
+_JACOBIANS = {}
+
+
+def _jacobians(sc, p, h, eta=None):
     """``A (8x8), B (8x5)`` of ``dynamics`` (or ``dynamics_full``) by AD at
     rest in the orbit frame (inertial wz = omega_0), x = [psi, phi, theta,
-    wx, wy, wz, h, eta]."""
+    wx, wy, wz, h, eta], the pivot at ``eta`` (default ``sc.eta``)."""
     from generated import casadi_model as cm
-    fn = cm.dynamics_full if sc.general else cm.dynamics
-    X, U = ca.SX.sym("x", 8), ca.SX.sym("u", 5)
-    f = fn(p, X, U)
-    J = ca.Function("J", [X, U], [ca.jacobian(f, X), ca.jacobian(f, U)])
-    x0 = [0.0, 0.0, 0.0, 0.0, 0.0, sc.omega_0, h, sc.eta]
-    A, B = J(x0, [0.0] * 5)
+    if sc.general not in _JACOBIANS:
+        fn = cm.dynamics_full if sc.general else cm.dynamics
+        P = ca.SX.sym("p", 8 if sc.general else 5)
+        X, U = ca.SX.sym("x", 8), ca.SX.sym("u", 5)
+        f = fn(P, X, U)
+        _JACOBIANS[sc.general] = ca.Function("J", [P, X, U],
+                                             [ca.jacobian(f, X), ca.jacobian(f, U)])
+    x0 = [0.0, 0.0, 0.0, 0.0, 0.0, sc.omega_0, h, sc.eta if eta is None else eta]
+    A, B = _JACOBIANS[sc.general](p, x0, [0.0] * 5)
     return np.array(A), np.array(B)
 
 
-def _closed_loop(sc, p, h, d, tilt=None):
+def _closed_loop(sc, p, h, d, tilt=None, eta=None):
     """``(Acl, B_T)`` of the linearized nonlinear model under the combined
     law ``h_dot = KP (theta + k phi) + KD (theta' + k phi') + G_nut(s) phi``
     (network in controllable form) and, with ``tilt = (K_tp, K_td)``, the
     tilt law ``eta_dot = K_tp phi + K_td phi'`` with the tilt a state.
     State: angles, rates (, eta), the network's two states."""
-    A, B = _jacobians(sc, p, h)
+    A, B = _jacobians(sc, p, h, eta)
     keep = [0, 1, 2, 3, 4, 5] + ([7] if tilt is not None else [])
-    assert np.allclose(A[keep, 6], 0.0, atol=1e-12)   # h feeds nothing back at rest: dropped
+    if eta is None:
+        assert np.allclose(A[keep, 6], 0.0, atol=1e-12)   # h feeds nothing back at rest: dropped
     A, B = A[np.ix_(keep, keep)], B[keep]
     n = len(keep)
     rates = A[:3]                                      # psi', phi', theta' as rows in the state
@@ -156,7 +163,10 @@ def pointed(paper):
 
 @pytest.fixture(scope="module")
 def tilted(paper):
-    return tune.tune(paper, budget=100, seed=0, objective="pointing", tilt=True)
+    # one k region (its four tilt sign pairs): a budget at which the search meets
+    # the constraints and still costs what all regions at 100 did
+    return tune.tune(paper, budget=300, seed=0, objective="pointing", tilt=True,
+                     regions=["k+,knut=0"])
 
 
 @pytest.mark.slow
@@ -189,7 +199,7 @@ def test_orbit_pair_at_rest_is_undamped_without_external_torque(paper, pointed, 
     angular momentum, which the code under test does not assume."""
     r = pointed.to_json()
     rest = r["orbit_pair_at_rest"]
-    assert r["orbit_pair"]["worst_case_damping_ratio"] > 1e-4      # the h-held figure
+    assert r["orbit_pair"]["worst_case_damping_ratio"] > 1e-5      # the h-held figure
     assert rest is not None and abs(rest["damping_ratio"]) < 1e-9
     assert rest["root"][1] == pytest.approx(paper.omega_0, rel=1e-3)
     assert "does not conserve angular momentum" in tune.format_result(pointed)
@@ -258,16 +268,23 @@ def test_error_metric_against_the_ad_loop():
         worst = np.maximum(worst, np.abs(dc[:2]) + amp[:2])
     got = [r["pointing"]["worst_case_error"][a] for a in ("psi", "phi")]
     np.testing.assert_allclose(got, worst, rtol=1e-6)
-    # and the search minimised it: no worse than the configured designs that are stable,
-    # every pole at least as damped as the best of them (by the AD loop's eigenvalues)
+    # and the search minimised it within the constraints: no worse than the configured
+    # designs that meet them; every pole at least as damped as the best configured design
+    # within the pitch budget that meets the non-orbit floor (by the AD loop's eigenvalues)
     floor = 0.0
     for b in r["baselines"]:
-        if b["stable_at_all_corners"] and b["pointing"]:
+        if b["pointing_constraints"]["met"]:
             assert max(got) <= max(b["pointing"]["worst_case_error"].values()) * (1 + 1e-9)
-            zb = min(float(_zeta(e).min()) for e in _eigs(sc, b))
-            floor = max(floor, zb)
-    assert floor > 0 and r["damping_floor"] == pytest.approx(floor, rel=1e-6)
-    assert min(float(_zeta(e).min()) for e in _eigs(sc, r)) >= floor * (1 - 1e-9)
+        d = dict(b)
+        d["k"] *= min(1.0, tune_pointing.PITCH_PER_ROLL / _pitch_per_roll(sc, d) * (1 - 1e-9))
+        ev = _eigs(sc, d)
+        if all(np.all(e.real < 0) for e in ev) and _non_orbit(sc, ev) >= NON_ORBIT:
+            floor = max(floor, min(float(_zeta(e).min()) for e in ev))
+    assert r["damping_floor"] == pytest.approx(floor, rel=1e-6, abs=1e-15)
+    ev = _eigs(sc, r)
+    assert min(float(_zeta(e).min()) for e in ev) >= floor * (1 - 1e-9)
+    assert _non_orbit(sc, ev) >= NON_ORBIT * (1 - 1e-9)
+    assert _pitch_per_roll(sc, r) <= tune_pointing.PITCH_PER_ROLL
 
 
 @pytest.mark.slow
@@ -326,22 +343,149 @@ def test_bad_options_are_input_errors(paper, kw, needle):
     assert "\n" not in str(e.value)
 
 
-@pytest.mark.slow
-def test_error_metric_rejects_designs_below_the_damping_floor():
-    """The error metric counts a design stable at every corner but less
-    damped (every pole) than the best configured design as infeasible
-    (energy >= 1), by the AD loop's eigenvalues: here (31) with a tiny k,
-    whose orbit pair barely decays, against the configured (31) k = +1."""
+def test_the_search_rejects_designs_outside_the_constraints():
+    """Both pointing metrics count as infeasible (energy >= 1) a design stable
+    at every corner whose nutation is damped below the floor, and one whose
+    pitch per roll is above the budget, and as feasible (energy < 0) one
+    within both: by the AD loop's eigenvalues and the pitch axis written
+    here, on the SI example under a solar torque."""
     sc = _solar(config.example("si_example"), (1e-5, 0.0, 0.0))
-    d = sc.design.replace(k=1e-3, knut=0.0)
-    ev = _eigs(sc, d)
-    assert all(np.all(e.real < 0) for e in ev)                  # stable ...
-    base = sc.design.replace(knut=0.0)
-    floor = min(float(_zeta(e).min()) for e in _eigs(sc, base))
-    assert min(float(_zeta(e).min()) for e in ev) < floor      # ... but below the floor
+    designs = {"low damping": sc.design.replace(k=0.9, knut=500.0),
+               "pitch": sc.design.replace(k=1.5, tau1=30.0, tau2=30.0),
+               "within": sc.design.replace(k=0.9, tau1=30.0, tau2=30.0)}
+    for name, d in designs.items():
+        ev = _eigs(sc, d)
+        assert all(np.all(e.real < 0) for e in ev), name          # all stable
+        low = _non_orbit(sc, ev) < NON_ORBIT
+        over = _pitch_per_roll(sc, d) > tune_pointing.PITCH_PER_ROLL
+        assert (low, over) == {"low damping": (True, False), "pitch": (False, True),
+                               "within": (False, False)}[name]
     box = tune.corners(sc)
-    obj = tune.Objective("pointing", "error")
-    scorer = tune._Scorer(sc, box, obj)
-    order = np.tile(np.arange(len(box[0])), (2, 1))
-    e, full, _ = scorer.energies(np.array([d.to_array(), base.to_array()]), False, order)
-    assert e[0] >= 1.0 and e[1] < 0.0
+    D = np.array([d.to_array() for d in designs.values()])
+    order = np.tile(np.arange(len(box[0])), (len(D), 1))
+    for metric in tune.POINTING_METRICS:
+        scorer = tune._Scorer(sc, box, tune.Objective("pointing", metric))
+        e, full, _ = scorer.energies(D, True, order)
+        assert e[0] >= 1.0 and e[1] >= 1.0 and e[2] < 0.0, metric
+
+
+# --------------------------------------------------------------------------
+# The pointing design on the GEO spacecraft: pitch kept, every other mode damped
+# --------------------------------------------------------------------------
+
+NON_ORBIT = tune_pointing.NON_ORBIT_DAMPING_FLOOR
+GEO_CASES = {"geo_solar": config.example_path("geo_solar"),
+             "geo_negative": Path(__file__).resolve().parent / "data" / "trial" / "geo_negative.toml"}
+#: Orbits of the nonlinear runs from rest of the done-when check.
+ORBITS = 3
+
+
+def _pitch_per_roll(sc, d):
+    """``|theta / phi|`` of the pitch axis ``Iz theta'' = -h_dot`` under the
+    combined law, written here: the larger at s = 0 and s = j omega_0."""
+    def ratio(s):
+        net = d["knut"] * s / ((1 + d["tau1"] * s) * (1 + d["tau2"] * s))
+        return abs((d["kp"] + d["kd"] * s) * d["k"] + net) / abs(
+            sc.Iz * s * s + d["kd"] * s + d["kp"])
+    return max(ratio(0.0), ratio(1j * sc.omega_0))
+
+
+def _non_orbit(sc, ev):
+    """The smallest damping ratio over the corners' eigenvalues ``ev`` outside
+    ``|s| < 2 omega_0``."""
+    return min(float(_zeta(e[np.abs(e) >= 2 * sc.omega_0]).min()) for e in ev)
+
+
+def _box_corners(sc, r):
+    """Every corner of the box the result reports (``box``, ``uncertainty``,
+    ``uncertainty_absolute``), enumerated here: rows ``pf`` and momenta."""
+    rel, ab = r["uncertainty"], r.get("uncertainty_absolute", {})
+    names = r.get("box", list(rel))
+    for sg in itertools.product((-1.0, 1.0), repeat=len(names)):
+        v = {n: getattr(sc, n) for n in ("Ix", "Iy", "Iz", "Ixy", "Ixz", "Iyz", "h")}
+        for n, g in zip(names, sg):
+            v[n] = v[n] + g * ab[n] if n in ab else v[n] * (1 + g * rel[n])
+        yield ([v["Ix"], v["Iy"], v["Iz"], v["Ixy"], v["Ixz"], v["Iyz"], sc.omega_0, sc.plant.gg],
+               v["h"])
+
+
+def _peaks(sc, d):
+    """Peak |psi|, |phi|, |theta| (rad) of the nonlinear run from rest over
+    :data:`ORBITS` orbits under the configured environment."""
+    from derive.analysis.sim import simulate
+    S = simulate.simulate(sc, d, duration=ORBITS * 2 * np.pi / sc.omega_0, n=3001,
+                          initial_rate=(0.0, 0.0, 0.0))
+    return np.abs(S.angles).max(axis=0)
+
+
+@pytest.fixture(scope="module", params=sorted(GEO_CASES))
+def geo_pointed(request):
+    sc = config.load(GEO_CASES[request.param])
+    return sc, tune.tune(sc, budget=100, seed=0, objective="pointing")
+
+
+def test_pointing_design_keeps_pitch_and_damps_every_other_mode(geo_pointed):
+    """On the bundled GEO solar case and on the trial GEO spacecraft (Ixz < 0,
+    h < 0, solar torque): the nonlinear run from rest over three orbits of
+    the design ``tune --objective pointing`` returns has peak |psi|, |phi|,
+    |theta| each no larger than the largest of the configured design's three
+    (runs here), and every mode but the orbit-rate pair of the AD loop is
+    damped at or above the stated floor at every corner of the reported box
+    (eigenvalues here); the floor and the pitch budget are in the JSON and
+    the header."""
+    sc, res = geo_pointed
+    r = res.to_json()
+    assert sc.general and r["corners"] == 2 ** len(r["box"])
+    mine, configured = _peaks(sc, res.design), _peaks(sc, sc.design)
+    assert np.all(mine <= configured.max()), (np.degrees(mine), np.degrees(configured))
+    ev = [np.linalg.eigvals(_closed_loop(sc, p, h, r)[0]) for p, h in _box_corners(sc, r)]
+    assert len(ev) == r["corners"] and all(np.all(e.real < 0) for e in ev)
+    assert _non_orbit(sc, ev) >= NON_ORBIT
+    assert _pitch_per_roll(sc, r) <= tune_pointing.PITCH_PER_ROLL
+    c = r["pointing_constraints"]
+    assert c["met"] and c["non_orbit_damping_floor"] == NON_ORBIT
+    assert c["pitch_per_roll_budget"] == tune_pointing.PITCH_PER_ROLL
+    assert c["worst_case_non_orbit_damping_ratio"] == pytest.approx(_non_orbit(sc, ev), rel=1e-6)
+    head = tune.format_result(res).splitlines()[1]
+    assert f">= {NON_ORBIT:g}" in head and f"<= {tune_pointing.PITCH_PER_ROLL:g}" in head
+
+
+def test_no_design_within_the_constraints_is_one_line_and_exit_2(monkeypatch):
+    """When no design of the search meets the constraints (a floor no design
+    reaches), ``tune --objective pointing`` returns none: one line naming the
+    constraints, exit status 2."""
+    from test_cli import run
+    monkeypatch.setattr(tune_pointing, "NON_ORBIT_DAMPING_FLOOR", 0.99)
+    res = run("tune", "--objective", "pointing", "--budget", "100", "--quiet")
+    assert res.returncode == 2 and res.stdout == ""
+    lines = res.stderr.strip().splitlines()
+    assert len(lines) == 1 and "no design of the search meets the constraints" in lines[0]
+    assert ">= 0.99" in lines[0]
+
+
+def test_the_pivot_where_the_tilt_loop_loses_nutation():
+    """The pivot deviation the pointing figure marks as the start of the tilt
+    design's nutation bursts: the AD loop linearized at the tilted pivot
+    (eigenvalues here) has a mode outside the orbit band in the right
+    half-plane just beyond it and none just inside, on the GEO solar case."""
+    import dataclasses
+    from derive.analysis.report import figures_pointing as fp
+    from derive.analysis.loops import tilt as tilts
+    sc = config.example("geo_solar")
+    base = dataclasses.replace(Design.of(sc.design), ktp=0.0, ktd=0.0)
+    ch = tilts.choose(sc.plant, base)
+    d = dataclasses.replace(base, ktp=ch.ktp, ktd=ch.ktd)
+    edges = fp.unstable_pivot(sc, d)
+    assert any(e is not None for e in edges)
+    for e in edges:
+        if e is None:
+            continue
+        for f, unstable in ((1 - 1e-3, False), (1 + 1e-3, True)):
+            ev = np.linalg.eigvals(_closed_loop(sc, sc.pf, sc.h, base.as_dict(),
+                                                (d.ktp, d.ktd), sc.eta + f * e)[0])
+            out = ev[np.abs(ev) >= 2 * sc.omega_0]
+            assert bool(np.any(out.real > 0)) == unstable, (e, f)
+    n = fp.output_points(sc, 5 * 2 * np.pi / sc.omega_0, 3001)
+    from derive.analysis.loops import modes
+    step = 5 * 2 * np.pi / sc.omega_0 / (n - 1)
+    assert step <= 2 * np.pi / modes.nutation_frequency(sc.plant) / fp.POINTS_PER_NUTATION

@@ -54,14 +54,11 @@ class _Scorer:
             C = loops.tilt_any(self.P[cols], self.H[cols], self.eta, *d.T)
         else:
             C = coeffs[rows, cols]
-        z, ok, v, _, _ = _root_stats(C, self.omega_0, self.objective.with_orbit)
-        if self.objective.error:
-            # the worst-case pointing error, as a "damping" in (0, 1] (larger is
-            # better), every pole at least as damped as the floor (else infeasible)
-            floor = tune_pointing.damping_floor(self) * (1.0 - tune_pointing.FLOOR_SLACK)
-            v = np.where(z < floor, np.maximum(v, floor - z), v)
-            ok = ok & (z >= floor)
-            z = tune_pointing.pair_scores(self, D[rows], cols)
+        z, ok, v, R, _ = _root_stats(C, self.omega_0, self.objective.with_orbit)
+        if self.objective.name == "pointing":
+            # the non-orbit damping floor and the pitch budget (else infeasible); with
+            # the error metric the worst-case pointing error as a "damping" in (0, 1]
+            z, ok, v = tune_pointing.constrain(self, D[rows], cols, R, z, ok, v)
         self.corner_evaluations += rows.size
         return z, ok, v
 

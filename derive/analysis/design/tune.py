@@ -131,11 +131,16 @@ class _Searched:
     corner_evaluations: int
 
 
-def _starts(sc, regs):
-    """The configured design as a starting point of the regions whose signs it has."""
+def _starts(sc, regs, objective=None):
+    """The configured design as a starting point of the regions whose signs it
+    has (``--objective pointing``: its ``k`` within the pitch budget,
+    :func:`derive.analysis.design.tune_pointing.within_budget`)."""
     ksign = 0 if sc.k == 0 else (1 if sc.k > 0 else -1)
     nsign = 0 if sc.knut == 0 else (1 if sc.knut > 0 else -1)
-    return {r.name: [sc.design] for r in regs
+    start = sc.design
+    if objective is not None and objective.name == "pointing":
+        start = tune_pointing.within_budget(sc, start)
+    return {r.name: [start] for r in regs
             if ksign in (0, r.k_sign) and (nsign == r.knut_sign or not r.network)}
 
 
@@ -145,8 +150,8 @@ def _search_every_region(sc, box, bounds, budget, seed, regions, say, t0, object
     each region's best checked exactly at every corner (:class:`ExactCorners`)."""
     objective = objective or Objective()
     regs = regions_of(bounds, regions, tilt_signs if objective.tilt else None)
-    S, scorer = _search_regions(sc, box, regs, budget, seed, _starts(sc, regs), say, t0,
-                                objective)
+    S, scorer = _search_regions(sc, box, regs, budget, seed, _starts(sc, regs, objective),
+                                say, t0, objective)
     say("  exact Routh-Hurwitz check at every corner of each region's best")
     ec = ExactCorners(sc, box, tilt=objective.tilt)
     entries = [_region_entry(sc, s.r.name, s.r.k_sign, s.r.knut_sign,
@@ -170,7 +175,11 @@ def tune(sc, budget=6000, seed=0, tune_pd=False, progress=None, regions=None,
     included (``pointing_metric="damping"``, the default), or minimises the
     worst-case roll and yaw error under the configured ``[environment]``
     torques (``"error"``; :mod:`derive.analysis.design.tune_pointing`); ``tilt``
-    adds the wheel-tilt gains ``K_tp, K_td`` to the searched variables. The
+    adds the wheel-tilt gains ``K_tp, K_td`` to the searched variables. Either
+    metric is subject to the constraints of
+    :func:`derive.analysis.design.tune_pointing.constrain` (every mode but the
+    orbit-rate pair damped at least ``NON_ORBIT_DAMPING_FLOOR``, the pitch per
+    roll within ``PITCH_PER_ROLL``; ``|k|`` is searched within that budget). The
     certificate is the same: eigenvalues certified and exact Routh-Hurwitz
     at every corner, on the tilt loop's polynomial with ``tilt``.
 
@@ -214,6 +223,9 @@ def tune(sc, budget=6000, seed=0, tune_pd=False, progress=None, regions=None,
         not > 0 with ``tune_pd``, an unknown region, an unknown objective or
         metric, a metric or ``tilt`` without ``objective="pointing"``, the
         error metric without a configured torque.
+    NumericalError
+        ``objective="pointing"`` and no region's best meets the constraints
+        (one line: the constraints and how near the best came).
     """
     _check_inputs(sc, budget, seed, tune_pd)
     obj = _objective_of(sc, objective, pointing_metric, tilt)
@@ -222,6 +234,8 @@ def tune(sc, budget=6000, seed=0, tune_pd=False, progress=None, regions=None,
     bounds, sources = search_bounds(sc, tune_pd, detail=True)
     say = (lambda msg: print(msg, file=progress, flush=True)) if progress else (lambda msg: None)
     tilt_signs = None
+    if obj.name == "pointing":
+        tune_pointing.pitch_bounds(bounds, sources)
     if obj.tilt:
         tb, tilt_signs, tsrc = tune_pointing.tilt_bounds(sc)
         bounds.update(tb)
@@ -229,6 +243,8 @@ def tune(sc, budget=6000, seed=0, tune_pd=False, progress=None, regions=None,
     found = _search_every_region(sc, box, bounds, budget, seed, regions, say, t0, obj,
                                  tilt_signs)
     best = max(found.entries, key=RegionResult.rank)
+    if obj.name == "pointing":
+        tune_pointing.check_met(best, obj)
     tl = best.extra["tilt"] if obj.tilt else None
     tl = None if tl is None else np.array([[tl["ktp"], tl["ktd"]]])
     inside = interior_check(sc, best.design, tilt=tl)
@@ -287,8 +303,10 @@ def _summary_lines(r):
     unc = ", ".join([f"{n} ±{100 * v:g}%" for n, v in r.uncertainty.items()]
                     + [f"{n} ±{v:.4g} (absolute)" for n, v in r.uncertainty_absolute.items()])
     corners_ = 2 ** len(r.box)
-    return [f"Tuned design (worst case over the {corners_} corners of {unc}; "
-            "orbit-rate pair excluded from the damping, required stable)",
+    what = ("orbit-rate pair excluded from the damping, required stable" if not r.pointing else
+            "the damping ratio below excepts the orbit-rate pair, held at the floor or above; "
+            "the pointing lines count every pole")
+    return [f"Tuned design (worst case over the {corners_} corners of {unc}; {what})",
             f"  kp {g.kp:.6g}  kd {g.kd:.6g}  k {g.k:.6g}  knut {g.knut:.6g}  "
             f"tau1 {g.tau1:.6g} s  tau2 {g.tau2:.6g} s"
             + ("" if r.tuned_pd else "   (kp, kd as given)"),

@@ -20,6 +20,17 @@ search and of its report that the nutation objective does not have.
   loop the tilt-state model ``linear_model_tilt``, ``linear_model_tilt_full``)
   closed with the law's sections of :mod:`derive.model.laws` evaluated at
   ``s`` (:class:`FrequencyResponse`), batched over designs and corners.
+* The constraints every returned design meets (:func:`constraints`): the
+  worst-case damping ratio of every mode but the orbit-rate pair at least
+  :data:`NON_ORBIT_DAMPING_FLOOR`, and the pitch error a roll error costs
+  (:func:`pitch_per_roll`) within :data:`PITCH_PER_ROLL`. Without them the
+  search buys orbit-pair damping of (8)-(10) (which holds ``h`` fixed) with a
+  large ``k``: the law (25) then holds ``theta + k phi`` near zero, so the
+  roll the solar torque drives turns the body in pitch (hundreds of degrees
+  at GEO), and the nutation mode is left barely damped. A design that breaks
+  either is infeasible in the search; when no region's best meets them,
+  :func:`~derive.analysis.design.tune.tune` raises
+  :class:`~derive.errors.NumericalError` (the command line: one line, exit 2).
 * The wheel-tilt loop ``eta_dot = K_tp phi + K_td phi'``
   (:func:`derive.model.laws.tilt_section`): the range and the signs of
   its gains in the search (:func:`tilt_bounds`).
@@ -50,6 +61,147 @@ TORQUES = ("Tx", "Ty", "Tz")
 #: ``h phi'``).
 TILT_KTP_DECADES = (-4.0, 2.0)
 TILT_KTD_LOG10 = (-3.0, 1.0)
+
+
+#: The floor on the worst-case (over the box) damping ratio of every
+#: closed-loop mode but the orbit-rate pair (``|s| < 2 omega_0``) that
+#: ``--objective pointing`` requires of its design: the nutation, pitch and
+#: network modes decay by at least ``exp(-2 pi 0.05) = 0.73`` per cycle. The
+#: orbit-rate pair is what the objective damps.
+NON_ORBIT_DAMPING_FLOOR = 0.05
+
+#: The pitch budget of ``--objective pointing``: the pitch error a roll error
+#: may cost, ``|theta / phi|`` of the law's pitch axis (:func:`pitch_per_roll`),
+#: at most this at the frequencies of the environmental torques (``0`` and
+#: ``omega_0``). 1: the design does not turn a roll error into a larger pitch
+#: error; the roll and yaw errors themselves are set by the torque (the total
+#: momentum drifts by ``|T| t / h`` whatever an internal actuator does).
+PITCH_PER_ROLL = 1.0
+
+#: Relative margin by which the search keeps the design above
+#: :data:`NON_ORBIT_DAMPING_FLOOR` (the report checks the floor itself, on
+#: another evaluation of the same polynomials).
+FLOOR_MARGIN = 1e-6
+
+
+# --------------------------------------------------------------------------
+# The constraints
+# --------------------------------------------------------------------------
+
+def pitch_per_roll(sc, designs):
+    """The pitch error per unit roll error of each design (rows of
+    :data:`~derive.analysis.plant.types.DESIGN_COLUMNS`, or of 8 with the tilt
+    gains), the larger at ``s = 0`` and ``s = j omega_0``:
+    ``|(KP + KD s) k + G_nut(s)| / |Iz s^2 + KD s + KP|``, the ratio
+    ``|theta / phi|`` of the pitch axis ``Iz theta'' = -h_dot`` (10), (13)
+    under the law (25)-(27), (38) (at ``s = 0`` it is ``|k|``). Beyond the
+    paper; the pitch budget :data:`PITCH_PER_ROLL` bounds it."""
+    D = np.atleast_2d(np.asarray(designs, float))
+    kp, kd, k, knut, t1, t2 = D[:, :6].T
+    out = np.abs(k)
+    s = 1j * sc.omega_0
+    g = knut * s / ((1.0 + t1 * s) * (1.0 + t2 * s))
+    w = np.abs((kp + kd * s) * k + g) / np.abs(sc.Iz * s * s + kd * s + kp)
+    return np.maximum(out, w)
+
+
+def non_orbit_damping(R, omega_0):
+    """Per row of roots ``R``: the smallest damping ratio of the roots outside
+    the orbit band (:func:`derive.model.closed_loop.in_orbit_band`)."""
+    R = np.atleast_2d(R)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        z = np.where(closed_loop.in_orbit_band(R, omega_0), np.inf, -R.real / np.abs(R))
+    return np.min(z, axis=1)
+
+
+def constrain(scorer, designs, cols, R, z, ok, v):
+    """The pointing objective's constraints on the search's pairs (rows of
+    ``designs`` at the corners ``cols``): ``(z, ok, v)`` of the roots ``R`` with ``ok`` false and the
+    violation ``v`` raised where the non-orbit damping is below
+    :data:`NON_ORBIT_DAMPING_FLOOR` (by ``floor - zeta``) or the pitch per
+    roll above :data:`PITCH_PER_ROLL` (by ``ratio / budget - 1``); with the
+    error metric also where the damping of every pole is below the
+    configured designs' (:func:`damping_floor`), and ``z`` the pair's error
+    score (:func:`pair_scores`). Both violations are maxima over pairs, so
+    the search's bound over a subset of the corners stays a bound."""
+    floor = NON_ORBIT_DAMPING_FLOOR * (1.0 + FLOOR_MARGIN)
+    zn = non_orbit_damping(R, scorer.omega_0)
+    over = pitch_per_roll(scorer.sc, designs) / PITCH_PER_ROLL - 1.0
+    checks = [(zn < floor, floor - zn), (over > 0, over)]
+    if scorer.objective.error:
+        # every pole at least as damped as the configured designs (else infeasible)
+        fl = damping_floor(scorer) * (1.0 - FLOOR_SLACK)
+        checks.append((z < fl, fl - z))
+    for bad, by in checks:
+        v = np.where(bad, np.maximum(v, by), v)
+        ok = ok & ~bad
+    if scorer.objective.error:
+        z = pair_scores(scorer, designs, cols)
+    return z, ok, v
+
+
+def constraints(sc, design, worst_non_orbit, stable):
+    """The constraints of ``design`` (``(6,)``) as the JSON object
+    ``pointing_constraints``: the floor and the budget, the design's worst-case
+    non-orbit damping and pitch per roll, and ``met`` (both within, and
+    stable at every corner)."""
+    ratio = float(pitch_per_roll(sc, design)[0])
+    z = float(worst_non_orbit)
+    return {"non_orbit_damping_floor": NON_ORBIT_DAMPING_FLOOR,
+            "pitch_per_roll_budget": PITCH_PER_ROLL,
+            "worst_case_non_orbit_damping_ratio": z, "pitch_per_roll": ratio,
+            "met": bool(stable and z >= NON_ORBIT_DAMPING_FLOOR and ratio <= PITCH_PER_ROLL)}
+
+
+def within_budget(sc, design):
+    """``design`` with ``k`` scaled down until its pitch per roll is within
+    :data:`PITCH_PER_ROLL` (the search's start from the configured design)."""
+    d = design
+    for _ in range(8):
+        r = float(pitch_per_roll(sc, d.to_array())[0])
+        if r <= PITCH_PER_ROLL or d.k == 0:
+            return d
+        d = d.replace(k=d.k * PITCH_PER_ROLL / r * (1.0 - 1e-9))
+    return d
+
+
+def pitch_bounds(bounds, sources):
+    """Clip the search's ``|k|`` (``bounds``, ``sources`` of
+    :func:`~derive.analysis.design.regions.search_bounds`, changed in place)
+    to the pitch budget: ``|k|`` is the pitch per roll at ``s = 0``
+    (:func:`pitch_per_roll`), so a larger one breaks the budget; the range
+    keeps its width in decades."""
+    lo, hi = bounds["log10_abs_k"]
+    top = math.log10(PITCH_PER_ROLL)
+    if hi > top:
+        bounds["log10_abs_k"] = (top - (hi - lo), top)
+        bounds["k"] = (-PITCH_PER_ROLL, PITCH_PER_ROLL)
+        sources["k"] = (f"{sources['k']}; |k| <= {PITCH_PER_ROLL:g}, the pitch budget "
+                        "(PITCH_PER_ROLL)")
+
+
+def constraints_text():
+    """The constraints in one line (``tune``'s header, the error)."""
+    return (f"every mode but the orbit-rate pair damped >= {NON_ORBIT_DAMPING_FLOOR:g} "
+            f"(NON_ORBIT_DAMPING_FLOOR) at every corner, pitch per roll "
+            f"|theta/phi| <= {PITCH_PER_ROLL:g} at s = 0 and j omega_0 (PITCH_PER_ROLL)")
+
+
+def check_met(best, objective):
+    """Raise :class:`~derive.errors.NumericalError` (one line) when ``best``
+    (the :class:`~derive.analysis.design.records.RegionResult` to be returned)
+    breaks the constraints: no design of the search meets them."""
+    c = best.extra["pointing_constraints"]
+    if c["met"]:
+        return
+    more = ("" if not objective.error else
+            f", every pole damped >= the configured designs' {best.extra['damping_floor']:.4g}")
+    raise NumericalError(
+        f"tune --objective pointing: no design of the search meets the constraints "
+        f"({constraints_text()}{more}); the best (region {best.region}, k = "
+        f"{best.design.k:.4g}, knut = {best.design.knut:.4g}) has non-orbit damping "
+        f"{c['worst_case_non_orbit_damping_ratio']:.4g} and pitch per roll "
+        f"{c['pitch_per_roll']:.4g}: try a larger --budget or --objective nutation")
 
 
 # --------------------------------------------------------------------------
@@ -217,9 +369,13 @@ FLOOR_SLACK = 1e-6
 
 def damping_floor(scorer):
     """The error metric's floor on the damping ratio of every pole: that of
-    the best configured design stable at every corner
-    (:func:`derive.analysis.design.tune.baselines`), 0 when none is. Without it the
-    search buys a slightly smaller error with a mode that barely decays."""
+    the best configured design (:func:`derive.analysis.design.tune.baselines`)
+    that meets the constraints once its ``k`` is within the pitch budget
+    (:func:`within_budget`: stable at every corner, every mode but the
+    orbit-rate pair damped at least :data:`NON_ORBIT_DAMPING_FLOOR`), 0 when
+    none does. Without it the search buys a slightly smaller error with a
+    mode that barely decays; a floor set by a design outside the constraints
+    could not be met inside them."""
     st = getattr(scorer, "_floor", None)
     if st is None:
         st = scorer._floor = configured_floor(scorer.sc, (scorer.P, scorer.H, None))
@@ -228,9 +384,11 @@ def damping_floor(scorer):
 
 def configured_floor(sc, box):
     """:func:`damping_floor` of ``sc`` over ``box``."""
-    D = designs_of([d for _, d in tune_box.configured_designs(sc)])
+    D = designs_of([within_budget(sc, d) for _, d in tune_box.configured_designs(sc)])
     z, ok, _ = tune_box.evaluate(sc, D, box, with_orbit=True)
-    return max([0.0] + [float(v) for v, o in zip(z, ok) if o and v > 0])
+    zn, _, _ = tune_box.evaluate(sc, D, box)
+    return max([0.0] + [float(v) for v, o, w in zip(z, ok, zn)
+                        if o and v > 0 and w >= NON_ORBIT_DAMPING_FLOOR])
 
 
 def error_of(score, scorer):
@@ -321,15 +479,19 @@ def pointing_section(sc, design, tilt, box):
 def entry_extras(sc, design, tilt, box, objective):
     """``(score, keys)`` of a design for ``--objective pointing``: ``score``
     what the search maximised (the worst-case damping of every pole, or minus
-    the worst-case pointing error), ``keys`` the JSON keys it adds
-    (``worst_case_damping_ratio_with_orbit_pair``, its nominal, ``orbit_pair``,
-    ``pointing``, ``tilt``)."""
+    the worst-case pointing error; ``-inf`` when the design breaks the
+    constraints), ``keys`` the JSON keys it adds (``pointing_constraints``
+    (:func:`constraints`), ``worst_case_damping_ratio_with_orbit_pair``, its
+    nominal, ``orbit_pair``, ``pointing``, ``tilt``)."""
     z, ok, _, roots = tune_box.evaluate(sc, [design], box, with_orbit=True, tilt=tilt,
                                     return_roots=True)
     zn, _, _ = tune_box.evaluate(sc, [design], tune_box.nominal_box(sc), with_orbit=True, tilt=tilt)
     oz, otc = orbit_pair(sc, roots[0])
     section = pointing_section(sc, design, tilt, box) if ok[0] else None
-    keys = {"worst_case_damping_ratio_with_orbit_pair": float(z[0]),
+    worst = min(float(non_orbit_damping(r, sc.omega_0)[0]) for r in roots[0])
+    cons = constraints(sc, design, worst, ok[0])
+    keys = {"pointing_constraints": cons,
+            "worst_case_damping_ratio_with_orbit_pair": float(z[0]),
             "nominal_damping_ratio_with_orbit_pair": float(zn[0]),
             "orbit_pair": {"worst_case_damping_ratio": oz, "slowest_time_constant": otc},
             "orbit_pair_at_rest": orbit_pair_at_rest(sc, design, tilt),
@@ -339,10 +501,10 @@ def entry_extras(sc, design, tilt, box, objective):
     if objective.error:
         floor = configured_floor(sc, box)
         keys["damping_floor"] = floor
-        score = (-max(section["worst_case_error"].values())
-                 if section and z[0] >= floor * (1.0 - FLOOR_SLACK) else -math.inf)
+        cons["met"] = bool(cons["met"] and section and z[0] >= floor * (1.0 - FLOOR_SLACK))
+        score = -max(section["worst_case_error"].values()) if cons["met"] else -math.inf
     else:
-        score = float(z[0])
+        score = float(z[0]) if cons["met"] else -math.inf
     return score, keys
 
 
@@ -425,8 +587,14 @@ def format_result(r, summary, regions, baselines):
     nutation objective's blocks with the pointing figures beside them."""
     from derive.analysis.plant.config import UNITS
     units = UNITS.get(getattr(r, "units", "in-lbf-s"), {})
+    c = r.best_extra["pointing_constraints"]
     head = [f"Objective: pointing ({r.objective.metric}"
-            + (", wheel-tilt loop" if r.objective.tilt else "") + "; beyond the paper)"]
+            + (", wheel-tilt loop" if r.objective.tilt else "") + "; beyond the paper)",
+            f"Constraints: {constraints_text()}"
+            + (f", every pole damped >= the configured designs' "
+               f"{r.best_extra['damping_floor']:.4g}" if r.objective.error else ""),
+            f"  met: worst-case non-orbit damping {c['worst_case_non_orbit_damping_ratio']:.4g}, "
+            f"pitch per roll {c['pitch_per_roll']:.6g}"]
     L = head + summary + _pointing_lines(r.best_extra, units) + [""] + regions + [""]
     L += baselines
     L += ["", "Configured designs, every pole (orbit-rate pair included):"]

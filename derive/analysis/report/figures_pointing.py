@@ -18,7 +18,12 @@ under the environmental torques.
   orbits from rest in the orbit frame: yaw, roll, pitch and the tilt design's pivot
   angle, with the momentum's drift ``|T| t / h`` under the in-plane part of
   the inertially fixed torque drawn for reference (an internal torque, the
-  wheel's or the pivot's, cannot turn the total momentum).
+  wheel's or the pivot's, cannot turn the total momentum). The tilt design's
+  nutation bursts are its loop's: closed about the configured pivot, the
+  nutation mode is unstable once the pivot tilts past a deviation the panel
+  marks (:func:`unstable_pivot`), and decays again when it swings back; the
+  runs are sampled finely enough to draw the nutation unaliased
+  (:func:`output_points`).
 
 The figures need a torque: when the configured spacecraft has none (the
 paper's example keeps the environment off), they use the bundled
@@ -75,22 +80,31 @@ def pointing_spacecraft(sc):
 
 def pointing_designs(sc, budget, stream=None, prog=print):
     """The three designs: the configured one (tilt loop off), the tuned one
-    (``tune --objective pointing`` at ``budget``) and the configured one with
-    the tilt gains of :func:`derive.analysis.loops.tilt.choose` (computed)."""
+    (``tune --objective pointing`` at ``budget``; left out, and the configured
+    one's note says so, when no design meets that objective's constraints)
+    and the configured one with the tilt gains of
+    :func:`derive.analysis.loops.tilt.choose` (computed)."""
     base = dataclasses.replace(Design.of(sc.design), ktp=0.0, ktd=0.0)
     prog(f"pointing: tune --objective pointing, budget {budget} (progress below)")
-    r = tune.tune(sc, budget=budget, objective="pointing", progress=stream)
-    prog(f"pointing: tuned ({r.seconds:.1f} s); choosing the tilt gains")
+    try:
+        r = tune.tune(sc, budget=budget, objective="pointing", progress=stream)
+    except NumericalError as e:          # no design meets the constraints: said, not drawn
+        prog(f"pointing: {e}")
+        r = None
+    prog("pointing: choosing the tilt gains")
     ch = tilt.choose(sc.plant, base)
     tl = dataclasses.replace(base, ktp=ch.ktp, ktd=ch.ktd)
     tnote = (f"K_tp = {ch.ktp:.4g} 1/s, K_td = {ch.ktd:.4g} (tilt.choose): orbit-pair "
              f"damping {ch.with_tilt.zeta_orbit:.3g} (without {ch.without.zeta_orbit:.3g})"
              if tl.tilt else "tilt.choose found no tilt gains meeting its rule (gains 0)")
-    return [PointingDesign("configured", base, COLOURS[0],
-                           f"k = {base.k:g}, K_nut = {base.knut:g}"),
-            PointingDesign("tuned (pointing)", r.design, COLOURS[1],
-                           f"k = {r.design.k:.4g}, K_nut = {r.design.knut:.4g}"),
-            PointingDesign("tilt loop", tl, COLOURS[2], tnote)]
+    tuned = ([] if r is None else
+             [PointingDesign("tuned (pointing)", r.design, COLOURS[1],
+                             f"k = {r.design.k:.4g}, K_nut = {r.design.knut:.4g}")])
+    return ([PointingDesign("configured", base, COLOURS[0],
+                            f"k = {base.k:g}, K_nut = {base.knut:g}"
+                            + ("" if r else "; tune --objective pointing: no design meets "
+                               "its constraints, none drawn"))]
+            + tuned + [PointingDesign("tilt loop", tl, COLOURS[2], tnote)])
 
 
 # --------------------------------------------------------------------------
@@ -193,12 +207,63 @@ def draw_bode(sc, designs, data, where):
 # Nonlinear simulation
 # --------------------------------------------------------------------------
 
+#: Output points per period of the open-loop nutation in the simulations
+#: (at least): a coarser output draws the nutation aliased, as a burst of
+#: jagged high-frequency lines, and misses the pivot's stop between points.
+POINTS_PER_NUTATION = 4
+
+
+def output_points(sc, duration, n):
+    """Output points of a run of ``duration``: ``n``, or more so that the
+    nutation period holds :data:`POINTS_PER_NUTATION` of them."""
+    period = 2 * math.pi / float(modes.nutation_frequency(sc.plant))
+    return max(int(n), int(math.ceil(POINTS_PER_NUTATION * duration / period)) + 1)
+
+
+def unstable_pivot(sc, design, n=200):
+    """Where the tilt design's loop, closed about the configured pivot
+    ``eta_0``, has a mode other than the orbit-rate pair in the right
+    half-plane when the pivot is tilted: ``(lo, hi)``, the pivot deviations
+    (rad) nearest 0 on each side within the stop ``+-eta_max`` at which the
+    tilt-state model at ``eta_0 + deviation`` (the generated ``charpoly_tilt``,
+    nominal plant) has such a root, bisected to 1e-4 of ``eta_max``; None on a
+    side where there is none. Beyond the paper: the law's gains are fixed
+    while the tilted wheel changes the coupling of nutation to it, so a
+    nutation burst in the runs starts where the pivot passes one of them."""
+    from derive.analysis.loops import loops, locus
+    from derive.model import closed_loop
+    d = Design.of(design)
+    p = sc.pf if sc.general else sc.p
+    gains = [d[g] for g in laws.GAIN_NAMES] + [d.ktp, d.ktd]
+
+    def bad(dev):
+        C = loops.tilt_any(np.array([p], float), sc.h, sc.eta + np.atleast_1d(dev), *gains)
+        R = locus.batch_roots(C)
+        R = np.where(closed_loop.in_orbit_band(R, sc.omega_0), -1.0, R)
+        return np.any(R.real > 0, axis=1)
+
+    out = []
+    for side in (-1.0, 1.0):
+        dev = side * sc.eta_max * np.linspace(0.0, 1.0, n + 1)
+        hit = np.nonzero(bad(dev))[0]
+        if hit.size == 0 or hit[0] == 0:
+            out.append(None if hit.size == 0 else 0.0)
+            continue
+        a, b = dev[hit[0] - 1], dev[hit[0]]
+        while abs(b - a) > 1e-4 * sc.eta_max:
+            m = 0.5 * (a + b)
+            a, b = (a, m) if bad(m)[0] else (m, b)
+        out.append(float(b))
+    return tuple(out)
+
+
 def simulations(sc, designs, orbits, prog, n=3001):
     """The nonlinear runs of ``designs`` over ``orbits`` orbits from rest in
-    the orbit frame, under ``sc``'s environment: a Simulation each, or the
-    one-line message of the :class:`~derive.errors.NumericalError` that
-    stopped it (the figure says so)."""
+    the orbit frame, under ``sc``'s environment, at :func:`output_points`
+    (at least ``n``): a Simulation each, or the one-line message of the
+    :class:`~derive.errors.NumericalError` that stopped it (the figure says so)."""
     T = orbits * 2 * math.pi / sc.omega_0
+    n = output_points(sc, T, n)
     runs = []
     for d in designs:
         prog(f"pointing: simulating {d.name} over {orbits:g} orbits ({T:.6g} s)")
@@ -237,14 +302,7 @@ def draw_simulation(sc, designs, runs, where):
             ax.plot(orb, a[:, i], color=d.colour, lw=0.9,
                     label=f"{d.name}: peak {np.abs(a[:, i]).max():.3g} deg")
         if d.design.tilt:
-            axs[3].plot(orb, np.degrees(S.x[:, 7] - sc.eta), color=d.colour, lw=0.9,
-                        label=f"{d.name}: pivot eta - eta_0")
-            lim = np.degrees(S.pivot_stop.eta_max)
-            for v in (lim, -lim):
-                axs[3].axhline(v, color="0.4", ls="--", lw=0.8)
-            stop = (f"; at the stop from t = {S.pivot_stop.first / period:.3g} orbits"
-                    if S.pivot_stop.hit else "")
-            axs[3].set_title(f"pivot stop +-{lim:.3g} deg (dashed){stop}", fontsize=8)
+            _draw_pivot(axs[3], sc, d, S, period)
     t = np.linspace(0.0, max(S.t[-1] for S in runs if not isinstance(S, str)), 400)
     drift = np.degrees(momentum_drift(sc, t))
     for ax, lab in zip(axs[:2], ("yaw psi (deg)", "roll phi (deg)")):
@@ -269,6 +327,26 @@ def draw_simulation(sc, designs, runs, where):
                  + "".join(f"\n{m}" for m in failed), fontsize=8)
     fig.tight_layout()
     return fig
+
+
+def _draw_pivot(ax, sc, d, S, period):
+    """The tilt design's pivot panel: its deviation, the stop (dashed) and
+    where its loop's nutation turns unstable (dotted, :func:`unstable_pivot`)."""
+    ax.plot(S.t / period, np.degrees(S.x[:, 7] - sc.eta), color=d.colour, lw=0.9,
+            label=f"{d.name}: pivot eta - eta_0")
+    lim = np.degrees(S.pivot_stop.eta_max)
+    for v in (lim, -lim):
+        ax.axhline(v, color="0.4", ls="--", lw=0.8)
+    stop = (f"; at the stop from t = {S.pivot_stop.first / period:.3g} orbits"
+            if S.pivot_stop.hit else "")
+    edges = [e for e in unstable_pivot(sc, d.design) if e is not None]
+    for e in edges:
+        ax.axhline(np.degrees(e), color=d.colour, ls=":", lw=1.0)
+    why = ("nutation unstable beyond " + " and ".join(f"{np.degrees(e):+.3g}" for e in edges)
+           + " deg (dotted; the loop's poles at the tilted pivot, linear model): the bursts"
+           if edges else "no mode but the orbit pair unstable within the stop (linear model)")
+    ax.set_title(f"pivot stop +-{lim:.3g} deg (dashed){stop}\n{why}; "
+                 f"an output every {S.t[1] - S.t[0]:.3g} s", fontsize=8)
 
 
 def pointing_figures(sc, out, prog, quick=False, stream=None):
