@@ -325,6 +325,12 @@ def _summary_lines(r):
             f"({r.corner_evaluations} corner evaluations)"]
 
 
+def _objective_text(v):
+    """A region's objective column: its value, or ``outside`` (the pointing
+    constraints broken, :func:`derive.analysis.design.tune_pointing.constrain`)."""
+    return f"{v:>12.4g}" if math.isfinite(v) else f"{'outside':>12}"
+
+
 def _region_lines(r):
     L = [f"Sign regions (best design of each; region {r.best_region} reported above; "
          "certified = eigenvalues certified and exact Routh-Hurwitz at every corner):",
@@ -335,7 +341,7 @@ def _region_lines(r):
         L.append(f"  {e.region:<32}{g.k:>11.4g}{g.knut:>12.4g}"
                  + (f"{g.tau1:>9.4g}{g.tau2:>9.4g}" if g.knut else f"{'-':>9}{'-':>9}")
                  + f"{e.worst_case_damping_ratio:>12.4f}"
-                 + (f"{e.objective_value:>12.4g}" if r.pointing else "") + "  "
+                 + (_objective_text(e.objective_value) if r.pointing else "") + "  "
                  + ("yes" if e.certified else
                     "NO (no design stable at every corner)" if not e.stable_at_all_corners
                     else "NO (exact Routh-Hurwitz fails)"))

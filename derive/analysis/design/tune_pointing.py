@@ -602,5 +602,6 @@ def format_result(r, summary, regions, baselines):
         ex = b.extra
         err = (ex.get("pointing") or {}).get("worst_case_error")
         L.append(f"  {b.name:<56}{ex['worst_case_damping_ratio_with_orbit_pair']:>11.4g}"
-                 + (f"   yaw {err['psi']:.4g}, roll {err['phi']:.4g} rad" if err else ""))
+                 + (f"   yaw {err['psi']:.4g}, roll {err['phi']:.4g} rad" if err else "")
+                 + ("" if ex["pointing_constraints"]["met"] else "   (outside the constraints)"))
     return "\n".join(L)

@@ -91,7 +91,8 @@ def pointing_designs(sc, budget, stream=None, prog=print):
     except NumericalError as e:          # no design meets the constraints: said, not drawn
         prog(f"pointing: {e}")
         r = None
-    prog("pointing: choosing the tilt gains")
+    prog(("pointing: " if r is None else f"pointing: tuned ({r.seconds:.1f} s); ")
+         + "choosing the tilt gains")
     ch = tilt.choose(sc.plant, base)
     tl = dataclasses.replace(base, ktp=ch.ktp, ktd=ch.ktd)
     tnote = (f"K_tp = {ch.ktp:.4g} 1/s, K_td = {ch.ktd:.4g} (tilt.choose): orbit-pair "
