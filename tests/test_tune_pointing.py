@@ -1,6 +1,10 @@
 """``tune --objective pointing``: today's objective unchanged, the pointing
 objective's figures against an independent closed loop, the wheel-tilt gains
-among the searched variables, bad options as one-line user errors.
+among the searched variables, bad options as one-line user errors; its
+constraints (every mode but the orbit-rate pair damped at or above the floor,
+the pitch per roll within the budget) kept by the design returned on the GEO
+spacecraft, whose nonlinear run from rest points no worse than the
+configured design's.
 
 Truth is independent of the code under test: the closed loop is assembled
 here with numpy from the AD Jacobian of the nonlinear ``dynamics`` (CasADi's
@@ -9,7 +13,7 @@ written out here by hand; the box corners enumerated here; the periodic
 torque's phasor taken by a discrete Fourier transform of the torque seen in
 the turning orbit frame; the nutation objective compared with its JSON and
 text written by the code before the pointing objective existed
-(``tests/golden/``).
+(``tests/golden/``); the peaks from nonlinear runs made here.
 """
 import itertools
 import json
@@ -374,8 +378,9 @@ def test_the_search_rejects_designs_outside_the_constraints():
 # --------------------------------------------------------------------------
 
 NON_ORBIT = tune_pointing.NON_ORBIT_DAMPING_FLOOR
+TRIAL = Path(__file__).resolve().parent / "data" / "trial"
 GEO_CASES = {"geo_solar": config.example_path("geo_solar"),
-             "geo_negative": Path(__file__).resolve().parent / "data" / "trial" / "geo_negative.toml"}
+             "geo_negative": TRIAL / "geo_negative.toml"}
 #: Orbits of the nonlinear runs from rest of the done-when check.
 ORBITS = 3
 

@@ -66,8 +66,8 @@ TILT_KTD_LOG10 = (-3.0, 1.0)
 #: The floor on the worst-case (over the box) damping ratio of every
 #: closed-loop mode but the orbit-rate pair (``|s| < 2 omega_0``) that
 #: ``--objective pointing`` requires of its design: the nutation, pitch and
-#: network modes decay by at least ``exp(-2 pi 0.05) = 0.73`` per cycle. The
-#: orbit-rate pair is what the objective damps.
+#: network modes keep at most ``exp(-2 pi 0.05) = 0.73`` of their amplitude
+#: per cycle. The orbit-rate pair is what the objective damps.
 NON_ORBIT_DAMPING_FLOOR = 0.05
 
 #: The pitch budget of ``--objective pointing``: the pitch error a roll error
@@ -116,8 +116,8 @@ def non_orbit_damping(R, omega_0):
 
 def constrain(scorer, designs, cols, R, z, ok, v):
     """The pointing objective's constraints on the search's pairs (rows of
-    ``designs`` at the corners ``cols``): ``(z, ok, v)`` of the roots ``R`` with ``ok`` false and the
-    violation ``v`` raised where the non-orbit damping is below
+    ``designs`` at the corners ``cols``): ``(z, ok, v)`` of the roots ``R``
+    with ``ok`` false and the violation ``v`` raised where the non-orbit damping is below
     :data:`NON_ORBIT_DAMPING_FLOOR` (by ``floor - zeta``) or the pitch per
     roll above :data:`PITCH_PER_ROLL` (by ``ratio / budget - 1``); with the
     error metric also where the damping of every pole is below the
