@@ -134,11 +134,16 @@ class _Searched:
     corner_evaluations: int
 
 
-def _starts(sc, regs):
-    """The configured design as a starting point of the regions whose signs it has."""
+def _starts(sc, regs, objective=None):
+    """The configured design as a starting point of the regions whose signs it
+    has (``--objective pointing``: its ``k`` within the pitch budget,
+    :func:`derive.analysis.design.tune_pointing.within_budget`)."""
     ksign = 0 if sc.k == 0 else (1 if sc.k > 0 else -1)
     nsign = 0 if sc.knut == 0 else (1 if sc.knut > 0 else -1)
-    return {r.name: [sc.design] for r in regs
+    start = sc.design
+    if objective is not None and objective.name == "pointing":
+        start = tune_pointing.within_budget(sc, start)
+    return {r.name: [start] for r in regs
             if ksign in (0, r.k_sign) and (nsign == r.knut_sign or not r.network)}
 
 
@@ -148,8 +153,8 @@ def _search_every_region(sc, box, bounds, budget, seed, regions, say, t0, object
     each region's best checked exactly at every corner (:class:`ExactCorners`)."""
     objective = objective or Objective()
     regs = regions_of(bounds, regions, tilt_signs if objective.tilt else None)
-    S, scorer = _search_regions(sc, box, regs, budget, seed, _starts(sc, regs), say, t0,
-                                objective)
+    S, scorer = _search_regions(sc, box, regs, budget, seed, _starts(sc, regs, objective),
+                                say, t0, objective)
     say("  exact Routh-Hurwitz check at every corner of each region's best")
     ec = ExactCorners(sc, box, tilt=objective.tilt)
     entries = [_region_entry(sc, s.r.name, s.r.k_sign, s.r.knut_sign,
@@ -173,7 +178,11 @@ def tune(sc, budget=6000, seed=0, tune_pd=False, progress=None, regions=None,
     included (``pointing_metric="damping"``, the default), or minimises the
     worst-case roll and yaw error under the configured ``[environment]``
     torques (``"error"``; :mod:`derive.analysis.design.tune_pointing`); ``tilt``
-    adds the wheel-tilt gains ``K_tp, K_td`` to the searched variables. The
+    adds the wheel-tilt gains ``K_tp, K_td`` to the searched variables. Either
+    metric is subject to the constraints of
+    :func:`derive.analysis.design.tune_pointing.constrain` (every mode but the
+    orbit-rate pair damped at least ``NON_ORBIT_DAMPING_FLOOR``, the pitch per
+    roll within ``PITCH_PER_ROLL``; ``|k|`` is searched within that budget). The
     certificate is the same: eigenvalues certified and exact Routh-Hurwitz
     at every corner, on the tilt loop's polynomial with ``tilt``.
 
@@ -217,6 +226,9 @@ def tune(sc, budget=6000, seed=0, tune_pd=False, progress=None, regions=None,
         not > 0 with ``tune_pd``, an unknown region, an unknown objective or
         metric, a metric or ``tilt`` without ``objective="pointing"``, the
         error metric without a configured torque.
+    NumericalError
+        ``objective="pointing"`` and no region's best meets the constraints
+        (one line: the constraints and how near the best came).
     """
     _check_inputs(sc, budget, seed, tune_pd)
     obj = _objective_of(sc, objective, pointing_metric, tilt)
@@ -225,6 +237,8 @@ def tune(sc, budget=6000, seed=0, tune_pd=False, progress=None, regions=None,
     bounds, sources = search_bounds(sc, tune_pd, detail=True)
     say = (lambda msg: print(msg, file=progress, flush=True)) if progress else (lambda msg: None)
     tilt_signs = None
+    if obj.name == "pointing":
+        tune_pointing.pitch_bounds(bounds, sources)
     if obj.tilt:
         tb, tilt_signs, tsrc = tune_pointing.tilt_bounds(sc)
         bounds.update(tb)
@@ -232,6 +246,8 @@ def tune(sc, budget=6000, seed=0, tune_pd=False, progress=None, regions=None,
     found = _search_every_region(sc, box, bounds, budget, seed, regions, say, t0, obj,
                                  tilt_signs)
     best = max(found.entries, key=RegionResult.rank)
+    if obj.name == "pointing":
+        tune_pointing.check_met(best, obj)
     tl = best.extra["tilt"] if obj.tilt else None
     tl = None if tl is None else np.array([[tl["ktp"], tl["ktd"]]])
     inside = interior_check(sc, best.design, tilt=tl)
@@ -290,8 +306,10 @@ def _summary_lines(r):
     g, ic = r.design, r.interior_check
     unc = box_text(r.uncertainty, r.uncertainty_absolute, r.box_defaults)
     corners_ = corner_count(r.box)
-    return [f"Tuned design (worst case over the {corners_} corners of {unc}; "
-            "orbit-rate pair excluded from the damping, required stable)",
+    what = ("orbit-rate pair excluded from the damping, required stable" if not r.pointing else
+            "the damping ratio below excepts the orbit-rate pair, held at the floor or above; "
+            "the pointing lines count every pole")
+    return [f"Tuned design (worst case over the {corners_} corners of {unc}; {what})",
             f"  kp {g.kp:.6g}  kd {g.kd:.6g}  k {g.k:.6g}  knut {g.knut:.6g}  "
             f"tau1 {g.tau1:.6g} s  tau2 {g.tau2:.6g} s"
             + ("" if r.tuned_pd else "   (kp, kd as given)"),
@@ -310,6 +328,12 @@ def _summary_lines(r):
             f"({r.corner_evaluations} corner evaluations)"]
 
 
+def _objective_text(v):
+    """A region's objective column: its value, or ``outside`` (the pointing
+    constraints broken, :func:`derive.analysis.design.tune_pointing.constrain`)."""
+    return f"{v:>12.4g}" if math.isfinite(v) else f"{'outside':>12}"
+
+
 def _region_lines(r):
     L = [f"Sign regions (best design of each; region {r.best_region} reported above; "
          "certified = eigenvalues certified and exact Routh-Hurwitz at every corner):",
@@ -320,7 +344,7 @@ def _region_lines(r):
         L.append(f"  {e.region:<32}{g.k:>11.4g}{g.knut:>12.4g}"
                  + (f"{g.tau1:>9.4g}{g.tau2:>9.4g}" if g.knut else f"{'-':>9}{'-':>9}")
                  + f"{e.worst_case_damping_ratio:>12.4f}"
-                 + (f"{e.objective_value:>12.4g}" if r.pointing else "") + "  "
+                 + (_objective_text(e.objective_value) if r.pointing else "") + "  "
                  + ("yes" if e.certified else
                     "NO (no design stable at every corner)" if not e.stable_at_all_corners
                     else "NO (exact Routh-Hurwitz fails)"))
