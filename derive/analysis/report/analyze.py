@@ -30,6 +30,7 @@ from derive.model.symbols import k as K, knut as KNUT, s as S
 from derive.analysis.plant import equilibrium
 from derive.analysis.loops import exact
 from derive.analysis.loops import modes
+from derive.analysis.report import margins_section as msec
 from derive.analysis.report import pointing as points
 from derive.analysis.loops import trim as trims
 from derive.analysis.plant.types import Design, Plant, Record
@@ -248,6 +249,8 @@ class AnalysisResult(Record):
         For the paper's spacecraft only.
     orbit_frame : derive.analysis.plant.equilibrium.OrbitFrameHold or None
         For ``eta != 0`` only: what holds the orbit frame.
+    margins : derive.analysis.report.margins_section.MarginsSection or None
+        Gain, phase and delay margins, nominal and over the box.
 
     ``to_json()`` is the object ``analyze --json`` prints (a contract);
     ``result["pd"]`` reads it.
@@ -265,6 +268,7 @@ class AnalysisResult(Record):
     orbit_frame: Optional[equilibrium.OrbitFrameHold] = None
     trim: Optional["TrimSection"] = None
     pointing: Optional[points.PointingSection] = None
+    margins: Optional[msec.MarginsSection] = None
 
     @property
     def orbit_rate(self):
@@ -300,6 +304,8 @@ class AnalysisResult(Record):
             out["trim"] = self.trim.to_json()
         if self.pointing is not None:
             out["pointing"] = self.pointing.to_json()
+        if self.margins is not None:
+            out["margins"] = self.margins.to_json()
         return out
 
 
@@ -530,7 +536,8 @@ def analyze(sc, progress=None):
         stability_rule=stability.RULE, paper=_paper_note(sc),
         # the eta-general loops are about the orbit frame held by the roll torque of c
         orbit_frame=equilibrium.orbit_frame_hold(sc) if sc.eta != 0 else None,
-        trim=tr, pointing=points.pointing_section(sc, configured, progress))
+        trim=tr, pointing=points.pointing_section(sc, configured, progress),
+        margins=msec.margins_section(sc))
 
 
 # --------------------------------------------------------------------------
@@ -742,5 +749,5 @@ def format_table(r):
     ul = UNITS[r.plant.units]
     L = (_header_lines(r, ul) + _open_loop_lines(r) + _pd_lines(r, ul) + _network_lines(r, ul)
          + _orbit_frame_lines(r, ul) + _trim_lines(r, ul) + points.format_lines(r.pointing, ul)
-         + ["", "Rule: " + r.stability_rule])
+         + msec.format_lines(r.margins) + ["", "Rule: " + r.stability_rule])
     return "\n".join(L)
