@@ -31,7 +31,8 @@ The other loop of a tilt design stays closed while one is broken.
 
 The crossovers are found on a frequency grid that resolves every pole and
 zero of ``L`` near the axis (points at ``|Im z| (1 +- 10^-12 .. 0.5)``
-around each) and refined by bisection; all are kept.
+around each, and finer where the curve grazes a crossing) and refined by the
+Illinois method; all are kept.
 """
 from dataclasses import dataclass
 from typing import Optional
@@ -245,6 +246,12 @@ def _grids(transfers):
                                               (c[:, None] * (1 + off)).ravel()])))
     n = max(r.size for r in rows)
     return np.array([np.pad(r, (0, n - r.size), mode="edge") for r in rows])
+
+
+def frequency_grid(transfer):
+    """The frequencies (rad/s, ascending) at which the crossovers of
+    ``transfer`` are sought (:func:`_grids`): what a Bode figure of it draws."""
+    return _grids([transfer])[0]
 
 
 def _stack(transfers):

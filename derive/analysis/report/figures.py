@@ -18,7 +18,10 @@ file where the folder is wanted, or a folder that cannot be written, raises
 * ``pointing_bode.png``, ``pointing_simulation.png`` (``--only pointing``,
   beyond the paper) -- the disturbance responses and a simulation under the
   solar torque of the configured, the pointing-tuned and the tilt-loop
-  designs (:mod:`derive.analysis.report.figures_pointing`).
+  designs (:mod:`derive.analysis.report.figures_pointing`);
+* ``loop_bode.png`` (``--only loop``, beyond the paper) -- Bode magnitude and
+  phase of the design's loop broken at the wheel command, margins marked
+  (:mod:`derive.analysis.report.figures_margins`).
 
 Every sweep range, marker and label is computed from the model (stability
 boundaries from :mod:`derive.model.stability`), for either sign of ``Ixz`` and ``h``
@@ -38,6 +41,7 @@ import numpy as np
 
 from derive.errors import InputError, OutputError
 from derive.analysis.report import analyze as an
+from derive.analysis.report import figures_margins
 from derive.analysis.report import figures_pointing
 from derive.analysis.report.figure_files import (Progress as _Progress, display_path, plt as _plt,
                                           root_columns, save as _save, save_csv,
@@ -50,7 +54,7 @@ from derive.analysis.design import tune
 
 #: Default output folder, relative to the working directory.
 DEFAULT_OUT = Path("figures")
-NAMES = ("fig2", "fig4", "fig5", "fig6", "fig7", "fig8", "tuned", "pointing")
+NAMES = ("fig2", "fig4", "fig5", "fig6", "fig7", "fig8", "tuned", "pointing", "loop")
 
 
 def _scatter_locus(ax, L, cmap, norm, s=2):
@@ -767,7 +771,7 @@ def make_figures(sc, out=None, only=None, quick=False, stream=sys.stderr):
         directory; ``make figures`` passes ``generated/figures``), checked
         by :func:`prepare_out` before any work.
     only : iterable of str, optional
-        Subset of ``fig2, fig4, fig5, fig6, fig7, fig8, tuned, pointing``.
+        Subset of ``fig2, fig4, fig5, fig6, fig7, fig8, tuned, pointing, loop``.
     quick : bool
         Fewer sweep points and a small tuning budget (for tests).
 
@@ -810,5 +814,7 @@ def make_figures(sc, out=None, only=None, quick=False, stream=sys.stderr):
         paths += tuned_figures(sc, out, prog, budget=300 if quick else 6000, stream=stream)
     if "pointing" in sel:
         paths += figures_pointing.pointing_figures(sc, out, prog, quick=quick, stream=stream)
+    if "loop" in sel:
+        paths.append(figures_margins.loop_bode(sc, res, out, prog))
     prog(f"done: {len(paths)} figures")
     return paths

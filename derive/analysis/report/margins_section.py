@@ -134,9 +134,8 @@ def margins_section(sc):
         if loop == "tilt" and not d.tilt:
             continue
         nominal = mg.margins(sc.plant, d, loop)
-        why = (err or ("not evaluated: the nominal loop is not stable" if not nominal.stable
-                       else None) or (None if loop in BOX_LOOPS else
-                                      NOT_BOXED))
+        why = (NOT_BOXED if loop not in BOX_LOOPS else err or
+               (None if nominal.stable else "not evaluated: the nominal loop is not stable"))
         if why is not None:
             bm = BoxMargins(0, (), 0, None, None, None, None, None, why)
         else:
@@ -149,7 +148,7 @@ def margins_section(sc):
 # Text
 # --------------------------------------------------------------------------
 
-def _corner_text(c):
+def corner_text(c):
     return " ".join(f"{n}{'+' if s > 0 else '-'}" for n, s in c.items())
 
 
@@ -186,14 +185,14 @@ def _box_lines(b):
         return [f"    box: {b.error}"]
     if b.unstable:
         return [f"    box: unstable at {b.unstable} of {b.corners} corners "
-                f"(e.g. {_corner_text(b.unstable_corner)})"]
+                f"(e.g. {corner_text(b.unstable_corner)})"]
     gl, gu, pm, dm = b.gain_lower, b.gain_upper, b.phase, b.delay
-    lo = "0" if gl.value == 0 else f"{gl.value:.4g} ({_corner_text(gl.corner)})"
-    hi = "unbounded" if gu.value is None else f"{gu.value:.4g} ({_corner_text(gu.corner)})"
+    lo = "0" if gl.value == 0 else f"{gl.value:.4g} ({corner_text(gl.corner)})"
+    hi = "unbounded" if gu.value is None else f"{gu.value:.4g} ({corner_text(gu.corner)})"
     L = [f"    worst of {b.corners} corners: g from {lo} to {hi}"]
     if pm.value is not None:
-        L.append(f"      phase margin {pm.value:.2f} deg ({_corner_text(pm.corner)}); delay "
-                 f"margin {dm.value:.4g} s ({_corner_text(dm.corner)})")
+        L.append(f"      phase margin {pm.value:.2f} deg ({corner_text(pm.corner)}); delay "
+                 f"margin {dm.value:.4g} s ({corner_text(dm.corner)})")
     return L
 
 
@@ -201,7 +200,9 @@ def format_lines(sec):
     """The text of the section (no unit system: dB, deg, rad/s, s)."""
     if sec is None:
         return []
-    L = ["", "Margins (beyond the paper): " + sec.convention]
+    import textwrap
+    L = [""] + textwrap.wrap("Margins (beyond the paper): " + sec.convention, 100,
+                             subsequent_indent="  ")
     for lm in sec.loops:
         L.append(f"  {lm.title}, broken at {lm.broken_at}: "
                  f"{'stable' if lm.nominal.stable else 'NOT stable'} (nominal)")
