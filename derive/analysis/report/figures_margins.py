@@ -26,7 +26,8 @@ def _phase(L):
 
 
 def curves(sc, res):
-    """``[(label, loop entry, w, L(j w))]``: the design's loop on the nominal
+    """``[(label, key, loop entry, w, L(j w))]`` (``key``: the CSV's name of
+    the curve, no commas): the design's loop on the nominal
     plant, at the worst-phase-margin corner (when the box gives one), and the
     tilt loop (a tilt design)."""
     d = Design.of(sc.design)
@@ -37,15 +38,17 @@ def curves(sc, res):
         t = mg.loop_transfer(sc.plant, d, lm.loop)
         w = mg.frequency_grid(t)
         what = "" if lm.nominal.stable else " (NOT stable: no margins)"
-        out.append((f"{lm.title}, at {lm.broken_at}, nominal{what}", lm, w, t.at(w)))
+        out.append((f"{lm.title}, at {lm.broken_at}, nominal{what}",
+                    f"{lm.loop} at {lm.broken_at} nominal", lm, w, t.at(w)))
         ph = lm.box.phase
         if ph is not None and ph.value is not None:
             plants, signs, names = msec.corner_plants(sc)
             row = [i for i, sg in enumerate(signs)
                    if all(int(v) == ph.corner[n] for n, v in zip(names, sg))][0]
             tc = mg.loop_transfer(plants[row], d, lm.loop)
-            out.append((f"{lm.title}, corner {msec.corner_text(ph.corner)}", None, w,
-                        tc.at(w)))
+            corner = msec.corner_text(ph.corner)
+            out.append((f"{lm.title}, corner {corner}",
+                        f"{lm.loop} at {lm.broken_at} corner {corner}", None, w, tc.at(w)))
     return out
 
 
@@ -70,7 +73,7 @@ def draw(sc, res):
     plt = _plt()
     fig, (axm, axp) = plt.subplots(2, 1, figsize=(8, 7), sharex=True)
     cols = []
-    for i, (label, lm, w, L) in enumerate(curves(sc, res)):
+    for i, (label, key, lm, w, L) in enumerate(curves(sc, res)):
         colour = f"C{i}"
         with np.errstate(divide="ignore"):
             mag = 20 * np.log10(np.abs(L))
@@ -79,16 +82,14 @@ def draw(sc, res):
         axp.semilogx(w, ph, color=colour, lw=1.1, ls="-" if lm else "--")
         if lm is not None:
             _marks(axm, axp, lm.nominal, colour)
-        cols += [(f"{label}: omega_rad_s", w), (f"{label}: magnitude_db", mag),
-                 (f"{label}: phase_deg", ph)]
+        cols += [(f"{key}: omega_rad_s", w), (f"{key}: magnitude_db", mag),
+                 (f"{key}: phase_deg", ph)]
         if lm is not None:
             m = lm.nominal
-            cols += [(f"{label}: gain_crossover_rad_s", [c.frequency for c in m.gain_crossovers]),
-                     (f"{label}: phase_margin_deg",
-                      [c.phase_margin_deg for c in m.gain_crossovers]),
-                     (f"{label}: phase_crossover_rad_s",
-                      [c.frequency for c in m.phase_crossovers]),
-                     (f"{label}: gain_factor", [c.gain_factor for c in m.phase_crossovers])]
+            cols += [(f"{key}: gain_crossover_rad_s", [c.frequency for c in m.gain_crossovers]),
+                     (f"{key}: phase_margin_deg", [c.phase_margin_deg for c in m.gain_crossovers]),
+                     (f"{key}: phase_crossover_rad_s", [c.frequency for c in m.phase_crossovers]),
+                     (f"{key}: gain_factor", [c.gain_factor for c in m.phase_crossovers])]
     axm.axhline(0, color="0.4", lw=0.8)
     axp.axhline(-180, color="0.4", lw=0.8)
     axm.set_ylabel("|L(j w)| (dB)")
