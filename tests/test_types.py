@@ -40,7 +40,7 @@ ANALYZE_TOP = ["spacecraft", "design", "orbit_rate", "nutation_frequency", "nuta
                "nutation_frequency_estimate", "open_loop_poles", "open_loop",
                "open_loop_mode_participation", "pd", "nutation_network", "stability_rule"]
 #: The last keys, added with the closed-loop equilibrium and the pointing section.
-ANALYZE_LAST = ["trim", "pointing"]
+ANALYZE_LAST = ["trim", "pointing", "margins"]
 ANALYZE_SPACECRAFT = ["name", "source", "units", "Ix", "Iy", "Iz", "Ixz", "omega_0", "h", "eta"]
 ANALYZE_PD = ["equation", "kp", "kd", "k", "poles", "damping_ratios", "modes",
               "mode_participation", "stable", "orbit_pair", "orbit_pair_on_axis_at_k0",
