@@ -1,2 +1,3 @@
 """What the user reads: ``analyze`` (analyze), the pointing section (pointing), the
-figures and their CSV (figures, figures_pointing, figure_files)."""
+margins section (margins_section), the figures and their CSV (figures, figures_pointing,
+figures_margins, figure_files)."""
