@@ -59,6 +59,10 @@ PER_DECADE, PER_FEATURE = 40, 40
 #: Frequencies per linear solve (memory: 16 n^2 bytes each).
 CHUNK = 4096
 
+#: Poles and zeros smaller than ``ORIGIN`` times the largest pole are at
+#: ``s = 0`` for the grid (a computed zero of ``1e-20`` rad/s is rounding).
+ORIGIN = 1e-9
+
 #: Poles and zeros with ``|Re z| < LIGHT |z|`` get points of their own.
 LIGHT = 0.2
 
@@ -235,8 +239,10 @@ def _grids(transfers):
     rows = []
     off = np.geomspace(1e-12, 0.5, PER_FEATURE)
     for t in transfers:
-        z = np.concatenate([t.poles(), t.zeros()])
-        z = z[np.isfinite(z) & (z != 0)]
+        p = t.poles()
+        z = np.concatenate([p, t.zeros()])
+        # a pole or zero within ORIGIN of the largest pole is at s = 0 (rounding)
+        z = z[np.isfinite(z) & (np.abs(z) > ORIGIN * np.max(np.abs(p), initial=0.0))]
         a = np.abs(z) if z.size else np.ones(1)
         lo, hi = np.log10(a.min()) - 2, np.log10(a.max()) + 2
         base = np.logspace(lo, hi, int(np.ceil((hi - lo) * PER_DECADE)) + 1)
