@@ -32,6 +32,9 @@ def geo():
     return config.example("geo_solar")
 
 
+TRIAL = Path(__file__).parent / "data" / "trial"
+
+
 def _plant_matrices(cm, pl, tilt=False):
     if tilt:
         fn, p = ((cm.linear_model_tilt_full, pl.pf) if pl.general else
@@ -92,6 +95,9 @@ def _check_against_here(cm, pl, d, m, loop="combined"):
     for c, v in zip(gc, L[len(pc):]):
         assert abs(v) == pytest.approx(1.0, rel=1e-8)
         assert c.phase_margin_deg == pytest.approx(180.0 + np.degrees(np.angle(v)), abs=1e-6)
+        # the delay margin: 1 + L e^{-j w tau} = 0, with no smaller tau doing it
+        assert abs(1 + v * np.exp(-1j * c.frequency * c.delay_margin)) <= 1e-7
+        assert 0 <= c.frequency * c.delay_margin < 2 * np.pi
     for g, w in zip(m.gain_range, (m.lower_frequency, m.upper_frequency)):
         if g:
             lam = np.linalg.eigvals(_closed_loop_here(cm, pl, d, g_h=g, loop=loop))
@@ -107,10 +113,13 @@ def test_margins_of_the_paper_spacecraft_against_the_loop_and_poles_built_here(c
     _check_against_here(cm, paper_k1.plant, paper_k1.design, m, loop)
 
 
-def test_margins_on_the_general_model_against_the_loop_and_poles_built_here(cm, geo):
-    m = mg.margins(geo.plant, geo.design, "combined")
-    assert m.stable
-    _check_against_here(cm, geo.plant, geo.design, m)
+@pytest.mark.parametrize("where", ["geo_solar", "geo_negative.toml"])
+def test_margins_on_the_general_model_against_the_loop_and_poles_built_here(cm, where):
+    """The general model, and the trial's GEO spacecraft with Ixz < 0, h < 0."""
+    sc = config.load(TRIAL / where) if where.endswith(".toml") else config.example(where)
+    m = mg.margins(sc.plant, sc.design, "combined")
+    assert m.stable and m.gain_range[0] > 0
+    _check_against_here(cm, sc.plant, sc.design, m)
 
 
 def test_margins_agree_with_python_control(paper_k1):
@@ -196,7 +205,7 @@ def test_analyze_reports_the_margins(paper_result):
 
 def test_no_margin_where_nothing_couples_nutation_to_the_wheel():
     """Ixz = 0: the nutation pair stays on the axis for every gain factor."""
-    sc = config.load(Path(__file__).parent / "data" / "trial" / "microsat_ixz0.toml")
+    sc = config.load(TRIAL / "microsat_ixz0.toml")
     m = mg.margins(sc.plant, sc.design, "combined")
     assert not m.stable and m.gain_range is None and m.stable_gain_factors == ()
     assert m.to_json()["phase_margin"] is None
@@ -210,8 +219,11 @@ def test_the_tilt_loop_needs_tilt_gains(paper_k1):
 def test_loop_bode_figure_marks_the_margins(tmp_path, paper_k1):
     """``figures --only loop``: magnitude and phase, its CSV beside it with the
     crossovers and margins ``analyze`` reports."""
-    from derive.analysis.report import figures
-    (path,) = figures.make_figures(paper_k1, out=tmp_path, only=["loop"], stream=None)
+    from types import SimpleNamespace
+    from derive.analysis.report import figures, figures_margins, margins_section
+    assert "loop" in figures.NAMES
+    res = SimpleNamespace(margins=margins_section.margins_section(paper_k1))
+    path = figures_margins.loop_bode(paper_k1, res, tmp_path, lambda msg: None)
     assert path.name == "loop_bode.png" and path.is_file()
     lines = path.with_suffix(".csv").read_text().splitlines()
     head = lines[0].split(",")
