@@ -172,8 +172,10 @@ def _nominal_lines(m):
     if pm is None:
         L.append("    phase margin: no gain crossover (|L| never 1)")
     else:
+        lead = (f", negative: a phase lead of {-pm.phase_margin_deg:.2f} deg puts poles on the "
+                "axis" if pm.phase_margin_deg < 0 else "")
         L.append(f"    phase margin {pm.phase_margin_deg:.2f} deg at {pm.frequency:.4e} rad/s "
-                 f"(smallest of {len(m.gain_crossovers)} crossover(s)); delay margin "
+                 f"(smallest |PM| of {len(m.gain_crossovers)} crossover(s){lead}); delay margin "
                  f"{dm.delay_margin:.4g} s at {dm.frequency:.4e} rad/s")
     return L
 
