@@ -83,6 +83,11 @@ def _closed_loop_here(cm, pl, d, g_h=1.0, g_t=1.0, loop="combined"):
     return M
 
 
+def _deg_apart(a, b):
+    """``|a - b|`` in degrees, modulo 360."""
+    return abs((a - b + 180.0) % 360.0 - 180.0)
+
+
 def _check_against_here(cm, pl, d, m, loop="combined"):
     """Every crossover of ``m`` on the loop typed here; a closed-loop pole on
     the axis at each end of the gain margin."""
@@ -94,7 +99,7 @@ def _check_against_here(cm, pl, d, m, loop="combined"):
         assert c.gain_factor == pytest.approx(-1.0 / v.real, rel=1e-6)
     for c, v in zip(gc, L[len(pc):]):
         assert abs(v) == pytest.approx(1.0, rel=1e-8)
-        assert c.phase_margin_deg == pytest.approx(180.0 + np.degrees(np.angle(v)), abs=1e-6)
+        assert _deg_apart(c.phase_margin_deg, 180.0 + np.degrees(np.angle(v))) <= 1e-6
         # the delay margin: 1 + L e^{-j w tau} = 0, with no smaller tau doing it
         assert abs(1 + v * np.exp(-1j * c.frequency * c.delay_margin)) <= 1e-7
         assert 0 <= c.frequency * c.delay_margin < 2 * np.pi
@@ -162,9 +167,16 @@ def test_tilt_loop_margins_put_a_pole_on_the_axis(cm, geo):
             g = {"g_t" if loop == "tilt" else "g_h": c.gain_factor}
             lam = np.linalg.eigvals(_closed_loop_here(cm, geo.plant, d, **g))
             assert np.min(np.abs(lam - 1j * c.frequency)) <= 1e-6 * c.frequency, (loop, c)
-        for c in m.gain_crossovers:                  # |L| = 1: |1 + L| = |1 - e^{j pm}|
-            assert abs(mg.loop_transfer(geo.plant, d, loop).at(c.frequency)) == \
-                pytest.approx(1.0, rel=1e-8)
+    # the tilt loop opened here: L = -K_t (sI - M)^-1 b_eta at the gain crossovers
+    M = _closed_loop_here(cm, geo.plant, d, g_t=0.0)
+    _, B = _plant_matrices(cm, geo.plant, tilt=True)
+    b = np.concatenate([B[:, 1], [0.0, 0.0]])
+    Kt = np.zeros(M.shape[0])
+    Kt[1], Kt[4] = d.ktp, d.ktd
+    for c in mg.margins(geo.plant, d, "tilt").gain_crossovers:
+        v = -Kt @ np.linalg.solve(1j * c.frequency * np.eye(M.shape[0]) - M, b)
+        assert abs(v) == pytest.approx(1.0, rel=1e-8)
+        assert _deg_apart(c.phase_margin_deg, 180.0 + np.degrees(np.angle(v))) <= 1e-6
 
 
 def test_the_worst_corner_is_a_corner_of_the_box(cm, paper_k1):
@@ -181,7 +193,7 @@ def test_the_worst_corner_is_a_corner_of_the_box(cm, paper_k1):
                                                  for n, s in worst.corner.items()})
     v = _loop_here(cm, pl, paper_k1.design, [worst.frequency])[0]
     assert abs(v) == pytest.approx(1.0, rel=1e-8)
-    assert worst.value == pytest.approx(180.0 + np.degrees(np.angle(v)), abs=1e-6)
+    assert _deg_apart(worst.value, 180.0 + np.degrees(np.angle(v))) <= 1e-6
     assert abs(worst.value) <= abs(lm.nominal.phase_margin.phase_margin_deg)
     assert lm.box.gain_lower.value >= lm.nominal.gain_range[0]
 
