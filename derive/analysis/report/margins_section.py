@@ -36,10 +36,11 @@ TITLES = {"pd": "(31) PD + roll", "nutation": "(41) network, k = 0",
 @dataclass(frozen=True)
 class Worst:
     """The worst value of one margin over the box and the corner it is at
-    (``corner``: ``{name: -1 or +1}``)."""
+    (``corner``: ``{name: -1 or +1}``; ``value``, ``corner`` None: unbounded
+    at every corner)."""
     value: Optional[float]
     frequency: Optional[float]
-    corner: dict
+    corner: Optional[dict]
 
     def to_json(self):
         return {"value": self.value, "frequency": self.frequency, "corner": self.corner}
@@ -98,7 +99,7 @@ def _worst(ms, corners, item, pick):
     the corners, ``pick`` (min or max) on ``order``."""
     order, value, w, c = pick(((*item(m), c) for m, c in zip(ms, corners)),
                               key=lambda t: t[0])
-    return Worst(value, w, c)
+    return Worst(value, w, None if value is None else c)
 
 
 def _box(ms, signs, names):
