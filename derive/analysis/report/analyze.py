@@ -31,6 +31,7 @@ from derive.analysis.plant import equilibrium
 from derive.analysis.loops import exact
 from derive.analysis.loops import modes
 from derive.analysis.report import flight_params
+from derive.analysis.report import margins_section as msec
 from derive.analysis.report import pointing as points
 from derive.analysis.loops import trim as trims
 from derive.analysis.sim import history as hist
@@ -253,6 +254,8 @@ class AnalysisResult(Record):
     controller : derive.analysis.report.flight_params.FlightController or None
         The ``bm_ctrl_params`` the flight code flies for this design, and
         the wheel's momentum limits.
+    margins : derive.analysis.report.margins_section.MarginsSection or None
+        Gain, phase and delay margins, nominal and over the box.
 
     ``to_json()`` is the object ``analyze --json`` prints (a contract);
     ``result["pd"]`` reads it.
@@ -271,6 +274,7 @@ class AnalysisResult(Record):
     trim: Optional["TrimSection"] = None
     pointing: Optional[points.PointingSection] = None
     controller: Optional[flight_params.FlightController] = None
+    margins: Optional[msec.MarginsSection] = None
 
     @property
     def orbit_rate(self):
@@ -309,6 +313,8 @@ class AnalysisResult(Record):
         if self.controller is not None:
             out["spacecraft"].update(h_min=self.controller.h_min, h_max=self.controller.h_max)
             out["controller"] = self.controller.to_json()
+        if self.margins is not None:
+            out["margins"] = self.margins.to_json()
         return out
 
 
@@ -567,7 +573,8 @@ def analyze(sc, progress=None, history=None):
         stability_rule=stability.RULE, paper=_paper_note(sc),
         # the eta-general loops are about the orbit frame held by the roll torque of c
         orbit_frame=equilibrium.orbit_frame_hold(sc) if sc.eta != 0 else None,
-        trim=tr, pointing=pointing, controller=flight_params.flight_controller(sc))
+        trim=tr, pointing=pointing, controller=flight_params.flight_controller(sc),
+        margins=msec.margins_section(sc))
 
 
 # --------------------------------------------------------------------------
@@ -780,5 +787,5 @@ def format_table(r):
     L = (_header_lines(r, ul) + _open_loop_lines(r) + _pd_lines(r, ul) + _network_lines(r, ul)
          + _orbit_frame_lines(r, ul) + _trim_lines(r, ul) + points.format_lines(r.pointing, ul)
          + (flight_params.format_lines(r.controller, ul) if r.controller else [])
-         + ["", "Rule: " + r.stability_rule])
+         + msec.format_lines(r.margins) + ["", "Rule: " + r.stability_rule])
     return "\n".join(L)

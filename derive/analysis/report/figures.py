@@ -18,7 +18,10 @@ file where the folder is wanted, or a folder that cannot be written, raises
 * ``pointing_bode.png``, ``pointing_simulation.png`` (``--only pointing``,
   beyond the paper) -- the disturbance responses and a simulation under the
   solar torque of the configured, the pointing-tuned and the tilt-loop
-  designs (:mod:`derive.analysis.report.figures_pointing`).
+  designs (:mod:`derive.analysis.report.figures_pointing`);
+* ``loop_bode.png`` (``--only loop``, beyond the paper) -- Bode magnitude and
+  phase of the design's loop broken at the wheel command, margins marked
+  (:mod:`derive.analysis.report.figures_margins`).
 
 With ``--history csv`` (or ``mat``) every run of the simulation figures
 (fig6, fig7, tuned, pointing) is also written beside its figure as
@@ -43,6 +46,7 @@ import numpy as np
 
 from derive.errors import InputError, OutputError
 from derive.analysis.report import analyze as an
+from derive.analysis.report import figures_margins
 from derive.analysis.report import figures_pointing
 from derive.analysis.report.figure_files import (Progress as _Progress, display_path, plt as _plt,
                                           root_columns, save as _save, save_csv,
@@ -56,7 +60,7 @@ from derive.analysis.design import tune
 
 #: Default output folder, relative to the working directory.
 DEFAULT_OUT = Path("figures")
-NAMES = ("fig2", "fig4", "fig5", "fig6", "fig7", "fig8", "tuned", "pointing")
+NAMES = ("fig2", "fig4", "fig5", "fig6", "fig7", "fig8", "tuned", "pointing", "loop")
 #: The figures that draw nonlinear simulations (``--history`` writes their runs).
 SIMULATION_FIGURES = ("fig6", "fig7", "tuned", "pointing")
 
@@ -803,7 +807,7 @@ def make_figures(sc, out=None, only=None, quick=False, stream=sys.stderr, histor
         directory; ``make figures`` passes ``generated/figures``), checked
         by :func:`prepare_out` before any work.
     only : iterable of str, optional
-        Subset of ``fig2, fig4, fig5, fig6, fig7, fig8, tuned, pointing``.
+        Subset of ``fig2, fig4, fig5, fig6, fig7, fig8, tuned, pointing, loop``.
     quick : bool
         Fewer sweep points and a small tuning budget (for tests).
     history : {None, "csv", "mat"}
@@ -853,5 +857,7 @@ def make_figures(sc, out=None, only=None, quick=False, stream=sys.stderr, histor
     if "pointing" in sel:
         paths += figures_pointing.pointing_figures(sc, out, prog, quick=quick, stream=stream,
                                                    history=history)
+    if "loop" in sel:
+        paths.append(figures_margins.loop_bode(sc, res, out, prog))
     prog(f"done: {len(paths)} figures")
     return paths
