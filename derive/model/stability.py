@@ -58,10 +58,13 @@ TRIG_DIGITS = 40
 #: Width (absolute) to which boundary end points are refined before rounding.
 REFINE_EPS = sp.Rational(1, 10**40)
 
-RULE = ("asymptotically stable = every root in the open left half-plane, decided "
-        "exactly by Routh-Hurwitz (a0 > 0 and all Hurwitz determinants > 0) in "
-        "rational arithmetic; boundaries are the real roots of a0, an and the Hurwitz "
-        "determinants and are themselves excluded (a root on the imaginary axis). "
+#: The rule without the paper's orbit-rate finding at zero gain (``analyze``
+#: adds what it found for the spacecraft at hand).
+RULE_HURWITZ = ("asymptotically stable = every root in the open left half-plane, decided "
+                "exactly by Routh-Hurwitz (a0 > 0 and all Hurwitz determinants > 0) in "
+                "rational arithmetic; boundaries are the real roots of a0, an and the Hurwitz "
+                "determinants and are themselves excluded (a root on the imaginary axis).")
+RULE = (RULE_HURWITZ + " "
         "At k = 0 in (31) and K_nut = 0 in (41) s^2 + omega_0^2 divides the "
         "characteristic polynomial exactly (checked by exact division): the orbit-rate "
         "pair is on the imaginary axis (marginal, not asymptotically stable), so 0 is "

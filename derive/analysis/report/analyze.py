@@ -279,6 +279,8 @@ class AnalysisResult(Record):
         out = {
             "spacecraft": {"name": pl.name, "source": self.source, "units": pl.units,
                            "Ix": pl.Ix, "Iy": pl.Iy, "Iz": pl.Iz, "Ixz": pl.Ixz,
+                           "Ixy": pl.Ixy, "Iyz": pl.Iyz,
+                           "gravity_gradient": bool(pl.gravity_gradient),
                            "omega_0": pl.omega_0, "h": pl.h, "eta": pl.eta},
             "design": self.design.as_dict(),
             "orbit_rate": self.orbit_rate,
@@ -496,6 +498,29 @@ def network_loop(sc, omega_nut):
                        critical=stability.critical_from(res41))
 
 
+def stability_rule(pd, nn):
+    """The rule text (:data:`derive.model.stability.RULE_HURWITZ`) and what
+    the exact division found at zero gain for these loops: whether
+    ``s^2 + omega_0^2`` divides (31) at ``k = 0`` and (41) at ``K_nut = 0``
+    (:func:`_on_axis`; the paper's model: both, gravity gradient or
+    ``Ixy``, ``Iyz``: in general neither)."""
+    on = [g for g, hit in (("k = 0 in (31)", pd.orbit_pair_on_axis_at_gain0),
+                           ("K_nut = 0 in (41)", nn.orbit_pair_on_axis_at_gain0)) if hit]
+    off = [g for g, hit in (("k = 0 in (31)", pd.orbit_pair_on_axis_at_gain0),
+                            ("K_nut = 0 in (41)", nn.orbit_pair_on_axis_at_gain0)) if not hit]
+    L = [stability.RULE_HURWITZ]
+    if on:
+        L.append(f"At {' and '.join(on)} s^2 + omega_0^2 divides the characteristic polynomial "
+                 "exactly (checked by exact division): the orbit-rate pair is on the imaginary "
+                 "axis (marginal, not asymptotically stable), so 0 is an open end of the range.")
+    if off:
+        L.append(f"At {' and '.join(off)} s^2 + omega_0^2 does not divide the characteristic "
+                 "polynomial (checked by exact division): the orbit-rate pair is not at "
+                 "+-i omega_0 there, and 0 is an end of the range only where a boundary "
+                 "listed above says so.")
+    return " ".join(L)
+
+
 def _paper_note(sc):
     if not _is_paper_spacecraft(sc):
         return None
@@ -521,13 +546,13 @@ def analyze(sc, progress=None):
     omega_nut = modes.nutation_frequency(poles=ol_poles)
     tr = trim_section(sc)
     configured = next(c for c in tr.cases if c.configured)
+    pd, nn = pd_loop(sc, omega_nut), network_loop(sc, omega_nut)
     return AnalysisResult(
         plant=sc.plant, source=sc.source, design=sc.design,
         nutation_frequency=float(omega_nut),
         nutation_frequency_estimate=float(abs(sc.h) / math.sqrt(sc.Ix * sc.Iy)),
         open_loop=tuple(modes.label(sc, ol_poles, "open", omega_nut)),
-        pd=pd_loop(sc, omega_nut), network=network_loop(sc, omega_nut),
-        stability_rule=stability.RULE, paper=_paper_note(sc),
+        pd=pd, network=nn, stability_rule=stability_rule(pd, nn), paper=_paper_note(sc),
         # the eta-general loops are about the orbit frame held by the roll torque of c
         orbit_frame=equilibrium.orbit_frame_hold(sc) if sc.eta != 0 else None,
         trim=tr, pointing=points.pointing_section(sc, configured, progress))
@@ -568,9 +593,9 @@ def _orbit_line(o):
     if tc is None:
         what = "on the imaginary axis"
     elif tc > 0:
-        what = f"decay time constant {tc:.3g} s"
+        what = f"decay time constant {points.span_text(tc)}"
     else:
-        what = f"GROWS, e-folding time {-tc:.3g} s"
+        what = f"GROWS, e-folding time {points.span_text(-tc)}"
     return f"  orbit-rate pair real part {o.real_part:.4e} 1/s ({what})"
 
 
@@ -593,10 +618,15 @@ def _boundary_lines(name, g):
 
 def _header_lines(r, ul):
     pl = r.plant
+    model = ("general (full inertia tensor; the _full functions)" if pl.general
+             else "the paper's (8)-(10)")
     return [f"{pl.name}  ({r.source})",
-            f"  Ix {pl.Ix:g}  Iy {pl.Iy:g}  Iz {pl.Iz:g}  Ixz {pl.Ixz:g} {ul['inertia']}"
+            f"  Ix {pl.Ix:g}  Iy {pl.Iy:g}  Iz {pl.Iz:g}  Ixz {pl.Ixz:g}  Ixy {pl.Ixy:g}"
+            f"  Iyz {pl.Iyz:g} {ul['inertia']}"
             f"   omega_0 {pl.omega_0:.6g} rad/s   h {pl.h:g} {ul['momentum']}"
-            f"   eta {pl.eta:g} rad", ""]
+            f"   eta {pl.eta:g} rad",
+            f"  gravity gradient {'on' if pl.gravity_gradient else 'off'}   model {model}",
+            ""]
 
 
 def _open_loop_lines(r):
@@ -681,10 +711,10 @@ def _mode_line(label, z, name):
     if tc is None:
         what = "on the imaginary axis: never settles"
     elif tc < 0:
-        what = f"GROWS, e-folding time {-tc:.3g} s ({-tc / trims.YEAR_S:.3g} years)"
+        what = f"GROWS, e-folding time {points.span_text(-tc)}"
     else:
         yes = "settles" if trims.settles(z) else "does NOT settle"
-        what = (f"time constant {tc:.3g} s = {tc / trims.YEAR_S:.3g} years: {yes} within "
+        what = (f"time constant {points.span_text(tc)}: {yes} within "
                 f"{trims.HORIZON_YEARS:g} years")
     return f"    {label} ({name}) {_c(z.real, z.imag, 4)}: {what}"
 

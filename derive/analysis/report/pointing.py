@@ -36,11 +36,13 @@ act on the combined law (25)-(27) + (37)-(38):
   is given as in the linear model (``h`` held, the poles of the gains) and
   about the trim with the wheel momentum a state (the trim section's).
 """
+import dataclasses
 import math
 from dataclasses import dataclass
 from typing import Optional
 
 import numpy as np
+import sympy as sp
 
 from derive.errors import InputError, NumericalError
 from derive.analysis.plant import environment
@@ -51,6 +53,7 @@ from derive.analysis.sim import simulate
 from derive.analysis.loops import trim as trims
 from derive.analysis.plant.types import POINTING_ORBITS, Record
 from derive.model import numeric
+from derive.model.symbols import s as S
 
 #: The small-angle linear model (8)-(10) is taken to hold while
 #: ``sin a / a >= 1 - LINEAR_DOMAIN_REL_ERROR`` ...
@@ -142,7 +145,9 @@ class PointingSection(Record):
 
     ``dc_gain``, ``gain_at_omega_0``, ``gain_at_nutation``: 3 x 3 lists of
     ``|angle / torque|`` (rad per torque unit), rows psi, phi, theta, columns
-    Tx, Ty, Tz (None for an entry that is not finite: a pole at ``s = 0``).
+    Tx, Ty, Tz (None for an entry that is not finite: a pole at ``s = 0``, or
+    at the nutation frequency a closed-loop pole exactly there,
+    :func:`nutation_gain`; the text says "unbounded").
     """
     configured: bool
     model: str
@@ -183,15 +188,105 @@ def duration_of(sc):
     return float(POINTING_ORBITS * 2.0 * math.pi / sc.omega_0 if d is None else d)
 
 
-def _closed_loop_modes(sc):
+def _exact_loop(sc, design=None):
+    """The combined law's exact ``charpoly_combined(_full)`` of ``sc`` at
+    ``design`` (default: its own; all gains 0: the open loop times the
+    network's real roots)."""
+    d = sc.design if design is None else design
+    args = (sc.h, sc.eta, d.kp, d.kd, d.k, d.knut, d.tau1, d.tau2)
+    return (exact.charpoly_combined_full(sc.pf, *args) if sc.general
+            else exact.charpoly_combined(sc.p, *args))
+
+
+def _closed_loop_modes(sc, cl=None):
     """The combined law's closed-loop poles (``h`` held: the loop of the
-    gains), roots of the exact ``charpoly_combined(_full)``, named
+    gains), roots of the exact ``charpoly_combined(_full)`` (``cl``), named
     (:func:`derive.analysis.loops.modes.label`)."""
-    args = (sc.h, sc.eta, sc.kp, sc.kd, sc.k, sc.knut, sc.tau1, sc.tau2)
-    cl = (exact.charpoly_combined_full(sc.pf, *args) if sc.general
-          else exact.charpoly_combined(sc.p, *args))
+    cl = _exact_loop(sc) if cl is None else cl
     poles = sorted(numeric.roots(cl, {}), key=lambda z: (-abs(z), z.imag))
     return modes.label(sc, poles, "combined")
+
+
+#: Relative distance within which a computed frequency is taken to be the
+#: root ``y0`` of an exact factor (the float rounding of a root, not a model
+#: tolerance: which factor is meant is then checked exactly).
+AXIS_MATCH_REL = 1e-9
+_Y = sp.Symbol("y", real=True)
+
+
+def _axis_parts(expr):
+    """``(Re P(i y), Im P(i y))`` of the exact polynomial ``P(s)`` as
+    polynomials in real ``y``: ``P(i y) = 0`` iff both vanish."""
+    c = sp.Poly(sp.expand(expr), S).all_coeffs()[::-1]
+    re = sum((ck * (-1) ** (k // 2) * _Y ** k for k, ck in enumerate(c) if k % 2 == 0),
+             sp.Integer(0))
+    im = sum((ck * (-1) ** (k // 2) * _Y ** k for k, ck in enumerate(c) if k % 2 == 1),
+             sp.Integer(0))
+    return sp.Poly(re, _Y), sp.Poly(im, _Y)
+
+
+def _divides(f, expr):
+    """Exact: the irreducible ``f(y)`` divides both parts of ``expr(i y)``,
+    i.e. ``expr`` vanishes at ``s = i y0`` for a root ``y0`` of ``f``."""
+    return all(sp.rem(q, f).is_zero for q in _axis_parts(expr))
+
+
+def axis_factor(expr, w):
+    """The irreducible factor ``f(y)`` over the rationals of ``gcd(Re P(i y),
+    Im P(i y))`` with a real root within :data:`AXIS_MATCH_REL` of ``w``:
+    ``P`` has the pole ``i y0`` exactly on the imaginary axis, ``y0`` the
+    root of ``f`` that ``w`` rounds; None when there is none."""
+    re, im = _axis_parts(expr)
+    g = re if im.is_zero else (im if re.is_zero else sp.gcd(re, im))
+    if g.is_zero or g.degree() <= 0:
+        return None
+    for f, _ in g.factor_list()[1]:
+        if any(abs(float(r) - w) <= AXIS_MATCH_REL * abs(w) for r in f.real_roots()):
+            return f
+    return None
+
+
+def _numerators_exact(sc):
+    """The exact numerators of ``disturbance_polynomials(_full)`` at the
+    design, ``[[num psi/Tx, ...], ...]`` (3 x 3 exact polynomials in ``s``)."""
+    from generated import casadi_model as cm
+    d = sc.design
+    fn, p = ((cm.disturbance_polynomials_full, sc.pf) if sc.general
+             else (cm.disturbance_polynomials, sc.p))
+    _, num = exact.evaluate(fn, [list(p), sc.h, sc.eta, d.kp, d.kd, d.k, d.knut, d.tau1,
+                                 d.tau2])
+    n = len(num) // 9                     # column-major: coefficient c of row r at c*9 + r
+    rows = [[num[c * 9 + r] for c in range(n)] for r in range(9)]
+    poly = lambda cs: sum((v * S ** (n - 1 - i) for i, v in enumerate(cs)), sp.Integer(0))
+    return [[poly(rows[3 * i + j]) for j in range(3)] for i in range(3)]
+
+
+def nutation_gain(sc, resp, cl):
+    """``|G(i omega_nut)|`` (3 x 3) at the open-loop nutation frequency, with
+    ``inf`` where it is unbounded: the closed loop (``cl``) keeps the open
+    loop's undamped nutation pole ``i y0`` exactly (one irreducible factor
+    divides both, :func:`axis_factor`) and that entry's numerator does not
+    vanish there (e.g. ``Ixz = Ixy = Iyz = 0``: nothing couples nutation to
+    the wheel, yet the controller's roll feedback carries it into pitch)."""
+    G = np.array(resp.gain_at_nutation(), float)
+    f = axis_factor(cl, resp.omega_nut)
+    if f is None or not _divides(f, _exact_loop(sc, dataclasses.replace(
+            sc.design, kp=0.0, kd=0.0, k=0.0, knut=0.0))):
+        return G
+    num = _numerators_exact(sc)
+    for i in range(3):
+        for j in range(3):
+            if not _divides(f, num[i][j]):
+                G[i, j] = math.inf
+    return G
+
+
+def marginal(cl, z):
+    """Exact: is the pole ``z`` of the exact polynomial ``cl`` on the
+    imaginary axis (a root ``y0`` of :func:`axis_factor` that ``Im z`` rounds,
+    with ``Re z`` at rounding size)?"""
+    return (abs(z.real) <= AXIS_MATCH_REL * abs(z) and
+            axis_factor(cl, abs(z.imag)) is not None)
 
 
 def _upper(ms, name="orbit-rate"):
@@ -300,7 +395,8 @@ def pointing_section(sc, trim_case=None, progress=None):
     """
     resp = pointing_tf.disturbance_response(sc.plant, sc.design)
     Gw = resp.at(sc.omega_0)
-    ms = _closed_loop_modes(sc)
+    cl = _exact_loop(sc)
+    ms = _closed_loop_modes(sc, cl)
     stable = all(m.pole.real < 0 for m in ms)
     slow = max(ms, key=lambda m: (m.pole.real, m.pole.imag))
     pair = _upper(ms)
@@ -326,12 +422,14 @@ def pointing_section(sc, trim_case=None, progress=None):
                model="linear_model_full" if sc.general else "linear_model",
                outputs=tuple(AXES), inputs=tuple(pointing_tf.INPUTS),
                dc_gain=_matrix(resp.dc_gain()), gain_at_omega_0=_matrix(np.abs(Gw)),
-               gain_at_nutation=_matrix(resp.gain_at_nutation()),
+               gain_at_nutation=_matrix(nutation_gain(sc, resp, cl)),
                environment=_environment_json(sc), stable=bool(stable),
                orbit_pair=None if pair is None else _pole_json(pair, "orbit-rate", duration),
                orbit_pair_trim=None if tpair is None else _pole_json(tpair, "orbit-rate",
                                                                      duration),
-               slowest_mode=_pole_json(slow.pole, slow.name, duration), buildup_rate=buildup,
+               slowest_mode={**_pole_json(slow.pole, slow.name, duration),
+                             "marginal": bool(not stable and marginal(cl, slow.pole))},
+               buildup_rate=buildup,
                momentum_drift_rate=None if trim_case is None or trim_case.loop is None
                else float(trim_case.loop.trim.hdot),
                duration=duration,
@@ -346,8 +444,20 @@ def pointing_section(sc, trim_case=None, progress=None):
 # Text
 # --------------------------------------------------------------------------
 
-def _years(tc):
-    return f"{tc:.3g} s = {tc / trims.YEAR_S:.3g} years"
+#: ``(seconds, unit)`` of :func:`span_text`, largest first: a span is also
+#: given in the largest unit of which it is at least one (years from a year).
+SPAN_UNITS = ((trims.YEAR_S, "years"), (86400.0, "days"), (3600.0, "hours"),
+              (60.0, "minutes"))
+
+
+def span_text(t):
+    """A time span ``t`` (s) as text: seconds, and beside them the span in
+    the largest unit of :data:`SPAN_UNITS` it reaches (none below a minute):
+    ``"3.48e+03 s (58 minutes)"``, ``"1.49e+07 s (172 days)"``."""
+    for size, unit in SPAN_UNITS:
+        if abs(t) >= size:
+            return f"{t:.3g} s ({t / size:.3g} {unit})"
+    return f"{t:.3g} s"
 
 
 def _pair_text(z, duration):
@@ -356,9 +466,9 @@ def _pair_text(z, duration):
     if tc is None:
         return f"{z.imag:.6e} rad/s, on the imaginary axis: it never settles"
     if tc < 0:
-        return f"{z.imag:.6e} rad/s, GROWING, e-folding time {_years(-tc)}"
+        return f"{z.imag:.6e} rad/s, GROWING, e-folding time {span_text(-tc)}"
     where = ("settles" if trims.settles(z) else "does NOT settle")
-    return (f"{z.imag:.6e} rad/s, damping ratio {zeta:.3g}, time constant {_years(tc)}: "
+    return (f"{z.imag:.6e} rad/s, damping ratio {zeta:.3g}, time constant {span_text(tc)}: "
             f"{where} within {trims.HORIZON_YEARS:g} years")
 
 
@@ -373,9 +483,11 @@ def verdict_lines(sc, found, sec, pairs, bound):
     for code in found:
         if code == "unstable":
             z = complex(*sec["slowest_mode"]["pole"])
+            how = ("is marginal (exactly on the imaginary axis: it neither decays nor grows)"
+                   if sec["slowest_mode"]["marginal"] else "grows")
             L.append("the combined closed loop (the linear model, h held) is NOT asymptotically "
                      f"stable: its {sec['slowest_mode']['mode']} mode {z.real:.4g} "
-                     f"{'+' if z.imag >= 0 else '-'} {abs(z.imag):.4g} i 1/s grows, so the "
+                     f"{'+' if z.imag >= 0 else '-'} {abs(z.imag):.4g} i 1/s {how}, so the "
                      "response to a torque has no steady state")
         elif code == "outside_linear_domain":
             i = int(np.argmax(bound))
@@ -398,8 +510,8 @@ def verdict_lines(sc, found, sec, pairs, bound):
             L.append(f"the orbit-periodic torque drives the orbit-rate pair, "
                      f"{abs(pair.imag - sc.omega_0):.3g} rad/s from omega_0, whose time constant "
                      + ("is infinite (on the imaginary axis)" if tc is None else
-                        f"is {_years(tc)}" if tc > 0 else f"is negative (it grows: "
-                        f"{_years(-tc)})")
+                        f"is {span_text(tc)}" if tc > 0 else f"is negative (it grows: "
+                        f"{span_text(-tc)})")
                      + f": its steady amplitude is not reached within {trims.HORIZON_YEARS:g} "
                      f"years; from rest the response builds up at about "
                      f"{rate[0] * orbit:.3g} (psi), {rate[1] * orbit:.3g} (phi) rad per orbit")
@@ -411,7 +523,7 @@ def verdict_lines(sc, found, sec, pairs, bound):
         elif code == "bounded":
             L.append("bounded: the steady state is reached within the mission"
                      + ("" if pair is None else f" (orbit-rate pair time constant "
-                                                f"{_years(trims.time_constant(pair))})"))
+                                                f"{span_text(trims.time_constant(pair))})"))
         elif code == "no_torque":
             L.append(f"no environmental torque configured (gravity gradient off): the gains per "
                      f"unit torque ({u}) only")
@@ -421,7 +533,7 @@ def verdict_lines(sc, found, sec, pairs, bound):
 def _gain_rows(label, G, width=12):
     rows = []
     for i, a in enumerate(AXES):
-        vals = "".join(f"{'-' if v is None else f'{v:.4e}':>{width}}" for v in G[i])
+        vals = "".join(f"{'unbounded' if v is None else f'{v:.4e}':>{width}}" for v in G[i])
         rows.append(f"    {label if i == 0 else '':<14}{a:<7}{vals}")
     return rows
 
