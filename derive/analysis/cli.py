@@ -2,7 +2,9 @@
 
 Bad user input (a config file, an option value, an output path) ends with
 one line ``error: ...`` naming the bad input on stderr and exit status 2,
-never a traceback (:func:`run`).
+never a traceback (:func:`run`). ``tune`` exits 2 too when nothing couples
+nutation to the wheel (no gain to tune), and 1 when it found no design
+certified at every corner of the box (the best found is printed, marked).
 """
 import json
 import math
@@ -27,10 +29,15 @@ def _common(p):
 
 def add_subcommands(sub):
     """Register ``analyze``, ``tune``, ``figures`` on an argparse subparsers object."""
+    from derive.analysis.report.figure_files import FIGURE_NAMES
     a = sub.add_parser("analyze", help="poles, damping, sign of k, exact stability ranges")
     _common(a)
     a.add_argument("--json", action="store_true", help="print a JSON object")
-    t = sub.add_parser("tune", help="gains maximizing the worst-case damping over the box")
+    t = sub.add_parser("tune", help="gains maximizing the worst-case damping over the box",
+                       epilog="exit status: 0 the reported design is certified at every corner "
+                              "of the box; 1 no design was certified (the best found is "
+                              "printed, marked NOT certified); 2 bad input, or nothing couples "
+                              "nutation to the wheel (no gain acts)")
     _common(t)
     t.add_argument("--budget", type=int, default=6000,
                    help="designs evaluated per sign region, each at every corner of the box or until "
@@ -57,7 +64,7 @@ def add_subcommands(sub):
     f.add_argument("--out", type=Path, default=None,
                    help="output folder (default: ./figures in the working directory)")
     f.add_argument("--only", default=None,
-                   help="comma-separated subset of fig2,fig4,fig5,fig6,fig7,fig8,tuned")
+                   help="comma-separated subset of " + ",".join(FIGURE_NAMES))
     f.add_argument("--quick", action="store_true",
                    help="fewer sweep points and a small tuning budget")
 
@@ -102,7 +109,8 @@ def _tune(args):
     r = tune.tune(_spacecraft(args), budget=args.budget, seed=args.seed, tune_pd=args.tune_pd,
                   progress=None if args.quiet else sys.stderr, objective=args.objective,
                   pointing_metric=args.pointing_metric, tilt=args.tilt)
-    return _result(r, args.json, tune.format_result)
+    _result(r, args.json, tune.format_result)
+    return 0 if r.certified else tune.NOT_CERTIFIED_STATUS
 
 
 def _figures(args):

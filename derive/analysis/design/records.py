@@ -121,6 +121,13 @@ class TuneResult(Record):
     box: tuple = BOX
     objective: Optional[Objective] = None
     best_extra: dict = field(default_factory=dict)
+    units: str = "in-lbf-s"
+
+    @property
+    def certified(self):
+        """The reported design is stable at every corner, eigenvalues
+        certified and exact Routh-Hurwitz (``tune`` exits 1 when not)."""
+        return bool(self.stable_at_all_corners and self.exact_hurwitz_all_corners)
 
     @property
     def pointing(self):
@@ -151,6 +158,8 @@ class TuneResult(Record):
             "nominal_damping_ratio": self.nominal_damping_ratio,
             "stable_at_all_corners": self.stable_at_all_corners,
             "exact_hurwitz_all_corners": self.exact_hurwitz_all_corners,
+            "certified": self.certified,
+            "units": self.units,
             "corners": 2 ** len(self.box),
             "uncertainty": dict(self.uncertainty),
             "interior_check": self.interior_check.to_json(),

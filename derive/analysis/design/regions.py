@@ -39,6 +39,43 @@ def baselines(sc, box=None, objective=None):
             for (name, d), z, o, z0, o0, dc, ex in zip(items, zw, ok, zn, okn, dec, extras)]
 
 
+def uncoupled_reason(sc):
+    """Why nothing couples nutation to the wheel at ``sc`` (one clause, for
+    ``analyze`` and ``tune`` alike): the products of inertia that would and
+    the pivot angle are zero, or, failing that, the roll response is."""
+    prods = "Ixz = Ixy = Iyz = 0" if getattr(sc, "general", False) else "Ixz = 0"
+    if sc.Ixz == 0 and sc.eta == 0 and getattr(sc, "Ixy", 0) == 0 and getattr(sc, "Iyz", 0) == 0:
+        why = (f"{prods} and eta = 0, so the wheel torque does not reach roll: B(s) = 0 "
+               "in (24)")
+    else:
+        why = "the roll response to the wheel torque is identically zero"
+    return f"nothing couples nutation to the wheel ({why})"
+
+
+def uncoupled(sc):
+    """The reason (:func:`uncoupled_reason`) when neither gain of the combined
+    law acts at the nominal plant -- ``d CL/dk`` of (31) and ``d CL/dK_nut``
+    of (41) vanish identically (:func:`derive.model.closed_loop.damping_sign`,
+    the test ``analyze`` reports as ``k_damping_uncoupled``) -- else None.
+    Then no design damps the nominal plant's nutation, and the box holds the
+    nominal plant: no design can be certified over it."""
+    om = modes.nutation_frequency(sc)
+    for cl, g in ((exact31(sc, K), K), (exact41(sc, KNUT), KNUT)):
+        if not closed_loop.damping_sign(cl, g, om).uncoupled:
+            return None
+    return uncoupled_reason(sc)
+
+
+def check_coupled(sc):
+    """Raise :class:`~derive.errors.InputError` (one line) when
+    :func:`uncoupled` finds that no gain of the combined law acts."""
+    why = uncoupled(sc)
+    if why is not None:
+        raise InputError(f"tune: {why}: d CL/dk = 0 and d CL/dK_nut = 0 identically at the "
+                         "nominal plant, so no gain moves the nutation pair and no design is "
+                         "stable over the box; nothing to tune (analyze shows the loops)")
+
+
 def _gain_scale(sc, gain):
     """The plant's scale of a gain: ``omega_nut / |d Re(s_nut) / dg|`` at
     ``g = 0``, the gain at which the first-order shift of the nutation pair

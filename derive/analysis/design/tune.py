@@ -68,7 +68,8 @@ from derive.analysis.plant.types import Design
 from derive.analysis.design.records import (Baseline, InteriorCheck,  # noqa: F401
                                             RegionResult, TuneResult, _tc)
 from derive.analysis.design.regions import (DECADES, REGIONS, Region,  # noqa: F401
-                                            baselines, regions_of, search_bounds)
+                                            baselines, check_coupled, regions_of,
+                                            search_bounds)
 from derive.analysis.design.search import (CONVERGED, HARD_CORNERS, POPSIZE,  # noqa: F401
                                            _Scorer, _search_regions)
 from derive.analysis.design.certify import (ExactCorners, exact_check,  # noqa: F401
@@ -77,6 +78,9 @@ from derive.analysis.design.certify import (ExactCorners, exact_check,  # noqa: 
 
 #: Smallest accepted ``budget`` (designs per region).
 MIN_BUDGET = 100
+#: Exit status of ``tune`` when no design was certified (the result is
+#: still printed); 0: the reported design is certified; 2: bad input.
+NOT_CERTIFIED_STATUS = 1
 
 
 def _check_inputs(sc, budget, seed, tune_pd):
@@ -217,6 +221,8 @@ def tune(sc, budget=6000, seed=0, tune_pd=False, progress=None, regions=None,
     """
     _check_inputs(sc, budget, seed, tune_pd)
     obj = _objective_of(sc, objective, pointing_metric, tilt)
+    if not obj.tilt:                   # the tilt gains act on roll whatever Ixz is
+        check_coupled(sc)
     t0 = time.perf_counter()
     box = corners(sc)
     bounds, sources = search_bounds(sc, tune_pd, detail=True)
@@ -234,13 +240,19 @@ def tune(sc, budget=6000, seed=0, tune_pd=False, progress=None, regions=None,
     inside = interior_check(sc, best.design, tilt=tl)
     base = baselines(sc, box, obj)
     sampled = None
-    if not obj.tilt:
+    from derive.analysis.sim import simulate
+    if not obj.tilt and not best.certified:
+        sampled = {**dict.fromkeys(simulate.SAMPLED_CHECK_KEYS), "law": "sampled",
+                   "rel_tol": simulate.DECAY_REL_TOL, "within_tolerance": False,
+                   "note": "not compared: no certified design (the best found is not stable "
+                           "at every corner)"}
+    elif not obj.tilt:
         say("  the design flown on the sampled flight law (nutation decay vs the continuous law)")
-        from derive.analysis.sim import simulate
         sampled = simulate.check_sampled(sc, dict(best.design), sampled_dt)
     secs = time.perf_counter() - t0
     say(f"tune: worst-case damping {best.worst_case_damping_ratio:.4f} (region "
-        f"{best.region}) in {secs:.1f} s ({found.evaluations} designs)")
+        f"{best.region}) in {secs:.1f} s ({found.evaluations} designs)"
+        + ("" if best.certified else "; NO certified design"))
     return TuneResult(
         design=best.design, worst_case_damping_ratio=best.worst_case_damping_ratio,
         nominal_damping_ratio=best.nominal_damping_ratio,
@@ -254,7 +266,7 @@ def tune(sc, budget=6000, seed=0, tune_pd=False, progress=None, regions=None,
         best_region=best.region, corner_evaluations=found.corner_evaluations,
         bound_sources=sources, sampled_law=sampled, general=bool(getattr(sc, "general", False)),
         uncertainty_absolute=box_widths(sc)[1], box=box_names(sc), objective=obj,
-        best_extra=dict(best.extra))
+        best_extra=dict(best.extra), units=sc.units)
 
 
 def _objective_of(sc, objective, metric, tilt):
@@ -287,8 +299,13 @@ def _summary_lines(r):
     unc = ", ".join([f"{n} ±{100 * v:g}%" for n, v in r.uncertainty.items()]
                     + [f"{n} ±{v:.4g} (absolute)" for n, v in r.uncertainty_absolute.items()])
     corners_ = 2 ** len(r.box)
-    return [f"Tuned design (worst case over the {corners_} corners of {unc}; "
-            "orbit-rate pair excluded from the damping, required stable)",
+    head = [] if r.certified else [
+        f"NO CERTIFIED DESIGN: no design searched is stable at every corner of the box "
+        f"(eigenvalues certified and exact Routh-Hurwitz); the best found, below, is not a "
+        f"design to fly (exit status {NOT_CERTIFIED_STATUS})"]
+    return head + [f"{'Tuned' if r.certified else 'Best (NOT certified)'} design (worst case "
+                   f"over the {corners_} corners of {unc}; "
+                   "orbit-rate pair excluded from the damping, required stable)",
             f"  kp {g.kp:.6g}  kd {g.kd:.6g}  k {g.k:.6g}  knut {g.knut:.6g}  "
             f"tau1 {g.tau1:.6g} s  tau2 {g.tau2:.6g} s"
             + ("" if r.tuned_pd else "   (kp, kd as given)"),
@@ -325,7 +342,7 @@ def _region_lines(r):
 
 
 def _baseline_lines(r):
-    L = ["Compared with the configured (paper) designs, same box:",
+    L = ["Compared with the configured designs, same box:",
          f"  {'design':<56}{'worst-case':>11}{'nominal':>10}{'slowest tc':>12}  stable"]
     for b in r.baselines:
         L.append(f"  {b.name:<56}{b.worst_case_damping_ratio:>11.4f}"

@@ -384,20 +384,31 @@ def _fmt(v, spec=".4g"):
     return "-" if v is None else format(v, spec)
 
 
+def _tc_text(tc, zeta=None):
+    """A time constant (s) as text, or why there is none: the mode grows
+    (``zeta < 0``) or does not decay (on the axis, or somewhere not at all)."""
+    if tc is not None:
+        return f"{tc:.4g} s"
+    if zeta is not None and zeta < 0:
+        return "none (it grows)"
+    return "none (not decaying)"
+
+
 def _pointing_lines(keys, units):
     sec = keys.get("pointing")
+    op = keys["orbit_pair"]
     L = [f"  worst-case damping ratio, every pole (orbit-rate pair included) "
          f"{keys['worst_case_damping_ratio_with_orbit_pair']:.4g}   (nominal "
          f"{keys['nominal_damping_ratio_with_orbit_pair']:.4g})",
          f"  orbit-rate pair: worst-case damping ratio "
-         f"{_fmt(keys['orbit_pair']['worst_case_damping_ratio'])}, slowest time constant "
-         f"{_fmt(keys['orbit_pair']['slowest_time_constant'])} s"]
+         f"{_fmt(op['worst_case_damping_ratio'])}, slowest time constant "
+         f"{_tc_text(op['slowest_time_constant'], op['worst_case_damping_ratio'])}"]
     rest = keys.get("orbit_pair_at_rest")
     L.append("  (these hold the wheel momentum fixed, as (8)-(10) do, which does not conserve "
              "angular momentum)")
     if rest is not None:
         zr = rest["damping_ratio"]
-        what = (f"damping ratio {zr:.4g}, time constant {_fmt(rest['time_constant'])} s"
+        what = (f"damping ratio {zr:.4g}, time constant {_tc_text(rest['time_constant'], zr)}"
                 if abs(zr) > UNDAMPED else f"undamped (damping ratio {zr:.1e})")
         L.append(f"  orbit-rate pair about the trim, wheel momentum a state (nominal plant): "
                  + what)

@@ -369,6 +369,17 @@ def _environment(tab, where):
             "inertial_torque": inertial}, dur
 
 
+def _keys_text(tname, keys):
+    """What a required table holds, for the missing-table error: its required
+    keys and, apart, the optional ones with their defaults (``[orbit]``:
+    exactly one of its keys)."""
+    if tname == "orbit":
+        return f"exactly one of {', '.join(keys)}"
+    req = [k for k in keys if k not in _OPTIONAL_KEYS]
+    opt = [f"{k} = {_OPTIONAL_KEYS[k]:g}" for k in keys if k in _OPTIONAL_KEYS]
+    return f"with {', '.join(req)}" + (f"; optional {', '.join(opt)}" if opt else "")
+
+
 def _tables(data, where):
     """The tables of ``data``, each checked for unknown keys (an absent
     optional table is empty)."""
@@ -385,7 +396,7 @@ def _tables(data, where):
             if tname in _OPTIONAL_TABLES:
                 tabs[tname] = {}
                 continue
-            raise ConfigError(f"{where}missing table [{tname}] (with {', '.join(keys)})")
+            raise ConfigError(f"{where}missing table [{tname}] ({_keys_text(tname, keys)})")
         if not isinstance(tab, dict):
             raise ConfigError(f"{where}{tname} must be a table [{tname}]")
         for key in tab:

@@ -33,6 +33,7 @@ from derive.analysis.loops import modes
 from derive.analysis.report import pointing as points
 from derive.analysis.loops import trim as trims
 from derive.analysis.plant.types import Design, Plant, Record
+from derive.analysis.design import regions
 
 
 def _pair(z):
@@ -432,10 +433,7 @@ def _sign_reason(sc, sign, uncoupled):
         if sc.kp == 0 and sc.kd == 0:
             return ("k does not act on (31): it multiplies KP + KD s = 0, so no sign of k "
                     "damps nutation")
-        why = ("Ixz = 0 and eta = 0, so the wheel torque does not reach roll: B(s) = 0 "
-               "in (24)" if sc.Ixz == 0 and sc.eta == 0 else
-               "the roll response to the wheel torque is identically zero")
-        return (f"nothing couples nutation to the wheel ({why}); d CL/dk = 0 identically in "
+        return (f"{regions.uncoupled_reason(sc)}; d CL/dk = 0 identically in "
                 "(31), so k moves no pole and no sign of k damps nutation")
     if sign == 0:
         return "d Re s_nut / dk = 0 at k = 0 (to double precision): no sign is preferred"

@@ -11,6 +11,10 @@ import numpy as np
 
 from derive.errors import OutputError
 
+#: The figures of ``python -m derive figures`` (its ``--only`` names), in
+#: the order they are made (:mod:`derive.analysis.report.figures`).
+FIGURE_NAMES = ("fig2", "fig4", "fig5", "fig6", "fig7", "fig8", "tuned", "pointing")
+
 
 def plt():
     import matplotlib

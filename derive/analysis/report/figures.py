@@ -39,9 +39,10 @@ import numpy as np
 from derive.errors import InputError, OutputError
 from derive.analysis.report import analyze as an
 from derive.analysis.report import figures_pointing
-from derive.analysis.report.figure_files import (Progress as _Progress, display_path, plt as _plt,
-                                          root_columns, save as _save, save_csv,
-                                          sim_columns as _sim_columns, write as _write)
+from derive.analysis.report.figure_files import (FIGURE_NAMES, Progress as _Progress,
+                                                 display_path, plt as _plt, root_columns,
+                                                 save as _save, save_csv,
+                                                 sim_columns as _sim_columns, write as _write)
 from derive.analysis.loops import locus
 from derive.analysis.loops import loops
 from derive.analysis.loops import modes
@@ -50,7 +51,7 @@ from derive.analysis.design import tune
 
 #: Default output folder, relative to the working directory.
 DEFAULT_OUT = Path("figures")
-NAMES = ("fig2", "fig4", "fig5", "fig6", "fig7", "fig8", "tuned", "pointing")
+NAMES = FIGURE_NAMES
 
 
 def _scatter_locus(ax, L, cmap, norm, s=2):
