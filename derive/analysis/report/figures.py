@@ -14,7 +14,8 @@ file where the folder is wanted, or a folder that cannot be written, raises
   (k of the sign that damps nutation, computed);
 * ``fig8_root_locus_knut.png`` -- root locus of (41) in K_nut;
 * ``tuned_poles.png``, ``tuned_simulation.png`` -- the tuned design (``tune``)
-  against the configured (paper) designs;
+  against the configured designs stable at every corner (the titles name
+  them, or say that none is);
 * ``pointing_bode.png``, ``pointing_simulation.png`` (``--only pointing``,
   beyond the paper) -- the disturbance responses and a simulation under the
   solar torque of the configured, the pointing-tuned and the tilt-loop
@@ -398,13 +399,33 @@ def k_locus(sc, res, n=10000):
                   float(slope[np.argmin(np.abs(L0 - 1j * sc.omega_0))].real), secs)
 
 
+def marker_labels(markers, window):
+    """The labels of Fig. 4's design markers ``[(k, root)]``: one per marker,
+    ``(text, root, offset in points)``, the negative ``k`` below and the
+    positive above; markers closer than a twentieth of the zoom ``window``
+    ``(centre, half width, half height)`` share one label (e.g. ``Ixz = 0``:
+    ``k`` moves no pole, so ``k = -1`` and ``k = +1`` give the same root)."""
+    _, hw, hh = window
+    out = []
+    for kv, z in markers:
+        near = [o for o in out if abs(o[1].real - z.real) < hw / 20
+                and abs(o[1].imag - z.imag) < hh / 20]
+        if near:
+            i = out.index(near[0])
+            out[i] = (f"{out[i][0]}, {kv:+g} (the same root)", out[i][1], (6, 6))
+        else:
+            out.append((f"k = {kv:+g}", z, (6, 6) if kv > 0 else (6, -12)))
+    return out
+
+
 def _draw_nutation_zoom(ax, d):
     for lab, col, r in d.zoom:
         ax.plot(r.real, r.imag, ".", ms=1.5, color=col, label=lab)
-    for kv, z in d.markers:
+    for _, z in d.markers:
         ax.plot(z.real, z.imag, "o", mfc="none", color="k", ms=6)
-        ax.annotate(f"k = {kv:+g}", (z.real, z.imag), textcoords="offset points",
-                    xytext=(6, 6), fontsize=7)
+    for text, z, off in marker_labels(d.markers, d.nut_window):
+        ax.annotate(text, (z.real, z.imag), textcoords="offset points", xytext=off,
+                    fontsize=7)
     ax.plot(d.nut0.real, d.nut0.imag, "kx", ms=7)
     ax.axvline(0, color="k", lw=0.6)
     ax.legend(fontsize=7)
@@ -723,18 +744,29 @@ def draw_tuned_poles(sc, d):
     axs[1].set_title("zoom; dashed: worst-case damping ray", fontsize=9)
     g, r = d.result.design, d.result
     unc = ", ".join(f"{n} ±{100 * v:g}%" for n, v in r.uncertainty.items())
-    fig.suptitle(f"Tuned design (k = {g.k:.4g}, K_nut = {g.knut:.4g}, tau1 = "
-                 f"{g.tau1:.4g} s, tau2 = {g.tau2:.4g} s) vs configured designs; box {unc}",
-                 fontsize=9)
+    fig.suptitle(f"{'Tuned' if r.certified else 'Best (NOT certified)'} design (k = "
+                 f"{g.k:.4g}, K_nut = {g.knut:.4g}, tau1 = {g.tau1:.4g} s, tau2 = "
+                 f"{g.tau2:.4g} s) {compared_text(d)}; box {unc}", fontsize=9)
     fig.tight_layout(rect=(0, 0.1, 1, 1))
     fig.legend(handles, labels, loc="lower center", fontsize=7.5, ncol=1, frameon=False)
     return fig
 
 
-def draw_tuned_simulation(sc, designs, sims):
-    """Nonlinear simulations ``sims`` (one per entry of ``designs``); returns the figure."""
-    fig, axs = _sim_axes(_plt(), "Nonlinear simulation: tuned design vs configured designs "
-                                 "(nominal plant)")
+def compared_text(d):
+    """What the tuned figures compare the tuned design with: the configured
+    designs of :class:`TunedComparison` ``d`` stable at every corner, or that
+    there is none (then none is drawn)."""
+    n = len(d.designs) - 1
+    if n == 0:
+        return "(no configured design is stable at every corner: none drawn)"
+    return f"vs the {n} configured design{'s' if n > 1 else ''} stable at every corner"
+
+
+def draw_tuned_simulation(sc, designs, sims, d=None):
+    """Nonlinear simulations ``sims`` (one per entry of ``designs``; ``d``
+    the :class:`TunedComparison`, for the title); returns the figure."""
+    what = "vs configured designs" if d is None else compared_text(d)
+    fig, axs = _sim_axes(_plt(), f"Nonlinear simulation: tuned design {what} (nominal plant)")
     for (name, _, _, col), S in zip(reversed(designs), reversed(sims)):
         _plot_sim(axs, S, name, sc, color=col, lw=1.0 if name == "tuned" else 0.8)
     axs[0].legend(fontsize=6.5)
@@ -744,6 +776,12 @@ def draw_tuned_simulation(sc, designs, sims):
 
 def tuned_figures(sc, out, prog, budget=6000, stream=None):
     """Poles over the uncertainty box and a simulation: tuned vs configured designs."""
+    from derive.analysis.design import regions
+    why = regions.uncoupled(sc)
+    if why is not None:
+        prog(f"tuned: tuned_poles.png, tuned_simulation.png not written: {why} (nothing "
+             "to tune)")
+        return []
     prog(f"tune: budget {budget} designs (progress below)")
     r = tune.tune(sc, budget=budget, progress=stream)
     prog(f"tune: worst-case damping {r.worst_case_damping_ratio:.4f} ({r.seconds:.1f} s)")
@@ -753,7 +791,8 @@ def tuned_figures(sc, out, prog, budget=6000, stream=None):
         poles += [(f"{name}_re", R.real), (f"{name}_im", R.imag)]
     p1 = _write(draw_tuned_poles(sc, d), out, "tuned_poles.png", prog, data=poles)
     sims = [simulate.simulate(sc, design) for _, design, _, _ in d.designs]
-    return [p1, _write(draw_tuned_simulation(sc, d.designs, sims), out, "tuned_simulation.png",
+    return [p1, _write(draw_tuned_simulation(sc, d.designs, sims, d), out,
+                       "tuned_simulation.png",
                        prog, data=_sim_columns([(n, S) for (n, *_), S in zip(d.designs, sims)]))]
 
 

@@ -20,9 +20,12 @@ under the environmental torques.
   the inertially fixed torque drawn for reference (an internal torque, the
   wheel's or the pivot's, cannot turn the total momentum).
 
-The figures need a torque: when the configured spacecraft has none (the
-paper's example keeps the environment off), they use the bundled
-``geo_solar`` example (Table I at GEO under a solar torque) and say so.
+The simulation needs a torque. The paper's own example (the built-in
+default) keeps the environment off: both figures are then drawn for the
+bundled ``geo_solar`` example, the same Table I spacecraft at GEO under a
+solar torque, and say so. Any other spacecraft is drawn as itself: without a
+configured torque its Bode figure (per unit torque, no torque needed) is
+written and the simulation is not, and the progress lines say so.
 """
 import dataclasses
 import math
@@ -64,10 +67,15 @@ class PointingDesign:
 
 def pointing_spacecraft(sc):
     """``(spacecraft, note)``: ``sc`` when its environment has a torque
-    (:func:`derive.analysis.plant.environment.configured`), else the bundled
-    :data:`FALLBACK_EXAMPLE` (``note`` says which was used)."""
+    (:func:`derive.analysis.plant.environment.configured`) or when it is not
+    the built-in paper example (then without a torque: ``note`` says the
+    simulation is not drawn), else the bundled :data:`FALLBACK_EXAMPLE`, the
+    paper's spacecraft under a solar torque (``note`` says which was used)."""
     if environment.configured(sc.plant):
         return sc, f"{sc.name} (configured environment)"
+    if sc.source != config.example("paper").source:
+        return sc, (f"{sc.name} (no environmental torque configured: gains per unit torque; "
+                    "no simulation)")
     ex = config.example(FALLBACK_EXAMPLE)
     return ex, (f"{ex.name} (example {FALLBACK_EXAMPLE}: the configured spacecraft has no "
                 "environmental torque)")
@@ -78,19 +86,34 @@ def pointing_designs(sc, budget, stream=None, prog=print):
     (``tune --objective pointing`` at ``budget``) and the configured one with
     the tilt gains of :func:`derive.analysis.loops.tilt.choose` (computed)."""
     base = dataclasses.replace(Design.of(sc.design), ktp=0.0, ktd=0.0)
-    prog(f"pointing: tune --objective pointing, budget {budget} (progress below)")
-    r = tune.tune(sc, budget=budget, objective="pointing", progress=stream)
-    prog(f"pointing: tuned ({r.seconds:.1f} s); choosing the tilt gains")
+    tuned = _tuned_design(sc, budget, stream, prog)
+    prog("pointing: choosing the tilt gains")
     ch = tilt.choose(sc.plant, base)
     tl = dataclasses.replace(base, ktp=ch.ktp, ktd=ch.ktd)
     tnote = (f"K_tp = {ch.ktp:.4g} 1/s, K_td = {ch.ktd:.4g} (tilt.choose): orbit-pair "
              f"damping {ch.with_tilt.zeta_orbit:.3g} (without {ch.without.zeta_orbit:.3g})"
              if tl.tilt else "tilt.choose found no tilt gains meeting its rule (gains 0)")
     return [PointingDesign("configured", base, COLOURS[0],
-                           f"k = {base.k:g}, K_nut = {base.knut:g}"),
-            PointingDesign("tuned (pointing)", r.design, COLOURS[1],
-                           f"k = {r.design.k:.4g}, K_nut = {r.design.knut:.4g}"),
+                           f"k = {base.k:g}, K_nut = {base.knut:g}")] + tuned + [
             PointingDesign("tilt loop", tl, COLOURS[2], tnote)]
+
+
+def _tuned_design(sc, budget, stream, prog):
+    """``[PointingDesign]`` of ``tune --objective pointing`` at ``budget``
+    (marked when not certified), or ``[]`` when nothing couples nutation to
+    the wheel (:func:`derive.analysis.design.regions.uncoupled`: no gain to
+    tune; said on the progress lines)."""
+    from derive.analysis.design import regions
+    why = regions.uncoupled(sc)
+    if why is not None:
+        prog(f"pointing: no tuned design: {why}")
+        return []
+    prog(f"pointing: tune --objective pointing, budget {budget} (progress below)")
+    r = tune.tune(sc, budget=budget, objective="pointing", progress=stream)
+    prog(f"pointing: tuned ({r.seconds:.1f} s)")
+    mark = "" if r.certified else " (NOT certified: not stable at every corner)"
+    return [PointingDesign("tuned (pointing)" + mark, r.design, COLOURS[1],
+                           f"k = {r.design.k:.4g}, K_nut = {r.design.knut:.4g}")]
 
 
 # --------------------------------------------------------------------------
@@ -281,6 +304,10 @@ def pointing_figures(sc, out, prog, quick=False, stream=None):
     data = bode_data(sp, designs, 400 if quick else 1500)
     p1 = _write(draw_bode(sp, designs, data, where), out, "pointing_bode.png", prog,
                 data=bode_columns(designs, data))
+    if not environment.configured(sp.plant):
+        prog(f"pointing: pointing_simulation.png not written: {sp.name} configures no "
+             "environmental torque ([environment] torque, inertial_torque or solar_torque)")
+        return [p1]
     runs = simulations(sp, designs, QUICK_ORBITS if quick else ORBITS, prog,
                        n=801 if quick else 3001)
     flown = [(d.name, S) for d, S in zip(designs, runs) if not isinstance(S, str)]
