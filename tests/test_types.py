@@ -41,7 +41,8 @@ ANALYZE_TOP = ["spacecraft", "design", "orbit_rate", "nutation_frequency", "nuta
                "open_loop_mode_participation", "pd", "nutation_network", "stability_rule"]
 #: The last keys, added with the closed-loop equilibrium and the pointing section.
 ANALYZE_LAST = ["trim", "pointing"]
-ANALYZE_SPACECRAFT = ["name", "source", "units", "Ix", "Iy", "Iz", "Ixz", "omega_0", "h", "eta"]
+ANALYZE_SPACECRAFT = ["name", "source", "units", "Ix", "Iy", "Iz", "Ixz", "omega_0", "h", "eta",
+                      "Ixy", "Iyz", "gravity_gradient"]
 ANALYZE_PD = ["equation", "kp", "kd", "k", "poles", "damping_ratios", "modes",
               "mode_participation", "stable", "orbit_pair", "orbit_pair_on_axis_at_k0",
               "k_damping_sign", "k_damping_sensitivity", "k_damping_uncoupled",
@@ -63,7 +64,7 @@ TUNE_TOP = ["kp", "kd", "k", "knut", "tau1", "tau2", "worst_case_damping_ratio",
             "corners", "uncertainty", "interior_check", "baselines", "evaluations", "seconds",
             "bounds", "tuned_pd", "slowest_time_constant", "at_search_bounds", "regions",
             "best_region", "corner_evaluations", "bound_sources", "sampled_law", "best_baseline",
-            "improvement_over_best_baseline"]
+            "improvement_over_best_baseline", "certified", "units"]
 TUNE_REGION = ["region", "k_sign", "knut_sign", "design", "worst_case_damping_ratio",
                "nominal_damping_ratio", "stable_at_all_corners", "exact_hurwitz_all_corners",
                "certified", "slowest_time_constant", "evaluations", "at_search_bounds"]

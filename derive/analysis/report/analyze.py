@@ -280,9 +280,9 @@ class AnalysisResult(Record):
         out = {
             "spacecraft": {"name": pl.name, "source": self.source, "units": pl.units,
                            "Ix": pl.Ix, "Iy": pl.Iy, "Iz": pl.Iz, "Ixz": pl.Ixz,
+                           "omega_0": pl.omega_0, "h": pl.h, "eta": pl.eta,
                            "Ixy": pl.Ixy, "Iyz": pl.Iyz,
-                           "gravity_gradient": bool(pl.gravity_gradient),
-                           "omega_0": pl.omega_0, "h": pl.h, "eta": pl.eta},
+                           "gravity_gradient": bool(pl.gravity_gradient)},
             "design": self.design.as_dict(),
             "orbit_rate": self.orbit_rate,
             "nutation_frequency": float(self.nutation_frequency),
