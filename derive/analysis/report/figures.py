@@ -746,7 +746,7 @@ def draw_tuned_poles(sc, d):
     unc = ", ".join(f"{n} ±{100 * v:g}%" for n, v in r.uncertainty.items())
     fig.suptitle(f"{'Tuned' if r.certified else 'Best (NOT certified)'} design (k = "
                  f"{g.k:.4g}, K_nut = {g.knut:.4g}, tau1 = {g.tau1:.4g} s, tau2 = "
-                 f"{g.tau2:.4g} s) {compared_text(d)}; box {unc}", fontsize=9)
+                 f"{g.tau2:.4g} s)\n{compared_text(d)}; box {unc}", fontsize=9)
     fig.tight_layout(rect=(0, 0.1, 1, 1))
     fig.legend(handles, labels, loc="lower center", fontsize=7.5, ncol=1, frameon=False)
     return fig
