@@ -111,7 +111,27 @@ def test_a_result_without_a_certified_design_says_so(not_certified, monkeypatch)
     out = run("tune", "--quiet")
     assert out.returncode == tune.NOT_CERTIFIED_STATUS == 1
     assert out.stdout.startswith("NO CERTIFIED DESIGN")
-    assert json.loads(run("tune", "--quiet", "--json").stdout)["certified"] is False
+    j = json.loads(run("tune", "--quiet", "--json").stdout)
+    assert j["certified"] is False and _schema_errors("tune", j) == []
+
+
+def _schema_errors(name, d):
+    import jsonschema
+    from importlib import resources
+    schema = json.loads(resources.files("derive").joinpath("schemas", f"{name}.schema.json")
+                        .read_text())
+    return [f"{'/'.join(map(str, e.path))}: {e.message}"
+            for e in jsonschema.Draft202012Validator(schema).iter_errors(d)]
+
+
+def test_the_uncoupled_analysis_follows_the_schema(tmp_path):
+    """Its JSON has the nulls of a marginal loop (no time constant, no stable
+    range, unbounded gains) where the schema allows them."""
+    r = run("analyze", "--config", str(_uncoupled_file(tmp_path)), "--json")
+    assert r.returncode == 0, r.stderr
+    d = json.loads(r.stdout)
+    assert d["pd"]["k_stable_range"] is None and d["pointing"]["slowest_mode"]["marginal"]
+    assert _schema_errors("analyze", d) == []
 
 
 def test_a_marginal_mode_is_marginal_and_its_gain_unbounded(cm, uncoupled):
