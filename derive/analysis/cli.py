@@ -6,6 +6,9 @@ never a traceback (:func:`run`). An input the rules accept but that is most
 likely a slip (:mod:`derive.analysis.sim.plausibility`) gives one line
 ``warning: FILE: ...`` each on stderr, once per run (:func:`warn`);
 ``--strict`` makes them an error.
+never a traceback (:func:`run`). ``tune`` exits 2 too when nothing couples
+nutation to the wheel (no gain to tune), and 1 when it found no design
+certified at every corner of the box (the best found is printed, marked).
 """
 import json
 import math
@@ -58,6 +61,7 @@ def _checked(args, sc):
 
 def add_subcommands(sub):
     """Register ``analyze``, ``tune``, ``figures``, ``simulate`` on an argparse subparsers object."""
+    from derive.analysis.report.figure_files import FIGURE_NAMES
     a = sub.add_parser("analyze", help="poles, damping, sign of k, exact stability ranges")
     _common(a)
     add_strict(a)
@@ -67,7 +71,11 @@ def add_subcommands(sub):
     a.add_argument("--emit-params", type=Path, default=None, metavar="FILE.h",
                    help="also write the bm_ctrl_params initialiser of this design (C99, "
                         "the values of [controller] or their defaults) to FILE.h")
-    t = sub.add_parser("tune", help="gains maximizing the worst-case damping over the box")
+    t = sub.add_parser("tune", help="gains maximizing the worst-case damping over the box",
+                       epilog="exit status: 0 the reported design is certified at every corner "
+                              "of the box; 1 no design was certified (the best found is "
+                              "printed, marked NOT certified); 2 bad input, or nothing couples "
+                              "nutation to the wheel (no gain acts)")
     _common(t)
     add_strict(t)
     t.add_argument("--budget", type=int, default=6000,
@@ -95,7 +103,7 @@ def add_subcommands(sub):
     f.add_argument("--out", type=Path, default=None,
                    help="output folder (default: ./figures in the working directory)")
     f.add_argument("--only", default=None,
-                   help="comma-separated subset of fig2,fig4,fig5,fig6,fig7,fig8,tuned")
+                   help="comma-separated subset of " + ",".join(FIGURE_NAMES))
     f.add_argument("--quick", action="store_true",
                    help="fewer sweep points and a small tuning budget")
     f.add_argument("--history", choices=("csv", "mat"), default=None,
@@ -176,7 +184,8 @@ def _tune(args):
                   progress=None if args.quiet else sys.stderr, objective=args.objective,
                   pointing_metric=args.pointing_metric, tilt=args.tilt)
     warn(args, plausibility.saturation_warnings(sc, r.sampled_law, "the tuned design"))
-    return _result(r, args.json, tune.format_result)
+    _result(r, args.json, tune.format_result)
+    return 0 if r.certified else tune.NOT_CERTIFIED_STATUS
 
 
 def _figures(args):

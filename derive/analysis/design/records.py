@@ -122,6 +122,13 @@ class TuneResult(Record):
     box_defaults: tuple = ()
     objective: Optional[Objective] = None
     best_extra: dict = field(default_factory=dict)
+    units: str = "in-lbf-s"
+
+    @property
+    def certified(self):
+        """The reported design is stable at every corner, eigenvalues
+        certified and exact Routh-Hurwitz (``tune`` exits 1 when not)."""
+        return bool(self.stable_at_all_corners and self.exact_hurwitz_all_corners)
 
     @property
     def pointing(self):
@@ -175,6 +182,8 @@ class TuneResult(Record):
             "sampled_law": self.sampled_law,
             "best_baseline": None if best is None else best.name,
             "improvement_over_best_baseline": self.improvement,
+            "certified": self.certified,
+            "units": self.units,
             **({"model": "general", "box": list(self.box),
                 "uncertainty_absolute": dict(self.uncertainty_absolute)} if self.general else {}),
             **({"objective": self.objective.name, "pointing_metric": self.objective.metric,

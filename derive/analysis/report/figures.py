@@ -14,7 +14,8 @@ file where the folder is wanted, or a folder that cannot be written, raises
   (k of the sign that damps nutation, computed);
 * ``fig8_root_locus_knut.png`` -- root locus of (41) in K_nut;
 * ``tuned_poles.png``, ``tuned_simulation.png`` -- the tuned design (``tune``)
-  against the configured (paper) designs;
+  against the configured designs stable at every corner (the titles name
+  them, or say that none is);
 * ``pointing_bode.png``, ``pointing_simulation.png`` (``--only pointing``,
   beyond the paper) -- the disturbance responses and a simulation under the
   solar torque of the configured, the pointing-tuned and the tilt-loop
@@ -48,10 +49,11 @@ from derive.errors import InputError, OutputError
 from derive.analysis.report import analyze as an
 from derive.analysis.report import figures_margins
 from derive.analysis.report import figures_pointing
-from derive.analysis.report.figure_files import (Progress as _Progress, display_path, plt as _plt,
-                                          root_columns, save as _save, save_csv,
-                                          sim_columns as _sim_columns, write as _write,
-                                          write_histories)
+from derive.analysis.report.figure_files import (FIGURE_NAMES, Progress as _Progress,
+                                                 display_path, plt as _plt, root_columns,
+                                                 save as _save, save_csv,
+                                                 sim_columns as _sim_columns, write as _write,
+                                                 write_histories)
 from derive.analysis.loops import locus
 from derive.analysis.loops import loops
 from derive.analysis.loops import modes
@@ -60,7 +62,7 @@ from derive.analysis.design import tune
 
 #: Default output folder, relative to the working directory.
 DEFAULT_OUT = Path("figures")
-NAMES = ("fig2", "fig4", "fig5", "fig6", "fig7", "fig8", "tuned", "pointing", "loop")
+NAMES = FIGURE_NAMES
 #: The figures that draw nonlinear simulations (``--history`` writes their runs).
 SIMULATION_FIGURES = ("fig6", "fig7", "tuned", "pointing")
 
@@ -422,13 +424,33 @@ def k_locus(sc, res, n=10000):
                   float(slope[np.argmin(np.abs(L0 - 1j * sc.omega_0))].real), secs)
 
 
+def marker_labels(markers, window):
+    """The labels of Fig. 4's design markers ``[(k, root)]``: one per marker,
+    ``(text, root, offset in points)``, the negative ``k`` below and the
+    positive above; markers closer than a twentieth of the zoom ``window``
+    ``(centre, half width, half height)`` share one label (e.g. ``Ixz = 0``:
+    ``k`` moves no pole, so ``k = -1`` and ``k = +1`` give the same root)."""
+    _, hw, hh = window
+    out = []
+    for kv, z in markers:
+        near = [o for o in out if abs(o[1].real - z.real) < hw / 20
+                and abs(o[1].imag - z.imag) < hh / 20]
+        if near:
+            i = out.index(near[0])
+            out[i] = (f"{out[i][0]}, {kv:+g} (the same root)", out[i][1], (6, 6))
+        else:
+            out.append((f"k = {kv:+g}", z, (6, 6) if kv > 0 else (6, -12)))
+    return out
+
+
 def _draw_nutation_zoom(ax, d):
     for lab, col, r in d.zoom:
         ax.plot(r.real, r.imag, ".", ms=1.5, color=col, label=lab)
-    for kv, z in d.markers:
+    for _, z in d.markers:
         ax.plot(z.real, z.imag, "o", mfc="none", color="k", ms=6)
-        ax.annotate(f"k = {kv:+g}", (z.real, z.imag), textcoords="offset points",
-                    xytext=(6, 6), fontsize=7)
+    for text, z, off in marker_labels(d.markers, d.nut_window):
+        ax.annotate(text, (z.real, z.imag), textcoords="offset points", xytext=off,
+                    fontsize=7)
     ax.plot(d.nut0.real, d.nut0.imag, "kx", ms=7)
     ax.axvline(0, color="k", lw=0.6)
     ax.legend(fontsize=7)
@@ -726,14 +748,16 @@ def tuned_comparison(sc, result):
     return TunedComparison(result, designs, poles, rmax)
 
 
-def tuned_poles_titles(r):
+def tuned_poles_titles(r, compared="vs configured designs"):
     """The titles of ``tuned_poles.png`` for a tune result ``r``: ``(axes,
-    figure)``, the corners counted and the box listed as ``tune`` used them."""
+    figure)``, the corners counted and the box listed as ``tune`` used them;
+    ``compared`` says what the tuned design is drawn beside (:func:`compared_text`)."""
     g = r.design
     unc = tune.box_text(r.uncertainty, r.uncertainty_absolute, r.box_defaults)
     return (f"closed-loop poles at the {r.corners} corners (orbit-rate pair not shown)",
-            f"Tuned design (k = {g.k:.4g}, K_nut = {g.knut:.4g}, tau1 = {g.tau1:.4g} s, "
-            f"tau2 = {g.tau2:.4g} s) vs configured designs; box {unc}")
+            f"{'Tuned' if r.certified else 'Best (NOT certified)'} design (k = {g.k:.4g}, "
+            f"K_nut = {g.knut:.4g}, tau1 = {g.tau1:.4g} s, tau2 = {g.tau2:.4g} s)\n"
+            f"{compared}; box {unc}")
 
 
 def draw_tuned_poles(sc, d):
@@ -754,7 +778,7 @@ def draw_tuned_poles(sc, d):
         ax.set_xlabel("real part (1/s)")
         ax.set_ylabel("imaginary part (rad/s)")
         ax.grid(True, lw=0.3)
-    top, sup = tuned_poles_titles(d.result)
+    top, sup = tuned_poles_titles(d.result, compared_text(d))
     axs[0].set_title(top, fontsize=9)
     handles, labels = axs[0].get_legend_handles_labels()
     axs[1].set_xlim(-0.4 * d.rmax, 0.02 * d.rmax)
@@ -766,10 +790,21 @@ def draw_tuned_poles(sc, d):
     return fig
 
 
-def draw_tuned_simulation(sc, designs, sims):
-    """Nonlinear simulations ``sims`` (one per entry of ``designs``); returns the figure."""
-    fig, axs = _sim_axes(_plt(), "Nonlinear simulation: tuned design vs configured designs "
-                                 "(nominal plant)")
+def compared_text(d):
+    """What the tuned figures compare the tuned design with: the configured
+    designs of :class:`TunedComparison` ``d`` stable at every corner, or that
+    there is none (then none is drawn)."""
+    n = len(d.designs) - 1
+    if n == 0:
+        return "(no configured design is stable at every corner: none drawn)"
+    return f"vs the {n} configured design{'s' if n > 1 else ''} stable at every corner"
+
+
+def draw_tuned_simulation(sc, designs, sims, d=None):
+    """Nonlinear simulations ``sims`` (one per entry of ``designs``; ``d``
+    the :class:`TunedComparison`, for the title); returns the figure."""
+    what = "vs configured designs" if d is None else compared_text(d)
+    fig, axs = _sim_axes(_plt(), f"Nonlinear simulation: tuned design {what} (nominal plant)")
     for (name, _, _, col), S in zip(reversed(designs), reversed(sims)):
         _plot_sim(axs, S, name, sc, color=col, lw=1.0 if name == "tuned" else 0.8)
     axs[0].legend(fontsize=6.5)
@@ -780,6 +815,12 @@ def draw_tuned_simulation(sc, designs, sims):
 def tuned_figures(sc, out, prog, budget=6000, stream=None, history=None):
     """Poles over the uncertainty box and a simulation: tuned vs configured
     designs (with ``history``, the runs' histories beside: :func:`write_histories`)."""
+    from derive.analysis.design import regions
+    why = regions.uncoupled(sc)
+    if why is not None:
+        prog(f"tuned: tuned_poles.png, tuned_simulation.png not written: {why} (nothing "
+             "to tune)")
+        return []
     prog(f"tune: budget {budget} designs (progress below)")
     r = tune.tune(sc, budget=budget, progress=stream)
     prog(f"tune: worst-case damping {r.worst_case_damping_ratio:.4f} ({r.seconds:.1f} s)")
@@ -790,7 +831,7 @@ def tuned_figures(sc, out, prog, budget=6000, stream=None, history=None):
     p1 = _write(draw_tuned_poles(sc, d), out, "tuned_poles.png", prog, data=poles)
     sims = [simulate.simulate(sc, design) for _, design, _, _ in d.designs]
     runs = [(n, S) for (n, *_), S in zip(d.designs, sims)]
-    p2 = _write(draw_tuned_simulation(sc, d.designs, sims), out, "tuned_simulation.png", prog,
+    p2 = _write(draw_tuned_simulation(sc, d.designs, sims, d), out, "tuned_simulation.png", prog,
                 data=_sim_columns(runs))
     write_histories(p2, runs, sc.units, history, prog)
     return [p1, p2]
