@@ -86,7 +86,7 @@ def test_bad_environment_names_the_field(tmp_path, old, new, match):
 
 def test_analyze_json_has_trim_and_every_old_key(paper_result):
     js = paper_result.to_json()
-    assert set(js) == OLD_KEYS | {"trim", "pointing"}
+    assert set(js) == OLD_KEYS | {"trim", "pointing", "controller", "margins"}
     t = js["trim"]
     assert [c["gravity_gradient"] for c in t["cases"]] == [False, True]
     assert [c["configured"] for c in t["cases"]] == [True, False]
@@ -99,14 +99,17 @@ def test_analyze_json_has_trim_and_every_old_key(paper_result):
 
 def test_paper_output_is_todays_apart_from_the_trim_section(paper, paper_result):
     """paper.toml keeps the paper's model: the loops are on (31), (41) as
-    before, and the trim and pointing sections only add."""
-    bare = dataclasses.replace(paper_result, trim=None, pointing=None)
+    before, and the trim, pointing, flight controller and margins sections
+    only add."""
+    bare = dataclasses.replace(paper_result, trim=None, pointing=None, controller=None,
+                               margins=None)
     text, before = analyze.format_table(paper_result), analyze.format_table(bare)
     start = text.index("\nTrim: ")
     end = text.index("\nRule: ")
     assert text[:start] + text[end:] == before
     js = paper_result.to_json()
-    del js["trim"], js["pointing"]
+    del js["trim"], js["pointing"], js["controller"], js["margins"]
+    del js["spacecraft"]["h_min"], js["spacecraft"]["h_max"]     # the controller's limits
     assert js == bare.to_json()
     cl31 = exact.charpoly_pd(paper.p, paper.h, paper.eta, paper.kp, paper.kd, K)
     assert paper_result.pd.stable_set.intervals == tuple(

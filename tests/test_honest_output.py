@@ -187,8 +187,9 @@ def test_the_header_and_json_show_the_products_and_the_gravity_gradient(microsat
 @pytest.fixture(scope="module")
 def si_tune():
     """tune --objective pointing on the SI example, one region (its text
-    is the same in every region)."""
-    return tune.tune(config.example("si_example"), budget=100, regions=["k+,knut=0"],
+    is the same in every region; one with a network, where a design meets
+    the pointing constraints at this budget)."""
+    return tune.tune(config.example("si_example"), budget=100, regions=["k+,knut+"],
                      objective="pointing")
 
 
@@ -215,7 +216,7 @@ def test_no_unit_of_the_other_system(microsat_result, paper_result, paper, si_tu
     the figures' text on an SI file show no imperial unit, on the paper's
     in-lbf-s file no SI unit; each shows its own (the test can see them)."""
     si = config.example("si_example")
-    imp = tune.tune(paper, budget=100, regions=["k+,knut=0"], objective="pointing")
+    imp = tune.tune(paper, budget=100, regions=["k+,knut+"], objective="pointing")
     for sc_r, tr, sc, own, other in (
             (microsat_result, si_tune, si, SI, IMPERIAL),
             (paper_result, imp, paper, IMPERIAL, SI)):

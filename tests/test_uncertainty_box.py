@@ -114,11 +114,12 @@ def test_tune_lists_the_box_it_used(monkeypatch):
                         .read_text())["properties"]
     for key in ("box", "uncertainty", "uncertainty_absolute", "corners"):
         jsonschema.validate(j[key], schema[key])
-    head = tune.format_result(r).splitlines()[0]
+    head = next(ln for ln in tune.format_result(r).splitlines() if "design (worst case" in ln)
     assert "the 64 corners of" in head and "Ixy ±10%" in head and "(default)" not in head
-    top, sup = figures.tuned_poles_titles(r)
+    comparison = figures.tuned_comparison(sc, r)
+    top, sup = figures.tuned_poles_titles(r, figures.compared_text(comparison))
     assert "64 corners" in top and "32" not in top and "Ixy ±10%" in sup
-    fig = figures.draw_tuned_poles(sc, figures.tuned_comparison(sc, r))
+    fig = figures.draw_tuned_poles(sc, comparison)
     assert fig.axes[0].get_title() == top and fig._suptitle.get_text() == sup
     figures._plt().close(fig)
 

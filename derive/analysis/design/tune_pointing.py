@@ -98,11 +98,9 @@ def pitch_per_roll(sc, designs):
     paper; the pitch budget :data:`PITCH_PER_ROLL` bounds it."""
     D = np.atleast_2d(np.asarray(designs, float))
     kp, kd, k, knut, t1, t2 = D[:, :6].T
-    out = np.abs(k)
     s = 1j * sc.omega_0
-    g = knut * s / ((1.0 + t1 * s) * (1.0 + t2 * s))
-    w = np.abs((kp + kd * s) * k + g) / np.abs(sc.Iz * s * s + kd * s + kp)
-    return np.maximum(out, w)
+    c_theta, c_phi, _ = _law_at()(kp, kd, k, knut, t1, t2, 0.0 * kp, 0.0 * kp, s)
+    return np.maximum(np.abs(k), np.abs(c_phi) / np.abs(sc.Iz * s * s + c_theta))
 
 
 def non_orbit_damping(R, omega_0):

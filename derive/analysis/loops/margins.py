@@ -146,7 +146,7 @@ def response(A, b, K, w):
         M[..., i, i] += 1j * w[sl, :, None]
         rhs = np.repeat(b[sl, None, :, None].astype(complex), f, axis=1)
         x = np.linalg.solve(M, rhs)[..., 0]
-        out[sl] = -np.einsum("mfn,mn->mf", x, K[sl])
+        out[sl] = -np.matmul(x, K[sl][:, :, None])[..., 0]
     return out
 
 

@@ -77,9 +77,11 @@ class LoopMargins(Record):
 
 @dataclass(frozen=True)
 class MarginsSection(Record):
-    """The ``margins`` object of ``analyze --json``."""
+    """The ``margins`` object of ``analyze --json``; ``error`` says why no
+    margin was computed (a plant or design beyond double precision), else None."""
     convention: str
     loops: tuple
+    error: Optional[str] = None
 
 
 def corner_plants(sc):
@@ -125,6 +127,14 @@ def margins_section(sc):
     """The :class:`MarginsSection` of the spacecraft ``sc``: the loops
     (31), (41), the combined law and, for a tilt design, the tilt loop, on
     the nominal plant; the design's loops (:data:`BOX_LOOPS`) also over the box."""
+    try:
+        return _margins_section(sc)
+    except (np.linalg.LinAlgError, FloatingPointError, ValueError, ZeroDivisionError) as e:
+        return MarginsSection(CONVENTION, (), f"not computed: the loop's frequency response "
+                                              f"is not finite in double precision ({e})")
+
+
+def _margins_section(sc):
     d = Design.of(sc.design)
     try:
         box, err = corner_plants(sc), None
@@ -206,6 +216,8 @@ def format_lines(sec):
     import textwrap
     L = [""] + textwrap.wrap("Margins (beyond the paper): " + sec.convention, 100,
                              subsequent_indent="  ")
+    if sec.error is not None:
+        L.append(f"  {sec.error}")
     for lm in sec.loops:
         L.append(f"  {lm.title}, broken at {lm.broken_at}: "
                  f"{'stable' if lm.nominal.stable else 'NOT stable'} (nominal)")
