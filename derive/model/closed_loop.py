@@ -161,9 +161,13 @@ def in_orbit_band(roots, omega_0):
 
 
 def orbit_root(roots, omega_0):
-    """The orbit-rate root: the root with ``Im s >= 0`` nearest ``j omega_0``."""
+    """The orbit-rate root: the root with ``Im s > 0`` nearest ``j omega_0``
+    (the pair is oscillatory; a real root, such as the free tilt's ``s = 0``,
+    is taken only when no root has ``Im s > 0``)."""
     roots = np.asarray(roots, dtype=complex)
-    up = roots[roots.imag >= 0]
+    up = roots[roots.imag > 0]
+    if not up.size:
+        up = roots[roots.imag >= 0]
     return up[np.argmin(np.abs(up - 1j * omega_0))]
 
 

@@ -130,8 +130,9 @@ def _poles_of(r, omega_0, omega_nut):
     """:class:`TiltPoles` of the roots ``r`` (:func:`poles`)."""
     orb = complex(closed_loop.orbit_root(r, omega_0))
     nut = complex(closed_loop.nutation_root(r, omega_nut))
-    return TiltPoles(orb, nut, -orb.real / abs(orb), -nut.real / abs(nut),
-                     bool(np.all(r.real < 0)), _tilt_root(r))
+    def zeta(z):
+        return -z.real / abs(z) if z != 0 else 0.0
+    return TiltPoles(orb, nut, zeta(orb), zeta(nut), bool(np.all(r.real < 0)), _tilt_root(r))
 
 
 def _roots_many(rows):
