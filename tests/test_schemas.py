@@ -11,8 +11,15 @@ from importlib import resources
 import jsonschema
 import pytest
 
+from pathlib import Path
+
 from derive.analysis.plant import config
 from test_cli import run
+
+#: The spacecraft of the first-design trial (issue 20): products of inertia,
+#: Ixz = 0, Ixz < 0 and h < 0; their outputs carry the nulls of a case
+#: without a stable configured design or a critical gain.
+TRIAL = Path(__file__).resolve().parent / "data" / "trial"
 
 
 def _schema(name):
@@ -22,8 +29,10 @@ def _schema(name):
 @pytest.fixture(scope="module")
 def analyze_outputs():
     out = {}
-    for ex in config.EXAMPLES:
-        r = run("analyze", "--config", str(config.example_path(ex)), "--json")
+    files = {ex: config.example_path(ex) for ex in config.EXAMPLES}
+    files.update({p.stem: p for p in sorted(TRIAL.glob("*.toml"))})
+    for ex, path in files.items():
+        r = run("analyze", "--config", str(path), "--json")
         assert r.returncode == 0, r.stderr
         out[ex] = json.loads(r.stdout)
     return out
@@ -55,9 +64,11 @@ def test_the_schema_rejects_a_missing_key_or_a_changed_type(analyze_outputs):
 
 @pytest.mark.slow
 @pytest.mark.parametrize("args", [("--config", "paper"),
-                                  ("--config", "geo_solar", "--objective", "pointing")])
+                                  ("--config", "geo_solar", "--objective", "pointing"),
+                                  ("--config", "microsat")])
 def test_tune_outputs_follow_the_schema(args):
-    args = [str(config.example_path(a)) if a in config.EXAMPLES else a for a in args]
+    args = [str(config.example_path(a)) if a in config.EXAMPLES else
+            str(TRIAL / f"{a}.toml") if (TRIAL / f"{a}.toml").exists() else a for a in args]
     r = run("tune", *args, "--budget", "120", "--json")     # the keys of any budget
     assert r.returncode == 0, r.stderr
     v = jsonschema.Draft202012Validator(_schema("tune.schema.json"))
