@@ -5,6 +5,8 @@
 #   make test     set up .venv if needed, run every test
 #   make test-fast  the same without the tests marked slow (pytest -m "not slow")
 #   make figures  the paper's figures into generated/figures/
+#   make docs     the transcripts of docs/ and the README's findings, from real runs
+#                 (DOCS_ARGS=--check writes nothing: compares, exit 1 when stale; CI)
 #   make bench    benchmarks (derivation stages, generated C against CasADi's)
 #   make c-example  build examples/ against generated/c (strict flags, double and
 #                 float) and run the example flight loop
@@ -58,7 +60,7 @@ figures: $(STAMP)
 	@$(PY) -m derive figures --out generated/figures
 
 docs: $(STAMP)
-	@$(PY) docs/make_docs.py
+	@$(PY) docs/make_docs.py $(DOCS_ARGS)
 
 # The strict C flags have one home, derive/codegen/cflags.txt (one flag a line,
 # '#' comments), read by the tests and bench/run.py as well.

@@ -10,7 +10,8 @@ those runs (``run(...).json``), never typed into the templates.
 
     python docs/make_docs.py               # write every docs/*.md
     python docs/make_docs.py tune c        # only docs/tune.md and docs/c.md
-    python docs/make_docs.py --out DIR     # write into DIR (the freshness test)
+    python docs/make_docs.py --out DIR     # write into DIR
+    python docs/make_docs.py --check       # write nothing: compare (make docs DOCS_ARGS=--check)
 
 The README's findings (between :data:`README_MARKS`) are the document
 ``README``: ``docs/templates/README_findings.md.j2`` rendered from runs like
@@ -20,12 +21,16 @@ the others and written into ``README.md`` (into ``DIR/README.md`` with
 Run times vary from run to run.  The tools print them in a few recognisable
 forms (``[  12.3 s]``, ``in 12.4 s``, ``(0.17 s)``, ``, 0.7 s)``, a JSON
 ``"seconds"``); :func:`normalise` replaces each by a placeholder, and
-``tests/test_docs_fresh.py`` compares regenerated and committed files after
-:func:`normalise`.  After any change to the code, ``make docs`` rewrites every
+``--check`` compares regenerated and committed files after :func:`normalise`
+(:func:`stale_diff`: numbers within ``freshness.RTOL``), exit status 1
+naming each stale file with its diff (CI runs it).  After any change to the code, ``make docs`` rewrites every
 transcript in one command.
 """
 import argparse
 import contextlib
+import difflib
+import importlib.util
+import tempfile
 import io
 import json
 import math
@@ -43,6 +48,10 @@ import jinja2
 
 ROOT = Path(__file__).resolve().parents[1]
 DOCS = ROOT / "docs"
+
+_spec = importlib.util.spec_from_file_location("freshness", DOCS / "freshness.py")
+freshness = importlib.util.module_from_spec(_spec)
+_spec.loader.exec_module(freshness)
 TEMPLATES = DOCS / "templates"
 
 #: The documents, in the order `make docs` lists them: name -> what it shows.
@@ -256,18 +265,55 @@ def write(names, out, in_process=False):
         return list(pool.map(one, names))
 
 
+def stale_diff(name, fresh_dir):
+    """The unified diff of the committed and the fresh document ``name``,
+    empty when they agree but for run times, the search's work counters and
+    numbers within :data:`freshness.RTOL` (or one unit of the last printed
+    place): digits a BLAS kernel or a processor decides are not compared."""
+    rel = "README.md" if name == README else f"docs/{name}.md"
+    committed = normalise((ROOT / rel).read_text())
+    fresh = normalise((Path(fresh_dir) / Path(rel).name).read_text())
+    if not freshness.text_differences(fresh, committed):
+        return ""
+    return "".join(difflib.unified_diff(committed.splitlines(keepends=True),
+                                        fresh.splitlines(keepends=True),
+                                        f"{rel} (committed)", f"{rel} (make docs now)"))
+
+
+def check(names):
+    """Regenerate ``names`` into a temporary folder and compare (:func:`stale_diff`);
+    returns the exit status: 0 when every one is fresh, else 1 (the diffs printed)."""
+    with tempfile.TemporaryDirectory() as tmp:
+        write(names, Path(tmp))
+        stale = [(n, d) for n in names if (d := stale_diff(n, tmp))]
+    for name, diff in stale:
+        print(diff, end="", file=sys.stderr)
+    if stale:
+        print(f"docs: stale: {', '.join(n for n, _ in stale)}: run `make docs` and commit",
+              file=sys.stderr)
+        return 1
+    print(f"docs: {len(names)} documents up to date", file=sys.stderr)
+    return 0
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(prog="docs/make_docs.py", description=__doc__.split("\n")[0])
     every = [*DOCUMENTS, README]
     ap.add_argument("names", nargs="*", metavar="NAME",
                     help=f"documents to write (default all: {', '.join(every)})")
     ap.add_argument("--out", type=Path, default=DOCS, help="output folder (default docs/)")
+    ap.add_argument("--check", action="store_true",
+                    help="write nothing: regenerate into a temporary folder and compare with "
+                         "docs/ and the README (run times aside); exit status 1 when stale")
     args = ap.parse_args(argv)
     unknown = [n for n in args.names if n not in every]
     if unknown:
         ap.error(f"unknown document {', '.join(unknown)}; expected some of {', '.join(every)}")
+    if args.check:
+        return check(args.names or every)
     write(args.names or every, args.out)
+    return 0
 
 
 if __name__ == "__main__":
-    main()
+    sys.exit(main())

@@ -339,8 +339,10 @@ def test_docs_come_from_the_specs_that_write_the_c_header(derivation, cm):
 
 
 def test_readme_lists_the_controller_functions_with_inputs_and_outputs(cm):
-    section = README[README.index("## The generated CasADi functions"):
-                     README.index("## The C library")]
+    casadi = (ROOT / "docs" / "casadi.md").read_text()
+    section = (README[README.index("## The generated CasADi functions"):
+                      README.index("## The C library")]
+               + casadi[casadi.index("## The functions"):casadi.index("## Five lines")])
     for name in ("controller_coefficients", "controller_step"):
         f = getattr(cm, name)
         row = re.search(rf"^\| `{name}` \|(.*)$", section, re.M)

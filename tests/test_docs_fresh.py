@@ -1,21 +1,19 @@
 """docs/ is exactly what `make docs` writes (timings aside), and the README
 states only what the fresh transcripts and the report say.
 
-Like tests/test_generated_fresh.py for generated/: the transcripts are
-regenerated from real runs into a temporary folder and compared with the
-committed files after replacing every run time by a placeholder; a stale file
-fails with a unified diff.  The cheap documents are compared in the quick
-suite, the ones that run `analyze`, `tune`, `figures` or the C compiler are
-marked slow.
+The transcripts are regenerated from real runs and compared with the
+committed files after replacing every run time by a placeholder, numbers
+within ``freshness.RTOL`` (docs/freshness.py): ``make docs DOCS_ARGS=--check``
+does it for every document and the README's findings (CI runs it; a stale
+file fails with a unified diff). Here: the cheap document, the comparison
+itself, ``make c-example`` (what docs/c.md shows), the README's form.
 """
-import difflib
 import importlib.util
 import re
+import subprocess
 from pathlib import Path
 
 import pytest
-
-from support import approx
 
 ROOT = Path(__file__).resolve().parents[1]
 DOCS = ROOT / "docs"
@@ -26,37 +24,15 @@ make_docs = importlib.util.module_from_spec(_spec)
 _spec.loader.exec_module(make_docs)
 
 CHEAP = ("model",)
-SLOW = tuple(n for n in make_docs.DOCUMENTS if n not in CHEAP)
 
 
 def _stale_diff(name, fresh_dir):
-    """The unified diff of the committed and the fresh transcript, empty when
-    they agree but for run times, the search's work counters and numbers
-    within :data:`support.approx.RTOL` (or one unit of the last printed
-    place): digits a BLAS kernel or a processor decides are not compared."""
-    rel = "README.md" if name == make_docs.README else f"docs/{name}.md"
-    committed = make_docs.normalise((ROOT / rel).read_text())
-    fresh = make_docs.normalise((fresh_dir / Path(rel).name).read_text())
-    if not approx.text_differences(fresh, committed):
-        return ""
-    return "".join(difflib.unified_diff(committed.splitlines(keepends=True),
-                                        fresh.splitlines(keepends=True),
-                                        f"{rel} (committed)", f"{rel} (make docs now)"))
+    return make_docs.stale_diff(name, fresh_dir)
 
 
 def _assert_fresh(name, fresh_dir):
     diff = _stale_diff(name, fresh_dir)
     assert not diff, f"{name} is stale: run `make docs` and commit\n{diff}"
-
-
-@pytest.fixture(scope="module")
-def fresh_slow(tmp_path_factory):
-    """The expensive documents, regenerated once; the toolkit's commands run
-    through its entry point in this process (``make docs`` starts an
-    interpreter for each: the same output, the freshness test shows it)."""
-    out = tmp_path_factory.mktemp("docs")
-    make_docs.write([*SLOW, make_docs.README], out, in_process=True)
-    return out
 
 
 @pytest.mark.slow
@@ -66,24 +42,36 @@ def test_cheap_transcripts_are_fresh(name, tmp_path):
     _assert_fresh(name, tmp_path)
 
 
-@pytest.mark.slow
-@pytest.mark.parametrize("name", SLOW)
-def test_transcripts_are_fresh(name, fresh_slow):
-    _assert_fresh(name, fresh_slow)
+def test_check_names_the_stale_documents(tmp_path, monkeypatch, capsys):
+    """``make docs DOCS_ARGS=--check`` (:func:`make_docs.check`): 0 when the
+    regenerated documents agree, 1 naming each stale one with its diff."""
+    def copy(names, out, in_process=False):
+        for n in names:
+            rel = "README.md" if n == make_docs.README else f"docs/{n}.md"
+            text = (ROOT / rel).read_text()
+            if n == "tune":
+                text = re.sub(r"worst-case damping ratio (\d\.\d+)",
+                              "worst-case damping ratio 0.0001", text, count=1)
+            (out / Path(rel).name).write_text(text)
+    monkeypatch.setattr(make_docs, "write", copy)
+    assert make_docs.check(["model", make_docs.README]) == 0
+    assert make_docs.check(["model", "tune"]) == 1
+    err = capsys.readouterr().err
+    assert "docs: stale: tune: run `make docs`" in err and "worst-case damping ratio 0.0001" in err
 
 
 @pytest.mark.slow
-def test_make_c_example_builds_and_flies(fresh_slow):
-    """``make c-example`` (run by docs/c.md): builds examples/ with the
-    strict flags against generated/c in both precisions (a failed build or
-    run fails the transcript) and flies the paper's designs, the nutation
-    damped in each; no object file is left in generated/c."""
-    text = (fresh_slow / "c.md").read_text()
-    run = text[text.index("$ make c-example"):]
-    run = run[:run.index("```")]
-    double, single = run.split("example (single precision)")
-    assert "example (double precision)" in double, run
-    assert "nutation damped" in double and "nutation damped" in single, run
+def test_make_c_example_builds_and_flies():
+    """``make c-example`` (what docs/c.md shows): builds examples/ with the
+    strict flags against generated/c in both precisions and flies the
+    paper's designs, the nutation damped in each; no object file is left in
+    generated/c."""
+    r = subprocess.run(["make", "-s", "c-example"], cwd=ROOT, capture_output=True, text=True,
+                       env=make_docs._environment())
+    assert r.returncode == 0, r.stdout + r.stderr
+    double, single = r.stdout.split("example (single precision)")
+    assert "example (double precision)" in double, r.stdout
+    assert "nutation damped" in double and "nutation damped" in single, r.stdout
     assert not list((ROOT / "generated" / "c").glob("*.o"))
 
 
@@ -153,14 +141,12 @@ def _findings():
     return README[start:end]
 
 
-@pytest.mark.slow
-def test_readme_findings_are_written_by_make_docs(fresh_slow):
-    """The findings are what ``make docs`` writes from real runs (every
-    number in them computed), between the README's two marks."""
+def test_readme_findings_are_written_by_make_docs():
+    """The findings sit between the README's two marks, where ``make docs``
+    writes them from real runs (``--check`` compares them in CI)."""
     start, end = (README.index(m) for m in make_docs.README_MARKS)
     assert start < README.index("## What the toolkit found") < end
     assert len(re.findall(r"\d+\.\d+(?:e[-+]?\d+)?", _findings())) >= 8
-    _assert_fresh(make_docs.README, fresh_slow)
 
 
 def test_readme_splice_replaces_only_the_findings():
