@@ -199,6 +199,7 @@ def test_bad_plant_is_an_input_error_naming_it():
                                          PAPER_DESIGN)
 
 
+@pytest.mark.slow
 def test_symbolic_dc_gains_equal_the_numeric_ones(cm, derivation):
     G = disturbance.dc_gains(derivation.dist["combined"])
     for eta_, design in CASES:

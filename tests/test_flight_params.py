@@ -159,6 +159,7 @@ def _fly(exe, sc):
 DESIGNS = {"network": "", "tilt": "[tilt]\nktp = 1e-8\nktd = -0.5\n"}
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("design", DESIGNS)
 def test_emitted_params_compiled_and_flown(tmp_path, design):
     """``analyze --emit-params`` on a file with [controller]; the header

@@ -147,6 +147,7 @@ def test_bad_input_is_one_line(args, word, tmp_path):
     assert not list(tmp_path.glob("run*"))
 
 
+@pytest.mark.slow
 def test_analyze_history_is_the_pointing_run(tmp_path):
     cfg = tmp_path / "geo.toml"
     cfg.write_text(GEO_NEG.read_text() + "pointing_duration = 30000.0\n")

@@ -210,6 +210,7 @@ def _figure_texts(sc, tmp, monkeypatch):
     return "\n".join(texts)
 
 
+@pytest.mark.slow
 def test_no_unit_of_the_other_system(microsat_result, paper_result, paper, si_tune, tmp_path,
                                      monkeypatch):
     """analyze (text and JSON), tune --objective pointing (text and JSON) and
@@ -232,6 +233,7 @@ def test_no_unit_of_the_other_system(microsat_result, paper_result, paper, si_tu
 # Item 2: the pointing figures are of the spacecraft given
 # --------------------------------------------------------------------------
 
+@pytest.mark.slow
 def test_pointing_figures_of_a_spacecraft_without_torque(tmp_path, monkeypatch):
     """A spacecraft of one's own without a torque gets its own Bode figure,
     no simulation, and a line saying so (the paper's default keeps its solar
@@ -283,6 +285,7 @@ def test_the_comparison_names_no_paper_for_a_users_file(si_tune):
     assert "(paper)" not in text and "Compared with the configured designs" in text
 
 
+@pytest.mark.slow
 def test_tuned_figures_say_when_no_configured_design_is_drawn(si_tune):
     r = si_tune
     R = np.array([-0.1 + 0.2j, -0.1 - 0.2j])

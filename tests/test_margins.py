@@ -148,6 +148,7 @@ def test_margins_agree_with_python_control(paper_k1):
     assert m.lower_frequency == pytest.approx(wpc[i], rel=1e-6)
 
 
+@pytest.mark.slow
 def test_tilt_loop_margins_put_a_pole_on_the_axis(cm, geo):
     """The tilt loop broken at eta_dot (and the h_dot loop with the tilt loop
     closed): at each phase crossover the closed loop assembled here, the
@@ -228,6 +229,7 @@ def test_the_tilt_loop_needs_tilt_gains(paper_k1):
         mg.loop_transfer(paper_k1.plant, paper_k1.design, "tilt")
 
 
+@pytest.mark.slow
 def test_loop_bode_figure_marks_the_margins(tmp_path, paper_k1):
     """``figures --only loop``: magnitude and phase, its CSV beside it with the
     crossovers and margins ``analyze`` reports."""

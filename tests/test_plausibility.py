@@ -96,6 +96,7 @@ def test_a_huge_wheel_momentum_warns_of_the_nutation(tmp_path):
     assert f"dt = {dt:.4g} s" in w[0]
 
 
+@pytest.mark.slow
 def test_a_configured_sample_time_warns_from_the_command_line(tmp_path):
     """The same slip with the flight code's ``[controller] dt`` in the file:
     ``analyze`` warns of the nutation once, and ``--strict`` stops it."""

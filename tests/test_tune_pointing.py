@@ -429,6 +429,7 @@ def geo_pointed(request):
     return sc, tune.tune(sc, budget=100, seed=0, objective="pointing")
 
 
+@pytest.mark.slow
 def test_pointing_design_keeps_pitch_and_damps_every_other_mode(geo_pointed):
     """On the bundled GEO solar case and on the trial GEO spacecraft (Ixz < 0,
     h < 0, solar torque): the nonlinear run from rest over three orbits of
@@ -455,6 +456,7 @@ def test_pointing_design_keeps_pitch_and_damps_every_other_mode(geo_pointed):
     assert f">= {NON_ORBIT:g}" in head and f"<= {tune_pointing.PITCH_PER_ROLL:g}" in head
 
 
+@pytest.mark.slow
 def test_no_design_within_the_constraints_is_one_line_and_exit_2(monkeypatch):
     """When no design of the search meets the constraints (a floor no design
     reaches), ``tune --objective pointing`` returns none: one line naming the

@@ -96,6 +96,7 @@ def test_products_on_the_paper_model_are_refused():
     assert tune.box_names(config.from_dict(data, source="p.toml")) == tune.BOX
 
 
+@pytest.mark.slow
 def test_tune_lists_the_box_it_used(monkeypatch):
     """tune's text, JSON (box, uncertainty, uncertainty_absolute, corners;
     the schema's parts) and the tuned_poles.png titles give the 64-corner box
