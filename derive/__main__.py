@@ -8,6 +8,7 @@ analyze   poles, damping, sign of k, exact stability ranges of (31), (41)
 tune      gains that maximize the worst-case damping over an uncertainty box
 figures   the paper's Figs. 2, 4-8 and the tuned design (``make figures``)
 simulate  fly the design and write its time history (CSV or MATLAB .mat)
+montecarlo a Monte Carlo campaign of the flight C in the loop (local or dask)
 """
 import argparse
 import os
@@ -58,6 +59,8 @@ def _main(argv):
                             "the files of the output folder that are stale (exit status 1)")
     from derive.analysis import cli as analysis_cli
     analysis_cli.add_subcommands(sub)
+    from derive.campaign import cli as campaign_cli
+    campaign_cli.add_subcommand(sub)
     args = parser.parse_args(argv)
     if args.command == "derive":
         from derive.emit import build
@@ -72,6 +75,8 @@ def _main(argv):
         return 0
     if args.command in ("analyze", "tune", "figures", "simulate"):
         return analysis_cli.run(args)
+    if args.command == "montecarlo":
+        return campaign_cli.run(args)
     return 2
 
 
