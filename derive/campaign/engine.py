@@ -266,7 +266,7 @@ def _local_pool(job, chunks, workers):
                 f.cancel()
 
 
-def connect(address, timeout=5.0):
+def connect(address, timeout=3.0):
     """A ``distributed.Client`` of the scheduler at ``address``; InputError
     naming it when it cannot be reached within ``timeout`` seconds."""
     try:
@@ -292,7 +292,7 @@ def _cluster(job, chunks, client):
     remote = client.scatter(job, broadcast=True)
     futures = [client.submit(run_chunk, remote, a, b, pure=False) for a, b in chunks]
     try:
-        for f in distributed.as_completed(futures):
+        for f in distributed.as_completed(futures, loop=client.loop):
             yield f.result()
     finally:
         client.cancel(futures)

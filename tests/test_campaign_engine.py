@@ -1,0 +1,208 @@
+"""The campaign engine (derive/campaign/engine.py, outputs.py, cli.py): the
+same table, bit for bit, from 1 and 2 local workers, from a real dask
+scheduler and worker on localhost, and from a killed then resumed campaign;
+the summary's percentiles against numpy on the table; a DIR of another
+campaign or an unwritable DIR refused with nothing lost; an unreachable
+scheduler one error line within seconds.
+
+The engine's tests fly :mod:`tests.support.campaign_stub` (the interface of
+:mod:`derive.campaign.runs`, a cheap model); the command's tests (replay,
+bad input) fly the real closed loop of a short campaign.
+"""
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from support import campaign_stub as stub
+
+ROOT = Path(__file__).resolve().parents[1]
+ENV = {**os.environ, "PYTHONPATH": os.pathsep.join([str(ROOT), str(ROOT / "tests")])}
+
+
+def _fly(job, out, **kw):
+    from derive.campaign import engine
+    engine.prepare(out, job.campaign.fingerprint(job.sc), kw.pop("resume", False), {})
+    engine.execute(job, out, progress=None, **kw)
+    return engine.read_table(job, out)
+
+
+def test_plan_covers_every_run_once_and_skips_done_chunks():
+    from derive.campaign import engine
+    assert engine.chunk_size(1000, 2) == 125 and engine.chunk_size(3, 2) == 1
+    assert engine.chunk_size(10 ** 6, 2) == 256
+    p = engine.plan(10, 3, done=[(3, 5)])
+    assert p == [(0, 2), (6, 8), (9, 9)]
+    cover = sorted(i for a, b in p + [(3, 5)] for i in range(a, b + 1))
+    assert cover == list(range(10))
+
+
+def test_one_and_two_local_workers_give_the_same_table(tmp_path):
+    job = stub.job(runs=40, seed=11, fail_every=13)
+    t1 = _fly(job, tmp_path / "w1", workers=1)
+    t2 = _fly(job, tmp_path / "w2", workers=2)
+    assert t1.num_rows == 40 and t1.column_names == list(job.columns)
+    assert t1.equals(t2)
+    assert t1.column("run").to_pylist() == list(range(40))
+    # each row is the run's own draw: the stub flown alone gives row 17
+    row, _ = stub.run_one(None, job.campaign, None, 17)
+    assert {c: t1.column(c)[17].as_py() for c in job.columns} == row
+
+
+def test_summary_percentiles_and_worst_runs_follow_numpy_on_the_table(tmp_path):
+    from derive.campaign import outputs
+    job = stub.job(runs=40, seed=2, fail_every=7)
+    tab = _fly(job, tmp_path / "d", workers=1)
+    s = outputs.summary(tab, job.campaign, job.outcomes, "fp")
+    code = np.array(tab.column("code").to_pylist())
+    assert s["runs"] == 40 and s["failed"] == int(np.sum(code != 0)) == 5
+    assert s["failed_runs"] == [6, 13, 20, 27, 34] and s["seed"] == 2
+    for name in job.outcomes[:-1]:
+        v = np.array(tab.column(name).to_pylist())
+        ref = np.percentile(v[code == 0], [50, 95, 99.73])
+        got = [s["percentiles"][name][k] for k in ("50", "95", "99.73")]
+        assert np.allclose(got, ref, rtol=1e-14, atol=0)
+        j = int(np.argmax(np.abs(v)))
+        assert s["worst"][name][0] == {"run": j, "value": v[j]}
+    assert "code" not in s["percentiles"]
+
+
+def test_outputs_and_figures_are_written_with_their_csv(tmp_path):
+    from derive.campaign import engine, outputs
+    job = stub.job(runs=12, seed=4)
+    out = tmp_path / "d"
+    tab = _fly(job, out, workers=1)
+    outputs.write_table(tab, out, csv=True)
+    pngs = outputs.write_figures(tab, engine.read_histories(out), job.outcomes, out)
+    assert [p.name for p in pngs] == ["outcomes.png", "envelopes.png"]
+    assert all(p.with_suffix(".csv").is_file() for p in pngs)
+    import pyarrow.parquet as pq
+    assert pq.read_table(out / "runs.parquet").equals(tab)
+    lines = (out / "runs.csv").read_text().splitlines()
+    assert len(lines) == 13 and lines[0].replace('"', "").split(",") == list(job.columns)
+    env = (out / "envelopes.csv").read_text().splitlines()
+    assert len(env) == 1 + engine.HISTORY_POINTS
+
+
+def test_another_campaign_in_dir_is_refused_and_nothing_is_lost(tmp_path):
+    from derive.campaign import engine
+    from derive.errors import InputError
+    job = stub.job(runs=8, seed=1)
+    out = tmp_path / "d"
+    _fly(job, out, workers=1)
+    before = {p: p.read_bytes() for p in out.rglob("*") if p.is_file()}
+    other = stub.job(runs=8, seed=2)
+    with pytest.raises(InputError, match="another campaign"):
+        engine.prepare(out, other.campaign.fingerprint(None), False, {})
+    with pytest.raises(InputError, match="another campaign"):
+        engine.prepare(out, other.campaign.fingerprint(None), True, {})
+    with pytest.raises(InputError, match="--resume"):
+        engine.prepare(out, job.campaign.fingerprint(job.sc), False, {})
+    assert {p: p.read_bytes() for p in out.rglob("*") if p.is_file()} == before
+
+
+def test_unwritable_dir_is_an_output_error(tmp_path):
+    from derive.campaign import engine
+    from derive.errors import OutputError
+    (tmp_path / "file").write_text("x")
+    with pytest.raises(OutputError, match="--out"):
+        engine.prepare(tmp_path / "file" / "d", "f" * 64, False, {})
+    with pytest.raises(OutputError, match="not a folder"):
+        engine.prepare(tmp_path / "file", "f" * 64, False, {})
+    assert (tmp_path / "file").read_text() == "x"
+
+
+def test_an_unreachable_scheduler_is_one_input_error_within_seconds():
+    from derive.campaign import engine
+    from derive.errors import InputError
+    t = time.perf_counter()
+    with pytest.raises(InputError, match="--scheduler tcp://127.0.0.1:9: cannot reach"):
+        engine.connect("tcp://127.0.0.1:9", timeout=2.0)
+    assert time.perf_counter() - t < 8.0
+
+
+_DRIVER = """
+import sys, time
+from support import campaign_stub as stub
+from derive.campaign import engine
+job = stub.job(runs={runs}, seed=7, duration=400.0)
+if sys.argv[2] == "slow":
+    run_one = job.run_one
+    def slow(*a, **k):
+        time.sleep(0.05)
+        return run_one(*a, **k)
+    import dataclasses
+    job = dataclasses.replace(job, run_one=slow)
+engine.prepare(sys.argv[1], job.campaign.fingerprint(job.sc), sys.argv[3] == "resume", {{}})
+engine.execute(job, sys.argv[1], workers=1, resume=sys.argv[3] == "resume", progress=None)
+"""
+
+
+def test_a_killed_campaign_resumed_gives_the_same_table(tmp_path):
+    from derive.campaign import engine
+    runs = 60
+    script = tmp_path / "driver.py"
+    script.write_text(_DRIVER.format(runs=runs))
+    out = tmp_path / "killed"
+    p = subprocess.Popen([sys.executable, str(script), str(out), "slow", "new"], cwd=ROOT,
+                         env=ENV)
+    try:
+        deadline = time.time() + 60
+        while not engine.done_chunks(out) and time.time() < deadline and p.poll() is None:
+            time.sleep(0.02)
+        p.send_signal(signal.SIGKILL)
+    finally:
+        p.wait()
+    first = engine.done_chunks(out)
+    assert 1 <= len(first) < len(engine.plan(runs, engine.chunk_size(runs, 1)))
+    kept = {c: (out / "chunks" / f"{c[0]:08d}-{c[1]:08d}.parquet").read_bytes() for c in first}
+    subprocess.run([sys.executable, str(script), str(out), "fast", "resume"], cwd=ROOT, env=ENV,
+                   check=True)
+    job = stub.job(runs=runs, seed=7, duration=400.0)
+    assert all((out / "chunks" / f"{a:08d}-{b:08d}.parquet").read_bytes() == v
+               for (a, b), v in kept.items())
+    assert engine.read_table(job, out).equals(_fly(job, tmp_path / "whole", workers=1))
+
+
+@pytest.fixture
+def dask_cluster(tmp_path):
+    """A dask scheduler and one worker (one thread) on localhost, as
+    subprocesses importing this checkout; yields the scheduler's address."""
+    dask = [sys.executable, "-m", "distributed.cli.dask_scheduler"]
+    sfile = tmp_path / "scheduler.json"
+    procs = [subprocess.Popen(dask + ["--scheduler-file", str(sfile), "--host", "127.0.0.1",
+                                      "--port", "0", "--no-dashboard"],
+                              cwd=ROOT, env=ENV, stdout=subprocess.DEVNULL,
+                              stderr=subprocess.DEVNULL)]
+    try:
+        deadline = time.time() + 60
+        while not sfile.is_file() and time.time() < deadline:
+            time.sleep(0.1)
+        procs.append(subprocess.Popen(
+            [sys.executable, "-m", "distributed.cli.dask_worker", "--scheduler-file", str(sfile),
+             "--nworkers", "1", "--nthreads", "1", "--no-dashboard", "--no-nanny",
+             "--local-directory", str(tmp_path / "worker")],
+            cwd=ROOT, env=ENV, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL))
+        yield json.loads(sfile.read_text())["address"]
+    finally:
+        for p in reversed(procs):       # this test's own processes, by their ids
+            p.kill()
+            p.wait()
+
+
+def test_a_dask_cluster_gives_the_same_table(tmp_path, dask_cluster):
+    from derive.campaign import engine
+    client = engine.connect(dask_cluster, timeout=30.0)
+    try:
+        client.wait_for_workers(1, timeout=60)
+        job = stub.job(runs=30, seed=9, fail_every=11)
+        t = _fly(job, tmp_path / "dask", client=client)
+    finally:
+        client.close()
+    assert t.equals(_fly(job, tmp_path / "local", workers=1))
