@@ -27,7 +27,8 @@ DERIVE = ROOT / "derive"
 #: and the generated package).
 ALLOWED = {"model": set(), "codegen": {"model"}, "emit": {"model", "codegen"},
            "flight": {"codegen"}, "analysis": {"model", "codegen", "flight"},
-           "target": {"model", "codegen", "emit", "flight", "analysis"}}
+           "target": {"model", "codegen", "emit", "flight", "analysis"},
+           "campaign": {"model", "codegen", "emit", "flight", "analysis"}}
 
 
 def _module(path):

@@ -42,10 +42,12 @@ def shared_command(out, precision="double", srcs=None, gen_c=GEN_C):
     return compile_command(out, precision, srcs, extra=("-fPIC", "-shared"), gen_c=gen_c)
 
 
-def shared_library(out_dir, precision="double", functions=None, gen_c=GEN_C):
+def shared_library(out_dir, precision="double", functions=None, gen_c=GEN_C,
+                   extra_sources=()):
     """Compile ``generated/c`` (or the sources of ``functions``, names such
-    as ``"bm_controller"``) into ``out_dir/libbm_<precision>.so``; returns
-    its path.
+    as ``"bm_controller"``), with ``extra_sources`` (C files that include
+    ``bias_momentum.h``, e.g. a rendered harness), into
+    ``out_dir/libbm_<precision>.so``; returns its path.
 
     Raises
     ------
@@ -55,7 +57,8 @@ def shared_library(out_dir, precision="double", functions=None, gen_c=GEN_C):
     """
     if CC is None:
         raise ToolkitError("no C compiler (gcc or cc) on PATH")
-    srcs = None if functions is None else [Path(gen_c) / f"{f}.c" for f in functions]
+    srcs = sources(gen_c) if functions is None else [Path(gen_c) / f"{f}.c" for f in functions]
+    srcs = [*srcs, *extra_sources]
     out = Path(out_dir) / f"libbm_{precision}.so"
     cmd = shared_command(out, precision, srcs, gen_c)
     res = subprocess.run([str(c) for c in cmd], capture_output=True, text=True)

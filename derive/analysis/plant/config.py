@@ -74,7 +74,7 @@ a range, the network's time constants).
 """
 import math
 import tomllib
-from dataclasses import dataclass, fields, replace
+from dataclasses import dataclass, field, fields, replace
 from importlib import resources
 from pathlib import Path
 
@@ -108,6 +108,9 @@ _SCHEMA = {
     "controller": ("dt", "tau_d", "hdot_max", "omega_pw", "etadot_max"),
 }
 _TOP = ("name", "units")
+#: Tables kept raw for the layer that owns them (``[montecarlo]``:
+#: :mod:`derive.campaign.spec` validates it), as ``sc.montecarlo``.
+_RAW_TABLES = ("montecarlo",)
 _OPTIONAL_TABLES = ("uncertainty", "simulation", "environment", "tilt", "controller")
 #: The optional wheel limits of the ``[wheel]`` table (:func:`_flight`).
 _LIMIT_KEYS = ("h_min", "h_max")
@@ -156,9 +159,11 @@ class Spacecraft:
     pivot: types.PivotLimits
     controller: types.ControllerSettings
     wheel_limits: types.WheelLimits
+    montecarlo: dict = field(default=None, compare=False)   # raw [montecarlo], or None
 
     def __init__(self, plant=None, design=None, uncertainty=None, simulation=None,
-                 source="built-in", pivot=None, controller=None, wheel_limits=None, **flat):
+                 source="built-in", pivot=None, controller=None, wheel_limits=None,
+                 montecarlo=None, **flat):
         given = {"plant": plant, "design": design, "simulation": simulation, "pivot": pivot,
                  "controller": controller, "wheel_limits": wheel_limits}
         for part, (cls, names) in _PARTS.items():
@@ -171,6 +176,7 @@ class Spacecraft:
         object.__setattr__(self, "uncertainty", types.Uncertainty.of(
             {} if uncertainty is None else uncertainty))
         object.__setattr__(self, "source", source)
+        object.__setattr__(self, "montecarlo", montecarlo)
 
     # the flat names, delegated to the parts
     name = property(lambda self: self.plant.name)
@@ -247,7 +253,7 @@ class Spacecraft:
         out = Spacecraft(plant=self.plant, design=self.design, uncertainty=unc,
                          simulation=self.simulation, source=self.source, pivot=self.pivot,
                          controller=self.controller, wheel_limits=self.wheel_limits,
-                         **{n: _number(f"--{n}", v) for n, v in kw.items()})
+                         montecarlo=self.montecarlo, **{n: _number(f"--{n}", v) for n, v in kw.items()})
         validate(out, where="command line")
         return out
 
@@ -466,9 +472,9 @@ def _tables(data, where):
     if not isinstance(data, dict):
         raise ConfigError(f"{where}not a TOML table")
     for key in data:
-        if key not in _TOP and key not in _SCHEMA:
+        if key not in _TOP and key not in _SCHEMA and key not in _RAW_TABLES:
             raise ConfigError(f"{where}unknown key {key!r}; expected {', '.join(_TOP)} and "
-                              f"tables [{'], ['.join(_SCHEMA)}]")
+                              f"tables [{'], ['.join((*_SCHEMA, *_RAW_TABLES))}]")
     tabs = {}
     for tname, keys in _SCHEMA.items():
         tab = data.get(tname)
@@ -564,8 +570,16 @@ def from_dict(data, source="<dict>"):
         simulation=types.SimSettings(initial_rate=rate, duration=duration,
                                      pointing_duration=pointing_duration), source=source,
         pivot=types.PivotLimits(**{n: tilt[n] for n in ("etadot_max", "eta_max") if n in tilt}),
-        controller=ctl, wheel_limits=limits)
+        controller=ctl, wheel_limits=limits, montecarlo=_raw(data, "montecarlo", where))
     return validate(sc, where=source)
+
+
+def _raw(data, tname, where):
+    """A table of :data:`_RAW_TABLES` as given (a dict), or None when absent."""
+    tab = data.get(tname)
+    if tab is not None and not isinstance(tab, dict):
+        raise ConfigError(f"{where}{tname} must be a table [{tname}]")
+    return tab
 
 
 def load(path=None):
