@@ -118,15 +118,6 @@ def test_unwritable_dir_is_an_output_error(tmp_path):
     assert (tmp_path / "file").read_text() == "x"
 
 
-def test_an_unreachable_scheduler_is_one_input_error_within_seconds():
-    from derive.campaign import engine
-    from derive.errors import InputError
-    t = time.perf_counter()
-    with pytest.raises(InputError, match="--scheduler tcp://127.0.0.1:9: cannot reach"):
-        engine.connect("tcp://127.0.0.1:9", timeout=2.0)
-    assert time.perf_counter() - t < 8.0
-
-
 _DRIVER = """
 import sys, time
 from support import campaign_stub as stub
@@ -206,3 +197,167 @@ def test_a_dask_cluster_gives_the_same_table(tmp_path, dask_cluster):
     finally:
         client.close()
     assert t.equals(_fly(job, tmp_path / "local", workers=1))
+
+
+# ---------------------------------------------------------------------------
+# The command, on the real closed loop of a short campaign
+# ---------------------------------------------------------------------------
+
+MC = """
+[montecarlo]
+runs = 24
+seed = 5
+duration = 300.0
+settle = 100.0
+
+[montecarlo.dispersion]
+h = {{ sigma = 0.05, relative = true }}
+phi0 = {{ sigma = {phi0} }}
+{extra}
+[montecarlo.noise]
+theta = {{ sigma = 1e-4, bias_sigma = 5e-5 }}
+"""
+
+
+def _config(tmp, name="mc.toml", phi0="1e-3", extra=""):
+    text = (ROOT / "tests" / "data" / "trial" / "geo_negative.toml").read_text()
+    p = Path(tmp) / name
+    p.write_text(text + MC.format(phi0=phi0, extra=extra))
+    return p
+
+
+def _main(argv, capsys):
+    from derive.__main__ import main
+    rc = main([str(a) for a in argv])
+    out, err = capsys.readouterr()
+    return rc, out, err
+
+
+@pytest.fixture(scope="module")
+def campaign_dir(tmp_path_factory):
+    """A 24-run campaign flown by the command on 2 local workers."""
+    from derive.__main__ import main
+    tmp = tmp_path_factory.mktemp("mc")
+    cfg = _config(tmp)
+    out = tmp / "out"
+    assert main(["montecarlo", "--config", str(cfg), "--out", str(out), "--workers", "2",
+                 "--csv"]) == 0
+    return cfg, out
+
+
+def _files(d):
+    return {p: p.read_bytes() for p in Path(d).rglob("*") if p.is_file()}
+
+
+def test_the_command_writes_the_table_summary_and_figures(campaign_dir, capsys):
+    import pyarrow.parquet as pq
+    from derive.campaign import runs
+    cfg, out = campaign_dir
+    tab = pq.read_table(out / "runs.parquet")
+    assert tab.column_names == ["run", "h", "phi0", *runs.OUTCOMES]
+    assert tab.column("run").to_pylist() == list(range(24))
+    for name in ("runs.csv", "summary.json", "outcomes.png", "outcomes.csv", "envelopes.png",
+                 "envelopes.csv", "campaign.json"):
+        assert (out / name).is_file(), name
+    s = json.loads((out / "summary.json").read_text())
+    assert s["runs"] == 24 and s["seed"] == 5 and s["failed"] == 0
+    v = np.array(tab.column("phi_end").to_pylist())
+    assert s["percentiles"]["phi_end"]["95"] == pytest.approx(np.percentile(v, 95), rel=1e-14)
+
+
+def test_replay_of_the_worst_run_reproduces_its_row(campaign_dir, capsys, tmp_path):
+    import pyarrow.parquet as pq
+    cfg, out = campaign_dir
+    s = json.loads((out / "summary.json").read_text())
+    worst = s["worst"]["phi_peak"][0]["run"]
+    rc, text, _ = _main(["montecarlo", "--config", cfg, "--replay", worst, "--out", tmp_path,
+                         "--json"], capsys)
+    assert rc == 0
+    tab = pq.read_table(out / "runs.parquet")
+    assert json.loads(text) == {c: tab.column(c)[worst].as_py() for c in tab.column_names}
+    hist = (tmp_path / f"replay_{worst}.csv").read_text().splitlines()
+    assert hist[1] == "t,psi,phi,theta" and len(hist) > 20
+    assert float(hist[-1].split(",")[0]) == pytest.approx(300.0, abs=10.0)
+
+
+def test_resume_completes_a_campaign_with_its_chunks_kept(campaign_dir, capsys, tmp_path):
+    import shutil
+    import pyarrow.parquet as pq
+    cfg, out = campaign_dir
+    part = tmp_path / "part"
+    shutil.copytree(out, part)
+    chunks = sorted((part / "chunks").glob("*.parquet"))
+    for p in chunks[1:]:
+        p.unlink()
+    (part / "runs.parquet").unlink()
+    kept = chunks[0].read_bytes()
+    rc, _, _ = _main(["montecarlo", "--config", cfg, "--out", part, "--workers", "1",
+                      "--resume"], capsys)
+    assert rc == 0 and chunks[0].read_bytes() == kept
+    assert pq.read_table(part / "runs.parquet").equals(pq.read_table(out / "runs.parquet"))
+
+
+@pytest.mark.parametrize("case", ["negative sigma", "unknown parameter", "runs 0",
+                                  "unreachable scheduler", "unwritable DIR",
+                                  "another campaign", "this campaign without --resume"])
+def test_bad_input_is_one_error_line_and_loses_nothing(case, campaign_dir, capsys, tmp_path):
+    cfg, out = campaign_dir
+    before = _files(out)
+    argv = ["montecarlo", "--config", cfg, "--out", tmp_path / "new"]
+    match = {"negative sigma": "sigma", "unknown parameter": "foo", "runs 0": "runs",
+             "unreachable scheduler": "--scheduler", "unwritable DIR": "--out",
+             "another campaign": "another campaign", "this campaign without --resume":
+             "--resume"}[case]
+    if case == "negative sigma":
+        argv[2] = _config(tmp_path, phi0="-1e-3")
+    elif case == "unknown parameter":
+        argv[2] = _config(tmp_path, extra="foo = { sigma = 1.0 }\n")
+    elif case == "runs 0":
+        argv += ["--runs", "0"]
+    elif case == "unreachable scheduler":
+        argv += ["--scheduler", "tcp://127.0.0.1:9"]
+    elif case == "unwritable DIR":
+        (tmp_path / "file").write_text("x")
+        argv[4] = tmp_path / "file" / "d"
+    else:
+        argv[4] = out
+        if case == "another campaign":
+            argv += ["--seed", "6", "--resume"]
+    t = time.perf_counter()
+    rc, text, err = _main(argv, capsys)
+    assert rc == 2 and text == ""
+    assert len(err.splitlines()) == 1 and err.startswith("error: ") and match in err, err
+    assert time.perf_counter() - t < 10.0
+    assert _files(out) == before
+    assert not (tmp_path / "new").exists()
+
+
+def test_the_docs_campaign_flies_the_bundled_geo_solar_case():
+    import tomllib
+    docs = tomllib.loads((ROOT / "docs" / "montecarlo_geo_solar.toml").read_text())
+    bundled = tomllib.loads((ROOT / "derive" / "analysis" / "data" / "geo_solar.toml")
+                            .read_text())
+    assert "montecarlo" in docs and {k: v for k, v in docs.items() if k != "montecarlo"} == bundled
+
+
+def test_progress_is_a_line_per_tenth_or_one_line_rewritten_on_a_terminal():
+    import io
+    from derive.campaign import engine
+    s = io.StringIO()
+    bar = engine.Progress(100, 0, s)
+    for _ in range(50):
+        bar.add(2)
+    lines = s.getvalue().splitlines()
+    assert len(lines) == 10 and lines[-1].startswith("montecarlo: 100/100 runs (100 %)")
+    assert all("runs/s, ETA" in ln for ln in lines)
+
+    class Tty(io.StringIO):
+        def isatty(self):
+            return True
+    t = Tty()
+    bar = engine.Progress(10, 4, t)
+    for _ in range(6):
+        bar.add(1)
+    text = t.getvalue()
+    assert text.count("\r") == 6 and text.count("\n") == 1
+    assert text.split("\r")[-1].startswith("montecarlo: 10/10 runs (100 %)")
