@@ -324,7 +324,7 @@ class Progress:
         self.stream = stream
         self.tty = bool(stream is not None and getattr(stream, "isatty", lambda: False)())
         self.t0 = time.perf_counter()
-        self.tenth = -1 if done == 0 else (10 * done) // max(1, total)
+        self.tenth = (10 * done) // max(1, total)
 
     def line(self):
         dt = time.perf_counter() - self.t0
