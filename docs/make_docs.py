@@ -53,6 +53,8 @@ DOCUMENTS = {
     "casadi": "the generated CasADi functions: five lines, python-control",
     "c": "the C library: a five-line main, make c-example",
     "model": "what the model is: state, wheel, neglected effects, eta != 0",
+    "montecarlo": "python -m derive montecarlo: a campaign on the GEO solar case, its summary "
+                  "and figures, --resume, --replay",
 }
 
 #: The README's findings (see the module text), written after the documents.
@@ -77,6 +79,7 @@ TIMINGS = (
     (re.compile(r"\(\d+(?:\.\d+)? s\)"), "(<time> s)"),
     (re.compile(r", \d+(?:\.\d+)? s\)"), ", <time> s)"),
     (re.compile(r'"seconds": [-+0-9.eE]+'), '"seconds": <time>'),
+    (re.compile(r"\d+(?:\.\d+)? runs/s, ETA (?:\d+ s|-)"), "<rate> runs/s, ETA <time> s"),
 )
 
 HEADER = ("<!-- docs/{name}.md is written by `make docs` (docs/make_docs.py) from "
@@ -203,11 +206,34 @@ def include(path, language):
     return f"```{language}\n{(ROOT / path).read_text().rstrip()}\n```"
 
 
+def fresh(folder):
+    """Remove ``folder`` (relative to the repository root, below ``build/``)
+    so that a command that keeps what it wrote there (a campaign's folder)
+    starts anew; returns ``""`` (for a template)."""
+    import shutil
+    path = (ROOT / folder).resolve()
+    if (ROOT / "build").resolve() not in path.parents:
+        raise RuntimeError(f"fresh: {folder} is not below build/")
+    shutil.rmtree(path, ignore_errors=True)
+    return ""
+
+
+def publish(src, dst):
+    """Copy the file ``src`` to ``dst`` (relative to the repository root, ``dst``
+    below ``docs/``); returns ``dst`` relative to ``docs/`` (a link)."""
+    import shutil
+    target = ROOT / dst
+    target.parent.mkdir(parents=True, exist_ok=True)
+    shutil.copyfile(ROOT / src, target)
+    return target.relative_to(DOCS).as_posix()
+
+
 def render(name):
     """The text of docs/`name`.md, running its commands."""
     env = jinja2.Environment(loader=jinja2.FileSystemLoader(TEMPLATES),
                              undefined=jinja2.StrictUndefined, keep_trailing_newline=True)
-    env.globals.update(run=run, include=include, nutation_real=nutation_real, pi=math.pi)
+    env.globals.update(run=run, include=include, nutation_real=nutation_real, pi=math.pi,
+                       fresh=fresh, publish=publish)
     if name == "README":
         return env.get_template("README_findings.md.j2").render()
     return HEADER.format(name=name) + env.get_template(f"{name}.md.j2").render()
