@@ -263,6 +263,16 @@ def test_the_command_writes_the_table_summary_and_figures(campaign_dir, capsys):
     assert s["runs"] == 24 and s["seed"] == 5 and s["failed"] == 0
     v = np.array(tab.column("phi_end").to_pylist())
     assert s["percentiles"]["phi_end"]["95"] == pytest.approx(np.percentile(v, 95), rel=1e-14)
+    import jsonschema
+    from importlib import resources
+    schema = json.loads(resources.files("derive").joinpath("schemas", "montecarlo.schema.json")
+                        .read_text())
+    jsonschema.Draft202012Validator.check_schema(schema)
+    jsonschema.Draft202012Validator(schema).validate(s)
+    # --resume of the finished campaign flies nothing and prints the same object
+    rc, text, err = _main(["montecarlo", "--config", cfg, "--out", out, "--resume", "--json"],
+                          capsys)
+    assert rc == 0 and json.loads(text) == s and "runs/s" not in err
 
 
 def test_replay_of_the_worst_run_reproduces_its_row(campaign_dir, capsys, tmp_path):
