@@ -73,18 +73,26 @@ def _basilisk_cost(sc):
     return (time.perf_counter() - t) / BASILISK_SECONDS
 
 
-def _campaign_time(sc, runs, workers):
+def _cpu():
+    """Processor seconds of this process and its finished children."""
+    import resource
+    c = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return time.process_time() + c.ru_utime + c.ru_stime
+
+
+def _campaign_times(sc, runs, workers):
+    """Wall and processor seconds (this process and its workers) of a campaign."""
     from derive.campaign import engine
     job = engine.job(sc, _campaign(sc, runs))
     with tempfile.TemporaryDirectory() as d:
         engine.prepare(d, job.campaign.fingerprint(sc), False, {})
-        t = time.perf_counter()
+        t, c = time.perf_counter(), _cpu()
         engine.execute(job, d, workers=workers, progress=None)
-        return time.perf_counter() - t
+        return time.perf_counter() - t, _cpu() - c
 
 
-def _best(fn, repeats=2):
-    return min(fn() for _ in range(repeats))
+def _campaign_time(sc, runs, workers):
+    return _campaign_times(sc, runs, workers)[0]
 
 
 def run():
@@ -105,10 +113,9 @@ def run():
         rows.append(("Basilisk / campaign run, per simulated s", bsk / one,
                      "ratio; goal >= 20"))
     n = 100
-    t1 = _best(lambda: _campaign_time(sc, n, 1))
-    t2 = _best(lambda: _campaign_time(sc, n, 2))
-    rows.append((f"{n} runs of {DURATION:g} s, 1 worker", t1, "best of 2"))
-    rows.append((f"{n} runs of {DURATION:g} s, 2 workers", t2, "best of 2"))
+    (t1, c1), (t2, c2) = (min(_campaign_times(sc, n, w) for _ in range(2)) for w in (1, 2))
+    rows.append((f"{n} runs of {DURATION:g} s, 1 worker", t1, f"best of 2; {c1:.2f} s CPU"))
+    rows.append((f"{n} runs of {DURATION:g} s, 2 workers", t2, f"best of 2; {c2:.2f} s CPU"))
     rows.append(("throughput 2 workers / 1", t1 / t2, "ratio; goal >= 1.7 on 2 idle cores"))
     w = engine.local_cores()
     rows.append(("1,000 runs of 5,000 s at dt = 0.5 s", _campaign_time(sc, 1000, w),
