@@ -73,21 +73,17 @@ def test_summary_percentiles_and_worst_runs_follow_numpy_on_the_table(tmp_path):
     assert "code" not in s["percentiles"]
 
 
-def test_outputs_and_figures_are_written_with_their_csv(tmp_path):
-    from derive.campaign import engine, outputs
+def test_the_table_is_written_as_parquet_and_csv(tmp_path):
+    from derive.campaign import outputs
     job = stub.job(runs=12, seed=4)
     out = tmp_path / "d"
     tab = _fly(job, out, workers=1)
     outputs.write_table(tab, out, csv=True)
-    pngs = outputs.write_figures(tab, engine.read_histories(out), job.outcomes, out)
-    assert [p.name for p in pngs] == ["outcomes.png", "envelopes.png"]
-    assert all(p.with_suffix(".csv").is_file() for p in pngs)
     import pyarrow.parquet as pq
     assert pq.read_table(out / "runs.parquet").equals(tab)
     lines = (out / "runs.csv").read_text().splitlines()
     assert len(lines) == 13 and lines[0].replace('"', "").split(",") == list(job.columns)
-    env = (out / "envelopes.csv").read_text().splitlines()
-    assert len(env) == 1 + engine.HISTORY_POINTS
+    assert not list(out.rglob(".*tmp*"))
 
 
 def test_another_campaign_in_dir_is_refused_and_nothing_is_lost(tmp_path):
@@ -259,6 +255,9 @@ def test_the_command_writes_the_table_summary_and_figures(campaign_dir, capsys):
     for name in ("runs.csv", "summary.json", "outcomes.png", "outcomes.csv", "envelopes.png",
                  "envelopes.csv", "campaign.json"):
         assert (out / name).is_file(), name
+    from derive.campaign import engine
+    env = (out / "envelopes.csv").read_text().splitlines()
+    assert len(env) == 1 + engine.HISTORY_POINTS and env[0].startswith("t_s,psi_abs_p50_deg")
     s = json.loads((out / "summary.json").read_text())
     assert s["runs"] == 24 and s["seed"] == 5 and s["failed"] == 0
     v = np.array(tab.column("phi_end").to_pylist())
@@ -304,13 +303,25 @@ def test_resume_completes_a_campaign_with_its_chunks_kept(campaign_dir, capsys, 
     rc, _, _ = _main(["montecarlo", "--config", cfg, "--out", part, "--workers", "1",
                       "--resume"], capsys)
     assert rc == 0 and chunks[0].read_bytes() == kept
-    assert pq.read_table(part / "runs.parquet").equals(pq.read_table(out / "runs.parquet"))
+    whole = pq.read_table(out / "runs.parquet")
+    assert pq.read_table(part / "runs.parquet").equals(whole)
+    # the run count is not part of the fingerprint: a campaign grows with --resume --runs
+    small = tmp_path / "small"
+    assert _main(["montecarlo", "--config", cfg, "--out", small, "--runs", 10, "--workers",
+                  1], capsys)[0] == 0
+    assert pq.read_table(small / "runs.parquet").equals(whole.slice(0, 10))
+    assert _main(["montecarlo", "--config", cfg, "--out", small, "--resume", "--workers", 1],
+                 capsys)[0] == 0
+    assert pq.read_table(small / "runs.parquet").equals(whole)
 
 
 @pytest.mark.parametrize("case", ["negative sigma", "unknown parameter", "runs 0",
                                   "unreachable scheduler", "unwritable DIR",
                                   "another campaign", "this campaign without --resume"])
-def test_bad_input_is_one_error_line_and_loses_nothing(case, campaign_dir, capsys, tmp_path):
+def test_bad_input_is_one_error_line_and_loses_nothing(case, campaign_dir, capsys, tmp_path,
+                                                      monkeypatch):
+    from derive.campaign import engine
+    monkeypatch.setattr(engine.connect, "__defaults__", (0.5,))     # the wait for a scheduler
     cfg, out = campaign_dir
     before = _files(out)
     argv = ["montecarlo", "--config", cfg, "--out", tmp_path / "new"]

@@ -102,7 +102,7 @@ def campaign(args):
     paths = outputs.write_table(tab, args.out, args.csv)
     s = outputs.summary(tab, camp, job.outcomes, fp)
     paths.append(outputs.write_summary(s, args.out))
-    paths += outputs.write_figures(tab, engine.read_histories(args.out), job.outcomes, args.out)
+    paths += outputs.write_figures(tab, engine.read_histories(args.out, camp.runs), job.outcomes, args.out)
     _emit(json.dumps(s, indent=2) if args.json else format_summary(s, paths))
     return 0
 

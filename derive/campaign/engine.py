@@ -266,9 +266,16 @@ def _local_pool(job, chunks, workers):
                 f.cancel()
 
 
+_ADDRESS = re.compile(r"^(?:[a-z]+://)?(?:\[[0-9a-fA-F:.]+\]|[A-Za-z0-9_.-]+):\d{1,5}$")
+
+
 def connect(address, timeout=3.0):
-    """A ``distributed.Client`` of the scheduler at ``address``; InputError
-    naming it when it cannot be reached within ``timeout`` seconds."""
+    """A ``distributed.Client`` of the scheduler at ``address``
+    (``tcp://HOST:PORT``); InputError naming it when it is not an address or
+    cannot be reached within ``timeout`` seconds."""
+    if not isinstance(address, str) or not _ADDRESS.match(address):
+        raise InputError(f"--scheduler {address}: not a scheduler address; expected "
+                         "tcp://HOST:PORT")
     try:
         import distributed
     except ImportError as e:
@@ -372,36 +379,45 @@ def execute(job, out, workers=None, client=None, resume=False, progress=sys.stde
 
 
 def read_table(job, out):
-    """The whole table from ``out``'s chunks, in run order (a pyarrow
-    Table); InputError when the chunks do not cover the runs exactly."""
+    """The table of the campaign's runs from ``out``'s chunks, in run order
+    (a pyarrow Table; chunks of runs past ``campaign.runs``, left by a
+    larger campaign of the same fingerprint, are not read); InputError when
+    the chunks do not cover the runs once each."""
     import pyarrow as pa
     import pyarrow.parquet as pq
-    chunks = done_chunks(out)
-    nxt = 0
-    for a, b in chunks:
+    runs = job.campaign.runs
+    used, nxt = [], 0
+    for a, b in done_chunks(out):
+        if a >= runs:
+            break
         if a != nxt:
             break
+        used.append((a, b))
         nxt = b + 1
-    if nxt != job.campaign.runs or (chunks and chunks[-1][1] != job.campaign.runs - 1):
-        raise InputError(f"--out {out}: the chunks do not cover runs 0..{job.campaign.runs - 1} "
-                         "once each; pass --resume to complete the campaign")
+    if nxt < runs:
+        raise InputError(f"--out {out}: the chunks do not cover runs 0..{runs - 1} once each; "
+                         "pass --resume to complete the campaign")
     d = Path(out) / "chunks"
-    parts = [pq.read_table(d / f"{a:08d}-{b:08d}.parquet", schema=schema(job)) for a, b in chunks]
-    return pa.concat_tables(parts)
+    parts = [pq.read_table(d / f"{a:08d}-{b:08d}.parquet", schema=schema(job)) for a, b in used]
+    return pa.concat_tables(parts).slice(0, runs)
 
 
-def read_histories(out):
-    """The stored histories of ``out``'s chunks: ``(t, {angle: (k, n)},
-    runs)``, or None when none is stored."""
+def read_histories(out, runs=None):
+    """The stored histories of ``out``'s chunks (of the runs below ``runs``
+    when given): ``(t, {angle: (k, n)}, run indices)``, or None when none is
+    stored."""
     d = Path(out) / "chunks"
-    files = sorted(d.glob("*.npz"))
+    files = [p for p in sorted(d.glob("*.npz"))
+             if runs is None or int(p.name.split("-")[0]) < runs]
     if not files:
         return None
-    runs, ang, t = [], {a: [] for a in ANGLES}, None
+    parts, ang, t = [], {a: [] for a in ANGLES}, None
     for p in files:
         with np.load(p) as z:
             t = z["t"]
-            runs.append(z["run"])
+            parts.append(z["run"])
             for a in ANGLES:
                 ang[a].append(z[a])
-    return t, {a: np.concatenate(v) for a, v in ang.items()}, np.concatenate(runs)
+    idx = np.concatenate(parts)
+    keep = idx < (idx.max() + 1 if runs is None else runs)
+    return t, {a: np.concatenate(v)[keep] for a, v in ang.items()}, idx[keep]
