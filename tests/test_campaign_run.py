@@ -189,13 +189,28 @@ def test_dispersed_h_sets_the_nutation_frequency_of_the_history():
 # the C loop against simulate_sampled
 
 
-@pytest.mark.parametrize("name, mc", [
-    ("geo_solar", None),                                      # gravity gradient, solar torque
-    ("paper", {"dispersion": {"wx0": {"sigma": 1e-4}}}),      # a nutation, no environment
-])
-def test_a_run_without_noise_equals_simulate_sampled(name, mc):
-    sc = _sc(name, dt=DT, montecarlo=mc)
+#: Designs flown against simulate_sampled: (spacecraft, its changes, the
+#: allowed difference relative to the peak of each angle). A run that holds
+#: a stop switches the plant's right-hand side inside an RK4 step, where the
+#: fixed step is first-order accurate: 5e-3 there (10 RK4 steps a sample).
+_VS_SAMPLED = {
+    "gravity gradient, solar torque": ("geo_solar", {}, 1e-8),
+    "a nutation": ("paper", {}, 1e-8),
+    "hdot_max clipping": ("paper", {"k": 1.0, "hdot_max": 1e-3}, 1e-8),
+    "wheel momentum stop": ("paper", {"k": 1.0, "h_min": 474.9999, "h_max": 475.00005,
+                                      "hdot_max": 2e-3}, 5e-3),
+    "tilt loop at its pivot stop": ("paper", {"k": 1.0, "ktp": 0.5, "ktd": 20.0,
+                                              "etadot_max": 1e-4, "eta_max": 2e-4}, 5e-3),
+}
+
+
+@pytest.mark.parametrize("case", list(_VS_SAMPLED))
+def test_a_run_without_noise_equals_simulate_sampled(case):
+    name, changes, tol = _VS_SAMPLED[case]
+    mc = {"dispersion": {"wx0": {"sigma": 1e-4}}} if name == "paper" else None
+    sc = config.validate(_sc(name, dt=DT, montecarlo=mc, **changes))
     camp, fl = _campaign(sc, runs=1, seed=5, duration=300.0)
+    assert fl.tilt == ("ktp" in changes)
     row, hist = runs.run_one(fl, camp, sc, 0, history=True)
     w = (row.get("wx0", 0.0), 0.0, 0.0)
     sim = simulate.simulate_sampled(sc, duration=camp.duration, initial_rate=w, rtol=1e-12,
@@ -204,8 +219,14 @@ def test_a_run_without_noise_equals_simulate_sampled(name, mc):
     for j, n in enumerate(("psi", "phi", "theta")):
         peak = np.max(np.abs(sim.x[:, j]))
         assert peak > 0
-        np.testing.assert_allclose(hist[n], sim.x[:, j], rtol=0, atol=1e-8 * peak)
-    assert row["hdot_peak"] == pytest.approx(np.max(np.abs(sim.h_dot)), rel=1e-5)
+        np.testing.assert_allclose(hist[n], sim.x[:, j], rtol=0, atol=tol * peak)
+    assert row["hdot_peak"] == pytest.approx(np.max(np.abs(sim.h_dot)), rel=max(tol, 1e-6))
+    hmax = sim.saturation.hdot_max
+    frac = np.mean(np.abs(sim.h_dot) >= hmax * (1 - simulate.STOP_TOL))
+    assert row["saturated_fraction"] == pytest.approx(frac, abs=2.0 / len(sim.t))
+    assert (row["saturated_fraction"] > 0.5) == ("hdot_max" in changes)
+    assert sim.pivot_stop.hit == ("eta_max" in changes)
+    assert sim.wheel_stop.hit == ("h_min" in changes)
     assert row["phi_end"] == hist["phi"][-1] and row["code"] == 0
 
 
