@@ -160,6 +160,33 @@ def test_dispersed_columns_have_the_configured_mean_and_spread():
     assert all(r["code"] == 0 for r in rows)
 
 
+#: Absolute widths of the names whose nominal is 0 here (the rest: 1 % relative).
+_ABSOLUTE = {"Ixy": 100.0, "Iyz": 100.0, "eta": 1e-3, "psi0": 1e-4, "phi0": 1e-4,
+             "theta0": 1e-4, "wx0": 1e-5, "wy0": 1e-5, "wz0": 1e-5, "torque_x": 1e-5,
+             "torque_y": 1e-5, "torque_z": 1e-5, "inertial_torque_y": 1e-5,
+             "inertial_torque_z": 1e-5}
+
+
+def test_every_dispersible_parameter_reaches_the_loop():
+    """Each accepted name, dispersed alone, changes the flown history (a
+    dispersion silently never applied is the failure this catches): the GEO
+    solar case with a tilt loop and both command limits active, so that
+    hdot_max and etadot_max act too."""
+    base = dict(dt=DT, ktp=0.5, ktd=20.0, etadot_max=1e-7, eta_max=0.1, hdot_max=1e-5)
+    sc0 = config.validate(_sc("geo_solar", **base))
+    camp, fl = _campaign(sc0, runs=1, duration=60.0)
+    ref = runs.run_one(fl, camp, sc0, 0, history=True)[1]
+    for name in spec.PARAMETERS:
+        d = ({"sigma": _ABSOLUTE[name]} if name in _ABSOLUTE
+             else {"sigma": 0.01, "relative": True})
+        sc = dataclasses.replace(sc0, montecarlo={"dispersion": {name: d}})
+        camp, fl = _campaign(sc, runs=1, duration=60.0)
+        row, hist = runs.run_one(fl, camp, sc, 0, history=True)
+        assert row["code"] == 0 and row[name] != spec.nominal(sc0, name), name
+        n = min(len(hist["t"]), len(ref["t"]))
+        assert any(np.any(hist[a][1:n] != ref[a][1:n]) for a in ("psi", "phi", "theta")), name
+
+
 def _crossing_frequency(t, y):
     """Angular frequency from the zero crossings of ``y`` (linear interpolation)."""
     y = y - np.mean(y)
