@@ -382,3 +382,13 @@ def test_progress_is_a_line_per_tenth_or_one_line_rewritten_on_a_terminal():
     text = t.getvalue()
     assert text.count("\r") == 6 and text.count("\n") == 1
     assert text.split("\r")[-1].startswith("montecarlo: 10/10 runs (100 %)")
+
+
+def test_the_campaign_dependencies_are_declared_and_its_package_shipped():
+    import re
+    import tomllib
+    project = tomllib.loads((ROOT / "pyproject.toml").read_text())
+    deps = {re.match(r"[A-Za-z0-9_.-]+", r).group(0).lower() for r in
+            project["project"]["dependencies"]}
+    assert {"dask", "distributed", "pyarrow"} <= deps
+    assert "derive.campaign" in project["tool"]["setuptools"]["packages"]
