@@ -294,13 +294,30 @@ def cluster_threads(client):
     return max(1, sum(client.nthreads().values()))
 
 
+def _import_error(e):
+    """InputError for a cluster whose workers cannot import the toolkit
+    (``e`` as the scheduler reports it), else None."""
+    text = " ".join(str(e).split())
+    if isinstance(e, ImportError) or "ModuleNotFoundError" in text or "ImportError" in text:
+        return InputError(f"--scheduler: a worker of the cluster cannot import the toolkit "
+                          f"({text}); start the workers where this derive is importable (its "
+                          "folder the working directory or on PYTHONPATH)")
+    return None
+
+
 def _cluster(job, chunks, client):
     import distributed
-    remote = client.scatter(job, broadcast=True)
-    futures = [client.submit(run_chunk, remote, a, b, pure=False) for a, b in chunks]
+    futures = []
     try:
+        remote = client.scatter(job, broadcast=True)
+        futures = [client.submit(run_chunk, remote, a, b, pure=False) for a, b in chunks]
         for f in distributed.as_completed(futures, loop=client.loop):
             yield f.result()
+    except Exception as e:                 # noqa: BLE001  re-raised unless a worker's import
+        err = _import_error(e)
+        if err is None:
+            raise
+        raise err from None
     finally:
         client.cancel(futures)
 
