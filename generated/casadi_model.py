@@ -35,7 +35,7 @@ X_NAMES = ['psi', 'phi', 'theta', 'wx', 'wy', 'wz', 'h', 'eta']
 U_NAMES = ['h_dot', 'eta_dot', 'Tx', 'Ty', 'Tz']
 Z_NAMES = ['psi', 'phi', 'theta', 'psi_dot', 'phi_dot', 'theta_dot']
 
-__all__ = ["dynamics", "linear_model", "transfer_polynomials", "charpoly_pd", "charpoly_nutation", "charpoly_combined", "disturbance_polynomials", "dynamics_full", "linear_model_full", "charpoly_combined_full", "disturbance_polynomials_full", "linear_model_tilt", "charpoly_tilt", "linear_model_tilt_full", "charpoly_tilt_full", "controller_coefficients", "controller_step", "CTRL_PARAM_NAMES", "CTRL_COEF_NAMES", "CTRL_MEM_NAMES", "controller_tilt_coefficients", "controller_tilt_step", "CTRL_TILT_PARAM_NAMES", "CTRL_TILT_COEF_NAMES", "CTRL_TILT_MEM_NAMES", "PF_NAMES", "MODEL_HASH", "P_NAMES", "X_NAMES", "U_NAMES", "Z_NAMES", "DOCS", "describe"]
+__all__ = ["dynamics", "linear_model", "transfer_polynomials", "charpoly_pd", "charpoly_nutation", "charpoly_combined", "disturbance_polynomials", "dynamics_full", "linear_model_full", "charpoly_combined_full", "disturbance_polynomials_full", "env_torque", "linear_model_tilt", "charpoly_tilt", "linear_model_tilt_full", "charpoly_tilt_full", "controller_coefficients", "controller_step", "CTRL_PARAM_NAMES", "CTRL_COEF_NAMES", "CTRL_MEM_NAMES", "controller_tilt_coefficients", "controller_tilt_step", "CTRL_TILT_PARAM_NAMES", "CTRL_TILT_COEF_NAMES", "CTRL_TILT_MEM_NAMES", "PF_NAMES", "MODEL_HASH", "P_NAMES", "X_NAMES", "U_NAMES", "Z_NAMES", "DOCS", "describe"]
 
 
 def _build_dynamics():
@@ -1410,6 +1410,58 @@ def _build_disturbance_polynomials_full():
 
 
 disturbance_polynomials_full = _build_disturbance_polynomials_full()
+
+
+def _build_env_torque():
+    """The environment's torque in body axes (beyond the paper): T_body = T + C_bo(q) R_z(nu) T_i, a constant body torque T and an inertially fixed one T_i (solar pressure; orbit frame at t = 0) seen after the orbit frame has turned through nu = omega_0 t, C_bo = R_x(psi) R_y(phi) R_z(theta). The gravity gradient is inside dynamics_full.
+
+    Operations after CSE: 90.
+    """
+    x = ca.SX.sym("x", 8)
+    nu = ca.SX.sym("nu", 1)
+    Tx = ca.SX.sym("Tx", 1)
+    Ty = ca.SX.sym("Ty", 1)
+    Tz = ca.SX.sym("Tz", 1)
+    Tix = ca.SX.sym("Tix", 1)
+    Tiy = ca.SX.sym("Tiy", 1)
+    Tiz = ca.SX.sym("Tiz", 1)
+    psi = x[0]
+    phi = x[1]
+    theta = x[2]
+    wx = x[3]
+    wy = x[4]
+    wz = x[5]
+    h = x[6]
+    eta = x[7]
+    t0 = ca.sin(phi)
+    t1 = ca.cos(theta)
+    t2 = ca.sin(nu)
+    t3 = ca.cos(phi)
+    t4 = t2*t3
+    t5 = ca.sin(theta)
+    t6 = ca.cos(nu)
+    t7 = ca.sin(psi)
+    t8 = Tiz*t3
+    t9 = ca.cos(psi)
+    t10 = t1*t9
+    t11 = t5*t7
+    t12 = t0*t11 + t10
+    t13 = t5*t9
+    t14 = t1*t7
+    t15 = t0*t14 - t13
+    t16 = t0*t10 + t11
+    t17 = t0*t13 - t14
+    torque_out = ca.vertcat(Tix*(t1*t3*t6 - t4*t5) + Tiy*(t1*t4 + t3*t5*t6) - Tiz*t0 + Tx, Tix*(-t12*t2 + t15*t6) + Tiy*(t12*t6 + t15*t2) + Ty + t7*t8, Tix*(t16*t6 - t17*t2) + Tiy*(t16*t2 + t17*t6) + Tz + t8*t9)
+    return ca.Function(
+        "env_torque",
+        [x, nu, Tx, Ty, Tz, Tix, Tiy, Tiz, ],
+        [torque_out, ],
+        ["x", "nu", "Tx", "Ty", "Tz", "Tix", "Tiy", "Tiz", ],
+        ["torque", ],
+    )
+
+
+env_torque = _build_env_torque()
 
 
 def _build_linear_model_tilt():
@@ -3046,6 +3098,65 @@ DOCS = {'dynamics': {'description': "Nonlinear model x' = f(x, u): exact Euler-a
                                                             ('num[8,6]', 'rad torque^2 s^2'),
                                                             ('num[8,7]', 'rad torque^2 s'),
                                                             ('num[8,8]', 'rad torque^2'))})},
+ 'env_torque': {'description': "The environment's torque in body axes (beyond the paper): "
+                               'T_body = T + C_bo(q) R_z(nu) T_i, a constant body torque T and '
+                               'an inertially fixed one T_i (solar pressure; orbit frame at t '
+                               '= 0) seen after the orbit frame has turned through nu = '
+                               'omega_0 t, C_bo = R_x(psi) R_y(phi) R_z(theta). The gravity '
+                               'gradient is inside dynamics_full.',
+                'inputs': ({'name': 'x',
+                            'shape': (8, 1),
+                            'doc': 'state [psi, phi, theta, wx, wy, wz, h, eta], as for '
+                                   'dynamics (the attitude psi, phi, theta relative to the '
+                                   'orbit frame is used)',
+                            'elements': (('psi', 'rad'),
+                                         ('phi', 'rad'),
+                                         ('theta', 'rad'),
+                                         ('wx', 'rad/s'),
+                                         ('wy', 'rad/s'),
+                                         ('wz', 'rad/s'),
+                                         ('h', 'torque s'),
+                                         ('eta', 'rad'))},
+                           {'name': 'nu',
+                            'shape': (1, 1),
+                            'doc': 'orbit angle omega_0 t through which the orbit frame has '
+                                   'turned since t = 0, reduced to |nu| <= 4 pi by the caller '
+                                   '[rad]',
+                            'elements': (('nu', 'rad'),)},
+                           {'name': 'Tx',
+                            'shape': (1, 1),
+                            'doc': 'constant body torque about x (yaw) [torque]',
+                            'elements': (('Tx', 'torque'),)},
+                           {'name': 'Ty',
+                            'shape': (1, 1),
+                            'doc': 'constant body torque about y (roll) [torque]',
+                            'elements': (('Ty', 'torque'),)},
+                           {'name': 'Tz',
+                            'shape': (1, 1),
+                            'doc': 'constant body torque about z (pitch) [torque]',
+                            'elements': (('Tz', 'torque'),)},
+                           {'name': 'Tix',
+                            'shape': (1, 1),
+                            'doc': 'inertially fixed torque, orbit-frame x component at t = 0 '
+                                   '[torque]',
+                            'elements': (('Tix', 'torque'),)},
+                           {'name': 'Tiy',
+                            'shape': (1, 1),
+                            'doc': 'inertially fixed torque, orbit-frame y component at t = 0 '
+                                   '[torque]',
+                            'elements': (('Tiy', 'torque'),)},
+                           {'name': 'Tiz',
+                            'shape': (1, 1),
+                            'doc': 'inertially fixed torque, orbit-frame z component at t = 0 '
+                                   '[torque]',
+                            'elements': (('Tiz', 'torque'),)}),
+                'outputs': ({'name': 'torque',
+                             'shape': (3, 1),
+                             'doc': 'external torque in body axes, the Tx, Ty, Tz of u for '
+                                    'dynamics_full [torque]',
+                             'elements': (('torque[0]', 'torque'),
+                                          ('torque[1]', 'torque'),
+                                          ('torque[2]', 'torque'))},)},
  'linear_model_tilt': {'description': 'Linear model with the tilt deviation as a state (the '
                                       'wheel-tilt loop, beyond the paper) about the orbit '
                                       "frame and the pivot angle eta: z_t' = A z_t + B u + c, "

@@ -124,7 +124,7 @@ def test_every_argument_is_range_checked_inside_the_domain():
     before the first call in the same source."""
     header = cbuild.header_text()
     bounds = {"psi": "BM_ANGLE_MAX", "phi": "BM_ANGLE_MAX", "theta": "BM_ANGLE_MAX",
-              "eta": "BM_ETA_MAX"}
+              "eta": "BM_ETA_MAX", "nu": "BM_ANGLE_MAX"}
     seen = set()
     for src in cbuild.sources():
         text = src.read_text()

@@ -7,7 +7,7 @@ classical RK4 at the fixed internal step ``dt / substeps``
 (:func:`~derive.campaign.loop.substeps`: at least :data:`~derive.campaign.loop.SUBSTEPS_MIN` per sample and
 :data:`~derive.campaign.loop.RK4_STEPS_PER_PERIOD` per shortest period of the loop), the external
 torque the environment's ``T_body(t, q)``
-(:mod:`derive.analysis.plant.environment`), the flight controller
+(the emitted ``bm_env_torque``, :mod:`derive.model.torque`), the flight controller
 ``bm_ctrl_step`` (``bm_ctrl_step_tilt`` for a tilt design) every ``dt`` on
 the true pitch and roll plus the run's measurement errors, its clipped
 command held over ``[t_k, t_k + dt)``, the wheel's momentum limits and the
@@ -34,8 +34,8 @@ import numpy as np
 
 from derive.analysis.plant import environment
 from derive.analysis.sim import simulate
-from derive.codegen import c_header
 from derive.campaign import loop, spec
+from derive.errors import ErrorCode
 from derive.flight import build, clib
 
 #: The outcomes of a run (a row's columns after ``run`` and the dispersed values).
@@ -218,7 +218,7 @@ def run_one(flight, campaign, sc, i, history=False):
     v = draw(rng, campaign, flight.nominal)
     prm, pf, env, settings, x0, n = loop_inputs(flight, campaign, sc, v)
     if n > simulate.MAX_SAMPLES:
-        code = c_header.error_codes()["BM_ERR_RANGE"]
+        code = int(ErrorCode.BM_ERR_RANGE)
         angles, cmd, x_end = np.zeros((0, 3)), np.zeros((0, 2)), x0
     else:
         meas = measurement_errors(rng, campaign, n)

@@ -13,9 +13,9 @@ numerically). Their guards are the ``model_full`` rules of
 from derive.codegen.spec import Arg, FunctionSpec, Out
 from derive.emit.functions import (_inputs, _scalar, determinant_guards, disturbance_outputs,
                                    singularity_guard, table_guards)
-from derive.model import validity
-from derive.model.symbols import (PF, PF_NAMES, U, U_NAMES, X, X_NAMES, eta, h, k, kd, knut,
-                                  kp, tau1, tau2)
+from derive.model import torque, validity
+from derive.model.symbols import (PF, PF_NAMES, U, U_NAMES, X, X_NAMES, Tix, Tiy, Tiz, Tx, Ty,
+                                  Tz, eta, h, k, kd, knut, kp, nu, tau1, tau2)
 
 
 def pf_arg():
@@ -113,20 +113,46 @@ def _disturbance_polynomials_full(d, wheel):
         wheel, disturbance_outputs(d.dist_full, "charpoly_combined_full", d.cl_comb_full))
 
 
+def _env_torque():
+    x_arg = Arg("x", X, "state [psi, phi, theta, wx, wy, wz, h, eta], as for dynamics (the "
+                "attitude psi, phi, theta relative to the orbit frame is used)",
+                size_macro="BM_NX", element_names=X_NAMES)
+    scalars = (_scalar(nu, "nu", "orbit angle omega_0 t through which the orbit frame has "
+                       "turned since t = 0, reduced to |nu| <= 4 pi by the caller [rad]"),
+               *(_scalar(s, n, f"constant body torque about {a} [torque]")
+                 for s, n, a in ((Tx, "Tx", "x (yaw)"), (Ty, "Ty", "y (roll)"),
+                                 (Tz, "Tz", "z (pitch)"))),
+               *(_scalar(s, n, f"inertially fixed torque, orbit-frame {a} component at "
+                         "t = 0 [torque]")
+                 for s, n, a in ((Tix, "Tix", "x"), (Tiy, "Tiy", "y"), (Tiz, "Tiz", "z"))))
+    out = Out("torque", (3, 1), tuple(torque.body_torque()),
+              "external torque in body axes, the Tx, Ty, Tz of u for dynamics_full [torque]")
+    return FunctionSpec(
+        "env_torque",
+        "The environment's torque in body axes (beyond the paper): T_body = T + C_bo(q) "
+        "R_z(nu) T_i, a constant body torque T and an inertially fixed one T_i (solar "
+        "pressure; orbit frame at t = 0) seen after the orbit frame has turned through nu = "
+        "omega_0 t, C_bo = R_x(psi) R_y(phi) R_z(theta). The gravity gradient is inside "
+        "dynamics_full.",
+        (x_arg, *scalars), (out,),
+        table_guards(_inputs(x_arg, *scalars), validity.FUNCTION_SCOPES["env_torque"]))
+
+
 def specs(d):
     """FunctionSpecs of the general model: ``dynamics_full(pf, x, u)``,
     ``linear_model_full(pf, h, eta)``, ``charpoly_combined_full(pf, h, eta, kp,
     kd, k, knut, tau1, tau2)``, ``disturbance_polynomials_full(pf, h, eta, kp,
     kd, k, knut, tau1, tau2)`` (general (3)-(6), (8)-(10), and the combined law
     (25)-(27) with (37)-(38): its characteristic polynomial and its responses to
-    the external torques, beyond the paper)."""
+    the external torques, beyond the paper), and ``env_torque(x, nu, Tx, Ty, Tz,
+    Tix, Tiy, Tiz)``, the environment's torque in the body (beyond the paper)."""
     pf = pf_arg()
     h_arg = _scalar(h, "h", "wheel angular momentum, the rotor's spin momentum relative to "
                    "the body (sign: spin direction) [torque s]")
     eta_arg = _scalar(eta, "eta", "pivot angle about roll [rad]")
     return [_dynamics_full(d, pf), _linear_model_full(d, pf, h_arg, eta_arg),
             _charpoly_combined_full(d, (pf, h_arg, eta_arg)),
-            _disturbance_polynomials_full(d, (pf, h_arg, eta_arg))]
+            _disturbance_polynomials_full(d, (pf, h_arg, eta_arg)), _env_torque()]
 
 
 def casadi_section(env):

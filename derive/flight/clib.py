@@ -53,6 +53,7 @@ class CLib:
         "bm_linear_model_tilt_full": "PRRPPP",
         "bm_charpoly_tilt": "PRRRRRRRRRRP",
         "bm_charpoly_tilt_full": "PRRRRRRRRRRP",
+        "bm_env_torque": "PRRRRRRRP",
     }
 
     def __init__(self, path, precision="double", gen_c=GEN_C):
@@ -163,6 +164,13 @@ class CLib:
 
     def charpoly_tilt_full(self, pf, *args):
         return self._charpoly("bm_charpoly_tilt_full", 10, pf, *args)
+
+    def env_torque(self, x, nu, T, Ti):
+        """``(rc, torque (3,))`` of ``bm_env_torque``: the body torque ``T``
+        plus the inertially fixed ``Ti`` at orbit angle ``nu`` and attitude ``x[0:3]``."""
+        (xa, xp), (out, op) = self.arr(x), self.arr(None, 3)
+        rc = self.lib.bm_env_torque(xp, nu, *T, *Ti, op)
+        return rc, out.astype(float)
 
     # ------------------------------------------------------------ controller
 

@@ -28,6 +28,12 @@ hdot, etadot = sp.symbols("hdot etadot", real=True)
 # External torques
 Tx, Ty, Tz = sp.symbols("T_x T_y T_z", real=True)
 
+# The environment's inertially fixed torque (beyond the paper): its components
+# in the orbit frame at t = 0, and the orbit angle nu = omega_0 t the orbit
+# frame has turned through since then
+Tix, Tiy, Tiz = sp.symbols("T_ix T_iy T_iz", real=True)
+nu = sp.Symbol("nu", real=True)
+
 # Attitude angles, their rates and accelerations (plain symbols)
 psi, phi, theta = sp.symbols("psi phi theta", real=True)
 dpsi, dphi, dtheta = sp.symbols("psi_d phi_d theta_d", real=True)

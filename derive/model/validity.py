@@ -34,7 +34,7 @@ from typing import Tuple
 import sympy as sp
 
 from derive.errors import ErrorCode, InputError
-from derive.model.symbols import (Ix, Iy, Iz, Ixy, Ixz, Iyz, gg, w0, h, eta, hdot, etadot, Tx, Ty, Tz, psi, phi, theta, wx, wy, wz, kp, kd, k, knut, tau1, tau2, theta_ref, tau_d, dt, hdot_max, omega_pw, ktp, ktd, etadot_max)
+from derive.model.symbols import (Ix, Iy, Iz, Ixy, Ixz, Iyz, gg, w0, h, eta, hdot, etadot, Tx, Ty, Tz, Tix, Tiy, Tiz, nu, psi, phi, theta, wx, wy, wz, kp, kd, k, knut, tau1, tau2, theta_ref, tau_d, dt, hdot_max, omega_pw, ktp, ktd, etadot_max)
 
 
 @dataclass(frozen=True)
@@ -133,9 +133,11 @@ def _b(name):
 #: ``measurement`` (bm_ctrl_step's samples), ``design`` (what the design tools
 #: require beyond the model: a bias momentum, the network's time constants),
 #: ``simulation`` (the design tools' simulations), ``model_full`` (pf of the
-#: general model: the full inertia tensor, the gravity-gradient scale).
+#: general model: the full inertia tensor, the gravity-gradient scale),
+#: ``environment`` (the inertially fixed torque and the orbit angle of
+#: ``env_torque``, beyond the paper).
 SCOPES = ("model", "state", "wheel", "gains", "controller", "measurement", "design",
-          "simulation", "model_full")
+          "simulation", "model_full", "environment")
 
 #: The scopes the spacecraft files and command-line options are checked against.
 DESIGN_SCOPES = ("model", "wheel", "gains", "design", "simulation")
@@ -315,6 +317,14 @@ RULES = (
          ("state",)),
     Rule("Tz", _abs_le(Tz, "BM_TORQUE_MAX"), _RANGE, "|Tz| <= 1e4 (torque units)",
          ("state",)),
+    Rule("Tix", _abs_le(Tix, "BM_TORQUE_MAX"), _RANGE,
+         "|Tix| <= 1e4 (torque units, inertially fixed torque)", ("environment",)),
+    Rule("Tiy", _abs_le(Tiy, "BM_TORQUE_MAX"), _RANGE,
+         "|Tiy| <= 1e4 (torque units, inertially fixed torque)", ("environment",)),
+    Rule("Tiz", _abs_le(Tiz, "BM_TORQUE_MAX"), _RANGE,
+         "|Tiz| <= 1e4 (torque units, inertially fixed torque)", ("environment",)),
+    Rule("nu", _abs_le(nu, "BM_ANGLE_MAX"), _RANGE,
+         "|nu| <= 4 pi rad (orbit angle omega_0 t, reduced by the caller)", ("environment",)),
     Rule("kp", _abs_le(kp, "BM_KP_MAX"), _RANGE, "|kp| <= 1e6 (torque/rad)",
          ("gains", "controller")),
     Rule("kd", _abs_le(kd, "BM_KD_MAX"), _RANGE, "|kd| <= 1e8 (torque s/rad)",
@@ -430,7 +440,7 @@ def implied_determinant(scope):
 SYMBOLS = {"Ix": Ix, "Iy": Iy, "Iz": Iz, "Ixz": Ixz, "Ixy": Ixy, "Iyz": Iyz, "gg": gg, "omega_0": w0, "h": h, "eta": eta,
            "psi": psi, "phi": phi, "theta": theta, "wx": wx, "wy": wy, "wz": wz,
            "h_dot": hdot, "eta_dot": etadot, "Tx": Tx, "Ty": Ty, "Tz": Tz,
-           "kp": kp, "kd": kd, "k": k, "knut": knut, "tau1": tau1, "tau2": tau2,
+           "Tix": Tix, "Tiy": Tiy, "Tiz": Tiz, "nu": nu, "kp": kp, "kd": kd, "k": k, "knut": knut, "tau1": tau1, "tau2": tau2,
            "tau_d": tau_d, "dt": dt, "hdot_max": hdot_max, "omega_pw": omega_pw,
            "theta_ref": theta_ref, "duration": duration, "ktp": ktp, "ktd": ktd,
            "etadot_max": etadot_max}
@@ -523,6 +533,7 @@ FUNCTION_SCOPES = {
     "linear_model_tilt_full": ("model_full", "wheel"),
     "charpoly_tilt": ("model", "wheel", "gains"),
     "charpoly_tilt_full": ("model_full", "wheel", "gains"),
+    "env_torque": ("state", "environment"),
 }
 
 

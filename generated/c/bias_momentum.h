@@ -113,6 +113,7 @@ static inline bm_real bm_trig_reduced(bm_real x, unsigned int quadrant)
 #define bm_linear_model_full bm_linear_model_full_f
 #define bm_charpoly_combined_full bm_charpoly_combined_full_f
 #define bm_disturbance_polynomials_full bm_disturbance_polynomials_full_f
+#define bm_env_torque bm_env_torque_f
 #define bm_linear_model_tilt bm_linear_model_tilt_f
 #define bm_charpoly_tilt bm_charpoly_tilt_f
 #define bm_linear_model_tilt_full bm_linear_model_tilt_full_f
@@ -123,6 +124,7 @@ static inline bm_real bm_trig_reduced(bm_real x, unsigned int quadrant)
 #define bm_disturbance_polynomials_s bm_disturbance_polynomials_s_f
 #define bm_charpoly_combined_full_s bm_charpoly_combined_full_s_f
 #define bm_disturbance_polynomials_full_s bm_disturbance_polynomials_full_s_f
+#define bm_env_torque_s bm_env_torque_s_f
 #define bm_charpoly_tilt_s bm_charpoly_tilt_s_f
 #define bm_charpoly_tilt_full_s bm_charpoly_tilt_full_s_f
 #define bm_ctrl_validate bm_ctrl_validate_f
@@ -210,6 +212,7 @@ static inline bm_real bm_trig_reduced(bm_real x, unsigned int quadrant)
 #define bm_linear_model_full bm_linear_model_full_d
 #define bm_charpoly_combined_full bm_charpoly_combined_full_d
 #define bm_disturbance_polynomials_full bm_disturbance_polynomials_full_d
+#define bm_env_torque bm_env_torque_d
 #define bm_linear_model_tilt bm_linear_model_tilt_d
 #define bm_charpoly_tilt bm_charpoly_tilt_d
 #define bm_linear_model_tilt_full bm_linear_model_tilt_full_d
@@ -220,6 +223,7 @@ static inline bm_real bm_trig_reduced(bm_real x, unsigned int quadrant)
 #define bm_disturbance_polynomials_s bm_disturbance_polynomials_s_d
 #define bm_charpoly_combined_full_s bm_charpoly_combined_full_s_d
 #define bm_disturbance_polynomials_full_s bm_disturbance_polynomials_full_s_d
+#define bm_env_torque_s bm_env_torque_s_d
 #define bm_charpoly_tilt_s bm_charpoly_tilt_s_d
 #define bm_charpoly_tilt_full_s bm_charpoly_tilt_full_s_d
 #define bm_ctrl_validate bm_ctrl_validate_d
@@ -246,6 +250,7 @@ static inline bm_real bm_trig_reduced(bm_real x, unsigned int quadrant)
 #define BM_N_DISTURBANCE_POLYNOMIALS_NUM 81 /* length of disturbance_polynomials.num */
 #define BM_N_DISTURBANCE_POLYNOMIALS_FULL_DEN 9 /* length of disturbance_polynomials_full.den */
 #define BM_N_DISTURBANCE_POLYNOMIALS_FULL_NUM 81 /* length of disturbance_polynomials_full.num */
+#define BM_N_ENV_TORQUE_TORQUE 3 /* length of env_torque.torque */
 #define BM_N_CHARPOLY_TILT_COEFFS 10 /* length of charpoly_tilt.coeffs */
 #define BM_N_CHARPOLY_TILT_FULL_COEFFS 10 /* length of charpoly_tilt_full.coeffs */
 
@@ -612,6 +617,45 @@ typedef struct {
  * (a NULL a: BM_ERR_NULL); the same results and errors.
  */
 int bm_disturbance_polynomials_full_s(const bm_real pf[BM_NPF], const bm_disturbance_polynomials_full_args *a, bm_real den[BM_N_DISTURBANCE_POLYNOMIALS_FULL_DEN], bm_real num[BM_N_DISTURBANCE_POLYNOMIALS_FULL_NUM]);
+
+/*
+ * bm_env_torque: The environment's torque in body axes (beyond the paper): T_body = T + C_bo(q)
+ * R_z(nu) T_i, a constant body torque T and an inertially fixed one T_i (solar
+ * pressure; orbit frame at t = 0) seen after the orbit frame has turned through nu =
+ * omega_0 t, C_bo = R_x(psi) R_y(phi) R_z(theta). The gravity gradient is inside
+ * dynamics_full.
+ *
+ *   x: state [psi, phi, theta, wx, wy, wz, h, eta], as for dynamics (the attitude psi, phi, theta relative to the orbit frame is used)
+ *   nu: orbit angle omega_0 t through which the orbit frame has turned since t = 0, reduced to |nu| <= 4 pi by the caller [rad]
+ *   Tx: constant body torque about x (yaw) [torque]
+ *   Ty: constant body torque about y (roll) [torque]
+ *   Tz: constant body torque about z (pitch) [torque]
+ *   Tix: inertially fixed torque, orbit-frame x component at t = 0 [torque]
+ *   Tiy: inertially fixed torque, orbit-frame y component at t = 0 [torque]
+ *   Tiz: inertially fixed torque, orbit-frame z component at t = 0 [torque]
+ *   torque: external torque in body axes, the Tx, Ty, Tz of u for dynamics_full [torque]
+ *
+ * Errors: BM_ERR_NULL, BM_ERR_NONFINITE, BM_ERR_RANGE, BM_ERR_OVERFLOW.
+ * Operations after CSE: 90.
+ */
+int bm_env_torque(const bm_real x[BM_NX], bm_real nu, bm_real Tx, bm_real Ty, bm_real Tz, bm_real Tix, bm_real Tiy, bm_real Tiz, bm_real torque[BM_N_ENV_TORQUE_TORQUE]);
+
+/* bm_env_torque's scalar inputs, by name */
+typedef struct {
+    bm_real nu; /* orbit angle omega_0 t through which the orbit frame has turned since t = 0, reduced to |nu| <= 4 pi by the caller [rad] */
+    bm_real Tx; /* constant body torque about x (yaw) [torque] */
+    bm_real Ty; /* constant body torque about y (roll) [torque] */
+    bm_real Tz; /* constant body torque about z (pitch) [torque] */
+    bm_real Tix; /* inertially fixed torque, orbit-frame x component at t = 0 [torque] */
+    bm_real Tiy; /* inertially fixed torque, orbit-frame y component at t = 0 [torque] */
+    bm_real Tiz; /* inertially fixed torque, orbit-frame z component at t = 0 [torque] */
+} bm_env_torque_args;
+
+/*
+ * bm_env_torque_s: bm_env_torque with its scalar inputs as the fields of *a
+ * (a NULL a: BM_ERR_NULL); the same results and errors.
+ */
+int bm_env_torque_s(const bm_real x[BM_NX], const bm_env_torque_args *a, bm_real torque[BM_N_ENV_TORQUE_TORQUE]);
 
 /*
  * bm_linear_model_tilt: Linear model with the tilt deviation as a state (the wheel-tilt loop, beyond the

@@ -11,9 +11,12 @@ VALID_VECTORS = {"p": [17581.0, 16533.0, 3529.0, 482.0, 7.2722e-5],
                  "x": [0.01, -0.02, 0.03, 1e-4, -2e-4, 7.3e-5, 475.0, 0.05],
                  "u": [0.1, 0.01, 1e-3, -1e-3, 2e-3]}
 #: Valid scalar inputs by parameter name (the wheel-tilt gains: a tilt design
-#: of the controller tests).
+#: of the controller tests; the environment's torques and orbit angle of
+#: bm_env_torque).
 VALID_SCALARS = {"h": 475.0, "eta": 0.05, "kp": 30.0, "kd": 600.0, "k": 1.0, "knut": 1000.0,
-                 "tau1": 10.0, "tau2": 20.0, "ktp": 1e-3, "ktd": -0.9}
+                 "tau1": 10.0, "tau2": 20.0, "ktp": 1e-3, "ktd": -0.9, "nu": 0.7,
+                 "Tx": 1e-3, "Ty": -2e-3, "Tz": 5e-4, "Tix": 8.85e-5, "Tiy": -3e-5,
+                 "Tiz": 1e-5}
 
 
 def defines():
