@@ -48,16 +48,9 @@ def _sc(name="paper", montecarlo=None, **flat):
     return dataclasses.replace(sc, montecarlo=montecarlo, **flat)
 
 
-@pytest.fixture(scope="module")
-def flight():
-    """One compile for the module (the loop does not depend on the campaign
-    but through the nominal values the Flight carries: rebuilt cheaply from
-    the cache for each campaign)."""
-    sc = _sc(dt=DT)
-    return runs.Flight.build(sc, spec.load(sc, runs=1))
-
-
 def _campaign(sc, **kw):
+    """The campaign and its Flight: the loop is compiled once (the first
+    build; the others find it by its hash) and carries the campaign's nominals."""
     camp = spec.load(sc, **kw)
     return camp, runs.Flight.build(sc, camp)
 

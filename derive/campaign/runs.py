@@ -12,8 +12,15 @@ torque the environment's ``T_body(t, q)``
 the true pitch and roll plus the run's measurement errors, its clipped
 command held over ``[t_k, t_k + dt)``, the wheel's momentum limits and the
 pivot's stop applied at every RK4 stage (as
-:func:`derive.analysis.sim.simulate.wheel_rate` and ``pivot_rate``). A C
-error code ends the run; it is the row's ``code``.
+:func:`derive.analysis.sim.simulate.wheel_rate` and ``pivot_rate``; a
+dispersed ``eta`` is the pivot's initial angle, its stop stays about the
+nominal one). A C error code ends the run; it is the row's ``code`` (a
+non-physical inertia drawn: ``BM_ERR_INERTIA`` at the first step).
+
+A stop switches the plant's right-hand side inside an RK4 step; there the
+fixed step is first-order accurate (tests/test_campaign_run.py measures
+5e-3 of the peak angle at 10 steps a sample against CVODES), elsewhere
+fourth-order (1e-8).
 
 Run ``i`` draws from ``default_rng(SeedSequence(seed, spawn_key=(i,)))``:
 first one deviation per dispersion in the file's order (normal: ``sigma``
@@ -72,9 +79,6 @@ class Flight:
         nominal = {n: spec.nominal(sc, n) for n in campaign.columns()}
         tilt = bool(sc.design.tilt) or any(n in ("ktp", "ktd") for n in campaign.columns())
         return cls(lib.read_bytes(), digest, prm, nominal, loop.substeps(sc, prm["dt"]), tilt)
-
-    def __getstate__(self):
-        return {k: v for k, v in self.__dict__.items() if k != "_clib"}
 
     def clib(self):
         """The loaded :class:`derive.flight.clib.CLib` (this process's one)."""

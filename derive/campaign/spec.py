@@ -121,7 +121,7 @@ class Campaign:
 
 
 def _where(sc, key):
-    return f"{sc.source}: [montecarlo] {key}"
+    return f"{sc.source}: [montecarlo]" + (f" {key}" if key else "")
 
 
 def _number(sc, key, v, integer=False):
