@@ -33,7 +33,7 @@ import scipy.linalg
 
 from derive.analysis.plant import config
 from derive.analysis.sim import simulate
-from derive.campaign import loop, runs, spec
+from derive.campaign import runs, spec
 from derive.errors import ConfigError
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -109,9 +109,10 @@ def test_noise_only_variance_matches_the_covariance_recursion():
     camp, fl = _campaign(sc, runs=N, seed=7, duration=duration)
     rows = [runs.run_one(fl, camp, sc, i)[0] for i in range(N)]
     assert all(r["code"] == 0 for r in rows)
-    prm = loop.flight_parameters(sc)
+    prm = dict(zip(("kp", "kd", "k", "knut", "tau1", "tau2", "tau_d", "dt", "hdot_max",
+                    "omega_pw"), simulate.sampling_parameters(sc)))
     P = _covariance(sc, prm, np.diag([sigma["theta"] ** 2, sigma["phi"] ** 2]),
-                    loop.samples(duration, DT))
+                    math.ceil(duration / DT))
     bound = SIGMAS * math.sqrt(2.0 / (N - 1))
     for j, name in ((0, "psi_end"), (1, "phi_end")):
         var = np.var([r[name] for r in rows], ddof=1)
@@ -248,6 +249,11 @@ def test_a_run_without_noise_equals_simulate_sampled(case):
     assert sim.pivot_stop.hit == ("eta_max" in changes)
     assert sim.wheel_stop.hit == ("h_min" in changes)
     assert row["phi_end"] == hist["phi"][-1] and row["code"] == 0
+    win = sim.t >= camp.settle
+    for j, n in enumerate(("psi", "phi", "theta")):
+        peak = np.max(np.abs(sim.x[:, j]))
+        assert row[f"{n}_std"] == pytest.approx(np.std(sim.x[win, j]), abs=2 * tol * peak)
+        assert row[f"{n}_peak"] == pytest.approx(np.max(np.abs(sim.x[win, j])), abs=tol * peak)
 
 
 # --------------------------------------------------------------------------
