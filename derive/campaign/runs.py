@@ -7,13 +7,20 @@ classical RK4 at the fixed internal step ``dt / substeps``
 (:func:`~derive.campaign.loop.substeps`: at least :data:`~derive.campaign.loop.SUBSTEPS_MIN` per sample and
 :data:`~derive.campaign.loop.RK4_STEPS_PER_PERIOD` per shortest period of the loop), the external
 torque the environment's ``T_body(t, q)``
-(:mod:`derive.analysis.plant.environment`), the flight controller
+(the emitted ``bm_env_torque``, :mod:`derive.model.torque`), the flight controller
 ``bm_ctrl_step`` (``bm_ctrl_step_tilt`` for a tilt design) every ``dt`` on
 the true pitch and roll plus the run's measurement errors, its clipped
 command held over ``[t_k, t_k + dt)``, the wheel's momentum limits and the
 pivot's stop applied at every RK4 stage (as
-:func:`derive.analysis.sim.simulate.wheel_rate` and ``pivot_rate``). A C
-error code ends the run; it is the row's ``code``.
+:func:`derive.analysis.sim.simulate.wheel_rate` and ``pivot_rate``; a
+dispersed ``eta`` is the pivot's initial angle, its stop stays about the
+nominal one). A C error code ends the run; it is the row's ``code`` (a
+non-physical inertia drawn: ``BM_ERR_INERTIA`` at the first step).
+
+A stop switches the plant's right-hand side inside an RK4 step; there the
+fixed step is first-order accurate (tests/test_campaign_run.py measures
+5e-3 of the peak angle at 10 steps a sample against CVODES), elsewhere
+fourth-order (1e-8).
 
 Run ``i`` draws from ``default_rng(SeedSequence(seed, spawn_key=(i,)))``:
 first one deviation per dispersion in the file's order (normal: ``sigma``
@@ -34,8 +41,8 @@ import numpy as np
 
 from derive.analysis.plant import environment
 from derive.analysis.sim import simulate
-from derive.codegen import c_header
 from derive.campaign import loop, spec
+from derive.errors import ErrorCode
 from derive.flight import build, clib
 
 #: The outcomes of a run (a row's columns after ``run`` and the dispersed values).
@@ -72,9 +79,6 @@ class Flight:
         nominal = {n: spec.nominal(sc, n) for n in campaign.columns()}
         tilt = bool(sc.design.tilt) or any(n in ("ktp", "ktd") for n in campaign.columns())
         return cls(lib.read_bytes(), digest, prm, nominal, loop.substeps(sc, prm["dt"]), tilt)
-
-    def __getstate__(self):
-        return {k: v for k, v in self.__dict__.items() if k != "_clib"}
 
     def clib(self):
         """The loaded :class:`derive.flight.clib.CLib` (this process's one)."""
@@ -218,7 +222,7 @@ def run_one(flight, campaign, sc, i, history=False):
     v = draw(rng, campaign, flight.nominal)
     prm, pf, env, settings, x0, n = loop_inputs(flight, campaign, sc, v)
     if n > simulate.MAX_SAMPLES:
-        code = c_header.error_codes()["BM_ERR_RANGE"]
+        code = int(ErrorCode.BM_ERR_RANGE)
         angles, cmd, x_end = np.zeros((0, 3)), np.zeros((0, 2)), x0
     else:
         meas = measurement_errors(rng, campaign, n)
