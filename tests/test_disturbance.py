@@ -410,10 +410,11 @@ def test_at_the_corners_exactly_what_charpoly_combined_returns(clibs, precision)
 # ---------------------------------------------------------------- the report
 
 @pytest.mark.slow
-def test_report_has_the_disturbance_section(derivation):
-    from derive.codegen import render
-    from derive.emit import report
-    text = report.render(derivation, render.environment())
+def test_report_has_the_disturbance_section():
+    """The committed report (tests/test_generated_fresh.py keeps it what the
+    derivation writes) quotes the computed disturbance gains."""
+    from pathlib import Path
+    text = (Path(__file__).resolve().parents[1] / "generated" / "DERIVATION.md").read_text()
     sec = text[text.index("## Disturbance responses"):]
     sec = sec[:sec.index("\n## ", 4)] if "\n## " in sec[4:] else sec
     r = pointing_tf.disturbance_response(plant(), PAPER_DESIGN)

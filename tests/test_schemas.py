@@ -16,9 +16,9 @@ from pathlib import Path
 from derive.analysis.plant import config
 from test_cli import run
 
-#: The spacecraft of the first-design trial (issue 20): products of inertia,
-#: Ixz = 0, Ixz < 0 and h < 0; their outputs carry the nulls of a case
-#: without a stable configured design or a critical gain.
+#: The microsatellite of the first-design trial (issue 20): products of
+#: inertia, no stable configured design, no critical gain: its outputs carry
+#: the nulls (its tune JSON: tests/test_uncertainty_box.py).
 TRIAL = Path(__file__).resolve().parent / "data" / "trial"
 
 
@@ -30,7 +30,7 @@ def _schema(name):
 def analyze_outputs():
     out = {}
     files = {ex: config.example_path(ex) for ex in config.EXAMPLES}
-    files.update({p.stem: p for p in sorted(TRIAL.glob("*.toml"))})
+    files["microsat"] = TRIAL / "microsat.toml"
     for ex, path in files.items():
         r = run("analyze", "--config", str(path), "--json")
         assert r.returncode == 0, r.stderr
@@ -64,8 +64,7 @@ def test_the_schema_rejects_a_missing_key_or_a_changed_type(analyze_outputs):
 
 @pytest.mark.slow
 @pytest.mark.parametrize("args", [("--config", "paper"),
-                                  ("--config", "geo_solar", "--objective", "pointing"),
-                                  ("--config", "microsat")])
+                                  ("--config", "geo_solar", "--objective", "pointing")])
 def test_tune_outputs_follow_the_schema(args):
     args = [str(config.example_path(a)) if a in config.EXAMPLES else
             str(TRIAL / f"{a}.toml") if (TRIAL / f"{a}.toml").exists() else a for a in args]

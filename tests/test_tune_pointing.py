@@ -174,6 +174,23 @@ def tilted(paper):
 
 
 @pytest.mark.slow
+def test_pointing_and_tilt_results_follow_the_schema(pointed, tilted):
+    """``tune --json`` of the pointing objective, with and without the tilt
+    loop, validates against its schema (nulls where a tilt design has no
+    sampled re-check or orbit pair at rest)."""
+    import json
+    from importlib import resources
+    import jsonschema
+    schema = json.loads(resources.files("derive").joinpath("schemas", "tune.schema.json")
+                        .read_text())
+    v = jsonschema.Draft202012Validator(schema)
+    for r in (pointed, tilted):
+        d = json.loads(json.dumps(r.to_json(), default=float))
+        errors = [f"{'/'.join(map(str, e.path))}: {e.message}" for e in v.iter_errors(d)]
+        assert not errors, errors[:5]
+
+
+@pytest.mark.slow
 def test_pointing_damping_counts_every_pole(paper, pointed):
     """The reported worst-case damping with the orbit pair is the minimum
     over the corners of the damping of every eigenvalue of the AD closed

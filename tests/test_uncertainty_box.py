@@ -115,6 +115,11 @@ def test_tune_lists_the_box_it_used(monkeypatch):
                         .read_text())["properties"]
     for key in ("box", "uncertainty", "uncertainty_absolute", "corners"):
         jsonschema.validate(j[key], schema[key])
+    whole = json.loads(resources.files("derive").joinpath("schemas", "tune.schema.json")
+                       .read_text())
+    j["sampled_law"] = None                        # stubbed out here; null is in the schema
+    assert j["best_baseline"] is None              # no configured design stable: the nulls
+    jsonschema.validate(j, whole)
     head = next(ln for ln in tune.format_result(r).splitlines() if "design (worst case" in ln)
     assert "the 64 corners of" in head and "Ixy ±10%" in head and "(default)" not in head
     comparison = figures.tuned_comparison(sc, r)
