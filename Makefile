@@ -4,6 +4,7 @@
 #                 lists the stale files of generated/ and exits 1 when there are any)
 #   make test     set up .venv if needed, run every test
 #   make test-fast  the same without the tests marked slow (pytest -m "not slow")
+#   make lint     cppcheck and its MISRA addon on generated/c (pytest -m lint; CI)
 #   make figures  the paper's figures into generated/figures/
 #   make docs     the transcripts of docs/ and the README's findings, from real runs
 #                 (DOCS_ARGS=--check writes nothing: compares, exit 1 when stale; CI)
@@ -22,7 +23,7 @@ VENV   := .venv
 PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed
 
-.PHONY: derive test test-fast bench figures setup clean c-example docs validate target prove
+.PHONY: derive test test-fast lint bench figures setup clean c-example docs validate target prove
 
 # Python keeps the bytecode of the project's modules and the tests' rewritten
 # asserts in __pycache__/ (git-ignored), even where the environment says not
@@ -48,10 +49,15 @@ derive: $(STAMP)
 PYTEST_ARGS ?= -n auto --dist loadgroup
 
 test: $(STAMP)
-	@$(PY) -m pytest -q $(PYTEST_ARGS)
+	@$(PY) -m pytest -q $(PYTEST_ARGS) -m "not lint"
 
 test-fast: $(STAMP)
-	@$(PY) -m pytest -q $(PYTEST_ARGS) -m "not slow"
+	@$(PY) -m pytest -q $(PYTEST_ARGS) -m "not slow and not lint"
+
+# cppcheck over generated/c in both precisions and its MISRA C:2012 addon
+# against the record (about 40 s of processor time; CI runs it).
+lint: $(STAMP)
+	@$(PY) -m pytest -q -n0 -m lint
 
 bench: $(STAMP)
 	@$(PY) bench/run.py

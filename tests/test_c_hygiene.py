@@ -133,6 +133,7 @@ def test_bad_input_harness_under_sanitizers(tmp_path, precision):
 
 
 @pytest.mark.slow
+@pytest.mark.lint
 def test_cppcheck_clean(cppcheck_findings):
     """cppcheck checks each file in double and in float (BM_REAL_FLOAT); any
     finding but the MISRA addon's (whose count the record states:

@@ -30,6 +30,7 @@ def _addon_counts(status, out):
 
 
 @pytest.mark.slow
+@pytest.mark.lint
 def test_addon_findings_equal_the_record(cppcheck_findings):
     found = _addon_counts(*cppcheck_findings["double"])
     recorded = misra.addon_counts()
