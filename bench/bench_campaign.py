@@ -112,7 +112,7 @@ def run():
                      "simulated s"))
         rows.append(("Basilisk / campaign run, per simulated s", bsk / one,
                      "ratio; goal >= 20"))
-    n = 100
+    n = 400                     # runs enough that the pool start (~1 s) is small beside them
     (t1, c1), (t2, c2) = (min(_campaign_times(sc, n, w) for _ in range(2)) for w in (1, 2))
     rows.append((f"{n} runs of {DURATION:g} s, 1 worker", t1, f"best of 2; {c1:.2f} s CPU"))
     rows.append((f"{n} runs of {DURATION:g} s, 2 workers", t2, f"best of 2; {c2:.2f} s CPU"))
