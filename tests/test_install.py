@@ -105,9 +105,12 @@ def test_make_figures_writes_generated_figures_explicitly():
 
 
 def test_make_test_fast_leaves_out_slow_and_make_test_runs_all():
-    fast, full = _make_n("test-fast"), _make_n("test")
-    assert re.search(r"-m pytest\b.*-m ['\"]not slow['\"]", fast), fast
-    assert "-m pytest" in full and "slow" not in full, full
+    """make test-fast leaves out the slow tests and the lint; make test runs
+    the slow ones and leaves only the lint to make lint (CI runs it)."""
+    fast, full, lint = _make_n("test-fast"), _make_n("test"), _make_n("lint")
+    assert re.search(r"-m pytest\b.*-m ['\"]not slow and not lint['\"]", fast), fast
+    assert re.search(r"-m pytest\b.*-m ['\"]not lint['\"]", full) and "slow" not in full, full
+    assert re.search(r"-m pytest\b.*-m lint\b", lint), lint
 
 
 def test_make_reads_the_strict_c_flags_from_their_one_file(tmp_path):
