@@ -43,6 +43,7 @@ def test_plan_covers_every_run_once_and_skips_done_chunks():
     assert cover == list(range(10))
 
 
+@pytest.mark.slow
 def test_one_and_two_local_workers_give_the_same_table(tmp_path):
     job = stub.job(runs=40, seed=11, fail_every=13)
     t1 = _fly(job, tmp_path / "w1", workers=1)
@@ -131,6 +132,7 @@ engine.execute(job, sys.argv[1], workers=1, resume=sys.argv[3] == "resume", prog
 """
 
 
+@pytest.mark.slow
 def test_a_killed_campaign_resumed_gives_the_same_table(tmp_path):
     from derive.campaign import engine
     runs = 60
@@ -183,6 +185,7 @@ def dask_cluster(tmp_path):
             p.wait()
 
 
+@pytest.mark.slow
 def test_a_dask_cluster_gives_the_same_table(tmp_path, dask_cluster):
     from derive.campaign import engine
     client = engine.connect(dask_cluster, timeout=30.0)
@@ -245,6 +248,7 @@ def _files(d):
     return {p: p.read_bytes() for p in Path(d).rglob("*") if p.is_file()}
 
 
+@pytest.mark.slow
 def test_the_command_writes_the_table_summary_and_figures(campaign_dir, capsys):
     import pyarrow.parquet as pq
     from derive.campaign import runs
@@ -289,6 +293,7 @@ def test_replay_of_the_worst_run_reproduces_its_row(campaign_dir, capsys, tmp_pa
     assert float(hist[-1].split(",")[0]) == pytest.approx(300.0, abs=10.0)
 
 
+@pytest.mark.slow
 def test_resume_completes_a_campaign_with_its_chunks_kept(campaign_dir, capsys, tmp_path):
     import shutil
     import pyarrow.parquet as pq

@@ -268,6 +268,7 @@ sys.stdout.buffer.write(pickle.dumps(runs.run_one(fl, camp, sc, 3)[0]))
 """
 
 
+@pytest.mark.slow
 def test_a_row_is_the_same_bits_twice_and_in_a_fresh_process():
     mc = {"dispersion": {"h": {"sigma": 0.05, "relative": True}, "phi0": {"sigma": 1e-3}},
           "noise": {"theta": {"sigma": 1e-4, "bias_sigma": 5e-5}}}
