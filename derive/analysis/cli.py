@@ -150,7 +150,7 @@ def _spacecraft(args):
 
 def _result(record, as_json, text):
     """Print a typed result: its JSON (``record.to_json()``) or ``text(record)``."""
-    _emit(json.dumps(_clean(record.to_json()), indent=2, allow_nan=False) if as_json
+    emit(json.dumps(_clean(record.to_json()), indent=2, allow_nan=False) if as_json
           else text(record))
     return 0
 
@@ -199,7 +199,7 @@ def _figures(args):
                          f"{', '.join(figures.NAMES)}")
     paths = figures.make_figures(sc, out=args.out, only=only, quick=args.quick, stream=sys.stderr,
                                  history=args.history)
-    _emit("\n".join(figures.display_path(p) for p in paths))
+    emit("\n".join(figures.display_path(p) for p in paths))
     return 0
 
 
@@ -209,11 +209,11 @@ def _simulate(args):
     path, S = history.simulate_to(sc, args.out, args.duration, args.law, args.points,
                                   lambda ln: print(ln, file=sys.stderr, flush=True))
     warn(args, plausibility.saturation_warnings(sc, S))
-    _emit(f"wrote {path}: {history.info(S, sc.units)}")
+    emit(f"wrote {path}: {history.info(S, sc.units)}")
     return 0
 
 
-def _emit(text):
+def emit(text):
     """Print the command's result and flush it here, so that a full disk or a
     closed pipe is met inside :func:`run` (not at interpreter exit)."""
     try:

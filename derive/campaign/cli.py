@@ -13,6 +13,7 @@ import sys
 from pathlib import Path
 
 from derive.errors import InputError, OutputError, ToolkitError
+from derive.analysis.cli import emit
 
 
 def add_subcommand(sub):
@@ -44,17 +45,6 @@ def add_subcommand(sub):
     m.add_argument("--json", action="store_true", help="print summary.json's object (with "
                                                        "--replay: the row)")
     m.add_argument("--csv", action="store_true", help="also write DIR/runs.csv")
-
-
-def _emit(text):
-    try:
-        print(text)
-        sys.stdout.flush()
-    except BrokenPipeError:
-        raise
-    except OSError as e:
-        raise OutputError(f"cannot write the output to standard output: {e.strerror or e}") \
-            from None
 
 
 def _load(args):
@@ -103,7 +93,7 @@ def campaign(args):
     s = outputs.summary(tab, camp, job.outcomes, fp)
     paths.append(outputs.write_summary(s, args.out))
     paths += outputs.write_figures(tab, engine.read_histories(args.out, camp.runs), job.outcomes, args.out)
-    _emit(json.dumps(s, indent=2) if args.json else format_summary(s, paths))
+    emit(json.dumps(s, indent=2) if args.json else format_summary(s, paths))
     return 0
 
 
@@ -138,7 +128,7 @@ def replay(args):
     row = {c: int(row[c]) if c in ("run", "code") else float(row[c]) for c in job.columns}
     path = _write_history(Path(args.out) / f"replay_{i}.csv", hist, i, camp.seed)
     print(f"montecarlo: wrote {path.name}", file=sys.stderr, flush=True)
-    _emit(json.dumps(row, indent=2) if args.json else
+    emit(json.dumps(row, indent=2) if args.json else
           "\n".join(f"{k} = {v!r}" for k, v in row.items()))
     return 0
 
