@@ -56,6 +56,7 @@ def test_one_and_two_local_workers_give_the_same_table(tmp_path):
     assert {c: t1.column(c)[17].as_py() for c in job.columns} == row
 
 
+@pytest.mark.slow
 def test_summary_percentiles_and_worst_runs_follow_numpy_on_the_table(tmp_path):
     from derive.campaign import outputs
     job = stub.job(runs=40, seed=2, fail_every=7)
@@ -278,6 +279,7 @@ def test_the_command_writes_the_table_summary_and_figures(campaign_dir, capsys):
     assert rc == 0 and json.loads(text) == s and "runs/s" not in err
 
 
+@pytest.mark.slow
 def test_replay_of_the_worst_run_reproduces_its_row(campaign_dir, capsys, tmp_path):
     import pyarrow.parquet as pq
     cfg, out = campaign_dir

@@ -101,6 +101,7 @@ def _covariance(sc, prm, R, n):
     return P
 
 
+@pytest.mark.slow
 def test_noise_only_variance_matches_the_covariance_recursion():
     sigma = {"theta": 1e-4, "phi": 5e-5}
     mc = {"noise": {s: {"sigma": v} for s, v in sigma.items()}}

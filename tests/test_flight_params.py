@@ -66,6 +66,7 @@ def test_defaults_of_a_file_without_the_tables():
     assert prm["hdot_max"] == validity.constant("BM_TORQUE_MAX").value
 
 
+@pytest.mark.slow
 def test_controller_table_is_flown(tmp_path):
     """The [controller] values reach the sampled law, tune's sampled check
     (which reports the torque limit and that the run reached it) and the
@@ -119,6 +120,7 @@ def test_etadot_max_has_one_owner(tmp_path):
         assert config.load(_paper(tmp_path, extra)).etadot_max == 2e-3
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("law", simulate.LAWS)
 def test_limits_are_flown_and_reported(tmp_path, law):
     """Both laws: the command never exceeds hdot_max and the momentum never

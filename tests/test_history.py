@@ -162,6 +162,7 @@ def test_analyze_history_is_the_pointing_run(tmp_path):
     assert m["units"]["h"] == "N m s"
 
 
+@pytest.mark.slow
 def test_figures_history_beside_the_simulation_figures(paper, paper_result, tmp_path,
                                                       monkeypatch):
     from derive.analysis.report import figures

@@ -68,6 +68,7 @@ def _nutation(roots, w):
 # Item 4: tune agrees with analyze on what couples nutation to the wheel
 # --------------------------------------------------------------------------
 
+@pytest.mark.slow
 def test_uncoupled_is_what_the_roots_say(cm, uncoupled):
     """With Ixz = Ixy = Iyz = 0, k moves no root (finite difference 0), and
     analyze and tune both say so; with the trial file's Iyz != 0 (Ixz = 0)
@@ -124,6 +125,7 @@ def _schema_errors(name, d):
             for e in jsonschema.Draft202012Validator(schema).iter_errors(d)]
 
 
+@pytest.mark.slow
 def test_the_uncoupled_analysis_follows_the_schema(tmp_path):
     """Its JSON has the nulls of a marginal loop (no time constant, no stable
     range, unbounded gains) where the schema allows them."""
@@ -156,6 +158,7 @@ def test_a_marginal_mode_is_marginal_and_its_gain_unbounded(cm, uncoupled):
 # Items 5, 7: the rule text and the header say what was found and used
 # --------------------------------------------------------------------------
 
+@pytest.mark.slow
 def test_the_rule_says_what_the_division_found(cm, microsat_result, paper_result, paper):
     """Whether s^2 + omega_0^2 divides the loop at zero gain, from the
     numpy roots of the generated polynomial, is what the rule text says."""
@@ -280,6 +283,7 @@ def test_figures_help_names_every_figure():
     assert ",".join(figures.NAMES) in re.sub(r"\s+", "", r.stdout)
 
 
+@pytest.mark.slow
 def test_the_comparison_names_no_paper_for_a_users_file(si_tune):
     text = tune.format_result(si_tune)
     assert "(paper)" not in text and "Compared with the configured designs" in text

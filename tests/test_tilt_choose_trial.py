@@ -5,6 +5,7 @@ import dataclasses
 from pathlib import Path
 
 import numpy as np
+import pytest
 
 from derive.analysis.loops import tilt as atilt
 from derive.analysis.plant import config
@@ -22,6 +23,7 @@ def test_orbit_root_is_oscillatory():
     assert closed_loop.orbit_root(np.array([-1.0, 0.0]), w0) == 0.0
 
 
+@pytest.mark.slow
 def test_tilt_gains_of_the_negative_geo_spacecraft():
     sc = config.load(TRIAL / "geo_negative.toml")
     base = dataclasses.replace(Design.of(sc.design), ktp=0.0, ktd=0.0)

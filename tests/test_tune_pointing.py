@@ -487,6 +487,7 @@ def test_no_design_within_the_constraints_is_one_line_and_exit_2(monkeypatch):
     assert ">= 0.99" in lines[0]
 
 
+@pytest.mark.slow
 def test_the_pivot_where_the_tilt_loop_loses_nutation():
     """The pivot deviation the pointing figure marks as the start of the tilt
     design's nutation bursts: the AD loop linearized at the tilted pivot
