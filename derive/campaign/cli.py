@@ -57,13 +57,21 @@ def _load(args):
     return sc, campaign
 
 
-def format_summary(s, paths):
-    """The summary as text: counts, the percentiles table, the files."""
+def _unit(name, units):
+    """The unit of an outcome column in the file's ``units``."""
+    if name == "hdot_peak":
+        return units["torque"]
+    return "-" if name == "saturated_fraction" else "rad"
+
+
+def format_summary(s, paths, units):
+    """The summary as text: counts, the percentiles table (each outcome's
+    unit in the file's ``units``, :data:`derive.analysis.plant.config.UNITS`), the files."""
     pcts = list(next(iter(s["percentiles"].values()), {}).keys())
     lines = [f"montecarlo: {s['runs']} runs, {s['failed']} failed (code != 0), seed {s['seed']}",
-             f"  {'outcome':<20}" + "".join(f"{p + ' %':>14}" for p in pcts)]
+             f"  {'outcome':<20}{'unit':<8}" + "".join(f"{p + ' %':>14}" for p in pcts)]
     for name, row in s["percentiles"].items():
-        lines.append(f"  {name:<20}" + "".join(
+        lines.append(f"  {name:<20}{_unit(name, units):<8}" + "".join(
             f"{'-' if v is None else format(v, '.6g'):>14}" for v in row.values()))
     worst = s["worst"].get("phi_peak") or next(iter(s["worst"].values()), [])
     if worst:
@@ -93,7 +101,7 @@ def campaign(args):
     s = outputs.summary(tab, camp, job.outcomes, fp)
     paths.append(outputs.write_summary(s, args.out))
     paths += outputs.write_figures(tab, engine.read_histories(args.out, camp.runs), job.outcomes, args.out)
-    emit(json.dumps(s, indent=2) if args.json else format_summary(s, paths))
+    emit(json.dumps(s, indent=2) if args.json else format_summary(s, paths, sc.unit_labels))
     return 0
 
 
