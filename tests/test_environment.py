@@ -98,8 +98,8 @@ def test_analyze_json_has_trim_and_every_old_key(paper_result):
 
 
 def test_paper_output_is_todays_apart_from_the_trim_section(paper, paper_result):
-    """paper.toml keeps the paper's model: the loops are on (31), (41) as
-    before, and the trim, pointing, flight controller and margins sections
+    """paper.toml keeps the paper's model: the loops are on (31), (41) (the
+    paper's equations), and the trim, pointing, flight controller and margins sections
     only add."""
     bare = dataclasses.replace(paper_result, trim=None, pointing=None, controller=None,
                                margins=None)

@@ -54,7 +54,7 @@ def _table(name, d):
 
 
 def test_defaults_of_a_file_without_the_tables():
-    """No [controller]: the computed defaults, as before (dt 1/20 of the
+    """No [controller]: the computed defaults (dt 1/20 of the
     loop's shortest period, tau_d = dt / 2, hdot_max = BM_TORQUE_MAX,
     omega_pw = the open-loop nutation frequency from the eigenvalues)."""
     sc = config.load()
