@@ -233,6 +233,17 @@ def _main(argv, capsys):
     return rc, out, err
 
 
+def test_a_campaign_that_disperses_nothing_is_refused(tmp_path, capsys):
+    """A file without dispersions or noise would fly the same run N times:
+    one line saying so (and what flies one run), exit 2, no folder made."""
+    cfg = tmp_path / "plain.toml"
+    cfg.write_text((ROOT / "tests" / "data" / "trial" / "geo_negative.toml").read_text())
+    rc, out, err = _main(["montecarlo", "--config", cfg, "--out", tmp_path / "mc"], capsys)
+    lines = err.strip().splitlines()
+    assert rc == 2 and len(lines) == 1 and "every run would be the same" in lines[0], err
+    assert not (tmp_path / "mc").exists()
+
+
 @pytest.fixture(scope="module")
 def campaign_dir(tmp_path_factory):
     """A 24-run campaign flown by the command on 2 local workers."""

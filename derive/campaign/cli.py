@@ -54,6 +54,10 @@ def _load(args):
     campaign = spec.load(sc, runs=args.runs, seed=args.seed, duration=args.duration)
     if campaign.runs < 1:
         raise InputError(f"--runs must be at least 1, got {campaign.runs}")
+    if not campaign.dispersions and not campaign.noise:
+        raise InputError(f"{sc.source}: every run would be the same: [montecarlo] disperses "
+                         "nothing and adds no noise (give [montecarlo.dispersion] or "
+                         "[montecarlo.noise]; python -m derive simulate flies one run)")
     return sc, campaign
 
 
