@@ -110,16 +110,15 @@ def campaign(args):
 
 
 def _write_history(path, hist, i, seed):
+    from derive.analysis.sim import history
     from derive.campaign import runs
     names = list(runs.HISTORY)
-    lines = [f"# montecarlo --replay {i} --seed {seed}: run {i}'s history at the controller's "
-             "sample instants (angles in rad)", ",".join(names)]
-    cols = [hist[n] for n in names]
-    lines += [",".join(f"{float(c[k]):.17g}" for c in cols) for k in range(len(cols[0]))]
     tmp = path.with_name(f".{path.name}.tmp")
     try:
         path.parent.mkdir(parents=True, exist_ok=True)
-        tmp.write_text("\n".join(lines) + "\n")
+        history.write_csv(tmp, [f"montecarlo --replay {i} --seed {seed}: run {i}'s history at "
+                                "the controller's sample instants (angles in rad)"],
+                          names, [hist[n] for n in names])
         tmp.replace(path)
     except OSError as e:
         raise OutputError(f"cannot write {path}: {e.strerror or e}") from None

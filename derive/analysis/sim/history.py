@@ -148,15 +148,20 @@ def write(path, S, system, title=""):
     return path
 
 
-def _write_csv(path, cols, u, text):
-    desc = {n: d for n, _, d in COLUMNS}
-    lines = [f"# {text}", f"# {QUATERNION}"]
-    lines += [f"# {n} [{u[n]}]: {desc[n]}" for n in NAMES]
-    lines.append(",".join(f"{n} [{u[n]}]" for n in NAMES))
-    data = np.column_stack([cols[n] for n in NAMES])
+def write_csv(path, comments, header, columns):
+    """The CSV of every time history: ``comments`` as ``#`` lines, the
+    ``header`` names, then the ``columns`` (equal-length arrays) at 17
+    significant digits, so that the numbers read back exactly."""
+    lines = [f"# {c}" for c in comments] + [",".join(header)]
     with open(path, "w") as f:
         f.write("\n".join(lines) + "\n")
-        np.savetxt(f, data, fmt="%.17g", delimiter=",")
+        np.savetxt(f, np.column_stack(columns), fmt="%.17g", delimiter=",")
+
+
+def _write_csv(path, cols, u, text):
+    desc = {n: d for n, _, d in COLUMNS}
+    write_csv(path, [text, QUATERNION] + [f"{n} [{u[n]}]: {desc[n]}" for n in NAMES],
+              [f"{n} [{u[n]}]" for n in NAMES], [cols[n] for n in NAMES])
 
 
 def _write_mat(path, cols, u, text):
